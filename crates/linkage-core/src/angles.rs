@@ -1,0 +1,66 @@
+//! Typed angle pairs, so that order and units are never ambiguous. Radians throughout.
+
+use serde::{Deserialize, Serialize};
+
+/// Foot (or pelvis) angles, radians: `phi1` inversion/eversion about `y1`, `phi2` plantar/dorsiflexion about `z1`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct FootAngles {
+    /// Inversion (+) / eversion, about `y1`, radians.
+    pub phi1: f64,
+    /// Dorsiflexion (+) / plantarflexion, about `z1`, radians.
+    pub phi2: f64,
+}
+
+impl FootAngles {
+    /// From radians.
+    pub const fn new(phi1: f64, phi2: f64) -> Self {
+        Self { phi1, phi2 }
+    }
+    /// From degrees.
+    pub fn from_degrees(phi1_deg: f64, phi2_deg: f64) -> Self {
+        Self::new(phi1_deg.to_radians(), phi2_deg.to_radians())
+    }
+    /// `(phi1, phi2)` in degrees.
+    pub fn to_degrees(self) -> (f64, f64) {
+        (self.phi1.to_degrees(), self.phi2.to_degrees())
+    }
+    /// The neutral pose.
+    pub const ZERO: FootAngles = FootAngles::new(0.0, 0.0);
+    pub(crate) fn is_finite(self) -> bool {
+        self.phi1.is_finite() && self.phi2.is_finite()
+    }
+}
+
+/// Servo (crank) angles, radians.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ServoAngles {
+    /// Servo 1, radians.
+    pub alpha1: f64,
+    /// Servo 2, radians.
+    pub alpha2: f64,
+}
+
+impl ServoAngles {
+    /// From radians.
+    pub const fn new(alpha1: f64, alpha2: f64) -> Self {
+        Self { alpha1, alpha2 }
+    }
+    /// From degrees.
+    pub fn from_degrees(alpha1_deg: f64, alpha2_deg: f64) -> Self {
+        Self::new(alpha1_deg.to_radians(), alpha2_deg.to_radians())
+    }
+    /// `(alpha1, alpha2)` in degrees.
+    pub fn to_degrees(self) -> (f64, f64) {
+        (self.alpha1.to_degrees(), self.alpha2.to_degrees())
+    }
+    /// Angle of one chain's servo.
+    pub fn get(self, chain: crate::ChainId) -> f64 {
+        match chain {
+            crate::ChainId::Alpha1 => self.alpha1,
+            crate::ChainId::Alpha2 => self.alpha2,
+        }
+    }
+    pub(crate) fn is_finite(self) -> bool {
+        self.alpha1.is_finite() && self.alpha2.is_finite()
+    }
+}

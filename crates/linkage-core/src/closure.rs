@@ -1,0 +1,266 @@
+//! The pose kernel: closure residuals (paper eqs. 5-6 in vector form), the Jacobians `Jx`, `Jq`,
+//! `J = -Jx^-1 Jq`, torque mapping and `lambda` (eqs. 15-19), and the four spherical-joint angles.
+//!
+//! Conventions (SPEC section 5): `eq1` is the chain of `alpha2` (paper eq. 5), `eq2` the chain of `alpha1`
+//! (eq. 6); `eq_k = |q(alpha) - R(phi) p|^2 - l^2` (mm^2). Columns of `Jx` are `(phi1, phi2)`, of `Jq`
+//! `(alpha1, alpha2)`.
+
+use nalgebra::{Matrix2, Vector2, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{LinkageError, Result};
+use crate::geometry::{FootRotation, Linkage};
+use crate::{FootAngles, ServoAngles};
+
+/// Row of `eq_k` for each chain index: chain of alpha1 (index 0) is `eq2` (row 1).
+const ROW_OF_CHAIN: [usize; 2] = [1, 0];
+
+/// Relative determinant below which a 2x2 Jacobian is treated as singular.
+pub const SINGULAR_RELATIVE_DET: f64 = 1e-12;
+
+/// Positions of one assembled (or trial) pose: what every quantity of the pose derives from.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PoseGeometry {
+    pub rot: FootRotation,
+    /// `R(phi) p_i`, shank frame.
+    pub foot_joint: [Vector3<f64>; 2],
+    /// `q_i(alpha_i)`, shank frame.
+    pub crank_joint: [Vector3<f64>; 2],
+    /// `(cos alpha_i, sin alpha_i)`.
+    pub servo_cs: [(f64, f64); 2],
+}
+
+impl PoseGeometry {
+    #[inline]
+    pub(crate) fn new(linkage: &Linkage, rot: FootRotation, servo_cs: [(f64, f64); 2]) -> Self {
+        let chains = linkage.chains();
+        let foot_joint = [rot.apply(&chains[0].spec().p), rot.apply(&chains[1].spec().p)];
+        Self::with_foot_joints(linkage, rot, foot_joint, servo_cs)
+    }
+
+    #[inline]
+    pub(crate) fn with_foot_joints(
+        linkage: &Linkage,
+        rot: FootRotation,
+        foot_joint: [Vector3<f64>; 2],
+        servo_cs: [(f64, f64); 2],
+    ) -> Self {
+        let chains = linkage.chains();
+        let crank_joint = [
+            chains[0].crank_tip_cs(servo_cs[0].0, servo_cs[0].1),
+            chains[1].crank_tip_cs(servo_cs[1].0, servo_cs[1].1),
+        ];
+        Self { rot, foot_joint, crank_joint, servo_cs }
+    }
+
+    #[inline]
+    pub(crate) fn rod(&self, k: usize) -> Vector3<f64> {
+        self.crank_joint[k] - self.foot_joint[k]
+    }
+
+    /// `[eq1, eq2]`.
+    #[inline]
+    pub(crate) fn residuals(&self, linkage: &Linkage) -> [f64; 2] {
+        let mut out = [0.0; 2];
+        for (k, chain) in linkage.chains().iter().enumerate() {
+            let l = chain.spec().l;
+            out[ROW_OF_CHAIN[k]] = self.rod(k).norm_squared() - l * l;
+        }
+        out
+    }
+
+    /// `(Jx, Jq)`. `Jq` is anti-diagonal: each equation depends on its own servo only.
+    #[inline]
+    pub(crate) fn jacobians(&self, linkage: &Linkage) -> (Matrix2<f64>, Matrix2<f64>) {
+        let axis1 = Vector3::y();
+        let axis2 = self.rot.phi2_axis();
+        let mut jx = Matrix2::zeros();
+        let mut jq = Matrix2::zeros();
+        for (k, chain) in linkage.chains().iter().enumerate() {
+            let row = ROW_OF_CHAIN[k];
+            let w = self.rod(k);
+            let rp = &self.foot_joint[k];
+            // d(R p)/dphi_j = axis_j x (R p); d|w|^2 = -2 w . d(R p).
+            jx[(row, 0)] = -2.0 * w.dot(&axis1.cross(rp));
+            jx[(row, 1)] = -2.0 * w.dot(&axis2.cross(rp));
+            // dq/dalpha = n x (q - s).
+            let spec = chain.spec();
+            jq[(row, k)] = 2.0 * w.dot(&spec.n.cross(&(self.crank_joint[k] - spec.s)));
+        }
+        (jx, jq)
+    }
+
+    /// Cosines of the four spherical-joint angles, `[crank 1, foot 1, crank 2, foot 2]` (SPEC section 6).
+    #[inline]
+    pub(crate) fn joint_cosines(&self, linkage: &Linkage) -> [f64; 4] {
+        let mut out = [0.0; 4];
+        for (k, chain) in linkage.chains().iter().enumerate() {
+            let w = self.rod(k);
+            let (c, s) = self.servo_cs[k];
+            let crank_housing =
+                crate::geometry::rotate_about(&chain.spec().n, c, s, &linkage.crank_housing_at_zero[k]);
+            let foot_housing = self.rot.apply(&linkage.neutral_rod[k]);
+            let inv_len = 1.0 / w.norm();
+            out[2 * k] = (w.dot(&crank_housing) * inv_len).clamp(-1.0, 1.0);
+            out[2 * k + 1] = (w.dot(&foot_housing) * inv_len).clamp(-1.0, 1.0);
+        }
+        out
+    }
+}
+
+/// Relative determinant `det M / |M|_F^2` (scale-free; 0 for the zero matrix).
+#[inline]
+pub(crate) fn relative_det(m: &Matrix2<f64>) -> f64 {
+    let norm_sq = m.norm_squared();
+    if norm_sq > 0.0 {
+        m.determinant() / norm_sq
+    } else {
+        0.0
+    }
+}
+
+/// `lambda = |J^T (1,1)| / sqrt 2` from `Jx` and the anti-diagonal `Jq`, or `None` where `Jx` is singular.
+///
+/// With `Jx^T y = (1, 1)`: `J^T (1,1) = -Jq^T y`.
+#[inline]
+pub(crate) fn torque_ratio_from(jx: &Matrix2<f64>, jq: &Matrix2<f64>) -> Option<f64> {
+    let det = jx.determinant();
+    if !(relative_det(jx).abs() > SINGULAR_RELATIVE_DET) {
+        return None;
+    }
+    let y1 = (jx[(1, 1)] - jx[(1, 0)]) / det;
+    let y2 = (jx[(0, 0)] - jx[(0, 1)]) / det;
+    // Jq = [[0, g2], [g1, 0]]: Jq^T y = (g1 y2, g2 y1).
+    let t1 = jq[(1, 0)] * y2;
+    let t2 = jq[(0, 1)] * y1;
+    Some((t1 * t1 + t2 * t2).sqrt() * std::f64::consts::FRAC_1_SQRT_2)
+}
+
+/// Everything the model says about one pose: servo angles, Jacobians, torque ratio, joint angles.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PoseAnalysis {
+    /// The foot pose, radians.
+    pub phi: FootAngles,
+    /// Servo angles on the physical branch, radians.
+    pub alpha: ServoAngles,
+    /// `Jx = d(eq1, eq2)/d(phi1, phi2)`, mm^2/rad.
+    pub jx: Matrix2<f64>,
+    /// `Jq = d(eq1, eq2)/d(alpha1, alpha2)`, mm^2/rad.
+    pub jq: Matrix2<f64>,
+    /// `J = -Jx^-1 Jq` (`phi' = J alpha'`), or `None` at a `Jx` singularity.
+    pub j: Option<Matrix2<f64>>,
+    /// Torque ratio `lambda` for unit foot torques, or `None` at a `Jx` singularity.
+    pub lambda: Option<f64>,
+    /// The four spherical-joint angles, radians: `[crank 1, foot 1, crank 2, foot 2]`.
+    pub joint_angles: [f64; 4],
+}
+
+impl PoseAnalysis {
+    /// The largest of the four joint angles, radians.
+    pub fn max_joint_angle(&self) -> f64 {
+        self.joint_angles.iter().copied().fold(0.0, f64::max)
+    }
+    /// `det Jx` (zero: the foot can move with the servos locked).
+    pub fn det_jx(&self) -> f64 {
+        self.jx.determinant()
+    }
+    /// `det Jq` (zero: a crank in line with its rod).
+    pub fn det_jq(&self) -> f64 {
+        self.jq.determinant()
+    }
+}
+
+fn servo_cs(alpha: ServoAngles) -> [(f64, f64); 2] {
+    let (s1, c1) = alpha.alpha1.sin_cos();
+    let (s2, c2) = alpha.alpha2.sin_cos();
+    [(c1, s1), (c2, s2)]
+}
+
+fn check_finite(phi: FootAngles, alpha: ServoAngles) -> Result<()> {
+    if phi.is_finite() && alpha.is_finite() {
+        return Ok(());
+    }
+    let named = [("phi1", phi.phi1), ("phi2", phi.phi2), ("alpha1", alpha.alpha1), ("alpha2", alpha.alpha2)];
+    let (name, v) = named.into_iter().find(|(_, v)| !v.is_finite()).expect("one angle is not finite");
+    Err(crate::error::invalid(name, v, "angle must be finite"))
+}
+
+impl Linkage {
+    pub(crate) fn pose_geometry(&self, phi: FootAngles, alpha: ServoAngles) -> PoseGeometry {
+        PoseGeometry::new(self, FootRotation::new(phi), servo_cs(alpha))
+    }
+
+    /// Closure residuals `[eq1, eq2]` (mm^2) at any `(phi, alpha)`: zero iff both rods have their length.
+    pub fn closure_residuals(&self, phi: FootAngles, alpha: ServoAngles) -> [f64; 2] {
+        self.pose_geometry(phi, alpha).residuals(self)
+    }
+
+    /// The analytic Jacobians `(Jx, Jq)` at any `(phi, alpha)`.
+    pub fn jacobians(&self, phi: FootAngles, alpha: ServoAngles) -> (Matrix2<f64>, Matrix2<f64>) {
+        self.pose_geometry(phi, alpha).jacobians(self)
+    }
+
+    /// `J = -Jx^-1 Jq` at an assembled pose, so that `phi' = J alpha'` and servo torques are `J^T T_a`.
+    pub fn velocity_jacobian(&self, phi: FootAngles, alpha: ServoAngles) -> Result<Matrix2<f64>> {
+        check_finite(phi, alpha)?;
+        let (jx, jq) = self.jacobians(phi, alpha);
+        velocity_jacobian_from(&jx, &jq)
+    }
+
+    /// Servo torques `T_M = J^T T_a` that hold the foot torques `T_a = (T_phi1, T_phi2)` (N mm), at a foot pose.
+    pub fn servo_torques(&self, phi: FootAngles, foot_torques: Vector2<f64>) -> Result<Vector2<f64>> {
+        let alpha = self.ik(phi)?;
+        Ok(self.velocity_jacobian(phi, alpha)?.transpose() * foot_torques)
+    }
+
+    /// Joint angles (radians) at any `(phi, alpha)`: `[crank 1, foot 1, crank 2, foot 2]`.
+    pub fn joint_angles(&self, phi: FootAngles, alpha: ServoAngles) -> [f64; 4] {
+        self.pose_geometry(phi, alpha).joint_cosines(self).map(f64::acos)
+    }
+
+    /// Everything about a foot pose: IK, Jacobians, `J`, `lambda`, joint angles.
+    ///
+    /// ```
+    /// use linkage_core::{FootAngles, PaperDesign};
+    /// let linkage = PaperDesign::paper_solution_2().linkage()?;
+    /// let pose = linkage.analyze(FootAngles::ZERO)?;
+    /// assert!(pose.alpha.alpha1.abs() < 1e-12 && pose.alpha.alpha2.abs() < 1e-12);
+    /// assert!(pose.max_joint_angle() < 1e-6); // housings are aligned with the rods at neutral
+    /// assert!(pose.lambda.unwrap() > 0.0);
+    /// # Ok::<(), linkage_core::LinkageError>(())
+    /// ```
+    pub fn analyze(&self, phi: FootAngles) -> Result<PoseAnalysis> {
+        let alpha = self.ik(phi)?;
+        let geom = self.pose_geometry(phi, alpha);
+        let (jx, jq) = geom.jacobians(self);
+        Ok(PoseAnalysis {
+            phi,
+            alpha,
+            jx,
+            jq,
+            j: velocity_jacobian_from(&jx, &jq).ok(),
+            lambda: torque_ratio_from(&jx, &jq),
+            joint_angles: geom.joint_cosines(self).map(f64::acos),
+        })
+    }
+
+    /// Torque ratio `lambda` at a foot pose (paper eq. 15 with unit foot torques).
+    pub fn torque_ratio(&self, phi: FootAngles) -> Result<f64> {
+        let alpha = self.ik(phi)?;
+        let (jx, jq) = self.jacobians(phi, alpha);
+        torque_ratio_from(&jx, &jq).ok_or_else(|| singular("Jx", &jx))
+    }
+}
+
+fn singular(matrix: &'static str, m: &Matrix2<f64>) -> LinkageError {
+    LinkageError::Singular { matrix, det: m.determinant(), relative: relative_det(m) }
+}
+
+/// `J = -Jx^-1 Jq`, or [`LinkageError::Singular`] when `Jx` is (numerically) singular.
+pub fn velocity_jacobian_from(jx: &Matrix2<f64>, jq: &Matrix2<f64>) -> Result<Matrix2<f64>> {
+    if !(relative_det(jx).abs() > SINGULAR_RELATIVE_DET) {
+        return Err(singular("Jx", jx));
+    }
+    let inv = jx.try_inverse().ok_or_else(|| singular("Jx", jx))?;
+    Ok(-(inv * jq))
+}

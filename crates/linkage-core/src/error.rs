@@ -1,0 +1,121 @@
+//! The one error type of `linkage-core`.
+
+use thiserror::Error;
+
+/// Which of the two kinematic chains an error or a quantity belongs to.
+///
+/// `Alpha1` is the chain driven by servo 1 (the paper's eq. 6, foot joint at `z = +B`),
+/// `Alpha2` the chain driven by servo 2 (eq. 5, `z = -B`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum ChainId {
+    /// The chain of servo angle `alpha1`.
+    Alpha1,
+    /// The chain of servo angle `alpha2`.
+    Alpha2,
+}
+
+impl ChainId {
+    /// Both chains, in storage order.
+    pub const BOTH: [ChainId; 2] = [ChainId::Alpha1, ChainId::Alpha2];
+
+    /// Index into per-chain arrays (`0` for `Alpha1`, `1` for `Alpha2`).
+    pub const fn index(self) -> usize {
+        match self {
+            ChainId::Alpha1 => 0,
+            ChainId::Alpha2 => 1,
+        }
+    }
+}
+
+impl std::fmt::Display for ChainId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ChainId::Alpha1 => f.write_str("chain of alpha1"),
+            ChainId::Alpha2 => f.write_str("chain of alpha2"),
+        }
+    }
+}
+
+/// Everything that can go wrong in `linkage-core`. Each variant carries the numbers needed to act on it.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum LinkageError {
+    /// A scalar parameter is non-finite or out of its range.
+    #[error("invalid {name} = {value}: {requirement}")]
+    InvalidParameter {
+        /// Name of the parameter (e.g. `"a"`, `"rod length l (chain of alpha1)"`).
+        name: String,
+        /// The value that was given.
+        value: f64,
+        /// What the value must satisfy.
+        requirement: &'static str,
+    },
+    /// The linkage does not assemble at the neutral pose (`phi = 0`).
+    #[error("{chain} does not assemble at the neutral pose (discriminant {discriminant:.6e} must be > 0)")]
+    NeutralNotAssembled {
+        /// The chain that fails.
+        chain: ChainId,
+        /// `e1^2 + e2^2 - e3^2` at the neutral pose (negative: rod too short or too long; zero: crank in line with rod).
+        discriminant: f64,
+    },
+    /// The foot pose cannot be reached: the rod cannot span crank circle and foot joint.
+    #[error("pose unreachable: {chain} has discriminant {discriminant:.6e} < 0 (phi1 = {phi1_deg:.4} deg, phi2 = {phi2_deg:.4} deg)")]
+    Unreachable {
+        /// The chain that cannot close.
+        chain: ChainId,
+        /// `e1^2 + e2^2 - e3^2` (mm^4); how far below zero says how far out of reach.
+        discriminant: f64,
+        /// The requested pose, degrees.
+        phi1_deg: f64,
+        /// The requested pose, degrees.
+        phi2_deg: f64,
+    },
+    /// A Jacobian is singular at this pose, so the requested quantity does not exist.
+    #[error("singular pose: det {matrix} = {det:.6e} (relative {relative:.3e})")]
+    Singular {
+        /// `"Jx"` or `"Jq"`.
+        matrix: &'static str,
+        /// The determinant.
+        det: f64,
+        /// The determinant divided by the squared Frobenius norm of the matrix.
+        relative: f64,
+    },
+    /// An iterative solver stopped before meeting its tolerance.
+    #[error("not converged after {iterations} iterations (residual {residual:.3e})")]
+    NotConverged {
+        /// Iterations performed.
+        iterations: usize,
+        /// Residual norm when it stopped.
+        residual: f64,
+    },
+    /// A grid specification is invalid.
+    #[error("invalid grid: {0}")]
+    InvalidGrid(String),
+    /// A trajectory file is malformed.
+    #[error("{source_name}: line {line}, column {column}: {message}")]
+    Trajectory {
+        /// File name or `"<input>"`.
+        source_name: String,
+        /// 1-based line number (0 when the whole file is at fault).
+        line: usize,
+        /// Column name or 1-based index.
+        column: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A file could not be read or written.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The operating system's message.
+        message: String,
+    },
+}
+
+/// `Result` with [`LinkageError`].
+pub type Result<T, E = LinkageError> = std::result::Result<T, E>;
+
+pub(crate) fn invalid(name: impl Into<String>, value: f64, requirement: &'static str) -> LinkageError {
+    LinkageError::InvalidParameter { name: name.into(), value, requirement }
+}

@@ -1,0 +1,414 @@
+//! Workspace evaluation over a grid of foot poses (SPEC sections 5-6; paper sections 4-5): the workspace
+//! ratio `W`, the cost `eta`, and per-point maps for plots and Python.
+//!
+//! Rows (`phi1`) run in parallel with rayon; each row's partial sums are combined in row order, so a
+//! parallel run returns bit-for-bit what a sequential one does.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::closure::{torque_ratio_from, PoseGeometry};
+use crate::error::{LinkageError, Result};
+use crate::geometry::{FootRotation, Linkage};
+use crate::ik::{discriminant, tan_half_root};
+use crate::FootAngles;
+
+/// Paper's spherical-joint travel, degrees (`+-21 deg`, paper section 4).
+pub const PAPER_JOINT_LIMIT_DEG: f64 = 21.0;
+
+/// One evenly spaced axis, radians: `min, min + step, ..., max`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Axis {
+    /// First value, radians.
+    pub min: f64,
+    /// Spacing, radians.
+    pub step: f64,
+    /// Number of values.
+    pub len: usize,
+}
+
+impl Axis {
+    /// An axis from `min` to `max` (both included) with spacing `step`; `(max - min) / step` must be a whole
+    /// number (to 1e-6).
+    pub fn new(min: f64, max: f64, step: f64) -> Result<Self> {
+        if !(min.is_finite() && max.is_finite() && step.is_finite()) {
+            return Err(LinkageError::InvalidGrid(format!("non-finite axis min={min}, max={max}, step={step}")));
+        }
+        if !(step > 0.0) || max < min {
+            return Err(LinkageError::InvalidGrid(format!(
+                "axis needs step > 0 and max >= min (min={min}, max={max}, step={step})"
+            )));
+        }
+        let intervals = (max - min) / step;
+        let n = intervals.round();
+        if (intervals - n).abs() > 1e-6 * n.max(1.0) {
+            return Err(LinkageError::InvalidGrid(format!(
+                "range {:.6} deg is not a whole number of steps of {:.6} deg",
+                (max - min).to_degrees(),
+                step.to_degrees()
+            )));
+        }
+        if n >= 1e7 {
+            return Err(LinkageError::InvalidGrid(format!("{n} intervals on one axis is too many")));
+        }
+        Ok(Self { min, step, len: n as usize + 1 })
+    }
+
+    /// A symmetric axis `[-range, range]`, degrees in, radians stored.
+    pub fn symmetric_degrees(range_deg: f64, step_deg: f64) -> Result<Self> {
+        if !(range_deg.is_finite() && range_deg >= 0.0) {
+            return Err(LinkageError::InvalidGrid(format!("range must be finite and >= 0 (got {range_deg} deg)")));
+        }
+        Self::new(-range_deg.to_radians(), range_deg.to_radians(), step_deg.to_radians())
+    }
+
+    /// The `i`-th value, radians.
+    #[inline]
+    pub fn value(&self, i: usize) -> f64 {
+        self.min + self.step * i as f64
+    }
+
+    /// All values, radians.
+    pub fn values(&self) -> Vec<f64> {
+        (0..self.len).map(|i| self.value(i)).collect()
+    }
+}
+
+/// A grid of foot poses: `phi1` along rows, `phi2` along columns; point `(i, j)` is stored at `i * n_phi2 + j`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Grid {
+    /// The `phi1` axis (rows).
+    pub phi1: Axis,
+    /// The `phi2` axis (columns).
+    pub phi2: Axis,
+}
+
+impl Grid {
+    /// The same axis for both angles: `[-range, range]` degrees, step in degrees.
+    pub fn square_degrees(range_deg: f64, step_deg: f64) -> Result<Self> {
+        let axis = Axis::symmetric_degrees(range_deg, step_deg)?;
+        Ok(Self { phi1: axis, phi2: axis })
+    }
+    /// The paper's workspace grid: `[-25, 25] deg`, step 0.5 deg (101 x 101).
+    pub fn paper_workspace() -> Self {
+        Self::square_degrees(25.0, 0.5).expect("constant grid is valid")
+    }
+    /// The paper's real-solution grid (Fig. 4): `[-90, 90] deg`, step 1 deg (181 x 181).
+    pub fn paper_real_region() -> Self {
+        Self::square_degrees(90.0, 1.0).expect("constant grid is valid")
+    }
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.phi1.len * self.phi2.len
+    }
+    /// Always false: an axis has at least one value.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+    /// The pose of point `(i, j)`.
+    pub fn pose(&self, i: usize, j: usize) -> FootAngles {
+        FootAngles::new(self.phi1.value(i), self.phi2.value(j))
+    }
+}
+
+/// What a workspace evaluation needs besides the design: the grid and the spherical-joint travel.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WorkspaceSettings {
+    /// The poses to evaluate.
+    pub grid: Grid,
+    /// Largest allowed spherical-joint angle, radians.
+    pub joint_limit: f64,
+}
+
+impl WorkspaceSettings {
+    /// The paper's settings: [`Grid::paper_workspace`] and `+-21 deg` joints.
+    pub fn paper() -> Self {
+        Self { grid: Grid::paper_workspace(), joint_limit: PAPER_JOINT_LIMIT_DEG.to_radians() }
+    }
+    /// Settings in degrees, validated: `[-range, range]`, `step`, `joint_limit` in (0, 180).
+    pub fn from_degrees(range_deg: f64, step_deg: f64, joint_limit_deg: f64) -> Result<Self> {
+        if !(joint_limit_deg.is_finite() && joint_limit_deg > 0.0 && joint_limit_deg < 180.0) {
+            return Err(crate::error::invalid("joint_limit", joint_limit_deg, "must be in (0, 180) degrees"));
+        }
+        Ok(Self { grid: Grid::square_degrees(range_deg, step_deg)?, joint_limit: joint_limit_deg.to_radians() })
+    }
+}
+
+/// `W`, `eta` and the counts of one evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WorkspaceSummary {
+    /// Workspace ratio `W = n_valid / n_total`.
+    pub w: f64,
+    /// Cost `eta`: mean `lambda` over the valid points (eq. 14); `None` when no point is valid.
+    pub eta: Option<f64>,
+    /// Points where both chains have real IK.
+    pub n_real: usize,
+    /// Points that are real and have all four joint angles within the limit.
+    pub n_valid: usize,
+    /// Points in the grid.
+    pub n_total: usize,
+    /// Valid points where `Jx` is singular (their `lambda` is infinite, and so is `eta`).
+    pub n_valid_singular: usize,
+}
+
+/// Per-point maps, row-major (`phi1` rows, `phi2` columns). Undefined entries are NaN.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WorkspaceMaps {
+    /// Both chains have real IK.
+    pub real: Vec<bool>,
+    /// Real and all joint angles within the limit.
+    pub valid: Vec<bool>,
+    /// Torque ratio `lambda` (NaN where not real, +inf where `Jx` is singular).
+    pub lambda: Vec<f64>,
+    /// Largest of the four spherical-joint angles, radians (NaN where not real).
+    pub max_joint_angle: Vec<f64>,
+    /// `det Jx`, mm^4 (NaN where not real).
+    pub det_jx: Vec<f64>,
+    /// `det Jq`, mm^4 (NaN where not real).
+    pub det_jq: Vec<f64>,
+}
+
+/// A full evaluation: settings, summary and maps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WorkspaceReport {
+    /// What was evaluated.
+    pub settings: WorkspaceSettings,
+    /// `W`, `eta`, counts.
+    pub summary: WorkspaceSummary,
+    /// Per-point maps.
+    pub maps: WorkspaceMaps,
+}
+
+/// Run rows on rayon's pool, or on the calling thread only.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Parallelism {
+    /// All rows on the calling thread.
+    Sequential,
+    /// Rows spread over rayon's global pool.
+    #[default]
+    Parallel,
+}
+
+/// Per-point result of the grid kernel.
+#[derive(Debug, Clone, Copy)]
+struct PointEval {
+    real: bool,
+    valid: bool,
+    lambda: f64,
+    min_joint_cos: f64,
+    det_jx: f64,
+    det_jq: f64,
+}
+
+impl PointEval {
+    const UNREACHABLE: PointEval = PointEval {
+        real: false,
+        valid: false,
+        lambda: f64::NAN,
+        min_joint_cos: f64::NAN,
+        det_jx: f64::NAN,
+        det_jq: f64::NAN,
+    };
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct RowSums {
+    n_real: usize,
+    n_valid: usize,
+    n_valid_singular: usize,
+    lambda_sum: f64,
+}
+
+/// Servo `(cos, sin)` of the physical root from `t = tan(alpha / 2)`, without trigonometry.
+#[inline]
+fn servo_cs_from_tan_half(t: f64) -> (f64, f64) {
+    if t.is_finite() {
+        let inv = 1.0 / (1.0 + t * t);
+        ((1.0 - t * t) * inv, 2.0 * t * inv)
+    } else {
+        (-1.0, 0.0)
+    }
+}
+
+/// The assembled pose at `rot` on the physical branch, or `None` when a chain cannot close.
+#[inline]
+fn assemble(linkage: &Linkage, rot: FootRotation) -> Option<PoseGeometry> {
+    let chains = linkage.chains();
+    let mut foot_joint = [nalgebra::Vector3::zeros(); 2];
+    let mut servo_cs = [(0.0, 0.0); 2];
+    for (k, chain) in chains.iter().enumerate() {
+        let rp = rot.apply(&chain.spec().p);
+        let e = chain.ik_coefficients(&rp);
+        let disc = discriminant(e);
+        if !(disc >= 0.0) {
+            return None;
+        }
+        foot_joint[k] = rp;
+        servo_cs[k] = servo_cs_from_tan_half(tan_half_root(e, linkage.branch[k], disc.sqrt()));
+    }
+    Some(PoseGeometry::with_foot_joints(linkage, rot, foot_joint, servo_cs))
+}
+
+/// What a row loop must produce: only the summary (fast path) or every map entry too.
+trait RowSink {
+    const NEEDS_ALL: bool;
+    fn push(&mut self, j: usize, p: PointEval);
+}
+
+struct SumOnly(RowSums);
+impl RowSink for SumOnly {
+    const NEEDS_ALL: bool = false;
+    #[inline]
+    fn push(&mut self, _j: usize, p: PointEval) {
+        add_point(&mut self.0, &p);
+    }
+}
+
+struct SumAndRecord<'a>(RowSums, &'a mut [PointEval]);
+impl RowSink for SumAndRecord<'_> {
+    const NEEDS_ALL: bool = true;
+    #[inline]
+    fn push(&mut self, j: usize, p: PointEval) {
+        add_point(&mut self.0, &p);
+        self.1[j] = p;
+    }
+}
+
+#[inline]
+fn add_point(sums: &mut RowSums, p: &PointEval) {
+    sums.n_real += p.real as usize;
+    if p.valid {
+        sums.n_valid += 1;
+        if p.lambda.is_finite() {
+            sums.lambda_sum += p.lambda;
+        } else {
+            sums.n_valid_singular += 1;
+        }
+    }
+}
+
+/// One row of the grid: fixed `phi1`, every `phi2` (whose sines and cosines are precomputed).
+#[inline]
+fn eval_row<S: RowSink>(linkage: &Linkage, phi1: f64, phi2_cs: &[(f64, f64)], cos_limit: f64, sink: &mut S) {
+    let (s1, c1) = phi1.sin_cos();
+    for (j, &(c2, s2)) in phi2_cs.iter().enumerate() {
+        let rot = FootRotation { c1, s1, c2, s2 };
+        let Some(geom) = assemble(linkage, rot) else {
+            sink.push(j, PointEval::UNREACHABLE);
+            continue;
+        };
+        let cosines = geom.joint_cosines(linkage);
+        let min_joint_cos = cosines.iter().copied().fold(1.0, f64::min);
+        let valid = min_joint_cos >= cos_limit;
+        let mut point = PointEval { real: true, valid, min_joint_cos, ..PointEval::UNREACHABLE };
+        if valid || S::NEEDS_ALL {
+            let (jx, jq) = geom.jacobians(linkage);
+            point.lambda = torque_ratio_from(&jx, &jq).unwrap_or(f64::INFINITY);
+            point.det_jx = jx.determinant();
+            point.det_jq = jq.determinant();
+        }
+        sink.push(j, point);
+    }
+}
+
+fn phi2_sin_cos(grid: &Grid) -> Vec<(f64, f64)> {
+    (0..grid.phi2.len)
+        .map(|j| {
+            let (s, c) = grid.phi2.value(j).sin_cos();
+            (c, s)
+        })
+        .collect()
+}
+
+fn summarize(rows: impl Iterator<Item = RowSums>, n_total: usize) -> WorkspaceSummary {
+    let mut t = RowSums::default();
+    for r in rows {
+        t.n_real += r.n_real;
+        t.n_valid += r.n_valid;
+        t.n_valid_singular += r.n_valid_singular;
+        t.lambda_sum += r.lambda_sum;
+    }
+    let eta = match (t.n_valid, t.n_valid_singular) {
+        (0, _) => None,
+        (_, 0) => Some(t.lambda_sum / t.n_valid as f64),
+        _ => Some(f64::INFINITY),
+    };
+    WorkspaceSummary {
+        w: t.n_valid as f64 / n_total as f64,
+        eta,
+        n_real: t.n_real,
+        n_valid: t.n_valid,
+        n_total,
+        n_valid_singular: t.n_valid_singular,
+    }
+}
+
+fn check_settings(settings: &WorkspaceSettings) -> Result<f64> {
+    let lim = settings.joint_limit;
+    if !(lim.is_finite() && lim > 0.0 && lim < std::f64::consts::PI) {
+        return Err(crate::error::invalid("joint_limit", lim.to_degrees(), "must be in (0, 180) degrees"));
+    }
+    Ok(lim.cos())
+}
+
+impl Linkage {
+    /// `W`, `eta` and counts over a grid: the optimiser's objective. The inner loop allocates nothing.
+    ///
+    /// ```
+    /// use linkage_core::{PaperDesign, Parallelism, WorkspaceSettings};
+    /// let linkage = PaperDesign::paper_solution_2().linkage()?;
+    /// let s = linkage.evaluate_workspace(&WorkspaceSettings::paper(), Parallelism::Parallel)?;
+    /// assert_eq!(s.n_total, 101 * 101);
+    /// assert!((s.eta.unwrap() - 0.691).abs() < 0.01 * 0.691); // paper Table 1, solution 2
+    /// # Ok::<(), linkage_core::LinkageError>(())
+    /// ```
+    pub fn evaluate_workspace(&self, settings: &WorkspaceSettings, par: Parallelism) -> Result<WorkspaceSummary> {
+        let cos_limit = check_settings(settings)?;
+        let grid = &settings.grid;
+        let phi2_cs = phi2_sin_cos(grid);
+        let row = |i: usize| {
+            let mut sink = SumOnly(RowSums::default());
+            eval_row(self, grid.phi1.value(i), &phi2_cs, cos_limit, &mut sink);
+            sink.0
+        };
+        let rows: Vec<RowSums> = match par {
+            Parallelism::Sequential => (0..grid.phi1.len).map(row).collect(),
+            Parallelism::Parallel => (0..grid.phi1.len).into_par_iter().map(row).collect(),
+        };
+        Ok(summarize(rows.into_iter(), grid.len()))
+    }
+
+    /// The summary and every per-point map (real, valid, `lambda`, largest joint angle, `det Jx`, `det Jq`).
+    pub fn evaluate_workspace_maps(&self, settings: &WorkspaceSettings, par: Parallelism) -> Result<WorkspaceReport> {
+        let cos_limit = check_settings(settings)?;
+        let grid = &settings.grid;
+        let n2 = grid.phi2.len;
+        let phi2_cs = phi2_sin_cos(grid);
+        let mut points = vec![PointEval::UNREACHABLE; grid.len()];
+        let row = |(i, out): (usize, &mut [PointEval])| {
+            let mut sink = SumAndRecord(RowSums::default(), out);
+            eval_row(self, grid.phi1.value(i), &phi2_cs, cos_limit, &mut sink);
+            sink.0
+        };
+        let rows: Vec<RowSums> = match par {
+            Parallelism::Sequential => points.chunks_mut(n2).enumerate().map(row).collect(),
+            Parallelism::Parallel => points.par_chunks_mut(n2).enumerate().map(row).collect(),
+        };
+        let summary = summarize(rows.into_iter(), grid.len());
+        let maps = WorkspaceMaps {
+            real: points.iter().map(|p| p.real).collect(),
+            valid: points.iter().map(|p| p.valid).collect(),
+            lambda: points.iter().map(|p| p.lambda).collect(),
+            max_joint_angle: points.iter().map(|p| p.min_joint_cos.acos()).collect(),
+            det_jx: points.iter().map(|p| p.det_jx).collect(),
+            det_jq: points.iter().map(|p| p.det_jq).collect(),
+        };
+        Ok(WorkspaceReport { settings: *settings, summary, maps })
+    }
+
+    /// The real-solution map (paper Fig. 4, light region): `true` where both chains have real IK, row-major.
+    pub fn real_region(&self, grid: &Grid, par: Parallelism) -> Result<Vec<bool>> {
+        let settings = WorkspaceSettings { grid: *grid, joint_limit: std::f64::consts::FRAC_PI_2 };
+        Ok(self.evaluate_workspace_maps(&settings, par)?.maps.real)
+    }
+}

@@ -1,0 +1,40 @@
+//! `linkage`: the command-line front of linkage-rs. Argument parsing and output only; every number comes
+//! from `linkage-core` / `linkage-opt`. Degrees at this edge, radians inside.
+
+mod args;
+mod commands;
+
+use clap::{Parser, Subcommand};
+
+/// Kinematics and optimal design of two-servo parallel ankle/hip linkages (2-RSU + U).
+///
+/// Angles on the command line and in files are in degrees; lengths in millimetres.
+#[derive(Parser)]
+#[command(name = "linkage", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Workspace ratio W and cost eta of a design over a grid of foot poses.
+    Workspace(commands::workspace::Args),
+    /// Servo angles, joint angles and torque ratio at one foot pose (closed-form IK).
+    Ik(commands::ik::Args),
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Workspace(a) => commands::workspace::run(a),
+        Command::Ik(a) => commands::ik::run(a),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::from(1)
+        }
+    }
+}
