@@ -73,6 +73,14 @@ impl Linkage {
         Ok(ServoAngles::new(alpha[0], alpha[1]))
     }
 
+    /// The IK coefficients `[e1, e2, e3]` of each chain at a pose, `[chain of alpha1, chain of alpha2]`, such that
+    /// `e1 sin(alpha) + e2 cos(alpha) + e3 = 0` (SPEC section 3). For the paper's design these are its
+    /// `b1..b3` (chain of alpha1, eq. 8) and `a1..a3` (chain of alpha2, eq. 7).
+    pub fn ik_coefficients(&self, phi: FootAngles) -> [[f64; 3]; 2] {
+        let rot = FootRotation::new(phi);
+        self.chains().each_ref().map(|c| c.ik_coefficients(&rot.apply(&c.spec().p)))
+    }
+
     /// The IK discriminants `e1^2 + e2^2 - e3^2` of both chains (mm^4): negative means out of reach,
     /// zero a crank in line with its rod (`det Jq = 0`).
     pub fn ik_discriminants(&self, phi: FootAngles) -> [f64; 2] {

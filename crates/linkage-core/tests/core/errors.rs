@@ -1,0 +1,81 @@
+//! Bad input gives typed errors that name the bad field and value; never a panic or NaN.
+
+use linkage_core::nalgebra::Vector3;
+use linkage_core::{Axis, Chain, ChainId, FootAngles, Linkage, LinkageError, PaperDesign, WorkspaceSettings};
+
+fn bad_name(e: LinkageError) -> String {
+    match e {
+        LinkageError::InvalidParameter { name, .. } => name,
+        other => panic!("expected InvalidParameter, got {other}"),
+    }
+}
+
+#[test]
+fn design_parameters_are_validated() {
+    assert_eq!(bad_name(PaperDesign::new(-60.0, 3.0, 62.0).unwrap_err()), "a");
+    assert_eq!(bad_name(PaperDesign::new(60.0, -0.1, 62.0).unwrap_err()), "c");
+    assert_eq!(bad_name(PaperDesign::new(60.0, 3.0, f64::NAN).unwrap_err()), "l2");
+    assert_eq!(bad_name(PaperDesign::with_b(60.0, 0.0, 3.0, 62.0).unwrap_err()), "b");
+    assert_eq!(bad_name(PaperDesign::new(f64::INFINITY, 3.0, 62.0).unwrap_err()), "a");
+    assert!(PaperDesign::new(60.0, 0.0, 62.0).is_ok(), "C = 0 is allowed");
+    // A struct literal bypasses `new`; `linkage()` validates again.
+    let raw = PaperDesign { a: 60.0, b: 68.4, c: -1.0, l2: 62.0 };
+    assert_eq!(bad_name(raw.linkage().unwrap_err()), "c");
+}
+
+#[test]
+fn chains_are_validated() {
+    let (s, n, r, p) = (Vector3::new(30.0, 0.0, 10.0), Vector3::z(), Vector3::new(0.0, 20.0, 0.0), Vector3::new(0.0, 20.0, 10.0));
+    assert_eq!(bad_name(Chain::new(s, n, r, p, -1.0).unwrap_err()), "l");
+    assert_eq!(bad_name(Chain::new(s, Vector3::zeros(), r, p, 30.0).unwrap_err()), "|n|");
+    assert_eq!(bad_name(Chain::new(s, n, Vector3::new(0.0, 0.0, 5.0), p, 30.0).unwrap_err()), "|r across n|");
+    assert_eq!(bad_name(Chain::new(Vector3::new(f64::NAN, 0.0, 0.0), n, r, p, 30.0).unwrap_err()), "s[0]");
+    // A rod far too long for the neutral pose: the linkage does not assemble.
+    let ok = Chain::new(s, n, r, p, 30.0).unwrap();
+    let too_long = Chain::new(s, n, r, p, 300.0).unwrap();
+    let e = Linkage::new(ok.clone(), too_long).unwrap_err();
+    assert!(matches!(e, LinkageError::NeutralNotAssembled { chain: ChainId::Alpha2, discriminant } if discriminant < 0.0), "{e}");
+    assert!(Linkage::new(ok.clone(), ok).is_ok());
+}
+
+#[test]
+fn unreachable_poses_say_which_chain_and_by_how_much() {
+    let l = PaperDesign::paper_solution_1().linkage().unwrap();
+    let e = l.ik(FootAngles::from_degrees(85.0, -10.0)).unwrap_err();
+    match e {
+        LinkageError::Unreachable { chain, discriminant, phi1_deg, .. } => {
+            assert_eq!(chain, ChainId::Alpha1);
+            assert!(discriminant < 0.0);
+            assert!((phi1_deg - 85.0).abs() < 1e-9);
+            assert_eq!(discriminant, l.ik_discriminants(FootAngles::from_degrees(85.0, -10.0))[0]);
+        }
+        other => panic!("{other}"),
+    }
+    assert!(l.analyze(FootAngles::from_degrees(85.0, -10.0)).is_err());
+    assert!(l.torque_ratio(FootAngles::from_degrees(85.0, -10.0)).is_err());
+    assert_eq!(bad_name(l.ik(FootAngles::new(f64::NAN, 0.0)).unwrap_err()), "phi1");
+    assert_eq!(bad_name(l.ik(FootAngles::new(0.0, f64::INFINITY)).unwrap_err()), "phi2");
+    let alpha = l.ik(FootAngles::ZERO).unwrap();
+    assert_eq!(bad_name(l.velocity_jacobian(FootAngles::new(0.0, f64::NAN), alpha).unwrap_err()), "phi2");
+}
+
+#[test]
+fn grids_and_settings_are_validated() {
+    assert!(matches!(Axis::new(0.0, 1.0, 0.0), Err(LinkageError::InvalidGrid(_))));
+    assert!(matches!(Axis::new(0.0, 1.0, 0.3), Err(LinkageError::InvalidGrid(_))), "not whole steps");
+    assert!(matches!(Axis::new(1.0, 0.0, 0.1), Err(LinkageError::InvalidGrid(_))));
+    assert!(matches!(Axis::new(0.0, f64::NAN, 0.1), Err(LinkageError::InvalidGrid(_))));
+    assert_eq!(bad_name(WorkspaceSettings::from_degrees(25.0, 0.5, 0.0).unwrap_err()), "joint_limit");
+    assert_eq!(bad_name(WorkspaceSettings::from_degrees(25.0, 0.5, f64::NAN).unwrap_err()), "joint_limit");
+    assert!(WorkspaceSettings::from_degrees(25.0, 0.7, 21.0).is_err());
+}
+
+#[test]
+fn linkage_round_trips_through_json_and_validates_on_load() {
+    let l = PaperDesign::paper_solution_2().linkage().unwrap();
+    let json = serde_json::to_string(&l).unwrap();
+    let back: Linkage = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, l);
+    let broken = json.replacen("\"l\":62.0", "\"l\":-62.0", 1);
+    assert!(serde_json::from_str::<Linkage>(&broken).is_err());
+}

@@ -1,0 +1,8 @@
+//! Integration tests of linkage-core, one binary with a module per topic.
+
+mod common;
+mod errors;
+mod ik;
+mod jacobians;
+mod paper;
+mod workspace;

@@ -1,0 +1,59 @@
+//! Paper Table 1 (SPEC section 8) and Fig. 4, with the default joint model.
+
+use linkage_core::{Grid, PaperDesign, Parallelism, WorkspaceSettings};
+
+/// `(design, paper W, paper eta, our n_valid at 21 deg)`.
+fn table1() -> [(PaperDesign, f64, f64, usize); 3] {
+    [
+        (PaperDesign::paper_solution_1(), 0.226, 0.659, 2939),
+        (PaperDesign::paper_solution_2(), 0.25, 0.691, 3388),
+        (PaperDesign::paper_solution_3(), 0.3, 0.784, 3946),
+    ]
+}
+
+#[test]
+fn eta_agrees_with_table1_within_one_percent() {
+    for (d, _, eta_paper, _) in table1() {
+        let s = d.linkage().unwrap().evaluate_workspace(&WorkspaceSettings::paper(), Parallelism::Parallel).unwrap();
+        let eta = s.eta.unwrap();
+        assert!((eta - eta_paper).abs() <= 0.01 * eta_paper, "{d:?}: eta {eta} vs paper {eta_paper}");
+    }
+}
+
+#[test]
+fn w_at_21_degrees_is_larger_than_the_papers_and_reported_as_is() {
+    // Our cone model (SPEC section 6) at the paper's +-21 deg admits more poses than Table 1 says;
+    // these counts are the honest figures the README reports.
+    for (d, w_paper, _, n_valid) in table1() {
+        let s = d.linkage().unwrap().evaluate_workspace(&WorkspaceSettings::paper(), Parallelism::Parallel).unwrap();
+        assert_eq!(s.n_total, 10201);
+        assert_eq!(s.n_valid, n_valid, "{d:?}");
+        assert!(s.w > w_paper + 0.05, "{d:?}");
+    }
+}
+
+#[test]
+fn an_18_25_degree_cone_reproduces_table1_w() {
+    // The README's explanation: the paper's W values all correspond to a cone of about 18.2-18.3 deg in
+    // this joint model, the same for all three designs; eta hardly depends on the limit.
+    let settings = WorkspaceSettings::from_degrees(25.0, 0.5, 18.25).unwrap();
+    for (d, w_paper, eta_paper, _) in table1() {
+        let s = d.linkage().unwrap().evaluate_workspace(&settings, Parallelism::Parallel).unwrap();
+        assert!((s.w - w_paper).abs() < 0.004, "{d:?}: W {} vs {w_paper}", s.w);
+        assert!((s.eta.unwrap() - eta_paper).abs() < 0.01 * eta_paper);
+    }
+}
+
+#[test]
+fn figure4_real_region() {
+    // Fig. 4 prototype: the real-solution region on [-90, 90] deg is a closed island around neutral.
+    let l = PaperDesign::paper_figure_4().linkage().unwrap();
+    let grid = Grid::paper_real_region();
+    let real = l.real_region(&grid, Parallelism::Parallel).unwrap();
+    let n = grid.phi2.len;
+    assert_eq!(real.len(), 181 * 181);
+    assert!(real[90 * n + 90], "neutral is real");
+    assert!(!real[0] && !real[n - 1] && !real[180 * n] && !real[181 * 181 - 1], "corners are not");
+    let count = real.iter().filter(|&&r| r).count();
+    assert!(count > 5000 && count < 25000, "real points {count}");
+}

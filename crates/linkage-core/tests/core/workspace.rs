@@ -1,0 +1,76 @@
+//! Grid evaluation: parallel equals sequential, maps agree with the pose-by-pose API, summary with maps.
+
+use crate::common::linkages;
+use linkage_core::{Grid, Parallelism, WorkspaceSettings};
+
+#[test]
+fn parallel_and_sequential_are_identical() {
+    for l in linkages() {
+        for settings in [WorkspaceSettings::paper(), WorkspaceSettings::from_degrees(40.0, 1.0, 25.0).unwrap()] {
+            let seq = l.evaluate_workspace(&settings, Parallelism::Sequential).unwrap();
+            let par = l.evaluate_workspace(&settings, Parallelism::Parallel).unwrap();
+            assert_eq!(seq, par);
+            assert_eq!(seq.eta.map(f64::to_bits), par.eta.map(f64::to_bits));
+            let mseq = l.evaluate_workspace_maps(&settings, Parallelism::Sequential).unwrap();
+            let mpar = l.evaluate_workspace_maps(&settings, Parallelism::Parallel).unwrap();
+            assert_eq!(mseq.summary, seq);
+            let bits = |v: &Vec<f64>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(mseq.maps.real, mpar.maps.real);
+            assert_eq!(mseq.maps.valid, mpar.maps.valid);
+            assert_eq!(bits(&mseq.maps.lambda), bits(&mpar.maps.lambda));
+            assert_eq!(bits(&mseq.maps.max_joint_angle), bits(&mpar.maps.max_joint_angle));
+            assert_eq!(bits(&mseq.maps.det_jx), bits(&mpar.maps.det_jx));
+        }
+    }
+}
+
+#[test]
+fn maps_agree_with_pose_by_pose_analysis() {
+    for l in linkages() {
+        let settings = WorkspaceSettings::from_degrees(30.0, 2.5, 21.0).unwrap();
+        let report = l.evaluate_workspace_maps(&settings, Parallelism::Parallel).unwrap();
+        let g = settings.grid;
+        let (mut n_valid, mut lambda_sum) = (0, 0.0);
+        for i in 0..g.phi1.len {
+            for j in 0..g.phi2.len {
+                let k = i * g.phi2.len + j;
+                let m = &report.maps;
+                match l.analyze(g.pose(i, j)) {
+                    Err(_) => {
+                        assert!(!m.real[k] && !m.valid[k] && m.lambda[k].is_nan());
+                    }
+                    Ok(pose) => {
+                        assert!(m.real[k]);
+                        let valid = pose.max_joint_angle() <= settings.joint_limit;
+                        assert_eq!(m.valid[k], valid, "at {:?}", g.pose(i, j));
+                        assert!((m.max_joint_angle[k] - pose.max_joint_angle()).abs() < 1e-7);
+                        assert!((m.lambda[k] - pose.lambda.unwrap()).abs() < 1e-9 * pose.lambda.unwrap());
+                        assert!((m.det_jx[k] - pose.det_jx()).abs() < 1e-9 * pose.det_jx().abs().max(1.0));
+                        assert!((m.det_jq[k] - pose.det_jq()).abs() < 1e-9 * pose.det_jq().abs().max(1.0));
+                        if valid {
+                            n_valid += 1;
+                            lambda_sum += pose.lambda.unwrap();
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(report.summary.n_valid, n_valid);
+        assert_eq!(report.summary.n_total, g.len());
+        if n_valid > 0 {
+            let eta = lambda_sum / n_valid as f64;
+            assert!((report.summary.eta.unwrap() - eta).abs() < 1e-12 * eta);
+        } else {
+            assert_eq!(report.summary.eta, None);
+        }
+    }
+}
+
+#[test]
+fn grid_axes_are_what_they_say() {
+    let g = Grid::paper_workspace();
+    assert_eq!((g.phi1.len, g.phi2.len, g.len()), (101, 101, 10201));
+    assert!((g.phi1.value(0) + 25f64.to_radians()).abs() < 1e-15);
+    assert!((g.phi1.value(100) - 25f64.to_radians()).abs() < 1e-14);
+    assert_eq!(Grid::paper_real_region().len(), 181 * 181);
+}
