@@ -1,1 +1,33 @@
-//! placeholder (being written)
+//! Optimisers for linkage-rs.
+//!
+//! [`nelder_mead`] is a general, bounded Nelder–Mead simplex minimiser with
+//! restarts. It knows nothing about linkages: it minimises any
+//! `FnMut(&[f64]) -> f64` over a box and is deterministic for a given seed.
+//!
+//! ```
+//! use linkage_opt::{NelderMead, StopReason};
+//!
+//! # fn main() -> Result<(), linkage_opt::OptError> {
+//! let rosenbrock = |x: &[f64]| (1.0 - x[0]).powi(2) + 100.0 * (x[1] - x[0] * x[0]).powi(2);
+//! let min = NelderMead::new(vec![(-5.0, 5.0); 2])?
+//!     .with_xtol(1e-10)?
+//!     .with_ftol(1e-16)?
+//!     .minimize(rosenbrock, &[-1.2, 1.0])?;
+//! assert!((min.x[0] - 1.0).abs() < 1e-6 && (min.x[1] - 1.0).abs() < 1e-6);
+//! assert!(matches!(min.stop, StopReason::SimplexSize | StopReason::FunctionSpread));
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! All fallible calls return [`OptError`].
+
+pub mod error;
+pub mod nelder_mead;
+
+pub use error::OptError;
+pub use nelder_mead::{Minimum, NelderMead, StopReason};
+
+// ---------------------------------------------------------------------------
+// Linkage design problems (built on the optimisers above) go here:
+// `pub mod design;` and its re-exports.
+// ---------------------------------------------------------------------------
