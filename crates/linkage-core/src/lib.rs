@@ -4,6 +4,7 @@
 pub mod angles;
 pub mod closure;
 pub mod error;
+pub mod gait;
 pub mod geometry;
 pub mod ik;
 pub mod trajectory;
@@ -12,6 +13,7 @@ pub mod workspace;
 pub use angles::{FootAngles, ServoAngles};
 pub use closure::{velocity_jacobian_from, PoseAnalysis};
 pub use error::{ChainId, LinkageError, Result};
+pub use gait::{GaitFit, GaitReport, GaitSample, GaitSettings, GaitSummary, OffsetFit, ScaleFit, TimeBase};
 pub use geometry::{Chain, ChainSpec, FootRotation, Linkage, LinkageSpec, PaperDesign, PAPER_B_MM};
 pub use trajectory::{JointKind, Trajectory};
 pub use workspace::{

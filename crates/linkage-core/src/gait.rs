@@ -1,0 +1,648 @@
+//! Gait analysis: what a design does along a joint-angle trajectory (SPEC section 9, paper Fig. 5), and
+//! how a trajectory can be fitted into the workspace (the paper's "strategies to fit current gait angular
+//! amplitudes into the linkage workspace").
+//!
+//! Per sample: servo angles on the physical branch, servo speeds for a stated cycle time, the torque ratio
+//! `lambda`, the largest spherical-joint angle, and whether the pose is inside the workspace (both chains
+//! real and all four joints within the limit: the same test as the workspace map's `valid`).
+//!
+//! Time base: the first column of a gait file is percent of the cycle or time. A sample's time in the
+//! stated cycle of `cycle_s` seconds is `percent / 100 * cycle_s` for percent, and
+//! `(time - time_first) / (time_last - time_first) * cycle_s` for seconds (the file's span is taken to be
+//! one cycle, stretched to `cycle_s`). Servo speeds are second-order finite differences of the (unwrapped)
+//! servo angles over those times: three-point central differences for unequal spacing inside, three-point
+//! one-sided ones at the two ends. The trajectory is not looped (the averaged cycles in `shared/gait/` do
+//! not close exactly), so the end samples use one-sided differences.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{invalid, LinkageError, Result};
+use crate::{ChainId, FootAngles, Linkage, ServoAngles, Trajectory};
+
+/// What the first column of a trajectory holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TimeBase {
+    /// Percent of the gait cycle (0 to 100).
+    PercentOfCycle,
+    /// Time, seconds.
+    Seconds,
+}
+
+impl TimeBase {
+    /// The time base a column name implies: names containing `percent`, `pct` or `%` are percent of cycle;
+    /// `time`, `sec` or a `_s` suffix are seconds. `None` when the name says neither.
+    pub fn from_column_name(name: &str) -> Option<Self> {
+        let n = name.to_ascii_lowercase();
+        if n.contains("percent") || n.contains("pct") || n.contains('%') {
+            Some(TimeBase::PercentOfCycle)
+        } else if n.contains("time") || n.contains("sec") || n.ends_with("_s") {
+            Some(TimeBase::Seconds)
+        } else {
+            None
+        }
+    }
+}
+
+/// Settings of a gait analysis.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GaitSettings {
+    /// Largest allowed spherical-joint angle, radians.
+    pub joint_limit: f64,
+    /// Duration of one gait cycle, seconds (sets the servo speeds).
+    pub cycle_s: f64,
+    /// What the first column holds; `None`: tell from its name ([`TimeBase::from_column_name`]).
+    pub time_base: Option<TimeBase>,
+}
+
+impl GaitSettings {
+    /// The paper's `+-21 deg` joints, a 1 s cycle, time base from the column name.
+    pub fn paper() -> Self {
+        Self { joint_limit: crate::PAPER_JOINT_LIMIT_DEG.to_radians(), cycle_s: 1.0, time_base: None }
+    }
+
+    fn validate(&self) -> Result<()> {
+        let lim = self.joint_limit;
+        if !(lim.is_finite() && lim > 0.0 && lim < std::f64::consts::PI) {
+            return Err(invalid("joint_limit", lim.to_degrees(), "must be in (0, 180) degrees"));
+        }
+        if !(self.cycle_s.is_finite() && self.cycle_s > 0.0) {
+            return Err(invalid("cycle_s", self.cycle_s, "cycle time must be finite and > 0 s"));
+        }
+        Ok(())
+    }
+}
+
+/// One sample of a gait analysis. Undefined quantities are `None`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GaitSample {
+    /// The first column's value, as in the file.
+    pub time: f64,
+    /// Time within the stated cycle, seconds (see the module docs).
+    pub t_s: f64,
+    /// The pose, radians.
+    pub phi: FootAngles,
+    /// Both chains have real IK.
+    pub reachable: bool,
+    /// Reachable and all four joint angles within the limit.
+    pub inside: bool,
+    /// Servo angles, radians (`None` when unreachable).
+    pub alpha: Option<ServoAngles>,
+    /// Servo speeds `(alpha1', alpha2')`, rad/s (`None` when this sample or a neighbour used by the
+    /// difference is unreachable, or the trajectory has one sample).
+    pub servo_speed: Option<[f64; 2]>,
+    /// Torque ratio (`None` when unreachable or `Jx` is singular).
+    pub lambda: Option<f64>,
+    /// Largest of the four spherical-joint angles, radians (`None` when unreachable).
+    pub max_joint_angle: Option<f64>,
+}
+
+/// Summary of a gait analysis.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GaitSummary {
+    /// Number of samples.
+    pub n_samples: usize,
+    /// Samples inside the workspace.
+    pub n_inside: usize,
+    /// Samples where a chain cannot close.
+    pub n_unreachable: usize,
+    /// `n_inside / n_samples`.
+    pub fraction_inside: f64,
+    /// Index of the worst sample: the unreachable one with the most negative IK discriminant if any, else
+    /// the one with the largest joint angle.
+    pub worst_sample: usize,
+    /// Largest joint angle over the reachable samples, radians.
+    pub largest_joint_angle: Option<f64>,
+    /// Largest `|alpha_i'|` over all samples and both servos, rad/s.
+    pub peak_servo_speed: Option<f64>,
+    /// Sample and servo of [`GaitSummary::peak_servo_speed`].
+    pub peak_servo_speed_at: Option<(usize, ChainId)>,
+    /// Largest `lambda` over the samples inside (`+inf` if one of them is singular).
+    pub peak_lambda: Option<f64>,
+    /// Mean `lambda` over the samples inside, like `eta` over the valid grid points.
+    pub mean_lambda: Option<f64>,
+}
+
+/// A per-sample analysis and its summary.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GaitReport {
+    /// What was used.
+    pub settings: GaitSettings,
+    /// The time base used for the servo speeds.
+    pub time_base: TimeBase,
+    /// One entry per trajectory sample.
+    pub samples: Vec<GaitSample>,
+    /// Fraction inside, worst sample, peaks and means.
+    pub summary: GaitSummary,
+}
+
+/// The largest uniform amplitude scale about the trajectory's mean that keeps every sample inside.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ScaleFit {
+    /// The centre of the scaling: the mean pose of the trajectory, radians.
+    pub center: FootAngles,
+    /// Largest scale `s` such that `center + s' (phi - center)` is inside for every sample and every
+    /// `s'` in `[0, s]` (scanned, then bisected; see [`fit_tolerance`](GaitFit::SCALE_TOLERANCE)).
+    /// `0` when the centre itself is outside; `>= 1` means the gait fits with headroom.
+    pub scale: f64,
+    /// The search stopped at [`GaitFit::SCALE_CAP`] without leaving the workspace.
+    pub capped: bool,
+    /// Mean `lambda` of the scaled trajectory (all samples inside by construction).
+    pub mean_lambda: Option<f64>,
+    /// Peak `lambda` of the scaled trajectory.
+    pub peak_lambda: Option<f64>,
+}
+
+/// The constant offset of the neutral pose (a mounting angle) that centres the trajectory in the workspace.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OffsetFit {
+    /// The offset added to every sample, radians.
+    pub offset: FootAngles,
+    /// The amplitude headroom at this offset: [`ScaleFit::scale`] of the shifted trajectory, the quantity
+    /// the offset maximises. `>= 1` means every shifted sample is inside.
+    pub headroom: f64,
+    /// Every sample of the shifted (unscaled) trajectory is inside.
+    pub fits: bool,
+    /// Fraction of shifted samples inside.
+    pub fraction_inside: f64,
+    /// Mean `lambda` over the shifted samples inside.
+    pub mean_lambda: Option<f64>,
+    /// Peak `lambda` over the shifted samples inside.
+    pub peak_lambda: Option<f64>,
+}
+
+/// Both ways of fitting a trajectory into the workspace.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GaitFit {
+    /// Uniform amplitude scaling about the mean.
+    pub scale: ScaleFit,
+    /// Best constant offset (mounting angle).
+    pub offset: OffsetFit,
+}
+
+impl GaitFit {
+    /// Largest scale searched.
+    pub const SCALE_CAP: f64 = 4.0;
+    /// Bisection stops when the bracket on the scale is narrower than this.
+    pub const SCALE_TOLERANCE: f64 = 1e-9;
+    /// The scan along the scale moves no sample by more than this (radians; 0.1 deg) per step, so a thinner
+    /// excursion out of the workspace can be missed.
+    pub const SCAN_RESOLUTION: f64 = 0.1 * std::f64::consts::PI / 180.0;
+    /// Offsets searched: each angle in `[-OFFSET_RANGE, OFFSET_RANGE]` (radians; 20 deg).
+    pub const OFFSET_RANGE: f64 = 20.0 * std::f64::consts::PI / 180.0;
+}
+
+/// Sample times within a cycle of `cycle_s` seconds (module docs). Times must increase strictly.
+pub fn sample_times(time: &[f64], base: TimeBase, cycle_s: f64) -> Result<Vec<f64>> {
+    if let Some(k) = time.windows(2).position(|w| !(w[1] > w[0])) {
+        return Err(invalid(
+            format!("time of sample {}", k + 1),
+            time[k + 1],
+            "sample times must increase strictly",
+        ));
+    }
+    Ok(match base {
+        TimeBase::PercentOfCycle => time.iter().map(|p| p / 100.0 * cycle_s).collect(),
+        TimeBase::Seconds => {
+            let (first, last) = (time[0], time[time.len() - 1]);
+            let span = last - first;
+            time.iter().map(|t| if span > 0.0 { (t - first) / span * cycle_s } else { 0.0 }).collect()
+        }
+    })
+}
+
+/// Derivative of samples `y` at times `t` by second-order finite differences (three-point, unequal
+/// spacing; one-sided at the ends, two-point for two samples). `None` where a needed value is `None` or
+/// for a single sample.
+pub fn finite_difference(t: &[f64], y: &[Option<f64>]) -> Vec<Option<f64>> {
+    let n = t.len().min(y.len());
+    (0..n)
+        .map(|i| {
+            if n < 2 {
+                return None;
+            }
+            if n == 2 {
+                return Some((y[1]? - y[0]?) / (t[1] - t[0]));
+            }
+            // The three points used and the point where the derivative is taken.
+            let k = i.clamp(1, n - 2);
+            let (t0, t1, t2) = (t[k - 1], t[k], t[k + 1]);
+            let (y0, y1, y2) = (y[k - 1]?, y[k]?, y[k + 1]?);
+            // Derivative at t[i] of the parabola through the three points (Lagrange form).
+            let x = t[i];
+            let d0 = ((x - t1) + (x - t2)) / ((t0 - t1) * (t0 - t2));
+            let d1 = ((x - t0) + (x - t2)) / ((t1 - t0) * (t1 - t2));
+            let d2 = ((x - t0) + (x - t1)) / ((t2 - t0) * (t2 - t1));
+            Some(d0 * y0 + d1 * y1 + d2 * y2)
+        })
+        .collect()
+}
+
+/// Add multiples of `2 pi` so that consecutive defined values differ by less than `pi` (servo angles come
+/// from `atan` in `(-pi, pi]`; a crank turning through `pi` must not look like a jump).
+fn unwrap(values: &mut [Option<f64>]) {
+    let mut prev: Option<f64> = None;
+    for v in values.iter_mut().flatten() {
+        if let Some(p) = prev {
+            *v += ((p - *v) / std::f64::consts::TAU).round() * std::f64::consts::TAU;
+        }
+        prev = Some(*v);
+    }
+}
+
+/// The workspace test of one pose: reachable and every joint angle within `limit` (radians).
+fn inside(linkage: &Linkage, phi: FootAngles, limit: f64) -> bool {
+    match linkage.ik(phi) {
+        Ok(alpha) => linkage.joint_angles(phi, alpha).iter().all(|a| *a <= limit),
+        Err(_) => false,
+    }
+}
+
+/// Peak and mean of `lambda` over the poses inside (`+inf` where singular).
+fn lambda_stats(linkage: &Linkage, poses: impl Iterator<Item = FootAngles>, limit: f64) -> (Option<f64>, Option<f64>) {
+    let mut n = 0usize;
+    let (mut sum, mut peak) = (0.0, f64::NEG_INFINITY);
+    for phi in poses {
+        let Ok(p) = linkage.analyze(phi) else { continue };
+        if p.max_joint_angle() > limit {
+            continue;
+        }
+        let l = p.lambda.unwrap_or(f64::INFINITY);
+        n += 1;
+        sum += l;
+        peak = peak.max(l);
+    }
+    if n == 0 {
+        (None, None)
+    } else {
+        (Some(peak), Some(sum / n as f64))
+    }
+}
+
+/// Mean pose of a trajectory (componentwise).
+fn mean_pose(phi: &[FootAngles]) -> FootAngles {
+    let n = phi.len() as f64;
+    FootAngles::new(phi.iter().map(|p| p.phi1).sum::<f64>() / n, phi.iter().map(|p| p.phi2).sum::<f64>() / n)
+}
+
+fn scaled(center: FootAngles, phi: FootAngles, s: f64) -> FootAngles {
+    FootAngles::new(center.phi1 + s * (phi.phi1 - center.phi1), center.phi2 + s * (phi.phi2 - center.phi2))
+}
+
+/// Largest scale about `center` keeping all `phi` inside (see [`ScaleFit::scale`]), and whether it hit the cap.
+/// `resolution` is the largest step of any sample along the scan, radians.
+fn headroom(linkage: &Linkage, phi: &[FootAngles], center: FootAngles, limit: f64, resolution: f64) -> (f64, bool) {
+    if !inside(linkage, center, limit) {
+        return (0.0, false);
+    }
+    let amplitude = phi.iter().map(|p| (p.phi1 - center.phi1).hypot(p.phi2 - center.phi2)).fold(0.0, f64::max);
+    if amplitude == 0.0 {
+        return (GaitFit::SCALE_CAP, true);
+    }
+    let all_inside = |s: f64| phi.iter().all(|p| inside(linkage, scaled(center, *p, s), limit));
+    let ds = (resolution / amplitude).min(0.05);
+    let steps = (GaitFit::SCALE_CAP / ds).ceil() as usize;
+    let mut lo = 0.0;
+    for k in 1..=steps {
+        let s = (k as f64 * ds).min(GaitFit::SCALE_CAP);
+        if !all_inside(s) {
+            let mut hi = s;
+            while hi - lo > GaitFit::SCALE_TOLERANCE {
+                let mid = 0.5 * (lo + hi);
+                if all_inside(mid) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            return (lo, false);
+        }
+        lo = s;
+    }
+    (GaitFit::SCALE_CAP, true)
+}
+
+fn shifted(phi: &[FootAngles], d: FootAngles) -> Vec<FootAngles> {
+    phi.iter().map(|p| FootAngles::new(p.phi1 + d.phi1, p.phi2 + d.phi2)).collect()
+}
+
+impl Linkage {
+    /// Per-sample servo angles, servo speeds, `lambda`, largest joint angle and inside/outside along a
+    /// trajectory, and their summary.
+    ///
+    /// Errors: invalid settings, a time column whose kind cannot be told from its name (set
+    /// [`GaitSettings::time_base`]), or times that do not increase strictly.
+    pub fn analyze_gait(&self, traj: &Trajectory, settings: &GaitSettings) -> Result<GaitReport> {
+        settings.validate()?;
+        if traj.phi.is_empty() || traj.time.len() != traj.phi.len() {
+            return Err(invalid("trajectory length", traj.phi.len() as f64, "needs samples, one time per pose"));
+        }
+        let time_base = match settings.time_base.or_else(|| TimeBase::from_column_name(&traj.time_column)) {
+            Some(b) => b,
+            None => {
+                return Err(LinkageError::Trajectory {
+                    source_name: "<trajectory>".into(),
+                    line: 1,
+                    column: traj.time_column.clone(),
+                    message: "cannot tell whether the first column is percent of cycle or time; name it \
+                              percent_gait_cycle or time_s, or state the time base"
+                        .into(),
+                })
+            }
+        };
+        let t_s = sample_times(&traj.time, time_base, settings.cycle_s)?;
+        let limit = settings.joint_limit;
+        let poses: Vec<_> = traj.phi.iter().map(|&phi| self.analyze(phi).ok()).collect();
+        let mut speeds = [Vec::new(), Vec::new()];
+        for (k, speed) in speeds.iter_mut().enumerate() {
+            let mut alpha: Vec<Option<f64>> =
+                poses.iter().map(|p| p.map(|p| p.alpha.get(ChainId::BOTH[k]))).collect();
+            unwrap(&mut alpha);
+            *speed = finite_difference(&t_s, &alpha);
+        }
+        let samples: Vec<GaitSample> = (0..traj.len())
+            .map(|i| {
+                let p = poses[i];
+                let max_joint_angle = p.map(|p| p.max_joint_angle());
+                GaitSample {
+                    time: traj.time[i],
+                    t_s: t_s[i],
+                    phi: traj.phi[i],
+                    reachable: p.is_some(),
+                    inside: max_joint_angle.is_some_and(|a| a <= limit),
+                    alpha: p.map(|p| p.alpha),
+                    servo_speed: speeds[0][i].zip(speeds[1][i]).map(|(a, b)| [a, b]),
+                    lambda: p.and_then(|p| p.lambda),
+                    max_joint_angle,
+                }
+            })
+            .collect();
+        let summary = self.summarize_gait(&samples);
+        Ok(GaitReport { settings: *settings, time_base, samples, summary })
+    }
+
+    fn summarize_gait(&self, samples: &[GaitSample]) -> GaitSummary {
+        let n = samples.len();
+        let n_inside = samples.iter().filter(|s| s.inside).count();
+        let n_unreachable = samples.iter().filter(|s| !s.reachable).count();
+        let worst_sample = if n_unreachable > 0 {
+            let depth = |s: &GaitSample| self.ik_discriminants(s.phi).into_iter().fold(f64::INFINITY, f64::min);
+            (0..n).filter(|&i| !samples[i].reachable).min_by(|&a, &b| depth(&samples[a]).total_cmp(&depth(&samples[b])))
+        } else {
+            (0..n).max_by(|&a, &b| samples[a].max_joint_angle.unwrap().total_cmp(&samples[b].max_joint_angle.unwrap()))
+        }
+        .expect("at least one sample");
+        let largest_joint_angle = samples.iter().filter_map(|s| s.max_joint_angle).reduce(f64::max);
+        let mut peak_speed: Option<(f64, usize, ChainId)> = None;
+        for (i, s) in samples.iter().enumerate() {
+            for (k, v) in s.servo_speed.into_iter().flatten().enumerate() {
+                if peak_speed.is_none_or(|(p, _, _)| v.abs() > p) {
+                    peak_speed = Some((v.abs(), i, ChainId::BOTH[k]));
+                }
+            }
+        }
+        let inside_lambdas: Vec<f64> =
+            samples.iter().filter(|s| s.inside).map(|s| s.lambda.unwrap_or(f64::INFINITY)).collect();
+        let (peak_lambda, mean_lambda) = if inside_lambdas.is_empty() {
+            (None, None)
+        } else {
+            (
+                Some(inside_lambdas.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
+                Some(inside_lambdas.iter().sum::<f64>() / inside_lambdas.len() as f64),
+            )
+        };
+        GaitSummary {
+            n_samples: n,
+            n_inside,
+            n_unreachable,
+            fraction_inside: n_inside as f64 / n as f64,
+            worst_sample,
+            largest_joint_angle,
+            peak_servo_speed: peak_speed.map(|p| p.0),
+            peak_servo_speed_at: peak_speed.map(|p| (p.1, p.2)),
+            peak_lambda,
+            mean_lambda,
+        }
+    }
+
+    /// Fit a trajectory into the workspace of joints limited to `joint_limit` (radians), two ways:
+    /// the largest uniform amplitude scale about the trajectory's mean, and the constant offset (mounting
+    /// angle) that maximises that scale, each with what it costs in `lambda`.
+    ///
+    /// The offset search is deterministic: a grid over `[-20, 20] deg` in steps of 2.5 deg (coarse scan
+    /// resolution), then a compass search from the best grid point, halving its step down to 0.01 deg.
+    /// Ties keep the smaller offset.
+    pub fn fit_gait(&self, phi: &[FootAngles], joint_limit: f64) -> Result<GaitFit> {
+        if !(joint_limit.is_finite() && joint_limit > 0.0 && joint_limit < std::f64::consts::PI) {
+            return Err(invalid("joint_limit", joint_limit.to_degrees(), "must be in (0, 180) degrees"));
+        }
+        if phi.is_empty() || !phi.iter().all(|p| p.phi1.is_finite() && p.phi2.is_finite()) {
+            return Err(invalid("trajectory", phi.len() as f64, "needs at least one finite pose"));
+        }
+        let center = mean_pose(phi);
+        let (scale, capped) = headroom(self, phi, center, joint_limit, GaitFit::SCAN_RESOLUTION);
+        let (peak, mean) = lambda_stats(self, phi.iter().map(|p| scaled(center, *p, scale)), joint_limit);
+        let scale_fit = ScaleFit { center, scale, capped, mean_lambda: mean, peak_lambda: peak };
+
+        // Objective of an offset: its headroom; ties go to the smaller offset.
+        let score = |d: FootAngles, resolution: f64| {
+            let c = FootAngles::new(center.phi1 + d.phi1, center.phi2 + d.phi2);
+            headroom(self, &shifted(phi, d), c, joint_limit, resolution).0
+        };
+        let better = |a: (f64, FootAngles), b: (f64, FootAngles)| {
+            a.0 > b.0 || (a.0 == b.0 && a.1.phi1.hypot(a.1.phi2) < b.1.phi1.hypot(b.1.phi2))
+        };
+        let coarse_step = 2.5f64.to_radians();
+        let n = (GaitFit::OFFSET_RANGE / coarse_step).round() as i32;
+        let candidates: Vec<FootAngles> = (-n..=n)
+            .flat_map(|i| (-n..=n).map(move |j| FootAngles::new(i as f64 * coarse_step, j as f64 * coarse_step)))
+            .collect();
+        let coarse_resolution = 0.5f64.to_radians();
+        let scores: Vec<f64> = candidates.par_iter().map(|&d| score(d, coarse_resolution)).collect();
+        let mut best = (score(FootAngles::ZERO, GaitFit::SCAN_RESOLUTION), FootAngles::ZERO);
+        if let Some(k) = (0..candidates.len()).reduce(|a, b| if better((scores[b], candidates[b]), (scores[a], candidates[a])) { b } else { a }) {
+            let d = candidates[k];
+            let s = score(d, GaitFit::SCAN_RESOLUTION);
+            if better((s, d), best) {
+                best = (s, d);
+            }
+        }
+        let mut step = coarse_step / 2.0;
+        while step >= 0.01f64.to_radians() {
+            let mut moved = true;
+            while moved {
+                moved = false;
+                for (u, v) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
+                    let d = FootAngles::new(best.1.phi1 + u * step, best.1.phi2 + v * step);
+                    if d.phi1.abs() > GaitFit::OFFSET_RANGE || d.phi2.abs() > GaitFit::OFFSET_RANGE {
+                        continue;
+                    }
+                    let s = score(d, GaitFit::SCAN_RESOLUTION);
+                    if s > best.0 {
+                        best = (s, d);
+                        moved = true;
+                    }
+                }
+            }
+            step /= 2.0;
+        }
+        let (headroom_scale, offset) = best;
+        let moved_phi = shifted(phi, offset);
+        let n_inside = moved_phi.iter().filter(|p| inside(self, **p, joint_limit)).count();
+        let (peak, mean) = lambda_stats(self, moved_phi.iter().copied(), joint_limit);
+        let offset_fit = OffsetFit {
+            offset,
+            headroom: headroom_scale,
+            fits: n_inside == phi.len(),
+            fraction_inside: n_inside as f64 / phi.len() as f64,
+            mean_lambda: mean,
+            peak_lambda: peak,
+        };
+        Ok(GaitFit { scale: scale_fit, offset: offset_fit })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::PaperDesign;
+
+    fn linkage() -> Linkage {
+        PaperDesign::paper_solution_2().linkage().unwrap()
+    }
+
+    #[test]
+    fn finite_difference_is_exact_for_parabolas_on_uneven_times() {
+        let t = [0.0, 0.1, 0.35, 0.4, 0.9];
+        let y: Vec<Option<f64>> = t.iter().map(|x| Some(3.0 * x * x - 2.0 * x + 1.0)).collect();
+        for (x, d) in t.iter().zip(finite_difference(&t, &y)) {
+            assert!((d.unwrap() - (6.0 * x - 2.0)).abs() < 1e-12, "at {x}: {d:?}");
+        }
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        let mut y: Vec<Option<f64>> = t.iter().map(|x| Some(*x)).collect();
+        y[3] = None;
+        let defined: Vec<bool> = finite_difference(&t, &y).iter().map(Option::is_some).collect();
+        assert_eq!(defined, [true, true, false, false, false, true, true]);
+        assert_eq!(finite_difference(&[0.0], &[Some(1.0)]), vec![None]);
+    }
+
+    #[test]
+    fn time_bases() {
+        assert_eq!(TimeBase::from_column_name("percent_gait_cycle"), Some(TimeBase::PercentOfCycle));
+        assert_eq!(TimeBase::from_column_name("time_s"), Some(TimeBase::Seconds));
+        assert_eq!(TimeBase::from_column_name("frame"), None);
+        assert_eq!(sample_times(&[0.0, 50.0, 100.0], TimeBase::PercentOfCycle, 2.0).unwrap(), vec![0.0, 1.0, 2.0]);
+        assert_eq!(sample_times(&[1.0, 1.5, 3.0], TimeBase::Seconds, 1.0).unwrap(), vec![0.0, 0.25, 1.0]);
+        assert!(sample_times(&[0.0, 1.0, 1.0], TimeBase::Seconds, 1.0).is_err());
+    }
+
+    /// Servo speeds from finite differences equal `J^-1 phi'` (the velocity Jacobian, an independent route)
+    /// along a smooth trajectory.
+    #[test]
+    fn servo_speeds_match_the_velocity_jacobian() {
+        let l = linkage();
+        let n = 401;
+        let w = std::f64::consts::TAU;
+        let phi_of = |u: f64| FootAngles::from_degrees(8.0 * (w * u).sin(), 12.0 * (w * u).cos() - 2.0);
+        let dphi_of = |u: f64| {
+            let k = w * std::f64::consts::PI / 180.0;
+            nalgebra::Vector2::new(8.0 * k * (w * u).cos(), -12.0 * k * (w * u).sin())
+        };
+        let time: Vec<f64> = (0..n).map(|i| 100.0 * i as f64 / (n - 1) as f64).collect();
+        let traj = Trajectory {
+            time_column: "percent_gait_cycle".into(),
+            phi: time.iter().map(|p| phi_of(p / 100.0)).collect(),
+            time,
+            phi1_column: "a".into(),
+            phi2_column: "b".into(),
+        };
+        let cycle = 1.0;
+        let report = l.analyze_gait(&traj, &GaitSettings { cycle_s: cycle, ..GaitSettings::paper() }).unwrap();
+        let mut worst = 0.0f64;
+        for s in &report.samples {
+            let alpha = l.ik(s.phi).unwrap();
+            let j = l.velocity_jacobian(s.phi, alpha).unwrap();
+            let expected = j.try_inverse().unwrap() * dphi_of(s.t_s / cycle);
+            let got = s.servo_speed.unwrap();
+            worst = worst.max((got[0] - expected[0]).abs()).max((got[1] - expected[1]).abs());
+            assert_eq!(s.alpha, Some(alpha));
+        }
+        let peak = report.summary.peak_servo_speed.unwrap();
+        assert!(worst < 1e-3 * peak, "finite differences off by {worst} rad/s (peak {peak})");
+        // Halving the cycle time doubles every speed.
+        let fast = l.analyze_gait(&traj, &GaitSettings { cycle_s: 0.5, ..GaitSettings::paper() }).unwrap();
+        assert!((fast.summary.peak_servo_speed.unwrap() - 2.0 * peak).abs() < 1e-9 * peak);
+    }
+
+    #[test]
+    fn summary_counts_and_lambda_agree_with_single_pose_analysis() {
+        let l = linkage();
+        let degs = [(0.0, 0.0), (5.0, -10.0), (24.0, 24.0), (70.0, 80.0), (-3.0, 15.0)];
+        let traj = Trajectory {
+            time_column: "time_s".into(),
+            time: (0..degs.len()).map(|i| i as f64).collect(),
+            phi: degs.iter().map(|&(a, b)| FootAngles::from_degrees(a, b)).collect(),
+            phi1_column: "a".into(),
+            phi2_column: "b".into(),
+        };
+        let settings = GaitSettings::paper();
+        let r = l.analyze_gait(&traj, &settings).unwrap();
+        let mut inside_lambdas = Vec::new();
+        for s in &r.samples {
+            let expected_inside = match l.analyze(s.phi) {
+                Ok(p) => {
+                    assert_eq!(s.lambda, p.lambda);
+                    p.joint_angles.iter().all(|a| *a <= settings.joint_limit)
+                }
+                Err(_) => false,
+            };
+            assert_eq!(s.inside, expected_inside);
+            if s.inside {
+                inside_lambdas.push(s.lambda.unwrap());
+            }
+        }
+        assert!(!r.samples[3].reachable, "70/80 deg is out of reach");
+        assert!(r.samples[1].inside, "5/-10 deg is inside");
+        let unreachable: Vec<usize> = (0..degs.len()).filter(|&i| l.ik(traj.phi[i]).is_err()).collect();
+        assert_eq!(r.summary.n_unreachable, unreachable.len());
+        let depth = |i: usize| l.ik_discriminants(traj.phi[i]).into_iter().fold(f64::INFINITY, f64::min);
+        let deepest = unreachable.iter().copied().min_by(|&a, &b| depth(a).total_cmp(&depth(b))).unwrap();
+        assert_eq!(r.summary.worst_sample, deepest);
+        assert_eq!(r.summary.n_inside, inside_lambdas.len());
+        let mean = inside_lambdas.iter().sum::<f64>() / inside_lambdas.len() as f64;
+        assert!((r.summary.mean_lambda.unwrap() - mean).abs() < 1e-15);
+        // The unreachable sample breaks the speeds of itself and its neighbours only.
+        for (i, s) in r.samples.iter().enumerate() {
+            let lo = i.clamp(1, degs.len() - 2) - 1;
+            let used_unreachable = (lo..lo + 3).any(|k| unreachable.contains(&k));
+            assert_eq!(s.servo_speed.is_none(), used_unreachable, "sample {i}");
+        }
+    }
+
+    #[test]
+    fn scale_fit_is_the_edge_of_the_workspace() {
+        let l = linkage();
+        let limit = crate::PAPER_JOINT_LIMIT_DEG.to_radians();
+        // An ellipse too large for the workspace.
+        let phi: Vec<FootAngles> = (0..60)
+            .map(|k| {
+                let u = k as f64 / 60.0 * std::f64::consts::TAU;
+                FootAngles::from_degrees(3.0 + 30.0 * u.cos(), -2.0 + 40.0 * u.sin())
+            })
+            .collect();
+        let fit = l.fit_gait(&phi, limit).unwrap();
+        let s = fit.scale.scale;
+        assert!(s > 0.05 && s < 1.0, "scale {s}");
+        let c = fit.scale.center;
+        let all_in = |s: f64| phi.iter().all(|p| inside(&l, scaled(c, *p, s), limit));
+        assert!(all_in(s) && all_in(0.5 * s));
+        assert!(!all_in(s * (1.0 + 1e-6)), "a slightly larger scale must leave the workspace");
+        // The offset never does worse than no offset, and its headroom is what it claims.
+        assert!(fit.offset.headroom >= s);
+        let moved = shifted(&phi, fit.offset.offset);
+        let mc = mean_pose(&moved);
+        let h = fit.offset.headroom;
+        assert!(moved.iter().all(|p| inside(&l, scaled(mc, *p, h), limit)));
+        assert!(!moved.iter().all(|p| inside(&l, scaled(mc, *p, h * (1.0 + 1e-6), ), limit)));
+    }
+}
