@@ -4,6 +4,7 @@
 pub mod angles;
 pub mod closure;
 pub mod error;
+pub mod fk;
 pub mod gait;
 pub mod geometry;
 pub mod ik;
@@ -13,6 +14,7 @@ pub mod workspace;
 pub use angles::{FootAngles, ServoAngles};
 pub use closure::{velocity_jacobian_from, PoseAnalysis};
 pub use error::{ChainId, LinkageError, Result};
+pub use fk::{FkSolution, FkSolver};
 pub use gait::{GaitFit, GaitReport, GaitSample, GaitSettings, GaitSummary, OffsetFit, ScaleFit, TimeBase};
 pub use geometry::{Chain, ChainSpec, FootRotation, Linkage, LinkageSpec, PaperDesign, PAPER_B_MM};
 pub use trajectory::{JointKind, Trajectory};

@@ -1,0 +1,445 @@
+//! Every real assembly mode, by elimination to one polynomial of degree 8 (SPEC section 4).
+//!
+//! For chain `k` with crank joint `q_k` (fixed by the servo angle) and foot joint `p_k`,
+//! `|q - R p|^2 = l^2` reads `q . (R p) = h`, `h = (|q|^2 + |p|^2 - l^2) / 2`. With `u = Rz(phi2) p`,
+//! `q . (Ry(phi1) u) = cos(phi1) A + sin(phi1) B + q_y u_y`, where
+//! `A = q_x u_x + q_z u_z` and `B = q_x u_z - q_z u_x`; so each chain gives
+//! `A_k cos(phi1) + B_k sin(phi1) = C_k`, `C_k = h_k - q_y u_y`, with `A, B, C` affine in
+//! `(cos phi2, sin phi2)`. Cramer's rule gives `cos phi1 = Nc / D`, `sin phi1 = Ns / D`, and
+//! `Nc^2 + Ns^2 - D^2 = 0`. With `t = tan(phi2 / 2)` each affine form is a quadratic in `t` over
+//! `1 + t^2`, so this is a polynomial of degree <= 8 in `t`. This holds for any chain of
+//! [`crate::Chain`]: tilted servo axes and asymmetric sides included.
+//!
+//! Real roots are isolated by the roots of the derivatives (between two consecutive critical points a
+//! polynomial is monotone, so it has at most one root there), each bracketed root is found by
+//! Newton's method safeguarded by bisection (at most 100 steps), and each candidate pose is polished by
+//! Newton on the closure equations and kept only if both rods then close.
+
+use serde::{Deserialize, Serialize};
+
+use super::newton::{Newton, NewtonSettings};
+use super::{check_inputs, pose_distance, Closure, FkSolution, FkSolver};
+use crate::error::{invalid, LinkageError, Result};
+use crate::geometry::Linkage;
+use crate::{FootAngles, ServoAngles};
+
+/// Capacity of [`Modes`]. A generic design has at most 8 modes (the polynomial's degree); the slack
+/// covers degenerate roots, which yield two poses each.
+pub const MAX_MODES: usize = 16;
+
+/// Settings of [`Exact`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ExactSettings {
+    /// A polished candidate is a mode iff both rods close to this, mm.
+    pub residual_tolerance: f64,
+    /// A candidate that cannot be polished because `Jx` is singular there (two modes merging) is a mode
+    /// iff both rods close to this, mm: a root of even multiplicity is only found to about `sqrt(eps)`.
+    pub singular_residual_tolerance: f64,
+}
+
+impl Default for ExactSettings {
+    /// `1e-9` mm, and `1e-5` mm at a singular pose.
+    fn default() -> Self {
+        Self { residual_tolerance: 1e-9, singular_residual_tolerance: 1e-5 }
+    }
+}
+
+/// All real assembly modes for one pair of servo angles, radians, each angle in `(-pi, pi]`, in order of
+/// increasing `phi2`. Fixed capacity: computing them allocates nothing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Modes {
+    len: usize,
+    poses: [FootAngles; MAX_MODES],
+    residuals: [f64; MAX_MODES],
+    iterations: [usize; MAX_MODES],
+}
+
+impl Modes {
+    const EMPTY: Modes =
+        Modes { len: 0, poses: [FootAngles::ZERO; MAX_MODES], residuals: [0.0; MAX_MODES], iterations: [0; MAX_MODES] };
+
+    /// The modes.
+    pub fn as_slice(&self) -> &[FootAngles] {
+        &self.poses[..self.len]
+    }
+    /// Number of modes.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+    /// No mode: the servo angles are out of reach.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    /// Rod-length error of each mode, mm.
+    pub fn residuals(&self) -> &[f64] {
+        &self.residuals[..self.len]
+    }
+    /// Index of the mode nearest `phi`, or `None` when empty.
+    pub fn nearest(&self, phi: FootAngles) -> Option<usize> {
+        (0..self.len).min_by(|&i, &j| {
+            pose_distance(self.poses[i], phi).total_cmp(&pose_distance(self.poses[j], phi))
+        })
+    }
+
+    fn push(&mut self, pose: FootAngles, residual: f64, iterations: usize) {
+        // Two candidates can polish to one pose (a degenerate root, or t and the phi2 = pi candidate).
+        if self.as_slice().iter().any(|m| pose_distance(*m, pose) < 1e-7) || self.len == MAX_MODES {
+            return;
+        }
+        let at = self.as_slice().iter().position(|m| m.phi2 > pose.phi2).unwrap_or(self.len);
+        for k in (at..self.len).rev() {
+            self.poses[k + 1] = self.poses[k];
+            self.residuals[k + 1] = self.residuals[k];
+            self.iterations[k + 1] = self.iterations[k];
+        }
+        self.poses[at] = pose;
+        self.residuals[at] = residual;
+        self.iterations[at] = iterations;
+        self.len += 1;
+    }
+}
+
+/// The exact solver: all real modes, and as its [`FkSolver`] answer the mode nearest `start`.
+///
+/// ```
+/// use linkage_core::fk::{Exact, FkSolver};
+/// use linkage_core::{FootAngles, PaperDesign};
+/// let linkage = PaperDesign::paper_solution_2().linkage()?;
+/// let phi = FootAngles::from_degrees(8.0, -12.0);
+/// let exact = Exact::new(&linkage);
+/// let modes = exact.all_modes(linkage.ik(phi)?)?;
+/// assert!(modes.len() >= 2); // the physical pose and at least one other assembly
+/// let sol = exact.solve_cold(linkage.ik(phi)?)?; // the one nearest neutral
+/// assert!((sol.phi.phi1 - phi.phi1).abs() < 1e-10 && (sol.phi.phi2 - phi.phi2).abs() < 1e-10);
+/// # Ok::<(), linkage_core::LinkageError>(())
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct Exact<'a> {
+    linkage: &'a Linkage,
+    settings: ExactSettings,
+}
+
+/// `[k0, kc, ks]` of `k0 + kc cos(phi2) + ks sin(phi2)`.
+type Affine = [f64; 3];
+
+/// The per-chain forms `A, B, C` of `A cos(phi1) + B sin(phi1) = C`.
+#[derive(Clone, Copy)]
+struct ChainForms {
+    a: Affine,
+    b: Affine,
+    c: Affine,
+}
+
+#[inline]
+fn affine_at(k: &Affine, c2: f64, s2: f64) -> f64 {
+    k[0] + k[1] * c2 + k[2] * s2
+}
+
+/// `(1 + t^2) (k0 + kc cos + ks sin)` as ascending coefficients in `t = tan(phi2 / 2)`.
+#[inline]
+fn affine_in_t(k: &Affine) -> [f64; 3] {
+    [k[0] + k[1], 2.0 * k[2], k[0] - k[1]]
+}
+
+#[inline]
+fn mul2(a: [f64; 3], b: [f64; 3]) -> [f64; 5] {
+    [a[0] * b[0], a[0] * b[1] + a[1] * b[0], a[0] * b[2] + a[1] * b[1] + a[2] * b[0], a[1] * b[2] + a[2] * b[1], a[2] * b[2]]
+}
+
+/// `x y - z w` of four affine forms, as a quartic in `t`.
+#[inline]
+fn cross_det(x: &Affine, y: &Affine, z: &Affine, w: &Affine) -> [f64; 5] {
+    let p = mul2(affine_in_t(x), affine_in_t(y));
+    let q = mul2(affine_in_t(z), affine_in_t(w));
+    [p[0] - q[0], p[1] - q[1], p[2] - q[2], p[3] - q[3], p[4] - q[4]]
+}
+
+#[inline]
+fn square4(a: &[f64; 5]) -> [f64; 9] {
+    let mut out = [0.0; 9];
+    for i in 0..5 {
+        for j in 0..5 {
+            out[i + j] += a[i] * a[j];
+        }
+    }
+    out
+}
+
+impl<'a> Exact<'a> {
+    /// The exact solver with the default settings.
+    pub fn new(linkage: &'a Linkage) -> Self {
+        Self { linkage, settings: ExactSettings::default() }
+    }
+
+    /// With the given settings, validated.
+    pub fn with_settings(linkage: &'a Linkage, settings: ExactSettings) -> Result<Self> {
+        for (name, v) in [
+            ("residual_tolerance", settings.residual_tolerance),
+            ("singular_residual_tolerance", settings.singular_residual_tolerance),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(invalid(name, v, "must be finite and > 0 mm"));
+            }
+        }
+        Ok(Self { linkage, settings })
+    }
+
+    fn forms(&self, alpha: ServoAngles) -> [ChainForms; 2] {
+        let alphas = [alpha.alpha1, alpha.alpha2];
+        let mut out = [ChainForms { a: [0.0; 3], b: [0.0; 3], c: [0.0; 3] }; 2];
+        for (k, chain) in self.linkage.chains().iter().enumerate() {
+            let spec = chain.spec();
+            let q = chain.crank_tip(alphas[k]);
+            let p = spec.p;
+            let h = 0.5 * (q.norm_squared() + p.norm_squared() - spec.l * spec.l);
+            out[k] = ChainForms {
+                a: [q.z * p.z, q.x * p.x, -q.x * p.y],
+                b: [q.x * p.z, -q.z * p.x, q.z * p.y],
+                c: [h, -q.y * p.y, -q.y * p.x],
+            };
+        }
+        out
+    }
+
+    /// The eliminated polynomial `Nc^2 + Ns^2 - D^2` in `t = tan(phi2 / 2)`, ascending coefficients
+    /// (times `(1 + t^2)^4`): zero at `t` iff some `phi1` closes both chains at `phi2 = 2 atan(t)`.
+    pub fn univariate(&self, alpha: ServoAngles) -> [f64; 9] {
+        Self::poly_of(&self.forms(alpha))
+    }
+
+    fn poly_of(f: &[ChainForms; 2]) -> [f64; 9] {
+        let [f0, f1] = f;
+        let d = cross_det(&f0.a, &f1.b, &f1.a, &f0.b);
+        let nc = cross_det(&f0.c, &f1.b, &f1.c, &f0.b);
+        let ns = cross_det(&f0.a, &f1.c, &f1.a, &f0.c);
+        let (d2, nc2, ns2) = (square4(&d), square4(&nc), square4(&ns));
+        let mut out = [0.0; 9];
+        for i in 0..9 {
+            out[i] = nc2[i] + ns2[i] - d2[i];
+        }
+        out
+    }
+
+    /// Every real assembly mode for servo angles `alpha`. [`LinkageError::NoAssembly`] when there is none.
+    pub fn all_modes(&self, alpha: ServoAngles) -> Result<Modes> {
+        check_inputs(alpha, FootAngles::ZERO)?;
+        let forms = self.forms(alpha);
+        let poly = Self::poly_of(&forms);
+        let closure = Closure::new(self.linkage, alpha);
+        let mut modes = Modes::EMPTY;
+
+        let scale = poly.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+        if !(scale > 0.0) {
+            // Identically zero: a continuum of modes (not a linkage that assembles rigidly).
+            return Err(LinkageError::NoAssembly {
+                alpha1_deg: alpha.alpha1.to_degrees(),
+                alpha2_deg: alpha.alpha2.to_degrees(),
+            });
+        }
+        let mut deg = 8;
+        while poly[deg].abs() <= 1e-13 * scale {
+            deg -= 1;
+        }
+        // Cauchy's bound on |t|, capped: roots beyond it are phi2 within 2e-8 rad of pi, which the
+        // phi2 = pi candidate covers.
+        let lead = poly[deg];
+        let bound = (1.0 + poly[..deg].iter().fold(0.0f64, |m, c| m.max((c / lead).abs()))).min(1e8);
+        let mut roots = Roots::default();
+        real_roots(&poly[..=deg], -bound, bound, true, &mut roots);
+        for &t in roots.as_slice() {
+            let w = 1.0 / (1.0 + t * t);
+            self.add_candidates(&forms, &closure, (1.0 - t * t) * w, 2.0 * t * w, 2.0 * t.atan(), &mut modes);
+        }
+        if deg < 8 || bound >= 1e8 {
+            self.add_candidates(&forms, &closure, -1.0, 0.0, std::f64::consts::PI, &mut modes);
+        }
+        if modes.is_empty() {
+            return Err(LinkageError::NoAssembly {
+                alpha1_deg: alpha.alpha1.to_degrees(),
+                alpha2_deg: alpha.alpha2.to_degrees(),
+            });
+        }
+        Ok(modes)
+    }
+
+    /// Candidate `phi1` for a root at `phi2` (given as its cosine and sine too), polished and checked.
+    fn add_candidates(
+        &self,
+        f: &[ChainForms; 2],
+        closure: &Closure,
+        c2: f64,
+        s2: f64,
+        phi2: f64,
+        modes: &mut Modes,
+    ) {
+        let [f0, f1] = f;
+        let (a0, b0, cc0) = (affine_at(&f0.a, c2, s2), affine_at(&f0.b, c2, s2), affine_at(&f0.c, c2, s2));
+        let (a1, b1, cc1) = (affine_at(&f1.a, c2, s2), affine_at(&f1.b, c2, s2), affine_at(&f1.c, c2, s2));
+        let d = a0 * b1 - a1 * b0;
+        if d.abs() > 1e-8 * ((a0 * b1).abs() + (a1 * b0).abs()) {
+            let phi1 = ((a0 * cc1 - a1 * cc0) / d).atan2((cc0 * b1 - cc1 * b0) / d);
+            self.polish(closure, FootAngles::new(phi1, phi2), modes);
+        } else {
+            // The two chains' lines in (cos phi1, sin phi1) are parallel here: take both intersections of
+            // the first chain's line with the unit circle, and let the check keep those the second closes.
+            let rho = a0.hypot(b0);
+            if !(rho > 0.0) {
+                return;
+            }
+            let base = b0.atan2(a0);
+            let spread = (cc0 / rho).clamp(-1.0, 1.0).acos();
+            for phi1 in [base - spread, base + spread] {
+                self.polish(closure, FootAngles::new(phi1, phi2), modes);
+            }
+        }
+    }
+
+    fn polish(&self, closure: &Closure, candidate: FootAngles, modes: &mut Modes) {
+        // Small steps: the candidate is already close, and a neighbouring mode must not capture it.
+        let settings = NewtonSettings { tolerance: 1e-13, max_iterations: 12, max_step: 0.05, max_halvings: 8 };
+        let newton = Newton::with_settings(self.linkage, settings).expect("constant settings are valid");
+        let (pose, iterations, tolerance) = match newton.solve(closure.alpha(), candidate) {
+            Ok(sol) => (sol.phi, sol.iterations, self.settings.residual_tolerance),
+            Err(LinkageError::Singular { .. } | LinkageError::NotConverged { .. }) => {
+                (candidate, 0, self.settings.singular_residual_tolerance)
+            }
+            Err(_) => return,
+        };
+        let pose = FootAngles::new(wrap(pose.phi1), wrap(pose.phi2));
+        let residual = closure.rod_error(closure.residuals(&closure.at(pose)));
+        if residual <= tolerance {
+            modes.push(pose, residual, iterations);
+        }
+    }
+}
+
+/// An angle in `(-pi, pi]`.
+#[inline]
+fn wrap(a: f64) -> f64 {
+    super::angle_diff(a, 0.0)
+}
+
+impl FkSolver for Exact<'_> {
+    fn name(&self) -> &'static str {
+        "exact"
+    }
+
+    /// The mode nearest `start` (neutral for [`FkSolver::solve_cold`]).
+    fn solve(&self, alpha: ServoAngles, start: FootAngles) -> Result<FkSolution> {
+        check_inputs(alpha, start)?;
+        let modes = self.all_modes(alpha)?;
+        let k = modes.nearest(start).expect("all_modes never returns an empty set");
+        Ok(FkSolution { phi: modes.poses[k], iterations: modes.iterations[k], residual: modes.residuals[k] })
+    }
+}
+
+/// Real roots found so far, ascending.
+#[derive(Default)]
+struct Roots {
+    n: usize,
+    x: [f64; 8],
+}
+
+impl Roots {
+    fn as_slice(&self) -> &[f64] {
+        &self.x[..self.n]
+    }
+    fn push(&mut self, x: f64) {
+        if self.n < self.x.len() && self.as_slice().last().is_none_or(|&l| x > l) {
+            self.x[self.n] = x;
+            self.n += 1;
+        }
+    }
+}
+
+#[inline]
+fn horner(c: &[f64], x: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &k| acc * x + k)
+}
+
+#[inline]
+fn horner_d(c: &[f64], x: f64) -> (f64, f64) {
+    let (mut p, mut dp) = (0.0, 0.0);
+    for &k in c.iter().rev() {
+        dp = dp * x + p;
+        p = p * x + k;
+    }
+    (p, dp)
+}
+
+/// Real roots of the polynomial `c` (ascending, `c[last] != 0`) in `[lo, hi]`, ascending.
+///
+/// With `touching`, a critical point where the polynomial nearly vanishes counts too (a root of even
+/// multiplicity has no sign change to bracket; the caller checks every candidate anyway).
+fn real_roots(c: &[f64], lo: f64, hi: f64, touching: bool, out: &mut Roots) {
+    let deg = c.len() - 1;
+    match deg {
+        0 => {}
+        1 => {
+            let x = -c[0] / c[1];
+            if x >= lo && x <= hi {
+                out.push(x);
+            }
+        }
+        _ => {
+            let mut dc = [0.0; 8];
+            for i in 0..deg {
+                dc[i] = (i + 1) as f64 * c[i + 1];
+            }
+            let mut crit = Roots::default();
+            real_roots(&dc[..deg], lo, hi, false, &mut crit);
+            let mut a = lo;
+            let mut fa = horner(c, a);
+            if fa == 0.0 {
+                out.push(a);
+            }
+            for k in 0..=crit.n {
+                let b = if k < crit.n { crit.x[k] } else { hi };
+                let fb = horner(c, b);
+                if fb == 0.0 {
+                    out.push(b);
+                } else if fa != 0.0 && (fa < 0.0) != (fb < 0.0) {
+                    out.push(bracketed(c, a, b, fa));
+                } else if touching && k < crit.n && fb.abs() <= 1e-10 * magnitude(c, b) {
+                    out.push(b);
+                }
+                a = b;
+                fa = fb;
+            }
+        }
+    }
+}
+
+/// `sum |c_i| |x|^i`: the size of the terms whose cancellation gives `p(x)`.
+#[inline]
+fn magnitude(c: &[f64], x: f64) -> f64 {
+    let ax = x.abs();
+    c.iter().rev().fold(0.0, |acc, &k| acc * ax + k.abs())
+}
+
+/// The root in `[a, b]` of a polynomial monotone there with a sign change (`fa = p(a)`): Newton's method,
+/// with a bisection whenever Newton would leave the bracket. At most 100 steps.
+fn bracketed(c: &[f64], mut a: f64, mut b: f64, fa: f64) -> f64 {
+    let a_negative = fa < 0.0;
+    let mut x = 0.5 * (a + b);
+    for _ in 0..100 {
+        let (p, dp) = horner_d(c, x);
+        if p == 0.0 {
+            return x;
+        }
+        if (p < 0.0) == a_negative {
+            a = x;
+        } else {
+            b = x;
+        }
+        let mut next = x - p / dp;
+        if !(next > a && next < b) {
+            next = 0.5 * (a + b);
+        }
+        if (next - x).abs() <= 1e-16 * x.abs() + 1e-300 || (b - a) <= 4e-16 * a.abs().max(b.abs()) + 1e-300 {
+            return next;
+        }
+        x = next;
+    }
+    x
+}

@@ -1,0 +1,141 @@
+//! Forward kinematics: foot angles from servo angles (SPEC section 4; paper section 3).
+//!
+//! Every solver implements [`FkSolver`] and returns one [`FkSolution`] or a typed error:
+//! - [`Newton`]: Newton's method on the two closure equations with the analytic `Jx` of [`crate::closure`],
+//!   warm or cold start, step limit and backtracking so it stays on the assembly mode it starts in.
+//! - [`LevenbergMarquardt`]: damped least squares, the analogue of Matlab's `fsolve` that the paper used.
+//! - [`PolynomialFit`]: the paper's interpolating polynomial (eqs. 11-13) of any total degree, fitted to
+//!   closed-form IK over a foot grid; [`PolyNewton`] adds one Newton step to it.
+//! - [`Exact`]: every real assembly mode from the degree-8 polynomial in `tan(phi2 / 2)`.
+//!
+//! `residual` of a solution is the larger of the two rods' length errors, `|eq_k| / (2 l_k)` (mm), where
+//! `eq_k = |q - R p|^2 - l^2`: a unit a designer can judge, unlike mm^2.
+
+mod exact;
+mod lm;
+mod newton;
+mod polynomial;
+
+pub use exact::{Exact, ExactSettings, Modes, MAX_MODES};
+pub use lm::{LevenbergMarquardt, LmSettings};
+pub use newton::{Newton, NewtonSettings, PolyNewton};
+pub use polynomial::{FitError, FitSettings, PolynomialFit, MAX_FIT_DEGREE};
+
+use serde::{Deserialize, Serialize};
+
+use crate::closure::PoseGeometry;
+use crate::error::{invalid, Result};
+use crate::geometry::{FootRotation, Linkage};
+use crate::{FootAngles, ServoAngles};
+
+/// What a forward-kinematics solver returns.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FkSolution {
+    /// Foot angles, radians.
+    pub phi: FootAngles,
+    /// Iterations performed: Newton or LM iterations; 1 for [`PolyNewton`]; 0 for the polynomial; for
+    /// [`Exact`], the polishing iterations of the mode returned.
+    pub iterations: usize,
+    /// Larger rod-length error `|eq_k| / (2 l_k)` in mm, at the last pose where the closure equations were
+    /// evaluated. For Newton and [`PolyNewton`] that is the pose before the final step, so the returned pose
+    /// is closer still; for the polynomial and [`Exact`] it is the returned pose.
+    pub residual: f64,
+}
+
+/// A forward-kinematics solver: servo angles in, foot angles out.
+pub trait FkSolver {
+    /// Short name, as on the command line (`newton`, `lm`, `poly`, `poly-newton`, `exact`).
+    fn name(&self) -> &'static str;
+
+    /// Foot angles for servo angles `alpha`. `start` is the warm start of the iterative solvers (use the
+    /// previous solution in a control loop, or [`FootAngles::ZERO`] for a cold start) and, for [`Exact`],
+    /// the pose whose nearest assembly mode is wanted; the polynomial ignores it.
+    fn solve(&self, alpha: ServoAngles, start: FootAngles) -> Result<FkSolution>;
+
+    /// [`FkSolver::solve`] from the neutral pose.
+    fn solve_cold(&self, alpha: ServoAngles) -> Result<FkSolution> {
+        self.solve(alpha, FootAngles::ZERO)
+    }
+}
+
+/// The closure equations of one linkage at fixed servo angles, as a function of the foot angles only.
+///
+/// The crank joints do not move while the solvers search over `phi`, so their sines and cosines are
+/// taken once.
+#[derive(Clone, Copy)]
+pub(crate) struct Closure<'a> {
+    pub linkage: &'a Linkage,
+    alpha: ServoAngles,
+    servo_cs: [(f64, f64); 2],
+    /// `1 / (2 l)` of the chain behind `eq1` (alpha2) and `eq2` (alpha1).
+    half_inv_len: [f64; 2],
+}
+
+impl<'a> Closure<'a> {
+    #[inline]
+    pub fn new(linkage: &'a Linkage, alpha: ServoAngles) -> Self {
+        let (s1, c1) = alpha.alpha1.sin_cos();
+        let (s2, c2) = alpha.alpha2.sin_cos();
+        let [ch1, ch2] = linkage.chains();
+        Self {
+            linkage,
+            alpha,
+            servo_cs: [(c1, s1), (c2, s2)],
+            half_inv_len: [0.5 / ch2.spec().l, 0.5 / ch1.spec().l],
+        }
+    }
+
+    /// The servo angles.
+    #[inline]
+    pub fn alpha(&self) -> ServoAngles {
+        self.alpha
+    }
+
+    /// Positions at foot pose `phi`.
+    #[inline]
+    pub fn at(&self, phi: FootAngles) -> PoseGeometry {
+        PoseGeometry::new(self.linkage, FootRotation::new(phi), self.servo_cs)
+    }
+
+    /// `[eq1, eq2]`, mm^2.
+    #[inline]
+    pub fn residuals(&self, geom: &PoseGeometry) -> [f64; 2] {
+        geom.residuals(self.linkage)
+    }
+
+    /// The larger rod-length error of `[eq1, eq2]`, mm.
+    #[inline]
+    pub fn rod_error(&self, f: [f64; 2]) -> f64 {
+        (f[0].abs() * self.half_inv_len[0]).max(f[1].abs() * self.half_inv_len[1])
+    }
+}
+
+/// Reject non-finite inputs: a NaN servo angle must not become a NaN foot angle.
+#[inline]
+pub(crate) fn check_inputs(alpha: ServoAngles, start: FootAngles) -> Result<()> {
+    if alpha.is_finite() && start.is_finite() {
+        return Ok(());
+    }
+    let named = [("alpha1", alpha.alpha1), ("alpha2", alpha.alpha2), ("start phi1", start.phi1), ("start phi2", start.phi2)];
+    let (name, v) = named.into_iter().find(|(_, v)| !v.is_finite()).expect("one input is not finite");
+    Err(invalid(name, v, "angle must be finite"))
+}
+
+/// `a - b` wrapped into `(-pi, pi]`.
+#[inline]
+pub fn angle_diff(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(std::f64::consts::TAU);
+    if d > std::f64::consts::PI {
+        d - std::f64::consts::TAU
+    } else {
+        d
+    }
+}
+
+/// Distance between two foot poses, radians: `sqrt(dphi1^2 + dphi2^2)` with each difference wrapped.
+///
+/// The error measure of every FK comparison in this crate and the CLI.
+#[inline]
+pub fn pose_distance(a: FootAngles, b: FootAngles) -> f64 {
+    angle_diff(a.phi1, b.phi1).hypot(angle_diff(a.phi2, b.phi2))
+}

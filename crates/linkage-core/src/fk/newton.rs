@@ -1,0 +1,202 @@
+//! Newton's method on the two closure equations, and the polynomial + one Newton step.
+
+use nalgebra::Matrix2;
+use serde::{Deserialize, Serialize};
+
+use super::{check_inputs, Closure, FkSolution, FkSolver, PolynomialFit};
+use crate::closure::{relative_det, SINGULAR_RELATIVE_DET};
+use crate::error::{invalid, LinkageError, Result};
+use crate::geometry::Linkage;
+use crate::{FootAngles, ServoAngles};
+
+/// Settings of [`Newton`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NewtonSettings {
+    /// Stop when the predicted error of the returned pose is below this, radians (largest of the two
+    /// angles). Must be >= 1e-15: below that rounding decides.
+    pub tolerance: f64,
+    /// Iteration cap; [`LinkageError::NotConverged`] beyond it.
+    pub max_iterations: usize,
+    /// Largest change of either angle in one step, radians. Keeps a cold start from leaping across a
+    /// singularity into another assembly mode.
+    pub max_step: f64,
+    /// Step halvings allowed when a step does not reduce the residual.
+    pub max_halvings: usize,
+}
+
+impl Default for NewtonSettings {
+    /// `1e-12` rad, 30 iterations, steps of at most 0.2 rad (11.5 deg), 12 halvings.
+    fn default() -> Self {
+        Self { tolerance: 1e-12, max_iterations: 30, max_step: 0.2, max_halvings: 12 }
+    }
+}
+
+impl NewtonSettings {
+    pub(crate) fn validate(&self) -> Result<()> {
+        if !(self.tolerance >= 1e-15 && self.tolerance.is_finite()) {
+            return Err(invalid("tolerance", self.tolerance, "must be finite and >= 1e-15 rad"));
+        }
+        if self.max_iterations == 0 {
+            return Err(invalid("max_iterations", 0.0, "must be >= 1"));
+        }
+        if !(self.max_step > 0.0 && self.max_step.is_finite()) {
+            return Err(invalid("max_step", self.max_step, "must be finite and > 0 rad"));
+        }
+        Ok(())
+    }
+}
+
+/// Newton's method on `(eq1, eq2) = 0` over `(phi1, phi2)` with the analytic `Jx`.
+///
+/// Each step is limited to [`NewtonSettings::max_step`] and halved until the residual norm falls
+/// (Armijo), so the iteration stays in the basin it starts in: with a warm start (the previous solution
+/// of a control loop) that is the current assembly mode. The loop allocates nothing.
+///
+/// Stopping: the Newton step is the error estimate of the current iterate; the loop returns the iterate
+/// plus its step once that step is below the tolerance, or once quadratic convergence predicts the
+/// error after the step, `K |s_k|^2` with `K = max(|s_k| / |s_(k-1)|^2, 1 rad^-1)`, to be below it
+/// (saves the final confirming iteration).
+///
+/// ```
+/// use linkage_core::fk::{FkSolver, Newton};
+/// use linkage_core::{FootAngles, PaperDesign};
+/// let linkage = PaperDesign::paper_solution_2().linkage()?;
+/// let phi = FootAngles::from_degrees(8.0, -12.0);
+/// let alpha = linkage.ik(phi)?;
+/// let sol = Newton::new(&linkage).solve_cold(alpha)?;
+/// assert!((sol.phi.phi1 - phi.phi1).abs() < 1e-12 && (sol.phi.phi2 - phi.phi2).abs() < 1e-12);
+/// # Ok::<(), linkage_core::LinkageError>(())
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct Newton<'a> {
+    linkage: &'a Linkage,
+    settings: NewtonSettings,
+}
+
+impl<'a> Newton<'a> {
+    /// Newton with the default settings.
+    pub fn new(linkage: &'a Linkage) -> Self {
+        Self { linkage, settings: NewtonSettings::default() }
+    }
+
+    /// Newton with the given settings, validated.
+    pub fn with_settings(linkage: &'a Linkage, settings: NewtonSettings) -> Result<Self> {
+        settings.validate()?;
+        Ok(Self { linkage, settings })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &NewtonSettings {
+        &self.settings
+    }
+}
+
+/// `-Jx^-1 f`, or `Singular`.
+#[inline]
+pub(crate) fn newton_step(jx: &Matrix2<f64>, f: [f64; 2]) -> Result<[f64; 2]> {
+    let rel = relative_det(jx);
+    if !(rel.abs() > SINGULAR_RELATIVE_DET) {
+        return Err(LinkageError::Singular { matrix: "Jx", det: jx.determinant(), relative: rel });
+    }
+    let inv_det = 1.0 / jx.determinant();
+    Ok([
+        -(jx[(1, 1)] * f[0] - jx[(0, 1)] * f[1]) * inv_det,
+        -(-jx[(1, 0)] * f[0] + jx[(0, 0)] * f[1]) * inv_det,
+    ])
+}
+
+#[inline]
+fn add(phi: FootAngles, s: [f64; 2], t: f64) -> FootAngles {
+    FootAngles::new(phi.phi1 + t * s[0], phi.phi2 + t * s[1])
+}
+
+#[inline]
+fn norm_sq(f: [f64; 2]) -> f64 {
+    f[0] * f[0] + f[1] * f[1]
+}
+
+impl FkSolver for Newton<'_> {
+    fn name(&self) -> &'static str {
+        "newton"
+    }
+
+    fn solve(&self, alpha: ServoAngles, start: FootAngles) -> Result<FkSolution> {
+        check_inputs(alpha, start)?;
+        let st = &self.settings;
+        let closure = Closure::new(self.linkage, alpha);
+        let mut phi = start;
+        let mut geom = closure.at(phi);
+        let mut f = closure.residuals(&geom);
+        // Size of the previous full (undamped) step, for the quadratic-convergence prediction.
+        let mut prev_full: Option<f64> = None;
+        for iteration in 1..=st.max_iterations {
+            let (jx, _) = geom.jacobians(self.linkage);
+            let mut s = newton_step(&jx, f)?;
+            let size = s[0].abs().max(s[1].abs());
+            // Error after this step ~ K size^2, with K measured from the last two steps but never taken
+            // below 1 rad^-1, so one lucky step cannot fake convergence.
+            let predicted = prev_full.map_or(f64::INFINITY, |p| (size / (p * p)).max(1.0) * size * size);
+            if size <= st.tolerance || (predicted <= st.tolerance && size < prev_full.unwrap_or(0.0)) {
+                return Ok(FkSolution { phi: add(phi, s, 1.0), iterations: iteration, residual: closure.rod_error(f) });
+            }
+            let limited = size > st.max_step;
+            if limited {
+                let k = st.max_step / size;
+                s = [s[0] * k, s[1] * k];
+            }
+            // Backtracking on |f|^2; the Newton direction's slope is -2 |f|^2.
+            let f_sq = norm_sq(f);
+            let mut t = 1.0;
+            let mut halvings = 0;
+            loop {
+                let trial = add(phi, s, t);
+                let g = closure.at(trial);
+                let ft = closure.residuals(&g);
+                if norm_sq(ft) <= (1.0 - 1e-4 * t) * f_sq {
+                    phi = trial;
+                    geom = g;
+                    f = ft;
+                    break;
+                }
+                halvings += 1;
+                if halvings > st.max_halvings {
+                    return Err(LinkageError::NotConverged { iterations: iteration, residual: closure.rod_error(f) });
+                }
+                t *= 0.5;
+            }
+            prev_full = if limited || halvings > 0 { None } else { Some(size) };
+        }
+        Err(LinkageError::NotConverged { iterations: st.max_iterations, residual: closure.rod_error(f) })
+    }
+}
+
+/// The polynomial's estimate followed by exactly one Newton step: near the polynomial's cost, with its
+/// error squared (roughly).
+#[derive(Debug, Clone, Copy)]
+pub struct PolyNewton<'a> {
+    fit: &'a PolynomialFit,
+}
+
+impl<'a> PolyNewton<'a> {
+    /// On the linkage the fit was made for.
+    pub fn new(fit: &'a PolynomialFit) -> Self {
+        Self { fit }
+    }
+}
+
+impl FkSolver for PolyNewton<'_> {
+    fn name(&self) -> &'static str {
+        "poly-newton"
+    }
+
+    /// `start` is ignored: the polynomial is the start.
+    fn solve(&self, alpha: ServoAngles, _start: FootAngles) -> Result<FkSolution> {
+        let phi = self.fit.eval(alpha)?;
+        let linkage = self.fit.linkage();
+        let closure = Closure::new(linkage, alpha);
+        let geom = closure.at(phi);
+        let f = closure.residuals(&geom);
+        let s = newton_step(&geom.jacobians(linkage).0, f)?;
+        Ok(FkSolution { phi: add(phi, s, 1.0), iterations: 1, residual: closure.rod_error(f) })
+    }
+}
