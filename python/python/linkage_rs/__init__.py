@@ -1,0 +1,108 @@
+"""linkage_rs: kinematics and optimal design of two-servo parallel ankle/hip linkages (2-RSU + U).
+
+Radians and millimetres throughout. Each vectorised function takes a design (a :class:`Design` or a
+general :class:`Linkage`) and an ``(N, 2)`` array of poses, and returns numpy arrays with one row per
+pose; rows where the quantity does not exist (unreachable pose, singular Jacobian) are NaN, never an
+exception. Inputs may be any array-like of real numbers (lists, int or float32 arrays, views): they are
+converted to C-contiguous float64 here; complex, string or object arrays, a wrong shape, NaN or
+infinity raise ``ValueError``. Errors of the model raise :class:`LinkageError` (a ``ValueError``).
+
+The heavy work runs in Rust (linkage-core) without the GIL, in parallel.
+
+>>> import numpy as np, linkage_rs as lr
+>>> d = lr.Design(a=60, c=3, l2=62)
+>>> alpha, ok = lr.ik(d, np.radians([[5.0, -10.0], [80.0, 80.0]]))
+>>> ok.tolist()
+[True, False]
+>>> round(lr.evaluate_workspace(d).eta, 3)
+0.691
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from . import _linkage_rs
+from ._linkage_rs import (
+    Chain,
+    Design,
+    Linkage,
+    LinkageError,
+    Workspace,
+    evaluate_workspace,
+    real_region,
+)
+
+__version__: str = _linkage_rs.__version__
+
+__all__ = [
+    "Chain",
+    "Design",
+    "Linkage",
+    "LinkageError",
+    "Workspace",
+    "__version__",
+    "closure_jacobians",
+    "closure_residuals",
+    "evaluate_workspace",
+    "ik",
+    "jacobian",
+    "joint_angles",
+    "real_region",
+    "torque_ratio",
+]
+
+
+def _as_float64(x: Any, name: str) -> np.ndarray:
+    """``x`` as a C-contiguous float64 array; ValueError for anything that is not real-valued numbers."""
+    arr = np.asarray(x)
+    if arr.dtype.kind not in "biuf":
+        raise ValueError(f"{name} must be an array of real numbers (converted to float64), got dtype {arr.dtype}")
+    return np.ascontiguousarray(arr, dtype=np.float64)
+
+
+def ik(design: Design | Linkage, phi: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Servo angles on the physical branch (paper eqs. 7-10) for foot poses ``phi`` ``(N, 2)``, radians.
+
+    Returns ``(alpha (N, 2), reachable (N,) bool)``; unreachable rows are NaN in ``alpha``.
+    """
+    return _linkage_rs.ik(design, _as_float64(phi, "phi"))
+
+
+def jacobian(design: Design | Linkage, phi: Any) -> np.ndarray:
+    """Velocity Jacobian ``J = -Jx^-1 Jq`` (``phi' = J alpha'``) at foot poses ``(N, 2)``: ``(N, 2, 2)``.
+
+    NaN where the pose is unreachable or ``Jx`` is singular. Servo torques are ``J^T T_a``.
+    """
+    return _linkage_rs.jacobian(design, _as_float64(phi, "phi"))
+
+
+def joint_angles(design: Design | Linkage, phi: Any) -> np.ndarray:
+    """The four spherical-joint angles (radians) at foot poses ``(N, 2)``: ``(N, 4)``.
+
+    Columns ``[crank 1, foot 1, crank 2, foot 2]``; NaN where the pose is unreachable.
+    """
+    return _linkage_rs.joint_angles(design, _as_float64(phi, "phi"))
+
+
+def torque_ratio(design: Design | Linkage, phi: Any) -> np.ndarray:
+    """Torque ratio ``lambda`` for unit foot torques (paper eq. 15) at foot poses ``(N, 2)``: ``(N,)``.
+
+    NaN where the pose is unreachable, ``inf`` where ``Jx`` is singular.
+    """
+    return _linkage_rs.torque_ratio(design, _as_float64(phi, "phi"))
+
+
+def closure_residuals(design: Design | Linkage, phi: Any, alpha: Any) -> np.ndarray:
+    """Closure residuals ``[eq1, eq2]`` (mm^2, paper eqs. 5-6) at ``(phi, alpha)`` pairs: ``(N, 2)``.
+
+    ``eq1`` is the chain of ``alpha2``, ``eq2`` the chain of ``alpha1``; both zero iff the rods close.
+    """
+    return _linkage_rs.closure_residuals(design, _as_float64(phi, "phi"), _as_float64(alpha, "alpha"))
+
+
+def closure_jacobians(design: Design | Linkage, phi: Any, alpha: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Analytic ``(Jx, Jq)`` of the closure equations (paper eq. 17) at ``(phi, alpha)`` pairs, each ``(N, 2, 2)``."""
+    return _linkage_rs.closure_jacobians(design, _as_float64(phi, "phi"), _as_float64(alpha, "alpha"))

@@ -1,0 +1,168 @@
+//! Vectorised per-pose functions: one row of the input is one pose, one row of each output its result.
+//! Each runs without the GIL, rows in parallel, and calls the linkage-core kernel for the formula; rows
+//! where the quantity does not exist (unreachable pose, singular `Jx`) are NaN rather than an exception.
+
+use linkage_core::{FootAngles, Linkage, LinkageError, ServoAngles};
+use numpy::PyArrayDyn;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+use crate::convert::{non_finite_error, par_rows, to_numpy, RowOut, RowResults, Rows, RowsView};
+use crate::design::linkage_of;
+
+type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
+type BoolArray<'py> = Bound<'py, PyArrayDyn<bool>>;
+
+fn foot(row: [f64; 2]) -> FootAngles {
+    FootAngles::new(row[0], row[1])
+}
+
+fn servo(row: [f64; 2]) -> ServoAngles {
+    ServoAngles::new(row[0], row[1])
+}
+
+/// Run a one-input kernel over the rows of `phi` without the GIL.
+fn over_poses<const OUT: usize>(
+    py: Python<'_>,
+    phi: RowsView<'_, 2>,
+    kernel: impl Fn(&FootAngles) -> Option<[f64; OUT]> + Sync,
+) -> PyResult<RowResults<OUT>> {
+    py.detach(|| {
+        par_rows(phi.len(), |i| match phi.row(i) {
+            Ok(row) => kernel(&foot(row)).map_or(RowOut::Undefined, RowOut::Value),
+            Err(()) => RowOut::NonFinite,
+        })
+    })
+    .map_err(|row| non_finite_error(phi.name(), row))
+}
+
+/// Run a kernel of `(phi, alpha)` pairs without the GIL.
+fn over_pairs<const OUT: usize>(
+    py: Python<'_>,
+    phi: RowsView<'_, 2>,
+    alpha: RowsView<'_, 2>,
+    kernel: impl Fn(FootAngles, ServoAngles) -> [f64; OUT] + Sync,
+) -> PyResult<RowResults<OUT>> {
+    if phi.len() != alpha.len() {
+        return Err(PyValueError::new_err(format!(
+            "phi and alpha must have the same number of rows (got {} and {})",
+            phi.len(),
+            alpha.len()
+        )));
+    }
+    // Which input was bad is decided afterwards, from the row index alone.
+    py.detach(|| {
+        par_rows(phi.len(), |i| match (phi.row(i), alpha.row(i)) {
+            (Ok(p), Ok(a)) => RowOut::Value(kernel(foot(p), servo(a))),
+            _ => RowOut::NonFinite,
+        })
+    })
+    .map_err(|row| {
+        let name = if phi.row(row).is_err() { phi.name() } else { alpha.name() };
+        non_finite_error(name, row)
+    })
+}
+
+fn ik_row(linkage: &Linkage, phi: &FootAngles) -> Option<ServoAngles> {
+    linkage.ik(*phi).ok()
+}
+
+/// Servo angles on the physical branch for each foot pose.
+///
+/// `phi`: float64 `(N, 2)`, radians. Returns `(alpha (N, 2), reachable (N,) bool)`; unreachable rows are
+/// NaN in `alpha`.
+#[pyfunction]
+pub fn ik<'py>(
+    py: Python<'py>,
+    design: &Bound<'py, PyAny>,
+    phi: &Bound<'py, PyAny>,
+) -> PyResult<(F64Array<'py>, BoolArray<'py>)> {
+    let linkage = linkage_of(design)?;
+    let phi = Rows::<2>::extract(phi, "phi")?;
+    let n = phi.view().len();
+    let r = over_poses(py, phi.view(), |p| ik_row(&linkage, p).map(|a| [a.alpha1, a.alpha2]))?;
+    Ok((to_numpy(py, r.values, &[n, 2]), to_numpy(py, r.defined, &[n])))
+}
+
+/// The velocity Jacobian `J = -Jx^-1 Jq` (`phi' = J alpha'`) at each foot pose, `(N, 2, 2)`; NaN where the
+/// pose is unreachable or `Jx` is singular.
+#[pyfunction]
+pub fn jacobian<'py>(py: Python<'py>, design: &Bound<'py, PyAny>, phi: &Bound<'py, PyAny>) -> PyResult<F64Array<'py>> {
+    let linkage = linkage_of(design)?;
+    let phi = Rows::<2>::extract(phi, "phi")?;
+    let n = phi.view().len();
+    let r = over_poses(py, phi.view(), |p| {
+        let alpha = ik_row(&linkage, p)?;
+        let j = linkage.velocity_jacobian(*p, alpha).ok()?;
+        Some([j[(0, 0)], j[(0, 1)], j[(1, 0)], j[(1, 1)]])
+    })?;
+    Ok(to_numpy(py, r.values, &[n, 2, 2]))
+}
+
+/// The four spherical-joint angles (radians) at each foot pose, `(N, 4)`, columns
+/// `[crank 1, foot 1, crank 2, foot 2]`; NaN where the pose is unreachable.
+#[pyfunction]
+pub fn joint_angles<'py>(py: Python<'py>, design: &Bound<'py, PyAny>, phi: &Bound<'py, PyAny>) -> PyResult<F64Array<'py>> {
+    let linkage = linkage_of(design)?;
+    let phi = Rows::<2>::extract(phi, "phi")?;
+    let n = phi.view().len();
+    let r = over_poses(py, phi.view(), |p| Some(linkage.joint_angles(*p, ik_row(&linkage, p)?)))?;
+    Ok(to_numpy(py, r.values, &[n, 4]))
+}
+
+/// Torque ratio `lambda` (unit foot torques, paper eq. 15) at each foot pose, `(N,)`: NaN where the pose
+/// is unreachable, `inf` where `Jx` is singular (as in the workspace maps).
+#[pyfunction]
+pub fn torque_ratio<'py>(py: Python<'py>, design: &Bound<'py, PyAny>, phi: &Bound<'py, PyAny>) -> PyResult<F64Array<'py>> {
+    let linkage = linkage_of(design)?;
+    let phi = Rows::<2>::extract(phi, "phi")?;
+    let n = phi.view().len();
+    let r = over_poses(py, phi.view(), |p| match linkage.torque_ratio(*p) {
+        Ok(l) => Some([l]),
+        Err(LinkageError::Singular { .. }) => Some([f64::INFINITY]),
+        Err(_) => None,
+    })?;
+    Ok(to_numpy(py, r.values, &[n]))
+}
+
+/// Closure residuals `[eq1, eq2]` (mm^2; paper eqs. 5-6) at arbitrary `(phi, alpha)` pairs, `(N, 2)`:
+/// zero where both rods have their length. `eq1` is the chain of `alpha2`, `eq2` the chain of `alpha1`.
+#[pyfunction]
+pub fn closure_residuals<'py>(
+    py: Python<'py>,
+    design: &Bound<'py, PyAny>,
+    phi: &Bound<'py, PyAny>,
+    alpha: &Bound<'py, PyAny>,
+) -> PyResult<F64Array<'py>> {
+    let linkage = linkage_of(design)?;
+    let phi = Rows::<2>::extract(phi, "phi")?;
+    let alpha = Rows::<2>::extract(alpha, "alpha")?;
+    let n = phi.view().len();
+    let r = over_pairs(py, phi.view(), alpha.view(), |p, a| linkage.closure_residuals(p, a))?;
+    Ok(to_numpy(py, r.values, &[n, 2]))
+}
+
+/// The analytic Jacobians of the closure equations at arbitrary `(phi, alpha)` pairs (paper eq. 17):
+/// `(Jx (N, 2, 2), Jq (N, 2, 2))` with `Jx = d(eq1, eq2)/d(phi1, phi2)`, `Jq = d(eq1, eq2)/d(alpha1, alpha2)`.
+#[pyfunction]
+pub fn closure_jacobians<'py>(
+    py: Python<'py>,
+    design: &Bound<'py, PyAny>,
+    phi: &Bound<'py, PyAny>,
+    alpha: &Bound<'py, PyAny>,
+) -> PyResult<(F64Array<'py>, F64Array<'py>)> {
+    let linkage = linkage_of(design)?;
+    let phi = Rows::<2>::extract(phi, "phi")?;
+    let alpha = Rows::<2>::extract(alpha, "alpha")?;
+    let n = phi.view().len();
+    let r = over_pairs(py, phi.view(), alpha.view(), |p, a| {
+        let (jx, jq) = linkage.jacobians(p, a);
+        [jx[(0, 0)], jx[(0, 1)], jx[(1, 0)], jx[(1, 1)], jq[(0, 0)], jq[(0, 1)], jq[(1, 0)], jq[(1, 1)]]
+    })?;
+    let (mut jx, mut jq) = (Vec::with_capacity(4 * n), Vec::with_capacity(4 * n));
+    for row in r.values.chunks_exact(8) {
+        jx.extend_from_slice(&row[..4]);
+        jq.extend_from_slice(&row[4..]);
+    }
+    Ok((to_numpy(py, jx, &[n, 2, 2]), to_numpy(py, jq, &[n, 2, 2])))
+}

@@ -1,0 +1,32 @@
+//! The native module `linkage_rs._linkage_rs`: numpy in, numpy out, every number from linkage-core.
+//!
+//! Heavy calls release the GIL and run in parallel on rayon's pool. Bad arrays (wrong dtype, shape,
+//! NaN or infinity) raise `ValueError`; errors of the model raise `LinkageError` (a `ValueError`
+//! subclass). The Python package `linkage_rs` wraps these functions to accept any array-like.
+
+mod convert;
+mod design;
+mod errors;
+mod kinematics;
+mod workspace;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _linkage_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("LinkageError", m.py().get_type::<errors::LinkageError>())?;
+    m.add_class::<design::PyChain>()?;
+    m.add_class::<design::PyLinkage>()?;
+    m.add_class::<design::PyDesign>()?;
+    m.add_class::<workspace::PyWorkspace>()?;
+    m.add_function(wrap_pyfunction!(kinematics::ik, m)?)?;
+    m.add_function(wrap_pyfunction!(kinematics::jacobian, m)?)?;
+    m.add_function(wrap_pyfunction!(kinematics::joint_angles, m)?)?;
+    m.add_function(wrap_pyfunction!(kinematics::torque_ratio, m)?)?;
+    m.add_function(wrap_pyfunction!(kinematics::closure_residuals, m)?)?;
+    m.add_function(wrap_pyfunction!(kinematics::closure_jacobians, m)?)?;
+    m.add_function(wrap_pyfunction!(workspace::evaluate_workspace, m)?)?;
+    m.add_function(wrap_pyfunction!(workspace::real_region, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,179 @@
+//! Workspace evaluation over a grid of foot poses: `W`, `eta`, counts and per-point maps as numpy arrays.
+
+use linkage_core::{Parallelism, WorkspaceSettings};
+use numpy::PyArrayDyn;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::to_numpy_readonly;
+use crate::design::linkage_of;
+use crate::errors::to_py;
+
+type Map<T> = Option<Py<PyArrayDyn<T>>>;
+
+/// The result of `evaluate_workspace`: summary, grid axes and (unless `maps=False`) the per-point maps,
+/// each a read-only 2-D array with `phi1` along rows and `phi2` along columns.
+#[pyclass(name = "Workspace", module = "linkage_rs", frozen)]
+pub struct PyWorkspace {
+    /// Workspace ratio `W = n_valid / n_total`.
+    #[pyo3(get)]
+    w: f64,
+    /// Cost `eta`: mean torque ratio over the valid points (eq. 14); `None` when no point is valid,
+    /// `inf` when a valid point is `Jx`-singular.
+    #[pyo3(get)]
+    eta: Option<f64>,
+    /// Points where both chains have real IK.
+    #[pyo3(get)]
+    n_real: usize,
+    /// Real points with all four spherical-joint angles within the limit.
+    #[pyo3(get)]
+    n_valid: usize,
+    /// Points in the grid.
+    #[pyo3(get)]
+    n_total: usize,
+    /// Valid points where `Jx` is singular.
+    #[pyo3(get)]
+    n_valid_singular: usize,
+    /// Half-width of the grid, degrees.
+    #[pyo3(get)]
+    range_deg: f64,
+    /// Grid step, degrees.
+    #[pyo3(get)]
+    step_deg: f64,
+    /// Spherical-joint limit, degrees.
+    #[pyo3(get)]
+    joint_limit_deg: f64,
+    /// The `phi1` axis (rows), radians, 1-D.
+    #[pyo3(get)]
+    phi1: Py<PyArrayDyn<f64>>,
+    /// The `phi2` axis (columns), radians, 1-D.
+    #[pyo3(get)]
+    phi2: Py<PyArrayDyn<f64>>,
+    /// Both chains have real IK (bool).
+    #[pyo3(get)]
+    real: Map<bool>,
+    /// Real and all joint angles within the limit (bool).
+    #[pyo3(get)]
+    valid: Map<bool>,
+    /// Torque ratio `lambda` (NaN where not real, `inf` where `Jx` is singular). Named with a trailing
+    /// underscore because `lambda` is a Python keyword; `to_dict()` uses the key `"lambda"`.
+    #[pyo3(get)]
+    lambda_: Map<f64>,
+    /// Largest of the four spherical-joint angles, radians (NaN where not real).
+    #[pyo3(get)]
+    max_joint_angle: Map<f64>,
+    /// `det Jx`, mm^4 (NaN where not real).
+    #[pyo3(get)]
+    det_jx: Map<f64>,
+    /// `det Jq`, mm^4 (NaN where not real).
+    #[pyo3(get)]
+    det_jq: Map<f64>,
+}
+
+#[pymethods]
+impl PyWorkspace {
+    /// Everything as a plain dict (maps as numpy arrays, `None` when not computed).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("w", self.w)?;
+        d.set_item("eta", self.eta)?;
+        d.set_item("n_real", self.n_real)?;
+        d.set_item("n_valid", self.n_valid)?;
+        d.set_item("n_total", self.n_total)?;
+        d.set_item("n_valid_singular", self.n_valid_singular)?;
+        d.set_item("range_deg", self.range_deg)?;
+        d.set_item("step_deg", self.step_deg)?;
+        d.set_item("joint_limit_deg", self.joint_limit_deg)?;
+        d.set_item("phi1", self.phi1.clone_ref(py))?;
+        d.set_item("phi2", self.phi2.clone_ref(py))?;
+        d.set_item("real", self.real.as_ref().map(|a| a.clone_ref(py)))?;
+        d.set_item("valid", self.valid.as_ref().map(|a| a.clone_ref(py)))?;
+        d.set_item("lambda", self.lambda_.as_ref().map(|a| a.clone_ref(py)))?;
+        d.set_item("max_joint_angle", self.max_joint_angle.as_ref().map(|a| a.clone_ref(py)))?;
+        d.set_item("det_jx", self.det_jx.as_ref().map(|a| a.clone_ref(py)))?;
+        d.set_item("det_jq", self.det_jq.as_ref().map(|a| a.clone_ref(py)))?;
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        let eta = self.eta.map_or_else(|| "None".to_string(), |e| format!("{e:.6}"));
+        format!(
+            "Workspace(w={:.6}, eta={eta}, n_valid={}, n_real={}, n_total={}, range_deg={}, step_deg={}, joint_limit_deg={})",
+            self.w, self.n_valid, self.n_real, self.n_total, self.range_deg, self.step_deg, self.joint_limit_deg
+        )
+    }
+}
+
+/// `W`, `eta`, counts and per-point maps of a design over the square grid `phi1, phi2 in
+/// [-range_deg, range_deg]` with step `step_deg`, joints limited to `joint_limit_deg` (paper defaults).
+/// With `maps=False` only the summary is computed (faster: the optimiser's objective).
+#[pyfunction]
+#[pyo3(signature = (design, range_deg = 25.0, step_deg = 0.5, joint_limit_deg = linkage_core::PAPER_JOINT_LIMIT_DEG, maps = true))]
+pub fn evaluate_workspace(
+    py: Python<'_>,
+    design: &Bound<'_, PyAny>,
+    range_deg: f64,
+    step_deg: f64,
+    joint_limit_deg: f64,
+    maps: bool,
+) -> PyResult<PyWorkspace> {
+    let linkage = linkage_of(design)?;
+    let settings = WorkspaceSettings::from_degrees(range_deg, step_deg, joint_limit_deg).map_err(to_py)?;
+    let grid = settings.grid;
+    let shape = [grid.phi1.len, grid.phi2.len];
+    let (summary, maps) = if maps {
+        let report = py
+            .detach(|| linkage.evaluate_workspace_maps(&settings, Parallelism::Parallel))
+            .map_err(to_py)?;
+        let m = report.maps;
+        let f = |v: Vec<f64>| to_numpy_readonly(py, v, &shape).map(|a| Some(a.unbind()));
+        let b = |v: Vec<bool>| to_numpy_readonly(py, v, &shape).map(|a| Some(a.unbind()));
+        (report.summary, (b(m.real)?, b(m.valid)?, f(m.lambda)?, f(m.max_joint_angle)?, f(m.det_jx)?, f(m.det_jq)?))
+    } else {
+        let summary =
+            py.detach(|| linkage.evaluate_workspace(&settings, Parallelism::Parallel)).map_err(to_py)?;
+        (summary, (None, None, None, None, None, None))
+    };
+    let (real, valid, lambda_, max_joint_angle, det_jx, det_jq) = maps;
+    let axis = |a: &linkage_core::Axis| to_numpy_readonly(py, a.values(), &[a.len]).map(Bound::unbind);
+    Ok(PyWorkspace {
+        w: summary.w,
+        eta: summary.eta,
+        n_real: summary.n_real,
+        n_valid: summary.n_valid,
+        n_total: summary.n_total,
+        n_valid_singular: summary.n_valid_singular,
+        range_deg,
+        step_deg,
+        joint_limit_deg,
+        phi1: axis(&grid.phi1)?,
+        phi2: axis(&grid.phi2)?,
+        real,
+        valid,
+        lambda_,
+        max_joint_angle,
+        det_jx,
+        det_jq,
+    })
+}
+
+/// The real-solution region (paper Fig. 4, light region): `(phi1 (n1,), phi2 (n2,), real (n1, n2) bool)`,
+/// axes in radians, `True` where both chains have real IK.
+#[pyfunction]
+#[pyo3(signature = (design, range_deg = 90.0, step_deg = 1.0))]
+#[allow(clippy::type_complexity)]
+pub fn real_region<'py>(
+    py: Python<'py>,
+    design: &Bound<'py, PyAny>,
+    range_deg: f64,
+    step_deg: f64,
+) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<bool>>)> {
+    let linkage = linkage_of(design)?;
+    let grid = linkage_core::Grid::square_degrees(range_deg, step_deg).map_err(to_py)?;
+    let real = py.detach(|| linkage.real_region(&grid, Parallelism::Parallel)).map_err(to_py)?;
+    Ok((
+        crate::convert::to_numpy(py, grid.phi1.values(), &[grid.phi1.len]),
+        crate::convert::to_numpy(py, grid.phi2.values(), &[grid.phi2.len]),
+        crate::convert::to_numpy(py, real, &[grid.phi1.len, grid.phi2.len]),
+    ))
+}

@@ -1,0 +1,51 @@
+"""``python -m linkage_rs workspace``: output, JSON, exit codes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+import linkage_rs as lr
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "linkage_rs", *args], capture_output=True, text=True, timeout=60)
+
+
+def test_workspace_text():
+    r = run("workspace", "--a", "60", "--c", "3", "--l2", "62")
+    assert r.returncode == 0, r.stderr
+    ws = lr.evaluate_workspace(lr.Design(60, 3, 62))
+    lines = r.stdout.splitlines()
+    assert lines[0] == "design    A = 60 mm, B = 68.4 mm, C = 3 mm, L2 = 62 mm"
+    assert f"W         {ws.w:.4f}" in lines
+    assert any(line.startswith(f"eta       {ws.eta:.4f}") for line in lines)
+    assert f"valid     {ws.n_valid} of 10201 poses" in r.stdout
+
+
+def test_workspace_json_and_preset():
+    r = run("workspace", "--design", "paper-3", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    ws = lr.evaluate_workspace(lr.Design.preset("paper-3"))
+    assert out["w"] == ws.w and out["eta"] == ws.eta and out["n_total"] == 10201
+    assert out["design"] == {"a": 60.0, "b": 68.4, "c": 11.2, "l2": 70.0}
+
+
+@pytest.mark.parametrize(
+    "args, code, text",
+    [
+        (("workspace", "--a", "-1", "--c", "3", "--l2", "62"), 2, "--a"),
+        (("workspace", "--a", "60", "--c", "3"), 2, "--l2"),
+        (("workspace", "--a", "x", "--c", "3", "--l2", "62"), 2, "not a number"),
+        (("workspace", "--design", "paper-2", "--a", "60"), 2, "--design"),
+        (("workspace", "--design", "paper-2", "--step", "0.7"), 1, "error: invalid grid"),
+    ],
+)
+def test_errors(args, code, text):
+    r = run(*args)
+    assert r.returncode == code
+    assert text in r.stderr

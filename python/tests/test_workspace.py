@@ -1,0 +1,89 @@
+"""evaluate_workspace / real_region against the vectorised numpy workspace of numpy_reference."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import linkage_rs as lr
+from numpy_reference import workspace as numpy_workspace
+
+
+def test_workspace_matches_numpy(design, design_params):
+    a, b, c, l2 = design_params
+    ws = lr.evaluate_workspace(design)
+    w, eta, valid = numpy_workspace(a, b, c, l2)
+    # Points exactly on the joint limit may round either way in two implementations.
+    differ = int((ws.valid != valid).sum())
+    assert differ <= 3
+    assert abs(ws.w - w) <= differ / ws.n_total
+    if ws.n_valid == 0:
+        assert ws.eta is None and eta is None
+    elif differ == 0:
+        assert ws.eta == pytest.approx(eta, rel=1e-9)
+    else:
+        assert ws.eta == pytest.approx(eta, rel=1e-3)
+
+
+def test_paper_table_1_solution_2_cost():
+    """eta of Table 1 solution 2 (paper: 0.691) within 1 %."""
+    ws = lr.evaluate_workspace(lr.Design(60, 3, 62))
+    assert ws.eta == pytest.approx(0.691, rel=0.01)
+
+
+def test_maps_shapes_dtypes_and_consistency():
+    ws = lr.evaluate_workspace(lr.Design.preset("paper-2"), range_deg=20, step_deg=1.0)
+    n = 41
+    assert ws.n_total == n * n
+    for name in ("real", "valid"):
+        m = getattr(ws, name)
+        assert m.shape == (n, n) and m.dtype == np.bool_
+    for name in ("lambda_", "max_joint_angle", "det_jx", "det_jq"):
+        m = getattr(ws, name)
+        assert m.shape == (n, n) and m.dtype == np.float64
+        assert np.isnan(m[~ws.real]).all() and not np.isnan(m[ws.real]).any()
+    np.testing.assert_allclose(ws.phi1, np.radians(np.arange(-20, 21)), atol=1e-14)
+    assert ws.real.sum() == ws.n_real and ws.valid.sum() == ws.n_valid
+    assert not (ws.valid & ~ws.real).any()
+    assert ws.eta == pytest.approx(ws.lambda_[ws.valid].mean(), rel=1e-12)
+    assert (ws.max_joint_angle[ws.valid] <= np.radians(21) + 1e-12).all()
+    # The maps agree with the per-pose functions at the grid points.
+    p1, p2 = np.meshgrid(ws.phi1, ws.phi2, indexing="ij")
+    phi = np.stack([p1.ravel(), p2.ravel()], 1)
+    np.testing.assert_allclose(ws.lambda_.ravel(), lr.torque_ratio(ws_design := lr.Design.preset("paper-2"), phi), rtol=1e-12)
+    ang = lr.joint_angles(ws_design, phi).max(axis=1)
+    np.testing.assert_allclose(ws.max_joint_angle.ravel(), ang, atol=1e-7)
+
+
+def test_maps_are_read_only_and_summary_only_mode():
+    d = lr.Design.preset("paper-3")
+    ws = lr.evaluate_workspace(d)
+    with pytest.raises(ValueError):
+        ws.lambda_[0, 0] = 1.0
+    with pytest.raises(AttributeError):
+        ws.w = 1.0
+    quick = lr.evaluate_workspace(d, maps=False)
+    assert (quick.w, quick.eta, quick.n_valid, quick.n_real) == (ws.w, ws.eta, ws.n_valid, ws.n_real)
+    assert quick.real is None and quick.lambda_ is None
+    d_ = ws.to_dict()
+    assert set(d_) >= {"w", "eta", "lambda", "valid", "real", "phi1", "phi2", "det_jx", "det_jq", "max_joint_angle"}
+    assert d_["lambda"] is not None and "Workspace(w=" in repr(ws)
+
+
+def test_real_region_is_figure_4_grid():
+    d = lr.Design.preset("paper-fig4")
+    phi1, phi2, real = lr.real_region(d)
+    assert real.shape == (181, 181) and real.dtype == np.bool_ and phi1.shape == (181,)
+    assert real[90, 90] and not real.all() and real.any()
+    ws = lr.evaluate_workspace(d, range_deg=90, step_deg=1.0)
+    np.testing.assert_array_equal(real, ws.real)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [dict(step_deg=0.7), dict(step_deg=0.0), dict(range_deg=-1.0), dict(joint_limit_deg=0.0), dict(joint_limit_deg=200.0),
+     dict(range_deg=float("nan"))],
+)
+def test_invalid_grid_raises_linkage_error(kwargs):
+    with pytest.raises(lr.LinkageError):
+        lr.evaluate_workspace(lr.Design.preset("paper-2"), **kwargs)
