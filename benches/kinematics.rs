@@ -1,1 +1,65 @@
-fn main() {}
+//! Criterion benches of the core: closed-form IK per pose and workspace evaluation per design.
+//! `cargo bench --bench kinematics`; groups `ik` and `workspace`.
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use linkage_core::{FootAngles, PaperDesign, Parallelism, WorkspaceSettings};
+use rand::{Rng, SeedableRng};
+
+fn poses(n: usize) -> Vec<FootAngles> {
+    let mut r = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    (0..n).map(|_| FootAngles::from_degrees(r.random_range(-25.0..25.0), r.random_range(-25.0..25.0))).collect()
+}
+
+fn ik(c: &mut Criterion) {
+    let linkage = PaperDesign::paper_solution_2().linkage().unwrap();
+    let poses = poses(1024);
+    let mut g = c.benchmark_group("ik");
+    g.throughput(Throughput::Elements(poses.len() as u64));
+    // Per pose = reported time / 1024.
+    g.bench_function("closed_form", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for &p in &poses {
+                if let Ok(a) = linkage.ik(black_box(p)) {
+                    acc += a.alpha1 + a.alpha2;
+                }
+            }
+            acc
+        })
+    });
+    g.bench_function("sin_cos_only", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for &p in &poses {
+                let p = black_box(p);
+                let (s1, c1) = p.phi1.sin_cos();
+                let (s2, c2) = p.phi2.sin_cos();
+                acc += s1 + c1 + s2 + c2;
+            }
+            acc
+        })
+    });
+    g.finish();
+}
+
+fn workspace(c: &mut Criterion) {
+    let linkage = PaperDesign::paper_solution_2().linkage().unwrap();
+    let settings = WorkspaceSettings::paper();
+    let mut g = c.benchmark_group("workspace");
+    g.throughput(Throughput::Elements(settings.grid.len() as u64));
+    g.bench_function("paper_grid_1thread", |b| {
+        b.iter(|| linkage.evaluate_workspace(black_box(&settings), Parallelism::Sequential).unwrap())
+    });
+    g.bench_function("paper_grid_parallel", |b| {
+        b.iter(|| linkage.evaluate_workspace(black_box(&settings), Parallelism::Parallel).unwrap())
+    });
+    g.bench_function("paper_grid_maps_parallel", |b| {
+        b.iter(|| linkage.evaluate_workspace_maps(black_box(&settings), Parallelism::Parallel).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, ik, workspace);
+criterion_main!(benches);

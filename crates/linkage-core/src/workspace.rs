@@ -7,10 +7,9 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::closure::{torque_ratio_from, PoseGeometry};
 use crate::error::{LinkageError, Result};
-use crate::geometry::{FootRotation, Linkage};
-use crate::ik::{discriminant, tan_half_root};
+use crate::geometry::Linkage;
+use crate::grid_kernel::{RowKernel, LANES};
 use crate::FootAngles;
 
 /// Paper's spherical-joint travel, degrees (`+-21 deg`, paper section 4).
@@ -219,46 +218,14 @@ struct RowSums {
     lambda_sum: f64,
 }
 
-/// Servo `(cos, sin)` of the physical root from `t = tan(alpha / 2)`, without trigonometry.
-#[inline]
-fn servo_cs_from_tan_half(t: f64) -> (f64, f64) {
-    if t.is_finite() {
-        let inv = 1.0 / (1.0 + t * t);
-        ((1.0 - t * t) * inv, 2.0 * t * inv)
-    } else {
-        (-1.0, 0.0)
-    }
-}
-
-/// The assembled pose at `rot` on the physical branch, or `None` when a chain cannot close.
-#[inline]
-fn assemble(linkage: &Linkage, rot: FootRotation) -> Option<PoseGeometry> {
-    let chains = linkage.chains();
-    let mut foot_joint = [nalgebra::Vector3::zeros(); 2];
-    let mut servo_cs = [(0.0, 0.0); 2];
-    for (k, chain) in chains.iter().enumerate() {
-        let rp = rot.apply(&chain.spec().p);
-        let e = chain.ik_coefficients(&rp);
-        let disc = discriminant(e);
-        if !(disc >= 0.0) {
-            return None;
-        }
-        foot_joint[k] = rp;
-        servo_cs[k] = servo_cs_from_tan_half(tan_half_root(e, linkage.branch[k], disc.sqrt()));
-    }
-    Some(PoseGeometry::with_foot_joints(linkage, rot, foot_joint, servo_cs))
-}
-
 /// What a row loop must produce: only the summary (fast path) or every map entry too.
 trait RowSink {
-    const NEEDS_ALL: bool;
     fn push(&mut self, j: usize, p: PointEval);
 }
 
 struct SumOnly(RowSums);
 impl RowSink for SumOnly {
-    const NEEDS_ALL: bool = false;
-    #[inline]
+    #[inline(always)]
     fn push(&mut self, _j: usize, p: PointEval) {
         add_point(&mut self.0, &p);
     }
@@ -266,15 +233,14 @@ impl RowSink for SumOnly {
 
 struct SumAndRecord<'a>(RowSums, &'a mut [PointEval]);
 impl RowSink for SumAndRecord<'_> {
-    const NEEDS_ALL: bool = true;
-    #[inline]
+    #[inline(always)]
     fn push(&mut self, j: usize, p: PointEval) {
         add_point(&mut self.0, &p);
         self.1[j] = p;
     }
 }
 
-#[inline]
+#[inline(always)]
 fn add_point(sums: &mut RowSums, p: &PointEval) {
     sums.n_real += p.real as usize;
     if p.valid {
@@ -287,37 +253,53 @@ fn add_point(sums: &mut RowSums, p: &PointEval) {
     }
 }
 
-/// One row of the grid: fixed `phi1`, every `phi2` (whose sines and cosines are precomputed).
-#[inline]
-fn eval_row<S: RowSink>(linkage: &Linkage, phi1: f64, phi2_cs: &[(f64, f64)], cos_limit: f64, sink: &mut S) {
-    let (s1, c1) = phi1.sin_cos();
-    for (j, &(c2, s2)) in phi2_cs.iter().enumerate() {
-        let rot = FootRotation { c1, s1, c2, s2 };
-        let Some(geom) = assemble(linkage, rot) else {
-            sink.push(j, PointEval::UNREACHABLE);
-            continue;
-        };
-        let cosines = geom.joint_cosines(linkage);
-        let min_joint_cos = cosines.iter().copied().fold(1.0, f64::min);
-        let valid = min_joint_cos >= cos_limit;
-        let mut point = PointEval { real: true, valid, min_joint_cos, ..PointEval::UNREACHABLE };
-        if valid || S::NEEDS_ALL {
-            let (jx, jq) = geom.jacobians(linkage);
-            point.lambda = torque_ratio_from(&jx, &jq).unwrap_or(f64::INFINITY);
-            point.det_jx = jx.determinant();
-            point.det_jq = jq.determinant();
+/// One row of the grid on the widest vector unit this CPU has. The kernel has no fused multiply-adds and
+/// IEEE `sqrt`/division in every width, so each path returns the same bits; only the speed differs.
+fn eval_row<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has just been checked for the feature the function is compiled for.
+            return unsafe { eval_row_avx512(kernel, phi1, sink) };
         }
-        sink.push(j, point);
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: as above.
+            return unsafe { eval_row_avx2(kernel, phi1, sink) };
+        }
     }
+    eval_row_portable(kernel, phi1, sink)
 }
 
-fn phi2_sin_cos(grid: &Grid) -> Vec<(f64, f64)> {
-    (0..grid.phi2.len)
-        .map(|j| {
-            let (s, c) = grid.phi2.value(j).sin_cos();
-            (c, s)
-        })
-        .collect()
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn eval_row_avx512<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S) {
+    eval_row_portable(kernel, phi1, sink)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn eval_row_avx2<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S) {
+    eval_row_portable(kernel, phi1, sink)
+}
+
+/// One row of the grid: fixed `phi1`, every `phi2` column, in batches of the kernel.
+#[inline(always)]
+fn eval_row_portable<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S) {
+    let (s1, c1) = phi1.sin_cos();
+    for b in 0..kernel.batches() {
+        let out = kernel.batch(c1, s1, b);
+        for lane in 0..kernel.lanes_in(b) {
+            let point = PointEval {
+                real: out.real[lane],
+                valid: out.valid[lane],
+                lambda: out.lambda[lane],
+                min_joint_cos: out.min_joint_cos[lane],
+                det_jx: out.det_jx[lane],
+                det_jq: out.det_jq[lane],
+            };
+            sink.push(b * LANES + lane, point);
+        }
+    }
 }
 
 fn summarize(rows: impl Iterator<Item = RowSums>, n_total: usize) -> WorkspaceSummary {
@@ -365,10 +347,10 @@ impl Linkage {
     pub fn evaluate_workspace(&self, settings: &WorkspaceSettings, par: Parallelism) -> Result<WorkspaceSummary> {
         let cos_limit = check_settings(settings)?;
         let grid = &settings.grid;
-        let phi2_cs = phi2_sin_cos(grid);
+        let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
         let row = |i: usize| {
             let mut sink = SumOnly(RowSums::default());
-            eval_row(self, grid.phi1.value(i), &phi2_cs, cos_limit, &mut sink);
+            eval_row(&kernel, grid.phi1.value(i), &mut sink);
             sink.0
         };
         let rows: Vec<RowSums> = match par {
@@ -383,11 +365,11 @@ impl Linkage {
         let cos_limit = check_settings(settings)?;
         let grid = &settings.grid;
         let n2 = grid.phi2.len;
-        let phi2_cs = phi2_sin_cos(grid);
+        let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
         let mut points = vec![PointEval::UNREACHABLE; grid.len()];
         let row = |(i, out): (usize, &mut [PointEval])| {
             let mut sink = SumAndRecord(RowSums::default(), out);
-            eval_row(self, grid.phi1.value(i), &phi2_cs, cos_limit, &mut sink);
+            eval_row(&kernel, grid.phi1.value(i), &mut sink);
             sink.0
         };
         let rows: Vec<RowSums> = match par {
