@@ -7,6 +7,7 @@ pub mod error;
 pub mod fk;
 pub mod gait;
 pub mod geometry;
+mod grid_kernel;
 pub mod ik;
 pub mod trajectory;
 pub mod workspace;
