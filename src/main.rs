@@ -3,6 +3,7 @@
 
 mod args;
 mod commands;
+mod plot;
 
 use clap::{Parser, Subcommand};
 
@@ -22,6 +23,10 @@ enum Command {
     Workspace(commands::workspace::Args),
     /// Servo angles, joint angles and torque ratio at one foot pose (closed-form IK).
     Ik(commands::ik::Args),
+    /// Pictures (PNG or SVG): workspace regions, real-solution region, torque-ratio map, gaits drawn over them.
+    Plot(commands::plot::Args),
+    /// A design along a gait trajectory: servo angles and speeds, lambda, joint angles, fit into the workspace.
+    Gait(commands::gait::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -29,6 +34,8 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Workspace(a) => commands::workspace::run(a),
         Command::Ik(a) => commands::ik::run(a),
+        Command::Plot(a) => commands::plot::run(a),
+        Command::Gait(a) => commands::gait::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

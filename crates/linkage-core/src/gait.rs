@@ -190,6 +190,8 @@ impl GaitFit {
     pub const SCAN_RESOLUTION: f64 = 0.1 * std::f64::consts::PI / 180.0;
     /// Offsets searched: each angle in `[-OFFSET_RANGE, OFFSET_RANGE]` (radians; 20 deg).
     pub const OFFSET_RANGE: f64 = 20.0 * std::f64::consts::PI / 180.0;
+    /// Spacing of the first grid of offsets (radians; 5 deg), refined by a compass search.
+    pub const OFFSET_GRID_STEP: f64 = 5.0 * std::f64::consts::PI / 180.0;
 }
 
 /// Sample times within a cycle of `cycle_s` seconds (module docs). Times must increase strictly.
@@ -250,12 +252,8 @@ fn unwrap(values: &mut [Option<f64>]) {
     }
 }
 
-/// The workspace test of one pose: reachable and every joint angle within `limit` (radians).
 fn inside(linkage: &Linkage, phi: FootAngles, limit: f64) -> bool {
-    match linkage.ik(phi) {
-        Ok(alpha) => linkage.joint_angles(phi, alpha).iter().all(|a| *a <= limit),
-        Err(_) => false,
-    }
+    linkage.inside_workspace(phi, limit)
 }
 
 /// Peak and mean of `lambda` over the poses inside (`+inf` where singular).
@@ -289,9 +287,22 @@ fn scaled(center: FootAngles, phi: FootAngles, s: f64) -> FootAngles {
     FootAngles::new(center.phi1 + s * (phi.phi1 - center.phi1), center.phi2 + s * (phi.phi2 - center.phi2))
 }
 
+/// How finely [`headroom`] looks: the largest step of any sample along the scan (radians) and the width of
+/// the final bisection bracket on the scale.
+#[derive(Clone, Copy)]
+struct Precision {
+    resolution: f64,
+    tolerance: f64,
+}
+
+/// What the reported fits use.
+const FINE: Precision = Precision { resolution: GaitFit::SCAN_RESOLUTION, tolerance: GaitFit::SCALE_TOLERANCE };
+/// What the offset search compares candidates with (0.5 deg steps, scale to 1e-4).
+const COARSE: Precision = Precision { resolution: 0.5 * std::f64::consts::PI / 180.0, tolerance: 1e-4 };
+
 /// Largest scale about `center` keeping all `phi` inside (see [`ScaleFit::scale`]), and whether it hit the cap.
-/// `resolution` is the largest step of any sample along the scan, radians.
-fn headroom(linkage: &Linkage, phi: &[FootAngles], center: FootAngles, limit: f64, resolution: f64) -> (f64, bool) {
+fn headroom(linkage: &Linkage, phi: &[FootAngles], center: FootAngles, limit: f64, precision: Precision) -> (f64, bool) {
+    let Precision { resolution, tolerance } = precision;
     if !inside(linkage, center, limit) {
         return (0.0, false);
     }
@@ -307,7 +318,7 @@ fn headroom(linkage: &Linkage, phi: &[FootAngles], center: FootAngles, limit: f6
         let s = (k as f64 * ds).min(GaitFit::SCALE_CAP);
         if !all_inside(s) {
             let mut hi = s;
-            while hi - lo > GaitFit::SCALE_TOLERANCE {
+            while hi - lo > tolerance {
                 let mid = 0.5 * (lo + hi);
                 if all_inside(mid) {
                     lo = mid;
@@ -327,6 +338,15 @@ fn shifted(phi: &[FootAngles], d: FootAngles) -> Vec<FootAngles> {
 }
 
 impl Linkage {
+    /// The workspace test of one pose (the workspace map's `valid`): both chains reach it and every
+    /// spherical-joint angle is within `joint_limit` (radians).
+    pub fn inside_workspace(&self, phi: FootAngles, joint_limit: f64) -> bool {
+        match self.ik(phi) {
+            Ok(alpha) => self.joint_angles(phi, alpha).iter().all(|a| *a <= joint_limit),
+            Err(_) => false,
+        }
+    }
+
     /// Per-sample servo angles, servo speeds, `lambda`, largest joint angle and inside/outside along a
     /// trajectory, and their summary.
     ///
@@ -429,9 +449,11 @@ impl Linkage {
     /// the largest uniform amplitude scale about the trajectory's mean, and the constant offset (mounting
     /// angle) that maximises that scale, each with what it costs in `lambda`.
     ///
-    /// The offset search is deterministic: a grid over `[-20, 20] deg` in steps of 2.5 deg (coarse scan
-    /// resolution), then a compass search from the best grid point, halving its step down to 0.01 deg.
-    /// Ties keep the smaller offset.
+    /// The offset search is deterministic: a grid over `[-20, 20] deg` in steps of 5 deg, then a compass
+    /// search from the best grid point, halving its step from 2.5 down to 0.01 deg; candidates are compared
+    /// by their headroom at a coarse precision (0.5 deg scan, scale to 1e-4), ties keep the smaller offset,
+    /// and the winner's headroom is then computed at full precision. This finds a good offset, not
+    /// necessarily the global best (the headroom is not smooth).
     pub fn fit_gait(&self, phi: &[FootAngles], joint_limit: f64) -> Result<GaitFit> {
         if !(joint_limit.is_finite() && joint_limit > 0.0 && joint_limit < std::f64::consts::PI) {
             return Err(invalid("joint_limit", joint_limit.to_degrees(), "must be in (0, 180) degrees"));
@@ -440,29 +462,27 @@ impl Linkage {
             return Err(invalid("trajectory", phi.len() as f64, "needs at least one finite pose"));
         }
         let center = mean_pose(phi);
-        let (scale, capped) = headroom(self, phi, center, joint_limit, GaitFit::SCAN_RESOLUTION);
+        let (scale, capped) = headroom(self, phi, center, joint_limit, FINE);
         let (peak, mean) = lambda_stats(self, phi.iter().map(|p| scaled(center, *p, scale)), joint_limit);
         let scale_fit = ScaleFit { center, scale, capped, mean_lambda: mean, peak_lambda: peak };
 
-        // Objective of an offset: its headroom; ties go to the smaller offset.
-        let score = |d: FootAngles, resolution: f64| {
+        // Objective of an offset: its headroom; ties go to the smaller offset. Candidates are compared at
+        // coarse precision; the winner is re-evaluated finely.
+        let score = |d: FootAngles, precision: Precision| {
             let c = FootAngles::new(center.phi1 + d.phi1, center.phi2 + d.phi2);
-            headroom(self, &shifted(phi, d), c, joint_limit, resolution).0
+            headroom(self, &shifted(phi, d), c, joint_limit, precision).0
         };
         let better = |a: (f64, FootAngles), b: (f64, FootAngles)| {
             a.0 > b.0 || (a.0 == b.0 && a.1.phi1.hypot(a.1.phi2) < b.1.phi1.hypot(b.1.phi2))
         };
-        let coarse_step = 2.5f64.to_radians();
+        let coarse_step = GaitFit::OFFSET_GRID_STEP;
         let n = (GaitFit::OFFSET_RANGE / coarse_step).round() as i32;
         let candidates: Vec<FootAngles> = (-n..=n)
             .flat_map(|i| (-n..=n).map(move |j| FootAngles::new(i as f64 * coarse_step, j as f64 * coarse_step)))
             .collect();
-        let coarse_resolution = 0.5f64.to_radians();
-        let scores: Vec<f64> = candidates.par_iter().map(|&d| score(d, coarse_resolution)).collect();
-        let mut best = (score(FootAngles::ZERO, GaitFit::SCAN_RESOLUTION), FootAngles::ZERO);
-        if let Some(k) = (0..candidates.len()).reduce(|a, b| if better((scores[b], candidates[b]), (scores[a], candidates[a])) { b } else { a }) {
-            let d = candidates[k];
-            let s = score(d, GaitFit::SCAN_RESOLUTION);
+        let scores: Vec<f64> = candidates.par_iter().map(|&d| score(d, COARSE)).collect();
+        let mut best = (score(FootAngles::ZERO, COARSE), FootAngles::ZERO);
+        for (&d, &s) in candidates.iter().zip(&scores) {
             if better((s, d), best) {
                 best = (s, d);
             }
@@ -477,7 +497,7 @@ impl Linkage {
                     if d.phi1.abs() > GaitFit::OFFSET_RANGE || d.phi2.abs() > GaitFit::OFFSET_RANGE {
                         continue;
                     }
-                    let s = score(d, GaitFit::SCAN_RESOLUTION);
+                    let s = score(d, COARSE);
                     if s > best.0 {
                         best = (s, d);
                         moved = true;
@@ -486,6 +506,8 @@ impl Linkage {
             }
             step /= 2.0;
         }
+        // The offset is kept; its headroom is reported at full precision.
+        let best = (score(best.1, FINE), best.1);
         let (headroom_scale, offset) = best;
         let moved_phi = shifted(phi, offset);
         let n_inside = moved_phi.iter().filter(|p| inside(self, **p, joint_limit)).count();

@@ -1,0 +1,343 @@
+//! `linkage gait`: a design along a gait trajectory (servo angles and speeds, torque ratio, joint angles,
+//! inside or outside the workspace), its summary, and how to fit the gait into the workspace.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use linkage_core::{GaitFit, GaitReport, GaitSettings, JointKind, LinkageError, TimeBase, Trajectory};
+
+use crate::args::{design_json, positive_degrees, DesignArgs};
+
+/// The joint a trajectory belongs to (sets the default columns).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum JointArg {
+    /// phi1 = subtalar inversion, phi2 = dorsiflexion.
+    Ankle,
+    /// phi1 = hip adduction, phi2 = hip flexion.
+    Hip,
+}
+
+impl From<JointArg> for JointKind {
+    fn from(j: JointArg) -> Self {
+        match j {
+            JointArg::Ankle => JointKind::Ankle,
+            JointArg::Hip => JointKind::Hip,
+        }
+    }
+}
+
+/// Where a trajectory comes from and which columns to read.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ColumnArgs {
+    /// Joint of the trajectory; sets the default columns (default: the joint whose columns the file has,
+    /// trying ankle first).
+    #[arg(long, value_enum)]
+    pub joint: Option<JointArg>,
+    /// Column read as phi1 (name or 1-based index), degrees.
+    #[arg(long)]
+    pub phi1_col: Option<String>,
+    /// Column read as phi2 (name or 1-based index), degrees.
+    #[arg(long)]
+    pub phi2_col: Option<String>,
+}
+
+impl ColumnArgs {
+    /// Read a trajectory file with these columns; returns the joint whose defaults were used.
+    pub fn load(&self, path: &Path) -> anyhow::Result<(Trajectory, JointKind)> {
+        let read = |joint: JointKind| {
+            let (d1, d2) = joint.default_columns();
+            Trajectory::from_path(path, self.phi1_col.as_deref().unwrap_or(d1), self.phi2_col.as_deref().unwrap_or(d2))
+        };
+        match self.joint {
+            Some(j) => Ok((read(j.into())?, j.into())),
+            None => match read(JointKind::Ankle) {
+                Ok(t) => Ok((t, JointKind::Ankle)),
+                Err(ankle_err @ LinkageError::Trajectory { .. }) => {
+                    Ok((read(JointKind::Hip).map_err(|_| ankle_err)?, JointKind::Hip))
+                }
+                Err(e) => Err(e.into()),
+            },
+        }
+    }
+}
+
+/// What the first column holds.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum TimeBaseArg {
+    /// Percent of the gait cycle.
+    Percent,
+    /// Seconds.
+    Seconds,
+}
+
+/// Arguments of `linkage gait`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    design: DesignArgs,
+    /// Trajectory CSV: header, a percent-of-cycle or time column first, angle columns in degrees.
+    #[arg(long)]
+    file: PathBuf,
+    #[command(flatten)]
+    columns: ColumnArgs,
+    /// Duration of one gait cycle, seconds (sets the servo speeds).
+    #[arg(long, value_parser = positive_seconds, default_value_t = 1.0)]
+    cycle_s: f64,
+    /// What the first column holds (default: from its name: percent..., time... or ..._s).
+    #[arg(long, value_enum)]
+    time_base: Option<TimeBaseArg>,
+    /// Spherical-joint travel, degrees.
+    #[arg(long, value_parser = positive_degrees, default_value_t = 21.0)]
+    joint_limit: f64,
+    /// Skip fitting the gait into the workspace.
+    #[arg(long)]
+    no_fit: bool,
+    /// One JSON object on stdout (samples, summary, fit).
+    #[arg(long, conflicts_with = "csv")]
+    json: bool,
+    /// Per-sample CSV on stdout.
+    #[arg(long)]
+    csv: bool,
+}
+
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{v} must be a finite number of seconds > 0"))
+    }
+}
+
+fn deg(x: f64) -> f64 {
+    x.to_degrees()
+}
+
+fn opt_deg(x: Option<f64>) -> Option<f64> {
+    x.map(f64::to_degrees)
+}
+
+fn cell(x: Option<f64>) -> String {
+    x.map_or(String::new(), |v| format!("{v:.6}"))
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let design = args.design.design()?;
+    let linkage = design.linkage()?;
+    let (traj, joint) = args.columns.load(&args.file)?;
+    let settings = GaitSettings {
+        joint_limit: args.joint_limit.to_radians(),
+        cycle_s: args.cycle_s,
+        time_base: args.time_base.map(|b| match b {
+            TimeBaseArg::Percent => TimeBase::PercentOfCycle,
+            TimeBaseArg::Seconds => TimeBase::Seconds,
+        }),
+    };
+    let report = linkage
+        .analyze_gait(&traj, &settings)
+        .with_context(|| format!("{}: column {:?}", args.file.display(), traj.time_column))?;
+    let fit = if args.no_fit { None } else { Some(linkage.fit_gait(&traj.phi, settings.joint_limit)?) };
+    if args.csv {
+        print_csv(&traj, &report);
+    } else if args.json {
+        let out = serde_json::json!({
+            "design": design_json(&design),
+            "file": args.file.display().to_string(),
+            "joint": joint.name(),
+            "columns": { "time": traj.time_column, "phi1": traj.phi1_column, "phi2": traj.phi2_column },
+            "cycle_s": args.cycle_s,
+            "time_base": match report.time_base { TimeBase::PercentOfCycle => "percent", TimeBase::Seconds => "seconds" },
+            "joint_limit_deg": args.joint_limit,
+            "summary": summary_json(&report),
+            "fit": fit.as_ref().map(fit_json),
+            "samples": report.samples.iter().map(|s| serde_json::json!({
+                "time": s.time,
+                "t_s": s.t_s,
+                "phi1_deg": deg(s.phi.phi1),
+                "phi2_deg": deg(s.phi.phi2),
+                "reachable": s.reachable,
+                "inside": s.inside,
+                "alpha1_deg": s.alpha.map(|a| deg(a.alpha1)),
+                "alpha2_deg": s.alpha.map(|a| deg(a.alpha2)),
+                "alpha1_speed_deg_s": s.servo_speed.map(|v| deg(v[0])),
+                "alpha2_speed_deg_s": s.servo_speed.map(|v| deg(v[1])),
+                "lambda": s.lambda,
+                "max_joint_angle_deg": opt_deg(s.max_joint_angle),
+            })).collect::<Vec<_>>(),
+        });
+        println!("{out}");
+    } else {
+        print_text(&args, &design, joint, &traj, &report, fit.as_ref());
+    }
+    Ok(())
+}
+
+fn summary_json(r: &GaitReport) -> serde_json::Value {
+    let s = &r.summary;
+    serde_json::json!({
+        "n_samples": s.n_samples,
+        "n_inside": s.n_inside,
+        "n_unreachable": s.n_unreachable,
+        "fraction_inside": s.fraction_inside,
+        "worst_sample": s.worst_sample,
+        "worst_time": r.samples[s.worst_sample].time,
+        "largest_joint_angle_deg": opt_deg(s.largest_joint_angle),
+        "peak_servo_speed_deg_s": opt_deg(s.peak_servo_speed),
+        "peak_servo_speed_sample": s.peak_servo_speed_at.map(|p| p.0),
+        "peak_servo_speed_servo": s.peak_servo_speed_at.map(|p| p.1.index() + 1),
+        "peak_lambda": s.peak_lambda,
+        "mean_lambda": s.mean_lambda,
+    })
+}
+
+fn fit_json(f: &GaitFit) -> serde_json::Value {
+    serde_json::json!({
+        "scale": {
+            "scale": f.scale.scale,
+            "capped": f.scale.capped,
+            "center_phi1_deg": deg(f.scale.center.phi1),
+            "center_phi2_deg": deg(f.scale.center.phi2),
+            "mean_lambda": f.scale.mean_lambda,
+            "peak_lambda": f.scale.peak_lambda,
+        },
+        "offset": {
+            "phi1_deg": deg(f.offset.offset.phi1),
+            "phi2_deg": deg(f.offset.offset.phi2),
+            "headroom": f.offset.headroom,
+            "fits": f.offset.fits,
+            "fraction_inside": f.offset.fraction_inside,
+            "mean_lambda": f.offset.mean_lambda,
+            "peak_lambda": f.offset.peak_lambda,
+        },
+    })
+}
+
+fn print_csv(traj: &Trajectory, r: &GaitReport) {
+    println!(
+        "{},t_s,phi1_deg,phi2_deg,reachable,inside,alpha1_deg,alpha2_deg,alpha1_speed_deg_s,alpha2_speed_deg_s,lambda,max_joint_angle_deg",
+        traj.time_column
+    );
+    for s in &r.samples {
+        println!(
+            "{},{:.6},{:.6},{:.6},{},{},{},{},{},{},{},{}",
+            s.time,
+            s.t_s,
+            deg(s.phi.phi1),
+            deg(s.phi.phi2),
+            s.reachable,
+            s.inside,
+            cell(s.alpha.map(|a| deg(a.alpha1))),
+            cell(s.alpha.map(|a| deg(a.alpha2))),
+            cell(s.servo_speed.map(|v| deg(v[0]))),
+            cell(s.servo_speed.map(|v| deg(v[1]))),
+            cell(s.lambda),
+            cell(opt_deg(s.max_joint_angle)),
+        );
+    }
+}
+
+fn fmt(x: Option<f64>, digits: usize) -> String {
+    x.map_or("-".into(), |v| format!("{v:.digits$}"))
+}
+
+fn print_text(
+    args: &Args,
+    design: &linkage_core::PaperDesign,
+    joint: JointKind,
+    traj: &Trajectory,
+    r: &GaitReport,
+    fit: Option<&GaitFit>,
+) {
+    println!("design    A = {} mm, B = {} mm, C = {} mm, L2 = {} mm", design.a, design.b, design.c, design.l2);
+    println!(
+        "gait      {} ({} joint: phi1 = {}, phi2 = {}), {} samples, cycle {} s, joints within +-{} deg",
+        args.file.display(),
+        joint.name(),
+        traj.phi1_column,
+        traj.phi2_column,
+        r.samples.len(),
+        args.cycle_s,
+        args.joint_limit
+    );
+    println!();
+    println!(
+        "{:>10} {:>8} {:>8} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8}  in",
+        traj.time_column.chars().take(10).collect::<String>(),
+        "phi1",
+        "phi2",
+        "alpha1",
+        "alpha2",
+        "alpha1'",
+        "alpha2'",
+        "lambda",
+        "joint"
+    );
+    println!(
+        "{:>10} {:>8} {:>8} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8}",
+        "", "deg", "deg", "deg", "deg", "deg/s", "deg/s", "", "max deg"
+    );
+    for s in &r.samples {
+        println!(
+            "{:>10.4} {:>8.3} {:>8.3} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8}  {}",
+            s.time,
+            deg(s.phi.phi1),
+            deg(s.phi.phi2),
+            fmt(s.alpha.map(|a| deg(a.alpha1)), 3),
+            fmt(s.alpha.map(|a| deg(a.alpha2)), 3),
+            fmt(s.servo_speed.map(|v| deg(v[0])), 1),
+            fmt(s.servo_speed.map(|v| deg(v[1])), 1),
+            fmt(s.lambda, 4),
+            fmt(opt_deg(s.max_joint_angle), 2),
+            if s.inside { "yes" } else if s.reachable { "NO (joint limit)" } else { "NO (unreachable)" }
+        );
+    }
+    let m = &r.summary;
+    println!();
+    println!("inside    {} of {} samples ({:.1} %); {} unreachable", m.n_inside, m.n_samples, 100.0 * m.fraction_inside, m.n_unreachable);
+    let w = &r.samples[m.worst_sample];
+    println!(
+        "worst     sample {} ({} = {}): phi1 {:.3}, phi2 {:.3} deg, {}",
+        m.worst_sample,
+        traj.time_column,
+        w.time,
+        deg(w.phi.phi1),
+        deg(w.phi.phi2),
+        match w.max_joint_angle {
+            Some(a) => format!("largest joint angle {:.3} deg", deg(a)),
+            None => "unreachable".into(),
+        }
+    );
+    if let (Some(v), Some((i, servo))) = (m.peak_servo_speed, m.peak_servo_speed_at) {
+        println!("servos    peak speed {:.1} deg/s ({:.3} rev/s) on servo {} at sample {i}", deg(v), v / std::f64::consts::TAU, servo.index() + 1);
+    }
+    println!(
+        "lambda    peak {}, mean {} (over the samples inside)",
+        fmt(m.peak_lambda, 4),
+        fmt(m.mean_lambda, 4)
+    );
+    if let Some(f) = fit {
+        println!();
+        let s = &f.scale;
+        println!(
+            "fit scale {:.4}{} about the mean pose (phi1 {:.3}, phi2 {:.3} deg): the largest amplitude scale \
+             with every sample inside; lambda peak {}, mean {}",
+            s.scale,
+            if s.capped { " (search cap)" } else { "" },
+            deg(s.center.phi1),
+            deg(s.center.phi2),
+            fmt(s.peak_lambda, 4),
+            fmt(s.mean_lambda, 4)
+        );
+        let o = &f.offset;
+        println!(
+            "fit shift phi1 {:+.3}, phi2 {:+.3} deg (mounting offset with the most headroom, scale {:.4}): {}; \
+             lambda peak {}, mean {}",
+            deg(o.offset.phi1),
+            deg(o.offset.phi2),
+            o.headroom,
+            if o.fits { "every sample inside".to_string() } else { format!("{:.1} % inside", 100.0 * o.fraction_inside) },
+            fmt(o.peak_lambda, 4),
+            fmt(o.mean_lambda, 4)
+        );
+    }
+}

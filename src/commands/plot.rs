@@ -1,0 +1,193 @@
+//! `linkage plot`: pictures of a design's workspace (PNG or SVG by the file's extension).
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Subcommand;
+use linkage_core::{JointKind, Linkage, PaperDesign, WorkspaceSettings};
+
+use crate::args::{positive_degrees, DesignArgs, GridArgs, Preset};
+use crate::commands::gait::ColumnArgs;
+use crate::plot::maps::{GaitOverlay, MapFigure, MapKind};
+use crate::plot::num;
+
+/// Arguments of `linkage plot`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    what: What,
+}
+
+#[derive(Debug, Subcommand)]
+enum What {
+    /// Valid region, real-solution boundary and det Jx = 0 curves over phi1 x phi2, optionally with gaits.
+    Workspace(WorkspaceArgs),
+    /// The real-solution region on a wide grid (paper Fig. 4: [-90, 90] deg, step 1), valid region inside.
+    Real(RealArgs),
+    /// Heat map of the torque ratio lambda with a colour bar.
+    Lambda(LambdaArgs),
+}
+
+/// Output file, size and gait overlays.
+#[derive(Debug, Clone, clap::Args)]
+struct Output {
+    /// Output picture; .png or .svg.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Picture width, pixels.
+    #[arg(long, default_value_t = 900, value_parser = clap::value_parser!(u32).range(200..=10000))]
+    width: u32,
+    /// Picture height, pixels.
+    #[arg(long, default_value_t = 800, value_parser = clap::value_parser!(u32).range(200..=10000))]
+    height: u32,
+    /// Gait trajectory CSV to draw over the map (repeat for several).
+    #[arg(long)]
+    gait: Vec<PathBuf>,
+    #[command(flatten)]
+    columns: ColumnArgs,
+}
+
+#[derive(Debug, clap::Args)]
+struct WorkspaceArgs {
+    #[command(flatten)]
+    design: DesignArgs,
+    #[command(flatten)]
+    grid: GridArgs,
+    #[command(flatten)]
+    output: Output,
+}
+
+#[derive(Debug, clap::Args)]
+struct RealArgs {
+    #[command(flatten)]
+    design: DesignArgs,
+    /// Spherical-joint travel for the valid region drawn inside, degrees.
+    #[arg(long, value_parser = positive_degrees, default_value_t = 21.0)]
+    joint_limit: f64,
+    /// Half-width of the square grid, degrees.
+    #[arg(long, value_parser = positive_degrees, default_value_t = 90.0)]
+    range: f64,
+    /// Grid step, degrees.
+    #[arg(long, value_parser = positive_degrees, default_value_t = 1.0)]
+    step: f64,
+    #[command(flatten)]
+    output: Output,
+}
+
+#[derive(Debug, clap::Args)]
+struct LambdaArgs {
+    #[command(flatten)]
+    design: DesignArgs,
+    #[command(flatten)]
+    grid: GridArgs,
+    /// Top of the colour scale (default: 95th percentile of lambda over the valid points).
+    #[arg(long, value_parser = positive_lambda)]
+    lambda_max: Option<f64>,
+    #[command(flatten)]
+    output: Output,
+}
+
+fn positive_lambda(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{v} must be finite and > 0"))
+    }
+}
+
+fn design_name(args: &DesignArgs, d: &PaperDesign) -> String {
+    let values = format!("A {}, B {}, C {}, L2 {} mm", d.a, d.b, d.c, d.l2);
+    match args.design {
+        Some(Preset::Paper1) => format!("paper solution 1 ({values})"),
+        Some(Preset::Paper2) => format!("paper solution 2 ({values})"),
+        Some(Preset::Paper3) => format!("paper solution 3 ({values})"),
+        Some(Preset::PaperFig4) => format!("paper Fig. 4 prototype ({values})"),
+        None => values,
+    }
+}
+
+fn axis_labels(joints: &[JointKind]) -> (String, String) {
+    let ankle = joints.is_empty() || joints.contains(&JointKind::Ankle);
+    let hip = joints.contains(&JointKind::Hip);
+    match (ankle, hip) {
+        (true, false) => ("φ1: inversion (+) / eversion, deg".into(), "φ2: dorsiflexion (+) / plantarflexion, deg".into()),
+        (false, _) => ("φ1: hip adduction (+) / abduction, deg".into(), "φ2: hip flexion (+) / extension, deg".into()),
+        (true, true) => (
+            "φ1: ankle inversion / hip adduction (+), deg".into(),
+            "φ2: ankle dorsiflexion / hip flexion (+), deg".into(),
+        ),
+    }
+}
+
+fn gaits(output: &Output, linkage: &Linkage, joint_limit: f64) -> anyhow::Result<(Vec<GaitOverlay>, Vec<JointKind>)> {
+    let mut overlays = Vec::new();
+    let mut joints = Vec::new();
+    for path in &output.gait {
+        let (traj, joint) = output.columns.load(path)?;
+        overlays.push(GaitOverlay {
+            label: format!("{} gait", joint.name()),
+            detail: path.file_name().map_or_else(|| path.display().to_string(), |f| f.to_string_lossy().into_owned()),
+            points: traj.phi.iter().map(|p| p.to_degrees()).collect(),
+            inside: traj.phi.iter().map(|p| linkage.inside_workspace(*p, joint_limit)).collect(),
+        });
+        joints.push(joint);
+    }
+    Ok((overlays, joints))
+}
+
+fn grid_text(settings: &WorkspaceSettings) -> String {
+    let g = settings.grid;
+    format!(
+        "grid ±{}° step {}° ({} × {}), joints ±{}°",
+        num(-g.phi1.min.to_degrees()),
+        num(g.phi1.step.to_degrees()),
+        g.phi1.len,
+        g.phi2.len,
+        num(settings.joint_limit.to_degrees())
+    )
+}
+
+fn draw(
+    kind: MapKind,
+    what: &str,
+    design_args: &DesignArgs,
+    settings: WorkspaceSettings,
+    output: &Output,
+    default_out: &str,
+) -> anyhow::Result<()> {
+    let design = design_args.design()?;
+    let linkage = design.linkage()?;
+    let summary = linkage.evaluate_workspace(&settings, linkage_core::Parallelism::Parallel)?;
+    let (overlays, joints) = gaits(output, &linkage, settings.joint_limit)?;
+    let eta = match summary.eta {
+        Some(e) if e.is_finite() => format!("{e:.3}"),
+        Some(_) => "unbounded".into(),
+        None => "undefined".into(),
+    };
+    let title = format!("{what}: {}", design_name(design_args, &design));
+    let subtitle = format!("W = {:.3}, η = {eta}; {}", summary.w, grid_text(&settings));
+    let fig = MapFigure::new(kind, &linkage, &settings, title, subtitle, axis_labels(&joints), overlays)?;
+    let out = output.out.clone().unwrap_or_else(|| PathBuf::from(default_out));
+    crate::plot::save(&fig, &out, (output.width, output.height)).with_context(|| format!("drawing {}", out.display()))?;
+    println!("wrote {} ({} x {} px)", out.display(), output.width, output.height);
+    Ok(())
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    match args.what {
+        What::Workspace(a) => draw(MapKind::Regions, "Workspace", &a.design, a.grid.settings()?, &a.output, "workspace.png"),
+        What::Real(a) => {
+            let settings = WorkspaceSettings::from_degrees(a.range, a.step, a.joint_limit)?;
+            draw(MapKind::Regions, "Real-solution region", &a.design, settings, &a.output, "real.png")
+        }
+        What::Lambda(a) => draw(
+            MapKind::Lambda { lambda_max: a.lambda_max },
+            "Torque ratio λ",
+            &a.design,
+            a.grid.settings()?,
+            &a.output,
+            "lambda.png",
+        ),
+    }
+}

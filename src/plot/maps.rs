@@ -1,0 +1,373 @@
+//! Maps over the foot-angle plane (`phi1` across, `phi2` up, degrees): the workspace regions (valid, real
+//! only, unreachable; paper Fig. 4), or a heat map of the torque ratio with a colour bar; both with the
+//! real-solution boundary, the `det Jx = 0` curves and any gait trajectories drawn over them.
+
+use anyhow::Result;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use super::contour::{zero_contour, Field, Segment};
+use super::{num, Figure, FONT};
+use linkage_core::{Linkage, WorkspaceReport, WorkspaceSettings};
+
+/// What fills the plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MapKind {
+    /// Valid / real only / unreachable regions.
+    Regions,
+    /// Torque ratio over the real region; the colour scale ends at `lambda_max` (default: the 95th
+    /// percentile over the valid points, so that the poles at `det Jx = 0` do not wash out the map).
+    Lambda {
+        /// Top of the colour scale.
+        lambda_max: Option<f64>,
+    },
+}
+
+/// A trajectory drawn over a map, degrees.
+#[derive(Debug, Clone)]
+pub struct GaitOverlay {
+    /// Legend text (e.g. `ankle gait`).
+    pub label: String,
+    /// Second legend line (e.g. the file name).
+    pub detail: String,
+    /// `(phi1, phi2)` per sample, degrees.
+    pub points: Vec<(f64, f64)>,
+    /// Per sample: inside the workspace.
+    pub inside: Vec<bool>,
+}
+
+/// A map figure with everything it shows already computed.
+pub struct MapFigure {
+    kind: MapKind,
+    title: String,
+    subtitle: String,
+    axis_labels: (String, String),
+    report: WorkspaceReport,
+    /// Smallest IK discriminant of the two chains per grid point (its zero curve is the real boundary).
+    min_discriminant: Vec<f64>,
+    gaits: Vec<GaitOverlay>,
+}
+
+const VALID: RGBColor = RGBColor(49, 130, 189);
+const REAL_ONLY: RGBColor = RGBColor(198, 219, 239);
+const UNREACHABLE: RGBColor = RGBColor(235, 235, 235);
+const BOUNDARY: RGBColor = RGBColor(40, 40, 40);
+const SINGULAR_JX: RGBColor = RGBColor(230, 85, 13);
+const OUTSIDE: RGBColor = RGBColor(215, 25, 28);
+const GAIT_COLOURS: [RGBColor; 3] = [RGBColor(0, 0, 0), RGBColor(122, 1, 119), RGBColor(0, 109, 44)];
+
+#[derive(Clone, Copy)]
+enum Swatch {
+    Fill(RGBColor),
+    Line(RGBColor, u32),
+    Cross(RGBColor),
+}
+
+struct LegendEntry {
+    swatch: Swatch,
+    label: String,
+    detail: Option<String>,
+}
+
+impl MapFigure {
+    /// Evaluate `linkage` on `settings` and prepare a map.
+    pub fn new(
+        kind: MapKind,
+        linkage: &Linkage,
+        settings: &WorkspaceSettings,
+        title: String,
+        subtitle: String,
+        axis_labels: (String, String),
+        gaits: Vec<GaitOverlay>,
+    ) -> Result<Self> {
+        let report = linkage.evaluate_workspace_maps(settings, linkage_core::Parallelism::Parallel)?;
+        let g = settings.grid;
+        let min_discriminant = (0..g.phi1.len)
+            .flat_map(|i| (0..g.phi2.len).map(move |j| (i, j)))
+            .map(|(i, j)| linkage.ik_discriminants(g.pose(i, j)).into_iter().fold(f64::INFINITY, f64::min))
+            .collect();
+        Ok(Self { kind, title, subtitle, axis_labels, report, min_discriminant, gaits })
+    }
+
+    fn field<'a>(&self, values: &'a [f64]) -> Field<'a> {
+        let g = self.report.settings.grid;
+        Field {
+            values,
+            nx: g.phi1.len,
+            ny: g.phi2.len,
+            x0: g.phi1.min.to_degrees(),
+            dx: g.phi1.step.to_degrees(),
+            y0: g.phi2.min.to_degrees(),
+            dy: g.phi2.step.to_degrees(),
+        }
+    }
+
+    /// Curves to draw: the real boundary, `det Jq = 0` inside the real region, `det Jx = 0`, and the edge
+    /// of the valid region.
+    fn curves(&self) -> (Vec<Segment>, Vec<Segment>, Vec<Segment>) {
+        let maps = &self.report.maps;
+        let mut boundary = zero_contour(&self.field(&self.min_discriminant));
+        boundary.extend(zero_contour(&self.field(&maps.det_jq)));
+        let singular = zero_contour(&self.field(&maps.det_jx));
+        let limit = self.report.settings.joint_limit;
+        let margin: Vec<f64> = maps.max_joint_angle.iter().map(|a| limit - a).collect();
+        let valid_edge = zero_contour(&self.field(&margin));
+        (boundary, singular, valid_edge)
+    }
+
+    /// Colour scale of `lambda`: the valid points' 2nd to 98th percentile (so that the poles at
+    /// `det Jx = 0` and the far corners do not wash out the workspace), or `[.., lambda_max]` if given.
+    fn lambda_range(&self, lambda_max: Option<f64>) -> (f64, f64) {
+        let maps = &self.report.maps;
+        let mut values: Vec<f64> =
+            maps.lambda.iter().zip(&maps.valid).filter(|(l, v)| **v && l.is_finite()).map(|(l, _)| *l).collect();
+        if values.is_empty() {
+            values = maps.lambda.iter().copied().filter(|l| l.is_finite()).collect();
+        }
+        values.sort_by(f64::total_cmp);
+        let pick = |q: f64| values.get(((values.len() as f64 - 1.0) * q).round() as usize).copied();
+        let lo = pick(0.02).unwrap_or(0.0);
+        let hi = lambda_max.or(pick(0.98)).unwrap_or(1.0);
+        if hi > lo {
+            (lo, hi)
+        } else {
+            (hi.min(lo) * 0.5, hi.max(lo) * 1.5 + 1e-9)
+        }
+    }
+
+    /// Cells as rectangles, runs of equal colour along `phi2` merged (keeps SVG files small).
+    fn cells(&self, colour_of: impl Fn(usize) -> RGBColor) -> Vec<Rectangle<(f64, f64)>> {
+        let g = self.report.settings.grid;
+        let (hx, hy) = (g.phi1.step.to_degrees() / 2.0, g.phi2.step.to_degrees() / 2.0);
+        let mut out = Vec::new();
+        for i in 0..g.phi1.len {
+            let x = g.phi1.value(i).to_degrees();
+            let mut j = 0;
+            while j < g.phi2.len {
+                let c = colour_of(i * g.phi2.len + j);
+                let mut k = j;
+                while k + 1 < g.phi2.len && colour_of(i * g.phi2.len + k + 1) == c {
+                    k += 1;
+                }
+                let (y0, y1) = (g.phi2.value(j).to_degrees() - hy, g.phi2.value(k).to_degrees() + hy);
+                out.push(Rectangle::new([(x - hx, y0), (x + hx, y1)], c.filled()));
+                j = k + 1;
+            }
+        }
+        out
+    }
+}
+
+fn viridis(v: f64, lo: f64, hi: f64) -> RGBColor {
+    // Quantised to 128 levels so that neighbouring cells of one colour merge.
+    let t = ((v - lo) / (hi - lo)).clamp(0.0, 1.0);
+    ViridisRGB::get_color((t * 127.0).round() / 127.0)
+}
+
+fn segments<'a>(segs: &'a [Segment], style: ShapeStyle) -> impl Iterator<Item = PathElement<(f64, f64)>> + 'a {
+    segs.iter().map(move |s| PathElement::new(vec![s[0], s[1]], style))
+}
+
+fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, entries: &[LegendEntry]) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let text = (FONT, 15).into_font().color(&BLACK);
+    let small = (FONT, 12).into_font().color(&RGBColor(90, 90, 90));
+    let mut y = 8;
+    for e in entries {
+        let cy = y + 9;
+        match e.swatch {
+            Swatch::Fill(c) => area.draw(&Rectangle::new([(6, cy - 7), (30, cy + 7)], c.filled()))?,
+            Swatch::Line(c, w) => area.draw(&PathElement::new(vec![(6, cy), (30, cy)], c.stroke_width(w)))?,
+            Swatch::Cross(c) => area.draw(&Cross::new((18, cy), 5, c.stroke_width(2)))?,
+        }
+        area.draw_text(&e.label, &text.pos(Pos::new(HPos::Left, VPos::Center)), (38, cy))?;
+        y += 24;
+        if let Some(d) = &e.detail {
+            area.draw_text(d, &small.pos(Pos::new(HPos::Left, VPos::Center)), (38, y + 1))?;
+            y += 18;
+        }
+    }
+    Ok(())
+}
+
+impl Figure for MapFigure {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        root.fill(&WHITE)?;
+        let (w, _) = root.dim_in_pixel();
+        let (head, body) = root.split_vertically(66);
+        let centre = Pos::new(HPos::Center, VPos::Top);
+        head.draw_text(&self.title, &(FONT, 21, FontStyle::Bold).into_font().color(&BLACK).pos(centre), (w as i32 / 2, 10))?;
+        head.draw_text(&self.subtitle, &(FONT, 15).into_font().color(&BLACK).pos(centre), (w as i32 / 2, 40))?;
+        let panel_w = (w / 4).clamp(150, 260);
+        let (main, panel) = body.split_horizontally(w - panel_w);
+
+        let g = self.report.settings.grid;
+        let (hx, hy) = (g.phi1.step.to_degrees() / 2.0, g.phi2.step.to_degrees() / 2.0);
+        let x_range = (g.phi1.min.to_degrees() - hx)..(g.phi1.value(g.phi1.len - 1).to_degrees() + hx);
+        let y_range = (g.phi2.min.to_degrees() - hy)..(g.phi2.value(g.phi2.len - 1).to_degrees() + hy);
+        // Equal scales on both axes (degrees against degrees): trim the main area to the grid's aspect.
+        let (margin, x_label, y_label) = (12u32, 48u32, 58u32);
+        let (mw, mh) = main.dim_in_pixel();
+        let (pw, ph) = (mw.saturating_sub(y_label + 2 * margin) as f64, mh.saturating_sub(x_label + 2 * margin) as f64);
+        let aspect = (x_range.end - x_range.start) / (y_range.end - y_range.start);
+        let main = if pw > ph * aspect {
+            main.split_horizontally(mw - (pw - ph * aspect) as u32).0
+        } else {
+            let extra = (ph - pw / aspect) as u32;
+            main.margin(extra / 2, extra - extra / 2, 0, 0)
+        };
+        let mut chart = ChartBuilder::on(&main)
+            .margin(margin)
+            .x_label_area_size(x_label)
+            .y_label_area_size(y_label)
+            .build_cartesian_2d(x_range, y_range)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(self.axis_labels.0.as_str())
+            .y_desc(self.axis_labels.1.as_str())
+            .axis_desc_style((FONT, 16))
+            .label_style((FONT, 14))
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .draw()?;
+
+        let maps = &self.report.maps;
+        let limit_deg = num(self.report.settings.joint_limit.to_degrees());
+        let mut legend = Vec::new();
+        let mut lambda_scale = None;
+        match self.kind {
+            MapKind::Regions => {
+                chart.draw_series(self.cells(|k| {
+                    if maps.valid[k] {
+                        VALID
+                    } else if maps.real[k] {
+                        REAL_ONLY
+                    } else {
+                        UNREACHABLE
+                    }
+                }))?;
+                legend.push(LegendEntry {
+                    swatch: Swatch::Fill(VALID),
+                    label: "valid".into(),
+                    detail: Some(format!("real IK, joints within ±{limit_deg}°")),
+                });
+                legend.push(LegendEntry {
+                    swatch: Swatch::Fill(REAL_ONLY),
+                    label: "real IK only".into(),
+                    detail: Some(format!("a joint beyond ±{limit_deg}°")),
+                });
+            }
+            MapKind::Lambda { lambda_max } => {
+                let (lo, hi) = self.lambda_range(lambda_max);
+                chart.draw_series(self.cells(|k| {
+                    let l = maps.lambda[k];
+                    if maps.real[k] && !l.is_nan() {
+                        viridis(l, lo, hi)
+                    } else {
+                        UNREACHABLE
+                    }
+                }))?;
+                lambda_scale = Some((lo, hi));
+            }
+        }
+        legend.push(LegendEntry { swatch: Swatch::Fill(UNREACHABLE), label: "no real IK".into(), detail: None });
+
+        let (boundary, singular, valid_edge) = self.curves();
+        if matches!(self.kind, MapKind::Lambda { .. }) {
+            chart.draw_series(segments(&valid_edge, WHITE.stroke_width(2)))?;
+            legend.push(LegendEntry {
+                swatch: Swatch::Line(RGBColor(150, 150, 150), 2),
+                label: "edge of valid region".into(),
+                detail: Some(format!("(white) joints at ±{limit_deg}°")),
+            });
+        }
+        chart.draw_series(segments(&boundary, BOUNDARY.stroke_width(1)))?;
+        legend.push(LegendEntry {
+            swatch: Swatch::Line(BOUNDARY, 1),
+            label: "real-solution boundary".into(),
+            detail: Some("det Jq = 0 (crank in line with rod)".into()),
+        });
+        chart.draw_series(segments(&singular, SINGULAR_JX.stroke_width(3)))?;
+        legend.push(LegendEntry {
+            swatch: Swatch::Line(SINGULAR_JX, 3),
+            label: "det Jx = 0".into(),
+            detail: Some(if singular.is_empty() { "(none on this grid)".into() } else { "λ unbounded".into() }),
+        });
+
+        let mut n_outside = 0;
+        for (k, gait) in self.gaits.iter().enumerate() {
+            let colour = GAIT_COLOURS[k % GAIT_COLOURS.len()];
+            chart.draw_series(LineSeries::new(gait.points.iter().copied(), colour.stroke_width(2)))?;
+            if let Some(&first) = gait.points.first() {
+                chart.draw_series(std::iter::once(Circle::new(first, 4, colour.filled())))?;
+            }
+            legend.push(LegendEntry {
+                swatch: Swatch::Line(colour, 2),
+                label: gait.label.clone(),
+                detail: Some(gait.detail.clone()),
+            });
+        }
+        for gait in &self.gaits {
+            let outside: Vec<(f64, f64)> =
+                gait.points.iter().zip(&gait.inside).filter(|(_, i)| !**i).map(|(p, _)| *p).collect();
+            n_outside += outside.len();
+            chart.draw_series(outside.into_iter().map(|p| Cross::new(p, 4, OUTSIDE.stroke_width(2))))?;
+        }
+        if !self.gaits.is_empty() {
+            let total: usize = self.gaits.iter().map(|g| g.points.len()).sum();
+            legend.push(LegendEntry {
+                swatch: Swatch::Cross(OUTSIDE),
+                label: "sample outside".into(),
+                detail: Some(format!("{n_outside} of {total}; dot = first sample")),
+            });
+        }
+
+        let legend_area = if let Some((lo, hi)) = lambda_scale {
+            let (_, ph) = panel.dim_in_pixel();
+            let (bar_area, rest) = panel.split_vertically(ph / 2);
+            let mut cb = ChartBuilder::on(&bar_area)
+                .margin_top(12)
+                .margin_left(8)
+                .margin_right(8)
+                .y_label_area_size(0)
+                .right_y_label_area_size(60)
+                .build_cartesian_2d(0.0..1.0, lo..hi)?;
+            cb.configure_mesh()
+                .disable_mesh()
+                .disable_x_axis()
+                .y_labels(8)
+                .y_label_formatter(&|v| format!("{v:.3}"))
+                .label_style((FONT, 13))
+                .y_desc("λ = |T_M| / |T_a|")
+                .axis_desc_style((FONT, 15))
+                .draw()?;
+            let steps = 128;
+            let dv = (hi - lo) / steps as f64;
+            cb.draw_series((0..steps).map(|k| {
+                let v0 = lo + k as f64 * dv;
+                Rectangle::new([(0.0, v0), (1.0, v0 + dv)], viridis(v0 + dv / 2.0, lo, hi).filled())
+            }))?;
+            cb.draw_series(std::iter::once(Rectangle::new([(0.0, lo), (1.0, hi)], BLACK.stroke_width(1))))?;
+            legend.insert(
+                0,
+                LegendEntry {
+                    swatch: Swatch::Fill(viridis(hi, lo, hi)),
+                    label: format!("λ ≥ {hi:.3}"),
+                    detail: Some(format!("and dark: λ ≤ {lo:.3}")),
+                },
+            );
+            rest
+        } else {
+            panel.margin(12, 0, 0, 0)
+        };
+        draw_legend(&legend_area, &legend)?;
+        Ok(())
+    }
+}

@@ -1,0 +1,105 @@
+//! `linkage plot` through the built binary: the files exist, decode, have the requested size, and show
+//! what they should where it can be checked from the pixels.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/gait/ankle_angles_falisse2019_subject1.csv");
+const HIP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/gait/hip_angles_falisse2019_subject1.csv");
+
+fn linkage(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_linkage")).args(args).output().expect("run linkage")
+}
+
+fn out_path(name: &str) -> PathBuf {
+    let p = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_file(&p);
+    p
+}
+
+fn run_ok(args: &[&str]) {
+    let out = linkage(args);
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+}
+
+fn count_colour(img: &image::RgbImage, rgb: [u8; 3]) -> usize {
+    img.pixels().filter(|p| p.0 == rgb).count()
+}
+
+#[test]
+fn workspace_png_has_the_requested_size_and_shows_regions_and_outside_samples() {
+    let p = out_path("ws.png");
+    run_ok(&["plot", "workspace", "--design", "paper-2", "--gait", ANKLE, "--out", p.to_str().unwrap(), "--width", "640", "--height", "480"]);
+    let img = image::open(&p).expect("decodable PNG").to_rgb8();
+    assert_eq!(img.dimensions(), (640, 480));
+    // Valid (blue) and real-only (light blue) cells are drawn, and outside samples (red) are marked: the
+    // main ankle gait leaves the workspace of solution 2 (`linkage gait` counts 17 samples outside).
+    assert!(count_colour(&img, [49, 130, 189]) > 1000);
+    assert!(count_colour(&img, [198, 219, 239]) > 1000);
+
+    let red_with_outside = count_colour(&img, [215, 25, 28]);
+
+    // A gait entirely inside: only the legend's cross is red.
+    let inside = out_path("inside_gait.csv");
+    std::fs::write(&inside, "percent_gait_cycle,ankle_dorsiflexion_r_deg,subtalar_inversion_r_deg\n0,0,0\n50,3,1\n100,-2,-1\n").unwrap();
+    let q = out_path("ws_inside.png");
+    run_ok(&["plot", "workspace", "--design", "paper-2", "--gait", inside.to_str().unwrap(), "--out", q.to_str().unwrap(), "--width", "640", "--height", "480"]);
+    let img = image::open(&q).unwrap().to_rgb8();
+    let red_legend = count_colour(&img, [215, 25, 28]);
+    assert!(red_legend > 0 && red_with_outside > red_legend + 17 * 10, "{red_with_outside} vs {red_legend}");
+
+    // Without a gait there is nothing red.
+    let q = out_path("ws_nogait.png");
+    run_ok(&["plot", "workspace", "--design", "paper-2", "--out", q.to_str().unwrap()]);
+    let img = image::open(&q).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (900, 800));
+    assert_eq!(count_colour(&img, [215, 25, 28]), 0);
+}
+
+#[test]
+fn svg_output_is_an_svg_of_the_requested_size() {
+    let p = out_path("ws.svg");
+    run_ok(&["plot", "workspace", "--a", "60", "--c", "3", "--l2", "62", "--gait", ANKLE, "--gait", HIP, "--range", "30", "--out", p.to_str().unwrap(), "--width", "700", "--height", "650"]);
+    let text = std::fs::read_to_string(&p).unwrap();
+    assert!(text.trim_start().starts_with("<svg"), "{}", &text[..80.min(text.len())]);
+    let head = &text[..text.find('>').unwrap()];
+    assert!(head.contains("width=\"700\"") && head.contains("height=\"650\""), "{head}");
+    assert!(text.trim_end().ends_with("</svg>"));
+    assert!(text.contains("hip gait") && text.contains("ankle gait") && text.contains("W = "));
+}
+
+#[test]
+fn real_and_lambda_maps_are_drawn() {
+    let p = out_path("real.png");
+    run_ok(&["plot", "real", "--design", "paper-fig4", "--out", p.to_str().unwrap()]);
+    let img = image::open(&p).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (900, 800));
+    // Fig. 4 prototype: the det Jx = 0 curves (orange) lie inside the real region of [-90, 90] deg.
+    assert!(count_colour(&img, [230, 85, 13]) > 100);
+
+    let p = out_path("lambda.png");
+    run_ok(&["plot", "lambda", "--design", "paper-3", "--gait", ANKLE, "--out", p.to_str().unwrap(), "--width", "1000", "--height", "700"]);
+    let img = image::open(&p).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (1000, 700));
+    let p = out_path("lambda.svg");
+    run_ok(&["plot", "lambda", "--design", "paper-3", "--lambda-max", "1.2", "--out", p.to_str().unwrap()]);
+    assert!(std::fs::read_to_string(&p).unwrap().contains("λ ≥ 1.200"));
+}
+
+#[test]
+fn bad_outputs_and_flags_are_errors() {
+    let out = linkage(&["plot", "workspace", "--design", "paper-2", "--out", "/tmp/ws.jpg"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains(".png or .svg"));
+    let out = linkage(&["plot", "workspace", "--design", "paper-2", "--out", "/nonexistent/dir/ws.png"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).starts_with("error: "));
+    let out = linkage(&["plot", "workspace", "--design", "paper-2", "--width", "10"]);
+    assert_eq!(out.status.code(), Some(2), "a bad flag value is a usage error");
+    let bad = out_path("bad_gait.csv");
+    std::fs::write(&bad, "percent_gait_cycle,ankle_dorsiflexion_r_deg,subtalar_inversion_r_deg\n0,1,2\n1,x,2\n").unwrap();
+    let out = linkage(&["plot", "workspace", "--design", "paper-2", "--gait", bad.to_str().unwrap(), "--out", out_path("never.png").to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("line 3") && err.contains("ankle_dorsiflexion_r_deg"), "{err}");
+}
