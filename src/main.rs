@@ -23,6 +23,12 @@ enum Command {
     Workspace(commands::workspace::Args),
     /// Servo angles, joint angles and torque ratio at one foot pose (closed-form IK).
     Ik(commands::ik::Args),
+    /// Foot angles from servo angles (forward kinematics): newton, lm, poly, poly-newton or exact (all modes).
+    Fk(commands::fk::Args),
+    /// Fit the paper's interpolating polynomial FK of any degree and report its error.
+    Fit(commands::fit::Args),
+    /// The FK solvers side by side: time per solve, error vs exact, iterations, failures.
+    Solvers(commands::solvers::Args),
     /// Pictures (PNG or SVG): workspace regions, real-solution region, torque-ratio map, gaits drawn over them.
     Plot(commands::plot::Args),
     /// A design along a gait trajectory: servo angles and speeds, lambda, joint angles, fit into the workspace.
@@ -34,6 +40,9 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Workspace(a) => commands::workspace::run(a),
         Command::Ik(a) => commands::ik::run(a),
+        Command::Fk(a) => commands::fk::run(a),
+        Command::Fit(a) => commands::fit::run(a),
+        Command::Solvers(a) => commands::solvers::run(a),
         Command::Plot(a) => commands::plot::run(a),
         Command::Gait(a) => commands::gait::run(a),
     };

@@ -1,5 +1,8 @@
 //! One module per subcommand.
+pub mod fit;
+pub mod fk;
 pub mod gait;
 pub mod ik;
 pub mod plot;
+pub mod solvers;
 pub mod workspace;

@@ -1,0 +1,75 @@
+//! `linkage fit`: the paper's interpolating polynomial (eqs. 11-13) of any degree, with its error.
+
+use linkage_core::fk::{FitSettings, PolynomialFit};
+
+use crate::args::{design_json, positive_degrees, DesignArgs};
+
+/// Arguments of `linkage fit`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    design: DesignArgs,
+    /// Total degree of the polynomial in (alpha1, alpha2); 2 is the paper's eq. 11.
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(1..=10))]
+    degree: u8,
+    /// Half-width of the square foot grid fitted on, degrees.
+    #[arg(long, value_parser = positive_degrees, default_value_t = 15.0, allow_hyphen_values = true)]
+    range: f64,
+    /// Grid step, degrees.
+    #[arg(long, value_parser = positive_degrees, default_value_t = 0.5, allow_hyphen_values = true)]
+    step: f64,
+    /// Save the fit as JSON (load it with `linkage fk --method poly --fit FILE`).
+    #[arg(long)]
+    out: Option<std::path::PathBuf>,
+    /// One JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let design = args.design.design()?;
+    let linkage = design.linkage()?;
+    let settings = FitSettings { degree: args.degree as usize, range_deg: args.range, step_deg: args.step };
+    let fit = PolynomialFit::fit(&linkage, settings)?;
+    if let Some(path) = &args.out {
+        fit.save(path)?;
+    }
+    let (fe, te) = (fit.fit_error(), fit.test_error());
+    let (b1, b2) = fit.servo_box();
+    if args.json {
+        let err = |e: linkage_core::fk::FitError| {
+            serde_json::json!({ "max_deg": e.max_deg, "rms_deg": e.rms_deg, "points": e.points })
+        };
+        let out = serde_json::json!({
+            "design": design_json(&design),
+            "degree": fit.degree(),
+            "range_deg": args.range,
+            "step_deg": args.step,
+            "fit_grid_error": err(fe),
+            "test_grid_error": err(te),
+            "alpha1_box_deg": [b1[0].to_degrees(), b1[1].to_degrees()],
+            "alpha2_box_deg": [b2[0].to_degrees(), b2[1].to_degrees()],
+            "out": args.out.as_ref().map(|p| p.display().to_string()),
+        });
+        println!("{out}");
+    } else {
+        println!("polynomial of total degree {} in (alpha1, alpha2)", fit.degree());
+        println!("fitted on    [-{r}, {r}] deg, step {s} deg: {} reachable poses", fe.points, r = args.range, s = args.step);
+        println!("fit grid     max error {:.6} deg, RMS {:.6} deg", fe.max_deg, fe.rms_deg);
+        println!(
+            "test grid    max error {:.6} deg, RMS {:.6} deg ({} poses, offset half a step)",
+            te.max_deg, te.rms_deg, te.points
+        );
+        println!(
+            "servo box    alpha1 [{:.3}, {:.3}] deg, alpha2 [{:.3}, {:.3}] deg (outside: error)",
+            b1[0].to_degrees(),
+            b1[1].to_degrees(),
+            b2[0].to_degrees(),
+            b2[1].to_degrees()
+        );
+        if let Some(path) = &args.out {
+            println!("saved        {}", path.display());
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,163 @@
+//! `linkage fk`: foot angles from servo angles, by any of the forward-kinematics solvers.
+
+use anyhow::Context;
+use linkage_core::fk::{Exact, FitSettings, FkSolver, LevenbergMarquardt, Newton, PolyNewton, PolynomialFit};
+use linkage_core::{FootAngles, ServoAngles};
+
+use crate::args::{degrees, design_json, DesignArgs};
+
+/// A forward-kinematics method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Method {
+    /// Newton's method on the closure equations (analytic Jacobian).
+    Newton,
+    /// Levenberg-Marquardt least squares (the paper's fsolve).
+    Lm,
+    /// The paper's interpolating polynomial (eq. 11) of --degree.
+    Poly,
+    /// The polynomial plus one Newton step.
+    PolyNewton,
+    /// Every real assembly mode (degree-8 elimination); the answer is the one nearest the start pose.
+    Exact,
+}
+
+/// Arguments of `linkage fk`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    design: DesignArgs,
+    /// Servo 1 angle, degrees.
+    #[arg(long, value_parser = degrees, allow_hyphen_values = true)]
+    alpha1: f64,
+    /// Servo 2 angle, degrees.
+    #[arg(long, value_parser = degrees, allow_hyphen_values = true)]
+    alpha2: f64,
+    /// Solver.
+    #[arg(long, value_enum, default_value_t = Method::Newton)]
+    method: Method,
+    /// Total degree of the polynomial (poly, poly-newton), fitted on [-15, 15] deg, step 0.5.
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(1..=10))]
+    degree: u8,
+    /// Use a fit saved by `linkage fit --out` instead of fitting (poly, poly-newton).
+    #[arg(long, conflicts_with = "degree")]
+    fit: Option<std::path::PathBuf>,
+    /// Start pose phi1, degrees: the warm start of newton/lm, the pose whose mode exact returns.
+    #[arg(long, value_parser = degrees, allow_hyphen_values = true, default_value_t = 0.0)]
+    start_phi1: f64,
+    /// Start pose phi2, degrees.
+    #[arg(long, value_parser = degrees, allow_hyphen_values = true, default_value_t = 0.0)]
+    start_phi2: f64,
+    /// One JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+impl Method {
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Newton => "newton",
+            Method::Lm => "lm",
+            Method::Poly => "poly",
+            Method::PolyNewton => "poly-newton",
+            Method::Exact => "exact",
+        }
+    }
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let design = args.design.design()?;
+    let linkage = design.linkage()?;
+    let alpha = ServoAngles::from_degrees(args.alpha1, args.alpha2);
+    let start = FootAngles::from_degrees(args.start_phi1, args.start_phi2);
+    let fit = match args.method {
+        Method::Poly | Method::PolyNewton => Some(match &args.fit {
+            Some(path) => {
+                let fit = PolynomialFit::load(path)?;
+                if !same_linkage(fit.linkage(), &linkage) {
+                    anyhow::bail!("{} was fitted for another design", path.display());
+                }
+                fit
+            }
+            None => PolynomialFit::fit(&linkage, FitSettings::paper(args.degree as usize))?,
+        }),
+        _ => None,
+    };
+    let (newton, lm, exact) = (Newton::new(&linkage), LevenbergMarquardt::new(&linkage), Exact::new(&linkage));
+    let poly_newton = fit.as_ref().map(PolyNewton::new);
+    let solver: &dyn FkSolver = match args.method {
+        Method::Newton => &newton,
+        Method::Lm => &lm,
+        Method::Poly => fit.as_ref().expect("fitted above"),
+        Method::PolyNewton => poly_newton.as_ref().expect("fitted above"),
+        Method::Exact => &exact,
+    };
+    let sol = solver
+        .solve(alpha, start)
+        .with_context(|| format!("{} at alpha1 = {} deg, alpha2 = {} deg", args.method.name(), args.alpha1, args.alpha2))?;
+    let modes = match args.method {
+        Method::Exact => Some(exact.all_modes(alpha)?),
+        _ => None,
+    };
+    let (p1, p2) = sol.phi.to_degrees();
+    let iterative = matches!(args.method, Method::Newton | Method::Lm | Method::PolyNewton);
+    if args.json {
+        let mut out = serde_json::json!({
+            "design": design_json(&design),
+            "alpha1_deg": args.alpha1,
+            "alpha2_deg": args.alpha2,
+            "method": args.method.name(),
+            "phi1_deg": p1,
+            "phi2_deg": p2,
+            "residual_mm": sol.residual,
+        });
+        if iterative {
+            out["iterations"] = serde_json::json!(sol.iterations);
+        }
+        if let Some(fit) = &fit {
+            out["degree"] = serde_json::json!(fit.degree());
+            out["fit_test_max_error_deg"] = serde_json::json!(fit.test_error().max_deg);
+        }
+        if let Some(modes) = &modes {
+            let list: Vec<_> = modes
+                .as_slice()
+                .iter()
+                .map(|m| {
+                    let (a, b) = m.to_degrees();
+                    serde_json::json!({ "phi1_deg": a, "phi2_deg": b })
+                })
+                .collect();
+            out["solutions"] = serde_json::Value::Array(list);
+        }
+        println!("{out}");
+    } else {
+        println!("servos    alpha1 = {} deg, alpha2 = {} deg", args.alpha1, args.alpha2);
+        println!("method    {}", args.method.name());
+        println!("pose      phi1 = {p1:.9} deg, phi2 = {p2:.9} deg");
+        if iterative {
+            println!("iters     {}", sol.iterations);
+        }
+        println!("residual  {:.3e} mm (rod-length error)", sol.residual);
+        if let Some(fit) = &fit {
+            let e = fit.test_error();
+            println!("fit       degree {}, test-grid error max {:.4} deg, RMS {:.4} deg", fit.degree(), e.max_deg, e.rms_deg);
+        }
+        if let Some(modes) = &modes {
+            println!("modes     {} real assembly modes:", modes.len());
+            for m in modes.as_slice() {
+                let (a, b) = m.to_degrees();
+                println!("          phi1 = {a:12.6} deg, phi2 = {b:12.6} deg");
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Same chains to 1e-9 mm: a loaded linkage re-normalises its axes, so it is equal only to rounding.
+fn same_linkage(a: &linkage_core::Linkage, b: &linkage_core::Linkage) -> bool {
+    a.chains().iter().zip(b.chains()).all(|(x, y)| {
+        let (x, y) = (x.spec(), y.spec());
+        let close = |u: &linkage_core::nalgebra::Vector3<f64>, v: &linkage_core::nalgebra::Vector3<f64>| (u - v).amax() < 1e-9;
+        close(&x.s, &y.s) && close(&x.n, &y.n) && close(&x.r, &y.r) && close(&x.p, &y.p) && (x.l - y.l).abs() < 1e-9
+    })
+}
