@@ -52,7 +52,7 @@ fn workspace_png_has_the_requested_size_and_shows_regions_and_outside_samples() 
     let q = out_path("ws_nogait.png");
     run_ok(&["plot", "workspace", "--design", "paper-2", "--out", q.to_str().unwrap()]);
     let img = image::open(&q).unwrap().to_rgb8();
-    assert_eq!(img.dimensions(), (900, 800));
+    assert_eq!(img.dimensions(), (900, 700));
     assert_eq!(count_colour(&img, [215, 25, 28]), 0);
 }
 
@@ -73,7 +73,7 @@ fn real_and_lambda_maps_are_drawn() {
     let p = out_path("real.png");
     run_ok(&["plot", "real", "--design", "paper-fig4", "--out", p.to_str().unwrap()]);
     let img = image::open(&p).unwrap().to_rgb8();
-    assert_eq!(img.dimensions(), (900, 800));
+    assert_eq!(img.dimensions(), (900, 700));
     // Fig. 4 prototype: the det Jx = 0 curves (orange) lie inside the real region of [-90, 90] deg.
     assert!(count_colour(&img, [230, 85, 13]) > 100);
 

@@ -38,7 +38,7 @@ struct Output {
     #[arg(long, default_value_t = 900, value_parser = clap::value_parser!(u32).range(200..=10000))]
     width: u32,
     /// Picture height, pixels.
-    #[arg(long, default_value_t = 800, value_parser = clap::value_parser!(u32).range(200..=10000))]
+    #[arg(long, default_value_t = 700, value_parser = clap::value_parser!(u32).range(200..=10000))]
     height: u32,
     /// Gait trajectory CSV to draw over the map (repeat for several).
     #[arg(long)]

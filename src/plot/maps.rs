@@ -204,7 +204,7 @@ impl Figure for MapFigure {
         let centre = Pos::new(HPos::Center, VPos::Top);
         head.draw_text(&self.title, &(FONT, 21, FontStyle::Bold).into_font().color(&BLACK).pos(centre), (w as i32 / 2, 10))?;
         head.draw_text(&self.subtitle, &(FONT, 15).into_font().color(&BLACK).pos(centre), (w as i32 / 2, 40))?;
-        let panel_w = (w / 4).clamp(150, 260);
+        let panel_w = (w * 3 / 10).clamp(190, 280);
         let (main, panel) = body.split_horizontally(w - panel_w);
 
         let g = self.report.settings.grid;
@@ -301,12 +301,19 @@ impl Figure for MapFigure {
             detail: Some(if singular.is_empty() { "(none on this grid)".into() } else { "λ unbounded".into() }),
         });
 
+        // Samples beyond the plotted range are left out (plotters would pin them to the frame).
+        let (xr, yr) = (chart.x_range(), chart.y_range());
+        let shown = |p: &(f64, f64)| xr.contains(&p.0) && yr.contains(&p.1);
         let mut n_outside = 0;
+        let mut n_hidden = 0;
         for (k, gait) in self.gaits.iter().enumerate() {
             let colour = GAIT_COLOURS[k % GAIT_COLOURS.len()];
-            chart.draw_series(LineSeries::new(gait.points.iter().copied(), colour.stroke_width(2)))?;
-            if let Some(&first) = gait.points.first() {
-                chart.draw_series(std::iter::once(Circle::new(first, 4, colour.filled())))?;
+            for piece in gait.points.split(|p| !shown(p)) {
+                chart.draw_series(LineSeries::new(piece.iter().copied(), colour.stroke_width(2)))?;
+            }
+            n_hidden += gait.points.iter().filter(|p| !shown(p)).count();
+            if let Some(first) = gait.points.first().filter(|p| shown(p)) {
+                chart.draw_series(std::iter::once(Circle::new(*first, 4, colour.filled())))?;
             }
             legend.push(LegendEntry {
                 swatch: Swatch::Line(colour, 2),
@@ -318,7 +325,14 @@ impl Figure for MapFigure {
             let outside: Vec<(f64, f64)> =
                 gait.points.iter().zip(&gait.inside).filter(|(_, i)| !**i).map(|(p, _)| *p).collect();
             n_outside += outside.len();
-            chart.draw_series(outside.into_iter().map(|p| Cross::new(p, 4, OUTSIDE.stroke_width(2))))?;
+            chart.draw_series(outside.into_iter().filter(shown).map(|p| Cross::new(p, 4, OUTSIDE.stroke_width(2))))?;
+        }
+        if n_hidden > 0 {
+            legend.push(LegendEntry {
+                swatch: Swatch::Fill(WHITE),
+                label: format!("{n_hidden} samples beyond the plot"),
+                detail: Some("widen it with --range".into()),
+            });
         }
         if !self.gaits.is_empty() {
             let total: usize = self.gaits.iter().map(|g| g.points.len()).sum();
