@@ -7,6 +7,7 @@
 mod convert;
 mod design;
 mod errors;
+mod fk;
 mod kinematics;
 mod workspace;
 
@@ -20,6 +21,7 @@ fn _linkage_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<design::PyLinkage>()?;
     m.add_class::<design::PyDesign>()?;
     m.add_class::<workspace::PyWorkspace>()?;
+    m.add_class::<fk::PyPolynomialFit>()?;
     m.add_function(wrap_pyfunction!(kinematics::ik, m)?)?;
     m.add_function(wrap_pyfunction!(kinematics::jacobian, m)?)?;
     m.add_function(wrap_pyfunction!(kinematics::joint_angles, m)?)?;
@@ -28,5 +30,8 @@ fn _linkage_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(kinematics::closure_jacobians, m)?)?;
     m.add_function(wrap_pyfunction!(workspace::evaluate_workspace, m)?)?;
     m.add_function(wrap_pyfunction!(workspace::real_region, m)?)?;
+    m.add_function(wrap_pyfunction!(fk::fk, m)?)?;
+    m.add_function(wrap_pyfunction!(fk::fk_modes, m)?)?;
+    m.add_function(wrap_pyfunction!(fk::fit_polynomial, m)?)?;
     Ok(())
 }

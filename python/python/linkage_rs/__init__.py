@@ -30,8 +30,10 @@ from ._linkage_rs import (
     Design,
     Linkage,
     LinkageError,
+    PolynomialFit,
     Workspace,
     evaluate_workspace,
+    fit_polynomial,
     real_region,
 )
 
@@ -42,11 +44,15 @@ __all__ = [
     "Design",
     "Linkage",
     "LinkageError",
+    "PolynomialFit",
     "Workspace",
     "__version__",
     "closure_jacobians",
     "closure_residuals",
     "evaluate_workspace",
+    "fit_polynomial",
+    "fk",
+    "fk_modes",
     "ik",
     "jacobian",
     "joint_angles",
@@ -106,3 +112,47 @@ def closure_residuals(design: Design | Linkage, phi: Any, alpha: Any) -> np.ndar
 def closure_jacobians(design: Design | Linkage, phi: Any, alpha: Any) -> tuple[np.ndarray, np.ndarray]:
     """Analytic ``(Jx, Jq)`` of the closure equations (paper eq. 17) at ``(phi, alpha)`` pairs, each ``(N, 2, 2)``."""
     return _linkage_rs.closure_jacobians(design, _as_float64(phi, "phi"), _as_float64(alpha, "alpha"))
+
+
+def fk(
+    design: Design | Linkage,
+    alpha: Any,
+    method: str = "newton",
+    *,
+    start: Any = None,
+    fit: PolynomialFit | None = None,
+    tolerance: float | None = None,
+    max_iterations: int | None = None,
+    full_output: bool = False,
+) -> tuple[np.ndarray, ...]:
+    """Foot angles from servo angles ``alpha`` ``(N, 2)``, radians (the paper's section 3 solvers).
+
+    ``method``: ``"newton"`` (default), ``"lm"`` (Levenberg-Marquardt, like Matlab's fsolve), ``"poly"``
+    (the fitted polynomial of eqs. 11-13: ``fit``, or the paper's degree-2 fit made on the fly),
+    ``"poly-newton"`` (polynomial plus one Newton step) or ``"exact"`` (the assembly mode nearest
+    ``start``). ``start`` ``(N, 2)``: warm starts, default the neutral pose. ``tolerance`` (rad) and
+    ``max_iterations`` tune ``"newton"`` and ``"lm"``.
+
+    Returns ``(phi (N, 2), ok (N,) bool)``; with ``full_output=True`` also ``iterations (N,)`` (-1 where
+    failed) and ``residual (N,)`` (larger rod-length error, mm). Failed rows are NaN and False.
+    """
+    start_arr = None if start is None else _as_float64(start, "start")
+    return _linkage_rs.fk(
+        design,
+        _as_float64(alpha, "alpha"),
+        method,
+        start_arr,
+        fit,
+        tolerance,
+        max_iterations,
+        full_output,
+    )
+
+
+def fk_modes(design: Design | Linkage, alpha: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Every real assembly mode for servo angles ``alpha`` ``(N, 2)`` (exact elimination).
+
+    Returns ``(modes (N, 16, 2), count (N,))``: the first ``count[i]`` rows of ``modes[i]`` are poses
+    ``(phi1, phi2)`` in order of increasing ``phi2``, the rest NaN.
+    """
+    return _linkage_rs.fk_modes(design, _as_float64(alpha, "alpha"))

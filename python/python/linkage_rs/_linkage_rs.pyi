@@ -121,3 +121,39 @@ def evaluate_workspace(
     maps: bool = True,
 ) -> Workspace: ...
 def real_region(design: Design | Linkage, range_deg: float = 90.0, step_deg: float = 1.0) -> tuple[F64, F64, Bool]: ...
+
+class PolynomialFit:
+    """Fitted polynomial FK (paper eqs. 11-13); make one with ``fit_polynomial``."""
+
+    @property
+    def degree(self) -> int: ...
+    @property
+    def range_deg(self) -> float: ...
+    @property
+    def step_deg(self) -> float: ...
+    @property
+    def fit_error(self) -> dict[str, float]:
+        """``{"max_deg", "rms_deg", "points"}`` on the fitting grid."""
+    @property
+    def test_error(self) -> dict[str, float]:
+        """The same on the grid offset by half a step."""
+    @property
+    def servo_box(self) -> tuple[tuple[float, float], tuple[float, float]]: ...
+    def to_json(self) -> str: ...
+    @staticmethod
+    def from_json(text: str) -> PolynomialFit: ...
+
+def fit_polynomial(
+    design: Design | Linkage, degree: int = 2, range_deg: float = 15.0, step_deg: float = 0.5
+) -> PolynomialFit: ...
+def fk(
+    design: Design | Linkage,
+    alpha: F64,
+    method: str = "newton",
+    start: F64 | None = None,
+    fit: PolynomialFit | None = None,
+    tolerance: float | None = None,
+    max_iterations: int | None = None,
+    full_output: bool = False,
+) -> tuple[F64, Bool] | tuple[F64, Bool, npt.NDArray[np.int64], F64]: ...
+def fk_modes(design: Design | Linkage, alpha: F64) -> tuple[F64, npt.NDArray[np.int64]]: ...
