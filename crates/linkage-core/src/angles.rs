@@ -26,7 +26,8 @@ impl FootAngles {
     }
     /// The neutral pose.
     pub const ZERO: FootAngles = FootAngles::new(0.0, 0.0);
-    pub(crate) fn is_finite(self) -> bool {
+    /// Both angles finite.
+    pub fn is_finite(self) -> bool {
         self.phi1.is_finite() && self.phi2.is_finite()
     }
 }
@@ -60,7 +61,8 @@ impl ServoAngles {
             crate::ChainId::Alpha2 => self.alpha2,
         }
     }
-    pub(crate) fn is_finite(self) -> bool {
+    /// Both angles finite.
+    pub fn is_finite(self) -> bool {
         self.alpha1.is_finite() && self.alpha2.is_finite()
     }
 }
