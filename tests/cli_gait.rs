@@ -162,6 +162,7 @@ fn malformed_files_are_errors_naming_line_and_column() {
         ("empty.csv", String::new(), vec!["line 0", "empty"]),
         ("header_only.csv", header.to_string(), vec!["no samples"]),
         ("short_row.csv", format!("{header}0,1,2\n50,1\n"), vec!["line 3", "2 cells"]),
+        ("backward_time.csv", format!("{header}0,1,2\n50,1,2\n40,1,2\n"), vec!["line 4", "percent_gait_cycle", "does not increase"]),
     ];
     for (name, contents, needles) in cases {
         let path = temp_file(name, &contents);

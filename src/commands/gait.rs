@@ -80,7 +80,8 @@ pub struct Args {
     file: PathBuf,
     #[command(flatten)]
     columns: ColumnArgs,
-    /// Duration of one gait cycle, seconds (sets the servo speeds).
+    /// Duration of one gait cycle, seconds: sets the servo speeds. A percent column p is at p/100 * cycle;
+    /// a time column is stretched so that its first to last sample spans one cycle.
     #[arg(long, value_parser = positive_seconds, default_value_t = 1.0)]
     cycle_s: f64,
     /// What the first column holds (default: from its name: percent..., time... or ..._s).

@@ -142,7 +142,7 @@ pub struct ScaleFit {
     /// The centre of the scaling: the mean pose of the trajectory, radians.
     pub center: FootAngles,
     /// Largest scale `s` such that `center + s' (phi - center)` is inside for every sample and every
-    /// `s'` in `[0, s]` (scanned, then bisected; see [`fit_tolerance`](GaitFit::SCALE_TOLERANCE)).
+    /// `s'` in `[0, s]` (scanned at [`GaitFit::SCAN_RESOLUTION`], then bisected to [`GaitFit::SCALE_TOLERANCE`]).
     /// `0` when the centre itself is outside; `>= 1` means the gait fits with headroom.
     pub scale: f64,
     /// The search stopped at [`GaitFit::SCALE_CAP`] without leaving the workspace.

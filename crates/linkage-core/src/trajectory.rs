@@ -1,5 +1,5 @@
 //! Joint-angle trajectories (gait cycles) from CSV files: a header row, a first column of percent of cycle
-//! or time, and angle columns in degrees (SPEC section 9).
+//! or time (strictly increasing), and angle columns in degrees (SPEC section 9).
 
 use serde::{Deserialize, Serialize};
 
@@ -104,7 +104,14 @@ impl Trajectory {
                     _ => Err(err(source, idx + 1, names[c], format!("not a finite number: {:?}", cells[c]))),
                 }
             };
-            traj.time.push(number(0)?);
+            let time = number(0)?;
+            // Servo speeds divide by time steps: a repeated or backward time is a malformed file.
+            if let Some(&prev) = traj.time.last() {
+                if !(time > prev) {
+                    return Err(err(source, idx + 1, names[0], format!("{time} does not increase (previous {prev})")));
+                }
+            }
+            traj.time.push(time);
             traj.phi.push(FootAngles::from_degrees(number(c1)?, number(c2)?));
         }
         if traj.phi.is_empty() {
@@ -166,5 +173,7 @@ mod tests {
         assert!(e.to_string().contains("no such column"), "{e}");
         let e = Trajectory::parse("p,a,b\n0,1,inf\n", "f", "a", "b").unwrap_err();
         assert!(e.to_string().contains("finite"));
+        let e = Trajectory::parse("p,a,b\n0,1,2\n\n5,1,2\n5,1,2\n", "f", "a", "b").unwrap_err();
+        assert!(matches!(&e, LinkageError::Trajectory { line: 5, column, .. } if column == "p"), "{e}");
     }
 }
