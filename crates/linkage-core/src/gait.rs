@@ -641,6 +641,24 @@ mod tests {
         }
     }
 
+    /// The gait's inside test is the workspace map's `valid`, point for point.
+    #[test]
+    fn inside_is_the_workspace_maps_valid() {
+        let l = PaperDesign::paper_solution_1().linkage().unwrap();
+        let settings = crate::WorkspaceSettings::from_degrees(40.0, 2.0, 21.0).unwrap();
+        let maps = l.evaluate_workspace_maps(&settings, crate::Parallelism::Sequential).unwrap().maps;
+        let g = settings.grid;
+        let mut n_valid = 0;
+        for i in 0..g.phi1.len {
+            for j in 0..g.phi2.len {
+                let valid = maps.valid[i * g.phi2.len + j];
+                assert_eq!(l.inside_workspace(g.pose(i, j), settings.joint_limit), valid, "({i}, {j})");
+                n_valid += valid as usize;
+            }
+        }
+        assert!(n_valid > 50 && n_valid < g.len() - 50, "{n_valid}: both kinds of point are tested");
+    }
+
     #[test]
     fn scale_fit_is_the_edge_of_the_workspace() {
         let l = linkage();
