@@ -240,6 +240,16 @@ impl RowSink for SumAndRecord<'_> {
     }
 }
 
+/// Summary plus each point's smallest joint-angle cosine (the optimiser's continuous constraint measure).
+struct SumAndJointCos<'a>(RowSums, &'a mut [f64]);
+impl RowSink for SumAndJointCos<'_> {
+    #[inline(always)]
+    fn push(&mut self, j: usize, p: PointEval) {
+        add_point(&mut self.0, &p);
+        self.1[j] = p.min_joint_cos;
+    }
+}
+
 #[inline(always)]
 fn add_point(sums: &mut RowSums, p: &PointEval) {
     sums.n_real += p.real as usize;
@@ -386,6 +396,40 @@ impl Linkage {
             det_jq: points.iter().map(|p| p.det_jq).collect(),
         };
         Ok(WorkspaceReport { settings: *settings, summary, maps })
+    }
+
+    /// The summary of [`Linkage::evaluate_workspace`] (same bits) and, written into `joint_cos` (one entry per
+    /// grid point, row-major), the cosine of each point's largest spherical-joint angle (NaN where not real).
+    ///
+    /// A point is valid iff it is real and its entry is `>= cos(joint_limit)`, so the entries tell how far each
+    /// point is from the limit: what an optimiser needs to move a design toward a larger `W`. Allocates only
+    /// the kernel's per-column tables, not the maps.
+    ///
+    /// Errors: as [`Linkage::evaluate_workspace`], and [`LinkageError::InvalidParameter`] when `joint_cos` does
+    /// not have one entry per grid point.
+    pub fn evaluate_workspace_joint_cos(
+        &self,
+        settings: &WorkspaceSettings,
+        par: Parallelism,
+        joint_cos: &mut [f64],
+    ) -> Result<WorkspaceSummary> {
+        let cos_limit = check_settings(settings)?;
+        let grid = &settings.grid;
+        if joint_cos.len() != grid.len() {
+            return Err(crate::error::invalid("joint_cos length", joint_cos.len() as f64, "must equal the grid size"));
+        }
+        let n2 = grid.phi2.len;
+        let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
+        let row = |(i, out): (usize, &mut [f64])| {
+            let mut sink = SumAndJointCos(RowSums::default(), out);
+            eval_row(&kernel, grid.phi1.value(i), &mut sink);
+            sink.0
+        };
+        let rows: Vec<RowSums> = match par {
+            Parallelism::Sequential => joint_cos.chunks_mut(n2).enumerate().map(row).collect(),
+            Parallelism::Parallel => joint_cos.par_chunks_mut(n2).enumerate().map(row).collect(),
+        };
+        Ok(summarize(rows.into_iter(), grid.len()))
     }
 
     /// The real-solution map (paper Fig. 4, light region): `true` where both chains have real IK, row-major.

@@ -66,4 +66,21 @@ pub enum OptError {
         evaluations: usize,
     },
     // Variants for other modules (e.g. the linkage design problem) go below.
+
+    /// A design variable's bounds are unusable (see [`crate::design::DesignProblem::with_bounds`]).
+    #[error("invalid bounds for {variable}: [{lower}, {upper}]: {reason}")]
+    InvalidDesignBound {
+        /// `"a"`, `"c"` or `"l2"`.
+        variable: &'static str,
+        /// The given lower end, mm.
+        lower: f64,
+        /// The given upper end, mm.
+        upper: f64,
+        /// Which rule the bounds break.
+        reason: &'static str,
+    },
+
+    /// The linkage model rejected a design or its workspace settings.
+    #[error(transparent)]
+    Linkage(#[from] linkage_core::LinkageError),
 }

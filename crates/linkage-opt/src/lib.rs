@@ -21,9 +21,11 @@
 //!
 //! All fallible calls return [`OptError`].
 
+pub mod design;
 pub mod error;
 pub mod nelder_mead;
 
+pub use design::{DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, ParetoPoint};
 pub use error::OptError;
 pub use nelder_mead::{Minimum, NelderMead, StopReason};
 

@@ -1,0 +1,70 @@
+//! The exhaustive reference for the optimiser's quality target: the best feasible design on a fine grid of
+//! `(A, C, L2)` over the default bounds, next to the multi-start optimum, for each `W_min` given.
+//!
+//! `cargo run --release -p linkage-opt --example grid_reference -- [W_MIN ...] [--steps DA DC DL2]`
+//! (defaults: 0.25 0.30, steps 0.5 0.25 0.5 mm: 41 x 81 x 81 = 269,001 designs per W_min).
+
+use std::time::Instant;
+
+use linkage_opt::design::{grid_search, refine, DesignProblem, MultiStart};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut w_mins = Vec::new();
+    let mut steps = [0.5, 0.25, 0.5];
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        if a == "--steps" {
+            for s in steps.iter_mut() {
+                *s = args.next().ok_or("--steps needs three values")?.parse()?;
+            }
+        } else {
+            w_mins.push(a.parse::<f64>()?);
+        }
+    }
+    if w_mins.is_empty() {
+        w_mins = vec![0.25, 0.30];
+    }
+    for w_min in w_mins {
+        let problem = DesignProblem::paper(w_min)?;
+        let t = Instant::now();
+        let grid = grid_search(&problem, steps)?;
+        let t_grid = t.elapsed();
+        let refined = match grid {
+            Some(g) => refine(&problem, [g.design.a, g.design.c, g.design.l2], 0.02)?,
+            None => None,
+        };
+        let t = Instant::now();
+        let penalty = match std::env::var("PENALTY").ok().and_then(|v| v.parse::<f64>().ok()) {
+            Some(w) if w > 0.0 => linkage_opt::design::Penalty::Exact { weight: w },
+            Some(_) => linkage_opt::design::Penalty::FeasibilityFirst,
+            None => MultiStart::DEFAULT_PENALTY,
+        };
+        let opt = MultiStart::new().with_penalty(penalty)?.optimize(&problem)?;
+        let t_opt = t.elapsed();
+        let show = |name: &str, e: Option<linkage_opt::DesignEvaluation>| match e {
+            Some(e) => println!(
+                "  {name:<22} A {:8.4}  C {:8.4}  L2 {:8.4}   W {:.4}  eta {:.6}",
+                e.design.a,
+                e.design.c,
+                e.design.l2,
+                e.w,
+                e.eta.unwrap_or(f64::NAN)
+            ),
+            None => println!("  {name:<22} no feasible design"),
+        };
+        println!("W_min = {w_min}  (grid steps {steps:?} mm: {:.1} s; optimiser: {:.3} s, {} evaluations)",
+            t_grid.as_secs_f64(), t_opt.as_secs_f64(), opt.evaluations);
+        show("grid", grid);
+        show("grid + local refine", refined);
+        show("multi-start optimiser", opt.best);
+        if let (Some(g), Some(o)) = (grid, opt.best) {
+            let (ge, oe) = (g.eta.unwrap(), o.eta.unwrap());
+            println!("  optimiser vs grid: {:+.3} %", (oe - ge) / ge * 100.0);
+        }
+        for s in &opt.starts {
+            println!("    start {:?} -> {:?} score {:.6} evals {} rounds {} {:?}", s.start.map(|v| (v * 100.0).round() / 100.0),
+                s.end.map(|v| (v * 1000.0).round() / 1000.0), s.score, s.evaluations, s.rounds, s.stop);
+        }
+    }
+    Ok(())
+}

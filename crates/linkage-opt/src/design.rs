@@ -1,0 +1,883 @@
+//! The paper's optimal-design problem (SPEC section 8; paper section 5): choose `(A, C, L2)` inside bounds,
+//! `B` fixed, to minimise the cost `eta` subject to `W >= W_min`, and optionally to a gait-coverage
+//! constraint (every sample of a trajectory is a valid pose).
+//!
+//! # How the constraint is made continuous
+//! `W` counts grid points, so it is piecewise constant in the design and tells a simplex nothing about which
+//! way feasibility lies. The measure used instead is exact and continuous: with `k` the smallest count for
+//! which `k / n_total >= W_min`, sort the grid points by their largest spherical-joint angle (unreachable
+//! points last) and take the `k`-th. `W >= W_min` holds iff that angle is within the joint limit, and the
+//! angle moves continuously with the design (an order statistic of continuous functions). Its excess over
+//! the limit, in radians, is the *violation*. The same holds for the gait: the worst sample's largest joint
+//! angle must be within the limit; an unreachable sample counts as `pi` plus a term that grows with how
+//! negative its IK discriminant is, so that even then the optimiser is pulled toward reach.
+//!
+//! # The objective the simplex sees
+//! Feasibility first: a feasible design scores its `eta`, an infeasible one [`INFEASIBLE_OFFSET`] plus its
+//! violation, so any feasible design beats any infeasible one and, among infeasible ones, the less violating
+//! wins. Feasibility is always decided by the exact tests (`W` by its count, each gait sample by
+//! [`linkage_core::Linkage::inside_workspace`]'s test); the violation only ranks infeasible designs. The
+//! best *feasible* design evaluated is tracked separately, so an infeasible point is never reported as the
+//! optimum.
+//!
+//! # Multi-start and determinism
+//! The starts are the paper's solution 1 `(60, 0, 34)` (projected onto the bounds), any warm starts, and a
+//! seeded Latin hypercube. Starts run in parallel (rayon), each on its own thread-independent state with its
+//! own seed; results are combined in start order with ties broken by start index, so the answer does not
+//! depend on thread timing. A final short polish run starts from the best design.
+
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use linkage_core::{FootAngles, Linkage, PaperDesign, Parallelism, WorkspaceSettings, PAPER_B_MM};
+
+use crate::error::OptError;
+use crate::nelder_mead::{NelderMead, StopReason};
+
+/// Default bounds of `A`, mm (SPEC section 8: the paper's optima put `A` at 60).
+pub const DEFAULT_BOUNDS_A: (f64, f64) = (40.0, 60.0);
+/// Default bounds of `C`, mm.
+pub const DEFAULT_BOUNDS_C: (f64, f64) = (0.0, 20.0);
+/// Default bounds of `L2`, mm (the paper's solution 3 puts `L2` at 70).
+pub const DEFAULT_BOUNDS_L2: (f64, f64) = (30.0, 70.0);
+
+/// What an infeasible design scores on top of its violation. It only has to exceed every feasible `eta` a
+/// design of interest can have (about 0.5-2 in the paper's bounds; `eta` grows without bound only next to a
+/// singular pose).
+pub const INFEASIBLE_OFFSET: f64 = 1.0e6;
+
+/// The paper's solution 1, the start the paper's own optimisation used.
+const PAPER_START: [f64; 3] = [60.0, 0.0, 34.0];
+
+/// The design problem: bounds on `(A, C, L2)`, the fixed `B`, the workspace settings and the constraints.
+///
+/// ```
+/// use linkage_opt::design::{DesignProblem, MultiStart};
+///
+/// # fn main() -> Result<(), linkage_opt::OptError> {
+/// let problem = DesignProblem::paper(0.25)?;
+/// let result = MultiStart::new().with_starts(2)?.optimize(&problem)?;
+/// let best = result.best.expect("the paper's problem has feasible designs");
+/// assert!(best.w >= 0.25 && best.feasible);
+/// # Ok(())
+/// # }
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DesignProblem {
+    bounds: [(f64, f64); 3],
+    b: f64,
+    settings: WorkspaceSettings,
+    w_min: Option<f64>,
+    #[serde(skip)]
+    cover: Vec<FootAngles>,
+}
+
+/// Names of the three variables, in order, for errors and output.
+pub const VARIABLES: [&str; 3] = ["a", "c", "l2"];
+
+impl Default for DesignProblem {
+    /// Default bounds, `B = 68.4 mm`, the paper's grid and joint limit, and no constraint.
+    fn default() -> Self {
+        Self {
+            bounds: [DEFAULT_BOUNDS_A, DEFAULT_BOUNDS_C, DEFAULT_BOUNDS_L2],
+            b: PAPER_B_MM,
+            settings: WorkspaceSettings::paper(),
+            w_min: None,
+            cover: Vec::new(),
+        }
+    }
+}
+
+impl DesignProblem {
+    /// The paper's problem: default bounds and settings, `W >= w_min`.
+    ///
+    /// # Errors
+    /// As [`DesignProblem::with_w_min`].
+    pub fn paper(w_min: f64) -> Result<Self, OptError> {
+        Self::default().with_w_min(Some(w_min))
+    }
+
+    /// Bounds `(lower, upper)` in mm of `A`, `C` and `L2`. Each needs finite ends with `lower < upper`;
+    /// `A` and `L2` need `lower > 0`, `C` needs `lower >= 0` (the design's own validity).
+    ///
+    /// # Errors
+    /// [`OptError::InvalidDesignBound`] naming the first bad variable.
+    pub fn with_bounds(mut self, a: (f64, f64), c: (f64, f64), l2: (f64, f64)) -> Result<Self, OptError> {
+        for (i, &(lower, upper)) in [a, c, l2].iter().enumerate() {
+            let min_ok = if i == 1 { lower >= 0.0 } else { lower > 0.0 };
+            let reason = if !(lower.is_finite() && upper.is_finite()) {
+                Some("both ends must be finite")
+            } else if lower >= upper {
+                Some("lower must be < upper")
+            } else if !min_ok {
+                Some(if i == 1 { "lower must be >= 0 mm" } else { "lower must be > 0 mm" })
+            } else {
+                None
+            };
+            if let Some(reason) = reason {
+                return Err(OptError::InvalidDesignBound { variable: VARIABLES[i], lower, upper, reason });
+            }
+        }
+        self.bounds = [a, c, l2];
+        Ok(self)
+    }
+
+    /// The fixed half-spacing `B`, mm (finite, > 0).
+    ///
+    /// # Errors
+    /// [`OptError::InvalidOption`] named `"b"`.
+    pub fn with_b(mut self, b: f64) -> Result<Self, OptError> {
+        if !(b.is_finite() && b > 0.0) {
+            return Err(OptError::InvalidOption { name: "b", value: b, reason: "must be finite and > 0 mm" });
+        }
+        self.b = b;
+        Ok(self)
+    }
+
+    /// The grid of foot poses and the joint limit that `W`, `eta` and the gait test use.
+    ///
+    /// # Errors
+    /// [`OptError::InvalidOption`] named `"joint_limit"` unless the limit is in `(0, pi)` radians.
+    pub fn with_settings(mut self, settings: WorkspaceSettings) -> Result<Self, OptError> {
+        let lim = settings.joint_limit;
+        if !(lim > 0.0 && lim < std::f64::consts::PI) {
+            return Err(OptError::InvalidOption {
+                name: "joint_limit",
+                value: lim.to_degrees(),
+                reason: "must be in (0, 180) degrees",
+            });
+        }
+        self.settings = settings;
+        Ok(self)
+    }
+
+    /// The workspace constraint `W >= w_min` (`w_min` in `[0, 1]`), or none.
+    ///
+    /// # Errors
+    /// [`OptError::InvalidOption`] named `"w_min"`.
+    pub fn with_w_min(mut self, w_min: Option<f64>) -> Result<Self, OptError> {
+        if let Some(w) = w_min {
+            if !(0.0..=1.0).contains(&w) {
+                return Err(OptError::InvalidOption { name: "w_min", value: w, reason: "must be in [0, 1]" });
+            }
+        }
+        self.w_min = w_min;
+        Ok(self)
+    }
+
+    /// The gait-coverage constraint: every pose (radians) must be reachable with all four joint angles
+    /// within the limit. An empty slice removes the constraint.
+    ///
+    /// # Errors
+    /// [`OptError::InvalidOption`] named `"cover"` if a pose is not finite.
+    pub fn with_cover(mut self, poses: Vec<FootAngles>) -> Result<Self, OptError> {
+        if let Some(p) = poses.iter().find(|p| !p.is_finite()) {
+            let bad = if p.phi1.is_finite() { p.phi2 } else { p.phi1 };
+            return Err(OptError::InvalidOption { name: "cover", value: bad, reason: "poses must be finite" });
+        }
+        self.cover = poses;
+        Ok(self)
+    }
+
+    /// Bounds of `(A, C, L2)`, mm.
+    pub fn bounds(&self) -> [(f64, f64); 3] {
+        self.bounds
+    }
+    /// The fixed `B`, mm.
+    pub fn b(&self) -> f64 {
+        self.b
+    }
+    /// Grid and joint limit.
+    pub fn settings(&self) -> &WorkspaceSettings {
+        &self.settings
+    }
+    /// The workspace constraint, if any.
+    pub fn w_min(&self) -> Option<f64> {
+        self.w_min
+    }
+    /// The gait poses that must be covered (empty: no such constraint).
+    pub fn cover(&self) -> &[FootAngles] {
+        &self.cover
+    }
+
+    /// Everything about one design: `W`, `eta`, the constraint measures and exact feasibility.
+    ///
+    /// # Errors
+    /// [`OptError::Linkage`] if the design is invalid or its workspace cannot be evaluated.
+    pub fn evaluate(&self, a: f64, c: f64, l2: f64) -> Result<DesignEvaluation, OptError> {
+        Scorer::new(self).evaluate(&[a, c, l2])
+    }
+
+    /// The smallest number of valid points that meets `W >= w_min` on this grid.
+    fn required_valid(&self) -> Option<usize> {
+        let n = self.settings.grid.len();
+        self.w_min.map(|w| {
+            // The same test as the exact check below (count / total >= w_min), so the two never disagree.
+            let mut k = ((w * n as f64).ceil() as usize).min(n);
+            while k > 0 && (k - 1) as f64 / n as f64 >= w {
+                k -= 1;
+            }
+            while k < n && (k as f64 / n as f64) < w {
+                k += 1;
+            }
+            k
+        })
+    }
+}
+
+/// One design, evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DesignEvaluation {
+    /// The design, mm.
+    pub design: PaperDesign,
+    /// Workspace ratio.
+    pub w: f64,
+    /// Cost (`None` when no grid point is valid).
+    pub eta: Option<f64>,
+    /// Valid grid points.
+    pub n_valid: usize,
+    /// Grid points.
+    pub n_total: usize,
+    /// Both constraints hold, by the exact tests.
+    pub feasible: bool,
+    /// `W` constraint measure, radians: the `k`-th smallest largest-joint-angle over the grid minus the limit
+    /// (`<= 0` iff `W >= W_min`); `None` without a `W_min`.
+    pub w_violation: Option<f64>,
+    /// Gait measure, radians: the worst sample's largest joint angle minus the limit (`<= 0` iff every sample
+    /// is valid; above `pi` when a sample is out of reach); `None` without a gait.
+    pub cover_violation: Option<f64>,
+    /// Gait samples that are valid poses; `None` without a gait.
+    pub cover_valid: Option<usize>,
+}
+
+impl DesignEvaluation {
+    /// The larger of the two violations, radians (`<= 0` when both constraints hold, or with none).
+    pub fn violation(&self) -> f64 {
+        let w = self.w_violation.unwrap_or(f64::NEG_INFINITY);
+        let c = self.cover_violation.unwrap_or(f64::NEG_INFINITY);
+        let v = w.max(c);
+        if v == f64::NEG_INFINITY {
+            0.0
+        } else {
+            v
+        }
+    }
+
+    /// What the simplex minimises under `penalty`: `eta` when feasible (`+inf` if undefined); when infeasible
+    /// see [`Penalty`].
+    pub fn score(&self, penalty: Penalty) -> f64 {
+        let eta = self.eta.unwrap_or(f64::INFINITY);
+        if self.feasible {
+            return eta;
+        }
+        let v = self.violation().max(0.0);
+        match penalty {
+            Penalty::FeasibilityFirst => INFEASIBLE_OFFSET + v,
+            Penalty::Exact { weight } if eta.is_finite() => eta + weight * v,
+            Penalty::Exact { .. } => INFEASIBLE_OFFSET + v,
+        }
+    }
+}
+
+/// How an infeasible design is scored (a feasible one always scores its `eta`). Either way feasibility is
+/// decided by the exact tests and only the best *feasible* design seen is reported.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Penalty {
+    /// [`INFEASIBLE_OFFSET`] + violation: every feasible design beats every infeasible one, and the less
+    /// violating of two infeasible designs wins (Deb's rule as a scalar).
+    FeasibilityFirst,
+    /// `eta + weight * violation` (violation in radians): an exact penalty, continuous across the
+    /// constraint's edge, so a simplex can straddle the edge and slide along it. Its minimum is on the edge
+    /// when `weight` exceeds the constraint's multiplier (`d eta / d violation`). Designs without an `eta`
+    /// fall back to the feasibility-first score.
+    Exact {
+        /// Cost units per radian of violation.
+        weight: f64,
+    },
+}
+
+/// Evaluates designs of one problem with reused scratch memory.
+struct Scorer<'a> {
+    problem: &'a DesignProblem,
+    k: Option<usize>,
+    joint_cos: Vec<f64>,
+}
+
+impl<'a> Scorer<'a> {
+    fn new(problem: &'a DesignProblem) -> Self {
+        Self { problem, k: problem.required_valid(), joint_cos: vec![0.0; problem.settings.grid.len()] }
+    }
+
+    fn evaluate(&mut self, x: &[f64]) -> Result<DesignEvaluation, OptError> {
+        let p = self.problem;
+        let design = PaperDesign::with_b(x[0], p.b, x[1], x[2])?;
+        let linkage = design.linkage()?;
+        let s = linkage.evaluate_workspace_joint_cos(&p.settings, Parallelism::Sequential, &mut self.joint_cos)?;
+        let limit = p.settings.joint_limit;
+        let (w_ok, w_violation) = match (p.w_min, self.k) {
+            (Some(w_min), Some(k)) => (s.w >= w_min, Some(self.w_violation(k, s.n_real, limit))),
+            _ => (true, None),
+        };
+        let (cover_ok, cover_violation, cover_valid) = if p.cover.is_empty() {
+            (true, None, None)
+        } else {
+            let (valid, worst) = cover_measure(&linkage, &p.cover, limit);
+            (valid == p.cover.len(), Some(worst - limit), Some(valid))
+        };
+        Ok(DesignEvaluation {
+            design,
+            w: s.w,
+            eta: s.eta,
+            n_valid: s.n_valid,
+            n_total: s.n_total,
+            feasible: w_ok && cover_ok,
+            w_violation,
+            cover_violation,
+            cover_valid,
+        })
+    }
+
+    /// The `k`-th smallest largest-joint-angle minus the limit (radians), from the kernel's cosines: the `k`-th
+    /// largest cosine, unreachable points (NaN) counted as smallest.
+    fn w_violation(&mut self, k: usize, n_real: usize, limit: f64) -> f64 {
+        if k == 0 {
+            return -limit;
+        }
+        let n = self.joint_cos.len();
+        if n_real < k {
+            // Fewer reachable points than needed: beyond any reachable angle, and worse the fewer there are.
+            return std::f64::consts::PI - limit + (k - n_real) as f64 / n as f64;
+        }
+        for v in self.joint_cos.iter_mut() {
+            if v.is_nan() {
+                *v = f64::NEG_INFINITY;
+            }
+        }
+        let (_, kth, _) = self.joint_cos.select_nth_unstable_by(n - k, f64::total_cmp);
+        kth.acos() - limit
+    }
+}
+
+/// `(valid samples, worst sample's measure)`: the measure is the largest joint angle (radians), or for an
+/// unreachable sample `pi + sqrt(-discriminant) / l^2` of its worse chain (dimensionless, grows with distance
+/// out of reach). Validity is [`Linkage::inside_workspace`]'s test.
+fn cover_measure(linkage: &Linkage, poses: &[FootAngles], limit: f64) -> (usize, f64) {
+    let mut valid = 0;
+    let mut worst = f64::NEG_INFINITY;
+    for &phi in poses {
+        let m = match linkage.ik(phi) {
+            Ok(alpha) => {
+                let angles = linkage.joint_angles(phi, alpha);
+                let max = angles.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                valid += angles.iter().all(|a| *a <= limit) as usize;
+                max
+            }
+            Err(_) => {
+                let disc = linkage.ik_discriminants(phi);
+                let l = linkage.chains().each_ref().map(|c| c.spec().l);
+                let depth = (0..2).map(|k| (-disc[k]).max(0.0).sqrt() / (l[k] * l[k])).fold(0.0, f64::max);
+                std::f64::consts::PI + depth
+            }
+        };
+        worst = worst.max(m);
+    }
+    (valid, worst)
+}
+
+/// How one start of a [`MultiStart`] run went.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StartReport {
+    /// The start point `(A, C, L2)`, mm (after projection onto the bounds).
+    pub start: [f64; 3],
+    /// Where the simplex ended, mm.
+    pub end: [f64; 3],
+    /// The score there (see [`DesignEvaluation::score`]).
+    pub score: f64,
+    /// Best feasible `eta` this start evaluated.
+    pub best_feasible_eta: Option<f64>,
+    /// Objective evaluations spent.
+    pub evaluations: usize,
+    /// Nelder-Mead rounds (each from a fresh simplex around the previous round's best).
+    pub rounds: usize,
+    /// Why the last simplex stopped.
+    pub stop: StopReason,
+}
+
+/// The result of an optimisation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DesignOptimum {
+    /// The best feasible design evaluated (re-checked by the exact tests), or `None`: no feasible design
+    /// was found.
+    pub best: Option<DesignEvaluation>,
+    /// When `best` is `None`: the least-violating design evaluated, for diagnosis. It is infeasible.
+    pub closest: Option<DesignEvaluation>,
+    /// Total objective evaluations (all starts and the polish).
+    pub evaluations: usize,
+    /// One report per start, in start order.
+    pub starts: Vec<StartReport>,
+}
+
+impl DesignOptimum {
+    /// Whether a feasible design was found.
+    pub fn feasible(&self) -> bool {
+        self.best.is_some()
+    }
+}
+
+/// Progress of a run, for a progress indicator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Starts finished so far.
+    pub done: usize,
+    /// Starts in all (the polish counts as one).
+    pub total: usize,
+}
+
+/// Multi-start Nelder-Mead on a [`DesignProblem`], configured builder style.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MultiStart {
+    starts: usize,
+    seed: u64,
+    max_evaluations: usize,
+    xtol: f64,
+    initial_step: f64,
+    warm_starts: Vec<[f64; 3]>,
+    parallel: bool,
+    penalty: Penalty,
+}
+
+impl Default for MultiStart {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl MultiStart {
+    /// Default number of starts (the paper's solution 1 and seven Latin-hypercube points).
+    pub const DEFAULT_STARTS: usize = 8;
+    /// Default seed.
+    pub const DEFAULT_SEED: u64 = 1;
+    /// Default evaluation cap per start.
+    pub const DEFAULT_MAX_EVALUATIONS: usize = 600;
+    /// Default simplex-size tolerance (fraction of each bound width): 1e-4 of 20 mm is 2 micrometres, well
+    /// below where the grid's discreteness makes `eta` a staircase.
+    pub const DEFAULT_XTOL: f64 = 1e-4;
+    /// Default penalty.
+    pub const DEFAULT_PENALTY: Penalty = Penalty::Exact { weight: 10.0 };
+    /// Default initial simplex edge (fraction of each bound width).
+    pub const DEFAULT_INITIAL_STEP: f64 = 0.15;
+
+    /// Defaults: 8 starts, seed 1, 600 evaluations per start, starts in parallel.
+    pub fn new() -> Self {
+        Self {
+            starts: Self::DEFAULT_STARTS,
+            seed: Self::DEFAULT_SEED,
+            max_evaluations: Self::DEFAULT_MAX_EVALUATIONS,
+            xtol: Self::DEFAULT_XTOL,
+            initial_step: Self::DEFAULT_INITIAL_STEP,
+            warm_starts: Vec::new(),
+            parallel: true,
+            penalty: Self::DEFAULT_PENALTY,
+        }
+    }
+
+    /// Number of starts (`>= 1`): the paper's solution 1 first, then seeded Latin-hypercube points.
+    ///
+    /// # Errors
+    /// [`OptError::InvalidOption`] named `"starts"` if `n == 0`.
+    pub fn with_starts(mut self, n: usize) -> Result<Self, OptError> {
+        if n == 0 {
+            return Err(OptError::InvalidOption { name: "starts", value: 0.0, reason: "must be at least 1" });
+        }
+        self.starts = n;
+        Ok(self)
+    }
+
+    /// Seed of the Latin hypercube and of every simplex's restarts.
+    #[must_use]
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// Evaluation cap per start (`>= 1`).
+    ///
+    /// # Errors
+    /// [`OptError::InvalidOption`] named `"max_evaluations"` if `cap == 0`.
+    pub fn with_max_evaluations(mut self, cap: usize) -> Result<Self, OptError> {
+        if cap == 0 {
+            return Err(OptError::InvalidOption { name: "max_evaluations", value: 0.0, reason: "must be at least 1" });
+        }
+        self.max_evaluations = cap;
+        Ok(self)
+    }
+
+    /// Extra starts `(A, C, L2)` in mm, tried after the paper's solution 1 (e.g. a neighbouring optimum).
+    ///
+    /// # Errors
+    /// [`OptError::NonFiniteStart`] if a component is not finite.
+    pub fn with_warm_starts(mut self, starts: Vec<[f64; 3]>) -> Result<Self, OptError> {
+        for s in &starts {
+            if let Some((index, &value)) = s.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(OptError::NonFiniteStart { index, value });
+            }
+        }
+        self.warm_starts = starts;
+        Ok(self)
+    }
+
+    /// How infeasible designs are scored.
+    ///
+    /// # Errors
+    /// [`OptError::InvalidOption`] named `"penalty_weight"` for an exact penalty whose weight is not finite
+    /// and > 0.
+    pub fn with_penalty(mut self, penalty: Penalty) -> Result<Self, OptError> {
+        if let Penalty::Exact { weight } = penalty {
+            if !(weight.is_finite() && weight > 0.0) {
+                return Err(OptError::InvalidOption {
+                    name: "penalty_weight",
+                    value: weight,
+                    reason: "must be finite and > 0",
+                });
+            }
+        }
+        self.penalty = penalty;
+        Ok(self)
+    }
+
+    /// Run the starts on rayon's pool (default) or on the calling thread; the result is the same.
+    #[must_use]
+    pub fn with_parallel(mut self, parallel: bool) -> Self {
+        self.parallel = parallel;
+        self
+    }
+
+    /// The start points, mm, projected onto the bounds: the paper's solution 1, the warm starts, then
+    /// `starts - 1` Latin-hypercube points from the seed.
+    pub fn start_points(&self, problem: &DesignProblem) -> Vec<[f64; 3]> {
+        let b = problem.bounds;
+        let project = |x: [f64; 3]| std::array::from_fn(|i| x[i].clamp(b[i].0, b[i].1));
+        let mut points = vec![project(PAPER_START)];
+        points.extend(self.warm_starts.iter().map(|&x| project(x)));
+        let m = self.starts - 1;
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        let mut strata: [Vec<usize>; 3] = std::array::from_fn(|_| (0..m).collect());
+        for s in strata.iter_mut() {
+            s.shuffle(&mut rng);
+        }
+        for j in 0..m {
+            points.push(std::array::from_fn(|i| {
+                let u: f64 = rng.random();
+                b[i].0 + (strata[i][j] as f64 + u) / m as f64 * (b[i].1 - b[i].0)
+            }));
+        }
+        points
+    }
+
+    /// Minimise `eta` under the problem's constraints.
+    ///
+    /// # Errors
+    /// [`OptError::Linkage`] if the workspace cannot be evaluated (e.g. settings the core rejects); the
+    /// optimiser's own configuration errors.
+    pub fn optimize(&self, problem: &DesignProblem) -> Result<DesignOptimum, OptError> {
+        self.optimize_with_progress(problem, &|_| {})
+    }
+
+    /// As [`MultiStart::optimize`], calling `progress` after each start (from any thread).
+    ///
+    /// # Errors
+    /// As [`MultiStart::optimize`].
+    pub fn optimize_with_progress(
+        &self,
+        problem: &DesignProblem,
+        progress: &(dyn Fn(Progress) + Sync),
+    ) -> Result<DesignOptimum, OptError> {
+        // Fail on settings the core rejects before spending any start on them.
+        problem.evaluate(problem.bounds[0].1, problem.bounds[1].0, problem.bounds[2].0)?;
+        let starts = self.start_points(problem);
+        let total = starts.len() + 1;
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        let run = |(index, start): (usize, &[f64; 3])| {
+            let out = self.run_start(problem, *start, self.initial_step, self.seed_of(index));
+            let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress(Progress { done: d, total });
+            out
+        };
+        let runs: Vec<Result<StartRun, OptError>> = if self.parallel {
+            starts.par_iter().enumerate().map(run).collect()
+        } else {
+            starts.iter().enumerate().map(run).collect()
+        };
+        let mut runs = runs.into_iter().collect::<Result<Vec<_>, _>>()?;
+        // Polish: a small simplex around the best point found, to settle on the boundary it leans on.
+        let lead = runs.iter().min_by(|a, b| a.tracker.rank_cmp(&b.tracker)).expect("at least one start");
+        let centre = lead.tracker.best_point();
+        let polish = self.run_start(problem, centre, self.initial_step * 0.1, self.seed_of(starts.len()))?;
+        progress(Progress { done: total, total });
+        let mut tracker = Tracker::default();
+        for r in runs.iter().chain(std::iter::once(&polish)) {
+            tracker.merge(&r.tracker);
+        }
+        let evaluations = runs.iter().map(|r| r.report.evaluations).sum::<usize>() + polish.report.evaluations;
+        let best = tracker.best_feasible.map(|(_, e)| e);
+        Ok(DesignOptimum {
+            best,
+            closest: if best.is_none() { tracker.least_violating.map(|(_, e)| e) } else { None },
+            evaluations,
+            starts: runs.drain(..).map(|r| r.report).collect(),
+        })
+    }
+
+    fn seed_of(&self, index: usize) -> u64 {
+        // Distinct, reproducible seeds per start (splitmix-style odd multiplier).
+        self.seed.wrapping_add((index as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+    }
+
+    /// One start: Nelder-Mead rounds from `start`, each restarted from the best point of the previous one
+    /// with a fresh simplex, while a round still improves the best score (a simplex pressed against the
+    /// constraint's edge shrinks there before it has slid along it), within the evaluation cap.
+    fn run_start(&self, problem: &DesignProblem, start: [f64; 3], step: f64, seed: u64) -> Result<StartRun, OptError> {
+        let mut scorer = Scorer::new(problem);
+        let mut tracker = Tracker::default();
+        let mut first_error = None;
+        let mut evaluations = 0;
+        let mut centre = start;
+        let mut last_score = f64::INFINITY;
+        let mut round = 0u64;
+        let (end, score, stop) = loop {
+            let budget = self.max_evaluations - evaluations;
+            let nm = NelderMead::new(problem.bounds.to_vec())?
+                .with_xtol(self.xtol)?
+                .with_ftol(1e-10)?
+                .with_initial_step(step)?
+                .with_max_evaluations(budget)?
+                .with_max_restarts(2)?
+                .with_seed(seed.wrapping_add(round));
+            let m = nm.minimize(
+                |x| match scorer.evaluate(x) {
+                    Ok(e) => {
+                        tracker.record(e);
+                        e.score(self.penalty)
+                    }
+                    Err(err) => {
+                        // A design inside the bounds that the core cannot build scores +inf; remember why.
+                        first_error.get_or_insert(err);
+                        f64::INFINITY
+                    }
+                },
+                &centre,
+            );
+            let m = match (m, first_error.take()) {
+                (Err(OptError::NoFiniteValue { .. }), Some(err)) => return Err(err),
+                (m, _) => m?,
+            };
+            evaluations += m.evaluations;
+            round += 1;
+            let improved = m.value < last_score - MIN_ROUND_GAIN * m.value.abs().max(1e-300);
+            if !improved || evaluations + MIN_ROUND_EVALUATIONS > self.max_evaluations {
+                break ([m.x[0], m.x[1], m.x[2]], m.value, m.stop);
+            }
+            last_score = m.value;
+            centre = [m.x[0], m.x[1], m.x[2]];
+        };
+        let report = StartReport {
+            start,
+            end,
+            score,
+            best_feasible_eta: tracker.best_feasible.map(|(_, e)| e.eta.unwrap_or(f64::INFINITY)),
+            evaluations,
+            rounds: round as usize,
+            stop,
+        };
+        Ok(StartRun { report, tracker })
+    }
+}
+
+/// A Nelder-Mead round that improves the score by less than this fraction ends a start.
+const MIN_ROUND_GAIN: f64 = 1e-6;
+/// A new round is not begun with fewer evaluations than this left.
+const MIN_ROUND_EVALUATIONS: usize = 40;
+
+struct StartRun {
+    report: StartReport,
+    tracker: Tracker,
+}
+
+/// The best feasible and the least-violating designs seen, with their scores. Order-independent merging
+/// (ties broken by the design's coordinates) keeps parallel runs deterministic.
+#[derive(Debug, Clone, Default)]
+struct Tracker {
+    best_feasible: Option<(f64, DesignEvaluation)>,
+    least_violating: Option<(f64, DesignEvaluation)>,
+}
+
+fn key_cmp(a: &(f64, DesignEvaluation), b: &(f64, DesignEvaluation)) -> std::cmp::Ordering {
+    let coords = |e: &DesignEvaluation| [e.design.a, e.design.c, e.design.l2];
+    a.0.total_cmp(&b.0).then_with(|| {
+        let (ca, cb) = (coords(&a.1), coords(&b.1));
+        (0..3).map(|i| ca[i].total_cmp(&cb[i])).find(|o| o.is_ne()).unwrap_or(std::cmp::Ordering::Equal)
+    })
+}
+
+fn keep_better(slot: &mut Option<(f64, DesignEvaluation)>, cand: (f64, DesignEvaluation)) {
+    if slot.as_ref().is_none_or(|s| key_cmp(&cand, s).is_lt()) {
+        *slot = Some(cand);
+    }
+}
+
+impl Tracker {
+    fn record(&mut self, e: DesignEvaluation) {
+        if e.feasible {
+            if let Some(eta) = e.eta.filter(|v| v.is_finite()) {
+                keep_better(&mut self.best_feasible, (eta, e));
+            }
+        } else {
+            keep_better(&mut self.least_violating, (e.violation(), e));
+        }
+    }
+
+    fn merge(&mut self, other: &Tracker) {
+        if let Some(c) = other.best_feasible {
+            keep_better(&mut self.best_feasible, c);
+        }
+        if let Some(c) = other.least_violating {
+            keep_better(&mut self.least_violating, c);
+        }
+    }
+
+    /// Feasible beats infeasible, then lower key.
+    fn rank_cmp(&self, other: &Tracker) -> std::cmp::Ordering {
+        match (&self.best_feasible, &other.best_feasible) {
+            (Some(a), Some(b)) => key_cmp(a, b),
+            (Some(_), None) => std::cmp::Ordering::Less,
+            (None, Some(_)) => std::cmp::Ordering::Greater,
+            (None, None) => match (&self.least_violating, &other.least_violating) {
+                (Some(a), Some(b)) => key_cmp(a, b),
+                (Some(_), None) => std::cmp::Ordering::Less,
+                (None, Some(_)) => std::cmp::Ordering::Greater,
+                (None, None) => std::cmp::Ordering::Equal,
+            },
+        }
+    }
+
+    fn best_point(&self) -> [f64; 3] {
+        let e = self.best_feasible.or(self.least_violating).map(|(_, e)| e).expect("a start evaluated something");
+        [e.design.a, e.design.c, e.design.l2]
+    }
+}
+
+/// One row of a Pareto front.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParetoPoint {
+    /// The constraint of this row.
+    pub w_min: f64,
+    /// The optimisation at this `W_min`, after the monotone pass (see [`pareto_front`]).
+    pub optimum: DesignOptimum,
+}
+
+/// The trade-off between workspace and cost: the optimum `eta` for each `W_min` (any order; rows come back
+/// sorted by `W_min`), with the problem's other settings and constraints.
+///
+/// Each optimisation warm-starts from the previous row's optimum besides the multi-start. Then, because a
+/// design feasible at a larger `W_min` is feasible at every smaller one, each row takes the best of its own
+/// optimum and those of all larger `W_min`: the front's `eta` is non-decreasing in `W_min` by construction,
+/// not only up to the optimiser's tolerance.
+///
+/// # Errors
+/// As [`DesignProblem::with_w_min`] for each value and [`MultiStart::optimize`].
+pub fn pareto_front(
+    problem: &DesignProblem,
+    w_mins: &[f64],
+    options: &MultiStart,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<ParetoPoint>, OptError> {
+    let mut w_sorted = w_mins.to_vec();
+    for &w in &w_sorted {
+        if !(0.0..=1.0).contains(&w) {
+            return Err(OptError::InvalidOption { name: "w_min", value: w, reason: "must be in [0, 1]" });
+        }
+    }
+    w_sorted.sort_by(f64::total_cmp);
+    let mut rows: Vec<ParetoPoint> = Vec::with_capacity(w_sorted.len());
+    for (i, &w) in w_sorted.iter().enumerate() {
+        let p = problem.clone().with_w_min(Some(w))?;
+        let mut opts = options.clone();
+        if let Some(prev) = rows.last().and_then(|r| r.optimum.best.or(r.optimum.closest)) {
+            let mut warm = opts.warm_starts.clone();
+            warm.push([prev.design.a, prev.design.c, prev.design.l2]);
+            opts = opts.with_warm_starts(warm)?;
+        }
+        rows.push(ParetoPoint { w_min: w, optimum: opts.optimize(&p)? });
+        progress(i + 1, w_sorted.len());
+    }
+    // Monotone pass, from the largest W_min down.
+    for i in (0..rows.len().saturating_sub(1)).rev() {
+        let next = rows[i + 1].optimum.best;
+        let here = rows[i].optimum.best;
+        if let Some(n) = next {
+            let better = here.is_none_or(|h| n.eta.unwrap_or(f64::INFINITY) < h.eta.unwrap_or(f64::INFINITY));
+            if better {
+                rows[i].optimum.best = Some(n);
+                rows[i].optimum.closest = None;
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// Exhaustive search over a regular grid of designs (`steps` in mm for `A`, `C`, `L2`, both bounds
+/// included): the best feasible design, or `None`. The reference the optimiser is measured against
+/// (tests, benches); rayon over `A`, deterministic.
+///
+/// # Errors
+/// [`OptError::InvalidOption`] named `"grid_step"` for a step that is not finite and > 0, and
+/// [`OptError::Linkage`] as [`DesignProblem::evaluate`].
+pub fn grid_search(problem: &DesignProblem, steps: [f64; 3]) -> Result<Option<DesignEvaluation>, OptError> {
+    let axes: Vec<Vec<f64>> = (0..3)
+        .map(|i| {
+            let (lo, hi) = problem.bounds[i];
+            let h = steps[i];
+            if !(h.is_finite() && h > 0.0) {
+                return Err(OptError::InvalidOption { name: "grid_step", value: h, reason: "must be finite and > 0" });
+            }
+            let n = ((hi - lo) / h + 1e-9).floor() as usize;
+            let mut v: Vec<f64> = (0..=n).map(|j| lo + j as f64 * h).collect();
+            if hi - v[n] > 1e-9 * h {
+                v.push(hi);
+            }
+            Ok(v)
+        })
+        .collect::<Result<_, _>>()?;
+    let per_a: Vec<Result<Tracker, OptError>> = axes[0]
+        .par_iter()
+        .map(|&a| {
+            let mut scorer = Scorer::new(problem);
+            let mut t = Tracker::default();
+            for &c in &axes[1] {
+                for &l2 in &axes[2] {
+                    t.record(scorer.evaluate(&[a, c, l2])?);
+                }
+            }
+            Ok(t)
+        })
+        .collect();
+    let mut all = Tracker::default();
+    for t in per_a {
+        all.merge(&t?);
+    }
+    Ok(all.best_feasible.map(|(_, e)| e))
+}
+
+/// A local refinement of a grid-search result: Nelder-Mead on the same feasibility-first objective, from
+/// `start` with a small simplex, returning the best feasible design seen (or `None`).
+///
+/// # Errors
+/// As [`MultiStart::optimize`].
+pub fn refine(problem: &DesignProblem, start: [f64; 3], step_fraction: f64) -> Result<Option<DesignEvaluation>, OptError> {
+    let ms = MultiStart::new().with_max_evaluations(600)?;
+    let run = ms.run_start(problem, start, step_fraction, 0)?;
+    Ok(run.tracker.best_feasible.map(|(_, e)| e))
+}
