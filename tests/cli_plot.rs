@@ -68,6 +68,21 @@ fn svg_output_is_an_svg_of_the_requested_size() {
     assert!(text.contains("hip gait") && text.contains("ankle gait") && text.contains("W = "));
 }
 
+/// `--fit` draws the gait moved by the offset `linkage gait` reports.
+#[test]
+fn fit_overlay_uses_the_gait_commands_offset() {
+    let p = out_path("fit.svg");
+    run_ok(&["plot", "workspace", "--design", "paper-2", "--gait", ANKLE, "--fit", "--out", p.to_str().unwrap()]);
+    let text = std::fs::read_to_string(&p).unwrap();
+    let out = linkage(&["gait", "--design", "paper-2", "--file", ANKLE, "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (d1, d2) = (v["fit"]["offset"]["phi1_deg"].as_f64().unwrap(), v["fit"]["offset"]["phi2_deg"].as_f64().unwrap());
+    let label = format!("moved by ({d1:+.2}°, {d2:+.2}°)");
+    assert!(text.contains(&label), "{label} not in the SVG");
+    let out = linkage(&["plot", "workspace", "--design", "paper-2", "--fit"]);
+    assert_eq!(out.status.code(), Some(2), "--fit needs --gait");
+}
+
 #[test]
 fn real_and_lambda_maps_are_drawn() {
     let p = out_path("real.png");

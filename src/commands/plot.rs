@@ -43,6 +43,9 @@ struct Output {
     /// Gait trajectory CSV to draw over the map (repeat for several).
     #[arg(long)]
     gait: Vec<PathBuf>,
+    /// Also draw each gait moved by its best mounting offset (`linkage gait` fit), dashed.
+    #[arg(long, requires = "gait")]
+    fit: bool,
     #[command(flatten)]
     columns: ColumnArgs,
 }
@@ -125,7 +128,22 @@ fn gaits(output: &Output, linkage: &Linkage, joint_limit: f64) -> anyhow::Result
     let mut joints = Vec::new();
     for path in &output.gait {
         let (traj, joint) = output.columns.load(path)?;
+        let fitted = if output.fit {
+            let fit = linkage.fit_gait(&traj.phi, joint_limit)?.offset;
+            let (d1, d2) = fit.offset.to_degrees();
+            let points = traj.phi.iter().map(|p| (p.phi1.to_degrees() + d1, p.phi2.to_degrees() + d2)).collect();
+            let label = format!("moved by ({d1:+.2}°, {d2:+.2}°)");
+            let detail = if fit.fits {
+                format!("mounting offset: all inside, λ mean {:.3}", fit.mean_lambda.unwrap_or(f64::NAN))
+            } else {
+                format!("best mounting offset: {:.0} % inside", 100.0 * fit.fraction_inside)
+            };
+            Some((points, label, detail))
+        } else {
+            None
+        };
         overlays.push(GaitOverlay {
+            fitted,
             label: format!("{} gait", joint.name()),
             detail: path.file_name().map_or_else(|| path.display().to_string(), |f| f.to_string_lossy().into_owned()),
             points: traj.phi.iter().map(|p| p.to_degrees()).collect(),

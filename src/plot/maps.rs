@@ -35,6 +35,8 @@ pub struct GaitOverlay {
     pub points: Vec<(f64, f64)>,
     /// Per sample: inside the workspace.
     pub inside: Vec<bool>,
+    /// The same trajectory moved by the fitted mounting offset, drawn dashed: points and legend text.
+    pub fitted: Option<(Vec<(f64, f64)>, String, String)>,
 }
 
 /// A map figure with everything it shows already computed.
@@ -61,6 +63,7 @@ const GAIT_COLOURS: [RGBColor; 3] = [RGBColor(0, 0, 0), RGBColor(122, 1, 119), R
 enum Swatch {
     Fill(RGBColor),
     Line(RGBColor, u32),
+    Dashed(RGBColor),
     Cross(RGBColor),
 }
 
@@ -181,6 +184,11 @@ where
         match e.swatch {
             Swatch::Fill(c) => area.draw(&Rectangle::new([(6, cy - 7), (30, cy + 7)], c.filled()))?,
             Swatch::Line(c, w) => area.draw(&PathElement::new(vec![(6, cy), (30, cy)], c.stroke_width(w)))?,
+            Swatch::Dashed(c) => {
+                for x in [6, 17] {
+                    area.draw(&PathElement::new(vec![(x, cy), (x + 7, cy)], c.stroke_width(2)))?;
+                }
+            }
             Swatch::Cross(c) => area.draw(&Cross::new((18, cy), 5, c.stroke_width(2)))?,
         }
         area.draw_text(&e.label, &text.pos(Pos::new(HPos::Left, VPos::Center)), (38, cy))?;
@@ -320,6 +328,12 @@ impl Figure for MapFigure {
                 label: gait.label.clone(),
                 detail: Some(gait.detail.clone()),
             });
+            if let Some((points, label, detail)) = &gait.fitted {
+                for piece in points.split(|p| !shown(p)) {
+                    chart.draw_series(DashedLineSeries::new(piece.iter().copied(), 6, 4, colour.stroke_width(2)))?;
+                }
+                legend.push(LegendEntry { swatch: Swatch::Dashed(colour), label: label.clone(), detail: Some(detail.clone()) });
+            }
         }
         for gait in &self.gaits {
             let outside: Vec<(f64, f64)> =
