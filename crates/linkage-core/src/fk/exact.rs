@@ -10,8 +10,10 @@
 //! `1 + t^2`, so this is a polynomial of degree <= 8 in `t`. This holds for any chain of
 //! [`crate::Chain`]: tilted servo axes and asymmetric sides included.
 //!
-//! Real roots are isolated by the roots of the derivatives (between two consecutive critical points a
-//! polynomial is monotone, so it has at most one root there), each bracketed root is found by
+//! Real roots are searched for on `|t| <= 1` and, through the reversed polynomial in `u = 1/t`, on
+//! `|u| <= 1`, so both searches have short intervals and `phi2 = pi` needs no special case. They are
+//! isolated by the roots of the derivatives (between two consecutive critical points a polynomial is
+//! monotone, so it has at most one root there), each bracketed root is found by
 //! Newton's method safeguarded by bisection (at most 100 steps), and each candidate pose is polished by
 //! Newton on the closure equations and kept only if both rods then close.
 
@@ -236,22 +238,19 @@ impl<'a> Exact<'a> {
                 alpha2_deg: alpha.alpha2.to_degrees(),
             });
         }
-        let mut deg = 8;
-        while poly[deg].abs() <= 1e-13 * scale {
-            deg -= 1;
-        }
-        // Cauchy's bound on |t|, capped: roots beyond it are phi2 within 2e-8 rad of pi, which the
-        // phi2 = pi candidate covers.
-        let lead = poly[deg];
-        let bound = (1.0 + poly[..deg].iter().fold(0.0f64, |m, c| m.max((c / lead).abs()))).min(1e8);
-        let mut roots = Roots::default();
-        real_roots(&poly[..=deg], -bound, bound, true, &mut roots);
-        for &t in roots.as_slice() {
-            let w = 1.0 / (1.0 + t * t);
-            self.add_candidates(&forms, &closure, (1.0 - t * t) * w, 2.0 * t * w, 2.0 * t.atan(), &mut modes);
-        }
-        if deg < 8 || bound >= 1e8 {
-            self.add_candidates(&forms, &closure, -1.0, 0.0, std::f64::consts::PI, &mut modes);
+        // |t| <= 1 is |phi2| <= pi/2; the rest is the reversed polynomial u^8 P(1/u) on |u| <= 1
+        // (u = 1/t, u = 0 is phi2 = pi). Both searches run on a short interval, and no root bound is needed.
+        let mut reversed = poly;
+        reversed.reverse();
+        for (coefficients, inverted) in [(&poly, false), (&reversed, true)] {
+            let Some(deg) = coefficients.iter().rposition(|c| *c != 0.0) else { continue };
+            let mut roots = Roots::default();
+            real_roots(&coefficients[..=deg], -1.0, 1.0, true, &mut roots);
+            for &x in roots.as_slice() {
+                let w = 1.0 / (1.0 + x * x);
+                let (c2, s2) = if inverted { ((x * x - 1.0) * w, 2.0 * x * w) } else { ((1.0 - x * x) * w, 2.0 * x * w) };
+                self.add_candidates(&forms, &closure, c2, s2, s2.atan2(c2), &mut modes);
+            }
         }
         if modes.is_empty() {
             return Err(LinkageError::NoAssembly {
@@ -298,7 +297,7 @@ impl<'a> Exact<'a> {
         // Small steps: the candidate is already close, and a neighbouring mode must not capture it.
         let settings = NewtonSettings { tolerance: 1e-13, max_iterations: 12, max_step: 0.05, max_halvings: 8 };
         let newton = Newton::with_settings(self.linkage, settings).expect("constant settings are valid");
-        let (pose, iterations, tolerance) = match newton.solve(closure.alpha(), candidate) {
+        let (pose, iterations, tolerance) = match newton.solve_closure(closure, candidate) {
             Ok(sol) => (sol.phi, sol.iterations, self.settings.residual_tolerance),
             Err(LinkageError::Singular { .. } | LinkageError::NotConverged { .. }) => {
                 (candidate, 0, self.settings.singular_residual_tolerance)
@@ -381,6 +380,21 @@ fn real_roots(c: &[f64], lo: f64, hi: f64, touching: bool, out: &mut Roots) {
                 out.push(x);
             }
         }
+        2 if !touching => {
+            // Closed form; the larger root through the sign of b so that nothing cancels.
+            let (a2, b2, c2) = (c[2], c[1], c[0]);
+            let disc = b2 * b2 - 4.0 * a2 * c2;
+            if disc < 0.0 {
+                return;
+            }
+            let q = -0.5 * (b2 + b2.signum() * disc.sqrt());
+            let (r1, r2) = (q / a2, if q != 0.0 { c2 / q } else { 0.0 });
+            for x in [r1.min(r2), r1.max(r2)] {
+                if x >= lo && x <= hi {
+                    out.push(x);
+                }
+            }
+        }
         _ => {
             let mut dc = [0.0; 8];
             for i in 0..deg {
@@ -399,7 +413,9 @@ fn real_roots(c: &[f64], lo: f64, hi: f64, touching: bool, out: &mut Roots) {
                 if fb == 0.0 {
                     out.push(b);
                 } else if fa != 0.0 && (fa < 0.0) != (fb < 0.0) {
-                    out.push(bracketed(c, a, b, fa));
+                    // Critical points only delimit brackets: a looser tolerance changes no sign that matters.
+                    let tol = if touching { 1e-14 } else { 1e-10 };
+                    out.push(bracketed(c, a, b, fa, fb, tol));
                 } else if touching && k < crit.n && fb.abs() <= 1e-10 * magnitude(c, b) {
                     out.push(b);
                 }
@@ -417,11 +433,15 @@ fn magnitude(c: &[f64], x: f64) -> f64 {
     c.iter().rev().fold(0.0, |acc, &k| acc * ax + k.abs())
 }
 
-/// The root in `[a, b]` of a polynomial monotone there with a sign change (`fa = p(a)`): Newton's method,
-/// with a bisection whenever Newton would leave the bracket. At most 100 steps.
-fn bracketed(c: &[f64], mut a: f64, mut b: f64, fa: f64) -> f64 {
+/// The root in `[a, b]` of a polynomial monotone there with a sign change (`fa = p(a)`, `fb = p(b)`): Newton's method,
+/// with a bisection whenever Newton would leave the bracket, to relative step `tol`. At most 100 steps.
+fn bracketed(c: &[f64], mut a: f64, mut b: f64, fa: f64, fb: f64, tol: f64) -> f64 {
     let a_negative = fa < 0.0;
-    let mut x = 0.5 * (a + b);
+    // Start at the secant point.
+    let mut x = a - fa * (b - a) / (fb - fa);
+    if !(x > a && x < b) {
+        x = 0.5 * (a + b);
+    }
     for _ in 0..100 {
         let (p, dp) = horner_d(c, x);
         if p == 0.0 {
@@ -436,7 +456,9 @@ fn bracketed(c: &[f64], mut a: f64, mut b: f64, fa: f64) -> f64 {
         if !(next > a && next < b) {
             next = 0.5 * (a + b);
         }
-        if (next - x).abs() <= 1e-16 * x.abs() + 1e-300 || (b - a) <= 4e-16 * a.abs().max(b.abs()) + 1e-300 {
+        // Newton converges quadratically, so a step this small leaves an error far below it; smaller steps
+        // are rounding noise in p.
+        if (next - x).abs() <= tol * x.abs() + 1e-18 || (b - a) <= tol * a.abs().max(b.abs()) + 1e-18 {
             return next;
         }
         x = next;

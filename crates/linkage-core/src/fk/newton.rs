@@ -122,8 +122,14 @@ impl FkSolver for Newton<'_> {
 
     fn solve(&self, alpha: ServoAngles, start: FootAngles) -> Result<FkSolution> {
         check_inputs(alpha, start)?;
+        self.solve_closure(&Closure::new(self.linkage, alpha), start)
+    }
+}
+
+impl Newton<'_> {
+    /// The iteration, on closure equations already set up for the servo angles.
+    pub(crate) fn solve_closure(&self, closure: &Closure, start: FootAngles) -> Result<FkSolution> {
         let st = &self.settings;
-        let closure = Closure::new(self.linkage, alpha);
         let mut phi = start;
         let mut geom = closure.at(phi);
         let mut f = closure.residuals(&geom);
