@@ -11,7 +11,7 @@ use pyo3::prelude::*;
 use rayon::prelude::*;
 
 /// Rows handled by one rayon task: large enough that scheduling is negligible next to the kinematics.
-const ROWS_PER_TASK: usize = 4096;
+pub const ROWS_PER_TASK: usize = 4096;
 
 /// A borrowed float64 array of shape `(N, COLS)`, read as row-major rows.
 pub struct Rows<'py, const COLS: usize> {
@@ -80,6 +80,13 @@ impl<const COLS: usize> RowsView<'_, COLS> {
     /// The argument's name, for error messages.
     pub fn name(&self) -> &'static str {
         self.name
+    }
+
+    /// All rows as fixed-size arrays.
+    pub fn rows(&self) -> &[[f64; COLS]] {
+        // SAFETY: `[f64; COLS]` has the size and alignment of COLS consecutive `f64`s, and `data.len()`
+        // is a multiple of COLS (the array has shape (N, COLS)).
+        unsafe { std::slice::from_raw_parts(self.data.as_ptr().cast::<[f64; COLS]>(), self.data.len() / COLS) }
     }
 
     /// Row `i`, or `Err(())` when an entry is NaN or infinite.

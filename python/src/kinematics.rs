@@ -7,7 +7,8 @@ use numpy::PyArrayDyn;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use crate::convert::{non_finite_error, par_rows, to_numpy, RowOut, RowResults, Rows, RowsView};
+use crate::convert::{non_finite_error, par_rows, to_numpy, RowOut, RowResults, Rows, RowsView, ROWS_PER_TASK};
+use rayon::prelude::*;
 use crate::design::linkage_of;
 
 type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
@@ -70,7 +71,7 @@ fn ik_row(linkage: &Linkage, phi: &FootAngles) -> Option<ServoAngles> {
 /// Servo angles on the physical branch for each foot pose.
 ///
 /// `phi`: float64 `(N, 2)`, radians. Returns `(alpha (N, 2), reachable (N,) bool)`; unreachable rows are
-/// NaN in `alpha`.
+/// NaN in `alpha`. Runs `Linkage::ik_batch` (the vectorised IK) on blocks of rows in parallel.
 #[pyfunction]
 pub fn ik<'py>(
     py: Python<'py>,
@@ -79,9 +80,31 @@ pub fn ik<'py>(
 ) -> PyResult<(F64Array<'py>, BoolArray<'py>)> {
     let linkage = linkage_of(design)?;
     let phi = Rows::<2>::extract(phi, "phi")?;
-    let n = phi.view().len();
-    let r = over_poses(py, phi.view(), |p| ik_row(&linkage, p).map(|a| [a.alpha1, a.alpha2]))?;
-    Ok((to_numpy(py, r.values, &[n, 2]), to_numpy(py, r.defined, &[n])))
+    let view = phi.view();
+    let rows = view.rows();
+    let n = rows.len();
+    let mut alpha = vec![[0.0f64; 2]; n];
+    let mut reachable = vec![false; n];
+    let first_bad = py.detach(|| {
+        alpha
+            .par_chunks_mut(ROWS_PER_TASK)
+            .zip(reachable.par_chunks_mut(ROWS_PER_TASK))
+            .zip(rows.par_chunks(ROWS_PER_TASK))
+            .enumerate()
+            .filter_map(|(task, ((a, ok), p))| {
+                // The block is checked while it is in cache, then solved.
+                if let Some(r) = p.iter().position(|row| !(row[0].is_finite() && row[1].is_finite())) {
+                    return Some(task * ROWS_PER_TASK + r);
+                }
+                linkage.ik_batch(p, a, ok);
+                None
+            })
+            .min()
+    });
+    if let Some(row) = first_bad {
+        return Err(non_finite_error(view.name(), row));
+    }
+    Ok((to_numpy(py, alpha.into_flattened(), &[n, 2]), to_numpy(py, reachable, &[n])))
 }
 
 /// The velocity Jacobian `J = -Jx^-1 Jq` (`phi' = J alpha'`) at each foot pose, `(N, 2, 2)`; NaN where the

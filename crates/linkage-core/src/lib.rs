@@ -2,6 +2,7 @@
 #![warn(missing_docs)]
 
 pub mod angles;
+mod batch;
 pub mod closure;
 pub mod error;
 pub mod fk;
