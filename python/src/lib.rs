@@ -9,6 +9,7 @@ mod design;
 mod errors;
 mod fk;
 mod kinematics;
+mod opt;
 mod workspace;
 
 use pyo3::prelude::*;
@@ -22,6 +23,8 @@ fn _linkage_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<design::PyDesign>()?;
     m.add_class::<workspace::PyWorkspace>()?;
     m.add_class::<fk::PyPolynomialFit>()?;
+    m.add_class::<opt::PyOptimum>()?;
+    m.add_class::<opt::PyParetoFront>()?;
     m.add_function(wrap_pyfunction!(kinematics::ik, m)?)?;
     m.add_function(wrap_pyfunction!(kinematics::jacobian, m)?)?;
     m.add_function(wrap_pyfunction!(kinematics::joint_angles, m)?)?;
@@ -33,5 +36,7 @@ fn _linkage_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fk::fk, m)?)?;
     m.add_function(wrap_pyfunction!(fk::fk_modes, m)?)?;
     m.add_function(wrap_pyfunction!(fk::fit_polynomial, m)?)?;
+    m.add_function(wrap_pyfunction!(opt::optimize, m)?)?;
+    m.add_function(wrap_pyfunction!(opt::pareto, m)?)?;
     Ok(())
 }

@@ -30,6 +30,8 @@ from ._linkage_rs import (
     Design,
     Linkage,
     LinkageError,
+    Optimum,
+    ParetoFront,
     PolynomialFit,
     Workspace,
     evaluate_workspace,
@@ -44,6 +46,8 @@ __all__ = [
     "Design",
     "Linkage",
     "LinkageError",
+    "Optimum",
+    "ParetoFront",
     "PolynomialFit",
     "Workspace",
     "__version__",
@@ -56,6 +60,8 @@ __all__ = [
     "ik",
     "jacobian",
     "joint_angles",
+    "optimize",
+    "pareto",
     "real_region",
     "torque_ratio",
 ]
@@ -156,3 +162,25 @@ def fk_modes(design: Design | Linkage, alpha: Any) -> tuple[np.ndarray, np.ndarr
     ``(phi1, phi2)`` in order of increasing ``phi2``, the rest NaN.
     """
     return _linkage_rs.fk_modes(design, _as_float64(alpha, "alpha"))
+
+
+def optimize(w_min: float | None = None, *, cover: Any = None, **options: Any) -> Optimum:
+    """Minimise ``eta`` over ``(A, C, L2)`` subject to ``W >= w_min`` and/or every pose of ``cover``
+    (``(N, 2)`` radians, e.g. a gait) being valid; as ``linkage optimize``.
+
+    Options (defaults as the CLI): ``bounds_a=(40, 60)``, ``bounds_c=(0, 20)``, ``bounds_l2=(30, 70)``
+    (mm), ``b=68.4``, ``range_deg=25``, ``step_deg=0.5``, ``joint_limit_deg=21``, ``starts=8``, ``seed=1``,
+    ``max_evaluations=600`` (per start). Deterministic for a seed; runs without the GIL.
+    """
+    cover_arr = None if cover is None else _as_float64(cover, "cover")
+    return _linkage_rs.optimize(w_min, cover=cover_arr, **options)
+
+
+def pareto(w_mins: Any = None, *, cover: Any = None, **options: Any) -> ParetoFront:
+    """The Pareto front of ``eta`` against ``W_min`` (default ``0.20, 0.21, ..., 0.40``), as ``linkage pareto``.
+
+    Same options as :func:`optimize`. Rows are sorted by ``W_min`` and ``eta`` is non-decreasing.
+    """
+    w = None if w_mins is None else [float(v) for v in np.asarray(w_mins, dtype=np.float64).ravel()]
+    cover_arr = None if cover is None else _as_float64(cover, "cover")
+    return _linkage_rs.pareto(w, cover=cover_arr, **options)

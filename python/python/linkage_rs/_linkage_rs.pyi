@@ -157,3 +157,67 @@ def fk(
     full_output: bool = False,
 ) -> tuple[F64, Bool] | tuple[F64, Bool, npt.NDArray[np.int64], F64]: ...
 def fk_modes(design: Design | Linkage, alpha: F64) -> tuple[F64, npt.NDArray[np.int64]]: ...
+
+class Optimum:
+    """Result of ``optimize``."""
+
+    @property
+    def feasible(self) -> bool: ...
+    @property
+    def w_min(self) -> float | None: ...
+    @property
+    def design(self) -> Design | None: ...
+    @property
+    def w(self) -> float | None: ...
+    @property
+    def eta(self) -> float | None: ...
+    @property
+    def closest(self) -> Design | None: ...
+    @property
+    def evaluations(self) -> int: ...
+    def to_dict(self) -> dict[str, Any]: ...
+
+class ParetoFront:
+    """Result of ``pareto``: one ``Optimum`` per ``W_min``, ascending."""
+
+    @property
+    def w_min(self) -> F64: ...
+    @property
+    def eta(self) -> F64: ...
+    @property
+    def w(self) -> F64: ...
+    @property
+    def rows(self) -> list[Optimum]: ...
+    def __len__(self) -> int: ...
+    def to_dict(self) -> dict[str, Any]: ...
+
+def optimize(
+    w_min: float | None = None,
+    *,
+    cover: F64 | None = None,
+    bounds_a: tuple[float, float] = (40.0, 60.0),
+    bounds_c: tuple[float, float] = (0.0, 20.0),
+    bounds_l2: tuple[float, float] = (30.0, 70.0),
+    b: float = 68.4,
+    range_deg: float = 25.0,
+    step_deg: float = 0.5,
+    joint_limit_deg: float = 21.0,
+    starts: int = 8,
+    seed: int = 1,
+    max_evaluations: int = 600,
+) -> Optimum: ...
+def pareto(
+    w_mins: list[float] | None = None,
+    *,
+    cover: F64 | None = None,
+    bounds_a: tuple[float, float] = (40.0, 60.0),
+    bounds_c: tuple[float, float] = (0.0, 20.0),
+    bounds_l2: tuple[float, float] = (30.0, 70.0),
+    b: float = 68.4,
+    range_deg: float = 25.0,
+    step_deg: float = 0.5,
+    joint_limit_deg: float = 21.0,
+    starts: int = 8,
+    seed: int = 1,
+    max_evaluations: int = 600,
+) -> ParetoFront: ...
