@@ -92,8 +92,9 @@ fn cold_starts_find_the_physical_mode_near_neutral() {
                 [("newton", newton.solve_cold(alpha)), ("lm", lm.solve_cold(alpha)), ("exact", exact.solve_cold(alpha))]
             {
                 let sol = sol.unwrap_or_else(|e| panic!("{name} {solver} cold pose {k}: {e}"));
-                let err = pose_distance(sol.phi, phi);
-                assert!(err < 1e-10, "{name} {solver} cold pose {k} {:?}: error {err:e}", phi.to_degrees());
+                // Each angle to the solvers' default tolerance, 1e-12 rad (plus IK rounding).
+                let err = (sol.phi.phi1 - phi.phi1).abs().max((sol.phi.phi2 - phi.phi2).abs());
+                assert!(err < 1.2e-12, "{name} {solver} cold pose {k} {:?}: error {err:e}", phi.to_degrees());
             }
         }
     }

@@ -414,7 +414,7 @@ fn real_roots(c: &[f64], lo: f64, hi: f64, touching: bool, out: &mut Roots) {
                     out.push(b);
                 } else if fa != 0.0 && (fa < 0.0) != (fb < 0.0) {
                     // Critical points only delimit brackets: a looser tolerance changes no sign that matters.
-                    let tol = if touching { 1e-14 } else { 1e-10 };
+                    let tol = if touching { 1e-14 } else { 1e-8 };
                     out.push(bracketed(c, a, b, fa, fb, tol));
                 } else if touching && k < crit.n && fb.abs() <= 1e-10 * magnitude(c, b) {
                     out.push(b);
@@ -442,6 +442,8 @@ fn bracketed(c: &[f64], mut a: f64, mut b: f64, fa: f64, fb: f64, tol: f64) -> f
     if !(x > a && x < b) {
         x = 0.5 * (a + b);
     }
+    // The previous Newton step (zero before the first and after a bisection: no prediction then).
+    let mut prev = 0.0;
     for _ in 0..100 {
         let (p, dp) = horner_d(c, x);
         if p == 0.0 {
@@ -453,14 +455,19 @@ fn bracketed(c: &[f64], mut a: f64, mut b: f64, fa: f64, fb: f64, tol: f64) -> f
             b = x;
         }
         let mut next = x - p / dp;
-        if !(next > a && next < b) {
+        let newton = next > a && next < b;
+        if !newton {
             next = 0.5 * (a + b);
         }
-        // Newton converges quadratically, so a step this small leaves an error far below it; smaller steps
-        // are rounding noise in p.
-        if (next - x).abs() <= tol * x.abs() + 1e-18 || (b - a) <= tol * a.abs().max(b.abs()) + 1e-18 {
+        let step = (next - x).abs();
+        let small = tol * x.abs() + 1e-18;
+        // Newton converges quadratically: the step after this one is about step^2 / prev, so stop when
+        // that is below the tolerance (a factor 10 of margin), or when the step itself is (smaller steps
+        // are rounding noise in p), or when the bracket is that narrow.
+        if step <= small || (newton && 10.0 * step * step <= small * prev) || (b - a) <= tol * a.abs().max(b.abs()) + 1e-18 {
             return next;
         }
+        prev = if newton { step } else { 0.0 };
         x = next;
     }
     x

@@ -66,6 +66,8 @@ pub trait FkSolver {
 pub(crate) struct Closure<'a> {
     pub linkage: &'a Linkage,
     servo_cs: [(f64, f64); 2],
+    /// `q_i(alpha_i)`: fixed while the foot angles are searched.
+    crank_joint: [nalgebra::Vector3<f64>; 2],
     /// `1 / (2 l)` of the chain behind `eq1` (alpha2) and `eq2` (alpha1).
     half_inv_len: [f64; 2],
 }
@@ -76,9 +78,12 @@ impl<'a> Closure<'a> {
         let (s1, c1) = sin_cos(alpha.alpha1);
         let (s2, c2) = sin_cos(alpha.alpha2);
         let [ch1, ch2] = linkage.chains();
+        let servo_cs = [(c1, s1), (c2, s2)];
+        let crank_joint = PoseGeometry::with_foot_joints(linkage, FootRotation::new(FootAngles::ZERO), [Default::default(); 2], servo_cs).crank_joint;
         Self {
             linkage,
-            servo_cs: [(c1, s1), (c2, s2)],
+            servo_cs,
+            crank_joint,
             half_inv_len: [0.5 / ch2.spec().l, 0.5 / ch1.spec().l],
         }
     }
@@ -88,7 +93,10 @@ impl<'a> Closure<'a> {
     pub fn at(&self, phi: FootAngles) -> PoseGeometry {
         let (s1, c1) = sin_cos(phi.phi1);
         let (s2, c2) = sin_cos(phi.phi2);
-        PoseGeometry::new(self.linkage, FootRotation { c1, s1, c2, s2 }, self.servo_cs)
+        let rot = FootRotation { c1, s1, c2, s2 };
+        let [ch1, ch2] = self.linkage.chains();
+        let foot_joint = [rot.apply(&ch1.spec().p), rot.apply(&ch2.spec().p)];
+        PoseGeometry { rot, foot_joint, crank_joint: self.crank_joint, servo_cs: self.servo_cs }
     }
 
     /// `[eq1, eq2]`, mm^2.

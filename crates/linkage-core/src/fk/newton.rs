@@ -54,7 +54,7 @@ impl NewtonSettings {
 ///
 /// Stopping: the Newton step is the error estimate of the current iterate; the loop returns the iterate
 /// plus its step once that step is below the tolerance, or once quadratic convergence predicts the
-/// error after the step, `K |s_k|^2` with `K = max(|s_k| / |s_(k-1)|^2, 1 rad^-1)`, to be below it
+/// error after the step, `K |s_k|^2` with `K = max(|s_k| / |s_(k-1)|^2, 1 rad^-1)`, to be below a tenth of it
 /// (saves the final confirming iteration).
 ///
 /// ```
@@ -140,9 +140,10 @@ impl Newton<'_> {
             let mut s = newton_step(&jx, f)?;
             let size = s[0].abs().max(s[1].abs());
             // Error after this step ~ K size^2, with K measured from the last two steps but never taken
-            // below 1 rad^-1, so one lucky step cannot fake convergence.
+            // below 1 rad^-1, so one lucky step cannot fake convergence; a factor 10 of margin for the
+            // estimate of K.
             let predicted = prev_full.map_or(f64::INFINITY, |p| (size / (p * p)).max(1.0) * size * size);
-            if size <= st.tolerance || (predicted <= st.tolerance && size < prev_full.unwrap_or(0.0)) {
+            if size <= st.tolerance || (10.0 * predicted <= st.tolerance && size < prev_full.unwrap_or(0.0)) {
                 return Ok(FkSolution { phi: add(phi, s, 1.0), iterations: iteration, residual: closure.rod_error(f) });
             }
             let limited = size > st.max_step;
