@@ -118,3 +118,40 @@ fn bad_outputs_and_flags_are_errors() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("line 3") && err.contains("ankle_dorsiflexion_r_deg"), "{err}");
 }
+
+/// `plot pareto` reads the CSV of `linkage pareto --csv` by column name, skips infeasible rows, and marks
+/// the paper's designs.
+#[test]
+fn pareto_from_csv() {
+    let csv = out_path("front.csv");
+    std::fs::write(
+        &csv,
+        "w_min,feasible,a,c,l2,w,eta,n_valid,evaluations\n\
+         0.3,true,57.8,0,49.2,0.3001,0.6515,3061,4217\n\
+         0.25,true,45,0,31,0.2502,0.5950,2552,100\n\
+         0.45,false,,,,,,,900\n\
+         0.34,true,60,3.0,62.0,0.3402,0.7044,3470,3426\n",
+    )
+    .unwrap();
+    let svg = out_path("pareto.svg");
+    run_ok(&["plot", "pareto", "--from", csv.to_str().unwrap(), "--out", svg.to_str().unwrap()]);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("(3 optima)"), "the infeasible row is skipped");
+    assert!(text.contains("A 60.0 C 3.0 L2 62.0") && text.contains("paper 2"));
+    let png = out_path("pareto.png");
+    run_ok(&["plot", "pareto", "--from", csv.to_str().unwrap(), "--out", png.to_str().unwrap(), "--width", "500", "--height", "400"]);
+    assert_eq!(image::open(&png).unwrap().to_rgb8().dimensions(), (500, 400));
+
+    for (name, contents, needle) in [
+        ("no_eta.csv", "w_min,feasible,a,c,l2,w\n0.3,true,1,2,3,0.3\n", "column eta: no such column"),
+        ("bad_cell.csv", "w_min,feasible,a,c,l2,w,eta\n0.3,true,1,x,3,0.3,0.6\n", "line 2, column c"),
+        ("none.csv", "w_min,feasible,a,c,l2,w,eta\n0.3,false,,,,,\n", "no feasible rows"),
+    ] {
+        let p = out_path(name);
+        std::fs::write(&p, contents).unwrap();
+        let out = linkage(&["plot", "pareto", "--from", p.to_str().unwrap(), "--out", out_path("never.svg").to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(1), "{name}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{name}: {err}");
+    }
+}

@@ -2,13 +2,14 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
+use anyhow::{bail, Context};
 use clap::Subcommand;
 use linkage_core::{JointKind, Linkage, PaperDesign, WorkspaceSettings};
 
 use crate::args::{positive_degrees, DesignArgs, GridArgs, Preset};
 use crate::commands::gait::ColumnArgs;
 use crate::plot::maps::{GaitOverlay, MapFigure, MapKind};
+use crate::plot::pareto::{FrontPoint, ParetoFigure, Reference};
 use crate::plot::num;
 
 /// Arguments of `linkage plot`.
@@ -26,11 +27,22 @@ enum What {
     Real(RealArgs),
     /// Heat map of the torque ratio lambda with a colour bar.
     Lambda(LambdaArgs),
+    /// The optimum eta against W_min, from the CSV of `linkage pareto --csv`, with the paper's designs.
+    Pareto(ParetoArgs),
 }
 
-/// Output file, size and gait overlays.
+#[derive(Debug, clap::Args)]
+struct ParetoArgs {
+    /// CSV written by `linkage pareto --csv` (columns by name: w_min, feasible, a, c, l2, w, eta).
+    #[arg(long)]
+    from: PathBuf,
+    #[command(flatten)]
+    picture: Picture,
+}
+
+/// Output file and size.
 #[derive(Debug, Clone, clap::Args)]
-struct Output {
+struct Picture {
     /// Output picture; .png or .svg.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -40,6 +52,22 @@ struct Output {
     /// Picture height, pixels.
     #[arg(long, default_value_t = 700, value_parser = clap::value_parser!(u32).range(200..=10000))]
     height: u32,
+}
+
+impl Picture {
+    fn save(&self, fig: &impl crate::plot::Figure, default_out: &str) -> anyhow::Result<()> {
+        let out = self.out.clone().unwrap_or_else(|| PathBuf::from(default_out));
+        crate::plot::save(fig, &out, (self.width, self.height)).with_context(|| format!("drawing {}", out.display()))?;
+        println!("wrote {} ({} x {} px)", out.display(), self.width, self.height);
+        Ok(())
+    }
+}
+
+/// Output picture and gait overlays.
+#[derive(Debug, Clone, clap::Args)]
+struct Output {
+    #[command(flatten)]
+    picture: Picture,
     /// Gait trajectory CSV to draw over the map (repeat for several).
     #[arg(long)]
     gait: Vec<PathBuf>,
@@ -186,10 +214,7 @@ fn draw(
     let title = format!("{what}: {}", design_name(design_args, &design));
     let subtitle = format!("W = {:.3}, η = {eta}; {}", summary.w, grid_text(&settings));
     let fig = MapFigure::new(kind, &linkage, &settings, title, subtitle, axis_labels(&joints), overlays)?;
-    let out = output.out.clone().unwrap_or_else(|| PathBuf::from(default_out));
-    crate::plot::save(&fig, &out, (output.width, output.height)).with_context(|| format!("drawing {}", out.display()))?;
-    println!("wrote {} ({} x {} px)", out.display(), output.width, output.height);
-    Ok(())
+    output.picture.save(&fig, default_out)
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -199,6 +224,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let settings = WorkspaceSettings::from_degrees(a.range, a.step, a.joint_limit)?;
             draw(MapKind::Regions, "Real-solution region", &a.design, settings, &a.output, "real.png")
         }
+        What::Pareto(a) => pareto(&a),
         What::Lambda(a) => draw(
             MapKind::Lambda { lambda_max: a.lambda_max },
             "Torque ratio λ",
@@ -208,4 +234,73 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "lambda.png",
         ),
     }
+}
+
+/// The rows of a `linkage pareto --csv` file that have a feasible optimum.
+fn read_front(path: &std::path::Path) -> anyhow::Result<Vec<FrontPoint>> {
+    let name = path.display();
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {name}"))?;
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let Some((_, header)) = lines.next() else { bail!("{name}: line 0: empty file, expected a header row") };
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let col = |want: &str| {
+        names.iter().position(|n| *n == want).with_context(|| format!("{name}: line 1, column {want}: no such column"))
+    };
+    let [w_min, feasible, a, c, l2, w, eta] = ["w_min", "feasible", "a", "c", "l2", "w", "eta"].map(col);
+    let (w_min, feasible, a, c, l2, w, eta) = (w_min?, feasible?, a?, c?, l2?, w?, eta?);
+    let mut front = Vec::new();
+    for (idx, line) in lines {
+        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        if cells.len() != names.len() {
+            bail!("{name}: line {}: {} cells, but the header has {} columns", idx + 1, cells.len(), names.len());
+        }
+        if cells[feasible] != "true" {
+            continue;
+        }
+        let number = |k: usize| -> anyhow::Result<f64> {
+            match cells[k].parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => bail!("{name}: line {}, column {}: not a finite number: {:?}", idx + 1, names[k], cells[k]),
+            }
+        };
+        front.push(FrontPoint {
+            w_min: number(w_min)?,
+            w: number(w)?,
+            eta: number(eta)?,
+            design: [number(a)?, number(c)?, number(l2)?],
+        });
+    }
+    if front.is_empty() {
+        bail!("{name}: no feasible rows");
+    }
+    front.sort_by(|x, y| x.w_min.total_cmp(&y.w_min));
+    Ok(front)
+}
+
+fn pareto(args: &ParetoArgs) -> anyhow::Result<()> {
+    let front = read_front(&args.from)?;
+    // The paper's designs on the paper's grid, as this model evaluates them.
+    let settings = WorkspaceSettings::paper();
+    let mut references = Vec::new();
+    for (label, d) in [
+        ("paper 1", PaperDesign::paper_solution_1()),
+        ("paper 2", PaperDesign::paper_solution_2()),
+        ("paper 3", PaperDesign::paper_solution_3()),
+    ] {
+        let s = d.linkage()?.evaluate_workspace(&settings, linkage_core::Parallelism::Parallel)?;
+        if let Some(eta) = s.eta.filter(|e| e.is_finite()) {
+            references.push(Reference { label: label.into(), w: s.w, eta });
+        }
+    }
+    let fig = ParetoFigure {
+        title: "Workspace against cost: optimum η for each W_min".into(),
+        subtitle: format!(
+            "{} ({} optima); paper's designs evaluated on ±25° step 0.5°, joints ±21°",
+            args.from.file_name().map_or_else(|| args.from.display().to_string(), |f| f.to_string_lossy().into_owned()),
+            front.len()
+        ),
+        front,
+        references,
+    };
+    args.picture.save(&fig, "pareto.png")
 }

@@ -4,6 +4,7 @@
 
 pub mod contour;
 pub mod maps;
+pub mod pareto;
 mod text;
 
 use std::path::Path;
