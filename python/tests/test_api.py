@@ -177,3 +177,10 @@ def test_results_are_deterministic():
     b = lr.evaluate_workspace(d)
     assert (a.w, a.eta) == (b.w, b.eta)
     np.testing.assert_array_equal(a.lambda_, b.lambda_)
+
+
+def test_docstring_examples():
+    import doctest
+
+    result = doctest.testmod(lr, raise_on_error=False)
+    assert result.attempted >= 3 and result.failed == 0

@@ -15,7 +15,7 @@ The heavy work runs in Rust (linkage-core) without the GIL, in parallel.
 >>> ok.tolist()
 [True, False]
 >>> round(lr.evaluate_workspace(d).eta, 3)
-0.691
+0.696
 """
 
 from __future__ import annotations
