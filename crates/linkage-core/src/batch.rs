@@ -102,34 +102,44 @@ fn sin_cos<M: MulAdd>(x: f64) -> (f64, f64) {
     (sin, cos)
 }
 
-/// Coefficients `(-1)^n / (2n + 1)`, `n = 1..=22`, of `atan u = u + u z (c_1 + c_2 z + ...)`, `z = u^2`.
-const ATAN_TAYLOR: [f64; 22] = {
-    let mut c = [0.0; 22];
-    let mut n = 1;
-    while n <= 22 {
-        let sign = if n % 2 == 0 { 1.0 } else { -1.0 };
-        c[n - 1] = sign / (2 * n + 1) as f64;
-        n += 1;
-    }
-    c
-};
+/// Cephes' rational approximation `atan u = u + u z P(z) / Q(z)`, `z = u^2`, `0 <= u <= 0.66` (peak
+/// relative error 2.6e-18): `P` and `Q` in ascending powers of `z`.
+const ATAN_P: [f64; 5] = [
+    -6.485_021_904_942_025_371_773e1,
+    -1.228_866_684_490_136_173_410e2,
+    -7.500_855_792_314_704_667_340e1,
+    -1.615_753_718_733_365_076_637e1,
+    -8.750_608_600_031_904_122_785e-1,
+];
+const ATAN_Q: [f64; 6] = [
+    1.945_506_571_482_613_964_425e2,
+    4.853_903_996_359_136_964_868e2,
+    4.328_810_604_912_902_668_951e2,
+    1.650_270_098_316_988_542_046e2,
+    2.485_846_490_142_306_297_962e1,
+    1.0,
+];
 
-/// `atan x` for any `x` (NaN propagates): reduction to `|u| <= tan(pi/8)` by `atan x = pi/2 - atan(1/x)`
-/// and `atan x = pi/4 + atan((x - 1)/(x + 1))`, then the Taylor series to `u^45` (truncation < 1e-19).
+/// `atan x` for any `x` (NaN propagates), after Cephes: reduction to `[0, 0.66]` by
+/// `atan x = pi/2 - atan(1/x)` and `atan x = pi/4 + atan((x - 1)/(x + 1))`, then the rational
+/// approximation; the low bits of `pi/2` and `pi/4` are added back.
 #[inline(always)]
 fn atan<M: MulAdd>(x: f64) -> f64 {
     const TAN_3PI_8: f64 = 2.414_213_562_373_095; // 1 + sqrt 2
-    const TAN_PI_8: f64 = 0.414_213_562_373_095_1; // sqrt 2 - 1
+    /// `pi/2 - FRAC_PI_2` as doubles.
+    const MOREBITS: f64 = 6.123_233_995_736_766e-17;
     let a = x.abs();
     let big = a > TAN_3PI_8;
-    let mid = a > TAN_PI_8;
+    let mid = a > 0.66;
     // Both divisions are evaluated in every lane and the right one selected: no branch.
     let inv = -1.0 / a;
     let shifted = (a - 1.0) / (a + 1.0);
     let u = if big { inv } else if mid { shifted } else { a };
     let base = if big { std::f64::consts::FRAC_PI_2 } else if mid { std::f64::consts::FRAC_PI_4 } else { 0.0 };
+    let more = if big { MOREBITS } else if mid { 0.5 * MOREBITS } else { 0.0 };
     let z = u * u;
-    let r = base + M::madd(u * z, horner::<M, 22>(z, &ATAN_TAYLOR), u);
+    let ratio = horner::<M, 5>(z, &ATAN_P) / horner::<M, 6>(z, &ATAN_Q);
+    let r = base + (M::madd(u * z, ratio, u) + more);
     r.copysign(x)
 }
 
