@@ -33,6 +33,10 @@ enum Command {
     Plot(commands::plot::Args),
     /// A design along a gait trajectory: servo angles and speeds, lambda, joint angles, fit into the workspace.
     Gait(commands::gait::Args),
+    /// The design (A, C, L2) of least cost eta with W >= W_min and/or a gait covered (multi-start Nelder-Mead).
+    Optimize(commands::optimize::Args),
+    /// The optimum eta for each W_min of a range: the workspace / transmission trade-off.
+    Pareto(commands::pareto::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -45,6 +49,8 @@ fn main() -> std::process::ExitCode {
         Command::Solvers(a) => commands::solvers::run(a),
         Command::Plot(a) => commands::plot::run(a),
         Command::Gait(a) => commands::gait::run(a),
+        Command::Optimize(a) => commands::optimize::run(a),
+        Command::Pareto(a) => commands::pareto::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -3,6 +3,8 @@ pub mod fit;
 pub mod fk;
 pub mod gait;
 pub mod ik;
+pub mod optimize;
+pub mod pareto;
 pub mod plot;
 pub mod solvers;
 pub mod workspace;

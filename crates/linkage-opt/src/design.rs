@@ -208,7 +208,7 @@ impl DesignProblem {
     /// # Errors
     /// [`OptError::Linkage`] if the design is invalid or its workspace cannot be evaluated.
     pub fn evaluate(&self, a: f64, c: f64, l2: f64) -> Result<DesignEvaluation, OptError> {
-        Scorer::new(self).evaluate(&[a, c, l2])
+        Scorer::new(self).evaluate(&[a, c, l2], Measure::Always)
     }
 
     /// The smallest number of valid points that meets `W >= w_min` on this grid.
@@ -299,6 +299,14 @@ pub enum Penalty {
     },
 }
 
+/// Whether [`Scorer::evaluate`] computes the `W` measure of a design that meets `W >= W_min` (the simplex's
+/// score does not need it, and the quantile is a fifth of an evaluation's cost).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Measure {
+    Always,
+    WhenViolated,
+}
+
 /// Evaluates designs of one problem with reused scratch memory.
 struct Scorer<'a> {
     problem: &'a DesignProblem,
@@ -311,14 +319,18 @@ impl<'a> Scorer<'a> {
         Self { problem, k: problem.required_valid(), joint_cos: vec![0.0; problem.settings.grid.len()] }
     }
 
-    fn evaluate(&mut self, x: &[f64]) -> Result<DesignEvaluation, OptError> {
+    fn evaluate(&mut self, x: &[f64], measure: Measure) -> Result<DesignEvaluation, OptError> {
         let p = self.problem;
         let design = PaperDesign::with_b(x[0], p.b, x[1], x[2])?;
         let linkage = design.linkage()?;
         let s = linkage.evaluate_workspace_joint_cos(&p.settings, Parallelism::Sequential, &mut self.joint_cos)?;
         let limit = p.settings.joint_limit;
         let (w_ok, w_violation) = match (p.w_min, self.k) {
-            (Some(w_min), Some(k)) => (s.w >= w_min, Some(self.w_violation(k, s.n_real, limit))),
+            (Some(w_min), Some(k)) => {
+                let ok = s.w >= w_min;
+                let v = (!ok || measure == Measure::Always).then(|| self.w_violation(k, s.n_real, limit));
+                (ok, v)
+            }
             _ => (true, None),
         };
         let (cover_ok, cover_violation, cover_valid) = if p.cover.is_empty() {
@@ -461,7 +473,7 @@ impl MultiStart {
     /// Default seed.
     pub const DEFAULT_SEED: u64 = 1;
     /// Default evaluation cap per start.
-    pub const DEFAULT_MAX_EVALUATIONS: usize = 600;
+    pub const DEFAULT_MAX_EVALUATIONS: usize = 400;
     /// Default simplex-size tolerance (fraction of each bound width): 1e-4 of 20 mm is 2 micrometres, well
     /// below where the grid's discreteness makes `eta` a staircase.
     pub const DEFAULT_XTOL: f64 = 1e-4;
@@ -470,7 +482,7 @@ impl MultiStart {
     /// Default initial simplex edge (fraction of each bound width).
     pub const DEFAULT_INITIAL_STEP: f64 = 0.15;
 
-    /// Defaults: 8 starts, seed 1, 600 evaluations per start, starts in parallel.
+    /// Defaults: 8 starts, seed 1, 400 evaluations per start, starts in parallel.
     pub fn new() -> Self {
         Self {
             starts: Self::DEFAULT_STARTS,
@@ -614,7 +626,7 @@ impl MultiStart {
         let mut runs = runs.into_iter().collect::<Result<Vec<_>, _>>()?;
         // Polish: a small simplex around the best point found, to settle on the boundary it leans on.
         let lead = runs.iter().min_by(|a, b| a.tracker.rank_cmp(&b.tracker)).expect("at least one start");
-        let centre = lead.tracker.best_point();
+        let centre = lead.tracker.best_point().unwrap_or(lead.report.end);
         let polish = self.run_start(problem, centre, self.initial_step * 0.1, self.seed_of(starts.len()))?;
         progress(Progress { done: total, total });
         let mut tracker = Tracker::default();
@@ -622,10 +634,18 @@ impl MultiStart {
             tracker.merge(&r.tracker);
         }
         let evaluations = runs.iter().map(|r| r.report.evaluations).sum::<usize>() + polish.report.evaluations;
-        let best = tracker.best_feasible.map(|(_, e)| e);
+        // Re-evaluated in full: the reported designs carry every measure, and feasibility is checked again.
+        let full = |e: DesignEvaluation| problem.evaluate(e.design.a, e.design.c, e.design.l2);
+        let best = tracker.best_feasible.map(|(_, e)| full(e)).transpose()?;
+        debug_assert!(best.is_none_or(|b| b.feasible));
+        let best = best.filter(|b| b.feasible);
+        let closest = match best {
+            None => tracker.least_violating.map(|(_, e)| full(e)).transpose()?,
+            Some(_) => None,
+        };
         Ok(DesignOptimum {
             best,
-            closest: if best.is_none() { tracker.least_violating.map(|(_, e)| e) } else { None },
+            closest,
             evaluations,
             starts: runs.drain(..).map(|r| r.report).collect(),
         })
@@ -657,7 +677,7 @@ impl MultiStart {
                 .with_max_restarts(2)?
                 .with_seed(seed.wrapping_add(round));
             let m = nm.minimize(
-                |x| match scorer.evaluate(x) {
+                |x| match scorer.evaluate(x, Measure::WhenViolated) {
                     Ok(e) => {
                         tracker.record(e);
                         e.score(self.penalty)
@@ -763,9 +783,8 @@ impl Tracker {
         }
     }
 
-    fn best_point(&self) -> [f64; 3] {
-        let e = self.best_feasible.or(self.least_violating).map(|(_, e)| e).expect("a start evaluated something");
-        [e.design.a, e.design.c, e.design.l2]
+    fn best_point(&self) -> Option<[f64; 3]> {
+        self.best_feasible.or(self.least_violating).map(|(_, e)| [e.design.a, e.design.c, e.design.l2])
     }
 }
 
@@ -858,7 +877,7 @@ pub fn grid_search(problem: &DesignProblem, steps: [f64; 3]) -> Result<Option<De
             let mut t = Tracker::default();
             for &c in &axes[1] {
                 for &l2 in &axes[2] {
-                    t.record(scorer.evaluate(&[a, c, l2])?);
+                    t.record(scorer.evaluate(&[a, c, l2], Measure::WhenViolated)?);
                 }
             }
             Ok(t)
@@ -868,7 +887,7 @@ pub fn grid_search(problem: &DesignProblem, steps: [f64; 3]) -> Result<Option<De
     for t in per_a {
         all.merge(&t?);
     }
-    Ok(all.best_feasible.map(|(_, e)| e))
+    all.best_feasible.map(|(_, e)| problem.evaluate(e.design.a, e.design.c, e.design.l2)).transpose()
 }
 
 /// A local refinement of a grid-search result: Nelder-Mead on the same feasibility-first objective, from
@@ -879,5 +898,5 @@ pub fn grid_search(problem: &DesignProblem, steps: [f64; 3]) -> Result<Option<De
 pub fn refine(problem: &DesignProblem, start: [f64; 3], step_fraction: f64) -> Result<Option<DesignEvaluation>, OptError> {
     let ms = MultiStart::new().with_max_evaluations(600)?;
     let run = ms.run_start(problem, start, step_fraction, 0)?;
-    Ok(run.tracker.best_feasible.map(|(_, e)| e))
+    run.tracker.best_feasible.map(|(_, e)| problem.evaluate(e.design.a, e.design.c, e.design.l2)).transpose()
 }

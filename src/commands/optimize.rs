@@ -1,0 +1,275 @@
+//! `linkage optimize`: the design `(A, C, L2)` of least cost `eta` with `W >= W_min` and/or every sample of a
+//! gait valid (paper section 5), by multi-start Nelder-Mead (`linkage-opt`).
+
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+
+use linkage_core::{JointKind, WorkspaceSettings};
+use linkage_opt::design::{DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, Progress};
+
+use crate::args::{positive_mm, GridArgs};
+use crate::commands::gait::ColumnArgs;
+
+/// `LO:HI` in mm, both finite and `LO < HI`; `min_lo` says whether `LO` may be 0 (`C`) or must be > 0.
+fn bounds(s: &str, lo_may_be_zero: bool) -> Result<(f64, f64), String> {
+    let (lo, hi) = s.split_once(':').ok_or_else(|| format!("'{s}' is not LO:HI (e.g. 40:60)"))?;
+    let num = |t: &str| -> Result<f64, String> {
+        let v: f64 = t.trim().parse().map_err(|_| format!("'{t}' is not a number"))?;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(format!("{v} is not finite"))
+        }
+    };
+    let (lo, hi) = (num(lo)?, num(hi)?);
+    if lo_may_be_zero && lo < 0.0 {
+        return Err(format!("lower bound {lo} must be >= 0 mm"));
+    }
+    if !lo_may_be_zero && lo <= 0.0 {
+        return Err(format!("lower bound {lo} must be > 0 mm"));
+    }
+    if lo >= hi {
+        return Err(format!("lower bound {lo} must be < upper bound {hi}"));
+    }
+    Ok((lo, hi))
+}
+
+fn bounds_positive(s: &str) -> Result<(f64, f64), String> {
+    bounds(s, false)
+}
+
+fn bounds_non_negative(s: &str) -> Result<(f64, f64), String> {
+    bounds(s, true)
+}
+
+/// A workspace ratio in `[0, 1]`.
+pub fn ratio(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if (0.0..=1.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} must be in [0, 1]"))
+    }
+}
+
+fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!("'{s}' must be a whole number >= 1")),
+    }
+}
+
+/// Everything of the design problem and the optimiser except the constraint `W_min` (shared with `pareto`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct ProblemArgs {
+    /// Bounds of A, mm, as LO:HI.
+    #[arg(long, value_name = "LO:HI", value_parser = bounds_positive, default_value = "40:60", allow_hyphen_values = true)]
+    pub bounds_a: (f64, f64),
+    /// Bounds of C, mm, as LO:HI (LO >= 0).
+    #[arg(long, value_name = "LO:HI", value_parser = bounds_non_negative, default_value = "0:20", allow_hyphen_values = true)]
+    pub bounds_c: (f64, f64),
+    /// Bounds of L2, mm, as LO:HI.
+    #[arg(long, value_name = "LO:HI", value_parser = bounds_positive, default_value = "30:70", allow_hyphen_values = true)]
+    pub bounds_l2: (f64, f64),
+    /// Half-spacing B of the two chains, mm (fixed).
+    #[arg(long, value_parser = positive_mm, default_value_t = linkage_core::PAPER_B_MM, allow_hyphen_values = true)]
+    pub b: f64,
+    #[command(flatten)]
+    pub grid: GridArgs,
+    /// Gait-coverage constraint: every sample of this trajectory CSV (degrees) must be a valid pose.
+    #[arg(long, value_name = "FILE.csv")]
+    pub cover: Option<PathBuf>,
+    #[command(flatten)]
+    pub columns: ColumnArgs,
+    /// Number of starts: the paper's solution 1 (60, 0, 34), then seeded Latin-hypercube points.
+    #[arg(long, value_parser = at_least_one, default_value_t = MultiStart::DEFAULT_STARTS)]
+    pub starts: usize,
+    /// Seed of the starts and of the simplex restarts (same seed, same result).
+    #[arg(long, default_value_t = MultiStart::DEFAULT_SEED)]
+    pub seed: u64,
+    /// Objective evaluations per start.
+    #[arg(long, value_parser = at_least_one, default_value_t = MultiStart::DEFAULT_MAX_EVALUATIONS)]
+    pub max_evaluations: usize,
+}
+
+/// The problem and optimiser these arguments describe, and the joint of the gait if one was read.
+pub struct Setup {
+    pub problem: DesignProblem,
+    pub options: MultiStart,
+    pub settings: WorkspaceSettings,
+    pub cover: Option<(PathBuf, JointKind, usize)>,
+}
+
+impl ProblemArgs {
+    /// The validated problem (without `W_min`) and optimiser.
+    pub fn setup(&self) -> anyhow::Result<Setup> {
+        let settings = self.grid.settings()?;
+        let mut problem = DesignProblem::default()
+            .with_bounds(self.bounds_a, self.bounds_c, self.bounds_l2)?
+            .with_b(self.b)?
+            .with_settings(settings)?;
+        let mut cover = None;
+        if let Some(path) = &self.cover {
+            let (traj, joint) = self.columns.load(path)?;
+            cover = Some((path.clone(), joint, traj.phi.len()));
+            problem = problem.with_cover(traj.phi)?;
+        }
+        let options = MultiStart::new()
+            .with_starts(self.starts)?
+            .with_seed(self.seed)
+            .with_max_evaluations(self.max_evaluations)?;
+        Ok(Setup { problem, options, settings, cover })
+    }
+
+    /// The settings as JSON (degrees, mm), for the output.
+    pub fn settings_json(&self, setup: &Setup, w_min: serde_json::Value) -> serde_json::Value {
+        serde_json::json!({
+            "w_min": w_min,
+            "bounds_a": [self.bounds_a.0, self.bounds_a.1],
+            "bounds_c": [self.bounds_c.0, self.bounds_c.1],
+            "bounds_l2": [self.bounds_l2.0, self.bounds_l2.1],
+            "b": self.b,
+            "joint_limit_deg": self.grid.joint_limit,
+            "range_deg": self.grid.range,
+            "step_deg": self.grid.step,
+            "n_total": setup.settings.grid.len(),
+            "cover": setup.cover.as_ref().map(|(p, j, n)| serde_json::json!({
+                "file": p.display().to_string(), "joint": j.name(), "n_samples": n,
+            })),
+            "starts": self.starts,
+            "seed": self.seed,
+            "max_evaluations": self.max_evaluations,
+        })
+    }
+}
+
+/// A progress line on stderr when it is a terminal; nothing otherwise.
+pub fn progress_line(label: &'static str) -> impl Fn(Progress) + Sync {
+    let tty = std::io::stderr().is_terminal();
+    move |p: Progress| {
+        if tty {
+            let mut e = std::io::stderr().lock();
+            let _ = write!(e, "\r{label}: start {}/{}", p.done, p.total);
+            if p.done == p.total {
+                let _ = write!(e, "\r\x1b[2K");
+            }
+            let _ = e.flush();
+        }
+    }
+}
+
+/// Arguments of `linkage optimize`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Workspace constraint W >= W_MIN (fraction of the grid's poses that are valid).
+    #[arg(long, value_parser = ratio, required_unless_present = "cover")]
+    w_min: Option<f64>,
+    #[command(flatten)]
+    problem: ProblemArgs,
+    /// One JSON object on stdout instead of the text summary.
+    #[arg(long)]
+    json: bool,
+}
+
+/// A design evaluation as JSON (mm, degrees).
+pub fn evaluation_json(e: &DesignEvaluation) -> serde_json::Value {
+    serde_json::json!({
+        "a": e.design.a,
+        "c": e.design.c,
+        "l2": e.design.l2,
+        "b": e.design.b,
+        "w": e.w,
+        "eta": e.eta,
+        "n_valid": e.n_valid,
+        "n_total": e.n_total,
+        "w_violation_deg": e.w_violation.map(f64::to_degrees),
+        "cover_valid": e.cover_valid,
+        "cover_violation_deg": e.cover_violation.map(f64::to_degrees),
+    })
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let setup = args.problem.setup()?;
+    let problem = setup.problem.clone().with_w_min(args.w_min)?;
+    let result = setup.options.optimize_with_progress(&problem, &progress_line("optimize"))?;
+    if args.json {
+        println!("{}", result_json(&args, &setup, &result));
+    } else {
+        print_text(&args, &setup, &result);
+    }
+    Ok(())
+}
+
+fn result_json(args: &Args, setup: &Setup, r: &DesignOptimum) -> serde_json::Value {
+    let best = r.best.as_ref();
+    serde_json::json!({
+        "feasible": r.feasible(),
+        "a": best.map(|e| e.design.a),
+        "c": best.map(|e| e.design.c),
+        "l2": best.map(|e| e.design.l2),
+        "b": args.problem.b,
+        "w": best.map(|e| e.w),
+        "eta": best.and_then(|e| e.eta),
+        "n_valid": best.map(|e| e.n_valid),
+        "n_total": setup.settings.grid.len(),
+        "cover_valid": best.and_then(|e| e.cover_valid),
+        "evaluations": r.evaluations,
+        "closest_infeasible": r.closest.as_ref().map(evaluation_json),
+        "settings": args.problem.settings_json(setup, serde_json::json!(args.w_min)),
+        "starts": r.starts.iter().map(|s| serde_json::json!({
+            "start": s.start, "end": s.end, "score": s.score, "best_feasible_eta": s.best_feasible_eta,
+            "evaluations": s.evaluations, "rounds": s.rounds, "stop": format!("{:?}", s.stop),
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// The problem statement lines shared with `pareto`'s text output.
+pub fn print_problem(p: &ProblemArgs, setup: &Setup, w_min: &str) {
+    println!(
+        "problem   minimise eta over A in [{}, {}], C in [{}, {}], L2 in [{}, {}] mm; B = {} mm",
+        p.bounds_a.0, p.bounds_a.1, p.bounds_c.0, p.bounds_c.1, p.bounds_l2.0, p.bounds_l2.1, p.b
+    );
+    println!(
+        "          subject to W >= {w_min} on [-{r}, {r}] deg, step {} deg ({} poses), joint limit {} deg",
+        p.grid.step,
+        setup.settings.grid.len(),
+        p.grid.joint_limit,
+        r = p.grid.range
+    );
+    if let Some((path, joint, n)) = &setup.cover {
+        println!("          and every one of the {n} {} samples of {} a valid pose", joint.name(), path.display());
+    }
+    println!("search    {} starts (paper solution 1 + seeded Latin hypercube), seed {}", p.starts, p.seed);
+}
+
+fn print_text(args: &Args, setup: &Setup, r: &DesignOptimum) {
+    let w_min = args.w_min.map_or("0 (none)".to_string(), |w| w.to_string());
+    print_problem(&args.problem, setup, &w_min);
+    match &r.best {
+        Some(e) => {
+            println!("optimum   A = {:.4} mm, C = {:.4} mm, L2 = {:.4} mm", e.design.a, e.design.c, e.design.l2);
+            println!("W         {:.4}  ({} of {} poses valid)", e.w, e.n_valid, e.n_total);
+            match e.eta {
+                Some(eta) => println!("eta       {eta:.6}"),
+                None => println!("eta       undefined (no valid pose)"),
+            }
+            if let Some(n) = e.cover_valid {
+                println!("gait      all {n} samples valid");
+            }
+        }
+        None => {
+            println!("optimum   NONE: no feasible design was found");
+            if let Some(c) = &r.closest {
+                println!(
+                    "closest   A = {:.4} mm, C = {:.4} mm, L2 = {:.4} mm: W {:.4}{} (infeasible; not a solution)",
+                    c.design.a,
+                    c.design.c,
+                    c.design.l2,
+                    c.w,
+                    c.cover_valid.map_or(String::new(), |n| format!(", {n} gait samples valid"))
+                );
+            }
+        }
+    }
+    println!("evaluations {}", r.evaluations);
+}

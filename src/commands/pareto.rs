@@ -1,0 +1,118 @@
+//! `linkage pareto`: the optimum cost `eta` for each `W_min` of a range, the workspace/transmission trade-off
+//! the paper describes in words (section 5).
+
+use linkage_opt::design::{pareto_front, ParetoPoint, Progress};
+
+use crate::commands::optimize::{evaluation_json, print_problem, progress_line, ratio, ProblemArgs};
+
+/// The values of `--w-min` (a newtype so that clap takes the whole range as one value).
+#[derive(Debug, Clone)]
+pub struct WMins(Vec<f64>);
+
+/// `LO:HI:STEP` of workspace ratios, inclusive of `HI` (to rounding), at most 1000 values.
+fn w_range(s: &str) -> Result<WMins, String> {
+    let parts: Vec<&str> = s.split(':').collect();
+    let [lo, hi, step] = parts[..] else {
+        return Err(format!("'{s}' is not LO:HI:STEP (e.g. 0.20:0.40:0.01)"));
+    };
+    let (lo, hi) = (ratio(lo)?, ratio(hi)?);
+    let step: f64 = step.trim().parse().map_err(|_| format!("'{step}' is not a number"))?;
+    if !(step.is_finite() && step > 0.0) {
+        return Err(format!("step {step} must be finite and > 0"));
+    }
+    if lo > hi {
+        return Err(format!("LO {lo} must be <= HI {hi}"));
+    }
+    let n = ((hi - lo) / step + 1e-9).floor() as usize + 1;
+    if n > 1000 {
+        return Err(format!("{n} values: at most 1000"));
+    }
+    // Rounded to 12 decimals so that 0.2 + 3 * 0.01 prints (and is) 0.23.
+    Ok(WMins((0..n).map(|i| ((lo + i as f64 * step) * 1e12).round() / 1e12).collect()))
+}
+
+/// Arguments of `linkage pareto`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Range of the workspace constraint, LO:HI:STEP (HI included).
+    #[arg(long, value_name = "LO:HI:STEP", value_parser = w_range, default_value = "0.20:0.40:0.01")]
+    w_min: WMins,
+    #[command(flatten)]
+    problem: ProblemArgs,
+    /// One JSON object on stdout.
+    #[arg(long, conflicts_with = "csv")]
+    json: bool,
+    /// CSV on stdout: w_min,feasible,a,c,l2,w,eta,n_valid,evaluations.
+    #[arg(long)]
+    csv: bool,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let w_mins = &args.w_min.0;
+    let setup = args.problem.setup()?;
+    let line = progress_line("pareto");
+    let total = w_mins.len();
+    let rows = pareto_front(&setup.problem, w_mins, &setup.options, &|done, _| {
+        line(Progress { done, total });
+    })?;
+    if args.json {
+        let out = serde_json::json!({
+            "settings": args.problem.settings_json(&setup, serde_json::json!(w_mins)),
+            "rows": rows.iter().map(|r| {
+                let mut v = match &r.optimum.best {
+                    Some(e) => evaluation_json(e),
+                    None => serde_json::json!({ "a": null, "c": null, "l2": null, "w": null, "eta": null }),
+                };
+                v["w_min"] = serde_json::json!(r.w_min);
+                v["feasible"] = serde_json::json!(r.optimum.feasible());
+                v["evaluations"] = serde_json::json!(r.optimum.evaluations);
+                v
+            }).collect::<Vec<_>>(),
+        });
+        println!("{out}");
+    } else if args.csv {
+        println!("w_min,feasible,a,c,l2,w,eta,n_valid,evaluations");
+        for r in &rows {
+            println!("{}", csv_row(r));
+        }
+    } else {
+        let lo = w_mins.first().copied().unwrap_or(0.0);
+        let hi = w_mins.last().copied().unwrap_or(0.0);
+        print_problem(&args.problem, &setup, &format!("W_min, W_min from {lo} to {hi} ({total} values)"));
+        println!();
+        println!("{:>6}  {:>9}  {:>9}  {:>9}  {:>7}  {:>9}", "W_min", "A mm", "C mm", "L2 mm", "W", "eta");
+        for r in &rows {
+            match &r.optimum.best {
+                Some(e) => println!(
+                    "{:>6.3}  {:>9.4}  {:>9.4}  {:>9.4}  {:>7.4}  {:>9.6}",
+                    r.w_min,
+                    e.design.a,
+                    e.design.c,
+                    e.design.l2,
+                    e.w,
+                    e.eta.unwrap_or(f64::NAN)
+                ),
+                None => println!("{:>6.3}  no feasible design found", r.w_min),
+            }
+        }
+    }
+    Ok(())
+}
+
+fn csv_row(r: &ParetoPoint) -> String {
+    let o = &r.optimum;
+    match &o.best {
+        Some(e) => format!(
+            "{},true,{},{},{},{},{},{},{}",
+            r.w_min,
+            e.design.a,
+            e.design.c,
+            e.design.l2,
+            e.w,
+            e.eta.map_or(String::new(), |v| v.to_string()),
+            e.n_valid,
+            o.evaluations
+        ),
+        None => format!("{},false,,,,,,,{}", r.w_min, o.evaluations),
+    }
+}
