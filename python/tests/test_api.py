@@ -184,3 +184,20 @@ def test_docstring_examples():
 
     result = doctest.testmod(lr, raise_on_error=False)
     assert result.attempted >= 3 and result.failed == 0
+
+
+def test_stubs_cover_the_native_module():
+    """The hand-written _linkage_rs.pyi names every public function, class and method of the module."""
+    import ast
+
+    path = os.path.join(os.path.dirname(lr.__file__), "_linkage_rs.pyi")
+    with open(path) as f:
+        tree = ast.parse(f.read())
+    top = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+    runtime = {n for n in dir(_linkage_rs) if not n.startswith("_")}
+    assert runtime <= top
+    for cls in (n for n in tree.body if isinstance(n, ast.ClassDef) and n.name != "LinkageError"):
+        stub = {f.name for f in cls.body if isinstance(f, ast.FunctionDef)}
+        have = {n for n in dir(getattr(_linkage_rs, cls.name)) if not n.startswith("_")}
+        assert have <= stub, (cls.name, have - stub)
+    assert os.path.exists(os.path.join(os.path.dirname(lr.__file__), "py.typed"))
