@@ -157,6 +157,12 @@ def _progress_during(call):
     return sum(lo < t < hi for t in ticks), t1 - t0
 
 
+def test_progress_check_detects_a_held_gil():
+    """The check can fail: a C loop that keeps the GIL (builtin sum over a range) lets the thread do nothing."""
+    n, dt = _progress_during(lambda: sum(range(10_000_000)))
+    assert dt > 0.05 and n == 0
+
+
 def test_gil_released_during_workspace():
     d = lr.Design.preset("paper-2")
     n, dt = _progress_during(lambda: lr.evaluate_workspace(d, range_deg=90, step_deg=0.05, maps=False))
