@@ -8,7 +8,7 @@ use linkage_core::{JointKind, Linkage, PaperDesign, WorkspaceSettings};
 
 use crate::args::{positive_degrees, DesignArgs, GridArgs, Preset};
 use crate::commands::gait::ColumnArgs;
-use crate::plot::maps::{GaitOverlay, MapFigure, MapKind};
+use crate::plot::maps::{FittedOverlay, GaitOverlay, MapFigure, MapKind};
 use crate::plot::pareto::{FrontPoint, ParetoFigure, Reference};
 use crate::plot::num;
 
@@ -166,7 +166,7 @@ fn gaits(output: &Output, linkage: &Linkage, joint_limit: f64) -> anyhow::Result
             } else {
                 format!("best mounting offset: {:.0} % inside", 100.0 * fit.fraction_inside)
             };
-            Some((points, label, detail))
+            Some(FittedOverlay { points, label, detail })
         } else {
             None
         };

@@ -35,8 +35,19 @@ pub struct GaitOverlay {
     pub points: Vec<(f64, f64)>,
     /// Per sample: inside the workspace.
     pub inside: Vec<bool>,
-    /// The same trajectory moved by the fitted mounting offset, drawn dashed: points and legend text.
-    pub fitted: Option<(Vec<(f64, f64)>, String, String)>,
+    /// The same trajectory moved by the fitted mounting offset, drawn dashed.
+    pub fitted: Option<FittedOverlay>,
+}
+
+/// A gait moved by its fitted mounting offset, degrees, with its legend text.
+#[derive(Debug, Clone)]
+pub struct FittedOverlay {
+    /// `(phi1, phi2)` per sample, degrees.
+    pub points: Vec<(f64, f64)>,
+    /// Legend text.
+    pub label: String,
+    /// Second legend line.
+    pub detail: String,
 }
 
 /// A map figure with everything it shows already computed.
@@ -328,11 +339,15 @@ impl Figure for MapFigure {
                 label: gait.label.clone(),
                 detail: Some(gait.detail.clone()),
             });
-            if let Some((points, label, detail)) = &gait.fitted {
-                for piece in points.split(|p| !shown(p)) {
+            if let Some(f) = &gait.fitted {
+                for piece in f.points.split(|p| !shown(p)) {
                     chart.draw_series(DashedLineSeries::new(piece.iter().copied(), 6, 4, colour.stroke_width(2)))?;
                 }
-                legend.push(LegendEntry { swatch: Swatch::Dashed(colour), label: label.clone(), detail: Some(detail.clone()) });
+                legend.push(LegendEntry {
+                    swatch: Swatch::Dashed(colour),
+                    label: f.label.clone(),
+                    detail: Some(f.detail.clone()),
+                });
             }
         }
         for gait in &self.gaits {
