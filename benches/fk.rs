@@ -4,10 +4,14 @@
 //! spherical joints within 21 deg, `[-25, 25] deg`), servo angles from closed-form IK. Warm starts are
 //! the true pose moved by up to 0.5 deg per angle (a 1 kHz loop at 500 deg/s); cold starts are neutral.
 //! `ik_closed_form` is the inverse problem on the same poses, for scale.
+//!
+//! Group `fk` measures wall-clock time; group `fk_cpu` runs the same benches measuring the thread's CPU
+//! time, which on a shared, loaded machine leaves out the time spent waiting for a core.
 
 use std::hint::black_box;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::measurement::{Measurement, ValueFormatter, WallTime};
+use criterion::{criterion_group, criterion_main, BenchmarkGroup, Criterion};
 use linkage_core::fk::{Exact, FitSettings, FkSolver, LevenbergMarquardt, Newton, PolyNewton, PolynomialFit};
 use linkage_core::{FootAngles, Linkage, PaperDesign, ServoAngles};
 use rand::{Rng, SeedableRng};
@@ -38,7 +42,7 @@ fn cases(linkage: &Linkage, range_deg: f64) -> Vec<Case> {
 }
 
 /// One solve per iteration, cycling through the cases.
-fn bench_solver(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>, name: &str, cases: &[Case], warm: bool, s: &dyn FkSolver) {
+fn bench_solver<M: Measurement>(g: &mut BenchmarkGroup<'_, M>, name: &str, cases: &[Case], warm: bool, s: &dyn FkSolver) {
     // Every timed solve is a successful one.
     for c in cases {
         s.solve(c.alpha, if warm { c.warm } else { FootAngles::ZERO }).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -53,14 +57,14 @@ fn bench_solver(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::Wa
     });
 }
 
-fn fk(c: &mut Criterion) {
+fn benches<M: Measurement>(c: &mut Criterion<M>, group: &str) {
     let linkage = PaperDesign::paper_solution_2().linkage().unwrap();
     let all = cases(&linkage, 25.0);
     // The polynomial covers the paper's +-15 deg fitting grid only.
     let inner = cases(&linkage, 15.0);
     let poly2 = PolynomialFit::fit(&linkage, FitSettings::paper(2)).unwrap();
     let poly4 = PolynomialFit::fit(&linkage, FitSettings::paper(4)).unwrap();
-    let mut g = c.benchmark_group("fk");
+    let mut g = c.benchmark_group(group);
     bench_solver(&mut g, "newton_warm", &all, true, &Newton::new(&linkage));
     bench_solver(&mut g, "newton_cold", &all, false, &Newton::new(&linkage));
     bench_solver(&mut g, "lm", &all, false, &LevenbergMarquardt::new(&linkage));
@@ -90,5 +94,46 @@ fn fk(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, fk);
-criterion_main!(benches);
+/// Thread CPU time (`CLOCK_THREAD_CPUTIME_ID`), in nanoseconds like [`WallTime`].
+struct ThreadCpu;
+
+static WALL: WallTime = WallTime;
+
+impl Measurement for ThreadCpu {
+    type Intermediate = std::time::Duration;
+    type Value = std::time::Duration;
+    fn start(&self) -> Self::Intermediate {
+        linkage_core::fk::thread_cpu_time().expect("thread CPU clock")
+    }
+    fn end(&self, i: Self::Intermediate) -> Self::Value {
+        linkage_core::fk::thread_cpu_time().expect("thread CPU clock") - i
+    }
+    fn add(&self, v1: &Self::Value, v2: &Self::Value) -> Self::Value {
+        *v1 + *v2
+    }
+    fn zero(&self) -> Self::Value {
+        std::time::Duration::ZERO
+    }
+    fn to_f64(&self, v: &Self::Value) -> f64 {
+        v.as_nanos() as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        WALL.formatter()
+    }
+}
+
+fn fk(c: &mut Criterion) {
+    benches(c, "fk");
+}
+
+fn fk_cpu(c: &mut Criterion<ThreadCpu>) {
+    benches(c, "fk_cpu");
+}
+
+criterion_group!(wall, fk);
+criterion_group! {
+    name = cpu;
+    config = Criterion::default().with_measurement(ThreadCpu);
+    targets = fk_cpu
+}
+criterion_main!(wall, cpu);

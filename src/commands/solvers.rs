@@ -4,7 +4,8 @@
 //! polynomial's fitting grid), reachable poses only, visited row by row in alternating direction so that
 //! consecutive poses are grid neighbours; servo angles from closed-form IK. Reference: the exact
 //! solver's mode nearest neutral (its own row is measured against the IK pose instead). Time per solve:
-//! wall clock over whole passes of the grid, repeated for at least 0.2 s, in this process, one thread.
+//! thread CPU time (wall clock where there is none) over whole passes of the grid, repeated for at
+//! least 0.2 s, in this process, one thread.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -43,17 +44,34 @@ struct Row {
     failures: usize,
 }
 
-/// Seconds per call of `solve_all` (one pass over the poses), over passes for at least `budget`.
+/// The clock of the timings: the thread's CPU time where the platform has it (on a shared machine it
+/// leaves out the time spent waiting for a core), else wall-clock time.
+fn clock_now() -> Duration {
+    linkage_core::fk::thread_cpu_time().unwrap_or_else(|| {
+        static START: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
+        START.get_or_init(Instant::now).elapsed()
+    })
+}
+
+fn clock_name() -> &'static str {
+    if linkage_core::fk::thread_cpu_time().is_some() {
+        "thread CPU time"
+    } else {
+        "wall-clock time"
+    }
+}
+
+/// Time per call of `solve_all` (one pass over the poses), over passes for at least 0.2 s.
 fn time_pass(mut solve_all: impl FnMut()) -> Duration {
     let budget = Duration::from_millis(200);
     solve_all();
-    let t0 = Instant::now();
+    let t0 = clock_now();
     let mut passes = 0u32;
-    while passes < 3 || t0.elapsed() < budget {
+    while passes < 3 || clock_now() - t0 < budget {
         solve_all();
         passes += 1;
     }
-    t0.elapsed() / passes
+    (clock_now() - t0) / passes
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -166,6 +184,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "design": design_json(&design),
             "test_grid": { "range_deg": args.range - args.step / 2.0, "step_deg": args.step, "poses": cases.len() },
             "reference_failures": ref_failures,
+            "clock": clock_name(),
             "rows": list,
         });
         println!("{out}");
@@ -180,7 +199,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.step,
             t = args.range - args.step / 2.0
         );
-        println!("errors vs the exact solver's mode nearest neutral (its own row: vs the IK pose); one thread, in-process timing");
+        println!(
+            "errors vs the exact solver's mode nearest neutral (its own row: vs the IK pose); time: {}, one thread, in-process",
+            clock_name()
+        );
         println!(
             "{:<13} {:>10} {:>12} {:>12} {:>9} {:>8} {:>8}  note",
             "method", "ns/solve", "max err deg", "RMS err deg", "iter avg", "iter max", "failures"

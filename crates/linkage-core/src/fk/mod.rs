@@ -151,8 +151,9 @@ pub fn pose_distance(a: FootAngles, b: FootAngles) -> f64 {
 /// fdlibm, Copyright (C) 1993 Sun Microsystems: "Permission to use, copy, modify, and distribute this
 /// software is freely granted, provided that this notice is preserved").
 #[inline]
+#[allow(clippy::excessive_precision)] // fdlibm's constants, as published
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    const INV_PIO2: f64 = 6.366_197_723_675_813_824_33e-1;
+    const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
     const PIO2_HI: f64 = 1.570_796_326_734_125_614_17;
     const PIO2_LO: f64 = 6.077_100_506_506_192_249_32e-11;
     const S1: f64 = -1.666_666_666_666_663_243_48e-1;
@@ -208,5 +209,42 @@ mod tests {
         }
         let (s, c) = sin_cos(f64::NAN);
         assert!(s.is_nan() && c.is_nan());
+    }
+}
+
+/// CPU time consumed by the calling thread, or `None` where the platform has no such clock.
+///
+/// For timing the solvers on a shared machine: unlike wall-clock time it does not count the time the
+/// thread waits while other processes run (`linkage solvers` and the `fk_cpu` bench group use it).
+pub fn thread_cpu_time() -> Option<std::time::Duration> {
+    cpu_clock::thread_cpu_time()
+}
+
+#[cfg(all(target_os = "linux", target_pointer_width = "64"))]
+mod cpu_clock {
+    #[repr(C)]
+    struct Timespec {
+        tv_sec: i64,
+        tv_nsec: i64,
+    }
+    extern "C" {
+        fn clock_gettime(clock_id: i32, tp: *mut Timespec) -> i32;
+    }
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+
+    pub fn thread_cpu_time() -> Option<std::time::Duration> {
+        let mut ts = Timespec { tv_sec: 0, tv_nsec: 0 };
+        // SAFETY: `ts` is a valid, writable timespec of the C layout (64-bit Linux: two i64), and
+        // clock_gettime writes nothing else.
+        let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+        (rc == 0 && ts.tv_sec >= 0 && (0..1_000_000_000).contains(&ts.tv_nsec))
+            .then(|| std::time::Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32))
+    }
+}
+
+#[cfg(not(all(target_os = "linux", target_pointer_width = "64")))]
+mod cpu_clock {
+    pub fn thread_cpu_time() -> Option<std::time::Duration> {
+        None
     }
 }

@@ -94,11 +94,12 @@ impl<'a> Newton<'a> {
 /// `-Jx^-1 f`, or `Singular`.
 #[inline]
 pub(crate) fn newton_step(jx: &Matrix2<f64>, f: [f64; 2]) -> Result<[f64; 2]> {
-    let rel = relative_det(jx);
-    if !(rel.abs() > SINGULAR_RELATIVE_DET) {
-        return Err(LinkageError::Singular { matrix: "Jx", det: jx.determinant(), relative: rel });
+    let det = jx.determinant();
+    // `relative_det(jx) > SINGULAR_RELATIVE_DET` without its division, on the hot path.
+    if !(det.abs() > SINGULAR_RELATIVE_DET * jx.norm_squared()) {
+        return Err(LinkageError::Singular { matrix: "Jx", det, relative: relative_det(jx) });
     }
-    let inv_det = 1.0 / jx.determinant();
+    let inv_det = 1.0 / det;
     Ok([
         -(jx[(1, 1)] * f[0] - jx[(0, 1)] * f[1]) * inv_det,
         -(-jx[(1, 0)] * f[0] + jx[(0, 0)] * f[1]) * inv_det,
@@ -142,8 +143,11 @@ impl Newton<'_> {
             // Error after this step ~ K size^2, with K measured from the last two steps but never taken
             // below 1 rad^-1, so one lucky step cannot fake convergence; a factor 10 of margin for the
             // estimate of K.
-            let predicted = prev_full.map_or(f64::INFINITY, |p| (size / (p * p)).max(1.0) * size * size);
-            if size <= st.tolerance || (10.0 * predicted <= st.tolerance && size < prev_full.unwrap_or(0.0)) {
+            // (Written without division: size^3 / p^2 <= tol / 10 and size^2 <= tol / 10.)
+            let margin = 0.1 * st.tolerance;
+            let predicted_ok = prev_full
+                .is_some_and(|p| size < p && size * size * size <= margin * p * p && size * size <= margin);
+            if size <= st.tolerance || predicted_ok {
                 return Ok(FkSolution { phi: add(phi, s, 1.0), iterations: iteration, residual: closure.rod_error(f) });
             }
             let limited = size > st.max_step;

@@ -216,17 +216,13 @@ impl PolynomialFit {
         if !(x.abs() <= DOMAIN_MARGIN && y.abs() <= DOMAIN_MARGIN) {
             return Err(self.outside(alpha, x));
         }
-        let d = f.degree;
-        let c = &f.coefficients[..n_terms(d)];
-        let mut k = 0;
+        // Horner in x over Horner in y: the coefficients of x^i come in one group of d - i + 1.
+        let mut rest = f.coefficients.as_slice();
         let (mut p1, mut p2) = (0.0, 0.0);
-        for i in (0..=d).rev() {
-            let (mut q1, mut q2) = (0.0, 0.0);
-            for _ in 0..=(d - i) {
-                q1 = q1 * y + c[k][0];
-                q2 = q2 * y + c[k][1];
-                k += 1;
-            }
+        for size in 1..=f.degree + 1 {
+            let (group, tail) = rest.split_at(size);
+            rest = tail;
+            let (q1, q2) = group.iter().fold((0.0, 0.0), |(q1, q2), k| (q1 * y + k[0], q2 * y + k[1]));
             p1 = p1 * x + q1;
             p2 = p2 * x + q2;
         }
