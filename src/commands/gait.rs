@@ -8,6 +8,17 @@ use linkage_core::{GaitFit, GaitReport, GaitSettings, JointKind, LinkageError, T
 
 use crate::args::{design_json, positive_degrees, DesignArgs};
 
+/// `println!` into a `String` (output is written at once, see [`emit`]).
+macro_rules! outln {
+    ($out:expr) => {
+        $out.push('\n')
+    };
+    ($out:expr, $($fmt:tt)*) => {{
+        $out.push_str(&format!($($fmt)*));
+        $out.push('\n');
+    }};
+}
+
 /// The joint a trajectory belongs to (sets the default columns).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum JointArg {
@@ -138,10 +149,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .analyze_gait(&traj, &settings)
         .with_context(|| format!("{}: column {:?}", args.file.display(), traj.time_column))?;
     let fit = if args.no_fit { None } else { Some(linkage.fit_gait(&traj.phi, settings.joint_limit)?) };
+    let mut out = String::new();
     if args.csv {
-        print_csv(&traj, &report);
+        print_csv(&mut out, &traj, &report);
     } else if args.json {
-        let out = serde_json::json!({
+        let json = serde_json::json!({
             "design": design_json(&design),
             "file": args.file.display().to_string(),
             "joint": joint.name(),
@@ -166,11 +178,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 "max_joint_angle_deg": opt_deg(s.max_joint_angle),
             })).collect::<Vec<_>>(),
         });
-        println!("{out}");
+        outln!(out, "{json}");
     } else {
-        print_text(&args, &design, joint, &traj, &report, fit.as_ref());
+        print_text(&mut out, &args, &design, joint, &traj, &report, fit.as_ref());
     }
-    Ok(())
+    emit(&out)
+}
+
+/// Write to stdout; a reader that stops early (`| head`) is not an error.
+fn emit(text: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => Ok(r?),
+    }
 }
 
 fn summary_json(r: &GaitReport) -> serde_json::Value {
@@ -213,13 +234,13 @@ fn fit_json(f: &GaitFit) -> serde_json::Value {
     })
 }
 
-fn print_csv(traj: &Trajectory, r: &GaitReport) {
-    println!(
+fn print_csv(out: &mut String, traj: &Trajectory, r: &GaitReport) {
+    outln!(out, 
         "{},t_s,phi1_deg,phi2_deg,reachable,inside,alpha1_deg,alpha2_deg,alpha1_speed_deg_s,alpha2_speed_deg_s,lambda,max_joint_angle_deg",
         traj.time_column
     );
     for s in &r.samples {
-        println!(
+        outln!(out, 
             "{},{:.6},{:.6},{:.6},{},{},{},{},{},{},{},{}",
             s.time,
             s.t_s,
@@ -242,6 +263,7 @@ fn fmt(x: Option<f64>, digits: usize) -> String {
 }
 
 fn print_text(
+    out: &mut String,
     args: &Args,
     design: &linkage_core::PaperDesign,
     joint: JointKind,
@@ -249,8 +271,8 @@ fn print_text(
     r: &GaitReport,
     fit: Option<&GaitFit>,
 ) {
-    println!("design    A = {} mm, B = {} mm, C = {} mm, L2 = {} mm", design.a, design.b, design.c, design.l2);
-    println!(
+    outln!(out, "design    A = {} mm, B = {} mm, C = {} mm, L2 = {} mm", design.a, design.b, design.c, design.l2);
+    outln!(out, 
         "gait      {} ({} joint: phi1 = {}, phi2 = {}), {} samples, cycle {} s, joints within +-{} deg",
         args.file.display(),
         joint.name(),
@@ -260,8 +282,8 @@ fn print_text(
         args.cycle_s,
         args.joint_limit
     );
-    println!();
-    println!(
+    outln!(out);
+    outln!(out, 
         "{:>10} {:>8} {:>8} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8}  in",
         traj.time_column.chars().take(10).collect::<String>(),
         "phi1",
@@ -273,12 +295,12 @@ fn print_text(
         "lambda",
         "joint"
     );
-    println!(
+    outln!(out, 
         "{:>10} {:>8} {:>8} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8}",
         "", "deg", "deg", "deg", "deg", "deg/s", "deg/s", "", "max deg"
     );
     for s in &r.samples {
-        println!(
+        outln!(out, 
             "{:>10.4} {:>8.3} {:>8.3} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8}  {}",
             s.time,
             deg(s.phi.phi1),
@@ -293,10 +315,10 @@ fn print_text(
         );
     }
     let m = &r.summary;
-    println!();
-    println!("inside    {} of {} samples ({:.1} %); {} unreachable", m.n_inside, m.n_samples, 100.0 * m.fraction_inside, m.n_unreachable);
+    outln!(out);
+    outln!(out, "inside    {} of {} samples ({:.1} %); {} unreachable", m.n_inside, m.n_samples, 100.0 * m.fraction_inside, m.n_unreachable);
     let w = &r.samples[m.worst_sample];
-    println!(
+    outln!(out, 
         "worst     sample {} ({} = {}): phi1 {:.3}, phi2 {:.3} deg, {}",
         m.worst_sample,
         traj.time_column,
@@ -309,17 +331,17 @@ fn print_text(
         }
     );
     if let (Some(v), Some((i, servo))) = (m.peak_servo_speed, m.peak_servo_speed_at) {
-        println!("servos    peak speed {:.1} deg/s ({:.3} rev/s) on servo {} at sample {i}", deg(v), v / std::f64::consts::TAU, servo.index() + 1);
+        outln!(out, "servos    peak speed {:.1} deg/s ({:.3} rev/s) on servo {} at sample {i}", deg(v), v / std::f64::consts::TAU, servo.index() + 1);
     }
-    println!(
+    outln!(out, 
         "lambda    peak {}, mean {} (over the samples inside)",
         fmt(m.peak_lambda, 4),
         fmt(m.mean_lambda, 4)
     );
     if let Some(f) = fit {
-        println!();
+        outln!(out);
         let s = &f.scale;
-        println!(
+        outln!(out, 
             "fit scale {:.4}{} about the mean pose (phi1 {:.3}, phi2 {:.3} deg): the largest amplitude scale \
              with every sample inside; lambda peak {}, mean {}",
             s.scale,
@@ -330,7 +352,7 @@ fn print_text(
             fmt(s.mean_lambda, 4)
         );
         let o = &f.offset;
-        println!(
+        outln!(out, 
             "fit shift phi1 {:+.3}, phi2 {:+.3} deg (mounting offset with the most headroom, scale {:.4}): {}; \
              lambda peak {}, mean {}",
             deg(o.offset.phi1),
