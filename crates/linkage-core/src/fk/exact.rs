@@ -72,7 +72,8 @@ impl Modes {
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
-    /// Rod-length error of each mode, mm.
+    /// Rod-length error of each mode, mm: at the last iterate of its polishing, before the final Newton
+    /// step (so an upper bound in practice), or at the unpolished pose where `Jx` is singular.
     pub fn residuals(&self) -> &[f64] {
         &self.residuals[..self.len]
     }
@@ -186,12 +187,11 @@ impl<'a> Exact<'a> {
         Ok(Self { linkage, settings })
     }
 
-    fn forms(&self, alpha: ServoAngles) -> [ChainForms; 2] {
-        let alphas = [alpha.alpha1, alpha.alpha2];
+    fn forms(&self, closure: &Closure) -> [ChainForms; 2] {
         let mut out = [ChainForms { a: [0.0; 3], b: [0.0; 3], c: [0.0; 3] }; 2];
         for (k, chain) in self.linkage.chains().iter().enumerate() {
             let spec = chain.spec();
-            let q = chain.crank_tip(alphas[k]);
+            let q = closure.crank_joint[k];
             let p = spec.p;
             let h = 0.5 * (q.norm_squared() + p.norm_squared() - spec.l * spec.l);
             out[k] = ChainForms {
@@ -206,7 +206,7 @@ impl<'a> Exact<'a> {
     /// The eliminated polynomial `Nc^2 + Ns^2 - D^2` in `t = tan(phi2 / 2)`, ascending coefficients
     /// (times `(1 + t^2)^4`): zero at `t` iff some `phi1` closes both chains at `phi2 = 2 atan(t)`.
     pub fn univariate(&self, alpha: ServoAngles) -> [f64; 9] {
-        Self::poly_of(&self.forms(alpha))
+        Self::poly_of(&self.forms(&Closure::new(self.linkage, alpha)))
     }
 
     fn poly_of(f: &[ChainForms; 2]) -> [f64; 9] {
@@ -225,9 +225,9 @@ impl<'a> Exact<'a> {
     /// Every real assembly mode for servo angles `alpha`. [`LinkageError::NoAssembly`] when there is none.
     pub fn all_modes(&self, alpha: ServoAngles) -> Result<Modes> {
         check_inputs(alpha, FootAngles::ZERO)?;
-        let forms = self.forms(alpha);
-        let poly = Self::poly_of(&forms);
         let closure = Closure::new(self.linkage, alpha);
+        let forms = self.forms(&closure);
+        let poly = Self::poly_of(&forms);
         let mut modes = Modes::EMPTY;
 
         let scale = poly.iter().fold(0.0f64, |m, c| m.max(c.abs()));
@@ -297,17 +297,18 @@ impl<'a> Exact<'a> {
         // Small steps: the candidate is already close, and a neighbouring mode must not capture it.
         let settings = NewtonSettings { tolerance: 1e-13, max_iterations: 12, max_step: 0.05, max_halvings: 8 };
         let newton = Newton::with_settings(self.linkage, settings).expect("constant settings are valid");
-        let (pose, iterations, tolerance) = match newton.solve_closure(closure, candidate) {
-            Ok(sol) => (sol.phi, sol.iterations, self.settings.residual_tolerance),
+        // Newton's residual is that of its last iterate before the final step: checking it bounds the
+        // returned pose's without one more evaluation.
+        let (pose, iterations, residual, tolerance) = match newton.solve_closure(closure, candidate) {
+            Ok(sol) => (sol.phi, sol.iterations, sol.residual, self.settings.residual_tolerance),
             Err(LinkageError::Singular { .. } | LinkageError::NotConverged { .. }) => {
-                (candidate, 0, self.settings.singular_residual_tolerance)
+                let residual = closure.rod_error(closure.residuals(&closure.at(candidate)));
+                (candidate, 0, residual, self.settings.singular_residual_tolerance)
             }
             Err(_) => return,
         };
-        let pose = FootAngles::new(wrap(pose.phi1), wrap(pose.phi2));
-        let residual = closure.rod_error(closure.residuals(&closure.at(pose)));
         if residual <= tolerance {
-            modes.push(pose, residual, iterations);
+            modes.push(FootAngles::new(wrap(pose.phi1), wrap(pose.phi2)), residual, iterations);
         }
     }
 }
@@ -351,19 +352,24 @@ impl Roots {
     }
 }
 
+/// Coefficients zero-padded to degree 8, for [`estrin`].
 #[inline]
-fn horner(c: &[f64], x: f64) -> f64 {
-    c.iter().rev().fold(0.0, |acc, &k| acc * x + k)
+fn padded(c: &[f64]) -> [f64; 9] {
+    let mut out = [0.0; 9];
+    out[..c.len()].copy_from_slice(c);
+    out
 }
 
+/// A polynomial of degree <= 8 at `x` by Estrin's scheme: the same terms as Horner's rule, summed in a
+/// tree of depth 4 instead of a chain of 8, so a root search, whose every step waits for the last,
+/// runs about twice as fast. For `|x| <= 1` (the only use here) it is as accurate as Horner.
 #[inline]
-fn horner_d(c: &[f64], x: f64) -> (f64, f64) {
-    let (mut p, mut dp) = (0.0, 0.0);
-    for &k in c.iter().rev() {
-        dp = dp * x + p;
-        p = p * x + k;
-    }
-    (p, dp)
+fn estrin(c: &[f64; 9], x: f64) -> f64 {
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    let lo = (c[0] + c[1] * x) + x2 * (c[2] + c[3] * x);
+    let hi = (c[4] + c[5] * x) + x2 * (c[6] + c[7] * x);
+    lo + x4 * (hi + x4 * c[8])
 }
 
 /// Real roots of the polynomial `c` (ascending, `c[last] != 0`) in `[lo, hi]`, ascending.
@@ -402,20 +408,21 @@ fn real_roots(c: &[f64], lo: f64, hi: f64, touching: bool, out: &mut Roots) {
             }
             let mut crit = Roots::default();
             real_roots(&dc[..deg], lo, hi, false, &mut crit);
+            let (p9, d9) = (padded(c), padded(&dc[..deg]));
             let mut a = lo;
-            let mut fa = horner(c, a);
+            let mut fa = estrin(&p9, a);
             if fa == 0.0 {
                 out.push(a);
             }
             for k in 0..=crit.n {
                 let b = if k < crit.n { crit.x[k] } else { hi };
-                let fb = horner(c, b);
+                let fb = estrin(&p9, b);
                 if fb == 0.0 {
                     out.push(b);
                 } else if fa != 0.0 && (fa < 0.0) != (fb < 0.0) {
                     // Critical points only delimit brackets: a looser tolerance changes no sign that matters.
                     let tol = if touching { 1e-14 } else { 1e-8 };
-                    out.push(bracketed(c, a, b, fa, fb, tol));
+                    out.push(bracketed(&p9, &d9, a, b, fa, fb, tol));
                 } else if touching && k < crit.n && fb.abs() <= 1e-10 * magnitude(c, b) {
                     out.push(b);
                 }
@@ -435,7 +442,7 @@ fn magnitude(c: &[f64], x: f64) -> f64 {
 
 /// The root in `[a, b]` of a polynomial monotone there with a sign change (`fa = p(a)`, `fb = p(b)`): Newton's method,
 /// with a bisection whenever Newton would leave the bracket, to relative step `tol`. At most 100 steps.
-fn bracketed(c: &[f64], mut a: f64, mut b: f64, fa: f64, fb: f64, tol: f64) -> f64 {
+fn bracketed(p: &[f64; 9], dp: &[f64; 9], mut a: f64, mut b: f64, fa: f64, fb: f64, tol: f64) -> f64 {
     let a_negative = fa < 0.0;
     // Start at the secant point.
     let mut x = a - fa * (b - a) / (fb - fa);
@@ -445,16 +452,16 @@ fn bracketed(c: &[f64], mut a: f64, mut b: f64, fa: f64, fb: f64, tol: f64) -> f
     // The previous Newton step (zero before the first and after a bisection: no prediction then).
     let mut prev = 0.0;
     for _ in 0..100 {
-        let (p, dp) = horner_d(c, x);
-        if p == 0.0 {
+        let (px, dpx) = (estrin(p, x), estrin(dp, x));
+        if px == 0.0 {
             return x;
         }
-        if (p < 0.0) == a_negative {
+        if (px < 0.0) == a_negative {
             a = x;
         } else {
             b = x;
         }
-        let mut next = x - p / dp;
+        let mut next = x - px / dpx;
         let newton = next > a && next < b;
         if !newton {
             next = 0.5 * (a + b);

@@ -67,7 +67,7 @@ pub(crate) struct Closure<'a> {
     pub linkage: &'a Linkage,
     servo_cs: [(f64, f64); 2],
     /// `q_i(alpha_i)`: fixed while the foot angles are searched.
-    crank_joint: [nalgebra::Vector3<f64>; 2],
+    pub crank_joint: [nalgebra::Vector3<f64>; 2],
     /// `1 / (2 l)` of the chain behind `eq1` (alpha2) and `eq2` (alpha1).
     half_inv_len: [f64; 2],
 }
