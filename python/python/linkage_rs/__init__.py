@@ -169,8 +169,8 @@ def optimize(w_min: float | None = None, *, cover: Any = None, **options: Any) -
     (``(N, 2)`` radians, e.g. a gait) being valid; as ``linkage optimize``.
 
     Options (defaults as the CLI): ``bounds_a=(40, 60)``, ``bounds_c=(0, 20)``, ``bounds_l2=(30, 70)``
-    (mm), ``b=68.4``, ``range_deg=25``, ``step_deg=0.5``, ``joint_limit_deg=21``, ``starts=8``, ``seed=1``,
-    ``max_evaluations=600`` (per start). Deterministic for a seed; runs without the GIL.
+    (mm), ``b=68.4``, ``range_deg=25``, ``step_deg=0.5``, ``joint_limit_deg=21``, ``starts=8``, ``seed=1``, ``max_evaluations``
+    (per start, the CLI's default). Deterministic for a seed; runs without the GIL.
     """
     cover_arr = None if cover is None else _as_float64(cover, "cover")
     return _linkage_rs.optimize(w_min, cover=cover_arr, **options)

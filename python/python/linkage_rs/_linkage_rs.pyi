@@ -204,7 +204,7 @@ def optimize(
     joint_limit_deg: float = 21.0,
     starts: int = 8,
     seed: int = 1,
-    max_evaluations: int = 600,
+    max_evaluations: int = ...,
 ) -> Optimum: ...
 def pareto(
     w_mins: list[float] | None = None,
@@ -219,5 +219,5 @@ def pareto(
     joint_limit_deg: float = 21.0,
     starts: int = 8,
     seed: int = 1,
-    max_evaluations: int = 600,
+    max_evaluations: int = ...,
 ) -> ParetoFront: ...
