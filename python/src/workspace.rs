@@ -2,6 +2,7 @@
 
 use linkage_core::{Parallelism, WorkspaceSettings};
 use numpy::PyArrayDyn;
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -10,6 +11,23 @@ use crate::design::linkage_of;
 use crate::errors::to_py;
 
 type Map<T> = Option<Py<PyArrayDyn<T>>>;
+
+/// Largest grid whose per-point maps are built (about 90 bytes a point while they are assembled): a
+/// finer grid is refused with a `ValueError` instead of exhausting memory. `maps=False` has no limit.
+const MAX_MAP_POINTS: usize = 50_000_000;
+
+fn check_map_size(grid: &linkage_core::Grid) -> PyResult<()> {
+    if grid.len() > MAX_MAP_POINTS {
+        return Err(PyValueError::new_err(format!(
+            "a grid of {} x {} = {} points is too large for per-point maps (at most {MAX_MAP_POINTS}); \
+             use a coarser step, or maps=False for the summary only",
+            grid.phi1.len,
+            grid.phi2.len,
+            grid.len()
+        )));
+    }
+    Ok(())
+}
 
 /// The result of `evaluate_workspace`: summary, grid axes and (unless `maps=False`) the per-point maps,
 /// each a read-only 2-D array with `phi1` along rows and `phi2` along columns.
@@ -122,6 +140,7 @@ pub fn evaluate_workspace(
     let grid = settings.grid;
     let shape = [grid.phi1.len, grid.phi2.len];
     let (summary, maps) = if maps {
+        check_map_size(&grid)?;
         let report = py
             .detach(|| linkage.evaluate_workspace_maps(&settings, Parallelism::Parallel))
             .map_err(to_py)?;
@@ -170,6 +189,7 @@ pub fn real_region<'py>(
 ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<bool>>)> {
     let linkage = linkage_of(design)?;
     let grid = linkage_core::Grid::square_degrees(range_deg, step_deg).map_err(to_py)?;
+    check_map_size(&grid)?;
     let real = py.detach(|| linkage.real_region(&grid, Parallelism::Parallel)).map_err(to_py)?;
     Ok((
         crate::convert::to_numpy(py, grid.phi1.values(), &[grid.phi1.len]),

@@ -87,3 +87,11 @@ def test_real_region_is_figure_4_grid():
 def test_invalid_grid_raises_linkage_error(kwargs):
     with pytest.raises(lr.LinkageError):
         lr.evaluate_workspace(lr.Design.preset("paper-2"), **kwargs)
+
+
+def test_huge_grids_are_refused_for_maps_not_allocated():
+    d = lr.Design.preset("paper-2")
+    with pytest.raises(ValueError, match="too large for per-point maps"):
+        lr.evaluate_workspace(d, range_deg=90, step_deg=0.01)
+    with pytest.raises(ValueError, match="too large"):
+        lr.real_region(d, range_deg=90, step_deg=0.01)
