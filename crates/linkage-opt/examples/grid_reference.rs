@@ -1,8 +1,10 @@
 //! The exhaustive reference for the optimiser's quality target: the best feasible design on a fine grid of
 //! `(A, C, L2)` over the default bounds, next to the multi-start optimum, for each `W_min` given.
 //!
-//! `cargo run --release -p linkage-opt --example grid_reference -- [W_MIN ...] [--steps DA DC DL2]`
-//! (defaults: 0.25 0.30, steps 0.5 0.25 0.5 mm: 41 x 81 x 81 = 269,001 designs per W_min).
+//! `cargo run --release -p linkage-opt --example grid_reference -- [W_MIN ...] [--steps DA DC DL2]
+//! [--cover ANKLE.csv]` (defaults: 0.25 0.30, steps 0.5 0.25 0.5 mm: 41 x 81 x 81 = 269,001 designs per
+//! W_min; `--cover` adds the ankle gait-coverage constraint; a W_min of 0 means none). `PENALTY=w` sets the
+//! exact-penalty weight (0: feasibility first).
 
 use std::time::Instant;
 
@@ -11,12 +13,17 @@ use linkage_opt::design::{grid_search, refine, DesignProblem, MultiStart};
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut w_mins = Vec::new();
     let mut steps = [0.5, 0.25, 0.5];
+    let mut cover = Vec::new();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         if a == "--steps" {
             for s in steps.iter_mut() {
                 *s = args.next().ok_or("--steps needs three values")?.parse()?;
             }
+        } else if a == "--cover" {
+            let path = args.next().ok_or("--cover needs a file")?;
+            cover =
+                linkage_core::Trajectory::from_path_for(path, linkage_core::JointKind::Ankle)?.phi;
         } else {
             w_mins.push(a.parse::<f64>()?);
         }
@@ -25,7 +32,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         w_mins = vec![0.25, 0.30];
     }
     for w_min in w_mins {
-        let problem = DesignProblem::paper(w_min)?;
+        let problem = DesignProblem::default()
+            .with_w_min((w_min > 0.0).then_some(w_min))?
+            .with_cover(cover.clone())?;
         let t = Instant::now();
         let grid = grid_search(&problem, steps)?;
         let t_grid = t.elapsed();
@@ -34,12 +43,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             None => None,
         };
         let t = Instant::now();
-        let penalty = match std::env::var("PENALTY").ok().and_then(|v| v.parse::<f64>().ok()) {
+        let penalty = match std::env::var("PENALTY")
+            .ok()
+            .and_then(|v| v.parse::<f64>().ok())
+        {
             Some(w) if w > 0.0 => linkage_opt::design::Penalty::Exact { weight: w },
             Some(_) => linkage_opt::design::Penalty::FeasibilityFirst,
             None => MultiStart::DEFAULT_PENALTY,
         };
-        let opt = MultiStart::new().with_penalty(penalty)?.optimize(&problem)?;
+        let opt = MultiStart::new()
+            .with_penalty(penalty)?
+            .optimize(&problem)?;
         let t_opt = t.elapsed();
         let show = |name: &str, e: Option<linkage_opt::DesignEvaluation>| match e {
             Some(e) => println!(
@@ -62,8 +76,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             println!("  optimiser vs grid: {:+.3} %", (oe - ge) / ge * 100.0);
         }
         for s in &opt.starts {
-            println!("    start {:?} -> {:?} score {:.6} evals {} rounds {} {:?}", s.start.map(|v| (v * 100.0).round() / 100.0),
-                s.end.map(|v| (v * 1000.0).round() / 1000.0), s.score, s.evaluations, s.rounds, s.stop);
+            println!(
+                "    start {:?} -> {:?} score {:.6} evals {} rounds {} {:?}",
+                s.start.map(|v| (v * 100.0).round() / 100.0),
+                s.end.map(|v| (v * 1000.0).round() / 1000.0),
+                s.score,
+                s.evaluations,
+                s.rounds,
+                s.stop
+            );
         }
     }
     Ok(())

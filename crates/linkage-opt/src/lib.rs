@@ -19,6 +19,10 @@
 //! # }
 //! ```
 //!
+//! [`design`] is the paper's design problem on top of it: `(A, C, L2)` in bounds, minimise `eta` subject to
+//! `W >= W_min` and/or a gait covered, with a continuous, exact constraint measure, multi-start
+//! ([`MultiStart`]), a Pareto front ([`design::pareto_front`]) and an exhaustive grid search for reference.
+//!
 //! All fallible calls return [`OptError`].
 
 pub mod design;
@@ -29,7 +33,3 @@ pub use design::{DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, Par
 pub use error::OptError;
 pub use nelder_mead::{Minimum, NelderMead, StopReason};
 
-// ---------------------------------------------------------------------------
-// Linkage design problems (built on the optimisers above) go here:
-// `pub mod design;` and its re-exports.
-// ---------------------------------------------------------------------------
