@@ -231,7 +231,7 @@ impl PolynomialFit {
 
     #[cold]
     fn outside(&self, alpha: ServoAngles, x: f64) -> LinkageError {
-        let (name, v) = if x.abs() <= DOMAIN_MARGIN { ("alpha2", alpha.alpha2) } else { ("alpha1", alpha.alpha1) };
+        let (name, v) = if x.abs() <= DOMAIN_MARGIN { ("alpha2 (rad)", alpha.alpha2) } else { ("alpha1 (rad)", alpha.alpha1) };
         invalid(name, v, "servo angle outside the range the polynomial was fitted on")
     }
 
