@@ -35,7 +35,8 @@ struct ChainConsts {
     h_perp: [f64; 3],
     h_nx: [f64; 3],
     n: [f64; 3],
-    l: f64,
+    /// `1 / l`: `|w| = l` on the IK solution, so `w . h / l` is the joint angle's cosine.
+    inv_l: f64,
 }
 
 /// Per-column data of one chain, structure of arrays padded to a whole number of batches.
@@ -96,7 +97,7 @@ impl RowKernel {
                 h_perp: arr(&(h - h_par)),
                 h_nx: arr(&n.cross(&h)),
                 n: arr(&n),
-                l: s.l,
+                inv_l: 1.0 / s.l,
             }
         });
         let columns = std::array::from_fn(|k| {
@@ -134,6 +135,69 @@ impl RowKernel {
         (self.n_columns - b * LANES).min(LANES)
     }
 
+    /// One chain's IK, rod and joint cosines over the lanes of a batch.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn chain_lanes(
+        &self,
+        k: usize,
+        c1: f64,
+        s1: f64,
+        base: usize,
+        real: &mut [bool; LANES],
+        min_cos: &mut Lanes,
+        w: &mut [Lanes; 3],
+        rp: &mut [Lanes; 3],
+        qs: &mut [Lanes; 3],
+    ) {
+        let ch = &self.chains[k];
+        let cols = &self.columns[k];
+        // Fixed-size views: one bounds check per batch, so the lane loop can vectorise.
+        let (cpx, cpy, cpz) = (lanes(&cols.p[0], base), lanes(&cols.p[1], base), lanes(&cols.p[2], base));
+        let (cux, cuy, cuz) = (lanes(&cols.u[0], base), lanes(&cols.u[1], base), lanes(&cols.u[2], base));
+        for lane in 0..LANES {
+            let (px, py, pz) = (cpx[lane], cpy[lane], cpz[lane]);
+            // R p = Ry(phi1) Rz(phi2) p.
+            let r = [c1 * px + s1 * pz, py, -s1 * px + c1 * pz];
+            let d = [ch.centre[0] - r[0], ch.centre[1] - r[1], ch.centre[2] - r[2]];
+            let e1 = dot(&d, &ch.two_nxr);
+            let e2 = dot(&d, &ch.two_rperp);
+            let e3 = dot(&d, &d) + ch.e3_offset;
+            let disc = e1 * e1 + (e2 - e3) * (e2 + e3);
+            let sq = disc.max(0.0).sqrt();
+            // The cancellation-free form of the root (ik::tan_half_root), as num / den.
+            let other_form = ch.branch * e1 > 0.0;
+            let num = if other_form { -e1 - ch.branch * sq } else { e2 + e3 };
+            let den = if other_form { e3 - e2 } else { -e1 + ch.branch * sq };
+            let inv = 1.0 / (den * den + num * num);
+            let (ca, sa) = ((den * den - num * num) * inv, 2.0 * num * den * inv);
+            real[lane] &= disc >= 0.0 && inv.is_finite();
+            let m = [
+                ch.r_par[0] + ca * ch.r_perp[0] + sa * ch.nxr[0],
+                ch.r_par[1] + ca * ch.r_perp[1] + sa * ch.nxr[1],
+                ch.r_par[2] + ca * ch.r_perp[2] + sa * ch.nxr[2],
+            ];
+            // w = q - R p = (s + m) - R p = d + (m - r_par).
+            let wv = [d[0] + m[0] - ch.r_par[0], d[1] + m[1] - ch.r_par[1], d[2] + m[2] - ch.r_par[2]];
+            // Crank housing Rot(n, alpha) h0 and foot housing R u0; |w| = l on the IK solution.
+            let hc = [
+                ch.h_par[0] + ca * ch.h_perp[0] + sa * ch.h_nx[0],
+                ch.h_par[1] + ca * ch.h_perp[1] + sa * ch.h_nx[1],
+                ch.h_par[2] + ca * ch.h_perp[2] + sa * ch.h_nx[2],
+            ];
+            let (ux, uy, uz) = (cux[lane], cuy[lane], cuz[lane]);
+            let hf = [c1 * ux + s1 * uz, uy, -s1 * ux + c1 * uz];
+            let cos_c = dot(&wv, &hc);
+            let cos_f = dot(&wv, &hf);
+            min_cos[lane] = min_cos[lane].min(cos_c.min(cos_f) * ch.inv_l);
+            for comp in 0..3 {
+                w[comp][lane] = wv[comp];
+                rp[comp][lane] = r[comp];
+                qs[comp][lane] = m[comp];
+            }
+        }
+    }
+
     /// Evaluate batch `b` of the row with `phi1` given by its cosine and sine.
     #[inline(always)]
     pub(crate) fn batch(&self, c1: f64, s1: f64, b: usize) -> Batch {
@@ -144,54 +208,12 @@ impl RowKernel {
         let mut w = [[[0.0; LANES]; 3]; 2];
         let mut rp = [[[0.0; LANES]; 3]; 2];
         let mut qs = [[[0.0; LANES]; 3]; 2];
-        for k in 0..2 {
-            let ch = &self.chains[k];
-            let cols = &self.columns[k];
-            // Fixed-size views: one bounds check per batch, so the lane loop can vectorise.
-            let (cpx, cpy, cpz) = (lanes(&cols.p[0], base), lanes(&cols.p[1], base), lanes(&cols.p[2], base));
-            let (cux, cuy, cuz) = (lanes(&cols.u[0], base), lanes(&cols.u[1], base), lanes(&cols.u[2], base));
-            for lane in 0..LANES {
-                let (px, py, pz) = (cpx[lane], cpy[lane], cpz[lane]);
-                // R p = Ry(phi1) Rz(phi2) p.
-                let r = [c1 * px + s1 * pz, py, -s1 * px + c1 * pz];
-                let d = [ch.centre[0] - r[0], ch.centre[1] - r[1], ch.centre[2] - r[2]];
-                let e1 = dot(&d, &ch.two_nxr);
-                let e2 = dot(&d, &ch.two_rperp);
-                let e3 = dot(&d, &d) + ch.e3_offset;
-                let disc = e1 * e1 + (e2 - e3) * (e2 + e3);
-                let sq = disc.max(0.0).sqrt();
-                // The cancellation-free form of the root (ik::tan_half_root), as num / den.
-                let other_form = ch.branch * e1 > 0.0;
-                let num = if other_form { -e1 - ch.branch * sq } else { e2 + e3 };
-                let den = if other_form { e3 - e2 } else { -e1 + ch.branch * sq };
-                let inv = 1.0 / (den * den + num * num);
-                let (ca, sa) = ((den * den - num * num) * inv, 2.0 * num * den * inv);
-                real[lane] &= disc >= 0.0 && inv.is_finite();
-                let m = [
-                    ch.r_par[0] + ca * ch.r_perp[0] + sa * ch.nxr[0],
-                    ch.r_par[1] + ca * ch.r_perp[1] + sa * ch.nxr[1],
-                    ch.r_par[2] + ca * ch.r_perp[2] + sa * ch.nxr[2],
-                ];
-                // w = q - R p = (s + m) - R p = d + (m - r_par).
-                let wv = [d[0] + m[0] - ch.r_par[0], d[1] + m[1] - ch.r_par[1], d[2] + m[2] - ch.r_par[2]];
-                // Crank housing Rot(n, alpha) h0 and foot housing R u0; |w| = l on the IK solution.
-                let hc = [
-                    ch.h_par[0] + ca * ch.h_perp[0] + sa * ch.h_nx[0],
-                    ch.h_par[1] + ca * ch.h_perp[1] + sa * ch.h_nx[1],
-                    ch.h_par[2] + ca * ch.h_perp[2] + sa * ch.h_nx[2],
-                ];
-                let (ux, uy, uz) = (cux[lane], cuy[lane], cuz[lane]);
-                let hf = [c1 * ux + s1 * uz, uy, -s1 * ux + c1 * uz];
-                let cos_c = dot(&wv, &hc);
-                let cos_f = dot(&wv, &hf);
-                min_cos[lane] = min_cos[lane].min(cos_c.min(cos_f) / ch.l);
-                for comp in 0..3 {
-                    w[k][comp][lane] = wv[comp];
-                    rp[k][comp][lane] = r[comp];
-                    qs[k][comp][lane] = m[comp];
-                }
-            }
-        }
+        // The two chains as straight-line code, so that their independent square roots and divisions overlap.
+        let [w0, w1] = &mut w;
+        let [rp0, rp1] = &mut rp;
+        let [qs0, qs1] = &mut qs;
+        self.chain_lanes(0, c1, s1, base, &mut real, &mut min_cos, w0, rp0, qs0);
+        self.chain_lanes(1, c1, s1, base, &mut real, &mut min_cos, w1, rp1, qs1);
         let mut out = Batch { real, ..Batch::default() };
         for lane in 0..LANES {
             // Rows of Jx: eq1 = chain of alpha2 (k = 1), eq2 = chain of alpha1 (k = 0).
