@@ -3,7 +3,8 @@
 //! Inputs: 1024 seeded foot poses spread over the paper's valid workspace of design 2 (reachable, all
 //! spherical joints within 21 deg, `[-25, 25] deg`), servo angles from closed-form IK. Warm starts are
 //! the true pose moved by up to 0.5 deg per angle (a 1 kHz loop at 500 deg/s); cold starts are neutral.
-//! `ik_closed_form` is the inverse problem on the same poses, for scale.
+//! `ik_closed_form` is the inverse problem on the same poses, for scale. `poly2_batch1024` times 1024
+//! independent evaluations per iteration: throughput, where the others are one-solve latency.
 //!
 //! Group `fk` measures wall-clock time; group `fk_cpu` runs the same benches measuring the thread's CPU
 //! time, which on a shared, loaded machine leaves out the time spent waiting for a core.
@@ -81,6 +82,10 @@ fn benches<M: Measurement>(c: &mut Criterion<M>, group: &str) {
             })
         });
     }
+    // Throughput rather than latency: 1024 independent evaluations per iteration (time / 1024 per solve).
+    g.bench_function("poly2_batch1024", |b| {
+        b.iter(|| inner.iter().map(|c| poly2.eval(black_box(c.alpha)).map_or(0.0, |p| p.phi1)).sum::<f64>())
+    });
     bench_solver(&mut g, "poly2_newton", &inner, false, &PolyNewton::new(&poly2));
     bench_solver(&mut g, "exact", &all, false, &Exact::new(&linkage));
     let mut i = 0;
