@@ -165,7 +165,8 @@ fn newton_agrees_with_exact_on_random_servo_angles() {
 
 /// Independent count of assembly modes: for each `phi2` on a fine scan, the chain of alpha1 is a
 /// sinusoid in `phi1` (its three coefficients read off `closure_residuals`); on each of its two roots
-/// the other chain's residual is followed, and its sign changes are modes.
+/// the other chain's residual is followed, and its sign changes are modes, including those across a
+/// turning point of the loop, where the two roots meet.
 fn scanned_modes(linkage: &Linkage, alpha: ServoAngles, steps: usize) -> Vec<FootAngles> {
     use std::f64::consts::{FRAC_PI_2, PI};
     let branch_points = |phi2: f64| -> Option<[(f64, f64); 2]> {
@@ -187,12 +188,20 @@ fn scanned_modes(linkage: &Linkage, alpha: ServoAngles, steps: usize) -> Vec<Foo
     for i in 0..=steps {
         let phi2 = -PI + 2.0 * PI * i as f64 / steps as f64;
         let cur = branch_points(phi2);
-        if let (Some(p), Some(c)) = (prev, cur) {
-            for b in 0..2 {
-                if (p[b].1 < 0.0) != (c[b].1 < 0.0) {
-                    found.push(FootAngles::new(c[b].0, phi2));
+        match (prev, cur) {
+            (Some(p), Some(c)) => {
+                for b in 0..2 {
+                    if (p[b].1 < 0.0) != (c[b].1 < 0.0) {
+                        found.push(FootAngles::new(c[b].0, phi2));
+                    }
                 }
             }
+            // At the end (or start) of the chain's solution loop in phi2, its two branches meet: a
+            // sign change from one branch to the other is a mode at that turning point.
+            (Some(e), None) | (None, Some(e)) if (e[0].1 < 0.0) != (e[1].1 < 0.0) => {
+                found.push(FootAngles::new(0.5 * (e[0].0 + e[1].0), phi2));
+            }
+            _ => {}
         }
         prev = cur;
     }
@@ -219,6 +228,30 @@ fn exact_finds_every_mode_of_an_independent_scan() {
             }
         }
     }
+}
+
+#[test]
+fn exact_matches_the_scan_on_random_servo_angles() {
+    // Servo angles drawn directly, so that some have no mode and some many; 8 per design.
+    let mut counts = std::collections::BTreeMap::new();
+    for (name, linkage) in designs() {
+        let exact = Exact::new(&linkage);
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let n0 = linkage.neutral_servo_angles();
+        for k in 0..8 {
+            let alpha = ServoAngles::new(n0.alpha1 + rng.random_range(-1.5..1.5), n0.alpha2 + rng.random_range(-1.5..1.5));
+            let found = match exact.all_modes(alpha) {
+                Ok(m) => m.len(),
+                Err(LinkageError::NoAssembly { .. }) => 0,
+                Err(e) => panic!("{name} case {k}: {e}"),
+            };
+            let scan = scanned_modes(&linkage, alpha, 40_000);
+            assert_eq!(found, scan.len(), "{name} case {k} alpha {:?}: exact {found} vs scan {scan:?}", alpha.to_degrees());
+            *counts.entry(found).or_insert(0) += 1;
+        }
+    }
+    // The cases span several mode counts, including none.
+    assert!(counts.len() >= 3 && counts.contains_key(&0), "mode counts {counts:?}");
 }
 
 #[test]
@@ -438,3 +471,4 @@ fn solvers_do_not_allocate() {
     let _ = PolynomialFit::fit(&linkage, FitSettings { degree: 1, range_deg: 2.0, step_deg: 1.0 }).unwrap();
     assert!(allocations() > before);
 }
+
