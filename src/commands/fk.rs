@@ -100,6 +100,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         _ => None,
     };
     let (p1, p2) = sol.phi.to_degrees();
+    // The rod-length error at the returned pose itself (the solvers report it at their last evaluated
+    // iterate, which for Newton is one step before).
+    let r = linkage.closure_residuals(sol.phi, alpha);
+    let [len1, len2] = linkage.chains().each_ref().map(|c| c.spec().l);
+    let residual = (r[0].abs() / (2.0 * len2)).max(r[1].abs() / (2.0 * len1)); // eq1 is chain 2
     let iterative = matches!(args.method, Method::Newton | Method::Lm | Method::PolyNewton);
     if args.json {
         let mut out = serde_json::json!({
@@ -109,7 +114,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "method": args.method.name(),
             "phi1_deg": p1,
             "phi2_deg": p2,
-            "residual_mm": sol.residual,
+            "residual_mm": residual,
         });
         if iterative {
             out["iterations"] = serde_json::json!(sol.iterations);
@@ -137,7 +142,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if iterative {
             println!("iters     {}", sol.iterations);
         }
-        println!("residual  {:.3e} mm (rod-length error)", sol.residual);
+        println!("residual  {residual:.3e} mm (rod-length error at this pose)");
         if let Some(fit) = &fit {
             let e = fit.test_error();
             println!("fit       degree {}, test-grid error max {:.4} deg, RMS {:.4} deg", fit.degree(), e.max_deg, e.rms_deg);
