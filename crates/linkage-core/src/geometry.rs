@@ -29,8 +29,8 @@ impl FootRotation {
     /// The rotation of a pose.
     #[inline]
     pub fn new(phi: crate::FootAngles) -> Self {
-        let (s1, c1) = phi.phi1.sin_cos();
-        let (s2, c2) = phi.phi2.sin_cos();
+        let (s1, c1) = crate::trig::sin_cos(phi.phi1);
+        let (s2, c2) = crate::trig::sin_cos(phi.phi2);
         Self { c1, s1, c2, s2 }
     }
 

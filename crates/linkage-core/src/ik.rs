@@ -55,22 +55,21 @@ impl Linkage {
             return Err(crate::error::invalid(bad.0, bad.1, "foot angle must be finite"));
         }
         let rot = FootRotation::new(phi);
-        let mut alpha = [0.0; 2];
-        for (k, chain) in self.chains().iter().enumerate() {
-            let rp = rot.apply(&chain.spec().p);
-            let e = chain.ik_coefficients(&rp);
-            let disc = discriminant(e);
-            if !(disc >= 0.0) {
-                return Err(LinkageError::Unreachable {
-                    chain: ChainId::BOTH[k],
-                    discriminant: disc,
-                    phi1_deg: phi.phi1.to_degrees(),
-                    phi2_deg: phi.phi2.to_degrees(),
-                });
-            }
-            alpha[k] = 2.0 * tan_half_root(e, self.branch[k], disc.sqrt()).atan();
+        // Both chains side by side, the error check after: their square roots, divisions and arctangents
+        // are independent, and straight-line code lets the CPU overlap them.
+        let [c1, c2] = self.chains();
+        let e = [c1.ik_coefficients(&rot.apply(&c1.spec().p)), c2.ik_coefficients(&rot.apply(&c2.spec().p))];
+        let disc = [discriminant(e[0]), discriminant(e[1])];
+        if let Some(k) = (0..2).find(|&k| !(disc[k] >= 0.0)) {
+            return Err(LinkageError::Unreachable {
+                chain: ChainId::BOTH[k],
+                discriminant: disc[k],
+                phi1_deg: phi.phi1.to_degrees(),
+                phi2_deg: phi.phi2.to_degrees(),
+            });
         }
-        Ok(ServoAngles::new(alpha[0], alpha[1]))
+        let t = [tan_half_root(e[0], self.branch[0], disc[0].sqrt()), tan_half_root(e[1], self.branch[1], disc[1].sqrt())];
+        Ok(ServoAngles::new(2.0 * crate::trig::atan(t[0]), 2.0 * crate::trig::atan(t[1])))
     }
 
     /// The IK coefficients `[e1, e2, e3]` of each chain at a pose, `[chain of alpha1, chain of alpha2]`, such that

@@ -11,6 +11,7 @@ pub mod geometry;
 mod grid_kernel;
 pub mod ik;
 pub mod trajectory;
+mod trig;
 pub mod workspace;
 
 pub use angles::{FootAngles, ServoAngles};

@@ -142,75 +142,8 @@ pub fn pose_distance(a: FootAngles, b: FootAngles) -> f64 {
     angle_diff(a.phi1, b.phi1).hypot(angle_diff(a.phi2, b.phi2))
 }
 
-/// `(sin x, cos x)` to within about one ulp for `|x| < 1e5` (the standard library beyond, and for NaN).
-///
-/// The solvers spend most of their time on the sines and cosines of their iterates; the standard
-/// library computes sine and cosine in two separate calls with full-range reduction. This is one
-/// Cody-Waite reduction by `pi/2` (exact for `|x| < 1e5`: `PIO2_HI` has 33 significant bits) and the
-/// minimax kernels of fdlibm's `__kernel_sin` / `__kernel_cos` on `[-pi/4, pi/4]` (coefficients from
-/// fdlibm, Copyright (C) 1993 Sun Microsystems: "Permission to use, copy, modify, and distribute this
-/// software is freely granted, provided that this notice is preserved").
-#[inline]
-#[allow(clippy::excessive_precision)] // fdlibm's constants, as published
-pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
-    const PIO2_HI: f64 = 1.570_796_326_734_125_614_17;
-    const PIO2_LO: f64 = 6.077_100_506_506_192_249_32e-11;
-    const S1: f64 = -1.666_666_666_666_663_243_48e-1;
-    const S2: f64 = 8.333_333_333_322_489_461_24e-3;
-    const S3: f64 = -1.984_126_982_985_794_931_34e-4;
-    const S4: f64 = 2.755_731_370_707_006_767_89e-6;
-    const S5: f64 = -2.505_076_025_340_686_341_95e-8;
-    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
-    const C1: f64 = 4.166_666_666_666_660_190_37e-2;
-    const C2: f64 = -1.388_888_888_887_410_957_49e-3;
-    const C3: f64 = 2.480_158_728_947_672_941_78e-5;
-    const C4: f64 = -2.755_731_435_139_066_330_35e-7;
-    const C5: f64 = 2.087_572_321_298_174_827_90e-9;
-    const C6: f64 = -1.135_964_755_778_819_482_65e-11;
-    if !(x.abs() < 1e5) {
-        return x.sin_cos();
-    }
-    // Round to nearest by the 1.5 * 2^52 trick: `f64::round` is a library call without SSE4.1.
-    const TO_INT: f64 = 6_755_399_441_055_744.0;
-    let n = (x * INV_PIO2 + TO_INT) - TO_INT;
-    let r = (x - n * PIO2_HI) - n * PIO2_LO;
-    let z = r * r;
-    let w = z * z;
-    let sr = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
-    let sin = r + z * r * (S1 + z * sr);
-    let cr = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
-    let hz = 0.5 * z;
-    let one_minus = 1.0 - hz;
-    let cos = one_minus + (((1.0 - one_minus) - hz) + z * cr);
-    match (n as i64) & 3 {
-        0 => (sin, cos),
-        1 => (cos, -sin),
-        2 => (-sin, -cos),
-        _ => (-cos, sin),
-    }
-}
+pub(crate) use crate::trig::sin_cos;
 
-#[cfg(test)]
-mod tests {
-    use super::sin_cos;
-
-    #[test]
-    fn sin_cos_matches_std_to_an_ulp_or_two() {
-        // Dense near the solvers' range, sparse out to the switch-over, and the quadrant boundaries.
-        let mut xs: Vec<f64> = (-20_000..=20_000).map(|k| k as f64 * 1.7e-4).collect();
-        xs.extend((0..2000).map(|k| -9.9e4 + k as f64 * 99.0 + 0.123));
-        xs.extend((-8..=8).map(|k| k as f64 * std::f64::consts::FRAC_PI_4));
-        xs.extend([0.0, -0.0, 1e-300, 5e-324, 99_999.9, 1e5, -3e7, 1e300]);
-        for x in xs {
-            let (s, c) = sin_cos(x);
-            let (s0, c0) = x.sin_cos();
-            assert!((s - s0).abs() <= 3e-16 && (c - c0).abs() <= 3e-16, "x = {x}: ({s}, {c}) vs ({s0}, {c0})");
-        }
-        let (s, c) = sin_cos(f64::NAN);
-        assert!(s.is_nan() && c.is_nan());
-    }
-}
 
 /// CPU time consumed by the calling thread, or `None` where the platform has no such clock.
 ///
