@@ -217,12 +217,8 @@ impl Figure for MapFigure {
     where
         DB::ErrorType: 'static,
     {
-        root.fill(&WHITE)?;
         let (w, _) = root.dim_in_pixel();
-        let (head, body) = root.split_vertically(66);
-        let centre = Pos::new(HPos::Center, VPos::Top);
-        head.draw_text(&self.title, &(FONT, 21, FontStyle::Bold).into_font().color(&BLACK).pos(centre), (w as i32 / 2, 10))?;
-        head.draw_text(&self.subtitle, &(FONT, 15).into_font().color(&BLACK).pos(centre), (w as i32 / 2, 40))?;
+        let body = super::page_with_header(root, &self.title, &self.subtitle)?;
         let panel_w = (w * 3 / 10).clamp(190, 280);
         let (main, panel) = body.split_horizontally(w - panel_w);
 

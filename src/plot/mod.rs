@@ -33,6 +33,25 @@ pub trait Figure {
         DB::ErrorType: 'static;
 }
 
+/// White background, the title and subtitle centred in a strip at the top; the area below is returned.
+pub fn page_with_header<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    subtitle: &str,
+) -> Result<DrawingArea<DB, Shift>>
+where
+    DB::ErrorType: 'static,
+{
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    root.fill(&WHITE)?;
+    let (w, _) = root.dim_in_pixel();
+    let (head, body) = root.split_vertically(66);
+    let centre = Pos::new(HPos::Center, VPos::Top);
+    head.draw_text(title, &(FONT, 21, FontStyle::Bold).into_font().color(&BLACK).pos(centre), (w as i32 / 2, 10))?;
+    head.draw_text(subtitle, &(FONT, 15).into_font().color(&BLACK).pos(centre), (w as i32 / 2, 40))?;
+    Ok(body)
+}
+
 /// A number for a label: at most 3 decimals, no trailing zeros (`21`, `0.5`, `68.4`).
 pub fn num(x: f64) -> String {
     let s = format!("{x:.3}");

@@ -52,12 +52,7 @@ impl Figure for ParetoFigure {
     where
         DB::ErrorType: 'static,
     {
-        root.fill(&WHITE)?;
-        let (w, _) = root.dim_in_pixel();
-        let (head, body) = root.split_vertically(66);
-        let centre = Pos::new(HPos::Center, VPos::Top);
-        head.draw_text(&self.title, &(FONT, 21, FontStyle::Bold).into_font().color(&BLACK).pos(centre), (w as i32 / 2, 10))?;
-        head.draw_text(&self.subtitle, &(FONT, 15).into_font().color(&BLACK).pos(centre), (w as i32 / 2, 40))?;
+        let body = super::page_with_header(root, &self.title, &self.subtitle)?;
 
         let xs = self.front.iter().flat_map(|p| [p.w_min, p.w]).chain(self.references.iter().map(|r| r.w));
         let ys = self.front.iter().map(|p| p.eta).chain(self.references.iter().map(|r| r.eta));
