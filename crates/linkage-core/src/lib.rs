@@ -1,5 +1,8 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
+// `!(x >= 0.0)` is how this crate says "not a valid number or negative": it is true for NaN, which the
+// `x < 0.0` that clippy suggests is not.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod angles;
 mod batch;
