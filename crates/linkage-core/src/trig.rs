@@ -14,11 +14,53 @@
 /// fdlibm, Copyright (C) 1993 Sun Microsystems: "Permission to use, copy, modify, and distribute this
 /// software is freely granted, provided that this notice is preserved").
 #[inline]
-#[allow(clippy::excessive_precision)] // fdlibm's constants, as published
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
+    #[allow(clippy::excessive_precision)] // fdlibm's constants, as published
     const PIO2_HI: f64 = 1.570_796_326_734_125_614_17;
+    #[allow(clippy::excessive_precision)]
     const PIO2_LO: f64 = 6.077_100_506_506_192_249_32e-11;
+    if !(x.abs() < 1e5) {
+        return x.sin_cos();
+    }
+    // Round to nearest by the 1.5 * 2^52 trick: `f64::round` is a library call without SSE4.1.
+    const TO_INT: f64 = 6_755_399_441_055_744.0;
+    let n = (x * INV_PIO2 + TO_INT) - TO_INT;
+    let r = (x - n * PIO2_HI) - n * PIO2_LO;
+    let (sin, cos) = kernel_sin_cos(r);
+    match (n as i64) & 3 {
+        0 => (sin, cos),
+        1 => (cos, -sin),
+        2 => (-sin, -cos),
+        _ => (-cos, sin),
+    }
+}
+
+/// [`sin_cos`] of two angles, `([sin x0, sin x1], [cos x0, cos x1])`, bit for bit: when both are below
+/// 0.78 (inside `pi/4`, where [`sin_cos`] reduces by nothing) as the kernels alone, two lanes at once;
+/// else one by one.
+#[inline]
+pub(crate) fn sin_cos2(x: [f64; 2]) -> ([f64; 2], [f64; 2]) {
+    const NO_REDUCTION: f64 = 0.78;
+    if !(x[0].abs() < NO_REDUCTION && x[1].abs() < NO_REDUCTION) {
+        return sin_cos2_reduced(x);
+    }
+    let (s0, c0) = kernel_sin_cos(x[0]);
+    let (s1, c1) = kernel_sin_cos(x[1]);
+    ([s0, s1], [c0, c1])
+}
+
+#[inline(never)]
+fn sin_cos2_reduced(x: [f64; 2]) -> ([f64; 2], [f64; 2]) {
+    let (s0, c0) = sin_cos(x[0]);
+    let (s1, c1) = sin_cos(x[1]);
+    ([s0, s1], [c0, c1])
+}
+
+/// fdlibm's `__kernel_sin` / `__kernel_cos` (tail `y = 0`) on `[-pi/4, pi/4]`.
+#[inline(always)]
+#[allow(clippy::excessive_precision)] // fdlibm's constants, as published
+fn kernel_sin_cos(r: f64) -> (f64, f64) {
     const S1: f64 = -1.666_666_666_666_663_243_48e-1;
     const S2: f64 = 8.333_333_333_322_489_461_24e-3;
     const S3: f64 = -1.984_126_982_985_794_931_34e-4;
@@ -31,13 +73,6 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     const C4: f64 = -2.755_731_435_139_066_330_35e-7;
     const C5: f64 = 2.087_572_321_298_174_827_90e-9;
     const C6: f64 = -1.135_964_755_778_819_482_65e-11;
-    if !(x.abs() < 1e5) {
-        return x.sin_cos();
-    }
-    // Round to nearest by the 1.5 * 2^52 trick: `f64::round` is a library call without SSE4.1.
-    const TO_INT: f64 = 6_755_399_441_055_744.0;
-    let n = (x * INV_PIO2 + TO_INT) - TO_INT;
-    let r = (x - n * PIO2_HI) - n * PIO2_LO;
     let z = r * r;
     let w = z * z;
     let sr = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
@@ -46,12 +81,7 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     let hz = 0.5 * z;
     let one_minus = 1.0 - hz;
     let cos = one_minus + (((1.0 - one_minus) - hz) + z * cr);
-    match (n as i64) & 3 {
-        0 => (sin, cos),
-        1 => (cos, -sin),
-        2 => (-sin, -cos),
-        _ => (-cos, sin),
-    }
+    (sin, cos)
 }
 
 /// `atan x` to within an ulp or two (fdlibm's `s_atan.c`: reduction to `|x| < 7/16` by the arctangents
@@ -131,6 +161,19 @@ mod tests {
         }
         let (s, c) = sin_cos(f64::NAN);
         assert!(s.is_nan() && c.is_nan());
+    }
+
+    #[test]
+    fn sin_cos2_is_sin_cos_bit_for_bit() {
+        let xs: Vec<f64> = (-3000..=3000).map(|k| k as f64 * 1.1e-3).chain([0.0, -0.0, f64::NAN, 1e6]).collect();
+        for pair in xs.windows(2).chain([[0.78, -0.7799999999999999].as_slice(), &[0.7799999999999999, 0.78]]) {
+            let (s, c) = super::sin_cos2([pair[0], pair[1]]);
+            for i in 0..2 {
+                let (s0, c0) = sin_cos(pair[i]);
+                assert!(s[i].to_bits() == s0.to_bits() || (s0.is_nan() && s[i].is_nan()), "sin {}", pair[i]);
+                assert!(c[i].to_bits() == c0.to_bits() || (c0.is_nan() && c[i].is_nan()), "cos {}", pair[i]);
+            }
+        }
     }
 
     #[test]

@@ -1,12 +1,14 @@
 //! Newton's method on the two closure equations, and the polynomial + one Newton step.
 
+use std::array::from_fn;
+
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
 use super::{check_inputs, Closure, FkSolution, FkSolver, PolynomialFit};
 use crate::closure::{relative_det, SINGULAR_RELATIVE_DET};
 use crate::error::{invalid, LinkageError, Result};
-use crate::geometry::Linkage;
+use crate::geometry::{FootRotation, Linkage};
 use crate::{FootAngles, ServoAngles};
 
 /// Settings of [`Newton`].
@@ -132,12 +134,12 @@ impl Newton<'_> {
     pub(crate) fn solve_closure(&self, closure: &Closure, start: FootAngles) -> Result<FkSolution> {
         let st = &self.settings;
         let mut phi = start;
-        let mut geom = closure.at(phi);
-        let mut f = closure.residuals(&geom);
+        let ([s1, s2], [c1, c2]) = crate::trig::sin_cos2([phi.phi1, phi.phi2]);
+        let mut rot = FootRotation { c1, s1, c2, s2 };
+        let (mut f, mut jx) = closure.residuals_jx(&rot);
         // Size of the previous full (undamped) step, for the quadratic-convergence prediction.
         let mut prev_full: Option<f64> = None;
         for iteration in 1..=st.max_iterations {
-            let (jx, _) = geom.jacobians(self.linkage);
             let mut s = newton_step(&jx, f)?;
             let size = s[0].abs().max(s[1].abs());
             // Error after this step ~ K size^2, with K measured from the last two steps but never taken
@@ -160,13 +162,15 @@ impl Newton<'_> {
             let mut t = 1.0;
             let mut halvings = 0;
             loop {
-                let trial = add(phi, s, t);
-                let g = closure.at(trial);
-                let ft = closure.residuals(&g);
+                let d = [t * s[0], t * s[1]];
+                let trial = FootAngles::new(phi.phi1 + d[0], phi.phi2 + d[1]);
+                let rt = rotate_by(&rot, trial, d);
+                let (ft, jt) = closure.residuals_jx(&rt);
                 if norm_sq(ft) <= (1.0 - 1e-4 * t) * f_sq {
                     phi = trial;
-                    geom = g;
+                    rot = rt;
                     f = ft;
+                    jx = jt;
                     break;
                 }
                 halvings += 1;
@@ -179,6 +183,34 @@ impl Newton<'_> {
         }
         Err(LinkageError::NotConverged { iterations: st.max_iterations, residual: closure.rod_error(f) })
     }
+}
+
+/// Steps (rad) below which `rotate_by` uses the addition formulas and a short Taylor series.
+const SMALL_STEP: f64 = 0.05;
+
+// `sin d` and `cos d - 1` of a step `|d| < SMALL_STEP` (in `rotate_by`): Taylor series to `d^7` and
+// `d^8`; the first terms left out, `d^9 / 9!` and `d^10 / 10!`, are below `6e-18` and `3e-20`.
+/// The rotation at `target = phi + d` from that at `phi`: by the addition formulas when both steps are
+/// below [`SMALL_STEP`] (both angles at once, as two lanes), else from `target` directly.
+#[inline(always)]
+fn rotate_by(rot: &FootRotation, target: FootAngles, d: [f64; 2]) -> FootRotation {
+    if !(d[0].abs() < SMALL_STEP && d[1].abs() < SMALL_STEP) {
+        return large_step_rotation(target);
+    }
+    let (s, c) = ([rot.s1, rot.s2], [rot.c1, rot.c2]);
+    let z: [f64; 2] = from_fn(|i| d[i] * d[i]);
+    let sd: [f64; 2] = from_fn(|i| d[i] + d[i] * z[i] * (-1.0 / 6.0 + z[i] * (1.0 / 120.0 + z[i] * (-1.0 / 5040.0))));
+    let cdm1: [f64; 2] =
+        from_fn(|i| z[i] * (-0.5 + z[i] * (1.0 / 24.0 + z[i] * (-1.0 / 720.0 + z[i] * (1.0 / 40320.0)))));
+    let s_new: [f64; 2] = from_fn(|i| s[i] + (s[i] * cdm1[i] + c[i] * sd[i]));
+    let c_new: [f64; 2] = from_fn(|i| c[i] + (c[i] * cdm1[i] - s[i] * sd[i]));
+    FootRotation { c1: c_new[0], s1: s_new[0], c2: c_new[1], s2: s_new[1] }
+}
+
+/// Out of line: the first steps of a cold start only.
+#[inline(never)]
+fn large_step_rotation(target: FootAngles) -> FootRotation {
+    FootRotation::new(target)
 }
 
 /// The polynomial's estimate followed by exactly one Newton step: near the polynomial's cost, with its
@@ -205,9 +237,8 @@ impl FkSolver for PolyNewton<'_> {
         let phi = self.fit.eval(alpha)?;
         let linkage = self.fit.linkage();
         let closure = Closure::new(linkage, alpha);
-        let geom = closure.at(phi);
-        let f = closure.residuals(&geom);
-        let s = newton_step(&geom.jacobians(linkage).0, f)?;
+        let (f, jx) = closure.residuals_jx(&FootRotation::new(phi));
+        let s = newton_step(&jx, f)?;
         Ok(FkSolution { phi: add(phi, s, 1.0), iterations: 1, residual: closure.rod_error(f) })
     }
 }
