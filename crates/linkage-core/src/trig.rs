@@ -39,7 +39,7 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
 /// [`sin_cos`] of two angles, `([sin x0, sin x1], [cos x0, cos x1])`, bit for bit: when both are below
 /// 0.78 (inside `pi/4`, where [`sin_cos`] reduces by nothing) as the kernels alone, two lanes at once;
 /// else one by one.
-#[inline]
+#[inline(always)]
 pub(crate) fn sin_cos2(x: [f64; 2]) -> ([f64; 2], [f64; 2]) {
     const NO_REDUCTION: f64 = 0.78;
     if !(x[0].abs() < NO_REDUCTION && x[1].abs() < NO_REDUCTION) {

@@ -154,8 +154,7 @@ impl Newton<'_> {
             }
             let limited = size > st.max_step;
             if limited {
-                let k = st.max_step / size;
-                s = [s[0] * k, s[1] * k];
+                s = limit_step(s, st.max_step, size);
             }
             // Backtracking on |f|^2; the Newton direction's slope is -2 |f|^2.
             let f_sq = norm_sq(f);
@@ -183,6 +182,15 @@ impl Newton<'_> {
         }
         Err(LinkageError::NotConverged { iterations: st.max_iterations, residual: closure.rod_error(f) })
     }
+}
+
+/// `s` scaled to `max_step` (of its larger component `size`). Out of line, so that the common unlimited
+/// step does not wait for the division.
+#[cold]
+#[inline(never)]
+fn limit_step(s: [f64; 2], max_step: f64, size: f64) -> [f64; 2] {
+    let k = max_step / size;
+    [s[0] * k, s[1] * k]
 }
 
 /// Steps (rad) below which `rotate_by` uses the addition formulas and a short Taylor series.
