@@ -88,7 +88,8 @@ fn kernel_sin_cos(r: f64) -> (f64, f64) {
 /// of 0.5, 1, 1.5 and infinity, stored as hi/lo pairs, then an odd polynomial of degree 23). Same
 /// provenance and notice as [`sin_cos`]. NaN gives NaN, `+-inf` gives `+-pi/2`.
 #[inline]
-#[allow(clippy::excessive_precision)] // fdlibm's constants, as published
+// fdlibm's constants, as published: ATAN_HI[1] and [3] are pi/4 and pi/2, kept beside their low parts.
+#[allow(clippy::excessive_precision, clippy::approx_constant)]
 pub(crate) fn atan(x: f64) -> f64 {
     const ATAN_HI: [f64; 4] = [
         4.636_476_090_008_060_935_15e-01,
