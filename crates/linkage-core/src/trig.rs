@@ -134,9 +134,12 @@ pub(crate) fn atan(x: f64) -> f64 {
     };
     let z = t * t;
     let w = z * z;
-    // Odd and even coefficients in two interleaved chains, as fdlibm: shorter latency.
-    let s1 = z * (AT[0] + w * (AT[2] + w * (AT[4] + w * (AT[6] + w * (AT[8] + w * AT[10])))));
-    let s2 = w * (AT[1] + w * (AT[3] + w * (AT[5] + w * (AT[7] + w * AT[9]))));
+    // fdlibm's two polynomials in w (odd and even coefficients), each in Estrin's scheme: the IK waits on
+    // this result, and Estrin halves the chain of dependent multiply-adds.
+    let w2 = w * w;
+    let w4 = w2 * w2;
+    let s1 = z * ((AT[0] + w * AT[2]) + w2 * (AT[4] + w * AT[6]) + w4 * (AT[8] + w * AT[10]));
+    let s2 = w * ((AT[1] + w * AT[3]) + w2 * (AT[5] + w * AT[7]) + w4 * AT[9]);
     let r = match id {
         None => t - t * (s1 + s2),
         Some(i) => ATAN_HI[i] - ((t * (s1 + s2) - ATAN_LO[i]) - t),
