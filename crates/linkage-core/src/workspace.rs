@@ -221,10 +221,15 @@ struct RowSums {
 /// What a row loop must produce: only the summary (fast path) or every map entry too.
 trait RowSink {
     fn push(&mut self, j: usize, p: PointEval);
+    /// The row's totals.
+    fn sums(&self) -> RowSums;
 }
 
 struct SumOnly(RowSums);
 impl RowSink for SumOnly {
+    fn sums(&self) -> RowSums {
+        self.0
+    }
     #[inline(always)]
     fn push(&mut self, _j: usize, p: PointEval) {
         add_point(&mut self.0, &p);
@@ -233,6 +238,9 @@ impl RowSink for SumOnly {
 
 struct SumAndRecord<'a>(RowSums, &'a mut [PointEval]);
 impl RowSink for SumAndRecord<'_> {
+    fn sums(&self) -> RowSums {
+        self.0
+    }
     #[inline(always)]
     fn push(&mut self, j: usize, p: PointEval) {
         add_point(&mut self.0, &p);
@@ -243,6 +251,9 @@ impl RowSink for SumAndRecord<'_> {
 /// Summary plus each point's smallest joint-angle cosine (the optimiser's continuous constraint measure).
 struct SumAndJointCos<'a>(RowSums, &'a mut [f64]);
 impl RowSink for SumAndJointCos<'_> {
+    fn sums(&self) -> RowSums {
+        self.0
+    }
     #[inline(always)]
     fn push(&mut self, j: usize, p: PointEval) {
         add_point(&mut self.0, &p);
@@ -312,6 +323,28 @@ fn eval_row_portable<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S) {
     }
 }
 
+/// Every row of the grid, each writing its per-point results into its own row of `out` (row-major), on
+/// the calling thread or on rayon's pool; the row sums are combined in row order either way.
+fn eval_rows_into<'o, T: Send, S: RowSink>(
+    kernel: &RowKernel,
+    grid: &Grid,
+    par: Parallelism,
+    out: &'o mut [T],
+    sink_for_row: impl Fn(&'o mut [T]) -> S + Sync,
+) -> WorkspaceSummary {
+    let row = |(i, row_out): (usize, &'o mut [T])| {
+        let mut sink = sink_for_row(row_out);
+        eval_row(kernel, grid.phi1.value(i), &mut sink);
+        sink.sums()
+    };
+    let n2 = grid.phi2.len;
+    let rows: Vec<RowSums> = match par {
+        Parallelism::Sequential => out.chunks_mut(n2).enumerate().map(row).collect(),
+        Parallelism::Parallel => out.par_chunks_mut(n2).enumerate().map(row).collect(),
+    };
+    summarize(rows.into_iter(), grid.len())
+}
+
 fn summarize(rows: impl Iterator<Item = RowSums>, n_total: usize) -> WorkspaceSummary {
     let mut t = RowSums::default();
     for r in rows {
@@ -361,7 +394,7 @@ impl Linkage {
         let row = |i: usize| {
             let mut sink = SumOnly(RowSums::default());
             eval_row(&kernel, grid.phi1.value(i), &mut sink);
-            sink.0
+            sink.sums()
         };
         let rows: Vec<RowSums> = match par {
             Parallelism::Sequential => (0..grid.phi1.len).map(row).collect(),
@@ -374,19 +407,9 @@ impl Linkage {
     pub fn evaluate_workspace_maps(&self, settings: &WorkspaceSettings, par: Parallelism) -> Result<WorkspaceReport> {
         let cos_limit = check_settings(settings)?;
         let grid = &settings.grid;
-        let n2 = grid.phi2.len;
         let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
         let mut points = vec![PointEval::UNREACHABLE; grid.len()];
-        let row = |(i, out): (usize, &mut [PointEval])| {
-            let mut sink = SumAndRecord(RowSums::default(), out);
-            eval_row(&kernel, grid.phi1.value(i), &mut sink);
-            sink.0
-        };
-        let rows: Vec<RowSums> = match par {
-            Parallelism::Sequential => points.chunks_mut(n2).enumerate().map(row).collect(),
-            Parallelism::Parallel => points.par_chunks_mut(n2).enumerate().map(row).collect(),
-        };
-        let summary = summarize(rows.into_iter(), grid.len());
+        let summary = eval_rows_into(&kernel, grid, par, &mut points, |out| SumAndRecord(RowSums::default(), out));
         let maps = WorkspaceMaps {
             real: points.iter().map(|p| p.real).collect(),
             valid: points.iter().map(|p| p.valid).collect(),
@@ -418,18 +441,8 @@ impl Linkage {
         if joint_cos.len() != grid.len() {
             return Err(crate::error::invalid("joint_cos length", joint_cos.len() as f64, "must equal the grid size"));
         }
-        let n2 = grid.phi2.len;
         let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
-        let row = |(i, out): (usize, &mut [f64])| {
-            let mut sink = SumAndJointCos(RowSums::default(), out);
-            eval_row(&kernel, grid.phi1.value(i), &mut sink);
-            sink.0
-        };
-        let rows: Vec<RowSums> = match par {
-            Parallelism::Sequential => joint_cos.chunks_mut(n2).enumerate().map(row).collect(),
-            Parallelism::Parallel => joint_cos.par_chunks_mut(n2).enumerate().map(row).collect(),
-        };
-        Ok(summarize(rows.into_iter(), grid.len()))
+        Ok(eval_rows_into(&kernel, grid, par, joint_cos, |out| SumAndJointCos(RowSums::default(), out)))
     }
 
     /// The real-solution map (paper Fig. 4, light region): `true` where both chains have real IK, row-major.
