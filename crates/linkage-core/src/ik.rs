@@ -30,7 +30,7 @@ pub(crate) fn tan_half_root(e: [f64; 3], sign: f64, sqrt_disc: f64) -> f64 {
 #[inline]
 pub(crate) fn root(e: [f64; 3], sign: f64) -> f64 {
     let sqrt_disc = discriminant(e).max(0.0).sqrt();
-    2.0 * tan_half_root(e, sign, sqrt_disc).atan()
+    2.0 * crate::trig::atan(tan_half_root(e, sign, sqrt_disc))
 }
 
 impl Linkage {
