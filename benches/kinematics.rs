@@ -29,6 +29,15 @@ fn ik(c: &mut Criterion) {
             acc
         })
     });
+    // The vectorised IK of the Python module, over the same 1024 poses (in cache: the kernel alone).
+    let rows: Vec<[f64; 2]> = poses.iter().map(|p| [p.phi1, p.phi2]).collect();
+    let (mut alpha, mut ok) = (vec![[0.0; 2]; rows.len()], vec![false; rows.len()]);
+    g.bench_function("batch", |b| {
+        b.iter(|| {
+            linkage.ik_batch(black_box(&rows), &mut alpha, &mut ok);
+            alpha[17][0]
+        })
+    });
     g.bench_function("sin_cos_only", |b| {
         b.iter(|| {
             let mut acc = 0.0;

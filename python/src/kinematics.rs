@@ -3,7 +3,7 @@
 //! where the quantity does not exist (unreachable pose, singular `Jx`) are NaN rather than an exception.
 
 use linkage_core::{FootAngles, Linkage, LinkageError, ServoAngles};
-use numpy::PyArrayDyn;
+use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -83,12 +83,18 @@ pub fn ik<'py>(
     let view = phi.view();
     let rows = view.rows();
     let n = rows.len();
-    let mut alpha = vec![[0.0f64; 2]; n];
-    let mut reachable = vec![false; n];
+    // The results go straight into numpy's own arrays: numpy backs large ones with huge pages, which
+    // halves the cost of first touching 16 MB next to a Rust `Vec`.
+    let alpha = PyArray2::<f64>::zeros(py, [n, 2], false);
+    let reachable = PyArray1::<bool>::zeros(py, [n], false);
+    let (mut alpha_rw, mut reachable_rw) = (alpha.readwrite(), reachable.readwrite());
+    let contiguous = "a new array is contiguous";
+    let alpha_rows = alpha_rw.as_slice_mut().expect(contiguous).as_chunks_mut::<2>().0;
+    let reachable_rows = reachable_rw.as_slice_mut().expect(contiguous);
     let first_bad = py.detach(|| {
-        alpha
+        alpha_rows
             .par_chunks_mut(ROWS_PER_TASK)
-            .zip(reachable.par_chunks_mut(ROWS_PER_TASK))
+            .zip(reachable_rows.par_chunks_mut(ROWS_PER_TASK))
             .zip(rows.par_chunks(ROWS_PER_TASK))
             .enumerate()
             .filter_map(|(task, ((a, ok), p))| {
@@ -104,7 +110,8 @@ pub fn ik<'py>(
     if let Some(row) = first_bad {
         return Err(non_finite_error(view.name(), row));
     }
-    Ok((to_numpy(py, alpha.into_flattened(), &[n, 2]), to_numpy(py, reachable, &[n])))
+    drop((alpha_rw, reachable_rw));
+    Ok((alpha.to_dyn().clone(), reachable.to_dyn().clone()))
 }
 
 /// The velocity Jacobian `J = -Jx^-1 Jq` (`phi' = J alpha'`) at each foot pose, `(N, 2, 2)`; NaN where the

@@ -236,8 +236,8 @@ impl Linkage {
             if !(disc > 1e-12 * scale) {
                 return Err(LinkageError::NeutralNotAssembled { chain: id, discriminant: disc });
             }
-            let plus = ik::root(e, 1.0);
-            let minus = ik::root(e, -1.0);
+            let plus = ik::root::<crate::trig::Plain>(e, 1.0, disc.sqrt());
+            let minus = ik::root::<crate::trig::Plain>(e, -1.0, disc.sqrt());
             let (sign, alpha0) = if minus.abs() <= plus.abs() { (-1.0, minus) } else { (1.0, plus) };
             branch[k] = sign;
             neutral_alpha[k] = alpha0;

@@ -165,10 +165,7 @@ impl RowKernel {
             let e3 = dot(&d, &d) + ch.e3_offset;
             let disc = e1 * e1 + (e2 - e3) * (e2 + e3);
             let sq = disc.max(0.0).sqrt();
-            // The cancellation-free form of the root (ik::tan_half_root), as num / den.
-            let other_form = ch.branch * e1 > 0.0;
-            let num = if other_form { -e1 - ch.branch * sq } else { e2 + e3 };
-            let den = if other_form { e3 - e2 } else { -e1 + ch.branch * sq };
+            let (num, den) = crate::ik::tan_half_fraction([e1, e2, e3], ch.branch, sq);
             let inv = 1.0 / (den * den + num * num);
             let (ca, sa) = ((den * den - num * num) * inv, 2.0 * num * den * inv);
             real[lane] &= disc >= 0.0 && inv.is_finite();

@@ -2,6 +2,7 @@
 
 use crate::error::{ChainId, LinkageError, Result};
 use crate::geometry::{FootRotation, Linkage};
+use crate::trig::{atan_ratio, MulAdd, Plain};
 use crate::{FootAngles, ServoAngles};
 
 /// `e1^2 + e2^2 - e3^2`: the chain closes iff this is >= 0.
@@ -12,25 +13,30 @@ pub(crate) fn discriminant(e: [f64; 3]) -> f64 {
     e1 * e1 + (e2 - e3) * (e2 + e3)
 }
 
-/// `t = tan(alpha / 2)` of the root with square-root sign `sign`, for `discriminant(e) >= 0`.
+/// `t = tan(alpha / 2)` of the root with square-root sign `sign`, for `discriminant(e) >= 0`, as a fraction
+/// `(num, den)`: the arctangent takes the fraction ([`crate::trig::atan_ratio`]), so the IK has one division
+/// per chain, not two.
 ///
 /// The two algebraically equal forms of eq. (10) are chosen so that neither subtracts nearly equal numbers:
 /// `(-e1 - sign sqrt D) / (e3 - e2)` when `sign * e1 > 0`, else `(e2 + e3) / (-e1 + sign sqrt D)`.
-#[inline]
-pub(crate) fn tan_half_root(e: [f64; 3], sign: f64, sqrt_disc: f64) -> f64 {
+/// Branch-free (the vectorised loops use it).
+#[inline(always)]
+pub(crate) fn tan_half_fraction(e: [f64; 3], sign: f64, sqrt_disc: f64) -> (f64, f64) {
     let [e1, e2, e3] = e;
+    // Both forms first, then a select: arithmetic inside the branches would keep the loops unvectorised.
+    let (first, other) = ((e2 + e3, -e1 + sign * sqrt_disc), (-e1 - sign * sqrt_disc, e3 - e2));
     if sign * e1 > 0.0 {
-        (-e1 - sign * sqrt_disc) / (e3 - e2)
+        other
     } else {
-        (e2 + e3) / (-e1 + sign * sqrt_disc)
+        first
     }
 }
 
 /// The root `alpha` itself (in `(-pi, pi]`), for `discriminant(e) >= 0`.
-#[inline]
-pub(crate) fn root(e: [f64; 3], sign: f64) -> f64 {
-    let sqrt_disc = discriminant(e).max(0.0).sqrt();
-    2.0 * crate::trig::atan(tan_half_root(e, sign, sqrt_disc))
+#[inline(always)]
+pub(crate) fn root<M: MulAdd>(e: [f64; 3], sign: f64, sqrt_disc: f64) -> f64 {
+    let (num, den) = tan_half_fraction(e, sign, sqrt_disc);
+    2.0 * atan_ratio::<M>(num, den)
 }
 
 impl Linkage {
@@ -68,8 +74,10 @@ impl Linkage {
                 phi2_deg: phi.phi2.to_degrees(),
             });
         }
-        let t = [tan_half_root(e[0], self.branch[0], disc[0].sqrt()), tan_half_root(e[1], self.branch[1], disc[1].sqrt())];
-        Ok(ServoAngles::new(2.0 * crate::trig::atan(t[0]), 2.0 * crate::trig::atan(t[1])))
+        Ok(ServoAngles::new(
+            root::<Plain>(e[0], self.branch[0], disc[0].sqrt()),
+            root::<Plain>(e[1], self.branch[1], disc[1].sqrt()),
+        ))
     }
 
     /// The IK coefficients `[e1, e2, e3]` of each chain at a pose, `[chain of alpha1, chain of alpha2]`, such that

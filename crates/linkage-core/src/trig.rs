@@ -1,39 +1,52 @@
-//! Scalar `sin_cos` and `atan` for the per-pose hot paths (IK, the FK solvers' iterates).
+//! `sin_cos` and `atan` for the per-pose hot paths (IK, the FK solvers' iterates, the vectorised batch IK).
 //!
 //! The standard library calls libm through the PLT, computes sine and cosine separately with full-range
-//! reduction, and glibc's `atan` is a correctly-rounding routine with slow paths. These are fdlibm's
-//! kernels, inlined: within an ulp or two of libm (tested below), a few nanoseconds cheaper each, and
-//! the difference is most of what a closed-form IK costs.
+//! reduction, and glibc's `atan` is a correctly-rounding routine with slow paths; none of them can be
+//! vectorised. These are fdlibm's kernels, inlined and branch-free, generic over fused or separate
+//! multiply-adds ([`MulAdd`]): within an ulp or two of libm (tested below), a few nanoseconds cheaper each,
+//! and the difference is most of what a closed-form IK costs.
+
+/// Below this `|x|` the Cody-Waite reduction by `pi/2` is exact (`PIO2_HI` has 33 significant bits); above
+/// it (and for NaN) [`sin_cos`] calls the standard library, and the vectorised loops fall back to it.
+pub(crate) const REDUCTION_RANGE: f64 = 1e5;
 
 /// `(sin x, cos x)` to within about one ulp for `|x| < 1e5` (the standard library beyond, and for NaN).
 ///
 /// The solvers spend most of their time on the sines and cosines of their iterates; the standard
-/// library computes sine and cosine in two separate calls with full-range reduction. This is one
-/// Cody-Waite reduction by `pi/2` (exact for `|x| < 1e5`: `PIO2_HI` has 33 significant bits) and the
-/// minimax kernels of fdlibm's `__kernel_sin` / `__kernel_cos` on `[-pi/4, pi/4]` (coefficients from
-/// fdlibm, Copyright (C) 1993 Sun Microsystems: "Permission to use, copy, modify, and distribute this
-/// software is freely granted, provided that this notice is preserved").
+/// library computes sine and cosine in two separate calls with full-range reduction. This is
+/// [`sin_cos_reduced`]: one Cody-Waite reduction and fdlibm's kernels.
 #[inline]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
+    if !(x.abs() < REDUCTION_RANGE) {
+        return x.sin_cos();
+    }
+    sin_cos_reduced::<Plain>(x)
+}
+
+/// `(sin x, cos x)` for `|x| < REDUCTION_RANGE`, branch-free (the vectorised loops use it): one Cody-Waite
+/// reduction by `pi/2` and the minimax kernels of fdlibm's `__kernel_sin` / `__kernel_cos` on
+/// `[-pi/4, pi/4]` (coefficients from fdlibm, Copyright (C) 1993 Sun Microsystems: "Permission to use,
+/// copy, modify, and distribute this software is freely granted, provided that this notice is preserved").
+#[inline(always)]
+pub(crate) fn sin_cos_reduced<M: MulAdd>(x: f64) -> (f64, f64) {
     const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
     #[allow(clippy::excessive_precision)] // fdlibm's constants, as published
     const PIO2_HI: f64 = 1.570_796_326_734_125_614_17;
     #[allow(clippy::excessive_precision)]
     const PIO2_LO: f64 = 6.077_100_506_506_192_249_32e-11;
-    if !(x.abs() < 1e5) {
-        return x.sin_cos();
-    }
-    // Round to nearest by the 1.5 * 2^52 trick: `f64::round` is a library call without SSE4.1.
+    // Round to nearest by the 1.5 * 2^52 trick (`f64::round` is a library call without SSE4.1); the
+    // shifted value's low mantissa bits are then the quadrant `n mod 4`, also in the vector units.
     const TO_INT: f64 = 6_755_399_441_055_744.0;
-    let n = (x * INV_PIO2 + TO_INT) - TO_INT;
+    let shifted = x * INV_PIO2 + TO_INT;
+    let n = shifted - TO_INT;
+    let quadrant = shifted.to_bits() & 3;
     let r = (x - n * PIO2_HI) - n * PIO2_LO;
-    let (sin, cos) = kernel_sin_cos(r);
-    match (n as i64) & 3 {
-        0 => (sin, cos),
-        1 => (cos, -sin),
-        2 => (-sin, -cos),
-        _ => (-cos, sin),
-    }
+    let (s, c) = kernel_sin_cos::<M>(r);
+    // Quadrant 0: (s, c), 1: (c, -s), 2: (-s, -c), 3: (-c, s).
+    let (sn, cs) = if quadrant & 1 == 1 { (c, s) } else { (s, c) };
+    let sin = if quadrant & 2 != 0 { -sn } else { sn };
+    let cos = if (quadrant + 1) & 2 != 0 { -cs } else { cs };
+    (sin, cos)
 }
 
 /// [`sin_cos`] of two angles, `([sin x0, sin x1], [cos x0, cos x1])`, bit for bit: when both are below
@@ -45,8 +58,8 @@ pub(crate) fn sin_cos2(x: [f64; 2]) -> ([f64; 2], [f64; 2]) {
     if !(x[0].abs() < NO_REDUCTION && x[1].abs() < NO_REDUCTION) {
         return sin_cos2_reduced(x);
     }
-    let (s0, c0) = kernel_sin_cos(x[0]);
-    let (s1, c1) = kernel_sin_cos(x[1]);
+    let (s0, c0) = kernel_sin_cos::<Plain>(x[0]);
+    let (s1, c1) = kernel_sin_cos::<Plain>(x[1]);
     ([s0, s1], [c0, c1])
 }
 
@@ -60,7 +73,7 @@ fn sin_cos2_reduced(x: [f64; 2]) -> ([f64; 2], [f64; 2]) {
 /// fdlibm's `__kernel_sin` / `__kernel_cos` (tail `y = 0`) on `[-pi/4, pi/4]`.
 #[inline(always)]
 #[allow(clippy::excessive_precision)] // fdlibm's constants, as published
-fn kernel_sin_cos(r: f64) -> (f64, f64) {
+fn kernel_sin_cos<M: MulAdd>(r: f64) -> (f64, f64) {
     const S1: f64 = -1.666_666_666_666_663_243_48e-1;
     const S2: f64 = 8.333_333_333_322_489_461_24e-3;
     const S3: f64 = -1.984_126_982_985_794_931_34e-4;
@@ -75,22 +88,54 @@ fn kernel_sin_cos(r: f64) -> (f64, f64) {
     const C6: f64 = -1.135_964_755_778_819_482_65e-11;
     let z = r * r;
     let w = z * z;
-    let sr = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
-    let sin = r + z * r * (S1 + z * sr);
-    let cr = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let sr = M::madd(z * w, M::madd(z, S6, S5), M::madd(z, M::madd(z, S4, S3), S2));
+    let sin = M::madd(z * r, M::madd(z, sr, S1), r);
+    let cr = M::madd(w * w, M::madd(z, M::madd(z, C6, C5), C4), z * M::madd(z, M::madd(z, C3, C2), C1));
     let hz = 0.5 * z;
     let one_minus = 1.0 - hz;
-    let cos = one_minus + (((1.0 - one_minus) - hz) + z * cr);
+    let cos = one_minus + M::madd(z, cr, (1.0 - one_minus) - hz);
     (sin, cos)
 }
 
-/// `atan x` to within an ulp or two (fdlibm's `s_atan.c`: reduction to `|x| < 7/16` by the arctangents
-/// of 0.5, 1, 1.5 and infinity, stored as hi/lo pairs, then an odd polynomial of degree 23). Same
-/// provenance and notice as [`sin_cos`]. NaN gives NaN, `+-inf` gives `+-pi/2`.
-#[inline]
+/// `a * b + c`, fused where the CPU has FMA. The vectorised loops are compiled twice, with and without
+/// the `fma` target feature; the generic path must not call libm's software `fma`.
+pub(crate) trait MulAdd {
+    fn madd(a: f64, b: f64, c: f64) -> f64;
+}
+
+/// Separate multiply and add: any CPU, and the scalar paths.
+pub(crate) struct Plain;
+impl MulAdd for Plain {
+    #[inline(always)]
+    fn madd(a: f64, b: f64, c: f64) -> f64 {
+        a * b + c
+    }
+}
+
+/// One fused instruction: only inside functions compiled with the `fma` target feature.
+#[cfg(target_arch = "x86_64")]
+pub(crate) struct Fused;
+#[cfg(target_arch = "x86_64")]
+impl MulAdd for Fused {
+    #[inline(always)]
+    fn madd(a: f64, b: f64, c: f64) -> f64 {
+        a.mul_add(b, c)
+    }
+}
+
+/// `atan(num / den)` to within an ulp or two, with one division: fdlibm's `s_atan.c` with its argument
+/// reductions applied to the fraction itself. For finite `num`, `den` (not both zero, which gives NaN).
+///
+/// fdlibm reduces `|x|` to `|t| < 7/16` by the arctangents of 0.5, 1, 1.5 and infinity (stored as hi/lo
+/// pairs), e.g. `t = (x - 1) / (x + 1)`, then evaluates an odd polynomial of degree 23. With
+/// `x = num / den` each reduced argument is again one fraction, `(a - b) / (a + b)` for `a = |num|`,
+/// `b = |den|`: the IK's `tan(alpha / 2)` never needs its own division. Branch-free (every candidate
+/// computed, one selected), so the vectorised loops use it too. Same provenance and notice as [`sin_cos`].
+#[inline(always)]
 // fdlibm's constants, as published: ATAN_HI[1] and [3] are pi/4 and pi/2, kept beside their low parts.
 #[allow(clippy::excessive_precision, clippy::approx_constant)]
-pub(crate) fn atan(x: f64) -> f64 {
+pub(crate) fn atan_ratio<M: MulAdd>(num: f64, den: f64) -> f64 {
+    // fdlibm's atan(0.5), atan(1), atan(1.5), atan(inf) as hi/lo pairs.
     const ATAN_HI: [f64; 4] = [
         4.636_476_090_008_060_935_15e-01,
         7.853_981_633_974_482_789_99e-01,
@@ -116,40 +161,125 @@ pub(crate) fn atan(x: f64) -> f64 {
         -3.653_157_274_421_691_552_70e-02,
         1.628_582_011_536_578_236_23e-02,
     ];
-    let a = x.abs();
-    if !(a < 4.4e15) {
-        // |x| >= 2^52 or NaN: atan is pi/2 to double precision.
-        return if a.is_nan() { x } else { (ATAN_HI[3] + ATAN_LO[3]).copysign(x) };
-    }
-    let (id, t) = if a < 0.4375 {
-        (None, a)
-    } else if a < 0.6875 {
-        (Some(0), (2.0 * a - 1.0) / (2.0 + a))
-    } else if a < 1.1875 {
-        (Some(1), (a - 1.0) / (a + 1.0))
-    } else if a < 2.4375 {
-        (Some(2), (a - 1.5) / (1.0 + 1.5 * a))
+    const TAN_PI_8: f64 = 0.414_213_562_373_095_1;
+    const TAN_3PI_8: f64 = 2.414_213_562_373_095;
+    let (a, b) = (num.abs(), den.abs());
+    // fdlibm's interval bounds 7/16, 11/16, 19/16, 39/16 on |x| = a / b, compared without dividing
+    // (a NaN input falls through to the last interval and stays NaN).
+    // fdlibm's polynomial holds to |t| < 7/16, wider than the |t| <= tan(pi/8) left by three intervals
+    // (offsets 0, pi/4, pi/2). Every fraction first, then plain selects: arithmetic inside the branches
+    // would keep them branches, and the loops unvectorised.
+    let (mid, big) = ((a - b, a + b), (-b, a));
+    let (t_num, t_den, hi, lo) = if a <= TAN_PI_8 * b {
+        (a, b, 0.0, 0.0)
+    } else if a <= TAN_3PI_8 * b {
+        (mid.0, mid.1, ATAN_HI[1], ATAN_LO[1])
     } else {
-        (Some(3), -1.0 / a)
+        (big.0, big.1, ATAN_HI[3], ATAN_LO[3])
     };
+    let t = t_num / t_den;
     let z = t * t;
     let w = z * z;
     // fdlibm's two polynomials in w (odd and even coefficients), each in Estrin's scheme: the IK waits on
     // this result, and Estrin halves the chain of dependent multiply-adds.
     let w2 = w * w;
     let w4 = w2 * w2;
-    let s1 = z * ((AT[0] + w * AT[2]) + w2 * (AT[4] + w * AT[6]) + w4 * (AT[8] + w * AT[10]));
-    let s2 = w * ((AT[1] + w * AT[3]) + w2 * (AT[5] + w * AT[7]) + w4 * AT[9]);
-    let r = match id {
-        None => t - t * (s1 + s2),
-        Some(i) => ATAN_HI[i] - ((t * (s1 + s2) - ATAN_LO[i]) - t),
-    };
-    r.copysign(x)
+    let s1 = z * M::madd(w4, M::madd(w, AT[10], AT[8]), M::madd(w2, M::madd(w, AT[6], AT[4]), M::madd(w, AT[2], AT[0])));
+    let s2 = w * M::madd(w4, AT[9], M::madd(w2, M::madd(w, AT[7], AT[5]), M::madd(w, AT[3], AT[1])));
+    let r = hi - (M::madd(t, s1 + s2, -lo) - t);
+    // r >= 0; the quotient's sign is the XOR of the signs.
+    const SIGN: u64 = 1 << 63;
+    f64::from_bits(r.to_bits() ^ ((num.to_bits() ^ den.to_bits()) & SIGN))
 }
 
 #[cfg(test)]
 mod tests {
-    use super::{atan, sin_cos};
+    use super::{atan_ratio, sin_cos, sin_cos_reduced, MulAdd, Plain};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn ulps(a: f64, b: f64) -> f64 {
+        (a - b).abs() / (f64::EPSILON * a.abs().max(b.abs()).max(f64::MIN_POSITIVE))
+    }
+
+    /// Both multiply-add flavours of a generic function: plain everywhere, fused where the CPU has FMA.
+    fn each_flavour(check: impl Fn(&dyn Fn(f64, f64) -> f64, &dyn Fn(f64) -> (f64, f64))) {
+        check(&atan_ratio::<Plain>, &sin_cos_reduced::<Plain>);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("fma") {
+            #[target_feature(enable = "fma")]
+            fn atan_fused(n: f64, d: f64) -> f64 {
+                atan_ratio::<super::Fused>(n, d)
+            }
+            #[target_feature(enable = "fma")]
+            fn sin_cos_fused(x: f64) -> (f64, f64) {
+                sin_cos_reduced::<super::Fused>(x)
+            }
+            // SAFETY: the CPU has FMA (checked above).
+            check(&|n, d| unsafe { atan_fused(n, d) }, &|x| unsafe { sin_cos_fused(x) });
+        }
+    }
+
+    #[test]
+    fn sin_cos_reduced_matches_std_in_both_flavours() {
+        each_flavour(|_, sin_cos| {
+            let mut rng = ChaCha8Rng::seed_from_u64(1);
+            let mut worst = 0.0f64;
+            for i in 0..200_000 {
+                let range = if i % 2 == 0 { 4.0 } else { super::REDUCTION_RANGE };
+                let x: f64 = rng.random_range(-range..range);
+                let (s, c) = sin_cos(x);
+                // Absolute error: near a zero of sin or cos the reduced argument's own rounding dominates
+                // any relative measure.
+                worst = worst.max((s - x.sin()).abs()).max((c - x.cos()).abs());
+            }
+            assert!(worst < 4e-16, "worst {worst:e}");
+            for x in [0.0, 1e-300, std::f64::consts::FRAC_PI_4, 0.5, -2.0, 3.0, 1e4 + 0.3] {
+                let (s, c) = sin_cos(x);
+                assert!(ulps(s, x.sin()) <= 2.0 && ulps(c, x.cos()) <= 2.0, "x = {x}");
+            }
+        });
+    }
+
+    #[test]
+    fn atan_ratio_matches_atan2_in_both_flavours() {
+        each_flavour(|atan_ratio, _| {
+            let mut rng = ChaCha8Rng::seed_from_u64(2);
+            let mut worst = 0.0f64;
+            for i in 0..200_000 {
+                // Ratios from 1e-6 to 1e6 across every reduction interval, numerators and denominators of
+                // any sign and of the IK's magnitudes (mm^2 to mm^4).
+                let scale: f64 = [1e-3, 1.0, 62.0 * 62.0, 1e8][i % 4];
+                let ratio = 10f64.powf(rng.random_range(-6.0..6.0));
+                let den_sign: f64 = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+                let den = scale * rng.random_range(0.5..2.0) * den_sign;
+                let num = den.abs() * ratio * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+                // atan2 of the magnitudes is the correctly rounded reference without the quotient's rounding.
+                let want = num.abs().atan2(den.abs()).copysign(num * den);
+                worst = worst.max(ulps(atan_ratio(num, den), want));
+            }
+            assert!(worst <= 2.0, "worst {worst} ulp");
+            // Signed zeros and the quotient's sign, the interval bounds from both sides, a zero denominator.
+            assert_eq!(atan_ratio(0.0, 5.0).to_bits(), 0.0f64.to_bits());
+            assert_eq!(atan_ratio(0.0, -5.0).to_bits(), (-0.0f64).to_bits());
+            assert_eq!(atan_ratio(3.0, 0.0), std::f64::consts::FRAC_PI_2);
+            assert_eq!(atan_ratio(-3.0, 0.0), -std::f64::consts::FRAC_PI_2);
+            assert!(atan_ratio(0.0, 0.0).is_nan() && atan_ratio(f64::NAN, 1.0).is_nan());
+            for bound in [0.4375f64, 0.6875, 1.1875, 2.4375] {
+                for x in [bound * (1.0 - 1e-16), bound, bound * (1.0 + 2e-16)] {
+                    assert!(ulps(atan_ratio(-x * 8.0, 8.0), -x.atan()) <= 2.0, "x = {x}");
+                }
+            }
+        });
+    }
+
+    #[test]
+    fn plain_madd_is_multiply_then_add() {
+        // The scalar paths' results must not depend on the CPU: no fusing in `Plain`.
+        let (a, b, c) = (1.0 + f64::EPSILON, 1.0 - f64::EPSILON, -1.0);
+        assert_eq!(Plain::madd(a, b, c), a * b + c);
+        assert_ne!(Plain::madd(a, b, c), a.mul_add(b, c));
+    }
 
     #[test]
     fn sin_cos_matches_std_to_an_ulp_or_two() {
@@ -178,6 +308,10 @@ mod tests {
                 assert!(c[i].to_bits() == c0.to_bits() || (c0.is_nan() && c[i].is_nan()), "cos {}", pair[i]);
             }
         }
+    }
+
+    fn atan(x: f64) -> f64 {
+        atan_ratio::<Plain>(x, 1.0)
     }
 
     #[test]
