@@ -98,9 +98,11 @@ pub fn ik<'py>(
             .zip(rows.par_chunks(ROWS_PER_TASK))
             .enumerate()
             .filter_map(|(task, ((a, ok), p))| {
-                // The block is checked while it is in cache, then solved.
-                if let Some(r) = p.iter().position(|row| !(row[0].is_finite() && row[1].is_finite())) {
-                    return Some(task * ROWS_PER_TASK + r);
+                // The block is checked while it is in cache (a fold without early exit, which vectorises;
+                // the bad row is looked for only when there is one), then solved.
+                let finite = |row: &[f64; 2]| row[0].is_finite() & row[1].is_finite();
+                if !p.iter().fold(true, |all, row| all & finite(row)) {
+                    return p.iter().position(|row| !finite(row)).map(|r| task * ROWS_PER_TASK + r);
                 }
                 linkage.ik_batch(p, a, ok);
                 None

@@ -123,31 +123,23 @@ impl MulAdd for Fused {
     }
 }
 
-/// `atan(num / den)` to within an ulp or two, with one division: fdlibm's `s_atan.c` with its argument
-/// reductions applied to the fraction itself. For finite `num`, `den` (not both zero, which gives NaN).
+/// `atan(num / den)` to within two ulp, with one division, for finite `num`, `den` (not both zero, which
+/// gives NaN; so does a NaN input).
 ///
-/// fdlibm reduces `|x|` to `|t| < 7/16` by the arctangents of 0.5, 1, 1.5 and infinity (stored as hi/lo
-/// pairs), e.g. `t = (x - 1) / (x + 1)`, then evaluates an odd polynomial of degree 23. With
-/// `x = num / den` each reduced argument is again one fraction, `(a - b) / (a + b)` for `a = |num|`,
-/// `b = |den|`: the IK's `tan(alpha / 2)` never needs its own division. Branch-free (every candidate
-/// computed, one selected), so the vectorised loops use it too. Same provenance and notice as [`sin_cos`].
+/// After fdlibm's `s_atan.c`: `|x|` is reduced to `|t| <= tan(pi/8)` by the arctangents of 1 and infinity
+/// (`t = (x - 1) / (x + 1)`, `t = -1 / x`), whose hi/lo pairs are added back, and `atan t` is fdlibm's odd
+/// polynomial of degree 23, which holds to `|t| < 7/16`. fdlibm uses five intervals to stay within one
+/// ulp; three are enough for two (tested below) and cost fewer selects. With `x = num / den` each reduced
+/// argument is again one fraction, `(a - b) / (a + b)` for `a = |num|`, `b = |den|`: the IK's
+/// `tan(alpha / 2)` never needs its own division. Branch-free, so the vectorised loops use it too. Same
+/// provenance and notice as [`sin_cos`].
 #[inline(always)]
-// fdlibm's constants, as published: ATAN_HI[1] and [3] are pi/4 and pi/2, kept beside their low parts.
+// fdlibm's constants, as published: ATAN_HI is pi/4 and pi/2, kept beside their low parts.
 #[allow(clippy::excessive_precision, clippy::approx_constant)]
 pub(crate) fn atan_ratio<M: MulAdd>(num: f64, den: f64) -> f64 {
-    // fdlibm's atan(0.5), atan(1), atan(1.5), atan(inf) as hi/lo pairs.
-    const ATAN_HI: [f64; 4] = [
-        4.636_476_090_008_060_935_15e-01,
-        7.853_981_633_974_482_789_99e-01,
-        9.827_937_232_473_290_540_82e-01,
-        1.570_796_326_794_896_558_00e+00,
-    ];
-    const ATAN_LO: [f64; 4] = [
-        2.269_877_745_296_168_709_24e-17,
-        3.061_616_997_868_383_017_93e-17,
-        1.390_331_103_123_099_845_16e-17,
-        6.123_233_995_736_766_035_87e-17,
-    ];
+    // fdlibm's atan(1) and atan(inf) as hi/lo pairs.
+    const ATAN_HI: [f64; 2] = [7.853_981_633_974_482_789_99e-01, 1.570_796_326_794_896_558_00e+00];
+    const ATAN_LO: [f64; 2] = [3.061_616_997_868_383_017_93e-17, 6.123_233_995_736_766_035_87e-17];
     const AT: [f64; 11] = [
         3.333_333_333_333_293_180_27e-01,
         -1.999_999_999_987_648_324_76e-01,
@@ -164,18 +156,16 @@ pub(crate) fn atan_ratio<M: MulAdd>(num: f64, den: f64) -> f64 {
     const TAN_PI_8: f64 = 0.414_213_562_373_095_1;
     const TAN_3PI_8: f64 = 2.414_213_562_373_095;
     let (a, b) = (num.abs(), den.abs());
-    // fdlibm's interval bounds 7/16, 11/16, 19/16, 39/16 on |x| = a / b, compared without dividing
-    // (a NaN input falls through to the last interval and stays NaN).
-    // fdlibm's polynomial holds to |t| < 7/16, wider than the |t| <= tan(pi/8) left by three intervals
-    // (offsets 0, pi/4, pi/2). Every fraction first, then plain selects: arithmetic inside the branches
-    // would keep them branches, and the loops unvectorised.
+    // The bounds tan(pi/8) and tan(3 pi/8) on |x| = a / b, compared without dividing (NaN falls through to
+    // the last interval). Every fraction first, then plain selects: arithmetic inside the branches would
+    // keep them branches, and the loops unvectorised.
     let (mid, big) = ((a - b, a + b), (-b, a));
     let (t_num, t_den, hi, lo) = if a <= TAN_PI_8 * b {
         (a, b, 0.0, 0.0)
     } else if a <= TAN_3PI_8 * b {
-        (mid.0, mid.1, ATAN_HI[1], ATAN_LO[1])
+        (mid.0, mid.1, ATAN_HI[0], ATAN_LO[0])
     } else {
-        (big.0, big.1, ATAN_HI[3], ATAN_LO[3])
+        (big.0, big.1, ATAN_HI[1], ATAN_LO[1])
     };
     let t = t_num / t_den;
     let z = t * t;
@@ -265,7 +255,7 @@ mod tests {
             assert_eq!(atan_ratio(3.0, 0.0), std::f64::consts::FRAC_PI_2);
             assert_eq!(atan_ratio(-3.0, 0.0), -std::f64::consts::FRAC_PI_2);
             assert!(atan_ratio(0.0, 0.0).is_nan() && atan_ratio(f64::NAN, 1.0).is_nan());
-            for bound in [0.4375f64, 0.6875, 1.1875, 2.4375] {
+            for bound in [0.414_213_562_373_095_1f64, 2.414_213_562_373_095, 0.4375, 1.1875] {
                 for x in [bound * (1.0 - 1e-16), bound, bound * (1.0 + 2e-16)] {
                     assert!(ulps(atan_ratio(-x * 8.0, 8.0), -x.atan()) <= 2.0, "x = {x}");
                 }
@@ -319,7 +309,7 @@ mod tests {
         // Every reduction interval and its edges, both signs, tiny and huge arguments.
         let mut xs: Vec<f64> = (-40_000..=40_000).map(|k| k as f64 * 1.3e-4).collect();
         xs.extend((0..4000).map(|k| 10f64.powf(-300.0 + k as f64 * 0.155)));
-        xs.extend([0.4375, 0.6875, 1.1875, 2.4375, 4.4e15, 1e300, f64::INFINITY, f64::MIN_POSITIVE, 0.0]);
+        xs.extend([0.414_213_562_373_095_1, 2.414_213_562_373_095, 0.4375, 2.4375, 4.4e15, 1e300, f64::INFINITY, f64::MIN_POSITIVE, 0.0]);
         for x in xs.iter().flat_map(|&x| [x, -x]) {
             let (r, r0) = (atan(x), x.atan());
             let ulp = f64::EPSILON * r0.abs().max(f64::MIN_POSITIVE);
