@@ -182,9 +182,27 @@ pub(crate) fn atan_ratio<M: MulAdd>(num: f64, den: f64) -> f64 {
     f64::from_bits(r.to_bits() ^ ((num.to_bits() ^ den.to_bits()) & SIGN))
 }
 
+/// `acos x` to within a few ulp (NaN outside `[-1, 1]`), branch-free for the vectorised loops:
+/// `atan(sqrt(1 - x^2) / |x|)`, reflected about `pi/2` for negative `x`. `(1 - x)(1 + x)` keeps the digits
+/// of `1 - x^2` near `x = 1`, where the spherical-joint angles live.
+#[inline(always)]
+#[allow(clippy::excessive_precision)] // fdlibm's pi as a hi/lo pair
+pub(crate) fn acos<M: MulAdd>(x: f64) -> f64 {
+    const PI_HI: f64 = 3.141_592_653_589_793_116e+00;
+    const PI_LO: f64 = 1.224_646_799_147_353_207_2e-16;
+    let sine = ((1.0 - x) * (1.0 + x)).sqrt();
+    let angle = atan_ratio::<M>(sine, x.abs());
+    let reflected = (PI_HI - angle) + PI_LO;
+    if x < 0.0 {
+        reflected
+    } else {
+        angle
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::{atan_ratio, sin_cos, sin_cos_reduced, MulAdd, Plain};
+    use super::{acos, atan_ratio, sin_cos, sin_cos_reduced, MulAdd, Plain};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -302,6 +320,21 @@ mod tests {
 
     fn atan(x: f64) -> f64 {
         atan_ratio::<Plain>(x, 1.0)
+    }
+
+    #[test]
+    fn acos_matches_std_to_a_few_ulp() {
+        // Dense over [-1, 1], denser near 1 (small joint angles: 1 - x from 1e-16 up), and the ends.
+        let mut xs: Vec<f64> = (-100_000..=100_000).map(|k| k as f64 * 1e-5).collect();
+        xs.extend((0..3000).map(|k| 1.0 - 10f64.powf(-16.0 + k as f64 * 0.005)));
+        xs.extend([1.0, -1.0, 0.0, -0.0, 0.5, -0.5, f64::MIN_POSITIVE]);
+        let mut worst = 0.0f64;
+        for x in xs.iter().flat_map(|&x| [x, -x]) {
+            let (r, r0) = (acos::<Plain>(x), x.acos());
+            worst = worst.max(ulps(r, r0));
+        }
+        assert!(worst <= 3.0, "worst {worst} ulp");
+        assert!(acos::<Plain>(1.0 + 1e-15).is_nan() && acos::<Plain>(-1.5).is_nan() && acos::<Plain>(f64::NAN).is_nan());
     }
 
     #[test]

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{LinkageError, Result};
 use crate::geometry::Linkage;
-use crate::grid_kernel::{RowKernel, LANES};
+use crate::grid_kernel::{Batch, RowKernel, LANES};
 use crate::FootAngles;
 
 /// Paper's spherical-joint travel, degrees (`+-21 deg`, paper section 4).
@@ -167,6 +167,24 @@ pub struct WorkspaceMaps {
     pub det_jq: Vec<f64>,
 }
 
+impl WorkspaceMaps {
+    /// Each grid row's slice of every map.
+    fn rows(&mut self, n_phi2: usize) -> Vec<MapRow<'_>> {
+        let rows = self.real.chunks_mut(n_phi2).zip(self.valid.chunks_mut(n_phi2)).zip(self.lambda.chunks_mut(n_phi2));
+        let more = self.max_joint_angle.chunks_mut(n_phi2).zip(self.det_jx.chunks_mut(n_phi2)).zip(self.det_jq.chunks_mut(n_phi2));
+        rows.zip(more)
+            .map(|(((real, valid), lambda), ((max_joint_angle, det_jx), det_jq))| MapRow {
+                real,
+                valid,
+                lambda,
+                max_joint_angle,
+                det_jx,
+                det_jq,
+            })
+            .collect()
+    }
+}
+
 /// A full evaluation: settings, summary and maps.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WorkspaceReport {
@@ -188,28 +206,6 @@ pub enum Parallelism {
     Parallel,
 }
 
-/// Per-point result of the grid kernel.
-#[derive(Debug, Clone, Copy)]
-struct PointEval {
-    real: bool,
-    valid: bool,
-    lambda: f64,
-    min_joint_cos: f64,
-    det_jx: f64,
-    det_jq: f64,
-}
-
-impl PointEval {
-    const UNREACHABLE: PointEval = PointEval {
-        real: false,
-        valid: false,
-        lambda: f64::NAN,
-        min_joint_cos: f64::NAN,
-        det_jx: f64::NAN,
-        det_jq: f64::NAN,
-    };
-}
-
 #[derive(Debug, Clone, Copy, Default)]
 struct RowSums {
     n_real: usize,
@@ -218,9 +214,29 @@ struct RowSums {
     lambda_sum: f64,
 }
 
-/// What a row loop must produce: only the summary (fast path) or every map entry too.
+impl RowSums {
+    /// Lanes `0..n` of a kernel batch, in lane order.
+    #[inline(always)]
+    fn add(&mut self, out: &Batch, n: usize) {
+        for lane in 0..n {
+            self.n_real += out.real[lane] as usize;
+            if out.valid[lane] {
+                self.n_valid += 1;
+                if out.lambda[lane].is_finite() {
+                    self.lambda_sum += out.lambda[lane];
+                } else {
+                    self.n_valid_singular += 1;
+                }
+            }
+        }
+    }
+}
+
+/// What a row loop must produce besides the sums: nothing (the optimiser's objective), every map, or each
+/// point's smallest joint-angle cosine.
 trait RowSink {
-    fn push(&mut self, j: usize, p: PointEval);
+    /// Lanes `0..n` of `out`, the batch whose first column is `start`.
+    fn push(&mut self, start: usize, out: &Batch, n: usize);
     /// The row's totals.
     fn sums(&self) -> RowSums;
 }
@@ -231,20 +247,40 @@ impl RowSink for SumOnly {
         self.0
     }
     #[inline(always)]
-    fn push(&mut self, _j: usize, p: PointEval) {
-        add_point(&mut self.0, &p);
+    fn push(&mut self, _start: usize, out: &Batch, n: usize) {
+        self.0.add(out, n);
     }
 }
 
-struct SumAndRecord<'a>(RowSums, &'a mut [PointEval]);
-impl RowSink for SumAndRecord<'_> {
+/// One row of each map.
+struct MapRow<'a> {
+    real: &'a mut [bool],
+    valid: &'a mut [bool],
+    lambda: &'a mut [f64],
+    max_joint_angle: &'a mut [f64],
+    det_jx: &'a mut [f64],
+    det_jq: &'a mut [f64],
+}
+
+struct SumAndMaps<'a>(RowSums, MapRow<'a>);
+impl RowSink for SumAndMaps<'_> {
     fn sums(&self) -> RowSums {
         self.0
     }
     #[inline(always)]
-    fn push(&mut self, j: usize, p: PointEval) {
-        add_point(&mut self.0, &p);
-        self.1[j] = p;
+    fn push(&mut self, start: usize, out: &Batch, n: usize) {
+        self.0.add(out, n);
+        let m = &mut self.1;
+        let span = start..start + n;
+        m.real[span.clone()].copy_from_slice(&out.real[..n]);
+        m.valid[span.clone()].copy_from_slice(&out.valid[..n]);
+        m.lambda[span.clone()].copy_from_slice(&out.lambda[..n]);
+        m.det_jx[span.clone()].copy_from_slice(&out.det_jx[..n]);
+        m.det_jq[span.clone()].copy_from_slice(&out.det_jq[..n]);
+        // The arc cosine over the lanes (branch-free, vectorised); NaN stays NaN where not real.
+        for (angle, &cos) in m.max_joint_angle[span].iter_mut().zip(&out.min_joint_cos[..n]) {
+            *angle = crate::trig::acos::<crate::trig::Plain>(cos);
+        }
     }
 }
 
@@ -255,22 +291,9 @@ impl RowSink for SumAndJointCos<'_> {
         self.0
     }
     #[inline(always)]
-    fn push(&mut self, j: usize, p: PointEval) {
-        add_point(&mut self.0, &p);
-        self.1[j] = p.min_joint_cos;
-    }
-}
-
-#[inline(always)]
-fn add_point(sums: &mut RowSums, p: &PointEval) {
-    sums.n_real += p.real as usize;
-    if p.valid {
-        sums.n_valid += 1;
-        if p.lambda.is_finite() {
-            sums.lambda_sum += p.lambda;
-        } else {
-            sums.n_valid_singular += 1;
-        }
+    fn push(&mut self, start: usize, out: &Batch, n: usize) {
+        self.0.add(out, n);
+        self.1[start..start + n].copy_from_slice(&out.min_joint_cos[..n]);
     }
 }
 
@@ -308,41 +331,29 @@ fn eval_row_avx2<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S) {
 fn eval_row_portable<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S) {
     let (s1, c1) = phi1.sin_cos();
     for b in 0..kernel.batches() {
-        let out = kernel.batch(c1, s1, b);
-        for lane in 0..kernel.lanes_in(b) {
-            let point = PointEval {
-                real: out.real[lane],
-                valid: out.valid[lane],
-                lambda: out.lambda[lane],
-                min_joint_cos: out.min_joint_cos[lane],
-                det_jx: out.det_jx[lane],
-                det_jq: out.det_jq[lane],
-            };
-            sink.push(b * LANES + lane, point);
-        }
+        sink.push(b * LANES, &kernel.batch(c1, s1, b), kernel.lanes_in(b));
     }
 }
 
-/// Every row of the grid, each writing its per-point results into its own row of `out` (row-major), on
-/// the calling thread or on rayon's pool; the row sums are combined in row order either way.
-fn eval_rows_into<'o, T: Send, S: RowSink>(
+/// Every row of the grid, row `i` filling its sink made from `rows[i]` (its slices of the outputs), on the
+/// calling thread or on rayon's pool; the row sums are combined in row order either way.
+fn eval_rows_into<R: Send, S: RowSink>(
     kernel: &RowKernel,
     grid: &Grid,
     par: Parallelism,
-    out: &'o mut [T],
-    sink_for_row: impl Fn(&'o mut [T]) -> S + Sync,
+    rows: Vec<R>,
+    sink_for_row: impl Fn(R) -> S + Sync,
 ) -> WorkspaceSummary {
-    let row = |(i, row_out): (usize, &'o mut [T])| {
+    let row = |(i, row_out): (usize, R)| {
         let mut sink = sink_for_row(row_out);
         eval_row(kernel, grid.phi1.value(i), &mut sink);
         sink.sums()
     };
-    let n2 = grid.phi2.len;
-    let rows: Vec<RowSums> = match par {
-        Parallelism::Sequential => out.chunks_mut(n2).enumerate().map(row).collect(),
-        Parallelism::Parallel => out.par_chunks_mut(n2).enumerate().map(row).collect(),
+    let sums: Vec<RowSums> = match par {
+        Parallelism::Sequential => rows.into_iter().enumerate().map(row).collect(),
+        Parallelism::Parallel => rows.into_par_iter().enumerate().map(row).collect(),
     };
-    summarize(rows.into_iter(), grid.len())
+    summarize(sums.into_iter(), grid.len())
 }
 
 fn summarize(rows: impl Iterator<Item = RowSums>, n_total: usize) -> WorkspaceSummary {
@@ -391,16 +402,8 @@ impl Linkage {
         let cos_limit = check_settings(settings)?;
         let grid = &settings.grid;
         let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
-        let row = |i: usize| {
-            let mut sink = SumOnly(RowSums::default());
-            eval_row(&kernel, grid.phi1.value(i), &mut sink);
-            sink.sums()
-        };
-        let rows: Vec<RowSums> = match par {
-            Parallelism::Sequential => (0..grid.phi1.len).map(row).collect(),
-            Parallelism::Parallel => (0..grid.phi1.len).into_par_iter().map(row).collect(),
-        };
-        Ok(summarize(rows.into_iter(), grid.len()))
+        // Rows of nothing: a `Vec<()>` does not allocate.
+        Ok(eval_rows_into(&kernel, grid, par, vec![(); grid.phi1.len], |()| SumOnly(RowSums::default())))
     }
 
     /// The summary and every per-point map (real, valid, `lambda`, largest joint angle, `det Jx`, `det Jq`).
@@ -408,16 +411,16 @@ impl Linkage {
         let cos_limit = check_settings(settings)?;
         let grid = &settings.grid;
         let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
-        let mut points = vec![PointEval::UNREACHABLE; grid.len()];
-        let summary = eval_rows_into(&kernel, grid, par, &mut points, |out| SumAndRecord(RowSums::default(), out));
-        let maps = WorkspaceMaps {
-            real: points.iter().map(|p| p.real).collect(),
-            valid: points.iter().map(|p| p.valid).collect(),
-            lambda: points.iter().map(|p| p.lambda).collect(),
-            max_joint_angle: points.iter().map(|p| p.min_joint_cos.acos()).collect(),
-            det_jx: points.iter().map(|p| p.det_jx).collect(),
-            det_jq: points.iter().map(|p| p.det_jq).collect(),
+        let n = grid.len();
+        let mut maps = WorkspaceMaps {
+            real: vec![false; n],
+            valid: vec![false; n],
+            lambda: vec![0.0; n],
+            max_joint_angle: vec![0.0; n],
+            det_jx: vec![0.0; n],
+            det_jq: vec![0.0; n],
         };
+        let summary = eval_rows_into(&kernel, grid, par, maps.rows(grid.phi2.len), |row| SumAndMaps(RowSums::default(), row));
         Ok(WorkspaceReport { settings: *settings, summary, maps })
     }
 
@@ -442,7 +445,8 @@ impl Linkage {
             return Err(crate::error::invalid("joint_cos length", joint_cos.len() as f64, "must equal the grid size"));
         }
         let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
-        Ok(eval_rows_into(&kernel, grid, par, joint_cos, |out| SumAndJointCos(RowSums::default(), out)))
+        let rows = joint_cos.chunks_mut(grid.phi2.len).collect();
+        Ok(eval_rows_into(&kernel, grid, par, rows, |row| SumAndJointCos(RowSums::default(), row)))
     }
 
     /// The real-solution map (paper Fig. 4, light region): `true` where both chains have real IK, row-major.
