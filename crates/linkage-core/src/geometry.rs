@@ -250,6 +250,28 @@ impl Linkage {
         Ok(Self { chains, branch, neutral_alpha, neutral_rod, crank_housing_at_zero })
     }
 
+    /// Whether the second chain is the first one mirrored in the plane `z = 0` (the paper's designs, and
+    /// any linkage built that way): then chain 2 at the pose `(-phi1, phi2)` is chain 1 at `(phi1, phi2)`
+    /// with the same servo angle, and a grid symmetric in `phi1` needs only half its rows solved.
+    ///
+    /// Mirroring `z` reverses the sense of rotation, so the mirrored servo axis is `-M n`. The measured
+    /// chains must mirror exactly; the quantities derived from them (branch, housings) to rounding.
+    pub(crate) fn is_z_mirror_symmetric(&self) -> bool {
+        let mirror = |v: &Vector3<f64>| Vector3::new(v.x, v.y, -v.z);
+        let [a, b] = [self.chains[0].spec, self.chains[1].spec];
+        let chains_mirror = b.s == mirror(&a.s)
+            && b.r == mirror(&a.r)
+            && b.p == mirror(&a.p)
+            && b.n == -mirror(&a.n)
+            && b.l == a.l;
+        let close = |u: &Vector3<f64>, v: &Vector3<f64>| (u - v).norm() <= 1e-12;
+        chains_mirror
+            && self.branch[0] == self.branch[1]
+            && (self.neutral_alpha[0] - self.neutral_alpha[1]).abs() <= 1e-12
+            && close(&self.neutral_rod[1], &mirror(&self.neutral_rod[0]))
+            && close(&self.crank_housing_at_zero[1], &mirror(&self.crank_housing_at_zero[0]))
+    }
+
     /// The two chains: `[chain of alpha1, chain of alpha2]`.
     pub fn chains(&self) -> &[Chain; 2] {
         &self.chains

@@ -64,6 +64,9 @@ pub(crate) struct Batch {
     pub valid: [bool; LANES],
     /// `+inf` where `Jx` is singular.
     pub lambda: Lanes,
+    /// `lambda` of the mirrored pose `(-phi1, phi2)` of a z-mirror-symmetric linkage (only when asked for,
+    /// else unset): `|J^T (-1, 1)| / sqrt 2` at this pose, from the same `J`.
+    pub lambda_mirror: Lanes,
     pub min_joint_cos: Lanes,
     pub det_jx: Lanes,
     pub det_jq: Lanes,
@@ -195,9 +198,10 @@ impl RowKernel {
         }
     }
 
-    /// Evaluate batch `b` of the row with `phi1` given by its cosine and sine.
+    /// Evaluate batch `b` of the row with `phi1` given by its cosine and sine; with `MIRROR`, also
+    /// [`Batch::lambda_mirror`].
     #[inline(always)]
-    pub(crate) fn batch(&self, c1: f64, s1: f64, b: usize) -> Batch {
+    pub(crate) fn batch<const MIRROR: bool>(&self, c1: f64, s1: f64, b: usize) -> Batch {
         let base = b * LANES;
         let mut real = [true; LANES];
         let mut min_cos: Lanes = [1.0; LANES];
@@ -231,11 +235,15 @@ impl RowKernel {
             let det = a * d - b * c;
             let norm_sq = a * a + b * b + c * c + d * d;
             let singular = !(det.abs() > crate::closure::SINGULAR_RELATIVE_DET * norm_sq);
-            let t1 = g1 * (a - b);
-            let t2 = g2 * (d - c);
-            let lambda = (t1 * t1 + t2 * t2).sqrt() / det.abs() * std::f64::consts::FRAC_1_SQRT_2;
+            // lambda = |J^T u| / sqrt 2, J^T u = -Jq^T Jx^-T u, for u = (1, 1); at the mirrored pose
+            // J' = diag(-1, 1) J S (S swaps the servos), so lambda' is the same with u = (-1, 1).
+            let lambda_of = |t1: f64, t2: f64| (t1 * t1 + t2 * t2).sqrt() / det.abs() * std::f64::consts::FRAC_1_SQRT_2;
             let is_real = out.real[lane];
-            out.lambda[lane] = if !is_real { f64::NAN } else if singular { f64::INFINITY } else { lambda };
+            let defined = |lambda: f64| if !is_real { f64::NAN } else if singular { f64::INFINITY } else { lambda };
+            out.lambda[lane] = defined(lambda_of(g1 * (a - b), g2 * (d - c)));
+            if MIRROR {
+                out.lambda_mirror[lane] = defined(lambda_of(g1 * (a + b), g2 * (c + d)));
+            }
             out.det_jx[lane] = if is_real { det } else { f64::NAN };
             out.det_jq[lane] = if is_real { -g1 * g2 } else { f64::NAN };
             out.min_joint_cos[lane] = if is_real { min_cos[lane].clamp(-1.0, 1.0) } else { f64::NAN };

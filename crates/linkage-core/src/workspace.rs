@@ -278,7 +278,7 @@ impl RowSink for SumAndMaps<'_> {
         m.det_jx[span.clone()].copy_from_slice(&out.det_jx[..n]);
         m.det_jq[span.clone()].copy_from_slice(&out.det_jq[..n]);
         // The arc cosine over the lanes (branch-free, vectorised); NaN stays NaN where not real.
-        for (angle, &cos) in m.max_joint_angle[span].iter_mut().zip(&out.min_joint_cos[..n]) {
+        for (angle, &cos) in m.max_joint_angle[span].iter_mut().zip(&out.min_joint_cos) {
             *angle = crate::trig::acos::<crate::trig::Plain>(cos);
         }
     }
@@ -297,62 +297,105 @@ impl RowSink for SumAndJointCos<'_> {
     }
 }
 
-/// One row of the grid on the widest vector unit this CPU has. The kernel has no fused multiply-adds and
-/// IEEE `sqrt`/division in every width, so each path returns the same bits; only the speed differs.
-fn eval_row<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S) {
+/// One row of the grid on the widest vector unit this CPU has, and with `mirror` the row of `-phi1` too
+/// (see [`Linkage::is_z_mirror_symmetric`]). The kernel has no fused multiply-adds and IEEE `sqrt`/division
+/// in every width, so each path returns the same bits; only the speed differs.
+fn eval_row<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU has just been checked for the feature the function is compiled for.
-            return unsafe { eval_row_avx512(kernel, phi1, sink) };
+            return unsafe { eval_row_avx512(kernel, phi1, sink, mirror) };
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: as above.
-            return unsafe { eval_row_avx2(kernel, phi1, sink) };
+            return unsafe { eval_row_avx2(kernel, phi1, sink, mirror) };
         }
     }
-    eval_row_portable(kernel, phi1, sink)
+    eval_row_portable(kernel, phi1, sink, mirror)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn eval_row_avx512<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S) {
-    eval_row_portable(kernel, phi1, sink)
+fn eval_row_avx512<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) {
+    eval_row_portable(kernel, phi1, sink, mirror)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn eval_row_avx2<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S) {
-    eval_row_portable(kernel, phi1, sink)
+fn eval_row_avx2<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) {
+    eval_row_portable(kernel, phi1, sink, mirror)
 }
 
 /// One row of the grid: fixed `phi1`, every `phi2` column, in batches of the kernel.
 #[inline(always)]
-fn eval_row_portable<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S) {
+fn eval_row_portable<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) {
     let (s1, c1) = phi1.sin_cos();
-    for b in 0..kernel.batches() {
-        sink.push(b * LANES, &kernel.batch(c1, s1, b), kernel.lanes_in(b));
+    match mirror {
+        None => {
+            for b in 0..kernel.batches() {
+                sink.push(b * LANES, &kernel.batch::<false>(c1, s1, b), kernel.lanes_in(b));
+            }
+        }
+        Some(mirror) => {
+            for b in 0..kernel.batches() {
+                let out = kernel.batch::<true>(c1, s1, b);
+                sink.push(b * LANES, &out, kernel.lanes_in(b));
+                // Everything but lambda is the same at the mirrored pose.
+                mirror.push(b * LANES, &Batch { lambda: out.lambda_mirror, ..out }, kernel.lanes_in(b));
+            }
+        }
     }
 }
 
-/// Every row of the grid, row `i` filling its sink made from `rows[i]` (its slices of the outputs), on the
-/// calling thread or on rayon's pool; the row sums are combined in row order either way.
+/// The rows to solve: each with its own outputs and, for a mirrored grid, the outputs of its partner row
+/// `n - 1 - i` (none for the centre row).
+fn pair_rows<R>(mut rows: Vec<R>, mirrored: bool) -> Vec<(usize, R, Option<R>)> {
+    if !mirrored {
+        return rows.into_iter().enumerate().map(|(i, r)| (i, r, None)).collect();
+    }
+    let n = rows.len();
+    let half = n.div_ceil(2);
+    let mut upper: Vec<Option<R>> = rows.split_off(half).into_iter().map(Some).collect();
+    rows.into_iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let partner = n - 1 - i;
+            (i, r, if partner >= half { upper[partner - half].take() } else { None })
+        })
+        .collect()
+}
+
+/// Every row of the grid, row `i` filling the sink made from `rows[i]` (its slices of the outputs), on the
+/// calling thread or on rayon's pool; the row sums are combined in row order either way. With `mirrored`
+/// only the rows up to the middle are solved, each giving its partner too.
 fn eval_rows_into<R: Send, S: RowSink>(
     kernel: &RowKernel,
     grid: &Grid,
     par: Parallelism,
+    mirrored: bool,
     rows: Vec<R>,
     sink_for_row: impl Fn(R) -> S + Sync,
 ) -> WorkspaceSummary {
-    let row = |(i, row_out): (usize, R)| {
+    let solve = |(i, row_out, partner_out): (usize, R, Option<R>)| {
         let mut sink = sink_for_row(row_out);
-        eval_row(kernel, grid.phi1.value(i), &mut sink);
-        sink.sums()
+        let mut partner = partner_out.map(&sink_for_row);
+        eval_row(kernel, grid.phi1.value(i), &mut sink, partner.as_mut());
+        (i, sink.sums(), partner.map(|p| p.sums()))
     };
-    let sums: Vec<RowSums> = match par {
-        Parallelism::Sequential => rows.into_iter().enumerate().map(row).collect(),
-        Parallelism::Parallel => rows.into_par_iter().enumerate().map(row).collect(),
+    let work = pair_rows(rows, mirrored);
+    let solved: Vec<(usize, RowSums, Option<RowSums>)> = match par {
+        Parallelism::Sequential => work.into_iter().map(solve).collect(),
+        Parallelism::Parallel => work.into_par_iter().map(solve).collect(),
     };
+    let n1 = grid.phi1.len;
+    let mut sums = vec![RowSums::default(); n1];
+    for (i, row, partner) in solved {
+        sums[i] = row;
+        if let Some(p) = partner {
+            sums[n1 - 1 - i] = p;
+        }
+    }
     summarize(sums.into_iter(), grid.len())
 }
 
@@ -388,6 +431,13 @@ fn check_settings(settings: &WorkspaceSettings) -> Result<f64> {
 }
 
 impl Linkage {
+    /// Whether a grid evaluation may solve half the rows: a z-mirror-symmetric linkage on a `phi1` axis
+    /// symmetric about 0 (the mirrored row's pose `-phi1` equals the grid's to rounding).
+    fn mirrored_rows(&self, grid: &Grid) -> bool {
+        let axis = &grid.phi1;
+        (axis.min + axis.value(axis.len - 1)).abs() <= 1e-12 * axis.min.abs() && self.is_z_mirror_symmetric()
+    }
+
     /// `W`, `eta` and counts over a grid: the optimiser's objective. The inner loop allocates nothing.
     ///
     /// ```
@@ -403,11 +453,17 @@ impl Linkage {
         let grid = &settings.grid;
         let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
         // Rows of nothing: a `Vec<()>` does not allocate.
-        Ok(eval_rows_into(&kernel, grid, par, vec![(); grid.phi1.len], |()| SumOnly(RowSums::default())))
+        Ok(eval_rows_into(&kernel, grid, par, self.mirrored_rows(grid), vec![(); grid.phi1.len], |()| {
+            SumOnly(RowSums::default())
+        }))
     }
 
     /// The summary and every per-point map (real, valid, `lambda`, largest joint angle, `det Jx`, `det Jq`).
     pub fn evaluate_workspace_maps(&self, settings: &WorkspaceSettings, par: Parallelism) -> Result<WorkspaceReport> {
+        self.workspace_maps(settings, par, self.mirrored_rows(&settings.grid))
+    }
+
+    fn workspace_maps(&self, settings: &WorkspaceSettings, par: Parallelism, mirrored: bool) -> Result<WorkspaceReport> {
         let cos_limit = check_settings(settings)?;
         let grid = &settings.grid;
         let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
@@ -420,7 +476,8 @@ impl Linkage {
             det_jx: vec![0.0; n],
             det_jq: vec![0.0; n],
         };
-        let summary = eval_rows_into(&kernel, grid, par, maps.rows(grid.phi2.len), |row| SumAndMaps(RowSums::default(), row));
+        let summary =
+            eval_rows_into(&kernel, grid, par, mirrored, maps.rows(grid.phi2.len), |row| SumAndMaps(RowSums::default(), row));
         Ok(WorkspaceReport { settings: *settings, summary, maps })
     }
 
@@ -446,12 +503,66 @@ impl Linkage {
         }
         let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
         let rows = joint_cos.chunks_mut(grid.phi2.len).collect();
-        Ok(eval_rows_into(&kernel, grid, par, rows, |row| SumAndJointCos(RowSums::default(), row)))
+        Ok(eval_rows_into(&kernel, grid, par, self.mirrored_rows(grid), rows, |row| {
+            SumAndJointCos(RowSums::default(), row)
+        }))
     }
 
     /// The real-solution map (paper Fig. 4, light region): `true` where both chains have real IK, row-major.
     pub fn real_region(&self, grid: &Grid, par: Parallelism) -> Result<Vec<bool>> {
         let settings = WorkspaceSettings { grid: *grid, joint_limit: std::f64::consts::FRAC_PI_2 };
         Ok(self.evaluate_workspace_maps(&settings, par)?.maps.real)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::PaperDesign;
+
+    /// Solving half the rows of a mirror-symmetric design gives the full evaluation to rounding: the
+    /// mirrored rows' flags exactly, their values to a few ulp (the mirrored pose is `-phi1`, the grid's
+    /// own value rounded).
+    #[test]
+    fn mirrored_rows_match_solving_every_row() {
+        let grids = [(25.0, 0.5), (1.5, 1.0), (40.0, 2.5)]; // odd, even and a wide odd number of rows
+        for design in [PaperDesign::paper_solution_1(), PaperDesign::paper_solution_3(), PaperDesign::paper_figure_4()] {
+            let l = design.linkage().unwrap();
+            assert!(l.is_z_mirror_symmetric());
+            for (range, step) in grids {
+                let settings = WorkspaceSettings::from_degrees(range, step, 21.0).unwrap();
+                assert!(l.mirrored_rows(&settings.grid));
+                let half = l.workspace_maps(&settings, Parallelism::Parallel, true).unwrap();
+                let full = l.workspace_maps(&settings, Parallelism::Parallel, false).unwrap();
+                let (h, f) = (&half.maps, &full.maps);
+                assert_eq!((h.real.clone(), h.valid.clone()), (f.real.clone(), f.valid.clone()));
+                let close = |a: &[f64], b: &[f64], tol: f64| {
+                    a.iter().zip(b).all(|(x, y)| (x.is_nan() && y.is_nan()) || x == y || (x - y).abs() <= tol * y.abs())
+                };
+                assert!(close(&h.lambda, &f.lambda, 1e-12));
+                assert!(close(&h.max_joint_angle, &f.max_joint_angle, 1e-12));
+                assert!(close(&h.det_jx, &f.det_jx, 1e-11) && close(&h.det_jq, &f.det_jq, 1e-11));
+                assert_eq!((half.summary.n_valid, half.summary.n_real), (full.summary.n_valid, full.summary.n_real));
+                let (eh, ef) = (half.summary.eta.unwrap(), full.summary.eta.unwrap());
+                assert!((eh - ef).abs() <= 1e-13 * ef, "{eh} {ef}");
+                // The summary-only and joint-cosine paths take the same rows.
+                assert_eq!(l.evaluate_workspace(&settings, Parallelism::Sequential).unwrap(), half.summary);
+            }
+        }
+    }
+
+    #[test]
+    fn only_exact_mirrors_on_symmetric_axes_take_half_the_rows() {
+        let l = PaperDesign::paper_solution_2().linkage().unwrap();
+        let [a, b] = l.chains().clone().map(|c| *c.spec());
+        let moved = |mut spec: crate::ChainSpec| {
+            spec.p.x += 1e-9;
+            crate::Chain::try_from(spec).unwrap()
+        };
+        let asymmetric = Linkage::new(crate::Chain::try_from(a).unwrap(), moved(b)).unwrap();
+        assert!(!asymmetric.is_z_mirror_symmetric());
+        let shifted = Grid { phi1: Axis::new(-0.3, 0.4, 0.05).unwrap(), phi2: Axis::new(-0.3, 0.3, 0.05).unwrap() };
+        assert!(!l.mirrored_rows(&shifted));
+        assert!(l.mirrored_rows(&Grid::paper_workspace()));
     }
 }
