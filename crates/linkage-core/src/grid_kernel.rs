@@ -68,6 +68,8 @@ pub(crate) struct Batch {
     /// else unset): `|J^T (-1, 1)| / sqrt 2` at this pose, from the same `J`.
     pub lambda_mirror: Lanes,
     pub min_joint_cos: Lanes,
+    /// `acos(min_joint_cos)`, the largest joint angle (only when asked for, else unset).
+    pub max_joint_angle: Lanes,
     pub det_jx: Lanes,
     pub det_jq: Lanes,
 }
@@ -198,10 +200,11 @@ impl RowKernel {
         }
     }
 
-    /// Evaluate batch `b` of the row with `phi1` given by its cosine and sine; with `MIRROR`, also
-    /// [`Batch::lambda_mirror`].
+    /// Evaluate batch `b` of the row with `phi1` given by its cosine and sine; with `mirror`, also
+    /// [`Batch::lambda_mirror`], with `angles` [`Batch::max_joint_angle`]. Both flags are constants where
+    /// the callers are compiled (the kernel is inlined), so the lane loop has no branch on them.
     #[inline(always)]
-    pub(crate) fn batch<const MIRROR: bool>(&self, c1: f64, s1: f64, b: usize) -> Batch {
+    pub(crate) fn batch(&self, c1: f64, s1: f64, b: usize, mirror: bool, angles: bool) -> Batch {
         let base = b * LANES;
         let mut real = [true; LANES];
         let mut min_cos: Lanes = [1.0; LANES];
@@ -241,12 +244,15 @@ impl RowKernel {
             let is_real = out.real[lane];
             let defined = |lambda: f64| if !is_real { f64::NAN } else if singular { f64::INFINITY } else { lambda };
             out.lambda[lane] = defined(lambda_of(g1 * (a - b), g2 * (d - c)));
-            if MIRROR {
+            if mirror {
                 out.lambda_mirror[lane] = defined(lambda_of(g1 * (a + b), g2 * (c + d)));
             }
             out.det_jx[lane] = if is_real { det } else { f64::NAN };
             out.det_jq[lane] = if is_real { -g1 * g2 } else { f64::NAN };
             out.min_joint_cos[lane] = if is_real { min_cos[lane].clamp(-1.0, 1.0) } else { f64::NAN };
+            if angles {
+                out.max_joint_angle[lane] = crate::trig::acos::<crate::trig::Plain>(out.min_joint_cos[lane]);
+            }
             out.valid[lane] = is_real && min_cos[lane] >= self.cos_limit;
         }
         out

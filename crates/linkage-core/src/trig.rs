@@ -186,9 +186,10 @@ pub(crate) fn atan_ratio<M: MulAdd>(num: f64, den: f64) -> f64 {
 /// `atan(sqrt(1 - x^2) / |x|)`, reflected about `pi/2` for negative `x`. `(1 - x)(1 + x)` keeps the digits
 /// of `1 - x^2` near `x = 1`, where the spherical-joint angles live.
 #[inline(always)]
-#[allow(clippy::excessive_precision)] // fdlibm's pi as a hi/lo pair
+#[allow(clippy::excessive_precision)] // fdlibm's low part of pi, as published
 pub(crate) fn acos<M: MulAdd>(x: f64) -> f64 {
-    const PI_HI: f64 = 3.141_592_653_589_793_116e+00;
+    // pi as a hi/lo pair (fdlibm's `pi` and `pi_lo`).
+    const PI_HI: f64 = std::f64::consts::PI;
     const PI_LO: f64 = 1.224_646_799_147_353_207_2e-16;
     let sine = ((1.0 - x) * (1.0 + x)).sqrt();
     let angle = atan_ratio::<M>(sine, x.abs());

@@ -235,6 +235,8 @@ impl RowSums {
 /// What a row loop must produce besides the sums: nothing (the optimiser's objective), every map, or each
 /// point's smallest joint-angle cosine.
 trait RowSink {
+    /// Whether the sink needs [`Batch::max_joint_angle`].
+    const ANGLES: bool = false;
     /// Lanes `0..n` of `out`, the batch whose first column is `start`.
     fn push(&mut self, start: usize, out: &Batch, n: usize);
     /// The row's totals.
@@ -264,6 +266,7 @@ struct MapRow<'a> {
 
 struct SumAndMaps<'a>(RowSums, MapRow<'a>);
 impl RowSink for SumAndMaps<'_> {
+    const ANGLES: bool = true;
     fn sums(&self) -> RowSums {
         self.0
     }
@@ -272,15 +275,22 @@ impl RowSink for SumAndMaps<'_> {
         self.0.add(out, n);
         let m = &mut self.1;
         let span = start..start + n;
-        m.real[span.clone()].copy_from_slice(&out.real[..n]);
-        m.valid[span.clone()].copy_from_slice(&out.valid[..n]);
-        m.lambda[span.clone()].copy_from_slice(&out.lambda[..n]);
-        m.det_jx[span.clone()].copy_from_slice(&out.det_jx[..n]);
-        m.det_jq[span.clone()].copy_from_slice(&out.det_jq[..n]);
-        // The arc cosine over the lanes (branch-free, vectorised); NaN stays NaN where not real.
-        for (angle, &cos) in m.max_joint_angle[span].iter_mut().zip(&out.min_joint_cos) {
-            *angle = crate::trig::acos::<crate::trig::Plain>(cos);
-        }
+        copy_lanes(&mut m.real[span.clone()], &out.real);
+        copy_lanes(&mut m.valid[span.clone()], &out.valid);
+        copy_lanes(&mut m.lambda[span.clone()], &out.lambda);
+        copy_lanes(&mut m.det_jx[span.clone()], &out.det_jx);
+        copy_lanes(&mut m.det_jq[span.clone()], &out.det_jq);
+        copy_lanes(&mut m.max_joint_angle[span], &out.max_joint_angle);
+    }
+}
+
+/// The first `dst.len()` lanes into `dst`: a whole batch as one fixed-size copy (vector moves; a
+/// `copy_from_slice` of a run-time length is a `memcpy` call per batch and map).
+#[inline(always)]
+fn copy_lanes<T: Copy>(dst: &mut [T], src: &[T; LANES]) {
+    match <&mut [T; LANES]>::try_from(&mut *dst) {
+        Ok(whole) => *whole = *src,
+        Err(_) => dst.copy_from_slice(&src[..dst.len()]),
     }
 }
 
@@ -293,7 +303,7 @@ impl RowSink for SumAndJointCos<'_> {
     #[inline(always)]
     fn push(&mut self, start: usize, out: &Batch, n: usize) {
         self.0.add(out, n);
-        self.1[start..start + n].copy_from_slice(&out.min_joint_cos[..n]);
+        copy_lanes(&mut self.1[start..start + n], &out.min_joint_cos);
     }
 }
 
@@ -334,12 +344,12 @@ fn eval_row_portable<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mi
     match mirror {
         None => {
             for b in 0..kernel.batches() {
-                sink.push(b * LANES, &kernel.batch::<false>(c1, s1, b), kernel.lanes_in(b));
+                sink.push(b * LANES, &kernel.batch(c1, s1, b, false, S::ANGLES), kernel.lanes_in(b));
             }
         }
         Some(mirror) => {
             for b in 0..kernel.batches() {
-                let out = kernel.batch::<true>(c1, s1, b);
+                let out = kernel.batch(c1, s1, b, true, S::ANGLES);
                 sink.push(b * LANES, &out, kernel.lanes_in(b));
                 // Everything but lambda is the same at the mirrored pose.
                 mirror.push(b * LANES, &Batch { lambda: out.lambda_mirror, ..out }, kernel.lanes_in(b));
