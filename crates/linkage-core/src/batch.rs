@@ -12,7 +12,7 @@ use crate::ik::{discriminant, root};
 use crate::trig::{sin_cos_reduced, MulAdd, Plain, REDUCTION_RANGE};
 use crate::FootAngles;
 
-/// Rows per block: the block's working arrays (9 of them) stay in the L1 cache.
+/// Rows per block: the block's working arrays (six of them) stay in the L1 cache.
 const BLOCK: usize = 256;
 
 impl Linkage {
@@ -66,28 +66,27 @@ impl Linkage {
     fn ik_block<M: MulAdd>(&self, phi: &[[f64; 2]], alpha: &mut [[f64; 2]], ok: &mut [bool]) {
         let n = phi.len();
         assert!(n <= BLOCK && alpha.len() == n && ok.len() == n);
-        let mut x = [[0.0; BLOCK]; 2];
-        for (i, p) in phi.iter().enumerate() {
-            (x[0][i], x[1][i]) = (p[0], p[1]);
-        }
         // A reduction without early exit, so that it vectorises too.
         let in_range = |v: f64| v.abs() < REDUCTION_RANGE;
         let all_fast = phi.iter().fold(true, |all, p| all & in_range(p[0]) & in_range(p[1]));
         let (mut sin, mut cos) = ([[0.0; BLOCK]; 2], [[0.0; BLOCK]; 2]);
-        for k in 0..2 {
-            for i in 0..n {
-                (sin[k][i], cos[k][i]) = sin_cos_reduced::<M>(x[k][i]);
+        for (i, p) in phi.iter().enumerate() {
+            for k in 0..2 {
+                (sin[k][i], cos[k][i]) = sin_cos_reduced::<M>(p[k]);
             }
         }
         let mut angle = [[0.0; BLOCK]; 2];
-        for (k, chain) in self.chains().iter().enumerate() {
-            let (p, sign) = (chain.spec().p, self.branch[k]);
-            for i in 0..n {
-                let rot = FootRotation { c1: cos[0][i], s1: sin[0][i], c2: cos[1][i], s2: sin[1][i] };
-                let e = chain.ik_coefficients(&rot.apply(&p));
-                let disc = discriminant(e);
+        let [c0, c1] = self.chains();
+        let (p0, p1) = (c0.spec().p, c1.spec().p);
+        // Both chains in one loop body: each is a long chain of dependent steps (square root, division,
+        // polynomial), and two independent ones per iteration give the out-of-order core work to overlap.
+        for i in 0..n {
+            let rot = FootRotation { c1: cos[0][i], s1: sin[0][i], c2: cos[1][i], s2: sin[1][i] };
+            let e = [c0.ik_coefficients(&rot.apply(&p0)), c1.ik_coefficients(&rot.apply(&p1))];
+            for k in 0..2 {
+                let disc = discriminant(e[k]);
                 // NaN marks an unreachable chain.
-                angle[k][i] = if disc >= 0.0 { root::<M>(e, sign, disc.sqrt()) } else { f64::NAN };
+                angle[k][i] = if disc >= 0.0 { root::<M>(e[k], self.branch[k], disc.sqrt()) } else { f64::NAN };
             }
         }
         for i in 0..n {
