@@ -132,25 +132,31 @@ pub fn par_rows<const OUT: usize>(
 ) -> Result<RowResults<OUT>, usize> {
     let mut values = vec![f64::NAN; n * OUT];
     let mut defined = vec![false; n];
-    let first_bad = values
-        .par_chunks_mut(ROWS_PER_TASK * OUT)
-        .zip(defined.par_chunks_mut(ROWS_PER_TASK))
-        .enumerate()
-        .filter_map(|(task, (vals, flags))| {
-            let start = task * ROWS_PER_TASK;
-            for (r, (out, flag)) in vals.chunks_exact_mut(OUT).zip(flags.iter_mut()).enumerate() {
-                match kernel(start + r) {
-                    RowOut::Value(v) => {
-                        out.copy_from_slice(&v);
-                        *flag = true;
-                    }
-                    RowOut::Undefined => {}
-                    RowOut::NonFinite => return Some(start + r),
+    let block = |(task, (vals, flags)): (usize, (&mut [f64], &mut [bool]))| {
+        let start = task * ROWS_PER_TASK;
+        for (r, (out, flag)) in vals.chunks_exact_mut(OUT).zip(flags.iter_mut()).enumerate() {
+            match kernel(start + r) {
+                RowOut::Value(v) => {
+                    out.copy_from_slice(&v);
+                    *flag = true;
                 }
+                RowOut::Undefined => {}
+                RowOut::NonFinite => return Some(start + r),
             }
-            None
-        })
-        .min();
+        }
+        None
+    };
+    let first_bad = if n <= ROWS_PER_TASK {
+        // One block: handing it to a pool thread and back would cost more than running it here.
+        block((0, (&mut values, &mut defined)))
+    } else {
+        values
+            .par_chunks_mut(ROWS_PER_TASK * OUT)
+            .zip(defined.par_chunks_mut(ROWS_PER_TASK))
+            .enumerate()
+            .filter_map(block)
+            .min()
+    };
     match first_bad {
         Some(i) => Err(i),
         None => Ok(RowResults { values, defined }),

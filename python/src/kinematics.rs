@@ -91,22 +91,27 @@ pub fn ik<'py>(
     let contiguous = "a new array is contiguous";
     let alpha_rows = alpha_rw.as_slice_mut().expect(contiguous).as_chunks_mut::<2>().0;
     let reachable_rows = reachable_rw.as_slice_mut().expect(contiguous);
+    // The block is checked while it is in cache (a fold without early exit, which vectorises; the bad
+    // row is looked for only when there is one), then solved.
+    let finite = |row: &[f64; 2]| row[0].is_finite() & row[1].is_finite();
+    let solve = |(task, ((a, ok), p)): (usize, ((&mut [[f64; 2]], &mut [bool]), &[[f64; 2]]))| {
+        if !p.iter().fold(true, |all, row| all & finite(row)) {
+            return p.iter().position(|row| !finite(row)).map(|r| task * ROWS_PER_TASK + r);
+        }
+        linkage.ik_batch(p, a, ok);
+        None
+    };
     let first_bad = py.detach(|| {
+        if n <= ROWS_PER_TASK {
+            // One block: handing it to a pool thread and back would cost more than solving it here.
+            return solve((0, ((&mut *alpha_rows, &mut *reachable_rows), rows)));
+        }
         alpha_rows
             .par_chunks_mut(ROWS_PER_TASK)
             .zip(reachable_rows.par_chunks_mut(ROWS_PER_TASK))
             .zip(rows.par_chunks(ROWS_PER_TASK))
             .enumerate()
-            .filter_map(|(task, ((a, ok), p))| {
-                // The block is checked while it is in cache (a fold without early exit, which vectorises;
-                // the bad row is looked for only when there is one), then solved.
-                let finite = |row: &[f64; 2]| row[0].is_finite() & row[1].is_finite();
-                if !p.iter().fold(true, |all, row| all & finite(row)) {
-                    return p.iter().position(|row| !finite(row)).map(|r| task * ROWS_PER_TASK + r);
-                }
-                linkage.ik_batch(p, a, ok);
-                None
-            })
+            .filter_map(solve)
             .min()
     });
     if let Some(row) = first_bad {
