@@ -14,6 +14,9 @@ use crate::design::linkage_of;
 type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 type BoolArray<'py> = Bound<'py, PyArrayDyn<bool>>;
 
+/// One block of the batch IK: its output rows (servo angles, reachable) and its input rows.
+type IkBlock<'a> = ((&'a mut [[f64; 2]], &'a mut [bool]), &'a [[f64; 2]]);
+
 fn foot(row: [f64; 2]) -> FootAngles {
     FootAngles::new(row[0], row[1])
 }
@@ -94,7 +97,7 @@ pub fn ik<'py>(
     // The block is checked while it is in cache (a fold without early exit, which vectorises; the bad
     // row is looked for only when there is one), then solved.
     let finite = |row: &[f64; 2]| row[0].is_finite() & row[1].is_finite();
-    let solve = |(task, ((a, ok), p)): (usize, ((&mut [[f64; 2]], &mut [bool]), &[[f64; 2]]))| {
+    let solve = |(task, ((a, ok), p)): (usize, IkBlock<'_>)| {
         if !p.iter().fold(true, |all, row| all & finite(row)) {
             return p.iter().position(|row| !finite(row)).map(|r| task * ROWS_PER_TASK + r);
         }
