@@ -113,3 +113,29 @@ def test_linkage_from_chain_vectors_equals_design(design_params, poses):
 def test_presets_neutral_is_zero(name):
     d = lr.Design.preset(name)
     assert d.linkage.neutral_servo_angles == pytest.approx((0.0, 0.0), abs=1e-14)
+
+
+def test_many_blocks_match_one_block_and_report_the_first_bad_row():
+    """More rows than one parallel block (4096): the pool path gives the numbers of the one-block path
+    (and of numpy), and a NaN far into the array is reported by its own row index."""
+    a, b, c, l2 = 60.0, 68.4, 3.0, 62.0
+    d = lr.Design(a, c, l2, b=b)
+    n = 3 * 4096 + 17
+    phi = np.random.default_rng(5).uniform(-0.6, 0.6, size=(n, 2))
+    alpha, ok = lr.ik(d, phi)
+    ref = paper_ik(a, b, c, l2, phi)
+    np.testing.assert_array_equal(ok, ~np.isnan(ref).any(axis=1))
+    np.testing.assert_allclose(alpha[ok], ref[ok], rtol=0, atol=1e-11)
+    for start in (0, 4090, n - 100):
+        alpha_part, ok_part = lr.ik(d, phi[start:start + 100])
+        np.testing.assert_array_equal(alpha_part, alpha[start:start + 100])
+        np.testing.assert_array_equal(ok_part, ok[start:start + 100])
+    jac = lr.jacobian(d, phi)
+    np.testing.assert_array_equal(jac[n - 100:], lr.jacobian(d, phi[n - 100:]))
+    bad = phi.copy()
+    bad[9000, 1] = np.nan
+    bad[12000, 0] = np.inf
+    with pytest.raises(ValueError, match=r"phi\[9000\] contains NaN"):
+        lr.ik(d, bad)
+    with pytest.raises(ValueError, match=r"phi\[9000\] contains NaN"):
+        lr.jacobian(d, bad)

@@ -1,5 +1,5 @@
 //! Batch inverse kinematics for large arrays of poses (the Python module's `ik`), written so the compiler
-//! vectorises it: lanes of poses in structure-of-arrays form, no branches in the lane loops, and the
+//! vectorises it: blocks of rows, each stage one loop over structure-of-arrays with no branches, and the
 //! branch-free `sin_cos` and `atan` of [`crate::trig`] in place of the libm calls (which cannot be
 //! vectorised). Compiled once per vector width (AVX-512, AVX2, baseline) and chosen at run time.
 //!
