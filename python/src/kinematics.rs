@@ -86,8 +86,8 @@ pub fn ik<'py>(
     let view = phi.view();
     let rows = view.rows();
     let n = rows.len();
-    // The results go straight into numpy's own arrays: numpy backs large ones with huge pages, which
-    // halves the cost of first touching 16 MB next to a Rust `Vec`.
+    // The results go straight into numpy's own arrays, with no copy afterwards; numpy also backs large
+    // arrays with huge pages, so first touching them takes fewer page faults than a Rust `Vec` would.
     let alpha = PyArray2::<f64>::zeros(py, [n, 2], false);
     let reachable = PyArray1::<bool>::zeros(py, [n], false);
     let (mut alpha_rw, mut reachable_rw) = (alpha.readwrite(), reachable.readwrite());

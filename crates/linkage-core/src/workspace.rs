@@ -557,6 +557,11 @@ mod tests {
                 assert!((eh - ef).abs() <= 1e-13 * ef, "{eh} {ef}");
                 // The summary-only and joint-cosine paths take the same rows.
                 assert_eq!(l.evaluate_workspace(&settings, Parallelism::Sequential).unwrap(), half.summary);
+                let mut cos = vec![0.0; settings.grid.len()];
+                let with_cos = l.evaluate_workspace_joint_cos(&settings, Parallelism::Parallel, &mut cos).unwrap();
+                assert_eq!(with_cos, half.summary);
+                let angles: Vec<f64> = cos.iter().map(|c| c.acos()).collect();
+                assert!(close(&angles, &h.max_joint_angle, 1e-12));
             }
         }
     }
