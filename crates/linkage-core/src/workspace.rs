@@ -1,10 +1,10 @@
 //! Workspace evaluation over a grid of foot poses (SPEC sections 5-6; paper sections 4-5): the workspace
 //! ratio `W`, the cost `eta`, and per-point maps for plots and Python.
 //!
-//! Rows (`phi1`) run in parallel with rayon; each row's partial sums are combined in row order, so a
-//! parallel run returns bit-for-bit what a sequential one does.
+//! Rows (`phi1`) run in parallel on the calling thread and the helpers of [`crate::pool`] (a grid takes tens
+//! of microseconds, less than a wake-up of rayon's pool on a virtual machine); each row's partial sums are
+//! combined in row order, so a parallel run returns bit-for-bit what a sequential one does.
 
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{LinkageError, Result};
@@ -196,12 +196,13 @@ pub struct WorkspaceReport {
     pub maps: WorkspaceMaps,
 }
 
-/// Run rows on rayon's pool, or on the calling thread only.
+/// Run rows on several threads, or on the calling thread only.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Parallelism {
     /// All rows on the calling thread.
     Sequential,
-    /// Rows spread over rayon's global pool.
+    /// Rows shared between the calling thread and the library's helper threads (one fewer than
+    /// `RAYON_NUM_THREADS`, or than the cores).
     #[default]
     Parallel,
 }
@@ -377,7 +378,7 @@ fn pair_rows<R>(mut rows: Vec<R>, mirrored: bool) -> Vec<(usize, R, Option<R>)> 
 }
 
 /// Every row of the grid, row `i` filling the sink made from `rows[i]` (its slices of the outputs), on the
-/// calling thread or on rayon's pool; the row sums are combined in row order either way. With `mirrored`
+/// calling thread alone or shared with the pool's helpers; the row sums are combined in row order either way. With `mirrored`
 /// only the rows up to the middle are solved, each giving its partner too.
 fn eval_rows_into<R: Send, S: RowSink>(
     kernel: &RowKernel,
@@ -396,7 +397,7 @@ fn eval_rows_into<R: Send, S: RowSink>(
     let work = pair_rows(rows, mirrored);
     let solved: Vec<(usize, RowSums, Option<RowSums>)> = match par {
         Parallelism::Sequential => work.into_iter().map(solve).collect(),
-        Parallelism::Parallel => work.into_par_iter().map(solve).collect(),
+        Parallelism::Parallel => crate::pool::map(work, solve),
     };
     let n1 = grid.phi1.len;
     let mut sums = vec![RowSums::default(); n1];

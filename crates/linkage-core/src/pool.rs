@@ -1,0 +1,225 @@
+//! A pool for short parallel calls (a workspace grid takes 30-80 us): the calling thread works on the items
+//! itself, and helper threads that stay awake for a millisecond after each call join in.
+//!
+//! rayon suits long work, but a call from outside its pool has to wake a worker and then sleep until the
+//! pool wakes it back; on a virtual machine each wake-up costs tens of microseconds, as much as the call.
+//! Measured on the 2-vCPU VM of the README (51 items of 1.1 us each): sequential 57 us, rayon 68 us, this
+//! pool 37 us. Here nobody waits for a wake-up: items are claimed one at a time from a shared counter, so a
+//! helper that is late simply gets fewer of them (none, if the caller is done first), and the caller only
+//! waits for items a helper has already started. Results do not depend on who ran what.
+//!
+//! One call uses the helpers at a time; a call made while they are busy (from another thread, or from
+//! inside an item) runs on its own thread alone. Helpers are started on first use, one fewer than
+//! `RAYON_NUM_THREADS` (the one setting for the library's threads) or the available cores.
+
+use std::any::Any;
+use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicUsize, Ordering::SeqCst};
+use std::sync::{Mutex, OnceLock};
+use std::thread::Thread;
+use std::time::{Duration, Instant};
+
+/// How long a helper keeps polling for the next call before it sleeps: back-to-back calls (an optimiser,
+/// a benchmark, a design sweep from Python) find it awake; an idle program does not keep a core busy.
+const STAY_AWAKE: Duration = Duration::from_millis(1);
+
+/// A call's work as the helpers see it: a closure on the caller's stack, which is valid while the caller
+/// waits in [`run_shared`].
+type Work<'a> = &'a (dyn Fn() + Sync);
+
+struct Pool {
+    helpers: Vec<Helper>,
+    /// Held by the call that uses the helpers.
+    busy: AtomicBool,
+    /// Bumped by every call: how a helper learns of new work.
+    generation: AtomicUsize,
+    /// Points at the current call's [`Work`]; read only between entering (`active += 1` while `open`) and
+    /// leaving.
+    work: AtomicPtr<()>,
+    open: AtomicBool,
+    /// Helpers inside the current call's work.
+    active: AtomicUsize,
+}
+
+struct Helper {
+    thread: Thread,
+    parked: AtomicBool,
+}
+
+fn pool() -> &'static Pool {
+    static POOL: OnceLock<Pool> = OnceLock::new();
+    POOL.get_or_init(|| {
+        let threads = std::env::var("RAYON_NUM_THREADS")
+            .ok()
+            .and_then(|v| v.parse::<usize>().ok())
+            .filter(|&n| n > 0)
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        let mut started = Vec::new();
+        for _ in 1..threads {
+            let index = started.len();
+            let spawned = std::thread::Builder::new()
+                .name(format!("linkage-helper-{index}"))
+                .spawn(move || helper_loop(index, pool()));
+            // Without a thread the pool has fewer helpers; the calls still run, on the caller.
+            if let Ok(handle) = spawned {
+                started.push(Helper { thread: handle.thread().clone(), parked: AtomicBool::new(false) });
+            }
+        }
+        Pool {
+            helpers: started,
+            busy: AtomicBool::new(false),
+            generation: AtomicUsize::new(0),
+            work: AtomicPtr::new(std::ptr::null_mut()),
+            open: AtomicBool::new(false),
+            active: AtomicUsize::new(0),
+        }
+    })
+}
+
+/// Run `work` on this thread and on every helper that is free; return when all have left it. `work` must
+/// share its items out itself (each call of it takes items until none are left).
+fn run_shared(work: Work<'_>) {
+    let pool = pool();
+    if pool.helpers.is_empty() || pool.busy.swap(true, SeqCst) {
+        return work();
+    }
+    pool.work.store(&work as *const Work<'_> as *mut (), SeqCst);
+    pool.open.store(true, SeqCst);
+    pool.generation.fetch_add(1, SeqCst);
+    for h in &pool.helpers {
+        if h.parked.swap(false, SeqCst) {
+            h.thread.unpark();
+        }
+    }
+    work();
+    // Close first, then wait: a helper that enters after the close sees it and does not touch `work`
+    // (both sides use sequentially consistent operations, so one of them sees the other).
+    pool.open.store(false, SeqCst);
+    while pool.active.load(SeqCst) != 0 {
+        std::hint::spin_loop();
+    }
+    pool.busy.store(false, SeqCst);
+}
+
+fn helper_loop(index: usize, pool: &'static Pool) {
+    let me = &pool.helpers[index];
+    let mut seen = pool.generation.load(SeqCst);
+    loop {
+        let mut awake_until = Instant::now() + STAY_AWAKE;
+        let mut polls = 0u32;
+        while pool.generation.load(SeqCst) == seen {
+            std::hint::spin_loop();
+            polls = polls.wrapping_add(1);
+            if polls % 256 == 0 && Instant::now() > awake_until {
+                me.parked.store(true, SeqCst);
+                // Re-check after announcing the sleep: a call that bumped the generation before it saw
+                // `parked` is not missed; one that saw it has unparked us (park then returns at once).
+                if pool.generation.load(SeqCst) == seen {
+                    std::thread::park();
+                }
+                me.parked.store(false, SeqCst);
+                awake_until = Instant::now() + STAY_AWAKE;
+            }
+        }
+        seen = pool.generation.load(SeqCst);
+        pool.active.fetch_add(1, SeqCst);
+        if pool.open.load(SeqCst) {
+            // SAFETY: `open` is set, and we are counted in `active`, so the caller of `run_shared` is still
+            // waiting and `work` points at its live `Work` (see the close-then-wait there).
+            let work = unsafe { *(pool.work.load(SeqCst) as *const Work<'_>) };
+            work();
+        }
+        pool.active.fetch_sub(1, SeqCst);
+    }
+}
+
+/// `items.map(f)` in item order, on the calling thread and the pool's helpers. A panic in `f` reaches the
+/// caller (after every item has run or been given up), never a helper.
+pub(crate) fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) -> Vec<U> {
+    let n = items.len();
+    let inputs: Vec<Mutex<Option<T>>> = items.into_iter().map(|t| Mutex::new(Some(t))).collect();
+    let outputs: Vec<Mutex<Option<U>>> = (0..n).map(|_| Mutex::new(None)).collect();
+    let next = AtomicUsize::new(0);
+    let panicked: Mutex<Option<Box<dyn Any + Send>>> = Mutex::new(None);
+    let work = || loop {
+        let i = next.fetch_add(1, SeqCst);
+        if i >= n {
+            break;
+        }
+        // Each index is claimed once, so these locks are never contended; no lock is held while `f` runs.
+        let item = lock(&inputs[i]).take().expect("each item is claimed once");
+        match catch_unwind(AssertUnwindSafe(|| f(item))) {
+            Ok(u) => *lock(&outputs[i]) = Some(u),
+            Err(payload) => {
+                lock(&panicked).get_or_insert(payload);
+            }
+        }
+    };
+    run_shared(&work);
+    if let Some(payload) = panicked.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        resume_unwind(payload);
+    }
+    outputs
+        .into_iter()
+        .map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every item has run"))
+        .collect()
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn slow_square(x: u64) -> u64 {
+        // Enough work per item that helpers take part.
+        (0..2000).fold(x, |acc, k| acc.wrapping_mul(31).wrapping_add(k)) % 7 + x * x
+    }
+
+    #[test]
+    fn outputs_are_in_item_order_and_equal_a_sequential_map() {
+        for n in [0, 1, 2, 7, 51, 1000] {
+            let items: Vec<u64> = (0..n).collect();
+            let expected: Vec<u64> = items.iter().map(|&x| slow_square(x)).collect();
+            for _ in 0..20 {
+                assert_eq!(map(items.clone(), slow_square), expected, "n = {n}");
+            }
+        }
+    }
+
+    #[test]
+    fn calls_after_the_helpers_went_to_sleep_still_complete() {
+        for _ in 0..3 {
+            std::thread::sleep(STAY_AWAKE * 5);
+            assert_eq!(map((0..100u64).collect(), slow_square), (0..100).map(slow_square).collect::<Vec<_>>());
+        }
+    }
+
+    #[test]
+    fn concurrent_and_nested_calls_give_the_same_results() {
+        let expected: Vec<u64> = (0..200).map(slow_square).collect();
+        std::thread::scope(|s| {
+            for _ in 0..4 {
+                s.spawn(|| {
+                    for _ in 0..50 {
+                        assert_eq!(map((0..200).collect(), slow_square), expected);
+                    }
+                });
+            }
+        });
+        // A call from inside an item runs on that item's thread.
+        let nested = map((0..8u64).collect(), |x| map((0..50).collect(), slow_square).iter().sum::<u64>() + x);
+        let inner: u64 = (0..50).map(slow_square).sum();
+        assert_eq!(nested, (0..8).map(|x| inner + x).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn a_panic_in_an_item_reaches_the_caller_and_the_pool_still_works() {
+        let result = catch_unwind(|| map((0..100u64).collect(), |x| if x == 63 { panic!("item 63") } else { x }));
+        let payload = result.expect_err("the panic is passed on");
+        assert_eq!(payload.downcast_ref::<&str>(), Some(&"item 63"));
+        assert_eq!(map((0..100u64).collect(), slow_square), (0..100).map(slow_square).collect::<Vec<_>>());
+    }
+}
