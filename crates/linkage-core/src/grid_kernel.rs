@@ -239,8 +239,10 @@ impl RowKernel {
             let norm_sq = a * a + b * b + c * c + d * d;
             let singular = !(det.abs() > crate::closure::SINGULAR_RELATIVE_DET * norm_sq);
             // lambda = |J^T u| / sqrt 2, J^T u = -Jq^T Jx^-T u, for u = (1, 1); at the mirrored pose
-            // J' = diag(-1, 1) J S (S swaps the servos), so lambda' is the same with u = (-1, 1).
-            let lambda_of = |t1: f64, t2: f64| (t1 * t1 + t2 * t2).sqrt() / det.abs() * std::f64::consts::FRAC_1_SQRT_2;
+            // J' = diag(-1, 1) J S (S swaps the servos), so lambda' is the same with u = (-1, 1). One
+            // division for both: the divider is the kernel's narrowest unit.
+            let scale = std::f64::consts::FRAC_1_SQRT_2 / det.abs();
+            let lambda_of = |t1: f64, t2: f64| (t1 * t1 + t2 * t2).sqrt() * scale;
             let is_real = out.real[lane];
             let defined = |lambda: f64| if !is_real { f64::NAN } else if singular { f64::INFINITY } else { lambda };
             out.lambda[lane] = defined(lambda_of(g1 * (a - b), g2 * (d - c)));

@@ -110,7 +110,7 @@ fn helper_loop(index: usize, pool: &'static Pool) {
         while pool.generation.load(SeqCst) == seen {
             std::hint::spin_loop();
             polls = polls.wrapping_add(1);
-            if polls % 256 == 0 && Instant::now() > awake_until {
+            if polls.is_multiple_of(256) && Instant::now() > awake_until {
                 me.parked.store(true, SeqCst);
                 // Re-check after announcing the sleep: a call that bumped the generation before it saw
                 // `parked` is not missed; one that saw it has unparked us (park then returns at once).
