@@ -2,6 +2,8 @@
 //! Each runs without the GIL, rows in parallel, and calls the linkage-core kernel for the formula; rows
 //! where the quantity does not exist (unreachable pose, singular `Jx`) are NaN rather than an exception.
 
+use std::mem::MaybeUninit;
+
 use linkage_core::{FootAngles, Linkage, LinkageError, ServoAngles};
 use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -15,7 +17,7 @@ type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 type BoolArray<'py> = Bound<'py, PyArrayDyn<bool>>;
 
 /// One block of the batch IK: its output rows (servo angles, reachable) and its input rows.
-type IkBlock<'a> = ((&'a mut [[f64; 2]], &'a mut [bool]), &'a [[f64; 2]]);
+type IkBlock<'a> = ((&'a mut [MaybeUninit<[f64; 2]>], &'a mut [MaybeUninit<bool>]), &'a [[f64; 2]]);
 
 fn foot(row: [f64; 2]) -> FootAngles {
     FootAngles::new(row[0], row[1])
@@ -86,14 +88,23 @@ pub fn ik<'py>(
     let view = phi.view();
     let rows = view.rows();
     let n = rows.len();
-    // The results go straight into numpy's own arrays, with no copy afterwards; numpy also backs large
-    // arrays with huge pages, so first touching them takes fewer page faults than a Rust `Vec` would.
-    let alpha = PyArray2::<f64>::zeros(py, [n, 2], false);
-    let reachable = PyArray1::<bool>::zeros(py, [n], false);
-    let (mut alpha_rw, mut reachable_rw) = (alpha.readwrite(), reachable.readwrite());
-    let contiguous = "a new array is contiguous";
-    let alpha_rows = alpha_rw.as_slice_mut().expect(contiguous).as_chunks_mut::<2>().0;
-    let reachable_rows = reachable_rw.as_slice_mut().expect(contiguous);
+    // The results go straight into numpy's own arrays, uninitialised (numpy's `empty`): the kernel writes
+    // every entry, and zeroing 17 MB per million poses first would be a serial pass over memory.
+    // SAFETY: the arrays are not readable from Python until they are returned, which happens only after
+    // `ik_batch_uninit` has written every row (on an error they are dropped unread).
+    let (alpha, reachable) = unsafe { (PyArray2::<f64>::new(py, [n, 2], false), PyArray1::<bool>::new(py, [n], false)) };
+    // SAFETY: fresh C-contiguous arrays of `n` rows that nothing else refers to yet; numpy aligns its data
+    // for f64; an empty array gets an empty slice (its data pointer is not required to be usable).
+    let (alpha_rows, reachable_rows): (&mut [MaybeUninit<[f64; 2]>], &mut [MaybeUninit<bool>]) = if n == 0 {
+        (&mut [], &mut [])
+    } else {
+        unsafe {
+            (
+                std::slice::from_raw_parts_mut(alpha.data().cast(), n),
+                std::slice::from_raw_parts_mut(reachable.data().cast(), n),
+            )
+        }
+    };
     // The block is checked while it is in cache (a fold without early exit, which vectorises; the bad
     // row is looked for only when there is one), then solved.
     let finite = |row: &[f64; 2]| row[0].is_finite() & row[1].is_finite();
@@ -101,7 +112,7 @@ pub fn ik<'py>(
         if !p.iter().fold(true, |all, row| all & finite(row)) {
             return p.iter().position(|row| !finite(row)).map(|r| task * ROWS_PER_TASK + r);
         }
-        linkage.ik_batch(p, a, ok);
+        linkage.ik_batch_uninit(p, a, ok);
         None
     };
     let first_bad = py.detach(|| {
@@ -120,7 +131,6 @@ pub fn ik<'py>(
     if let Some(row) = first_bad {
         return Err(non_finite_error(view.name(), row));
     }
-    drop((alpha_rw, reachable_rw));
     Ok((alpha.to_dyn().clone(), reachable.to_dyn().clone()))
 }
 

@@ -7,6 +7,8 @@
 //! `ik::root`): only fused multiply-adds in the elementary functions differ, by an ulp or so, and the
 //! tests pin it to [`Linkage::ik`].
 
+use std::mem::MaybeUninit;
+
 use crate::geometry::{FootRotation, Linkage};
 use crate::ik::{discriminant, root};
 use crate::trig::{sin_cos_reduced, MulAdd, Plain, REDUCTION_RANGE};
@@ -23,6 +25,28 @@ impl Linkage {
     /// # Panics
     /// If the three slices do not have the same length.
     pub fn ik_batch(&self, phi: &[[f64; 2]], alpha: &mut [[f64; 2]], reachable: &mut [bool]) {
+        // SAFETY: `MaybeUninit<T>` has the layout of `T`, and `ik_batch_uninit` writes only initialised
+        // values through these views, so `alpha` and `reachable` stay initialised.
+        let (alpha, reachable) = unsafe {
+            (
+                &mut *(alpha as *mut [[f64; 2]] as *mut [MaybeUninit<[f64; 2]>]),
+                &mut *(reachable as *mut [bool] as *mut [MaybeUninit<bool>]),
+            )
+        };
+        self.ik_batch_uninit(phi, alpha, reachable);
+    }
+
+    /// [`Linkage::ik_batch`] into memory that need not be initialised (a fresh `numpy.empty` array, say): it
+    /// writes every entry, so the caller skips zeroing megabytes it is about to overwrite.
+    ///
+    /// # Panics
+    /// If the three slices do not have the same length.
+    pub fn ik_batch_uninit(
+        &self,
+        phi: &[[f64; 2]],
+        alpha: &mut [MaybeUninit<[f64; 2]>],
+        reachable: &mut [MaybeUninit<bool>],
+    ) {
         assert!(phi.len() == alpha.len() && phi.len() == reachable.len(), "ik_batch: slices of different lengths");
         #[cfg(target_arch = "x86_64")]
         {
@@ -41,21 +65,25 @@ impl Linkage {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,fma")]
-    fn ik_batch_avx512(&self, phi: &[[f64; 2]], alpha: &mut [[f64; 2]], reachable: &mut [bool]) {
+    fn ik_batch_avx512(&self, phi: &[[f64; 2]], alpha: &mut [MaybeUninit<[f64; 2]>], reachable: &mut [MaybeUninit<bool>]) {
         self.ik_batch_lanes::<crate::trig::Fused>(phi, alpha, reachable);
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn ik_batch_avx2(&self, phi: &[[f64; 2]], alpha: &mut [[f64; 2]], reachable: &mut [bool]) {
+    fn ik_batch_avx2(&self, phi: &[[f64; 2]], alpha: &mut [MaybeUninit<[f64; 2]>], reachable: &mut [MaybeUninit<bool>]) {
         self.ik_batch_lanes::<crate::trig::Fused>(phi, alpha, reachable);
     }
 
     #[inline(always)]
-    fn ik_batch_lanes<M: MulAdd>(&self, phi: &[[f64; 2]], alpha: &mut [[f64; 2]], reachable: &mut [bool]) {
-        let blocks = phi.chunks(BLOCK).zip(alpha.chunks_mut(BLOCK)).zip(reachable.chunks_mut(BLOCK));
-        for ((p, a), ok) in blocks {
-            self.ik_block::<M>(p, a, ok);
+    fn ik_batch_lanes<M: MulAdd>(&self, phi: &[[f64; 2]], alpha: &mut [MaybeUninit<[f64; 2]>], reachable: &mut [MaybeUninit<bool>]) {
+        let n = phi.len();
+        let out = alpha.as_ptr();
+        for start in (0..n).step_by(BLOCK) {
+            let (end, next_end) = ((start + BLOCK).min(n), (start + 2 * BLOCK).min(n));
+            prefetch(phi[end..next_end].as_ptr().cast(), (next_end - end) * 16);
+            prefetch(out.wrapping_add(end).cast(), (next_end - end) * 16);
+            self.ik_block::<M>(&phi[start..end], &mut alpha[start..end], &mut reachable[start..end]);
         }
     }
 
@@ -63,7 +91,7 @@ impl Linkage {
     /// arrays), the shape the loop vectoriser handles: split the pairs, sines and cosines, both chains,
     /// join the pairs. Rows outside the reduction range (or NaN, infinite) are redone by [`Linkage::ik`].
     #[inline(always)]
-    fn ik_block<M: MulAdd>(&self, phi: &[[f64; 2]], alpha: &mut [[f64; 2]], ok: &mut [bool]) {
+    fn ik_block<M: MulAdd>(&self, phi: &[[f64; 2]], alpha: &mut [MaybeUninit<[f64; 2]>], ok: &mut [MaybeUninit<bool>]) {
         let n = phi.len();
         assert!(n <= BLOCK && alpha.len() == n && ok.len() == n);
         // A reduction without early exit, so that it vectorises too.
@@ -92,16 +120,26 @@ impl Linkage {
         for i in 0..n {
             let a = [angle[0][i], angle[1][i]];
             let reach = !(a[0].is_nan() || a[1].is_nan());
-            ok[i] = reach;
-            alpha[i] = if reach { a } else { [f64::NAN; 2] };
+            ok[i].write(reach);
+            alpha[i].write(if reach { a } else { [f64::NAN; 2] });
         }
         if !all_fast {
             for i in (0..n).filter(|&i| !(in_range(phi[i][0]) && in_range(phi[i][1]))) {
                 let r = self.ik(FootAngles::new(phi[i][0], phi[i][1]));
-                ok[i] = r.is_ok();
-                alpha[i] = r.map_or([f64::NAN; 2], |s| [s.alpha1, s.alpha2]);
+                ok[i].write(r.is_ok());
+                alpha[i].write(r.map_or([f64::NAN; 2], |s| [s.alpha1, s.alpha2]));
             }
         }
+    }
+}
+
+/// Ask for the cache lines of the `bytes` bytes at `p`.
+#[inline(always)]
+fn prefetch(p: *const i8, bytes: usize) {
+    #[cfg(target_arch = "x86_64")]
+    for offset in (0..bytes).step_by(64) {
+        // SAFETY: a prefetch only hints; it reads nothing and cannot fault.
+        unsafe { std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p.wrapping_add(offset)) };
     }
 }
 
@@ -126,8 +164,14 @@ mod tests {
             let mut ok = vec![false; phi.len()];
             // The generic path (any CPU) first: it must agree with the dispatched one to the last ulp
             // or two, and both with the scalar IK.
-            linkage.ik_batch_lanes::<Plain>(&phi, &mut alpha, &mut ok);
-            let generic = alpha.clone();
+            // Into memory holding a sentinel, to see that every entry is written (the uninitialised case).
+            let mut generic = vec![MaybeUninit::new([-777.0; 2]); phi.len()];
+            let mut generic_ok = vec![MaybeUninit::new(true); phi.len()];
+            linkage.ik_batch_lanes::<Plain>(&phi, &mut generic, &mut generic_ok);
+            // SAFETY: the vectors were initialised (with the sentinel) before the call.
+            let generic: Vec<[f64; 2]> = generic.iter().map(|a| unsafe { a.assume_init() }).collect();
+            assert!(generic.iter().all(|a| a[0] != -777.0 && a[1] != -777.0));
+            assert!(generic_ok.iter().zip(&generic).all(|(ok, a)| unsafe { ok.assume_init() } == !a[0].is_nan()));
             linkage.ik_batch(&phi, &mut alpha, &mut ok);
             for (g, a) in generic.iter().zip(&alpha) {
                 assert!((g[0] - a[0]).abs() < 1e-14 || (g[0].is_nan() && a[0].is_nan()));
