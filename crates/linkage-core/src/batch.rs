@@ -81,8 +81,10 @@ impl Linkage {
         let out = alpha.as_ptr();
         for start in (0..n).step_by(BLOCK) {
             let (end, next_end) = ((start + BLOCK).min(n), (start + 2 * BLOCK).min(n));
-            prefetch(phi[end..next_end].as_ptr().cast(), (next_end - end) * 16);
-            prefetch(out.wrapping_add(end).cast(), (next_end - end) * 16);
+            // The next block's memory is asked for now, so that it arrives while this block computes: without
+            // it, 10^6 poses (33 MB, far beyond the caches) took 17-20 ns per pose on one core instead of 12-13.
+            prefetch(phi[end..next_end].as_ptr().cast(), (next_end - end) * 16, false);
+            prefetch(out.wrapping_add(end).cast(), (next_end - end) * 16, true);
             self.ik_block::<M>(&phi[start..end], &mut alpha[start..end], &mut reachable[start..end]);
         }
     }
@@ -133,14 +135,24 @@ impl Linkage {
     }
 }
 
-/// Ask for the cache lines of the `bytes` bytes at `p`.
+/// Ask for the cache lines of the `bytes` bytes at `p`, to be read, or to be written (`write`: fetched for
+/// ownership, so that the stores do not wait for it).
 #[inline(always)]
-fn prefetch(p: *const i8, bytes: usize) {
+fn prefetch(p: *const i8, bytes: usize, write: bool) {
     #[cfg(target_arch = "x86_64")]
     for offset in (0..bytes).step_by(64) {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_ET0, _MM_HINT_T0};
         // SAFETY: a prefetch only hints; it reads nothing and cannot fault.
-        unsafe { std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p.wrapping_add(offset)) };
+        unsafe {
+            if write {
+                _mm_prefetch::<_MM_HINT_ET0>(p.wrapping_add(offset));
+            } else {
+                _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(offset));
+            }
+        }
     }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (p, bytes, write);
 }
 
 #[cfg(test)]
