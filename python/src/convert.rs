@@ -6,6 +6,8 @@
 
 use numpy::ndarray::{Array, Dimension, IxDyn};
 use numpy::{IntoPyArray, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
+use std::mem::MaybeUninit;
+
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rayon::prelude::*;
@@ -175,9 +177,36 @@ pub fn to_numpy<'py, T: numpy::Element>(py: Python<'py>, data: Vec<T>, shape: &[
     array.into_pyarray(py)
 }
 
+/// A new C-order numpy array of `shape`, not initialised (numpy's `empty`), and its memory to fill.
+///
+/// # Safety
+/// Every entry of the slice must be written before the array is handed to Python (on an error path the
+/// array may be dropped unwritten). The slice must not outlive the array.
+pub unsafe fn empty_to_fill<'py, T: numpy::Element>(
+    py: Python<'py>,
+    shape: &[usize],
+) -> (Bound<'py, PyArrayDyn<T>>, &'py mut [MaybeUninit<T>]) {
+    // SAFETY: the caller fills the array before Python can read it.
+    let array = unsafe { PyArrayDyn::<T>::new(py, IxDyn(shape), false) };
+    let len = shape.iter().product();
+    let data: &mut [MaybeUninit<T>] = if len == 0 {
+        // An empty array's data pointer need not be usable.
+        &mut []
+    } else {
+        // SAFETY: a fresh C-contiguous array of `len` entries, aligned for `T` by numpy, that nothing else
+        // refers to yet.
+        unsafe { std::slice::from_raw_parts_mut(array.data().cast(), len) }
+    };
+    (array, data)
+}
+
 /// `to_numpy`, then marked read-only so that a result object cannot be changed through it.
 pub fn to_numpy_readonly<'py, T: numpy::Element>(py: Python<'py>, data: Vec<T>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
-    let arr = to_numpy(py, data, shape);
-    arr.getattr("flags")?.setattr("writeable", false)?;
-    Ok(arr)
+    readonly(to_numpy(py, data, shape))
+}
+
+/// `array`, marked read-only.
+pub fn readonly<'py, T: numpy::Element>(array: Bound<'py, PyArrayDyn<T>>) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
+    array.getattr("flags")?.setattr("writeable", false)?;
+    Ok(array)
 }

@@ -5,11 +5,11 @@
 use std::mem::MaybeUninit;
 
 use linkage_core::{FootAngles, Linkage, LinkageError, ServoAngles};
-use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
+use numpy::PyArrayDyn;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use crate::convert::{non_finite_error, par_rows, to_numpy, RowOut, RowResults, Rows, RowsView, ROWS_PER_TASK};
+use crate::convert::{empty_to_fill, non_finite_error, par_rows, to_numpy, RowOut, RowResults, Rows, RowsView, ROWS_PER_TASK};
 use rayon::prelude::*;
 use crate::design::linkage_of;
 
@@ -90,21 +90,14 @@ pub fn ik<'py>(
     let n = rows.len();
     // The results go straight into numpy's own arrays, uninitialised (numpy's `empty`): the kernel writes
     // every entry, and zeroing 17 MB per million poses first would be a serial pass over memory.
-    // SAFETY: the arrays are not readable from Python until they are returned, which happens only after
-    // `ik_batch_uninit` has written every row (on an error they are dropped unread).
-    let (alpha, reachable) = unsafe { (PyArray2::<f64>::new(py, [n, 2], false), PyArray1::<bool>::new(py, [n], false)) };
-    // SAFETY: fresh C-contiguous arrays of `n` rows that nothing else refers to yet; numpy aligns its data
-    // for f64; an empty array gets an empty slice (its data pointer is not required to be usable).
-    let (alpha_rows, reachable_rows): (&mut [MaybeUninit<[f64; 2]>], &mut [MaybeUninit<bool>]) = if n == 0 {
-        (&mut [], &mut [])
-    } else {
-        unsafe {
-            (
-                std::slice::from_raw_parts_mut(alpha.data().cast(), n),
-                std::slice::from_raw_parts_mut(reachable.data().cast(), n),
-            )
-        }
-    };
+    // SAFETY: the arrays are returned only after `ik_batch_uninit` has written every row (on an error they
+    // are dropped unread), and the slices end with this function.
+    let ((alpha, alpha_data), (reachable, reachable_rows)) =
+        unsafe { (empty_to_fill::<f64>(py, &[n, 2]), empty_to_fill::<bool>(py, &[n])) };
+    // SAFETY: `[MaybeUninit<f64>; 2]` and `MaybeUninit<[f64; 2]>` have the same layout; `alpha_data` has
+    // `2 n` entries.
+    let alpha_rows: &mut [MaybeUninit<[f64; 2]>] =
+        unsafe { std::slice::from_raw_parts_mut(alpha_data.as_mut_ptr().cast(), n) };
     // The block is checked while it is in cache (a fold without early exit, which vectorises; the bad
     // row is looked for only when there is one), then solved.
     let finite = |row: &[f64; 2]| row[0].is_finite() & row[1].is_finite();
@@ -131,7 +124,7 @@ pub fn ik<'py>(
     if let Some(row) = first_bad {
         return Err(non_finite_error(view.name(), row));
     }
-    Ok((alpha.to_dyn().clone(), reachable.to_dyn().clone()))
+    Ok((alpha, reachable))
 }
 
 /// The velocity Jacobian `J = -Jx^-1 Jq` (`phi' = J alpha'`) at each foot pose, `(N, 2, 2)`; NaN where the

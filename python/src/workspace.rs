@@ -1,18 +1,18 @@
 //! Workspace evaluation over a grid of foot poses: `W`, `eta`, counts and per-point maps as numpy arrays.
 
-use linkage_core::{Parallelism, WorkspaceSettings};
+use linkage_core::{Parallelism, WorkspaceMapsOut, WorkspaceSettings};
 use numpy::PyArrayDyn;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::to_numpy_readonly;
+use crate::convert::{empty_to_fill, readonly, to_numpy_readonly};
 use crate::design::linkage_of;
 use crate::errors::to_py;
 
 type Map<T> = Option<Py<PyArrayDyn<T>>>;
 
-/// Largest grid whose per-point maps are built (about 90 bytes a point while they are assembled): a
+/// Largest grid whose per-point maps are built (34 bytes a point: four float64 and two bool maps): a
 /// finer grid is refused with a `ValueError` instead of exhausting memory. `maps=False` has no limit.
 const MAX_MAP_POINTS: usize = 50_000_000;
 
@@ -141,13 +141,26 @@ pub fn evaluate_workspace(
     let shape = [grid.phi1.len, grid.phi2.len];
     let (summary, maps) = if maps {
         check_map_size(&grid)?;
-        let report = py
-            .detach(|| linkage.evaluate_workspace_maps(&settings, Parallelism::Parallel))
-            .map_err(to_py)?;
-        let m = report.maps;
-        let f = |v: Vec<f64>| to_numpy_readonly(py, v, &shape).map(|a| Some(a.unbind()));
-        let b = |v: Vec<bool>| to_numpy_readonly(py, v, &shape).map(|a| Some(a.unbind()));
-        (report.summary, (b(m.real)?, b(m.valid)?, f(m.lambda)?, f(m.max_joint_angle)?, f(m.det_jx)?, f(m.det_jq)?))
+        // The kernel writes the maps straight into numpy's arrays, which are not zeroed first.
+        // SAFETY: the arrays reach Python only if `evaluate_workspace_maps_into` succeeds, and then it has
+        // written every entry; the slices end with this block.
+        let (((real, real_out), (valid, valid_out)), ((lambda_, lambda_out), (angle, angle_out))) = unsafe {
+            ((empty_to_fill(py, &shape), empty_to_fill(py, &shape)), (empty_to_fill(py, &shape), empty_to_fill(py, &shape)))
+        };
+        let ((det_jx, det_jx_out), (det_jq, det_jq_out)) = unsafe { (empty_to_fill(py, &shape), empty_to_fill(py, &shape)) };
+        let out = WorkspaceMapsOut {
+            real: real_out,
+            valid: valid_out,
+            lambda: lambda_out,
+            max_joint_angle: angle_out,
+            det_jx: det_jx_out,
+            det_jq: det_jq_out,
+        };
+        let summary =
+            py.detach(|| linkage.evaluate_workspace_maps_into(&settings, Parallelism::Parallel, out)).map_err(to_py)?;
+        let f = |a: Bound<'_, PyArrayDyn<f64>>| readonly(a).map(|a| Some(a.unbind()));
+        let b = |a: Bound<'_, PyArrayDyn<bool>>| readonly(a).map(|a| Some(a.unbind()));
+        (summary, (b(real)?, b(valid)?, f(lambda_)?, f(angle)?, f(det_jx)?, f(det_jq)?))
     } else {
         let summary =
             py.detach(|| linkage.evaluate_workspace(&settings, Parallelism::Parallel)).map_err(to_py)?;

@@ -26,7 +26,7 @@ pub use gait::{GaitFit, GaitReport, GaitSample, GaitSettings, GaitSummary, Offse
 pub use geometry::{Chain, ChainSpec, FootRotation, Linkage, LinkageSpec, PaperDesign, PAPER_B_MM};
 pub use trajectory::{JointKind, Trajectory};
 pub use workspace::{
-    Axis, Grid, Parallelism, WorkspaceMaps, WorkspaceReport, WorkspaceSettings, WorkspaceSummary,
+    Axis, Grid, Parallelism, WorkspaceMaps, WorkspaceMapsOut, WorkspaceReport, WorkspaceSettings, WorkspaceSummary,
     PAPER_JOINT_LIMIT_DEG,
 };
 

@@ -5,6 +5,8 @@
 //! of microseconds, less than a wake-up of rayon's pool on a virtual machine); each row's partial sums are
 //! combined in row order, so a parallel run returns bit-for-bit what a sequential one does.
 
+use std::mem::MaybeUninit;
+
 use serde::{Deserialize, Serialize};
 
 use crate::error::{LinkageError, Result};
@@ -167,7 +169,30 @@ pub struct WorkspaceMaps {
     pub det_jq: Vec<f64>,
 }
 
-impl WorkspaceMaps {
+/// Where [`Linkage::evaluate_workspace_maps_into`] writes the maps: one entry per grid point in each slice,
+/// row-major, as in [`WorkspaceMaps`]. The memory need not be initialised (a fresh `numpy.empty` array, the
+/// spare capacity of a `Vec`): every entry is written.
+#[derive(Debug)]
+pub struct WorkspaceMapsOut<'a> {
+    /// See [`WorkspaceMaps::real`].
+    pub real: &'a mut [MaybeUninit<bool>],
+    /// See [`WorkspaceMaps::valid`].
+    pub valid: &'a mut [MaybeUninit<bool>],
+    /// See [`WorkspaceMaps::lambda`].
+    pub lambda: &'a mut [MaybeUninit<f64>],
+    /// See [`WorkspaceMaps::max_joint_angle`].
+    pub max_joint_angle: &'a mut [MaybeUninit<f64>],
+    /// See [`WorkspaceMaps::det_jx`].
+    pub det_jx: &'a mut [MaybeUninit<f64>],
+    /// See [`WorkspaceMaps::det_jq`].
+    pub det_jq: &'a mut [MaybeUninit<f64>],
+}
+
+impl WorkspaceMapsOut<'_> {
+    fn lengths(&self) -> [usize; 6] {
+        [self.real.len(), self.valid.len(), self.lambda.len(), self.max_joint_angle.len(), self.det_jx.len(), self.det_jq.len()]
+    }
+
     /// Each grid row's slice of every map.
     fn rows(&mut self, n_phi2: usize) -> Vec<MapRow<'_>> {
         let rows = self.real.chunks_mut(n_phi2).zip(self.valid.chunks_mut(n_phi2)).zip(self.lambda.chunks_mut(n_phi2));
@@ -257,12 +282,12 @@ impl RowSink for SumOnly {
 
 /// One row of each map.
 struct MapRow<'a> {
-    real: &'a mut [bool],
-    valid: &'a mut [bool],
-    lambda: &'a mut [f64],
-    max_joint_angle: &'a mut [f64],
-    det_jx: &'a mut [f64],
-    det_jq: &'a mut [f64],
+    real: &'a mut [MaybeUninit<bool>],
+    valid: &'a mut [MaybeUninit<bool>],
+    lambda: &'a mut [MaybeUninit<f64>],
+    max_joint_angle: &'a mut [MaybeUninit<f64>],
+    det_jx: &'a mut [MaybeUninit<f64>],
+    det_jq: &'a mut [MaybeUninit<f64>],
 }
 
 struct SumAndMaps<'a>(RowSums, MapRow<'a>);
@@ -288,15 +313,16 @@ impl RowSink for SumAndMaps<'_> {
 /// The first `dst.len()` lanes into `dst`: a whole batch as one fixed-size copy (vector moves; a
 /// `copy_from_slice` of a run-time length is a `memcpy` call per batch and map).
 #[inline(always)]
-fn copy_lanes<T: Copy>(dst: &mut [T], src: &[T; LANES]) {
-    match <&mut [T; LANES]>::try_from(&mut *dst) {
-        Ok(whole) => *whole = *src,
+fn copy_lanes<T: Copy>(dst: &mut [MaybeUninit<T>], src: &[T; LANES]) {
+    let src = src.map(MaybeUninit::new);
+    match <&mut [MaybeUninit<T>; LANES]>::try_from(&mut *dst) {
+        Ok(whole) => *whole = src,
         Err(_) => dst.copy_from_slice(&src[..dst.len()]),
     }
 }
 
 /// Summary plus each point's smallest joint-angle cosine (the optimiser's continuous constraint measure).
-struct SumAndJointCos<'a>(RowSums, &'a mut [f64]);
+struct SumAndJointCos<'a>(RowSums, &'a mut [MaybeUninit<f64>]);
 impl RowSink for SumAndJointCos<'_> {
     fn sums(&self) -> RowSums {
         self.0
@@ -474,21 +500,61 @@ impl Linkage {
         self.workspace_maps(settings, par, self.mirrored_rows(&settings.grid))
     }
 
-    fn workspace_maps(&self, settings: &WorkspaceSettings, par: Parallelism, mirrored: bool) -> Result<WorkspaceReport> {
+    /// [`Linkage::evaluate_workspace_maps`] into memory of the caller's (the Python module writes straight into
+    /// numpy arrays): returns the summary, and fills every entry of `out`.
+    ///
+    /// Errors: as [`Linkage::evaluate_workspace`], and [`LinkageError::InvalidParameter`] when a slice of `out`
+    /// does not have one entry per grid point.
+    pub fn evaluate_workspace_maps_into(
+        &self,
+        settings: &WorkspaceSettings,
+        par: Parallelism,
+        out: WorkspaceMapsOut<'_>,
+    ) -> Result<WorkspaceSummary> {
+        self.workspace_maps_into(settings, par, self.mirrored_rows(&settings.grid), out)
+    }
+
+    fn workspace_maps_into(
+        &self,
+        settings: &WorkspaceSettings,
+        par: Parallelism,
+        mirrored: bool,
+        mut out: WorkspaceMapsOut<'_>,
+    ) -> Result<WorkspaceSummary> {
         let cos_limit = check_settings(settings)?;
         let grid = &settings.grid;
+        if let Some(&len) = out.lengths().iter().find(|&&len| len != grid.len()) {
+            return Err(crate::error::invalid("map length", len as f64, "must equal the grid size"));
+        }
         let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
-        let n = grid.len();
-        let mut maps = WorkspaceMaps {
-            real: vec![false; n],
-            valid: vec![false; n],
-            lambda: vec![0.0; n],
-            max_joint_angle: vec![0.0; n],
-            det_jx: vec![0.0; n],
-            det_jq: vec![0.0; n],
+        Ok(eval_rows_into(&kernel, grid, par, mirrored, out.rows(grid.phi2.len), |row| SumAndMaps(RowSums::default(), row)))
+    }
+
+    fn workspace_maps(&self, settings: &WorkspaceSettings, par: Parallelism, mirrored: bool) -> Result<WorkspaceReport> {
+        // Written in place of zeroed memory: the maps are a third of a megabyte per call.
+        let n = settings.grid.len();
+        let (mut real, mut valid) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        let (mut lambda, mut max_joint_angle) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        let (mut det_jx, mut det_jq) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        let out = WorkspaceMapsOut {
+            real: &mut real.spare_capacity_mut()[..n],
+            valid: &mut valid.spare_capacity_mut()[..n],
+            lambda: &mut lambda.spare_capacity_mut()[..n],
+            max_joint_angle: &mut max_joint_angle.spare_capacity_mut()[..n],
+            det_jx: &mut det_jx.spare_capacity_mut()[..n],
+            det_jq: &mut det_jq.spare_capacity_mut()[..n],
         };
-        let summary =
-            eval_rows_into(&kernel, grid, par, mirrored, maps.rows(grid.phi2.len), |row| SumAndMaps(RowSums::default(), row));
+        let summary = self.workspace_maps_into(settings, par, mirrored, out)?;
+        // SAFETY: `workspace_maps_into` returned Ok, so it wrote the first `n` entries of every map.
+        unsafe {
+            real.set_len(n);
+            valid.set_len(n);
+            lambda.set_len(n);
+            max_joint_angle.set_len(n);
+            det_jx.set_len(n);
+            det_jq.set_len(n);
+        }
+        let maps = WorkspaceMaps { real, valid, lambda, max_joint_angle, det_jx, det_jq };
         Ok(WorkspaceReport { settings: *settings, summary, maps })
     }
 
@@ -513,6 +579,8 @@ impl Linkage {
             return Err(crate::error::invalid("joint_cos length", joint_cos.len() as f64, "must equal the grid size"));
         }
         let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
+        // SAFETY: `MaybeUninit<f64>` has the layout of `f64`, and only initialised values are written.
+        let joint_cos = unsafe { &mut *(joint_cos as *mut [f64] as *mut [MaybeUninit<f64>]) };
         let rows = joint_cos.chunks_mut(grid.phi2.len).collect();
         Ok(eval_rows_into(&kernel, grid, par, self.mirrored_rows(grid), rows, |row| {
             SumAndJointCos(RowSums::default(), row)
@@ -565,6 +633,49 @@ mod tests {
                 assert!(close(&angles, &h.max_joint_angle, 1e-12));
             }
         }
+    }
+
+    /// The maps go into memory that is not initialised: every entry must be written, on mirrored and full
+    /// grids alike, and give what the allocating call gives. A sentinel stands in for the garbage.
+    #[test]
+    fn maps_into_caller_memory_write_every_entry() {
+        let l = PaperDesign::paper_solution_2().linkage().unwrap();
+        let grids = [(25.0, 0.5), (60.0, 2.5), (1.5, 1.0)].map(|(r, s)| WorkspaceSettings::from_degrees(r, s, 21.0).unwrap());
+        let shifted = Grid { phi1: Axis::new(-0.3, 0.4, 0.05).unwrap(), phi2: Axis::new(-0.3, 0.3, 0.05).unwrap() };
+        let settings_shifted = WorkspaceSettings { grid: shifted, joint_limit: 21f64.to_radians() };
+        let mut seen_false = (false, false);
+        for settings in grids.into_iter().chain([settings_shifted]) {
+            let n = settings.grid.len();
+            let (mut real, mut valid) = (vec![MaybeUninit::new(true); n], vec![MaybeUninit::new(true); n]);
+            let mut values = [(); 4].map(|()| vec![MaybeUninit::new(-777.0); n]);
+            let [lambda, max_joint_angle, det_jx, det_jq] = &mut values;
+            let out = WorkspaceMapsOut { real: &mut real, valid: &mut valid, lambda, max_joint_angle, det_jx, det_jq };
+            let summary = l.evaluate_workspace_maps_into(&settings, Parallelism::Parallel, out).unwrap();
+            let report = l.evaluate_workspace_maps(&settings, Parallelism::Sequential).unwrap();
+            assert_eq!(summary, report.summary);
+            // SAFETY: all of them were initialised (with the sentinel) before the call.
+            let init = |v: &[MaybeUninit<f64>]| -> Vec<f64> { v.iter().map(|x| unsafe { x.assume_init() }).collect() };
+            let flags = |v: &[MaybeUninit<bool>]| -> Vec<bool> { v.iter().map(|x| unsafe { x.assume_init() }).collect() };
+            let m = &report.maps;
+            for (got, want) in values.iter().map(|v| init(v)).zip([&m.lambda, &m.max_joint_angle, &m.det_jx, &m.det_jq]) {
+                assert!(got.iter().all(|&x| x != -777.0));
+                assert!(got.iter().zip(want).all(|(a, b)| a == b || (a.is_nan() && b.is_nan())));
+            }
+            assert_eq!((flags(&real), flags(&valid)), (m.real.clone(), m.valid.clone()));
+            seen_false.0 |= m.real.iter().any(|&r| !r);
+            seen_false.1 |= m.valid.iter().any(|&v| !v);
+        }
+        // So the `true` sentinel was overwritten with `false` somewhere in each flag map.
+        assert_eq!(seen_false, (true, true));
+        // A slice of the wrong length is an error, not a short write.
+        let settings = WorkspaceSettings::paper();
+        let n = settings.grid.len();
+        let (mut real, mut valid) = (vec![MaybeUninit::uninit(); n], vec![MaybeUninit::uninit(); n - 1]);
+        let mut values = [(); 4].map(|()| vec![MaybeUninit::uninit(); n]);
+        let [lambda, max_joint_angle, det_jx, det_jq] = &mut values;
+        let out = WorkspaceMapsOut { real: &mut real, valid: &mut valid, lambda, max_joint_angle, det_jx, det_jq };
+        let err = l.evaluate_workspace_maps_into(&settings, Parallelism::Parallel, out).unwrap_err();
+        assert!(err.to_string().contains("map length"), "{err}");
     }
 
     #[test]
