@@ -78,11 +78,13 @@ pub(crate) fn rotate_about(n: &Vector3<f64>, cos: f64, sin: f64, v: &Vector3<f64
 #[serde(try_from = "ChainSpec", into = "ChainSpec")]
 pub struct Chain {
     spec: ChainSpec,
-    // Derived once: the crank split along and across the axis, and the axis cross crank.
+    // Derived once: the crank split along and across the axis, and the axis cross crank; for the IK the
+    // crank circle's centre `s + r_par` and `|r_perp|^2 - l^2`, which every pose would otherwise recompute.
     r_par: Vector3<f64>,
     r_perp: Vector3<f64>,
     n_cross_r: Vector3<f64>,
-    r_perp_sq: f64,
+    circle_centre: Vector3<f64>,
+    e3_offset: f64,
 }
 
 /// The user-facing description of a [`Chain`]: what a designer measures.
@@ -143,7 +145,14 @@ impl Chain {
         if !(r_perp_sq.sqrt() > 1e-9 * (1.0 + r.norm())) {
             return Err(invalid("|r across n|", r_perp_sq.sqrt(), "crank must not lie along the servo axis"));
         }
-        Ok(Self { spec: ChainSpec { s, n, r, p, l }, r_par, r_perp, n_cross_r: n.cross(&r), r_perp_sq })
+        Ok(Self {
+            spec: ChainSpec { s, n, r, p, l },
+            r_par,
+            r_perp,
+            n_cross_r: n.cross(&r),
+            circle_centre: s + r_par,
+            e3_offset: r_perp_sq - l * l,
+        })
     }
 
     /// What the chain was built from (with `n` normalised).
@@ -167,12 +176,8 @@ impl Chain {
     /// `rp = R(phi) p` (SPEC section 3).
     #[inline]
     pub(crate) fn ik_coefficients(&self, rp: &Vector3<f64>) -> [f64; 3] {
-        let d = self.spec.s - rp + self.r_par;
-        [
-            2.0 * d.dot(&self.n_cross_r),
-            2.0 * d.dot(&self.r_perp),
-            d.norm_squared() + self.r_perp_sq - self.spec.l * self.spec.l,
-        ]
+        let d = self.circle_centre - rp;
+        [2.0 * d.dot(&self.n_cross_r), 2.0 * d.dot(&self.r_perp), d.norm_squared() + self.e3_offset]
     }
 }
 
