@@ -91,14 +91,24 @@ fn run_shared(work: Work<'_>) {
             h.thread.unpark();
         }
     }
+    // Closed on the way out, even by a panic: no helper may use `work` after this frame is gone.
+    let _close = CloseOnDrop(pool);
     work();
-    // Close first, then wait: a helper that enters after the close sees it and does not touch `work`
-    // (both sides use sequentially consistent operations, so one of them sees the other).
-    pool.open.store(false, SeqCst);
-    while pool.active.load(SeqCst) != 0 {
-        std::hint::spin_loop();
+}
+
+/// Ends a call: close first, then wait for the helpers inside. A helper that enters after the close sees it
+/// and does not touch the work (both sides use sequentially consistent operations, so one sees the other).
+struct CloseOnDrop(&'static Pool);
+
+impl Drop for CloseOnDrop {
+    fn drop(&mut self) {
+        let pool = self.0;
+        pool.open.store(false, SeqCst);
+        while pool.active.load(SeqCst) != 0 {
+            std::hint::spin_loop();
+        }
+        pool.busy.store(false, SeqCst);
     }
-    pool.busy.store(false, SeqCst);
 }
 
 fn helper_loop(index: usize, pool: &'static Pool) {
@@ -127,7 +137,9 @@ fn helper_loop(index: usize, pool: &'static Pool) {
             // SAFETY: `open` is set, and we are counted in `active`, so the caller of `run_shared` is still
             // waiting and `work` points at its live `Work` (see the close-then-wait there).
             let work = unsafe { *(pool.work.load(SeqCst) as *const Work<'_>) };
-            work();
+            // A panic must not end this thread while it is counted in `active`: the caller would wait for
+            // ever. (`map` catches panics per item, so this is only a second line of defence.)
+            let _ = catch_unwind(AssertUnwindSafe(work));
         }
         pool.active.fetch_sub(1, SeqCst);
     }
