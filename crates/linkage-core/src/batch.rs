@@ -183,7 +183,7 @@ mod tests {
             // SAFETY: the vectors were initialised (with the sentinel) before the call.
             let generic: Vec<[f64; 2]> = generic.iter().map(|a| unsafe { a.assume_init() }).collect();
             assert!(generic.iter().all(|a| a[0] != -777.0 && a[1] != -777.0));
-            assert!(generic_ok.iter().zip(&generic).all(|(ok, a)| unsafe { ok.assume_init() } == !a[0].is_nan()));
+            assert!(generic_ok.iter().zip(&generic).all(|(ok, a)| unsafe { ok.assume_init() } != a[0].is_nan()));
             linkage.ik_batch(&phi, &mut alpha, &mut ok);
             for (g, a) in generic.iter().zip(&alpha) {
                 assert!((g[0] - a[0]).abs() < 1e-14 || (g[0].is_nan() && a[0].is_nan()));
