@@ -22,8 +22,7 @@ struct ChainConsts {
     /// `2 (n x r)` and `2 r_perp`: `e1 = d . (2 n x r)`, `e2 = d . (2 r_perp)`.
     two_nxr: [f64; 3],
     two_rperp: [f64; 3],
-    /// `r_par`, `r_perp`, `n x r` for `q - s`.
-    r_par: [f64; 3],
+    /// `r_perp`, `n x r`: the crank's turning part, `q - s - r_par = ca r_perp + sa n x r`.
     r_perp: [f64; 3],
     nxr: [f64; 3],
     /// `|r_perp|^2 - l^2`.
@@ -34,7 +33,6 @@ struct ChainConsts {
     h_par: [f64; 3],
     h_perp: [f64; 3],
     h_nx: [f64; 3],
-    n: [f64; 3],
     /// `1 / l`: `|w| = l` on the IK solution, so `w . h / l` is the joint angle's cosine.
     inv_l: f64,
 }
@@ -93,7 +91,6 @@ impl RowKernel {
                 centre: arr(&(s.s + r_par)),
                 two_nxr: arr(&(2.0 * n.cross(&s.r))),
                 two_rperp: arr(&(2.0 * r_perp)),
-                r_par: arr(&r_par),
                 r_perp: arr(&r_perp),
                 nxr: arr(&n.cross(&s.r)),
                 e3_offset: r_perp.norm_squared() - s.l * s.l,
@@ -101,7 +98,6 @@ impl RowKernel {
                 h_par: arr(&h_par),
                 h_perp: arr(&(h - h_par)),
                 h_nx: arr(&n.cross(&h)),
-                n: arr(&n),
                 inv_l: 1.0 / s.l,
             }
         });
@@ -153,7 +149,7 @@ impl RowKernel {
         min_cos: &mut Lanes,
         w: &mut [Lanes; 3],
         rp: &mut [Lanes; 3],
-        qs: &mut [Lanes; 3],
+        jq: &mut Lanes,
     ) {
         let ch = &self.chains[k];
         let cols = &self.columns[k];
@@ -174,13 +170,12 @@ impl RowKernel {
             let inv = 1.0 / (den * den + num * num);
             let (ca, sa) = ((den * den - num * num) * inv, 2.0 * num * den * inv);
             real[lane] &= disc >= 0.0 && inv.is_finite();
-            let m = [
-                ch.r_par[0] + ca * ch.r_perp[0] + sa * ch.nxr[0],
-                ch.r_par[1] + ca * ch.r_perp[1] + sa * ch.nxr[1],
-                ch.r_par[2] + ca * ch.r_perp[2] + sa * ch.nxr[2],
+            // w = q - R p = (s + r_par + ca r_perp + sa n x r) - R p = d + ca r_perp + sa n x r.
+            let wv = [
+                d[0] + ca * ch.r_perp[0] + sa * ch.nxr[0],
+                d[1] + ca * ch.r_perp[1] + sa * ch.nxr[1],
+                d[2] + ca * ch.r_perp[2] + sa * ch.nxr[2],
             ];
-            // w = q - R p = (s + m) - R p = d + (m - r_par).
-            let wv = [d[0] + m[0] - ch.r_par[0], d[1] + m[1] - ch.r_par[1], d[2] + m[2] - ch.r_par[2]];
             // Crank housing Rot(n, alpha) h0 and foot housing R u0; |w| = l on the IK solution.
             let hc = [
                 ch.h_par[0] + ca * ch.h_perp[0] + sa * ch.h_nx[0],
@@ -195,8 +190,10 @@ impl RowKernel {
             for comp in 0..3 {
                 w[comp][lane] = wv[comp];
                 rp[comp][lane] = r[comp];
-                qs[comp][lane] = m[comp];
             }
+            // Jq's entry d|w|^2 / d alpha = 2 w . (n x (q - s)): |w|^2 - l^2 = e1 sin(alpha) + e2 cos(alpha) + e3
+            // (the IK's own equation), so its derivative is e1 cos(alpha) - e2 sin(alpha).
+            jq[lane] = e1 * ca - e2 * sa;
         }
     }
 
@@ -208,16 +205,16 @@ impl RowKernel {
         let base = b * LANES;
         let mut real = [true; LANES];
         let mut min_cos: Lanes = [1.0; LANES];
-        // Per chain: w (rod), R p, q - s: what the Jacobians need.
+        // Per chain: w (rod), R p and the chain's Jq entry: what the Jacobians need.
         let mut w = [[[0.0; LANES]; 3]; 2];
         let mut rp = [[[0.0; LANES]; 3]; 2];
-        let mut qs = [[[0.0; LANES]; 3]; 2];
+        let mut jq = [[0.0; LANES]; 2];
         // The two chains as straight-line code, so that their independent square roots and divisions overlap.
         let [w0, w1] = &mut w;
         let [rp0, rp1] = &mut rp;
-        let [qs0, qs1] = &mut qs;
-        self.chain_lanes(0, c1, s1, base, &mut real, &mut min_cos, w0, rp0, qs0);
-        self.chain_lanes(1, c1, s1, base, &mut real, &mut min_cos, w1, rp1, qs1);
+        let [jq0, jq1] = &mut jq;
+        self.chain_lanes(0, c1, s1, base, &mut real, &mut min_cos, w0, rp0, jq0);
+        self.chain_lanes(1, c1, s1, base, &mut real, &mut min_cos, w1, rp1, jq1);
         let mut out = Batch { real, ..Batch::default() };
         for lane in 0..LANES {
             // Rows of Jx: eq1 = chain of alpha2 (k = 1), eq2 = chain of alpha1 (k = 0).
@@ -227,11 +224,7 @@ impl RowKernel {
                 // -2 w . (y x Rp) and -2 w . ((s1, 0, c1) x Rp).
                 let d1 = -2.0 * (wx * rz - wz * rx);
                 let d2 = -2.0 * (-wx * c1 * ry + wy * (c1 * rx - s1 * rz) + wz * s1 * ry);
-                // 2 w . (n x (q - s)).
-                let n = &self.chains[k].n;
-                let (mx, my, mz) = (qs[k][0][lane], qs[k][1][lane], qs[k][2][lane]);
-                let g = 2.0 * (wx * (n[1] * mz - n[2] * my) + wy * (n[2] * mx - n[0] * mz) + wz * (n[0] * my - n[1] * mx));
-                (d1, d2, g)
+                (d1, d2, jq[k][lane])
             };
             let (a, b, g2) = row(1);
             let (c, d, g1) = row(0);
