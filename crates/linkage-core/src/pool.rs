@@ -149,8 +149,8 @@ fn helper_loop(index: usize, pool: &'static Pool) {
 /// caller (after every item has run or been given up), never a helper.
 pub(crate) fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) -> Vec<U> {
     let n = items.len();
-    let inputs: Vec<Mutex<Option<T>>> = items.into_iter().map(|t| Mutex::new(Some(t))).collect();
-    let outputs: Vec<Mutex<Option<U>>> = (0..n).map(|_| Mutex::new(None)).collect();
+    let slots: Vec<Slot<T, U>> =
+        items.into_iter().map(|t| Slot { input: Mutex::new(Some(t)), output: Mutex::new(None) }).collect();
     let next = AtomicUsize::new(0);
     let panicked: Mutex<Option<Box<dyn Any + Send>>> = Mutex::new(None);
     let work = || loop {
@@ -159,9 +159,9 @@ pub(crate) fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) ->
             break;
         }
         // Each index is claimed once, so these locks are never contended; no lock is held while `f` runs.
-        let item = lock(&inputs[i]).take().expect("each item is claimed once");
+        let item = lock(&slots[i].input).take().expect("each item is claimed once");
         match catch_unwind(AssertUnwindSafe(|| f(item))) {
-            Ok(u) => *lock(&outputs[i]) = Some(u),
+            Ok(u) => *lock(&slots[i].output) = Some(u),
             Err(payload) => {
                 lock(&panicked).get_or_insert(payload);
             }
@@ -171,10 +171,18 @@ pub(crate) fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) ->
     if let Some(payload) = panicked.into_inner().unwrap_or_else(|e| e.into_inner()) {
         resume_unwind(payload);
     }
-    outputs
+    slots
         .into_iter()
-        .map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every item has run"))
+        .map(|s| s.output.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every item has run"))
         .collect()
+}
+
+/// One item's input and output, on cache lines of their own: the threads work on neighbouring items, and
+/// sharing a line would bounce it between the cores at every lock.
+#[repr(align(128))]
+struct Slot<T, U> {
+    input: Mutex<Option<T>>,
+    output: Mutex<Option<U>>,
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
