@@ -1,14 +1,16 @@
 """Speed of linkage_rs against vectorised numpy implementations of the same model, in one process.
 
     .venv/bin/python python/bench.py            # table
-    .venv/bin/python python/bench.py --check    # also exit 1 if a target ratio is missed
+    .venv/bin/python python/bench.py --check    # also exit 1 if a median ratio misses its target
 
 - Batch IK of 10^6 poses: ``linkage_rs.ik`` vs the paper's eqs. (7)-(10) in numpy (target >= 20x).
 - Workspace on the paper's grid (101 x 101): ``linkage_rs.evaluate_workspace`` vs the numpy workspace of
   ``tests/numpy_reference.py`` (target >= 100x). Both compute W and eta; the numpy one also returns its
   valid map, so it is compared against both the summary-only call and the call with all six maps.
 
-Each figure is the best of several runs (the machine is shared; the minimum is the least disturbed).
+Each time is the best of several calls (the machine is shared; the minimum is the least disturbed), and the
+whole comparison is repeated in rounds: a ratio is taken within a round, and the table shows the smallest,
+median and largest ratio over the rounds.
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--check", action="store_true", help="exit 1 if a target ratio is missed")
     parser.add_argument("--poses", type=int, default=1_000_000)
+    parser.add_argument("--rounds", type=int, default=5, help="repeat the comparison; the median ratio counts")
     args = parser.parse_args()
 
     design = lr.Design(A, C, L2, b=B)
@@ -59,27 +62,37 @@ def main() -> int:
     w_np, eta_np, _ = workspace(A, B, C, L2)
     assert abs(ws_rs.w - w_np) < 1e-3 and abs(ws_rs.eta - eta_np) < 1e-3 * eta_np
 
-    t_ik_np = best(lambda: paper_ik(A, B, C, L2, phi), 5)
-    t_ik_rs = best(lambda: lr.ik(design, phi), 10)
-    t_ws_np = best(lambda: workspace(A, B, C, L2), 20, 1.0)
-    t_ws_rs = best(lambda: lr.evaluate_workspace(design, maps=False), 50, 0.5)
-    t_ws_rs_maps = best(lambda: lr.evaluate_workspace(design), 50, 0.5)
-
-    rows = [
-        (f"ik, {args.poses:.0e} poses", t_ik_np, t_ik_rs, 20),
-        ("workspace 101x101, summary", t_ws_np, t_ws_rs, 100),
-        ("workspace 101x101, + 6 maps", t_ws_np, t_ws_rs_maps, 100),
+    tasks = [
+        (f"ik, {args.poses:.0e} poses", lambda: paper_ik(A, B, C, L2, phi), lambda: lr.ik(design, phi), 20, (5, 10)),
+        ("workspace 101x101, summary", lambda: workspace(A, B, C, L2), lambda: lr.evaluate_workspace(design, maps=False), 100, (20, 50)),
+        ("workspace 101x101, + 6 maps", lambda: workspace(A, B, C, L2), lambda: lr.evaluate_workspace(design), 100, (20, 50)),
     ]
+    # The machine's speed drifts (shared VM), so each round times numpy and linkage_rs back to back and
+    # the ratio is taken within the round; the rounds show how much it moves.
+    results = {name: [] for name, *_ in tasks}
+    for _ in range(args.rounds):
+        for name, f_np, f_rs, _target, (n_np, n_rs) in tasks:
+            t_np = best(f_np, n_np, 0.2)
+            t_rs = best(f_rs, n_rs, 0.2)
+            results[name].append((t_np, t_rs))
+
     threads = os.environ.get("RAYON_NUM_THREADS", str(os.cpu_count()))
-    print(f"linkage_rs {lr.__version__}, numpy {np.__version__}, {threads} threads; best of several runs")
-    print(f"{'task':<30} {'numpy':>12} {'linkage_rs':>12} {'speed-up':>9} {'target':>7}")
+    print(f"linkage_rs {lr.__version__}, numpy {np.__version__}, {threads} threads; "
+          f"{args.rounds} rounds, best of several calls in each")
+    print(f"{'task':<30} {'numpy':>10} {'linkage_rs':>12} {'speed-up min / median / max':>29} {'target':>7}")
     missed = False
-    for name, t_np, t_rs, target in rows:
-        ratio = t_np / t_rs
-        mark = "" if ratio >= target else "  (missed)"
-        missed |= ratio < target
-        print(f"{name:<30} {t_np * 1e3:>9.3f} ms {t_rs * 1e3:>9.3f} ms {ratio:>8.1f}x {target:>6}x{mark}")
-    print(f"per pose: numpy {t_ik_np / args.poses * 1e9:.1f} ns, linkage_rs {t_ik_rs / args.poses * 1e9:.1f} ns")
+    for name, *_rest, target, _n in tasks:
+        runs = results[name]
+        ratios = sorted(t_np / t_rs for t_np, t_rs in runs)
+        median = ratios[len(ratios) // 2]
+        t_np, t_rs = min(r[0] for r in runs), min(r[1] for r in runs)
+        mark = "" if median >= target else "  (missed)"
+        missed |= median < target
+        spread = f"{ratios[0]:.1f} / {median:.1f} / {ratios[-1]:.1f}x"
+        print(f"{name:<30} {t_np * 1e3:>7.3f} ms {t_rs * 1e3:>9.3f} ms {spread:>29} {target:>6}x{mark}")
+    t_ik = min(r[1] for r in results[tasks[0][0]])
+    t_ik_np = min(r[0] for r in results[tasks[0][0]])
+    print(f"per pose (best): numpy {t_ik_np / args.poses * 1e9:.1f} ns, linkage_rs {t_ik / args.poses * 1e9:.1f} ns")
     return 1 if (args.check and missed) else 0
 
 
