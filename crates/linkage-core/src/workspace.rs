@@ -310,14 +310,21 @@ impl RowSink for SumAndMaps<'_> {
     }
 }
 
-/// The first `dst.len()` lanes into `dst`: a whole batch as one fixed-size copy (vector moves; a
-/// `copy_from_slice` of a run-time length is a `memcpy` call per batch and map).
+/// The first `dst.len()` lanes into `dst`: a whole batch as one fixed-size copy (vector moves), a row's
+/// last, partial batch lane by lane over a fixed count (a `copy_from_slice` of a run-time length is a
+/// `memcpy` call, per row and map).
 #[inline(always)]
 fn copy_lanes<T: Copy>(dst: &mut [MaybeUninit<T>], src: &[T; LANES]) {
-    let src = src.map(MaybeUninit::new);
     match <&mut [MaybeUninit<T>; LANES]>::try_from(&mut *dst) {
-        Ok(whole) => *whole = src,
-        Err(_) => dst.copy_from_slice(&src[..dst.len()]),
+        Ok(whole) => *whole = src.map(MaybeUninit::new),
+        Err(_) => {
+            let n = dst.len();
+            for (k, &value) in src.iter().enumerate() {
+                if k < n {
+                    dst[k].write(value);
+                }
+            }
+        }
     }
 }
 
