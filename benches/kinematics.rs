@@ -51,6 +51,21 @@ fn ik(c: &mut Criterion) {
         })
     });
     g.finish();
+
+    // 10^6 poses, as the Python benchmark hands them over: 33 MB of input and output, far beyond the caches,
+    // so this is the kernel plus its memory traffic (one thread).
+    let mut g = c.benchmark_group("ik_stream");
+    g.sample_size(10);
+    let many: Vec<[f64; 2]> = self::poses(1_000_000).iter().map(|p| [p.phi1, p.phi2]).collect();
+    let (mut alpha, mut ok) = (vec![[0.0; 2]; many.len()], vec![false; many.len()]);
+    g.throughput(Throughput::Elements(many.len() as u64));
+    g.bench_function("batch_1e6", |b| {
+        b.iter(|| {
+            linkage.ik_batch(black_box(&many), &mut alpha, &mut ok);
+            alpha[17][0]
+        })
+    });
+    g.finish();
 }
 
 fn workspace(c: &mut Criterion) {
