@@ -195,6 +195,7 @@ pub unsafe fn empty_to_fill<'py, T: numpy::Element>(
     } else {
         // SAFETY: a fresh C-contiguous array of `len` entries, aligned for `T` by numpy, that nothing else
         // refers to yet.
+        debug_assert!(array.data().cast::<MaybeUninit<T>>().is_aligned(), "numpy aligns its data");
         unsafe { std::slice::from_raw_parts_mut(array.data().cast(), len) }
     };
     (array, data)

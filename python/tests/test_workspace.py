@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -95,3 +97,25 @@ def test_huge_grids_are_refused_for_maps_not_allocated():
         lr.evaluate_workspace(d, range_deg=90, step_deg=0.01)
     with pytest.raises(ValueError, match="too large"):
         lr.real_region(d, range_deg=90, step_deg=0.01)
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs os.fork")
+def test_a_forked_child_evaluates_like_its_parent():
+    # The parent's helper threads (warm from this call) do not exist in a child made by fork, as with
+    # multiprocessing's "fork" start method: the child must still finish, and alone give the same numbers.
+    d = lr.Design(60, 3, 62)
+    parent = lr.evaluate_workspace(d)
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: report and leave without running pytest's teardown
+        try:
+            ws = lr.evaluate_workspace(d)
+            ok = ws.w == parent.w and ws.eta == parent.eta and np.array_equal(ws.lambda_, parent.lambda_, equal_nan=True)
+            os.write(write, b"same" if ok else b"differs")
+        finally:
+            os._exit(0)
+    os.close(write)
+    with os.fdopen(read, "rb") as f:
+        answer = f.read()
+    _, status = os.waitpid(pid, 0)
+    assert os.WIFEXITED(status) and answer == b"same", answer

@@ -78,13 +78,13 @@ impl Linkage {
     #[inline(always)]
     fn ik_batch_lanes<M: MulAdd>(&self, phi: &[[f64; 2]], alpha: &mut [MaybeUninit<[f64; 2]>], reachable: &mut [MaybeUninit<bool>]) {
         let n = phi.len();
-        let out = alpha.as_ptr();
         for start in (0..n).step_by(BLOCK) {
             let (end, next_end) = ((start + BLOCK).min(n), (start + 2 * BLOCK).min(n));
-            // The next block's memory is asked for now, so that it arrives while this block computes: without
-            // it, 10^6 poses (33 MB, far beyond the caches) took 17-20 ns per pose on one core instead of 12-13.
-            prefetch(phi[end..next_end].as_ptr().cast(), (next_end - end) * 16, false);
-            prefetch(out.wrapping_add(end).cast(), (next_end - end) * 16, true);
+            // The next block's input and output lines are asked for now, so that they arrive while this block
+            // computes: without it, 10^6 poses (33 MB, far beyond the caches) took 17-20 ns per pose on one
+            // core instead of 11.5-13.
+            prefetch(phi[end..next_end].as_ptr().cast(), (next_end - end) * 16);
+            prefetch(alpha[end..next_end].as_ptr().cast(), (next_end - end) * 16);
             self.ik_block::<M>(&phi[start..end], &mut alpha[start..end], &mut reachable[start..end]);
         }
     }
@@ -135,24 +135,20 @@ impl Linkage {
     }
 }
 
-/// Ask for the cache lines of the `bytes` bytes at `p`, to be read, or to be written (`write`: fetched for
-/// ownership, so that the stores do not wait for it).
+/// Ask for the cache lines of the `bytes` bytes at `p` (into every cache level).
 #[inline(always)]
-fn prefetch(p: *const i8, bytes: usize, write: bool) {
+fn prefetch(p: *const i8, bytes: usize) {
     #[cfg(target_arch = "x86_64")]
-    for offset in (0..bytes).step_by(64) {
-        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_ET0, _MM_HINT_T0};
-        // SAFETY: a prefetch only hints; it reads nothing and cannot fault.
-        unsafe {
-            if write {
-                _mm_prefetch::<_MM_HINT_ET0>(p.wrapping_add(offset));
-            } else {
-                _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(offset));
-            }
+    if bytes > 0 {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        // Every 64 bytes, and the last byte: the range need not start on a line.
+        for offset in (0..bytes).step_by(64).chain([bytes - 1]) {
+            // SAFETY: a prefetch only hints; it reads nothing and cannot fault.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(offset)) };
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = (p, bytes, write);
+    let _ = (p, bytes);
 }
 
 #[cfg(test)]

@@ -3,13 +3,13 @@
 //!
 //! rayon suits long work, but a call from outside its pool has to wake a worker and then sleep until the
 //! pool wakes it back; on a virtual machine each wake-up costs tens of microseconds, as much as the call.
-//! Measured on the 2-vCPU VM of the README (51 items of 1.1 us each): sequential 57 us, rayon 68 us, this
-//! pool 37 us. Here nobody waits for a wake-up: items are claimed one at a time from a shared counter, so a
+//! Measured on the 2-vCPU VM of the README (a test of 51 items of 1.1 us each): sequential 57 us, rayon
+//! 68 us, this pool 37 us. Here nobody waits for a wake-up: items are claimed one at a time from a shared counter, so a
 //! helper that is late simply gets fewer of them (none, if the caller is done first), and the caller only
 //! waits for items a helper has already started. Results do not depend on who ran what.
 //!
 //! One call uses the helpers at a time; a call made while they are busy (from another thread, or from
-//! inside an item) runs on its own thread alone. Helpers are started on first use, one fewer than
+//! inside an item) runs on its own thread alone, and so does every call in a child made by `fork`. Helpers are started on first use, one fewer than
 //! `RAYON_NUM_THREADS` (the one setting for the library's threads) or the available cores.
 
 use std::any::Any;
@@ -28,6 +28,9 @@ const STAY_AWAKE: Duration = Duration::from_millis(1);
 type Work<'a> = &'a (dyn Fn() + Sync);
 
 struct Pool {
+    /// The process that started the helpers: a child made by `fork` (Python's `multiprocessing`) has none
+    /// of them, and its copy of the counters may be mid-call.
+    owner: u32,
     helpers: Vec<Helper>,
     /// Held by the call that uses the helpers.
     busy: AtomicBool,
@@ -66,6 +69,7 @@ fn pool() -> &'static Pool {
             }
         }
         Pool {
+            owner: std::process::id(),
             helpers: started,
             busy: AtomicBool::new(false),
             generation: AtomicUsize::new(0),
@@ -80,9 +84,11 @@ fn pool() -> &'static Pool {
 /// share its items out itself (each call of it takes items until none are left).
 fn run_shared(work: Work<'_>) {
     let pool = pool();
-    if pool.helpers.is_empty() || pool.busy.swap(true, SeqCst) {
+    if pool.helpers.is_empty() || pool.owner != std::process::id() || pool.busy.swap(true, SeqCst) {
         return work();
     }
+    // Closed on the way out, even by a panic: no helper may use `work` after this frame is gone.
+    let _close = CloseOnDrop(pool);
     pool.work.store(&work as *const Work<'_> as *mut (), SeqCst);
     pool.open.store(true, SeqCst);
     pool.generation.fetch_add(1, SeqCst);
@@ -91,8 +97,6 @@ fn run_shared(work: Work<'_>) {
             h.thread.unpark();
         }
     }
-    // Closed on the way out, even by a panic: no helper may use `work` after this frame is gone.
-    let _close = CloseOnDrop(pool);
     work();
 }
 
@@ -104,8 +108,15 @@ impl Drop for CloseOnDrop {
     fn drop(&mut self) {
         let pool = self.0;
         pool.open.store(false, SeqCst);
+        // A helper inside is finishing an item (a microsecond); if it was descheduled, give way to it.
+        let mut polls = 0u32;
         while pool.active.load(SeqCst) != 0 {
-            std::hint::spin_loop();
+            polls = polls.wrapping_add(1);
+            if polls.is_multiple_of(1024) {
+                std::thread::yield_now();
+            } else {
+                std::hint::spin_loop();
+            }
         }
         pool.busy.store(false, SeqCst);
     }
@@ -133,15 +144,27 @@ fn helper_loop(index: usize, pool: &'static Pool) {
         }
         seen = pool.generation.load(SeqCst);
         pool.active.fetch_add(1, SeqCst);
+        // Uncounted on the way out whatever happens: a helper that ended while counted would leave the
+        // caller waiting for ever.
+        let _leave = LeaveOnDrop(pool);
         if pool.open.load(SeqCst) {
             // SAFETY: `open` is set, and we are counted in `active`, so the caller of `run_shared` is still
             // waiting and `work` points at its live `Work` (see the close-then-wait there).
             let work = unsafe { *(pool.work.load(SeqCst) as *const Work<'_>) };
-            // A panic must not end this thread while it is counted in `active`: the caller would wait for
-            // ever. (`map` catches panics per item, so this is only a second line of defence.)
-            let _ = catch_unwind(AssertUnwindSafe(work));
+            // `map` catches panics per item; this is a second line of defence, and the payload is not
+            // dropped here (a payload whose drop panics would end the thread).
+            if let Err(payload) = catch_unwind(AssertUnwindSafe(work)) {
+                std::mem::forget(payload);
+            }
         }
-        pool.active.fetch_sub(1, SeqCst);
+    }
+}
+
+struct LeaveOnDrop(&'static Pool);
+
+impl Drop for LeaveOnDrop {
+    fn drop(&mut self) {
+        self.0.active.fetch_sub(1, SeqCst);
     }
 }
 
@@ -163,7 +186,14 @@ pub(crate) fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) ->
         match catch_unwind(AssertUnwindSafe(|| f(item))) {
             Ok(u) => *lock(&slots[i].output) = Some(u),
             Err(payload) => {
-                lock(&panicked).get_or_insert(payload);
+                let mut first = lock(&panicked);
+                if first.is_none() {
+                    *first = Some(payload);
+                } else {
+                    // Only the first panic is passed on; dropping another here (on a helper, perhaps)
+                    // could panic again.
+                    std::mem::forget(payload);
+                }
             }
         }
     };

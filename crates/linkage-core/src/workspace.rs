@@ -508,7 +508,7 @@ impl Linkage {
     }
 
     /// [`Linkage::evaluate_workspace_maps`] into memory of the caller's (the Python module writes straight into
-    /// numpy arrays): returns the summary, and fills every entry of `out`.
+    /// numpy arrays): returns the summary, and on `Ok` every entry of `out` has been written.
     ///
     /// Errors: as [`Linkage::evaluate_workspace`], and [`LinkageError::InvalidParameter`] when a slice of `out`
     /// does not have one entry per grid point.
@@ -538,7 +538,9 @@ impl Linkage {
     }
 
     fn workspace_maps(&self, settings: &WorkspaceSettings, par: Parallelism, mirrored: bool) -> Result<WorkspaceReport> {
-        // Written in place of zeroed memory: the maps are a third of a megabyte per call.
+        // Written in place of zeroed memory: the maps are a third of a megabyte per call. Bad settings are
+        // refused before anything is allocated.
+        check_settings(settings)?;
         let n = settings.grid.len();
         let (mut real, mut valid) = (Vec::with_capacity(n), Vec::with_capacity(n));
         let (mut lambda, mut max_joint_angle) = (Vec::with_capacity(n), Vec::with_capacity(n));
