@@ -10,9 +10,9 @@ use std::mem::MaybeUninit;
 
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use rayon::prelude::*;
 
-/// Rows handled by one rayon task: large enough that scheduling is negligible next to the kinematics.
+/// Rows handled by one task of the pool: large enough that handing it out is negligible next to the
+/// kinematics.
 pub const ROWS_PER_TASK: usize = 4096;
 
 /// A borrowed float64 array of shape `(N, COLS)`, read as row-major rows.
@@ -152,12 +152,8 @@ pub fn par_rows<const OUT: usize>(
         // One block: handing it to a pool thread and back would cost more than running it here.
         block((0, (&mut values, &mut defined)))
     } else {
-        values
-            .par_chunks_mut(ROWS_PER_TASK * OUT)
-            .zip(defined.par_chunks_mut(ROWS_PER_TASK))
-            .enumerate()
-            .filter_map(block)
-            .min()
+        let blocks: Vec<_> = values.chunks_mut(ROWS_PER_TASK * OUT).zip(defined.chunks_mut(ROWS_PER_TASK)).enumerate().collect();
+        linkage_core::pool::map(blocks, block).into_iter().flatten().min()
     };
     match first_bad {
         Some(i) => Err(i),

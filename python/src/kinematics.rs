@@ -10,7 +10,6 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::convert::{empty_to_fill, non_finite_error, par_rows, to_numpy, RowOut, RowResults, Rows, RowsView, ROWS_PER_TASK};
-use rayon::prelude::*;
 use crate::design::linkage_of;
 
 type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
@@ -113,13 +112,13 @@ pub fn ik<'py>(
             // One block: handing it to a pool thread and back would cost more than solving it here.
             return solve((0, ((&mut *alpha_rows, &mut *reachable_rows), rows)));
         }
-        alpha_rows
-            .par_chunks_mut(ROWS_PER_TASK)
-            .zip(reachable_rows.par_chunks_mut(ROWS_PER_TASK))
-            .zip(rows.par_chunks(ROWS_PER_TASK))
+        let blocks: Vec<(usize, IkBlock<'_>)> = alpha_rows
+            .chunks_mut(ROWS_PER_TASK)
+            .zip(reachable_rows.chunks_mut(ROWS_PER_TASK))
+            .zip(rows.chunks(ROWS_PER_TASK))
             .enumerate()
-            .filter_map(solve)
-            .min()
+            .collect();
+        linkage_core::pool::map(blocks, solve).into_iter().flatten().min()
     });
     if let Some(row) = first_bad {
         return Err(non_finite_error(view.name(), row));

@@ -13,7 +13,7 @@ pub mod gait;
 pub mod geometry;
 mod grid_kernel;
 pub mod ik;
-mod pool;
+pub mod pool;
 pub mod trajectory;
 mod trig;
 pub mod workspace;

@@ -170,7 +170,16 @@ impl Drop for LeaveOnDrop {
 
 /// `items.map(f)` in item order, on the calling thread and the pool's helpers. A panic in `f` reaches the
 /// caller (after every item has run or been given up), never a helper.
-pub(crate) fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) -> Vec<U> {
+///
+/// For work split into items of a microsecond or more (rows of a grid, blocks of poses): each item costs a
+/// claim from a shared counter and two uncontended locks.
+///
+/// ```
+/// let squares = linkage_core::pool::map((0..100u64).collect(), |x| x * x);
+/// assert_eq!(squares[7], 49);
+/// assert_eq!(squares.len(), 100);
+/// ```
+pub fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) -> Vec<U> {
     let n = items.len();
     let slots: Vec<Slot<T, U>> =
         items.into_iter().map(|t| Slot { input: Mutex::new(Some(t)), output: Mutex::new(None) }).collect();
