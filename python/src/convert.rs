@@ -4,10 +4,10 @@
 //! with `numpy.asarray` before calling in, so the native functions only see well-typed arrays and give a
 //! `ValueError` naming the argument for anything else.
 
-use numpy::ndarray::{Array, Dimension, IxDyn};
-use numpy::{IntoPyArray, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use std::mem::MaybeUninit;
 
+use numpy::ndarray::{Array, Dimension, IxDyn};
+use numpy::{IntoPyArray, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -152,7 +152,8 @@ pub fn par_rows<const OUT: usize>(
         // One block: handing it to a pool thread and back would cost more than running it here.
         block((0, (&mut values, &mut defined)))
     } else {
-        let blocks: Vec<_> = values.chunks_mut(ROWS_PER_TASK * OUT).zip(defined.chunks_mut(ROWS_PER_TASK)).enumerate().collect();
+        let blocks: Vec<_> =
+            values.chunks_mut(ROWS_PER_TASK * OUT).zip(defined.chunks_mut(ROWS_PER_TASK)).enumerate().collect();
         linkage_core::pool::map(blocks, block).into_iter().flatten().min()
     };
     match first_bad {

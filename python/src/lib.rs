@@ -1,8 +1,8 @@
 //! The native module `linkage_rs._linkage_rs`: numpy in, numpy out, every number from linkage-core.
 //!
 //! Heavy calls release the GIL and run in parallel on the core's pool (`linkage_core::pool`). Bad arrays
-//! (wrong dtype, shape, NaN or infinity) raise `ValueError`; errors of the model raise `LinkageError` (a `ValueError`
-//! subclass). The Python package `linkage_rs` wraps these functions to accept any array-like.
+//! (wrong dtype, shape, NaN or infinity) raise `ValueError`; errors of the model raise `LinkageError` (a
+//! `ValueError` subclass). The Python package `linkage_rs` wraps these functions to accept any array-like.
 
 mod convert;
 mod design;
