@@ -81,10 +81,10 @@ pub struct Chain {
     // Derived once: the crank split along and across the axis, and the axis cross crank; for the IK the
     // crank circle's centre `s + r_par` and `|r_perp|^2 - l^2`, which every pose would otherwise recompute.
     r_par: Vector3<f64>,
-    r_perp: Vector3<f64>,
-    n_cross_r: Vector3<f64>,
-    circle_centre: Vector3<f64>,
-    e3_offset: f64,
+    pub(crate) r_perp: Vector3<f64>,
+    pub(crate) n_cross_r: Vector3<f64>,
+    pub(crate) circle_centre: Vector3<f64>,
+    pub(crate) e3_offset: f64,
 }
 
 /// The user-facing description of a [`Chain`]: what a designer measures.

@@ -80,20 +80,19 @@ impl RowKernel {
     pub(crate) fn new(linkage: &Linkage, phi2: &[f64], cos_limit: f64) -> Self {
         let padded = phi2.len().div_ceil(LANES) * LANES;
         let chains = std::array::from_fn(|k| {
+            // The chain's own split of the crank (the scalar IK's), so both solve the same numbers.
             let c = &linkage.chains()[k];
             let s = c.spec();
             let n = s.n;
-            let r_par = n * n.dot(&s.r);
-            let r_perp = s.r - r_par;
             let h = linkage.crank_housing_at_zero[k];
             let h_par = n * n.dot(&h);
             ChainConsts {
-                centre: arr(&(s.s + r_par)),
-                two_nxr: arr(&(2.0 * n.cross(&s.r))),
-                two_rperp: arr(&(2.0 * r_perp)),
-                r_perp: arr(&r_perp),
-                nxr: arr(&n.cross(&s.r)),
-                e3_offset: r_perp.norm_squared() - s.l * s.l,
+                centre: arr(&c.circle_centre),
+                two_nxr: arr(&(2.0 * c.n_cross_r)),
+                two_rperp: arr(&(2.0 * c.r_perp)),
+                r_perp: arr(&c.r_perp),
+                nxr: arr(&c.n_cross_r),
+                e3_offset: c.e3_offset,
                 branch: linkage.branch[k],
                 h_par: arr(&h_par),
                 h_perp: arr(&(h - h_par)),
