@@ -518,18 +518,19 @@ impl Linkage {
         par: Parallelism,
         out: WorkspaceMapsOut<'_>,
     ) -> Result<WorkspaceSummary> {
-        self.workspace_maps_into(settings, par, self.mirrored_rows(&settings.grid), out)
+        let cos_limit = check_settings(settings)?;
+        self.workspace_maps_into(&settings.grid, cos_limit, par, self.mirrored_rows(&settings.grid), out)
     }
 
+    /// The maps on `grid` with joints limited to `cos_limit` (from [`check_settings`]).
     fn workspace_maps_into(
         &self,
-        settings: &WorkspaceSettings,
+        grid: &Grid,
+        cos_limit: f64,
         par: Parallelism,
         mirrored: bool,
         mut out: WorkspaceMapsOut<'_>,
     ) -> Result<WorkspaceSummary> {
-        let cos_limit = check_settings(settings)?;
-        let grid = &settings.grid;
         if let Some(&len) = out.lengths().iter().find(|&&len| len != grid.len()) {
             return Err(crate::error::invalid("map length", len as f64, "must equal the grid size"));
         }
@@ -540,7 +541,7 @@ impl Linkage {
     fn workspace_maps(&self, settings: &WorkspaceSettings, par: Parallelism, mirrored: bool) -> Result<WorkspaceReport> {
         // Written in place of zeroed memory: the maps are a third of a megabyte per call. Bad settings are
         // refused before anything is allocated.
-        check_settings(settings)?;
+        let cos_limit = check_settings(settings)?;
         let n = settings.grid.len();
         let (mut real, mut valid) = (Vec::with_capacity(n), Vec::with_capacity(n));
         let (mut lambda, mut max_joint_angle) = (Vec::with_capacity(n), Vec::with_capacity(n));
@@ -553,7 +554,7 @@ impl Linkage {
             det_jx: &mut det_jx.spare_capacity_mut()[..n],
             det_jq: &mut det_jq.spare_capacity_mut()[..n],
         };
-        let summary = self.workspace_maps_into(settings, par, mirrored, out)?;
+        let summary = self.workspace_maps_into(&settings.grid, cos_limit, par, mirrored, out)?;
         // SAFETY: `workspace_maps_into` returned Ok, so it wrote the first `n` entries of every map.
         unsafe {
             real.set_len(n);
