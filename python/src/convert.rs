@@ -148,14 +148,9 @@ pub fn par_rows<const OUT: usize>(
         }
         None
     };
-    let first_bad = if n <= ROWS_PER_TASK {
-        // One block: handing it to a pool thread and back would cost more than running it here.
-        block((0, (&mut values, &mut defined)))
-    } else {
-        let blocks: Vec<_> =
-            values.chunks_mut(ROWS_PER_TASK * OUT).zip(defined.chunks_mut(ROWS_PER_TASK)).enumerate().collect();
-        linkage_core::pool::map(blocks, block).into_iter().flatten().min()
-    };
+    let blocks: Vec<_> =
+        values.chunks_mut(ROWS_PER_TASK * OUT).zip(defined.chunks_mut(ROWS_PER_TASK)).enumerate().collect();
+    let first_bad = linkage_core::pool::map(blocks, block).into_iter().flatten().min();
     match first_bad {
         Some(i) => Err(i),
         None => Ok(RowResults { values, defined }),

@@ -108,10 +108,6 @@ pub fn ik<'py>(
         None
     };
     let first_bad = py.detach(|| {
-        if n <= ROWS_PER_TASK {
-            // One block: handing it to a pool thread and back would cost more than solving it here.
-            return solve((0, ((&mut *alpha_rows, &mut *reachable_rows), rows)));
-        }
         let blocks: Vec<(usize, IkBlock<'_>)> = alpha_rows
             .chunks_mut(ROWS_PER_TASK)
             .zip(reachable_rows.chunks_mut(ROWS_PER_TASK))

@@ -182,6 +182,10 @@ impl Drop for LeaveOnDrop {
 /// ```
 pub fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) -> Vec<U> {
     let n = items.len();
+    if n <= 1 {
+        // Nothing to share: handing the call to the helpers would only cost the hand-off.
+        return items.into_iter().map(f).collect();
+    }
     let slots: Vec<Slot<T, U>> =
         items.into_iter().map(|t| Slot { input: Mutex::new(Some(t)), output: Mutex::new(None) }).collect();
     let next = AtomicUsize::new(0);
