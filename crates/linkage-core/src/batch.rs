@@ -25,14 +25,8 @@ impl Linkage {
     /// # Panics
     /// If the three slices do not have the same length.
     pub fn ik_batch(&self, phi: &[[f64; 2]], alpha: &mut [[f64; 2]], reachable: &mut [bool]) {
-        // SAFETY: `MaybeUninit<T>` has the layout of `T`, and `ik_batch_uninit` writes only initialised
-        // values through these views, so `alpha` and `reachable` stay initialised.
-        let (alpha, reachable) = unsafe {
-            (
-                &mut *(alpha as *mut [[f64; 2]] as *mut [MaybeUninit<[f64; 2]>]),
-                &mut *(reachable as *mut [bool] as *mut [MaybeUninit<bool>]),
-            )
-        };
+        // SAFETY: `ik_batch_uninit` writes only initialised values.
+        let (alpha, reachable) = unsafe { (crate::as_uninit_mut(alpha), crate::as_uninit_mut(reachable)) };
         self.ik_batch_uninit(phi, alpha, reachable);
     }
 

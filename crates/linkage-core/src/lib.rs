@@ -32,3 +32,14 @@ pub use workspace::{
 
 /// The linear-algebra crate of the public API (vectors and 2x2 Jacobians).
 pub use nalgebra;
+
+/// `s` as memory to be written: what the `*_uninit` / `*_into` kernels take, for a caller whose memory is
+/// already initialised.
+///
+/// # Safety
+/// Only initialised values may be written through the result (`MaybeUninit<T>` has the layout of `T`, but
+/// writing `MaybeUninit::uninit()` would leave `s` holding uninitialised `T`s).
+pub(crate) unsafe fn as_uninit_mut<T>(s: &mut [T]) -> &mut [std::mem::MaybeUninit<T>] {
+    // SAFETY: same layout; the caller writes only initialised values.
+    unsafe { &mut *(s as *mut [T] as *mut [std::mem::MaybeUninit<T>]) }
+}

@@ -589,8 +589,8 @@ impl Linkage {
             return Err(crate::error::invalid("joint_cos length", joint_cos.len() as f64, "must equal the grid size"));
         }
         let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
-        // SAFETY: `MaybeUninit<f64>` has the layout of `f64`, and only initialised values are written.
-        let joint_cos = unsafe { &mut *(joint_cos as *mut [f64] as *mut [MaybeUninit<f64>]) };
+        // SAFETY: the row sinks write only initialised values.
+        let joint_cos = unsafe { crate::as_uninit_mut(joint_cos) };
         let rows = joint_cos.chunks_mut(grid.phi2.len).collect();
         Ok(eval_rows_into(&kernel, grid, par, self.mirrored_rows(grid), rows, |row| {
             SumAndJointCos(RowSums::default(), row)
