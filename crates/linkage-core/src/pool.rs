@@ -14,6 +14,7 @@
 //! library's threads) or the available cores.
 
 use std::any::Any;
+use std::cell::UnsafeCell;
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicUsize, Ordering::SeqCst};
 use std::sync::{Mutex, OnceLock};
@@ -172,8 +173,10 @@ impl Drop for LeaveOnDrop {
 /// `items.map(f)` in item order, on the calling thread and the pool's helpers. A panic in `f` reaches the
 /// caller (after every item has run or been given up), never a helper.
 ///
-/// For work split into items of a microsecond or more (rows of a grid, blocks of poses): each item costs a
-/// claim from a shared counter and two uncontended locks.
+/// For work split into items of a microsecond or more (rows of a grid, blocks of poses). Items are claimed
+/// from a shared counter in runs that shrink as the work runs out (a share of what is left, down to one
+/// item), so a call of 51 rows costs about a dozen claims, and a thread that is late still finds single
+/// items at the end: each claim moves the counter's cache line between cores, about 0.1 us on a VM.
 ///
 /// ```
 /// let squares = linkage_core::pool::map((0..100u64).collect(), |x| x * x);
@@ -183,30 +186,31 @@ impl Drop for LeaveOnDrop {
 pub fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) -> Vec<U> {
     let n = items.len();
     if n <= 1 {
-        // Nothing to share: handing the call to the helpers would only cost the hand-off.
         return items.into_iter().map(f).collect();
     }
-    let slots: Vec<Slot<T, U>> =
-        items.into_iter().map(|t| Slot { input: Mutex::new(Some(t)), output: Mutex::new(None) }).collect();
+    let threads = pool().helpers.len() + 1;
+    let inputs: Vec<Claimed<Option<T>>> = items.into_iter().map(|t| Claimed(UnsafeCell::new(Some(t)))).collect();
+    let outputs: Vec<Claimed<Option<U>>> = (0..n).map(|_| Claimed(UnsafeCell::new(None))).collect();
     let next = AtomicUsize::new(0);
     let panicked: Mutex<Option<Box<dyn Any + Send>>> = Mutex::new(None);
-    let work = || loop {
-        let i = next.fetch_add(1, SeqCst);
-        if i >= n {
-            break;
-        }
-        // Each index is claimed once, so these locks are never contended; no lock is held while `f` runs.
-        let item = lock(&slots[i].input).take().expect("each item is claimed once");
-        match catch_unwind(AssertUnwindSafe(|| f(item))) {
-            Ok(u) => *lock(&slots[i].output) = Some(u),
-            Err(payload) => {
-                let mut first = lock(&panicked);
-                if first.is_none() {
-                    *first = Some(payload);
-                } else {
-                    // Only the first panic is passed on; dropping another here (on a helper, perhaps)
-                    // could panic again.
-                    std::mem::forget(payload);
+    let work = || {
+        while let Some(run) = claim(&next, n, threads) {
+            for i in run {
+                // SAFETY: `claim` hands out each index once, so this thread alone touches item `i` until
+                // the call ends (see `Claimed`).
+                let item = unsafe { (*inputs[i].0.get()).take() }.expect("each item is claimed once");
+                match catch_unwind(AssertUnwindSafe(|| f(item))) {
+                    // SAFETY: as above.
+                    Ok(u) => unsafe { *outputs[i].0.get() = Some(u) },
+                    Err(payload) => {
+                        let mut first = lock(&panicked);
+                        if first.is_none() {
+                            *first = Some(payload);
+                        } else {
+                            // Dropping a payload can itself panic; forgetting it cannot.
+                            std::mem::forget(payload);
+                        }
+                    }
                 }
             }
         }
@@ -215,19 +219,32 @@ pub fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) -> Vec<U>
     if let Some(payload) = panicked.into_inner().unwrap_or_else(|e| e.into_inner()) {
         resume_unwind(payload);
     }
-    slots
-        .into_iter()
-        .map(|s| s.output.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every item has run"))
-        .collect()
+    outputs.into_iter().map(|o| o.0.into_inner().expect("every item has run")).collect()
 }
 
-/// One item's input and output, on cache lines of their own: the threads work on neighbouring items, and
-/// sharing a line would bounce it between the cores at every lock.
-#[repr(align(128))]
-struct Slot<T, U> {
-    input: Mutex<Option<T>>,
-    output: Mutex<Option<U>>,
+/// The next run of indices below `n`: a `1 / (2 threads)` share of what is left, at least one.
+fn claim(next: &AtomicUsize, n: usize, threads: usize) -> Option<std::ops::Range<usize>> {
+    let mut start = next.load(SeqCst);
+    loop {
+        if start >= n {
+            return None;
+        }
+        let end = start + ((n - start) / (2 * threads)).max(1);
+        match next.compare_exchange_weak(start, end, SeqCst, SeqCst) {
+            Ok(_) => return Some(start..end),
+            Err(now) => start = now,
+        }
+    }
 }
+
+/// An item's input or output slot, shared by the threads of one [`map`] call without a lock: [`claim`] gives
+/// each index to one thread, which alone reads the input and writes the output; the caller reads the
+/// outputs after [`run_shared`] has returned, when every helper has left the call (its `active -= 1`
+/// happens before the caller sees `active == 0`, both `SeqCst`), so the writes are visible.
+struct Claimed<X>(UnsafeCell<X>);
+
+// SAFETY: see above; only one thread at a time touches a slot, and `X: Send` lets it move between threads.
+unsafe impl<X: Send> Sync for Claimed<X> {}
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
