@@ -2,26 +2,29 @@
 //! so that the compiler can vectorise it. Every formula here is the one of `closure.rs` / `ik.rs`,
 //! rewritten over lanes; `tests/core/workspace.rs` checks it pose by pose against [`Linkage::analyze`].
 //!
-//! What the grid lets us precompute: per column, `Rz(phi2) p` and `Rz(phi2) u0` of each chain (only a
-//! rotation about `y` by `phi1` remains per pose); per chain, the crank's and the crank housing's split
-//! along and across the servo axis. The servo angle itself is never needed: its cosine and sine follow
-//! from `t = tan(alpha / 2) = num / den` as `(den^2 - num^2, 2 num den) / (den^2 + num^2)`.
+//! What the grid lets us precompute: per column, `Rz(phi2) p` and `Rz(phi2) u0` of each chain; per row, the
+//! base's vectors seen from the foot, turned by `Ry(phi1)^T` ([`RowFrame`]). Working in the foot's frame
+//! leaves no rotation per pose, and because `Rz(phi2)` keeps `z`, every `z` component a pose needs is a
+//! row constant. Per chain, the crank and the crank housing are split along and across the servo axis. The
+//! servo angle itself is never needed: its cosine and sine follow from `t = tan(alpha / 2) = num / den` as
+//! `(den^2 - num^2, 2 num den) / (den^2 + num^2)`.
 
 use crate::geometry::Linkage;
+use crate::trig::MulAdd;
 
 /// Poses per batch.
 pub(crate) const LANES: usize = 8;
 
+/// Batches per chunk: how far the kernel's first stage runs ahead of the second (see [`RowKernel::chunk`]).
+pub(crate) const CHUNK: usize = 8;
+
 type Lanes = [f64; LANES];
 
-/// Per-chain constants of the kernel.
+/// Per-chain constants of the kernel, in the base frame.
 #[derive(Debug, Clone, Copy)]
 struct ChainConsts {
     /// `s + r_par` (the crank circle's centre).
     centre: [f64; 3],
-    /// `2 (n x r)` and `2 r_perp`: `e1 = d . (2 n x r)`, `e2 = d . (2 r_perp)`.
-    two_nxr: [f64; 3],
-    two_rperp: [f64; 3],
     /// `r_perp`, `n x r`: the crank's turning part, `q - s - r_par = ca r_perp + sa n x r`.
     r_perp: [f64; 3],
     nxr: [f64; 3],
@@ -33,17 +36,47 @@ struct ChainConsts {
     h_par: [f64; 3],
     h_perp: [f64; 3],
     h_nx: [f64; 3],
+    /// `z` of the foot joint `p` and of the foot housing `u0` (kept by `Rz(phi2)`).
+    p_z: f64,
+    u_z: f64,
     /// `1 / l`: `|w| = l` on the IK solution, so `w . h / l` is the joint angle's cosine.
     inv_l: f64,
 }
 
-/// Per-column data of one chain, structure of arrays padded to a whole number of batches.
+/// One chain's constants for one row, in the foot's frame (each base vector `v` turned to `Ry(phi1)^T v`).
+/// With `d = centre - Rz(phi2) p` (the vector from the foot joint to the crank circle's centre), its `z`
+/// is a row constant, and so are the parts of `e1`, `e2`, `e3` that it contributes.
+#[derive(Debug, Clone, Copy)]
+struct ChainFrame {
+    /// `x`, `y` of the turned centre.
+    centre_xy: [f64; 2],
+    d_z: f64,
+    /// `2 n x r` and `2 r_perp` turned: `e1 = d . (2 n x r)`, `e2 = d . (2 r_perp)`.
+    two_nxr: [f64; 3],
+    two_rperp: [f64; 3],
+    /// `d_z` times the `z` of `2 n x r` and of `2 r_perp`, and `d_z^2 + |r_perp|^2 - l^2`.
+    e1_z: f64,
+    e2_z: f64,
+    e3_z: f64,
+    r_perp: [f64; 3],
+    nxr: [f64; 3],
+    h_par: [f64; 3],
+    h_perp: [f64; 3],
+    h_nx: [f64; 3],
+}
+
+/// Both chains' [`ChainFrame`] for one row.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RowFrame {
+    chains: [ChainFrame; 2],
+}
+
+/// Per-column data of one chain, structure of arrays padded to a whole number of batches: `x`, `y` of
+/// `Rz(phi2) p` and of `Rz(phi2) u0` (foot housing); their `z` is the chain's own.
 #[derive(Debug, Clone, Default)]
 struct ChainColumns {
-    /// `Rz(phi2) p`.
-    p: [Vec<f64>; 3],
-    /// `Rz(phi2) u0` (foot housing before the `phi1` rotation).
-    u: [Vec<f64>; 3],
+    p: [Vec<f64>; 2],
+    u: [Vec<f64>; 2],
 }
 
 /// Everything precomputed for one linkage on one set of `phi2` columns.
@@ -53,6 +86,14 @@ pub(crate) struct RowKernel {
     columns: [ChainColumns; 2],
     n_columns: usize,
     cos_limit: f64,
+}
+
+/// One chain's servo angle over the lanes of a batch, as cosine and sine, and its `Jq` entry.
+#[derive(Debug, Clone, Copy, Default)]
+struct ChainAngles {
+    ca: Lanes,
+    sa: Lanes,
+    jq: Lanes,
 }
 
 /// Outputs of one batch.
@@ -88,8 +129,6 @@ impl RowKernel {
             let h_par = n * n.dot(&h);
             ChainConsts {
                 centre: arr(&c.circle_centre),
-                two_nxr: arr(&(2.0 * c.n_cross_r)),
-                two_rperp: arr(&(2.0 * c.r_perp)),
                 r_perp: arr(&c.r_perp),
                 nxr: arr(&c.n_cross_r),
                 e3_offset: c.e3_offset,
@@ -97,6 +136,8 @@ impl RowKernel {
                 h_par: arr(&h_par),
                 h_perp: arr(&(h - h_par)),
                 h_nx: arr(&n.cross(&h)),
+                p_z: s.p.z,
+                u_z: linkage.neutral_rod[k].z,
                 inv_l: 1.0 / s.l,
             }
         });
@@ -104,16 +145,16 @@ impl RowKernel {
             let p = linkage.chains()[k].spec().p;
             let u = linkage.neutral_rod[k];
             let mut cols = ChainColumns::default();
-            for comp in 0..3 {
+            for comp in 0..2 {
                 cols.p[comp] = Vec::with_capacity(padded);
                 cols.u[comp] = Vec::with_capacity(padded);
             }
             for j in 0..padded {
                 // Padding repeats the last column; its lanes are never reported.
                 let (s2, c2) = phi2[j.min(phi2.len() - 1)].sin_cos();
-                let rz = |v: &nalgebra::Vector3<f64>| [c2 * v.x - s2 * v.y, s2 * v.x + c2 * v.y, v.z];
+                let rz = |v: &nalgebra::Vector3<f64>| [c2 * v.x - s2 * v.y, s2 * v.x + c2 * v.y];
                 let (rp, ru) = (rz(&p), rz(&u));
-                for comp in 0..3 {
+                for comp in 0..2 {
                     cols.p[comp].push(rp[comp]);
                     cols.u[comp].push(ru[comp]);
                 }
@@ -121,6 +162,36 @@ impl RowKernel {
             cols
         });
         Self { chains, columns, n_columns: phi2.len(), cos_limit }
+    }
+
+    /// The row constants of `phi1`.
+    pub(crate) fn row_frame(&self, phi1: f64) -> RowFrame {
+        let (s1, c1) = phi1.sin_cos();
+        // Ry(phi1)^T v: the foot's pose is R = Ry(phi1) Rz(phi2), so R p . v = Rz(phi2) p . Ry(phi1)^T v.
+        let turn = |v: &[f64; 3]| [c1 * v[0] - s1 * v[2], v[1], s1 * v[0] + c1 * v[2]];
+        let chains = std::array::from_fn(|k| {
+            let ch = &self.chains[k];
+            let centre = turn(&ch.centre);
+            let (r_perp, nxr) = (turn(&ch.r_perp), turn(&ch.nxr));
+            let two = |v: [f64; 3]| v.map(|x| 2.0 * x);
+            let (two_nxr, two_rperp) = (two(nxr), two(r_perp));
+            let d_z = centre[2] - ch.p_z;
+            ChainFrame {
+                centre_xy: [centre[0], centre[1]],
+                d_z,
+                two_nxr,
+                two_rperp,
+                e1_z: d_z * two_nxr[2],
+                e2_z: d_z * two_rperp[2],
+                e3_z: d_z * d_z + ch.e3_offset,
+                r_perp,
+                nxr,
+                h_par: turn(&ch.h_par),
+                h_perp: turn(&ch.h_perp),
+                h_nx: turn(&ch.h_nx),
+            }
+        });
+        RowFrame { chains }
     }
 
     /// Number of batches per row.
@@ -135,119 +206,138 @@ impl RowKernel {
         (self.n_columns - b * LANES).min(LANES)
     }
 
-    /// One chain's IK, rod and joint cosines over the lanes of a batch.
+    /// Stage one of a batch, for one chain: the IK, as the cosine and sine of the servo angle, and the
+    /// chain's `Jq` entry. `real` is cleared in the lanes where the chain cannot close.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn chain_lanes(
-        &self,
-        k: usize,
-        c1: f64,
-        s1: f64,
-        base: usize,
-        real: &mut [bool; LANES],
-        min_cos: &mut Lanes,
-        w: &mut [Lanes; 3],
-        rp: &mut [Lanes; 3],
-        jq: &mut Lanes,
-    ) {
-        let ch = &self.chains[k];
+    fn chain_angles<M: MulAdd>(&self, k: usize, frame: &ChainFrame, base: usize, real: &mut [bool; LANES], out: &mut ChainAngles) {
+        let (ch, f) = (&self.chains[k], frame);
         let cols = &self.columns[k];
-        // Fixed-size views: one bounds check per batch, so the lane loop can vectorise.
-        let (cpx, cpy, cpz) = (lanes(&cols.p[0], base), lanes(&cols.p[1], base), lanes(&cols.p[2], base));
-        let (cux, cuy, cuz) = (lanes(&cols.u[0], base), lanes(&cols.u[1], base), lanes(&cols.u[2], base));
+        // Fixed-size views: one bounds check per batch, so the lane loops can vectorise.
+        let (cpx, cpy) = (lanes(&cols.p[0], base), lanes(&cols.p[1], base));
+        let (mut e, mut disc) = ([[0.0; LANES]; 3], [0.0; LANES]);
         for lane in 0..LANES {
-            let (px, py, pz) = (cpx[lane], cpy[lane], cpz[lane]);
-            // R p = Ry(phi1) Rz(phi2) p.
-            let r = [c1 * px + s1 * pz, py, -s1 * px + c1 * pz];
-            let d = [ch.centre[0] - r[0], ch.centre[1] - r[1], ch.centre[2] - r[2]];
-            let e1 = dot(&d, &ch.two_nxr);
-            let e2 = dot(&d, &ch.two_rperp);
-            let e3 = dot(&d, &d) + ch.e3_offset;
-            let disc = e1 * e1 + (e2 - e3) * (e2 + e3);
-            let sq = disc.max(0.0).sqrt();
-            let (num, den) = crate::ik::tan_half_fraction([e1, e2, e3], ch.branch, sq);
-            let inv = 1.0 / (den * den + num * num);
-            let (ca, sa) = ((den * den - num * num) * inv, 2.0 * num * den * inv);
-            real[lane] &= disc >= 0.0 && inv.is_finite();
-            // w = q - R p = (s + r_par + ca r_perp + sa n x r) - R p = d + ca r_perp + sa n x r.
-            let wv = [
-                d[0] + ca * ch.r_perp[0] + sa * ch.nxr[0],
-                d[1] + ca * ch.r_perp[1] + sa * ch.nxr[1],
-                d[2] + ca * ch.r_perp[2] + sa * ch.nxr[2],
-            ];
-            // Crank housing Rot(n, alpha) h0 and foot housing R u0; |w| = l on the IK solution.
-            let hc = [
-                ch.h_par[0] + ca * ch.h_perp[0] + sa * ch.h_nx[0],
-                ch.h_par[1] + ca * ch.h_perp[1] + sa * ch.h_nx[1],
-                ch.h_par[2] + ca * ch.h_perp[2] + sa * ch.h_nx[2],
-            ];
-            let (ux, uy, uz) = (cux[lane], cuy[lane], cuz[lane]);
-            let hf = [c1 * ux + s1 * uz, uy, -s1 * ux + c1 * uz];
-            let cos_c = dot(&wv, &hc);
-            let cos_f = dot(&wv, &hf);
-            min_cos[lane] = min_cos[lane].min(cos_c.min(cos_f) * ch.inv_l);
-            for comp in 0..3 {
-                w[comp][lane] = wv[comp];
-                rp[comp][lane] = r[comp];
-            }
+            let d = [f.centre_xy[0] - cpx[lane], f.centre_xy[1] - cpy[lane]];
+            let e1 = M::madd(d[0], f.two_nxr[0], M::madd(d[1], f.two_nxr[1], f.e1_z));
+            let e2 = M::madd(d[0], f.two_rperp[0], M::madd(d[1], f.two_rperp[1], f.e2_z));
+            let e3 = M::madd(d[0], d[0], M::madd(d[1], d[1], f.e3_z));
+            (e[0][lane], e[1][lane], e[2][lane]) = (e1, e2, e3);
+            disc[lane] = M::madd(e1, e1, (e2 - e3) * (e2 + e3));
+        }
+        let root = disc.map(|x| x.max(0.0).sqrt());
+        let (mut fraction, mut norm) = ([[0.0; LANES]; 2], [0.0; LANES]);
+        for lane in 0..LANES {
+            let (num, den) = crate::ik::tan_half_fraction([e[0][lane], e[1][lane], e[2][lane]], ch.branch, root[lane]);
+            (fraction[0][lane], fraction[1][lane]) = (num, den);
+            norm[lane] = M::madd(den, den, num * num);
+        }
+        let inv = norm.map(|n| 1.0 / n);
+        for lane in 0..LANES {
+            let (num, den) = (fraction[0][lane], fraction[1][lane]);
+            let (ca, sa) = (M::madd(den, den, -(num * num)) * inv[lane], 2.0 * num * den * inv[lane]);
+            real[lane] &= disc[lane] >= 0.0 && inv[lane].is_finite();
+            (out.ca[lane], out.sa[lane]) = (ca, sa);
             // Jq's entry d|w|^2 / d alpha = 2 w . (n x (q - s)): |w|^2 - l^2 = e1 sin(alpha) + e2 cos(alpha) + e3
             // (the IK's own equation), so its derivative is e1 cos(alpha) - e2 sin(alpha).
-            jq[lane] = e1 * ca - e2 * sa;
+            out.jq[lane] = M::madd(e[0][lane], ca, -(e[1][lane] * sa));
         }
     }
 
-    /// Evaluate batch `b` of the row with `phi1` given by its cosine and sine; with `mirror`, also
-    /// [`Batch::lambda_mirror`], with `angles` [`Batch::max_joint_angle`]. Both flags are constants where
-    /// the callers are compiled (the kernel is inlined), so the lane loop has no branch on them.
+    /// Evaluate the `out.len()` (at most [`CHUNK`]) batches from batch `first` on, of the row `frame`; with
+    /// `mirror`, also [`Batch::lambda_mirror`], with `angles` [`Batch::max_joint_angle`]. Both flags are
+    /// constants where the callers are compiled (the kernel is inlined), so the lane loop has no branch on them.
+    ///
+    /// In two stages, each over the whole chunk: the servo angles (a square root, then a division, per chain),
+    /// then everything else. Done batch by batch, the work waiting on each batch's square roots and divisions
+    /// fills the processor's scheduler, and the next batch's square roots cannot start early; with the
+    /// stages apart, little waits on them, and the batches of a stage overlap.
     #[inline(always)]
-    pub(crate) fn batch(&self, c1: f64, s1: f64, b: usize, mirror: bool, angles: bool) -> Batch {
+    pub(crate) fn chunk<M: MulAdd>(&self, frame: &RowFrame, first: usize, out: &mut [Batch], mirror: bool, angles: bool) {
+        let count = out.len().min(CHUNK);
+        let mut real = [[true; LANES]; CHUNK];
+        let mut servo = [[ChainAngles::default(); CHUNK]; 2];
+        for (k, servo) in servo.iter_mut().enumerate() {
+            for i in 0..count {
+                self.chain_angles::<M>(k, &frame.chains[k], (first + i) * LANES, &mut real[i], &mut servo[i]);
+            }
+        }
+        for (i, out) in out.iter_mut().enumerate().take(count) {
+            *out = self.finish::<M>(frame, first + i, real[i], [&servo[0][i], &servo[1][i]], mirror, angles);
+        }
+    }
+
+    /// Stage two for one chain in one lane: its row of Jx, halved and negated (the factor -2 is put back
+    /// by the caller), its Jq entry, and the smaller cosine of its two joint angles.
+    #[inline(always)]
+    fn chain_row<M: MulAdd>(&self, k: usize, f: &ChainFrame, cols: [&Lanes; 4], servo: &ChainAngles, lane: usize) -> (f64, f64, f64, f64) {
+        let (ch, [cpx, cpy, cux, cuy]) = (&self.chains[k], cols);
+        let (ca, sa) = (servo.ca[lane], servo.sa[lane]);
+        let (px, py) = (cpx[lane], cpy[lane]);
+        let d = [f.centre_xy[0] - px, f.centre_xy[1] - py, f.d_z];
+        // w = q - R p = (s + r_par + ca r_perp + sa n x r) - R p = d + ca r_perp + sa n x r, in the foot's frame.
+        let w: [f64; 3] = std::array::from_fn(|i| M::madd(ca, f.r_perp[i], M::madd(sa, f.nxr[i], d[i])));
+        // Crank housing Rot(n, alpha) h0, and the foot housing, which the foot's frame leaves at
+        // Rz(phi2) u0; |w| = l on the IK solution.
+        let hc: [f64; 3] = std::array::from_fn(|i| M::madd(ca, f.h_perp[i], M::madd(sa, f.h_nx[i], f.h_par[i])));
+        let cos_c = M::madd(w[0], hc[0], M::madd(w[1], hc[1], w[2] * hc[2]));
+        let cos_f = M::madd(w[0], cux[lane], M::madd(w[1], cuy[lane], w[2] * ch.u_z));
+        // In the foot's frame d(R p)/d phi1 = y x p and d(R p)/d phi2 = z x p: Jx's row is
+        // -2 (w . (y x p), w . (z x p)).
+        let row = (M::madd(w[0], ch.p_z, -(w[2] * px)), M::madd(w[1], px, -(w[0] * py)));
+        (row.0, row.1, servo.jq[lane], cos_c.min(cos_f) * ch.inv_l)
+    }
+
+    /// Stage two of batch `b`: rods, joint cosines, Jacobians, `lambda` and the flags, from the servo angles.
+    #[inline(always)]
+    fn finish<M: MulAdd>(&self, frame: &RowFrame, b: usize, real: [bool; LANES], servo: [&ChainAngles; 2], mirror: bool, angles: bool) -> Batch {
         let base = b * LANES;
-        let mut real = [true; LANES];
-        let mut min_cos: Lanes = [1.0; LANES];
-        // Per chain: w (rod), R p and the chain's Jq entry: what the Jacobians need.
-        let mut w = [[[0.0; LANES]; 3]; 2];
-        let mut rp = [[[0.0; LANES]; 3]; 2];
-        let mut jq = [[0.0; LANES]; 2];
-        // The two chains as straight-line code, so that their independent square roots and divisions overlap.
-        let [w0, w1] = &mut w;
-        let [rp0, rp1] = &mut rp;
-        let [jq0, jq1] = &mut jq;
-        self.chain_lanes(0, c1, s1, base, &mut real, &mut min_cos, w0, rp0, jq0);
-        self.chain_lanes(1, c1, s1, base, &mut real, &mut min_cos, w1, rp1, jq1);
+        let cols = |k: usize| {
+            let c = &self.columns[k];
+            [lanes(&c.p[0], base), lanes(&c.p[1], base), lanes(&c.u[0], base), lanes(&c.u[1], base)]
+        };
+        let cols = [cols(0), cols(1)];
         let mut out = Batch { real, ..Batch::default() };
+        // What lambda needs from the divider, gathered over the lanes first: |det Jx| and the squared
+        // norms of J^T u for u = (1, 1) and (at the mirrored pose) u = (-1, 1).
+        let (mut det_abs, mut norm_sq) = ([0.0; LANES], [[0.0; LANES]; 2]);
+        // lambda where it is not a number: NaN where not real, +inf where Jx is singular, else 0.
+        let mut undefined = [0.0; LANES];
         for lane in 0..LANES {
             // Rows of Jx: eq1 = chain of alpha2 (k = 1), eq2 = chain of alpha1 (k = 0).
-            let row = |k: usize| {
-                let (wx, wy, wz) = (w[k][0][lane], w[k][1][lane], w[k][2][lane]);
-                let (rx, ry, rz) = (rp[k][0][lane], rp[k][1][lane], rp[k][2][lane]);
-                // -2 w . (y x Rp) and -2 w . ((s1, 0, c1) x Rp).
-                let d1 = -2.0 * (wx * rz - wz * rx);
-                let d2 = -2.0 * (-wx * c1 * ry + wy * (c1 * rx - s1 * rz) + wz * s1 * ry);
-                (d1, d2, jq[k][lane])
-            };
-            let (a, b, g2) = row(1);
-            let (c, d, g1) = row(0);
-            let det = a * d - b * c;
-            let norm_sq = a * a + b * b + c * c + d * d;
-            let singular = !(det.abs() > crate::closure::SINGULAR_RELATIVE_DET * norm_sq);
+            let (c, d, g1, cos0) = self.chain_row::<M>(0, &frame.chains[0], cols[0], servo[0], lane);
+            let (a, b, g2, cos1) = self.chain_row::<M>(1, &frame.chains[1], cols[1], servo[1], lane);
+            let min_cos = cos0.min(cos1);
+            let det = M::madd(a, d, -(b * c));
+            let jx_sq = M::madd(a, a, M::madd(b, b, M::madd(c, c, d * d)));
+            let singular = !(det.abs() > crate::closure::SINGULAR_RELATIVE_DET * jx_sq);
+            det_abs[lane] = det.abs();
             // lambda = |J^T u| / sqrt 2, J^T u = -Jq^T Jx^-T u, for u = (1, 1); at the mirrored pose
-            // J' = diag(-1, 1) J S (S swaps the servos), so lambda' is the same with u = (-1, 1). One
-            // division for both: the divider is the kernel's narrowest unit.
-            let scale = std::f64::consts::FRAC_1_SQRT_2 / det.abs();
-            let lambda_of = |t1: f64, t2: f64| (t1 * t1 + t2 * t2).sqrt() * scale;
-            let is_real = out.real[lane];
-            let defined = |lambda: f64| if !is_real { f64::NAN } else if singular { f64::INFINITY } else { lambda };
-            out.lambda[lane] = defined(lambda_of(g1 * (a - b), g2 * (d - c)));
+            // J' = diag(-1, 1) J S (S swaps the servos), so lambda' is the same with u = (-1, 1).
+            let sq = |t1: f64, t2: f64| M::madd(t1, t1, t2 * t2);
+            norm_sq[0][lane] = sq(g1 * (a - b), g2 * (d - c));
             if mirror {
-                out.lambda_mirror[lane] = defined(lambda_of(g1 * (a + b), g2 * (c + d)));
+                norm_sq[1][lane] = sq(g1 * (a + b), g2 * (c + d));
             }
-            out.det_jx[lane] = if is_real { det } else { f64::NAN };
+            let is_real = out.real[lane];
+            undefined[lane] = if !is_real { f64::NAN } else if singular { f64::INFINITY } else { 0.0 };
+            out.det_jx[lane] = if is_real { 4.0 * det } else { f64::NAN };
             out.det_jq[lane] = if is_real { -g1 * g2 } else { f64::NAN };
-            out.min_joint_cos[lane] = if is_real { min_cos[lane].clamp(-1.0, 1.0) } else { f64::NAN };
+            out.min_joint_cos[lane] = if is_real { min_cos.clamp(-1.0, 1.0) } else { f64::NAN };
             if angles {
                 out.max_joint_angle[lane] = crate::trig::acos::<crate::trig::Plain>(out.min_joint_cos[lane]);
             }
-            out.valid[lane] = is_real && min_cos[lane] >= self.cos_limit;
+            out.valid[lane] = is_real && min_cos >= self.cos_limit;
+        }
+        // One reciprocal for both lambdas. With Jx halved, the numerator is halved and det quartered:
+        // lambda = (|t| / 2) / (sqrt 2 |det|), in powers of two, exactly.
+        let inv_det = det_abs.map(|d| 1.0 / d);
+        let roots = [norm_sq[0].map(f64::sqrt), if mirror { norm_sq[1].map(f64::sqrt) } else { [0.0; LANES] }];
+        for lane in 0..LANES {
+            let scale = (0.5 * std::f64::consts::FRAC_1_SQRT_2) * inv_det[lane];
+            let defined = |lambda: f64| if undefined[lane] == 0.0 { lambda } else { undefined[lane] };
+            out.lambda[lane] = defined(roots[0][lane] * scale);
+            if mirror {
+                out.lambda_mirror[lane] = defined(roots[1][lane] * scale);
+            }
         }
         out
     }
@@ -256,9 +346,4 @@ impl RowKernel {
 #[inline(always)]
 fn lanes(v: &[f64], base: usize) -> &Lanes {
     v[base..base + LANES].try_into().expect("columns are padded to whole batches")
-}
-
-#[inline(always)]
-fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{LinkageError, Result};
 use crate::geometry::Linkage;
-use crate::grid_kernel::{Batch, RowKernel, LANES};
+use crate::grid_kernel::{Batch, RowKernel, CHUNK, LANES};
 use crate::FootAngles;
 
 /// Paper's spherical-joint travel, degrees (`+-21 deg`, paper section 4).
@@ -240,20 +240,39 @@ struct RowSums {
     lambda_sum: f64,
 }
 
-impl RowSums {
-    /// Lanes `0..n` of a kernel batch, in lane order.
+/// A row's [`RowSums`] while it is being solved: one partial sum per kernel lane, so that adding a batch is
+/// a few vector additions instead of a chain of scalar ones, one after the other. The lanes are added up in
+/// lane order at the end of the row, whatever the vector width, so every path gives the same bits.
+#[derive(Debug, Clone, Copy, Default)]
+struct LaneSums {
+    n_real: [usize; LANES],
+    n_valid: [usize; LANES],
+    n_valid_singular: [usize; LANES],
+    lambda_sum: [f64; LANES],
+}
+
+impl LaneSums {
+    /// Lanes `0..n` of a kernel batch.
     #[inline(always)]
     fn add(&mut self, out: &Batch, n: usize) {
-        for lane in 0..n {
-            self.n_real += out.real[lane] as usize;
-            if out.valid[lane] {
-                self.n_valid += 1;
-                if out.lambda[lane].is_finite() {
-                    self.lambda_sum += out.lambda[lane];
-                } else {
-                    self.n_valid_singular += 1;
-                }
-            }
+        for lane in 0..LANES {
+            let counted = lane < n;
+            let valid = counted & out.valid[lane];
+            let finite = out.lambda[lane].is_finite();
+            self.n_real[lane] += (counted & out.real[lane]) as usize;
+            self.n_valid[lane] += valid as usize;
+            self.n_valid_singular[lane] += (valid & !finite) as usize;
+            // Adding +0.0 leaves a sum of non-negative numbers unchanged.
+            self.lambda_sum[lane] += if valid & finite { out.lambda[lane] } else { 0.0 };
+        }
+    }
+
+    fn total(&self) -> RowSums {
+        RowSums {
+            n_real: self.n_real.iter().sum(),
+            n_valid: self.n_valid.iter().sum(),
+            n_valid_singular: self.n_valid_singular.iter().sum(),
+            lambda_sum: self.lambda_sum.iter().fold(0.0, |sum, &x| sum + x),
         }
     }
 }
@@ -269,10 +288,10 @@ trait RowSink {
     fn sums(&self) -> RowSums;
 }
 
-struct SumOnly(RowSums);
+struct SumOnly(LaneSums);
 impl RowSink for SumOnly {
     fn sums(&self) -> RowSums {
-        self.0
+        self.0.total()
     }
     #[inline(always)]
     fn push(&mut self, _start: usize, out: &Batch, n: usize) {
@@ -290,11 +309,11 @@ struct MapRow<'a> {
     det_jq: &'a mut [MaybeUninit<f64>],
 }
 
-struct SumAndMaps<'a>(RowSums, MapRow<'a>);
+struct SumAndMaps<'a>(LaneSums, MapRow<'a>);
 impl RowSink for SumAndMaps<'_> {
     const ANGLES: bool = true;
     fn sums(&self) -> RowSums {
-        self.0
+        self.0.total()
     }
     #[inline(always)]
     fn push(&mut self, start: usize, out: &Batch, n: usize) {
@@ -329,10 +348,10 @@ fn copy_lanes<T: Copy>(dst: &mut [MaybeUninit<T>], src: &[T; LANES]) {
 }
 
 /// Summary plus each point's smallest joint-angle cosine (the optimiser's continuous constraint measure).
-struct SumAndJointCos<'a>(RowSums, &'a mut [MaybeUninit<f64>]);
+struct SumAndJointCos<'a>(LaneSums, &'a mut [MaybeUninit<f64>]);
 impl RowSink for SumAndJointCos<'_> {
     fn sums(&self) -> RowSums {
-        self.0
+        self.0.total()
     }
     #[inline(always)]
     fn push(&mut self, start: usize, out: &Batch, n: usize) {
@@ -342,51 +361,60 @@ impl RowSink for SumAndJointCos<'_> {
 }
 
 /// One row of the grid on the widest vector unit this CPU has, and with `mirror` the row of `-phi1` too
-/// (see [`Linkage::is_z_mirror_symmetric`]). The kernel has no fused multiply-adds and IEEE `sqrt`/division
-/// in every width, so each path returns the same bits; only the speed differs.
+/// (see [`Linkage::is_z_mirror_symmetric`]). The AVX paths fuse multiply-adds and the portable one does not,
+/// so the two may differ in the last bits; the AVX-512 and AVX2 paths give the same bits (the same fused
+/// operations, IEEE `sqrt` and division, lane by lane), and each path gives the same bits on one thread or
+/// on several.
 fn eval_row<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has just been checked for the feature the function is compiled for.
+        use std::arch::is_x86_feature_detected as has;
+        if has!("avx512f") && has!("fma") {
+            // SAFETY: the CPU has just been checked for the features the function is compiled for.
             return unsafe { eval_row_avx512(kernel, phi1, sink, mirror) };
         }
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if has!("avx2") && has!("fma") {
             // SAFETY: as above.
             return unsafe { eval_row_avx2(kernel, phi1, sink, mirror) };
         }
     }
-    eval_row_portable(kernel, phi1, sink, mirror)
+    eval_row_portable::<S, crate::trig::Plain>(kernel, phi1, sink, mirror)
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
+#[target_feature(enable = "avx512f,fma")]
 fn eval_row_avx512<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) {
-    eval_row_portable(kernel, phi1, sink, mirror)
+    eval_row_portable::<S, crate::trig::Fused>(kernel, phi1, sink, mirror)
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 fn eval_row_avx2<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) {
-    eval_row_portable(kernel, phi1, sink, mirror)
+    eval_row_portable::<S, crate::trig::Fused>(kernel, phi1, sink, mirror)
 }
 
 /// One row of the grid: fixed `phi1`, every `phi2` column, in batches of the kernel.
 #[inline(always)]
-fn eval_row_portable<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) {
-    let (s1, c1) = phi1.sin_cos();
-    match mirror {
-        None => {
-            for b in 0..kernel.batches() {
-                sink.push(b * LANES, &kernel.batch(c1, s1, b, false, S::ANGLES), kernel.lanes_in(b));
+fn eval_row_portable<S: RowSink, M: crate::trig::MulAdd>(kernel: &RowKernel, phi1: f64, sink: &mut S, mut mirror: Option<&mut S>) {
+    let frame = kernel.row_frame(phi1);
+    let mut out = [Batch::default(); CHUNK];
+    for first in (0..kernel.batches()).step_by(CHUNK) {
+        let out = &mut out[..(kernel.batches() - first).min(CHUNK)];
+        match mirror {
+            None => {
+                kernel.chunk::<M>(&frame, first, out, false, S::ANGLES);
+                for (i, out) in out.iter().enumerate() {
+                    sink.push((first + i) * LANES, out, kernel.lanes_in(first + i));
+                }
             }
-        }
-        Some(mirror) => {
-            for b in 0..kernel.batches() {
-                let out = kernel.batch(c1, s1, b, true, S::ANGLES);
-                sink.push(b * LANES, &out, kernel.lanes_in(b));
-                // Everything but lambda is the same at the mirrored pose.
-                mirror.push(b * LANES, &Batch { lambda: out.lambda_mirror, ..out }, kernel.lanes_in(b));
+            Some(ref mut mirror) => {
+                kernel.chunk::<M>(&frame, first, out, true, S::ANGLES);
+                for (i, out) in out.iter().enumerate() {
+                    let b = first + i;
+                    sink.push(b * LANES, out, kernel.lanes_in(b));
+                    // Everything but lambda is the same at the mirrored pose.
+                    mirror.push(b * LANES, &Batch { lambda: out.lambda_mirror, ..*out }, kernel.lanes_in(b));
+                }
             }
         }
     }
@@ -498,7 +526,7 @@ impl Linkage {
         let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
         // Rows of nothing: a `Vec<()>` does not allocate.
         Ok(eval_rows_into(&kernel, grid, par, self.mirrored_rows(grid), vec![(); grid.phi1.len], |()| {
-            SumOnly(RowSums::default())
+            SumOnly(LaneSums::default())
         }))
     }
 
@@ -535,7 +563,7 @@ impl Linkage {
             return Err(crate::error::invalid("map length", len as f64, "must equal the grid size"));
         }
         let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
-        Ok(eval_rows_into(&kernel, grid, par, mirrored, out.rows(grid.phi2.len), |row| SumAndMaps(RowSums::default(), row)))
+        Ok(eval_rows_into(&kernel, grid, par, mirrored, out.rows(grid.phi2.len), |row| SumAndMaps(LaneSums::default(), row)))
     }
 
     fn workspace_maps(&self, settings: &WorkspaceSettings, par: Parallelism, mirrored: bool) -> Result<WorkspaceReport> {
@@ -593,7 +621,7 @@ impl Linkage {
         let joint_cos = unsafe { crate::as_uninit_mut(joint_cos) };
         let rows = joint_cos.chunks_mut(grid.phi2.len).collect();
         Ok(eval_rows_into(&kernel, grid, par, self.mirrored_rows(grid), rows, |row| {
-            SumAndJointCos(RowSums::default(), row)
+            SumAndJointCos(LaneSums::default(), row)
         }))
     }
 
