@@ -151,7 +151,7 @@ impl RowKernel {
             }
             for j in 0..padded {
                 // Padding repeats the last column; its lanes are never reported.
-                let (s2, c2) = phi2[j.min(phi2.len() - 1)].sin_cos();
+                let (s2, c2) = crate::trig::sin_cos(phi2[j.min(phi2.len() - 1)]);
                 let rz = |v: &nalgebra::Vector3<f64>| [c2 * v.x - s2 * v.y, s2 * v.x + c2 * v.y];
                 let (rp, ru) = (rz(&p), rz(&u));
                 for comp in 0..2 {
@@ -166,7 +166,7 @@ impl RowKernel {
 
     /// The row constants of `phi1`.
     pub(crate) fn row_frame(&self, phi1: f64) -> RowFrame {
-        let (s1, c1) = phi1.sin_cos();
+        let (s1, c1) = crate::trig::sin_cos(phi1);
         // Ry(phi1)^T v: the foot's pose is R = Ry(phi1) Rz(phi2), so R p . v = Rz(phi2) p . Ry(phi1)^T v.
         let turn = |v: &[f64; 3]| [c1 * v[0] - s1 * v[2], v[1], s1 * v[0] + c1 * v[2]];
         let chains = std::array::from_fn(|k| {
