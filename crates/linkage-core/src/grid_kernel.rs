@@ -247,9 +247,9 @@ impl RowKernel {
     /// constants where the callers are compiled (the kernel is inlined), so the lane loop has no branch on them.
     ///
     /// In two stages, each over the whole chunk: the servo angles (a square root, then a division, per chain),
-    /// then everything else. Done batch by batch, the work waiting on each batch's square roots and divisions
-    /// fills the processor's scheduler, and the next batch's square roots cannot start early; with the
-    /// stages apart, little waits on them, and the batches of a stage overlap.
+    /// then everything else. The divider bounds the kernel, and with the stages apart less work waits on each
+    /// batch's square roots and divisions, so the next batches' can start sooner (measured a few per cent
+    /// faster than batch by batch on the README's machine; a third, separate loop for lambda was slower).
     #[inline(always)]
     pub(crate) fn chunk<M: MulAdd>(&self, frame: &RowFrame, first: usize, out: &mut [Batch], mirror: bool, angles: bool) {
         let count = out.len().min(CHUNK);

@@ -242,7 +242,7 @@ struct RowSums {
 
 /// A row's [`RowSums`] while it is being solved: one partial sum per kernel lane, so that adding a batch is
 /// a few vector additions instead of a chain of scalar ones, one after the other. The lanes are added up in
-/// lane order at the end of the row, whatever the vector width, so every path gives the same bits.
+/// lane order at the end of the row, so the order of the additions does not depend on the vector width.
 #[derive(Debug, Clone, Copy, Default)]
 struct LaneSums {
     n_real: [usize; LANES],
