@@ -4,9 +4,9 @@
 //! rayon suits long work, but a call from outside its pool has to wake a worker and then sleep until the
 //! pool wakes it back; on a virtual machine each wake-up costs tens of microseconds, as much as the call.
 //! Measured on the 2-vCPU VM of the README (a test of 51 items of 1.1 us each): sequential 57 us, rayon
-//! 68 us, this pool 37 us. Here nobody waits for a wake-up: items are claimed one at a time from a shared
-//! counter, so a helper that is late simply gets fewer of them (none, if the caller is done first), and
-//! the caller only waits for items a helper has already started. Results do not depend on who ran what.
+//! 68 us, this pool 37 us. Here nobody waits for a wake-up: items are claimed from a shared counter in
+//! runs that shrink as the work runs out, so a helper that is late simply gets fewer of them (none, if the
+//! caller is done first), and the caller only waits for a run a helper has already claimed. Results do not depend on who ran what.
 //!
 //! One call uses the helpers at a time; a call made while they are busy (from another thread, or from
 //! inside an item) runs on its own thread alone, and so does every call in a child made by `fork`.
@@ -186,6 +186,7 @@ impl Drop for LeaveOnDrop {
 pub fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) -> Vec<U> {
     let n = items.len();
     if n <= 1 {
+        // Nothing to share: handing the call to the helpers would only cost the hand-off.
         return items.into_iter().map(f).collect();
     }
     let threads = pool().helpers.len() + 1;
