@@ -96,6 +96,20 @@ struct ChainAngles {
     jq: Lanes,
 }
 
+/// Stage one's results for a chunk of batches: per batch, where both chains close, and each chain's angles.
+/// Made once per row and reused by its chunks.
+#[derive(Debug, Clone)]
+pub(crate) struct ChunkAngles {
+    real: [[bool; LANES]; CHUNK],
+    chains: [[ChainAngles; CHUNK]; 2],
+}
+
+impl Default for ChunkAngles {
+    fn default() -> Self {
+        Self { real: [[true; LANES]; CHUNK], chains: [[ChainAngles::default(); CHUNK]; 2] }
+    }
+}
+
 /// Outputs of one batch.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct Batch {
@@ -242,26 +256,20 @@ impl RowKernel {
         }
     }
 
-    /// Evaluate the `out.len()` (at most [`CHUNK`]) batches from batch `first` on, of the row `frame`; with
-    /// `mirror`, also [`Batch::lambda_mirror`], with `angles` [`Batch::max_joint_angle`]. Both flags are
-    /// constants where the callers are compiled (the kernel is inlined), so the lane loop has no branch on them.
+    /// Stage one over the `count` (at most [`CHUNK`]) batches from batch `first` on, of the row `frame`:
+    /// the servo angles, into `angles`. Stage two is [`RowKernel::finish`], batch by batch.
     ///
-    /// In two stages, each over the whole chunk: the servo angles (a square root, then a division, per chain),
-    /// then everything else. The divider bounds the kernel, and with the stages apart less work waits on each
-    /// batch's square roots and divisions, so the next batches' can start sooner (measured a few per cent
-    /// faster than batch by batch on the README's machine; a third, separate loop for lambda was slower).
+    /// The two stages run apart, each over the whole chunk: the divider bounds the kernel, and with the stages
+    /// apart less work waits on each batch's square roots and divisions, so the next batches' can start
+    /// sooner (measured a few per cent faster than batch by batch on the README's machine; a third, separate
+    /// loop for lambda was slower).
     #[inline(always)]
-    pub(crate) fn chunk<M: MulAdd>(&self, frame: &RowFrame, first: usize, out: &mut [Batch], mirror: bool, angles: bool) {
-        let count = out.len().min(CHUNK);
-        let mut real = [[true; LANES]; CHUNK];
-        let mut servo = [[ChainAngles::default(); CHUNK]; 2];
-        for (k, servo) in servo.iter_mut().enumerate() {
-            for i in 0..count {
-                self.chain_angles::<M>(k, &frame.chains[k], (first + i) * LANES, &mut real[i], &mut servo[i]);
+    pub(crate) fn servo_angles<M: MulAdd>(&self, frame: &RowFrame, first: usize, count: usize, angles: &mut ChunkAngles) {
+        for k in 0..2 {
+            for i in 0..count.min(CHUNK) {
+                angles.real[i] = if k == 0 { [true; LANES] } else { angles.real[i] };
+                self.chain_angles::<M>(k, &frame.chains[k], (first + i) * LANES, &mut angles.real[i], &mut angles.chains[k][i]);
             }
-        }
-        for (i, out) in out.iter_mut().enumerate().take(count) {
-            *out = self.finish::<M>(frame, first + i, real[i], [&servo[0][i], &servo[1][i]], mirror, angles);
         }
     }
 
@@ -286,9 +294,14 @@ impl RowKernel {
         (row.0, row.1, servo.jq[lane], cos_c.min(cos_f) * ch.inv_l)
     }
 
-    /// Stage two of batch `b`: rods, joint cosines, Jacobians, `lambda` and the flags, from the servo angles.
+    /// Stage two of batch `first + i` (of the chunk whose [`RowKernel::servo_angles`] are `servo`): rods,
+    /// joint cosines, Jacobians, `lambda` and the flags. With `mirror`, also [`Batch::lambda_mirror`], with
+    /// `angles` [`Batch::max_joint_angle`]. Both flags are constants where the callers are compiled (the
+    /// kernel is inlined), so the lane loops have no branch on them.
     #[inline(always)]
-    fn finish<M: MulAdd>(&self, frame: &RowFrame, b: usize, real: [bool; LANES], servo: [&ChainAngles; 2], mirror: bool, angles: bool) -> Batch {
+    pub(crate) fn finish<M: MulAdd>(&self, frame: &RowFrame, servo: &ChunkAngles, first: usize, i: usize, mirror: bool, angles: bool) -> Batch {
+        let (b, real) = (first + i, servo.real[i]);
+        let servo = [&servo.chains[0][i], &servo.chains[1][i]];
         let base = b * LANES;
         let cols = |k: usize| {
             let c = &self.columns[k];

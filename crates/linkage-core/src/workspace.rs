@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{LinkageError, Result};
 use crate::geometry::Linkage;
-use crate::grid_kernel::{Batch, RowKernel, CHUNK, LANES};
+use crate::grid_kernel::{Batch, ChunkAngles, RowFrame, RowKernel, CHUNK, LANES};
 use crate::FootAngles;
 
 /// Paper's spherical-joint travel, degrees (`+-21 deg`, paper section 4).
@@ -282,6 +282,8 @@ impl LaneSums {
 trait RowSink {
     /// Whether the sink needs [`Batch::max_joint_angle`].
     const ANGLES: bool = false;
+    /// Whether the sink writes per-point maps (anything besides the sums).
+    const MAPS: bool = true;
     /// Lanes `0..n` of `out`, the batch whose first column is `start`.
     fn push(&mut self, start: usize, out: &Batch, n: usize);
     /// The row's totals.
@@ -290,6 +292,7 @@ trait RowSink {
 
 struct SumOnly(LaneSums);
 impl RowSink for SumOnly {
+    const MAPS: bool = false;
     fn sums(&self) -> RowSums {
         self.0.total()
     }
@@ -395,28 +398,54 @@ fn eval_row_avx2<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror
 
 /// One row of the grid: fixed `phi1`, every `phi2` column, in batches of the kernel.
 #[inline(always)]
-fn eval_row_portable<S: RowSink, M: crate::trig::MulAdd>(kernel: &RowKernel, phi1: f64, sink: &mut S, mut mirror: Option<&mut S>) {
+fn eval_row_portable<S: RowSink, M: crate::trig::MulAdd>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) {
     let frame = kernel.row_frame(phi1);
-    let mut out = [Batch::default(); CHUNK];
+    // The mirror flag as a constant of each copy: a run-time flag inside the lane loops keeps the compiler
+    // from vectorising them.
+    match mirror {
+        None => eval_chunks::<S, M, false>(kernel, &frame, sink, None),
+        Some(mirror) => eval_chunks::<S, M, true>(kernel, &frame, sink, Some(mirror)),
+    }
+}
+
+/// The row's batches, chunk by chunk: stage one over the chunk, then stage two batch by batch into the sinks.
+#[inline(always)]
+fn eval_chunks<S: RowSink, M: crate::trig::MulAdd, const MIRROR: bool>(
+    kernel: &RowKernel,
+    frame: &RowFrame,
+    sink: &mut S,
+    mut mirror: Option<&mut S>,
+) {
+    let mut angles = ChunkAngles::default();
     for first in (0..kernel.batches()).step_by(CHUNK) {
-        let out = &mut out[..(kernel.batches() - first).min(CHUNK)];
-        match mirror {
-            None => {
-                kernel.chunk::<M>(&frame, first, out, false, S::ANGLES);
-                for (i, out) in out.iter().enumerate() {
-                    sink.push((first + i) * LANES, out, kernel.lanes_in(first + i));
-                }
+        let count = (kernel.batches() - first).min(CHUNK);
+        kernel.servo_angles::<M>(frame, first, count, &mut angles);
+        if S::MAPS {
+            // Sinks that write maps: the chunk's batches first, then the writes. Pushed one by one, the
+            // compiler leaves stage two unvectorised (measured: three times slower).
+            let mut buffer = [Batch::default(); CHUNK];
+            for (i, out) in buffer.iter_mut().enumerate().take(count) {
+                *out = kernel.finish::<M>(frame, &angles, first, i, MIRROR, S::ANGLES);
             }
-            Some(ref mut mirror) => {
-                kernel.chunk::<M>(&frame, first, out, true, S::ANGLES);
-                for (i, out) in out.iter().enumerate() {
-                    let b = first + i;
-                    sink.push(b * LANES, out, kernel.lanes_in(b));
-                    // Everything but lambda is the same at the mirrored pose.
-                    mirror.push(b * LANES, &Batch { lambda: out.lambda_mirror, ..*out }, kernel.lanes_in(b));
-                }
+            for (i, out) in buffer.iter().enumerate().take(count) {
+                push(kernel, first + i, out, sink, &mut mirror);
+            }
+        } else {
+            // The summary alone: each batch straight to the sums, while it is in registers (15 % faster).
+            for i in 0..count {
+                push(kernel, first + i, &kernel.finish::<M>(frame, &angles, first, i, MIRROR, S::ANGLES), sink, &mut mirror);
             }
         }
+    }
+}
+
+/// Batch `b` of a row to its sink, and to the mirrored row's.
+#[inline(always)]
+fn push<S: RowSink>(kernel: &RowKernel, b: usize, out: &Batch, sink: &mut S, mirror: &mut Option<&mut S>) {
+    sink.push(b * LANES, out, kernel.lanes_in(b));
+    if let Some(mirror) = mirror {
+        // Everything but lambda is the same at the mirrored pose.
+        mirror.push(b * LANES, &Batch { lambda: out.lambda_mirror, ..*out }, kernel.lanes_in(b));
     }
 }
 
