@@ -4,6 +4,7 @@ use linkage_core::{Parallelism, WorkspaceMapsOut, WorkspaceSettings};
 use numpy::PyArrayDyn;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
 use pyo3::types::PyDict;
 
 use crate::convert::{empty_to_fill, readonly, to_numpy_readonly};
@@ -61,12 +62,10 @@ pub struct PyWorkspace {
     /// Spherical-joint limit, degrees.
     #[pyo3(get)]
     joint_limit_deg: f64,
-    /// The `phi1` axis (rows), radians, 1-D.
-    #[pyo3(get)]
-    phi1: Py<PyArrayDyn<f64>>,
-    /// The `phi2` axis (columns), radians, 1-D.
-    #[pyo3(get)]
-    phi2: Py<PyArrayDyn<f64>>,
+    /// The grid, whose axes become numpy arrays when first asked for (`phi1`, `phi2`): two arrays were a
+    /// tenth of a summary-only call.
+    grid: linkage_core::Grid,
+    axes: [PyOnceLock<Py<PyArrayDyn<f64>>>; 2],
     /// Both chains have real IK (bool).
     #[pyo3(get)]
     real: Map<bool>,
@@ -88,8 +87,32 @@ pub struct PyWorkspace {
     det_jq: Map<f64>,
 }
 
+impl PyWorkspace {
+    /// Axis `k` (0: `phi1`, 1: `phi2`) as a read-only numpy array, made once.
+    fn axis(&self, py: Python<'_>, k: usize) -> PyResult<Py<PyArrayDyn<f64>>> {
+        if let Some(a) = self.axes[k].get(py) {
+            return Ok(a.clone_ref(py));
+        }
+        let axis = if k == 0 { &self.grid.phi1 } else { &self.grid.phi2 };
+        let array = to_numpy_readonly(py, axis.values(), &[axis.len])?.unbind();
+        Ok(self.axes[k].get_or_init(py, || array).clone_ref(py))
+    }
+}
+
 #[pymethods]
 impl PyWorkspace {
+    /// The `phi1` axis (rows), radians, 1-D.
+    #[getter]
+    fn phi1(&self, py: Python<'_>) -> PyResult<Py<PyArrayDyn<f64>>> {
+        self.axis(py, 0)
+    }
+
+    /// The `phi2` axis (columns), radians, 1-D.
+    #[getter]
+    fn phi2(&self, py: Python<'_>) -> PyResult<Py<PyArrayDyn<f64>>> {
+        self.axis(py, 1)
+    }
+
     /// Everything as a plain dict (maps as numpy arrays, `None` when not computed).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
@@ -102,8 +125,8 @@ impl PyWorkspace {
         d.set_item("range_deg", self.range_deg)?;
         d.set_item("step_deg", self.step_deg)?;
         d.set_item("joint_limit_deg", self.joint_limit_deg)?;
-        d.set_item("phi1", self.phi1.clone_ref(py))?;
-        d.set_item("phi2", self.phi2.clone_ref(py))?;
+        d.set_item("phi1", self.phi1(py)?)?;
+        d.set_item("phi2", self.phi2(py)?)?;
         d.set_item("real", self.real.as_ref().map(|a| a.clone_ref(py)))?;
         d.set_item("valid", self.valid.as_ref().map(|a| a.clone_ref(py)))?;
         d.set_item("lambda", self.lambda_.as_ref().map(|a| a.clone_ref(py)))?;
@@ -167,7 +190,6 @@ pub fn evaluate_workspace(
         (summary, (None, None, None, None, None, None))
     };
     let (real, valid, lambda_, max_joint_angle, det_jx, det_jq) = maps;
-    let axis = |a: &linkage_core::Axis| to_numpy_readonly(py, a.values(), &[a.len]).map(Bound::unbind);
     Ok(PyWorkspace {
         w: summary.w,
         eta: summary.eta,
@@ -178,8 +200,8 @@ pub fn evaluate_workspace(
         range_deg,
         step_deg,
         joint_limit_deg,
-        phi1: axis(&grid.phi1)?,
-        phi2: axis(&grid.phi2)?,
+        grid,
+        axes: [PyOnceLock::new(), PyOnceLock::new()],
         real,
         valid,
         lambda_,
