@@ -181,31 +181,35 @@ impl RowKernel {
     /// The row constants of `phi1`.
     pub(crate) fn row_frame(&self, phi1: f64) -> RowFrame {
         let (s1, c1) = crate::trig::sin_cos(phi1);
+        // Written out for the two chains: through `array::from_fn` the frames were built by copies, a tenth
+        // of the grid's time.
+        RowFrame { chains: [self.chain_frame(0, c1, s1), self.chain_frame(1, c1, s1)] }
+    }
+
+    /// Chain `k`'s [`ChainFrame`] for the row whose `phi1` has cosine `c1` and sine `s1`.
+    #[inline(always)]
+    fn chain_frame(&self, k: usize, c1: f64, s1: f64) -> ChainFrame {
         // Ry(phi1)^T v: the foot's pose is R = Ry(phi1) Rz(phi2), so R p . v = Rz(phi2) p . Ry(phi1)^T v.
         let turn = |v: &[f64; 3]| [c1 * v[0] - s1 * v[2], v[1], s1 * v[0] + c1 * v[2]];
-        let chains = std::array::from_fn(|k| {
-            let ch = &self.chains[k];
-            let centre = turn(&ch.centre);
-            let (r_perp, nxr) = (turn(&ch.r_perp), turn(&ch.nxr));
-            let two = |v: [f64; 3]| v.map(|x| 2.0 * x);
-            let (two_nxr, two_rperp) = (two(nxr), two(r_perp));
-            let d_z = centre[2] - ch.p_z;
-            ChainFrame {
-                centre_xy: [centre[0], centre[1]],
-                d_z,
-                two_nxr,
-                two_rperp,
-                e1_z: d_z * two_nxr[2],
-                e2_z: d_z * two_rperp[2],
-                e3_z: d_z * d_z + ch.e3_offset,
-                r_perp,
-                nxr,
-                h_par: turn(&ch.h_par),
-                h_perp: turn(&ch.h_perp),
-                h_nx: turn(&ch.h_nx),
-            }
-        });
-        RowFrame { chains }
+        let ch = &self.chains[k];
+        let centre = turn(&ch.centre);
+        let (r_perp, nxr) = (turn(&ch.r_perp), turn(&ch.nxr));
+        let (two_nxr, two_rperp) = (nxr.map(|x| 2.0 * x), r_perp.map(|x| 2.0 * x));
+        let d_z = centre[2] - ch.p_z;
+        ChainFrame {
+            centre_xy: [centre[0], centre[1]],
+            d_z,
+            two_nxr,
+            two_rperp,
+            e1_z: d_z * two_nxr[2],
+            e2_z: d_z * two_rperp[2],
+            e3_z: d_z * d_z + ch.e3_offset,
+            r_perp,
+            nxr,
+            h_par: turn(&ch.h_par),
+            h_perp: turn(&ch.h_perp),
+            h_nx: turn(&ch.h_nx),
+        }
     }
 
     /// Number of batches per row.
