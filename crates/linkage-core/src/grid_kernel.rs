@@ -155,26 +155,18 @@ impl RowKernel {
                 inv_l: 1.0 / s.l,
             }
         });
-        let columns = std::array::from_fn(|k| {
+        // Padding repeats the last column; its lanes are never reported.
+        let turns: Vec<(f64, f64)> = (0..padded).map(|j| crate::trig::sin_cos(phi2[j.min(phi2.len() - 1)])).collect();
+        let column = |k: usize| {
             let p = linkage.chains()[k].spec().p;
             let u = linkage.neutral_rod[k];
-            let mut cols = ChainColumns::default();
-            for comp in 0..2 {
-                cols.p[comp] = Vec::with_capacity(padded);
-                cols.u[comp] = Vec::with_capacity(padded);
-            }
-            for j in 0..padded {
-                // Padding repeats the last column; its lanes are never reported.
-                let (s2, c2) = crate::trig::sin_cos(phi2[j.min(phi2.len() - 1)]);
-                let rz = |v: &nalgebra::Vector3<f64>| [c2 * v.x - s2 * v.y, s2 * v.x + c2 * v.y];
-                let (rp, ru) = (rz(&p), rz(&u));
-                for comp in 0..2 {
-                    cols.p[comp].push(rp[comp]);
-                    cols.u[comp].push(ru[comp]);
-                }
-            }
-            cols
-        });
+            let rz = |v: &nalgebra::Vector3<f64>, comp: usize| -> Vec<f64> {
+                let turn = |&(s2, c2): &(f64, f64)| if comp == 0 { c2 * v.x - s2 * v.y } else { s2 * v.x + c2 * v.y };
+                turns.iter().map(turn).collect()
+            };
+            ChainColumns { p: [rz(&p, 0), rz(&p, 1)], u: [rz(&u, 0), rz(&u, 1)] }
+        };
+        let columns = [column(0), column(1)];
         Self { chains, columns, n_columns: phi2.len(), cos_limit }
     }
 
