@@ -17,6 +17,13 @@ use crate::FootAngles;
 /// Rows per block: the block's working arrays (six of them) stay in the L1 cache.
 const BLOCK: usize = 256;
 
+/// A block's working arrays: the sines and cosines of `phi1`, `phi2`, and the two servo angles.
+struct Scratch {
+    sin: [[f64; BLOCK]; 2],
+    cos: [[f64; BLOCK]; 2],
+    angle: [[f64; BLOCK]; 2],
+}
+
 impl Linkage {
     /// Servo angles of many poses at once: row `i` of `phi` (`[phi1, phi2]`, radians) gives row `i` of
     /// `alpha` and `reachable[i]`; unreachable rows (and rows with NaN or infinity) are NaN and `false`.
@@ -72,6 +79,8 @@ impl Linkage {
     #[inline(always)]
     fn ik_batch_lanes<M: MulAdd>(&self, phi: &[[f64; 2]], alpha: &mut [MaybeUninit<[f64; 2]>], reachable: &mut [MaybeUninit<bool>]) {
         let n = phi.len();
+        // Made once per call, not per block: zeroing 12 KB for every 256 rows was 2-3 % of the time.
+        let mut scratch = Scratch { sin: [[0.0; BLOCK]; 2], cos: [[0.0; BLOCK]; 2], angle: [[0.0; BLOCK]; 2] };
         for start in (0..n).step_by(BLOCK) {
             let (end, next_end) = ((start + BLOCK).min(n), (start + 2 * BLOCK).min(n));
             // The next block's input and output lines are asked for now, so that they arrive while this block
@@ -79,7 +88,7 @@ impl Linkage {
             // core instead of 11.5-13.
             prefetch(phi[end..next_end].as_ptr().cast(), (next_end - end) * 16);
             prefetch(alpha[end..next_end].as_ptr().cast(), (next_end - end) * 16);
-            self.ik_block::<M>(&phi[start..end], &mut alpha[start..end], &mut reachable[start..end]);
+            self.ik_block::<M>(&phi[start..end], &mut alpha[start..end], &mut reachable[start..end], &mut scratch);
         }
     }
 
@@ -87,19 +96,24 @@ impl Linkage {
     /// arrays), the shape the loop vectoriser handles: split the pairs, sines and cosines, both chains,
     /// join the pairs. Rows outside the reduction range (or NaN, infinite) are redone by [`Linkage::ik`].
     #[inline(always)]
-    fn ik_block<M: MulAdd>(&self, phi: &[[f64; 2]], alpha: &mut [MaybeUninit<[f64; 2]>], ok: &mut [MaybeUninit<bool>]) {
+    fn ik_block<M: MulAdd>(
+        &self,
+        phi: &[[f64; 2]],
+        alpha: &mut [MaybeUninit<[f64; 2]>],
+        ok: &mut [MaybeUninit<bool>],
+        scratch: &mut Scratch,
+    ) {
         let n = phi.len();
         assert!(n <= BLOCK && alpha.len() == n && ok.len() == n);
         // A reduction without early exit, so that it vectorises too.
         let in_range = |v: f64| v.abs() < REDUCTION_RANGE;
         let all_fast = phi.iter().fold(true, |all, p| all & in_range(p[0]) & in_range(p[1]));
-        let (mut sin, mut cos) = ([[0.0; BLOCK]; 2], [[0.0; BLOCK]; 2]);
+        let Scratch { sin, cos, angle } = scratch;
         for (i, p) in phi.iter().enumerate() {
             for k in 0..2 {
                 (sin[k][i], cos[k][i]) = sin_cos_reduced::<M>(p[k]);
             }
         }
-        let mut angle = [[0.0; BLOCK]; 2];
         let [c0, c1] = self.chains();
         let (p0, p1) = (c0.spec().p, c1.spec().p);
         // Both chains in one loop body: each is a long chain of dependent steps (square root, division,
