@@ -156,7 +156,13 @@ impl RowKernel {
             }
         });
         // Padding repeats the last column; its lanes are never reported.
-        let turns: Vec<(f64, f64)> = (0..padded).map(|j| crate::trig::sin_cos(phi2[j.min(phi2.len() - 1)])).collect();
+        let angles: Vec<f64> = (0..padded).map(|j| phi2[j.min(phi2.len() - 1)]).collect();
+        let turns: Vec<(f64, f64)> = if angles.iter().all(|x| x.abs() < crate::trig::REDUCTION_RANGE) {
+            // `trig::sin_cos` without its branch for huge angles: the same numbers, in a loop that vectorises.
+            angles.iter().map(|&x| crate::trig::sin_cos_reduced::<crate::trig::Plain>(x)).collect()
+        } else {
+            angles.iter().map(|&x| crate::trig::sin_cos(x)).collect()
+        };
         let column = |k: usize| {
             let p = linkage.chains()[k].spec().p;
             let u = linkage.neutral_rod[k];

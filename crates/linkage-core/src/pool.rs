@@ -175,7 +175,7 @@ impl Drop for LeaveOnDrop {
 ///
 /// For work split into items of a microsecond or more (rows of a grid, blocks of poses). Items are claimed
 /// from a shared counter in runs that shrink as the work runs out (a share of what is left, down to one
-/// item), so a call of 51 rows costs about a dozen claims, and a thread that is late still finds single
+/// item), so a call of 51 rows costs about twenty claims, and a thread that is late still finds single
 /// items at the end: each claim moves the counter's cache line between cores, about 0.1 us on a VM.
 ///
 /// ```
@@ -223,14 +223,14 @@ pub fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) -> Vec<U>
     outputs.into_iter().map(|o| o.0.into_inner().expect("every item has run")).collect()
 }
 
-/// The next run of indices below `n`: a `1 / (2 threads)` share of what is left, at least one.
+/// The next run of indices below `n`: a `1 / (4 threads)` share of what is left, at least one.
 fn claim(next: &AtomicUsize, n: usize, threads: usize) -> Option<std::ops::Range<usize>> {
     let mut start = next.load(SeqCst);
     loop {
         if start >= n {
             return None;
         }
-        let end = start + ((n - start) / (2 * threads)).max(1);
+        let end = start + ((n - start) / (4 * threads)).max(1);
         match next.compare_exchange_weak(start, end, SeqCst, SeqCst) {
             Ok(_) => return Some(start..end),
             Err(now) => start = now,
