@@ -41,6 +41,8 @@ struct ChainConsts {
     u_z: f64,
     /// `1 / l`: `|w| = l` on the IK solution, so `w . h / l` is the joint angle's cosine.
     inv_l: f64,
+    /// `cos(joint limit) l`: a joint is within the limit where `w . h >= cos(limit) l`.
+    limit_l: f64,
 }
 
 /// One chain's constants for one row, in the foot's frame (each base vector `v` turned to `Ry(phi1)^T v`).
@@ -85,15 +87,29 @@ pub(crate) struct RowKernel {
     chains: [ChainConsts; 2],
     columns: [ChainColumns; 2],
     n_columns: usize,
-    cos_limit: f64,
 }
 
-/// One chain's servo angle over the lanes of a batch, as cosine and sine, and its `Jq` entry.
+/// One chain's servo angle over the lanes of a batch, as cosine and sine, and its `Jq` entry, each times
+/// `norm` (homogeneous: `cos(alpha) = c / norm`). Stage two keeps the rod and the Jacobians in the same form:
+/// the factors cancel in `lambda` and in the joint-limit tests, so only the maps divide them out, and the
+/// summary saves two of its seven square roots and divisions per batch.
 #[derive(Debug, Clone, Copy, Default)]
 struct ChainAngles {
-    ca: Lanes,
-    sa: Lanes,
-    jq: Lanes,
+    c: Lanes,
+    s: Lanes,
+    g: Lanes,
+    norm: Lanes,
+}
+
+/// What stage two takes from one chain in one lane (see [`RowKernel::chain_row`]).
+#[derive(Debug, Clone, Copy)]
+struct ChainRow {
+    jx: [f64; 2],
+    jq: f64,
+    norm: f64,
+    inv: f64,
+    within: bool,
+    cos: f64,
 }
 
 /// Stage one's results for a chunk of batches: per batch, where both chains close, and each chain's angles.
@@ -153,6 +169,7 @@ impl RowKernel {
                 p_z: s.p.z,
                 u_z: linkage.neutral_rod[k].z,
                 inv_l: 1.0 / s.l,
+                limit_l: cos_limit * s.l,
             }
         });
         // Padding repeats the last column; its lanes are never reported.
@@ -173,7 +190,7 @@ impl RowKernel {
             ChainColumns { p: [rz(&p, 0), rz(&p, 1)], u: [rz(&u, 0), rz(&u, 1)] }
         };
         let columns = [column(0), column(1)];
-        Self { chains, columns, n_columns: phi2.len(), cos_limit }
+        Self { chains, columns, n_columns: phi2.len() }
     }
 
     /// The row constants of `phi1`.
@@ -246,15 +263,16 @@ impl RowKernel {
             (fraction[0][lane], fraction[1][lane]) = (num, den);
             norm[lane] = M::madd(den, den, num * num);
         }
-        let inv = norm.map(|n| 1.0 / n);
         for lane in 0..LANES {
             let (num, den) = (fraction[0][lane], fraction[1][lane]);
-            let (ca, sa) = (M::madd(den, den, -(num * num)) * inv[lane], 2.0 * num * den * inv[lane]);
-            real[lane] &= disc[lane] >= 0.0 && inv[lane].is_finite();
-            (out.ca[lane], out.sa[lane]) = (ca, sa);
+            // cos(alpha), sin(alpha) times norm = den^2 + num^2, which is never divided out where it
+            // cancels (see `ChainAngles`).
+            let (c, s) = (M::madd(den, den, -(num * num)), 2.0 * num * den);
+            real[lane] &= disc[lane] >= 0.0;
+            (out.c[lane], out.s[lane], out.norm[lane]) = (c, s, norm[lane]);
             // Jq's entry d|w|^2 / d alpha = 2 w . (n x (q - s)): |w|^2 - l^2 = e1 sin(alpha) + e2 cos(alpha) + e3
             // (the IK's own equation), so its derivative is e1 cos(alpha) - e2 sin(alpha).
-            out.jq[lane] = M::madd(e[0][lane], ca, -(e[1][lane] * sa));
+            out.g[lane] = M::madd(e[0][lane], c, -(e[1][lane] * s));
         }
     }
 
@@ -275,25 +293,31 @@ impl RowKernel {
         }
     }
 
-    /// Stage two for one chain in one lane: its row of Jx, halved and negated (the factor -2 is put back
-    /// by the caller), its Jq entry, and the smaller cosine of its two joint angles.
+    /// Stage two for one chain in one lane, homogeneous (see [`ChainAngles`]): its row of Jx halved and
+    /// negated (the factor -2 is put back by the caller) and its Jq entry, each times the chain's `norm`;
+    /// whether both its joints are within the limit; and the smaller cosine of its two joint angles.
     #[inline(always)]
-    fn chain_row<M: MulAdd>(&self, k: usize, f: &ChainFrame, cols: [&Lanes; 4], servo: &ChainAngles, lane: usize) -> (f64, f64, f64, f64) {
+    fn chain_row<M: MulAdd>(&self, k: usize, f: &ChainFrame, cols: [&Lanes; 4], servo: &ChainAngles, lane: usize) -> ChainRow {
         let (ch, [cpx, cpy, cux, cuy]) = (&self.chains[k], cols);
-        let (ca, sa) = (servo.ca[lane], servo.sa[lane]);
+        let (c, s, n) = (servo.c[lane], servo.s[lane], servo.norm[lane]);
         let (px, py) = (cpx[lane], cpy[lane]);
         let d = [f.centre_xy[0] - px, f.centre_xy[1] - py, f.d_z];
-        // w = q - R p = (s + r_par + ca r_perp + sa n x r) - R p = d + ca r_perp + sa n x r, in the foot's frame.
-        let w: [f64; 3] = std::array::from_fn(|i| M::madd(ca, f.r_perp[i], M::madd(sa, f.nxr[i], d[i])));
-        // Crank housing Rot(n, alpha) h0, and the foot housing, which the foot's frame leaves at
-        // Rz(phi2) u0; |w| = l on the IK solution.
-        let hc: [f64; 3] = std::array::from_fn(|i| M::madd(ca, f.h_perp[i], M::madd(sa, f.h_nx[i], f.h_par[i])));
-        let cos_c = M::madd(w[0], hc[0], M::madd(w[1], hc[1], w[2] * hc[2]));
-        let cos_f = M::madd(w[0], cux[lane], M::madd(w[1], cuy[lane], w[2] * ch.u_z));
+        // The rod w = q - R p = (s + r_par + ca r_perp + sa n x r) - R p = d + ca r_perp + sa n x r, in the
+        // foot's frame, times norm.
+        let w: [f64; 3] = std::array::from_fn(|i| M::madd(c, f.r_perp[i], M::madd(s, f.nxr[i], n * d[i])));
+        // Crank housing Rot(n, alpha) h0 times norm, and the foot housing, which the foot's frame leaves at
+        // Rz(phi2) u0. |w| = l on the IK solution, so the joint cosines are w.h / (l norm^2), w.u / (l norm).
+        let hc: [f64; 3] = std::array::from_fn(|i| M::madd(c, f.h_perp[i], M::madd(s, f.h_nx[i], n * f.h_par[i])));
+        let crank = M::madd(w[0], hc[0], M::madd(w[1], hc[1], w[2] * hc[2]));
+        let foot = M::madd(w[0], cux[lane], M::madd(w[1], cuy[lane], w[2] * ch.u_z));
+        let limit_n = ch.limit_l * n;
+        let within = (crank >= limit_n * n) & (foot >= limit_n);
+        let inv = 1.0 / n;
+        let cos = (crank * inv * inv).min(foot * inv) * ch.inv_l;
         // In the foot's frame d(R p)/d phi1 = y x p and d(R p)/d phi2 = z x p: Jx's row is
         // -2 (w . (y x p), w . (z x p)).
-        let row = (M::madd(w[0], ch.p_z, -(w[2] * px)), M::madd(w[1], px, -(w[0] * py)));
-        (row.0, row.1, servo.jq[lane], cos_c.min(cos_f) * ch.inv_l)
+        let jx = [M::madd(w[0], ch.p_z, -(w[2] * px)), M::madd(w[1], px, -(w[0] * py))];
+        ChainRow { jx, jq: servo.g[lane], norm: n, inv, within, cos }
     }
 
     /// Stage two of batch `first + i` (of the chunk whose [`RowKernel::servo_angles`] are `servo`): rods,
@@ -318,12 +342,14 @@ impl RowKernel {
         let mut undefined = [0.0; LANES];
         for lane in 0..LANES {
             // Rows of Jx: eq1 = chain of alpha2 (k = 1), eq2 = chain of alpha1 (k = 0).
-            let (c, d, g1, cos0) = self.chain_row::<M>(0, &frame.chains[0], cols[0], servo[0], lane);
-            let (a, b, g2, cos1) = self.chain_row::<M>(1, &frame.chains[1], cols[1], servo[1], lane);
-            let min_cos = cos0.min(cos1);
-            let det = M::madd(a, d, -(b * c));
-            let jx_sq = M::madd(a, a, M::madd(b, b, M::madd(c, c, d * d)));
-            let singular = !(det.abs() > crate::closure::SINGULAR_RELATIVE_DET * jx_sq);
+            let (r0, r1) = (
+                self.chain_row::<M>(0, &frame.chains[0], cols[0], servo[0], lane),
+                self.chain_row::<M>(1, &frame.chains[1], cols[1], servo[1], lane),
+            );
+            let ([c, d], g1, [a, b], g2) = (r0.jx, r0.jq, r1.jx, r1.jq);
+            let min_cos = r0.cos.min(r1.cos);
+            let (n0, n1) = (r0.norm, r1.norm);
+            let (det, singular) = homogeneous_det::<M>([a, b, c, d], n0, n1);
             det_abs[lane] = det.abs();
             // lambda = |J^T u| / sqrt 2, J^T u = -Jq^T Jx^-T u, for u = (1, 1); at the mirrored pose
             // J' = diag(-1, 1) J S (S swaps the servos), so lambda' is the same with u = (-1, 1).
@@ -332,18 +358,22 @@ impl RowKernel {
             if mirror {
                 norm_sq[1][lane] = sq(g1 * (a + b), g2 * (c + d));
             }
-            let is_real = out.real[lane];
+            // A zero (or not finite) norm would make every homogeneous quantity zero (or NaN): not real.
+            let is_real = out.real[lane] && n0 > 0.0 && n1 > 0.0 && (n0 * n1).is_finite();
+            out.real[lane] = is_real;
             undefined[lane] = if !is_real { f64::NAN } else if singular { f64::INFINITY } else { 0.0 };
-            out.det_jx[lane] = if is_real { 4.0 * det } else { f64::NAN };
-            out.det_jq[lane] = if is_real { -g1 * g2 } else { f64::NAN };
+            // The maps divide the norms out (dead code, divisions and all, where only the summary is asked for).
+            let inv = r0.inv * r1.inv;
+            out.det_jx[lane] = if is_real { 4.0 * det * inv } else { f64::NAN };
+            out.det_jq[lane] = if is_real { -g1 * g2 * inv } else { f64::NAN };
             out.min_joint_cos[lane] = if is_real { min_cos.clamp(-1.0, 1.0) } else { f64::NAN };
             if angles {
                 out.max_joint_angle[lane] = crate::trig::acos::<crate::trig::Plain>(out.min_joint_cos[lane]);
             }
-            out.valid[lane] = is_real && min_cos >= self.cos_limit;
+            out.valid[lane] = is_real & r0.within & r1.within;
         }
         // One reciprocal for both lambdas. With Jx halved, the numerator is halved and det quartered:
-        // lambda = (|t| / 2) / (sqrt 2 |det|), in powers of two, exactly.
+        // lambda = (|t| / 2) / (sqrt 2 |det|), in powers of two, exactly; the norms n0 n1 of t and det cancel.
         let inv_det = det_abs.map(|d| 1.0 / d);
         let roots = [norm_sq[0].map(f64::sqrt), if mirror { norm_sq[1].map(f64::sqrt) } else { [0.0; LANES] }];
         for lane in 0..LANES {
@@ -358,7 +388,53 @@ impl RowKernel {
     }
 }
 
+/// `det Jx` of Jx's homogeneous rows `(a, b)` (chain 1, times `n1`) and `(c, d)` (chain 0, times `n0`), which
+/// carries `n0 n1`, and whether Jx is singular: the test `|det| > k |Jx|^2` of the plain entries, multiplied
+/// through by `n0^2 n1^2`, is `|det| n0 n1 > k ((a^2 + b^2) n0^2 + (c^2 + d^2) n1^2)`.
+#[inline(always)]
+fn homogeneous_det<M: MulAdd>([a, b, c, d]: [f64; 4], n0: f64, n1: f64) -> (f64, bool) {
+    let det = M::madd(a, d, -(b * c));
+    let jx_sq = M::madd(M::madd(a, a, b * b), n0 * n0, M::madd(c, c, d * d) * (n1 * n1));
+    (det, !(det.abs() * (n0 * n1) > crate::closure::SINGULAR_RELATIVE_DET * jx_sq))
+}
+
 #[inline(always)]
 fn lanes(v: &[f64], base: usize) -> &Lanes {
     v[base..base + LANES].try_into().expect("columns are padded to whole batches")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trig::Plain;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The homogeneous singularity test decides as the plain one does, for norms far apart (where weights
+    /// put on the wrong rows would flip it) and determinants on both sides of the threshold.
+    #[test]
+    fn homogeneous_singularity_test_is_the_plain_one() {
+        let k = crate::closure::SINGULAR_RELATIVE_DET;
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut decided = [0, 0];
+        for _ in 0..20_000 {
+            let (n0, n1) = (10f64.powf(rng.random_range(-4.0..4.0)), 10f64.powf(rng.random_range(-4.0..4.0)));
+            let [a, b, c]: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+            // d puts the plain determinant at a chosen multiple of the threshold.
+            let (pa, pb, pc) = (a, b, c);
+            let target = k * 10f64.powf(rng.random_range(-3.0..3.0)) * rng.random_range(1.0..2.0);
+            let plain_sq = |pd: f64| pa * pa + pb * pb + pc * pc + pd * pd;
+            let pd = if pa.abs() > 1e-3 { (target * plain_sq(0.0) + pb * pc) / pa } else { continue };
+            let plain_det = pa * pd - pb * pc;
+            let plain_singular = !(plain_det.abs() > k * plain_sq(pd));
+            if (plain_det.abs() / (k * plain_sq(pd)) - 1.0).abs() < 1e-6 {
+                continue; // on the threshold, rounding decides
+            }
+            let (det, singular) = homogeneous_det::<Plain>([pa * n1, pb * n1, pc * n0, pd * n0], n0, n1);
+            assert!((det - plain_det * n0 * n1).abs() <= 1e-12 * (plain_det * n0 * n1).abs().max(1e-300) + 1e-9 * n0 * n1);
+            assert_eq!(singular, plain_singular, "n0 {n0} n1 {n1} det {plain_det}");
+            decided[singular as usize] += 1;
+        }
+        assert!(decided[0] > 1000 && decided[1] > 1000, "{decided:?}");
+    }
 }
