@@ -628,9 +628,11 @@ impl Linkage {
     /// The summary of [`Linkage::evaluate_workspace`] (same bits) and, written into `joint_cos` (one entry per
     /// grid point, row-major), the cosine of each point's largest spherical-joint angle (NaN where not real).
     ///
-    /// A point is valid iff it is real and its entry is `>= cos(joint_limit)`, so the entries tell how far each
-    /// point is from the limit: what an optimiser needs to move a design toward a larger `W`. Allocates only
-    /// the kernel's per-column tables, not the maps.
+    /// A point is valid iff it is real and its entry is `>= cos(joint_limit)` (to rounding: the flag is decided
+    /// without dividing by the servo angle's homogeneous norm, the entry with it, so a point within an ulp or
+    /// two of the limit may disagree), so the entries tell how far each point is from the limit: what an
+    /// optimiser needs to move a design toward a larger `W`. Allocates only the kernel's per-column tables,
+    /// not the maps.
     ///
     /// Errors: as [`Linkage::evaluate_workspace`], and [`LinkageError::InvalidParameter`] when `joint_cos` does
     /// not have one entry per grid point.
