@@ -24,10 +24,21 @@ fn eta_agrees_with_table1_within_one_percent() {
 fn w_at_21_degrees_is_larger_than_the_papers_and_reported_as_is() {
     // Our cone model (SPEC section 6) at the paper's +-21 deg admits more poses than Table 1 says;
     // these counts are the honest figures the README reports.
+    // A grid of round angles can have poses exactly at the limit (design 1 has two, at phi1 = 0,
+    // phi2 = +-21 deg): rounding decides those, and it may decide them differently on a CPU without
+    // AVX2 + FMA (the grid kernel fuses multiply-adds where it can). They may move the count, nothing else.
+    let settings = WorkspaceSettings::paper();
     for (d, w_paper, _, n_valid) in table1() {
-        let s = d.linkage().unwrap().evaluate_workspace(&WorkspaceSettings::paper(), Parallelism::Parallel).unwrap();
+        let l = d.linkage().unwrap();
+        let s = l.evaluate_workspace(&settings, Parallelism::Parallel).unwrap();
+        let g = settings.grid;
+        let at_limit = (0..g.phi1.len)
+            .flat_map(|i| (0..g.phi2.len).map(move |j| (i, j)))
+            .filter(|&(i, j)| l.analyze(g.pose(i, j)).is_ok_and(|p| (p.max_joint_angle() - settings.joint_limit).abs() < 1e-9))
+            .count();
+        assert!(at_limit <= 2, "{d:?}: {at_limit} poses at the limit");
         assert_eq!(s.n_total, 10201);
-        assert_eq!(s.n_valid, n_valid, "{d:?}");
+        assert!(s.n_valid.abs_diff(n_valid) <= at_limit, "{d:?}: {} valid, {at_limit} at the limit", s.n_valid);
         assert!(s.w > w_paper + 0.05, "{d:?}");
     }
 }
