@@ -15,7 +15,7 @@ use crate::trig::MulAdd;
 /// Poses per batch.
 pub(crate) const LANES: usize = 8;
 
-/// Batches per chunk: how far the kernel's first stage runs ahead of the second (see [`RowKernel::chunk`]).
+/// Batches per chunk: how far the kernel's first stage runs ahead of the second (see [`RowKernel::servo_angles`]).
 pub(crate) const CHUNK: usize = 8;
 
 type Lanes = [f64; LANES];
@@ -173,13 +173,7 @@ impl RowKernel {
             }
         });
         // Padding repeats the last column; its lanes are never reported.
-        let angles: Vec<f64> = (0..padded).map(|j| phi2[j.min(phi2.len() - 1)]).collect();
-        let turns: Vec<(f64, f64)> = if angles.iter().all(|x| x.abs() < crate::trig::REDUCTION_RANGE) {
-            // `trig::sin_cos` without its branch for huge angles: the same numbers, in a loop that vectorises.
-            angles.iter().map(|&x| crate::trig::sin_cos_reduced::<crate::trig::Plain>(x)).collect()
-        } else {
-            angles.iter().map(|&x| crate::trig::sin_cos(x)).collect()
-        };
+        let turns: Vec<(f64, f64)> = (0..padded).map(|j| crate::trig::sin_cos(phi2[j.min(phi2.len() - 1)])).collect();
         let column = |k: usize| {
             let p = linkage.chains()[k].spec().p;
             let u = linkage.neutral_rod[k];
@@ -285,9 +279,10 @@ impl RowKernel {
     /// loop for lambda was slower).
     #[inline(always)]
     pub(crate) fn servo_angles<M: MulAdd>(&self, frame: &RowFrame, first: usize, count: usize, angles: &mut ChunkAngles) {
+        let count = count.min(CHUNK);
+        angles.real[..count].fill([true; LANES]);
         for k in 0..2 {
-            for i in 0..count.min(CHUNK) {
-                angles.real[i] = if k == 0 { [true; LANES] } else { angles.real[i] };
+            for i in 0..count {
                 self.chain_angles::<M>(k, &frame.chains[k], (first + i) * LANES, &mut angles.real[i], &mut angles.chains[k][i]);
             }
         }
@@ -326,9 +321,9 @@ impl RowKernel {
     /// kernel is inlined), so the lane loops have no branch on them.
     #[inline(always)]
     pub(crate) fn finish<M: MulAdd>(&self, frame: &RowFrame, servo: &ChunkAngles, first: usize, i: usize, mirror: bool, angles: bool) -> Batch {
-        let (b, real) = (first + i, servo.real[i]);
+        let real = servo.real[i];
         let servo = [&servo.chains[0][i], &servo.chains[1][i]];
-        let base = b * LANES;
+        let base = (first + i) * LANES;
         let cols = |k: usize| {
             let c = &self.columns[k];
             [lanes(&c.p[0], base), lanes(&c.p[1], base), lanes(&c.u[0], base), lanes(&c.u[1], base)]
@@ -421,16 +416,15 @@ mod tests {
             let (n0, n1) = (10f64.powf(rng.random_range(-4.0..4.0)), 10f64.powf(rng.random_range(-4.0..4.0)));
             let [a, b, c]: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
             // d puts the plain determinant at a chosen multiple of the threshold.
-            let (pa, pb, pc) = (a, b, c);
             let target = k * 10f64.powf(rng.random_range(-3.0..3.0)) * rng.random_range(1.0..2.0);
-            let plain_sq = |pd: f64| pa * pa + pb * pb + pc * pc + pd * pd;
-            let pd = if pa.abs() > 1e-3 { (target * plain_sq(0.0) + pb * pc) / pa } else { continue };
-            let plain_det = pa * pd - pb * pc;
-            let plain_singular = !(plain_det.abs() > k * plain_sq(pd));
-            if (plain_det.abs() / (k * plain_sq(pd)) - 1.0).abs() < 1e-6 {
+            let plain_sq = |d: f64| a * a + b * b + c * c + d * d;
+            let d = if a.abs() > 1e-3 { (target * plain_sq(0.0) + b * c) / a } else { continue };
+            let plain_det = a * d - b * c;
+            let plain_singular = !(plain_det.abs() > k * plain_sq(d));
+            if (plain_det.abs() / (k * plain_sq(d)) - 1.0).abs() < 1e-6 {
                 continue; // on the threshold, rounding decides
             }
-            let (det, singular) = homogeneous_det::<Plain>([pa * n1, pb * n1, pc * n0, pd * n0], n0, n1);
+            let (det, singular) = homogeneous_det::<Plain>([a * n1, b * n1, c * n0, d * n0], n0, n1);
             assert!((det - plain_det * n0 * n1).abs() <= 1e-12 * (plain_det * n0 * n1).abs().max(1e-300) + 1e-9 * n0 * n1);
             assert_eq!(singular, plain_singular, "n0 {n0} n1 {n1} det {plain_det}");
             decided[singular as usize] += 1;
