@@ -317,10 +317,19 @@ impl RowKernel {
 
     /// Stage two of batch `first + i` (of the chunk whose [`RowKernel::servo_angles`] are `servo`): rods,
     /// joint cosines, Jacobians, `lambda` and the flags. With `mirror`, also [`Batch::lambda_mirror`], with
-    /// `angles` [`Batch::max_joint_angle`]. Both flags are constants where the callers are compiled (the
-    /// kernel is inlined), so the lane loops have no branch on them.
+    /// `angles` [`Batch::max_joint_angle`]. With `valid_only`, a batch with no valid pose (most batches of
+    /// a grid) is returned without `lambda` and `lambda_mirror` (left at zero): the summary reads them
+    /// only where a pose is valid, and so saves two of the batch's four square roots and its division. The
+    /// flags are constants where the callers are compiled (the kernel is inlined), so the lane loops have
+    /// no branch on them.
+    ///
+    /// The lane loops are written for the compiler's vectoriser, whose cost model is easily tipped: the
+    /// flags are combined with `&`, not `&&` (with the short-circuits the first loop was judged not worth
+    /// vectorising once the rest was behind the branch, and the grid ran three times slower), and the
+    /// branch comes after the second loop (before it, the grid was slower).
     #[inline(always)]
-    pub(crate) fn finish<M: MulAdd>(&self, frame: &RowFrame, servo: &ChunkAngles, first: usize, i: usize, mirror: bool, angles: bool) -> Batch {
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn finish<M: MulAdd>(&self, frame: &RowFrame, servo: &ChunkAngles, first: usize, i: usize, mirror: bool, angles: bool, valid_only: bool) -> Batch {
         let real = servo.real[i];
         let servo = [&servo.chains[0][i], &servo.chains[1][i]];
         let base = (first + i) * LANES;
@@ -330,21 +339,37 @@ impl RowKernel {
         };
         let cols = [cols(0), cols(1)];
         let mut out = Batch { real, ..Batch::default() };
-        // What lambda needs from the divider, gathered over the lanes first: |det Jx| and the squared
-        // norms of J^T u for u = (1, 1) and (at the mirrored pose) u = (-1, 1).
-        let (mut det_abs, mut norm_sq) = ([0.0; LANES], [[0.0; LANES]; 2]);
-        // lambda where it is not a number: NaN where not real, +inf where Jx is singular, else 0.
-        let mut undefined = [0.0; LANES];
+        // Jx's homogeneous rows (a, b) of chain 1 and (c, d) of chain 0, the Jq entries, the norms and
+        // 1 / (n0 n1), from the first loop for the second.
+        let (mut jx, mut jq, mut norm, mut inv) = ([[0.0; LANES]; 4], [[0.0; LANES]; 2], [[0.0; LANES]; 2], [0.0; LANES]);
         for lane in 0..LANES {
             // Rows of Jx: eq1 = chain of alpha2 (k = 1), eq2 = chain of alpha1 (k = 0).
             let (r0, r1) = (
                 self.chain_row::<M>(0, &frame.chains[0], cols[0], servo[0], lane),
                 self.chain_row::<M>(1, &frame.chains[1], cols[1], servo[1], lane),
             );
-            let ([c, d], g1, [a, b], g2) = (r0.jx, r0.jq, r1.jx, r1.jq);
-            let min_cos = r0.cos.min(r1.cos);
+            ([jx[2][lane], jx[3][lane]], [jx[0][lane], jx[1][lane]]) = (r0.jx, r1.jx);
+            (jq[0][lane], jq[1][lane], norm[0][lane], norm[1][lane]) = (r0.jq, r1.jq, r0.norm, r1.norm);
+            inv[lane] = r0.inv * r1.inv;
             let (n0, n1) = (r0.norm, r1.norm);
-            let (det, singular) = homogeneous_det::<M>([a, b, c, d], n0, n1);
+            // A zero (or not finite) norm would make every homogeneous quantity zero (or NaN): not real.
+            let is_real = out.real[lane] & (n0 > 0.0) & (n1 > 0.0) & (n0 * n1).is_finite();
+            out.real[lane] = is_real;
+            out.min_joint_cos[lane] = if is_real { r0.cos.min(r1.cos).clamp(-1.0, 1.0) } else { f64::NAN };
+            if angles {
+                out.max_joint_angle[lane] = crate::trig::acos::<crate::trig::Plain>(out.min_joint_cos[lane]);
+            }
+            out.valid[lane] = is_real & r0.within & r1.within;
+        }
+        // What lambda needs from the divider, gathered over the lanes first: |det Jx| and the squared
+        // norms of J^T u for u = (1, 1) and (at the mirrored pose) u = (-1, 1).
+        let (mut det_abs, mut norm_sq) = ([0.0; LANES], [[0.0; LANES]; 2]);
+        // lambda where it is not a number: NaN where not real, +inf where Jx is singular, else 0.
+        let mut undefined = [0.0; LANES];
+        for lane in 0..LANES {
+            let [a, b, c, d] = [jx[0][lane], jx[1][lane], jx[2][lane], jx[3][lane]];
+            let (g1, g2) = (jq[0][lane], jq[1][lane]);
+            let (det, singular) = homogeneous_det::<M>([a, b, c, d], norm[0][lane], norm[1][lane]);
             det_abs[lane] = det.abs();
             // lambda = |J^T u| / sqrt 2, J^T u = -Jq^T Jx^-T u, for u = (1, 1); at the mirrored pose
             // J' = diag(-1, 1) J S (S swaps the servos), so lambda' is the same with u = (-1, 1).
@@ -353,19 +378,14 @@ impl RowKernel {
             if mirror {
                 norm_sq[1][lane] = sq(g1 * (a + b), g2 * (c + d));
             }
-            // A zero (or not finite) norm would make every homogeneous quantity zero (or NaN): not real.
-            let is_real = out.real[lane] && n0 > 0.0 && n1 > 0.0 && (n0 * n1).is_finite();
-            out.real[lane] = is_real;
+            let is_real = out.real[lane];
             undefined[lane] = if !is_real { f64::NAN } else if singular { f64::INFINITY } else { 0.0 };
             // The maps divide the norms out (dead code, divisions and all, where only the summary is asked for).
-            let inv = r0.inv * r1.inv;
-            out.det_jx[lane] = if is_real { 4.0 * det * inv } else { f64::NAN };
-            out.det_jq[lane] = if is_real { -g1 * g2 * inv } else { f64::NAN };
-            out.min_joint_cos[lane] = if is_real { min_cos.clamp(-1.0, 1.0) } else { f64::NAN };
-            if angles {
-                out.max_joint_angle[lane] = crate::trig::acos::<crate::trig::Plain>(out.min_joint_cos[lane]);
-            }
-            out.valid[lane] = is_real & r0.within & r1.within;
+            out.det_jx[lane] = if is_real { 4.0 * det * inv[lane] } else { f64::NAN };
+            out.det_jq[lane] = if is_real { -g1 * g2 * inv[lane] } else { f64::NAN };
+        }
+        if valid_only && !out.valid.iter().any(|&v| v) {
+            return out;
         }
         // One reciprocal for both lambdas. With Jx halved, the numerator is halved and det quartered:
         // lambda = (|t| / 2) / (sqrt 2 |det|), in powers of two, exactly; the norms n0 n1 of t and det cancel.

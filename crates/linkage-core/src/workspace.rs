@@ -284,6 +284,9 @@ trait RowSink {
     const ANGLES: bool = false;
     /// Whether the sink writes per-point maps (anything besides the sums).
     const MAPS: bool = true;
+    /// Whether the sink reads `lambda` where a pose is not valid (else batches without a valid pose skip
+    /// it: the `valid_only` of [`RowKernel::finish`]).
+    const EVERY_LAMBDA: bool = true;
     /// Lanes `0..n` of `out`, the batch whose first column is `start`.
     fn push(&mut self, start: usize, out: &Batch, n: usize);
     /// The row's totals.
@@ -293,6 +296,7 @@ trait RowSink {
 struct SumOnly(LaneSums);
 impl RowSink for SumOnly {
     const MAPS: bool = false;
+    const EVERY_LAMBDA: bool = false;
     fn sums(&self) -> RowSums {
         self.0.total()
     }
@@ -353,6 +357,7 @@ fn copy_lanes<T: Copy>(dst: &mut [MaybeUninit<T>], src: &[T; LANES]) {
 /// Summary plus each point's smallest joint-angle cosine (the optimiser's continuous constraint measure).
 struct SumAndJointCos<'a>(LaneSums, &'a mut [MaybeUninit<f64>]);
 impl RowSink for SumAndJointCos<'_> {
+    const EVERY_LAMBDA: bool = false;
     fn sums(&self) -> RowSums {
         self.0.total()
     }
@@ -425,7 +430,7 @@ fn eval_chunks<S: RowSink, M: crate::trig::MulAdd, const MIRROR: bool>(
             // compiler leaves stage two unvectorised (measured: three times slower).
             let mut buffer = [Batch::default(); CHUNK];
             for (i, out) in buffer.iter_mut().enumerate().take(count) {
-                *out = kernel.finish::<M>(frame, &angles, first, i, MIRROR, S::ANGLES);
+                *out = kernel.finish::<M>(frame, &angles, first, i, MIRROR, S::ANGLES, !S::EVERY_LAMBDA);
             }
             for (i, out) in buffer.iter().enumerate().take(count) {
                 push(kernel, first + i, out, sink, &mut mirror);
@@ -433,7 +438,7 @@ fn eval_chunks<S: RowSink, M: crate::trig::MulAdd, const MIRROR: bool>(
         } else {
             // The summary alone: each batch straight to the sums, while it is in registers (15 % faster).
             for i in 0..count {
-                push(kernel, first + i, &kernel.finish::<M>(frame, &angles, first, i, MIRROR, S::ANGLES), sink, &mut mirror);
+                push(kernel, first + i, &kernel.finish::<M>(frame, &angles, first, i, MIRROR, S::ANGLES, !S::EVERY_LAMBDA), sink, &mut mirror);
             }
         }
     }
