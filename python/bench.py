@@ -8,9 +8,10 @@
   ``tests/numpy_reference.py`` (target >= 100x). Both compute W and eta; the numpy one also returns its
   valid map, so it is compared against both the summary-only call and the call with all six maps.
 
-Each time is the best of several calls (the machine is shared; the minimum is the least disturbed), and the
-whole comparison is repeated in rounds: a ratio is taken within a round, and the table shows the smallest,
-median and largest ratio over the rounds.
+Each time is the best of several calls (the machine is shared; the minimum is the least disturbed), numpy's
+and linkage_rs's calls taken in turns so that both minima come from the same stretch of time; the whole
+comparison is repeated in rounds: a ratio is taken within a round, and the table shows the smallest, median
+and largest ratio over the rounds.
 """
 
 from __future__ import annotations
@@ -30,17 +31,28 @@ from numpy_reference import paper_ik, workspace  # noqa: E402
 A, B, C, L2 = 60.0, 68.4, 3.0, 62.0  # Table 1, solution 2
 
 
-def best(f, repeat: int, min_time: float = 0.0) -> float:
-    """Smallest wall time of ``repeat`` calls (more calls until ``min_time`` seconds were spent)."""
-    times = []
+def best_pair(f_np, f_rs, min_time: float) -> tuple[float, float]:
+    """Smallest wall time of each of ``f_np`` and ``f_rs``, called in turns for at least ``min_time`` seconds.
+
+    The machine is shared and its speed drifts within seconds, so the two are interleaved: after each call
+    of ``f_np``, ``f_rs`` is called for about as long, and both minima come from the same stretch of time.
+    """
+    t_np, t_rs = [], []
     spent = 0.0
-    while len(times) < repeat or spent < min_time:
+    while len(t_np) < 3 or spent < min_time:
         t = time.perf_counter()
-        f()
+        f_np()
         dt = time.perf_counter() - t
-        times.append(dt)
-        spent += dt
-    return min(times)
+        t_np.append(dt)
+        spent_rs = 0.0
+        while spent_rs < dt or len(t_rs) < 3 * len(t_np):
+            t = time.perf_counter()
+            f_rs()
+            d = time.perf_counter() - t
+            t_rs.append(d)
+            spent_rs += d
+        spent += dt + spent_rs
+    return min(t_np), min(t_rs)
 
 
 def main() -> int:
@@ -63,25 +75,23 @@ def main() -> int:
     assert abs(ws_rs.w - w_np) < 1e-3 and abs(ws_rs.eta - eta_np) < 1e-3 * eta_np
 
     tasks = [
-        (f"ik, {args.poses:.0e} poses", lambda: paper_ik(A, B, C, L2, phi), lambda: lr.ik(design, phi), 20, (5, 10)),
-        ("workspace 101x101, summary", lambda: workspace(A, B, C, L2), lambda: lr.evaluate_workspace(design, maps=False), 100, (20, 50)),
-        ("workspace 101x101, + 6 maps", lambda: workspace(A, B, C, L2), lambda: lr.evaluate_workspace(design), 100, (20, 50)),
+        (f"ik, {args.poses:.0e} poses", lambda: paper_ik(A, B, C, L2, phi), lambda: lr.ik(design, phi), 20),
+        ("workspace 101x101, summary", lambda: workspace(A, B, C, L2), lambda: lr.evaluate_workspace(design, maps=False), 100),
+        ("workspace 101x101, + 6 maps", lambda: workspace(A, B, C, L2), lambda: lr.evaluate_workspace(design), 100),
     ]
-    # The machine's speed drifts (shared VM), so each round times numpy and linkage_rs back to back and
-    # the ratio is taken within the round; the rounds show how much it moves.
+    # The machine's speed drifts (shared VM), so each round times numpy and linkage_rs in turns and the
+    # ratio is taken within the round; the rounds show how much it moves.
     results = {name: [] for name, *_ in tasks}
     for _ in range(args.rounds):
-        for name, f_np, f_rs, _target, (n_np, n_rs) in tasks:
-            t_np = best(f_np, n_np, 0.2)
-            t_rs = best(f_rs, n_rs, 0.2)
-            results[name].append((t_np, t_rs))
+        for name, f_np, f_rs, _target in tasks:
+            results[name].append(best_pair(f_np, f_rs, 0.4))
 
     threads = os.environ.get("RAYON_NUM_THREADS", str(os.cpu_count()))
     print(f"linkage_rs {lr.__version__}, numpy {np.__version__}, {threads} threads; "
           f"{args.rounds} rounds, best of several calls in each")
     print(f"{'task':<30} {'numpy':>10} {'linkage_rs':>12} {'speed-up min / median / max':>29} {'target':>7}")
     missed = False
-    for name, *_rest, target, _n in tasks:
+    for name, *_rest, target in tasks:
         runs = results[name]
         ratios = sorted(t_np / t_rs for t_np, t_rs in runs)
         median = ratios[len(ratios) // 2]
