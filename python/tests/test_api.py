@@ -42,7 +42,7 @@ def test_design_properties_repr_and_validation():
     assert d.to_dict() == {"a": 60.0, "b": 68.4, "c": 3.0, "l2": 62.0}
     with pytest.raises(AttributeError):
         d.a = 1.0
-    for bad in [(-1, 0, 30), (60, -1, 30), (60, 0, 0), (float("nan"), 0, 30), (60, 0, float("inf"))]:
+    for bad in [(-1, 0, 30), (60, -1, 30), (60, 0, 0), (float("nan"), 0, 30), (60, 0, float("inf")), (2e6, 0, 30), (60, 0, 1e-9)]:
         with pytest.raises(lr.LinkageError):
             lr.Design(*bad)
     with pytest.raises(ValueError, match="unknown design"):

@@ -11,6 +11,14 @@ use crate::ik;
 /// Default `B` of all the paper's designs, mm.
 pub const PAPER_B_MM: f64 = 68.4;
 
+/// The largest coordinate or length a linkage may have, mm (a kilometre), and the shortest rod (a
+/// nanometre). Far outside any joint this library is for; the bounds keep the workspace kernel's
+/// homogeneous quantities, which grow with the 24th power of the lengths, clear of overflow and of
+/// subnormal numbers, so that no grid silently reports nothing as reachable.
+pub const MAX_LENGTH_MM: f64 = 1e6;
+/// See [`MAX_LENGTH_MM`].
+pub const MIN_ROD_MM: f64 = 1e-6;
+
 /// Foot orientation `R(phi) = Ry(phi1) * Rz(phi2)` (paper eq. 1), kept as its sines and cosines
 /// so that a grid can reuse them.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -120,6 +128,9 @@ fn check_vector(name: &str, v: &Vector3<f64>) -> Result<()> {
         if !x.is_finite() {
             return Err(invalid(format!("{name}[{k}]"), *x, "must be finite"));
         }
+        if !(x.abs() <= MAX_LENGTH_MM) {
+            return Err(invalid(format!("{name}[{k}]"), *x, "must be at most 1e6 mm in size"));
+        }
     }
     Ok(())
 }
@@ -128,15 +139,23 @@ impl Chain {
     /// A validated chain. `n` is normalised; the crank must have a part across the axis.
     pub fn new(s: Vector3<f64>, n: Vector3<f64>, r: Vector3<f64>, p: Vector3<f64>, l: f64) -> Result<Self> {
         check_vector("s", &s)?;
-        check_vector("n", &n)?;
         check_vector("r", &r)?;
         check_vector("p", &p)?;
+        // The axis is only a direction (normalised below): any size will do, as long as it has one.
+        for (k, x) in n.iter().enumerate() {
+            if !x.is_finite() {
+                return Err(invalid(format!("n[{k}]"), *x, "must be finite"));
+            }
+        }
         if !(l.is_finite() && l > 0.0) {
             return Err(invalid("l", l, "rod length must be finite and > 0"));
         }
+        if !((MIN_ROD_MM..=MAX_LENGTH_MM).contains(&l)) {
+            return Err(invalid("l", l, "rod length must be between 1e-6 and 1e6 mm"));
+        }
         let n_norm = n.norm();
-        if !(n_norm > 0.0) {
-            return Err(invalid("|n|", n_norm, "servo axis must be a non-zero vector"));
+        if !(n_norm > 0.0 && n_norm.is_finite()) {
+            return Err(invalid("|n|", n_norm, "servo axis must be a non-zero vector of finite length"));
         }
         let n = n / n_norm;
         let r_par = n * n.dot(&r);
@@ -313,7 +332,8 @@ impl PaperDesign {
         Self::with_b(a, PAPER_B_MM, c, l2)
     }
 
-    /// A validated design with every parameter given: `a, b, l2` finite and > 0, `c` finite and >= 0.
+    /// A validated design with every parameter given: `a, b, l2` finite and > 0, `c` finite and >= 0, all
+    /// at most [`MAX_LENGTH_MM`], and `l2` at least [`MIN_ROD_MM`].
     pub fn with_b(a: f64, b: f64, c: f64, l2: f64) -> Result<Self> {
         for (name, v) in [("a", a), ("b", b), ("l2", l2)] {
             if !(v.is_finite() && v > 0.0) {
@@ -322,6 +342,14 @@ impl PaperDesign {
         }
         if !(c.is_finite() && c >= 0.0) {
             return Err(invalid("c", c, "must be finite and >= 0 (mm)"));
+        }
+        for (name, v) in [("a", a), ("b", b), ("c", c), ("l2", l2)] {
+            if !(v <= MAX_LENGTH_MM) {
+                return Err(invalid(name, v, "must be at most 1e6 mm"));
+            }
+        }
+        if !(l2 >= MIN_ROD_MM) {
+            return Err(invalid("l2", l2, "must be at least 1e-6 mm"));
         }
         Ok(Self { a, b, c, l2 })
     }

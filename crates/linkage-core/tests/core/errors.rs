@@ -18,6 +18,11 @@ fn design_parameters_are_validated() {
     assert_eq!(bad_name(PaperDesign::with_b(60.0, 0.0, 3.0, 62.0).unwrap_err()), "b");
     assert_eq!(bad_name(PaperDesign::new(f64::INFINITY, 3.0, 62.0).unwrap_err()), "a");
     assert!(PaperDesign::new(60.0, 0.0, 62.0).is_ok(), "C = 0 is allowed");
+    // Sizes far outside any joint (the kernel's homogeneous quantities would overflow or go subnormal).
+    assert_eq!(bad_name(PaperDesign::new(2e6, 3.0, 62.0).unwrap_err()), "a");
+    assert_eq!(bad_name(PaperDesign::new(60.0, 3e6, 62.0).unwrap_err()), "c");
+    assert_eq!(bad_name(PaperDesign::new(60.0, 3.0, 1e-9).unwrap_err()), "l2");
+    assert!(PaperDesign::new(1e6, 0.0, 1e6).is_ok() && PaperDesign::new(60.0, 3.0, 1e-6).is_ok(), "the bounds themselves are allowed");
     // A struct literal bypasses `new`; `linkage()` validates again.
     let raw = PaperDesign { a: 60.0, b: 68.4, c: -1.0, l2: 62.0 };
     assert_eq!(bad_name(raw.linkage().unwrap_err()), "c");
@@ -30,6 +35,12 @@ fn chains_are_validated() {
     assert_eq!(bad_name(Chain::new(s, Vector3::zeros(), r, p, 30.0).unwrap_err()), "|n|");
     assert_eq!(bad_name(Chain::new(s, n, Vector3::new(0.0, 0.0, 5.0), p, 30.0).unwrap_err()), "|r across n|");
     assert_eq!(bad_name(Chain::new(Vector3::new(f64::NAN, 0.0, 0.0), n, r, p, 30.0).unwrap_err()), "s[0]");
+    assert_eq!(bad_name(Chain::new(s, n, r, Vector3::new(0.0, -2e6, 0.0), 30.0).unwrap_err()), "p[1]");
+    assert_eq!(bad_name(Chain::new(s, n, r, p, 2e6).unwrap_err()), "l");
+    assert_eq!(bad_name(Chain::new(s, n, r, p, 1e-7).unwrap_err()), "l");
+    assert_eq!(bad_name(Chain::new(s, Vector3::new(0.0, 0.0, 1e300), r, p, 30.0).unwrap_err()), "|n|");
+    // The axis is a direction: its size does not matter.
+    assert_eq!(Chain::new(s, n * 1e9, r, p, 30.0).unwrap(), Chain::new(s, n, r, p, 30.0).unwrap());
     // A rod far too long for the neutral pose: the linkage does not assemble.
     let ok = Chain::new(s, n, r, p, 30.0).unwrap();
     let too_long = Chain::new(s, n, r, p, 300.0).unwrap();
