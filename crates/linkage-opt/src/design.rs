@@ -32,7 +32,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use linkage_core::{FootAngles, Linkage, PaperDesign, Parallelism, WorkspaceSettings, PAPER_B_MM};
+use linkage_core::{FootAngles, Linkage, PaperDesign, Parallelism, WorkspaceSettings, MAX_LENGTH_MM, MIN_ROD_MM, PAPER_B_MM};
 
 use crate::error::OptError;
 use crate::nelder_mead::{NelderMead, StopReason};
@@ -100,8 +100,9 @@ impl DesignProblem {
         Self::default().with_w_min(Some(w_min))
     }
 
-    /// Bounds `(lower, upper)` in mm of `A`, `C` and `L2`. Each needs finite ends with `lower < upper`;
-    /// `A` and `L2` need `lower > 0`, `C` needs `lower >= 0` (the design's own validity).
+    /// Bounds `(lower, upper)` in mm of `A`, `C` and `L2`. Each needs finite ends with `lower < upper` and
+    /// `upper` at most [`MAX_LENGTH_MM`]; `A` needs `lower > 0`, `C` `lower >= 0`, `L2` `lower` at least
+    /// [`MIN_ROD_MM`] (the design's own validity).
     ///
     /// # Errors
     /// [`OptError::InvalidDesignBound`] naming the first bad variable.
@@ -123,6 +124,10 @@ impl DesignProblem {
                 } else {
                     "lower must be > 0 mm"
                 })
+            } else if upper > MAX_LENGTH_MM {
+                Some("upper must be at most 1e6 mm")
+            } else if i == 2 && lower < MIN_ROD_MM {
+                Some("lower must be at least 1e-6 mm")
             } else {
                 None
             };
@@ -139,16 +144,16 @@ impl DesignProblem {
         Ok(self)
     }
 
-    /// The fixed half-spacing `B`, mm (finite, > 0).
+    /// The fixed half-spacing `B`, mm (finite, > 0, at most [`MAX_LENGTH_MM`]).
     ///
     /// # Errors
     /// [`OptError::InvalidOption`] named `"b"`.
     pub fn with_b(mut self, b: f64) -> Result<Self, OptError> {
-        if !(b.is_finite() && b > 0.0) {
+        if !(b.is_finite() && b > 0.0 && b <= MAX_LENGTH_MM) {
             return Err(OptError::InvalidOption {
                 name: "b",
                 value: b,
-                reason: "must be finite and > 0 mm",
+                reason: "must be finite, > 0 and at most 1e6 mm",
             });
         }
         self.b = b;

@@ -366,6 +366,21 @@ fn bad_configuration_is_a_typed_error() {
             .with_bounds((40.0, 60.0), (0.0, 20.0), (f64::NAN, 70.0)),
         Err(OptError::InvalidDesignBound { variable: "l2", .. })
     ));
+    // Sizes no design may have (PaperDesign refuses them), refused up front rather than mid-run.
+    assert!(matches!(
+        d.clone()
+            .with_bounds((40.0, 2e6), (0.0, 20.0), (30.0, 70.0)),
+        Err(OptError::InvalidDesignBound { variable: "a", .. })
+    ));
+    assert!(matches!(
+        d.clone()
+            .with_bounds((40.0, 60.0), (0.0, 20.0), (1e-9, 70.0)),
+        Err(OptError::InvalidDesignBound { variable: "l2", .. })
+    ));
+    assert!(matches!(
+        d.clone().with_b(2e6),
+        Err(OptError::InvalidOption { name: "b", .. })
+    ));
     assert!(matches!(
         d.clone().with_w_min(Some(1.5)),
         Err(OptError::InvalidOption { name: "w_min", .. })
