@@ -2,9 +2,10 @@
 //! exit code 2, naming the flag).
 
 use clap::Args;
-use linkage_core::{PaperDesign, WorkspaceSettings, PAPER_B_MM};
+use linkage_core::{PaperDesign, WorkspaceSettings, MAX_LENGTH_MM, PAPER_B_MM};
 
-fn finite(s: &str) -> Result<f64, String> {
+/// A finite number.
+pub fn finite(s: &str) -> Result<f64, String> {
     let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number"))?;
     if v.is_finite() {
         Ok(v)
@@ -13,9 +14,9 @@ fn finite(s: &str) -> Result<f64, String> {
     }
 }
 
-/// A length in mm that must be finite and > 0.
+/// A length in mm that must be finite, > 0 and at most `MAX_LENGTH_MM`.
 pub fn positive_mm(s: &str) -> Result<f64, String> {
-    let v = finite(s)?;
+    let v = at_most_max(finite(s)?)?;
     if v > 0.0 {
         Ok(v)
     } else {
@@ -23,13 +24,21 @@ pub fn positive_mm(s: &str) -> Result<f64, String> {
     }
 }
 
-/// A length in mm that must be finite and >= 0.
+/// A length in mm that must be finite, >= 0 and at most `MAX_LENGTH_MM`.
 pub fn non_negative_mm(s: &str) -> Result<f64, String> {
-    let v = finite(s)?;
+    let v = at_most_max(finite(s)?)?;
     if v >= 0.0 {
         Ok(v)
     } else {
         Err(format!("{v} must be >= 0 mm"))
+    }
+}
+
+fn at_most_max(v: f64) -> Result<f64, String> {
+    if v <= MAX_LENGTH_MM {
+        Ok(v)
+    } else {
+        Err(format!("{v} must be at most 1e6 mm"))
     }
 }
 

@@ -153,6 +153,7 @@ fn bad_arguments_exit_2_naming_the_flag() {
         ("--bounds-c", "5:5"),
         ("--bounds-l2", "nan:70"),
         ("--bounds-l2", "30:inf"),
+        ("--bounds-a", "40:2e6"),
         ("--w-min", "1.5"),
         ("--starts", "0"),
     ] {

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use linkage_core::{JointKind, WorkspaceSettings};
 use linkage_opt::design::{DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, Progress};
 
-use crate::args::{positive_mm, GridArgs};
+use crate::args::{finite, positive_mm, GridArgs};
 use crate::commands::gait::ColumnArgs;
 
 /// `LO:HI` in mm, both finite and `LO < HI`; `min_lo` says whether `LO` may be 0 (`C`) or must be > 0.
@@ -15,23 +15,15 @@ fn bounds(s: &str, lo_may_be_zero: bool) -> Result<(f64, f64), String> {
     let (lo, hi) = s
         .split_once(':')
         .ok_or_else(|| format!("'{s}' is not LO:HI (e.g. 40:60)"))?;
-    let num = |t: &str| -> Result<f64, String> {
-        let v: f64 = t
-            .trim()
-            .parse()
-            .map_err(|_| format!("'{t}' is not a number"))?;
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(format!("{v} is not finite"))
-        }
-    };
-    let (lo, hi) = (num(lo)?, num(hi)?);
+    let (lo, hi) = (finite(lo)?, finite(hi)?);
     if lo_may_be_zero && lo < 0.0 {
         return Err(format!("lower bound {lo} must be >= 0 mm"));
     }
     if !lo_may_be_zero && lo <= 0.0 {
         return Err(format!("lower bound {lo} must be > 0 mm"));
+    }
+    if hi > linkage_core::MAX_LENGTH_MM {
+        return Err(format!("upper bound {hi} must be at most 1e6 mm"));
     }
     if lo >= hi {
         return Err(format!("lower bound {lo} must be < upper bound {hi}"));
