@@ -11,7 +11,7 @@ use std::mem::MaybeUninit;
 
 use crate::geometry::{FootRotation, Linkage};
 use crate::ik::{discriminant, root};
-use crate::trig::{sin_cos_reduced, MulAdd, Plain, REDUCTION_RANGE};
+use crate::trig::{kernel_sin_cos, sin_cos_reduced, MulAdd, Plain, NO_REDUCTION, REDUCTION_RANGE};
 use crate::FootAngles;
 
 /// Rows per block: the block's working arrays (six of them) stay in the L1 cache.
@@ -105,13 +105,25 @@ impl Linkage {
     ) {
         let n = phi.len();
         assert!(n <= BLOCK && alpha.len() == n && ok.len() == n);
-        // A reduction without early exit, so that it vectorises too.
+        // Reductions without early exit, so that they vectorise too.
         let in_range = |v: f64| v.abs() < REDUCTION_RANGE;
         let all_fast = phi.iter().fold(true, |all, p| all & in_range(p[0]) & in_range(p[1]));
+        let small = |v: f64| v.abs() < NO_REDUCTION;
+        let all_small = phi.iter().fold(true, |all, p| all & small(p[0]) & small(p[1]));
         let Scratch { sin, cos, angle } = scratch;
-        for (i, p) in phi.iter().enumerate() {
-            for k in 0..2 {
-                (sin[k][i], cos[k][i]) = sin_cos_reduced::<M>(p[k]);
+        if all_small {
+            // Every angle inside pi/4 (any ankle or hip in use): the kernels alone, the same bits without
+            // the reduction and its quadrant selects, a tenth of the block's instructions.
+            for (i, p) in phi.iter().enumerate() {
+                for k in 0..2 {
+                    (sin[k][i], cos[k][i]) = kernel_sin_cos::<M>(p[k]);
+                }
+            }
+        } else {
+            for (i, p) in phi.iter().enumerate() {
+                for k in 0..2 {
+                    (sin[k][i], cos[k][i]) = sin_cos_reduced::<M>(p[k]);
+                }
             }
         }
         let [c0, c1] = self.chains();
@@ -171,8 +183,11 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         for design in [PaperDesign::paper_solution_1(), PaperDesign::paper_solution_3(), PaperDesign::paper_figure_4()] {
             let linkage = design.linkage().unwrap();
+            // Blocks 1-8 (rows 256-2303) inside pi/4, where the sines and cosines skip the reduction; the
+            // others beyond it, so both ways are checked.
+            let range = |i: usize| if (BLOCK..9 * BLOCK).contains(&i) { 0.77 } else { 1.2 };
             let mut phi: Vec<[f64; 2]> =
-                (0..5003).map(|_| [rng.random_range(-1.2..1.2), rng.random_range(-1.2..1.2)]).collect();
+                (0..5003).map(|i| [rng.random_range(-range(i)..range(i)), rng.random_range(-range(i)..range(i))]).collect();
             phi[17] = [f64::NAN, 0.0];
             phi[40] = [2e6, 0.1];
             phi[41] = [0.0, f64::INFINITY];

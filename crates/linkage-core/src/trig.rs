@@ -49,12 +49,14 @@ pub(crate) fn sin_cos_reduced<M: MulAdd>(x: f64) -> (f64, f64) {
     (sin, cos)
 }
 
+/// Below this `|x|` (inside `pi/4`) [`sin_cos_reduced`] reduces by nothing: `n = 0`, `r = x`, quadrant 0, so
+/// [`kernel_sin_cos`] alone gives the same bits.
+pub(crate) const NO_REDUCTION: f64 = 0.78;
+
 /// [`sin_cos`] of two angles, `([sin x0, sin x1], [cos x0, cos x1])`, bit for bit: when both are below
-/// 0.78 (inside `pi/4`, where [`sin_cos`] reduces by nothing) as the kernels alone, two lanes at once;
-/// else one by one.
+/// [`NO_REDUCTION`] as the kernels alone, two lanes at once; else one by one.
 #[inline(always)]
 pub(crate) fn sin_cos2(x: [f64; 2]) -> ([f64; 2], [f64; 2]) {
-    const NO_REDUCTION: f64 = 0.78;
     if !(x[0].abs() < NO_REDUCTION && x[1].abs() < NO_REDUCTION) {
         return sin_cos2_reduced(x);
     }
@@ -73,7 +75,7 @@ fn sin_cos2_reduced(x: [f64; 2]) -> ([f64; 2], [f64; 2]) {
 /// fdlibm's `__kernel_sin` / `__kernel_cos` (tail `y = 0`) on `[-pi/4, pi/4]`.
 #[inline(always)]
 #[allow(clippy::excessive_precision)] // fdlibm's constants, as published
-fn kernel_sin_cos<M: MulAdd>(r: f64) -> (f64, f64) {
+pub(crate) fn kernel_sin_cos<M: MulAdd>(r: f64) -> (f64, f64) {
     const S1: f64 = -1.666_666_666_666_663_243_48e-1;
     const S2: f64 = 8.333_333_333_322_489_461_24e-3;
     const S3: f64 = -1.984_126_982_985_794_931_34e-4;
