@@ -165,7 +165,8 @@ def test_progress_check_detects_a_held_gil():
 
 def test_gil_released_during_workspace():
     d = lr.Design.preset("paper-2")
-    n, dt = _progress_during(lambda: lr.evaluate_workspace(d, range_deg=90, step_deg=0.05, maps=False))
+    # 9001 x 9001 poses: about 0.15 s on the README's machine, so that the call outlasts the check's 0.05 s.
+    n, dt = _progress_during(lambda: lr.evaluate_workspace(d, range_deg=90, step_deg=0.02, maps=False))
     assert dt > 0.05, "the call must be long enough to observe"
     assert n > 0, f"no progress of the second thread during a {dt:.3f} s call"
 
