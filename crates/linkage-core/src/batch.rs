@@ -105,11 +105,10 @@ impl Linkage {
     ) {
         let n = phi.len();
         assert!(n <= BLOCK && alpha.len() == n && ok.len() == n);
-        // Reductions without early exit, so that they vectorise too.
-        let in_range = |v: f64| v.abs() < REDUCTION_RANGE;
-        let all_fast = phi.iter().fold(true, |all, p| all & in_range(p[0]) & in_range(p[1]));
-        let small = |v: f64| v.abs() < NO_REDUCTION;
+        // Reductions without early exit, so that they vectorise too; the second only where the first fails.
+        let (small, in_range) = (|v: f64| v.abs() < NO_REDUCTION, |v: f64| v.abs() < REDUCTION_RANGE);
         let all_small = phi.iter().fold(true, |all, p| all & small(p[0]) & small(p[1]));
+        let all_fast = all_small || phi.iter().fold(true, |all, p| all & in_range(p[0]) & in_range(p[1]));
         let Scratch { sin, cos, angle } = scratch;
         if all_small {
             // Every angle inside pi/4 (any ankle or hip in use): the kernels alone, the same bits without
