@@ -4,9 +4,10 @@
 //! rayon suits long work, but a call from outside its pool has to wake a worker and then sleep until the
 //! pool wakes it back; on a virtual machine each wake-up costs tens of microseconds, as much as the call.
 //! Measured on the 2-vCPU VM of the README (a test of 51 items of 1.1 us each): sequential 57 us, rayon
-//! 68 us, this pool 37 us. Here nobody waits for a wake-up: items are claimed from a shared counter in
-//! runs that shrink as the work runs out, so a helper that is late simply gets fewer of them (none, if the
-//! caller is done first), and the caller only waits for a run a helper has already claimed. Results do not depend on who ran what.
+//! 68 us, this pool 37 us. Here nobody waits for a wake-up: items are claimed in runs that shrink as
+//! the work runs out, the caller's from the front and the helpers' from the back, so a helper that is late
+//! simply gets fewer of them (none, if the caller is done first), and the caller only waits for a run a
+//! helper has already claimed. Results do not depend on who ran what.
 //!
 //! One call uses the helpers at a time; a call made while they are busy (from another thread, or from
 //! inside an item) runs on its own thread alone, and so does every call in a child made by `fork`.
@@ -16,7 +17,7 @@
 use std::any::Any;
 use std::cell::UnsafeCell;
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicUsize, Ordering::SeqCst};
+use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, AtomicUsize, Ordering::SeqCst};
 use std::sync::{Mutex, OnceLock};
 use std::thread::Thread;
 use std::time::{Duration, Instant};
@@ -174,9 +175,10 @@ impl Drop for LeaveOnDrop {
 /// caller (after every item has run or been given up), never a helper.
 ///
 /// For work split into items of a microsecond or more (rows of a grid, blocks of poses). Items are claimed
-/// from a shared counter in runs that shrink as the work runs out (a share of what is left, down to one
-/// item), so a call of 51 rows costs about twenty claims, and a thread that is late still finds single
-/// items at the end: each claim moves the counter's cache line between cores, about 0.1 us on a VM.
+/// in runs that shrink as the work runs out (a share of what is left, down to one item), the caller's from
+/// the front and the helpers' from the back (see [`Unclaimed`]), so a call of 51 rows costs about twenty
+/// claims, and a thread that is late still finds single items at the end: each claim moves the counter's
+/// cache line between cores, about 0.1 us on a VM. More than `u32::MAX` items run on the calling thread.
 ///
 /// ```
 /// let squares = linkage_core::pool::map((0..100u64).collect(), |x| x * x);
@@ -185,17 +187,20 @@ impl Drop for LeaveOnDrop {
 /// ```
 pub fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) -> Vec<U> {
     let n = items.len();
-    if n <= 1 {
-        // Nothing to share: handing the call to the helpers would only cost the hand-off.
+    if n <= 1 || n > u32::MAX as usize {
+        // Nothing to share (handing the call to the helpers would only cost the hand-off), or more items
+        // than the claims' 32-bit ends count (billions of microsecond items: the hand-off is no matter).
         return items.into_iter().map(f).collect();
     }
     let threads = pool().helpers.len() + 1;
     let inputs: Vec<Claimed<Option<T>>> = items.into_iter().map(|t| Claimed(UnsafeCell::new(Some(t)))).collect();
     let outputs: Vec<Claimed<Option<U>>> = (0..n).map(|_| Claimed(UnsafeCell::new(None))).collect();
-    let next = AtomicUsize::new(0);
+    let left = Unclaimed::new(n);
+    let caller = std::thread::current().id();
     let panicked: Mutex<Option<Box<dyn Any + Send>>> = Mutex::new(None);
     let work = || {
-        while let Some(run) = claim(&next, n, threads) {
+        let from_front = std::thread::current().id() == caller;
+        while let Some(run) = left.claim(threads, from_front) {
             for i in run {
                 // SAFETY: `claim` hands out each index once, so this thread alone touches item `i` until
                 // the call ends (see `Claimed`).
@@ -223,17 +228,32 @@ pub fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) -> Vec<U>
     outputs.into_iter().map(|o| o.0.into_inner().expect("every item has run")).collect()
 }
 
-/// The next run of indices below `n`: a `1 / (4 threads)` share of what is left, at least one.
-fn claim(next: &AtomicUsize, n: usize, threads: usize) -> Option<std::ops::Range<usize>> {
-    let mut start = next.load(SeqCst);
-    loop {
-        if start >= n {
-            return None;
-        }
-        let end = start + ((n - start) / (4 * threads)).max(1);
-        match next.compare_exchange_weak(start, end, SeqCst, SeqCst) {
-            Ok(_) => return Some(start..end),
-            Err(now) => start = now,
+/// The items not yet claimed, `lo..hi`, packed in one word so that both ends move by one compare-exchange.
+/// The caller claims from the front and the helpers from the back: when the threads keep pace, each takes
+/// about the same items call after call, and so writes the same outputs (a grid's map rows), which then are
+/// still in its own cache; written by the other core last time, each line would first have to travel.
+struct Unclaimed(AtomicU64);
+
+impl Unclaimed {
+    /// All of `0..n`, for `n <= u32::MAX`.
+    fn new(n: usize) -> Self {
+        Self(AtomicU64::new(n as u64))
+    }
+
+    /// The next run: a `1 / (4 threads)` share of what is left, at least one item, from the front or the back.
+    fn claim(&self, threads: usize, from_front: bool) -> Option<std::ops::Range<usize>> {
+        let mut now = self.0.load(SeqCst);
+        loop {
+            let (lo, hi) = ((now >> 32) as usize, (now & u64::from(u32::MAX)) as usize);
+            if lo >= hi {
+                return None;
+            }
+            let len = ((hi - lo) / (4 * threads)).max(1);
+            let (run, next) = if from_front { (lo..lo + len, (lo + len, hi)) } else { (hi - len..hi, (lo, hi - len)) };
+            match self.0.compare_exchange_weak(now, ((next.0 as u64) << 32) | next.1 as u64, SeqCst, SeqCst) {
+                Ok(_) => return Some(run),
+                Err(current) => now = current,
+            }
         }
     }
 }
@@ -268,6 +288,28 @@ mod tests {
             for _ in 0..20 {
                 assert_eq!(map(items.clone(), slow_square), expected, "n = {n}");
             }
+        }
+    }
+
+    #[test]
+    fn claims_from_both_ends_hand_out_every_index_once() {
+        for n in [1, 2, 3, 51, 1000, u32::MAX as usize] {
+            let left = Unclaimed::new(n);
+            let (mut front, mut back) = (0, n);
+            for turn in 0.. {
+                let from_front = turn % 3 != 2;
+                let Some(run) = left.claim(2, from_front) else { break };
+                assert!(!run.is_empty(), "n = {n}");
+                if from_front {
+                    assert_eq!(run.start, front, "n = {n}: the front moves on from where it was");
+                    front = run.end;
+                } else {
+                    assert_eq!(run.end, back, "n = {n}: the back moves down from where it was");
+                    back = run.start;
+                }
+                assert!(front <= back, "n = {n}: the ends never cross");
+            }
+            assert_eq!(front, back, "n = {n}: nothing is left unclaimed");
         }
     }
 
