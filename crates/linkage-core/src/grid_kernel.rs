@@ -114,7 +114,13 @@ struct ChainRow {
 
 /// Stage one's results for a chunk of batches: per batch, where both chains close, and each chain's angles.
 /// Made once per row and reused by its chunks.
+///
+/// Aligned to a page: where it fell within one was left to the stack's randomised start, and it decided
+/// the kernel's speed. Over 30 runs of the paper grid (summary, one thread) 4 took 34 us and the others
+/// 40-43 us; aligned, 25 of 30 took 34 us. (Probably stores to it aliasing, modulo 4096, with the loads
+/// around them, which the CPU then holds back.)
 #[derive(Debug, Clone)]
+#[repr(align(4096))]
 pub(crate) struct ChunkAngles {
     real: [[bool; LANES]; CHUNK],
     chains: [[ChainAngles; CHUNK]; 2],
