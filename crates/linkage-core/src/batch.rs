@@ -18,6 +18,10 @@ use crate::FootAngles;
 const BLOCK: usize = 256;
 
 /// A block's working arrays: the sines and cosines of `phi1`, `phi2`, and the two servo angles.
+///
+/// Aligned to a page, as the grid kernel's `ChunkAngles` (see there): left to the stack's randomised start,
+/// 6 of 12 runs of 4096 poses in cache took 9.6-9.9 ns per pose instead of 7.3-7.8; aligned, 1 of 12.
+#[repr(align(4096))]
 struct Scratch {
     sin: [[f64; BLOCK]; 2],
     cos: [[f64; BLOCK]; 2],
