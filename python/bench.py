@@ -36,6 +36,8 @@ def best_pair(f_np, f_rs, min_time: float) -> tuple[float, float]:
 
     The machine is shared and its speed drifts within seconds, so the two are interleaved: after each call
     of ``f_np``, ``f_rs`` is called for about as long, and both minima come from the same stretch of time.
+    Each gets about the same wall time, so the faster one is timed more often (for the workspace about a
+    hundred times as often), which lets its minimum sit slightly nearer its floor.
     """
     t_np, t_rs = [], []
     spent = 0.0

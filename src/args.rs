@@ -2,7 +2,7 @@
 //! exit code 2, naming the flag).
 
 use clap::Args;
-use linkage_core::{PaperDesign, WorkspaceSettings, MAX_LENGTH_MM, PAPER_B_MM};
+use linkage_core::{PaperDesign, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM};
 
 /// A finite number.
 pub fn finite(s: &str) -> Result<f64, String> {
@@ -14,13 +14,15 @@ pub fn finite(s: &str) -> Result<f64, String> {
     }
 }
 
-/// A length in mm that must be finite, > 0 and at most `MAX_LENGTH_MM`.
+/// A length in mm that must be finite, > 0, at least `MIN_LENGTH_MM` and at most `MAX_LENGTH_MM`.
 pub fn positive_mm(s: &str) -> Result<f64, String> {
     let v = at_most_max(finite(s)?)?;
-    if v > 0.0 {
-        Ok(v)
-    } else {
+    if v <= 0.0 {
         Err(format!("{v} must be > 0 mm"))
+    } else if v < MIN_LENGTH_MM {
+        Err(format!("{v} must be at least 1e-6 mm"))
+    } else {
+        Ok(v)
     }
 }
 

@@ -154,6 +154,7 @@ fn bad_arguments_exit_2_naming_the_flag() {
         ("--bounds-l2", "nan:70"),
         ("--bounds-l2", "30:inf"),
         ("--bounds-a", "40:2e6"),
+        ("--bounds-l2", "1e-9:70"),
         ("--w-min", "1.5"),
         ("--starts", "0"),
     ] {

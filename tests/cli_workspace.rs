@@ -24,6 +24,7 @@ fn bad_design_flags_are_usage_errors_naming_the_flag() {
         ("--c", "-1", "must be >= 0 mm"),
         ("--l2", "nan", "not finite"),
         ("--b", "1e7", "must be at most 1e6 mm"),
+        ("--l2", "1e-9", "must be at least 1e-6 mm"),
     ] {
         let mut args = vec!["workspace"];
         for (f, v) in [("--a", "60"), ("--c", "3"), ("--l2", "62")] {
@@ -37,9 +38,10 @@ fn bad_design_flags_are_usage_errors_naming_the_flag() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(flag) && err.contains(why), "{flag} {value}: {err}");
     }
-    // A rod shorter than a nanometre is the model's to refuse: a model error, exit 1, naming it.
-    let out = linkage(&["workspace", "--a", "60", "--c", "3", "--l2", "1e-9"]);
+    // Each flag within its bounds but a crank radius A + C above 1e6 mm: the model refuses the pair, a model
+    // error (exit 1) naming it.
+    let out = linkage(&["workspace", "--a", "6e5", "--c", "6e5", "--l2", "62"]);
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.starts_with("error: ") && err.contains("l2"), "{err}");
+    assert!(err.starts_with("error: ") && err.contains("a + c"), "{err}");
 }

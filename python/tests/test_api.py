@@ -42,7 +42,7 @@ def test_design_properties_repr_and_validation():
     assert d.to_dict() == {"a": 60.0, "b": 68.4, "c": 3.0, "l2": 62.0}
     with pytest.raises(AttributeError):
         d.a = 1.0
-    for bad in [(-1, 0, 30), (60, -1, 30), (60, 0, 0), (float("nan"), 0, 30), (60, 0, float("inf")), (2e6, 0, 30), (60, 0, 1e-9)]:
+    for bad in [(-1, 0, 30), (60, -1, 30), (60, 0, 0), (float("nan"), 0, 30), (60, 0, float("inf")), (2e6, 0, 30), (60, 0, 1e-9), (1e-9, 3, 30)]:
         with pytest.raises(lr.LinkageError):
             lr.Design(*bad)
     with pytest.raises(ValueError, match="unknown design"):
@@ -122,13 +122,21 @@ def test_pair_functions_check_both_inputs():
 
 
 def test_extreme_values_are_errors_not_panics():
-    for bad in [(1e308, 0, 1e308), (1e-300, 0, 1e-300)]:
-        try:
-            d = lr.Design(*bad)
-        except lr.LinkageError:
-            continue
-        lr.ik(d, np.array([[0.0, 0.0], [1e6, -1e6]]))
-        lr.evaluate_workspace(d, range_deg=5, step_deg=1)
+    for bad in [(1e308, 0, 1e308), (1e-300, 0, 1e-300), (6e5, 6e5, 62)]:
+        with pytest.raises(lr.LinkageError):
+            lr.Design(*bad)
+    # At the size limits a design is accepted and the model is scale-free: design 2 scaled by 1e4 and 1e-6.
+    ref = lr.evaluate_workspace(lr.Design.preset("paper-2"), maps=False)
+    phi = np.array([[0.0, 0.0], [1e6, -1e6], [1.5, 1.5]])  # neutral, far beyond the reduction range, out of reach
+    ref_alpha, ref_ok = lr.ik(lr.Design.preset("paper-2"), phi)
+    for k in [1e4, 1e-6]:
+        d = lr.Design(60 * k, 3 * k, 62 * k, b=68.4 * k)
+        alpha, ok = lr.ik(d, phi)
+        assert ok.tolist() == ref_ok.tolist() == [True, ok[1], False]
+        np.testing.assert_allclose(alpha, ref_alpha, rtol=0, atol=1e-12)
+        ws = lr.evaluate_workspace(d, maps=False)
+        assert (ws.n_valid, ws.n_real) == (ref.n_valid, ref.n_real)
+        assert ws.eta == pytest.approx(ref.eta, rel=1e-9)
     d = lr.Design.preset("paper-2")
     alpha, ok = lr.ik(d, np.array([[1e300, -1e300]]))
     assert alpha.shape == (1, 2)
@@ -165,8 +173,12 @@ def test_progress_check_detects_a_held_gil():
 
 def test_gil_released_during_workspace():
     d = lr.Design.preset("paper-2")
-    # 9001 x 9001 poses: about 0.15 s on the README's machine, so that the call outlasts the check's 0.05 s.
-    n, dt = _progress_during(lambda: lr.evaluate_workspace(d, range_deg=90, step_deg=0.02, maps=False))
+    # The grid is made finer until the call outlasts the check's 0.05 s (9001 x 9001 poses take about
+    # 0.15 s on the README's two cores; a machine with many cores needs more).
+    for step in [0.02, 0.01, 0.005]:
+        n, dt = _progress_during(lambda: lr.evaluate_workspace(d, range_deg=90, step_deg=step, maps=False))
+        if dt > 0.05:
+            break
     assert dt > 0.05, "the call must be long enough to observe"
     assert n > 0, f"no progress of the second thread during a {dt:.3f} s call"
 

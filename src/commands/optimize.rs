@@ -22,6 +22,9 @@ fn bounds(s: &str, lo_may_be_zero: bool) -> Result<(f64, f64), String> {
     if !lo_may_be_zero && lo <= 0.0 {
         return Err(format!("lower bound {lo} must be > 0 mm"));
     }
+    if !lo_may_be_zero && lo < linkage_core::MIN_LENGTH_MM {
+        return Err(format!("lower bound {lo} must be at least 1e-6 mm"));
+    }
     if hi > linkage_core::MAX_LENGTH_MM {
         return Err(format!("upper bound {hi} must be at most 1e6 mm"));
     }

@@ -11,13 +11,14 @@ use crate::ik;
 /// Default `B` of all the paper's designs, mm.
 pub const PAPER_B_MM: f64 = 68.4;
 
-/// The largest coordinate or length a linkage may have, mm (a kilometre), and the shortest rod (a
-/// nanometre). Far outside any joint this library is for; the bounds keep the workspace kernel's
-/// homogeneous quantities, which grow with the 24th power of the lengths, clear of overflow and of
-/// subnormal numbers, so that no grid silently reports nothing as reachable.
+/// The largest coordinate or length a linkage may have, mm (a kilometre), and the shortest of its lengths
+/// that must be positive (a nanometre: the rod, and the paper design's `A`, `B`, `L2`). Far outside any
+/// joint this library is for; the bounds keep the workspace kernel's homogeneous quantities, which grow
+/// with the 24th power of the lengths, clear of overflow and of subnormal numbers (the paper design scaled
+/// by 1e11 read its valid poses as singular).
 pub const MAX_LENGTH_MM: f64 = 1e6;
 /// See [`MAX_LENGTH_MM`].
-pub const MIN_ROD_MM: f64 = 1e-6;
+pub const MIN_LENGTH_MM: f64 = 1e-6;
 
 /// Foot orientation `R(phi) = Ry(phi1) * Rz(phi2)` (paper eq. 1), kept as its sines and cosines
 /// so that a grid can reuse them.
@@ -141,7 +142,8 @@ impl Chain {
         check_vector("s", &s)?;
         check_vector("r", &r)?;
         check_vector("p", &p)?;
-        // The axis is only a direction (normalised below): any size will do, as long as it has one.
+        // The axis is only a direction (normalised below): any size whose length is a finite, non-zero
+        // number will do.
         for (k, x) in n.iter().enumerate() {
             if !x.is_finite() {
                 return Err(invalid(format!("n[{k}]"), *x, "must be finite"));
@@ -150,7 +152,7 @@ impl Chain {
         if !(l.is_finite() && l > 0.0) {
             return Err(invalid("l", l, "rod length must be finite and > 0"));
         }
-        if !((MIN_ROD_MM..=MAX_LENGTH_MM).contains(&l)) {
+        if !((MIN_LENGTH_MM..=MAX_LENGTH_MM).contains(&l)) {
             return Err(invalid("l", l, "rod length must be between 1e-6 and 1e6 mm"));
         }
         let n_norm = n.norm();
@@ -332,8 +334,9 @@ impl PaperDesign {
         Self::with_b(a, PAPER_B_MM, c, l2)
     }
 
-    /// A validated design with every parameter given: `a, b, l2` finite and > 0, `c` finite and >= 0, all
-    /// at most [`MAX_LENGTH_MM`], and `l2` at least [`MIN_ROD_MM`].
+    /// A validated design with every parameter given: `a, b, l2` finite and > 0, `c` finite and >= 0; `a`,
+    /// `b`, `l2` at least [`MIN_LENGTH_MM`], and `a`, `b`, `c`, `l2` and the crank radius `a + c` at most
+    /// [`MAX_LENGTH_MM`].
     pub fn with_b(a: f64, b: f64, c: f64, l2: f64) -> Result<Self> {
         for (name, v) in [("a", a), ("b", b), ("l2", l2)] {
             if !(v.is_finite() && v > 0.0) {
@@ -348,8 +351,13 @@ impl PaperDesign {
                 return Err(invalid(name, v, "must be at most 1e6 mm"));
             }
         }
-        if !(l2 >= MIN_ROD_MM) {
-            return Err(invalid("l2", l2, "must be at least 1e-6 mm"));
+        for (name, v) in [("a", a), ("b", b), ("l2", l2)] {
+            if !(v >= MIN_LENGTH_MM) {
+                return Err(invalid(name, v, "must be at least 1e-6 mm"));
+            }
+        }
+        if !(a + c <= MAX_LENGTH_MM) {
+            return Err(invalid("a + c", a + c, "the crank radius must be at most 1e6 mm"));
         }
         Ok(Self { a, b, c, l2 })
     }

@@ -258,7 +258,7 @@ impl Unclaimed {
     }
 }
 
-/// An item's input or output slot, shared by the threads of one [`map`] call without a lock: [`claim`] gives
+/// An item's input or output slot, shared by the threads of one [`map`] call without a lock: [`Unclaimed::claim`] gives
 /// each index to one thread, which alone reads the input and writes the output; the caller reads the
 /// outputs after [`run_shared`] has returned, when every helper has left the call (its `active -= 1`
 /// happens before the caller sees `active == 0`, both `SeqCst`), so the writes are visible.

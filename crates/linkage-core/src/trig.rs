@@ -308,6 +308,34 @@ mod tests {
         assert!(s.is_nan() && c.is_nan());
     }
 
+    /// Inside `NO_REDUCTION` the kernels alone are the reduced `sin_cos` bit for bit, in both flavours (the
+    /// batch IK relies on it for blocks of small angles).
+    #[test]
+    fn kernels_alone_are_the_reduced_sin_cos_inside_no_reduction() {
+        fn same(kernel: impl Fn(f64) -> (f64, f64), reduced: impl Fn(f64) -> (f64, f64)) {
+            let edge = super::NO_REDUCTION.next_down();
+            let xs = (-100_000..100_000).map(|k| k as f64 * 1e-5 * edge).chain([edge, -edge, 0.0, -0.0, 1e-300, -5e-324]);
+            for x in xs {
+                let ((s, c), (s0, c0)) = (kernel(x), reduced(x));
+                assert!(s.to_bits() == s0.to_bits() && c.to_bits() == c0.to_bits(), "x = {x:e}");
+            }
+        }
+        same(super::kernel_sin_cos::<Plain>, sin_cos_reduced::<Plain>);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("fma") {
+            #[target_feature(enable = "fma")]
+            fn kernel_fused(x: f64) -> (f64, f64) {
+                super::kernel_sin_cos::<super::Fused>(x)
+            }
+            #[target_feature(enable = "fma")]
+            fn reduced_fused(x: f64) -> (f64, f64) {
+                sin_cos_reduced::<super::Fused>(x)
+            }
+            // SAFETY: the CPU has FMA (checked above).
+            same(|x| unsafe { kernel_fused(x) }, |x| unsafe { reduced_fused(x) });
+        }
+    }
+
     #[test]
     fn sin_cos2_is_sin_cos_bit_for_bit() {
         let xs: Vec<f64> = (-3000..=3000).map(|k| k as f64 * 1.1e-3).chain([0.0, -0.0, f64::NAN, 1e6]).collect();

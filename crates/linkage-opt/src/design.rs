@@ -32,7 +32,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use linkage_core::{FootAngles, Linkage, PaperDesign, Parallelism, WorkspaceSettings, MAX_LENGTH_MM, MIN_ROD_MM, PAPER_B_MM};
+use linkage_core::{FootAngles, Linkage, PaperDesign, Parallelism, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM};
 
 use crate::error::OptError;
 use crate::nelder_mead::{NelderMead, StopReason};
@@ -101,8 +101,9 @@ impl DesignProblem {
     }
 
     /// Bounds `(lower, upper)` in mm of `A`, `C` and `L2`. Each needs finite ends with `lower < upper` and
-    /// `upper` at most [`MAX_LENGTH_MM`]; `A` needs `lower > 0`, `C` `lower >= 0`, `L2` `lower` at least
-    /// [`MIN_ROD_MM`] (the design's own validity).
+    /// `upper` at most [`MAX_LENGTH_MM`]; `A` and `L2` need `lower` at least [`MIN_LENGTH_MM`], `C`
+    /// `lower >= 0`, and the largest crank radius, `A`'s upper plus `C`'s, must be at most [`MAX_LENGTH_MM`]
+    /// (the design's own validity; reported as a bad bound of `c`).
     ///
     /// # Errors
     /// [`OptError::InvalidDesignBound`] naming the first bad variable.
@@ -126,8 +127,10 @@ impl DesignProblem {
                 })
             } else if upper > MAX_LENGTH_MM {
                 Some("upper must be at most 1e6 mm")
-            } else if i == 2 && lower < MIN_ROD_MM {
+            } else if i != 1 && lower < MIN_LENGTH_MM {
                 Some("lower must be at least 1e-6 mm")
+            } else if i == 1 && a.1 + upper > MAX_LENGTH_MM {
+                Some("a's upper plus c's (the crank radius) must be at most 1e6 mm")
             } else {
                 None
             };
@@ -144,16 +147,16 @@ impl DesignProblem {
         Ok(self)
     }
 
-    /// The fixed half-spacing `B`, mm (finite, > 0, at most [`MAX_LENGTH_MM`]).
+    /// The fixed half-spacing `B`, mm (finite, from [`MIN_LENGTH_MM`] to [`MAX_LENGTH_MM`]).
     ///
     /// # Errors
     /// [`OptError::InvalidOption`] named `"b"`.
     pub fn with_b(mut self, b: f64) -> Result<Self, OptError> {
-        if !(b.is_finite() && b > 0.0 && b <= MAX_LENGTH_MM) {
+        if !(b.is_finite() && (MIN_LENGTH_MM..=MAX_LENGTH_MM).contains(&b)) {
             return Err(OptError::InvalidOption {
                 name: "b",
                 value: b,
-                reason: "must be finite, > 0 and at most 1e6 mm",
+                reason: "must be finite and between 1e-6 and 1e6 mm",
             });
         }
         self.b = b;

@@ -378,6 +378,11 @@ fn bad_configuration_is_a_typed_error() {
         Err(OptError::InvalidDesignBound { variable: "l2", .. })
     ));
     assert!(matches!(
+        d.clone()
+            .with_bounds((40.0, 6e5), (0.0, 6e5), (30.0, 70.0)),
+        Err(OptError::InvalidDesignBound { variable: "c", .. })
+    ));
+    assert!(matches!(
         d.clone().with_b(2e6),
         Err(OptError::InvalidOption { name: "b", .. })
     ));

@@ -47,8 +47,8 @@ class Linkage:
     def neutral_servo_angles(self) -> tuple[float, float]: ...
 
 class Design:
-    """The paper's design ``(A, B, C, L2)``, mm: ``a``, ``b``, ``l2`` > 0, ``c`` >= 0, all at most 1e6 mm and
-    ``l2`` at least 1e-6 mm (else ``LinkageError``)."""
+    """The paper's design ``(A, B, C, L2)``, mm: ``a``, ``b``, ``l2`` from 1e-6 to 1e6 mm, ``c`` from 0 to 1e6
+    mm, and the crank radius ``a + c`` at most 1e6 mm (else ``LinkageError``)."""
 
     def __init__(self, a: float, c: float, l2: float, b: float = 68.4) -> None: ...
     @staticmethod

@@ -22,7 +22,21 @@ fn design_parameters_are_validated() {
     assert_eq!(bad_name(PaperDesign::new(2e6, 3.0, 62.0).unwrap_err()), "a");
     assert_eq!(bad_name(PaperDesign::new(60.0, 3e6, 62.0).unwrap_err()), "c");
     assert_eq!(bad_name(PaperDesign::new(60.0, 3.0, 1e-9).unwrap_err()), "l2");
+    assert_eq!(bad_name(PaperDesign::new(1e-10, 3.0, 62.0).unwrap_err()), "a");
+    assert_eq!(bad_name(PaperDesign::new(6e5, 6e5, 62.0).unwrap_err()), "a + c", "the crank radius");
     assert!(PaperDesign::new(1e6, 0.0, 1e6).is_ok() && PaperDesign::new(60.0, 3.0, 1e-6).is_ok(), "the bounds themselves are allowed");
+    // Within the bounds the model is scale-free: design 2 scaled by 1e4 and by 1e-6 has its W and eta.
+    let settings = WorkspaceSettings::paper();
+    let at = |k: f64| {
+        let d = PaperDesign::with_b(60.0 * k, 68.4 * k, 3.0 * k, 62.0 * k).unwrap();
+        d.linkage().unwrap().evaluate_workspace(&settings, linkage_core::Parallelism::Sequential).unwrap()
+    };
+    let one = at(1.0);
+    for k in [1e4, 1e-6] {
+        let s = at(k);
+        assert_eq!((s.n_real, s.n_valid), (one.n_real, one.n_valid), "scale {k}");
+        assert!((s.eta.unwrap() / one.eta.unwrap() - 1.0).abs() < 1e-9, "scale {k}");
+    }
     // A struct literal bypasses `new`; `linkage()` validates again.
     let raw = PaperDesign { a: 60.0, b: 68.4, c: -1.0, l2: 62.0 };
     assert_eq!(bad_name(raw.linkage().unwrap_err()), "c");
