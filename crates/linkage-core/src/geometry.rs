@@ -15,7 +15,7 @@ pub const PAPER_B_MM: f64 = 68.4;
 /// that must be positive (a nanometre: the rod, and the paper design's `A`, `B`, `L2`). Far outside any
 /// joint this library is for; the bounds keep the workspace kernel's homogeneous quantities, which grow
 /// with the 24th power of the lengths, clear of overflow and of subnormal numbers (the paper design scaled
-/// by 1e11 read its valid poses as singular).
+/// by 1e11 gave eta = inf, judging at least one valid pose singular).
 pub const MAX_LENGTH_MM: f64 = 1e6;
 /// See [`MAX_LENGTH_MM`].
 pub const MIN_LENGTH_MM: f64 = 1e-6;
