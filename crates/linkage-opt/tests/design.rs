@@ -351,37 +351,22 @@ fn optimiser_is_within_half_a_percent_of_a_grid_search_with_refinement() {
 #[test]
 fn bad_configuration_is_a_typed_error() {
     let d = DesignProblem::default();
-    assert!(matches!(
-        d.clone()
-            .with_bounds((60.0, 40.0), (0.0, 20.0), (30.0, 70.0)),
-        Err(OptError::InvalidDesignBound { variable: "a", .. })
-    ));
-    assert!(matches!(
-        d.clone()
-            .with_bounds((40.0, 60.0), (-1.0, 20.0), (30.0, 70.0)),
-        Err(OptError::InvalidDesignBound { variable: "c", .. })
-    ));
-    assert!(matches!(
-        d.clone()
-            .with_bounds((40.0, 60.0), (0.0, 20.0), (f64::NAN, 70.0)),
-        Err(OptError::InvalidDesignBound { variable: "l2", .. })
-    ));
-    // Sizes no design may have (PaperDesign refuses them), refused up front rather than mid-run.
-    assert!(matches!(
-        d.clone()
-            .with_bounds((40.0, 2e6), (0.0, 20.0), (30.0, 70.0)),
-        Err(OptError::InvalidDesignBound { variable: "a", .. })
-    ));
-    assert!(matches!(
-        d.clone()
-            .with_bounds((40.0, 60.0), (0.0, 20.0), (1e-9, 70.0)),
-        Err(OptError::InvalidDesignBound { variable: "l2", .. })
-    ));
-    assert!(matches!(
-        d.clone()
-            .with_bounds((40.0, 6e5), (0.0, 6e5), (30.0, 70.0)),
-        Err(OptError::InvalidDesignBound { variable: "c", .. })
-    ));
+    let (a, c, l2) = ((40.0, 60.0), (0.0, 20.0), (30.0, 70.0));
+    for (bounds, bad) in [
+        ([(60.0, 40.0), c, l2], "a"),
+        ([a, (-1.0, 20.0), l2], "c"),
+        ([a, c, (f64::NAN, 70.0)], "l2"),
+        // Sizes no design may have (PaperDesign refuses them), refused up front rather than mid-run.
+        ([(40.0, 2e6), c, l2], "a"),
+        ([a, c, (1e-9, 70.0)], "l2"),
+        ([(40.0, 6e5), (0.0, 6e5), l2], "c"),
+    ] {
+        let result = d.clone().with_bounds(bounds[0], bounds[1], bounds[2]);
+        assert!(
+            matches!(result, Err(OptError::InvalidDesignBound { variable, .. }) if variable == bad),
+            "{bounds:?}: {result:?}"
+        );
+    }
     assert!(matches!(
         d.clone().with_b(2e6),
         Err(OptError::InvalidOption { name: "b", .. })
