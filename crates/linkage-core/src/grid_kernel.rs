@@ -143,7 +143,7 @@ pub(crate) struct Batch {
     /// else unset): `|J^T (-1, 1)| / sqrt 2` at this pose, from the same `J`.
     pub lambda_mirror: Lanes,
     pub min_joint_cos: Lanes,
-    /// `acos(min_joint_cos)`, the largest joint angle (only when asked for, else unset).
+    /// `acos(min_joint_cos)`, the largest joint angle: unset here, filled by the maps' row loop.
     pub max_joint_angle: Lanes,
     pub det_jx: Lanes,
     pub det_jq: Lanes,
@@ -322,20 +322,18 @@ impl RowKernel {
     }
 
     /// Stage two of batch `first + i` (of the chunk whose [`RowKernel::servo_angles`] are `servo`): rods,
-    /// joint cosines, Jacobians, `lambda` and the flags. With `mirror`, also [`Batch::lambda_mirror`], with
-    /// `angles` [`Batch::max_joint_angle`]. With `valid_only`, a batch with no valid pose (most batches of
-    /// a grid) is returned without `lambda` and `lambda_mirror` (left at zero): the summary reads them
-    /// only where a pose is valid, and so saves two of the batch's four square roots and its division. The
-    /// flags are constants where the callers are compiled (the kernel is inlined), so the lane loops have
-    /// no branch on them.
+    /// joint cosines, Jacobians, `lambda` and the flags. With `mirror`, also [`Batch::lambda_mirror`]. With
+    /// `valid_only`, a batch with no valid pose (most batches of a grid) is returned without `lambda` and
+    /// `lambda_mirror` (left at zero): the summary reads them only where a pose is valid, and so saves two
+    /// of the batch's four square roots and its division. The flags are constants where the callers are
+    /// compiled (the kernel is inlined), so the lane loops have no branch on them.
     ///
     /// The lane loops are written for the compiler's vectoriser, whose cost model is easily tipped: the
     /// flags are combined with `&`, not `&&` (with the short-circuits the first loop was judged not worth
     /// vectorising once the rest was behind the branch, and the grid ran three times slower), and the
     /// branch comes after the second loop (before it, the grid was slower).
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn finish<M: MulAdd>(&self, frame: &RowFrame, servo: &ChunkAngles, first: usize, i: usize, mirror: bool, angles: bool, valid_only: bool) -> Batch {
+    pub(crate) fn finish<M: MulAdd>(&self, frame: &RowFrame, servo: &ChunkAngles, first: usize, i: usize, mirror: bool, valid_only: bool) -> Batch {
         let real = servo.real[i];
         let servo = [&servo.chains[0][i], &servo.chains[1][i]];
         let base = (first + i) * LANES;
@@ -362,9 +360,6 @@ impl RowKernel {
             let is_real = out.real[lane] & (n0 > 0.0) & (n1 > 0.0) & (n0 * n1).is_finite();
             out.real[lane] = is_real;
             out.min_joint_cos[lane] = if is_real { r0.cos.min(r1.cos).clamp(-1.0, 1.0) } else { f64::NAN };
-            if angles {
-                out.max_joint_angle[lane] = crate::trig::acos::<crate::trig::Plain>(out.min_joint_cos[lane]);
-            }
             out.valid[lane] = is_real & r0.within & r1.within;
         }
         // What lambda needs from the divider, gathered over the lanes first: |det Jx| and the squared

@@ -359,13 +359,25 @@ mod tests {
         let mut xs: Vec<f64> = (-100_000..=100_000).map(|k| k as f64 * 1e-5).collect();
         xs.extend((0..3000).map(|k| 1.0 - 10f64.powf(-16.0 + k as f64 * 0.005)));
         xs.extend([1.0, -1.0, 0.0, -0.0, 0.5, -0.5, f64::MIN_POSITIVE]);
-        let mut worst = 0.0f64;
-        for x in xs.iter().flat_map(|&x| [x, -x]) {
-            let (r, r0) = (acos::<Plain>(x), x.acos());
-            worst = worst.max(ulps(r, r0));
+        let check = |acos: &dyn Fn(f64) -> f64| {
+            let mut worst = 0.0f64;
+            for x in xs.iter().flat_map(|&x| [x, -x]) {
+                worst = worst.max(ulps(acos(x), x.acos()));
+            }
+            assert!(worst <= 3.0, "worst {worst} ulp");
+            assert!(acos(1.0 + 1e-15).is_nan() && acos(-1.5).is_nan() && acos(f64::NAN).is_nan());
+        };
+        check(&acos::<Plain>);
+        // The workspace maps' flavour on the AVX paths.
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("fma") {
+            #[target_feature(enable = "fma")]
+            fn acos_fused(x: f64) -> f64 {
+                acos::<super::Fused>(x)
+            }
+            // SAFETY: the CPU has FMA (checked above).
+            check(&|x| unsafe { acos_fused(x) });
         }
-        assert!(worst <= 3.0, "worst {worst} ulp");
-        assert!(acos::<Plain>(1.0 + 1e-15).is_nan() && acos::<Plain>(-1.5).is_nan() && acos::<Plain>(f64::NAN).is_nan());
     }
 
     #[test]

@@ -430,7 +430,16 @@ fn eval_chunks<S: RowSink, M: crate::trig::MulAdd, const MIRROR: bool>(
             // compiler leaves stage two unvectorised (measured: three times slower).
             let mut buffer = [Batch::default(); CHUNK];
             for (i, out) in buffer.iter_mut().enumerate().take(count) {
-                *out = kernel.finish::<M>(frame, &angles, first, i, MIRROR, S::ANGLES, !S::EVERY_LAMBDA);
+                *out = kernel.finish::<M>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA);
+            }
+            if S::ANGLES {
+                // The arc cosines over the whole chunk, apart from stage two, with the path's multiply-adds:
+                // the maps 6 % faster than inside stage two's lane loop and unfused (half from each, measured).
+                for out in buffer.iter_mut() {
+                    for lane in 0..LANES {
+                        out.max_joint_angle[lane] = crate::trig::acos::<M>(out.min_joint_cos[lane]);
+                    }
+                }
             }
             for (i, out) in buffer.iter().enumerate().take(count) {
                 push(kernel, first + i, out, sink, &mut mirror);
@@ -438,7 +447,7 @@ fn eval_chunks<S: RowSink, M: crate::trig::MulAdd, const MIRROR: bool>(
         } else {
             // The summary alone: each batch straight to the sums, while it is in registers (15 % faster).
             for i in 0..count {
-                push(kernel, first + i, &kernel.finish::<M>(frame, &angles, first, i, MIRROR, S::ANGLES, !S::EVERY_LAMBDA), sink, &mut mirror);
+                push(kernel, first + i, &kernel.finish::<M>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA), sink, &mut mirror);
             }
         }
     }
