@@ -71,7 +71,8 @@ def workspace(a, b, c, l2, range_deg=25.0, step_deg=0.5, joint_limit_deg=21.0):
     alpha = paper_ik(a, b, c, l2, np.stack([phi1, phi2], axis=1))
     real = ~np.isnan(alpha).any(axis=1)
     k = a + c  # crank radius
-    cos_limit = np.cos(np.radians(joint_limit_deg))
+    # Within the limit up to 1e-9 rad beyond it, as linkage_rs counts (poses exactly on it, then, on both sides).
+    cos_limit = np.cos(np.radians(joint_limit_deg) + 1e-9)
     ok = real.copy()
     jx = np.zeros((phi1.size, 2, 2))
     jq = np.zeros((phi1.size, 2, 2))

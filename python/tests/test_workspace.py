@@ -15,16 +15,23 @@ def test_workspace_matches_numpy(design, design_params):
     a, b, c, l2 = design_params
     ws = lr.evaluate_workspace(design)
     w, eta, valid = numpy_workspace(a, b, c, l2)
-    # Points exactly on the joint limit may round either way in two implementations.
-    differ = int((ws.valid != valid).sum())
-    assert differ <= 3
-    assert abs(ws.w - w) <= differ / ws.n_total
+    # Both count a joint within the limit up to 1e-9 rad beyond it: no pose is left for rounding to decide.
+    assert np.array_equal(ws.valid, valid)
+    assert ws.w == w
     if ws.n_valid == 0:
         assert ws.eta is None and eta is None
-    elif differ == 0:
-        assert ws.eta == pytest.approx(eta, rel=1e-9)
     else:
-        assert ws.eta == pytest.approx(eta, rel=1e-3)
+        assert ws.eta == pytest.approx(eta, rel=1e-9)
+
+
+@pytest.mark.parametrize("a, c, l2, n_valid", [(60, 0, 34, 2939), (60, 3, 62, 3388), (60, 11.2, 70, 3946)])
+def test_paper_designs_match_numpy_pose_for_pose(a, c, l2, n_valid):
+    """Table 1's designs; design 1 has two poses exactly on the joint limit, which both count in."""
+    ws = lr.evaluate_workspace(lr.Design(a, c, l2))
+    _, eta, valid = numpy_workspace(a, 68.4, c, l2)
+    assert ws.n_valid == n_valid
+    assert np.array_equal(ws.valid, valid)
+    assert ws.eta == pytest.approx(eta, rel=1e-9)
 
 
 def test_paper_table_1_solution_2_cost():
@@ -48,7 +55,7 @@ def test_maps_shapes_dtypes_and_consistency():
     assert ws.real.sum() == ws.n_real and ws.valid.sum() == ws.n_valid
     assert not (ws.valid & ~ws.real).any()
     assert ws.eta == pytest.approx(ws.lambda_[ws.valid].mean(), rel=1e-12)
-    assert (ws.max_joint_angle[ws.valid] <= np.radians(21) + 1e-12).all()
+    assert (ws.max_joint_angle[ws.valid] <= np.radians(21) + 1e-9).all()
     # The maps agree with the per-pose functions at the grid points.
     p1, p2 = np.meshgrid(ws.phi1, ws.phi2, indexing="ij")
     phi = np.stack([p1.ravel(), p2.ravel()], 1)

@@ -262,7 +262,7 @@ fn lambda_stats(linkage: &Linkage, poses: impl Iterator<Item = FootAngles>, limi
     let (mut sum, mut peak) = (0.0, f64::NEG_INFINITY);
     for phi in poses {
         let Ok(p) = linkage.analyze(phi) else { continue };
-        if p.max_joint_angle() > limit {
+        if p.max_joint_angle() > crate::joint_limit_bound(limit) {
             continue;
         }
         let l = p.lambda.unwrap_or(f64::INFINITY);
@@ -339,10 +339,10 @@ fn shifted(phi: &[FootAngles], d: FootAngles) -> Vec<FootAngles> {
 
 impl Linkage {
     /// The workspace test of one pose (the workspace map's `valid`): both chains reach it and every
-    /// spherical-joint angle is within `joint_limit` (radians).
+    /// spherical-joint angle is within `joint_limit` (radians; see [`crate::joint_limit_bound`]).
     pub fn inside_workspace(&self, phi: FootAngles, joint_limit: f64) -> bool {
         match self.ik(phi) {
-            Ok(alpha) => self.joint_angles(phi, alpha).iter().all(|a| *a <= joint_limit),
+            Ok(alpha) => self.joint_angles(phi, alpha).iter().all(|a| *a <= crate::joint_limit_bound(joint_limit)),
             Err(_) => false,
         }
     }
@@ -389,7 +389,7 @@ impl Linkage {
                     t_s: t_s[i],
                     phi: traj.phi[i],
                     reachable: p.is_some(),
-                    inside: max_joint_angle.is_some_and(|a| a <= limit),
+                    inside: max_joint_angle.is_some_and(|a| a <= crate::joint_limit_bound(limit)),
                     alpha: p.map(|p| p.alpha),
                     servo_speed: speeds[0][i].zip(speeds[1][i]).map(|(a, b)| [a, b]),
                     lambda: p.and_then(|p| p.lambda),
@@ -614,7 +614,7 @@ mod tests {
             let expected_inside = match l.analyze(s.phi) {
                 Ok(p) => {
                     assert_eq!(s.lambda, p.lambda);
-                    p.joint_angles.iter().all(|a| *a <= settings.joint_limit)
+                    p.joint_angles.iter().all(|a| *a <= crate::joint_limit_bound(settings.joint_limit))
                 }
                 Err(_) => false,
             };

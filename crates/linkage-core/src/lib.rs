@@ -26,8 +26,8 @@ pub use gait::{GaitFit, GaitReport, GaitSample, GaitSettings, GaitSummary, Offse
 pub use geometry::{Chain, ChainSpec, FootRotation, Linkage, LinkageSpec, PaperDesign, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM};
 pub use trajectory::{JointKind, Trajectory};
 pub use workspace::{
-    Axis, Grid, Parallelism, WorkspaceMaps, WorkspaceMapsOut, WorkspaceReport, WorkspaceSettings, WorkspaceSummary,
-    PAPER_JOINT_LIMIT_DEG,
+    joint_limit_bound, Axis, Grid, Parallelism, WorkspaceMaps, WorkspaceMapsOut, WorkspaceReport, WorkspaceSettings,
+    WorkspaceSummary, JOINT_LIMIT_TOLERANCE, PAPER_JOINT_LIMIT_DEG,
 };
 
 /// The linear-algebra crate of the public API (vectors and 2x2 Jacobians).

@@ -17,6 +17,22 @@ use crate::FootAngles;
 /// Paper's spherical-joint travel, degrees (`+-21 deg`, paper section 4).
 pub const PAPER_JOINT_LIMIT_DEG: f64 = 21.0;
 
+/// How far, radians, a spherical-joint angle may exceed the joint limit and still count as within it
+/// (2e-7 degrees, a million times the rounding of the angles).
+///
+/// A grid of round angles can put poses exactly on the limit: paper design 1 has two, at `phi1 = 0`,
+/// `phi2 = +-21 deg`. Without a margin, rounding decides them, and the grid kernel's paths (with and
+/// without fused multiply-adds) and the per-pose functions decided them differently: `W` depended on
+/// the CPU. With it, every path counts them as within.
+pub const JOINT_LIMIT_TOLERANCE: f64 = 1e-9;
+
+/// The largest spherical-joint angle that counts as within `joint_limit` (radians): the limit plus
+/// [`JOINT_LIMIT_TOLERANCE`]. Every joint-limit test of the library compares with it (the grid with its
+/// cosine).
+pub fn joint_limit_bound(joint_limit: f64) -> f64 {
+    joint_limit + JOINT_LIMIT_TOLERANCE
+}
+
 /// One evenly spaced axis, radians: `min, min + step, ..., max`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Axis {
@@ -542,7 +558,7 @@ fn check_settings(settings: &WorkspaceSettings) -> Result<f64> {
     if !(lim.is_finite() && lim > 0.0 && lim < std::f64::consts::PI) {
         return Err(crate::error::invalid("joint_limit", lim.to_degrees(), "must be in (0, 180) degrees"));
     }
-    Ok(lim.cos())
+    Ok(joint_limit_bound(lim).cos())
 }
 
 impl Linkage {
@@ -642,7 +658,7 @@ impl Linkage {
     /// The summary of [`Linkage::evaluate_workspace`] (same bits) and, written into `joint_cos` (one entry per
     /// grid point, row-major), the cosine of each point's largest spherical-joint angle (NaN where not real).
     ///
-    /// A point is valid iff it is real and its entry is `>= cos(joint_limit)` (to rounding: the flag is decided
+    /// A point is valid iff it is real and its entry is `>= cos(joint_limit_bound(joint_limit))` (to rounding: the flag is decided
     /// without dividing by the servo angle's homogeneous norm, the entry with it, so a point within an ulp or
     /// two of the limit may disagree), so the entries tell how far each point is from the limit: what an
     /// optimiser needs to move a design toward a larger `W`. Allocates only the kernel's per-column tables,
@@ -681,6 +697,47 @@ impl Linkage {
 mod tests {
     use super::*;
     use crate::PaperDesign;
+
+    /// The summary on the kernel path of multiply-add flavour `M`, every row solved on this thread.
+    fn summary_on_path<M: crate::trig::MulAdd>(l: &Linkage, settings: &WorkspaceSettings) -> WorkspaceSummary {
+        let grid = &settings.grid;
+        let kernel = RowKernel::new(l, &grid.phi2.values(), check_settings(settings).unwrap());
+        let rows = (0..grid.phi1.len).map(|i| {
+            let mut sink = SumOnly(LaneSums::default());
+            eval_row_portable::<_, M>(&kernel, grid.phi1.value(i), &mut sink, None);
+            sink.sums()
+        });
+        summarize(rows, grid.len())
+    }
+
+    /// The portable path (separate multiply and add) and the AVX paths' flavour (fused) count the same poses,
+    /// also where a grid puts poses exactly on the joint limit (design 1 at phi1 = 0, phi2 = +-21 deg: the
+    /// portable path counted one of them out without the margin of `JOINT_LIMIT_TOLERANCE`).
+    #[test]
+    fn kernel_paths_count_the_same_poses_at_the_joint_limit() {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("fma") {
+            #[target_feature(enable = "fma")]
+            fn fused(l: &Linkage, settings: &WorkspaceSettings) -> WorkspaceSummary {
+                summary_on_path::<crate::trig::Fused>(l, settings)
+            }
+            let settings = WorkspaceSettings::paper();
+            for (design, n_valid) in [
+                (PaperDesign::paper_solution_1(), 2939),
+                (PaperDesign::paper_solution_2(), 3388),
+                (PaperDesign::paper_solution_3(), 3946),
+            ] {
+                let l = design.linkage().unwrap();
+                let plain = summary_on_path::<crate::trig::Plain>(&l, &settings);
+                // SAFETY: the CPU has FMA (checked above).
+                let fused = unsafe { fused(&l, &settings) };
+                assert_eq!((plain.n_valid, fused.n_valid), (n_valid, n_valid), "{design:?}");
+                assert_eq!(plain.n_real, fused.n_real, "{design:?}");
+                let (a, b) = (plain.eta.unwrap(), fused.eta.unwrap());
+                assert!((a - b).abs() <= 1e-12 * a, "{design:?}: eta {a} vs {b}");
+            }
+        }
+    }
 
     /// Solving half the rows of a mirror-symmetric design gives the full evaluation to rounding: the
     /// mirrored rows' flags exactly, their values to a few ulp (the mirrored pose is `-phi1`, the grid's

@@ -8,7 +8,8 @@
 //! which `k / n_total >= W_min`, sort the grid points by their largest spherical-joint angle (unreachable
 //! points last) and take the `k`-th. `W >= W_min` holds iff that angle is within the joint limit, and the
 //! angle moves continuously with the design (an order statistic of continuous functions). Its excess over
-//! the limit, in radians, is the *violation*. The same holds for the gait: the worst sample's largest joint
+//! the limit (over [`linkage_core::joint_limit_bound`], the largest angle that counts as within), in
+//! radians, is the *violation*. The same holds for the gait: the worst sample's largest joint
 //! angle must be within the limit; an unreachable sample counts as `pi` plus a term that grows with how
 //! negative its IK discriminant is, so that even then the optimiser is pulled toward reach.
 //!
@@ -32,7 +33,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use linkage_core::{FootAngles, Linkage, PaperDesign, Parallelism, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM};
+use linkage_core::{joint_limit_bound, FootAngles, Linkage, PaperDesign, Parallelism, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM};
 
 use crate::error::OptError;
 use crate::nelder_mead::{NelderMead, StopReason};
@@ -277,11 +278,11 @@ pub struct DesignEvaluation {
     pub n_total: usize,
     /// Both constraints hold, by the exact tests.
     pub feasible: bool,
-    /// `W` constraint measure, radians: the `k`-th smallest largest-joint-angle over the grid minus the limit
-    /// (`<= 0` iff `W >= W_min`); `None` without a `W_min`.
+    /// `W` constraint measure, radians: the `k`-th smallest largest-joint-angle over the grid minus
+    /// [`joint_limit_bound`] of the limit (`<= 0` iff `W >= W_min`); `None` without a `W_min`.
     pub w_violation: Option<f64>,
-    /// Gait measure, radians: the worst sample's largest joint angle minus the limit (`<= 0` iff every sample
-    /// is valid; above `pi` when a sample is out of reach); `None` without a gait.
+    /// Gait measure, radians: the worst sample's largest joint angle minus [`joint_limit_bound`] of the limit
+    /// (`<= 0` iff every sample is valid; above `pi` when a sample is out of reach); `None` without a gait.
     pub cover_violation: Option<f64>,
     /// Gait samples that are valid poses; `None` without a gait.
     pub cover_valid: Option<usize>,
@@ -366,7 +367,9 @@ impl<'a> Scorer<'a> {
             Parallelism::Sequential,
             &mut self.joint_cos,
         )?;
-        let limit = p.settings.joint_limit;
+        // The measures are relative to the largest angle that counts as within the limit, so that each is
+        // `<= 0` exactly where the grid's and the gait's tests pass.
+        let limit = joint_limit_bound(p.settings.joint_limit);
         let (w_ok, w_violation) = match (p.w_min, self.k) {
             (Some(w_min), Some(k)) => {
                 let ok = s.w >= w_min;

@@ -110,7 +110,7 @@ fn w_violation_is_the_kth_smallest_joint_angle_and_agrees_with_the_count() {
             let v = e.w_violation.unwrap();
             if angles[k - 1].is_finite() {
                 assert!(
-                    (v - (angles[k - 1] - settings.joint_limit)).abs() < 1e-12,
+                    (v - (angles[k - 1] - linkage_core::joint_limit_bound(settings.joint_limit))).abs() < 1e-12,
                     "{a} {c} {l2} {w_min}"
                 );
             } else {

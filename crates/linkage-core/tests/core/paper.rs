@@ -25,8 +25,7 @@ fn w_at_21_degrees_is_larger_than_the_papers_and_reported_as_is() {
     // Our cone model (SPEC section 6) at the paper's +-21 deg admits more poses than Table 1 says;
     // these counts are the honest figures the README reports.
     // A grid of round angles can have poses exactly at the limit (design 1 has two, at phi1 = 0,
-    // phi2 = +-21 deg): rounding decides those, and it may decide them differently on a CPU without
-    // AVX2 + FMA (the grid kernel fuses multiply-adds where it can). They may move the count, nothing else.
+    // phi2 = +-21 deg): they count as within (`JOINT_LIMIT_TOLERANCE`), on every CPU.
     let settings = WorkspaceSettings::paper();
     for (d, w_paper, _, n_valid) in table1() {
         let l = d.linkage().unwrap();
@@ -36,9 +35,9 @@ fn w_at_21_degrees_is_larger_than_the_papers_and_reported_as_is() {
             .flat_map(|i| (0..g.phi2.len).map(move |j| (i, j)))
             .filter(|&(i, j)| l.analyze(g.pose(i, j)).is_ok_and(|p| (p.max_joint_angle() - settings.joint_limit).abs() < 1e-9))
             .count();
-        assert!(at_limit <= 2, "{d:?}: {at_limit} poses at the limit");
+        assert_eq!(at_limit, if n_valid == 2939 { 2 } else { 0 }, "{d:?}: poses at the limit");
         assert_eq!(s.n_total, 10201);
-        assert!(s.n_valid.abs_diff(n_valid) <= at_limit, "{d:?}: {} valid, {at_limit} at the limit", s.n_valid);
+        assert_eq!(s.n_valid, n_valid, "{d:?}");
         assert!(s.w > w_paper + 0.05, "{d:?}");
     }
 }
