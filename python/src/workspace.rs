@@ -30,6 +30,24 @@ fn check_map_size(grid: &linkage_core::Grid) -> PyResult<()> {
     Ok(())
 }
 
+/// `data` as `K` consecutive maps of `n` entries each (`data` has `K n`).
+fn split_maps<const K: usize, T>(mut data: &mut [T], n: usize) -> [&mut [T]; K] {
+    std::array::from_fn(|_| {
+        let (map, rest) = std::mem::take(&mut data).split_at_mut(n);
+        data = rest;
+        map
+    })
+}
+
+/// The `K` maps of a block of shape `(K, n1, n2)`, as views `block[k]`.
+fn views<T: numpy::Element, const K: usize>(block: &Bound<'_, PyArrayDyn<T>>) -> PyResult<[Map<T>; K]> {
+    let mut maps: [Map<T>; K] = std::array::from_fn(|_| None);
+    for (k, map) in maps.iter_mut().enumerate() {
+        *map = Some(block.get_item(k)?.cast_into::<PyArrayDyn<T>>()?.unbind());
+    }
+    Ok(maps)
+}
+
 /// The result of `evaluate_workspace`: summary, grid axes and (unless `maps=False`) the per-point maps,
 /// each a read-only 2-D array with `phi1` along rows and `phi2` along columns.
 #[pyclass(name = "Workspace", module = "linkage_rs", frozen)]
@@ -164,13 +182,19 @@ pub fn evaluate_workspace(
     let shape = [grid.phi1.len, grid.phi2.len];
     let (summary, maps) = if maps {
         check_map_size(&grid)?;
-        // The kernel writes the maps straight into numpy's arrays, which are not zeroed first.
-        // SAFETY: the arrays reach Python only if `evaluate_workspace_maps_into` succeeds, and then it has
+        let n = grid.len();
+        // The maps live in two numpy blocks, one per dtype, and are views of them. Six arrays of their own,
+        // each under glibc's 128 KiB mmap threshold, were trimmed from the heap whenever the result was
+        // freed, and the next call faulted every page back in: in a loop of paper-grid calls, 119 us a call
+        // against 47 once in that state (1.5 million page faults in 3 s). A block over the threshold raises
+        // it, and the trim threshold with it, when it is first freed.
+        // The kernel writes the maps straight into the blocks, which are not zeroed first.
+        // SAFETY: the blocks reach Python only if `evaluate_workspace_maps_into` succeeds, and then it has
         // written every entry; the slices end with this block.
-        let (((real, real_out), (valid, valid_out)), ((lambda_, lambda_out), (angle, angle_out))) = unsafe {
-            ((empty_to_fill(py, &shape), empty_to_fill(py, &shape)), (empty_to_fill(py, &shape), empty_to_fill(py, &shape)))
-        };
-        let ((det_jx, det_jx_out), (det_jq, det_jq_out)) = unsafe { (empty_to_fill(py, &shape), empty_to_fill(py, &shape)) };
+        let ((floats, floats_out), (flags, flags_out)) =
+            unsafe { (empty_to_fill::<f64>(py, &[4, shape[0], shape[1]]), empty_to_fill::<bool>(py, &[2, shape[0], shape[1]])) };
+        let [lambda_out, angle_out, det_jx_out, det_jq_out] = split_maps(floats_out, n);
+        let [real_out, valid_out] = split_maps(flags_out, n);
         let out = WorkspaceMapsOut {
             real: real_out,
             valid: valid_out,
@@ -181,9 +205,11 @@ pub fn evaluate_workspace(
         };
         let summary =
             py.detach(|| linkage.evaluate_workspace_maps_into(&settings, Parallelism::Parallel, out)).map_err(to_py)?;
-        let f = |a: Bound<'_, PyArrayDyn<f64>>| readonly(a).map(|a| Some(a.unbind()));
-        let b = |a: Bound<'_, PyArrayDyn<bool>>| readonly(a).map(|a| Some(a.unbind()));
-        (summary, (b(real)?, b(valid)?, f(lambda_)?, f(angle)?, f(det_jx)?, f(det_jq)?))
+        // Read-only blocks give read-only views.
+        let (floats, flags) = (readonly(floats)?, readonly(flags)?);
+        let [lambda_, angle, det_jx, det_jq] = views(&floats)?;
+        let [real, valid] = views(&flags)?;
+        (summary, (real, valid, lambda_, angle, det_jx, det_jq))
     } else {
         let summary =
             py.detach(|| linkage.evaluate_workspace(&settings, Parallelism::Parallel)).map_err(to_py)?;

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import sys
 
 import numpy as np
 import pytest
@@ -62,6 +63,29 @@ def test_maps_shapes_dtypes_and_consistency():
     np.testing.assert_allclose(ws.lambda_.ravel(), lr.torque_ratio(ws_design := lr.Design.preset("paper-2"), phi), rtol=1e-12)
     ang = lr.joint_angles(ws_design, phi).max(axis=1)
     np.testing.assert_allclose(ws.max_joint_angle.ravel(), ang, atol=1e-7)
+
+
+def test_maps_are_views_of_two_blocks_and_calls_do_not_fault_pages_in():
+    """The four float maps are views of one block, the two flag maps of another. As six arrays of their own
+    (each under glibc's 128 KiB mmap threshold) they were trimmed from the heap whenever a result was freed,
+    and each call faulted about 60 pages back in: 2.5x slower in a loop."""
+    d = lr.Design.preset("paper-2")
+    ws = lr.evaluate_workspace(d)
+    floats = [ws.lambda_, ws.max_joint_angle, ws.det_jx, ws.det_jq]
+    assert all(m.base is floats[0].base for m in floats) and floats[0].base.shape == (4, 101, 101)
+    assert ws.real.base is ws.valid.base and ws.real.base.shape == (2, 101, 101)
+    assert all(m.flags.c_contiguous and not m.flags.writeable for m in [*floats, ws.real, ws.valid])
+    if sys.platform.startswith("linux"):
+        def minor_faults():
+            # Field 10 of /proc/self/stat, the process's minor page faults (every thread's).
+            return int(open("/proc/self/stat").read().rsplit(")", 1)[1].split()[7])
+
+        for _ in range(100):
+            lr.evaluate_workspace(d)
+        before = minor_faults()
+        for _ in range(1000):
+            lr.evaluate_workspace(d)
+        assert minor_faults() - before < 1000
 
 
 def test_maps_are_read_only_and_summary_only_mode():
