@@ -4,9 +4,9 @@
     .venv/bin/python python/bench.py --check    # also exit 1 if a median ratio misses its target
 
 - Batch IK of 10^6 poses: ``linkage_rs.ik`` vs the paper's eqs. (7)-(10) in numpy (target >= 20x).
-- Workspace on the paper's grid (101 x 101): ``linkage_rs.evaluate_workspace`` vs the numpy workspace of
-  ``tests/numpy_reference.py`` (target >= 100x). Both compute W and eta; the numpy one also returns its
-  valid map, so it is compared against both the summary-only call and the call with all six maps.
+- Workspace on the paper's grid (101 x 101), target >= 100x: ``linkage_rs.evaluate_workspace(maps=False)``
+  vs the numpy ``workspace`` of ``tests/numpy_reference.py`` (W, eta and the valid map), and the default
+  call, with its six maps, vs the numpy ``workspace_maps`` (the same six maps).
 
 Each time is the best of several calls (the machine is shared; the minimum is the least disturbed), numpy's
 and linkage_rs's calls taken in turns so that both minima come from the same stretch of time; the whole
@@ -26,7 +26,7 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "tests"))
 
 import linkage_rs as lr  # noqa: E402
-from numpy_reference import paper_ik, workspace  # noqa: E402
+from numpy_reference import paper_ik, workspace, workspace_maps  # noqa: E402
 
 A, B, C, L2 = 60.0, 68.4, 3.0, 62.0  # Table 1, solution 2
 
@@ -72,14 +72,17 @@ def main() -> int:
     alpha_np = paper_ik(A, B, C, L2, phi)
     assert np.array_equal(ok, ~np.isnan(alpha_np).any(axis=1))
     assert np.nanmax(np.abs(alpha_rs - alpha_np)) < 1e-10
-    ws_rs = lr.evaluate_workspace(design, maps=False)
-    w_np, eta_np, _ = workspace(A, B, C, L2)
-    assert abs(ws_rs.w - w_np) < 1e-3 and abs(ws_rs.eta - eta_np) < 1e-3 * eta_np
+    ws_rs = lr.evaluate_workspace(design)
+    w_np, eta_np, valid_np = workspace(A, B, C, L2)
+    assert ws_rs.w == w_np and abs(ws_rs.eta - eta_np) < 1e-9 * eta_np and np.array_equal(ws_rs.valid, valid_np)
+    maps_np = workspace_maps(A, B, C, L2)
+    for name in ("lambda", "max_joint_angle", "det_jx", "det_jq"):
+        assert np.allclose(ws_rs.to_dict()[name], maps_np[name], rtol=1e-9, atol=1e-7, equal_nan=True), name
 
     tasks = [
         (f"ik, {args.poses:.0e} poses", lambda: paper_ik(A, B, C, L2, phi), lambda: lr.ik(design, phi), 20),
         ("workspace 101x101, summary", lambda: workspace(A, B, C, L2), lambda: lr.evaluate_workspace(design, maps=False), 100),
-        ("workspace 101x101, + 6 maps", lambda: workspace(A, B, C, L2), lambda: lr.evaluate_workspace(design), 100),
+        ("workspace 101x101, 6 maps", lambda: workspace_maps(A, B, C, L2), lambda: lr.evaluate_workspace(design), 100),
     ]
     # The machine's speed drifts (shared VM), so each round times numpy and linkage_rs in turns and the
     # ratio is taken within the round; the rounds show how much it moves.

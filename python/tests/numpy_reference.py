@@ -58,8 +58,8 @@ def paper_residuals(a, b, c, l2, phi1, phi2, alpha1, alpha2):
     return eq1, eq2
 
 
-def workspace(a, b, c, l2, range_deg=25.0, step_deg=0.5, joint_limit_deg=21.0):
-    """Vectorised workspace of a paper design (SPEC sections 5-6): returns ``(w, eta, valid (n, n))``.
+def _workspace_terms(a, b, c, l2, range_deg, step_deg, joint_limit_deg):
+    """What both workspace functions need, per grid point: ``(n, real, ok, joint_cosines, det_jx, jq, lam)``.
 
     IK from eqs. (7)-(10); rods, spherical-joint angles (housings along the neutral rods, carried by the
     crank and by the foot) and ``lambda = |J^T (1, 1)| / sqrt 2`` with ``J = -Jx^-1 Jq`` in vector form.
@@ -74,6 +74,7 @@ def workspace(a, b, c, l2, range_deg=25.0, step_deg=0.5, joint_limit_deg=21.0):
     # Within the limit up to 1e-9 rad beyond it, as linkage_rs counts (poses exactly on it, then, on both sides).
     cos_limit = np.cos(np.radians(joint_limit_deg) + 1e-9)
     ok = real.copy()
+    joint_cosines = []
     jx = np.zeros((phi1.size, 2, 2))
     jq = np.zeros((phi1.size, 2, 2))
     # Rows of Jx, Jq: eq1 is the chain of alpha2 (foot joint z = -B), eq2 the chain of alpha1 (z = +B).
@@ -91,6 +92,7 @@ def workspace(a, b, c, l2, range_deg=25.0, step_deg=0.5, joint_limit_deg=21.0):
         cos_crank = (wx * ca + wy * sa) / wn
         cos_foot = (wx * c1 * c2 + wy * s2 - wz * s1 * c2) / wn
         ok &= (cos_crank >= cos_limit) & (cos_foot >= cos_limit)
+        joint_cosines += [cos_crank, cos_foot]
         # d(Rp)/dphi1 = y x Rp; d(Rp)/dphi2 = (Ry(phi1) z) x Rp = (s1, 0, c1) x Rp.
         d1 = (rpz, np.zeros_like(rpx), -rpx)
         d2 = (-c1 * rpy, c1 * rpx - s1 * rpz, s1 * rpy)
@@ -106,6 +108,34 @@ def workspace(a, b, c, l2, range_deg=25.0, step_deg=0.5, joint_limit_deg=21.0):
     j = -inv @ jq
     torques = j.transpose(0, 2, 1) @ np.ones(2)
     lam = np.linalg.norm(torques, axis=1) / np.sqrt(2)
+    return n, real, ok, joint_cosines, det, jq, lam
+
+
+def workspace(a, b, c, l2, range_deg=25.0, step_deg=0.5, joint_limit_deg=21.0):
+    """Vectorised workspace of a paper design (SPEC sections 5-6): returns ``(w, eta, valid (n, n))``."""
+    n, _, ok, _, _, _, lam = _workspace_terms(a, b, c, l2, range_deg, step_deg, joint_limit_deg)
     n_valid = int(ok.sum())
     eta = float(lam[ok].mean()) if n_valid else None
-    return n_valid / phi1.size, eta, ok.reshape(n, n)
+    return n_valid / ok.size, eta, ok.reshape(n, n)
+
+
+def workspace_maps(a, b, c, l2, range_deg=25.0, step_deg=0.5, joint_limit_deg=21.0):
+    """The workspace with the per-point maps of ``linkage_rs.evaluate_workspace``: a dict of ``w``, ``eta``
+    and the ``(n, n)`` maps ``real``, ``valid``, ``lambda``, ``max_joint_angle`` (radians), ``det_jx`` and
+    ``det_jq``, the float maps NaN where not real.
+    """
+    n, real, ok, joint_cosines, det_jx, jq, lam = _workspace_terms(a, b, c, l2, range_deg, step_deg, joint_limit_deg)
+    n_valid = int(ok.sum())
+    nan_unless_real = lambda v: np.where(real, v, np.nan).reshape(n, n)  # noqa: E731
+    smallest_cos = np.minimum(np.minimum(joint_cosines[0], joint_cosines[1]), np.minimum(joint_cosines[2], joint_cosines[3]))
+    return {
+        "w": n_valid / ok.size,
+        "eta": float(lam[ok].mean()) if n_valid else None,
+        "real": real.reshape(n, n),
+        "valid": ok.reshape(n, n),
+        "lambda": nan_unless_real(lam),
+        "max_joint_angle": nan_unless_real(np.arccos(np.clip(smallest_cos, -1.0, 1.0))),
+        "det_jx": nan_unless_real(det_jx),
+        # Jq is anti-diagonal (each servo moves its own chain's rod).
+        "det_jq": nan_unless_real(-jq[:, 0, 1] * jq[:, 1, 0]),
+    }

@@ -10,6 +10,7 @@ import pytest
 
 import linkage_rs as lr
 from numpy_reference import workspace as numpy_workspace
+from numpy_reference import workspace_maps as numpy_workspace_maps
 
 
 def test_workspace_matches_numpy(design, design_params):
@@ -23,6 +24,26 @@ def test_workspace_matches_numpy(design, design_params):
         assert ws.eta is None and eta is None
     else:
         assert ws.eta == pytest.approx(eta, rel=1e-9)
+
+
+def test_maps_match_numpy(design, design_params):
+    """Every map against the numpy workspace's, computed in plain vector algebra (not the kernel's frames)."""
+    a, b, c, l2 = design_params
+    ws = lr.evaluate_workspace(design)
+    ref = numpy_workspace_maps(a, b, c, l2)
+    real = ws.real
+    assert np.array_equal(real, ref["real"]) and np.array_equal(ws.valid, ref["valid"])
+    for name in ("lambda_", "max_joint_angle", "det_jx", "det_jq"):
+        assert np.isnan(getattr(ws, name)[~real]).all()
+    # lambda: +inf where linkage_rs judges Jx singular; numpy's inverse is then huge or not finite.
+    finite = real & np.isfinite(ws.lambda_)
+    assert not (np.isfinite(ref["lambda"][real & ~finite]) & (ref["lambda"][real & ~finite] < 1e6)).any()
+    np.testing.assert_allclose(ws.lambda_[finite], ref["lambda"][finite], rtol=1e-9)
+    # From a cosine: near 0 deg one ulp of it is 1.5e-8 rad of angle (both sides compute it so).
+    np.testing.assert_allclose(ws.max_joint_angle[real], ref["max_joint_angle"][real], rtol=0, atol=1e-7)
+    for name in ("det_jx", "det_jq"):
+        mine, theirs = getattr(ws, name)[real], ref[name][real]
+        np.testing.assert_allclose(mine, theirs, rtol=1e-9, atol=1e-12 * np.abs(theirs).max())
 
 
 @pytest.mark.parametrize("a, c, l2, n_valid", [(60, 0, 34, 2939), (60, 3, 62, 3388), (60, 11.2, 70, 3946)])
