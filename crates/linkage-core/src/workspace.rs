@@ -443,11 +443,14 @@ fn eval_chunks<S: RowSink, M: crate::trig::MulAdd, const MIRROR: bool>(
         kernel.servo_angles::<M>(frame, first, count, &mut angles);
         if S::MAPS {
             // Sinks that write maps: the chunk's batches first, then the writes. Pushed one by one, the
-            // compiler leaves stage two unvectorised (measured: three times slower).
-            let mut buffer = [Batch::default(); CHUNK];
+            // compiler leaves stage two unvectorised (measured: three times slower). Not zeroed first: that
+            // was 6 % of the maps' time (3 KB a chunk).
+            let mut buffer = [MaybeUninit::<Batch>::uninit(); CHUNK];
             for (i, out) in buffer.iter_mut().enumerate().take(count) {
-                *out = kernel.finish::<M>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA);
+                out.write(kernel.finish::<M>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA));
             }
+            // SAFETY: the first `count` entries have just been written.
+            let buffer = unsafe { &mut *(&mut buffer[..count] as *mut [MaybeUninit<Batch>] as *mut [Batch]) };
             if S::ANGLES {
                 // The arc cosines over the whole chunk, apart from stage two, with the path's multiply-adds:
                 // the maps 6 % faster than inside stage two's lane loop and unfused (half from each, measured).
@@ -457,7 +460,7 @@ fn eval_chunks<S: RowSink, M: crate::trig::MulAdd, const MIRROR: bool>(
                     }
                 }
             }
-            for (i, out) in buffer.iter().enumerate().take(count) {
+            for (i, out) in buffer.iter().enumerate() {
                 push(kernel, first + i, out, sink, &mut mirror);
             }
         } else {
