@@ -1,4 +1,5 @@
-//! `sin_cos` and `atan` for the per-pose hot paths (IK, the FK solvers' iterates, the vectorised batch IK).
+//! `sin_cos`, `atan` and `acos` for the hot paths (IK, the FK solvers' iterates, the vectorised batch IK,
+//! the workspace maps).
 //!
 //! The standard library calls libm through the PLT, computes sine and cosine separately with full-range
 //! reduction, and glibc's `atan` is a correctly-rounding routine with slow paths; none of them can be
@@ -184,22 +185,61 @@ pub(crate) fn atan_ratio<M: MulAdd>(num: f64, den: f64) -> f64 {
     f64::from_bits(r.to_bits() ^ ((num.to_bits() ^ den.to_bits()) & SIGN))
 }
 
-/// `acos x` to within a few ulp (NaN outside `[-1, 1]`), branch-free for the vectorised loops:
-/// `atan(sqrt(1 - x^2) / |x|)`, reflected about `pi/2` for negative `x`. `(1 - x)(1 + x)` keeps the digits
-/// of `1 - x^2` near `x = 1`, where the spherical-joint angles live.
+/// `acos x` to within a few ulp (NaN outside `[-1, 1]`), branch-free and without a division, for the
+/// workspace maps' vectorised loop.
+///
+/// fdlibm's reduction (`e_acos.c`): with `z = x^2` for `|x| <= 1/2`, else `z = (1 - |x|) / 2` and
+/// `s = sqrt z`, the angle is `pi/2 - asin x`, `2 asin s` or `pi - 2 asin s`, and `asin r = r + r z P(z)`
+/// with `z <= 1/4` on every branch. fdlibm's `P/Q` is a rational function (a division); `P` here is a
+/// polynomial of degree 12, interpolated at Chebyshev nodes on `[0, 1/4]` by
+/// `scripts/fit_asin_polynomial.py` (relative error 2e-16). `1 - |x|` is exact for `|x| >= 1/2`, so
+/// small angles keep their digits.
 #[inline(always)]
-#[allow(clippy::excessive_precision)] // fdlibm's low part of pi, as published
+// Coefficients as printed by the script (shortest round trip); pi/2 and pi as fdlibm's hi/lo pairs.
+#[allow(clippy::excessive_precision, clippy::approx_constant)]
 pub(crate) fn acos<M: MulAdd>(x: f64) -> f64 {
-    // pi as a hi/lo pair (fdlibm's `pi` and `pi_lo`).
+    const P: [f64; 13] = [
+        0.16666666666666669,
+        0.07499999999998433,
+        0.04464285714635543,
+        0.030381944138531247,
+        0.02237217294214989,
+        0.017352392720869973,
+        0.013971212973552933,
+        0.011479177415184906,
+        0.01032281435018578,
+        0.005457506718640358,
+        0.01740087944269402,
+        -0.014851887071247204,
+        0.028757851367421566,
+    ];
+    const PIO2_HI: f64 = 1.570_796_326_794_896_558_00e+00;
+    const PIO2_LO: f64 = 6.123_233_995_736_766_035_87e-17;
     const PI_HI: f64 = std::f64::consts::PI;
     const PI_LO: f64 = 1.224_646_799_147_353_207_2e-16;
-    let sine = ((1.0 - x) * (1.0 + x)).sqrt();
-    let angle = atan_ratio::<M>(sine, x.abs());
-    let reflected = (PI_HI - angle) + PI_LO;
-    if x < 0.0 {
-        reflected
+    let ax = x.abs();
+    let near_one = ax > 0.5;
+    // Every operand first, then plain selects: arithmetic inside the branches would keep them branches.
+    let half_gap = (1.0 - ax) * 0.5;
+    let z = if near_one { half_gap } else { x * x };
+    let root = half_gap.sqrt();
+    let r = if near_one { root } else { ax };
+    let mut p = P[12];
+    for &c in P[..12].iter().rev() {
+        p = M::madd(p, z, c);
+    }
+    // asin r = r + r (z P(z)).
+    let asin_r = M::madd(r, z * p, r);
+    let signed = if x < 0.0 { -asin_r } else { asin_r };
+    let middle = PIO2_HI - (signed - PIO2_LO);
+    let twice = 2.0 * asin_r;
+    let reflected = PI_HI - (twice - PI_LO);
+    if !near_one {
+        middle
+    } else if x > 0.0 {
+        twice
     } else {
-        angle
+        reflected
     }
 }
 
