@@ -149,6 +149,18 @@ pub(crate) struct Batch {
     pub det_jq: Lanes,
 }
 
+impl Batch {
+    /// `lambda` at the batch's poses, or with `MIRRORED` at the mirrored poses ([`Batch::lambda_mirror`]).
+    #[inline(always)]
+    pub fn lambda_at<const MIRRORED: bool>(&self) -> &Lanes {
+        if MIRRORED {
+            &self.lambda_mirror
+        } else {
+            &self.lambda
+        }
+    }
+}
+
 fn arr(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
     [v.x, v.y, v.z]
 }

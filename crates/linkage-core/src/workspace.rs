@@ -268,18 +268,19 @@ struct LaneSums {
 }
 
 impl LaneSums {
-    /// Lanes `0..n` of a kernel batch.
+    /// Lanes `0..n` of a kernel batch, of its mirrored row with `MIRRORED` (see [`RowSink::push`]).
     #[inline(always)]
-    fn add(&mut self, out: &Batch, n: usize) {
+    fn add<const MIRRORED: bool>(&mut self, out: &Batch, n: usize) {
+        let lambda = out.lambda_at::<MIRRORED>();
         for lane in 0..LANES {
             let counted = lane < n;
             let valid = counted & out.valid[lane];
-            let finite = out.lambda[lane].is_finite();
+            let finite = lambda[lane].is_finite();
             self.n_real[lane] += (counted & out.real[lane]) as usize;
             self.n_valid[lane] += valid as usize;
             self.n_valid_singular[lane] += (valid & !finite) as usize;
             // Adding +0.0 leaves a sum of non-negative numbers unchanged.
-            self.lambda_sum[lane] += if valid & finite { out.lambda[lane] } else { 0.0 };
+            self.lambda_sum[lane] += if valid & finite { lambda[lane] } else { 0.0 };
         }
     }
 
@@ -303,8 +304,10 @@ trait RowSink {
     /// Whether the sink reads `lambda` where a pose is not valid (else batches without a valid pose skip
     /// it: the `valid_only` of [`RowKernel::finish`]).
     const EVERY_LAMBDA: bool = true;
-    /// Lanes `0..n` of `out`, the batch whose first column is `start`.
-    fn push(&mut self, start: usize, out: &Batch, n: usize);
+    /// Lanes `0..n` of `out`, the batch whose first column is `start`; with `MIRRORED`, as the batch of
+    /// the mirrored row (whose `lambda` is `out.lambda_mirror`, everything else the same). A flag, not a
+    /// copy of the batch with the other `lambda`: that copy was 2 % of the maps' time.
+    fn push<const MIRRORED: bool>(&mut self, start: usize, out: &Batch, n: usize);
     /// The row's totals.
     fn sums(&self) -> RowSums;
 }
@@ -317,8 +320,8 @@ impl RowSink for SumOnly {
         self.0.total()
     }
     #[inline(always)]
-    fn push(&mut self, _start: usize, out: &Batch, n: usize) {
-        self.0.add(out, n);
+    fn push<const MIRRORED: bool>(&mut self, _start: usize, out: &Batch, n: usize) {
+        self.0.add::<MIRRORED>(out, n);
     }
 }
 
@@ -339,13 +342,13 @@ impl RowSink for SumAndMaps<'_> {
         self.0.total()
     }
     #[inline(always)]
-    fn push(&mut self, start: usize, out: &Batch, n: usize) {
-        self.0.add(out, n);
+    fn push<const MIRRORED: bool>(&mut self, start: usize, out: &Batch, n: usize) {
+        self.0.add::<MIRRORED>(out, n);
         let m = &mut self.1;
         let span = start..start + n;
         copy_lanes(&mut m.real[span.clone()], &out.real);
         copy_lanes(&mut m.valid[span.clone()], &out.valid);
-        copy_lanes(&mut m.lambda[span.clone()], &out.lambda);
+        copy_lanes(&mut m.lambda[span.clone()], out.lambda_at::<MIRRORED>());
         copy_lanes(&mut m.det_jx[span.clone()], &out.det_jx);
         copy_lanes(&mut m.det_jq[span.clone()], &out.det_jq);
         copy_lanes(&mut m.max_joint_angle[span], &out.max_joint_angle);
@@ -378,8 +381,8 @@ impl RowSink for SumAndJointCos<'_> {
         self.0.total()
     }
     #[inline(always)]
-    fn push(&mut self, start: usize, out: &Batch, n: usize) {
-        self.0.add(out, n);
+    fn push<const MIRRORED: bool>(&mut self, start: usize, out: &Batch, n: usize) {
+        self.0.add::<MIRRORED>(out, n);
         copy_lanes(&mut self.1[start..start + n], &out.min_joint_cos);
     }
 }
@@ -475,10 +478,16 @@ fn eval_chunks<S: RowSink, M: crate::trig::MulAdd, const MIRROR: bool>(
 /// Batch `b` of a row to its sink, and to the mirrored row's.
 #[inline(always)]
 fn push<S: RowSink>(kernel: &RowKernel, b: usize, out: &Batch, sink: &mut S, mirror: &mut Option<&mut S>) {
-    sink.push(b * LANES, out, kernel.lanes_in(b));
+    sink.push::<false>(b * LANES, out, kernel.lanes_in(b));
     if let Some(mirror) = mirror {
-        // Everything but lambda is the same at the mirrored pose.
-        mirror.push(b * LANES, &Batch { lambda: out.lambda_mirror, ..*out }, kernel.lanes_in(b));
+        // Everything but lambda is the same at the mirrored pose. The summary's batch, still in registers,
+        // is copied with the other lambda: pushed as it is, with the flag, the summary ran four times
+        // slower (its lane loops were no longer vectorised).
+        if S::MAPS {
+            mirror.push::<true>(b * LANES, out, kernel.lanes_in(b));
+        } else {
+            mirror.push::<false>(b * LANES, &Batch { lambda: out.lambda_mirror, ..*out }, kernel.lanes_in(b));
+        }
     }
 }
 
