@@ -271,16 +271,16 @@ impl LaneSums {
     /// Lanes `0..n` of a kernel batch, of its mirrored row with `MIRRORED` (see [`RowSink::push`]).
     #[inline(always)]
     fn add<const MIRRORED: bool>(&mut self, out: &Batch, n: usize) {
-        let lambda = out.lambda_at::<MIRRORED>();
         for lane in 0..LANES {
             let counted = lane < n;
             let valid = counted & out.valid[lane];
-            let finite = lambda[lane].is_finite();
+            let lambda = out.lambda_at::<MIRRORED>()[lane];
+            let finite = lambda.is_finite();
             self.n_real[lane] += (counted & out.real[lane]) as usize;
             self.n_valid[lane] += valid as usize;
             self.n_valid_singular[lane] += (valid & !finite) as usize;
             // Adding +0.0 leaves a sum of non-negative numbers unchanged.
-            self.lambda_sum[lane] += if valid & finite { lambda[lane] } else { 0.0 };
+            self.lambda_sum[lane] += if valid & finite { lambda } else { 0.0 };
         }
     }
 
