@@ -97,16 +97,14 @@ pub fn ik<'py>(
     // `2 n` entries.
     let alpha_rows: &mut [MaybeUninit<[f64; 2]>] =
         unsafe { std::slice::from_raw_parts_mut(alpha_data.as_mut_ptr().cast(), n) };
-    // The block is solved, then checked while it is in cache (a fold without early exit, which vectorises;
-    // the bad row is looked for only when there is one): checked first, the fold was the one to wait for the
-    // block to arrive from memory, 15 % of the call. On a bad row the results are dropped unread.
-    let finite = |row: &[f64; 2]| row[0].is_finite() & row[1].is_finite();
+    // The kernel says whether its block was finite (from its own range tests: a fold here, compiled
+    // without the kernel's vector features, was 6 % of the call); the bad row is looked for only when there
+    // is one. On a bad row the results are dropped unread.
     let solve = |(task, ((a, ok), p)): (usize, IkBlock<'_>)| {
-        linkage.ik_batch_uninit(p, a, ok);
-        if !p.iter().fold(true, |all, row| all & finite(row)) {
-            return p.iter().position(|row| !finite(row)).map(|r| task * ROWS_PER_TASK + r);
+        if linkage.ik_batch_uninit(p, a, ok) {
+            return None;
         }
-        None
+        p.iter().position(|row| !(row[0].is_finite() && row[1].is_finite())).map(|r| task * ROWS_PER_TASK + r)
     };
     let first_bad = py.detach(|| {
         let blocks: Vec<(usize, IkBlock<'_>)> = alpha_rows

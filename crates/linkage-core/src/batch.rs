@@ -31,18 +31,21 @@ struct Scratch {
 impl Linkage {
     /// Servo angles of many poses at once: row `i` of `phi` (`[phi1, phi2]`, radians) gives row `i` of
     /// `alpha` and `reachable[i]`; unreachable rows (and rows with NaN or infinity) are NaN and `false`.
-    /// Same results as [`Linkage::ik`] to an ulp or so, several times faster on long arrays.
+    /// Same results as [`Linkage::ik`] to an ulp or so, several times faster on long arrays. Returns whether
+    /// every entry of `phi` was finite (found by the kernel's own range tests, so a caller that refuses NaN
+    /// need not read the input again).
     ///
     /// # Panics
     /// If the three slices do not have the same length.
-    pub fn ik_batch(&self, phi: &[[f64; 2]], alpha: &mut [[f64; 2]], reachable: &mut [bool]) {
+    pub fn ik_batch(&self, phi: &[[f64; 2]], alpha: &mut [[f64; 2]], reachable: &mut [bool]) -> bool {
         // SAFETY: `ik_batch_uninit` writes only initialised values.
         let (alpha, reachable) = unsafe { (crate::as_uninit_mut(alpha), crate::as_uninit_mut(reachable)) };
-        self.ik_batch_uninit(phi, alpha, reachable);
+        self.ik_batch_uninit(phi, alpha, reachable)
     }
 
     /// [`Linkage::ik_batch`] into memory that need not be initialised (a fresh `numpy.empty` array, say): it
-    /// writes every entry, so the caller skips zeroing megabytes it is about to overwrite.
+    /// writes every entry, so the caller skips zeroing megabytes it is about to overwrite. Returns whether
+    /// every entry of `phi` was finite.
     ///
     /// # Panics
     /// If the three slices do not have the same length.
@@ -51,7 +54,7 @@ impl Linkage {
         phi: &[[f64; 2]],
         alpha: &mut [MaybeUninit<[f64; 2]>],
         reachable: &mut [MaybeUninit<bool>],
-    ) {
+    ) -> bool {
         assert!(phi.len() == alpha.len() && phi.len() == reachable.len(), "ik_batch: slices of different lengths");
         #[cfg(target_arch = "x86_64")]
         {
@@ -65,24 +68,25 @@ impl Linkage {
                 return unsafe { self.ik_batch_avx2(phi, alpha, reachable) };
             }
         }
-        self.ik_batch_lanes::<Plain>(phi, alpha, reachable);
+        self.ik_batch_lanes::<Plain>(phi, alpha, reachable)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,fma")]
-    fn ik_batch_avx512(&self, phi: &[[f64; 2]], alpha: &mut [MaybeUninit<[f64; 2]>], reachable: &mut [MaybeUninit<bool>]) {
-        self.ik_batch_lanes::<crate::trig::Fused>(phi, alpha, reachable);
+    fn ik_batch_avx512(&self, phi: &[[f64; 2]], alpha: &mut [MaybeUninit<[f64; 2]>], reachable: &mut [MaybeUninit<bool>]) -> bool {
+        self.ik_batch_lanes::<crate::trig::Fused>(phi, alpha, reachable)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn ik_batch_avx2(&self, phi: &[[f64; 2]], alpha: &mut [MaybeUninit<[f64; 2]>], reachable: &mut [MaybeUninit<bool>]) {
-        self.ik_batch_lanes::<crate::trig::Fused>(phi, alpha, reachable);
+    fn ik_batch_avx2(&self, phi: &[[f64; 2]], alpha: &mut [MaybeUninit<[f64; 2]>], reachable: &mut [MaybeUninit<bool>]) -> bool {
+        self.ik_batch_lanes::<crate::trig::Fused>(phi, alpha, reachable)
     }
 
     #[inline(always)]
-    fn ik_batch_lanes<M: MulAdd>(&self, phi: &[[f64; 2]], alpha: &mut [MaybeUninit<[f64; 2]>], reachable: &mut [MaybeUninit<bool>]) {
+    fn ik_batch_lanes<M: MulAdd>(&self, phi: &[[f64; 2]], alpha: &mut [MaybeUninit<[f64; 2]>], reachable: &mut [MaybeUninit<bool>]) -> bool {
         let n = phi.len();
+        let mut all_finite = true;
         // Made once per call, not per block: zeroing 12 KB for every 256 rows was 2-3 % of the time.
         let mut scratch = Scratch { sin: [[0.0; BLOCK]; 2], cos: [[0.0; BLOCK]; 2], angle: [[0.0; BLOCK]; 2] };
         for start in (0..n).step_by(BLOCK) {
@@ -92,13 +96,15 @@ impl Linkage {
             // core instead of 11.5-13.
             prefetch(phi[end..next_end].as_ptr().cast(), (next_end - end) * 16);
             prefetch(alpha[end..next_end].as_ptr().cast(), (next_end - end) * 16);
-            self.ik_block::<M>(&phi[start..end], &mut alpha[start..end], &mut reachable[start..end], &mut scratch);
+            all_finite &= self.ik_block::<M>(&phi[start..end], &mut alpha[start..end], &mut reachable[start..end], &mut scratch);
         }
+        all_finite
     }
 
     /// At most `BLOCK` rows, in stages that are each one loop over the rows on plain arrays (structure of
     /// arrays), the shape the loop vectoriser handles: split the pairs, sines and cosines, both chains,
     /// join the pairs. Rows outside the reduction range (or NaN, infinite) are redone by [`Linkage::ik`].
+    /// Returns whether every entry of `phi` was finite.
     #[inline(always)]
     fn ik_block<M: MulAdd>(
         &self,
@@ -106,7 +112,7 @@ impl Linkage {
         alpha: &mut [MaybeUninit<[f64; 2]>],
         ok: &mut [MaybeUninit<bool>],
         scratch: &mut Scratch,
-    ) {
+    ) -> bool {
         let n = phi.len();
         assert!(n <= BLOCK && alpha.len() == n && ok.len() == n);
         // Reductions without early exit, so that they vectorise too; the second only where the first fails.
@@ -150,13 +156,16 @@ impl Linkage {
             ok[i].write(reach);
             alpha[i].write(if reach { a } else { [f64::NAN; 2] });
         }
-        if !all_fast {
-            for i in (0..n).filter(|&i| !(in_range(phi[i][0]) && in_range(phi[i][1]))) {
-                let r = self.ik(FootAngles::new(phi[i][0], phi[i][1]));
-                ok[i].write(r.is_ok());
-                alpha[i].write(r.map_or([f64::NAN; 2], |s| [s.alpha1, s.alpha2]));
-            }
+        if all_fast {
+            // Within the reduction range, so finite.
+            return true;
         }
+        for i in (0..n).filter(|&i| !(in_range(phi[i][0]) && in_range(phi[i][1]))) {
+            let r = self.ik(FootAngles::new(phi[i][0], phi[i][1]));
+            ok[i].write(r.is_ok());
+            alpha[i].write(r.map_or([f64::NAN; 2], |s| [s.alpha1, s.alpha2]));
+        }
+        phi.iter().all(|p| p[0].is_finite() && p[1].is_finite())
     }
 }
 
@@ -183,6 +192,26 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
+    /// Whether the input was finite, from each of the kernel's three paths (small angles, the reduction
+    /// range, beyond it).
+    #[test]
+    fn batch_says_whether_the_input_was_finite() {
+        let linkage = PaperDesign::paper_solution_2().linkage().unwrap();
+        let finite = |phi: &[[f64; 2]]| {
+            let (mut alpha, mut ok) = (vec![[0.0; 2]; phi.len()], vec![false; phi.len()]);
+            linkage.ik_batch(phi, &mut alpha, &mut ok)
+        };
+        assert!(finite(&[[0.1, -0.2]; 300]) && finite(&[[1.2, 0.3]; 300]) && finite(&[[2e6, 0.1], [0.0, 0.0]]));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut phi = vec![[0.1, -0.2]; 600];
+            phi[599] = [0.0, bad];
+            assert!(!finite(&phi), "{bad}");
+            phi[599] = [bad, 1.2];
+            assert!(!finite(&phi), "{bad}");
+        }
+        assert!(finite(&[]));
+    }
+
     #[test]
     fn batch_equals_scalar_ik() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
@@ -203,12 +232,12 @@ mod tests {
             // Into memory holding a sentinel, to see that every entry is written (the uninitialised case).
             let mut generic = vec![MaybeUninit::new([-777.0; 2]); phi.len()];
             let mut generic_ok = vec![MaybeUninit::new(true); phi.len()];
-            linkage.ik_batch_lanes::<Plain>(&phi, &mut generic, &mut generic_ok);
+            assert!(!linkage.ik_batch_lanes::<Plain>(&phi, &mut generic, &mut generic_ok), "rows 17 and 41 are not finite");
             // SAFETY: the vectors were initialised (with the sentinel) before the call.
             let generic: Vec<[f64; 2]> = generic.iter().map(|a| unsafe { a.assume_init() }).collect();
             assert!(generic.iter().all(|a| a[0] != -777.0 && a[1] != -777.0));
             assert!(generic_ok.iter().zip(&generic).all(|(ok, a)| unsafe { ok.assume_init() } != a[0].is_nan()));
-            linkage.ik_batch(&phi, &mut alpha, &mut ok);
+            assert!(!linkage.ik_batch(&phi, &mut alpha, &mut ok));
             for (g, a) in generic.iter().zip(&alpha) {
                 assert!((g[0] - a[0]).abs() < 1e-14 || (g[0].is_nan() && a[0].is_nan()));
             }
