@@ -61,7 +61,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--check", action="store_true", help="exit 1 if a target ratio is missed")
     parser.add_argument("--poses", type=int, default=1_000_000)
-    parser.add_argument("--rounds", type=int, default=5, help="repeat the comparison; the median ratio counts")
+    parser.add_argument("--rounds", type=int, default=7, help="repeat the comparison; the median ratio counts")
     args = parser.parse_args()
 
     design = lr.Design(A, C, L2, b=B)
