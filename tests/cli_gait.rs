@@ -31,7 +31,8 @@ fn ik_inside(design: &str, phi1: f64, phi2: f64, limit: f64) -> (bool, Option<Va
         return (false, None);
     }
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
-    (f(&v["max_joint_angle_deg"]) <= limit, Some(v))
+    // Within the limit as the library counts it: up to its tolerance beyond.
+    (f(&v["max_joint_angle_deg"]) <= limit + linkage_core::JOINT_LIMIT_TOLERANCE.to_degrees(), Some(v))
 }
 
 #[test]

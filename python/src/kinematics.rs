@@ -75,7 +75,7 @@ fn ik_row(linkage: &Linkage, phi: &FootAngles) -> Option<ServoAngles> {
 /// Servo angles on the physical branch for each foot pose.
 ///
 /// `phi`: float64 `(N, 2)`, radians. Returns `(alpha (N, 2), reachable (N,) bool)`; unreachable rows are
-/// NaN in `alpha`. Runs `Linkage::ik_batch` (the vectorised IK) on blocks of rows in parallel.
+/// NaN in `alpha`. Runs `Linkage::ik_batch_uninit` (the vectorised IK) on blocks of rows in parallel.
 #[pyfunction]
 pub fn ik<'py>(
     py: Python<'py>,

@@ -17,6 +17,7 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _linkage_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("JOINT_LIMIT_TOLERANCE", linkage_core::JOINT_LIMIT_TOLERANCE)?;
     m.add("LinkageError", m.py().get_type::<errors::LinkageError>())?;
     m.add_class::<design::PyChain>()?;
     m.add_class::<design::PyLinkage>()?;

@@ -9,6 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
+# How far (radians) a joint angle may exceed the joint limit and still count as within it: the library's
+# tolerance, restated here (the reference does not read linkage_rs; a test checks that the two agree).
+JOINT_LIMIT_TOLERANCE = 1e-9
+
 
 def paper_coefficients(a, b, c, l2, phi1, phi2):
     """The paper's (a1, a2, a3) of eq. (7) (servo 2) and (b1, b2, b3) of eq. (8) (servo 1), as printed."""
@@ -71,8 +75,9 @@ def _workspace_terms(a, b, c, l2, range_deg, step_deg, joint_limit_deg):
     alpha = paper_ik(a, b, c, l2, np.stack([phi1, phi2], axis=1))
     real = ~np.isnan(alpha).any(axis=1)
     k = a + c  # crank radius
-    # Within the limit up to 1e-9 rad beyond it, as linkage_rs counts (poses exactly on it, then, on both sides).
-    cos_limit = np.cos(np.radians(joint_limit_deg) + 1e-9)
+    # Within the limit up to JOINT_LIMIT_TOLERANCE beyond it, as linkage_rs counts (poses exactly on it, then,
+    # on both sides).
+    cos_limit = np.cos(np.radians(joint_limit_deg) + JOINT_LIMIT_TOLERANCE)
     ok = real.copy()
     joint_cosines = []
     jx = np.zeros((phi1.size, 2, 2))

@@ -213,6 +213,7 @@ def test_stubs_cover_the_native_module():
     with open(path) as f:
         tree = ast.parse(f.read())
     top = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+    top |= {n.target.id for n in tree.body if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name)}
     runtime = {n for n in dir(_linkage_rs) if not n.startswith("_")}
     assert runtime <= top
     for cls in (n for n in tree.body if isinstance(n, ast.ClassDef) and n.name != "LinkageError"):

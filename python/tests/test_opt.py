@@ -42,7 +42,7 @@ def test_cover_constraint_makes_every_pose_valid():
     assert o.feasible and o.w_min is None
     alpha, ok = lr.ik(o.design, cover)
     assert ok.all()
-    assert (lr.joint_angles(o.design, cover).max(axis=1) <= np.radians(21) + 1e-9).all()
+    assert (lr.joint_angles(o.design, cover).max(axis=1) <= np.radians(21) + lr.JOINT_LIMIT_TOLERANCE).all()
 
 
 def test_pareto_front_is_monotone():

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import linkage_rs as lr
+from numpy_reference import JOINT_LIMIT_TOLERANCE
 from numpy_reference import workspace as numpy_workspace
 from numpy_reference import workspace_maps as numpy_workspace_maps
 
@@ -17,7 +18,9 @@ def test_workspace_matches_numpy(design, design_params):
     a, b, c, l2 = design_params
     ws = lr.evaluate_workspace(design)
     w, eta, valid = numpy_workspace(a, b, c, l2)
-    # Both count a joint within the limit up to 1e-9 rad beyond it: no pose is left for rounding to decide.
+    # Both count a joint within the limit up to the same tolerance beyond it: no pose is left for rounding to
+    # decide.
+    assert lr.JOINT_LIMIT_TOLERANCE == JOINT_LIMIT_TOLERANCE == 1e-9
     assert np.array_equal(ws.valid, valid)
     assert ws.w == w
     if ws.n_valid == 0:
@@ -77,7 +80,7 @@ def test_maps_shapes_dtypes_and_consistency():
     assert ws.real.sum() == ws.n_real and ws.valid.sum() == ws.n_valid
     assert not (ws.valid & ~ws.real).any()
     assert ws.eta == pytest.approx(ws.lambda_[ws.valid].mean(), rel=1e-12)
-    assert (ws.max_joint_angle[ws.valid] <= np.radians(21) + 1e-9).all()
+    assert (ws.max_joint_angle[ws.valid] <= np.radians(21) + lr.JOINT_LIMIT_TOLERANCE).all()
     # The maps agree with the per-pose functions at the grid points.
     p1, p2 = np.meshgrid(ws.phi1, ws.phi2, indexing="ij")
     phi = np.stack([p1.ravel(), p2.ravel()], 1)

@@ -124,8 +124,8 @@ impl MapFigure {
         let mut boundary = zero_contour(&self.field(&self.min_discriminant));
         boundary.extend(zero_contour(&self.field(&maps.det_jq)));
         let singular = zero_contour(&self.field(&maps.det_jx));
-        let limit = self.report.settings.joint_limit;
-        let margin: Vec<f64> = maps.max_joint_angle.iter().map(|a| limit - a).collect();
+        let bound = linkage_core::joint_limit_bound(self.report.settings.joint_limit);
+        let margin: Vec<f64> = maps.max_joint_angle.iter().map(|a| bound - a).collect();
         let valid_edge = zero_contour(&self.field(&margin));
         (boundary, singular, valid_edge)
     }

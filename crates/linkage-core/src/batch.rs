@@ -32,8 +32,9 @@ impl Linkage {
     /// Servo angles of many poses at once: row `i` of `phi` (`[phi1, phi2]`, radians) gives row `i` of
     /// `alpha` and `reachable[i]`; unreachable rows (and rows with NaN or infinity) are NaN and `false`.
     /// Same results as [`Linkage::ik`] to an ulp or so, several times faster on long arrays. Returns whether
-    /// every entry of `phi` was finite (found by the kernel's own range tests, so a caller that refuses NaN
-    /// need not read the input again).
+    /// every entry of `phi` was finite (from the kernel's own range tests, which it makes anyway for the sines
+    /// and cosines: a block is read again only when one of its angles is large or not finite, so a caller
+    /// that refuses NaN need not make a pass of its own).
     ///
     /// # Panics
     /// If the three slices do not have the same length.

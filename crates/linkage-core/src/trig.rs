@@ -196,7 +196,7 @@ pub(crate) fn atan_ratio<M: MulAdd>(num: f64, den: f64) -> f64 {
 /// small angles keep their digits.
 #[inline(always)]
 // Coefficients as printed by the script (shortest round trip); pi/2 and pi as fdlibm's hi/lo pairs.
-#[allow(clippy::excessive_precision, clippy::approx_constant)]
+#[allow(clippy::excessive_precision)]
 pub(crate) fn acos<M: MulAdd>(x: f64) -> f64 {
     const P: [f64; 13] = [
         0.16666666666666669,
@@ -213,7 +213,7 @@ pub(crate) fn acos<M: MulAdd>(x: f64) -> f64 {
         -0.014851887071247204,
         0.028757851367421566,
     ];
-    const PIO2_HI: f64 = 1.570_796_326_794_896_558_00e+00;
+    const PIO2_HI: f64 = std::f64::consts::FRAC_PI_2;
     const PIO2_LO: f64 = 6.123_233_995_736_766_035_87e-17;
     const PI_HI: f64 = std::f64::consts::PI;
     const PI_LO: f64 = 1.224_646_799_147_353_207_2e-16;
@@ -253,9 +253,10 @@ mod tests {
         (a - b).abs() / (f64::EPSILON * a.abs().max(b.abs()).max(f64::MIN_POSITIVE))
     }
 
-    /// Both multiply-add flavours of a generic function: plain everywhere, fused where the CPU has FMA.
-    fn each_flavour(check: impl Fn(&dyn Fn(f64, f64) -> f64, &dyn Fn(f64) -> (f64, f64))) {
-        check(&atan_ratio::<Plain>, &sin_cos_reduced::<Plain>);
+    /// The generic functions in both multiply-add flavours: plain everywhere, fused where the CPU has FMA.
+    /// `check` gets `atan_ratio`, `sin_cos_reduced` and `acos` of one flavour.
+    fn each_flavour(check: impl Fn(&dyn Fn(f64, f64) -> f64, &dyn Fn(f64) -> (f64, f64), &dyn Fn(f64) -> f64)) {
+        check(&atan_ratio::<Plain>, &sin_cos_reduced::<Plain>, &acos::<Plain>);
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("fma") {
             #[target_feature(enable = "fma")]
@@ -266,14 +267,18 @@ mod tests {
             fn sin_cos_fused(x: f64) -> (f64, f64) {
                 sin_cos_reduced::<super::Fused>(x)
             }
+            #[target_feature(enable = "fma")]
+            fn acos_fused(x: f64) -> f64 {
+                acos::<super::Fused>(x)
+            }
             // SAFETY: the CPU has FMA (checked above).
-            check(&|n, d| unsafe { atan_fused(n, d) }, &|x| unsafe { sin_cos_fused(x) });
+            check(&|n, d| unsafe { atan_fused(n, d) }, &|x| unsafe { sin_cos_fused(x) }, &|x| unsafe { acos_fused(x) });
         }
     }
 
     #[test]
     fn sin_cos_reduced_matches_std_in_both_flavours() {
-        each_flavour(|_, sin_cos| {
+        each_flavour(|_, sin_cos, _| {
             let mut rng = ChaCha8Rng::seed_from_u64(1);
             let mut worst = 0.0f64;
             for i in 0..200_000 {
@@ -294,7 +299,7 @@ mod tests {
 
     #[test]
     fn atan_ratio_matches_atan2_in_both_flavours() {
-        each_flavour(|atan_ratio, _| {
+        each_flavour(|atan_ratio, _, _| {
             let mut rng = ChaCha8Rng::seed_from_u64(2);
             let mut worst = 0.0f64;
             for i in 0..200_000 {
@@ -394,30 +399,30 @@ mod tests {
     }
 
     #[test]
-    fn acos_matches_std_to_a_few_ulp() {
-        // Dense over [-1, 1], denser near 1 (small joint angles: 1 - x from 1e-16 up), and the ends.
+    fn acos_matches_std_to_an_ulp_in_both_flavours() {
+        // Dense over [-1, 1], denser near 1 (small joint angles: 1 - x from 1e-16 up), the reduction's edge
+        // at 1/2 and its neighbours, and the ends.
         let mut xs: Vec<f64> = (-100_000..=100_000).map(|k| k as f64 * 1e-5).collect();
         xs.extend((0..3000).map(|k| 1.0 - 10f64.powf(-16.0 + k as f64 * 0.005)));
-        xs.extend([1.0, -1.0, 0.0, -0.0, 0.5, -0.5, f64::MIN_POSITIVE]);
-        let check = |acos: &dyn Fn(f64) -> f64| {
+        let (half_below, one_below) = (f64::from_bits(0.5f64.to_bits() - 1), f64::from_bits(1f64.to_bits() - 1));
+        xs.extend([1.0, one_below, 0.0, 0.5, half_below, f64::from_bits(0.5f64.to_bits() + 1), f64::MIN_POSITIVE]);
+        each_flavour(|_, _, acos| {
             let mut worst = 0.0f64;
             for x in xs.iter().flat_map(|&x| [x, -x]) {
-                worst = worst.max(ulps(acos(x), x.acos()));
+                let y = acos(x);
+                // `max` would pass over a NaN.
+                assert!(y.is_finite(), "acos({x}) = {y}");
+                worst = worst.max(ulps(y, x.acos()));
             }
-            assert!(worst <= 3.0, "worst {worst} ulp");
-            assert!(acos(1.0 + 1e-15).is_nan() && acos(-1.5).is_nan() && acos(f64::NAN).is_nan());
-        };
-        check(&acos::<Plain>);
-        // The workspace maps' flavour on the AVX paths.
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("fma") {
-            #[target_feature(enable = "fma")]
-            fn acos_fused(x: f64) -> f64 {
-                acos::<super::Fused>(x)
+            assert!(worst <= 1.0, "worst {worst} ulp");
+            for x in [0.0, -0.0, 0.5, -0.5, 1.0, -1.0] {
+                assert_eq!(acos(x), x.acos(), "acos({x})");
             }
-            // SAFETY: the CPU has FMA (checked above).
-            check(&|x| unsafe { acos_fused(x) });
-        }
+            // Outside [-1, 1], as std: NaN.
+            for x in [1.0 + f64::EPSILON, -1.0 - f64::EPSILON, -1.5, f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+                assert!(acos(x).is_nan(), "acos({x}) = {}", acos(x));
+            }
+        });
     }
 
     #[test]

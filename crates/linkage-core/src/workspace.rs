@@ -18,7 +18,7 @@ use crate::FootAngles;
 pub const PAPER_JOINT_LIMIT_DEG: f64 = 21.0;
 
 /// How far, radians, a spherical-joint angle may exceed the joint limit and still count as within it
-/// (2e-7 degrees, a million times the rounding of the angles).
+/// (5.7e-8 degrees; about a million times the rounding error of a computed joint angle).
 ///
 /// A grid of round angles can put poses exactly on the limit: paper design 1 has two, at `phi1 = 0`,
 /// `phi2 = +-21 deg`. Without a margin, rounding decides them, and the grid kernel's paths (with and
@@ -306,7 +306,7 @@ trait RowSink {
     const EVERY_LAMBDA: bool = true;
     /// Lanes `0..n` of `out`, the batch whose first column is `start`; with `MIRRORED`, as the batch of
     /// the mirrored row (whose `lambda` is `out.lambda_mirror`, everything else the same). A flag, not a
-    /// copy of the batch with the other `lambda`: that copy was 2 % of the maps' time.
+    /// copy of the batch with the other `lambda`: that copy was 4 % of the maps' time.
     fn push<const MIRRORED: bool>(&mut self, start: usize, out: &Batch, n: usize);
     /// The row's totals.
     fn sums(&self) -> RowSums;
@@ -727,24 +727,24 @@ mod tests {
     /// portable path counted one of them out without the margin of `JOINT_LIMIT_TOLERANCE`).
     #[test]
     fn kernel_paths_count_the_same_poses_at_the_joint_limit() {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("fma") {
-            #[target_feature(enable = "fma")]
-            fn fused(l: &Linkage, settings: &WorkspaceSettings) -> WorkspaceSummary {
-                summary_on_path::<crate::trig::Fused>(l, settings)
-            }
-            let settings = WorkspaceSettings::paper();
-            for (design, n_valid) in [
-                (PaperDesign::paper_solution_1(), 2939),
-                (PaperDesign::paper_solution_2(), 3388),
-                (PaperDesign::paper_solution_3(), 3946),
-            ] {
-                let l = design.linkage().unwrap();
-                let plain = summary_on_path::<crate::trig::Plain>(&l, &settings);
+        let settings = WorkspaceSettings::paper();
+        for (design, n_valid) in [
+            (PaperDesign::paper_solution_1(), 2939),
+            (PaperDesign::paper_solution_2(), 3388),
+            (PaperDesign::paper_solution_3(), 3946),
+        ] {
+            let l = design.linkage().unwrap();
+            let plain = summary_on_path::<crate::trig::Plain>(&l, &settings);
+            assert_eq!(plain.n_valid, n_valid, "{design:?}");
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("fma") {
+                #[target_feature(enable = "fma")]
+                fn fused(l: &Linkage, settings: &WorkspaceSettings) -> WorkspaceSummary {
+                    summary_on_path::<crate::trig::Fused>(l, settings)
+                }
                 // SAFETY: the CPU has FMA (checked above).
                 let fused = unsafe { fused(&l, &settings) };
-                assert_eq!((plain.n_valid, fused.n_valid), (n_valid, n_valid), "{design:?}");
-                assert_eq!(plain.n_real, fused.n_real, "{design:?}");
+                assert_eq!((plain.n_valid, plain.n_real), (fused.n_valid, fused.n_real), "{design:?}");
                 let (a, b) = (plain.eta.unwrap(), fused.eta.unwrap());
                 assert!((a - b).abs() <= 1e-12 * a, "{design:?}: eta {a} vs {b}");
             }

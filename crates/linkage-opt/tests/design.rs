@@ -265,7 +265,7 @@ fn gait_coverage_gives_a_design_where_every_sample_is_valid() {
                 .analyze(phi)
                 .unwrap_or_else(|e| panic!("sample {i} unreachable: {e}"));
             assert!(
-                pose.max_joint_angle() <= settings.joint_limit,
+                pose.max_joint_angle() <= linkage_core::joint_limit_bound(settings.joint_limit),
                 "sample {i}: {}",
                 pose.max_joint_angle().to_degrees()
             );

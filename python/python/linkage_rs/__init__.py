@@ -26,6 +26,7 @@ import numpy as np
 
 from . import _linkage_rs
 from ._linkage_rs import (
+    JOINT_LIMIT_TOLERANCE,
     Chain,
     Design,
     Linkage,
@@ -42,6 +43,7 @@ from ._linkage_rs import (
 __version__: str = _linkage_rs.__version__
 
 __all__ = [
+    "JOINT_LIMIT_TOLERANCE",
     "Chain",
     "Design",
     "Linkage",

@@ -10,6 +10,10 @@ import numpy.typing as npt
 
 __version__: str
 
+# How far (radians) a spherical-joint angle may exceed the joint limit and still count as within it
+# (linkage_core::JOINT_LIMIT_TOLERANCE): poses exactly on the limit are not left to rounding.
+JOINT_LIMIT_TOLERANCE: float
+
 F64 = npt.NDArray[np.float64]
 Bool = npt.NDArray[np.bool_]
 Vec3 = tuple[float, float, float]

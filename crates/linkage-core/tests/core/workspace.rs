@@ -41,7 +41,7 @@ fn maps_agree_with_pose_by_pose_analysis() {
                     }
                     Ok(pose) => {
                         assert!(m.real[k]);
-                        let valid = pose.max_joint_angle() <= settings.joint_limit;
+                        let valid = pose.max_joint_angle() <= linkage_core::joint_limit_bound(settings.joint_limit);
                         assert_eq!(m.valid[k], valid, "at {:?}", g.pose(i, j));
                         assert!((m.max_joint_angle[k] - pose.max_joint_angle()).abs() < 1e-7);
                         assert!((m.lambda[k] - pose.lambda.unwrap()).abs() < 1e-9 * pose.lambda.unwrap());
