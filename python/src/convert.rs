@@ -7,7 +7,7 @@
 use std::mem::MaybeUninit;
 
 use numpy::ndarray::{Array, Dimension, IxDyn};
-use numpy::{IntoPyArray, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArray, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -194,12 +194,33 @@ pub unsafe fn empty_to_fill<'py, T: numpy::Element>(
 }
 
 /// `to_numpy`, then marked read-only so that a result object cannot be changed through it.
-pub fn to_numpy_readonly<'py, T: numpy::Element>(py: Python<'py>, data: Vec<T>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
-    readonly(to_numpy(py, data, shape))
+pub fn to_numpy_readonly<'py, T: numpy::Element>(py: Python<'py>, data: Vec<T>, shape: &[usize]) -> Bound<'py, PyArrayDyn<T>> {
+    let array = to_numpy(py, data, shape);
+    clear_writeable(&array);
+    array
 }
 
-/// `array`, marked read-only.
-pub fn readonly<'py, T: numpy::Element>(array: Bound<'py, PyArrayDyn<T>>) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
-    array.getattr("flags")?.setattr("writeable", false)?;
-    Ok(array)
+/// Marks `array` read-only, as numpy's `PyArray_CLEARFLAGS(array, NPY_ARRAY_WRITEABLE)` does: through
+/// Python (`array.flags.writeable = False`) it took 0.25 us, a tenth of a small grid's call.
+pub fn clear_writeable<T: numpy::Element, D: Dimension>(array: &Bound<'_, PyArray<T, D>>) {
+    // SAFETY: `as_array_ptr` points at the live array object, whose `flags` (numpy's stable ABI) only this
+    // thread touches: it holds the GIL (`Bound`). Clearing the flag only forbids writes.
+    unsafe { (*array.as_array_ptr()).fields.flags &= !numpy::npyffi::NPY_ARRAY_WRITEABLE };
+}
+
+/// Map `k` of a C-contiguous block of shape `(K, n1, n2)` (`K` maps of `shape = [n1, n2]`), as the
+/// read-only 2-D view `block[k]`, made through numpy's C API (Python's indexing took 0.15 us a view).
+/// The view holds the block as its `base`.
+pub fn map_view<'py, T: numpy::Element>(block: &Bound<'py, PyArrayDyn<T>>, k: usize, shape: [usize; 2]) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
+    let n = shape[0] * shape[1];
+    if !block.is_c_contiguous() || block.len() < (k + 1) * n {
+        return Err(PyValueError::new_err(format!("map {k} of {shape:?} is not in a block of shape {:?}", block.shape())));
+    }
+    // SAFETY: the block's data (non-null and aligned, numpy's, also when empty) has the view's n entries
+    // from k n on, checked just above.
+    let map = unsafe { numpy::ndarray::ArrayView2::from_shape_ptr(shape, (block.data() as *const T).add(k * n)) };
+    // SAFETY: the data stays valid while the view holds the block as its base.
+    let view = unsafe { PyArray2::<T>::borrow_from_array(&map, block.clone().into_any()) };
+    clear_writeable(&view);
+    Ok(view.to_dyn().clone())
 }

@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::PyDict;
 
-use crate::convert::{empty_to_fill, readonly, to_numpy_readonly};
+use crate::convert::{clear_writeable, empty_to_fill, map_view, to_numpy_readonly};
 use crate::design::linkage_of;
 use crate::errors::to_py;
 
@@ -39,11 +39,13 @@ fn split_maps<const K: usize, T>(mut data: &mut [T], n: usize) -> [&mut [T]; K] 
     })
 }
 
-/// The `K` maps of a block of shape `(K, n1, n2)`, as views `block[k]`.
-fn views<T: numpy::Element, const K: usize>(block: &Bound<'_, PyArrayDyn<T>>) -> PyResult<[Map<T>; K]> {
+/// The `K` maps of a block of shape `(K, shape[0], shape[1])`, as read-only views `block[k]` (and the block
+/// marked read-only too).
+fn views<T: numpy::Element, const K: usize>(block: &Bound<'_, PyArrayDyn<T>>, shape: [usize; 2]) -> PyResult<[Map<T>; K]> {
+    clear_writeable(block);
     let mut maps: [Map<T>; K] = std::array::from_fn(|_| None);
     for (k, map) in maps.iter_mut().enumerate() {
-        *map = Some(block.get_item(k)?.cast_into::<PyArrayDyn<T>>()?.unbind());
+        *map = Some(map_view(block, k, shape)?.unbind());
     }
     Ok(maps)
 }
@@ -112,7 +114,7 @@ impl PyWorkspace {
             return Ok(a.clone_ref(py));
         }
         let axis = if k == 0 { &self.grid.phi1 } else { &self.grid.phi2 };
-        let array = to_numpy_readonly(py, axis.values(), &[axis.len])?.unbind();
+        let array = to_numpy_readonly(py, axis.values(), &[axis.len]).unbind();
         Ok(self.axes[k].get_or_init(py, || array).clone_ref(py))
     }
 }
@@ -205,10 +207,8 @@ pub fn evaluate_workspace(
         };
         let summary =
             py.detach(|| linkage.evaluate_workspace_maps_into(&settings, Parallelism::Parallel, out)).map_err(to_py)?;
-        // Read-only blocks give read-only views.
-        let (floats, flags) = (readonly(floats)?, readonly(flags)?);
-        let [lambda_, angle, det_jx, det_jq] = views(&floats)?;
-        let [real, valid] = views(&flags)?;
+        let [lambda_, angle, det_jx, det_jq] = views(&floats, shape)?;
+        let [real, valid] = views(&flags, shape)?;
         (summary, (real, valid, lambda_, angle, det_jx, det_jq))
     } else {
         let summary =

@@ -99,6 +99,16 @@ def test_maps_are_views_of_two_blocks_and_calls_do_not_fault_pages_in():
     assert all(m.base is floats[0].base for m in floats) and floats[0].base.shape == (4, 101, 101)
     assert ws.real.base is ws.valid.base and ws.real.base.shape == (2, 101, 101)
     assert all(m.flags.c_contiguous and not m.flags.writeable for m in [*floats, ws.real, ws.valid])
+    # Map k is block[k] (the views are made through numpy's C API, not by indexing).
+    for maps in (floats, [ws.real, ws.valid]):
+        block = maps[0].base
+        assert not block.flags.writeable
+        for k, m in enumerate(maps):
+            assert m.shape == (101, 101) and m.dtype == block.dtype
+            assert m.__array_interface__["data"][0] == block.__array_interface__["data"][0] + k * m.nbytes
+            assert np.array_equal(m, block[k], equal_nan=True)
+            with pytest.raises(ValueError):
+                m.flags.writeable = True  # a view of a read-only block stays read-only
     if sys.platform.startswith("linux"):
         def minor_faults():
             # Field 10 of /proc/self/stat, the process's minor page faults (every thread's).
