@@ -298,7 +298,8 @@ impl RowKernel {
     #[inline(always)]
     pub(crate) fn servo_angles<M: MulAdd>(&self, frame: &RowFrame, first: usize, count: usize, angles: &mut ChunkAngles) {
         let count = count.min(CHUNK);
-        angles.real[..count].fill([true; LANES]);
+        // The whole chunk's flags, a fixed 64 bytes (one store): a fill of `count` batches was a `memset` call.
+        angles.real = [[true; LANES]; CHUNK];
         for k in 0..2 {
             for i in 0..count {
                 self.chain_angles::<M>(k, &frame.chains[k], (first + i) * LANES, &mut angles.real[i], &mut angles.chains[k][i]);
