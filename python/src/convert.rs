@@ -213,7 +213,7 @@ pub fn clear_writeable<T: numpy::Element, D: Dimension>(array: &Bound<'_, PyArra
 /// The view holds the block as its `base`.
 pub fn map_view<'py, T: numpy::Element>(block: &Bound<'py, PyArrayDyn<T>>, k: usize, shape: [usize; 2]) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
     let n = shape[0] * shape[1];
-    if !block.is_c_contiguous() || block.len() < (k + 1) * n {
+    if !block.is_c_contiguous() || (k + 1).checked_mul(n).is_none_or(|end| block.len() < end) {
         return Err(PyValueError::new_err(format!("map {k} of {shape:?} is not in a block of shape {:?}", block.shape())));
     }
     // SAFETY: the block's data (non-null and aligned, numpy's, also when empty) has the view's n entries
