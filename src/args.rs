@@ -16,7 +16,16 @@ pub fn finite(s: &str) -> Result<f64, String> {
 
 /// A length in mm that must be finite, > 0, at least `MIN_LENGTH_MM` and at most `MAX_LENGTH_MM`.
 pub fn positive_mm(s: &str) -> Result<f64, String> {
-    let v = at_most_max(finite(s)?)?;
+    positive_length(at_most_max(finite(s)?)?)
+}
+
+/// A length in mm that must be finite, >= 0 and at most `MAX_LENGTH_MM`.
+pub fn non_negative_mm(s: &str) -> Result<f64, String> {
+    non_negative_length(at_most_max(finite(s)?)?)
+}
+
+/// `v` if it is > 0 and at least `MIN_LENGTH_MM`.
+pub fn positive_length(v: f64) -> Result<f64, String> {
     if v <= 0.0 {
         Err(format!("{v} must be > 0 mm"))
     } else if v < MIN_LENGTH_MM {
@@ -26,9 +35,8 @@ pub fn positive_mm(s: &str) -> Result<f64, String> {
     }
 }
 
-/// A length in mm that must be finite, >= 0 and at most `MAX_LENGTH_MM`.
-pub fn non_negative_mm(s: &str) -> Result<f64, String> {
-    let v = at_most_max(finite(s)?)?;
+/// `v` if it is >= 0.
+pub fn non_negative_length(v: f64) -> Result<f64, String> {
     if v >= 0.0 {
         Ok(v)
     } else {
@@ -36,7 +44,8 @@ pub fn non_negative_mm(s: &str) -> Result<f64, String> {
     }
 }
 
-fn at_most_max(v: f64) -> Result<f64, String> {
+/// `v` if it is at most `MAX_LENGTH_MM`.
+pub fn at_most_max(v: f64) -> Result<f64, String> {
     if v <= MAX_LENGTH_MM {
         Ok(v)
     } else {

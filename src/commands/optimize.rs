@@ -7,27 +7,19 @@ use std::path::PathBuf;
 use linkage_core::{JointKind, WorkspaceSettings};
 use linkage_opt::design::{DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, Progress};
 
-use crate::args::{finite, positive_mm, GridArgs};
+use crate::args::{at_most_max, finite, non_negative_length, positive_length, positive_mm, GridArgs};
 use crate::commands::gait::ColumnArgs;
 
-/// `LO:HI` in mm, both finite and `LO < HI`; `min_lo` says whether `LO` may be 0 (`C`) or must be > 0.
+/// `LO:HI` in mm, both finite, `LO < HI` and `HI` at most `MAX_LENGTH_MM`; `lo_may_be_zero` says whether `LO`
+/// may be 0 (`C`) or must be a positive length (at least `MIN_LENGTH_MM`).
 fn bounds(s: &str, lo_may_be_zero: bool) -> Result<(f64, f64), String> {
     let (lo, hi) = s
         .split_once(':')
         .ok_or_else(|| format!("'{s}' is not LO:HI (e.g. 40:60)"))?;
     let (lo, hi) = (finite(lo)?, finite(hi)?);
-    if lo_may_be_zero && lo < 0.0 {
-        return Err(format!("lower bound {lo} must be >= 0 mm"));
-    }
-    if !lo_may_be_zero && lo <= 0.0 {
-        return Err(format!("lower bound {lo} must be > 0 mm"));
-    }
-    if !lo_may_be_zero && lo < linkage_core::MIN_LENGTH_MM {
-        return Err(format!("lower bound {lo} must be at least 1e-6 mm"));
-    }
-    if hi > linkage_core::MAX_LENGTH_MM {
-        return Err(format!("upper bound {hi} must be at most 1e6 mm"));
-    }
+    let lower = if lo_may_be_zero { non_negative_length(lo) } else { positive_length(lo) };
+    lower.map_err(|e| format!("lower bound {e}"))?;
+    at_most_max(hi).map_err(|e| format!("upper bound {e}"))?;
     if lo >= hi {
         return Err(format!("lower bound {lo} must be < upper bound {hi}"));
     }
