@@ -185,7 +185,7 @@ pub(crate) fn atan_ratio<M: MulAdd>(num: f64, den: f64) -> f64 {
     f64::from_bits(r.to_bits() ^ ((num.to_bits() ^ den.to_bits()) & SIGN))
 }
 
-/// `acos x` to within a few ulp (NaN outside `[-1, 1]`), branch-free and without a division, for the
+/// `acos x` to within an ulp of libm (NaN outside `[-1, 1]`), branch-free and without a division, for the
 /// workspace maps' vectorised loop.
 ///
 /// fdlibm's reduction (`e_acos.c`): with `z = x^2` for `|x| <= 1/2`, else `z = (1 - |x|) / 2` and
@@ -245,7 +245,7 @@ pub(crate) fn acos<M: MulAdd>(x: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::{acos, atan_ratio, sin_cos, sin_cos_reduced, MulAdd, Plain};
+    use super::{acos, atan_ratio, kernel_sin_cos, sin_cos, sin_cos_reduced, MulAdd, Plain};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -253,10 +253,22 @@ mod tests {
         (a - b).abs() / (f64::EPSILON * a.abs().max(b.abs()).max(f64::MIN_POSITIVE))
     }
 
-    /// The generic functions in both multiply-add flavours: plain everywhere, fused where the CPU has FMA.
-    /// `check` gets `atan_ratio`, `sin_cos_reduced` and `acos` of one flavour.
-    fn each_flavour(check: impl Fn(&dyn Fn(f64, f64) -> f64, &dyn Fn(f64) -> (f64, f64), &dyn Fn(f64) -> f64)) {
-        check(&atan_ratio::<Plain>, &sin_cos_reduced::<Plain>, &acos::<Plain>);
+    /// The generic functions of one multiply-add flavour.
+    struct Flavour<'a> {
+        atan_ratio: &'a dyn Fn(f64, f64) -> f64,
+        sin_cos_reduced: &'a dyn Fn(f64) -> (f64, f64),
+        kernel_sin_cos: &'a dyn Fn(f64) -> (f64, f64),
+        acos: &'a dyn Fn(f64) -> f64,
+    }
+
+    /// `check` in both multiply-add flavours: plain everywhere, fused where the CPU has FMA.
+    fn each_flavour(check: impl Fn(&Flavour)) {
+        check(&Flavour {
+            atan_ratio: &atan_ratio::<Plain>,
+            sin_cos_reduced: &sin_cos_reduced::<Plain>,
+            kernel_sin_cos: &kernel_sin_cos::<Plain>,
+            acos: &acos::<Plain>,
+        });
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("fma") {
             #[target_feature(enable = "fma")]
@@ -268,17 +280,26 @@ mod tests {
                 sin_cos_reduced::<super::Fused>(x)
             }
             #[target_feature(enable = "fma")]
+            fn kernel_fused(x: f64) -> (f64, f64) {
+                kernel_sin_cos::<super::Fused>(x)
+            }
+            #[target_feature(enable = "fma")]
             fn acos_fused(x: f64) -> f64 {
                 acos::<super::Fused>(x)
             }
             // SAFETY: the CPU has FMA (checked above).
-            check(&|n, d| unsafe { atan_fused(n, d) }, &|x| unsafe { sin_cos_fused(x) }, &|x| unsafe { acos_fused(x) });
+            check(&Flavour {
+                atan_ratio: &|n, d| unsafe { atan_fused(n, d) },
+                sin_cos_reduced: &|x| unsafe { sin_cos_fused(x) },
+                kernel_sin_cos: &|x| unsafe { kernel_fused(x) },
+                acos: &|x| unsafe { acos_fused(x) },
+            });
         }
     }
 
     #[test]
     fn sin_cos_reduced_matches_std_in_both_flavours() {
-        each_flavour(|_, sin_cos, _| {
+        each_flavour(|&Flavour { sin_cos_reduced: sin_cos, .. }| {
             let mut rng = ChaCha8Rng::seed_from_u64(1);
             let mut worst = 0.0f64;
             for i in 0..200_000 {
@@ -299,7 +320,7 @@ mod tests {
 
     #[test]
     fn atan_ratio_matches_atan2_in_both_flavours() {
-        each_flavour(|atan_ratio, _, _| {
+        each_flavour(|&Flavour { atan_ratio, .. }| {
             let mut rng = ChaCha8Rng::seed_from_u64(2);
             let mut worst = 0.0f64;
             for i in 0..200_000 {
@@ -357,28 +378,14 @@ mod tests {
     /// batch IK relies on it for blocks of small angles).
     #[test]
     fn kernels_alone_are_the_reduced_sin_cos_inside_no_reduction() {
-        fn same(kernel: impl Fn(f64) -> (f64, f64), reduced: impl Fn(f64) -> (f64, f64)) {
+        each_flavour(|&Flavour { kernel_sin_cos, sin_cos_reduced, .. }| {
             let edge = super::NO_REDUCTION.next_down();
             let xs = (-100_000..100_000).map(|k| k as f64 * 1e-5 * edge).chain([edge, -edge, 0.0, -0.0, 1e-300, -5e-324]);
             for x in xs {
-                let ((s, c), (s0, c0)) = (kernel(x), reduced(x));
+                let ((s, c), (s0, c0)) = (kernel_sin_cos(x), sin_cos_reduced(x));
                 assert!(s.to_bits() == s0.to_bits() && c.to_bits() == c0.to_bits(), "x = {x:e}");
             }
-        }
-        same(super::kernel_sin_cos::<Plain>, sin_cos_reduced::<Plain>);
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("fma") {
-            #[target_feature(enable = "fma")]
-            fn kernel_fused(x: f64) -> (f64, f64) {
-                super::kernel_sin_cos::<super::Fused>(x)
-            }
-            #[target_feature(enable = "fma")]
-            fn reduced_fused(x: f64) -> (f64, f64) {
-                sin_cos_reduced::<super::Fused>(x)
-            }
-            // SAFETY: the CPU has FMA (checked above).
-            same(|x| unsafe { kernel_fused(x) }, |x| unsafe { reduced_fused(x) });
-        }
+        });
     }
 
     #[test]
@@ -404,9 +411,8 @@ mod tests {
         // at 1/2 and its neighbours, and the ends.
         let mut xs: Vec<f64> = (-100_000..=100_000).map(|k| k as f64 * 1e-5).collect();
         xs.extend((0..3000).map(|k| 1.0 - 10f64.powf(-16.0 + k as f64 * 0.005)));
-        let (half_below, one_below) = (f64::from_bits(0.5f64.to_bits() - 1), f64::from_bits(1f64.to_bits() - 1));
-        xs.extend([1.0, one_below, 0.0, 0.5, half_below, f64::from_bits(0.5f64.to_bits() + 1), f64::MIN_POSITIVE]);
-        each_flavour(|_, _, acos| {
+        xs.extend([1.0, 1f64.next_down(), 0.0, 0.5, 0.5f64.next_down(), 0.5f64.next_up(), f64::MIN_POSITIVE]);
+        each_flavour(|&Flavour { acos, .. }| {
             let mut worst = 0.0f64;
             for x in xs.iter().flat_map(|&x| [x, -x]) {
                 let y = acos(x);
