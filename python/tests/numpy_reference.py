@@ -132,7 +132,7 @@ def workspace_maps(a, b, c, l2, range_deg=25.0, step_deg=0.5, joint_limit_deg=21
     n, real, ok, joint_cosines, det_jx, jq, lam = _workspace_terms(a, b, c, l2, range_deg, step_deg, joint_limit_deg)
     n_valid = int(ok.sum())
     nan_unless_real = lambda v: np.where(real, v, np.nan).reshape(n, n)  # noqa: E731
-    smallest_cos = np.minimum(np.minimum(joint_cosines[0], joint_cosines[1]), np.minimum(joint_cosines[2], joint_cosines[3]))
+    smallest_cos = np.min(joint_cosines, axis=0)
     return {
         "w": n_valid / ok.size,
         "eta": float(lam[ok].mean()) if n_valid else None,

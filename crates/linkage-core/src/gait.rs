@@ -260,9 +260,10 @@ fn inside(linkage: &Linkage, phi: FootAngles, limit: f64) -> bool {
 fn lambda_stats(linkage: &Linkage, poses: impl Iterator<Item = FootAngles>, limit: f64) -> (Option<f64>, Option<f64>) {
     let mut n = 0usize;
     let (mut sum, mut peak) = (0.0, f64::NEG_INFINITY);
+    let bound = crate::joint_limit_bound(limit);
     for phi in poses {
         let Ok(p) = linkage.analyze(phi) else { continue };
-        if p.max_joint_angle() > crate::joint_limit_bound(limit) {
+        if p.max_joint_angle() > bound {
             continue;
         }
         let l = p.lambda.unwrap_or(f64::INFINITY);
@@ -341,8 +342,9 @@ impl Linkage {
     /// The workspace test of one pose (the workspace map's `valid`): both chains reach it and every
     /// spherical-joint angle is within `joint_limit` (radians; see [`crate::joint_limit_bound`]).
     pub fn inside_workspace(&self, phi: FootAngles, joint_limit: f64) -> bool {
+        let bound = crate::joint_limit_bound(joint_limit);
         match self.ik(phi) {
-            Ok(alpha) => self.joint_angles(phi, alpha).iter().all(|a| *a <= crate::joint_limit_bound(joint_limit)),
+            Ok(alpha) => self.joint_angles(phi, alpha).iter().all(|a| *a <= bound),
             Err(_) => false,
         }
     }
@@ -371,7 +373,7 @@ impl Linkage {
             }
         };
         let t_s = sample_times(&traj.time, time_base, settings.cycle_s)?;
-        let limit = settings.joint_limit;
+        let bound = crate::joint_limit_bound(settings.joint_limit);
         let poses: Vec<_> = traj.phi.iter().map(|&phi| self.analyze(phi).ok()).collect();
         let mut speeds = [Vec::new(), Vec::new()];
         for (k, speed) in speeds.iter_mut().enumerate() {
@@ -389,7 +391,7 @@ impl Linkage {
                     t_s: t_s[i],
                     phi: traj.phi[i],
                     reachable: p.is_some(),
-                    inside: max_joint_angle.is_some_and(|a| a <= crate::joint_limit_bound(limit)),
+                    inside: max_joint_angle.is_some_and(|a| a <= bound),
                     alpha: p.map(|p| p.alpha),
                     servo_speed: speeds[0][i].zip(speeds[1][i]).map(|(a, b)| [a, b]),
                     lambda: p.and_then(|p| p.lambda),
