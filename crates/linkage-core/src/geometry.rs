@@ -38,7 +38,7 @@ impl FootRotation {
     /// The rotation of a pose.
     #[inline]
     pub fn new(phi: crate::FootAngles) -> Self {
-        let ([s1, s2], [c1, c2]) = crate::trig::sin_cos2([phi.phi1, phi.phi2]);
+        let ([s1, s2], [c1, c2]) = crate::trig::sin_cos_lanes([phi.phi1, phi.phi2]);
         Self { c1, s1, c2, s2 }
     }
 

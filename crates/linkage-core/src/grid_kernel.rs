@@ -11,6 +11,7 @@
 
 use crate::geometry::Linkage;
 use crate::trig::MulAdd;
+use crate::workspace::Axis;
 
 /// Poses per batch.
 pub(crate) const LANES: usize = 8;
@@ -73,19 +74,20 @@ pub(crate) struct RowFrame {
     chains: [ChainFrame; 2],
 }
 
-/// Per-column data of one chain, structure of arrays padded to a whole number of batches: `x`, `y` of
-/// `Rz(phi2) p` and of `Rz(phi2) u0` (foot housing); their `z` is the chain's own.
-#[derive(Debug, Clone, Default)]
+/// Per-column data of one chain in one batch: `x`, `y` of `Rz(phi2) p` and of `Rz(phi2) u0` (foot housing);
+/// their `z` is the chain's own.
+#[derive(Debug, Clone, Copy)]
 struct ChainColumns {
-    p: [Vec<f64>; 2],
-    u: [Vec<f64>; 2],
+    p: [Lanes; 2],
+    u: [Lanes; 2],
 }
 
 /// Everything precomputed for one linkage on one set of `phi2` columns.
 #[derive(Debug, Clone)]
 pub(crate) struct RowKernel {
     chains: [ChainConsts; 2],
-    columns: [ChainColumns; 2],
+    /// Per batch of columns, both chains' [`ChainColumns`]: one allocation, in the order the rows read them.
+    columns: Vec<[ChainColumns; 2]>,
     n_columns: usize,
 }
 
@@ -166,8 +168,7 @@ fn arr(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
 }
 
 impl RowKernel {
-    pub(crate) fn new(linkage: &Linkage, phi2: &[f64], cos_limit: f64) -> Self {
-        let padded = phi2.len().div_ceil(LANES) * LANES;
+    pub(crate) fn new(linkage: &Linkage, phi2: &Axis, cos_limit: f64) -> Self {
         let chains = std::array::from_fn(|k| {
             // The chain's own split of the crank (the scalar IK's), so both solve the same numbers.
             let c = &linkage.chains()[k];
@@ -190,19 +191,9 @@ impl RowKernel {
                 limit_l: cos_limit * s.l,
             }
         });
-        // Padding repeats the last column; its lanes are never reported.
-        let turns: Vec<(f64, f64)> = (0..padded).map(|j| crate::trig::sin_cos(phi2[j.min(phi2.len() - 1)])).collect();
-        let column = |k: usize| {
-            let p = linkage.chains()[k].spec().p;
-            let u = linkage.neutral_rod[k];
-            let rz = |v: &nalgebra::Vector3<f64>, comp: usize| -> Vec<f64> {
-                let turn = |&(s2, c2): &(f64, f64)| if comp == 0 { c2 * v.x - s2 * v.y } else { s2 * v.x + c2 * v.y };
-                turns.iter().map(turn).collect()
-            };
-            ChainColumns { p: [rz(&p, 0), rz(&p, 1)], u: [rz(&u, 0), rz(&u, 1)] }
-        };
-        let columns = [column(0), column(1)];
-        Self { chains, columns, n_columns: phi2.len() }
+        let feet = [0, 1].map(|k| (arr(&linkage.chains()[k].spec().p), arr(&linkage.neutral_rod[k])));
+        let columns = column_tables(&feet, phi2);
+        Self { chains, columns, n_columns: phi2.len }
     }
 
     /// The row constants of `phi1`.
@@ -254,11 +245,9 @@ impl RowKernel {
     /// Stage one of a batch, for one chain: the IK, as the cosine and sine of the servo angle, and the
     /// chain's `Jq` entry. `real` is cleared in the lanes where the chain cannot close.
     #[inline(always)]
-    fn chain_angles<M: MulAdd>(&self, k: usize, frame: &ChainFrame, base: usize, real: &mut [bool; LANES], out: &mut ChainAngles) {
+    fn chain_angles<M: MulAdd>(&self, k: usize, frame: &ChainFrame, batch: usize, real: &mut [bool; LANES], out: &mut ChainAngles) {
         let (ch, f) = (&self.chains[k], frame);
-        let cols = &self.columns[k];
-        // Fixed-size views: one bounds check per batch, so the lane loops can vectorise.
-        let (cpx, cpy) = (lanes(&cols.p[0], base), lanes(&cols.p[1], base));
+        let [cpx, cpy] = &self.columns[batch][k].p;
         let (mut e, mut disc) = ([[0.0; LANES]; 3], [0.0; LANES]);
         for lane in 0..LANES {
             let d = [f.centre_xy[0] - cpx[lane], f.centre_xy[1] - cpy[lane]];
@@ -302,7 +291,7 @@ impl RowKernel {
         angles.real = [[true; LANES]; CHUNK];
         for k in 0..2 {
             for i in 0..count {
-                self.chain_angles::<M>(k, &frame.chains[k], (first + i) * LANES, &mut angles.real[i], &mut angles.chains[k][i]);
+                self.chain_angles::<M>(k, &frame.chains[k], first + i, &mut angles.real[i], &mut angles.chains[k][i]);
             }
         }
     }
@@ -349,12 +338,7 @@ impl RowKernel {
     pub(crate) fn finish<M: MulAdd>(&self, frame: &RowFrame, servo: &ChunkAngles, first: usize, i: usize, mirror: bool, valid_only: bool) -> Batch {
         let real = servo.real[i];
         let servo = [&servo.chains[0][i], &servo.chains[1][i]];
-        let base = (first + i) * LANES;
-        let cols = |k: usize| {
-            let c = &self.columns[k];
-            [lanes(&c.p[0], base), lanes(&c.p[1], base), lanes(&c.u[0], base), lanes(&c.u[1], base)]
-        };
-        let cols = [cols(0), cols(1)];
+        let cols = self.columns[first + i].each_ref().map(|c| [&c.p[0], &c.p[1], &c.u[0], &c.u[1]]);
         let mut out = Batch { real, ..Batch::default() };
         // Jx's homogeneous rows (a, b) of chain 1 and (c, d) of chain 0, the Jq entries, the norms and
         // 1 / (n0 n1), from the first loop for the second.
@@ -417,6 +401,58 @@ impl RowKernel {
     }
 }
 
+/// Both chains' [`ChainColumns`] on the `phi2` axis, for the chains' foot joints `p` and foot housings `u0`
+/// (`feet`), on the widest vector unit this CPU has: as scalar code, the sines and cosines of the columns
+/// were most of the time a kernel took to make (1.6 us of a 35 us grid). Every path does the same separate
+/// multiplies and adds, so all give the same bits.
+fn column_tables(feet: &[([f64; 3], [f64; 3]); 2], phi2: &Axis) -> Vec<[ChainColumns; 2]> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx512f")]
+        fn avx512(feet: &[([f64; 3], [f64; 3]); 2], phi2: &Axis) -> Vec<[ChainColumns; 2]> {
+            column_tables_portable(feet, phi2)
+        }
+        #[target_feature(enable = "avx2")]
+        fn avx2(feet: &[([f64; 3], [f64; 3]); 2], phi2: &Axis) -> Vec<[ChainColumns; 2]> {
+            column_tables_portable(feet, phi2)
+        }
+        use std::arch::is_x86_feature_detected as has;
+        if has!("avx512f") {
+            // SAFETY: the CPU has just been checked for the feature the function is compiled for.
+            return unsafe { avx512(feet, phi2) };
+        }
+        if has!("avx2") {
+            // SAFETY: as above.
+            return unsafe { avx2(feet, phi2) };
+        }
+    }
+    column_tables_portable(feet, phi2)
+}
+
+#[inline(always)]
+fn column_tables_portable(feet: &[([f64; 3], [f64; 3]); 2], phi2: &Axis) -> Vec<[ChainColumns; 2]> {
+    let zero = ChainColumns { p: [[0.0; LANES]; 2], u: [[0.0; LANES]; 2] };
+    let mut columns = vec![[zero; 2]; phi2.len.div_ceil(LANES)];
+    // Loops over lanes, not `array::map`: the maps' closures were not inlined, and copied their arrays.
+    for (b, batch) in columns.iter_mut().enumerate() {
+        let mut angles = [0.0; LANES];
+        for (l, angle) in angles.iter_mut().enumerate() {
+            // Padding repeats the last column; its lanes are never reported.
+            *angle = phi2.value((b * LANES + l).min(phi2.len - 1));
+        }
+        let (s2, c2) = crate::trig::sin_cos_lanes(angles);
+        for (chain, (p, u)) in batch.iter_mut().zip(feet) {
+            for l in 0..LANES {
+                chain.p[0][l] = c2[l] * p[0] - s2[l] * p[1];
+                chain.p[1][l] = s2[l] * p[0] + c2[l] * p[1];
+                chain.u[0][l] = c2[l] * u[0] - s2[l] * u[1];
+                chain.u[1][l] = s2[l] * u[0] + c2[l] * u[1];
+            }
+        }
+    }
+    columns
+}
+
 /// `det Jx` of Jx's homogeneous rows `(a, b)` (chain 1, times `n1`) and `(c, d)` (chain 0, times `n0`), which
 /// carries `n0 n1`, and whether Jx is singular: the test `|det| > k |Jx|^2` of the plain entries, multiplied
 /// through by `n0^2 n1^2`, is `|det| n0 n1 > k ((a^2 + b^2) n0^2 + (c^2 + d^2) n1^2)`.
@@ -425,11 +461,6 @@ fn homogeneous_det<M: MulAdd>([a, b, c, d]: [f64; 4], n0: f64, n1: f64) -> (f64,
     let det = M::madd(a, d, -(b * c));
     let jx_sq = M::madd(M::madd(a, a, b * b), n0 * n0, M::madd(c, c, d * d) * (n1 * n1));
     (det, !(det.abs() * (n0 * n1) > crate::closure::SINGULAR_RELATIVE_DET * jx_sq))
-}
-
-#[inline(always)]
-fn lanes(v: &[f64], base: usize) -> &Lanes {
-    v[base..base + LANES].try_into().expect("columns are padded to whole batches")
 }
 
 #[cfg(test)]

@@ -186,27 +186,57 @@ impl Drop for LeaveOnDrop {
 /// assert_eq!(squares.len(), 100);
 /// ```
 pub fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) -> Vec<U> {
-    let n = items.len();
+    let inputs: Vec<Claimed<Option<T>>> = items.into_iter().map(|t| Claimed(UnsafeCell::new(Some(t)))).collect();
+    map_indices(
+        inputs.len(),
+        || (),
+        |(), i| {
+            // SAFETY: `map_indices` hands out each index once, so this thread alone touches item `i` (see
+            // `Claimed`).
+            let item = unsafe { (*inputs[i].0.get()).take() }.expect("each item is claimed once");
+            f(item)
+        },
+    )
+}
+
+/// `(0..n).map(|i| f(state, i))` in index order, on the calling thread and the pool's helpers, as [`map`]
+/// does it; each index is handed out once. Each thread taking part makes its own `state` with `init` (once
+/// per call, before its first index): scratch, or tables that each thread should hold in its own memory.
+/// Results must not depend on which thread's state `f` gets.
+///
+/// Items by index need no list of them: a list is written by the caller and then fetched by the helpers,
+/// and memory that another core has read must be fetched back from it before it can be written again (by
+/// the next call). For the same reason a thread's tables are better its own than shared.
+///
+/// ```
+/// let words = ["a", "bc", "def"];
+/// let lengths = linkage_core::pool::map_indices(words.len(), String::new, |buf, i| {
+///     buf.clear();
+///     buf.push_str(words[i]);
+///     buf.len()
+/// });
+/// assert_eq!(lengths, [1, 2, 3]);
+/// ```
+pub fn map_indices<U: Send, S>(n: usize, init: impl Fn() -> S + Sync, f: impl Fn(&mut S, usize) -> U + Sync) -> Vec<U> {
     if n <= 1 || n > u32::MAX as usize {
         // Nothing to share (handing the call to the helpers would only cost the hand-off), or more items
         // than the claims' 32-bit ends count (billions of microsecond items: the hand-off is no matter).
-        return items.into_iter().map(f).collect();
+        let mut state = init();
+        return (0..n).map(|i| f(&mut state, i)).collect();
     }
     let threads = pool().helpers.len() + 1;
-    let inputs: Vec<Claimed<Option<T>>> = items.into_iter().map(|t| Claimed(UnsafeCell::new(Some(t)))).collect();
     let outputs: Vec<Claimed<Option<U>>> = (0..n).map(|_| Claimed(UnsafeCell::new(None))).collect();
     let left = Unclaimed::new(n);
     let caller = std::thread::current().id();
     let panicked: Mutex<Option<Box<dyn Any + Send>>> = Mutex::new(None);
     let work = || {
         let from_front = std::thread::current().id() == caller;
+        let mut state = None;
         while let Some(run) = left.claim(threads, from_front) {
             for i in run {
-                // SAFETY: `claim` hands out each index once, so this thread alone touches item `i` until
-                // the call ends (see `Claimed`).
-                let item = unsafe { (*inputs[i].0.get()).take() }.expect("each item is claimed once");
-                match catch_unwind(AssertUnwindSafe(|| f(item))) {
-                    // SAFETY: as above.
+                match catch_unwind(AssertUnwindSafe(|| f(state.get_or_insert_with(&init), i))) {
+                    // SAFETY: `claim` hands out each index once, so this thread alone touches output `i`
+                    // until the call ends (see `Claimed`).
                     Ok(u) => unsafe { *outputs[i].0.get() = Some(u) },
                     Err(payload) => {
                         let mut first = lock(&panicked);
@@ -258,10 +288,10 @@ impl Unclaimed {
     }
 }
 
-/// An item's input or output slot, shared by the threads of one [`map`] call without a lock: [`Unclaimed::claim`] gives
-/// each index to one thread, which alone reads the input and writes the output; the caller reads the
-/// outputs after [`run_shared`] has returned, when every helper has left the call (its `active -= 1`
-/// happens before the caller sees `active == 0`, both `SeqCst`), so the writes are visible.
+/// An item's input or output slot, shared by the threads of one [`map_indices`] call without a lock:
+/// [`Unclaimed::claim`] gives each index to one thread, which alone reads the input and writes the output;
+/// the caller reads the outputs after [`run_shared`] has returned, when every helper has left the call (its
+/// `active -= 1` happens before the caller sees `active == 0`, both `SeqCst`), so the writes are visible.
 struct Claimed<X>(UnsafeCell<X>);
 
 // SAFETY: see above; only one thread at a time touches a slot, and `X: Send` lets it move between threads.

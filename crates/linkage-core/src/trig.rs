@@ -54,23 +54,28 @@ pub(crate) fn sin_cos_reduced<M: MulAdd>(x: f64) -> (f64, f64) {
 /// [`kernel_sin_cos`] alone gives the same bits.
 pub(crate) const NO_REDUCTION: f64 = 0.78;
 
-/// [`sin_cos`] of two angles, `([sin x0, sin x1], [cos x0, cos x1])`, bit for bit: when both are below
-/// [`NO_REDUCTION`] as the kernels alone, two lanes at once; else one by one.
+/// [`sin_cos`] of each angle, `([sin x0, sin x1, ..], [cos x0, cos x1, ..])`, bit for bit: when all are below
+/// [`NO_REDUCTION`] as the kernels alone, all lanes at once (the angles of a pose, a grid's columns); else
+/// one by one.
 #[inline(always)]
-pub(crate) fn sin_cos2(x: [f64; 2]) -> ([f64; 2], [f64; 2]) {
-    if !(x[0].abs() < NO_REDUCTION && x[1].abs() < NO_REDUCTION) {
-        return sin_cos2_reduced(x);
+pub(crate) fn sin_cos_lanes<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
+    if !x.iter().fold(true, |small, v| small & (v.abs() < NO_REDUCTION)) {
+        return sin_cos_reduced_lanes(x);
     }
-    let (s0, c0) = kernel_sin_cos::<Plain>(x[0]);
-    let (s1, c1) = kernel_sin_cos::<Plain>(x[1]);
-    ([s0, s1], [c0, c1])
+    let (mut sin, mut cos) = ([0.0; N], [0.0; N]);
+    for i in 0..N {
+        (sin[i], cos[i]) = kernel_sin_cos::<Plain>(x[i]);
+    }
+    (sin, cos)
 }
 
 #[inline(never)]
-fn sin_cos2_reduced(x: [f64; 2]) -> ([f64; 2], [f64; 2]) {
-    let (s0, c0) = sin_cos(x[0]);
-    let (s1, c1) = sin_cos(x[1]);
-    ([s0, s1], [c0, c1])
+fn sin_cos_reduced_lanes<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
+    let (mut sin, mut cos) = ([0.0; N], [0.0; N]);
+    for i in 0..N {
+        (sin[i], cos[i]) = sin_cos(x[i]);
+    }
+    (sin, cos)
 }
 
 /// fdlibm's `__kernel_sin` / `__kernel_cos` (tail `y = 0`) on `[-pi/4, pi/4]`.
@@ -389,15 +394,24 @@ mod tests {
     }
 
     #[test]
-    fn sin_cos2_is_sin_cos_bit_for_bit() {
-        let xs: Vec<f64> = (-3000..=3000).map(|k| k as f64 * 1.1e-3).chain([0.0, -0.0, f64::NAN, 1e6]).collect();
-        for pair in xs.windows(2).chain([[0.78, -0.7799999999999999].as_slice(), &[0.7799999999999999, 0.78]]) {
-            let (s, c) = super::sin_cos2([pair[0], pair[1]]);
-            for i in 0..2 {
-                let (s0, c0) = sin_cos(pair[i]);
-                assert!(s[i].to_bits() == s0.to_bits() || (s0.is_nan() && s[i].is_nan()), "sin {}", pair[i]);
-                assert!(c[i].to_bits() == c0.to_bits() || (c0.is_nan() && c[i].is_nan()), "cos {}", pair[i]);
+    fn sin_cos_lanes_is_sin_cos_bit_for_bit() {
+        fn check<const N: usize>(x: &[f64]) {
+            let x: [f64; N] = x.try_into().unwrap();
+            let (s, c) = super::sin_cos_lanes(x);
+            for i in 0..N {
+                let (s0, c0) = sin_cos(x[i]);
+                assert!(s[i].to_bits() == s0.to_bits() || (s0.is_nan() && s[i].is_nan()), "sin {}", x[i]);
+                assert!(c[i].to_bits() == c0.to_bits() || (c0.is_nan() && c[i].is_nan()), "cos {}", x[i]);
             }
+        }
+        let xs: Vec<f64> = (-3000..=3000).map(|k| k as f64 * 1.1e-3).chain([0.0, -0.0, f64::NAN, 1e6]).collect();
+        // Two lanes (a pose's angles) and eight (a batch of grid columns), on both sides of NO_REDUCTION.
+        let edges = [[0.78, -0.7799999999999999].as_slice(), &[0.7799999999999999, 0.78]];
+        for pair in xs.windows(2).chain(edges) {
+            check::<2>(pair);
+        }
+        for batch in xs.windows(8) {
+            check::<8>(batch);
         }
     }
 

@@ -5,6 +5,7 @@
 //! of microseconds, less than a wake-up of rayon's pool on a virtual machine); each row's partial sums are
 //! combined in row order, so a parallel run returns bit-for-bit what a sequential one does.
 
+use std::marker::PhantomData;
 use std::mem::MaybeUninit;
 
 use serde::{Deserialize, Serialize};
@@ -207,22 +208,6 @@ pub struct WorkspaceMapsOut<'a> {
 impl WorkspaceMapsOut<'_> {
     fn lengths(&self) -> [usize; 6] {
         [self.real.len(), self.valid.len(), self.lambda.len(), self.max_joint_angle.len(), self.det_jx.len(), self.det_jq.len()]
-    }
-
-    /// Each grid row's slice of every map.
-    fn rows(&mut self, n_phi2: usize) -> Vec<MapRow<'_>> {
-        let rows = self.real.chunks_mut(n_phi2).zip(self.valid.chunks_mut(n_phi2)).zip(self.lambda.chunks_mut(n_phi2));
-        let more = self.max_joint_angle.chunks_mut(n_phi2).zip(self.det_jx.chunks_mut(n_phi2)).zip(self.det_jq.chunks_mut(n_phi2));
-        rows.zip(more)
-            .map(|(((real, valid), lambda), ((max_joint_angle, det_jx), det_jq))| MapRow {
-                real,
-                valid,
-                lambda,
-                max_joint_angle,
-                det_jx,
-                det_jq,
-            })
-            .collect()
     }
 }
 
@@ -491,55 +476,143 @@ fn push<S: RowSink>(kernel: &RowKernel, b: usize, out: &Batch, sink: &mut S, mir
     }
 }
 
-/// The rows to solve: each with its own outputs and, for a mirrored grid, the outputs of its partner row
-/// `n - 1 - i` (none for the centre row).
-fn pair_rows<R>(mut rows: Vec<R>, mirrored: bool) -> Vec<(usize, R, Option<R>)> {
-    if !mirrored {
-        return rows.into_iter().enumerate().map(|(i, r)| (i, r, None)).collect();
-    }
-    let n = rows.len();
-    let half = n.div_ceil(2);
-    let mut upper: Vec<Option<R>> = rows.split_off(half).into_iter().map(Some).collect();
-    rows.into_iter()
-        .enumerate()
-        .map(|(i, r)| {
-            let partner = n - 1 - i;
-            (i, r, if partner >= half { upper[partner - half].take() } else { None })
-        })
-        .collect()
+/// A slice of per-point outputs, handed out row by row to the threads of one grid evaluation: each takes
+/// its rows straight from the memory, with no list of row slices made first (that list, written by the
+/// caller and fetched by a helper, cost more than a microsecond of a 33 us grid).
+struct SharedRows<'a, T> {
+    start: *mut T,
+    len: usize,
+    row_len: usize,
+    _rows: PhantomData<&'a mut [T]>,
 }
 
-/// Every row of the grid, row `i` filling the sink made from `rows[i]` (its slices of the outputs), on the
-/// calling thread alone or shared with the pool's helpers; the row sums are combined in row order either way. With `mirrored`
-/// only the rows up to the middle are solved, each giving its partner too.
-fn eval_rows_into<R: Send, S: RowSink>(
-    kernel: &RowKernel,
+// SAFETY: the rows are `&mut [T]` handed to other threads, each row to one thread (see `row`).
+unsafe impl<T: Send> Sync for SharedRows<'_, T> {}
+
+impl<'a, T> SharedRows<'a, T> {
+    fn new(slice: &'a mut [T], row_len: usize) -> Self {
+        Self { start: slice.as_mut_ptr(), len: slice.len(), row_len, _rows: PhantomData }
+    }
+
+    /// Row `i`, entries `i * row_len..(i + 1) * row_len`.
+    ///
+    /// # Safety
+    /// Each row may be taken once while `self` is borrowed: two calls with the same `i` would alias.
+    unsafe fn row(&self, i: usize) -> &'a mut [T] {
+        let begin = i * self.row_len;
+        assert!(begin + self.row_len <= self.len, "row {i} is outside the slice");
+        // SAFETY: in bounds (checked above) of a slice borrowed mutably for 'a, and not aliased: the
+        // caller takes each row once.
+        unsafe { std::slice::from_raw_parts_mut(self.start.add(begin), self.row_len) }
+    }
+}
+
+/// Where a grid evaluation puts each row's results: a [`RowSink`] per row.
+trait RowOutputs: Sync {
+    type Sink: RowSink;
+
+    /// Row `i`'s sink.
+    ///
+    /// # Safety
+    /// At most one sink per row while `self` is borrowed (sinks that write maps hold the row's memory).
+    unsafe fn sink(&self, i: usize) -> Self::Sink;
+}
+
+/// The summary alone.
+struct SumOutputs;
+impl RowOutputs for SumOutputs {
+    type Sink = SumOnly;
+    unsafe fn sink(&self, _i: usize) -> SumOnly {
+        SumOnly(LaneSums::default())
+    }
+}
+
+/// The summary and every map.
+struct MapOutputs<'a> {
+    real: SharedRows<'a, MaybeUninit<bool>>,
+    valid: SharedRows<'a, MaybeUninit<bool>>,
+    lambda: SharedRows<'a, MaybeUninit<f64>>,
+    max_joint_angle: SharedRows<'a, MaybeUninit<f64>>,
+    det_jx: SharedRows<'a, MaybeUninit<f64>>,
+    det_jq: SharedRows<'a, MaybeUninit<f64>>,
+}
+
+impl<'a> MapOutputs<'a> {
+    fn new(out: WorkspaceMapsOut<'a>, row_len: usize) -> Self {
+        Self {
+            real: SharedRows::new(out.real, row_len),
+            valid: SharedRows::new(out.valid, row_len),
+            lambda: SharedRows::new(out.lambda, row_len),
+            max_joint_angle: SharedRows::new(out.max_joint_angle, row_len),
+            det_jx: SharedRows::new(out.det_jx, row_len),
+            det_jq: SharedRows::new(out.det_jq, row_len),
+        }
+    }
+}
+
+impl<'a> RowOutputs for MapOutputs<'a> {
+    type Sink = SumAndMaps<'a>;
+    unsafe fn sink(&self, i: usize) -> SumAndMaps<'a> {
+        // SAFETY: row `i` is taken once (this function's contract).
+        let row = unsafe {
+            MapRow {
+                real: self.real.row(i),
+                valid: self.valid.row(i),
+                lambda: self.lambda.row(i),
+                max_joint_angle: self.max_joint_angle.row(i),
+                det_jx: self.det_jx.row(i),
+                det_jq: self.det_jq.row(i),
+            }
+        };
+        SumAndMaps(LaneSums::default(), row)
+    }
+}
+
+/// The summary and each point's smallest joint-angle cosine.
+struct JointCosOutputs<'a>(SharedRows<'a, MaybeUninit<f64>>);
+impl<'a> RowOutputs for JointCosOutputs<'a> {
+    type Sink = SumAndJointCos<'a>;
+    unsafe fn sink(&self, i: usize) -> SumAndJointCos<'a> {
+        // SAFETY: row `i` is taken once (this function's contract).
+        SumAndJointCos(LaneSums::default(), unsafe { self.0.row(i) })
+    }
+}
+
+/// Every row of the grid into `outputs`, on the calling thread alone or shared with the pool's helpers; the
+/// row sums are combined in row order either way. With `mirrored` only the rows up to the middle are solved,
+/// row `i` giving its partner `n - 1 - i` too (the centre row of an odd count has none).
+fn eval_rows_into<O: RowOutputs>(
+    linkage: &Linkage,
+    cos_limit: f64,
     grid: &Grid,
     par: Parallelism,
     mirrored: bool,
-    rows: Vec<R>,
-    sink_for_row: impl Fn(R) -> S + Sync,
+    outputs: &O,
 ) -> WorkspaceSummary {
-    let solve = |(i, row_out, partner_out): (usize, R, Option<R>)| {
-        let mut sink = sink_for_row(row_out);
-        let mut partner = partner_out.map(&sink_for_row);
-        eval_row(kernel, grid.phi1.value(i), &mut sink, partner.as_mut());
-        (i, sink.sums(), partner.map(|p| p.sums()))
+    let n = grid.phi1.len;
+    let solved = if mirrored { n.div_ceil(2) } else { n };
+    let solve = |kernel: &mut RowKernel, i: usize| {
+        let partner = n - 1 - i;
+        // SAFETY: each `i < solved` comes here once, and its rows are its own: `i` itself, and with `mirrored`
+        // the partner `n - 1 - i >= solved`, which only `i` has (the centre row, `partner == i`, has none).
+        let mut sink = unsafe { outputs.sink(i) };
+        let mut mirror = (mirrored && partner != i).then(|| unsafe { outputs.sink(partner) });
+        eval_row(kernel, grid.phi1.value(i), &mut sink, mirror.as_mut());
+        (sink.sums(), mirror.map(|m| m.sums()))
     };
-    let work = pair_rows(rows, mirrored);
-    let solved: Vec<(usize, RowSums, Option<RowSums>)> = match par {
-        Parallelism::Sequential => work.into_iter().map(solve).collect(),
-        Parallelism::Parallel => crate::pool::map(work, solve),
-    };
-    let n1 = grid.phi1.len;
-    let mut sums = vec![RowSums::default(); n1];
-    for (i, row, partner) in solved {
-        sums[i] = row;
-        if let Some(p) = partner {
-            sums[n1 - 1 - i] = p;
+    // Each thread makes its own kernel (a few kilobytes of column tables): made by the caller and read by a
+    // helper, the tables' memory would have to be fetched back from the helper's cache before the next
+    // call could write it.
+    let kernel = || RowKernel::new(linkage, &grid.phi2, cos_limit);
+    let rows: Vec<(RowSums, Option<RowSums>)> = match par {
+        Parallelism::Sequential => {
+            let mut kernel = kernel();
+            (0..solved).map(|i| solve(&mut kernel, i)).collect()
         }
-    }
-    summarize(sums.into_iter(), grid.len())
+        Parallelism::Parallel => crate::pool::map_indices(solved, kernel, solve),
+    };
+    let in_order = (0..n).map(|i| if i < solved { rows[i].0 } else { rows[n - 1 - i].1.expect("a solved row's partner") });
+    summarize(in_order, grid.len())
 }
 
 fn summarize(rows: impl Iterator<Item = RowSums>, n_total: usize) -> WorkspaceSummary {
@@ -594,11 +667,7 @@ impl Linkage {
     pub fn evaluate_workspace(&self, settings: &WorkspaceSettings, par: Parallelism) -> Result<WorkspaceSummary> {
         let cos_limit = check_settings(settings)?;
         let grid = &settings.grid;
-        let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
-        // Rows of nothing: a `Vec<()>` does not allocate.
-        Ok(eval_rows_into(&kernel, grid, par, self.mirrored_rows(grid), vec![(); grid.phi1.len], |()| {
-            SumOnly(LaneSums::default())
-        }))
+        Ok(eval_rows_into(self, cos_limit, grid, par, self.mirrored_rows(grid), &SumOutputs))
     }
 
     /// The summary and every per-point map (real, valid, `lambda`, largest joint angle, `det Jx`, `det Jq`).
@@ -628,13 +697,12 @@ impl Linkage {
         cos_limit: f64,
         par: Parallelism,
         mirrored: bool,
-        mut out: WorkspaceMapsOut<'_>,
+        out: WorkspaceMapsOut<'_>,
     ) -> Result<WorkspaceSummary> {
         if let Some(&len) = out.lengths().iter().find(|&&len| len != grid.len()) {
             return Err(crate::error::invalid("map length", len as f64, "must equal the grid size"));
         }
-        let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
-        Ok(eval_rows_into(&kernel, grid, par, mirrored, out.rows(grid.phi2.len), |row| SumAndMaps(LaneSums::default(), row)))
+        Ok(eval_rows_into(self, cos_limit, grid, par, mirrored, &MapOutputs::new(out, grid.phi2.len)))
     }
 
     fn workspace_maps(&self, settings: &WorkspaceSettings, par: Parallelism, mirrored: bool) -> Result<WorkspaceReport> {
@@ -689,13 +757,10 @@ impl Linkage {
         if joint_cos.len() != grid.len() {
             return Err(crate::error::invalid("joint_cos length", joint_cos.len() as f64, "must equal the grid size"));
         }
-        let kernel = RowKernel::new(self, &grid.phi2.values(), cos_limit);
         // SAFETY: the row sinks write only initialised values.
         let joint_cos = unsafe { crate::as_uninit_mut(joint_cos) };
-        let rows = joint_cos.chunks_mut(grid.phi2.len).collect();
-        Ok(eval_rows_into(&kernel, grid, par, self.mirrored_rows(grid), rows, |row| {
-            SumAndJointCos(LaneSums::default(), row)
-        }))
+        let outputs = JointCosOutputs(SharedRows::new(joint_cos, grid.phi2.len));
+        Ok(eval_rows_into(self, cos_limit, grid, par, self.mirrored_rows(grid), &outputs))
     }
 
     /// The real-solution map (paper Fig. 4, light region): `true` where both chains have real IK, row-major.
@@ -713,7 +778,7 @@ mod tests {
     /// The summary on the kernel path of multiply-add flavour `M`, every row solved on this thread.
     fn summary_on_path<M: crate::trig::MulAdd>(l: &Linkage, settings: &WorkspaceSettings) -> WorkspaceSummary {
         let grid = &settings.grid;
-        let kernel = RowKernel::new(l, &grid.phi2.values(), check_settings(settings).unwrap());
+        let kernel = RowKernel::new(l, &grid.phi2, check_settings(settings).unwrap());
         let rows = (0..grid.phi1.len).map(|i| {
             let mut sink = SumOnly(LaneSums::default());
             eval_row_portable::<_, M>(&kernel, grid.phi1.value(i), &mut sink, None);

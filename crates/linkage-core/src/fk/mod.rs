@@ -85,7 +85,7 @@ pub(crate) struct Closure<'a> {
 impl<'a> Closure<'a> {
     #[inline]
     pub fn new(linkage: &'a Linkage, alpha: ServoAngles) -> Self {
-        let ([s1, s2], [c1, c2]) = crate::trig::sin_cos2([alpha.alpha1, alpha.alpha2]);
+        let ([s1, s2], [c1, c2]) = crate::trig::sin_cos_lanes([alpha.alpha1, alpha.alpha2]);
         let [ch1, ch2] = linkage.chains();
         let servo_cs = [(c1, s1), (c2, s2)];
         let crank_joint = PoseGeometry::with_foot_joints(linkage, FootRotation::new(FootAngles::ZERO), [Default::default(); 2], servo_cs).crank_joint;
