@@ -269,6 +269,7 @@ impl LaneSums {
         }
     }
 
+    #[inline(always)]
     fn total(&self) -> RowSums {
         RowSums {
             n_real: self.n_real.iter().sum(),
@@ -301,6 +302,7 @@ struct SumOnly(LaneSums);
 impl RowSink for SumOnly {
     const MAPS: bool = false;
     const EVERY_LAMBDA: bool = false;
+    #[inline(always)]
     fn sums(&self) -> RowSums {
         self.0.total()
     }
@@ -323,6 +325,7 @@ struct MapRow<'a> {
 struct SumAndMaps<'a>(LaneSums, MapRow<'a>);
 impl RowSink for SumAndMaps<'_> {
     const ANGLES: bool = true;
+    #[inline(always)]
     fn sums(&self) -> RowSums {
         self.0.total()
     }
@@ -362,6 +365,7 @@ fn copy_lanes<T: Copy>(dst: &mut [MaybeUninit<T>], src: &[T; LANES]) {
 struct SumAndJointCos<'a>(LaneSums, &'a mut [MaybeUninit<f64>]);
 impl RowSink for SumAndJointCos<'_> {
     const EVERY_LAMBDA: bool = false;
+    #[inline(always)]
     fn sums(&self) -> RowSums {
         self.0.total()
     }
@@ -377,7 +381,7 @@ impl RowSink for SumAndJointCos<'_> {
 /// so the two may differ in the last bits; the AVX-512 and AVX2 paths give the same bits (the same fused
 /// operations, IEEE `sqrt` and division, lane by lane), and each path gives the same bits on one thread or
 /// on several.
-fn eval_row<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) {
+fn eval_row<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) -> (RowSums, Option<RowSums>) {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::is_x86_feature_detected as has;
@@ -395,26 +399,34 @@ fn eval_row<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Opt
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,fma")]
-fn eval_row_avx512<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) {
+fn eval_row_avx512<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) -> (RowSums, Option<RowSums>) {
     eval_row_portable::<S, crate::trig::Fused>(kernel, phi1, sink, mirror)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn eval_row_avx2<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) {
+fn eval_row_avx2<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) -> (RowSums, Option<RowSums>) {
     eval_row_portable::<S, crate::trig::Fused>(kernel, phi1, sink, mirror)
 }
 
 /// One row of the grid: fixed `phi1`, every `phi2` column, in batches of the kernel.
 #[inline(always)]
-fn eval_row_portable<S: RowSink, M: crate::trig::MulAdd>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) {
+fn eval_row_portable<S: RowSink, M: crate::trig::MulAdd>(
+    kernel: &RowKernel,
+    phi1: f64,
+    sink: &mut S,
+    mut mirror: Option<&mut S>,
+) -> (RowSums, Option<RowSums>) {
     let frame = kernel.row_frame(phi1);
     // The mirror flag as a constant of each copy: a run-time flag inside the lane loops keeps the compiler
     // from vectorising them.
-    match mirror {
+    match mirror.as_deref_mut() {
         None => eval_chunks::<S, M, false>(kernel, &frame, sink, None),
         Some(mirror) => eval_chunks::<S, M, true>(kernel, &frame, sink, Some(mirror)),
     }
+    // The totals here, in the vector code: added up outside it, by scalar loads of the lane sums that vector
+    // stores had just written, each row stalled on the stores (about a microsecond of a parallel maps call).
+    (sink.sums(), mirror.map(|m| m.sums()))
 }
 
 /// The row's batches, chunk by chunk: stage one over the chunk, then stage two batch by batch into the sinks.
@@ -597,8 +609,7 @@ fn eval_rows_into<O: RowOutputs>(
         // the partner `n - 1 - i >= solved`, which only `i` has (the centre row, `partner == i`, has none).
         let mut sink = unsafe { outputs.sink(i) };
         let mut mirror = (mirrored && partner != i).then(|| unsafe { outputs.sink(partner) });
-        eval_row(kernel, grid.phi1.value(i), &mut sink, mirror.as_mut());
-        (sink.sums(), mirror.map(|m| m.sums()))
+        eval_row(kernel, grid.phi1.value(i), &mut sink, mirror.as_mut())
     };
     // Each thread makes its own kernel (a few kilobytes of column tables): made by the caller and read by a
     // helper, the tables' memory would have to be fetched back from the helper's cache before the next
@@ -781,8 +792,7 @@ mod tests {
         let kernel = RowKernel::new(l, &grid.phi2, check_settings(settings).unwrap());
         let rows = (0..grid.phi1.len).map(|i| {
             let mut sink = SumOnly(LaneSums::default());
-            eval_row_portable::<_, M>(&kernel, grid.phi1.value(i), &mut sink, None);
-            sink.sums()
+            eval_row_portable::<_, M>(&kernel, grid.phi1.value(i), &mut sink, None).0
         });
         summarize(rows, grid.len())
     }
