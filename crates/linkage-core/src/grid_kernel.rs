@@ -402,9 +402,10 @@ impl RowKernel {
 }
 
 /// Both chains' [`ChainColumns`] on the `phi2` axis, for the chains' foot joints `p` and foot housings `u0`
-/// (`feet`), on the widest vector unit this CPU has: as scalar code, the sines and cosines of the columns
-/// were most of the time a kernel took to make (1.6 us of a 35 us grid). Every path does the same separate
-/// multiplies and adds, so all give the same bits.
+/// (`feet`), on the widest vector unit this CPU has. Each thread of a grid call makes them (see
+/// `eval_rows_into`): on the paper grid 0.35 us on the AVX-512 path, about 0.6 us as SSE2 code, and 1.5 us
+/// when they were built with `array::map`. Every path does the same separate multiplies and adds, so all
+/// give the same bits.
 fn column_tables(feet: &[([f64; 3], [f64; 3]); 2], phi2: &Axis) -> Vec<[ChainColumns; 2]> {
     #[cfg(target_arch = "x86_64")]
     {

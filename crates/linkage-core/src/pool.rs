@@ -322,6 +322,40 @@ mod tests {
     }
 
     #[test]
+    fn each_thread_makes_its_state_once_per_call() {
+        use std::sync::atomic::AtomicUsize;
+        let threads = pool().helpers.len() + 1;
+        for n in [0, 1, 2, 51, 1000] {
+            for _ in 0..20 {
+                let made = AtomicUsize::new(0);
+                // Each state counts its own items: together they count every item once.
+                let counted = AtomicUsize::new(0);
+                struct State<'a>(usize, &'a AtomicUsize);
+                impl Drop for State<'_> {
+                    fn drop(&mut self) {
+                        self.1.fetch_add(self.0, SeqCst);
+                    }
+                }
+                let out = map_indices(
+                    n,
+                    || {
+                        made.fetch_add(1, SeqCst);
+                        State(0, &counted)
+                    },
+                    |state, i| {
+                        state.0 += 1;
+                        slow_square(i as u64)
+                    },
+                );
+                assert_eq!(out, (0..n as u64).map(slow_square).collect::<Vec<_>>(), "n = {n}");
+                let made = made.load(SeqCst);
+                assert!(made <= threads.min(n.max(1)), "n = {n}: {made} states for {threads} threads");
+                assert_eq!(counted.load(SeqCst), n, "n = {n}");
+            }
+        }
+    }
+
+    #[test]
     fn claims_from_both_ends_hand_out_every_index_once() {
         for n in [1, 2, 3, 51, 1000, u32::MAX as usize] {
             let left = Unclaimed::new(n);
