@@ -37,6 +37,8 @@ struct ChainConsts {
     h_par: [f64; 3],
     h_perp: [f64; 3],
     h_nx: [f64; 3],
+    /// `r_perp . h_perp`, which equals `(n x r) . (n x h)` (see [`RowKernel::chain_row`]).
+    crank_offset: f64,
     /// `z` of the foot joint `p` and of the foot housing `u0` (kept by `Rz(phi2)`).
     p_z: f64,
     u_z: f64,
@@ -63,9 +65,10 @@ struct ChainFrame {
     e3_z: f64,
     r_perp: [f64; 3],
     nxr: [f64; 3],
-    h_par: [f64; 3],
-    h_perp: [f64; 3],
-    h_nx: [f64; 3],
+    /// `x`, `y` of the turned `h_par`, `h_perp`, `n x h`, and `d_z` times their `z` (plus `crank_offset` for
+    /// `h_par`): `d . h` is then two multiply-adds (see [`RowKernel::chain_row`]).
+    h_xy: [[f64; 2]; 3],
+    h_z: [f64; 3],
 }
 
 /// Both chains' [`ChainFrame`] for one row.
@@ -185,6 +188,7 @@ impl RowKernel {
                 h_par: arr(&h_par),
                 h_perp: arr(&(h - h_par)),
                 h_nx: arr(&n.cross(&h)),
+                crank_offset: c.r_perp.dot(&(h - h_par)),
                 p_z: s.p.z,
                 u_z: linkage.neutral_rod[k].z,
                 inv_l: 1.0 / s.l,
@@ -214,6 +218,7 @@ impl RowKernel {
         let (r_perp, nxr) = (turn(&ch.r_perp), turn(&ch.nxr));
         let (two_nxr, two_rperp) = (nxr.map(|x| 2.0 * x), r_perp.map(|x| 2.0 * x));
         let d_z = centre[2] - ch.p_z;
+        let h = [turn(&ch.h_par), turn(&ch.h_perp), turn(&ch.h_nx)];
         ChainFrame {
             centre_xy: [centre[0], centre[1]],
             d_z,
@@ -224,9 +229,8 @@ impl RowKernel {
             e3_z: d_z * d_z + ch.e3_offset,
             r_perp,
             nxr,
-            h_par: turn(&ch.h_par),
-            h_perp: turn(&ch.h_perp),
-            h_nx: turn(&ch.h_nx),
+            h_xy: h.map(|v| [v[0], v[1]]),
+            h_z: [d_z * h[0][2] + ch.crank_offset, d_z * h[1][2], d_z * h[2][2]],
         }
     }
 
@@ -308,15 +312,21 @@ impl RowKernel {
         // The rod w = q - R p = (s + r_par + ca r_perp + sa n x r) - R p = d + ca r_perp + sa n x r, in the
         // foot's frame, times norm.
         let w: [f64; 3] = std::array::from_fn(|i| M::madd(c, f.r_perp[i], M::madd(s, f.nxr[i], n * d[i])));
-        // Crank housing Rot(n, alpha) h0 times norm, and the foot housing, which the foot's frame leaves at
-        // Rz(phi2) u0. |w| = l on the IK solution, so the joint cosines are w.h / (l norm^2), w.u / (l norm).
-        let hc: [f64; 3] = std::array::from_fn(|i| M::madd(c, f.h_perp[i], M::madd(s, f.h_nx[i], n * f.h_par[i])));
-        let crank = M::madd(w[0], hc[0], M::madd(w[1], hc[1], w[2] * hc[2]));
+        // The crank housing Rot(n, alpha) h0 = ca h_perp + sa n x h + h_par, times norm, is hc; |w| = l on the
+        // IK solution, so the crank joint's cosine is w . hc / (l norm^2). In w . hc the crank's own terms
+        // reduce: r_perp and n x r lie across the axis at right angles and equal lengths, and so do h_perp and
+        // n x h, so r_perp . h_perp = (n x r) . (n x h) = crank_offset, r_perp . (n x h) = -(n x r) . h_perp,
+        // and both are across h_par; with ca^2 + sa^2 = norm^2 what is left is
+        // w . hc = norm (norm (d . h_par + crank_offset) + ca d . h_perp + sa d . (n x h)).
+        let d_dot = |k: usize| M::madd(d[0], f.h_xy[k][0], M::madd(d[1], f.h_xy[k][1], f.h_z[k]));
+        let crank = M::madd(n, d_dot(0), M::madd(c, d_dot(1), s * d_dot(2)));
+        // The foot housing, which the foot's frame leaves at Rz(phi2) u0: its cosine is w . u / (l norm). So
+        // both joints' products carry one factor norm.
         let foot = M::madd(w[0], cux[lane], M::madd(w[1], cuy[lane], w[2] * ch.u_z));
         let limit_n = ch.limit_l * n;
-        let within = (crank >= limit_n * n) & (foot >= limit_n);
+        let within = (crank >= limit_n) & (foot >= limit_n);
         let inv = 1.0 / n;
-        let cos = (crank * inv * inv).min(foot * inv) * ch.inv_l;
+        let cos = crank.min(foot) * inv * ch.inv_l;
         // In the foot's frame d(R p)/d phi1 = y x p and d(R p)/d phi2 = z x p: Jx's row is
         // -2 (w . (y x p), w . (z x p)).
         let jx = [M::madd(w[0], ch.p_z, -(w[2] * px)), M::madd(w[1], px, -(w[0] * py))];
