@@ -438,8 +438,11 @@ fn eval_chunks<S: RowSink, M: crate::trig::MulAdd, const MIRROR: bool>(
     mut mirror: Option<&mut S>,
 ) {
     let mut angles = ChunkAngles::default();
-    for first in (0..kernel.batches()).step_by(CHUNK) {
-        let count = (kernel.batches() - first).min(CHUNK);
+    // Sinks that write maps run chunks of half the size (measured: parallel maps 0.3 us faster of 29, in 8
+    // of 8 alternations; chunks of 4 to 7 all were, and the summary is no faster with them).
+    let chunk = if S::MAPS { CHUNK / 2 } else { CHUNK };
+    for first in (0..kernel.batches()).step_by(chunk) {
+        let count = (kernel.batches() - first).min(chunk);
         kernel.servo_angles::<M>(frame, first, count, &mut angles);
         if S::MAPS {
             // Sinks that write maps: the chunk's batches first, then the writes. Pushed one by one, the
