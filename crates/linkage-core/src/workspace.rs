@@ -261,8 +261,12 @@ impl LaneSums {
             let valid = counted & out.valid[lane];
             let lambda = out.lambda_at::<MIRRORED>()[lane];
             let finite = lambda.is_finite();
-            self.n_real[lane] += (counted & out.real[lane]) as usize;
-            self.n_valid[lane] += valid as usize;
+            // A mirrored row's flags are its partner's, and so are its counts (`eval_row_portable` takes them
+            // from the partner): it adds up only what depends on its own `lambda` (2 % of the maps' time).
+            if !MIRRORED {
+                self.n_real[lane] += (counted & out.real[lane]) as usize;
+                self.n_valid[lane] += valid as usize;
+            }
             self.n_valid_singular[lane] += (valid & !finite) as usize;
             // Adding +0.0 leaves a sum of non-negative numbers unchanged.
             self.lambda_sum[lane] += if valid & finite { lambda } else { 0.0 };
@@ -426,7 +430,9 @@ fn eval_row_portable<S: RowSink, M: crate::trig::MulAdd>(
     }
     // The totals here, in the vector code: added up outside it, by scalar loads of the lane sums that vector
     // stores had just written, each row stalled on the stores (about a microsecond of a parallel maps call).
-    (sink.sums(), mirror.map(|m| m.sums()))
+    let row = sink.sums();
+    // The mirrored row has the same flags (see `LaneSums::add`).
+    (row, mirror.map(|m| RowSums { n_real: row.n_real, n_valid: row.n_valid, ..m.sums() }))
 }
 
 /// The row's batches, chunk by chunk: stage one over the chunk, then stage two batch by batch into the sinks.
