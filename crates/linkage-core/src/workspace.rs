@@ -487,12 +487,13 @@ fn push<S: RowSink>(kernel: &RowKernel, b: usize, out: &Batch, sink: &mut S, mir
     sink.push::<false>(b * LANES, out, kernel.lanes_in(b));
     if let Some(mirror) = mirror {
         // Everything but lambda is the same at the mirrored pose. The summary's batch, still in registers,
-        // is copied with the other lambda: pushed as it is, with the flag, the summary ran four times
-        // slower (its lane loops were no longer vectorised).
+        // is copied with the other lambda: pushed as it is, the summary ran four times slower (its lane
+        // loops were no longer vectorised). Pushed as the mirror's (`<true>`), it is counted only for its
+        // `lambda` (see `LaneSums::add`).
         if S::MAPS {
             mirror.push::<true>(b * LANES, out, kernel.lanes_in(b));
         } else {
-            mirror.push::<false>(b * LANES, &Batch { lambda: out.lambda_mirror, ..*out }, kernel.lanes_in(b));
+            mirror.push::<true>(b * LANES, &Batch { lambda: out.lambda_mirror, ..*out }, kernel.lanes_in(b));
         }
     }
 }
