@@ -521,11 +521,11 @@ impl<'a, T> SharedRows<'a, T> {
     /// # Safety
     /// Each row may be taken once while `self` is borrowed: two calls with the same `i` would alias.
     unsafe fn row(&self, i: usize) -> &'a mut [T] {
-        let begin = i * self.row_len;
-        assert!(begin + self.row_len <= self.len, "row {i} is outside the slice");
+        let end = (i + 1).checked_mul(self.row_len).filter(|&end| end <= self.len);
+        let end = end.unwrap_or_else(|| panic!("row {i} is outside the slice"));
         // SAFETY: in bounds (checked above) of a slice borrowed mutably for 'a, and not aliased: the
         // caller takes each row once.
-        unsafe { std::slice::from_raw_parts_mut(self.start.add(begin), self.row_len) }
+        unsafe { std::slice::from_raw_parts_mut(self.start.add(end - self.row_len), self.row_len) }
     }
 }
 
