@@ -16,7 +16,8 @@ use crate::workspace::Axis;
 /// Poses per batch.
 pub(crate) const LANES: usize = 8;
 
-/// Batches per chunk: how far the kernel's first stage runs ahead of the second (see [`RowKernel::servo_angles`]).
+/// Batches per chunk: how far the kernel's first stage runs ahead of the second (see [`RowKernel::servo_angles`]);
+/// sinks that write maps run chunks of half of it (see `workspace::eval_chunks`).
 pub(crate) const CHUNK: usize = 8;
 
 type Lanes = [f64; LANES];

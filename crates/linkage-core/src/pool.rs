@@ -204,6 +204,11 @@ pub fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) -> Vec<U>
 /// per call, before its first index): scratch, or tables that each thread should hold in its own memory.
 /// Results must not depend on which thread's state `f` gets.
 ///
+/// A panic in `init` or `f` reaches the caller, after every index has run or been given up. Until then the
+/// thread goes on with its next index: with the same state after a panic in `f` (which may have left it
+/// half-updated: `f` must not rely on it then, as results of a call that panics are not returned), or
+/// calling `init` again after a panic in `init`. A panic while a helper drops its state is not passed on.
+///
 /// Items by index need no list of them: a list is written by the caller and then fetched by the helpers,
 /// and memory that another core has read must be fetched back from it before it can be written again (by
 /// the next call). For the same reason a thread's tables are better its own than shared.
@@ -218,7 +223,10 @@ pub fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) -> Vec<U>
 /// assert_eq!(lengths, [1, 2, 3]);
 /// ```
 pub fn map_indices<U: Send, S>(n: usize, init: impl Fn() -> S + Sync, f: impl Fn(&mut S, usize) -> U + Sync) -> Vec<U> {
-    if n <= 1 || n > u32::MAX as usize {
+    if n == 0 {
+        return Vec::new();
+    }
+    if n == 1 || n > u32::MAX as usize {
         // Nothing to share (handing the call to the helpers would only cost the hand-off), or more items
         // than the claims' 32-bit ends count (billions of microsecond items: the hand-off is no matter).
         let mut state = init();
@@ -326,7 +334,13 @@ mod tests {
         use std::sync::atomic::AtomicUsize;
         let threads = pool().helpers.len() + 1;
         for n in [0, 1, 2, 51, 1000] {
-            for _ in 0..20 {
+            let mut most_states = 0;
+            // Twenty calls, and for the long one as many more as it takes a helper to join one (the other
+            // tests' calls keep the helpers busy at times).
+            for call in 0.. {
+                if call >= 20 && (n < 1000 || most_states >= 2.min(threads) || call >= 500) {
+                    break;
+                }
                 let made = AtomicUsize::new(0);
                 // Each state counts its own items: together they count every item once.
                 let counted = AtomicUsize::new(0);
@@ -349,8 +363,13 @@ mod tests {
                 );
                 assert_eq!(out, (0..n as u64).map(slow_square).collect::<Vec<_>>(), "n = {n}");
                 let made = made.load(SeqCst);
-                assert!(made <= threads.min(n.max(1)), "n = {n}: {made} states for {threads} threads");
+                assert!(made <= threads.min(n), "n = {n}: {made} states for {threads} threads");
                 assert_eq!(counted.load(SeqCst), n, "n = {n}");
+                most_states = most_states.max(made);
+            }
+            // A thousand items of a few microseconds each: a helper takes part in some of the calls.
+            if n == 1000 && threads > 1 {
+                assert!(most_states >= 2, "no helper made a state in 500 calls");
             }
         }
     }

@@ -253,7 +253,8 @@ struct LaneSums {
 }
 
 impl LaneSums {
-    /// Lanes `0..n` of a kernel batch, of its mirrored row with `MIRRORED` (see [`RowSink::push`]).
+    /// Lanes `0..n` of a kernel batch, of its mirrored row with `MIRRORED` (see [`RowSink::push`]); a mirrored
+    /// row's `n_real` and `n_valid` are left at zero (see below).
     #[inline(always)]
     fn add<const MIRRORED: bool>(&mut self, out: &Batch, n: usize) {
         for lane in 0..LANES {
@@ -298,7 +299,8 @@ trait RowSink {
     /// the mirrored row (whose `lambda` is `out.lambda_mirror`, everything else the same). A flag, not a
     /// copy of the batch with the other `lambda`: that copy was 4 % of the maps' time.
     fn push<const MIRRORED: bool>(&mut self, start: usize, out: &Batch, n: usize);
-    /// The row's totals.
+    /// The row's totals; a mirrored row's without `n_real` and `n_valid`, which `eval_row_portable` takes
+    /// from its partner.
     fn sums(&self) -> RowSums;
 }
 
@@ -453,7 +455,7 @@ fn eval_chunks<S: RowSink, M: crate::trig::MulAdd, const MIRROR: bool>(
         if S::MAPS {
             // Sinks that write maps: the chunk's batches first, then the writes. Pushed one by one, the
             // compiler leaves stage two unvectorised (measured: three times slower). Not zeroed first: that
-            // was 6 % of the maps' time (3 KB a chunk).
+            // was 6 % of the maps' time (3 KB a chunk of 8).
             let mut buffer = [MaybeUninit::<Batch>::uninit(); CHUNK];
             for (i, out) in buffer.iter_mut().enumerate().take(count) {
                 out.write(kernel.finish::<M>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA));
@@ -486,10 +488,11 @@ fn eval_chunks<S: RowSink, M: crate::trig::MulAdd, const MIRROR: bool>(
 fn push<S: RowSink>(kernel: &RowKernel, b: usize, out: &Batch, sink: &mut S, mirror: &mut Option<&mut S>) {
     sink.push::<false>(b * LANES, out, kernel.lanes_in(b));
     if let Some(mirror) = mirror {
-        // Everything but lambda is the same at the mirrored pose. The summary's batch, still in registers,
-        // is copied with the other lambda: pushed as it is, the summary ran four times slower (its lane
-        // loops were no longer vectorised). Pushed as the mirror's (`<true>`), it is counted only for its
-        // `lambda` (see `LaneSums::add`).
+        // Everything but lambda is the same at the mirrored pose, and the mirror's sink reads
+        // `lambda_mirror` (`<true>`; it counts only what depends on it, see `LaneSums::add`). The summary's
+        // batch, still in registers, is pushed as a copy whose `lambda` is `lambda_mirror` too, though that
+        // field is not read: pushed through the reference to it, or as a plain copy, the summary ran four
+        // times slower (its lane loops were no longer vectorised; measured both).
         if S::MAPS {
             mirror.push::<true>(b * LANES, out, kernel.lanes_in(b));
         } else {
@@ -519,9 +522,9 @@ impl<'a, T> SharedRows<'a, T> {
     /// Row `i`, entries `i * row_len..(i + 1) * row_len`.
     ///
     /// # Safety
-    /// Each row may be taken once while `self` is borrowed: two calls with the same `i` would alias.
+    /// Each row may be taken at most once for `'a`: two rows of the same `i` alive at once would alias.
     unsafe fn row(&self, i: usize) -> &'a mut [T] {
-        let end = (i + 1).checked_mul(self.row_len).filter(|&end| end <= self.len);
+        let end = i.checked_add(1).and_then(|rows| rows.checked_mul(self.row_len)).filter(|&end| end <= self.len);
         let end = end.unwrap_or_else(|| panic!("row {i} is outside the slice"));
         // SAFETY: in bounds (checked above) of a slice borrowed mutably for 'a, and not aliased: the
         // caller takes each row once.
@@ -536,7 +539,7 @@ trait RowOutputs: Sync {
     /// Row `i`'s sink.
     ///
     /// # Safety
-    /// At most one sink per row while `self` is borrowed (sinks that write maps hold the row's memory).
+    /// At most one sink per row for the outputs' lifetime (sinks that write maps hold the row's memory).
     unsafe fn sink(&self, i: usize) -> Self::Sink;
 }
 
@@ -858,7 +861,8 @@ mod tests {
                 assert!(close(&h.lambda, &f.lambda, 1e-12));
                 assert!(close(&h.max_joint_angle, &f.max_joint_angle, 1e-12));
                 assert!(close(&h.det_jx, &f.det_jx, 1e-11) && close(&h.det_jq, &f.det_jq, 1e-11));
-                assert_eq!((half.summary.n_valid, half.summary.n_real), (full.summary.n_valid, full.summary.n_real));
+                let counts = |s: &WorkspaceSummary| (s.n_valid, s.n_real, s.n_valid_singular, s.n_total);
+                assert_eq!(counts(&half.summary), counts(&full.summary));
                 let (eh, ef) = (half.summary.eta.unwrap(), full.summary.eta.unwrap());
                 assert!((eh - ef).abs() <= 1e-13 * ef, "{eh} {ef}");
                 // The summary-only and joint-cosine paths take the same rows.
@@ -870,6 +874,25 @@ mod tests {
                 assert!(close(&angles, &h.max_joint_angle, 1e-12));
             }
         }
+    }
+
+    /// Rows of a shared slice are in bounds or refused, also for an index whose row end would not fit in a
+    /// `usize`.
+    #[test]
+    fn shared_rows_refuse_rows_outside_the_slice() {
+        let mut data = [0u8; 10];
+        let rows = SharedRows::new(&mut data, 5);
+        // SAFETY: each row is taken once.
+        unsafe {
+            rows.row(1)[4] = 7;
+            assert_eq!(rows.row(0).len(), 5);
+        }
+        for i in [2, usize::MAX / 5, usize::MAX] {
+            // SAFETY: the calls panic before any row is made.
+            let refused = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| unsafe { rows.row(i).len() }));
+            assert!(refused.is_err(), "row {i}");
+        }
+        assert_eq!(data[9], 7);
     }
 
     /// The maps go into memory that is not initialised: every entry must be written, on mirrored and full
