@@ -186,6 +186,10 @@ impl Drop for LeaveOnDrop {
 /// assert_eq!(squares.len(), 100);
 /// ```
 pub fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync) -> Vec<U> {
+    if !worth_sharing(items.len()) {
+        // Without the slots: a single block (a one-pose call from Python) pays for nothing it does not use.
+        return items.into_iter().map(f).collect();
+    }
     let inputs: Vec<Claimed<Option<T>>> = items.into_iter().map(|t| Claimed(UnsafeCell::new(Some(t)))).collect();
     map_indices(
         inputs.len(),
@@ -226,9 +230,7 @@ pub fn map_indices<U: Send, S>(n: usize, init: impl Fn() -> S + Sync, f: impl Fn
     if n == 0 {
         return Vec::new();
     }
-    if n == 1 || n > u32::MAX as usize {
-        // Nothing to share (handing the call to the helpers would only cost the hand-off), or more items
-        // than the claims' 32-bit ends count (billions of microsecond items: the hand-off is no matter).
+    if !worth_sharing(n) {
         let mut state = init();
         return (0..n).map(|i| f(&mut state, i)).collect();
     }
@@ -264,6 +266,12 @@ pub fn map_indices<U: Send, S>(n: usize, init: impl Fn() -> S + Sync, f: impl Fn
         resume_unwind(payload);
     }
     outputs.into_iter().map(|o| o.0.into_inner().expect("every item has run")).collect()
+}
+
+/// Whether `n` items go to the helpers: not one alone (handing the call over would only cost the hand-off),
+/// nor more than the claims' 32-bit ends count (billions of microsecond items: the hand-off is no matter).
+fn worth_sharing(n: usize) -> bool {
+    n > 1 && n <= u32::MAX as usize
 }
 
 /// The items not yet claimed, `lo..hi`, packed in one word so that both ends move by one compare-exchange.
