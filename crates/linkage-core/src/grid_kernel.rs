@@ -96,7 +96,8 @@ pub(crate) struct RowKernel {
 }
 
 /// One chain's servo angle over the lanes of a batch, as cosine and sine, and its `Jq` entry, each times
-/// `norm` (homogeneous: `cos(alpha) = c / norm`). Stage two keeps the rod and the Jacobians in the same form:
+/// `norm` (homogeneous: `cos(alpha) = c / norm`); `norm` is NaN where the chain cannot close, which stage two's
+/// test of the norms reads as not real. Stage two keeps the rod and the Jacobians in the same form:
 /// the factors cancel in `lambda` and in the joint-limit tests, so only the maps divide them out, and the
 /// summary saves two of its seven square roots and divisions per batch.
 #[derive(Debug, Clone, Copy, Default)]
@@ -118,31 +119,23 @@ struct ChainRow {
     cos: f64,
 }
 
-/// Stage one's results for a chunk of batches: per batch, where both chains close, and each chain's angles.
-/// Made once per row and reused by its chunks.
+/// Stage one's results for a chunk of batches: per batch, each chain's angles. Made once per row and reused by
+/// its chunks.
 ///
 /// Aligned to a page: where it fell within one was left to the stack's randomised start, and it decided
 /// the kernel's speed. Over 30 runs of the paper grid (summary, one thread) 4 took 34 us and the others
 /// 40-43 us; aligned, 25 of 30 took 34 us. (Probably stores to it aliasing, modulo 4096, with the loads
 /// around them, which the CPU then holds back.)
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 #[repr(align(4096))]
 pub(crate) struct ChunkAngles {
-    real: [[bool; LANES]; CHUNK],
     chains: [[ChainAngles; CHUNK]; 2],
-}
-
-impl Default for ChunkAngles {
-    fn default() -> Self {
-        Self { real: [[true; LANES]; CHUNK], chains: [[ChainAngles::default(); CHUNK]; 2] }
-    }
 }
 
 /// Outputs of one batch.
 #[derive(Debug, Clone, Copy, Default)]
+#[repr(C, align(64))]
 pub(crate) struct Batch {
-    pub real: [bool; LANES],
-    pub valid: [bool; LANES],
     /// `+inf` where `Jx` is singular.
     pub lambda: Lanes,
     /// `lambda` of the mirrored pose `(-phi1, phi2)` of a z-mirror-symmetric linkage (only when asked for,
@@ -153,6 +146,8 @@ pub(crate) struct Batch {
     pub max_joint_angle: Lanes,
     pub det_jx: Lanes,
     pub det_jq: Lanes,
+    pub real: [bool; LANES],
+    pub valid: [bool; LANES],
 }
 
 impl Batch {
@@ -248,9 +243,9 @@ impl RowKernel {
     }
 
     /// Stage one of a batch, for one chain: the IK, as the cosine and sine of the servo angle, and the
-    /// chain's `Jq` entry. `real` is cleared in the lanes where the chain cannot close.
+    /// chain's `Jq` entry; `norm` is NaN in the lanes where the chain cannot close.
     #[inline(always)]
-    fn chain_angles<M: MulAdd>(&self, k: usize, frame: &ChainFrame, batch: usize, real: &mut [bool; LANES], out: &mut ChainAngles) {
+    fn chain_angles<M: MulAdd>(&self, k: usize, frame: &ChainFrame, batch: usize, out: &mut ChainAngles) {
         let (ch, f) = (&self.chains[k], frame);
         let [cpx, cpy] = &self.columns[batch][k].p;
         let (mut e, mut disc) = ([[0.0; LANES]; 3], [0.0; LANES]);
@@ -274,8 +269,10 @@ impl RowKernel {
             // cos(alpha), sin(alpha) times norm = den^2 + num^2, which is never divided out where it
             // cancels (see `ChainAngles`).
             let (c, s) = (M::madd(den, den, -(num * num)), 2.0 * num * den);
-            real[lane] &= disc[lane] >= 0.0;
-            (out.c[lane], out.s[lane], out.norm[lane]) = (c, s, norm[lane]);
+            // Where the chain cannot close, NaN in the norm rather than a flag of its own: stage two tests the
+            // norms anyway, and flags as bytes cost conversions to and from the vector unit's masks.
+            let norm = if disc[lane] >= 0.0 { norm[lane] } else { f64::NAN };
+            (out.c[lane], out.s[lane], out.norm[lane]) = (c, s, norm);
             // Jq's entry d|w|^2 / d alpha = 2 w . (n x (q - s)): |w|^2 - l^2 = e1 sin(alpha) + e2 cos(alpha) + e3
             // (the IK's own equation), so its derivative is e1 cos(alpha) - e2 sin(alpha).
             out.g[lane] = M::madd(e[0][lane], c, -(e[1][lane] * s));
@@ -292,11 +289,9 @@ impl RowKernel {
     #[inline(always)]
     pub(crate) fn servo_angles<M: MulAdd>(&self, frame: &RowFrame, first: usize, count: usize, angles: &mut ChunkAngles) {
         let count = count.min(CHUNK);
-        // The whole chunk's flags, a fixed 64 bytes (one store): a fill of `count` batches was a `memset` call.
-        angles.real = [[true; LANES]; CHUNK];
         for k in 0..2 {
             for i in 0..count {
-                self.chain_angles::<M>(k, &frame.chains[k], first + i, &mut angles.real[i], &mut angles.chains[k][i]);
+                self.chain_angles::<M>(k, &frame.chains[k], first + i, &mut angles.chains[k][i]);
             }
         }
     }
@@ -327,7 +322,7 @@ impl RowKernel {
         let limit_n = ch.limit_l * n;
         let within = (crank >= limit_n) & (foot >= limit_n);
         let inv = 1.0 / n;
-        let cos = crank.min(foot) * inv * ch.inv_l;
+        let cos = lesser(crank, foot) * inv * ch.inv_l;
         // In the foot's frame d(R p)/d phi1 = y x p and d(R p)/d phi2 = z x p: Jx's row is
         // -2 (w . (y x p), w . (z x p)).
         let jx = [M::madd(w[0], ch.p_z, -(w[2] * px)), M::madd(w[1], px, -(w[0] * py))];
@@ -347,10 +342,9 @@ impl RowKernel {
     /// branch comes after the second loop (before it, the grid was slower).
     #[inline(always)]
     pub(crate) fn finish<M: MulAdd>(&self, frame: &RowFrame, servo: &ChunkAngles, first: usize, i: usize, mirror: bool, valid_only: bool) -> Batch {
-        let real = servo.real[i];
         let servo = [&servo.chains[0][i], &servo.chains[1][i]];
         let cols = self.columns[first + i].each_ref().map(|c| [&c.p[0], &c.p[1], &c.u[0], &c.u[1]]);
-        let mut out = Batch { real, ..Batch::default() };
+        let mut out = Batch::default();
         // Jx's homogeneous rows (a, b) of chain 1 and (c, d) of chain 0, the Jq entries, the norms and
         // 1 / (n0 n1), from the first loop for the second.
         let (mut jx, mut jq, mut norm, mut inv) = ([[0.0; LANES]; 4], [[0.0; LANES]; 2], [[0.0; LANES]; 2], [0.0; LANES]);
@@ -364,10 +358,11 @@ impl RowKernel {
             (jq[0][lane], jq[1][lane], norm[0][lane], norm[1][lane]) = (r0.jq, r1.jq, r0.norm, r1.norm);
             inv[lane] = r0.inv * r1.inv;
             let (n0, n1) = (r0.norm, r1.norm);
-            // A zero (or not finite) norm would make every homogeneous quantity zero (or NaN): not real.
-            let is_real = out.real[lane] & (n0 > 0.0) & (n1 > 0.0) & (n0 * n1).is_finite();
+            // A chain that cannot close has a NaN norm (see `ChainAngles`), and a zero (or not finite) one would
+            // make every homogeneous quantity zero (or NaN): not real.
+            let is_real = (n0 > 0.0) & (n1 > 0.0) & (n0 * n1).is_finite();
             out.real[lane] = is_real;
-            out.min_joint_cos[lane] = if is_real { r0.cos.min(r1.cos).clamp(-1.0, 1.0) } else { f64::NAN };
+            out.min_joint_cos[lane] = if is_real { lesser(r0.cos, r1.cos).clamp(-1.0, 1.0) } else { f64::NAN };
             out.valid[lane] = is_real & r0.within & r1.within;
         }
         // What lambda needs from the divider, gathered over the lanes first: |det Jx| and the squared
@@ -463,6 +458,17 @@ fn column_tables_portable(feet: &[([f64; 3], [f64; 3]); 2], phi2: &Axis) -> Vec<
         }
     }
     columns
+}
+
+/// The smaller of `a` and `b`, for numbers that are not NaN where the result is read: one vector instruction,
+/// where `f64::min`, which passes over a NaN, takes three.
+#[inline(always)]
+fn lesser(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
 }
 
 /// `det Jx` of Jx's homogeneous rows `(a, b)` (chain 1, times `n1`) and `(c, d)` (chain 0, times `n0`), which

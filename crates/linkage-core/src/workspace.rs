@@ -245,6 +245,7 @@ struct RowSums {
 /// a few vector additions instead of a chain of scalar ones, one after the other. The lanes are added up in
 /// lane order at the end of the row, so the order of the additions does not depend on the vector width.
 #[derive(Debug, Clone, Copy, Default)]
+#[repr(align(64))]
 struct LaneSums {
     n_real: [usize; LANES],
     n_valid: [usize; LANES],
