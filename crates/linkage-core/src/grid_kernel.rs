@@ -114,9 +114,9 @@ struct ChainRow {
     jx: [f64; 2],
     jq: f64,
     norm: f64,
-    inv: f64,
     within: bool,
-    cos: f64,
+    /// The smaller cosine of the chain's two joint angles, times `norm`.
+    cos_n: f64,
 }
 
 /// Stage one's results for a chunk of batches: per batch, each chain's angles. Made once per row and reused by
@@ -298,7 +298,8 @@ impl RowKernel {
 
     /// Stage two for one chain in one lane, homogeneous (see [`ChainAngles`]): its row of Jx halved and
     /// negated (the factor -2 is put back by the caller) and its Jq entry, each times the chain's `norm`;
-    /// whether both its joints are within the limit; and the smaller cosine of its two joint angles.
+    /// whether both its joints are within the limit; and the smaller cosine of its two joint angles, also times
+    /// `norm` (`finish` divides both chains' by one division).
     #[inline(always)]
     fn chain_row<M: MulAdd>(&self, k: usize, f: &ChainFrame, cols: [&Lanes; 4], servo: &ChainAngles, lane: usize) -> ChainRow {
         let (ch, [cpx, cpy, cux, cuy]) = (&self.chains[k], cols);
@@ -321,12 +322,11 @@ impl RowKernel {
         let foot = M::madd(w[0], cux[lane], M::madd(w[1], cuy[lane], w[2] * ch.u_z));
         let limit_n = ch.limit_l * n;
         let within = (crank >= limit_n) & (foot >= limit_n);
-        let inv = 1.0 / n;
-        let cos = lesser(crank, foot) * inv * ch.inv_l;
+        let cos_n = lesser(crank, foot) * ch.inv_l;
         // In the foot's frame d(R p)/d phi1 = y x p and d(R p)/d phi2 = z x p: Jx's row is
         // -2 (w . (y x p), w . (z x p)).
         let jx = [M::madd(w[0], ch.p_z, -(w[2] * px)), M::madd(w[1], px, -(w[0] * py))];
-        ChainRow { jx, jq: servo.g[lane], norm: n, inv, within, cos }
+        ChainRow { jx, jq: servo.g[lane], norm: n, within, cos_n }
     }
 
     /// Stage two of batch `first + i` (of the chunk whose [`RowKernel::servo_angles`] are `servo`): rods,
@@ -356,13 +356,15 @@ impl RowKernel {
             );
             ([jx[2][lane], jx[3][lane]], [jx[0][lane], jx[1][lane]]) = (r0.jx, r1.jx);
             (jq[0][lane], jq[1][lane], norm[0][lane], norm[1][lane]) = (r0.jq, r1.jq, r0.norm, r1.norm);
-            inv[lane] = r0.inv * r1.inv;
             let (n0, n1) = (r0.norm, r1.norm);
+            // One division for both chains (the divider is busy with the batch's other seven square roots and
+            // divisions): the smaller cosine is min(cos0 n0 n1, cos1 n0 n1) / (n0 n1).
+            inv[lane] = 1.0 / (n0 * n1);
             // A chain that cannot close has a NaN norm (see `ChainAngles`), and a zero (or not finite) one would
             // make every homogeneous quantity zero (or NaN): not real.
             let is_real = (n0 > 0.0) & (n1 > 0.0) & (n0 * n1).is_finite();
             out.real[lane] = is_real;
-            out.min_joint_cos[lane] = if is_real { lesser(r0.cos, r1.cos).clamp(-1.0, 1.0) } else { f64::NAN };
+            out.min_joint_cos[lane] = if is_real { (lesser(r0.cos_n * n1, r1.cos_n * n0) * inv[lane]).clamp(-1.0, 1.0) } else { f64::NAN };
             out.valid[lane] = is_real & r0.within & r1.within;
         }
         // What lambda needs from the divider, gathered over the lanes first: |det Jx| and the squared
