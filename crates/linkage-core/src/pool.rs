@@ -16,6 +16,7 @@
 
 use std::any::Any;
 use std::cell::UnsafeCell;
+use std::mem::MaybeUninit;
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, AtomicUsize, Ordering::SeqCst};
 use std::sync::{Mutex, OnceLock};
@@ -31,9 +32,6 @@ const STAY_AWAKE: Duration = Duration::from_millis(1);
 type Work<'a> = &'a (dyn Fn() + Sync);
 
 struct Pool {
-    /// The process that started the helpers: a child made by `fork` (Python's `multiprocessing`) has none
-    /// of them, and its copy of the counters may be mid-call.
-    owner: u32,
     helpers: Vec<Helper>,
     /// Held by the call that uses the helpers.
     busy: AtomicBool,
@@ -60,6 +58,7 @@ fn pool() -> &'static Pool {
             .and_then(|v| v.parse::<usize>().ok())
             .filter(|&n| n > 0)
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        fork::watch();
         let mut started = Vec::new();
         for _ in 1..threads {
             let index = started.len();
@@ -72,7 +71,6 @@ fn pool() -> &'static Pool {
             }
         }
         Pool {
-            owner: std::process::id(),
             helpers: started,
             busy: AtomicBool::new(false),
             generation: AtomicUsize::new(0),
@@ -87,7 +85,7 @@ fn pool() -> &'static Pool {
 /// share its items out itself (each call of it takes items until none are left).
 fn run_shared(work: Work<'_>) {
     let pool = pool();
-    if pool.helpers.is_empty() || pool.owner != std::process::id() || pool.busy.swap(true, SeqCst) {
+    if pool.helpers.is_empty() || fork::in_child() || pool.busy.swap(true, SeqCst) {
         return work();
     }
     // Closed on the way out, even by a panic: no helper may use `work` after this frame is gone.
@@ -163,6 +161,53 @@ fn helper_loop(index: usize, pool: &'static Pool) {
     }
 }
 
+/// Whether this process is a child made by `fork` (Python's `multiprocessing`) since the helpers started: it has
+/// none of them, and its copy of the counters may be mid-call. Told by a handler that `fork` runs in the child,
+/// not by comparing process ids: `getpid` is a system call (86 ns here), and was on every call's way in.
+#[cfg(unix)]
+mod fork {
+    use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
+
+    static IN_CHILD: AtomicBool = AtomicBool::new(false);
+
+    extern "C" fn mark_child() {
+        IN_CHILD.store(true, Relaxed);
+    }
+
+    extern "C" {
+        fn pthread_atfork(
+            prepare: Option<extern "C" fn()>,
+            parent: Option<extern "C" fn()>,
+            child: Option<extern "C" fn()>,
+        ) -> std::ffi::c_int;
+    }
+
+    /// Registers the handler; called once, before the first helper starts.
+    pub(super) fn watch() {
+        // SAFETY: a plain registration with libc; the handler only stores to an atomic, which is safe in the
+        // child of a multi-threaded process. It fails only without memory, and then a child would not be told.
+        let failed = unsafe { pthread_atfork(None, None, Some(mark_child)) } != 0;
+        if failed {
+            // Without the handler a child could wait for helpers it does not have: no helpers at all then.
+            IN_CHILD.store(true, Relaxed);
+        }
+    }
+
+    /// Set in the child by `fork` (the handler runs on the thread that forked, the only one the child has).
+    pub(super) fn in_child() -> bool {
+        IN_CHILD.load(Relaxed)
+    }
+}
+
+/// No `fork` without Unix.
+#[cfg(not(unix))]
+mod fork {
+    pub(super) fn watch() {}
+    pub(super) fn in_child() -> bool {
+        false
+    }
+}
+
 struct LeaveOnDrop(&'static Pool);
 
 impl Drop for LeaveOnDrop {
@@ -235,7 +280,12 @@ pub fn map_indices<U: Send, S>(n: usize, init: impl Fn() -> S + Sync, f: impl Fn
         return (0..n).map(|i| f(&mut state, i)).collect();
     }
     let threads = pool().helpers.len() + 1;
-    let outputs: Vec<Claimed<Option<U>>> = (0..n).map(|_| Claimed(UnsafeCell::new(None))).collect();
+    // Not initialised, and made into the result in place: a slot is written once, by the thread its index was
+    // handed to. Initialised and then copied out, the slots cost the grid calls about half a microsecond: the
+    // caller wrote every slot first (whose lines the helper had written last) and read every one back again.
+    let mut outputs: Vec<Claimed<MaybeUninit<U>>> = Vec::with_capacity(n);
+    // SAFETY: `MaybeUninit` needs no initialisation.
+    unsafe { outputs.set_len(n) };
     let left = Unclaimed::new(n);
     let caller = std::thread::current().id();
     let panicked: Mutex<Option<Box<dyn Any + Send>>> = Mutex::new(None);
@@ -247,7 +297,9 @@ pub fn map_indices<U: Send, S>(n: usize, init: impl Fn() -> S + Sync, f: impl Fn
                 match catch_unwind(AssertUnwindSafe(|| f(state.get_or_insert_with(&init), i))) {
                     // SAFETY: `claim` hands out each index once, so this thread alone touches output `i`
                     // until the call ends (see `Claimed`).
-                    Ok(u) => unsafe { *outputs[i].0.get() = Some(u) },
+                    Ok(u) => {
+                        unsafe { (*outputs[i].0.get()).write(u) };
+                    }
                     Err(payload) => {
                         let mut first = lock(&panicked);
                         if first.is_none() {
@@ -263,9 +315,14 @@ pub fn map_indices<U: Send, S>(n: usize, init: impl Fn() -> S + Sync, f: impl Fn
     };
     run_shared(&work);
     if let Some(payload) = panicked.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        // The outputs that were written are leaked with the slots (`MaybeUninit` drops nothing).
         resume_unwind(payload);
     }
-    outputs.into_iter().map(|o| o.0.into_inner().expect("every item has run")).collect()
+    let mut outputs = std::mem::ManuallyDrop::new(outputs);
+    // SAFETY: every index was handed out once and, with no panic, its output written; `Claimed` and
+    // `MaybeUninit` are `repr(transparent)`, so the buffer holds `n` initialised `U`s, allocated for
+    // `capacity` of them.
+    unsafe { Vec::from_raw_parts(outputs.as_mut_ptr().cast::<U>(), n, outputs.capacity()) }
 }
 
 /// Whether `n` items go to the helpers: not one alone (handing the call over would only cost the hand-off),
@@ -308,6 +365,7 @@ impl Unclaimed {
 /// [`Unclaimed::claim`] gives each index to one thread, which alone reads the input and writes the output;
 /// the caller reads the outputs after [`run_shared`] has returned, when every helper has left the call (its
 /// `active -= 1` happens before the caller sees `active == 0`, both `SeqCst`), so the writes are visible.
+#[repr(transparent)]
 struct Claimed<X>(UnsafeCell<X>);
 
 // SAFETY: see above; only one thread at a time touches a slot, and `X: Send` lets it move between threads.
@@ -402,6 +460,31 @@ mod tests {
             }
             assert_eq!(front, back, "n = {n}: nothing is left unclaimed");
         }
+    }
+
+    /// The child of a `fork` is told so by the handler (and so runs its calls alone), the parent is not.
+    #[cfg(unix)]
+    #[test]
+    fn a_child_made_by_fork_knows_it_is_one() {
+        extern "C" {
+            fn fork() -> i32;
+            fn waitpid(pid: i32, status: *mut i32, options: i32) -> i32;
+            fn _exit(code: i32) -> !;
+        }
+        assert_eq!(map((0..100u64).collect(), slow_square), (0..100).map(slow_square).collect::<Vec<_>>());
+        assert!(!fork::in_child());
+        // SAFETY: the child only loads an atomic and leaves (no allocation, no locks).
+        let pid = unsafe { fork() };
+        if pid == 0 {
+            unsafe { _exit(if fork::in_child() { 7 } else { 8 }) }
+        }
+        assert!(pid > 0, "fork failed");
+        let mut status = 0;
+        // SAFETY: waits for the child just made.
+        assert_eq!(unsafe { waitpid(pid, &mut status, 0) }, pid);
+        // Exited normally with code 7 (the status word's layout on Linux and the BSDs).
+        assert_eq!(status, 7 << 8, "the child was not told it is one");
+        assert!(!fork::in_child());
     }
 
     #[test]
