@@ -119,17 +119,23 @@ struct ChainRow {
     cos_n: f64,
 }
 
-/// Stage one's results for a chunk of batches: per batch, each chain's angles. Made once per row and reused by
-/// its chunks.
+/// Stage one's results for a chunk of `N` batches: per batch, each chain's angles. Made once per row and
+/// reused by its chunks; of the chunk's size, so that no more of it is zeroed than a chunk uses.
 ///
 /// Aligned to a page: where it fell within one was left to the stack's randomised start, and it decided
 /// the kernel's speed. Over 30 runs of the paper grid (summary, one thread) 4 took 34 us and the others
 /// 40-43 us; aligned, 25 of 30 took 34 us. (Probably stores to it aliasing, modulo 4096, with the loads
 /// around them, which the CPU then holds back.)
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 #[repr(align(4096))]
-pub(crate) struct ChunkAngles {
-    chains: [[ChainAngles; CHUNK]; 2],
+pub(crate) struct ChunkAngles<const N: usize> {
+    chains: [[ChainAngles; N]; 2],
+}
+
+impl<const N: usize> Default for ChunkAngles<N> {
+    fn default() -> Self {
+        Self { chains: [[ChainAngles::default(); N]; 2] }
+    }
 }
 
 /// Outputs of one batch.
@@ -279,7 +285,7 @@ impl RowKernel {
         }
     }
 
-    /// Stage one over the `count` (at most [`CHUNK`]) batches from batch `first` on, of the row `frame`:
+    /// Stage one over the `count` (at most `N`) batches from batch `first` on, of the row `frame`:
     /// the servo angles, into `angles`. Stage two is [`RowKernel::finish`], batch by batch.
     ///
     /// The two stages run apart, each over the whole chunk: the divider bounds the kernel, and with the stages
@@ -287,8 +293,8 @@ impl RowKernel {
     /// sooner (measured a few per cent faster than batch by batch on the README's machine; a third, separate
     /// loop for lambda was slower).
     #[inline(always)]
-    pub(crate) fn servo_angles<M: MulAdd>(&self, frame: &RowFrame, first: usize, count: usize, angles: &mut ChunkAngles) {
-        let count = count.min(CHUNK);
+    pub(crate) fn servo_angles<M: MulAdd, const N: usize>(&self, frame: &RowFrame, first: usize, count: usize, angles: &mut ChunkAngles<N>) {
+        let count = count.min(N);
         for k in 0..2 {
             for i in 0..count {
                 self.chain_angles::<M>(k, &frame.chains[k], first + i, &mut angles.chains[k][i]);
@@ -341,7 +347,15 @@ impl RowKernel {
     /// vectorising once the rest was behind the branch, and the grid ran three times slower), and the
     /// branch comes after the second loop (before it, the grid was slower).
     #[inline(always)]
-    pub(crate) fn finish<M: MulAdd>(&self, frame: &RowFrame, servo: &ChunkAngles, first: usize, i: usize, mirror: bool, valid_only: bool) -> Batch {
+    pub(crate) fn finish<M: MulAdd, const N: usize>(
+        &self,
+        frame: &RowFrame,
+        servo: &ChunkAngles<N>,
+        first: usize,
+        i: usize,
+        mirror: bool,
+        valid_only: bool,
+    ) -> Batch {
         let servo = [&servo.chains[0][i], &servo.chains[1][i]];
         let cols = self.columns[first + i].each_ref().map(|c| [&c.p[0], &c.p[1], &c.u[0], &c.u[1]]);
         let mut out = Batch::default();

@@ -427,9 +427,14 @@ fn eval_row_portable<S: RowSink, M: crate::trig::MulAdd>(
     let frame = kernel.row_frame(phi1);
     // The mirror flag as a constant of each copy: a run-time flag inside the lane loops keeps the compiler
     // from vectorising them.
-    match mirror.as_deref_mut() {
-        None => eval_chunks::<S, M, false>(kernel, &frame, sink, None),
-        Some(mirror) => eval_chunks::<S, M, true>(kernel, &frame, sink, Some(mirror)),
+    // Sinks that write maps run chunks of half the size (measured: parallel maps 0.3 us faster of 29, in 8
+    // of 8 alternations; chunks of 4 to 7 all were, and the summary is no faster with them).
+    const HALF: usize = CHUNK / 2;
+    match (mirror.as_deref_mut(), S::MAPS) {
+        (None, true) => eval_chunks::<S, M, false, HALF>(kernel, &frame, sink, None),
+        (None, false) => eval_chunks::<S, M, false, CHUNK>(kernel, &frame, sink, None),
+        (Some(mirror), true) => eval_chunks::<S, M, true, HALF>(kernel, &frame, sink, Some(mirror)),
+        (Some(mirror), false) => eval_chunks::<S, M, true, CHUNK>(kernel, &frame, sink, Some(mirror)),
     }
     // The totals here, in the vector code: added up outside it, by scalar loads of the lane sums that vector
     // stores had just written, each row stalled on the stores (about a microsecond of a parallel maps call).
@@ -440,26 +445,23 @@ fn eval_row_portable<S: RowSink, M: crate::trig::MulAdd>(
 
 /// The row's batches, chunk by chunk: stage one over the chunk, then stage two batch by batch into the sinks.
 #[inline(always)]
-fn eval_chunks<S: RowSink, M: crate::trig::MulAdd, const MIRROR: bool>(
+fn eval_chunks<S: RowSink, M: crate::trig::MulAdd, const MIRROR: bool, const N: usize>(
     kernel: &RowKernel,
     frame: &RowFrame,
     sink: &mut S,
     mut mirror: Option<&mut S>,
 ) {
-    let mut angles = ChunkAngles::default();
-    // Sinks that write maps run chunks of half the size (measured: parallel maps 0.3 us faster of 29, in 8
-    // of 8 alternations; chunks of 4 to 7 all were, and the summary is no faster with them).
-    let chunk = if S::MAPS { CHUNK / 2 } else { CHUNK };
-    for first in (0..kernel.batches()).step_by(chunk) {
-        let count = (kernel.batches() - first).min(chunk);
-        kernel.servo_angles::<M>(frame, first, count, &mut angles);
+    let mut angles = ChunkAngles::<N>::default();
+    for first in (0..kernel.batches()).step_by(N) {
+        let count = (kernel.batches() - first).min(N);
+        kernel.servo_angles::<M, N>(frame, first, count, &mut angles);
         if S::MAPS {
             // Sinks that write maps: the chunk's batches first, then the writes. Pushed one by one, the
             // compiler leaves stage two unvectorised (measured: three times slower). Not zeroed first: that
             // was 6 % of the maps' time (3 KB a chunk of 8).
-            let mut buffer = [MaybeUninit::<Batch>::uninit(); CHUNK];
+            let mut buffer = [MaybeUninit::<Batch>::uninit(); N];
             for (i, out) in buffer.iter_mut().enumerate().take(count) {
-                out.write(kernel.finish::<M>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA));
+                out.write(kernel.finish::<M, N>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA));
             }
             // SAFETY: the first `count` entries have just been written.
             let buffer = unsafe { &mut *(&mut buffer[..count] as *mut [MaybeUninit<Batch>] as *mut [Batch]) };
@@ -478,7 +480,7 @@ fn eval_chunks<S: RowSink, M: crate::trig::MulAdd, const MIRROR: bool>(
         } else {
             // The summary alone: each batch straight to the sums, while it is in registers (15 % faster).
             for i in 0..count {
-                push(kernel, first + i, &kernel.finish::<M>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA), sink, &mut mirror);
+                push(kernel, first + i, &kernel.finish::<M, N>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA), sink, &mut mirror);
             }
         }
     }
