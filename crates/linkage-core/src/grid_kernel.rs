@@ -17,7 +17,7 @@ use crate::workspace::Axis;
 pub(crate) const LANES: usize = 8;
 
 /// Batches per chunk: how far the kernel's first stage runs ahead of the second (see [`RowKernel::servo_angles`]);
-/// sinks that write maps run chunks of half of it (see `workspace::eval_chunks`).
+/// sinks that write maps run chunks of half of it (see `workspace::eval_row_portable`).
 pub(crate) const CHUNK: usize = 8;
 
 type Lanes = [f64; LANES];
@@ -98,8 +98,8 @@ pub(crate) struct RowKernel {
 /// One chain's servo angle over the lanes of a batch, as cosine and sine, and its `Jq` entry, each times
 /// `norm` (homogeneous: `cos(alpha) = c / norm`); `norm` is NaN where the chain cannot close, which stage two's
 /// test of the norms reads as not real. Stage two keeps the rod and the Jacobians in the same form:
-/// the factors cancel in `lambda` and in the joint-limit tests, so only the maps divide them out, and the
-/// summary saves two of its seven square roots and divisions per batch.
+/// the factors cancel in `lambda` and in the joint-limit tests, so only the maps (and the optimiser's joint
+/// cosines) divide them out, by one division for both chains; the summary needs none for them.
 #[derive(Debug, Clone, Copy, Default)]
 struct ChainAngles {
     c: Lanes,
@@ -339,7 +339,7 @@ impl RowKernel {
     /// joint cosines, Jacobians, `lambda` and the flags. With `mirror`, also [`Batch::lambda_mirror`]. With
     /// `valid_only`, a batch with no valid pose (most batches of a grid) is returned without `lambda` and
     /// `lambda_mirror` (left at zero): the summary reads them only where a pose is valid, and so saves two
-    /// of the batch's four square roots and its division. The flags are constants where the callers are
+    /// of the batch's four square roots and its one division. The flags are constants where the callers are
     /// compiled (the kernel is inlined), so the lane loops have no branch on them.
     ///
     /// The lane loops are written for the compiler's vectoriser, whose cost model is easily tipped: the
@@ -371,8 +371,8 @@ impl RowKernel {
             ([jx[2][lane], jx[3][lane]], [jx[0][lane], jx[1][lane]]) = (r0.jx, r1.jx);
             (jq[0][lane], jq[1][lane], norm[0][lane], norm[1][lane]) = (r0.jq, r1.jq, r0.norm, r1.norm);
             let (n0, n1) = (r0.norm, r1.norm);
-            // One division for both chains (the divider is busy with the batch's other seven square roots and
-            // divisions): the smaller cosine is min(cos0 n0 n1, cos1 n0 n1) / (n0 n1).
+            // One division for both chains (with the maps the divider is busy with the batch's six other square
+            // roots and divisions): the smaller cosine is min(cos0 n0 n1, cos1 n0 n1) / (n0 n1).
             inv[lane] = 1.0 / (n0 * n1);
             // A chain that cannot close has a NaN norm (see `ChainAngles`), and a zero (or not finite) one would
             // make every homogeneous quantity zero (or NaN): not real.

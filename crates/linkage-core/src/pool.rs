@@ -10,7 +10,11 @@
 //! helper has already claimed. Results do not depend on who ran what.
 //!
 //! One call uses the helpers at a time; a call made while they are busy (from another thread, or from
-//! inside an item) runs on its own thread alone, and so does every call in a child made by `fork`.
+//! inside an item) runs on its own thread alone, and so does every call in a child made by `fork`. A child
+//! is told so by a handler that libc's `fork` runs (see `fork`): a child made without it (a raw `clone`,
+//! glibc's `_Fork`, `vfork` without `exec`) runs its items alone too, as the helpers do not exist there, but
+//! could wait for ever if the fork caught a helper entering a call; and a fork while another thread is
+//! starting the pool leaves the child waiting for it.
 //! Helpers are started on first use, one fewer than `RAYON_NUM_THREADS` (the one setting for the
 //! library's threads) or the available cores.
 
@@ -58,7 +62,8 @@ fn pool() -> &'static Pool {
             .and_then(|v| v.parse::<usize>().ok())
             .filter(|&n| n > 0)
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-        fork::watch();
+        // Without the fork handler a child could wait for helpers it does not have: then no helpers.
+        let threads = if fork::watch() { threads } else { 1 };
         let mut started = Vec::new();
         for _ in 1..threads {
             let index = started.len();
@@ -164,7 +169,7 @@ fn helper_loop(index: usize, pool: &'static Pool) {
 /// Whether this process is a child made by `fork` (Python's `multiprocessing`) since the helpers started: it has
 /// none of them, and its copy of the counters may be mid-call. Told by a handler that `fork` runs in the child,
 /// not by comparing process ids: `getpid` is a system call (86 ns here), and was on every call's way in.
-#[cfg(unix)]
+#[cfg(all(unix, not(miri)))]
 mod fork {
     use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
 
@@ -182,15 +187,12 @@ mod fork {
         ) -> std::ffi::c_int;
     }
 
-    /// Registers the handler; called once, before the first helper starts.
-    pub(super) fn watch() {
+    /// Registers the handler, before the first helper starts; whether it could (it fails only without
+    /// memory, and then a child would not be told).
+    pub(super) fn watch() -> bool {
         // SAFETY: a plain registration with libc; the handler only stores to an atomic, which is safe in the
-        // child of a multi-threaded process. It fails only without memory, and then a child would not be told.
-        let failed = unsafe { pthread_atfork(None, None, Some(mark_child)) } != 0;
-        if failed {
-            // Without the handler a child could wait for helpers it does not have: no helpers at all then.
-            IN_CHILD.store(true, Relaxed);
-        }
+        // child of a multi-threaded process.
+        unsafe { pthread_atfork(None, None, Some(mark_child)) == 0 }
     }
 
     /// Set in the child by `fork` (the handler runs on the thread that forked, the only one the child has).
@@ -199,10 +201,12 @@ mod fork {
     }
 }
 
-/// No `fork` without Unix.
-#[cfg(not(unix))]
+/// No `fork` without Unix (and none under Miri, which has no `pthread_atfork`).
+#[cfg(any(not(unix), miri))]
 mod fork {
-    pub(super) fn watch() {}
+    pub(super) fn watch() -> bool {
+        true
+    }
     pub(super) fn in_child() -> bool {
         false
     }
@@ -221,9 +225,9 @@ impl Drop for LeaveOnDrop {
 ///
 /// For work split into items of a microsecond or more (rows of a grid, blocks of poses). Items are claimed
 /// in runs that shrink as the work runs out (a share of what is left, down to one item), the caller's from
-/// the front and the helpers' from the back (see [`Unclaimed`]), so a call of 51 rows costs about a dozen
-/// claims, and a thread that is late still finds single items at the end: each claim moves the counter's
-/// cache line between cores, 0.1-0.2 us on a VM. More than `u32::MAX` items run on the calling thread.
+/// the front and the helpers' from the back (see [`Unclaimed`]), so a call of 51 rows on two threads costs
+/// 7 claims in all, and a thread that is late still finds single items at the end: each claim moves the
+/// counter's cache line between cores, 0.2-0.25 us one way on the README's VM. More than `u32::MAX` items run on the calling thread.
 ///
 /// ```
 /// let squares = linkage_core::pool::map((0..100u64).collect(), |x| x * x);
@@ -344,9 +348,9 @@ impl Unclaimed {
     }
 
     /// The next run: a `1 / threads` share of what is left, at least one item, from the front or the back
-    /// (guided self-scheduling). Each claim moves this word's cache line between the cores (a round trip is
-    /// 0.4-0.5 us on the README's VM); shares of an eighth cost 13-14 claims a thread for 51 rows, and the
-    /// grid calls were 0.3-0.6 us slower (8 of 8 alternations).
+    /// (guided self-scheduling). Each claim moves this word's cache line between the cores (0.2-0.25 us one
+    /// way on the README's VM); shares of an eighth cost 13-14 claims a thread for 51 rows, and the grid
+    /// calls were 0.3-0.6 us slower (8 of 8 alternations).
     fn claim(&self, threads: usize, from_front: bool) -> Option<std::ops::Range<usize>> {
         let mut now = self.0.load(SeqCst);
         loop {
@@ -466,7 +470,7 @@ mod tests {
     }
 
     /// The child of a `fork` is told so by the handler (and so runs its calls alone), the parent is not.
-    #[cfg(unix)]
+    #[cfg(all(unix, not(miri)))]
     #[test]
     fn a_child_made_by_fork_knows_it_is_one() {
         extern "C" {
