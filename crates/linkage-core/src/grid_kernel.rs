@@ -371,12 +371,13 @@ impl RowKernel {
             ([jx[2][lane], jx[3][lane]], [jx[0][lane], jx[1][lane]]) = (r0.jx, r1.jx);
             (jq[0][lane], jq[1][lane], norm[0][lane], norm[1][lane]) = (r0.jq, r1.jq, r0.norm, r1.norm);
             let (n0, n1) = (r0.norm, r1.norm);
+            let n01 = n0 * n1;
             // One division for both chains (with the maps the divider is busy with the batch's six other square
             // roots and divisions): the smaller cosine is min(cos0 n0 n1, cos1 n0 n1) / (n0 n1).
-            inv[lane] = 1.0 / (n0 * n1);
+            inv[lane] = 1.0 / n01;
             // A chain that cannot close has a NaN norm (see `ChainAngles`), and a zero (or not finite) one would
             // make every homogeneous quantity zero (or NaN): not real.
-            let is_real = (n0 > 0.0) & (n1 > 0.0) & (n0 * n1).is_finite();
+            let is_real = (n0 > 0.0) & (n1 > 0.0) & n01.is_finite();
             out.real[lane] = is_real;
             out.min_joint_cos[lane] = if is_real { (lesser(r0.cos_n * n1, r1.cos_n * n0) * inv[lane]).clamp(-1.0, 1.0) } else { f64::NAN };
             out.valid[lane] = is_real & r0.within & r1.within;

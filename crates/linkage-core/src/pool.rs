@@ -227,7 +227,8 @@ impl Drop for LeaveOnDrop {
 /// in runs that shrink as the work runs out (a share of what is left, down to one item), the caller's from
 /// the front and the helpers' from the back (see [`Unclaimed`]), so a call of 51 rows on two threads costs
 /// 7 claims in all, and a thread that is late still finds single items at the end: each claim moves the
-/// counter's cache line between cores, 0.2-0.25 us one way on the README's VM. More than `u32::MAX` items run on the calling thread.
+/// counter's cache line between cores, 0.2-0.25 us one way on the README's VM. More than `u32::MAX` items
+/// run on the calling thread.
 ///
 /// ```
 /// let squares = linkage_core::pool::map((0..100u64).collect(), |x| x * x);
