@@ -30,7 +30,8 @@ fn cases(linkage: &Linkage, range_deg: f64) -> Vec<Case> {
     let limit = 21f64.to_radians();
     let mut out = Vec::with_capacity(N);
     while out.len() < N {
-        let phi = FootAngles::from_degrees(r.random_range(-range_deg..range_deg), r.random_range(-range_deg..range_deg));
+        let phi =
+            FootAngles::from_degrees(r.random_range(-range_deg..range_deg), r.random_range(-range_deg..range_deg));
         let Ok(pose) = linkage.analyze(phi) else { continue };
         if pose.max_joint_angle() > limit {
             continue;
@@ -43,7 +44,13 @@ fn cases(linkage: &Linkage, range_deg: f64) -> Vec<Case> {
 }
 
 /// One solve per iteration, cycling through the cases.
-fn bench_solver<M: Measurement>(g: &mut BenchmarkGroup<'_, M>, name: &str, cases: &[Case], warm: bool, s: &dyn FkSolver) {
+fn bench_solver<M: Measurement>(
+    g: &mut BenchmarkGroup<'_, M>,
+    name: &str,
+    cases: &[Case],
+    warm: bool,
+    s: &dyn FkSolver,
+) {
     // Every timed solve is a successful one.
     for c in cases {
         s.solve(c.alpha, if warm { c.warm } else { FootAngles::ZERO }).unwrap_or_else(|e| panic!("{name}: {e}"));

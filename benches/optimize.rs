@@ -10,31 +10,21 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use linkage_core::{JointKind, Trajectory};
 use linkage_opt::design::{DesignProblem, MultiStart};
 
-const ANKLE: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../shared/gait/ankle_angles_falisse2019_subject1.csv"
-);
+const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/gait/ankle_angles_falisse2019_subject1.csv");
 
 fn optimize(c: &mut Criterion) {
     let mut g = c.benchmark_group("optimize");
     g.sample_size(10).measurement_time(Duration::from_secs(15));
     let p25 = DesignProblem::paper(0.25).unwrap();
-    g.bench_function("evaluate_design", |b| {
-        b.iter(|| p25.evaluate(black_box(50.0), 5.0, 50.0).unwrap())
-    });
+    g.bench_function("evaluate_design", |b| b.iter(|| p25.evaluate(black_box(50.0), 5.0, 50.0).unwrap()));
     let ms = MultiStart::new();
     for (name, w_min) in [("w_min_0_25", 0.25), ("w_min_0_30", 0.30)] {
         let p = DesignProblem::paper(w_min).unwrap();
         g.bench_function(name, |b| b.iter(|| ms.optimize(black_box(&p)).unwrap()));
     }
     let traj = Trajectory::from_path_for(ANKLE, JointKind::Ankle).unwrap();
-    let pc = DesignProblem::paper(0.25)
-        .unwrap()
-        .with_cover(traj.phi)
-        .unwrap();
-    g.bench_function("w_min_0_25_cover_ankle", |b| {
-        b.iter(|| ms.optimize(black_box(&pc)).unwrap())
-    });
+    let pc = DesignProblem::paper(0.25).unwrap().with_cover(traj.phi).unwrap();
+    g.bench_function("w_min_0_25_cover_ankle", |b| b.iter(|| ms.optimize(black_box(&pc)).unwrap()));
     g.finish();
 }
 

@@ -158,12 +158,20 @@ fn temp_file(name: &str, contents: &str) -> PathBuf {
 fn malformed_files_are_errors_naming_line_and_column() {
     let header = "percent_gait_cycle,ankle_dorsiflexion_r_deg,subtalar_inversion_r_deg\n";
     let cases = [
-        ("missing_column.csv", "percent_gait_cycle,ankle_dorsiflexion_r_deg\n0,1\n".to_string(), vec!["line 1", "subtalar_inversion_r_deg", "no such column"]),
+        (
+            "missing_column.csv",
+            "percent_gait_cycle,ankle_dorsiflexion_r_deg\n0,1\n".to_string(),
+            vec!["line 1", "subtalar_inversion_r_deg", "no such column"],
+        ),
         ("non_numeric.csv", format!("{header}0,1,2\n50,abc,3\n"), vec!["line 3", "ankle_dorsiflexion_r_deg", "abc"]),
         ("empty.csv", String::new(), vec!["line 0", "empty"]),
         ("header_only.csv", header.to_string(), vec!["no samples"]),
         ("short_row.csv", format!("{header}0,1,2\n50,1\n"), vec!["line 3", "2 cells"]),
-        ("backward_time.csv", format!("{header}0,1,2\n50,1,2\n40,1,2\n"), vec!["line 4", "percent_gait_cycle", "does not increase"]),
+        (
+            "backward_time.csv",
+            format!("{header}0,1,2\n50,1,2\n40,1,2\n"),
+            vec!["line 4", "percent_gait_cycle", "does not increase"],
+        ),
     ];
     for (name, contents, needles) in cases {
         let path = temp_file(name, &contents);

@@ -6,26 +6,16 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
-const ANKLE: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../shared/gait/ankle_angles_falisse2019_subject1.csv"
-);
+const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/gait/ankle_angles_falisse2019_subject1.csv");
 const FAST: &[&str] = &["--step", "1", "--starts", "2", "--max-evaluations", "150"];
 
 fn linkage(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_linkage"))
-        .args(args)
-        .output()
-        .expect("run linkage")
+    Command::new(env!("CARGO_BIN_EXE_linkage")).args(args).output().expect("run linkage")
 }
 
 fn run_json(args: &[&str]) -> Value {
     let out = linkage(args);
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
     assert!(
         out.stderr.is_empty(),
         "stderr is not a terminal, so no progress: {}",
@@ -45,18 +35,7 @@ fn with_fast<'a>(args: &[&'a str]) -> Vec<&'a str> {
 /// `linkage workspace` of a design on the same coarse grid.
 fn workspace(a: f64, c: f64, l2: f64) -> Value {
     let (a, c, l2) = (a.to_string(), c.to_string(), l2.to_string());
-    run_json(&[
-        "workspace",
-        "--a",
-        &a,
-        "--c",
-        &c,
-        "--l2",
-        &l2,
-        "--step",
-        "1",
-        "--json",
-    ])
+    run_json(&["workspace", "--a", &a, "--c", &c, "--l2", &l2, "--step", "1", "--json"])
 }
 
 #[test]
@@ -77,10 +56,7 @@ fn optimum_is_feasible_by_linkage_workspace_and_reproducible() {
     // Same seed, same bytes.
     assert_eq!(linkage(&args).stdout, linkage(&args).stdout);
     // The paper's solution 1 is the first start.
-    assert_eq!(
-        r["starts"][0]["start"],
-        serde_json::json!([60.0, 0.0, 34.0])
-    );
+    assert_eq!(r["starts"][0]["start"], serde_json::json!([60.0, 0.0, 34.0]));
 }
 
 #[test]
@@ -101,10 +77,7 @@ fn bounds_and_b_are_honoured() {
     ]));
     assert_eq!(r["feasible"], true);
     let (a, c, l2) = (f(&r["a"]), f(&r["c"]), f(&r["l2"]));
-    assert!(
-        (50.0..=55.0).contains(&a) && (2.0..=4.0).contains(&c) && (40.0..=45.0).contains(&l2),
-        "{r}"
-    );
+    assert!((50.0..=55.0).contains(&a) && (2.0..=4.0).contains(&c) && (40.0..=45.0).contains(&l2), "{r}");
     assert_eq!(f(&r["b"]), 60.0);
 }
 
@@ -117,29 +90,18 @@ fn impossible_w_min_says_no_design() {
     let out = linkage(&with_fast(&["optimize", "--w-min", "0.99"]));
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        text.contains("NONE: no feasible design was found"),
-        "{text}"
-    );
+    assert!(text.contains("NONE: no feasible design was found"), "{text}");
     assert!(!text.contains("optimum   A ="), "{text}");
 }
 
 #[test]
 fn gait_cover_gives_a_design_that_linkage_gait_finds_all_inside() {
-    let r = run_json(&with_fast(&[
-        "optimize", "--cover", ANKLE, "--joint", "ankle", "--json",
-    ]));
+    let r = run_json(&with_fast(&["optimize", "--cover", ANKLE, "--joint", "ankle", "--json"]));
     assert_eq!(r["feasible"], true);
     assert_eq!(r["cover_valid"], 100);
     assert_eq!(r["settings"]["cover"]["n_samples"], 100);
-    let (a, c, l2) = (
-        f(&r["a"]).to_string(),
-        f(&r["c"]).to_string(),
-        f(&r["l2"]).to_string(),
-    );
-    let g = run_json(&[
-        "gait", "--a", &a, "--c", &c, "--l2", &l2, "--file", ANKLE, "--json", "--no-fit",
-    ]);
+    let (a, c, l2) = (f(&r["a"]).to_string(), f(&r["c"]).to_string(), f(&r["l2"]).to_string());
+    let g = run_json(&["gait", "--a", &a, "--c", &c, "--l2", &l2, "--file", ANKLE, "--json", "--no-fit"]);
     assert_eq!(g["summary"]["n_inside"], 100, "{}", g["summary"]);
 }
 
@@ -178,46 +140,22 @@ fn bad_arguments_exit_2_naming_the_flag() {
 
 #[test]
 fn pareto_rows_are_feasible_and_eta_does_not_decrease() {
-    let out = linkage(&with_fast(&[
-        "pareto",
-        "--w-min",
-        "0.20:0.32:0.04",
-        "--csv",
-    ]));
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = linkage(&with_fast(&["pareto", "--w-min", "0.20:0.32:0.04", "--csv"]));
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8(out.stdout).unwrap();
     let mut lines = text.lines();
-    assert_eq!(
-        lines.next(),
-        Some("w_min,feasible,a,c,l2,w,eta,n_valid,evaluations")
-    );
+    assert_eq!(lines.next(), Some("w_min,feasible,a,c,l2,w,eta,n_valid,evaluations"));
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    assert_eq!(
-        rows.iter().map(|r| r[0]).collect::<Vec<_>>(),
-        ["0.2", "0.24", "0.28", "0.32"]
-    );
+    assert_eq!(rows.iter().map(|r| r[0]).collect::<Vec<_>>(), ["0.2", "0.24", "0.28", "0.32"]);
     let mut prev = 0.0;
     for r in &rows {
         assert_eq!(r[1], "true");
-        let (w_min, w, eta): (f64, f64, f64) = (
-            r[0].parse().unwrap(),
-            r[5].parse().unwrap(),
-            r[6].parse().unwrap(),
-        );
+        let (w_min, w, eta): (f64, f64, f64) = (r[0].parse().unwrap(), r[5].parse().unwrap(), r[6].parse().unwrap());
         assert!(w >= w_min);
         assert!(eta >= prev, "{text}");
         prev = eta;
     }
-    let j = run_json(&with_fast(&[
-        "pareto",
-        "--w-min",
-        "0.25:0.25:0.01",
-        "--json",
-    ]));
+    let j = run_json(&with_fast(&["pareto", "--w-min", "0.25:0.25:0.01", "--json"]));
     let rows = j["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 1);
     assert_eq!(rows[0]["feasible"], true);

@@ -29,7 +29,20 @@ fn count_colour(img: &image::RgbImage, rgb: [u8; 3]) -> usize {
 #[test]
 fn workspace_png_has_the_requested_size_and_shows_regions_and_outside_samples() {
     let p = out_path("ws.png");
-    run_ok(&["plot", "workspace", "--design", "paper-2", "--gait", ANKLE, "--out", p.to_str().unwrap(), "--width", "640", "--height", "480"]);
+    run_ok(&[
+        "plot",
+        "workspace",
+        "--design",
+        "paper-2",
+        "--gait",
+        ANKLE,
+        "--out",
+        p.to_str().unwrap(),
+        "--width",
+        "640",
+        "--height",
+        "480",
+    ]);
     let img = image::open(&p).expect("decodable PNG").to_rgb8();
     assert_eq!(img.dimensions(), (640, 480));
     // Valid (blue) and real-only (light blue) cells are drawn, and outside samples (red) are marked: the
@@ -41,9 +54,26 @@ fn workspace_png_has_the_requested_size_and_shows_regions_and_outside_samples() 
 
     // A gait entirely inside: only the legend's cross is red.
     let inside = out_path("inside_gait.csv");
-    std::fs::write(&inside, "percent_gait_cycle,ankle_dorsiflexion_r_deg,subtalar_inversion_r_deg\n0,0,0\n50,3,1\n100,-2,-1\n").unwrap();
+    std::fs::write(
+        &inside,
+        "percent_gait_cycle,ankle_dorsiflexion_r_deg,subtalar_inversion_r_deg\n0,0,0\n50,3,1\n100,-2,-1\n",
+    )
+    .unwrap();
     let q = out_path("ws_inside.png");
-    run_ok(&["plot", "workspace", "--design", "paper-2", "--gait", inside.to_str().unwrap(), "--out", q.to_str().unwrap(), "--width", "640", "--height", "480"]);
+    run_ok(&[
+        "plot",
+        "workspace",
+        "--design",
+        "paper-2",
+        "--gait",
+        inside.to_str().unwrap(),
+        "--out",
+        q.to_str().unwrap(),
+        "--width",
+        "640",
+        "--height",
+        "480",
+    ]);
     let img = image::open(&q).unwrap().to_rgb8();
     let red_legend = count_colour(&img, [215, 25, 28]);
     assert!(red_legend > 0 && red_with_outside > red_legend + 17 * 10, "{red_with_outside} vs {red_legend}");
@@ -59,7 +89,28 @@ fn workspace_png_has_the_requested_size_and_shows_regions_and_outside_samples() 
 #[test]
 fn svg_output_is_an_svg_of_the_requested_size() {
     let p = out_path("ws.svg");
-    run_ok(&["plot", "workspace", "--a", "60", "--c", "3", "--l2", "62", "--gait", ANKLE, "--gait", HIP, "--range", "30", "--out", p.to_str().unwrap(), "--width", "700", "--height", "650"]);
+    run_ok(&[
+        "plot",
+        "workspace",
+        "--a",
+        "60",
+        "--c",
+        "3",
+        "--l2",
+        "62",
+        "--gait",
+        ANKLE,
+        "--gait",
+        HIP,
+        "--range",
+        "30",
+        "--out",
+        p.to_str().unwrap(),
+        "--width",
+        "700",
+        "--height",
+        "650",
+    ]);
     let text = std::fs::read_to_string(&p).unwrap();
     assert!(text.trim_start().starts_with("<svg"), "{}", &text[..80.min(text.len())]);
     let head = &text[..text.find('>').unwrap()];
@@ -93,7 +144,20 @@ fn real_and_lambda_maps_are_drawn() {
     assert!(count_colour(&img, [230, 85, 13]) > 100);
 
     let p = out_path("lambda.png");
-    run_ok(&["plot", "lambda", "--design", "paper-3", "--gait", ANKLE, "--out", p.to_str().unwrap(), "--width", "1000", "--height", "700"]);
+    run_ok(&[
+        "plot",
+        "lambda",
+        "--design",
+        "paper-3",
+        "--gait",
+        ANKLE,
+        "--out",
+        p.to_str().unwrap(),
+        "--width",
+        "1000",
+        "--height",
+        "700",
+    ]);
     let img = image::open(&p).unwrap().to_rgb8();
     assert_eq!(img.dimensions(), (1000, 700));
     let p = out_path("lambda.svg");
@@ -112,8 +176,18 @@ fn bad_outputs_and_flags_are_errors() {
     let out = linkage(&["plot", "workspace", "--design", "paper-2", "--width", "10"]);
     assert_eq!(out.status.code(), Some(2), "a bad flag value is a usage error");
     let bad = out_path("bad_gait.csv");
-    std::fs::write(&bad, "percent_gait_cycle,ankle_dorsiflexion_r_deg,subtalar_inversion_r_deg\n0,1,2\n1,x,2\n").unwrap();
-    let out = linkage(&["plot", "workspace", "--design", "paper-2", "--gait", bad.to_str().unwrap(), "--out", out_path("never.png").to_str().unwrap()]);
+    std::fs::write(&bad, "percent_gait_cycle,ankle_dorsiflexion_r_deg,subtalar_inversion_r_deg\n0,1,2\n1,x,2\n")
+        .unwrap();
+    let out = linkage(&[
+        "plot",
+        "workspace",
+        "--design",
+        "paper-2",
+        "--gait",
+        bad.to_str().unwrap(),
+        "--out",
+        out_path("never.png").to_str().unwrap(),
+    ]);
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("line 3") && err.contains("ankle_dorsiflexion_r_deg"), "{err}");
@@ -139,7 +213,18 @@ fn pareto_from_csv() {
     assert!(text.contains("(3 optima)"), "the infeasible row is skipped");
     assert!(text.contains("A 60.0 C 3.0 L2 62.0") && text.contains("paper 2"));
     let png = out_path("pareto.png");
-    run_ok(&["plot", "pareto", "--from", csv.to_str().unwrap(), "--out", png.to_str().unwrap(), "--width", "500", "--height", "400"]);
+    run_ok(&[
+        "plot",
+        "pareto",
+        "--from",
+        csv.to_str().unwrap(),
+        "--out",
+        png.to_str().unwrap(),
+        "--width",
+        "500",
+        "--height",
+        "400",
+    ]);
     assert_eq!(image::open(&png).unwrap().to_rgb8().dimensions(), (500, 400));
 
     for (name, contents, needle) in [
@@ -149,7 +234,14 @@ fn pareto_from_csv() {
     ] {
         let p = out_path(name);
         std::fs::write(&p, contents).unwrap();
-        let out = linkage(&["plot", "pareto", "--from", p.to_str().unwrap(), "--out", out_path("never.svg").to_str().unwrap()]);
+        let out = linkage(&[
+            "plot",
+            "pareto",
+            "--from",
+            p.to_str().unwrap(),
+            "--out",
+            out_path("never.svg").to_str().unwrap(),
+        ]);
         assert_eq!(out.status.code(), Some(1), "{name}");
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(needle), "{name}: {err}");

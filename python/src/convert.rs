@@ -29,12 +29,9 @@ impl<'py, const COLS: usize> Rows<'py, COLS> {
         let expected = || format!("{name} must be a float64 array of shape (N, {COLS})");
         let Ok(array) = obj.cast::<PyArray2<f64>>() else {
             return Err(match obj.cast::<PyUntypedArray>() {
-                Ok(a) => PyValueError::new_err(format!(
-                    "{}; got dtype {} with shape {:?}",
-                    expected(),
-                    a.dtype(),
-                    a.shape()
-                )),
+                Ok(a) => {
+                    PyValueError::new_err(format!("{}; got dtype {} with shape {:?}", expected(), a.dtype(), a.shape()))
+                }
                 Err(_) => PyValueError::new_err(format!("{}; got {}", expected(), type_name(obj))),
             });
         };
@@ -42,9 +39,7 @@ impl<'py, const COLS: usize> Rows<'py, COLS> {
         if shape[1] != COLS {
             return Err(PyValueError::new_err(format!("{}; got shape {:?}", expected(), shape)));
         }
-        let array = array
-            .try_readonly()
-            .map_err(|e| PyValueError::new_err(format!("{name} cannot be read: {e}")))?;
+        let array = array.try_readonly().map_err(|e| PyValueError::new_err(format!("{name} cannot be read: {e}")))?;
         // `as_slice` also accepts Fortran order, whose memory order is not row-major: only C order is
         // read in place; anything else (transposes, strided views) is copied once in row-major order.
         let copy = if array.is_c_contiguous() && array.as_slice().is_ok() {
@@ -63,7 +58,6 @@ impl<'py, const COLS: usize> Rows<'py, COLS> {
         };
         RowsView { data, name: self.name }
     }
-
 }
 
 /// A `Send` view of [`Rows`], usable inside `Python::detach`.
@@ -194,7 +188,11 @@ pub unsafe fn empty_to_fill<'py, T: numpy::Element>(
 }
 
 /// `to_numpy`, then marked read-only so that a result object cannot be changed through it.
-pub fn to_numpy_readonly<'py, T: numpy::Element>(py: Python<'py>, data: Vec<T>, shape: &[usize]) -> Bound<'py, PyArrayDyn<T>> {
+pub fn to_numpy_readonly<'py, T: numpy::Element>(
+    py: Python<'py>,
+    data: Vec<T>,
+    shape: &[usize],
+) -> Bound<'py, PyArrayDyn<T>> {
     let array = to_numpy(py, data, shape);
     clear_writeable(&array);
     array
@@ -211,10 +209,17 @@ pub fn clear_writeable<T: numpy::Element, D: Dimension>(array: &Bound<'_, PyArra
 /// Map `k` of a C-contiguous block of shape `(K, n1, n2)` (`K` maps of `shape = [n1, n2]`), as the
 /// read-only 2-D view `block[k]`, made through numpy's C API (Python's indexing took 0.15 us a view).
 /// The view holds the block as its `base`.
-pub fn map_view<'py, T: numpy::Element>(block: &Bound<'py, PyArrayDyn<T>>, k: usize, shape: [usize; 2]) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
+pub fn map_view<'py, T: numpy::Element>(
+    block: &Bound<'py, PyArrayDyn<T>>,
+    k: usize,
+    shape: [usize; 2],
+) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
     let n = shape[0] * shape[1];
     if !block.is_c_contiguous() || (k + 1).checked_mul(n).is_none_or(|end| block.len() < end) {
-        return Err(PyValueError::new_err(format!("map {k} of {shape:?} is not in a block of shape {:?}", block.shape())));
+        return Err(PyValueError::new_err(format!(
+            "map {k} of {shape:?} is not in a block of shape {:?}",
+            block.shape()
+        )));
     }
     // SAFETY: the block's data (non-null and aligned, numpy's, also when empty) has the view's n entries
     // from k n on, checked just above.

@@ -174,7 +174,9 @@ pub fn fk<'py>(
     let n = alpha.view().len();
     let uses_settings = matches!(method, "newton" | "lm");
     if !uses_settings && (tolerance.is_some() || max_iterations.is_some()) {
-        return Err(PyValueError::new_err(format!("tolerance and max_iterations apply to 'newton' and 'lm', not {method:?}")));
+        return Err(PyValueError::new_err(format!(
+            "tolerance and max_iterations apply to 'newton' and 'lm', not {method:?}"
+        )));
     }
     if fit.is_some() && !matches!(method, "poly" | "poly-newton") {
         return Err(PyValueError::new_err(format!("fit applies to 'poly' and 'poly-newton', not {method:?}")));

@@ -9,7 +9,9 @@ use numpy::PyArrayDyn;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use crate::convert::{empty_to_fill, non_finite_error, par_rows, to_numpy, RowOut, RowResults, Rows, RowsView, ROWS_PER_TASK};
+use crate::convert::{
+    empty_to_fill, non_finite_error, par_rows, to_numpy, RowOut, RowResults, Rows, RowsView, ROWS_PER_TASK,
+};
 use crate::design::linkage_of;
 
 type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
@@ -139,7 +141,11 @@ pub fn jacobian<'py>(py: Python<'py>, design: &Bound<'py, PyAny>, phi: &Bound<'p
 /// The four spherical-joint angles (radians) at each foot pose, `(N, 4)`, columns
 /// `[crank 1, foot 1, crank 2, foot 2]`; NaN where the pose is unreachable.
 #[pyfunction]
-pub fn joint_angles<'py>(py: Python<'py>, design: &Bound<'py, PyAny>, phi: &Bound<'py, PyAny>) -> PyResult<F64Array<'py>> {
+pub fn joint_angles<'py>(
+    py: Python<'py>,
+    design: &Bound<'py, PyAny>,
+    phi: &Bound<'py, PyAny>,
+) -> PyResult<F64Array<'py>> {
     let linkage = linkage_of(design)?;
     let phi = Rows::<2>::extract(phi, "phi")?;
     let n = phi.view().len();
@@ -150,7 +156,11 @@ pub fn joint_angles<'py>(py: Python<'py>, design: &Bound<'py, PyAny>, phi: &Boun
 /// Torque ratio `lambda` (unit foot torques, paper eq. 15) at each foot pose, `(N,)`: NaN where the pose
 /// is unreachable, `inf` where `Jx` is singular (as in the workspace maps).
 #[pyfunction]
-pub fn torque_ratio<'py>(py: Python<'py>, design: &Bound<'py, PyAny>, phi: &Bound<'py, PyAny>) -> PyResult<F64Array<'py>> {
+pub fn torque_ratio<'py>(
+    py: Python<'py>,
+    design: &Bound<'py, PyAny>,
+    phi: &Bound<'py, PyAny>,
+) -> PyResult<F64Array<'py>> {
     let linkage = linkage_of(design)?;
     let phi = Rows::<2>::extract(phi, "phi")?;
     let n = phi.view().len();

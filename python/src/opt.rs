@@ -209,7 +209,17 @@ pub fn optimize(
         return Err(PyValueError::new_err("give w_min, cover, or both"));
     }
     let (problem, options) = setup(
-        cover, bounds_a, bounds_c, bounds_l2, b, range_deg, step_deg, joint_limit_deg, starts, seed, max_evaluations,
+        cover,
+        bounds_a,
+        bounds_c,
+        bounds_l2,
+        b,
+        range_deg,
+        step_deg,
+        joint_limit_deg,
+        starts,
+        seed,
+        max_evaluations,
     )?;
     let problem = problem.with_w_min(w_min).map_err(opt_err)?;
     let inner = py.detach(|| options.optimize(&problem)).map_err(opt_err)?;
@@ -243,7 +253,17 @@ pub fn pareto(
         return Err(PyValueError::new_err("w_mins is empty"));
     }
     let (problem, options) = setup(
-        cover, bounds_a, bounds_c, bounds_l2, b, range_deg, step_deg, joint_limit_deg, starts, seed, max_evaluations,
+        cover,
+        bounds_a,
+        bounds_c,
+        bounds_l2,
+        b,
+        range_deg,
+        step_deg,
+        joint_limit_deg,
+        starts,
+        seed,
+        max_evaluations,
     )?;
     let rows = py.detach(|| pareto_front(&problem, &w_mins, &options, &|_, _| {})).map_err(opt_err)?;
     Ok(PyParetoFront { rows })

@@ -41,7 +41,10 @@ fn split_maps<const K: usize, T>(mut data: &mut [T], n: usize) -> [&mut [T]; K] 
 
 /// The `K` maps of a block of shape `(K, shape[0], shape[1])`, as read-only views `block[k]` (and the block
 /// marked read-only too).
-fn views<T: numpy::Element, const K: usize>(block: &Bound<'_, PyArrayDyn<T>>, shape: [usize; 2]) -> PyResult<[Map<T>; K]> {
+fn views<T: numpy::Element, const K: usize>(
+    block: &Bound<'_, PyArrayDyn<T>>,
+    shape: [usize; 2],
+) -> PyResult<[Map<T>; K]> {
     clear_writeable(block);
     let mut maps: [Map<T>; K] = std::array::from_fn(|_| None);
     for (k, map) in maps.iter_mut().enumerate() {
@@ -193,8 +196,9 @@ pub fn evaluate_workspace(
         // The kernel writes the maps straight into the blocks, which are not zeroed first.
         // SAFETY: the blocks reach Python only if `evaluate_workspace_maps_into` succeeds, and then it has
         // written every entry; the slices end with this block.
-        let ((floats, floats_out), (flags, flags_out)) =
-            unsafe { (empty_to_fill::<f64>(py, &[4, shape[0], shape[1]]), empty_to_fill::<bool>(py, &[2, shape[0], shape[1]])) };
+        let ((floats, floats_out), (flags, flags_out)) = unsafe {
+            (empty_to_fill::<f64>(py, &[4, shape[0], shape[1]]), empty_to_fill::<bool>(py, &[2, shape[0], shape[1]]))
+        };
         let [lambda_out, angle_out, det_jx_out, det_jq_out] = split_maps(floats_out, n);
         let [real_out, valid_out] = split_maps(flags_out, n);
         let out = WorkspaceMapsOut {
@@ -211,8 +215,7 @@ pub fn evaluate_workspace(
         let [real, valid] = views(&flags, shape)?;
         (summary, (real, valid, lambda_, angle, det_jx, det_jq))
     } else {
-        let summary =
-            py.detach(|| linkage.evaluate_workspace(&settings, Parallelism::Parallel)).map_err(to_py)?;
+        let summary = py.detach(|| linkage.evaluate_workspace(&settings, Parallelism::Parallel)).map_err(to_py)?;
         (summary, (None, None, None, None, None, None))
     };
     let (real, valid, lambda_, max_joint_angle, det_jx, det_jq) = maps;

@@ -37,9 +37,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (fe, te) = (fit.fit_error(), fit.test_error());
     let (b1, b2) = fit.servo_box();
     if args.json {
-        let err = |e: linkage_core::fk::FitError| {
-            serde_json::json!({ "max_deg": e.max_deg, "rms_deg": e.rms_deg, "points": e.points })
-        };
+        let err = |e: linkage_core::fk::FitError| serde_json::json!({ "max_deg": e.max_deg, "rms_deg": e.rms_deg, "points": e.points });
         let out = serde_json::json!({
             "design": design_json(&design),
             "degree": fit.degree(),
@@ -54,7 +52,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("{out}");
     } else {
         println!("polynomial of total degree {} in (alpha1, alpha2)", fit.degree());
-        println!("fitted on    [-{r}, {r}] deg, step {s} deg: {} reachable poses", fe.points, r = args.range, s = args.step);
+        println!(
+            "fitted on    [-{r}, {r}] deg, step {s} deg: {} reachable poses",
+            fe.points,
+            r = args.range,
+            s = args.step
+        );
         println!("fit grid     max error {:.6} deg, RMS {:.6} deg", fe.max_deg, fe.rms_deg);
         println!(
             "test grid    max error {:.6} deg, RMS {:.6} deg ({} poses, offset half a step)",

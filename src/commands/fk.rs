@@ -92,9 +92,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Method::PolyNewton => poly_newton.as_ref().expect("fitted above"),
         Method::Exact => &exact,
     };
-    let sol = solver
-        .solve(alpha, start)
-        .with_context(|| format!("{} at alpha1 = {} deg, alpha2 = {} deg", args.method.name(), args.alpha1, args.alpha2))?;
+    let sol = solver.solve(alpha, start).with_context(|| {
+        format!("{} at alpha1 = {} deg, alpha2 = {} deg", args.method.name(), args.alpha1, args.alpha2)
+    })?;
     let modes = match args.method {
         Method::Exact => Some(exact.all_modes(alpha)?),
         _ => None,
@@ -145,7 +145,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("residual  {residual:.3e} mm (rod-length error at this pose)");
         if let Some(fit) = &fit {
             let e = fit.test_error();
-            println!("fit       degree {}, test-grid error max {:.4} deg, RMS {:.4} deg", fit.degree(), e.max_deg, e.rms_deg);
+            println!(
+                "fit       degree {}, test-grid error max {:.4} deg, RMS {:.4} deg",
+                fit.degree(),
+                e.max_deg,
+                e.rms_deg
+            );
         }
         if let Some(modes) = &modes {
             println!("modes     {} real assembly modes:", modes.len());
@@ -162,7 +167,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 fn same_linkage(a: &linkage_core::Linkage, b: &linkage_core::Linkage) -> bool {
     a.chains().iter().zip(b.chains()).all(|(x, y)| {
         let (x, y) = (x.spec(), y.spec());
-        let close = |u: &linkage_core::nalgebra::Vector3<f64>, v: &linkage_core::nalgebra::Vector3<f64>| (u - v).amax() < 1e-9;
+        let close =
+            |u: &linkage_core::nalgebra::Vector3<f64>, v: &linkage_core::nalgebra::Vector3<f64>| (u - v).amax() < 1e-9;
         close(&x.s, &y.s) && close(&x.n, &y.n) && close(&x.r, &y.r) && close(&x.p, &y.p) && (x.l - y.l).abs() < 1e-9
     })
 }

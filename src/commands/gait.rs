@@ -235,12 +235,14 @@ fn fit_json(f: &GaitFit) -> serde_json::Value {
 }
 
 fn print_csv(out: &mut String, traj: &Trajectory, r: &GaitReport) {
-    outln!(out, 
+    outln!(
+        out,
         "{},t_s,phi1_deg,phi2_deg,reachable,inside,alpha1_deg,alpha2_deg,alpha1_speed_deg_s,alpha2_speed_deg_s,lambda,max_joint_angle_deg",
         traj.time_column
     );
     for s in &r.samples {
-        outln!(out, 
+        outln!(
+            out,
             "{},{:.6},{:.6},{:.6},{},{},{},{},{},{},{},{}",
             s.time,
             s.t_s,
@@ -272,7 +274,8 @@ fn print_text(
     fit: Option<&GaitFit>,
 ) {
     outln!(out, "design    A = {} mm, B = {} mm, C = {} mm, L2 = {} mm", design.a, design.b, design.c, design.l2);
-    outln!(out, 
+    outln!(
+        out,
         "gait      {} ({} joint: phi1 = {}, phi2 = {}), {} samples, cycle {} s, joints within +-{} deg",
         args.file.display(),
         joint.name(),
@@ -283,7 +286,8 @@ fn print_text(
         args.joint_limit
     );
     outln!(out);
-    outln!(out, 
+    outln!(
+        out,
         "{:>10} {:>8} {:>8} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8}  in",
         traj.time_column.chars().take(10).collect::<String>(),
         "phi1",
@@ -295,12 +299,22 @@ fn print_text(
         "lambda",
         "joint"
     );
-    outln!(out, 
+    outln!(
+        out,
         "{:>10} {:>8} {:>8} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8}",
-        "", "deg", "deg", "deg", "deg", "deg/s", "deg/s", "", "max deg"
+        "",
+        "deg",
+        "deg",
+        "deg",
+        "deg",
+        "deg/s",
+        "deg/s",
+        "",
+        "max deg"
     );
     for s in &r.samples {
-        outln!(out, 
+        outln!(
+            out,
             "{:>10.4} {:>8.3} {:>8.3} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8}  {}",
             s.time,
             deg(s.phi.phi1),
@@ -311,14 +325,28 @@ fn print_text(
             fmt(s.servo_speed.map(|v| deg(v[1])), 1),
             fmt(s.lambda, 4),
             fmt(opt_deg(s.max_joint_angle), 2),
-            if s.inside { "yes" } else if s.reachable { "NO (joint limit)" } else { "NO (unreachable)" }
+            if s.inside {
+                "yes"
+            } else if s.reachable {
+                "NO (joint limit)"
+            } else {
+                "NO (unreachable)"
+            }
         );
     }
     let m = &r.summary;
     outln!(out);
-    outln!(out, "inside    {} of {} samples ({:.1} %); {} unreachable", m.n_inside, m.n_samples, 100.0 * m.fraction_inside, m.n_unreachable);
+    outln!(
+        out,
+        "inside    {} of {} samples ({:.1} %); {} unreachable",
+        m.n_inside,
+        m.n_samples,
+        100.0 * m.fraction_inside,
+        m.n_unreachable
+    );
     let w = &r.samples[m.worst_sample];
-    outln!(out, 
+    outln!(
+        out,
         "worst     sample {} ({} = {}): phi1 {:.3}, phi2 {:.3} deg, {}",
         m.worst_sample,
         traj.time_column,
@@ -331,17 +359,20 @@ fn print_text(
         }
     );
     if let (Some(v), Some((i, servo))) = (m.peak_servo_speed, m.peak_servo_speed_at) {
-        outln!(out, "servos    peak speed {:.1} deg/s ({:.3} rev/s) on servo {} at sample {i}", deg(v), v / std::f64::consts::TAU, servo.index() + 1);
+        outln!(
+            out,
+            "servos    peak speed {:.1} deg/s ({:.3} rev/s) on servo {} at sample {i}",
+            deg(v),
+            v / std::f64::consts::TAU,
+            servo.index() + 1
+        );
     }
-    outln!(out, 
-        "lambda    peak {}, mean {} (over the samples inside)",
-        fmt(m.peak_lambda, 4),
-        fmt(m.mean_lambda, 4)
-    );
+    outln!(out, "lambda    peak {}, mean {} (over the samples inside)", fmt(m.peak_lambda, 4), fmt(m.mean_lambda, 4));
     if let Some(f) = fit {
         outln!(out);
         let s = &f.scale;
-        outln!(out, 
+        outln!(
+            out,
             "fit scale {:.4}{} about the mean pose (phi1 {:.3}, phi2 {:.3} deg): the largest amplitude scale \
              with every sample inside; lambda peak {}, mean {}",
             s.scale,
@@ -352,13 +383,18 @@ fn print_text(
             fmt(s.mean_lambda, 4)
         );
         let o = &f.offset;
-        outln!(out, 
+        outln!(
+            out,
             "fit shift phi1 {:+.3}, phi2 {:+.3} deg (mounting offset with the most headroom, scale {:.4}): {}; \
              lambda peak {}, mean {}",
             deg(o.offset.phi1),
             deg(o.offset.phi2),
             o.headroom,
-            if o.fits { "every sample inside".to_string() } else { format!("{:.1} % inside", 100.0 * o.fraction_inside) },
+            if o.fits {
+                "every sample inside".to_string()
+            } else {
+                format!("{:.1} % inside", 100.0 * o.fraction_inside)
+            },
             fmt(o.peak_lambda, 4),
             fmt(o.mean_lambda, 4)
         );

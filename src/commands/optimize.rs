@@ -13,9 +13,7 @@ use crate::commands::gait::ColumnArgs;
 /// `LO:HI` in mm, both finite, `LO < HI` and `HI` at most `MAX_LENGTH_MM`; `lo_may_be_zero` says whether `LO`
 /// may be 0 (`C`) or must be a positive length (at least `MIN_LENGTH_MM`).
 fn bounds(s: &str, lo_may_be_zero: bool) -> Result<(f64, f64), String> {
-    let (lo, hi) = s
-        .split_once(':')
-        .ok_or_else(|| format!("'{s}' is not LO:HI (e.g. 40:60)"))?;
+    let (lo, hi) = s.split_once(':').ok_or_else(|| format!("'{s}' is not LO:HI (e.g. 40:60)"))?;
     let (lo, hi) = (finite(lo)?, finite(hi)?);
     let lower = if lo_may_be_zero { non_negative_length(lo) } else { positive_length(lo) };
     lower.map_err(|e| format!("lower bound {e}"))?;
@@ -36,10 +34,7 @@ fn bounds_non_negative(s: &str) -> Result<(f64, f64), String> {
 
 /// A workspace ratio in `[0, 1]`.
 pub fn ratio(s: &str) -> Result<f64, String> {
-    let v: f64 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{s}' is not a number"))?;
+    let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number"))?;
     if (0.0..=1.0).contains(&v) {
         Ok(v)
     } else {
@@ -113,12 +108,7 @@ impl ProblemArgs {
             .with_starts(self.starts)?
             .with_seed(self.seed)
             .with_max_evaluations(self.max_evaluations)?;
-        Ok(Setup {
-            problem,
-            options,
-            settings,
-            cover,
-        })
+        Ok(Setup { problem, options, settings, cover })
     }
 
     /// The settings as JSON (degrees, mm), for the output.
@@ -191,9 +181,7 @@ pub fn evaluation_json(e: &DesignEvaluation) -> serde_json::Value {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let setup = args.problem.setup()?;
     let problem = setup.problem.clone().with_w_min(args.w_min)?;
-    let result = setup
-        .options
-        .optimize_with_progress(&problem, &progress_line("optimize"))?;
+    let result = setup.options.optimize_with_progress(&problem, &progress_line("optimize"))?;
     if args.json {
         println!("{}", result_json(&args, &setup, &result));
     } else {
@@ -239,16 +227,9 @@ pub fn print_problem(p: &ProblemArgs, setup: &Setup, w_min: &str) {
         r = p.grid.range
     );
     if let Some((path, joint, n)) = &setup.cover {
-        println!(
-            "          and every one of the {n} {} samples of {} a valid pose",
-            joint.name(),
-            path.display()
-        );
+        println!("          and every one of the {n} {} samples of {} a valid pose", joint.name(), path.display());
     }
-    println!(
-        "search    {} starts (paper solution 1 + seeded Latin hypercube), seed {}",
-        p.starts, p.seed
-    );
+    println!("search    {} starts (paper solution 1 + seeded Latin hypercube), seed {}", p.starts, p.seed);
 }
 
 fn print_text(args: &Args, setup: &Setup, r: &DesignOptimum) {
@@ -256,14 +237,8 @@ fn print_text(args: &Args, setup: &Setup, r: &DesignOptimum) {
     print_problem(&args.problem, setup, &w_min);
     match &r.best {
         Some(e) => {
-            println!(
-                "optimum   A = {:.4} mm, C = {:.4} mm, L2 = {:.4} mm",
-                e.design.a, e.design.c, e.design.l2
-            );
-            println!(
-                "W         {:.4}  ({} of {} poses valid)",
-                e.w, e.n_valid, e.n_total
-            );
+            println!("optimum   A = {:.4} mm, C = {:.4} mm, L2 = {:.4} mm", e.design.a, e.design.c, e.design.l2);
+            println!("W         {:.4}  ({} of {} poses valid)", e.w, e.n_valid, e.n_total);
             match e.eta {
                 Some(eta) => println!("eta       {eta:.6}"),
                 None => println!("eta       undefined (no valid pose)"),

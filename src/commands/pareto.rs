@@ -3,9 +3,7 @@
 
 use linkage_opt::design::{pareto_front, ParetoPoint, Progress};
 
-use crate::commands::optimize::{
-    evaluation_json, print_problem, progress_line, ratio, ProblemArgs,
-};
+use crate::commands::optimize::{evaluation_json, print_problem, progress_line, ratio, ProblemArgs};
 
 /// The values of `--w-min` (a newtype so that clap takes the whole range as one value).
 #[derive(Debug, Clone)]
@@ -18,10 +16,7 @@ fn w_range(s: &str) -> Result<WMins, String> {
         return Err(format!("'{s}' is not LO:HI:STEP (e.g. 0.20:0.40:0.01)"));
     };
     let (lo, hi) = (ratio(lo)?, ratio(hi)?);
-    let step: f64 = step
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{step}' is not a number"))?;
+    let step: f64 = step.trim().parse().map_err(|_| format!("'{step}' is not a number"))?;
     if !(step.is_finite() && step > 0.0) {
         return Err(format!("step {step} must be finite and > 0"));
     }
@@ -33,11 +28,7 @@ fn w_range(s: &str) -> Result<WMins, String> {
         return Err(format!("{n} values: at most 1000"));
     }
     // Rounded to 12 decimals so that 0.2 + 3 * 0.01 prints (and is) 0.23.
-    Ok(WMins(
-        (0..n)
-            .map(|i| ((lo + i as f64 * step) * 1e12).round() / 1e12)
-            .collect(),
-    ))
+    Ok(WMins((0..n).map(|i| ((lo + i as f64 * step) * 1e12).round() / 1e12).collect()))
 }
 
 /// Arguments of `linkage pareto`.
@@ -87,16 +78,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         let lo = w_mins.first().copied().unwrap_or(0.0);
         let hi = w_mins.last().copied().unwrap_or(0.0);
-        print_problem(
-            &args.problem,
-            &setup,
-            &format!("W_min, W_min from {lo} to {hi} ({total} values)"),
-        );
+        print_problem(&args.problem, &setup, &format!("W_min, W_min from {lo} to {hi} ({total} values)"));
         println!();
-        println!(
-            "{:>6}  {:>9}  {:>9}  {:>9}  {:>7}  {:>9}",
-            "W_min", "A mm", "C mm", "L2 mm", "W", "eta"
-        );
+        println!("{:>6}  {:>9}  {:>9}  {:>9}  {:>7}  {:>9}", "W_min", "A mm", "C mm", "L2 mm", "W", "eta");
         for r in &rows {
             match &r.optimum.best {
                 Some(e) => println!(

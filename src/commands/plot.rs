@@ -9,8 +9,8 @@ use linkage_core::{JointKind, Linkage, PaperDesign, WorkspaceSettings};
 use crate::args::{positive_degrees, DesignArgs, GridArgs, Preset};
 use crate::commands::gait::ColumnArgs;
 use crate::plot::maps::{FittedOverlay, GaitOverlay, MapFigure, MapKind};
-use crate::plot::pareto::{FrontPoint, ParetoFigure, Reference};
 use crate::plot::num;
+use crate::plot::pareto::{FrontPoint, ParetoFigure, Reference};
 
 /// Arguments of `linkage plot`.
 #[derive(Debug, clap::Args)]
@@ -57,7 +57,8 @@ struct Picture {
 impl Picture {
     fn save(&self, fig: &impl crate::plot::Figure, default_out: &str) -> anyhow::Result<()> {
         let out = self.out.clone().unwrap_or_else(|| PathBuf::from(default_out));
-        crate::plot::save(fig, &out, (self.width, self.height)).with_context(|| format!("drawing {}", out.display()))?;
+        crate::plot::save(fig, &out, (self.width, self.height))
+            .with_context(|| format!("drawing {}", out.display()))?;
         println!("wrote {} ({} x {} px)", out.display(), self.width, self.height);
         Ok(())
     }
@@ -142,7 +143,9 @@ fn axis_labels(joints: &[JointKind]) -> (String, String) {
     let ankle = joints.is_empty() || joints.contains(&JointKind::Ankle);
     let hip = joints.contains(&JointKind::Hip);
     match (ankle, hip) {
-        (true, false) => ("φ1: inversion (+) / eversion, deg".into(), "φ2: dorsiflexion (+) / plantarflexion, deg".into()),
+        (true, false) => {
+            ("φ1: inversion (+) / eversion, deg".into(), "φ2: dorsiflexion (+) / plantarflexion, deg".into())
+        }
         (false, _) => ("φ1: hip adduction (+) / abduction, deg".into(), "φ2: hip flexion (+) / extension, deg".into()),
         (true, true) => (
             "φ1: ankle inversion / hip adduction (+), deg".into(),
@@ -219,7 +222,9 @@ fn draw(
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.what {
-        What::Workspace(a) => draw(MapKind::Regions, "Workspace", &a.design, a.grid.settings()?, &a.output, "workspace.png"),
+        What::Workspace(a) => {
+            draw(MapKind::Regions, "Workspace", &a.design, a.grid.settings()?, &a.output, "workspace.png")
+        }
         What::Real(a) => {
             let settings = WorkspaceSettings::from_degrees(a.range, a.step, a.joint_limit)?;
             draw(MapKind::Regions, "Real-solution region", &a.design, settings, &a.output, "real.png")

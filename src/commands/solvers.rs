@@ -93,10 +93,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         anyhow::bail!("fewer than 2 reachable poses on the test grid");
     }
     let exact = Exact::new(&linkage);
-    let reference: Vec<Option<FootAngles>> = cases.iter().map(|(_, a)| exact.solve_cold(*a).ok().map(|s| s.phi)).collect();
-    let fits = [2usize, 4].map(|d| {
-        PolynomialFit::fit(&linkage, FitSettings { degree: d, range_deg: args.range, step_deg: args.step })
-    });
+    let reference: Vec<Option<FootAngles>> =
+        cases.iter().map(|(_, a)| exact.solve_cold(*a).ok().map(|s| s.phi)).collect();
+    let fits = [2usize, 4]
+        .map(|d| PolynomialFit::fit(&linkage, FitSettings { degree: d, range_deg: args.range, step_deg: args.step }));
     let [fit2, fit4] = fits;
     let (fit2, fit4) = (fit2?, fit4?);
 

@@ -39,10 +39,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         });
         println!("{out}");
     } else {
-        println!(
-            "design    A = {} mm, B = {} mm, C = {} mm, L2 = {} mm",
-            design.a, design.b, design.c, design.l2
-        );
+        println!("design    A = {} mm, B = {} mm, C = {} mm, L2 = {} mm", design.a, design.b, design.c, design.l2);
         println!(
             "grid      phi1, phi2 in [-{r}, {r}] deg, step {} deg ({} x {} = {} poses); joint limit {} deg",
             args.grid.step,
@@ -53,7 +50,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             r = args.grid.range
         );
         println!("real IK   {} of {} poses", s.n_real, s.n_total);
-        println!("valid     {} of {} poses (real IK, all four spherical joints within the limit)", s.n_valid, s.n_total);
+        println!(
+            "valid     {} of {} poses (real IK, all four spherical joints within the limit)",
+            s.n_valid, s.n_total
+        );
         println!("W         {:.4}", s.w);
         match s.eta {
             Some(eta) => println!("eta       {eta:.4}  (mean torque ratio over the valid poses; lower is better)"),

@@ -96,7 +96,8 @@ mod tests {
             }
         }
         // Undefined corners drop their cells: no curve where the field is NaN.
-        let half: Vec<f64> = values.iter().enumerate().map(|(k, v)| if k / n < n / 2 { f64::NAN } else { *v }).collect();
+        let half: Vec<f64> =
+            values.iter().enumerate().map(|(k, v)| if k / n < n / 2 { f64::NAN } else { *v }).collect();
         let segs = zero_contour(&Field { values: &half, ..f });
         assert!(segs.iter().flatten().all(|(x, _)| *x >= -h));
     }

@@ -91,7 +91,8 @@ impl Figure for ParetoFigure {
         let labelled = self.front.iter().enumerate().filter(|(i, _)| i % every == 0 || *i == last).map(|(_, p)| p);
         chart.draw_series(labelled.map(|p| {
             let label = format!("A {:.1} C {:.1} L2 {:.1}", p.design[0], p.design[1], p.design[2]);
-            EmptyElement::at((p.w, p.eta)) + Text::new(label, (-6, -4), small.clone().pos(Pos::new(HPos::Right, VPos::Bottom)))
+            EmptyElement::at((p.w, p.eta))
+                + Text::new(label, (-6, -4), small.clone().pos(Pos::new(HPos::Right, VPos::Bottom)))
         }))?;
         let reference_text = (FONT, 13).into_font().color(&REFERENCE);
         chart
@@ -99,7 +100,8 @@ impl Figure for ParetoFigure {
             .label("the paper's designs (this model)")
             .legend(|(x, y)| Cross::new((x + 10, y), 5, REFERENCE.stroke_width(2)));
         chart.draw_series(self.references.iter().map(|r| {
-            EmptyElement::at((r.w, r.eta)) + Text::new(r.label.clone(), (8, 6), reference_text.clone().pos(Pos::new(HPos::Left, VPos::Top)))
+            EmptyElement::at((r.w, r.eta))
+                + Text::new(r.label.clone(), (8, 6), reference_text.clone().pos(Pos::new(HPos::Left, VPos::Top)))
         }))?;
         chart
             .configure_series_labels()

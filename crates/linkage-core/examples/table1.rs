@@ -11,7 +11,13 @@ fn main() -> Result<(), linkage_core::LinkageError> {
         let l = d.linkage()?;
         for lim in [21.0, 18.25] {
             let s = l.evaluate_workspace(&WorkspaceSettings::from_degrees(25.0, 0.5, lim)?, Parallelism::Parallel)?;
-            println!("{name:5} limit {lim:5}: W {:.4} eta {:.4} real {} valid {}", s.w, s.eta.unwrap_or(f64::NAN), s.n_real, s.n_valid);
+            println!(
+                "{name:5} limit {lim:5}: W {:.4} eta {:.4} real {} valid {}",
+                s.w,
+                s.eta.unwrap_or(f64::NAN),
+                s.n_real,
+                s.n_valid
+            );
         }
     }
     Ok(())

@@ -74,18 +74,33 @@ impl Linkage {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,fma")]
-    fn ik_batch_avx512(&self, phi: &[[f64; 2]], alpha: &mut [MaybeUninit<[f64; 2]>], reachable: &mut [MaybeUninit<bool>]) -> bool {
+    fn ik_batch_avx512(
+        &self,
+        phi: &[[f64; 2]],
+        alpha: &mut [MaybeUninit<[f64; 2]>],
+        reachable: &mut [MaybeUninit<bool>],
+    ) -> bool {
         self.ik_batch_lanes::<crate::trig::Fused>(phi, alpha, reachable)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn ik_batch_avx2(&self, phi: &[[f64; 2]], alpha: &mut [MaybeUninit<[f64; 2]>], reachable: &mut [MaybeUninit<bool>]) -> bool {
+    fn ik_batch_avx2(
+        &self,
+        phi: &[[f64; 2]],
+        alpha: &mut [MaybeUninit<[f64; 2]>],
+        reachable: &mut [MaybeUninit<bool>],
+    ) -> bool {
         self.ik_batch_lanes::<crate::trig::Fused>(phi, alpha, reachable)
     }
 
     #[inline(always)]
-    fn ik_batch_lanes<M: MulAdd>(&self, phi: &[[f64; 2]], alpha: &mut [MaybeUninit<[f64; 2]>], reachable: &mut [MaybeUninit<bool>]) -> bool {
+    fn ik_batch_lanes<M: MulAdd>(
+        &self,
+        phi: &[[f64; 2]],
+        alpha: &mut [MaybeUninit<[f64; 2]>],
+        reachable: &mut [MaybeUninit<bool>],
+    ) -> bool {
         let n = phi.len();
         let mut all_finite = true;
         // Made once per call, not per block: zeroing 12 KB for every 256 rows was 2-3 % of the time.
@@ -97,7 +112,8 @@ impl Linkage {
             // core instead of 11.5-13.
             prefetch(phi[end..next_end].as_ptr().cast(), (next_end - end) * 16);
             prefetch(alpha[end..next_end].as_ptr().cast(), (next_end - end) * 16);
-            all_finite &= self.ik_block::<M>(&phi[start..end], &mut alpha[start..end], &mut reachable[start..end], &mut scratch);
+            all_finite &=
+                self.ik_block::<M>(&phi[start..end], &mut alpha[start..end], &mut reachable[start..end], &mut scratch);
         }
         all_finite
     }
@@ -216,13 +232,15 @@ mod tests {
     #[test]
     fn batch_equals_scalar_ik() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        for design in [PaperDesign::paper_solution_1(), PaperDesign::paper_solution_3(), PaperDesign::paper_figure_4()] {
+        for design in [PaperDesign::paper_solution_1(), PaperDesign::paper_solution_3(), PaperDesign::paper_figure_4()]
+        {
             let linkage = design.linkage().unwrap();
             // Blocks 1-8 (rows 256-2303) inside pi/4, where the sines and cosines skip the reduction; the
             // others beyond it, so both ways are checked.
             let range = |i: usize| if (BLOCK..9 * BLOCK).contains(&i) { 0.77 } else { 1.2 };
-            let mut phi: Vec<[f64; 2]> =
-                (0..5003).map(|i| [rng.random_range(-range(i)..range(i)), rng.random_range(-range(i)..range(i))]).collect();
+            let mut phi: Vec<[f64; 2]> = (0..5003)
+                .map(|i| [rng.random_range(-range(i)..range(i)), rng.random_range(-range(i)..range(i))])
+                .collect();
             phi[17] = [f64::NAN, 0.0];
             phi[40] = [2e6, 0.1];
             phi[41] = [0.0, f64::INFINITY];
@@ -233,7 +251,10 @@ mod tests {
             // Into memory holding a sentinel, to see that every entry is written (the uninitialised case).
             let mut generic = vec![MaybeUninit::new([-777.0; 2]); phi.len()];
             let mut generic_ok = vec![MaybeUninit::new(true); phi.len()];
-            assert!(!linkage.ik_batch_lanes::<Plain>(&phi, &mut generic, &mut generic_ok), "rows 17 and 41 are not finite");
+            assert!(
+                !linkage.ik_batch_lanes::<Plain>(&phi, &mut generic, &mut generic_ok),
+                "rows 17 and 41 are not finite"
+            );
             // SAFETY: the vectors were initialised (with the sentinel) before the call.
             let generic: Vec<[f64; 2]> = generic.iter().map(|a| unsafe { a.assume_init() }).collect();
             assert!(generic.iter().all(|a| a[0] != -777.0 && a[1] != -777.0));

@@ -97,8 +97,7 @@ impl PoseGeometry {
         for (k, chain) in linkage.chains().iter().enumerate() {
             let w = self.rod(k);
             let (c, s) = self.servo_cs[k];
-            let crank_housing =
-                crate::geometry::rotate_about(&chain.spec().n, c, s, &linkage.crank_housing_at_zero[k]);
+            let crank_housing = crate::geometry::rotate_about(&chain.spec().n, c, s, &linkage.crank_housing_at_zero[k]);
             let foot_housing = self.rot.apply(&linkage.neutral_rod[k]);
             let inv_len = 1.0 / w.norm();
             out[2 * k] = (w.dot(&crank_housing) * inv_len).clamp(-1.0, 1.0);

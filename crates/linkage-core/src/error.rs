@@ -89,7 +89,9 @@ pub enum LinkageError {
         residual: f64,
     },
     /// No foot pose closes both chains at these servo angles (forward kinematics out of reach).
-    #[error("servo angles out of reach: no assembly mode at alpha1 = {alpha1_deg:.4} deg, alpha2 = {alpha2_deg:.4} deg")]
+    #[error(
+        "servo angles out of reach: no assembly mode at alpha1 = {alpha1_deg:.4} deg, alpha2 = {alpha2_deg:.4} deg"
+    )]
     NoAssembly {
         /// The requested servo angle, degrees.
         alpha1_deg: f64,

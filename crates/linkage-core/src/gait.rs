@@ -197,11 +197,7 @@ impl GaitFit {
 /// Sample times within a cycle of `cycle_s` seconds (module docs). Times must increase strictly.
 pub fn sample_times(time: &[f64], base: TimeBase, cycle_s: f64) -> Result<Vec<f64>> {
     if let Some(k) = time.windows(2).position(|w| !(w[1] > w[0])) {
-        return Err(invalid(
-            format!("time of sample {}", k + 1),
-            time[k + 1],
-            "sample times must increase strictly",
-        ));
+        return Err(invalid(format!("time of sample {}", k + 1), time[k + 1], "sample times must increase strictly"));
     }
     Ok(match base {
         TimeBase::PercentOfCycle => time.iter().map(|p| p / 100.0 * cycle_s).collect(),
@@ -302,7 +298,13 @@ const FINE: Precision = Precision { resolution: GaitFit::SCAN_RESOLUTION, tolera
 const COARSE: Precision = Precision { resolution: 0.5 * std::f64::consts::PI / 180.0, tolerance: 1e-4 };
 
 /// Largest scale about `center` keeping all `phi` inside (see [`ScaleFit::scale`]), and whether it hit the cap.
-fn headroom(linkage: &Linkage, phi: &[FootAngles], center: FootAngles, limit: f64, precision: Precision) -> (f64, bool) {
+fn headroom(
+    linkage: &Linkage,
+    phi: &[FootAngles],
+    center: FootAngles,
+    limit: f64,
+    precision: Precision,
+) -> (f64, bool) {
     let Precision { resolution, tolerance } = precision;
     if !inside(linkage, center, limit) {
         return (0.0, false);
@@ -377,8 +379,7 @@ impl Linkage {
         let poses: Vec<_> = traj.phi.iter().map(|&phi| self.analyze(phi).ok()).collect();
         let mut speeds = [Vec::new(), Vec::new()];
         for (k, speed) in speeds.iter_mut().enumerate() {
-            let mut alpha: Vec<Option<f64>> =
-                poses.iter().map(|p| p.map(|p| p.alpha.get(ChainId::BOTH[k]))).collect();
+            let mut alpha: Vec<Option<f64>> = poses.iter().map(|p| p.map(|p| p.alpha.get(ChainId::BOTH[k]))).collect();
             unwrap(&mut alpha);
             *speed = finite_difference(&t_s, &alpha);
         }
@@ -685,6 +686,6 @@ mod tests {
         let mc = mean_pose(&moved);
         let h = fit.offset.headroom;
         assert!(moved.iter().all(|p| inside(&l, scaled(mc, *p, h), limit)));
-        assert!(!moved.iter().all(|p| inside(&l, scaled(mc, *p, h * (1.0 + 1e-6), ), limit)));
+        assert!(!moved.iter().all(|p| inside(&l, scaled(mc, *p, h * (1.0 + 1e-6),), limit)));
     }
 }

@@ -285,11 +285,8 @@ impl Linkage {
     pub(crate) fn is_z_mirror_symmetric(&self) -> bool {
         let mirror = |v: &Vector3<f64>| Vector3::new(v.x, v.y, -v.z);
         let [a, b] = [self.chains[0].spec, self.chains[1].spec];
-        let chains_mirror = b.s == mirror(&a.s)
-            && b.r == mirror(&a.r)
-            && b.p == mirror(&a.p)
-            && b.n == -mirror(&a.n)
-            && b.l == a.l;
+        let chains_mirror =
+            b.s == mirror(&a.s) && b.r == mirror(&a.r) && b.p == mirror(&a.p) && b.n == -mirror(&a.n) && b.l == a.l;
         let close = |u: &Vector3<f64>, v: &Vector3<f64>| (u - v).norm() <= 1e-12;
         chains_mirror
             && self.branch[0] == self.branch[1]

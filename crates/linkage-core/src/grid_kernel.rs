@@ -293,7 +293,13 @@ impl RowKernel {
     /// sooner (measured a few per cent faster than batch by batch on the README's machine; a third, separate
     /// loop for lambda was slower).
     #[inline(always)]
-    pub(crate) fn servo_angles<M: MulAdd, const N: usize>(&self, frame: &RowFrame, first: usize, count: usize, angles: &mut ChunkAngles<N>) {
+    pub(crate) fn servo_angles<M: MulAdd, const N: usize>(
+        &self,
+        frame: &RowFrame,
+        first: usize,
+        count: usize,
+        angles: &mut ChunkAngles<N>,
+    ) {
         let count = count.min(N);
         for k in 0..2 {
             for i in 0..count {
@@ -307,7 +313,14 @@ impl RowKernel {
     /// whether both its joints are within the limit; and the smaller cosine of its two joint angles, also times
     /// `norm` (`finish` divides both chains' by one division).
     #[inline(always)]
-    fn chain_row<M: MulAdd>(&self, k: usize, f: &ChainFrame, cols: [&Lanes; 4], servo: &ChainAngles, lane: usize) -> ChainRow {
+    fn chain_row<M: MulAdd>(
+        &self,
+        k: usize,
+        f: &ChainFrame,
+        cols: [&Lanes; 4],
+        servo: &ChainAngles,
+        lane: usize,
+    ) -> ChainRow {
         let (ch, [cpx, cpy, cux, cuy]) = (&self.chains[k], cols);
         let (c, s, n) = (servo.c[lane], servo.s[lane], servo.norm[lane]);
         let (px, py) = (cpx[lane], cpy[lane]);
@@ -361,7 +374,8 @@ impl RowKernel {
         let mut out = Batch::default();
         // Jx's homogeneous rows (a, b) of chain 1 and (c, d) of chain 0, the Jq entries, the norms and
         // 1 / (n0 n1), from the first loop for the second.
-        let (mut jx, mut jq, mut norm, mut inv) = ([[0.0; LANES]; 4], [[0.0; LANES]; 2], [[0.0; LANES]; 2], [0.0; LANES]);
+        let (mut jx, mut jq, mut norm, mut inv) =
+            ([[0.0; LANES]; 4], [[0.0; LANES]; 2], [[0.0; LANES]; 2], [0.0; LANES]);
         for lane in 0..LANES {
             // Rows of Jx: eq1 = chain of alpha2 (k = 1), eq2 = chain of alpha1 (k = 0).
             let (r0, r1) = (
@@ -379,7 +393,8 @@ impl RowKernel {
             // make every homogeneous quantity zero (or NaN): not real.
             let is_real = (n0 > 0.0) & (n1 > 0.0) & n01.is_finite();
             out.real[lane] = is_real;
-            out.min_joint_cos[lane] = if is_real { (lesser(r0.cos_n * n1, r1.cos_n * n0) * inv[lane]).clamp(-1.0, 1.0) } else { f64::NAN };
+            out.min_joint_cos[lane] =
+                if is_real { (lesser(r0.cos_n * n1, r1.cos_n * n0) * inv[lane]).clamp(-1.0, 1.0) } else { f64::NAN };
             out.valid[lane] = is_real & r0.within & r1.within;
         }
         // What lambda needs from the divider, gathered over the lanes first: |det Jx| and the squared
@@ -400,7 +415,13 @@ impl RowKernel {
                 norm_sq[1][lane] = sq(g1 * (a + b), g2 * (c + d));
             }
             let is_real = out.real[lane];
-            undefined[lane] = if !is_real { f64::NAN } else if singular { f64::INFINITY } else { 0.0 };
+            undefined[lane] = if !is_real {
+                f64::NAN
+            } else if singular {
+                f64::INFINITY
+            } else {
+                0.0
+            };
             // The maps divide the norms out (dead code, divisions and all, where only the summary is asked for).
             out.det_jx[lane] = if is_real { 4.0 * det * inv[lane] } else { f64::NAN };
             out.det_jq[lane] = if is_real { -g1 * g2 * inv[lane] } else { f64::NAN };
@@ -525,7 +546,9 @@ mod tests {
                 continue; // on the threshold, rounding decides
             }
             let (det, singular) = homogeneous_det::<Plain>([a * n1, b * n1, c * n0, d * n0], n0, n1);
-            assert!((det - plain_det * n0 * n1).abs() <= 1e-12 * (plain_det * n0 * n1).abs().max(1e-300) + 1e-9 * n0 * n1);
+            assert!(
+                (det - plain_det * n0 * n1).abs() <= 1e-12 * (plain_det * n0 * n1).abs().max(1e-300) + 1e-9 * n0 * n1
+            );
             assert_eq!(singular, plain_singular, "n0 {n0} n1 {n1} det {plain_det}");
             decided[singular as usize] += 1;
         }

@@ -23,7 +23,9 @@ pub use closure::{velocity_jacobian_from, PoseAnalysis};
 pub use error::{ChainId, LinkageError, Result};
 pub use fk::{FkSolution, FkSolver};
 pub use gait::{GaitFit, GaitReport, GaitSample, GaitSettings, GaitSummary, OffsetFit, ScaleFit, TimeBase};
-pub use geometry::{Chain, ChainSpec, FootRotation, Linkage, LinkageSpec, PaperDesign, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM};
+pub use geometry::{
+    Chain, ChainSpec, FootRotation, Linkage, LinkageSpec, PaperDesign, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
+};
 pub use trajectory::{JointKind, Trajectory};
 pub use workspace::{
     joint_limit_bound, Axis, Grid, Parallelism, WorkspaceMaps, WorkspaceMapsOut, WorkspaceReport, WorkspaceSettings,

@@ -124,7 +124,8 @@ impl Trajectory {
     pub fn from_path(path: impl AsRef<std::path::Path>, phi1_column: &str, phi2_column: &str) -> Result<Self> {
         let path = path.as_ref();
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| LinkageError::Io { path: name.clone(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| LinkageError::Io { path: name.clone(), message: e.to_string() })?;
         Self::parse(&text, &name, phi1_column, phi2_column)
     }
 

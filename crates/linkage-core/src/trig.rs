@@ -182,7 +182,8 @@ pub(crate) fn atan_ratio<M: MulAdd>(num: f64, den: f64) -> f64 {
     // this result, and Estrin halves the chain of dependent multiply-adds.
     let w2 = w * w;
     let w4 = w2 * w2;
-    let s1 = z * M::madd(w4, M::madd(w, AT[10], AT[8]), M::madd(w2, M::madd(w, AT[6], AT[4]), M::madd(w, AT[2], AT[0])));
+    let s1 =
+        z * M::madd(w4, M::madd(w, AT[10], AT[8]), M::madd(w2, M::madd(w, AT[6], AT[4]), M::madd(w, AT[2], AT[0])));
     let s2 = w * M::madd(w4, AT[9], M::madd(w2, M::madd(w, AT[7], AT[5]), M::madd(w, AT[3], AT[1])));
     let r = hi - (M::madd(t, s1 + s2, -lo) - t);
     // r >= 0; the quotient's sign is the XOR of the signs.
@@ -385,7 +386,8 @@ mod tests {
     fn kernels_alone_are_the_reduced_sin_cos_inside_no_reduction() {
         each_flavour(|&Flavour { kernel_sin_cos, sin_cos_reduced, .. }| {
             let edge = super::NO_REDUCTION.next_down();
-            let xs = (-100_000..100_000).map(|k| k as f64 * 1e-5 * edge).chain([edge, -edge, 0.0, -0.0, 1e-300, -5e-324]);
+            let xs =
+                (-100_000..100_000).map(|k| k as f64 * 1e-5 * edge).chain([edge, -edge, 0.0, -0.0, 1e-300, -5e-324]);
             for x in xs {
                 let ((s, c), (s0, c0)) = (kernel_sin_cos(x), sin_cos_reduced(x));
                 assert!(s.to_bits() == s0.to_bits() && c.to_bits() == c0.to_bits(), "x = {x:e}");
@@ -450,7 +452,17 @@ mod tests {
         // Every reduction interval and its edges, both signs, tiny and huge arguments.
         let mut xs: Vec<f64> = (-40_000..=40_000).map(|k| k as f64 * 1.3e-4).collect();
         xs.extend((0..4000).map(|k| 10f64.powf(-300.0 + k as f64 * 0.155)));
-        xs.extend([0.414_213_562_373_095_1, 2.414_213_562_373_095, 0.4375, 2.4375, 4.4e15, 1e300, f64::INFINITY, f64::MIN_POSITIVE, 0.0]);
+        xs.extend([
+            0.414_213_562_373_095_1,
+            2.414_213_562_373_095,
+            0.4375,
+            2.4375,
+            4.4e15,
+            1e300,
+            f64::INFINITY,
+            f64::MIN_POSITIVE,
+            0.0,
+        ]);
         for x in xs.iter().flat_map(|&x| [x, -x]) {
             let (r, r0) = (atan(x), x.atan());
             let ulp = f64::EPSILON * r0.abs().max(f64::MIN_POSITIVE);

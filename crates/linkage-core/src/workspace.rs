@@ -207,7 +207,14 @@ pub struct WorkspaceMapsOut<'a> {
 
 impl WorkspaceMapsOut<'_> {
     fn lengths(&self) -> [usize; 6] {
-        [self.real.len(), self.valid.len(), self.lambda.len(), self.max_joint_angle.len(), self.det_jx.len(), self.det_jq.len()]
+        [
+            self.real.len(),
+            self.valid.len(),
+            self.lambda.len(),
+            self.max_joint_angle.len(),
+            self.det_jx.len(),
+            self.det_jq.len(),
+        ]
     }
 }
 
@@ -388,7 +395,12 @@ impl RowSink for SumAndJointCos<'_> {
 /// so the two may differ in the last bits; the AVX-512 and AVX2 paths give the same bits (the same fused
 /// operations, IEEE `sqrt` and division, lane by lane), and each path gives the same bits on one thread or
 /// on several.
-fn eval_row<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) -> (RowSums, Option<RowSums>) {
+fn eval_row<S: RowSink>(
+    kernel: &RowKernel,
+    phi1: f64,
+    sink: &mut S,
+    mirror: Option<&mut S>,
+) -> (RowSums, Option<RowSums>) {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::is_x86_feature_detected as has;
@@ -406,13 +418,23 @@ fn eval_row<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Opt
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,fma")]
-fn eval_row_avx512<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) -> (RowSums, Option<RowSums>) {
+fn eval_row_avx512<S: RowSink>(
+    kernel: &RowKernel,
+    phi1: f64,
+    sink: &mut S,
+    mirror: Option<&mut S>,
+) -> (RowSums, Option<RowSums>) {
     eval_row_portable::<S, crate::trig::Fused>(kernel, phi1, sink, mirror)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn eval_row_avx2<S: RowSink>(kernel: &RowKernel, phi1: f64, sink: &mut S, mirror: Option<&mut S>) -> (RowSums, Option<RowSums>) {
+fn eval_row_avx2<S: RowSink>(
+    kernel: &RowKernel,
+    phi1: f64,
+    sink: &mut S,
+    mirror: Option<&mut S>,
+) -> (RowSums, Option<RowSums>) {
     eval_row_portable::<S, crate::trig::Fused>(kernel, phi1, sink, mirror)
 }
 
@@ -480,7 +502,13 @@ fn eval_chunks<S: RowSink, M: crate::trig::MulAdd, const MIRROR: bool, const N: 
         } else {
             // The summary alone: each batch straight to the sums, while it is in registers (15 % faster).
             for i in 0..count {
-                push(kernel, first + i, &kernel.finish::<M, N>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA), sink, &mut mirror);
+                push(
+                    kernel,
+                    first + i,
+                    &kernel.finish::<M, N>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA),
+                    sink,
+                    &mut mirror,
+                );
             }
         }
     }
@@ -638,7 +666,8 @@ fn eval_rows_into<O: RowOutputs>(
         }
         Parallelism::Parallel => crate::pool::map_indices(solved, kernel, solve),
     };
-    let in_order = (0..n).map(|i| if i < solved { rows[i].0 } else { rows[n - 1 - i].1.expect("a solved row's partner") });
+    let in_order =
+        (0..n).map(|i| if i < solved { rows[i].0 } else { rows[n - 1 - i].1.expect("a solved row's partner") });
     summarize(in_order, grid.len())
 }
 
@@ -732,7 +761,12 @@ impl Linkage {
         Ok(eval_rows_into(self, cos_limit, grid, par, mirrored, &MapOutputs::new(out, grid.phi2.len)))
     }
 
-    fn workspace_maps(&self, settings: &WorkspaceSettings, par: Parallelism, mirrored: bool) -> Result<WorkspaceReport> {
+    fn workspace_maps(
+        &self,
+        settings: &WorkspaceSettings,
+        par: Parallelism,
+        mirrored: bool,
+    ) -> Result<WorkspaceReport> {
         // Written in place of zeroed memory: the maps are a third of a megabyte per call. Bad settings are
         // refused before anything is allocated.
         let cos_limit = check_settings(settings)?;
@@ -848,7 +882,8 @@ mod tests {
     #[test]
     fn mirrored_rows_match_solving_every_row() {
         let grids = [(25.0, 0.5), (1.5, 1.0), (40.0, 2.5)]; // odd, even and a wide odd number of rows
-        for design in [PaperDesign::paper_solution_1(), PaperDesign::paper_solution_3(), PaperDesign::paper_figure_4()] {
+        for design in [PaperDesign::paper_solution_1(), PaperDesign::paper_solution_3(), PaperDesign::paper_figure_4()]
+        {
             let l = design.linkage().unwrap();
             assert!(l.is_z_mirror_symmetric());
             for (range, step) in grids {
@@ -903,7 +938,8 @@ mod tests {
     #[test]
     fn maps_into_caller_memory_write_every_entry() {
         let l = PaperDesign::paper_solution_2().linkage().unwrap();
-        let grids = [(25.0, 0.5), (60.0, 2.5), (1.5, 1.0)].map(|(r, s)| WorkspaceSettings::from_degrees(r, s, 21.0).unwrap());
+        let grids =
+            [(25.0, 0.5), (60.0, 2.5), (1.5, 1.0)].map(|(r, s)| WorkspaceSettings::from_degrees(r, s, 21.0).unwrap());
         let shifted = Grid { phi1: Axis::new(-0.3, 0.4, 0.05).unwrap(), phi2: Axis::new(-0.3, 0.3, 0.05).unwrap() };
         let settings_shifted = WorkspaceSettings { grid: shifted, joint_limit: 21f64.to_radians() };
         let mut seen_false = (false, false);
@@ -918,9 +954,11 @@ mod tests {
             assert_eq!(summary, report.summary);
             // SAFETY: all of them were initialised (with the sentinel) before the call.
             let init = |v: &[MaybeUninit<f64>]| -> Vec<f64> { v.iter().map(|x| unsafe { x.assume_init() }).collect() };
-            let flags = |v: &[MaybeUninit<bool>]| -> Vec<bool> { v.iter().map(|x| unsafe { x.assume_init() }).collect() };
+            let flags =
+                |v: &[MaybeUninit<bool>]| -> Vec<bool> { v.iter().map(|x| unsafe { x.assume_init() }).collect() };
             let m = &report.maps;
-            for (got, want) in values.iter().map(|v| init(v)).zip([&m.lambda, &m.max_joint_angle, &m.det_jx, &m.det_jq]) {
+            for (got, want) in values.iter().map(|v| init(v)).zip([&m.lambda, &m.max_joint_angle, &m.det_jx, &m.det_jq])
+            {
                 assert!(got.iter().all(|&x| x != -777.0));
                 assert!(got.iter().zip(want).all(|(a, b)| a == b || (a.is_nan() && b.is_nan())));
             }

@@ -66,7 +66,8 @@ fn poses(linkage: &Linkage, range_deg: f64, n: usize, seed: u64) -> Vec<(FootAng
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut out = Vec::new();
     while out.len() < n {
-        let phi = FootAngles::from_degrees(rng.random_range(-range_deg..range_deg), rng.random_range(-range_deg..range_deg));
+        let phi =
+            FootAngles::from_degrees(rng.random_range(-range_deg..range_deg), rng.random_range(-range_deg..range_deg));
         let Ok(pose) = linkage.analyze(phi) else { continue };
         let jx = pose.jx;
         if (pose.det_jx() / jx.norm_squared()).abs() > 1e-3 {
@@ -152,11 +153,18 @@ fn newton_agrees_with_exact_on_random_servo_angles() {
         let mut rng = ChaCha8Rng::seed_from_u64(4);
         let n0 = linkage.neutral_servo_angles();
         for _ in 0..300 {
-            let alpha = ServoAngles::new(n0.alpha1 + rng.random_range(-0.8..0.8), n0.alpha2 + rng.random_range(-0.8..0.8));
+            let alpha =
+                ServoAngles::new(n0.alpha1 + rng.random_range(-0.8..0.8), n0.alpha2 + rng.random_range(-0.8..0.8));
             let (Ok(sol), modes) = (newton.solve_cold(alpha), exact.all_modes(alpha)) else { continue };
             let modes = modes.unwrap_or_else(|e| panic!("{name}: Newton converged but exact says {e}"));
             let d = modes.as_slice().iter().map(|m| pose_distance(*m, sol.phi)).fold(f64::INFINITY, f64::min);
-            assert!(d < 1e-9, "{name} alpha {:?}: Newton {:?} not among {:?}", alpha.to_degrees(), sol.phi, modes.as_slice());
+            assert!(
+                d < 1e-9,
+                "{name} alpha {:?}: Newton {:?} not among {:?}",
+                alpha.to_degrees(),
+                sol.phi,
+                modes.as_slice()
+            );
             checked += 1;
         }
     }
@@ -181,7 +189,10 @@ fn scanned_modes(linkage: &Linkage, alpha: ServoAngles, steps: usize) -> Vec<Foo
         }
         let base = v.atan2(u);
         let spread = (-m / rho).acos();
-        Some([base - spread, base + spread].map(|phi1| (phi1, linkage.closure_residuals(FootAngles::new(phi1, phi2), alpha)[0])))
+        Some(
+            [base - spread, base + spread]
+                .map(|phi1| (phi1, linkage.closure_residuals(FootAngles::new(phi1, phi2), alpha)[0])),
+        )
     };
     let mut found = Vec::new();
     let mut prev: Option<[(f64, f64); 2]> = None;
@@ -239,14 +250,20 @@ fn exact_matches_the_scan_on_random_servo_angles() {
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         let n0 = linkage.neutral_servo_angles();
         for k in 0..8 {
-            let alpha = ServoAngles::new(n0.alpha1 + rng.random_range(-1.5..1.5), n0.alpha2 + rng.random_range(-1.5..1.5));
+            let alpha =
+                ServoAngles::new(n0.alpha1 + rng.random_range(-1.5..1.5), n0.alpha2 + rng.random_range(-1.5..1.5));
             let found = match exact.all_modes(alpha) {
                 Ok(m) => m.len(),
                 Err(LinkageError::NoAssembly { .. }) => 0,
                 Err(e) => panic!("{name} case {k}: {e}"),
             };
             let scan = scanned_modes(&linkage, alpha, 40_000);
-            assert_eq!(found, scan.len(), "{name} case {k} alpha {:?}: exact {found} vs scan {scan:?}", alpha.to_degrees());
+            assert_eq!(
+                found,
+                scan.len(),
+                "{name} case {k} alpha {:?}: exact {found} vs scan {scan:?}",
+                alpha.to_degrees()
+            );
             *counts.entry(found).or_insert(0) += 1;
         }
     }
@@ -377,13 +394,20 @@ fn out_of_reach_servo_angles_are_typed_errors() {
         for s in solvers {
             match s.solve_cold(alpha) {
                 Err(LinkageError::NotConverged { residual, .. }) => assert!(residual > 1e-6, "{name} {}", s.name()),
-                Err(LinkageError::Singular { .. } | LinkageError::NoAssembly { .. } | LinkageError::InvalidParameter { .. }) => {}
+                Err(
+                    LinkageError::Singular { .. }
+                    | LinkageError::NoAssembly { .. }
+                    | LinkageError::InvalidParameter { .. },
+                ) => {}
                 other => panic!("{name} {}: {other:?}", s.name()),
             }
         }
         // Non-finite input.
         for s in solvers {
-            assert!(matches!(s.solve_cold(ServoAngles::new(f64::NAN, 0.0)), Err(LinkageError::InvalidParameter { .. })));
+            assert!(matches!(
+                s.solve_cold(ServoAngles::new(f64::NAN, 0.0)),
+                Err(LinkageError::InvalidParameter { .. })
+            ));
         }
     }
 }
@@ -428,7 +452,11 @@ fn near_singular_poses_give_answers_or_typed_errors() {
             let phi = at(lo);
             let alpha = linkage.ik(phi).unwrap();
             for start in [FootAngles::ZERO, phi] {
-                for (solver, res) in [("newton", newton.solve(alpha, start)), ("lm", lm.solve(alpha, start)), ("exact", exact.solve(alpha, start))] {
+                for (solver, res) in [
+                    ("newton", newton.solve(alpha, start)),
+                    ("lm", lm.solve(alpha, start)),
+                    ("exact", exact.solve(alpha, start)),
+                ] {
                     match res {
                         Ok(sol) => {
                             assert!(sol.phi.phi1.is_finite() && sol.phi.phi2.is_finite());
@@ -453,7 +481,8 @@ fn solvers_do_not_allocate() {
     let linkage = general();
     let fit = PolynomialFit::fit(&linkage, FitSettings::paper(3)).unwrap();
     let cases = poses(&linkage, 14.0, 50, 8);
-    let (newton, lm, exact, pn) = (Newton::new(&linkage), LevenbergMarquardt::new(&linkage), Exact::new(&linkage), PolyNewton::new(&fit));
+    let (newton, lm, exact, pn) =
+        (Newton::new(&linkage), LevenbergMarquardt::new(&linkage), Exact::new(&linkage), PolyNewton::new(&fit));
     let before = allocations();
     let mut acc = 0.0;
     for (phi, alpha) in &cases {
@@ -471,4 +500,3 @@ fn solvers_do_not_allocate() {
     let _ = PolynomialFit::fit(&linkage, FitSettings { degree: 1, range_deg: 2.0, step_deg: 1.0 }).unwrap();
     assert!(allocations() > before);
 }
-

@@ -22,8 +22,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
         } else if a == "--cover" {
             let path = args.next().ok_or("--cover needs a file")?;
-            cover =
-                linkage_core::Trajectory::from_path_for(path, linkage_core::JointKind::Ankle)?.phi;
+            cover = linkage_core::Trajectory::from_path_for(path, linkage_core::JointKind::Ankle)?.phi;
         } else {
             w_mins.push(a.parse::<f64>()?);
         }
@@ -32,9 +31,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         w_mins = vec![0.25, 0.30];
     }
     for w_min in w_mins {
-        let problem = DesignProblem::default()
-            .with_w_min((w_min > 0.0).then_some(w_min))?
-            .with_cover(cover.clone())?;
+        let problem = DesignProblem::default().with_w_min((w_min > 0.0).then_some(w_min))?.with_cover(cover.clone())?;
         let t = Instant::now();
         let grid = grid_search(&problem, steps)?;
         let t_grid = t.elapsed();
@@ -43,17 +40,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             None => None,
         };
         let t = Instant::now();
-        let penalty = match std::env::var("PENALTY")
-            .ok()
-            .and_then(|v| v.parse::<f64>().ok())
-        {
+        let penalty = match std::env::var("PENALTY").ok().and_then(|v| v.parse::<f64>().ok()) {
             Some(w) if w > 0.0 => linkage_opt::design::Penalty::Exact { weight: w },
             Some(_) => linkage_opt::design::Penalty::FeasibilityFirst,
             None => MultiStart::DEFAULT_PENALTY,
         };
-        let opt = MultiStart::new()
-            .with_penalty(penalty)?
-            .optimize(&problem)?;
+        let opt = MultiStart::new().with_penalty(penalty)?.optimize(&problem)?;
         let t_opt = t.elapsed();
         let show = |name: &str, e: Option<linkage_opt::DesignEvaluation>| match e {
             Some(e) => println!(
@@ -66,8 +58,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ),
             None => println!("  {name:<22} no feasible design"),
         };
-        println!("W_min = {w_min}  (grid steps {steps:?} mm: {:.1} s; optimiser: {:.3} s, {} evaluations)",
-            t_grid.as_secs_f64(), t_opt.as_secs_f64(), opt.evaluations);
+        println!(
+            "W_min = {w_min}  (grid steps {steps:?} mm: {:.1} s; optimiser: {:.3} s, {} evaluations)",
+            t_grid.as_secs_f64(),
+            t_opt.as_secs_f64(),
+            opt.evaluations
+        );
         show("grid", grid);
         show("grid + local refine", refined);
         show("multi-start optimiser", opt.best);

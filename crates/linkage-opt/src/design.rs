@@ -33,7 +33,10 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use linkage_core::{joint_limit_bound, FootAngles, Linkage, PaperDesign, Parallelism, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM};
+use linkage_core::{
+    joint_limit_bound, FootAngles, Linkage, PaperDesign, Parallelism, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM,
+    PAPER_B_MM,
+};
 
 use crate::error::OptError;
 use crate::nelder_mead::{NelderMead, StopReason};
@@ -108,12 +111,7 @@ impl DesignProblem {
     ///
     /// # Errors
     /// [`OptError::InvalidDesignBound`] naming the first bad variable.
-    pub fn with_bounds(
-        mut self,
-        a: (f64, f64),
-        c: (f64, f64),
-        l2: (f64, f64),
-    ) -> Result<Self, OptError> {
+    pub fn with_bounds(mut self, a: (f64, f64), c: (f64, f64), l2: (f64, f64)) -> Result<Self, OptError> {
         for (i, &(lower, upper)) in [a, c, l2].iter().enumerate() {
             let min_ok = if i == 1 { lower >= 0.0 } else { lower > 0.0 };
             let reason = if !(lower.is_finite() && upper.is_finite()) {
@@ -121,11 +119,7 @@ impl DesignProblem {
             } else if lower >= upper {
                 Some("lower must be < upper")
             } else if !min_ok {
-                Some(if i == 1 {
-                    "lower must be >= 0 mm"
-                } else {
-                    "lower must be > 0 mm"
-                })
+                Some(if i == 1 { "lower must be >= 0 mm" } else { "lower must be > 0 mm" })
             } else if upper > MAX_LENGTH_MM {
                 Some("upper must be at most 1e6 mm")
             } else if i != 1 && lower < MIN_LENGTH_MM {
@@ -136,12 +130,7 @@ impl DesignProblem {
                 None
             };
             if let Some(reason) = reason {
-                return Err(OptError::InvalidDesignBound {
-                    variable: VARIABLES[i],
-                    lower,
-                    upper,
-                    reason,
-                });
+                return Err(OptError::InvalidDesignBound { variable: VARIABLES[i], lower, upper, reason });
             }
         }
         self.bounds = [a, c, l2];
@@ -188,11 +177,7 @@ impl DesignProblem {
     pub fn with_w_min(mut self, w_min: Option<f64>) -> Result<Self, OptError> {
         if let Some(w) = w_min {
             if !(0.0..=1.0).contains(&w) {
-                return Err(OptError::InvalidOption {
-                    name: "w_min",
-                    value: w,
-                    reason: "must be in [0, 1]",
-                });
+                return Err(OptError::InvalidOption { name: "w_min", value: w, reason: "must be in [0, 1]" });
             }
         }
         self.w_min = w_min;
@@ -207,11 +192,7 @@ impl DesignProblem {
     pub fn with_cover(mut self, poses: Vec<FootAngles>) -> Result<Self, OptError> {
         if let Some(p) = poses.iter().find(|p| !p.is_finite()) {
             let bad = if p.phi1.is_finite() { p.phi2 } else { p.phi1 };
-            return Err(OptError::InvalidOption {
-                name: "cover",
-                value: bad,
-                reason: "poses must be finite",
-            });
+            return Err(OptError::InvalidOption { name: "cover", value: bad, reason: "poses must be finite" });
         }
         self.cover = poses;
         Ok(self)
@@ -351,30 +332,21 @@ struct Scorer<'a> {
 
 impl<'a> Scorer<'a> {
     fn new(problem: &'a DesignProblem) -> Self {
-        Self {
-            problem,
-            k: problem.required_valid(),
-            joint_cos: vec![0.0; problem.settings.grid.len()],
-        }
+        Self { problem, k: problem.required_valid(), joint_cos: vec![0.0; problem.settings.grid.len()] }
     }
 
     fn evaluate(&mut self, x: &[f64], measure: Measure) -> Result<DesignEvaluation, OptError> {
         let p = self.problem;
         let design = PaperDesign::with_b(x[0], p.b, x[1], x[2])?;
         let linkage = design.linkage()?;
-        let s = linkage.evaluate_workspace_joint_cos(
-            &p.settings,
-            Parallelism::Sequential,
-            &mut self.joint_cos,
-        )?;
+        let s = linkage.evaluate_workspace_joint_cos(&p.settings, Parallelism::Sequential, &mut self.joint_cos)?;
         // The measures are relative to the largest angle that counts as within the limit, so that each is
         // `<= 0` exactly where the grid's and the gait's tests pass.
         let limit = joint_limit_bound(p.settings.joint_limit);
         let (w_ok, w_violation) = match (p.w_min, self.k) {
             (Some(w_min), Some(k)) => {
                 let ok = s.w >= w_min;
-                let v = (!ok || measure == Measure::Always)
-                    .then(|| self.w_violation(k, s.n_real, limit));
+                let v = (!ok || measure == Measure::Always).then(|| self.w_violation(k, s.n_real, limit));
                 (ok, v)
             }
             _ => (true, None),
@@ -436,9 +408,7 @@ fn cover_measure(linkage: &Linkage, poses: &[FootAngles], limit: f64) -> (usize,
             Err(_) => {
                 let disc = linkage.ik_discriminants(phi);
                 let l = linkage.chains().each_ref().map(|c| c.spec().l);
-                let depth = (0..2)
-                    .map(|k| (-disc[k]).max(0.0).sqrt() / (l[k] * l[k]))
-                    .fold(0.0, f64::max);
+                let depth = (0..2).map(|k| (-disc[k]).max(0.0).sqrt() / (l[k] * l[k])).fold(0.0, f64::max);
                 std::f64::consts::PI + depth
             }
         };
@@ -550,11 +520,7 @@ impl MultiStart {
     /// [`OptError::InvalidOption`] named `"starts"` if `n == 0`.
     pub fn with_starts(mut self, n: usize) -> Result<Self, OptError> {
         if n == 0 {
-            return Err(OptError::InvalidOption {
-                name: "starts",
-                value: 0.0,
-                reason: "must be at least 1",
-            });
+            return Err(OptError::InvalidOption { name: "starts", value: 0.0, reason: "must be at least 1" });
         }
         self.starts = n;
         Ok(self)
@@ -573,11 +539,7 @@ impl MultiStart {
     /// [`OptError::InvalidOption`] named `"max_evaluations"` if `cap == 0`.
     pub fn with_max_evaluations(mut self, cap: usize) -> Result<Self, OptError> {
         if cap == 0 {
-            return Err(OptError::InvalidOption {
-                name: "max_evaluations",
-                value: 0.0,
-                reason: "must be at least 1",
-            });
+            return Err(OptError::InvalidOption { name: "max_evaluations", value: 0.0, reason: "must be at least 1" });
         }
         self.max_evaluations = cap;
         Ok(self)
@@ -664,11 +626,7 @@ impl MultiStart {
         progress: &(dyn Fn(Progress) + Sync),
     ) -> Result<DesignOptimum, OptError> {
         // Fail on settings the core rejects before spending any start on them.
-        problem.evaluate(
-            problem.bounds[0].1,
-            problem.bounds[1].0,
-            problem.bounds[2].0,
-        )?;
+        problem.evaluate(problem.bounds[0].1, problem.bounds[1].0, problem.bounds[2].0)?;
         let starts = self.start_points(problem);
         let total = starts.len() + 1;
         let done = std::sync::atomic::AtomicUsize::new(0);
@@ -685,24 +643,15 @@ impl MultiStart {
         };
         let mut runs = runs.into_iter().collect::<Result<Vec<_>, _>>()?;
         // Polish: a small simplex around the best point found, to settle on the boundary it leans on.
-        let lead = runs
-            .iter()
-            .min_by(|a, b| a.tracker.rank_cmp(&b.tracker))
-            .expect("at least one start");
+        let lead = runs.iter().min_by(|a, b| a.tracker.rank_cmp(&b.tracker)).expect("at least one start");
         let centre = lead.tracker.best_point().unwrap_or(lead.report.end);
-        let polish = self.run_start(
-            problem,
-            centre,
-            self.initial_step * 0.1,
-            self.seed_of(starts.len()),
-        )?;
+        let polish = self.run_start(problem, centre, self.initial_step * 0.1, self.seed_of(starts.len()))?;
         progress(Progress { done: total, total });
         let mut tracker = Tracker::default();
         for r in runs.iter().chain(std::iter::once(&polish)) {
             tracker.merge(&r.tracker);
         }
-        let evaluations =
-            runs.iter().map(|r| r.report.evaluations).sum::<usize>() + polish.report.evaluations;
+        let evaluations = runs.iter().map(|r| r.report.evaluations).sum::<usize>() + polish.report.evaluations;
         // Re-evaluated in full: the reported designs carry every measure, and feasibility is checked again.
         let full = |e: DesignEvaluation| problem.evaluate(e.design.a, e.design.c, e.design.l2);
         let best = tracker.best_feasible.map(|(_, e)| full(e)).transpose()?;
@@ -712,30 +661,18 @@ impl MultiStart {
             None => tracker.least_violating.map(|(_, e)| full(e)).transpose()?,
             Some(_) => None,
         };
-        Ok(DesignOptimum {
-            best,
-            closest,
-            evaluations,
-            starts: runs.drain(..).map(|r| r.report).collect(),
-        })
+        Ok(DesignOptimum { best, closest, evaluations, starts: runs.drain(..).map(|r| r.report).collect() })
     }
 
     fn seed_of(&self, index: usize) -> u64 {
         // Distinct, reproducible seeds per start (splitmix-style odd multiplier).
-        self.seed
-            .wrapping_add((index as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+        self.seed.wrapping_add((index as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15))
     }
 
     /// One start: Nelder-Mead rounds from `start`, each restarted from the best point of the previous one
     /// with a fresh simplex, while a round still improves the best score (a simplex pressed against the
     /// constraint's edge shrinks there before it has slid along it), within the evaluation cap.
-    fn run_start(
-        &self,
-        problem: &DesignProblem,
-        start: [f64; 3],
-        step: f64,
-        seed: u64,
-    ) -> Result<StartRun, OptError> {
+    fn run_start(&self, problem: &DesignProblem, start: [f64; 3], step: f64, seed: u64) -> Result<StartRun, OptError> {
         let mut scorer = Scorer::new(problem);
         let mut tracker = Tracker::default();
         let mut first_error = None;
@@ -783,9 +720,7 @@ impl MultiStart {
             start,
             end,
             score,
-            best_feasible_eta: tracker
-                .best_feasible
-                .map(|(_, e)| e.eta.unwrap_or(f64::INFINITY)),
+            best_feasible_eta: tracker.best_feasible.map(|(_, e)| e.eta.unwrap_or(f64::INFINITY)),
             evaluations,
             rounds: round as usize,
             stop,
@@ -816,10 +751,7 @@ fn key_cmp(a: &(f64, DesignEvaluation), b: &(f64, DesignEvaluation)) -> std::cmp
     let coords = |e: &DesignEvaluation| [e.design.a, e.design.c, e.design.l2];
     a.0.total_cmp(&b.0).then_with(|| {
         let (ca, cb) = (coords(&a.1), coords(&b.1));
-        (0..3)
-            .map(|i| ca[i].total_cmp(&cb[i]))
-            .find(|o| o.is_ne())
-            .unwrap_or(std::cmp::Ordering::Equal)
+        (0..3).map(|i| ca[i].total_cmp(&cb[i])).find(|o| o.is_ne()).unwrap_or(std::cmp::Ordering::Equal)
     })
 }
 
@@ -865,9 +797,7 @@ impl Tracker {
     }
 
     fn best_point(&self) -> Option<[f64; 3]> {
-        self.best_feasible
-            .or(self.least_violating)
-            .map(|(_, e)| [e.design.a, e.design.c, e.design.l2])
+        self.best_feasible.or(self.least_violating).map(|(_, e)| [e.design.a, e.design.c, e.design.l2])
     }
 }
 
@@ -899,11 +829,7 @@ pub fn pareto_front(
     let mut w_sorted = w_mins.to_vec();
     for &w in &w_sorted {
         if !(0.0..=1.0).contains(&w) {
-            return Err(OptError::InvalidOption {
-                name: "w_min",
-                value: w,
-                reason: "must be in [0, 1]",
-            });
+            return Err(OptError::InvalidOption { name: "w_min", value: w, reason: "must be in [0, 1]" });
         }
     }
     w_sorted.sort_by(f64::total_cmp);
@@ -911,18 +837,12 @@ pub fn pareto_front(
     for (i, &w) in w_sorted.iter().enumerate() {
         let p = problem.clone().with_w_min(Some(w))?;
         let mut opts = options.clone();
-        if let Some(prev) = rows
-            .last()
-            .and_then(|r| r.optimum.best.or(r.optimum.closest))
-        {
+        if let Some(prev) = rows.last().and_then(|r| r.optimum.best.or(r.optimum.closest)) {
             let mut warm = opts.warm_starts.clone();
             warm.push([prev.design.a, prev.design.c, prev.design.l2]);
             opts = opts.with_warm_starts(warm)?;
         }
-        rows.push(ParetoPoint {
-            w_min: w,
-            optimum: opts.optimize(&p)?,
-        });
+        rows.push(ParetoPoint { w_min: w, optimum: opts.optimize(&p)? });
         progress(i + 1, w_sorted.len());
     }
     // Monotone pass, from the largest W_min down.
@@ -930,8 +850,7 @@ pub fn pareto_front(
         let next = rows[i + 1].optimum.best;
         let here = rows[i].optimum.best;
         if let Some(n) = next {
-            let better = here
-                .is_none_or(|h| n.eta.unwrap_or(f64::INFINITY) < h.eta.unwrap_or(f64::INFINITY));
+            let better = here.is_none_or(|h| n.eta.unwrap_or(f64::INFINITY) < h.eta.unwrap_or(f64::INFINITY));
             if better {
                 rows[i].optimum.best = Some(n);
                 rows[i].optimum.closest = None;
@@ -948,20 +867,13 @@ pub fn pareto_front(
 /// # Errors
 /// [`OptError::InvalidOption`] named `"grid_step"` for a step that is not finite and > 0, and
 /// [`OptError::Linkage`] as [`DesignProblem::evaluate`].
-pub fn grid_search(
-    problem: &DesignProblem,
-    steps: [f64; 3],
-) -> Result<Option<DesignEvaluation>, OptError> {
+pub fn grid_search(problem: &DesignProblem, steps: [f64; 3]) -> Result<Option<DesignEvaluation>, OptError> {
     let axes: Vec<Vec<f64>> = (0..3)
         .map(|i| {
             let (lo, hi) = problem.bounds[i];
             let h = steps[i];
             if !(h.is_finite() && h > 0.0) {
-                return Err(OptError::InvalidOption {
-                    name: "grid_step",
-                    value: h,
-                    reason: "must be finite and > 0",
-                });
+                return Err(OptError::InvalidOption { name: "grid_step", value: h, reason: "must be finite and > 0" });
             }
             let n = ((hi - lo) / h + 1e-9).floor() as usize;
             let mut v: Vec<f64> = (0..=n).map(|j| lo + j as f64 * h).collect();
@@ -988,9 +900,7 @@ pub fn grid_search(
     for t in per_a {
         all.merge(&t?);
     }
-    all.best_feasible
-        .map(|(_, e)| problem.evaluate(e.design.a, e.design.c, e.design.l2))
-        .transpose()
+    all.best_feasible.map(|(_, e)| problem.evaluate(e.design.a, e.design.c, e.design.l2)).transpose()
 }
 
 /// A local refinement of a grid-search result: Nelder-Mead on the same feasibility-first objective, from
@@ -1005,8 +915,5 @@ pub fn refine(
 ) -> Result<Option<DesignEvaluation>, OptError> {
     let ms = MultiStart::new().with_max_evaluations(600)?;
     let run = ms.run_start(problem, start, step_fraction, 0)?;
-    run.tracker
-        .best_feasible
-        .map(|(_, e)| problem.evaluate(e.design.a, e.design.c, e.design.l2))
-        .transpose()
+    run.tracker.best_feasible.map(|(_, e)| problem.evaluate(e.design.a, e.design.c, e.design.l2)).transpose()
 }

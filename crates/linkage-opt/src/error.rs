@@ -66,7 +66,6 @@ pub enum OptError {
         evaluations: usize,
     },
     // Variants for other modules (e.g. the linkage design problem) go below.
-
     /// A design variable's bounds are unusable (see [`crate::design::DesignProblem::with_bounds`]).
     #[error("invalid bounds for {variable}: [{lower}, {upper}]: {reason}")]
     InvalidDesignBound {

@@ -32,4 +32,3 @@ pub mod nelder_mead;
 pub use design::{DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, ParetoPoint};
 pub use error::OptError;
 pub use nelder_mead::{Minimum, NelderMead, StopReason};
-

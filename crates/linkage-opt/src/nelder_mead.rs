@@ -136,11 +136,7 @@ pub struct NelderMead {
 }
 
 fn invalid(name: &'static str, value: f64, reason: &'static str) -> OptError {
-    OptError::InvalidOption {
-        name,
-        value,
-        reason,
-    }
+    OptError::InvalidOption { name, value, reason }
 }
 
 impl NelderMead {
@@ -171,11 +167,7 @@ impl NelderMead {
             // Written so that NaN fails every test.
             let ok = lower.is_finite() && upper.is_finite() && lower < upper;
             if !ok || !(upper - lower).is_finite() {
-                return Err(OptError::InvalidBound {
-                    index,
-                    lower,
-                    upper,
-                });
+                return Err(OptError::InvalidBound { index, lower, upper });
             }
         }
         let n = bounds.len();
@@ -218,13 +210,7 @@ impl NelderMead {
     /// # Errors
     /// [`OptError::InvalidOption`] naming the first coefficient that breaks a
     /// rule, checked in the order above.
-    pub fn with_coefficients(
-        mut self,
-        alpha: f64,
-        gamma: f64,
-        rho: f64,
-        sigma: f64,
-    ) -> Result<Self, OptError> {
+    pub fn with_coefficients(mut self, alpha: f64, gamma: f64, rho: f64, sigma: f64) -> Result<Self, OptError> {
         if !(alpha > 0.0 && alpha.is_finite()) {
             return Err(invalid("alpha", alpha, "must be finite and > 0"));
         }
@@ -335,10 +321,7 @@ impl NelderMead {
     {
         let n = self.dim();
         if x0.len() != n {
-            return Err(OptError::DimensionMismatch {
-                expected: n,
-                got: x0.len(),
-            });
+            return Err(OptError::DimensionMismatch { expected: n, got: x0.len() });
         }
         if let Some((index, &value)) = x0.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(OptError::NonFiniteStart { index, value });
@@ -347,9 +330,7 @@ impl NelderMead {
         let stop = run.solve().unwrap_or(StopReason::MaxEvaluations);
         let ev = run.ev;
         if !ev.best_f.is_finite() {
-            return Err(OptError::NoFiniteValue {
-                evaluations: ev.evaluations,
-            });
+            return Err(OptError::NoFiniteValue { evaluations: ev.evaluations });
         }
         Ok(Minimum {
             x: ev.best_x,
@@ -441,9 +422,7 @@ struct Run<'a, F> {
 impl<'a, F: FnMut(&[f64]) -> f64> Run<'a, F> {
     fn new(opt: &'a NelderMead, f: F, x0: &[f64]) -> Self {
         let n = opt.dim();
-        let center: Vec<f64> = (0..n)
-            .map(|i| x0[i].clamp(opt.lower[i], opt.upper[i]))
-            .collect();
+        let center: Vec<f64> = (0..n).map(|i| x0[i].clamp(opt.lower[i], opt.upper[i])).collect();
         Self {
             opt,
             n,
@@ -484,8 +463,7 @@ impl<'a, F: FnMut(&[f64]) -> f64> Run<'a, F> {
         loop {
             let vals = &self.vals;
             // Ties broken by index so the order is fully determined.
-            self.order
-                .sort_unstable_by(|&a, &b| vals[a].total_cmp(&vals[b]).then(a.cmp(&b)));
+            self.order.sort_unstable_by(|&a, &b| vals[a].total_cmp(&vals[b]).then(a.cmp(&b)));
             let best = self.order[0];
             let fb = self.vals[best];
 
@@ -506,9 +484,7 @@ impl<'a, F: FnMut(&[f64]) -> f64> Run<'a, F> {
             } else {
                 None
             };
-            if converged == Some(StopReason::FunctionSpread)
-                && size > PLATEAU_SIZE * self.opt.initial_step
-            {
+            if converged == Some(StopReason::FunctionSpread) && size > PLATEAU_SIZE * self.opt.initial_step {
                 // Equal values over a simplex that is still large: a plateau
                 // or a coincidence (e.g. vertices symmetric about the
                 // minimum). Look again from a fresh simplex, but only while
@@ -625,10 +601,7 @@ impl<'a, F: FnMut(&[f64]) -> f64> Run<'a, F> {
         // points would drift off a bound by an ulp.
         for i in 0..n {
             let xb = self.verts[best * n + i];
-            let sum: f64 = (0..=n)
-                .filter(|&j| j != worst)
-                .map(|j| self.verts[j * n + i] - xb)
-                .sum();
+            let sum: f64 = (0..=n).filter(|&j| j != worst).map(|j| self.verts[j * n + i] - xb).sum();
             self.centroid[i] = xb + sum / n as f64;
             self.dir[i] = self.centroid[i] - self.verts[worst * n + i];
         }
@@ -673,11 +646,7 @@ impl<'a, F: FnMut(&[f64]) -> f64> Run<'a, F> {
 
     /// `trial` (or `trial2`) = clamp(centroid + t * dir) onto the box.
     fn project(&mut self, t: f64, second: bool) {
-        let out = if second {
-            &mut self.trial2
-        } else {
-            &mut self.trial
-        };
+        let out = if second { &mut self.trial2 } else { &mut self.trial };
         for (i, o) in out.iter_mut().enumerate() {
             *o = (self.centroid[i] + t * self.dir[i]).clamp(self.opt.lower[i], self.opt.upper[i]);
         }
@@ -728,11 +697,7 @@ impl<'a, F: FnMut(&[f64]) -> f64> Run<'a, F> {
             if fp < fb {
                 // Off the bound is better: the simplex was merely squashed
                 // there. Start again from the probe point.
-                return Ok(if self.restart(fp)? {
-                    Degeneracy::Restarted
-                } else {
-                    Degeneracy::Exhausted
-                });
+                return Ok(if self.restart(fp)? { Degeneracy::Restarted } else { Degeneracy::Exhausted });
             }
             self.accepted[i] = side;
             probed = true;
@@ -741,11 +706,7 @@ impl<'a, F: FnMut(&[f64]) -> f64> Run<'a, F> {
             // Flat only because it lies on active bounds: search the face.
             return Ok(Degeneracy::Step);
         }
-        Ok(if self.restart_around_vertex(best)? {
-            Degeneracy::Restarted
-        } else {
-            Degeneracy::Exhausted
-        })
+        Ok(if self.restart_around_vertex(best)? { Degeneracy::Restarted } else { Degeneracy::Exhausted })
     }
 
     /// Probes off every bound the best vertex lies on. Returns the value of
@@ -774,15 +735,10 @@ impl<'a, F: FnMut(&[f64]) -> f64> Run<'a, F> {
     /// coordinate `i` by about the simplex size.
     fn probe(&mut self, best: usize, i: usize, side: i8, size: f64) -> Result<f64, CapReached> {
         let n = self.n;
-        self.center
-            .copy_from_slice(&self.verts[best * n..(best + 1) * n]);
+        self.center.copy_from_slice(&self.verts[best * n..(best + 1) * n]);
         let step = size.max(self.opt.xtol).max(MIN_PROBE_STEP) * self.opt.width[i];
         let (lo, hi) = (self.opt.lower[i], self.opt.upper[i]);
-        self.center[i] = if side < 0 {
-            (lo + step).min(hi)
-        } else {
-            (hi - step).max(lo)
-        };
+        self.center[i] = if side < 0 { (lo + step).min(hi) } else { (hi - step).max(lo) };
         self.ev.eval(&self.center)
     }
 
@@ -858,11 +814,7 @@ impl<'a, F: FnMut(&[f64]) -> f64> Run<'a, F> {
             pivot.iter_mut().for_each(|v| *v /= r);
             let pivot = &*pivot;
             for c in (0..n).filter(|&c| !self.used[c]) {
-                let e = if c < p {
-                    &mut head[c * n..(c + 1) * n]
-                } else {
-                    &mut tail[(c - p - 1) * n..(c - p) * n]
-                };
+                let e = if c < p { &mut head[c * n..(c + 1) * n] } else { &mut tail[(c - p - 1) * n..(c - p) * n] };
                 let d = dot(pivot, e);
                 e.iter_mut().zip(pivot).for_each(|(v, q)| *v -= d * q);
                 self.resid[c] = dot(e, e);
@@ -893,40 +845,23 @@ mod tests {
 
     #[test]
     fn flatness_of_axis_simplex_is_one() {
-        let r = flatness_of(
-            vec![(0.0, 1.0); 3],
-            &[
-                &[0.5; 3],
-                &[0.6, 0.5, 0.5],
-                &[0.5, 0.6, 0.5],
-                &[0.5, 0.5, 0.6],
-            ],
-        );
+        let r = flatness_of(vec![(0.0, 1.0); 3], &[&[0.5; 3], &[0.6, 0.5, 0.5], &[0.5, 0.6, 0.5], &[0.5, 0.5, 0.6]]);
         assert!((r - 1.0).abs() < 1e-12, "{r}");
     }
 
     #[test]
     fn flatness_is_scaled_by_bounds() {
         // Same shape as above in a box 100 times wider along x.
-        let r = flatness_of(
-            vec![(0.0, 100.0), (0.0, 1.0)],
-            &[&[50.0, 0.5], &[60.0, 0.5], &[50.0, 0.6]],
-        );
+        let r = flatness_of(vec![(0.0, 100.0), (0.0, 1.0)], &[&[50.0, 0.5], &[60.0, 0.5], &[50.0, 0.6]]);
         assert!((r - 1.0).abs() < 1e-12, "{r}");
     }
 
     #[test]
     fn flatness_of_collinear_simplex_is_zero() {
-        let r = flatness_of(
-            vec![(0.0, 1.0); 2],
-            &[&[0.1, 0.1], &[0.2, 0.2], &[0.4, 0.4]],
-        );
+        let r = flatness_of(vec![(0.0, 1.0); 2], &[&[0.1, 0.1], &[0.2, 0.2], &[0.4, 0.4]]);
         assert!(r < 1e-15, "{r}");
         // Slightly off the line: thickness/length ~ 1e-6.
-        let r = flatness_of(
-            vec![(0.0, 1.0); 2],
-            &[&[0.1, 0.1], &[0.2, 0.2], &[0.4, 0.4 + 1e-6]],
-        );
+        let r = flatness_of(vec![(0.0, 1.0); 2], &[&[0.1, 0.1], &[0.2, 0.2], &[0.4, 0.4 + 1e-6]]);
         assert!(r > 1e-7 && r < 1e-5, "{r}");
     }
 

@@ -3,16 +3,11 @@
 //! determinism, the paper's start, an impossible constraint, gait coverage (checked sample by sample with
 //! `Linkage::analyze`), the Pareto front, and the optimiser against an exhaustive grid.
 
-use linkage_core::{
-    FootAngles, JointKind, Linkage, PaperDesign, Parallelism, Trajectory, WorkspaceSettings,
-};
+use linkage_core::{FootAngles, JointKind, Linkage, PaperDesign, Parallelism, Trajectory, WorkspaceSettings};
 use linkage_opt::design::{grid_search, refine, DesignProblem, MultiStart, Penalty};
 use linkage_opt::{DesignEvaluation, OptError};
 
-const ANKLE: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/gait/ankle_angles_falisse2019_subject1.csv"
-);
+const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/gait/ankle_angles_falisse2019_subject1.csv");
 
 /// A coarser grid than the paper's (1 deg instead of 0.5 deg: 51 x 51 points) so that debug-build tests stay
 /// fast; the measure's definition does not depend on the grid.
@@ -21,18 +16,11 @@ fn coarse() -> WorkspaceSettings {
 }
 
 fn coarse_problem(w_min: f64) -> DesignProblem {
-    DesignProblem::paper(w_min)
-        .unwrap()
-        .with_settings(coarse())
-        .unwrap()
+    DesignProblem::paper(w_min).unwrap().with_settings(coarse()).unwrap()
 }
 
 fn quick() -> MultiStart {
-    MultiStart::new()
-        .with_starts(3)
-        .unwrap()
-        .with_max_evaluations(250)
-        .unwrap()
+    MultiStart::new().with_starts(3).unwrap().with_max_evaluations(250).unwrap()
 }
 
 fn linkage_of(e: &DesignEvaluation) -> Linkage {
@@ -41,28 +29,19 @@ fn linkage_of(e: &DesignEvaluation) -> Linkage {
 
 /// The independent check: W from the core's plain workspace evaluation.
 fn core_w(e: &DesignEvaluation, settings: &WorkspaceSettings) -> f64 {
-    linkage_of(e)
-        .evaluate_workspace(settings, Parallelism::Sequential)
-        .unwrap()
-        .w
+    linkage_of(e).evaluate_workspace(settings, Parallelism::Sequential).unwrap().w
 }
 
 #[test]
 fn joint_cos_evaluation_matches_the_maps() {
     let settings = coarse();
-    for d in [
-        PaperDesign::paper_solution_1(),
-        PaperDesign::paper_solution_3(),
-        PaperDesign::new(45.0, 7.0, 52.0).unwrap(),
-    ] {
+    for d in
+        [PaperDesign::paper_solution_1(), PaperDesign::paper_solution_3(), PaperDesign::new(45.0, 7.0, 52.0).unwrap()]
+    {
         let l = d.linkage().unwrap();
-        let report = l
-            .evaluate_workspace_maps(&settings, Parallelism::Sequential)
-            .unwrap();
+        let report = l.evaluate_workspace_maps(&settings, Parallelism::Sequential).unwrap();
         let mut cos = vec![0.0; settings.grid.len()];
-        let s = l
-            .evaluate_workspace_joint_cos(&settings, Parallelism::Parallel, &mut cos)
-            .unwrap();
+        let s = l.evaluate_workspace_joint_cos(&settings, Parallelism::Parallel, &mut cos).unwrap();
         assert_eq!(s, report.summary);
         for (c, a) in cos.iter().zip(&report.maps.max_joint_angle) {
             assert_eq!(c.is_nan(), a.is_nan());
@@ -72,22 +51,14 @@ fn joint_cos_evaluation_matches_the_maps() {
         }
     }
     let l = PaperDesign::paper_solution_1().linkage().unwrap();
-    assert!(l
-        .evaluate_workspace_joint_cos(&settings, Parallelism::Sequential, &mut [0.0; 3])
-        .is_err());
+    assert!(l.evaluate_workspace_joint_cos(&settings, Parallelism::Sequential, &mut [0.0; 3]).is_err());
 }
 
 #[test]
 fn w_violation_is_the_kth_smallest_joint_angle_and_agrees_with_the_count() {
     let settings = coarse();
     let n = settings.grid.len();
-    let designs = [
-        (60.0, 0.0, 34.0),
-        (60.0, 3.0, 62.0),
-        (44.0, 0.0, 30.0),
-        (52.0, 12.0, 45.0),
-        (41.0, 19.0, 69.0),
-    ];
+    let designs = [(60.0, 0.0, 34.0), (60.0, 3.0, 62.0), (44.0, 0.0, 30.0), (52.0, 12.0, 45.0), (41.0, 19.0, 69.0)];
     for w_min in [0.1, 0.2, 0.25, 0.3, 0.35, 0.5] {
         let problem = coarse_problem(w_min);
         let k = (1..=n).find(|&k| k as f64 / n as f64 >= w_min).unwrap();
@@ -101,11 +72,8 @@ fn w_violation_is_the_kth_smallest_joint_angle_and_agrees_with_the_count() {
                 .evaluate_workspace_maps(&settings, Parallelism::Sequential)
                 .unwrap()
                 .maps;
-            let mut angles: Vec<f64> = maps
-                .max_joint_angle
-                .iter()
-                .map(|v| if v.is_nan() { f64::INFINITY } else { *v })
-                .collect();
+            let mut angles: Vec<f64> =
+                maps.max_joint_angle.iter().map(|v| if v.is_nan() { f64::INFINITY } else { *v }).collect();
             angles.sort_by(f64::total_cmp);
             let v = e.w_violation.unwrap();
             if angles[k - 1].is_finite() {
@@ -116,12 +84,7 @@ fn w_violation_is_the_kth_smallest_joint_angle_and_agrees_with_the_count() {
             } else {
                 assert!(v > std::f64::consts::PI - settings.joint_limit);
             }
-            assert_eq!(
-                v <= 0.0,
-                e.w >= w_min,
-                "{a} {c} {l2} {w_min}: v {v}, w {}",
-                e.w
-            );
+            assert_eq!(v <= 0.0, e.w >= w_min, "{a} {c} {l2} {w_min}: v {v}, w {}", e.w);
             assert_eq!(e.feasible, e.w >= w_min);
         }
     }
@@ -135,42 +98,24 @@ fn w_violation_moves_continuously_with_the_design() {
     let mut distinct = 0;
     for i in 0..=40 {
         let l2 = 40.0 + 0.05 * i as f64;
-        let v = problem
-            .evaluate(55.0, 2.0, l2)
-            .unwrap()
-            .w_violation
-            .unwrap();
+        let v = problem.evaluate(55.0, 2.0, l2).unwrap().w_violation.unwrap();
         if let Some(p) = prev {
             assert!((v - p).abs() < 2e-3, "jump at L2 = {l2}: {p} -> {v}");
             distinct += (v != p) as usize;
         }
         prev = Some(v);
     }
-    assert!(
-        distinct > 30,
-        "the measure should change at almost every step ({distinct})"
-    );
+    assert!(distinct > 30, "the measure should change at almost every step ({distinct})");
 }
 
 #[test]
 fn reported_optimum_is_always_feasible() {
     let settings = coarse();
-    let penalties = [
-        MultiStart::DEFAULT_PENALTY,
-        Penalty::FeasibilityFirst,
-        Penalty::Exact { weight: 0.1 },
-    ];
-    for (w_min, penalty) in [0.15, 0.25, 0.3, 0.4]
-        .into_iter()
-        .flat_map(|w| penalties.map(|p| (w, p)))
-    {
+    let penalties = [MultiStart::DEFAULT_PENALTY, Penalty::FeasibilityFirst, Penalty::Exact { weight: 0.1 }];
+    for (w_min, penalty) in [0.15, 0.25, 0.3, 0.4].into_iter().flat_map(|w| penalties.map(|p| (w, p))) {
         // A weight far below the constraint's multiplier puts the penalised minimum outside the feasible set:
         // the reported design must still be feasible (the best feasible one evaluated).
-        let r = quick()
-            .with_penalty(penalty)
-            .unwrap()
-            .optimize(&coarse_problem(w_min))
-            .unwrap();
+        let r = quick().with_penalty(penalty).unwrap().optimize(&coarse_problem(w_min)).unwrap();
         let Some(best) = r.best else {
             // Allowed only for the weak penalty, and then said plainly.
             assert_eq!(penalty, Penalty::Exact { weight: 0.1 }, "W_min {w_min}: {:?}", r.closest);
@@ -192,23 +137,12 @@ fn same_seed_same_result_bit_for_bit_in_parallel_and_sequentially() {
     let problem = coarse_problem(0.3);
     let a = quick().with_seed(7).optimize(&problem).unwrap();
     let b = quick().with_seed(7).optimize(&problem).unwrap();
-    let c = quick()
-        .with_seed(7)
-        .with_parallel(false)
-        .optimize(&problem)
-        .unwrap();
+    let c = quick().with_seed(7).with_parallel(false).optimize(&problem).unwrap();
     assert_eq!(a, b);
     assert_eq!(a, c);
     let d = quick().with_seed(8).optimize(&problem).unwrap();
-    assert_ne!(
-        a.starts[1].start, d.starts[1].start,
-        "the seed must change the starts"
-    );
-    assert_eq!(
-        a.starts[0].start,
-        [60.0, 0.0, 34.0],
-        "the paper's solution 1 is always the first start"
-    );
+    assert_ne!(a.starts[1].start, d.starts[1].start, "the seed must change the starts");
+    assert_eq!(a.starts[0].start, [60.0, 0.0, 34.0], "the paper's solution 1 is always the first start");
 }
 
 #[test]
@@ -223,10 +157,7 @@ fn optimiser_matches_or_beats_the_paper_solution_1_start() {
     for w_min in [sol1.w, sol1.w - 0.05] {
         let r = quick().optimize(&coarse_problem(w_min)).unwrap();
         let best = r.best.unwrap();
-        assert!(
-            best.eta.unwrap() <= sol1.eta.unwrap(),
-            "{w_min}: {best:?} vs {sol1:?}"
-        );
+        assert!(best.eta.unwrap() <= sol1.eta.unwrap(), "{w_min}: {best:?} vs {sol1:?}");
     }
 }
 
@@ -234,9 +165,7 @@ fn optimiser_matches_or_beats_the_paper_solution_1_start() {
 fn impossible_w_min_reports_no_design() {
     let r = quick().optimize(&coarse_problem(0.99)).unwrap();
     assert!(r.best.is_none() && !r.feasible());
-    let closest = r
-        .closest
-        .expect("the least-violating design is reported for diagnosis");
+    let closest = r.closest.expect("the least-violating design is reported for diagnosis");
     assert!(!closest.feasible && closest.w < 0.99 && closest.violation() > 0.0);
 }
 
@@ -254,16 +183,12 @@ fn gait_coverage_gives_a_design_where_every_sample_is_valid() {
             .with_cover(traj.phi.clone())
             .unwrap();
         let r = quick().optimize(&problem).unwrap();
-        let best = r
-            .best
-            .unwrap_or_else(|| panic!("{w_min:?}: {:?}", r.closest));
+        let best = r.best.unwrap_or_else(|| panic!("{w_min:?}: {:?}", r.closest));
         assert_eq!(best.cover_valid, Some(100));
         assert!(best.cover_violation.unwrap() <= 0.0);
         let l = linkage_of(&best);
         for (i, &phi) in traj.phi.iter().enumerate() {
-            let pose = l
-                .analyze(phi)
-                .unwrap_or_else(|e| panic!("sample {i} unreachable: {e}"));
+            let pose = l.analyze(phi).unwrap_or_else(|e| panic!("sample {i} unreachable: {e}"));
             assert!(
                 pose.max_joint_angle() <= linkage_core::joint_limit_bound(settings.joint_limit),
                 "sample {i}: {}",
@@ -280,21 +205,13 @@ fn gait_coverage_gives_a_design_where_every_sample_is_valid() {
 fn cover_measure_ranks_unreachable_worse_than_reachable() {
     // A pose far outside every design's reach: infeasible, with a violation beyond pi - limit that shrinks
     // as the pose comes closer.
-    let far = |d: f64| {
-        DesignProblem::default()
-            .with_cover(vec![FootAngles::from_degrees(d, d)])
-            .unwrap()
-    };
+    let far = |d: f64| DesignProblem::default().with_cover(vec![FootAngles::from_degrees(d, d)]).unwrap();
     let v80 = far(80.0).evaluate(50.0, 5.0, 40.0).unwrap();
     let v85 = far(85.0).evaluate(50.0, 5.0, 40.0).unwrap();
     assert!(!v80.feasible && v80.cover_valid == Some(0));
     assert!(v85.cover_violation.unwrap() > std::f64::consts::PI - 0.4);
     assert!(v85.cover_violation.unwrap() >= v80.cover_violation.unwrap());
-    let near = DesignProblem::default()
-        .with_cover(vec![FootAngles::ZERO])
-        .unwrap()
-        .evaluate(50.0, 5.0, 40.0)
-        .unwrap();
+    let near = DesignProblem::default().with_cover(vec![FootAngles::ZERO]).unwrap().evaluate(50.0, 5.0, 40.0).unwrap();
     assert!(near.feasible && near.cover_violation.unwrap() < 0.0);
 }
 
@@ -304,26 +221,17 @@ fn pareto_eta_is_non_decreasing_and_every_row_feasible() {
     let problem = DesignProblem::default().with_settings(settings).unwrap();
     let w_mins = [0.30, 0.20, 0.25, 0.35];
     let rows = linkage_opt::design::pareto_front(&problem, &w_mins, &quick(), &|_, _| {}).unwrap();
-    assert_eq!(
-        rows.iter().map(|r| r.w_min).collect::<Vec<_>>(),
-        vec![0.20, 0.25, 0.30, 0.35]
-    );
+    assert_eq!(rows.iter().map(|r| r.w_min).collect::<Vec<_>>(), vec![0.20, 0.25, 0.30, 0.35]);
     let mut prev = 0.0;
     for r in &rows {
         let best = r.optimum.best.unwrap();
         assert!(core_w(&best, &settings) >= r.w_min);
         let eta = best.eta.unwrap();
-        assert!(
-            eta >= prev,
-            "eta fell from {prev} to {eta} at W_min {}",
-            r.w_min
-        );
+        assert!(eta >= prev, "eta fell from {prev} to {eta} at W_min {}", r.w_min);
         prev = eta;
     }
     // The trade-off the paper describes: more workspace costs transmission.
-    assert!(
-        rows[3].optimum.best.unwrap().eta.unwrap() > rows[0].optimum.best.unwrap().eta.unwrap()
-    );
+    assert!(rows[3].optimum.best.unwrap().eta.unwrap() > rows[0].optimum.best.unwrap().eta.unwrap());
 }
 
 #[test]
@@ -334,17 +242,12 @@ fn optimiser_is_within_half_a_percent_of_a_grid_search_with_refinement() {
     for w_min in [0.25, 0.30] {
         let problem = coarse_problem(w_min);
         let g = grid_search(&problem, [2.0, 2.0, 4.0]).unwrap().unwrap();
-        let reference = refine(&problem, [g.design.a, g.design.c, g.design.l2], 0.02)
-            .unwrap()
-            .unwrap();
+        let reference = refine(&problem, [g.design.a, g.design.c, g.design.l2], 0.02).unwrap().unwrap();
         let reference = reference.eta.unwrap().min(g.eta.unwrap());
         let best = MultiStart::new().optimize(&problem).unwrap().best.unwrap();
         assert!(core_w(&best, &settings) >= w_min);
         let eta = best.eta.unwrap();
-        assert!(
-            eta <= reference * 1.005,
-            "W_min {w_min}: optimiser {eta} vs grid {reference}"
-        );
+        assert!(eta <= reference * 1.005, "W_min {w_min}: optimiser {eta} vs grid {reference}");
     }
 }
 
@@ -367,24 +270,13 @@ fn bad_configuration_is_a_typed_error() {
             "{bounds:?}: {result:?}"
         );
     }
-    assert!(matches!(
-        d.clone().with_b(2e6),
-        Err(OptError::InvalidOption { name: "b", .. })
-    ));
-    assert!(matches!(
-        d.clone().with_w_min(Some(1.5)),
-        Err(OptError::InvalidOption { name: "w_min", .. })
-    ));
-    assert!(matches!(
-        d.clone().with_b(-1.0),
-        Err(OptError::InvalidOption { name: "b", .. })
-    ));
+    assert!(matches!(d.clone().with_b(2e6), Err(OptError::InvalidOption { name: "b", .. })));
+    assert!(matches!(d.clone().with_w_min(Some(1.5)), Err(OptError::InvalidOption { name: "w_min", .. })));
+    assert!(matches!(d.clone().with_b(-1.0), Err(OptError::InvalidOption { name: "b", .. })));
     assert!(matches!(
         d.clone().with_cover(vec![FootAngles::new(f64::NAN, 0.0)]),
         Err(OptError::InvalidOption { name: "cover", .. })
     ));
     assert!(MultiStart::new().with_starts(0).is_err());
-    assert!(MultiStart::new()
-        .with_penalty(Penalty::Exact { weight: -1.0 })
-        .is_err());
+    assert!(MultiStart::new().with_penalty(Penalty::Exact { weight: -1.0 }).is_err());
 }

@@ -6,9 +6,7 @@ use approx::assert_abs_diff_eq;
 use linkage_opt::{Minimum, NelderMead, OptError, StopReason};
 
 fn rosenbrock(x: &[f64]) -> f64 {
-    x.windows(2)
-        .map(|w| (1.0 - w[0]).powi(2) + 100.0 * (w[1] - w[0] * w[0]).powi(2))
-        .sum()
+    x.windows(2).map(|w| (1.0 - w[0]).powi(2) + 100.0 * (w[1] - w[0] * w[0]).powi(2)).sum()
 }
 
 /// A narrow valley along y = x - 0.5 that leaves the box through y = 0 for
@@ -23,10 +21,7 @@ fn unit_box(n: usize) -> NelderMead {
 }
 
 fn assert_converged(m: &Minimum) {
-    assert!(
-        matches!(m.stop, StopReason::SimplexSize | StopReason::FunctionSpread),
-        "stopped early: {m:?}"
-    );
+    assert!(matches!(m.stop, StopReason::SimplexSize | StopReason::FunctionSpread), "stopped early: {m:?}");
 }
 
 #[test]
@@ -55,12 +50,7 @@ fn rosenbrock_4d_reaches_minimum_with_defaults() {
 
 #[test]
 fn rosenbrock_tight_tolerances_reach_1e_8() {
-    let nm = NelderMead::new(vec![(-5.0, 5.0); 2])
-        .unwrap()
-        .with_xtol(1e-10)
-        .unwrap()
-        .with_ftol(1e-16)
-        .unwrap();
+    let nm = NelderMead::new(vec![(-5.0, 5.0); 2]).unwrap().with_xtol(1e-10).unwrap().with_ftol(1e-16).unwrap();
     let m = nm.minimize(rosenbrock, &[-1.2, 1.0]).unwrap();
     assert_converged(&m);
     assert_abs_diff_eq!(m.x[0], 1.0, epsilon = 1e-7);
@@ -70,9 +60,7 @@ fn rosenbrock_tight_tolerances_reach_1e_8() {
 #[test]
 fn bounded_quadratic_converges_to_the_corner() {
     // Unconstrained minimum (3, -2) is outside [0, 1]^2.
-    let m = unit_box(2)
-        .minimize(|x| (x[0] - 3.0).powi(2) + (x[1] + 2.0).powi(2), &[0.5, 0.5])
-        .unwrap();
+    let m = unit_box(2).minimize(|x| (x[0] - 3.0).powi(2) + (x[1] + 2.0).powi(2), &[0.5, 0.5]).unwrap();
     assert_converged(&m);
     assert_eq!(m.x, vec![1.0, 0.0]);
     assert_eq!(m.value, 8.0);
@@ -82,11 +70,7 @@ fn bounded_quadratic_converges_to_the_corner() {
 fn bounded_quadratic_converges_on_a_face() {
     // Only x is held by a bound; y and z are free inside the face x = 1.
     let f = |x: &[f64]| (x[0] - 3.0).powi(2) + (x[1] - 0.3).powi(2) + (x[2] - 0.6).powi(2);
-    let m = unit_box(3)
-        .with_xtol(1e-10)
-        .unwrap()
-        .minimize(f, &[0.5, 0.5, 0.5])
-        .unwrap();
+    let m = unit_box(3).with_xtol(1e-10).unwrap().minimize(f, &[0.5, 0.5, 0.5]).unwrap();
     assert_converged(&m);
     assert_eq!(m.x[0], 1.0);
     assert_abs_diff_eq!(m.x[1], 0.3, epsilon = 1e-6);
@@ -104,11 +88,7 @@ fn simplex_squashed_on_a_bound_restarts_and_finds_the_minimum() {
     assert_abs_diff_eq!(m.x[1], 0.5, epsilon = 1e-6);
 
     // The same run without restarts is stuck on the bound, and says so.
-    let stuck = nm
-        .with_max_restarts(0)
-        .unwrap()
-        .minimize(valley, &[0.1, 0.1])
-        .unwrap();
+    let stuck = nm.with_max_restarts(0).unwrap().minimize(valley, &[0.1, 0.1]).unwrap();
     assert_eq!(stuck.stop, StopReason::MaxRestarts);
     assert_eq!(stuck.restarts, 0);
     assert!(stuck.x[1] < 1e-6 && stuck.value > 0.2, "{stuck:?}");
@@ -125,11 +105,7 @@ fn zero_spread_on_a_large_simplex_restarts() {
     assert_abs_diff_eq!(m.x[0], 0.5, epsilon = 1e-6);
     assert_abs_diff_eq!(m.x[1], 0.5, epsilon = 1e-6);
 
-    let early = unit_box(2)
-        .with_max_restarts(0)
-        .unwrap()
-        .minimize(f, &[0.45, 0.45])
-        .unwrap();
+    let early = unit_box(2).with_max_restarts(0).unwrap().minimize(f, &[0.45, 0.45]).unwrap();
     assert_eq!(early.stop, StopReason::FunctionSpread);
     assert_eq!(early.x, vec![0.45, 0.45]);
 }
@@ -157,30 +133,19 @@ fn same_seed_gives_bitwise_identical_results() {
         b.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
     );
     assert_eq!(a.value.to_bits(), b.value.to_bits());
-    assert_eq!(
-        (a.evaluations, a.iterations, a.restarts, a.stop),
-        (b.evaluations, b.iterations, b.restarts, b.stop)
-    );
+    assert_eq!((a.evaluations, a.iterations, a.restarts, a.stop), (b.evaluations, b.iterations, b.restarts, b.stop));
 }
 
 #[test]
 fn the_seed_drives_the_restart_jitter() {
-    let run = |seed| {
-        NelderMead::new(vec![(0.0, 2.0); 2])
-            .unwrap()
-            .with_seed(seed)
-            .minimize(valley, &[0.1, 0.1])
-            .unwrap()
-    };
+    let run =
+        |seed| NelderMead::new(vec![(0.0, 2.0); 2]).unwrap().with_seed(seed).minimize(valley, &[0.1, 0.1]).unwrap();
     let first = run(0);
     let differs = (1..8).any(|s| {
         let m = run(s);
         m.x != first.x || m.evaluations != first.evaluations
     });
-    assert!(
-        differs,
-        "eight seeds gave identical runs: the seed is not used"
-    );
+    assert!(differs, "eight seeds gave identical runs: the seed is not used");
 }
 
 #[test]
@@ -227,10 +192,7 @@ fn all_non_finite_values_is_an_error() {
         )
         .unwrap_err();
     // First simplex (3) plus 4 restart simplices of 2 new vertices each.
-    assert!(
-        matches!(err, OptError::NoFiniteValue { evaluations: 11 }),
-        "{err:?}"
-    );
+    assert!(matches!(err, OptError::NoFiniteValue { evaluations: 11 }), "{err:?}");
     assert_eq!(calls.get(), 11);
 }
 
@@ -238,10 +200,7 @@ fn all_non_finite_values_is_an_error() {
 fn evaluation_cap_is_honoured() {
     for cap in [1, 2, 3, 50, 137] {
         let calls = Cell::new(0);
-        let nm = NelderMead::new(vec![(-5.0, 5.0); 2])
-            .unwrap()
-            .with_max_evaluations(cap)
-            .unwrap();
+        let nm = NelderMead::new(vec![(-5.0, 5.0); 2]).unwrap().with_max_evaluations(cap).unwrap();
         let m = nm
             .minimize(
                 |x| {
@@ -255,11 +214,7 @@ fn evaluation_cap_is_honoured() {
         assert_eq!(m.evaluations, cap);
         assert_eq!(calls.get(), cap);
         assert!(m.value <= rosenbrock(&[-1.2, 1.0]));
-        assert_eq!(
-            m.value,
-            rosenbrock(&m.x),
-            "x and value must belong together"
-        );
+        assert_eq!(m.value, rosenbrock(&m.x), "x and value must belong together");
     }
 }
 
@@ -304,10 +259,7 @@ fn start_outside_the_box_is_projected() {
 
 #[test]
 fn one_dimensional_problem() {
-    let m = NelderMead::new(vec![(-10.0, 10.0)])
-        .unwrap()
-        .minimize(|x| (x[0] - 2.5).powi(2) + 1.0, &[-9.0])
-        .unwrap();
+    let m = NelderMead::new(vec![(-10.0, 10.0)]).unwrap().minimize(|x| (x[0] - 2.5).powi(2) + 1.0, &[-9.0]).unwrap();
     assert_converged(&m);
     assert_abs_diff_eq!(m.x[0], 2.5, epsilon = 1e-6);
     assert_abs_diff_eq!(m.value, 1.0, epsilon = 1e-12);
@@ -334,30 +286,18 @@ fn custom_coefficients_still_converge() {
 fn start_errors() {
     let nm = unit_box(3);
     let f = |x: &[f64]| x[0];
-    assert!(matches!(
-        nm.minimize(f, &[0.5, 0.5]),
-        Err(OptError::DimensionMismatch {
-            expected: 3,
-            got: 2
-        })
-    ));
+    assert!(matches!(nm.minimize(f, &[0.5, 0.5]), Err(OptError::DimensionMismatch { expected: 3, got: 2 })));
     let err = nm.minimize(f, &[0.5, f64::NAN, 0.5]).unwrap_err();
     assert!(matches!(err, OptError::NonFiniteStart { index: 1, value } if value.is_nan()));
     assert!(matches!(
         nm.minimize(f, &[0.5, 0.5, f64::INFINITY]),
-        Err(OptError::NonFiniteStart {
-            index: 2,
-            value: f64::INFINITY
-        })
+        Err(OptError::NonFiniteStart { index: 2, value: f64::INFINITY })
     ));
 }
 
 #[test]
 fn invalid_bounds_are_rejected() {
-    assert!(matches!(
-        NelderMead::new(vec![]),
-        Err(OptError::EmptyBounds)
-    ));
+    assert!(matches!(NelderMead::new(vec![]), Err(OptError::EmptyBounds)));
     let cases = [
         (1.0, 1.0),
         (2.0, 1.0),
@@ -370,11 +310,7 @@ fn invalid_bounds_are_rejected() {
     for (lo, hi) in cases {
         let err = NelderMead::new(vec![(0.0, 1.0), (lo, hi)]).unwrap_err();
         match err {
-            OptError::InvalidBound {
-                index,
-                lower,
-                upper,
-            } => {
+            OptError::InvalidBound { index, lower, upper } => {
                 assert_eq!(index, 1);
                 assert!(lower.to_bits() == lo.to_bits() && upper.to_bits() == hi.to_bits());
             }
@@ -386,16 +322,9 @@ fn invalid_bounds_are_rejected() {
 /// Asserts an `InvalidOption` with this name and value.
 fn assert_invalid<T: std::fmt::Debug>(r: Result<T, OptError>, name: &str, value: f64) {
     match r {
-        Err(OptError::InvalidOption {
-            name: n,
-            value: v,
-            reason,
-        }) => {
+        Err(OptError::InvalidOption { name: n, value: v, reason }) => {
             assert_eq!(n, name);
-            assert!(
-                v.to_bits() == value.to_bits(),
-                "{name}: value {v} != {value}"
-            );
+            assert!(v.to_bits() == value.to_bits(), "{name}: value {v} != {value}");
             assert!(!reason.is_empty());
         }
         other => panic!("expected InvalidOption {name} = {value}, got {other:?}"),
@@ -410,43 +339,15 @@ fn invalid_options_are_rejected_with_their_name_and_value() {
     }
     assert!(nm.clone().with_initial_step(1.0).is_ok());
 
-    assert_invalid(
-        nm.clone().with_coefficients(0.0, 2.0, 0.5, 0.5),
-        "alpha",
-        0.0,
-    );
-    assert_invalid(
-        nm.clone().with_coefficients(f64::NAN, 2.0, 0.5, 0.5),
-        "alpha",
-        f64::NAN,
-    );
-    assert_invalid(
-        nm.clone().with_coefficients(1.0, 1.0, 0.5, 0.5),
-        "gamma",
-        1.0,
-    );
-    assert_invalid(
-        nm.clone().with_coefficients(1.0, f64::INFINITY, 0.5, 0.5),
-        "gamma",
-        f64::INFINITY,
-    );
-    assert_invalid(
-        nm.clone().with_coefficients(3.0, 2.0, 0.5, 0.5),
-        "gamma",
-        2.0,
-    );
+    assert_invalid(nm.clone().with_coefficients(0.0, 2.0, 0.5, 0.5), "alpha", 0.0);
+    assert_invalid(nm.clone().with_coefficients(f64::NAN, 2.0, 0.5, 0.5), "alpha", f64::NAN);
+    assert_invalid(nm.clone().with_coefficients(1.0, 1.0, 0.5, 0.5), "gamma", 1.0);
+    assert_invalid(nm.clone().with_coefficients(1.0, f64::INFINITY, 0.5, 0.5), "gamma", f64::INFINITY);
+    assert_invalid(nm.clone().with_coefficients(3.0, 2.0, 0.5, 0.5), "gamma", 2.0);
     assert_invalid(nm.clone().with_coefficients(1.0, 2.0, 0.0, 0.5), "rho", 0.0);
     assert_invalid(nm.clone().with_coefficients(1.0, 2.0, 1.0, 0.5), "rho", 1.0);
-    assert_invalid(
-        nm.clone().with_coefficients(1.0, 2.0, 0.5, 0.0),
-        "sigma",
-        0.0,
-    );
-    assert_invalid(
-        nm.clone().with_coefficients(1.0, 2.0, 0.5, 1.0),
-        "sigma",
-        1.0,
-    );
+    assert_invalid(nm.clone().with_coefficients(1.0, 2.0, 0.5, 0.0), "sigma", 0.0);
+    assert_invalid(nm.clone().with_coefficients(1.0, 2.0, 0.5, 1.0), "sigma", 1.0);
     assert!(nm.clone().with_coefficients(1.0, 2.0, 0.5, 0.5).is_ok());
 
     for v in [-1e-9, f64::NAN, f64::INFINITY] {
@@ -471,10 +372,7 @@ fn result_types_are_serializable() {
 fn error_messages_carry_the_numbers() {
     let err = NelderMead::new(vec![(0.0, 1.0), (3.0, 2.0)]).unwrap_err();
     let msg = err.to_string();
-    assert!(
-        msg.contains("parameter 1") && msg.contains('3') && msg.contains('2'),
-        "{msg}"
-    );
+    assert!(msg.contains("parameter 1") && msg.contains('3') && msg.contains('2'), "{msg}");
     let err = unit_box(1).with_initial_step(2.0).unwrap_err().to_string();
     assert!(err.contains("initial_step") && err.contains('2'), "{err}");
 }

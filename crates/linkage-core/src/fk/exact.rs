@@ -79,9 +79,7 @@ impl Modes {
     }
     /// Index of the mode nearest `phi`, or `None` when empty.
     pub fn nearest(&self, phi: FootAngles) -> Option<usize> {
-        (0..self.len).min_by(|&i, &j| {
-            pose_distance(self.poses[i], phi).total_cmp(&pose_distance(self.poses[j], phi))
-        })
+        (0..self.len).min_by(|&i, &j| pose_distance(self.poses[i], phi).total_cmp(&pose_distance(self.poses[j], phi)))
     }
 
     fn push(&mut self, pose: FootAngles, residual: f64, iterations: usize) {
@@ -146,7 +144,13 @@ fn affine_in_t(k: &Affine) -> [f64; 3] {
 
 #[inline]
 fn mul2(a: [f64; 3], b: [f64; 3]) -> [f64; 5] {
-    [a[0] * b[0], a[0] * b[1] + a[1] * b[0], a[0] * b[2] + a[1] * b[1] + a[2] * b[0], a[1] * b[2] + a[2] * b[1], a[2] * b[2]]
+    [
+        a[0] * b[0],
+        a[0] * b[1] + a[1] * b[0],
+        a[0] * b[2] + a[1] * b[1] + a[2] * b[0],
+        a[1] * b[2] + a[2] * b[1],
+        a[2] * b[2],
+    ]
 }
 
 /// `x y - z w` of four affine forms, as a quartic in `t`.
@@ -248,7 +252,8 @@ impl<'a> Exact<'a> {
             real_roots(&coefficients[..=deg], -1.0, 1.0, true, &mut roots);
             for &x in roots.as_slice() {
                 let w = 1.0 / (1.0 + x * x);
-                let (c2, s2) = if inverted { ((x * x - 1.0) * w, 2.0 * x * w) } else { ((1.0 - x * x) * w, 2.0 * x * w) };
+                let (c2, s2) =
+                    if inverted { ((x * x - 1.0) * w, 2.0 * x * w) } else { ((1.0 - x * x) * w, 2.0 * x * w) };
                 self.add_candidates(&forms, &closure, c2, s2, s2.atan2(c2), &mut modes);
             }
         }
@@ -262,15 +267,7 @@ impl<'a> Exact<'a> {
     }
 
     /// Candidate `phi1` for a root at `phi2` (given as its cosine and sine too), polished and checked.
-    fn add_candidates(
-        &self,
-        f: &[ChainForms; 2],
-        closure: &Closure,
-        c2: f64,
-        s2: f64,
-        phi2: f64,
-        modes: &mut Modes,
-    ) {
+    fn add_candidates(&self, f: &[ChainForms; 2], closure: &Closure, c2: f64, s2: f64, phi2: f64, modes: &mut Modes) {
         let [f0, f1] = f;
         let (a0, b0, cc0) = (affine_at(&f0.a, c2, s2), affine_at(&f0.b, c2, s2), affine_at(&f0.c, c2, s2));
         let (a1, b1, cc1) = (affine_at(&f1.a, c2, s2), affine_at(&f1.b, c2, s2), affine_at(&f1.c, c2, s2));
@@ -471,7 +468,10 @@ fn bracketed(p: &[f64; 9], dp: &[f64; 9], mut a: f64, mut b: f64, fa: f64, fb: f
         // Newton converges quadratically: the step after this one is about step^2 / prev, so stop when
         // that is below the tolerance (a factor 10 of margin), or when the step itself is (smaller steps
         // are rounding noise in p), or when the bracket is that narrow.
-        if step <= small || (newton && 10.0 * step * step <= small * prev) || (b - a) <= tol * a.abs().max(b.abs()) + 1e-18 {
+        if step <= small
+            || (newton && 10.0 * step * step <= small * prev)
+            || (b - a) <= tol * a.abs().max(b.abs()) + 1e-18
+        {
             return next;
         }
         prev = if newton { step } else { 0.0 };

@@ -88,9 +88,16 @@ impl<'a> Closure<'a> {
         let ([s1, s2], [c1, c2]) = crate::trig::sin_cos_lanes([alpha.alpha1, alpha.alpha2]);
         let [ch1, ch2] = linkage.chains();
         let servo_cs = [(c1, s1), (c2, s2)];
-        let crank_joint = PoseGeometry::with_foot_joints(linkage, FootRotation::new(FootAngles::ZERO), [Default::default(); 2], servo_cs).crank_joint;
+        let crank_joint = PoseGeometry::with_foot_joints(
+            linkage,
+            FootRotation::new(FootAngles::ZERO),
+            [Default::default(); 2],
+            servo_cs,
+        )
+        .crank_joint;
         // Row 0 (eq1) is the chain of alpha2.
-        let (q, p, len) = ([crank_joint[1], crank_joint[0]], [ch2.spec().p, ch1.spec().p], [ch2.spec().l, ch1.spec().l]);
+        let (q, p, len) =
+            ([crank_joint[1], crank_joint[0]], [ch2.spec().p, ch1.spec().p], [ch2.spec().l, ch1.spec().l]);
         let offset = from_fn(|r| q[r].norm_squared() + p[r].norm_squared() - len[r] * len[r]);
         Self {
             linkage,
@@ -153,7 +160,8 @@ pub(crate) fn check_inputs(alpha: ServoAngles, start: FootAngles) -> Result<()> 
     if alpha.is_finite() && start.is_finite() {
         return Ok(());
     }
-    let named = [("alpha1", alpha.alpha1), ("alpha2", alpha.alpha2), ("start phi1", start.phi1), ("start phi2", start.phi2)];
+    let named =
+        [("alpha1", alpha.alpha1), ("alpha2", alpha.alpha2), ("start phi1", start.phi1), ("start phi2", start.phi2)];
     let (name, v) = named.into_iter().find(|(_, v)| !v.is_finite()).expect("one input is not finite");
     Err(invalid(name, v, "angle must be finite"))
 }
@@ -178,7 +186,6 @@ pub fn pose_distance(a: FootAngles, b: FootAngles) -> f64 {
 }
 
 pub(crate) use crate::trig::sin_cos;
-
 
 /// CPU time consumed by the calling thread, or `None` where the platform has no such clock.
 ///

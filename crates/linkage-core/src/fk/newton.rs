@@ -102,10 +102,7 @@ pub(crate) fn newton_step(jx: &Matrix2<f64>, f: [f64; 2]) -> Result<[f64; 2]> {
         return Err(LinkageError::Singular { matrix: "Jx", det, relative: relative_det(jx) });
     }
     let inv_det = 1.0 / det;
-    Ok([
-        -(jx[(1, 1)] * f[0] - jx[(0, 1)] * f[1]) * inv_det,
-        -(-jx[(1, 0)] * f[0] + jx[(0, 0)] * f[1]) * inv_det,
-    ])
+    Ok([-(jx[(1, 1)] * f[0] - jx[(0, 1)] * f[1]) * inv_det, -(-jx[(1, 0)] * f[0] + jx[(0, 0)] * f[1]) * inv_det])
 }
 
 #[inline]
@@ -147,8 +144,8 @@ impl Newton<'_> {
             // estimate of K.
             // (Written without division: size^3 / p^2 <= tol / 10 and size^2 <= tol / 10.)
             let margin = 0.1 * st.tolerance;
-            let predicted_ok = prev_full
-                .is_some_and(|p| size < p && size * size * size <= margin * p * p && size * size <= margin);
+            let predicted_ok =
+                prev_full.is_some_and(|p| size < p && size * size * size <= margin * p * p && size * size <= margin);
             if size <= st.tolerance || predicted_ok {
                 return Ok(FkSolution { phi: add(phi, s, 1.0), iterations: iteration, residual: closure.rod_error(f) });
             }

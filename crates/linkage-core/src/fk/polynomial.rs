@@ -231,7 +231,8 @@ impl PolynomialFit {
 
     #[cold]
     fn outside(&self, alpha: ServoAngles, x: f64) -> LinkageError {
-        let (name, v) = if x.abs() <= DOMAIN_MARGIN { ("alpha2 (rad)", alpha.alpha2) } else { ("alpha1 (rad)", alpha.alpha1) };
+        let (name, v) =
+            if x.abs() <= DOMAIN_MARGIN { ("alpha2 (rad)", alpha.alpha2) } else { ("alpha1 (rad)", alpha.alpha1) };
         invalid(name, v, "servo angle outside the range the polynomial was fitted on")
     }
 
@@ -268,8 +269,7 @@ impl PolynomialFit {
     }
     /// From JSON text, validated.
     pub fn from_json(text: &str) -> Result<Self> {
-        serde_json::from_str(text)
-            .map_err(|e| LinkageError::Io { path: "<fit json>".into(), message: e.to_string() })
+        serde_json::from_str(text).map_err(|e| LinkageError::Io { path: "<fit json>".into(), message: e.to_string() })
     }
     /// Write JSON to a file.
     pub fn save(&self, path: &std::path::Path) -> Result<()> {

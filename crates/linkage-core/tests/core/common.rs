@@ -20,8 +20,13 @@ pub fn paper_like_designs(n_random: usize) -> Vec<PaperDesign> {
     let mut r = rng(7);
     for _ in 0..n_random {
         out.push(
-            PaperDesign::with_b(r.random_range(40.0..60.0), r.random_range(50.0..80.0), r.random_range(0.0..20.0), r.random_range(30.0..70.0))
-                .unwrap(),
+            PaperDesign::with_b(
+                r.random_range(40.0..60.0),
+                r.random_range(50.0..80.0),
+                r.random_range(0.0..20.0),
+                r.random_range(30.0..70.0),
+            )
+            .unwrap(),
         );
     }
     out

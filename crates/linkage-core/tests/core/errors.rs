@@ -24,7 +24,10 @@ fn design_parameters_are_validated() {
     assert_eq!(bad_name(PaperDesign::new(60.0, 3.0, 1e-9).unwrap_err()), "l2");
     assert_eq!(bad_name(PaperDesign::new(1e-10, 3.0, 62.0).unwrap_err()), "a");
     assert_eq!(bad_name(PaperDesign::new(6e5, 6e5, 62.0).unwrap_err()), "a + c", "the crank radius");
-    assert!(PaperDesign::new(1e6, 0.0, 1e6).is_ok() && PaperDesign::new(60.0, 3.0, 1e-6).is_ok(), "the bounds themselves are allowed");
+    assert!(
+        PaperDesign::new(1e6, 0.0, 1e6).is_ok() && PaperDesign::new(60.0, 3.0, 1e-6).is_ok(),
+        "the bounds themselves are allowed"
+    );
     // Within the bounds the model is scale-free: design 2 scaled by 1e4 and by 1e-6 has its W and eta.
     let settings = WorkspaceSettings::paper();
     let at = |k: f64| {
@@ -44,7 +47,8 @@ fn design_parameters_are_validated() {
 
 #[test]
 fn chains_are_validated() {
-    let (s, n, r, p) = (Vector3::new(30.0, 0.0, 10.0), Vector3::z(), Vector3::new(0.0, 20.0, 0.0), Vector3::new(0.0, 20.0, 10.0));
+    let (s, n, r, p) =
+        (Vector3::new(30.0, 0.0, 10.0), Vector3::z(), Vector3::new(0.0, 20.0, 0.0), Vector3::new(0.0, 20.0, 10.0));
     assert_eq!(bad_name(Chain::new(s, n, r, p, -1.0).unwrap_err()), "l");
     assert_eq!(bad_name(Chain::new(s, Vector3::zeros(), r, p, 30.0).unwrap_err()), "|n|");
     assert_eq!(bad_name(Chain::new(s, n, Vector3::new(0.0, 0.0, 5.0), p, 30.0).unwrap_err()), "|r across n|");
@@ -59,7 +63,10 @@ fn chains_are_validated() {
     let ok = Chain::new(s, n, r, p, 30.0).unwrap();
     let too_long = Chain::new(s, n, r, p, 300.0).unwrap();
     let e = Linkage::new(ok.clone(), too_long).unwrap_err();
-    assert!(matches!(e, LinkageError::NeutralNotAssembled { chain: ChainId::Alpha2, discriminant } if discriminant < 0.0), "{e}");
+    assert!(
+        matches!(e, LinkageError::NeutralNotAssembled { chain: ChainId::Alpha2, discriminant } if discriminant < 0.0),
+        "{e}"
+    );
     assert!(Linkage::new(ok.clone(), ok).is_ok());
 }
 

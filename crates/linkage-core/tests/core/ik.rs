@@ -7,24 +7,44 @@ use linkage_core::{FootAngles, PaperDesign, ServoAngles};
 fn paper_eq5(d: &PaperDesign, f1: f64, f2: f64, a2: f64) -> f64 {
     let (a, b, c, l2) = (d.a, d.b, d.c, d.l2);
     let (s1, c1, s2, c2, sa, ca) = (f1.sin(), f1.cos(), f2.sin(), f2.cos(), a2.sin(), a2.cos());
-    -2.0 * c * c * ca + 2.0 * c * c - 2.0 * a * l2 * sa - 2.0 * c * l2 * sa - 2.0 * a * a * ca * c2
-        - 2.0 * a * c * ca + 2.0 * a * c * c2 + 2.0 * a * c + 2.0 * b * l2 * s1 + l2 * l2 + 2.0 * b * b
+    -2.0 * c * c * ca + 2.0 * c * c - 2.0 * a * l2 * sa - 2.0 * c * l2 * sa - 2.0 * a * a * ca * c2 - 2.0 * a * c * ca
+        + 2.0 * a * c * c2
+        + 2.0 * a * c
+        + 2.0 * b * l2 * s1
+        + l2 * l2
+        + 2.0 * b * b
         - 2.0 * b * b * c1
-        + 2.0 * a * l2 * c1 * s2 + 2.0 * a * b * s1 * s2 + 2.0 * a * a - 2.0 * a * c * sa * c1 * s2
-        - 2.0 * c * b * sa * s1 - 2.0 * c * a * ca * c2 - 2.0 * a * a * sa * c1 * s2
-        - 2.0 * a * b * sa * s1 - l2 * l2
+        + 2.0 * a * l2 * c1 * s2
+        + 2.0 * a * b * s1 * s2
+        + 2.0 * a * a
+        - 2.0 * a * c * sa * c1 * s2
+        - 2.0 * c * b * sa * s1
+        - 2.0 * c * a * ca * c2
+        - 2.0 * a * a * sa * c1 * s2
+        - 2.0 * a * b * sa * s1
+        - l2 * l2
 }
 
 /// Paper eq. (6), chain of alpha1.
 fn paper_eq6(d: &PaperDesign, f1: f64, f2: f64, a1: f64) -> f64 {
     let (a, b, c, l2) = (d.a, d.b, d.c, d.l2);
     let (s1, c1, s2, c2, sa, ca) = (f1.sin(), f1.cos(), f2.sin(), f2.cos(), a1.sin(), a1.cos());
-    -2.0 * c * c * ca + 2.0 * c * c - 2.0 * a * l2 * sa - 2.0 * c * l2 * sa - 2.0 * a * a * ca * c2
-        - 2.0 * a * c * ca + 2.0 * a * c * c2 + 2.0 * a * c - 2.0 * b * l2 * s1 + l2 * l2 + 2.0 * b * b
+    -2.0 * c * c * ca + 2.0 * c * c - 2.0 * a * l2 * sa - 2.0 * c * l2 * sa - 2.0 * a * a * ca * c2 - 2.0 * a * c * ca
+        + 2.0 * a * c * c2
+        + 2.0 * a * c
+        - 2.0 * b * l2 * s1
+        + l2 * l2
+        + 2.0 * b * b
         - 2.0 * b * b * c1
-        + 2.0 * a * l2 * c1 * s2 - 2.0 * a * b * s1 * s2 + 2.0 * a * a - 2.0 * a * c * sa * c1 * s2
-        + 2.0 * c * b * sa * s1 - 2.0 * c * a * ca * c2 - 2.0 * a * a * sa * c1 * s2
-        + 2.0 * a * b * sa * s1 - l2 * l2
+        + 2.0 * a * l2 * c1 * s2
+        - 2.0 * a * b * s1 * s2
+        + 2.0 * a * a
+        - 2.0 * a * c * sa * c1 * s2
+        + 2.0 * c * b * sa * s1
+        - 2.0 * c * a * ca * c2
+        - 2.0 * a * a * sa * c1 * s2
+        + 2.0 * a * b * sa * s1
+        - l2 * l2
 }
 
 /// Paper's a1..a3 (eq. 7) and b1..b3 (eq. 8).
@@ -32,12 +52,26 @@ fn paper_coefficients(d: &PaperDesign, f1: f64, f2: f64) -> ([f64; 3], [f64; 3])
     let (a, b, c, l2) = (d.a, d.b, d.c, d.l2);
     let (s1, c1, s2, c2) = (f1.sin(), f1.cos(), f2.sin(), f2.cos());
     let e2 = -2.0 * c * c - 2.0 * a * a * c2 - 2.0 * a * c - 2.0 * c * a * c2;
-    let a1 = -2.0 * a * l2 - 2.0 * c * l2 - 2.0 * a * c * c1 * s2 - 2.0 * c * b * s1 - 2.0 * a * a * c1 * s2 - 2.0 * a * b * s1;
-    let a3 = 2.0 * c * c + 2.0 * a * c * c2 + 2.0 * a * c + 2.0 * b * l2 * s1 + l2 * l2 + 2.0 * b * b - 2.0 * b * b * c1
-        + 2.0 * a * l2 * c1 * s2 + 2.0 * a * b * s1 * s2 + 2.0 * a * a - l2 * l2;
-    let b1 = -2.0 * a * l2 - 2.0 * c * l2 - 2.0 * a * c * c1 * s2 + 2.0 * c * b * s1 - 2.0 * a * a * c1 * s2 + 2.0 * a * b * s1;
-    let b3 = 2.0 * c * c + 2.0 * a * c * c2 + 2.0 * a * c - 2.0 * b * l2 * s1 + l2 * l2 + 2.0 * b * b - 2.0 * b * b * c1
-        + 2.0 * a * l2 * c1 * s2 - 2.0 * a * b * s1 * s2 + 2.0 * a * a - l2 * l2;
+    let a1 = -2.0 * a * l2
+        - 2.0 * c * l2
+        - 2.0 * a * c * c1 * s2
+        - 2.0 * c * b * s1
+        - 2.0 * a * a * c1 * s2
+        - 2.0 * a * b * s1;
+    let a3 = 2.0 * c * c + 2.0 * a * c * c2 + 2.0 * a * c + 2.0 * b * l2 * s1 + l2 * l2 + 2.0 * b * b
+        - 2.0 * b * b * c1
+        + 2.0 * a * l2 * c1 * s2
+        + 2.0 * a * b * s1 * s2
+        + 2.0 * a * a
+        - l2 * l2;
+    let b1 = -2.0 * a * l2 - 2.0 * c * l2 - 2.0 * a * c * c1 * s2 + 2.0 * c * b * s1 - 2.0 * a * a * c1 * s2
+        + 2.0 * a * b * s1;
+    let b3 = 2.0 * c * c + 2.0 * a * c * c2 + 2.0 * a * c - 2.0 * b * l2 * s1 + l2 * l2 + 2.0 * b * b
+        - 2.0 * b * b * c1
+        + 2.0 * a * l2 * c1 * s2
+        - 2.0 * a * b * s1 * s2
+        + 2.0 * a * a
+        - l2 * l2;
     ([a1, e2, a3], [b1, e2, b3])
 }
 
@@ -92,7 +126,10 @@ fn physical_branch_passes_through_neutral_and_is_continuous() {
             for step in 1..=200 {
                 let r = (step as f64 * 0.1).to_radians();
                 let Ok(a) = linkage.ik(FootAngles::new(r * th.cos(), r * th.sin())) else { break };
-                assert!((a.alpha1 - prev.alpha1).abs() < 0.02 && (a.alpha2 - prev.alpha2).abs() < 0.02, "jump at {step}");
+                assert!(
+                    (a.alpha1 - prev.alpha1).abs() < 0.02 && (a.alpha2 - prev.alpha2).abs() < 0.02,
+                    "jump at {step}"
+                );
                 prev = a;
             }
         }

@@ -13,10 +13,28 @@ fn fd_jacobians(l: &Linkage, phi: FootAngles, alpha: ServoAngles) -> (Matrix2<f6
     let mut jx = Matrix2::zeros();
     let mut jq = Matrix2::zeros();
     let d = |v: Vector2<f64>, w: Vector2<f64>| (v - w) / (2.0 * H);
-    jx.set_column(0, &d(f(FootAngles::new(phi.phi1 + H, phi.phi2), alpha), f(FootAngles::new(phi.phi1 - H, phi.phi2), alpha)));
-    jx.set_column(1, &d(f(FootAngles::new(phi.phi1, phi.phi2 + H), alpha), f(FootAngles::new(phi.phi1, phi.phi2 - H), alpha)));
-    jq.set_column(0, &d(f(phi, ServoAngles::new(alpha.alpha1 + H, alpha.alpha2)), f(phi, ServoAngles::new(alpha.alpha1 - H, alpha.alpha2))));
-    jq.set_column(1, &d(f(phi, ServoAngles::new(alpha.alpha1, alpha.alpha2 + H)), f(phi, ServoAngles::new(alpha.alpha1, alpha.alpha2 - H))));
+    jx.set_column(
+        0,
+        &d(f(FootAngles::new(phi.phi1 + H, phi.phi2), alpha), f(FootAngles::new(phi.phi1 - H, phi.phi2), alpha)),
+    );
+    jx.set_column(
+        1,
+        &d(f(FootAngles::new(phi.phi1, phi.phi2 + H), alpha), f(FootAngles::new(phi.phi1, phi.phi2 - H), alpha)),
+    );
+    jq.set_column(
+        0,
+        &d(
+            f(phi, ServoAngles::new(alpha.alpha1 + H, alpha.alpha2)),
+            f(phi, ServoAngles::new(alpha.alpha1 - H, alpha.alpha2)),
+        ),
+    );
+    jq.set_column(
+        1,
+        &d(
+            f(phi, ServoAngles::new(alpha.alpha1, alpha.alpha2 + H)),
+            f(phi, ServoAngles::new(alpha.alpha1, alpha.alpha2 - H)),
+        ),
+    );
     (jx, jq)
 }
 
@@ -99,7 +117,8 @@ fn joint_angles_match_a_direct_construction_for_the_paper_design() {
         let Ok(pose) = l.analyze(phi) else { continue };
         let rot = linkage_core::FootRotation::new(phi).matrix();
         for (k, (alpha, z)) in [(pose.alpha.alpha1, d.b), (pose.alpha.alpha2, -d.b)].into_iter().enumerate() {
-            let q = Vector3::new(d.l2, -d.c, z) + Vector3::new(-(d.a + d.c) * alpha.sin(), (d.a + d.c) * alpha.cos(), 0.0);
+            let q =
+                Vector3::new(d.l2, -d.c, z) + Vector3::new(-(d.a + d.c) * alpha.sin(), (d.a + d.c) * alpha.cos(), 0.0);
             let rod = q - rot * Vector3::new(0.0, d.a, z);
             assert!((rod.norm() - d.l2).abs() < 1e-9);
             let crank_housing = Vector3::new(alpha.cos(), alpha.sin(), 0.0);

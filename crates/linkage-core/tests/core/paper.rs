@@ -33,7 +33,9 @@ fn w_at_21_degrees_is_larger_than_the_papers_and_reported_as_is() {
         let g = settings.grid;
         let at_limit = (0..g.phi1.len)
             .flat_map(|i| (0..g.phi2.len).map(move |j| (i, j)))
-            .filter(|&(i, j)| l.analyze(g.pose(i, j)).is_ok_and(|p| (p.max_joint_angle() - settings.joint_limit).abs() < 1e-9))
+            .filter(|&(i, j)| {
+                l.analyze(g.pose(i, j)).is_ok_and(|p| (p.max_joint_angle() - settings.joint_limit).abs() < 1e-9)
+            })
             .count();
         assert_eq!(at_limit, if n_valid == 2939 { 2 } else { 0 }, "{d:?}: poses at the limit");
         assert_eq!(s.n_total, 10201);
