@@ -10,7 +10,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use linkage_core::{JointKind, Trajectory};
 use linkage_opt::design::{DesignProblem, MultiStart};
 
-const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/gait/ankle_angles_falisse2019_subject1.csv");
+const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/gait/ankle_angles_falisse2019_subject1.csv");
 
 fn optimize(c: &mut Criterion) {
     let mut g = c.benchmark_group("optimize");

@@ -6,7 +6,7 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
-const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/gait/ankle_angles_falisse2019_subject1.csv");
+const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/gait/ankle_angles_falisse2019_subject1.csv");
 const FAST: &[&str] = &["--step", "1", "--starts", "2", "--max-evaluations", "150"];
 
 fn linkage(args: &[&str]) -> Output {

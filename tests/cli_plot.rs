@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
-const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/gait/ankle_angles_falisse2019_subject1.csv");
-const HIP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/gait/hip_angles_falisse2019_subject1.csv");
+const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/gait/ankle_angles_falisse2019_subject1.csv");
+const HIP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/gait/hip_angles_falisse2019_subject1.csv");
 
 fn linkage(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_linkage")).args(args).output().expect("run linkage")

@@ -11,7 +11,7 @@
 //! `(time - time_first) / (time_last - time_first) * cycle_s` for seconds (the file's span is taken to be
 //! one cycle, stretched to `cycle_s`). Servo speeds are second-order finite differences of the (unwrapped)
 //! servo angles over those times: three-point central differences for unequal spacing inside, three-point
-//! one-sided ones at the two ends. The trajectory is not looped (the averaged cycles in `shared/gait/` do
+//! one-sided ones at the two ends. The trajectory is not looped (the averaged cycles in `data/gait/` do
 //! not close exactly), so the end samples use one-sided differences.
 
 use rayon::prelude::*;

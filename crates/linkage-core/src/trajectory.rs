@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{LinkageError, Result};
 use crate::FootAngles;
 
-/// Which joint a trajectory drives; sets the default columns for the files in `shared/gait/`.
+/// Which joint a trajectory drives; sets the default columns for the files in `data/gait/`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum JointKind {
     /// Ankle: `phi1` = subtalar inversion (+), `phi2` = dorsiflexion (+).

@@ -7,7 +7,7 @@ use linkage_core::{FootAngles, JointKind, Linkage, PaperDesign, Parallelism, Tra
 use linkage_opt::design::{grid_search, refine, DesignProblem, MultiStart, Penalty};
 use linkage_opt::{DesignEvaluation, OptError};
 
-const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/gait/ankle_angles_falisse2019_subject1.csv");
+const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/gait/ankle_angles_falisse2019_subject1.csv");
 
 /// A coarser grid than the paper's (1 deg instead of 0.5 deg: 51 x 51 points) so that debug-build tests stay
 /// fast; the measure's definition does not depend on the grid.
