@@ -4,7 +4,7 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use linkage_core::{FootAngles, PaperDesign, Parallelism, WorkspaceSettings};
+use linkage_core::{evaluate_workspaces, FootAngles, PaperDesign, WorkspaceSettings};
 use rand::{Rng, SeedableRng};
 
 fn poses(n: usize) -> Vec<FootAngles> {
@@ -73,15 +73,28 @@ fn workspace(c: &mut Criterion) {
     let settings = WorkspaceSettings::paper();
     let mut g = c.benchmark_group("workspace");
     g.throughput(Throughput::Elements(settings.grid.len() as u64));
-    g.bench_function("paper_grid_1thread", |b| {
-        b.iter(|| linkage.evaluate_workspace(black_box(&settings), Parallelism::Sequential).unwrap())
-    });
-    g.bench_function("paper_grid_parallel", |b| {
-        b.iter(|| linkage.evaluate_workspace(black_box(&settings), Parallelism::Parallel).unwrap())
-    });
-    g.bench_function("paper_grid_maps_parallel", |b| {
-        b.iter(|| linkage.evaluate_workspace_maps(black_box(&settings), Parallelism::Parallel).unwrap())
-    });
+    g.bench_function("paper_grid_1thread", |b| b.iter(|| linkage.evaluate_workspace(black_box(&settings)).unwrap()));
+    g.bench_function("paper_grid_maps", |b| b.iter(|| linkage.evaluate_workspace_maps(black_box(&settings)).unwrap()));
+    g.finish();
+
+    // A design sweep: 1,000 different designs (A, C, L2 spread over the optimiser's default bounds), summary
+    // only, across the threads of a rayon pool of 1 and of 2.
+    let mut r = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let designs: Vec<_> = (0..1000)
+        .map(|_| {
+            let (a, c, l2) = (r.random_range(40.0..60.0), r.random_range(0.0..20.0), r.random_range(30.0..70.0));
+            PaperDesign::new(a, c, l2).unwrap().linkage().unwrap()
+        })
+        .collect();
+    let mut g = c.benchmark_group("workspace");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(designs.len() as u64));
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        g.bench_function(format!("designs_1000_{threads}thread"), |b| {
+            b.iter(|| pool.install(|| evaluate_workspaces(black_box(&designs), &settings)).unwrap())
+        });
+    }
     g.finish();
 }
 

@@ -144,7 +144,7 @@ pub fn par_rows<const OUT: usize>(
     };
     let blocks: Vec<_> =
         values.chunks_mut(ROWS_PER_TASK * OUT).zip(defined.chunks_mut(ROWS_PER_TASK)).enumerate().collect();
-    let first_bad = linkage_core::pool::map(blocks, block).into_iter().flatten().min();
+    let first_bad = crate::threads::map(blocks, block).into_iter().flatten().min();
     match first_bad {
         Some(i) => Err(i),
         None => Ok(RowResults { values, defined }),

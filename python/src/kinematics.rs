@@ -115,7 +115,7 @@ pub fn ik<'py>(
             .zip(rows.chunks(ROWS_PER_TASK))
             .enumerate()
             .collect();
-        linkage_core::pool::map(blocks, solve).into_iter().flatten().min()
+        crate::threads::map(blocks, solve).into_iter().flatten().min()
     });
     if let Some(row) = first_bad {
         return Err(non_finite_error(view.name(), row));

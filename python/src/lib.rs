@@ -1,6 +1,6 @@
 //! The native module `linkage_rs._linkage_rs`: numpy in, numpy out, every number from linkage-core.
 //!
-//! Heavy calls release the GIL and run in parallel on the core's pool (`linkage_core::pool`). Bad arrays
+//! Heavy calls release the GIL; parallel ones run on the module's rayon pool (`threads`). Bad arrays
 //! (wrong dtype, shape, NaN or infinity) raise `ValueError`; errors of the model raise `LinkageError` (a
 //! `ValueError` subclass). The Python package `linkage_rs` wraps these functions to accept any array-like.
 
@@ -10,6 +10,7 @@ mod errors;
 mod fk;
 mod kinematics;
 mod opt;
+mod threads;
 mod workspace;
 
 use pyo3::prelude::*;
@@ -33,7 +34,10 @@ fn _linkage_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(kinematics::closure_residuals, m)?)?;
     m.add_function(wrap_pyfunction!(kinematics::closure_jacobians, m)?)?;
     m.add_function(wrap_pyfunction!(workspace::evaluate_workspace, m)?)?;
+    m.add_function(wrap_pyfunction!(workspace::evaluate_workspaces, m)?)?;
     m.add_function(wrap_pyfunction!(workspace::real_region, m)?)?;
+    m.add_function(wrap_pyfunction!(threads::set_num_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(threads::get_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(fk::fk, m)?)?;
     m.add_function(wrap_pyfunction!(fk::fk_modes, m)?)?;
     m.add_function(wrap_pyfunction!(fk::fit_polynomial, m)?)?;

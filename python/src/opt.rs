@@ -222,7 +222,7 @@ pub fn optimize(
         max_evaluations,
     )?;
     let problem = problem.with_w_min(w_min).map_err(opt_err)?;
-    let inner = py.detach(|| options.optimize(&problem)).map_err(opt_err)?;
+    let inner = py.detach(|| crate::threads::install(|| options.optimize(&problem))).map_err(opt_err)?;
     Ok(PyOptimum { inner, w_min })
 }
 
@@ -265,6 +265,8 @@ pub fn pareto(
         seed,
         max_evaluations,
     )?;
-    let rows = py.detach(|| pareto_front(&problem, &w_mins, &options, &|_, _| {})).map_err(opt_err)?;
+    let rows = py
+        .detach(|| crate::threads::install(|| pareto_front(&problem, &w_mins, &options, &|_, _| {})))
+        .map_err(opt_err)?;
     Ok(PyParetoFront { rows })
 }

@@ -1,6 +1,6 @@
 //! Workspace evaluation over a grid of foot poses: `W`, `eta`, counts and per-point maps as numpy arrays.
 
-use linkage_core::{Parallelism, WorkspaceMapsOut, WorkspaceSettings};
+use linkage_core::{WorkspaceMapsOut, WorkspaceSettings};
 use numpy::PyArrayDyn;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -209,35 +209,75 @@ pub fn evaluate_workspace(
             det_jx: det_jx_out,
             det_jq: det_jq_out,
         };
-        let summary =
-            py.detach(|| linkage.evaluate_workspace_maps_into(&settings, Parallelism::Parallel, out)).map_err(to_py)?;
+        let summary = py.detach(|| linkage.evaluate_workspace_maps_into(&settings, out)).map_err(to_py)?;
         let [lambda_, angle, det_jx, det_jq] = views(&floats, shape)?;
         let [real, valid] = views(&flags, shape)?;
         (summary, (real, valid, lambda_, angle, det_jx, det_jq))
     } else {
-        let summary = py.detach(|| linkage.evaluate_workspace(&settings, Parallelism::Parallel)).map_err(to_py)?;
+        let summary = py.detach(|| linkage.evaluate_workspace(&settings)).map_err(to_py)?;
         (summary, (None, None, None, None, None, None))
     };
-    let (real, valid, lambda_, max_joint_angle, det_jx, det_jq) = maps;
-    Ok(PyWorkspace {
-        w: summary.w,
-        eta: summary.eta,
-        n_real: summary.n_real,
-        n_valid: summary.n_valid,
-        n_total: summary.n_total,
-        n_valid_singular: summary.n_valid_singular,
-        range_deg,
-        step_deg,
-        joint_limit_deg,
-        grid,
-        axes: [PyOnceLock::new(), PyOnceLock::new()],
-        real,
-        valid,
-        lambda_,
-        max_joint_angle,
-        det_jx,
-        det_jq,
-    })
+    Ok(PyWorkspace::new(&summary, [range_deg, step_deg, joint_limit_deg], grid, maps))
+}
+
+/// `evaluate_workspace(design, ..., maps=False)` of each design, across the module's threads (see
+/// `set_num_threads`), results in the designs' order: what a design sweep wants.
+#[pyfunction]
+#[pyo3(signature = (designs, range_deg = 25.0, step_deg = 0.5, joint_limit_deg = linkage_core::PAPER_JOINT_LIMIT_DEG))]
+pub fn evaluate_workspaces(
+    py: Python<'_>,
+    designs: &Bound<'_, PyAny>,
+    range_deg: f64,
+    step_deg: f64,
+    joint_limit_deg: f64,
+) -> PyResult<Vec<PyWorkspace>> {
+    let settings = WorkspaceSettings::from_degrees(range_deg, step_deg, joint_limit_deg).map_err(to_py)?;
+    let mut linkages = Vec::new();
+    for (i, design) in designs.try_iter()?.enumerate() {
+        let design = design?;
+        linkages.push(linkage_of(&design).map_err(|e| {
+            let message = e.value(py).to_string();
+            PyErr::from_type(e.get_type(py), format!("designs[{i}]: {message}"))
+        })?);
+    }
+    let summaries = py
+        .detach(|| crate::threads::install(|| linkage_core::evaluate_workspaces(&linkages, &settings)))
+        .map_err(to_py)?;
+    let degrees = [range_deg, step_deg, joint_limit_deg];
+    Ok(summaries
+        .iter()
+        .map(|s| PyWorkspace::new(s, degrees, settings.grid, (None, None, None, None, None, None)))
+        .collect())
+}
+
+/// The six maps of a [`PyWorkspace`]: real, valid, lambda, largest joint angle, det Jx, det Jq.
+type Maps = (Map<bool>, Map<bool>, Map<f64>, Map<f64>, Map<f64>, Map<f64>);
+
+impl PyWorkspace {
+    /// The result object of `summary` on `grid`; `degrees` are the settings as given (range, step, joint limit).
+    fn new(summary: &linkage_core::WorkspaceSummary, degrees: [f64; 3], grid: linkage_core::Grid, maps: Maps) -> Self {
+        let (real, valid, lambda_, max_joint_angle, det_jx, det_jq) = maps;
+        let [range_deg, step_deg, joint_limit_deg] = degrees;
+        PyWorkspace {
+            w: summary.w,
+            eta: summary.eta,
+            n_real: summary.n_real,
+            n_valid: summary.n_valid,
+            n_total: summary.n_total,
+            n_valid_singular: summary.n_valid_singular,
+            range_deg,
+            step_deg,
+            joint_limit_deg,
+            grid,
+            axes: [PyOnceLock::new(), PyOnceLock::new()],
+            real,
+            valid,
+            lambda_,
+            max_joint_angle,
+            det_jx,
+            det_jq,
+        }
+    }
 }
 
 /// The real-solution region (paper Fig. 4, light region): `(phi1 (n1,), phi2 (n2,), real (n1, n2) bool)`,
@@ -254,7 +294,7 @@ pub fn real_region<'py>(
     let linkage = linkage_of(design)?;
     let grid = linkage_core::Grid::square_degrees(range_deg, step_deg).map_err(to_py)?;
     check_map_size(&grid)?;
-    let real = py.detach(|| linkage.real_region(&grid, Parallelism::Parallel)).map_err(to_py)?;
+    let real = py.detach(|| linkage.real_region(&grid)).map_err(to_py)?;
     Ok((
         crate::convert::to_numpy(py, grid.phi1.values(), &[grid.phi1.len]),
         crate::convert::to_numpy(py, grid.phi2.values(), &[grid.phi2.len]),

@@ -166,7 +166,7 @@ def test_huge_grids_are_refused_for_maps_not_allocated():
 
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="needs os.fork")
 def test_a_forked_child_evaluates_like_its_parent():
-    # The parent's helper threads (warm from this call) do not exist in a child made by fork, as with
+    # The module pool's threads do not exist in a child made by fork, as with
     # multiprocessing's "fork" start method: the child must still finish, and alone give the same numbers.
     d = lr.Design(60, 3, 62)
     parent = lr.evaluate_workspace(d)

@@ -207,7 +207,7 @@ fn draw(
 ) -> anyhow::Result<()> {
     let design = design_args.design()?;
     let linkage = design.linkage()?;
-    let summary = linkage.evaluate_workspace(&settings, linkage_core::Parallelism::Parallel)?;
+    let summary = linkage.evaluate_workspace(&settings)?;
     let (overlays, joints) = gaits(output, &linkage, settings.joint_limit)?;
     let eta = match summary.eta {
         Some(e) if e.is_finite() => format!("{e:.3}"),
@@ -292,7 +292,7 @@ fn pareto(args: &ParetoArgs) -> anyhow::Result<()> {
         ("paper 2", PaperDesign::paper_solution_2()),
         ("paper 3", PaperDesign::paper_solution_3()),
     ] {
-        let s = d.linkage()?.evaluate_workspace(&settings, linkage_core::Parallelism::Parallel)?;
+        let s = d.linkage()?.evaluate_workspace(&settings)?;
         if let Some(eta) = s.eta.filter(|e| e.is_finite()) {
             references.push(Reference { label: label.into(), w: s.w, eta });
         }

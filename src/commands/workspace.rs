@@ -1,7 +1,6 @@
 //! `linkage workspace`: W, eta and counts of a design.
 
 use crate::args::{design_json, DesignArgs, GridArgs};
-use linkage_core::Parallelism;
 
 /// Arguments of `linkage workspace`.
 #[derive(Debug, clap::Args)]
@@ -19,7 +18,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let design = args.design.design()?;
     let settings = args.grid.settings()?;
     let linkage = design.linkage()?;
-    let s = linkage.evaluate_workspace(&settings, Parallelism::Parallel)?;
+    let s = linkage.evaluate_workspace(&settings)?;
     if args.json {
         let out = serde_json::json!({
             "design": design_json(&design),

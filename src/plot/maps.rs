@@ -95,7 +95,7 @@ impl MapFigure {
         axis_labels: (String, String),
         gaits: Vec<GaitOverlay>,
     ) -> Result<Self> {
-        let report = linkage.evaluate_workspace_maps(settings, linkage_core::Parallelism::Parallel)?;
+        let report = linkage.evaluate_workspace_maps(settings)?;
         let g = settings.grid;
         let min_discriminant = (0..g.phi1.len)
             .flat_map(|i| (0..g.phi2.len).map(move |j| (i, j)))

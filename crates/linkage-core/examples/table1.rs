@@ -1,5 +1,5 @@
 //! Paper Table 1 with this crate's model: `cargo run --release -p linkage-core --example table1`.
-use linkage_core::{PaperDesign, Parallelism, WorkspaceSettings};
+use linkage_core::{PaperDesign, WorkspaceSettings};
 
 fn main() -> Result<(), linkage_core::LinkageError> {
     for (name, d) in [
@@ -10,7 +10,7 @@ fn main() -> Result<(), linkage_core::LinkageError> {
     ] {
         let l = d.linkage()?;
         for lim in [21.0, 18.25] {
-            let s = l.evaluate_workspace(&WorkspaceSettings::from_degrees(25.0, 0.5, lim)?, Parallelism::Parallel)?;
+            let s = l.evaluate_workspace(&WorkspaceSettings::from_degrees(25.0, 0.5, lim)?)?;
             println!(
                 "{name:5} limit {lim:5}: W {:.4} eta {:.4} real {} valid {}",
                 s.w,

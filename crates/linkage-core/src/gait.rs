@@ -649,7 +649,7 @@ mod tests {
     fn inside_is_the_workspace_maps_valid() {
         let l = PaperDesign::paper_solution_1().linkage().unwrap();
         let settings = crate::WorkspaceSettings::from_degrees(40.0, 2.0, 21.0).unwrap();
-        let maps = l.evaluate_workspace_maps(&settings, crate::Parallelism::Sequential).unwrap().maps;
+        let maps = l.evaluate_workspace_maps(&settings).unwrap().maps;
         let g = settings.grid;
         let mut n_valid = 0;
         for i in 0..g.phi1.len {

@@ -13,7 +13,6 @@ pub mod gait;
 pub mod geometry;
 mod grid_kernel;
 pub mod ik;
-pub mod pool;
 pub mod trajectory;
 mod trig;
 pub mod workspace;
@@ -28,8 +27,8 @@ pub use geometry::{
 };
 pub use trajectory::{JointKind, Trajectory};
 pub use workspace::{
-    joint_limit_bound, Axis, Grid, Parallelism, WorkspaceMaps, WorkspaceMapsOut, WorkspaceReport, WorkspaceSettings,
-    WorkspaceSummary, JOINT_LIMIT_TOLERANCE, PAPER_JOINT_LIMIT_DEG,
+    evaluate_workspaces, joint_limit_bound, Axis, Grid, WorkspaceMaps, WorkspaceMapsOut, WorkspaceReport,
+    WorkspaceSettings, WorkspaceSummary, JOINT_LIMIT_TOLERANCE, PAPER_JOINT_LIMIT_DEG,
 };
 
 /// The linear-algebra crate of the public API (vectors and 2x2 Jacobians).

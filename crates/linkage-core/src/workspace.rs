@@ -1,13 +1,12 @@
 //! Workspace evaluation over a grid of foot poses (SPEC sections 5-6; paper sections 4-5): the workspace
 //! ratio `W`, the cost `eta`, and per-point maps for plots and Python.
 //!
-//! Rows (`phi1`) run in parallel on the calling thread and the helpers of [`crate::pool`] (a grid takes tens
-//! of microseconds, less than a wake-up of rayon's pool on a virtual machine); each row's partial sums are
-//! combined in row order, so a parallel run returns bit-for-bit what a sequential one does.
+//! One design's grid runs on the calling thread (tens of microseconds: too short to share); many designs run
+//! across rayon's threads with [`evaluate_workspaces`], each result the bits of its own sequential call.
 
-use std::marker::PhantomData;
 use std::mem::MaybeUninit;
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{LinkageError, Result};
@@ -227,17 +226,6 @@ pub struct WorkspaceReport {
     pub summary: WorkspaceSummary,
     /// Per-point maps.
     pub maps: WorkspaceMaps,
-}
-
-/// Run rows on several threads, or on the calling thread only.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub enum Parallelism {
-    /// All rows on the calling thread.
-    Sequential,
-    /// Rows shared between the calling thread and the library's helper threads (one fewer than
-    /// `RAYON_NUM_THREADS`, or than the cores).
-    #[default]
-    Parallel,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -532,143 +520,129 @@ fn push<S: RowSink>(kernel: &RowKernel, b: usize, out: &Batch, sink: &mut S, mir
     }
 }
 
-/// A slice of per-point outputs, handed out row by row to the threads of one grid evaluation: each takes
-/// its rows straight from the memory, with no list of row slices made first (that list, written by the
-/// caller and fetched by a helper, cost more than a microsecond of a 33 us grid).
-struct SharedRows<'a, T> {
-    start: *mut T,
-    len: usize,
-    row_len: usize,
-    _rows: PhantomData<&'a mut [T]>,
+/// The first `len` entries of `rest`, which keeps what follows.
+fn take_front<'a, T>(rest: &mut &'a mut [T], len: usize) -> &'a mut [T] {
+    let (front, back) = std::mem::take(rest).split_at_mut(len);
+    *rest = back;
+    front
 }
 
-// SAFETY: the rows are `&mut [T]` handed to other threads, each row to one thread (see `row`).
-unsafe impl<T: Send> Sync for SharedRows<'_, T> {}
-
-impl<'a, T> SharedRows<'a, T> {
-    fn new(slice: &'a mut [T], row_len: usize) -> Self {
-        Self { start: slice.as_mut_ptr(), len: slice.len(), row_len, _rows: PhantomData }
-    }
-
-    /// Row `i`, entries `i * row_len..(i + 1) * row_len`.
-    ///
-    /// # Safety
-    /// Each row may be taken at most once for `'a`: two rows of the same `i` alive at once would alias.
-    unsafe fn row(&self, i: usize) -> &'a mut [T] {
-        let end = i.checked_add(1).and_then(|rows| rows.checked_mul(self.row_len)).filter(|&end| end <= self.len);
-        let end = end.unwrap_or_else(|| panic!("row {i} is outside the slice"));
-        // SAFETY: in bounds (checked above) of a slice borrowed mutably for 'a, and not aliased: the
-        // caller takes each row once.
-        unsafe { std::slice::from_raw_parts_mut(self.start.add(end - self.row_len), self.row_len) }
-    }
+/// The last `len` entries of `rest`, which keeps what comes before.
+fn take_back<'a, T>(rest: &mut &'a mut [T], len: usize) -> &'a mut [T] {
+    let all = std::mem::take(rest);
+    let (front, back) = all.split_at_mut(all.len() - len);
+    *rest = front;
+    back
 }
 
-/// Where a grid evaluation puts each row's results: a [`RowSink`] per row.
-trait RowOutputs: Sync {
+/// Where a grid evaluation puts its rows' results: a [`RowSink`] per row, taken from the front (rows
+/// `0, 1, ...`) or, for the mirrored rows, from the back (rows `n - 1, n - 2, ...`).
+trait RowOutputs {
     type Sink: RowSink;
-
-    /// Row `i`'s sink.
-    ///
-    /// # Safety
-    /// At most one sink per row for the outputs' lifetime (sinks that write maps hold the row's memory).
-    unsafe fn sink(&self, i: usize) -> Self::Sink;
+    /// The sink of the next row from the front.
+    fn front(&mut self, row_len: usize) -> Self::Sink;
+    /// The sink of the next row from the back.
+    fn back(&mut self, row_len: usize) -> Self::Sink;
 }
 
 /// The summary alone.
 struct SumOutputs;
 impl RowOutputs for SumOutputs {
     type Sink = SumOnly;
-    unsafe fn sink(&self, _i: usize) -> SumOnly {
+    fn front(&mut self, _row_len: usize) -> SumOnly {
+        SumOnly(LaneSums::default())
+    }
+    fn back(&mut self, _row_len: usize) -> SumOnly {
         SumOnly(LaneSums::default())
     }
 }
 
-/// The summary and every map.
-struct MapOutputs<'a> {
-    real: SharedRows<'a, MaybeUninit<bool>>,
-    valid: SharedRows<'a, MaybeUninit<bool>>,
-    lambda: SharedRows<'a, MaybeUninit<f64>>,
-    max_joint_angle: SharedRows<'a, MaybeUninit<f64>>,
-    det_jx: SharedRows<'a, MaybeUninit<f64>>,
-    det_jq: SharedRows<'a, MaybeUninit<f64>>,
-}
+/// The summary and every map: the rows not yet handed out.
+struct MapOutputs<'a>(MapRow<'a>);
 
 impl<'a> MapOutputs<'a> {
-    fn new(out: WorkspaceMapsOut<'a>, row_len: usize) -> Self {
-        Self {
-            real: SharedRows::new(out.real, row_len),
-            valid: SharedRows::new(out.valid, row_len),
-            lambda: SharedRows::new(out.lambda, row_len),
-            max_joint_angle: SharedRows::new(out.max_joint_angle, row_len),
-            det_jx: SharedRows::new(out.det_jx, row_len),
-            det_jq: SharedRows::new(out.det_jq, row_len),
-        }
-    }
-}
-
-impl<'a> RowOutputs for MapOutputs<'a> {
-    type Sink = SumAndMaps<'a>;
-    unsafe fn sink(&self, i: usize) -> SumAndMaps<'a> {
-        // SAFETY: row `i` is taken once (this function's contract).
-        let row = unsafe {
-            MapRow {
-                real: self.real.row(i),
-                valid: self.valid.row(i),
-                lambda: self.lambda.row(i),
-                max_joint_angle: self.max_joint_angle.row(i),
-                det_jx: self.det_jx.row(i),
-                det_jq: self.det_jq.row(i),
-            }
+    /// The row of each map that `take` cuts from the rows left.
+    fn take(
+        &mut self,
+        take: impl Fn(&mut &'a mut [MaybeUninit<f64>]) -> &'a mut [MaybeUninit<f64>],
+        flag: impl Fn(&mut &'a mut [MaybeUninit<bool>]) -> &'a mut [MaybeUninit<bool>],
+    ) -> SumAndMaps<'a> {
+        let m = &mut self.0;
+        let row = MapRow {
+            real: flag(&mut m.real),
+            valid: flag(&mut m.valid),
+            lambda: take(&mut m.lambda),
+            max_joint_angle: take(&mut m.max_joint_angle),
+            det_jx: take(&mut m.det_jx),
+            det_jq: take(&mut m.det_jq),
         };
         SumAndMaps(LaneSums::default(), row)
     }
 }
 
-/// The summary and each point's smallest joint-angle cosine.
-struct JointCosOutputs<'a>(SharedRows<'a, MaybeUninit<f64>>);
-impl<'a> RowOutputs for JointCosOutputs<'a> {
-    type Sink = SumAndJointCos<'a>;
-    unsafe fn sink(&self, i: usize) -> SumAndJointCos<'a> {
-        // SAFETY: row `i` is taken once (this function's contract).
-        SumAndJointCos(LaneSums::default(), unsafe { self.0.row(i) })
+impl<'a> RowOutputs for MapOutputs<'a> {
+    type Sink = SumAndMaps<'a>;
+    fn front(&mut self, row_len: usize) -> SumAndMaps<'a> {
+        self.take(|m| take_front(m, row_len), |m| take_front(m, row_len))
+    }
+    fn back(&mut self, row_len: usize) -> SumAndMaps<'a> {
+        self.take(|m| take_back(m, row_len), |m| take_back(m, row_len))
     }
 }
 
-/// Every row of the grid into `outputs`, on the calling thread alone or shared with the pool's helpers; the
-/// row sums are combined in row order either way. With `mirrored` only the rows up to the middle are solved,
-/// row `i` giving its partner `n - 1 - i` too (the centre row of an odd count has none).
+/// The summary and each point's smallest joint-angle cosine: the rows not yet handed out.
+struct JointCosOutputs<'a>(&'a mut [MaybeUninit<f64>]);
+impl<'a> RowOutputs for JointCosOutputs<'a> {
+    type Sink = SumAndJointCos<'a>;
+    fn front(&mut self, row_len: usize) -> SumAndJointCos<'a> {
+        SumAndJointCos(LaneSums::default(), take_front(&mut self.0, row_len))
+    }
+    fn back(&mut self, row_len: usize) -> SumAndJointCos<'a> {
+        SumAndJointCos(LaneSums::default(), take_back(&mut self.0, row_len))
+    }
+}
+
+/// Every row of the grid into `outputs`, on the calling thread; the row sums are combined in row order.
+/// With `mirrored` only the rows up to the middle are solved, row `i` giving its partner `n - 1 - i` too
+/// (the centre row of an odd count has none). `outputs` holds exactly one row per grid row.
 fn eval_rows_into<O: RowOutputs>(
     linkage: &Linkage,
     cos_limit: f64,
     grid: &Grid,
-    par: Parallelism,
     mirrored: bool,
-    outputs: &O,
+    mut outputs: O,
 ) -> WorkspaceSummary {
     let n = grid.phi1.len;
+    let row_len = grid.phi2.len;
     let solved = if mirrored { n.div_ceil(2) } else { n };
-    let solve = |kernel: &mut RowKernel, i: usize| {
-        let partner = n - 1 - i;
-        // SAFETY: each `i < solved` comes here once, and its rows are its own: `i` itself, and with `mirrored`
-        // the partner `n - 1 - i >= solved`, which only `i` has (the centre row, `partner == i`, has none).
-        let mut sink = unsafe { outputs.sink(i) };
-        let mut mirror = (mirrored && partner != i).then(|| unsafe { outputs.sink(partner) });
-        eval_row(kernel, grid.phi1.value(i), &mut sink, mirror.as_mut())
-    };
-    // Each thread makes its own kernel (a few kilobytes of column tables): made by the caller and read by a
-    // helper, the tables' memory would have to be fetched back from the helper's cache before the next
-    // call could write it.
-    let kernel = || RowKernel::new(linkage, &grid.phi2, cos_limit);
-    let rows: Vec<(RowSums, Option<RowSums>)> = match par {
-        Parallelism::Sequential => {
-            let mut kernel = kernel();
-            (0..solved).map(|i| solve(&mut kernel, i)).collect()
-        }
-        Parallelism::Parallel => crate::pool::map_indices(solved, kernel, solve),
-    };
+    let kernel = RowKernel::new(linkage, &grid.phi2, cos_limit);
+    let rows: Vec<(RowSums, Option<RowSums>)> = (0..solved)
+        .map(|i| {
+            // Row i from the front; its partner n - 1 - i, taken in the order n - 1, n - 2, ..., from the back.
+            let mut sink = outputs.front(row_len);
+            let mut mirror = (mirrored && n - 1 - i != i).then(|| outputs.back(row_len));
+            eval_row(&kernel, grid.phi1.value(i), &mut sink, mirror.as_mut())
+        })
+        .collect();
     let in_order =
         (0..n).map(|i| if i < solved { rows[i].0 } else { rows[n - 1 - i].1.expect("a solved row's partner") });
     summarize(in_order, grid.len())
+}
+
+/// [`Linkage::evaluate_workspace`] of each design on the same settings, across rayon's threads (the current
+/// pool's: `RAYON_NUM_THREADS` for the global one), results in the input order. Each result is the bits of
+/// the design's own call; bad settings are refused before any design runs.
+///
+/// ```
+/// use linkage_core::{evaluate_workspaces, PaperDesign, WorkspaceSettings};
+/// let designs = [PaperDesign::paper_solution_1(), PaperDesign::paper_solution_2()].map(|d| d.linkage().unwrap());
+/// let s = evaluate_workspaces(&designs, &WorkspaceSettings::paper())?;
+/// assert_eq!(s[1], designs[1].evaluate_workspace(&WorkspaceSettings::paper())?);
+/// # Ok::<(), linkage_core::LinkageError>(())
+/// ```
+pub fn evaluate_workspaces(linkages: &[Linkage], settings: &WorkspaceSettings) -> Result<Vec<WorkspaceSummary>> {
+    check_settings(settings)?;
+    linkages.par_iter().map(|l| l.evaluate_workspace(settings)).collect()
 }
 
 fn summarize(rows: impl Iterator<Item = RowSums>, n_total: usize) -> WorkspaceSummary {
@@ -713,22 +687,22 @@ impl Linkage {
     /// `W`, `eta` and counts over a grid: the optimiser's objective. The inner loop allocates nothing.
     ///
     /// ```
-    /// use linkage_core::{PaperDesign, Parallelism, WorkspaceSettings};
+    /// use linkage_core::{PaperDesign, WorkspaceSettings};
     /// let linkage = PaperDesign::paper_solution_2().linkage()?;
-    /// let s = linkage.evaluate_workspace(&WorkspaceSettings::paper(), Parallelism::Parallel)?;
+    /// let s = linkage.evaluate_workspace(&WorkspaceSettings::paper())?;
     /// assert_eq!(s.n_total, 101 * 101);
     /// assert!((s.eta.unwrap() - 0.691).abs() < 0.01 * 0.691); // paper Table 1, solution 2
     /// # Ok::<(), linkage_core::LinkageError>(())
     /// ```
-    pub fn evaluate_workspace(&self, settings: &WorkspaceSettings, par: Parallelism) -> Result<WorkspaceSummary> {
+    pub fn evaluate_workspace(&self, settings: &WorkspaceSettings) -> Result<WorkspaceSummary> {
         let cos_limit = check_settings(settings)?;
         let grid = &settings.grid;
-        Ok(eval_rows_into(self, cos_limit, grid, par, self.mirrored_rows(grid), &SumOutputs))
+        Ok(eval_rows_into(self, cos_limit, grid, self.mirrored_rows(grid), SumOutputs))
     }
 
     /// The summary and every per-point map (real, valid, `lambda`, largest joint angle, `det Jx`, `det Jq`).
-    pub fn evaluate_workspace_maps(&self, settings: &WorkspaceSettings, par: Parallelism) -> Result<WorkspaceReport> {
-        self.workspace_maps(settings, par, self.mirrored_rows(&settings.grid))
+    pub fn evaluate_workspace_maps(&self, settings: &WorkspaceSettings) -> Result<WorkspaceReport> {
+        self.workspace_maps(settings, self.mirrored_rows(&settings.grid))
     }
 
     /// [`Linkage::evaluate_workspace_maps`] into memory of the caller's (the Python module writes straight into
@@ -739,11 +713,10 @@ impl Linkage {
     pub fn evaluate_workspace_maps_into(
         &self,
         settings: &WorkspaceSettings,
-        par: Parallelism,
         out: WorkspaceMapsOut<'_>,
     ) -> Result<WorkspaceSummary> {
         let cos_limit = check_settings(settings)?;
-        self.workspace_maps_into(&settings.grid, cos_limit, par, self.mirrored_rows(&settings.grid), out)
+        self.workspace_maps_into(&settings.grid, cos_limit, self.mirrored_rows(&settings.grid), out)
     }
 
     /// The maps on `grid` with joints limited to `cos_limit` (from [`check_settings`]).
@@ -751,22 +724,24 @@ impl Linkage {
         &self,
         grid: &Grid,
         cos_limit: f64,
-        par: Parallelism,
         mirrored: bool,
         out: WorkspaceMapsOut<'_>,
     ) -> Result<WorkspaceSummary> {
         if let Some(&len) = out.lengths().iter().find(|&&len| len != grid.len()) {
             return Err(crate::error::invalid("map length", len as f64, "must equal the grid size"));
         }
-        Ok(eval_rows_into(self, cos_limit, grid, par, mirrored, &MapOutputs::new(out, grid.phi2.len)))
+        let rows = MapRow {
+            real: out.real,
+            valid: out.valid,
+            lambda: out.lambda,
+            max_joint_angle: out.max_joint_angle,
+            det_jx: out.det_jx,
+            det_jq: out.det_jq,
+        };
+        Ok(eval_rows_into(self, cos_limit, grid, mirrored, MapOutputs(rows)))
     }
 
-    fn workspace_maps(
-        &self,
-        settings: &WorkspaceSettings,
-        par: Parallelism,
-        mirrored: bool,
-    ) -> Result<WorkspaceReport> {
+    fn workspace_maps(&self, settings: &WorkspaceSettings, mirrored: bool) -> Result<WorkspaceReport> {
         // Written in place of zeroed memory: the maps are a third of a megabyte per call. Bad settings are
         // refused before anything is allocated.
         let cos_limit = check_settings(settings)?;
@@ -782,7 +757,7 @@ impl Linkage {
             det_jx: &mut det_jx.spare_capacity_mut()[..n],
             det_jq: &mut det_jq.spare_capacity_mut()[..n],
         };
-        let summary = self.workspace_maps_into(&settings.grid, cos_limit, par, mirrored, out)?;
+        let summary = self.workspace_maps_into(&settings.grid, cos_limit, mirrored, out)?;
         // SAFETY: `workspace_maps_into` returned Ok, so it wrote the first `n` entries of every map.
         unsafe {
             real.set_len(n);
@@ -810,7 +785,6 @@ impl Linkage {
     pub fn evaluate_workspace_joint_cos(
         &self,
         settings: &WorkspaceSettings,
-        par: Parallelism,
         joint_cos: &mut [f64],
     ) -> Result<WorkspaceSummary> {
         let cos_limit = check_settings(settings)?;
@@ -820,14 +794,13 @@ impl Linkage {
         }
         // SAFETY: the row sinks write only initialised values.
         let joint_cos = unsafe { crate::as_uninit_mut(joint_cos) };
-        let outputs = JointCosOutputs(SharedRows::new(joint_cos, grid.phi2.len));
-        Ok(eval_rows_into(self, cos_limit, grid, par, self.mirrored_rows(grid), &outputs))
+        Ok(eval_rows_into(self, cos_limit, grid, self.mirrored_rows(grid), JointCosOutputs(joint_cos)))
     }
 
     /// The real-solution map (paper Fig. 4, light region): `true` where both chains have real IK, row-major.
-    pub fn real_region(&self, grid: &Grid, par: Parallelism) -> Result<Vec<bool>> {
+    pub fn real_region(&self, grid: &Grid) -> Result<Vec<bool>> {
         let settings = WorkspaceSettings { grid: *grid, joint_limit: std::f64::consts::FRAC_PI_2 };
-        Ok(self.evaluate_workspace_maps(&settings, par)?.maps.real)
+        Ok(self.evaluate_workspace_maps(&settings)?.maps.real)
     }
 }
 
@@ -889,8 +862,8 @@ mod tests {
             for (range, step) in grids {
                 let settings = WorkspaceSettings::from_degrees(range, step, 21.0).unwrap();
                 assert!(l.mirrored_rows(&settings.grid));
-                let half = l.workspace_maps(&settings, Parallelism::Parallel, true).unwrap();
-                let full = l.workspace_maps(&settings, Parallelism::Parallel, false).unwrap();
+                let half = l.workspace_maps(&settings, true).unwrap();
+                let full = l.workspace_maps(&settings, false).unwrap();
                 let (h, f) = (&half.maps, &full.maps);
                 assert_eq!((h.real.clone(), h.valid.clone()), (f.real.clone(), f.valid.clone()));
                 let close = |a: &[f64], b: &[f64], tol: f64| {
@@ -904,33 +877,14 @@ mod tests {
                 let (eh, ef) = (half.summary.eta.unwrap(), full.summary.eta.unwrap());
                 assert!((eh - ef).abs() <= 1e-13 * ef, "{eh} {ef}");
                 // The summary-only and joint-cosine paths take the same rows.
-                assert_eq!(l.evaluate_workspace(&settings, Parallelism::Sequential).unwrap(), half.summary);
+                assert_eq!(l.evaluate_workspace(&settings).unwrap(), half.summary);
                 let mut cos = vec![0.0; settings.grid.len()];
-                let with_cos = l.evaluate_workspace_joint_cos(&settings, Parallelism::Parallel, &mut cos).unwrap();
+                let with_cos = l.evaluate_workspace_joint_cos(&settings, &mut cos).unwrap();
                 assert_eq!(with_cos, half.summary);
                 let angles: Vec<f64> = cos.iter().map(|c| c.acos()).collect();
                 assert!(close(&angles, &h.max_joint_angle, 1e-12));
             }
         }
-    }
-
-    /// Rows of a shared slice are in bounds or refused, also for an index whose row end would not fit in a
-    /// `usize`.
-    #[test]
-    fn shared_rows_refuse_rows_outside_the_slice() {
-        let mut data = [0u8; 10];
-        let rows = SharedRows::new(&mut data, 5);
-        // SAFETY: each row is taken once.
-        unsafe {
-            rows.row(1)[4] = 7;
-            assert_eq!(rows.row(0).len(), 5);
-        }
-        for i in [2, usize::MAX / 5, usize::MAX] {
-            // SAFETY: the calls panic before any row is made.
-            let refused = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| unsafe { rows.row(i).len() }));
-            assert!(refused.is_err(), "row {i}");
-        }
-        assert_eq!(data[9], 7);
     }
 
     /// The maps go into memory that is not initialised: every entry must be written, on mirrored and full
@@ -949,8 +903,8 @@ mod tests {
             let mut values = [(); 4].map(|()| vec![MaybeUninit::new(-777.0); n]);
             let [lambda, max_joint_angle, det_jx, det_jq] = &mut values;
             let out = WorkspaceMapsOut { real: &mut real, valid: &mut valid, lambda, max_joint_angle, det_jx, det_jq };
-            let summary = l.evaluate_workspace_maps_into(&settings, Parallelism::Parallel, out).unwrap();
-            let report = l.evaluate_workspace_maps(&settings, Parallelism::Sequential).unwrap();
+            let summary = l.evaluate_workspace_maps_into(&settings, out).unwrap();
+            let report = l.evaluate_workspace_maps(&settings).unwrap();
             assert_eq!(summary, report.summary);
             // SAFETY: all of them were initialised (with the sentinel) before the call.
             let init = |v: &[MaybeUninit<f64>]| -> Vec<f64> { v.iter().map(|x| unsafe { x.assume_init() }).collect() };
@@ -975,7 +929,7 @@ mod tests {
         let mut values = [(); 4].map(|()| vec![MaybeUninit::uninit(); n]);
         let [lambda, max_joint_angle, det_jx, det_jq] = &mut values;
         let out = WorkspaceMapsOut { real: &mut real, valid: &mut valid, lambda, max_joint_angle, det_jx, det_jq };
-        let err = l.evaluate_workspace_maps_into(&settings, Parallelism::Parallel, out).unwrap_err();
+        let err = l.evaluate_workspace_maps_into(&settings, out).unwrap_err();
         assert!(err.to_string().contains("map length"), "{err}");
     }
 

@@ -34,8 +34,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use linkage_core::{
-    joint_limit_bound, FootAngles, Linkage, PaperDesign, Parallelism, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM,
-    PAPER_B_MM,
+    joint_limit_bound, FootAngles, Linkage, PaperDesign, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
 };
 
 use crate::error::OptError;
@@ -339,7 +338,7 @@ impl<'a> Scorer<'a> {
         let p = self.problem;
         let design = PaperDesign::with_b(x[0], p.b, x[1], x[2])?;
         let linkage = design.linkage()?;
-        let s = linkage.evaluate_workspace_joint_cos(&p.settings, Parallelism::Sequential, &mut self.joint_cos)?;
+        let s = linkage.evaluate_workspace_joint_cos(&p.settings, &mut self.joint_cos)?;
         // The measures are relative to the largest angle that counts as within the limit, so that each is
         // `<= 0` exactly where the grid's and the gait's tests pass.
         let limit = joint_limit_bound(p.settings.joint_limit);

@@ -7,7 +7,10 @@ exception. Inputs may be any array-like of real numbers (lists, int or float32 a
 converted to C-contiguous float64 here; complex, string or object arrays, a wrong shape, NaN or
 infinity raise ``ValueError``. Errors of the model raise :class:`LinkageError` (a ``ValueError``).
 
-The heavy work runs in Rust (linkage-core) without the GIL, in parallel.
+The heavy work runs in Rust (linkage-core) without the GIL. Batch calls (``ik`` and the other per-pose
+functions, ``evaluate_workspaces``, ``optimize``, ``pareto``) run in parallel on the module's threads:
+``set_num_threads(n)`` sets how many (default: ``RAYON_NUM_THREADS``, else the number of cores); they also
+work in a process made by ``fork``. One design's ``evaluate_workspace`` runs on the calling thread.
 
 >>> import numpy as np, linkage_rs as lr
 >>> d = lr.Design(a=60, c=3, l2=62)
@@ -36,8 +39,11 @@ from ._linkage_rs import (
     PolynomialFit,
     Workspace,
     evaluate_workspace,
+    evaluate_workspaces,
     fit_polynomial,
+    get_num_threads,
     real_region,
+    set_num_threads,
 )
 
 __version__: str = _linkage_rs.__version__
@@ -56,15 +62,18 @@ __all__ = [
     "closure_jacobians",
     "closure_residuals",
     "evaluate_workspace",
+    "evaluate_workspaces",
     "fit_polynomial",
     "fk",
     "fk_modes",
+    "get_num_threads",
     "ik",
     "jacobian",
     "joint_angles",
     "optimize",
     "pareto",
     "real_region",
+    "set_num_threads",
     "torque_ratio",
 ]
 

@@ -3,7 +3,7 @@
 # convert any array-like first.
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Iterable
 
 import numpy as np
 import numpy.typing as npt
@@ -125,6 +125,14 @@ def evaluate_workspace(
     joint_limit_deg: float = 21.0,
     maps: bool = True,
 ) -> Workspace: ...
+def evaluate_workspaces(
+    designs: Iterable[Design | Linkage],
+    range_deg: float = 25.0,
+    step_deg: float = 0.5,
+    joint_limit_deg: float = 21.0,
+) -> list[Workspace]: ...
+def set_num_threads(n: int) -> None: ...
+def get_num_threads() -> int: ...
 def real_region(design: Design | Linkage, range_deg: float = 90.0, step_deg: float = 1.0) -> tuple[F64, F64, Bool]: ...
 
 class PolynomialFit:

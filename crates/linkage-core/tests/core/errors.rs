@@ -32,7 +32,7 @@ fn design_parameters_are_validated() {
     let settings = WorkspaceSettings::paper();
     let at = |k: f64| {
         let d = PaperDesign::with_b(60.0 * k, 68.4 * k, 3.0 * k, 62.0 * k).unwrap();
-        d.linkage().unwrap().evaluate_workspace(&settings, linkage_core::Parallelism::Sequential).unwrap()
+        d.linkage().unwrap().evaluate_workspace(&settings).unwrap()
     };
     let one = at(1.0);
     for k in [1e4, 1e-6] {

@@ -1,34 +1,36 @@
 //! Grid evaluation: parallel equals sequential, maps agree with the pose-by-pose API, summary with maps.
 
 use crate::common::linkages;
-use linkage_core::{Grid, Parallelism, WorkspaceSettings};
+use linkage_core::{evaluate_workspaces, Grid, WorkspaceSettings};
 
 #[test]
 fn parallel_and_sequential_are_identical() {
-    for l in linkages() {
-        for settings in [WorkspaceSettings::paper(), WorkspaceSettings::from_degrees(40.0, 1.0, 25.0).unwrap()] {
-            let seq = l.evaluate_workspace(&settings, Parallelism::Sequential).unwrap();
-            let par = l.evaluate_workspace(&settings, Parallelism::Parallel).unwrap();
-            assert_eq!(seq, par);
-            assert_eq!(seq.eta.map(f64::to_bits), par.eta.map(f64::to_bits));
-            let mseq = l.evaluate_workspace_maps(&settings, Parallelism::Sequential).unwrap();
-            let mpar = l.evaluate_workspace_maps(&settings, Parallelism::Parallel).unwrap();
-            assert_eq!(mseq.summary, seq);
-            let bits = |v: &Vec<f64>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            assert_eq!(mseq.maps.real, mpar.maps.real);
-            assert_eq!(mseq.maps.valid, mpar.maps.valid);
-            assert_eq!(bits(&mseq.maps.lambda), bits(&mpar.maps.lambda));
-            assert_eq!(bits(&mseq.maps.max_joint_angle), bits(&mpar.maps.max_joint_angle));
-            assert_eq!(bits(&mseq.maps.det_jx), bits(&mpar.maps.det_jx));
+    let designs = linkages();
+    for settings in [WorkspaceSettings::paper(), WorkspaceSettings::from_degrees(40.0, 1.0, 25.0).unwrap()] {
+        let seq: Vec<_> = designs.iter().map(|l| l.evaluate_workspace(&settings).unwrap()).collect();
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let par = pool.install(|| evaluate_workspaces(&designs, &settings)).unwrap();
+            assert_eq!(seq, par, "{threads} threads");
+            let eta_bits =
+                |s: &[linkage_core::WorkspaceSummary]| s.iter().map(|s| s.eta.map(f64::to_bits)).collect::<Vec<_>>();
+            assert_eq!(eta_bits(&seq), eta_bits(&par));
+        }
+        for (l, seq) in designs.iter().zip(&seq) {
+            assert_eq!(l.evaluate_workspace_maps(&settings).unwrap().summary, *seq);
         }
     }
+    // Bad settings are refused before any design runs, and no designs is no results.
+    let bad = WorkspaceSettings { joint_limit: f64::NAN, ..WorkspaceSettings::paper() };
+    assert!(evaluate_workspaces(&designs, &bad).is_err());
+    assert!(evaluate_workspaces(&[], &WorkspaceSettings::paper()).unwrap().is_empty());
 }
 
 #[test]
 fn maps_agree_with_pose_by_pose_analysis() {
     for l in linkages() {
         let settings = WorkspaceSettings::from_degrees(30.0, 2.5, 21.0).unwrap();
-        let report = l.evaluate_workspace_maps(&settings, Parallelism::Parallel).unwrap();
+        let report = l.evaluate_workspace_maps(&settings).unwrap();
         let g = settings.grid;
         let (mut n_valid, mut lambda_sum) = (0, 0.0);
         for i in 0..g.phi1.len {

@@ -1,0 +1,86 @@
+//! The module's rayon pool, in which every parallel call runs. It is made on first use, and made anew in a
+//! process made by `fork`: the child's copy of the parent's pool has no threads, and a call into it would
+//! wait for ever (Python's `multiprocessing` forks by default on Linux).
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use rayon::prelude::*;
+
+/// The pool and the process it was made in.
+struct Owned {
+    pid: u32,
+    pool: Arc<rayon::ThreadPool>,
+}
+
+static POOL: Mutex<Option<Owned>> = Mutex::new(None);
+
+/// Threads asked for by `set_num_threads`; 0 is rayon's default (`RAYON_NUM_THREADS`, else the cores).
+static THREADS: AtomicUsize = AtomicUsize::new(0);
+
+/// Most threads `set_num_threads` accepts.
+const MAX_THREADS: usize = 1024;
+
+/// This process's pool, or `None` where no thread can be started (the caller then runs alone).
+fn pool() -> Option<Arc<rayon::ThreadPool>> {
+    let pid = std::process::id();
+    let mut slot = POOL.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    if let Some(owned) = take_own(&mut slot) {
+        let pool = owned.pool.clone();
+        *slot = Some(owned);
+        return Some(pool);
+    }
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(THREADS.load(Ordering::Relaxed)).build().ok()?;
+    let pool = Arc::new(pool);
+    *slot = Some(Owned { pid, pool: pool.clone() });
+    Some(pool)
+}
+
+/// The pool in `slot` if this process made it. A fork child's copy of its parent's is forgotten, not
+/// dropped: dropping it would signal threads that do not exist here.
+fn take_own(slot: &mut Option<Owned>) -> Option<Owned> {
+    let owned = slot.take()?;
+    if owned.pid == std::process::id() {
+        return Some(owned);
+    }
+    std::mem::forget(owned);
+    None
+}
+
+/// `f` inside the module's pool, so that the rayon calls it makes run there.
+pub fn install<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    match pool() {
+        Some(pool) => pool.install(f),
+        None => f(),
+    }
+}
+
+/// `f` of each item, in parallel, results in the items' order; a single item runs on the calling thread
+/// (handing it to the pool would cost a thread's wake-up for nothing).
+pub fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync + Send) -> Vec<U> {
+    if items.len() <= 1 {
+        return items.into_iter().map(f).collect();
+    }
+    install(|| items.into_par_iter().map(f).collect())
+}
+
+/// Set the number of threads of the module's parallel calls (0: rayon's default, `RAYON_NUM_THREADS` or
+/// the number of cores). Takes effect at the next call.
+#[pyfunction]
+pub fn set_num_threads(n: usize) -> PyResult<()> {
+    if n > MAX_THREADS {
+        return Err(PyValueError::new_err(format!("n must be at most {MAX_THREADS} threads (got {n})")));
+    }
+    THREADS.store(n, Ordering::Relaxed);
+    let mut slot = POOL.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    drop(take_own(&mut slot));
+    Ok(())
+}
+
+/// The number of threads the module's parallel calls use.
+#[pyfunction]
+pub fn get_num_threads() -> usize {
+    pool().map_or(1, |pool| pool.current_num_threads())
+}
