@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The one test command: every Rust test (unit, integration, doc) of the workspace, the benches compiled,
-# then the Python module built into .venv and its pytest suite. Needs only Rust (cargo) and python3 with
+# The one test command: formatting and clippy, every Rust test (unit, integration, doc) of the workspace,
+# the benches compiled, then the Python module built into .venv and its pytest suite. Needs only Rust (cargo) and python3 with
 # venv/pip; crates and Python packages come from their registries on first use.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -9,6 +9,10 @@ cd "$root"
 command -v cargo >/dev/null || { echo "test.sh: cargo not found: install Rust (https://rustup.rs)" >&2; exit 1; }
 command -v python3 >/dev/null || { echo "test.sh: python3 not found" >&2; exit 1; }
 
+echo "== Rust: cargo fmt --check"
+cargo fmt --all --check
+echo "== Rust: cargo clippy (warnings are errors)"
+cargo clippy --workspace --all-targets --locked -- -D warnings
 echo "== Rust: cargo test --workspace"
 cargo test --workspace --locked
 echo "== Rust: benches compile (run them with: cargo bench)"

@@ -11,7 +11,7 @@ use std::mem::MaybeUninit;
 
 use crate::geometry::{FootRotation, Linkage};
 use crate::ik::{discriminant, root};
-use crate::trig::{kernel_sin_cos, sin_cos_reduced, MulAdd, Plain, NO_REDUCTION, REDUCTION_RANGE};
+use crate::trig::{kernel_sin_cos, sin_cos_reduced, MulAdd, NO_REDUCTION, REDUCTION_RANGE};
 use crate::FootAngles;
 
 /// Rows per block: the block's working arrays (six of them) stay in the L1 cache.
@@ -57,41 +57,20 @@ impl Linkage {
         reachable: &mut [MaybeUninit<bool>],
     ) -> bool {
         assert!(phi.len() == alpha.len() && phi.len() == reachable.len(), "ik_batch: slices of different lengths");
-        #[cfg(target_arch = "x86_64")]
-        {
-            use std::arch::is_x86_feature_detected as has;
-            if has!("avx512f") && has!("fma") {
-                // SAFETY: the CPU has the features the function is compiled for.
-                return unsafe { self.ik_batch_avx512(phi, alpha, reachable) };
-            }
-            if has!("avx2") && has!("fma") {
-                // SAFETY: as above.
-                return unsafe { self.ik_batch_avx2(phi, alpha, reachable) };
+        struct BatchIk<'a, 'b> {
+            linkage: &'a Linkage,
+            phi: &'b [[f64; 2]],
+            alpha: &'b mut [MaybeUninit<[f64; 2]>],
+            reachable: &'b mut [MaybeUninit<bool>],
+        }
+        impl crate::trig::Kernel for BatchIk<'_, '_> {
+            type Output = bool;
+            #[inline(always)]
+            fn run<M: MulAdd>(self) -> bool {
+                self.linkage.ik_batch_lanes::<M>(self.phi, self.alpha, self.reachable)
             }
         }
-        self.ik_batch_lanes::<Plain>(phi, alpha, reachable)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,fma")]
-    fn ik_batch_avx512(
-        &self,
-        phi: &[[f64; 2]],
-        alpha: &mut [MaybeUninit<[f64; 2]>],
-        reachable: &mut [MaybeUninit<bool>],
-    ) -> bool {
-        self.ik_batch_lanes::<crate::trig::Fused>(phi, alpha, reachable)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn ik_batch_avx2(
-        &self,
-        phi: &[[f64; 2]],
-        alpha: &mut [MaybeUninit<[f64; 2]>],
-        reachable: &mut [MaybeUninit<bool>],
-    ) -> bool {
-        self.ik_batch_lanes::<crate::trig::Fused>(phi, alpha, reachable)
+        crate::trig::dispatch(BatchIk { linkage: self, phi, alpha, reachable })
     }
 
     #[inline(always)]
@@ -252,7 +231,7 @@ mod tests {
             let mut generic = vec![MaybeUninit::new([-777.0; 2]); phi.len()];
             let mut generic_ok = vec![MaybeUninit::new(true); phi.len()];
             assert!(
-                !linkage.ik_batch_lanes::<Plain>(&phi, &mut generic, &mut generic_ok),
+                !linkage.ik_batch_lanes::<crate::trig::Plain>(&phi, &mut generic, &mut generic_ok),
                 "rows 17 and 41 are not finite"
             );
             // SAFETY: the vectors were initialised (with the sentinel) before the call.

@@ -69,25 +69,30 @@ impl PoseGeometry {
         out
     }
 
-    /// `(Jx, Jq)`. `Jq` is anti-diagonal: each equation depends on its own servo only.
+    /// `Jx = d(eq1, eq2)/d(phi1, phi2)`: `d(R p)/dphi_j = axis_j x (R p)` and `d|w|^2 = -2 w . d(R p)`.
+    #[inline]
+    pub(crate) fn jx(&self) -> Matrix2<f64> {
+        let axes = [Vector3::y(), self.rot.phi2_axis()];
+        let mut jx = Matrix2::zeros();
+        for k in 0..2 {
+            let (w, rp) = (self.rod(k), &self.foot_joint[k]);
+            for (j, axis) in axes.iter().enumerate() {
+                jx[(ROW_OF_CHAIN[k], j)] = -2.0 * w.dot(&axis.cross(rp));
+            }
+        }
+        jx
+    }
+
+    /// `(Jx, Jq)`. `Jq` is anti-diagonal: each equation depends on its own servo only, through
+    /// `dq/dalpha = n x (q - s)`.
     #[inline]
     pub(crate) fn jacobians(&self, linkage: &Linkage) -> (Matrix2<f64>, Matrix2<f64>) {
-        let axis1 = Vector3::y();
-        let axis2 = self.rot.phi2_axis();
-        let mut jx = Matrix2::zeros();
         let mut jq = Matrix2::zeros();
         for (k, chain) in linkage.chains().iter().enumerate() {
-            let row = ROW_OF_CHAIN[k];
-            let w = self.rod(k);
-            let rp = &self.foot_joint[k];
-            // d(R p)/dphi_j = axis_j x (R p); d|w|^2 = -2 w . d(R p).
-            jx[(row, 0)] = -2.0 * w.dot(&axis1.cross(rp));
-            jx[(row, 1)] = -2.0 * w.dot(&axis2.cross(rp));
-            // dq/dalpha = n x (q - s).
             let spec = chain.spec();
-            jq[(row, k)] = 2.0 * w.dot(&spec.n.cross(&(self.crank_joint[k] - spec.s)));
+            jq[(ROW_OF_CHAIN[k], k)] = 2.0 * self.rod(k).dot(&spec.n.cross(&(self.crank_joint[k] - spec.s)));
         }
-        (jx, jq)
+        (self.jx(), jq)
     }
 
     /// Cosines of the four spherical-joint angles, `[crank 1, foot 1, crank 2, foot 2]` (SPEC section 6).
@@ -107,7 +112,8 @@ impl PoseGeometry {
     }
 }
 
-/// Relative determinant `det M / |M|_F^2` (scale-free; 0 for the zero matrix).
+/// Relative determinant `det M / |M|_F^2` (scale-free; 0 for the zero matrix): what a singular-matrix error
+/// reports.
 #[inline]
 pub(crate) fn relative_det(m: &Matrix2<f64>) -> f64 {
     let norm_sq = m.norm_squared();
@@ -118,15 +124,23 @@ pub(crate) fn relative_det(m: &Matrix2<f64>) -> f64 {
     }
 }
 
+/// The singularity test of every 2x2 Jacobian in the library: `|det M| <= SINGULAR_RELATIVE_DET |M|_F^2`
+/// (scale-free, so the same for a small and a large design; true for NaN). The grid kernel's homogeneous form
+/// of it is tested against this one.
+#[inline]
+pub(crate) fn is_singular(m: &Matrix2<f64>) -> bool {
+    !(m.determinant().abs() > SINGULAR_RELATIVE_DET * m.norm_squared())
+}
+
 /// `lambda = |J^T (1,1)| / sqrt 2` from `Jx` and the anti-diagonal `Jq`, or `None` where `Jx` is singular.
 ///
 /// With `Jx^T y = (1, 1)`: `J^T (1,1) = -Jq^T y`.
 #[inline]
 pub(crate) fn torque_ratio_from(jx: &Matrix2<f64>, jq: &Matrix2<f64>) -> Option<f64> {
-    let det = jx.determinant();
-    if !(relative_det(jx).abs() > SINGULAR_RELATIVE_DET) {
+    if is_singular(jx) {
         return None;
     }
+    let det = jx.determinant();
     let y1 = (jx[(1, 1)] - jx[(1, 0)]) / det;
     let y2 = (jx[(0, 0)] - jx[(0, 1)]) / det;
     // Jq = [[0, g2], [g1, 0]]: Jq^T y = (g1 y2, g2 y1).
@@ -251,13 +265,14 @@ impl Linkage {
     }
 }
 
-fn singular(matrix: &'static str, m: &Matrix2<f64>) -> LinkageError {
+/// The [`LinkageError::Singular`] of matrix `m`.
+pub(crate) fn singular(matrix: &'static str, m: &Matrix2<f64>) -> LinkageError {
     LinkageError::Singular { matrix, det: m.determinant(), relative: relative_det(m) }
 }
 
 /// `J = -Jx^-1 Jq`, or [`LinkageError::Singular`] when `Jx` is (numerically) singular.
 pub fn velocity_jacobian_from(jx: &Matrix2<f64>, jq: &Matrix2<f64>) -> Result<Matrix2<f64>> {
-    if !(relative_det(jx).abs() > SINGULAR_RELATIVE_DET) {
+    if is_singular(jx) {
         return Err(singular("Jx", jx));
     }
     let inv = jx.try_inverse().ok_or_else(|| singular("Jx", jx))?;

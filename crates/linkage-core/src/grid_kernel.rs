@@ -451,27 +451,16 @@ impl RowKernel {
 /// when they were built with `array::map`. Every path does the same separate multiplies and adds, so all
 /// give the same bits.
 fn column_tables(feet: &[([f64; 3], [f64; 3]); 2], phi2: &Axis) -> Vec<[ChainColumns; 2]> {
-    #[cfg(target_arch = "x86_64")]
-    {
-        #[target_feature(enable = "avx512f")]
-        fn avx512(feet: &[([f64; 3], [f64; 3]); 2], phi2: &Axis) -> Vec<[ChainColumns; 2]> {
-            column_tables_portable(feet, phi2)
-        }
-        #[target_feature(enable = "avx2")]
-        fn avx2(feet: &[([f64; 3], [f64; 3]); 2], phi2: &Axis) -> Vec<[ChainColumns; 2]> {
-            column_tables_portable(feet, phi2)
-        }
-        use std::arch::is_x86_feature_detected as has;
-        if has!("avx512f") {
-            // SAFETY: the CPU has just been checked for the feature the function is compiled for.
-            return unsafe { avx512(feet, phi2) };
-        }
-        if has!("avx2") {
-            // SAFETY: as above.
-            return unsafe { avx2(feet, phi2) };
+    struct Tables<'a>(&'a [([f64; 3], [f64; 3]); 2], &'a Axis);
+    impl crate::trig::Kernel for Tables<'_> {
+        type Output = Vec<[ChainColumns; 2]>;
+        // Separate multiplies and adds on every path (no `M`), so that all give the same bits.
+        #[inline(always)]
+        fn run<M: MulAdd>(self) -> Self::Output {
+            column_tables_portable(self.0, self.1)
         }
     }
-    column_tables_portable(feet, phi2)
+    crate::trig::dispatch(Tables(feet, phi2))
 }
 
 #[inline(always)]

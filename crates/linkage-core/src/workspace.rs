@@ -378,52 +378,28 @@ impl RowSink for SumAndJointCos<'_> {
     }
 }
 
-/// One row of the grid on the widest vector unit this CPU has, and with `mirror` the row of `-phi1` too
-/// (see [`Linkage::is_z_mirror_symmetric`]). The AVX paths fuse multiply-adds and the portable one does not,
-/// so the two may differ in the last bits; the AVX-512 and AVX2 paths give the same bits (the same fused
-/// operations, IEEE `sqrt` and division, lane by lane), and each path gives the same bits on one thread or
-/// on several.
+/// One row of the grid on the widest vector unit this CPU has ([`crate::trig::dispatch`]), and with `mirror`
+/// the row of `-phi1` too (see [`Linkage::is_z_mirror_symmetric`]).
 fn eval_row<S: RowSink>(
     kernel: &RowKernel,
     phi1: f64,
     sink: &mut S,
     mirror: Option<&mut S>,
 ) -> (RowSums, Option<RowSums>) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::is_x86_feature_detected as has;
-        if has!("avx512f") && has!("fma") {
-            // SAFETY: the CPU has just been checked for the features the function is compiled for.
-            return unsafe { eval_row_avx512(kernel, phi1, sink, mirror) };
-        }
-        if has!("avx2") && has!("fma") {
-            // SAFETY: as above.
-            return unsafe { eval_row_avx2(kernel, phi1, sink, mirror) };
+    struct Row<'a, 'b, S> {
+        kernel: &'a RowKernel,
+        phi1: f64,
+        sink: &'b mut S,
+        mirror: Option<&'b mut S>,
+    }
+    impl<S: RowSink> crate::trig::Kernel for Row<'_, '_, S> {
+        type Output = (RowSums, Option<RowSums>);
+        #[inline(always)]
+        fn run<M: crate::trig::MulAdd>(self) -> Self::Output {
+            eval_row_portable::<S, M>(self.kernel, self.phi1, self.sink, self.mirror)
         }
     }
-    eval_row_portable::<S, crate::trig::Plain>(kernel, phi1, sink, mirror)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,fma")]
-fn eval_row_avx512<S: RowSink>(
-    kernel: &RowKernel,
-    phi1: f64,
-    sink: &mut S,
-    mirror: Option<&mut S>,
-) -> (RowSums, Option<RowSums>) {
-    eval_row_portable::<S, crate::trig::Fused>(kernel, phi1, sink, mirror)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn eval_row_avx2<S: RowSink>(
-    kernel: &RowKernel,
-    phi1: f64,
-    sink: &mut S,
-    mirror: Option<&mut S>,
-) -> (RowSums, Option<RowSums>) {
-    eval_row_portable::<S, crate::trig::Fused>(kernel, phi1, sink, mirror)
+    crate::trig::dispatch(Row { kernel, phi1, sink, mirror })
 }
 
 /// One row of the grid: fixed `phi1`, every `phi2` column, in batches of the kernel.

@@ -21,8 +21,6 @@ pub use lm::{LevenbergMarquardt, LmSettings};
 pub use newton::{Newton, NewtonSettings, PolyNewton};
 pub use polynomial::{FitError, FitSettings, PolynomialFit, MAX_FIT_DEGREE};
 
-use std::array::from_fn;
-
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
@@ -64,7 +62,7 @@ pub trait FkSolver {
 /// The closure equations of one linkage at fixed servo angles, as a function of the foot angles only.
 ///
 /// The crank joints do not move while the solvers search over `phi`, so their sines and cosines are
-/// taken once.
+/// taken once; the residuals and `Jx` are [`PoseGeometry`]'s.
 #[derive(Clone, Copy)]
 pub(crate) struct Closure<'a> {
     pub linkage: &'a Linkage,
@@ -73,13 +71,6 @@ pub(crate) struct Closure<'a> {
     pub crank_joint: [nalgebra::Vector3<f64>; 2],
     /// `1 / (2 l)` of the chain behind `eq1` (alpha2) and `eq2` (alpha1).
     half_inv_len: [f64; 2],
-    /// Newton's kernel ([`Closure::residuals_jx`]), lanes by row (`[eq1, eq2]`, i.e. chains of alpha2
-    /// and alpha1): `x, y, z` of `-2 q` ...
-    neg2_crank: [[f64; 2]; 3],
-    /// ... of `p` (foot frame) ...
-    foot_p: [[f64; 2]; 3],
-    /// ... and `|q|^2 + |p|^2 - l^2`.
-    offset: [f64; 2],
 }
 
 impl<'a> Closure<'a> {
@@ -95,39 +86,22 @@ impl<'a> Closure<'a> {
             servo_cs,
         )
         .crank_joint;
-        // Row 0 (eq1) is the chain of alpha2.
-        let (q, p, len) =
-            ([crank_joint[1], crank_joint[0]], [ch2.spec().p, ch1.spec().p], [ch2.spec().l, ch1.spec().l]);
-        let offset = from_fn(|r| q[r].norm_squared() + p[r].norm_squared() - len[r] * len[r]);
-        Self {
-            linkage,
-            servo_cs,
-            crank_joint,
-            half_inv_len: [0.5 / ch2.spec().l, 0.5 / ch1.spec().l],
-            neg2_crank: from_fn(|i| from_fn(|r| -2.0 * q[r][i])),
-            foot_p: from_fn(|i| from_fn(|r| p[r][i])),
-            offset,
-        }
+        Self { linkage, servo_cs, crank_joint, half_inv_len: [0.5 / ch2.spec().l, 0.5 / ch1.spec().l] }
     }
 
-    /// `([eq1, eq2], Jx)` at a foot rotation: Newton's kernel, without the positions.
-    ///
-    /// With `v = Ry(phi1)^T q` and `u = Rz(phi2) p`: `q . R p = v . u`, so
-    /// `eq = |q|^2 + |p|^2 - l^2 - 2 v . u`; `d(R p)/dphi1 = y x R p` and `d(R p)/dphi2 = Ry (z x u)` give
-    /// `d eq/dphi1 = -2 v . (y x u)` and `d eq/dphi2 = -2 v . (z x u)` (as `R p . d(R p) = 0`).
+    /// `([eq1, eq2], Jx)` at a foot rotation.
     #[inline]
     pub fn residuals_jx(&self, rot: &FootRotation) -> ([f64; 2], Matrix2<f64>) {
-        // Each line is one operation on both rows (two lanes).
-        let ([qx, qy, qz], [px, py, pz]) = (&self.neg2_crank, &self.foot_p);
-        let (c1, s1, c2, s2) = (rot.c1, rot.s1, rot.c2, rot.s2);
-        let vx: [f64; 2] = from_fn(|r| c1 * qx[r] - s1 * qz[r]);
-        let vz: [f64; 2] = from_fn(|r| s1 * qx[r] + c1 * qz[r]);
-        let ux: [f64; 2] = from_fn(|r| c2 * px[r] - s2 * py[r]);
-        let uy: [f64; 2] = from_fn(|r| s2 * px[r] + c2 * py[r]);
-        let f = from_fn(|r| self.offset[r] + (vx[r] * ux[r] + qy[r] * uy[r] + vz[r] * pz[r]));
-        let d1: [f64; 2] = from_fn(|r| vx[r] * pz[r] - vz[r] * ux[r]);
-        let d2: [f64; 2] = from_fn(|r| qy[r] * ux[r] - vx[r] * uy[r]);
-        (f, Matrix2::new(d1[0], d2[0], d1[1], d2[1]))
+        let geom = self.with_rotation(*rot);
+        (geom.residuals(self.linkage), geom.jx())
+    }
+
+    /// Positions at foot rotation `rot`.
+    #[inline]
+    fn with_rotation(&self, rot: FootRotation) -> PoseGeometry {
+        let [ch1, ch2] = self.linkage.chains();
+        let foot_joint = [rot.apply(&ch1.spec().p), rot.apply(&ch2.spec().p)];
+        PoseGeometry { rot, foot_joint, crank_joint: self.crank_joint, servo_cs: self.servo_cs }
     }
 
     /// Positions at foot pose `phi`.
@@ -135,10 +109,7 @@ impl<'a> Closure<'a> {
     pub fn at(&self, phi: FootAngles) -> PoseGeometry {
         let (s1, c1) = sin_cos(phi.phi1);
         let (s2, c2) = sin_cos(phi.phi2);
-        let rot = FootRotation { c1, s1, c2, s2 };
-        let [ch1, ch2] = self.linkage.chains();
-        let foot_joint = [rot.apply(&ch1.spec().p), rot.apply(&ch2.spec().p)];
-        PoseGeometry { rot, foot_joint, crank_joint: self.crank_joint, servo_cs: self.servo_cs }
+        self.with_rotation(FootRotation { c1, s1, c2, s2 })
     }
 
     /// `[eq1, eq2]`, mm^2.

@@ -6,7 +6,7 @@ use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
 use super::{check_inputs, Closure, FkSolution, FkSolver, PolynomialFit};
-use crate::closure::{relative_det, SINGULAR_RELATIVE_DET};
+use crate::closure::{is_singular, singular};
 use crate::error::{invalid, LinkageError, Result};
 use crate::geometry::{FootRotation, Linkage};
 use crate::{FootAngles, ServoAngles};
@@ -96,12 +96,10 @@ impl<'a> Newton<'a> {
 /// `-Jx^-1 f`, or `Singular`.
 #[inline]
 pub(crate) fn newton_step(jx: &Matrix2<f64>, f: [f64; 2]) -> Result<[f64; 2]> {
-    let det = jx.determinant();
-    // `relative_det(jx) > SINGULAR_RELATIVE_DET` without its division, on the hot path.
-    if !(det.abs() > SINGULAR_RELATIVE_DET * jx.norm_squared()) {
-        return Err(LinkageError::Singular { matrix: "Jx", det, relative: relative_det(jx) });
+    if is_singular(jx) {
+        return Err(singular("Jx", jx));
     }
-    let inv_det = 1.0 / det;
+    let inv_det = 1.0 / jx.determinant();
     Ok([-(jx[(1, 1)] * f[0] - jx[(0, 1)] * f[1]) * inv_det, -(-jx[(1, 0)] * f[0] + jx[(0, 0)] * f[1]) * inv_det])
 }
 
