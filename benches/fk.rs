@@ -11,6 +11,9 @@
 
 use std::hint::black_box;
 
+#[path = "../src/cpu_time.rs"]
+mod cpu_time;
+
 use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{criterion_group, criterion_main, BenchmarkGroup, Criterion};
 use linkage_core::fk::{Exact, FitSettings, FkSolver, LevenbergMarquardt, Newton, PolyNewton, PolynomialFit};
@@ -115,10 +118,10 @@ impl Measurement for ThreadCpu {
     type Intermediate = std::time::Duration;
     type Value = std::time::Duration;
     fn start(&self) -> Self::Intermediate {
-        linkage_core::fk::thread_cpu_time().expect("thread CPU clock")
+        cpu_time::thread_cpu_time().expect("thread CPU clock")
     }
     fn end(&self, i: Self::Intermediate) -> Self::Value {
-        linkage_core::fk::thread_cpu_time().expect("thread CPU clock") - i
+        cpu_time::thread_cpu_time().expect("thread CPU clock") - i
     }
     fn add(&self, v1: &Self::Value, v2: &Self::Value) -> Self::Value {
         *v1 + *v2

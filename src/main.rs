@@ -3,6 +3,7 @@
 
 mod args;
 mod commands;
+mod cpu_time;
 mod plot;
 
 use clap::{Parser, Subcommand};

@@ -47,14 +47,14 @@ struct Row {
 /// The clock of the timings: the thread's CPU time where the platform has it (on a shared machine it
 /// leaves out the time spent waiting for a core), else wall-clock time.
 fn clock_now() -> Duration {
-    linkage_core::fk::thread_cpu_time().unwrap_or_else(|| {
+    crate::cpu_time::thread_cpu_time().unwrap_or_else(|| {
         static START: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
         START.get_or_init(Instant::now).elapsed()
     })
 }
 
 fn clock_name() -> &'static str {
-    if linkage_core::fk::thread_cpu_time().is_some() {
+    if crate::cpu_time::thread_cpu_time().is_some() {
         "thread CPU time"
     } else {
         "wall-clock time"

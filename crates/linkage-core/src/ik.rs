@@ -2,7 +2,8 @@
 
 use crate::error::{ChainId, LinkageError, Result};
 use crate::geometry::{FootRotation, Linkage};
-use crate::trig::{atan_ratio, MulAdd, Plain};
+use crate::simd::trig::atan_ratio;
+use crate::simd::{MulAdd, Plain};
 use crate::{FootAngles, ServoAngles};
 
 /// `e1^2 + e2^2 - e3^2`: the chain closes iff this is >= 0.
@@ -14,7 +15,7 @@ pub(crate) fn discriminant(e: [f64; 3]) -> f64 {
 }
 
 /// `t = tan(alpha / 2)` of the root with square-root sign `sign`, for `discriminant(e) >= 0`, as a fraction
-/// `(num, den)`: the arctangent takes the fraction ([`crate::trig::atan_ratio`]), so the IK has one division
+/// `(num, den)`: the arctangent takes the fraction ([`crate::simd::trig::atan_ratio`]), so the IK has one division
 /// per chain, not two.
 ///
 /// The two algebraically equal forms of eq. (10) are chosen so that neither subtracts nearly equal numbers:

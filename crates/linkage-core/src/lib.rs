@@ -4,27 +4,25 @@
 // `x < 0.0` that clippy suggests is not.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-pub mod angles;
-mod batch;
-pub mod closure;
-pub mod error;
+mod apps;
 pub mod fk;
-pub mod gait;
-pub mod geometry;
-mod grid_kernel;
 pub mod ik;
-pub mod trajectory;
-mod trig;
+mod model;
+pub mod pose;
+mod simd;
 pub mod workspace;
 
+pub use apps::{gait, trajectory};
+pub use model::{angles, error, geometry};
+
 pub use angles::{FootAngles, ServoAngles};
-pub use closure::{velocity_jacobian_from, PoseAnalysis};
 pub use error::{ChainId, LinkageError, Result};
 pub use fk::{FkSolution, FkSolver};
 pub use gait::{GaitFit, GaitReport, GaitSample, GaitSettings, GaitSummary, OffsetFit, ScaleFit, TimeBase};
 pub use geometry::{
     Chain, ChainSpec, FootRotation, Linkage, LinkageSpec, PaperDesign, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
 };
+pub use pose::{velocity_jacobian_from, PoseAnalysis};
 pub use trajectory::{JointKind, Trajectory};
 pub use workspace::{
     evaluate_workspaces, joint_limit_bound, Axis, Grid, WorkspaceMaps, WorkspaceMapsOut, WorkspaceReport,

@@ -1,7 +1,7 @@
 //! Forward kinematics: foot angles from servo angles (SPEC section 4; paper section 3).
 //!
 //! Every solver implements [`FkSolver`] and returns one [`FkSolution`] or a typed error:
-//! - [`Newton`]: Newton's method on the two closure equations with the analytic `Jx` of [`crate::closure`],
+//! - [`Newton`]: Newton's method on the two closure equations with the analytic `Jx` of [`crate::pose`],
 //!   warm or cold start, step limit and backtracking so it stays on the assembly mode it starts in.
 //! - [`LevenbergMarquardt`]: damped least squares, the analogue of Matlab's `fsolve` that the paper used.
 //! - [`PolynomialFit`]: the paper's interpolating polynomial (eqs. 11-13) of any total degree, fitted to
@@ -24,9 +24,9 @@ pub use polynomial::{FitError, FitSettings, PolynomialFit, MAX_FIT_DEGREE};
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
-use crate::closure::PoseGeometry;
 use crate::error::{invalid, Result};
 use crate::geometry::{FootRotation, Linkage};
+use crate::pose::PoseGeometry;
 use crate::{FootAngles, ServoAngles};
 
 /// What a forward-kinematics solver returns.
@@ -76,7 +76,7 @@ pub(crate) struct Closure<'a> {
 impl<'a> Closure<'a> {
     #[inline]
     pub fn new(linkage: &'a Linkage, alpha: ServoAngles) -> Self {
-        let ([s1, s2], [c1, c2]) = crate::trig::sin_cos_lanes([alpha.alpha1, alpha.alpha2]);
+        let ([s1, s2], [c1, c2]) = crate::simd::trig::sin_cos_lanes([alpha.alpha1, alpha.alpha2]);
         let [ch1, ch2] = linkage.chains();
         let servo_cs = [(c1, s1), (c2, s2)];
         let crank_joint = PoseGeometry::with_foot_joints(
@@ -156,41 +156,4 @@ pub fn pose_distance(a: FootAngles, b: FootAngles) -> f64 {
     angle_diff(a.phi1, b.phi1).hypot(angle_diff(a.phi2, b.phi2))
 }
 
-pub(crate) use crate::trig::sin_cos;
-
-/// CPU time consumed by the calling thread, or `None` where the platform has no such clock.
-///
-/// For timing the solvers on a shared machine: unlike wall-clock time it does not count the time the
-/// thread waits while other processes run (`linkage solvers` and the `fk_cpu` bench group use it).
-pub fn thread_cpu_time() -> Option<std::time::Duration> {
-    cpu_clock::thread_cpu_time()
-}
-
-#[cfg(all(target_os = "linux", target_pointer_width = "64"))]
-mod cpu_clock {
-    #[repr(C)]
-    struct Timespec {
-        tv_sec: i64,
-        tv_nsec: i64,
-    }
-    extern "C" {
-        fn clock_gettime(clock_id: i32, tp: *mut Timespec) -> i32;
-    }
-    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
-
-    pub fn thread_cpu_time() -> Option<std::time::Duration> {
-        let mut ts = Timespec { tv_sec: 0, tv_nsec: 0 };
-        // SAFETY: `ts` is a valid, writable timespec of the C layout (64-bit Linux: two i64), and
-        // clock_gettime writes nothing else.
-        let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-        (rc == 0 && ts.tv_sec >= 0 && (0..1_000_000_000).contains(&ts.tv_nsec))
-            .then(|| std::time::Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32))
-    }
-}
-
-#[cfg(not(all(target_os = "linux", target_pointer_width = "64")))]
-mod cpu_clock {
-    pub fn thread_cpu_time() -> Option<std::time::Duration> {
-        None
-    }
-}
+pub(crate) use crate::simd::trig::sin_cos;

@@ -6,9 +6,9 @@ use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
 use super::{check_inputs, Closure, FkSolution, FkSolver, PolynomialFit};
-use crate::closure::{is_singular, singular};
 use crate::error::{invalid, LinkageError, Result};
 use crate::geometry::{FootRotation, Linkage};
+use crate::pose::{is_singular, singular};
 use crate::{FootAngles, ServoAngles};
 
 /// Settings of [`Newton`].
@@ -129,7 +129,7 @@ impl Newton<'_> {
     pub(crate) fn solve_closure(&self, closure: &Closure, start: FootAngles) -> Result<FkSolution> {
         let st = &self.settings;
         let mut phi = start;
-        let ([s1, s2], [c1, c2]) = crate::trig::sin_cos_lanes([phi.phi1, phi.phi2]);
+        let ([s1, s2], [c1, c2]) = crate::simd::trig::sin_cos_lanes([phi.phi1, phi.phi2]);
         let mut rot = FootRotation { c1, s1, c2, s2 };
         let (mut f, mut jx) = closure.residuals_jx(&rot);
         // Size of the previous full (undamped) step, for the quadratic-convergence prediction.

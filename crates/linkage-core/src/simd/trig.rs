@@ -7,6 +7,10 @@
 //! multiply-adds ([`MulAdd`]): within an ulp or two of libm (tested below), a few nanoseconds cheaper each,
 //! and the difference is most of what a closed-form IK costs.
 
+#[cfg(all(test, target_arch = "x86_64"))]
+use super::Fused;
+use super::{MulAdd, Plain};
+
 /// Below this `|x|` the Cody-Waite reduction by `pi/2` is exact (`PIO2_HI` has 33 significant bits); above
 /// it (and for NaN) [`sin_cos`] calls the standard library, and the vectorised loops fall back to it.
 pub(crate) const REDUCTION_RANGE: f64 = 1e5;
@@ -103,68 +107,6 @@ pub(crate) fn kernel_sin_cos<M: MulAdd>(r: f64) -> (f64, f64) {
     let one_minus = 1.0 - hz;
     let cos = one_minus + M::madd(z, cr, (1.0 - one_minus) - hz);
     (sin, cos)
-}
-
-/// `a * b + c`, fused where the CPU has FMA. The vectorised loops are compiled twice, with and without
-/// the `fma` target feature; the generic path must not call libm's software `fma`.
-pub(crate) trait MulAdd {
-    fn madd(a: f64, b: f64, c: f64) -> f64;
-}
-
-/// Separate multiply and add: any CPU, and the scalar paths.
-pub(crate) struct Plain;
-impl MulAdd for Plain {
-    #[inline(always)]
-    fn madd(a: f64, b: f64, c: f64) -> f64 {
-        a * b + c
-    }
-}
-
-/// One fused instruction: only inside functions compiled with the `fma` target feature.
-#[cfg(target_arch = "x86_64")]
-pub(crate) struct Fused;
-#[cfg(target_arch = "x86_64")]
-impl MulAdd for Fused {
-    #[inline(always)]
-    fn madd(a: f64, b: f64, c: f64) -> f64 {
-        a.mul_add(b, c)
-    }
-}
-
-/// A vectorised kernel, compiled by [`dispatch`] once per vector unit: `run::<M>` is inlined into a copy
-/// built for AVX-512, one for AVX2 (both with fused multiply-adds) and a portable one. Implementations mark
-/// `run` `#[inline(always)]`, so that its loops are compiled inside each copy.
-pub(crate) trait Kernel {
-    type Output;
-    fn run<M: MulAdd>(self) -> Self::Output;
-}
-
-/// `kernel` on the widest vector unit this CPU has: the one place where the library chooses one. The AVX
-/// paths give the same bits as each other (the same fused operations, IEEE `sqrt` and division, lane by
-/// lane); the portable path (separate multiply and add) may differ from them in the last bits.
-#[inline]
-pub(crate) fn dispatch<K: Kernel>(kernel: K) -> K::Output {
-    #[cfg(target_arch = "x86_64")]
-    {
-        #[target_feature(enable = "avx512f,fma")]
-        fn avx512<K: Kernel>(kernel: K) -> K::Output {
-            kernel.run::<Fused>()
-        }
-        #[target_feature(enable = "avx2,fma")]
-        fn avx2<K: Kernel>(kernel: K) -> K::Output {
-            kernel.run::<Fused>()
-        }
-        use std::arch::is_x86_feature_detected as has;
-        if has!("avx512f") && has!("fma") {
-            // SAFETY: the CPU has just been checked for the features the function is compiled for.
-            return unsafe { avx512(kernel) };
-        }
-        if has!("avx2") && has!("fma") {
-            // SAFETY: as above.
-            return unsafe { avx2(kernel) };
-        }
-    }
-    kernel.run::<Plain>()
 }
 
 /// `atan(num / den)` to within two ulp, with one division, for finite `num`, `den` (not both zero, which

@@ -10,7 +10,7 @@
 //! `(den^2 - num^2, 2 num den) / (den^2 + num^2)`.
 
 use crate::geometry::Linkage;
-use crate::trig::MulAdd;
+use crate::simd::MulAdd;
 use crate::workspace::Axis;
 
 /// Poses per batch.
@@ -204,7 +204,7 @@ impl RowKernel {
 
     /// The row constants of `phi1`.
     pub(crate) fn row_frame(&self, phi1: f64) -> RowFrame {
-        let (s1, c1) = crate::trig::sin_cos(phi1);
+        let (s1, c1) = crate::simd::trig::sin_cos(phi1);
         // Written out for the two chains: through `array::from_fn` the frames were built by copies, a tenth
         // of the grid's time.
         RowFrame { chains: [self.chain_frame(0, c1, s1), self.chain_frame(1, c1, s1)] }
@@ -452,7 +452,7 @@ impl RowKernel {
 /// give the same bits.
 fn column_tables(feet: &[([f64; 3], [f64; 3]); 2], phi2: &Axis) -> Vec<[ChainColumns; 2]> {
     struct Tables<'a>(&'a [([f64; 3], [f64; 3]); 2], &'a Axis);
-    impl crate::trig::Kernel for Tables<'_> {
+    impl crate::simd::Kernel for Tables<'_> {
         type Output = Vec<[ChainColumns; 2]>;
         // Separate multiplies and adds on every path (no `M`), so that all give the same bits.
         #[inline(always)]
@@ -460,7 +460,7 @@ fn column_tables(feet: &[([f64; 3], [f64; 3]); 2], phi2: &Axis) -> Vec<[ChainCol
             column_tables_portable(self.0, self.1)
         }
     }
-    crate::trig::dispatch(Tables(feet, phi2))
+    crate::simd::dispatch(Tables(feet, phi2))
 }
 
 #[inline(always)]
@@ -474,7 +474,7 @@ fn column_tables_portable(feet: &[([f64; 3], [f64; 3]); 2], phi2: &Axis) -> Vec<
             // Padding repeats the last column; its lanes are never reported.
             *angle = phi2.value((b * LANES + l).min(phi2.len - 1));
         }
-        let (s2, c2) = crate::trig::sin_cos_lanes(angles);
+        let (s2, c2) = crate::simd::trig::sin_cos_lanes(angles);
         for (chain, (p, u)) in batch.iter_mut().zip(feet) {
             for l in 0..LANES {
                 chain.p[0][l] = c2[l] * p[0] - s2[l] * p[1];
@@ -505,13 +505,13 @@ fn lesser(a: f64, b: f64) -> f64 {
 fn homogeneous_det<M: MulAdd>([a, b, c, d]: [f64; 4], n0: f64, n1: f64) -> (f64, bool) {
     let det = M::madd(a, d, -(b * c));
     let jx_sq = M::madd(M::madd(a, a, b * b), n0 * n0, M::madd(c, c, d * d) * (n1 * n1));
-    (det, !(det.abs() * (n0 * n1) > crate::closure::SINGULAR_RELATIVE_DET * jx_sq))
+    (det, !(det.abs() * (n0 * n1) > crate::pose::SINGULAR_RELATIVE_DET * jx_sq))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::trig::Plain;
+    use crate::simd::Plain;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -519,7 +519,7 @@ mod tests {
     /// put on the wrong rows would flip it) and determinants on both sides of the threshold.
     #[test]
     fn homogeneous_singularity_test_is_the_plain_one() {
-        let k = crate::closure::SINGULAR_RELATIVE_DET;
+        let k = crate::pose::SINGULAR_RELATIVE_DET;
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let mut decided = [0, 0];
         for _ in 0..20_000 {

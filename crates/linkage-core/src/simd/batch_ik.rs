@@ -1,6 +1,6 @@
 //! Batch inverse kinematics for large arrays of poses (the Python module's `ik`), written so the compiler
 //! vectorises it: blocks of rows, each stage one loop over structure-of-arrays with no branches, and the
-//! branch-free `sin_cos` and `atan` of [`crate::trig`] in place of the libm calls (which cannot be
+//! branch-free `sin_cos` and `atan` of [`crate::simd::trig`] in place of the libm calls (which cannot be
 //! vectorised). Compiled once per vector width (AVX-512, AVX2, baseline) and chosen at run time.
 //!
 //! It solves the same equation with the same root selection as [`Linkage::ik`] (`ik::discriminant`,
@@ -11,7 +11,8 @@ use std::mem::MaybeUninit;
 
 use crate::geometry::{FootRotation, Linkage};
 use crate::ik::{discriminant, root};
-use crate::trig::{kernel_sin_cos, sin_cos_reduced, MulAdd, NO_REDUCTION, REDUCTION_RANGE};
+use crate::simd::trig::{kernel_sin_cos, sin_cos_reduced, NO_REDUCTION, REDUCTION_RANGE};
+use crate::simd::MulAdd;
 use crate::FootAngles;
 
 /// Rows per block: the block's working arrays (six of them) stay in the L1 cache.
@@ -63,14 +64,14 @@ impl Linkage {
             alpha: &'b mut [MaybeUninit<[f64; 2]>],
             reachable: &'b mut [MaybeUninit<bool>],
         }
-        impl crate::trig::Kernel for BatchIk<'_, '_> {
+        impl crate::simd::Kernel for BatchIk<'_, '_> {
             type Output = bool;
             #[inline(always)]
             fn run<M: MulAdd>(self) -> bool {
                 self.linkage.ik_batch_lanes::<M>(self.phi, self.alpha, self.reachable)
             }
         }
-        crate::trig::dispatch(BatchIk { linkage: self, phi, alpha, reachable })
+        crate::simd::dispatch(BatchIk { linkage: self, phi, alpha, reachable })
     }
 
     #[inline(always)]
@@ -231,7 +232,7 @@ mod tests {
             let mut generic = vec![MaybeUninit::new([-777.0; 2]); phi.len()];
             let mut generic_ok = vec![MaybeUninit::new(true); phi.len()];
             assert!(
-                !linkage.ik_batch_lanes::<crate::trig::Plain>(&phi, &mut generic, &mut generic_ok),
+                !linkage.ik_batch_lanes::<crate::simd::Plain>(&phi, &mut generic, &mut generic_ok),
                 "rows 17 and 41 are not finite"
             );
             // SAFETY: the vectors were initialised (with the sentinel) before the call.

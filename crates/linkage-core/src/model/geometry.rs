@@ -38,7 +38,7 @@ impl FootRotation {
     /// The rotation of a pose.
     #[inline]
     pub fn new(phi: crate::FootAngles) -> Self {
-        let ([s1, s2], [c1, c2]) = crate::trig::sin_cos_lanes([phi.phi1, phi.phi2]);
+        let ([s1, s2], [c1, c2]) = crate::simd::trig::sin_cos_lanes([phi.phi1, phi.phi2]);
         Self { c1, s1, c2, s2 }
     }
 
@@ -262,8 +262,8 @@ impl Linkage {
             if !(disc > 1e-12 * scale) {
                 return Err(LinkageError::NeutralNotAssembled { chain: id, discriminant: disc });
             }
-            let plus = ik::root::<crate::trig::Plain>(e, 1.0, disc.sqrt());
-            let minus = ik::root::<crate::trig::Plain>(e, -1.0, disc.sqrt());
+            let plus = ik::root::<crate::simd::Plain>(e, 1.0, disc.sqrt());
+            let minus = ik::root::<crate::simd::Plain>(e, -1.0, disc.sqrt());
             let (sign, alpha0) = if minus.abs() <= plus.abs() { (-1.0, minus) } else { (1.0, plus) };
             branch[k] = sign;
             neutral_alpha[k] = alpha0;

@@ -1,0 +1,6 @@
+//! The model's inputs: the linkage (chains, the paper's designs, validation), the angle types and the
+//! errors.
+
+pub mod angles;
+pub mod error;
+pub mod geometry;

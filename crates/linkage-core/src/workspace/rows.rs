@@ -1,0 +1,408 @@
+//! A grid's rows: each row's sink (the sums, and the maps it writes), the row loop over the kernel's batches,
+//! and the rows of one evaluation in order.
+
+use std::mem::MaybeUninit;
+
+use super::kernel::{Batch, ChunkAngles, RowFrame, RowKernel, CHUNK, LANES};
+use super::{Grid, WorkspaceSummary};
+use crate::geometry::Linkage;
+
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct RowSums {
+    n_real: usize,
+    n_valid: usize,
+    n_valid_singular: usize,
+    lambda_sum: f64,
+}
+
+/// A row's [`RowSums`] while it is being solved: one partial sum per kernel lane, so that adding a batch is
+/// a few vector additions instead of a chain of scalar ones, one after the other. The lanes are added up in
+/// lane order at the end of the row, so the order of the additions does not depend on the vector width.
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(align(64))]
+pub(super) struct LaneSums {
+    n_real: [usize; LANES],
+    n_valid: [usize; LANES],
+    n_valid_singular: [usize; LANES],
+    lambda_sum: [f64; LANES],
+}
+
+impl LaneSums {
+    /// Lanes `0..n` of a kernel batch, of its mirrored row with `MIRRORED` (see [`RowSink::push`]); a mirrored
+    /// row's `n_real` and `n_valid` are left at zero (see below).
+    #[inline(always)]
+    fn add<const MIRRORED: bool>(&mut self, out: &Batch, n: usize) {
+        for lane in 0..LANES {
+            let counted = lane < n;
+            let valid = counted & out.valid[lane];
+            let lambda = out.lambda_at::<MIRRORED>()[lane];
+            let finite = lambda.is_finite();
+            // A mirrored row's flags are its partner's, and so are its counts (`eval_row_portable` takes them
+            // from the partner): it adds up only what depends on its own `lambda` (2 % of the maps' time).
+            if !MIRRORED {
+                self.n_real[lane] += (counted & out.real[lane]) as usize;
+                self.n_valid[lane] += valid as usize;
+            }
+            self.n_valid_singular[lane] += (valid & !finite) as usize;
+            // Adding +0.0 leaves a sum of non-negative numbers unchanged.
+            self.lambda_sum[lane] += if valid & finite { lambda } else { 0.0 };
+        }
+    }
+
+    #[inline(always)]
+    fn total(&self) -> RowSums {
+        RowSums {
+            n_real: self.n_real.iter().sum(),
+            n_valid: self.n_valid.iter().sum(),
+            n_valid_singular: self.n_valid_singular.iter().sum(),
+            lambda_sum: self.lambda_sum.iter().fold(0.0, |sum, &x| sum + x),
+        }
+    }
+}
+
+/// What a row loop must produce besides the sums: nothing (the optimiser's objective), every map, or each
+/// point's smallest joint-angle cosine.
+pub(super) trait RowSink {
+    /// Whether the sink needs [`Batch::max_joint_angle`].
+    const ANGLES: bool = false;
+    /// Whether the sink writes per-point maps (anything besides the sums).
+    const MAPS: bool = true;
+    /// Whether the sink reads `lambda` where a pose is not valid (else batches without a valid pose skip
+    /// it: the `valid_only` of [`RowKernel::finish`]).
+    const EVERY_LAMBDA: bool = true;
+    /// Lanes `0..n` of `out`, the batch whose first column is `start`; with `MIRRORED`, as the batch of
+    /// the mirrored row (whose `lambda` is `out.lambda_mirror`, everything else the same). A flag, not a
+    /// copy of the batch with the other `lambda`: that copy was 4 % of the maps' time.
+    fn push<const MIRRORED: bool>(&mut self, start: usize, out: &Batch, n: usize);
+    /// The row's totals; a mirrored row's without `n_real` and `n_valid`, which `eval_row_portable` takes
+    /// from its partner.
+    fn sums(&self) -> RowSums;
+}
+
+pub(super) struct SumOnly(pub(super) LaneSums);
+impl RowSink for SumOnly {
+    const MAPS: bool = false;
+    const EVERY_LAMBDA: bool = false;
+    #[inline(always)]
+    fn sums(&self) -> RowSums {
+        self.0.total()
+    }
+    #[inline(always)]
+    fn push<const MIRRORED: bool>(&mut self, _start: usize, out: &Batch, n: usize) {
+        self.0.add::<MIRRORED>(out, n);
+    }
+}
+
+/// One row of each map.
+pub(super) struct MapRow<'a> {
+    pub(super) real: &'a mut [MaybeUninit<bool>],
+    pub(super) valid: &'a mut [MaybeUninit<bool>],
+    pub(super) lambda: &'a mut [MaybeUninit<f64>],
+    pub(super) max_joint_angle: &'a mut [MaybeUninit<f64>],
+    pub(super) det_jx: &'a mut [MaybeUninit<f64>],
+    pub(super) det_jq: &'a mut [MaybeUninit<f64>],
+}
+
+pub(super) struct SumAndMaps<'a>(LaneSums, MapRow<'a>);
+impl RowSink for SumAndMaps<'_> {
+    const ANGLES: bool = true;
+    #[inline(always)]
+    fn sums(&self) -> RowSums {
+        self.0.total()
+    }
+    #[inline(always)]
+    fn push<const MIRRORED: bool>(&mut self, start: usize, out: &Batch, n: usize) {
+        self.0.add::<MIRRORED>(out, n);
+        let m = &mut self.1;
+        let span = start..start + n;
+        copy_lanes(&mut m.real[span.clone()], &out.real);
+        copy_lanes(&mut m.valid[span.clone()], &out.valid);
+        copy_lanes(&mut m.lambda[span.clone()], out.lambda_at::<MIRRORED>());
+        copy_lanes(&mut m.det_jx[span.clone()], &out.det_jx);
+        copy_lanes(&mut m.det_jq[span.clone()], &out.det_jq);
+        copy_lanes(&mut m.max_joint_angle[span], &out.max_joint_angle);
+    }
+}
+
+/// The first `dst.len()` lanes into `dst`: a whole batch as one fixed-size copy (vector moves), a row's
+/// last, partial batch lane by lane over a fixed count (a `copy_from_slice` of a run-time length is a
+/// `memcpy` call, per row and map).
+#[inline(always)]
+fn copy_lanes<T: Copy>(dst: &mut [MaybeUninit<T>], src: &[T; LANES]) {
+    match <&mut [MaybeUninit<T>; LANES]>::try_from(&mut *dst) {
+        Ok(whole) => *whole = src.map(MaybeUninit::new),
+        Err(_) => {
+            let n = dst.len();
+            for (k, &value) in src.iter().enumerate() {
+                if k < n {
+                    dst[k].write(value);
+                }
+            }
+        }
+    }
+}
+
+/// Summary plus each point's smallest joint-angle cosine (the optimiser's continuous constraint measure).
+pub(super) struct SumAndJointCos<'a>(LaneSums, &'a mut [MaybeUninit<f64>]);
+impl RowSink for SumAndJointCos<'_> {
+    const EVERY_LAMBDA: bool = false;
+    #[inline(always)]
+    fn sums(&self) -> RowSums {
+        self.0.total()
+    }
+    #[inline(always)]
+    fn push<const MIRRORED: bool>(&mut self, start: usize, out: &Batch, n: usize) {
+        self.0.add::<MIRRORED>(out, n);
+        copy_lanes(&mut self.1[start..start + n], &out.min_joint_cos);
+    }
+}
+
+/// One row of the grid on the widest vector unit this CPU has ([`crate::simd::dispatch`]), and with `mirror`
+/// the row of `-phi1` too (see [`Linkage::is_z_mirror_symmetric`]).
+fn eval_row<S: RowSink>(
+    kernel: &RowKernel,
+    phi1: f64,
+    sink: &mut S,
+    mirror: Option<&mut S>,
+) -> (RowSums, Option<RowSums>) {
+    struct Row<'a, 'b, S> {
+        kernel: &'a RowKernel,
+        phi1: f64,
+        sink: &'b mut S,
+        mirror: Option<&'b mut S>,
+    }
+    impl<S: RowSink> crate::simd::Kernel for Row<'_, '_, S> {
+        type Output = (RowSums, Option<RowSums>);
+        #[inline(always)]
+        fn run<M: crate::simd::MulAdd>(self) -> Self::Output {
+            eval_row_portable::<S, M>(self.kernel, self.phi1, self.sink, self.mirror)
+        }
+    }
+    crate::simd::dispatch(Row { kernel, phi1, sink, mirror })
+}
+
+/// One row of the grid: fixed `phi1`, every `phi2` column, in batches of the kernel.
+#[inline(always)]
+pub(super) fn eval_row_portable<S: RowSink, M: crate::simd::MulAdd>(
+    kernel: &RowKernel,
+    phi1: f64,
+    sink: &mut S,
+    mut mirror: Option<&mut S>,
+) -> (RowSums, Option<RowSums>) {
+    let frame = kernel.row_frame(phi1);
+    // The mirror flag as a constant of each copy: a run-time flag inside the lane loops keeps the compiler
+    // from vectorising them.
+    // Sinks that write maps run chunks of half the size (measured: parallel maps 0.3 us faster of 29, in 8
+    // of 8 alternations; chunks of 4 to 7 all were, and the summary is no faster with them).
+    const HALF: usize = CHUNK / 2;
+    match (mirror.as_deref_mut(), S::MAPS) {
+        (None, true) => eval_chunks::<S, M, false, HALF>(kernel, &frame, sink, None),
+        (None, false) => eval_chunks::<S, M, false, CHUNK>(kernel, &frame, sink, None),
+        (Some(mirror), true) => eval_chunks::<S, M, true, HALF>(kernel, &frame, sink, Some(mirror)),
+        (Some(mirror), false) => eval_chunks::<S, M, true, CHUNK>(kernel, &frame, sink, Some(mirror)),
+    }
+    // The totals here, in the vector code: added up outside it, by scalar loads of the lane sums that vector
+    // stores had just written, each row stalled on the stores (about a microsecond of a parallel maps call).
+    let row = sink.sums();
+    // The mirrored row has the same flags (see `LaneSums::add`).
+    (row, mirror.map(|m| RowSums { n_real: row.n_real, n_valid: row.n_valid, ..m.sums() }))
+}
+
+/// The row's batches, chunk by chunk: stage one over the chunk, then stage two batch by batch into the sinks.
+#[inline(always)]
+fn eval_chunks<S: RowSink, M: crate::simd::MulAdd, const MIRROR: bool, const N: usize>(
+    kernel: &RowKernel,
+    frame: &RowFrame,
+    sink: &mut S,
+    mut mirror: Option<&mut S>,
+) {
+    let mut angles = ChunkAngles::<N>::default();
+    for first in (0..kernel.batches()).step_by(N) {
+        let count = (kernel.batches() - first).min(N);
+        kernel.servo_angles::<M, N>(frame, first, count, &mut angles);
+        if S::MAPS {
+            // Sinks that write maps: the chunk's batches first, then the writes. Pushed one by one, the
+            // compiler leaves stage two unvectorised (measured: three times slower). Not zeroed first: that
+            // was 6 % of the maps' time (3 KB a chunk of 8).
+            let mut buffer = [MaybeUninit::<Batch>::uninit(); N];
+            for (i, out) in buffer.iter_mut().enumerate().take(count) {
+                out.write(kernel.finish::<M, N>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA));
+            }
+            // SAFETY: the first `count` entries have just been written.
+            let buffer = unsafe { &mut *(&mut buffer[..count] as *mut [MaybeUninit<Batch>] as *mut [Batch]) };
+            if S::ANGLES {
+                // The arc cosines over the whole chunk, apart from stage two, with the path's multiply-adds:
+                // the maps 6 % faster than inside stage two's lane loop and unfused (half from each, measured).
+                for out in buffer.iter_mut() {
+                    for lane in 0..LANES {
+                        out.max_joint_angle[lane] = crate::simd::trig::acos::<M>(out.min_joint_cos[lane]);
+                    }
+                }
+            }
+            for (i, out) in buffer.iter().enumerate() {
+                push(kernel, first + i, out, sink, &mut mirror);
+            }
+        } else {
+            // The summary alone: each batch straight to the sums, while it is in registers (15 % faster).
+            for i in 0..count {
+                push(
+                    kernel,
+                    first + i,
+                    &kernel.finish::<M, N>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA),
+                    sink,
+                    &mut mirror,
+                );
+            }
+        }
+    }
+}
+
+/// Batch `b` of a row to its sink, and to the mirrored row's.
+#[inline(always)]
+fn push<S: RowSink>(kernel: &RowKernel, b: usize, out: &Batch, sink: &mut S, mirror: &mut Option<&mut S>) {
+    sink.push::<false>(b * LANES, out, kernel.lanes_in(b));
+    if let Some(mirror) = mirror {
+        // Everything but lambda is the same at the mirrored pose, and the mirror's sink reads
+        // `lambda_mirror` (`<true>`; it counts only what depends on it, see `LaneSums::add`). The summary's
+        // batch, still in registers, is pushed as a copy whose `lambda` is `lambda_mirror` too, though that
+        // field is not read: pushed through the reference to it, or as a plain copy, the summary ran four
+        // times slower (its lane loops were no longer vectorised; measured both).
+        if S::MAPS {
+            mirror.push::<true>(b * LANES, out, kernel.lanes_in(b));
+        } else {
+            mirror.push::<true>(b * LANES, &Batch { lambda: out.lambda_mirror, ..*out }, kernel.lanes_in(b));
+        }
+    }
+}
+
+/// The first `len` entries of `rest`, which keeps what follows.
+fn take_front<'a, T>(rest: &mut &'a mut [T], len: usize) -> &'a mut [T] {
+    let (front, back) = std::mem::take(rest).split_at_mut(len);
+    *rest = back;
+    front
+}
+
+/// The last `len` entries of `rest`, which keeps what comes before.
+fn take_back<'a, T>(rest: &mut &'a mut [T], len: usize) -> &'a mut [T] {
+    let all = std::mem::take(rest);
+    let (front, back) = all.split_at_mut(all.len() - len);
+    *rest = front;
+    back
+}
+
+/// Where a grid evaluation puts its rows' results: a [`RowSink`] per row, taken from the front (rows
+/// `0, 1, ...`) or, for the mirrored rows, from the back (rows `n - 1, n - 2, ...`).
+pub(super) trait RowOutputs {
+    type Sink: RowSink;
+    /// The sink of the next row from the front.
+    fn front(&mut self, row_len: usize) -> Self::Sink;
+    /// The sink of the next row from the back.
+    fn back(&mut self, row_len: usize) -> Self::Sink;
+}
+
+/// The summary alone.
+pub(super) struct SumOutputs;
+impl RowOutputs for SumOutputs {
+    type Sink = SumOnly;
+    fn front(&mut self, _row_len: usize) -> SumOnly {
+        SumOnly(LaneSums::default())
+    }
+    fn back(&mut self, _row_len: usize) -> SumOnly {
+        SumOnly(LaneSums::default())
+    }
+}
+
+/// The summary and every map: the rows not yet handed out.
+pub(super) struct MapOutputs<'a>(pub(super) MapRow<'a>);
+
+impl<'a> MapOutputs<'a> {
+    /// The row of each map that `take` cuts from the rows left.
+    fn take(
+        &mut self,
+        take: impl Fn(&mut &'a mut [MaybeUninit<f64>]) -> &'a mut [MaybeUninit<f64>],
+        flag: impl Fn(&mut &'a mut [MaybeUninit<bool>]) -> &'a mut [MaybeUninit<bool>],
+    ) -> SumAndMaps<'a> {
+        let m = &mut self.0;
+        let row = MapRow {
+            real: flag(&mut m.real),
+            valid: flag(&mut m.valid),
+            lambda: take(&mut m.lambda),
+            max_joint_angle: take(&mut m.max_joint_angle),
+            det_jx: take(&mut m.det_jx),
+            det_jq: take(&mut m.det_jq),
+        };
+        SumAndMaps(LaneSums::default(), row)
+    }
+}
+
+impl<'a> RowOutputs for MapOutputs<'a> {
+    type Sink = SumAndMaps<'a>;
+    fn front(&mut self, row_len: usize) -> SumAndMaps<'a> {
+        self.take(|m| take_front(m, row_len), |m| take_front(m, row_len))
+    }
+    fn back(&mut self, row_len: usize) -> SumAndMaps<'a> {
+        self.take(|m| take_back(m, row_len), |m| take_back(m, row_len))
+    }
+}
+
+/// The summary and each point's smallest joint-angle cosine: the rows not yet handed out.
+pub(super) struct JointCosOutputs<'a>(pub(super) &'a mut [MaybeUninit<f64>]);
+impl<'a> RowOutputs for JointCosOutputs<'a> {
+    type Sink = SumAndJointCos<'a>;
+    fn front(&mut self, row_len: usize) -> SumAndJointCos<'a> {
+        SumAndJointCos(LaneSums::default(), take_front(&mut self.0, row_len))
+    }
+    fn back(&mut self, row_len: usize) -> SumAndJointCos<'a> {
+        SumAndJointCos(LaneSums::default(), take_back(&mut self.0, row_len))
+    }
+}
+
+/// Every row of the grid into `outputs`, on the calling thread; the row sums are combined in row order.
+/// With `mirrored` only the rows up to the middle are solved, row `i` giving its partner `n - 1 - i` too
+/// (the centre row of an odd count has none). `outputs` holds exactly one row per grid row.
+pub(super) fn eval_rows_into<O: RowOutputs>(
+    linkage: &Linkage,
+    cos_limit: f64,
+    grid: &Grid,
+    mirrored: bool,
+    mut outputs: O,
+) -> WorkspaceSummary {
+    let n = grid.phi1.len;
+    let row_len = grid.phi2.len;
+    let solved = if mirrored { n.div_ceil(2) } else { n };
+    let kernel = RowKernel::new(linkage, &grid.phi2, cos_limit);
+    let rows: Vec<(RowSums, Option<RowSums>)> = (0..solved)
+        .map(|i| {
+            // Row i from the front; its partner n - 1 - i, taken in the order n - 1, n - 2, ..., from the back.
+            let mut sink = outputs.front(row_len);
+            let mut mirror = (mirrored && n - 1 - i != i).then(|| outputs.back(row_len));
+            eval_row(&kernel, grid.phi1.value(i), &mut sink, mirror.as_mut())
+        })
+        .collect();
+    let in_order =
+        (0..n).map(|i| if i < solved { rows[i].0 } else { rows[n - 1 - i].1.expect("a solved row's partner") });
+    summarize(in_order, grid.len())
+}
+
+pub(super) fn summarize(rows: impl Iterator<Item = RowSums>, n_total: usize) -> WorkspaceSummary {
+    let mut t = RowSums::default();
+    for r in rows {
+        t.n_real += r.n_real;
+        t.n_valid += r.n_valid;
+        t.n_valid_singular += r.n_valid_singular;
+        t.lambda_sum += r.lambda_sum;
+    }
+    let eta = match (t.n_valid, t.n_valid_singular) {
+        (0, _) => None,
+        (_, 0) => Some(t.lambda_sum / t.n_valid as f64),
+        _ => Some(f64::INFINITY),
+    };
+    WorkspaceSummary {
+        w: t.n_valid as f64 / n_total as f64,
+        eta,
+        n_real: t.n_real,
+        n_valid: t.n_valid,
+        n_total,
+        n_valid_singular: t.n_valid_singular,
+    }
+}
