@@ -68,6 +68,18 @@ fn ik(c: &mut Criterion) {
     g.finish();
 }
 
+/// The `i`-th design of the R3 sequence (fractional parts of `0.5 + i / g^k`, `g` the plastic number) over
+/// the optimiser's default bounds.
+fn sweep_designs(n: usize) -> Vec<PaperDesign> {
+    const G: f64 = 1.324_717_957_244_746;
+    (0..n)
+        .map(|i| {
+            let u = [G, G * G, G * G * G].map(|g| (0.5 + i as f64 / g) % 1.0);
+            PaperDesign::new(40.0 + 20.0 * u[0], 20.0 * u[1], 30.0 + 40.0 * u[2]).unwrap()
+        })
+        .collect()
+}
+
 fn workspace(c: &mut Criterion) {
     let linkage = PaperDesign::paper_solution_2().linkage().unwrap();
     let settings = WorkspaceSettings::paper();
@@ -77,15 +89,10 @@ fn workspace(c: &mut Criterion) {
     g.bench_function("paper_grid_maps", |b| b.iter(|| linkage.evaluate_workspace_maps(black_box(&settings)).unwrap()));
     g.finish();
 
-    // A design sweep: 1,000 different designs (A, C, L2 spread over the optimiser's default bounds), summary
-    // only, across the threads of a rayon pool of 1 and of 2.
-    let mut r = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-    let designs: Vec<_> = (0..1000)
-        .map(|_| {
-            let (a, c, l2) = (r.random_range(40.0..60.0), r.random_range(0.0..20.0), r.random_range(30.0..70.0));
-            PaperDesign::new(a, c, l2).unwrap().linkage().unwrap()
-        })
-        .collect();
+    // A design sweep: 1,000 different designs spread over the optimiser's default bounds (A 40-60, C 0-20,
+    // L2 30-70 mm) by the R3 low-discrepancy sequence, summary only, across a rayon pool of 1 and of 2 threads.
+    // `python/bench.py` makes the same designs with the same formula.
+    let designs: Vec<_> = sweep_designs(1000).iter().map(|d| d.linkage().unwrap()).collect();
     let mut g = c.benchmark_group("workspace");
     g.sample_size(20);
     g.throughput(Throughput::Elements(designs.len() as u64));

@@ -1,4 +1,4 @@
-//! Criterion benches of the design optimiser (issue target: one optimisation <= 1 s on the 2-core machine).
+//! Criterion benches of the design optimiser (target: one optimisation within 1 s on two cores).
 //! `cargo bench --bench optimize`; group `optimize`: one design evaluation (W, eta and the constraint
 //! measure on the paper grid), the full multi-start optimisation at W_min = 0.25 and 0.30 (defaults: 8 starts,
 //! seed 1), and with the ankle gait-coverage constraint added.

@@ -4,6 +4,9 @@
     .venv/bin/python python/bench.py --check    # also exit 1 if a median ratio misses its target
 
 - Batch IK of 10^6 poses: ``linkage_rs.ik`` vs the paper's eqs. (7)-(10) in numpy (target >= 20x).
+- A design sweep, ``linkage_rs.evaluate_workspaces`` over 1,000 designs (the R3 sequence of
+  ``benches/kinematics.rs``'s ``workspace/designs_1000_*``, the same designs): the time is printed beside
+  the Rust bench's, which it should be within 1.1x of (run both with the same ``RAYON_NUM_THREADS``).
 - Workspace on the paper's grid (101 x 101), target >= 100x: ``linkage_rs.evaluate_workspace(maps=False)``
   vs the numpy ``workspace`` of ``tests/numpy_reference.py`` (W, eta and the valid map), and the default
   call, with its six maps, vs the numpy ``workspace_maps`` (the same six maps).
@@ -29,6 +32,25 @@ import linkage_rs as lr  # noqa: E402
 from numpy_reference import paper_ik, workspace, workspace_maps  # noqa: E402
 
 A, B, C, L2 = 60.0, 68.4, 3.0, 62.0  # Table 1, solution 2
+
+
+def sweep_designs(n: int) -> list:
+    """The R3 low-discrepancy designs of ``benches/kinematics.rs`` (the same formula, the same numbers)."""
+    g = 1.324717957244746
+    return [
+        lr.Design(40.0 + 20.0 * ((0.5 + i / g) % 1.0), 20.0 * ((0.5 + i / (g * g)) % 1.0), 30.0 + 40.0 * ((0.5 + i / (g * g * g)) % 1.0))
+        for i in range(n)
+    ]
+
+
+def best_time(f, min_time: float) -> float:
+    """Smallest wall time of ``f`` over at least three calls and ``min_time`` seconds."""
+    times: list[float] = []
+    while len(times) < 3 or sum(times) < min_time:
+        t = time.perf_counter()
+        f()
+        times.append(time.perf_counter() - t)
+    return min(times)
 
 
 def best_pair(f_np, f_rs, min_time: float) -> tuple[float, float]:
@@ -108,6 +130,11 @@ def main() -> int:
     t_ik = min(r[1] for r in results[tasks[0][0]])
     t_ik_np = min(r[0] for r in results[tasks[0][0]])
     print(f"per pose (best): numpy {t_ik_np / args.poses * 1e9:.1f} ns, linkage_rs {t_ik / args.poses * 1e9:.1f} ns")
+    designs = sweep_designs(1000)
+    sweep = best_time(lambda: lr.evaluate_workspaces(designs), 2.0)
+    one = best_time(lambda: lr.evaluate_workspace(design, maps=False), 0.5)
+    print(f"evaluate_workspaces, 1000 designs: {sweep * 1e3:.1f} ms on {lr.get_num_threads()} threads "
+          f"(compare: cargo bench --bench kinematics -- designs_1000); one design alone {one * 1e6:.1f} us")
     return 1 if (args.check and missed) else 0
 
 

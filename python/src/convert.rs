@@ -199,7 +199,8 @@ pub fn to_numpy_readonly<'py, T: numpy::Element>(
 }
 
 /// Marks `array` read-only, as numpy's `PyArray_CLEARFLAGS(array, NPY_ARRAY_WRITEABLE)` does: through
-/// Python (`array.flags.writeable = False`) it took 0.25 us, a tenth of a small grid's call.
+/// Python (`array.flags.writeable = False`) it would cost a call into the interpreter per array, which
+/// shows next to a small grid's call.
 pub fn clear_writeable<T: numpy::Element, D: Dimension>(array: &Bound<'_, PyArray<T, D>>) {
     // SAFETY: `as_array_ptr` points at the live array object, whose `flags` (numpy's stable ABI) only this
     // thread touches: it holds the GIL (`Bound`). Clearing the flag only forbids writes.
@@ -207,7 +208,8 @@ pub fn clear_writeable<T: numpy::Element, D: Dimension>(array: &Bound<'_, PyArra
 }
 
 /// Map `k` of a C-contiguous block of shape `(K, n1, n2)` (`K` maps of `shape = [n1, n2]`), as the
-/// read-only 2-D view `block[k]`, made through numpy's C API (Python's indexing took 0.15 us a view).
+/// read-only 2-D view `block[k]`, made through numpy's C API rather than Python's indexing (a call into the
+/// interpreter per view).
 /// The view holds the block as its `base`.
 pub fn map_view<'py, T: numpy::Element>(
     block: &Bound<'py, PyArrayDyn<T>>,

@@ -236,8 +236,8 @@ pub fn fk<'py>(
     }
 }
 
-/// Every real assembly mode for each row of servo angles `alpha (N, 2)` (exact elimination, SPEC
-/// section 4): `(modes (N, 16, 2), count (N,))`, modes in order of increasing `phi2`, NaN-padded.
+/// Every real assembly mode for each row of servo angles `alpha (N, 2)` (exact elimination, docs/model.md,
+/// Forward kinematics): `(modes (N, 16, 2), count (N,))`, modes in order of increasing `phi2`, NaN-padded.
 #[pyfunction]
 pub fn fk_modes<'py>(
     py: Python<'py>,

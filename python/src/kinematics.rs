@@ -99,9 +99,9 @@ pub fn ik<'py>(
     // `2 n` entries.
     let alpha_rows: &mut [MaybeUninit<[f64; 2]>] =
         unsafe { std::slice::from_raw_parts_mut(alpha_data.as_mut_ptr().cast(), n) };
-    // The kernel says whether its block was finite (from its own range tests: a fold here, compiled
-    // without the kernel's vector features, was 6 % of the call); the bad row is looked for only when there
-    // is one. On a bad row the results are dropped unread.
+    // The kernel says whether its block was finite (from its own range tests: a fold here would be compiled
+    // without the kernel's vector features, and be a pass of its own); the bad row is looked for only when
+    // there is one. On a bad row the results are dropped unread.
     let solve = |(task, ((a, ok), p)): (usize, IkBlock<'_>)| {
         if linkage.ik_batch_uninit(p, a, ok) {
             return None;

@@ -85,8 +85,8 @@ pub struct PyWorkspace {
     /// Spherical-joint limit, degrees.
     #[pyo3(get)]
     joint_limit_deg: f64,
-    /// The grid, whose axes become numpy arrays when first asked for (`phi1`, `phi2`): two arrays were a
-    /// tenth of a summary-only call.
+    /// The grid, whose axes become numpy arrays when first asked for (`phi1`, `phi2`): making two arrays
+    /// on every call would show next to a summary-only call.
     grid: linkage_core::Grid,
     axes: [PyOnceLock<Py<PyArrayDyn<f64>>>; 2],
     /// Both chains have real IK (bool).
@@ -189,10 +189,9 @@ pub fn evaluate_workspace(
         check_map_size(&grid)?;
         let n = grid.len();
         // The maps live in two numpy blocks, one per dtype, and are views of them. Six arrays of their own,
-        // each under glibc's 128 KiB mmap threshold, were trimmed from the heap whenever the result was
-        // freed, and the next call faulted every page back in: in a loop of paper-grid calls, 119 us a call
-        // against 47 once in that state (1.5 million page faults in 3 s). A block over the threshold raises
-        // it, and the trim threshold with it, when it is first freed.
+        // each under glibc's 128 KiB mmap threshold, can be trimmed from the heap whenever the result is
+        // freed, and the next call then faults every page back in. A block over the threshold raises it,
+        // and the trim threshold with it, when it is first freed.
         // The kernel writes the maps straight into the blocks, which are not zeroed first.
         // SAFETY: the blocks reach Python only if `evaluate_workspace_maps_into` succeeds, and then it has
         // written every entry; the slices end with this block.

@@ -112,7 +112,7 @@ struct LambdaArgs {
     design: DesignArgs,
     #[command(flatten)]
     grid: GridArgs,
-    /// Top of the colour scale (default: 95th percentile of lambda over the valid points).
+    /// Top of the colour scale (default: 98th percentile of lambda over the valid points).
     #[arg(long, value_parser = positive_lambda)]
     lambda_max: Option<f64>,
     #[command(flatten)]

@@ -16,7 +16,7 @@ use linkage_core::{Linkage, WorkspaceReport, WorkspaceSettings};
 pub enum MapKind {
     /// Valid / real only / unreachable regions.
     Regions,
-    /// Torque ratio over the real region; the colour scale ends at `lambda_max` (default: the 95th
+    /// Torque ratio over the real region; the colour scale ends at `lambda_max` (default: the 98th
     /// percentile over the valid points, so that the poles at `det Jx = 0` do not wash out the map).
     Lambda {
         /// Top of the colour scale.

@@ -1,4 +1,5 @@
-//! Closed-form inverse kinematics: servo angles from foot angles (SPEC section 3; paper eqs. 7-10).
+//! Closed-form inverse kinematics: servo angles from foot angles (docs/model.md, Inverse kinematics; paper
+//! eqs. 7-10).
 
 use crate::error::{ChainId, LinkageError, Result};
 use crate::geometry::{FootRotation, Linkage};
@@ -82,8 +83,8 @@ impl Linkage {
     }
 
     /// The IK coefficients `[e1, e2, e3]` of each chain at a pose, `[chain of alpha1, chain of alpha2]`, such that
-    /// `e1 sin(alpha) + e2 cos(alpha) + e3 = 0` (SPEC section 3). For the paper's design these are its
-    /// `b1..b3` (chain of alpha1, eq. 8) and `a1..a3` (chain of alpha2, eq. 7).
+    /// `e1 sin(alpha) + e2 cos(alpha) + e3 = 0` (docs/model.md, Inverse kinematics). For the paper's design
+    /// these are its `b1..b3` (chain of alpha1, eq. 8) and `a1..a3` (chain of alpha2, eq. 7).
     pub fn ik_coefficients(&self, phi: FootAngles) -> [[f64; 3]; 2] {
         let rot = FootRotation::new(phi);
         self.chains().each_ref().map(|c| c.ik_coefficients(&rot.apply(&c.spec().p)))

@@ -1,9 +1,9 @@
 //! The pose kernel: closure residuals (paper eqs. 5-6 in vector form), the Jacobians `Jx`, `Jq`,
 //! `J = -Jx^-1 Jq`, torque mapping and `lambda` (eqs. 15-19), and the four spherical-joint angles.
 //!
-//! Conventions (SPEC section 5): `eq1` is the chain of `alpha2` (paper eq. 5), `eq2` the chain of `alpha1`
-//! (eq. 6); `eq_k = |q(alpha) - R(phi) p|^2 - l^2` (mm^2). Columns of `Jx` are `(phi1, phi2)`, of `Jq`
-//! `(alpha1, alpha2)`.
+//! Conventions (docs/model.md, Closure equations and Jacobians): `eq1` is the chain of `alpha2` (paper
+//! eq. 5), `eq2` the chain of `alpha1` (eq. 6); `eq_k = |q(alpha) - R(phi) p|^2 - l^2` (mm^2). Columns of
+//! `Jx` are `(phi1, phi2)`, of `Jq` `(alpha1, alpha2)`.
 
 use nalgebra::{Matrix2, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
@@ -95,7 +95,8 @@ impl PoseGeometry {
         (self.jx(), jq)
     }
 
-    /// Cosines of the four spherical-joint angles, `[crank 1, foot 1, crank 2, foot 2]` (SPEC section 6).
+    /// Cosines of the four spherical-joint angles, `[crank 1, foot 1, crank 2, foot 2]` (docs/model.md,
+    /// Spherical joints).
     #[inline]
     pub(crate) fn joint_cosines(&self, linkage: &Linkage) -> [f64; 4] {
         let mut out = [0.0; 4];

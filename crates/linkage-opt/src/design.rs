@@ -1,6 +1,6 @@
-//! The paper's optimal-design problem (SPEC section 8; paper section 5): choose `(A, C, L2)` inside bounds,
-//! `B` fixed, to minimise the cost `eta` subject to `W >= W_min`, and optionally to a gait-coverage
-//! constraint (every sample of a trajectory is a valid pose).
+//! The paper's optimal-design problem (docs/model.md, Optimal design; paper section 5): choose `(A, C, L2)`
+//! inside bounds, `B` fixed, to minimise the cost `eta` subject to `W >= W_min`, and optionally to a
+//! gait-coverage constraint (every sample of a trajectory is a valid pose).
 //!
 //! # How the constraint is made continuous
 //! `W` counts grid points, so it is piecewise constant in the design and tells a simplex nothing about which
@@ -40,7 +40,7 @@ use linkage_core::{
 use crate::error::OptError;
 use crate::nelder_mead::{NelderMead, StopReason};
 
-/// Default bounds of `A`, mm (SPEC section 8: the paper's optima put `A` at 60).
+/// Default bounds of `A`, mm (docs/model.md, Optimal design: the paper's optima put `A` at 60).
 pub const DEFAULT_BOUNDS_A: (f64, f64) = (40.0, 60.0);
 /// Default bounds of `C`, mm.
 pub const DEFAULT_BOUNDS_C: (f64, f64) = (0.0, 20.0);
@@ -315,7 +315,8 @@ pub enum Penalty {
 }
 
 /// Whether [`Scorer::evaluate`] computes the `W` measure of a design that meets `W >= W_min` (the simplex's
-/// score does not need it, and the quantile is a fifth of an evaluation's cost).
+/// score does not need it, and the quantile, a selection over the whole grid, is a sizeable part of an
+/// evaluation's cost).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Measure {
     Always,

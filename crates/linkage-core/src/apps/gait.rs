@@ -1,6 +1,6 @@
-//! Gait analysis: what a design does along a joint-angle trajectory (SPEC section 9, paper Fig. 5), and
-//! how a trajectory can be fitted into the workspace (the paper's "strategies to fit current gait angular
-//! amplitudes into the linkage workspace").
+//! Gait analysis: what a design does along a joint-angle trajectory (docs/model.md, Gait data; paper
+//! Fig. 5), and how a trajectory can be fitted into the workspace (the paper's "strategies to fit current
+//! gait angular amplitudes into the linkage workspace").
 //!
 //! Per sample: servo angles on the physical branch, servo speeds for a stated cycle time, the torque ratio
 //! `lambda`, the largest spherical-joint angle, and whether the pose is inside the workspace (both chains

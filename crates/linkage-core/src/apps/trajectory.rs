@@ -1,5 +1,5 @@
 //! Joint-angle trajectories (gait cycles) from CSV files: a header row, a first column of percent of cycle
-//! or time (strictly increasing), and angle columns in degrees (SPEC section 9).
+//! or time (strictly increasing), and angle columns in degrees (docs/model.md, Gait data).
 
 use serde::{Deserialize, Serialize};
 

@@ -1,4 +1,5 @@
-//! Every real assembly mode, by elimination to one polynomial of degree 8 (SPEC section 4).
+//! Every real assembly mode, by elimination to one polynomial of degree 8 (docs/model.md, Forward
+//! kinematics).
 //!
 //! For chain `k` with crank joint `q_k` (fixed by the servo angle) and foot joint `p_k`,
 //! `|q - R p|^2 = l^2` reads `q . (R p) = h`, `h = (|q|^2 + |p|^2 - l^2) / 2`. With `u = Rz(phi2) p`,
@@ -358,8 +359,8 @@ fn padded(c: &[f64]) -> [f64; 9] {
 }
 
 /// A polynomial of degree <= 8 at `x` by Estrin's scheme: the same terms as Horner's rule, summed in a
-/// tree of depth 4 instead of a chain of 8, so a root search, whose every step waits for the last,
-/// runs about twice as fast. For `|x| <= 1` (the only use here) it is as accurate as Horner.
+/// tree of depth 4 instead of a chain of 8, so a root search, whose every step waits for the last, waits
+/// on a chain half as long. For `|x| <= 1` (the only use here) it is as accurate as Horner.
 #[inline]
 fn estrin(c: &[f64; 9], x: f64) -> f64 {
     let x2 = x * x;

@@ -1,4 +1,4 @@
-//! Forward kinematics: foot angles from servo angles (SPEC section 4; paper section 3).
+//! Forward kinematics: foot angles from servo angles (docs/model.md, Forward kinematics; paper section 3).
 //!
 //! Every solver implements [`FkSolver`] and returns one [`FkSolution`] or a typed error:
 //! - [`Newton`]: Newton's method on the two closure equations with the analytic `Jx` of [`crate::pose`],

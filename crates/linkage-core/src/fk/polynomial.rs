@@ -48,9 +48,10 @@ pub struct FitError {
 
 /// A fitted polynomial forward kinematics. Save and load it with serde (e.g. [`PolynomialFit::to_json`]).
 ///
-/// `eval` costs a few nanoseconds and allocates nothing; servo angles outside the bounding box of the
-/// fitting data are an error, not an extrapolation. Accuracy is only measured on the image of the foot
-/// grid, which is smaller than that box: see [`PolynomialFit::fit_error`] and [`PolynomialFit::test_error`].
+/// `eval` is one Horner pass over the coefficients and allocates nothing; servo angles outside the
+/// bounding box of the fitting data are an error, not an extrapolation. Accuracy is only measured on the
+/// image of the foot grid, which is smaller than that box: see [`PolynomialFit::fit_error`] and
+/// [`PolynomialFit::test_error`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "FitFile", into = "FitFile")]
 pub struct PolynomialFit {

@@ -1,6 +1,7 @@
 //! Geometry: one kinematic chain, the validated two-chain [`Linkage`], and the paper's [`PaperDesign`].
 //!
-//! Frames and symbols follow `SPEC.md` section 2: the shank frame `(x1, y1, z1)`, millimetres.
+//! Frames and symbols follow docs/model.md (Mechanism, frames, units; Geometry): the shank frame
+//! `(x1, y1, z1)`, millimetres.
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -14,8 +15,8 @@ pub const PAPER_B_MM: f64 = 68.4;
 /// The largest coordinate or length a linkage may have, mm (a kilometre), and the shortest of its lengths
 /// that must be positive (a nanometre: the rod, and the paper design's `A`, `B`, `L2`). Far outside any
 /// joint this library is for; the bounds keep the workspace kernel's homogeneous quantities, which grow
-/// with the 24th power of the lengths, clear of overflow and of subnormal numbers (the paper design scaled
-/// by 1e11 gave eta = inf, judging at least one valid pose singular).
+/// with the 24th power of the lengths, clear of overflow and of subnormal numbers (a design scaled far
+/// beyond them has valid poses judged singular, and `eta = inf`).
 pub const MAX_LENGTH_MM: f64 = 1e6;
 /// See [`MAX_LENGTH_MM`].
 pub const MIN_LENGTH_MM: f64 = 1e-6;
@@ -80,7 +81,7 @@ pub(crate) fn rotate_about(n: &Vector3<f64>, cos: f64, sin: f64, v: &Vector3<f64
     par + (v - par) * cos + n.cross(v) * sin
 }
 
-/// One servo-crank-rod chain (SPEC section 2), in the shank frame, mm.
+/// One servo-crank-rod chain (docs/model.md, Geometry), in the shank frame, mm.
 ///
 /// Crank tip: `q(alpha) = s + Rot(n, alpha) r`; closure: `|q(alpha) - R(phi) p| = l`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -194,7 +195,7 @@ impl Chain {
     }
 
     /// The IK coefficients `(e1, e2, e3)` of `e1 sin(alpha) + e2 cos(alpha) + e3 = 0`, for the foot joint at
-    /// `rp = R(phi) p` (SPEC section 3).
+    /// `rp = R(phi) p` (docs/model.md, Inverse kinematics).
     #[inline]
     pub(crate) fn ik_coefficients(&self, rp: &Vector3<f64>) -> [f64; 3] {
         let d = self.circle_centre - rp;
@@ -311,8 +312,8 @@ impl Linkage {
     }
 }
 
-/// The paper's design parameters, mm (Table 1; SPEC section 2): `A` foot-joint height, `B` half-spacing
-/// of the chains, `C` crank offset (crank radius `A + C`), `L2` rod length.
+/// The paper's design parameters, mm (Table 1; docs/model.md, Geometry): `A` foot-joint height, `B`
+/// half-spacing of the chains, `C` crank offset (crank radius `A + C`), `L2` rod length.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PaperDesign {
     /// `A`, mm.
@@ -376,7 +377,8 @@ impl PaperDesign {
         Self { a: 55.3, b: PAPER_B_MM, c: 0.0, l2: 34.2 }
     }
 
-    /// The two chains of this design (SPEC section 2 table), `[chain of alpha1, chain of alpha2]`.
+    /// The two chains of this design (the chain table of docs/model.md, Geometry), `[chain of alpha1,
+    /// chain of alpha2]`.
     pub fn chains(&self) -> Result<[Chain; 2]> {
         let Self { a, b, c, l2 } = *self;
         let z = Vector3::z();

@@ -20,8 +20,8 @@ const BLOCK: usize = 256;
 
 /// A block's working arrays: the sines and cosines of `phi1`, `phi2`, and the two servo angles.
 ///
-/// Aligned to a page, as the grid kernel's `ChunkAngles` (see there): left to the stack's randomised start,
-/// 6 of 12 runs of 4096 poses in cache took 9.6-9.9 ns per pose instead of 7.3-7.8; aligned, 1 of 12.
+/// Aligned to a page, as the grid kernel's `ChunkAngles` (`workspace/kernel.rs`) and for the same reason:
+/// where it fell within one, left to the stack's randomised start, changed the kernel's speed.
 #[repr(align(4096))]
 struct Scratch {
     sin: [[f64; BLOCK]; 2],
@@ -32,7 +32,7 @@ struct Scratch {
 impl Linkage {
     /// Servo angles of many poses at once: row `i` of `phi` (`[phi1, phi2]`, radians) gives row `i` of
     /// `alpha` and `reachable[i]`; unreachable rows (and rows with NaN or infinity) are NaN and `false`.
-    /// Same results as [`Linkage::ik`] to an ulp or so, several times faster on long arrays. Returns whether
+    /// Same results as [`Linkage::ik`] to an ulp or so, vectorised for long arrays. Returns whether
     /// every entry of `phi` was finite (from the kernel's own range tests, which it makes anyway for the sines
     /// and cosines: a block is read again only when one of its angles is large or not finite, so a caller
     /// that refuses NaN need not make a pass of its own).
@@ -83,13 +83,12 @@ impl Linkage {
     ) -> bool {
         let n = phi.len();
         let mut all_finite = true;
-        // Made once per call, not per block: zeroing 12 KB for every 256 rows was 2-3 % of the time.
+        // Made once per call, not per block, so that its 12 KB are zeroed once, not for every 256 rows.
         let mut scratch = Scratch { sin: [[0.0; BLOCK]; 2], cos: [[0.0; BLOCK]; 2], angle: [[0.0; BLOCK]; 2] };
         for start in (0..n).step_by(BLOCK) {
             let (end, next_end) = ((start + BLOCK).min(n), (start + 2 * BLOCK).min(n));
             // The next block's input and output lines are asked for now, so that they arrive while this block
-            // computes: without it, 10^6 poses (33 MB, far beyond the caches) took 17-20 ns per pose on one
-            // core instead of 11.5-13.
+            // computes: on arrays far beyond the caches the loads would otherwise wait on memory.
             prefetch(phi[end..next_end].as_ptr().cast(), (next_end - end) * 16);
             prefetch(alpha[end..next_end].as_ptr().cast(), (next_end - end) * 16);
             all_finite &=
@@ -117,11 +116,11 @@ impl Linkage {
         let all_small = phi.iter().fold(true, |all, p| all & small(p[0]) & small(p[1]));
         let all_fast = all_small || phi.iter().fold(true, |all, p| all & in_range(p[0]) & in_range(p[1]));
         let Scratch { sin, cos, angle } = scratch;
-        // Two copies of the loop, one per function: one loop taking the function as a value (a closure or a
-        // function pointer) ran 9 times slower, the call neither inlined nor vectorised.
+        // Two copies of the loop, one per function: in one loop taking the function as a value (a closure or
+        // a function pointer) the call is neither inlined nor vectorised.
         if all_small {
             // Every angle inside pi/4 (any ankle or hip in use): the kernels alone, the same bits without
-            // the reduction and its quadrant selects, a tenth of the block's instructions.
+            // the reduction and its quadrant selects.
             for (i, p) in phi.iter().enumerate() {
                 for k in 0..2 {
                     (sin[k][i], cos[k][i]) = kernel_sin_cos::<M>(p[k]);

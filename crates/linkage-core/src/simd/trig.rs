@@ -4,8 +4,8 @@
 //! The standard library calls libm through the PLT, computes sine and cosine separately with full-range
 //! reduction, and glibc's `atan` is a correctly-rounding routine with slow paths; none of them can be
 //! vectorised. These are fdlibm's kernels, inlined and branch-free, generic over fused or separate
-//! multiply-adds ([`MulAdd`]): within an ulp or two of libm (tested below), a few nanoseconds cheaper each,
-//! and the difference is most of what a closed-form IK costs.
+//! multiply-adds ([`MulAdd`]): within an ulp or two of libm (tested below), and cheaper, which matters
+//! because the elementary functions are most of what a closed-form IK costs.
 
 #[cfg(all(test, target_arch = "x86_64"))]
 use super::Fused;

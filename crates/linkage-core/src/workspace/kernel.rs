@@ -1,5 +1,5 @@
 //! The workspace grid's inner loop: a fixed-width, branch-free batch of poses along one row (`phi1` fixed)
-//! so that the compiler can vectorise it. Every formula here is the one of `closure.rs` / `ik.rs`,
+//! so that the compiler can vectorise it. Every formula here is the one of `pose.rs` / `ik.rs`,
 //! rewritten over lanes; `tests/core/workspace.rs` checks it pose by pose against [`Linkage::analyze`].
 //!
 //! What the grid lets us precompute: per column, `Rz(phi2) p` and `Rz(phi2) u0` of each chain; per row, the
@@ -17,7 +17,7 @@ use crate::workspace::Axis;
 pub(crate) const LANES: usize = 8;
 
 /// Batches per chunk: how far the kernel's first stage runs ahead of the second (see [`RowKernel::servo_angles`]);
-/// sinks that write maps run chunks of half of it (see `workspace::eval_row_portable`).
+/// sinks that write maps run chunks of half of it (see `rows::eval_row_portable`).
 pub(crate) const CHUNK: usize = 8;
 
 type Lanes = [f64; LANES];
@@ -122,10 +122,9 @@ struct ChainRow {
 /// Stage one's results for a chunk of `N` batches: per batch, each chain's angles. Made once per row and
 /// reused by its chunks; of the chunk's size, so that no more of it is zeroed than a chunk uses.
 ///
-/// Aligned to a page: where it fell within one was left to the stack's randomised start, and it decided
-/// the kernel's speed. Over 30 runs of the paper grid (summary, one thread) 4 took 34 us and the others
-/// 40-43 us; aligned, 25 of 30 took 34 us. (Probably stores to it aliasing, modulo 4096, with the loads
-/// around them, which the CPU then holds back.)
+/// Aligned to a page: where it fell within one, left to the stack's randomised start, changed the kernel's
+/// speed (probably 4K aliasing: stores to it that match, modulo 4096, the loads around them, which the CPU
+/// then holds back).
 #[derive(Debug, Clone)]
 #[repr(align(4096))]
 pub(crate) struct ChunkAngles<const N: usize> {
@@ -205,8 +204,7 @@ impl RowKernel {
     /// The row constants of `phi1`.
     pub(crate) fn row_frame(&self, phi1: f64) -> RowFrame {
         let (s1, c1) = crate::simd::trig::sin_cos(phi1);
-        // Written out for the two chains: through `array::from_fn` the frames were built by copies, a tenth
-        // of the grid's time.
+        // Written out for the two chains: `array::from_fn` made copies here.
         RowFrame { chains: [self.chain_frame(0, c1, s1), self.chain_frame(1, c1, s1)] }
     }
 
@@ -290,8 +288,7 @@ impl RowKernel {
     ///
     /// The two stages run apart, each over the whole chunk: the divider bounds the kernel, and with the stages
     /// apart less work waits on each batch's square roots and divisions, so the next batches' can start
-    /// sooner (measured a few per cent faster than batch by batch on the README's machine; a third, separate
-    /// loop for lambda was slower).
+    /// sooner (a third, separate loop for lambda does not pay).
     #[inline(always)]
     pub(crate) fn servo_angles<M: MulAdd, const N: usize>(
         &self,
@@ -356,9 +353,9 @@ impl RowKernel {
     /// compiled (the kernel is inlined), so the lane loops have no branch on them.
     ///
     /// The lane loops are written for the compiler's vectoriser, whose cost model is easily tipped: the
-    /// flags are combined with `&`, not `&&` (with the short-circuits the first loop was judged not worth
-    /// vectorising once the rest was behind the branch, and the grid ran three times slower), and the
-    /// branch comes after the second loop (before it, the grid was slower).
+    /// flags are combined with `&`, not `&&` (with the short-circuits the first loop is judged not worth
+    /// vectorising once the rest is behind the branch), and the branch comes after the second loop, not
+    /// before it.
     #[inline(always)]
     pub(crate) fn finish<M: MulAdd, const N: usize>(
         &self,
@@ -446,10 +443,8 @@ impl RowKernel {
 }
 
 /// Both chains' [`ChainColumns`] on the `phi2` axis, for the chains' foot joints `p` and foot housings `u0`
-/// (`feet`), on the widest vector unit this CPU has. Each thread of a grid call makes them (see
-/// `eval_rows_into`): on the paper grid 0.35 us on the AVX-512 path, about 0.6 us as SSE2 code, and 1.5 us
-/// when they were built with `array::map`. Every path does the same separate multiplies and adds, so all
-/// give the same bits.
+/// (`feet`), on the widest vector unit this CPU has: every grid call makes them (see `eval_rows_into`).
+/// Every path does the same separate multiplies and adds, so all give the same bits.
 fn column_tables(feet: &[([f64; 3], [f64; 3]); 2], phi2: &Axis) -> Vec<[ChainColumns; 2]> {
     struct Tables<'a>(&'a [([f64; 3], [f64; 3]); 2], &'a Axis);
     impl crate::simd::Kernel for Tables<'_> {
@@ -467,7 +462,7 @@ fn column_tables(feet: &[([f64; 3], [f64; 3]); 2], phi2: &Axis) -> Vec<[ChainCol
 fn column_tables_portable(feet: &[([f64; 3], [f64; 3]); 2], phi2: &Axis) -> Vec<[ChainColumns; 2]> {
     let zero = ChainColumns { p: [[0.0; LANES]; 2], u: [[0.0; LANES]; 2] };
     let mut columns = vec![[zero; 2]; phi2.len.div_ceil(LANES)];
-    // Loops over lanes, not `array::map`: the maps' closures were not inlined, and copied their arrays.
+    // Loops over lanes, not `array::map`: the maps' closures are not inlined, and copy their arrays.
     for (b, batch) in columns.iter_mut().enumerate() {
         let mut angles = [0.0; LANES];
         for (l, angle) in angles.iter_mut().enumerate() {

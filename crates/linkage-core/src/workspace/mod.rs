@@ -1,8 +1,8 @@
-//! Workspace evaluation over a grid of foot poses (SPEC sections 5-6; paper sections 4-5): the workspace
-//! ratio `W`, the cost `eta`, and per-point maps for plots and Python.
+//! Workspace evaluation over a grid of foot poses (docs/model.md, Jacobians and Spherical joints; paper
+//! sections 4-5): the workspace ratio `W`, the cost `eta`, and per-point maps for plots and Python.
 //!
-//! One design's grid runs on the calling thread (tens of microseconds: too short to share); many designs run
-//! across rayon's threads with [`evaluate_workspaces`], each result the bits of its own sequential call.
+//! One design's grid runs on the calling thread (too short a job to share out); many designs run across
+//! rayon's threads with [`evaluate_workspaces`], each result the bits of its own sequential call.
 
 use std::mem::MaybeUninit;
 
@@ -25,8 +25,8 @@ pub const PAPER_JOINT_LIMIT_DEG: f64 = 21.0;
 ///
 /// A grid of round angles can put poses exactly on the limit: paper design 1 has two, at `phi1 = 0`,
 /// `phi2 = +-21 deg`. Without a margin, rounding decides them, and the grid kernel's paths (with and
-/// without fused multiply-adds) and the per-pose functions decided them differently: `W` depended on
-/// the CPU. With it, every path counts them as within.
+/// without fused multiply-adds) and the per-pose functions can decide them differently, so that `W` would
+/// depend on the CPU. With it, every path counts them as within.
 pub const JOINT_LIMIT_TOLERANCE: f64 = 1e-9;
 
 /// The largest spherical-joint angle that counts as within `joint_limit` (radians): the limit plus
@@ -353,11 +353,11 @@ impl Linkage {
     /// The summary of [`Linkage::evaluate_workspace`] (same bits) and, written into `joint_cos` (one entry per
     /// grid point, row-major), the cosine of each point's largest spherical-joint angle (NaN where not real).
     ///
-    /// A point is valid iff it is real and its entry is `>= cos(joint_limit_bound(joint_limit))` (to rounding: the flag is decided
-    /// without dividing by the servo angle's homogeneous norm, the entry with it, so a point within an ulp or
-    /// two of the limit may disagree), so the entries tell how far each point is from the limit: what an
-    /// optimiser needs to move a design toward a larger `W`. Allocates only the kernel's per-column tables,
-    /// not the maps.
+    /// A point is valid iff it is real and its entry is `>= cos(joint_limit_bound(joint_limit))` (to rounding:
+    /// the flag is decided without dividing by the servo angle's homogeneous norm, the entry with it, so a point
+    /// within an ulp or two of the limit may disagree), so the entries tell how far each point is from the
+    /// limit: what an optimiser needs to move a design toward a larger `W`. Allocates only the kernel's
+    /// per-column tables, not the maps.
     ///
     /// Errors: as [`Linkage::evaluate_workspace`], and [`LinkageError::InvalidParameter`] when `joint_cos` does
     /// not have one entry per grid point.
@@ -402,8 +402,8 @@ mod tests {
     }
 
     /// The portable path (separate multiply and add) and the AVX paths' flavour (fused) count the same poses,
-    /// also where a grid puts poses exactly on the joint limit (design 1 at phi1 = 0, phi2 = +-21 deg: the
-    /// portable path counted one of them out without the margin of `JOINT_LIMIT_TOLERANCE`).
+    /// also where a grid puts poses exactly on the joint limit (design 1 at phi1 = 0, phi2 = +-21 deg: without
+    /// the margin of `JOINT_LIMIT_TOLERANCE` the portable path counts one of them out).
     #[test]
     fn kernel_paths_count_the_same_poses_at_the_joint_limit() {
         let settings = WorkspaceSettings::paper();

@@ -38,7 +38,7 @@ impl LaneSums {
             let lambda = out.lambda_at::<MIRRORED>()[lane];
             let finite = lambda.is_finite();
             // A mirrored row's flags are its partner's, and so are its counts (`eval_row_portable` takes them
-            // from the partner): it adds up only what depends on its own `lambda` (2 % of the maps' time).
+            // from the partner): it adds up only what depends on its own `lambda`.
             if !MIRRORED {
                 self.n_real[lane] += (counted & out.real[lane]) as usize;
                 self.n_valid[lane] += valid as usize;
@@ -72,7 +72,7 @@ pub(super) trait RowSink {
     const EVERY_LAMBDA: bool = true;
     /// Lanes `0..n` of `out`, the batch whose first column is `start`; with `MIRRORED`, as the batch of
     /// the mirrored row (whose `lambda` is `out.lambda_mirror`, everything else the same). A flag, not a
-    /// copy of the batch with the other `lambda`: that copy was 4 % of the maps' time.
+    /// copy of the batch with the other `lambda`, which the maps would pay for on every batch.
     fn push<const MIRRORED: bool>(&mut self, start: usize, out: &Batch, n: usize);
     /// The row's totals; a mirrored row's without `n_real` and `n_valid`, which `eval_row_portable` takes
     /// from its partner.
@@ -192,8 +192,8 @@ pub(super) fn eval_row_portable<S: RowSink, M: crate::simd::MulAdd>(
     let frame = kernel.row_frame(phi1);
     // The mirror flag as a constant of each copy: a run-time flag inside the lane loops keeps the compiler
     // from vectorising them.
-    // Sinks that write maps run chunks of half the size (measured: parallel maps 0.3 us faster of 29, in 8
-    // of 8 alternations; chunks of 4 to 7 all were, and the summary is no faster with them).
+    // Sinks that write maps run chunks of half the size: smaller chunks (4 to 7 batches alike) suit them,
+    // and the summary gains nothing from them.
     const HALF: usize = CHUNK / 2;
     match (mirror.as_deref_mut(), S::MAPS) {
         (None, true) => eval_chunks::<S, M, false, HALF>(kernel, &frame, sink, None),
@@ -202,7 +202,7 @@ pub(super) fn eval_row_portable<S: RowSink, M: crate::simd::MulAdd>(
         (Some(mirror), false) => eval_chunks::<S, M, true, CHUNK>(kernel, &frame, sink, Some(mirror)),
     }
     // The totals here, in the vector code: added up outside it, by scalar loads of the lane sums that vector
-    // stores had just written, each row stalled on the stores (about a microsecond of a parallel maps call).
+    // stores have just written, each row stalls on the stores.
     let row = sink.sums();
     // The mirrored row has the same flags (see `LaneSums::add`).
     (row, mirror.map(|m| RowSums { n_real: row.n_real, n_valid: row.n_valid, ..m.sums() }))
@@ -222,8 +222,7 @@ fn eval_chunks<S: RowSink, M: crate::simd::MulAdd, const MIRROR: bool, const N: 
         kernel.servo_angles::<M, N>(frame, first, count, &mut angles);
         if S::MAPS {
             // Sinks that write maps: the chunk's batches first, then the writes. Pushed one by one, the
-            // compiler leaves stage two unvectorised (measured: three times slower). Not zeroed first: that
-            // was 6 % of the maps' time (3 KB a chunk of 8).
+            // compiler leaves stage two unvectorised. Not zeroed first: only the entries written are read.
             let mut buffer = [MaybeUninit::<Batch>::uninit(); N];
             for (i, out) in buffer.iter_mut().enumerate().take(count) {
                 out.write(kernel.finish::<M, N>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA));
@@ -231,8 +230,9 @@ fn eval_chunks<S: RowSink, M: crate::simd::MulAdd, const MIRROR: bool, const N: 
             // SAFETY: the first `count` entries have just been written.
             let buffer = unsafe { &mut *(&mut buffer[..count] as *mut [MaybeUninit<Batch>] as *mut [Batch]) };
             if S::ANGLES {
-                // The arc cosines over the whole chunk, apart from stage two, with the path's multiply-adds:
-                // the maps 6 % faster than inside stage two's lane loop and unfused (half from each, measured).
+                // The arc cosines over the whole chunk, apart from stage two, and with the path's multiply-adds:
+                // both make the maps faster (than inside stage two's lane loop, and than separate multiplies
+                // and adds).
                 for out in buffer.iter_mut() {
                     for lane in 0..LANES {
                         out.max_joint_angle[lane] = crate::simd::trig::acos::<M>(out.min_joint_cos[lane]);
@@ -243,7 +243,7 @@ fn eval_chunks<S: RowSink, M: crate::simd::MulAdd, const MIRROR: bool, const N: 
                 push(kernel, first + i, out, sink, &mut mirror);
             }
         } else {
-            // The summary alone: each batch straight to the sums, while it is in registers (15 % faster).
+            // The summary alone: each batch straight to the sums while it is in registers, not through a buffer.
             for i in 0..count {
                 push(
                     kernel,
@@ -265,8 +265,8 @@ fn push<S: RowSink>(kernel: &RowKernel, b: usize, out: &Batch, sink: &mut S, mir
         // Everything but lambda is the same at the mirrored pose, and the mirror's sink reads
         // `lambda_mirror` (`<true>`; it counts only what depends on it, see `LaneSums::add`). The summary's
         // batch, still in registers, is pushed as a copy whose `lambda` is `lambda_mirror` too, though that
-        // field is not read: pushed through the reference to it, or as a plain copy, the summary ran four
-        // times slower (its lane loops were no longer vectorised; measured both).
+        // field is not read: pushed through the reference to it, or as a plain copy, the summary's lane loops
+        // are no longer vectorised.
         if S::MAPS {
             mirror.push::<true>(b * LANES, out, kernel.lanes_in(b));
         } else {
