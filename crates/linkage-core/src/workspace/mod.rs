@@ -15,7 +15,7 @@ mod rows;
 use crate::error::{LinkageError, Result};
 use crate::geometry::Linkage;
 use crate::FootAngles;
-use rows::{eval_rows_into, JointCosOutputs, MapOutputs, MapRow, SumOutputs};
+use rows::{eval_rows_into, JointCosOutputs, MapOutputs, SumOutputs};
 
 /// Paper's spherical-joint travel, degrees (`+-21 deg`, paper section 4).
 pub const PAPER_JOINT_LIMIT_DEG: f64 = 21.0;
@@ -309,15 +309,7 @@ impl Linkage {
         if let Some(&len) = out.lengths().iter().find(|&&len| len != grid.len()) {
             return Err(crate::error::invalid("map length", len as f64, "must equal the grid size"));
         }
-        let rows = MapRow {
-            real: out.real,
-            valid: out.valid,
-            lambda: out.lambda,
-            max_joint_angle: out.max_joint_angle,
-            det_jx: out.det_jx,
-            det_jq: out.det_jq,
-        };
-        Ok(eval_rows_into(self, cos_limit, grid, mirrored, MapOutputs(rows)))
+        Ok(eval_rows_into(self, cos_limit, grid, mirrored, MapOutputs(out)))
     }
 
     fn workspace_maps(&self, settings: &WorkspaceSettings, mirrored: bool) -> Result<WorkspaceReport> {

@@ -4,7 +4,7 @@
 use std::mem::MaybeUninit;
 
 use super::kernel::{Batch, ChunkAngles, RowFrame, RowKernel, CHUNK, LANES};
-use super::{Grid, WorkspaceSummary};
+use super::{Grid, WorkspaceMapsOut, WorkspaceSummary};
 use crate::geometry::Linkage;
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -93,17 +93,8 @@ impl RowSink for SumOnly {
     }
 }
 
-/// One row of each map.
-pub(super) struct MapRow<'a> {
-    pub(super) real: &'a mut [MaybeUninit<bool>],
-    pub(super) valid: &'a mut [MaybeUninit<bool>],
-    pub(super) lambda: &'a mut [MaybeUninit<f64>],
-    pub(super) max_joint_angle: &'a mut [MaybeUninit<f64>],
-    pub(super) det_jx: &'a mut [MaybeUninit<f64>],
-    pub(super) det_jq: &'a mut [MaybeUninit<f64>],
-}
-
-pub(super) struct SumAndMaps<'a>(LaneSums, MapRow<'a>);
+/// The summary and one row of each map (a [`WorkspaceMapsOut`] of the row's entries).
+pub(super) struct SumAndMaps<'a>(LaneSums, WorkspaceMapsOut<'a>);
 impl RowSink for SumAndMaps<'_> {
     const ANGLES: bool = true;
     #[inline(always)]
@@ -313,7 +304,7 @@ impl RowOutputs for SumOutputs {
 }
 
 /// The summary and every map: the rows not yet handed out.
-pub(super) struct MapOutputs<'a>(pub(super) MapRow<'a>);
+pub(super) struct MapOutputs<'a>(pub(super) WorkspaceMapsOut<'a>);
 
 impl<'a> MapOutputs<'a> {
     /// The row of each map that `take` cuts from the rows left.
@@ -323,7 +314,7 @@ impl<'a> MapOutputs<'a> {
         flag: impl Fn(&mut &'a mut [MaybeUninit<bool>]) -> &'a mut [MaybeUninit<bool>],
     ) -> SumAndMaps<'a> {
         let m = &mut self.0;
-        let row = MapRow {
+        let row = WorkspaceMapsOut {
             real: flag(&mut m.real),
             valid: flag(&mut m.valid),
             lambda: take(&mut m.lambda),
