@@ -13,8 +13,10 @@ echo "== Rust: cargo fmt --check"
 cargo fmt --all --check
 echo "== Rust: cargo clippy (warnings are errors)"
 cargo clippy --workspace --all-targets --locked -- -D warnings
-echo "== Rust: cargo test --workspace"
-cargo test --workspace --locked
+# Tests in the release profile: the benches and the Python module are built in it too, so the three share
+# one build of the crates (and the slow tests run optimised).
+echo "== Rust: cargo test --workspace --release"
+cargo test --workspace --release --locked
 echo "== Rust: benches compile (run them with: cargo bench)"
 cargo bench --workspace --locked --no-run
 echo "== Python: linkage_rs"
