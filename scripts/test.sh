@@ -18,6 +18,6 @@ cargo clippy --workspace --all-targets --locked -- -D warnings
 echo "== Rust: cargo test --workspace --release"
 cargo test --workspace --release --locked
 echo "== Rust: benches compile (run them with: cargo bench)"
-cargo bench --workspace --locked --no-run
+cargo bench --workspace --locked --no-run --bench '*'
 echo "== Python: linkage_rs"
 bash scripts/test-python.sh
