@@ -266,73 +266,49 @@ fn push<S: RowSink>(kernel: &RowKernel, b: usize, out: &Batch, sink: &mut S, mir
     }
 }
 
-/// The first `len` entries of `rest`, which keeps what follows.
-fn take_front<'a, T>(rest: &mut &'a mut [T], len: usize) -> &'a mut [T] {
-    let (front, back) = std::mem::take(rest).split_at_mut(len);
-    *rest = back;
-    front
-}
-
-/// The last `len` entries of `rest`, which keeps what comes before.
-fn take_back<'a, T>(rest: &mut &'a mut [T], len: usize) -> &'a mut [T] {
+/// The next row of `len` entries cut from `rest`: its first entries, or with `from_back` its last; `rest`
+/// keeps the others.
+fn take_row<'a, T>(rest: &mut &'a mut [T], len: usize, from_back: bool) -> &'a mut [T] {
     let all = std::mem::take(rest);
-    let (front, back) = all.split_at_mut(all.len() - len);
-    *rest = front;
-    back
+    let at = if from_back { all.len() - len } else { len };
+    let (front, back) = all.split_at_mut(at);
+    let (row, left) = if from_back { (back, front) } else { (front, back) };
+    *rest = left;
+    row
 }
 
 /// Where a grid evaluation puts its rows' results: a [`RowSink`] per row, taken from the front (rows
 /// `0, 1, ...`) or, for the mirrored rows, from the back (rows `n - 1, n - 2, ...`).
 pub(super) trait RowOutputs {
     type Sink: RowSink;
-    /// The sink of the next row from the front.
-    fn front(&mut self, row_len: usize) -> Self::Sink;
-    /// The sink of the next row from the back.
-    fn back(&mut self, row_len: usize) -> Self::Sink;
+    /// The sink of the next row from the front, or with `from_back` from the back.
+    fn row(&mut self, row_len: usize, from_back: bool) -> Self::Sink;
 }
 
 /// The summary alone.
 pub(super) struct SumOutputs;
 impl RowOutputs for SumOutputs {
     type Sink = SumOnly;
-    fn front(&mut self, _row_len: usize) -> SumOnly {
-        SumOnly(LaneSums::default())
-    }
-    fn back(&mut self, _row_len: usize) -> SumOnly {
+    fn row(&mut self, _row_len: usize, _from_back: bool) -> SumOnly {
         SumOnly(LaneSums::default())
     }
 }
 
 /// The summary and every map: the rows not yet handed out.
 pub(super) struct MapOutputs<'a>(pub(super) WorkspaceMapsOut<'a>);
-
-impl<'a> MapOutputs<'a> {
-    /// The row of each map that `take` cuts from the rows left.
-    fn take(
-        &mut self,
-        take: impl Fn(&mut &'a mut [MaybeUninit<f64>]) -> &'a mut [MaybeUninit<f64>],
-        flag: impl Fn(&mut &'a mut [MaybeUninit<bool>]) -> &'a mut [MaybeUninit<bool>],
-    ) -> SumAndMaps<'a> {
-        let m = &mut self.0;
-        let row = WorkspaceMapsOut {
-            real: flag(&mut m.real),
-            valid: flag(&mut m.valid),
-            lambda: take(&mut m.lambda),
-            max_joint_angle: take(&mut m.max_joint_angle),
-            det_jx: take(&mut m.det_jx),
-            det_jq: take(&mut m.det_jq),
-        };
-        SumAndMaps(LaneSums::default(), row)
-    }
-}
-
 impl<'a> RowOutputs for MapOutputs<'a> {
     type Sink = SumAndMaps<'a>;
-    fn front(&mut self, row_len: usize) -> SumAndMaps<'a> {
-        self.take(|m| take_front(m, row_len), |m| take_front(m, row_len))
-    }
-    fn back(&mut self, row_len: usize) -> SumAndMaps<'a> {
-        self.take(|m| take_back(m, row_len), |m| take_back(m, row_len))
+    fn row(&mut self, len: usize, from_back: bool) -> SumAndMaps<'a> {
+        let m = &mut self.0;
+        let row = WorkspaceMapsOut {
+            real: take_row(&mut m.real, len, from_back),
+            valid: take_row(&mut m.valid, len, from_back),
+            lambda: take_row(&mut m.lambda, len, from_back),
+            max_joint_angle: take_row(&mut m.max_joint_angle, len, from_back),
+            det_jx: take_row(&mut m.det_jx, len, from_back),
+            det_jq: take_row(&mut m.det_jq, len, from_back),
+        };
+        SumAndMaps(LaneSums::default(), row)
     }
 }
 
@@ -340,11 +316,8 @@ impl<'a> RowOutputs for MapOutputs<'a> {
 pub(super) struct JointCosOutputs<'a>(pub(super) &'a mut [MaybeUninit<f64>]);
 impl<'a> RowOutputs for JointCosOutputs<'a> {
     type Sink = SumAndJointCos<'a>;
-    fn front(&mut self, row_len: usize) -> SumAndJointCos<'a> {
-        SumAndJointCos(LaneSums::default(), take_front(&mut self.0, row_len))
-    }
-    fn back(&mut self, row_len: usize) -> SumAndJointCos<'a> {
-        SumAndJointCos(LaneSums::default(), take_back(&mut self.0, row_len))
+    fn row(&mut self, len: usize, from_back: bool) -> SumAndJointCos<'a> {
+        SumAndJointCos(LaneSums::default(), take_row(&mut self.0, len, from_back))
     }
 }
 
@@ -365,8 +338,8 @@ pub(super) fn eval_rows_into<O: RowOutputs>(
     let rows: Vec<(RowSums, Option<RowSums>)> = (0..solved)
         .map(|i| {
             // Row i from the front; its partner n - 1 - i, taken in the order n - 1, n - 2, ..., from the back.
-            let mut sink = outputs.front(row_len);
-            let mut mirror = (mirrored && n - 1 - i != i).then(|| outputs.back(row_len));
+            let mut sink = outputs.row(row_len, false);
+            let mut mirror = (mirrored && n - 1 - i != i).then(|| outputs.row(row_len, true));
             eval_row(&kernel, grid.phi1.value(i), &mut sink, mirror.as_mut())
         })
         .collect();
