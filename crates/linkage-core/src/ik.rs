@@ -66,7 +66,7 @@ impl Linkage {
         // Both chains side by side, the error check after: their square roots, divisions and arctangents
         // are independent, and straight-line code lets the CPU overlap them.
         let [c1, c2] = self.chains();
-        let e = [c1.ik_coefficients(&rot.apply(&c1.spec().p)), c2.ik_coefficients(&rot.apply(&c2.spec().p))];
+        let e = [c1.ik_coefficients(&self.foot_joint(&rot, 0)), c2.ik_coefficients(&self.foot_joint(&rot, 1))];
         let disc = [discriminant(e[0]), discriminant(e[1])];
         if let Some(k) = (0..2).find(|&k| !(disc[k] >= 0.0)) {
             return Err(LinkageError::Unreachable {
@@ -87,13 +87,13 @@ impl Linkage {
     /// these are its `b1..b3` (chain of alpha1, eq. 8) and `a1..a3` (chain of alpha2, eq. 7).
     pub fn ik_coefficients(&self, phi: FootAngles) -> [[f64; 3]; 2] {
         let rot = FootRotation::new(phi);
-        self.chains().each_ref().map(|c| c.ik_coefficients(&rot.apply(&c.spec().p)))
+        [0, 1].map(|k| self.chains()[k].ik_coefficients(&self.foot_joint(&rot, k)))
     }
 
     /// The IK discriminants `e1^2 + e2^2 - e3^2` of both chains (mm^4): negative means out of reach,
     /// zero a crank in line with its rod (`det Jq = 0`).
     pub fn ik_discriminants(&self, phi: FootAngles) -> [f64; 2] {
         let rot = FootRotation::new(phi);
-        self.chains().each_ref().map(|c| discriminant(c.ik_coefficients(&rot.apply(&c.spec().p))))
+        [0, 1].map(|k| discriminant(self.chains()[k].ik_coefficients(&self.foot_joint(&rot, k))))
     }
 }

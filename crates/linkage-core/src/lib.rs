@@ -13,15 +13,18 @@ mod simd;
 pub mod workspace;
 
 pub use apps::{gait, trajectory};
-pub use model::{angles, error, geometry};
+pub use model::{angles, design_file, error, geometry, joint};
 
 pub use angles::{FootAngles, ServoAngles};
 pub use error::{ChainId, LinkageError, Result};
 pub use fk::{FkSolution, FkSolver};
 pub use gait::{GaitFit, GaitReport, GaitSample, GaitSettings, GaitSummary, OffsetFit, ScaleFit, TimeBase};
+pub use design_file::DesignFile;
 pub use geometry::{
-    Chain, ChainSpec, FootRotation, Linkage, LinkageSpec, PaperDesign, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
+    Chain, ChainOptions, ChainSpec, Linkage, LinkageSpec, PaperDesign, Travel, MAX_LENGTH_MM, MIN_LENGTH_MM,
+    PAPER_B_MM,
 };
+pub use joint::{FootRotation, Joint, JointSpec};
 pub use pose::{velocity_jacobian_from, PoseAnalysis};
 pub use trajectory::{JointKind, Trajectory};
 pub use workspace::{

@@ -33,8 +33,7 @@ pub(crate) struct PoseGeometry {
 impl PoseGeometry {
     #[inline]
     pub(crate) fn new(linkage: &Linkage, rot: FootRotation, servo_cs: [(f64, f64); 2]) -> Self {
-        let chains = linkage.chains();
-        let foot_joint = [rot.apply(&chains[0].spec().p), rot.apply(&chains[1].spec().p)];
+        let foot_joint = [linkage.foot_joint(&rot, 0), linkage.foot_joint(&rot, 1)];
         Self::with_foot_joints(linkage, rot, foot_joint, servo_cs)
     }
 
@@ -69,16 +68,16 @@ impl PoseGeometry {
         out
     }
 
-    /// `Jx = d(eq1, eq2)/d(phi1, phi2)`: `d(R p)/dphi_j = axis_j x (R p)` and `d|w|^2 = -2 w . d(R p)`.
+    /// `Jx = d(eq1, eq2)/d(q1, q2)`: a foot point `x` moves by `dx/dq1 = y x x` (joint frame) and
+    /// `dx/dq2 = a x (x - o)` with `a`, `o` the second axis and its point at the pose; `d|w|^2 = -2 w . dx`.
     #[inline]
-    pub(crate) fn jx(&self) -> Matrix2<f64> {
-        let axes = [Vector3::y(), self.rot.phi2_axis()];
+    pub(crate) fn jx(&self, linkage: &Linkage) -> Matrix2<f64> {
+        let (axis2, point2) = linkage.joint().second_axis(&self.rot);
         let mut jx = Matrix2::zeros();
         for k in 0..2 {
-            let (w, rp) = (self.rod(k), &self.foot_joint[k]);
-            for (j, axis) in axes.iter().enumerate() {
-                jx[(ROW_OF_CHAIN[k], j)] = -2.0 * w.dot(&axis.cross(rp));
-            }
+            let (w, x) = (self.rod(k), &self.foot_joint[k]);
+            jx[(ROW_OF_CHAIN[k], 0)] = -2.0 * w.dot(&Vector3::y().cross(x));
+            jx[(ROW_OF_CHAIN[k], 1)] = -2.0 * w.dot(&axis2.cross(&(x - point2)));
         }
         jx
     }
@@ -92,7 +91,7 @@ impl PoseGeometry {
             let spec = chain.spec();
             jq[(ROW_OF_CHAIN[k], k)] = 2.0 * self.rod(k).dot(&spec.n.cross(&(self.crank_joint[k] - spec.s)));
         }
-        (self.jx(), jq)
+        (self.jx(linkage), jq)
     }
 
     /// Cosines of the four spherical-joint angles, `[crank 1, foot 1, crank 2, foot 2]` (docs/model.md,
@@ -104,7 +103,7 @@ impl PoseGeometry {
             let w = self.rod(k);
             let (c, s) = self.servo_cs[k];
             let crank_housing = crate::geometry::rotate_about(&chain.spec().n, c, s, &linkage.crank_housing_at_zero[k]);
-            let foot_housing = self.rot.apply(&linkage.neutral_rod[k]);
+            let foot_housing = linkage.foot_housing[k].at(&self.rot);
             let inv_len = 1.0 / w.norm();
             out[2 * k] = (w.dot(&crank_housing) * inv_len).clamp(-1.0, 1.0);
             out[2 * k + 1] = (w.dot(&foot_housing) * inv_len).clamp(-1.0, 1.0);

@@ -1,8 +1,10 @@
 //! Every real assembly mode, by elimination to one polynomial of degree 8 (docs/model.md, Forward
 //! kinematics).
 //!
-//! For chain `k` with crank joint `q_k` (fixed by the servo angle) and foot joint `p_k`,
-//! `|q - R p|^2 = l^2` reads `q . (R p) = h`, `h = (|q|^2 + |p|^2 - l^2) / 2`. With `u = Rz(phi2) p`,
+//! For chain `k` with crank joint `q_k` (fixed by the servo angle), the foot joint in the joint frame is
+//! `Ry(phi1) u` with `u = b + cos(phi2) c + sin(phi2) s` (the joint's split of it), so
+//! `|q - Ry u|^2 = l^2` reads `q . (Ry u) = h`, `h = (|q|^2 + |u|^2 - l^2) / 2`, where `|u|^2` is affine in
+//! `(cos phi2, sin phi2)` (constant for the paper's joint, `|p|^2`).
 //! `q . (Ry(phi1) u) = cos(phi1) A + sin(phi1) B + q_y u_y`, where
 //! `A = q_x u_x + q_z u_z` and `B = q_x u_z - q_z u_x`; so each chain gives
 //! `A_k cos(phi1) + B_k sin(phi1) = C_k`, `C_k = h_k - q_y u_y`, with `A, B, C` affine in
@@ -194,15 +196,21 @@ impl<'a> Exact<'a> {
 
     fn forms(&self, closure: &Closure) -> [ChainForms; 2] {
         let mut out = [ChainForms { a: [0.0; 3], b: [0.0; 3], c: [0.0; 3] }; 2];
+        let o = self.linkage.joint().offset;
         for (k, chain) in self.linkage.chains().iter().enumerate() {
-            let spec = chain.spec();
+            // The foot joint is Ry(phi1) u, u = base + cos(phi2) across + sin(phi2) turned (joint frame).
             let q = closure.crank_joint[k];
-            let p = spec.p;
-            let h = 0.5 * (q.norm_squared() + p.norm_squared() - spec.l * spec.l);
+            let f = &self.linkage.foot[k];
+            let (y0, cu, su) = (f.base, f.across, f.turned);
+            // |u|^2 = |base|^2 + |across|^2 + 2 cos(phi2) o . across + 2 sin(phi2) o . turned (the axis part
+            // of base is across both, the offset part is o).
+            let h = 0.5 * (q.norm_squared() + y0.norm_squared() + cu.norm_squared() - chain.spec().l * chain.spec().l);
+            let xz = |v: &nalgebra::Vector3<f64>| q.x * v.x + q.z * v.z;
+            let cross = |v: &nalgebra::Vector3<f64>| q.x * v.z - q.z * v.x;
             out[k] = ChainForms {
-                a: [q.z * p.z, q.x * p.x, -q.x * p.y],
-                b: [q.x * p.z, -q.z * p.x, q.z * p.y],
-                c: [h, -q.y * p.y, -q.y * p.x],
+                a: [xz(&y0), xz(&cu), xz(&su)],
+                b: [cross(&y0), cross(&cu), cross(&su)],
+                c: [h - q.y * y0.y, o.dot(&cu) - q.y * cu.y, o.dot(&su) - q.y * su.y],
             };
         }
         out

@@ -80,7 +80,7 @@ impl FkSolver for LevenbergMarquardt<'_> {
         let mut mu = f64::NAN;
         let mut nu = 2.0;
         for iteration in 1..=st.max_iterations {
-            let j = geom.jx();
+            let j = geom.jx(self.linkage);
             // a = J^T J, g = J^T f.
             let a = j.transpose() * j;
             let g = [j[(0, 0)] * f[0] + j[(1, 0)] * f[1], j[(0, 1)] * f[0] + j[(1, 1)] * f[1]];

@@ -93,14 +93,13 @@ impl<'a> Closure<'a> {
     #[inline]
     pub fn residuals_jx(&self, rot: &FootRotation) -> ([f64; 2], Matrix2<f64>) {
         let geom = self.with_rotation(*rot);
-        (geom.residuals(self.linkage), geom.jx())
+        (geom.residuals(self.linkage), geom.jx(self.linkage))
     }
 
     /// Positions at foot rotation `rot`.
     #[inline]
     fn with_rotation(&self, rot: FootRotation) -> PoseGeometry {
-        let [ch1, ch2] = self.linkage.chains();
-        let foot_joint = [rot.apply(&ch1.spec().p), rot.apply(&ch2.spec().p)];
+        let foot_joint = [self.linkage.foot_joint(&rot, 0), self.linkage.foot_joint(&rot, 1)];
         PoseGeometry { rot, foot_joint, crank_joint: self.crank_joint, servo_cs: self.servo_cs }
     }
 

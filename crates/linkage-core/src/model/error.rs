@@ -113,6 +113,14 @@ pub enum LinkageError {
         /// What is wrong.
         message: String,
     },
+    /// A design file (or a description built like one) is wrong at one key.
+    #[error("{key}: {message}")]
+    DesignFile {
+        /// The key at fault, as the file spells it (`chain[2].rod`, `joint.axis2`, `units`).
+        key: String,
+        /// What is wrong, with the value.
+        message: String,
+    },
     /// A file could not be read or written.
     #[error("{path}: {message}")]
     Io {

@@ -21,58 +21,8 @@ pub const MAX_LENGTH_MM: f64 = 1e6;
 /// See [`MAX_LENGTH_MM`].
 pub const MIN_LENGTH_MM: f64 = 1e-6;
 
-/// Foot orientation `R(phi) = Ry(phi1) * Rz(phi2)` (paper eq. 1), kept as its sines and cosines
-/// so that a grid can reuse them.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FootRotation {
-    /// `cos phi1`
-    pub c1: f64,
-    /// `sin phi1`
-    pub s1: f64,
-    /// `cos phi2`
-    pub c2: f64,
-    /// `sin phi2`
-    pub s2: f64,
-}
-
-impl FootRotation {
-    /// The rotation of a pose.
-    #[inline]
-    pub fn new(phi: crate::FootAngles) -> Self {
-        let ([s1, s2], [c1, c2]) = crate::simd::trig::sin_cos_lanes([phi.phi1, phi.phi2]);
-        Self { c1, s1, c2, s2 }
-    }
-
-    /// `Rz(phi2) v`.
-    #[inline]
-    pub fn rz(&self, v: &Vector3<f64>) -> Vector3<f64> {
-        Vector3::new(self.c2 * v.x - self.s2 * v.y, self.s2 * v.x + self.c2 * v.y, v.z)
-    }
-
-    /// `Ry(phi1) v`.
-    #[inline]
-    pub fn ry(&self, v: &Vector3<f64>) -> Vector3<f64> {
-        Vector3::new(self.c1 * v.x + self.s1 * v.z, v.y, -self.s1 * v.x + self.c1 * v.z)
-    }
-
-    /// `R(phi) v`.
-    #[inline]
-    pub fn apply(&self, v: &Vector3<f64>) -> Vector3<f64> {
-        self.ry(&self.rz(v))
-    }
-
-    /// The axis of `phi2` in the shank frame, `Ry(phi1) z`: `dR/dphi2 v = axis2 x (R v)`.
-    #[inline]
-    pub fn phi2_axis(&self) -> Vector3<f64> {
-        Vector3::new(self.s1, 0.0, self.c1)
-    }
-
-    /// The 3x3 matrix.
-    pub fn matrix(&self) -> nalgebra::Matrix3<f64> {
-        let (c1, s1, c2, s2) = (self.c1, self.s1, self.c2, self.s2);
-        nalgebra::Matrix3::new(c1 * c2, -c1 * s2, s1, s2, c2, 0.0, -s1 * c2, s1 * s2, c1)
-    }
-}
+pub use super::joint::FootRotation;
+use super::joint::{FootVector, Joint, JointSpec};
 
 /// Rotation of `v` about the unit axis `n` by the angle whose cosine and sine are given (Rodrigues).
 #[inline]
@@ -125,7 +75,7 @@ impl From<Chain> for ChainSpec {
     }
 }
 
-fn check_vector(name: &str, v: &Vector3<f64>) -> Result<()> {
+pub(crate) fn check_vector(name: &str, v: &Vector3<f64>) -> Result<()> {
     for (k, x) in v.iter().enumerate() {
         if !x.is_finite() {
             return Err(invalid(format!("{name}[{k}]"), *x, "must be finite"));
@@ -203,56 +153,214 @@ impl Chain {
     }
 }
 
+/// How far a spherical joint may turn away from its housing axis.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Travel {
+    /// No limit.
+    Free,
+    /// At most this angle, radians, in `(0, pi)`.
+    Limit(f64),
+}
+
+/// One chain's servo convention and spherical-joint housings: what a vendor's firmware and parts add to the
+/// chain's geometry.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ChainOptions {
+    /// Reported (firmware) servo angle at `alpha = 0`, radians: `firmware = servo_sign alpha + servo_zero`.
+    pub servo_zero: f64,
+    /// `+1` or `-1`: the firmware's sense against the right-hand rule about the servo axis.
+    pub servo_sign: f64,
+    /// Crank-side housing axis (shank frame, crank at `alpha = 0`, pointing along the rod from the foot
+    /// joint to the crank joint); `None`: the rod's direction at the neutral pose.
+    pub crank_housing: Option<Vector3<f64>>,
+    /// Foot-side housing axis (shank frame, neutral pose, the same sense); `None`: the rod at neutral.
+    pub foot_housing: Option<Vector3<f64>>,
+    /// The crank-side joint's travel; `None`: the workspace settings' limit.
+    pub crank_travel: Option<Travel>,
+    /// The foot-side joint's travel; `None`: the workspace settings' limit.
+    pub foot_travel: Option<Travel>,
+}
+
+impl Default for ChainOptions {
+    fn default() -> Self {
+        Self {
+            servo_zero: 0.0,
+            servo_sign: 1.0,
+            crank_housing: None,
+            foot_housing: None,
+            crank_travel: None,
+            foot_travel: None,
+        }
+    }
+}
+
+/// Everything that describes a linkage, shank frame, mm and radians: what a design file holds besides its
+/// units and its workspace (see [`crate::design_file`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LinkageSpec {
+    /// The two-axis joint.
+    pub joint: JointSpec,
+    /// `[chain of servo 1, chain of servo 2]`.
+    pub chains: [ChainSpec; 2],
+    /// Per chain: servo convention, housings, travel.
+    #[serde(default)]
+    pub options: [ChainOptions; 2],
+    /// The two foot angles' names, for outputs and plots.
+    #[serde(default = "default_names")]
+    pub names: [String; 2],
+}
+
+fn default_names() -> [String; 2] {
+    ["phi1".to_string(), "phi2".to_string()]
+}
+
+impl LinkageSpec {
+    /// Two chains on the paper's joint, with default options.
+    pub fn paper_joint(chains: [ChainSpec; 2]) -> Self {
+        Self { joint: JointSpec::paper(), chains, options: [ChainOptions::default(); 2], names: default_names() }
+    }
+
+    /// The mirror image in the plane through the origin with normal `normal` (for example a left leg's linkage
+    /// made into the right leg's, about the shank's sagittal plane). Points are mirrored; every axis (joint
+    /// and servo) is mirrored and reversed, so that the mirrored linkage at the same angles `(q1, q2)` and
+    /// servo angles is the mirror image of this one: the same numbers describe mirror-image motions, as
+    /// anatomical angles (inversion on both feet) do. Servo conventions, travel and names are kept.
+    pub fn mirrored(&self, normal: Vector3<f64>) -> Result<Self> {
+        let n = normal.norm();
+        if !(n > 0.0 && n.is_finite()) {
+            return Err(invalid("|mirror normal|", n, "must be a non-zero vector of finite length"));
+        }
+        let n = normal / n;
+        let point = |v: &Vector3<f64>| v - n * (2.0 * n.dot(v));
+        let axis = |v: &Vector3<f64>| -point(v);
+        let joint = JointSpec { axis1: axis(&self.joint.axis1), axis2: axis(&self.joint.axis2), offset: point(&self.joint.offset) };
+        let chains = self.chains.map(|c| ChainSpec { s: point(&c.s), n: axis(&c.n), r: point(&c.r), p: point(&c.p), l: c.l });
+        let options = self.options.map(|o| ChainOptions {
+            crank_housing: o.crank_housing.map(|h| point(&h)),
+            foot_housing: o.foot_housing.map(|h| point(&h)),
+            ..o
+        });
+        Ok(Self { joint, chains, options, names: self.names.clone() })
+    }
+}
+
 /// A validated two-chain linkage with what its neutral pose fixes: the IK branch of each chain, the servo
 /// angles at the neutral pose and the spherical joints' housing axes.
 ///
-/// Invariant: both chains assemble at `phi = 0` with a positive discriminant, so the physical branch is
-/// defined. Build one with [`Linkage::new`] or [`PaperDesign::linkage`].
+/// Invariant: both chains assemble at the neutral pose with a positive discriminant, so the physical branch
+/// is defined. Build one with [`Linkage::new`] (the paper's joint), [`Linkage::from_spec`] (any joint) or
+/// [`PaperDesign::linkage`]. Every quantity is kept in the joint's frame (see [`Joint`]), which for the
+/// paper's joint is the shank frame.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "LinkageSpec", into = "LinkageSpec")]
 pub struct Linkage {
+    spec: LinkageSpec,
+    joint: Joint,
+    /// The chains in the joint frame.
     chains: [Chain; 2],
+    /// Each chain's foot joint, split for the pose's rotation.
+    pub(crate) foot: [FootVector; 2],
+    /// Each chain's foot-side housing axis (a unit direction), split for the pose's rotation.
+    pub(crate) foot_housing: [FootVector; 2],
     /// Sign of the square root that gives the physical IK root, per chain.
     pub(crate) branch: [f64; 2],
     /// Servo angles at the neutral pose.
     pub(crate) neutral_alpha: [f64; 2],
-    /// Unit rod direction (foot joint to crank joint) at the neutral pose, shank frame = foot frame there.
-    pub(crate) neutral_rod: [Vector3<f64>; 2],
-    /// The crank-side housing axis expressed at `alpha = 0`: `Rot(n, -alpha0) neutral_rod`.
+    /// The crank-side housing axis (unit) at `alpha = 0`.
     pub(crate) crank_housing_at_zero: [Vector3<f64>; 2],
-}
-
-/// Serialised form of a [`Linkage`]: its two chains (derived data is rebuilt and validated on load).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct LinkageSpec {
-    /// The chain of `alpha1`.
-    pub chain1: Chain,
-    /// The chain of `alpha2`.
-    pub chain2: Chain,
+    /// Travel of `[crank 1, foot 1, crank 2, foot 2]`; `None`: the settings' limit.
+    travel: [Option<Travel>; 4],
 }
 
 impl TryFrom<LinkageSpec> for Linkage {
     type Error = LinkageError;
     fn try_from(s: LinkageSpec) -> Result<Self> {
-        Linkage::new(s.chain1, s.chain2)
+        Linkage::from_spec(s)
     }
 }
 
 impl From<Linkage> for LinkageSpec {
     fn from(l: Linkage) -> Self {
-        let [chain1, chain2] = l.chains;
-        LinkageSpec { chain1, chain2 }
+        l.spec
+    }
+}
+
+fn housing(key: String, v: &Vector3<f64>) -> Result<Vector3<f64>> {
+    check_vector(&key, v)?;
+    let n = v.norm();
+    if !(n > 0.0) {
+        return Err(invalid(key, n, "a housing axis must be a non-zero vector"));
+    }
+    Ok(v / n)
+}
+
+fn check_travel(key: String, t: Option<Travel>) -> Result<()> {
+    match t {
+        Some(Travel::Limit(v)) if !(v > 0.0 && v < std::f64::consts::PI) => {
+            Err(invalid(key, v.to_degrees(), "a joint's travel must be in (0, 180) degrees"))
+        }
+        _ => Ok(()),
     }
 }
 
 impl Linkage {
-    /// Validate two chains (`chain1` driven by `alpha1`, `chain2` by `alpha2`) and fix the physical branch:
-    /// of the two IK roots at the neutral pose, the one nearer `alpha = 0`.
+    /// Two chains on the paper's joint (`Ry(phi1) Rz(phi2)` about the origin), with default options: see
+    /// [`Linkage::from_spec`].
     pub fn new(chain1: Chain, chain2: Chain) -> Result<Self> {
-        let chains = [chain1, chain2];
+        Self::from_spec(LinkageSpec::paper_joint([*chain1.spec(), *chain2.spec()]))
+    }
+
+    /// Validate a description and fix the physical branch: of the two IK roots at the neutral pose, the one
+    /// nearer `alpha = 0`. Errors name the part at fault (`chain[1].l`, `joint.axis2`, ...).
+    pub fn from_spec(spec: LinkageSpec) -> Result<Self> {
+        // `spec` is kept as given (axes not normalised), so that rebuilding from it gives the same bits.
+        let joint = Joint::new(spec.joint)?;
+        let name = |k: usize, e: LinkageError| match e {
+            LinkageError::InvalidParameter { name, value, requirement } => {
+                LinkageError::InvalidParameter { name: format!("chain[{}].{name}", k + 1), value, requirement }
+            }
+            other => other,
+        };
+        let mut chains = Vec::with_capacity(2);
+        for (k, c) in spec.chains.iter().enumerate() {
+            // Validated as given (the errors name what the user wrote), then in the joint frame.
+            let given = Chain::new(c.s, c.n, c.r, c.p, c.l).map_err(|e| name(k, e))?;
+            let f = |v: &Vector3<f64>| joint.to_frame(v);
+            chains.push(Chain::new(f(&c.s), f(&given.spec.n), f(&c.r), f(&c.p), c.l).map_err(|e| name(k, e))?);
+        }
+        let chains: [Chain; 2] = [chains[0].clone(), chains[1].clone()];
+        let mut travel = [None; 4];
+        let mut crank_given = [None; 2];
+        let mut foot_given = [None; 2];
+        for (k, o) in spec.options.iter().enumerate() {
+            if !(o.servo_sign == 1.0 || o.servo_sign == -1.0) {
+                return Err(invalid(format!("chain[{}].servo_sign", k + 1), o.servo_sign, "must be +1 or -1"));
+            }
+            if !(o.servo_zero.is_finite() && o.servo_zero.abs() <= 4.0 * std::f64::consts::PI) {
+                return Err(invalid(
+                    format!("chain[{}].servo_zero_deg", k + 1),
+                    o.servo_zero.to_degrees(),
+                    "must be finite and within +-720 degrees",
+                ));
+            }
+            check_travel(format!("chain[{}].crank_joint_deg", k + 1), o.crank_travel)?;
+            check_travel(format!("chain[{}].foot_joint_deg", k + 1), o.foot_travel)?;
+            travel[2 * k] = o.crank_travel;
+            travel[2 * k + 1] = o.foot_travel;
+            if let Some(h) = o.crank_housing {
+                let u = housing(format!("chain[{}].crank_housing", k + 1), &h)?;
+                crank_given[k] = Some(joint.to_frame(&u));
+            }
+            if let Some(h) = o.foot_housing {
+                let u = housing(format!("chain[{}].foot_housing", k + 1), &h)?;
+                foot_given[k] = Some(joint.to_frame(&u));
+            }
+        }
         let mut branch = [1.0; 2];
         let mut neutral_alpha = [0.0; 2];
-        let mut neutral_rod = [Vector3::zeros(); 2];
+        let mut foot = [joint.foot_vector(&Vector3::zeros(), true); 2];
+        let mut foot_housing = foot;
         let mut crank_housing_at_zero = [Vector3::zeros(); 2];
         for (k, chain) in chains.iter().enumerate() {
             let id = ChainId::BOTH[k];
@@ -269,46 +377,118 @@ impl Linkage {
             branch[k] = sign;
             neutral_alpha[k] = alpha0;
             let rod = chain.crank_tip(alpha0) - p;
-            let rod_len = rod.norm();
-            neutral_rod[k] = rod / rod_len;
+            let neutral_rod = rod / rod.norm();
             let (s0, c0) = alpha0.sin_cos();
-            crank_housing_at_zero[k] = rotate_about(&chain.spec.n, c0, -s0, &neutral_rod[k]);
+            crank_housing_at_zero[k] =
+                crank_given[k].unwrap_or_else(|| rotate_about(&chain.spec.n, c0, -s0, &neutral_rod));
+            foot[k] = joint.foot_vector(&p, true);
+            foot_housing[k] = joint.foot_vector(&foot_given[k].unwrap_or(neutral_rod), false);
         }
-        Ok(Self { chains, branch, neutral_alpha, neutral_rod, crank_housing_at_zero })
+        Ok(Self { spec, joint, chains, foot, foot_housing, branch, neutral_alpha, crank_housing_at_zero, travel })
     }
 
-    /// Whether the second chain is the first one mirrored in the plane `z = 0` (the paper's designs, and
-    /// any linkage built that way): then chain 2 at the pose `(-phi1, phi2)` is chain 1 at `(phi1, phi2)`
-    /// with the same servo angle, and a grid symmetric in `phi1` needs only half its rows solved.
+    /// Whether the second chain is the first one mirrored in the joint frame's plane `z = 0` (the paper's
+    /// designs, and any linkage built that way on a joint with perpendicular axes and its offset in that
+    /// plane): then chain 2 at the pose `(-q1, q2)` is chain 1 at `(q1, q2)` with the same servo angle, and a
+    /// grid symmetric in `q1` needs only half its rows solved.
     ///
     /// Mirroring `z` reverses the sense of rotation, so the mirrored servo axis is `-M n`. The measured
     /// chains must mirror exactly; the quantities derived from them (branch, housings) to rounding.
     pub(crate) fn is_z_mirror_symmetric(&self) -> bool {
         let mirror = |v: &Vector3<f64>| Vector3::new(v.x, v.y, -v.z);
         let [a, b] = [self.chains[0].spec, self.chains[1].spec];
+        let joint_mirrors = self.joint.is_perpendicular() && self.joint.offset.z == 0.0;
         let chains_mirror =
             b.s == mirror(&a.s) && b.r == mirror(&a.r) && b.p == mirror(&a.p) && b.n == -mirror(&a.n) && b.l == a.l;
+        let travel_mirrors = self.travel[0] == self.travel[2] && self.travel[1] == self.travel[3];
         let close = |u: &Vector3<f64>, v: &Vector3<f64>| (u - v).norm() <= 1e-12;
-        chains_mirror
+        joint_mirrors
+            && chains_mirror
+            && travel_mirrors
             && self.branch[0] == self.branch[1]
             && (self.neutral_alpha[0] - self.neutral_alpha[1]).abs() <= 1e-12
-            && close(&self.neutral_rod[1], &mirror(&self.neutral_rod[0]))
+            && close(&self.foot_housing[1].neutral(), &mirror(&self.foot_housing[0].neutral()))
             && close(&self.crank_housing_at_zero[1], &mirror(&self.crank_housing_at_zero[0]))
     }
 
-    /// The two chains: `[chain of alpha1, chain of alpha2]`.
+    /// The two chains in the joint frame (the shank frame for the paper's joint): `[chain of alpha1, chain of
+    /// alpha2]`. [`Linkage::spec`] has them as given.
     pub fn chains(&self) -> &[Chain; 2] {
         &self.chains
     }
 
-    /// One chain.
+    /// One chain, joint frame.
     pub fn chain(&self, id: ChainId) -> &Chain {
         &self.chains[id.index()]
+    }
+
+    /// The description this linkage was built from, as given (shank frame).
+    pub fn spec(&self) -> &LinkageSpec {
+        &self.spec
+    }
+
+    /// The two-axis joint.
+    pub fn joint(&self) -> &Joint {
+        &self.joint
+    }
+
+    /// The foot angles' names (`["phi1", "phi2"]` unless the design names them).
+    pub fn angle_names(&self) -> &[String; 2] {
+        &self.spec.names
+    }
+
+    /// Foot joint `k` at the pose `rot`, joint frame.
+    #[inline]
+    pub(crate) fn foot_joint(&self, rot: &FootRotation, k: usize) -> Vector3<f64> {
+        self.foot[k].at(rot)
     }
 
     /// Servo angles at the neutral pose (`phi = 0`); zero for the paper's designs.
     pub fn neutral_servo_angles(&self) -> crate::ServoAngles {
         crate::ServoAngles::new(self.neutral_alpha[0], self.neutral_alpha[1])
+    }
+
+    /// Model servo angles (right-hand rule about each servo axis, zero at the chain's stated crank tip) in the
+    /// firmware's convention: `servo_sign alpha + servo_zero`, radians.
+    pub fn to_firmware(&self, alpha: crate::ServoAngles) -> crate::ServoAngles {
+        let [a, b] = &self.spec.options;
+        crate::ServoAngles::new(a.servo_sign * alpha.alpha1 + a.servo_zero, b.servo_sign * alpha.alpha2 + b.servo_zero)
+    }
+
+    /// The inverse of [`Linkage::to_firmware`].
+    pub fn from_firmware(&self, firmware: crate::ServoAngles) -> crate::ServoAngles {
+        let [a, b] = &self.spec.options;
+        crate::ServoAngles::new(
+            (firmware.alpha1 - a.servo_zero) * a.servo_sign,
+            (firmware.alpha2 - b.servo_zero) * b.servo_sign,
+        )
+    }
+
+    /// `[servo_sign of chain 1, of chain 2]`: firmware rates and torques are the model's times these.
+    pub fn servo_signs(&self) -> [f64; 2] {
+        self.spec.options.each_ref().map(|o| o.servo_sign)
+    }
+
+    /// The travel limit of each spherical joint, `[crank 1, foot 1, crank 2, foot 2]`, radians: the design's
+    /// own where it has one (`INFINITY` where free), else `default`.
+    pub fn joint_limits(&self, default: f64) -> [f64; 4] {
+        self.travel.map(|t| match t {
+            None => default,
+            Some(Travel::Free) => f64::INFINITY,
+            Some(Travel::Limit(v)) => v,
+        })
+    }
+
+    /// Whether each joint angle (`[crank 1, foot 1, crank 2, foot 2]`, radians) is within its limit (to
+    /// [`crate::JOINT_LIMIT_TOLERANCE`]); `default` for the joints without their own.
+    pub fn joints_within(&self, angles: &[f64; 4], default: f64) -> bool {
+        let limits = self.joint_limits(default);
+        (0..4).all(|i| angles[i] <= crate::joint_limit_bound(limits[i]))
+    }
+
+    /// Whether the design sets every joint's travel itself (then the settings' limit is not used).
+    pub fn has_own_joint_limits(&self) -> bool {
+        self.travel.iter().all(|t| t.is_some())
     }
 }
 

@@ -2,5 +2,7 @@
 //! errors.
 
 pub mod angles;
+pub mod design_file;
 pub mod error;
 pub mod geometry;
+pub mod joint;

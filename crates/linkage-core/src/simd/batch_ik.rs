@@ -134,12 +134,12 @@ impl Linkage {
             }
         }
         let [c0, c1] = self.chains();
-        let (p0, p1) = (c0.spec().p, c1.spec().p);
+        let (p0, p1) = (self.foot[0], self.foot[1]);
         // Both chains in one loop body: each is a long chain of dependent steps (square root, division,
         // polynomial), and two independent ones per iteration give the out-of-order core work to overlap.
         for i in 0..n {
             let rot = FootRotation { c1: cos[0][i], s1: sin[0][i], c2: cos[1][i], s2: sin[1][i] };
-            let e = [c0.ik_coefficients(&rot.apply(&p0)), c1.ik_coefficients(&rot.apply(&p1))];
+            let e = [c0.ik_coefficients(&p0.at(&rot)), c1.ik_coefficients(&p1.at(&rot))];
             for k in 0..2 {
                 let disc = discriminant(e[k]);
                 // NaN marks an unreachable chain.

@@ -2,10 +2,12 @@
 //! so that the compiler can vectorise it. Every formula here is the one of `pose.rs` / `ik.rs`,
 //! rewritten over lanes; `tests/core/workspace.rs` checks it pose by pose against [`Linkage::analyze`].
 //!
-//! What the grid lets us precompute: per column, `Rz(phi2) p` and `Rz(phi2) u0` of each chain; per row, the
-//! base's vectors seen from the foot, turned by `Ry(phi1)^T` ([`RowFrame`]). Working in the foot's frame
-//! leaves no rotation per pose, and because `Rz(phi2)` keeps `z`, every `z` component a pose needs is a
-//! row constant. Per chain, the crank and the crank housing are split along and across the servo axis. The
+//! The kernel's frame is the foot's, turned so that the second axis is `z` (see `RowKernel::new`): there a
+//! foot point is `G o + Rz(q2) G (p - o)` (`G` the fixed turn taking the joint frame's `axis2` to `z`, `o` the
+//! offset), and a base vector `v` is `G Ry(q1)^T v`. What the grid lets us precompute: per column,
+//! `Rz(q2) G (p - o)` and `Rz(q2) G u0` of each chain; per row, the base's vectors turned ([`RowFrame`]).
+//! Working in the foot's frame leaves no rotation per pose, and because `Rz(q2)` keeps `z`, every `z`
+//! component a pose needs is a row constant. Per chain, the crank and the crank housing are split along and across the servo axis. The
 //! servo angle itself is never needed: its cosine and sine follow from `t = tan(alpha / 2) = num / den` as
 //! `(den^2 - num^2, 2 num den) / (den^2 + num^2)`.
 
@@ -40,13 +42,16 @@ struct ChainConsts {
     h_nx: [f64; 3],
     /// `r_perp . h_perp`, which equals `(n x r) . (n x h)` (see [`RowKernel::chain_row`]).
     crank_offset: f64,
-    /// `z` of the foot joint `p` and of the foot housing `u0` (kept by `Rz(phi2)`).
+    /// `z` of `G (p - o)` and of the foot housing `G u0` (kept by `Rz(q2)`), and of the foot joint itself.
     p_z: f64,
     u_z: f64,
+    x_z: f64,
     /// `1 / l`: `|w| = l` on the IK solution, so `w . h / l` is the joint angle's cosine.
     inv_l: f64,
-    /// `cos(joint limit) l`: a joint is within the limit where `w . h >= cos(limit) l`.
-    limit_l: f64,
+    /// `cos(joint limit) l` of the crank-side and the foot-side joint: a joint is within its limit where
+    /// `w . h >= cos(limit) l` (`-inf` for a free joint).
+    crank_limit_l: f64,
+    foot_limit_l: f64,
 }
 
 /// One chain's constants for one row, in the foot's frame (each base vector `v` turned to `Ry(phi1)^T v`).
@@ -90,6 +95,13 @@ struct ChainColumns {
 #[derive(Debug, Clone)]
 pub(crate) struct RowKernel {
     chains: [ChainConsts; 2],
+    /// `G` as the cosine and sine of the joint axes' angle `b`: `G v = (v_x, sin b v_y - cos b v_z,
+    /// cos b v_y + sin b v_z)`; the identity for perpendicular axes.
+    axes_cos_sin: [f64; 2],
+    /// `G o`, the offset in the kernel's frame.
+    offset: [f64; 3],
+    /// `(y, z)` of `G y`, the first axis in the kernel's frame (its `x` is zero).
+    first_axis: [f64; 2],
     /// Per batch of columns, both chains' [`ChainColumns`]: one allocation, in the order the rows read them.
     columns: Vec<[ChainColumns; 2]>,
     n_columns: usize,
@@ -172,7 +184,23 @@ fn arr(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
 }
 
 impl RowKernel {
-    pub(crate) fn new(linkage: &Linkage, phi2: &Axis, cos_limit: f64) -> Self {
+    /// The kernel of `linkage` on the columns `phi2`, with `joint_limit` (radians) for the joints whose
+    /// travel the design does not set.
+    pub(crate) fn new(linkage: &Linkage, phi2: &Axis, joint_limit: f64) -> Self {
+        let joint = linkage.joint();
+        let [cos_b, sin_b] = [joint.axis2.y, joint.axis2.z];
+        let turn_g = |v: &nalgebra::Vector3<f64>| nalgebra::Vector3::new(v.x, sin_b * v.y - cos_b * v.z, cos_b * v.y + sin_b * v.z);
+        let offset = turn_g(&joint.offset);
+        let cos_limits = linkage.joint_limits(joint_limit).map(|lim| {
+            if lim.is_finite() {
+                crate::joint_limit_bound(lim).cos()
+            } else {
+                f64::NEG_INFINITY
+            }
+        });
+        let feet = [0, 1].map(|k| {
+            (turn_g(&(linkage.chains()[k].spec().p - joint.offset)), turn_g(&linkage.foot_housing[k].neutral()))
+        });
         let chains = std::array::from_fn(|k| {
             // The chain's own split of the crank (the scalar IK's), so both solve the same numbers.
             let c = &linkage.chains()[k];
@@ -190,15 +218,23 @@ impl RowKernel {
                 h_perp: arr(&(h - h_par)),
                 h_nx: arr(&n.cross(&h)),
                 crank_offset: c.r_perp.dot(&(h - h_par)),
-                p_z: s.p.z,
-                u_z: linkage.neutral_rod[k].z,
+                p_z: feet[k].0.z,
+                u_z: feet[k].1.z,
+                x_z: feet[k].0.z + offset.z,
                 inv_l: 1.0 / s.l,
-                limit_l: cos_limit * s.l,
+                crank_limit_l: cos_limits[2 * k] * s.l,
+                foot_limit_l: cos_limits[2 * k + 1] * s.l,
             }
         });
-        let feet = [0, 1].map(|k| (arr(&linkage.chains()[k].spec().p), arr(&linkage.neutral_rod[k])));
-        let columns = column_tables(&feet, phi2);
-        Self { chains, columns, n_columns: phi2.len }
+        let columns = column_tables(&feet.map(|(p, u)| (arr(&p), arr(&u))), phi2);
+        Self {
+            chains,
+            axes_cos_sin: [cos_b, sin_b],
+            offset: arr(&offset),
+            first_axis: [sin_b, cos_b],
+            columns,
+            n_columns: phi2.len,
+        }
     }
 
     /// The row constants of `phi1`.
@@ -211,10 +247,18 @@ impl RowKernel {
     /// Chain `k`'s [`ChainFrame`] for the row whose `phi1` has cosine `c1` and sine `s1`.
     #[inline(always)]
     fn chain_frame(&self, k: usize, c1: f64, s1: f64) -> ChainFrame {
-        // Ry(phi1)^T v: the foot's pose is R = Ry(phi1) Rz(phi2), so R p . v = Rz(phi2) p . Ry(phi1)^T v.
-        let turn = |v: &[f64; 3]| [c1 * v[0] - s1 * v[2], v[1], s1 * v[0] + c1 * v[2]];
+        // G Ry(q1)^T v: the foot joint is Ry(q1) G^T x for x in the kernel's frame, so x . (G Ry(q1)^T v) is
+        // its dot product with v.
+        let [cos_b, sin_b] = self.axes_cos_sin;
+        let turn = |v: &[f64; 3]| {
+            let t = [c1 * v[0] - s1 * v[2], v[1], s1 * v[0] + c1 * v[2]];
+            [t[0], sin_b * t[1] - cos_b * t[2], cos_b * t[1] + sin_b * t[2]]
+        };
         let ch = &self.chains[k];
-        let centre = turn(&ch.centre);
+        let o = &self.offset;
+        let turned = turn(&ch.centre);
+        // d = centre - (G o + Rz(q2) G (p - o)): the offset goes with the centre.
+        let centre = [turned[0] - o[0], turned[1] - o[1], turned[2] - o[2]];
         let (r_perp, nxr) = (turn(&ch.r_perp), turn(&ch.nxr));
         let (two_nxr, two_rperp) = (nxr.map(|x| 2.0 * x), r_perp.map(|x| 2.0 * x));
         let d_z = centre[2] - ch.p_z;
@@ -336,12 +380,16 @@ impl RowKernel {
         // The foot housing, which the foot's frame leaves at Rz(phi2) u0: its cosine is w . u / (l norm). So
         // both joints' products carry one factor norm.
         let foot = M::madd(w[0], cux[lane], M::madd(w[1], cuy[lane], w[2] * ch.u_z));
-        let limit_n = ch.limit_l * n;
-        let within = (crank >= limit_n) & (foot >= limit_n);
+        let within = (crank >= ch.crank_limit_l * n) & (foot >= ch.foot_limit_l * n);
         let cos_n = lesser(crank, foot) * ch.inv_l;
-        // In the foot's frame d(R p)/d phi1 = y x p and d(R p)/d phi2 = z x p: Jx's row is
-        // -2 (w . (y x p), w . (z x p)).
-        let jx = [M::madd(w[0], ch.p_z, -(w[2] * px)), M::madd(w[1], px, -(w[0] * py))];
+        // In the kernel's frame a foot joint x = G o + P (P = Rz(q2) G (p - o)) moves by dx/dq1 = g x x, with
+        // g = G y = (0, g_y, g_z), and by dx/dq2 = z x P: Jx's row is -2 (w . (g x x), w . (z x P)), and
+        // w . (g x x) = g_y (w_x x_z - w_z x_x) + g_z (w_y x_x - w_x x_y).
+        let ([g_y, g_z], o) = (self.first_axis, &self.offset);
+        let (xx, xy) = (px + o[0], py + o[1]);
+        let about_y = M::madd(w[0], ch.x_z, -(w[2] * xx));
+        let about_z = M::madd(w[1], xx, -(w[0] * xy));
+        let jx = [M::madd(g_y, about_y, g_z * about_z), M::madd(w[1], px, -(w[0] * py))];
         ChainRow { jx, jq: servo.g[lane], norm: n, within, cos_n }
     }
 

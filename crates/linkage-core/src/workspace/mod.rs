@@ -136,7 +136,8 @@ impl Grid {
 pub struct WorkspaceSettings {
     /// The poses to evaluate.
     pub grid: Grid,
-    /// Largest allowed spherical-joint angle, radians.
+    /// Largest allowed spherical-joint angle, radians, for the joints whose travel the design does not set;
+    /// `INFINITY` for no limit.
     pub joint_limit: f64,
 }
 
@@ -247,12 +248,13 @@ pub fn evaluate_workspaces(linkages: &[Linkage], settings: &WorkspaceSettings) -
     linkages.par_iter().map(|l| l.evaluate_workspace(settings)).collect()
 }
 
+/// The settings' joint limit, radians, once they are checked: in `(0, pi)`, or `INFINITY` (no limit).
 fn check_settings(settings: &WorkspaceSettings) -> Result<f64> {
     let lim = settings.joint_limit;
-    if !(lim.is_finite() && lim > 0.0 && lim < std::f64::consts::PI) {
-        return Err(crate::error::invalid("joint_limit", lim.to_degrees(), "must be in (0, 180) degrees"));
+    if !(lim == f64::INFINITY || (lim.is_finite() && lim > 0.0 && lim < std::f64::consts::PI)) {
+        return Err(crate::error::invalid("joint_limit", lim.to_degrees(), "must be in (0, 180) degrees, or none"));
     }
-    Ok(joint_limit_bound(lim).cos())
+    Ok(lim)
 }
 
 impl Linkage {
@@ -274,9 +276,9 @@ impl Linkage {
     /// # Ok::<(), linkage_core::LinkageError>(())
     /// ```
     pub fn evaluate_workspace(&self, settings: &WorkspaceSettings) -> Result<WorkspaceSummary> {
-        let cos_limit = check_settings(settings)?;
+        let joint_limit = check_settings(settings)?;
         let grid = &settings.grid;
-        Ok(eval_rows_into(self, cos_limit, grid, self.mirrored_rows(grid), SumOutputs))
+        Ok(eval_rows_into(self, joint_limit, grid, self.mirrored_rows(grid), SumOutputs))
     }
 
     /// The summary and every per-point map (real, valid, `lambda`, largest joint angle, `det Jx`, `det Jq`).
@@ -294,28 +296,28 @@ impl Linkage {
         settings: &WorkspaceSettings,
         out: WorkspaceMapsOut<'_>,
     ) -> Result<WorkspaceSummary> {
-        let cos_limit = check_settings(settings)?;
-        self.workspace_maps_into(&settings.grid, cos_limit, self.mirrored_rows(&settings.grid), out)
+        let joint_limit = check_settings(settings)?;
+        self.workspace_maps_into(&settings.grid, joint_limit, self.mirrored_rows(&settings.grid), out)
     }
 
-    /// The maps on `grid` with joints limited to `cos_limit` (from [`check_settings`]).
+    /// The maps on `grid` with joints limited to `joint_limit` (radians, from [`check_settings`]).
     fn workspace_maps_into(
         &self,
         grid: &Grid,
-        cos_limit: f64,
+        joint_limit: f64,
         mirrored: bool,
         out: WorkspaceMapsOut<'_>,
     ) -> Result<WorkspaceSummary> {
         if let Some(&len) = out.lengths().iter().find(|&&len| len != grid.len()) {
             return Err(crate::error::invalid("map length", len as f64, "must equal the grid size"));
         }
-        Ok(eval_rows_into(self, cos_limit, grid, mirrored, MapOutputs(out)))
+        Ok(eval_rows_into(self, joint_limit, grid, mirrored, MapOutputs(out)))
     }
 
     fn workspace_maps(&self, settings: &WorkspaceSettings, mirrored: bool) -> Result<WorkspaceReport> {
         // Written in place of zeroed memory: the maps are a third of a megabyte per call. Bad settings are
         // refused before anything is allocated.
-        let cos_limit = check_settings(settings)?;
+        let joint_limit = check_settings(settings)?;
         let n = settings.grid.len();
         let (mut real, mut valid) = (Vec::with_capacity(n), Vec::with_capacity(n));
         let (mut lambda, mut max_joint_angle) = (Vec::with_capacity(n), Vec::with_capacity(n));
@@ -328,7 +330,7 @@ impl Linkage {
             det_jx: &mut det_jx.spare_capacity_mut()[..n],
             det_jq: &mut det_jq.spare_capacity_mut()[..n],
         };
-        let summary = self.workspace_maps_into(&settings.grid, cos_limit, mirrored, out)?;
+        let summary = self.workspace_maps_into(&settings.grid, joint_limit, mirrored, out)?;
         // SAFETY: `workspace_maps_into` returned Ok, so it wrote the first `n` entries of every map.
         unsafe {
             real.set_len(n);
@@ -358,14 +360,14 @@ impl Linkage {
         settings: &WorkspaceSettings,
         joint_cos: &mut [f64],
     ) -> Result<WorkspaceSummary> {
-        let cos_limit = check_settings(settings)?;
+        let joint_limit = check_settings(settings)?;
         let grid = &settings.grid;
         if joint_cos.len() != grid.len() {
             return Err(crate::error::invalid("joint_cos length", joint_cos.len() as f64, "must equal the grid size"));
         }
         // SAFETY: the row sinks write only initialised values.
         let joint_cos = unsafe { crate::as_uninit_mut(joint_cos) };
-        Ok(eval_rows_into(self, cos_limit, grid, self.mirrored_rows(grid), JointCosOutputs(joint_cos)))
+        Ok(eval_rows_into(self, joint_limit, grid, self.mirrored_rows(grid), JointCosOutputs(joint_cos)))
     }
 
     /// The real-solution map (paper Fig. 4, light region): `true` where both chains have real IK, row-major.

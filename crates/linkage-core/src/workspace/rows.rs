@@ -326,7 +326,7 @@ impl<'a> RowOutputs for JointCosOutputs<'a> {
 /// (the centre row of an odd count has none). `outputs` holds exactly one row per grid row.
 pub(super) fn eval_rows_into<O: RowOutputs>(
     linkage: &Linkage,
-    cos_limit: f64,
+    joint_limit: f64,
     grid: &Grid,
     mirrored: bool,
     mut outputs: O,
@@ -334,7 +334,7 @@ pub(super) fn eval_rows_into<O: RowOutputs>(
     let n = grid.phi1.len;
     let row_len = grid.phi2.len;
     let solved = if mirrored { n.div_ceil(2) } else { n };
-    let kernel = RowKernel::new(linkage, &grid.phi2, cos_limit);
+    let kernel = RowKernel::new(linkage, &grid.phi2, joint_limit);
     let rows: Vec<(RowSums, Option<RowSums>)> = (0..solved)
         .map(|i| {
             // Row i from the front; its partner n - 1 - i, taken in the order n - 1, n - 2, ..., from the back.

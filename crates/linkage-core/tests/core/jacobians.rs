@@ -115,7 +115,8 @@ fn joint_angles_match_a_direct_construction_for_the_paper_design() {
     let angle = |u: Vector3<f64>, v: Vector3<f64>| (u.dot(&v) / (u.norm() * v.norm())).clamp(-1.0, 1.0).acos();
     for phi in poses(26, 300, 25.0) {
         let Ok(pose) = l.analyze(phi) else { continue };
-        let rot = linkage_core::FootRotation::new(phi).matrix();
+        let rot = linkage_core::nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), phi.phi1)
+            * linkage_core::nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), phi.phi2);
         for (k, (alpha, z)) in [(pose.alpha.alpha1, d.b), (pose.alpha.alpha2, -d.b)].into_iter().enumerate() {
             let q =
                 Vector3::new(d.l2, -d.c, z) + Vector3::new(-(d.a + d.c) * alpha.sin(), (d.a + d.c) * alpha.cos(), 0.0);

@@ -1,0 +1,469 @@
+//! The design file: a linkage, its limits and its workspace grid as TOML (or JSON with the same keys),
+//! degrees and millimetres (or metres). A stable contract: docs/design-file.md describes every key.
+//!
+//! Reading validates every key and names it in the error ([`LinkageError::DesignFile`]); unknown keys are
+//! errors. [`DesignFile::linkage`] and [`DesignFile::workspace_settings`] build the model's types.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{LinkageError, Result};
+use crate::geometry::{ChainOptions, ChainSpec, Linkage, LinkageSpec, PaperDesign, Travel};
+use crate::joint::JointSpec;
+use crate::workspace::{Axis, Grid, WorkspaceSettings, PAPER_JOINT_LIMIT_DEG};
+
+/// A whole design file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesignFile {
+    /// A label for people.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// `"mm"` (the default) or `"m"`: the unit of every length in the file.
+    #[serde(default = "default_units")]
+    pub units: String,
+    /// The two-axis joint between shank and foot.
+    #[serde(default)]
+    pub joint: JointFile,
+    /// Exactly two chains; the first drives servo 1.
+    #[serde(default)]
+    pub chain: Vec<ChainFile>,
+    /// Spherical-joint travel and housings.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limits: Option<LimitsFile>,
+    /// The grid `W` and `eta` are measured on.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub workspace: Option<WorkspaceFile>,
+}
+
+fn default_units() -> String {
+    "mm".into()
+}
+
+/// `[joint]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointFile {
+    /// First axis, fixed in the shank, through the origin.
+    #[serde(default = "y_axis")]
+    pub axis1: [f64; 3],
+    /// Second axis, fixed in the foot, at the neutral pose.
+    #[serde(default = "z_axis")]
+    pub axis2: [f64; 3],
+    /// A point on the second axis at the neutral pose (shank frame).
+    #[serde(default)]
+    pub offset: [f64; 3],
+    /// The two foot angles' names.
+    #[serde(default = "default_names")]
+    pub names: [String; 2],
+}
+
+fn y_axis() -> [f64; 3] {
+    [0.0, 1.0, 0.0]
+}
+fn z_axis() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
+}
+fn default_names() -> [String; 2] {
+    ["phi1".into(), "phi2".into()]
+}
+
+impl Default for JointFile {
+    fn default() -> Self {
+        Self { axis1: y_axis(), axis2: z_axis(), offset: [0.0; 3], names: default_names() }
+    }
+}
+
+/// One `[[chain]]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChainFile {
+    /// A point on the servo axis (shank frame).
+    pub axis_point: [f64; 3],
+    /// Servo axis; a positive servo angle turns by the right-hand rule about it.
+    pub axis: [f64; 3],
+    /// Crank-side spherical joint centre at servo angle 0 (shank frame).
+    pub crank_tip: [f64; 3],
+    /// Foot-side spherical joint centre at the neutral pose (shank frame).
+    pub foot_joint: [f64; 3],
+    /// Rod length between the joint centres; default `|crank_tip - foot_joint|`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rod: Option<f64>,
+    /// Reported servo angle = `servo_sign * alpha + servo_zero_deg`, degrees.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub servo_zero_deg: f64,
+    /// `+1` or `-1`.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub servo_sign: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
+}
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+/// A travel limit: degrees, or the word `"none"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum LimitValue {
+    /// Degrees.
+    Degrees(f64),
+    /// `"none"`: no limit.
+    Word(String),
+}
+
+/// `[limits]`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsFile {
+    /// Every spherical joint without its own limit; default 21 degrees (the paper's parts).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_deg: Option<LimitValue>,
+    /// Per chain (none or exactly two, in chain order): each joint's own travel and housing axis.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub chain: Vec<ChainLimitsFile>,
+}
+
+/// One `[[limits.chain]]`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChainLimitsFile {
+    /// The crank-side joint's travel.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crank_joint_deg: Option<LimitValue>,
+    /// The foot-side joint's travel.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub foot_joint_deg: Option<LimitValue>,
+    /// The crank-side housing axis at servo angle 0, pointing along the rod from the foot joint to the
+    /// crank joint (shank frame); default: the rod's direction at the neutral pose.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crank_housing: Option<[f64; 3]>,
+    /// The foot-side housing axis at the neutral pose (shank frame, the same sense); default: the rod.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub foot_housing: Option<[f64; 3]>,
+}
+
+/// `[workspace]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorkspaceFile {
+    /// `[min, max]` of the first angle, degrees.
+    pub q1_deg: [f64; 2],
+    /// `[min, max]` of the second angle, degrees.
+    pub q2_deg: [f64; 2],
+    /// Grid step, degrees.
+    pub step_deg: f64,
+}
+
+fn key_error(key: impl Into<String>, message: impl Into<String>) -> LinkageError {
+    LinkageError::DesignFile { key: key.into(), message: message.into() }
+}
+
+fn vector(key: &str, v: [f64; 3], scale: f64) -> Result<Vector3<f64>> {
+    for (k, x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(key_error(format!("{key}[{k}]"), format!("must be a finite number (got {x})")));
+        }
+        if !((x * scale).abs() <= crate::MAX_LENGTH_MM) {
+            return Err(key_error(format!("{key}[{k}]"), format!("must be at most 1e6 mm in size (got {x})")));
+        }
+    }
+    Ok(Vector3::from(v) * scale)
+}
+
+fn direction(key: &str, v: [f64; 3]) -> Result<Vector3<f64>> {
+    let u = vector(key, v, 1.0)?;
+    if !(u.norm() > 0.0) {
+        return Err(key_error(key, "must be a non-zero vector (got [0, 0, 0])"));
+    }
+    Ok(u)
+}
+
+fn travel(key: &str, v: &Option<LimitValue>) -> Result<Option<Travel>> {
+    match v {
+        None => Ok(None),
+        Some(LimitValue::Word(w)) if w == "none" => Ok(Some(Travel::Free)),
+        Some(LimitValue::Word(w)) => Err(key_error(key, format!("must be degrees or \"none\" (got {w:?})"))),
+        Some(LimitValue::Degrees(d)) if d.is_finite() && *d > 0.0 && *d < 180.0 => {
+            Ok(Some(Travel::Limit(d.to_radians())))
+        }
+        Some(LimitValue::Degrees(d)) => Err(key_error(key, format!("must be in (0, 180) degrees (got {d})"))),
+    }
+}
+
+fn limit_value(t: Option<Travel>) -> Option<LimitValue> {
+    t.map(|t| match t {
+        Travel::Free => LimitValue::Word("none".into()),
+        Travel::Limit(v) => LimitValue::Degrees(v.to_degrees()),
+    })
+}
+
+/// An error from building the model, in the file's words.
+fn in_file(e: LinkageError) -> LinkageError {
+    match e {
+        LinkageError::InvalidParameter { name, value, requirement } => {
+            let (chain, part) = name.split_once('.').unwrap_or(("", name.as_str()));
+            let file_key = match part.split('[').next().unwrap_or(part) {
+                "s" => "axis_point",
+                "n" | "|n|" => "axis",
+                "r" | "|r across n|" => "crank_tip",
+                "p" => "foot_joint",
+                "l" => "rod",
+                _ => part,
+            };
+            let key = if chain.is_empty() { file_key.to_string() } else { format!("{chain}.{file_key}") };
+            key_error(key, format!("{requirement} (got {value})"))
+        }
+        LinkageError::NeutralNotAssembled { chain, discriminant } => key_error(
+            format!("chain[{}]", chain.index() + 1),
+            format!(
+                "does not assemble at the neutral pose: the rod cannot span the crank circle and the foot joint \
+                 (IK discriminant {discriminant:.6e} must be > 0)"
+            ),
+        ),
+        other => other,
+    }
+}
+
+impl DesignFile {
+    /// Parse TOML; every error names the key (and the line).
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        toml::from_str(text).map_err(|e| key_error("design file", e.to_string().trim_end().to_string()))
+    }
+
+    /// Parse JSON with the same keys.
+    pub fn from_json_str(text: &str) -> Result<Self> {
+        serde_json::from_str(text).map_err(|e| key_error("design file", e.to_string()))
+    }
+
+    /// Read a file: JSON if its name ends in `.json`, else TOML.
+    pub fn from_path(path: &std::path::Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| LinkageError::Io { path: path.display().to_string(), message: e.to_string() })?;
+        let parsed = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
+            Self::from_json_str(&text)
+        } else {
+            Self::from_toml_str(&text)
+        };
+        parsed.map_err(|e| match e {
+            LinkageError::DesignFile { key, message } => key_error(format!("{}: {key}", path.display()), message),
+            other => other,
+        })
+    }
+
+    /// The file as TOML.
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(self).expect("a design file always serialises")
+    }
+
+    /// Millimetres per unit of the file.
+    fn scale(&self) -> Result<f64> {
+        match self.units.as_str() {
+            "mm" => Ok(1.0),
+            "m" => Ok(1000.0),
+            other => Err(key_error("units", format!("must be \"mm\" or \"m\" (got {other:?})"))),
+        }
+    }
+
+    /// The linkage's description, validated key by key (mm, radians).
+    pub fn linkage_spec(&self) -> Result<LinkageSpec> {
+        let scale = self.scale()?;
+        if self.chain.len() != 2 {
+            return Err(key_error(
+                "chain",
+                format!("a design has exactly two [[chain]] tables (found {})", self.chain.len()),
+            ));
+        }
+        let j = &self.joint;
+        let joint = JointSpec {
+            axis1: direction("joint.axis1", j.axis1)?,
+            axis2: direction("joint.axis2", j.axis2)?,
+            offset: vector("joint.offset", j.offset, scale)?,
+        };
+        for (i, n) in j.names.iter().enumerate() {
+            if n.trim().is_empty() || n.chars().any(|c| c.is_control() || c == ',') {
+                return Err(key_error(
+                    format!("joint.names[{i}]"),
+                    format!("must be a non-empty name without commas (got {n:?})"),
+                ));
+            }
+        }
+        if j.names[0] == j.names[1] {
+            return Err(key_error("joint.names", format!("the two names must differ (both {:?})", j.names[0])));
+        }
+        let limits = self.limits.clone().unwrap_or_default();
+        if !(limits.chain.is_empty() || limits.chain.len() == 2) {
+            return Err(key_error(
+                "limits.chain",
+                format!("give none or exactly two [[limits.chain]] tables (found {})", limits.chain.len()),
+            ));
+        }
+        let mut chains = [ChainSpec { s: Vector3::zeros(), n: Vector3::z(), r: Vector3::x(), p: Vector3::zeros(), l: 1.0 }; 2];
+        let mut options = [ChainOptions::default(); 2];
+        for (k, c) in self.chain.iter().enumerate() {
+            let key = |name: &str| format!("chain[{}].{name}", k + 1);
+            let s = vector(&key("axis_point"), c.axis_point, scale)?;
+            let n = direction(&key("axis"), c.axis)?;
+            let tip = vector(&key("crank_tip"), c.crank_tip, scale)?;
+            let p = vector(&key("foot_joint"), c.foot_joint, scale)?;
+            let l = match c.rod {
+                Some(rod) if !(rod.is_finite() && rod > 0.0) => {
+                    return Err(key_error(key("rod"), format!("must be a finite length > 0 (got {rod})")))
+                }
+                Some(rod) => rod * scale,
+                None => (tip - p).norm(),
+            };
+            if !((crate::MIN_LENGTH_MM..=crate::MAX_LENGTH_MM).contains(&l)) {
+                return Err(key_error(key("rod"), format!("must be between 1e-6 and 1e6 mm (got {l} mm)")));
+            }
+            if !(c.servo_sign == 1.0 || c.servo_sign == -1.0) {
+                return Err(key_error(key("servo_sign"), format!("must be 1 or -1 (got {})", c.servo_sign)));
+            }
+            if !(c.servo_zero_deg.is_finite() && c.servo_zero_deg.abs() <= 720.0) {
+                return Err(key_error(
+                    key("servo_zero_deg"),
+                    format!("must be finite and within +-720 degrees (got {})", c.servo_zero_deg),
+                ));
+            }
+            chains[k] = ChainSpec { s, n, r: tip - s, p, l };
+            options[k].servo_zero = c.servo_zero_deg.to_radians();
+            options[k].servo_sign = c.servo_sign;
+            if let Some(lim) = limits.chain.get(k) {
+                let lkey = |name: &str| format!("limits.chain[{}].{name}", k + 1);
+                options[k].crank_travel = travel(&lkey("crank_joint_deg"), &lim.crank_joint_deg)?;
+                options[k].foot_travel = travel(&lkey("foot_joint_deg"), &lim.foot_joint_deg)?;
+                options[k].crank_housing = lim.crank_housing.map(|h| direction(&lkey("crank_housing"), h)).transpose()?;
+                options[k].foot_housing = lim.foot_housing.map(|h| direction(&lkey("foot_housing"), h)).transpose()?;
+            }
+        }
+        Ok(LinkageSpec { joint, chains, options, names: j.names.clone() })
+    }
+
+    /// The validated linkage.
+    pub fn linkage(&self) -> Result<Linkage> {
+        Linkage::from_spec(self.linkage_spec()?).map_err(in_file)
+    }
+
+    /// The joint limit of the joints without their own, radians (`INFINITY` for `"none"`); 21 degrees
+    /// when the file does not say.
+    pub fn joint_limit(&self) -> Result<f64> {
+        let v = self.limits.as_ref().and_then(|l| l.joint_deg.clone());
+        Ok(match travel("limits.joint_deg", &v)? {
+            None => PAPER_JOINT_LIMIT_DEG.to_radians(),
+            Some(Travel::Free) => f64::INFINITY,
+            Some(Travel::Limit(v)) => v,
+        })
+    }
+
+    /// The file's workspace grid and joint limit; the paper's grid (`[-25, 25]` degrees, step 0.5) when it
+    /// has no `[workspace]`.
+    pub fn workspace_settings(&self) -> Result<WorkspaceSettings> {
+        let joint_limit = self.joint_limit()?;
+        let Some(w) = &self.workspace else {
+            return Ok(WorkspaceSettings { grid: Grid::paper_workspace(), joint_limit });
+        };
+        let axis = |key: &str, r: [f64; 2]| {
+            Axis::new(r[0].to_radians(), r[1].to_radians(), w.step_deg.to_radians()).map_err(|e| {
+                key_error(format!("workspace.{key}"), format!("{e} (got [{}, {}], step_deg {})", r[0], r[1], w.step_deg))
+            })
+        };
+        if !(w.step_deg.is_finite() && w.step_deg > 0.0) {
+            return Err(key_error("workspace.step_deg", format!("must be a finite number > 0 (got {})", w.step_deg)));
+        }
+        for (key, r) in [("q1_deg", w.q1_deg), ("q2_deg", w.q2_deg)] {
+            if !(r[0].is_finite() && r[1].is_finite() && r[0] <= r[1] && r[0] >= -180.0 && r[1] <= 180.0) {
+                return Err(key_error(
+                    format!("workspace.{key}"),
+                    format!("must be [min, max] with -180 <= min <= max <= 180 degrees (got [{}, {}])", r[0], r[1]),
+                ));
+            }
+        }
+        let grid = Grid { phi1: axis("q1_deg", w.q1_deg)?, phi2: axis("q2_deg", w.q2_deg)? };
+        if grid.phi1.len.saturating_mul(grid.phi2.len) > 100_000_000 {
+            return Err(key_error("workspace.step_deg", format!("the grid has more than 1e8 poses (step {})", w.step_deg)));
+        }
+        Ok(WorkspaceSettings { grid, joint_limit })
+    }
+
+    /// The file of a linkage (mm), with the settings' grid and joint limit as its `[workspace]` and
+    /// `[limits]`. The crank tip is written as `axis_point + crank`.
+    pub fn from_linkage(linkage: &Linkage, settings: Option<&WorkspaceSettings>) -> Self {
+        Self::from_spec(linkage.spec(), settings)
+    }
+
+    fn from_spec(spec: &LinkageSpec, settings: Option<&WorkspaceSettings>) -> Self {
+        let arr = |v: &Vector3<f64>| [v.x, v.y, v.z];
+        let chain = (0..2)
+            .map(|k| {
+                let (c, o) = (&spec.chains[k], &spec.options[k]);
+                ChainFile {
+                    axis_point: arr(&c.s),
+                    axis: arr(&c.n),
+                    crank_tip: arr(&(c.s + c.r)),
+                    foot_joint: arr(&c.p),
+                    rod: Some(c.l),
+                    servo_zero_deg: o.servo_zero.to_degrees(),
+                    servo_sign: o.servo_sign,
+                }
+            })
+            .collect();
+        let chain_limits: Vec<ChainLimitsFile> = spec
+            .options
+            .iter()
+            .map(|o| ChainLimitsFile {
+                crank_joint_deg: limit_value(o.crank_travel),
+                foot_joint_deg: limit_value(o.foot_travel),
+                crank_housing: o.crank_housing.as_ref().map(arr),
+                foot_housing: o.foot_housing.as_ref().map(arr),
+            })
+            .collect();
+        let own = chain_limits.iter().any(|c| c != &ChainLimitsFile::default());
+        let joint_deg = settings.map(|s| {
+            if s.joint_limit.is_finite() {
+                LimitValue::Degrees(s.joint_limit.to_degrees())
+            } else {
+                LimitValue::Word("none".into())
+            }
+        });
+        let limits = (joint_deg.is_some() || own)
+            .then(|| LimitsFile { joint_deg, chain: if own { chain_limits } else { Vec::new() } });
+        let workspace = settings.map(|s| {
+            let last = |a: &Axis| a.value(a.len - 1).to_degrees();
+            WorkspaceFile {
+                q1_deg: [s.grid.phi1.min.to_degrees(), last(&s.grid.phi1)],
+                q2_deg: [s.grid.phi2.min.to_degrees(), last(&s.grid.phi2)],
+                step_deg: s.grid.phi1.step.to_degrees(),
+            }
+        });
+        Self {
+            name: None,
+            units: default_units(),
+            joint: JointFile {
+                axis1: arr(&spec.joint.axis1),
+                axis2: arr(&spec.joint.axis2),
+                offset: arr(&spec.joint.offset),
+                names: spec.names.clone(),
+            },
+            chain,
+            limits,
+            workspace,
+        }
+    }
+
+    /// The file of one of the paper's designs, with the paper's grid and 21-degree joints: the crank tip is
+    /// written as the design states it, `(L2, A, +-B)`, so that the file gives the design's numbers bit for bit.
+    pub fn from_paper(design: &PaperDesign, name: Option<&str>) -> Result<Self> {
+        let linkage = design.linkage()?;
+        let mut file = Self::from_linkage(&linkage, Some(&WorkspaceSettings::paper()));
+        for (k, z) in [design.b, -design.b].into_iter().enumerate() {
+            file.chain[k].crank_tip = [design.l2, design.a, z];
+        }
+        file.name = name.map(str::to_string);
+        Ok(file)
+    }
+}
