@@ -2,7 +2,7 @@
 //! exit code 2, naming the flag).
 
 use clap::Args;
-use linkage_core::{PaperDesign, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM};
+use linkage_core::{Axis, DesignFile, Grid, Linkage, PaperDesign, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM};
 
 /// A finite number.
 pub fn finite(s: &str) -> Result<f64, String> {
@@ -85,65 +85,267 @@ pub enum Preset {
     PaperFig4,
 }
 
-/// The paper's design parameters `(A, B, C, L2)`, or a named preset.
+/// A bad argument found after parsing (a design file that does not load, say): exit code 2, as clap's own.
+#[derive(Debug)]
+pub struct BadArgument(pub String);
+
+impl std::fmt::Display for BadArgument {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for BadArgument {}
+
+/// The linkage to work on: a design file, the paper's design parameters `(A, B, C, L2)`, or a named preset.
 #[derive(Debug, Clone, Args)]
 pub struct DesignArgs {
+    /// A design file (TOML, or JSON if the name ends in .json): any joint and chains (see docs/design-file.md).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["design", "a", "c", "l2"])]
+    pub linkage: Option<std::path::PathBuf>,
     /// A named design of the paper (instead of --a/--c/--l2).
     #[arg(long, value_enum, conflicts_with_all = ["a", "c", "l2"])]
     pub design: Option<Preset>,
     /// Foot-joint height A, mm.
-    #[arg(long, value_parser = positive_mm, required_unless_present = "design", allow_hyphen_values = true)]
+    #[arg(long, value_parser = positive_mm, required_unless_present_any = ["design", "linkage"], allow_hyphen_values = true)]
     pub a: Option<f64>,
     /// Crank offset C, mm (crank radius A + C).
-    #[arg(long, value_parser = non_negative_mm, required_unless_present = "design", allow_hyphen_values = true)]
+    #[arg(long, value_parser = non_negative_mm, required_unless_present_any = ["design", "linkage"], allow_hyphen_values = true)]
     pub c: Option<f64>,
     /// Rod length L2, mm.
-    #[arg(long, value_parser = positive_mm, required_unless_present = "design", allow_hyphen_values = true)]
+    #[arg(long, value_parser = positive_mm, required_unless_present_any = ["design", "linkage"], allow_hyphen_values = true)]
     pub l2: Option<f64>,
     /// Half-spacing B of the two chains, mm.
     #[arg(long, value_parser = positive_mm, default_value_t = PAPER_B_MM, allow_hyphen_values = true)]
     pub b: f64,
 }
 
-impl DesignArgs {
-    /// The design these arguments name.
-    pub fn design(&self) -> anyhow::Result<PaperDesign> {
-        let d = match self.design {
-            Some(Preset::Paper1) => PaperDesign::paper_solution_1(),
-            Some(Preset::Paper2) => PaperDesign::paper_solution_2(),
-            Some(Preset::Paper3) => PaperDesign::paper_solution_3(),
-            Some(Preset::PaperFig4) => PaperDesign::paper_figure_4(),
-            None => {
-                let (a, c, l2) = (self.a.expect("required"), self.c.expect("required"), self.l2.expect("required"));
-                PaperDesign::with_b(a, self.b, c, l2)?
-            }
-        };
-        Ok(d)
+/// A loaded design: the linkage, the file it came from (if any) and how outputs name it.
+pub struct LoadedDesign {
+    /// The validated linkage.
+    pub linkage: Linkage,
+    /// The design file (a paper design's own when given by flags).
+    pub file: DesignFile,
+    /// Whether it came from `--linkage`.
+    pub from_file: bool,
+    /// For titles: the preset, the file's name, or the paper parameters.
+    pub label: String,
+    /// The design as JSON in outputs: `{a, b, c, l2}` for the paper's, the design file's keys otherwise.
+    pub json: serde_json::Value,
+}
+
+impl LoadedDesign {
+    /// The foot angles' names.
+    pub fn names(&self) -> [&str; 2] {
+        let n = self.linkage.angle_names();
+        [n[0].as_str(), n[1].as_str()]
     }
 }
 
-/// Grid and joint limit of a workspace evaluation, degrees.
+impl DesignArgs {
+    /// The paper design these arguments name (not for `--linkage`).
+    pub fn design(&self) -> anyhow::Result<PaperDesign> {
+        let d = match self.design {
+            Some(p) => p.design(),
+            None => match (self.a, self.c, self.l2) {
+                (Some(a), Some(c), Some(l2)) => PaperDesign::with_b(a, self.b, c, l2)?,
+                _ => anyhow::bail!(BadArgument("give --linkage FILE, --design NAME or --a/--c/--l2".into())),
+            },
+        };
+        Ok(d)
+    }
+
+    /// The linkage these arguments name; a design file that does not load is a bad argument (exit 2).
+    pub fn load(&self) -> anyhow::Result<LoadedDesign> {
+        if let Some(path) = &self.linkage {
+            let bad = |e: linkage_core::LinkageError| BadArgument(format!("--linkage {}: {e}", path.display()));
+            let file = DesignFile::from_path(path).map_err(bad)?;
+            let linkage = file.linkage().map_err(bad)?;
+            file.workspace_settings().map_err(bad)?;
+            let label = file.name.clone().unwrap_or_else(|| {
+                path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "design".into())
+            });
+            let json = serde_json::to_value(&file).expect("a design file is JSON");
+            return Ok(LoadedDesign { linkage, file, from_file: true, label, json });
+        }
+        let d = self.design()?;
+        let label = match self.design {
+            Some(p) => p.name().to_string(),
+            None => format!("A {} C {} L2 {} B {}", d.a, d.c, d.l2, d.b),
+        };
+        let title = match self.design {
+            Some(p) => p.title().to_string(),
+            None => label.clone(),
+        };
+        let file = DesignFile::from_paper(&d, Some(&title))?;
+        Ok(LoadedDesign { linkage: d.linkage()?, file, from_file: false, label, json: design_json(&d) })
+    }
+}
+
+impl Preset {
+    /// The design.
+    pub fn design(self) -> PaperDesign {
+        match self {
+            Preset::Paper1 => PaperDesign::paper_solution_1(),
+            Preset::Paper2 => PaperDesign::paper_solution_2(),
+            Preset::Paper3 => PaperDesign::paper_solution_3(),
+            Preset::PaperFig4 => PaperDesign::paper_figure_4(),
+        }
+    }
+    /// The name in a design file.
+    pub fn title(self) -> &'static str {
+        match self {
+            Preset::Paper1 => "paper solution 1",
+            Preset::Paper2 => "paper solution 2",
+            Preset::Paper3 => "paper solution 3",
+            Preset::PaperFig4 => "paper Fig. 4 prototype",
+        }
+    }
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Paper1 => "paper-1",
+            Preset::Paper2 => "paper-2",
+            Preset::Paper3 => "paper-3",
+            Preset::PaperFig4 => "paper-fig4",
+        }
+    }
+}
+
+/// `MIN:MAX` in degrees.
+pub fn degree_range(s: &str) -> Result<[f64; 2], String> {
+    let (lo, hi) = s.split_once(':').ok_or_else(|| format!("'{s}' is not MIN:MAX (degrees)"))?;
+    let (lo, hi) = (finite(lo)?, finite(hi)?);
+    if lo > hi {
+        return Err(format!("'{s}': MIN must not exceed MAX"));
+    }
+    if lo < -180.0 || hi > 180.0 {
+        return Err(format!("'{s}': the range must lie within -180:180 degrees"));
+    }
+    Ok([lo, hi])
+}
+
+/// A joint limit in degrees, or `none`.
+pub fn joint_limit(s: &str) -> Result<f64, String> {
+    if s.trim() == "none" {
+        return Ok(f64::INFINITY);
+    }
+    let v = positive_degrees(s)?;
+    if v < 180.0 {
+        Ok(v)
+    } else {
+        Err(format!("{v} must be below 180 degrees (or 'none' for no limit)"))
+    }
+}
+
+/// Grid and joint limit of a workspace evaluation, degrees. Flags not given come from the design file's
+/// `[workspace]` and `[limits]`, else the paper's: `[-25, 25]` degrees, step 0.5, 21-degree joints.
 #[derive(Debug, Clone, Args)]
 pub struct GridArgs {
-    /// Spherical-joint travel, degrees (the paper's parts: 21).
-    #[arg(long, value_parser = positive_degrees, default_value_t = 21.0, allow_hyphen_values = true)]
-    pub joint_limit: f64,
-    /// Half-width of the square grid of foot angles, degrees.
-    #[arg(long, value_parser = positive_degrees, default_value_t = 25.0, allow_hyphen_values = true)]
-    pub range: f64,
-    /// Grid step, degrees.
-    #[arg(long, value_parser = positive_degrees, default_value_t = 0.5, allow_hyphen_values = true)]
-    pub step: f64,
+    /// Spherical-joint travel, degrees, or 'none' (the paper's parts: 21).
+    #[arg(long, value_parser = joint_limit, allow_hyphen_values = true)]
+    pub joint_limit: Option<f64>,
+    /// Half-width of a square grid of foot angles, degrees (the paper's: 25).
+    #[arg(long, value_parser = positive_degrees, allow_hyphen_values = true, conflicts_with_all = ["q1_range", "q2_range"])]
+    pub range: Option<f64>,
+    /// The first angle's range MIN:MAX, degrees (a lopsided grid).
+    #[arg(long, value_parser = degree_range, allow_hyphen_values = true, requires = "q2_range")]
+    pub q1_range: Option<[f64; 2]>,
+    /// The second angle's range MIN:MAX, degrees.
+    #[arg(long, value_parser = degree_range, allow_hyphen_values = true, requires = "q1_range")]
+    pub q2_range: Option<[f64; 2]>,
+    /// Grid step, degrees (the paper's: 0.5).
+    #[arg(long, value_parser = positive_degrees, allow_hyphen_values = true)]
+    pub step: Option<f64>,
 }
 
 impl GridArgs {
-    /// Validated settings.
+    /// Validated settings for a design: the flags given, the rest from the design's file.
+    pub fn settings_for(&self, design: &LoadedDesign) -> anyhow::Result<WorkspaceSettings> {
+        let base = design.file.workspace_settings()?;
+        self.settings_over(base)
+    }
+
+    /// Validated settings from the flags over `base`.
+    pub fn settings_over(&self, base: WorkspaceSettings) -> anyhow::Result<WorkspaceSettings> {
+        let deg = |a: &Axis| [a.min.to_degrees(), a.value(a.len - 1).to_degrees()];
+        let step = self.step.unwrap_or(base.grid.phi1.step.to_degrees());
+        let (q1, q2) = match (self.range, self.q1_range, self.q2_range) {
+            (Some(r), _, _) => ([-r, r], [-r, r]),
+            (None, Some(a), Some(b)) => (a, b),
+            _ => (deg(&base.grid.phi1), deg(&base.grid.phi2)),
+        };
+        let axis = |flag: &str, r: [f64; 2]| {
+            Axis::new(r[0].to_radians(), r[1].to_radians(), step.to_radians())
+                .map_err(|e| BadArgument(format!("{flag} {}:{} with --step {step}: {e}", r[0], r[1])))
+        };
+        let grid = Grid { phi1: axis("--q1-range", q1)?, phi2: axis("--q2-range", q2)? };
+        let joint_limit = self.joint_limit.map(|d| if d.is_finite() { d.to_radians() } else { d }).unwrap_or(base.joint_limit);
+        Ok(WorkspaceSettings { grid, joint_limit })
+    }
+
+    /// Validated settings for the paper's designs (no file).
     pub fn settings(&self) -> anyhow::Result<WorkspaceSettings> {
-        Ok(WorkspaceSettings::from_degrees(self.range, self.step, self.joint_limit)?)
+        self.settings_over(WorkspaceSettings::paper())
+    }
+
+    /// The joint limit in degrees for outputs (`null`/"none" when free).
+    pub fn limit_json(settings: &WorkspaceSettings) -> serde_json::Value {
+        if settings.joint_limit.is_finite() {
+            serde_json::json!(settings.joint_limit.to_degrees())
+        } else {
+            serde_json::json!("none")
+        }
     }
 }
 
 /// JSON of a design, mm.
 pub fn design_json(d: &PaperDesign) -> serde_json::Value {
     serde_json::json!({ "a": d.a, "b": d.b, "c": d.c, "l2": d.l2 })
+}
+
+/// The grid and limit in words: `pitch in [-35, 25], roll in [-20, 20] deg, step 0.5 deg (121 x 81 = ...)`.
+pub fn describe_grid(settings: &WorkspaceSettings, names: [&str; 2]) -> String {
+    let g = &settings.grid;
+    let r = |a: &Axis| format!("[{}, {}]", num(a.min.to_degrees()), num(a.value(a.len - 1).to_degrees()));
+    let limit = if settings.joint_limit.is_finite() {
+        format!("{} deg", num(settings.joint_limit.to_degrees()))
+    } else {
+        "none".into()
+    };
+    format!(
+        "{} in {}, {} in {} deg, step {} deg ({} x {} = {} poses); joint limit {limit}",
+        names[0],
+        r(&g.phi1),
+        names[1],
+        r(&g.phi2),
+        num(g.phi1.step.to_degrees()),
+        g.phi1.len,
+        g.phi2.len,
+        g.len()
+    )
+}
+
+/// The settings as JSON, degrees.
+pub fn settings_json(settings: &WorkspaceSettings) -> serde_json::Value {
+    let g = &settings.grid;
+    let r = |a: &Axis| [a.min.to_degrees(), a.value(a.len - 1).to_degrees()];
+    let symmetric = |a: &Axis| (a.min + a.value(a.len - 1)).abs() <= 1e-12;
+    let mut out = serde_json::json!({
+        "q1_deg": r(&g.phi1),
+        "q2_deg": r(&g.phi2),
+        "step_deg": g.phi1.step.to_degrees(),
+        "joint_limit_deg": GridArgs::limit_json(settings),
+        "n_phi1": g.phi1.len,
+        "n_phi2": g.phi2.len,
+    });
+    if symmetric(&g.phi1) && g.phi1 == g.phi2 {
+        out["range_deg"] = serde_json::json!(-g.phi1.min.to_degrees());
+    }
+    out
+}
+
+/// A number of degrees without float noise: rounded to 9 decimals.
+pub fn num(v: f64) -> f64 {
+    (v * 1e9).round() / 1e9
 }

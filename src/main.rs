@@ -20,6 +20,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// A design as a design file (TOML): the paper's presets, a mirrored leg; what its neutral pose fixes.
+    Design(commands::design::Args),
     /// Workspace ratio W and cost eta of a design over a grid of foot poses.
     Workspace(commands::workspace::Args),
     /// Servo angles, joint angles and torque ratio at one foot pose (closed-form IK).
@@ -44,6 +46,7 @@ fn main() -> std::process::ExitCode {
     restore_default_sigpipe();
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Design(a) => commands::design::run(a),
         Command::Workspace(a) => commands::workspace::run(a),
         Command::Ik(a) => commands::ik::run(a),
         Command::Fk(a) => commands::fk::run(a),
@@ -58,7 +61,9 @@ fn main() -> std::process::ExitCode {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            std::process::ExitCode::from(1)
+            // A bad argument found after parsing is a usage error, as clap's own.
+            let usage = e.chain().any(|c| c.is::<args::BadArgument>());
+            std::process::ExitCode::from(if usage { 2 } else { 1 })
         }
     }
 }

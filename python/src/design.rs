@@ -2,7 +2,7 @@
 //! All are immutable (frozen) and validated on construction by linkage-core.
 
 use linkage_core::nalgebra::Vector3;
-use linkage_core::{Chain, Linkage, PaperDesign};
+use linkage_core::{Chain, DesignFile, Linkage, PaperDesign, WorkspaceSettings};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
@@ -76,12 +76,49 @@ impl PyChain {
     }
 }
 
-/// A validated two-chain linkage: `chain1` is driven by `alpha1`, `chain2` by `alpha2`. Building one
-/// checks that both chains assemble at the neutral pose and fixes the physical IK branch there.
+/// A validated linkage: any two-axis joint and two chains (`chain1` driven by servo 1), with the design
+/// file's servo conventions, housings and travel, and the file's workspace grid (the paper's when built from
+/// chains or a `Design`). Build one from a design file (`from_file`, `from_dict`) or from two chains on the
+/// paper's joint. It pickles, and equals what it was built from.
 #[pyclass(name = "Linkage", module = "linkage_rs", frozen)]
 #[derive(Clone)]
 pub struct PyLinkage {
     pub(crate) inner: Linkage,
+    /// The grid and joint limit the design file states (`evaluate_workspace`'s defaults).
+    pub(crate) settings: WorkspaceSettings,
+    pub(crate) name: Option<String>,
+}
+
+/// What a pickle of a `Linkage` holds: the description as given (so that it rebuilds to the same bits) and
+/// the file's settings (`joint_limit` `None` for no limit, which JSON cannot hold as infinity).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct LinkageState {
+    spec: linkage_core::LinkageSpec,
+    grid: linkage_core::Grid,
+    joint_limit: Option<f64>,
+    name: Option<String>,
+}
+
+impl PyLinkage {
+    pub(crate) fn of(inner: Linkage) -> Self {
+        Self { inner, settings: WorkspaceSettings::paper(), name: None }
+    }
+
+    fn from_file_struct(file: &DesignFile) -> PyResult<Self> {
+        let inner = file.linkage().map_err(to_py)?;
+        let settings = file.workspace_settings().map_err(to_py)?;
+        Ok(Self { inner, settings, name: file.name.clone() })
+    }
+
+    fn file(&self) -> DesignFile {
+        let mut f = DesignFile::from_linkage(&self.inner, Some(&self.settings));
+        f.name = self.name.clone();
+        f
+    }
+}
+
+fn json_module(py: Python<'_>) -> PyResult<Bound<'_, PyModule>> {
+    py.import("json")
 }
 
 #[pymethods]
@@ -90,32 +127,113 @@ impl PyLinkage {
     #[pyo3(signature = (chain1, chain2))]
     fn new(chain1: PyRef<'_, PyChain>, chain2: PyRef<'_, PyChain>) -> PyResult<Self> {
         let inner = Linkage::new(chain1.inner.clone(), chain2.inner.clone()).map_err(to_py)?;
-        Ok(Self { inner })
+        Ok(Self::of(inner))
     }
 
-    /// The chain of `alpha1`.
+    /// Read a design file (TOML; JSON if the name ends in `.json`). Errors name the key and the value.
+    #[staticmethod]
+    fn from_file(path: std::path::PathBuf) -> PyResult<Self> {
+        Self::from_file_struct(&DesignFile::from_path(&path).map_err(to_py)?)
+    }
+
+    /// A design from a dict with the design file's keys (as `to_dict` gives).
+    #[staticmethod]
+    fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<Self> {
+        if !d.is_instance_of::<pyo3::types::PyDict>() {
+            return Err(PyTypeError::new_err("from_dict takes a dict with the design file's keys"));
+        }
+        let text: String = json_module(py)?.call_method1("dumps", (d,))?.extract()?;
+        Self::from_file_struct(&DesignFile::from_json_str(&text).map_err(to_py)?)
+    }
+
+    /// A design from TOML text.
+    #[staticmethod]
+    fn from_toml(text: &str) -> PyResult<Self> {
+        Self::from_file_struct(&DesignFile::from_toml_str(text).map_err(to_py)?)
+    }
+
+    /// The design file as a dict (mm, degrees), with the workspace grid and joint limit.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let text = serde_json::to_string(&self.file()).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        json_module(py)?.call_method1("loads", (text,))
+    }
+
+    /// The design file as TOML text (what `linkage --linkage FILE` reads).
+    fn to_toml(&self) -> String {
+        self.file().to_toml_string()
+    }
+
+    /// The mirror image in the plane through the origin with normal `normal` (a left leg made into the right
+    /// one): the same angles then give mirror-image poses and the same servo angles.
+    fn mirrored(&self, normal: [f64; 3]) -> PyResult<Self> {
+        let spec = self.inner.spec().mirrored(vec3(normal)).map_err(to_py)?;
+        let inner = Linkage::from_spec(spec).map_err(to_py)?;
+        Ok(Self { inner, settings: self.settings, name: self.name.as_ref().map(|n| format!("{n} (mirrored)")) })
+    }
+
+    /// The chain of servo 1, in the joint's frame (the shank frame for the paper's joint).
     #[getter]
     fn chain1(&self) -> PyChain {
         PyChain { inner: self.inner.chains()[0].clone() }
     }
-    /// The chain of `alpha2`.
+    /// The chain of servo 2, in the joint's frame.
     #[getter]
     fn chain2(&self) -> PyChain {
         PyChain { inner: self.inner.chains()[1].clone() }
     }
-    /// Servo angles `(alpha1, alpha2)` at the neutral pose, radians (zero for the paper's designs).
+    /// Servo angles `(alpha1, alpha2)` at the neutral pose, radians, firmware convention (zero for the
+    /// paper's designs).
     #[getter]
     fn neutral_servo_angles(&self) -> (f64, f64) {
-        let a = self.inner.neutral_servo_angles();
+        let a = self.inner.to_firmware(self.inner.neutral_servo_angles());
         (a.alpha1, a.alpha2)
+    }
+    /// The two foot angles' names (`("phi1", "phi2")` unless the design file names them).
+    #[getter]
+    fn names(&self) -> (String, String) {
+        let [a, b] = self.inner.angle_names();
+        (a.clone(), b.clone())
+    }
+    /// The design file's `name`, if any.
+    #[getter]
+    fn name(&self) -> Option<String> {
+        self.name.clone()
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let this = slf.get();
+        let limit = this.settings.joint_limit;
+        let state = LinkageState {
+            spec: this.inner.spec().clone(),
+            grid: this.settings.grid,
+            joint_limit: limit.is_finite().then_some(limit),
+            name: this.name.clone(),
+        };
+        let text = serde_json::to_string(&state).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok((slf.get_type().getattr("_from_state")?, (text,)))
+    }
+
+    /// Rebuild from `__reduce__`'s state.
+    #[staticmethod]
+    fn _from_state(text: &str) -> PyResult<Self> {
+        let s: LinkageState = serde_json::from_str(text).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let inner = Linkage::from_spec(s.spec).map_err(to_py)?;
+        let settings = WorkspaceSettings { grid: s.grid, joint_limit: s.joint_limit.unwrap_or(f64::INFINITY) };
+        Ok(Self { inner, settings, name: s.name })
     }
 
     fn __repr__(&self) -> String {
-        format!("Linkage(chain1={}, chain2={})", self.chain1().__repr__(), self.chain2().__repr__())
+        match &self.name {
+            Some(n) => format!("Linkage(name={n:?}, names={:?})", self.names()),
+            None => format!("Linkage(chain1={}, chain2={})", self.chain1().__repr__(), self.chain2().__repr__()),
+        }
     }
 
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
-        other.cast::<PyLinkage>().is_ok_and(|o| o.get().inner == self.inner)
+        other.cast::<PyLinkage>().is_ok_and(|o| {
+            let o = o.get();
+            o.inner == self.inner && o.settings == self.settings && o.name == self.name
+        })
     }
 }
 
@@ -184,7 +302,12 @@ impl PyDesign {
     /// The general linkage of this design (its two chains).
     #[getter]
     fn linkage(&self) -> PyLinkage {
-        PyLinkage { inner: self.linkage.clone() }
+        PyLinkage::of(self.linkage.clone())
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (f64, f64, f64, f64))> {
+        let d = slf.get().design;
+        Ok((slf.get_type().into_any(), (d.a, d.c, d.l2, d.b)))
     }
 
     /// `{"a": .., "b": .., "c": .., "l2": ..}`, mm.
@@ -197,6 +320,13 @@ impl PyDesign {
         Ok(d)
     }
 
+    /// The design file of this design (the paper's grid and joints), as `Linkage.to_dict` gives it.
+    fn to_file_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let file = DesignFile::from_paper(&self.design, None).map_err(to_py)?;
+        let text = serde_json::to_string(&file).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        json_module(py)?.call_method1("loads", (text,))
+    }
+
     fn __repr__(&self) -> String {
         let d = &self.design;
         format!("Design(a={:?}, c={:?}, l2={:?}, b={:?})", d.a, d.c, d.l2, d.b)
@@ -205,6 +335,12 @@ impl PyDesign {
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other.cast::<PyDesign>().is_ok_and(|o| o.get().design == self.design)
     }
+}
+
+/// The workspace settings a `Design` or `Linkage` argument brings: a design file's grid and joint limit,
+/// else the paper's.
+pub fn settings_of(obj: &Bound<'_, PyAny>) -> WorkspaceSettings {
+    obj.cast::<PyLinkage>().map_or_else(|_| WorkspaceSettings::paper(), |l| l.get().settings)
 }
 
 /// The linkage behind a `Design` or a `Linkage` argument.

@@ -107,6 +107,7 @@ pub fn fit_polynomial(
 /// Run one solver over the rows: `[phi1, phi2, iterations, residual]` per row, undefined when it fails.
 fn solve_rows<S: FkSolver + Sync>(
     py: Python<'_>,
+    linkage: &linkage_core::Linkage,
     solver: &S,
     alpha: &Rows<'_, 2>,
     start: Option<&Rows<'_, 2>>,
@@ -132,7 +133,8 @@ fn solve_rows<S: FkSolver + Sync>(
                 },
                 None => FootAngles::ZERO,
             };
-            match solver.solve(ServoAngles::new(al[0], al[1]), st) {
+            // The servo angles come in the firmware's convention.
+            match solver.solve(linkage.from_firmware(ServoAngles::new(al[0], al[1])), st) {
                 Ok(FkSolution { phi, iterations, residual }) => {
                     RowOut::Value([phi.phi1, phi.phi2, iterations as f64, residual])
                 }
@@ -200,17 +202,17 @@ pub fn fk<'py>(
             let mut s = NewtonSettings::default();
             s.tolerance = tolerance.unwrap_or(s.tolerance);
             s.max_iterations = max_iterations.unwrap_or(s.max_iterations);
-            solve_rows(py, &Newton::with_settings(&linkage, s).map_err(to_py)?, &alpha, start.as_ref())?
+            solve_rows(py, &linkage, &Newton::with_settings(&linkage, s).map_err(to_py)?, &alpha, start.as_ref())?
         }
         "lm" => {
             let mut s = LmSettings::default();
             s.tolerance = tolerance.unwrap_or(s.tolerance);
             s.max_iterations = max_iterations.unwrap_or(s.max_iterations);
-            solve_rows(py, &LevenbergMarquardt::with_settings(&linkage, s).map_err(to_py)?, &alpha, start.as_ref())?
+            solve_rows(py, &linkage, &LevenbergMarquardt::with_settings(&linkage, s).map_err(to_py)?, &alpha, start.as_ref())?
         }
-        "poly" => solve_rows(py, fit_ref.expect("set above"), &alpha, start.as_ref())?,
-        "poly-newton" => solve_rows(py, &PolyNewton::new(fit_ref.expect("set above")), &alpha, start.as_ref())?,
-        "exact" => solve_rows(py, &Exact::new(&linkage), &alpha, start.as_ref())?,
+        "poly" => solve_rows(py, &linkage, fit_ref.expect("set above"), &alpha, start.as_ref())?,
+        "poly-newton" => solve_rows(py, &linkage, &PolyNewton::new(fit_ref.expect("set above")), &alpha, start.as_ref())?,
+        "exact" => solve_rows(py, &linkage, &Exact::new(&linkage), &alpha, start.as_ref())?,
         other => {
             return Err(PyValueError::new_err(format!(
                 "unknown method {other:?}; expected 'newton', 'lm', 'poly', 'poly-newton' or 'exact'"
@@ -255,7 +257,7 @@ pub fn fk_modes<'py>(
                 let Ok(al) = a.row(i) else { return RowOut::NonFinite };
                 let mut out = [f64::NAN; OUT];
                 out[0] = 0.0;
-                if let Ok(modes) = exact.all_modes(ServoAngles::new(al[0], al[1])) {
+                if let Ok(modes) = exact.all_modes(linkage.from_firmware(ServoAngles::new(al[0], al[1]))) {
                     out[0] = modes.len() as f64;
                     for (k, m) in modes.as_slice().iter().enumerate() {
                         out[1 + 2 * k] = m.phi1;

@@ -76,8 +76,8 @@ fn ik_row(linkage: &Linkage, phi: &FootAngles) -> Option<ServoAngles> {
 
 /// Servo angles on the physical branch for each foot pose.
 ///
-/// `phi`: float64 `(N, 2)`, radians. Returns `(alpha (N, 2), reachable (N,) bool)`; unreachable rows are
-/// NaN in `alpha`. Runs `Linkage::ik_batch_uninit` (the vectorised IK) on blocks of rows in parallel.
+/// `phi`: float64 `(N, 2)`, radians. Returns `(alpha (N, 2), reachable (N,) bool)`, servo angles in the
+/// design's firmware convention; unreachable rows are NaN in `alpha`. Runs `Linkage::ik_batch_uninit` (the vectorised IK) on blocks of rows in parallel.
 #[pyfunction]
 pub fn ik<'py>(
     py: Python<'py>,
@@ -103,7 +103,7 @@ pub fn ik<'py>(
     // without the kernel's vector features, and be a pass of its own); the bad row is looked for only when
     // there is one. On a bad row the results are dropped unread.
     let solve = |(task, ((a, ok), p)): (usize, IkBlock<'_>)| {
-        if linkage.ik_batch_uninit(p, a, ok) {
+        if linkage.ik_batch_firmware_uninit(p, a, ok) {
             return None;
         }
         p.iter().position(|row| !(row[0].is_finite() && row[1].is_finite())).map(|r| task * ROWS_PER_TASK + r)
@@ -133,7 +133,9 @@ pub fn jacobian<'py>(py: Python<'py>, design: &Bound<'py, PyAny>, phi: &Bound<'p
     let r = over_poses(py, phi.view(), |p| {
         let alpha = ik_row(&linkage, p)?;
         let j = linkage.velocity_jacobian(*p, alpha).ok()?;
-        Some([j[(0, 0)], j[(0, 1)], j[(1, 0)], j[(1, 1)]])
+        // Per firmware angle: d alpha_fw = sign d alpha.
+        let [s1, s2] = linkage.servo_signs();
+        Some([j[(0, 0)] * s1, j[(0, 1)] * s2, j[(1, 0)] * s1, j[(1, 1)] * s2])
     })?;
     Ok(to_numpy(py, r.values, &[n, 2, 2]))
 }
@@ -185,7 +187,7 @@ pub fn closure_residuals<'py>(
     let phi = Rows::<2>::extract(phi, "phi")?;
     let alpha = Rows::<2>::extract(alpha, "alpha")?;
     let n = phi.view().len();
-    let r = over_pairs(py, phi.view(), alpha.view(), |p, a| linkage.closure_residuals(p, a))?;
+    let r = over_pairs(py, phi.view(), alpha.view(), |p, a| linkage.closure_residuals(p, linkage.from_firmware(a)))?;
     Ok(to_numpy(py, r.values, &[n, 2]))
 }
 
@@ -203,8 +205,10 @@ pub fn closure_jacobians<'py>(
     let alpha = Rows::<2>::extract(alpha, "alpha")?;
     let n = phi.view().len();
     let r = over_pairs(py, phi.view(), alpha.view(), |p, a| {
-        let (jx, jq) = linkage.jacobians(p, a);
-        [jx[(0, 0)], jx[(0, 1)], jx[(1, 0)], jx[(1, 1)], jq[(0, 0)], jq[(0, 1)], jq[(1, 0)], jq[(1, 1)]]
+        let (jx, jq) = linkage.jacobians(p, linkage.from_firmware(a));
+        // Jq per firmware angle: its columns times the servo signs.
+        let [s1, s2] = linkage.servo_signs();
+        [jx[(0, 0)], jx[(0, 1)], jx[(1, 0)], jx[(1, 1)], jq[(0, 0)] * s1, jq[(0, 1)] * s2, jq[(1, 0)] * s1, jq[(1, 1)] * s2]
     })?;
     let (mut jx, mut jq) = (Vec::with_capacity(4 * n), Vec::with_capacity(4 * n));
     for row in r.values.chunks_exact(8) {

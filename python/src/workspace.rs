@@ -8,7 +8,7 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::PyDict;
 
 use crate::convert::{clear_writeable, empty_to_fill, map_view, to_numpy_readonly};
-use crate::design::linkage_of;
+use crate::design::{linkage_of, settings_of};
 use crate::errors::to_py;
 
 type Map<T> = Option<Py<PyArrayDyn<T>>>;
@@ -76,13 +76,19 @@ pub struct PyWorkspace {
     /// Valid points where `Jx` is singular.
     #[pyo3(get)]
     n_valid_singular: usize,
-    /// Half-width of the grid, degrees.
+    /// Half-width of the grid, degrees, when it is square and symmetric (else `None`: see `q1_deg`, `q2_deg`).
     #[pyo3(get)]
-    range_deg: f64,
+    range_deg: Option<f64>,
+    /// `(min, max)` of the first angle's axis (rows), degrees.
+    #[pyo3(get)]
+    q1_deg: (f64, f64),
+    /// `(min, max)` of the second angle's axis (columns), degrees.
+    #[pyo3(get)]
+    q2_deg: (f64, f64),
     /// Grid step, degrees.
     #[pyo3(get)]
     step_deg: f64,
-    /// Spherical-joint limit, degrees.
+    /// Spherical-joint limit of the joints without their own, degrees (`inf`: no limit).
     #[pyo3(get)]
     joint_limit_deg: f64,
     /// The grid, whose axes become numpy arrays when first asked for (`phi1`, `phi2`): making two arrays
@@ -146,6 +152,8 @@ impl PyWorkspace {
         d.set_item("n_total", self.n_total)?;
         d.set_item("n_valid_singular", self.n_valid_singular)?;
         d.set_item("range_deg", self.range_deg)?;
+        d.set_item("q1_deg", self.q1_deg)?;
+        d.set_item("q2_deg", self.q2_deg)?;
         d.set_item("step_deg", self.step_deg)?;
         d.set_item("joint_limit_deg", self.joint_limit_deg)?;
         d.set_item("phi1", self.phi1(py)?)?;
@@ -162,27 +170,121 @@ impl PyWorkspace {
     fn __repr__(&self) -> String {
         let eta = self.eta.map_or_else(|| "None".to_string(), |e| format!("{e:.6}"));
         format!(
-            "Workspace(w={:.6}, eta={eta}, n_valid={}, n_real={}, n_total={}, range_deg={}, step_deg={}, joint_limit_deg={})",
-            self.w, self.n_valid, self.n_real, self.n_total, self.range_deg, self.step_deg, self.joint_limit_deg
+            "Workspace(w={:.6}, eta={eta}, n_valid={}, n_real={}, n_total={}, q1_deg={:?}, q2_deg={:?}, step_deg={}, joint_limit_deg={})",
+            self.w, self.n_valid, self.n_real, self.n_total, self.q1_deg, self.q2_deg, self.step_deg, self.joint_limit_deg
         )
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
+        let py = slf.py();
+        let this = slf.get();
+        let d = this.to_dict(py)?;
+        let g = &this.grid;
+        d.set_item("_grid", [g.phi1.min, g.phi1.step, g.phi1.len as f64, g.phi2.min, g.phi2.step, g.phi2.len as f64])?;
+        Ok((slf.get_type().getattr("_from_state")?, (d,)))
+    }
+
+    /// Rebuild from `__reduce__`'s state.
+    #[staticmethod]
+    fn _from_state(d: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
+            d.get_item(k)?.ok_or_else(|| PyValueError::new_err(format!("Workspace state has no {k:?}")))
+        };
+        let g: [f64; 6] = get("_grid")?.extract()?;
+        let axis = |m: f64, s: f64, n: f64| linkage_core::Axis { min: m, step: s, len: n as usize };
+        let grid = linkage_core::Grid { phi1: axis(g[0], g[1], g[2]), phi2: axis(g[3], g[4], g[5]) };
+        let map_b = |k: &str| -> PyResult<Map<bool>> { Ok(get(k)?.extract::<Option<Py<PyArrayDyn<bool>>>>()?) };
+        let map_f = |k: &str| -> PyResult<Map<f64>> { Ok(get(k)?.extract::<Option<Py<PyArrayDyn<f64>>>>()?) };
+        Ok(PyWorkspace {
+            w: get("w")?.extract()?,
+            eta: get("eta")?.extract()?,
+            n_real: get("n_real")?.extract()?,
+            n_valid: get("n_valid")?.extract()?,
+            n_total: get("n_total")?.extract()?,
+            n_valid_singular: get("n_valid_singular")?.extract()?,
+            range_deg: get("range_deg")?.extract()?,
+            q1_deg: get("q1_deg")?.extract()?,
+            q2_deg: get("q2_deg")?.extract()?,
+            step_deg: get("step_deg")?.extract()?,
+            joint_limit_deg: get("joint_limit_deg")?.extract()?,
+            grid,
+            axes: [PyOnceLock::new(), PyOnceLock::new()],
+            real: map_b("real")?,
+            valid: map_b("valid")?,
+            lambda_: map_f("lambda")?,
+            max_joint_angle: map_f("max_joint_angle")?,
+            det_jx: map_f("det_jx")?,
+            det_jq: map_f("det_jq")?,
+        })
     }
 }
 
-/// `W`, `eta`, counts and per-point maps of a design over the square grid `phi1, phi2 in
-/// [-range_deg, range_deg]` with step `step_deg`, joints limited to `joint_limit_deg` (paper defaults).
-/// With `maps=False` only the summary is computed (faster: the optimiser's objective).
+/// The settings of a workspace call: the arguments given, the rest from `base` (the design file's).
+fn resolve_settings(
+    base: WorkspaceSettings,
+    range_deg: Option<f64>,
+    step_deg: Option<f64>,
+    joint_limit_deg: Option<&Bound<'_, PyAny>>,
+    q1_deg: Option<(f64, f64)>,
+    q2_deg: Option<(f64, f64)>,
+) -> PyResult<WorkspaceSettings> {
+    let deg = |a: &linkage_core::Axis| (a.min.to_degrees(), a.value(a.len - 1).to_degrees());
+    let step = step_deg.unwrap_or(base.grid.phi1.step.to_degrees());
+    let (q1, q2) = match (range_deg, q1_deg, q2_deg) {
+        (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
+            return Err(PyValueError::new_err("give range_deg or q1_deg and q2_deg, not both"))
+        }
+        (Some(r), None, None) => {
+            if !(r.is_finite() && r >= 0.0) {
+                return Err(PyValueError::new_err(format!("range_deg must be finite and >= 0 (got {r})")));
+            }
+            ((-r, r), (-r, r))
+        }
+        (None, Some(a), Some(b)) => (a, b),
+        (None, None, None) => (deg(&base.grid.phi1), deg(&base.grid.phi2)),
+        _ => return Err(PyValueError::new_err("q1_deg and q2_deg go together")),
+    };
+    let axis = |name: &str, r: (f64, f64)| {
+        linkage_core::Axis::new(r.0.to_radians(), r.1.to_radians(), step.to_radians())
+            .map_err(|e| PyValueError::new_err(format!("{name}={r:?} with step_deg={step}: {e}")))
+    };
+    let grid = linkage_core::Grid { phi1: axis("q1_deg", q1)?, phi2: axis("q2_deg", q2)? };
+    let joint_limit = match joint_limit_deg {
+        None => base.joint_limit,
+        Some(v) if v.extract::<String>().is_ok_and(|s| s == "none") => f64::INFINITY,
+        Some(v) => match v.extract::<f64>() {
+            Ok(d) if d.is_finite() && d > 0.0 && d < 180.0 => d.to_radians(),
+            Ok(d) => {
+                return Err(PyValueError::new_err(format!(
+                    "joint_limit_deg must be in (0, 180) degrees or 'none' (got {d})"
+                )))
+            }
+            Err(_) => return Err(PyValueError::new_err("joint_limit_deg must be a number of degrees or 'none'")),
+        },
+    };
+    Ok(WorkspaceSettings { grid, joint_limit })
+}
+
+/// `W`, `eta`, counts and per-point maps of a design over a grid: the square `[-range_deg, range_deg]`, or
+/// `q1_deg = (min, max)` by `q2_deg`, with step `step_deg`, joints without their own travel limited to
+/// `joint_limit_deg` (degrees, or `"none"`). Arguments not given come from the design file (a `Linkage` read
+/// from one), else the paper's: `[-25, 25]`, step 0.5, 21 degrees. With `maps=False` only the summary is
+/// computed (faster: the optimiser's objective).
 #[pyfunction]
-#[pyo3(signature = (design, range_deg = 25.0, step_deg = 0.5, joint_limit_deg = linkage_core::PAPER_JOINT_LIMIT_DEG, maps = true))]
+#[pyo3(signature = (design, range_deg = None, step_deg = None, joint_limit_deg = None, maps = true, q1_deg = None, q2_deg = None))]
+#[allow(clippy::too_many_arguments)]
 pub fn evaluate_workspace(
     py: Python<'_>,
     design: &Bound<'_, PyAny>,
-    range_deg: f64,
-    step_deg: f64,
-    joint_limit_deg: f64,
+    range_deg: Option<f64>,
+    step_deg: Option<f64>,
+    joint_limit_deg: Option<&Bound<'_, PyAny>>,
     maps: bool,
+    q1_deg: Option<(f64, f64)>,
+    q2_deg: Option<(f64, f64)>,
 ) -> PyResult<PyWorkspace> {
     let linkage = linkage_of(design)?;
-    let settings = WorkspaceSettings::from_degrees(range_deg, step_deg, joint_limit_deg).map_err(to_py)?;
+    let settings = resolve_settings(settings_of(design), range_deg, step_deg, joint_limit_deg, q1_deg, q2_deg)?;
     let grid = settings.grid;
     let shape = [grid.phi1.len, grid.phi2.len];
     let (summary, maps) = if maps {
@@ -216,47 +318,55 @@ pub fn evaluate_workspace(
         let summary = py.detach(|| linkage.evaluate_workspace(&settings)).map_err(to_py)?;
         (summary, (None, None, None, None, None, None))
     };
-    Ok(PyWorkspace::new(&summary, [range_deg, step_deg, joint_limit_deg], grid, maps))
+    Ok(PyWorkspace::new(&summary, &settings, maps))
 }
 
-/// `evaluate_workspace(design, ..., maps=False)` of each design, across the module's threads (see
-/// `set_num_threads`), results in the designs' order: what a design sweep wants.
+/// `evaluate_workspace(design, ..., maps=False)` of each design on one grid, across the module's threads
+/// (see `set_num_threads`), results in the designs' order: what a design sweep wants. Arguments not given
+/// come from the first design's file, else the paper's.
 #[pyfunction]
-#[pyo3(signature = (designs, range_deg = 25.0, step_deg = 0.5, joint_limit_deg = linkage_core::PAPER_JOINT_LIMIT_DEG))]
+#[pyo3(signature = (designs, range_deg = None, step_deg = None, joint_limit_deg = None, q1_deg = None, q2_deg = None))]
 pub fn evaluate_workspaces(
     py: Python<'_>,
     designs: &Bound<'_, PyAny>,
-    range_deg: f64,
-    step_deg: f64,
-    joint_limit_deg: f64,
+    range_deg: Option<f64>,
+    step_deg: Option<f64>,
+    joint_limit_deg: Option<&Bound<'_, PyAny>>,
+    q1_deg: Option<(f64, f64)>,
+    q2_deg: Option<(f64, f64)>,
 ) -> PyResult<Vec<PyWorkspace>> {
-    let settings = WorkspaceSettings::from_degrees(range_deg, step_deg, joint_limit_deg).map_err(to_py)?;
     let mut linkages = Vec::new();
+    let mut base = None;
     for (i, design) in designs.try_iter()?.enumerate() {
         let design = design?;
+        base.get_or_insert_with(|| settings_of(&design));
         linkages.push(linkage_of(&design).map_err(|e| {
             let message = e.value(py).to_string();
             PyErr::from_type(e.get_type(py), format!("designs[{i}]: {message}"))
         })?);
     }
+    let base = base.unwrap_or_else(WorkspaceSettings::paper);
+    let settings = resolve_settings(base, range_deg, step_deg, joint_limit_deg, q1_deg, q2_deg)?;
     let summaries = py
         .detach(|| crate::threads::install(|| linkage_core::evaluate_workspaces(&linkages, &settings)))
         .map_err(to_py)?;
-    let degrees = [range_deg, step_deg, joint_limit_deg];
-    Ok(summaries
-        .iter()
-        .map(|s| PyWorkspace::new(s, degrees, settings.grid, (None, None, None, None, None, None)))
-        .collect())
+    Ok(summaries.iter().map(|s| PyWorkspace::new(s, &settings, (None, None, None, None, None, None))).collect())
 }
 
 /// The six maps of a [`PyWorkspace`]: real, valid, lambda, largest joint angle, det Jx, det Jq.
 type Maps = (Map<bool>, Map<bool>, Map<f64>, Map<f64>, Map<f64>, Map<f64>);
 
 impl PyWorkspace {
-    /// The result object of `summary` on `grid`; `degrees` are the settings as given (range, step, joint limit).
-    fn new(summary: &linkage_core::WorkspaceSummary, degrees: [f64; 3], grid: linkage_core::Grid, maps: Maps) -> Self {
+    /// The result object of `summary` on `settings`.
+    fn new(summary: &linkage_core::WorkspaceSummary, settings: &WorkspaceSettings, maps: Maps) -> Self {
         let (real, valid, lambda_, max_joint_angle, det_jx, det_jq) = maps;
-        let [range_deg, step_deg, joint_limit_deg] = degrees;
+        let grid = settings.grid;
+        let ends = |a: &linkage_core::Axis| (a.min.to_degrees(), a.value(a.len - 1).to_degrees());
+        let (q1_deg, q2_deg) = (ends(&grid.phi1), ends(&grid.phi2));
+        let symmetric = (grid.phi1.min + grid.phi1.value(grid.phi1.len - 1)).abs() <= 1e-12 && grid.phi1 == grid.phi2;
+        let range_deg = symmetric.then_some(q1_deg.1);
+        let step_deg = grid.phi1.step.to_degrees();
+        let joint_limit_deg = settings.joint_limit.to_degrees();
         PyWorkspace {
             w: summary.w,
             eta: summary.eta,
@@ -265,6 +375,8 @@ impl PyWorkspace {
             n_total: summary.n_total,
             n_valid_singular: summary.n_valid_singular,
             range_deg,
+            q1_deg,
+            q2_deg,
             step_deg,
             joint_limit_deg,
             grid,

@@ -2,7 +2,7 @@
 
 use linkage_core::fk::{FitSettings, PolynomialFit};
 
-use crate::args::{design_json, positive_degrees, DesignArgs};
+use crate::args::{positive_degrees, DesignArgs};
 
 /// Arguments of `linkage fit`.
 #[derive(Debug, clap::Args)]
@@ -27,19 +27,28 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let design = args.design.design()?;
-    let linkage = design.linkage()?;
+    let design = args.design.load()?;
+    let linkage = design.linkage.clone();
     let settings = FitSettings { degree: args.degree as usize, range_deg: args.range, step_deg: args.step };
     let fit = PolynomialFit::fit(&linkage, settings)?;
     if let Some(path) = &args.out {
         fit.save(path)?;
     }
     let (fe, te) = (fit.fit_error(), fit.test_error());
+    // The servo box in the firmware's convention (a sign of -1 swaps its ends).
     let (b1, b2) = fit.servo_box();
+    let firmware = |lo: [f64; 2], hi: [f64; 2]| {
+        let (a, b) = (
+            linkage.to_firmware(linkage_core::ServoAngles::new(lo[0], lo[1])),
+            linkage.to_firmware(linkage_core::ServoAngles::new(hi[0], hi[1])),
+        );
+        ([a.alpha1.min(b.alpha1), a.alpha1.max(b.alpha1)], [a.alpha2.min(b.alpha2), a.alpha2.max(b.alpha2)])
+    };
+    let (b1, b2) = firmware([b1[0], b2[0]], [b1[1], b2[1]]);
     if args.json {
         let err = |e: linkage_core::fk::FitError| serde_json::json!({ "max_deg": e.max_deg, "rms_deg": e.rms_deg, "points": e.points });
         let out = serde_json::json!({
-            "design": design_json(&design),
+            "design": design.json,
             "degree": fit.degree(),
             "range_deg": args.range,
             "step_deg": args.step,

@@ -4,7 +4,7 @@ use anyhow::Context;
 use linkage_core::fk::{Exact, FitSettings, FkSolver, LevenbergMarquardt, Newton, PolyNewton, PolynomialFit};
 use linkage_core::{FootAngles, ServoAngles};
 
-use crate::args::{degrees, design_json, DesignArgs};
+use crate::args::{degrees, DesignArgs};
 
 /// A forward-kinematics method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -26,7 +26,7 @@ pub enum Method {
 pub struct Args {
     #[command(flatten)]
     design: DesignArgs,
-    /// Servo 1 angle, degrees.
+    /// Servo 1 angle, degrees, in the design's firmware convention.
     #[arg(long, value_parser = degrees, allow_hyphen_values = true)]
     alpha1: f64,
     /// Servo 2 angle, degrees.
@@ -42,10 +42,10 @@ pub struct Args {
     #[arg(long, conflicts_with = "degree")]
     fit: Option<std::path::PathBuf>,
     /// Start pose phi1, degrees: the warm start of newton/lm, the pose whose mode exact returns.
-    #[arg(long, value_parser = degrees, allow_hyphen_values = true, default_value_t = 0.0)]
+    #[arg(long, visible_alias = "start-q1", value_parser = degrees, allow_hyphen_values = true, default_value_t = 0.0)]
     start_phi1: f64,
     /// Start pose phi2, degrees.
-    #[arg(long, value_parser = degrees, allow_hyphen_values = true, default_value_t = 0.0)]
+    #[arg(long, visible_alias = "start-q2", value_parser = degrees, allow_hyphen_values = true, default_value_t = 0.0)]
     start_phi2: f64,
     /// One JSON object on stdout.
     #[arg(long)]
@@ -66,9 +66,11 @@ impl Method {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let design = args.design.design()?;
-    let linkage = design.linkage()?;
-    let alpha = ServoAngles::from_degrees(args.alpha1, args.alpha2);
+    let design = args.design.load()?;
+    let linkage = design.linkage.clone();
+    let [n1, n2] = design.names();
+    // From the firmware's convention to the model's.
+    let alpha = linkage.from_firmware(ServoAngles::from_degrees(args.alpha1, args.alpha2));
     let start = FootAngles::from_degrees(args.start_phi1, args.start_phi2);
     let fit = match args.method {
         Method::Poly | Method::PolyNewton => Some(match &args.fit {
@@ -108,14 +110,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let iterative = matches!(args.method, Method::Newton | Method::Lm | Method::PolyNewton);
     if args.json {
         let mut out = serde_json::json!({
-            "design": design_json(&design),
+            "design": design.json,
             "alpha1_deg": args.alpha1,
             "alpha2_deg": args.alpha2,
             "method": args.method.name(),
-            "phi1_deg": p1,
-            "phi2_deg": p2,
             "residual_mm": residual,
         });
+        out[format!("{n1}_deg")] = serde_json::json!(p1);
+        out[format!("{n2}_deg")] = serde_json::json!(p2);
         if iterative {
             out["iterations"] = serde_json::json!(sol.iterations);
         }
@@ -129,7 +131,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 .iter()
                 .map(|m| {
                     let (a, b) = m.to_degrees();
-                    serde_json::json!({ "phi1_deg": a, "phi2_deg": b })
+                    serde_json::json!({ format!("{n1}_deg"): a, format!("{n2}_deg"): b })
                 })
                 .collect();
             out["solutions"] = serde_json::Value::Array(list);
@@ -138,7 +140,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         println!("servos    alpha1 = {} deg, alpha2 = {} deg", args.alpha1, args.alpha2);
         println!("method    {}", args.method.name());
-        println!("pose      phi1 = {p1:.9} deg, phi2 = {p2:.9} deg");
+        println!("pose      {n1} = {p1:.9} deg, {n2} = {p2:.9} deg");
         if iterative {
             println!("iters     {}", sol.iterations);
         }
@@ -156,19 +158,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             println!("modes     {} real assembly modes:", modes.len());
             for m in modes.as_slice() {
                 let (a, b) = m.to_degrees();
-                println!("          phi1 = {a:12.6} deg, phi2 = {b:12.6} deg");
+                println!("          {n1} = {a:12.6} deg, {n2} = {b:12.6} deg");
             }
         }
     }
     Ok(())
 }
 
-/// Same chains to 1e-9 mm: a loaded linkage re-normalises its axes, so it is equal only to rounding.
+/// Same linkage: a fit file stores the linkage's description, which rebuilds to the same bits.
 fn same_linkage(a: &linkage_core::Linkage, b: &linkage_core::Linkage) -> bool {
-    a.chains().iter().zip(b.chains()).all(|(x, y)| {
-        let (x, y) = (x.spec(), y.spec());
-        let close =
-            |u: &linkage_core::nalgebra::Vector3<f64>, v: &linkage_core::nalgebra::Vector3<f64>| (u - v).amax() < 1e-9;
-        close(&x.s, &y.s) && close(&x.n, &y.n) && close(&x.r, &y.r) && close(&x.p, &y.p) && (x.l - y.l).abs() < 1e-9
-    })
+    a == b
 }

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use linkage_core::{GaitFit, GaitReport, GaitSettings, JointKind, LinkageError, TimeBase, Trajectory};
 
-use crate::args::{design_json, positive_degrees, DesignArgs};
+use crate::args::{joint_limit, DesignArgs, LoadedDesign};
 
 /// `println!` into a `String` (output is written at once, see [`emit`]).
 macro_rules! outln {
@@ -98,9 +98,9 @@ pub struct Args {
     /// What the first column holds (default: from its name: percent..., time... or ..._s).
     #[arg(long, value_enum)]
     time_base: Option<TimeBaseArg>,
-    /// Spherical-joint travel, degrees.
-    #[arg(long, value_parser = positive_degrees, default_value_t = 21.0)]
-    joint_limit: f64,
+    /// Spherical-joint travel, degrees, or 'none' (default: the design file's, else 21).
+    #[arg(long, value_parser = joint_limit)]
+    joint_limit: Option<f64>,
     /// Skip fitting the gait into the workspace.
     #[arg(long)]
     no_fit: bool,
@@ -134,11 +134,16 @@ fn cell(x: Option<f64>) -> String {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let design = args.design.design()?;
-    let linkage = design.linkage()?;
+    let design = args.design.load()?;
+    let linkage = design.linkage.clone();
     let (traj, joint) = args.columns.load(&args.file)?;
+    let limit = match args.joint_limit {
+        Some(d) if d.is_finite() => d.to_radians(),
+        Some(d) => d,
+        None => design.file.joint_limit()?,
+    };
     let settings = GaitSettings {
-        joint_limit: args.joint_limit.to_radians(),
+        joint_limit: limit,
         cycle_s: args.cycle_s,
         time_base: args.time_base.map(|b| match b {
             TimeBaseArg::Percent => TimeBase::PercentOfCycle,
@@ -149,18 +154,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .analyze_gait(&traj, &settings)
         .with_context(|| format!("{}: column {:?}", args.file.display(), traj.time_column))?;
     let fit = if args.no_fit { None } else { Some(linkage.fit_gait(&traj.phi, settings.joint_limit)?) };
+    // Servo angles and speeds in the firmware's convention.
+    let mut report = report;
+    let signs = linkage.servo_signs();
+    for s in &mut report.samples {
+        s.alpha = s.alpha.map(|a| linkage.to_firmware(a));
+        s.servo_speed = s.servo_speed.map(|v| [signs[0] * v[0], signs[1] * v[1]]);
+    }
     let mut out = String::new();
     if args.csv {
         print_csv(&mut out, &traj, &report);
     } else if args.json {
         let json = serde_json::json!({
-            "design": design_json(&design),
+            "design": design.json,
             "file": args.file.display().to_string(),
             "joint": joint.name(),
             "columns": { "time": traj.time_column, "phi1": traj.phi1_column, "phi2": traj.phi2_column },
             "cycle_s": args.cycle_s,
             "time_base": match report.time_base { TimeBase::PercentOfCycle => "percent", TimeBase::Seconds => "seconds" },
-            "joint_limit_deg": args.joint_limit,
+            "joint_limit_deg": crate::args::GridArgs::limit_json(&linkage_core::WorkspaceSettings { grid: linkage_core::Grid::paper_workspace(), joint_limit: limit }),
             "summary": summary_json(&report),
             "fit": fit.as_ref().map(fit_json),
             "samples": report.samples.iter().map(|s| serde_json::json!({
@@ -267,23 +279,23 @@ fn fmt(x: Option<f64>, digits: usize) -> String {
 fn print_text(
     out: &mut String,
     args: &Args,
-    design: &linkage_core::PaperDesign,
+    design: &LoadedDesign,
     joint: JointKind,
     traj: &Trajectory,
     r: &GaitReport,
     fit: Option<&GaitFit>,
 ) {
-    outln!(out, "design    A = {} mm, B = {} mm, C = {} mm, L2 = {} mm", design.a, design.b, design.c, design.l2);
+    outln!(out, "design    {}", design.label);
     outln!(
         out,
-        "gait      {} ({} joint: phi1 = {}, phi2 = {}), {} samples, cycle {} s, joints within +-{} deg",
+        "gait      {} ({} joint: phi1 = {}, phi2 = {}), {} samples, cycle {} s, joints within +-{} deg (default)",
         args.file.display(),
         joint.name(),
         traj.phi1_column,
         traj.phi2_column,
         r.samples.len(),
         args.cycle_s,
-        args.joint_limit
+        args.joint_limit.map_or_else(|| "the design's".to_string(), |v| v.to_string())
     );
     outln!(out);
     outln!(

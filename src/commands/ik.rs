@@ -1,6 +1,6 @@
 //! `linkage ik`: servo angles, spherical-joint angles and torque ratio at one foot pose.
 
-use crate::args::{degrees, design_json, DesignArgs};
+use crate::args::{degrees, DesignArgs};
 use linkage_core::FootAngles;
 
 /// Arguments of `linkage ik`.
@@ -8,11 +8,11 @@ use linkage_core::FootAngles;
 pub struct Args {
     #[command(flatten)]
     design: DesignArgs,
-    /// Inversion (+) / eversion, degrees.
-    #[arg(long, value_parser = degrees, allow_hyphen_values = true)]
+    /// The first foot angle, degrees (the paper's phi1: inversion +).
+    #[arg(long, visible_alias = "q1", value_parser = degrees, allow_hyphen_values = true)]
     phi1: f64,
-    /// Dorsiflexion (+) / plantarflexion, degrees.
-    #[arg(long, value_parser = degrees, allow_hyphen_values = true)]
+    /// The second foot angle, degrees (the paper's phi2: dorsiflexion +).
+    #[arg(long, visible_alias = "q2", value_parser = degrees, allow_hyphen_values = true)]
     phi2: f64,
     /// One JSON object on stdout.
     #[arg(long)]
@@ -20,16 +20,16 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let design = args.design.design()?;
-    let linkage = design.linkage()?;
+    let design = args.design.load()?;
+    let linkage = &design.linkage;
     let pose = linkage.analyze(FootAngles::from_degrees(args.phi1, args.phi2))?;
-    let (a1, a2) = pose.alpha.to_degrees();
+    // Servo angles in the firmware's convention (sign and zero of the design file).
+    let (a1, a2) = linkage.to_firmware(pose.alpha).to_degrees();
     let joints = pose.joint_angles.map(f64::to_degrees);
+    let [n1, n2] = design.names();
     if args.json {
-        let out = serde_json::json!({
-            "design": design_json(&design),
-            "phi1_deg": args.phi1,
-            "phi2_deg": args.phi2,
+        let mut out = serde_json::json!({
+            "design": design.json,
             "alpha1_deg": a1,
             "alpha2_deg": a2,
             "joint_angles_deg": {
@@ -40,9 +40,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "det_jx": pose.det_jx(),
             "det_jq": pose.det_jq(),
         });
+        out[format!("{n1}_deg")] = serde_json::json!(args.phi1);
+        out[format!("{n2}_deg")] = serde_json::json!(args.phi2);
         println!("{out}");
     } else {
-        println!("pose      phi1 = {} deg, phi2 = {} deg", args.phi1, args.phi2);
+        println!("pose      {n1} = {} deg, {n2} = {} deg", args.phi1, args.phi2);
         println!("servos    alpha1 = {a1:.6} deg, alpha2 = {a2:.6} deg");
         println!(
             "joints    crank1 {:.3}, foot1 {:.3}, crank2 {:.3}, foot2 {:.3} deg (largest {:.3})",

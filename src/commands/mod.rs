@@ -1,4 +1,5 @@
 //! One module per subcommand.
+pub mod design;
 pub mod fit;
 pub mod fk;
 pub mod gait;

@@ -119,9 +119,9 @@ impl ProblemArgs {
             "bounds_c": [self.bounds_c.0, self.bounds_c.1],
             "bounds_l2": [self.bounds_l2.0, self.bounds_l2.1],
             "b": self.b,
-            "joint_limit_deg": self.grid.joint_limit,
-            "range_deg": self.grid.range,
-            "step_deg": self.grid.step,
+            "grid": crate::args::settings_json(&setup.settings),
+            "joint_limit_deg": crate::args::GridArgs::limit_json(&setup.settings),
+            "step_deg": setup.settings.grid.phi1.step.to_degrees(),
             "n_total": setup.settings.grid.len(),
             "cover": setup.cover.as_ref().map(|(p, j, n)| serde_json::json!({
                 "file": p.display().to_string(), "joint": j.name(), "n_samples": n,
@@ -219,13 +219,7 @@ pub fn print_problem(p: &ProblemArgs, setup: &Setup, w_min: &str) {
         "problem   minimise eta over A in [{}, {}], C in [{}, {}], L2 in [{}, {}] mm; B = {} mm",
         p.bounds_a.0, p.bounds_a.1, p.bounds_c.0, p.bounds_c.1, p.bounds_l2.0, p.bounds_l2.1, p.b
     );
-    println!(
-        "          subject to W >= {w_min} on [-{r}, {r}] deg, step {} deg ({} poses), joint limit {} deg",
-        p.grid.step,
-        setup.settings.grid.len(),
-        p.grid.joint_limit,
-        r = p.grid.range
-    );
+    println!("          subject to W >= {w_min} on {}", crate::args::describe_grid(&setup.settings, ["phi1", "phi2"]));
     if let Some((path, joint, n)) = &setup.cover {
         println!("          and every one of the {n} {} samples of {} a valid pose", joint.name(), path.display());
     }

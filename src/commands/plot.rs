@@ -6,7 +6,7 @@ use anyhow::{bail, Context};
 use clap::Subcommand;
 use linkage_core::{JointKind, Linkage, PaperDesign, WorkspaceSettings};
 
-use crate::args::{positive_degrees, DesignArgs, GridArgs, Preset};
+use crate::args::{positive_degrees, DesignArgs, GridArgs, LoadedDesign};
 use crate::commands::gait::ColumnArgs;
 use crate::plot::maps::{FittedOverlay, GaitOverlay, MapFigure, MapKind};
 use crate::plot::num;
@@ -128,18 +128,31 @@ fn positive_lambda(s: &str) -> Result<f64, String> {
     }
 }
 
-fn design_name(args: &DesignArgs, d: &PaperDesign) -> String {
-    let values = format!("A {}, B {}, C {}, L2 {} mm", d.a, d.b, d.c, d.l2);
-    match args.design {
-        Some(Preset::Paper1) => format!("paper solution 1 ({values})"),
-        Some(Preset::Paper2) => format!("paper solution 2 ({values})"),
-        Some(Preset::Paper3) => format!("paper solution 3 ({values})"),
-        Some(Preset::PaperFig4) => format!("paper Fig. 4 prototype ({values})"),
-        None => values,
+fn design_name(design: &LoadedDesign) -> String {
+    if design.from_file {
+        return design.label.clone();
+    }
+    let d = design.file.linkage_spec().ok();
+    let values = match (&design.json["a"], d) {
+        (serde_json::Value::Number(_), Some(_)) => format!(
+            "A {}, B {}, C {}, L2 {} mm",
+            design.json["a"], design.json["b"], design.json["c"], design.json["l2"]
+        ),
+        _ => String::new(),
+    };
+    match design.label.as_str() {
+        "paper-1" => format!("paper solution 1 ({values})"),
+        "paper-2" => format!("paper solution 2 ({values})"),
+        "paper-3" => format!("paper solution 3 ({values})"),
+        "paper-fig4" => format!("paper Fig. 4 prototype ({values})"),
+        _ => values,
     }
 }
 
-fn axis_labels(joints: &[JointKind]) -> (String, String) {
+fn axis_labels(joints: &[JointKind], names: [&str; 2]) -> (String, String) {
+    if names != ["phi1", "phi2"] {
+        return (format!("{}, deg", names[0]), format!("{}, deg", names[1]));
+    }
     let ankle = joints.is_empty() || joints.contains(&JointKind::Ankle);
     let hip = joints.contains(&JointKind::Hip);
     match (ankle, hip) {
@@ -187,26 +200,34 @@ fn gaits(output: &Output, linkage: &Linkage, joint_limit: f64) -> anyhow::Result
 
 fn grid_text(settings: &WorkspaceSettings) -> String {
     let g = settings.grid;
-    format!(
-        "grid ±{}° step {}° ({} × {}), joints ±{}°",
-        num(-g.phi1.min.to_degrees()),
-        num(g.phi1.step.to_degrees()),
-        g.phi1.len,
-        g.phi2.len,
-        num(settings.joint_limit.to_degrees())
-    )
+    let range = |a: &linkage_core::Axis| {
+        let (lo_deg, hi_deg) = (a.min.to_degrees(), a.value(a.len - 1).to_degrees());
+        let (lo, hi) = (num(lo_deg), num(hi_deg));
+        if (lo_deg + hi_deg).abs() < 1e-9 {
+            format!("±{hi}°")
+        } else {
+            format!("[{lo}°, {hi}°]")
+        }
+    };
+    let (r1, r2) = (range(&g.phi1), range(&g.phi2));
+    let ranges = if r1 == r2 { r1 } else { format!("{r1} × {r2}") };
+    let joints = if settings.joint_limit.is_finite() {
+        format!("joints ±{}°", num(settings.joint_limit.to_degrees()))
+    } else {
+        "joints free".into()
+    };
+    format!("grid {ranges} step {}° ({} × {}), {joints}", num(g.phi1.step.to_degrees()), g.phi1.len, g.phi2.len)
 }
 
 fn draw(
     kind: MapKind,
     what: &str,
-    design_args: &DesignArgs,
+    design: &LoadedDesign,
     settings: WorkspaceSettings,
     output: &Output,
     default_out: &str,
 ) -> anyhow::Result<()> {
-    let design = design_args.design()?;
-    let linkage = design.linkage()?;
+    let linkage = design.linkage.clone();
     let summary = linkage.evaluate_workspace(&settings)?;
     let (overlays, joints) = gaits(output, &linkage, settings.joint_limit)?;
     let eta = match summary.eta {
@@ -214,30 +235,30 @@ fn draw(
         Some(_) => "unbounded".into(),
         None => "undefined".into(),
     };
-    let title = format!("{what}: {}", design_name(design_args, &design));
+    let title = format!("{what}: {}", design_name(design));
     let subtitle = format!("W = {:.3}, η = {eta}; {}", summary.w, grid_text(&settings));
-    let fig = MapFigure::new(kind, &linkage, &settings, title, subtitle, axis_labels(&joints), overlays)?;
+    let fig = MapFigure::new(kind, &linkage, &settings, title, subtitle, axis_labels(&joints, design.names()), overlays)?;
     output.picture.save(&fig, default_out)
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.what {
         What::Workspace(a) => {
-            draw(MapKind::Regions, "Workspace", &a.design, a.grid.settings()?, &a.output, "workspace.png")
+            let design = a.design.load()?;
+            let settings = a.grid.settings_for(&design)?;
+            draw(MapKind::Regions, "Workspace", &design, settings, &a.output, "workspace.png")
         }
         What::Real(a) => {
+            let design = a.design.load()?;
             let settings = WorkspaceSettings::from_degrees(a.range, a.step, a.joint_limit)?;
-            draw(MapKind::Regions, "Real-solution region", &a.design, settings, &a.output, "real.png")
+            draw(MapKind::Regions, "Real-solution region", &design, settings, &a.output, "real.png")
         }
         What::Pareto(a) => pareto(&a),
-        What::Lambda(a) => draw(
-            MapKind::Lambda { lambda_max: a.lambda_max },
-            "Torque ratio λ",
-            &a.design,
-            a.grid.settings()?,
-            &a.output,
-            "lambda.png",
-        ),
+        What::Lambda(a) => {
+            let design = a.design.load()?;
+            let settings = a.grid.settings_for(&design)?;
+            draw(MapKind::Lambda { lambda_max: a.lambda_max }, "Torque ratio λ", &design, settings, &a.output, "lambda.png")
+        }
     }
 }
 

@@ -16,7 +16,7 @@ use linkage_core::fk::{
 use linkage_core::workspace::Axis;
 use linkage_core::{FootAngles, Result, ServoAngles};
 
-use crate::args::{design_json, positive_degrees, DesignArgs};
+use crate::args::{positive_degrees, DesignArgs};
 
 /// Arguments of `linkage solvers`.
 #[derive(Debug, clap::Args)]
@@ -75,8 +75,8 @@ fn time_pass(mut solve_all: impl FnMut()) -> Duration {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let design = args.design.design()?;
-    let linkage = design.linkage()?;
+    let design = args.design.load()?;
+    let linkage = design.linkage.clone();
     let (r, h) = (args.range.to_radians(), 0.5 * args.step.to_radians());
     let axis = Axis::new(-r + h, r - h, 2.0 * h)?;
     let mut cases: Vec<(FootAngles, ServoAngles)> = Vec::new();
@@ -181,7 +181,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             })
             .collect();
         let out = serde_json::json!({
-            "design": design_json(&design),
+            "design": design.json,
             "test_grid": { "range_deg": args.range - args.step / 2.0, "step_deg": args.step, "poses": cases.len() },
             "reference_failures": ref_failures,
             "clock": clock_name(),
@@ -190,11 +190,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("{out}");
     } else {
         println!(
-            "design A {} B {} C {} L2 {} mm; {} reachable test poses on [-{t}, {t}] deg, step {} deg (offset half a step from the fitting grid)",
-            design.a,
-            design.b,
-            design.c,
-            design.l2,
+            "design {}; {} reachable test poses on [-{t}, {t}] deg, step {} deg (offset half a step from the fitting grid)",
+            design.label,
             cases.len(),
             args.step,
             t = args.range - args.step / 2.0

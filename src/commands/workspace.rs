@@ -1,6 +1,6 @@
 //! `linkage workspace`: W, eta and counts of a design.
 
-use crate::args::{design_json, DesignArgs, GridArgs};
+use crate::args::{describe_grid, settings_json, DesignArgs, GridArgs};
 
 /// Arguments of `linkage workspace`.
 #[derive(Debug, clap::Args)]
@@ -15,20 +15,13 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let design = args.design.design()?;
-    let settings = args.grid.settings()?;
-    let linkage = design.linkage()?;
-    let s = linkage.evaluate_workspace(&settings)?;
+    let design = args.design.load()?;
+    let settings = args.grid.settings_for(&design)?;
+    let s = design.linkage.evaluate_workspace(&settings)?;
     if args.json {
         let out = serde_json::json!({
-            "design": design_json(&design),
-            "settings": {
-                "range_deg": args.grid.range,
-                "step_deg": args.grid.step,
-                "joint_limit_deg": args.grid.joint_limit,
-                "n_phi1": settings.grid.phi1.len,
-                "n_phi2": settings.grid.phi2.len,
-            },
+            "design": design.json,
+            "settings": settings_json(&settings),
             "w": s.w,
             "eta": s.eta,
             "n_valid": s.n_valid,
@@ -38,19 +31,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         });
         println!("{out}");
     } else {
-        println!("design    A = {} mm, B = {} mm, C = {} mm, L2 = {} mm", design.a, design.b, design.c, design.l2);
-        println!(
-            "grid      phi1, phi2 in [-{r}, {r}] deg, step {} deg ({} x {} = {} poses); joint limit {} deg",
-            args.grid.step,
-            settings.grid.phi1.len,
-            settings.grid.phi2.len,
-            s.n_total,
-            args.grid.joint_limit,
-            r = args.grid.range
-        );
+        println!("design    {}", design.label);
+        println!("grid      {}", describe_grid(&settings, design.names()));
         println!("real IK   {} of {} poses", s.n_real, s.n_total);
         println!(
-            "valid     {} of {} poses (real IK, all four spherical joints within the limit)",
+            "valid     {} of {} poses (real IK, all four spherical joints within their limits)",
             s.n_valid, s.n_total
         );
         println!("W         {:.4}", s.w);

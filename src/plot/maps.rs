@@ -59,6 +59,12 @@ pub struct MapFigure {
     report: WorkspaceReport,
     /// Smallest IK discriminant of the two chains per grid point (its zero curve is the real boundary).
     min_discriminant: Vec<f64>,
+    /// Per grid point, the smallest margin of a joint to its own limit, radians (NaN where not real): its
+    /// zero curve is the valid region's edge.
+    joint_margin: Vec<f64>,
+    /// How the joints' limits read in the legend's three phrases (within, beyond, at): `±21°` each, or
+    /// `their limits`, `its limit`, `their limits` for joints with limits of their own.
+    limit_text: [String; 3],
     gaits: Vec<GaitOverlay>,
 }
 
@@ -101,7 +107,27 @@ impl MapFigure {
             .flat_map(|i| (0..g.phi2.len).map(move |j| (i, j)))
             .map(|(i, j)| linkage.ik_discriminants(g.pose(i, j)).into_iter().fold(f64::INFINITY, f64::min))
             .collect();
-        Ok(Self { kind, title, subtitle, axis_labels, report, min_discriminant, gaits })
+        let limits = linkage.joint_limits(settings.joint_limit);
+        let joint_margin = (0..g.phi1.len)
+            .flat_map(|i| (0..g.phi2.len).map(move |j| (i, j)))
+            .map(|(i, j)| match linkage.analyze(g.pose(i, j)) {
+                Ok(p) => (0..4)
+                    .map(|k| linkage_core::joint_limit_bound(limits[k]) - p.joint_angles[k])
+                    .fold(f64::INFINITY, f64::min)
+                    .min(1e3),
+                Err(_) => f64::NAN,
+            })
+            .collect();
+        let limit_text = if limits.iter().all(|l| *l == limits[0]) {
+            if limits[0].is_finite() {
+                [0, 1, 2].map(|_| format!("±{}°", num(limits[0].to_degrees())))
+            } else {
+                ["(no limit)", "(no limit)", "(no limit)"].map(String::from)
+            }
+        } else {
+            ["their limits", "its limit", "their limits"].map(String::from)
+        };
+        Ok(Self { kind, title, subtitle, axis_labels, report, min_discriminant, joint_margin, limit_text, gaits })
     }
 
     fn field<'a>(&self, values: &'a [f64]) -> Field<'a> {
@@ -124,9 +150,7 @@ impl MapFigure {
         let mut boundary = zero_contour(&self.field(&self.min_discriminant));
         boundary.extend(zero_contour(&self.field(&maps.det_jq)));
         let singular = zero_contour(&self.field(&maps.det_jx));
-        let bound = linkage_core::joint_limit_bound(self.report.settings.joint_limit);
-        let margin: Vec<f64> = maps.max_joint_angle.iter().map(|a| bound - a).collect();
-        let valid_edge = zero_contour(&self.field(&margin));
+        let valid_edge = zero_contour(&self.field(&self.joint_margin));
         (boundary, singular, valid_edge)
     }
 
@@ -254,7 +278,7 @@ impl Figure for MapFigure {
             .draw()?;
 
         let maps = &self.report.maps;
-        let limit_deg = num(self.report.settings.joint_limit.to_degrees());
+        let [within, beyond, at] = &self.limit_text;
         let mut legend = Vec::new();
         let mut lambda_scale = None;
         match self.kind {
@@ -271,12 +295,12 @@ impl Figure for MapFigure {
                 legend.push(LegendEntry {
                     swatch: Swatch::Fill(VALID),
                     label: "valid".into(),
-                    detail: Some(format!("real IK, joints within ±{limit_deg}°")),
+                    detail: Some(format!("real IK, joints within {within}")),
                 });
                 legend.push(LegendEntry {
                     swatch: Swatch::Fill(REAL_ONLY),
                     label: "real IK only".into(),
-                    detail: Some(format!("a joint beyond ±{limit_deg}°")),
+                    detail: Some(format!("a joint beyond {beyond}")),
                 });
             }
             MapKind::Lambda { lambda_max } => {
@@ -300,7 +324,7 @@ impl Figure for MapFigure {
             legend.push(LegendEntry {
                 swatch: Swatch::Line(RGBColor(150, 150, 150), 2),
                 label: "edge of valid region".into(),
-                detail: Some(format!("(white) joints at ±{limit_deg}°")),
+                detail: Some(format!("(white) joints at {at}")),
             });
         }
         chart.draw_series(segments(&boundary, BOUNDARY.stroke_width(1)))?;

@@ -50,7 +50,13 @@ fn general() -> Linkage {
     .unwrap()
 }
 
+#[allow(dead_code)]
+#[path = "core/common.rs"]
+mod common;
+
 fn designs() -> Vec<(&'static str, Linkage)> {
+    let names = ["general joint 1", "general joint 2", "general joint 3"];
+    let general_joints = names.into_iter().zip(common::general_joint_linkages(3, 5));
     vec![
         ("paper-1", PaperDesign::paper_solution_1().linkage().unwrap()),
         ("paper-2", PaperDesign::paper_solution_2().linkage().unwrap()),
@@ -59,6 +65,9 @@ fn designs() -> Vec<(&'static str, Linkage)> {
         ("non-paper", PaperDesign::with_b(45.0, 55.0, 8.0, 90.0).unwrap().linkage().unwrap()),
         ("general", general()),
     ]
+    .into_iter()
+    .chain(general_joints)
+    .collect()
 }
 
 /// Seeded reachable poses in `[-range, range]^2` deg, away from `det Jx = 0` (where FK is ill-posed).

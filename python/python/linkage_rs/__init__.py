@@ -89,7 +89,10 @@ def _as_float64(x: Any, name: str) -> np.ndarray:
 def ik(design: Design | Linkage, phi: Any) -> tuple[np.ndarray, np.ndarray]:
     """Servo angles on the physical branch (paper eqs. 7-10) for foot poses ``phi`` ``(N, 2)``, radians.
 
-    Returns ``(alpha (N, 2), reachable (N,) bool)``; unreachable rows are NaN in ``alpha``.
+    Returns ``(alpha (N, 2), reachable (N,) bool)``: servo angles in the design's firmware convention
+    (``servo_sign * alpha + servo_zero`` of its design file; the model's angles for the paper's designs).
+    Unreachable rows are NaN in ``alpha``. Every function that takes or returns servo angles (``fk``,
+    ``closure_*``, ``jacobian``) uses the same convention.
     """
     return _linkage_rs.ik(design, _as_float64(phi, "phi"))
 

@@ -3,7 +3,8 @@
 # convert any array-like first.
 from __future__ import annotations
 
-from typing import Any, Iterable
+import os
+from typing import Any, Iterable, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -39,16 +40,37 @@ class Chain:
     def l(self) -> float: ...
 
 class Linkage:
-    """Two validated chains (``chain1`` driven by ``alpha1``); raises LinkageError if they do not
-    assemble at the neutral pose."""
+    """A validated linkage: any two-axis joint and two chains, with the design file's servo conventions,
+    housings, travel and workspace grid. ``Linkage(chain1, chain2)`` puts two chains on the paper's joint;
+    raises LinkageError if they do not assemble at the neutral pose. Pickles; equal to what it was built from."""
 
     def __init__(self, chain1: Chain, chain2: Chain) -> None: ...
+    @staticmethod
+    def from_file(path: str | os.PathLike[str]) -> Linkage:
+        """Read a design file (TOML; JSON if the name ends in .json); errors name the key."""
+    @staticmethod
+    def from_dict(d: dict[str, Any]) -> Linkage:
+        """A design from a dict with the design file's keys."""
+    @staticmethod
+    def from_toml(text: str) -> Linkage: ...
+    def to_dict(self) -> dict[str, Any]:
+        """The design file as a dict (mm, degrees), with the workspace grid and joint limit."""
+    def to_toml(self) -> str: ...
+    def mirrored(self, normal: tuple[float, float, float]) -> Linkage:
+        """The mirror image in the plane through the origin with this normal (left leg to right leg)."""
     @property
-    def chain1(self) -> Chain: ...
+    def chain1(self) -> Chain:
+        """Chain of servo 1, in the joint's frame (the shank frame for the paper's joint)."""
     @property
     def chain2(self) -> Chain: ...
     @property
-    def neutral_servo_angles(self) -> tuple[float, float]: ...
+    def neutral_servo_angles(self) -> tuple[float, float]:
+        """Radians, firmware convention."""
+    @property
+    def names(self) -> tuple[str, str]:
+        """The two foot angles' names."""
+    @property
+    def name(self) -> str | None: ...
 
 class Design:
     """The paper's design ``(A, B, C, L2)``, mm: ``a``, ``b``, ``l2`` from 1e-6 to 1e6 mm, ``c`` from 0 to 1e6
@@ -69,6 +91,8 @@ class Design:
     @property
     def linkage(self) -> Linkage: ...
     def to_dict(self) -> dict[str, float]: ...
+    def to_file_dict(self) -> dict[str, Any]:
+        """This design as a design file (the paper's grid and joints)."""
 
 class Workspace:
     """Result of ``evaluate_workspace``; maps are read-only ``(n_phi1, n_phi2)`` arrays, ``None`` with ``maps=False``."""
@@ -86,7 +110,12 @@ class Workspace:
     @property
     def n_valid_singular(self) -> int: ...
     @property
-    def range_deg(self) -> float: ...
+    def range_deg(self) -> float | None:
+        """Half-width of a square symmetric grid, else None."""
+    @property
+    def q1_deg(self) -> tuple[float, float]: ...
+    @property
+    def q2_deg(self) -> tuple[float, float]: ...
     @property
     def step_deg(self) -> float: ...
     @property
@@ -112,7 +141,8 @@ class Workspace:
     def det_jq(self) -> F64 | None: ...
     def to_dict(self) -> dict[str, Any]: ...
 
-def ik(design: Design | Linkage, phi: F64) -> tuple[F64, Bool]: ...
+def ik(design: Design | Linkage, phi: F64) -> tuple[F64, Bool]:
+    """Servo angles in the design's firmware convention."""
 def jacobian(design: Design | Linkage, phi: F64) -> F64: ...
 def joint_angles(design: Design | Linkage, phi: F64) -> F64: ...
 def torque_ratio(design: Design | Linkage, phi: F64) -> F64: ...
@@ -120,16 +150,21 @@ def closure_residuals(design: Design | Linkage, phi: F64, alpha: F64) -> F64: ..
 def closure_jacobians(design: Design | Linkage, phi: F64, alpha: F64) -> tuple[F64, F64]: ...
 def evaluate_workspace(
     design: Design | Linkage,
-    range_deg: float = 25.0,
-    step_deg: float = 0.5,
-    joint_limit_deg: float = 21.0,
+    range_deg: float | None = None,
+    step_deg: float | None = None,
+    joint_limit_deg: float | Literal["none"] | None = None,
     maps: bool = True,
-) -> Workspace: ...
+    q1_deg: tuple[float, float] | None = None,
+    q2_deg: tuple[float, float] | None = None,
+) -> Workspace:
+    """Arguments not given come from the design file, else the paper's grid ([-25, 25], step 0.5, 21 deg)."""
 def evaluate_workspaces(
     designs: Iterable[Design | Linkage],
-    range_deg: float = 25.0,
-    step_deg: float = 0.5,
-    joint_limit_deg: float = 21.0,
+    range_deg: float | None = None,
+    step_deg: float | None = None,
+    joint_limit_deg: float | Literal["none"] | None = None,
+    q1_deg: tuple[float, float] | None = None,
+    q2_deg: tuple[float, float] | None = None,
 ) -> list[Workspace]: ...
 def set_num_threads(n: int) -> None: ...
 def get_num_threads() -> int: ...

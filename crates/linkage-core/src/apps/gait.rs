@@ -63,7 +63,7 @@ impl GaitSettings {
 
     fn validate(&self) -> Result<()> {
         let lim = self.joint_limit;
-        if !(lim.is_finite() && lim > 0.0 && lim < std::f64::consts::PI) {
+        if !(lim == f64::INFINITY || (lim > 0.0 && lim < std::f64::consts::PI)) {
             return Err(invalid("joint_limit", lim.to_degrees(), "must be in (0, 180) degrees"));
         }
         if !(self.cycle_s.is_finite() && self.cycle_s > 0.0) {
@@ -256,10 +256,9 @@ fn inside(linkage: &Linkage, phi: FootAngles, limit: f64) -> bool {
 fn lambda_stats(linkage: &Linkage, poses: impl Iterator<Item = FootAngles>, limit: f64) -> (Option<f64>, Option<f64>) {
     let mut n = 0usize;
     let (mut sum, mut peak) = (0.0, f64::NEG_INFINITY);
-    let bound = crate::joint_limit_bound(limit);
     for phi in poses {
         let Ok(p) = linkage.analyze(phi) else { continue };
-        if p.max_joint_angle() > bound {
+        if !linkage.joints_within(&p.joint_angles, limit) {
             continue;
         }
         let l = p.lambda.unwrap_or(f64::INFINITY);
@@ -342,11 +341,11 @@ fn shifted(phi: &[FootAngles], d: FootAngles) -> Vec<FootAngles> {
 
 impl Linkage {
     /// The workspace test of one pose (the workspace map's `valid`): both chains reach it and every
-    /// spherical-joint angle is within `joint_limit` (radians; see [`crate::joint_limit_bound`]).
+    /// spherical-joint angle is within its limit: the design's own, else `joint_limit` (radians; see
+    /// [`Linkage::joints_within`]).
     pub fn inside_workspace(&self, phi: FootAngles, joint_limit: f64) -> bool {
-        let bound = crate::joint_limit_bound(joint_limit);
         match self.ik(phi) {
-            Ok(alpha) => self.joint_angles(phi, alpha).iter().all(|a| *a <= bound),
+            Ok(alpha) => self.joints_within(&self.joint_angles(phi, alpha), joint_limit),
             Err(_) => false,
         }
     }
@@ -375,7 +374,6 @@ impl Linkage {
             }
         };
         let t_s = sample_times(&traj.time, time_base, settings.cycle_s)?;
-        let bound = crate::joint_limit_bound(settings.joint_limit);
         let poses: Vec<_> = traj.phi.iter().map(|&phi| self.analyze(phi).ok()).collect();
         let mut speeds = [Vec::new(), Vec::new()];
         for (k, speed) in speeds.iter_mut().enumerate() {
@@ -392,7 +390,7 @@ impl Linkage {
                     t_s: t_s[i],
                     phi: traj.phi[i],
                     reachable: p.is_some(),
-                    inside: max_joint_angle.is_some_and(|a| a <= bound),
+                    inside: p.is_some_and(|p| self.joints_within(&p.joint_angles, settings.joint_limit)),
                     alpha: p.map(|p| p.alpha),
                     servo_speed: speeds[0][i].zip(speeds[1][i]).map(|(a, b)| [a, b]),
                     lambda: p.and_then(|p| p.lambda),
@@ -458,7 +456,7 @@ impl Linkage {
     /// and the winner's headroom is then computed at full precision. This finds a good offset, not
     /// necessarily the global best (the headroom is not smooth).
     pub fn fit_gait(&self, phi: &[FootAngles], joint_limit: f64) -> Result<GaitFit> {
-        if !(joint_limit.is_finite() && joint_limit > 0.0 && joint_limit < std::f64::consts::PI) {
+        if !(joint_limit == f64::INFINITY || (joint_limit > 0.0 && joint_limit < std::f64::consts::PI)) {
             return Err(invalid("joint_limit", joint_limit.to_degrees(), "must be in (0, 180) degrees"));
         }
         if phi.is_empty() || !phi.iter().all(|p| p.phi1.is_finite() && p.phi2.is_finite()) {

@@ -381,7 +381,8 @@ fn estrin(c: &[f64; 9], x: f64) -> f64 {
 /// Real roots of the polynomial `c` (ascending, `c[last] != 0`) in `[lo, hi]`, ascending.
 ///
 /// With `touching`, a critical point where the polynomial nearly vanishes counts too (a root of even
-/// multiplicity has no sign change to bracket; the caller checks every candidate anyway).
+/// multiplicity has no sign change to bracket; the caller checks every candidate anyway): beside the terms
+/// at that point, or beside the largest coefficient.
 fn real_roots(c: &[f64], lo: f64, hi: f64, touching: bool, out: &mut Roots) {
     let deg = c.len() - 1;
     match deg {
@@ -415,6 +416,9 @@ fn real_roots(c: &[f64], lo: f64, hi: f64, touching: bool, out: &mut Roots) {
             let mut crit = Roots::default();
             real_roots(&dc[..deg], lo, hi, false, &mut crit);
             let (p9, d9) = (padded(c), padded(&dc[..deg]));
+            // The coefficients are themselves what is left of cancellation (`Nc^2 + Ns^2 - D^2`), so a value
+            // tiny beside the largest of them is zero too: at `t = 0` the terms of `magnitude` vanish.
+            let scale = c.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             let mut a = lo;
             let mut fa = estrin(&p9, a);
             if fa == 0.0 {
@@ -429,7 +433,7 @@ fn real_roots(c: &[f64], lo: f64, hi: f64, touching: bool, out: &mut Roots) {
                     // Critical points only delimit brackets: a looser tolerance changes no sign that matters.
                     let tol = if touching { 1e-14 } else { 1e-8 };
                     out.push(bracketed(&p9, &d9, a, b, fa, fb, tol));
-                } else if touching && k < crit.n && fb.abs() <= 1e-10 * magnitude(c, b) {
+                } else if touching && k < crit.n && (fb.abs() <= 1e-10 * magnitude(c, b) || fb.abs() <= 1e-13 * scale) {
                     out.push(b);
                 }
                 a = b;

@@ -15,6 +15,9 @@ use crate::simd::trig::{kernel_sin_cos, sin_cos_reduced, NO_REDUCTION, REDUCTION
 use crate::simd::MulAdd;
 use crate::FootAngles;
 
+/// `[sign, zero]` of both servos that reports the model's angles.
+const IDENTITY: [[f64; 2]; 2] = [[1.0, 0.0]; 2];
+
 /// Rows per block: the block's working arrays (six of them) stay in the L1 cache.
 const BLOCK: usize = 256;
 
@@ -57,21 +60,46 @@ impl Linkage {
         alpha: &mut [MaybeUninit<[f64; 2]>],
         reachable: &mut [MaybeUninit<bool>],
     ) -> bool {
+        self.ik_batch_as(phi, alpha, reachable, IDENTITY)
+    }
+
+    /// [`Linkage::ik_batch_uninit`] with the servo angles in the firmware's convention
+    /// ([`Linkage::to_firmware`]), as a controller reads them.
+    pub fn ik_batch_firmware_uninit(
+        &self,
+        phi: &[[f64; 2]],
+        alpha: &mut [MaybeUninit<[f64; 2]>],
+        reachable: &mut [MaybeUninit<bool>],
+    ) -> bool {
+        let servo = self.spec().options.map(|o| [o.servo_sign, o.servo_zero]);
+        self.ik_batch_as(phi, alpha, reachable, servo)
+    }
+
+    /// The batch IK with each servo angle `a` reported as `sign a + zero` (`servo[k] = [sign, zero]`; the
+    /// identity's `1 a + 0` is `a` to the bit).
+    fn ik_batch_as(
+        &self,
+        phi: &[[f64; 2]],
+        alpha: &mut [MaybeUninit<[f64; 2]>],
+        reachable: &mut [MaybeUninit<bool>],
+        servo: [[f64; 2]; 2],
+    ) -> bool {
         assert!(phi.len() == alpha.len() && phi.len() == reachable.len(), "ik_batch: slices of different lengths");
         struct BatchIk<'a, 'b> {
             linkage: &'a Linkage,
             phi: &'b [[f64; 2]],
             alpha: &'b mut [MaybeUninit<[f64; 2]>],
             reachable: &'b mut [MaybeUninit<bool>],
+            servo: [[f64; 2]; 2],
         }
         impl crate::simd::Kernel for BatchIk<'_, '_> {
             type Output = bool;
             #[inline(always)]
             fn run<M: MulAdd>(self) -> bool {
-                self.linkage.ik_batch_lanes::<M>(self.phi, self.alpha, self.reachable)
+                self.linkage.ik_batch_lanes::<M>(self.phi, self.alpha, self.reachable, self.servo)
             }
         }
-        crate::simd::dispatch(BatchIk { linkage: self, phi, alpha, reachable })
+        crate::simd::dispatch(BatchIk { linkage: self, phi, alpha, reachable, servo })
     }
 
     #[inline(always)]
@@ -80,6 +108,7 @@ impl Linkage {
         phi: &[[f64; 2]],
         alpha: &mut [MaybeUninit<[f64; 2]>],
         reachable: &mut [MaybeUninit<bool>],
+        servo: [[f64; 2]; 2],
     ) -> bool {
         let n = phi.len();
         let mut all_finite = true;
@@ -91,8 +120,8 @@ impl Linkage {
             // computes: on arrays far beyond the caches the loads would otherwise wait on memory.
             prefetch(phi[end..next_end].as_ptr().cast(), (next_end - end) * 16);
             prefetch(alpha[end..next_end].as_ptr().cast(), (next_end - end) * 16);
-            all_finite &=
-                self.ik_block::<M>(&phi[start..end], &mut alpha[start..end], &mut reachable[start..end], &mut scratch);
+            let (rows, out, ok) = (&phi[start..end], &mut alpha[start..end], &mut reachable[start..end]);
+            all_finite &= self.ik_block::<M>(rows, out, ok, &mut scratch, servo);
         }
         all_finite
     }
@@ -108,6 +137,7 @@ impl Linkage {
         alpha: &mut [MaybeUninit<[f64; 2]>],
         ok: &mut [MaybeUninit<bool>],
         scratch: &mut Scratch,
+        servo: [[f64; 2]; 2],
     ) -> bool {
         let n = phi.len();
         assert!(n <= BLOCK && alpha.len() == n && ok.len() == n);
@@ -150,7 +180,8 @@ impl Linkage {
             let a = [angle[0][i], angle[1][i]];
             let reach = !(a[0].is_nan() || a[1].is_nan());
             ok[i].write(reach);
-            alpha[i].write(if reach { a } else { [f64::NAN; 2] });
+            let reported = [servo[0][0] * a[0] + servo[0][1], servo[1][0] * a[1] + servo[1][1]];
+            alpha[i].write(if reach { reported } else { [f64::NAN; 2] });
         }
         if all_fast {
             // Within the reduction range, so finite.
@@ -159,7 +190,10 @@ impl Linkage {
         for i in (0..n).filter(|&i| !(in_range(phi[i][0]) && in_range(phi[i][1]))) {
             let r = self.ik(FootAngles::new(phi[i][0], phi[i][1]));
             ok[i].write(r.is_ok());
-            alpha[i].write(r.map_or([f64::NAN; 2], |s| [s.alpha1, s.alpha2]));
+            let report = |s: crate::ServoAngles| {
+                [servo[0][0] * s.alpha1 + servo[0][1], servo[1][0] * s.alpha2 + servo[1][1]]
+            };
+            alpha[i].write(r.map_or([f64::NAN; 2], report));
         }
         phi.iter().all(|p| p[0].is_finite() && p[1].is_finite())
     }
@@ -231,7 +265,7 @@ mod tests {
             let mut generic = vec![MaybeUninit::new([-777.0; 2]); phi.len()];
             let mut generic_ok = vec![MaybeUninit::new(true); phi.len()];
             assert!(
-                !linkage.ik_batch_lanes::<crate::simd::Plain>(&phi, &mut generic, &mut generic_ok),
+                !linkage.ik_batch_lanes::<crate::simd::Plain>(&phi, &mut generic, &mut generic_ok, IDENTITY),
                 "rows 17 and 41 are not finite"
             );
             // SAFETY: the vectors were initialised (with the sentinel) before the call.

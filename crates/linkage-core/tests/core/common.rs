@@ -1,7 +1,7 @@
 //! Seeded designs and poses shared by the tests.
 
 use linkage_core::nalgebra::Vector3;
-use linkage_core::{Chain, FootAngles, Linkage, PaperDesign};
+use linkage_core::{Chain, ChainOptions, ChainSpec, FootAngles, JointSpec, Linkage, LinkageSpec, PaperDesign, Travel};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -47,10 +47,63 @@ pub fn general_linkage() -> Linkage {
     .unwrap()
 }
 
-/// All test linkages: paper-like and general.
+/// A unit vector near `v` (each component moved by up to `spread`).
+fn near(r: &mut ChaCha8Rng, v: [f64; 3], spread: f64) -> Vector3<f64> {
+    let u = Vector3::from(v) + Vector3::from_fn(|_, _| r.random_range(-spread..spread));
+    u / u.norm()
+}
+
+/// Seeded linkages on general joints: axes off `y` and `z` and not at right angles, an offset, tilted servo
+/// axes, rods of different lengths (some not matching the points, so that the neutral servo angle is not
+/// zero), firmware conventions, tilted housings and per-joint travel. Each assembles and has valid poses
+/// within `+-20 deg` at 30-degree joints.
+pub fn general_joint_linkages(n: usize, seed: u64) -> Vec<Linkage> {
+    let mut r = rng(seed);
+    let mut out = Vec::new();
+    while out.len() < n {
+        let joint = JointSpec {
+            axis1: near(&mut r, [0.0, 1.0, 0.0], 0.3),
+            axis2: near(&mut r, [0.0, 0.0, 1.0], 0.3),
+            offset: Vector3::from_fn(|_, _| r.random_range(-15.0..15.0)),
+        };
+        let mut chains = Vec::new();
+        let mut options = [ChainOptions::default(); 2];
+        for (k, side) in [1.0, -1.0].into_iter().enumerate() {
+            let s = Vector3::new(r.random_range(40.0..60.0), r.random_range(-10.0..0.0), side * r.random_range(25.0..40.0));
+            let n = near(&mut r, [0.0, 0.0, 1.0], 0.2);
+            let crank = Vector3::new(r.random_range(-3.0..3.0), r.random_range(35.0..50.0), r.random_range(-3.0..3.0));
+            let p = Vector3::new(r.random_range(-5.0..5.0), r.random_range(25.0..40.0), side * r.random_range(25.0..40.0));
+            let l = (s + crank - p).norm() * if r.random_bool(0.5) { 1.0 } else { r.random_range(0.97..1.03) };
+            chains.push(ChainSpec { s, n, r: crank, p, l });
+            let travel = |r: &mut ChaCha8Rng| match r.random_range(0..3) {
+                0 => None,
+                1 => Some(Travel::Free),
+                _ => Some(Travel::Limit(r.random_range(25f64..40.0).to_radians())),
+            };
+            options[k] = ChainOptions {
+                servo_zero: r.random_range(-1.0..1.0),
+                servo_sign: if r.random_bool(0.5) { 1.0 } else { -1.0 },
+                crank_housing: r.random_bool(0.5).then(|| near(&mut r, [1.0, 0.0, 0.0], 0.15)),
+                foot_housing: r.random_bool(0.5).then(|| near(&mut r, [1.0, 0.0, 0.0], 0.15)),
+                crank_travel: travel(&mut r),
+                foot_travel: travel(&mut r),
+            };
+        }
+        let spec = LinkageSpec { joint, chains: [chains[0], chains[1]], options, names: ["q1".into(), "q2".into()] };
+        let Ok(l) = Linkage::from_spec(spec) else { continue };
+        let settings = linkage_core::WorkspaceSettings::from_degrees(20.0, 2.0, 30.0).unwrap();
+        if l.evaluate_workspace(&settings).unwrap().w > 0.2 {
+            out.push(l);
+        }
+    }
+    out
+}
+
+/// All test linkages: paper-like, general chains and general joints.
 pub fn linkages() -> Vec<Linkage> {
     let mut v: Vec<Linkage> = paper_like_designs(6).iter().map(|d| d.linkage().unwrap()).collect();
     v.push(general_linkage());
+    v.extend(general_joint_linkages(4, 99));
     v
 }
 

@@ -2,6 +2,7 @@
 
 mod common;
 mod errors;
+mod general;
 mod ik;
 mod jacobians;
 mod paper;

@@ -32,7 +32,7 @@ fn maps_agree_with_pose_by_pose_analysis() {
         let settings = WorkspaceSettings::from_degrees(30.0, 2.5, 21.0).unwrap();
         let report = l.evaluate_workspace_maps(&settings).unwrap();
         let g = settings.grid;
-        let (mut n_valid, mut lambda_sum) = (0, 0.0);
+        let (mut n_valid, mut lambda_sum, mut checked) = (0, 0.0, 0);
         for i in 0..g.phi1.len {
             for j in 0..g.phi2.len {
                 let k = i * g.phi2.len + j;
@@ -43,9 +43,10 @@ fn maps_agree_with_pose_by_pose_analysis() {
                     }
                     Ok(pose) => {
                         assert!(m.real[k]);
-                        let valid = pose.max_joint_angle() <= linkage_core::joint_limit_bound(settings.joint_limit);
+                        let valid = l.joints_within(&pose.joint_angles, settings.joint_limit);
                         assert_eq!(m.valid[k], valid, "at {:?}", g.pose(i, j));
                         assert!((m.max_joint_angle[k] - pose.max_joint_angle()).abs() < 1e-7);
+                        checked += 1;
                         assert!((m.lambda[k] - pose.lambda.unwrap()).abs() < 1e-9 * pose.lambda.unwrap());
                         assert!((m.det_jx[k] - pose.det_jx()).abs() < 1e-9 * pose.det_jx().abs().max(1.0));
                         assert!((m.det_jq[k] - pose.det_jq()).abs() < 1e-9 * pose.det_jq().abs().max(1.0));
@@ -59,6 +60,7 @@ fn maps_agree_with_pose_by_pose_analysis() {
         }
         assert_eq!(report.summary.n_valid, n_valid);
         assert_eq!(report.summary.n_total, g.len());
+        assert!(checked > 50, "only {checked} real poses");
         if n_valid > 0 {
             let eta = lambda_sum / n_valid as f64;
             assert!((report.summary.eta.unwrap() - eta).abs() < 1e-12 * eta);
