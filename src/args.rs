@@ -2,7 +2,9 @@
 //! exit code 2, naming the flag).
 
 use clap::Args;
-use linkage_core::{Axis, DesignFile, Grid, Linkage, PaperDesign, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM};
+use linkage_core::{
+    Axis, DesignFile, Grid, Linkage, PaperDesign, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
+};
 
 /// A finite number.
 pub fn finite(s: &str) -> Result<f64, String> {
@@ -280,7 +282,8 @@ impl GridArgs {
                 .map_err(|e| BadArgument(format!("{flag} {}:{} with --step {step}: {e}", r[0], r[1])))
         };
         let grid = Grid { phi1: axis("--q1-range", q1)?, phi2: axis("--q2-range", q2)? };
-        let joint_limit = self.joint_limit.map(|d| if d.is_finite() { d.to_radians() } else { d }).unwrap_or(base.joint_limit);
+        let joint_limit =
+            self.joint_limit.map(|d| if d.is_finite() { d.to_radians() } else { d }).unwrap_or(base.joint_limit);
         Ok(WorkspaceSettings { grid, joint_limit })
     }
 

@@ -208,10 +208,18 @@ pub fn fk<'py>(
             let mut s = LmSettings::default();
             s.tolerance = tolerance.unwrap_or(s.tolerance);
             s.max_iterations = max_iterations.unwrap_or(s.max_iterations);
-            solve_rows(py, &linkage, &LevenbergMarquardt::with_settings(&linkage, s).map_err(to_py)?, &alpha, start.as_ref())?
+            solve_rows(
+                py,
+                &linkage,
+                &LevenbergMarquardt::with_settings(&linkage, s).map_err(to_py)?,
+                &alpha,
+                start.as_ref(),
+            )?
         }
         "poly" => solve_rows(py, &linkage, fit_ref.expect("set above"), &alpha, start.as_ref())?,
-        "poly-newton" => solve_rows(py, &linkage, &PolyNewton::new(fit_ref.expect("set above")), &alpha, start.as_ref())?,
+        "poly-newton" => {
+            solve_rows(py, &linkage, &PolyNewton::new(fit_ref.expect("set above")), &alpha, start.as_ref())?
+        }
         "exact" => solve_rows(py, &linkage, &Exact::new(&linkage), &alpha, start.as_ref())?,
         other => {
             return Err(PyValueError::new_err(format!(

@@ -208,7 +208,16 @@ pub fn closure_jacobians<'py>(
         let (jx, jq) = linkage.jacobians(p, linkage.from_firmware(a));
         // Jq per firmware angle: its columns times the servo signs.
         let [s1, s2] = linkage.servo_signs();
-        [jx[(0, 0)], jx[(0, 1)], jx[(1, 0)], jx[(1, 1)], jq[(0, 0)] * s1, jq[(0, 1)] * s2, jq[(1, 0)] * s1, jq[(1, 1)] * s2]
+        [
+            jx[(0, 0)],
+            jx[(0, 1)],
+            jx[(1, 0)],
+            jx[(1, 1)],
+            jq[(0, 0)] * s1,
+            jq[(0, 1)] * s2,
+            jq[(1, 0)] * s1,
+            jq[(1, 1)] * s2,
+        ]
     })?;
     let (mut jx, mut jq) = (Vec::with_capacity(4 * n), Vec::with_capacity(4 * n));
     for row in r.values.chunks_exact(8) {

@@ -219,6 +219,11 @@ impl PyWorkspace {
     }
 }
 
+/// A `LinkageError` for a bad argument.
+fn invalid(name: &str, value: f64, requirement: &'static str) -> PyErr {
+    to_py(linkage_core::LinkageError::InvalidParameter { name: name.into(), value, requirement })
+}
+
 /// The settings of a workspace call: the arguments given, the rest from `base` (the design file's).
 fn resolve_settings(
     base: WorkspaceSettings,
@@ -236,7 +241,7 @@ fn resolve_settings(
         }
         (Some(r), None, None) => {
             if !(r.is_finite() && r >= 0.0) {
-                return Err(PyValueError::new_err(format!("range_deg must be finite and >= 0 (got {r})")));
+                return Err(invalid("range_deg", r, "must be finite and >= 0 degrees"));
             }
             ((-r, r), (-r, r))
         }
@@ -245,8 +250,13 @@ fn resolve_settings(
         _ => return Err(PyValueError::new_err("q1_deg and q2_deg go together")),
     };
     let axis = |name: &str, r: (f64, f64)| {
-        linkage_core::Axis::new(r.0.to_radians(), r.1.to_radians(), step.to_radians())
-            .map_err(|e| PyValueError::new_err(format!("{name}={r:?} with step_deg={step}: {e}")))
+        linkage_core::Axis::new(r.0.to_radians(), r.1.to_radians(), step.to_radians()).map_err(|e| {
+            let why = match e {
+                linkage_core::LinkageError::InvalidGrid(m) => m,
+                other => other.to_string(),
+            };
+            to_py(linkage_core::LinkageError::InvalidGrid(format!("{name}={r:?} with step_deg={step}: {why}")))
+        })
     };
     let grid = linkage_core::Grid { phi1: axis("q1_deg", q1)?, phi2: axis("q2_deg", q2)? };
     let joint_limit = match joint_limit_deg {
@@ -254,11 +264,7 @@ fn resolve_settings(
         Some(v) if v.extract::<String>().is_ok_and(|s| s == "none") => f64::INFINITY,
         Some(v) => match v.extract::<f64>() {
             Ok(d) if d.is_finite() && d > 0.0 && d < 180.0 => d.to_radians(),
-            Ok(d) => {
-                return Err(PyValueError::new_err(format!(
-                    "joint_limit_deg must be in (0, 180) degrees or 'none' (got {d})"
-                )))
-            }
+            Ok(d) => return Err(invalid("joint_limit_deg", d, "must be in (0, 180) degrees, or 'none'")),
             Err(_) => return Err(PyValueError::new_err("joint_limit_deg must be a number of degrees or 'none'")),
         },
     };

@@ -237,7 +237,8 @@ fn draw(
     };
     let title = format!("{what}: {}", design_name(design));
     let subtitle = format!("W = {:.3}, η = {eta}; {}", summary.w, grid_text(&settings));
-    let fig = MapFigure::new(kind, &linkage, &settings, title, subtitle, axis_labels(&joints, design.names()), overlays)?;
+    let fig =
+        MapFigure::new(kind, &linkage, &settings, title, subtitle, axis_labels(&joints, design.names()), overlays)?;
     output.picture.save(&fig, default_out)
 }
 
@@ -257,7 +258,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         What::Lambda(a) => {
             let design = a.design.load()?;
             let settings = a.grid.settings_for(&design)?;
-            draw(MapKind::Lambda { lambda_max: a.lambda_max }, "Torque ratio λ", &design, settings, &a.output, "lambda.png")
+            draw(
+                MapKind::Lambda { lambda_max: a.lambda_max },
+                "Torque ratio λ",
+                &design,
+                settings,
+                &a.output,
+                "lambda.png",
+            )
         }
     }
 }

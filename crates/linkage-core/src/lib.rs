@@ -16,13 +16,12 @@ pub use apps::{gait, trajectory};
 pub use model::{angles, design_file, error, geometry, joint};
 
 pub use angles::{FootAngles, ServoAngles};
+pub use design_file::DesignFile;
 pub use error::{ChainId, LinkageError, Result};
 pub use fk::{FkSolution, FkSolver};
 pub use gait::{GaitFit, GaitReport, GaitSample, GaitSettings, GaitSummary, OffsetFit, ScaleFit, TimeBase};
-pub use design_file::DesignFile;
 pub use geometry::{
-    Chain, ChainOptions, ChainSpec, Linkage, LinkageSpec, PaperDesign, Travel, MAX_LENGTH_MM, MIN_LENGTH_MM,
-    PAPER_B_MM,
+    Chain, ChainOptions, ChainSpec, Linkage, LinkageSpec, PaperDesign, Travel, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
 };
 pub use joint::{FootRotation, Joint, JointSpec};
 pub use pose::{velocity_jacobian_from, PoseAnalysis};

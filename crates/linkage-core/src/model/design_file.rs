@@ -303,7 +303,8 @@ impl DesignFile {
                 format!("give none or exactly two [[limits.chain]] tables (found {})", limits.chain.len()),
             ));
         }
-        let mut chains = [ChainSpec { s: Vector3::zeros(), n: Vector3::z(), r: Vector3::x(), p: Vector3::zeros(), l: 1.0 }; 2];
+        let mut chains =
+            [ChainSpec { s: Vector3::zeros(), n: Vector3::z(), r: Vector3::x(), p: Vector3::zeros(), l: 1.0 }; 2];
         let mut options = [ChainOptions::default(); 2];
         for (k, c) in self.chain.iter().enumerate() {
             let key = |name: &str| format!("chain[{}].{name}", k + 1);
@@ -337,7 +338,8 @@ impl DesignFile {
                 let lkey = |name: &str| format!("limits.chain[{}].{name}", k + 1);
                 options[k].crank_travel = travel(&lkey("crank_joint_deg"), &lim.crank_joint_deg)?;
                 options[k].foot_travel = travel(&lkey("foot_joint_deg"), &lim.foot_joint_deg)?;
-                options[k].crank_housing = lim.crank_housing.map(|h| direction(&lkey("crank_housing"), h)).transpose()?;
+                options[k].crank_housing =
+                    lim.crank_housing.map(|h| direction(&lkey("crank_housing"), h)).transpose()?;
                 options[k].foot_housing = lim.foot_housing.map(|h| direction(&lkey("foot_housing"), h)).transpose()?;
             }
         }
@@ -369,7 +371,10 @@ impl DesignFile {
         };
         let axis = |key: &str, r: [f64; 2]| {
             Axis::new(r[0].to_radians(), r[1].to_radians(), w.step_deg.to_radians()).map_err(|e| {
-                key_error(format!("workspace.{key}"), format!("{e} (got [{}, {}], step_deg {})", r[0], r[1], w.step_deg))
+                key_error(
+                    format!("workspace.{key}"),
+                    format!("{e} (got [{}, {}], step_deg {})", r[0], r[1], w.step_deg),
+                )
             })
         };
         if !(w.step_deg.is_finite() && w.step_deg > 0.0) {
@@ -385,7 +390,10 @@ impl DesignFile {
         }
         let grid = Grid { phi1: axis("q1_deg", w.q1_deg)?, phi2: axis("q2_deg", w.q2_deg)? };
         if grid.phi1.len.saturating_mul(grid.phi2.len) > 100_000_000 {
-            return Err(key_error("workspace.step_deg", format!("the grid has more than 1e8 poses (step {})", w.step_deg)));
+            return Err(key_error(
+                "workspace.step_deg",
+                format!("the grid has more than 1e8 poses (step {})", w.step_deg),
+            ));
         }
         Ok(WorkspaceSettings { grid, joint_limit })
     }

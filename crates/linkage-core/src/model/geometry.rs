@@ -234,8 +234,13 @@ impl LinkageSpec {
         let n = normal / n;
         let point = |v: &Vector3<f64>| v - n * (2.0 * n.dot(v));
         let axis = |v: &Vector3<f64>| -point(v);
-        let joint = JointSpec { axis1: axis(&self.joint.axis1), axis2: axis(&self.joint.axis2), offset: point(&self.joint.offset) };
-        let chains = self.chains.map(|c| ChainSpec { s: point(&c.s), n: axis(&c.n), r: point(&c.r), p: point(&c.p), l: c.l });
+        let joint = JointSpec {
+            axis1: axis(&self.joint.axis1),
+            axis2: axis(&self.joint.axis2),
+            offset: point(&self.joint.offset),
+        };
+        let chains =
+            self.chains.map(|c| ChainSpec { s: point(&c.s), n: axis(&c.n), r: point(&c.r), p: point(&c.p), l: c.l });
         let options = self.options.map(|o| ChainOptions {
             crank_housing: o.crank_housing.map(|h| point(&h)),
             foot_housing: o.foot_housing.map(|h| point(&h)),

@@ -144,7 +144,12 @@ impl Joint {
         let x = axis1.cross(&z);
         let frame = Matrix3::from_rows(&[x.transpose(), axis1.transpose(), z.transpose()]);
         let offset = frame * spec.offset;
-        Ok(Self { spec: JointSpec { axis1, axis2, offset: spec.offset }, frame, axis2: Vector3::new(0.0, cos_b, sin_b), offset })
+        Ok(Self {
+            spec: JointSpec { axis1, axis2, offset: spec.offset },
+            frame,
+            axis2: Vector3::new(0.0, cos_b, sin_b),
+            offset,
+        })
     }
 
     /// The paper's joint.

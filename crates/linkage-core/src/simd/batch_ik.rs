@@ -190,9 +190,8 @@ impl Linkage {
         for i in (0..n).filter(|&i| !(in_range(phi[i][0]) && in_range(phi[i][1]))) {
             let r = self.ik(FootAngles::new(phi[i][0], phi[i][1]));
             ok[i].write(r.is_ok());
-            let report = |s: crate::ServoAngles| {
-                [servo[0][0] * s.alpha1 + servo[0][1], servo[1][0] * s.alpha2 + servo[1][1]]
-            };
+            let report =
+                |s: crate::ServoAngles| [servo[0][0] * s.alpha1 + servo[0][1], servo[1][0] * s.alpha2 + servo[1][1]];
             alpha[i].write(r.map_or([f64::NAN; 2], report));
         }
         phi.iter().all(|p| p[0].is_finite() && p[1].is_finite())

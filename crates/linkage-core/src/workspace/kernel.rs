@@ -189,7 +189,9 @@ impl RowKernel {
     pub(crate) fn new(linkage: &Linkage, phi2: &Axis, joint_limit: f64) -> Self {
         let joint = linkage.joint();
         let [cos_b, sin_b] = [joint.axis2.y, joint.axis2.z];
-        let turn_g = |v: &nalgebra::Vector3<f64>| nalgebra::Vector3::new(v.x, sin_b * v.y - cos_b * v.z, cos_b * v.y + sin_b * v.z);
+        let turn_g = |v: &nalgebra::Vector3<f64>| {
+            nalgebra::Vector3::new(v.x, sin_b * v.y - cos_b * v.z, cos_b * v.y + sin_b * v.z)
+        };
         let offset = turn_g(&joint.offset);
         let cos_limits = linkage.joint_limits(joint_limit).map(|lim| {
             if lim.is_finite() {

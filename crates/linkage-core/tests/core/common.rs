@@ -69,10 +69,12 @@ pub fn general_joint_linkages(n: usize, seed: u64) -> Vec<Linkage> {
         let mut chains = Vec::new();
         let mut options = [ChainOptions::default(); 2];
         for (k, side) in [1.0, -1.0].into_iter().enumerate() {
-            let s = Vector3::new(r.random_range(40.0..60.0), r.random_range(-10.0..0.0), side * r.random_range(25.0..40.0));
+            let s =
+                Vector3::new(r.random_range(40.0..60.0), r.random_range(-10.0..0.0), side * r.random_range(25.0..40.0));
             let n = near(&mut r, [0.0, 0.0, 1.0], 0.2);
             let crank = Vector3::new(r.random_range(-3.0..3.0), r.random_range(35.0..50.0), r.random_range(-3.0..3.0));
-            let p = Vector3::new(r.random_range(-5.0..5.0), r.random_range(25.0..40.0), side * r.random_range(25.0..40.0));
+            let p =
+                Vector3::new(r.random_range(-5.0..5.0), r.random_range(25.0..40.0), side * r.random_range(25.0..40.0));
             let l = (s + crank - p).norm() * if r.random_bool(0.5) { 1.0 } else { r.random_range(0.97..1.03) };
             chains.push(ChainSpec { s, n, r: crank, p, l });
             let travel = |r: &mut ChaCha8Rng| match r.random_range(0..3) {

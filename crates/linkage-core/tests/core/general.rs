@@ -32,7 +32,8 @@ fn relabelled_frames_give_the_same_answers() {
     let paper = [PaperDesign::paper_solution_2(), PaperDesign::paper_solution_3()].map(|d| d.linkage().unwrap());
     for l in paper.iter().cloned().chain(general_joint_linkages(3, 17)) {
         let axis = Vector3::new(r.random_range(-1.0..1.0), r.random_range(-1.0..1.0), r.random_range(-1.0..1.0));
-        let q = Rotation3::from_axis_angle(&linkage_core::nalgebra::Unit::new_normalize(axis), r.random_range(0.5..3.0));
+        let q =
+            Rotation3::from_axis_angle(&linkage_core::nalgebra::Unit::new_normalize(axis), r.random_range(0.5..3.0));
         let turned = Linkage::from_spec(rotated(l.spec(), &q)).unwrap();
         for phi in crate::common::poses(3, 200, 20.0) {
             match (l.ik(phi), turned.ik(phi)) {
@@ -195,12 +196,18 @@ fn bad_design_files_name_the_key() {
         (good.replacen("rod = 62.0", "rod = 500.0", 1), "chain[1]: does not assemble at the neutral pose"),
         (good.replacen("axis = [0.0, 0.0, 1.0]", "axis = [0.0, 1.0, 0.0]", 1), "chain[1].crank_tip"),
         (good.replacen("axis = [0.0, 0.0, 1.0]", "axis = [0.0, 0.0, 0.0]", 1), "chain[1].axis: must be a non-zero"),
-        (good.replacen("foot_joint = [0.0, 60.0, 68.4]", "foot_joint = [inf, 60.0, 68.4]", 1), "chain[1].foot_joint[0]"),
+        (
+            good.replacen("foot_joint = [0.0, 60.0, 68.4]", "foot_joint = [inf, 60.0, 68.4]", 1),
+            "chain[1].foot_joint[0]",
+        ),
         (good.replace("joint_deg = 21.0", "joint_deg = \"off\""), "limits.joint_deg: must be degrees or \"none\""),
         (good.replace("joint_deg = 21.0", "joint_deg = 190.0"), "limits.joint_deg: must be in (0, 180)"),
         (good.replace("step_deg = 0.5", "step_deg = 0.3"), "workspace.q1_deg"),
         (good.replace("step_deg = 0.5", "step_deg = -1.0"), "workspace.step_deg"),
-        (good.replace("axis_point = [62.0, -3.0, -68.4]", "axis_point = [62.0, -3.0, -68.4]\nservo_sign = 2"), "chain[2].servo_sign: must be 1 or -1"),
+        (
+            good.replace("axis_point = [62.0, -3.0, -68.4]", "axis_point = [62.0, -3.0, -68.4]\nservo_sign = 2"),
+            "chain[2].servo_sign: must be 1 or -1",
+        ),
         (good.replace("names = [\"phi1\", \"phi2\"]", "names = [\"a\", \"a\"]"), "joint.names"),
     ];
     for (text, want) in cases {
@@ -209,7 +216,10 @@ fn bad_design_files_name_the_key() {
     }
     // JSON with the same keys, and errors from files name the file.
     let json = serde_json::to_string(&DesignFile::from_toml_str(&good).unwrap()).unwrap();
-    assert!(DesignFile::from_json_str(&json.replace("\"units\"", "\"unit\"")).unwrap_err().to_string().contains("unit"));
+    assert!(DesignFile::from_json_str(&json.replace("\"units\"", "\"unit\""))
+        .unwrap_err()
+        .to_string()
+        .contains("unit"));
     let path = std::env::temp_dir().join(format!("linkage-bad-{}.toml", std::process::id()));
     std::fs::write(&path, "units = 3").unwrap();
     let e = DesignFile::from_path(&path).unwrap_err().to_string();
