@@ -77,6 +77,10 @@ fn benches<M: Measurement>(c: &mut Criterion<M>, group: &str) {
     let poly4 = PolynomialFit::fit(&linkage, FitSettings::paper(4)).unwrap();
     let mut g = c.benchmark_group(group);
     bench_solver(&mut g, "newton_warm", &all, true, &Newton::new(&linkage));
+    // The same on the general example of `designs/` (pitch-roll joint with an offset, unequal chains).
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/humanoid-example.toml");
+    let general = linkage_core::DesignFile::from_path(&path).unwrap().linkage().unwrap();
+    bench_solver(&mut g, "newton_warm_general", &cases(&general, 25.0), true, &Newton::new(&general));
     bench_solver(&mut g, "newton_cold", &all, false, &Newton::new(&linkage));
     bench_solver(&mut g, "lm", &all, false, &LevenbergMarquardt::new(&linkage));
     for (name, fit) in [("poly2", &poly2), ("poly4", &poly4)] {

@@ -4,7 +4,7 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use linkage_core::{evaluate_workspaces, FootAngles, PaperDesign, WorkspaceSettings};
+use linkage_core::{evaluate_workspaces, Axis, DesignFile, FootAngles, Grid, Linkage, PaperDesign, WorkspaceSettings};
 use rand::{Rng, SeedableRng};
 
 fn poses(n: usize) -> Vec<FootAngles> {
@@ -12,23 +12,32 @@ fn poses(n: usize) -> Vec<FootAngles> {
     (0..n).map(|_| FootAngles::from_degrees(r.random_range(-25.0..25.0), r.random_range(-25.0..25.0))).collect()
 }
 
+/// The humanoid-like example of `designs/`: a general joint (pitch, then roll about an axis 18 mm below),
+/// chains of different lengths, tilted housings; no mirror symmetry.
+pub fn humanoid_example() -> Linkage {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/humanoid-example.toml");
+    DesignFile::from_path(&path).unwrap().linkage().unwrap()
+}
+
 fn ik(c: &mut Criterion) {
     let linkage = PaperDesign::paper_solution_2().linkage().unwrap();
     let poses = poses(1024);
     let mut g = c.benchmark_group("ik");
     g.throughput(Throughput::Elements(poses.len() as u64));
-    // Per pose = reported time / 1024.
-    g.bench_function("closed_form", |b| {
-        b.iter(|| {
-            let mut acc = 0.0;
-            for &p in &poses {
-                if let Ok(a) = linkage.ik(black_box(p)) {
-                    acc += a.alpha1 + a.alpha2;
+    // Per pose = reported time / 1024; the same poses on the paper's design 2 and on the general example.
+    for (name, linkage) in [("closed_form", &linkage), ("closed_form_general", &humanoid_example())] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut acc = 0.0;
+                for &p in &poses {
+                    if let Ok(a) = linkage.ik(black_box(p)) {
+                        acc += a.alpha1 + a.alpha2;
+                    }
                 }
-            }
-            acc
-        })
-    });
+                acc
+            })
+        });
+    }
     // The vectorised IK of the Python module, over the same 1024 poses (in cache: the kernel alone).
     let rows: Vec<[f64; 2]> = poses.iter().map(|p| [p.phi1, p.phi2]).collect();
     let (mut alpha, mut ok) = (vec![[0.0; 2]; rows.len()], vec![false; rows.len()]);
@@ -87,6 +96,16 @@ fn workspace(c: &mut Criterion) {
     g.throughput(Throughput::Elements(settings.grid.len() as u64));
     g.bench_function("paper_grid_1thread", |b| b.iter(|| linkage.evaluate_workspace(black_box(&settings)).unwrap()));
     g.bench_function("paper_grid_maps", |b| b.iter(|| linkage.evaluate_workspace_maps(black_box(&settings)).unwrap()));
+    // A general, asymmetric design (every row solved) on a lopsided 101 x 101 grid: pitch -35..15, roll
+    // -25..25 degrees, step 0.5.
+    let general = humanoid_example();
+    let deg = |lo: f64, hi: f64| Axis::new(lo.to_radians(), hi.to_radians(), 0.5f64.to_radians()).unwrap();
+    let lopsided = WorkspaceSettings {
+        grid: Grid { phi1: deg(-35.0, 15.0), phi2: deg(-25.0, 25.0) },
+        joint_limit: 30f64.to_radians(),
+    };
+    assert_eq!(lopsided.grid.len(), 101 * 101);
+    g.bench_function("general_grid_1thread", |b| b.iter(|| general.evaluate_workspace(black_box(&lopsided)).unwrap()));
     g.finish();
 
     // A design sweep: 1,000 different designs spread over the optimiser's default bounds (A 40-60, C 0-20,

@@ -295,7 +295,7 @@ impl GridArgs {
     /// The joint limit in degrees for outputs (`null`/"none" when free).
     pub fn limit_json(settings: &WorkspaceSettings) -> serde_json::Value {
         if settings.joint_limit.is_finite() {
-            serde_json::json!(settings.joint_limit.to_degrees())
+            serde_json::json!(num(settings.joint_limit.to_degrees()))
         } else {
             serde_json::json!("none")
         }
@@ -332,18 +332,18 @@ pub fn describe_grid(settings: &WorkspaceSettings, names: [&str; 2]) -> String {
 /// The settings as JSON, degrees.
 pub fn settings_json(settings: &WorkspaceSettings) -> serde_json::Value {
     let g = &settings.grid;
-    let r = |a: &Axis| [a.min.to_degrees(), a.value(a.len - 1).to_degrees()];
+    let r = |a: &Axis| [num(a.min.to_degrees()), num(a.value(a.len - 1).to_degrees())];
     let symmetric = |a: &Axis| (a.min + a.value(a.len - 1)).abs() <= 1e-12;
     let mut out = serde_json::json!({
         "q1_deg": r(&g.phi1),
         "q2_deg": r(&g.phi2),
-        "step_deg": g.phi1.step.to_degrees(),
+        "step_deg": num(g.phi1.step.to_degrees()),
         "joint_limit_deg": GridArgs::limit_json(settings),
         "n_phi1": g.phi1.len,
         "n_phi2": g.phi2.len,
     });
     if symmetric(&g.phi1) && g.phi1 == g.phi2 {
-        out["range_deg"] = serde_json::json!(-g.phi1.min.to_degrees());
+        out["range_deg"] = serde_json::json!(num(-g.phi1.min.to_degrees()));
     }
     out
 }

@@ -117,6 +117,38 @@ impl PyLinkage {
     }
 }
 
+/// The first float in `obj` (nested dicts and lists) that is NaN or infinite, with its key path in the design
+/// file's words (`chain[2].rod`): JSON cannot carry it to the file's reader, which would name the key.
+fn non_finite(obj: &Bound<'_, PyAny>, path: String) -> PyResult<Option<(String, f64)>> {
+    if let Ok(d) = obj.cast::<pyo3::types::PyDict>() {
+        for (k, v) in d.iter() {
+            let key = k.str()?.to_string();
+            let sub = if path.is_empty() { key } else { format!("{path}.{key}") };
+            if let Some(found) = non_finite(&v, sub)? {
+                return Ok(Some(found));
+            }
+        }
+    } else if let Ok(l) = obj.cast::<pyo3::types::PyList>() {
+        for (i, v) in l.iter().enumerate() {
+            // Tables in arrays count from 1, as in the errors of the file's reader; numbers from 0.
+            let sub = if v.is_instance_of::<pyo3::types::PyDict>() {
+                format!("{path}[{}]", i + 1)
+            } else {
+                format!("{path}[{i}]")
+            };
+            if let Some(found) = non_finite(&v, sub)? {
+                return Ok(Some(found));
+            }
+        }
+    } else if let Ok(f) = obj.cast::<pyo3::types::PyFloat>() {
+        let v = f.value();
+        if !v.is_finite() {
+            return Ok(Some((path, v)));
+        }
+    }
+    Ok(None)
+}
+
 fn json_module(py: Python<'_>) -> PyResult<Bound<'_, PyModule>> {
     py.import("json")
 }
@@ -141,6 +173,12 @@ impl PyLinkage {
     fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<Self> {
         if !d.is_instance_of::<pyo3::types::PyDict>() {
             return Err(PyTypeError::new_err("from_dict takes a dict with the design file's keys"));
+        }
+        if let Some((key, v)) = non_finite(d, String::new())? {
+            return Err(to_py(linkage_core::LinkageError::DesignFile {
+                key,
+                message: format!("must be a finite number (got {v})"),
+            }));
         }
         let text: String = json_module(py)?.call_method1("dumps", (d,))?.extract()?;
         Self::from_file_struct(&DesignFile::from_json_str(&text).map_err(to_py)?)
@@ -305,7 +343,7 @@ impl PyDesign {
         PyLinkage::of(self.linkage.clone())
     }
 
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (f64, f64, f64, f64))> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, DesignArgsTuple)> {
         let d = slf.get().design;
         Ok((slf.get_type().into_any(), (d.a, d.c, d.l2, d.b)))
     }
@@ -336,6 +374,9 @@ impl PyDesign {
         other.cast::<PyDesign>().is_ok_and(|o| o.get().design == self.design)
     }
 }
+
+/// `Design(a, c, l2, b)`'s arguments, as a pickle rebuilds it.
+type DesignArgsTuple = (f64, f64, f64, f64);
 
 /// The workspace settings a `Design` or `Linkage` argument brings: a design file's grid and joint limit,
 /// else the paper's.

@@ -367,7 +367,9 @@ impl PyWorkspace {
     fn new(summary: &linkage_core::WorkspaceSummary, settings: &WorkspaceSettings, maps: Maps) -> Self {
         let (real, valid, lambda_, max_joint_angle, det_jx, det_jq) = maps;
         let grid = settings.grid;
-        let ends = |a: &linkage_core::Axis| (a.min.to_degrees(), a.value(a.len - 1).to_degrees());
+        // Degrees to 1e-9: the grid's last value carries the rounding of `min + step i`.
+        let deg = |x: f64| (x.to_degrees() * 1e9).round() / 1e9;
+        let ends = |a: &linkage_core::Axis| (deg(a.min), deg(a.value(a.len - 1)));
         let (q1_deg, q2_deg) = (ends(&grid.phi1), ends(&grid.phi2));
         let symmetric = (grid.phi1.min + grid.phi1.value(grid.phi1.len - 1)).abs() <= 1e-12 && grid.phi1 == grid.phi2;
         let range_deg = symmetric.then_some(q1_deg.1);

@@ -441,7 +441,9 @@ impl DesignFile {
         let limits = (joint_deg.is_some() || own)
             .then(|| LimitsFile { joint_deg, chain: if own { chain_limits } else { Vec::new() } });
         let workspace = settings.map(|s| {
-            let last = |a: &Axis| a.value(a.len - 1).to_degrees();
+            // Degrees to 1e-9, so that a grid written reads as the numbers it was made from (the axis rebuilt
+            // from them is the same: its ends need only be a whole number of steps apart to 1e-6).
+            let last = |a: &Axis| (a.value(a.len - 1).to_degrees() * 1e9).round() / 1e9;
             WorkspaceFile {
                 q1_deg: [s.grid.phi1.min.to_degrees(), last(&s.grid.phi1)],
                 q2_deg: [s.grid.phi2.min.to_degrees(), last(&s.grid.phi2)],

@@ -331,7 +331,7 @@ impl Linkage {
         for (k, c) in spec.chains.iter().enumerate() {
             // Validated as given (the errors name what the user wrote), then in the joint frame.
             let given = Chain::new(c.s, c.n, c.r, c.p, c.l).map_err(|e| name(k, e))?;
-            let f = |v: &Vector3<f64>| joint.to_frame(v);
+            let f = |v: &Vector3<f64>| joint.in_joint_frame(v);
             chains.push(Chain::new(f(&c.s), f(&given.spec.n), f(&c.r), f(&c.p), c.l).map_err(|e| name(k, e))?);
         }
         let chains: [Chain; 2] = [chains[0].clone(), chains[1].clone()];
@@ -355,11 +355,11 @@ impl Linkage {
             travel[2 * k + 1] = o.foot_travel;
             if let Some(h) = o.crank_housing {
                 let u = housing(format!("chain[{}].crank_housing", k + 1), &h)?;
-                crank_given[k] = Some(joint.to_frame(&u));
+                crank_given[k] = Some(joint.in_joint_frame(&u));
             }
             if let Some(h) = o.foot_housing {
                 let u = housing(format!("chain[{}].foot_housing", k + 1), &h)?;
-                foot_given[k] = Some(joint.to_frame(&u));
+                foot_given[k] = Some(joint.in_joint_frame(&u));
             }
         }
         let mut branch = [1.0; 2];

@@ -97,7 +97,7 @@ impl FootVector {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Joint {
     spec: JointSpec,
-    /// Rows: the joint frame's `x`, `y`, `z` in the shank frame (`to_frame(v) = frame v`).
+    /// Rows: the joint frame's `x`, `y`, `z` in the shank frame (`in_joint_frame(v) = frame v`).
     frame: Matrix3<f64>,
     /// `axis2` in the joint frame: `(0, cos b, sin b)`, `b` the angle between the axes, `sin b > 0`.
     pub(crate) axis2: Vector3<f64>,
@@ -169,12 +169,12 @@ impl Joint {
 
     /// A shank-frame vector in the joint frame.
     #[inline]
-    pub(crate) fn to_frame(&self, v: &Vector3<f64>) -> Vector3<f64> {
+    pub(crate) fn in_joint_frame(&self, v: &Vector3<f64>) -> Vector3<f64> {
         self.frame * v
     }
 
     /// A joint-frame vector in the shank frame.
-    pub fn from_frame(&self, v: &Vector3<f64>) -> Vector3<f64> {
+    pub fn in_shank_frame(&self, v: &Vector3<f64>) -> Vector3<f64> {
         self.frame.transpose() * v
     }
 

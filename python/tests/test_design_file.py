@@ -1,0 +1,117 @@
+"""Design files from Python: loading, dict/TOML round trips, pickling of linkages, designs and results,
+mirrored legs, errors that name the key, and the firmware convention of the servo angles."""
+
+import pathlib
+import pickle
+
+import numpy as np
+import pytest
+
+import linkage_rs as lr
+
+DESIGNS = pathlib.Path(__file__).resolve().parents[2] / "designs"
+
+
+def test_paper_files_give_the_presets_numbers():
+    for name in ["paper-1", "paper-2", "paper-3", "paper-fig4"]:
+        f = lr.Linkage.from_file(DESIGNS / f"{name}.toml")
+        d = lr.Design.preset(name)
+        a, b = lr.evaluate_workspace(f, maps=False), lr.evaluate_workspace(d, maps=False)
+        assert (a.n_valid, a.n_real, a.eta) == (b.n_valid, b.n_real, b.eta)
+        phi = np.radians([[5.0, -10.0], [-12.0, 3.0]])
+        assert np.array_equal(lr.ik(f, phi)[0], lr.ik(d, phi)[0])
+        assert f == lr.Linkage.from_dict({**d.to_file_dict(), "name": f.name})
+
+
+def test_round_trips_and_pickles():
+    h = lr.Linkage.from_file(DESIGNS / "humanoid-example.toml")
+    assert h.names == ("pitch", "roll") and h.name == "humanoid-like example ankle"
+    assert lr.Linkage.from_dict(h.to_dict()) == h
+    assert lr.Linkage.from_toml(h.to_toml()) == h
+    assert pickle.loads(pickle.dumps(h)) == h
+    d = lr.Design.preset("paper-3")
+    assert pickle.loads(pickle.dumps(d)) == d
+    ws = lr.evaluate_workspace(h)
+    back = pickle.loads(pickle.dumps(ws))
+    assert (back.w, back.eta, back.n_valid, back.q1_deg, back.q2_deg) == (ws.w, ws.eta, ws.n_valid, (-40.0, 25.0), (-20.0, 20.0))
+    assert np.array_equal(back.valid, ws.valid) and np.array_equal(back.phi1, ws.phi1)
+    assert ws.range_deg is None and ws.valid.shape == (131, 81)
+    summary = pickle.loads(pickle.dumps(lr.evaluate_workspace(h, maps=False)))
+    assert summary.valid is None and summary.n_valid == ws.n_valid
+
+
+def test_the_file_grid_and_overrides():
+    h = lr.Linkage.from_file(DESIGNS / "humanoid-example.toml")
+    ws = lr.evaluate_workspace(h, q1_deg=(-10, 5), q2_deg=(-3, 3), step_deg=1, joint_limit_deg="none", maps=False)
+    assert ws.n_total == 16 * 7 and ws.joint_limit_deg == float("inf")
+    sq = lr.evaluate_workspace(h, range_deg=10, step_deg=1, maps=False)
+    assert sq.n_total == 21 * 21 and sq.range_deg == 10
+    many = lr.evaluate_workspaces([h, h.mirrored((0, 1, 0))])
+    assert many[0].n_total == 131 * 81 and many[0].n_valid == many[1].n_valid
+    with pytest.raises(ValueError, match="q1_deg and q2_deg"):
+        lr.evaluate_workspace(h, q1_deg=(-1, 1))
+    with pytest.raises(lr.LinkageError, match="joint_limit_deg"):
+        lr.evaluate_workspace(h, joint_limit_deg=0)
+
+
+def test_firmware_convention():
+    h = lr.Linkage.from_file(DESIGNS / "humanoid-example.toml")
+    d = h.to_dict()
+    d["chain"][0]["servo_zero_deg"] = 30.0
+    d["chain"][0]["servo_sign"] = -1
+    shifted = lr.Linkage.from_dict(d)
+    q = np.radians([[-20.0, 10.0], [5.0, -3.0]])
+    a, ok = lr.ik(h, q)
+    b, ok2 = lr.ik(shifted, q)
+    assert ok.all() and ok2.all()
+    np.testing.assert_allclose(b[:, 0], -a[:, 0] + np.radians(30.0), atol=1e-14)
+    np.testing.assert_allclose(b[:, 1], a[:, 1], atol=0)
+    # fk takes the firmware angles back to the pose; the Jacobian's first column flips with the sign.
+    phi, ok = lr.fk(shifted, b, start=q + 0.01)
+    assert ok.all()
+    np.testing.assert_allclose(phi, q, atol=1e-10)
+    ja, jb = lr.jacobian(h, q), lr.jacobian(shifted, q)
+    np.testing.assert_allclose(jb[:, :, 0], -ja[:, :, 0], rtol=1e-12)
+    np.testing.assert_allclose(jb[:, :, 1], ja[:, :, 1], rtol=1e-12)
+    assert shifted.neutral_servo_angles == pytest.approx((np.radians(30.0), 0.0))
+
+
+def test_mirrored_leg_moves_as_the_mirror_image():
+    h = lr.Linkage.from_file(DESIGNS / "humanoid-example.toml")
+    m = h.mirrored((0, 1, 0))
+    q = np.radians([[-20.0, 10.0], [5.0, -3.0], [12.0, 15.0]])
+    np.testing.assert_allclose(lr.ik(m, q)[0], lr.ik(h, q)[0], atol=1e-12)
+    np.testing.assert_allclose(lr.joint_angles(m, q), lr.joint_angles(h, q), atol=1e-9)
+    with pytest.raises(lr.LinkageError):
+        h.mirrored((0, 0, 0))
+
+
+@pytest.mark.parametrize(
+    "edit, key",
+    [
+        (lambda d: d.pop("chain"), "chain"),
+        (lambda d: d["chain"].append(d["chain"][0]), "chain"),
+        (lambda d: d.update(wheels=4), "wheels"),
+        (lambda d: d["joint"].update(axis2=[0, 2, 0]), "joint.axis2"),
+        (lambda d: d["chain"][1].update(rod=float("nan")), "rod"),
+        (lambda d: d["chain"][0].update(rod=900), "chain[1]"),
+        (lambda d: d.update(units="inch"), "units"),
+        (lambda d: d["chain"][1].update(servo_sign=2), "chain[2].servo_sign"),
+    ],
+)
+def test_bad_dicts_name_the_key(edit, key):
+    d = lr.Linkage.from_file(DESIGNS / "humanoid-example.toml").to_dict()
+    edit(d)
+    with pytest.raises(lr.LinkageError, match=key.replace("[", r"\[").replace("]", r"\]").replace(".", r"\.")):
+        lr.Linkage.from_dict(d)
+
+
+def test_bad_files_raise_linkage_error(tmp_path):
+    with pytest.raises(lr.LinkageError, match="no/such"):
+        lr.Linkage.from_file("/no/such/file.toml")
+    p = tmp_path / "bad.toml"
+    p.write_text("units = 3\n")
+    with pytest.raises(lr.LinkageError, match="bad.toml"):
+        lr.Linkage.from_file(p)
+    with pytest.raises(TypeError):
+        lr.Linkage.from_dict([1, 2])
