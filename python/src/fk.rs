@@ -75,6 +75,12 @@ impl PyPolynomialFit {
     fn from_json(text: &str) -> PyResult<Self> {
         Ok(Self { inner: PolynomialFit::from_json(text).map_err(to_py)? })
     }
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        Ok((slf.get_type().getattr("from_json")?, (slf.get().inner.to_json(),)))
+    }
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<PyPolynomialFit>().is_ok_and(|o| o.get().inner.to_json() == self.inner.to_json())
+    }
     fn __repr__(&self) -> String {
         let e = self.inner.test_error();
         format!(

@@ -36,6 +36,8 @@ def test_round_trips_and_pickles():
     assert (back.w, back.eta, back.n_valid, back.q1_deg, back.q2_deg) == (ws.w, ws.eta, ws.n_valid, (-40.0, 25.0), (-20.0, 20.0))
     assert np.array_equal(back.valid, ws.valid) and np.array_equal(back.phi1, ws.phi1)
     assert ws.range_deg is None and ws.valid.shape == (131, 81)
+    fit = lr.fit_polynomial(h, degree=3)
+    assert pickle.loads(pickle.dumps(fit)) == fit
     summary = pickle.loads(pickle.dumps(lr.evaluate_workspace(h, maps=False)))
     assert summary.valid is None and summary.n_valid == ws.n_valid
 

@@ -2,12 +2,15 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Foot (or pelvis) angles, radians: `phi1` inversion/eversion about `y1`, `phi2` plantar/dorsiflexion about `z1`.
+/// Foot (or pelvis) angles, radians: the first turns about the joint's first axis (fixed in the shank), the
+/// second about its second axis (fixed in the foot, so turned by the first). For the paper's joint `phi1`
+/// turns about `y1` (inversion of a left foot, see docs/model.md) and `phi2` about `Ry(phi1) z1`
+/// (dorsiflexion); a design file names them (`pitch`, `roll`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct FootAngles {
-    /// Inversion (+) / eversion, about `y1`, radians.
+    /// The first angle (the paper's inversion (+) / eversion, about `y1`), radians.
     pub phi1: f64,
-    /// Dorsiflexion (+) / plantarflexion, about `z1`, radians.
+    /// The second angle (the paper's dorsiflexion (+) / plantarflexion, about the foot's `z`), radians.
     pub phi2: f64,
 }
 
