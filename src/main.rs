@@ -22,6 +22,8 @@ struct Cli {
 enum Command {
     /// A design as a design file (TOML): the paper's presets, a mirrored leg; what its neutral pose fixes.
     Design(commands::design::Args),
+    /// A design as a simulator model: `export mjcf` writes MuJoCo's MJCF (a closed kinematic loop).
+    Export(commands::export::Args),
     /// Workspace ratio W and cost eta of a design over a grid of foot poses.
     Workspace(commands::workspace::Args),
     /// Servo angles, joint angles and torque ratio at one foot pose (closed-form IK).
@@ -47,6 +49,7 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Design(a) => commands::design::run(a),
+        Command::Export(a) => commands::export::run(a),
         Command::Workspace(a) => commands::workspace::run(a),
         Command::Ik(a) => commands::ik::run(a),
         Command::Fk(a) => commands::fk::run(a),

@@ -159,3 +159,33 @@ fn bad_design_files_are_usage_errors_naming_the_key() {
     let both = linkage(&["workspace", "--linkage", &design("paper-2.toml"), "--design", "paper-1"]);
     assert_eq!(both.status.code(), Some(2));
 }
+
+/// `export mjcf` writes the model (stdout or `--out`, whole), for a preset or a file; bad options are usage
+/// errors; an unwritable `--out` is a failure that leaves nothing behind.
+#[test]
+fn export_mjcf_writes_a_model() {
+    let out = linkage(&["export", "mjcf", "--design", "paper-2"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let xml = String::from_utf8_lossy(&out.stdout);
+    for part in [
+        "<mujoco model=\"paper solution 2\">",
+        "name=\"phi1\"",
+        "name=\"servo2\"",
+        "<connect name=\"close1\"",
+        "</mujoco>",
+    ] {
+        assert!(xml.contains(part), "{part} not in the model");
+    }
+    let file = scratch("ankle.xml");
+    let h = design("humanoid-example.toml");
+    let out = linkage(&["export", "mjcf", "--linkage", &h, "--out", file.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert!(text.contains("name=\"pitch\"") && text.contains("name=\"roll\"") && text.ends_with("</mujoco>\n"));
+    assert_eq!(linkage(&["export", "mjcf", "--design", "paper-2", "--crank-mass", "-1"]).status.code(), Some(2));
+    let dir = scratch("no-such-dir");
+    let target = dir.join("ankle.xml");
+    let bad = linkage(&["export", "mjcf", "--design", "paper-2", "--out", target.to_str().unwrap()]);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(!target.exists());
+}

@@ -209,6 +209,34 @@ impl PyLinkage {
         Ok(Self { inner, settings: self.settings, name: self.name.as_ref().map(|n| format!("{n} (mirrored)")) })
     }
 
+    /// The linkage as a MuJoCo model (MJCF text): a closed kinematic loop with the foot hinges named after
+    /// `names`, servo hinges and position actuators `servo1`, `servo2`, the foot body `foot` (docs/mujoco.md).
+    /// Metres and kg; the servo hinges' angles are the model's servo angles (firmware = sign * angle + zero).
+    #[pyo3(signature = (name = None, *, crank_mass = 0.01, rod_mass = 0.01, foot_mass = 0.05, radius = 0.003, servo_kp = 200.0, timestep = 0.0005))]
+    #[allow(clippy::too_many_arguments)]
+    fn to_mjcf(
+        &self,
+        name: Option<&str>,
+        crank_mass: f64,
+        rod_mass: f64,
+        foot_mass: f64,
+        radius: f64,
+        servo_kp: f64,
+        timestep: f64,
+    ) -> PyResult<String> {
+        let options = linkage_core::mjcf::MjcfOptions {
+            crank_mass,
+            rod_mass,
+            foot_mass,
+            radius,
+            servo_kp,
+            timestep,
+            ..Default::default()
+        };
+        let name = name.map(str::to_string).or_else(|| self.name.clone()).unwrap_or_else(|| "linkage".into());
+        self.inner.to_mjcf(&name, Some(&self.settings), &options).map_err(to_py)
+    }
+
     /// The chain of servo 1, in the joint's frame (the shank frame for the paper's joint).
     #[getter]
     fn chain1(&self) -> PyChain {

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 pub mod design;
+pub mod export;
 pub mod fit;
 pub mod fk;
 pub mod gait;

@@ -1,4 +1,6 @@
-//! Applications of the kinematics: a design along a gait, and gait trajectories read from files.
+//! Applications of the kinematics: a design along a gait, gait trajectories read from files, and the export
+//! to MuJoCo.
 
 pub mod gait;
+pub mod mjcf;
 pub mod trajectory;
