@@ -10,7 +10,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 
 venv="$root/.venv"
-requirements=("maturin>=1.9.4,<2" "numpy>=1.21" "scipy" "pytest" "mujoco>=3.2")
+requirements=("maturin>=1.9.4,<2" "numpy>=1.21" "scipy" "pytest" "mujoco>=3.2" "dask[distributed]")
 
 if [[ ! -x "$venv/bin/python" ]]; then
     echo "test-python: creating $venv"

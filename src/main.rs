@@ -36,6 +36,9 @@ enum Command {
     Solvers(commands::solvers::Args),
     /// Pictures (PNG or SVG): workspace regions, real-solution region, torque-ratio map, gaits drawn over them.
     Plot(commands::plot::Args),
+    /// Servo sizing along a gait with joint moments: servo angles, speeds, torques, powers, peaks, and whether
+    /// given servos carry it (exit 1 if not, or if a sample is out of reach).
+    Torque(commands::torque::Args),
     /// A design along a gait trajectory: servo angles and speeds, lambda, joint angles, fit into the workspace.
     Gait(commands::gait::Args),
     /// The design (A, C, L2) of least cost eta with W >= W_min and/or a gait covered (multi-start Nelder-Mead).
@@ -57,6 +60,7 @@ fn main() -> std::process::ExitCode {
         Command::Solvers(a) => commands::solvers::run(a),
         Command::Plot(a) => commands::plot::run(a),
         Command::Gait(a) => commands::gait::run(a),
+        Command::Torque(a) => commands::torque::run(a),
         Command::Optimize(a) => commands::optimize::run(a),
         Command::Pareto(a) => commands::pareto::run(a),
     };

@@ -10,6 +10,7 @@ mod errors;
 mod fk;
 mod kinematics;
 mod opt;
+mod servo;
 mod threads;
 mod workspace;
 
@@ -43,5 +44,6 @@ fn _linkage_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fk::fit_polynomial, m)?)?;
     m.add_function(wrap_pyfunction!(opt::optimize, m)?)?;
     m.add_function(wrap_pyfunction!(opt::pareto, m)?)?;
+    m.add_function(wrap_pyfunction!(servo::servo_loads, m)?)?;
     Ok(())
 }

@@ -91,10 +91,11 @@ pub struct Args {
     file: PathBuf,
     #[command(flatten)]
     columns: ColumnArgs,
-    /// Duration of one gait cycle, seconds: sets the servo speeds. A percent column p is at p/100 * cycle;
-    /// a time column is stretched so that its first to last sample spans one cycle.
-    #[arg(long, value_parser = positive_seconds, default_value_t = 1.0)]
-    cycle_s: f64,
+    /// Duration of one gait cycle, seconds: sets the servo speeds. A percent column p is at p/100 * cycle
+    /// (default 1 s); a time column keeps its own times unless this is given, and is then stretched so that its
+    /// first to last sample spans one cycle.
+    #[arg(long, value_parser = positive_seconds)]
+    pub cycle_s: Option<f64>,
     /// What the first column holds (default: from its name: percent..., time... or ..._s).
     #[arg(long, value_enum)]
     time_base: Option<TimeBaseArg>,
@@ -112,7 +113,11 @@ pub struct Args {
     csv: bool,
 }
 
-fn positive_seconds(s: &str) -> Result<f64, String> {
+fn report_duration(r: &GaitReport) -> f64 {
+    r.samples.last().map_or(0.0, |s| s.t_s)
+}
+
+pub fn positive_seconds(s: &str) -> Result<f64, String> {
     let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number"))?;
     if v.is_finite() && v > 0.0 {
         Ok(v)
@@ -171,6 +176,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "joint": joint.name(),
             "columns": { "time": traj.time_column, "phi1": traj.phi1_column, "phi2": traj.phi2_column },
             "cycle_s": args.cycle_s,
+            "duration_s": report.samples.last().map(|s| s.t_s),
             "time_base": match report.time_base { TimeBase::PercentOfCycle => "percent", TimeBase::Seconds => "seconds" },
             "joint_limit_deg": crate::args::GridArgs::limit_json(&linkage_core::WorkspaceSettings { grid: linkage_core::Grid::paper_workspace(), joint_limit: limit }),
             "summary": summary_json(&report),
@@ -294,7 +300,7 @@ fn print_text(
         traj.phi1_column,
         traj.phi2_column,
         r.samples.len(),
-        args.cycle_s,
+        args.cycle_s.map_or_else(|| format!("{:.3}", report_duration(r)), |c| c.to_string()),
         args.joint_limit.map_or_else(|| "the design's".to_string(), |v| v.to_string())
     );
     outln!(out);

@@ -9,4 +9,5 @@ pub mod optimize;
 pub mod pareto;
 pub mod plot;
 pub mod solvers;
+pub mod torque;
 pub mod workspace;

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from . import _linkage_rs
+from . import sweep
 from ._linkage_rs import (
     JOINT_LIMIT_TOLERANCE,
     Chain,
@@ -73,7 +74,9 @@ __all__ = [
     "optimize",
     "pareto",
     "real_region",
+    "servo_loads",
     "set_num_threads",
+    "sweep",
     "torque_ratio",
 ]
 
@@ -95,6 +98,19 @@ def ik(design: Design | Linkage, phi: Any) -> tuple[np.ndarray, np.ndarray]:
     ``closure_*``, ``jacobian``) uses the same convention.
     """
     return _linkage_rs.ik(design, _as_float64(phi, "phi"))
+
+
+def servo_loads(design: Design | Linkage, t_s: Any, q: Any, moments: Any, **limits: Any) -> dict[str, Any]:
+    """Servo sizing along a gait with joint moments (as ``linkage torque``): ``t_s`` ``(N,)`` seconds, ``q``
+    ``(N, 2)`` radians, ``moments`` ``(N, 2)`` N m about the two angles, scaled by ``mass / 62`` (``mass=``, kg).
+    Returns numpy arrays ``alpha``, ``speed`` (rad/s), ``torque`` (N m), ``power`` (W), all ``(N, 2)`` in the
+    firmware convention (NaN where undefined), ``reachable`` and ``inside``, and ``servos``: per servo its peak
+    torque, speed and power with their samples, RMS torque, and margins against ``servo_torque`` (N m),
+    ``servo_speed_deg_s``, ``stall_torque`` with ``no_load_speed_deg_s``; ``unreachable``, ``outside`` and
+    ``singular`` list the samples that are not carried.
+    """
+    t = _as_float64(t_s, "t_s").ravel().tolist()
+    return _linkage_rs.servo_loads(design, t, _as_float64(q, "q"), _as_float64(moments, "moments"), **limits)
 
 
 def jacobian(design: Design | Linkage, phi: Any) -> np.ndarray:

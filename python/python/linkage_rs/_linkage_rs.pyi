@@ -56,6 +56,18 @@ class Linkage:
     def to_dict(self) -> dict[str, Any]:
         """The design file as a dict (mm, degrees), with the workspace grid and joint limit."""
     def to_toml(self) -> str: ...
+    def to_mjcf(
+        self,
+        name: str | None = None,
+        *,
+        crank_mass: float = 0.01,
+        rod_mass: float = 0.01,
+        foot_mass: float = 0.05,
+        radius: float = 0.003,
+        servo_kp: float = 200.0,
+        timestep: float = 0.0005,
+    ) -> str:
+        """The linkage as a MuJoCo model (MJCF): a closed loop; names in docs/mujoco.md."""
     def mirrored(self, normal: tuple[float, float, float]) -> Linkage:
         """The mirror image in the plane through the origin with this normal (left leg to right leg)."""
     @property
@@ -166,6 +178,21 @@ def evaluate_workspaces(
     q1_deg: tuple[float, float] | None = None,
     q2_deg: tuple[float, float] | None = None,
 ) -> list[Workspace]: ...
+def servo_loads(
+    design: Design | Linkage,
+    t_s: Iterable[float],
+    q: F64,
+    moments: F64,
+    *,
+    mass: float = 62.0,
+    joint_limit_deg: float | None = None,
+    servo_torque: float | None = None,
+    servo_speed_deg_s: float | None = None,
+    stall_torque: float | None = None,
+    no_load_speed_deg_s: float | None = None,
+) -> dict[str, Any]:
+    """Servo angles, speeds, torques, powers (firmware convention) along a gait with joint moments, and the
+    per-servo summary (peaks, RMS, margins, within)."""
 def set_num_threads(n: int) -> None: ...
 def get_num_threads() -> int: ...
 def real_region(design: Design | Linkage, range_deg: float = 90.0, step_deg: float = 1.0) -> tuple[F64, F64, Bool]: ...

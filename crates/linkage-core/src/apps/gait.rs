@@ -6,10 +6,11 @@
 //! `lambda`, the largest spherical-joint angle, and whether the pose is inside the workspace (both chains
 //! real and all four joints within the limit: the same test as the workspace map's `valid`).
 //!
-//! Time base: the first column of a gait file is percent of the cycle or time. A sample's time in the
-//! stated cycle of `cycle_s` seconds is `percent / 100 * cycle_s` for percent, and
-//! `(time - time_first) / (time_last - time_first) * cycle_s` for seconds (the file's span is taken to be
-//! one cycle, stretched to `cycle_s`). Servo speeds are second-order finite differences of the (unwrapped)
+//! Time base: the first column of a gait file is percent of the cycle or time. A sample's time is
+//! `percent / 100 * cycle_s` for percent (a cycle of 1 s unless `cycle_s` is stated), and for a time column
+//! its own `time - time_first` seconds, or, when `cycle_s` is stated,
+//! `(time - time_first) / (time_last - time_first) * cycle_s` (the file's span stretched to one cycle of
+//! `cycle_s`). Servo speeds are second-order finite differences of the (unwrapped)
 //! servo angles over those times: three-point central differences for unequal spacing inside, three-point
 //! one-sided ones at the two ends. The trajectory is not looped (the averaged cycles in `data/gait/` do
 //! not close exactly), so the end samples use one-sided differences.
@@ -49,8 +50,9 @@ impl TimeBase {
 pub struct GaitSettings {
     /// Largest allowed spherical-joint angle, radians.
     pub joint_limit: f64,
-    /// Duration of one gait cycle, seconds (sets the servo speeds).
-    pub cycle_s: f64,
+    /// Duration of one gait cycle, seconds (sets the servo speeds); `None`: a time column's own times, and 1 s
+    /// for a percent column.
+    pub cycle_s: Option<f64>,
     /// What the first column holds; `None`: tell from its name ([`TimeBase::from_column_name`]).
     pub time_base: Option<TimeBase>,
 }
@@ -58,7 +60,7 @@ pub struct GaitSettings {
 impl GaitSettings {
     /// The paper's `+-21 deg` joints, a 1 s cycle, time base from the column name.
     pub fn paper() -> Self {
-        Self { joint_limit: crate::PAPER_JOINT_LIMIT_DEG.to_radians(), cycle_s: 1.0, time_base: None }
+        Self { joint_limit: crate::PAPER_JOINT_LIMIT_DEG.to_radians(), cycle_s: None, time_base: None }
     }
 
     fn validate(&self) -> Result<()> {
@@ -66,8 +68,10 @@ impl GaitSettings {
         if !(lim == f64::INFINITY || (lim > 0.0 && lim < std::f64::consts::PI)) {
             return Err(invalid("joint_limit", lim.to_degrees(), "must be in (0, 180) degrees"));
         }
-        if !(self.cycle_s.is_finite() && self.cycle_s > 0.0) {
-            return Err(invalid("cycle_s", self.cycle_s, "cycle time must be finite and > 0 s"));
+        if let Some(c) = self.cycle_s {
+            if !(c.is_finite() && c > 0.0) {
+                return Err(invalid("cycle_s", c, "cycle time must be finite and > 0 s"));
+            }
         }
         Ok(())
     }
@@ -194,17 +198,21 @@ impl GaitFit {
     pub const OFFSET_GRID_STEP: f64 = 5.0 * std::f64::consts::PI / 180.0;
 }
 
-/// Sample times within a cycle of `cycle_s` seconds (module docs). Times must increase strictly.
-pub fn sample_times(time: &[f64], base: TimeBase, cycle_s: f64) -> Result<Vec<f64>> {
+/// Sample times, seconds (module docs): a time column's own, or within a cycle of `cycle_s`. Times must
+/// increase strictly.
+pub fn sample_times(time: &[f64], base: TimeBase, cycle_s: Option<f64>) -> Result<Vec<f64>> {
     if let Some(k) = time.windows(2).position(|w| !(w[1] > w[0])) {
         return Err(invalid(format!("time of sample {}", k + 1), time[k + 1], "sample times must increase strictly"));
     }
     Ok(match base {
-        TimeBase::PercentOfCycle => time.iter().map(|p| p / 100.0 * cycle_s).collect(),
+        TimeBase::PercentOfCycle => time.iter().map(|p| p / 100.0 * cycle_s.unwrap_or(1.0)).collect(),
         TimeBase::Seconds => {
             let (first, last) = (time[0], time[time.len() - 1]);
             let span = last - first;
-            time.iter().map(|t| if span > 0.0 { (t - first) / span * cycle_s } else { 0.0 }).collect()
+            match cycle_s {
+                None => time.iter().map(|t| t - first).collect(),
+                Some(c) => time.iter().map(|t| if span > 0.0 { (t - first) / span * c } else { 0.0 }).collect(),
+            }
         }
     })
 }
@@ -578,9 +586,11 @@ mod tests {
             time,
             phi1_column: "a".into(),
             phi2_column: "b".into(),
+            moments: Vec::new(),
+            moment_columns: None,
         };
         let cycle = 1.0;
-        let report = l.analyze_gait(&traj, &GaitSettings { cycle_s: cycle, ..GaitSettings::paper() }).unwrap();
+        let report = l.analyze_gait(&traj, &GaitSettings { cycle_s: Some(cycle), ..GaitSettings::paper() }).unwrap();
         let mut worst = 0.0f64;
         for s in &report.samples {
             let alpha = l.ik(s.phi).unwrap();
@@ -593,7 +603,7 @@ mod tests {
         let peak = report.summary.peak_servo_speed.unwrap();
         assert!(worst < 1e-3 * peak, "finite differences off by {worst} rad/s (peak {peak})");
         // Halving the cycle time doubles every speed.
-        let fast = l.analyze_gait(&traj, &GaitSettings { cycle_s: 0.5, ..GaitSettings::paper() }).unwrap();
+        let fast = l.analyze_gait(&traj, &GaitSettings { cycle_s: Some(0.5), ..GaitSettings::paper() }).unwrap();
         assert!((fast.summary.peak_servo_speed.unwrap() - 2.0 * peak).abs() < 1e-9 * peak);
     }
 
@@ -607,6 +617,8 @@ mod tests {
             phi: degs.iter().map(|&(a, b)| FootAngles::from_degrees(a, b)).collect(),
             phi1_column: "a".into(),
             phi2_column: "b".into(),
+            moments: Vec::new(),
+            moment_columns: None,
         };
         let settings = GaitSettings::paper();
         let r = l.analyze_gait(&traj, &settings).unwrap();

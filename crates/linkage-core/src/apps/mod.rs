@@ -3,4 +3,5 @@
 
 pub mod gait;
 pub mod mjcf;
+pub mod servo;
 pub mod trajectory;

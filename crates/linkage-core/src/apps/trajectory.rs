@@ -24,6 +24,13 @@ impl JointKind {
             JointKind::Hip => ("hip_adduction_r_deg", "hip_flexion_r_deg"),
         }
     }
+    /// Default joint-moment columns (N m) about the same two angles, `(phi1, phi2)`.
+    pub const fn default_moment_columns(self) -> (&'static str, &'static str) {
+        match self {
+            JointKind::Ankle => ("subtalar_inversion_r_moment_nm", "ankle_dorsiflexion_r_moment_nm"),
+            JointKind::Hip => ("hip_adduction_r_moment_nm", "hip_flexion_r_moment_nm"),
+        }
+    }
     /// Lower-case name (`"ankle"`, `"hip"`).
     pub const fn name(self) -> &'static str {
         match self {
@@ -46,6 +53,13 @@ pub struct Trajectory {
     pub phi1_column: String,
     /// The column read as `phi2`.
     pub phi2_column: String,
+    /// Joint moments about `(phi1, phi2)` per sample, N m, in the signs of the angle columns (generalised
+    /// forces of the two angles); empty unless read ([`Trajectory::parse_with_moments`]).
+    #[serde(default)]
+    pub moments: Vec<[f64; 2]>,
+    /// The columns read as the moments.
+    #[serde(default)]
+    pub moment_columns: Option<[String; 2]>,
 }
 
 fn err(source: &str, line: usize, column: &str, message: impl Into<String>) -> LinkageError {
@@ -61,6 +75,21 @@ impl Trajectory {
     /// Parse CSV text. `phi1_column` and `phi2_column` name header columns (or give 1-based indices);
     /// `source` names the input in error messages.
     pub fn parse(text: &str, source: &str, phi1_column: &str, phi2_column: &str) -> Result<Self> {
+        Self::parse_columns(text, source, [phi1_column, phi2_column], None)
+    }
+
+    /// [`Trajectory::parse`] with two joint-moment columns too (N m, about `phi1` and `phi2`).
+    pub fn parse_with_moments(
+        text: &str,
+        source: &str,
+        angle_columns: [&str; 2],
+        moment_columns: [&str; 2],
+    ) -> Result<Self> {
+        Self::parse_columns(text, source, angle_columns, Some(moment_columns))
+    }
+
+    fn parse_columns(text: &str, source: &str, angles: [&str; 2], moments: Option<[&str; 2]>) -> Result<Self> {
+        let [phi1_column, phi2_column] = angles;
         let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
         let Some((header_idx, header)) = lines.next() else {
             return Err(err(source, 0, "-", "empty file: expected a header row and samples"));
@@ -81,12 +110,15 @@ impl Trajectory {
             }
         };
         let (c1, c2) = (find(phi1_column)?, find(phi2_column)?);
+        let m = moments.map(|[a, b]| Ok::<_, LinkageError>([find(a)?, find(b)?])).transpose()?;
         let mut traj = Trajectory {
-            time_column: names[0].to_string(),
+            time_column: names[0].trim_start_matches('\u{feff}').to_string(),
             time: Vec::new(),
             phi: Vec::new(),
             phi1_column: names[c1].to_string(),
             phi2_column: names[c2].to_string(),
+            moments: Vec::new(),
+            moment_columns: m.map(|[a, b]| [names[a].to_string(), names[b].to_string()]),
         };
         for (idx, line) in lines {
             let cells: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -113,6 +145,9 @@ impl Trajectory {
             }
             traj.time.push(time);
             traj.phi.push(FootAngles::from_degrees(number(c1)?, number(c2)?));
+            if let Some([a, b]) = m {
+                traj.moments.push([number(a)?, number(b)?]);
+            }
         }
         if traj.phi.is_empty() {
             return Err(err(source, header_idx + 1, "-", "no samples after the header"));
@@ -127,6 +162,19 @@ impl Trajectory {
         let text = std::fs::read_to_string(path)
             .map_err(|e| LinkageError::Io { path: name.clone(), message: e.to_string() })?;
         Self::parse(&text, &name, phi1_column, phi2_column)
+    }
+
+    /// Read a CSV file with joint-moment columns too (see [`Trajectory::parse_with_moments`]).
+    pub fn from_path_with_moments(
+        path: impl AsRef<std::path::Path>,
+        angle_columns: [&str; 2],
+        moment_columns: [&str; 2],
+    ) -> Result<Self> {
+        let path = path.as_ref();
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| LinkageError::Io { path: name.clone(), message: e.to_string() })?;
+        Self::parse_with_moments(&text, &name, angle_columns, moment_columns)
     }
 
     /// Read a CSV file with the default columns of a joint.

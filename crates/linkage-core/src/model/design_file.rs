@@ -199,8 +199,20 @@ fn travel(key: &str, v: &Option<LimitValue>) -> Result<Option<Travel>> {
 fn limit_value(t: Option<Travel>) -> Option<LimitValue> {
     t.map(|t| match t {
         Travel::Free => LimitValue::Word("none".into()),
-        Travel::Limit(v) => LimitValue::Degrees(v.to_degrees()),
+        Travel::Limit(v) => LimitValue::Degrees(degrees(v)),
     })
+}
+
+/// Radians as the degrees a file shows: rounded to 1e-9 degrees when that reads back as the same radians
+/// (30 degrees, not 29.999999999999996), else exact.
+fn degrees(rad: f64) -> f64 {
+    let d = rad.to_degrees();
+    let r = (d * 1e9).round() / 1e9;
+    if r.to_radians() == rad {
+        r
+    } else {
+        d
+    }
 }
 
 /// An error from building the model, in the file's words.
@@ -415,7 +427,7 @@ impl DesignFile {
                     crank_tip: arr(&(c.s + c.r)),
                     foot_joint: arr(&c.p),
                     rod: Some(c.l),
-                    servo_zero_deg: o.servo_zero.to_degrees(),
+                    servo_zero_deg: degrees(o.servo_zero),
                     servo_sign: o.servo_sign,
                 }
             })
@@ -433,7 +445,7 @@ impl DesignFile {
         let own = chain_limits.iter().any(|c| c != &ChainLimitsFile::default());
         let joint_deg = settings.map(|s| {
             if s.joint_limit.is_finite() {
-                LimitValue::Degrees(s.joint_limit.to_degrees())
+                LimitValue::Degrees(degrees(s.joint_limit))
             } else {
                 LimitValue::Word("none".into())
             }
@@ -445,9 +457,9 @@ impl DesignFile {
             // from them is the same: its ends need only be a whole number of steps apart to 1e-6).
             let last = |a: &Axis| (a.value(a.len - 1).to_degrees() * 1e9).round() / 1e9;
             WorkspaceFile {
-                q1_deg: [s.grid.phi1.min.to_degrees(), last(&s.grid.phi1)],
-                q2_deg: [s.grid.phi2.min.to_degrees(), last(&s.grid.phi2)],
-                step_deg: s.grid.phi1.step.to_degrees(),
+                q1_deg: [degrees(s.grid.phi1.min), last(&s.grid.phi1)],
+                q2_deg: [degrees(s.grid.phi2.min), last(&s.grid.phi2)],
+                step_deg: degrees(s.grid.phi1.step),
             }
         });
         Self {

@@ -1,0 +1,412 @@
+"""Design sweeps that reach beyond one machine: grids of design files, mapped in chunks over any executor.
+
+:func:`design_grid` builds the Cartesian product of design-file parameters as :class:`~linkage_rs.Linkage`
+objects; :func:`map_designs` maps a function of a *list* of designs over chunks of them through any
+``concurrent.futures``-like executor (a ``ProcessPoolExecutor``, a dask ``Client`` or its
+``get_executor()``, an MPI pool, ...); :func:`evaluate_sweep` is :func:`~linkage_rs.evaluate_workspaces`
+mapped that way, with the same results as the local call.
+
+Why chunks: one design's workspace costs about a millisecond, less than shipping it to a worker and back,
+so each task carries many designs, and each worker evaluates its chunk with ``evaluate_workspaces`` (in
+parallel on its own threads). Designs, linkages and workspace summaries pickle, and the functions mapped
+here are module-level, so they reach worker processes made by ``fork``, ``spawn`` or a cluster, as long as
+``linkage_rs`` is installed there.
+
+Threads: every worker process runs ``evaluate_workspaces`` on all its cores by default. With several
+worker processes on one machine, give each fewer threads (``RAYON_NUM_THREADS`` in the workers'
+environment, e.g. dask's ``LocalCluster(env={"RAYON_NUM_THREADS": "1"})``, or
+``ProcessPoolExecutor(initializer=linkage_rs.set_num_threads, initargs=(1,))``).
+
+>>> import linkage_rs as lr
+>>> from linkage_rs.sweep import design_grid, evaluate_sweep
+>>> base = lr.Linkage.from_file("designs/humanoid-example.toml")            # doctest: +SKIP
+>>> designs = design_grid(base, {"chain[1].rod": [176, 178], "chain[2].rod": [131, 133, 135]})  # doctest: +SKIP
+>>> [w.eta for w in evaluate_sweep(designs)]                                # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import math
+import numbers
+import re
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import Any, TypeVar, Union
+
+import numpy as np
+
+from ._linkage_rs import Design, Linkage, LinkageError, Workspace, evaluate_workspaces
+
+__all__ = [
+    "CHUNKS_PER_WORKER",
+    "DEFAULT_CHUNK_SIZE",
+    "default_chunk_size",
+    "design_grid",
+    "evaluate_sweep",
+    "map_designs",
+]
+
+T = TypeVar("T")
+R = TypeVar("R")
+DesignLike = Union[Design, Linkage]
+
+#: Designs per chunk when the executor does not say how many workers it has: ~64 ms of work per task
+#: for a typical grid, well above a task's round trip (about a millisecond on a local dask cluster).
+DEFAULT_CHUNK_SIZE = 64
+#: Chunks per worker when the executor says how many workers it has: enough to even out uneven chunks
+#: (designs that do not reach much of the grid are cheaper) without paying many round trips.
+CHUNKS_PER_WORKER = 4
+
+# One step of a parameter path: a key (`chain`) or an index (`[1]`).
+_STEP = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
+# The keys `evaluate_workspaces` takes besides the designs.
+_WORKSPACE_KWARGS = ("range_deg", "step_deg", "joint_limit_deg", "q1_deg", "q2_deg")
+
+
+# --- design_grid ---------------------------------------------------------------------------------------
+
+
+def _parse_path(path: str) -> list[str | int]:
+    """``"chain[2].crank_tip[0]"`` -> ``["chain", 2, "crank_tip", 0]`` (indices as written); ValueError if malformed."""
+    if not isinstance(path, str):
+        raise TypeError(f"parameter path must be a str, got {type(path).__name__}: {path!r}")
+    steps: list[str | int] = []
+    pos = 0
+    for part_no, part in enumerate(path.split(".")):
+        m_pos = 0
+        first = True
+        while m_pos < len(part):
+            m = _STEP.match(part, m_pos)
+            # A part is a key followed by any number of indices: `chain[1]`, `crank_tip[2]`, `joint_deg`.
+            if m is None or (first and m.group(1) is None) or (not first and m.group(1) is not None):
+                raise ValueError(
+                    f"parameter path {path!r}: malformed at character {pos + m_pos} "
+                    "(expected keys separated by '.', each with optional [index], e.g. 'chain[1].crank_tip[2]')"
+                )
+            steps.append(m.group(1) if m.group(1) is not None else int(m.group(2)))
+            m_pos = m.end()
+            first = False
+        if not part:
+            raise ValueError(f"parameter path {path!r}: empty key in part {part_no + 1}")
+        pos += len(part) + 1
+    return steps
+
+
+def _locate(d: dict[str, Any], path: str, steps: list[str | int]) -> tuple[Any, str | int]:
+    """The container and key/index in ``d`` that ``steps`` name (the last step not followed).
+
+    Lists of tables (``chain``, ``limits.chain``) are indexed from 1, as the design file's errors name
+    them; vectors (``crank_tip``, ``offset``, ``q1_deg``, ...) from 0. ValueError naming ``path`` if any
+    step does not exist.
+    """
+    node: Any = d
+    for i, step in enumerate(steps):
+        where = _format_steps(steps[:i]) or "the design file"
+        if isinstance(step, str):
+            if not isinstance(node, dict):
+                raise ValueError(f"parameter path {path!r}: {where} is not a table, so it has no key {step!r}")
+            if step not in node:
+                known = ", ".join(sorted(node)) or "none"
+                raise ValueError(f"parameter path {path!r}: {where} has no key {step!r} (keys: {known})")
+            key: str | int = step
+        else:
+            if not isinstance(node, list):
+                raise ValueError(f"parameter path {path!r}: {where} is not a list, so it has no index [{step}]")
+            tables = bool(node) and all(isinstance(x, dict) for x in node)
+            lo = 1 if tables else 0
+            if not lo <= step < len(node) + lo:
+                kind = "tables, numbered from 1" if tables else "components, numbered from 0"
+                raise ValueError(
+                    f"parameter path {path!r}: index [{step}] out of range: {where} has {len(node)} {kind}"
+                )
+            key = step - lo
+        if i == len(steps) - 1:
+            return node, key
+        node = node[key]
+    raise ValueError(f"parameter path {path!r} is empty")  # unreachable: _parse_path returns >= 1 step
+
+
+def _format_steps(steps: Sequence[str | int]) -> str:
+    out = ""
+    for s in steps:
+        out += f"[{s}]" if isinstance(s, int) else (f".{s}" if out else s)
+    return out
+
+
+def _plain(value: Any) -> Any:
+    """numpy scalars and arrays as Python numbers and lists (the design-file dict goes through JSON)."""
+    if isinstance(value, (np.generic, np.ndarray)):
+        return value.tolist()
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def design_grid(base: Linkage | Design | Mapping[str, Any], params: Mapping[str, Iterable[Any]]) -> list[Linkage]:
+    """Every combination of the values in ``params``, applied to ``base``, as validated linkages.
+
+    ``base``: a :class:`Linkage` (its ``to_dict()``), a :class:`Design` (its ``to_file_dict()``) or a
+    design-file dict (the keys of docs/design-file.md; not modified). ``params`` maps a *parameter path*
+    to the values it takes, in the units of the dict (mm and degrees for a linkage's ``to_dict()``):
+
+    - keys separated by dots, as the design file's error messages name them: ``limits.joint_deg``,
+      ``workspace.step_deg``, ``joint.offset``;
+    - ``chain[1]``, ``chain[2]`` (and ``limits.chain[i]``) number the chains from 1, as the errors do;
+    - ``crank_tip[2]``, ``joint.offset[2]``, ``workspace.q1_deg[0]`` pick a vector component, from 0.
+
+    A path must exist in the dict (keys the dict omits, such as a default ``servo_zero_deg``, must be
+    set in ``base`` first); a missing key or an index out of range raises ``ValueError`` naming the path.
+    Two paths naming the same place also raise ``ValueError``.
+
+    Order: the Cartesian product in the order of ``params`` with the *first key varying slowest*
+    (``itertools.product`` order), so ``{"a": [1, 2], "b": [10, 20, 30]}`` gives
+    ``(1, 10), (1, 20), (1, 30), (2, 10), ...``. An empty ``params`` gives ``[base]``; a path with no
+    values gives ``[]``.
+
+    Each combination is built with :meth:`Linkage.from_dict`, so every value is checked; a combination
+    that is invalid or does not assemble raises :class:`LinkageError` naming its index and values, e.g.
+    ``design 7 (chain[1].rod=120, chain[2].rod=131): chain[1]: does not assemble ...``. Filter
+    combinations before sweeping if some are expected not to assemble.
+    """
+    if isinstance(base, Linkage):
+        base_dict = base.to_dict()
+    elif isinstance(base, Design):
+        base_dict = base.to_file_dict()
+    elif isinstance(base, Mapping):
+        base_dict = copy.deepcopy(dict(base))
+    else:
+        raise TypeError(f"base must be a Linkage, a Design or a design-file dict, got {type(base).__name__}")
+    if not isinstance(params, Mapping):
+        raise TypeError(f"params must be a dict of parameter path -> values, got {type(params).__name__}")
+
+    paths = list(params)
+    located = []
+    seen: dict[tuple[Any, ...], str] = {}
+    for path in paths:
+        steps = _parse_path(path)
+        _locate(base_dict, path, steps)  # raises ValueError naming the path
+        canonical = tuple(steps)
+        if canonical in seen:
+            raise ValueError(f"parameter paths {seen[canonical]!r} and {path!r} name the same value")
+        seen[canonical] = path
+        located.append(steps)
+    # A path inside another (`chain[1].crank_tip` and `chain[1].crank_tip[2]`) is ambiguous too.
+    for a, b in itertools.permutations(located, 2):
+        if len(a) < len(b) and tuple(b[: len(a)]) == tuple(a):
+            raise ValueError(f"parameter path {_format_steps(b)!r} lies inside {_format_steps(a)!r}")
+
+    value_lists = []
+    for path in paths:
+        values = params[path]
+        if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
+            raise TypeError(f"params[{path!r}] must be a sequence of values, got {type(values).__name__}")
+        value_lists.append([_plain(v) for v in values])
+
+    out = []
+    for index, combo in enumerate(itertools.product(*value_lists)):
+        d = copy.deepcopy(base_dict)
+        for path, steps, value in zip(paths, located, combo):
+            container, key = _locate(d, path, steps)
+            container[key] = copy.deepcopy(value)
+        try:
+            out.append(Linkage.from_dict(d))
+        except (LinkageError, ValueError, TypeError) as e:
+            values = ", ".join(f"{p}={v!r}" for p, v in zip(paths, combo))
+            raise LinkageError(f"design {index} ({values}): {e}") from e
+    return out
+
+
+# --- map_designs ---------------------------------------------------------------------------------------
+
+
+def _worker_count(executor: Any) -> int | None:
+    """How many tasks ``executor`` runs at once, if it says: ``concurrent.futures`` and loky pools
+    (``_max_workers``), MPI pools (``num_workers``), dask (``Client.nthreads()``, also behind
+    ``get_executor()``); else None."""
+    for attr in ("_max_workers", "max_workers", "num_workers"):
+        n = getattr(executor, attr, None)
+        if isinstance(n, numbers.Integral) and not isinstance(n, bool) and n > 0:
+            return int(n)
+    for client in (executor, getattr(executor, "_client", None)):
+        nthreads = getattr(client, "nthreads", None)
+        if callable(nthreads):
+            try:
+                n = sum(int(v) for v in nthreads().values())
+            except Exception:  # not a dask client after all, or no scheduler
+                continue
+            if n > 0:
+                return n
+    return None
+
+
+def _check_chunk_size(chunk_size: Any) -> int | None:
+    if chunk_size is None:
+        return None
+    if not isinstance(chunk_size, numbers.Integral) or isinstance(chunk_size, bool):
+        raise TypeError(f"chunk_size must be a positive int or None, got {type(chunk_size).__name__}: {chunk_size!r}")
+    if chunk_size < 1:
+        raise ValueError(f"chunk_size must be a positive int, got {chunk_size}")
+    return int(chunk_size)
+
+
+def _as_list(designs: Any) -> list[Any]:
+    if isinstance(designs, (str, bytes, Mapping)) or not isinstance(designs, Iterable):
+        raise TypeError(f"designs must be a sequence of designs, got {type(designs).__name__}")
+    return list(designs)
+
+
+def default_chunk_size(n_designs: int, executor: Any) -> int:
+    """Designs per chunk when none is given: about :data:`CHUNKS_PER_WORKER` chunks per worker when the
+    executor tells its worker count, else :data:`DEFAULT_CHUNK_SIZE`; all designs in one chunk locally
+    (``executor=None``), where ``evaluate_workspaces`` already uses every core."""
+    if executor is None:
+        return max(n_designs, 1)
+    workers = _worker_count(executor)
+    if workers is None:
+        return DEFAULT_CHUNK_SIZE
+    return max(1, math.ceil(n_designs / (CHUNKS_PER_WORKER * workers)))
+
+
+def map_designs(
+    func: Callable[[list[T]], Sequence[R]],
+    designs: Iterable[T],
+    executor: Any = None,
+    *,
+    chunk_size: int | None = None,
+) -> list[R]:
+    """``func`` over chunks of ``designs`` through ``executor``: one result per design, in input order.
+
+    ``func(chunk) -> results`` takes a list of designs and returns a sequence of as many results, in the
+    same order (``ValueError`` otherwise). To reach worker processes it must pickle: a module-level
+    function, or a ``functools.partial`` of one.
+
+    ``executor``: ``None`` runs here, in this thread; else anything ``concurrent.futures``-like: with
+    ``.submit(fn, *args)`` returning a future with ``.result()`` (``ProcessPoolExecutor``,
+    ``ThreadPoolExecutor``, a dask ``Client`` or ``client.get_executor()``, ...), or else with
+    ``.map(fn, iterable)``. All chunks are submitted at once; if one fails, the ones not yet started are
+    cancelled and its exception is raised.
+
+    ``chunk_size`` (designs per task, a positive int): by default about 4 chunks per worker when the
+    executor tells its worker count (``_max_workers``, ``num_workers``, a dask client's threads), else
+    64; locally one chunk of everything. Chunks amortise the cost of a task (pickling, a round trip to
+    the worker, a call into Rust) over many designs, while several chunks per worker still even out
+    chunks of unequal cost. Give a chunk size yourself when tasks are costly to ship (a remote cluster)
+    or designs unusually slow (fine grids).
+    """
+    if not callable(func):
+        raise TypeError(f"func must be callable, got {type(func).__name__}")
+    items = _as_list(designs)
+    size = _check_chunk_size(chunk_size)
+    if not items:
+        return []
+    if size is None:
+        size = default_chunk_size(len(items), executor)
+    chunks = [items[i : i + size] for i in range(0, len(items), size)]
+
+    if executor is None:
+        parts: Iterable[Sequence[R]] = (func(c) for c in chunks)
+        return _join(parts, chunks)
+    if callable(getattr(executor, "submit", None)):
+        futures = [executor.submit(func, c) for c in chunks]
+        try:
+            return _join((f.result() for f in futures), chunks)
+        except BaseException:
+            for f in futures:
+                try:
+                    f.cancel()
+                except Exception:
+                    pass
+            raise
+    if callable(getattr(executor, "map", None)):
+        return _join(executor.map(func, chunks), chunks)
+    raise TypeError(
+        f"executor must have .submit(fn, *args) or .map(fn, iterable) (a concurrent.futures.Executor), "
+        f"got {type(executor).__name__}"
+    )
+
+
+def _join(parts: Iterable[Sequence[R]], chunks: list[list[Any]]) -> list[R]:
+    out: list[R] = []
+    for k, (part, chunk) in enumerate(zip(parts, chunks)):
+        part = list(part)
+        if len(part) != len(chunk):
+            raise ValueError(f"func returned {len(part)} results for chunk {k} of {len(chunk)} designs")
+        out.extend(part)
+    return out
+
+
+# --- evaluate_sweep ------------------------------------------------------------------------------------
+
+
+def _settings_key(design: DesignLike) -> tuple[Any, Any]:
+    """What ``evaluate_workspaces`` takes from its first design: the grid and the default joint limit."""
+    d = design.to_dict() if isinstance(design, Linkage) else design.to_file_dict()
+    return (repr(d.get("workspace")), repr(d.get("limits", {}).get("joint_deg")))
+
+
+def _evaluate_chunk(chunk: list[DesignLike], kwargs: dict[str, Any], anchor: DesignLike | None = None) -> list[Workspace]:
+    """``evaluate_workspaces(chunk, **kwargs)`` on the grid of ``anchor`` (evaluated first, result dropped)
+    when the chunk's first design brings another grid than the sweep's first design."""
+    if anchor is None:
+        return evaluate_workspaces(chunk, **kwargs)
+    return evaluate_workspaces([anchor, *chunk], **kwargs)[1:]
+
+
+def evaluate_sweep(
+    designs: Iterable[DesignLike],
+    executor: Any = None,
+    *,
+    chunk_size: int | None = None,
+    **workspace_kwargs: Any,
+) -> list[Workspace]:
+    """Workspace summaries of many designs, in chunks through ``executor``: the same as
+    ``linkage_rs.evaluate_workspaces(designs, **workspace_kwargs)`` here, one :class:`Workspace` per
+    design (no maps), in input order.
+
+    ``designs``: a sequence of :class:`Design` or :class:`Linkage`. ``workspace_kwargs``: those of
+    ``evaluate_workspaces`` (``range_deg``, ``step_deg``, ``joint_limit_deg``, ``q1_deg``, ``q2_deg``);
+    the ones not given come, as there, from the *first* design's file for every design, also in chunks
+    that do not start with it (those get the first design as an extra, discarded evaluation when their
+    own first design brings another grid or joint limit). ``executor`` and ``chunk_size``: as
+    :func:`map_designs`. Errors of the model raise :class:`LinkageError` from the worker.
+    """
+    unknown = sorted(set(workspace_kwargs) - set(_WORKSPACE_KWARGS))
+    if unknown:
+        raise TypeError(
+            f"evaluate_sweep() got unexpected keyword argument(s) {', '.join(map(repr, unknown))}; "
+            f"workspace arguments are {', '.join(_WORKSPACE_KWARGS)}"
+        )
+    items = _as_list(designs)
+    for i, d in enumerate(items):
+        if not isinstance(d, (Design, Linkage)):
+            raise TypeError(f"designs[{i}] must be a linkage_rs.Design or linkage_rs.Linkage, got {type(d).__name__}")
+    size = _check_chunk_size(chunk_size)
+    kwargs = {k: v for k, v in workspace_kwargs.items() if v is not None}
+    if not items:
+        return evaluate_workspaces([], **kwargs)  # checks the arguments as the local call does
+
+    pinned = (
+        ("range_deg" in kwargs or {"q1_deg", "q2_deg"} <= set(kwargs))
+        and "step_deg" in kwargs
+        and "joint_limit_deg" in kwargs
+    )
+    first, first_key = items[0], None if pinned else _settings_key(items[0])
+
+    def anchor(chunk: list[DesignLike]) -> DesignLike | None:
+        if first_key is None or chunk[0] is first or _settings_key(chunk[0]) == first_key:
+            return None
+        return first
+
+    if size is None:
+        size = default_chunk_size(len(items), executor)
+    chunks = [items[i : i + size] for i in range(0, len(items), size)]
+    # One task per chunk, its anchor decided here: the workers get plain module-level calls.
+    jobs = [(c, kwargs, anchor(c)) for c in chunks]
+    results = map_designs(_run_job, jobs, executor, chunk_size=1)
+    return _join(results, chunks)
+
+
+def _run_job(jobs: list[tuple[list[DesignLike], dict[str, Any], DesignLike | None]]) -> list[list[Workspace]]:
+    """Worker side of :func:`evaluate_sweep`: each job is one chunk with its arguments and anchor."""
+    return [_evaluate_chunk(chunk, kwargs, anchor) for chunk, kwargs, anchor in jobs]

@@ -1,0 +1,116 @@
+//! Servo sizing from Python: `servo_loads`, the servo angles, speeds, torques and powers along a gait with
+//! joint moments, and the per-servo summary (as `linkage torque`).
+
+use linkage_core::gait::{GaitSettings, TimeBase};
+use linkage_core::servo::{ServoLimits, SUBJECT_MASS_KG};
+use linkage_core::trajectory::Trajectory;
+use linkage_core::FootAngles;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{to_numpy, Rows};
+use crate::design::{linkage_of, settings_of};
+use crate::errors::to_py;
+
+/// Servo loads of a design along a trajectory with joint moments: `t_s (N,)` seconds (increasing), `q (N, 2)`
+/// radians, `moments (N, 2)` N m about the two angles (in their signs), scaled by `mass / 62` (the gait data's
+/// subject). Returns a dict of numpy arrays (`alpha`, `speed` rad/s, `torque` N m, `power` W, all `(N, 2)` in
+/// the firmware convention, NaN where undefined; `reachable`, `inside` `(N,)`) and `servos`, one summary dict
+/// per servo (peaks with their sample, RMS torque, margins against the limits given, `within`), with the
+/// sample lists `unreachable`, `outside` and `singular`.
+#[pyfunction]
+#[pyo3(signature = (design, t_s, q, moments, *, mass = SUBJECT_MASS_KG, joint_limit_deg = None, servo_torque = None, servo_speed_deg_s = None, stall_torque = None, no_load_speed_deg_s = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn servo_loads<'py>(
+    py: Python<'py>,
+    design: &Bound<'py, PyAny>,
+    t_s: Vec<f64>,
+    q: &Bound<'py, PyAny>,
+    moments: &Bound<'py, PyAny>,
+    mass: f64,
+    joint_limit_deg: Option<f64>,
+    servo_torque: Option<f64>,
+    servo_speed_deg_s: Option<f64>,
+    stall_torque: Option<f64>,
+    no_load_speed_deg_s: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let linkage = linkage_of(design)?;
+    let (q, m) = (Rows::<2>::extract(q, "q")?, Rows::<2>::extract(moments, "moments")?);
+    let (qv, mv) = (q.view(), m.view());
+    if qv.len() != t_s.len() || mv.len() != t_s.len() {
+        return Err(PyValueError::new_err(format!(
+            "t_s, q and moments need one row per sample (got {}, {} and {})",
+            t_s.len(),
+            qv.len(),
+            mv.len()
+        )));
+    }
+    if let Some(i) = (0..qv.len()).find(|&i| qv.row(i).is_err() || mv.row(i).is_err() || !t_s[i].is_finite()) {
+        return Err(PyValueError::new_err(format!("sample {i} is not finite (t_s, q or moments)")));
+    }
+    if !(mass.is_finite() && mass > 0.0) {
+        return Err(to_py(linkage_core::LinkageError::InvalidParameter {
+            name: "mass".into(),
+            value: mass,
+            requirement: "must be finite and > 0 kg",
+        }));
+    }
+    let traj = Trajectory {
+        time_column: "time_s".into(),
+        time: t_s,
+        phi: qv.rows().iter().map(|r| FootAngles::new(r[0], r[1])).collect(),
+        phi1_column: "q1".into(),
+        phi2_column: "q2".into(),
+        moments: mv.rows().to_vec(),
+        moment_columns: Some(["moment1".into(), "moment2".into()]),
+    };
+    let joint_limit = joint_limit_deg.map_or(settings_of(design).joint_limit, f64::to_radians);
+    let settings = GaitSettings { joint_limit, cycle_s: None, time_base: Some(TimeBase::Seconds) };
+    let limits = ServoLimits {
+        torque: servo_torque,
+        speed: servo_speed_deg_s.map(f64::to_radians),
+        stall_torque,
+        no_load_speed: no_load_speed_deg_s.map(f64::to_radians),
+    };
+    let r = py.detach(|| linkage.servo_loads(&traj, &settings, mass / SUBJECT_MASS_KG, &limits)).map_err(to_py)?;
+    let n = r.samples.len();
+    let sign = linkage.servo_signs();
+    let pair = |f: &dyn Fn(&linkage_core::servo::ServoSample) -> Option<[f64; 2]>| -> Vec<f64> {
+        r.samples.iter().flat_map(|s| f(s).unwrap_or([f64::NAN; 2])).collect()
+    };
+    let alpha = pair(&|s| s.alpha.map(|a| linkage.to_firmware(a)).map(|a| [a.alpha1, a.alpha2]));
+    let speed = pair(&|s| s.speed.map(|w| [sign[0] * w[0], sign[1] * w[1]]));
+    let torque = pair(&|s| s.torque.map(|t| [sign[0] * t[0], sign[1] * t[1]]));
+    let power = pair(&|s| s.power);
+    let d = PyDict::new(py);
+    d.set_item("t_s", to_numpy(py, r.samples.iter().map(|s| s.t_s).collect(), &[n]))?;
+    d.set_item("alpha", to_numpy(py, alpha, &[n, 2]))?;
+    d.set_item("speed", to_numpy(py, speed, &[n, 2]))?;
+    d.set_item("torque", to_numpy(py, torque, &[n, 2]))?;
+    d.set_item("power", to_numpy(py, power, &[n, 2]))?;
+    d.set_item("reachable", to_numpy(py, r.samples.iter().map(|s| s.reachable).collect(), &[n]))?;
+    d.set_item("inside", to_numpy(py, r.samples.iter().map(|s| s.inside).collect(), &[n]))?;
+    let servos = pyo3::types::PyList::empty(py);
+    for s in &r.servos {
+        let e = PyDict::new(py);
+        e.set_item("peak_torque", s.peak_torque.map(|p| p.0))?;
+        e.set_item("peak_torque_sample", s.peak_torque.map(|p| p.1))?;
+        e.set_item("rms_torque", s.rms_torque)?;
+        e.set_item("peak_speed", s.peak_speed.map(|p| p.0))?;
+        e.set_item("peak_speed_sample", s.peak_speed.map(|p| p.1))?;
+        e.set_item("peak_power", s.peak_power.map(|p| p.0))?;
+        e.set_item("peak_power_sample", s.peak_power.map(|p| p.1))?;
+        e.set_item("torque_margin", s.torque_margin)?;
+        e.set_item("speed_margin", s.speed_margin)?;
+        e.set_item("envelope_margin", s.envelope_margin)?;
+        e.set_item("within", s.within)?;
+        servos.append(e)?;
+    }
+    d.set_item("servos", servos)?;
+    d.set_item("unreachable", r.unreachable)?;
+    d.set_item("outside", r.outside)?;
+    d.set_item("singular", r.singular)?;
+    d.set_item("mass_scale", r.mass_scale)?;
+    Ok(d)
+}

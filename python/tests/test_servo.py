@@ -1,0 +1,92 @@
+"""Servo sizing from Python against an independent route: J^T T from the module's own Jacobian, the
+CLI's report, and virtual work."""
+
+import json
+import pathlib
+import subprocess
+
+import numpy as np
+import pytest
+
+import linkage_rs as lr
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+GAIT = ROOT / "data/gait/angles_moments_falisse2019_subject1_gait15.csv"
+
+
+def gait():
+    data = np.genfromtxt(GAIT, delimiter=",", names=True)
+    t = data["time_s"]
+    q = np.radians(np.stack([data["subtalar_inversion_r_deg"], data["ankle_dorsiflexion_r_deg"]], 1))
+    m = np.stack([data["subtalar_inversion_r_moment_nm"], data["ankle_dorsiflexion_r_moment_nm"]], 1)
+    return t, q, m
+
+
+def test_torques_are_the_jacobian_transpose_times_the_scaled_moments():
+    d = lr.Design.preset("paper-3")
+    t, q, m = gait()
+    r = lr.servo_loads(d, t, q, m, mass=31.0, joint_limit_deg=40)
+    j = lr.jacobian(d, q)
+    expected = np.einsum("nij,ni->nj", j, 0.5 * m)  # J^T (m * 31 / 62)
+    ok = ~np.isnan(r["torque"][:, 0])
+    assert ok.sum() > 100
+    np.testing.assert_allclose(r["torque"][ok], expected[ok], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(r["power"][ok], r["torque"][ok] * r["speed"][ok], rtol=1e-12)
+    s1 = r["servos"][0]
+    assert s1["peak_torque"] == pytest.approx(np.nanmax(np.abs(r["torque"][:, 0])))
+    assert s1["rms_torque"] == pytest.approx(np.sqrt(np.nanmean(r["torque"][:, 0] ** 2)))
+    assert s1["within"] is None
+    # The file's own times (100 Hz) set the speeds: twice the time, half the speed.
+    slow = lr.servo_loads(d, 2 * t, q, m, mass=31.0, joint_limit_deg=40)
+    np.testing.assert_allclose(slow["speed"], 0.5 * r["speed"], rtol=1e-12)
+
+
+def test_limits_and_the_cli_agree():
+    d = lr.Design.preset("paper-3")
+    t, q, m = gait()
+    r = lr.servo_loads(d, t, q, m, mass=30.0, joint_limit_deg=40, servo_torque=10.0, servo_speed_deg_s=400.0)
+    assert [s["within"] for s in r["servos"]] == [False, False]
+    exe = ROOT / "target/release/linkage"
+    if not exe.exists():
+        pytest.skip("the CLI is not built")
+    out = subprocess.run(
+        [str(exe), "torque", "--design", "paper-3", "--gait", str(GAIT), "--mass", "30", "--joint-limit", "40",
+         "--servo-torque", "10", "--servo-speed", "400", "--json"],
+        capture_output=True, text=True,
+    )
+    assert out.returncode == 1  # the servos cannot carry it: a "no"
+    cli = json.loads(out.stdout)
+    for k in range(2):
+        assert cli["servos"][k]["peak_torque_nm"] == pytest.approx(r["servos"][k]["peak_torque"], rel=1e-12)
+        assert cli["servos"][k]["torque_margin"] == pytest.approx(r["servos"][k]["torque_margin"], rel=1e-12)
+
+
+def test_firmware_signs_flip_torques_and_speeds():
+    h = lr.Linkage.from_file(ROOT / "designs/humanoid-example.toml")
+    d = h.to_dict()
+    d["chain"][0]["servo_sign"] = -1
+    flipped = lr.Linkage.from_dict(d)
+    t, q, m = gait()
+    q = q[:, ::-1]  # the humanoid's first angle is pitch (dorsiflexion), the second roll
+    m = m[:, ::-1]
+    a = lr.servo_loads(h, t, q, m, mass=40)
+    b = lr.servo_loads(flipped, t, q, m, mass=40)
+    np.testing.assert_allclose(b["torque"][:, 0], -a["torque"][:, 0], rtol=1e-12)
+    np.testing.assert_allclose(b["speed"][:, 0], -a["speed"][:, 0], rtol=1e-12)
+    np.testing.assert_allclose(b["power"], a["power"], rtol=1e-12)
+    assert not a["unreachable"]
+
+
+def test_bad_inputs():
+    d = lr.Design.preset("paper-2")
+    t, q, m = gait()
+    with pytest.raises(ValueError, match="one row per sample"):
+        lr.servo_loads(d, t[:-1], q, m)
+    with pytest.raises(lr.LinkageError, match="mass"):
+        lr.servo_loads(d, t, q, m, mass=-1)
+    with pytest.raises(lr.LinkageError):
+        lr.servo_loads(d, t, q, m, stall_torque=1.0)
+    bad = q.copy()
+    bad[3, 0] = np.nan
+    with pytest.raises(ValueError, match="sample 3"):
+        lr.servo_loads(d, t, bad, m)
