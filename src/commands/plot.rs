@@ -29,6 +29,17 @@ enum What {
     Lambda(LambdaArgs),
     /// The optimum eta against W_min, from the CSV of `linkage pareto --csv`, with the paper's designs.
     Pareto(ParetoArgs),
+    /// Servo torque against speed over a gait with joint moments (as `linkage torque`), with the servo's
+    /// limits when given.
+    Torque(TorquePlotArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct TorquePlotArgs {
+    #[command(flatten)]
+    loads: crate::commands::torque::Args,
+    #[command(flatten)]
+    picture: Picture,
 }
 
 #[derive(Debug, clap::Args)]
@@ -255,6 +266,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             draw(MapKind::Regions, "Real-solution region", &design, settings, &a.output, "real.png")
         }
         What::Pareto(a) => pareto(&a),
+        What::Torque(a) => torque(&a),
         What::Lambda(a) => {
             let design = a.design.load()?;
             let settings = a.grid.settings_for(&design)?;
@@ -309,6 +321,40 @@ fn read_front(path: &std::path::Path) -> anyhow::Result<Vec<FrontPoint>> {
     }
     front.sort_by(|x, y| x.w_min.total_cmp(&y.w_min));
     Ok(front)
+}
+
+fn torque(args: &TorquePlotArgs) -> anyhow::Result<()> {
+    let loads = crate::commands::torque::compute(&args.loads)?;
+    let r = &loads.report;
+    let servos = [0, 1].map(|k| {
+        (0..r.samples.len())
+            .filter_map(|i| {
+                let (_, w, t, _) = crate::commands::torque::firmware(&loads, i);
+                w[k].zip(t[k])
+            })
+            .collect()
+    });
+    let a = &args.loads;
+    let peaks: Vec<String> =
+        r.servos.iter().map(|s| s.peak_torque.map_or("-".into(), |p| format!("{:.2}", p.0))).collect();
+    let fig = crate::plot::torque::TorqueFigure {
+        title: format!("Servo torque against speed: {}", loads.design.label),
+        subtitle: format!(
+            "{} at {} kg (moments x {:.3}); peak torque {} / {} N m; {} of {} samples carried",
+            a.gait.file_name().map_or_else(|| a.gait.display().to_string(), |f| f.to_string_lossy().into_owned()),
+            a.mass,
+            r.mass_scale,
+            peaks[0],
+            peaks[1],
+            r.samples.iter().filter(|s| s.torque.is_some()).count(),
+            r.samples.len()
+        ),
+        servos,
+        torque_limit: a.servo_torque,
+        speed_limit: a.servo_speed,
+        line: a.stall_torque.zip(a.no_load_speed),
+    };
+    args.picture.save(&fig, "torque.png")
 }
 
 fn pareto(args: &ParetoArgs) -> anyhow::Result<()> {

@@ -29,25 +29,25 @@ pub struct Args {
     #[arg(long, num_args = 2, value_names = ["M1", "M2"])]
     pub moment_cols: Option<Vec<String>>,
     /// Body mass of the robot, kg: the moments are scaled by mass / 62 (the gait data's subject).
-    #[arg(long, default_value_t = SUBJECT_MASS_KG, value_parser = positive_kg)]
+    #[arg(long, default_value_t = SUBJECT_MASS_KG, allow_hyphen_values = true, value_parser = positive_kg)]
     pub mass: f64,
     /// Servo torque limit, N m.
-    #[arg(long, value_parser = positive_number)]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive_number)]
     pub servo_torque: Option<f64>,
     /// Servo speed limit, degrees/s.
-    #[arg(long, value_parser = positive_degrees)]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive_degrees)]
     pub servo_speed: Option<f64>,
     /// Stall torque of a torque-speed line, N m (with --no-load-speed).
-    #[arg(long, value_parser = positive_number, requires = "no_load_speed")]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive_number, requires = "no_load_speed")]
     pub stall_torque: Option<f64>,
     /// No-load speed of the torque-speed line, degrees/s (with --stall-torque).
-    #[arg(long, value_parser = positive_degrees, requires = "stall_torque")]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive_degrees, requires = "stall_torque")]
     pub no_load_speed: Option<f64>,
     /// Spherical-joint travel, degrees, or 'none' (default: the design file's, else 21).
-    #[arg(long, value_parser = joint_limit)]
+    #[arg(long, allow_hyphen_values = true, value_parser = joint_limit)]
     pub joint_limit: Option<f64>,
     /// Stretch the time column to one cycle of this many seconds (default: the file's own times).
-    #[arg(long, value_parser = positive_seconds)]
+    #[arg(long, allow_hyphen_values = true, value_parser = positive_seconds)]
     pub cycle_s: Option<f64>,
     /// What the first column holds (default: from its name).
     #[arg(long, value_enum)]

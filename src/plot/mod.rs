@@ -6,6 +6,7 @@ pub mod contour;
 pub mod maps;
 pub mod pareto;
 mod text;
+pub mod torque;
 
 use std::path::Path;
 

@@ -1,0 +1,76 @@
+//! `linkage torque` and `linkage plot torque` through the built binary: the report's shape, the verdict in
+//! the exit code, and bad flags.
+
+use std::process::{Command, Output};
+
+const GAIT: &str = "data/gait/angles_moments_falisse2019_subject1_gait15.csv";
+
+fn linkage(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_linkage")).args(args).output().expect("run linkage")
+}
+
+#[test]
+fn servo_limits_decide_the_exit_code() {
+    let base = ["torque", "--design", "paper-3", "--gait", GAIT, "--mass", "30", "--joint-limit", "40", "--json"];
+    let free = linkage(&base);
+    assert_eq!(free.status.code(), Some(0), "{}", String::from_utf8_lossy(&free.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&free.stdout).unwrap();
+    assert_eq!(r["samples"].as_array().unwrap().len(), 141);
+    assert!((r["mass_scale"].as_f64().unwrap() - 30.0 / 62.0).abs() < 1e-15);
+    let peak =
+        r["servos"][0]["peak_torque_nm"].as_f64().unwrap().max(r["servos"][1]["peak_torque_nm"].as_f64().unwrap());
+    let roomy = format!("{}", 2.0 * peak);
+    let ok = linkage(&[&base[..], &["--servo-torque", &roomy]].concat());
+    assert_eq!(ok.status.code(), Some(0));
+    let tight = format!("{}", 0.5 * peak);
+    let no = linkage(&[&base[..], &["--servo-torque", &tight]].concat());
+    assert_eq!(no.status.code(), Some(1), "a servo that cannot carry the gait is a no");
+    let r: serde_json::Value = serde_json::from_slice(&no.stdout).unwrap();
+    assert!(r["servos"].as_array().unwrap().iter().any(|s| s["within"] == false));
+    // At the paper's 21-degree joints some samples break a joint limit: reported, and a no.
+    let outside = linkage(&["torque", "--design", "paper-3", "--gait", GAIT, "--json"]);
+    assert_eq!(outside.status.code(), Some(1));
+    let r: serde_json::Value = serde_json::from_slice(&outside.stdout).unwrap();
+    assert!(!r["outside"].as_array().unwrap().is_empty());
+    let csv = linkage(&["torque", "--design", "paper-3", "--gait", GAIT, "--joint-limit", "40", "--csv"]);
+    assert_eq!(String::from_utf8_lossy(&csv.stdout).lines().count(), 142);
+}
+
+#[test]
+fn plot_torque_and_bad_flags() {
+    let out = std::env::temp_dir().join(format!("linkage-torque-{}.svg", std::process::id()));
+    let plot = linkage(&[
+        "plot",
+        "torque",
+        "--design",
+        "paper-3",
+        "--gait",
+        GAIT,
+        "--joint-limit",
+        "40",
+        "--servo-torque",
+        "20",
+        "--servo-speed",
+        "500",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(plot.status.success(), "{}", String::from_utf8_lossy(&plot.stderr));
+    assert!(std::fs::read_to_string(&out).unwrap().contains("servo 2"));
+    std::fs::remove_file(&out).ok();
+    for bad in [
+        vec!["--stall-torque", "10"],
+        vec!["--mass", "-3"],
+        vec!["--servo-speed", "nan"],
+        vec!["--moment-cols", "time_s", "nope"],
+    ] {
+        let o = linkage(&[&["torque", "--design", "paper-2", "--gait", GAIT][..], &bad[..]].concat());
+        let code = o.status.code();
+        assert!(code == Some(2) || (bad[0] == "--moment-cols" && code == Some(1)), "{bad:?}: {code:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains(bad[0].trim_start_matches("--").split('-').next().unwrap()) || err.contains("nope"),
+            "{bad:?}: {err}"
+        );
+    }
+}
