@@ -189,3 +189,25 @@ fn export_mjcf_writes_a_model() {
     assert_eq!(bad.status.code(), Some(1));
     assert!(!target.exists());
 }
+
+/// `optimize --linkage` solves a file's [optimize] problem and writes the optimum as a file `workspace` reads.
+#[test]
+fn optimize_a_design_file() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("designs/humanoid-optimize.toml")).unwrap();
+    let gait = root.join("data/gait").display().to_string();
+    let text =
+        text.replace("../data/gait", &gait).replace("seed = 1", "seed = 1\npopulation = 24\nmax_generations = 8");
+    let problem = scratch("problem.toml");
+    std::fs::write(&problem, text).unwrap();
+    let best = scratch("best.toml");
+    let out = linkage(&["optimize", "--linkage", problem.to_str().unwrap(), "--out", best.to_str().unwrap(), "--json"]);
+    let r = json(&out);
+    assert_eq!(r["feasible"], true);
+    assert_eq!(r["parameters"].as_object().unwrap().len(), 8);
+    let w = json(&linkage(&["workspace", "--linkage", best.to_str().unwrap(), "--json"]));
+    assert!((w["w"].as_f64().unwrap() - r["evaluation"]["w"].as_f64().unwrap()).abs() < 1e-12);
+    let none = linkage(&["optimize", "--linkage", &design("paper-2.toml")]);
+    assert_eq!(none.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&none.stderr).contains("[optimize]"));
+}

@@ -100,6 +100,11 @@ struct LinkageState {
 }
 
 impl PyLinkage {
+    /// A linkage from design-file JSON text.
+    pub(crate) fn from_json_text(text: &str) -> PyResult<Self> {
+        Self::from_file_struct(&DesignFile::from_json_str(text).map_err(to_py)?)
+    }
+
     pub(crate) fn of(inner: Linkage) -> Self {
         Self { inner, settings: WorkspaceSettings::paper(), name: None }
     }

@@ -8,6 +8,7 @@ mod convert;
 mod design;
 mod errors;
 mod fk;
+mod general;
 mod kinematics;
 mod opt;
 mod servo;
@@ -28,6 +29,7 @@ fn _linkage_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<fk::PyPolynomialFit>()?;
     m.add_class::<opt::PyOptimum>()?;
     m.add_class::<opt::PyParetoFront>()?;
+    m.add_class::<general::PyDesignProblem>()?;
     m.add_function(wrap_pyfunction!(kinematics::ik, m)?)?;
     m.add_function(wrap_pyfunction!(kinematics::jacobian, m)?)?;
     m.add_function(wrap_pyfunction!(kinematics::joint_angles, m)?)?;

@@ -117,3 +117,27 @@ def test_bad_files_raise_linkage_error(tmp_path):
         lr.Linkage.from_file(p)
     with pytest.raises(TypeError):
         lr.Linkage.from_dict([1, 2])
+
+
+def test_design_problem_from_python(tmp_path):
+    """The general problem of a design file's [optimize] section: score, evaluate, a short solve that improves
+    on the start, and the optimum as a design file every function takes."""
+    text = (DESIGNS / "humanoid-optimize.toml").read_text()
+    text = text.replace("../data/gait", str(DESIGNS.parent / "data/gait")).replace("seed = 1", "seed = 1\npopulation = 24\nmax_generations = 10")
+    path = tmp_path / "problem.toml"
+    path.write_text(text)
+    p = lr.DesignProblem.from_file(path)
+    assert len(p.parameters) == 8 and p.parameters[0][0] == "chain[1].axis_point[2]"
+    x0 = p.start()
+    e0 = p.evaluate(x0)
+    assert e0["feasible"] and e0["objective"] == pytest.approx(e0["peak_torque"])
+    assert p.score(x0) == e0["objective"]
+    r = p.solve()
+    assert r["evaluation"]["feasible"] and r["evaluation"]["objective"] < e0["objective"]
+    best = lr.Linkage.from_dict(r["design"])
+    assert lr.evaluate_workspace(best, maps=False).w == pytest.approx(r["evaluation"]["w"])
+    assert p.linkage_at(r["x"]) == best
+    with pytest.raises(ValueError, match="x needs 8"):
+        p.score([1.0])
+    with pytest.raises(lr.LinkageError, match="optimize"):
+        lr.DesignProblem.from_file(DESIGNS / "paper-2.toml")

@@ -6,6 +6,7 @@ pub mod fk;
 pub mod gait;
 pub mod ik;
 pub mod optimize;
+pub mod optimize_general;
 pub mod pareto;
 pub mod plot;
 pub mod solvers;

@@ -152,8 +152,15 @@ pub fn progress_line(label: &'static str) -> impl Fn(Progress) + Sync {
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Workspace constraint W >= W_MIN (fraction of the grid's poses that are valid).
-    #[arg(long, value_parser = ratio, required_unless_present = "cover")]
+    #[arg(long, value_parser = ratio, required_unless_present_any = ["cover", "linkage"])]
     w_min: Option<f64>,
+    /// Optimise the free parameters of a design file's [optimize] section (any joint and chains; objective
+    /// eta or servo torque over a gait; docs/design-file.md) instead of the paper's (A, C, L2).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["w_min", "cover"])]
+    linkage: Option<PathBuf>,
+    /// With --linkage: write the optimum here as a design file (TOML; JSON if .json).
+    #[arg(long, requires = "linkage")]
+    out: Option<PathBuf>,
     #[command(flatten)]
     problem: ProblemArgs,
     /// One JSON object on stdout instead of the text summary.
@@ -179,6 +186,9 @@ pub fn evaluation_json(e: &DesignEvaluation) -> serde_json::Value {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(path) = &args.linkage {
+        return crate::commands::optimize_general::run(path, args.out.as_deref(), args.json);
+    }
     let setup = args.problem.setup()?;
     let problem = setup.problem.clone().with_w_min(args.w_min)?;
     let result = setup.options.optimize_with_progress(&problem, &progress_line("optimize"))?;

@@ -122,8 +122,11 @@ pub fn compute(args: &Args) -> anyhow::Result<Loads> {
     Ok(Loads { design, traj, report, limits })
 }
 
+/// Both servos' value of one quantity at one sample (`None` where it does not exist).
+type PerServo = [Option<f64>; 2];
+
 /// Firmware-convention values of sample `s`: angles (deg), speeds (deg/s), torques (N m), powers (W).
-pub fn firmware(loads: &Loads, i: usize) -> ([Option<f64>; 2], [Option<f64>; 2], [Option<f64>; 2], [Option<f64>; 2]) {
+pub fn firmware(loads: &Loads, i: usize) -> (PerServo, PerServo, PerServo, PerServo) {
     let l = &loads.design.linkage;
     let sign = l.servo_signs();
     let s = &loads.report.samples[i];

@@ -23,12 +23,20 @@
 //! `W >= W_min` and/or a gait covered, with a continuous, exact constraint measure, multi-start
 //! ([`MultiStart`]), a Pareto front ([`design::pareto_front`]) and an exhaustive grid search for reference.
 //!
+//! [`differential_evolution`] is a bounded, self-adapting differential evolution (parallel, deterministic), the
+//! global method for many parameters; [`general`] is the general design problem of a design file's
+//! `[optimize]` section on top of it.
+//!
 //! All fallible calls return [`OptError`].
 
 pub mod design;
+pub mod differential_evolution;
 pub mod error;
+pub mod general;
 pub mod nelder_mead;
 
 pub use design::{DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, ParetoPoint};
+pub use differential_evolution::{DeResult, DeStop, DifferentialEvolution};
 pub use error::OptError;
+pub use general::{GeneralOptimum, GeneralProblem};
 pub use nelder_mead::{Minimum, NelderMead, StopReason};

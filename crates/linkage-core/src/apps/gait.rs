@@ -562,9 +562,15 @@ mod tests {
         assert_eq!(TimeBase::from_column_name("percent_gait_cycle"), Some(TimeBase::PercentOfCycle));
         assert_eq!(TimeBase::from_column_name("time_s"), Some(TimeBase::Seconds));
         assert_eq!(TimeBase::from_column_name("frame"), None);
-        assert_eq!(sample_times(&[0.0, 50.0, 100.0], TimeBase::PercentOfCycle, 2.0).unwrap(), vec![0.0, 1.0, 2.0]);
-        assert_eq!(sample_times(&[1.0, 1.5, 3.0], TimeBase::Seconds, 1.0).unwrap(), vec![0.0, 0.25, 1.0]);
-        assert!(sample_times(&[0.0, 1.0, 1.0], TimeBase::Seconds, 1.0).is_err());
+        assert_eq!(
+            sample_times(&[0.0, 50.0, 100.0], TimeBase::PercentOfCycle, Some(2.0)).unwrap(),
+            vec![0.0, 1.0, 2.0]
+        );
+        assert_eq!(sample_times(&[0.0, 50.0, 100.0], TimeBase::PercentOfCycle, None).unwrap(), vec![0.0, 0.5, 1.0]);
+        assert_eq!(sample_times(&[1.0, 1.5, 3.0], TimeBase::Seconds, Some(1.0)).unwrap(), vec![0.0, 0.25, 1.0]);
+        // A time column keeps its own times unless a cycle is stated.
+        assert_eq!(sample_times(&[1.0, 1.5, 3.0], TimeBase::Seconds, None).unwrap(), vec![0.0, 0.5, 2.0]);
+        assert!(sample_times(&[0.0, 1.0, 1.0], TimeBase::Seconds, Some(1.0)).is_err());
     }
 
     /// Servo speeds from finite differences equal `J^-1 phi'` (the velocity Jacobian, an independent route)

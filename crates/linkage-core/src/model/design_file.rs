@@ -34,6 +34,83 @@ pub struct DesignFile {
     /// The grid `W` and `eta` are measured on.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub workspace: Option<WorkspaceFile>,
+    /// What `linkage optimize --linkage` varies and against what (read by linkage-opt; see
+    /// docs/design-file.md, Optimising).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimize: Option<OptimizeFile>,
+}
+
+/// A free parameter's range: `[lo, hi]`, or one range per component of a vector key.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum FreeRange {
+    /// `[lo, hi]` of a number.
+    Scalar([f64; 2]),
+    /// `[[lo, hi], [lo, hi], [lo, hi]]` of a vector's components.
+    Vector([[f64; 2]; 3]),
+}
+
+/// The objective: a name (`"eta"`, `"peak_torque"`, `"rms_torque"`) or weights of them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ObjectiveFile {
+    /// One measure.
+    Name(String),
+    /// A weighted sum: `{ eta = 1, peak_torque = 0.05 }`.
+    Weights(std::collections::BTreeMap<String, f64>),
+}
+
+/// `[optimize]`: the free parameters with their bounds, the objective and the constraints.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OptimizeFile {
+    /// Parameter path (`chain[1].rod`, `chain[1].crank_tip`, `chain[2].axis_point[2]`, `joint.offset[2]`)
+    /// to its range, in the file's units.
+    pub free: std::collections::BTreeMap<String, FreeRange>,
+    /// `"x"`, `"y"` or `"z"`: chain 2 is chain 1 mirrored in the plane through the origin with this normal (a
+    /// symmetric design); chain 2's keys are then not free.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mirror: Option<String>,
+    /// Default `"eta"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objective: Option<ObjectiveFile>,
+    /// `W >= w_min` on the file's grid.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub w_min: Option<f64>,
+    /// A gait CSV (relative to the design file): every sample must be a valid pose; its joint moments set the
+    /// servo torques.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gait: Option<String>,
+    /// The gait's columns read as the two angles (degrees); default the ankle's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gait_angle_cols: Option<[String; 2]>,
+    /// The gait's joint-moment columns (N m); default the ankle's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gait_moment_cols: Option<[String; 2]>,
+    /// The robot's mass, kg: moments scaled by `mass / 62`. Default 62.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_kg: Option<f64>,
+    /// Keep the gait's joints this far inside the default joint limit, degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gait_joint_margin_deg: Option<f64>,
+    /// Smallest `|det Jx| / |Jx|^2` allowed along the gait (a margin from singular poses).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub singularity_margin: Option<f64>,
+    /// Each servo's firmware angle stays in `[lo, hi]` degrees along the gait.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub servo_travel_deg: Option<[[f64; 2]; 2]>,
+    /// `"de"` (differential evolution, the default) or `"nelder-mead"` (multi-start simplex).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub method: Option<String>,
+    /// Random seed (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// Differential evolution's population (default `max(20, 8 n)`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub population: Option<usize>,
+    /// Differential evolution's largest number of generations (default 300).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_generations: Option<usize>,
 }
 
 fn default_units() -> String {
@@ -474,6 +551,7 @@ impl DesignFile {
             chain,
             limits,
             workspace,
+            optimize: None,
         }
     }
 

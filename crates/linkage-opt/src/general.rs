@@ -1,0 +1,690 @@
+//! The general design problem: any parameters of a design file, in bounds, minimising `eta`, the peak or RMS
+//! servo torque over a gait with joint moments, or a weighted sum of them. The constraints:
+//! - `W >= W_min` on the file's grid;
+//! - every gait sample a valid pose (with an optional joint-angle margin);
+//! - a singularity margin along the gait;
+//! - servo travel.
+//!
+//! The file's `[optimize]` section states all of this (docs/design-file.md, Optimising).
+//!
+//! A design is scored feasibility-first: a feasible design scores its objective. An infeasible one scores
+//! [`INFEASIBLE`] plus its violation, a sum of scale-free terms, so every feasible design beats every
+//! infeasible one and the less violating of two infeasible ones wins.
+
+use std::path::Path;
+
+use linkage_core::design_file::{DesignFile, FreeRange, ObjectiveFile, OptimizeFile};
+use linkage_core::nalgebra::Vector3;
+use linkage_core::servo::SUBJECT_MASS_KG;
+use linkage_core::trajectory::{JointKind, Trajectory};
+use linkage_core::{Linkage, LinkageError, WorkspaceSettings};
+use serde::Serialize;
+use serde_json::Value;
+
+use crate::differential_evolution::{DeStop, DifferentialEvolution};
+use crate::error::OptError;
+
+/// The score offset of an infeasible design.
+pub const INFEASIBLE: f64 = 1e9;
+
+fn bad(key: impl Into<String>, message: impl Into<String>) -> OptError {
+    OptError::Linkage(LinkageError::DesignFile { key: key.into(), message: message.into() })
+}
+
+/// One step of a parameter path: an object key, or an index into an array.
+#[derive(Debug, Clone, PartialEq)]
+enum Step {
+    Key(String),
+    Index(usize),
+}
+
+/// Parse `chain[1].crank_tip[2]`: tables in arrays (`chain`, `limits.chain`) count from 1, vector components
+/// from 0, as in the file's error messages.
+fn parse_path(path: &str) -> Result<Vec<Step>, OptError> {
+    let mut steps = Vec::new();
+    for part in path.split('.') {
+        let (name, rest) = part.split_once('[').map_or((part, None), |(n, r)| (n, Some(r)));
+        if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+            return Err(bad(format!("optimize.free.{path}"), "is not a parameter path like chain[1].rod"));
+        }
+        steps.push(Step::Key(name.to_string()));
+        if let Some(rest) = rest {
+            let index: usize = rest
+                .strip_suffix(']')
+                .and_then(|i| i.parse().ok())
+                .ok_or_else(|| bad(format!("optimize.free.{path}"), "has a bad index"))?;
+            let table = name == "chain";
+            if table && index == 0 {
+                return Err(bad(format!("optimize.free.{path}"), "chains count from 1"));
+            }
+            steps.push(Step::Index(if table { index - 1 } else { index }));
+        }
+    }
+    Ok(steps)
+}
+
+fn slot<'a>(v: &'a mut Value, steps: &[Step], path: &str) -> Result<&'a mut Value, OptError> {
+    let mut v = v;
+    for s in steps {
+        v = match s {
+            Step::Key(k) => match v {
+                Value::Object(m) => m.entry(k.clone()).or_insert(Value::Null),
+                _ => return Err(bad(format!("optimize.free.{path}"), "names no value of the design file")),
+            },
+            Step::Index(i) => match v {
+                Value::Array(a) if *i < a.len() => &mut a[*i],
+                _ => return Err(bad(format!("optimize.free.{path}"), "has an index out of range")),
+            },
+        };
+    }
+    Ok(v)
+}
+
+/// One free parameter: a number of the design file and its bounds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FreeParameter {
+    /// Its path, one component per parameter (`chain[1].crank_tip[0]`).
+    pub path: String,
+    /// Lower bound, the file's units.
+    pub lower: f64,
+    /// Upper bound.
+    pub upper: f64,
+    #[serde(skip)]
+    steps: Vec<Step>,
+}
+
+/// The objective's weights of `eta`, the peak servo torque (N m) and the RMS servo torque (N m).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Objective {
+    /// Weight of `eta`.
+    pub eta: f64,
+    /// Weight of the larger of the two servos' peak torques.
+    pub peak_torque: f64,
+    /// Weight of the larger of the two servos' RMS torques.
+    pub rms_torque: f64,
+}
+
+/// Everything about one candidate design.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GeneralEvaluation {
+    /// Every constraint holds.
+    pub feasible: bool,
+    /// The objective (`inf` when undefined).
+    pub objective: f64,
+    /// The summed violation (0 when feasible).
+    pub violation: f64,
+    /// `W` on the file's grid (`None` when the design does not build).
+    pub w: Option<f64>,
+    /// `eta`.
+    pub eta: Option<f64>,
+    /// Larger peak servo torque over the gait, N m.
+    pub peak_torque: Option<f64>,
+    /// Larger RMS servo torque, N m.
+    pub rms_torque: Option<f64>,
+    /// Gait samples that are not valid poses.
+    pub gait_invalid: Option<usize>,
+    /// Smallest `|det Jx| / |Jx|^2` along the gait.
+    pub min_relative_det: Option<f64>,
+    /// Why the design does not build, if it does not.
+    pub error: Option<String>,
+}
+
+/// The general problem, from a design file with an `[optimize]` section.
+#[derive(Debug, Clone)]
+pub struct GeneralProblem {
+    base: Value,
+    /// The free parameters, in the order of `x`.
+    pub params: Vec<FreeParameter>,
+    mirror: Option<Vector3<f64>>,
+    /// The objective.
+    pub objective: Objective,
+    w_min: Option<f64>,
+    gait: Option<Trajectory>,
+    mass_scale: f64,
+    joint_margin: f64,
+    singularity_margin: Option<f64>,
+    servo_travel: Option<[[f64; 2]; 2]>,
+    settings: WorkspaceSettings,
+    method: String,
+    seed: u64,
+    population: Option<usize>,
+    max_generations: Option<usize>,
+    optimize: OptimizeFile,
+}
+
+/// The result of [`GeneralProblem::solve`].
+#[derive(Debug, Clone, Serialize)]
+pub struct GeneralOptimum {
+    /// The best design as a design file (its `[optimize]` section kept), which every command takes.
+    pub design: DesignFile,
+    /// The best parameters, in the order of [`GeneralProblem::params`].
+    pub x: Vec<f64>,
+    /// Its evaluation.
+    pub evaluation: GeneralEvaluation,
+    /// The parameters at (within 1e-3 of the range of) a bound: widen these to go further.
+    pub active_bounds: Vec<String>,
+    /// Objective evaluations spent.
+    pub evaluations: usize,
+    /// Generations (differential evolution) or starts (Nelder-Mead) run.
+    pub iterations: usize,
+    /// The method used.
+    pub method: String,
+    /// Whether the run was interrupted (the best design so far is reported).
+    pub interrupted: bool,
+}
+
+fn mirror_point(n: &Vector3<f64>, p: &Value) -> Value {
+    let v: Vec<f64> = p.as_array().map(|a| a.iter().filter_map(Value::as_f64).collect()).unwrap_or_default();
+    if v.len() != 3 {
+        return p.clone();
+    }
+    let x = Vector3::new(v[0], v[1], v[2]);
+    let m = x - n * (2.0 * n.dot(&x));
+    serde_json::json!([m.x, m.y, m.z])
+}
+
+impl GeneralProblem {
+    /// The problem a design file states; `dir` is where its relative gait path starts.
+    pub fn from_file(file: &DesignFile, dir: &Path) -> Result<Self, OptError> {
+        let opt: OptimizeFile =
+            file.optimize.clone().ok_or_else(|| bad("optimize", "the design file has no [optimize] section"))?;
+        // The base design must itself be valid: errors then name the file's keys, not the optimiser's.
+        file.linkage()?;
+        let settings = file.workspace_settings()?;
+        let mut base = serde_json::to_value(file).expect("a design file is JSON");
+        base.as_object_mut().expect("an object").remove("optimize");
+        let mirror = match opt.mirror.as_deref() {
+            None => None,
+            Some("x") => Some(Vector3::x()),
+            Some("y") => Some(Vector3::y()),
+            Some("z") => Some(Vector3::z()),
+            Some(other) => {
+                return Err(bad("optimize.mirror", format!("must be \"x\", \"y\" or \"z\" (got {other:?})")))
+            }
+        };
+        let mut params = Vec::new();
+        for (path, range) in &opt.free {
+            if mirror.is_some() && path.starts_with("chain[2]") {
+                return Err(bad(
+                    format!("optimize.free.{path}"),
+                    "chain 2 mirrors chain 1 (optimize.mirror): it has no free keys",
+                ));
+            }
+            let steps = parse_path(path)?;
+            let ranges: Vec<(String, [f64; 2], Vec<Step>)> = match range {
+                FreeRange::Scalar(r) => vec![(path.clone(), *r, steps.clone())],
+                FreeRange::Vector(rs) => (0..3)
+                    .map(|k| {
+                        let mut s = steps.clone();
+                        s.push(Step::Index(k));
+                        (format!("{path}[{k}]"), rs[k], s)
+                    })
+                    .collect(),
+            };
+            for (name, [lower, upper], steps) in ranges {
+                if !(lower.is_finite() && upper.is_finite() && lower < upper) {
+                    return Err(bad(
+                        format!("optimize.free.{name}"),
+                        format!("needs finite lo < hi (got [{lower}, {upper}])"),
+                    ));
+                }
+                let mut probe = base.clone();
+                let v = slot(&mut probe, &steps, &name)?;
+                if !(v.is_number() || v.is_null()) {
+                    return Err(bad(format!("optimize.free.{name}"), "names no number of the design file"));
+                }
+                // A key the file may hold but leaves out (an optional one) is added; any other is refused here.
+                *v = serde_json::json!(lower);
+                if let Err(e) = serde_json::from_value::<DesignFile>(probe) {
+                    return Err(bad(
+                        format!("optimize.free.{name}"),
+                        format!("names no number of the design file ({e})"),
+                    ));
+                }
+                params.push(FreeParameter { path: name, lower, upper, steps });
+            }
+        }
+        if params.is_empty() {
+            return Err(bad("optimize.free", "names no parameter"));
+        }
+        let objective = match &opt.objective {
+            None => Objective { eta: 1.0, peak_torque: 0.0, rms_torque: 0.0 },
+            Some(ObjectiveFile::Name(n)) => match n.as_str() {
+                "eta" => Objective { eta: 1.0, peak_torque: 0.0, rms_torque: 0.0 },
+                "peak_torque" => Objective { eta: 0.0, peak_torque: 1.0, rms_torque: 0.0 },
+                "rms_torque" => Objective { eta: 0.0, peak_torque: 0.0, rms_torque: 1.0 },
+                other => {
+                    return Err(bad(
+                        "optimize.objective",
+                        format!(
+                            "must be \"eta\", \"peak_torque\", \"rms_torque\" or a table of weights (got {other:?})"
+                        ),
+                    ))
+                }
+            },
+            Some(ObjectiveFile::Weights(w)) => {
+                let mut o = Objective { eta: 0.0, peak_torque: 0.0, rms_torque: 0.0 };
+                for (k, &v) in w {
+                    if !(v.is_finite() && v >= 0.0) {
+                        return Err(bad(format!("optimize.objective.{k}"), format!("must be a weight >= 0 (got {v})")));
+                    }
+                    match k.as_str() {
+                        "eta" => o.eta = v,
+                        "peak_torque" => o.peak_torque = v,
+                        "rms_torque" => o.rms_torque = v,
+                        _ => {
+                            return Err(bad(format!("optimize.objective.{k}"), "is not eta, peak_torque or rms_torque"))
+                        }
+                    }
+                }
+                o
+            }
+        };
+        if let Some(w) = opt.w_min {
+            if !(0.0..=1.0).contains(&w) {
+                return Err(bad("optimize.w_min", format!("must be in [0, 1] (got {w})")));
+            }
+        }
+        let needs_moments = objective.peak_torque > 0.0 || objective.rms_torque > 0.0;
+        let gait = match &opt.gait {
+            None if needs_moments => {
+                return Err(bad("optimize.gait", "a torque objective needs a gait with joint moments"))
+            }
+            None => None,
+            Some(g) => {
+                let path = dir.join(g);
+                let (a1, a2) = JointKind::Ankle.default_columns();
+                let (m1, m2) = JointKind::Ankle.default_moment_columns();
+                let angles = opt.gait_angle_cols.clone().unwrap_or([a1.into(), a2.into()]);
+                let traj = if needs_moments || opt.gait_moment_cols.is_some() {
+                    let moments = opt.gait_moment_cols.clone().unwrap_or([m1.into(), m2.into()]);
+                    Trajectory::from_path_with_moments(&path, [&angles[0], &angles[1]], [&moments[0], &moments[1]])?
+                } else {
+                    Trajectory::from_path(&path, &angles[0], &angles[1])?
+                };
+                Some(traj)
+            }
+        };
+        let mass = opt.mass_kg.unwrap_or(SUBJECT_MASS_KG);
+        if !(mass.is_finite() && mass > 0.0) {
+            return Err(bad("optimize.mass_kg", format!("must be > 0 kg (got {mass})")));
+        }
+        let margin = opt.gait_joint_margin_deg.unwrap_or(0.0);
+        if !(0.0..90.0).contains(&margin) {
+            return Err(bad("optimize.gait_joint_margin_deg", format!("must be in [0, 90) degrees (got {margin})")));
+        }
+        if let Some(s) = opt.singularity_margin {
+            if !(s.is_finite() && (0.0..0.5).contains(&s)) {
+                return Err(bad("optimize.singularity_margin", format!("must be in [0, 0.5) (got {s})")));
+            }
+        }
+        let method = opt.method.clone().unwrap_or_else(|| "de".into());
+        if method != "de" && method != "nelder-mead" {
+            return Err(bad("optimize.method", format!("must be \"de\" or \"nelder-mead\" (got {method:?})")));
+        }
+        Ok(Self {
+            base,
+            params,
+            mirror,
+            objective,
+            w_min: opt.w_min,
+            gait,
+            mass_scale: mass / SUBJECT_MASS_KG,
+            joint_margin: margin.to_radians(),
+            singularity_margin: opt.singularity_margin,
+            servo_travel: opt.servo_travel_deg,
+            settings,
+            method,
+            seed: opt.seed.unwrap_or(1),
+            population: opt.population,
+            max_generations: opt.max_generations,
+            optimize: opt.clone(),
+        })
+    }
+
+    /// The base design's parameters (clamped into the bounds): a start point.
+    pub fn start(&self) -> Vec<f64> {
+        let mut v = self.base.clone();
+        self.params
+            .iter()
+            .map(|p| {
+                let x =
+                    slot(&mut v, &p.steps, &p.path).ok().and_then(|x| x.as_f64()).unwrap_or(0.5 * (p.lower + p.upper));
+                x.clamp(p.lower, p.upper)
+            })
+            .collect()
+    }
+
+    /// The design file at `x`.
+    pub fn file_at(&self, x: &[f64]) -> Result<DesignFile, OptError> {
+        if x.len() != self.params.len() {
+            return Err(OptError::DimensionMismatch { expected: self.params.len(), got: x.len() });
+        }
+        let mut v = self.base.clone();
+        for (p, &x) in self.params.iter().zip(x) {
+            *slot(&mut v, &p.steps, &p.path)? = serde_json::json!(x);
+        }
+        if let Some(n) = &self.mirror {
+            let chains = v.get_mut("chain").and_then(Value::as_array_mut).filter(|c| c.len() == 2);
+            if let Some(chains) = chains {
+                let mut c2 = chains[0].clone();
+                for key in ["axis_point", "crank_tip", "foot_joint"] {
+                    c2[key] = mirror_point(n, &chains[0][key]);
+                }
+                let axis = mirror_point(n, &chains[0]["axis"]);
+                c2["axis"] = serde_json::json!(axis
+                    .as_array()
+                    .map(|a| a.iter().map(|x| -x.as_f64().unwrap_or(0.0)).collect::<Vec<_>>()));
+                chains[1] = c2;
+            }
+        }
+        serde_json::from_value(v).map_err(|e| bad("design", e.to_string()))
+    }
+
+    /// Evaluate the design at `x`.
+    pub fn evaluate(&self, x: &[f64]) -> GeneralEvaluation {
+        let mut e = GeneralEvaluation {
+            feasible: false,
+            objective: f64::INFINITY,
+            violation: 0.0,
+            w: None,
+            eta: None,
+            peak_torque: None,
+            rms_torque: None,
+            gait_invalid: None,
+            min_relative_det: None,
+            error: None,
+        };
+        let linkage: Linkage = match self.file_at(x).and_then(|f| f.linkage().map_err(OptError::from)) {
+            Ok(l) => l,
+            Err(err) => {
+                e.violation = 10.0;
+                e.error = Some(err.to_string());
+                return e;
+            }
+        };
+        let mut violation = 0.0;
+        let summary = linkage.evaluate_workspace(&self.settings);
+        if let Ok(s) = &summary {
+            e.w = Some(s.w);
+            e.eta = s.eta;
+            if let Some(w_min) = self.w_min {
+                violation += (w_min - s.w).max(0.0);
+            }
+        } else {
+            violation += 1.0;
+        }
+        if let Some(traj) = &self.gait {
+            // One pass over the samples, one pose analysis each: validity (with the margin), the distance from
+            // singular poses, servo travel, and the servo torques `J^T T_a` (the same `J` as `servo_loads`).
+            let limits = linkage.joint_limits(self.settings.joint_limit - self.joint_margin);
+            let with_torque = traj.moments.len() == traj.phi.len();
+            let n = traj.phi.len() as f64;
+            let (mut invalid, mut excess, mut min_det, mut travel) = (0usize, 0.0f64, f64::INFINITY, 0.0f64);
+            let (mut peak, mut sum_sq, mut n_torque) = ([0.0f64; 2], [0.0f64; 2], 0usize);
+            for (i, phi) in traj.phi.iter().enumerate() {
+                let Ok(p) = linkage.analyze(*phi) else {
+                    invalid += 1;
+                    continue;
+                };
+                let over = (0..4)
+                    .map(|k| p.joint_angles[k] - linkage_core::joint_limit_bound(limits[k].max(1e-6)))
+                    .fold(f64::NEG_INFINITY, f64::max);
+                if over > 0.0 {
+                    invalid += 1;
+                    excess = excess.max(over);
+                }
+                min_det = min_det.min(p.det_jx().abs() / p.jx.norm_squared().max(f64::MIN_POSITIVE));
+                if let Some(t) = &self.servo_travel {
+                    let a = linkage.to_firmware(p.alpha);
+                    for (k, v) in [a.alpha1, a.alpha2].into_iter().enumerate() {
+                        travel = travel.max(t[k][0].to_radians() - v).max(v - t[k][1].to_radians());
+                    }
+                }
+                if with_torque {
+                    match p.j {
+                        Some(j) => {
+                            let m = traj.moments[i].map(|m| m * self.mass_scale);
+                            let t = j.transpose() * linkage_core::nalgebra::Vector2::from(m);
+                            for k in 0..2 {
+                                peak[k] = peak[k].max(t[k].abs());
+                                sum_sq[k] += t[k] * t[k];
+                            }
+                            n_torque += 1;
+                        }
+                        None => invalid += 1,
+                    }
+                }
+            }
+            violation += invalid as f64 / n + excess;
+            if let Some(m) = self.singularity_margin {
+                violation += (m - min_det).max(0.0) / m.max(1e-12);
+            }
+            violation += travel.max(0.0);
+            e.gait_invalid = Some(invalid);
+            e.min_relative_det = min_det.is_finite().then_some(min_det);
+            if with_torque && n_torque > 0 {
+                e.peak_torque = Some(peak[0].max(peak[1]));
+                e.rms_torque = Some((sum_sq[0].max(sum_sq[1]) / n_torque as f64).sqrt());
+            }
+        }
+        let o = &self.objective;
+        let term = |w: f64, v: Option<f64>| if w > 0.0 { w * v.unwrap_or(f64::INFINITY) } else { 0.0 };
+        e.objective = term(o.eta, e.eta) + term(o.peak_torque, e.peak_torque) + term(o.rms_torque, e.rms_torque);
+        if !e.objective.is_finite() {
+            violation += 1.0;
+        }
+        e.violation = violation;
+        e.feasible = violation == 0.0;
+        e
+    }
+
+    /// The feasibility-first score of `x` (module docs).
+    pub fn score(&self, x: &[f64]) -> f64 {
+        let e = self.evaluate(x);
+        if e.feasible {
+            e.objective
+        } else {
+            INFEASIBLE + e.violation
+        }
+    }
+
+    /// Solve with the file's method: differential evolution (the default; global, for many parameters) or a
+    /// multi-start bounded Nelder-Mead. `progress(done, total, best score)` after each generation or start;
+    /// returning `true` stops the run with the best design so far.
+    pub fn solve(&self, mut progress: impl FnMut(usize, usize, f64) -> bool) -> Result<GeneralOptimum, OptError> {
+        let bounds: Vec<(f64, f64)> = self.params.iter().map(|p| (p.lower, p.upper)).collect();
+        let start = self.start();
+        let (x, evaluations, iterations, interrupted) = if self.method == "de" {
+            let n = bounds.len();
+            let mut de = DifferentialEvolution::new(bounds.clone())?
+                .with_seed(self.seed)
+                .with_initial(vec![start])?
+                .with_population((12 * n).max(20))?
+                .with_max_generations(250)?
+                .with_ftol(1e-6)?;
+            if let Some(p) = self.population {
+                de = de.with_population(p)?;
+            }
+            if let Some(g) = self.max_generations {
+                de = de.with_max_generations(g)?;
+            }
+            let r = de.minimize(|x| self.score(x), &mut progress)?;
+            let interrupted = r.stop == DeStop::Interrupted;
+            if interrupted {
+                (r.x, r.evaluations, r.generations, true)
+            } else {
+                // A bounded simplex from the best point polishes what the population found (as scipy's DE
+                // polishes with L-BFGS-B), in a few hundred evaluations.
+                let nm = crate::NelderMead::new(bounds.clone())?.with_initial_step(0.02)?.with_max_evaluations(800)?;
+                let m = nm.minimize(|x| self.score(x), &r.x)?;
+                let better = m.value < r.f;
+                (if better { m.x } else { r.x }, r.evaluations + m.evaluations, r.generations, false)
+            }
+        } else {
+            let nm = crate::NelderMead::new(bounds)?.with_seed(self.seed);
+            let starts = self.population.unwrap_or(8).max(1);
+            let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(self.seed);
+            let (mut best, mut best_f, mut evals) = (start.clone(), f64::INFINITY, 0);
+            let mut interrupted = false;
+            let mut done = 0;
+            for s in 0..starts {
+                let x0: Vec<f64> = if s == 0 {
+                    start.clone()
+                } else {
+                    self.params
+                        .iter()
+                        .map(|p| p.lower + (p.upper - p.lower) * rand::Rng::random::<f64>(&mut rng))
+                        .collect()
+                };
+                let m = nm.minimize(|x| self.score(x), &x0)?;
+                evals += m.evaluations;
+                done += 1;
+                if m.value < best_f {
+                    (best, best_f) = (m.x, m.value);
+                }
+                if progress(s + 1, starts, best_f) {
+                    interrupted = true;
+                    break;
+                }
+            }
+            (best, evals, done, interrupted)
+        };
+        let evaluation = self.evaluate(&x);
+        let mut file = self.file_at(&x)?;
+        file.optimize = Some(self.optimize.clone());
+        let active_bounds = self
+            .params
+            .iter()
+            .zip(&x)
+            .filter(|(p, &v)| {
+                (v - p.lower).abs() <= 1e-3 * (p.upper - p.lower) || (p.upper - v).abs() <= 1e-3 * (p.upper - p.lower)
+            })
+            .map(|(p, &v)| format!("{} = {v} (bounds [{}, {}])", p.path, p.lower, p.upper))
+            .collect();
+        Ok(GeneralOptimum {
+            design: file,
+            x,
+            evaluation,
+            active_bounds,
+            evaluations,
+            iterations,
+            method: self.method.clone(),
+            interrupted,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn root() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    }
+
+    fn example() -> DesignFile {
+        DesignFile::from_path(&root().join("designs/humanoid-optimize.toml")).unwrap()
+    }
+
+    fn problem(f: &DesignFile) -> Result<GeneralProblem, OptError> {
+        GeneralProblem::from_file(f, &root().join("designs"))
+    }
+
+    /// The one-pass gait measures equal linkage-core's `servo_loads` (peak and RMS torque) and `analyze_gait`
+    /// (validity) at the same design; the file written at `x` builds the linkage evaluated.
+    #[test]
+    fn evaluation_agrees_with_servo_loads() {
+        let f = example();
+        let p = problem(&f).unwrap();
+        let x = p.start();
+        let e = p.evaluate(&x);
+        let opt = f.optimize.clone().unwrap();
+        let l = p.file_at(&x).unwrap().linkage().unwrap();
+        let cols = opt.gait_angle_cols.unwrap();
+        let mcols = opt.gait_moment_cols.unwrap();
+        let traj = Trajectory::from_path_with_moments(
+            root().join("data/gait/angles_moments_falisse2019_subject1_gait15.csv"),
+            [&cols[0], &cols[1]],
+            [&mcols[0], &mcols[1]],
+        )
+        .unwrap();
+        let settings = linkage_core::gait::GaitSettings {
+            joint_limit: 30f64.to_radians() - 2f64.to_radians(),
+            ..linkage_core::gait::GaitSettings::paper()
+        };
+        let loads = l.servo_loads(&traj, &settings, 40.0 / 62.0, &Default::default()).unwrap();
+        let peak = loads.servos.iter().map(|s| s.peak_torque.unwrap().0).fold(0.0, f64::max);
+        let rms = loads.servos.iter().map(|s| s.rms_torque.unwrap()).fold(0.0, f64::max);
+        assert!((e.peak_torque.unwrap() - peak).abs() <= 1e-12 * peak, "{e:?} vs {peak}");
+        assert!((e.rms_torque.unwrap() - rms).abs() <= 1e-12 * rms);
+        let invalid = loads.samples.iter().filter(|s| !s.inside).count();
+        assert_eq!(e.gait_invalid, Some(invalid));
+        assert_eq!(e.objective, e.peak_torque.unwrap());
+        let w = l.evaluate_workspace(&f.workspace_settings().unwrap()).unwrap().w;
+        assert_eq!(e.w, Some(w));
+    }
+
+    /// A short run improves on the start, is feasible, writes a file that reloads to the same evaluation, and
+    /// is the same run twice (deterministic on any thread count).
+    #[test]
+    fn a_short_run_improves_and_repeats() {
+        let mut f = example();
+        let o = f.optimize.as_mut().unwrap();
+        (o.population, o.max_generations) = (Some(24), Some(12));
+        let p = problem(&f).unwrap();
+        let start = p.score(&p.start());
+        let a = p.solve(|_, _, _| false).unwrap();
+        assert!(a.evaluation.feasible && a.evaluation.objective < start, "{:?} vs {start}", a.evaluation);
+        let back = DesignFile::from_toml_str(&a.design.to_toml_string()).unwrap();
+        assert!(back.optimize.is_some());
+        let again = problem(&back).unwrap();
+        assert!((again.score(&again.start()) - a.evaluation.objective).abs() <= 1e-9 * a.evaluation.objective);
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let b = pool.install(|| p.solve(|_, _, _| false)).unwrap();
+        assert_eq!(a.x, b.x);
+        // Interrupted after the first generation: the best so far, flagged.
+        let c = p.solve(|_, _, _| true).unwrap();
+        assert!(c.interrupted && c.iterations == 1);
+    }
+
+    #[test]
+    fn bad_optimize_sections_name_the_key() {
+        let mut f = example();
+        f.optimize = None;
+        assert!(problem(&f).unwrap_err().to_string().contains("no [optimize] section"));
+        type Edit = Box<dyn Fn(&mut OptimizeFile)>;
+        let cases: Vec<(Edit, &str)> = vec![
+            (
+                Box::new(|o| {
+                    o.free.insert("chain[3].rod".into(), FreeRange::Scalar([1.0, 2.0]));
+                }),
+                "chain[3].rod",
+            ),
+            (
+                Box::new(|o| {
+                    o.free.insert("chain[1].colour".into(), FreeRange::Scalar([1.0, 2.0]));
+                }),
+                "chain[1].colour",
+            ),
+            (
+                Box::new(|o| {
+                    o.free.insert("chain[1].rod".into(), FreeRange::Scalar([2.0, 1.0]));
+                }),
+                "lo < hi",
+            ),
+            (Box::new(|o| o.mirror = Some("y".into())), "chain 2 mirrors chain 1"),
+            (Box::new(|o| o.mirror = Some("w".into())), "optimize.mirror"),
+            (Box::new(|o| o.objective = Some(ObjectiveFile::Name("speed".into()))), "optimize.objective"),
+            (Box::new(|o| o.w_min = Some(1.5)), "optimize.w_min"),
+            (Box::new(|o| o.method = Some("annealing".into())), "optimize.method"),
+            (Box::new(|o| o.gait = Some("no-such.csv".into())), "no-such.csv"),
+        ];
+        for (edit, want) in cases {
+            let mut f = example();
+            edit(f.optimize.as_mut().unwrap());
+            let e = problem(&f).err().map(|e| e.to_string()).unwrap_or_default();
+            assert!(e.contains(want), "want {want:?} in {e:?}");
+        }
+    }
+}

@@ -1,0 +1,118 @@
+//! The general design problem from Python: a design file's `[optimize]` section as an object with the
+//! score scipy (or any optimiser) can call, and the project's own solver.
+
+use linkage_core::DesignFile;
+use linkage_opt::general::GeneralProblem;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+use crate::design::PyLinkage;
+use crate::errors::to_py;
+
+fn opt_err(e: linkage_opt::OptError) -> PyErr {
+    crate::errors::LinkageError::new_err(e.to_string())
+}
+
+fn to_py_obj<'py, T: serde::Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(value).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// The design problem a design file's `[optimize]` section states (docs/design-file.md, Optimising): its free
+/// parameters and bounds, `score(x)` (feasibility-first: a feasible design scores its objective, an
+/// infeasible one 1e9 plus its violation), `evaluate(x)`, and `solve()` (differential evolution by default).
+#[pyclass(name = "DesignProblem", module = "linkage_rs", frozen)]
+pub struct PyDesignProblem {
+    inner: GeneralProblem,
+}
+
+#[pymethods]
+impl PyDesignProblem {
+    /// Read the problem from a design file with an `[optimize]` section.
+    #[staticmethod]
+    fn from_file(path: std::path::PathBuf) -> PyResult<Self> {
+        let file = DesignFile::from_path(&path).map_err(to_py)?;
+        let dir = path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
+        Ok(Self { inner: GeneralProblem::from_file(&file, &dir).map_err(opt_err)? })
+    }
+
+    /// `[(path, lower, upper)]`, in the order of `x`.
+    #[getter]
+    fn parameters(&self) -> Vec<(String, f64, f64)> {
+        self.inner.params.iter().map(|p| (p.path.clone(), p.lower, p.upper)).collect()
+    }
+
+    /// `[(lower, upper)]`, as scipy's optimisers take them.
+    #[getter]
+    fn bounds(&self) -> Vec<(f64, f64)> {
+        self.inner.params.iter().map(|p| (p.lower, p.upper)).collect()
+    }
+
+    /// The base design's parameters (clamped into the bounds).
+    fn start(&self) -> Vec<f64> {
+        self.inner.start()
+    }
+
+    /// The feasibility-first score at `x` (lower is better).
+    fn score(&self, py: Python<'_>, x: Vec<f64>) -> PyResult<f64> {
+        if x.len() != self.inner.params.len() {
+            return Err(PyValueError::new_err(format!("x needs {} values (got {})", self.inner.params.len(), x.len())));
+        }
+        Ok(py.detach(|| self.inner.score(&x)))
+    }
+
+    /// Everything about the design at `x`, as a dict (feasible, objective, violation, w, eta, peak_torque, ...).
+    fn evaluate<'py>(&self, py: Python<'py>, x: Vec<f64>) -> PyResult<Bound<'py, PyAny>> {
+        if x.len() != self.inner.params.len() {
+            return Err(PyValueError::new_err(format!("x needs {} values (got {})", self.inner.params.len(), x.len())));
+        }
+        let e = py.detach(|| self.inner.evaluate(&x));
+        to_py_obj(py, &e)
+    }
+
+    /// The design at `x` as a `Linkage`.
+    fn linkage_at(&self, x: Vec<f64>) -> PyResult<PyLinkage> {
+        let file = self.inner.file_at(&x).map_err(opt_err)?;
+        let text = serde_json::to_string(&file).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        PyLinkage::from_json_text(&text)
+    }
+
+    /// Solve with the file's method (across the module's threads). Returns a dict: `x`, `evaluation`,
+    /// `active_bounds`, `evaluations`, `iterations`, `method`, `interrupted` and `design` (the optimum's design
+    /// file as a dict). Ctrl-C stops the run after the current generation and returns the best design so far.
+    fn solve<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        // The run goes on the module's pool; this thread waits for it and checks for Ctrl-C in between (Python
+        // delivers signals to the main thread only). On Ctrl-C the run stops after its current generation.
+        let stop = AtomicBool::new(false);
+        let (tx, rx) = std::sync::mpsc::channel();
+        // Behind a mutex so that the waits, without the GIL, may borrow it (a receiver alone is not `Sync`).
+        let rx = std::sync::Mutex::new(rx);
+        let result = std::thread::scope(|scope| {
+            scope.spawn(|| {
+                let r = crate::threads::install(|| self.inner.solve(|_, _, _| stop.load(Ordering::SeqCst)));
+                let _ = tx.send(r);
+            });
+            loop {
+                let wait = || {
+                    rx.lock().map_or(Err(std::sync::mpsc::RecvTimeoutError::Disconnected), |r| {
+                        r.recv_timeout(std::time::Duration::from_millis(50))
+                    })
+                };
+                match py.detach(wait) {
+                    Ok(r) => break r,
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                        if py.check_signals().is_err() {
+                            stop.store(true, Ordering::SeqCst);
+                        }
+                    }
+                    Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                        break Err(linkage_opt::OptError::NoFiniteValue { evaluations: 0 })
+                    }
+                }
+            }
+        })
+        .map_err(opt_err)?;
+        to_py_obj(py, &result)
+    }
+}
