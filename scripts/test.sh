@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The one test command: formatting and clippy, every Rust test (unit, integration, doc) of the workspace,
-# the benches compiled, then the Python module built into .venv and its pytest suite. Needs only Rust (cargo) and python3 with
+# The one test command: formatting and clippy (which type-checks every target, the benches included), every
+# Rust test (unit, integration, doc) of the workspace, then the Python module built into .venv and its pytest suite. Needs only Rust (cargo) and python3 with
 # venv/pip; crates and Python packages come from their registries on first use.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -13,11 +13,10 @@ echo "== Rust: cargo fmt --check"
 cargo fmt --all --check
 echo "== Rust: cargo clippy (warnings are errors)"
 cargo clippy --workspace --all-targets --locked -- -D warnings
-# Tests in the release profile: the benches and the Python module are built in it too, so the three share
-# one build of the crates (and the slow tests run optimised).
+# Tests in the release profile: the Python module is built in it too, so the two share one build of the crates
+# (and the slow tests run optimised). The benches are not built here: clippy above has checked them, and
+# building them costs CI a minute and a half.
 echo "== Rust: cargo test --workspace --release"
 cargo test --workspace --release --locked
-echo "== Rust: benches compile (run them with: cargo bench)"
-cargo bench --workspace --locked --no-run --bench '*'
 echo "== Python: linkage_rs"
 bash scripts/test-python.sh
