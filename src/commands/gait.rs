@@ -138,23 +138,32 @@ fn cell(x: Option<f64>) -> String {
     x.map_or(String::new(), |v| format!("{v:.6}"))
 }
 
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let design = args.design.load()?;
-    let linkage = design.linkage.clone();
-    let (traj, joint) = args.columns.load(&args.file)?;
-    let limit = match args.joint_limit {
+/// The gait settings of the flags: `--joint-limit` (degrees, or infinite for 'none') else the design file's,
+/// `--cycle-s`, `--time-base`. Shared with `linkage torque`.
+pub fn gait_settings(
+    design: &crate::args::LoadedDesign,
+    joint_limit_deg: Option<f64>,
+    cycle_s: Option<f64>,
+    time_base: Option<TimeBaseArg>,
+) -> anyhow::Result<GaitSettings> {
+    let joint_limit = match joint_limit_deg {
         Some(d) if d.is_finite() => d.to_radians(),
         Some(d) => d,
         None => design.file.joint_limit()?,
     };
-    let settings = GaitSettings {
-        joint_limit: limit,
-        cycle_s: args.cycle_s,
-        time_base: args.time_base.map(|b| match b {
-            TimeBaseArg::Percent => TimeBase::PercentOfCycle,
-            TimeBaseArg::Seconds => TimeBase::Seconds,
-        }),
-    };
+    let time_base = time_base.map(|b| match b {
+        TimeBaseArg::Percent => TimeBase::PercentOfCycle,
+        TimeBaseArg::Seconds => TimeBase::Seconds,
+    });
+    Ok(GaitSettings { joint_limit, cycle_s, time_base })
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let design = args.design.load()?;
+    let linkage = design.linkage.clone();
+    let (traj, joint) = args.columns.load(&args.file)?;
+    let settings = gait_settings(&design, args.joint_limit, args.cycle_s, args.time_base)?;
+    let limit = settings.joint_limit;
     let report = linkage
         .analyze_gait(&traj, &settings)
         .with_context(|| format!("{}: column {:?}", args.file.display(), traj.time_column))?;

@@ -3,7 +3,6 @@
 
 use std::path::PathBuf;
 
-use linkage_core::gait::{GaitSettings, TimeBase};
 use linkage_core::servo::{ServoLimits, ServoLoads, SUBJECT_MASS_KG};
 use linkage_core::trajectory::{JointKind, Trajectory};
 
@@ -99,19 +98,7 @@ pub fn compute(args: &Args) -> anyhow::Result<Loads> {
         [angles[0].as_str(), angles[1].as_str()],
         [moments[0].as_str(), moments[1].as_str()],
     )?;
-    let limit = match args.joint_limit {
-        Some(d) if d.is_finite() => d.to_radians(),
-        Some(d) => d,
-        None => design.file.joint_limit()?,
-    };
-    let settings = GaitSettings {
-        joint_limit: limit,
-        cycle_s: args.cycle_s,
-        time_base: args.time_base.map(|b| match b {
-            TimeBaseArg::Percent => TimeBase::PercentOfCycle,
-            TimeBaseArg::Seconds => TimeBase::Seconds,
-        }),
-    };
+    let settings = crate::commands::gait::gait_settings(&design, args.joint_limit, args.cycle_s, args.time_base)?;
     let limits = ServoLimits {
         torque: args.servo_torque,
         speed: args.servo_speed.map(f64::to_radians),
