@@ -4,7 +4,7 @@ use anyhow::Context;
 use linkage_core::fk::{Exact, FitSettings, FkSolver, LevenbergMarquardt, Newton, PolyNewton, PolynomialFit};
 use linkage_core::{FootAngles, ServoAngles};
 
-use crate::args::{degrees, DesignArgs};
+use crate::args::{degrees, BadArgument, DesignArgs};
 
 /// A forward-kinematics method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -66,6 +66,12 @@ impl Method {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.fit.is_some() && !matches!(args.method, Method::Poly | Method::PolyNewton) {
+        anyhow::bail!(BadArgument(format!(
+            "--fit is used only by --method poly or poly-newton, not --method {}",
+            args.method.name()
+        )));
+    }
     let design = args.design.load()?;
     let linkage = design.linkage.clone();
     let [n1, n2] = design.names();
@@ -94,19 +100,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Method::PolyNewton => poly_newton.as_ref().expect("fitted above"),
         Method::Exact => &exact,
     };
-    let sol = solver.solve(alpha, start).with_context(|| {
-        format!("{} at alpha1 = {} deg, alpha2 = {} deg", args.method.name(), args.alpha1, args.alpha2)
-    })?;
     let modes = match args.method {
-        Method::Exact => Some(exact.all_modes(alpha)?),
+        Method::Exact => exact.all_modes(alpha).ok(),
         _ => None,
     };
+    let describe_modes = |modes: &linkage_core::fk::Modes| {
+        let mut text =
+            format!("{} real assembly modes (branch: + the linkage's, - the other elbow configuration):", modes.len());
+        for (m, on) in modes.as_slice().iter().zip(modes.on_branch()) {
+            let (a, b) = m.to_degrees();
+            let sign = |b: bool| if b { '+' } else { '-' };
+            text +=
+                &format!("\n          {n1} = {a:12.6} deg, {n2} = {b:12.6} deg  chains {}{}", sign(on[0]), sign(on[1]));
+        }
+        text
+    };
+    let sol = solver.solve(alpha, start).with_context(|| {
+        let mut context =
+            format!("{} at alpha1 = {} deg, alpha2 = {} deg", args.method.name(), args.alpha1, args.alpha2);
+        if let Some(m) = modes.as_ref().filter(|m| !m.is_empty()) {
+            context = format!("{}\n          {context}", describe_modes(m));
+        }
+        context
+    })?;
     let (p1, p2) = sol.phi.to_degrees();
-    // The rod-length error at the returned pose itself (the solvers report it at their last evaluated
-    // iterate, which for Newton is one step before).
-    let r = linkage.closure_residuals(sol.phi, alpha);
-    let [len1, len2] = linkage.chains().each_ref().map(|c| c.spec().l);
-    let residual = (r[0].abs() / (2.0 * len2)).max(r[1].abs() / (2.0 * len1)); // eq1 is chain 2
+    let residual = sol.residual;
     let iterative = matches!(args.method, Method::Newton | Method::Lm | Method::PolyNewton);
     if args.json {
         let mut out = serde_json::json!({
@@ -129,9 +147,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let list: Vec<_> = modes
                 .as_slice()
                 .iter()
-                .map(|m| {
+                .zip(modes.on_branch())
+                .map(|(m, on)| {
                     let (a, b) = m.to_degrees();
-                    serde_json::json!({ format!("{n1}_deg"): a, format!("{n2}_deg"): b })
+                    serde_json::json!({ format!("{n1}_deg"): a, format!("{n2}_deg"): b, "on_branch": on })
                 })
                 .collect();
             out["solutions"] = serde_json::Value::Array(list);
@@ -155,11 +174,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             );
         }
         if let Some(modes) = &modes {
-            println!("modes     {} real assembly modes:", modes.len());
-            for m in modes.as_slice() {
-                let (a, b) = m.to_degrees();
-                println!("          {n1} = {a:12.6} deg, {n2} = {b:12.6} deg");
-            }
+            println!("modes     {}", describe_modes(modes));
         }
     }
     Ok(())

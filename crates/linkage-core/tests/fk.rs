@@ -509,3 +509,109 @@ fn solvers_do_not_allocate() {
     let _ = PolynomialFit::fit(&linkage, FitSettings { degree: 1, range_deg: 2.0, step_deg: 1.0 }).unwrap();
     assert!(allocations() > before);
 }
+
+/// Every solver on a grid of servo angles (reachable or not): each success is finite, closes the rods to
+/// its reported residual (measured again here at the returned pose) and maps back to the same servo
+/// angles through the IK; the paper's `(90, 90)` deg, which closes only with cranks on the other branch,
+/// is a typed error for every solver.
+#[test]
+fn fk_answers_are_on_the_linkage_branch_with_their_residual_at_the_pose() {
+    for (name, linkage) in designs() {
+        let fit = PolynomialFit::fit(&linkage, FitSettings { degree: 6, range_deg: 20.0, step_deg: 1.0 }).unwrap();
+        let (newton, lm, exact, poly_newton) =
+            (Newton::new(&linkage), LevenbergMarquardt::new(&linkage), Exact::new(&linkage), PolyNewton::new(&fit));
+        let solvers: [&dyn FkSolver; 5] = [&newton, &lm, &exact, &fit, &poly_newton];
+        let mut checked = 0;
+        for i in -12..=12 {
+            for j in -12..=12 {
+                let alpha = ServoAngles::new((i as f64 * 7.5).to_radians(), (j as f64 * 7.5).to_radians());
+                for solver in solvers {
+                    let Ok(sol) = solver.solve_cold(alpha) else { continue };
+                    assert!(sol.phi.is_finite(), "{name} {}: {sol:?}", solver.name());
+                    let r = linkage.closure_residuals(sol.phi, alpha);
+                    let [l1, l2] = [0, 1].map(|k| linkage.chains()[k].spec().l);
+                    let measured = (r[0].abs() / (2.0 * l2)).max(r[1].abs() / (2.0 * l1));
+                    assert!(
+                        (sol.residual - measured).abs() <= 1e-9 * measured.max(1e-12),
+                        "{name} {}: reported residual {} vs {measured} at the pose",
+                        solver.name(),
+                        sol.residual
+                    );
+                    let back = linkage.ik(sol.phi).unwrap();
+                    let d = linkage_core::fk::angle_diff(back.alpha1, alpha.alpha1)
+                        .abs()
+                        .max(linkage_core::fk::angle_diff(back.alpha2, alpha.alpha2).abs());
+                    // The polynomials are approximations: their pose maps back to within its rod error
+                    // (0.1 rad per mm is generous for cranks of 10 mm or more; the other branch is far).
+                    let approximate = solver.name().starts_with("poly");
+                    let bound = if approximate { 1e-6 + 0.1 * sol.residual } else { 1e-6 };
+                    assert!(
+                        d < bound,
+                        "{name} {}: ik(fk(alpha)) differs by {d} rad at {alpha:?} -> {sol:?}",
+                        solver.name()
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 200, "{name}: only {checked} answers checked");
+    }
+    let linkage = PaperDesign::paper_solution_2().linkage().unwrap();
+    let alpha = ServoAngles::new(90f64.to_radians(), 90f64.to_radians());
+    for solver in [&Newton::new(&linkage) as &dyn FkSolver, &LevenbergMarquardt::new(&linkage), &Exact::new(&linkage)] {
+        match solver.solve_cold(alpha) {
+            Err(LinkageError::OtherBranch { .. }) | Err(LinkageError::NoAssembly { .. }) => {}
+            other => panic!("{}: (90, 90) deg gave {other:?}", solver.name()),
+        }
+    }
+    let e = Newton::new(&linkage).solve_cold(alpha).unwrap_err();
+    assert!(e.to_string().contains("other elbow configuration"), "{e}");
+}
+
+/// The exact solver's branch labels against the IK: a mode labelled on the branch for both chains maps back
+/// to the servo angles; a chain labelled off it maps to another servo angle.
+#[test]
+fn exact_modes_are_labelled_with_their_branches() {
+    let mut off_seen = 0;
+    for (name, linkage) in designs() {
+        let exact = Exact::new(&linkage);
+        for (_, alpha) in poses(&linkage, 20.0, 40, 17) {
+            let modes = exact.all_modes(alpha).unwrap();
+            for (pose, on) in modes.as_slice().iter().zip(modes.on_branch()) {
+                let Ok(back) = linkage.ik(*pose) else { continue };
+                let d = [
+                    linkage_core::fk::angle_diff(back.alpha1, alpha.alpha1).abs(),
+                    linkage_core::fk::angle_diff(back.alpha2, alpha.alpha2).abs(),
+                ];
+                for k in 0..2 {
+                    if on[k] {
+                        assert!(d[k] < 1e-6, "{name}: mode {pose:?} labelled on branch {k} maps back {d:?} away");
+                    } else {
+                        off_seen += 1;
+                        assert!(d[k] > 1e-6, "{name}: mode {pose:?} labelled off branch {k} maps back {d:?} away");
+                    }
+                }
+            }
+        }
+    }
+    assert!(off_seen > 0, "no mode on another branch was seen: the test checks nothing");
+}
+
+#[test]
+fn loose_tolerances_and_huge_fit_coefficients_are_refused() {
+    let linkage = PaperDesign::paper_solution_2().linkage().unwrap();
+    for tol in [1e300, 1e-3, f64::NAN, 1e-16] {
+        let settings = linkage_core::fk::NewtonSettings { tolerance: tol, ..Default::default() };
+        let e = Newton::with_settings(&linkage, settings).unwrap_err();
+        assert!(e.to_string().contains("tolerance"), "{e}");
+        let lm = linkage_core::fk::LmSettings { tolerance: tol, ..Default::default() };
+        assert!(LevenbergMarquardt::with_settings(&linkage, lm).is_err());
+    }
+    let lm = linkage_core::fk::LmSettings { residual_tolerance: 18.0, ..Default::default() };
+    assert!(LevenbergMarquardt::with_settings(&linkage, lm).is_err());
+    let fit = PolynomialFit::fit(&linkage, FitSettings { degree: 3, range_deg: 10.0, step_deg: 1.0 }).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&fit.to_json()).unwrap();
+    v["coefficients"][0][0] = serde_json::json!(1e308);
+    let e = PolynomialFit::from_json(&v.to_string()).unwrap_err();
+    assert!(e.to_string().contains("1e6"), "{e}");
+}

@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use super::newton::{Newton, NewtonSettings};
 use super::{check_inputs, pose_distance, Closure, FkSolution, FkSolver};
-use crate::error::{invalid, LinkageError, Result};
+use crate::error::{LinkageError, Result};
 use crate::geometry::Linkage;
 use crate::{FootAngles, ServoAngles};
 
@@ -57,11 +57,17 @@ pub struct Modes {
     poses: [FootAngles; MAX_MODES],
     residuals: [f64; MAX_MODES],
     iterations: [usize; MAX_MODES],
+    on_branch: [[bool; 2]; MAX_MODES],
 }
 
 impl Modes {
-    const EMPTY: Modes =
-        Modes { len: 0, poses: [FootAngles::ZERO; MAX_MODES], residuals: [0.0; MAX_MODES], iterations: [0; MAX_MODES] };
+    const EMPTY: Modes = Modes {
+        len: 0,
+        poses: [FootAngles::ZERO; MAX_MODES],
+        residuals: [0.0; MAX_MODES],
+        iterations: [0; MAX_MODES],
+        on_branch: [[true; 2]; MAX_MODES],
+    };
 
     /// The modes.
     pub fn as_slice(&self) -> &[FootAngles] {
@@ -75,17 +81,28 @@ impl Modes {
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
-    /// Rod-length error of each mode, mm: at the last iterate of its polishing, before the final Newton
-    /// step (so an upper bound in practice), or at the unpolished pose where `Jx` is singular.
+    /// Rod-length error of each mode at its pose, mm.
     pub fn residuals(&self) -> &[f64] {
         &self.residuals[..self.len]
+    }
+    /// Per mode, `[chain of alpha1, chain of alpha2]`: whether that crank is on the linkage's IK branch
+    /// (the elbow configuration of the neutral assembly, within [`super::BRANCH_TOLERANCE`]). Only a mode
+    /// with both is an assembly of this linkage that [`crate::Linkage::ik`] maps back to the servo angles.
+    pub fn on_branch(&self) -> &[[bool; 2]] {
+        &self.on_branch[..self.len]
     }
     /// Index of the mode nearest `phi`, or `None` when empty.
     pub fn nearest(&self, phi: FootAngles) -> Option<usize> {
         (0..self.len).min_by(|&i, &j| pose_distance(self.poses[i], phi).total_cmp(&pose_distance(self.poses[j], phi)))
     }
+    /// Index of the mode nearest `phi` among those with both cranks on the linkage's branch.
+    pub fn nearest_on_branch(&self, phi: FootAngles) -> Option<usize> {
+        (0..self.len)
+            .filter(|&i| self.on_branch[i] == [true; 2])
+            .min_by(|&i, &j| pose_distance(self.poses[i], phi).total_cmp(&pose_distance(self.poses[j], phi)))
+    }
 
-    fn push(&mut self, pose: FootAngles, residual: f64, iterations: usize) {
+    fn push(&mut self, pose: FootAngles, residual: f64, iterations: usize, on_branch: [bool; 2]) {
         // Two candidates can polish to one pose (a degenerate root, or t and the phi2 = pi candidate).
         if self.as_slice().iter().any(|m| pose_distance(*m, pose) < 1e-7) || self.len == MAX_MODES {
             return;
@@ -95,10 +112,12 @@ impl Modes {
             self.poses[k + 1] = self.poses[k];
             self.residuals[k + 1] = self.residuals[k];
             self.iterations[k + 1] = self.iterations[k];
+            self.on_branch[k + 1] = self.on_branch[k];
         }
         self.poses[at] = pose;
         self.residuals[at] = residual;
         self.iterations[at] = iterations;
+        self.on_branch[at] = on_branch;
         self.len += 1;
     }
 }
@@ -187,9 +206,7 @@ impl<'a> Exact<'a> {
             ("residual_tolerance", settings.residual_tolerance),
             ("singular_residual_tolerance", settings.singular_residual_tolerance),
         ] {
-            if !(v > 0.0 && v.is_finite()) {
-                return Err(invalid(name, v, "must be finite and > 0 mm"));
-            }
+            super::check_residual_tolerance(name, v)?;
         }
         Ok(Self { linkage, settings })
     }
@@ -303,18 +320,17 @@ impl<'a> Exact<'a> {
         // Small steps: the candidate is already close, and a neighbouring mode must not capture it.
         let settings = NewtonSettings { tolerance: 1e-13, max_iterations: 12, max_step: 0.05, max_halvings: 8 };
         let newton = Newton::with_settings(self.linkage, settings).expect("constant settings are valid");
-        // Newton's residual is that of its last iterate before the final step: checking it bounds the
-        // returned pose's without one more evaluation.
-        let (pose, iterations, residual, tolerance) = match newton.solve_closure(closure, candidate) {
-            Ok(sol) => (sol.phi, sol.iterations, sol.residual, self.settings.residual_tolerance),
+        let (pose, iterations, tolerance) = match newton.solve_closure(closure, candidate) {
+            Ok((pose, iterations)) => (pose, iterations, self.settings.residual_tolerance),
             Err(LinkageError::Singular { .. } | LinkageError::NotConverged { .. }) => {
-                let residual = closure.rod_error(closure.residuals(&closure.at(candidate)));
-                (candidate, 0, residual, self.settings.singular_residual_tolerance)
+                (candidate, 0, self.settings.singular_residual_tolerance)
             }
             Err(_) => return,
         };
+        let pose = FootAngles::new(wrap(pose.phi1), wrap(pose.phi2));
+        let (residual, off_branch) = closure.assess_chains(pose);
         if residual <= tolerance {
-            modes.push(FootAngles::new(wrap(pose.phi1), wrap(pose.phi2)), residual, iterations);
+            modes.push(pose, residual, iterations, off_branch);
         }
     }
 }
@@ -330,11 +346,15 @@ impl FkSolver for Exact<'_> {
         "exact"
     }
 
-    /// The mode nearest `start` (neutral for [`FkSolver::solve_cold`]).
+    /// The mode nearest `start` (neutral for [`FkSolver::solve_cold`]) among those on the linkage's branch;
+    /// [`LinkageError::OtherBranch`] (for the nearest mode) when every mode needs a crank on the other.
     fn solve(&self, alpha: ServoAngles, start: FootAngles) -> Result<FkSolution> {
         check_inputs(alpha, start)?;
         let modes = self.all_modes(alpha)?;
-        let k = modes.nearest(start).expect("all_modes never returns an empty set");
+        let Some(k) = modes.nearest_on_branch(start) else {
+            let k = modes.nearest(start).expect("all_modes never returns an empty set");
+            return Closure::new(self.linkage, alpha).finish(modes.poses[k], modes.iterations[k]);
+        };
         Ok(FkSolution { phi: modes.poses[k], iterations: modes.iterations[k], residual: modes.residuals[k] })
     }
 }

@@ -48,15 +48,11 @@ impl<'a> LevenbergMarquardt<'a> {
 
     /// LM with the given settings, validated.
     pub fn with_settings(linkage: &'a Linkage, settings: LmSettings) -> Result<Self> {
-        if !(settings.tolerance >= 1e-15 && settings.tolerance.is_finite()) {
-            return Err(invalid("tolerance", settings.tolerance, "must be finite and >= 1e-15 rad"));
-        }
+        super::newton::check_tolerance(settings.tolerance)?;
         if settings.max_iterations == 0 {
             return Err(invalid("max_iterations", 0.0, "must be >= 1"));
         }
-        if !(settings.residual_tolerance > 0.0 && settings.residual_tolerance.is_finite()) {
-            return Err(invalid("residual_tolerance", settings.residual_tolerance, "must be finite and > 0 mm"));
-        }
+        super::check_residual_tolerance("residual_tolerance", settings.residual_tolerance)?;
         if !(settings.initial_damping > 0.0 && settings.initial_damping.is_finite()) {
             return Err(invalid("initial_damping", settings.initial_damping, "must be finite and > 0"));
         }
@@ -99,11 +95,7 @@ impl FkSolver for LevenbergMarquardt<'_> {
             if size <= st.tolerance {
                 let residual = closure.rod_error(f);
                 if residual <= st.residual_tolerance {
-                    return Ok(FkSolution {
-                        phi: FootAngles::new(phi.phi1 + h[0], phi.phi2 + h[1]),
-                        iterations: iteration,
-                        residual,
-                    });
+                    return closure.finish(FootAngles::new(phi.phi1 + h[0], phi.phi2 + h[1]), iteration);
                 }
                 return Err(LinkageError::NotConverged { iterations: iteration, residual });
             }

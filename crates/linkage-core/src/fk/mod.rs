@@ -24,7 +24,7 @@ pub use polynomial::{FitError, FitSettings, PolynomialFit, MAX_FIT_DEGREE};
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{invalid, Result};
+use crate::error::{invalid, LinkageError, Result};
 use crate::geometry::{FootRotation, Linkage};
 use crate::pose::PoseGeometry;
 use crate::{FootAngles, ServoAngles};
@@ -37,13 +37,15 @@ pub struct FkSolution {
     /// Iterations performed: Newton or LM iterations; 1 for [`PolyNewton`]; 0 for the polynomial; for
     /// [`Exact`], the polishing iterations of the mode returned.
     pub iterations: usize,
-    /// Larger rod-length error `|eq_k| / (2 l_k)` in mm, at the last pose where the closure equations were
-    /// evaluated. For Newton and [`PolyNewton`] that is the pose before the final step, so the returned pose
-    /// is closer still; for the polynomial and [`Exact`] it is the returned pose.
+    /// Larger rod-length error `|eq_k| / (2 l_k)` in mm, measured at the returned pose.
     pub residual: f64,
 }
 
 /// A forward-kinematics solver: servo angles in, foot angles out.
+///
+/// Every solver's answer is finite and an assembly of the linkage's own branch: at the returned pose,
+/// [`Linkage::ik`] gives the servo angles back (to within [`BRANCH_TOLERANCE`]); a pose that closes the rods
+/// only with a crank in its other elbow configuration is [`crate::LinkageError::OtherBranch`].
 pub trait FkSolver {
     /// Short name, as on the command line (`newton`, `lm`, `poly`, `poly-newton`, `exact`).
     fn name(&self) -> &'static str;
@@ -117,11 +119,85 @@ impl<'a> Closure<'a> {
         geom.residuals(self.linkage)
     }
 
+    /// The solvers' common last step: the residual at the returned pose `phi`, and a typed error unless `phi`
+    /// is finite and both cranks are there on the linkage's IK branch.
+    #[inline]
+    pub(crate) fn finish(&self, phi: FootAngles, iterations: usize) -> Result<FkSolution> {
+        if !phi.is_finite() {
+            let value = if phi.phi1.is_finite() { phi.phi2 } else { phi.phi1 };
+            return Err(LinkageError::NonFinite { quantity: "the solver's foot angle", value });
+        }
+        let (residual, off_branch) = self.assess(phi);
+        match off_branch {
+            Some(k) => Err(self.other_branch(phi, k)),
+            None => Ok(FkSolution { phi, iterations, residual }),
+        }
+    }
+
+    /// The rod-length error at `phi` and the first chain (index) whose crank is on the other IK branch there.
+    #[inline]
+    pub(crate) fn assess(&self, phi: FootAngles) -> (f64, Option<usize>) {
+        let (residual, on_branch) = self.assess_chains(phi);
+        (residual, (0..2).find(|&k| !on_branch[k]))
+    }
+
+    /// The rod-length error at `phi` and, per chain, whether its crank is on the linkage's IK branch there.
+    #[inline]
+    pub(crate) fn assess_chains(&self, phi: FootAngles) -> (f64, [bool; 2]) {
+        let geom = self.at(phi);
+        let residual = self.rod_error(geom.residuals(self.linkage));
+        // `!(x < -tol)`: a NaN margin (a crank axis through the foot joint) is not called off-branch.
+        (residual, [0, 1].map(|k| !(self.branch_margin(&geom, k) < -BRANCH_TOLERANCE)))
+    }
+
+    /// `sin` of half the angle from the crank's other IK root to its own at this pose, signed: positive on
+    /// the linkage's branch, negative on the other. With `e1 sin a + e2 cos a + e3 = 0` (the IK coefficients),
+    /// the root of square-root sign `s` has `e2 sin a - e1 cos a = s sqrt(D)`; dividing by `hypot(e1, e2)`
+    /// makes it a pure number.
+    #[inline]
+    fn branch_margin(&self, geom: &PoseGeometry, k: usize) -> f64 {
+        let e = self.linkage.chains()[k].ik_coefficients(&geom.foot_joint[k]);
+        let (c, s) = self.servo_cs[k];
+        self.linkage.branch[k] * (e[1] * s - e[0] * c) / e[0].hypot(e[1])
+    }
+
+    #[cold]
+    fn other_branch(&self, phi: FootAngles, k: usize) -> LinkageError {
+        let geom = self.at(phi);
+        let e = self.linkage.chains()[k].ik_coefficients(&geom.foot_joint[k]);
+        let own = crate::ik::root::<crate::simd::Plain>(
+            e,
+            self.linkage.branch[k],
+            crate::ik::discriminant(e).max(0.0).sqrt(),
+        );
+        let alpha = self.servo_cs[k].1.atan2(self.servo_cs[k].0);
+        LinkageError::OtherBranch {
+            chain: crate::error::ChainId::BOTH[k],
+            alpha_deg: alpha.to_degrees(),
+            ik_alpha_deg: own.to_degrees(),
+            phi1_deg: phi.phi1.to_degrees(),
+            phi2_deg: phi.phi2.to_degrees(),
+        }
+    }
+
     /// The larger rod-length error of `[eq1, eq2]`, mm.
     #[inline]
     pub fn rod_error(&self, f: [f64; 2]) -> f64 {
         (f[0].abs() * self.half_inv_len[0]).max(f[1].abs() * self.half_inv_len[1])
     }
+}
+
+/// How far on the wrong side of a crank's branch boundary an answer may be and still count as on its branch:
+/// the sine of half the angle between the crank's two IK roots. `1e-6` lies above rounding near the boundary
+/// (about `sqrt(eps)` there) and is a separation of at most 2e-6 rad between the two configurations.
+pub const BRANCH_TOLERANCE: f64 = 1e-6;
+
+/// A rod-length tolerance: in `(0, 1e-3]` mm; a looser one would accept a pose that does not assemble.
+pub(crate) fn check_residual_tolerance(name: &'static str, v: f64) -> Result<()> {
+    if !(v > 0.0 && v <= 1e-3) {
+        return Err(invalid(name, v, "must be in (0, 1e-3] mm"));
+    }
+    Ok(())
 }
 
 /// Reject non-finite inputs: a NaN servo angle must not become a NaN foot angle.

@@ -35,9 +35,7 @@ impl Default for NewtonSettings {
 
 impl NewtonSettings {
     pub(crate) fn validate(&self) -> Result<()> {
-        if !(self.tolerance >= 1e-15 && self.tolerance.is_finite()) {
-            return Err(invalid("tolerance", self.tolerance, "must be finite and >= 1e-15 rad"));
-        }
+        check_tolerance(self.tolerance)?;
         if self.max_iterations == 0 {
             return Err(invalid("max_iterations", 0.0, "must be >= 1"));
         }
@@ -46,6 +44,15 @@ impl NewtonSettings {
         }
         Ok(())
     }
+}
+
+/// An iterative solver's step tolerance: in `[1e-15, 1e-4]` rad. Below, rounding decides; above, the answer
+/// would be a rough pose reported as converged.
+pub(crate) fn check_tolerance(tolerance: f64) -> Result<()> {
+    if !(1e-15..=1e-4).contains(&tolerance) {
+        return Err(invalid("tolerance", tolerance, "must be in [1e-15, 1e-4] rad"));
+    }
+    Ok(())
 }
 
 /// Newton's method on `(eq1, eq2) = 0` over `(phi1, phi2)` with the analytic `Jx`.
@@ -120,13 +127,16 @@ impl FkSolver for Newton<'_> {
 
     fn solve(&self, alpha: ServoAngles, start: FootAngles) -> Result<FkSolution> {
         check_inputs(alpha, start)?;
-        self.solve_closure(&Closure::new(self.linkage, alpha), start)
+        let closure = Closure::new(self.linkage, alpha);
+        let (phi, iterations) = self.solve_closure(&closure, start)?;
+        closure.finish(phi, iterations)
     }
 }
 
 impl Newton<'_> {
-    /// The iteration, on closure equations already set up for the servo angles.
-    pub(crate) fn solve_closure(&self, closure: &Closure, start: FootAngles) -> Result<FkSolution> {
+    /// The iteration, on closure equations already set up for the servo angles: the pose and the iterations
+    /// taken, unchecked (see [`Closure::finish`]).
+    pub(crate) fn solve_closure(&self, closure: &Closure, start: FootAngles) -> Result<(FootAngles, usize)> {
         let st = &self.settings;
         let mut phi = start;
         let ([s1, s2], [c1, c2]) = crate::simd::trig::sin_cos_lanes([phi.phi1, phi.phi2]);
@@ -145,7 +155,7 @@ impl Newton<'_> {
             let predicted_ok =
                 prev_full.is_some_and(|p| size < p && size * size * size <= margin * p * p && size * size <= margin);
             if size <= st.tolerance || predicted_ok {
-                return Ok(FkSolution { phi: add(phi, s, 1.0), iterations: iteration, residual: closure.rod_error(f) });
+                return Ok((add(phi, s, 1.0), iteration));
             }
             let limited = size > st.max_step;
             if limited {
@@ -242,6 +252,6 @@ impl FkSolver for PolyNewton<'_> {
         let closure = Closure::new(linkage, alpha);
         let (f, jx) = closure.residuals_jx(&FootRotation::new(phi));
         let s = newton_step(&jx, f)?;
-        Ok(FkSolution { phi: add(phi, s, 1.0), iterations: 1, residual: closure.rod_error(f) })
+        closure.finish(add(phi, s, 1.0), 1)
     }
 }

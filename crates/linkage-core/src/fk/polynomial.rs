@@ -95,6 +95,14 @@ impl TryFrom<FitFile> for PolynomialFit {
         if let Some(v) = finite.copied().find(|v| !v.is_finite()) {
             return Err(invalid("fit coefficient", v, "must be finite"));
         }
+        // The scaled servo angles lie in [-1, 1]: a coefficient beyond this cannot belong to a fit of angles.
+        if let Some(v) = file.coefficients.iter().flatten().copied().find(|v| v.abs() > MAX_COEFFICIENT) {
+            return Err(invalid(
+                "fit coefficient",
+                v,
+                "must be at most 1e6 in magnitude (the fit maps [-1, 1]^2 to angles in radians)",
+            ));
+        }
         if !(file.inv_scale[0] > 0.0 && file.inv_scale[1] > 0.0) {
             return Err(invalid("inv_scale", file.inv_scale[0].min(file.inv_scale[1]), "must be > 0"));
         }
@@ -227,6 +235,12 @@ impl PolynomialFit {
             p1 = p1 * x + q1;
             p2 = p2 * x + q2;
         }
+        if !(p1.is_finite() && p2.is_finite()) {
+            return Err(LinkageError::NonFinite {
+                quantity: "the polynomial's foot angle",
+                value: if p1.is_finite() { p2 } else { p1 },
+            });
+        }
         Ok(FootAngles::new(p1, p2))
     }
 
@@ -286,6 +300,9 @@ impl PolynomialFit {
     }
 }
 
+/// Largest coefficient a fit file may hold, radians.
+const MAX_COEFFICIENT: f64 = 1e6;
+
 /// The monomials `x^i y^j` in evaluation order (see `FitFile::coefficients`).
 fn monomials(d: usize, x: f64, y: f64, out: &mut [f64]) {
     let mut k = 0;
@@ -306,8 +323,6 @@ impl FkSolver for PolynomialFit {
     /// slower than `eval`). `start` is ignored.
     fn solve(&self, alpha: ServoAngles, _start: FootAngles) -> Result<FkSolution> {
         let phi = self.eval(alpha)?;
-        let closure = super::Closure::new(&self.file.linkage, alpha);
-        let residual = closure.rod_error(closure.residuals(&closure.at(phi)));
-        Ok(FkSolution { phi, iterations: 0, residual })
+        super::Closure::new(&self.file.linkage, alpha).finish(phi, 0)
     }
 }

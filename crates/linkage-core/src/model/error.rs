@@ -98,6 +98,31 @@ pub enum LinkageError {
         /// The requested servo angle, degrees.
         alpha2_deg: f64,
     },
+    /// The servo angles close both rods at this pose only with one crank in its other elbow configuration:
+    /// not an assembly of this linkage's branch (the IK at the pose gives another servo angle).
+    #[error(
+        "no assembly on this linkage's branch: at phi1 = {phi1_deg:.4} deg, phi2 = {phi2_deg:.4} deg the rods close only with the crank of the {chain} in its other elbow configuration (servo angle {alpha_deg:.4} deg; the IK there gives {ik_alpha_deg:.4} deg)"
+    )]
+    OtherBranch {
+        /// The chain whose crank is on the other branch.
+        chain: ChainId,
+        /// Its servo angle, degrees (model angle).
+        alpha_deg: f64,
+        /// The servo angle the IK gives at the pose, degrees (model angle).
+        ik_alpha_deg: f64,
+        /// The pose found, degrees.
+        phi1_deg: f64,
+        /// The pose found, degrees.
+        phi2_deg: f64,
+    },
+    /// A computation gave a non-finite number where a result was due.
+    #[error("{quantity} is not finite ({value})")]
+    NonFinite {
+        /// What was computed.
+        quantity: &'static str,
+        /// The value.
+        value: f64,
+    },
     /// A grid specification is invalid.
     #[error("invalid grid: {0}")]
     InvalidGrid(String),
