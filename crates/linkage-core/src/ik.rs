@@ -69,17 +69,29 @@ impl Linkage {
         let e = [c1.ik_coefficients(&self.foot_joint(&rot, 0)), c2.ik_coefficients(&self.foot_joint(&rot, 1))];
         let disc = [discriminant(e[0]), discriminant(e[1])];
         if let Some(k) = (0..2).find(|&k| !(disc[k] >= 0.0)) {
-            return Err(LinkageError::Unreachable {
-                chain: ChainId::BOTH[k],
-                discriminant: disc[k],
-                phi1_deg: phi.phi1.to_degrees(),
-                phi2_deg: phi.phi2.to_degrees(),
-            });
+            return Err(self.unreachable(phi, k, e[k]));
         }
         Ok(ServoAngles::new(
             root::<Plain>(e[0], self.branch[0], disc[0].sqrt()),
             root::<Plain>(e[1], self.branch[1], disc[1].sqrt()),
         ))
+    }
+
+    /// Chain `k` cannot close at `phi`. With `|q(alpha) - x|^2 - l^2 = e1 sin(alpha) + e2 cos(alpha) + e3`, the
+    /// squared distance from the foot joint to the crank circle spans `l^2 + e3 -+ hypot(e1, e2)`: the nearer
+    /// end gives the rod length that would just close.
+    #[cold]
+    fn unreachable(&self, phi: FootAngles, k: usize, e: [f64; 3]) -> LinkageError {
+        let l = self.chains()[k].spec().l;
+        let reach = e[0].hypot(e[1]);
+        let nearest_sq = if e[2] > 0.0 { l * l + e[2] - reach } else { l * l + e[2] + reach };
+        LinkageError::Unreachable {
+            chain: ChainId::BOTH[k],
+            discriminant: discriminant(e),
+            rod_change_mm: nearest_sq.max(0.0).sqrt() - l,
+            phi1_deg: phi.phi1.to_degrees(),
+            phi2_deg: phi.phi2.to_degrees(),
+        }
     }
 
     /// The IK coefficients `[e1, e2, e3]` of each chain at a pose, `[chain of alpha1, chain of alpha2]`, such that

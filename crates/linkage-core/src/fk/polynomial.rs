@@ -140,6 +140,14 @@ impl PolynomialFit {
             return Err(invalid("degree", d as f64, "must be in 1..=10"));
         }
         let grid = Grid::square_degrees(settings.range_deg, settings.step_deg)?;
+        if grid.len() > MAX_FIT_POSES {
+            return Err(LinkageError::InvalidGrid(format!(
+                "a fit grid of {} x {} = {:.3e} poses is over the {MAX_FIT_POSES} a least-squares fit takes (the paper's has 3,721): take a larger step",
+                grid.phi1.len,
+                grid.phi2.len,
+                grid.len() as f64
+            )));
+        }
         let data = samples(linkage, grid.phi1, grid.phi2);
         let n = n_terms(d);
         if data.len() < 2 * n {
@@ -299,6 +307,9 @@ impl PolynomialFit {
             .map_err(|e| LinkageError::Io { path: path.display().to_string(), message: e.to_string() })
     }
 }
+
+/// Largest fitting grid, poses: its dense least-squares matrix (66 columns at degree 10) stays near 100 MB.
+pub const MAX_FIT_POSES: usize = 250_000;
 
 /// Largest coefficient a fit file may hold, radians.
 const MAX_COEFFICIENT: f64 = 1e6;

@@ -58,13 +58,23 @@ pub enum LinkageError {
         /// `e1^2 + e2^2 - e3^2` at the neutral pose (negative: rod too short or too long; zero: crank in line with rod).
         discriminant: f64,
     },
+    /// The linkage assembles at the neutral pose but is singular there, so it cannot drive (or hold) the foot.
+    #[error("the linkage is singular at the neutral pose: {reason} (relative determinant {relative:.3e}, must exceed 1e-12 in magnitude)")]
+    NeutralSingular {
+        /// What is singular, in words (`det Jx = 0: ...`, `the chain of alpha1's crank is in line with its rod ...`).
+        reason: String,
+        /// The determinant relative to the squared size of its matrix (scale-free).
+        relative: f64,
+    },
     /// The foot pose cannot be reached: the rod cannot span crank circle and foot joint.
-    #[error("pose unreachable: {chain} has discriminant {discriminant:.6e} < 0 (phi1 = {phi1_deg:.4} deg, phi2 = {phi2_deg:.4} deg)")]
+    #[error("pose unreachable at phi1 = {phi1_deg:.4} deg, phi2 = {phi2_deg:.4} deg: the {chain}'s rod would have to be {:.3} mm {} to reach its crank circle (discriminant {discriminant:.3e} mm^4 < 0)", .rod_change_mm.abs(), if *.rod_change_mm > 0.0 { "longer" } else { "shorter" })]
     Unreachable {
         /// The chain that cannot close.
         chain: ChainId,
         /// `e1^2 + e2^2 - e3^2` (mm^4); how far below zero says how far out of reach.
         discriminant: f64,
+        /// The change of rod length (mm) that would just close this chain at the pose: positive longer.
+        rod_change_mm: f64,
         /// The requested pose, degrees.
         phi1_deg: f64,
         /// The requested pose, degrees.
@@ -123,6 +133,17 @@ pub enum LinkageError {
         /// The value.
         value: f64,
     },
+    /// Memory for a result could not be had.
+    #[error("out of memory: {what} needs {bytes} bytes")]
+    OutOfMemory {
+        /// What was being allocated.
+        what: &'static str,
+        /// Its size.
+        bytes: usize,
+    },
+    /// A long computation was stopped by its caller (Ctrl-C).
+    #[error("interrupted")]
+    Interrupted,
     /// A grid specification is invalid.
     #[error("invalid grid: {0}")]
     InvalidGrid(String),

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{invalid, ChainId, LinkageError, Result};
 use crate::ik;
+use crate::{FootAngles, ServoAngles};
 
 /// Default `B` of all the paper's designs, mm.
 pub const PAPER_B_MM: f64 = 68.4;
@@ -373,6 +374,19 @@ impl Linkage {
             let e = chain.ik_coefficients(&p);
             let disc = ik::discriminant(e);
             let scale = e[0] * e[0] + e[1] * e[1];
+            // disc < 0: the rod cannot reach the crank circle. |disc| <= 1e-12 (e1^2 + e2^2): it reaches it
+            // where the crank's motion is perpendicular to the rod (det Jq = 0), or the crank never changes the
+            // rod's length (e1 = e2 = 0): it assembles, singular.
+            let rod_sq = (chain.crank_tip(0.0) - p).norm_squared().max(chain.spec.l * chain.spec.l);
+            let no_effect = !(scale > 1e-24 * rod_sq * rod_sq) && e[2].abs() <= 1e-9 * rod_sq;
+            if no_effect || (scale > 0.0 && disc.abs() <= 1e-12 * scale) {
+                return Err(LinkageError::NeutralSingular {
+                    reason: format!(
+                        "{id}'s crank cannot move its rod (det Jq = 0: the crank's motion is perpendicular to the rod, as with a crank in line with its rod or a servo axis parallel to it)"
+                    ),
+                    relative: if scale > 0.0 { disc / scale } else { 0.0 },
+                });
+            }
             if !(disc > 1e-12 * scale) {
                 return Err(LinkageError::NeutralNotAssembled { chain: id, discriminant: disc });
             }
@@ -389,7 +403,20 @@ impl Linkage {
             foot[k] = joint.foot_vector(&p, true);
             foot_housing[k] = joint.foot_vector(&foot_given[k].unwrap_or(neutral_rod), false);
         }
-        Ok(Self { spec, joint, chains, foot, foot_housing, branch, neutral_alpha, crank_housing_at_zero, travel })
+        let linkage =
+            Self { spec, joint, chains, foot, foot_housing, branch, neutral_alpha, crank_housing_at_zero, travel };
+        let neutral = ServoAngles::new(neutral_alpha[0], neutral_alpha[1]);
+        let (jx, _) = linkage.jacobians(FootAngles::ZERO, neutral);
+        if crate::pose::is_singular(&jx) {
+            return Err(LinkageError::NeutralSingular {
+                reason: format!(
+                    "det Jx = {:.3e} mm^4: the two rods do not hold the foot's two rotations (the same chain twice, or both rods acting along one axis)",
+                    jx.determinant()
+                ),
+                relative: crate::pose::relative_det(&jx),
+            });
+        }
+        Ok(linkage)
     }
 
     /// Whether the second chain is the first one mirrored in the joint frame's plane `z = 0` (the paper's

@@ -164,7 +164,10 @@ pub(crate) struct Batch {
     pub det_jx: Lanes,
     pub det_jq: Lanes,
     pub real: [bool; LANES],
+    /// Real, every joint within its limit, and `Jx` not singular.
     pub valid: [bool; LANES],
+    /// Real and within the limits but `Jx` singular: not valid.
+    pub singular: [bool; LANES],
 }
 
 impl Batch {
@@ -462,6 +465,8 @@ impl RowKernel {
                 norm_sq[1][lane] = sq(g1 * (a + b), g2 * (c + d));
             }
             let is_real = out.real[lane];
+            out.singular[lane] = out.valid[lane] & singular;
+            out.valid[lane] &= !singular;
             undefined[lane] = if !is_real {
                 f64::NAN
             } else if singular {

@@ -5,6 +5,7 @@
 //! rayon's threads with [`evaluate_workspaces`], each result the bits of its own sequential call.
 
 use std::mem::MaybeUninit;
+use std::sync::atomic::AtomicBool;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -121,6 +122,17 @@ impl Grid {
     pub fn len(&self) -> usize {
         self.phi1.len * self.phi2.len
     }
+    /// [`LinkageError::InvalidGrid`] for a grid over [`MAX_GRID_POSES`], with its size.
+    pub fn check_size(&self) -> Result<()> {
+        let n = self.phi1.len.checked_mul(self.phi2.len).unwrap_or(usize::MAX);
+        if n > MAX_GRID_POSES {
+            return Err(LinkageError::InvalidGrid(format!(
+                "{} x {} = {:.3e} poses is over the limit of {:.0e}: take a larger step",
+                self.phi1.len, self.phi2.len, n as f64, MAX_GRID_POSES as f64
+            )));
+        }
+        Ok(())
+    }
     /// Always false: an axis has at least one value.
     pub fn is_empty(&self) -> bool {
         false
@@ -164,11 +176,13 @@ pub struct WorkspaceSummary {
     pub eta: Option<f64>,
     /// Points where both chains have real IK.
     pub n_real: usize,
-    /// Points that are real and have all four joint angles within the limit.
+    /// Points that are real, have all four joint angles within their limits and where `Jx` is not singular
+    /// (`|det Jx| > 1e-12 |Jx|_F^2`, a scale-free test: the same for a design and its scaled copy).
     pub n_valid: usize,
     /// Points in the grid.
     pub n_total: usize,
-    /// Valid points where `Jx` is singular (their `lambda` is infinite, and so is `eta`).
+    /// Points real and within the limits where `Jx` is singular: not valid (their `lambda` is infinite), so
+    /// `W` and `eta` stay finite.
     pub n_valid_singular: usize,
 }
 
@@ -177,7 +191,7 @@ pub struct WorkspaceSummary {
 pub struct WorkspaceMaps {
     /// Both chains have real IK.
     pub real: Vec<bool>,
-    /// Real and all joint angles within the limit.
+    /// Real, all joint angles within their limits and `Jx` not singular.
     pub valid: Vec<bool>,
     /// Torque ratio `lambda` (NaN where not real, +inf where `Jx` is singular).
     pub lambda: Vec<f64>,
@@ -248,13 +262,27 @@ pub fn evaluate_workspaces(linkages: &[Linkage], settings: &WorkspaceSettings) -
     linkages.par_iter().map(|l| l.evaluate_workspace(settings)).collect()
 }
 
-/// The settings' joint limit, radians, once they are checked: in `(0, pi)`, or `INFINITY` (no limit).
+/// Largest grid an evaluation takes, poses: far beyond any use (the paper's has 10,201), and about 40 s of one
+/// core here; a larger one is a mistaken step, refused before any work.
+pub const MAX_GRID_POSES: usize = 1_000_000_000;
+
+/// The settings' joint limit, radians, once they are checked: in `(0, pi)`, or `INFINITY` (no limit); and the
+/// grid at most [`MAX_GRID_POSES`].
 fn check_settings(settings: &WorkspaceSettings) -> Result<f64> {
     let lim = settings.joint_limit;
     if !(lim == f64::INFINITY || (lim.is_finite() && lim > 0.0 && lim < std::f64::consts::PI)) {
         return Err(crate::error::invalid("joint_limit", lim.to_degrees(), "must be in (0, 180) degrees, or none"));
     }
+    settings.grid.check_size()?;
     Ok(lim)
+}
+
+/// An empty `Vec` with room for `n` entries, or [`LinkageError::OutOfMemory`] naming `what` and the bytes.
+pub(crate) fn try_vec<T>(what: &'static str, n: usize) -> Result<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n)
+        .map_err(|_| LinkageError::OutOfMemory { what, bytes: n.saturating_mul(std::mem::size_of::<T>()) })?;
+    Ok(v)
 }
 
 impl Linkage {
@@ -278,7 +306,19 @@ impl Linkage {
     pub fn evaluate_workspace(&self, settings: &WorkspaceSettings) -> Result<WorkspaceSummary> {
         let joint_limit = check_settings(settings)?;
         let grid = &settings.grid;
-        Ok(eval_rows_into(self, joint_limit, grid, self.mirrored_rows(grid), SumOutputs))
+        eval_rows_into(self, joint_limit, grid, self.mirrored_rows(grid), SumOutputs, None)
+    }
+
+    /// [`Linkage::evaluate_workspace`] that ends with [`LinkageError::Interrupted`] soon after `stop` is set
+    /// (checked before each grid row): for a caller that lets the user stop a long call.
+    pub fn evaluate_workspace_until(
+        &self,
+        settings: &WorkspaceSettings,
+        stop: &AtomicBool,
+    ) -> Result<WorkspaceSummary> {
+        let joint_limit = check_settings(settings)?;
+        let grid = &settings.grid;
+        eval_rows_into(self, joint_limit, grid, self.mirrored_rows(grid), SumOutputs, Some(stop))
     }
 
     /// The summary and every per-point map (real, valid, `lambda`, largest joint angle, `det Jx`, `det Jq`).
@@ -297,7 +337,19 @@ impl Linkage {
         out: WorkspaceMapsOut<'_>,
     ) -> Result<WorkspaceSummary> {
         let joint_limit = check_settings(settings)?;
-        self.workspace_maps_into(&settings.grid, joint_limit, self.mirrored_rows(&settings.grid), out)
+        self.workspace_maps_into(&settings.grid, joint_limit, self.mirrored_rows(&settings.grid), out, None)
+    }
+
+    /// [`Linkage::evaluate_workspace_maps_into`] that stops as [`Linkage::evaluate_workspace_until`] does (the
+    /// maps are then partly written).
+    pub fn evaluate_workspace_maps_into_until(
+        &self,
+        settings: &WorkspaceSettings,
+        out: WorkspaceMapsOut<'_>,
+        stop: &AtomicBool,
+    ) -> Result<WorkspaceSummary> {
+        let joint_limit = check_settings(settings)?;
+        self.workspace_maps_into(&settings.grid, joint_limit, self.mirrored_rows(&settings.grid), out, Some(stop))
     }
 
     /// The maps on `grid` with joints limited to `joint_limit` (radians, from [`check_settings`]).
@@ -307,11 +359,12 @@ impl Linkage {
         joint_limit: f64,
         mirrored: bool,
         out: WorkspaceMapsOut<'_>,
+        stop: Option<&AtomicBool>,
     ) -> Result<WorkspaceSummary> {
         if let Some(&len) = out.lengths().iter().find(|&&len| len != grid.len()) {
             return Err(crate::error::invalid("map length", len as f64, "must equal the grid size"));
         }
-        Ok(eval_rows_into(self, joint_limit, grid, mirrored, MapOutputs(out)))
+        eval_rows_into(self, joint_limit, grid, mirrored, MapOutputs(out), stop)
     }
 
     fn workspace_maps(&self, settings: &WorkspaceSettings, mirrored: bool) -> Result<WorkspaceReport> {
@@ -319,9 +372,9 @@ impl Linkage {
         // refused before anything is allocated.
         let joint_limit = check_settings(settings)?;
         let n = settings.grid.len();
-        let (mut real, mut valid) = (Vec::with_capacity(n), Vec::with_capacity(n));
-        let (mut lambda, mut max_joint_angle) = (Vec::with_capacity(n), Vec::with_capacity(n));
-        let (mut det_jx, mut det_jq) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        let (mut real, mut valid) = (try_vec("the real map", n)?, try_vec("the valid map", n)?);
+        let (mut lambda, mut max_joint_angle) = (try_vec("the lambda map", n)?, try_vec("the joint-angle map", n)?);
+        let (mut det_jx, mut det_jq) = (try_vec("the det Jx map", n)?, try_vec("the det Jq map", n)?);
         let out = WorkspaceMapsOut {
             real: &mut real.spare_capacity_mut()[..n],
             valid: &mut valid.spare_capacity_mut()[..n],
@@ -330,7 +383,7 @@ impl Linkage {
             det_jx: &mut det_jx.spare_capacity_mut()[..n],
             det_jq: &mut det_jq.spare_capacity_mut()[..n],
         };
-        let summary = self.workspace_maps_into(&settings.grid, joint_limit, mirrored, out)?;
+        let summary = self.workspace_maps_into(&settings.grid, joint_limit, mirrored, out, None)?;
         // SAFETY: `workspace_maps_into` returned Ok, so it wrote the first `n` entries of every map.
         unsafe {
             real.set_len(n);
@@ -367,7 +420,7 @@ impl Linkage {
         }
         // SAFETY: the row sinks write only initialised values.
         let joint_cos = unsafe { crate::as_uninit_mut(joint_cos) };
-        Ok(eval_rows_into(self, joint_limit, grid, self.mirrored_rows(grid), JointCosOutputs(joint_cos)))
+        eval_rows_into(self, joint_limit, grid, self.mirrored_rows(grid), JointCosOutputs(joint_cos), None)
     }
 
     /// The real-solution map (paper Fig. 4, light region): `true` where both chains have real IK, row-major.

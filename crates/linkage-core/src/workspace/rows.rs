@@ -2,9 +2,11 @@
 //! and the rows of one evaluation in order.
 
 use std::mem::MaybeUninit;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::kernel::{Batch, ChunkAngles, RowFrame, RowKernel, CHUNK, LANES};
 use super::{Grid, WorkspaceMapsOut, WorkspaceSummary};
+use crate::error::{LinkageError, Result};
 use crate::geometry::Linkage;
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -39,11 +41,12 @@ impl LaneSums {
             let finite = lambda.is_finite();
             // A mirrored row's flags are its partner's, and so are its counts (`eval_row_portable` takes them
             // from the partner): it adds up only what depends on its own `lambda`.
+            // `Jx` is singular at a pose iff at its mirror image: the singular count is the partner's too.
             if !MIRRORED {
                 self.n_real[lane] += (counted & out.real[lane]) as usize;
                 self.n_valid[lane] += valid as usize;
+                self.n_valid_singular[lane] += (counted & out.singular[lane]) as usize;
             }
-            self.n_valid_singular[lane] += (valid & !finite) as usize;
             // Adding +0.0 leaves a sum of non-negative numbers unchanged.
             self.lambda_sum[lane] += if valid & finite { lambda } else { 0.0 };
         }
@@ -196,7 +199,15 @@ pub(super) fn eval_row_portable<S: RowSink, M: crate::simd::MulAdd>(
     // stores have just written, each row stalls on the stores.
     let row = sink.sums();
     // The mirrored row has the same flags (see `LaneSums::add`).
-    (row, mirror.map(|m| RowSums { n_real: row.n_real, n_valid: row.n_valid, ..m.sums() }))
+    (
+        row,
+        mirror.map(|m| RowSums {
+            n_real: row.n_real,
+            n_valid: row.n_valid,
+            n_valid_singular: row.n_valid_singular,
+            ..m.sums()
+        }),
+    )
 }
 
 /// The row's batches, chunk by chunk: stage one over the chunk, then stage two batch by batch into the sinks.
@@ -324,28 +335,32 @@ impl<'a> RowOutputs for JointCosOutputs<'a> {
 /// Every row of the grid into `outputs`, on the calling thread; the row sums are combined in row order.
 /// With `mirrored` only the rows up to the middle are solved, row `i` giving its partner `n - 1 - i` too
 /// (the centre row of an odd count has none). `outputs` holds exactly one row per grid row.
+/// `stop`, read before each row, ends the evaluation with [`LinkageError::Interrupted`] once it is set.
 pub(super) fn eval_rows_into<O: RowOutputs>(
     linkage: &Linkage,
     joint_limit: f64,
     grid: &Grid,
     mirrored: bool,
     mut outputs: O,
-) -> WorkspaceSummary {
+    stop: Option<&AtomicBool>,
+) -> Result<WorkspaceSummary> {
     let n = grid.phi1.len;
     let row_len = grid.phi2.len;
     let solved = if mirrored { n.div_ceil(2) } else { n };
     let kernel = RowKernel::new(linkage, &grid.phi2, joint_limit);
-    let rows: Vec<(RowSums, Option<RowSums>)> = (0..solved)
-        .map(|i| {
-            // Row i from the front; its partner n - 1 - i, taken in the order n - 1, n - 2, ..., from the back.
-            let mut sink = outputs.row(row_len, false);
-            let mut mirror = (mirrored && n - 1 - i != i).then(|| outputs.row(row_len, true));
-            eval_row(&kernel, grid.phi1.value(i), &mut sink, mirror.as_mut())
-        })
-        .collect();
+    let mut rows: Vec<(RowSums, Option<RowSums>)> = Vec::with_capacity(solved);
+    for i in 0..solved {
+        if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+            return Err(LinkageError::Interrupted);
+        }
+        // Row i from the front; its partner n - 1 - i, taken in the order n - 1, n - 2, ..., from the back.
+        let mut sink = outputs.row(row_len, false);
+        let mut mirror = (mirrored && n - 1 - i != i).then(|| outputs.row(row_len, true));
+        rows.push(eval_row(&kernel, grid.phi1.value(i), &mut sink, mirror.as_mut()));
+    }
     let in_order =
         (0..n).map(|i| if i < solved { rows[i].0 } else { rows[n - 1 - i].1.expect("a solved row's partner") });
-    summarize(in_order, grid.len())
+    Ok(summarize(in_order, grid.len()))
 }
 
 pub(super) fn summarize(rows: impl Iterator<Item = RowSums>, n_total: usize) -> WorkspaceSummary {
@@ -356,11 +371,8 @@ pub(super) fn summarize(rows: impl Iterator<Item = RowSums>, n_total: usize) -> 
         t.n_valid_singular += r.n_valid_singular;
         t.lambda_sum += r.lambda_sum;
     }
-    let eta = match (t.n_valid, t.n_valid_singular) {
-        (0, _) => None,
-        (_, 0) => Some(t.lambda_sum / t.n_valid as f64),
-        _ => Some(f64::INFINITY),
-    };
+    // A singular pose is not valid, so every valid lambda is finite and so is eta.
+    let eta = (t.n_valid > 0).then(|| t.lambda_sum / t.n_valid as f64);
     WorkspaceSummary {
         w: t.n_valid as f64 / n_total as f64,
         eta,

@@ -67,7 +67,18 @@ fn chains_are_validated() {
         matches!(e, LinkageError::NeutralNotAssembled { chain: ChainId::Alpha2, discriminant } if discriminant < 0.0),
         "{e}"
     );
-    assert!(Linkage::new(ok.clone(), ok).is_ok());
+    // The same chain twice assembles but cannot hold the foot's two rotations: refused, not counted.
+    let e = Linkage::new(ok.clone(), ok.clone()).unwrap_err();
+    assert!(matches!(e, LinkageError::NeutralSingular { .. }) && e.to_string().contains("det Jx"), "{e}");
+    // A servo axis along the rod: it assembles, but the crank cannot move the rod.
+    let along =
+        Chain::new(Vector3::new(-10.0, 20.0, 40.0), Vector3::z(), Vector3::new(10.0, 0.0, 0.0), p, 30.0).unwrap();
+    let e = Linkage::new(ok.clone(), along).unwrap_err();
+    assert!(matches!(e, LinkageError::NeutralSingular { .. }) && e.to_string().contains("det Jq = 0"), "{e}");
+    let in_line =
+        Chain::new(Vector3::new(0.0, 20.0 - 30.0, 10.0), Vector3::z(), Vector3::new(0.0, -10.0, 0.0), p, 40.0).unwrap();
+    let e = Linkage::new(ok, in_line).unwrap_err();
+    assert!(matches!(e, LinkageError::NeutralSingular { .. }) && e.to_string().contains("det Jq = 0"), "{e}");
 }
 
 #[test]
@@ -75,11 +86,18 @@ fn unreachable_poses_say_which_chain_and_by_how_much() {
     let l = PaperDesign::paper_solution_1().linkage().unwrap();
     let e = l.ik(FootAngles::from_degrees(85.0, -10.0)).unwrap_err();
     match e {
-        LinkageError::Unreachable { chain, discriminant, phi1_deg, .. } => {
+        LinkageError::Unreachable { chain, discriminant, phi1_deg, rod_change_mm, .. } => {
             assert_eq!(chain, ChainId::Alpha1);
             assert!(discriminant < 0.0);
             assert!((phi1_deg - 85.0).abs() < 1e-9);
             assert_eq!(discriminant, l.ik_discriminants(FootAngles::from_degrees(85.0, -10.0))[0]);
+            // The rod change it names just closes the chain: with that rod the pose sits on its reach boundary.
+            let [c1, c2] = l.chains().clone();
+            let s = *c1.spec();
+            let changed = Chain::new(s.s, s.n, s.r, s.p, s.l + rod_change_mm).unwrap();
+            let d = Linkage::new(changed, c2).unwrap().ik_discriminants(FootAngles::from_degrees(85.0, -10.0))[0];
+            assert!(d.abs() < 1e-9 * discriminant.abs(), "{d} after a rod change of {rod_change_mm} mm");
+            assert!(e.to_string().contains(&format!("{:.3} mm", rod_change_mm.abs())), "{e}");
         }
         other => panic!("{other}"),
     }

@@ -1,7 +1,7 @@
 //! Grid evaluation: parallel equals sequential, maps agree with the pose-by-pose API, summary with maps.
 
 use crate::common::linkages;
-use linkage_core::{evaluate_workspaces, Grid, WorkspaceSettings};
+use linkage_core::{evaluate_workspaces, Grid, LinkageError, PaperDesign, WorkspaceSettings};
 
 #[test]
 fn parallel_and_sequential_are_identical() {
@@ -77,4 +77,45 @@ fn grid_axes_are_what_they_say() {
     assert!((g.phi1.value(0) + 25f64.to_radians()).abs() < 1e-15);
     assert!((g.phi1.value(100) - 25f64.to_radians()).abs() < 1e-14);
     assert_eq!(Grid::paper_real_region().len(), 181 * 181);
+}
+
+#[test]
+fn grids_beyond_any_use_are_refused_and_long_calls_stop() {
+    let linkage = PaperDesign::paper_solution_2().linkage().unwrap();
+    // 1e-5 deg steps over +-25 deg: 2.5e13 poses, which the per-axis cap allows.
+    let huge = WorkspaceSettings::from_degrees(25.0, 0.001, 21.0).unwrap();
+    let e = linkage.evaluate_workspace(&huge).unwrap_err();
+    assert!(e.to_string().contains("over the limit"), "{e}");
+    assert!(linkage.evaluate_workspace_maps(&huge).is_err());
+    let fit = linkage_core::fk::PolynomialFit::fit(
+        &linkage,
+        linkage_core::fk::FitSettings { degree: 2, range_deg: 25.0, step_deg: 0.001 },
+    )
+    .unwrap_err();
+    assert!(fit.to_string().contains("take a larger step"), "{fit}");
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let paper = WorkspaceSettings::paper();
+    assert_eq!(linkage.evaluate_workspace_until(&paper, &stop).unwrap(), linkage.evaluate_workspace(&paper).unwrap());
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    assert_eq!(linkage.evaluate_workspace_until(&paper, &stop), Err(LinkageError::Interrupted));
+}
+
+/// A singular pose is not valid: across designs and wide grids every valid point's lambda is finite, so is
+/// eta, and the singular points are counted apart.
+#[test]
+fn singular_poses_are_not_valid() {
+    for linkage in crate::common::general_joint_linkages(4, 11) {
+        let settings = WorkspaceSettings {
+            joint_limit: f64::INFINITY,
+            ..WorkspaceSettings::from_degrees(60.0, 1.0, 90.0).unwrap()
+        };
+        let r = linkage.evaluate_workspace_maps(&settings).unwrap();
+        let m = &r.maps;
+        let valid_finite = (0..m.valid.len()).filter(|&i| m.valid[i] && m.lambda[i].is_finite()).count();
+        let valid = m.valid.iter().filter(|&&v| v).count();
+        assert_eq!((valid, valid_finite), (r.summary.n_valid, r.summary.n_valid));
+        assert!(r.summary.eta.is_none_or(f64::is_finite));
+        let real_singular = (0..m.real.len()).filter(|&i| m.real[i] && m.lambda[i] == f64::INFINITY).count();
+        assert_eq!(real_singular, r.summary.n_valid_singular);
+    }
 }
