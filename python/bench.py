@@ -99,7 +99,7 @@ def main() -> int:
     assert ws_rs.w == w_np and abs(ws_rs.eta - eta_np) < 1e-9 * eta_np and np.array_equal(ws_rs.valid, valid_np)
     maps_np = workspace_maps(A, B, C, L2)
     for name in ("lambda", "max_joint_angle", "det_jx", "det_jq"):
-        assert np.allclose(ws_rs.to_dict()[name], maps_np[name], rtol=1e-9, atol=1e-7, equal_nan=True), name
+        assert np.allclose(ws_rs.to_dict(maps=True)["maps"][name], maps_np[name], rtol=1e-9, atol=1e-7, equal_nan=True), name
 
     tasks = [
         (f"ik, {args.poses:.0e} poses", lambda: paper_ik(A, B, C, L2, phi), lambda: lr.ik(design, phi), 20),

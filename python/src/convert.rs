@@ -8,7 +8,7 @@ use std::mem::MaybeUninit;
 
 use numpy::ndarray::{Array, Dimension, IxDyn};
 use numpy::{IntoPyArray, PyArray, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 
 /// Rows handled by one task of the pool: large enough that handing it out is negligible next to the
@@ -20,7 +20,6 @@ pub struct Rows<'py, const COLS: usize> {
     array: numpy::PyReadonlyArray2<'py, f64>,
     /// A row-major copy, only for non-contiguous inputs (slices, transposes).
     copy: Option<Vec<f64>>,
-    name: &'static str,
 }
 
 impl<'py, const COLS: usize> Rows<'py, COLS> {
@@ -45,9 +44,11 @@ impl<'py, const COLS: usize> Rows<'py, COLS> {
         let copy = if array.is_c_contiguous() && array.as_slice().is_ok() {
             None
         } else {
-            Some(array.as_array().iter().copied().collect())
+            let mut copy = try_with_capacity(array.len(), name)?;
+            copy.extend(array.as_array().iter().copied());
+            Some(copy)
         };
-        Ok(Self { array, copy, name })
+        Ok(Self { array, copy })
     }
 
     /// The rows as one slice, for use without the GIL.
@@ -56,7 +57,7 @@ impl<'py, const COLS: usize> Rows<'py, COLS> {
             Some(v) => v.as_slice(),
             None => self.array.as_slice().expect("checked C-contiguous in extract"),
         };
-        RowsView { data, name: self.name }
+        RowsView { data }
     }
 }
 
@@ -64,18 +65,12 @@ impl<'py, const COLS: usize> Rows<'py, COLS> {
 #[derive(Clone, Copy)]
 pub struct RowsView<'a, const COLS: usize> {
     data: &'a [f64],
-    name: &'static str,
 }
 
 impl<const COLS: usize> RowsView<'_, COLS> {
     /// Number of rows.
     pub fn len(&self) -> usize {
         self.data.len() / COLS
-    }
-
-    /// The argument's name, for error messages.
-    pub fn name(&self) -> &'static str {
-        self.name
     }
 
     /// All rows as fixed-size arrays.
@@ -106,10 +101,9 @@ fn type_name(obj: &Bound<'_, PyAny>) -> String {
 pub enum RowOut<const OUT: usize> {
     /// The row's values.
     Value([f64; OUT]),
-    /// The quantity does not exist for this row (unreachable pose, singular matrix): NaN, flag false.
+    /// The quantity does not exist for this row (unreachable pose, singular matrix, an input entry that is
+    /// NaN or infinite): NaN, flag false.
     Undefined,
-    /// An input entry is NaN or infinite: the whole call fails.
-    NonFinite,
 }
 
 /// Rows of `N x OUT` values plus one flag per row, filled in parallel.
@@ -120,40 +114,125 @@ pub struct RowResults<const OUT: usize> {
     pub defined: Vec<bool>,
 }
 
-/// Run `kernel` on rows `0..n` in parallel (call it without the GIL). On a non-finite input row, returns
-/// the smallest such row index.
+/// Run `kernel` on rows `0..n` in parallel (call it without the GIL), or on the calling thread when there
+/// are fewer than `serial_rows` (work too small to be worth waking the pool for). The outputs are allocated
+/// first: a `MemoryError` (or a `ValueError` for a size that does not exist) rather than an abort.
 pub fn par_rows<const OUT: usize>(
     n: usize,
+    serial_rows: usize,
     kernel: impl Fn(usize) -> RowOut<OUT> + Sync,
-) -> Result<RowResults<OUT>, usize> {
-    let mut values = vec![f64::NAN; n * OUT];
-    let mut defined = vec![false; n];
+) -> PyResult<RowResults<OUT>> {
+    let mut values = try_filled(checked_len(&[n, OUT], "output")?, f64::NAN, "output")?;
+    let mut defined = try_filled(n, false, "output flags")?;
+    let rows_per_task = if n < serial_rows { n.max(1) } else { ROWS_PER_TASK };
     let block = |(task, (vals, flags)): (usize, (&mut [f64], &mut [bool]))| {
-        let start = task * ROWS_PER_TASK;
+        let start = task * rows_per_task;
         for (r, (out, flag)) in vals.chunks_exact_mut(OUT).zip(flags.iter_mut()).enumerate() {
-            match kernel(start + r) {
-                RowOut::Value(v) => {
-                    out.copy_from_slice(&v);
-                    *flag = true;
-                }
-                RowOut::Undefined => {}
-                RowOut::NonFinite => return Some(start + r),
+            if let RowOut::Value(v) = kernel(start + r) {
+                out.copy_from_slice(&v);
+                *flag = true;
             }
         }
-        None
     };
     let blocks: Vec<_> =
-        values.chunks_mut(ROWS_PER_TASK * OUT).zip(defined.chunks_mut(ROWS_PER_TASK)).enumerate().collect();
-    let first_bad = crate::threads::map(blocks, block).into_iter().flatten().min();
-    match first_bad {
-        Some(i) => Err(i),
-        None => Ok(RowResults { values, defined }),
+        values.chunks_mut(rows_per_task * OUT).zip(defined.chunks_mut(rows_per_task)).enumerate().collect();
+    crate::threads::map(blocks, block);
+    Ok(RowResults { values, defined })
+}
+
+/// The `ValueError` for a non-finite input row where a whole input must be finite (a gait to cover).
+pub fn non_finite_error(name: &str, row: usize) -> PyErr {
+    PyValueError::new_err(format!("{name}[{row}] contains NaN or infinity; inputs must be finite"))
+}
+
+/// The number of entries of an array of shape `dims`, or a `ValueError` naming the size asked for when it
+/// does not fit in memory's address range (a user's grid of `n_phi1 x n_phi2` points, say).
+pub fn checked_len(dims: &[usize], what: &str) -> PyResult<usize> {
+    dims.iter().try_fold(1usize, |acc, &d| acc.checked_mul(d)).ok_or_else(|| {
+        let shape: Vec<String> = dims.iter().map(usize::to_string).collect();
+        PyValueError::new_err(format!("{what} of shape ({}) is too large to allocate", shape.join(", ")))
+    })
+}
+
+/// The error of a failed allocation of `len` entries of `T`: `MemoryError` naming the size (a
+/// `ValueError` when the size exceeds the address range, which no memory could hold).
+fn alloc_error<T>(len: usize, what: &str) -> PyErr {
+    let bytes = (len as f64) * (std::mem::size_of::<T>() as f64);
+    let message = format!("cannot allocate {what}: {len} entries ({:.3} GB)", bytes / 1e9);
+    if bytes > isize::MAX as f64 {
+        PyValueError::new_err(message)
+    } else {
+        PyMemoryError::new_err(message)
     }
 }
 
-/// The `ValueError` for a non-finite input row.
-pub fn non_finite_error(name: &str, row: usize) -> PyErr {
-    PyValueError::new_err(format!("{name}[{row}] contains NaN or infinity; inputs must be finite"))
+/// A vector of `len` copies of `value`, or `MemoryError` naming the size (a Rust allocation failure would
+/// abort the interpreter).
+pub fn try_filled<T: Clone>(len: usize, value: T, what: &str) -> PyResult<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(len).map_err(|_| alloc_error::<T>(len, what))?;
+    v.resize(len, value);
+    Ok(v)
+}
+
+/// An empty vector with room for `len` entries, or `MemoryError` naming the size.
+pub fn try_with_capacity<T>(len: usize, what: &str) -> PyResult<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(len).map_err(|_| alloc_error::<T>(len, what))?;
+    Ok(v)
+}
+
+/// A vector of `len` entries not initialised (memory the kernel writes in full), or `MemoryError`.
+pub fn try_uninit<T>(len: usize, what: &str) -> PyResult<Vec<MaybeUninit<T>>> {
+    let mut v = try_with_capacity::<MaybeUninit<T>>(len, what)?;
+    // SAFETY: the capacity is `len`, and `MaybeUninit` needs no initialisation.
+    unsafe { v.set_len(len) };
+    Ok(v)
+}
+
+/// `v` with every entry written, as initialised values.
+///
+/// # Safety
+/// Every entry of `v` must have been written.
+pub unsafe fn assume_init<T>(v: Vec<MaybeUninit<T>>) -> Vec<T> {
+    let mut v = std::mem::ManuallyDrop::new(v);
+    // SAFETY: `MaybeUninit<T>` and `T` have the same layout, the allocation is the vector's own, and every
+    // entry is initialised (the caller's promise).
+    unsafe { Vec::from_raw_parts(v.as_mut_ptr().cast::<T>(), v.len(), v.capacity()) }
+}
+
+/// A pair of numbers from any sequence of two real numbers (tuple, list, numpy array), or a `ValueError`
+/// naming the argument and the value.
+pub fn pair(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(f64, f64)> {
+    let [a, b] = floats::<2>(obj, name)?;
+    Ok((a, b))
+}
+
+/// `N` numbers from any sequence of `N` real numbers (tuple, list, numpy array), or a `ValueError` naming the
+/// argument and the value.
+pub fn floats<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
+    let bad = || {
+        let shown = obj.repr().map(|r| r.to_string()).unwrap_or_else(|_| type_name(obj));
+        PyValueError::new_err(format!("{name} must be a sequence of {N} numbers; got {shown}"))
+    };
+    if obj.is_instance_of::<pyo3::types::PyString>() || obj.is_instance_of::<pyo3::types::PyBytes>() {
+        return Err(bad());
+    }
+    let len = obj.len().map_err(|_| bad())?;
+    if len != N {
+        return Err(bad());
+    }
+    let mut out = [0.0; N];
+    for (k, slot) in out.iter_mut().enumerate() {
+        let item = obj.get_item(k).map_err(|_| bad())?;
+        // Real numbers only: `float()` of a string or a complex is refused, and so are bools' cousins
+        // that are not numbers.
+        if item.is_instance_of::<pyo3::types::PyString>() || item.is_instance_of::<pyo3::types::PyBytes>() {
+            return Err(bad());
+        }
+        *slot = item.extract::<f64>().map_err(|_| bad())?;
+    }
+    Ok(out)
 }
 
 /// A numpy array of the given shape owning `data` (no copy).
@@ -161,30 +240,6 @@ pub fn to_numpy<'py, T: numpy::Element>(py: Python<'py>, data: Vec<T>, shape: &[
     let array = Array::from_shape_vec(IxDyn(shape), data).expect("shape matches the data by construction");
     debug_assert_eq!(array.raw_dim().size(), array.len());
     array.into_pyarray(py)
-}
-
-/// A new C-order numpy array of `shape`, not initialised (numpy's `empty`), and its memory to fill.
-///
-/// # Safety
-/// Every entry of the slice must be written before the array is handed to Python (on an error path the
-/// array may be dropped unwritten). The slice must not outlive the array.
-pub unsafe fn empty_to_fill<'py, T: numpy::Element>(
-    py: Python<'py>,
-    shape: &[usize],
-) -> (Bound<'py, PyArrayDyn<T>>, &'py mut [MaybeUninit<T>]) {
-    // SAFETY: the caller fills the array before Python can read it.
-    let array = unsafe { PyArrayDyn::<T>::new(py, IxDyn(shape), false) };
-    let len = shape.iter().product();
-    let data: &mut [MaybeUninit<T>] = if len == 0 {
-        // An empty array's data pointer need not be usable.
-        &mut []
-    } else {
-        // SAFETY: a fresh C-contiguous array of `len` entries, aligned for `T` by numpy, that nothing else
-        // refers to yet.
-        debug_assert!(array.data().cast::<MaybeUninit<T>>().is_aligned(), "numpy aligns its data");
-        unsafe { std::slice::from_raw_parts_mut(array.data().cast(), len) }
-    };
-    (array, data)
 }
 
 /// `to_numpy`, then marked read-only so that a result object cannot be changed through it.

@@ -6,6 +6,7 @@ use linkage_core::{Chain, DesignFile, Linkage, PaperDesign, WorkspaceSettings};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
+use crate::convert::floats;
 use crate::errors::to_py;
 
 fn vec3(v: [f64; 3]) -> Vector3<f64> {
@@ -27,10 +28,23 @@ pub struct PyChain {
 #[pymethods]
 impl PyChain {
     #[new]
-    #[pyo3(signature = (s, n, r, p, l))]
-    fn new(s: [f64; 3], n: [f64; 3], r: [f64; 3], p: [f64; 3], l: f64) -> PyResult<Self> {
-        let inner = Chain::new(vec3(s), vec3(n), vec3(r), vec3(p), l).map_err(to_py)?;
+    #[pyo3(signature = (s, n, r, p, l), text_signature = "(s, n, r, p, l)")]
+    fn new(
+        s: &Bound<'_, PyAny>,
+        n: &Bound<'_, PyAny>,
+        r: &Bound<'_, PyAny>,
+        p: &Bound<'_, PyAny>,
+        l: f64,
+    ) -> PyResult<Self> {
+        let [s, n, r, p] = [(s, "s"), (n, "n"), (r, "r"), (p, "p")].map(|(v, name)| floats::<3>(v, name));
+        let inner = Chain::new(vec3(s?), vec3(n?), vec3(r?), vec3(p?), l).map_err(to_py)?;
         Ok(Self { inner })
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, ChainArgsTuple)> {
+        let spec = slf.get().inner.spec();
+        let args = (tuple3(&spec.s), tuple3(&spec.n), tuple3(&spec.r), tuple3(&spec.p), spec.l);
+        Ok((slf.get_type().into_any(), args))
     }
 
     /// A point on the servo axis, shank frame, mm.
@@ -161,7 +175,7 @@ fn json_module(py: Python<'_>) -> PyResult<Bound<'_, PyModule>> {
 #[pymethods]
 impl PyLinkage {
     #[new]
-    #[pyo3(signature = (chain1, chain2))]
+    #[pyo3(signature = (chain1, chain2), text_signature = "(chain1, chain2)")]
     fn new(chain1: PyRef<'_, PyChain>, chain2: PyRef<'_, PyChain>) -> PyResult<Self> {
         let inner = Linkage::new(chain1.inner.clone(), chain2.inner.clone()).map_err(to_py)?;
         Ok(Self::of(inner))
@@ -208,8 +222,8 @@ impl PyLinkage {
 
     /// The mirror image in the plane through the origin with normal `normal` (a left leg made into the right
     /// one): the same angles then give mirror-image poses and the same servo angles.
-    fn mirrored(&self, normal: [f64; 3]) -> PyResult<Self> {
-        let spec = self.inner.spec().mirrored(vec3(normal)).map_err(to_py)?;
+    fn mirrored(&self, normal: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let spec = self.inner.spec().mirrored(vec3(floats::<3>(normal, "normal")?)).map_err(to_py)?;
         let inner = Linkage::from_spec(spec).map_err(to_py)?;
         Ok(Self { inner, settings: self.settings, name: self.name.as_ref().map(|n| format!("{n} (mirrored)")) })
     }
@@ -217,7 +231,8 @@ impl PyLinkage {
     /// The linkage as a MuJoCo model (MJCF text): a closed kinematic loop with the foot hinges named after
     /// `names`, servo hinges and position actuators `servo1`, `servo2`, the foot body `foot` (docs/mujoco.md).
     /// Metres and kg; the servo hinges' angles are the model's servo angles (firmware = sign * angle + zero).
-    #[pyo3(signature = (name = None, *, crank_mass = 0.01, rod_mass = 0.01, foot_mass = 0.05, radius = 0.003, servo_kp = 200.0, timestep = 0.0005))]
+    #[pyo3(signature = (name = None, *, crank_mass = 0.01, rod_mass = 0.01, foot_mass = 0.05, radius = 0.003, servo_kp = 200.0, timestep = 0.0005),
+        text_signature = "($self, name=None, *, crank_mass=0.01, rod_mass=0.01, foot_mass=0.05, radius=0.003, servo_kp=200.0, timestep=0.0005)")]
     #[allow(clippy::too_many_arguments)]
     fn to_mjcf(
         &self,
@@ -327,7 +342,7 @@ impl PyDesign {
 #[pymethods]
 impl PyDesign {
     #[new]
-    #[pyo3(signature = (a, c, l2, b = linkage_core::PAPER_B_MM))]
+    #[pyo3(signature = (a, c, l2, b = linkage_core::PAPER_B_MM), text_signature = "(a, c, l2, b=68.4)")]
     fn new(a: f64, c: f64, l2: f64, b: f64) -> PyResult<Self> {
         Self::from_design(PaperDesign::with_b(a, b, c, l2).map_err(to_py)?)
     }
@@ -407,6 +422,9 @@ impl PyDesign {
         other.cast::<PyDesign>().is_ok_and(|o| o.get().design == self.design)
     }
 }
+
+/// `Chain(s, n, r, p, l)`'s arguments, as a pickle rebuilds it.
+type ChainArgsTuple = ((f64, f64, f64), (f64, f64, f64), (f64, f64, f64), (f64, f64, f64), f64);
 
 /// `Design(a, c, l2, b)`'s arguments, as a pickle rebuilds it.
 type DesignArgsTuple = (f64, f64, f64, f64);

@@ -11,7 +11,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{non_finite_error, par_rows, to_numpy, RowOut, Rows};
+use crate::convert::{checked_len, par_rows, to_numpy, try_with_capacity, RowOut, Rows, ROWS_PER_TASK};
 use crate::design::linkage_of;
 use crate::errors::to_py;
 
@@ -110,7 +110,18 @@ pub fn fit_polynomial(
     Ok(PyPolynomialFit { inner })
 }
 
-/// Run one solver over the rows: `[phi1, phi2, iterations, residual]` per row, undefined when it fails.
+/// The larger rod-length error `|eq_k| / (2 l_k)` (mm) at the pose `phi` for model servo angles `alpha`:
+/// measured at the pose returned, not taken from the solver's report (Newton's is that of the iterate
+/// before its last step).
+fn rod_error(linkage: &linkage_core::Linkage, phi: FootAngles, alpha: ServoAngles) -> f64 {
+    let [eq1, eq2] = linkage.closure_residuals(phi, alpha);
+    // `eq1` is the chain of alpha2 (chain 2), `eq2` that of alpha1 (chain 1).
+    let [c1, c2] = linkage.chains();
+    (eq1.abs() / (2.0 * c2.spec().l)).max(eq2.abs() / (2.0 * c1.spec().l))
+}
+
+/// Run one solver over the rows: `[phi1, phi2, iterations, residual]` per row, undefined when it fails or
+/// when the row (or its start) has NaN or infinity.
 fn solve_rows<S: FkSolver + Sync>(
     py: Python<'_>,
     linkage: &linkage_core::Linkage,
@@ -130,27 +141,24 @@ fn solve_rows<S: FkSolver + Sync>(
         }
     }
     py.detach(|| {
-        par_rows(a.len(), |i| {
-            let Ok(al) = a.row(i) else { return RowOut::NonFinite };
+        par_rows(a.len(), ROWS_PER_TASK, |i| {
+            let Ok(al) = a.row(i) else { return RowOut::Undefined };
             let st = match &s {
                 Some(s) => match s.row(i) {
                     Ok(r) => FootAngles::new(r[0], r[1]),
-                    Err(()) => return RowOut::NonFinite,
+                    Err(()) => return RowOut::Undefined,
                 },
                 None => FootAngles::ZERO,
             };
             // The servo angles come in the firmware's convention.
-            match solver.solve(linkage.from_firmware(ServoAngles::new(al[0], al[1])), st) {
-                Ok(FkSolution { phi, iterations, residual }) => {
-                    RowOut::Value([phi.phi1, phi.phi2, iterations as f64, residual])
+            let model = linkage.from_firmware(ServoAngles::new(al[0], al[1]));
+            match solver.solve(model, st) {
+                Ok(FkSolution { phi, iterations, .. }) => {
+                    RowOut::Value([phi.phi1, phi.phi2, iterations as f64, rod_error(linkage, phi, model)])
                 }
                 Err(_) => RowOut::Undefined,
             }
         })
-    })
-    .map_err(|row| {
-        let name = if a.row(row).is_err() { "alpha" } else { "start" };
-        non_finite_error(name, row)
     })
 }
 
@@ -160,8 +168,9 @@ fn solve_rows<S: FkSolver + Sync>(
 /// `"exact"` (the assembly mode nearest `start`, from the degree-8 elimination).
 ///
 /// `start (N, 2)`: warm starts (default: the neutral pose). Returns `(phi (N, 2), ok (N,) bool)`, or with
-/// `full_output=True` also `iterations (N,)` and `residual (N,)` (larger rod-length error, mm). Rows where
-/// the solver fails (no assembly, not converged, outside the polynomial's box) are NaN and False.
+/// `full_output=True` also `iterations (N,)` and `residual (N,)` (larger rod-length error, mm, at the pose
+/// returned). Rows where the solver fails (no assembly, not converged, outside the polynomial's box) or
+/// whose `alpha` or `start` has NaN or infinity are NaN and False.
 #[pyfunction]
 #[pyo3(signature = (design, alpha, method = "newton", start = None, fit = None, tolerance = None, max_iterations = None, full_output = false))]
 #[allow(clippy::too_many_arguments)]
@@ -233,9 +242,9 @@ pub fn fk<'py>(
             )))
         }
     };
-    let mut phi = Vec::with_capacity(2 * n);
-    let mut iterations = Vec::with_capacity(n);
-    let mut residual = Vec::with_capacity(n);
+    let mut phi = try_with_capacity(checked_len(&[n, 2], "phi")?, "phi")?;
+    let mut iterations = try_with_capacity(n, "iterations")?;
+    let mut residual = try_with_capacity(n, "residual")?;
     for (row, &ok) in r.values.chunks_exact(4).zip(&r.defined) {
         phi.extend_from_slice(&row[..2]);
         iterations.push(if ok { row[2] as i64 } else { -1 });
@@ -265,26 +274,24 @@ pub fn fk_modes<'py>(
     let a = alpha.view();
     let exact = Exact::new(&linkage);
     const OUT: usize = 2 * MAX_MODES + 1;
-    let r = py
-        .detach(|| {
-            par_rows::<OUT>(a.len(), |i| {
-                let Ok(al) = a.row(i) else { return RowOut::NonFinite };
-                let mut out = [f64::NAN; OUT];
-                out[0] = 0.0;
-                if let Ok(modes) = exact.all_modes(linkage.from_firmware(ServoAngles::new(al[0], al[1]))) {
-                    out[0] = modes.len() as f64;
-                    for (k, m) in modes.as_slice().iter().enumerate() {
-                        out[1 + 2 * k] = m.phi1;
-                        out[2 + 2 * k] = m.phi2;
-                    }
+    let r = py.detach(|| {
+        par_rows::<OUT>(a.len(), ROWS_PER_TASK, |i| {
+            let mut out = [f64::NAN; OUT];
+            out[0] = 0.0;
+            let Ok(al) = a.row(i) else { return RowOut::Value(out) };
+            if let Ok(modes) = exact.all_modes(linkage.from_firmware(ServoAngles::new(al[0], al[1]))) {
+                out[0] = modes.len() as f64;
+                for (k, m) in modes.as_slice().iter().enumerate() {
+                    out[1 + 2 * k] = m.phi1;
+                    out[2 + 2 * k] = m.phi2;
                 }
-                RowOut::Value(out)
-            })
+            }
+            RowOut::Value(out)
         })
-        .map_err(|row| non_finite_error("alpha", row))?;
+    })?;
     let n = a.len();
-    let mut modes = Vec::with_capacity(n * 2 * MAX_MODES);
-    let mut count = Vec::with_capacity(n);
+    let mut modes = try_with_capacity(checked_len(&[n, MAX_MODES, 2], "modes")?, "modes")?;
+    let mut count = try_with_capacity(n, "count")?;
     for row in r.values.chunks_exact(OUT) {
         count.push(row[0] as i64);
         modes.extend_from_slice(&row[1..]);

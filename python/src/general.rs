@@ -24,6 +24,15 @@ fn to_py_obj<'py, T: serde::Serialize>(py: Python<'py>, value: &T) -> PyResult<B
 #[pyclass(name = "DesignProblem", module = "linkage_rs", frozen)]
 pub struct PyDesignProblem {
     inner: GeneralProblem,
+    /// The design file and the folder its paths are relative to: what a pickle rebuilds the problem from.
+    file: DesignFile,
+    dir: std::path::PathBuf,
+}
+
+impl PyDesignProblem {
+    fn new(file: DesignFile, dir: std::path::PathBuf) -> PyResult<Self> {
+        Ok(Self { inner: GeneralProblem::from_file(&file, &dir).map_err(opt_err)?, file, dir })
+    }
 }
 
 #[pymethods]
@@ -33,7 +42,26 @@ impl PyDesignProblem {
     fn from_file(path: std::path::PathBuf) -> PyResult<Self> {
         let file = DesignFile::from_path(&path).map_err(to_py)?;
         let dir = path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
-        Ok(Self { inner: GeneralProblem::from_file(&file, &dir).map_err(opt_err)? })
+        Self::new(file, dir)
+    }
+
+    /// Pickles as the design file (JSON text, which holds every number of a design file: they are finite)
+    /// and its folder; unpickling reads the files the problem refers to (a gait) again from there.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String, std::path::PathBuf))> {
+        let this = slf.get();
+        let text = serde_json::to_string(&this.file).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok((slf.get_type().getattr("_from_state")?, (text, this.dir.clone())))
+    }
+
+    /// Rebuild from `__reduce__`'s state.
+    #[staticmethod]
+    fn _from_state(text: &str, dir: std::path::PathBuf) -> PyResult<Self> {
+        Self::new(DesignFile::from_json_str(text).map_err(to_py)?, dir)
+    }
+
+    /// Equal when made from the same design file and folder.
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<PyDesignProblem>().is_ok_and(|o| o.get().file == self.file && o.get().dir == self.dir)
     }
 
     /// `[(path, lower, upper)]`, in the order of `x`.

@@ -1,6 +1,9 @@
 //! Vectorised per-pose functions: one row of the input is one pose, one row of each output its result.
 //! Each runs without the GIL, rows in parallel, and calls the linkage-core kernel for the formula; rows
-//! where the quantity does not exist (unreachable pose, singular `Jx`) are NaN rather than an exception.
+//! where the quantity does not exist (unreachable pose, singular `Jx`, an input row with NaN or infinity,
+//! as `fk` gives for a pose it could not solve) are NaN rather than an exception, so that pipelines such as
+//! `ik(fk(...))` carry a failed row through. Outputs are allocated before the work: too large an input is a
+//! `MemoryError`, never an abort.
 
 use std::mem::MaybeUninit;
 
@@ -10,7 +13,8 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::convert::{
-    empty_to_fill, non_finite_error, par_rows, to_numpy, RowOut, RowResults, Rows, RowsView, ROWS_PER_TASK,
+    assume_init, checked_len, par_rows, to_numpy, try_uninit, try_with_capacity, RowOut, RowResults, Rows, RowsView,
+    ROWS_PER_TASK,
 };
 use crate::design::linkage_of;
 
@@ -20,6 +24,13 @@ type BoolArray<'py> = Bound<'py, PyArrayDyn<bool>>;
 /// One block of the batch IK: its output rows (servo angles, reachable) and its input rows.
 type IkBlock<'a> = ((&'a mut [MaybeUninit<[f64; 2]>], &'a mut [MaybeUninit<bool>]), &'a [[f64; 2]]);
 
+/// Batches of fewer rows than this run `ik` on the calling thread.
+const IK_SERIAL_ROWS: usize = 65_536;
+
+/// Batches of fewer rows than this run the other per-pose kernels (IK and a little more, some 50-100 ns a
+/// row) on the calling thread.
+const KERNEL_SERIAL_ROWS: usize = 16_384;
+
 fn foot(row: [f64; 2]) -> FootAngles {
     FootAngles::new(row[0], row[1])
 }
@@ -28,22 +39,21 @@ fn servo(row: [f64; 2]) -> ServoAngles {
     ServoAngles::new(row[0], row[1])
 }
 
-/// Run a one-input kernel over the rows of `phi` without the GIL.
+/// Run a one-input kernel over the rows of `phi` without the GIL; a non-finite row is undefined.
 fn over_poses<const OUT: usize>(
     py: Python<'_>,
     phi: RowsView<'_, 2>,
     kernel: impl Fn(&FootAngles) -> Option<[f64; OUT]> + Sync,
 ) -> PyResult<RowResults<OUT>> {
     py.detach(|| {
-        par_rows(phi.len(), |i| match phi.row(i) {
+        par_rows(phi.len(), KERNEL_SERIAL_ROWS, |i| match phi.row(i) {
             Ok(row) => kernel(&foot(row)).map_or(RowOut::Undefined, RowOut::Value),
-            Err(()) => RowOut::NonFinite,
+            Err(()) => RowOut::Undefined,
         })
     })
-    .map_err(|row| non_finite_error(phi.name(), row))
 }
 
-/// Run a kernel of `(phi, alpha)` pairs without the GIL.
+/// Run a kernel of `(phi, alpha)` pairs without the GIL; a pair with a non-finite entry is undefined.
 fn over_pairs<const OUT: usize>(
     py: Python<'_>,
     phi: RowsView<'_, 2>,
@@ -57,16 +67,11 @@ fn over_pairs<const OUT: usize>(
             alpha.len()
         )));
     }
-    // Which input was bad is decided afterwards, from the row index alone.
     py.detach(|| {
-        par_rows(phi.len(), |i| match (phi.row(i), alpha.row(i)) {
+        par_rows(phi.len(), KERNEL_SERIAL_ROWS, |i| match (phi.row(i), alpha.row(i)) {
             (Ok(p), Ok(a)) => RowOut::Value(kernel(foot(p), servo(a))),
-            _ => RowOut::NonFinite,
+            _ => RowOut::Undefined,
         })
-    })
-    .map_err(|row| {
-        let name = if phi.row(row).is_err() { phi.name() } else { alpha.name() };
-        non_finite_error(name, row)
     })
 }
 
@@ -77,8 +82,11 @@ fn ik_row(linkage: &Linkage, phi: &FootAngles) -> Option<ServoAngles> {
 /// Servo angles on the physical branch for each foot pose.
 ///
 /// `phi`: float64 `(N, 2)`, radians. Returns `(alpha (N, 2), reachable (N,) bool)`, servo angles in the
-/// design's firmware convention; unreachable rows are NaN in `alpha`. Runs `Linkage::ik_batch_uninit` (the vectorised IK) on blocks of rows in parallel.
+/// design's firmware convention; unreachable rows, and rows with NaN or infinity, are NaN in `alpha` and
+/// False in `reachable`. Runs `Linkage::ik_batch_firmware_uninit` (the vectorised IK) on blocks of rows in
+/// parallel.
 #[pyfunction]
+#[pyo3(signature = (design, phi), text_signature = "(design, phi)")]
 pub fn ik<'py>(
     py: Python<'py>,
     design: &Bound<'py, PyAny>,
@@ -89,38 +97,41 @@ pub fn ik<'py>(
     let view = phi.view();
     let rows = view.rows();
     let n = rows.len();
-    // The results go straight into numpy's own arrays, uninitialised (numpy's `empty`): the kernel writes
-    // every entry, and zeroing 17 MB per million poses first would be a serial pass over memory.
-    // SAFETY: the arrays are returned only after `ik_batch_uninit` has written every row (on an error they
-    // are dropped unread), and the slices end with this function.
-    let ((alpha, alpha_data), (reachable, reachable_rows)) =
-        unsafe { (empty_to_fill::<f64>(py, &[n, 2]), empty_to_fill::<bool>(py, &[n])) };
-    // SAFETY: `[MaybeUninit<f64>; 2]` and `MaybeUninit<[f64; 2]>` have the same layout; `alpha_data` has
-    // `2 n` entries.
+    // The results go into memory that is not zeroed first: the kernel writes every entry, and zeroing
+    // 17 MB per million poses first would be a serial pass over memory. Allocated here, fallibly: too many
+    // rows is a `MemoryError`.
+    let mut alpha = try_uninit::<f64>(checked_len(&[n, 2], "alpha")?, "alpha")?;
+    let mut reachable_rows = try_uninit::<bool>(n, "reachable")?;
+    // SAFETY: `[MaybeUninit<f64>; 2]` and `MaybeUninit<[f64; 2]>` have the same layout; `alpha` has `2 n`
+    // entries.
     let alpha_rows: &mut [MaybeUninit<[f64; 2]>] =
-        unsafe { std::slice::from_raw_parts_mut(alpha_data.as_mut_ptr().cast(), n) };
+        unsafe { std::slice::from_raw_parts_mut(alpha.as_mut_ptr().cast(), n) };
     // The kernel says whether its block was finite (from its own range tests: a fold here would be compiled
-    // without the kernel's vector features, and be a pass of its own); the bad row is looked for only when
-    // there is one. On a bad row the results are dropped unread.
-    let solve = |(task, ((a, ok), p)): (usize, IkBlock<'_>)| {
+    // without the kernel's vector features, and be a pass of its own). A block with a non-finite row is
+    // solved again row by row, the same kernel on each finite row, NaN and False on the others.
+    let solve = |((a, ok), p): IkBlock<'_>| {
         if linkage.ik_batch_firmware_uninit(p, a, ok) {
-            return None;
+            return;
         }
-        p.iter().position(|row| !(row[0].is_finite() && row[1].is_finite())).map(|r| task * ROWS_PER_TASK + r)
+        for ((a, ok), p) in a.chunks_mut(1).zip(ok.chunks_mut(1)).zip(p.chunks(1)) {
+            if !(p[0][0].is_finite() && p[0][1].is_finite() && linkage.ik_batch_firmware_uninit(p, a, ok)) {
+                a[0].write([f64::NAN; 2]);
+                ok[0].write(false);
+            }
+        }
     };
-    let first_bad = py.detach(|| {
-        let blocks: Vec<(usize, IkBlock<'_>)> = alpha_rows
-            .chunks_mut(ROWS_PER_TASK)
-            .zip(reachable_rows.chunks_mut(ROWS_PER_TASK))
-            .zip(rows.chunks(ROWS_PER_TASK))
-            .enumerate()
-            .collect();
-        crate::threads::map(blocks, solve).into_iter().flatten().min()
+    py.detach(|| {
+        // The batch IK takes some 30 ns a row: below `IK_SERIAL_ROWS` rows (about 2 ms) the call runs on the
+        // calling thread as one block. Handing a small batch to the pool costs more than it saves, and the
+        // pool's threads then spin between frequent calls (a call every 0.9 ms kept a core busy).
+        let block = if n < IK_SERIAL_ROWS { n.max(1) } else { ROWS_PER_TASK };
+        let blocks: Vec<IkBlock<'_>> =
+            alpha_rows.chunks_mut(block).zip(reachable_rows.chunks_mut(block)).zip(rows.chunks(block)).collect();
+        crate::threads::map(blocks, solve);
     });
-    if let Some(row) = first_bad {
-        return Err(non_finite_error(view.name(), row));
-    }
-    Ok((alpha, reachable))
+    // SAFETY: every row was written above, by the kernel or by the non-finite path.
+    let (alpha, reachable) = unsafe { (assume_init(alpha), assume_init(reachable_rows)) };
+    Ok((to_numpy(py, alpha, &[n, 2]), to_numpy(py, reachable, &[n])))
 }
 
 /// The velocity Jacobian `J = -Jx^-1 Jq` (`phi' = J alpha'`) at each foot pose, `(N, 2, 2)`; NaN where the
@@ -219,7 +230,8 @@ pub fn closure_jacobians<'py>(
             jq[(1, 1)] * s2,
         ]
     })?;
-    let (mut jx, mut jq) = (Vec::with_capacity(4 * n), Vec::with_capacity(4 * n));
+    let len = checked_len(&[n, 4], "Jx")?;
+    let (mut jx, mut jq) = (try_with_capacity(len, "Jx")?, try_with_capacity(len, "Jq")?);
     for row in r.values.chunks_exact(8) {
         jx.extend_from_slice(&row[..4]);
         jq.extend_from_slice(&row[4..]);

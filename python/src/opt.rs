@@ -1,14 +1,17 @@
 //! Optimal design from Python (linkage-opt): `optimize` and `pareto`, mirroring `linkage optimize` and
 //! `linkage pareto`, with result objects that convert to plain dicts.
 
-use linkage_core::{FootAngles, WorkspaceSettings};
-use linkage_opt::design::{pareto_front, DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, ParetoPoint};
-use linkage_opt::OptError;
+use linkage_core::{FootAngles, PaperDesign, WorkspaceSettings};
+use linkage_opt::design::{
+    pareto_front, DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, ParetoPoint, StartReport,
+    DEFAULT_BOUNDS_A, DEFAULT_BOUNDS_C, DEFAULT_BOUNDS_L2,
+};
+use linkage_opt::{OptError, StopReason};
 use numpy::PyArrayDyn;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use crate::convert::{to_numpy, Rows};
+use crate::convert::{pair, to_numpy, Rows};
 use crate::design::PyDesign;
 use crate::errors::{to_py, LinkageError};
 
@@ -31,6 +34,99 @@ pub struct PyOptimum {
 
 fn evaluation_design(e: &DesignEvaluation) -> PyResult<PyDesign> {
     PyDesign::from_design(e.design)
+}
+
+// What a pickle of an `Optimum` holds: its fields as tuples of Python numbers, which keep infinities and
+// NaN (JSON, the dict form, cannot).
+
+/// A `DesignEvaluation`: `((a, b, c, l2), w, eta, n_valid, n_total, feasible, w_violation, cover_violation,
+/// cover_valid)`.
+type EvaluationState =
+    ((f64, f64, f64, f64), f64, Option<f64>, usize, usize, bool, Option<f64>, Option<f64>, Option<usize>);
+/// A `StartReport`: `(start, end, score, best_feasible_eta, evaluations, rounds, stop)`.
+type StartState = ([f64; 3], [f64; 3], f64, Option<f64>, usize, usize, String);
+/// An `Optimum`: `(best, closest, evaluations, starts, w_min)`.
+type OptimumState = (Option<EvaluationState>, Option<EvaluationState>, usize, Vec<StartState>, Option<f64>);
+
+/// The stop reasons by their serde names.
+const STOP_REASONS: [(StopReason, &str); 4] = [
+    (StopReason::SimplexSize, "SimplexSize"),
+    (StopReason::FunctionSpread, "FunctionSpread"),
+    (StopReason::MaxEvaluations, "MaxEvaluations"),
+    (StopReason::MaxRestarts, "MaxRestarts"),
+];
+
+fn evaluation_state(e: &DesignEvaluation) -> EvaluationState {
+    let d = e.design;
+    (
+        (d.a, d.b, d.c, d.l2),
+        e.w,
+        e.eta,
+        e.n_valid,
+        e.n_total,
+        e.feasible,
+        e.w_violation,
+        e.cover_violation,
+        e.cover_valid,
+    )
+}
+
+fn evaluation_from(s: EvaluationState) -> DesignEvaluation {
+    let ((a, b, c, l2), w, eta, n_valid, n_total, feasible, w_violation, cover_violation, cover_valid) = s;
+    DesignEvaluation {
+        design: PaperDesign { a, b, c, l2 },
+        w,
+        eta,
+        n_valid,
+        n_total,
+        feasible,
+        w_violation,
+        cover_violation,
+        cover_valid,
+    }
+}
+
+impl PyOptimum {
+    fn state(&self) -> OptimumState {
+        let o = &self.inner;
+        let starts = o
+            .starts
+            .iter()
+            .map(|r| {
+                let stop = STOP_REASONS.iter().find(|(s, _)| *s == r.stop).map_or("", |(_, n)| n).to_string();
+                (r.start, r.end, r.score, r.best_feasible_eta, r.evaluations, r.rounds, stop)
+            })
+            .collect();
+        (
+            o.best.as_ref().map(evaluation_state),
+            o.closest.as_ref().map(evaluation_state),
+            o.evaluations,
+            starts,
+            self.w_min,
+        )
+    }
+
+    fn from_state(state: OptimumState) -> PyResult<Self> {
+        let (best, closest, evaluations, starts, w_min) = state;
+        let starts = starts
+            .into_iter()
+            .map(|(start, end, score, best_feasible_eta, evaluations, rounds, stop)| {
+                let stop = STOP_REASONS
+                    .iter()
+                    .find(|(_, n)| *n == stop)
+                    .map(|(s, _)| *s)
+                    .ok_or_else(|| PyValueError::new_err(format!("not an Optimum state: stop reason {stop:?}")))?;
+                Ok(StartReport { start, end, score, best_feasible_eta, evaluations, rounds, stop })
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        let inner = DesignOptimum {
+            best: best.map(evaluation_from),
+            closest: closest.map(evaluation_from),
+            evaluations,
+            starts,
+        };
+        Ok(Self { inner, w_min })
+    }
 }
 
 #[pymethods]
@@ -70,13 +166,24 @@ impl PyOptimum {
     fn evaluations(&self) -> usize {
         self.inner.evaluations
     }
-    /// Everything, as plain Python values: `best`, `closest` (design evaluations), `evaluations`,
-    /// `starts` (one report per start), `w_min`.
+    /// The serde serialisation of linkage-opt's `DesignOptimum` as `json.loads` reads it: `best`, `closest`
+    /// (design evaluations: `design {a, b, c, l2}`, `w`, `eta`, `n_valid`, `n_total`, `feasible`,
+    /// `w_violation`, `cover_violation`, `cover_valid`, or `None`), `evaluations`, `starts` (one report per
+    /// start). JSON has no infinity: a non-finite number is `None`, as in the serialisation.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let d = to_py_dict(py, &self.inner)?;
-        d.set_item("w_min", self.w_min)?;
-        d.set_item("feasible", self.inner.feasible())?;
-        Ok(d)
+        to_py_dict(py, &self.inner)
+    }
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<PyOptimum>().is_ok_and(|o| o.get().inner == self.inner && o.get().w_min == self.w_min)
+    }
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyAny>,))> {
+        let state = slf.get().state().into_pyobject(slf.py())?.into_any();
+        Ok((slf.get_type().getattr("_from_state")?, (state,)))
+    }
+    /// Rebuild from `__reduce__`'s state.
+    #[staticmethod]
+    fn _from_state(state: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Self::from_state(state.extract().map_err(|e| PyValueError::new_err(format!("not an Optimum state: {e}")))?)
     }
     fn __repr__(&self) -> String {
         match &self.inner.best {
@@ -132,11 +239,35 @@ impl PyParetoFront {
     fn __len__(&self) -> usize {
         self.rows.len()
     }
-    /// `{"rows": [{"w_min": .., "optimum": {..}}, ..]}`.
+    /// `{"rows": [{"w_min": .., "optimum": {..}}, ..]}`: the serde serialisation of linkage-opt's
+    /// `ParetoPoint`s, each `optimum` the dict of `Optimum.to_dict()`.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let d = pyo3::types::PyDict::new(py);
         d.set_item("rows", to_py_dict(py, &self.rows)?)?;
         Ok(d.into_any())
+    }
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<PyParetoFront>().is_ok_and(|o| o.get().rows == self.rows)
+    }
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyAny>,))> {
+        let rows: Vec<OptimumState> = slf.get().rows().iter().map(PyOptimum::state).collect();
+        Ok((slf.get_type().getattr("_from_state")?, (rows.into_pyobject(slf.py())?.into_any(),)))
+    }
+    /// Rebuild from `__reduce__`'s state.
+    #[staticmethod]
+    fn _from_state(state: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let rows: Vec<OptimumState> =
+            state.extract().map_err(|e| PyValueError::new_err(format!("not a ParetoFront state: {e}")))?;
+        let rows = rows
+            .into_iter()
+            .map(|s| {
+                let o = PyOptimum::from_state(s)?;
+                let w_min =
+                    o.w_min.ok_or_else(|| PyValueError::new_err("not a ParetoFront state: a row without w_min"))?;
+                Ok(ParetoPoint { w_min, optimum: o.inner })
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        Ok(Self { rows })
     }
     fn __repr__(&self) -> String {
         format!("ParetoFront({} rows)", self.rows.len())
@@ -147,9 +278,9 @@ impl PyParetoFront {
 #[allow(clippy::too_many_arguments)]
 fn setup(
     cover: Option<&Bound<'_, PyAny>>,
-    bounds_a: (f64, f64),
-    bounds_c: (f64, f64),
-    bounds_l2: (f64, f64),
+    bounds_a: Option<&Bound<'_, PyAny>>,
+    bounds_c: Option<&Bound<'_, PyAny>>,
+    bounds_l2: Option<&Bound<'_, PyAny>>,
     b: f64,
     range_deg: f64,
     step_deg: f64,
@@ -158,6 +289,11 @@ fn setup(
     seed: u64,
     max_evaluations: usize,
 ) -> PyResult<(DesignProblem, MultiStart)> {
+    let bound =
+        |v: Option<&Bound<'_, PyAny>>, name: &str, default: (f64, f64)| v.map_or(Ok(default), |v| pair(v, name));
+    let bounds_a = bound(bounds_a, "bounds_a", DEFAULT_BOUNDS_A)?;
+    let bounds_c = bound(bounds_c, "bounds_c", DEFAULT_BOUNDS_C)?;
+    let bounds_l2 = bound(bounds_l2, "bounds_l2", DEFAULT_BOUNDS_L2)?;
     let settings = WorkspaceSettings::from_degrees(range_deg, step_deg, joint_limit_deg).map_err(to_py)?;
     let mut problem = DesignProblem::default()
         .with_bounds(bounds_a, bounds_c, bounds_l2)
@@ -167,6 +303,12 @@ fn setup(
     if let Some(cover) = cover {
         let rows = Rows::<2>::extract(cover, "cover")?;
         let view = rows.view();
+        if view.len() == 0 {
+            // As the CLI refuses an empty gait: no pose to cover is no constraint, not an easy one.
+            return Err(PyValueError::new_err(
+                "cover must have at least one pose (got an empty array of shape (0, 2))",
+            ));
+        }
         let mut poses = Vec::with_capacity(view.len());
         for i in 0..view.len() {
             let r = view.row(i).map_err(|()| crate::convert::non_finite_error("cover", i))?;
@@ -183,20 +325,22 @@ fn setup(
 }
 
 /// Minimise `eta` over `(A, C, L2)` within the bounds (B fixed) subject to `W >= w_min` and/or every pose
-/// of `cover` (radians, `(N, 2)`) being valid: multi-start bounded Nelder-Mead, deterministic for a seed.
-/// Same problem and defaults as `linkage optimize`.
+/// of `cover` (radians, `(N, 2)`, at least one pose) being valid: multi-start bounded Nelder-Mead,
+/// deterministic for a seed. Same problem and defaults as `linkage optimize`. Bounds (mm) are any sequence of
+/// two numbers; `None` is the default.
 #[pyfunction]
-#[pyo3(signature = (w_min = None, *, cover = None, bounds_a = (40.0, 60.0), bounds_c = (0.0, 20.0), bounds_l2 = (30.0, 70.0),
+#[pyo3(signature = (w_min = None, *, cover = None, bounds_a = None, bounds_c = None, bounds_l2 = None,
     b = linkage_core::PAPER_B_MM, range_deg = 25.0, step_deg = 0.5, joint_limit_deg = linkage_core::PAPER_JOINT_LIMIT_DEG,
-    starts = MultiStart::DEFAULT_STARTS, seed = MultiStart::DEFAULT_SEED, max_evaluations = MultiStart::DEFAULT_MAX_EVALUATIONS))]
+    starts = MultiStart::DEFAULT_STARTS, seed = MultiStart::DEFAULT_SEED, max_evaluations = MultiStart::DEFAULT_MAX_EVALUATIONS),
+    text_signature = "(w_min=None, *, cover=None, bounds_a=(40.0, 60.0), bounds_c=(0.0, 20.0), bounds_l2=(30.0, 70.0), b=68.4, range_deg=25.0, step_deg=0.5, joint_limit_deg=21.0, starts=8, seed=1, max_evaluations=400)")]
 #[allow(clippy::too_many_arguments)]
 pub fn optimize(
     py: Python<'_>,
     w_min: Option<f64>,
     cover: Option<&Bound<'_, PyAny>>,
-    bounds_a: (f64, f64),
-    bounds_c: (f64, f64),
-    bounds_l2: (f64, f64),
+    bounds_a: Option<&Bound<'_, PyAny>>,
+    bounds_c: Option<&Bound<'_, PyAny>>,
+    bounds_l2: Option<&Bound<'_, PyAny>>,
     b: f64,
     range_deg: f64,
     step_deg: f64,
@@ -229,17 +373,18 @@ pub fn optimize(
 /// The Pareto front: `optimize` for each `W_min` of `w_mins` (default 0.20, 0.21, ..., 0.40, as
 /// `linkage pareto`), warm-started along the front.
 #[pyfunction]
-#[pyo3(signature = (w_mins = None, *, cover = None, bounds_a = (40.0, 60.0), bounds_c = (0.0, 20.0), bounds_l2 = (30.0, 70.0),
+#[pyo3(signature = (w_mins = None, *, cover = None, bounds_a = None, bounds_c = None, bounds_l2 = None,
     b = linkage_core::PAPER_B_MM, range_deg = 25.0, step_deg = 0.5, joint_limit_deg = linkage_core::PAPER_JOINT_LIMIT_DEG,
-    starts = MultiStart::DEFAULT_STARTS, seed = MultiStart::DEFAULT_SEED, max_evaluations = MultiStart::DEFAULT_MAX_EVALUATIONS))]
+    starts = MultiStart::DEFAULT_STARTS, seed = MultiStart::DEFAULT_SEED, max_evaluations = MultiStart::DEFAULT_MAX_EVALUATIONS),
+    text_signature = "(w_mins=None, *, cover=None, bounds_a=(40.0, 60.0), bounds_c=(0.0, 20.0), bounds_l2=(30.0, 70.0), b=68.4, range_deg=25.0, step_deg=0.5, joint_limit_deg=21.0, starts=8, seed=1, max_evaluations=400)")]
 #[allow(clippy::too_many_arguments)]
 pub fn pareto(
     py: Python<'_>,
     w_mins: Option<Vec<f64>>,
     cover: Option<&Bound<'_, PyAny>>,
-    bounds_a: (f64, f64),
-    bounds_c: (f64, f64),
-    bounds_l2: (f64, f64),
+    bounds_a: Option<&Bound<'_, PyAny>>,
+    bounds_c: Option<&Bound<'_, PyAny>>,
+    bounds_l2: Option<&Bound<'_, PyAny>>,
     b: f64,
     range_deg: f64,
     step_deg: f64,

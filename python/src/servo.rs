@@ -20,7 +20,8 @@ use crate::errors::to_py;
 /// per servo (peaks with their sample, RMS torque, margins against the limits given, `within`), with the
 /// sample lists `unreachable`, `outside` and `singular`.
 #[pyfunction]
-#[pyo3(signature = (design, t_s, q, moments, *, mass = SUBJECT_MASS_KG, joint_limit_deg = None, servo_torque = None, servo_speed_deg_s = None, stall_torque = None, no_load_speed_deg_s = None))]
+#[pyo3(signature = (design, t_s, q, moments, *, mass = SUBJECT_MASS_KG, joint_limit_deg = None, servo_torque = None, servo_speed_deg_s = None, stall_torque = None, no_load_speed_deg_s = None),
+    text_signature = "(design, t_s, q, moments, *, mass=62.0, joint_limit_deg=None, servo_torque=None, servo_speed_deg_s=None, stall_torque=None, no_load_speed_deg_s=None)")]
 #[allow(clippy::too_many_arguments)]
 pub fn servo_loads<'py>(
     py: Python<'py>,

@@ -1,6 +1,11 @@
 //! The module's rayon pool, in which every parallel call runs. It is made on first use, and made anew in a
 //! process made by `fork`: the child's copy of the parent's pool has no threads, and a call into it would
 //! wait for ever (Python's `multiprocessing` forks by default on Linux).
+//!
+//! By default the pool has one thread per core the process may run on, whatever `RAYON_NUM_THREADS` says:
+//! more threads than cores only contend (with `RAYON_NUM_THREADS=256` a small call's 99th percentile was
+//! 20 ms on two cores, and its idle threads spun through every core between calls). `set_num_threads(n)`
+//! asks for `n` explicitly.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
@@ -17,7 +22,8 @@ struct Owned {
 
 static POOL: Mutex<Option<Owned>> = Mutex::new(None);
 
-/// Threads asked for by `set_num_threads`; 0 is rayon's default (`RAYON_NUM_THREADS`, else the cores).
+/// Threads asked for by `set_num_threads`; 0 is the default (`RAYON_NUM_THREADS` up to the cores, else the
+/// cores).
 static THREADS: AtomicUsize = AtomicUsize::new(0);
 
 /// Most threads `set_num_threads` accepts.
@@ -32,10 +38,27 @@ fn pool() -> Option<Arc<rayon::ThreadPool>> {
         *slot = Some(owned);
         return Some(pool);
     }
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(THREADS.load(Ordering::Relaxed)).build().ok()?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads_wanted()).build().ok()?;
     let pool = Arc::new(pool);
     *slot = Some(Owned { pid, pool: pool.clone() });
     Some(pool)
+}
+
+/// The cores this process may run on (its CPU affinity, as `std::thread::available_parallelism` reads it).
+fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// The pool's size: `set_num_threads`'s, else `RAYON_NUM_THREADS` (a positive number) capped at the cores,
+/// else the cores.
+fn threads_wanted() -> usize {
+    match THREADS.load(Ordering::Relaxed) {
+        0 => {
+            let env = std::env::var("RAYON_NUM_THREADS").ok().and_then(|v| v.trim().parse::<usize>().ok());
+            env.filter(|&n| n > 0).map_or(cores(), |n| n.min(cores()))
+        }
+        n => n,
+    }
 }
 
 /// The pool in `slot` if this process made it. A fork child's copy of its parent's is forgotten, not
@@ -66,9 +89,10 @@ pub fn map<T: Send, U: Send>(items: Vec<T>, f: impl Fn(T) -> U + Sync + Send) ->
     install(|| items.into_par_iter().map(f).collect())
 }
 
-/// Set the number of threads of the module's parallel calls (0: rayon's default, `RAYON_NUM_THREADS` or
-/// the number of cores). Takes effect at the next call.
+/// Set the number of threads of the module's parallel calls (0: the default, `RAYON_NUM_THREADS` up to the
+/// number of cores, else the number of cores). Takes effect at the next call.
 #[pyfunction]
+#[pyo3(signature = (n), text_signature = "(n)")]
 pub fn set_num_threads(n: usize) -> PyResult<()> {
     if n > MAX_THREADS {
         return Err(PyValueError::new_err(format!("n must be at most {MAX_THREADS} threads (got {n})")));

@@ -1,13 +1,15 @@
 //! Workspace evaluation over a grid of foot poses: `W`, `eta`, counts and per-point maps as numpy arrays.
 
 use linkage_core::{WorkspaceMapsOut, WorkspaceSettings};
-use numpy::PyArrayDyn;
+use numpy::{PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::PyDict;
 
-use crate::convert::{clear_writeable, empty_to_fill, map_view, to_numpy_readonly};
+use crate::convert::{
+    assume_init, checked_len, clear_writeable, map_view, pair, to_numpy, to_numpy_readonly, try_uninit,
+};
 use crate::design::{linkage_of, settings_of};
 use crate::errors::to_py;
 
@@ -17,17 +19,58 @@ type Map<T> = Option<Py<PyArrayDyn<T>>>;
 /// finer grid is refused with a `ValueError` instead of exhausting memory. `maps=False` has no limit.
 const MAX_MAP_POINTS: usize = 50_000_000;
 
-fn check_map_size(grid: &linkage_core::Grid) -> PyResult<()> {
-    if grid.len() > MAX_MAP_POINTS {
+/// The number of points of `grid`, or a `ValueError` naming the size when `n_phi1 * n_phi2` overflows.
+fn grid_points(grid: &linkage_core::Grid) -> PyResult<usize> {
+    checked_len(&[grid.phi1.len, grid.phi2.len], "a grid").map_err(|_| {
+        PyValueError::new_err(format!(
+            "a grid of {} x {} points is too large (the count overflows); use a coarser step",
+            grid.phi1.len, grid.phi2.len
+        ))
+    })
+}
+
+fn check_map_size(grid: &linkage_core::Grid) -> PyResult<usize> {
+    let n = grid_points(grid)?;
+    if n > MAX_MAP_POINTS {
         return Err(PyValueError::new_err(format!(
-            "a grid of {} x {} = {} points is too large for per-point maps (at most {MAX_MAP_POINTS}); \
+            "a grid of {} x {} = {n} points is too large for per-point maps (at most {MAX_MAP_POINTS}); \
              use a coarser step, or maps=False for the summary only",
-            grid.phi1.len,
-            grid.phi2.len,
-            grid.len()
+            grid.phi1.len, grid.phi2.len
         )));
     }
-    Ok(())
+    Ok(n)
+}
+
+/// Memory for the six maps of `n` points, not initialised: a block of four float64 maps and one of two bool
+/// maps, allocated fallibly (`MemoryError` naming the size, not an abort).
+struct MapBlocks {
+    floats: Vec<std::mem::MaybeUninit<f64>>,
+    flags: Vec<std::mem::MaybeUninit<bool>>,
+}
+
+impl MapBlocks {
+    fn new(n: usize) -> PyResult<Self> {
+        Ok(Self {
+            floats: try_uninit(checked_len(&[4, n], "the float maps")?, "the workspace's float maps")?,
+            flags: try_uninit(checked_len(&[2, n], "the bool maps")?, "the workspace's bool maps")?,
+        })
+    }
+
+    /// The six maps to fill, in `WorkspaceMapsOut`'s terms.
+    fn out(&mut self, n: usize) -> WorkspaceMapsOut<'_> {
+        let [lambda, max_joint_angle, det_jx, det_jq] = split_maps(&mut self.floats, n);
+        let [real, valid] = split_maps(&mut self.flags, n);
+        WorkspaceMapsOut { real, valid, lambda, max_joint_angle, det_jx, det_jq }
+    }
+
+    /// The filled blocks.
+    ///
+    /// # Safety
+    /// Every entry must have been written (`evaluate_workspace_maps_into` returned `Ok`).
+    unsafe fn assume_init(self) -> (Vec<f64>, Vec<bool>) {
+        // SAFETY: the caller's promise.
+        unsafe { (assume_init(self.floats), assume_init(self.flags)) }
+    }
 }
 
 /// `data` as `K` consecutive maps of `n` entries each (`data` has `K n`).
@@ -54,9 +97,14 @@ fn views<T: numpy::Element, const K: usize>(
 }
 
 /// The result of `evaluate_workspace`: summary, grid axes and (unless `maps=False`) the per-point maps,
-/// each a read-only 2-D array with `phi1` along rows and `phi2` along columns.
+/// each a read-only 2-D array with `phi1` along rows and `phi2` along columns. The maps' memory is owned by
+/// an object that is not an array and has no writeable buffer, so numpy refuses to make them (or their
+/// `base`) writeable.
 #[pyclass(name = "Workspace", module = "linkage_rs", frozen)]
 pub struct PyWorkspace {
+    /// The design evaluated (a `Design` or a `Linkage`), for `to_dict()`'s `design`.
+    #[pyo3(get)]
+    design: Py<PyAny>,
     /// Workspace ratio `W = n_valid / n_total`.
     #[pyo3(get)]
     w: f64,
@@ -76,24 +124,10 @@ pub struct PyWorkspace {
     /// Valid points where `Jx` is singular.
     #[pyo3(get)]
     n_valid_singular: usize,
-    /// Half-width of the grid, degrees, when it is square and symmetric (else `None`: see `q1_deg`, `q2_deg`).
-    #[pyo3(get)]
-    range_deg: Option<f64>,
-    /// `(min, max)` of the first angle's axis (rows), degrees.
-    #[pyo3(get)]
-    q1_deg: (f64, f64),
-    /// `(min, max)` of the second angle's axis (columns), degrees.
-    #[pyo3(get)]
-    q2_deg: (f64, f64),
-    /// Grid step, degrees.
-    #[pyo3(get)]
-    step_deg: f64,
-    /// Spherical-joint limit of the joints without their own, degrees (`inf`: no limit).
-    #[pyo3(get)]
-    joint_limit_deg: f64,
-    /// The grid, whose axes become numpy arrays when first asked for (`phi1`, `phi2`): making two arrays
-    /// on every call would show next to a summary-only call.
-    grid: linkage_core::Grid,
+    /// The grid and the joint limit.
+    settings: WorkspaceSettings,
+    /// The axes become numpy arrays when first asked for (`phi1`, `phi2`): making two arrays on every call
+    /// would show next to a summary-only call.
     axes: [PyOnceLock<Py<PyArrayDyn<f64>>>; 2],
     /// Both chains have real IK (bool).
     #[pyo3(get)]
@@ -102,7 +136,7 @@ pub struct PyWorkspace {
     #[pyo3(get)]
     valid: Map<bool>,
     /// Torque ratio `lambda` (NaN where not real, `inf` where `Jx` is singular). Named with a trailing
-    /// underscore because `lambda` is a Python keyword; `to_dict()` uses the key `"lambda"`.
+    /// underscore because `lambda` is a Python keyword; `to_dict(maps=True)` uses the key `"lambda"`.
     #[pyo3(get)]
     lambda_: Map<f64>,
     /// Largest of the four spherical-joint angles, radians (NaN where not real).
@@ -116,16 +150,65 @@ pub struct PyWorkspace {
     det_jq: Map<f64>,
 }
 
+/// Degrees to 9 decimals, as the CLI prints a grid (the grid's last value carries the rounding of
+/// `min + step i`, and radians carry that of the conversion).
+fn deg9(radians: f64) -> f64 {
+    (radians.to_degrees() * 1e9).round() / 1e9
+}
+
+/// `(min, max)` of an axis, degrees.
+fn ends(a: &linkage_core::Axis) -> (f64, f64) {
+    (deg9(a.min), deg9(a.value(a.len - 1)))
+}
+
+/// The names of the six maps in `to_dict(maps=True)["maps"]` and in the pickled state, in the order of
+/// [`Maps`].
+const MAP_KEYS: [&str; 6] = ["real", "valid", "lambda", "max_joint_angle", "det_jx", "det_jq"];
+
 impl PyWorkspace {
     /// Axis `k` (0: `phi1`, 1: `phi2`) as a read-only numpy array, made once.
     fn axis(&self, py: Python<'_>, k: usize) -> PyResult<Py<PyArrayDyn<f64>>> {
         if let Some(a) = self.axes[k].get(py) {
             return Ok(a.clone_ref(py));
         }
-        let axis = if k == 0 { &self.grid.phi1 } else { &self.grid.phi2 };
+        let axis = if k == 0 { &self.settings.grid.phi1 } else { &self.settings.grid.phi2 };
         let array = to_numpy_readonly(py, axis.values(), &[axis.len]).unbind();
         Ok(self.axes[k].get_or_init(py, || array).clone_ref(py))
     }
+
+    fn grid(&self) -> &linkage_core::Grid {
+        &self.settings.grid
+    }
+
+    /// The maps in the order of [`MAP_KEYS`], as Python objects (`None` when not computed).
+    fn map_objects<'py>(&self, py: Python<'py>) -> [Option<Bound<'py, PyAny>>; 6] {
+        let b = |m: &Map<bool>| m.as_ref().map(|a| a.bind(py).clone().into_any());
+        let f = |m: &Map<f64>| m.as_ref().map(|a| a.bind(py).clone().into_any());
+        [b(&self.real), b(&self.valid), f(&self.lambda_), f(&self.max_joint_angle), f(&self.det_jx), f(&self.det_jq)]
+    }
+}
+
+/// A read-only copy of a map from a pickled state (a pickle gives back arrays that own their memory, which
+/// numpy lets anyone make writeable), with the map's shape checked.
+fn restored_map<T: numpy::Element + Copy>(obj: &Bound<'_, PyAny>, key: &str, shape: [usize; 2]) -> PyResult<Map<T>> {
+    if obj.is_none() {
+        return Ok(None);
+    }
+    let array = obj.cast::<PyArrayDyn<T>>().map_err(|_| {
+        PyValueError::new_err(format!("Workspace state: map {key:?} is not an array of the right dtype"))
+    })?;
+    let array = array.try_readonly().map_err(|e| PyValueError::new_err(format!("Workspace state: {key}: {e}")))?;
+    let view = array.as_array();
+    if view.shape() != shape {
+        return Err(PyValueError::new_err(format!(
+            "Workspace state: map {key:?} has shape {:?}, the grid {shape:?}",
+            view.shape()
+        )));
+    }
+    let n = checked_len(&shape, key)?;
+    let mut data = crate::convert::try_with_capacity(n, key)?;
+    data.extend(view.iter().copied());
+    Ok(Some(to_numpy_readonly(obj.py(), data, &shape).unbind()))
 }
 
 #[pymethods]
@@ -142,28 +225,82 @@ impl PyWorkspace {
         self.axis(py, 1)
     }
 
-    /// Everything as a plain dict (maps as numpy arrays, `None` when not computed).
-    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    /// Half-width of the grid, degrees, when it is square and symmetric (else `None`: see `q1_deg`, `q2_deg`).
+    #[getter]
+    fn range_deg(&self) -> Option<f64> {
+        let g = self.grid();
+        let symmetric = (g.phi1.min + g.phi1.value(g.phi1.len - 1)).abs() <= 1e-12 && g.phi1 == g.phi2;
+        symmetric.then(|| ends(&g.phi1).1)
+    }
+    /// `(min, max)` of the first angle's axis (rows), degrees.
+    #[getter]
+    fn q1_deg(&self) -> (f64, f64) {
+        ends(&self.grid().phi1)
+    }
+    /// `(min, max)` of the second angle's axis (columns), degrees.
+    #[getter]
+    fn q2_deg(&self) -> (f64, f64) {
+        ends(&self.grid().phi2)
+    }
+    /// Grid step, degrees.
+    #[getter]
+    fn step_deg(&self) -> f64 {
+        deg9(self.grid().phi1.step)
+    }
+    /// Spherical-joint limit of the joints without their own, degrees (`inf`: no limit).
+    #[getter]
+    fn joint_limit_deg(&self) -> f64 {
+        let limit = self.settings.joint_limit;
+        if limit.is_finite() {
+            deg9(limit)
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// The result as `linkage workspace --json` prints it: `design` (the `Design`'s or `Linkage`'s
+    /// `to_dict()`), `settings` (`q1_deg`, `q2_deg` as `[min, max]`, `step_deg`, `joint_limit_deg` (`"none"`
+    /// for no limit), `n_phi1`, `n_phi2`, and `range_deg` when the grid is square and symmetric), `w`, `eta`,
+    /// `n_valid`, `n_real`, `n_total`, `n_valid_singular`. With `maps=True` also `maps`: the axes `phi1`,
+    /// `phi2` and the maps `real`, `valid`, `lambda`, `max_joint_angle`, `det_jx`, `det_jq` (numpy arrays,
+    /// `None` when not computed), the one key the CLI does not print.
+    #[pyo3(signature = (maps = false), text_signature = "($self, maps=False)")]
+    fn to_dict<'py>(&self, py: Python<'py>, maps: bool) -> PyResult<Bound<'py, PyDict>> {
+        let g = self.grid();
+        let settings = PyDict::new(py);
+        let (q1, q2) = (ends(&g.phi1), ends(&g.phi2));
+        settings.set_item("q1_deg", [q1.0, q1.1])?;
+        settings.set_item("q2_deg", [q2.0, q2.1])?;
+        settings.set_item("step_deg", self.step_deg())?;
+        let limit = self.joint_limit_deg();
+        if limit.is_finite() {
+            settings.set_item("joint_limit_deg", limit)?;
+        } else {
+            settings.set_item("joint_limit_deg", "none")?;
+        }
+        settings.set_item("n_phi1", g.phi1.len)?;
+        settings.set_item("n_phi2", g.phi2.len)?;
+        if let Some(r) = self.range_deg() {
+            settings.set_item("range_deg", r)?;
+        }
         let d = PyDict::new(py);
+        d.set_item("design", self.design.bind(py).call_method0("to_dict")?)?;
+        d.set_item("settings", settings)?;
         d.set_item("w", self.w)?;
         d.set_item("eta", self.eta)?;
-        d.set_item("n_real", self.n_real)?;
         d.set_item("n_valid", self.n_valid)?;
+        d.set_item("n_real", self.n_real)?;
         d.set_item("n_total", self.n_total)?;
         d.set_item("n_valid_singular", self.n_valid_singular)?;
-        d.set_item("range_deg", self.range_deg)?;
-        d.set_item("q1_deg", self.q1_deg)?;
-        d.set_item("q2_deg", self.q2_deg)?;
-        d.set_item("step_deg", self.step_deg)?;
-        d.set_item("joint_limit_deg", self.joint_limit_deg)?;
-        d.set_item("phi1", self.phi1(py)?)?;
-        d.set_item("phi2", self.phi2(py)?)?;
-        d.set_item("real", self.real.as_ref().map(|a| a.clone_ref(py)))?;
-        d.set_item("valid", self.valid.as_ref().map(|a| a.clone_ref(py)))?;
-        d.set_item("lambda", self.lambda_.as_ref().map(|a| a.clone_ref(py)))?;
-        d.set_item("max_joint_angle", self.max_joint_angle.as_ref().map(|a| a.clone_ref(py)))?;
-        d.set_item("det_jx", self.det_jx.as_ref().map(|a| a.clone_ref(py)))?;
-        d.set_item("det_jq", self.det_jq.as_ref().map(|a| a.clone_ref(py)))?;
+        if maps {
+            let m = PyDict::new(py);
+            m.set_item("phi1", self.phi1(py)?)?;
+            m.set_item("phi2", self.phi2(py)?)?;
+            for (key, map) in MAP_KEYS.iter().zip(self.map_objects(py)) {
+                m.set_item(key, map)?;
+            }
+            d.set_item("maps", m)?;
+        }
         Ok(d)
     }
 
@@ -171,50 +308,83 @@ impl PyWorkspace {
         let eta = self.eta.map_or_else(|| "None".to_string(), |e| format!("{e:.6}"));
         format!(
             "Workspace(w={:.6}, eta={eta}, n_valid={}, n_real={}, n_total={}, q1_deg={:?}, q2_deg={:?}, step_deg={}, joint_limit_deg={})",
-            self.w, self.n_valid, self.n_real, self.n_total, self.q1_deg, self.q2_deg, self.step_deg, self.joint_limit_deg
+            self.w,
+            self.n_valid,
+            self.n_real,
+            self.n_total,
+            self.q1_deg(),
+            self.q2_deg(),
+            self.step_deg(),
+            self.joint_limit_deg()
         )
     }
 
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
+    /// Equal when the design, the grid and the summary are (the maps follow from them).
+    fn __eq__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<bool> {
+        let Ok(o) = other.cast::<PyWorkspace>() else { return Ok(false) };
+        let o = o.get();
+        let same = o.settings == self.settings
+            && (o.w, o.eta, o.n_real, o.n_valid, o.n_total, o.n_valid_singular)
+                == (self.w, self.eta, self.n_real, self.n_valid, self.n_total, self.n_valid_singular);
+        Ok(same && o.design.bind(py).eq(self.design.bind(py))?)
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, pyo3::types::PyTuple>,))> {
         let py = slf.py();
         let this = slf.get();
-        let d = this.to_dict(py)?;
-        let g = &this.grid;
-        d.set_item("_grid", [g.phi1.min, g.phi1.step, g.phi1.len as f64, g.phi2.min, g.phi2.step, g.phi2.len as f64])?;
-        Ok((slf.get_type().getattr("_from_state")?, (d,)))
+        let g = this.grid();
+        // A tuple of Python numbers (pickle keeps infinities and NaN, which JSON cannot) and the maps.
+        let grid =
+            (g.phi1.min, g.phi1.step, g.phi1.len, g.phi2.min, g.phi2.step, g.phi2.len, this.settings.joint_limit);
+        let summary = (this.w, this.eta, this.n_real, this.n_valid, this.n_total, this.n_valid_singular);
+        let maps = pyo3::types::PyTuple::new(py, this.map_objects(py))?;
+        let state = pyo3::types::PyTuple::new(
+            py,
+            [
+                this.design.bind(py).clone(),
+                grid.into_pyobject(py)?.into_any(),
+                summary.into_pyobject(py)?.into_any(),
+                maps.into_any(),
+            ],
+        )?;
+        Ok((slf.get_type().getattr("_from_state")?, (state,)))
     }
 
     /// Rebuild from `__reduce__`'s state.
     #[staticmethod]
-    fn _from_state(d: &Bound<'_, PyDict>) -> PyResult<Self> {
-        let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
-            d.get_item(k)?.ok_or_else(|| PyValueError::new_err(format!("Workspace state has no {k:?}")))
+    fn _from_state(state: &Bound<'_, PyAny>) -> PyResult<Self> {
+        type GridState = (f64, f64, usize, f64, f64, usize, f64);
+        type SummaryState = (f64, Option<f64>, usize, usize, usize, usize);
+        #[allow(clippy::type_complexity)]
+        let (design, grid, summary, maps): (Bound<'_, PyAny>, GridState, SummaryState, Vec<Bound<'_, PyAny>>) =
+            state.extract().map_err(|e| PyValueError::new_err(format!("not a Workspace state: {e}")))?;
+        linkage_of(&design)?;
+        let (m1, s1, n1, m2, s2, n2, joint_limit) = grid;
+        let grid = linkage_core::Grid {
+            phi1: linkage_core::Axis { min: m1, step: s1, len: n1 },
+            phi2: linkage_core::Axis { min: m2, step: s2, len: n2 },
         };
-        let g: [f64; 6] = get("_grid")?.extract()?;
-        let axis = |m: f64, s: f64, n: f64| linkage_core::Axis { min: m, step: s, len: n as usize };
-        let grid = linkage_core::Grid { phi1: axis(g[0], g[1], g[2]), phi2: axis(g[3], g[4], g[5]) };
-        let map_b = |k: &str| -> PyResult<Map<bool>> { Ok(get(k)?.extract::<Option<Py<PyArrayDyn<bool>>>>()?) };
-        let map_f = |k: &str| -> PyResult<Map<f64>> { Ok(get(k)?.extract::<Option<Py<PyArrayDyn<f64>>>>()?) };
+        if maps.len() != 6 || n1 == 0 || n2 == 0 {
+            return Err(PyValueError::new_err("not a Workspace state: it needs six maps and a grid"));
+        }
+        let shape = [n1, n2];
+        let (w, eta, n_real, n_valid, n_total, n_valid_singular) = summary;
         Ok(PyWorkspace {
-            w: get("w")?.extract()?,
-            eta: get("eta")?.extract()?,
-            n_real: get("n_real")?.extract()?,
-            n_valid: get("n_valid")?.extract()?,
-            n_total: get("n_total")?.extract()?,
-            n_valid_singular: get("n_valid_singular")?.extract()?,
-            range_deg: get("range_deg")?.extract()?,
-            q1_deg: get("q1_deg")?.extract()?,
-            q2_deg: get("q2_deg")?.extract()?,
-            step_deg: get("step_deg")?.extract()?,
-            joint_limit_deg: get("joint_limit_deg")?.extract()?,
-            grid,
+            design: design.unbind(),
+            w,
+            eta,
+            n_real,
+            n_valid,
+            n_total,
+            n_valid_singular,
+            settings: WorkspaceSettings { grid, joint_limit },
             axes: [PyOnceLock::new(), PyOnceLock::new()],
-            real: map_b("real")?,
-            valid: map_b("valid")?,
-            lambda_: map_f("lambda")?,
-            max_joint_angle: map_f("max_joint_angle")?,
-            det_jx: map_f("det_jx")?,
-            det_jq: map_f("det_jq")?,
+            real: restored_map(&maps[0], MAP_KEYS[0], shape)?,
+            valid: restored_map(&maps[1], MAP_KEYS[1], shape)?,
+            lambda_: restored_map(&maps[2], MAP_KEYS[2], shape)?,
+            max_joint_angle: restored_map(&maps[3], MAP_KEYS[3], shape)?,
+            det_jx: restored_map(&maps[4], MAP_KEYS[4], shape)?,
+            det_jq: restored_map(&maps[5], MAP_KEYS[5], shape)?,
         })
     }
 }
@@ -230,9 +400,11 @@ fn resolve_settings(
     range_deg: Option<f64>,
     step_deg: Option<f64>,
     joint_limit_deg: Option<&Bound<'_, PyAny>>,
-    q1_deg: Option<(f64, f64)>,
-    q2_deg: Option<(f64, f64)>,
+    q1_deg: Option<&Bound<'_, PyAny>>,
+    q2_deg: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<WorkspaceSettings> {
+    let q1_deg = q1_deg.map(|q| pair(q, "q1_deg")).transpose()?;
+    let q2_deg = q2_deg.map(|q| pair(q, "q2_deg")).transpose()?;
     let deg = |a: &linkage_core::Axis| (a.min.to_degrees(), a.value(a.len - 1).to_degrees());
     let step = step_deg.unwrap_or(base.grid.phi1.step.to_degrees());
     let (q1, q2) = match (range_deg, q1_deg, q2_deg) {
@@ -273,11 +445,12 @@ fn resolve_settings(
 
 /// `W`, `eta`, counts and per-point maps of a design over a grid: the square `[-range_deg, range_deg]`, or
 /// `q1_deg = (min, max)` by `q2_deg`, with step `step_deg`, joints without their own travel limited to
-/// `joint_limit_deg` (degrees, or `"none"`). Arguments not given come from the design file (a `Linkage` read
-/// from one), else the paper's: `[-25, 25]`, step 0.5, 21 degrees. With `maps=False` only the summary is
-/// computed (faster: the optimiser's objective).
+/// `joint_limit_deg` (degrees, or `"none"`). Arguments not given (`None`) come from the design file (a
+/// `Linkage` read from one), else the paper's: `[-25, 25]`, step 0.5, 21 degrees. With `maps=False` only the
+/// summary is computed (faster: the optimiser's objective).
 #[pyfunction]
-#[pyo3(signature = (design, range_deg = None, step_deg = None, joint_limit_deg = None, maps = true, q1_deg = None, q2_deg = None))]
+#[pyo3(signature = (design, range_deg = None, step_deg = None, joint_limit_deg = None, maps = true, q1_deg = None, q2_deg = None),
+    text_signature = "(design, range_deg=None, step_deg=None, joint_limit_deg=None, maps=True, q1_deg=None, q2_deg=None)")]
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate_workspace(
     py: Python<'_>,
@@ -286,37 +459,27 @@ pub fn evaluate_workspace(
     step_deg: Option<f64>,
     joint_limit_deg: Option<&Bound<'_, PyAny>>,
     maps: bool,
-    q1_deg: Option<(f64, f64)>,
-    q2_deg: Option<(f64, f64)>,
+    q1_deg: Option<&Bound<'_, PyAny>>,
+    q2_deg: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyWorkspace> {
     let linkage = linkage_of(design)?;
     let settings = resolve_settings(settings_of(design), range_deg, step_deg, joint_limit_deg, q1_deg, q2_deg)?;
     let grid = settings.grid;
     let shape = [grid.phi1.len, grid.phi2.len];
+    grid_points(&grid)?;
     let (summary, maps) = if maps {
-        check_map_size(&grid)?;
-        let n = grid.len();
-        // The maps live in two numpy blocks, one per dtype, and are views of them. Six arrays of their own,
-        // each under glibc's 128 KiB mmap threshold, can be trimmed from the heap whenever the result is
-        // freed, and the next call then faults every page back in. A block over the threshold raises it,
-        // and the trim threshold with it, when it is first freed.
-        // The kernel writes the maps straight into the blocks, which are not zeroed first.
-        // SAFETY: the blocks reach Python only if `evaluate_workspace_maps_into` succeeds, and then it has
-        // written every entry; the slices end with this block.
-        let ((floats, floats_out), (flags, flags_out)) = unsafe {
-            (empty_to_fill::<f64>(py, &[4, shape[0], shape[1]]), empty_to_fill::<bool>(py, &[2, shape[0], shape[1]]))
-        };
-        let [lambda_out, angle_out, det_jx_out, det_jq_out] = split_maps(floats_out, n);
-        let [real_out, valid_out] = split_maps(flags_out, n);
-        let out = WorkspaceMapsOut {
-            real: real_out,
-            valid: valid_out,
-            lambda: lambda_out,
-            max_joint_angle: angle_out,
-            det_jx: det_jx_out,
-            det_jq: det_jq_out,
-        };
-        let summary = py.detach(|| linkage.evaluate_workspace_maps_into(&settings, out)).map_err(to_py)?;
+        let n = check_map_size(&grid)?;
+        // The maps live in two blocks, one per dtype, and are views of them. Six arrays of their own, each
+        // under glibc's 128 KiB mmap threshold, can be trimmed from the heap whenever the result is freed,
+        // and the next call then faults every page back in. A block over the threshold raises it, and the
+        // trim threshold with it, when it is first freed. The kernel writes the maps straight into the
+        // blocks, which are not zeroed first; they are allocated fallibly (`MemoryError`, not an abort).
+        let mut blocks = MapBlocks::new(n)?;
+        let summary = py.detach(|| linkage.evaluate_workspace_maps_into(&settings, blocks.out(n))).map_err(to_py)?;
+        // SAFETY: `evaluate_workspace_maps_into` succeeded, so it wrote every entry.
+        let (floats, flags) = unsafe { blocks.assume_init() };
+        let floats = to_numpy(py, floats, &[4, shape[0], shape[1]]);
+        let flags = to_numpy(py, flags, &[2, shape[0], shape[1]]);
         let [lambda_, angle, det_jx, det_jq] = views(&floats, shape)?;
         let [real, valid] = views(&flags, shape)?;
         (summary, (real, valid, lambda_, angle, det_jx, det_jq))
@@ -324,24 +487,26 @@ pub fn evaluate_workspace(
         let summary = py.detach(|| linkage.evaluate_workspace(&settings)).map_err(to_py)?;
         (summary, (None, None, None, None, None, None))
     };
-    Ok(PyWorkspace::new(&summary, &settings, maps))
+    Ok(PyWorkspace::new(design.clone().unbind(), &summary, &settings, maps))
 }
 
 /// `evaluate_workspace(design, ..., maps=False)` of each design on one grid, across the module's threads
 /// (see `set_num_threads`), results in the designs' order: what a design sweep wants. Arguments not given
 /// come from the first design's file, else the paper's.
 #[pyfunction]
-#[pyo3(signature = (designs, range_deg = None, step_deg = None, joint_limit_deg = None, q1_deg = None, q2_deg = None))]
+#[pyo3(signature = (designs, range_deg = None, step_deg = None, joint_limit_deg = None, q1_deg = None, q2_deg = None),
+    text_signature = "(designs, range_deg=None, step_deg=None, joint_limit_deg=None, q1_deg=None, q2_deg=None)")]
 pub fn evaluate_workspaces(
     py: Python<'_>,
     designs: &Bound<'_, PyAny>,
     range_deg: Option<f64>,
     step_deg: Option<f64>,
     joint_limit_deg: Option<&Bound<'_, PyAny>>,
-    q1_deg: Option<(f64, f64)>,
-    q2_deg: Option<(f64, f64)>,
+    q1_deg: Option<&Bound<'_, PyAny>>,
+    q2_deg: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Vec<PyWorkspace>> {
     let mut linkages = Vec::new();
+    let mut objects = Vec::new();
     let mut base = None;
     for (i, design) in designs.try_iter()?.enumerate() {
         let design = design?;
@@ -350,44 +515,42 @@ pub fn evaluate_workspaces(
             let message = e.value(py).to_string();
             PyErr::from_type(e.get_type(py), format!("designs[{i}]: {message}"))
         })?);
+        objects.push(design.unbind());
     }
     let base = base.unwrap_or_else(WorkspaceSettings::paper);
     let settings = resolve_settings(base, range_deg, step_deg, joint_limit_deg, q1_deg, q2_deg)?;
+    grid_points(&settings.grid)?;
     let summaries = py
         .detach(|| crate::threads::install(|| linkage_core::evaluate_workspaces(&linkages, &settings)))
         .map_err(to_py)?;
-    Ok(summaries.iter().map(|s| PyWorkspace::new(s, &settings, (None, None, None, None, None, None))).collect())
+    Ok(objects
+        .into_iter()
+        .zip(&summaries)
+        .map(|(d, s)| PyWorkspace::new(d, s, &settings, (None, None, None, None, None, None)))
+        .collect())
 }
 
 /// The six maps of a [`PyWorkspace`]: real, valid, lambda, largest joint angle, det Jx, det Jq.
 type Maps = (Map<bool>, Map<bool>, Map<f64>, Map<f64>, Map<f64>, Map<f64>);
 
 impl PyWorkspace {
-    /// The result object of `summary` on `settings`.
-    fn new(summary: &linkage_core::WorkspaceSummary, settings: &WorkspaceSettings, maps: Maps) -> Self {
+    /// The result object of `summary` of `design` on `settings`.
+    fn new(
+        design: Py<PyAny>,
+        summary: &linkage_core::WorkspaceSummary,
+        settings: &WorkspaceSettings,
+        maps: Maps,
+    ) -> Self {
         let (real, valid, lambda_, max_joint_angle, det_jx, det_jq) = maps;
-        let grid = settings.grid;
-        // Degrees to 1e-9: the grid's last value carries the rounding of `min + step i`.
-        let deg = |x: f64| (x.to_degrees() * 1e9).round() / 1e9;
-        let ends = |a: &linkage_core::Axis| (deg(a.min), deg(a.value(a.len - 1)));
-        let (q1_deg, q2_deg) = (ends(&grid.phi1), ends(&grid.phi2));
-        let symmetric = (grid.phi1.min + grid.phi1.value(grid.phi1.len - 1)).abs() <= 1e-12 && grid.phi1 == grid.phi2;
-        let range_deg = symmetric.then_some(q1_deg.1);
-        let step_deg = grid.phi1.step.to_degrees();
-        let joint_limit_deg = settings.joint_limit.to_degrees();
         PyWorkspace {
+            design,
             w: summary.w,
             eta: summary.eta,
             n_real: summary.n_real,
             n_valid: summary.n_valid,
             n_total: summary.n_total,
             n_valid_singular: summary.n_valid_singular,
-            range_deg,
-            q1_deg,
-            q2_deg,
-            step_deg,
-            joint_limit_deg,
-            grid,
+            settings: *settings,
             axes: [PyOnceLock::new(), PyOnceLock::new()],
             real,
             valid,
@@ -402,7 +565,7 @@ impl PyWorkspace {
 /// The real-solution region (paper Fig. 4, light region): `(phi1 (n1,), phi2 (n2,), real (n1, n2) bool)`,
 /// axes in radians, `True` where both chains have real IK.
 #[pyfunction]
-#[pyo3(signature = (design, range_deg = 90.0, step_deg = 1.0))]
+#[pyo3(signature = (design, range_deg = 90.0, step_deg = 1.0), text_signature = "(design, range_deg=90.0, step_deg=1.0)")]
 #[allow(clippy::type_complexity)]
 pub fn real_region<'py>(
     py: Python<'py>,
@@ -412,11 +575,19 @@ pub fn real_region<'py>(
 ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<bool>>)> {
     let linkage = linkage_of(design)?;
     let grid = linkage_core::Grid::square_degrees(range_deg, step_deg).map_err(to_py)?;
-    check_map_size(&grid)?;
-    let real = py.detach(|| linkage.real_region(&grid)).map_err(to_py)?;
+    let n = check_map_size(&grid)?;
+    // `Linkage::real_region` is the `real` map of the workspace maps at a 90 degree joint limit, in memory of
+    // its own (an abort when it cannot be had): the same evaluation here, into memory allocated fallibly.
+    let settings = WorkspaceSettings { grid, joint_limit: std::f64::consts::FRAC_PI_2 };
+    let mut blocks = MapBlocks::new(n)?;
+    py.detach(|| linkage.evaluate_workspace_maps_into(&settings, blocks.out(n))).map_err(to_py)?;
+    // SAFETY: `evaluate_workspace_maps_into` succeeded, so it wrote every entry.
+    let (_, mut flags) = unsafe { blocks.assume_init() };
+    flags.truncate(n); // the `real` map comes first
+    let (phi1, phi2) = (grid.phi1.values(), grid.phi2.values());
     Ok((
-        crate::convert::to_numpy(py, grid.phi1.values(), &[grid.phi1.len]),
-        crate::convert::to_numpy(py, grid.phi2.values(), &[grid.phi2.len]),
-        crate::convert::to_numpy(py, real, &[grid.phi1.len, grid.phi2.len]),
+        to_numpy(py, phi1, &[grid.phi1.len]),
+        to_numpy(py, phi2, &[grid.phi2.len]),
+        to_numpy(py, flags, &[grid.phi1.len, grid.phi2.len]),
     ))
 }

@@ -95,8 +95,6 @@ def test_array_likes_are_accepted():
         (np.zeros((2, 2), dtype=complex), "real numbers"),
         (np.array([["a", "b"]]), "real numbers"),
         ([[0.0, 1.0], [0.0]], "sequence"),
-        (np.array([[0.0, 0.0], [np.nan, 0.0]]), r"phi\[1\] contains NaN"),
-        (np.array([[0.0, np.inf]]), r"phi\[0\] contains NaN or infinity"),
     ],
 )
 @pytest.mark.parametrize("func", [lr.ik, lr.jacobian, lr.joint_angles, lr.torque_ratio])
@@ -117,8 +115,9 @@ def test_pair_functions_check_both_inputs():
     d = lr.Design.preset("paper-2")
     with pytest.raises(ValueError, match="same number of rows"):
         lr.closure_residuals(d, np.zeros((3, 2)), np.zeros((2, 2)))
-    with pytest.raises(ValueError, match=r"alpha\[1\]"):
-        lr.closure_jacobians(d, np.zeros((2, 2)), np.array([[0.0, 0.0], [0.0, np.nan]]))
+    # A NaN in either input makes that row NaN (test_issue_items.py), not an exception.
+    jx, jq = lr.closure_jacobians(d, np.zeros((2, 2)), np.array([[0.0, 0.0], [0.0, np.nan]]))
+    assert np.isfinite(jx[0]).all() and np.isnan(jx[1]).all() and np.isnan(jq[1]).all()
 
 
 def test_extreme_values_are_errors_not_panics():

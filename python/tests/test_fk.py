@@ -129,7 +129,7 @@ def test_fk_options_and_errors():
     d = lr.Design.preset("paper-2")
     alpha = lr.ik(d, np.radians([[5.0, -10.0], [12.0, 8.0]]))[0]
     phi, ok, it, res = lr.fk(d, alpha, full_output=True)
-    # Newton reports the residual before its last step (SPEC: the returned pose is closer still).
+    # The residual is measured at the pose returned (test_issue_items.py checks it against closure_residuals).
     assert it.dtype == np.int64 and (it >= 1).all() and (res < 1e-4).all()
     warm, ok_w, it_w, _ = lr.fk(d, alpha, start=lr.fk(d, alpha)[0], full_output=True)
     assert ok_w.all() and (it_w <= it).all()
@@ -137,10 +137,11 @@ def test_fk_options_and_errors():
         lr.fk(d, alpha, "bisection")
     with pytest.raises(ValueError, match="one row per row"):
         lr.fk(d, alpha, start=np.zeros((3, 2)))
-    with pytest.raises(ValueError, match=r"alpha\[0\]"):
-        lr.fk(d, [[np.nan, 0.0]])
-    with pytest.raises(ValueError, match=r"start\[1\]"):
-        lr.fk(d, alpha, start=[[0.0, 0.0], [np.inf, 0.0]])
+    # NaN or infinity in alpha or start: that row fails (NaN, False, -1), the others are solved.
+    phi_nan, ok_nan = lr.fk(d, [[np.nan, 0.0]])
+    assert not ok_nan[0] and np.isnan(phi_nan).all()
+    phi_s, ok_s, it_s, res_s = lr.fk(d, alpha, start=[[0.0, 0.0], [np.inf, 0.0]], full_output=True)
+    assert ok_s.tolist() == [True, False] and it_s[1] == -1 and np.isnan(res_s[1]) and np.isnan(phi_s[1]).all()
     with pytest.raises(ValueError, match="tolerance"):
         lr.fk(d, alpha, "exact", tolerance=1e-9)
     with pytest.raises(lr.LinkageError):

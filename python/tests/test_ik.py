@@ -117,7 +117,7 @@ def test_presets_neutral_is_zero(name):
 
 def test_many_blocks_match_one_block_and_report_the_first_bad_row():
     """More rows than one parallel block (4096): the pool path gives the numbers of the one-block path
-    (and of numpy), and a NaN far into the array is reported by its own row index."""
+    (and of numpy), and a NaN far into the array fails that row alone."""
     a, b, c, l2 = 60.0, 68.4, 3.0, 62.0
     d = lr.Design(a, c, l2, b=b)
     n = 3 * 4096 + 17
@@ -135,7 +135,14 @@ def test_many_blocks_match_one_block_and_report_the_first_bad_row():
     bad = phi.copy()
     bad[9000, 1] = np.nan
     bad[12000, 0] = np.inf
-    with pytest.raises(ValueError, match=r"phi\[9000\] contains NaN"):
-        lr.ik(d, bad)
-    with pytest.raises(ValueError, match=r"phi\[9000\] contains NaN"):
-        lr.jacobian(d, bad)
+    # Non-finite rows far into the array (inside a block of the pool path) fail alone: NaN and False; every
+    # other row is the clean array's.
+    alpha_bad, ok_bad = lr.ik(d, bad)
+    keep = np.ones(n, bool)
+    keep[[9000, 12000]] = False
+    assert not ok_bad[9000] and not ok_bad[12000] and np.isnan(alpha_bad[[9000, 12000]]).all()
+    np.testing.assert_array_equal(alpha_bad[keep], alpha[keep])
+    np.testing.assert_array_equal(ok_bad[keep], ok[keep])
+    jac_bad = lr.jacobian(d, bad)
+    assert np.isnan(jac_bad[[9000, 12000]]).all()
+    np.testing.assert_array_equal(jac_bad[keep], jac[keep])

@@ -26,7 +26,7 @@ def test_optimize_result_is_feasible_and_optimal_enough():
     assert o.eta <= lr.evaluate_workspace(lr.Design.preset("paper-2")).eta + 1e-12
     d_ = o.to_dict()
     json.dumps(d_)
-    assert d_["feasible"] and d_["best"]["eta"] == o.eta and len(d_["starts"]) == 2
+    assert d_["best"]["feasible"] and d_["best"]["eta"] == o.eta and len(d_["starts"]) == 2
     assert "Optimum(a=" in repr(o)
 
 

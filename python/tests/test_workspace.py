@@ -132,9 +132,9 @@ def test_maps_are_read_only_and_summary_only_mode():
     quick = lr.evaluate_workspace(d, maps=False)
     assert (quick.w, quick.eta, quick.n_valid, quick.n_real) == (ws.w, ws.eta, ws.n_valid, ws.n_real)
     assert quick.real is None and quick.lambda_ is None
-    d_ = ws.to_dict()
-    assert set(d_) >= {"w", "eta", "lambda", "valid", "real", "phi1", "phi2", "det_jx", "det_jq", "max_joint_angle"}
-    assert d_["lambda"] is not None and "Workspace(w=" in repr(ws)
+    d_ = ws.to_dict(maps=True)
+    assert set(d_["maps"]) == {"lambda", "valid", "real", "phi1", "phi2", "det_jx", "det_jq", "max_joint_angle"}
+    assert d_["maps"]["lambda"] is ws.lambda_ and "maps" not in ws.to_dict() and "Workspace(w=" in repr(ws)
 
 
 def test_real_region_is_figure_4_grid():

@@ -2,15 +2,19 @@
 
 Radians and millimetres throughout. Each vectorised function takes a design (a :class:`Design` or a
 general :class:`Linkage`) and an ``(N, 2)`` array of poses, and returns numpy arrays with one row per
-pose; rows where the quantity does not exist (unreachable pose, singular Jacobian) are NaN, never an
-exception. Inputs may be any array-like of real numbers (lists, int or float32 arrays, views): they are
-converted to C-contiguous float64 here; complex, string or object arrays, a wrong shape, NaN or
-infinity raise ``ValueError``. Errors of the model raise :class:`LinkageError` (a ``ValueError``).
+pose; rows where the quantity does not exist (unreachable pose, singular Jacobian, a row with NaN or
+infinity such as ``fk`` returns for a pose it could not solve) are NaN (and False in the ``ok`` flags),
+never an exception, so that ``ik(d, fk(d, alpha)[0])`` carries a failed row through. Inputs may be any
+array-like of real numbers (lists, int or float32 arrays, views): they are converted to C-contiguous
+float64 here; complex, string or object arrays or a wrong shape raise ``ValueError``; so does NaN or
+infinity where a whole input must be finite (``optimize``'s ``cover``). Errors of the model raise
+:class:`LinkageError` (a ``ValueError``); an output too large for memory raises ``MemoryError``.
 
 The heavy work runs in Rust (linkage-core) without the GIL. Batch calls (``ik`` and the other per-pose
 functions, ``evaluate_workspaces``, ``optimize``, ``pareto``) run in parallel on the module's threads:
-``set_num_threads(n)`` sets how many (default: ``RAYON_NUM_THREADS``, else the number of cores); they also
-work in a process made by ``fork``. One design's ``evaluate_workspace`` runs on the calling thread.
+``set_num_threads(n)`` sets how many (default: ``RAYON_NUM_THREADS`` up to the number of cores, else the
+number of cores); they also work in a process made by ``fork``. Small batches, and one design's
+``evaluate_workspace``, run on the calling thread.
 
 >>> import numpy as np, linkage_rs as lr
 >>> d = lr.Design(a=60, c=3, l2=62)
@@ -23,6 +27,7 @@ work in a process made by ``fork``. One design's ``evaluate_workspace`` runs on 
 
 from __future__ import annotations
 
+import inspect
 from typing import Any
 
 import numpy as np
@@ -96,7 +101,8 @@ def ik(design: Design | Linkage, phi: Any) -> tuple[np.ndarray, np.ndarray]:
 
     Returns ``(alpha (N, 2), reachable (N,) bool)``: servo angles in the design's firmware convention
     (``servo_sign * alpha + servo_zero`` of its design file; the model's angles for the paper's designs).
-    Unreachable rows are NaN in ``alpha``. Every function that takes or returns servo angles (``fk``,
+    Unreachable rows, and rows with NaN or infinity, are NaN in ``alpha`` and False in ``reachable``.
+    Every function that takes or returns servo angles (``fk``,
     ``closure_*``, ``jacobian``) uses the same convention.
     """
     return _linkage_rs.ik(design, _as_float64(phi, "phi"))
@@ -172,7 +178,8 @@ def fk(
     ``max_iterations`` tune ``"newton"`` and ``"lm"``.
 
     Returns ``(phi (N, 2), ok (N,) bool)``; with ``full_output=True`` also ``iterations (N,)`` (-1 where
-    failed) and ``residual (N,)`` (larger rod-length error, mm). Failed rows are NaN and False.
+    failed) and ``residual (N,)`` (larger rod-length error, mm, at the pose returned). Failed rows, and rows
+    of ``alpha`` or ``start`` with NaN or infinity, are NaN and False.
     """
     start_arr = None if start is None else _as_float64(start, "start")
     return _linkage_rs.fk(
@@ -198,11 +205,11 @@ def fk_modes(design: Design | Linkage, alpha: Any) -> tuple[np.ndarray, np.ndarr
 
 def optimize(w_min: float | None = None, *, cover: Any = None, **options: Any) -> Optimum:
     """Minimise ``eta`` over ``(A, C, L2)`` subject to ``W >= w_min`` and/or every pose of ``cover``
-    (``(N, 2)`` radians, e.g. a gait) being valid; as ``linkage optimize``.
+    (``(N, 2)`` radians, e.g. a gait, at least one pose) being valid; as ``linkage optimize``.
 
-    Options (defaults as the CLI): ``bounds_a=(40, 60)``, ``bounds_c=(0, 20)``, ``bounds_l2=(30, 70)``
-    (mm), ``b=68.4``, ``range_deg=25``, ``step_deg=0.5``, ``joint_limit_deg=21``, ``starts=8``, ``seed=1``, ``max_evaluations``
-    (per start, the CLI's default). Deterministic for a seed; runs without the GIL.
+    Options (defaults as the CLI, shown in the signature): ``bounds_a``, ``bounds_c``, ``bounds_l2`` (mm,
+    any sequence of two numbers), ``b``, ``range_deg``, ``step_deg``, ``joint_limit_deg``, ``starts``,
+    ``seed``, ``max_evaluations`` (per start). Deterministic for a seed; runs without the GIL.
     """
     cover_arr = None if cover is None else _as_float64(cover, "cover")
     return _linkage_rs.optimize(w_min, cover=cover_arr, **options)
@@ -216,3 +223,10 @@ def pareto(w_mins: Any = None, *, cover: Any = None, **options: Any) -> ParetoFr
     w = None if w_mins is None else [float(v) for v in np.asarray(w_mins, dtype=np.float64).ravel()]
     cover_arr = None if cover is None else _as_float64(cover, "cover")
     return _linkage_rs.pareto(w, cover=cover_arr, **options)
+
+
+# The wrappers forward their options to the native functions: show the native signatures, whose defaults are
+# the real ones (the wrappers' own would be ``**options``).
+optimize.__signature__ = inspect.signature(_linkage_rs.optimize)  # type: ignore[attr-defined]
+pareto.__signature__ = inspect.signature(_linkage_rs.pareto)  # type: ignore[attr-defined]
+servo_loads.__signature__ = inspect.signature(_linkage_rs.servo_loads)  # type: ignore[attr-defined]

@@ -87,22 +87,8 @@ def _workspace(parser: argparse.ArgumentParser, args: argparse.Namespace) -> Non
         design = Design(args.a, args.c, args.l2, b=args.b)
     ws = evaluate_workspace(design, args.range, args.step, args.joint_limit, maps=False)
     if args.json:
-        out = {
-            "design": design.to_dict(),
-            "settings": {
-                "range_deg": args.range,
-                "step_deg": args.step,
-                "joint_limit_deg": args.joint_limit,
-                "n_phi1": len(ws.phi1),
-                "n_phi2": len(ws.phi2),
-            },
-            "w": ws.w,
-            "eta": ws.eta,
-            "n_valid": ws.n_valid,
-            "n_real": ws.n_real,
-            "n_total": ws.n_total,
-            "n_valid_singular": ws.n_valid_singular,
-        }
+        # The CLI's schema, from the one place that builds it.
+        out = ws.to_dict()
         print(json.dumps(out))
         return
     n1, n2 = len(ws.phi1), len(ws.phi2)

@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 import os
-from typing import Any, Iterable, Literal
+from typing import Any, Iterable, Literal, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -18,6 +18,8 @@ JOINT_LIMIT_TOLERANCE: float
 F64 = npt.NDArray[np.float64]
 Bool = npt.NDArray[np.bool_]
 Vec3 = tuple[float, float, float]
+# Any sequence of two numbers (tuple, list, numpy array): bounds and axis ranges.
+Pair = Union[Sequence[float], npt.NDArray[np.floating[Any]], npt.NDArray[np.integer[Any]]]
 
 class LinkageError(ValueError):
     """An error of the linkage model (invalid parameter, no assembly at the neutral pose, invalid grid, ...)."""
@@ -26,7 +28,8 @@ class Chain:
     """One servo-crank-rod chain, shank frame, mm: servo axis through ``s`` along ``n``, crank ``r`` at
     ``alpha = 0``, foot joint ``p`` (foot frame), rod length ``l``."""
 
-    def __init__(self, s: Any, n: Any, r: Any, p: Any, l: float) -> None: ...
+    def __init__(self, s: Any, n: Any, r: Any, p: Any, l: float) -> None:
+        """``s``, ``n``, ``r``, ``p``: any sequence of three numbers. Pickles; equal to what it was built from."""
     @property
     def s(self) -> Vec3: ...
     @property
@@ -68,7 +71,7 @@ class Linkage:
         timestep: float = 0.0005,
     ) -> str:
         """The linkage as a MuJoCo model (MJCF): a closed loop; names in docs/mujoco.md."""
-    def mirrored(self, normal: tuple[float, float, float]) -> Linkage:
+    def mirrored(self, normal: Any) -> Linkage:
         """The mirror image in the plane through the origin with this normal (left leg to right leg)."""
     @property
     def chain1(self) -> Chain:
@@ -122,8 +125,12 @@ class DesignProblem:
     def solve(self) -> dict[str, Any]: ...
 
 class Workspace:
-    """Result of ``evaluate_workspace``; maps are read-only ``(n_phi1, n_phi2)`` arrays, ``None`` with ``maps=False``."""
+    """Result of ``evaluate_workspace``; maps are read-only ``(n_phi1, n_phi2)`` arrays, ``None`` with ``maps=False``.
+    Neither the maps nor their ``base`` can be made writeable. Pickles (maps included)."""
 
+    @property
+    def design(self) -> Design | Linkage:
+        """The design evaluated."""
     @property
     def w(self) -> float: ...
     @property
@@ -166,10 +173,16 @@ class Workspace:
     def det_jx(self) -> F64 | None: ...
     @property
     def det_jq(self) -> F64 | None: ...
-    def to_dict(self) -> dict[str, Any]: ...
+    def to_dict(self, maps: bool = False) -> dict[str, Any]:
+        """As ``linkage workspace --json``: ``design`` (the design's ``to_dict()``), ``settings`` (``q1_deg``,
+        ``q2_deg`` as ``[min, max]``, ``step_deg``, ``joint_limit_deg`` (``"none"`` for no limit), ``n_phi1``,
+        ``n_phi2``, ``range_deg`` when square and symmetric), ``w``, ``eta``, ``n_valid``, ``n_real``,
+        ``n_total``, ``n_valid_singular``. ``maps=True`` adds ``maps``: ``phi1``, ``phi2``, ``real``, ``valid``,
+        ``lambda``, ``max_joint_angle``, ``det_jx``, ``det_jq`` (``None`` when not computed)."""
 
 def ik(design: Design | Linkage, phi: F64) -> tuple[F64, Bool]:
-    """Servo angles in the design's firmware convention."""
+    """Servo angles in the design's firmware convention. Rows with NaN or infinity give NaN and False, as in
+    every per-pose function (jacobian, joint_angles, torque_ratio, closure_*, fk, fk_modes)."""
 def jacobian(design: Design | Linkage, phi: F64) -> F64: ...
 def joint_angles(design: Design | Linkage, phi: F64) -> F64: ...
 def torque_ratio(design: Design | Linkage, phi: F64) -> F64: ...
@@ -181,8 +194,8 @@ def evaluate_workspace(
     step_deg: float | None = None,
     joint_limit_deg: float | Literal["none"] | None = None,
     maps: bool = True,
-    q1_deg: tuple[float, float] | None = None,
-    q2_deg: tuple[float, float] | None = None,
+    q1_deg: Pair | None = None,
+    q2_deg: Pair | None = None,
 ) -> Workspace:
     """Arguments not given come from the design file, else the paper's grid ([-25, 25], step 0.5, 21 deg)."""
 def evaluate_workspaces(
@@ -190,8 +203,8 @@ def evaluate_workspaces(
     range_deg: float | None = None,
     step_deg: float | None = None,
     joint_limit_deg: float | Literal["none"] | None = None,
-    q1_deg: tuple[float, float] | None = None,
-    q2_deg: tuple[float, float] | None = None,
+    q1_deg: Pair | None = None,
+    q2_deg: Pair | None = None,
 ) -> list[Workspace]: ...
 def servo_loads(
     design: Design | Linkage,
@@ -249,7 +262,7 @@ def fk(
 def fk_modes(design: Design | Linkage, alpha: F64) -> tuple[F64, npt.NDArray[np.int64]]: ...
 
 class Optimum:
-    """Result of ``optimize``."""
+    """Result of ``optimize``. Pickles (infinities and NaN included) and compares with ``==``."""
 
     @property
     def feasible(self) -> bool: ...
@@ -265,10 +278,12 @@ class Optimum:
     def closest(self) -> Design | None: ...
     @property
     def evaluations(self) -> int: ...
-    def to_dict(self) -> dict[str, Any]: ...
+    def to_dict(self) -> dict[str, Any]:
+        """The serde serialisation of linkage-opt's ``DesignOptimum``: ``best``, ``closest``, ``evaluations``,
+        ``starts`` (non-finite numbers are ``None``, as in JSON)."""
 
 class ParetoFront:
-    """Result of ``pareto``: one ``Optimum`` per ``W_min``, ascending."""
+    """Result of ``pareto``: one ``Optimum`` per ``W_min``, ascending. Pickles and compares with ``==``."""
 
     @property
     def w_min(self) -> F64: ...
@@ -279,35 +294,36 @@ class ParetoFront:
     @property
     def rows(self) -> list[Optimum]: ...
     def __len__(self) -> int: ...
-    def to_dict(self) -> dict[str, Any]: ...
+    def to_dict(self) -> dict[str, Any]:
+        """``{"rows": [{"w_min": float, "optimum": <Optimum.to_dict()>}, ...]}``."""
 
 def optimize(
     w_min: float | None = None,
     *,
     cover: F64 | None = None,
-    bounds_a: tuple[float, float] = (40.0, 60.0),
-    bounds_c: tuple[float, float] = (0.0, 20.0),
-    bounds_l2: tuple[float, float] = (30.0, 70.0),
+    bounds_a: Pair | None = (40.0, 60.0),
+    bounds_c: Pair | None = (0.0, 20.0),
+    bounds_l2: Pair | None = (30.0, 70.0),
     b: float = 68.4,
     range_deg: float = 25.0,
     step_deg: float = 0.5,
     joint_limit_deg: float = 21.0,
     starts: int = 8,
     seed: int = 1,
-    max_evaluations: int = ...,
+    max_evaluations: int = 400,
 ) -> Optimum: ...
 def pareto(
     w_mins: list[float] | None = None,
     *,
     cover: F64 | None = None,
-    bounds_a: tuple[float, float] = (40.0, 60.0),
-    bounds_c: tuple[float, float] = (0.0, 20.0),
-    bounds_l2: tuple[float, float] = (30.0, 70.0),
+    bounds_a: Pair | None = (40.0, 60.0),
+    bounds_c: Pair | None = (0.0, 20.0),
+    bounds_l2: Pair | None = (30.0, 70.0),
     b: float = 68.4,
     range_deg: float = 25.0,
     step_deg: float = 0.5,
     joint_limit_deg: float = 21.0,
     starts: int = 8,
     seed: int = 1,
-    max_evaluations: int = ...,
+    max_evaluations: int = 400,
 ) -> ParetoFront: ...
