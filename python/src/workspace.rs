@@ -367,6 +367,7 @@ impl PyWorkspace {
         if maps.len() != 6 || n1 == 0 || n2 == 0 {
             return Err(PyValueError::new_err("not a Workspace state: it needs six maps and a grid"));
         }
+        grid_points(&grid)?;
         let shape = [n1, n2];
         let (w, eta, n_real, n_valid, n_total, n_valid_singular) = summary;
         Ok(PyWorkspace {
