@@ -1,8 +1,9 @@
 //! The native module `linkage_rs._linkage_rs`: numpy in, numpy out, every number from linkage-core.
 //!
 //! Heavy calls release the GIL; parallel ones run on the module's rayon pool (`threads`). Bad arrays
-//! (wrong dtype, shape, NaN or infinity) raise `ValueError`; errors of the model raise `LinkageError` (a
-//! `ValueError` subclass). The Python package `linkage_rs` wraps these functions to accept any array-like.
+//! (wrong dtype or shape) raise `ValueError`; a row with NaN or infinity is a row without a result (NaN,
+//! flag False); outputs too large for memory raise `MemoryError`; errors of the model raise `LinkageError`
+//! (a `ValueError` subclass). The Python package `linkage_rs` wraps these functions to accept any array-like.
 
 mod convert;
 mod design;
