@@ -87,8 +87,11 @@ def _workspace(parser: argparse.ArgumentParser, args: argparse.Namespace) -> Non
         design = Design(args.a, args.c, args.l2, b=args.b)
     ws = evaluate_workspace(design, args.range, args.step, args.joint_limit, maps=False)
     if args.json:
-        # The CLI's schema, from the one place that builds it.
+        # The CLI's schema, from the one place that builds it. JSON has no infinity: a singular valid pose's
+        # eta is null, as serde_json writes it.
         out = ws.to_dict()
+        if out["eta"] is not None and not math.isfinite(out["eta"]):
+            out["eta"] = None
         print(json.dumps(out))
         return
     n1, n2 = len(ws.phi1), len(ws.phi2)
