@@ -13,6 +13,11 @@ create_exception!(
 );
 
 /// The Python exception of a linkage-core error, with its message.
+/// `MemoryError` when memory ran out, `KeyboardInterrupt` for a stopped call.
 pub fn to_py(e: linkage_core::LinkageError) -> PyErr {
-    LinkageError::new_err(e.to_string())
+    match e {
+        linkage_core::LinkageError::OutOfMemory { .. } => pyo3::exceptions::PyMemoryError::new_err(e.to_string()),
+        linkage_core::LinkageError::Interrupted => pyo3::exceptions::PyKeyboardInterrupt::new_err(e.to_string()),
+        e => LinkageError::new_err(e.to_string()),
+    }
 }

@@ -110,16 +110,6 @@ pub fn fit_polynomial(
     Ok(PyPolynomialFit { inner })
 }
 
-/// The larger rod-length error `|eq_k| / (2 l_k)` (mm) at the pose `phi` for model servo angles `alpha`:
-/// measured at the pose returned, not taken from the solver's report (Newton's is that of the iterate
-/// before its last step).
-fn rod_error(linkage: &linkage_core::Linkage, phi: FootAngles, alpha: ServoAngles) -> f64 {
-    let [eq1, eq2] = linkage.closure_residuals(phi, alpha);
-    // `eq1` is the chain of alpha2 (chain 2), `eq2` that of alpha1 (chain 1).
-    let [c1, c2] = linkage.chains();
-    (eq1.abs() / (2.0 * c2.spec().l)).max(eq2.abs() / (2.0 * c1.spec().l))
-}
-
 /// Run one solver over the rows: `[phi1, phi2, iterations, residual]` per row, undefined when it fails or
 /// when the row (or its start) has NaN or infinity.
 fn solve_rows<S: FkSolver + Sync>(
@@ -153,8 +143,9 @@ fn solve_rows<S: FkSolver + Sync>(
             // The servo angles come in the firmware's convention.
             let model = linkage.from_firmware(ServoAngles::new(al[0], al[1]));
             match solver.solve(model, st) {
-                Ok(FkSolution { phi, iterations, .. }) => {
-                    RowOut::Value([phi.phi1, phi.phi2, iterations as f64, rod_error(linkage, phi, model)])
+                // The core measures the residual at the pose it returns.
+                Ok(FkSolution { phi, iterations, residual }) => {
+                    RowOut::Value([phi.phi1, phi.phi2, iterations as f64, residual])
                 }
                 Err(_) => RowOut::Undefined,
             }

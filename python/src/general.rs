@@ -109,38 +109,13 @@ impl PyDesignProblem {
     /// `active_bounds`, `evaluations`, `iterations`, `method`, `interrupted` and `design` (the optimum's design
     /// file as a dict). Ctrl-C stops the run after the current generation and returns the best design so far.
     fn solve<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        use std::sync::atomic::{AtomicBool, Ordering};
-        // The run goes on the module's pool; this thread waits for it and checks for Ctrl-C in between (Python
-        // delivers signals to the main thread only). On Ctrl-C the run stops after its current generation.
-        let stop = AtomicBool::new(false);
-        let (tx, rx) = std::sync::mpsc::channel();
-        // Behind a mutex so that the waits, without the GIL, may borrow it (a receiver alone is not `Sync`).
-        let rx = std::sync::Mutex::new(rx);
-        let result = std::thread::scope(|scope| {
-            scope.spawn(|| {
-                let r = crate::threads::install(|| self.inner.solve(|_, _, _| stop.load(Ordering::SeqCst)));
-                let _ = tx.send(r);
-            });
-            loop {
-                let wait = || {
-                    rx.lock().map_or(Err(std::sync::mpsc::RecvTimeoutError::Disconnected), |r| {
-                        r.recv_timeout(std::time::Duration::from_millis(50))
-                    })
-                };
-                match py.detach(wait) {
-                    Ok(r) => break r,
-                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
-                        if py.check_signals().is_err() {
-                            stop.store(true, Ordering::SeqCst);
-                        }
-                    }
-                    Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
-                        break Err(linkage_opt::OptError::NoFiniteValue { evaluations: 0 })
-                    }
-                }
-            }
-        })
-        .map_err(opt_err)?;
+        use std::sync::atomic::Ordering;
+        // The run goes on the module's pool; Ctrl-C stops it after its current generation, and the best design
+        // so far is the answer (the signal is not raised again).
+        let (result, _signal) = crate::threads::interruptible(py, |stop| {
+            crate::threads::install(|| self.inner.solve(|_, _, _| stop.load(Ordering::SeqCst)))
+        });
+        let result = result        .map_err(opt_err)?;
         to_py_obj(py, &result)
     }
 }

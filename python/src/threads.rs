@@ -108,3 +108,48 @@ pub fn set_num_threads(n: usize) -> PyResult<()> {
 pub fn get_num_threads() -> usize {
     pool().map_or(1, |pool| pool.current_num_threads())
 }
+
+/// Grids at least this large run interruptibly (a helper thread per call costs tens of microseconds, a
+/// fraction of such a call).
+pub const INTERRUPTIBLE_POSES: usize = 1 << 20;
+
+/// Run `f` on a scoped thread without the GIL while this thread checks for Ctrl-C every 50 ms (Python
+/// delivers signals to the main thread only). On a signal `stop` is set, `f` is expected to return soon, and
+/// the signal's exception comes back beside `f`'s result for the caller to raise or swallow.
+pub fn interruptible<R: Send>(
+    py: Python<'_>,
+    f: impl FnOnce(&std::sync::atomic::AtomicBool) -> R + Send,
+) -> (R, Option<PyErr>) {
+    use std::sync::atomic::AtomicBool;
+    use std::sync::mpsc::RecvTimeoutError;
+    let stop = AtomicBool::new(false);
+    let (tx, rx) = std::sync::mpsc::channel();
+    // Behind a mutex so that the waits, without the GIL, may borrow it (a receiver alone is not `Sync`).
+    let rx = Mutex::new(rx);
+    let mut signal = None;
+    let result = std::thread::scope(|scope| {
+        let worker = scope.spawn(|| {
+            let r = f(&stop);
+            let _ = tx.send(());
+            r
+        });
+        loop {
+            let wait = || {
+                rx.lock().map_or(Err(RecvTimeoutError::Disconnected), |r| {
+                    r.recv_timeout(std::time::Duration::from_millis(50))
+                })
+            };
+            match py.detach(wait) {
+                Err(RecvTimeoutError::Timeout) => {
+                    if let Err(e) = py.check_signals() {
+                        stop.store(true, Ordering::SeqCst);
+                        signal.get_or_insert(e);
+                    }
+                }
+                _ => break,
+            }
+        }
+        py.detach(|| worker.join()).unwrap_or_else(|p| std::panic::resume_unwind(p))
+    });
+    (result, signal)
+}

@@ -96,6 +96,14 @@ fn views<T: numpy::Element, const K: usize>(
     Ok(maps)
 }
 
+/// A stoppable call's result: the signal's exception (Ctrl-C) if one came, else the call's own error.
+fn interrupted<T>((result, signal): (linkage_core::Result<T>, Option<PyErr>)) -> PyResult<T> {
+    match (result, signal) {
+        (_, Some(e)) => Err(e),
+        (r, None) => r.map_err(to_py),
+    }
+}
+
 /// The result of `evaluate_workspace`: summary, grid axes and (unless `maps=False`) the per-point maps,
 /// each a read-only 2-D array with `phi1` along rows and `phi2` along columns. The maps' memory is owned by
 /// an object that is not an array and has no writeable buffer, so numpy refuses to make them (or their
@@ -476,8 +484,15 @@ pub fn evaluate_workspace(
         // trim threshold with it, when it is first freed. The kernel writes the maps straight into the
         // blocks, which are not zeroed first; they are allocated fallibly (`MemoryError`, not an abort).
         let mut blocks = MapBlocks::new(n)?;
-        let summary = py.detach(|| linkage.evaluate_workspace_maps_into(&settings, blocks.out(n))).map_err(to_py)?;
-        // SAFETY: `evaluate_workspace_maps_into` succeeded, so it wrote every entry.
+        let out = blocks.out(n);
+        let summary = if n >= crate::threads::INTERRUPTIBLE_POSES {
+            interrupted(crate::threads::interruptible(py, |stop| {
+                linkage.evaluate_workspace_maps_into_until(&settings, out, stop)
+            }))?
+        } else {
+            py.detach(|| linkage.evaluate_workspace_maps_into(&settings, out)).map_err(to_py)?
+        };
+        // SAFETY: `evaluate_workspace_maps_into(_until)` succeeded, so it wrote every entry.
         let (floats, flags) = unsafe { blocks.assume_init() };
         let floats = to_numpy(py, floats, &[4, shape[0], shape[1]]);
         let flags = to_numpy(py, flags, &[2, shape[0], shape[1]]);
@@ -485,7 +500,11 @@ pub fn evaluate_workspace(
         let [real, valid] = views(&flags, shape)?;
         (summary, (real, valid, lambda_, angle, det_jx, det_jq))
     } else {
-        let summary = py.detach(|| linkage.evaluate_workspace(&settings)).map_err(to_py)?;
+        let summary = if grid.len() >= crate::threads::INTERRUPTIBLE_POSES {
+            interrupted(crate::threads::interruptible(py, |stop| linkage.evaluate_workspace_until(&settings, stop)))?
+        } else {
+            py.detach(|| linkage.evaluate_workspace(&settings)).map_err(to_py)?
+        };
         (summary, (None, None, None, None, None, None))
     };
     Ok(PyWorkspace::new(design.clone().unbind(), &summary, &settings, maps))

@@ -588,3 +588,40 @@ def test_fk_residual_is_that_of_the_returned_pose(method):
         # Newton at the pose (10, -5) deg: the residual of the returned pose (about 1e-12 mm here), not the
         # pre-step one the solver reports (6.29e-7 mm in the issue).
         assert res[0] < 1e-10
+
+
+# ---- long calls stop on Ctrl-C; grids beyond any use are refused ----------------------------------------
+
+INTERRUPT_SCRIPT = textwrap.dedent("""
+    import sys, time, linkage_rs as lr
+    d = lr.Design.preset("paper-2")
+    print("start", flush=True)
+    t = time.perf_counter()
+    try:
+        lr.evaluate_workspace(d, range_deg=25.0, step_deg=0.002, maps=sys.argv[1] == "maps")
+        print("finished", flush=True)
+    except KeyboardInterrupt:
+        print(f"interrupted after {time.perf_counter() - t:.2f}", flush=True)
+""")
+
+
+def test_a_long_workspace_call_stops_on_ctrl_c():
+    import signal
+    import time
+    # 25,001 x 25,001 = 6.25e8 poses: tens of seconds of work.
+    p = subprocess.Popen([sys.executable, "-c", INTERRUPT_SCRIPT, "summary"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "start"
+    time.sleep(1.0)
+    sent = time.perf_counter()
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=30)
+    waited = time.perf_counter() - sent
+    assert "interrupted after" in out, (out, err)
+    assert waited < 5.0, f"Ctrl-C took {waited:.1f} s to act"
+
+
+def test_grids_over_a_billion_poses_are_refused_with_their_size():
+    d = lr.Design.preset("paper-2")
+    with pytest.raises(ValueError, match="over the limit"):
+        lr.evaluate_workspace(d, range_deg=25.0, step_deg=1e-5, maps=False)
