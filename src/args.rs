@@ -70,6 +70,16 @@ pub fn positive_degrees(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A grid's half-width, degrees: in `(0, 180]` (a foot angle beyond half a turn repeats one within it).
+pub fn half_range_degrees(s: &str) -> Result<f64, String> {
+    let v = positive_degrees(s)?;
+    if v <= 180.0 {
+        Ok(v)
+    } else {
+        Err(format!("{v} must be at most 180 degrees (angles beyond repeat those within)"))
+    }
+}
+
 /// The paper's named designs (Table 1 and Fig. 4).
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 pub enum Preset {
@@ -247,8 +257,8 @@ pub struct GridArgs {
     /// Spherical-joint travel, degrees, or 'none' (the paper's parts: 21).
     #[arg(long, value_parser = joint_limit, allow_hyphen_values = true)]
     pub joint_limit: Option<f64>,
-    /// Half-width of a square grid of foot angles, degrees (the paper's: 25).
-    #[arg(long, value_parser = positive_degrees, allow_hyphen_values = true, conflicts_with_all = ["q1_range", "q2_range"])]
+    /// Half-width of a square grid of foot angles, degrees, at most 180 (the paper's: 25).
+    #[arg(long, value_parser = half_range_degrees, allow_hyphen_values = true, conflicts_with_all = ["q1_range", "q2_range"])]
     pub range: Option<f64>,
     /// The first angle's range MIN:MAX, degrees (a lopsided grid).
     #[arg(long, value_parser = degree_range, allow_hyphen_values = true, requires = "q2_range")]
@@ -282,6 +292,7 @@ impl GridArgs {
                 .map_err(|e| BadArgument(format!("{flag} {}:{} with --step {step}: {e}", r[0], r[1])))
         };
         let grid = Grid { phi1: axis("--q1-range", q1)?, phi2: axis("--q2-range", q2)? };
+        grid.check_size().map_err(|e| BadArgument(format!("--step {step}: {e}")))?;
         let joint_limit =
             self.joint_limit.map(|d| if d.is_finite() { d.to_radians() } else { d }).unwrap_or(base.joint_limit);
         Ok(WorkspaceSettings { grid, joint_limit })

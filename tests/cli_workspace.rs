@@ -45,3 +45,60 @@ fn bad_design_flags_are_usage_errors_naming_the_flag() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.starts_with("error: ") && err.contains("a + c"), "{err}");
 }
+
+/// Grids and ranges a user gets wrong are usage errors (exit 2) that name the flag.
+#[test]
+fn meaningless_grids_are_usage_errors() {
+    for (args, says) in [
+        (&["--range", "200"][..], "at most 180"),
+        (&["--range", "0.1", "--step", "1"][..], "span from -0.1 to 0.1 deg"),
+        (&["--step", "0.00125"][..], "over the limit"),
+        (&["--joint-limit", "180"][..], "below 180"),
+    ] {
+        let mut all = vec!["workspace", "--design", "paper-2"];
+        all.extend(args);
+        let out = linkage(&all);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+}
+
+/// `ik` gives a verdict against the joint limits (and takes --joint-limit); an unreachable pose is exit 1 with
+/// the rod change, and with --json still one JSON object on stdout.
+#[test]
+fn ik_gives_a_verdict_and_json_for_unreachable_poses() {
+    let out = linkage(&["ik", "--design", "paper-2", "--q1", "30", "--q2", "0"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && text.contains("not valid: outside the joint limits (crank1 24.202 > 21.000 deg"),
+        "{text}"
+    );
+    let out = linkage(&["ik", "--design", "paper-2", "--q1", "30", "--q2", "0", "--joint-limit", "none", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!((v["valid"].as_bool(), v["reachable"].as_bool()), (Some(true), Some(true)), "{v}");
+    let out = linkage(&["ik", "--design", "paper-2", "--q1", "80", "--q2", "0", "--json"]);
+    assert_eq!(out.status.code(), Some(1));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!((v["reachable"].as_bool(), v["chain"].as_u64()), (Some(false), Some(2)), "{v}");
+    assert!((v["rod_change_mm"].as_f64().unwrap() - 36.678).abs() < 1e-3, "{v}");
+}
+
+/// `fk` never returns a pose on the other elbow branch as an answer, lists exact's modes with their branches,
+/// and refuses --fit without a polynomial method.
+#[test]
+fn fk_refuses_other_branch_poses_and_an_unused_fit() {
+    let out = linkage(&["fk", "--design", "paper-2", "--alpha1", "90", "--alpha2", "90"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("other elbow configuration"), "{err}");
+    let out =
+        linkage(&["fk", "--design", "paper-2", "--alpha1", "10", "--alpha2", "-20", "--method", "exact", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let modes = v["solutions"].as_array().unwrap();
+    assert!(modes.iter().any(|m| m["on_branch"] == serde_json::json!([true, true])), "{v}");
+    assert!(modes.iter().any(|m| m["on_branch"] != serde_json::json!([true, true])), "{v}");
+    let out = linkage(&["fk", "--design", "paper-2", "--alpha1", "10", "--alpha2", "20", "--fit", "f.json"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--fit is used only by"));
+}

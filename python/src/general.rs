@@ -115,7 +115,7 @@ impl PyDesignProblem {
         let (result, _signal) = crate::threads::interruptible(py, |stop| {
             crate::threads::install(|| self.inner.solve(|_, _, _| stop.load(Ordering::SeqCst)))
         });
-        let result = result        .map_err(opt_err)?;
+        let result = result.map_err(opt_err)?;
         to_py_obj(py, &result)
     }
 }

@@ -1,7 +1,7 @@
 //! `linkage ik`: servo angles, spherical-joint angles and torque ratio at one foot pose.
 
-use crate::args::{degrees, DesignArgs};
-use linkage_core::FootAngles;
+use crate::args::{degrees, joint_limit, DesignArgs};
+use linkage_core::{FootAngles, LinkageError};
 
 /// Arguments of `linkage ik`.
 #[derive(Debug, clap::Args)]
@@ -14,19 +14,57 @@ pub struct Args {
     /// The second foot angle, degrees (the paper's phi2: dorsiflexion +).
     #[arg(long, visible_alias = "q2", value_parser = degrees, allow_hyphen_values = true)]
     phi2: f64,
-    /// One JSON object on stdout.
+    /// Spherical-joint travel for the verdict, degrees, or 'none': for the joints the design file gives no
+    /// travel of their own (default: the file's, else the paper's 21).
+    #[arg(long, value_parser = joint_limit, allow_hyphen_values = true)]
+    joint_limit: Option<f64>,
+    /// One JSON object on stdout (also for an unreachable pose, with `reachable: false`).
     #[arg(long)]
     json: bool,
 }
 
+const JOINT_NAMES: [&str; 4] = ["crank1", "foot1", "crank2", "foot2"];
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     let design = args.design.load()?;
     let linkage = &design.linkage;
-    let pose = linkage.analyze(FootAngles::from_degrees(args.phi1, args.phi2))?;
+    let [n1, n2] = design.names();
+    let pose = match linkage.analyze(FootAngles::from_degrees(args.phi1, args.phi2)) {
+        Ok(p) => p,
+        Err(e @ LinkageError::Unreachable { .. }) if args.json => {
+            let LinkageError::Unreachable { chain, rod_change_mm, .. } = &e else { unreachable!() };
+            let mut out = serde_json::json!({
+                "design": design.json,
+                "reachable": false,
+                "chain": chain.index() + 1,
+                "rod_change_mm": rod_change_mm,
+                "error": e.to_string(),
+            });
+            out[format!("{n1}_deg")] = serde_json::json!(args.phi1);
+            out[format!("{n2}_deg")] = serde_json::json!(args.phi2);
+            println!("{out}");
+            return Err(e.into());
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let default_limit = match args.joint_limit {
+        Some(d) if d.is_finite() => d.to_radians(),
+        Some(d) => d,
+        None => design.file.workspace_settings()?.joint_limit,
+    };
+    let limits = linkage.joint_limits(default_limit);
+    let within = linkage.each_joint_within(&pose.joint_angles, default_limit);
+    let valid = within.iter().all(|&w| w) && pose.lambda.is_some();
+    let breaking: Vec<String> = (0..4)
+        .filter(|&i| !within[i])
+        .map(|i| {
+            format!("{} {:.3} > {:.3} deg", JOINT_NAMES[i], pose.joint_angles[i].to_degrees(), limits[i].to_degrees())
+        })
+        .collect();
     // Servo angles in the firmware's convention (sign and zero of the design file).
     let (a1, a2) = linkage.to_firmware(pose.alpha).to_degrees();
     let joints = pose.joint_angles.map(f64::to_degrees);
-    let [n1, n2] = design.names();
+    let limit_json = |v: f64| if v.is_finite() { serde_json::json!(v.to_degrees()) } else { serde_json::json!("none") };
     if args.json {
         let mut out = serde_json::json!({
             "design": design.json,
@@ -39,6 +77,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "lambda": pose.lambda,
             "det_jx": pose.det_jx(),
             "det_jq": pose.det_jq(),
+            "reachable": true,
+            "valid": valid,
+            "joint_limits_deg": {
+                "crank1": limit_json(limits[0]), "foot1": limit_json(limits[1]),
+                "crank2": limit_json(limits[2]), "foot2": limit_json(limits[3]),
+            },
         });
         out[format!("{n1}_deg")] = serde_json::json!(args.phi1);
         out[format!("{n2}_deg")] = serde_json::json!(args.phi2);
@@ -59,6 +103,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             None => println!("lambda    unbounded (det Jx = 0: singular pose)"),
         }
         println!("det Jx    {:.6e} mm^4, det Jq {:.6e} mm^4", pose.det_jx(), pose.det_jq());
+        let verdict = match (breaking.is_empty(), pose.lambda.is_some()) {
+            (true, true) => "valid: every joint within its limit".to_string(),
+            (true, false) => "not valid: singular pose".to_string(),
+            (false, _) => format!("not valid: outside the joint limits ({})", breaking.join(", ")),
+        };
+        println!("verdict   {verdict}");
     }
     Ok(())
 }

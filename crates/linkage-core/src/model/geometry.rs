@@ -514,8 +514,13 @@ impl Linkage {
     /// Whether each joint angle (`[crank 1, foot 1, crank 2, foot 2]`, radians) is within its limit (to
     /// [`crate::JOINT_LIMIT_TOLERANCE`]); `default` for the joints without their own.
     pub fn joints_within(&self, angles: &[f64; 4], default: f64) -> bool {
+        self.each_joint_within(angles, default).iter().all(|&w| w)
+    }
+
+    /// Per joint, [`Linkage::joints_within`]'s test.
+    pub fn each_joint_within(&self, angles: &[f64; 4], default: f64) -> [bool; 4] {
         let limits = self.joint_limits(default);
-        (0..4).all(|i| angles[i] <= crate::joint_limit_bound(limits[i]))
+        std::array::from_fn(|i| angles[i] <= crate::joint_limit_bound(limits[i]))
     }
 
     /// Whether the design sets every joint's travel itself (then the settings' limit is not used).

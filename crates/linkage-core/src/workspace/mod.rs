@@ -64,9 +64,11 @@ impl Axis {
         let n = intervals.round();
         if (intervals - n).abs() > 1e-6 * n.max(1.0) {
             return Err(LinkageError::InvalidGrid(format!(
-                "range {:.6} deg is not a whole number of steps of {:.6} deg",
-                (max - min).to_degrees(),
-                step.to_degrees()
+                "the span from {} to {} deg ({} deg) is not a whole number of steps of {} deg",
+                round6(min.to_degrees()),
+                round6(max.to_degrees()),
+                round6((max - min).to_degrees()),
+                round6(step.to_degrees())
             )));
         }
         if n >= 1e7 {
@@ -93,6 +95,12 @@ impl Axis {
     pub fn values(&self) -> Vec<f64> {
         (0..self.len).map(|i| self.value(i)).collect()
     }
+}
+
+/// A number for a message: six decimals, trailing zeros dropped.
+fn round6(v: f64) -> String {
+    let t = format!("{v:.6}");
+    t.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// A grid of foot poses: `phi1` along rows, `phi2` along columns; point `(i, j)` is stored at `i * n_phi2 + j`.
