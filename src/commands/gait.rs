@@ -190,26 +190,59 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "joint_limit_deg": crate::args::GridArgs::limit_json(&linkage_core::WorkspaceSettings { grid: linkage_core::Grid::paper_workspace(), joint_limit: limit }),
             "summary": summary_json(&report),
             "fit": fit.as_ref().map(fit_json),
-            "samples": report.samples.iter().map(|s| serde_json::json!({
-                "time": s.time,
-                "t_s": s.t_s,
-                "phi1_deg": deg(s.phi.phi1),
-                "phi2_deg": deg(s.phi.phi2),
-                "reachable": s.reachable,
-                "inside": s.inside,
-                "alpha1_deg": s.alpha.map(|a| deg(a.alpha1)),
-                "alpha2_deg": s.alpha.map(|a| deg(a.alpha2)),
-                "alpha1_speed_deg_s": s.servo_speed.map(|v| deg(v[0])),
-                "alpha2_speed_deg_s": s.servo_speed.map(|v| deg(v[1])),
-                "lambda": s.lambda,
-                "max_joint_angle_deg": opt_deg(s.max_joint_angle),
-            })).collect::<Vec<_>>(),
         });
-        outln!(out, "{json}");
+        // The samples are written one by one as they are serialised: 10^6 rows need no tree of their own.
+        let samples = Samples(&report.samples);
+        return emit_json(&GaitJson { head: json, samples });
     } else {
         print_text(&mut out, &args, &design, joint, &traj, &report, fit.as_ref());
     }
     emit(&out)
+}
+
+/// `linkage gait --json`: the head's keys, then `samples`.
+#[derive(serde::Serialize)]
+struct GaitJson<'a> {
+    #[serde(flatten)]
+    head: serde_json::Value,
+    samples: Samples<'a>,
+}
+
+struct Samples<'a>(&'a [linkage_core::GaitSample]);
+
+impl serde::Serialize for Samples<'_> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(self.0.iter().map(|s| {
+            serde_json::json!({
+                    "time": s.time,
+                    "t_s": s.t_s,
+                    "phi1_deg": deg(s.phi.phi1),
+                    "phi2_deg": deg(s.phi.phi2),
+                    "reachable": s.reachable,
+                    "inside": s.inside,
+                    "alpha1_deg": s.alpha.map(|a| deg(a.alpha1)),
+                    "alpha2_deg": s.alpha.map(|a| deg(a.alpha2)),
+                    "alpha1_speed_deg_s": s.servo_speed.map(|v| deg(v[0])),
+                    "alpha2_speed_deg_s": s.servo_speed.map(|v| deg(v[1])),
+                    "lambda": s.lambda,
+                    "max_joint_angle_deg": opt_deg(s.max_joint_angle),
+            })
+        }))
+    }
+}
+
+/// One JSON value and a newline to stdout through a buffer; a reader that stops early is not an error.
+fn emit_json(value: &impl serde::Serialize) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut w = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+    let r = serde_json::to_writer(&mut w, value)
+        .map_err(std::io::Error::from)
+        .and_then(|()| writeln!(w))
+        .and_then(|()| w.flush());
+    match r {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => Ok(r?),
+    }
 }
 
 /// Write to stdout; a reader that stops early (`| head`) is not an error.
@@ -241,6 +274,7 @@ fn summary_json(r: &GaitReport) -> serde_json::Value {
 
 fn fit_json(f: &GaitFit) -> serde_json::Value {
     serde_json::json!({
+        "samples_searched": f.samples_searched,
         "scale": {
             "scale": f.scale.scale,
             "capped": f.scale.capped,
@@ -397,6 +431,15 @@ fn print_text(
     outln!(out, "lambda    peak {}, mean {} (over the samples inside)", fmt(m.peak_lambda, 4), fmt(m.mean_lambda, 4));
     if let Some(f) = fit {
         outln!(out);
+        if f.samples_searched < r.samples.len() {
+            outln!(
+                out,
+                "fit       searched on {} of {} samples (every {}-th); inside and lambda are over all",
+                f.samples_searched,
+                r.samples.len(),
+                r.samples.len().div_ceil(f.samples_searched)
+            );
+        }
         let s = &f.scale;
         outln!(
             out,

@@ -182,11 +182,17 @@ pub struct GaitFit {
     pub scale: ScaleFit,
     /// Best constant offset (mounting angle).
     pub offset: OffsetFit,
+    /// Samples the searches ran on: all, or every k-th of a trajectory longer than
+    /// [`GaitFit::MAX_SEARCH_SAMPLES`]. The reported fractions inside and the lambdas are over all samples.
+    pub samples_searched: usize,
 }
 
 impl GaitFit {
     /// Largest scale searched.
     pub const SCALE_CAP: f64 = 4.0;
+    /// The searches cost about a millisecond per sample: a longer trajectory (many cycles) is searched on every
+    /// k-th sample, at most this many, and the fit is then measured on every sample.
+    pub const MAX_SEARCH_SAMPLES: usize = 1000;
     /// Bisection stops when the bracket on the scale is narrower than this.
     pub const SCALE_TOLERANCE: f64 = 1e-9;
     /// The scan along the scale moves no sample by more than this (radians; 0.1 deg) per step, so a thinner
@@ -471,7 +477,9 @@ impl Linkage {
             return Err(invalid("trajectory", phi.len() as f64, "needs at least one finite pose"));
         }
         let center = mean_pose(phi);
-        let (scale, capped) = headroom(self, phi, center, joint_limit, FINE);
+        let stride = phi.len().div_ceil(GaitFit::MAX_SEARCH_SAMPLES);
+        let search: Vec<FootAngles> = phi.iter().step_by(stride).copied().collect();
+        let (scale, capped) = headroom(self, &search, center, joint_limit, FINE);
         let (peak, mean) = lambda_stats(self, phi.iter().map(|p| scaled(center, *p, scale)), joint_limit);
         let scale_fit = ScaleFit { center, scale, capped, mean_lambda: mean, peak_lambda: peak };
 
@@ -479,7 +487,7 @@ impl Linkage {
         // coarse precision; the winner is re-evaluated finely.
         let score = |d: FootAngles, precision: Precision| {
             let c = FootAngles::new(center.phi1 + d.phi1, center.phi2 + d.phi2);
-            headroom(self, &shifted(phi, d), c, joint_limit, precision).0
+            headroom(self, &shifted(&search, d), c, joint_limit, precision).0
         };
         let better = |a: (f64, FootAngles), b: (f64, FootAngles)| {
             a.0 > b.0 || (a.0 == b.0 && a.1.phi1.hypot(a.1.phi2) < b.1.phi1.hypot(b.1.phi2))
@@ -529,7 +537,7 @@ impl Linkage {
             mean_lambda: mean,
             peak_lambda: peak,
         };
-        Ok(GaitFit { scale: scale_fit, offset: offset_fit })
+        Ok(GaitFit { scale: scale_fit, offset: offset_fit, samples_searched: search.len() })
     }
 }
 
@@ -540,6 +548,28 @@ mod tests {
 
     fn linkage() -> Linkage {
         PaperDesign::paper_solution_2().linkage().unwrap()
+    }
+
+    /// A trajectory of many cycles is searched on every k-th sample: with k prime to the cycle's length that
+    /// subsample holds every pose of the cycle, so the fit is the one-cycle fit (to the scan's resolution:
+    /// the scale search visits the repeated poses in another order).
+    #[test]
+    fn long_trajectories_are_searched_on_a_subsample_with_the_same_fit() {
+        let cycle: Vec<FootAngles> = (0..141)
+            .map(|i| {
+                let t = i as f64 / 141.0 * std::f64::consts::TAU;
+                FootAngles::from_degrees(-4.0 + 9.0 * t.sin(), 3.0 * (2.0 * t).cos() - 2.0)
+            })
+            .collect();
+        let many: Vec<FootAngles> = cycle.iter().copied().cycle().take(141 * 20).collect();
+        let l = linkage();
+        let limit = 21f64.to_radians();
+        let (one, long) = (l.fit_gait(&cycle, limit).unwrap(), l.fit_gait(&many, limit).unwrap());
+        assert_eq!((one.samples_searched, long.samples_searched), (141, 940));
+        assert!((one.scale.scale / long.scale.scale - 1.0).abs() < 1e-3, "{one:?} {long:?}");
+        let d = crate::fk::pose_distance(one.offset.offset, long.offset.offset);
+        assert!(d < 0.05f64.to_radians(), "{one:?} {long:?}"); // the compass search ends at 0.01 deg steps
+        assert_eq!(one.offset.fraction_inside, long.offset.fraction_inside);
     }
 
     #[test]
