@@ -328,11 +328,13 @@ struct Scorer<'a> {
     problem: &'a DesignProblem,
     k: Option<usize>,
     joint_cos: Vec<f64>,
+    select: KthLargest,
 }
 
 impl<'a> Scorer<'a> {
     fn new(problem: &'a DesignProblem) -> Self {
-        Self { problem, k: problem.required_valid(), joint_cos: vec![0.0; problem.settings.grid.len()] }
+        let n = problem.settings.grid.len();
+        Self { problem, k: problem.required_valid(), joint_cos: vec![0.0; n], select: KthLargest::default() }
     }
 
     fn evaluate(&mut self, x: &[f64], measure: Measure) -> Result<DesignEvaluation, OptError> {
@@ -381,13 +383,60 @@ impl<'a> Scorer<'a> {
             // Fewer reachable points than needed: beyond any reachable angle, and worse the fewer there are.
             return std::f64::consts::PI - limit + (k - n_real) as f64 / n as f64;
         }
-        for v in self.joint_cos.iter_mut() {
-            if v.is_nan() {
-                *v = f64::NEG_INFINITY;
+        self.select.kth(&self.joint_cos, k).acos() - limit
+    }
+}
+
+/// The exact `k`-th largest of cosines (NaN smallest). A full selection over the grid made a fifth of an
+/// evaluation's time (perf), so a narrow band around the previous answer (a simplex moves little between
+/// evaluations) is tried first: one branch-free pass counts the values above the band and gathers those in
+/// it; when the `k`-th falls in the band only the band is selected. Otherwise the full selection. The answer
+/// is the same value either way, so it does not depend on the hint.
+#[derive(Debug)]
+struct KthLargest {
+    buffer: Vec<f64>,
+    hint: Option<f64>,
+    half_width: f64,
+}
+
+impl Default for KthLargest {
+    fn default() -> Self {
+        Self { buffer: Vec::new(), hint: None, half_width: 0.02 }
+    }
+}
+
+impl KthLargest {
+    /// A band holding more values than this is narrowed for the next call.
+    const WIDE: usize = 256;
+
+    /// The `k`-th largest of `values` (`1 <= k <= values.len()`; a NaN counts as `-inf`).
+    fn kth(&mut self, values: &[f64], k: usize) -> f64 {
+        debug_assert!((1..=values.len()).contains(&k));
+        if let Some(h) = self.hint {
+            let (lo, hi) = (h - self.half_width, h + self.half_width);
+            self.buffer.resize(values.len(), 0.0);
+            let (mut above, mut m) = (0, 0);
+            for &v in values {
+                above += (v > hi) as usize;
+                self.buffer[m] = v;
+                m += (v >= lo && v <= hi) as usize;
             }
+            if above < k && k <= above + m {
+                let kth = *self.buffer[..m].select_nth_unstable_by(m - (k - above), f64::total_cmp).1;
+                if m > Self::WIDE {
+                    self.half_width *= 0.5;
+                }
+                self.hint = Some(kth);
+                return kth;
+            }
+            self.half_width = (self.half_width * 4.0).min(2.0);
         }
-        let (_, kth, _) = self.joint_cos.select_nth_unstable_by(n - k, f64::total_cmp);
-        kth.acos() - limit
+        self.buffer.clear();
+        self.buffer.extend(values.iter().map(|&v| if v.is_nan() { f64::NEG_INFINITY } else { v }));
+        let n = self.buffer.len();
+        let kth = *self.buffer.select_nth_unstable_by(n - k, f64::total_cmp).1;
+        self.hint = Some(kth);
+        kth
     }
 }
 
@@ -446,14 +495,30 @@ pub struct DesignOptimum {
     pub closest: Option<DesignEvaluation>,
     /// Total objective evaluations (all starts and the polish).
     pub evaluations: usize,
-    /// One report per start, in start order.
+    /// One report per start, in start order (for a [`pareto_front`] row, then its warm start from below).
     pub starts: Vec<StartReport>,
+    /// The interrupt hook stopped the run: `best` / `closest` are the best seen until then.
+    pub interrupted: bool,
 }
 
 impl DesignOptimum {
     /// Whether a feasible design was found.
     pub fn feasible(&self) -> bool {
         self.best.is_some()
+    }
+
+    /// Sets `best` / `closest` from the tracker's designs, re-evaluated in full (every measure, and
+    /// feasibility checked again).
+    fn take_tracker(&mut self, problem: &DesignProblem, tracker: &Tracker) -> Result<(), OptError> {
+        let full = |e: DesignEvaluation| problem.evaluate(e.design.a, e.design.c, e.design.l2);
+        let best = tracker.best_feasible.map(|(_, e)| full(e)).transpose()?;
+        debug_assert!(best.is_none_or(|b| b.feasible));
+        self.best = best.filter(|b| b.feasible);
+        self.closest = match self.best {
+            None => tracker.least_violating.map(|(_, e)| full(e)).transpose()?,
+            Some(_) => None,
+        };
+        Ok(())
     }
 }
 
@@ -625,13 +690,28 @@ impl MultiStart {
         problem: &DesignProblem,
         progress: &(dyn Fn(Progress) + Sync),
     ) -> Result<DesignOptimum, OptError> {
+        self.optimize_until(problem, progress, &|| false)
+    }
+
+    /// As [`MultiStart::optimize_with_progress`], asking `interrupt` before every objective evaluation
+    /// (from any thread): once it returns `true` every start stops, the polish is skipped and the result is
+    /// the best seen so far, with [`DesignOptimum::interrupted`] set.
+    ///
+    /// # Errors
+    /// As [`MultiStart::optimize`].
+    pub fn optimize_until(
+        &self,
+        problem: &DesignProblem,
+        progress: &(dyn Fn(Progress) + Sync),
+        interrupt: &(dyn Fn() -> bool + Sync),
+    ) -> Result<DesignOptimum, OptError> {
         // Fail on settings the core rejects before spending any start on them.
         problem.evaluate(problem.bounds[0].1, problem.bounds[1].0, problem.bounds[2].0)?;
         let starts = self.start_points(problem);
         let total = starts.len() + 1;
         let done = std::sync::atomic::AtomicUsize::new(0);
         let run = |(index, start): (usize, &[f64; 3])| {
-            let out = self.run_start(problem, *start, self.initial_step, self.seed_of(index));
+            let out = self.run_start(problem, *start, self.initial_step, self.seed_of(index), interrupt);
             let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress(Progress { done: d, total });
             out
@@ -642,26 +722,30 @@ impl MultiStart {
             starts.iter().enumerate().map(run).collect()
         };
         let mut runs = runs.into_iter().collect::<Result<Vec<_>, _>>()?;
-        // Polish: a small simplex around the best point found, to settle on the boundary it leans on.
-        let lead = runs.iter().min_by(|a, b| a.tracker.rank_cmp(&b.tracker)).expect("at least one start");
-        let centre = lead.tracker.best_point().unwrap_or(lead.report.end);
-        let polish = self.run_start(problem, centre, self.initial_step * 0.1, self.seed_of(starts.len()))?;
+        if !interrupt() {
+            // Polish: a small simplex around the best point found, to settle on the boundary it leans on.
+            let lead = runs.iter().min_by(|a, b| a.tracker.rank_cmp(&b.tracker)).expect("at least one start");
+            let centre = lead.tracker.best_point().unwrap_or(lead.report.end);
+            let seed = self.seed_of(starts.len());
+            runs.push(self.run_start(problem, centre, self.initial_step * POLISH_STEP, seed, interrupt)?);
+        }
         progress(Progress { done: total, total });
         let mut tracker = Tracker::default();
-        for r in runs.iter().chain(std::iter::once(&polish)) {
+        for r in &runs {
             tracker.merge(&r.tracker);
         }
-        let evaluations = runs.iter().map(|r| r.report.evaluations).sum::<usize>() + polish.report.evaluations;
-        // Re-evaluated in full: the reported designs carry every measure, and feasibility is checked again.
-        let full = |e: DesignEvaluation| problem.evaluate(e.design.a, e.design.c, e.design.l2);
-        let best = tracker.best_feasible.map(|(_, e)| full(e)).transpose()?;
-        debug_assert!(best.is_none_or(|b| b.feasible));
-        let best = best.filter(|b| b.feasible);
-        let closest = match best {
-            None => tracker.least_violating.map(|(_, e)| full(e)).transpose()?,
-            Some(_) => None,
+        let evaluations = runs.iter().map(|r| r.report.evaluations).sum::<usize>();
+        let interrupted = runs.iter().any(|r| r.report.stop == StopReason::Interrupted);
+        runs.truncate(starts.len());
+        let mut optimum = DesignOptimum {
+            best: None,
+            closest: None,
+            evaluations,
+            starts: runs.into_iter().map(|r| r.report).collect(),
+            interrupted,
         };
-        Ok(DesignOptimum { best, closest, evaluations, starts: runs.drain(..).map(|r| r.report).collect() })
+        optimum.take_tracker(problem, &tracker)?;
+        Ok(optimum)
     }
 
     fn seed_of(&self, index: usize) -> u64 {
@@ -672,7 +756,14 @@ impl MultiStart {
     /// One start: Nelder-Mead rounds from `start`, each restarted from the best point of the previous one
     /// with a fresh simplex, while a round still improves the best score (a simplex pressed against the
     /// constraint's edge shrinks there before it has slid along it), within the evaluation cap.
-    fn run_start(&self, problem: &DesignProblem, start: [f64; 3], step: f64, seed: u64) -> Result<StartRun, OptError> {
+    fn run_start(
+        &self,
+        problem: &DesignProblem,
+        start: [f64; 3],
+        step: f64,
+        seed: u64,
+        interrupt: &dyn Fn() -> bool,
+    ) -> Result<StartRun, OptError> {
         let mut scorer = Scorer::new(problem);
         let mut tracker = Tracker::default();
         let mut first_error = None;
@@ -681,6 +772,9 @@ impl MultiStart {
         let mut last_score = f64::INFINITY;
         let mut round = 0u64;
         let (end, score, stop) = loop {
+            if interrupt() {
+                break (centre, last_score, StopReason::Interrupted);
+            }
             let budget = self.max_evaluations - evaluations;
             let nm = NelderMead::new(problem.bounds.to_vec())?
                 .with_xtol(self.xtol)?
@@ -689,7 +783,7 @@ impl MultiStart {
                 .with_max_evaluations(budget)?
                 .with_max_restarts(2)?
                 .with_seed(seed.wrapping_add(round));
-            let m = nm.minimize(
+            let m = nm.minimize_until(
                 |x| match scorer.evaluate(x, Measure::WhenViolated) {
                     Ok(e) => {
                         tracker.record(e);
@@ -702,13 +796,21 @@ impl MultiStart {
                     }
                 },
                 &centre,
+                interrupt,
             );
             let m = match (m, first_error.take()) {
                 (Err(OptError::NoFiniteValue { .. }), Some(err)) => return Err(err),
+                (Err(OptError::NoFiniteValue { evaluations: n }), None) if interrupt() => {
+                    evaluations += n;
+                    break (centre, last_score, StopReason::Interrupted);
+                }
                 (m, _) => m?,
             };
             evaluations += m.evaluations;
             round += 1;
+            if m.stop == StopReason::Interrupted {
+                break ([m.x[0], m.x[1], m.x[2]], m.value.min(last_score), m.stop);
+            }
             let improved = m.value < last_score - MIN_ROUND_GAIN * m.value.abs().max(1e-300);
             if !improved || evaluations + MIN_ROUND_EVALUATIONS > self.max_evaluations {
                 break ([m.x[0], m.x[1], m.x[2]], m.value, m.stop);
@@ -729,6 +831,8 @@ impl MultiStart {
     }
 }
 
+/// Initial simplex edge of a polish run, as a fraction of [`MultiStart`]'s initial step.
+const POLISH_STEP: f64 = 0.1;
 /// A Nelder-Mead round that improves the score by less than this fraction ends a start.
 const MIN_ROUND_GAIN: f64 = 1e-6;
 /// A new round is not begun with fewer evaluations than this left.
@@ -810,13 +914,20 @@ pub struct ParetoPoint {
     pub optimum: DesignOptimum,
 }
 
+/// A Pareto front, possibly cut short by an interrupt.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParetoFront {
+    /// The rows, sorted by `W_min`; when interrupted, only the rows whose optimisation had finished.
+    pub rows: Vec<ParetoPoint>,
+    /// The interrupt hook stopped the sweep.
+    pub interrupted: bool,
+}
+
 /// The trade-off between workspace and cost: the optimum `eta` for each `W_min` (any order; rows come back
-/// sorted by `W_min`), with the problem's other settings and constraints.
+/// sorted by `W_min`), with the problem's other settings and constraints. `progress(done, total)` counts
+/// the row optimisations and then the warm starts (`total` is twice the rows).
 ///
-/// Each optimisation warm-starts from the previous row's optimum besides the multi-start. Then, because a
-/// design feasible at a larger `W_min` is feasible at every smaller one, each row takes the best of its own
-/// optimum and those of all larger `W_min`: the front's `eta` is non-decreasing in `W_min` by construction,
-/// not only up to the optimiser's tolerance.
+/// See [`pareto_front_until`] for how the rows are found.
 ///
 /// # Errors
 /// As [`DesignProblem::with_w_min`] for each value and [`MultiStart::optimize`].
@@ -826,25 +937,70 @@ pub fn pareto_front(
     options: &MultiStart,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<ParetoPoint>, OptError> {
+    pareto_front_until(problem, w_mins, options, progress, &|| false).map(|f| f.rows)
+}
+
+/// As [`pareto_front`], asking `interrupt` before every objective evaluation; once it returns `true` the
+/// sweep stops and returns the rows finished so far, flagged.
+///
+/// The rows are independent multi-starts, run in parallel (rayon, when `options` runs in parallel). Then each
+/// row gets one more start, from the optimum of the row below (near the edge of this row's constraint), kept
+/// if it improves the row. Then, because a design feasible
+/// at a larger `W_min` is feasible at every smaller one, each row takes the best of its own optimum and
+/// those of all larger `W_min`: the front's `eta` is non-decreasing in `W_min` by construction. Every step
+/// depends only on the previous step's results, so the front does not depend on the number of threads.
+///
+/// # Errors
+/// As [`pareto_front`].
+pub fn pareto_front_until(
+    problem: &DesignProblem,
+    w_mins: &[f64],
+    options: &MultiStart,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    interrupt: &(dyn Fn() -> bool + Sync),
+) -> Result<ParetoFront, OptError> {
     let mut w_sorted = w_mins.to_vec();
-    for &w in &w_sorted {
-        if !(0.0..=1.0).contains(&w) {
-            return Err(OptError::InvalidOption { name: "w_min", value: w, reason: "must be in [0, 1]" });
-        }
-    }
     w_sorted.sort_by(f64::total_cmp);
-    let mut rows: Vec<ParetoPoint> = Vec::with_capacity(w_sorted.len());
-    for (i, &w) in w_sorted.iter().enumerate() {
-        let p = problem.clone().with_w_min(Some(w))?;
-        let mut opts = options.clone();
-        if let Some(prev) = rows.last().and_then(|r| r.optimum.best.or(r.optimum.closest)) {
-            let mut warm = opts.warm_starts.clone();
-            warm.push([prev.design.a, prev.design.c, prev.design.l2]);
-            opts = opts.with_warm_starts(warm)?;
-        }
-        rows.push(ParetoPoint { w_min: w, optimum: opts.optimize(&p)? });
-        progress(i + 1, w_sorted.len());
+    let problems = w_sorted.iter().map(|&w| problem.clone().with_w_min(Some(w))).collect::<Result<Vec<_>, _>>()?;
+    let n = problems.len();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let step = || progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1, 2 * n);
+    let optimise = |p: &DesignProblem| {
+        let o = options.optimize_until(p, &|_| {}, interrupt);
+        step();
+        o
+    };
+    let optima: Vec<Result<DesignOptimum, OptError>> = if options.parallel {
+        problems.par_iter().map(optimise).collect()
+    } else {
+        problems.iter().map(optimise).collect()
+    };
+    let mut optima = optima.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let finished: Vec<bool> = optima.iter().map(|o| !o.interrupted).collect();
+    let mut interrupted = finished.contains(&false);
+    if !interrupted {
+        let polished: Vec<Result<DesignOptimum, OptError>> = {
+            let polish = |i: usize| {
+                let o = warm_start_from_below(&problems[i], options, &optima, i, interrupt);
+                step();
+                o
+            };
+            if options.parallel {
+                (0..n).into_par_iter().map(polish).collect()
+            } else {
+                (0..n).map(polish).collect()
+            }
+        };
+        optima = polished.into_iter().collect::<Result<Vec<_>, _>>()?;
+        interrupted = optima.iter().any(|o| o.interrupted);
     }
+    let mut rows: Vec<ParetoPoint> = w_sorted
+        .into_iter()
+        .zip(optima)
+        .zip(finished)
+        .filter_map(|(row, finished)| finished.then_some(row))
+        .map(|(w_min, optimum)| ParetoPoint { w_min, optimum })
+        .collect();
     // Monotone pass, from the largest W_min down.
     for i in (0..rows.len().saturating_sub(1)).rev() {
         let next = rows[i + 1].optimum.best;
@@ -857,7 +1013,36 @@ pub fn pareto_front(
             }
         }
     }
-    Ok(rows)
+    Ok(ParetoFront { rows, interrupted })
+}
+
+/// Row `i` of a front after a full start from the optimum (or closest design) of the row below, kept if
+/// it improves the row (the role the chain of warm starts had when rows ran one after another). An
+/// interrupted start leaves the row's designs as good as before.
+fn warm_start_from_below(
+    problem: &DesignProblem,
+    options: &MultiStart,
+    optima: &[DesignOptimum],
+    i: usize,
+    interrupt: &dyn Fn() -> bool,
+) -> Result<DesignOptimum, OptError> {
+    let mut out = optima[i].clone();
+    let Some(from) = i.checked_sub(1).and_then(|j| optima[j].best.or(optima[j].closest)) else { return Ok(out) };
+    let start = [from.design.a, from.design.c, from.design.l2];
+    let run = options.run_start(problem, start, options.initial_step, options.seed_of(options.starts + 1), interrupt)?;
+    out.evaluations += run.report.evaluations;
+    out.interrupted |= run.report.stop == StopReason::Interrupted;
+    out.starts.push(run.report);
+    let mut tracker = Tracker::default();
+    for e in [out.best, out.closest].into_iter().flatten() {
+        tracker.record(e);
+    }
+    let before = tracker.clone();
+    tracker.merge(&run.tracker);
+    if tracker.rank_cmp(&before).is_lt() {
+        out.take_tracker(problem, &tracker)?;
+    }
+    Ok(out)
 }
 
 /// Exhaustive search over a regular grid of designs (`steps` in mm for `A`, `C`, `L2`, both bounds
@@ -914,6 +1099,40 @@ pub fn refine(
     step_fraction: f64,
 ) -> Result<Option<DesignEvaluation>, OptError> {
     let ms = MultiStart::new().with_max_evaluations(600)?;
-    let run = ms.run_start(problem, start, step_fraction, 0)?;
+    let run = ms.run_start(problem, start, step_fraction, 0, &|| false)?;
     run.tracker.best_feasible.map(|(_, e)| problem.evaluate(e.design.a, e.design.c, e.design.l2)).transpose()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::KthLargest;
+    use rand::{Rng, SeedableRng};
+
+    /// The band selection gives the value of a full selection (NaN smallest), also with ties, NaNs, values a
+    /// rounding outside `[-1, 1]`, a stale hint and a repeated call (the band path).
+    #[test]
+    fn band_selection_equals_a_full_selection() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut select = KthLargest::default();
+        for case in 0..60 {
+            let n = 1 + case * 37;
+            let values: Vec<f64> = (0..n)
+                .map(|i| match rng.random_range(0..10) {
+                    0 => f64::NAN,
+                    1 => 1.0 + 1e-16 * i as f64,
+                    2 => -1.0 - 1e-16,
+                    3 => 0.5,
+                    4 => 0.7 + 1e-9 * rng.random::<f64>(),
+                    _ => rng.random_range(-1.0..=1.0),
+                })
+                .collect();
+            let mut sorted: Vec<f64> = values.iter().map(|&v| if v.is_nan() { f64::NEG_INFINITY } else { v }).collect();
+            sorted.sort_by(|a, b| b.total_cmp(a));
+            for k in [1, n / 3 + 1, n / 3 + 1, n / 2 + 1, n / 2 + 1, n] {
+                let got = select.kth(&values, k);
+                let want = sorted[k - 1];
+                assert!(got.to_bits() == want.to_bits() || (got.is_nan() && want == f64::NEG_INFINITY), "{k} of {n}");
+            }
+        }
+    }
 }

@@ -77,6 +77,9 @@ pub enum StopReason {
     /// A restart was needed but the restart cap was already used up; the
     /// result is the best point seen.
     MaxRestarts,
+    /// The interrupt hook of [`NelderMead::minimize_until`] said stop; the
+    /// result is the best point seen.
+    Interrupted,
 }
 
 /// The outcome of a successful [`NelderMead::minimize`] run.
@@ -319,6 +322,20 @@ impl NelderMead {
     where
         F: FnMut(&[f64]) -> f64,
     {
+        self.minimize_until(f, x0, &|| false)
+    }
+
+    /// As [`NelderMead::minimize`], asking `interrupt` before every evaluation:
+    /// once it returns `true` the run stops with [`StopReason::Interrupted`]
+    /// and the best point seen (an interrupt before any finite value gives
+    /// [`OptError::NoFiniteValue`]).
+    ///
+    /// # Errors
+    /// As [`NelderMead::minimize`].
+    pub fn minimize_until<F>(&self, f: F, x0: &[f64], interrupt: &dyn Fn() -> bool) -> Result<Minimum, OptError>
+    where
+        F: FnMut(&[f64]) -> f64,
+    {
         let n = self.dim();
         if x0.len() != n {
             return Err(OptError::DimensionMismatch { expected: n, got: x0.len() });
@@ -326,8 +343,8 @@ impl NelderMead {
         if let Some((index, &value)) = x0.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(OptError::NonFiniteStart { index, value });
         }
-        let mut run = Run::new(self, f, x0);
-        let stop = run.solve().unwrap_or(StopReason::MaxEvaluations);
+        let mut run = Run::new(self, f, x0, interrupt);
+        let stop = run.solve().unwrap_or(if run.ev.interrupted { StopReason::Interrupted } else { StopReason::MaxEvaluations });
         let ev = run.ev;
         if !ev.best_f.is_finite() {
             return Err(OptError::NoFiniteValue { evaluations: ev.evaluations });
@@ -343,22 +360,29 @@ impl NelderMead {
     }
 }
 
-/// The evaluation cap was hit; unwinds the run through `?`.
+/// The evaluation cap was hit or the run was interrupted; unwinds the run
+/// through `?`.
 struct CapReached;
 
 /// Counts evaluations, sanitises values and remembers the best point seen,
 /// so that whatever interrupts the run, the best point is not lost.
-struct Evaluator<F> {
+struct Evaluator<'a, F> {
     f: F,
     evaluations: usize,
     cap: usize,
+    interrupt: &'a dyn Fn() -> bool,
+    interrupted: bool,
     best_x: Vec<f64>,
     best_f: f64,
 }
 
-impl<F: FnMut(&[f64]) -> f64> Evaluator<F> {
+impl<F: FnMut(&[f64]) -> f64> Evaluator<'_, F> {
     fn eval(&mut self, x: &[f64]) -> Result<f64, CapReached> {
         if self.evaluations >= self.cap {
+            return Err(CapReached);
+        }
+        if (self.interrupt)() {
+            self.interrupted = true;
             return Err(CapReached);
         }
         self.evaluations += 1;
@@ -388,7 +412,7 @@ enum Degeneracy {
 struct Run<'a, F> {
     opt: &'a NelderMead,
     n: usize,
-    ev: Evaluator<F>,
+    ev: Evaluator<'a, F>,
     rng: ChaCha8Rng,
     /// Vertex `j` is `verts[j * n..(j + 1) * n]`.
     verts: Vec<f64>,
@@ -420,7 +444,7 @@ struct Run<'a, F> {
 }
 
 impl<'a, F: FnMut(&[f64]) -> f64> Run<'a, F> {
-    fn new(opt: &'a NelderMead, f: F, x0: &[f64]) -> Self {
+    fn new(opt: &'a NelderMead, f: F, x0: &[f64], interrupt: &'a dyn Fn() -> bool) -> Self {
         let n = opt.dim();
         let center: Vec<f64> = (0..n).map(|i| x0[i].clamp(opt.lower[i], opt.upper[i])).collect();
         Self {
@@ -430,6 +454,8 @@ impl<'a, F: FnMut(&[f64]) -> f64> Run<'a, F> {
                 f,
                 evaluations: 0,
                 cap: opt.max_evaluations,
+                interrupt,
+                interrupted: false,
                 best_x: center.clone(),
                 best_f: f64::INFINITY,
             },
@@ -835,7 +861,7 @@ mod tests {
     /// Runs `flatness` on a hand-made simplex.
     fn flatness_of(bounds: Vec<(f64, f64)>, verts: &[&[f64]]) -> f64 {
         let nm = NelderMead::new(bounds).unwrap();
-        let mut run = Run::new(&nm, |_: &[f64]| 0.0, verts[0]);
+        let mut run = Run::new(&nm, |_: &[f64]| 0.0, verts[0], &|| false);
         for (j, v) in verts.iter().enumerate() {
             run.verts[j * run.n..(j + 1) * run.n].copy_from_slice(v);
         }
@@ -868,7 +894,7 @@ mod tests {
     #[test]
     fn flatness_ignores_accepted_bound_only() {
         let nm = NelderMead::new(vec![(0.0, 1.0); 2]).unwrap();
-        let mut run = Run::new(&nm, |_: &[f64]| 0.0, &[0.0, 0.0]);
+        let mut run = Run::new(&nm, |_: &[f64]| 0.0, &[0.0, 0.0], &|| false);
         // All three vertices on x = 1, spread along y.
         run.verts.copy_from_slice(&[1.0, 0.2, 1.0, 0.5, 1.0, 0.9]);
         run.update_pinned();

@@ -225,6 +225,57 @@ fn pareto_eta_is_non_decreasing_and_every_row_feasible() {
     assert!(rows[3].optimum.best.unwrap().eta.unwrap() > rows[0].optimum.best.unwrap().eta.unwrap());
 }
 
+/// The front's rows do not depend on the number of threads (rows, and the starts of each row, run in
+/// parallel); nor on the order the values are given in.
+#[test]
+fn pareto_rows_are_the_same_on_one_and_two_threads() {
+    let problem = DesignProblem::default().with_settings(coarse()).unwrap();
+    let w_mins = [0.22, 0.26, 0.30, 0.34];
+    let on = |threads: usize, w: &[f64]| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| linkage_opt::design::pareto_front(&problem, w, &quick(), &|_, _| {}).unwrap())
+    };
+    let one = on(1, &w_mins);
+    assert_eq!(one, on(2, &w_mins));
+    assert_eq!(one, on(2, &[0.34, 0.22, 0.30, 0.26]));
+    let sequential = linkage_opt::design::pareto_front(&problem, &w_mins, &quick().with_parallel(false), &|_, _| {});
+    assert_eq!(one, sequential.unwrap());
+}
+
+/// An interrupt stops a run within a few evaluations and reports the best feasible design seen so far,
+/// flagged; an interrupted front keeps only the rows that had finished.
+#[test]
+fn interrupt_stops_early_with_the_best_so_far() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let problem = coarse_problem(0.25);
+    let full = quick().with_parallel(false).optimize(&problem).unwrap();
+    assert!(!full.interrupted);
+    // Stop after 60 evaluations (the hook is asked once before each).
+    let asked = AtomicUsize::new(0);
+    let stop = || asked.fetch_add(1, Ordering::SeqCst) >= 60;
+    let cut = quick().with_parallel(false).optimize_until(&problem, &|_| {}, &stop).unwrap();
+    assert!(cut.interrupted);
+    assert!(cut.evaluations <= 60 && cut.evaluations < full.evaluations / 4, "{}", cut.evaluations);
+    let best = cut.best.expect("the paper's start is feasible at W_min 0.25");
+    assert!(best.feasible && best.eta.unwrap() >= full.best.unwrap().eta.unwrap());
+    assert_eq!(cut.starts[0].stop, linkage_opt::StopReason::Interrupted);
+
+    let problem = DesignProblem::default().with_settings(coarse()).unwrap();
+    let w_mins = [0.22, 0.26, 0.30];
+    let opts = quick().with_parallel(false);
+    // Interrupted once the first row's optimisation has reported.
+    let first_done = std::sync::atomic::AtomicBool::new(false);
+    let progress = |done: usize, _| first_done.store(done >= 1, Ordering::SeqCst);
+    let stop = || first_done.load(Ordering::SeqCst);
+    let front = linkage_opt::design::pareto_front_until(&problem, &w_mins, &opts, &progress, &stop).unwrap();
+    assert!(front.interrupted);
+    assert_eq!(front.rows.len(), 1, "only the first row had finished");
+    assert_eq!(front.rows[0].w_min, 0.22);
+    assert!(front.rows[0].optimum.best.is_some() && !front.rows[0].optimum.interrupted);
+    let never = linkage_opt::design::pareto_front_until(&problem, &w_mins, &opts, &|_, _| {}, &|| false).unwrap();
+    assert!(!never.interrupted && never.rows.len() == 3);
+}
+
 #[test]
 fn optimiser_is_within_half_a_percent_of_a_grid_search_with_refinement() {
     // Coarse exhaustive grid (A step 2, C step 2, L2 step 4 mm), then a local refinement of its best;
