@@ -4,6 +4,7 @@
 mod args;
 mod commands;
 mod cpu_time;
+mod interrupt;
 mod plot;
 
 use clap::{Parser, Subcommand};

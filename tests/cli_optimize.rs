@@ -42,13 +42,15 @@ fn workspace(a: f64, c: f64, l2: f64) -> Value {
 fn optimum_is_feasible_by_linkage_workspace_and_reproducible() {
     let args = with_fast(&["optimize", "--w-min", "0.28", "--json"]);
     let r = run_json(&args);
-    assert_eq!(r["feasible"], true);
-    let (a, c, l2) = (f(&r["a"]), f(&r["c"]), f(&r["l2"]));
+    let best = &r["best"];
+    assert_eq!(best["feasible"], true);
+    let d = &best["design"];
+    let (a, c, l2) = (f(&d["a"]), f(&d["c"]), f(&d["l2"]));
     assert!((40.0..=60.0).contains(&a) && (0.0..=20.0).contains(&c) && (30.0..=70.0).contains(&l2));
     let ws = workspace(a, c, l2);
     assert!(f(&ws["w"]) >= 0.28, "{ws}");
-    assert_eq!(f(&ws["w"]), f(&r["w"]));
-    assert_eq!(f(&ws["eta"]), f(&r["eta"]));
+    assert_eq!(f(&ws["w"]), f(&best["w"]));
+    assert_eq!(f(&ws["eta"]), f(&best["eta"]));
     assert_eq!(r["settings"]["w_min"], 0.28);
     assert_eq!(r["settings"]["seed"], 1);
     assert_eq!(r["settings"]["bounds_a"], serde_json::json!([40.0, 60.0]));
@@ -75,32 +77,66 @@ fn bounds_and_b_are_honoured() {
         "60",
         "--json",
     ]));
-    assert_eq!(r["feasible"], true);
-    let (a, c, l2) = (f(&r["a"]), f(&r["c"]), f(&r["l2"]));
+    let d = &r["best"]["design"];
+    let (a, c, l2) = (f(&d["a"]), f(&d["c"]), f(&d["l2"]));
     assert!((50.0..=55.0).contains(&a) && (2.0..=4.0).contains(&c) && (40.0..=45.0).contains(&l2), "{r}");
-    assert_eq!(f(&r["b"]), 60.0);
+    assert_eq!(f(&d["b"]), 60.0);
 }
 
+/// No feasible design is a negative answer: the result on stdout, exit 1, and an error line naming what the
+/// closest design misses and the bounds it sits on.
 #[test]
-fn impossible_w_min_says_no_design() {
-    let r = run_json(&with_fast(&["optimize", "--w-min", "0.99", "--json"]));
-    assert_eq!(r["feasible"], false);
-    assert!(r["a"].is_null() && r["eta"].is_null() && r["w"].is_null());
-    assert!(f(&r["closest_infeasible"]["w"]) < 0.99);
-    let out = linkage(&with_fast(&["optimize", "--w-min", "0.99"]));
-    assert!(out.status.success());
+fn impossible_w_min_says_no_design_and_exits_1_naming_the_active_bounds() {
+    let out = linkage(&with_fast(&["optimize", "--w-min", "0.9", "--json"]));
+    assert_eq!(out.status.code(), Some(1));
+    let r: Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
+    assert!(r["best"].is_null());
+    let closest = &r["closest"];
+    assert_eq!(closest["feasible"], false);
+    assert!(f(&closest["w"]) < 0.9);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.starts_with("error: no feasible design") && err.contains("< --w-min 0.9"), "{err}");
+    assert!(err.contains("active bounds: ") && err.contains("--bounds-"), "{err}");
+    let out = linkage(&with_fast(&["optimize", "--w-min", "0.9"]));
+    assert_eq!(out.status.code(), Some(1));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("NONE: no feasible design was found"), "{text}");
     assert!(!text.contains("optimum   A ="), "{text}");
 }
 
+/// `optimize --json` is linkage-opt's `DesignOptimum` as serde writes it plus `settings`; `pareto --json` is
+/// its `ParetoFront` plus `settings` (docs/output-schemas.md).
+#[test]
+fn json_is_the_serde_schema_plus_settings() {
+    let keys = |v: &Value| {
+        let mut k: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+        k.sort();
+        k
+    };
+    let r = run_json(&with_fast(&["optimize", "--w-min", "0.25", "--json"]));
+    assert_eq!(keys(&r), ["best", "closest", "evaluations", "interrupted", "settings", "starts"]);
+    assert_eq!(
+        keys(&r["best"]),
+        ["cover_valid", "cover_violation", "design", "eta", "feasible", "n_total", "n_valid", "w", "w_violation"]
+    );
+    assert_eq!(keys(&r["best"]["design"]), ["a", "b", "c", "l2"]);
+    assert_eq!(keys(&r["starts"][0]), ["best_feasible_eta", "end", "evaluations", "rounds", "score", "start", "stop"]);
+    assert_eq!(r["interrupted"], false);
+    let p = run_json(&with_fast(&["pareto", "--w-min", "0.25:0.26:0.01", "--json"]));
+    assert_eq!(keys(&p), ["interrupted", "rows", "settings"]);
+    assert_eq!(keys(&p["rows"][0]), ["optimum", "w_min"]);
+    assert_eq!(keys(&p["rows"][0]["optimum"]), ["best", "closest", "evaluations", "interrupted", "starts"]);
+    assert_eq!(p["settings"]["w_min"], serde_json::json!([0.25, 0.26]));
+}
+
 #[test]
 fn gait_cover_gives_a_design_that_linkage_gait_finds_all_inside() {
     let r = run_json(&with_fast(&["optimize", "--cover", ANKLE, "--joint", "ankle", "--json"]));
-    assert_eq!(r["feasible"], true);
-    assert_eq!(r["cover_valid"], 100);
+    assert_eq!(r["best"]["feasible"], true);
+    assert_eq!(r["best"]["cover_valid"], 100);
     assert_eq!(r["settings"]["cover"]["n_samples"], 100);
-    let (a, c, l2) = (f(&r["a"]).to_string(), f(&r["c"]).to_string(), f(&r["l2"]).to_string());
+    let d = &r["best"]["design"];
+    let (a, c, l2) = (f(&d["a"]).to_string(), f(&d["c"]).to_string(), f(&d["l2"]).to_string());
     let g = run_json(&["gait", "--a", &a, "--c", &c, "--l2", &l2, "--file", ANKLE, "--json", "--no-fit"]);
     assert_eq!(g["summary"]["n_inside"], 100, "{}", g["summary"]);
 }
@@ -118,19 +154,29 @@ fn bad_arguments_exit_2_naming_the_flag() {
         ("--bounds-a", "40:2e6"),
         ("--bounds-l2", "1e-9:70"),
         ("--w-min", "1.5"),
+        ("--w-min", "-1"),
         ("--starts", "0"),
     ] {
-        let out = linkage(&["optimize", "--w-min", "0.25", flag, value]);
+        let out = if flag == "--w-min" {
+            linkage(&["optimize", flag, value])
+        } else {
+            linkage(&["optimize", "--w-min", "0.25", flag, value])
+        };
         assert_eq!(out.status.code(), Some(2), "{flag} {value}");
         let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.contains(flag), "{flag} {value}: {err}");
+        assert!(err.contains(flag) && err.contains(value), "{flag} {value}: {err}");
     }
+    // A negative W_min is a value (not a flag) that the range check refuses.
+    let err = String::from_utf8_lossy(&linkage(&["optimize", "--w-min", "-1"]).stderr).into_owned();
+    assert!(err.contains("must be in [0, 1]"), "{err}");
     // Neither a W_min nor a gait: nothing to constrain.
     assert_eq!(linkage(&["optimize"]).status.code(), Some(2));
-    for range in ["0.4:0.2:0.01", "0.2:0.4", "0.2:0.4:0", "0.2:1.2:0.1"] {
+    // Tiny steps: a count over the cap, or one that overflowed to an empty sweep (1e-20) before.
+    for range in ["0.4:0.2:0.01", "0.2:0.4", "0.2:0.4:0", "0.2:1.2:0.1", "-0.1:0.4:0.01", "0.2:0.4:1e-19", "0.2:0.4:1e-20", "0:1:1e-300"] {
         let out = linkage(&["pareto", "--w-min", range]);
         assert_eq!(out.status.code(), Some(2), "{range}");
-        assert!(String::from_utf8_lossy(&out.stderr).contains("--w-min"));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--w-min") && err.contains(range), "{range}: {err}");
     }
     // A missing gait file is a runtime error (exit 1), not a usage error.
     let out = linkage(&["optimize", "--cover", "/nonexistent.csv"]);
@@ -158,6 +204,37 @@ fn pareto_rows_are_feasible_and_eta_does_not_decrease() {
     let j = run_json(&with_fast(&["pareto", "--w-min", "0.25:0.25:0.01", "--json"]));
     let rows = j["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 1);
-    assert_eq!(rows[0]["feasible"], true);
-    assert!(f(&rows[0]["w"]) >= 0.25);
+    assert_eq!(rows[0]["optimum"]["best"]["feasible"], true);
+    assert!(f(&rows[0]["optimum"]["best"]["w"]) >= 0.25);
+}
+
+/// SIGINT during a sweep: the rows finished so far on stdout, marked interrupted, and exit 130.
+#[cfg(unix)]
+#[test]
+fn pareto_interrupted_by_sigint_reports_the_finished_rows_and_exits_130() {
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+    // A sweep of many rows on the coarse grid: long enough to be interrupted mid-way.
+    let child = Command::new(env!("CARGO_BIN_EXE_linkage"))
+        .args(["pareto", "--w-min", "0.20:0.40:0.002", "--step", "1", "--json"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run linkage");
+    std::thread::sleep(Duration::from_millis(1500));
+    let sent = Instant::now();
+    // SAFETY: a plain kill(2) to the child this test started.
+    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
+    let out = child.wait_with_output().unwrap();
+    let took = sent.elapsed();
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(took < Duration::from_secs(2), "stopped {took:?} after SIGINT");
+    let j: Value = serde_json::from_slice(&out.stdout).expect("the partial result as JSON");
+    assert_eq!(j["interrupted"], true);
+    let rows = j["rows"].as_array().unwrap();
+    assert!(rows.len() < 101, "{} rows", rows.len());
+    for r in rows {
+        assert_eq!(r["optimum"]["interrupted"], false, "only finished rows");
+        assert!(f(&r["optimum"]["best"]["w"]) >= f(&r["w_min"]));
+    }
 }

@@ -1,14 +1,14 @@
 //! `linkage optimize`: the design `(A, C, L2)` of least cost `eta` with `W >= W_min` and/or every sample of a
 //! gait valid (paper section 5), by multi-start Nelder-Mead (`linkage-opt`).
 
-use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 
 use linkage_core::{JointKind, WorkspaceSettings};
-use linkage_opt::design::{DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, Progress};
+use linkage_opt::design::{DesignEvaluation, DesignOptimum, DesignProblem, MultiStart};
 
 use crate::args::{at_most_max, finite, non_negative_length, positive_length, positive_mm, GridArgs};
 use crate::commands::gait::ColumnArgs;
+use crate::interrupt::{interrupted, progress_bar, SigintGuard};
 
 /// `LO:HI` in mm, both finite, `LO < HI` and `HI` at most `MAX_LENGTH_MM`; `lo_may_be_zero` says whether `LO`
 /// may be 0 (`C`) or must be a positive length (at least `MIN_LENGTH_MM`).
@@ -133,26 +133,11 @@ impl ProblemArgs {
     }
 }
 
-/// A progress line on stderr when it is a terminal; nothing otherwise.
-pub fn progress_line(label: &'static str) -> impl Fn(Progress) + Sync {
-    let tty = std::io::stderr().is_terminal();
-    move |p: Progress| {
-        if tty {
-            let mut e = std::io::stderr().lock();
-            let _ = write!(e, "\r{label}: start {}/{}", p.done, p.total);
-            if p.done == p.total {
-                let _ = write!(e, "\r\x1b[2K");
-            }
-            let _ = e.flush();
-        }
-    }
-}
-
 /// Arguments of `linkage optimize`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Workspace constraint W >= W_MIN (fraction of the grid's poses that are valid).
-    #[arg(long, value_parser = ratio, required_unless_present_any = ["cover", "linkage"])]
+    #[arg(long, value_parser = ratio, required_unless_present_any = ["cover", "linkage"], allow_negative_numbers = true)]
     w_min: Option<f64>,
     /// Optimise the free parameters of a design file's [optimize] section (any joint and chains; objective
     /// eta or servo torque over a gait; docs/design-file.md) instead of the paper's (A, C, L2).
@@ -168,59 +153,69 @@ pub struct Args {
     json: bool,
 }
 
-/// A design evaluation as JSON (mm, degrees).
-pub fn evaluation_json(e: &DesignEvaluation) -> serde_json::Value {
-    serde_json::json!({
-        "a": e.design.a,
-        "c": e.design.c,
-        "l2": e.design.l2,
-        "b": e.design.b,
-        "w": e.w,
-        "eta": e.eta,
-        "n_valid": e.n_valid,
-        "n_total": e.n_total,
-        "w_violation_deg": e.w_violation.map(f64::to_degrees),
-        "cover_valid": e.cover_valid,
-        "cover_violation_deg": e.cover_violation.map(f64::to_degrees),
-    })
-}
-
 pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(path) = &args.linkage {
         return crate::commands::optimize_general::run(path, args.out.as_deref(), args.json);
     }
     let setup = args.problem.setup()?;
     let problem = setup.problem.clone().with_w_min(args.w_min)?;
-    let result = setup.options.optimize_with_progress(&problem, &progress_line("optimize"))?;
+    let _guard = SigintGuard::install();
+    let bar = progress_bar(setup.options.start_points(&problem).len() as u64 + 1, args.json, "optimize");
+    let result = setup.options.optimize_until(&problem, &|p| bar.set_position(p.done as u64), &interrupted)?;
+    bar.finish_and_clear();
     if args.json {
-        println!("{}", result_json(&args, &setup, &result));
+        println!("{}", with_settings(&result, args.problem.settings_json(&setup, serde_json::json!(args.w_min)))?);
     } else {
         print_text(&args, &setup, &result);
+    }
+    crate::interrupt::exit_if(result.interrupted);
+    if let (None, Some(closest)) = (&result.best, &result.closest) {
+        anyhow::bail!("no feasible design: {}", infeasible_hint(&args.problem, &problem, closest));
     }
     Ok(())
 }
 
-fn result_json(args: &Args, setup: &Setup, r: &DesignOptimum) -> serde_json::Value {
-    let best = r.best.as_ref();
-    serde_json::json!({
-        "feasible": r.feasible(),
-        "a": best.map(|e| e.design.a),
-        "c": best.map(|e| e.design.c),
-        "l2": best.map(|e| e.design.l2),
-        "b": args.problem.b,
-        "w": best.map(|e| e.w),
-        "eta": best.and_then(|e| e.eta),
-        "n_valid": best.map(|e| e.n_valid),
-        "n_total": setup.settings.grid.len(),
-        "cover_valid": best.and_then(|e| e.cover_valid),
-        "evaluations": r.evaluations,
-        "closest_infeasible": r.closest.as_ref().map(evaluation_json),
-        "settings": args.problem.settings_json(setup, serde_json::json!(args.w_min)),
-        "starts": r.starts.iter().map(|s| serde_json::json!({
-            "start": s.start, "end": s.end, "score": s.score, "best_feasible_eta": s.best_feasible_eta,
-            "evaluations": s.evaluations, "rounds": s.rounds, "stop": format!("{:?}", s.stop),
-        })).collect::<Vec<_>>(),
-    })
+/// The output schema: linkage-opt's serde serialisation of `value`, plus the key `settings` (the input echo).
+pub fn with_settings(value: &impl serde::Serialize, settings: serde_json::Value) -> anyhow::Result<serde_json::Value> {
+    let mut v = serde_json::to_value(value)?;
+    v["settings"] = settings;
+    Ok(v)
+}
+
+/// Why no design was feasible, for the error line: what the closest design misses and the bounds it sits on.
+fn infeasible_hint(p: &ProblemArgs, problem: &DesignProblem, closest: &DesignEvaluation) -> String {
+    let d = &closest.design;
+    let mut at = Vec::new();
+    for ((name, flag), (x, (lo, hi))) in [("A", "--bounds-a"), ("C", "--bounds-c"), ("L2", "--bounds-l2")]
+        .into_iter()
+        .zip([d.a, d.c, d.l2].into_iter().zip([p.bounds_a, p.bounds_c, p.bounds_l2]))
+    {
+        let tol = 1e-6 * (hi - lo);
+        if x <= lo + tol {
+            at.push(format!("{name} = {x:.4} at the lower end of {flag} {lo}:{hi}"));
+        } else if x >= hi - tol {
+            at.push(format!("{name} = {x:.4} at the upper end of {flag} {lo}:{hi}"));
+        }
+    }
+    let mut misses = Vec::new();
+    if let Some(w_min) = problem.w_min().filter(|&w| closest.w < w) {
+        misses.push(format!("W {:.4} < --w-min {w_min}", closest.w));
+    }
+    if let Some(n) = closest.cover_valid.filter(|&n| n < problem.cover().len()) {
+        misses.push(format!("{n} of {} --cover samples valid", problem.cover().len()));
+    }
+    let bounds = if at.is_empty() {
+        "no bound is active".to_string()
+    } else {
+        format!("active bounds: {} (widen these)", at.join(", "))
+    };
+    format!(
+        "the closest design (A = {:.4}, C = {:.4}, L2 = {:.4} mm) has {}; {bounds}, or relax the constraint",
+        d.a,
+        d.c,
+        d.l2,
+        misses.join(" and ")
+    )
 }
 
 /// The problem statement lines shared with `pareto`'s text output.
@@ -266,4 +261,7 @@ fn print_text(args: &Args, setup: &Setup, r: &DesignOptimum) {
         }
     }
     println!("evaluations {}", r.evaluations);
+    if r.interrupted {
+        println!("interrupted: the best design found before Ctrl-C");
+    }
 }

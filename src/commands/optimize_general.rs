@@ -1,69 +1,13 @@
 //! `linkage optimize --linkage FILE`: the general design problem of a design file's `[optimize]` section
 //! (linkage-opt's `general`), with a progress bar on a terminal and Ctrl-C reporting the best design so far.
 
-use std::io::IsTerminal;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use linkage_core::DesignFile;
 use linkage_opt::general::{GeneralOptimum, GeneralProblem};
 
 use crate::args::BadArgument;
-
-static INTERRUPTED: AtomicBool = AtomicBool::new(false);
-
-#[cfg(unix)]
-extern "C" fn on_sigint(_: libc::c_int) {
-    INTERRUPTED.store(true, Ordering::SeqCst);
-}
-
-/// Ctrl-C sets [`INTERRUPTED`] instead of ending the process, for as long as the guard lives; the run then
-/// stops after the current generation and reports its best design.
-struct SigintGuard {
-    #[cfg(unix)]
-    previous: libc::sighandler_t,
-}
-
-impl SigintGuard {
-    fn install() -> Self {
-        INTERRUPTED.store(false, Ordering::SeqCst);
-        #[cfg(unix)]
-        {
-            let handler = on_sigint as extern "C" fn(libc::c_int) as libc::sighandler_t;
-            // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
-            let previous = unsafe { libc::signal(libc::SIGINT, handler) };
-            Self { previous }
-        }
-        #[cfg(not(unix))]
-        Self {}
-    }
-}
-
-impl Drop for SigintGuard {
-    fn drop(&mut self) {
-        #[cfg(unix)]
-        // SAFETY: restores the disposition `install` replaced.
-        unsafe {
-            libc::signal(libc::SIGINT, self.previous);
-        }
-    }
-}
-
-/// The progress bar of a run: drawn on a terminal only (never on a pipe or with `--json`).
-pub fn progress_bar(total: u64, json: bool, what: &str) -> indicatif::ProgressBar {
-    if json || !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    let bar = indicatif::ProgressBar::new(total);
-    let style = indicatif::ProgressStyle::with_template(
-        "{prefix} [{bar:30}] {pos}/{len} {msg} ({elapsed}, Ctrl-C: stop and report)",
-    )
-    .expect("a valid template")
-    .progress_chars("=> ");
-    bar.set_style(style);
-    bar.set_prefix(what.to_string());
-    bar
-}
+use crate::interrupt::{interrupted, progress_bar, SigintGuard};
 
 pub fn run(path: &Path, out: Option<&Path>, json: bool) -> anyhow::Result<()> {
     let bad = |e: String| BadArgument(format!("--linkage {}: {e}", path.display()));
@@ -80,7 +24,7 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool) -> anyhow::Result<()> {
         } else {
             bar.set_message("no feasible design yet".to_string());
         }
-        INTERRUPTED.load(Ordering::SeqCst)
+        interrupted()
     })?;
     bar.finish_and_clear();
     if let Some(out) = out {
@@ -96,6 +40,7 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool) -> anyhow::Result<()> {
     } else {
         print_text(&problem, &result, out);
     }
+    crate::interrupt::exit_if(result.interrupted);
     if !result.evaluation.feasible {
         std::process::exit(1);
     }

@@ -1,15 +1,19 @@
 //! `linkage pareto`: the optimum cost `eta` for each `W_min` of a range, the workspace/transmission trade-off
 //! the paper describes in words (section 5).
 
-use linkage_opt::design::{pareto_front, ParetoPoint, Progress};
+use linkage_opt::design::{pareto_front_until, ParetoPoint};
 
-use crate::commands::optimize::{evaluation_json, print_problem, progress_line, ratio, ProblemArgs};
+use crate::commands::optimize::{print_problem, ratio, with_settings, ProblemArgs};
+use crate::interrupt::{interrupted, progress_bar, SigintGuard};
 
 /// The values of `--w-min` (a newtype so that clap takes the whole range as one value).
 #[derive(Debug, Clone)]
 pub struct WMins(Vec<f64>);
 
-/// `LO:HI:STEP` of workspace ratios, inclusive of `HI` (to rounding), at most 1000 values.
+/// Most values a `--w-min` sweep may have.
+const MAX_VALUES: usize = 1000;
+
+/// `LO:HI:STEP` of workspace ratios, inclusive of `HI` (to rounding), at most [`MAX_VALUES`] values.
 fn w_range(s: &str) -> Result<WMins, String> {
     let parts: Vec<&str> = s.split(':').collect();
     let [lo, hi, step] = parts[..] else {
@@ -23,10 +27,13 @@ fn w_range(s: &str) -> Result<WMins, String> {
     if lo > hi {
         return Err(format!("LO {lo} must be <= HI {hi}"));
     }
-    let n = ((hi - lo) / step + 1e-9).floor() as usize + 1;
-    if n > 1000 {
-        return Err(format!("{n} values: at most 1000"));
+    // Counted in floating point and checked before the conversion, which would saturate (and the `+ 1`
+    // then wrap to an empty sweep) for a tiny step.
+    let steps = ((hi - lo) / step + 1e-9).floor();
+    if steps >= MAX_VALUES as f64 {
+        return Err(format!("{} values: at most {MAX_VALUES} (a larger STEP)", steps + 1.0));
     }
+    let n = steps as usize + 1;
     // Rounded to 12 decimals so that 0.2 + 3 * 0.01 prints (and is) 0.23.
     Ok(WMins((0..n).map(|i| ((lo + i as f64 * step) * 1e12).round() / 1e12).collect()))
 }
@@ -35,7 +42,7 @@ fn w_range(s: &str) -> Result<WMins, String> {
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Range of the workspace constraint, LO:HI:STEP (HI included).
-    #[arg(long, value_name = "LO:HI:STEP", value_parser = w_range, default_value = "0.20:0.40:0.01")]
+    #[arg(long, value_name = "LO:HI:STEP", value_parser = w_range, default_value = "0.20:0.40:0.01", allow_hyphen_values = true)]
     w_min: WMins,
     #[command(flatten)]
     problem: ProblemArgs,
@@ -50,30 +57,27 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let w_mins = &args.w_min.0;
     let setup = args.problem.setup()?;
-    let line = progress_line("pareto");
     let total = w_mins.len();
-    let rows = pareto_front(&setup.problem, w_mins, &setup.options, &|done, _| {
-        line(Progress { done, total });
-    })?;
+    let _guard = SigintGuard::install();
+    let bar = progress_bar(2 * total as u64, args.json, "pareto");
+    let front = pareto_front_until(
+        &setup.problem,
+        w_mins,
+        &setup.options,
+        &|done, _| bar.set_position(done as u64),
+        &interrupted,
+    )?;
+    bar.finish_and_clear();
+    let rows = &front.rows;
     if args.json {
-        let out = serde_json::json!({
-            "settings": args.problem.settings_json(&setup, serde_json::json!(w_mins)),
-            "rows": rows.iter().map(|r| {
-                let mut v = match &r.optimum.best {
-                    Some(e) => evaluation_json(e),
-                    None => serde_json::json!({ "a": null, "c": null, "l2": null, "w": null, "eta": null }),
-                };
-                v["w_min"] = serde_json::json!(r.w_min);
-                v["feasible"] = serde_json::json!(r.optimum.feasible());
-                v["evaluations"] = serde_json::json!(r.optimum.evaluations);
-                v
-            }).collect::<Vec<_>>(),
-        });
-        println!("{out}");
+        println!("{}", with_settings(&front, args.problem.settings_json(&setup, serde_json::json!(w_mins)))?);
     } else if args.csv {
         println!("w_min,feasible,a,c,l2,w,eta,n_valid,evaluations");
-        for r in &rows {
+        for r in rows {
             println!("{}", csv_row(r));
+        }
+        if front.interrupted {
+            eprintln!("interrupted: {} of {total} rows finished", rows.len());
         }
     } else {
         let lo = w_mins.first().copied().unwrap_or(0.0);
@@ -81,7 +85,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         print_problem(&args.problem, &setup, &format!("W_min, W_min from {lo} to {hi} ({total} values)"));
         println!();
         println!("{:>6}  {:>9}  {:>9}  {:>9}  {:>7}  {:>9}", "W_min", "A mm", "C mm", "L2 mm", "W", "eta");
-        for r in &rows {
+        for r in rows {
             match &r.optimum.best {
                 Some(e) => println!(
                     "{:>6.3}  {:>9.4}  {:>9.4}  {:>9.4}  {:>7.4}  {:>9.6}",
@@ -95,7 +99,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 None => println!("{:>6.3}  no feasible design found", r.w_min),
             }
         }
+        if front.interrupted {
+            println!("interrupted: {} of {total} rows finished before Ctrl-C", rows.len());
+        }
     }
+    crate::interrupt::exit_if(front.interrupted);
     Ok(())
 }
 
