@@ -247,3 +247,66 @@ fn pareto_from_csv() {
         assert!(err.contains(needle), "{name}: {err}");
     }
 }
+
+/// Values outside what `linkage pareto` writes are refused naming the line and column; before, eta or
+/// w_min of +-1e308 made the axis range infinite and the mesh loop forever, and a w_min outside [0, 1] was
+/// drawn. Each run has a deadline, so a loop fails the test instead of hanging it.
+#[test]
+fn pareto_csv_out_of_range_values_are_refused_without_hanging() {
+    use std::time::{Duration, Instant};
+    let header = "w_min,feasible,a,c,l2,w,eta,n_valid,evaluations\n0.25,true,45,0,31,0.2502,0.5950,2552,100\n";
+    for (i, (row, needle)) in [
+        ("0.3,true,57.8,0,49.2,0.3001,1e308,3061,4217", "line 3, column eta: 1e308 is outside (0, 1000000]"),
+        ("0.3,true,57.8,0,49.2,0.3001,-1e308,3061,4217", "line 3, column eta"),
+        ("1e308,true,57.8,0,49.2,0.3001,0.65,3061,4217", "line 3, column w_min"),
+        ("1.5,true,57.8,0,49.2,0.3001,0.65,3061,4217", "line 3, column w_min: 1.5 is outside [0, 1]"),
+        ("-0.1,true,57.8,0,49.2,0.3001,0.65,3061,4217", "line 3, column w_min"),
+        ("0.3,true,57.8,0,49.2,1e308,0.65,3061,4217", "line 3, column w"),
+        ("0.3,true,57.8,0,1e308,0.3001,0.65,3061,4217", "line 3, column l2"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let csv = out_path(&format!("overflow_{i}.csv"));
+        std::fs::write(&csv, format!("{header}{row}\n")).unwrap();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_linkage"))
+            .args(["plot", "pareto", "--from", csv.to_str().unwrap(), "--out"])
+            .arg(out_path(&format!("overflow_{i}.png")))
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let start = Instant::now();
+        while child.try_wait().unwrap().is_none() {
+            if start.elapsed() > Duration::from_secs(20) {
+                child.kill().unwrap();
+                panic!("{row}: still running after 20 s");
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(out.status.code(), Some(1), "{row}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{row}: {err}");
+    }
+}
+
+/// `--help` of each plot says where the picture goes without `--out`.
+#[test]
+fn plot_help_states_the_default_output_file() {
+    for (kind, file) in [("workspace", "workspace.png"), ("real", "real.png"), ("lambda", "lambda.png"), ("pareto", "pareto.png")] {
+        let out = linkage(&["plot", kind, "--help"]);
+        assert!(out.status.success());
+        let help = String::from_utf8_lossy(&out.stdout);
+        assert!(help.contains("default: KIND.png in the current directory") && help.contains(file), "{kind}: {help}");
+    }
+}
+
+/// `plot real`'s subtitle names its count the real share, not W (the workspace ratio everywhere else).
+#[test]
+fn real_plot_subtitle_says_real_share() {
+    let svg = out_path("real_share.svg");
+    run_ok(&["plot", "real", "--a", "60", "--c", "0", "--l2", "34", "--step", "5", "--out", svg.to_str().unwrap()]);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("real share = "), "no 'real share = ' in the SVG");
+    assert!(!text.contains(">W = "), "the real plot's subtitle still says W");
+}

@@ -54,7 +54,8 @@ struct ParetoArgs {
 /// Output file and size.
 #[derive(Debug, Clone, clap::Args)]
 struct Picture {
-    /// Output picture; .png or .svg.
+    /// Output picture; .png or .svg [default: KIND.png in the current directory: workspace.png, real.png,
+    /// lambda.png, pareto.png or torque.png].
     #[arg(long)]
     out: Option<PathBuf>,
     /// Picture width, pixels.
@@ -230,9 +231,16 @@ fn grid_text(settings: &WorkspaceSettings) -> String {
     format!("grid {ranges} step {}° ({} × {}), {joints}", num(g.phi1.step.to_degrees()), g.phi1.len, g.phi2.len)
 }
 
+/// The subtitle's first words: what share of the grid's poses `share` is (`"W"`, or `"real share"` for
+/// `plot real`, whose count is not the workspace ratio used everywhere else), and `eta`.
+fn subtitle_lead(share: &str, w: f64, eta: &str) -> String {
+    format!("{share} = {w:.3}, η = {eta}")
+}
+
 fn draw(
     kind: MapKind,
     what: &str,
+    share: &str,
     design: &LoadedDesign,
     settings: WorkspaceSettings,
     output: &Output,
@@ -247,7 +255,7 @@ fn draw(
         None => "undefined".into(),
     };
     let title = format!("{what}: {}", design_name(design));
-    let subtitle = format!("W = {:.3}, η = {eta}; {}", summary.w, grid_text(&settings));
+    let subtitle = format!("{}; {}", subtitle_lead(share, summary.w, &eta), grid_text(&settings));
     let fig =
         MapFigure::new(kind, &linkage, &settings, title, subtitle, axis_labels(&joints, design.names()), overlays)?;
     output.picture.save(&fig, default_out)
@@ -258,12 +266,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         What::Workspace(a) => {
             let design = a.design.load()?;
             let settings = a.grid.settings_for(&design)?;
-            draw(MapKind::Regions, "Workspace", &design, settings, &a.output, "workspace.png")
+            draw(MapKind::Regions, "Workspace", "W", &design, settings, &a.output, "workspace.png")
         }
         What::Real(a) => {
             let design = a.design.load()?;
             let settings = WorkspaceSettings::from_degrees(a.range, a.step, a.joint_limit)?;
-            draw(MapKind::Regions, "Real-solution region", &design, settings, &a.output, "real.png")
+            draw(MapKind::Regions, "Real-solution region", "real share", &design, settings, &a.output, "real.png")
         }
         What::Pareto(a) => pareto(&a),
         What::Torque(a) => torque(&a),
@@ -273,6 +281,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             draw(
                 MapKind::Lambda { lambda_max: a.lambda_max },
                 "Torque ratio λ",
+                "W",
                 &design,
                 settings,
                 &a.output,
@@ -303,17 +312,25 @@ fn read_front(path: &std::path::Path) -> anyhow::Result<Vec<FrontPoint>> {
         if cells[feasible] != "true" {
             continue;
         }
-        let number = |k: usize| -> anyhow::Result<f64> {
-            match cells[k].parse::<f64>() {
-                Ok(v) if v.is_finite() => Ok(v),
+        // Each value within what `linkage pareto` can write, so the axes stay finite.
+        let number = |k: usize, lo: f64, lo_open: bool, hi: f64| -> anyhow::Result<f64> {
+            let v = match cells[k].parse::<f64>() {
+                Ok(v) if v.is_finite() => v,
                 _ => bail!("{name}: line {}, column {}: not a finite number: {:?}", idx + 1, names[k], cells[k]),
+            };
+            if v > hi || v < lo || (lo_open && v == lo) {
+                let open = if lo_open { "(" } else { "[" };
+                let v = if v.abs() >= 1e6 { format!("{v:e}") } else { v.to_string() };
+                bail!("{name}: line {}, column {}: {v} is outside {open}{lo}, {hi}]", idx + 1, names[k]);
             }
+            Ok(v)
         };
+        let max = linkage_core::MAX_LENGTH_MM;
         front.push(FrontPoint {
-            w_min: number(w_min)?,
-            w: number(w)?,
-            eta: number(eta)?,
-            design: [number(a)?, number(c)?, number(l2)?],
+            w_min: number(w_min, 0.0, false, 1.0)?,
+            w: number(w, 0.0, false, 1.0)?,
+            eta: number(eta, 0.0, true, linkage_opt::design::INFEASIBLE_OFFSET)?,
+            design: [number(a, 0.0, true, max)?, number(c, 0.0, false, max)?, number(l2, 0.0, true, max)?],
         });
     }
     if front.is_empty() {

@@ -73,13 +73,19 @@ const REAL_ONLY: RGBColor = RGBColor(198, 219, 239);
 const UNREACHABLE: RGBColor = RGBColor(235, 235, 235);
 const BOUNDARY: RGBColor = RGBColor(40, 40, 40);
 const SINGULAR_JX: RGBColor = RGBColor(230, 85, 13);
+/// The valid region's edge over the lambda map, and its legend swatch.
+const VALID_EDGE: RGBColor = WHITE;
+/// What a light legend line is drawn on.
+const SWATCH_BACKING: RGBColor = RGBColor(90, 90, 90);
 const OUTSIDE: RGBColor = RGBColor(215, 25, 28);
 const GAIT_COLOURS: [RGBColor; 3] = [RGBColor(0, 0, 0), RGBColor(122, 1, 119), RGBColor(0, 109, 44)];
 
-#[derive(Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 enum Swatch {
     Fill(RGBColor),
     Line(RGBColor, u32),
+    /// A line on a dark backing, for a light line that the legend's white would hide.
+    LineOnDark(RGBColor, u32),
     Dashed(RGBColor),
     Cross(RGBColor),
 }
@@ -203,6 +209,15 @@ fn viridis(v: f64, lo: f64, hi: f64) -> RGBColor {
     ViridisRGB::get_color((t * 127.0).round() / 127.0)
 }
 
+/// The legend entry of the valid region's edge on the lambda map: the line's own colour.
+fn valid_edge_entry(at: &str) -> LegendEntry {
+    LegendEntry {
+        swatch: Swatch::LineOnDark(VALID_EDGE, 2),
+        label: "edge of valid region".into(),
+        detail: Some(format!("(white) joints at {at}")),
+    }
+}
+
 fn segments<'a>(segs: &'a [Segment], style: ShapeStyle) -> impl Iterator<Item = PathElement<(f64, f64)>> + 'a {
     segs.iter().map(move |s| PathElement::new(vec![s[0], s[1]], style))
 }
@@ -219,6 +234,10 @@ where
         match e.swatch {
             Swatch::Fill(c) => area.draw(&Rectangle::new([(6, cy - 7), (30, cy + 7)], c.filled()))?,
             Swatch::Line(c, w) => area.draw(&PathElement::new(vec![(6, cy), (30, cy)], c.stroke_width(w)))?,
+            Swatch::LineOnDark(c, w) => {
+                area.draw(&Rectangle::new([(6, cy - 5), (30, cy + 5)], SWATCH_BACKING.filled()))?;
+                area.draw(&PathElement::new(vec![(8, cy), (28, cy)], c.stroke_width(w)))?;
+            }
             Swatch::Dashed(c) => {
                 for x in [6, 17] {
                     area.draw(&PathElement::new(vec![(x, cy), (x + 7, cy)], c.stroke_width(2)))?;
@@ -320,12 +339,8 @@ impl Figure for MapFigure {
 
         let (boundary, singular, valid_edge) = self.curves();
         if matches!(self.kind, MapKind::Lambda { .. }) {
-            chart.draw_series(segments(&valid_edge, WHITE.stroke_width(2)))?;
-            legend.push(LegendEntry {
-                swatch: Swatch::Line(RGBColor(150, 150, 150), 2),
-                label: "edge of valid region".into(),
-                detail: Some(format!("(white) joints at {at}")),
-            });
+            chart.draw_series(segments(&valid_edge, VALID_EDGE.stroke_width(2)))?;
+            legend.push(valid_edge_entry(&at));
         }
         chart.draw_series(segments(&boundary, BOUNDARY.stroke_width(1)))?;
         legend.push(LegendEntry {
@@ -432,5 +447,20 @@ impl Figure for MapFigure {
         };
         draw_legend(&legend_area, &legend)?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The swatch of the valid region's edge is the colour the edge is drawn in (white), on a backing
+    /// that shows it; it was grey while the line was white.
+    #[test]
+    fn valid_edge_swatch_matches_the_line() {
+        let e = valid_edge_entry("±21°");
+        assert_eq!(e.swatch, Swatch::LineOnDark(VALID_EDGE, 2));
+        assert_eq!(VALID_EDGE, WHITE);
+        assert_ne!(SWATCH_BACKING, WHITE);
     }
 }

@@ -56,17 +56,11 @@ impl Figure for ParetoFigure {
 
         let xs = self.front.iter().flat_map(|p| [p.w_min, p.w]).chain(self.references.iter().map(|r| r.w));
         let ys = self.front.iter().map(|p| p.eta).chain(self.references.iter().map(|r| r.eta));
-        let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-        let (y0, y1) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-        let pad = |a: f64, b: f64| {
-            let d = if b > a { 0.08 * (b - a) } else { 0.05 * a.abs().max(0.1) };
-            (a - d)..(b + d)
-        };
         let mut chart = ChartBuilder::on(&body)
             .margin(16)
             .x_label_area_size(48)
             .y_label_area_size(64)
-            .build_cartesian_2d(pad(x0, x1), pad(y0, y1))?;
+            .build_cartesian_2d(axis_range(xs)?, axis_range(ys)?)?;
         chart
             .configure_mesh()
             .light_line_style(RGBColor(235, 235, 235))
@@ -84,17 +78,29 @@ impl Figure for ParetoFigure {
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], FRONT.stroke_width(2)));
         chart.draw_series(self.front.iter().map(|p| Circle::new((p.w, p.eta), 4, FRONT.filled())))?;
         let small = (FONT, 12).into_font().color(&RGBColor(60, 60, 60));
-        // The front rises to the right: labels above-left of each point stay clear of it.
-        // Every point labelled up to 8 points, else every second one (and the last).
-        let every = if self.front.len() > 8 { 2 } else { 1 };
-        let last = self.front.len().saturating_sub(1);
-        let labelled = self.front.iter().enumerate().filter(|(i, _)| i % every == 0 || *i == last).map(|(_, p)| p);
-        chart.draw_series(labelled.map(|p| {
-            let label = format!("A {:.1} C {:.1} L2 {:.1}", p.design[0], p.design[1], p.design[2]);
-            EmptyElement::at((p.w, p.eta))
-                + Text::new(label, (-6, -4), small.clone().pos(Pos::new(HPos::Right, VPos::Bottom)))
-        }))?;
+        let labels: Vec<String> =
+            self.front.iter().map(|p| format!("A {:.1} C {:.1} L2 {:.1}", p.design[0], p.design[1], p.design[2])).collect();
+        let mut sizes = Vec::with_capacity(labels.len());
+        for l in &labels {
+            sizes.push(root.estimate_text_size(l, &small)?);
+        }
+        let anchors: Vec<(i32, i32)> = self.front.iter().map(|p| chart.backend_coord(&(p.w, p.eta))).collect();
+        let (px, py) = chart.plotting_area().get_pixel_range();
+        let area = LabelBox { x: px.start, y: py.start, w: px.end - px.start, h: py.end - py.start };
         let reference_text = (FONT, 13).into_font().color(&REFERENCE);
+        // The paper's designs keep their labels (right-below of each cross); the front's avoid them.
+        let mut taken = Vec::new();
+        for r in &self.references {
+            let (x, y) = chart.backend_coord(&(r.w, r.eta));
+            let (w, h) = root.estimate_text_size(&r.label, &reference_text)?;
+            taken.push(LabelBox { x: x + 8, y: y + 6, w: w as i32, h: h as i32 });
+            taken.push(LabelBox { x: x - 6, y: y - 6, w: 12, h: 12 });
+        }
+        for (label, b) in labels.iter().zip(place_labels(&anchors, &sizes, area, &taken)) {
+            if let Some(b) = b {
+                root.draw_text(label, &small.pos(Pos::new(HPos::Left, VPos::Top)), (b.x, b.y))?;
+            }
+        }
         chart
             .draw_series(self.references.iter().map(|r| Cross::new((r.w, r.eta), 6, REFERENCE.stroke_width(2))))?
             .label("the paper's designs (this model)")
@@ -111,5 +117,115 @@ impl Figure for ParetoFigure {
             .label_font((FONT, 14))
             .draw()?;
         Ok(())
+    }
+}
+
+/// A finite axis range around all `values`, padded by 8 % (or a little, for a single value).
+///
+/// # Errors
+/// When there is no value or the span is not finite (values near `f64::MAX`: the mesh would never end).
+pub fn axis_range(values: impl Iterator<Item = f64>) -> Result<std::ops::Range<f64>> {
+    let (a, b) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let d = if b > a { 0.08 * (b - a) } else { 0.05 * a.abs().max(0.1) };
+    let (lo, hi) = (a - d, b + d);
+    if !(lo.is_finite() && hi.is_finite() && (hi - lo).is_finite() && hi > lo) {
+        anyhow::bail!("no finite axis range for values from {a} to {b}");
+    }
+    Ok(lo..hi)
+}
+
+/// A label's box in pixels: top-left corner and size.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LabelBox {
+    /// Left edge.
+    pub x: i32,
+    /// Top edge.
+    pub y: i32,
+    /// Width.
+    pub w: i32,
+    /// Height.
+    pub h: i32,
+}
+
+impl LabelBox {
+    /// Whether the two boxes share any pixel.
+    pub fn overlaps(&self, o: &LabelBox) -> bool {
+        self.x < o.x + o.w && o.x < self.x + self.w && self.y < o.y + o.h && o.y < self.y + self.h
+    }
+    /// Whether `self` lies wholly inside `o`.
+    pub fn inside(&self, o: &LabelBox) -> bool {
+        self.x >= o.x && self.y >= o.y && self.x + self.w <= o.x + o.w && self.y + self.h <= o.y + o.h
+    }
+}
+
+/// Where to put each point's label (`None`: left out): the first of above-left, below-right, above-right
+/// and below-left of its anchor that lies inside `area` (so clear of the axes) and overlaps no label placed
+/// before it, no anchor's marker and none of the boxes `taken`. Points in order; sizes in pixels.
+pub fn place_labels(
+    anchors: &[(i32, i32)],
+    sizes: &[(u32, u32)],
+    area: LabelBox,
+    taken: &[LabelBox],
+) -> Vec<Option<LabelBox>> {
+    const GAP: i32 = 6;
+    const MARKER: i32 = 5;
+    let markers: Vec<LabelBox> =
+        anchors.iter().map(|&(x, y)| LabelBox { x: x - MARKER, y: y - MARKER, w: 2 * MARKER, h: 2 * MARKER }).collect();
+    let mut placed: Vec<LabelBox> = Vec::new();
+    anchors
+        .iter()
+        .zip(sizes)
+        .map(|(&(x, y), &(w, h))| {
+            let (w, h) = (w as i32, h as i32);
+            let candidates = [
+                (x - GAP - w, y - GAP - h),
+                (x + GAP, y + GAP),
+                (x + GAP, y - GAP - h),
+                (x - GAP - w, y + GAP),
+            ];
+            let chosen = candidates.into_iter().map(|(x, y)| LabelBox { x, y, w, h }).find(|b| {
+                b.inside(&area) && !placed.iter().chain(&markers).chain(taken).any(|o| b.overlaps(o))
+            });
+            if let Some(b) = chosen {
+                placed.push(b);
+            }
+            chosen
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A crowded front (points 4 px apart along a rising line, some at the plot's edge): the labels kept
+    /// overlap neither each other nor any point, stay inside the plot area, and not all are dropped.
+    #[test]
+    fn labels_neither_overlap_nor_leave_the_plot_area() {
+        let area = LabelBox { x: 80, y: 40, w: 700, h: 500 };
+        let anchors: Vec<(i32, i32)> = (0..40).map(|i| (80 + 18 * i, 540 - 12 * i)).collect();
+        let sizes = vec![(130, 14); anchors.len()];
+        let taken = [LabelBox { x: 300, y: 300, w: 60, h: 16 }];
+        let boxes = place_labels(&anchors, &sizes, area, &taken);
+        let kept: Vec<LabelBox> = boxes.iter().flatten().copied().collect();
+        assert!(kept.len() >= 5, "{} labels kept", kept.len());
+        for (i, a) in kept.iter().enumerate() {
+            assert!(a.inside(&area), "{a:?}");
+            assert!(!a.overlaps(&taken[0]), "{a:?} covers a reference's label");
+            for b in &kept[i + 1..] {
+                assert!(!a.overlaps(b), "{a:?} and {b:?}");
+            }
+            for &(x, y) in &anchors {
+                assert!(!a.overlaps(&LabelBox { x: x - 5, y: y - 5, w: 10, h: 10 }), "{a:?} covers the point at {x}, {y}");
+            }
+        }
+    }
+
+    #[test]
+    fn axis_range_refuses_an_infinite_span() {
+        assert!(axis_range([-1e308, 1e308].into_iter()).is_err());
+        assert!(axis_range(std::iter::empty()).is_err());
+        let r = axis_range([0.2, 0.4].into_iter()).unwrap();
+        assert!(r.start < 0.2 && r.end > 0.4);
     }
 }
