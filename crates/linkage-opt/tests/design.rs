@@ -293,6 +293,24 @@ fn optimiser_is_within_half_a_percent_of_a_grid_search_with_refinement() {
     }
 }
 
+/// The paper's problem itself (its 0.5 deg grid): the optimiser within 0.5 % of a coarse exhaustive grid
+/// (A, C step 2 mm, L2 step 4 mm) refined locally, and its optima unchanged (0.594960 at W_min 0.25,
+/// 0.651818 at 0.30; `examples/grid_reference.rs` has the fine grid: 0.595055 and 0.652350 raw, 0.594963 and
+/// 0.651544 refined).
+#[test]
+fn paper_problem_optimum_is_within_half_a_percent_of_a_refined_grid() {
+    for (w_min, expected) in [(0.25, 0.594960), (0.30, 0.651818)] {
+        let problem = DesignProblem::paper(w_min).unwrap();
+        let g = grid_search(&problem, [2.0, 2.0, 4.0]).unwrap().unwrap();
+        let refined = refine(&problem, [g.design.a, g.design.c, g.design.l2], 0.02).unwrap().unwrap();
+        let reference = refined.eta.unwrap().min(g.eta.unwrap());
+        let best = MultiStart::new().optimize(&problem).unwrap().best.unwrap();
+        let eta = best.eta.unwrap();
+        assert!(eta <= reference * 1.005, "W_min {w_min}: optimiser {eta} vs refined grid {reference}");
+        assert!((eta - expected).abs() < 5e-7, "W_min {w_min}: optimiser {eta}, was {expected}");
+    }
+}
+
 #[test]
 fn bad_configuration_is_a_typed_error() {
     let d = DesignProblem::default();
