@@ -172,7 +172,16 @@ fn bad_arguments_exit_2_naming_the_flag() {
     // Neither a W_min nor a gait: nothing to constrain.
     assert_eq!(linkage(&["optimize"]).status.code(), Some(2));
     // Tiny steps: a count over the cap, or one that overflowed to an empty sweep (1e-20) before.
-    for range in ["0.4:0.2:0.01", "0.2:0.4", "0.2:0.4:0", "0.2:1.2:0.1", "-0.1:0.4:0.01", "0.2:0.4:1e-19", "0.2:0.4:1e-20", "0:1:1e-300"] {
+    for range in [
+        "0.4:0.2:0.01",
+        "0.2:0.4",
+        "0.2:0.4:0",
+        "0.2:1.2:0.1",
+        "-0.1:0.4:0.01",
+        "0.2:0.4:1e-19",
+        "0.2:0.4:1e-20",
+        "0:1:1e-300",
+    ] {
         let out = linkage(&["pareto", "--w-min", range]);
         assert_eq!(out.status.code(), Some(2), "{range}");
         let err = String::from_utf8_lossy(&out.stderr);

@@ -293,7 +293,9 @@ fn pareto_csv_out_of_range_values_are_refused_without_hanging() {
 /// `--help` of each plot says where the picture goes without `--out`.
 #[test]
 fn plot_help_states_the_default_output_file() {
-    for (kind, file) in [("workspace", "workspace.png"), ("real", "real.png"), ("lambda", "lambda.png"), ("pareto", "pareto.png")] {
+    for (kind, file) in
+        [("workspace", "workspace.png"), ("real", "real.png"), ("lambda", "lambda.png"), ("pareto", "pareto.png")]
+    {
         let out = linkage(&["plot", kind, "--help"]);
         assert!(out.status.success());
         let help = String::from_utf8_lossy(&out.stdout);

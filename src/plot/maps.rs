@@ -340,7 +340,7 @@ impl Figure for MapFigure {
         let (boundary, singular, valid_edge) = self.curves();
         if matches!(self.kind, MapKind::Lambda { .. }) {
             chart.draw_series(segments(&valid_edge, VALID_EDGE.stroke_width(2)))?;
-            legend.push(valid_edge_entry(&at));
+            legend.push(valid_edge_entry(at));
         }
         chart.draw_series(segments(&boundary, BOUNDARY.stroke_width(1)))?;
         legend.push(LegendEntry {

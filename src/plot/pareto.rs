@@ -78,8 +78,11 @@ impl Figure for ParetoFigure {
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], FRONT.stroke_width(2)));
         chart.draw_series(self.front.iter().map(|p| Circle::new((p.w, p.eta), 4, FRONT.filled())))?;
         let small = (FONT, 12).into_font().color(&RGBColor(60, 60, 60));
-        let labels: Vec<String> =
-            self.front.iter().map(|p| format!("A {:.1} C {:.1} L2 {:.1}", p.design[0], p.design[1], p.design[2])).collect();
+        let labels: Vec<String> = self
+            .front
+            .iter()
+            .map(|p| format!("A {:.1} C {:.1} L2 {:.1}", p.design[0], p.design[1], p.design[2]))
+            .collect();
         let mut sizes = Vec::with_capacity(labels.len());
         for l in &labels {
             sizes.push(root.estimate_text_size(l, &small)?);
@@ -177,15 +180,12 @@ pub fn place_labels(
         .zip(sizes)
         .map(|(&(x, y), &(w, h))| {
             let (w, h) = (w as i32, h as i32);
-            let candidates = [
-                (x - GAP - w, y - GAP - h),
-                (x + GAP, y + GAP),
-                (x + GAP, y - GAP - h),
-                (x - GAP - w, y + GAP),
-            ];
-            let chosen = candidates.into_iter().map(|(x, y)| LabelBox { x, y, w, h }).find(|b| {
-                b.inside(&area) && !placed.iter().chain(&markers).chain(taken).any(|o| b.overlaps(o))
-            });
+            let candidates =
+                [(x - GAP - w, y - GAP - h), (x + GAP, y + GAP), (x + GAP, y - GAP - h), (x - GAP - w, y + GAP)];
+            let chosen = candidates
+                .into_iter()
+                .map(|(x, y)| LabelBox { x, y, w, h })
+                .find(|b| b.inside(&area) && !placed.iter().chain(&markers).chain(taken).any(|o| b.overlaps(o)));
             if let Some(b) = chosen {
                 placed.push(b);
             }
@@ -216,7 +216,10 @@ mod tests {
                 assert!(!a.overlaps(b), "{a:?} and {b:?}");
             }
             for &(x, y) in &anchors {
-                assert!(!a.overlaps(&LabelBox { x: x - 5, y: y - 5, w: 10, h: 10 }), "{a:?} covers the point at {x}, {y}");
+                assert!(
+                    !a.overlaps(&LabelBox { x: x - 5, y: y - 5, w: 10, h: 10 }),
+                    "{a:?} covers the point at {x}, {y}"
+                );
             }
         }
     }

@@ -1029,7 +1029,8 @@ fn warm_start_from_below(
     let mut out = optima[i].clone();
     let Some(from) = i.checked_sub(1).and_then(|j| optima[j].best.or(optima[j].closest)) else { return Ok(out) };
     let start = [from.design.a, from.design.c, from.design.l2];
-    let run = options.run_start(problem, start, options.initial_step, options.seed_of(options.starts + 1), interrupt)?;
+    let run =
+        options.run_start(problem, start, options.initial_step, options.seed_of(options.starts + 1), interrupt)?;
     out.evaluations += run.report.evaluations;
     out.interrupted |= run.report.stop == StopReason::Interrupted;
     out.starts.push(run.report);

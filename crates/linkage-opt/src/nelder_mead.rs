@@ -344,7 +344,11 @@ impl NelderMead {
             return Err(OptError::NonFiniteStart { index, value });
         }
         let mut run = Run::new(self, f, x0, interrupt);
-        let stop = run.solve().unwrap_or(if run.ev.interrupted { StopReason::Interrupted } else { StopReason::MaxEvaluations });
+        let stop = run.solve().unwrap_or(if run.ev.interrupted {
+            StopReason::Interrupted
+        } else {
+            StopReason::MaxEvaluations
+        });
         let ev = run.ev;
         if !ev.best_f.is_finite() {
             return Err(OptError::NoFiniteValue { evaluations: ev.evaluations });
