@@ -1,10 +1,12 @@
 //! Optimal design from Python (linkage-opt): `optimize` and `pareto`, mirroring `linkage optimize` and
 //! `linkage pareto`, with result objects that convert to plain dicts.
 
+use std::sync::atomic::Ordering;
+
 use linkage_core::{FootAngles, PaperDesign, WorkspaceSettings};
 use linkage_opt::design::{
-    pareto_front, DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, ParetoPoint, StartReport,
-    DEFAULT_BOUNDS_A, DEFAULT_BOUNDS_C, DEFAULT_BOUNDS_L2,
+    pareto_front_until, DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, ParetoFront, ParetoPoint,
+    StartReport, DEFAULT_BOUNDS_A, DEFAULT_BOUNDS_C, DEFAULT_BOUNDS_L2,
 };
 use linkage_opt::{OptError, StopReason};
 use numpy::PyArrayDyn;
@@ -46,14 +48,15 @@ type EvaluationState =
 /// A `StartReport`: `(start, end, score, best_feasible_eta, evaluations, rounds, stop)`.
 type StartState = ([f64; 3], [f64; 3], f64, Option<f64>, usize, usize, String);
 /// An `Optimum`: `(best, closest, evaluations, starts, w_min)`.
-type OptimumState = (Option<EvaluationState>, Option<EvaluationState>, usize, Vec<StartState>, Option<f64>);
+type OptimumState = (Option<EvaluationState>, Option<EvaluationState>, usize, Vec<StartState>, Option<f64>, bool);
 
 /// The stop reasons by their serde names.
-const STOP_REASONS: [(StopReason, &str); 4] = [
+const STOP_REASONS: [(StopReason, &str); 5] = [
     (StopReason::SimplexSize, "SimplexSize"),
     (StopReason::FunctionSpread, "FunctionSpread"),
     (StopReason::MaxEvaluations, "MaxEvaluations"),
     (StopReason::MaxRestarts, "MaxRestarts"),
+    (StopReason::Interrupted, "Interrupted"),
 ];
 
 fn evaluation_state(e: &DesignEvaluation) -> EvaluationState {
@@ -103,11 +106,12 @@ impl PyOptimum {
             o.evaluations,
             starts,
             self.w_min,
+            o.interrupted,
         )
     }
 
     fn from_state(state: OptimumState) -> PyResult<Self> {
-        let (best, closest, evaluations, starts, w_min) = state;
+        let (best, closest, evaluations, starts, w_min, interrupted) = state;
         let starts = starts
             .into_iter()
             .map(|(start, end, score, best_feasible_eta, evaluations, rounds, stop)| {
@@ -124,6 +128,7 @@ impl PyOptimum {
             closest: closest.map(evaluation_from),
             evaluations,
             starts,
+            interrupted,
         };
         Ok(Self { inner, w_min })
     }
@@ -239,12 +244,10 @@ impl PyParetoFront {
     fn __len__(&self) -> usize {
         self.rows.len()
     }
-    /// `{"rows": [{"w_min": .., "optimum": {..}}, ..]}`: the serde serialisation of linkage-opt's
-    /// `ParetoPoint`s, each `optimum` the dict of `Optimum.to_dict()`.
+    /// `{"rows": [{"w_min": .., "optimum": {..}}, ..], "interrupted": false}`: the serde serialisation of
+    /// linkage-opt's `ParetoFront` (docs/output-schemas.md), each `optimum` the dict of `Optimum.to_dict()`.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let d = pyo3::types::PyDict::new(py);
-        d.set_item("rows", to_py_dict(py, &self.rows)?)?;
-        Ok(d.into_any())
+        to_py_dict(py, &ParetoFront { rows: self.rows.clone(), interrupted: false })
     }
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other.cast::<PyParetoFront>().is_ok_and(|o| o.get().rows == self.rows)
@@ -366,8 +369,14 @@ pub fn optimize(
         max_evaluations,
     )?;
     let problem = problem.with_w_min(w_min).map_err(opt_err)?;
-    let inner = py.detach(|| crate::threads::install(|| options.optimize(&problem))).map_err(opt_err)?;
-    Ok(PyOptimum { inner, w_min })
+    // Ctrl-C stops the run within an evaluation and raises KeyboardInterrupt.
+    let (inner, signal) = crate::threads::interruptible(py, |stop| {
+        crate::threads::install(|| options.optimize_until(&problem, &|_| {}, &|| stop.load(Ordering::Relaxed)))
+    });
+    if let Some(e) = signal {
+        return Err(e);
+    }
+    Ok(PyOptimum { inner: inner.map_err(opt_err)?, w_min })
 }
 
 /// The Pareto front: `optimize` for each `W_min` of `w_mins` (default 0.20, 0.21, ..., 0.40, as
@@ -410,8 +419,14 @@ pub fn pareto(
         seed,
         max_evaluations,
     )?;
-    let rows = py
-        .detach(|| crate::threads::install(|| pareto_front(&problem, &w_mins, &options, &|_, _| {})))
-        .map_err(opt_err)?;
-    Ok(PyParetoFront { rows })
+    // Ctrl-C stops the sweep within an evaluation and raises KeyboardInterrupt.
+    let (front, signal) = crate::threads::interruptible(py, |stop| {
+        crate::threads::install(|| {
+            pareto_front_until(&problem, &w_mins, &options, &|_, _| {}, &|| stop.load(Ordering::Relaxed))
+        })
+    });
+    if let Some(e) = signal {
+        return Err(e);
+    }
+    Ok(PyParetoFront { rows: front.map_err(opt_err)?.rows })
 }

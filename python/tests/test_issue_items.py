@@ -291,7 +291,7 @@ def test_optimum_state_keeps_infinity_nan_and_none():
     best[6] = math.nan  # w_violation
     best[8] = None  # cover_valid
     starts = [(*s[:2], math.inf, None, *s[4:]) for s in state[3]]
-    odd = func((tuple(best), state[1], state[2], starts, None))
+    odd = func((tuple(best), state[1], state[2], starts, None, False))
     assert odd.eta == math.inf and odd.w_min is None
     assert odd.to_dict()["best"]["eta"] is None  # JSON has no infinity: as serde_json writes it
     for y in round_trips(odd):
@@ -358,8 +358,14 @@ EVALUATION_KEYS = {"design", "w", "eta", "n_valid", "n_total", "feasible", "w_vi
 def test_optimum_dict_is_the_serde_design_optimum():
     o = lr.optimize(0.25, **QUICK)
     d = o.to_dict()
-    assert set(d) == {"best", "closest", "evaluations", "starts"}
+    assert set(d) == {"best", "closest", "evaluations", "starts", "interrupted"} and d["interrupted"] is False
     assert set(d["best"]) == EVALUATION_KEYS and d["closest"] is None
+    # The CLI prints the same dict plus its input echo, `settings`.
+    r = subprocess.run([cli_binary(), "optimize", "--w-min", "0.25", "--json"], capture_output=True, text=True,
+                       timeout=120)
+    cli = json.loads(r.stdout)
+    assert set(cli) - {"settings"} == set(d) and set(cli["best"]) == EVALUATION_KEYS
+    assert cli["best"]["eta"] == lr.optimize(0.25).eta
     assert set(d["best"]["design"]) == {"a", "b", "c", "l2"}
     assert d["best"]["design"] == o.design.to_dict() and d["best"]["eta"] == o.eta and d["evaluations"] == o.evaluations
     assert all(set(s) == {"start", "end", "score", "best_feasible_eta", "evaluations", "rounds", "stop"} for s in d["starts"])
@@ -371,7 +377,7 @@ def test_optimum_dict_is_the_serde_design_optimum():
 def test_pareto_dict_rows_hold_optimum_dicts():
     front = lr.pareto([0.3, 0.2], **QUICK)
     d = front.to_dict()
-    assert set(d) == {"rows"}
+    assert set(d) == {"rows", "interrupted"} and d["interrupted"] is False
     assert d["rows"] == [{"w_min": r.w_min, "optimum": r.to_dict()} for r in front.rows]
     assert [r["w_min"] for r in d["rows"]] == [0.2, 0.3] and json.loads(json.dumps(d)) == d
 
@@ -625,3 +631,30 @@ def test_grids_over_a_billion_poses_are_refused_with_their_size():
     d = lr.Design.preset("paper-2")
     with pytest.raises(ValueError, match="over the limit"):
         lr.evaluate_workspace(d, range_deg=25.0, step_deg=1e-5, maps=False)
+
+
+PARETO_INTERRUPT_SCRIPT = textwrap.dedent("""
+    import time, linkage_rs as lr
+    print("start", flush=True)
+    t = time.perf_counter()
+    try:
+        lr.pareto([0.20 + 0.01 * k for k in range(21)])
+        print("finished", flush=True)
+    except KeyboardInterrupt:
+        print(f"interrupted after {time.perf_counter() - t:.2f}", flush=True)
+""")
+
+
+def test_pareto_stops_on_ctrl_c():
+    import signal
+    import time
+    p = subprocess.Popen([sys.executable, "-c", PARETO_INTERRUPT_SCRIPT], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "start"
+    time.sleep(0.5)
+    sent = time.perf_counter()
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    waited = time.perf_counter() - sent
+    assert "interrupted after" in out, (out, err)
+    assert waited < 3.0, f"Ctrl-C took {waited:.1f} s to act"
