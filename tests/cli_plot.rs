@@ -312,3 +312,19 @@ fn real_plot_subtitle_says_real_share() {
     assert!(text.contains("real share = "), "no 'real share = ' in the SVG");
     assert!(!text.contains(">W = "), "the real plot's subtitle still says W");
 }
+
+/// Pictures a user cannot get are usage errors, found before any work: a missing output folder, a grid finer
+/// than any image; and a fit grid too fine to solve.
+#[test]
+fn impossible_outputs_and_grids_are_usage_errors() {
+    for (args, says) in [
+        (&["plot", "workspace", "--design", "paper-2", "--out", "/nonexistent/dir/w.png"][..], "does not exist"),
+        (&["plot", "workspace", "--design", "paper-2", "--step", "0.002"][..], "finer than any picture"),
+        (&["fit", "--design", "paper-2", "--range", "25", "--step", "0.001"][..], "--step 0.001"),
+    ] {
+        let out = linkage(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+}

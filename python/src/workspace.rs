@@ -29,12 +29,13 @@ fn grid_points(grid: &linkage_core::Grid) -> PyResult<usize> {
     })
 }
 
-fn check_map_size(grid: &linkage_core::Grid) -> PyResult<usize> {
+/// `hint` ends the message: what else the caller could ask for.
+fn check_map_size(grid: &linkage_core::Grid, hint: &str) -> PyResult<usize> {
     let n = grid_points(grid)?;
     if n > MAX_MAP_POINTS {
         return Err(PyValueError::new_err(format!(
             "a grid of {} x {} = {n} points is too large for per-point maps (at most {MAX_MAP_POINTS}); \
-             use a coarser step, or maps=False for the summary only",
+             use a coarser step{hint}",
             grid.phi1.len, grid.phi2.len
         )));
     }
@@ -477,7 +478,7 @@ pub fn evaluate_workspace(
     let shape = [grid.phi1.len, grid.phi2.len];
     grid_points(&grid)?;
     let (summary, maps) = if maps {
-        let n = check_map_size(&grid)?;
+        let n = check_map_size(&grid, ", or maps=False for the summary only")?;
         // The maps live in two blocks, one per dtype, and are views of them. Six arrays of their own, each
         // under glibc's 128 KiB mmap threshold, can be trimmed from the heap whenever the result is freed,
         // and the next call then faults every page back in. A block over the threshold raises it, and the
@@ -595,7 +596,7 @@ pub fn real_region<'py>(
 ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<bool>>)> {
     let linkage = linkage_of(design)?;
     let grid = linkage_core::Grid::square_degrees(range_deg, step_deg).map_err(to_py)?;
-    let n = check_map_size(&grid)?;
+    let n = check_map_size(&grid, "")?;
     // `Linkage::real_region` is the `real` map of the workspace maps at a 90 degree joint limit, in memory of
     // its own (an abort when it cannot be had): the same evaluation here, into memory allocated fallibly.
     let settings = WorkspaceSettings { grid, joint_limit: std::f64::consts::FRAC_PI_2 };

@@ -658,3 +658,9 @@ def test_pareto_stops_on_ctrl_c():
     waited = time.perf_counter() - sent
     assert "interrupted after" in out, (out, err)
     assert waited < 3.0, f"Ctrl-C took {waited:.1f} s to act"
+
+
+def test_real_region_refusal_suggests_only_what_it_takes():
+    with pytest.raises(ValueError) as e:
+        lr.real_region(lr.Design.preset("paper-2"), 90.0, 0.01)
+    assert "coarser step" in str(e.value) and "maps=False" not in str(e.value)

@@ -30,7 +30,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let design = args.design.load()?;
     let linkage = design.linkage.clone();
     let settings = FitSettings { degree: args.degree as usize, range_deg: args.range, step_deg: args.step };
-    let fit = PolynomialFit::fit(&linkage, settings)?;
+    let fit = PolynomialFit::fit(&linkage, settings).map_err(|e| match e {
+        linkage_core::LinkageError::InvalidGrid(_) => {
+            anyhow::Error::new(crate::args::BadArgument(format!("--range {} --step {}: {e}", args.range, args.step)))
+        }
+        e => e.into(),
+    })?;
     if let Some(path) = &args.out {
         fit.save(path)?;
     }

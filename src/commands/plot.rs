@@ -67,7 +67,21 @@ struct Picture {
 }
 
 impl Picture {
+    /// A usage error (exit 2) when the output's folder does not exist: checked before any work.
+    fn check_out(&self, default_out: &str) -> anyhow::Result<()> {
+        let out = self.out.clone().unwrap_or_else(|| PathBuf::from(default_out));
+        match out.parent().filter(|p| !p.as_os_str().is_empty()) {
+            Some(dir) if !dir.is_dir() => anyhow::bail!(crate::args::BadArgument(format!(
+                "--out {}: the folder {} does not exist",
+                out.display(),
+                dir.display()
+            ))),
+            _ => Ok(()),
+        }
+    }
+
     fn save(&self, fig: &impl crate::plot::Figure, default_out: &str) -> anyhow::Result<()> {
+        self.check_out(default_out)?;
         let out = self.out.clone().unwrap_or_else(|| PathBuf::from(default_out));
         crate::plot::save(fig, &out, (self.width, self.height))
             .with_context(|| format!("drawing {}", out.display()))?;
@@ -246,6 +260,16 @@ fn draw(
     output: &Output,
     default_out: &str,
 ) -> anyhow::Result<()> {
+    output.picture.check_out(default_out)?;
+    let grid = &settings.grid;
+    if grid.len() > MAX_PLOT_POSES {
+        anyhow::bail!(crate::args::BadArgument(format!(
+            "--step {}: a grid of {} x {} poses is finer than any picture (at most {MAX_PLOT_POSES} poses); take a larger step",
+            grid.phi1.step.to_degrees(),
+            grid.phi1.len,
+            grid.phi2.len
+        )));
+    }
     let linkage = design.linkage.clone();
     let summary = linkage.evaluate_workspace(&settings)?;
     let (overlays, joints) = gaits(output, &linkage, settings.joint_limit)?;
@@ -260,6 +284,9 @@ fn draw(
         MapFigure::new(kind, &linkage, &settings, title, subtitle, axis_labels(&joints, design.names()), overlays)?;
     output.picture.save(&fig, default_out)
 }
+
+/// The finest map a picture takes: 5,000 x 5,000 poses, beyond any image's pixels.
+const MAX_PLOT_POSES: usize = 25_000_000;
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.what {

@@ -208,6 +208,14 @@ mod tests {
         assert!((t.phi[1].phi2 + 3f64.to_radians()).abs() < 1e-15);
     }
 
+    /// A file saved with a UTF-8 byte-order mark (as spreadsheet programs do) names its first column without it.
+    #[test]
+    fn a_byte_order_mark_is_not_part_of_the_first_name() {
+        let t = Trajectory::parse(&format!("\u{feff}{OK}"), "t.csv", "a_deg", "b_deg").unwrap();
+        assert_eq!(t.time_column, "percent");
+        assert_eq!(t.time, vec![0.0, 50.0]);
+    }
+
     #[test]
     fn malformed_files_name_line_and_column() {
         let e = Trajectory::parse("p,a,b\n0,1,x\n", "f", "a", "b").unwrap_err();

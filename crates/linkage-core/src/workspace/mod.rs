@@ -132,7 +132,7 @@ impl Grid {
     }
     /// [`LinkageError::InvalidGrid`] for a grid over [`MAX_GRID_POSES`], with its size.
     pub fn check_size(&self) -> Result<()> {
-        let n = self.phi1.len.checked_mul(self.phi2.len).unwrap_or(usize::MAX);
+        let n = self.phi1.len.saturating_mul(self.phi2.len);
         if n > MAX_GRID_POSES {
             return Err(LinkageError::InvalidGrid(format!(
                 "{} x {} = {:.3e} poses is over the limit of {:.0e}: take a larger step",
