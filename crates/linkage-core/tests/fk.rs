@@ -532,7 +532,8 @@ fn fk_answers_are_on_the_linkage_branch_with_their_residual_at_the_pose() {
                     let [l1, l2] = [0, 1].map(|k| linkage.chains()[k].spec().l);
                     let measured = (r[0].abs() / (2.0 * l2)).max(r[1].abs() / (2.0 * l1));
                     assert!(
-                        (sol.residual - measured).abs() <= 1e-9 * measured.max(1e-12),
+                        // Equal up to rounding (Newton's last rotation comes by the addition formulas).
+                        (sol.residual - measured).abs() <= 1e-9 * measured + 1e-13,
                         "{name} {}: reported residual {} vs {measured} at the pose",
                         solver.name(),
                         sol.residual

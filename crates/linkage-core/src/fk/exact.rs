@@ -321,7 +321,7 @@ impl<'a> Exact<'a> {
         let settings = NewtonSettings { tolerance: 1e-13, max_iterations: 12, max_step: 0.05, max_halvings: 8 };
         let newton = Newton::with_settings(self.linkage, settings).expect("constant settings are valid");
         let (pose, iterations, tolerance) = match newton.solve_closure(closure, candidate) {
-            Ok((pose, iterations)) => (pose, iterations, self.settings.residual_tolerance),
+            Ok((pose, _, iterations)) => (pose, iterations, self.settings.residual_tolerance),
             Err(LinkageError::Singular { .. } | LinkageError::NotConverged { .. }) => {
                 (candidate, 0, self.settings.singular_residual_tolerance)
             }

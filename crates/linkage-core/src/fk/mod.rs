@@ -123,42 +123,49 @@ impl<'a> Closure<'a> {
     /// is finite and both cranks are there on the linkage's IK branch.
     #[inline]
     pub(crate) fn finish(&self, phi: FootAngles, iterations: usize) -> Result<FkSolution> {
+        let (s1, c1) = sin_cos(phi.phi1);
+        let (s2, c2) = sin_cos(phi.phi2);
+        self.finish_rotated(phi, FootRotation { c1, s1, c2, s2 }, iterations)
+    }
+
+    /// [`Closure::finish`] with the rotation at `phi` already known (Newton carries it).
+    #[inline]
+    pub(crate) fn finish_rotated(&self, phi: FootAngles, rot: FootRotation, iterations: usize) -> Result<FkSolution> {
         if !phi.is_finite() {
             let value = if phi.phi1.is_finite() { phi.phi2 } else { phi.phi1 };
             return Err(LinkageError::NonFinite { quantity: "the solver's foot angle", value });
         }
-        let (residual, off_branch) = self.assess(phi);
-        match off_branch {
+        let (residual, on_branch) = self.assess_rotated(rot);
+        match (0..2).find(|&k| !on_branch[k]) {
             Some(k) => Err(self.other_branch(phi, k)),
             None => Ok(FkSolution { phi, iterations, residual }),
         }
     }
 
-    /// The rod-length error at `phi` and the first chain (index) whose crank is on the other IK branch there.
-    #[inline]
-    pub(crate) fn assess(&self, phi: FootAngles) -> (f64, Option<usize>) {
-        let (residual, on_branch) = self.assess_chains(phi);
-        (residual, (0..2).find(|&k| !on_branch[k]))
-    }
-
     /// The rod-length error at `phi` and, per chain, whether its crank is on the linkage's IK branch there.
     #[inline]
     pub(crate) fn assess_chains(&self, phi: FootAngles) -> (f64, [bool; 2]) {
-        let geom = self.at(phi);
-        let residual = self.rod_error(geom.residuals(self.linkage));
-        // `!(x < -tol)`: a NaN margin (a crank axis through the foot joint) is not called off-branch.
-        (residual, [0, 1].map(|k| !(self.branch_margin(&geom, k) < -BRANCH_TOLERANCE)))
+        self.assess_rotated(self.at(phi).rot)
     }
 
-    /// `sin` of half the angle from the crank's other IK root to its own at this pose, signed: positive on
-    /// the linkage's branch, negative on the other. With `e1 sin a + e2 cos a + e3 = 0` (the IK coefficients),
-    /// the root of square-root sign `s` has `e2 sin a - e1 cos a = s sqrt(D)`; dividing by `hypot(e1, e2)`
-    /// makes it a pure number.
     #[inline]
-    fn branch_margin(&self, geom: &PoseGeometry, k: usize) -> f64 {
+    fn assess_rotated(&self, rot: FootRotation) -> (f64, [bool; 2]) {
+        let geom = self.with_rotation(rot);
+        let residual = self.rod_error(geom.residuals(self.linkage));
+        (residual, [0, 1].map(|k| self.on_branch(&geom, k)))
+    }
+
+    /// Whether chain `k`'s crank is on the linkage's IK branch at this pose, to [`BRANCH_TOLERANCE`]. With
+    /// `e1 sin a + e2 cos a + e3 = 0` (the IK coefficients), the root of square-root sign `s` has
+    /// `g = e2 sin a - e1 cos a = s sqrt(D)`, and `g / hypot(e1, e2)` is the sine of half the angle between the
+    /// two roots: off the branch iff `s g < 0` and `g^2 > tol^2 (e1^2 + e2^2)` (no root, no division). A NaN
+    /// (a crank axis through the foot joint) is not called off-branch.
+    #[inline]
+    fn on_branch(&self, geom: &PoseGeometry, k: usize) -> bool {
         let e = self.linkage.chains()[k].ik_coefficients(&geom.foot_joint[k]);
         let (c, s) = self.servo_cs[k];
-        self.linkage.branch[k] * (e[1] * s - e[0] * c) / e[0].hypot(e[1])
+        let g = self.linkage.branch[k] * (e[1] * s - e[0] * c);
+        !(g < 0.0 && g * g > BRANCH_TOLERANCE * BRANCH_TOLERANCE * (e[0] * e[0] + e[1] * e[1]))
     }
 
     #[cold]

@@ -128,15 +128,19 @@ impl FkSolver for Newton<'_> {
     fn solve(&self, alpha: ServoAngles, start: FootAngles) -> Result<FkSolution> {
         check_inputs(alpha, start)?;
         let closure = Closure::new(self.linkage, alpha);
-        let (phi, iterations) = self.solve_closure(&closure, start)?;
-        closure.finish(phi, iterations)
+        let (phi, rot, iterations) = self.solve_closure(&closure, start)?;
+        closure.finish_rotated(phi, rot, iterations)
     }
 }
 
 impl Newton<'_> {
-    /// The iteration, on closure equations already set up for the servo angles: the pose and the iterations
-    /// taken, unchecked (see [`Closure::finish`]).
-    pub(crate) fn solve_closure(&self, closure: &Closure, start: FootAngles) -> Result<(FootAngles, usize)> {
+    /// The iteration, on closure equations already set up for the servo angles: the pose, its rotation and the
+    /// iterations taken, unchecked (see [`Closure::finish`]).
+    pub(crate) fn solve_closure(
+        &self,
+        closure: &Closure,
+        start: FootAngles,
+    ) -> Result<(FootAngles, FootRotation, usize)> {
         let st = &self.settings;
         let mut phi = start;
         let ([s1, s2], [c1, c2]) = crate::simd::trig::sin_cos_lanes([phi.phi1, phi.phi2]);
@@ -155,7 +159,9 @@ impl Newton<'_> {
             let predicted_ok =
                 prev_full.is_some_and(|p| size < p && size * size * size <= margin * p * p && size * size <= margin);
             if size <= st.tolerance || predicted_ok {
-                return Ok((add(phi, s, 1.0), iteration));
+                // The final step is below the tolerance: its rotation by the addition formulas.
+                let end = add(phi, s, 1.0);
+                return Ok((end, rotate_by(&rot, end, s), iteration));
             }
             let limited = size > st.max_step;
             if limited {
@@ -250,8 +256,10 @@ impl FkSolver for PolyNewton<'_> {
         let phi = self.fit.eval(alpha)?;
         let linkage = self.fit.linkage();
         let closure = Closure::new(linkage, alpha);
-        let (f, jx) = closure.residuals_jx(&FootRotation::new(phi));
+        let rot = FootRotation::new(phi);
+        let (f, jx) = closure.residuals_jx(&rot);
         let s = newton_step(&jx, f)?;
-        closure.finish(add(phi, s, 1.0), 1)
+        let end = add(phi, s, 1.0);
+        closure.finish_rotated(end, rotate_by(&rot, end, s), 1)
     }
 }
