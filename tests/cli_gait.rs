@@ -187,4 +187,8 @@ fn malformed_files_are_errors_naming_line_and_column() {
     assert_eq!(out.status.code(), Some(1));
     let out = linkage(&["gait", "--design", "paper-2", "--file", ANKLE, "--cycle-s", "0"]);
     assert_eq!(out.status.code(), Some(2), "a bad flag value is a usage error");
+    // A cycle so short that the speeds overflow: refused, not NaN speeds.
+    let out = linkage(&["gait", "--design", "paper-2", "--file", ANKLE, "--cycle-s", "1e-290", "--no-fit"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("1e-290"));
 }

@@ -664,3 +664,9 @@ def test_real_region_refusal_suggests_only_what_it_takes():
     with pytest.raises(ValueError) as e:
         lr.real_region(lr.Design.preset("paper-2"), 90.0, 0.01)
     assert "coarser step" in str(e.value) and "maps=False" not in str(e.value)
+
+
+def test_a_tolerance_that_would_accept_a_rough_pose_is_refused():
+    d = lr.Design.preset("paper-2")
+    with pytest.raises(ValueError, match=r"tolerance = 1e300"):
+        lr.fk(d, np.radians([[10.0, -5.0]]), "newton", tolerance=1e300)

@@ -119,10 +119,10 @@ fn report_duration(r: &GaitReport) -> f64 {
 
 pub fn positive_seconds(s: &str) -> Result<f64, String> {
     let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number"))?;
-    if v.is_finite() && v > 0.0 {
+    if (1e-6..=1e6).contains(&v) {
         Ok(v)
     } else {
-        Err(format!("{v} must be a finite number of seconds > 0"))
+        Err(format!("{v:e} must be a number of seconds in [1e-6, 1e6]"))
     }
 }
 

@@ -69,8 +69,8 @@ impl GaitSettings {
             return Err(invalid("joint_limit", lim.to_degrees(), "must be in (0, 180) degrees"));
         }
         if let Some(c) = self.cycle_s {
-            if !(c.is_finite() && c > 0.0) {
-                return Err(invalid("cycle_s", c, "cycle time must be finite and > 0 s"));
+            if !(MIN_SAMPLE_STEP_S..=1e6).contains(&c) {
+                return Err(invalid("cycle_s", c, "cycle time must be in [1e-6, 1e6] s"));
             }
         }
         Ok(())
@@ -210,7 +210,7 @@ pub fn sample_times(time: &[f64], base: TimeBase, cycle_s: Option<f64>) -> Resul
     if let Some(k) = time.windows(2).position(|w| !(w[1] > w[0])) {
         return Err(invalid(format!("time of sample {}", k + 1), time[k + 1], "sample times must increase strictly"));
     }
-    Ok(match base {
+    let t: Vec<f64> = match base {
         TimeBase::PercentOfCycle => time.iter().map(|p| p / 100.0 * cycle_s.unwrap_or(1.0)).collect(),
         TimeBase::Seconds => {
             let (first, last) = (time[0], time[time.len() - 1]);
@@ -220,8 +220,20 @@ pub fn sample_times(time: &[f64], base: TimeBase, cycle_s: Option<f64>) -> Resul
                 Some(c) => time.iter().map(|t| if span > 0.0 { (t - first) / span * c } else { 0.0 }).collect(),
             }
         }
-    })
+    };
+    // Closer samples would make the finite-difference speeds overflow (or be meaningless).
+    if let Some(k) = t.windows(2).position(|w| !(w[1] - w[0] >= MIN_SAMPLE_STEP_S * (1.0 + w[0].abs()) * 1e-3)) {
+        return Err(invalid(
+            format!("time of sample {}", k + 1),
+            t[k + 1],
+            "samples must be at least 1e-9 s apart (check --cycle-s and the time column)",
+        ));
+    }
+    Ok(t)
 }
+
+/// Shortest cycle, seconds; samples must lie at least a thousandth of it apart.
+const MIN_SAMPLE_STEP_S: f64 = 1e-6;
 
 /// Derivative of samples `y` at times `t` by second-order finite differences (three-point, unequal
 /// spacing; one-sided at the ends, two-point for two samples). `None` where a needed value is `None` or
@@ -570,6 +582,16 @@ mod tests {
         let d = crate::fk::pose_distance(one.offset.offset, long.offset.offset);
         assert!(d < 0.05f64.to_radians(), "{one:?} {long:?}"); // the compass search ends at 0.01 deg steps
         assert_eq!(one.offset.fraction_inside, long.offset.fraction_inside);
+    }
+
+    /// Times so close that the speeds would overflow are refused, whichever way they come.
+    #[test]
+    fn samples_too_close_in_time_are_refused() {
+        let e = sample_times(&[0.0, 1e-300, 2e-300], TimeBase::Seconds, None).unwrap_err();
+        assert!(e.to_string().contains("1e-9 s apart"), "{e}");
+        let bad = GaitSettings { cycle_s: Some(1e-290), ..GaitSettings::paper() };
+        assert!(bad.validate().unwrap_err().to_string().contains("1e-290"));
+        assert!(sample_times(&[0.0, 50.0, 100.0], TimeBase::PercentOfCycle, Some(1e-6)).is_ok());
     }
 
     #[test]

@@ -41,7 +41,7 @@ impl std::fmt::Display for ChainId {
 #[non_exhaustive]
 pub enum LinkageError {
     /// A scalar parameter is non-finite or out of its range.
-    #[error("invalid {name} = {value}: {requirement}")]
+    #[error("invalid {name} = {}: {requirement}", short_number(*.value))]
     InvalidParameter {
         /// Name of the parameter (e.g. `"a"`, `"rod length l (chain of alpha1)"`).
         name: String,
@@ -175,6 +175,15 @@ pub enum LinkageError {
         /// The operating system's message.
         message: String,
     },
+}
+
+/// A number for a message: plain when moderate, else in exponent form (`1e300`, not 301 digits).
+fn short_number(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
 }
 
 /// `Result` with [`LinkageError`].
