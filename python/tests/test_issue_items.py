@@ -600,64 +600,47 @@ def test_fk_residual_is_that_of_the_returned_pose(method):
 
 INTERRUPT_SCRIPT = textwrap.dedent("""
     import sys, time, linkage_rs as lr
-    d = lr.Design.preset("paper-2")
     print("start", flush=True)
     t = time.perf_counter()
     try:
-        lr.evaluate_workspace(d, range_deg=25.0, step_deg=0.002, maps=sys.argv[1] == "maps")
+        eval(sys.argv[1])
         print("finished", flush=True)
     except KeyboardInterrupt:
         print(f"interrupted after {time.perf_counter() - t:.2f}", flush=True)
 """)
 
 
-def test_a_long_workspace_call_stops_on_ctrl_c():
+def seconds_to_stop_on_ctrl_c(call: str, after_s: float) -> float:
+    """Run `call` in a child, send it SIGINT after `after_s` and return how long it took to stop."""
     import signal
     import time
-    # 25,001 x 25,001 = 6.25e8 poses: tens of seconds of work.
-    p = subprocess.Popen([sys.executable, "-c", INTERRUPT_SCRIPT, "summary"], stdout=subprocess.PIPE,
+    p = subprocess.Popen([sys.executable, "-c", INTERRUPT_SCRIPT, call], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     assert p.stdout.readline().strip() == "start"
-    time.sleep(1.0)
+    time.sleep(after_s)
     sent = time.perf_counter()
     p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=30)
-    waited = time.perf_counter() - sent
+    out, err = p.communicate(timeout=60)
     assert "interrupted after" in out, (out, err)
+    return time.perf_counter() - sent
+
+
+def test_a_long_workspace_call_stops_on_ctrl_c():
+    # 25,001 x 25,001 = 6.25e8 poses: tens of seconds of work.
+    call = 'lr.evaluate_workspace(lr.Design.preset("paper-2"), range_deg=25.0, step_deg=0.002, maps=False)'
+    waited = seconds_to_stop_on_ctrl_c(call, 1.0)
     assert waited < 5.0, f"Ctrl-C took {waited:.1f} s to act"
+
+
+def test_pareto_stops_on_ctrl_c():
+    waited = seconds_to_stop_on_ctrl_c("lr.pareto([0.20 + 0.01 * k for k in range(21)])", 0.5)
+    assert waited < 3.0, f"Ctrl-C took {waited:.1f} s to act"
 
 
 def test_grids_over_a_billion_poses_are_refused_with_their_size():
     d = lr.Design.preset("paper-2")
     with pytest.raises(ValueError, match="over the limit"):
         lr.evaluate_workspace(d, range_deg=25.0, step_deg=1e-5, maps=False)
-
-
-PARETO_INTERRUPT_SCRIPT = textwrap.dedent("""
-    import time, linkage_rs as lr
-    print("start", flush=True)
-    t = time.perf_counter()
-    try:
-        lr.pareto([0.20 + 0.01 * k for k in range(21)])
-        print("finished", flush=True)
-    except KeyboardInterrupt:
-        print(f"interrupted after {time.perf_counter() - t:.2f}", flush=True)
-""")
-
-
-def test_pareto_stops_on_ctrl_c():
-    import signal
-    import time
-    p = subprocess.Popen([sys.executable, "-c", PARETO_INTERRUPT_SCRIPT], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
-    assert p.stdout.readline().strip() == "start"
-    time.sleep(0.5)
-    sent = time.perf_counter()
-    p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=60)
-    waited = time.perf_counter() - sent
-    assert "interrupted after" in out, (out, err)
-    assert waited < 3.0, f"Ctrl-C took {waited:.1f} s to act"
 
 
 def test_real_region_refusal_suggests_only_what_it_takes():
