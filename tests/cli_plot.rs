@@ -170,9 +170,10 @@ fn bad_outputs_and_flags_are_errors() {
     let out = linkage(&["plot", "workspace", "--design", "paper-2", "--out", "/tmp/ws.jpg"]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains(".png or .svg"));
+    // A missing folder is the user's argument: a usage error, found before any work.
     let out = linkage(&["plot", "workspace", "--design", "paper-2", "--out", "/nonexistent/dir/ws.png"]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).starts_with("error: "));
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).starts_with("error: --out /nonexistent/dir/ws.png"));
     let out = linkage(&["plot", "workspace", "--design", "paper-2", "--width", "10"]);
     assert_eq!(out.status.code(), Some(2), "a bad flag value is a usage error");
     let bad = out_path("bad_gait.csv");
