@@ -231,24 +231,24 @@ impl serde::Serialize for Samples<'_> {
     }
 }
 
-/// One JSON value and a newline to stdout through a buffer; a reader that stops early is not an error.
+/// One JSON value and a newline to stdout, written as it is serialised.
 fn emit_json(value: &impl serde::Serialize) -> anyhow::Result<()> {
-    use std::io::Write;
-    let mut w = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
-    let r = serde_json::to_writer(&mut w, value)
-        .map_err(std::io::Error::from)
-        .and_then(|()| writeln!(w))
-        .and_then(|()| w.flush());
-    match r {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        r => Ok(r?),
-    }
+    to_stdout(|w| {
+        serde_json::to_writer(&mut *w, value)?;
+        writeln!(w)
+    })
 }
 
-/// Write to stdout; a reader that stops early (`| head`) is not an error.
+/// Text to stdout.
 fn emit(text: &str) -> anyhow::Result<()> {
+    to_stdout(|w| w.write_all(text.as_bytes()))
+}
+
+/// Write to stdout through a buffer; a reader that stops early (`| head`) is not an error.
+fn to_stdout(write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>) -> anyhow::Result<()> {
     use std::io::Write;
-    match std::io::stdout().lock().write_all(text.as_bytes()) {
+    let mut w = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+    match write(&mut w).and_then(|()| w.flush()) {
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
         r => Ok(r?),
     }

@@ -31,8 +31,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let [n1, n2] = design.names();
     let pose = match linkage.analyze(FootAngles::from_degrees(args.phi1, args.phi2)) {
         Ok(p) => p,
-        Err(e @ LinkageError::Unreachable { .. }) if args.json => {
-            let LinkageError::Unreachable { chain, rod_change_mm, .. } = &e else { unreachable!() };
+        Err(e @ LinkageError::Unreachable { chain, rod_change_mm, .. }) if args.json => {
             let mut out = serde_json::json!({
                 "design": design.json,
                 "reachable": false,

@@ -108,9 +108,7 @@ impl<'a> Closure<'a> {
     /// Positions at foot pose `phi`.
     #[inline]
     pub fn at(&self, phi: FootAngles) -> PoseGeometry {
-        let (s1, c1) = sin_cos(phi.phi1);
-        let (s2, c2) = sin_cos(phi.phi2);
-        self.with_rotation(FootRotation { c1, s1, c2, s2 })
+        self.with_rotation(rotation(phi))
     }
 
     /// `[eq1, eq2]`, mm^2.
@@ -123,9 +121,7 @@ impl<'a> Closure<'a> {
     /// is finite and both cranks are there on the linkage's IK branch.
     #[inline]
     pub(crate) fn finish(&self, phi: FootAngles, iterations: usize) -> Result<FkSolution> {
-        let (s1, c1) = sin_cos(phi.phi1);
-        let (s2, c2) = sin_cos(phi.phi2);
-        self.finish_rotated(phi, FootRotation { c1, s1, c2, s2 }, iterations)
+        self.finish_rotated(phi, rotation(phi), iterations)
     }
 
     /// [`Closure::finish`] with the rotation at `phi` already known (Newton carries it).
@@ -145,7 +141,7 @@ impl<'a> Closure<'a> {
     /// The rod-length error at `phi` and, per chain, whether its crank is on the linkage's IK branch there.
     #[inline]
     pub(crate) fn assess_chains(&self, phi: FootAngles) -> (f64, [bool; 2]) {
-        self.assess_rotated(self.at(phi).rot)
+        self.assess_rotated(rotation(phi))
     }
 
     #[inline]
@@ -192,6 +188,14 @@ impl<'a> Closure<'a> {
     pub fn rod_error(&self, f: [f64; 2]) -> f64 {
         (f[0].abs() * self.half_inv_len[0]).max(f[1].abs() * self.half_inv_len[1])
     }
+}
+
+/// The foot rotation at `phi`, by the crate's `sin_cos`.
+#[inline]
+fn rotation(phi: FootAngles) -> FootRotation {
+    let (s1, c1) = sin_cos(phi.phi1);
+    let (s2, c2) = sin_cos(phi.phi2);
+    FootRotation { c1, s1, c2, s2 }
 }
 
 /// How far on the wrong side of a crank's branch boundary an answer may be and still count as on its branch:
