@@ -119,16 +119,28 @@ impl DifferentialEvolution {
 
     /// Minimise `f`; `progress(generation, max_generations, best)` is called after each generation and stops
     /// the run when it returns `true` (Ctrl-C), reporting the best point so far.
-    pub fn minimize<F, P>(&self, f: F, mut progress: P) -> Result<DeResult, OptError>
+    pub fn minimize<F, P>(&self, f: F, progress: P) -> Result<DeResult, OptError>
     where
         F: Fn(&[f64]) -> f64 + Sync,
+        P: FnMut(usize, usize, f64) -> bool,
+    {
+        self.minimize_bounded(|x, _| f(x), progress)
+    }
+
+    /// As [`DifferentialEvolution::minimize`], for an objective that may stop early: `f(x, bound)` returns
+    /// the value at `x` when it is at most `bound`, and otherwise any value above `bound`. A trial is only
+    /// compared with its parent, so it is evaluated against the parent's value: the run is step for step that
+    /// of `minimize` on the full objective, with less work wherever a trial loses.
+    pub fn minimize_bounded<F, P>(&self, f: F, mut progress: P) -> Result<DeResult, OptError>
+    where
+        F: Fn(&[f64], f64) -> f64 + Sync,
         P: FnMut(usize, usize, f64) -> bool,
     {
         let n = self.bounds.len();
         let np = self.population;
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-        let eval = |x: &[f64]| {
-            let v = f(x);
+        let eval = |x: &[f64], bound: f64| {
+            let v = f(x, bound);
             if v.is_nan() {
                 f64::INFINITY
             } else {
@@ -149,7 +161,7 @@ impl DifferentialEvolution {
         for (i, p) in self.initial.iter().take(np).enumerate() {
             pop[i] = p.iter().zip(&self.bounds).map(|(v, &(lo, hi))| v.clamp(lo, hi)).collect();
         }
-        let mut fit: Vec<f64> = pop.par_iter().map(|x| eval(x)).collect();
+        let mut fit: Vec<f64> = pop.par_iter().map(|x| eval(x, f64::INFINITY)).collect();
         let mut evaluations = np;
         let (mut mu_f, mut mu_cr) = (0.5f64, 0.5f64);
         let mut archive: Vec<Vec<f64>> = Vec::new();
@@ -208,7 +220,7 @@ impl DifferentialEvolution {
                     (trial, fi, cri)
                 })
                 .collect();
-            let values: Vec<f64> = trials.par_iter().map(|(t, _, _)| eval(t)).collect();
+            let values: Vec<f64> = trials.par_iter().zip(&fit).map(|((t, _, _), &parent)| eval(t, parent)).collect();
             evaluations += np;
             let (mut good_f, mut good_cr) = (Vec::new(), Vec::new());
             for (i, ((trial, fi, cri), v)) in trials.into_iter().zip(values).enumerate() {
@@ -299,6 +311,32 @@ mod tests {
             .unwrap();
         assert_eq!((r.stop, r.generations, calls), (DeStop::Interrupted, 3, 3));
         assert!(r.f.is_finite());
+    }
+
+    /// An objective that gives up above its bound (returning some larger value) leads the run through the
+    /// same steps as the full objective, to the same bits.
+    #[test]
+    fn bounded_objective_runs_the_same_steps() {
+        let de = DifferentialEvolution::new(vec![(-5.12, 5.12); 6]).unwrap().with_seed(3).with_max_generations(200);
+        let de = de.unwrap();
+        let full = de.minimize(rastrigin, |_, _, _| false).unwrap();
+        let gave_up = std::sync::atomic::AtomicUsize::new(0);
+        let bounded = de
+            .minimize_bounded(
+                |x, bound| {
+                    let v = rastrigin(x);
+                    if v > bound {
+                        gave_up.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        bound + 1.0 + x[0].abs()
+                    } else {
+                        v
+                    }
+                },
+                |_, _, _| false,
+            )
+            .unwrap();
+        assert_eq!(full, bounded);
+        assert!(gave_up.into_inner() > full.evaluations / 4);
     }
 
     #[test]

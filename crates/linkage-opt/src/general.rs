@@ -383,6 +383,32 @@ impl GeneralProblem {
 
     /// Evaluate the design at `x`.
     pub fn evaluate(&self, x: &[f64]) -> GeneralEvaluation {
+        match self.evaluate_below(x, f64::INFINITY) {
+            Ok(e) => e,
+            Err(_) => unreachable!("no score exceeds an infinite bound"),
+        }
+    }
+
+    /// The feasibility-first score of `x` (module docs).
+    pub fn score(&self, x: &[f64]) -> f64 {
+        self.score_below(x, f64::INFINITY)
+    }
+
+    /// The score of `x` when it is at most `bound`, and otherwise some value above `bound`: the evaluation
+    /// stops as soon as its score is known to exceed `bound` (the gait comes first, sample by sample, then the
+    /// grid). What differential evolution needs to compare a trial with its parent.
+    pub fn score_below(&self, x: &[f64], bound: f64) -> f64 {
+        match self.evaluate_below(x, bound) {
+            Ok(e) if e.feasible => e.objective,
+            Ok(e) => INFEASIBLE + e.violation,
+            Err(lower) => lower,
+        }
+    }
+
+    /// The evaluation of `x`, or `Err(lower)`, a lower bound of its score above `bound`, as soon as one is
+    /// known. Every term of the score only grows as samples and the grid are added, so a partial score is a
+    /// lower bound: `INFEASIBLE` plus the violation so far once that is positive, else the objective so far.
+    fn evaluate_below(&self, x: &[f64], bound: f64) -> Result<GeneralEvaluation, f64> {
         let mut e = GeneralEvaluation {
             feasible: false,
             objective: f64::INFINITY,
@@ -400,20 +426,19 @@ impl GeneralProblem {
             Err(err) => {
                 e.violation = 10.0;
                 e.error = Some(err.to_string());
-                return e;
+                return Ok(e);
             }
         };
-        let mut violation = 0.0;
-        let summary = linkage.evaluate_workspace(&self.settings);
-        if let Ok(s) = &summary {
-            e.w = Some(s.w);
-            e.eta = s.eta;
-            if let Some(w_min) = self.w_min {
-                violation += (w_min - s.w).max(0.0);
+        let o = &self.objective;
+        let term = |w: f64, v: Option<f64>| if w > 0.0 { w * v.unwrap_or(f64::INFINITY) } else { 0.0 };
+        let lower = |violation: f64, objective: f64| {
+            if violation > 0.0 {
+                INFEASIBLE + violation
+            } else {
+                objective.min(INFEASIBLE)
             }
-        } else {
-            violation += 1.0;
-        }
+        };
+        let (mut gait_violation, mut singular_violation, mut travel_violation) = (0.0, 0.0, 0.0);
         if let Some(traj) = &self.gait {
             // One pass over the samples, one pose analysis each: validity (with the margin), the distance from
             // singular poses, servo travel, and the servo torques `J^T T_a` (the same `J` as `servo_loads`).
@@ -422,45 +447,56 @@ impl GeneralProblem {
             let n = traj.phi.len() as f64;
             let (mut invalid, mut excess, mut min_det, mut travel) = (0usize, 0.0f64, f64::INFINITY, 0.0f64);
             let (mut peak, mut sum_sq, mut n_torque) = ([0.0f64; 2], [0.0f64; 2], 0usize);
+            let singular = |min_det: f64| match self.singularity_margin {
+                Some(m) => (m - min_det).max(0.0) / m.max(1e-12),
+                None => 0.0,
+            };
             for (i, phi) in traj.phi.iter().enumerate() {
-                let Ok(p) = linkage.analyze(*phi) else {
-                    invalid += 1;
-                    continue;
-                };
-                let over = (0..4)
-                    .map(|k| p.joint_angles[k] - linkage_core::joint_limit_bound(limits[k].max(1e-6)))
-                    .fold(f64::NEG_INFINITY, f64::max);
-                if over > 0.0 {
-                    invalid += 1;
-                    excess = excess.max(over);
-                }
-                min_det = min_det.min(p.det_jx().abs() / p.jx.norm_squared().max(f64::MIN_POSITIVE));
-                if let Some(t) = &self.servo_travel {
-                    let a = linkage.to_firmware(p.alpha);
-                    for (k, v) in [a.alpha1, a.alpha2].into_iter().enumerate() {
-                        travel = travel.max(t[k][0].to_radians() - v).max(v - t[k][1].to_radians());
+                if let Ok(p) = linkage.analyze(*phi) {
+                    let over = (0..4)
+                        .map(|k| p.joint_angles[k] - linkage_core::joint_limit_bound(limits[k].max(1e-6)))
+                        .fold(f64::NEG_INFINITY, f64::max);
+                    if over > 0.0 {
+                        invalid += 1;
+                        excess = excess.max(over);
                     }
-                }
-                if with_torque {
-                    match p.j {
-                        Some(j) => {
-                            let m = traj.moments[i].map(|m| m * self.mass_scale);
-                            let t = j.transpose() * linkage_core::nalgebra::Vector2::from(m);
-                            for k in 0..2 {
-                                peak[k] = peak[k].max(t[k].abs());
-                                sum_sq[k] += t[k] * t[k];
-                            }
-                            n_torque += 1;
+                    min_det = min_det.min(p.det_jx().abs() / p.jx.norm_squared().max(f64::MIN_POSITIVE));
+                    if let Some(t) = &self.servo_travel {
+                        let a = linkage.to_firmware(p.alpha);
+                        for (k, v) in [a.alpha1, a.alpha2].into_iter().enumerate() {
+                            travel = travel.max(t[k][0].to_radians() - v).max(v - t[k][1].to_radians());
                         }
-                        None => invalid += 1,
+                    }
+                    if with_torque {
+                        match p.j {
+                            Some(j) => {
+                                let m = traj.moments[i].map(|m| m * self.mass_scale);
+                                let t = j.transpose() * linkage_core::nalgebra::Vector2::from(m);
+                                for k in 0..2 {
+                                    peak[k] = peak[k].max(t[k].abs());
+                                    sum_sq[k] += t[k] * t[k];
+                                }
+                                n_torque += 1;
+                            }
+                            None => invalid += 1,
+                        }
+                    }
+                } else {
+                    invalid += 1;
+                }
+                if bound < f64::INFINITY {
+                    let violation = invalid as f64 / n + excess + singular(min_det) + travel.max(0.0);
+                    let rms = (sum_sq[0].max(sum_sq[1]) / n).sqrt();
+                    let objective = term(o.peak_torque, Some(peak[0].max(peak[1]))) + term(o.rms_torque, Some(rms));
+                    let lower = lower(violation, objective);
+                    if lower > bound {
+                        return Err(lower);
                     }
                 }
             }
-            violation += invalid as f64 / n + excess;
-            if let Some(m) = self.singularity_margin {
-                violation += (m - min_det).max(0.0) / m.max(1e-12);
-            }
-            violation += travel.max(0.0);
+            gait_violation = invalid as f64 / n + excess;
+            singular_violation = singular(min_det);
+            travel_violation = travel.max(0.0);
             e.gait_invalid = Some(invalid);
             e.min_relative_det = min_det.is_finite().then_some(min_det);
             if with_torque && n_torque > 0 {
@@ -468,25 +504,27 @@ impl GeneralProblem {
                 e.rms_torque = Some((sum_sq[0].max(sum_sq[1]) / n_torque as f64).sqrt());
             }
         }
-        let o = &self.objective;
-        let term = |w: f64, v: Option<f64>| if w > 0.0 { w * v.unwrap_or(f64::INFINITY) } else { 0.0 };
+        let mut violation = 0.0;
+        match linkage.evaluate_workspace(&self.settings) {
+            Ok(s) => {
+                e.w = Some(s.w);
+                e.eta = s.eta;
+                if let Some(w_min) = self.w_min {
+                    violation += (w_min - s.w).max(0.0);
+                }
+            }
+            Err(_) => violation += 1.0,
+        }
+        violation += gait_violation;
+        violation += singular_violation;
+        violation += travel_violation;
         e.objective = term(o.eta, e.eta) + term(o.peak_torque, e.peak_torque) + term(o.rms_torque, e.rms_torque);
         if !e.objective.is_finite() {
             violation += 1.0;
         }
         e.violation = violation;
         e.feasible = violation == 0.0;
-        e
-    }
-
-    /// The feasibility-first score of `x` (module docs).
-    pub fn score(&self, x: &[f64]) -> f64 {
-        let e = self.evaluate(x);
-        if e.feasible {
-            e.objective
-        } else {
-            INFEASIBLE + e.violation
-        }
+        Ok(e)
     }
 
     /// Solve with the file's method: differential evolution (the default; global, for many parameters) or a
@@ -509,7 +547,7 @@ impl GeneralProblem {
             if let Some(g) = self.max_generations {
                 de = de.with_max_generations(g)?;
             }
-            let r = de.minimize(|x| self.score(x), &mut progress)?;
+            let r = de.minimize_bounded(|x, bound| self.score_below(x, bound), &mut progress)?;
             let interrupted = r.stop == DeStop::Interrupted;
             if interrupted {
                 (r.x, r.evaluations, r.generations, true)
@@ -646,6 +684,32 @@ mod tests {
         // Interrupted after the first generation: the best so far, flagged.
         let c = p.solve(|_, _, _| true).unwrap();
         assert!(c.interrupted && c.iterations == 1);
+    }
+
+    /// `score_below(x, bound)` is the score where that is at most `bound`, and above `bound` elsewhere, for
+    /// designs across the box and bounds on both sides of each score (feasible and infeasible ones alike).
+    #[test]
+    fn a_score_below_a_bound_is_exact_or_above_it() {
+        let p = problem(&example()).unwrap();
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
+        let (mut feasible, mut stopped) = (0, 0);
+        for _ in 0..150 {
+            let x: Vec<f64> =
+                p.params.iter().map(|q| q.lower + (q.upper - q.lower) * rand::Rng::random::<f64>(&mut rng)).collect();
+            let score = p.score(&x);
+            feasible += (score < INFEASIBLE) as usize;
+            for bound in [score, score * (1.0 + 1e-12), score * 0.999, score * 0.5, 7.0, INFEASIBLE, INFEASIBLE + 0.01]
+            {
+                let got = p.score_below(&x, bound);
+                if score <= bound {
+                    assert_eq!(got, score, "x {x:?} bound {bound}");
+                } else {
+                    assert!(got > bound && got <= score, "x {x:?} bound {bound}: {got} for a score of {score}");
+                    stopped += (got != score) as usize;
+                }
+            }
+        }
+        assert!(feasible > 5 && stopped > 100, "{feasible} feasible, {stopped} stopped early");
     }
 
     #[test]
