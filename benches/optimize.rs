@@ -1,14 +1,18 @@
 //! Criterion benches of the design optimiser (target: one optimisation within 1 s on two cores).
 //! `cargo bench --bench optimize`; group `optimize`: one design evaluation (W, eta and the constraint
 //! measure on the paper grid), the full multi-start optimisation at W_min = 0.25 and 0.30 (defaults: 8 starts,
-//! seed 1), and with the ankle gait-coverage constraint added.
+//! seed 1), and with the ankle gait-coverage constraint added. Group `sweeps`: `linkage pareto`'s default sweep
+//! (21 rows, `W_min` 0.20 to 0.40 step 0.01, 8 starts each) and the general problem of
+//! `designs/humanoid-optimize.toml` (8 free parameters, differential evolution and its polish).
 
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
+use linkage_core::design_file::DesignFile;
 use linkage_core::{JointKind, Trajectory};
-use linkage_opt::design::{DesignProblem, MultiStart};
+use linkage_opt::design::{pareto_front, DesignProblem, MultiStart};
+use linkage_opt::GeneralProblem;
 
 const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/gait/ankle_angles_falisse2019_subject1.csv");
 
@@ -28,5 +32,23 @@ fn optimize(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, optimize);
+fn sweeps(c: &mut Criterion) {
+    // Seconds a run: ten runs of one iteration each (flat sampling), not criterion's 1 + 2 + ... + 10.
+    let mut g = c.benchmark_group("sweeps");
+    g.sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_millis(1))
+        .measurement_time(Duration::from_secs(30));
+    let problem = DesignProblem::paper(0.25).unwrap();
+    let w_mins: Vec<f64> = (0..=20).map(|i| 0.20 + 0.01 * i as f64).collect();
+    let ms = MultiStart::new();
+    g.bench_function("pareto_0_20_0_40", |b| b.iter(|| pareto_front(&problem, black_box(&w_mins), &ms, &|_, _| {})));
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let file = DesignFile::from_path(&root.join("designs/humanoid-optimize.toml")).unwrap();
+    let general = GeneralProblem::from_file(&file, &root.join("designs")).unwrap();
+    g.bench_function("general_humanoid_de", |b| b.iter(|| general.solve(|_, _, _| false).unwrap()));
+    g.finish();
+}
+
+criterion_group!(benches, optimize, sweeps);
 criterion_main!(benches);

@@ -58,6 +58,14 @@ fn plot_torque_and_bad_flags() {
     assert!(plot.status.success(), "{}", String::from_utf8_lossy(&plot.stderr));
     assert!(std::fs::read_to_string(&out).unwrap().contains("servo 2"));
     std::fs::remove_file(&out).ok();
+    // A picture has no JSON or CSV form: the flags are `torque`'s only.
+    for flag in ["--json", "--csv"] {
+        let o =
+            linkage(&["plot", "torque", "--design", "paper-3", "--gait", GAIT, flag, "--out", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{flag}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains(flag), "{flag}");
+        assert!(!out.exists());
+    }
     for bad in [
         vec!["--stall-torque", "10"],
         vec!["--mass", "-3"],

@@ -37,7 +37,7 @@ enum What {
 #[derive(Debug, clap::Args)]
 struct TorquePlotArgs {
     #[command(flatten)]
-    loads: crate::commands::torque::Args,
+    loads: crate::commands::torque::LoadArgs,
     #[command(flatten)]
     picture: Picture,
 }

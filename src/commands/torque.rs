@@ -9,9 +9,22 @@ use linkage_core::trajectory::{JointKind, Trajectory};
 use crate::args::{joint_limit, positive_degrees, DesignArgs, LoadedDesign};
 use crate::commands::gait::{positive_seconds, JointArg, TimeBaseArg};
 
-/// Arguments of `linkage torque`.
+/// Arguments of `linkage torque`: the loads and the output format.
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    #[command(flatten)]
+    pub loads: LoadArgs,
+    /// One JSON object on stdout (samples and summary).
+    #[arg(long, conflicts_with = "csv")]
+    pub json: bool,
+    /// Per-sample CSV on stdout.
+    #[arg(long)]
+    pub csv: bool,
+}
+
+/// What the servo loads are computed from (shared with `plot torque`).
+#[derive(Debug, clap::Args)]
+pub struct LoadArgs {
     #[command(flatten)]
     pub design: DesignArgs,
     /// Gait CSV with joint angles (degrees) and joint moments (N m), e.g.
@@ -51,12 +64,6 @@ pub struct Args {
     /// What the first column holds (default: from its name).
     #[arg(long, value_enum)]
     pub time_base: Option<TimeBaseArg>,
-    /// One JSON object on stdout (samples and summary).
-    #[arg(long, conflicts_with = "csv")]
-    pub json: bool,
-    /// Per-sample CSV on stdout.
-    #[arg(long)]
-    pub csv: bool,
 }
 
 fn positive_number(s: &str) -> Result<f64, String> {
@@ -82,11 +89,10 @@ pub struct Loads {
     pub design: LoadedDesign,
     pub traj: Trajectory,
     pub report: ServoLoads,
-    pub limits: ServoLimits,
 }
 
 /// Load the design and the gait and compute the loads (shared with `plot torque`).
-pub fn compute(args: &Args) -> anyhow::Result<Loads> {
+pub fn compute(args: &LoadArgs) -> anyhow::Result<Loads> {
     let design = args.design.load()?;
     let joint: JointKind = args.joint.into();
     let (d1, d2) = joint.default_columns();
@@ -106,7 +112,7 @@ pub fn compute(args: &Args) -> anyhow::Result<Loads> {
         no_load_speed: args.no_load_speed.map(f64::to_radians),
     };
     let report = design.linkage.servo_loads(&traj, &settings, args.mass / SUBJECT_MASS_KG, &limits)?;
-    Ok(Loads { design, traj, report, limits })
+    Ok(Loads { design, traj, report })
 }
 
 /// Both servos' value of one quantity at one sample (`None` where it does not exist).
@@ -126,7 +132,7 @@ pub fn firmware(loads: &Loads, i: usize) -> (PerServo, PerServo, PerServo, PerSe
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let loads = compute(&args)?;
+    let loads = compute(&args.loads)?;
     let r = &loads.report;
     let [n1, n2] = loads.design.names();
     let cell = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.6}"));
@@ -172,8 +178,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .collect();
         let out = serde_json::json!({
             "design": loads.design.json,
-            "gait": args.gait.display().to_string(),
-            "mass_kg": args.mass,
+            "gait": args.loads.gait.display().to_string(),
+            "mass_kg": args.loads.mass,
             "mass_scale": r.mass_scale,
             "servos": summary_json(r),
             "unreachable": r.unreachable,
@@ -183,7 +189,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         });
         println!("{out}");
     } else {
-        print_summary(&args, &loads);
+        print_summary(&args.loads, &loads);
     }
     let servos_fail = r.servos.iter().any(|s| s.within == Some(false));
     if servos_fail || !r.unreachable.is_empty() || !r.outside.is_empty() || !r.singular.is_empty() {
@@ -211,7 +217,7 @@ fn summary_json(r: &ServoLoads) -> serde_json::Value {
     serde_json::Value::Array(list)
 }
 
-fn print_summary(args: &Args, loads: &Loads) {
+fn print_summary(args: &LoadArgs, loads: &Loads) {
     let r = &loads.report;
     println!("design    {}", loads.design.label);
     println!(
@@ -254,5 +260,4 @@ fn print_summary(args: &Args, loads: &Loads) {
     println!("unreachable samples      {}", list(&r.unreachable));
     println!("beyond a joint's limit   {}", list(&r.outside));
     println!("singular (no torque)     {}", list(&r.singular));
-    let _ = &loads.limits;
 }

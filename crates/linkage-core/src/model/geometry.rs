@@ -522,11 +522,6 @@ impl Linkage {
         let limits = self.joint_limits(default);
         std::array::from_fn(|i| angles[i] <= crate::joint_limit_bound(limits[i]))
     }
-
-    /// Whether the design sets every joint's travel itself (then the settings' limit is not used).
-    pub fn has_own_joint_limits(&self) -> bool {
-        self.travel.iter().all(|t| t.is_some())
-    }
 }
 
 /// The paper's design parameters, mm (Table 1; docs/model.md, Geometry): `A` foot-joint height, `B`
