@@ -596,15 +596,9 @@ pub fn real_region<'py>(
 ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<bool>>)> {
     let linkage = linkage_of(design)?;
     let grid = linkage_core::Grid::square_degrees(range_deg, step_deg).map_err(to_py)?;
-    let n = check_map_size(&grid, "")?;
-    // `Linkage::real_region` is the `real` map of the workspace maps at a 90 degree joint limit, in memory of
-    // its own (an abort when it cannot be had): the same evaluation here, into memory allocated fallibly.
-    let settings = WorkspaceSettings { grid, joint_limit: std::f64::consts::FRAC_PI_2 };
-    let mut blocks = MapBlocks::new(n)?;
-    py.detach(|| linkage.evaluate_workspace_maps_into(&settings, blocks.out(n))).map_err(to_py)?;
-    // SAFETY: `evaluate_workspace_maps_into` succeeded, so it wrote every entry.
-    let (_, mut flags) = unsafe { blocks.assume_init() };
-    flags.truncate(n); // the `real` map comes first
+    check_map_size(&grid, "")?;
+    // The core allocates the map fallibly (`OutOfMemory`, raised as `MemoryError`).
+    let flags = py.detach(|| linkage.real_region(&grid)).map_err(to_py)?;
     let (phi1, phi2) = (grid.phi1.values(), grid.phi2.values());
     Ok((
         to_numpy(py, phi1, &[grid.phi1.len]),

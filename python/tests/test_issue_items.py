@@ -476,6 +476,7 @@ OOM_SCRIPT = textwrap.dedent(
     grids = {
         # 7001 x 7001 points (49 M, under the 50 M map limit): 1.7 GB of maps.
         "evaluate_workspace": lambda: lr.evaluate_workspace(d, range_deg=25, step_deg=25 / 3500),
+        # The same size of real map alone: 49 MB, against 16 MB of room (below).
         "real_region": lambda: lr.real_region(d, range_deg=90, step_deg=90 / 3500),
         # A grid too fine to count (the core refuses 1e7 intervals an axis).
         "overflow": lambda: lr.evaluate_workspace(d, range_deg=90, step_deg=1e-15, maps=False),
@@ -489,7 +490,8 @@ OOM_SCRIPT = textwrap.dedent(
         lr.evaluate_workspace(d, range_deg=5, step_deg=1.0)
         run = grids[case]
     vm = next(int(l.split()[1]) for l in open("/proc/self/status") if l.startswith("VmSize:")) * 1024
-    limit = vm + 512 * 2**20  # half a gigabyte more than now: every output here needs more than a gigabyte
+    # Half a gigabyte more than now: every other output here needs more than a gigabyte.
+    limit = vm + (16 if case == "real_region" else 512) * 2**20
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
     try:
         run()
@@ -526,8 +528,10 @@ def test_out_of_memory_is_a_python_error_not_an_abort(case, n):
     assert r.returncode == 0, (r.returncode, r.stdout, r.stderr[-2000:])
     if case == "overflow":
         assert "ValueError:" in r.stdout and "intervals on one axis is too many" in r.stdout, r.stdout
-    elif case in ("evaluate_workspace", "real_region"):
+    elif case == "evaluate_workspace":
         assert "MemoryError:" in r.stdout and "GB" in r.stdout, r.stdout
+    elif case == "real_region":
+        assert "MemoryError:" in r.stdout and "real-solution map" in r.stdout, r.stdout
     else:
         assert "MemoryError:" in r.stdout and "cannot allocate" in r.stdout, r.stdout
 

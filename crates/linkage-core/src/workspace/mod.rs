@@ -16,7 +16,7 @@ mod rows;
 use crate::error::{LinkageError, Result};
 use crate::geometry::Linkage;
 use crate::FootAngles;
-use rows::{eval_rows_into, JointCosOutputs, MapOutputs, SumOutputs};
+use rows::{eval_rows_into, JointCosOutputs, MapOutputs, RealOutputs, SumOutputs};
 
 /// Paper's spherical-joint travel, degrees (`+-21 deg`, paper section 4).
 pub const PAPER_JOINT_LIMIT_DEG: f64 = 21.0;
@@ -432,9 +432,27 @@ impl Linkage {
     }
 
     /// The real-solution map (paper Fig. 4, light region): `true` where both chains have real IK, row-major.
+    ///
+    /// Errors: as [`Linkage::evaluate_workspace`] for the grid, and [`LinkageError::OutOfMemory`].
     pub fn real_region(&self, grid: &Grid) -> Result<Vec<bool>> {
-        let settings = WorkspaceSettings { grid: *grid, joint_limit: std::f64::consts::FRAC_PI_2 };
-        Ok(self.evaluate_workspace_maps(&settings)?.maps.real)
+        grid.check_size()?;
+        let mut real = try_vec::<bool>("the real-solution map", grid.len())?;
+        real.resize(grid.len(), false);
+        self.real_region_into(grid, &mut real)?;
+        Ok(real)
+    }
+
+    /// [`Linkage::real_region`] into memory of the caller's (one entry per grid point), without the other maps.
+    pub fn real_region_into(&self, grid: &Grid, real: &mut [bool]) -> Result<()> {
+        grid.check_size()?;
+        if real.len() != grid.len() {
+            return Err(crate::error::invalid("real map length", real.len() as f64, "must equal the grid size"));
+        }
+        // SAFETY: the row sinks write only initialised values.
+        let real = unsafe { crate::as_uninit_mut(real) };
+        // The real map does not depend on the joint limit: any valid one will do.
+        eval_rows_into(self, std::f64::consts::FRAC_PI_2, grid, self.mirrored_rows(grid), RealOutputs(real), None)?;
+        Ok(())
     }
 }
 

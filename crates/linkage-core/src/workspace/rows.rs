@@ -151,6 +151,21 @@ impl RowSink for SumAndJointCos<'_> {
     }
 }
 
+/// Summary plus the real-solution map (both chains have real IK).
+pub(super) struct SumAndReal<'a>(LaneSums, &'a mut [MaybeUninit<bool>]);
+impl RowSink for SumAndReal<'_> {
+    const EVERY_LAMBDA: bool = false;
+    #[inline(always)]
+    fn sums(&self) -> RowSums {
+        self.0.total()
+    }
+    #[inline(always)]
+    fn push<const MIRRORED: bool>(&mut self, start: usize, out: &Batch, n: usize) {
+        self.0.add::<MIRRORED>(out, n);
+        copy_lanes(&mut self.1[start..start + n], &out.real);
+    }
+}
+
 /// One row of the grid on the widest vector unit this CPU has ([`crate::simd::dispatch`]), and with `mirror`
 /// the row of `-phi1` too (see [`Linkage::is_z_mirror_symmetric`]).
 fn eval_row<S: RowSink>(
@@ -329,6 +344,14 @@ impl<'a> RowOutputs for JointCosOutputs<'a> {
     type Sink = SumAndJointCos<'a>;
     fn row(&mut self, len: usize, from_back: bool) -> SumAndJointCos<'a> {
         SumAndJointCos(LaneSums::default(), take_row(&mut self.0, len, from_back))
+    }
+}
+
+pub(super) struct RealOutputs<'a>(pub(super) &'a mut [MaybeUninit<bool>]);
+impl<'a> RowOutputs for RealOutputs<'a> {
+    type Sink = SumAndReal<'a>;
+    fn row(&mut self, len: usize, from_back: bool) -> SumAndReal<'a> {
+        SumAndReal(LaneSums::default(), take_row(&mut self.0, len, from_back))
     }
 }
 

@@ -119,3 +119,25 @@ fn singular_poses_are_not_valid() {
         assert_eq!(real_singular, r.summary.n_valid_singular);
     }
 }
+
+/// The real-solution map on its own is the `real` map of the six, for symmetric and general designs, on a
+/// square grid and a lopsided one (no mirror rows); a buffer of the wrong length is refused.
+#[test]
+fn real_region_is_the_real_map_of_the_six() {
+    let axis =
+        |lo: f64, hi: f64| linkage_core::workspace::Axis::new(lo.to_radians(), hi.to_radians(), 1f64.to_radians());
+    let lopsided = Grid { phi1: axis(-40.0, 25.0).unwrap(), phi2: axis(-20.0, 30.0).unwrap() };
+    let mut mixed = 0;
+    for l in linkages() {
+        for grid in [Grid::paper_real_region(), lopsided] {
+            let settings = WorkspaceSettings { grid, joint_limit: 21f64.to_radians() };
+            let maps = l.evaluate_workspace_maps(&settings).unwrap().maps;
+            let real = l.real_region(&grid).unwrap();
+            assert_eq!(real, maps.real);
+            mixed += (real.contains(&true) && real.contains(&false)) as usize;
+        }
+        let err = l.real_region_into(&Grid::paper_workspace(), &mut [false; 3]).unwrap_err();
+        assert!(err.to_string().contains("real map length"), "{err}");
+    }
+    assert!(mixed >= linkages().len(), "maps with both real and not-real poses: {mixed}");
+}
