@@ -16,7 +16,7 @@ mod rows;
 use crate::error::{LinkageError, Result};
 use crate::geometry::Linkage;
 use crate::FootAngles;
-use rows::{eval_rows_into, JointCosOutputs, MapOutputs, RealOutputs, SumOutputs};
+use rows::{eval_rows_into, MapOutput, MapOutputs, MinJointCos, Real, SumOutputs};
 
 /// Paper's spherical-joint travel, degrees (`+-21 deg`, paper section 4).
 pub const PAPER_JOINT_LIMIT_DEG: f64 = 21.0;
@@ -428,7 +428,8 @@ impl Linkage {
         }
         // SAFETY: the row sinks write only initialised values.
         let joint_cos = unsafe { crate::as_uninit_mut(joint_cos) };
-        eval_rows_into(self, joint_limit, grid, self.mirrored_rows(grid), JointCosOutputs(joint_cos), None)
+        let out = MapOutput::<MinJointCos>(joint_cos, std::marker::PhantomData);
+        eval_rows_into(self, joint_limit, grid, self.mirrored_rows(grid), out, None)
     }
 
     /// The real-solution map (paper Fig. 4, light region): `true` where both chains have real IK, row-major.
@@ -451,7 +452,8 @@ impl Linkage {
         // SAFETY: the row sinks write only initialised values.
         let real = unsafe { crate::as_uninit_mut(real) };
         // The real map does not depend on the joint limit: any valid one will do.
-        eval_rows_into(self, std::f64::consts::FRAC_PI_2, grid, self.mirrored_rows(grid), RealOutputs(real), None)?;
+        let out = MapOutput::<Real>(real, std::marker::PhantomData);
+        eval_rows_into(self, std::f64::consts::FRAC_PI_2, grid, self.mirrored_rows(grid), out, None)?;
         Ok(())
     }
 }

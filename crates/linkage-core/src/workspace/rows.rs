@@ -1,6 +1,7 @@
 //! A grid's rows: each row's sink (the sums, and the maps it writes), the row loop over the kernel's batches,
 //! and the rows of one evaluation in order.
 
+use std::marker::PhantomData;
 use std::mem::MaybeUninit;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -136,24 +137,35 @@ fn copy_lanes<T: Copy>(dst: &mut [MaybeUninit<T>], src: &[T; LANES]) {
     }
 }
 
-/// Summary plus each point's smallest joint-angle cosine (the optimiser's continuous constraint measure).
-pub(super) struct SumAndJointCos<'a>(LaneSums, &'a mut [MaybeUninit<f64>]);
-impl RowSink for SumAndJointCos<'_> {
-    const EVERY_LAMBDA: bool = false;
+/// One per-point quantity of a kernel batch, written as a map by [`SumAndMap`].
+pub(super) trait BatchMap {
+    type Value: Copy;
+    fn of(batch: &Batch) -> &[Self::Value; LANES];
+}
+
+/// Each point's smallest joint-angle cosine (the optimiser's continuous constraint measure).
+pub(super) struct MinJointCos;
+impl BatchMap for MinJointCos {
+    type Value = f64;
     #[inline(always)]
-    fn sums(&self) -> RowSums {
-        self.0.total()
-    }
-    #[inline(always)]
-    fn push<const MIRRORED: bool>(&mut self, start: usize, out: &Batch, n: usize) {
-        self.0.add::<MIRRORED>(out, n);
-        copy_lanes(&mut self.1[start..start + n], &out.min_joint_cos);
+    fn of(batch: &Batch) -> &[f64; LANES] {
+        &batch.min_joint_cos
     }
 }
 
-/// Summary plus the real-solution map (both chains have real IK).
-pub(super) struct SumAndReal<'a>(LaneSums, &'a mut [MaybeUninit<bool>]);
-impl RowSink for SumAndReal<'_> {
+/// Whether both chains have real IK (the real-solution map).
+pub(super) struct Real;
+impl BatchMap for Real {
+    type Value = bool;
+    #[inline(always)]
+    fn of(batch: &Batch) -> &[bool; LANES] {
+        &batch.real
+    }
+}
+
+/// Summary plus one map, `M`'s quantity.
+pub(super) struct SumAndMap<'a, M: BatchMap>(LaneSums, &'a mut [MaybeUninit<M::Value>]);
+impl<M: BatchMap> RowSink for SumAndMap<'_, M> {
     const EVERY_LAMBDA: bool = false;
     #[inline(always)]
     fn sums(&self) -> RowSums {
@@ -162,7 +174,7 @@ impl RowSink for SumAndReal<'_> {
     #[inline(always)]
     fn push<const MIRRORED: bool>(&mut self, start: usize, out: &Batch, n: usize) {
         self.0.add::<MIRRORED>(out, n);
-        copy_lanes(&mut self.1[start..start + n], &out.real);
+        copy_lanes(&mut self.1[start..start + n], M::of(out));
     }
 }
 
@@ -338,20 +350,12 @@ impl<'a> RowOutputs for MapOutputs<'a> {
     }
 }
 
-/// The summary and each point's smallest joint-angle cosine: the rows not yet handed out.
-pub(super) struct JointCosOutputs<'a>(pub(super) &'a mut [MaybeUninit<f64>]);
-impl<'a> RowOutputs for JointCosOutputs<'a> {
-    type Sink = SumAndJointCos<'a>;
-    fn row(&mut self, len: usize, from_back: bool) -> SumAndJointCos<'a> {
-        SumAndJointCos(LaneSums::default(), take_row(&mut self.0, len, from_back))
-    }
-}
-
-pub(super) struct RealOutputs<'a>(pub(super) &'a mut [MaybeUninit<bool>]);
-impl<'a> RowOutputs for RealOutputs<'a> {
-    type Sink = SumAndReal<'a>;
-    fn row(&mut self, len: usize, from_back: bool) -> SumAndReal<'a> {
-        SumAndReal(LaneSums::default(), take_row(&mut self.0, len, from_back))
+/// The summary and one map, `M`'s quantity: the rows not yet handed out.
+pub(super) struct MapOutput<'a, M: BatchMap>(pub(super) &'a mut [MaybeUninit<M::Value>], pub(super) PhantomData<M>);
+impl<'a, M: BatchMap> RowOutputs for MapOutput<'a, M> {
+    type Sink = SumAndMap<'a, M>;
+    fn row(&mut self, len: usize, from_back: bool) -> SumAndMap<'a, M> {
+        SumAndMap(LaneSums::default(), take_row(&mut self.0, len, from_back))
     }
 }
 
