@@ -92,6 +92,11 @@ fn fk_refuses_other_branch_poses_and_an_unused_fit() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("other elbow configuration"), "{err}");
+    // The servo angles of the message are the ones typed (firmware), also for a servo of sign -1.
+    let humanoid = concat!(env!("CARGO_MANIFEST_DIR"), "/designs/humanoid-example.toml");
+    let out = linkage(&["fk", "--linkage", humanoid, "--alpha1", "0", "--alpha2", "120"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("servo angle 120.0000 deg; the IK there gives 43.5891 deg"), "{err}");
     let out =
         linkage(&["fk", "--design", "paper-2", "--alpha1", "10", "--alpha2", "-20", "--method", "exact", "--json"]);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();

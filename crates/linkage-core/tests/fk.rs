@@ -569,6 +569,39 @@ fn fk_answers_are_on_the_linkage_branch_with_their_residual_at_the_pose() {
     assert!(e.to_string().contains("other elbow configuration"), "{e}");
 }
 
+/// FK errors state servo angles as the caller gives them, in the firmware's convention: on the humanoid example
+/// (the second servo's sign is -1) the other-branch and no-assembly errors carry `to_firmware` of the model
+/// angles, not the model angles.
+#[test]
+fn fk_errors_speak_firmware_angles() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../designs/humanoid-example.toml");
+    let linkage = linkage_core::DesignFile::from_path(&root).unwrap().linkage().unwrap();
+    let (mut other, mut none) = (0, 0);
+    for i in -36..=36 {
+        for j in -36..=36 {
+            let model = ServoAngles::new((5.0 * i as f64).to_radians(), (5.0 * j as f64).to_radians());
+            let fw = linkage.to_firmware(model);
+            let close = |deg: f64, rad: f64| (deg - rad.to_degrees()).abs() < 1e-9;
+            let solvers = [&Exact::new(&linkage) as &dyn FkSolver, &Newton::new(&linkage)];
+            for result in solvers.map(|s| s.solve_cold(model)) {
+                match result {
+                    Err(LinkageError::NoAssembly { alpha1_deg, alpha2_deg }) => {
+                        assert!(close(alpha1_deg, fw.alpha1) && close(alpha2_deg, fw.alpha2), "{model:?}");
+                        none += 1;
+                    }
+                    Err(LinkageError::OtherBranch { chain, alpha_deg, .. }) => {
+                        let k = (chain == linkage_core::ChainId::BOTH[1]) as usize;
+                        assert!(close(alpha_deg, [fw.alpha1, fw.alpha2][k]), "{model:?}: {alpha_deg} deg");
+                        other += (k == 1 && (fw.alpha2 - model.alpha2).abs() > 1e-3) as usize;
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+    assert!(none > 10 && other > 10, "{none} without assembly, {other} other-branch on the signed servo");
+}
+
 /// The exact solver's branch labels against the IK: a mode labelled on the branch for both chains maps back
 /// to the servo angles; a chain labelled off it maps to another servo angle.
 #[test]

@@ -252,6 +252,13 @@ impl<'a> Exact<'a> {
         out
     }
 
+    /// [`LinkageError::NoAssembly`] at `alpha`, stated in the firmware's angles (those the caller gave).
+    #[cold]
+    fn no_assembly(&self, alpha: ServoAngles) -> LinkageError {
+        let fw = self.linkage.to_firmware(alpha);
+        LinkageError::NoAssembly { alpha1_deg: fw.alpha1.to_degrees(), alpha2_deg: fw.alpha2.to_degrees() }
+    }
+
     /// Every real assembly mode for servo angles `alpha`. [`LinkageError::NoAssembly`] when there is none.
     pub fn all_modes(&self, alpha: ServoAngles) -> Result<Modes> {
         check_inputs(alpha, FootAngles::ZERO)?;
@@ -263,10 +270,7 @@ impl<'a> Exact<'a> {
         let scale = poly.iter().fold(0.0f64, |m, c| m.max(c.abs()));
         if !(scale > 0.0) {
             // Identically zero: a continuum of modes (not a linkage that assembles rigidly).
-            return Err(LinkageError::NoAssembly {
-                alpha1_deg: alpha.alpha1.to_degrees(),
-                alpha2_deg: alpha.alpha2.to_degrees(),
-            });
+            return Err(self.no_assembly(alpha));
         }
         // |t| <= 1 is |phi2| <= pi/2; the rest is the reversed polynomial u^8 P(1/u) on |u| <= 1
         // (u = 1/t, u = 0 is phi2 = pi). Both searches run on a short interval, and no root bound is needed.
@@ -284,10 +288,7 @@ impl<'a> Exact<'a> {
             }
         }
         if modes.is_empty() {
-            return Err(LinkageError::NoAssembly {
-                alpha1_deg: alpha.alpha1.to_degrees(),
-                alpha2_deg: alpha.alpha2.to_degrees(),
-            });
+            return Err(self.no_assembly(alpha));
         }
         Ok(modes)
     }

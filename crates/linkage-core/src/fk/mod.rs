@@ -176,8 +176,8 @@ impl<'a> Closure<'a> {
         let alpha = self.servo_cs[k].1.atan2(self.servo_cs[k].0);
         LinkageError::OtherBranch {
             chain: crate::error::ChainId::BOTH[k],
-            alpha_deg: alpha.to_degrees(),
-            ik_alpha_deg: own.to_degrees(),
+            alpha_deg: self.linkage.firmware_angle(k, alpha).to_degrees(),
+            ik_alpha_deg: self.linkage.firmware_angle(k, own).to_degrees(),
             phi1_deg: phi.phi1.to_degrees(),
             phi2_deg: phi.phi2.to_degrees(),
         }

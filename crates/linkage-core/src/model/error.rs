@@ -103,9 +103,9 @@ pub enum LinkageError {
         "servo angles out of reach: no assembly mode at alpha1 = {alpha1_deg:.4} deg, alpha2 = {alpha2_deg:.4} deg"
     )]
     NoAssembly {
-        /// The requested servo angle, degrees.
+        /// The requested servo angle, degrees, in the firmware's convention (the design's servo zero and sign).
         alpha1_deg: f64,
-        /// The requested servo angle, degrees.
+        /// The requested servo angle, degrees, in the firmware's convention.
         alpha2_deg: f64,
     },
     /// The servo angles close both rods at this pose only with one crank in its other elbow configuration:
@@ -116,9 +116,9 @@ pub enum LinkageError {
     OtherBranch {
         /// The chain whose crank is on the other branch.
         chain: ChainId,
-        /// Its servo angle, degrees (model angle).
+        /// Its servo angle, degrees, in the firmware's convention (the design's servo zero and sign).
         alpha_deg: f64,
-        /// The servo angle the IK gives at the pose, degrees (model angle).
+        /// The servo angle the IK gives at the pose, degrees, in the firmware's convention.
         ik_alpha_deg: f64,
         /// The pose found, degrees.
         phi1_deg: f64,

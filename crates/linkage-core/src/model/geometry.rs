@@ -483,8 +483,13 @@ impl Linkage {
     /// Model servo angles (right-hand rule about each servo axis, zero at the chain's stated crank tip) in the
     /// firmware's convention: `servo_sign alpha + servo_zero`, radians.
     pub fn to_firmware(&self, alpha: crate::ServoAngles) -> crate::ServoAngles {
-        let [a, b] = &self.spec.options;
-        crate::ServoAngles::new(a.servo_sign * alpha.alpha1 + a.servo_zero, b.servo_sign * alpha.alpha2 + b.servo_zero)
+        crate::ServoAngles::new(self.firmware_angle(0, alpha.alpha1), self.firmware_angle(1, alpha.alpha2))
+    }
+
+    /// One servo's model angle in the firmware's convention (chain `k`, 0 or 1), radians.
+    pub(crate) fn firmware_angle(&self, k: usize, alpha: f64) -> f64 {
+        let o = &self.spec.options[k];
+        o.servo_sign * alpha + o.servo_zero
     }
 
     /// The inverse of [`Linkage::to_firmware`].
