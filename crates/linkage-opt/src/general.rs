@@ -27,6 +27,16 @@ use crate::error::OptError;
 /// The score offset of an infeasible design.
 pub const INFEASIBLE: f64 = 1e9;
 
+/// The feasibility-first score (module docs): the objective where nothing is violated, else [`INFEASIBLE`]
+/// plus the violation.
+fn feasibility_first(violation: f64, objective: f64) -> f64 {
+    if violation == 0.0 {
+        objective
+    } else {
+        INFEASIBLE + violation
+    }
+}
+
 fn bad(key: impl Into<String>, message: impl Into<String>) -> OptError {
     OptError::Linkage(LinkageError::DesignFile { key: key.into(), message: message.into() })
 }
@@ -399,8 +409,7 @@ impl GeneralProblem {
     /// grid). What differential evolution needs to compare a trial with its parent.
     pub fn score_below(&self, x: &[f64], bound: f64) -> f64 {
         match self.evaluate_below(x, bound) {
-            Ok(e) if e.feasible => e.objective,
-            Ok(e) => INFEASIBLE + e.violation,
+            Ok(e) => feasibility_first(e.violation, e.objective),
             Err(lower) => lower,
         }
     }
@@ -431,13 +440,6 @@ impl GeneralProblem {
         };
         let o = &self.objective;
         let term = |w: f64, v: Option<f64>| if w > 0.0 { w * v.unwrap_or(f64::INFINITY) } else { 0.0 };
-        let lower = |violation: f64, objective: f64| {
-            if violation > 0.0 {
-                INFEASIBLE + violation
-            } else {
-                objective.min(INFEASIBLE)
-            }
-        };
         let (mut gait_violation, mut singular_violation, mut travel_violation) = (0.0, 0.0, 0.0);
         if let Some(traj) = &self.gait {
             // One pass over the samples, one pose analysis each: validity (with the margin), the distance from
@@ -488,7 +490,9 @@ impl GeneralProblem {
                     let violation = invalid as f64 / n + excess + singular(min_det) + travel.max(0.0);
                     let rms = (sum_sq[0].max(sum_sq[1]) / n).sqrt();
                     let objective = term(o.peak_torque, Some(peak[0].max(peak[1]))) + term(o.rms_torque, Some(rms));
-                    let lower = lower(violation, objective);
+                    // Once the violation is positive the design stays infeasible; until then it may still
+                    // turn infeasible, which scores at least INFEASIBLE.
+                    let lower = feasibility_first(violation, objective.min(INFEASIBLE));
                     if lower > bound {
                         return Err(lower);
                     }

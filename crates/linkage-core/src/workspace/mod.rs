@@ -428,7 +428,7 @@ impl Linkage {
         }
         // SAFETY: the row sinks write only initialised values.
         let joint_cos = unsafe { crate::as_uninit_mut(joint_cos) };
-        let out = MapOutput::<MinJointCos>(joint_cos, std::marker::PhantomData);
+        let out = MapOutput::<MinJointCos>::new(joint_cos);
         eval_rows_into(self, joint_limit, grid, self.mirrored_rows(grid), out, None)
     }
 
@@ -452,7 +452,7 @@ impl Linkage {
         // SAFETY: the row sinks write only initialised values.
         let real = unsafe { crate::as_uninit_mut(real) };
         // The real map does not depend on the joint limit: any valid one will do.
-        let out = MapOutput::<Real>(real, std::marker::PhantomData);
+        let out = MapOutput::<Real>::new(real);
         eval_rows_into(self, std::f64::consts::FRAC_PI_2, grid, self.mirrored_rows(grid), out, None)?;
         Ok(())
     }

@@ -351,7 +351,12 @@ impl<'a> RowOutputs for MapOutputs<'a> {
 }
 
 /// The summary and one map, `M`'s quantity: the rows not yet handed out.
-pub(super) struct MapOutput<'a, M: BatchMap>(pub(super) &'a mut [MaybeUninit<M::Value>], pub(super) PhantomData<M>);
+pub(super) struct MapOutput<'a, M: BatchMap>(&'a mut [MaybeUninit<M::Value>], PhantomData<M>);
+impl<'a, M: BatchMap> MapOutput<'a, M> {
+    pub(super) fn new(map: &'a mut [MaybeUninit<M::Value>]) -> Self {
+        Self(map, PhantomData)
+    }
+}
 impl<'a, M: BatchMap> RowOutputs for MapOutput<'a, M> {
     type Sink = SumAndMap<'a, M>;
     fn row(&mut self, len: usize, from_back: bool) -> SumAndMap<'a, M> {
