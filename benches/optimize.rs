@@ -2,7 +2,7 @@
 //! `cargo bench --bench optimize`; group `optimize`: one design evaluation (W, eta and the constraint
 //! measure on the paper grid), the full multi-start optimisation at W_min = 0.25 and 0.30 (defaults: 8 starts,
 //! seed 1), and with the ankle gait-coverage constraint added. Group `sweeps`: `linkage pareto`'s default sweep
-//! (21 rows, `W_min` 0.20 to 0.40 step 0.01, 8 starts each) and the general problem of
+//! (21 rows, `W_min` 0.20 to 0.40 step 0.01, its default 4 starts each) and the general problem of
 //! `designs/humanoid-optimize.toml` (8 free parameters, differential evolution and its polish).
 
 use std::hint::black_box;
@@ -41,7 +41,7 @@ fn sweeps(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(30));
     let problem = DesignProblem::paper(0.25).unwrap();
     let w_mins: Vec<f64> = (0..=20).map(|i| 0.20 + 0.01 * i as f64).collect();
-    let ms = MultiStart::new();
+    let ms = MultiStart::new().with_starts(MultiStart::SWEEP_STARTS).unwrap();
     g.bench_function("pareto_0_20_0_40", |b| b.iter(|| pareto_front(&problem, black_box(&w_mins), &ms, &|_, _| {})));
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let file = DesignFile::from_path(&root.join("designs/humanoid-optimize.toml")).unwrap();

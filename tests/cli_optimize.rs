@@ -129,6 +129,22 @@ fn json_is_the_serde_schema_plus_settings() {
     assert_eq!(p["settings"]["w_min"], serde_json::json!([0.25, 0.26]));
 }
 
+/// Without `--starts`, `optimize` runs 8 starts and `pareto` 4 a row (its second row adds the warm start
+/// from the first); both say so in their settings and in the text.
+#[test]
+fn optimize_and_pareto_have_their_own_default_starts() {
+    let few = ["--step", "1", "--max-evaluations", "40", "--json"];
+    let o = run_json(&[&["optimize", "--w-min", "0.25"][..], &few].concat());
+    assert_eq!((o["settings"]["starts"].as_u64(), o["starts"].as_array().unwrap().len()), (Some(8), 8));
+    let p = run_json(&[&["pareto", "--w-min", "0.25:0.26:0.01"][..], &few].concat());
+    assert_eq!(p["settings"]["starts"], 4);
+    let per_row: Vec<usize> =
+        p["rows"].as_array().unwrap().iter().map(|r| r["optimum"]["starts"].as_array().unwrap().len()).collect();
+    assert_eq!(per_row, [4, 5]);
+    let text = linkage(&["pareto", "--w-min", "0.25:0.25:0.01", "--step", "1", "--max-evaluations", "40"]);
+    assert!(String::from_utf8_lossy(&text.stdout).contains("search    4 starts"));
+}
+
 #[test]
 fn gait_cover_gives_a_design_that_linkage_gait_finds_all_inside() {
     let r = run_json(&with_fast(&["optimize", "--cover", ANKLE, "--joint", "ankle", "--json"]));
@@ -223,9 +239,9 @@ fn pareto_rows_are_feasible_and_eta_does_not_decrease() {
 fn pareto_interrupted_by_sigint_reports_the_finished_rows_and_exits_130() {
     use std::process::Stdio;
     use std::time::{Duration, Instant};
-    // A sweep of many rows on the coarse grid: long enough to be interrupted mid-way.
+    // A sweep of many rows on the paper's grid (several seconds even on a fast machine): interrupted mid-way.
     let child = Command::new(env!("CARGO_BIN_EXE_linkage"))
-        .args(["pareto", "--w-min", "0.20:0.40:0.002", "--step", "1", "--json"])
+        .args(["pareto", "--w-min", "0.20:0.40:0.0005", "--starts", "8", "--json"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -241,7 +257,7 @@ fn pareto_interrupted_by_sigint_reports_the_finished_rows_and_exits_130() {
     let j: Value = serde_json::from_slice(&out.stdout).expect("the partial result as JSON");
     assert_eq!(j["interrupted"], true);
     let rows = j["rows"].as_array().unwrap();
-    assert!(rows.len() < 101, "{} rows", rows.len());
+    assert!(rows.len() < 401, "{} rows", rows.len());
     for r in rows {
         assert_eq!(r["optimum"]["interrupted"], false, "only finished rows");
         assert!(f(&r["optimum"]["best"]["w"]) >= f(&r["w_min"]));

@@ -384,8 +384,8 @@ pub fn optimize(
 #[pyfunction]
 #[pyo3(signature = (w_mins = None, *, cover = None, bounds_a = None, bounds_c = None, bounds_l2 = None,
     b = linkage_core::PAPER_B_MM, range_deg = 25.0, step_deg = 0.5, joint_limit_deg = linkage_core::PAPER_JOINT_LIMIT_DEG,
-    starts = MultiStart::DEFAULT_STARTS, seed = MultiStart::DEFAULT_SEED, max_evaluations = MultiStart::DEFAULT_MAX_EVALUATIONS),
-    text_signature = "(w_mins=None, *, cover=None, bounds_a=(40.0, 60.0), bounds_c=(0.0, 20.0), bounds_l2=(30.0, 70.0), b=68.4, range_deg=25.0, step_deg=0.5, joint_limit_deg=21.0, starts=8, seed=1, max_evaluations=400)")]
+    starts = MultiStart::SWEEP_STARTS, seed = MultiStart::DEFAULT_SEED, max_evaluations = MultiStart::DEFAULT_MAX_EVALUATIONS),
+    text_signature = "(w_mins=None, *, cover=None, bounds_a=(40.0, 60.0), bounds_c=(0.0, 20.0), bounds_l2=(30.0, 70.0), b=68.4, range_deg=25.0, step_deg=0.5, joint_limit_deg=21.0, starts=4, seed=1, max_evaluations=400)")]
 #[allow(clippy::too_many_arguments)]
 pub fn pareto(
     py: Python<'_>,

@@ -58,7 +58,8 @@ def test_signature_defaults_are_the_real_ones():
     assert opt["joint_limit_deg"].default == 21.0 and opt["b"].default == 68.4
     assert opt["bounds_a"].default == (40.0, 60.0) and opt["bounds_l2"].default == (30.0, 70.0)
     assert opt["starts"].default == 8 and opt["seed"].default == 1 and opt["max_evaluations"].default == 400
-    assert inspect.signature(lr.pareto).parameters["max_evaluations"].default == 400
+    par = inspect.signature(lr.pareto).parameters
+    assert par["max_evaluations"].default == 400 and par["starts"].default == 4
     ws = inspect.signature(lr.evaluate_workspace).parameters
     assert ws["joint_limit_deg"].default is None and ws["maps"].default is True
     assert inspect.signature(lr.servo_loads).parameters["mass"].default == 62.0
@@ -79,6 +80,14 @@ def test_default_bounds_and_starts_are_what_a_run_uses():
 # ---------------------------------------------------------------------------------------------------------
 # 2. Bounds as any sequence of two numbers
 
+
+
+def test_pareto_rows_run_four_starts_unless_told():
+    # Four starts per row and no polish: the first row has no row below, so its reports are its starts.
+    front = lr.pareto([0.25, 0.3], max_evaluations=40)
+    assert [len(r.to_dict()["starts"]) for r in front.rows] == [4, 5]
+    assert front == lr.pareto([0.25, 0.3], starts=4, max_evaluations=40)
+    assert [len(r.to_dict()["starts"]) for r in lr.pareto([0.25], starts=8, max_evaluations=40).rows] == [8]
 
 def test_bounds_take_lists_tuples_and_arrays():
     ref = lr.optimize(0.25, bounds_a=(40, 60), **QUICK)
@@ -637,7 +646,8 @@ def test_a_long_workspace_call_stops_on_ctrl_c():
 
 
 def test_pareto_stops_on_ctrl_c():
-    waited = seconds_to_stop_on_ctrl_c("lr.pareto([0.20 + 0.01 * k for k in range(21)])", 0.5)
+    # 401 rows of 8 starts: several seconds even on a fast machine.
+    waited = seconds_to_stop_on_ctrl_c("lr.pareto([0.20 + 0.0005 * k for k in range(401)], starts=8)", 0.5)
     assert waited < 3.0, f"Ctrl-C took {waited:.1f} s to act"
 
 

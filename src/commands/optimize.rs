@@ -71,9 +71,10 @@ pub struct ProblemArgs {
     pub cover: Option<PathBuf>,
     #[command(flatten)]
     pub columns: ColumnArgs,
-    /// Number of starts: the paper's solution 1 (60, 0, 34), then seeded Latin-hypercube points.
-    #[arg(long, value_parser = at_least_one, default_value_t = MultiStart::DEFAULT_STARTS)]
-    pub starts: usize,
+    /// Number of starts: the paper's solution 1 (60, 0, 34), then seeded Latin-hypercube points
+    /// [default: 8 for optimize, 4 per row for pareto].
+    #[arg(long, value_parser = at_least_one)]
+    pub starts: Option<usize>,
     /// Seed of the starts and of the simplex restarts (same seed, same result).
     #[arg(long, default_value_t = MultiStart::DEFAULT_SEED)]
     pub seed: u64,
@@ -86,13 +87,16 @@ pub struct ProblemArgs {
 pub struct Setup {
     pub problem: DesignProblem,
     pub options: MultiStart,
+    /// Starts (per row for a sweep): `--starts` or the command's default.
+    pub starts: usize,
     pub settings: WorkspaceSettings,
     pub cover: Option<(PathBuf, JointKind, usize)>,
 }
 
 impl ProblemArgs {
-    /// The validated problem (without `W_min`) and optimiser.
-    pub fn setup(&self) -> anyhow::Result<Setup> {
+    /// The validated problem (without `W_min`) and optimiser, with `default_starts` unless `--starts` is given.
+    pub fn setup(&self, default_starts: usize) -> anyhow::Result<Setup> {
+        let starts = self.starts.unwrap_or(default_starts);
         let settings = self.grid.settings()?;
         let mut problem = DesignProblem::default()
             .with_bounds(self.bounds_a, self.bounds_c, self.bounds_l2)?
@@ -104,11 +108,9 @@ impl ProblemArgs {
             cover = Some((path.clone(), joint, traj.phi.len()));
             problem = problem.with_cover(traj.phi)?;
         }
-        let options = MultiStart::new()
-            .with_starts(self.starts)?
-            .with_seed(self.seed)
-            .with_max_evaluations(self.max_evaluations)?;
-        Ok(Setup { problem, options, settings, cover })
+        let options =
+            MultiStart::new().with_starts(starts)?.with_seed(self.seed).with_max_evaluations(self.max_evaluations)?;
+        Ok(Setup { problem, options, starts, settings, cover })
     }
 
     /// The settings as JSON (degrees, mm), for the output.
@@ -126,7 +128,7 @@ impl ProblemArgs {
             "cover": setup.cover.as_ref().map(|(p, j, n)| serde_json::json!({
                 "file": p.display().to_string(), "joint": j.name(), "n_samples": n,
             })),
-            "starts": self.starts,
+            "starts": setup.starts,
             "seed": self.seed,
             "max_evaluations": self.max_evaluations,
         })
@@ -157,7 +159,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(path) = &args.linkage {
         return crate::commands::optimize_general::run(path, args.out.as_deref(), args.json);
     }
-    let setup = args.problem.setup()?;
+    let setup = args.problem.setup(MultiStart::DEFAULT_STARTS)?;
     let problem = setup.problem.clone().with_w_min(args.w_min)?;
     let _guard = SigintGuard::install();
     let bar = progress_bar(setup.options.start_points(&problem).len() as u64 + 1, args.json, "optimize");
@@ -228,7 +230,7 @@ pub fn print_problem(p: &ProblemArgs, setup: &Setup, w_min: &str) {
     if let Some((path, joint, n)) = &setup.cover {
         println!("          and every one of the {n} {} samples of {} a valid pose", joint.name(), path.display());
     }
-    println!("search    {} starts (paper solution 1 + seeded Latin hypercube), seed {}", p.starts, p.seed);
+    println!("search    {} starts (paper solution 1 + seeded Latin hypercube), seed {}", setup.starts, p.seed);
 }
 
 fn print_text(args: &Args, setup: &Setup, r: &DesignOptimum) {

@@ -1,7 +1,7 @@
 //! `linkage pareto`: the optimum cost `eta` for each `W_min` of a range, the workspace/transmission trade-off
 //! the paper describes in words (section 5).
 
-use linkage_opt::design::{pareto_front_until, ParetoPoint};
+use linkage_opt::design::{pareto_front_until, MultiStart, ParetoPoint};
 
 use crate::commands::optimize::{print_problem, ratio, with_settings, ProblemArgs};
 use crate::interrupt::{interrupted, progress_bar, SigintGuard};
@@ -56,7 +56,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let w_mins = &args.w_min.0;
-    let setup = args.problem.setup()?;
+    let setup = args.problem.setup(MultiStart::SWEEP_STARTS)?;
     let total = w_mins.len();
     let _guard = SigintGuard::install();
     let bar = progress_bar(2 * total as u64, args.json, "pareto");

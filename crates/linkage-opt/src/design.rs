@@ -25,7 +25,8 @@
 //! The starts are the paper's solution 1 `(60, 0, 34)` (projected onto the bounds), any warm starts, and a
 //! seeded Latin hypercube. Starts run in parallel (rayon), each on its own thread-independent state with its
 //! own seed; results are combined in start order with ties broken by start index, so the answer does not
-//! depend on thread timing. A final short polish run starts from the best design.
+//! depend on thread timing. A final short polish run starts from the best design (except in a Pareto sweep's
+//! rows, see [`pareto_front_until`]).
 
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
@@ -542,6 +543,8 @@ pub struct MultiStart {
     warm_starts: Vec<[f64; 3]>,
     parallel: bool,
     penalty: Penalty,
+    /// End with the polish run (not in a sweep's rows: their warm start from the row below refines them).
+    polish: bool,
 }
 
 impl Default for MultiStart {
@@ -553,6 +556,11 @@ impl Default for MultiStart {
 impl MultiStart {
     /// Default number of starts (the paper's solution 1 and seven Latin-hypercube points).
     pub const DEFAULT_STARTS: usize = 8;
+    /// Default number of starts for each row of a [`pareto_front`] (`linkage pareto`): half of
+    /// [`MultiStart::DEFAULT_STARTS`], for half the work. Each row's value is the lowest of the local minima
+    /// its starts reach; along the constraint's edge these lie within about 1e-3 of each other (the count
+    /// `W` makes the edge jagged), so fewer starts can give a row up to that much more (docs/performance.md).
+    pub const SWEEP_STARTS: usize = 4;
     /// Default seed.
     pub const DEFAULT_SEED: u64 = 1;
     /// Default evaluation cap per start.
@@ -576,6 +584,7 @@ impl MultiStart {
             warm_starts: Vec::new(),
             parallel: true,
             penalty: Self::DEFAULT_PENALTY,
+            polish: true,
         }
     }
 
@@ -708,7 +717,7 @@ impl MultiStart {
         // Fail on settings the core rejects before spending any start on them.
         problem.evaluate(problem.bounds[0].1, problem.bounds[1].0, problem.bounds[2].0)?;
         let starts = self.start_points(problem);
-        let total = starts.len() + 1;
+        let total = starts.len() + usize::from(self.polish);
         let done = std::sync::atomic::AtomicUsize::new(0);
         let run = |(index, start): (usize, &[f64; 3])| {
             let out = self.run_start(problem, *start, self.initial_step, self.seed_of(index), interrupt);
@@ -722,7 +731,7 @@ impl MultiStart {
             starts.iter().enumerate().map(run).collect()
         };
         let mut runs = runs.into_iter().collect::<Result<Vec<_>, _>>()?;
-        if !interrupt() {
+        if self.polish && !interrupt() {
             // Polish: a small simplex around the best point found, to settle on the boundary it leans on.
             let lead = runs.iter().min_by(|a, b| a.tracker.rank_cmp(&b.tracker)).expect("at least one start");
             let centre = lead.tracker.best_point().unwrap_or(lead.report.end);
@@ -943,9 +952,10 @@ pub fn pareto_front(
 /// As [`pareto_front`], asking `interrupt` before every objective evaluation; once it returns `true` the
 /// sweep stops and returns the rows finished so far, flagged.
 ///
-/// The rows are independent multi-starts, run in parallel (rayon, when `options` runs in parallel). Then each
-/// row gets one more start, from the optimum of the row below (near the edge of this row's constraint), kept
-/// if it improves the row. Then, because a design feasible
+/// The rows are independent multi-starts without the polish run, run in parallel (rayon, when `options` runs
+/// in parallel). Then each row gets one more start, from the optimum of the row below (near the edge of this
+/// row's constraint), kept if it improves the row: the refinement the polish would have made, from a second
+/// point. Then, because a design feasible
 /// at a larger `W_min` is feasible at every smaller one, each row takes the best of its own optimum and
 /// those of all larger `W_min`: the front's `eta` is non-decreasing in `W_min` by construction. Every step
 /// depends only on the previous step's results, so the front does not depend on the number of threads.
@@ -963,6 +973,7 @@ pub fn pareto_front_until(
     w_sorted.sort_by(f64::total_cmp);
     let problems = w_sorted.iter().map(|&w| problem.clone().with_w_min(Some(w))).collect::<Result<Vec<_>, _>>()?;
     let n = problems.len();
+    let options = &MultiStart { polish: false, ..options.clone() };
     let done = std::sync::atomic::AtomicUsize::new(0);
     let step = || progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1, 2 * n);
     let optimise = |p: &DesignProblem| {

@@ -311,6 +311,27 @@ fn paper_problem_optimum_is_within_half_a_percent_of_a_refined_grid() {
     }
 }
 
+/// `linkage pareto`'s default sweep (4 starts a row, no polish: the warm start from the row below refines
+/// each row) stays within 0.1 % of `optimize`'s 8-start optima at the two `W_min` the paper reports, and its
+/// rows spend only their starts' evaluations (a polish run would add its own).
+#[test]
+fn the_default_sweep_agrees_with_optimize() {
+    let problem = DesignProblem::paper(0.25).unwrap();
+    let w_mins: Vec<f64> = (0..=20).map(|i| 0.20 + 0.01 * i as f64).collect();
+    let sweep = MultiStart::new().with_starts(MultiStart::SWEEP_STARTS).unwrap();
+    let rows = linkage_opt::design::pareto_front(&problem, &w_mins, &sweep, &|_, _| {}).unwrap();
+    for r in &rows {
+        let spent: usize = r.optimum.starts.iter().map(|s| s.evaluations).sum();
+        assert_eq!(r.optimum.evaluations, spent, "W_min {}", r.w_min);
+        assert_eq!(r.optimum.starts.len(), MultiStart::SWEEP_STARTS + usize::from(r.w_min > 0.2), "W_min {}", r.w_min);
+    }
+    for (w_min, optimum) in [(0.25, 0.594960), (0.30, 0.651818)] {
+        let row = rows.iter().find(|r| (r.w_min - w_min).abs() < 1e-9).unwrap();
+        let eta = row.optimum.best.unwrap().eta.unwrap();
+        assert!((eta - optimum).abs() < 1e-3 * optimum, "W_min {w_min}: sweep {eta}, optimize {optimum}");
+    }
+}
+
 #[test]
 fn bad_configuration_is_a_typed_error() {
     let d = DesignProblem::default();

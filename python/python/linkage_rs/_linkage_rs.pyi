@@ -323,7 +323,7 @@ def pareto(
     range_deg: float = 25.0,
     step_deg: float = 0.5,
     joint_limit_deg: float = 21.0,
-    starts: int = 8,
+    starts: int = 4,
     seed: int = 1,
     max_evaluations: int = 400,
 ) -> ParetoFront: ...
