@@ -95,7 +95,8 @@ def test_bounds_take_lists_tuples_and_arrays():
     assert lr.optimize(0.25, bounds_a=np.array([40.0, 60.0]), bounds_c=np.array([0, 20]), **QUICK) == ref
     assert lr.optimize(0.25, bounds_l2=[30.0, 70.0], **QUICK) == ref
     front = lr.pareto([0.25], bounds_a=[40, 60], **QUICK)
-    assert front.rows[0].design == ref.design
+    assert front == lr.pareto([0.25], bounds_a=(40, 60), **QUICK) == lr.pareto([0.25], **QUICK)
+    assert front.rows[0].feasible and front.rows[0].w >= 0.25
     d = lr.Design(60, 3, 62)
     ws = lr.evaluate_workspace(d, q1_deg=np.array([-10, 10]), q2_deg=[-5.0, 5.0], step_deg=1.0, maps=False)
     assert ws.q1_deg == (-10.0, 10.0) and ws.q2_deg == (-5.0, 5.0)
