@@ -87,8 +87,6 @@ pub struct ProblemArgs {
 pub struct Setup {
     pub problem: DesignProblem,
     pub options: MultiStart,
-    /// Starts (per row for a sweep): `--starts` or the command's default.
-    pub starts: usize,
     pub settings: WorkspaceSettings,
     pub cover: Option<(PathBuf, JointKind, usize)>,
 }
@@ -96,7 +94,6 @@ pub struct Setup {
 impl ProblemArgs {
     /// The validated problem (without `W_min`) and optimiser, with `default_starts` unless `--starts` is given.
     pub fn setup(&self, default_starts: usize) -> anyhow::Result<Setup> {
-        let starts = self.starts.unwrap_or(default_starts);
         let settings = self.grid.settings()?;
         let mut problem = DesignProblem::default()
             .with_bounds(self.bounds_a, self.bounds_c, self.bounds_l2)?
@@ -108,9 +105,11 @@ impl ProblemArgs {
             cover = Some((path.clone(), joint, traj.phi.len()));
             problem = problem.with_cover(traj.phi)?;
         }
-        let options =
-            MultiStart::new().with_starts(starts)?.with_seed(self.seed).with_max_evaluations(self.max_evaluations)?;
-        Ok(Setup { problem, options, starts, settings, cover })
+        let options = MultiStart::new()
+            .with_starts(self.starts.unwrap_or(default_starts))?
+            .with_seed(self.seed)
+            .with_max_evaluations(self.max_evaluations)?;
+        Ok(Setup { problem, options, settings, cover })
     }
 
     /// The settings as JSON (degrees, mm), for the output.
@@ -128,7 +127,7 @@ impl ProblemArgs {
             "cover": setup.cover.as_ref().map(|(p, j, n)| serde_json::json!({
                 "file": p.display().to_string(), "joint": j.name(), "n_samples": n,
             })),
-            "starts": setup.starts,
+            "starts": setup.options.starts(),
             "seed": self.seed,
             "max_evaluations": self.max_evaluations,
         })
@@ -230,7 +229,11 @@ pub fn print_problem(p: &ProblemArgs, setup: &Setup, w_min: &str) {
     if let Some((path, joint, n)) = &setup.cover {
         println!("          and every one of the {n} {} samples of {} a valid pose", joint.name(), path.display());
     }
-    println!("search    {} starts (paper solution 1 + seeded Latin hypercube), seed {}", setup.starts, p.seed);
+    println!(
+        "search    {} starts (paper solution 1 + seeded Latin hypercube), seed {}",
+        setup.options.starts(),
+        p.seed
+    );
 }
 
 fn print_text(args: &Args, setup: &Setup, r: &DesignOptimum) {

@@ -600,6 +600,11 @@ impl MultiStart {
         Ok(self)
     }
 
+    /// Number of starts (before any warm starts).
+    pub fn starts(&self) -> usize {
+        self.starts
+    }
+
     /// Seed of the Latin hypercube and of every simplex's restarts.
     #[must_use]
     pub fn with_seed(mut self, seed: u64) -> Self {
