@@ -142,7 +142,7 @@ fn optimize_and_pareto_have_their_own_default_starts() {
         p["rows"].as_array().unwrap().iter().map(|r| r["optimum"]["starts"].as_array().unwrap().len()).collect();
     assert_eq!(per_row, [4, 5]);
     let text = linkage(&["pareto", "--w-min", "0.25:0.25:0.01", "--step", "1", "--max-evaluations", "40"]);
-    assert!(String::from_utf8_lossy(&text.stdout).contains("search    4 starts"));
+    assert!(String::from_utf8_lossy(&text.stdout).contains("search    4 starts a row (paper solution 1"));
 }
 
 #[test]

@@ -220,7 +220,8 @@ fn infeasible_hint(p: &ProblemArgs, problem: &DesignProblem, closest: &DesignEva
 }
 
 /// The problem statement lines shared with `pareto`'s text output.
-pub fn print_problem(p: &ProblemArgs, setup: &Setup, w_min: &str) {
+/// `sweep`: the starts are each row's, and each row gets one more from the row below's optimum.
+pub fn print_problem(p: &ProblemArgs, setup: &Setup, w_min: &str, sweep: bool) {
     println!(
         "problem   minimise eta over A in [{}, {}], C in [{}, {}], L2 in [{}, {}] mm; B = {} mm",
         p.bounds_a.0, p.bounds_a.1, p.bounds_c.0, p.bounds_c.1, p.bounds_l2.0, p.bounds_l2.1, p.b
@@ -230,15 +231,17 @@ pub fn print_problem(p: &ProblemArgs, setup: &Setup, w_min: &str) {
         println!("          and every one of the {n} {} samples of {} a valid pose", joint.name(), path.display());
     }
     println!(
-        "search    {} starts (paper solution 1 + seeded Latin hypercube), seed {}",
+        "search    {} starts{} (paper solution 1 + seeded Latin hypercube){}, seed {}",
         setup.options.starts(),
+        if sweep { " a row" } else { "" },
+        if sweep { " and one from the row below's optimum" } else { "" },
         p.seed
     );
 }
 
 fn print_text(args: &Args, setup: &Setup, r: &DesignOptimum) {
     let w_min = args.w_min.map_or("0 (none)".to_string(), |w| w.to_string());
-    print_problem(&args.problem, setup, &w_min);
+    print_problem(&args.problem, setup, &w_min, false);
     match &r.best {
         Some(e) => {
             println!("optimum   A = {:.4} mm, C = {:.4} mm, L2 = {:.4} mm", e.design.a, e.design.c, e.design.l2);

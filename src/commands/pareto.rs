@@ -82,7 +82,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         let lo = w_mins.first().copied().unwrap_or(0.0);
         let hi = w_mins.last().copied().unwrap_or(0.0);
-        print_problem(&args.problem, &setup, &format!("W_min, W_min from {lo} to {hi} ({total} values)"));
+        print_problem(&args.problem, &setup, &format!("W_min, W_min from {lo} to {hi} ({total} values)"), true);
         println!();
         println!("{:>6}  {:>9}  {:>9}  {:>9}  {:>7}  {:>9}", "W_min", "A mm", "C mm", "L2 mm", "W", "eta");
         for r in rows {
