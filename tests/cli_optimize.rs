@@ -239,9 +239,11 @@ fn pareto_rows_are_feasible_and_eta_does_not_decrease() {
 fn pareto_interrupted_by_sigint_reports_the_finished_rows_and_exits_130() {
     use std::process::Stdio;
     use std::time::{Duration, Instant};
-    // A sweep of many rows on the paper's grid (several seconds even on a fast machine): interrupted mid-way.
+    // A sweep of many rows on the paper's grid, on two threads whatever the machine has (about 14 s on a
+    // 2-vCPU AMD EPYC): interrupted mid-way.
     let child = Command::new(env!("CARGO_BIN_EXE_linkage"))
         .args(["pareto", "--w-min", "0.20:0.40:0.0005", "--starts", "8", "--json"])
+        .env("RAYON_NUM_THREADS", "2")
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()

@@ -166,7 +166,7 @@ impl PyOptimum {
     fn closest(&self) -> PyResult<Option<PyDesign>> {
         self.inner.closest.as_ref().map(evaluation_design).transpose()
     }
-    /// Objective evaluations spent (all starts and the polish).
+    /// Objective evaluations spent (all starts and the polish; a `pareto` row: its starts and its warm start).
     #[getter]
     fn evaluations(&self) -> usize {
         self.inner.evaluations
@@ -379,8 +379,8 @@ pub fn optimize(
     Ok(PyOptimum { inner: inner.map_err(opt_err)?, w_min })
 }
 
-/// The Pareto front: `optimize` for each `W_min` of `w_mins` (default 0.20, 0.21, ..., 0.40, as
-/// `linkage pareto`), warm-started along the front.
+/// The Pareto front: for each `W_min` of `w_mins` (default 0.20, 0.21, ..., 0.40, as `linkage pareto`) the
+/// starts of `optimize` (4 by default) without its polish run, then a warm start from the row below.
 #[pyfunction]
 #[pyo3(signature = (w_mins = None, *, cover = None, bounds_a = None, bounds_c = None, bounds_l2 = None,
     b = linkage_core::PAPER_B_MM, range_deg = 25.0, step_deg = 0.5, joint_limit_deg = linkage_core::PAPER_JOINT_LIMIT_DEG,

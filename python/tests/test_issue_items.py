@@ -77,17 +77,20 @@ def test_default_bounds_and_starts_are_what_a_run_uses():
     assert lr.optimize(0.25, starts=2, max_evaluations=40, **spelled) == o
 
 
+def test_pareto_rows_run_four_starts_unless_told():
+    # Four starts a row and no polish run: a row's evaluations are its starts' (and its warm start's from
+    # the row below: the second row's fifth report).
+    front = lr.pareto([0.25, 0.3], max_evaluations=40)
+    rows = [r.to_dict() for r in front.rows]
+    assert [len(r["starts"]) for r in rows] == [4, 5]
+    assert [r["evaluations"] for r in rows] == [sum(s["evaluations"] for s in r["starts"]) for r in rows]
+    assert front == lr.pareto([0.25, 0.3], starts=4, max_evaluations=40)
+    assert [len(r.to_dict()["starts"]) for r in lr.pareto([0.25], starts=8, max_evaluations=40).rows] == [8]
+
+
 # ---------------------------------------------------------------------------------------------------------
 # 2. Bounds as any sequence of two numbers
 
-
-
-def test_pareto_rows_run_four_starts_unless_told():
-    # Four starts per row and no polish: the first row has no row below, so its reports are its starts.
-    front = lr.pareto([0.25, 0.3], max_evaluations=40)
-    assert [len(r.to_dict()["starts"]) for r in front.rows] == [4, 5]
-    assert front == lr.pareto([0.25, 0.3], starts=4, max_evaluations=40)
-    assert [len(r.to_dict()["starts"]) for r in lr.pareto([0.25], starts=8, max_evaluations=40).rows] == [8]
 
 def test_bounds_take_lists_tuples_and_arrays():
     ref = lr.optimize(0.25, bounds_a=(40, 60), **QUICK)
@@ -628,8 +631,10 @@ def seconds_to_stop_on_ctrl_c(call: str, after_s: float) -> float:
     """Run `call` in a child, send it SIGINT after `after_s` and return how long it took to stop."""
     import signal
     import time
+    # Two threads whatever the machine has, so that the calls take as long on many cores.
+    env = {**os.environ, "RAYON_NUM_THREADS": "2"}
     p = subprocess.Popen([sys.executable, "-c", INTERRUPT_SCRIPT, call], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
+                         stderr=subprocess.PIPE, text=True, env=env)
     assert p.stdout.readline().strip() == "start"
     time.sleep(after_s)
     sent = time.perf_counter()

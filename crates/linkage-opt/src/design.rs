@@ -494,7 +494,8 @@ pub struct DesignOptimum {
     pub best: Option<DesignEvaluation>,
     /// When `best` is `None`: the least-violating design evaluated, for diagnosis. It is infeasible.
     pub closest: Option<DesignEvaluation>,
-    /// Total objective evaluations (all starts and the polish).
+    /// Total objective evaluations (all starts and the polish; a [`pareto_front`] row: its starts and its warm
+    /// start from below, no polish).
     pub evaluations: usize,
     /// One report per start, in start order (for a [`pareto_front`] row, then its warm start from below).
     pub starts: Vec<StartReport>,
@@ -528,7 +529,7 @@ impl DesignOptimum {
 pub struct Progress {
     /// Starts finished so far.
     pub done: usize,
-    /// Starts in all (the polish counts as one).
+    /// Starts in all (the polish, when run, counts as one).
     pub total: usize,
 }
 
@@ -560,6 +561,8 @@ impl MultiStart {
     /// [`MultiStart::DEFAULT_STARTS`], for half the work. Each row's value is the lowest of the local minima
     /// its starts reach; along the constraint's edge these lie within about 1e-3 of each other (the count
     /// `W` makes the edge jagged), so fewer starts can give a row up to that much more (docs/performance.md).
+    /// The lowest row, with no row below to start from, has only these starts: for one `W_min`,
+    /// [`MultiStart::optimize`] is the better tool.
     pub const SWEEP_STARTS: usize = 4;
     /// Default seed.
     pub const DEFAULT_SEED: u64 = 1;
@@ -958,9 +961,9 @@ pub fn pareto_front(
 /// sweep stops and returns the rows finished so far, flagged.
 ///
 /// The rows are independent multi-starts without the polish run, run in parallel (rayon, when `options` runs
-/// in parallel). Then each row gets one more start, from the optimum of the row below (near the edge of this
-/// row's constraint), kept if it improves the row: the refinement the polish would have made, from a second
-/// point. Then, because a design feasible
+/// in parallel). Then each row but the lowest gets one more start, from the optimum of the row below (near the
+/// edge of this row's constraint), kept if it improves the row: the refinement the polish would have made,
+/// from a second point. Then, because a design feasible
 /// at a larger `W_min` is feasible at every smaller one, each row takes the best of its own optimum and
 /// those of all larger `W_min`: the front's `eta` is non-decreasing in `W_min` by construction. Every step
 /// depends only on the previous step's results, so the front does not depend on the number of threads.

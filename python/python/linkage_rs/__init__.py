@@ -218,8 +218,9 @@ def optimize(w_min: float | None = None, *, cover: Any = None, **options: Any) -
 def pareto(w_mins: Any = None, *, cover: Any = None, **options: Any) -> ParetoFront:
     """The Pareto front of ``eta`` against ``W_min`` (default ``0.20, 0.21, ..., 0.40``), as ``linkage pareto``.
 
-    Same options as :func:`optimize`, but 4 starts per row by default (``starts=8`` searches as
-    :func:`optimize` does). Rows are sorted by ``W_min`` and ``eta`` is non-decreasing.
+    Same options as :func:`optimize`, but 4 starts a row by default (``starts=8`` gives each row the starts
+    of :func:`optimize`), no polish run, and each row but the lowest one more start from the row below's
+    optimum. Rows are sorted by ``W_min`` and ``eta`` is non-decreasing.
     """
     w = None if w_mins is None else [float(v) for v in np.asarray(w_mins, dtype=np.float64).ravel()]
     cover_arr = None if cover is None else _as_float64(cover, "cover")
