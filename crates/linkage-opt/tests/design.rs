@@ -312,9 +312,9 @@ fn paper_problem_optimum_is_within_half_a_percent_of_a_refined_grid() {
 }
 
 /// `linkage pareto`'s default sweep (4 starts a row, no polish: the warm start from the row below refines
-/// each row) stays within 0.1 % of `optimize`'s 8-start optima (as pinned by
-/// `paper_problem_optimum_is_within_half_a_percent_of_a_refined_grid`) at the two `W_min` the paper reports, and its
-/// rows spend only their starts' evaluations (a polish run would add its own).
+/// each row) stays within 0.1 % of `optimize`'s 8-start optima at the two `W_min` the paper reports (as
+/// pinned by `paper_problem_optimum_is_within_half_a_percent_of_a_refined_grid`), and its rows spend only
+/// their starts' evaluations (a polish run would add its own).
 #[test]
 fn the_default_sweep_stays_within_a_tenth_of_a_percent_of_the_optima() {
     let problem = DesignProblem::paper(0.25).unwrap();
