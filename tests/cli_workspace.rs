@@ -71,7 +71,7 @@ fn ik_gives_a_verdict_and_json_for_unreachable_poses() {
     let out = linkage(&["ik", "--design", "paper-2", "--q1", "30", "--q2", "0"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
-        out.status.success() && text.contains("not valid: outside the joint limits (crank1 24.202 > 21.000 deg"),
+        out.status.success() && text.contains("not valid: outside the limits (crank1 24.202 > 21.000 deg"),
         "{text}"
     );
     let out = linkage(&["ik", "--design", "paper-2", "--q1", "30", "--q2", "0", "--joint-limit", "none", "--json"]);
@@ -82,6 +82,37 @@ fn ik_gives_a_verdict_and_json_for_unreachable_poses() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!((v["reachable"].as_bool(), v["chain"].as_u64()), (Some(false), Some(2)), "{v}");
     assert!((v["rod_change_mm"].as_f64().unwrap() - 36.678).abs() < 1e-3, "{v}");
+}
+
+/// A servo's travel (`servo_range_deg`) limits the workspace in `workspace` and in the `ik` verdict, which names
+/// the servo.
+#[test]
+fn servo_travel_limits_the_workspace_and_the_verdict() {
+    let paper = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/designs/paper-2.toml")).unwrap();
+    let limited =
+        paper.replacen("rod = 62.0", "rod = 62.0\nservo_range_deg = [-10.0, 12.5]\nservo_name = \"left_motor\"", 1);
+    let path = std::env::temp_dir().join(format!("servo-travel-{}.toml", std::process::id()));
+    std::fs::write(&path, limited).unwrap();
+    let file = path.to_str().unwrap();
+    let summary = |args: &[&str]| -> serde_json::Value {
+        let out = linkage(&[args, &["--json"]].concat());
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let (free, held) = (summary(&["workspace", "--design", "paper-2"]), summary(&["workspace", "--linkage", file]));
+    let n = |v: &serde_json::Value, k: &str| v[k].as_u64().unwrap();
+    assert_eq!(n(&free, "n_beyond_servo"), 0);
+    assert!(n(&held, "n_beyond_servo") > 500, "{held}");
+    assert_eq!(n(&held, "n_real"), n(&free, "n_real"));
+    assert!(n(&held, "n_valid") + 500 < n(&free, "n_valid"), "{held} {free}");
+    let v = summary(&["ik", "--linkage", file, "--q1", "0", "--q2", "-20"]);
+    assert_eq!(v["valid"], serde_json::json!(false), "{v}");
+    assert_eq!(v["servos_within_travel"], serde_json::json!([false, true]), "{v}");
+    let out = linkage(&["ik", "--linkage", file, "--q1", "0", "--q2", "-20"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("left_motor") && text.contains("outside its travel [-10, 12.5] deg"), "{text}");
+    let v = summary(&["ik", "--linkage", file, "--q1", "0", "--q2", "2"]);
+    assert_eq!(v["valid"], serde_json::json!(true), "{v}");
+    std::fs::remove_file(&path).ok();
 }
 
 /// `fk` never returns a pose on the other elbow branch as an answer, lists exact's modes with their branches,

@@ -42,7 +42,7 @@ fn check_map_size(grid: &linkage_core::Grid, hint: &str) -> PyResult<usize> {
     Ok(n)
 }
 
-/// Memory for the six maps of `n` points, not initialised: a block of four float64 maps and one of two bool
+/// Memory for the seven maps of `n` points, not initialised: a block of four float64 maps and one of three bool
 /// maps, allocated fallibly (`MemoryError` naming the size, not an abort).
 struct MapBlocks {
     floats: Vec<std::mem::MaybeUninit<f64>>,
@@ -53,15 +53,15 @@ impl MapBlocks {
     fn new(n: usize) -> PyResult<Self> {
         Ok(Self {
             floats: try_uninit(checked_len(&[4, n], "the float maps")?, "the workspace's float maps")?,
-            flags: try_uninit(checked_len(&[2, n], "the bool maps")?, "the workspace's bool maps")?,
+            flags: try_uninit(checked_len(&[3, n], "the bool maps")?, "the workspace's bool maps")?,
         })
     }
 
-    /// The six maps to fill, in `WorkspaceMapsOut`'s terms.
+    /// The seven maps to fill, in `WorkspaceMapsOut`'s terms.
     fn out(&mut self, n: usize) -> WorkspaceMapsOut<'_> {
         let [lambda, max_joint_angle, det_jx, det_jq] = split_maps(&mut self.floats, n);
-        let [real, valid] = split_maps(&mut self.flags, n);
-        WorkspaceMapsOut { real, valid, lambda, max_joint_angle, det_jx, det_jq }
+        let [real, valid, beyond_servo] = split_maps(&mut self.flags, n);
+        WorkspaceMapsOut { real, valid, beyond_servo, lambda, max_joint_angle, det_jx, det_jq }
     }
 
     /// The filled blocks.
@@ -133,6 +133,9 @@ pub struct PyWorkspace {
     /// Valid points where `Jx` is singular.
     #[pyo3(get)]
     n_valid_singular: usize,
+    /// Real points where a servo angle is outside its chain's `servo_range_deg` (not valid).
+    #[pyo3(get)]
+    n_beyond_servo: usize,
     /// The grid and the joint limit.
     settings: WorkspaceSettings,
     /// The axes become numpy arrays when first asked for (`phi1`, `phi2`): making two arrays on every call
@@ -144,6 +147,9 @@ pub struct PyWorkspace {
     /// Real and all joint angles within the limit (bool).
     #[pyo3(get)]
     valid: Map<bool>,
+    /// Real, with a servo angle outside its chain's travel (bool).
+    #[pyo3(get)]
+    beyond_servo: Map<bool>,
     /// Torque ratio `lambda` (NaN where not real, `inf` where `Jx` is singular). Named with a trailing
     /// underscore because `lambda` is a Python keyword; `to_dict(maps=True)` uses the key `"lambda"`.
     #[pyo3(get)]
@@ -170,9 +176,9 @@ fn ends(a: &linkage_core::Axis) -> (f64, f64) {
     (deg9(a.min), deg9(a.value(a.len - 1)))
 }
 
-/// The names of the six maps in `to_dict(maps=True)["maps"]` and in the pickled state, in the order of
+/// The names of the seven maps in `to_dict(maps=True)["maps"]` and in the pickled state, in the order of
 /// [`Maps`].
-const MAP_KEYS: [&str; 6] = ["real", "valid", "lambda", "max_joint_angle", "det_jx", "det_jq"];
+const MAP_KEYS: [&str; 7] = ["real", "valid", "beyond_servo", "lambda", "max_joint_angle", "det_jx", "det_jq"];
 
 impl PyWorkspace {
     /// Axis `k` (0: `phi1`, 1: `phi2`) as a read-only numpy array, made once.
@@ -190,10 +196,18 @@ impl PyWorkspace {
     }
 
     /// The maps in the order of [`MAP_KEYS`], as Python objects (`None` when not computed).
-    fn map_objects<'py>(&self, py: Python<'py>) -> [Option<Bound<'py, PyAny>>; 6] {
+    fn map_objects<'py>(&self, py: Python<'py>) -> [Option<Bound<'py, PyAny>>; 7] {
         let b = |m: &Map<bool>| m.as_ref().map(|a| a.bind(py).clone().into_any());
         let f = |m: &Map<f64>| m.as_ref().map(|a| a.bind(py).clone().into_any());
-        [b(&self.real), b(&self.valid), f(&self.lambda_), f(&self.max_joint_angle), f(&self.det_jx), f(&self.det_jq)]
+        [
+            b(&self.real),
+            b(&self.valid),
+            b(&self.beyond_servo),
+            f(&self.lambda_),
+            f(&self.max_joint_angle),
+            f(&self.det_jx),
+            f(&self.det_jq),
+        ]
     }
 }
 
@@ -301,6 +315,7 @@ impl PyWorkspace {
         d.set_item("n_real", self.n_real)?;
         d.set_item("n_total", self.n_total)?;
         d.set_item("n_valid_singular", self.n_valid_singular)?;
+        d.set_item("n_beyond_servo", self.n_beyond_servo)?;
         if maps {
             let m = PyDict::new(py);
             m.set_item("phi1", self.phi1(py)?)?;
@@ -333,8 +348,16 @@ impl PyWorkspace {
         let Ok(o) = other.cast::<PyWorkspace>() else { return Ok(false) };
         let o = o.get();
         let same = o.settings == self.settings
-            && (o.w, o.eta, o.n_real, o.n_valid, o.n_total, o.n_valid_singular)
-                == (self.w, self.eta, self.n_real, self.n_valid, self.n_total, self.n_valid_singular);
+            && (o.w, o.eta, o.n_real, o.n_valid, o.n_total, o.n_valid_singular, o.n_beyond_servo)
+                == (
+                    self.w,
+                    self.eta,
+                    self.n_real,
+                    self.n_valid,
+                    self.n_total,
+                    self.n_valid_singular,
+                    self.n_beyond_servo,
+                );
         Ok(same && o.design.bind(py).eq(self.design.bind(py))?)
     }
 
@@ -345,7 +368,8 @@ impl PyWorkspace {
         // A tuple of Python numbers (pickle keeps infinities and NaN, which JSON cannot) and the maps.
         let grid =
             (g.phi1.min, g.phi1.step, g.phi1.len, g.phi2.min, g.phi2.step, g.phi2.len, this.settings.joint_limit);
-        let summary = (this.w, this.eta, this.n_real, this.n_valid, this.n_total, this.n_valid_singular);
+        let summary =
+            (this.w, this.eta, this.n_real, this.n_valid, this.n_total, this.n_valid_singular, this.n_beyond_servo);
         let maps = pyo3::types::PyTuple::new(py, this.map_objects(py))?;
         let state = pyo3::types::PyTuple::new(
             py,
@@ -363,7 +387,7 @@ impl PyWorkspace {
     #[staticmethod]
     fn _from_state(state: &Bound<'_, PyAny>) -> PyResult<Self> {
         type GridState = (f64, f64, usize, f64, f64, usize, f64);
-        type SummaryState = (f64, Option<f64>, usize, usize, usize, usize);
+        type SummaryState = (f64, Option<f64>, usize, usize, usize, usize, usize);
         #[allow(clippy::type_complexity)]
         let (design, grid, summary, maps): (Bound<'_, PyAny>, GridState, SummaryState, Vec<Bound<'_, PyAny>>) =
             state.extract().map_err(|e| PyValueError::new_err(format!("not a Workspace state: {e}")))?;
@@ -373,12 +397,12 @@ impl PyWorkspace {
             phi1: linkage_core::Axis { min: m1, step: s1, len: n1 },
             phi2: linkage_core::Axis { min: m2, step: s2, len: n2 },
         };
-        if maps.len() != 6 || n1 == 0 || n2 == 0 {
-            return Err(PyValueError::new_err("not a Workspace state: it needs six maps and a grid"));
+        if maps.len() != MAP_KEYS.len() || n1 == 0 || n2 == 0 {
+            return Err(PyValueError::new_err("not a Workspace state: it needs seven maps and a grid"));
         }
         grid_points(&grid)?;
         let shape = [n1, n2];
-        let (w, eta, n_real, n_valid, n_total, n_valid_singular) = summary;
+        let (w, eta, n_real, n_valid, n_total, n_valid_singular, n_beyond_servo) = summary;
         Ok(PyWorkspace {
             design: design.unbind(),
             w,
@@ -387,14 +411,16 @@ impl PyWorkspace {
             n_valid,
             n_total,
             n_valid_singular,
+            n_beyond_servo,
             settings: WorkspaceSettings { grid, joint_limit },
             axes: [PyOnceLock::new(), PyOnceLock::new()],
             real: restored_map(&maps[0], MAP_KEYS[0], shape)?,
             valid: restored_map(&maps[1], MAP_KEYS[1], shape)?,
-            lambda_: restored_map(&maps[2], MAP_KEYS[2], shape)?,
-            max_joint_angle: restored_map(&maps[3], MAP_KEYS[3], shape)?,
-            det_jx: restored_map(&maps[4], MAP_KEYS[4], shape)?,
-            det_jq: restored_map(&maps[5], MAP_KEYS[5], shape)?,
+            beyond_servo: restored_map(&maps[2], MAP_KEYS[2], shape)?,
+            lambda_: restored_map(&maps[3], MAP_KEYS[3], shape)?,
+            max_joint_angle: restored_map(&maps[4], MAP_KEYS[4], shape)?,
+            det_jx: restored_map(&maps[5], MAP_KEYS[5], shape)?,
+            det_jq: restored_map(&maps[6], MAP_KEYS[6], shape)?,
         })
     }
 }
@@ -496,17 +522,17 @@ pub fn evaluate_workspace(
         // SAFETY: `evaluate_workspace_maps_into(_until)` succeeded, so it wrote every entry.
         let (floats, flags) = unsafe { blocks.assume_init() };
         let floats = to_numpy(py, floats, &[4, shape[0], shape[1]]);
-        let flags = to_numpy(py, flags, &[2, shape[0], shape[1]]);
+        let flags = to_numpy(py, flags, &[3, shape[0], shape[1]]);
         let [lambda_, angle, det_jx, det_jq] = views(&floats, shape)?;
-        let [real, valid] = views(&flags, shape)?;
-        (summary, (real, valid, lambda_, angle, det_jx, det_jq))
+        let [real, valid, beyond_servo] = views(&flags, shape)?;
+        (summary, (real, valid, beyond_servo, lambda_, angle, det_jx, det_jq))
     } else {
         let summary = if grid.len() >= crate::threads::INTERRUPTIBLE_POSES {
             interrupted(crate::threads::interruptible(py, |stop| linkage.evaluate_workspace_until(&settings, stop)))?
         } else {
             py.detach(|| linkage.evaluate_workspace(&settings)).map_err(to_py)?
         };
-        (summary, (None, None, None, None, None, None))
+        (summary, (None, None, None, None, None, None, None))
     };
     Ok(PyWorkspace::new(design.clone().unbind(), &summary, &settings, maps))
 }
@@ -547,12 +573,13 @@ pub fn evaluate_workspaces(
     Ok(objects
         .into_iter()
         .zip(&summaries)
-        .map(|(d, s)| PyWorkspace::new(d, s, &settings, (None, None, None, None, None, None)))
+        .map(|(d, s)| PyWorkspace::new(d, s, &settings, (None, None, None, None, None, None, None)))
         .collect())
 }
 
-/// The six maps of a [`PyWorkspace`]: real, valid, lambda, largest joint angle, det Jx, det Jq.
-type Maps = (Map<bool>, Map<bool>, Map<f64>, Map<f64>, Map<f64>, Map<f64>);
+/// The seven maps of a [`PyWorkspace`]: real, valid, beyond servo travel, lambda, largest joint angle,
+/// det Jx, det Jq.
+type Maps = (Map<bool>, Map<bool>, Map<bool>, Map<f64>, Map<f64>, Map<f64>, Map<f64>);
 
 impl PyWorkspace {
     /// The result object of `summary` of `design` on `settings`.
@@ -562,7 +589,7 @@ impl PyWorkspace {
         settings: &WorkspaceSettings,
         maps: Maps,
     ) -> Self {
-        let (real, valid, lambda_, max_joint_angle, det_jx, det_jq) = maps;
+        let (real, valid, beyond_servo, lambda_, max_joint_angle, det_jx, det_jq) = maps;
         PyWorkspace {
             design,
             w: summary.w,
@@ -571,10 +598,12 @@ impl PyWorkspace {
             n_valid: summary.n_valid,
             n_total: summary.n_total,
             n_valid_singular: summary.n_valid_singular,
+            n_beyond_servo: summary.n_beyond_servo,
             settings: *settings,
             axes: [PyOnceLock::new(), PyOnceLock::new()],
             real,
             valid,
+            beyond_servo,
             lambda_,
             max_joint_angle,
             det_jx,

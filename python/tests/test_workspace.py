@@ -90,14 +90,14 @@ def test_maps_shapes_dtypes_and_consistency():
 
 
 def test_maps_are_views_of_two_blocks_and_calls_do_not_fault_pages_in():
-    """The four float maps are views of one block, the two flag maps of another. As six arrays of their own
+    """The four float maps are views of one block, the three flag maps of another. As seven arrays of their own
     (each under glibc's 128 KiB mmap threshold) they were trimmed from the heap whenever a result was freed,
     and each call faulted about 60 pages back in: 2.5x slower in a loop."""
     d = lr.Design.preset("paper-2")
     ws = lr.evaluate_workspace(d)
     floats = [ws.lambda_, ws.max_joint_angle, ws.det_jx, ws.det_jq]
     assert all(m.base is floats[0].base for m in floats) and floats[0].base.shape == (4, 101, 101)
-    assert ws.real.base is ws.valid.base and ws.real.base.shape == (2, 101, 101)
+    assert ws.real.base is ws.valid.base is ws.beyond_servo.base and ws.real.base.shape == (3, 101, 101)
     assert all(m.flags.c_contiguous and not m.flags.writeable for m in [*floats, ws.real, ws.valid])
     # Map k is block[k] (the views are made through numpy's C API, not by indexing).
     for maps in (floats, [ws.real, ws.valid]):
@@ -133,8 +133,31 @@ def test_maps_are_read_only_and_summary_only_mode():
     assert (quick.w, quick.eta, quick.n_valid, quick.n_real) == (ws.w, ws.eta, ws.n_valid, ws.n_real)
     assert quick.real is None and quick.lambda_ is None
     d_ = ws.to_dict(maps=True)
-    assert set(d_["maps"]) == {"lambda", "valid", "real", "phi1", "phi2", "det_jx", "det_jq", "max_joint_angle"}
+    assert set(d_["maps"]) == {
+        "lambda", "valid", "real", "beyond_servo", "phi1", "phi2", "det_jx", "det_jq", "max_joint_angle"
+    }
     assert d_["maps"]["lambda"] is ws.lambda_ and "maps" not in ws.to_dict() and "Workspace(w=" in repr(ws)
+
+
+def test_servo_travel_limits_the_workspace():
+    """A chain's servo_range_deg makes the poses whose servo angle falls outside it not valid: the map and the
+    count agree with the servo angles of ik, and a pickle keeps them."""
+    import pickle
+
+    root = os.path.join(os.path.dirname(__file__), "..", "..")
+    text = open(os.path.join(root, "designs", "paper-2.toml")).read()
+    held = lr.Linkage.from_toml(text.replace("rod = 62.0", "rod = 62.0\nservo_range_deg = [-10.0, 12.5]", 1))
+    free = lr.evaluate_workspace(lr.Linkage.from_toml(text))
+    ws = lr.evaluate_workspace(held)
+    assert ws.n_real == free.n_real and ws.n_beyond_servo == int(ws.beyond_servo.sum()) > 500
+    assert not (ws.valid & ws.beyond_servo).any() and ws.n_valid == int(ws.valid.sum()) < free.n_valid
+    p1, p2 = np.meshgrid(ws.phi1, ws.phi2, indexing="ij")
+    alpha, ok = lr.ik(held, np.stack([p1.ravel(), p2.ravel()], axis=1))
+    outside = ok & ((alpha[:, 0] < np.radians(-10.0) - 1e-9) | (alpha[:, 0] > np.radians(12.5) + 1e-9))
+    assert (outside == ws.beyond_servo.ravel()).all()
+    assert free.n_beyond_servo == 0 and not free.beyond_servo.any()
+    back = pickle.loads(pickle.dumps(ws))
+    assert back == ws and back.n_beyond_servo == ws.n_beyond_servo and (back.beyond_servo == ws.beyond_servo).all()
 
 
 def test_real_region_is_figure_4_grid():

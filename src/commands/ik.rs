@@ -53,15 +53,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let limits = linkage.joint_limits(default_limit);
     let within = linkage.each_joint_within(&pose.joint_angles, default_limit);
-    let valid = within.iter().all(|&w| w) && pose.lambda.is_some();
-    let breaking: Vec<String> = (0..4)
+    let servo_within = linkage.each_servo_within(pose.alpha);
+    // Servo angles in the firmware's convention (sign and zero of the design file).
+    let (a1, a2) = linkage.to_firmware(pose.alpha).to_degrees();
+    let valid = within.iter().chain(&servo_within).all(|&w| w) && pose.lambda.is_some();
+    let mut breaking: Vec<String> = (0..4)
         .filter(|&i| !within[i])
         .map(|i| {
             format!("{} {:.3} > {:.3} deg", JOINT_NAMES[i], pose.joint_angles[i].to_degrees(), limits[i].to_degrees())
         })
         .collect();
-    // Servo angles in the firmware's convention (sign and zero of the design file).
-    let (a1, a2) = linkage.to_firmware(pose.alpha).to_degrees();
+    let servo_ranges = linkage.spec().options.map(|o| o.servo_range.map(|r| r.map(f64::to_degrees)));
+    for k in (0..2).filter(|&k| !servo_within[k]) {
+        let [lo, hi] = servo_ranges[k].unwrap_or([f64::NEG_INFINITY, f64::INFINITY]);
+        let alpha = [a1, a2][k];
+        breaking.push(format!("{} {alpha:.3} deg outside its travel [{lo}, {hi}] deg", linkage.servo_names()[k]));
+    }
     let joints = pose.joint_angles.map(f64::to_degrees);
     let limit_json = |v: f64| if v.is_finite() { serde_json::json!(v.to_degrees()) } else { serde_json::json!("none") };
     if args.json {
@@ -78,6 +85,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "det_jq": pose.det_jq(),
             "reachable": true,
             "valid": valid,
+            "servos_within_travel": servo_within,
+            "servo_range_deg": servo_ranges,
             "joint_limits_deg": {
                 "crank1": limit_json(limits[0]), "foot1": limit_json(limits[1]),
                 "crank2": limit_json(limits[2]), "foot2": limit_json(limits[3]),
@@ -105,7 +114,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let verdict = match (breaking.is_empty(), pose.lambda.is_some()) {
             (true, true) => "valid: every joint within its limit".to_string(),
             (true, false) => "not valid: singular pose".to_string(),
-            (false, _) => format!("not valid: outside the joint limits ({})", breaking.join(", ")),
+            (false, _) => format!("not valid: outside the limits ({})", breaking.join(", ")),
         };
         println!("verdict   {verdict}");
     }

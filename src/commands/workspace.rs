@@ -28,6 +28,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "n_real": s.n_real,
             "n_total": s.n_total,
             "n_valid_singular": s.n_valid_singular,
+            "n_beyond_servo": s.n_beyond_servo,
         });
         println!("{out}");
     } else {
@@ -35,9 +36,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("grid      {}", describe_grid(&settings, design.names()));
         println!("real IK   {} of {} poses", s.n_real, s.n_total);
         println!(
-            "valid     {} of {} poses (real IK, all four spherical joints within their limits)",
+            "valid     {} of {} poses (real IK, all four spherical joints within their limits, servos within travel)",
             s.n_valid, s.n_total
         );
+        if s.n_beyond_servo > 0 {
+            println!("servo     {} real poses need a servo beyond its servo_range_deg", s.n_beyond_servo);
+        }
         println!("W         {:.4}", s.w);
         match s.eta {
             Some(eta) => println!("eta       {eta:.4}  (mean torque ratio over the valid poses; lower is better)"),

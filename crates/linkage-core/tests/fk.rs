@@ -382,8 +382,9 @@ fn polynomial_json_round_trip_and_bad_files() {
 fn unreachable_servo_angles(linkage: &Linkage) -> ServoAngles {
     let exact = Exact::new(linkage);
     let n0 = linkage.neutral_servo_angles();
-    for i in 1..40 {
-        let a = ServoAngles::new(n0.alpha1 + 0.08 * i as f64, n0.alpha2 - 0.08 * i as f64);
+    let directions = [(1.0, -1.0), (1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0)];
+    for (i, (d1, d2)) in (1..40).flat_map(|i| directions.map(|d| (i, d))) {
+        let a = ServoAngles::new(n0.alpha1 + d1 * 0.08 * i as f64, n0.alpha2 + d2 * 0.08 * i as f64);
         if matches!(exact.all_modes(a), Err(LinkageError::NoAssembly { .. })) {
             assert!(scanned_modes(linkage, a, 20_000).is_empty(), "scan finds a mode at {a:?}");
             return a;

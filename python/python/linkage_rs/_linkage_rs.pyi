@@ -144,6 +144,9 @@ class Workspace:
     @property
     def n_valid_singular(self) -> int: ...
     @property
+    def n_beyond_servo(self) -> int:
+        """Real points where a servo angle is outside its chain's ``servo_range_deg`` (not valid)."""
+    @property
     def range_deg(self) -> float | None:
         """Half-width of a square symmetric grid, else None."""
     @property
@@ -165,6 +168,8 @@ class Workspace:
     @property
     def valid(self) -> Bool | None: ...
     @property
+    def beyond_servo(self) -> Bool | None: ...
+    @property
     def lambda_(self) -> F64 | None:
         """Torque ratio (NaN where not real, inf where Jx is singular); key ``"lambda"`` in ``to_dict()``."""
     @property
@@ -177,8 +182,8 @@ class Workspace:
         """As ``linkage workspace --json``: ``design`` (the design's ``to_dict()``), ``settings`` (``q1_deg``,
         ``q2_deg`` as ``[min, max]``, ``step_deg``, ``joint_limit_deg`` (``"none"`` for no limit), ``n_phi1``,
         ``n_phi2``, ``range_deg`` when square and symmetric), ``w``, ``eta``, ``n_valid``, ``n_real``,
-        ``n_total``, ``n_valid_singular``. ``maps=True`` adds ``maps``: ``phi1``, ``phi2``, ``real``, ``valid``,
-        ``lambda``, ``max_joint_angle``, ``det_jx``, ``det_jq`` (``None`` when not computed)."""
+        ``n_total``, ``n_valid_singular``, ``n_beyond_servo``. ``maps=True`` adds ``maps``: ``phi1``, ``phi2``,
+        ``real``, ``valid``, ``beyond_servo``, ``lambda``, ``max_joint_angle``, ``det_jx``, ``det_jq`` (``None`` when not computed)."""
 
 def ik(design: Design | Linkage, phi: F64) -> tuple[F64, Bool]:
     """Servo angles in the design's firmware convention. Rows with NaN or infinity give NaN and False, as in

@@ -284,7 +284,7 @@ fn lambda_stats(linkage: &Linkage, poses: impl Iterator<Item = FootAngles>, limi
     let (mut sum, mut peak) = (0.0, f64::NEG_INFINITY);
     for phi in poses {
         let Ok(p) = linkage.analyze(phi) else { continue };
-        if !linkage.joints_within(&p.joint_angles, limit) {
+        if !linkage.within_limits(&p.joint_angles, p.alpha, limit) {
             continue;
         }
         let l = p.lambda.unwrap_or(f64::INFINITY);
@@ -366,12 +366,12 @@ fn shifted(phi: &[FootAngles], d: FootAngles) -> Vec<FootAngles> {
 }
 
 impl Linkage {
-    /// The workspace test of one pose (the workspace map's `valid`): both chains reach it and every
-    /// spherical-joint angle is within its limit: the design's own, else `joint_limit` (radians; see
-    /// [`Linkage::joints_within`]).
+    /// The workspace test of one pose (the workspace map's `valid`): both chains reach it, every
+    /// spherical-joint angle is within its limit (the design's own, else `joint_limit`, radians) and each
+    /// servo within its travel (see [`Linkage::within_limits`]).
     pub fn inside_workspace(&self, phi: FootAngles, joint_limit: f64) -> bool {
         match self.ik(phi) {
-            Ok(alpha) => self.joints_within(&self.joint_angles(phi, alpha), joint_limit),
+            Ok(alpha) => self.within_limits(&self.joint_angles(phi, alpha), alpha, joint_limit),
             Err(_) => false,
         }
     }
@@ -416,7 +416,7 @@ impl Linkage {
                     t_s: t_s[i],
                     phi: traj.phi[i],
                     reachable: p.is_some(),
-                    inside: p.is_some_and(|p| self.joints_within(&p.joint_angles, settings.joint_limit)),
+                    inside: p.is_some_and(|p| self.within_limits(&p.joint_angles, p.alpha, settings.joint_limit)),
                     alpha: p.map(|p| p.alpha),
                     servo_speed: speeds[0][i].zip(speeds[1][i]).map(|(a, b)| [a, b]),
                     lambda: p.and_then(|p| p.lambda),

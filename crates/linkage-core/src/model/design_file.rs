@@ -1,16 +1,54 @@
 //! The design file: a linkage, its limits and its workspace grid as TOML (or JSON with the same keys),
-//! degrees and millimetres (or metres). A stable contract: docs/design-file.md describes every key.
+//! degrees (or radians) and millimetres (or metres). A stable contract: docs/design-file.md describes
+//! every key.
 //!
-//! Reading validates every key and names it in the error ([`LinkageError::DesignFile`]); unknown keys are
-//! errors. [`DesignFile::linkage`] and [`DesignFile::workspace_settings`] build the model's types.
+//! Reading validates every key and names it in the error ([`LinkageError::DesignFile`]); unknown keys and
+//! arrays of the wrong length are errors. [`DesignFile::linkage`] and [`DesignFile::workspace_settings`]
+//! build the model's types.
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{LinkageError, Result};
-use crate::geometry::{ChainOptions, ChainSpec, Linkage, LinkageSpec, PaperDesign, Travel};
+use crate::error::{short_number as num, LinkageError, Result};
+use crate::geometry::{default_servo_names, ChainOptions, ChainSpec, Linkage, LinkageSpec, PaperDesign, Travel};
 use crate::joint::JointSpec;
 use crate::workspace::{Axis, Grid, WorkspaceSettings, PAPER_JOINT_LIMIT_DEG};
+
+/// Fixed-length arrays read from a list of exactly that many values: serde's own arrays let TOML drop any
+/// extra ones, and JSON call them "trailing characters".
+mod exact {
+    use serde::de::{Deserialize, Deserializer, Error};
+
+    fn sized<E: Error, T, const N: usize>(v: Vec<T>) -> Result<[T; N], E> {
+        let len = v.len();
+        v.try_into().map_err(|_| E::invalid_length(len, &format!("exactly {N} values").as_str()))
+    }
+
+    /// `[T; N]` from exactly `N` values.
+    pub fn array<'de, D: Deserializer<'de>, T: Deserialize<'de>, const N: usize>(d: D) -> Result<[T; N], D::Error> {
+        sized(Vec::<T>::deserialize(d)?)
+    }
+
+    /// An optional `[T; N]`.
+    pub fn option<'de, D: Deserializer<'de>, T: Deserialize<'de>, const N: usize>(
+        d: D,
+    ) -> Result<Option<[T; N]>, D::Error> {
+        Option::<Vec<T>>::deserialize(d)?.map(sized).transpose()
+    }
+
+    /// An optional `[[f64; 2]; N]`.
+    pub fn option_pairs<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<Option<[[f64; 2]; N]>, D::Error> {
+        let Some(rows) = Option::<Vec<Vec<f64>>>::deserialize(d)? else { return Ok(None) };
+        let rows: Vec<[f64; 2]> = rows.into_iter().map(sized).collect::<Result<_, _>>()?;
+        sized(rows).map(Some)
+    }
+
+    /// `[[f64; 2]; N]`.
+    pub fn pairs<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[[f64; 2]; N], D::Error> {
+        let rows = Vec::<Vec<f64>>::deserialize(d)?;
+        sized(rows.into_iter().map(sized).collect::<Result<Vec<[f64; 2]>, _>>()?)
+    }
+}
 
 /// A whole design file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -22,6 +60,9 @@ pub struct DesignFile {
     /// `"mm"` (the default) or `"m"`: the unit of every length in the file.
     #[serde(default = "default_units")]
     pub units: String,
+    /// `"deg"` (the default) or `"rad"`: the unit of every angle in the file (the keys ending in `_deg`).
+    #[serde(default = "default_angle_units", skip_serializing_if = "is_default_angle_units")]
+    pub angle_units: String,
     /// The two-axis joint between shank and foot.
     #[serde(default)]
     pub joint: JointFile,
@@ -45,9 +86,9 @@ pub struct DesignFile {
 #[serde(untagged)]
 pub enum FreeRange {
     /// `[lo, hi]` of a number.
-    Scalar([f64; 2]),
+    Scalar(#[serde(deserialize_with = "exact::array")] [f64; 2]),
     /// `[[lo, hi], [lo, hi], [lo, hi]]` of a vector's components.
-    Vector([[f64; 2]; 3]),
+    Vector(#[serde(deserialize_with = "exact::pairs")] [[f64; 2]; 3]),
 }
 
 /// The objective: a name (`"eta"`, `"peak_torque"`, `"rms_torque"`) or weights of them.
@@ -82,10 +123,10 @@ pub struct OptimizeFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gait: Option<String>,
     /// The gait's columns read as the two angles (degrees); default the ankle's.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
     pub gait_angle_cols: Option<[String; 2]>,
     /// The gait's joint-moment columns (N m); default the ankle's.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
     pub gait_moment_cols: Option<[String; 2]>,
     /// The robot's mass, kg: moments scaled by `mass / 62`. Default 62.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -97,7 +138,7 @@ pub struct OptimizeFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub singularity_margin: Option<f64>,
     /// Each servo's firmware angle stays in `[lo, hi]` degrees along the gait.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option_pairs")]
     pub servo_travel_deg: Option<[[f64; 2]; 2]>,
     /// `"de"` (differential evolution, the default) or `"nelder-mead"` (multi-start simplex).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -116,23 +157,36 @@ pub struct OptimizeFile {
 fn default_units() -> String {
     "mm".into()
 }
+fn default_angle_units() -> String {
+    "deg".into()
+}
+fn is_default_angle_units(u: &str) -> bool {
+    u == "deg"
+}
 
 /// `[joint]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct JointFile {
-    /// First axis, fixed in the shank, through the origin.
-    #[serde(default = "y_axis")]
+    /// First axis, fixed in the shank, through `axis1_point`.
+    #[serde(default = "y_axis", deserialize_with = "exact::array")]
     pub axis1: [f64; 3],
     /// Second axis, fixed in the foot, at the neutral pose.
-    #[serde(default = "z_axis")]
+    #[serde(default = "z_axis", deserialize_with = "exact::array")]
     pub axis2: [f64; 3],
     /// A point on the second axis at the neutral pose (shank frame).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact::array")]
     pub offset: [f64; 3],
+    /// A point on the first axis (shank frame); default the origin.
+    #[serde(default, skip_serializing_if = "is_origin", deserialize_with = "exact::array")]
+    pub axis1_point: [f64; 3],
     /// The two foot angles' names.
-    #[serde(default = "default_names")]
+    #[serde(default = "default_names", deserialize_with = "exact::array")]
     pub names: [String; 2],
+}
+
+fn is_origin(v: &[f64; 3]) -> bool {
+    v.iter().all(|&x| x == 0.0)
 }
 
 fn y_axis() -> [f64; 3] {
@@ -147,7 +201,7 @@ fn default_names() -> [String; 2] {
 
 impl Default for JointFile {
     fn default() -> Self {
-        Self { axis1: y_axis(), axis2: z_axis(), offset: [0.0; 3], names: default_names() }
+        Self { axis1: y_axis(), axis2: z_axis(), offset: [0.0; 3], axis1_point: [0.0; 3], names: default_names() }
     }
 }
 
@@ -156,12 +210,16 @@ impl Default for JointFile {
 #[serde(deny_unknown_fields)]
 pub struct ChainFile {
     /// A point on the servo axis (shank frame).
+    #[serde(deserialize_with = "exact::array")]
     pub axis_point: [f64; 3],
     /// Servo axis; a positive servo angle turns by the right-hand rule about it.
+    #[serde(deserialize_with = "exact::array")]
     pub axis: [f64; 3],
     /// Crank-side spherical joint centre at servo angle 0 (shank frame).
+    #[serde(deserialize_with = "exact::array")]
     pub crank_tip: [f64; 3],
     /// Foot-side spherical joint centre at the neutral pose (shank frame).
+    #[serde(deserialize_with = "exact::array")]
     pub foot_joint: [f64; 3],
     /// Rod length between the joint centres; default `|crank_tip - foot_joint|`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -172,6 +230,12 @@ pub struct ChainFile {
     /// `+1` or `-1`.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub servo_sign: f64,
+    /// The servo's travel `[lo, hi]` in the firmware's angles (degrees, or the file's `angle_units`).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
+    pub servo_range_deg: Option<[f64; 2]>,
+    /// The servo's name (default `servo1`, `servo2`), used by the outputs that name servos and by exports.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub servo_name: Option<String>,
 }
 
 fn one() -> f64 {
@@ -184,12 +248,12 @@ fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
 
-/// A travel limit: degrees, or the word `"none"`.
+/// A travel limit: an angle (degrees, or the file's `angle_units`), or the word `"none"`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum LimitValue {
-    /// Degrees.
-    Degrees(f64),
+    /// An angle.
+    Angle(f64),
     /// `"none"`: no limit.
     Word(String),
 }
@@ -218,10 +282,10 @@ pub struct ChainLimitsFile {
     pub foot_joint_deg: Option<LimitValue>,
     /// The crank-side housing axis at servo angle 0, pointing along the rod from the foot joint to the
     /// crank joint (shank frame); default: the rod's direction at the neutral pose.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
     pub crank_housing: Option<[f64; 3]>,
     /// The foot-side housing axis at the neutral pose (shank frame, the same sense); default: the rod.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
     pub foot_housing: Option<[f64; 3]>,
 }
 
@@ -230,24 +294,74 @@ pub struct ChainLimitsFile {
 #[serde(deny_unknown_fields)]
 pub struct WorkspaceFile {
     /// `[min, max]` of the first angle, degrees.
+    #[serde(deserialize_with = "exact::array")]
     pub q1_deg: [f64; 2],
     /// `[min, max]` of the second angle, degrees.
+    #[serde(deserialize_with = "exact::array")]
     pub q2_deg: [f64; 2],
-    /// Grid step, degrees.
-    pub step_deg: f64,
+    /// The largest grid step, degrees: each axis runs from end to end in the fewest equal steps no larger.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_deg: Option<f64>,
+    /// Or the number of values on each axis, `[n1, n2]`, ends included.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
+    pub n: Option<[usize; 2]>,
 }
 
 fn key_error(key: impl Into<String>, message: impl Into<String>) -> LinkageError {
     LinkageError::DesignFile { key: key.into(), message: message.into() }
 }
 
+/// A parser's message cut to a readable size: each line at most 200 characters (an unknown key on a line a
+/// megabyte long must not give a megabyte of message).
+fn short_message(text: &str) -> String {
+    const MAX: usize = 200;
+    let line = |l: &str| match l.char_indices().nth(MAX) {
+        Some((at, _)) => format!("{}...", &l[..at]),
+        None => l.to_string(),
+    };
+    text.trim_end().lines().map(line).collect::<Vec<_>>().join("\n")
+}
+
+/// The file's angle unit (`angle_units`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct AngleUnit {
+    degrees: bool,
+}
+
+impl AngleUnit {
+    /// A value of the file in radians.
+    fn rad(self, x: f64) -> f64 {
+        if self.degrees {
+            x.to_radians()
+        } else {
+            x
+        }
+    }
+    /// A bound stated in degrees, in the file's unit, for a message: `180 degrees` or `3.1416 rad`.
+    fn bound(self, deg: f64) -> String {
+        if self.degrees {
+            format!("{} degrees", num(deg))
+        } else {
+            format!("{:.4} rad", deg.to_radians())
+        }
+    }
+    /// An open interval stated in degrees, in the file's unit: `(0, 180) degrees` or `(0, 3.1416) rad`.
+    fn interval(self, lo_deg: f64, hi_deg: f64) -> String {
+        if self.degrees {
+            format!("({}, {}) degrees", num(lo_deg), num(hi_deg))
+        } else {
+            format!("({:.4}, {:.4}) rad", lo_deg.to_radians(), hi_deg.to_radians())
+        }
+    }
+}
+
 fn vector(key: &str, v: [f64; 3], scale: f64) -> Result<Vector3<f64>> {
     for (k, x) in v.iter().enumerate() {
         if !x.is_finite() {
-            return Err(key_error(format!("{key}[{k}]"), format!("must be a finite number (got {x})")));
+            return Err(key_error(format!("{key}[{k}]"), format!("must be a finite number (got {})", num(*x))));
         }
         if !((x * scale).abs() <= crate::MAX_LENGTH_MM) {
-            return Err(key_error(format!("{key}[{k}]"), format!("must be at most 1e6 mm in size (got {x})")));
+            return Err(key_error(format!("{key}[{k}]"), format!("must be at most 1e6 mm in size (got {})", num(*x))));
         }
     }
     Ok(Vector3::from(v) * scale)
@@ -261,35 +375,62 @@ fn direction(key: &str, v: [f64; 3]) -> Result<Vector3<f64>> {
     Ok(u)
 }
 
-fn travel(key: &str, v: &Option<LimitValue>) -> Result<Option<Travel>> {
+fn travel(key: &str, v: &Option<LimitValue>, unit: AngleUnit) -> Result<Option<Travel>> {
     match v {
         None => Ok(None),
         Some(LimitValue::Word(w)) if w == "none" => Ok(Some(Travel::Free)),
-        Some(LimitValue::Word(w)) => Err(key_error(key, format!("must be degrees or \"none\" (got {w:?})"))),
-        Some(LimitValue::Degrees(d)) if d.is_finite() && *d > 0.0 && *d < 180.0 => {
-            Ok(Some(Travel::Limit(d.to_radians())))
-        }
-        Some(LimitValue::Degrees(d)) => Err(key_error(key, format!("must be in (0, 180) degrees (got {d})"))),
+        Some(LimitValue::Word(w)) => Err(key_error(key, format!("must be an angle or \"none\" (got {w:?})"))),
+        Some(LimitValue::Angle(d)) => match unit.rad(*d) {
+            r if r.is_finite() && r > 0.0 && r < std::f64::consts::PI => Ok(Some(Travel::Limit(r))),
+            _ => Err(key_error(key, format!("must be in {} (got {})", unit.interval(0.0, 180.0), num(*d)))),
+        },
     }
 }
 
 fn limit_value(t: Option<Travel>) -> Option<LimitValue> {
     t.map(|t| match t {
         Travel::Free => LimitValue::Word("none".into()),
-        Travel::Limit(v) => LimitValue::Degrees(degrees(v)),
+        Travel::Limit(v) => LimitValue::Angle(degrees(v)),
     })
 }
 
 /// Radians as the degrees a file shows: rounded to 1e-9 degrees when that reads back as the same radians
-/// (30 degrees, not 29.999999999999996), else exact.
+/// (30 degrees, not 29.999999999999996), else the nearest degrees that read back (radians are finer than
+/// degrees, so there may be none: then the nearest degrees).
 fn degrees(rad: f64) -> f64 {
     let d = rad.to_degrees();
     let r = (d * 1e9).round() / 1e9;
     if r.to_radians() == rad {
-        r
-    } else {
-        d
+        return tidy(r);
     }
+    let (mut below, mut above) = (d, d);
+    for _ in 0..64 {
+        if above.to_radians() == rad {
+            return tidy(above);
+        }
+        if below.to_radians() == rad {
+            return tidy(below);
+        }
+        (below, above) = (below.next_down(), above.next_up());
+    }
+    tidy(d)
+}
+
+/// `-0.0` written as `0`.
+fn tidy(x: f64) -> f64 {
+    if x == 0.0 {
+        0.0
+    } else {
+        x
+    }
+}
+
+/// A name for outputs and exports: not empty, no control characters, no commas (CSV headers).
+fn check_name(key: String, name: &str) -> Result<()> {
+    if name.trim().is_empty() || name.chars().any(|c| c.is_control() || c == ',') {
+        return Err(key_error(key, format!("must be a non-empty name without commas (got {name:?})")));
+    }
+    Ok(())
 }
 
 /// An error from building the model, in the file's words.
@@ -306,7 +447,7 @@ fn in_file(e: LinkageError) -> LinkageError {
                 _ => part,
             };
             let key = if chain.is_empty() { file_key.to_string() } else { format!("{chain}.{file_key}") };
-            key_error(key, format!("{requirement} (got {value})"))
+            key_error(key, format!("{requirement} (got {})", num(value)))
         }
         LinkageError::NeutralNotAssembled { chain, discriminant } => key_error(
             format!("chain[{}]", chain.index() + 1),
@@ -322,12 +463,12 @@ fn in_file(e: LinkageError) -> LinkageError {
 impl DesignFile {
     /// Parse TOML; every error names the key (and the line).
     pub fn from_toml_str(text: &str) -> Result<Self> {
-        toml::from_str(text).map_err(|e| key_error("design file", e.to_string().trim_end().to_string()))
+        toml::from_str(text).map_err(|e| key_error("design file", short_message(&e.to_string())))
     }
 
     /// Parse JSON with the same keys.
     pub fn from_json_str(text: &str) -> Result<Self> {
-        serde_json::from_str(text).map_err(|e| key_error("design file", e.to_string()))
+        serde_json::from_str(text).map_err(|e| key_error("design file", short_message(&e.to_string())))
     }
 
     /// Read a file: JSON if its name ends in `.json`, else TOML.
@@ -359,9 +500,23 @@ impl DesignFile {
         }
     }
 
+    fn angle_unit(&self) -> Result<AngleUnit> {
+        match self.angle_units.as_str() {
+            "deg" => Ok(AngleUnit { degrees: true }),
+            "rad" => Ok(AngleUnit { degrees: false }),
+            other => Err(key_error("angle_units", format!("must be \"deg\" or \"rad\" (got {other:?})"))),
+        }
+    }
+
+    /// An angle of the file (a `*_deg` key) in radians: the file's `angle_units` say what it is in.
+    pub fn angle(&self, value: f64) -> Result<f64> {
+        Ok(self.angle_unit()?.rad(value))
+    }
+
     /// The linkage's description, validated key by key (mm, radians).
     pub fn linkage_spec(&self) -> Result<LinkageSpec> {
         let scale = self.scale()?;
+        let unit = self.angle_unit()?;
         if self.chain.len() != 2 {
             return Err(key_error(
                 "chain",
@@ -373,14 +528,10 @@ impl DesignFile {
             axis1: direction("joint.axis1", j.axis1)?,
             axis2: direction("joint.axis2", j.axis2)?,
             offset: vector("joint.offset", j.offset, scale)?,
+            axis1_point: vector("joint.axis1_point", j.axis1_point, scale)?,
         };
         for (i, n) in j.names.iter().enumerate() {
-            if n.trim().is_empty() || n.chars().any(|c| c.is_control() || c == ',') {
-                return Err(key_error(
-                    format!("joint.names[{i}]"),
-                    format!("must be a non-empty name without commas (got {n:?})"),
-                ));
-            }
+            check_name(format!("joint.names[{i}]"), n)?;
         }
         if j.names[0] == j.names[1] {
             return Err(key_error("joint.names", format!("the two names must differ (both {:?})", j.names[0])));
@@ -395,6 +546,7 @@ impl DesignFile {
         let mut chains =
             [ChainSpec { s: Vector3::zeros(), n: Vector3::z(), r: Vector3::x(), p: Vector3::zeros(), l: 1.0 }; 2];
         let mut options = [ChainOptions::default(); 2];
+        let mut servo_names = default_servo_names();
         for (k, c) in self.chain.iter().enumerate() {
             let key = |name: &str| format!("chain[{}].{name}", k + 1);
             let s = vector(&key("axis_point"), c.axis_point, scale)?;
@@ -403,36 +555,62 @@ impl DesignFile {
             let p = vector(&key("foot_joint"), c.foot_joint, scale)?;
             let l = match c.rod {
                 Some(rod) if !(rod.is_finite() && rod > 0.0) => {
-                    return Err(key_error(key("rod"), format!("must be a finite length > 0 (got {rod})")))
+                    return Err(key_error(key("rod"), format!("must be a finite length > 0 (got {})", num(rod))))
                 }
                 Some(rod) => rod * scale,
                 None => (tip - p).norm(),
             };
             if !((crate::MIN_LENGTH_MM..=crate::MAX_LENGTH_MM).contains(&l)) {
-                return Err(key_error(key("rod"), format!("must be between 1e-6 and 1e6 mm (got {l} mm)")));
+                return Err(key_error(key("rod"), format!("must be between 1e-6 and 1e6 mm (got {} mm)", num(l))));
             }
             if !(c.servo_sign == 1.0 || c.servo_sign == -1.0) {
-                return Err(key_error(key("servo_sign"), format!("must be 1 or -1 (got {})", c.servo_sign)));
+                return Err(key_error(key("servo_sign"), format!("must be 1 or -1 (got {})", num(c.servo_sign))));
             }
-            if !(c.servo_zero_deg.is_finite() && c.servo_zero_deg.abs() <= 720.0) {
+            let zero = unit.rad(c.servo_zero_deg);
+            if !(zero.is_finite() && zero.abs() <= 4.0 * std::f64::consts::PI) {
                 return Err(key_error(
                     key("servo_zero_deg"),
-                    format!("must be finite and within +-720 degrees (got {})", c.servo_zero_deg),
+                    format!("must be finite and within +-{} (got {})", unit.bound(720.0), num(c.servo_zero_deg)),
                 ));
             }
+            if let Some([lo, hi]) = c.servo_range_deg {
+                let (a, b) = (unit.rad(lo), unit.rad(hi));
+                if !(a.is_finite() && b.is_finite() && a < b && b - a <= 2.0 * std::f64::consts::PI) {
+                    return Err(key_error(
+                        key("servo_range_deg"),
+                        format!(
+                            "must be [lo, hi] with lo < hi, at most {} apart (got [{}, {}])",
+                            unit.bound(360.0),
+                            num(lo),
+                            num(hi)
+                        ),
+                    ));
+                }
+                options[k].servo_range = Some([a, b]);
+            }
+            if let Some(name) = &c.servo_name {
+                check_name(key("servo_name"), name)?;
+                servo_names[k] = name.clone();
+            }
             chains[k] = ChainSpec { s, n, r: tip - s, p, l };
-            options[k].servo_zero = c.servo_zero_deg.to_radians();
+            options[k].servo_zero = zero;
             options[k].servo_sign = c.servo_sign;
             if let Some(lim) = limits.chain.get(k) {
                 let lkey = |name: &str| format!("limits.chain[{}].{name}", k + 1);
-                options[k].crank_travel = travel(&lkey("crank_joint_deg"), &lim.crank_joint_deg)?;
-                options[k].foot_travel = travel(&lkey("foot_joint_deg"), &lim.foot_joint_deg)?;
+                options[k].crank_travel = travel(&lkey("crank_joint_deg"), &lim.crank_joint_deg, unit)?;
+                options[k].foot_travel = travel(&lkey("foot_joint_deg"), &lim.foot_joint_deg, unit)?;
                 options[k].crank_housing =
                     lim.crank_housing.map(|h| direction(&lkey("crank_housing"), h)).transpose()?;
                 options[k].foot_housing = lim.foot_housing.map(|h| direction(&lkey("foot_housing"), h)).transpose()?;
             }
         }
-        Ok(LinkageSpec { joint, chains, options, names: j.names.clone() })
+        if servo_names[0] == servo_names[1] {
+            return Err(key_error(
+                "chain[2].servo_name",
+                format!("the two servos' names must differ (both {:?})", servo_names[0]),
+            ));
+        }
+        Ok(LinkageSpec { joint, chains, options, names: j.names.clone(), servo_names })
     }
 
     /// The validated linkage.
@@ -444,7 +622,7 @@ impl DesignFile {
     /// when the file does not say.
     pub fn joint_limit(&self) -> Result<f64> {
         let v = self.limits.as_ref().and_then(|l| l.joint_deg.clone());
-        Ok(match travel("limits.joint_deg", &v)? {
+        Ok(match travel("limits.joint_deg", &v, self.angle_unit()?)? {
             None => PAPER_JOINT_LIMIT_DEG.to_radians(),
             Some(Travel::Free) => f64::INFINITY,
             Some(Travel::Limit(v)) => v,
@@ -455,46 +633,75 @@ impl DesignFile {
     /// has no `[workspace]`.
     pub fn workspace_settings(&self) -> Result<WorkspaceSettings> {
         let joint_limit = self.joint_limit()?;
+        let unit = self.angle_unit()?;
         let Some(w) = &self.workspace else {
             return Ok(WorkspaceSettings { grid: Grid::paper_workspace(), joint_limit });
         };
-        let axis = |key: &str, r: [f64; 2]| {
-            Axis::new(r[0].to_radians(), r[1].to_radians(), w.step_deg.to_radians()).map_err(|e| {
-                key_error(
-                    format!("workspace.{key}"),
-                    format!("{e} (got [{}, {}], step_deg {})", r[0], r[1], w.step_deg),
-                )
-            })
-        };
-        if !(w.step_deg.is_finite() && w.step_deg > 0.0) {
-            return Err(key_error("workspace.step_deg", format!("must be a finite number > 0 (got {})", w.step_deg)));
-        }
         for (key, r) in [("q1_deg", w.q1_deg), ("q2_deg", w.q2_deg)] {
-            if !(r[0].is_finite() && r[1].is_finite() && r[0] <= r[1] && r[0] >= -180.0 && r[1] <= 180.0) {
+            let (a, b) = (unit.rad(r[0]), unit.rad(r[1]));
+            let pi = std::f64::consts::PI;
+            if !(a.is_finite() && b.is_finite() && a <= b && a >= -pi && b <= pi) {
                 return Err(key_error(
                     format!("workspace.{key}"),
-                    format!("must be [min, max] with -180 <= min <= max <= 180 degrees (got [{}, {}])", r[0], r[1]),
+                    format!(
+                        "must be [min, max] with -{bound} <= min <= max <= {bound} (got [{}, {}])",
+                        num(r[0]),
+                        num(r[1]),
+                        bound = unit.bound(180.0)
+                    ),
                 ));
             }
         }
-        let grid = Grid { phi1: axis("q1_deg", w.q1_deg)?, phi2: axis("q2_deg", w.q2_deg)? };
+        let axes = match (w.step_deg, w.n) {
+            (Some(_), Some(_)) => {
+                return Err(key_error("workspace", "give step_deg (the largest step) or n = [n1, n2], not both"));
+            }
+            (None, None) => return Err(key_error("workspace", "give step_deg (the largest step) or n = [n1, n2]")),
+            (Some(step), None) => {
+                let st = unit.rad(step);
+                if !(st.is_finite() && st > 0.0 && st <= std::f64::consts::TAU) {
+                    return Err(key_error(
+                        "workspace.step_deg",
+                        format!("must be > 0 and at most {} (got {})", unit.bound(360.0), num(step)),
+                    ));
+                }
+                let axis = |key: &str, r: [f64; 2]| {
+                    Axis::spanning(unit.rad(r[0]), unit.rad(r[1]), st).map_err(|e| {
+                        key_error(
+                            format!("workspace.{key}"),
+                            format!("{e} (got [{}, {}], step_deg {})", num(r[0]), num(r[1]), num(step)),
+                        )
+                    })
+                };
+                [axis("q1_deg", w.q1_deg)?, axis("q2_deg", w.q2_deg)?]
+            }
+            (None, Some(n)) => {
+                let axis = |i: usize, r: [f64; 2]| {
+                    Axis::with_len(unit.rad(r[0]), unit.rad(r[1]), n[i])
+                        .map_err(|e| key_error(format!("workspace.n[{i}]"), format!("{e} (got {})", n[i])))
+                };
+                [axis(0, w.q1_deg)?, axis(1, w.q2_deg)?]
+            }
+        };
+        let grid = Grid { phi1: axes[0], phi2: axes[1] };
         if grid.phi1.len.saturating_mul(grid.phi2.len) > 100_000_000 {
             return Err(key_error(
-                "workspace.step_deg",
-                format!("the grid has more than 1e8 poses (step {})", w.step_deg),
+                if w.n.is_some() { "workspace.n" } else { "workspace.step_deg" },
+                format!("the grid has more than 1e8 poses ({} x {})", grid.phi1.len, grid.phi2.len),
             ));
         }
         Ok(WorkspaceSettings { grid, joint_limit })
     }
 
-    /// The file of a linkage (mm), with the settings' grid and joint limit as its `[workspace]` and
+    /// The file of a linkage (mm, degrees), with the settings' grid and joint limit as its `[workspace]` and
     /// `[limits]`. The crank tip is written as `axis_point + crank`.
     pub fn from_linkage(linkage: &Linkage, settings: Option<&WorkspaceSettings>) -> Self {
         Self::from_spec(linkage.spec(), settings)
     }
 
     fn from_spec(spec: &LinkageSpec, settings: Option<&WorkspaceSettings>) -> Self {
-        let arr = |v: &Vector3<f64>| [v.x, v.y, v.z];
+        let arr = |v: &Vector3<f64>| [tidy(v.x), tidy(v.y), tidy(v.z)];
+        let defaults = default_servo_names();
         let chain = (0..2)
             .map(|k| {
                 let (c, o) = (&spec.chains[k], &spec.options[k]);
@@ -506,6 +713,8 @@ impl DesignFile {
                     rod: Some(c.l),
                     servo_zero_deg: degrees(o.servo_zero),
                     servo_sign: o.servo_sign,
+                    servo_range_deg: o.servo_range.map(|r| r.map(degrees)),
+                    servo_name: (spec.servo_names[k] != defaults[k]).then(|| spec.servo_names[k].clone()),
                 }
             })
             .collect();
@@ -522,7 +731,7 @@ impl DesignFile {
         let own = chain_limits.iter().any(|c| c != &ChainLimitsFile::default());
         let joint_deg = settings.map(|s| {
             if s.joint_limit.is_finite() {
-                LimitValue::Degrees(degrees(s.joint_limit))
+                LimitValue::Angle(degrees(s.joint_limit))
             } else {
                 LimitValue::Word("none".into())
             }
@@ -530,22 +739,28 @@ impl DesignFile {
         let limits = (joint_deg.is_some() || own)
             .then(|| LimitsFile { joint_deg, chain: if own { chain_limits } else { Vec::new() } });
         let workspace = settings.map(|s| {
-            // Degrees to 1e-9, so that a grid written reads as the numbers it was made from (the axis rebuilt
-            // from them is the same: its ends need only be a whole number of steps apart to 1e-6).
+            // An axis whose step is a whole fraction of its span is written with its step (the ends to 1e-9
+            // degrees, which rebuild the same axis); any other with its count of values.
             let last = |a: &Axis| (a.value(a.len - 1).to_degrees() * 1e9).round() / 1e9;
+            let (a, b) = (&s.grid.phi1, &s.grid.phi2);
+            let whole = |x: &Axis| Axis::new(x.min, degrees(x.value(x.len - 1)).to_radians(), x.step) == Ok(*x);
+            let stepped = a.step == b.step && whole(a) && whole(b);
             WorkspaceFile {
-                q1_deg: [degrees(s.grid.phi1.min), last(&s.grid.phi1)],
-                q2_deg: [degrees(s.grid.phi2.min), last(&s.grid.phi2)],
-                step_deg: degrees(s.grid.phi1.step),
+                q1_deg: [degrees(a.min), last(a)],
+                q2_deg: [degrees(b.min), last(b)],
+                step_deg: stepped.then(|| degrees(a.step)),
+                n: (!stepped).then_some([a.len, b.len]),
             }
         });
         Self {
             name: None,
             units: default_units(),
+            angle_units: default_angle_units(),
             joint: JointFile {
                 axis1: arr(&spec.joint.axis1),
                 axis2: arr(&spec.joint.axis2),
                 offset: arr(&spec.joint.offset),
+                axis1_point: arr(&spec.joint.axis1_point),
                 names: spec.names.clone(),
             },
             chain,

@@ -181,6 +181,10 @@ pub struct ChainOptions {
     pub crank_travel: Option<Travel>,
     /// The foot-side joint's travel; `None`: the workspace settings' limit.
     pub foot_travel: Option<Travel>,
+    /// The servo's travel `[lo, hi]`, firmware radians (`lo < hi`, at most a turn apart); `None`: a full turn.
+    /// A pose whose servo angle falls outside it is not valid.
+    #[serde(default)]
+    pub servo_range: Option<[f64; 2]>,
 }
 
 impl Default for ChainOptions {
@@ -192,6 +196,7 @@ impl Default for ChainOptions {
             foot_housing: None,
             crank_travel: None,
             foot_travel: None,
+            servo_range: None,
         }
     }
 }
@@ -210,16 +215,30 @@ pub struct LinkageSpec {
     /// The two foot angles' names, for outputs and plots.
     #[serde(default = "default_names")]
     pub names: [String; 2],
+    /// The two servos' names (`["servo1", "servo2"]` unless the design names them), for outputs and exports.
+    #[serde(default = "default_servo_names")]
+    pub servo_names: [String; 2],
 }
 
 fn default_names() -> [String; 2] {
     ["phi1".to_string(), "phi2".to_string()]
 }
 
+/// `["servo1", "servo2"]`.
+pub fn default_servo_names() -> [String; 2] {
+    ["servo1".to_string(), "servo2".to_string()]
+}
+
 impl LinkageSpec {
     /// Two chains on the paper's joint, with default options.
     pub fn paper_joint(chains: [ChainSpec; 2]) -> Self {
-        Self { joint: JointSpec::paper(), chains, options: [ChainOptions::default(); 2], names: default_names() }
+        Self {
+            joint: JointSpec::paper(),
+            chains,
+            options: [ChainOptions::default(); 2],
+            names: default_names(),
+            servo_names: default_servo_names(),
+        }
     }
 
     /// The mirror image in the plane through the origin with normal `normal` (for example a left leg's linkage
@@ -239,6 +258,7 @@ impl LinkageSpec {
             axis1: axis(&self.joint.axis1),
             axis2: axis(&self.joint.axis2),
             offset: point(&self.joint.offset),
+            axis1_point: point(&self.joint.axis1_point),
         };
         let chains =
             self.chains.map(|c| ChainSpec { s: point(&c.s), n: axis(&c.n), r: point(&c.r), p: point(&c.p), l: c.l });
@@ -247,7 +267,7 @@ impl LinkageSpec {
             foot_housing: o.foot_housing.map(|h| point(&h)),
             ..o
         });
-        Ok(Self { joint, chains, options, names: self.names.clone() })
+        Ok(Self { joint, chains, options, names: self.names.clone(), servo_names: self.servo_names.clone() })
     }
 }
 
@@ -277,6 +297,41 @@ pub struct Linkage {
     pub(crate) crank_housing_at_zero: [Vector3<f64>; 2],
     /// Travel of `[crank 1, foot 1, crank 2, foot 2]`; `None`: the settings' limit.
     travel: [Option<Travel>; 4],
+    /// Each servo's travel as an arc of model angles.
+    pub(crate) servo_arc: [ServoArc; 2],
+}
+
+/// A servo's travel as an arc of model angles: `alpha` is within it when `cos(alpha - centre) >= cos_half`,
+/// the half-width widened by [`crate::JOINT_LIMIT_TOLERANCE`]. A cosine test, so that the grid kernel, which
+/// has `alpha` as its cosine and sine, and the per-pose functions decide alike.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ServoArc {
+    pub cos_centre: f64,
+    pub sin_centre: f64,
+    /// `-inf` for a servo without travel limits.
+    pub cos_half: f64,
+}
+
+impl ServoArc {
+    const FREE: Self = Self { cos_centre: 0.0, sin_centre: 0.0, cos_half: f64::NEG_INFINITY };
+
+    /// The arc of firmware range `range` for the convention `firmware = sign alpha + zero`.
+    fn new(range: Option<[f64; 2]>, options: &ChainOptions) -> Self {
+        let Some([lo, hi]) = range else { return Self::FREE };
+        let half = 0.5 * (hi - lo) + crate::JOINT_LIMIT_TOLERANCE;
+        if half >= std::f64::consts::PI {
+            return Self::FREE;
+        }
+        let centre = (0.5 * (lo + hi) - options.servo_zero) * options.servo_sign;
+        let (sin_centre, cos_centre) = centre.sin_cos();
+        Self { cos_centre, sin_centre, cos_half: half.cos() }
+    }
+
+    /// Whether the model angle whose cosine and sine (both times `norm > 0`) are given is within the arc.
+    #[inline(always)]
+    pub fn contains_scaled(&self, cos: f64, sin: f64, norm: f64) -> bool {
+        cos * self.cos_centre + sin * self.sin_centre >= self.cos_half * norm
+    }
 }
 
 impl TryFrom<LinkageSpec> for Linkage {
@@ -332,8 +387,9 @@ impl Linkage {
         for (k, c) in spec.chains.iter().enumerate() {
             // Validated as given (the errors name what the user wrote), then in the joint frame.
             let given = Chain::new(c.s, c.n, c.r, c.p, c.l).map_err(|e| name(k, e))?;
-            let f = |v: &Vector3<f64>| joint.in_joint_frame(v);
-            chains.push(Chain::new(f(&c.s), f(&given.spec.n), f(&c.r), f(&c.p), c.l).map_err(|e| name(k, e))?);
+            let (f, at) =
+                (|v: &Vector3<f64>| joint.in_joint_frame(v), |v: &Vector3<f64>| joint.point_in_joint_frame(v));
+            chains.push(Chain::new(at(&c.s), f(&given.spec.n), f(&c.r), at(&c.p), c.l).map_err(|e| name(k, e))?);
         }
         let chains: [Chain; 2] = [chains[0].clone(), chains[1].clone()];
         let mut travel = [None; 4];
@@ -349,6 +405,19 @@ impl Linkage {
                     o.servo_zero.to_degrees(),
                     "must be finite and within +-720 degrees",
                 ));
+            }
+            if let Some([lo, hi]) = o.servo_range {
+                let key = format!("chain[{}].servo_range_deg", k + 1);
+                if !(lo.is_finite() && hi.is_finite()) {
+                    return Err(invalid(key, if lo.is_finite() { hi } else { lo }, "must be finite"));
+                }
+                if !(lo < hi && hi - lo <= 2.0 * std::f64::consts::PI) {
+                    return Err(invalid(
+                        key,
+                        (hi - lo).to_degrees(),
+                        "must be [lo, hi] with lo < hi and at most 360 degrees apart (the value is hi - lo)",
+                    ));
+                }
             }
             check_travel(format!("chain[{}].crank_joint_deg", k + 1), o.crank_travel)?;
             check_travel(format!("chain[{}].foot_joint_deg", k + 1), o.foot_travel)?;
@@ -403,8 +472,19 @@ impl Linkage {
             foot[k] = joint.foot_vector(&p, true);
             foot_housing[k] = joint.foot_vector(&foot_given[k].unwrap_or(neutral_rod), false);
         }
-        let linkage =
-            Self { spec, joint, chains, foot, foot_housing, branch, neutral_alpha, crank_housing_at_zero, travel };
+        let servo_arc = [0, 1].map(|k| ServoArc::new(spec.options[k].servo_range, &spec.options[k]));
+        let linkage = Self {
+            spec,
+            joint,
+            chains,
+            foot,
+            foot_housing,
+            branch,
+            neutral_alpha,
+            crank_housing_at_zero,
+            travel,
+            servo_arc,
+        };
         let neutral = ServoAngles::new(neutral_alpha[0], neutral_alpha[1]);
         let (jx, _) = linkage.jacobians(FootAngles::ZERO, neutral);
         if crate::pose::is_singular(&jx) {
@@ -432,7 +512,9 @@ impl Linkage {
         let joint_mirrors = self.joint.is_perpendicular() && self.joint.offset.z == 0.0;
         let chains_mirror =
             b.s == mirror(&a.s) && b.r == mirror(&a.r) && b.p == mirror(&a.p) && b.n == -mirror(&a.n) && b.l == a.l;
-        let travel_mirrors = self.travel[0] == self.travel[2] && self.travel[1] == self.travel[3];
+        let travel_mirrors = self.travel[0] == self.travel[2]
+            && self.travel[1] == self.travel[3]
+            && self.servo_arc[0] == self.servo_arc[1];
         let close = |u: &Vector3<f64>, v: &Vector3<f64>| (u - v).norm() <= 1e-12;
         joint_mirrors
             && chains_mirror
@@ -467,6 +549,11 @@ impl Linkage {
     /// The foot angles' names (`["phi1", "phi2"]` unless the design names them).
     pub fn angle_names(&self) -> &[String; 2] {
         &self.spec.names
+    }
+
+    /// The servos' names (`["servo1", "servo2"]` unless the design names them).
+    pub fn servo_names(&self) -> &[String; 2] {
+        &self.spec.servo_names
     }
 
     /// Foot joint `k` at the pose `rot`, joint frame.
@@ -526,6 +613,22 @@ impl Linkage {
     pub fn each_joint_within(&self, angles: &[f64; 4], default: f64) -> [bool; 4] {
         let limits = self.joint_limits(default);
         std::array::from_fn(|i| angles[i] <= crate::joint_limit_bound(limits[i]))
+    }
+
+    /// Whether each servo's model angle is within its travel (`servo_range`, to
+    /// [`crate::JOINT_LIMIT_TOLERANCE`]); always true for a servo without one.
+    pub fn each_servo_within(&self, alpha: ServoAngles) -> [bool; 2] {
+        std::array::from_fn(|k| {
+            let (s, c) = [alpha.alpha1, alpha.alpha2][k].sin_cos();
+            self.servo_arc[k].contains_scaled(c, s, 1.0)
+        })
+    }
+
+    /// Whether a pose is within every limit: its four joint angles (see [`Linkage::joints_within`], `default`
+    /// for the joints without their own) and its model servo angles `alpha` (see
+    /// [`Linkage::each_servo_within`]). The one validity test of a reachable pose.
+    pub fn within_limits(&self, joint_angles: &[f64; 4], alpha: ServoAngles, default: f64) -> bool {
+        self.joints_within(joint_angles, default) && self.each_servo_within(alpha).iter().all(|&w| w)
     }
 }
 

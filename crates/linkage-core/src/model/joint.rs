@@ -1,11 +1,12 @@
 //! The two-axis joint between shank and foot (docs/model.md, The two-axis joint).
 //!
-//! A foot point `x` (shank frame at the neutral pose) is at `R1(q1) (o + R2(q2) (x - o))` at the pose
-//! `(q1, q2)`: `R1` turns about `axis1` through the origin, `R2` about `axis2` (given at the neutral pose)
-//! through the offset `o`. The paper's joint is `axis1 = y`, `axis2 = z`, `o = 0`: `Ry(phi1) Rz(phi2)`.
+//! A foot point `x` (shank frame at the neutral pose) is at `a + R1(q1) (o - a + R2(q2) (x - o))` at the
+//! pose `(q1, q2)`: `R1` turns about `axis1` through the point `a` (`axis1_point`, default the origin), `R2`
+//! about `axis2` (given at the neutral pose) through the offset `o`. The paper's joint is `axis1 = y`,
+//! `axis2 = z`, `a = o = 0`: `Ry(phi1) Rz(phi2)`.
 //!
-//! Every computation runs in the joint's own frame, in which `axis1` is `y` and `axis2` lies in the `y-z`
-//! plane: there `R1` is `Ry(q1)`, whose two sines are cheap, and the paper's joint frame is the shank
+//! Every computation runs in the joint's own frame, whose origin is `a` and in which `axis1` is `y` and
+//! `axis2` lies in the `y-z` plane: there `R1` is `Ry(q1)`, whose two sines are cheap, and the paper's joint frame is the shank
 //! frame itself, bit for bit. Every quantity the library reports (servo angles, Jacobians, joint angles,
 //! torques) is a dot product or an angle, so the same in either frame.
 
@@ -21,18 +22,21 @@ pub const MIN_AXIS_SINE: f64 = 1e-3;
 /// What a designer states about the joint, shank frame, mm.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct JointSpec {
-    /// First axis, fixed in the shank, through the origin (normalised on construction).
+    /// First axis, fixed in the shank, through [`JointSpec::axis1_point`] (normalised on construction).
     pub axis1: Vector3<f64>,
     /// Second axis, fixed in the foot, at the neutral pose (normalised on construction).
     pub axis2: Vector3<f64>,
     /// A point on the second axis at the neutral pose, mm.
     pub offset: Vector3<f64>,
+    /// A point on the first axis, mm: a robot maker's frame need not have its origin on it.
+    #[serde(default = "Vector3::zeros")]
+    pub axis1_point: Vector3<f64>,
 }
 
 impl JointSpec {
     /// The paper's joint: `Ry(phi1) Rz(phi2)` about the origin.
     pub fn paper() -> Self {
-        Self { axis1: Vector3::y(), axis2: Vector3::z(), offset: Vector3::zeros() }
+        Self { axis1: Vector3::y(), axis2: Vector3::z(), offset: Vector3::zeros(), axis1_point: Vector3::zeros() }
     }
 }
 
@@ -103,6 +107,8 @@ pub struct Joint {
     pub(crate) axis2: Vector3<f64>,
     /// The offset in the joint frame.
     pub(crate) offset: Vector3<f64>,
+    /// The joint frame's origin in the shank frame: [`JointSpec::axis1_point`].
+    origin: Vector3<f64>,
 }
 
 fn unit(key: &str, v: &Vector3<f64>) -> Result<Vector3<f64>> {
@@ -123,6 +129,7 @@ impl Joint {
         let axis1 = unit("joint.axis1", &spec.axis1)?;
         let axis2 = unit("joint.axis2", &spec.axis2)?;
         crate::geometry::check_vector("joint.offset", &spec.offset)?;
+        crate::geometry::check_vector("joint.axis1_point", &spec.axis1_point)?;
         // At right angles to rounding: exactly, so that such a joint's frame has `axis2 = z` (see
         // `is_perpendicular`); the error is below 1e-14 rad.
         let cos_b = match axis1.dot(&axis2) {
@@ -143,12 +150,14 @@ impl Joint {
         let z = across / sin_b;
         let x = axis1.cross(&z);
         let frame = Matrix3::from_rows(&[x.transpose(), axis1.transpose(), z.transpose()]);
-        let offset = frame * spec.offset;
+        let origin = spec.axis1_point;
+        let offset = frame * (spec.offset - origin);
         Ok(Self {
-            spec: JointSpec { axis1, axis2, offset: spec.offset },
+            spec: JointSpec { axis1, axis2, offset: spec.offset, axis1_point: origin },
             frame,
             axis2: Vector3::new(0.0, cos_b, sin_b),
             offset,
+            origin,
         })
     }
 
@@ -167,15 +176,26 @@ impl Joint {
         &self.frame
     }
 
-    /// A shank-frame vector in the joint frame.
+    /// A shank-frame vector (a direction) in the joint frame.
     #[inline]
     pub(crate) fn in_joint_frame(&self, v: &Vector3<f64>) -> Vector3<f64> {
         self.frame * v
     }
 
-    /// A joint-frame vector in the shank frame.
+    /// A shank-frame point in the joint frame.
+    #[inline]
+    pub(crate) fn point_in_joint_frame(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        self.frame * (v - self.origin)
+    }
+
+    /// A joint-frame vector (a direction) in the shank frame.
     pub fn in_shank_frame(&self, v: &Vector3<f64>) -> Vector3<f64> {
         self.frame.transpose() * v
+    }
+
+    /// A joint-frame point in the shank frame.
+    pub fn point_in_shank_frame(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        self.frame.transpose() * v + self.origin
     }
 
     /// Whether the axes are at right angles (`axis2` is the joint frame's `z`).

@@ -52,6 +52,8 @@ struct ChainConsts {
     /// `w . h >= cos(limit) l` (`-inf` for a free joint).
     crank_limit_l: f64,
     foot_limit_l: f64,
+    /// The servo's travel as `(cos, sin)` of its centre and the cosine of its half-width (`ServoArc`).
+    servo_arc: [f64; 3],
 }
 
 /// One chain's constants for one row, in the foot's frame (each base vector `v` turned to `Ry(phi1)^T v`).
@@ -127,6 +129,8 @@ struct ChainRow {
     jq: f64,
     norm: f64,
     within: bool,
+    /// The servo angle is within its travel.
+    servo_within: bool,
     /// The smaller cosine of the chain's two joint angles, times `norm`.
     cos_n: f64,
 }
@@ -164,8 +168,10 @@ pub(crate) struct Batch {
     pub det_jx: Lanes,
     pub det_jq: Lanes,
     pub real: [bool; LANES],
-    /// Real, every joint within its limit, and `Jx` not singular.
+    /// Real, every joint within its limit, both servos within their travel, and `Jx` not singular.
     pub valid: [bool; LANES],
+    /// Real, with a servo angle outside its travel.
+    pub beyond_servo: [bool; LANES],
     /// Real and within the limits but `Jx` singular: not valid.
     pub singular: [bool; LANES],
 }
@@ -229,6 +235,10 @@ impl RowKernel {
                 inv_l: 1.0 / s.l,
                 crank_limit_l: cos_limits[2 * k] * s.l,
                 foot_limit_l: cos_limits[2 * k + 1] * s.l,
+                servo_arc: {
+                    let a = linkage.servo_arc[k];
+                    [a.cos_centre, a.sin_centre, a.cos_half]
+                },
             }
         });
         let columns = column_tables(&feet.map(|(p, u)| (arr(&p), arr(&u))), phi2);
@@ -386,6 +396,9 @@ impl RowKernel {
         // both joints' products carry one factor norm.
         let foot = M::madd(w[0], cux[lane], M::madd(w[1], cuy[lane], w[2] * ch.u_z));
         let within = (crank >= ch.crank_limit_l * n) & (foot >= ch.foot_limit_l * n);
+        // `ServoArc::contains_scaled`: cos(alpha - centre) >= cos(half-width), times norm.
+        let [arc_c, arc_s, arc_h] = ch.servo_arc;
+        let servo_within = M::madd(c, arc_c, s * arc_s) >= arc_h * n;
         let cos_n = lesser(crank, foot) * ch.inv_l;
         // In the kernel's frame a foot joint x = G o + P (P = Rz(q2) G (p - o)) moves by dx/dq1 = g x x, with
         // g = G y = (0, g_y, g_z), and by dx/dq2 = z x P: Jx's row is -2 (w . (g x x), w . (z x P)), and
@@ -395,7 +408,7 @@ impl RowKernel {
         let about_y = M::madd(w[0], ch.x_z, -(w[2] * xx));
         let about_z = M::madd(w[1], xx, -(w[0] * xy));
         let jx = [M::madd(g_y, about_y, g_z * about_z), M::madd(w[1], px, -(w[0] * py))];
-        ChainRow { jx, jq: servo.g[lane], norm: n, within, cos_n }
+        ChainRow { jx, jq: servo.g[lane], norm: n, within, servo_within, cos_n }
     }
 
     /// Stage two of batch `first + i` (of the chunk whose [`RowKernel::servo_angles`] are `servo`): rods,
@@ -445,7 +458,9 @@ impl RowKernel {
             out.real[lane] = is_real;
             out.min_joint_cos[lane] =
                 if is_real { (lesser(r0.cos_n * n1, r1.cos_n * n0) * inv[lane]).clamp(-1.0, 1.0) } else { f64::NAN };
-            out.valid[lane] = is_real & r0.within & r1.within;
+            let servos_within = r0.servo_within & r1.servo_within;
+            out.valid[lane] = is_real & r0.within & r1.within & servos_within;
+            out.beyond_servo[lane] = is_real & !servos_within;
         }
         // What lambda needs from the divider, gathered over the lanes first: |det Jx| and the squared
         // norms of J^T u for u = (1, 1) and (at the mirrored pose) u = (-1, 1).

@@ -71,10 +71,55 @@ impl Axis {
                 round6(step.to_degrees())
             )));
         }
+        if n == 0.0 && max > min {
+            return Err(LinkageError::InvalidGrid(format!(
+                "a step of {} deg is larger than the span from {} to {} deg",
+                round6(step.to_degrees()),
+                round6(min.to_degrees()),
+                round6(max.to_degrees())
+            )));
+        }
         if n >= 1e7 {
             return Err(LinkageError::InvalidGrid(format!("{n} intervals on one axis is too many")));
         }
         Ok(Self { min, step, len: n as usize + 1 })
+    }
+
+    /// An axis from `min` to `max` (both included) in the fewest equal steps of at most `max_step`: the same
+    /// as [`Axis::new`] where the span is a whole number of such steps, so that such grids keep their bits.
+    pub fn spanning(min: f64, max: f64, max_step: f64) -> Result<Self> {
+        if !(min.is_finite() && max.is_finite() && max_step.is_finite() && max_step > 0.0 && max >= min) {
+            // Axis::new names what is wrong.
+            return Self::new(min, max, max_step);
+        }
+        let intervals = (max - min) / max_step;
+        let whole = intervals.round();
+        if (intervals - whole).abs() <= 1e-6 * whole.max(1.0) && (whole >= 1.0 || max == min) {
+            return Self::new(min, max, max_step);
+        }
+        let n = intervals.ceil();
+        if n >= 1e7 {
+            return Err(LinkageError::InvalidGrid(format!("{n} intervals on one axis is too many")));
+        }
+        Ok(Self { min, step: (max - min) / n, len: n as usize + 1 })
+    }
+
+    /// An axis of `len` values from `min` to `max`, both included (`len = 1` for `min = max`).
+    pub fn with_len(min: f64, max: f64, len: usize) -> Result<Self> {
+        if !(min.is_finite() && max.is_finite() && max >= min) {
+            return Err(LinkageError::InvalidGrid(format!("axis needs finite max >= min (min={min}, max={max})")));
+        }
+        if len == 0 || (len == 1) != (max == min) || len > 10_000_000 {
+            return Err(LinkageError::InvalidGrid(format!(
+                "an axis from {} to {} deg needs {} values, and at most 1e7",
+                round6(min.to_degrees()),
+                round6(max.to_degrees()),
+                if max == min { "exactly 1" } else { "at least 2" }
+            )));
+        }
+        // One value: any positive step (it is never used).
+        let step = if len == 1 { 1.0 } else { (max - min) / (len - 1) as f64 };
+        Ok(Self { min, step, len })
     }
 
     /// A symmetric axis `[-range, range]`, degrees in, radians stored.
@@ -184,14 +229,18 @@ pub struct WorkspaceSummary {
     pub eta: Option<f64>,
     /// Points where both chains have real IK.
     pub n_real: usize,
-    /// Points that are real, have all four joint angles within their limits and where `Jx` is not singular
-    /// (`|det Jx| > 1e-12 |Jx|_F^2`, a scale-free test: the same for a design and its scaled copy).
+    /// Points that are real, have all four joint angles within their limits, both servo angles within their
+    /// travel, and where `Jx` is not singular (`|det Jx| > 1e-12 |Jx|_F^2`, a scale-free test: the same for
+    /// a design and its scaled copy).
     pub n_valid: usize,
     /// Points in the grid.
     pub n_total: usize,
     /// Points real and within the limits where `Jx` is singular: not valid (their `lambda` is infinite), so
     /// `W` and `eta` stay finite.
     pub n_valid_singular: usize,
+    /// Points real where a servo angle is outside its travel (`servo_range`): not valid.
+    #[serde(default)]
+    pub n_beyond_servo: usize,
 }
 
 /// Per-point maps, row-major (`phi1` rows, `phi2` columns). Undefined entries are NaN.
@@ -199,8 +248,10 @@ pub struct WorkspaceSummary {
 pub struct WorkspaceMaps {
     /// Both chains have real IK.
     pub real: Vec<bool>,
-    /// Real, all joint angles within their limits and `Jx` not singular.
+    /// Real, all joint angles within their limits, both servos within their travel and `Jx` not singular.
     pub valid: Vec<bool>,
+    /// Real, with a servo angle outside its travel.
+    pub beyond_servo: Vec<bool>,
     /// Torque ratio `lambda` (NaN where not real, +inf where `Jx` is singular).
     pub lambda: Vec<f64>,
     /// Largest of the four spherical-joint angles, radians (NaN where not real).
@@ -220,6 +271,8 @@ pub struct WorkspaceMapsOut<'a> {
     pub real: &'a mut [MaybeUninit<bool>],
     /// See [`WorkspaceMaps::valid`].
     pub valid: &'a mut [MaybeUninit<bool>],
+    /// See [`WorkspaceMaps::beyond_servo`].
+    pub beyond_servo: &'a mut [MaybeUninit<bool>],
     /// See [`WorkspaceMaps::lambda`].
     pub lambda: &'a mut [MaybeUninit<f64>],
     /// See [`WorkspaceMaps::max_joint_angle`].
@@ -231,10 +284,11 @@ pub struct WorkspaceMapsOut<'a> {
 }
 
 impl WorkspaceMapsOut<'_> {
-    fn lengths(&self) -> [usize; 6] {
+    fn lengths(&self) -> [usize; 7] {
         [
             self.real.len(),
             self.valid.len(),
+            self.beyond_servo.len(),
             self.lambda.len(),
             self.max_joint_angle.len(),
             self.det_jx.len(),
@@ -381,11 +435,13 @@ impl Linkage {
         let joint_limit = check_settings(settings)?;
         let n = settings.grid.len();
         let (mut real, mut valid) = (try_vec("the real map", n)?, try_vec("the valid map", n)?);
+        let mut beyond_servo = try_vec("the servo-travel map", n)?;
         let (mut lambda, mut max_joint_angle) = (try_vec("the lambda map", n)?, try_vec("the joint-angle map", n)?);
         let (mut det_jx, mut det_jq) = (try_vec("the det Jx map", n)?, try_vec("the det Jq map", n)?);
         let out = WorkspaceMapsOut {
             real: &mut real.spare_capacity_mut()[..n],
             valid: &mut valid.spare_capacity_mut()[..n],
+            beyond_servo: &mut beyond_servo.spare_capacity_mut()[..n],
             lambda: &mut lambda.spare_capacity_mut()[..n],
             max_joint_angle: &mut max_joint_angle.spare_capacity_mut()[..n],
             det_jx: &mut det_jx.spare_capacity_mut()[..n],
@@ -396,12 +452,13 @@ impl Linkage {
         unsafe {
             real.set_len(n);
             valid.set_len(n);
+            beyond_servo.set_len(n);
             lambda.set_len(n);
             max_joint_angle.set_len(n);
             det_jx.set_len(n);
             det_jq.set_len(n);
         }
-        let maps = WorkspaceMaps { real, valid, lambda, max_joint_angle, det_jx, det_jq };
+        let maps = WorkspaceMaps { real, valid, beyond_servo, lambda, max_joint_angle, det_jx, det_jq };
         Ok(WorkspaceReport { settings: *settings, summary, maps })
     }
 
@@ -556,9 +613,18 @@ mod tests {
         for settings in grids.into_iter().chain([settings_shifted]) {
             let n = settings.grid.len();
             let (mut real, mut valid) = (vec![MaybeUninit::new(true); n], vec![MaybeUninit::new(true); n]);
+            let mut beyond = vec![MaybeUninit::new(true); n];
             let mut values = [(); 4].map(|()| vec![MaybeUninit::new(-777.0); n]);
             let [lambda, max_joint_angle, det_jx, det_jq] = &mut values;
-            let out = WorkspaceMapsOut { real: &mut real, valid: &mut valid, lambda, max_joint_angle, det_jx, det_jq };
+            let out = WorkspaceMapsOut {
+                real: &mut real,
+                valid: &mut valid,
+                beyond_servo: &mut beyond,
+                lambda,
+                max_joint_angle,
+                det_jx,
+                det_jq,
+            };
             let summary = l.evaluate_workspace_maps_into(&settings, out).unwrap();
             let report = l.evaluate_workspace_maps(&settings).unwrap();
             assert_eq!(summary, report.summary);
@@ -573,6 +639,7 @@ mod tests {
                 assert!(got.iter().zip(want).all(|(a, b)| a == b || (a.is_nan() && b.is_nan())));
             }
             assert_eq!((flags(&real), flags(&valid)), (m.real.clone(), m.valid.clone()));
+            assert_eq!(flags(&beyond), m.beyond_servo);
             seen_false.0 |= m.real.iter().any(|&r| !r);
             seen_false.1 |= m.valid.iter().any(|&v| !v);
         }
@@ -582,9 +649,18 @@ mod tests {
         let settings = WorkspaceSettings::paper();
         let n = settings.grid.len();
         let (mut real, mut valid) = (vec![MaybeUninit::uninit(); n], vec![MaybeUninit::uninit(); n - 1]);
+        let mut beyond = vec![MaybeUninit::uninit(); n];
         let mut values = [(); 4].map(|()| vec![MaybeUninit::uninit(); n]);
         let [lambda, max_joint_angle, det_jx, det_jq] = &mut values;
-        let out = WorkspaceMapsOut { real: &mut real, valid: &mut valid, lambda, max_joint_angle, det_jx, det_jq };
+        let out = WorkspaceMapsOut {
+            real: &mut real,
+            valid: &mut valid,
+            beyond_servo: &mut beyond,
+            lambda,
+            max_joint_angle,
+            det_jx,
+            det_jq,
+        };
         let err = l.evaluate_workspace_maps_into(&settings, out).unwrap_err();
         assert!(err.to_string().contains("map length"), "{err}");
     }

@@ -15,6 +15,7 @@ pub(super) struct RowSums {
     n_real: usize,
     n_valid: usize,
     n_valid_singular: usize,
+    n_beyond_servo: usize,
     lambda_sum: f64,
 }
 
@@ -27,6 +28,7 @@ pub(super) struct LaneSums {
     n_real: [usize; LANES],
     n_valid: [usize; LANES],
     n_valid_singular: [usize; LANES],
+    n_beyond_servo: [usize; LANES],
     lambda_sum: [f64; LANES],
 }
 
@@ -47,6 +49,7 @@ impl LaneSums {
                 self.n_real[lane] += (counted & out.real[lane]) as usize;
                 self.n_valid[lane] += valid as usize;
                 self.n_valid_singular[lane] += (counted & out.singular[lane]) as usize;
+                self.n_beyond_servo[lane] += (counted & out.beyond_servo[lane]) as usize;
             }
             // Adding +0.0 leaves a sum of non-negative numbers unchanged.
             self.lambda_sum[lane] += if valid & finite { lambda } else { 0.0 };
@@ -59,6 +62,7 @@ impl LaneSums {
             n_real: self.n_real.iter().sum(),
             n_valid: self.n_valid.iter().sum(),
             n_valid_singular: self.n_valid_singular.iter().sum(),
+            n_beyond_servo: self.n_beyond_servo.iter().sum(),
             lambda_sum: self.lambda_sum.iter().fold(0.0, |sum, &x| sum + x),
         }
     }
@@ -112,6 +116,7 @@ impl RowSink for SumAndMaps<'_> {
         let span = start..start + n;
         copy_lanes(&mut m.real[span.clone()], &out.real);
         copy_lanes(&mut m.valid[span.clone()], &out.valid);
+        copy_lanes(&mut m.beyond_servo[span.clone()], &out.beyond_servo);
         copy_lanes(&mut m.lambda[span.clone()], out.lambda_at::<MIRRORED>());
         copy_lanes(&mut m.det_jx[span.clone()], &out.det_jx);
         copy_lanes(&mut m.det_jq[span.clone()], &out.det_jq);
@@ -232,6 +237,7 @@ pub(super) fn eval_row_portable<S: RowSink, M: crate::simd::MulAdd>(
             n_real: row.n_real,
             n_valid: row.n_valid,
             n_valid_singular: row.n_valid_singular,
+            n_beyond_servo: row.n_beyond_servo,
             ..m.sums()
         }),
     )
@@ -341,6 +347,7 @@ impl<'a> RowOutputs for MapOutputs<'a> {
         let row = WorkspaceMapsOut {
             real: take_row(&mut m.real, len, from_back),
             valid: take_row(&mut m.valid, len, from_back),
+            beyond_servo: take_row(&mut m.beyond_servo, len, from_back),
             lambda: take_row(&mut m.lambda, len, from_back),
             max_joint_angle: take_row(&mut m.max_joint_angle, len, from_back),
             det_jx: take_row(&mut m.det_jx, len, from_back),
@@ -401,6 +408,7 @@ pub(super) fn summarize(rows: impl Iterator<Item = RowSums>, n_total: usize) -> 
         t.n_real += r.n_real;
         t.n_valid += r.n_valid;
         t.n_valid_singular += r.n_valid_singular;
+        t.n_beyond_servo += r.n_beyond_servo;
         t.lambda_sum += r.lambda_sum;
     }
     // A singular pose is not valid, so every valid lambda is finite and so is eta.
@@ -412,5 +420,6 @@ pub(super) fn summarize(rows: impl Iterator<Item = RowSums>, n_total: usize) -> 
         n_valid: t.n_valid,
         n_total,
         n_valid_singular: t.n_valid_singular,
+        n_beyond_servo: t.n_beyond_servo,
     }
 }

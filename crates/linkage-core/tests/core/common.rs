@@ -65,7 +65,11 @@ pub fn general_joint_linkages(n: usize, seed: u64) -> Vec<Linkage> {
             axis1: near(&mut r, [0.0, 1.0, 0.0], 0.3),
             axis2: near(&mut r, [0.0, 0.0, 1.0], 0.3),
             offset: Vector3::from_fn(|_, _| r.random_range(-15.0..15.0)),
+            axis1_point: Vector3::zeros(),
         };
+        // A frame whose origin is off the first axis: every point moved by the same vector.
+        let shift = Vector3::from_fn(|_, _| r.random_range(-30.0..30.0));
+        let joint = JointSpec { offset: joint.offset + shift, axis1_point: shift, ..joint };
         let mut chains = Vec::new();
         let mut options = [ChainOptions::default(); 2];
         for (k, side) in [1.0, -1.0].into_iter().enumerate() {
@@ -76,7 +80,7 @@ pub fn general_joint_linkages(n: usize, seed: u64) -> Vec<Linkage> {
             let p =
                 Vector3::new(r.random_range(-5.0..5.0), r.random_range(25.0..40.0), side * r.random_range(25.0..40.0));
             let l = (s + crank - p).norm() * if r.random_bool(0.5) { 1.0 } else { r.random_range(0.97..1.03) };
-            chains.push(ChainSpec { s, n, r: crank, p, l });
+            chains.push(ChainSpec { s: s + shift, n, r: crank, p: p + shift, l });
             let travel = |r: &mut ChaCha8Rng| match r.random_range(0..3) {
                 0 => None,
                 1 => Some(Travel::Free),
@@ -89,10 +93,29 @@ pub fn general_joint_linkages(n: usize, seed: u64) -> Vec<Linkage> {
                 foot_housing: r.random_bool(0.5).then(|| near(&mut r, [1.0, 0.0, 0.0], 0.15)),
                 crank_travel: travel(&mut r),
                 foot_travel: travel(&mut r),
+                servo_range: None,
             };
         }
-        let spec = LinkageSpec { joint, chains: [chains[0], chains[1]], options, names: ["q1".into(), "q2".into()] };
-        let Ok(l) = Linkage::from_spec(spec) else { continue };
+        let spec = LinkageSpec {
+            joint,
+            chains: [chains[0], chains[1]],
+            options,
+            names: ["q1".into(), "q2".into()],
+            servo_names: ["s1".into(), "s2".into()],
+        };
+        let Ok(mut l) = Linkage::from_spec(spec) else { continue };
+        // Servo travel on one chain in two: about the neutral angle, lopsided, 50-120 degrees in all.
+        let mut spec = l.spec().clone();
+        for k in 0..2 {
+            if r.random_bool(0.5) {
+                let o = &mut spec.options[k];
+                let neutral = o.servo_sign * [l.neutral_servo_angles().alpha1, l.neutral_servo_angles().alpha2][k];
+                let centre = neutral + o.servo_zero + r.random_range(-10f64..10.0).to_radians();
+                let half = r.random_range(25f64..60.0).to_radians();
+                o.servo_range = Some([centre - half, centre + half]);
+            }
+        }
+        l = Linkage::from_spec(spec).unwrap();
         let settings = linkage_core::WorkspaceSettings::from_degrees(20.0, 2.0, 30.0).unwrap();
         if l.evaluate_workspace(&settings).unwrap().w > 0.2 {
             out.push(l);

@@ -9,22 +9,30 @@ use linkage_core::{
 };
 use rand::Rng;
 
-fn rotated(spec: &LinkageSpec, q: &Rotation3<f64>) -> LinkageSpec {
+/// The same linkage in another frame: turned by `q`, then moved by `t` (`axis1_point` with it).
+fn rotated(spec: &LinkageSpec, q: &Rotation3<f64>, t: Vector3<f64>) -> LinkageSpec {
     let v = |x: &Vector3<f64>| q * x;
+    let at = |x: &Vector3<f64>| q * x + t;
     LinkageSpec {
-        joint: JointSpec { axis1: v(&spec.joint.axis1), axis2: v(&spec.joint.axis2), offset: v(&spec.joint.offset) },
-        chains: spec.chains.map(|c| ChainSpec { s: v(&c.s), n: v(&c.n), r: v(&c.r), p: v(&c.p), l: c.l }),
+        joint: JointSpec {
+            axis1: v(&spec.joint.axis1),
+            axis2: v(&spec.joint.axis2),
+            offset: at(&spec.joint.offset),
+            axis1_point: at(&spec.joint.axis1_point),
+        },
+        chains: spec.chains.map(|c| ChainSpec { s: at(&c.s), n: v(&c.n), r: v(&c.r), p: at(&c.p), l: c.l }),
         options: spec.options.map(|o| linkage_core::ChainOptions {
             crank_housing: o.crank_housing.map(|h| v(&h)),
             foot_housing: o.foot_housing.map(|h| v(&h)),
             ..o
         }),
         names: spec.names.clone(),
+        servo_names: spec.servo_names.clone(),
     }
 }
 
-/// A design's points and axes turned by a proper rotation (the same linkage described in another frame)
-/// give the same servo angles, `W` and `eta`: for the paper's designs, whose axes `y`, `z` then become
+/// A design's points and axes turned by a proper rotation and moved (the same linkage described in another
+/// frame, whose origin is off the first axis: `axis1_point`) give the same servo angles, `W` and `eta`: for the paper's designs, whose axes `y`, `z` then become
 /// arbitrary, and for general joints.
 #[test]
 fn relabelled_frames_give_the_same_answers() {
@@ -34,7 +42,8 @@ fn relabelled_frames_give_the_same_answers() {
         let axis = Vector3::new(r.random_range(-1.0..1.0), r.random_range(-1.0..1.0), r.random_range(-1.0..1.0));
         let q =
             Rotation3::from_axis_angle(&linkage_core::nalgebra::Unit::new_normalize(axis), r.random_range(0.5..3.0));
-        let turned = Linkage::from_spec(rotated(l.spec(), &q)).unwrap();
+        let t = Vector3::new(r.random_range(-80.0..80.0), r.random_range(-80.0..80.0), r.random_range(-80.0..80.0));
+        let turned = Linkage::from_spec(rotated(l.spec(), &q, t)).unwrap();
         for phi in crate::common::poses(3, 200, 20.0) {
             match (l.ik(phi), turned.ik(phi)) {
                 (Ok(a), Ok(b)) => {
@@ -156,6 +165,11 @@ fn general_linkages_round_trip_through_files() {
         };
         let file = DesignFile::from_linkage(&l, Some(&settings));
         let back = DesignFile::from_toml_str(&file.to_toml_string()).unwrap();
+        // A file read and written again is the same text, and the same numbers bit for bit.
+        let again = DesignFile::from_linkage(&back.linkage().unwrap(), Some(&back.workspace_settings().unwrap()));
+        assert_eq!(again.to_toml_string(), file.to_toml_string());
+        let text = file.to_toml_string();
+        assert!(!["-0.0,", "-0.0]", "-0.0\n"].iter().any(|z| text.contains(z)), "{text}");
         let l2 = back.linkage().unwrap();
         let s2 = back.workspace_settings().unwrap();
         assert_eq!(s2.joint_limit, f64::INFINITY);
@@ -167,6 +181,43 @@ fn general_linkages_round_trip_through_files() {
             assert!((x.alpha1 - y.alpha1).abs() < 1e-12 && (x.alpha2 - y.alpha2).abs() < 1e-12);
         }
     }
+}
+
+/// A box from any limits: a largest step or a count, degrees or radians, ends exact.
+#[test]
+fn workspace_boxes_from_any_limits() {
+    let with = |grid: &str| {
+        paper_file().replace("step_deg = 0.5", grid).replace("q1_deg = [-25.0, 25.0]", "q1_deg = [-49.85, 20.05]")
+    };
+    let g = DesignFile::from_toml_str(&with("step_deg = 0.5")).unwrap().workspace_settings().unwrap().grid;
+    assert_eq!(g.phi1.len, 141);
+    assert!(g.phi1.step <= 0.5f64.to_radians() && g.phi1.step > 0.49f64.to_radians());
+    assert!((g.phi1.value(0) + 49.85f64.to_radians()).abs() < 1e-15);
+    assert!((g.phi1.value(140) - 20.05f64.to_radians()).abs() < 1e-14);
+    assert_eq!((g.phi2.len, g.phi2.step), (101, 0.5f64.to_radians()));
+    let g = DesignFile::from_toml_str(&with("n = [101, 61]")).unwrap().workspace_settings().unwrap().grid;
+    assert_eq!((g.phi1.len, g.phi2.len), (101, 61));
+    assert!((g.phi2.value(60) - 25f64.to_radians()).abs() < 1e-14);
+    // The same file in radians is the same model and grid.
+    let deg = DesignFile::from_toml_str(&with("step_deg = 0.5")).unwrap();
+    let r = |d: f64| d.to_radians().to_string();
+    let rad_text = format!(
+        "angle_units = \"rad\"\n{}",
+        with(&format!("step_deg = {}", r(0.5)))
+            .replace("[-49.85, 20.05]", &format!("[{}, {}]", r(-49.85), r(20.05)))
+            .replace("[-25.0, 25.0]", &format!("[{}, {}]", r(-25.0), r(25.0)))
+            .replace("joint_deg = 21.0", &format!("joint_deg = {}", r(21.0)))
+    );
+    let rad = DesignFile::from_toml_str(&rad_text).unwrap();
+    let (a, b) = (deg.workspace_settings().unwrap(), rad.workspace_settings().unwrap());
+    assert_eq!((a.grid.phi1.len, a.grid.phi2.len), (b.grid.phi1.len, b.grid.phi2.len));
+    assert!((a.joint_limit - b.joint_limit).abs() < 1e-15 && (a.grid.phi1.step - b.grid.phi1.step).abs() < 1e-15);
+    let (wa, wb) = (
+        deg.linkage().unwrap().evaluate_workspace(&a).unwrap(),
+        rad.linkage().unwrap().evaluate_workspace(&b).unwrap(),
+    );
+    assert_eq!((wa.n_real, wa.n_valid), (wb.n_real, wb.n_valid));
+    assert!(wa.n_valid > 1000, "{wa:?}");
 }
 
 fn paper_file() -> String {
@@ -200,9 +251,26 @@ fn bad_design_files_name_the_key() {
             good.replacen("foot_joint = [0.0, 60.0, 68.4]", "foot_joint = [inf, 60.0, 68.4]", 1),
             "chain[1].foot_joint[0]",
         ),
-        (good.replace("joint_deg = 21.0", "joint_deg = \"off\""), "limits.joint_deg: must be degrees or \"none\""),
+        (good.replace("joint_deg = 21.0", "joint_deg = \"off\""), "limits.joint_deg: must be an angle or \"none\""),
         (good.replace("joint_deg = 21.0", "joint_deg = 190.0"), "limits.joint_deg: must be in (0, 180)"),
-        (good.replace("step_deg = 0.5", "step_deg = 0.3"), "workspace.q1_deg"),
+        (good.replace("step_deg = 0.5", "step_deg = 400.0"), "workspace.step_deg"),
+        (good.replace("step_deg = 0.5", "n = [21, 1]"), "workspace.n"),
+        (
+            good.replace("step_deg = 0.5", "step_deg = 0.5\nn = [21, 21]"),
+            "workspace: give step_deg (the largest step) or n",
+        ),
+        (good.replace("step_deg = 0.5", ""), "workspace: give step_deg (the largest step) or n"),
+        (good.replace("units = \"mm\"", "units = \"mm\"\nangle_units = \"grad\""), "angle_units: must be"),
+        (good.replace("q1_deg = [-25.0, 25.0]", "q1_deg = [-25.0, 25.0, 3.0]"), "expected exactly 2 values"),
+        (good.replacen("axis = [0.0, 0.0, 1.0]", "axis = [0.0, 0.0]", 1), "expected exactly 3 values"),
+        (good.replacen("rod = 62.0", "rod = 62.0\nservo_range_deg = [10.0, -10.0]", 1), "chain[1].servo_range_deg"),
+        (good.replacen("rod = 62.0", "rod = 62.0\nservo_range_deg = [-10.0]", 1), "servo_range_deg = [-10.0]"),
+        (
+            good.replace("rod = 62.0", "rod = 62.0\nservo_name = \"m\""),
+            "chain[2].servo_name: the two servos' names must differ",
+        ),
+        (good.replacen("rod = 62.0", "rod = 62.0\nservo_name = \"a\\u0007\"", 1), "chain[1].servo_name"),
+        (good.replace("offset = [", "axis1_point = [0.0, nan, 0.0]\noffset = ["), "joint.axis1_point"),
         (good.replace("step_deg = 0.5", "step_deg = -1.0"), "workspace.step_deg"),
         (
             good.replace("axis_point = [62.0, -3.0, -68.4]", "axis_point = [62.0, -3.0, -68.4]\nservo_sign = 2"),

@@ -28,23 +28,27 @@ fn parallel_and_sequential_are_identical() {
 
 #[test]
 fn maps_agree_with_pose_by_pose_analysis() {
+    let mut n_beyond_servo = 0;
     for l in linkages() {
         let settings = WorkspaceSettings::from_degrees(30.0, 2.5, 21.0).unwrap();
         let report = l.evaluate_workspace_maps(&settings).unwrap();
         let g = settings.grid;
-        let (mut n_valid, mut lambda_sum, mut checked) = (0, 0.0, 0);
+        let (mut n_valid, mut lambda_sum, mut checked, n_beyond_before) = (0, 0.0, 0, n_beyond_servo);
         for i in 0..g.phi1.len {
             for j in 0..g.phi2.len {
                 let k = i * g.phi2.len + j;
                 let m = &report.maps;
                 match l.analyze(g.pose(i, j)) {
                     Err(_) => {
-                        assert!(!m.real[k] && !m.valid[k] && m.lambda[k].is_nan());
+                        assert!(!m.real[k] && !m.valid[k] && !m.beyond_servo[k] && m.lambda[k].is_nan());
                     }
                     Ok(pose) => {
                         assert!(m.real[k]);
-                        let valid = l.joints_within(&pose.joint_angles, settings.joint_limit);
+                        let valid = l.within_limits(&pose.joint_angles, pose.alpha, settings.joint_limit);
                         assert_eq!(m.valid[k], valid, "at {:?}", g.pose(i, j));
+                        let beyond = l.each_servo_within(pose.alpha).contains(&false);
+                        assert_eq!(m.beyond_servo[k], beyond, "at {:?}", g.pose(i, j));
+                        n_beyond_servo += usize::from(beyond);
                         assert!((m.max_joint_angle[k] - pose.max_joint_angle()).abs() < 1e-7);
                         checked += 1;
                         assert!((m.lambda[k] - pose.lambda.unwrap()).abs() < 1e-9 * pose.lambda.unwrap());
@@ -59,6 +63,7 @@ fn maps_agree_with_pose_by_pose_analysis() {
             }
         }
         assert_eq!(report.summary.n_valid, n_valid);
+        assert_eq!(report.summary.n_beyond_servo, n_beyond_servo - n_beyond_before);
         assert_eq!(report.summary.n_total, g.len());
         assert!(checked > 50, "only {checked} real poses");
         if n_valid > 0 {
@@ -68,6 +73,7 @@ fn maps_agree_with_pose_by_pose_analysis() {
             assert_eq!(report.summary.eta, None);
         }
     }
+    assert!(n_beyond_servo > 20, "only {n_beyond_servo} poses beyond servo travel");
 }
 
 #[test]
