@@ -3,7 +3,7 @@
 
 use clap::Args;
 use linkage_core::{
-    Axis, DesignFile, Grid, Linkage, PaperDesign, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
+    Axis, DesignFile, Linkage, PaperDesign, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
 };
 
 /// A finite number.
@@ -260,7 +260,7 @@ pub struct GridArgs {
     /// Half-width of a square grid of foot angles, degrees, at most 180 (the paper's: 25).
     #[arg(long, value_parser = half_range_degrees, allow_hyphen_values = true, conflicts_with_all = ["q1_range", "q2_range"])]
     pub range: Option<f64>,
-    /// The first angle's range MIN:MAX, degrees (a lopsided grid).
+    /// The first angle's range MIN:MAX, degrees (a lopsided grid; also `--NAME-range` by the design file's name).
     #[arg(long, value_parser = degree_range, allow_hyphen_values = true, requires = "q2_range")]
     pub q1_range: Option<[f64; 2]>,
     /// The second angle's range MIN:MAX, degrees.
@@ -280,19 +280,18 @@ impl GridArgs {
 
     /// Validated settings from the flags over `base`.
     pub fn settings_over(&self, base: WorkspaceSettings) -> anyhow::Result<WorkspaceSettings> {
-        let deg = |a: &Axis| [a.min.to_degrees(), a.value(a.len - 1).to_degrees()];
-        let step = self.step.unwrap_or(base.grid.phi1.step.to_degrees());
-        let (q1, q2) = match (self.range, self.q1_range, self.q2_range) {
-            (Some(r), _, _) => ([-r, r], [-r, r]),
-            (None, Some(a), Some(b)) => (a, b),
-            _ => (deg(&base.grid.phi1), deg(&base.grid.phi2)),
+        let ranges = match (self.range, self.q1_range, self.q2_range) {
+            (Some(r), _, _) => Some([[-r, r]; 2]),
+            (None, Some(a), Some(b)) => Some([a, b]),
+            _ => None,
         };
-        let axis = |flag: &str, r: [f64; 2]| {
-            Axis::new(r[0].to_radians(), r[1].to_radians(), step.to_radians())
-                .map_err(|e| BadArgument(format!("{flag} {}:{} with --step {step}: {e}", r[0], r[1])))
-        };
-        let grid = Grid { phi1: axis("--q1-range", q1)?, phi2: axis("--q2-range", q2)? };
-        grid.check_size().map_err(|e| BadArgument(format!("--step {step}: {e}")))?;
+        let grid = base.grid.with_overrides(ranges, self.step).map_err(|(k, e)| {
+            let flag = if self.range.is_some() { "--range".to_string() } else { format!("--q{}-range", k + 1) };
+            let range = ranges.map_or(String::new(), |r| format!(" {}:{}", r[k][0], r[k][1]));
+            let step = self.step.map_or(String::new(), |s| format!(" with --step {s}"));
+            BadArgument(format!("{flag}{range}{step}: {e}"))
+        })?;
+        grid.check_size().map_err(|e| BadArgument(format!("--step: {e}")))?;
         let joint_limit =
             self.joint_limit.map(|d| if d.is_finite() { d.to_radians() } else { d }).unwrap_or(base.joint_limit);
         Ok(WorkspaceSettings { grid, joint_limit })
@@ -333,7 +332,11 @@ pub fn describe_grid(settings: &WorkspaceSettings, names: [&str; 2]) -> String {
         r(&g.phi1),
         names[1],
         r(&g.phi2),
-        num(g.phi1.step.to_degrees()),
+        if g.phi1.step == g.phi2.step || g.phi2.len == 1 {
+            num(g.phi1.step.to_degrees()).to_string()
+        } else {
+            format!("{} x {}", num(g.phi1.step.to_degrees()), num(g.phi2.step.to_degrees()))
+        },
         g.phi1.len,
         g.phi2.len,
         g.len()
@@ -362,4 +365,67 @@ pub fn settings_json(settings: &WorkspaceSettings) -> serde_json::Value {
 /// A number of degrees without float noise: rounded to 9 decimals.
 pub fn num(v: f64) -> f64 {
     (v * 1e9).round() / 1e9
+}
+
+/// The flags that take a joint angle, by the id of their argument, and the flag the design file's joint name
+/// makes of each (`{}` the name): `--pitch` for `--q1`, `--start-pitch`, `--pitch-range`.
+const JOINT_NAME_FLAGS: [(&str, usize, &str); 6] = [
+    ("phi1", 0, "{}"),
+    ("phi2", 1, "{}"),
+    ("start_phi1", 0, "start-{}"),
+    ("start_phi2", 1, "start-{}"),
+    ("q1_range", 0, "{}-range"),
+    ("q2_range", 1, "{}-range"),
+];
+
+/// The command line with the joint names of the design file given by `--linkage` (read from `argv` before
+/// parsing) as the angle flags' names, the generic ones kept as aliases: the usage line and `--help` then
+/// speak the file's words. A name that is not a flag's word, or would clash with a flag, adds nothing; a file
+/// that cannot be read adds nothing here and is reported by the command.
+pub fn with_joint_name_flags(command: clap::Command, argv: &[std::ffi::OsString]) -> clap::Command {
+    let path = argv.iter().enumerate().find_map(|(i, a)| {
+        let a = a.to_str()?;
+        if a == "--linkage" {
+            argv.get(i + 1).map(std::path::PathBuf::from)
+        } else {
+            a.strip_prefix("--linkage=").map(std::path::PathBuf::from)
+        }
+    });
+    let Some(names) = path.and_then(|p| DesignFile::from_path(&p).ok()).map(|f| f.joint.names) else {
+        return command;
+    };
+    let is_word = |n: &str| {
+        n.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+            && n.starts_with(|c: char| c.is_ascii_alphabetic())
+    };
+    if !names.iter().all(|n| is_word(n)) {
+        return command;
+    }
+    rename_angle_flags(command, &names)
+}
+
+fn rename_angle_flags(command: clap::Command, names: &[String; 2]) -> clap::Command {
+    let taken: Vec<String> = command
+        .get_arguments()
+        .flat_map(|a| a.get_long().into_iter().chain(a.get_all_aliases().unwrap_or_default()))
+        .map(str::to_string)
+        .collect();
+    let mut command = command;
+    for (id, k, pattern) in JOINT_NAME_FLAGS {
+        let flag = pattern.replace("{}", &names[k]);
+        let Some(arg) = command.get_arguments().find(|a| a.get_id() == id) else { continue };
+        if taken.contains(&flag) {
+            continue;
+        }
+        let generic: Vec<String> = arg
+            .get_long()
+            .into_iter()
+            .chain(arg.get_visible_aliases().unwrap_or_default())
+            .map(str::to_string)
+            .collect();
+        let value_name = flag.to_uppercase().replace('-', "_");
+        command =
+            command.mut_arg(id, |a| a.long(flag).value_name(value_name).visible_alias(None).visible_aliases(generic));
+    }
+    command.mut_subcommands(|s| rename_angle_flags(s, names))
 }

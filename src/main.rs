@@ -7,7 +7,7 @@ mod cpu_time;
 mod interrupt;
 mod plot;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 /// Kinematics and optimal design of two-servo parallel ankle/hip linkages (2-RSU + U).
 ///
@@ -50,7 +50,9 @@ enum Command {
 
 fn main() -> std::process::ExitCode {
     restore_default_sigpipe();
-    let cli = Cli::parse();
+    let argv: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    let matches = args::with_joint_name_flags(Cli::command(), &argv).get_matches_from(&argv);
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     let result = match cli.command {
         Command::Design(a) => commands::design::run(a),
         Command::Export(a) => commands::export::run(a),

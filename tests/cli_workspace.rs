@@ -115,6 +115,37 @@ fn servo_travel_limits_the_workspace_and_the_verdict() {
     std::fs::remove_file(&path).ok();
 }
 
+/// The design file's joint names are flags (`--pitch` for `--q1`, `--pitch-range`, `--start-pitch`), and the
+/// usage line and `--help` say so; the generic flags still work.
+#[test]
+fn angle_flags_take_the_design_files_joint_names() {
+    let humanoid = concat!(env!("CARGO_MANIFEST_DIR"), "/designs/humanoid-example.toml");
+    let by_name = linkage(&["ik", "--linkage", humanoid, "--pitch", "-20", "--roll", "10", "--json"]);
+    let generic = linkage(&["ik", "--linkage", humanoid, "--q1", "-20", "--q2", "10", "--json"]);
+    assert!(by_name.status.success(), "{}", String::from_utf8_lossy(&by_name.stderr));
+    assert_eq!(by_name.stdout, generic.stdout);
+    let v: serde_json::Value = serde_json::from_slice(&by_name.stdout).unwrap();
+    assert_eq!((v["pitch_deg"].as_f64(), v["roll_deg"].as_f64()), (Some(-20.0), Some(10.0)), "{v}");
+    let help = linkage(&["ik", "--linkage", humanoid, "--help"]);
+    let text = String::from_utf8_lossy(&help.stdout);
+    assert!(text.contains("Usage: linkage ik [OPTIONS] --pitch <PITCH> --roll <ROLL>"), "{text}");
+    assert!(text.contains("[aliases: --phi1, --q1]"), "{text}");
+    let missing = linkage(&["ik", "--linkage", humanoid, "--pitch", "3"]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("--roll <ROLL>"));
+    let grid = ["workspace", "--linkage", humanoid, "--step", "0.5", "--json"];
+    let by_name = linkage(&[&grid[..], &["--pitch-range", "-49.85:20.05", "--roll-range", "-20:20"]].concat());
+    let generic = linkage(&[&grid[..], &["--q1-range", "-49.85:20.05", "--q2-range", "-20:20"]].concat());
+    assert!(by_name.status.success(), "{}", String::from_utf8_lossy(&by_name.stderr));
+    assert_eq!(by_name.stdout, generic.stdout);
+    let v: serde_json::Value = serde_json::from_slice(&by_name.stdout).unwrap();
+    assert_eq!(v["n_total"].as_u64(), Some(141 * 81), "{v}");
+    let fk = linkage(&["fk", "--linkage", humanoid, "--alpha1", "5", "--alpha2", "5", "--start-pitch", "2", "--json"]);
+    assert!(fk.status.success(), "{}", String::from_utf8_lossy(&fk.stderr));
+    // Without a file, the paper's names.
+    assert!(linkage(&["ik", "--design", "paper-2", "--phi1", "3", "--phi2", "1"]).status.success());
+}
+
 /// `fk` never returns a pose on the other elbow branch as an answer, lists exact's modes with their branches,
 /// and refuses --fit without a polynomial method.
 #[test]

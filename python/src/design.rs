@@ -101,6 +101,9 @@ pub struct PyLinkage {
     /// The grid and joint limit the design file states (`evaluate_workspace`'s defaults).
     pub(crate) settings: WorkspaceSettings,
     pub(crate) name: Option<String>,
+    /// The design file it was read from, written back as it is (its units, sections and numbers, bit for
+    /// bit); `None` for a linkage built from chains or derived (mirrored).
+    source: Option<std::sync::Arc<DesignFile>>,
 }
 
 /// What a pickle of a `Linkage` holds: the description as given (so that it rebuilds to the same bits) and
@@ -111,6 +114,8 @@ struct LinkageState {
     grid: linkage_core::Grid,
     joint_limit: Option<f64>,
     name: Option<String>,
+    #[serde(default)]
+    file: Option<DesignFile>,
 }
 
 impl PyLinkage {
@@ -120,16 +125,19 @@ impl PyLinkage {
     }
 
     pub(crate) fn of(inner: Linkage) -> Self {
-        Self { inner, settings: WorkspaceSettings::paper(), name: None }
+        Self { inner, settings: WorkspaceSettings::paper(), name: None, source: None }
     }
 
     fn from_file_struct(file: &DesignFile) -> PyResult<Self> {
         let inner = file.linkage().map_err(to_py)?;
         let settings = file.workspace_settings().map_err(to_py)?;
-        Ok(Self { inner, settings, name: file.name.clone() })
+        Ok(Self { inner, settings, name: file.name.clone(), source: Some(std::sync::Arc::new(file.clone())) })
     }
 
     fn file(&self) -> DesignFile {
+        if let Some(source) = &self.source {
+            return DesignFile::clone(source);
+        }
         let mut f = DesignFile::from_linkage(&self.inner, Some(&self.settings));
         f.name = self.name.clone();
         f
@@ -225,7 +233,8 @@ impl PyLinkage {
     fn mirrored(&self, normal: &Bound<'_, PyAny>) -> PyResult<Self> {
         let spec = self.inner.spec().mirrored(vec3(floats::<3>(normal, "normal")?)).map_err(to_py)?;
         let inner = Linkage::from_spec(spec).map_err(to_py)?;
-        Ok(Self { inner, settings: self.settings, name: self.name.as_ref().map(|n| format!("{n} (mirrored)")) })
+        let name = self.name.as_ref().map(|n| format!("{n} (mirrored)"));
+        Ok(Self { inner, settings: self.settings, name, source: None })
     }
 
     /// The linkage as a MuJoCo model (MJCF text): a closed kinematic loop with the foot hinges named after
@@ -294,6 +303,7 @@ impl PyLinkage {
             grid: this.settings.grid,
             joint_limit: limit.is_finite().then_some(limit),
             name: this.name.clone(),
+            file: this.source.as_deref().cloned(),
         };
         let text = serde_json::to_string(&state).map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok((slf.get_type().getattr("_from_state")?, (text,)))
@@ -303,9 +313,12 @@ impl PyLinkage {
     #[staticmethod]
     fn _from_state(text: &str) -> PyResult<Self> {
         let s: LinkageState = serde_json::from_str(text).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        if let Some(file) = &s.file {
+            return Self::from_file_struct(file);
+        }
         let inner = Linkage::from_spec(s.spec).map_err(to_py)?;
         let settings = WorkspaceSettings { grid: s.grid, joint_limit: s.joint_limit.unwrap_or(f64::INFINITY) };
-        Ok(Self { inner, settings, name: s.name })
+        Ok(Self { inner, settings, name: s.name, source: None })
     }
 
     fn __repr__(&self) -> String {

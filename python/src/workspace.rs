@@ -441,9 +441,7 @@ fn resolve_settings(
 ) -> PyResult<WorkspaceSettings> {
     let q1_deg = q1_deg.map(|q| pair(q, "q1_deg")).transpose()?;
     let q2_deg = q2_deg.map(|q| pair(q, "q2_deg")).transpose()?;
-    let deg = |a: &linkage_core::Axis| (a.min.to_degrees(), a.value(a.len - 1).to_degrees());
-    let step = step_deg.unwrap_or(base.grid.phi1.step.to_degrees());
-    let (q1, q2) = match (range_deg, q1_deg, q2_deg) {
+    let ranges = match (range_deg, q1_deg, q2_deg) {
         (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
             return Err(PyValueError::new_err("give range_deg or q1_deg and q2_deg, not both"))
         }
@@ -451,22 +449,22 @@ fn resolve_settings(
             if !(r.is_finite() && r >= 0.0) {
                 return Err(invalid("range_deg", r, "must be finite and >= 0 degrees"));
             }
-            ((-r, r), (-r, r))
+            Some([[-r, r]; 2])
         }
-        (None, Some(a), Some(b)) => (a, b),
-        (None, None, None) => (deg(&base.grid.phi1), deg(&base.grid.phi2)),
+        (None, Some(a), Some(b)) => Some([[a.0, a.1], [b.0, b.1]]),
+        (None, None, None) => None,
         _ => return Err(PyValueError::new_err("q1_deg and q2_deg go together")),
     };
-    let axis = |name: &str, r: (f64, f64)| {
-        linkage_core::Axis::new(r.0.to_radians(), r.1.to_radians(), step.to_radians()).map_err(|e| {
-            let why = match e {
-                linkage_core::LinkageError::InvalidGrid(m) => m,
-                other => other.to_string(),
-            };
-            to_py(linkage_core::LinkageError::InvalidGrid(format!("{name}={r:?} with step_deg={step}: {why}")))
-        })
-    };
-    let grid = linkage_core::Grid { phi1: axis("q1_deg", q1)?, phi2: axis("q2_deg", q2)? };
+    let grid = base.grid.with_overrides(ranges, step_deg).map_err(|(k, e)| {
+        let why = match e {
+            linkage_core::LinkageError::InvalidGrid(m) => m,
+            other => other.to_string(),
+        };
+        let name = if range_deg.is_some() { "range_deg".to_string() } else { format!("q{}_deg", k + 1) };
+        let range = ranges.map_or(String::new(), |r| format!("={:?}", (r[k][0], r[k][1])));
+        let step = step_deg.map_or(String::new(), |s| format!(" with step_deg={s}"));
+        to_py(linkage_core::LinkageError::InvalidGrid(format!("{name}{range}{step}: {why}")))
+    })?;
     let joint_limit = match joint_limit_deg {
         None => base.joint_limit,
         Some(v) if v.extract::<String>().is_ok_and(|s| s == "none") => f64::INFINITY,

@@ -42,7 +42,7 @@ def test_workspace_json_and_preset():
         (("workspace", "--a", "60", "--c", "3"), 2, "--l2"),
         (("workspace", "--a", "x", "--c", "3", "--l2", "62"), 2, "not a number"),
         (("workspace", "--design", "paper-2", "--a", "60"), 2, "--design"),
-        (("workspace", "--design", "paper-2", "--step", "0.7"), 1, "error: invalid grid"),
+        (("workspace", "--design", "paper-2", "--step", "1e8"), 1, "larger than the span"),
     ],
 )
 def test_errors(args, code, text):

@@ -23,6 +23,33 @@ def test_paper_files_give_the_presets_numbers():
         assert f == lr.Linkage.from_dict({**d.to_file_dict(), "name": f.name})
 
 
+def test_files_are_written_back_as_read_bit_for_bit():
+    """A linkage read from a file writes that file back (its units, its angle unit, its numbers); one derived
+    from it (mirrored) writes the shortest decimals that read back to the same bits, never -0.0."""
+    import random
+    import tomllib
+
+    text = (DESIGNS / "humanoid-example.toml").read_text()
+    rng = random.Random(7)
+    for _ in range(200):
+        zero = rng.uniform(-90.0, 90.0)
+        h = lr.Linkage.from_toml(text.replace("servo_zero_deg = 0", f"servo_zero_deg = {zero!r}", 1))
+        assert tomllib.loads(h.to_toml())["chain"][0]["servo_zero_deg"] == zero
+        assert lr.Linkage.from_toml(h.to_toml()) == h and lr.Linkage.from_dict(h.to_dict()) == h
+        m = h.mirrored([0.0, 1.0, 0.0])
+        assert lr.Linkage.from_toml(m.to_toml()) == m and lr.Linkage.from_dict(m.to_dict()) == m
+        assert "-0.0," not in m.to_toml() and "= -0.0\n" not in m.to_toml()
+    paper = (DESIGNS / "paper-2.toml").read_text()
+    r = lambda d: repr(float(np.radians(d)))
+    rad_text = ('angle_units = "rad"\n' + paper).replace("joint_deg = 21.0", f"joint_deg = {r(21.0)}")
+    rad_text = rad_text.replace("[-25.0, 25.0]", f"[{r(-25.0)}, {r(25.0)}]").replace("step_deg = 0.5", f"step_deg = {r(0.5)}")
+    rad = lr.Linkage.from_toml(rad_text)
+    assert tomllib.loads(rad.to_toml())["angle_units"] == "rad" and rad.to_dict()["angle_units"] == "rad"
+    assert pickle.loads(pickle.dumps(rad)).to_toml() == rad.to_toml()
+    a, b = lr.evaluate_workspace(rad, maps=False), lr.evaluate_workspace(lr.Linkage.from_toml(paper), maps=False)
+    assert (a.n_valid, a.n_real, a.n_total) == (b.n_valid, b.n_real, b.n_total)
+
+
 def test_round_trips_and_pickles():
     h = lr.Linkage.from_file(DESIGNS / "humanoid-example.toml")
     assert h.names == ("pitch", "roll") and h.name == "humanoid-like example ankle"

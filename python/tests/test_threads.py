@@ -44,7 +44,7 @@ def test_evaluate_workspaces_names_the_bad_design_and_settings():
     with pytest.raises(TypeError, match=r"designs\[1\]"):
         lr.evaluate_workspaces([lr.Design.preset("paper-1"), "paper-2"])
     with pytest.raises(lr.LinkageError):
-        lr.evaluate_workspaces(sweep_designs(3), step_deg=0.7)
+        lr.evaluate_workspaces(sweep_designs(3), step_deg=90.0)
     with pytest.raises(TypeError):
         lr.evaluate_workspaces(3)
 

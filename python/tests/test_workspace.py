@@ -169,9 +169,16 @@ def test_real_region_is_figure_4_grid():
     np.testing.assert_array_equal(real, ws.real)
 
 
+def test_a_step_is_the_largest_step_between_any_ends():
+    ws = lr.evaluate_workspace(lr.Design.preset("paper-2"), q1_deg=(-49.85, 20.05), q2_deg=(-20, 20), step_deg=0.5, maps=True)
+    assert ws.phi1.shape == (141,) and ws.phi2.shape == (81,)
+    assert abs(ws.phi1[0] - np.radians(-49.85)) < 1e-15 and abs(ws.phi1[-1] - np.radians(20.05)) < 1e-14
+    assert np.diff(ws.phi1).max() <= np.radians(0.5) + 1e-15
+
+
 @pytest.mark.parametrize(
     "kwargs",
-    [dict(step_deg=0.7), dict(step_deg=0.0), dict(range_deg=-1.0), dict(joint_limit_deg=0.0), dict(joint_limit_deg=200.0),
+    [dict(step_deg=1e8), dict(step_deg=0.0), dict(range_deg=-1.0), dict(joint_limit_deg=0.0), dict(joint_limit_deg=200.0),
      dict(range_deg=float("nan"))],
 )
 def test_invalid_grid_raises_linkage_error(kwargs):

@@ -41,10 +41,10 @@ pub struct Args {
     /// Use a fit saved by `linkage fit --out` instead of fitting (poly, poly-newton).
     #[arg(long, conflicts_with = "degree")]
     fit: Option<std::path::PathBuf>,
-    /// Start pose phi1, degrees: the warm start of newton/lm, the pose whose mode exact returns.
+    /// Start pose q1, degrees (also `--start-NAME` by the design file's first name): the warm start of newton/lm, the pose whose mode exact returns.
     #[arg(long, visible_alias = "start-q1", value_parser = degrees, allow_hyphen_values = true, default_value_t = 0.0)]
     start_phi1: f64,
-    /// Start pose phi2, degrees.
+    /// Start pose q2, degrees (also `--start-NAME`).
     #[arg(long, visible_alias = "start-q2", value_parser = degrees, allow_hyphen_values = true, default_value_t = 0.0)]
     start_phi2: f64,
     /// One JSON object on stdout.

@@ -8,10 +8,12 @@ use linkage_core::{FootAngles, LinkageError};
 pub struct Args {
     #[command(flatten)]
     design: DesignArgs,
-    /// The first foot angle, degrees (the paper's phi1: inversion +).
+    /// The first joint angle q1, degrees; also by the design file's first name, e.g. --pitch (the paper's phi1:
+    /// inversion +).
     #[arg(long, visible_alias = "q1", value_parser = degrees, allow_hyphen_values = true)]
     phi1: f64,
-    /// The second foot angle, degrees (the paper's phi2: dorsiflexion +).
+    /// The second joint angle q2, degrees; also by the design file's second name (the paper's phi2:
+    /// dorsiflexion +).
     #[arg(long, visible_alias = "q2", value_parser = degrees, allow_hyphen_values = true)]
     phi2: f64,
     /// Spherical-joint travel for the verdict, degrees, or 'none': for the joints the design file gives no

@@ -87,10 +87,19 @@ impl Axis {
 
     /// An axis from `min` to `max` (both included) in the fewest equal steps of at most `max_step`: the same
     /// as [`Axis::new`] where the span is a whole number of such steps, so that such grids keep their bits.
+    /// A step larger than a non-zero span is refused (a grid of the two ends alone is rarely what was meant).
     pub fn spanning(min: f64, max: f64, max_step: f64) -> Result<Self> {
         if !(min.is_finite() && max.is_finite() && max_step.is_finite() && max_step > 0.0 && max >= min) {
             // Axis::new names what is wrong.
             return Self::new(min, max, max_step);
+        }
+        if max > min && max_step > max - min {
+            return Err(LinkageError::InvalidGrid(format!(
+                "a step of {} deg is larger than the span from {} to {} deg",
+                round6(max_step.to_degrees()),
+                round6(min.to_degrees()),
+                round6(max.to_degrees())
+            )));
         }
         let intervals = (max - min) / max_step;
         let whole = intervals.round();
@@ -158,6 +167,29 @@ pub struct Grid {
 }
 
 impl Grid {
+    /// This grid with a front end's overrides, degrees: new `[min, max]` ranges and/or a largest step (`None`
+    /// keeps this grid's), each axis from end to end by [`Axis::spanning`]; this grid itself when nothing is
+    /// given. An error carries the axis (0 or 1) it is about, for the front end to name its argument.
+    pub fn with_overrides(
+        &self,
+        ranges_deg: Option<[[f64; 2]; 2]>,
+        step_deg: Option<f64>,
+    ) -> std::result::Result<Grid, (usize, LinkageError)> {
+        if ranges_deg.is_none() && step_deg.is_none() {
+            return Ok(*self);
+        }
+        let axes = [self.phi1, self.phi2];
+        let axis = |k: usize| {
+            let a = axes[k];
+            let [lo, hi] = match ranges_deg {
+                Some(r) => [r[k][0].to_radians(), r[k][1].to_radians()],
+                None => [a.min, a.value(a.len - 1)],
+            };
+            Axis::spanning(lo, hi, step_deg.map_or(a.step, f64::to_radians)).map_err(|e| (k, e))
+        };
+        Ok(Grid { phi1: axis(0)?, phi2: axis(1)? })
+    }
+
     /// The same axis for both angles: `[-range, range]` degrees, step in degrees.
     pub fn square_degrees(range_deg: f64, step_deg: f64) -> Result<Self> {
         let axis = Axis::symmetric_degrees(range_deg, step_deg)?;
