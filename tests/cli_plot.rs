@@ -86,6 +86,21 @@ fn workspace_png_has_the_requested_size_and_shows_regions_and_outside_samples() 
     assert_eq!(count_colour(&img, [215, 25, 28]), 0);
 }
 
+/// Poses beyond a servo's travel have their own colour and legend entry; without servo travel neither shows.
+#[test]
+fn workspace_plot_shows_poses_beyond_servo_travel() {
+    let paper = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/designs/paper-2.toml")).unwrap();
+    let file = out_path("servo-travel.toml");
+    std::fs::write(&file, paper.replacen("rod = 62.0", "rod = 62.0\nservo_range_deg = [-10.0, 12.5]", 1)).unwrap();
+    let (held, free) = (out_path("held.svg"), out_path("free.svg"));
+    run_ok(&["plot", "workspace", "--linkage", file.to_str().unwrap(), "--out", held.to_str().unwrap()]);
+    run_ok(&["plot", "workspace", "--design", "paper-2", "--out", free.to_str().unwrap()]);
+    let (held, free) = (std::fs::read_to_string(&held).unwrap(), std::fs::read_to_string(&free).unwrap());
+    let orange = "#FDD0A2";
+    assert!(held.matches(orange).count() > 20 && held.contains("beyond servo travel"));
+    assert!(!free.contains(orange) && !free.contains("beyond servo travel"));
+}
+
 #[test]
 fn svg_output_is_an_svg_of_the_requested_size() {
     let p = out_path("ws.svg");

@@ -59,8 +59,8 @@ pub struct MapFigure {
     report: WorkspaceReport,
     /// Smallest IK discriminant of the two chains per grid point (its zero curve is the real boundary).
     min_discriminant: Vec<f64>,
-    /// Per grid point, the smallest margin of a joint to its own limit, radians (NaN where not real): its
-    /// zero curve is the valid region's edge.
+    /// Per grid point, the smallest margin of a joint to its own limit or of a servo to its travel, radians
+    /// (NaN where not real): its zero curve is the valid region's edge.
     joint_margin: Vec<f64>,
     /// How the joints' limits read in the legend's three phrases (within, beyond, at): `±21°` each, or
     /// `their limits`, `its limit`, `their limits` for joints with limits of their own.
@@ -70,6 +70,7 @@ pub struct MapFigure {
 
 const VALID: RGBColor = RGBColor(49, 130, 189);
 const REAL_ONLY: RGBColor = RGBColor(198, 219, 239);
+const BEYOND_SERVO: RGBColor = RGBColor(253, 208, 162);
 const UNREACHABLE: RGBColor = RGBColor(235, 235, 235);
 const BOUNDARY: RGBColor = RGBColor(40, 40, 40);
 const SINGULAR_JX: RGBColor = RGBColor(230, 85, 13);
@@ -119,6 +120,7 @@ impl MapFigure {
             .map(|(i, j)| match linkage.analyze(g.pose(i, j)) {
                 Ok(p) => (0..4)
                     .map(|k| linkage_core::joint_limit_bound(limits[k]) - p.joint_angles[k])
+                    .chain(linkage.servo_margins(p.alpha))
                     .fold(f64::INFINITY, f64::min)
                     .min(1e3),
                 Err(_) => f64::NAN,
@@ -305,6 +307,8 @@ impl Figure for MapFigure {
                 chart.draw_series(self.cells(|k| {
                     if maps.valid[k] {
                         VALID
+                    } else if maps.beyond_servo[k] {
+                        BEYOND_SERVO
                     } else if maps.real[k] {
                         REAL_ONLY
                     } else {
@@ -314,13 +318,24 @@ impl Figure for MapFigure {
                 legend.push(LegendEntry {
                     swatch: Swatch::Fill(VALID),
                     label: "valid".into(),
-                    detail: Some(format!("real IK, joints within {within}")),
+                    detail: Some(if self.report.summary.n_beyond_servo > 0 {
+                        format!("real IK, joints within {within}, servos within travel")
+                    } else {
+                        format!("real IK, joints within {within}")
+                    }),
                 });
                 legend.push(LegendEntry {
                     swatch: Swatch::Fill(REAL_ONLY),
                     label: "real IK only".into(),
                     detail: Some(format!("a joint beyond {beyond}")),
                 });
+                if self.report.summary.n_beyond_servo > 0 {
+                    legend.push(LegendEntry {
+                        swatch: Swatch::Fill(BEYOND_SERVO),
+                        label: "beyond servo travel".into(),
+                        detail: Some("real IK, a servo outside its servo_range_deg".into()),
+                    });
+                }
             }
             MapKind::Lambda { lambda_max } => {
                 let (lo, hi) = self.lambda_range(lambda_max);

@@ -332,6 +332,15 @@ impl ServoArc {
     pub fn contains_scaled(&self, cos: f64, sin: f64, norm: f64) -> bool {
         cos * self.cos_centre + sin * self.sin_centre >= self.cos_half * norm
     }
+
+    /// How far the model angle `alpha` is inside the arc, radians (negative outside, `+inf` when free).
+    fn margin(&self, alpha: f64) -> f64 {
+        if self.cos_half == f64::NEG_INFINITY {
+            return f64::INFINITY;
+        }
+        let (s, c) = alpha.sin_cos();
+        self.cos_half.acos() - (c * self.cos_centre + s * self.sin_centre).clamp(-1.0, 1.0).acos()
+    }
 }
 
 impl TryFrom<LinkageSpec> for Linkage {
@@ -622,6 +631,12 @@ impl Linkage {
             let (s, c) = [alpha.alpha1, alpha.alpha2][k].sin_cos();
             self.servo_arc[k].contains_scaled(c, s, 1.0)
         })
+    }
+
+    /// How far each servo's model angle is inside its travel, radians (negative beyond it, `+inf` without
+    /// travel limits): a continuous field whose zero is [`Linkage::each_servo_within`]'s edge.
+    pub fn servo_margins(&self, alpha: ServoAngles) -> [f64; 2] {
+        [self.servo_arc[0].margin(alpha.alpha1), self.servo_arc[1].margin(alpha.alpha2)]
     }
 
     /// Whether a pose is within every limit: its four joint angles (see [`Linkage::joints_within`], `default`
