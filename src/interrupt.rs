@@ -1,41 +1,49 @@
-//! Ctrl-C and progress for the long commands (`optimize`, `optimize --linkage`, `pareto`): while a
-//! [`SigintGuard`] lives, SIGINT only sets a flag that the optimiser polls, so the command reports the best
-//! found so far and exits [`EXIT_INTERRUPTED`]; the progress bar is drawn on a terminal only.
+//! Stop signals and progress for the long commands (`optimize`, `optimize --linkage`, `pareto`): while a
+//! [`StopGuard`] lives, SIGINT (Ctrl-C), SIGTERM and SIGHUP only record the signal, which the optimiser
+//! polls, so the command reports and saves the best found so far and exits 128 + the signal's number (the
+//! shell's convention: 130 after Ctrl-C); the progress bar is drawn on a terminal only.
 
 use std::io::IsTerminal;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicI32, Ordering};
 
-/// Exit code of a command cut short by Ctrl-C after printing its partial result (128 + SIGINT, the shell's
-/// convention), so a script can tell a partial result from a complete one.
+/// Exit code of a command cut short by Ctrl-C after printing its partial result (128 + SIGINT), so a script
+/// can tell a partial result from a complete one.
 pub const EXIT_INTERRUPTED: u8 = 130;
 
-static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+/// The signals that stop a long command with its partial result.
+#[cfg(unix)]
+const STOP_SIGNALS: [libc::c_int; 3] = [libc::SIGINT, libc::SIGTERM, libc::SIGHUP];
+
+/// The stop signal received since the guard was installed, 0 for none.
+static STOP_SIGNAL: AtomicI32 = AtomicI32::new(0);
 
 #[cfg(unix)]
-extern "C" fn on_sigint(_: libc::c_int) {
-    INTERRUPTED.store(true, Ordering::SeqCst);
+extern "C" fn on_stop_signal(signal: libc::c_int) {
+    // The first signal decides the exit code.
+    let _ = STOP_SIGNAL.compare_exchange(0, signal, Ordering::SeqCst, Ordering::SeqCst);
 }
 
-/// Whether Ctrl-C was pressed since the guard was installed (the optimisers' interrupt hook).
+/// Whether a stop signal came since the guard was installed (the optimisers' interrupt hook).
 pub fn interrupted() -> bool {
-    INTERRUPTED.load(Ordering::SeqCst)
+    STOP_SIGNAL.load(Ordering::SeqCst) != 0
 }
 
-/// Ctrl-C sets the flag [`interrupted`] reads instead of ending the process, for as long as the guard lives.
-pub struct SigintGuard {
+/// The stop signals record themselves for [`interrupted`] instead of ending the process, for as long as the
+/// guard lives.
+pub struct StopGuard {
     #[cfg(unix)]
-    previous: libc::sighandler_t,
+    previous: [libc::sighandler_t; 3],
 }
 
-impl SigintGuard {
-    /// Clears the flag and installs the handler.
+impl StopGuard {
+    /// Clears the record and installs the handler.
     pub fn install() -> Self {
-        INTERRUPTED.store(false, Ordering::SeqCst);
+        STOP_SIGNAL.store(0, Ordering::SeqCst);
         #[cfg(unix)]
         {
-            let handler = on_sigint as extern "C" fn(libc::c_int) as libc::sighandler_t;
-            // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
-            let previous = unsafe { libc::signal(libc::SIGINT, handler) };
+            let handler = on_stop_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
+            // SAFETY: the handler only does an atomic compare-exchange, which is async-signal-safe.
+            let previous = STOP_SIGNALS.map(|s| unsafe { libc::signal(s, handler) });
             Self { previous }
         }
         #[cfg(not(unix))]
@@ -43,12 +51,14 @@ impl SigintGuard {
     }
 }
 
-impl Drop for SigintGuard {
+impl Drop for StopGuard {
     fn drop(&mut self) {
         #[cfg(unix)]
-        // SAFETY: restores the disposition `install` replaced.
-        unsafe {
-            libc::signal(libc::SIGINT, self.previous);
+        for (s, previous) in STOP_SIGNALS.into_iter().zip(self.previous) {
+            // SAFETY: restores the disposition `install` replaced.
+            unsafe {
+                libc::signal(s, previous);
+            }
         }
     }
 }
@@ -69,9 +79,11 @@ pub fn progress_bar(total: u64, json: bool, what: &str) -> indicatif::ProgressBa
     bar
 }
 
-/// Ends the process with [`EXIT_INTERRUPTED`] when the run was interrupted (its partial result printed).
+/// Ends the process with 128 + the stop signal's number (130 after Ctrl-C) when the run was interrupted (its
+/// partial result printed).
 pub fn exit_if(interrupted: bool) {
     if interrupted {
-        std::process::exit(EXIT_INTERRUPTED.into());
+        let signal = STOP_SIGNAL.load(Ordering::SeqCst);
+        std::process::exit(if signal > 0 { 128 + signal } else { EXIT_INTERRUPTED.into() });
     }
 }

@@ -233,35 +233,38 @@ fn pareto_rows_are_feasible_and_eta_does_not_decrease() {
     assert!(f(&rows[0]["optimum"]["best"]["w"]) >= 0.25);
 }
 
-/// SIGINT during a sweep: the rows finished so far on stdout, marked interrupted, and exit 130.
+/// A stop signal during a sweep (Ctrl-C's SIGINT, SIGTERM, SIGHUP): the rows finished so far on stdout,
+/// marked interrupted, and exit 128 + the signal (130 after Ctrl-C).
 #[cfg(unix)]
 #[test]
-fn pareto_interrupted_by_sigint_reports_the_finished_rows_and_exits_130() {
+fn pareto_interrupted_by_a_stop_signal_reports_the_finished_rows() {
     use std::process::Stdio;
     use std::time::{Duration, Instant};
-    // A sweep of many rows on the paper's grid, on two threads whatever the machine has (about 14 s on a
-    // 2-vCPU AMD EPYC): interrupted mid-way.
-    let child = Command::new(env!("CARGO_BIN_EXE_linkage"))
-        .args(["pareto", "--w-min", "0.20:0.40:0.0005", "--starts", "8", "--json"])
-        .env("RAYON_NUM_THREADS", "2")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run linkage");
-    std::thread::sleep(Duration::from_millis(1500));
-    let sent = Instant::now();
-    // SAFETY: a plain kill(2) to the child this test started.
-    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
-    let out = child.wait_with_output().unwrap();
-    let took = sent.elapsed();
-    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(took < Duration::from_secs(2), "stopped {took:?} after SIGINT");
-    let j: Value = serde_json::from_slice(&out.stdout).expect("the partial result as JSON");
-    assert_eq!(j["interrupted"], true);
-    let rows = j["rows"].as_array().unwrap();
-    assert!(rows.len() < 401, "{} rows", rows.len());
-    for r in rows {
-        assert_eq!(r["optimum"]["interrupted"], false, "only finished rows");
-        assert!(f(&r["optimum"]["best"]["w"]) >= f(&r["w_min"]));
+    for signal in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+        // A sweep of many rows on the paper's grid, on two threads whatever the machine has (about 14 s on a
+        // 2-vCPU AMD EPYC): interrupted mid-way.
+        let child = Command::new(env!("CARGO_BIN_EXE_linkage"))
+            .args(["pareto", "--w-min", "0.20:0.40:0.0005", "--starts", "8", "--json"])
+            .env("RAYON_NUM_THREADS", "2")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("run linkage");
+        std::thread::sleep(Duration::from_millis(1500));
+        let sent = Instant::now();
+        // SAFETY: a plain kill(2) to the child this test started.
+        assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, signal) }, 0);
+        let out = child.wait_with_output().unwrap();
+        let took = sent.elapsed();
+        assert_eq!(out.status.code(), Some(128 + signal), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(took < Duration::from_secs(2), "stopped {took:?} after signal {signal}");
+        let j: Value = serde_json::from_slice(&out.stdout).expect("the partial result as JSON");
+        assert_eq!(j["interrupted"], true);
+        let rows = j["rows"].as_array().unwrap();
+        assert!(rows.len() < 401, "{} rows", rows.len());
+        for r in rows {
+            assert_eq!(r["optimum"]["interrupted"], false, "only finished rows");
+            assert!(f(&r["optimum"]["best"]["w"]) >= f(&r["w_min"]));
+        }
     }
 }

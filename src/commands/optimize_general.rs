@@ -7,14 +7,14 @@ use linkage_core::DesignFile;
 use linkage_opt::general::{GeneralOptimum, GeneralProblem};
 
 use crate::args::BadArgument;
-use crate::interrupt::{interrupted, progress_bar, SigintGuard};
+use crate::interrupt::{interrupted, progress_bar, StopGuard};
 
 pub fn run(path: &Path, out: Option<&Path>, json: bool) -> anyhow::Result<()> {
     let bad = |e: String| BadArgument(format!("--linkage {}: {e}", path.display()));
     let file = DesignFile::from_path(path).map_err(|e| bad(e.to_string()))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let problem = GeneralProblem::from_file(&file, dir).map_err(|e| bad(e.to_string()))?;
-    let _guard = SigintGuard::install();
+    let _guard = StopGuard::install();
     let bar = progress_bar(1, json, "optimize");
     let result = problem.solve(|done, total, best| {
         bar.set_length(total as u64);

@@ -4,7 +4,7 @@
 use linkage_opt::design::{pareto_front_until, MultiStart, ParetoPoint};
 
 use crate::commands::optimize::{print_problem, ratio, with_settings, ProblemArgs};
-use crate::interrupt::{interrupted, progress_bar, SigintGuard};
+use crate::interrupt::{interrupted, progress_bar, StopGuard};
 
 /// The values of `--w-min` (a newtype so that clap takes the whole range as one value).
 #[derive(Debug, Clone)]
@@ -58,7 +58,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let w_mins = &args.w_min.0;
     let setup = args.problem.setup(MultiStart::SWEEP_STARTS)?;
     let total = w_mins.len();
-    let _guard = SigintGuard::install();
+    let _guard = StopGuard::install();
     let bar = progress_bar(2 * total as u64, args.json, "pareto");
     let front = pareto_front_until(
         &setup.problem,
