@@ -231,8 +231,9 @@ impl PyLinkage {
     /// The linkage as a MuJoCo model (MJCF text): a closed kinematic loop with the foot hinges named after
     /// `names`, servo hinges and position actuators `servo1`, `servo2`, the foot body `foot` (docs/mujoco.md).
     /// Metres and kg; the servo hinges' angles are the model's servo angles (firmware = sign * angle + zero).
-    #[pyo3(signature = (name = None, *, crank_mass = 0.01, rod_mass = 0.01, foot_mass = 0.05, radius = 0.003, servo_kp = 200.0, timestep = 0.0005),
-        text_signature = "($self, name=None, *, crank_mass=0.01, rod_mass=0.01, foot_mass=0.05, radius=0.003, servo_kp=200.0, timestep=0.0005)")]
+    /// `rod_joints`: `"ball"` (a ball joint at each crank tip) or `"hinges"` (a universal joint, for MJX).
+    #[pyo3(signature = (name = None, *, crank_mass = 0.01, rod_mass = 0.01, foot_mass = 0.05, radius = 0.003, servo_kp = 200.0, timestep = 0.0005, rod_joints = "ball"),
+        text_signature = "($self, name=None, *, crank_mass=0.01, rod_mass=0.01, foot_mass=0.05, radius=0.003, servo_kp=200.0, timestep=0.0005, rod_joints='ball')")]
     #[allow(clippy::too_many_arguments)]
     fn to_mjcf(
         &self,
@@ -243,6 +244,7 @@ impl PyLinkage {
         radius: f64,
         servo_kp: f64,
         timestep: f64,
+        rod_joints: &str,
     ) -> PyResult<String> {
         let options = linkage_core::mjcf::MjcfOptions {
             crank_mass,
@@ -251,6 +253,7 @@ impl PyLinkage {
             radius,
             servo_kp,
             timestep,
+            rod_joints: rod_joints.parse().map_err(to_py)?,
             ..Default::default()
         };
         let name = name.map(str::to_string).or_else(|| self.name.clone()).unwrap_or_else(|| "linkage".into());

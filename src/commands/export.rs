@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Subcommand;
-use linkage_core::mjcf::MjcfOptions;
+use linkage_core::mjcf::{MjcfOptions, RodJoints};
 
 use crate::args::{BadArgument, DesignArgs};
 
@@ -16,8 +16,8 @@ pub struct Args {
 
 #[derive(Debug, Subcommand)]
 enum What {
-    /// The linkage as a MuJoCo model: shank, the two foot hinges, cranks on servo hinges, rods on ball joints,
-    /// the loop closed by equality constraints, a position actuator per servo (metres, kg).
+    /// The linkage as a MuJoCo model: shank, the two foot hinges, cranks on servo hinges, rods on ball joints
+    /// (or two hinges), the loop closed by equality constraints, a position actuator per servo (metres, kg).
     Mjcf(MjcfArgs),
 }
 
@@ -28,33 +28,40 @@ struct MjcfArgs {
     /// Write the model here (default: stdout). Written whole or not at all.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Mass of each crank, kg.
-    #[arg(long, default_value_t = MjcfOptions::default().crank_mass, value_parser = positive)]
+    /// Mass of each crank, kg (at least 1e-6).
+    #[arg(long, default_value_t = MjcfOptions::default().crank_mass, value_parser = |s: &str| option("crank_mass", s))]
     crank_mass: f64,
-    /// Mass of each rod, kg.
-    #[arg(long, default_value_t = MjcfOptions::default().rod_mass, value_parser = positive)]
+    /// Mass of each rod, kg (at least 1e-6).
+    #[arg(long, default_value_t = MjcfOptions::default().rod_mass, value_parser = |s: &str| option("rod_mass", s))]
     rod_mass: f64,
-    /// Mass of the foot, kg.
-    #[arg(long, default_value_t = MjcfOptions::default().foot_mass, value_parser = positive)]
+    /// Mass of the foot, kg (at least 1e-6).
+    #[arg(long, default_value_t = MjcfOptions::default().foot_mass, value_parser = |s: &str| option("foot_mass", s))]
     foot_mass: f64,
-    /// Radius of the capsules, m.
-    #[arg(long, default_value_t = MjcfOptions::default().radius, value_parser = positive)]
+    /// Radius of the capsules, m (at least 1e-4).
+    #[arg(long, default_value_t = MjcfOptions::default().radius, value_parser = |s: &str| option("radius", s))]
     radius: f64,
     /// Stiffness of the servos' position actuators, N m / rad.
-    #[arg(long, default_value_t = MjcfOptions::default().servo_kp, value_parser = positive)]
+    #[arg(long, default_value_t = MjcfOptions::default().servo_kp, value_parser = |s: &str| option("servo_kp", s))]
     servo_kp: f64,
     /// Simulation time step, s.
-    #[arg(long, default_value_t = MjcfOptions::default().timestep, value_parser = positive)]
+    #[arg(long, default_value_t = MjcfOptions::default().timestep, value_parser = |s: &str| option("timestep", s))]
     timestep: f64,
+    /// The rods' crank-side joints: a ball joint, or a universal joint of two hinges (for simulators that
+    /// handle ball joints in closed loops poorly, such as MJX).
+    #[arg(long, value_enum, default_value_t = RodJointsArg::Ball)]
+    rod_joints: RodJointsArg,
 }
 
-fn positive(s: &str) -> Result<f64, String> {
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum RodJointsArg {
+    Ball,
+    Hinges,
+}
+
+/// An option's value, checked by the exporter's own rule (clap names the flag).
+fn option(name: &str, s: &str) -> Result<f64, String> {
     let v = crate::args::finite(s)?;
-    if v > 0.0 && v < 1e6 {
-        Ok(v)
-    } else {
-        Err(format!("{v} must be > 0 and below 1e6"))
-    }
+    linkage_core::mjcf::check_option(name, v).map(|()| v)
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -67,6 +74,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         radius: a.radius,
         servo_kp: a.servo_kp,
         timestep: a.timestep,
+        rod_joints: match a.rod_joints {
+            RodJointsArg::Ball => RodJoints::Ball,
+            RodJointsArg::Hinges => RodJoints::Hinges,
+        },
         ..MjcfOptions::default()
     };
     let settings = design.file.workspace_settings()?;

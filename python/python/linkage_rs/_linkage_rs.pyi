@@ -69,8 +69,11 @@ class Linkage:
         radius: float = 0.003,
         servo_kp: float = 200.0,
         timestep: float = 0.0005,
+        rod_joints: Literal["ball", "hinges"] = "ball",
     ) -> str:
-        """The linkage as a MuJoCo model (MJCF): a closed loop; names in docs/mujoco.md."""
+        """The linkage as a MuJoCo model (MJCF): a closed loop; names in docs/mujoco.md.
+
+        ``rod_joints``: a ball joint at each crank tip, or a universal joint of two hinges (for MJX)."""
     def mirrored(self, normal: Any) -> Linkage:
         """The mirror image in the plane through the origin with this normal (left leg to right leg)."""
     @property

@@ -4,8 +4,8 @@
 //! - a fixed `shank` body;
 //! - the two-axis joint as two hinges: the first (named after the first foot angle) on an intermediate
 //!   body `cross` through the origin, the second on the `foot` body at the joint's offset;
-//! - per chain `k`, a body `crank{k}` on the hinge `servo{k}` along the servo axis, and a body `rod{k}` on the
-//!   ball joint `rod{k}_ball` at the crank tip;
+//! - per chain `k`, a body `crank{k}` on the hinge `servo{k}` along the servo axis, and a body `rod{k}` at
+//!   the crank tip on the ball joint `rod{k}_ball` or (see [`RodJoints`]) the hinges `rod{k}_u1`, `rod{k}_u2`;
 //! - an equality `connect` `close{k}` joining the rod's far end to the foot-side joint;
 //! - a position actuator `servo{k}` per servo.
 //!
@@ -15,12 +15,44 @@
 //! `servo_sign * qpos + servo_zero`.
 
 use std::fmt::Write;
+use std::str::FromStr;
 
 use nalgebra::Vector3;
 
-use crate::error::{invalid, Result};
+use crate::error::{LinkageError, Result};
 use crate::geometry::{rotate_about, Linkage};
 use crate::workspace::WorkspaceSettings;
+
+/// The crank-side joint of each rod: what connects `rod{k}` to `crank{k}` at the crank tip.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RodJoints {
+    /// One ball joint, `rod{k}_ball`.
+    #[default]
+    Ball,
+    /// A universal joint: two hinges through the crank tip, across the rod at the neutral assembly,
+    /// `rod{k}_u1` (carried by the crank) then `rod{k}_u2` (carried by the first). The rod cannot twist.
+    /// For simulators that handle ball joints in closed loops poorly (MJX on GPUs).
+    Hinges,
+}
+
+impl RodJoints {
+    /// The spellings `FromStr` reads, in the order of the variants.
+    pub const NAMES: [&'static str; 2] = ["ball", "hinges"];
+}
+
+impl FromStr for RodJoints {
+    type Err = LinkageError;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "ball" => Ok(Self::Ball),
+            "hinges" => Ok(Self::Hinges),
+            _ => Err(LinkageError::DesignFile {
+                key: "rod_joints".into(),
+                message: format!("must be \"ball\" or \"hinges\" (got {s:?})"),
+            }),
+        }
+    }
+}
 
 /// The exported model's physical options: small masses, so that the kinematics dominate, and simulator
 /// settings under which the closed loop settles to the library's kinematics (docs/mujoco.md).
@@ -40,15 +72,17 @@ pub struct MjcfOptions {
     pub servo_damping: f64,
     /// See [`MjcfOptions::servo_damping`].
     pub servo_armature: f64,
-    /// Damping of the foot hinges (N m s / rad) and ball joints.
+    /// Damping of the foot hinges (N m s / rad) and rod joints.
     pub joint_damping: f64,
     /// Simulation time step, s.
     pub timestep: f64,
+    /// The rods' crank-side joints.
+    pub rod_joints: RodJoints,
 }
 
 impl Default for MjcfOptions {
     /// 10 g cranks and rods, a 50 g foot, 3 mm capsules; servos `kp` 200 N m/rad, damping 2 N m s/rad,
-    /// armature 0.01 kg m^2; joints damping 0.1; time step 0.5 ms.
+    /// armature 0.01 kg m^2; joints damping 0.1; time step 0.5 ms; ball joints on the rods.
     fn default() -> Self {
         Self {
             crank_mass: 0.01,
@@ -60,7 +94,41 @@ impl Default for MjcfOptions {
             servo_armature: 0.01,
             joint_damping: 0.1,
             timestep: 0.0005,
+            rod_joints: RodJoints::Ball,
         }
+    }
+}
+
+/// The least mass of a crank, a rod or the foot, kg: the least at which MuJoCo loads the model (body
+/// inertias above its minimum) and the engine checks of docs/mujoco.md hold.
+pub const LEAST_MASS: f64 = 1e-6;
+/// The least capsule radius, m (see [`LEAST_MASS`]).
+pub const LEAST_RADIUS: f64 = 1e-4;
+/// Every option is below this.
+const MOST: f64 = 1e6;
+
+/// Whether `value` is allowed for the option named `option` (a field of [`MjcfOptions`], as Python's
+/// keyword spells it): `Err` says what it must be, for the caller to prefix with its own name of the
+/// option (a CLI flag, a keyword).
+pub fn check_option(option: &str, value: f64) -> std::result::Result<(), String> {
+    let (least, unit) = match option {
+        "crank_mass" | "rod_mass" | "foot_mass" => (Some(LEAST_MASS), " kg"),
+        "radius" => (Some(LEAST_RADIUS), " m"),
+        "servo_kp" | "timestep" => (None, ""),
+        _ => return if (0.0..MOST).contains(&value) { Ok(()) } else { Err(format!("{value} must be >= 0 and below 1e6")) },
+    };
+    let v = crate::error::short_number(value);
+    if !value.is_finite() {
+        return Err(format!("{v} is not finite"));
+    }
+    match least {
+        Some(least) if !(value >= least) => Err(format!(
+            "{v}{unit} is below {}{unit}, the least with which MuJoCo loads and simulates the model",
+            crate::error::short_number(least)
+        )),
+        None if !(value > 0.0) => Err(format!("{v} must be > 0")),
+        _ if !(value < MOST) => Err(format!("{v} must be below 1e6")),
+        _ => Ok(()),
     }
 }
 
@@ -73,19 +141,11 @@ impl MjcfOptions {
             ("radius", self.radius),
             ("servo_kp", self.servo_kp),
             ("timestep", self.timestep),
-        ] {
-            if !(v.is_finite() && v > 0.0 && v < 1e6) {
-                return Err(invalid(name, v, "must be finite, > 0 and below 1e6"));
-            }
-        }
-        for (name, v) in [
             ("servo_damping", self.servo_damping),
             ("servo_armature", self.servo_armature),
             ("joint_damping", self.joint_damping),
         ] {
-            if !(0.0..1e6).contains(&v) {
-                return Err(invalid(name, v, "must be finite, >= 0 and below 1e6"));
-            }
+            check_option(name, v).map_err(|message| LinkageError::DesignFile { key: name.into(), message })?;
         }
         Ok(())
     }
@@ -106,23 +166,109 @@ fn xml_text(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
+/// `name` (of the key `key`) as an XML attribute's text: refused when XML cannot hold it (control characters,
+/// U+FFFE, U+FFFF) or, for a joint's name (`named`), when it is empty.
+fn attribute(key: &str, name: &str, named: bool) -> Result<String> {
+    if let Some(c) = name.chars().find(|&c| c.is_control() || c == '\u{fffe}' || c == '\u{ffff}') {
+        return Err(LinkageError::DesignFile {
+            key: key.into(),
+            message: format!("{name:?} holds the character {c:?}, which an MJCF (XML) name cannot hold"),
+        });
+    }
+    if named && name.is_empty() {
+        return Err(LinkageError::DesignFile { key: key.into(), message: "an MJCF joint's name cannot be empty".into() });
+    }
+    Ok(xml_text(name))
+}
+
+/// The crank-side hinges' axes of a rod along `d` (unit) on a crank turning about `n` (unit): the first is
+/// the servo axis's part across the rod (a clevis pin parallel to the servo shaft), the second across both.
+fn hinge_axes(n: &Vector3<f64>, d: &Vector3<f64>) -> [Vector3<f64>; 2] {
+    let across = n - d * n.dot(d);
+    let a1 = if across.norm() > 1e-6 {
+        across.normalize()
+    } else {
+        // The servo axis along the rod: a singular chain, which the linkage refuses; any axis across will do.
+        let t = if d.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+        (t - d * t.dot(d)).normalize()
+    };
+    [a1, d.cross(&a1)]
+}
+
+/// The hinges' ranges that hold a crank-side joint's travel: the rod's direction within `limit` (radians) of
+/// the housing axis `h` (unit, the rod's sense, crank frame at the neutral assembly), for the hinges
+/// `[a1, a2]` across the rod `d`. The hinge angles are longitude and latitude about `a1`: the rod turned by
+/// `t1` about `a1` and `t2` about `a2` points along `cos t2 cos t1 d - cos t2 sin t1 a2 + sin t2 a1`, so the
+/// smallest box holding the cone is the spherical cap's bounding box. `None` per hinge: no bound (the cap
+/// holds a pole), and for both when the box does not hold the neutral rod (the model would start outside
+/// its range).
+fn hinge_ranges(axes: &[Vector3<f64>; 2], d: &Vector3<f64>, h: &Vector3<f64>, limit: f64) -> [Option<[f64; 2]>; 2] {
+    use std::f64::consts::FRAC_PI_2;
+    let [a1, a2] = axes;
+    let lat = h.dot(a1).clamp(-1.0, 1.0).asin();
+    let lon = (-h.dot(a2)).atan2(h.dot(d));
+    let r2 = [(lat - limit).max(-FRAC_PI_2), (lat + limit).min(FRAC_PI_2)];
+    let r1 = if lat.abs() + limit < FRAC_PI_2 {
+        let half = (limit.sin() / lat.cos()).clamp(-1.0, 1.0).asin();
+        Some([lon - half, lon + half])
+    } else {
+        None
+    };
+    let holds = |r: &[f64; 2]| r[0] <= 0.0 && 0.0 <= r[1];
+    if !holds(&r2) || r1.is_some_and(|r| !holds(&r)) {
+        return [None, None];
+    }
+    [r1, Some(r2)]
+}
+
 impl Linkage {
     /// The linkage as a self-contained MJCF document (see the module's documentation), named `name`.
     ///
     /// The foot hinges' ranges are the grid of `settings` (the design file's workspace) when given. A crank-side
     /// ball joint gets the joint's travel as its `range` when its housing is the default (the rod at the neutral
     /// pose, which is the ball's reference); MuJoCo limits the ball's whole rotation, twist included, so the
-    /// range is the cone limit only while the rod does not twist (it has no torque to). Foot-side joints are the
-    /// `connect` constraints, which MuJoCo cannot limit.
+    /// range is the cone limit only while the rod does not twist (it has no torque to). Crank-side hinges get the
+    /// smallest ranges that hold the travel's cone (see `hinge_ranges`). Foot-side joints are the `connect`
+    /// constraints, which MuJoCo cannot limit.
+    ///
+    /// Refused: a name XML cannot hold, a joint name that is also another joint's (the design's and the
+    /// generated ones: MuJoCo needs distinct names), and options out of their ranges ([`check_option`]).
     pub fn to_mjcf(&self, name: &str, settings: Option<&WorkspaceSettings>, options: &MjcfOptions) -> Result<String> {
         options.validate()?;
         let spec = self.spec();
         let o = &spec.joint.offset;
-        let names = self.angle_names().each_ref().map(|n| xml_text(n));
+        let model_name = attribute("name", name, false)?;
+        let angle_names = [attribute("joint.names[0]", &spec.names[0], true)?, attribute("joint.names[1]", &spec.names[1], true)?];
+        let servo_names = ["servo1".to_string(), "servo2".to_string()];
+        let rod_joint_names = |k: usize| match options.rod_joints {
+            RodJoints::Ball => vec![format!("rod{k}_ball")],
+            RodJoints::Hinges => vec![format!("rod{k}_u1"), format!("rod{k}_u2")],
+        };
+        // Every joint's name with what gives it (a design's key, or the element the exporter names).
+        let mut joints: Vec<(String, String)> = vec![
+            (spec.names[0].clone(), "joint.names[0]".into()),
+            (spec.names[1].clone(), "joint.names[1]".into()),
+        ];
+        for k in 1..=2 {
+            joints.push((servo_names[k - 1].clone(), format!("servo {k}'s hinge")));
+            for n in rod_joint_names(k) {
+                joints.push((n, format!("rod {k}'s crank-side joint")));
+            }
+        }
+        for (i, (n, what)) in joints.iter().enumerate() {
+            if let Some((_, first)) = joints[..i].iter().find(|(m, _)| m == n) {
+                return Err(LinkageError::DesignFile {
+                    key: first.clone(),
+                    message: format!(
+                        "{n:?} is also the MJCF name of {what}; MuJoCo needs distinct joint names (docs/mujoco.md lists the generated ones)"
+                    ),
+                });
+            }
+        }
         let mut x = String::new();
         let w = &mut x;
         let r = options.radius;
-        let _ = writeln!(w, "<mujoco model=\"{}\">", xml_text(name));
+        let _ = writeln!(w, "<mujoco model=\"{model_name}\">");
         let _ = writeln!(w, "  <compiler angle=\"radian\" autolimits=\"true\"/>");
         let _ = writeln!(
             w,
@@ -148,7 +294,7 @@ impl Linkage {
         let _ = writeln!(
             w,
             "        <joint name=\"{}\" type=\"hinge\" axis=\"{}\"{}/>",
-            names[0],
+            angle_names[0],
             unit(&spec.joint.axis1),
             range(0)
         );
@@ -157,7 +303,7 @@ impl Linkage {
         let _ = writeln!(
             w,
             "          <joint name=\"{}\" type=\"hinge\" axis=\"{}\"{}/>",
-            names[1],
+            angle_names[1],
             unit(&spec.joint.axis2),
             range(1)
         );
@@ -189,7 +335,8 @@ impl Linkage {
             let _ = writeln!(w, "      <body name=\"crank{i}\" pos=\"{}\">", m(&c.s));
             let _ = writeln!(
                 w,
-                "        <joint name=\"servo{i}\" type=\"hinge\" axis=\"{}\" ref=\"{a0}\" damping=\"{}\" armature=\"{}\"/>",
+                "        <joint name=\"{}\" type=\"hinge\" axis=\"{}\" ref=\"{a0}\" damping=\"{}\" armature=\"{}\"/>",
+                servo_names[k],
                 unit(&n),
                 options.servo_damping,
                 options.servo_armature
@@ -201,19 +348,41 @@ impl Linkage {
                 options.crank_mass
             );
             let _ = writeln!(w, "        <body name=\"rod{i}\" pos=\"{}\">", m(&tip));
-            // A ball range only where the housing is the ball's reference (the neutral rod) and the joint's travel
-            // is limited (its own, else the settings').
             let limit = limits[2 * k];
-            let ball_range = if spec.options[k].crank_housing.is_none() && limit.is_finite() {
-                format!(" range=\"0 {limit}\"")
-            } else {
-                String::new()
-            };
-            let _ = writeln!(
-                w,
-                "          <joint name=\"rod{i}_ball\" type=\"ball\" damping=\"{}\" armature=\"0\"{ball_range}/>",
-                options.joint_damping / 10.0
-            );
+            let rod_damping = options.joint_damping / 10.0;
+            match options.rod_joints {
+                RodJoints::Ball => {
+                    // A ball range only where the housing is the ball's reference (the neutral rod) and the joint's
+                    // travel is limited (its own, else the settings').
+                    let ball_range = if spec.options[k].crank_housing.is_none() && limit.is_finite() {
+                        format!(" range=\"0 {limit}\"")
+                    } else {
+                        String::new()
+                    };
+                    let _ = writeln!(
+                        w,
+                        "          <joint name=\"rod{i}_ball\" type=\"ball\" damping=\"{rod_damping}\" armature=\"0\"{ball_range}/>"
+                    );
+                }
+                RodJoints::Hinges => {
+                    let d = rod / rod.norm();
+                    let axes = hinge_axes(&n, &d);
+                    // The housing at the neutral assembly, in the rod's sense (crank tip to foot joint).
+                    let housing = spec.options[k].crank_housing.map_or(d, |h| -rotate_about(&n, c0, s0, &h.normalize()));
+                    let ranges = if limit.is_finite() { hinge_ranges(&axes, &d, &housing, limit) } else { [None, None] };
+                    for (j, (a, r)) in axes.iter().zip(ranges).enumerate() {
+                        let range = r.map_or(String::new(), |[lo, hi]| format!(" range=\"{lo} {hi}\""));
+                        let _ = writeln!(
+                            w,
+                            "          <joint name=\"rod{i}_u{}\" type=\"hinge\" axis=\"{} {} {}\" damping=\"{rod_damping}\" armature=\"0\"{range}/>",
+                            j + 1,
+                            a.x,
+                            a.y,
+                            a.z
+                        );
+                    }
+                }
+            }
             let _ = writeln!(
                 w,
                 "          <geom name=\"rod{i}\" type=\"capsule\" fromto=\"0 0 0 {}\" mass=\"{}\"/>",
@@ -234,8 +403,8 @@ impl Linkage {
         }
         let _ = writeln!(w, "  </equality>");
         let _ = writeln!(w, "  <actuator>");
-        for i in 1..=2 {
-            let _ = writeln!(w, "    <position name=\"servo{i}\" joint=\"servo{i}\" kp=\"{}\"/>", options.servo_kp);
+        for n in &servo_names {
+            let _ = writeln!(w, "    <position name=\"{n}\" joint=\"{n}\" kp=\"{}\"/>", options.servo_kp);
         }
         let _ = writeln!(w, "  </actuator>");
         let _ = writeln!(w, "</mujoco>");
