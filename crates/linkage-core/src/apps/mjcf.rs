@@ -20,7 +20,7 @@ use std::str::FromStr;
 use nalgebra::Vector3;
 
 use crate::error::{LinkageError, Result};
-use crate::geometry::{rotate_about, Linkage};
+use crate::geometry::{rotate_about, ChainOptions, Linkage};
 use crate::workspace::WorkspaceSettings;
 
 /// The crank-side joint of each rod: what connects `rod{k}` to `crank{k}` at the crank tip.
@@ -115,7 +115,13 @@ pub fn check_option(option: &str, value: f64) -> std::result::Result<(), String>
         "crank_mass" | "rod_mass" | "foot_mass" => (Some(LEAST_MASS), " kg"),
         "radius" => (Some(LEAST_RADIUS), " m"),
         "servo_kp" | "timestep" => (None, ""),
-        _ => return if (0.0..MOST).contains(&value) { Ok(()) } else { Err(format!("{value} must be >= 0 and below 1e6")) },
+        _ => {
+            return if (0.0..MOST).contains(&value) {
+                Ok(())
+            } else {
+                Err(format!("{value} must be >= 0 and below 1e6"))
+            }
+        }
     };
     let v = crate::error::short_number(value);
     if !value.is_finite() {
@@ -176,7 +182,10 @@ fn attribute(key: &str, name: &str, named: bool) -> Result<String> {
         });
     }
     if named && name.is_empty() {
-        return Err(LinkageError::DesignFile { key: key.into(), message: "an MJCF joint's name cannot be empty".into() });
+        return Err(LinkageError::DesignFile {
+            key: key.into(),
+            message: "an MJCF joint's name cannot be empty".into(),
+        });
     }
     Ok(xml_text(name))
 }
@@ -221,6 +230,23 @@ fn hinge_ranges(axes: &[Vector3<f64>; 2], d: &Vector3<f64>, h: &Vector3<f64>, li
     [r1, Some(r2)]
 }
 
+/// A servo's travel as its exported hinge's `range` (and its actuator's `ctrlrange`): the firmware range
+/// `[lo, hi]` (radians) in qpos, `(firmware - servo_zero) * servo_sign`, ordered, and moved by whole turns
+/// so that its middle is within half a turn of `neutral` (the hinge's `ref`, where the model starts).
+/// `None` without a range or for a full turn (no limit).
+pub fn servo_qpos_range(options: &ChainOptions, neutral: f64) -> Option<[f64; 2]> {
+    use std::f64::consts::TAU;
+    let [lo, hi] = options.servo_range?;
+    if !(hi - lo < TAU) {
+        return None;
+    }
+    let q = |f: f64| (f - options.servo_zero) * options.servo_sign;
+    let (a, b) = (q(lo), q(hi));
+    let (a, b) = if a <= b { (a, b) } else { (b, a) };
+    let turns = ((neutral - 0.5 * (a + b)) / TAU).round();
+    Some([a + turns * TAU, b + turns * TAU])
+}
+
 impl Linkage {
     /// The linkage as a self-contained MJCF document (see the module's documentation), named `name`.
     ///
@@ -238,19 +264,21 @@ impl Linkage {
         let spec = self.spec();
         let o = &spec.joint.offset;
         let model_name = attribute("name", name, false)?;
-        let angle_names = [attribute("joint.names[0]", &spec.names[0], true)?, attribute("joint.names[1]", &spec.names[1], true)?];
-        let servo_names = ["servo1".to_string(), "servo2".to_string()];
+        let angle_names =
+            [attribute("joint.names[0]", &spec.names[0], true)?, attribute("joint.names[1]", &spec.names[1], true)?];
+        let servo_names = [
+            attribute("chain[1].servo_name", &spec.servo_names[0], true)?,
+            attribute("chain[2].servo_name", &spec.servo_names[1], true)?,
+        ];
         let rod_joint_names = |k: usize| match options.rod_joints {
             RodJoints::Ball => vec![format!("rod{k}_ball")],
             RodJoints::Hinges => vec![format!("rod{k}_u1"), format!("rod{k}_u2")],
         };
         // Every joint's name with what gives it (a design's key, or the element the exporter names).
-        let mut joints: Vec<(String, String)> = vec![
-            (spec.names[0].clone(), "joint.names[0]".into()),
-            (spec.names[1].clone(), "joint.names[1]".into()),
-        ];
+        let mut joints: Vec<(String, String)> =
+            vec![(spec.names[0].clone(), "joint.names[0]".into()), (spec.names[1].clone(), "joint.names[1]".into())];
         for k in 1..=2 {
-            joints.push((servo_names[k - 1].clone(), format!("servo {k}'s hinge")));
+            joints.push((spec.servo_names[k - 1].clone(), format!("chain[{k}].servo_name")));
             for n in rod_joint_names(k) {
                 joints.push((n, format!("rod {k}'s crank-side joint")));
             }
@@ -290,7 +318,9 @@ impl Linkage {
                 format!(" range=\"{} {}\"", a.min, a.value(a.len - 1))
             })
         };
-        let _ = writeln!(w, "      <body name=\"cross\">");
+        // The first hinge through `axis1_point`, the second (on the foot) through `offset`.
+        let a1 = &spec.joint.axis1_point;
+        let _ = writeln!(w, "      <body name=\"cross\" pos=\"{}\">", m(a1));
         let _ = writeln!(
             w,
             "        <joint name=\"{}\" type=\"hinge\" axis=\"{}\"{}/>",
@@ -299,7 +329,7 @@ impl Linkage {
             range(0)
         );
         let _ = writeln!(w, "        <geom name=\"cross\" type=\"sphere\" size=\"{r}\" mass=\"0.001\"/>");
-        let _ = writeln!(w, "        <body name=\"foot\" pos=\"{}\">", m(o));
+        let _ = writeln!(w, "        <body name=\"foot\" pos=\"{}\">", m(&(o - a1)));
         let _ = writeln!(
             w,
             "          <joint name=\"{}\" type=\"hinge\" axis=\"{}\"{}/>",
@@ -322,6 +352,7 @@ impl Linkage {
         let _ = writeln!(w, "      </body>");
         let alpha0 = self.neutral_servo_angles();
         let limits = self.joint_limits(settings.map_or(f64::INFINITY, |s| s.joint_limit));
+        let servo_ranges = [0, 1].map(|k| servo_qpos_range(&spec.options[k], [alpha0.alpha1, alpha0.alpha2][k]));
         let mut ends = Vec::new();
         for (k, c) in spec.chains.iter().enumerate() {
             let a0 = [alpha0.alpha1, alpha0.alpha2][k];
@@ -335,11 +366,12 @@ impl Linkage {
             let _ = writeln!(w, "      <body name=\"crank{i}\" pos=\"{}\">", m(&c.s));
             let _ = writeln!(
                 w,
-                "        <joint name=\"{}\" type=\"hinge\" axis=\"{}\" ref=\"{a0}\" damping=\"{}\" armature=\"{}\"/>",
+                "        <joint name=\"{}\" type=\"hinge\" axis=\"{}\" ref=\"{a0}\" damping=\"{}\" armature=\"{}\"{}/>",
                 servo_names[k],
                 unit(&n),
                 options.servo_damping,
-                options.servo_armature
+                options.servo_armature,
+                servo_ranges[k].map_or(String::new(), |[lo, hi]| format!(" range=\"{lo} {hi}\""))
             );
             let _ = writeln!(
                 w,
@@ -368,8 +400,10 @@ impl Linkage {
                     let d = rod / rod.norm();
                     let axes = hinge_axes(&n, &d);
                     // The housing at the neutral assembly, in the rod's sense (crank tip to foot joint).
-                    let housing = spec.options[k].crank_housing.map_or(d, |h| -rotate_about(&n, c0, s0, &h.normalize()));
-                    let ranges = if limit.is_finite() { hinge_ranges(&axes, &d, &housing, limit) } else { [None, None] };
+                    let housing =
+                        spec.options[k].crank_housing.map_or(d, |h| -rotate_about(&n, c0, s0, &h.normalize()));
+                    let ranges =
+                        if limit.is_finite() { hinge_ranges(&axes, &d, &housing, limit) } else { [None, None] };
                     for (j, (a, r)) in axes.iter().zip(ranges).enumerate() {
                         let range = r.map_or(String::new(), |[lo, hi]| format!(" range=\"{lo} {hi}\""));
                         let _ = writeln!(
@@ -403,8 +437,9 @@ impl Linkage {
         }
         let _ = writeln!(w, "  </equality>");
         let _ = writeln!(w, "  <actuator>");
-        for n in &servo_names {
-            let _ = writeln!(w, "    <position name=\"{n}\" joint=\"{n}\" kp=\"{}\"/>", options.servo_kp);
+        for (n, r) in servo_names.iter().zip(servo_ranges) {
+            let ctrl = r.map_or(String::new(), |[lo, hi]| format!(" ctrllimited=\"true\" ctrlrange=\"{lo} {hi}\""));
+            let _ = writeln!(w, "    <position name=\"{n}\" joint=\"{n}\" kp=\"{}\"{ctrl}/>", options.servo_kp);
         }
         let _ = writeln!(w, "  </actuator>");
         let _ = writeln!(w, "</mujoco>");
