@@ -229,9 +229,11 @@ impl PyLinkage {
     }
 
     /// The linkage as a MuJoCo model (MJCF text): a closed kinematic loop with the foot hinges named after
-    /// `names`, servo hinges and position actuators `servo1`, `servo2`, the foot body `foot` (docs/mujoco.md).
-    /// Metres and kg; the servo hinges' angles are the model's servo angles (firmware = sign * angle + zero).
-    /// `rod_joints`: `"ball"` (a ball joint at each crank tip) or `"hinges"` (a universal joint, for MJX).
+    /// `names`, servo hinges and position actuators named after the servos (`servo1`, `servo2` unless the
+    /// design names them), the foot body `foot` (docs/mujoco.md). Metres and kg; the servo hinges' angles are
+    /// the model's servo angles (firmware = sign * angle + zero), limited to the servos' travel.
+    /// `rod_joints`: `"ball"` (a ball joint at each crank tip) or `"hinges"` (a universal joint: two hinges
+    /// through the crank tip, for simulators such as MJX that handle ball joints in loops poorly).
     #[pyo3(signature = (name = None, *, crank_mass = 0.01, rod_mass = 0.01, foot_mass = 0.05, radius = 0.003, servo_kp = 200.0, timestep = 0.0005, rod_joints = "ball"),
         text_signature = "($self, name=None, *, crank_mass=0.01, rod_mass=0.01, foot_mass=0.05, radius=0.003, servo_kp=200.0, timestep=0.0005, rod_joints='ball')")]
     #[allow(clippy::too_many_arguments)]

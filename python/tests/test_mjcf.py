@@ -17,6 +17,7 @@ import linkage_rs as lr
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 DESIGNS = ["paper-2", "humanoid-example"]
+ROD_JOINTS = ["ball", "hinges"]
 N_POSES = 50
 SEED = 2026
 TA = np.array([0.3, -0.2])  # generalized torque applied on the two foot hinges, N m
@@ -55,9 +56,9 @@ def warnings_of(data: mujoco.MjData) -> dict[str, int]:
 class Model:
     """The exported model of one design, with the addresses the tests read."""
 
-    def __init__(self, linkage: lr.Linkage):
+    def __init__(self, linkage: lr.Linkage, rod_joints: str = "ball"):
         self.linkage = linkage
-        self.xml = linkage.to_mjcf()
+        self.xml = linkage.to_mjcf(rod_joints=rod_joints)
         self.m = mujoco.MjModel.from_xml_string(self.xml)
         self.d = mujoco.MjData(self.m)
         m = self.m
@@ -128,11 +129,13 @@ def sample_poses(linkage: lr.Linkage, n: int, seed: int) -> np.ndarray:
     return np.stack([ws.phi1[pick[:, 0]], ws.phi2[pick[:, 1]]], axis=1)
 
 
-@pytest.fixture(scope="module", params=DESIGNS)
+@pytest.fixture(scope="module", params=[(d, r) for d in DESIGNS for r in ROD_JOINTS], ids=lambda p: "-".join(p))
 def sim(request):
-    """One simulation per pose of one design: the poses, the commanded servo angles and what the model did."""
-    linkage = load(request.param)
-    model = Model(linkage)
+    """One simulation per pose of one design and rod-joint kind: the poses, the commanded servo angles and what
+    the model did."""
+    design, rod_joints = request.param
+    linkage = load(design)
+    model = Model(linkage, rod_joints)
     q = sample_poses(linkage, N_POSES, SEED)
     alpha_fw, ok = lr.ik(linkage, q)
     assert np.all(ok)
@@ -140,21 +143,26 @@ def sim(request):
     runs = [model.run(a) for a in alpha_model]
     res = {k: np.array([r[k] for r in runs]) for k in runs[0] if k != "warnings"}
     res["warnings"] = [r["warnings"] for r in runs]
-    return request.param, linkage, model, q, res
+    return "-".join(request.param), linkage, model, q, res
 
 
+@pytest.mark.parametrize("rod_joints", ROD_JOINTS)
 @pytest.mark.parametrize("name", DESIGNS)
-def test_loads_and_runs_without_warnings(name):
+def test_loads_and_runs_without_warnings(name, rod_joints):
     linkage = load(name)
-    model = Model(linkage)
+    model = Model(linkage, rod_joints)
     m, d = model.m, model.d
-    # 2 foot hinges + 2 servo hinges + 2 balls (4 + 4 qpos, 3 + 3 dofs); one actuator per servo; one connect per rod.
-    assert (m.nq, m.nv, m.nu, m.neq) == (12, 10, 2, 2)
-    for n in [*linkage.names, "servo1", "servo2", "rod1_ball", "rod2_ball"]:
+    # 2 foot hinges + 2 servo hinges + per rod a ball (4 qpos, 3 dofs) or two hinges; one actuator per servo; one
+    # connect per rod.
+    assert (m.nq, m.nv, m.nu, m.neq) == ((12, 10, 2, 2) if rod_joints == "ball" else (8, 8, 2, 2))
+    rod = ["rod1_ball", "rod2_ball"] if rod_joints == "ball" else ["rod1_u1", "rod1_u2", "rod2_u1", "rod2_u2"]
+    for n in [*linkage.names, "servo1", "servo2", *rod]:
         assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) != -1, n
     assert [m.jnt_type[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)] for n in linkage.names] == [mujoco.mjtJoint.mjJNT_HINGE] * 2
+    kind = mujoco.mjtJoint.mjJNT_BALL if rod_joints == "ball" else mujoco.mjtJoint.mjJNT_HINGE
+    for n in rod:
+        assert m.jnt_type[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)] == kind
     for k in (1, 2):
-        assert m.jnt_type[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"rod{k}_ball")] == mujoco.mjtJoint.mjJNT_BALL
         a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"servo{k}")
         assert a != -1
         assert m.actuator_trnid[a, 0] == model.servo_joints[k - 1]

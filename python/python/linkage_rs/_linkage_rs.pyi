@@ -71,9 +71,10 @@ class Linkage:
         timestep: float = 0.0005,
         rod_joints: Literal["ball", "hinges"] = "ball",
     ) -> str:
-        """The linkage as a MuJoCo model (MJCF): a closed loop; names in docs/mujoco.md.
+        """The linkage as a MuJoCo model (MJCF): a closed loop; names and the servo-angle mapping in docs/mujoco.md.
 
-        ``rod_joints``: a ball joint at each crank tip, or a universal joint of two hinges (for MJX)."""
+        ``rod_joints``: a ball joint at each crank tip, or a universal joint of two hinges through it (for MJX).
+        Masses at least 1e-6 kg, ``radius`` at least 1e-4 m."""
     def mirrored(self, normal: Any) -> Linkage:
         """The mirror image in the plane through the origin with this normal (left leg to right leg)."""
     @property

@@ -1,18 +1,20 @@
 //! Export a linkage to MuJoCo (MJCF) as a closed kinematic loop (docs/mujoco.md).
 //!
 //! The model, in metres and kilograms, is built at the neutral assembly:
-//! - a fixed `shank` body;
+//! - a fixed `shank` body, whose frame is the design's (the maker's frame, `axis1_point` anywhere);
 //! - the two-axis joint as two hinges: the first (named after the first foot angle) on an intermediate
-//!   body `cross` through the origin, the second on the `foot` body at the joint's offset;
-//! - per chain `k`, a body `crank{k}` on the hinge `servo{k}` along the servo axis, and a body `rod{k}` at
-//!   the crank tip on the ball joint `rod{k}_ball` or (see [`RodJoints`]) the hinges `rod{k}_u1`, `rod{k}_u2`;
-//! - an equality `connect` `close{k}` joining the rod's far end to the foot-side joint;
-//! - a position actuator `servo{k}` per servo.
+//!   body `cross` at `axis1_point`, the second on the `foot` body at the joint's offset;
+//! - per chain `k`, a body `crank{k}` at the servo axis point on the servo's hinge (named by the servo's
+//!   name, `servo{k}` by default) along the servo axis, and a body `rod{k}` at the crank tip on the ball
+//!   joint `rod{k}_ball` or (see [`RodJoints`]) the hinges `rod{k}_u1`, `rod{k}_u2`;
+//! - an equality `connect` `close{k}` joining the rod's far end (anchor in `rod{k}`) to the foot-side joint;
+//! - a position actuator per servo, named as its hinge, `ctrlrange` its travel.
 //!
-//! Names are a contract: scripts outside the project rely on them. A servo hinge's angle is the model's
-//! servo angle: zero where the crank tip is at the design file's `crank_tip`. Its `ref` is the neutral
-//! servo angle, so the model's initial configuration is assembled. The firmware angle is
-//! `servo_sign * qpos + servo_zero`.
+//! Names and this structure are a contract: scripts outside the project, and an importer, rely on them
+//! (the servo is the one hinge between shank and rod, the crank tip is the rod body's origin). A servo
+//! hinge's angle is the model's servo angle: zero where the crank tip is at the design file's `crank_tip`.
+//! Its `ref` is the neutral servo angle, so the model's initial configuration is assembled. The firmware
+//! angle is `servo_sign * qpos + servo_zero` ([`servo_qpos_range`] maps the travel).
 
 use std::fmt::Write;
 use std::str::FromStr;
@@ -99,8 +101,9 @@ impl Default for MjcfOptions {
     }
 }
 
-/// The least mass of a crank, a rod or the foot, kg: the least at which MuJoCo loads the model (body
-/// inertias above its minimum) and the engine checks of docs/mujoco.md hold.
+/// The least mass of a crank, a rod or the foot, kg. With every mass and the radius at their least
+/// together, MuJoCo still loads and steps the model (a tenth of it does not: "mass and inertia of moving
+/// bodies must be larger than mjMINVAL"); python/tests/test_mjcf.py checks both.
 pub const LEAST_MASS: f64 = 1e-6;
 /// The least capsule radius, m (see [`LEAST_MASS`]).
 pub const LEAST_RADIUS: f64 = 1e-4;
@@ -108,32 +111,33 @@ pub const LEAST_RADIUS: f64 = 1e-4;
 const MOST: f64 = 1e6;
 
 /// Whether `value` is allowed for the option named `option` (a field of [`MjcfOptions`], as Python's
-/// keyword spells it): `Err` says what it must be, for the caller to prefix with its own name of the
-/// option (a CLI flag, a keyword).
+/// keyword spells it): the masses at least [`LEAST_MASS`], the radius at least [`LEAST_RADIUS`], the
+/// stiffness and the time step above 0, the others at least 0, all finite and below 1e6. `Err` says what
+/// the value must be, for the caller to prefix with its own name of the option (a CLI flag, a keyword).
 pub fn check_option(option: &str, value: f64) -> std::result::Result<(), String> {
-    let (least, unit) = match option {
-        "crank_mass" | "rod_mass" | "foot_mass" => (Some(LEAST_MASS), " kg"),
-        "radius" => (Some(LEAST_RADIUS), " m"),
-        "servo_kp" | "timestep" => (None, ""),
-        _ => {
-            return if (0.0..MOST).contains(&value) {
-                Ok(())
-            } else {
-                Err(format!("{value} must be >= 0 and below 1e6"))
-            }
-        }
-    };
-    let v = crate::error::short_number(value);
+    use crate::error::short_number;
+    let v = short_number(value);
     if !value.is_finite() {
         return Err(format!("{v} is not finite"));
     }
-    match least {
-        Some(least) if !(value >= least) => Err(format!(
-            "{v}{unit} is below {}{unit}, the least with which MuJoCo loads and simulates the model",
-            crate::error::short_number(least)
-        )),
-        None if !(value > 0.0) => Err(format!("{v} must be > 0")),
-        _ if !(value < MOST) => Err(format!("{v} must be below 1e6")),
+    if !(value < MOST) {
+        return Err(format!("{v} must be below 1e6"));
+    }
+    let least = |least: f64, unit: &str| {
+        if value >= least {
+            Ok(())
+        } else {
+            Err(format!(
+                "{v}{unit} is below {}{unit}, the least with which MuJoCo loads the model",
+                short_number(least)
+            ))
+        }
+    };
+    match option {
+        "crank_mass" | "rod_mass" | "foot_mass" => least(LEAST_MASS, " kg"),
+        "radius" => least(LEAST_RADIUS, " m"),
+        "servo_kp" | "timestep" if !(value > 0.0) => Err(format!("{v} must be > 0")),
+        _ if !(value >= 0.0) => Err(format!("{v} must be >= 0")),
         _ => Ok(()),
     }
 }
@@ -159,7 +163,7 @@ impl MjcfOptions {
 
 /// A vector in metres (from mm), shortest round-trip digits.
 fn m(v: &Vector3<f64>) -> String {
-    format!("{} {} {}", v.x * 1e-3, v.y * 1e-3, v.z * 1e-3)
+    format!("{} {} {}", v.x / 1000.0, v.y / 1000.0, v.z / 1000.0)
 }
 
 fn unit(v: &Vector3<f64>) -> String {
