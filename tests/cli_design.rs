@@ -183,6 +183,31 @@ fn export_mjcf_writes_a_model() {
     let text = std::fs::read_to_string(&file).unwrap();
     assert!(text.contains("name=\"pitch\"") && text.contains("name=\"roll\"") && text.ends_with("</mujoco>\n"));
     assert_eq!(linkage(&["export", "mjcf", "--design", "paper-2", "--crank-mass", "-1"]).status.code(), Some(2));
+    // Below what MuJoCo loads: a usage error naming the flag and the least value.
+    for (flag, value, least) in [("--radius", "1e-5", "0.0001 m"), ("--rod-mass", "1e-12", "1e-6 kg")] {
+        let out = linkage(&["export", "mjcf", "--design", "paper-2", flag, value]);
+        assert_eq!(out.status.code(), Some(2), "{flag} {value}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(flag) && err.contains(least), "{flag} {value}: {err}");
+    }
+    // The rods' crank-side joints: a ball (default) or two hinges.
+    let hinges = linkage(&["export", "mjcf", "--design", "paper-2", "--rod-joints", "hinges"]);
+    assert!(hinges.status.success(), "{}", String::from_utf8_lossy(&hinges.stderr));
+    let text = String::from_utf8_lossy(&hinges.stdout);
+    assert!(text.contains("name=\"rod1_u1\"") && text.contains("name=\"rod2_u2\"") && !text.contains("ball"));
+    assert!(xml.contains("name=\"rod1_ball\"") && !xml.contains("rod1_u1"));
+    // A name XML cannot hold (a NUL, from the file's `name`): refused, naming the key.
+    let nul = scratch("nul-name.toml");
+    let text = std::fs::read_to_string(design("paper-2.toml")).unwrap();
+    let text = text.lines().filter(|l| !l.starts_with("name =")).collect::<Vec<_>>().join("\n");
+    std::fs::write(&nul, format!("name = \"a\\u0000b\"\n{text}\n")).unwrap();
+    let out = linkage(&["export", "mjcf", "--linkage", nul.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("name") && err.contains("\\0"), "{err}");
+    let bad = linkage(&["export", "mjcf", "--design", "paper-2", "--rod-joints", "universal"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--rod-joints"));
     let dir = scratch("no-such-dir");
     let target = dir.join("ankle.xml");
     let bad = linkage(&["export", "mjcf", "--design", "paper-2", "--out", target.to_str().unwrap()]);

@@ -8,6 +8,7 @@ One simulation per design and pose is shared by the tests (module-scoped fixture
 from __future__ import annotations
 
 import pathlib
+import re
 
 import mujoco
 import numpy as np
@@ -271,3 +272,359 @@ def test_name_and_defaults():
     assert linkage.to_mjcf() == linkage.to_mjcf(
         crank_mass=0.01, rod_mass=0.01, foot_mass=0.05, radius=0.003, servo_kp=200.0, timestep=0.0005
     )
+
+
+# --- Exact closure and Jacobians through MuJoCo's kinematics, on the paper's, the humanoid and a maker's frame ---
+
+MAKER_SHIFT = np.array([31.0, -7.0, 412.0])  # mm: the joint far from the maker's origin
+
+
+def rotation(axis, deg: float) -> np.ndarray:
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    k = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    t = np.radians(deg)
+    return np.eye(3) + np.sin(t) * k + (1 - np.cos(t)) * k @ k
+
+
+MAKER_ROT = rotation([0.3, -0.5, 1.0], 35.0) @ rotation([1, 0, 0], -12.0)
+
+
+def maker_linkage() -> lr.Linkage:
+    """The humanoid example in a robot maker's frame: turned and moved so that no axis passes through the origin
+    (`axis1_point`), with named servos, firmware zeros and signs, and servo travel that cuts the workspace."""
+    d = load("humanoid-example").to_dict()
+    point = lambda v: (MAKER_ROT @ np.asarray(v, float) + MAKER_SHIFT).tolist()  # noqa: E731
+    vector = lambda v: (MAKER_ROT @ np.asarray(v, float)).tolist()  # noqa: E731
+    j = d["joint"]
+    j["axis1"], j["axis2"], j["offset"] = vector(j["axis1"]), vector(j["axis2"]), point(j["offset"])
+    j["axis1_point"] = MAKER_SHIFT.tolist()
+    for c in d["chain"]:
+        c["axis_point"], c["axis"] = point(c["axis_point"]), vector(c["axis"])
+        c["crank_tip"], c["foot_joint"] = point(c["crank_tip"]), point(c["foot_joint"])
+    for c in d["limits"]["chain"]:
+        c["foot_housing"] = vector(c["foot_housing"])
+    c1, c2 = d["chain"]
+    c1.update(servo_name="left_ankle_motor", servo_zero_deg=90.0, servo_sign=1.0, servo_range_deg=[55.0, 200.0])
+    c2.update(servo_name="right_ankle_motor", servo_zero_deg=-30.0, servo_sign=-1.0, servo_range_deg=[-60.0, 30.0])
+    d["name"] = "maker's frame"
+    return lr.Linkage.from_dict(d)
+
+
+CLOSURE_DESIGNS = ["paper-2", "humanoid-example", "maker"]
+
+
+def linkage_of(name: str) -> lr.Linkage:
+    return maker_linkage() if name == "maker" else load(name)
+
+
+def servo_info(linkage: lr.Linkage):
+    """Per chain: (name, sign, zero rad, range rad or None) from the design file."""
+    chains = linkage.to_dict()["chain"]
+    out = []
+    for k, c in enumerate(chains):
+        r = c.get("servo_range_deg")
+        out.append(
+            (
+                c.get("servo_name", f"servo{k + 1}"),
+                float(c.get("servo_sign", 1.0)),
+                np.radians(float(c.get("servo_zero_deg", 0.0))),
+                None if r is None else np.radians(r),
+            )
+        )
+    return out
+
+
+class Kinematic:
+    """The exported model posed by hand: foot hinges and servo hinges set, the rods' joints turned to point at the
+    foot joints. Only MuJoCo's forward kinematics then say whether the loop closes."""
+
+    def __init__(self, linkage: lr.Linkage, rod_joints: str):
+        self.linkage, self.rod_joints = linkage, rod_joints
+        self.m = mujoco.MjModel.from_xml_string(linkage.to_mjcf(rod_joints=rod_joints))
+        self.d = mujoco.MjData(self.m)
+        m = self.m
+        self.jid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)  # noqa: E731
+        self.info = servo_info(linkage)
+        self.foot = [self.jid(n) for n in linkage.names]
+        self.servo = [self.jid(i[0]) for i in self.info]
+        assert -1 not in self.foot + self.servo
+
+    def eq_residual(self) -> np.ndarray:
+        """MuJoCo's equality-constraint residual (the connects' position errors), after mj_forward, per connect, m."""
+        d = self.d
+        rows = d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+        pos = d.efc_pos[: d.nefc][rows]
+        assert pos.size == 6
+        return np.linalg.norm(pos.reshape(2, 3), axis=1)
+
+    def pose(self, q: np.ndarray, alpha_model: np.ndarray) -> None:
+        m, d = self.m, self.d
+        qpos = m.qpos0.copy()
+        for j, v in zip(self.foot, q):
+            qpos[m.jnt_qposadr[j]] = v
+        for j, a in zip(self.servo, alpha_model):
+            ref = m.qpos0[m.jnt_qposadr[j]]
+            qpos[m.jnt_qposadr[j]] = a + 2 * np.pi * np.round((ref - a) / (2 * np.pi))  # the hinge's turn
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        for k in (1, 2):
+            rod = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"rod{k}")
+            crank = m.body_parentid[rod]
+            assert not m.body_quat[rod].any() or np.allclose(m.body_quat[rod], [1, 0, 0, 0])
+            u = d.site(f"foot_joint{k}").xpos - d.xpos[rod]
+            u = d.xmat[crank].reshape(3, 3).T @ (u / np.linalg.norm(u))  # in the crank's frame
+            d0 = m.site_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"rod{k}_end")]
+            d0 = d0 / np.linalg.norm(d0)
+            if self.rod_joints == "ball":
+                axis = np.cross(d0, u)
+                angle = np.arctan2(np.linalg.norm(axis), d0 @ u)
+                quat = np.r_[np.cos(angle / 2), np.sin(angle / 2) * axis / max(np.linalg.norm(axis), 1e-300)]
+                qpos[m.jnt_qposadr[self.jid(f"rod{k}_ball")] :][:4] = quat
+            else:
+                a1, a2 = (m.jnt_axis[self.jid(f"rod{k}_u{i}")] for i in (1, 2))
+                # A universal joint across the rod: axes perpendicular to each other and to the neutral rod.
+                np.testing.assert_allclose([a1 @ a2, a1 @ d0, a2 @ d0], 0.0, atol=1e-15)
+                np.testing.assert_allclose(np.cross(d0, a1), a2, atol=1e-15)
+                # R(a1, t1) R(a2, t2) d0 = cos t2 (cos t1 d0 - sin t1 a2) + sin t2 a1
+                t2 = np.arcsin(np.clip(u @ a1, -1, 1))
+                t1 = np.arctan2(-(u @ a2), u @ d0)
+                qpos[m.jnt_qposadr[self.jid(f"rod{k}_u1")]] = t1
+                qpos[m.jnt_qposadr[self.jid(f"rod{k}_u2")]] = t2
+        d.qpos[:] = qpos
+        mujoco.mj_forward(m, d)
+
+    def fd_jacobian(self, h: float = 1e-6) -> np.ndarray:
+        """d(foot angles)/d(model servo angles) of the closed loop, from MuJoCo's connect residuals by central
+        finite differences over every dof (mj_integratePos), then solving the constraint for the other dofs."""
+        m, d = self.m, self.d
+        q0 = d.qpos.copy()
+        jc = np.zeros((6, m.nv))
+        for i in range(m.nv):
+            r = []
+            for s in (h, -h):
+                v = np.zeros(m.nv)
+                v[i] = s
+                q = q0.copy()
+                mujoco.mj_integratePos(m, q, v, 1.0)
+                d.qpos[:] = q
+                mujoco.mj_forward(m, d)
+                rows = d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+                r.append(d.efc_pos[: d.nefc][rows].copy())
+            jc[:, i] = (r[0] - r[1]) / (2 * h)
+        d.qpos[:] = q0
+        mujoco.mj_forward(m, d)
+        servo = [m.jnt_dofadr[j] for j in self.servo]
+        foot = [m.jnt_dofadr[j] for j in self.foot]
+        other = [i for i in range(m.nv) if i not in servo]
+        # Jc_other dx = -Jc_servo dalpha; the balls' spin about the rod is free (least squares picks none of it).
+        x = np.linalg.lstsq(jc[:, other], -jc[:, servo], rcond=None)[0]
+        return x[[other.index(f) for f in foot]]
+
+
+def closure_poses(linkage: lr.Linkage, n: int) -> np.ndarray:
+    ws = lr.evaluate_workspace(linkage)
+    idx = np.argwhere(np.array(ws.valid, dtype=bool))
+    pick = idx[np.random.default_rng(SEED).choice(len(idx), n, replace=False)]
+    return np.stack([ws.phi1[pick[:, 0]], ws.phi2[pick[:, 1]]], axis=1)
+
+
+@pytest.mark.parametrize("rod_joints", ROD_JOINTS)
+@pytest.mark.parametrize("name", CLOSURE_DESIGNS)
+def test_closed_at_qpos0_and_at_ik_poses(name, rod_joints):
+    """The exported loop is closed, to MuJoCo's own residual, at qpos0 and wherever our IK puts the servos."""
+    linkage = linkage_of(name)
+    k = Kinematic(linkage, rod_joints)
+    mujoco.mj_forward(k.m, k.d)
+    at0 = k.eq_residual().max()
+    q = closure_poses(linkage, 40)
+    alpha_fw, ok = lr.ik(linkage, q)
+    assert np.all(ok)
+    sign = np.array([i[1] for i in k.info])
+    zero = np.array([i[2] for i in k.info])
+    worst = 0.0
+    for qi, a in zip(q, (alpha_fw - zero) * sign):
+        k.pose(qi, a)
+        np.testing.assert_allclose(k.d.qpos[k.m.jnt_qposadr[k.foot]], qi, atol=0)
+        worst = max(worst, k.eq_residual().max())
+    print(f"\n{name}-{rod_joints}: connect residual at qpos0 {at0:.3g} m, over {len(q)} IK poses max {worst:.3g} m")
+    assert at0 < 1e-9
+    assert worst < 1e-9
+    # Not a test that cannot fail: a servo angle one millidegree off opens the loop by far more than 1e-9 m.
+    k.pose(q[0], (alpha_fw[0] - zero) * sign + np.radians([1e-3, 0.0]))
+    assert k.eq_residual().max() > 1e-7
+
+
+@pytest.mark.parametrize("rod_joints", ROD_JOINTS)
+@pytest.mark.parametrize("name", CLOSURE_DESIGNS)
+def test_jacobian_against_mujoco_finite_differences(name, rod_joints):
+    linkage = linkage_of(name)
+    k = Kinematic(linkage, rod_joints)
+    q = closure_poses(linkage, 8)
+    alpha_fw, _ = lr.ik(linkage, q)
+    sign = np.array([i[1] for i in k.info])
+    zero = np.array([i[2] for i in k.info])
+    jac = np.asarray(lr.jacobian(linkage, q)) * sign[None, None, :]  # per model angle
+    worst = 0.0
+    for i, (qi, a) in enumerate(zip(q, (alpha_fw - zero) * sign)):
+        k.pose(qi, a)
+        fd = k.fd_jacobian()
+        worst = max(worst, np.abs(fd - jac[i]).max() / np.abs(jac[i]).max())
+    print(f"\n{name}-{rod_joints}: Jacobian vs MuJoCo finite differences, max relative error {worst:.3g}")
+    assert worst < 1e-7
+
+
+def test_maker_frame_is_exported_as_given():
+    """The shank frame is the maker's: the first hinge passes through axis1_point, the foot hinge through offset."""
+    linkage = maker_linkage()
+    d = linkage.to_dict()
+    m = mujoco.MjModel.from_xml_string(linkage.to_mjcf())
+    data = mujoco.MjData(m)
+    mujoco.mj_forward(m, data)
+    j = d["joint"]
+    for n, point, axis in zip(linkage.names, (j["axis1_point"], j["offset"]), (j["axis1"], j["axis2"])):
+        jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)
+        np.testing.assert_allclose(data.xanchor[jid], np.array(point) * 1e-3, atol=1e-15)
+        np.testing.assert_allclose(data.xaxis[jid], np.array(axis) / np.linalg.norm(axis), atol=1e-15)
+    for c, k in zip(d["chain"], (1, 2)):
+        np.testing.assert_allclose(data.site(f"foot_joint{k}").xpos, np.array(c["foot_joint"]) * 1e-3, atol=1e-15)
+    assert np.linalg.norm(MAKER_SHIFT) > 100
+
+
+def test_servo_names_and_travel():
+    """Servo hinges and actuators carry the servos' names; the travel (firmware) is the hinge's range and the
+    actuator's ctrlrange in qpos: qpos = (firmware - zero) * sign, and the library and the range agree on which
+    poses are beyond a servo."""
+    linkage = maker_linkage()
+    m = mujoco.MjModel.from_xml_string(linkage.to_mjcf())
+    info = servo_info(linkage)
+    assert [i[0] for i in info] == ["left_ankle_motor", "right_ankle_motor"]
+    for k, (name, sign, zero, travel) in enumerate(info):
+        j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+        a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+        assert j != -1 and a != -1
+        assert m.actuator_trnid[a, 0] == j
+        assert m.jnt_limited[j] and m.actuator_ctrllimited[a]
+        np.testing.assert_array_equal(m.actuator_ctrlrange[a], m.jnt_range[j])
+        # The ends in firmware are the travel's ends.
+        np.testing.assert_allclose(np.sort(sign * m.jnt_range[j] + zero), travel, atol=1e-14)
+        assert m.jnt_range[j][0] <= m.qpos0[m.jnt_qposadr[j]] <= m.jnt_range[j][1]
+    for n in ("servo1", "servo2"):
+        assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) == -1
+    # Every reachable pose: beyond a servo (the library) exactly when the hinge angle is outside its range.
+    ws = lr.evaluate_workspace(linkage)
+    real = np.array(ws.real, dtype=bool)
+    beyond = np.array(ws.beyond_servo, dtype=bool)
+    assert 0 < beyond.sum() < real.sum()
+    idx = np.argwhere(real)
+    q = np.stack([ws.phi1[idx[:, 0]], ws.phi2[idx[:, 1]]], axis=1)
+    alpha_fw, ok = lr.ik(linkage, q)
+    outside = np.zeros(len(q), dtype=bool)
+    for k, (name, sign, zero, _) in enumerate(info):
+        j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+        ref = m.qpos0[m.jnt_qposadr[j]]
+        a = (alpha_fw[:, k] - zero) * sign
+        a = a + 2 * np.pi * np.round((ref - a) / (2 * np.pi))
+        lo, hi = m.jnt_range[j]
+        outside |= (a < lo - 1e-9) | (a > hi + 1e-9)
+    # The library widens the travel by its joint-limit tolerance; poses that close to an end may differ.
+    assert np.array_equal(outside, beyond[idx[:, 0], idx[:, 1]])
+    # Without a travel, no range.
+    m2 = mujoco.MjModel.from_xml_string(load("humanoid-example").to_mjcf())
+    for n in ("servo1", "servo2"):
+        assert not m2.jnt_limited[mujoco.mj_name2id(m2, mujoco.mjtObj.mjOBJ_JOINT, n)]
+    assert not m2.actuator_ctrllimited.any()
+
+
+def with_names(linkage: lr.Linkage, names=None, servo_names=None, name=None) -> lr.Linkage:
+    d = linkage.to_dict()
+    if names is not None:
+        d["joint"]["names"] = names
+    if servo_names is not None:
+        for c, n in zip(d["chain"], servo_names):
+            c["servo_name"] = n
+    if name is not None:
+        d["name"] = name
+    return lr.Linkage.from_dict(d)
+
+
+@pytest.mark.parametrize(
+    "rod_joints, names, servo_names, key, other_loads",
+    [
+        ("ball", ["servo1", "roll"], None, "joint.names[0]", False),
+        ("ball", ["pitch", "rod2_ball"], None, "joint.names[1]", True),
+        ("ball", None, ["rod1_ball", "m2"], "chain[1].servo_name", True),
+        ("hinges", ["pitch", "rod1_u2"], None, "joint.names[1]", True),
+        ("hinges", None, ["m1", "rod2_u1"], "chain[2].servo_name", True),
+        ("ball", ["pitch", "roll"], ["roll", "m2"], "joint.names[1]", False),
+    ],
+)
+def test_name_clashes_are_refused(rod_joints, names, servo_names, key, other_loads):
+    """MuJoCo refuses a repeated joint name; the export refuses it first, naming the design's key. A name that
+    clashes only with the other kind's generated names exports and loads."""
+    linkage = with_names(load("humanoid-example"), names, servo_names)
+    with pytest.raises(lr.LinkageError, match=re.escape(key) + ".*distinct"):
+        linkage.to_mjcf(rod_joints=rod_joints)
+    other = "hinges" if rod_joints == "ball" else "ball"
+    if other_loads:
+        assert mujoco.MjModel.from_xml_string(linkage.to_mjcf(rod_joints=other)) is not None
+    else:
+        with pytest.raises(lr.LinkageError, match=re.escape(key)):
+            linkage.to_mjcf(rod_joints=other)
+
+
+@pytest.mark.parametrize("bad", ["a\u0000b", "tab\there", "line\nbreak", "del\u007f", "\ufffe"])
+def test_names_xml_cannot_hold_are_refused(bad):
+    linkage = load("humanoid-example")
+    with pytest.raises(lr.LinkageError, match="name"):
+        linkage.to_mjcf(bad)
+    with pytest.raises(lr.LinkageError):
+        # Through the design file, or through the export: either refuses, naming the key.
+        with_names(linkage, servo_names=[bad, "m2"]).to_mjcf()
+
+
+def test_names_with_markup_characters_are_escaped():
+    name = 'a "quoted" <ankle> & more \u00e9\u4e2d'
+    linkage = with_names(load("humanoid-example"), names=['pi<t>ch', 'r"o&ll'], servo_names=["m<1>", "m&2"])
+    m = mujoco.MjModel.from_xml_string(linkage.to_mjcf(name))
+    assert mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, 0) is not None
+    for n in ['pi<t>ch', 'r"o&ll', "m<1>", "m&2"]:
+        assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) != -1, n
+    for n in ["m<1>", "m&2"]:
+        assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, n) != -1, n
+
+
+@pytest.mark.parametrize("rod_joints", ROD_JOINTS)
+def test_least_masses_and_radius_load_and_step(rod_joints):
+    """Every mass and the radius at their least together: MuJoCo loads the model and steps it, closed."""
+    linkage = load("humanoid-example")
+    least = dict(crank_mass=1e-6, rod_mass=1e-6, foot_mass=1e-6, radius=1e-4)
+    m = mujoco.MjModel.from_xml_string(linkage.to_mjcf(rod_joints=rod_joints, **least))
+    d = mujoco.MjData(m)
+    d.ctrl[:] = m.qpos0[[m.jnt_qposadr[m.actuator_trnid[a, 0]] for a in range(m.nu)]]
+    mujoco.mj_step(m, d, nstep=400)
+    assert warnings_of(d) == {}
+    assert np.all(np.isfinite(d.qpos))
+    # A tenth of the least mass (with the least radius) is what MuJoCo refuses: the bound is not arbitrary.
+    xml, n = re.subn(
+        r'(name="(?:crank|rod|foot)\d" type="capsule" fromto="[^"]*" mass=")([^"]+)"',
+        lambda g: f'{g[1]}{float(g[2]) / 10}"',
+        linkage.to_mjcf(rod_joints=rod_joints, **least),
+    )
+    assert n == 6
+    with pytest.raises(ValueError, match="mjMINVAL"):
+        mujoco.MjModel.from_xml_string(xml)
+
+
+@pytest.mark.parametrize(
+    "kwargs, says",
+    [
+        ({"radius": 1e-5}, "radius: 1e-5 m is below 0.0001 m, the least with which MuJoCo loads"),
+        ({"crank_mass": 1e-12}, "crank_mass: 1e-12 kg is below 1e-6 kg"),
+        ({"rod_mass": 9.9e-7}, "rod_mass"),
+        ({"foot_mass": 1e-12}, "foot_mass"),
+        ({"rod_joints": "universal"}, "rod_joints"),
+    ],
+)
+def test_options_below_what_loads_are_refused(kwargs, says):
+    with pytest.raises(lr.LinkageError, match=says):
+        load("paper-2").to_mjcf(**kwargs)

@@ -161,14 +161,31 @@ impl MjcfOptions {
     }
 }
 
-/// A vector in metres (from mm), shortest round-trip digits.
+/// A number as MJCF text: the shortest digits that read back the same, in exponent form when tiny or huge.
+struct N(f64);
+
+impl std::fmt::Display for N {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&crate::error::short_number(self.0))
+    }
+}
+
+fn vector(v: &Vector3<f64>) -> String {
+    format!("{} {} {}", N(v.x), N(v.y), N(v.z))
+}
+
+/// A vector in metres (from mm).
 fn m(v: &Vector3<f64>) -> String {
-    format!("{} {} {}", v.x / 1000.0, v.y / 1000.0, v.z / 1000.0)
+    vector(&(v / 1000.0))
 }
 
 fn unit(v: &Vector3<f64>) -> String {
-    let u = v / v.norm();
-    format!("{} {} {}", u.x, u.y, u.z)
+    vector(&(v / v.norm()))
+}
+
+/// ` range="lo hi"`, or nothing.
+fn range_attribute(name: &str, r: Option<[f64; 2]>) -> String {
+    r.map_or(String::new(), |[lo, hi]| format!(" {name}=\"{} {}\"", N(lo), N(hi)))
 }
 
 /// Text safe inside an XML attribute.
@@ -319,7 +336,7 @@ impl Linkage {
         let range = |k: usize| {
             settings.map_or(String::new(), |s| {
                 let a = if k == 0 { &s.grid.phi1 } else { &s.grid.phi2 };
-                format!(" range=\"{} {}\"", a.min, a.value(a.len - 1))
+                range_attribute("range", Some([a.min, a.value(a.len - 1)]))
             })
         };
         // The first hinge through `axis1_point`, the second (on the foot) through `offset`.
@@ -370,12 +387,13 @@ impl Linkage {
             let _ = writeln!(w, "      <body name=\"crank{i}\" pos=\"{}\">", m(&c.s));
             let _ = writeln!(
                 w,
-                "        <joint name=\"{}\" type=\"hinge\" axis=\"{}\" ref=\"{a0}\" damping=\"{}\" armature=\"{}\"{}/>",
+                "        <joint name=\"{}\" type=\"hinge\" axis=\"{}\" ref=\"{}\" damping=\"{}\" armature=\"{}\"{}/>",
                 servo_names[k],
                 unit(&n),
+                N(a0),
                 options.servo_damping,
                 options.servo_armature,
-                servo_ranges[k].map_or(String::new(), |[lo, hi]| format!(" range=\"{lo} {hi}\""))
+                range_attribute("range", servo_ranges[k])
             );
             let _ = writeln!(
                 w,
@@ -391,7 +409,7 @@ impl Linkage {
                     // A ball range only where the housing is the ball's reference (the neutral rod) and the joint's
                     // travel is limited (its own, else the settings').
                     let ball_range = if spec.options[k].crank_housing.is_none() && limit.is_finite() {
-                        format!(" range=\"0 {limit}\"")
+                        format!(" range=\"0 {}\"", N(limit))
                     } else {
                         String::new()
                     };
@@ -409,14 +427,12 @@ impl Linkage {
                     let ranges =
                         if limit.is_finite() { hinge_ranges(&axes, &d, &housing, limit) } else { [None, None] };
                     for (j, (a, r)) in axes.iter().zip(ranges).enumerate() {
-                        let range = r.map_or(String::new(), |[lo, hi]| format!(" range=\"{lo} {hi}\""));
+                        let range = range_attribute("range", r);
                         let _ = writeln!(
                             w,
-                            "          <joint name=\"rod{i}_u{}\" type=\"hinge\" axis=\"{} {} {}\" damping=\"{rod_damping}\" armature=\"0\"{range}/>",
+                            "          <joint name=\"rod{i}_u{}\" type=\"hinge\" axis=\"{}\" damping=\"{rod_damping}\" armature=\"0\"{range}/>",
                             j + 1,
-                            a.x,
-                            a.y,
-                            a.z
+                            vector(a)
                         );
                     }
                 }
@@ -442,7 +458,8 @@ impl Linkage {
         let _ = writeln!(w, "  </equality>");
         let _ = writeln!(w, "  <actuator>");
         for (n, r) in servo_names.iter().zip(servo_ranges) {
-            let ctrl = r.map_or(String::new(), |[lo, hi]| format!(" ctrllimited=\"true\" ctrlrange=\"{lo} {hi}\""));
+            let ctrl = if r.is_some() { " ctrllimited=\"true\"" } else { "" };
+            let ctrl = format!("{ctrl}{}", range_attribute("ctrlrange", r));
             let _ = writeln!(w, "    <position name=\"{n}\" joint=\"{n}\" kp=\"{}\"{ctrl}/>", options.servo_kp);
         }
         let _ = writeln!(w, "  </actuator>");
