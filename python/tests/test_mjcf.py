@@ -303,6 +303,10 @@ def maker_linkage() -> lr.Linkage:
         c["crank_tip"], c["foot_joint"] = point(c["crank_tip"]), point(c["foot_joint"])
     for c in d["limits"]["chain"]:
         c["foot_housing"] = vector(c["foot_housing"])
+    # Crank 1's housing tilted 6 degrees from its neutral rod (foot joint to crank tip), about the servo axis.
+    c1 = d["chain"][0]
+    rod = np.subtract(c1["crank_tip"], c1["foot_joint"])
+    d["limits"]["chain"][0]["crank_housing"] = (rotation(c1["axis"], 6.0) @ rod).tolist()
     c1, c2 = d["chain"]
     c1.update(servo_name="left_ankle_motor", servo_zero_deg=90.0, servo_sign=1.0, servo_range_deg=[55.0, 200.0])
     c2.update(servo_name="right_ankle_motor", servo_zero_deg=-30.0, servo_sign=-1.0, servo_range_deg=[-60.0, 30.0])
@@ -628,3 +632,74 @@ def test_least_masses_and_radius_load_and_step(rod_joints):
 def test_options_below_what_loads_are_refused(kwargs, says):
     with pytest.raises(lr.LinkageError, match=says):
         load("paper-2").to_mjcf(**kwargs)
+
+
+def hinge_angles(u: np.ndarray, d0: np.ndarray, a1: np.ndarray, a2: np.ndarray) -> tuple[float, float]:
+    """The universal joint's angles (t1 about a1, then t2 about the turned a2) that point the rod d0 along u:
+    R(a1, t1) R(a2, t2) d0 = cos t2 (cos t1 d0 - sin t1 a2) + sin t2 a1, for a2 = d0 x a1."""
+    return float(np.arctan2(-(u @ a2), u @ d0)), float(np.arcsin(np.clip(u @ a1, -1, 1)))
+
+
+@pytest.mark.parametrize("rod_joints", ROD_JOINTS)
+@pytest.mark.parametrize("name", CLOSURE_DESIGNS)
+def test_rod_joint_ranges_hold_the_travel(name, rod_joints):
+    """A ball's range is the crank-side joint's travel (its rotation is the library's joint angle, with the default
+    housing); the two hinges' ranges are the smallest box of their angles that holds the travel's cone, and every
+    valid pose is inside them."""
+    linkage = linkage_of(name)
+    k = Kinematic(linkage, rod_joints)
+    m, d = k.m, k.d
+    spec = linkage.to_dict()
+    limits = spec.get("limits", {})
+    lim_chain = limits.get("chain", [{}, {}])
+    q = closure_poses(linkage, 40)
+    alpha_fw, _ = lr.ik(linkage, q)
+    sign = np.array([i[1] for i in k.info])
+    zero = np.array([i[2] for i in k.info])
+    angles = np.asarray(lr.joint_angles(linkage, q))
+    limit = [np.radians(float(lim_chain[c].get("crank_joint_deg", limits.get("joint_deg", 30.0)))) for c in (0, 1)]
+    tilted = ["crank_housing" in lim_chain[c] for c in (0, 1)]
+    assert tilted == ([True, False] if name == "maker" else [False, False])
+    for i, (qi, a) in enumerate(zip(q, (alpha_fw - zero) * sign)):
+        k.pose(qi, a)
+        for c in (0, 1):
+            if rod_joints == "ball":
+                j = k.jid(f"rod{c + 1}_ball")
+                quat = d.qpos[m.jnt_qposadr[j] :][:4]
+                turned = 2 * np.arctan2(np.linalg.norm(quat[1:]), abs(quat[0]))
+                assert bool(m.jnt_limited[j]) == (not tilted[c])
+                if not tilted[c]:
+                    assert m.jnt_range[j][1] == pytest.approx(limit[c], abs=1e-15)
+                    assert turned == pytest.approx(angles[i, 2 * c], abs=1e-9)
+                    assert turned <= m.jnt_range[j][1] + 1e-12
+            else:
+                for h in (1, 2):
+                    j = k.jid(f"rod{c + 1}_u{h}")
+                    assert m.jnt_limited[j]
+                    v = d.qpos[m.jnt_qposadr[j]]
+                    assert m.jnt_range[j][0] - 1e-12 <= v <= m.jnt_range[j][1] + 1e-12
+    if rod_joints == "ball":
+        return
+    # Tight: the cone of the travel about the housing (crank frame at qpos0, rod's sense) touches each end.
+    mujoco.mj_forward(m, d)
+    for c in (0, 1):
+        rod_site = m.site_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"rod{c + 1}_end")]
+        d0 = rod_site / np.linalg.norm(rod_site)
+        a1, a2 = (m.jnt_axis[k.jid(f"rod{c + 1}_u{h}")] for h in (1, 2))
+        if tilted[c]:
+            ch = np.asarray(lim_chain[c]["crank_housing"], float)
+            a0 = m.qpos0[m.jnt_qposadr[k.servo[c]]]
+            h = -rotation(spec["chain"][c]["axis"], np.degrees(a0)) @ (ch / np.linalg.norm(ch))
+            assert np.degrees(np.arccos(h @ d0)) == pytest.approx(6.0, abs=1e-9)
+        else:
+            h = d0
+        e1 = np.cross(h, a1)
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(h, e1)
+        ts = np.linspace(0, 2 * np.pi, 20001)
+        rim = np.cos(limit[c]) * h + np.sin(limit[c]) * (np.cos(ts)[:, None] * e1 + np.sin(ts)[:, None] * e2)
+        t = np.array([hinge_angles(u, d0, a1, a2) for u in rim])
+        for hh in (0, 1):
+            lo, hi = m.jnt_range[k.jid(f"rod{c + 1}_u{hh + 1}")]
+            assert t[:, hh].min() == pytest.approx(lo, abs=1e-7)
+            assert t[:, hh].max() == pytest.approx(hi, abs=1e-7)

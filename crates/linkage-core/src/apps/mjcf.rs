@@ -37,11 +37,6 @@ pub enum RodJoints {
     Hinges,
 }
 
-impl RodJoints {
-    /// The spellings `FromStr` reads, in the order of the variants.
-    pub const NAMES: [&'static str; 2] = ["ball", "hinges"];
-}
-
 impl FromStr for RodJoints {
     type Err = LinkageError;
     fn from_str(s: &str) -> Result<Self> {
