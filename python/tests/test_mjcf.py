@@ -439,7 +439,13 @@ def test_closed_at_qpos0_and_at_ik_poses(name, rod_joints):
     linkage = linkage_of(name)
     k = Kinematic(linkage, rod_joints)
     mujoco.mj_forward(k.m, k.d)
-    at0 = k.eq_residual().max()
+    # MuJoCo computes a body connect's foot-side anchor from qpos0, so its residual there is zero by construction:
+    # qpos0 is closed when that anchor is the foot joint and the rod's end meets it.
+    site = lambda n: mujoco.mj_name2id(k.m, mujoco.mjtObj.mjOBJ_SITE, n)  # noqa: E731
+    for c in (1, 2):
+        np.testing.assert_allclose(k.m.eq_data[c - 1, 3:6], k.m.site_pos[site(f"foot_joint{c}")], atol=1e-15)
+        np.testing.assert_allclose(k.m.eq_data[c - 1, 0:3], k.m.site_pos[site(f"rod{c}_end")], atol=0)
+    at0 = max(np.linalg.norm(k.d.site(f"rod{c}_end").xpos - k.d.site(f"foot_joint{c}").xpos) for c in (1, 2))
     q = closure_poses(linkage, 40)
     alpha_fw, ok = lr.ik(linkage, q)
     assert np.all(ok)
@@ -450,7 +456,7 @@ def test_closed_at_qpos0_and_at_ik_poses(name, rod_joints):
         k.pose(qi, a)
         np.testing.assert_allclose(k.d.qpos[k.m.jnt_qposadr[k.foot]], qi, atol=0)
         worst = max(worst, k.eq_residual().max())
-    print(f"\n{name}-{rod_joints}: connect residual at qpos0 {at0:.3g} m, over {len(q)} IK poses max {worst:.3g} m")
+    print(f"\n{name}-{rod_joints}: |rod end - foot joint| at qpos0 {at0:.3g} m; connect residual over {len(q)} IK poses max {worst:.3g} m")
     assert at0 < 1e-9
     assert worst < 1e-9
     # Not a test that cannot fail: a servo angle one millidegree off opens the loop by far more than 1e-9 m.
