@@ -462,3 +462,35 @@ impl Linkage {
         Ok(x)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn options(zero_deg: f64, sign: f64, range_deg: Option<[f64; 2]>) -> ChainOptions {
+        ChainOptions {
+            servo_zero: zero_deg.to_radians(),
+            servo_sign: sign,
+            servo_range: range_deg.map(|r| r.map(f64::to_radians)),
+            ..ChainOptions::default()
+        }
+    }
+
+    fn deg(r: Option<[f64; 2]>) -> [f64; 2] {
+        r.unwrap().map(f64::to_degrees)
+    }
+
+    /// qpos = (firmware - zero) * sign, ordered, in the turn of the neutral angle; a full turn is no range.
+    #[test]
+    fn servo_travel_in_qpos() {
+        let close = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12;
+        assert!(close(deg(servo_qpos_range(&options(-30.0, -1.0, Some([-60.0, 30.0])), 0.0)), [-60.0, 30.0]));
+        assert!(close(deg(servo_qpos_range(&options(90.0, 1.0, Some([55.0, 200.0])), 0.0)), [-35.0, 110.0]));
+        // A travel across the half turn, for a servo whose neutral angle is reported as -179 degrees.
+        let across = options(0.0, 1.0, Some([170.0, 190.0]));
+        assert!(close(deg(servo_qpos_range(&across, (-179.0f64).to_radians())), [-190.0, -170.0]));
+        assert!(close(deg(servo_qpos_range(&across, (179.0f64).to_radians())), [170.0, 190.0]));
+        assert_eq!(servo_qpos_range(&options(0.0, 1.0, Some([-180.0, 180.0])), 0.0), None);
+        assert_eq!(servo_qpos_range(&options(0.0, 1.0, None), 0.0), None);
+    }
+}
