@@ -456,7 +456,10 @@ def test_closed_at_qpos0_and_at_ik_poses(name, rod_joints):
         k.pose(qi, a)
         np.testing.assert_allclose(k.d.qpos[k.m.jnt_qposadr[k.foot]], qi, atol=0)
         worst = max(worst, k.eq_residual().max())
-    print(f"\n{name}-{rod_joints}: |rod end - foot joint| at qpos0 {at0:.3g} m; connect residual over {len(q)} IK poses max {worst:.3g} m")
+    print(
+        f"\n{name}-{rod_joints}: |rod end - foot joint| at qpos0 {at0:.3g} m; "
+        f"connect residual over {len(q)} IK poses max {worst:.3g} m"
+    )
     assert at0 < 1e-9
     assert worst < 1e-9
     # Not a test that cannot fail: a servo angle one millidegree off opens the loop by far more than 1e-9 m.
@@ -709,3 +712,104 @@ def test_rod_joint_ranges_hold_the_travel(name, rod_joints):
             lo, hi = m.jnt_range[k.jid(f"rod{c + 1}_u{hh + 1}")]
             assert t[:, hh].min() == pytest.approx(lo, abs=1e-7)
             assert t[:, hh].max() == pytest.approx(hi, abs=1e-7)
+
+
+@pytest.mark.parametrize("rod_joints", ROD_JOINTS)
+@pytest.mark.parametrize("name", CLOSURE_DESIGNS)
+def test_model_reads_back_as_the_same_linkage(name, rod_joints):
+    """The structure an importer reads (named hinges; the servo the one hinge between shank and rod; the crank tip
+    the rod's joint centre; the connect's foot-side point; the actuators' ctrlrange) gives back the linkage: the
+    same points, to 1e-12 m, and the same servo angles at every pose with qpos as the firmware angle."""
+    linkage = linkage_of(name)
+    m = mujoco.MjModel.from_xml_string(linkage.to_mjcf(rod_joints=rod_joints))
+    d = mujoco.MjData(m)
+    jid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)  # noqa: E731
+    bid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)  # noqa: E731
+    info = servo_info(linkage)
+    mujoco.mj_kinematics(m, d)
+    spec = linkage.to_dict()
+    scale = 1e-3 if spec.get("units", "mm") == "mm" else 1.0
+    j1, j2 = (jid(n) for n in linkage.names)
+    shank = m.body_parentid[m.jnt_bodyid[j1]]
+    foot = m.jnt_bodyid[j2]
+    assert m.body_parentid[foot] == m.jnt_bodyid[j1]
+    unit = lambda v: np.asarray(v, float) / np.linalg.norm(v)  # noqa: E731
+    read = {
+        "axis1": d.xaxis[j1], "axis1_point": d.xanchor[j1], "axis2": d.xaxis[j2], "offset": d.xanchor[j2], "chain": [],
+    }
+    eq_rod = {m.eq_obj1id[e]: e for e in range(m.neq)}
+    for k, (servo_name, sign, zero, travel) in enumerate(info):
+        # The rod: the body a connect to the foot starts from, whose chain to the shank holds one hinge, the servo.
+        rod = bid(f"rod{k + 1}")
+        e = eq_rod[rod]
+        assert m.eq_type[e] == mujoco.mjtEq.mjEQ_CONNECT and m.eq_obj2id[e] == foot
+        crank = m.body_parentid[rod]
+        assert m.body_parentid[crank] == shank
+        hinges = [j for j in range(m.njnt) if m.jnt_bodyid[j] == crank]
+        assert len(hinges) == 1 and m.jnt_type[hinges[0]] == mujoco.mjtJoint.mjJNT_HINGE
+        servo = hinges[0]
+        assert mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, servo) == servo_name
+        rod_joints_at = [d.xanchor[j] for j in range(m.njnt) if m.jnt_bodyid[j] == rod]
+        assert len(rod_joints_at) == (1 if rod_joints == "ball" else 2)
+        for p in rod_joints_at:  # the joint centre: through one point, the rod body's origin
+            np.testing.assert_allclose(p, d.xpos[rod], atol=1e-15)
+        # The crank tip at servo angle 0: the rod's joint centre with the servo hinge at qpos 0.
+        q = m.qpos0.copy()
+        q[m.jnt_qposadr[servo]] = 0.0
+        d2 = mujoco.MjData(m)
+        d2.qpos[:] = q
+        mujoco.mj_kinematics(m, d2)
+        foot_joint = d.xpos[foot] + d.xmat[foot].reshape(3, 3) @ m.eq_data[e, 3:6]
+        a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, servo_name)
+        read["chain"].append(
+            {
+                "axis_point": d.xanchor[servo], "axis": d.xaxis[servo], "crank_tip": d2.xpos[rod],
+                "foot_joint": foot_joint, "rod": np.linalg.norm(m.eq_data[e, 0:3]),
+                "servo_range": m.actuator_ctrlrange[a].copy() if m.actuator_ctrllimited[a] else None,
+            }
+        )
+    j = spec["joint"]
+    np.testing.assert_allclose(read["axis1"], unit(j["axis1"]), atol=1e-15)
+    np.testing.assert_allclose(read["axis2"], unit(j["axis2"]), atol=1e-15)
+    on_axis = lambda p, a, pt: np.linalg.norm(np.cross(np.asarray(p) - np.asarray(pt) * scale, unit(a)))  # noqa: E731
+    assert on_axis(read["axis1_point"], j["axis1"], j.get("axis1_point", [0, 0, 0])) < 1e-12
+    assert on_axis(read["offset"], j["axis2"], j["offset"]) < 1e-12
+    for c, r in zip(spec["chain"], read["chain"]):
+        np.testing.assert_allclose(r["axis"], unit(c["axis"]), atol=1e-15)
+        assert on_axis(r["axis_point"], c["axis"], c["axis_point"]) < 1e-12
+        np.testing.assert_allclose(r["crank_tip"], np.asarray(c["crank_tip"]) * scale, atol=1e-12)
+        np.testing.assert_allclose(r["foot_joint"], np.asarray(c["foot_joint"]) * scale, atol=1e-12)
+        assert r["rod"] == pytest.approx(c["rod"] * scale, abs=1e-12)
+    # The linkage read back, in metres with qpos as the firmware angle (zero 0, sign 1), travel from ctrlrange.
+    back = {
+        "units": "m",
+        "joint": {
+            "axis1": read["axis1"].tolist(), "axis2": read["axis2"].tolist(), "offset": read["offset"].tolist(),
+            "axis1_point": read["axis1_point"].tolist(), "names": list(linkage.names),
+        },
+        "chain": [
+            {
+                "axis_point": r["axis_point"].tolist(),
+                "axis": r["axis"].tolist(),
+                "crank_tip": r["crank_tip"].tolist(),
+                "foot_joint": r["foot_joint"].tolist(), "rod": float(r["rod"]), "servo_name": i[0],
+                **({} if r["servo_range"] is None else {"servo_range_deg": np.degrees(r["servo_range"]).tolist()}),
+            }
+            for r, i in zip(read["chain"], info)
+        ],
+    }
+    again = lr.Linkage.from_dict(back)
+    ws = lr.evaluate_workspace(linkage)
+    poses = np.array([[a, b] for a in ws.phi1[::7] for b in ws.phi2[::7]])
+    alpha, ok = lr.ik(linkage, poses)
+    alpha2, ok2 = lr.ik(again, poses)
+    np.testing.assert_array_equal(ok, ok2)
+    sign = np.array([i[1] for i in info])
+    zero = np.array([i[2] for i in info])
+    model = (alpha[ok] - zero) * sign
+    diff = np.angle(np.exp(1j * (alpha2[ok] - model)))
+    print(f"\n{name}-{rod_joints}: read back, servo angles differ by at most {np.abs(diff).max():.3g} rad ({ok.sum()} poses)")
+    assert np.abs(diff).max() < 1e-12
+    # The same poses beyond a servo's travel (the travel read back from ctrlrange).
+    ws2 = lr.evaluate_workspace(again, q1_deg=ws.q1_deg, q2_deg=ws.q2_deg, step_deg=ws.step_deg)
+    assert np.array_equal(np.array(ws.beyond_servo), np.array(ws2.beyond_servo))
