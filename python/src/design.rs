@@ -238,10 +238,13 @@ impl PyLinkage {
     }
 
     /// The linkage as a MuJoCo model (MJCF text): a closed kinematic loop with the foot hinges named after
-    /// `names`, servo hinges and position actuators `servo1`, `servo2`, the foot body `foot` (docs/mujoco.md).
-    /// Metres and kg; the servo hinges' angles are the model's servo angles (firmware = sign * angle + zero).
-    #[pyo3(signature = (name = None, *, crank_mass = 0.01, rod_mass = 0.01, foot_mass = 0.05, radius = 0.003, servo_kp = 200.0, timestep = 0.0005),
-        text_signature = "($self, name=None, *, crank_mass=0.01, rod_mass=0.01, foot_mass=0.05, radius=0.003, servo_kp=200.0, timestep=0.0005)")]
+    /// `names`, servo hinges and position actuators named after the servos (`servo1`, `servo2` unless the
+    /// design names them), the foot body `foot` (docs/mujoco.md). Metres and kg; the servo hinges' angles are
+    /// the model's servo angles (firmware = sign * angle + zero), limited to the servos' travel.
+    /// `rod_joints`: `"ball"` (a ball joint at each crank tip) or `"hinges"` (a universal joint: two hinges
+    /// through the crank tip, for simulators such as MJX that handle ball joints in loops poorly).
+    #[pyo3(signature = (name = None, *, crank_mass = 0.01, rod_mass = 0.01, foot_mass = 0.05, radius = 0.003, servo_kp = 200.0, timestep = 0.0005, rod_joints = "ball"),
+        text_signature = "($self, name=None, *, crank_mass=0.01, rod_mass=0.01, foot_mass=0.05, radius=0.003, servo_kp=200.0, timestep=0.0005, rod_joints='ball')")]
     #[allow(clippy::too_many_arguments)]
     fn to_mjcf(
         &self,
@@ -252,6 +255,7 @@ impl PyLinkage {
         radius: f64,
         servo_kp: f64,
         timestep: f64,
+        rod_joints: &str,
     ) -> PyResult<String> {
         let options = linkage_core::mjcf::MjcfOptions {
             crank_mass,
@@ -260,6 +264,7 @@ impl PyLinkage {
             radius,
             servo_kp,
             timestep,
+            rod_joints: rod_joints.parse().map_err(to_py)?,
             ..Default::default()
         };
         let name = name.map(str::to_string).or_else(|| self.name.clone()).unwrap_or_else(|| "linkage".into());
