@@ -2,8 +2,8 @@
 //! process made by `fork`: the child's copy of the parent's pool has no threads, and a call into it would
 //! wait for ever (Python's `multiprocessing` forks by default on Linux).
 //!
-//! By default the pool has one thread per core the process may run on, whatever `RAYON_NUM_THREADS` says:
-//! more threads than cores only contend (with `RAYON_NUM_THREADS=256` a small call's 99th percentile was
+//! By default the pool has `RAYON_NUM_THREADS` threads capped at the cores the process may run on (one per
+//! core without it): more threads than cores only contend (with `RAYON_NUM_THREADS=256` a small call's 99th percentile was
 //! 20 ms on two cores, and its idle threads spun through every core between calls). `set_num_threads(n)`
 //! asks for `n` explicitly.
 

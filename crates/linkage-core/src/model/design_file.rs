@@ -146,10 +146,10 @@ pub struct OptimizeFile {
     /// Random seed (default 1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed: Option<u64>,
-    /// Differential evolution's population (default `max(20, 8 n)`).
+    /// Differential evolution's population (default `max(20, 12 n)` for `n` free parameters).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub population: Option<usize>,
-    /// Differential evolution's largest number of generations (default 300).
+    /// Differential evolution's largest number of generations (default 250).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_generations: Option<usize>,
 }
