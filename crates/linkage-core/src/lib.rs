@@ -12,9 +12,10 @@ pub mod pose;
 mod simd;
 pub mod workspace;
 
-pub use apps::{gait, mjcf, servo, trajectory};
+pub use apps::{anatomy, gait, mjcf, servo, trajectory};
 pub use model::{angles, design_file, error, geometry, joint};
 
+pub use anatomy::{Anatomy, GaitColumns, GaitMapping, GaitRead, Side};
 pub use angles::{FootAngles, ServoAngles};
 pub use design_file::DesignFile;
 pub use error::{ChainId, LinkageError, Result};

@@ -1,6 +1,7 @@
-//! Applications of the kinematics: a design along a gait, gait trajectories read from files, and the export
-//! to MuJoCo.
+//! Applications of the kinematics: a design along a gait, gait trajectories read from files (in the joint's
+//! angles by its anatomy), and the export to MuJoCo.
 
+pub mod anatomy;
 pub mod gait;
 pub mod mjcf;
 pub mod servo;

@@ -49,17 +49,29 @@ pub struct Trajectory {
     pub time: Vec<f64>,
     /// The poses, radians.
     pub phi: Vec<FootAngles>,
-    /// The column read as `phi1`.
+    /// The column read as `phi1`, with a leading `-` where its values were negated.
     pub phi1_column: String,
-    /// The column read as `phi2`.
+    /// The column read as `phi2`, signed alike.
     pub phi2_column: String,
     /// Joint moments about `(phi1, phi2)` per sample, N m, in the signs of the angle columns (generalised
     /// forces of the two angles); empty unless read ([`Trajectory::parse_with_moments`]).
     #[serde(default)]
     pub moments: Vec<[f64; 2]>,
-    /// The columns read as the moments.
+    /// The columns read as the moments, signed alike.
     #[serde(default)]
     pub moment_columns: Option<[String; 2]>,
+}
+
+/// The names of a CSV header row.
+fn split_header(line: &str) -> Vec<&str> {
+    line.split(',').map(|h| h.trim().trim_matches('"').trim_start_matches('\u{feff}')).collect()
+}
+
+/// The column names of CSV text (its first non-blank line); empty for empty text.
+pub(crate) fn header_names(text: &str) -> Vec<String> {
+    text.lines().find(|l| !l.trim().is_empty()).map_or_else(Vec::new, |l| {
+        split_header(l).into_iter().map(str::to_string).collect()
+    })
 }
 
 fn err(source: &str, line: usize, column: &str, message: impl Into<String>) -> LinkageError {
@@ -72,8 +84,9 @@ fn err(source: &str, line: usize, column: &str, message: impl Into<String>) -> L
 }
 
 impl Trajectory {
-    /// Parse CSV text. `phi1_column` and `phi2_column` name header columns (or give 1-based indices);
-    /// `source` names the input in error messages.
+    /// Parse CSV text. `phi1_column` and `phi2_column` name header columns (or give 1-based indices); a
+    /// leading `-` on a name that is not itself a column negates the column's values. `source` names the
+    /// input in error messages.
     pub fn parse(text: &str, source: &str, phi1_column: &str, phi2_column: &str) -> Result<Self> {
         Self::parse_columns(text, source, [phi1_column, phi2_column], None)
     }
@@ -94,13 +107,20 @@ impl Trajectory {
         let Some((header_idx, header)) = lines.next() else {
             return Err(err(source, 0, "-", "empty file: expected a header row and samples"));
         };
-        let names: Vec<&str> = header.split(',').map(|h| h.trim().trim_matches('"')).collect();
-        let find = |want: &str| -> Result<usize> {
+        let names = split_header(header);
+        let find = |want: &str| -> Result<(usize, f64)> {
             if let Some(i) = names.iter().position(|n| *n == want) {
-                return Ok(i);
+                return Ok((i, 1.0));
             }
-            match want.parse::<usize>() {
-                Ok(i) if (1..=names.len()).contains(&i) => Ok(i - 1),
+            let (column, sign) = match want.strip_prefix('-') {
+                Some(rest) => (rest, -1.0),
+                None => (want, 1.0),
+            };
+            if let Some(i) = names.iter().position(|n| *n == column) {
+                return Ok((i, sign));
+            }
+            match column.parse::<usize>() {
+                Ok(i) if (1..=names.len()).contains(&i) => Ok((i - 1, sign)),
                 _ => Err(err(
                     source,
                     header_idx + 1,
@@ -111,14 +131,15 @@ impl Trajectory {
         };
         let (c1, c2) = (find(phi1_column)?, find(phi2_column)?);
         let m = moments.map(|[a, b]| Ok::<_, LinkageError>([find(a)?, find(b)?])).transpose()?;
+        let label = |(i, sign): (usize, f64)| if sign < 0.0 { format!("-{}", names[i]) } else { names[i].to_string() };
         let mut traj = Trajectory {
-            time_column: names[0].trim_start_matches('\u{feff}').to_string(),
+            time_column: names[0].to_string(),
             time: Vec::new(),
             phi: Vec::new(),
-            phi1_column: names[c1].to_string(),
-            phi2_column: names[c2].to_string(),
+            phi1_column: label(c1),
+            phi2_column: label(c2),
             moments: Vec::new(),
-            moment_columns: m.map(|[a, b]| [names[a].to_string(), names[b].to_string()]),
+            moment_columns: m.map(|[a, b]| [label(a), label(b)]),
         };
         for (idx, line) in lines {
             let cells: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -144,9 +165,11 @@ impl Trajectory {
                 }
             }
             traj.time.push(time);
-            traj.phi.push(FootAngles::from_degrees(number(c1)?, number(c2)?));
+            // `+ 0.0`: a negated zero reads as zero, not -0.
+            let value = |(i, sign): (usize, f64)| Ok::<_, LinkageError>(sign * number(i)? + 0.0);
+            traj.phi.push(FootAngles::from_degrees(value(c1)?, value(c2)?));
             if let Some([a, b]) = m {
-                traj.moments.push([number(a)?, number(b)?]);
+                traj.moments.push([value(a)?, value(b)?]);
             }
         }
         if traj.phi.is_empty() {

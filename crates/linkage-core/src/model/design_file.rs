@@ -7,6 +7,7 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+use crate::anatomy::AnatomyFile;
 use crate::error::{LinkageError, Result};
 use crate::geometry::{ChainOptions, ChainSpec, Linkage, LinkageSpec, PaperDesign, Travel};
 use crate::joint::JointSpec;
@@ -38,6 +39,10 @@ pub struct DesignFile {
     /// docs/design-file.md, Optimising).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub optimize: Option<OptimizeFile>,
+    /// Which way the frame points on the robot, and which leg: how gait data feed the joint (see
+    /// [`crate::anatomy`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub anatomy: Option<AnatomyFile>,
 }
 
 /// A free parameter's range: `[lo, hi]`, or one range per component of a vector key.
@@ -432,7 +437,8 @@ impl DesignFile {
                 options[k].foot_housing = lim.foot_housing.map(|h| direction(&lkey("foot_housing"), h)).transpose()?;
             }
         }
-        Ok(LinkageSpec { joint, chains, options, names: j.names.clone() })
+        let anatomy = self.anatomy.as_ref().map(AnatomyFile::anatomy).transpose()?;
+        Ok(LinkageSpec { joint, chains, options, names: j.names.clone(), anatomy })
     }
 
     /// The validated linkage.
@@ -552,6 +558,7 @@ impl DesignFile {
             limits,
             workspace,
             optimize: None,
+            anatomy: spec.anatomy.as_ref().map(AnatomyFile::of),
         }
     }
 

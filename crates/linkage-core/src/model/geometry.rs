@@ -7,6 +7,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{invalid, ChainId, LinkageError, Result};
+use crate::anatomy::{Anatomy, GaitMapping};
 use crate::ik;
 use crate::{FootAngles, ServoAngles};
 
@@ -210,6 +211,10 @@ pub struct LinkageSpec {
     /// The two foot angles' names, for outputs and plots.
     #[serde(default = "default_names")]
     pub names: [String; 2],
+    /// Which way the frame points on the robot, and which leg: how gait data feed the joint
+    /// ([`crate::anatomy`]); `None`: not declared.
+    #[serde(default)]
+    pub anatomy: Option<Anatomy>,
 }
 
 fn default_names() -> [String; 2] {
@@ -219,14 +224,21 @@ fn default_names() -> [String; 2] {
 impl LinkageSpec {
     /// Two chains on the paper's joint, with default options.
     pub fn paper_joint(chains: [ChainSpec; 2]) -> Self {
-        Self { joint: JointSpec::paper(), chains, options: [ChainOptions::default(); 2], names: default_names() }
+        Self {
+            joint: JointSpec::paper(),
+            chains,
+            options: [ChainOptions::default(); 2],
+            names: default_names(),
+            anatomy: None,
+        }
     }
 
     /// The mirror image in the plane through the origin with normal `normal` (for example a left leg's linkage
     /// made into the right leg's, about the shank's sagittal plane). Points are mirrored; every axis (joint
     /// and servo) is mirrored and reversed, so that the mirrored linkage at the same angles `(q1, q2)` and
     /// servo angles is the mirror image of this one: the same numbers describe mirror-image motions, as
-    /// anatomical angles (inversion on both feet) do. Servo conventions, travel and names are kept.
+    /// anatomical angles (inversion on both feet) do. Servo conventions, travel and names are kept; the
+    /// anatomy becomes the other leg's ([`Anatomy::mirrored`], which needs `normal` along a frame axis).
     pub fn mirrored(&self, normal: Vector3<f64>) -> Result<Self> {
         let n = normal.norm();
         if !(n > 0.0 && n.is_finite()) {
@@ -247,7 +259,8 @@ impl LinkageSpec {
             foot_housing: o.foot_housing.map(|h| point(&h)),
             ..o
         });
-        Ok(Self { joint, chains, options, names: self.names.clone() })
+        let anatomy = self.anatomy.map(|a| a.mirrored(&normal)).transpose()?;
+        Ok(Self { joint, chains, options, names: self.names.clone(), anatomy })
     }
 }
 
@@ -277,6 +290,8 @@ pub struct Linkage {
     pub(crate) crank_housing_at_zero: [Vector3<f64>; 2],
     /// Travel of `[crank 1, foot 1, crank 2, foot 2]`; `None`: the settings' limit.
     travel: [Option<Travel>; 4],
+    /// The gait columns of the anatomy, if declared.
+    gait_mapping: Option<GaitMapping>,
 }
 
 impl TryFrom<LinkageSpec> for Linkage {
@@ -322,6 +337,10 @@ impl Linkage {
     pub fn from_spec(spec: LinkageSpec) -> Result<Self> {
         // `spec` is kept as given (axes not normalised), so that rebuilding from it gives the same bits.
         let joint = Joint::new(spec.joint)?;
+        let gait_mapping = match &spec.anatomy {
+            Some(a) => Some(Anatomy::new(a.joint, a.side, a.axes)?.mapping(&spec.joint)?),
+            None => None,
+        };
         let name = |k: usize, e: LinkageError| match e {
             LinkageError::InvalidParameter { name, value, requirement } => {
                 LinkageError::InvalidParameter { name: format!("chain[{}].{name}", k + 1), value, requirement }
@@ -403,8 +422,18 @@ impl Linkage {
             foot[k] = joint.foot_vector(&p, true);
             foot_housing[k] = joint.foot_vector(&foot_given[k].unwrap_or(neutral_rod), false);
         }
-        let linkage =
-            Self { spec, joint, chains, foot, foot_housing, branch, neutral_alpha, crank_housing_at_zero, travel };
+        let linkage = Self {
+            spec,
+            joint,
+            chains,
+            foot,
+            foot_housing,
+            branch,
+            neutral_alpha,
+            crank_housing_at_zero,
+            travel,
+            gait_mapping,
+        };
         let neutral = ServoAngles::new(neutral_alpha[0], neutral_alpha[1]);
         let (jx, _) = linkage.jacobians(FootAngles::ZERO, neutral);
         if crate::pose::is_singular(&jx) {
@@ -462,6 +491,11 @@ impl Linkage {
     /// The two-axis joint.
     pub fn joint(&self) -> &Joint {
         &self.joint
+    }
+
+    /// Which gait column (and sign) feeds each joint angle, by the design's anatomy; `None` without one.
+    pub fn gait_mapping(&self) -> Option<&GaitMapping> {
+        self.gait_mapping.as_ref()
     }
 
     /// The foot angles' names (`["phi1", "phi2"]` unless the design names them).
@@ -606,12 +640,16 @@ impl PaperDesign {
         ])
     }
 
-    /// The validated linkage of this design.
+    /// The validated linkage of this design, with the paper's mounting as its anatomy ([`Anatomy::paper`]).
     pub fn linkage(&self) -> Result<Linkage> {
         // Re-validate: the fields are public, so a struct literal may hold anything.
         let d = Self::with_b(self.a, self.b, self.c, self.l2)?;
         let [c1, c2] = d.chains()?;
-        Linkage::new(c1, c2)
+        let spec = LinkageSpec {
+            anatomy: Some(Anatomy::paper()),
+            ..LinkageSpec::paper_joint([*c1.spec(), *c2.spec()])
+        };
+        Linkage::from_spec(spec)
     }
 }
 
