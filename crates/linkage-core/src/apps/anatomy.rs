@@ -263,7 +263,11 @@ impl Anatomy {
         if x.dot(&y) != 0.0 {
             return Err(key_error(
                 "anatomy.y",
-                format!("{:?} lies along anatomy.x ({:?}): the three must be at right angles", axes[1].name(), axes[0].name()),
+                format!(
+                    "{:?} lies along anatomy.x ({:?}): the three must be at right angles",
+                    axes[1].name(),
+                    axes[0].name()
+                ),
             ));
         }
         let right_handed = x.cross(&y);
@@ -452,7 +456,8 @@ impl Linkage {
         let given = |k: usize, moment: bool| if moment { &columns.moments[k] } else { &columns.angles[k] };
         // The columns a choice of defaults reads, where nothing is given.
         let pick = |angles: [String; 2], moments: [String; 2]| -> ([String; 2], [String; 2]) {
-            let one = |k: usize, moment: bool, d: &[String; 2]| given(k, moment).clone().unwrap_or_else(|| d[k].clone());
+            let one =
+                |k: usize, moment: bool, d: &[String; 2]| given(k, moment).clone().unwrap_or_else(|| d[k].clone());
             ([one(0, false, &angles), one(1, false, &angles)], [one(0, true, &moments), one(1, true, &moments)])
         };
         let all_there = |angles: &[String; 2], moments: &[String; 2]| {
@@ -463,7 +468,12 @@ impl Linkage {
                 if let Some(j) = columns.joint.filter(|j| *j != m.joint) {
                     return Err(key_error(
                         "joint",
-                        format!("the design's [anatomy] is {} {}; the gait cannot be read as a {}", a.side.name(), m.joint.name(), j.name()),
+                        format!(
+                            "the design's [anatomy] is {} {}; the gait cannot be read as a {}",
+                            a.side.name(),
+                            m.joint.name(),
+                            j.name()
+                        ),
                     ));
                 }
                 let own = pick(m.angle_columns(m.side), m.moment_columns(m.side));
@@ -490,7 +500,13 @@ impl Linkage {
                         given(k, moment)
                             .as_ref()
                             .filter(|g| (!moment || columns.with_moments) && **g != anatomy[k])
-                            .map(|g| format!("{} = {g} (not {})", if moment { format!("moment {}", k + 1) } else { format!("q{}", k + 1) }, anatomy[k]))
+                            .map(|g| {
+                                format!(
+                                    "{} = {g} (not {})",
+                                    if moment { format!("moment {}", k + 1) } else { format!("q{}", k + 1) },
+                                    anatomy[k]
+                                )
+                            })
                     })
                     .collect();
                 if !overridden.is_empty() {

@@ -69,9 +69,9 @@ fn split_header(line: &str) -> Vec<&str> {
 
 /// The column names of CSV text (its first non-blank line); empty for empty text.
 pub(crate) fn header_names(text: &str) -> Vec<String> {
-    text.lines().find(|l| !l.trim().is_empty()).map_or_else(Vec::new, |l| {
-        split_header(l).into_iter().map(str::to_string).collect()
-    })
+    text.lines()
+        .find(|l| !l.trim().is_empty())
+        .map_or_else(Vec::new, |l| split_header(l).into_iter().map(str::to_string).collect())
 }
 
 fn err(source: &str, line: usize, column: &str, message: impl Into<String>) -> LinkageError {
