@@ -70,6 +70,13 @@ impl PyDesignProblem {
         self.inner.params.iter().map(|p| (p.path.clone(), p.lower, p.upper)).collect()
     }
 
+    /// How the gait was read, one line each: no `[anatomy]` declared, the other leg's columns used, or
+    /// columns given overriding the anatomy (empty when none applies).
+    #[getter]
+    fn notices(&self) -> Vec<String> {
+        self.inner.notices.clone()
+    }
+
     /// `[(lower, upper)]`, as scipy's optimisers take them.
     #[getter]
     fn bounds(&self) -> Vec<(f64, f64)> {

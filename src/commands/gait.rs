@@ -4,7 +4,9 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use linkage_core::{GaitFit, GaitReport, GaitSettings, JointKind, LinkageError, TimeBase, Trajectory};
+use linkage_core::{
+    GaitColumns, GaitFit, GaitRead, GaitReport, GaitSettings, JointKind, Linkage, TimeBase, Trajectory,
+};
 
 use crate::args::{joint_limit, DesignArgs, LoadedDesign};
 
@@ -40,35 +42,45 @@ impl From<JointArg> for JointKind {
 /// Where a trajectory comes from and which columns to read.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ColumnArgs {
-    /// Joint of the trajectory; sets the default columns (default: the joint whose columns the file has,
-    /// trying ankle first).
+    /// Joint of the trajectory. With the design's [anatomy] it must be the anatomy's; without, it sets the
+    /// default columns (default: the joint whose columns the file has, trying ankle first).
     #[arg(long, value_enum)]
     pub joint: Option<JointArg>,
-    /// Column read as phi1 (name or 1-based index), degrees.
-    #[arg(long)]
+    /// Column read as phi1 (name or 1-based index; a leading '-' negates it), degrees; overrides [anatomy].
+    #[arg(long, allow_hyphen_values = true)]
     pub phi1_col: Option<String>,
-    /// Column read as phi2 (name or 1-based index), degrees.
-    #[arg(long)]
+    /// Column read as phi2, as --phi1-col.
+    #[arg(long, allow_hyphen_values = true)]
     pub phi2_col: Option<String>,
 }
 
 impl ColumnArgs {
-    /// Read a trajectory file with these columns; returns the joint whose defaults were used.
-    pub fn load(&self, path: &Path) -> anyhow::Result<(Trajectory, JointKind)> {
-        let read = |joint: JointKind| {
-            let (d1, d2) = joint.default_columns();
-            Trajectory::from_path(path, self.phi1_col.as_deref().unwrap_or(d1), self.phi2_col.as_deref().unwrap_or(d2))
+    /// Read a trajectory file in the linkage's joint angles: its `[anatomy]` (`Linkage::read_gait`), these
+    /// columns overriding it. Each notice goes to stderr as one line.
+    pub fn load(&self, linkage: &Linkage, path: &Path) -> anyhow::Result<(Trajectory, JointKind)> {
+        let columns = GaitColumns {
+            joint: self.joint.map(Into::into),
+            angles: [self.phi1_col.clone(), self.phi2_col.clone()],
+            ..GaitColumns::default()
         };
-        match self.joint {
-            Some(j) => Ok((read(j.into())?, j.into())),
-            None => match read(JointKind::Ankle) {
-                Ok(t) => Ok((t, JointKind::Ankle)),
-                Err(ankle_err @ LinkageError::Trajectory { .. }) => {
-                    Ok((read(JointKind::Hip).map_err(|_| ankle_err)?, JointKind::Hip))
-                }
-                Err(e) => Err(e.into()),
-            },
-        }
+        let read = linkage.read_gait(path, &columns).map_err(column_error)?;
+        Ok(notify(read))
+    }
+}
+
+/// Print a gait read's notices to stderr (one line each, `note: ...`); the trajectory and its joint.
+pub fn notify(read: GaitRead) -> (Trajectory, JointKind) {
+    for n in &read.notices {
+        eprintln!("note: {n}");
+    }
+    (read.trajectory, read.joint)
+}
+
+/// A design whose `[anatomy]` refuses the flags given is a bad argument (exit 2); other errors stay as they are.
+pub fn column_error(e: linkage_core::LinkageError) -> anyhow::Error {
+    match e {
+        linkage_core::LinkageError::DesignFile { .. } => crate::args::BadArgument(e.to_string()).into(),
+        e => e.into(),
     }
 }
 
@@ -161,7 +173,7 @@ pub fn gait_settings(
 pub fn run(args: Args) -> anyhow::Result<()> {
     let design = args.design.load()?;
     let linkage = design.linkage.clone();
-    let (traj, joint) = args.columns.load(&args.file)?;
+    let (traj, joint) = args.columns.load(&linkage, &args.file)?;
     let settings = gait_settings(&design, args.joint_limit, args.cycle_s, args.time_base)?;
     let limit = settings.joint_limit;
     let report = linkage
@@ -220,6 +232,7 @@ impl serde::Serialize for Samples<'_> {
                     "phi2_deg": deg(s.phi.phi2),
                     "reachable": s.reachable,
                     "inside": s.inside,
+                    "beyond_servo": s.beyond_servo,
                     "alpha1_deg": s.alpha.map(|a| deg(a.alpha1)),
                     "alpha2_deg": s.alpha.map(|a| deg(a.alpha2)),
                     "alpha1_speed_deg_s": s.servo_speed.map(|v| deg(v[0])),
@@ -260,6 +273,7 @@ fn summary_json(r: &GaitReport) -> serde_json::Value {
         "n_samples": s.n_samples,
         "n_inside": s.n_inside,
         "n_unreachable": s.n_unreachable,
+        "n_beyond_servo": s.n_beyond_servo,
         "fraction_inside": s.fraction_inside,
         "worst_sample": s.worst_sample,
         "worst_time": r.samples[s.worst_sample].time,
@@ -298,19 +312,20 @@ fn fit_json(f: &GaitFit) -> serde_json::Value {
 fn print_csv(out: &mut String, traj: &Trajectory, r: &GaitReport) {
     outln!(
         out,
-        "{},t_s,phi1_deg,phi2_deg,reachable,inside,alpha1_deg,alpha2_deg,alpha1_speed_deg_s,alpha2_speed_deg_s,lambda,max_joint_angle_deg",
+        "{},t_s,phi1_deg,phi2_deg,reachable,inside,beyond_servo,alpha1_deg,alpha2_deg,alpha1_speed_deg_s,alpha2_speed_deg_s,lambda,max_joint_angle_deg",
         traj.time_column
     );
     for s in &r.samples {
         outln!(
             out,
-            "{},{:.6},{:.6},{:.6},{},{},{},{},{},{},{},{}",
+            "{},{:.6},{:.6},{:.6},{},{},{},{},{},{},{},{},{}",
             s.time,
             s.t_s,
             deg(s.phi.phi1),
             deg(s.phi.phi2),
             s.reachable,
             s.inside,
+            s.beyond_servo,
             cell(s.alpha.map(|a| deg(a.alpha1))),
             cell(s.alpha.map(|a| deg(a.alpha2))),
             cell(s.servo_speed.map(|v| deg(v[0]))),
@@ -388,6 +403,8 @@ fn print_text(
             fmt(opt_deg(s.max_joint_angle), 2),
             if s.inside {
                 "yes"
+            } else if s.beyond_servo {
+                "NO (servo travel)"
             } else if s.reachable {
                 "NO (joint limit)"
             } else {
@@ -399,11 +416,12 @@ fn print_text(
     outln!(out);
     outln!(
         out,
-        "inside    {} of {} samples ({:.1} %); {} unreachable",
+        "inside    {} of {} samples ({:.1} %); {} unreachable, {} beyond a servo's travel",
         m.n_inside,
         m.n_samples,
         100.0 * m.fraction_inside,
-        m.n_unreachable
+        m.n_unreachable,
+        m.n_beyond_servo
     );
     let w = &r.samples[m.worst_sample];
     outln!(

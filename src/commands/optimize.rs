@@ -101,7 +101,10 @@ impl ProblemArgs {
             .with_settings(settings)?;
         let mut cover = None;
         if let Some(path) = &self.cover {
-            let (traj, joint) = self.columns.load(path)?;
+            // The paper's designs declare no anatomy (one design serves the ankle and the hip): the columns are
+            // read as for any of them.
+            let paper = linkage_core::PaperDesign::paper_solution_2().linkage()?;
+            let (traj, joint) = self.columns.load(&paper, path)?;
             cover = Some((path.clone(), joint, traj.phi.len()));
             problem = problem.with_cover(traj.phi)?;
         }

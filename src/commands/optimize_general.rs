@@ -14,6 +14,9 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool) -> anyhow::Result<()> {
     let file = DesignFile::from_path(path).map_err(|e| bad(e.to_string()))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let problem = GeneralProblem::from_file(&file, dir).map_err(|e| bad(e.to_string()))?;
+    for n in &problem.notices {
+        eprintln!("note: {n}");
+    }
     let _guard = SigintGuard::install();
     let bar = progress_bar(1, json, "optimize");
     let result = problem.solve(|done, total, best| {

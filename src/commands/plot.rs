@@ -197,7 +197,7 @@ fn gaits(output: &Output, linkage: &Linkage, joint_limit: f64) -> anyhow::Result
     let mut overlays = Vec::new();
     let mut joints = Vec::new();
     for path in &output.gait {
-        let (traj, joint) = output.columns.load(path)?;
+        let (traj, joint) = output.columns.load(linkage, path)?;
         let fitted = if output.fit {
             let fit = linkage.fit_gait(&traj.phi, joint_limit)?.offset;
             let (d1, d2) = fit.offset.to_degrees();

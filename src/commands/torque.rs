@@ -4,7 +4,8 @@
 use std::path::PathBuf;
 
 use linkage_core::servo::{ServoLimits, ServoLoads, SUBJECT_MASS_KG};
-use linkage_core::trajectory::{JointKind, Trajectory};
+use linkage_core::trajectory::Trajectory;
+use linkage_core::GaitColumns;
 
 use crate::args::{joint_limit, positive_degrees, DesignArgs, LoadedDesign};
 use crate::commands::gait::{positive_seconds, JointArg, TimeBaseArg};
@@ -31,14 +32,16 @@ pub struct LoadArgs {
     /// data/gait/angles_moments_falisse2019_subject1_gait15.csv.
     #[arg(long)]
     pub gait: PathBuf,
-    /// Joint of the gait: sets the default angle and moment columns.
-    #[arg(long, value_enum, default_value = "ankle")]
-    pub joint: JointArg,
-    /// Columns read as the two angles (name or 1-based index), degrees.
-    #[arg(long, num_args = 2, value_names = ["Q1", "Q2"])]
+    /// Joint of the gait. With the design's [anatomy] it must be the anatomy's; without, it sets the default
+    /// angle and moment columns (default: ankle).
+    #[arg(long, value_enum)]
+    pub joint: Option<JointArg>,
+    /// Columns read as the two angles (name or 1-based index; a leading '-' negates one), degrees; they
+    /// override [anatomy].
+    #[arg(long, num_args = 2, value_names = ["Q1", "Q2"], allow_hyphen_values = true)]
     pub angle_cols: Option<Vec<String>>,
-    /// Columns read as the joint moments about the two angles, N m, in the angles' signs.
-    #[arg(long, num_args = 2, value_names = ["M1", "M2"])]
+    /// Columns read as the joint moments about the two angles, N m, in the angles' signs; override [anatomy].
+    #[arg(long, num_args = 2, value_names = ["M1", "M2"], allow_hyphen_values = true)]
     pub moment_cols: Option<Vec<String>>,
     /// Body mass of the robot, kg: the moments are scaled by mass / 62 (the gait data's subject).
     #[arg(long, default_value_t = SUBJECT_MASS_KG, allow_hyphen_values = true, value_parser = positive_kg)]
@@ -94,16 +97,15 @@ pub struct Loads {
 /// Load the design and the gait and compute the loads (shared with `plot torque`).
 pub fn compute(args: &LoadArgs) -> anyhow::Result<Loads> {
     let design = args.design.load()?;
-    let joint: JointKind = args.joint.into();
-    let (d1, d2) = joint.default_columns();
-    let (m1, m2) = joint.default_moment_columns();
-    let angles = args.angle_cols.clone().unwrap_or_else(|| vec![d1.into(), d2.into()]);
-    let moments = args.moment_cols.clone().unwrap_or_else(|| vec![m1.into(), m2.into()]);
-    let traj = Trajectory::from_path_with_moments(
-        &args.gait,
-        [angles[0].as_str(), angles[1].as_str()],
-        [moments[0].as_str(), moments[1].as_str()],
-    )?;
+    let pair = |c: &Option<Vec<String>>| [0, 1].map(|k| c.as_ref().map(|c| c[k].clone()));
+    let columns = GaitColumns {
+        joint: args.joint.map(Into::into),
+        angles: pair(&args.angle_cols),
+        moments: pair(&args.moment_cols),
+        with_moments: true,
+    };
+    let read = design.linkage.read_gait(&args.gait, &columns).map_err(crate::commands::gait::column_error)?;
+    let (traj, _) = crate::commands::gait::notify(read);
     let settings = crate::commands::gait::gait_settings(&design, args.joint_limit, args.cycle_s, args.time_base)?;
     let limits = ServoLimits {
         torque: args.servo_torque,
@@ -184,6 +186,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "servos": summary_json(r),
             "unreachable": r.unreachable,
             "outside": r.outside,
+            "beyond_servo": r.beyond_servo,
             "singular": r.singular,
             "samples": samples,
         });
@@ -192,7 +195,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         print_summary(&args.loads, &loads);
     }
     let servos_fail = r.servos.iter().any(|s| s.within == Some(false));
-    if servos_fail || !r.unreachable.is_empty() || !r.outside.is_empty() || !r.singular.is_empty() {
+    let lists = [&r.unreachable, &r.outside, &r.beyond_servo, &r.singular];
+    if servos_fail || lists.iter().any(|l| !l.is_empty()) {
         // A "no" of the model: the linkage or its servos cannot do this gait (the report says why).
         std::process::exit(1);
     }
@@ -259,5 +263,6 @@ fn print_summary(args: &LoadArgs, loads: &Loads) {
     let list = |v: &[usize]| if v.is_empty() { "none".to_string() } else { format!("{} ({:?})", v.len(), v) };
     println!("unreachable samples      {}", list(&r.unreachable));
     println!("beyond a joint's limit   {}", list(&r.outside));
+    println!("beyond a servo's travel  {}", list(&r.beyond_servo));
     println!("singular (no torque)     {}", list(&r.singular));
 }

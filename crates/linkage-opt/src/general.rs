@@ -14,10 +14,11 @@
 use std::path::Path;
 
 use linkage_core::design_file::{DesignFile, FreeRange, ObjectiveFile, OptimizeFile};
+use linkage_core::geometry::servo_travel_excess;
 use linkage_core::nalgebra::Vector3;
 use linkage_core::servo::SUBJECT_MASS_KG;
-use linkage_core::trajectory::{JointKind, Trajectory};
-use linkage_core::{Linkage, LinkageError, WorkspaceSettings};
+use linkage_core::trajectory::Trajectory;
+use linkage_core::{GaitColumns, Linkage, LinkageError, WorkspaceSettings};
 use serde::Serialize;
 use serde_json::Value;
 
@@ -153,7 +154,11 @@ pub struct GeneralProblem {
     mass_scale: f64,
     joint_margin: f64,
     singularity_margin: Option<f64>,
+    /// `[optimize].servo_travel_deg`, firmware radians: the travel of a chain without its own `servo_range_deg`.
     servo_travel: Option<[[f64; 2]; 2]>,
+    /// One line each about how the gait was read (`Linkage::read_gait`): no `[anatomy]`, the other leg's
+    /// columns, columns given overriding the anatomy.
+    pub notices: Vec<String>,
     settings: WorkspaceSettings,
     method: String,
     seed: u64,
@@ -199,7 +204,7 @@ impl GeneralProblem {
         let opt: OptimizeFile =
             file.optimize.clone().ok_or_else(|| bad("optimize", "the design file has no [optimize] section"))?;
         // The base design must itself be valid: errors then name the file's keys, not the optimiser's.
-        file.linkage()?;
+        let linkage = file.linkage()?;
         let settings = file.workspace_settings()?;
         let mut base = serde_json::to_value(file).expect("a design file is JSON");
         base.as_object_mut().expect("an object").remove("optimize");
@@ -296,33 +301,54 @@ impl GeneralProblem {
             }
         }
         let needs_moments = objective.peak_torque > 0.0 || objective.rms_torque > 0.0;
+        let mut notices = Vec::new();
         let gait = match &opt.gait {
             None if needs_moments => {
                 return Err(bad("optimize.gait", "a torque objective needs a gait with joint moments"))
             }
             None => None,
             Some(g) => {
-                let path = dir.join(g);
-                let (a1, a2) = JointKind::Ankle.default_columns();
-                let (m1, m2) = JointKind::Ankle.default_moment_columns();
-                let angles = opt.gait_angle_cols.clone().unwrap_or([a1.into(), a2.into()]);
-                let traj = if needs_moments || opt.gait_moment_cols.is_some() {
-                    let moments = opt.gait_moment_cols.clone().unwrap_or([m1.into(), m2.into()]);
-                    Trajectory::from_path_with_moments(&path, [&angles[0], &angles[1]], [&moments[0], &moments[1]])?
-                } else {
-                    Trajectory::from_path(&path, &angles[0], &angles[1])?
+                // The base design's [anatomy] maps the gait onto its joint, as every command does; the file's
+                // columns override it.
+                let columns = GaitColumns {
+                    joint: None,
+                    angles: opt.gait_angle_cols.clone().map_or([None, None], |c| c.map(Some)),
+                    moments: opt.gait_moment_cols.clone().map_or([None, None], |c| c.map(Some)),
+                    with_moments: needs_moments || opt.gait_moment_cols.is_some(),
                 };
-                Some(traj)
+                let read = linkage.read_gait(dir.join(g), &columns)?;
+                notices = read.notices;
+                Some(read.trajectory)
             }
         };
         let mass = opt.mass_kg.unwrap_or(SUBJECT_MASS_KG);
         if !(mass.is_finite() && mass > 0.0) {
             return Err(bad("optimize.mass_kg", format!("must be > 0 kg (got {mass})")));
         }
-        let margin = opt.gait_joint_margin_deg.unwrap_or(0.0);
-        if !(0.0..90.0).contains(&margin) {
-            return Err(bad("optimize.gait_joint_margin_deg", format!("must be in [0, 90) degrees (got {margin})")));
+        let margin = file.angle(opt.gait_joint_margin_deg.unwrap_or(0.0))?;
+        if !(0.0..std::f64::consts::FRAC_PI_2).contains(&margin) {
+            return Err(bad(
+                "optimize.gait_joint_margin_deg",
+                format!("must be in [0, 90) degrees (got {} degrees)", margin.to_degrees()),
+            ));
         }
+        let servo_travel = match opt.servo_travel_deg {
+            None => None,
+            Some(t) => {
+                let mut r = [[0.0; 2]; 2];
+                for (k, [lo, hi]) in t.into_iter().enumerate() {
+                    let [lo, hi] = [file.angle(lo)?, file.angle(hi)?];
+                    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                        return Err(bad(
+                            format!("optimize.servo_travel_deg[{k}]"),
+                            format!("needs finite lo < hi (got [{}, {}] degrees)", lo.to_degrees(), hi.to_degrees()),
+                        ));
+                    }
+                    r[k] = [lo, hi];
+                }
+                Some(r)
+            }
+        };
         if let Some(s) = opt.singularity_margin {
             if !(s.is_finite() && (0.0..0.5).contains(&s)) {
                 return Err(bad("optimize.singularity_margin", format!("must be in [0, 0.5) (got {s})")));
@@ -340,9 +366,10 @@ impl GeneralProblem {
             w_min: opt.w_min,
             gait,
             mass_scale: mass / SUBJECT_MASS_KG,
-            joint_margin: margin.to_radians(),
+            joint_margin: margin,
             singularity_margin: opt.singularity_margin,
-            servo_travel: opt.servo_travel_deg,
+            servo_travel,
+            notices,
             settings,
             method,
             seed: opt.seed.unwrap_or(1),
@@ -445,6 +472,9 @@ impl GeneralProblem {
             // One pass over the samples, one pose analysis each: validity (with the margin), the distance from
             // singular poses, servo travel, and the servo torques `J^T T_a` (the same `J` as `servo_loads`).
             let limits = linkage.joint_limits(self.settings.joint_limit - self.joint_margin);
+            // Each servo's travel: its chain's own `servo_range_deg`, else `[optimize].servo_travel_deg`.
+            let travel_of: [Option<[f64; 2]>; 2] =
+                [0, 1].map(|k| linkage.spec().options[k].servo_range.or(self.servo_travel.map(|t| t[k])));
             let with_torque = traj.moments.len() == traj.phi.len();
             let n = traj.phi.len() as f64;
             let (mut invalid, mut excess, mut min_det, mut travel) = (0usize, 0.0f64, f64::INFINITY, 0.0f64);
@@ -463,10 +493,12 @@ impl GeneralProblem {
                         excess = excess.max(over);
                     }
                     min_det = min_det.min(p.det_jx().abs() / p.jx.norm_squared().max(f64::MIN_POSITIVE));
-                    if let Some(t) = &self.servo_travel {
+                    if travel_of.iter().any(Option::is_some) {
                         let a = linkage.to_firmware(p.alpha);
                         for (k, v) in [a.alpha1, a.alpha2].into_iter().enumerate() {
-                            travel = travel.max(t[k][0].to_radians() - v).max(v - t[k][1].to_radians());
+                            if let Some(range) = travel_of[k] {
+                                travel = travel.max(servo_travel_excess(range, v));
+                            }
                         }
                     }
                     if with_torque {

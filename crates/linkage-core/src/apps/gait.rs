@@ -88,8 +88,12 @@ pub struct GaitSample {
     pub phi: FootAngles,
     /// Both chains have real IK.
     pub reachable: bool,
-    /// Reachable and all four joint angles within the limit.
+    /// Reachable and within every limit: all four joint angles and both servos' travel
+    /// ([`Linkage::within_limits`]).
     pub inside: bool,
+    /// Reachable, with a servo beyond its travel (`servo_range_deg`); such a sample is not inside.
+    #[serde(default)]
+    pub beyond_servo: bool,
     /// Servo angles, radians (`None` when unreachable).
     pub alpha: Option<ServoAngles>,
     /// Servo speeds `(alpha1', alpha2')`, rad/s (`None` when this sample or a neighbour used by the
@@ -110,6 +114,9 @@ pub struct GaitSummary {
     pub n_inside: usize,
     /// Samples where a chain cannot close.
     pub n_unreachable: usize,
+    /// Reachable samples with a servo beyond its travel.
+    #[serde(default)]
+    pub n_beyond_servo: usize,
     /// `n_inside / n_samples`.
     pub fraction_inside: f64,
     /// Index of the worst sample: the unreachable one with the most negative IK discriminant if any, else
@@ -417,6 +424,7 @@ impl Linkage {
                     phi: traj.phi[i],
                     reachable: p.is_some(),
                     inside: p.is_some_and(|p| self.within_limits(&p.joint_angles, p.alpha, settings.joint_limit)),
+                    beyond_servo: p.is_some_and(|p| !self.each_servo_within(p.alpha).iter().all(|&w| w)),
                     alpha: p.map(|p| p.alpha),
                     servo_speed: speeds[0][i].zip(speeds[1][i]).map(|(a, b)| [a, b]),
                     lambda: p.and_then(|p| p.lambda),
@@ -432,6 +440,7 @@ impl Linkage {
         let n = samples.len();
         let n_inside = samples.iter().filter(|s| s.inside).count();
         let n_unreachable = samples.iter().filter(|s| !s.reachable).count();
+        let n_beyond_servo = samples.iter().filter(|s| s.beyond_servo).count();
         let worst_sample = if n_unreachable > 0 {
             let depth = |s: &GaitSample| self.ik_discriminants(s.phi).into_iter().fold(f64::INFINITY, f64::min);
             (0..n).filter(|&i| !samples[i].reachable).min_by(|&a, &b| depth(&samples[a]).total_cmp(&depth(&samples[b])))
@@ -462,6 +471,7 @@ impl Linkage {
             n_samples: n,
             n_inside,
             n_unreachable,
+            n_beyond_servo,
             fraction_inside: n_inside as f64 / n as f64,
             worst_sample,
             largest_joint_angle,

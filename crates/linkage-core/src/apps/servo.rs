@@ -4,8 +4,8 @@
 //!
 //! Per sample: `T_M = J^T T_a` with `T_a` the joint moments (N m, about the two foot angles, in the signs of
 //! the angle columns) times a mass scale, speeds from [`Linkage::analyze_gait`], power `T_M * alpha'` per
-//! servo. Samples the linkage cannot reach, that break a joint limit, or where `Jx` is singular are
-//! counted and listed, never skipped silently; the summary's peaks and RMS are over the samples where the
+//! servo. Samples the linkage cannot reach, that break a joint limit or a servo's travel, or where `Jx` is
+//! singular are counted and listed, never skipped silently; the summary's peaks and RMS are over the samples where the
 //! quantity exists.
 
 use nalgebra::Vector2;
@@ -66,7 +66,7 @@ pub struct ServoSample {
     pub moment: [f64; 2],
     /// Both chains reach the pose.
     pub reachable: bool,
-    /// Reachable and every spherical joint within its limit.
+    /// Reachable and within every limit (spherical joints and servo travel).
     pub inside: bool,
     /// Servo angles, radians (`None` where unreachable).
     pub alpha: Option<ServoAngles>,
@@ -110,6 +110,9 @@ pub struct ServoLoads {
     pub unreachable: Vec<usize>,
     /// Reachable samples where a spherical joint is beyond its limit.
     pub outside: Vec<usize>,
+    /// Reachable samples where a servo is beyond its travel (`servo_range_deg`).
+    #[serde(default)]
+    pub beyond_servo: Vec<usize>,
     /// Reachable samples where `Jx` is singular (no torque).
     pub singular: Vec<usize>,
     /// The mass scale applied to the moments.
@@ -150,7 +153,8 @@ impl Linkage {
         }
         limits.validate()?;
         let gait: GaitReport = self.analyze_gait(traj, settings)?;
-        let (mut unreachable, mut outside, mut singular) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut unreachable, mut outside, mut beyond_servo, mut singular) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let samples: Vec<ServoSample> = gait
             .samples
             .iter()
@@ -165,8 +169,12 @@ impl Linkage {
                 if !g.reachable {
                     unreachable.push(i);
                 } else {
-                    if !g.inside {
+                    let joints = g.alpha.map(|a| self.joint_angles(g.phi, a));
+                    if joints.is_some_and(|j| !self.joints_within(&j, settings.joint_limit)) {
                         outside.push(i);
+                    }
+                    if g.beyond_servo {
+                        beyond_servo.push(i);
                     }
                     if torque.is_none() {
                         singular.push(i);
@@ -187,7 +195,7 @@ impl Linkage {
             })
             .collect();
         let servos = [0, 1].map(|k| summarize(&samples, k, limits));
-        Ok(ServoLoads { samples, servos, unreachable, outside, singular, mass_scale })
+        Ok(ServoLoads { samples, servos, unreachable, outside, beyond_servo, singular, mass_scale })
     }
 }
 

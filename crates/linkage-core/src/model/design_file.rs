@@ -786,6 +786,7 @@ impl DesignFile {
             file.chain[k].crank_tip = [design.l2, design.a, z];
         }
         file.name = name.map(str::to_string);
+        file.anatomy = Some(AnatomyFile::of(&crate::anatomy::Anatomy::paper()));
         Ok(file)
     }
 }

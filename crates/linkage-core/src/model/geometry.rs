@@ -322,6 +322,20 @@ pub(crate) struct ServoArc {
     pub cos_half: f64,
 }
 
+/// How far (radians) the firmware angle `firmware` lies beyond the travel `range = [lo, hi]` (firmware
+/// radians), along the shorter way round from the travel's centre: `<= 0` exactly where
+/// [`Linkage::each_servo_within`] holds for a chain with that `servo_range` (the same widened half-width), so
+/// an optimiser's continuous travel constraint and the validity test agree. `-inf` for a travel of a full turn.
+pub fn servo_travel_excess(range: [f64; 2], firmware: f64) -> f64 {
+    let [lo, hi] = range;
+    let half = 0.5 * (hi - lo) + crate::JOINT_LIMIT_TOLERANCE;
+    if half >= std::f64::consts::PI {
+        return f64::NEG_INFINITY;
+    }
+    let d = (firmware - 0.5 * (lo + hi)).rem_euclid(std::f64::consts::TAU);
+    d.min(std::f64::consts::TAU - d) - half
+}
+
 impl ServoArc {
     const FREE: Self = Self { cos_centre: 0.0, sin_centre: 0.0, cos_half: f64::NEG_INFINITY };
 
@@ -729,14 +743,13 @@ impl PaperDesign {
         ])
     }
 
-    /// The validated linkage of this design, with the paper's mounting as its anatomy ([`Anatomy::paper`]).
+    /// The validated linkage of this design. It declares no anatomy: one design serves the ankle and the hip,
+    /// as in the paper; the design file of [`crate::DesignFile::from_paper`] declares the ankle's.
     pub fn linkage(&self) -> Result<Linkage> {
         // Re-validate: the fields are public, so a struct literal may hold anything.
         let d = Self::with_b(self.a, self.b, self.c, self.l2)?;
         let [c1, c2] = d.chains()?;
-        let spec =
-            LinkageSpec { anatomy: Some(Anatomy::paper()), ..LinkageSpec::paper_joint([*c1.spec(), *c2.spec()]) };
-        Linkage::from_spec(spec)
+        Linkage::new(c1, c2)
     }
 }
 
