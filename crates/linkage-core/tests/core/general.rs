@@ -108,6 +108,12 @@ fn firmware_angles_round_trip() {
     }
 }
 
+/// The linkage of a paper design with the paper's mounting as its anatomy (docs/model.md).
+fn paper_mounted(d: &PaperDesign) -> linkage_core::Linkage {
+    let spec = LinkageSpec { anatomy: Some(linkage_core::Anatomy::paper()), ..d.linkage().unwrap().spec().clone() };
+    linkage_core::Linkage::from_spec(spec).unwrap()
+}
+
 /// The paper's designs through design files are the designs themselves: the same linkage (every bit), so
 /// the same counts and `eta`; and through TOML and JSON text and back.
 #[test]
@@ -119,7 +125,8 @@ fn paper_designs_as_files_are_the_designs() {
         PaperDesign::paper_figure_4(),
     ] {
         let file = DesignFile::from_paper(&d, Some("paper")).unwrap();
-        let want = d.linkage().unwrap();
+        // The file declares the paper's mounting; the design itself declares none (it serves the hip too).
+        let want = paper_mounted(&d);
         assert_eq!(file.linkage().unwrap(), want);
         let text = file.to_toml_string();
         let back = DesignFile::from_toml_str(&text).unwrap();
@@ -144,7 +151,7 @@ fn shipped_design_files_load() {
         ("paper-fig4", PaperDesign::paper_figure_4()),
     ] {
         let file = DesignFile::from_path(&dir.join(format!("{name}.toml"))).unwrap();
-        assert_eq!(file.linkage().unwrap(), d.linkage().unwrap(), "{name}");
+        assert_eq!(file.linkage().unwrap(), paper_mounted(&d), "{name}");
         assert_eq!(file.workspace_settings().unwrap(), WorkspaceSettings::paper(), "{name}");
     }
     let humanoid = DesignFile::from_path(&dir.join("humanoid-example.toml")).unwrap();
