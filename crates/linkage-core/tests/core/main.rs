@@ -1,5 +1,6 @@
 //! Integration tests of linkage-core, one binary with a module per topic.
 
+mod anatomy;
 mod common;
 mod errors;
 mod general;
