@@ -673,16 +673,14 @@ mod tests {
         let p = problem(&f).unwrap();
         let x = p.start();
         let e = p.evaluate(&x);
-        let opt = f.optimize.clone().unwrap();
         let l = p.file_at(&x).unwrap().linkage().unwrap();
-        let cols = opt.gait_angle_cols.unwrap();
-        let mcols = opt.gait_moment_cols.unwrap();
-        let traj = Trajectory::from_path_with_moments(
-            root().join("data/gait/angles_moments_falisse2019_subject1_gait15.csv"),
-            [&cols[0], &cols[1]],
-            [&mcols[0], &mcols[1]],
-        )
-        .unwrap();
+        // The gait as `linkage torque` reads it: by the design's [anatomy] (+pitch is plantarflexion).
+        let columns = linkage_core::GaitColumns { with_moments: true, ..Default::default() };
+        let read = l.read_gait(root().join("data/gait/angles_moments_falisse2019_subject1_gait15.csv"), &columns);
+        let traj = read.unwrap().trajectory;
+        assert_eq!(traj.phi1_column, "-ankle_dorsiflexion_r_deg");
+        assert_eq!(traj.phi2_column, "subtalar_inversion_r_deg");
+        assert_eq!(p.gait.as_ref(), Some(&traj));
         let settings = linkage_core::gait::GaitSettings {
             joint_limit: 30f64.to_radians() - 2f64.to_radians(),
             ..linkage_core::gait::GaitSettings::paper()
@@ -746,6 +744,56 @@ mod tests {
             }
         }
         assert!(feasible > 5 && stopped > 100, "{feasible} feasible, {stopped} stopped early");
+    }
+
+    /// Servo travel: a chain's own `servo_range_deg` is its travel, else `servo_travel_deg`; the violation is
+    /// the largest excess of a firmware angle over the travel along the gait (from `servo_loads`' angles),
+    /// zero where the validity test (`beyond_servo`) finds none.
+    #[test]
+    fn servo_travel_is_each_chains_range_else_the_sections() {
+        let base = example();
+        let x = problem(&base).unwrap().start();
+        let with = |ranges: [Option<[f64; 2]>; 2], travel: Option<[[f64; 2]; 2]>| {
+            let mut f = base.clone();
+            for k in 0..2 {
+                f.chain[k].servo_range_deg = ranges[k];
+            }
+            f.optimize.as_mut().unwrap().servo_travel_deg = travel;
+            let p = problem(&f).unwrap();
+            let e = p.evaluate(&x);
+            // Less the W constraint's part: servo travel also shrinks the workspace.
+            let w = (0.6 - e.w.unwrap()).max(0.0);
+            (e.violation - w, p.file_at(&x).unwrap().linkage().unwrap(), p)
+        };
+        let (free, _, p) = with([None, None], None);
+        // Servo 1's firmware angles along the gait.
+        let l = p.file_at(&x).unwrap().linkage().unwrap();
+        let settings = linkage_core::gait::GaitSettings {
+            joint_limit: 28f64.to_radians(),
+            ..linkage_core::gait::GaitSettings::paper()
+        };
+        let loads = l.servo_loads(p.gait.as_ref().unwrap(), &settings, 40.0 / 62.0, &Default::default()).unwrap();
+        let a1: Vec<f64> = loads.samples.iter().map(|s| l.to_firmware(s.alpha.unwrap()).alpha1.to_degrees()).collect();
+        let (lo, hi) =
+            (a1.iter().copied().fold(f64::INFINITY, f64::min), a1.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        // Wide own ranges: the section's narrow travel does not apply.
+        let (v, _, _) = with([Some([-170.0, 170.0]); 2], Some([[-1.0, 1.0]; 2]));
+        assert_eq!(v, free);
+        // Without own ranges the section's travel holds.
+        let (v, _, _) = with([None, None], Some([[-1.0, 1.0]; 2]));
+        assert!(v > free + 0.1, "{v} vs {free}");
+        // Servo 1's own range 2 degrees short of the gait's top: the excess is 2 degrees (less the tolerance),
+        // and the gait analysis finds samples beyond the servo's travel.
+        let (v, l1, _) = with([Some([lo - 5.0, hi - 2.0]), None], None);
+        let want = 2f64.to_radians() - linkage_core::JOINT_LIMIT_TOLERANCE;
+        assert!((v - free - want).abs() < 1e-9, "{} vs {want}", v - free);
+        let r = l1.servo_loads(p.gait.as_ref().unwrap(), &settings, 1.0, &Default::default()).unwrap();
+        assert!(!r.beyond_servo.is_empty());
+        // Wide enough: no violation, none beyond.
+        let (v, l2, _) = with([Some([lo - 0.5, hi + 0.5]), None], None);
+        assert_eq!(v, free);
+        let r = l2.servo_loads(p.gait.as_ref().unwrap(), &settings, 1.0, &Default::default()).unwrap();
+        assert!(r.beyond_servo.is_empty());
     }
 
     #[test]
