@@ -16,10 +16,12 @@ fn linkage(args: &[&str]) -> Output {
 fn run_json(args: &[&str]) -> Value {
     let out = linkage(args);
     assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    // Stderr is not a terminal, so no progress; a gait read for a design without [anatomy] gets its one-line
+    // notice, and nothing else.
+    let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        out.stderr.is_empty(),
-        "stderr is not a terminal, so no progress: {}",
-        String::from_utf8_lossy(&out.stderr)
+        err.lines().all(|l| l.starts_with("note: the design declares no [anatomy]")) && err.lines().count() <= 1,
+        "stderr is not a terminal, so no progress: {err}"
     );
     serde_json::from_slice(&out.stdout).expect("JSON on stdout")
 }

@@ -82,3 +82,54 @@ fn plot_torque_and_bad_flags() {
         );
     }
 }
+
+/// The numbers a designer sizes servos with do not depend on the command: at the humanoid example's optimum,
+/// `linkage torque` (same design, gait and mass) gives the peak servo torque `linkage optimize` minimised,
+/// both reading the gait by the file's [anatomy].
+#[test]
+fn torque_at_the_optimum_is_the_optimize_objective() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let text = std::fs::read_to_string(format!("{root}/designs/humanoid-optimize.toml")).unwrap();
+    assert!(!text.contains("gait_angle_cols"), "the example's [anatomy] chooses the columns");
+    // A short search: the point is the agreement at whatever optimum it finds.
+    let text = text
+        .replace("gait = \"../data/", &format!("gait = \"{root}/data/"))
+        .replace("method = \"de\"", "method = \"de\"\npopulation = 16\nmax_generations = 4");
+    let dir = std::env::temp_dir().join(format!("linkage-torque-opt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (problem, best) = (dir.join("problem.toml"), dir.join("best.toml"));
+    std::fs::write(&problem, text).unwrap();
+    let opt = linkage(&["optimize", "--linkage", problem.to_str().unwrap(), "--out", best.to_str().unwrap(), "--json"]);
+    assert!(opt.status.success(), "{}", String::from_utf8_lossy(&opt.stderr));
+    let o: serde_json::Value = serde_json::from_slice(&opt.stdout).unwrap();
+    assert_eq!(o["feasible"], true);
+    let objective = o["objective"].as_f64().unwrap();
+    let t = linkage(&["torque", "--linkage", best.to_str().unwrap(), "--gait", GAIT, "--mass", "40", "--json"]);
+    assert_eq!(t.status.code(), Some(0), "{}", String::from_utf8_lossy(&t.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&t.stdout).unwrap();
+    let peak = (0..2).map(|k| r["servos"][k]["peak_torque_nm"].as_f64().unwrap()).fold(0.0, f64::max);
+    assert!((peak - objective).abs() <= 1e-9 * objective, "torque {peak} vs optimize {objective}");
+    // Read with the columns the example once named by hand (+dorsiflexion as +pitch), the loads differ: the
+    // mapping is what decides them.
+    let by_hand = linkage(&[
+        "torque",
+        "--linkage",
+        best.to_str().unwrap(),
+        "--gait",
+        GAIT,
+        "--mass",
+        "40",
+        "--angle-cols",
+        "ankle_dorsiflexion_r_deg",
+        "subtalar_inversion_r_deg",
+        "--moment-cols",
+        "ankle_dorsiflexion_r_moment_nm",
+        "subtalar_inversion_r_moment_nm",
+        "--json",
+    ]);
+    assert!(String::from_utf8_lossy(&by_hand.stderr).contains("override [anatomy]"));
+    let h: serde_json::Value = serde_json::from_slice(&by_hand.stdout).unwrap();
+    let other = (0..2).map(|k| h["servos"][k]["peak_torque_nm"].as_f64().unwrap()).fold(0.0, f64::max);
+    assert!((other - peak).abs() > 0.01 * peak, "{other} vs {peak}");
+    std::fs::remove_dir_all(&dir).ok();
+}
