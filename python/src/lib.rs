@@ -48,5 +48,6 @@ fn _linkage_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(opt::optimize, m)?)?;
     m.add_function(wrap_pyfunction!(opt::pareto, m)?)?;
     m.add_function(wrap_pyfunction!(servo::servo_loads, m)?)?;
+    m.add_function(wrap_pyfunction!(servo::read_gait, m)?)?;
     Ok(())
 }

@@ -4,7 +4,7 @@
 use linkage_core::gait::{GaitSettings, TimeBase};
 use linkage_core::servo::{ServoLimits, SUBJECT_MASS_KG};
 use linkage_core::trajectory::Trajectory;
-use linkage_core::FootAngles;
+use linkage_core::{FootAngles, GaitColumns, JointKind};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -18,7 +18,8 @@ use crate::errors::to_py;
 /// subject). Returns a dict of numpy arrays (`alpha`, `speed` rad/s, `torque` N m, `power` W, all `(N, 2)` in
 /// the firmware convention, NaN where undefined; `reachable`, `inside` `(N,)`) and `servos`, one summary dict
 /// per servo (peaks with their sample, RMS torque, margins against the limits given, `within`), with the
-/// sample lists `unreachable`, `outside` and `singular`.
+/// sample lists `unreachable`, `outside` (a joint beyond its limit), `beyond_servo` (a servo beyond its
+/// travel) and `singular`.
 #[pyfunction]
 #[pyo3(signature = (design, t_s, q, moments, *, mass = SUBJECT_MASS_KG, joint_limit_deg = None, servo_torque = None, servo_speed_deg_s = None, stall_torque = None, no_load_speed_deg_s = None),
     text_signature = "(design, t_s, q, moments, *, mass=62.0, joint_limit_deg=None, servo_torque=None, servo_speed_deg_s=None, stall_torque=None, no_load_speed_deg_s=None)")]
@@ -111,7 +112,58 @@ pub fn servo_loads<'py>(
     d.set_item("servos", servos)?;
     d.set_item("unreachable", r.unreachable)?;
     d.set_item("outside", r.outside)?;
+    d.set_item("beyond_servo", r.beyond_servo)?;
     d.set_item("singular", r.singular)?;
     d.set_item("mass_scale", r.mass_scale)?;
+    Ok(d)
+}
+
+/// A gait CSV read in a design's joint angles, as every command reads it (`Linkage::read_gait`): the columns
+/// and signs of its `[anatomy]`, or the defaults of `joint` without one; `angle_cols` / `moment_cols` (two
+/// names or 1-based indices, a leading `-` negating one) override them. Returns a dict: `time (N,)` (the
+/// first column as in the file), `time_column`, `q (N, 2)` radians, `moments (N, 2)` N m (`None` unless
+/// `moments=True`), the `columns` and `moment_columns` read (signed), `joint`, and `notices` (one line each:
+/// no `[anatomy]`, the other leg's columns used, columns given overriding it).
+#[pyfunction]
+#[pyo3(signature = (design, path, *, moments = false, joint = None, angle_cols = None, moment_cols = None),
+    text_signature = "(design, path, *, moments=False, joint=None, angle_cols=None, moment_cols=None)")]
+pub fn read_gait<'py>(
+    py: Python<'py>,
+    design: &Bound<'py, PyAny>,
+    path: std::path::PathBuf,
+    moments: bool,
+    joint: Option<String>,
+    angle_cols: Option<[String; 2]>,
+    moment_cols: Option<[String; 2]>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let linkage = linkage_of(design)?;
+    let joint = match joint.as_deref() {
+        None => None,
+        Some("ankle") => Some(JointKind::Ankle),
+        Some("hip") => Some(JointKind::Hip),
+        Some(other) => return Err(PyValueError::new_err(format!("joint must be \"ankle\" or \"hip\" (got {other:?})"))),
+    };
+    let columns = GaitColumns {
+        joint,
+        angles: angle_cols.map_or([None, None], |c| c.map(Some)),
+        moments: moment_cols.map_or([None, None], |c| c.map(Some)),
+        with_moments: moments,
+    };
+    let read = py.detach(|| linkage.read_gait(&path, &columns)).map_err(to_py)?;
+    let t = &read.trajectory;
+    let n = t.phi.len();
+    let d = PyDict::new(py);
+    d.set_item("time", to_numpy(py, t.time.clone(), &[n]))?;
+    d.set_item("time_column", &t.time_column)?;
+    d.set_item("q", to_numpy(py, t.phi.iter().flat_map(|p| [p.phi1, p.phi2]).collect(), &[n, 2]))?;
+    if moments {
+        d.set_item("moments", to_numpy(py, t.moments.iter().flatten().copied().collect(), &[n, 2]))?;
+    } else {
+        d.set_item("moments", py.None())?;
+    }
+    d.set_item("columns", [t.phi1_column.clone(), t.phi2_column.clone()])?;
+    d.set_item("moment_columns", t.moment_columns.clone())?;
+    d.set_item("joint", read.joint.name())?;
+    d.set_item("notices", read.notices)?;
     Ok(d)
 }

@@ -67,7 +67,7 @@ def test_firmware_signs_flip_torques_and_speeds():
     d["chain"][0]["servo_sign"] = -1
     flipped = lr.Linkage.from_dict(d)
     t, q, m = gait()
-    q = q[:, ::-1]  # the humanoid's first angle is pitch (dorsiflexion), the second roll
+    q = q[:, ::-1]  # (dorsiflexion, inversion) as (pitch, roll): any gait shows the signs' effect
     m = m[:, ::-1]
     a = lr.servo_loads(h, t, q, m, mass=40)
     b = lr.servo_loads(flipped, t, q, m, mass=40)
@@ -90,3 +90,38 @@ def test_bad_inputs():
     bad[3, 0] = np.nan
     with pytest.raises(ValueError, match="sample 3"):
         lr.servo_loads(d, t, bad, m)
+
+
+def test_read_gait_maps_by_the_designs_anatomy_and_servo_loads_match_the_cli():
+    """The humanoid example declares a right ankle with x forward, y left, z up: +pitch is plantarflexion, so
+    pitch reads the dorsiflexion column negated and roll the inversion column; the servo loads of the gait
+    read that way are the CLI's."""
+    h = lr.Linkage.from_file(str(ROOT / "designs/humanoid-example.toml"))
+    g = lr.read_gait(h, GAIT, moments=True)
+    assert g["columns"] == ["-ankle_dorsiflexion_r_deg", "subtalar_inversion_r_deg"]
+    assert g["notices"] == [] and g["joint"] == "ankle"
+    data = np.genfromtxt(GAIT, delimiter=",", names=True)
+    np.testing.assert_allclose(g["q"][:, 0], -np.radians(data["ankle_dorsiflexion_r_deg"]), rtol=1e-15)
+    np.testing.assert_allclose(g["moments"][:, 1], data["subtalar_inversion_r_moment_nm"], rtol=0)
+    r = lr.servo_loads(h, g["time"], g["q"], g["moments"], mass=40.0)
+    exe = ROOT / "target/release/linkage"
+    if exe.exists():
+        cli = subprocess.run(
+            [str(exe), "torque", "--linkage", str(ROOT / "designs/humanoid-example.toml"), "--gait", str(GAIT),
+             "--mass", "40", "--json"],
+            capture_output=True, text=True,
+        )
+        c = json.loads(cli.stdout)
+        for k in range(2):
+            assert r["servos"][k]["peak_torque"] == pytest.approx(c["servos"][k]["peak_torque_nm"], rel=1e-12)
+    # A design without [anatomy] reads the defaults and says so; columns given override, and say so.
+    d = lr.Design.preset("paper-3")
+    g = lr.read_gait(d, GAIT)
+    assert g["columns"] == ["subtalar_inversion_r_deg", "ankle_dorsiflexion_r_deg"] and g["moments"] is None
+    assert len(g["notices"]) == 1 and "no [anatomy]" in g["notices"][0]
+    g = lr.read_gait(h, GAIT, angle_cols=("ankle_dorsiflexion_r_deg", "subtalar_inversion_r_deg"))
+    assert any("override" in n for n in g["notices"])
+    with pytest.raises(ValueError, match="hip"):
+        lr.read_gait(h, GAIT, joint="hip")
+    with pytest.raises(ValueError, match="knee"):
+        lr.read_gait(h, GAIT, joint="knee")

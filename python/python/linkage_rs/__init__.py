@@ -48,6 +48,7 @@ from ._linkage_rs import (
     evaluate_workspace,
     evaluate_workspaces,
     fit_polynomial,
+    read_gait,
     get_num_threads,
     real_region,
     set_num_threads,
@@ -80,6 +81,7 @@ __all__ = [
     "joint_angles",
     "optimize",
     "pareto",
+    "read_gait",
     "real_region",
     "servo_loads",
     "set_num_threads",
@@ -114,8 +116,10 @@ def servo_loads(design: Design | Linkage, t_s: Any, q: Any, moments: Any, **limi
     Returns numpy arrays ``alpha``, ``speed`` (rad/s), ``torque`` (N m), ``power`` (W), all ``(N, 2)`` in the
     firmware convention (NaN where undefined), ``reachable`` and ``inside``, and ``servos``: per servo its peak
     torque, speed and power with their samples, RMS torque, and margins against ``servo_torque`` (N m),
-    ``servo_speed_deg_s``, ``stall_torque`` with ``no_load_speed_deg_s``; ``unreachable``, ``outside`` and
-    ``singular`` list the samples that are not carried.
+    ``servo_speed_deg_s``, ``stall_torque`` with ``no_load_speed_deg_s``; ``unreachable``, ``outside`` (a joint
+    beyond its limit), ``beyond_servo`` (a servo beyond its travel) and ``singular`` list the samples that are
+    not carried. A gait file gives ``q`` and ``moments`` in the design's joint angles by its ``[anatomy]``:
+    ``g = read_gait(design, path, moments=True)``, then ``servo_loads(design, g["time"], g["q"], g["moments"])``.
     """
     t = _as_float64(t_s, "t_s").ravel().tolist()
     return _linkage_rs.servo_loads(design, t, _as_float64(q, "q"), _as_float64(moments, "moments"), **limits)

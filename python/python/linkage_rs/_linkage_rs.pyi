@@ -226,6 +226,18 @@ def servo_loads(
 ) -> dict[str, Any]:
     """Servo angles, speeds, torques, powers (firmware convention) along a gait with joint moments, and the
     per-servo summary (peaks, RMS, margins, within)."""
+def read_gait(
+    design: Design | Linkage,
+    path: str | os.PathLike[str],
+    *,
+    moments: bool = False,
+    joint: Literal["ankle", "hip"] | None = None,
+    angle_cols: tuple[str, str] | None = None,
+    moment_cols: tuple[str, str] | None = None,
+) -> dict[str, Any]:
+    """A gait CSV in the design's joint angles by its ``[anatomy]`` (as every command reads it): ``time``,
+    ``time_column``, ``q (N, 2)`` radians, ``moments (N, 2)`` N m or None, ``columns``, ``moment_columns``,
+    ``joint`` and ``notices``; columns given override the anatomy."""
 def set_num_threads(n: int) -> None: ...
 def get_num_threads() -> int: ...
 def real_region(design: Design | Linkage, range_deg: float = 90.0, step_deg: float = 1.0) -> tuple[F64, F64, Bool]: ...
