@@ -141,7 +141,9 @@ pub fn read_gait<'py>(
         None => None,
         Some("ankle") => Some(JointKind::Ankle),
         Some("hip") => Some(JointKind::Hip),
-        Some(other) => return Err(PyValueError::new_err(format!("joint must be \"ankle\" or \"hip\" (got {other:?})"))),
+        Some(other) => {
+            return Err(PyValueError::new_err(format!("joint must be \"ankle\" or \"hip\" (got {other:?})")))
+        }
     };
     let columns = GaitColumns {
         joint,

@@ -467,9 +467,9 @@ impl Linkage {
             (Some(m), Some(a)) => {
                 if let Some(j) = columns.joint.filter(|j| *j != m.joint) {
                     return Err(key_error(
-                        "joint",
+                        "anatomy.joint",
                         format!(
-                            "the design's [anatomy] is {} {}; the gait cannot be read as a {}",
+                            "the design's [anatomy] is a {} {}: its gait cannot be read as a {}'s",
                             a.side.name(),
                             m.joint.name(),
                             j.name()

@@ -64,6 +64,10 @@ pub struct DesignFile {
     /// `"deg"` (the default) or `"rad"`: the unit of every angle in the file (the keys ending in `_deg`).
     #[serde(default = "default_angle_units", skip_serializing_if = "is_default_angle_units")]
     pub angle_units: String,
+    /// Which way the frame points on the robot, and which leg: how gait data feed the joint (see
+    /// [`crate::anatomy`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub anatomy: Option<AnatomyFile>,
     /// The two-axis joint between shank and foot.
     #[serde(default)]
     pub joint: JointFile,
@@ -80,10 +84,6 @@ pub struct DesignFile {
     /// docs/design-file.md, Optimising).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub optimize: Option<OptimizeFile>,
-    /// Which way the frame points on the robot, and which leg: how gait data feed the joint (see
-    /// [`crate::anatomy`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub anatomy: Option<AnatomyFile>,
 }
 
 /// A free parameter's range: `[lo, hi]`, or one range per component of a vector key.
@@ -127,10 +127,11 @@ pub struct OptimizeFile {
     /// servo torques.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gait: Option<String>,
-    /// The gait's columns read as the two angles (degrees); default the ankle's.
+    /// The gait's columns read as the two angles (degrees), overriding `[anatomy]`; default by `[anatomy]`
+    /// (see [`crate::anatomy`]), else the ankle's.
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
     pub gait_angle_cols: Option<[String; 2]>,
-    /// The gait's joint-moment columns (N m); default the ankle's.
+    /// The gait's joint-moment columns (N m), likewise.
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
     pub gait_moment_cols: Option<[String; 2]>,
     /// The robot's mass, kg: moments scaled by `mass / 62`. Default 62.
@@ -142,7 +143,8 @@ pub struct OptimizeFile {
     /// Smallest `|det Jx| / |Jx|^2` allowed along the gait (a margin from singular poses).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub singularity_margin: Option<f64>,
-    /// Each servo's firmware angle stays in `[lo, hi]` degrees along the gait.
+    /// Each servo's firmware angle stays in `[lo, hi]` degrees (the file's angle units) along the gait, for a
+    /// chain without its own `servo_range_deg`.
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option_pairs")]
     pub servo_travel_deg: Option<[[f64; 2]; 2]>,
     /// `"de"` (differential evolution, the default) or `"nelder-mead"` (multi-start simplex).
