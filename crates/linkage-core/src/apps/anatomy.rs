@@ -1,6 +1,6 @@
 //! The joint's anatomy: which way the design's frame points on the robot, which leg it is, and so which
-//! gait-data column feeds each joint angle, with which sign (docs/design-file.md, `[anatomy]`; docs/model.md,
-//! Reading the signs on a robot). The one place where gait columns are chosen for a linkage.
+//! gait-data column feeds each joint angle, with which sign (docs/design-file.md, Anatomy; docs/model.md,
+//! section 10). The one place where gait columns are chosen for a linkage.
 //!
 //! Gait data give anatomical angles with the standard signs, the same on either leg (mirror images):
 //! - ankle: dorsiflexion lifts the toes; inversion turns the sole toward the body's midline;
