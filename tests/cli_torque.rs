@@ -133,3 +133,39 @@ fn torque_at_the_optimum_is_the_optimize_objective() {
     assert!((other - peak).abs() > 0.01 * peak, "{other} vs {peak}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A servo's travel holds along a gait: with servo 1's range cut short, `linkage gait` counts the samples
+/// beyond it and `linkage torque` lists the same samples, and says no.
+#[test]
+fn samples_beyond_a_servos_travel_are_reported() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let text = std::fs::read_to_string(format!("{root}/designs/humanoid-example.toml")).unwrap();
+    let text = text.replacen("servo_sign = 1\n", "servo_sign = 1\nservo_range_deg = [-10, 10]\n", 1);
+    let path = std::env::temp_dir().join(format!("linkage-travel-{}.toml", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    let p = path.to_str().unwrap();
+    let g = linkage(&["gait", "--linkage", p, "--file", GAIT, "--json", "--no-fit"]);
+    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    let g: serde_json::Value = serde_json::from_slice(&g.stdout).unwrap();
+    let beyond: Vec<u64> = g["samples"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s["beyond_servo"] == true)
+        .map(|(i, s)| {
+            assert_eq!(s["inside"], false);
+            // Servo 1's firmware angle is outside [-10, 10] degrees there.
+            assert!(s["alpha1_deg"].as_f64().unwrap().abs() > 10.0 - 1e-6, "{s}");
+            i as u64
+        })
+        .collect();
+    assert!(!beyond.is_empty());
+    assert_eq!(g["summary"]["n_beyond_servo"].as_u64().unwrap() as usize, beyond.len());
+    let t = linkage(&["torque", "--linkage", p, "--gait", GAIT, "--mass", "40", "--json"]);
+    assert_eq!(t.status.code(), Some(1), "beyond a servo's travel is a no");
+    let t: serde_json::Value = serde_json::from_slice(&t.stdout).unwrap();
+    let listed: Vec<u64> = t["beyond_servo"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+    assert_eq!(listed, beyond);
+    std::fs::remove_file(&path).ok();
+}

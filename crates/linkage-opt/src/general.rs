@@ -755,8 +755,8 @@ mod tests {
         let x = problem(&base).unwrap().start();
         let with = |ranges: [Option<[f64; 2]>; 2], travel: Option<[[f64; 2]; 2]>| {
             let mut f = base.clone();
-            for k in 0..2 {
-                f.chain[k].servo_range_deg = ranges[k];
+            for (c, r) in f.chain.iter_mut().zip(ranges) {
+                c.servo_range_deg = r;
             }
             f.optimize.as_mut().unwrap().servo_travel_deg = travel;
             let p = problem(&f).unwrap();

@@ -31,6 +31,9 @@ fn read(l: &Linkage, text: &str) -> linkage_core::GaitRead {
     l.parse_gait(text, "test.csv", &columns).unwrap()
 }
 
+/// `(x, y, z, right q, right moments, left q, left moments)`.
+type Case = (&'static str, &'static str, &'static str, [f64; 2], [f64; 2], [f64; 2], [f64; 2]);
+
 /// Each case: the words of y and z (x follows: right-handed), then per leg the expected `(q1, q2)` of the
 /// first row and their moments, by hand. Right leg: dorsiflexion 1 (moment 5), inversion 2 (6); left leg:
 /// 3 (7) and 4 (8). Dorsiflexion turns the foot about the robot's right on both legs, inversion about
@@ -38,7 +41,7 @@ fn read(l: &Linkage, text: &str) -> linkage_core::GaitRead {
 #[test]
 fn ankle_axes_along_each_direction_on_both_legs_map_as_the_table() {
     #[rustfmt::skip]
-    let table: [(&str, &str, &str, [f64; 2], [f64; 2], [f64; 2], [f64; 2]); 8] = [
+    let table: [Case; 8] = [
         // x,      y,         z,          right q,   right m,    left q,     left m
         ("down", "left",    "forward", [-1.0, 2.0], [-5.0, 6.0], [-3.0, -4.0], [-7.0, -8.0]),
         ("up",   "right",   "forward", [1.0, 2.0],  [5.0, 6.0],  [3.0, -4.0],  [7.0, -8.0]),
