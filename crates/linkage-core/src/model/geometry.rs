@@ -6,6 +6,7 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+use crate::anatomy::{Anatomy, GaitMapping};
 use crate::error::{invalid, ChainId, LinkageError, Result};
 use crate::ik;
 use crate::{FootAngles, ServoAngles};
@@ -218,6 +219,10 @@ pub struct LinkageSpec {
     /// The two servos' names (`["servo1", "servo2"]` unless the design names them), for outputs and exports.
     #[serde(default = "default_servo_names")]
     pub servo_names: [String; 2],
+    /// Which way the frame points on the robot, and which leg: how gait data feed the joint
+    /// ([`crate::anatomy`]); `None`: not declared.
+    #[serde(default)]
+    pub anatomy: Option<Anatomy>,
 }
 
 fn default_names() -> [String; 2] {
@@ -238,6 +243,7 @@ impl LinkageSpec {
             options: [ChainOptions::default(); 2],
             names: default_names(),
             servo_names: default_servo_names(),
+            anatomy: None,
         }
     }
 
@@ -245,7 +251,8 @@ impl LinkageSpec {
     /// made into the right leg's, about the shank's sagittal plane). Points are mirrored; every axis (joint
     /// and servo) is mirrored and reversed, so that the mirrored linkage at the same angles `(q1, q2)` and
     /// servo angles is the mirror image of this one: the same numbers describe mirror-image motions, as
-    /// anatomical angles (inversion on both feet) do. Servo conventions, travel and names are kept.
+    /// anatomical angles (inversion on both feet) do. Servo conventions, travel and names are kept; the
+    /// anatomy becomes the other leg's ([`Anatomy::mirrored`], which needs `normal` along a frame axis).
     pub fn mirrored(&self, normal: Vector3<f64>) -> Result<Self> {
         let n = normal.norm();
         if !(n > 0.0 && n.is_finite()) {
@@ -267,7 +274,8 @@ impl LinkageSpec {
             foot_housing: o.foot_housing.map(|h| point(&h)),
             ..o
         });
-        Ok(Self { joint, chains, options, names: self.names.clone(), servo_names: self.servo_names.clone() })
+        let anatomy = self.anatomy.map(|a| a.mirrored(&normal)).transpose()?;
+        Ok(Self { joint, chains, options, names: self.names.clone(), servo_names: self.servo_names.clone(), anatomy })
     }
 }
 
@@ -299,6 +307,8 @@ pub struct Linkage {
     travel: [Option<Travel>; 4],
     /// Each servo's travel as an arc of model angles.
     pub(crate) servo_arc: [ServoArc; 2],
+    /// The gait columns of the anatomy, if declared.
+    gait_mapping: Option<GaitMapping>,
 }
 
 /// A servo's travel as an arc of model angles: `alpha` is within it when `cos(alpha - centre) >= cos_half`,
@@ -310,6 +320,20 @@ pub(crate) struct ServoArc {
     pub sin_centre: f64,
     /// `-inf` for a servo without travel limits.
     pub cos_half: f64,
+}
+
+/// How far (radians) the firmware angle `firmware` lies beyond the travel `range = [lo, hi]` (firmware
+/// radians), along the shorter way round from the travel's centre: `<= 0` exactly where
+/// [`Linkage::each_servo_within`] holds for a chain with that `servo_range` (the same widened half-width), so
+/// an optimiser's continuous travel constraint and the validity test agree. `-inf` for a travel of a full turn.
+pub fn servo_travel_excess(range: [f64; 2], firmware: f64) -> f64 {
+    let [lo, hi] = range;
+    let half = 0.5 * (hi - lo) + crate::JOINT_LIMIT_TOLERANCE;
+    if half >= std::f64::consts::PI {
+        return f64::NEG_INFINITY;
+    }
+    let d = (firmware - 0.5 * (lo + hi)).rem_euclid(std::f64::consts::TAU);
+    d.min(std::f64::consts::TAU - d) - half
 }
 
 impl ServoArc {
@@ -386,6 +410,10 @@ impl Linkage {
     pub fn from_spec(spec: LinkageSpec) -> Result<Self> {
         // `spec` is kept as given (axes not normalised), so that rebuilding from it gives the same bits.
         let joint = Joint::new(spec.joint)?;
+        let gait_mapping = match &spec.anatomy {
+            Some(a) => Some(Anatomy::new(a.joint, a.side, a.axes)?.mapping(&spec.joint)?),
+            None => None,
+        };
         let name = |k: usize, e: LinkageError| match e {
             LinkageError::InvalidParameter { name, value, requirement } => {
                 LinkageError::InvalidParameter { name: format!("chain[{}].{name}", k + 1), value, requirement }
@@ -493,6 +521,7 @@ impl Linkage {
             crank_housing_at_zero,
             travel,
             servo_arc,
+            gait_mapping,
         };
         let neutral = ServoAngles::new(neutral_alpha[0], neutral_alpha[1]);
         let (jx, _) = linkage.jacobians(FootAngles::ZERO, neutral);
@@ -553,6 +582,11 @@ impl Linkage {
     /// The two-axis joint.
     pub fn joint(&self) -> &Joint {
         &self.joint
+    }
+
+    /// Which gait column (and sign) feeds each joint angle, by the design's anatomy; `None` without one.
+    pub fn gait_mapping(&self) -> Option<&GaitMapping> {
+        self.gait_mapping.as_ref()
     }
 
     /// The foot angles' names (`["phi1", "phi2"]` unless the design names them).
@@ -724,7 +758,8 @@ impl PaperDesign {
         ])
     }
 
-    /// The validated linkage of this design.
+    /// The validated linkage of this design. It declares no anatomy: one design serves the ankle and the hip,
+    /// as in the paper; the design file of [`crate::DesignFile::from_paper`] declares the ankle's.
     pub fn linkage(&self) -> Result<Linkage> {
         // Re-validate: the fields are public, so a struct literal may hold anything.
         let d = Self::with_b(self.a, self.b, self.c, self.l2)?;

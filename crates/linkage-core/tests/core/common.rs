@@ -102,6 +102,7 @@ pub fn general_joint_linkages(n: usize, seed: u64) -> Vec<Linkage> {
             options,
             names: ["q1".into(), "q2".into()],
             servo_names: ["s1".into(), "s2".into()],
+            anatomy: None,
         };
         let Ok(mut l) = Linkage::from_spec(spec) else { continue };
         // Servo travel on one chain in two: about the neutral angle, lopsided, 50-120 degrees in all.
