@@ -12,7 +12,7 @@ pub mod pose;
 mod simd;
 pub mod workspace;
 
-pub use apps::{gait, mjcf, servo, trajectory};
+pub use apps::{gait, mjcf, mjcf_import, servo, trajectory};
 pub use model::{angles, design_file, error, geometry, joint};
 
 pub use angles::{FootAngles, ServoAngles};

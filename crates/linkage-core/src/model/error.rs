@@ -167,6 +167,14 @@ pub enum LinkageError {
         /// What is wrong, with the value.
         message: String,
     },
+    /// A MuJoCo model (MJCF) cannot be imported: malformed, or not a closed-loop joint of this kind.
+    #[error("{source_name}: {message}")]
+    Mjcf {
+        /// The model's file, or `"<mjcf>"` for a model given as text.
+        source_name: String,
+        /// What is wrong, naming the element (`<joint name="pitch"> (ankle.xml:12)`) and the value.
+        message: String,
+    },
     /// A file could not be read or written.
     #[error("{path}: {message}")]
     Io {

@@ -1,0 +1,1091 @@
+//! Import a closed-loop MuJoCo model (MJCF) as a design file (docs/import.md).
+//!
+//! The two named hinges are the two-axis joint. Every point is given in the frame of the shank, the body the
+//! first hinge's body hangs from, at the model's zero configuration (every joint's `qpos = 0`), in the model's
+//! own units; each `equality/connect` that closes a loop on the foot is a chain. The reader resolves what
+//! MuJoCo's compiler resolves for these quantities: `<include>`, `<default>` classes and `childclass`,
+//! `<compiler angle eulerseq autolimits>`, every orientation form, `<frame>`, joint `ref` and ranges and
+//! actuator control ranges.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Matrix3, Quaternion, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
+
+use crate::error::{LinkageError, Result};
+
+/// A model element, with the attributes and children it was written with and where it was written.
+#[derive(Debug, Clone)]
+struct El {
+    tag: String,
+    attrs: Vec<(String, String)>,
+    children: Vec<El>,
+    /// `file:line`.
+    at: String,
+}
+
+impl El {
+    fn attr(&self, key: &str) -> Option<&str> {
+        self.attrs.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
+    }
+
+    /// `<joint name="pitch"> (model.xml:12)`, for messages.
+    fn describe(&self) -> String {
+        match self.attr("name") {
+            Some(n) => format!("<{} name=\"{n}\"> ({})", self.tag, self.at),
+            None => format!("<{}> ({})", self.tag, self.at),
+        }
+    }
+}
+
+/// The error of an import, naming the model.
+fn error(source_name: &str, message: impl Into<String>) -> LinkageError {
+    LinkageError::Mjcf { source_name: source_name.to_string(), message: message.into() }
+}
+
+/// Reads files and expands `<include>`: the included file's top element is replaced by its children.
+struct Reader {
+    /// Include paths are relative to this folder (MuJoCo's rule: the main model's folder).
+    base: PathBuf,
+    source_name: String,
+    /// Files being expanded, to refuse an include cycle.
+    stack: Vec<PathBuf>,
+}
+
+impl Reader {
+    fn parse(&mut self, text: &str, file_label: &str) -> Result<El> {
+        let doc = roxmltree::Document::parse(text)
+            .map_err(|e| error(&self.source_name, format!("malformed XML in {file_label}: {e}")))?;
+        self.convert(&doc, doc.root_element(), file_label)
+    }
+
+    fn convert(&mut self, doc: &roxmltree::Document, node: roxmltree::Node, file_label: &str) -> Result<El> {
+        let pos = doc.text_pos_at(node.range().start);
+        let mut el = El {
+            tag: node.tag_name().name().to_string(),
+            attrs: node.attributes().map(|a| (a.name().to_string(), a.value().to_string())).collect(),
+            children: Vec::new(),
+            at: format!("{file_label}:{}", pos.row),
+        };
+        for child in node.children().filter(|c| c.is_element()) {
+            if child.tag_name().name() == "include" {
+                let inc = self.convert(doc, child, file_label)?;
+                el.children.extend(self.include(&inc)?.children);
+            } else {
+                el.children.push(self.convert(doc, child, file_label)?);
+            }
+        }
+        Ok(el)
+    }
+
+    fn include(&mut self, inc: &El) -> Result<El> {
+        let Some(file) = inc.attr("file") else {
+            return Err(error(&self.source_name, format!("{}: has no file attribute", inc.describe())));
+        };
+        let path = self.base.join(file);
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            error(&self.source_name, format!("{}: cannot read {}: {e}", inc.describe(), path.display()))
+        })?;
+        let canonical = path.canonicalize().unwrap_or_else(|_| path.clone());
+        if self.stack.contains(&canonical) || self.stack.len() > 32 {
+            return Err(error(&self.source_name, format!("{}: includes itself ({})", inc.describe(), path.display())));
+        }
+        self.stack.push(canonical);
+        let el = self.parse(&text, file);
+        self.stack.pop();
+        el
+    }
+}
+
+/// `<default>` classes: per class its parent and, per element kind, the attributes it sets.
+struct Defaults {
+    classes: HashMap<String, (Option<String>, HashMap<String, Vec<(String, String)>>)>,
+}
+
+/// Every actuator shortcut shares one default (as in MuJoCo).
+const ACTUATORS: [&str; 9] =
+    ["general", "motor", "position", "velocity", "intvelocity", "damper", "cylinder", "muscle", "adhesion"];
+
+fn default_kind(tag: &str) -> &str {
+    if ACTUATORS.contains(&tag) {
+        "actuator"
+    } else {
+        tag
+    }
+}
+
+impl Defaults {
+    fn new(root: &El, source_name: &str) -> Result<Self> {
+        let mut d = Defaults { classes: HashMap::new() };
+        d.classes.insert("main".into(), (None, HashMap::new()));
+        for el in root.children.iter().filter(|c| c.tag == "default") {
+            let class = el.attr("class").unwrap_or("main").to_string();
+            d.add(el, class, None, source_name)?;
+        }
+        Ok(d)
+    }
+
+    fn add(&mut self, el: &El, class: String, parent: Option<String>, source_name: &str) -> Result<()> {
+        let mut own: HashMap<String, Vec<(String, String)>> =
+            self.classes.get(&class).map(|c| c.1.clone()).unwrap_or_default();
+        for c in &el.children {
+            if c.tag == "default" {
+                let Some(name) = c.attr("class") else {
+                    return Err(error(source_name, format!("{}: a nested default needs a class", c.describe())));
+                };
+                self.add(c, name.to_string(), Some(class.clone()), source_name)?;
+            } else {
+                let kind = own.entry(default_kind(&c.tag).to_string()).or_default();
+                for (k, v) in &c.attrs {
+                    kind.retain(|(k0, _)| k0 != k);
+                    kind.push((k.clone(), v.clone()));
+                }
+            }
+        }
+        let parent = parent.or_else(|| self.classes.get(&class).and_then(|c| c.0.clone()));
+        self.classes.insert(class, (parent, own));
+        Ok(())
+    }
+
+    /// The attribute `key` of an element of kind `tag` in `class`, from the class or its ancestors.
+    fn lookup(&self, class: &str, tag: &str, key: &str) -> Option<&str> {
+        let mut c = Some(class);
+        let mut depth = 0;
+        while let Some(name) = c {
+            let (parent, kinds) = self.classes.get(name)?;
+            if let Some(v) = kinds.get(default_kind(tag)).and_then(|a| a.iter().find(|(k, _)| k == key)) {
+                return Some(v.1.as_str());
+            }
+            c = parent.as_deref();
+            depth += 1;
+            if depth > 64 {
+                return None;
+            }
+        }
+        None
+    }
+}
+
+/// `<compiler>`'s settings that change the numbers read.
+#[derive(Clone, Copy)]
+struct Compiler {
+    /// Radians per unit of the file's angles.
+    angle: f64,
+    eulerseq: [u8; 3],
+    autolimits: bool,
+}
+
+/// An element with its defaults class resolved: attributes read through it come from the element, else
+/// its class.
+struct Attrs<'a> {
+    el: &'a El,
+    class: String,
+    defaults: &'a Defaults,
+    source_name: &'a str,
+}
+
+impl<'a> Attrs<'a> {
+    fn new(el: &'a El, childclass: &str, defaults: &'a Defaults, source_name: &'a str) -> Result<Self> {
+        let class = el.attr("class").unwrap_or(childclass).to_string();
+        if !defaults.classes.contains_key(&class) {
+            return Err(error(source_name, format!("{}: class \"{class}\" is not defined", el.describe())));
+        }
+        Ok(Self { el, class, defaults, source_name })
+    }
+
+    fn get(&self, key: &str) -> Option<&'a str> {
+        self.el.attr(key).or_else(|| self.defaults.lookup(&self.class, &self.el.tag, key))
+    }
+
+    fn err(&self, message: impl std::fmt::Display) -> LinkageError {
+        error(self.source_name, format!("{}: {message}", self.el.describe()))
+    }
+
+    /// `key` as exactly `n` finite numbers, if given.
+    fn reals(&self, key: &str, n: usize) -> Result<Option<Vec<f64>>> {
+        let Some(text) = self.get(key) else { return Ok(None) };
+        let v: Vec<f64> = text.split_whitespace().map(str::parse::<f64>).collect::<Result<_, _>>().map_err(|_| {
+            self.err(format!("{key}=\"{text}\" must be {n} numbers"))
+        })?;
+        if v.len() != n || v.iter().any(|x| !x.is_finite()) {
+            return Err(self.err(format!("{key}=\"{text}\" must be {n} finite numbers")));
+        }
+        Ok(Some(v))
+    }
+
+    fn vector(&self, key: &str) -> Result<Option<Vector3<f64>>> {
+        Ok(self.reals(key, 3)?.map(|v| Vector3::new(v[0], v[1], v[2])))
+    }
+
+    /// `true`, `false` or `auto` (the default).
+    fn tristate(&self, key: &str) -> Result<Option<bool>> {
+        match self.get(key) {
+            None | Some("auto") => Ok(None),
+            Some("true") => Ok(Some(true)),
+            Some("false") => Ok(Some(false)),
+            Some(v) => Err(self.err(format!("{key}=\"{v}\" must be true, false or auto"))),
+        }
+    }
+
+    /// The `range`-like pair `key`, limited by `limited_key` (auto: limited when given, with autolimits),
+    /// scaled by `scale`.
+    fn limited_range(&self, key: &str, limited_key: &str, autolimits: bool, scale: f64) -> Result<Option<[f64; 2]>> {
+        let range = self.reals(key, 2)?;
+        let limited = match self.tristate(limited_key)? {
+            Some(l) => l,
+            None => autolimits && range.is_some(),
+        };
+        match (limited, range) {
+            (false, _) => Ok(None),
+            (true, None) => Err(self.err(format!("{limited_key}=\"true\" but no {key} is given"))),
+            (true, Some(r)) if r[0] > r[1] => {
+                Err(self.err(format!("{key}=\"{} {}\" must be [lower, upper] with lower <= upper", r[0], r[1])))
+            }
+            (true, Some(r)) => Ok(Some([r[0] * scale, r[1] * scale])),
+        }
+    }
+
+    /// The local frame: `pos` and the one orientation given (`quat`, `axisangle`, `euler`, `xyaxes`, `zaxis`).
+    fn frame(&self, c: &Compiler) -> Result<Isometry3<f64>> {
+        let pos = self.vector("pos")?.unwrap_or_else(Vector3::zeros);
+        let given: Vec<&str> =
+            ["quat", "axisangle", "euler", "xyaxes", "zaxis"].into_iter().filter(|k| self.el.attr(k).is_some()).collect();
+        if given.len() > 1 {
+            return Err(self.err(format!("gives more than one orientation ({})", given.join(", "))));
+        }
+        let unit = |key: &str, v: Vector3<f64>| {
+            let n = v.norm();
+            if n > 1e-300 && n.is_finite() {
+                Ok(v / n)
+            } else {
+                Err(self.err(format!("{key} has a zero direction")))
+            }
+        };
+        let rot = if let Some(q) = self.reals("quat", 4)? {
+            let q = Quaternion::new(q[0], q[1], q[2], q[3]);
+            if !(q.norm() > 1e-300) {
+                return Err(self.err("quat is zero"));
+            }
+            UnitQuaternion::from_quaternion(q)
+        } else if let Some(a) = self.reals("axisangle", 4)? {
+            let axis = unit("axisangle", Vector3::new(a[0], a[1], a[2]))?;
+            UnitQuaternion::from_axis_angle(&Unit::new_unchecked(axis), a[3] * c.angle)
+        } else if let Some(e) = self.reals("euler", 3)? {
+            let mut q = UnitQuaternion::identity();
+            for (i, &ax) in c.eulerseq.iter().enumerate() {
+                let axis = match ax.to_ascii_lowercase() {
+                    b'x' => Vector3::x_axis(),
+                    b'y' => Vector3::y_axis(),
+                    _ => Vector3::z_axis(),
+                };
+                let r = UnitQuaternion::from_axis_angle(&axis, e[i] * c.angle);
+                // Lower case: about the rotating frame's axis; upper case: the parent's.
+                q = if ax.is_ascii_lowercase() { q * r } else { r * q };
+            }
+            q
+        } else if let Some(v) = self.reals("xyaxes", 6)? {
+            let x = unit("xyaxes", Vector3::new(v[0], v[1], v[2]))?;
+            let y = Vector3::new(v[3], v[4], v[5]);
+            let y = unit("xyaxes", y - x * x.dot(&y))?;
+            let m = Matrix3::from_columns(&[x, y, x.cross(&y)]);
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m))
+        } else if let Some(z) = self.vector("zaxis")? {
+            let z = unit("zaxis", z)?;
+            UnitQuaternion::rotation_between(&Vector3::z(), &z)
+                .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI))
+        } else {
+            UnitQuaternion::identity()
+        };
+        Ok(Isometry3::from_parts(Translation3::from(pos), rot))
+    }
+}
+
+/// A joint's kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Hinge,
+    Slide,
+    Ball,
+    Free,
+}
+
+impl Kind {
+    fn word(self) -> &'static str {
+        match self {
+            Kind::Hinge => "hinge",
+            Kind::Slide => "slide",
+            Kind::Ball => "ball",
+            Kind::Free => "free",
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+struct Body {
+    name: Option<String>,
+    parent: usize,
+    /// World pose at `qpos0` (the model as written).
+    pose: Isometry3<f64>,
+    joints: Vec<usize>,
+    desc: String,
+}
+
+#[derive(Debug, Clone)]
+struct Joint {
+    name: Option<String>,
+    kind: Kind,
+    body: usize,
+    /// World, at `qpos0`.
+    anchor: Vector3<f64>,
+    /// World unit axis at `qpos0` (hinge, slide).
+    axis: Vector3<f64>,
+    /// Radians (hinge, ball) or length (slide); `None` unlimited.
+    range: Option<[f64; 2]>,
+    /// `qpos0` of a hinge, radians.
+    reference: f64,
+    desc: String,
+}
+
+#[derive(Debug, Clone)]
+struct Site {
+    body: usize,
+    pos: Vector3<f64>,
+}
+
+#[derive(Debug, Clone)]
+struct Connect {
+    /// Each side's body and point (world, `qpos0`).
+    sides: [(usize, Vector3<f64>); 2],
+    sites: bool,
+    desc: String,
+}
+
+#[derive(Debug, Clone)]
+struct Actuator {
+    joint: String,
+    /// Its control is a position target (`position`, or `general` with an affine bias).
+    position: bool,
+    ctrlrange: Option<[f64; 2]>,
+    gear: f64,
+    desc: String,
+}
+
+/// A model's tree at `qpos0`, as far as the import reads it.
+struct Model {
+    source_name: String,
+    name: Option<String>,
+    bodies: Vec<Body>,
+    joints: Vec<Joint>,
+    connects: Vec<Connect>,
+    actuators: Vec<Actuator>,
+}
+
+struct Builder<'a> {
+    compiler: Compiler,
+    defaults: &'a Defaults,
+    source_name: &'a str,
+    bodies: Vec<Body>,
+    joints: Vec<Joint>,
+    sites: HashMap<String, Site>,
+}
+
+impl Builder<'_> {
+    /// The children of a body (or frame) element `el` of body `body`, at world pose `pose`.
+    fn walk(&mut self, el: &El, body: usize, pose: Isometry3<f64>, childclass: &str) -> Result<()> {
+        for c in &el.children {
+            match c.tag.as_str() {
+                "body" | "frame" => {
+                    let a = Attrs::new(c, childclass, self.defaults, self.source_name)?;
+                    let child_pose = pose * a.frame(&self.compiler)?;
+                    let cc = c.attr("childclass").unwrap_or(childclass);
+                    if c.attr("childclass").is_some() && !self.defaults.classes.contains_key(cc) {
+                        return Err(a.err(format!("childclass \"{cc}\" is not defined")));
+                    }
+                    if c.tag == "frame" {
+                        self.walk(c, body, child_pose, cc)?;
+                    } else {
+                        self.bodies.push(Body {
+                            name: c.attr("name").map(str::to_string),
+                            parent: body,
+                            pose: child_pose,
+                            joints: Vec::new(),
+                            desc: c.describe(),
+                        });
+                        let id = self.bodies.len() - 1;
+                        self.walk(c, id, child_pose, cc)?;
+                    }
+                }
+                "joint" | "freejoint" => {
+                    let a = Attrs::new(c, childclass, self.defaults, self.source_name)?;
+                    if body == 0 || el.tag == "frame" {
+                        return Err(a.err("a joint must be inside a body (not the worldbody or a frame)"));
+                    }
+                    let kind = if c.tag == "freejoint" {
+                        Kind::Free
+                    } else {
+                        match a.get("type").unwrap_or("hinge") {
+                            "hinge" => Kind::Hinge,
+                            "slide" => Kind::Slide,
+                            "ball" => Kind::Ball,
+                            "free" => Kind::Free,
+                            t => return Err(a.err(format!("type=\"{t}\" is not a joint type"))),
+                        }
+                    };
+                    let axis = a.vector("axis")?.unwrap_or_else(Vector3::z);
+                    let n = axis.norm();
+                    if (kind == Kind::Hinge || kind == Kind::Slide) && !(n > 1e-300) {
+                        return Err(a.err("axis is zero"));
+                    }
+                    let scale = if kind == Kind::Slide { 1.0 } else { self.compiler.angle };
+                    let range = match kind {
+                        Kind::Free => None,
+                        _ => a.limited_range("range", "limited", self.compiler.autolimits, scale)?,
+                    };
+                    let reference = match kind {
+                        Kind::Hinge => a.reals("ref", 1)?.map_or(0.0, |r| r[0] * self.compiler.angle),
+                        _ => 0.0,
+                    };
+                    let pos = a.vector("pos")?.unwrap_or_else(Vector3::zeros);
+                    self.joints.push(Joint {
+                        name: c.attr("name").map(str::to_string),
+                        kind,
+                        body,
+                        anchor: (pose * nalgebra::Point3::from(pos)).coords,
+                        axis: if n > 0.0 { pose.rotation * (axis / n) } else { axis },
+                        range,
+                        reference,
+                        desc: c.describe(),
+                    });
+                    let id = self.joints.len() - 1;
+                    self.bodies[body].joints.push(id);
+                }
+                "site" => {
+                    let a = Attrs::new(c, childclass, self.defaults, self.source_name)?;
+                    let local = match (a.el.attr("pos"), a.reals("fromto", 6)?) {
+                        (None, Some(f)) => Vector3::new(f[0] + f[3], f[1] + f[4], f[2] + f[5]) / 2.0,
+                        _ => a.vector("pos")?.unwrap_or_else(Vector3::zeros),
+                    };
+                    if let Some(name) = c.attr("name") {
+                        let pos = (pose * nalgebra::Point3::from(local)).coords;
+                        self.sites.insert(name.to_string(), Site { body, pos });
+                    }
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Model {
+    /// Read a model from its text; includes are read relative to `base`.
+    fn read(text: &str, base: &Path, source_name: &str, file_label: &str) -> Result<Self> {
+        let mut reader = Reader { base: base.to_path_buf(), source_name: source_name.to_string(), stack: Vec::new() };
+        let root = reader.parse(text, file_label)?;
+        if root.tag != "mujoco" {
+            return Err(error(source_name, format!("the top element is <{}>, not <mujoco>", root.tag)));
+        }
+        let mut compiler = Compiler { angle: std::f64::consts::PI / 180.0, eulerseq: *b"xyz", autolimits: true };
+        for c in root.children.iter().filter(|c| c.tag == "compiler") {
+            let bad = |m: String| error(source_name, format!("{}: {m}", c.describe()));
+            match c.attr("angle") {
+                None | Some("degree") => {}
+                Some("radian") => compiler.angle = 1.0,
+                Some(v) => return Err(bad(format!("angle=\"{v}\" must be degree or radian"))),
+            }
+            if let Some(s) = c.attr("eulerseq") {
+                let b = s.as_bytes();
+                if b.len() != 3 || !b.iter().all(|ch| b"xyzXYZ".contains(ch)) {
+                    return Err(bad(format!("eulerseq=\"{s}\" must be 3 letters of x, y, z, X, Y, Z")));
+                }
+                compiler.eulerseq = [b[0], b[1], b[2]];
+            }
+            match c.attr("autolimits") {
+                None | Some("true") => {}
+                Some("false") => compiler.autolimits = false,
+                Some(v) => return Err(bad(format!("autolimits=\"{v}\" must be true or false"))),
+            }
+            if let Some(v) = c.attr("coordinate").filter(|v| *v != "local") {
+                return Err(bad(format!("coordinate=\"{v}\" is not supported (only local frames)")));
+            }
+        }
+        let defaults = Defaults::new(&root, source_name)?;
+        let world = Body {
+            name: Some("world".into()),
+            parent: 0,
+            pose: Isometry3::identity(),
+            joints: Vec::new(),
+            desc: "<worldbody>".into(),
+        };
+        let mut b = Builder {
+            compiler,
+            defaults: &defaults,
+            source_name,
+            bodies: vec![world],
+            joints: Vec::new(),
+            sites: HashMap::new(),
+        };
+        for wb in root.children.iter().filter(|c| c.tag == "worldbody") {
+            b.walk(wb, 0, Isometry3::identity(), "main")?;
+        }
+        let body_id = |name: &str, el: &El, key: &str| {
+            b.bodies.iter().position(|x| x.name.as_deref() == Some(name)).ok_or_else(|| {
+                error(source_name, format!("{}: {key}=\"{name}\" names no body", el.describe()))
+            })
+        };
+        let mut connects = Vec::new();
+        for eq in root.children.iter().filter(|c| c.tag == "equality") {
+            for c in eq.children.iter().filter(|c| c.tag == "connect") {
+                let a = Attrs::new(c, "main", &defaults, source_name)?;
+                let sides = if let (Some(s1), Some(s2)) = (c.attr("site1"), c.attr("site2")) {
+                    let site = |s: &str, key: &str| {
+                        b.sites
+                            .get(s)
+                            .map(|x| (x.body, x.pos))
+                            .ok_or_else(|| a.err(format!("{key}=\"{s}\" names no site")))
+                    };
+                    ([site(s1, "site1")?, site(s2, "site2")?], true)
+                } else if let Some(b1) = c.attr("body1") {
+                    let b1 = body_id(b1, c, "body1")?;
+                    let b2 = match c.attr("body2") {
+                        Some(n) => body_id(n, c, "body2")?,
+                        None => 0,
+                    };
+                    let Some(anchor) = a.vector("anchor")? else {
+                        return Err(a.err("body1 is given without an anchor"));
+                    };
+                    // The anchor is in body1's frame; MuJoCo takes body2's point to be where it is at qpos0.
+                    let p = (b.bodies[b1].pose * nalgebra::Point3::from(anchor)).coords;
+                    ([(b1, p), (b2, p)], false)
+                } else {
+                    return Err(a.err("needs site1 and site2, or body1 (and body2) with an anchor"));
+                };
+                connects.push(Connect { sides: sides.0, sites: sides.1, desc: c.describe() });
+            }
+        }
+        let mut actuators = Vec::new();
+        let joint_range =
+            |name: &str| b.joints.iter().find(|j| j.name.as_deref() == Some(name)).and_then(|j| j.range);
+        for act in root.children.iter().filter(|c| c.tag == "actuator") {
+            for c in act.children.iter().filter(|c| ACTUATORS.contains(&c.tag.as_str())) {
+                let a = Attrs::new(c, "main", &defaults, source_name)?;
+                let Some(joint) = c.attr("joint").or_else(|| a.get("joint")) else { continue };
+                let position = c.tag == "position" || (c.tag == "general" && a.get("biastype") == Some("affine"));
+                // Control ranges are not angles to MuJoCo: never converted from degrees.
+                let mut ctrlrange = a.limited_range("ctrlrange", "ctrllimited", compiler.autolimits, 1.0)?;
+                if c.tag == "position" {
+                    if let Some(r) = a.reals("inheritrange", 1)?.map(|r| r[0]).filter(|r| *r > 0.0) {
+                        let Some(jr) = joint_range(joint) else {
+                            return Err(a.err(format!("inheritrange needs joint \"{joint}\" to have a range")));
+                        };
+                        let (mid, half) = ((jr[0] + jr[1]) / 2.0, (jr[1] - jr[0]) / 2.0 * r);
+                        ctrlrange = Some([mid - half, mid + half]);
+                    }
+                }
+                let gear = a.reals("gear", 6).ok().flatten().map(|g| g[0]).or_else(|| {
+                    a.get("gear").and_then(|g| g.split_whitespace().next()).and_then(|g| g.parse().ok())
+                });
+                actuators.push(Actuator {
+                    joint: joint.to_string(),
+                    position,
+                    ctrlrange,
+                    gear: gear.unwrap_or(1.0),
+                    desc: c.describe(),
+                });
+            }
+        }
+        Ok(Model {
+            source_name: source_name.to_string(),
+            name: root.attr("model").map(str::to_string),
+            bodies: b.bodies,
+            joints: b.joints,
+            connects,
+            actuators,
+        })
+    }
+
+    fn err(&self, message: impl Into<String>) -> LinkageError {
+        error(&self.source_name, message)
+    }
+
+    /// The bodies from `top` (excluded) down to `body` (included), top first; `None` if `body` is not below
+    /// `top`.
+    fn path(&self, top: usize, body: usize) -> Option<Vec<usize>> {
+        let mut path = Vec::new();
+        let mut b = body;
+        while b != top {
+            if b == 0 {
+                return None;
+            }
+            path.push(b);
+            b = self.bodies[b].parent;
+        }
+        path.reverse();
+        Some(path)
+    }
+
+    fn joint_by_name(&self, name: &str) -> Result<usize> {
+        self.joints.iter().position(|j| j.name.as_deref() == Some(name)).ok_or_else(|| {
+            let hinges: Vec<&str> =
+                self.joints.iter().filter(|j| j.kind == Kind::Hinge).filter_map(|j| j.name.as_deref()).collect();
+            self.err(format!("no joint is named \"{name}\" (the model's named hinges: {})", hinges.join(", ")))
+        })
+    }
+
+    fn body_name(&self, b: usize) -> String {
+        self.bodies[b].desc.clone()
+    }
+}
+
+/// One loop of the model, read as a chain: shank frame at the zero configuration, the model's units, radians.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct ImportedChain {
+    pub servo_name: Option<String>,
+    pub axis_point: Vector3<f64>,
+    pub axis: Vector3<f64>,
+    /// The crank tip at servo angle 0.
+    pub crank_tip: Vector3<f64>,
+    /// At the joint's zero pose.
+    pub foot_joint: Vector3<f64>,
+    pub rod: f64,
+    /// Firmware (hinge `qpos`) range.
+    pub servo_range: Option<[f64; 2]>,
+    /// The crank-side joint's travel; `None`: unlimited.
+    pub crank_travel: Option<f64>,
+    /// The rod at the model's `qpos0`, foot joint to crank joint, carried to servo angle 0: the reference of
+    /// the crank-side joint's range.
+    pub crank_housing: Vector3<f64>,
+}
+
+/// What the import reads from a model: shank frame, the model's units, radians.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Imported {
+    pub name: Option<String>,
+    pub names: [String; 2],
+    pub axis1: Vector3<f64>,
+    pub axis1_point: Vector3<f64>,
+    pub axis2: Vector3<f64>,
+    pub offset: Vector3<f64>,
+    pub chains: [ImportedChain; 2],
+    /// The two foot hinges' ranges.
+    pub ranges: [Option<[f64; 2]>; 2],
+    pub warnings: Vec<String>,
+}
+
+/// `x` turned by `angle` about the line through `point` along the unit `axis`.
+fn turn(point: &Vector3<f64>, axis: &Vector3<f64>, angle: f64, x: &Vector3<f64>) -> Vector3<f64> {
+    let (s, c) = angle.sin_cos();
+    point + crate::geometry::rotate_about(axis, c, s, &(x - point))
+}
+
+/// The point nearest to every line `(point, unit axis)`, and its largest distance from them; `None` if the
+/// lines are parallel.
+fn common_point(lines: &[(Vector3<f64>, Vector3<f64>)]) -> Option<(Vector3<f64>, f64)> {
+    let mut a = Matrix3::zeros();
+    let mut b = Vector3::zeros();
+    for (p, u) in lines {
+        let m = Matrix3::identity() - u * u.transpose();
+        a += m;
+        b += m * p;
+    }
+    let x = a.try_inverse()? * b;
+    let spread = lines.iter().map(|(p, u)| ((x - p) - u * u.dot(&(x - p))).norm()).fold(0.0, f64::max);
+    Some((x, spread))
+}
+
+impl Model {
+    fn import(&self, joint_names: [&str; 2]) -> Result<Imported> {
+        let q = joint_names.map(|n| self.joint_by_name(n));
+        let q = [q[0].clone()?, q[1].clone()?];
+        if q[0] == q[1] {
+            return Err(self.err(format!("--joints names \"{}\" twice", joint_names[0])));
+        }
+        for &j in &q {
+            let jt = &self.joints[j];
+            if jt.kind != Kind::Hinge {
+                return Err(self.err(format!("{}: is a {} joint; the foot's two joints must be hinges", jt.desc, jt.kind.word())));
+            }
+        }
+        let [j1, j2] = [&self.joints[q[0]], &self.joints[q[1]]];
+        let b1 = j1.body;
+        let shank = self.bodies[b1].parent;
+        if self.bodies[b1].joints.first() != Some(&q[0]) {
+            let first = &self.joints[self.bodies[b1].joints[0]];
+            return Err(self.err(format!("{}: the joint {} comes before it in its body; the first hinge must be its body's first joint", j1.desc, first.desc)));
+        }
+        // From the first hinge to the second: no other joint.
+        let Some(down) = self.path(shank, j2.body) else {
+            return Err(self.err(format!("{}: does not move with {} (it must be in its body or a body below it)", j2.desc, j1.desc)));
+        };
+        if down.first() != Some(&b1) {
+            return Err(self.err(format!("{}: does not move with {} (it must be in its body or a body below it)", j2.desc, j1.desc)));
+        }
+        let between: Vec<usize> =
+            down.iter().flat_map(|b| self.bodies[*b].joints.iter().copied()).filter(|j| *j != q[0]).collect();
+        if between.first() != Some(&q[1]) {
+            let j = &self.joints[between[0]];
+            return Err(self.err(format!("{}: lies between {} and {}; the second hinge must follow the first", j.desc, j1.desc, j2.desc)));
+        }
+        if let Some(&extra) = between.get(1) {
+            return Err(self.err(format!("{}: the foot ({}) may have no joint after {}", self.joints[extra].desc, self.body_name(j2.body), j2.desc)));
+        }
+        // The foot: the second hinge's body and the bodies fixed under it.
+        let foot = j2.body;
+        let on_foot = |b: usize| self.path(foot, b).is_some_and(|p| p.iter().all(|x| self.bodies[*x].joints.is_empty())) || b == foot;
+        let to_shank = self.bodies[shank].pose.inverse();
+        let pt = |x: &Vector3<f64>| (to_shank * nalgebra::Point3::from(*x)).coords;
+        let dir = |x: &Vector3<f64>| to_shank.rotation * x;
+        // The joint at its zero pose: the first hinge turned by -ref about its axis (carrying the second), then
+        // the second by -ref about its own.
+        let axis1 = dir(&j1.axis);
+        let axis1_point = pt(&j1.anchor);
+        let zero1 = |x: &Vector3<f64>| turn(&axis1_point, &axis1, -j1.reference, x);
+        let axis2 = crate::geometry::rotate_about(&axis1, (-j1.reference).cos(), (-j1.reference).sin(), &dir(&j2.axis));
+        let offset = zero1(&pt(&j2.anchor));
+        let foot_at_zero = |x: &Vector3<f64>| turn(&offset, &axis2, -j2.reference, &zero1(&pt(x)));
+
+        let mut warnings = Vec::new();
+        let mut chains = Vec::new();
+        for c in &self.connects {
+            let [s0, s1] = c.sides;
+            let (foot_side, rod_side) = match (on_foot(s0.0), on_foot(s1.0)) {
+                (true, false) => (s0, s1),
+                (false, true) => (s1, s0),
+                _ => continue,
+            };
+            let rod_body = rod_side.0;
+            let Some(path) = self.path(shank, rod_body) else {
+                return Err(self.err(format!("{}: its rod body {} does not hang from the shank {}", c.desc, self.body_name(rod_body), self.body_name(shank))));
+            };
+            if path.contains(&b1) {
+                return Err(self.err(format!("{}: its rod body {} moves with the foot joint", c.desc, self.body_name(rod_body))));
+            }
+            let js: Vec<&Joint> = path.iter().flat_map(|b| self.bodies[*b].joints.iter().map(|j| &self.joints[*j])).collect();
+            if let Some(j) = js.iter().find(|j| j.kind == Kind::Slide || j.kind == Kind::Free) {
+                return Err(self.err(format!("{}: a {} joint in the loop of {}; a loop has a servo hinge and the rod's ball (or hinges)", j.desc, j.kind.word(), c.desc)));
+            }
+            let names = || js.iter().map(|j| j.desc.clone()).collect::<Vec<_>>().join(", ");
+            if js.len() < 2 {
+                return Err(self.err(format!("{}: the loop has {} joint(s) between the shank and the rod ({}); it needs a servo hinge and the rod's joint", c.desc, js.len(), names())));
+            }
+            let servo = js[0];
+            if servo.kind != Kind::Hinge {
+                return Err(self.err(format!("{}: the first joint below the shank in the loop of {} is a {}; the servo must be a hinge", servo.desc, c.desc, servo.kind.word())));
+            }
+            let rod_joints = &js[1..];
+            let tip = if rod_joints.len() == 1 && rod_joints[0].kind == Kind::Ball {
+                rod_joints[0].anchor
+            } else if rod_joints.iter().all(|j| j.kind == Kind::Hinge) {
+                let lines: Vec<_> = rod_joints.iter().map(|j| (j.anchor, j.axis)).collect();
+                let size = lines.iter().map(|(p, _)| p.norm()).fold(1e-3, f64::max);
+                match (rod_joints.len(), common_point(&lines)) {
+                    (2 | 3, Some((x, spread))) if spread <= 1e-6 * size => x,
+                    (2 | 3, found) => {
+                        let how = found.map_or("are parallel".to_string(), |f| format!("pass {:e} apart", f.1));
+                        return Err(self.err(format!("{}: more than one hinge between the shank and the rod ({}): after the servo, the rod's hinges {how}, not through one point", c.desc, names())));
+                    }
+                    _ => return Err(self.err(format!("{}: more than one hinge between the shank and the rod ({}); one servo hinge, then a ball or 2-3 hinges through one point", c.desc, names()))),
+                }
+            } else {
+                return Err(self.err(format!("{}: more than one hinge between the shank and the rod ({}); one servo hinge, then a ball or 2-3 hinges through one point", c.desc, names())));
+            };
+            let rod = (rod_side.1 - tip).norm();
+            if !(rod > 0.0) {
+                return Err(self.err(format!("{}: the rod's two points coincide", c.desc)));
+            }
+            let gap = (rod_side.1 - foot_side.1).norm();
+            if c.sites && gap > 1e-9 * rod {
+                warnings.push(format!(
+                    "{}: not closed at qpos0 (the sites are {} apart); the rod keeps its own length {} (crank joint to its site)",
+                    c.desc,
+                    short(gap),
+                    short(rod)
+                ));
+            }
+            let axis = dir(&servo.axis);
+            let axis_point = pt(&servo.anchor);
+            let at_zero = |x: &Vector3<f64>| turn(&axis_point, &axis, -servo.reference, &pt(x));
+            let crank_tip = at_zero(&tip);
+            let crank_housing = at_zero(&tip) - at_zero(&rod_side.1);
+            let name = servo.name.clone();
+            let servo_range = match name.as_deref().and_then(|n| {
+                self.actuators.iter().find(|a| a.joint == n && a.position && a.ctrlrange.is_some() && a.gear != 0.0)
+            }) {
+                Some(a) => {
+                    let r = a.ctrlrange.expect("filtered");
+                    let (x, y) = (r[0] / a.gear, r[1] / a.gear);
+                    let _ = &a.desc;
+                    Some([x.min(y), x.max(y)])
+                }
+                None => servo.range,
+            };
+            let crank_travel = if rod_joints[0].kind == Kind::Ball {
+                rod_joints[0].range.map(|r| r[1])
+            } else {
+                // The widest cone inside the hinges' box: the least of their travels from qpos0, the hinge along
+                // the rod (twist) aside.
+                let rod_dir = (tip - rod_side.1) / rod;
+                let mut travel = Some(f64::INFINITY);
+                for j in rod_joints.iter().filter(|j| j.axis.dot(&rod_dir).abs() < 0.99) {
+                    travel = match (travel, j.range) {
+                        (Some(t), Some(r)) => Some(t.min(j.reference - r[0]).min(r[1] - j.reference)),
+                        _ => None,
+                    };
+                }
+                match travel {
+                    Some(t) if !(t > 0.0) => {
+                        return Err(self.err(format!("{}: the rod's hinges must be inside their range at qpos0 ({})", c.desc, names())))
+                    }
+                    Some(t) if t.is_finite() => Some(t),
+                    _ => None,
+                }
+            };
+            chains.push(ImportedChain {
+                servo_name: name,
+                axis_point,
+                axis,
+                crank_tip,
+                foot_joint: foot_at_zero(&foot_side.1),
+                rod,
+                servo_range,
+                crank_travel,
+                crank_housing,
+            });
+        }
+        let chains: [ImportedChain; 2] = chains.try_into().map_err(|c: Vec<ImportedChain>| {
+            if c.is_empty() {
+                self.err(format!("no loop: no equality/connect joins the foot ({}) to a body under the shank ({})", self.body_name(foot), self.body_name(shank)))
+            } else {
+                self.err(format!("{} loops close on the foot ({}); a design has exactly two", c.len(), self.body_name(foot)))
+            }
+        })?;
+        Ok(Imported {
+            name: self.name.clone(),
+            names: joint_names.map(str::to_string),
+            axis1,
+            axis1_point,
+            axis2,
+            offset,
+            chains,
+            ranges: [j1.range, j2.range],
+            warnings,
+        })
+    }
+}
+
+/// A number for a message: plain when moderate, else in exponent form.
+fn short(v: f64) -> String {
+    if v == 0.0 || (1e-4..1e6).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// Read a model from a file (includes relative to its folder).
+pub(crate) fn read_path(path: &Path, joints: [&str; 2]) -> Result<Imported> {
+    let source = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| LinkageError::Io { path: source.clone(), message: e.to_string() })?;
+    let base = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    let label = path.file_name().map_or(source.clone(), |f| f.to_string_lossy().into_owned());
+    Model::read(&text, &base, &source, &label)?.import(joints)
+}
+
+/// Read a model from its text (includes relative to `base`).
+pub(crate) fn read_str(xml: &str, base: &Path, joints: [&str; 2]) -> Result<Imported> {
+    Model::read(xml, base, "<mjcf>", "<mjcf>")?.import(joints)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    fn data(name: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/mjcf").join(name)
+    }
+
+    fn v(x: f64, y: f64, z: f64) -> Vector3<f64> {
+        Vector3::new(x, y, z)
+    }
+
+    fn close(a: &Vector3<f64>, b: &Vector3<f64>) -> bool {
+        (a - b).norm() < 1e-15
+    }
+
+    /// An import's error message.
+    fn refusal(xml: &str, joints: [&str; 2]) -> String {
+        match read_str(xml, Path::new("."), joints) {
+            Err(LinkageError::Mjcf { message, .. }) => message,
+            other => panic!("expected a refusal, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn right_ankle_reads_as_written() {
+        let m = read_path(&data("right_ankle.xml"), ["ankle_pitch", "ankle_roll"]).unwrap();
+        assert_eq!(m.names, ["ankle_pitch".to_string(), "ankle_roll".to_string()]);
+        assert_eq!(m.name.as_deref(), Some("right_ankle"));
+        assert!(close(&m.axis1, &v(0.0, 1.0, 0.0)) && close(&m.axis2, &v(1.0, 0.0, 0.0)));
+        assert!(close(&m.axis1_point, &v(0.0, 0.0, -0.32)) && close(&m.offset, &v(0.0, 0.0, -0.32)), "{m:?}");
+        let [c1, c2] = &m.chains;
+        assert_eq!(c1.servo_name.as_deref(), Some("servo_upper"));
+        assert!(close(&c1.axis_point, &v(-0.03, 0.035, -0.11)) && close(&c1.axis, &v(0.0, 1.0, 0.0)));
+        assert!(close(&c1.crank_tip, &v(-0.065, 0.035, -0.11)));
+        assert!(close(&c1.foot_joint, &v(-0.045, 0.035, -0.30)));
+        assert!((c1.rod - (0.02f64.powi(2) + 0.19f64.powi(2)).sqrt()).abs() < 1e-15);
+        // The actuator's ctrlrange, as MuJoCo keeps it (not converted from degrees); the ball's range in degrees.
+        assert_eq!(c1.servo_range, Some([-1.0, 1.0]));
+        assert_eq!(c1.crank_travel, Some(30f64.to_radians()));
+        // The second loop is written from the foot side, on a body fixed under the foot.
+        assert_eq!(c2.servo_name.as_deref(), Some("servo_lower"));
+        assert!(close(&c2.crank_tip, &v(-0.065, -0.035, -0.16)));
+        assert!(close(&c2.foot_joint, &v(-0.045, -0.035, -0.30)));
+        assert!((c2.rod - (0.02f64.powi(2) + 0.14f64.powi(2)).sqrt()).abs() < 1e-15);
+        // No ctrlrange: the hinge's range.
+        assert_eq!(c2.servo_range, Some([-50f64.to_radians(), 70f64.to_radians()]));
+        assert_eq!(c2.crank_travel, None);
+        assert_eq!(m.ranges, [Some([-40f64.to_radians(), 25f64.to_radians()]), Some([-20f64.to_radians(), 20f64.to_radians()])]);
+        assert!(m.warnings.is_empty());
+    }
+
+    #[test]
+    fn site_connects_offset_joint_and_universal_rod_joint() {
+        let m = read_path(&data("offset_sites.xml"), ["pitch", "roll"]).unwrap();
+        // The shank is at (0.1, 0.2, 0.5) in the world: every point is relative to it.
+        assert!(close(&m.axis1_point, &v(0.0, 0.0, -0.3)) && close(&m.offset, &v(0.0, 0.0, -0.312)));
+        let [c1, c2] = &m.chains;
+        assert!(close(&c1.crank_tip, &v(-0.07, 0.03, -0.08)) && close(&c1.foot_joint, &v(-0.05, 0.03, -0.29)));
+        assert!(close(&c2.crank_tip, &v(-0.07, -0.03, -0.14)) && close(&c2.foot_joint, &v(-0.05, -0.03, -0.29)));
+        assert!((c2.rod - (0.02f64.powi(2) + 0.15f64.powi(2)).sqrt()).abs() < 1e-15);
+        // A motor's ctrlrange is a torque: the hinge's range; no range and a position actuator's ctrlrange.
+        assert_eq!(c1.servo_range, Some([-1.2, 1.2]));
+        assert_eq!(c2.servo_range, Some([-0.9, 1.1]));
+        // Radians; the universal joint's travel is the least of its hinges' travels from qpos0.
+        assert_eq!(c1.crank_travel, Some(0.5));
+        assert_eq!(c2.crank_travel, Some(0.4));
+        assert!(m.warnings.is_empty(), "{:?}", m.warnings);
+    }
+
+    #[test]
+    fn a_model_open_at_qpos0_keeps_its_rod_and_warns() {
+        let closed = read_path(&data("offset_sites.xml"), ["pitch", "roll"]).unwrap();
+        let open = read_path(&data("open_sites.xml"), ["pitch", "roll"]).unwrap();
+        assert_eq!(open.chains[0].rod, closed.chains[0].rod);
+        assert!(close(&open.chains[0].foot_joint, &v(-0.049, 0.03, -0.29)));
+        assert_eq!(open.warnings.len(), 1, "{:?}", open.warnings);
+        assert!(open.warnings[0].contains("loop_a") && open.warnings[0].contains("0.001"), "{}", open.warnings[0]);
+    }
+
+    #[test]
+    fn refs_turn_the_crank_and_the_foot_back_to_qpos_zero() {
+        let plain = read_path(&data("right_ankle.xml"), ["ankle_pitch", "ankle_roll"]).unwrap();
+        let m = read_path(&data("refs.xml"), ["ankle_pitch", "ankle_roll"]).unwrap();
+        let y = Vector3::y();
+        let (s1, s2) = (plain.chains[0].axis_point, plain.axis1_point);
+        assert!(close(&m.chains[0].crank_tip, &turn(&s1, &y, -15f64.to_radians(), &plain.chains[0].crank_tip)));
+        assert!(close(&m.chains[1].crank_tip, &plain.chains[1].crank_tip));
+        // The roll axis at qpos = 0 is turned back with the pitch; the foot by both.
+        let axis2 = turn(&Vector3::zeros(), &y, -10f64.to_radians(), &Vector3::x());
+        assert!(close(&m.axis2, &axis2));
+        for k in 0..2 {
+            let f = turn(&s2, &axis2, 5f64.to_radians(), &turn(&s2, &y, -10f64.to_radians(), &plain.chains[k].foot_joint));
+            assert!(close(&m.chains[k].foot_joint, &f), "chain {k}");
+            assert!((m.chains[k].rod - plain.chains[k].rod).abs() < 1e-15);
+        }
+        // The rod at qpos0, carried to servo angle 0 with the crank.
+        let h = plain.chains[0].crank_tip - plain.chains[0].foot_joint;
+        assert!(close(&m.chains[0].crank_housing, &turn(&Vector3::zeros(), &y, -15f64.to_radians(), &h)));
+    }
+
+    #[test]
+    fn left_leg_is_the_right_mirrored() {
+        let r = read_path(&data("right_ankle.xml"), ["ankle_pitch", "ankle_roll"]).unwrap();
+        let l = read_path(&data("left_ankle.xml"), ["ankle_pitch", "ankle_roll"]).unwrap();
+        let mirror = |p: &Vector3<f64>| v(p.x, -p.y, p.z);
+        for k in 0..2 {
+            assert!(close(&l.chains[k].crank_tip, &mirror(&r.chains[k].crank_tip)));
+            assert!(close(&l.chains[k].foot_joint, &mirror(&r.chains[k].foot_joint)));
+            assert_eq!(l.chains[k].rod, r.chains[k].rod);
+        }
+    }
+
+    const LOOP: &str = r#"<mujoco>
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="shank">
+      <body name="cross" pos="0 0 -0.3"><joint name="pitch" axis="0 1 0"/>
+        <body name="foot"><joint name="roll" axis="1 0 0"/><JOINT3/></body>
+      </body>
+      <body name="crank1" pos="-0.04 0.03 -0.08"><joint name="servo1" axis="0 1 0"/><EXTRA/>
+        <body name="rod1" pos="-0.03 0 0"><ROD1/></body>
+      </body>
+      <body name="crank2" pos="-0.04 -0.03 -0.14"><joint name="servo2" axis="0 1 0"/>
+        <body name="rod2" pos="-0.03 0 0"><joint name="ball2" type="ball"/></body>
+      </body>
+    </body>
+  </worldbody>
+  <equality>
+    <connect body1="rod1" body2="foot" anchor="0.02 0 -0.21"/>
+    <connect body1="rod2" body2="foot" anchor="0.02 0 -0.15"/>
+  </equality>
+</mujoco>"#;
+
+    fn loop_model(rod1: &str, extra: &str, joint3: &str) -> String {
+        LOOP.replace("<ROD1/>", rod1).replace("<EXTRA/>", extra).replace("<JOINT3/>", joint3)
+    }
+
+    #[test]
+    fn refusals_name_the_element_and_the_fault() {
+        let ball = r#"<joint name="ball1" type="ball"/>"#;
+        let ok = loop_model(ball, "", "");
+        assert!(read_str(&ok, Path::new("."), ["pitch", "roll"]).is_ok());
+        let m = refusal(&ok, ["pitch", "yaw"]);
+        assert!(m.contains("no joint is named \"yaw\"") && m.contains("pitch, roll, servo1"), "{m}");
+        let m = refusal(&ok, ["pitch", "ball2"]);
+        assert!(m.contains("ball2") && m.contains("is a ball joint"), "{m}");
+        let m = refusal(&ok, ["servo1", "roll"]);
+        assert!(m.contains("roll") && m.contains("does not move with"), "{m}");
+        let m = refusal(&loop_model(ball, r#"<joint name="servo1b" axis="0 0 1"/>"#, ""), ["pitch", "roll"]);
+        assert!(m.contains("more than one hinge between the shank and the rod") && m.contains("servo1b"), "{m}");
+        let m = refusal(&loop_model(r#"<joint name="slider" type="slide"/>"#, "", ""), ["pitch", "roll"]);
+        assert!(m.contains("slider") && m.contains("a slide joint in the loop"), "{m}");
+        let two_apart = r#"<joint name="u1" axis="1 0 0"/><joint name="u2" axis="0 1 0" pos="0 0 0.001"/>"#;
+        let m = refusal(&loop_model(two_apart, "", ""), ["pitch", "roll"]);
+        assert!(m.contains("not through one point") && m.contains("u2"), "{m}");
+        let m = refusal(&loop_model(ball, "", r#"<joint name="toe" axis="0 1 0"/>"#), ["pitch", "roll"]);
+        assert!(m.contains("toe") && m.contains("no joint after"), "{m}");
+        let no_loops = ok.replace("<connect", "<weld");
+        let m = refusal(&no_loops, ["pitch", "roll"]);
+        assert!(m.starts_with("no loop"), "{m}");
+        let m = refusal("<mujoco><worldbody><body></worldbody></mujoco>", ["pitch", "roll"]);
+        assert!(m.contains("malformed XML") && m.contains("1:"), "{m}");
+        let m = refusal(&ok.replace("<compiler angle=\"radian\"/>", "<include file=\"no/such/file.xml\"/>"), ["pitch", "roll"]);
+        assert!(m.contains("<include>") && m.contains("cannot read") && m.contains("no/such/file.xml"), "{m}");
+        let m = refusal(&ok.replace("<joint name=\"pitch\"", "<joint class=\"nope\" name=\"pitch\""), ["pitch", "roll"]);
+        assert!(m.contains("class \"nope\" is not defined"), "{m}");
+        let m = refusal(&ok.replace("axis=\"0 1 0\"/>", "axis=\"0 1\"/>"), ["pitch", "roll"]);
+        assert!(m.contains("axis=\"0 1\" must be 3 numbers") || m.contains("must be 3 finite numbers"), "{m}");
+    }
+
+    #[test]
+    fn orientation_forms_follow_mujoco() {
+        let body = |orient: &str| {
+            let xml = format!(r#"<mujoco><compiler eulerseq="zYx"/><worldbody><body name="b" {orient}/></worldbody></mujoco>"#);
+            let m = Model::read(&xml, Path::new("."), "t", "t").unwrap();
+            m.bodies[1].pose.rotation
+        };
+        let about = |axis: Vector3<f64>, deg: f64| UnitQuaternion::from_axis_angle(&Unit::new_normalize(axis), deg * PI / 180.0);
+        let same = |a: UnitQuaternion<f64>, b: UnitQuaternion<f64>| a.angle_to(&b) < 1e-12;
+        assert!(same(body(r#"quat="0 0 0 2""#), about(Vector3::z(), 180.0)));
+        assert!(same(body(r#"axisangle="1 1 0 30""#), about(v(1.0, 1.0, 0.0), 30.0)));
+        // z about the turning frame, then Y about the parent's, then x about the turning frame.
+        let e = about(Vector3::y(), 20.0) * about(Vector3::z(), 30.0) * about(Vector3::x(), 40.0);
+        assert!(same(body(r#"euler="30 20 40""#), e));
+        let xy = body(r#"xyaxes="0 1 0 -1 0.5 0""#);
+        assert!(same(xy, about(Vector3::z(), 90.0)));
+        assert!(same(body(r#"zaxis="1 0 0""#), about(Vector3::y(), 90.0)));
+        assert!(same(body(r#"zaxis="0 0 -3""#), about(Vector3::x(), 180.0)));
+    }
+}
