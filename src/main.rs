@@ -25,6 +25,9 @@ enum Command {
     Design(commands::design::Args),
     /// A design as a simulator model: `export mjcf` writes MuJoCo's MJCF (a closed kinematic loop).
     Export(commands::export::Args),
+    /// A simulator model as a design file: `import mjcf MODEL.xml --joints PITCH,ROLL` reads a closed-loop MuJoCo
+    /// model (docs/import.md).
+    Import(commands::import::Args),
     /// Workspace ratio W and cost eta of a design over a grid of foot poses.
     Workspace(commands::workspace::Args),
     /// Servo angles, joint angles and torque ratio at one foot pose (closed-form IK).
@@ -54,6 +57,7 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Design(a) => commands::design::run(a),
         Command::Export(a) => commands::export::run(a),
+        Command::Import(a) => commands::import::run(a),
         Command::Workspace(a) => commands::workspace::run(a),
         Command::Ik(a) => commands::ik::run(a),
         Command::Fk(a) => commands::fk::run(a),

@@ -5,6 +5,7 @@ pub mod fit;
 pub mod fk;
 pub mod gait;
 pub mod ik;
+pub mod import;
 pub mod optimize;
 pub mod optimize_general;
 pub mod pareto;

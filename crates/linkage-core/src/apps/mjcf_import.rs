@@ -12,7 +12,10 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Matrix3, Quaternion, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
 
-use crate::error::{LinkageError, Result};
+use crate::design_file::{
+    self, ChainFile, ChainLimitsFile, DesignFile, JointFile, LimitValue, LimitsFile, WorkspaceFile,
+};
+use crate::error::{short_number as short, LinkageError, Result};
 
 /// A model element, with the attributes and children it was written with and where it was written.
 #[derive(Debug, Clone)]
@@ -97,9 +100,12 @@ impl Reader {
     }
 }
 
-/// `<default>` classes: per class its parent and, per element kind, the attributes it sets.
+/// Per element kind (`joint`, `actuator`, ...), the attributes a class sets.
+type ClassAttrs = HashMap<String, Vec<(String, String)>>;
+
+/// `<default>` classes: per class its parent and the attributes it sets.
 struct Defaults {
-    classes: HashMap<String, (Option<String>, HashMap<String, Vec<(String, String)>>)>,
+    classes: HashMap<String, (Option<String>, ClassAttrs)>,
 }
 
 /// Every actuator shortcut shares one default (as in MuJoCo).
@@ -126,8 +132,7 @@ impl Defaults {
     }
 
     fn add(&mut self, el: &El, class: String, parent: Option<String>, source_name: &str) -> Result<()> {
-        let mut own: HashMap<String, Vec<(String, String)>> =
-            self.classes.get(&class).map(|c| c.1.clone()).unwrap_or_default();
+        let mut own: ClassAttrs = self.classes.get(&class).map(|c| c.1.clone()).unwrap_or_default();
         for c in &el.children {
             if c.tag == "default" {
                 let Some(name) = c.attr("class") else {
@@ -204,9 +209,11 @@ impl<'a> Attrs<'a> {
     /// `key` as exactly `n` finite numbers, if given.
     fn reals(&self, key: &str, n: usize) -> Result<Option<Vec<f64>>> {
         let Some(text) = self.get(key) else { return Ok(None) };
-        let v: Vec<f64> = text.split_whitespace().map(str::parse::<f64>).collect::<Result<_, _>>().map_err(|_| {
-            self.err(format!("{key}=\"{text}\" must be {n} numbers"))
-        })?;
+        let v: Vec<f64> = text
+            .split_whitespace()
+            .map(str::parse::<f64>)
+            .collect::<Result<_, _>>()
+            .map_err(|_| self.err(format!("{key}=\"{text}\" must be {n} numbers")))?;
         if v.len() != n || v.iter().any(|x| !x.is_finite()) {
             return Err(self.err(format!("{key}=\"{text}\" must be {n} finite numbers")));
         }
@@ -248,8 +255,10 @@ impl<'a> Attrs<'a> {
     /// The local frame: `pos` and the one orientation given (`quat`, `axisangle`, `euler`, `xyaxes`, `zaxis`).
     fn frame(&self, c: &Compiler) -> Result<Isometry3<f64>> {
         let pos = self.vector("pos")?.unwrap_or_else(Vector3::zeros);
-        let given: Vec<&str> =
-            ["quat", "axisangle", "euler", "xyaxes", "zaxis"].into_iter().filter(|k| self.el.attr(k).is_some()).collect();
+        let given: Vec<&str> = ["quat", "axisangle", "euler", "xyaxes", "zaxis"]
+            .into_iter()
+            .filter(|k| self.el.attr(k).is_some())
+            .collect();
         if given.len() > 1 {
             return Err(self.err(format!("gives more than one orientation ({})", given.join(", "))));
         }
@@ -324,8 +333,8 @@ impl Kind {
 struct Body {
     name: Option<String>,
     parent: usize,
-    /// World pose at `qpos0` (the model as written).
-    pose: Isometry3<f64>,
+    /// Pose in its parent body's frame at `qpos0` (the model as written), `<frame>`s included.
+    local: Isometry3<f64>,
     joints: Vec<usize>,
     desc: String,
 }
@@ -335,9 +344,9 @@ struct Joint {
     name: Option<String>,
     kind: Kind,
     body: usize,
-    /// World, at `qpos0`.
+    /// In its body's frame; after [`Model::in_shank`], in the shank's, at `qpos0`.
     anchor: Vector3<f64>,
-    /// World unit axis at `qpos0` (hinge, slide).
+    /// Unit axis (hinge, slide), in the same frame as `anchor`.
     axis: Vector3<f64>,
     /// Radians (hinge, ball) or length (slide); `None` unlimited.
     range: Option<[f64; 2]>,
@@ -349,13 +358,22 @@ struct Joint {
 #[derive(Debug, Clone)]
 struct Site {
     body: usize,
+    /// In its body's frame.
     pos: Vector3<f64>,
+}
+
+/// One side of a connect: the body it joins and its point, given in the frame of body `frame` (the site's
+/// body, or `body1` for the anchor form, whose point body2 takes where it is at `qpos0`).
+#[derive(Debug, Clone, Copy)]
+struct Side {
+    body: usize,
+    frame: usize,
+    point: Vector3<f64>,
 }
 
 #[derive(Debug, Clone)]
 struct Connect {
-    /// Each side's body and point (world, `qpos0`).
-    sides: [(usize, Vector3<f64>); 2],
+    sides: [Side; 2],
     sites: bool,
     desc: String,
 }
@@ -374,6 +392,8 @@ struct Actuator {
 struct Model {
     source_name: String,
     name: Option<String>,
+    /// `<compiler angle="radian">`: the model's angles are radians.
+    radians: bool,
     bodies: Vec<Body>,
     joints: Vec<Joint>,
     connects: Vec<Connect>,
@@ -390,7 +410,7 @@ struct Builder<'a> {
 }
 
 impl Builder<'_> {
-    /// The children of a body (or frame) element `el` of body `body`, at world pose `pose`.
+    /// The children of a body (or frame) element `el` of body `body`, at pose `pose` in that body's frame.
     fn walk(&mut self, el: &El, body: usize, pose: Isometry3<f64>, childclass: &str) -> Result<()> {
         for c in &el.children {
             match c.tag.as_str() {
@@ -407,12 +427,12 @@ impl Builder<'_> {
                         self.bodies.push(Body {
                             name: c.attr("name").map(str::to_string),
                             parent: body,
-                            pose: child_pose,
+                            local: child_pose,
                             joints: Vec::new(),
                             desc: c.describe(),
                         });
                         let id = self.bodies.len() - 1;
-                        self.walk(c, id, child_pose, cc)?;
+                        self.walk(c, id, Isometry3::identity(), cc)?;
                     }
                 }
                 "joint" | "freejoint" => {
@@ -513,7 +533,7 @@ impl Model {
         let world = Body {
             name: Some("world".into()),
             parent: 0,
-            pose: Isometry3::identity(),
+            local: Isometry3::identity(),
             joints: Vec::new(),
             desc: "<worldbody>".into(),
         };
@@ -529,9 +549,10 @@ impl Model {
             b.walk(wb, 0, Isometry3::identity(), "main")?;
         }
         let body_id = |name: &str, el: &El, key: &str| {
-            b.bodies.iter().position(|x| x.name.as_deref() == Some(name)).ok_or_else(|| {
-                error(source_name, format!("{}: {key}=\"{name}\" names no body", el.describe()))
-            })
+            b.bodies
+                .iter()
+                .position(|x| x.name.as_deref() == Some(name))
+                .ok_or_else(|| error(source_name, format!("{}: {key}=\"{name}\" names no body", el.describe())))
         };
         let mut connects = Vec::new();
         for eq in root.children.iter().filter(|c| c.tag == "equality") {
@@ -541,7 +562,7 @@ impl Model {
                     let site = |s: &str, key: &str| {
                         b.sites
                             .get(s)
-                            .map(|x| (x.body, x.pos))
+                            .map(|x| Side { body: x.body, frame: x.body, point: x.pos })
                             .ok_or_else(|| a.err(format!("{key}=\"{s}\" names no site")))
                     };
                     ([site(s1, "site1")?, site(s2, "site2")?], true)
@@ -555,8 +576,8 @@ impl Model {
                         return Err(a.err("body1 is given without an anchor"));
                     };
                     // The anchor is in body1's frame; MuJoCo takes body2's point to be where it is at qpos0.
-                    let p = (b.bodies[b1].pose * nalgebra::Point3::from(anchor)).coords;
-                    ([(b1, p), (b2, p)], false)
+                    let side = |body| Side { body, frame: b1, point: anchor };
+                    ([side(b1), side(b2)], false)
                 } else {
                     return Err(a.err("needs site1 and site2, or body1 (and body2) with an anchor"));
                 };
@@ -564,8 +585,7 @@ impl Model {
             }
         }
         let mut actuators = Vec::new();
-        let joint_range =
-            |name: &str| b.joints.iter().find(|j| j.name.as_deref() == Some(name)).and_then(|j| j.range);
+        let joint_range = |name: &str| b.joints.iter().find(|j| j.name.as_deref() == Some(name)).and_then(|j| j.range);
         for act in root.children.iter().filter(|c| c.tag == "actuator") {
             for c in act.children.iter().filter(|c| ACTUATORS.contains(&c.tag.as_str())) {
                 let a = Attrs::new(c, "main", &defaults, source_name)?;
@@ -582,9 +602,10 @@ impl Model {
                         ctrlrange = Some([mid - half, mid + half]);
                     }
                 }
-                let gear = a.reals("gear", 6).ok().flatten().map(|g| g[0]).or_else(|| {
-                    a.get("gear").and_then(|g| g.split_whitespace().next()).and_then(|g| g.parse().ok())
-                });
+                let gear =
+                    a.reals("gear", 6).ok().flatten().map(|g| g[0]).or_else(|| {
+                        a.get("gear").and_then(|g| g.split_whitespace().next()).and_then(|g| g.parse().ok())
+                    });
                 actuators.push(Actuator {
                     joint: joint.to_string(),
                     position,
@@ -597,6 +618,7 @@ impl Model {
         Ok(Model {
             source_name: source_name.to_string(),
             name: root.attr("model").map(str::to_string),
+            radians: compiler.angle == 1.0,
             bodies: b.bodies,
             joints: b.joints,
             connects,
@@ -632,6 +654,17 @@ impl Model {
         })
     }
 
+    /// Each body's pose in the frame of `top` at `qpos0`: `None` for the bodies not under it.
+    fn poses_under(&self, top: usize) -> Vec<Option<Isometry3<f64>>> {
+        let mut rel = vec![None; self.bodies.len()];
+        rel[top] = Some(Isometry3::identity());
+        // A parent comes before its children in the list.
+        for b in top + 1..self.bodies.len() {
+            rel[b] = rel[self.bodies[b].parent].map(|p: Isometry3<f64>| p * self.bodies[b].local);
+        }
+        rel
+    }
+
     fn body_name(&self, b: usize) -> String {
         self.bodies[b].desc.clone()
     }
@@ -661,6 +694,8 @@ pub(crate) struct ImportedChain {
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Imported {
     pub name: Option<String>,
+    /// The model's angles are radians.
+    pub radians: bool,
     pub names: [String; 2],
     pub axis1: Vector3<f64>,
     pub axis1_point: Vector3<f64>,
@@ -703,7 +738,11 @@ impl Model {
         for &j in &q {
             let jt = &self.joints[j];
             if jt.kind != Kind::Hinge {
-                return Err(self.err(format!("{}: is a {} joint; the foot's two joints must be hinges", jt.desc, jt.kind.word())));
+                return Err(self.err(format!(
+                    "{}: is a {} joint; the foot's two joints must be hinges",
+                    jt.desc,
+                    jt.kind.word()
+                )));
             }
         }
         let [j1, j2] = [&self.joints[q[0]], &self.joints[q[1]]];
@@ -711,66 +750,122 @@ impl Model {
         let shank = self.bodies[b1].parent;
         if self.bodies[b1].joints.first() != Some(&q[0]) {
             let first = &self.joints[self.bodies[b1].joints[0]];
-            return Err(self.err(format!("{}: the joint {} comes before it in its body; the first hinge must be its body's first joint", j1.desc, first.desc)));
+            return Err(self.err(format!(
+                "{}: the joint {} comes before it in its body; the first hinge must be its body's first joint",
+                j1.desc, first.desc
+            )));
         }
         // From the first hinge to the second: no other joint.
         let Some(down) = self.path(shank, j2.body) else {
-            return Err(self.err(format!("{}: does not move with {} (it must be in its body or a body below it)", j2.desc, j1.desc)));
+            return Err(self.err(format!(
+                "{}: does not move with {} (it must be in its body or a body below it)",
+                j2.desc, j1.desc
+            )));
         };
         if down.first() != Some(&b1) {
-            return Err(self.err(format!("{}: does not move with {} (it must be in its body or a body below it)", j2.desc, j1.desc)));
+            return Err(self.err(format!(
+                "{}: does not move with {} (it must be in its body or a body below it)",
+                j2.desc, j1.desc
+            )));
         }
         let between: Vec<usize> =
             down.iter().flat_map(|b| self.bodies[*b].joints.iter().copied()).filter(|j| *j != q[0]).collect();
         if between.first() != Some(&q[1]) {
             let j = &self.joints[between[0]];
-            return Err(self.err(format!("{}: lies between {} and {}; the second hinge must follow the first", j.desc, j1.desc, j2.desc)));
+            return Err(self.err(format!(
+                "{}: lies between {} and {}; the second hinge must follow the first",
+                j.desc, j1.desc, j2.desc
+            )));
         }
         if let Some(&extra) = between.get(1) {
-            return Err(self.err(format!("{}: the foot ({}) may have no joint after {}", self.joints[extra].desc, self.body_name(j2.body), j2.desc)));
+            return Err(self.err(format!(
+                "{}: the foot ({}) may have no joint after {}",
+                self.joints[extra].desc,
+                self.body_name(j2.body),
+                j2.desc
+            )));
         }
         // The foot: the second hinge's body and the bodies fixed under it.
         let foot = j2.body;
-        let on_foot = |b: usize| self.path(foot, b).is_some_and(|p| p.iter().all(|x| self.bodies[*x].joints.is_empty())) || b == foot;
-        let to_shank = self.bodies[shank].pose.inverse();
-        let pt = |x: &Vector3<f64>| (to_shank * nalgebra::Point3::from(*x)).coords;
-        let dir = |x: &Vector3<f64>| to_shank.rotation * x;
+        let on_foot = |b: usize| {
+            self.path(foot, b).is_some_and(|p| p.iter().all(|x| self.bodies[*x].joints.is_empty())) || b == foot
+        };
+        // Every pose composed from the shank down, so that a point written in the shank's frame keeps its bits.
+        let rel = self.poses_under(shank);
+        let at = |body: usize, x: &Vector3<f64>| rel[body].map(|p| (p * nalgebra::Point3::from(*x)).coords);
+        let in_shank = |j: &Joint| match rel[j.body] {
+            Some(p) => {
+                Joint { anchor: (p * nalgebra::Point3::from(j.anchor)).coords, axis: p.rotation * j.axis, ..j.clone() }
+            }
+            None => j.clone(),
+        };
+        let (j1, j2) = (in_shank(j1), in_shank(j2));
         // The joint at its zero pose: the first hinge turned by -ref about its axis (carrying the second), then
         // the second by -ref about its own.
-        let axis1 = dir(&j1.axis);
-        let axis1_point = pt(&j1.anchor);
+        let axis1 = j1.axis;
+        let axis1_point = j1.anchor;
         let zero1 = |x: &Vector3<f64>| turn(&axis1_point, &axis1, -j1.reference, x);
-        let axis2 = crate::geometry::rotate_about(&axis1, (-j1.reference).cos(), (-j1.reference).sin(), &dir(&j2.axis));
-        let offset = zero1(&pt(&j2.anchor));
-        let foot_at_zero = |x: &Vector3<f64>| turn(&offset, &axis2, -j2.reference, &zero1(&pt(x)));
+        let axis2 = crate::geometry::rotate_about(&axis1, (-j1.reference).cos(), (-j1.reference).sin(), &j2.axis);
+        let offset = zero1(&j2.anchor);
+        let foot_at_zero = |x: &Vector3<f64>| turn(&offset, &axis2, -j2.reference, &zero1(x));
 
         let mut warnings = Vec::new();
         let mut chains = Vec::new();
         for c in &self.connects {
             let [s0, s1] = c.sides;
-            let (foot_side, rod_side) = match (on_foot(s0.0), on_foot(s1.0)) {
+            let (foot_side, rod_side) = match (on_foot(s0.body), on_foot(s1.body)) {
                 (true, false) => (s0, s1),
                 (false, true) => (s1, s0),
                 _ => continue,
             };
-            let rod_body = rod_side.0;
+            let rod_body = rod_side.body;
             let Some(path) = self.path(shank, rod_body) else {
-                return Err(self.err(format!("{}: its rod body {} does not hang from the shank {}", c.desc, self.body_name(rod_body), self.body_name(shank))));
+                return Err(self.err(format!(
+                    "{}: its rod body {} does not hang from the shank {}",
+                    c.desc,
+                    self.body_name(rod_body),
+                    self.body_name(shank)
+                )));
             };
             if path.contains(&b1) {
-                return Err(self.err(format!("{}: its rod body {} moves with the foot joint", c.desc, self.body_name(rod_body))));
+                return Err(self.err(format!(
+                    "{}: its rod body {} moves with the foot joint",
+                    c.desc,
+                    self.body_name(rod_body)
+                )));
             }
-            let js: Vec<&Joint> = path.iter().flat_map(|b| self.bodies[*b].joints.iter().map(|j| &self.joints[*j])).collect();
+            // Both sides' points are given in the frame of one of the two bodies, both under the shank.
+            let (Some(foot_point), Some(rod_point)) =
+                (at(foot_side.frame, &foot_side.point), at(rod_side.frame, &rod_side.point))
+            else {
+                return Err(self.err(format!(
+                    "{}: does not join two bodies under the shank {}",
+                    c.desc,
+                    self.body_name(shank)
+                )));
+            };
+            let js: Vec<Joint> =
+                path.iter().flat_map(|b| self.bodies[*b].joints.iter().map(|j| in_shank(&self.joints[*j]))).collect();
             if let Some(j) = js.iter().find(|j| j.kind == Kind::Slide || j.kind == Kind::Free) {
-                return Err(self.err(format!("{}: a {} joint in the loop of {}; a loop has a servo hinge and the rod's ball (or hinges)", j.desc, j.kind.word(), c.desc)));
+                return Err(self.err(format!(
+                    "{}: a {} joint in the loop of {}; a loop has a servo hinge and the rod's ball (or hinges)",
+                    j.desc,
+                    j.kind.word(),
+                    c.desc
+                )));
             }
             let names = || js.iter().map(|j| j.desc.clone()).collect::<Vec<_>>().join(", ");
             if js.len() < 2 {
                 return Err(self.err(format!("{}: the loop has {} joint(s) between the shank and the rod ({}); it needs a servo hinge and the rod's joint", c.desc, js.len(), names())));
             }
-            let servo = js[0];
+            let servo = &js[0];
             if servo.kind != Kind::Hinge {
-                return Err(self.err(format!("{}: the first joint below the shank in the loop of {} is a {}; the servo must be a hinge", servo.desc, c.desc, servo.kind.word())));
+                return Err(self.err(format!(
+                    "{}: the first joint below the shank in the loop of {} is a {}; the servo must be a hinge",
+                    servo.desc,
+                    c.desc,
+                    servo.kind.word()
+                )));
             }
             let rod_joints = &js[1..];
             let tip = if rod_joints.len() == 1 && rod_joints[0].kind == Kind::Ball {
@@ -789,11 +884,11 @@ impl Model {
             } else {
                 return Err(self.err(format!("{}: more than one hinge between the shank and the rod ({}); one servo hinge, then a ball or 2-3 hinges through one point", c.desc, names())));
             };
-            let rod = (rod_side.1 - tip).norm();
+            let rod = (rod_point - tip).norm();
             if !(rod > 0.0) {
                 return Err(self.err(format!("{}: the rod's two points coincide", c.desc)));
             }
-            let gap = (rod_side.1 - foot_side.1).norm();
+            let gap = (rod_point - foot_point).norm();
             if c.sites && gap > 1e-9 * rod {
                 warnings.push(format!(
                     "{}: not closed at qpos0 (the sites are {} apart); the rod keeps its own length {} (crank joint to its site)",
@@ -802,29 +897,52 @@ impl Model {
                     short(rod)
                 ));
             }
-            let axis = dir(&servo.axis);
-            let axis_point = pt(&servo.anchor);
-            let at_zero = |x: &Vector3<f64>| turn(&axis_point, &axis, -servo.reference, &pt(x));
+            let axis = servo.axis;
+            let axis_point = servo.anchor;
+            let at_zero = |x: &Vector3<f64>| turn(&axis_point, &axis, -servo.reference, x);
             let crank_tip = at_zero(&tip);
-            let crank_housing = at_zero(&tip) - at_zero(&rod_side.1);
+            let crank_housing = at_zero(&tip) - at_zero(&rod_point);
             let name = servo.name.clone();
-            let servo_range = match name.as_deref().and_then(|n| {
+            // A position actuator's ctrlrange is the hinge's qpos target over the gear (MuJoCo never converts it
+            // from degrees); any other actuator's control is a force: the hinge's own range.
+            let from_actuator = name.as_deref().and_then(|n| {
                 self.actuators.iter().find(|a| a.joint == n && a.position && a.ctrlrange.is_some() && a.gear != 0.0)
-            }) {
+            });
+            let (servo_range, range_from) = match from_actuator {
                 Some(a) => {
                     let r = a.ctrlrange.expect("filtered");
                     let (x, y) = (r[0] / a.gear, r[1] / a.gear);
-                    let _ = &a.desc;
-                    Some([x.min(y), x.max(y)])
+                    (Some([x.min(y), x.max(y)]), &a.desc)
                 }
-                None => servo.range,
+                None => (servo.range, &servo.desc),
+            };
+            let servo_range = match servo_range {
+                Some([lo, hi]) if !(lo < hi) => {
+                    return Err(self.err(format!(
+                        "{range_from}: the servo {}'s travel is the single angle {} rad; a range needs lower < upper",
+                        servo.desc,
+                        short(lo)
+                    )))
+                }
+                // A turn or more: no limit.
+                Some([lo, hi]) if hi - lo >= 2.0 * std::f64::consts::PI => None,
+                r => r,
             };
             let crank_travel = if rod_joints[0].kind == Kind::Ball {
-                rod_joints[0].range.map(|r| r[1])
+                match rod_joints[0].range {
+                    Some(r) if !(r[1] > 0.0) => {
+                        return Err(self.err(format!(
+                            "{}: a ball joint's range is \"0 max\" with max > 0 (got max {})",
+                            rod_joints[0].desc,
+                            short(r[1])
+                        )))
+                    }
+                    r => r.map(|r| r[1]),
+                }
             } else {
                 // The widest cone inside the hinges' box: the least of their travels from qpos0, the hinge along
                 // the rod (twist) aside.
-                let rod_dir = (tip - rod_side.1) / rod;
+                let rod_dir = (tip - rod_point) / rod;
                 let mut travel = Some(f64::INFINITY);
                 for j in rod_joints.iter().filter(|j| j.axis.dot(&rod_dir).abs() < 0.99) {
                     travel = match (travel, j.range) {
@@ -834,7 +952,11 @@ impl Model {
                 }
                 match travel {
                     Some(t) if !(t > 0.0) => {
-                        return Err(self.err(format!("{}: the rod's hinges must be inside their range at qpos0 ({})", c.desc, names())))
+                        return Err(self.err(format!(
+                            "{}: the rod's hinges must be inside their range at qpos0 ({})",
+                            c.desc,
+                            names()
+                        )))
                     }
                     Some(t) if t.is_finite() => Some(t),
                     _ => None,
@@ -845,7 +967,7 @@ impl Model {
                 axis_point,
                 axis,
                 crank_tip,
-                foot_joint: foot_at_zero(&foot_side.1),
+                foot_joint: foot_at_zero(&foot_point),
                 rod,
                 servo_range,
                 crank_travel,
@@ -854,13 +976,22 @@ impl Model {
         }
         let chains: [ImportedChain; 2] = chains.try_into().map_err(|c: Vec<ImportedChain>| {
             if c.is_empty() {
-                self.err(format!("no loop: no equality/connect joins the foot ({}) to a body under the shank ({})", self.body_name(foot), self.body_name(shank)))
+                self.err(format!(
+                    "no loop: no equality/connect joins the foot ({}) to a body under the shank ({})",
+                    self.body_name(foot),
+                    self.body_name(shank)
+                ))
             } else {
-                self.err(format!("{} loops close on the foot ({}); a design has exactly two", c.len(), self.body_name(foot)))
+                self.err(format!(
+                    "{} loops close on the foot ({}); a design has exactly two",
+                    c.len(),
+                    self.body_name(foot)
+                ))
             }
         })?;
         Ok(Imported {
             name: self.name.clone(),
+            radians: self.radians,
             names: joint_names.map(str::to_string),
             axis1,
             axis1_point,
@@ -873,28 +1004,150 @@ impl Model {
     }
 }
 
-/// A number for a message: plain when moderate, else in exponent form.
-fn short(v: f64) -> String {
-    if v == 0.0 || (1e-4..1e6).contains(&v.abs()) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
+/// A model read as a design file, with what the reader warns of (a loop not closed at `qpos0`, a foot
+/// hinge without a range).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MjcfImport {
+    /// The design: metres, the model's angle unit (`angle_units = "rad"` for `<compiler angle="radian">`).
+    pub file: DesignFile,
+    /// One line each, naming the element.
+    pub warnings: Vec<String>,
 }
 
-/// Read a model from a file (includes relative to its folder).
-pub(crate) fn read_path(path: &Path, joints: [&str; 2]) -> Result<Imported> {
+/// The grid step of an imported design's `[workspace]`: one degree at most, both ends exact.
+const WORKSPACE_STEP_DEG: f64 = 1.0;
+
+/// Import the MuJoCo model at `path` (its includes relative to its folder) as a design file whose joint is
+/// the two hinges `joints` (pitch-like first). The model's contract is in docs/import.md; every refusal is
+/// a [`LinkageError::Mjcf`] naming the element, or [`LinkageError::Io`] for a model file it cannot read.
+pub fn import_path(path: &Path, joints: [&str; 2]) -> Result<MjcfImport> {
     let source = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| LinkageError::Io { path: source.clone(), message: e.to_string() })?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| LinkageError::Io { path: source.clone(), message: e.to_string() })?;
     let base = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
     let label = path.file_name().map_or(source.clone(), |f| f.to_string_lossy().into_owned());
-    Model::read(&text, &base, &source, &label)?.import(joints)
+    let model = Model::read(&text, &base, &source, &label)?;
+    model.design(model.import(joints)?)
 }
 
-/// Read a model from its text (includes relative to `base`).
-pub(crate) fn read_str(xml: &str, base: &Path, joints: [&str; 2]) -> Result<Imported> {
+/// [`import_path`] of a model given as text, its includes relative to `base`.
+pub fn import_str(xml: &str, base: &Path, joints: [&str; 2]) -> Result<MjcfImport> {
+    let model = Model::read(xml, base, "<mjcf>", "<mjcf>")?;
+    model.design(model.import(joints)?)
+}
+
+#[cfg(test)]
+fn read_path(path: &Path, joints: [&str; 2]) -> Result<Imported> {
+    let text = std::fs::read_to_string(path).expect("a test model");
+    let label = path.file_name().expect("a file").to_string_lossy().into_owned();
+    Model::read(&text, path.parent().expect("a folder"), &path.display().to_string(), &label)?.import(joints)
+}
+
+#[cfg(test)]
+fn read_str(xml: &str, base: &Path, joints: [&str; 2]) -> Result<Imported> {
     Model::read(xml, base, "<mjcf>", "<mjcf>")?.import(joints)
+}
+
+impl Model {
+    /// The design file of what [`Model::import`] read, checked by building its linkage and grid.
+    fn design(&self, m: Imported) -> Result<MjcfImport> {
+        let mut warnings = m.warnings;
+        let unit = |rad: f64| if m.radians { design_file::tidy(rad) } else { design_file::degrees(rad) };
+        let arr = |v: &Vector3<f64>| [v.x, v.y, v.z].map(design_file::tidy);
+        let limit = |t: Option<f64>| match t {
+            Some(t) if t < std::f64::consts::PI => LimitValue::Angle(unit(t)),
+            _ => LimitValue::Word("none".into()),
+        };
+        let chain: Vec<ChainFile> = m
+            .chains
+            .iter()
+            .map(|c| ChainFile {
+                axis_point: arr(&c.axis_point),
+                axis: arr(&c.axis),
+                crank_tip: arr(&c.crank_tip),
+                foot_joint: arr(&c.foot_joint),
+                rod: Some(c.rod),
+                servo_zero_deg: 0.0,
+                servo_sign: 1.0,
+                servo_range_deg: c.servo_range.map(|r| r.map(unit)),
+                servo_name: c.servo_name.clone(),
+            })
+            .collect();
+        let pi = std::f64::consts::PI;
+        let mut ends = |k: usize| {
+            let name = &m.names[k];
+            match m.ranges[k] {
+                None => {
+                    warnings.push(format!(
+                        "the foot hinge \"{name}\" has no range: the workspace box takes [-180, 180] degrees"
+                    ));
+                    [-pi, pi]
+                }
+                Some([lo, hi]) if lo < -pi || hi > pi => {
+                    warnings.push(format!(
+                        "the foot hinge \"{name}\"'s range [{}, {}] rad goes beyond half a turn: the workspace box \
+                         takes it within [-180, 180] degrees",
+                        short(lo),
+                        short(hi)
+                    ));
+                    [lo.max(-pi), hi.min(pi)]
+                }
+                Some(r) => r,
+            }
+        };
+        let (q1, q2) = (ends(0), ends(1));
+        let mut file = DesignFile {
+            name: m.name.clone(),
+            units: "m".into(),
+            angle_units: if m.radians { "rad" } else { "deg" }.into(),
+            joint: JointFile {
+                axis1: arr(&m.axis1),
+                axis2: arr(&m.axis2),
+                offset: arr(&m.offset),
+                axis1_point: arr(&m.axis1_point),
+                names: m.names.clone(),
+            },
+            chain,
+            limits: Some(LimitsFile {
+                joint_deg: Some(LimitValue::Word("none".into())),
+                chain: m
+                    .chains
+                    .iter()
+                    .map(|c| ChainLimitsFile {
+                        crank_joint_deg: Some(limit(c.crank_travel)),
+                        // A connect is a point constraint: MuJoCo does not limit it.
+                        foot_joint_deg: Some(LimitValue::Word("none".into())),
+                        crank_housing: None,
+                        foot_housing: None,
+                    })
+                    .collect(),
+            }),
+            workspace: Some(WorkspaceFile {
+                q1_deg: q1.map(unit),
+                q2_deg: q2.map(unit),
+                step_deg: Some(unit(WORKSPACE_STEP_DEG.to_radians())),
+                n: None,
+            }),
+            optimize: None,
+        };
+        let invalid = |e: LinkageError| self.err(format!("the imported design is not a valid linkage: {e}"));
+        // The crank-side housing is the rod at qpos0 (a ball's reference orientation), written where it is not
+        // the design file's default (the rod at the neutral pose) and the joint is limited.
+        let linkage = file.linkage().map_err(invalid)?;
+        let joint = linkage.joint();
+        for (k, c) in m.chains.iter().enumerate() {
+            let own = joint.in_joint_frame(&c.crank_housing.normalize());
+            let default = linkage.crank_housing_at_zero[k];
+            if c.crank_travel.is_some_and(|t| t < pi) && (own - default).norm() > 1e-12 {
+                if let Some(limits) = file.limits.as_mut() {
+                    limits.chain[k].crank_housing = Some(arr(&c.crank_housing.normalize()));
+                }
+            }
+        }
+        file.linkage().map_err(invalid)?;
+        file.workspace_settings().map_err(invalid)?;
+        Ok(MjcfImport { file, warnings })
+    }
 }
 
 #[cfg(test)]
@@ -946,7 +1199,10 @@ mod tests {
         // No ctrlrange: the hinge's range.
         assert_eq!(c2.servo_range, Some([-50f64.to_radians(), 70f64.to_radians()]));
         assert_eq!(c2.crank_travel, None);
-        assert_eq!(m.ranges, [Some([-40f64.to_radians(), 25f64.to_radians()]), Some([-20f64.to_radians(), 20f64.to_radians()])]);
+        assert_eq!(
+            m.ranges,
+            [Some([-40f64.to_radians(), 25f64.to_radians()]), Some([-20f64.to_radians(), 20f64.to_radians()])]
+        );
         assert!(m.warnings.is_empty());
     }
 
@@ -990,7 +1246,8 @@ mod tests {
         let axis2 = turn(&Vector3::zeros(), &y, -10f64.to_radians(), &Vector3::x());
         assert!(close(&m.axis2, &axis2));
         for k in 0..2 {
-            let f = turn(&s2, &axis2, 5f64.to_radians(), &turn(&s2, &y, -10f64.to_radians(), &plain.chains[k].foot_joint));
+            let f =
+                turn(&s2, &axis2, 5f64.to_radians(), &turn(&s2, &y, -10f64.to_radians(), &plain.chains[k].foot_joint));
             assert!(close(&m.chains[k].foot_joint, &f), "chain {k}");
             assert!((m.chains[k].rod - plain.chains[k].rod).abs() < 1e-15);
         }
@@ -1061,9 +1318,13 @@ mod tests {
         assert!(m.starts_with("no loop"), "{m}");
         let m = refusal("<mujoco><worldbody><body></worldbody></mujoco>", ["pitch", "roll"]);
         assert!(m.contains("malformed XML") && m.contains("1:"), "{m}");
-        let m = refusal(&ok.replace("<compiler angle=\"radian\"/>", "<include file=\"no/such/file.xml\"/>"), ["pitch", "roll"]);
+        let m = refusal(
+            &ok.replace("<compiler angle=\"radian\"/>", "<include file=\"no/such/file.xml\"/>"),
+            ["pitch", "roll"],
+        );
         assert!(m.contains("<include>") && m.contains("cannot read") && m.contains("no/such/file.xml"), "{m}");
-        let m = refusal(&ok.replace("<joint name=\"pitch\"", "<joint class=\"nope\" name=\"pitch\""), ["pitch", "roll"]);
+        let m =
+            refusal(&ok.replace("<joint name=\"pitch\"", "<joint class=\"nope\" name=\"pitch\""), ["pitch", "roll"]);
         assert!(m.contains("class \"nope\" is not defined"), "{m}");
         let m = refusal(&ok.replace("axis=\"0 1 0\"/>", "axis=\"0 1\"/>"), ["pitch", "roll"]);
         assert!(m.contains("axis=\"0 1\" must be 3 numbers") || m.contains("must be 3 finite numbers"), "{m}");
@@ -1072,11 +1333,15 @@ mod tests {
     #[test]
     fn orientation_forms_follow_mujoco() {
         let body = |orient: &str| {
-            let xml = format!(r#"<mujoco><compiler eulerseq="zYx"/><worldbody><body name="b" {orient}/></worldbody></mujoco>"#);
+            let xml = format!(
+                r#"<mujoco><compiler eulerseq="zYx"/><worldbody><body name="b" {orient}/></worldbody></mujoco>"#
+            );
             let m = Model::read(&xml, Path::new("."), "t", "t").unwrap();
-            m.bodies[1].pose.rotation
+            m.bodies[1].local.rotation
         };
-        let about = |axis: Vector3<f64>, deg: f64| UnitQuaternion::from_axis_angle(&Unit::new_normalize(axis), deg * PI / 180.0);
+        let about = |axis: Vector3<f64>, deg: f64| {
+            UnitQuaternion::from_axis_angle(&Unit::new_normalize(axis), deg * PI / 180.0)
+        };
         let same = |a: UnitQuaternion<f64>, b: UnitQuaternion<f64>| a.angle_to(&b) < 1e-12;
         assert!(same(body(r#"quat="0 0 0 2""#), about(Vector3::z(), 180.0)));
         assert!(same(body(r#"axisangle="1 1 0 30""#), about(v(1.0, 1.0, 0.0), 30.0)));

@@ -397,7 +397,7 @@ fn limit_value(t: Option<Travel>) -> Option<LimitValue> {
 /// Radians as the degrees a file shows: rounded to 1e-9 degrees when that reads back as the same radians
 /// (30 degrees, not 29.999999999999996), else the nearest degrees that read back (radians are finer than
 /// degrees, so there may be none: then the nearest degrees).
-fn degrees(rad: f64) -> f64 {
+pub(crate) fn degrees(rad: f64) -> f64 {
     let d = rad.to_degrees();
     let r = (d * 1e9).round() / 1e9;
     if r.to_radians() == rad {
@@ -417,7 +417,7 @@ fn degrees(rad: f64) -> f64 {
 }
 
 /// `-0.0` written as `0`.
-fn tidy(x: f64) -> f64 {
+pub(crate) fn tidy(x: f64) -> f64 {
     if x == 0.0 {
         0.0
     } else {
