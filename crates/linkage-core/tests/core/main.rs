@@ -5,5 +5,6 @@ mod errors;
 mod general;
 mod ik;
 mod jacobians;
+mod mjcf_import;
 mod paper;
 mod workspace;
