@@ -2,7 +2,7 @@
 //! All are immutable (frozen) and validated on construction by linkage-core.
 
 use linkage_core::nalgebra::Vector3;
-use linkage_core::{Chain, DesignFile, Linkage, PaperDesign, WorkspaceSettings};
+use linkage_core::{mjcf_import, Chain, DesignFile, Linkage, PaperDesign, WorkspaceSettings};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
@@ -207,6 +207,43 @@ impl PyLinkage {
     #[staticmethod]
     fn from_toml(text: &str) -> PyResult<Self> {
         Self::from_file_struct(&DesignFile::from_toml_str(text).map_err(to_py)?)
+    }
+
+    /// A closed-loop MuJoCo model (a path, or the MJCF text itself) as a linkage whose joint is the two hinges
+    /// `joints` (docs/import.md): the shank body's frame at qpos0, the model's units. Each warning of the
+    /// import (a loop not closed at qpos0) is a `UserWarning`; a model it cannot take raises `LinkageError`
+    /// naming the element. Includes are read relative to the model's folder (the working directory for text).
+    #[staticmethod]
+    #[pyo3(signature = (model, joints), text_signature = "(model, joints)")]
+    fn from_mjcf(py: Python<'_>, model: &Bound<'_, PyAny>, joints: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let names: Vec<String> = if joints.is_instance_of::<pyo3::types::PyString>() {
+            Vec::new()
+        } else {
+            joints.extract().map_err(|_| PyTypeError::new_err("joints must be two joint names, (first, second)"))?
+        };
+        let [first, second] = names.as_slice() else {
+            return Err(PyValueError::new_err(format!(
+                "joints must be two joint names, (first, second) (got {joints})"
+            )));
+        };
+        let pair = [first.as_str(), second.as_str()];
+        let imported = match model.extract::<String>() {
+            Ok(text) if text.trim_start().starts_with('<') => {
+                mjcf_import::import_str(&text, std::path::Path::new("."), pair)
+            }
+            _ => {
+                let path: std::path::PathBuf = model
+                    .extract()
+                    .map_err(|_| PyTypeError::new_err("model must be a path or the MJCF text (starting with '<')"))?;
+                mjcf_import::import_path(&path, pair)
+            }
+        }
+        .map_err(to_py)?;
+        let warnings = py.import("warnings")?;
+        for w in &imported.warnings {
+            warnings.call_method1("warn", (w.as_str(), py.get_type::<pyo3::exceptions::PyUserWarning>(), 2))?;
+        }
+        Self::from_file_struct(&imported.file)
     }
 
     /// The design file as a dict (mm, degrees), with the workspace grid and joint limit.

@@ -791,7 +791,17 @@ impl Model {
             self.path(foot, b).is_some_and(|p| p.iter().all(|x| self.bodies[*x].joints.is_empty())) || b == foot
         };
         // Every pose composed from the shank down, so that a point written in the shank's frame keeps its bits.
-        let rel = self.poses_under(shank);
+        // The rods may hang from any body fixed to the shank (no joint between them): from `root`, the top of
+        // that group, down. Poses are in the shank's frame, composed from it down where it is the top.
+        let mut root = shank;
+        while root != 0 && self.bodies[root].joints.is_empty() {
+            root = self.bodies[root].parent;
+        }
+        let mut rel = self.poses_under(root);
+        if root != shank {
+            let to_shank = rel[shank].map(|p| p.inverse()).unwrap_or_else(Isometry3::identity);
+            rel = rel.into_iter().map(|p| p.map(|p| to_shank * p)).collect();
+        }
         let at = |body: usize, x: &Vector3<f64>| rel[body].map(|p| (p * nalgebra::Point3::from(*x)).coords);
         let in_shank = |j: &Joint| match rel[j.body] {
             Some(p) => {
@@ -819,7 +829,7 @@ impl Model {
                 _ => continue,
             };
             let rod_body = rod_side.body;
-            let Some(path) = self.path(shank, rod_body) else {
+            let Some(path) = self.path(root, rod_body) else {
                 return Err(self.err(format!(
                     "{}: its rod body {} does not hang from the shank {}",
                     c.desc,
@@ -891,9 +901,9 @@ impl Model {
             let gap = (rod_point - foot_point).norm();
             if c.sites && gap > 1e-9 * rod {
                 warnings.push(format!(
-                    "{}: not closed at qpos0 (the sites are {} apart); the rod keeps its own length {} (crank joint to its site)",
+                    "{}: not closed at qpos0: its sites are {gap:.4e} apart (model units); the rod keeps its own \
+                     length {} (crank-side joint to its site)",
                     c.desc,
-                    short(gap),
                     short(rod)
                 ));
             }
@@ -1231,7 +1241,7 @@ mod tests {
         assert_eq!(open.chains[0].rod, closed.chains[0].rod);
         assert!(close(&open.chains[0].foot_joint, &v(-0.049, 0.03, -0.29)));
         assert_eq!(open.warnings.len(), 1, "{:?}", open.warnings);
-        assert!(open.warnings[0].contains("loop_a") && open.warnings[0].contains("0.001"), "{}", open.warnings[0]);
+        assert!(open.warnings[0].contains("loop_a") && open.warnings[0].contains("1.0000e-3"), "{}", open.warnings[0]);
     }
 
     #[test]

@@ -208,7 +208,7 @@ fn a_loop_open_at_qpos0_keeps_its_rod_and_warns_with_the_gap() {
     assert_eq!(open.file.chain[0].foot_joint, [-0.049, 0.03, -0.29]);
     assert_eq!(open.warnings.len(), 1);
     let w = &open.warnings[0];
-    assert!(w.contains("loop_a") && w.contains("open_sites.xml:") && w.contains("0.00100000"), "{w}");
+    assert!(w.contains("loop_a") && w.contains("open_sites.xml:") && w.contains("sites are 1.0000e-3 apart"), "{w}");
 }
 
 #[test]
@@ -265,5 +265,32 @@ fn refusals_name_the_element() {
     match import_path(&data("no_such_model.xml"), ANKLE) {
         Err(LinkageError::Io { path, .. }) => assert!(path.ends_with("no_such_model.xml")),
         other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn rods_may_hang_from_a_body_fixed_to_the_shank() {
+    // The first hinge's body under a bracket fixed 12 cm below the shank, the cranks still on the shank: the
+    // design is in the bracket's frame, every point 12 cm higher than right_ankle's.
+    let text = std::fs::read_to_string(data("right_ankle.xml")).unwrap();
+    let bracket = text
+        .replace(
+            r#"<body name="ankle_cross" pos="0 0 -0.32">"#,
+            r#"<body name="bracket" pos="0 0 -0.12"><body name="ankle_cross" pos="0 0 -0.2">"#,
+        )
+        .replace(
+            "          </body>\n          <body name=\"crank1\"",
+            "          </body></body>\n          <body name=\"crank1\"",
+        );
+    assert_ne!(bracket, text);
+    let moved = import_str(&bracket, Path::new("."), ANKLE).unwrap().file;
+    let right = import("right_ankle.xml", ANKLE).file;
+    let up = |v: [f64; 3]| [v[0], v[1], v[2] + 0.12];
+    let near = |a: [f64; 3], b: [f64; 3]| (0..3).all(|i| (a[i] - b[i]).abs() <= 1e-15);
+    assert!(near(moved.joint.axis1_point, up(right.joint.axis1_point)));
+    assert!(near(moved.joint.offset, up(right.joint.offset)));
+    for (m, r) in moved.chain.iter().zip(&right.chain) {
+        assert!(near(m.axis_point, up(r.axis_point)) && near(m.crank_tip, up(r.crank_tip)));
+        assert!(near(m.foot_joint, up(r.foot_joint)) && (m.rod.unwrap() - r.rod.unwrap()).abs() <= 1e-15);
     }
 }

@@ -1,0 +1,186 @@
+"""The MJCF import (``Linkage.from_mjcf``, ``linkage import mjcf``) against MuJoCo: for models written for these
+tests (tests/data/mjcf) and the exports of designs/, the library's IK closes each loop as MuJoCo places the
+bodies. At several poses, the foot hinges' qpos and the servo hinges' qpos (our servo angles) are set and
+``mj_kinematics`` run; then, in the world frame, MuJoCo's crank-side joint centre is our crank tip, MuJoCo's
+foot-side connect point is our foot joint, and their distance is our rod, each to 1e-9 m.
+"""
+
+from __future__ import annotations
+
+import pathlib
+import subprocess
+import warnings
+
+import mujoco
+import numpy as np
+import pytest
+
+import linkage_rs as lr
+from test_issue_items import cli_binary
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+DATA = ROOT / "tests" / "data" / "mjcf"
+ANKLE = ("ankle_pitch", "ankle_roll")
+MODELS = {
+    "right_ankle.xml": ANKLE,
+    "left_ankle.xml": ANKLE,
+    "knee_bent.xml": ANKLE,
+    "included.xml": ANKLE,
+    "classes.xml": ANKLE,
+    "rotated_deg.xml": ANKLE,
+    "rotated_rad.xml": ANKLE,
+    "refs.xml": ANKLE,
+    "offset_sites.xml": ("pitch", "roll"),
+    "open_sites.xml": ("pitch", "roll"),
+}
+TOL_M = 1e-9
+
+
+def rotate(axis: np.ndarray, angle: float, v: np.ndarray) -> np.ndarray:
+    """``v`` turned by ``angle`` about the unit ``axis`` (Rodrigues)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return v * c + np.cross(axis, v) * s + axis * axis.dot(v) * (1 - c)
+
+
+def unit(v) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    return v / np.linalg.norm(v)
+
+
+class Imported:
+    """A model read by MuJoCo and by the import, with the addresses the checks read."""
+
+    def __init__(self, xml: str, joints: tuple[str, str], path: pathlib.Path | None = None):
+        self.model = mujoco.MjModel.from_xml_path(str(path)) if path else mujoco.MjModel.from_xml_string(xml)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            self.linkage = lr.Linkage.from_mjcf(path if path else xml, joints=joints)
+        m = self.model
+        d = self.linkage.to_dict()  # mm, degrees
+        self.d = d
+        jid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in joints]
+        self.foot_qpos = [m.jnt_qposadr[j] for j in jid]
+        self.shank = m.body_parentid[m.jnt_bodyid[jid[0]]]
+        self.foot = m.jnt_bodyid[jid[1]]
+        self.servo_qpos, self.tip_joint = [], []
+        for k, c in enumerate(d["chain"]):
+            # The servo's name: the hinge's (the file leaves out the default names, servo1 and servo2).
+            servo = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, c.get("servo_name", f"servo{k + 1}"))
+            assert servo >= 0, c
+            self.servo_qpos.append(m.jnt_qposadr[servo])
+            # The rod's shank-side joint: the first joint after the servo's (the next body down its branch).
+            after = [j for j in range(m.njnt) if self.below(m.jnt_bodyid[j], m.jnt_bodyid[servo]) and j != servo]
+            self.tip_joint.append(min(after))
+        self.connects = [e for e in range(m.neq) if m.eq_type[e] == mujoco.mjtEq.mjEQ_CONNECT]
+
+    def below(self, body: int, top: int) -> bool:
+        """Whether ``body`` is ``top`` or under it."""
+        while body != top and body != 0:
+            body = self.model.body_parentid[body]
+        return body == top
+
+    def connect_points(self, data: mujoco.MjData, e: int) -> list[tuple[int, np.ndarray]]:
+        """Each side of connect ``e``: its body and its point in the world."""
+        m = self.model
+        out = []
+        for k, obj in enumerate([m.eq_obj1id[e], m.eq_obj2id[e]]):
+            if m.eq_objtype[e] == mujoco.mjtObj.mjOBJ_SITE:
+                out.append((m.site_bodyid[obj], data.site_xpos[obj].copy()))
+            else:
+                anchor = m.eq_data[e, 3 * k : 3 * k + 3]
+                out.append((obj, data.xpos[obj] + data.xmat[obj].reshape(3, 3) @ anchor))
+        return out
+
+    def check(self, q: np.ndarray) -> float | None:
+        """The largest of the three errors at the foot pose ``q`` (radians), metres; None out of reach."""
+        m, d = self.model, self.d
+        alpha, ok = lr.ik(self.linkage, q[None, :])
+        if not ok[0]:
+            return None
+        data = mujoco.MjData(m)
+        data.qpos[:] = m.qpos0
+        for a, v in zip(self.foot_qpos, q):
+            data.qpos[a] = v
+        for a, v in zip(self.servo_qpos, alpha[0]):
+            data.qpos[a] = v
+        mujoco.mj_kinematics(m, data)
+        pos, rot = data.xpos[self.shank], data.xmat[self.shank].reshape(3, 3)
+        world = lambda x_mm: pos + rot @ (np.asarray(x_mm) * 1e-3)  # noqa: E731
+        j = d["joint"]
+        a1, a2 = unit(j["axis1"]), unit(j["axis2"])
+        a, o = np.asarray(j.get("axis1_point", [0, 0, 0]), float), np.asarray(j["offset"], float)
+        worst = 0.0
+        # The chains in the connects' order, as the import reads them.
+        for k, (c, e) in enumerate(zip(d["chain"], self.connects)):
+            s, n = np.asarray(c["axis_point"], float), unit(c["axis"])
+            tip = world(s + rotate(n, alpha[0][k], np.asarray(c["crank_tip"], float) - s))
+            x = np.asarray(c["foot_joint"], float)
+            foot = world(a + rotate(a1, q[0], o - a + rotate(a2, q[1], x - o)))
+            mj_tip = data.xanchor[self.tip_joint[k]]
+            (foot_side,) = [p for b, p in self.connect_points(data, e) if self.below(b, self.foot)]
+            rod = c["rod"] * 1e-3
+            worst = max(worst, np.linalg.norm(mj_tip - tip), np.linalg.norm(foot_side - foot))
+            worst = max(worst, abs(np.linalg.norm(mj_tip - foot_side) - rod))
+        return worst
+
+    def poses(self) -> list[np.ndarray]:
+        """The neutral pose and a 3 x 3 grid over the inner 60 % of the workspace box (radians)."""
+        w = self.d["workspace"]
+        q1, q2 = np.radians(w["q1_deg"]), np.radians(w["q2_deg"])
+        out = [np.zeros(2)]
+        for u in (0.2, 0.5, 0.8):
+            for v in (0.2, 0.5, 0.8):
+                out.append(np.array([q1[0] + u * (q1[1] - q1[0]), q2[0] + v * (q2[1] - q2[0])]))
+        return out
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_our_ik_closes_the_loops_as_mujoco_places_the_bodies(name):
+    imp = Imported("", MODELS[name], DATA / name)
+    errors = [e for e in map(imp.check, imp.poses()) if e is not None]
+    print(f"{name}: largest error {max(errors):.2e} m over {len(errors)} poses")
+    assert len(errors) >= 5 and max(errors) <= TOL_M
+
+
+@pytest.mark.parametrize("design", ["paper-2", "humanoid-example"])
+def test_an_export_imported_closes_its_loops_in_mujoco(design):
+    linkage = lr.Linkage.from_file(ROOT / "designs" / f"{design}.toml")
+    imp = Imported(linkage.to_mjcf(), tuple(linkage.to_dict()["joint"]["names"]))
+    errors = [e for e in map(imp.check, imp.poses()) if e is not None]
+    assert len(errors) >= 5 and max(errors) <= TOL_M, errors
+
+
+def test_the_text_and_the_path_give_the_same_linkage_and_the_cli_agrees(tmp_path):
+    path = DATA / "right_ankle.xml"
+    a = lr.Linkage.from_mjcf(path, joints=ANKLE)
+    b = lr.Linkage.from_mjcf(path.read_text(), joints=list(ANKLE))
+    c = lr.Linkage.from_mjcf(str(path), joints=ANKLE)
+    assert a.to_dict() == b.to_dict() == c.to_dict()
+    assert [c["servo_name"] for c in a.to_dict()["chain"]] == ["servo_upper", "servo_lower"]
+    out = tmp_path / "ankle.toml"
+    cli = cli_binary()
+    run = subprocess.run([cli, "import", "mjcf", path, "--joints", ",".join(ANKLE), "--out", out], capture_output=True)
+    assert run.returncode == 0, run.stderr
+    assert lr.Linkage.from_file(out).to_dict() == a.to_dict()
+
+
+def test_a_loop_open_at_qpos0_warns_with_the_gap_and_keeps_its_rod():
+    with pytest.warns(UserWarning, match=r"loop_a.*not closed at qpos0: its sites are 1\.0000e-3 apart"):
+        open_ = lr.Linkage.from_mjcf(DATA / "open_sites.xml", joints=("pitch", "roll"))
+    closed = lr.Linkage.from_mjcf(DATA / "offset_sites.xml", joints=("pitch", "roll"))
+    assert open_.to_dict()["chain"][0]["rod"] == closed.to_dict()["chain"][0]["rod"]
+
+
+def test_refusals_raise_linkage_error_naming_the_element():
+    with pytest.raises(lr.LinkageError, match=r'no joint is named "yaw"'):
+        lr.Linkage.from_mjcf(DATA / "right_ankle.xml", joints=("ankle_pitch", "yaw"))
+    with pytest.raises(ValueError, match=r'<joint name="rod1_ball"> \(right_ankle.xml:\d+\).*ball joint'):
+        lr.Linkage.from_mjcf(DATA / "right_ankle.xml", joints=("rod1_ball", "ankle_roll"))
+    with pytest.raises(lr.LinkageError, match="malformed XML"):
+        lr.Linkage.from_mjcf("<mujoco><worldbody></mujoco>", joints=ANKLE)
+    with pytest.raises(ValueError, match="two joint names"):
+        lr.Linkage.from_mjcf(DATA / "right_ankle.xml", joints=("ankle_pitch",))
+    with pytest.raises(ValueError, match="two joint names"):
+        lr.Linkage.from_mjcf(DATA / "right_ankle.xml", joints="ankle_pitch,ankle_roll")
+    with pytest.raises(lr.LinkageError, match="no_such.xml"):
+        lr.Linkage.from_mjcf(DATA / "no_such.xml", joints=ANKLE)
