@@ -29,6 +29,8 @@ MODELS = {
     "classes.xml": ANKLE,
     "rotated_deg.xml": ANKLE,
     "rotated_rad.xml": ANKLE,
+    "tilted_deg.xml": ANKLE,
+    "tilted_rad.xml": ANKLE,
     "refs.xml": ANKLE,
     "offset_sites.xml": ("pitch", "roll"),
     "open_sites.xml": ("pitch", "roll"),
@@ -184,3 +186,16 @@ def test_refusals_raise_linkage_error_naming_the_element():
         lr.Linkage.from_mjcf(DATA / "right_ankle.xml", joints="ankle_pitch,ankle_roll")
     with pytest.raises(lr.LinkageError, match="no_such.xml"):
         lr.Linkage.from_mjcf(DATA / "no_such.xml", joints=ANKLE)
+
+
+def test_at_the_model_as_written_the_servos_are_at_their_refs_and_the_ball_at_its_reference():
+    """refs.xml is written at qpos0 = the joints' refs (servo_upper 15 degrees, the foot at (10, -5)): there our
+    IK gives the servo its ref, and the crank-side ball, whose range MuJoCo measures from qpos0, is at angle 0
+    from its housing."""
+    linkage = lr.Linkage.from_mjcf(DATA / "refs.xml", joints=ANKLE)
+    q = np.radians([[10.0, -5.0]])
+    alpha, ok = lr.ik(linkage, q)
+    assert ok[0]
+    assert abs(alpha[0][0] - np.radians(15.0)) <= 1e-13 and abs(alpha[0][1]) <= 1e-13
+    assert abs(lr.joint_angles(linkage, q)[0][0]) <= 1e-7
+    assert "crank_housing" in linkage.to_dict()["limits"]["chain"][0]
