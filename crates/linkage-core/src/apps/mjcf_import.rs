@@ -1341,6 +1341,21 @@ mod tests {
     }
 
     #[test]
+    fn unlimited_foot_hinges_give_a_half_turn_box_and_a_warning() {
+        let xml = loop_model(r#"<joint name="ball1" type="ball"/>"#, "", "");
+        let m = import_str(&xml, Path::new("."), ["pitch", "roll"]).unwrap();
+        assert_eq!(m.warnings.len(), 2, "{:?}", m.warnings);
+        assert!(m.warnings[0].contains("\"pitch\" has no range") && m.warnings[1].contains("\"roll\""));
+        let w = m.file.workspace_settings().unwrap();
+        assert_eq!((w.grid.phi1.min, w.grid.phi1.len), (-PI, 361));
+        // A range beyond half a turn is cut to it.
+        let wide = xml.replace(r#"axis="1 0 0"/>"#, r#"axis="1 0 0" range="-4 0.5"/>"#);
+        let m = import_str(&wide, Path::new("."), ["pitch", "roll"]).unwrap();
+        assert!(m.warnings[1].contains("beyond half a turn"), "{:?}", m.warnings);
+        assert_eq!(m.file.workspace.unwrap().q2_deg, [-PI, 0.5]);
+    }
+
+    #[test]
     fn orientation_forms_follow_mujoco() {
         let body = |orient: &str| {
             let xml = format!(
