@@ -210,7 +210,7 @@ impl PyLinkage {
     }
 
     /// A closed-loop MuJoCo model (a path, or the MJCF text itself) as a linkage whose joint is the two hinges
-    /// `joints` (docs/import.md): the shank body's frame at qpos0, the model's units. Each warning of the
+    /// `joints` (docs/import.md): the shank body's frame at qpos = 0, the model's units. Each warning of the
     /// import (a loop not closed at qpos0) is a `UserWarning`; a model it cannot take raises `LinkageError`
     /// naming the element. Includes are read relative to the model's folder (the working directory for text).
     #[staticmethod]

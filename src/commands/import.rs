@@ -17,7 +17,8 @@ pub struct Args {
 #[derive(Debug, Subcommand)]
 enum What {
     /// A MuJoCo model (MJCF) whose foot hangs on two hinges and is driven through two equality/connect loops,
-    /// as a design file: the shank body's frame at qpos0, the model's units (metres) and angle unit.
+    /// as a design file: the shank body's frame with every joint at qpos = 0, the model's units (metres) and
+    /// angle unit.
     Mjcf(MjcfArgs),
 }
 

@@ -59,7 +59,7 @@ class Linkage:
     @staticmethod
     def from_mjcf(model: str | os.PathLike[str], joints: tuple[str, str] | list[str]) -> Linkage:
         """A closed-loop MuJoCo model (a path, or the MJCF text) whose joint is the two named hinges, first the
-        shank side (docs/import.md). The shank body's frame at qpos0, the model's units. A loop not closed at
+        shank side (docs/import.md). The shank body's frame at qpos = 0, the model's units. A loop not closed at
         qpos0 warns (UserWarning); a model it cannot take raises LinkageError naming the element."""
     def to_dict(self) -> dict[str, Any]:
         """The design file as a dict (mm, degrees), with the workspace grid and joint limit."""

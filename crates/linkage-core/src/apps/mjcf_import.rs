@@ -866,7 +866,13 @@ impl Model {
             }
             let names = || js.iter().map(|j| j.desc.clone()).collect::<Vec<_>>().join(", ");
             if js.len() < 2 {
-                return Err(self.err(format!("{}: the loop has {} joint(s) between the shank and the rod ({}); it needs a servo hinge and the rod's joint", c.desc, js.len(), names())));
+                return Err(self.err(format!(
+                    "{}: the loop has {} joint(s) between the shank and the rod ({}); it needs a servo hinge and \
+                     the rod's joint",
+                    c.desc,
+                    js.len(),
+                    names()
+                )));
             }
             let servo = &js[0];
             if servo.kind != Kind::Hinge {
@@ -878,6 +884,10 @@ impl Model {
                 )));
             }
             let rod_joints = &js[1..];
+            let too_many = |how: &str| {
+                self.err(format!("{}: more than one hinge between the shank and the rod ({}){how}", c.desc, names()))
+            };
+            let expected = "; one servo hinge, then a ball or 2-3 hinges through one point";
             let tip = if rod_joints.len() == 1 && rod_joints[0].kind == Kind::Ball {
                 rod_joints[0].anchor
             } else if rod_joints.iter().all(|j| j.kind == Kind::Hinge) {
@@ -887,12 +897,14 @@ impl Model {
                     (2 | 3, Some((x, spread))) if spread <= 1e-6 * size => x,
                     (2 | 3, found) => {
                         let how = found.map_or("are parallel".to_string(), |f| format!("pass {:e} apart", f.1));
-                        return Err(self.err(format!("{}: more than one hinge between the shank and the rod ({}): after the servo, the rod's hinges {how}, not through one point", c.desc, names())));
+                        return Err(too_many(&format!(
+                            ": after the servo, the rod's hinges {how}, not through one point"
+                        )));
                     }
-                    _ => return Err(self.err(format!("{}: more than one hinge between the shank and the rod ({}); one servo hinge, then a ball or 2-3 hinges through one point", c.desc, names()))),
+                    _ => return Err(too_many(expected)),
                 }
             } else {
-                return Err(self.err(format!("{}: more than one hinge between the shank and the rod ({}); one servo hinge, then a ball or 2-3 hinges through one point", c.desc, names())));
+                return Err(too_many(expected));
             };
             let rod = (rod_point - tip).norm();
             if !(rod > 0.0) {
