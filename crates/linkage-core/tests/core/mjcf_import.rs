@@ -3,10 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
-use linkage_core::mjcf::MjcfOptions;
+use linkage_core::mjcf::{MjcfOptions, RodJoints};
 use linkage_core::mjcf_import::{import_path, import_str, MjcfImport};
 use linkage_core::nalgebra::Vector3;
-use linkage_core::{DesignFile, FootAngles, Linkage, LinkageError, LinkageSpec, WorkspaceSettings};
+use linkage_core::{DesignFile, FootAngles, Linkage, LinkageError, WorkspaceSettings};
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/mjcf").join(name)
@@ -49,9 +49,20 @@ fn linkage_difference(a: &Linkage, b: &Linkage, limit: [f64; 2]) -> (f64, f64) {
     (geometry, travel)
 }
 
-/// Export `linkage` (with `settings`), import it: the linkage and the workspace box back, in mm and radians.
-fn round_trip(linkage: &Linkage, settings: &WorkspaceSettings) -> (MjcfImport, Linkage) {
-    let xml = linkage.to_mjcf("round trip", Some(settings), &MjcfOptions::default()).unwrap();
+/// Whether the two linkages' servos have the same travel, in model angles: sampled every 0.25 degrees (off
+/// the whole and half degrees that ranges end on).
+fn same_servo_travel(a: &Linkage, b: &Linkage) -> bool {
+    (0..1440).all(|i| {
+        let t = (-180.0 + 0.25 * i as f64 + 0.0123f64).to_radians();
+        let alpha = linkage_core::ServoAngles::new(t, t);
+        a.each_servo_within(alpha) == b.each_servo_within(alpha)
+    })
+}
+
+/// Export `linkage` (with `settings`, the rods on `rod_joints`), import it: the linkage back, in mm and radians.
+fn round_trip(linkage: &Linkage, settings: &WorkspaceSettings, rod_joints: RodJoints) -> (MjcfImport, Linkage) {
+    let options = MjcfOptions { rod_joints, ..MjcfOptions::default() };
+    let xml = linkage.to_mjcf("round trip", Some(settings), &options).unwrap();
     let names = linkage.angle_names();
     let imported = import_str(&xml, Path::new("."), [&names[0], &names[1]]).unwrap();
     let back = imported.file.linkage().unwrap();
@@ -71,59 +82,56 @@ fn every_design_comes_back_from_its_export() {
     for path in &designs {
         let file = DesignFile::from_path(path).unwrap();
         let (linkage, settings) = (file.linkage().unwrap(), file.workspace_settings().unwrap());
-        let (imported, back) = round_trip(&linkage, &settings);
-        assert!(imported.warnings.is_empty(), "{}: {:?}", path.display(), imported.warnings);
-        assert_eq!(imported.file.units, "m");
-        assert_eq!(imported.file.angle_units, "rad", "the export's compiler is in radians");
-        assert_eq!(back.angle_names(), linkage.angle_names());
-        let (geometry, travel) = linkage_difference(&linkage, &back, [settings.joint_limit, f64::INFINITY]);
-        // Every crank-side joint keeps its travel (the export limits a ball whose housing is the default), and
-        // the foot-side joints, which MuJoCo's connect cannot limit, come back free.
-        assert!(geometry <= 1e-12 && travel <= 1e-15, "{}: {geometry:e} mm, {travel:e} rad", path.display());
-        let housings_default = linkage.spec().options.iter().all(|o| o.crank_housing.is_none());
-        assert!(housings_default);
-        assert_eq!(back.joint_limits(0.0)[1], f64::INFINITY);
-        assert_eq!(back.joint_limits(0.0)[3], f64::INFINITY);
-        // The workspace box: the export's foot hinge ranges, the grid's ends.
-        let box_back = imported.file.workspace_settings().unwrap().grid;
-        for (a, b) in [(settings.grid.phi1, box_back.phi1), (settings.grid.phi2, box_back.phi2)] {
-            assert!((a.min - b.min).abs() <= 1e-15 && (a.value(a.len - 1) - b.value(b.len - 1)).abs() <= 1e-15);
-            assert!(b.step <= 1f64.to_radians() * (1.0 + 1e-12));
+        for rod_joints in [RodJoints::Ball, RodJoints::Hinges] {
+            let (imported, back) = round_trip(&linkage, &settings, rod_joints);
+            assert!(imported.warnings.is_empty(), "{}: {:?}", path.display(), imported.warnings);
+            assert_eq!(imported.file.units, "m");
+            assert_eq!(imported.file.angle_units, "rad", "the export's compiler is in radians");
+            assert_eq!(back.angle_names(), linkage.angle_names());
+            let (geometry, travel) = linkage_difference(&linkage, &back, [settings.joint_limit, f64::INFINITY]);
+            // Every crank-side joint keeps its travel (the export limits a ball whose housing is the default), and
+            // the foot-side joints, which MuJoCo's connect cannot limit, come back free.
+            assert!(geometry <= 1e-12 && travel <= 1e-15, "{}: {geometry:e} mm, {travel:e} rad", path.display());
+            let housings_default = linkage.spec().options.iter().all(|o| o.crank_housing.is_none());
+            assert!(housings_default);
+            assert_eq!(back.joint_limits(0.0)[1], f64::INFINITY);
+            assert_eq!(back.joint_limits(0.0)[3], f64::INFINITY);
+            // The workspace box: the export's foot hinge ranges, the grid's ends.
+            let box_back = imported.file.workspace_settings().unwrap().grid;
+            for (a, b) in [(settings.grid.phi1, box_back.phi1), (settings.grid.phi2, box_back.phi2)] {
+                assert!((a.min - b.min).abs() <= 1e-15 && (a.value(a.len - 1) - b.value(b.len - 1)).abs() <= 1e-15);
+                assert!(b.step <= 1f64.to_radians() * (1.0 + 1e-12));
+            }
+            assert!(same_servo_travel(&linkage, &back), "{}", path.display());
+            worst = worst.max(geometry);
+            eprintln!("{} ({rod_joints:?}): round-trip error {geometry:e} mm", path.display());
         }
-        worst = worst.max(geometry);
-        eprintln!("{}: round-trip error {geometry:e} mm", path.display());
     }
     eprintln!("designs/: largest round-trip error {worst:e} mm");
 }
 
 #[test]
 fn general_joints_come_back_from_their_export() {
-    // Tilted, non-perpendicular axes, offsets, servo axes off the shank's, rods not matching the points (the
-    // neutral servo angle is not zero), tilted housings, each joint's own travel. The export puts the first axis
-    // through the origin: each linkage is moved so that it passes there.
+    // Tilted, non-perpendicular axes, offsets, a frame whose origin is off the first axis, servo axes off the
+    // shank's, rods not matching the points (the neutral servo angle is not zero), firmware conventions, servo
+    // travel, tilted housings, each joint's own travel.
     let mut worst: f64 = 0.0;
-    for linkage in crate::common::general_joint_linkages(12, 31) {
-        let s = linkage.spec();
-        let a = s.joint.axis1_point;
-        let mut moved: LinkageSpec = s.clone();
-        moved.joint.axis1_point = Vector3::zeros();
-        moved.joint.offset -= a;
-        for c in &mut moved.chains {
-            c.s -= a;
-            c.p -= a;
-        }
-        let linkage = Linkage::from_spec(moved).unwrap();
+    for (i, linkage) in crate::common::general_joint_linkages(12, 31).into_iter().enumerate() {
+        assert!(linkage.spec().joint.axis1_point != Vector3::zeros());
         let settings = WorkspaceSettings::paper();
-        let (_, back) = round_trip(&linkage, &settings);
+        let rod_joints = if i % 2 == 0 { RodJoints::Ball } else { RodJoints::Hinges };
+        let (_, back) = round_trip(&linkage, &settings, rod_joints);
         let (geometry, _) = linkage_difference(&linkage, &back, [settings.joint_limit, f64::INFINITY]);
         assert!(geometry <= 1e-12, "{geometry:e} mm");
         worst = worst.max(geometry);
-        // The crank-side limits: those the export can state (a ball whose housing is the default) come back.
+        assert!(same_servo_travel(&linkage, &back));
+        // The crank-side limits: those the export states exactly (a ball or two hinges whose housing is the
+        // default) come back.
         let (la, lb) = (linkage.joint_limits(settings.joint_limit), back.joint_limits(f64::INFINITY));
         for k in 0..2 {
             if linkage.spec().options[k].crank_housing.is_none() {
                 assert!(la[2 * k] == lb[2 * k] || (la[2 * k] - lb[2 * k]).abs() <= 1e-15, "{la:?} {lb:?}");
-            } else {
+            } else if rod_joints == RodJoints::Ball {
                 assert_eq!(lb[2 * k], f64::INFINITY);
             }
         }
