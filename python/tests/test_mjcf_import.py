@@ -58,8 +58,10 @@ class Imported:
             warnings.simplefilter("ignore")
             self.linkage = lr.Linkage.from_mjcf(path if path else xml, joints=joints)
         m = self.model
-        d = self.linkage.to_dict()  # mm, degrees
+        d = self.linkage.to_dict()  # the file's units
         self.d = d
+        self.metres = 1e-3 if d.get("units", "mm") == "mm" else 1.0
+        self.radians = (lambda x: np.radians(x)) if d.get("angle_units", "deg") == "deg" else np.asarray
         jid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in joints]
         self.foot_qpos = [m.jnt_qposadr[j] for j in jid]
         self.shank = m.body_parentid[m.jnt_bodyid[jid[0]]]
@@ -107,7 +109,7 @@ class Imported:
             data.qpos[a] = v
         mujoco.mj_kinematics(m, data)
         pos, rot = data.xpos[self.shank], data.xmat[self.shank].reshape(3, 3)
-        world = lambda x_mm: pos + rot @ (np.asarray(x_mm) * 1e-3)  # noqa: E731
+        world = lambda x: pos + rot @ (np.asarray(x) * self.metres)  # noqa: E731
         j = d["joint"]
         a1, a2 = unit(j["axis1"]), unit(j["axis2"])
         a, o = np.asarray(j.get("axis1_point", [0, 0, 0]), float), np.asarray(j["offset"], float)
@@ -120,7 +122,7 @@ class Imported:
             foot = world(a + rotate(a1, q[0], o - a + rotate(a2, q[1], x - o)))
             mj_tip = data.xanchor[self.tip_joint[k]]
             (foot_side,) = [p for b, p in self.connect_points(data, e) if self.below(b, self.foot)]
-            rod = c["rod"] * 1e-3
+            rod = c["rod"] * self.metres
             worst = max(worst, np.linalg.norm(mj_tip - tip), np.linalg.norm(foot_side - foot))
             worst = max(worst, abs(np.linalg.norm(mj_tip - foot_side) - rod))
         return worst
@@ -128,7 +130,7 @@ class Imported:
     def poses(self) -> list[np.ndarray]:
         """The neutral pose and a 3 x 3 grid over the inner 60 % of the workspace box (radians)."""
         w = self.d["workspace"]
-        q1, q2 = np.radians(w["q1_deg"]), np.radians(w["q2_deg"])
+        q1, q2 = self.radians(w["q1_deg"]), self.radians(w["q2_deg"])
         out = [np.zeros(2)]
         for u in (0.2, 0.5, 0.8):
             for v in (0.2, 0.5, 0.8):
