@@ -471,7 +471,7 @@ impl GeneralProblem {
         if let Some(traj) = &self.gait {
             // One pass over the samples, one pose analysis each: validity (with the margin), the distance from
             // singular poses, servo travel, and the servo torques `J^T T_a` (the same `J` as `servo_loads`).
-            let limits = linkage.joint_limits(self.settings.joint_limit - self.joint_margin);
+            let limits = linkage.joint_limits(self.settings.joint_limit).map(|l| l - self.joint_margin);
             // Each servo's travel: its chain's own `servo_range_deg`, else `[optimize].servo_travel_deg`.
             let travel_of: [Option<[f64; 2]>; 2] =
                 [0, 1].map(|k| linkage.spec().options[k].servo_range.or(self.servo_travel.map(|t| t[k])));
@@ -669,7 +669,9 @@ mod tests {
     /// (validity) at the same design; the file written at `x` builds the linkage evaluated.
     #[test]
     fn evaluation_agrees_with_servo_loads() {
-        let f = example();
+        // Without the margin, which servo_loads does not know.
+        let mut f = example();
+        f.optimize.as_mut().unwrap().gait_joint_margin_deg = None;
         let p = problem(&f).unwrap();
         let x = p.start();
         let e = p.evaluate(&x);
@@ -682,7 +684,7 @@ mod tests {
         assert_eq!(traj.phi2_column, "subtalar_inversion_r_deg");
         assert_eq!(p.gait.as_ref(), Some(&traj));
         let settings = linkage_core::gait::GaitSettings {
-            joint_limit: 30f64.to_radians() - 2f64.to_radians(),
+            joint_limit: 30f64.to_radians(),
             ..linkage_core::gait::GaitSettings::paper()
         };
         let loads = l.servo_loads(&traj, &settings, 40.0 / 62.0, &Default::default()).unwrap();
@@ -695,6 +697,20 @@ mod tests {
         assert_eq!(e.objective, e.peak_torque.unwrap());
         let w = l.evaluate_workspace(&f.workspace_settings().unwrap()).unwrap().w;
         assert_eq!(e.w, Some(w));
+    }
+
+    /// `gait_joint_margin_deg` shrinks every joint's limit, its own ones too (the example gives each joint
+    /// its own): a margin makes samples near a limit invalid.
+    #[test]
+    fn the_gait_margin_applies_to_every_joints_own_limit() {
+        let invalid_with = |margin: f64| {
+            let mut f = example();
+            f.optimize.as_mut().unwrap().gait_joint_margin_deg = Some(margin);
+            let p = problem(&f).unwrap();
+            p.evaluate(&p.start()).gait_invalid.unwrap()
+        };
+        let counts = [0.0, 2.0, 10.0, 20.0].map(invalid_with);
+        assert!(counts.windows(2).all(|w| w[0] <= w[1]) && counts[3] > counts[0], "{counts:?}");
     }
 
     /// A short run improves on the start, is feasible, writes a file that reloads to the same evaluation, and

@@ -1122,6 +1122,8 @@ impl Model {
             name: m.name.clone(),
             units: "m".into(),
             angle_units: if m.radians { "rad" } else { "deg" }.into(),
+            // A model does not say which way its frame faces on the robot: the user declares it.
+            anatomy: None,
             joint: JointFile {
                 axis1: arr(&m.axis1),
                 axis2: arr(&m.axis2),
