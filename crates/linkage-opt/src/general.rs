@@ -740,7 +740,10 @@ mod tests {
     /// designs across the box and bounds on both sides of each score (feasible and infeasible ones alike).
     #[test]
     fn a_score_below_a_bound_is_exact_or_above_it() {
-        let p = problem(&example()).unwrap();
+        // Without the gait margin, so that random designs are feasible often enough to test both sides.
+        let mut f = example();
+        f.optimize.as_mut().unwrap().gait_joint_margin_deg = None;
+        let p = problem(&f).unwrap();
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
         let (mut feasible, mut stopped) = (0, 0);
         for _ in 0..150 {
