@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The one test command: formatting and clippy (which type-checks every target, the benches included), every
-# Rust test (unit, integration, doc) of the workspace, then the Python module built into .venv and its pytest suite. Needs only Rust (cargo) and python3 with
-# venv/pip; crates and Python packages come from their registries on first use.
+# Rust test (unit, integration, doc) of the workspace, the C and C++ package with its ctest suite, then the Python module built into .venv and its pytest suite. Needs only Rust (cargo),
+# python3 with venv/pip, a C/C++ compiler and cmake (installed with apt-get when missing, as root); crates and
+# Python packages come from their registries on first use.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -18,5 +19,7 @@ cargo clippy --workspace --all-targets --locked -- -D warnings
 # building them costs CI a minute and a half.
 echo "== Rust: cargo test --workspace --release"
 cargo test --workspace --release --locked
+echo "== C and C++: crates/linkage-capi (cmake, ctest)"
+bash scripts/test-capi.sh
 echo "== Python: linkage_rs"
 bash scripts/test-python.sh
