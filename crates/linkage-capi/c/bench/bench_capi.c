@@ -1,6 +1,7 @@
 /* Latency of linkage_ik, linkage_fk (warm start) and linkage_jacobian from C: N calls of each on a
  * sweep of poses (paper-2 unless a design is given), every call timed alone with clock_gettime; prints
- * the median, p99 and maximum in ns, less the cost of an empty timed call (also printed).
+ * the median, p99 and maximum in ns, less the cost of an empty timed call (also printed), and the mean of
+ * the N calls timed as one loop (what criterion measures: compare with `cargo bench -p linkage-capi`).
  *   bench_capi [N] [design.toml] */
 #include <math.h>
 #include <stdio.h>
@@ -21,10 +22,10 @@ static int cmp(const void *a, const void *b) {
   return (x > y) - (x < y);
 }
 
-static void report(const char *name, long long *t, size_t n, long long overhead) {
+static void report(const char *name, long long *t, size_t n, long long overhead, double mean) {
   qsort(t, n, sizeof *t, cmp);
-  printf("%-10s median %6lld ns  p99 %6lld ns  max %8lld ns\n", name, t[n / 2] - overhead, t[n * 99 / 100] - overhead,
-         t[n - 1] - overhead);
+  printf("%-10s median %6lld ns  p99 %6lld ns  max %8lld ns  mean (one loop) %6.1f ns\n", name, t[n / 2] - overhead,
+         t[n * 99 / 100] - overhead, t[n - 1] - overhead, mean);
 }
 
 int main(int argc, char **argv) {
@@ -69,7 +70,15 @@ int main(int argc, char **argv) {
     t[i] = now_ns() - a;
     sink += out[0];
   }
-  report("ik", t, n, overhead);
+  {
+    long long a = now_ns();
+    for (i = 0; i < n; i++) {
+      double out[2];
+      linkage_ik(l, q[i % poses], out);
+      sink += out[0];
+    }
+    report("ik", t, n, overhead, (double)(now_ns() - a) / (double)n);
+  }
   for (i = 0; i < n; i++) {
     double out[2];
     const double *start = q[(i + poses - 1) % poses]; /* the previous pose of the sweep */
@@ -78,7 +87,15 @@ int main(int argc, char **argv) {
     t[i] = now_ns() - a;
     sink += out[0];
   }
-  report("fk (warm)", t, n, overhead);
+  {
+    long long a = now_ns();
+    for (i = 0; i < n; i++) {
+      double out[2];
+      linkage_fk(l, servo[i % poses], q[(i + poses - 1) % poses], out);
+      sink += out[0];
+    }
+    report("fk (warm)", t, n, overhead, (double)(now_ns() - a) / (double)n);
+  }
   for (i = 0; i < n; i++) {
     double j[4];
     long long a = now_ns();
@@ -86,7 +103,15 @@ int main(int argc, char **argv) {
     t[i] = now_ns() - a;
     sink += j[0];
   }
-  report("jacobian", t, n, overhead);
+  {
+    long long a = now_ns();
+    for (i = 0; i < n; i++) {
+      double j[4];
+      linkage_jacobian(l, q[i % poses], j);
+      sink += j[0];
+    }
+    report("jacobian", t, n, overhead, (double)(now_ns() - a) / (double)n);
+  }
   linkage_free(l);
   free(t);
   return sink == 12345.0;
