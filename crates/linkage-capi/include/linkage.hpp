@@ -13,6 +13,7 @@
 #define LINKAGE_HPP
 
 #include <array>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -54,7 +55,7 @@ struct Result {
 };
 
 namespace detail {
-inline constexpr double nan = __builtin_nan("");
+inline constexpr double nan = std::numeric_limits<double>::quiet_NaN();
 inline Pair nan_pair() noexcept { return {nan, nan}; }
 }  // namespace detail
 
