@@ -271,3 +271,41 @@ fn per_pose_calls_do_not_allocate() {
         unsafe { linkage_free(l) };
     }
 }
+
+/// One `const linkage_t *` used by several threads at once gives each the answers of a lone thread, and
+/// each thread its own message.
+#[test]
+fn a_handle_is_shared_by_threads() {
+    unsafe {
+        let l = open("humanoid-example.toml") as usize;
+        let expected: Vec<[f64; 2]> = (0..200)
+            .map(|i| {
+                let q = [-0.3 + 0.002 * i as f64, 0.1];
+                let mut s = [0.0; 2];
+                assert_eq!(linkage_ik(l as *const linkage_t, q.as_ptr(), s.as_mut_ptr()), LINKAGE_OK);
+                s
+            })
+            .collect();
+        std::thread::scope(|scope| {
+            for t in 0..4 {
+                let expected = &expected;
+                scope.spawn(move || {
+                    let l = l as *const linkage_t;
+                    for _ in 0..50 {
+                        for (i, e) in expected.iter().enumerate() {
+                            let (q, mut s, mut back) = ([-0.3 + 0.002 * i as f64, 0.1], [0.0; 2], [0.0; 2]);
+                            assert_eq!(linkage_ik(l, q.as_ptr(), s.as_mut_ptr()), LINKAGE_OK);
+                            assert_eq!(&s, e);
+                            assert_eq!(linkage_fk(l, s.as_ptr(), q.as_ptr(), back.as_mut_ptr()), LINKAGE_OK);
+                        }
+                        // A failure in this thread: its own message.
+                        let bad = [f64::NAN, t as f64];
+                        assert_eq!(linkage_ik(l, bad.as_ptr(), [0.0; 2].as_mut_ptr()), LINKAGE_ERR_BAD_ARGUMENT);
+                        assert!(last_error().starts_with("linkage_ik: q has NaN"), "{}", last_error());
+                    }
+                });
+            }
+        });
+        linkage_free(l as *mut linkage_t);
+    }
+}
