@@ -12,7 +12,7 @@ if ! command -v cmake >/dev/null; then
         echo "test-capi: installing cmake"
         apt-get install -y -qq cmake >/dev/null 2>&1 || { apt-get update -qq && apt-get install -y -qq cmake >/dev/null; }
     else
-        echo "test-capi: cmake not found: install cmake (>= 3.16) and a C/C++ compiler" >&2
+        echo "test-capi: cmake not found: install cmake (>= 3.20) and a C/C++ compiler" >&2
         exit 1
     fi
 fi

@@ -1,7 +1,8 @@
 # The C and C++ package of linkage-rs: builds the Rust library with cargo, installs it with its headers,
 # a CMake package (find_package(linkage) -> linkage::linkage) and a pkg-config file, and runs the C and
 # C++ tests with ctest. Install in one command: scripts/install-capi.sh [PREFIX] (docs/c-api.md).
-cmake_minimum_required(VERSION 3.16)
+# 3.20: find_program(... REQUIRED) and ctest --test-dir (scripts/test-capi.sh).
+cmake_minimum_required(VERSION 3.20)
 project(linkage VERSION 0.1.0 LANGUAGES C CXX)
 
 include(GNUInstallDirs)
