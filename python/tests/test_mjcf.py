@@ -311,6 +311,8 @@ def maker_linkage() -> lr.Linkage:
     c1.update(servo_name="left_ankle_motor", servo_zero_deg=90.0, servo_sign=1.0, servo_range_deg=[55.0, 200.0])
     c2.update(servo_name="right_ankle_motor", servo_zero_deg=-30.0, servo_sign=-1.0, servo_range_deg=[-60.0, 30.0])
     d["name"] = "maker's frame"
+    # Turned 28 degrees off the anatomical axes: its [anatomy] no longer holds, and the export does not need one.
+    d.pop("anatomy", None)
     return lr.Linkage.from_dict(d)
 
 
