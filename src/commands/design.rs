@@ -47,6 +47,15 @@ fn normal(s: &str) -> Result<[f64; 3], String> {
     Ok(v)
 }
 
+/// A design file as the text of `path`: JSON if its name ends in `.json`, else TOML (also for stdout, `None`).
+pub fn design_file_text(file: &DesignFile, path: Option<&std::path::Path>) -> anyhow::Result<String> {
+    Ok(if path.is_some_and(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"))) {
+        serde_json::to_string_pretty(file)? + "\n"
+    } else {
+        file.to_toml_string()
+    })
+}
+
 /// Write `text` to `path` whole or not at all: into a file beside it, then renamed over it.
 pub fn write_whole(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
@@ -73,12 +82,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let spec = linkage.spec();
     let points = spec.chains.map(|c| (c.s + c.r - c.p).norm());
     if let Some(path) = &args.out {
-        let text = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
-            serde_json::to_string_pretty(&file)? + "\n"
-        } else {
-            file.to_toml_string()
-        };
-        write_whole(path, &text)?;
+        write_whole(path, &design_file_text(&file, Some(path))?)?;
     }
     if args.json {
         let out = serde_json::json!({

@@ -49,13 +49,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for w in &imported.warnings {
         eprintln!("warning: {w}");
     }
-    let file = &imported.file;
-    let text = match &a.out {
-        Some(path) if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) => {
-            serde_json::to_string_pretty(file)? + "\n"
-        }
-        _ => file.to_toml_string(),
-    };
+    let text = crate::commands::design::design_file_text(&imported.file, a.out.as_deref())?;
     match &a.out {
         Some(path) => {
             crate::commands::design::write_whole(path, &text)?;

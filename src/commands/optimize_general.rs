@@ -31,11 +31,7 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool) -> anyhow::Result<()> {
     })?;
     bar.finish_and_clear();
     if let Some(out) = out {
-        let text = if out.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
-            serde_json::to_string_pretty(&result.design)? + "\n"
-        } else {
-            result.design.to_toml_string()
-        };
+        let text = crate::commands::design::design_file_text(&result.design, Some(out))?;
         crate::commands::design::write_whole(out, &text)?;
     }
     if json {
