@@ -5,6 +5,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 mod apps;
+pub mod control;
 pub mod fk;
 pub mod ik;
 mod model;
@@ -17,6 +18,7 @@ pub use model::{angles, design_file, error, geometry, joint};
 
 pub use anatomy::{Anatomy, GaitColumns, GaitMapping, GaitRead, Side};
 pub use angles::{FootAngles, ServoAngles};
+pub use control::{Control, FnControl, Progress};
 pub use design_file::DesignFile;
 pub use error::{ChainId, LinkageError, Result};
 pub use fk::{FkSolution, FkSolver};
