@@ -49,10 +49,16 @@ impl LaneSums {
                 self.n_real[lane] += (counted & out.real[lane]) as usize;
                 self.n_valid[lane] += valid as usize;
                 self.n_valid_singular[lane] += (counted & out.singular[lane]) as usize;
-                self.n_beyond_servo[lane] += (counted & out.beyond_servo[lane]) as usize;
             }
             // Adding +0.0 leaves a sum of non-negative numbers unchanged.
             self.lambda_sum[lane] += if valid & finite { lambda } else { 0.0 };
+        }
+        // Counted apart, and only in a batch that has one: most batches have no pose beyond servo travel (none
+        // without travel limits), and a fourth count in the loop above tips the vectoriser.
+        if !MIRRORED && out.beyond_servo.iter().any(|&b| b) {
+            for lane in 0..n.min(LANES) {
+                self.n_beyond_servo[lane] += out.beyond_servo[lane] as usize;
+            }
         }
     }
 
