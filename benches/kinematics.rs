@@ -1,10 +1,13 @@
 //! Criterion benches of the core: closed-form IK per pose and workspace evaluation per design.
 //! `cargo bench --bench kinematics`; groups `ik` and `workspace`.
 
+use linkage_core::workspace::{Maps, Summary};
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use linkage_core::{evaluate_workspaces, Axis, DesignFile, FootAngles, Grid, Linkage, PaperDesign, WorkspaceSettings};
+use linkage_core::{
+    workspaces, Axis, DesignFile, FootAngles, Grid, Linkage, PaperDesign, ServoConvention, WorkspaceSettings,
+};
 use rand::{Rng, SeedableRng};
 
 fn poses(n: usize) -> Vec<FootAngles> {
@@ -43,7 +46,7 @@ fn ik(c: &mut Criterion) {
     let (mut alpha, mut ok) = (vec![[0.0; 2]; rows.len()], vec![false; rows.len()]);
     g.bench_function("batch", |b| {
         b.iter(|| {
-            linkage.ik_batch(black_box(&rows), &mut alpha, &mut ok);
+            linkage.ik_batch(black_box(&rows), &mut alpha[..], &mut ok[..], ServoConvention::Model).unwrap();
             alpha[17][0]
         })
     });
@@ -70,7 +73,7 @@ fn ik(c: &mut Criterion) {
     g.throughput(Throughput::Elements(many.len() as u64));
     g.bench_function("batch_1e6", |b| {
         b.iter(|| {
-            linkage.ik_batch(black_box(&many), &mut alpha, &mut ok);
+            linkage.ik_batch(black_box(&many), &mut alpha[..], &mut ok[..], ServoConvention::Model).unwrap();
             alpha[17][0]
         })
     });
@@ -94,8 +97,10 @@ fn workspace(c: &mut Criterion) {
     let settings = WorkspaceSettings::paper();
     let mut g = c.benchmark_group("workspace");
     g.throughput(Throughput::Elements(settings.grid.len() as u64));
-    g.bench_function("paper_grid_1thread", |b| b.iter(|| linkage.evaluate_workspace(black_box(&settings)).unwrap()));
-    g.bench_function("paper_grid_maps", |b| b.iter(|| linkage.evaluate_workspace_maps(black_box(&settings)).unwrap()));
+    g.bench_function("paper_grid_1thread", |b| {
+        b.iter(|| linkage.workspace(black_box(&settings), Summary, &()).unwrap())
+    });
+    g.bench_function("paper_grid_maps", |b| b.iter(|| linkage.workspace(black_box(&settings), Maps, &()).unwrap()));
     // A general, asymmetric design (every row solved) on a lopsided 101 x 101 grid: pitch -35..15, roll
     // -25..25 degrees, step 0.5.
     let general = humanoid_example();
@@ -105,7 +110,9 @@ fn workspace(c: &mut Criterion) {
         joint_limit: 30f64.to_radians(),
     };
     assert_eq!(lopsided.grid.len(), 101 * 101);
-    g.bench_function("general_grid_1thread", |b| b.iter(|| general.evaluate_workspace(black_box(&lopsided)).unwrap()));
+    g.bench_function("general_grid_1thread", |b| {
+        b.iter(|| general.workspace(black_box(&lopsided), Summary, &()).unwrap())
+    });
     g.finish();
 
     // A design sweep: 1,000 different designs spread over the optimiser's default bounds (A 40-60, C 0-20,
@@ -118,7 +125,7 @@ fn workspace(c: &mut Criterion) {
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         g.bench_function(format!("designs_1000_{threads}thread"), |b| {
-            b.iter(|| pool.install(|| evaluate_workspaces(black_box(&designs), &settings)).unwrap())
+            b.iter(|| pool.install(|| workspaces(black_box(&designs), &[settings], &())).unwrap())
         });
     }
     g.finish();

@@ -7,6 +7,7 @@
 
 use std::mem::MaybeUninit;
 
+use linkage_core::ServoConvention;
 use linkage_core::{FootAngles, Linkage, LinkageError, ServoAngles};
 use numpy::PyArrayDyn;
 use pyo3::exceptions::PyValueError;
@@ -110,11 +111,14 @@ pub fn ik<'py>(
     // without the kernel's vector features, and be a pass of its own). A block with a non-finite row is
     // solved again row by row, the same kernel on each finite row, NaN and False on the others.
     let solve = |((a, ok), p): IkBlock<'_>| {
-        if linkage.ik_batch_firmware_uninit(p, a, ok) {
+        if linkage.ik_batch(p, &mut *a, &mut *ok, ServoConvention::Firmware) == Ok(true) {
             return;
         }
         for ((a, ok), p) in a.chunks_mut(1).zip(ok.chunks_mut(1)).zip(p.chunks(1)) {
-            if !(p[0][0].is_finite() && p[0][1].is_finite() && linkage.ik_batch_firmware_uninit(p, a, ok)) {
+            if !(p[0][0].is_finite()
+                && p[0][1].is_finite()
+                && linkage.ik_batch(p, &mut *a, &mut *ok, ServoConvention::Firmware) == Ok(true))
+            {
                 a[0].write([f64::NAN; 2]);
                 ok[0].write(false);
             }

@@ -1,5 +1,6 @@
 //! Workspace evaluation over a grid of foot poses: `W`, `eta`, counts and per-point maps as numpy arrays.
 
+use linkage_core::workspace::{MapsInto, RealInto, Summary};
 use linkage_core::{WorkspaceMapsOut, WorkspaceSettings};
 use numpy::{PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -511,13 +512,11 @@ pub fn evaluate_workspace(
         let mut blocks = MapBlocks::new(n)?;
         let out = blocks.out(n);
         let summary = if n >= crate::threads::INTERRUPTIBLE_POSES {
-            interrupted(crate::threads::interruptible(py, |stop| {
-                linkage.evaluate_workspace_maps_into_until(&settings, out, stop)
-            }))?
+            interrupted(crate::threads::interruptible(py, |stop| linkage.workspace(&settings, MapsInto(out), stop)))?
         } else {
-            py.detach(|| linkage.evaluate_workspace_maps_into(&settings, out)).map_err(to_py)?
+            py.detach(|| linkage.workspace(&settings, MapsInto(out), &())).map_err(to_py)?
         };
-        // SAFETY: `evaluate_workspace_maps_into(_until)` succeeded, so it wrote every entry.
+        // SAFETY: the evaluation into them succeeded, so it wrote every entry.
         let (floats, flags) = unsafe { blocks.assume_init() };
         let floats = to_numpy(py, floats, &[4, shape[0], shape[1]]);
         let flags = to_numpy(py, flags, &[3, shape[0], shape[1]]);
@@ -526,18 +525,19 @@ pub fn evaluate_workspace(
         (summary, (real, valid, beyond_servo, lambda_, angle, det_jx, det_jq))
     } else {
         let summary = if grid.len() >= crate::threads::INTERRUPTIBLE_POSES {
-            interrupted(crate::threads::interruptible(py, |stop| linkage.evaluate_workspace_until(&settings, stop)))?
+            interrupted(crate::threads::interruptible(py, |stop| linkage.workspace(&settings, Summary, stop)))?
         } else {
-            py.detach(|| linkage.evaluate_workspace(&settings)).map_err(to_py)?
+            py.detach(|| linkage.workspace(&settings, Summary, &())).map_err(to_py)?
         };
         (summary, (None, None, None, None, None, None, None))
     };
     Ok(PyWorkspace::new(design.clone().unbind(), &summary, &settings, maps))
 }
 
-/// `evaluate_workspace(design, ..., maps=False)` of each design on one grid, across the module's threads
-/// (see `set_num_threads`), results in the designs' order: what a design sweep wants. Arguments not given
-/// come from the first design's file, else the paper's.
+/// `evaluate_workspace(design, ..., maps=False)` of each design, across the module's threads (see
+/// `set_num_threads`), results in the designs' order: what a design sweep wants. Each design takes the
+/// arguments not given from its own file, else the paper's, so designs from files with different grids are
+/// each evaluated on their own.
 #[pyfunction]
 #[pyo3(signature = (designs, range_deg = None, step_deg = None, joint_limit_deg = None, q1_deg = None, q2_deg = None),
     text_signature = "(designs, range_deg=None, step_deg=None, joint_limit_deg=None, q1_deg=None, q2_deg=None)")]
@@ -550,28 +550,26 @@ pub fn evaluate_workspaces(
     q1_deg: Option<&Bound<'_, PyAny>>,
     q2_deg: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Vec<PyWorkspace>> {
-    let mut linkages = Vec::new();
-    let mut objects = Vec::new();
-    let mut base = None;
+    let (mut linkages, mut objects, mut settings) = (Vec::new(), Vec::new(), Vec::new());
     for (i, design) in designs.try_iter()?.enumerate() {
         let design = design?;
-        base.get_or_insert_with(|| settings_of(&design));
-        linkages.push(linkage_of(&design).map_err(|e| {
+        let in_design = |e: PyErr| {
             let message = e.value(py).to_string();
             PyErr::from_type(e.get_type(py), format!("designs[{i}]: {message}"))
-        })?);
+        };
+        linkages.push(linkage_of(&design).map_err(in_design)?);
+        let own = resolve_settings(settings_of(&design), range_deg, step_deg, joint_limit_deg, q1_deg, q2_deg)
+            .map_err(in_design)?;
+        grid_points(&own.grid).map_err(in_design)?;
+        settings.push(own);
         objects.push(design.unbind());
     }
-    let base = base.unwrap_or_else(WorkspaceSettings::paper);
-    let settings = resolve_settings(base, range_deg, step_deg, joint_limit_deg, q1_deg, q2_deg)?;
-    grid_points(&settings.grid)?;
-    let summaries = py
-        .detach(|| crate::threads::install(|| linkage_core::evaluate_workspaces(&linkages, &settings)))
-        .map_err(to_py)?;
+    let summaries =
+        py.detach(|| crate::threads::install(|| linkage_core::workspaces(&linkages, &settings, &()))).map_err(to_py)?;
     Ok(objects
         .into_iter()
-        .zip(&summaries)
-        .map(|(d, s)| PyWorkspace::new(d, s, &settings, (None, None, None, None, None, None, None)))
+        .zip(summaries.iter().zip(&settings))
+        .map(|(d, (s, own))| PyWorkspace::new(d, s, own, (None, None, None, None, None, None, None)))
         .collect())
 }
 
@@ -624,8 +622,12 @@ pub fn real_region<'py>(
     let linkage = linkage_of(design)?;
     let grid = linkage_core::Grid::square_degrees(range_deg, step_deg).map_err(to_py)?;
     check_map_size(&grid, "")?;
-    // The core allocates the map fallibly (`OutOfMemory`, raised as `MemoryError`).
-    let flags = py.detach(|| linkage.real_region(&grid)).map_err(to_py)?;
+    let mut flags = try_uninit::<bool>(grid.len(), "real")?;
+    // The real map does not depend on the joint limit: any valid one will do.
+    let settings = WorkspaceSettings { grid, joint_limit: std::f64::consts::FRAC_PI_2 };
+    py.detach(|| linkage.workspace(&settings, RealInto::new(&mut flags[..]), &())).map_err(to_py)?;
+    // SAFETY: the evaluation succeeded, so it wrote every entry.
+    let flags = unsafe { crate::convert::assume_init(flags) };
     let (phi1, phi2) = (grid.phi1.values(), grid.phi2.values());
     Ok((
         to_numpy(py, phi1, &[grid.phi1.len]),

@@ -1,5 +1,6 @@
 //! `linkage plot`: pictures of a design's workspace (PNG or SVG by the file's extension).
 
+use linkage_core::workspace::Summary;
 use std::path::PathBuf;
 
 use anyhow::{bail, Context};
@@ -271,7 +272,7 @@ fn draw(
         )));
     }
     let linkage = design.linkage.clone();
-    let summary = linkage.evaluate_workspace(&settings)?;
+    let summary = linkage.workspace(&settings, Summary, &())?;
     let (overlays, joints) = gaits(output, &linkage, settings.joint_limit)?;
     let eta = match summary.eta {
         Some(e) if e.is_finite() => format!("{e:.3}"),
@@ -411,7 +412,7 @@ fn pareto(args: &ParetoArgs) -> anyhow::Result<()> {
         ("paper 2", PaperDesign::paper_solution_2()),
         ("paper 3", PaperDesign::paper_solution_3()),
     ] {
-        let s = d.linkage()?.evaluate_workspace(&settings)?;
+        let s = d.linkage()?.workspace(&settings, Summary, &())?;
         if let Some(eta) = s.eta.filter(|e| e.is_finite()) {
             references.push(Reference { label: label.into(), w: s.w, eta });
         }

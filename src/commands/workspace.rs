@@ -1,6 +1,7 @@
 //! `linkage workspace`: W, eta and counts of a design.
 
 use crate::args::{describe_grid, settings_json, DesignArgs, GridArgs};
+use linkage_core::workspace::Summary;
 
 /// Arguments of `linkage workspace`.
 #[derive(Debug, clap::Args)]
@@ -17,7 +18,7 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let design = args.design.load()?;
     let settings = args.grid.settings_for(&design)?;
-    let s = design.linkage.evaluate_workspace(&settings)?;
+    let s = design.linkage.workspace(&settings, Summary, &())?;
     if args.json {
         let out = serde_json::json!({
             "design": design.json,

@@ -3,6 +3,7 @@
 //! real-solution boundary, the `det Jx = 0` curves and any gait trajectories drawn over them.
 
 use anyhow::Result;
+use linkage_core::workspace::Maps;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -108,7 +109,7 @@ impl MapFigure {
         axis_labels: (String, String),
         gaits: Vec<GaitOverlay>,
     ) -> Result<Self> {
-        let report = linkage.evaluate_workspace_maps(settings)?;
+        let report = linkage.workspace(settings, Maps, &())?;
         let g = settings.grid;
         let min_discriminant = (0..g.phi1.len)
             .flat_map(|i| (0..g.phi2.len).map(move |j| (i, j)))

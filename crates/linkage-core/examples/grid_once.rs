@@ -6,7 +6,7 @@ fn main() {
     let s = WorkspaceSettings::paper();
     let mut acc = 0.0;
     for _ in 0..n {
-        acc += l.evaluate_workspace(&s).unwrap().w;
+        acc += l.workspace(&s, linkage_core::workspace::Summary, &()).unwrap().w;
     }
     println!("{acc}");
 }

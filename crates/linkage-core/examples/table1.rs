@@ -10,7 +10,8 @@ fn main() -> Result<(), linkage_core::LinkageError> {
     ] {
         let l = d.linkage()?;
         for lim in [21.0, 18.25] {
-            let s = l.evaluate_workspace(&WorkspaceSettings::from_degrees(25.0, 0.5, lim)?)?;
+            let s =
+                l.workspace(&WorkspaceSettings::from_degrees(25.0, 0.5, lim)?, linkage_core::workspace::Summary, &())?;
             println!(
                 "{name:5} limit {lim:5}: W {:.4} eta {:.4} real {} valid {}",
                 s.w,

@@ -42,7 +42,8 @@ pub(crate) fn root<M: MulAdd>(e: [f64; 3], sign: f64, sqrt_disc: f64) -> f64 {
 }
 
 impl Linkage {
-    /// Servo angles for a foot pose, on the physical branch (the one through the neutral assembly).
+    /// The model's servo angles ([`crate::ServoConvention::Model`]) for a foot pose, on the physical branch (the
+    /// one through the neutral assembly); [`Linkage::ik_firmware`] gives the firmware's.
     ///
     /// Errors: [`LinkageError::Unreachable`] naming the chain that cannot close and its (negative)
     /// discriminant; [`LinkageError::InvalidParameter`] for a non-finite pose.
@@ -75,6 +76,12 @@ impl Linkage {
             root::<Plain>(e[0], self.branch[0], disc[0].sqrt()),
             root::<Plain>(e[1], self.branch[1], disc[1].sqrt()),
         ))
+    }
+
+    /// [`Linkage::ik`] in the firmware's convention ([`Linkage::to_firmware`]): the angles a controller commands.
+    #[inline]
+    pub fn ik_firmware(&self, phi: FootAngles) -> Result<ServoAngles> {
+        self.ik(phi).map(|alpha| self.to_firmware(alpha))
     }
 
     /// Chain `k` cannot close at `phi`. With `|q(alpha) - x|^2 - l^2 = e1 sin(alpha) + e2 cos(alpha) + e3`, the

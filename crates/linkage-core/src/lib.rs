@@ -17,7 +17,7 @@ pub use apps::{anatomy, gait, mjcf, mjcf_import, servo, trajectory};
 pub use model::{angles, design_file, error, geometry, joint};
 
 pub use anatomy::{Anatomy, GaitColumns, GaitMapping, GaitRead, Side};
-pub use angles::{FootAngles, ServoAngles};
+pub use angles::{FootAngles, ServoAngles, ServoConvention};
 pub use control::{Control, FnControl, Progress};
 pub use design_file::DesignFile;
 pub use error::{ChainId, LinkageError, Result};
@@ -30,20 +30,38 @@ pub use joint::{FootRotation, Joint, JointSpec};
 pub use pose::{velocity_jacobian_from, PoseAnalysis};
 pub use trajectory::{JointKind, Trajectory};
 pub use workspace::{
-    evaluate_workspaces, joint_limit_bound, Axis, Grid, WorkspaceMaps, WorkspaceMapsOut, WorkspaceReport,
-    WorkspaceSettings, WorkspaceSummary, JOINT_LIMIT_TOLERANCE, PAPER_JOINT_LIMIT_DEG,
+    joint_limit_bound, workspaces, Axis, Grid, WorkspaceMaps, WorkspaceMapsOut, WorkspaceReport, WorkspaceSettings,
+    WorkspaceSummary, JOINT_LIMIT_TOLERANCE, PAPER_JOINT_LIMIT_DEG,
 };
 
 /// The linear-algebra crate of the public API (vectors and 2x2 Jacobians).
 pub use nalgebra;
 
-/// `s` as memory to be written: what the `*_uninit` / `*_into` kernels take, for a caller whose memory is
-/// already initialised.
-///
-/// # Safety
-/// Only initialised values may be written through the result (`MaybeUninit<T>` has the layout of `T`, but
-/// writing `MaybeUninit::uninit()` would leave `s` holding uninitialised `T`s).
-pub(crate) unsafe fn as_uninit_mut<T>(s: &mut [T]) -> &mut [std::mem::MaybeUninit<T>] {
-    // SAFETY: same layout; the caller writes only initialised values.
-    unsafe { &mut *(s as *mut [T] as *mut [std::mem::MaybeUninit<T>]) }
+/// A slice the library only writes: `&mut [T]` (memory already initialised) or `&mut [MaybeUninit<T>]` (a fresh
+/// `numpy.empty` array, a `Vec`'s spare capacity), for the calls that write every entry of their outputs
+/// ([`Linkage::ik_batch`], [`workspace::MapsInto`]). Sealed: only this crate's kernels write through it, and
+/// they write only initialised values, which is what makes the `&mut [T]` door sound.
+pub trait OutSlice<'a, T: Copy>: private::Sealed<T> {
+    /// The slice as memory to be written.
+    #[doc(hidden)]
+    fn into_uninit(self) -> &'a mut [std::mem::MaybeUninit<T>];
+}
+
+mod private {
+    pub trait Sealed<T> {}
+    impl<T> Sealed<T> for &mut [T] {}
+    impl<T> Sealed<T> for &mut [std::mem::MaybeUninit<T>] {}
+}
+
+impl<'a, T: Copy> OutSlice<'a, T> for &'a mut [T] {
+    fn into_uninit(self) -> &'a mut [std::mem::MaybeUninit<T>] {
+        // SAFETY: same layout; only this crate writes through the result, and only initialised values.
+        unsafe { &mut *(self as *mut [T] as *mut [std::mem::MaybeUninit<T>]) }
+    }
+}
+
+impl<'a, T: Copy> OutSlice<'a, T> for &'a mut [std::mem::MaybeUninit<T>] {
+    fn into_uninit(self) -> &'a mut [std::mem::MaybeUninit<T>] {
+        self
+    }
 }

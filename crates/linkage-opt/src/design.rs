@@ -28,6 +28,7 @@
 //! depend on thread timing. A final short polish run starts from the best design (except in a Pareto sweep's
 //! rows, see [`pareto_front_until`]).
 
+use linkage_core::workspace::JointCosInto;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -342,7 +343,7 @@ impl<'a> Scorer<'a> {
         let p = self.problem;
         let design = PaperDesign::with_b(x[0], p.b, x[1], x[2])?;
         let linkage = design.linkage()?;
-        let s = linkage.evaluate_workspace_joint_cos(&p.settings, &mut self.joint_cos)?;
+        let s = linkage.workspace(&p.settings, JointCosInto::new(&mut self.joint_cos[..]), &())?;
         // The measures are relative to the largest angle that counts as within the limit, so that each is
         // `<= 0` exactly where the grid's and the gait's tests pass.
         let limit = joint_limit_bound(p.settings.joint_limit);

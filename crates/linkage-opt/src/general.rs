@@ -11,6 +11,7 @@
 //! [`INFEASIBLE`] plus its violation, a sum of scale-free terms, so every feasible design beats every
 //! infeasible one and the less violating of two infeasible ones wins.
 
+use linkage_core::workspace::Summary;
 use std::path::Path;
 
 use linkage_core::design_file::{DesignFile, FreeRange, ObjectiveFile, OptimizeFile};
@@ -541,7 +542,7 @@ impl GeneralProblem {
             }
         }
         let mut violation = 0.0;
-        match linkage.evaluate_workspace(&self.settings) {
+        match linkage.workspace(&self.settings, Summary, &()) {
             Ok(s) => {
                 e.w = Some(s.w);
                 e.eta = s.eta;
@@ -652,6 +653,7 @@ impl GeneralProblem {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use linkage_core::workspace::Summary;
 
     fn root() -> std::path::PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -695,7 +697,7 @@ mod tests {
         let invalid = loads.samples.iter().filter(|s| !s.inside).count();
         assert_eq!(e.gait_invalid, Some(invalid));
         assert_eq!(e.objective, e.peak_torque.unwrap());
-        let w = l.evaluate_workspace(&f.workspace_settings().unwrap()).unwrap().w;
+        let w = l.workspace(&f.workspace_settings().unwrap(), Summary, &()).unwrap().w;
         assert_eq!(e.w, Some(w));
     }
 

@@ -3,6 +3,7 @@
 //! determinism, the paper's start, an impossible constraint, gait coverage (checked sample by sample with
 //! `Linkage::analyze`), the Pareto front, and the optimiser against an exhaustive grid.
 
+use linkage_core::workspace::{JointCosInto, Maps, Summary};
 use linkage_core::{FootAngles, JointKind, Linkage, PaperDesign, Trajectory, WorkspaceSettings};
 use linkage_opt::design::{grid_search, refine, DesignProblem, MultiStart, Penalty};
 use linkage_opt::{DesignEvaluation, OptError};
@@ -29,7 +30,7 @@ fn linkage_of(e: &DesignEvaluation) -> Linkage {
 
 /// The independent check: W from the core's plain workspace evaluation.
 fn core_w(e: &DesignEvaluation, settings: &WorkspaceSettings) -> f64 {
-    linkage_of(e).evaluate_workspace(settings).unwrap().w
+    linkage_of(e).workspace(settings, Summary, &()).unwrap().w
 }
 
 #[test]
@@ -39,9 +40,9 @@ fn joint_cos_evaluation_matches_the_maps() {
         [PaperDesign::paper_solution_1(), PaperDesign::paper_solution_3(), PaperDesign::new(45.0, 7.0, 52.0).unwrap()]
     {
         let l = d.linkage().unwrap();
-        let report = l.evaluate_workspace_maps(&settings).unwrap();
+        let report = l.workspace(&settings, Maps, &()).unwrap();
         let mut cos = vec![0.0; settings.grid.len()];
-        let s = l.evaluate_workspace_joint_cos(&settings, &mut cos).unwrap();
+        let s = l.workspace(&settings, JointCosInto::new(&mut cos[..]), &()).unwrap();
         assert_eq!(s, report.summary);
         for (c, a) in cos.iter().zip(&report.maps.max_joint_angle) {
             assert_eq!(c.is_nan(), a.is_nan());
@@ -51,7 +52,7 @@ fn joint_cos_evaluation_matches_the_maps() {
         }
     }
     let l = PaperDesign::paper_solution_1().linkage().unwrap();
-    assert!(l.evaluate_workspace_joint_cos(&settings, &mut [0.0; 3]).is_err());
+    assert!(l.workspace(&settings, JointCosInto::new(&mut [0.0; 3][..]), &()).is_err());
 }
 
 #[test]
@@ -66,7 +67,7 @@ fn w_violation_is_the_kth_smallest_joint_angle_and_agrees_with_the_count() {
             let e = problem.evaluate(a, c, l2).unwrap();
             // Independent route: sort the map's angles, unreachable last.
             let maps =
-                PaperDesign::new(a, c, l2).unwrap().linkage().unwrap().evaluate_workspace_maps(&settings).unwrap().maps;
+                PaperDesign::new(a, c, l2).unwrap().linkage().unwrap().workspace(&settings, Maps, &()).unwrap().maps;
             let mut angles: Vec<f64> =
                 maps.max_joint_angle.iter().map(|v| if v.is_nan() { f64::INFINITY } else { *v }).collect();
             angles.sort_by(f64::total_cmp);
@@ -143,7 +144,7 @@ fn same_seed_same_result_bit_for_bit_in_parallel_and_sequentially() {
 #[test]
 fn optimiser_matches_or_beats_the_paper_solution_1_start() {
     let settings = coarse();
-    let sol1 = PaperDesign::paper_solution_1().linkage().unwrap().evaluate_workspace(&settings).unwrap();
+    let sol1 = PaperDesign::paper_solution_1().linkage().unwrap().workspace(&settings, Summary, &()).unwrap();
     // At W_min = solution 1's own W it is feasible, so the optimum can only be as good or better.
     for w_min in [sol1.w, sol1.w - 0.05] {
         let r = quick().optimize(&coarse_problem(w_min)).unwrap();

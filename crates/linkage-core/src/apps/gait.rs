@@ -566,6 +566,7 @@ impl Linkage {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::workspace::Maps;
     use crate::PaperDesign;
 
     fn linkage() -> Linkage {
@@ -727,7 +728,7 @@ mod tests {
     fn inside_is_the_workspace_maps_valid() {
         let l = PaperDesign::paper_solution_1().linkage().unwrap();
         let settings = crate::WorkspaceSettings::from_degrees(40.0, 2.0, 21.0).unwrap();
-        let maps = l.evaluate_workspace_maps(&settings).unwrap().maps;
+        let maps = l.workspace(&settings, Maps, &()).unwrap().maps;
         let g = settings.grid;
         let mut n_valid = 0;
         for i in 0..g.phi1.len {

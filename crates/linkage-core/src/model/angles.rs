@@ -35,6 +35,17 @@ impl FootAngles {
     }
 }
 
+/// Which servo angles a call reports: the model's (right-hand rule about each servo axis, zero at the chain's
+/// stated crank tip: what the kinematics works in) or the firmware's (`servo_sign alpha + servo_zero`, what a
+/// controller reads and the design file's `servo_range_deg` speaks).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ServoConvention {
+    /// The model's angles, [`crate::Linkage::ik`]'s.
+    Model,
+    /// The firmware's, [`crate::Linkage::ik_firmware`]'s.
+    Firmware,
+}
+
 /// Servo (crank) angles, radians.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct ServoAngles {

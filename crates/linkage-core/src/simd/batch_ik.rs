@@ -33,46 +33,32 @@ struct Scratch {
 }
 
 impl Linkage {
-    /// Servo angles of many poses at once: row `i` of `phi` (`[phi1, phi2]`, radians) gives row `i` of
-    /// `alpha` and `reachable[i]`; unreachable rows (and rows with NaN or infinity) are NaN and `false`.
-    /// Same results as [`Linkage::ik`] to an ulp or so, vectorised for long arrays. Returns whether
-    /// every entry of `phi` was finite (from the kernel's own range tests, which it makes anyway for the sines
-    /// and cosines: a block is read again only when one of its angles is large or not finite, so a caller
-    /// that refuses NaN need not make a pass of its own).
+    /// Servo angles of many poses at once, in `convention`: row `i` of `phi` (`[phi1, phi2]`, radians) gives row
+    /// `i` of `alpha` and `reachable[i]`; unreachable rows (and rows with NaN or infinity) are NaN and `false`.
+    /// Same results as [`Linkage::ik`] (then [`Linkage::to_firmware`] for firmware angles) to an ulp or so,
+    /// vectorised for long arrays. The outputs may be uninitialised memory ([`crate::OutSlice`]): every entry is
+    /// written. Returns whether every entry of `phi` was finite (from the kernel's own range tests, which it makes
+    /// anyway for the sines and cosines, so a caller that refuses NaN need not make a pass of its own).
     ///
-    /// # Panics
-    /// If the three slices do not have the same length.
-    pub fn ik_batch(&self, phi: &[[f64; 2]], alpha: &mut [[f64; 2]], reachable: &mut [bool]) -> bool {
-        // SAFETY: `ik_batch_uninit` writes only initialised values.
-        let (alpha, reachable) = unsafe { (crate::as_uninit_mut(alpha), crate::as_uninit_mut(reachable)) };
-        self.ik_batch_uninit(phi, alpha, reachable)
-    }
-
-    /// [`Linkage::ik_batch`] into memory that need not be initialised (a fresh `numpy.empty` array, say): it
-    /// writes every entry, so the caller skips zeroing megabytes it is about to overwrite. Returns whether
-    /// every entry of `phi` was finite.
-    ///
-    /// # Panics
-    /// If the three slices do not have the same length.
-    pub fn ik_batch_uninit(
+    /// Errors: [`crate::LinkageError::InvalidParameter`] when the three slices differ in length.
+    pub fn ik_batch<'a>(
         &self,
         phi: &[[f64; 2]],
-        alpha: &mut [MaybeUninit<[f64; 2]>],
-        reachable: &mut [MaybeUninit<bool>],
-    ) -> bool {
-        self.ik_batch_as(phi, alpha, reachable, IDENTITY)
-    }
-
-    /// [`Linkage::ik_batch_uninit`] with the servo angles in the firmware's convention
-    /// ([`Linkage::to_firmware`]), as a controller reads them.
-    pub fn ik_batch_firmware_uninit(
-        &self,
-        phi: &[[f64; 2]],
-        alpha: &mut [MaybeUninit<[f64; 2]>],
-        reachable: &mut [MaybeUninit<bool>],
-    ) -> bool {
-        let servo = self.spec().options.map(|o| [o.servo_sign, o.servo_zero]);
-        self.ik_batch_as(phi, alpha, reachable, servo)
+        alpha: impl crate::OutSlice<'a, [f64; 2]>,
+        reachable: impl crate::OutSlice<'a, bool>,
+        convention: crate::ServoConvention,
+    ) -> crate::Result<bool> {
+        let (alpha, reachable) = (alpha.into_uninit(), reachable.into_uninit());
+        for (name, len) in [("alpha length", alpha.len()), ("reachable length", reachable.len())] {
+            if len != phi.len() {
+                return Err(crate::error::invalid(name, len as f64, "must equal the number of poses"));
+            }
+        }
+        let servo = match convention {
+            crate::ServoConvention::Model => IDENTITY,
+            crate::ServoConvention::Firmware => self.spec().options.map(|o| [o.servo_sign, o.servo_zero]),
+        };
+        Ok(self.ik_batch_as(phi, alpha, reachable, servo))
     }
 
     /// The batch IK with each servo angle `a` reported as `sign a + zero` (`servo[k] = [sign, zero]`; the
@@ -84,7 +70,6 @@ impl Linkage {
         reachable: &mut [MaybeUninit<bool>],
         servo: [[f64; 2]; 2],
     ) -> bool {
-        assert!(phi.len() == alpha.len() && phi.len() == reachable.len(), "ik_batch: slices of different lengths");
         struct BatchIk<'a, 'b> {
             linkage: &'a Linkage,
             phi: &'b [[f64; 2]],
@@ -217,7 +202,7 @@ fn prefetch(p: *const i8, bytes: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::PaperDesign;
+    use crate::{PaperDesign, ServoConvention};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -228,7 +213,7 @@ mod tests {
         let linkage = PaperDesign::paper_solution_2().linkage().unwrap();
         let finite = |phi: &[[f64; 2]]| {
             let (mut alpha, mut ok) = (vec![[0.0; 2]; phi.len()], vec![false; phi.len()]);
-            linkage.ik_batch(phi, &mut alpha, &mut ok)
+            linkage.ik_batch(phi, &mut alpha[..], &mut ok[..], ServoConvention::Model).unwrap()
         };
         assert!(finite(&[[0.1, -0.2]; 300]) && finite(&[[1.2, 0.3]; 300]) && finite(&[[2e6, 0.1], [0.0, 0.0]]));
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
@@ -271,7 +256,7 @@ mod tests {
             let generic: Vec<[f64; 2]> = generic.iter().map(|a| unsafe { a.assume_init() }).collect();
             assert!(generic.iter().all(|a| a[0] != -777.0 && a[1] != -777.0));
             assert!(generic_ok.iter().zip(&generic).all(|(ok, a)| unsafe { ok.assume_init() } != a[0].is_nan()));
-            assert!(!linkage.ik_batch(&phi, &mut alpha, &mut ok));
+            assert!(!linkage.ik_batch(&phi, &mut alpha[..], &mut ok[..], ServoConvention::Model).unwrap());
             for (g, a) in generic.iter().zip(&alpha) {
                 assert!((g[0] - a[0]).abs() < 1e-14 || (g[0].is_nan() && a[0].is_nan()));
             }
@@ -291,5 +276,33 @@ mod tests {
             }
             assert!(n_ok > 1000 && n_bad > 100, "{n_ok} {n_bad}");
         }
+    }
+
+    /// Firmware angles are the model's through each servo's sign and zero, as `ik_firmware` gives them, on the
+    /// humanoid example (one servo mirrored) with both zeros offset; outputs of the wrong length are an error naming them.
+    #[test]
+    fn batch_reports_the_convention_asked_for() {
+        let text = include_str!("../../../../designs/humanoid-example.toml")
+            .replacen("servo_zero_deg = 0", "servo_zero_deg = 30", 1)
+            .replacen("servo_zero_deg = 0", "servo_zero_deg = -12.5", 1);
+        let file = crate::DesignFile::from_toml_str(&text).unwrap();
+        let linkage = file.linkage().unwrap();
+        let phi: Vec<[f64; 2]> =
+            (0..700).map(|i| [0.4 * (i as f64 * 0.7).sin(), 0.3 * (i as f64 * 1.3).cos()]).collect();
+        let (mut model, mut firmware) = (vec![[0.0; 2]; phi.len()], vec![[0.0; 2]; phi.len()]);
+        let mut ok = vec![false; phi.len()];
+        linkage.ik_batch(&phi, &mut model[..], &mut ok[..], ServoConvention::Model).unwrap();
+        linkage.ik_batch(&phi, &mut firmware[..], &mut ok[..], ServoConvention::Firmware).unwrap();
+        let mut checked = 0;
+        for (i, p) in phi.iter().enumerate() {
+            if let Ok(want) = linkage.ik_firmware(FootAngles::new(p[0], p[1])) {
+                assert!((firmware[i][0] - want.alpha1).abs() < 1e-13 && (firmware[i][1] - want.alpha2).abs() < 1e-13);
+                assert!((firmware[i][0] - model[i][0]).abs() > 0.1, "row {i}: the convention must change the angle");
+                checked += 1;
+            }
+        }
+        assert!(checked > 600, "{checked}");
+        let err = linkage.ik_batch(&phi, &mut model[..3], &mut ok[..], ServoConvention::Model).unwrap_err();
+        assert!(err.to_string().contains("alpha length"), "{err}");
     }
 }

@@ -2,10 +2,10 @@
 //! sections 4-5): the workspace ratio `W`, the cost `eta`, and per-point maps for plots and Python.
 //!
 //! One design's grid runs on the calling thread (too short a job to share out); many designs run across
-//! rayon's threads with [`evaluate_workspaces`], each result the bits of its own sequential call.
+//! rayon's threads with [`workspaces`], each result the bits of its own sequential call.
 
 use std::mem::MaybeUninit;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 mod kernel;
 mod rows;
 
+use crate::control::{Control, Progress};
 use crate::error::{LinkageError, Result};
 use crate::geometry::Linkage;
 use crate::FootAngles;
@@ -294,7 +295,7 @@ pub struct WorkspaceMaps {
     pub det_jq: Vec<f64>,
 }
 
-/// Where [`Linkage::evaluate_workspace_maps_into`] writes the maps: one entry per grid point in each slice,
+/// Where [`MapsInto`] writes the maps: one entry per grid point in each slice,
 /// row-major, as in [`WorkspaceMaps`]. The memory need not be initialised (a fresh `numpy.empty` array, the
 /// spare capacity of a `Vec`): every entry is written.
 #[derive(Debug)]
@@ -340,22 +341,6 @@ pub struct WorkspaceReport {
     pub maps: WorkspaceMaps,
 }
 
-/// [`Linkage::evaluate_workspace`] of each design on the same settings, across rayon's threads (the current
-/// pool's: `RAYON_NUM_THREADS` for the global one), results in the input order. Each result is the bits of
-/// the design's own call; bad settings are refused before any design runs.
-///
-/// ```
-/// use linkage_core::{evaluate_workspaces, PaperDesign, WorkspaceSettings};
-/// let designs = [PaperDesign::paper_solution_1(), PaperDesign::paper_solution_2()].map(|d| d.linkage().unwrap());
-/// let s = evaluate_workspaces(&designs, &WorkspaceSettings::paper())?;
-/// assert_eq!(s[1], designs[1].evaluate_workspace(&WorkspaceSettings::paper())?);
-/// # Ok::<(), linkage_core::LinkageError>(())
-/// ```
-pub fn evaluate_workspaces(linkages: &[Linkage], settings: &WorkspaceSettings) -> Result<Vec<WorkspaceSummary>> {
-    check_settings(settings)?;
-    linkages.par_iter().map(|l| l.evaluate_workspace(settings)).collect()
-}
-
 /// Largest grid an evaluation takes, poses: far beyond any use (the paper's has 10,201), and about 40 s of one
 /// core here; a larger one is a mistaken step, refused before any work.
 pub const MAX_GRID_POSES: usize = 1_000_000_000;
@@ -379,93 +364,150 @@ pub(crate) fn try_vec<T>(what: &'static str, n: usize) -> Result<Vec<T>> {
     Ok(v)
 }
 
-impl Linkage {
-    /// Whether a grid evaluation may solve half the rows: a z-mirror-symmetric linkage on a `phi1` axis
-    /// symmetric about 0 (the mirrored row's pose `-phi1` equals the grid's to rounding).
-    fn mirrored_rows(&self, grid: &Grid) -> bool {
-        let axis = &grid.phi1;
-        (axis.min + axis.value(axis.len - 1)).abs() <= 1e-12 * axis.min.abs() && self.is_z_mirror_symmetric()
+/// [`Linkage::workspace`]'s summary of each design, across rayon's threads (the current pool's:
+/// `RAYON_NUM_THREADS` for the global one), results in the input order. `settings` holds either one entry,
+/// for every design, or one per design: designs on different grids are each evaluated on their own, never on
+/// another's. Each result is the bits of the design's own call; bad settings are refused before any design
+/// runs. `control` is asked before each design's rows and told of each design done (from any thread).
+///
+/// ```
+/// use linkage_core::{workspaces, workspace::Summary, PaperDesign, WorkspaceSettings};
+/// let designs = [PaperDesign::paper_solution_1(), PaperDesign::paper_solution_2()].map(|d| d.linkage().unwrap());
+/// let s = workspaces(&designs, &[WorkspaceSettings::paper()], &())?;
+/// assert_eq!(s[1], designs[1].workspace(&WorkspaceSettings::paper(), Summary, &())?);
+/// # Ok::<(), linkage_core::LinkageError>(())
+/// ```
+pub fn workspaces(
+    linkages: &[Linkage],
+    settings: &[WorkspaceSettings],
+    control: &dyn Control,
+) -> Result<Vec<WorkspaceSummary>> {
+    if !(settings.len() == 1 || settings.len() == linkages.len()) {
+        let requirement = "must be 1 (the same settings for every design) or the number of designs";
+        return Err(crate::error::invalid("settings length", settings.len() as f64, requirement));
+    }
+    for s in settings {
+        check_settings(s)?;
+    }
+    let done = AtomicUsize::new(0);
+    linkages
+        .par_iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let s = l.workspace(&settings[if settings.len() == 1 { 0 } else { i }], Summary, &StopOnly(control))?;
+            control.progress(Progress::steps(done.fetch_add(1, Ordering::Relaxed) + 1, linkages.len()));
+            Ok(s)
+        })
+        .collect()
+}
+
+/// A control's stop alone: a design of [`workspaces`] does not report its rows.
+struct StopOnly<'a>(&'a dyn Control);
+impl Control for StopOnly<'_> {
+    fn should_stop(&self) -> bool {
+        self.0.should_stop()
+    }
+}
+
+/// What a workspace evaluation produces besides its summary: pass one of [`Summary`], [`Maps`], [`MapsInto`],
+/// [`JointCosInto`] or [`RealInto`] to [`Linkage::workspace`]. Each fixes the call's answer type, and the grid
+/// kernel is compiled for each, so asking for less costs less.
+pub trait Outputs: sealed::Evaluate {
+    /// What [`Linkage::workspace`] returns for these outputs.
+    type Answer;
+}
+
+mod sealed {
+    /// How one kind of outputs runs the rows (not nameable outside the crate, so the set of outputs is closed).
+    pub trait Evaluate: Sized {
+        fn evaluate(self, job: super::Job<'_>) -> super::Result<<Self as super::Outputs>::Answer>
+        where
+            Self: super::Outputs;
+    }
+}
+
+/// One evaluation's inputs, checked: what every kind of outputs runs its rows with.
+#[doc(hidden)]
+pub struct Job<'a> {
+    linkage: &'a Linkage,
+    settings: &'a WorkspaceSettings,
+    joint_limit: f64,
+    mirrored: bool,
+    control: &'a dyn Control,
+}
+
+impl Job<'_> {
+    fn rows<O: rows::RowOutputs>(&self, outputs: O) -> Result<WorkspaceSummary> {
+        eval_rows_into(self.linkage, self.joint_limit, &self.settings.grid, self.mirrored, outputs, self.control)
     }
 
-    /// `W`, `eta` and counts over a grid: the optimiser's objective. The inner loop allocates nothing.
-    ///
-    /// ```
-    /// use linkage_core::{PaperDesign, WorkspaceSettings};
-    /// let linkage = PaperDesign::paper_solution_2().linkage()?;
-    /// let s = linkage.evaluate_workspace(&WorkspaceSettings::paper())?;
-    /// assert_eq!(s.n_total, 101 * 101);
-    /// assert!((s.eta.unwrap() - 0.691).abs() < 0.01 * 0.691); // paper Table 1, solution 2
-    /// # Ok::<(), linkage_core::LinkageError>(())
-    /// ```
-    pub fn evaluate_workspace(&self, settings: &WorkspaceSettings) -> Result<WorkspaceSummary> {
-        let joint_limit = check_settings(settings)?;
-        let grid = &settings.grid;
-        eval_rows_into(self, joint_limit, grid, self.mirrored_rows(grid), SumOutputs, None)
-    }
-
-    /// [`Linkage::evaluate_workspace`] that ends with [`LinkageError::Interrupted`] soon after `stop` is set
-    /// (checked before each grid row): for a caller that lets the user stop a long call.
-    pub fn evaluate_workspace_until(
-        &self,
-        settings: &WorkspaceSettings,
-        stop: &AtomicBool,
-    ) -> Result<WorkspaceSummary> {
-        let joint_limit = check_settings(settings)?;
-        let grid = &settings.grid;
-        eval_rows_into(self, joint_limit, grid, self.mirrored_rows(grid), SumOutputs, Some(stop))
-    }
-
-    /// The summary and every per-point map (real, valid, `lambda`, largest joint angle, `det Jx`, `det Jq`).
-    pub fn evaluate_workspace_maps(&self, settings: &WorkspaceSettings) -> Result<WorkspaceReport> {
-        self.workspace_maps(settings, self.mirrored_rows(&settings.grid))
-    }
-
-    /// [`Linkage::evaluate_workspace_maps`] into memory of the caller's (the Python module writes straight into
-    /// numpy arrays): returns the summary, and on `Ok` every entry of `out` has been written.
-    ///
-    /// Errors: as [`Linkage::evaluate_workspace`], and [`LinkageError::InvalidParameter`] when a slice of `out`
-    /// does not have one entry per grid point.
-    pub fn evaluate_workspace_maps_into(
-        &self,
-        settings: &WorkspaceSettings,
-        out: WorkspaceMapsOut<'_>,
-    ) -> Result<WorkspaceSummary> {
-        let joint_limit = check_settings(settings)?;
-        self.workspace_maps_into(&settings.grid, joint_limit, self.mirrored_rows(&settings.grid), out, None)
-    }
-
-    /// [`Linkage::evaluate_workspace_maps_into`] that stops as [`Linkage::evaluate_workspace_until`] does (the
-    /// maps are then partly written).
-    pub fn evaluate_workspace_maps_into_until(
-        &self,
-        settings: &WorkspaceSettings,
-        out: WorkspaceMapsOut<'_>,
-        stop: &AtomicBool,
-    ) -> Result<WorkspaceSummary> {
-        let joint_limit = check_settings(settings)?;
-        self.workspace_maps_into(&settings.grid, joint_limit, self.mirrored_rows(&settings.grid), out, Some(stop))
-    }
-
-    /// The maps on `grid` with joints limited to `joint_limit` (radians, from [`check_settings`]).
-    fn workspace_maps_into(
-        &self,
-        grid: &Grid,
-        joint_limit: f64,
-        mirrored: bool,
-        out: WorkspaceMapsOut<'_>,
-        stop: Option<&AtomicBool>,
-    ) -> Result<WorkspaceSummary> {
-        if let Some(&len) = out.lengths().iter().find(|&&len| len != grid.len()) {
-            return Err(crate::error::invalid("map length", len as f64, "must equal the grid size"));
+    fn check_len(&self, what: &str, len: usize) -> Result<()> {
+        if len != self.settings.grid.len() {
+            return Err(crate::error::invalid(what, len as f64, "must equal the grid size"));
         }
-        eval_rows_into(self, joint_limit, grid, mirrored, MapOutputs(out), stop)
+        Ok(())
     }
+}
 
-    fn workspace_maps(&self, settings: &WorkspaceSettings, mirrored: bool) -> Result<WorkspaceReport> {
-        // Written in place of zeroed memory: the maps are a third of a megabyte per call. Bad settings are
-        // refused before anything is allocated.
-        let joint_limit = check_settings(settings)?;
-        let n = settings.grid.len();
+/// The summary alone (`W`, `eta`, the counts): the optimiser's objective. Allocates only the kernel's
+/// per-column tables.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Summary;
+
+/// The summary and every per-point map, in memory this call allocates ([`WorkspaceReport`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Maps;
+
+/// The summary, and every per-point map written into memory of the caller's (the Python module writes straight
+/// into numpy arrays). On `Ok` every entry has been written; on an error or a stop, some may not have been.
+#[derive(Debug)]
+pub struct MapsInto<'a>(pub WorkspaceMapsOut<'a>);
+
+/// The summary, and written into the slice (one entry per grid point, row-major) the cosine of each point's
+/// largest spherical-joint angle (NaN where not real).
+///
+/// A point is valid iff it is real and its entry is `>= cos(joint_limit_bound(joint_limit))` (to rounding: the
+/// flag is decided without dividing by the servo angle's homogeneous norm, the entry with it, so a point
+/// within an ulp or two of the limit may disagree), so the entries tell how far each point is from the limit:
+/// what an optimiser needs to move a design toward a larger `W`.
+#[derive(Debug)]
+pub struct JointCosInto<'a>(pub &'a mut [MaybeUninit<f64>]);
+
+impl<'a> JointCosInto<'a> {
+    /// Into `joint_cos`, initialised or not.
+    pub fn new(joint_cos: impl crate::OutSlice<'a, f64>) -> Self {
+        Self(joint_cos.into_uninit())
+    }
+}
+
+/// The summary, and the real-solution map (paper Fig. 4, light region: `true` where both chains have real IK,
+/// row-major) written into the slice. The map does not depend on the joint limit.
+#[derive(Debug)]
+pub struct RealInto<'a>(pub &'a mut [MaybeUninit<bool>]);
+
+impl<'a> RealInto<'a> {
+    /// Into `real`, initialised or not.
+    pub fn new(real: impl crate::OutSlice<'a, bool>) -> Self {
+        Self(real.into_uninit())
+    }
+}
+
+impl Outputs for Summary {
+    type Answer = WorkspaceSummary;
+}
+impl sealed::Evaluate for Summary {
+    fn evaluate(self, job: Job<'_>) -> Result<<Self as Outputs>::Answer> {
+        job.rows(SumOutputs)
+    }
+}
+
+impl Outputs for Maps {
+    type Answer = WorkspaceReport;
+}
+impl sealed::Evaluate for Maps {
+    fn evaluate(self, job: Job<'_>) -> Result<<Self as Outputs>::Answer> {
+        // Written in place of zeroed memory: the maps are a third of a megabyte per call.
+        let n = job.settings.grid.len();
         let (mut real, mut valid) = (try_vec("the real map", n)?, try_vec("the valid map", n)?);
         let mut beyond_servo = try_vec("the servo-travel map", n)?;
         let (mut lambda, mut max_joint_angle) = (try_vec("the lambda map", n)?, try_vec("the joint-angle map", n)?);
@@ -479,8 +521,9 @@ impl Linkage {
             det_jx: &mut det_jx.spare_capacity_mut()[..n],
             det_jq: &mut det_jq.spare_capacity_mut()[..n],
         };
-        let summary = self.workspace_maps_into(&settings.grid, joint_limit, mirrored, out, None)?;
-        // SAFETY: `workspace_maps_into` returned Ok, so it wrote the first `n` entries of every map.
+        let settings = *job.settings;
+        let summary = sealed::Evaluate::evaluate(MapsInto(out), job)?;
+        // SAFETY: the evaluation returned Ok, so it wrote the first `n` entries of every map.
         unsafe {
             real.set_len(n);
             valid.set_len(n);
@@ -491,59 +534,87 @@ impl Linkage {
             det_jq.set_len(n);
         }
         let maps = WorkspaceMaps { real, valid, beyond_servo, lambda, max_joint_angle, det_jx, det_jq };
-        Ok(WorkspaceReport { settings: *settings, summary, maps })
+        Ok(WorkspaceReport { settings, summary, maps })
+    }
+}
+
+impl Outputs for MapsInto<'_> {
+    type Answer = WorkspaceSummary;
+}
+impl sealed::Evaluate for MapsInto<'_> {
+    fn evaluate(self, job: Job<'_>) -> Result<<Self as Outputs>::Answer> {
+        if let Some(&len) = self.0.lengths().iter().find(|&&len| len != job.settings.grid.len()) {
+            job.check_len("map length", len)?;
+        }
+        job.rows(MapOutputs(self.0))
+    }
+}
+
+impl Outputs for JointCosInto<'_> {
+    type Answer = WorkspaceSummary;
+}
+impl sealed::Evaluate for JointCosInto<'_> {
+    fn evaluate(self, job: Job<'_>) -> Result<<Self as Outputs>::Answer> {
+        job.check_len("joint_cos length", self.0.len())?;
+        job.rows(MapOutput::<MinJointCos>::new(self.0))
+    }
+}
+
+impl Outputs for RealInto<'_> {
+    type Answer = WorkspaceSummary;
+}
+impl sealed::Evaluate for RealInto<'_> {
+    fn evaluate(self, job: Job<'_>) -> Result<<Self as Outputs>::Answer> {
+        job.check_len("real map length", self.0.len())?;
+        job.rows(MapOutput::<Real>::new(self.0))
+    }
+}
+
+impl Linkage {
+    /// Whether a grid evaluation may solve half the rows: a z-mirror-symmetric linkage on a `phi1` axis
+    /// symmetric about 0 (the mirrored row's pose `-phi1` equals the grid's to rounding).
+    fn mirrored_rows(&self, grid: &Grid) -> bool {
+        let axis = &grid.phi1;
+        (axis.min + axis.value(axis.len - 1)).abs() <= 1e-12 * axis.min.abs() && self.is_z_mirror_symmetric()
     }
 
-    /// The summary of [`Linkage::evaluate_workspace`] (same bits) and, written into `joint_cos` (one entry per
-    /// grid point, row-major), the cosine of each point's largest spherical-joint angle (NaN where not real).
+    /// The workspace over `settings`' grid: the summary (`W`, `eta`, counts) and what `outputs` asks for besides
+    /// (see [`Outputs`]). `control` is asked before each grid row and told of each row done; once it asks to
+    /// stop, the call ends with [`LinkageError::Interrupted`]. Pass `&()` for no control. The inner loop
+    /// allocates nothing.
     ///
-    /// A point is valid iff it is real and its entry is `>= cos(joint_limit_bound(joint_limit))` (to rounding:
-    /// the flag is decided without dividing by the servo angle's homogeneous norm, the entry with it, so a point
-    /// within an ulp or two of the limit may disagree), so the entries tell how far each point is from the
-    /// limit: what an optimiser needs to move a design toward a larger `W`. Allocates only the kernel's
-    /// per-column tables, not the maps.
+    /// Errors: [`LinkageError::InvalidParameter`] or [`LinkageError::InvalidGrid`] for bad settings (before any
+    /// work or allocation), or for a caller's slice that does not have one entry per grid point;
+    /// [`LinkageError::OutOfMemory`] for [`Maps`] that do not fit.
     ///
-    /// Errors: as [`Linkage::evaluate_workspace`], and [`LinkageError::InvalidParameter`] when `joint_cos` does
-    /// not have one entry per grid point.
-    pub fn evaluate_workspace_joint_cos(
+    /// ```
+    /// use linkage_core::{workspace::Summary, PaperDesign, WorkspaceSettings};
+    /// let linkage = PaperDesign::paper_solution_2().linkage()?;
+    /// let s = linkage.workspace(&WorkspaceSettings::paper(), Summary, &())?;
+    /// assert_eq!(s.n_total, 101 * 101);
+    /// assert!((s.eta.unwrap() - 0.691).abs() < 0.01 * 0.691); // paper Table 1, solution 2
+    /// # Ok::<(), linkage_core::LinkageError>(())
+    /// ```
+    pub fn workspace<O: Outputs>(
         &self,
         settings: &WorkspaceSettings,
-        joint_cos: &mut [f64],
-    ) -> Result<WorkspaceSummary> {
+        outputs: O,
+        control: &dyn Control,
+    ) -> Result<O::Answer> {
+        let mirrored = self.mirrored_rows(&settings.grid);
+        self.workspace_rows(settings, outputs, control, mirrored)
+    }
+
+    /// [`Linkage::workspace`] with the choice of solving half the rows made by the caller (the tests compare both).
+    fn workspace_rows<O: Outputs>(
+        &self,
+        settings: &WorkspaceSettings,
+        outputs: O,
+        control: &dyn Control,
+        mirrored: bool,
+    ) -> Result<O::Answer> {
         let joint_limit = check_settings(settings)?;
-        let grid = &settings.grid;
-        if joint_cos.len() != grid.len() {
-            return Err(crate::error::invalid("joint_cos length", joint_cos.len() as f64, "must equal the grid size"));
-        }
-        // SAFETY: the row sinks write only initialised values.
-        let joint_cos = unsafe { crate::as_uninit_mut(joint_cos) };
-        let out = MapOutput::<MinJointCos>::new(joint_cos);
-        eval_rows_into(self, joint_limit, grid, self.mirrored_rows(grid), out, None)
-    }
-
-    /// The real-solution map (paper Fig. 4, light region): `true` where both chains have real IK, row-major.
-    ///
-    /// Errors: as [`Linkage::evaluate_workspace`] for the grid, and [`LinkageError::OutOfMemory`].
-    pub fn real_region(&self, grid: &Grid) -> Result<Vec<bool>> {
-        grid.check_size()?;
-        let mut real = try_vec::<bool>("the real-solution map", grid.len())?;
-        real.resize(grid.len(), false);
-        self.real_region_into(grid, &mut real)?;
-        Ok(real)
-    }
-
-    /// [`Linkage::real_region`] into memory of the caller's (one entry per grid point), without the other maps.
-    pub fn real_region_into(&self, grid: &Grid, real: &mut [bool]) -> Result<()> {
-        grid.check_size()?;
-        if real.len() != grid.len() {
-            return Err(crate::error::invalid("real map length", real.len() as f64, "must equal the grid size"));
-        }
-        // SAFETY: the row sinks write only initialised values.
-        let real = unsafe { crate::as_uninit_mut(real) };
-        // The real map does not depend on the joint limit: any valid one will do.
-        let out = MapOutput::<Real>::new(real);
-        eval_rows_into(self, std::f64::consts::FRAC_PI_2, grid, self.mirrored_rows(grid), out, None)?;
-        Ok(())
+        sealed::Evaluate::evaluate(outputs, Job { linkage: self, settings, joint_limit, mirrored, control })
     }
 }
 
@@ -607,8 +678,8 @@ mod tests {
             for (range, step) in grids {
                 let settings = WorkspaceSettings::from_degrees(range, step, 21.0).unwrap();
                 assert!(l.mirrored_rows(&settings.grid));
-                let half = l.workspace_maps(&settings, true).unwrap();
-                let full = l.workspace_maps(&settings, false).unwrap();
+                let half = l.workspace_rows(&settings, Maps, &(), true).unwrap();
+                let full = l.workspace_rows(&settings, Maps, &(), false).unwrap();
                 let (h, f) = (&half.maps, &full.maps);
                 assert_eq!((h.real.clone(), h.valid.clone()), (f.real.clone(), f.valid.clone()));
                 let close = |a: &[f64], b: &[f64], tol: f64| {
@@ -622,9 +693,9 @@ mod tests {
                 let (eh, ef) = (half.summary.eta.unwrap(), full.summary.eta.unwrap());
                 assert!((eh - ef).abs() <= 1e-13 * ef, "{eh} {ef}");
                 // The summary-only and joint-cosine paths take the same rows.
-                assert_eq!(l.evaluate_workspace(&settings).unwrap(), half.summary);
+                assert_eq!(l.workspace(&settings, Summary, &()).unwrap(), half.summary);
                 let mut cos = vec![0.0; settings.grid.len()];
-                let with_cos = l.evaluate_workspace_joint_cos(&settings, &mut cos).unwrap();
+                let with_cos = l.workspace(&settings, JointCosInto::new(&mut cos[..]), &()).unwrap();
                 assert_eq!(with_cos, half.summary);
                 let angles: Vec<f64> = cos.iter().map(|c| c.acos()).collect();
                 assert!(close(&angles, &h.max_joint_angle, 1e-12));
@@ -657,8 +728,8 @@ mod tests {
                 det_jx,
                 det_jq,
             };
-            let summary = l.evaluate_workspace_maps_into(&settings, out).unwrap();
-            let report = l.evaluate_workspace_maps(&settings).unwrap();
+            let summary = l.workspace(&settings, MapsInto(out), &()).unwrap();
+            let report = l.workspace(&settings, Maps, &()).unwrap();
             assert_eq!(summary, report.summary);
             // SAFETY: all of them were initialised (with the sentinel) before the call.
             let init = |v: &[MaybeUninit<f64>]| -> Vec<f64> { v.iter().map(|x| unsafe { x.assume_init() }).collect() };
@@ -693,7 +764,7 @@ mod tests {
             det_jx,
             det_jq,
         };
-        let err = l.evaluate_workspace_maps_into(&settings, out).unwrap_err();
+        let err = l.workspace(&settings, MapsInto(out), &()).unwrap_err();
         assert!(err.to_string().contains("map length"), "{err}");
     }
 

@@ -3,10 +3,10 @@
 
 use std::marker::PhantomData;
 use std::mem::MaybeUninit;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::kernel::{Batch, ChunkAngles, RowFrame, RowKernel, CHUNK, LANES};
 use super::{Grid, WorkspaceMapsOut, WorkspaceSummary};
+use crate::control::{Control, Progress};
 use crate::error::{LinkageError, Result};
 use crate::geometry::Linkage;
 
@@ -380,14 +380,15 @@ impl<'a, M: BatchMap> RowOutputs for MapOutput<'a, M> {
 /// Every row of the grid into `outputs`, on the calling thread; the row sums are combined in row order.
 /// With `mirrored` only the rows up to the middle are solved, row `i` giving its partner `n - 1 - i` too
 /// (the centre row of an odd count has none). `outputs` holds exactly one row per grid row.
-/// `stop`, read before each row, ends the evaluation with [`LinkageError::Interrupted`] once it is set.
+/// `control` is asked before each row, and ends the evaluation with [`LinkageError::Interrupted`] once it asks to
+/// stop; it is told of each row solved.
 pub(super) fn eval_rows_into<O: RowOutputs>(
     linkage: &Linkage,
     joint_limit: f64,
     grid: &Grid,
     mirrored: bool,
     mut outputs: O,
-    stop: Option<&AtomicBool>,
+    control: &dyn Control,
 ) -> Result<WorkspaceSummary> {
     let n = grid.phi1.len;
     let row_len = grid.phi2.len;
@@ -395,13 +396,14 @@ pub(super) fn eval_rows_into<O: RowOutputs>(
     let kernel = RowKernel::new(linkage, &grid.phi2, joint_limit);
     let mut rows: Vec<(RowSums, Option<RowSums>)> = Vec::with_capacity(solved);
     for i in 0..solved {
-        if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+        if control.should_stop() {
             return Err(LinkageError::Interrupted);
         }
         // Row i from the front; its partner n - 1 - i, taken in the order n - 1, n - 2, ..., from the back.
         let mut sink = outputs.row(row_len, false);
         let mut mirror = (mirrored && n - 1 - i != i).then(|| outputs.row(row_len, true));
         rows.push(eval_row(&kernel, grid.phi1.value(i), &mut sink, mirror.as_mut()));
+        control.progress(Progress::steps(i + 1, solved));
     }
     let in_order =
         (0..n).map(|i| if i < solved { rows[i].0 } else { rows[n - 1 - i].1.expect("a solved row's partner") });

@@ -1,6 +1,7 @@
 //! Seeded designs and poses shared by the tests.
 
 use linkage_core::nalgebra::Vector3;
+use linkage_core::workspace::Summary;
 use linkage_core::{Chain, ChainOptions, ChainSpec, FootAngles, JointSpec, Linkage, LinkageSpec, PaperDesign, Travel};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -118,7 +119,7 @@ pub fn general_joint_linkages(n: usize, seed: u64) -> Vec<Linkage> {
         }
         l = Linkage::from_spec(spec).unwrap();
         let settings = linkage_core::WorkspaceSettings::from_degrees(20.0, 2.0, 30.0).unwrap();
-        if l.evaluate_workspace(&settings).unwrap().w > 0.2 {
+        if l.workspace(&settings, Summary, &()).unwrap().w > 0.2 {
             out.push(l);
         }
     }

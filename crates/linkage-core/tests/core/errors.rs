@@ -1,6 +1,7 @@
 //! Bad input gives typed errors that name the bad field and value; never a panic or NaN.
 
 use linkage_core::nalgebra::Vector3;
+use linkage_core::workspace::Summary;
 use linkage_core::{Axis, Chain, ChainId, FootAngles, Linkage, LinkageError, PaperDesign, WorkspaceSettings};
 
 fn bad_name(e: LinkageError) -> String {
@@ -32,7 +33,7 @@ fn design_parameters_are_validated() {
     let settings = WorkspaceSettings::paper();
     let at = |k: f64| {
         let d = PaperDesign::with_b(60.0 * k, 68.4 * k, 3.0 * k, 62.0 * k).unwrap();
-        d.linkage().unwrap().evaluate_workspace(&settings).unwrap()
+        d.linkage().unwrap().workspace(&settings, Summary, &()).unwrap()
     };
     let one = at(1.0);
     for k in [1e4, 1e-6] {

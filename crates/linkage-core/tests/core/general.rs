@@ -3,6 +3,7 @@
 
 use crate::common::{general_joint_linkages, rng};
 use linkage_core::nalgebra::{Rotation3, Vector3};
+use linkage_core::workspace::Summary;
 use linkage_core::{
     ChainSpec, DesignFile, FootAngles, JointSpec, Linkage, LinkageError, LinkageSpec, PaperDesign, ServoAngles,
     WorkspaceSettings,
@@ -56,7 +57,8 @@ fn relabelled_frames_give_the_same_answers() {
             }
         }
         let settings = WorkspaceSettings::from_degrees(25.0, 0.5, 25.0).unwrap();
-        let (a, b) = (l.evaluate_workspace(&settings).unwrap(), turned.evaluate_workspace(&settings).unwrap());
+        let (a, b) =
+            (l.workspace(&settings, Summary, &()).unwrap(), turned.workspace(&settings, Summary, &()).unwrap());
         assert!(a.n_valid.abs_diff(b.n_valid) <= 1 && a.n_real == b.n_real, "{a:?} {b:?}");
         let (ea, eb) = (a.eta.unwrap(), b.eta.unwrap());
         assert!((ea - eb).abs() < 1e-4 * ea, "eta {ea} vs {eb}");
@@ -136,7 +138,7 @@ fn paper_designs_as_files_are_the_designs() {
         assert_eq!(DesignFile::from_json_str(&json).unwrap().linkage().unwrap(), want);
         let settings = back.workspace_settings().unwrap();
         assert_eq!(settings, WorkspaceSettings::paper());
-        assert_eq!(back.linkage().unwrap().evaluate_workspace(&settings), want.evaluate_workspace(&settings));
+        assert_eq!(back.linkage().unwrap().workspace(&settings, Summary, &()), want.workspace(&settings, Summary, &()));
     }
 }
 
@@ -156,7 +158,7 @@ fn shipped_design_files_load() {
     }
     let humanoid = DesignFile::from_path(&dir.join("humanoid-example.toml")).unwrap();
     let l = humanoid.linkage().unwrap();
-    let s = l.evaluate_workspace(&humanoid.workspace_settings().unwrap()).unwrap();
+    let s = l.workspace(&humanoid.workspace_settings().unwrap(), Summary, &()).unwrap();
     assert!(s.w > 0.5 && s.eta.is_some(), "{s:?}");
     assert!(!l.joint().spec().offset.iter().all(|&x| x == 0.0));
 }
@@ -183,7 +185,7 @@ fn general_linkages_round_trip_through_files() {
         let s2 = back.workspace_settings().unwrap();
         assert_eq!(s2.joint_limit, f64::INFINITY);
         assert_eq!((s2.grid.phi1.len, s2.grid.phi2.len), (51, 51));
-        let (a, b) = (l.evaluate_workspace(&settings).unwrap(), l2.evaluate_workspace(&s2).unwrap());
+        let (a, b) = (l.workspace(&settings, Summary, &()).unwrap(), l2.workspace(&s2, Summary, &()).unwrap());
         assert!(a.n_valid.abs_diff(b.n_valid) <= 1, "{a:?} {b:?}");
         let phi = FootAngles::from_degrees(3.0, -4.0);
         if let (Ok(x), Ok(y)) = (l.ik(phi), l2.ik(phi)) {
@@ -222,8 +224,8 @@ fn workspace_boxes_from_any_limits() {
     assert_eq!((a.grid.phi1.len, a.grid.phi2.len), (b.grid.phi1.len, b.grid.phi2.len));
     assert!((a.joint_limit - b.joint_limit).abs() < 1e-15 && (a.grid.phi1.step - b.grid.phi1.step).abs() < 1e-15);
     let (wa, wb) = (
-        deg.linkage().unwrap().evaluate_workspace(&a).unwrap(),
-        rad.linkage().unwrap().evaluate_workspace(&b).unwrap(),
+        deg.linkage().unwrap().workspace(&a, Summary, &()).unwrap(),
+        rad.linkage().unwrap().workspace(&b, Summary, &()).unwrap(),
     );
     assert_eq!((wa.n_real, wa.n_valid), (wb.n_real, wb.n_valid));
     assert!(wa.n_valid > 1000, "{wa:?}");
@@ -310,13 +312,13 @@ fn bad_design_files_name_the_key() {
 fn per_joint_travel_decides_validity() {
     let good = paper_file();
     let free = DesignFile::from_toml_str(&good.replace("joint_deg = 21.0", "joint_deg = \"none\"")).unwrap();
-    let s = free.linkage().unwrap().evaluate_workspace(&free.workspace_settings().unwrap()).unwrap();
+    let s = free.linkage().unwrap().workspace(&free.workspace_settings().unwrap(), Summary, &()).unwrap();
     assert_eq!(s.n_valid, s.n_real);
     let limited = good.replace(
         "joint_deg = 21.0",
         "joint_deg = \"none\"\n\n[[limits.chain]]\ncrank_joint_deg = 21\nfoot_joint_deg = 21\n\n[[limits.chain]]\ncrank_joint_deg = 21\nfoot_joint_deg = 21\n",
     );
     let f = DesignFile::from_toml_str(&limited).unwrap();
-    let s = f.linkage().unwrap().evaluate_workspace(&f.workspace_settings().unwrap()).unwrap();
+    let s = f.linkage().unwrap().workspace(&f.workspace_settings().unwrap(), Summary, &()).unwrap();
     assert_eq!(s.n_valid, 3388);
 }

@@ -1,5 +1,6 @@
 //! Paper Table 1 (SPEC section 8) and Fig. 4, with the default joint model.
 
+use linkage_core::workspace::Summary;
 use linkage_core::{Grid, PaperDesign, WorkspaceSettings};
 
 /// `(design, paper W, paper eta, our n_valid at 21 deg)`.
@@ -14,7 +15,7 @@ fn table1() -> [(PaperDesign, f64, f64, usize); 3] {
 #[test]
 fn eta_agrees_with_table1_within_one_percent() {
     for (d, _, eta_paper, _) in table1() {
-        let s = d.linkage().unwrap().evaluate_workspace(&WorkspaceSettings::paper()).unwrap();
+        let s = d.linkage().unwrap().workspace(&WorkspaceSettings::paper(), Summary, &()).unwrap();
         let eta = s.eta.unwrap();
         assert!((eta - eta_paper).abs() <= 0.01 * eta_paper, "{d:?}: eta {eta} vs paper {eta_paper}");
     }
@@ -29,7 +30,7 @@ fn w_at_21_degrees_is_larger_than_the_papers_and_reported_as_is() {
     let settings = WorkspaceSettings::paper();
     for (d, w_paper, _, n_valid) in table1() {
         let l = d.linkage().unwrap();
-        let s = l.evaluate_workspace(&settings).unwrap();
+        let s = l.workspace(&settings, Summary, &()).unwrap();
         let g = settings.grid;
         let at_limit = (0..g.phi1.len)
             .flat_map(|i| (0..g.phi2.len).map(move |j| (i, j)))
@@ -50,7 +51,7 @@ fn an_18_25_degree_cone_reproduces_table1_w() {
     // this joint model, the same for all three designs; eta hardly depends on the limit.
     let settings = WorkspaceSettings::from_degrees(25.0, 0.5, 18.25).unwrap();
     for (d, w_paper, eta_paper, _) in table1() {
-        let s = d.linkage().unwrap().evaluate_workspace(&settings).unwrap();
+        let s = d.linkage().unwrap().workspace(&settings, Summary, &()).unwrap();
         assert!((s.w - w_paper).abs() < 0.004, "{d:?}: W {} vs {w_paper}", s.w);
         assert!((s.eta.unwrap() - eta_paper).abs() < 0.01 * eta_paper);
     }
@@ -61,7 +62,9 @@ fn figure4_real_region() {
     // Fig. 4 prototype: the real-solution region on [-90, 90] deg is a closed island around neutral.
     let l = PaperDesign::paper_figure_4().linkage().unwrap();
     let grid = Grid::paper_real_region();
-    let real = l.real_region(&grid).unwrap();
+    let mut real = vec![false; grid.len()];
+    let settings = WorkspaceSettings { grid, joint_limit: 21f64.to_radians() };
+    l.workspace(&settings, linkage_core::workspace::RealInto::new(&mut real[..]), &()).unwrap();
     let n = grid.phi2.len;
     assert_eq!(real.len(), 181 * 181);
     assert!(real[90 * n + 90], "neutral is real");

@@ -1,29 +1,78 @@
 //! Grid evaluation: parallel equals sequential, maps agree with the pose-by-pose API, summary with maps.
 
 use crate::common::linkages;
-use linkage_core::{evaluate_workspaces, Grid, LinkageError, PaperDesign, WorkspaceSettings};
+use linkage_core::workspace::{Maps, RealInto, Summary};
+use linkage_core::{workspaces, Grid, LinkageError, PaperDesign, WorkspaceSettings};
+use linkage_core::{FnControl, Progress};
 
 #[test]
 fn parallel_and_sequential_are_identical() {
     let designs = linkages();
     for settings in [WorkspaceSettings::paper(), WorkspaceSettings::from_degrees(40.0, 1.0, 25.0).unwrap()] {
-        let seq: Vec<_> = designs.iter().map(|l| l.evaluate_workspace(&settings).unwrap()).collect();
+        let seq: Vec<_> = designs.iter().map(|l| l.workspace(&settings, Summary, &()).unwrap()).collect();
         for threads in [1, 2, 3] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            let par = pool.install(|| evaluate_workspaces(&designs, &settings)).unwrap();
+            let par = pool.install(|| workspaces(&designs, &[settings], &())).unwrap();
             assert_eq!(seq, par, "{threads} threads");
             let eta_bits =
                 |s: &[linkage_core::WorkspaceSummary]| s.iter().map(|s| s.eta.map(f64::to_bits)).collect::<Vec<_>>();
             assert_eq!(eta_bits(&seq), eta_bits(&par));
         }
         for (l, seq) in designs.iter().zip(&seq) {
-            assert_eq!(l.evaluate_workspace_maps(&settings).unwrap().summary, *seq);
+            assert_eq!(l.workspace(&settings, Maps, &()).unwrap().summary, *seq);
         }
     }
     // Bad settings are refused before any design runs, and no designs is no results.
     let bad = WorkspaceSettings { joint_limit: f64::NAN, ..WorkspaceSettings::paper() };
-    assert!(evaluate_workspaces(&designs, &bad).is_err());
-    assert!(evaluate_workspaces(&[], &WorkspaceSettings::paper()).unwrap().is_empty());
+    assert!(workspaces(&designs, &[bad], &()).is_err());
+    assert!(workspaces(&[], &[WorkspaceSettings::paper()], &()).unwrap().is_empty());
+}
+
+/// Designs on different grids in one call are each evaluated on their own settings; settings that are neither
+/// one for all nor one per design are refused, naming their length.
+#[test]
+fn each_design_takes_its_own_settings() {
+    let designs = linkages();
+    let own: Vec<_> = (0..designs.len())
+        .map(|i| WorkspaceSettings::from_degrees(20.0 + 5.0 * i as f64, 0.5 + 0.5 * (i % 2) as f64, 21.0).unwrap())
+        .collect();
+    let each = workspaces(&designs, &own, &()).unwrap();
+    for ((l, s), got) in designs.iter().zip(&own).zip(&each) {
+        assert_eq!(*got, l.workspace(s, Summary, &()).unwrap());
+        assert_eq!(got.n_total, s.grid.len());
+    }
+    assert!(each.windows(2).all(|w| w[0].n_total != w[1].n_total));
+    let err = workspaces(&designs, &own[..2], &()).unwrap_err();
+    assert!(err.to_string().contains("settings length") && err.to_string().contains('2'), "{err}");
+}
+
+/// A control hears of every row in order (half of them for a mirror-symmetric design, which solves half), and
+/// of every design of a batch; asked to stop partway through, the grid ends with `Interrupted`.
+#[test]
+fn control_hears_progress_and_stops() {
+    use std::sync::Mutex;
+    let l = PaperDesign::paper_solution_2().linkage().unwrap();
+    let seen = Mutex::new(Vec::new());
+    let control = FnControl::new(|| false, |p: Progress| seen.lock().unwrap().push((p.done, p.total)));
+    l.workspace(&WorkspaceSettings::paper(), Summary, &control).unwrap();
+    let want: Vec<_> = (1..=51).map(|i| (i, 51)).collect();
+    assert_eq!(*seen.lock().unwrap(), want);
+    let rows = std::sync::atomic::AtomicUsize::new(0);
+    let stop_at_10 = FnControl::new(
+        || rows.load(std::sync::atomic::Ordering::Relaxed) >= 10,
+        |_| {
+            rows.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        },
+    );
+    assert_eq!(l.workspace(&WorkspaceSettings::paper(), Maps, &stop_at_10), Err(LinkageError::Interrupted));
+    assert_eq!(rows.into_inner(), 10);
+    let designs = linkages();
+    let done = Mutex::new(Vec::new());
+    let batch = FnControl::new(|| false, |p: Progress| done.lock().unwrap().push(p.done));
+    workspaces(&designs, &[WorkspaceSettings::paper()], &batch).unwrap();
+    let mut done = done.into_inner().unwrap();
+    done.sort();
+    assert_eq!(done, (1..=designs.len()).collect::<Vec<_>>());
 }
 
 #[test]
@@ -31,7 +80,7 @@ fn maps_agree_with_pose_by_pose_analysis() {
     let mut n_beyond_servo = 0;
     for l in linkages() {
         let settings = WorkspaceSettings::from_degrees(30.0, 2.5, 21.0).unwrap();
-        let report = l.evaluate_workspace_maps(&settings).unwrap();
+        let report = l.workspace(&settings, Maps, &()).unwrap();
         let g = settings.grid;
         let (mut n_valid, mut lambda_sum, mut checked, n_beyond_before) = (0, 0.0, 0, n_beyond_servo);
         for i in 0..g.phi1.len {
@@ -90,9 +139,9 @@ fn grids_beyond_any_use_are_refused_and_long_calls_stop() {
     let linkage = PaperDesign::paper_solution_2().linkage().unwrap();
     // 1e-5 deg steps over +-25 deg: 2.5e13 poses, which the per-axis cap allows.
     let huge = WorkspaceSettings::from_degrees(25.0, 0.001, 21.0).unwrap();
-    let e = linkage.evaluate_workspace(&huge).unwrap_err();
+    let e = linkage.workspace(&huge, Summary, &()).unwrap_err();
     assert!(e.to_string().contains("over the limit"), "{e}");
-    assert!(linkage.evaluate_workspace_maps(&huge).is_err());
+    assert!(linkage.workspace(&huge, Maps, &()).is_err());
     let fit = linkage_core::fk::PolynomialFit::fit(
         &linkage,
         linkage_core::fk::FitSettings { degree: 2, range_deg: 25.0, step_deg: 0.001 },
@@ -101,9 +150,9 @@ fn grids_beyond_any_use_are_refused_and_long_calls_stop() {
     assert!(fit.to_string().contains("take a larger step"), "{fit}");
     let stop = std::sync::atomic::AtomicBool::new(false);
     let paper = WorkspaceSettings::paper();
-    assert_eq!(linkage.evaluate_workspace_until(&paper, &stop).unwrap(), linkage.evaluate_workspace(&paper).unwrap());
+    assert_eq!(linkage.workspace(&paper, Summary, &stop).unwrap(), linkage.workspace(&paper, Summary, &()).unwrap());
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
-    assert_eq!(linkage.evaluate_workspace_until(&paper, &stop), Err(LinkageError::Interrupted));
+    assert_eq!(linkage.workspace(&paper, Summary, &stop), Err(LinkageError::Interrupted));
 }
 
 /// A singular pose is not valid: across designs and wide grids every valid point's lambda is finite, so is
@@ -115,7 +164,7 @@ fn singular_poses_are_not_valid() {
             joint_limit: f64::INFINITY,
             ..WorkspaceSettings::from_degrees(60.0, 1.0, 90.0).unwrap()
         };
-        let r = linkage.evaluate_workspace_maps(&settings).unwrap();
+        let r = linkage.workspace(&settings, Maps, &()).unwrap();
         let m = &r.maps;
         let valid_finite = (0..m.valid.len()).filter(|&i| m.valid[i] && m.lambda[i].is_finite()).count();
         let valid = m.valid.iter().filter(|&&v| v).count();
@@ -137,12 +186,13 @@ fn real_region_is_the_real_map_of_the_six() {
     for l in linkages() {
         for grid in [Grid::paper_real_region(), lopsided] {
             let settings = WorkspaceSettings { grid, joint_limit: 21f64.to_radians() };
-            let maps = l.evaluate_workspace_maps(&settings).unwrap().maps;
-            let real = l.real_region(&grid).unwrap();
-            assert_eq!(real, maps.real);
+            let maps = l.workspace(&settings, Maps, &()).unwrap().maps;
+            let mut real = vec![false; grid.len()];
+            let s = l.workspace(&settings, RealInto::new(&mut real[..]), &()).unwrap();
+            assert_eq!((real.clone(), s), (maps.real, l.workspace(&settings, Summary, &()).unwrap()));
             mixed += (real.contains(&true) && real.contains(&false)) as usize;
         }
-        let err = l.real_region_into(&Grid::paper_workspace(), &mut [false; 3]).unwrap_err();
+        let err = l.workspace(&WorkspaceSettings::paper(), RealInto::new(&mut [false; 3][..]), &()).unwrap_err();
         assert!(err.to_string().contains("real map length"), "{err}");
     }
     assert!(mixed >= linkages().len(), "maps with both real and not-real poses: {mixed}");
