@@ -62,16 +62,43 @@ pub struct Trajectory {
     pub moment_columns: Option<[String; 2]>,
 }
 
-/// The names of a CSV header row.
-fn split_header(line: &str) -> Vec<&str> {
-    line.split(',').map(|h| h.trim().trim_matches('"').trim_start_matches('\u{feff}')).collect()
+/// The records of CSV text with their 1-based line numbers, fields trimmed, blank lines skipped; a
+/// quoted field may hold commas, quotes (doubled) and line breaks. `Err` is a record the CSV parser
+/// cannot read, with its line.
+fn records(text: &str) -> impl Iterator<Item = std::result::Result<(usize, csv::StringRecord), (usize, String)>> + '_ {
+    let reader =
+        csv::ReaderBuilder::new().has_headers(false).flexible(true).trim(csv::Trim::All).from_reader(text.as_bytes());
+    let bytes = text.as_bytes();
+    // The line of a record from its byte offset, counted here: the parser's own line count skips blank
+    // lines. The offset is where the blank lines before the record start, so those are stepped over.
+    let (mut at, mut line) = (0usize, 1usize);
+    let mut line_of = move |pos: Option<&csv::Position>| {
+        let mut start = pos.map_or(at, |p| p.byte() as usize).clamp(at, bytes.len());
+        while start < bytes.len() && matches!(bytes[start], b'\r' | b'\n') {
+            start += 1;
+        }
+        line += bytes[at..start].iter().filter(|&&b| b == b'\n').count();
+        at = start;
+        line
+    };
+    reader.into_records().filter_map(move |r| match r {
+        Ok(rec) if rec.iter().all(str::is_empty) => None,
+        Ok(rec) => Some(Ok((line_of(rec.position()), rec))),
+        Err(e) => Some(Err((line_of(e.position()), e.to_string()))),
+    })
 }
 
-/// The column names of CSV text (its first non-blank line); empty for empty text.
+/// The names of a CSV header record (a byte-order mark is not part of the first).
+fn header_of(record: &csv::StringRecord) -> Vec<String> {
+    record.iter().map(|h| h.trim_start_matches('\u{feff}').trim().to_string()).collect()
+}
+
+/// The column names of CSV text (its first non-blank record); empty for empty text.
 pub(crate) fn header_names(text: &str) -> Vec<String> {
-    text.lines()
-        .find(|l| !l.trim().is_empty())
-        .map_or_else(Vec::new, |l| split_header(l).into_iter().map(str::to_string).collect())
+    match records(text).next() {
+        Some(Ok((_, record))) => header_of(&record),
+        _ => Vec::new(),
+    }
 }
 
 fn err(source: &str, line: usize, column: &str, message: impl Into<String>) -> LinkageError {
@@ -103,11 +130,13 @@ impl Trajectory {
 
     fn parse_columns(text: &str, source: &str, angles: [&str; 2], moments: Option<[&str; 2]>) -> Result<Self> {
         let [phi1_column, phi2_column] = angles;
-        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-        let Some((header_idx, header)) = lines.next() else {
-            return Err(err(source, 0, "-", "empty file: expected a header row and samples"));
+        let mut lines = records(text);
+        let (header_line, header) = match lines.next() {
+            None => return Err(err(source, 0, "-", "empty file: expected a header row and samples")),
+            Some(Err((line, message))) => return Err(err(source, line, "-", message)),
+            Some(Ok(h)) => h,
         };
-        let names = split_header(header);
+        let names = header_of(&header);
         let find = |want: &str| -> Result<(usize, f64)> {
             if let Some(i) = names.iter().position(|n| *n == want) {
                 return Ok((i, 1.0));
@@ -121,12 +150,9 @@ impl Trajectory {
             }
             match column.parse::<usize>() {
                 Ok(i) if (1..=names.len()).contains(&i) => Ok((i - 1, sign)),
-                _ => Err(err(
-                    source,
-                    header_idx + 1,
-                    want,
-                    format!("no such column; the header has: {}", names.join(", ")),
-                )),
+                _ => {
+                    Err(err(source, header_line, want, format!("no such column; the header has: {}", names.join(", "))))
+                }
             }
         };
         let (c1, c2) = (find(phi1_column)?, find(phi2_column)?);
@@ -141,12 +167,12 @@ impl Trajectory {
             moments: Vec::new(),
             moment_columns: m.map(|[a, b]| [label(a), label(b)]),
         };
-        for (idx, line) in lines {
-            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        for record in lines {
+            let (line, cells) = record.map_err(|(line, message)| err(source, line, "-", message))?;
             if cells.len() != names.len() {
                 return Err(err(
                     source,
-                    idx + 1,
+                    line,
                     "-",
                     format!("{} cells, but the header has {} columns", cells.len(), names.len()),
                 ));
@@ -154,14 +180,14 @@ impl Trajectory {
             let number = |c: usize| -> Result<f64> {
                 match cells[c].parse::<f64>() {
                     Ok(v) if v.is_finite() => Ok(v),
-                    _ => Err(err(source, idx + 1, names[c], format!("not a finite number: {:?}", cells[c]))),
+                    _ => Err(err(source, line, &names[c], format!("not a finite number: {:?}", &cells[c]))),
                 }
             };
             let time = number(0)?;
             // Servo speeds divide by time steps: a repeated or backward time is a malformed file.
             if let Some(&prev) = traj.time.last() {
                 if !(time > prev) {
-                    return Err(err(source, idx + 1, names[0], format!("{time} does not increase (previous {prev})")));
+                    return Err(err(source, line, &names[0], format!("{time} does not increase (previous {prev})")));
                 }
             }
             traj.time.push(time);
@@ -173,7 +199,7 @@ impl Trajectory {
             }
         }
         if traj.phi.is_empty() {
-            return Err(err(source, header_idx + 1, "-", "no samples after the header"));
+            return Err(err(source, header_line, "-", "no samples after the header"));
         }
         Ok(traj)
     }
@@ -255,5 +281,34 @@ mod tests {
         assert!(e.to_string().contains("finite"));
         let e = Trajectory::parse("p,a,b\n0,1,2\n\n5,1,2\n5,1,2\n", "f", "a", "b").unwrap_err();
         assert!(matches!(&e, LinkageError::Trajectory { line: 5, column, .. } if column == "p"), "{e}");
+    }
+
+    /// A real CSV reader: a quoted field may hold a comma (in a note column or a column's name), a doubled
+    /// quote and a line break, and quoted numbers read as numbers.
+    #[test]
+    fn quoted_fields_with_commas_are_one_field() {
+        let text = "time_s,\"ankle, deg\",b_deg,note\n0,1,\"2\",\"heel strike, left\"\n0.5,3,4,\"say \"\"hi\"\", then\nstop\"\n";
+        let t = Trajectory::parse(text, "q.csv", "ankle, deg", "b_deg").unwrap();
+        assert_eq!(t.time, vec![0.0, 0.5]);
+        assert_eq!(t.phi1_column, "ankle, deg");
+        assert!((t.phi[1].phi1 - 3f64.to_radians()).abs() < 1e-15 && (t.phi[0].phi2 - 2f64.to_radians()).abs() < 1e-15);
+        assert_eq!(header_names(text), ["time_s", "ankle, deg", "b_deg", "note"]);
+        let t = Trajectory::parse("p,a,b\r\n0,1,2\r\n1,3,4\r\n", "crlf.csv", "a", "b").unwrap();
+        assert_eq!(t.len(), 2);
+    }
+
+    /// Errors name the file's own line, also after a quoted field that spans two lines and after blank lines.
+    #[test]
+    fn line_numbers_count_the_lines_of_the_file() {
+        let text = "p,a,b,n\n\n0,1,2,\"two\nlines\"\n1,1,x,y\n";
+        let e = Trajectory::parse(text, "f", "a", "b").unwrap_err();
+        assert!(matches!(&e, LinkageError::Trajectory { line: 5, column, .. } if column == "b"), "{e}");
+        assert_eq!(e.to_string(), "f: line 5, column b: not a finite number: \"x\"");
+        let e = Trajectory::parse("p,a,b\n0,1,2,\"3, 4\"\n", "f", "a", "b").unwrap_err();
+        assert_eq!(e.to_string(), "f: line 2, column -: 4 cells, but the header has 3 columns");
+        let e = Trajectory::parse("p,a,b\r\n\r\n0,1,x\r\n", "f", "a", "b").unwrap_err();
+        assert!(matches!(&e, LinkageError::Trajectory { line: 3, .. }), "{e}");
+        let e = Trajectory::parse("  \n\n p , a , b \n", "f", "a", "b").unwrap_err();
+        assert_eq!(e.to_string(), "f: line 3, column -: no samples after the header");
     }
 }
