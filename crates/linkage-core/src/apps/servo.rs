@@ -11,7 +11,7 @@
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{invalid, Result};
+use crate::error::{invalid, Num, Result};
 use crate::gait::{GaitReport, GaitSettings};
 use crate::trajectory::Trajectory;
 use crate::{FootAngles, Linkage, ServoAngles};
@@ -194,6 +194,15 @@ impl Linkage {
                 }
             })
             .collect();
+        let overflow = |v: Option<[f64; 2]>| v.is_some_and(|v| !v.iter().all(|x| x.is_finite()));
+        if samples.iter().any(|s| !s.moment.iter().all(|m| m.is_finite()) || overflow(s.torque) || overflow(s.power)) {
+            let largest = traj.moments.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+            return Err(invalid(
+                format!("largest joint moment (N m, before the mass scale {})", Num(mass_scale)),
+                largest,
+                "is too large: the servo torques or powers overflow to infinity",
+            ));
+        }
         let servos = [0, 1].map(|k| summarize(&samples, k, limits));
         Ok(ServoLoads { samples, servos, unreachable, outside, beyond_servo, singular, mass_scale })
     }
@@ -202,8 +211,15 @@ impl Linkage {
 fn summarize(samples: &[ServoSample], k: usize, limits: &ServoLimits) -> ServoSummary {
     let torques = || samples.iter().enumerate().filter_map(move |(i, s)| s.torque.map(|t| (i, t[k])));
     let peak_torque = peak(torques());
-    let (n, sum_sq) = torques().fold((0usize, 0.0), |(n, s), (_, t)| (n + 1, s + t * t));
-    let rms_torque = (n > 0).then(|| (sum_sq / n as f64).sqrt());
+    // The squares scaled by the peak: unscaled, torques beyond 1e154 N m would square to infinity.
+    let rms_torque = peak_torque.map(|(p, _)| {
+        let (n, sum_sq) = torques().fold((0usize, 0.0), |(n, s), (_, t)| (n + 1, s + (t / p).powi(2)));
+        if p > 0.0 {
+            p * (sum_sq / n as f64).sqrt()
+        } else {
+            0.0
+        }
+    });
     let peak_speed = peak(samples.iter().enumerate().filter_map(|(i, s)| s.speed.map(|w| (i, w[k]))));
     let peak_power = peak(samples.iter().enumerate().filter_map(|(i, s)| s.power.map(|p| (i, p[k]))));
     let torque_margin = limits.torque.zip(peak_torque).map(|(lim, (p, _))| 1.0 - p / lim);
@@ -305,5 +321,34 @@ mod tests {
         assert!(l.servo_loads(&traj, &settings, f64::NAN, &ServoLimits::default()).is_err());
         let no_moments = Trajectory { moments: Vec::new(), ..traj.clone() };
         assert!(l.servo_loads(&no_moments, &settings, 1.0, &ServoLimits::default()).is_err());
+    }
+
+    /// Moments of 1e200 N m give finite torques, and their RMS is finite too: the RMS of moments scaled by
+    /// 1e200 is 1e200 times the RMS of the unscaled ones, which is checked against a plain sum of squares.
+    /// Moments whose torques overflow are refused, naming the moments.
+    #[test]
+    fn rms_of_huge_moments_is_finite_and_overflow_is_refused() {
+        let l = PaperDesign::paper_solution_3().linkage().unwrap();
+        let traj = gait();
+        let settings = GaitSettings { joint_limit: 40f64.to_radians(), ..GaitSettings::paper() };
+        let plain = l.servo_loads(&traj, &settings, 1.0, &ServoLimits::default()).unwrap();
+        let huge = Trajectory { moments: traj.moments.iter().map(|m| m.map(|x| x * 1e200)).collect(), ..traj.clone() };
+        let r = l.servo_loads(&huge, &settings, 1.0, &ServoLimits::default()).unwrap();
+        for k in 0..2 {
+            let torques: Vec<f64> = plain.samples.iter().filter_map(|s| s.torque.map(|t| t[k])).collect();
+            let direct = (torques.iter().map(|t| t * t).sum::<f64>() / torques.len() as f64).sqrt();
+            assert!((plain.servos[k].rms_torque.unwrap() - direct).abs() <= 1e-12 * direct);
+            let rms = r.servos[k].rms_torque.unwrap();
+            assert!(rms.is_finite() && (rms / 1e200 - direct).abs() <= 1e-12 * direct, "{rms:e} vs {direct}e200");
+        }
+        let zero = Trajectory { moments: vec![[0.0; 2]; traj.moments.len()], ..traj.clone() };
+        let r = l.servo_loads(&zero, &settings, 1.0, &ServoLimits::default()).unwrap();
+        assert!(r.servos.iter().all(|s| s.rms_torque == Some(0.0)));
+        let e = l.servo_loads(&huge, &settings, 1e107, &ServoLimits::default()).map(|_| ()).unwrap_err();
+        eprintln!("{e}");
+        let m = traj.moments.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs())) * 1e200;
+        let want =
+            format!("invalid largest joint moment (N m, before the mass scale 1e107) = {}: is too large", Num(m));
+        assert!(e.to_string().starts_with(&want) && e.to_string().contains("overflow"), "{e}");
     }
 }

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{LinkageError, Result};
+use crate::error::{LinkageError, Num, Result};
 use crate::FootAngles;
 
 /// Which joint a trajectory drives; sets the default columns for the files in `data/gait/`.
@@ -187,7 +187,12 @@ impl Trajectory {
             // Servo speeds divide by time steps: a repeated or backward time is a malformed file.
             if let Some(&prev) = traj.time.last() {
                 if !(time > prev) {
-                    return Err(err(source, line, &names[0], format!("{time} does not increase (previous {prev})")));
+                    return Err(err(
+                        source,
+                        line,
+                        &names[0],
+                        format!("{} does not increase (previous {})", Num(time), Num(prev)),
+                    ));
                 }
             }
             traj.time.push(time);

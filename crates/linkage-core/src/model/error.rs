@@ -41,7 +41,7 @@ impl std::fmt::Display for ChainId {
 #[non_exhaustive]
 pub enum LinkageError {
     /// A scalar parameter is non-finite or out of its range.
-    #[error("invalid {name} = {}: {requirement}", short_number(*.value))]
+    #[error("invalid {name} = {}: {requirement}", Num(*.value))]
     InvalidParameter {
         /// Name of the parameter (e.g. `"a"`, `"rod length l (chain of alpha1)"`).
         name: String,
@@ -67,7 +67,7 @@ pub enum LinkageError {
         relative: f64,
     },
     /// The foot pose cannot be reached: the rod cannot span crank circle and foot joint.
-    #[error("pose unreachable at phi1 = {phi1_deg:.4} deg, phi2 = {phi2_deg:.4} deg: the {chain}'s rod would have to be {:.3} mm {} to reach its crank circle (discriminant {discriminant:.3e} mm^4 < 0)", .rod_change_mm.abs(), if *.rod_change_mm > 0.0 { "longer" } else { "shorter" })]
+    #[error("pose unreachable at phi1 = {:.4} deg, phi2 = {:.4} deg: the {chain}'s rod would have to be {:.3} mm {} to reach its crank circle (discriminant {discriminant:.3e} mm^4 < 0)", Num(*.phi1_deg), Num(*.phi2_deg), Num(.rod_change_mm.abs()), if *.rod_change_mm > 0.0 { "longer" } else { "shorter" })]
     Unreachable {
         /// The chain that cannot close.
         chain: ChainId,
@@ -100,7 +100,8 @@ pub enum LinkageError {
     },
     /// No foot pose closes both chains at these servo angles (forward kinematics out of reach).
     #[error(
-        "servo angles out of reach: no assembly mode at alpha1 = {alpha1_deg:.4} deg, alpha2 = {alpha2_deg:.4} deg"
+        "servo angles out of reach: no assembly mode at alpha1 = {:.4} deg, alpha2 = {:.4} deg",
+        Num(*.alpha1_deg), Num(*.alpha2_deg)
     )]
     NoAssembly {
         /// The requested servo angle, degrees, in the firmware's convention (the design's servo zero and sign).
@@ -111,7 +112,8 @@ pub enum LinkageError {
     /// The servo angles close both rods at this pose only with one crank in its other elbow configuration:
     /// not an assembly of this linkage's branch (the IK at the pose gives another servo angle).
     #[error(
-        "no assembly on this linkage's branch: at phi1 = {phi1_deg:.4} deg, phi2 = {phi2_deg:.4} deg the rods close only with the crank of the {chain} in its other elbow configuration (servo angle {alpha_deg:.4} deg; the IK there gives {ik_alpha_deg:.4} deg)"
+        "no assembly on this linkage's branch: at phi1 = {:.4} deg, phi2 = {:.4} deg the rods close only with the crank of the {chain} in its other elbow configuration (servo angle {:.4} deg; the IK there gives {:.4} deg)",
+        Num(*.phi1_deg), Num(*.phi2_deg), Num(*.alpha_deg), Num(*.ik_alpha_deg)
     )]
     OtherBranch {
         /// The chain whose crank is on the other branch.
@@ -185,13 +187,27 @@ pub enum LinkageError {
     },
 }
 
-/// A number for a message: plain when moderate, else in exponent form (`1e300`, not 301 digits).
-pub(crate) fn short_number(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&v.abs()) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
+/// A number for a message or a report: plain when moderate (`|v|` in `[1e-4, 1e15)`, or 0, or not finite),
+/// else in exponent form (`1e300`, not 301 digits). A precision and a sign flag apply to either form:
+/// `format!("{:+.3}", Num(v))` is `+12.346` or `+1.235e300`. Every number in an error or a report goes
+/// through it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&v.abs()) {
+            std::fmt::Display::fmt(&v, f)
+        } else {
+            std::fmt::LowerExp::fmt(&v, f)
+        }
     }
+}
+
+/// [`Num`] as a string: the shortest digits that read back the same.
+pub(crate) fn short_number(v: f64) -> String {
+    Num(v).to_string()
 }
 
 /// `Result` with [`LinkageError`].
