@@ -2,6 +2,7 @@
 //! exit code 2, naming the flag).
 
 use clap::Args;
+use linkage_core::error::Num;
 use linkage_core::{
     Axis, DesignFile, Linkage, PaperDesign, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
 };
@@ -12,7 +13,7 @@ pub fn finite(s: &str) -> Result<f64, String> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(format!("{v} is not finite"))
+        Err(format!("{} is not finite", Num(v)))
     }
 }
 
@@ -29,9 +30,9 @@ pub fn non_negative_mm(s: &str) -> Result<f64, String> {
 /// `v` if it is > 0 and at least `MIN_LENGTH_MM`.
 pub fn positive_length(v: f64) -> Result<f64, String> {
     if v <= 0.0 {
-        Err(format!("{v} must be > 0 mm"))
+        Err(format!("{} must be > 0 mm", Num(v)))
     } else if v < MIN_LENGTH_MM {
-        Err(format!("{v} must be at least 1e-6 mm"))
+        Err(format!("{} must be at least 1e-6 mm", Num(v)))
     } else {
         Ok(v)
     }
@@ -42,7 +43,7 @@ pub fn non_negative_length(v: f64) -> Result<f64, String> {
     if v >= 0.0 {
         Ok(v)
     } else {
-        Err(format!("{v} must be >= 0 mm"))
+        Err(format!("{} must be >= 0 mm", Num(v)))
     }
 }
 
@@ -51,7 +52,7 @@ pub fn at_most_max(v: f64) -> Result<f64, String> {
     if v <= MAX_LENGTH_MM {
         Ok(v)
     } else {
-        Err(format!("{v} must be at most 1e6 mm"))
+        Err(format!("{} must be at most 1e6 mm", Num(v)))
     }
 }
 
@@ -66,7 +67,7 @@ pub fn positive_degrees(s: &str) -> Result<f64, String> {
     if v > 0.0 {
         Ok(v)
     } else {
-        Err(format!("{v} must be > 0 degrees"))
+        Err(format!("{} must be > 0 degrees", Num(v)))
     }
 }
 
@@ -76,7 +77,7 @@ pub fn half_range_degrees(s: &str) -> Result<f64, String> {
     if v <= 180.0 {
         Ok(v)
     } else {
-        Err(format!("{v} must be at most 180 degrees (angles beyond repeat those within)"))
+        Err(format!("{} must be at most 180 degrees (angles beyond repeat those within)", Num(v)))
     }
 }
 
@@ -246,7 +247,7 @@ pub fn joint_limit(s: &str) -> Result<f64, String> {
     if v < 180.0 {
         Ok(v)
     } else {
-        Err(format!("{v} must be below 180 degrees (or 'none' for no limit)"))
+        Err(format!("{} must be below 180 degrees (or 'none' for no limit)", Num(v)))
     }
 }
 

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+use linkage_core::error::Num;
 use linkage_core::{
     GaitColumns, GaitFit, GaitRead, GaitReport, GaitSettings, JointKind, Linkage, TimeBase, Trajectory,
 };
@@ -134,7 +135,7 @@ pub fn positive_seconds(s: &str) -> Result<f64, String> {
     if (1e-6..=1e6).contains(&v) {
         Ok(v)
     } else {
-        Err(format!("{v:e} must be a number of seconds in [1e-6, 1e6]"))
+        Err(format!("{} must be a number of seconds in [1e-6, 1e6]", Num(v)))
     }
 }
 
@@ -337,7 +338,7 @@ fn print_csv(out: &mut String, traj: &Trajectory, r: &GaitReport) {
 }
 
 fn fmt(x: Option<f64>, digits: usize) -> String {
-    x.map_or("-".into(), |v| format!("{v:.digits$}"))
+    x.map_or("-".into(), |v| format!("{:.digits$}", Num(v)))
 }
 
 fn print_text(
@@ -358,7 +359,7 @@ fn print_text(
         traj.phi1_column,
         traj.phi2_column,
         r.samples.len(),
-        args.cycle_s.map_or_else(|| format!("{:.3}", report_duration(r)), |c| c.to_string()),
+        args.cycle_s.map_or_else(|| format!("{:.3}", Num(report_duration(r))), |c| Num(c).to_string()),
         args.joint_limit.map_or_else(|| "the design's".to_string(), |v| v.to_string())
     );
     outln!(out);
@@ -392,9 +393,9 @@ fn print_text(
         outln!(
             out,
             "{:>10.4} {:>8.3} {:>8.3} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8}  {}",
-            s.time,
-            deg(s.phi.phi1),
-            deg(s.phi.phi2),
+            Num(s.time),
+            Num(deg(s.phi.phi1)),
+            Num(deg(s.phi.phi2)),
             fmt(s.alpha.map(|a| deg(a.alpha1)), 3),
             fmt(s.alpha.map(|a| deg(a.alpha2)), 3),
             fmt(s.servo_speed.map(|v| deg(v[0])), 1),
@@ -429,11 +430,11 @@ fn print_text(
         "worst     sample {} ({} = {}): phi1 {:.3}, phi2 {:.3} deg, {}",
         m.worst_sample,
         traj.time_column,
-        w.time,
-        deg(w.phi.phi1),
-        deg(w.phi.phi2),
+        Num(w.time),
+        Num(deg(w.phi.phi1)),
+        Num(deg(w.phi.phi2)),
         match w.max_joint_angle {
-            Some(a) => format!("largest joint angle {:.3} deg", deg(a)),
+            Some(a) => format!("largest joint angle {:.3} deg", Num(deg(a))),
             None => "unreachable".into(),
         }
     );
@@ -441,8 +442,8 @@ fn print_text(
         outln!(
             out,
             "servos    peak speed {:.1} deg/s ({:.3} rev/s) on servo {} at sample {i}",
-            deg(v),
-            v / std::f64::consts::TAU,
+            Num(deg(v)),
+            Num(v / std::f64::consts::TAU),
             servo.index() + 1
         );
     }
@@ -463,10 +464,10 @@ fn print_text(
             out,
             "fit scale {:.4}{} about the mean pose (phi1 {:.3}, phi2 {:.3} deg): the largest amplitude scale \
              with every sample inside; lambda peak {}, mean {}",
-            s.scale,
+            Num(s.scale),
             if s.capped { " (search cap)" } else { "" },
-            deg(s.center.phi1),
-            deg(s.center.phi2),
+            Num(deg(s.center.phi1)),
+            Num(deg(s.center.phi2)),
             fmt(s.peak_lambda, 4),
             fmt(s.mean_lambda, 4)
         );
@@ -475,9 +476,9 @@ fn print_text(
             out,
             "fit shift phi1 {:+.3}, phi2 {:+.3} deg (mounting offset with the most headroom, scale {:.4}): {}; \
              lambda peak {}, mean {}",
-            deg(o.offset.phi1),
-            deg(o.offset.phi2),
-            o.headroom,
+            Num(deg(o.offset.phi1)),
+            Num(deg(o.offset.phi2)),
+            Num(o.headroom),
             if o.fits {
                 "every sample inside".to_string()
             } else {

@@ -1,6 +1,7 @@
 //! `linkage ik`: servo angles, spherical-joint angles and torque ratio at one foot pose.
 
 use crate::args::{degrees, joint_limit, DesignArgs};
+use linkage_core::error::Num;
 use linkage_core::{FootAngles, LinkageError};
 
 /// Arguments of `linkage ik`.
@@ -62,14 +63,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut breaking: Vec<String> = (0..4)
         .filter(|&i| !within[i])
         .map(|i| {
-            format!("{} {:.3} > {:.3} deg", JOINT_NAMES[i], pose.joint_angles[i].to_degrees(), limits[i].to_degrees())
+            let (angle, limit) = (pose.joint_angles[i].to_degrees(), limits[i].to_degrees());
+            format!("{} {:.3} > {:.3} deg", JOINT_NAMES[i], Num(angle), Num(limit))
         })
         .collect();
     let servo_ranges = linkage.spec().options.map(|o| o.servo_range.map(|r| r.map(f64::to_degrees)));
     for k in (0..2).filter(|&k| !servo_within[k]) {
         let [lo, hi] = servo_ranges[k].unwrap_or([f64::NEG_INFINITY, f64::INFINITY]);
         let alpha = [a1, a2][k];
-        breaking.push(format!("{} {alpha:.3} deg outside its travel [{lo}, {hi}] deg", linkage.servo_names()[k]));
+        let name = &linkage.servo_names()[k];
+        breaking.push(format!("{name} {:.3} deg outside its travel [{}, {}] deg", Num(alpha), Num(lo), Num(hi)));
     }
     let joints = pose.joint_angles.map(f64::to_degrees);
     let limit_json = |v: f64| if v.is_finite() { serde_json::json!(v.to_degrees()) } else { serde_json::json!("none") };
@@ -98,18 +101,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         out[format!("{n2}_deg")] = serde_json::json!(args.phi2);
         println!("{out}");
     } else {
-        println!("pose      {n1} = {} deg, {n2} = {} deg", args.phi1, args.phi2);
-        println!("servos    alpha1 = {a1:.6} deg, alpha2 = {a2:.6} deg");
+        println!("pose      {n1} = {} deg, {n2} = {} deg", Num(args.phi1), Num(args.phi2));
+        println!("servos    alpha1 = {:.6} deg, alpha2 = {:.6} deg", Num(a1), Num(a2));
         println!(
             "joints    crank1 {:.3}, foot1 {:.3}, crank2 {:.3}, foot2 {:.3} deg (largest {:.3})",
-            joints[0],
-            joints[1],
-            joints[2],
-            joints[3],
-            pose.max_joint_angle().to_degrees()
+            Num(joints[0]),
+            Num(joints[1]),
+            Num(joints[2]),
+            Num(joints[3]),
+            Num(pose.max_joint_angle().to_degrees())
         );
         match pose.lambda {
-            Some(l) => println!("lambda    {l:.6}"),
+            Some(l) => println!("lambda    {:.6}", Num(l)),
             None => println!("lambda    unbounded (det Jx = 0: singular pose)"),
         }
         println!("det Jx    {:.6e} mm^4, det Jq {:.6e} mm^4", pose.det_jx(), pose.det_jq());

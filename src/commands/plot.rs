@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context};
 use clap::Subcommand;
+use linkage_core::error::Num;
 use linkage_core::{JointKind, Linkage, PaperDesign, WorkspaceSettings};
 
 use crate::args::{positive_degrees, DesignArgs, GridArgs, LoadedDesign};
@@ -150,7 +151,7 @@ fn positive_lambda(s: &str) -> Result<f64, String> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(format!("{v} must be finite and > 0"))
+        Err(format!("{} must be finite and > 0", Num(v)))
     }
 }
 
@@ -347,8 +348,7 @@ fn read_front(path: &std::path::Path) -> anyhow::Result<Vec<FrontPoint>> {
             };
             if v > hi || v < lo || (lo_open && v == lo) {
                 let open = if lo_open { "(" } else { "[" };
-                let v = if v.abs() >= 1e6 { format!("{v:e}") } else { v.to_string() };
-                bail!("{name}: line {}, column {}: {v} is outside {open}{lo}, {hi}]", idx + 1, names[k]);
+                bail!("{name}: line {}, column {}: {} is outside {open}{lo}, {hi}]", idx + 1, names[k], Num(v));
             }
             Ok(v)
         };

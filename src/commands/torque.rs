@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use linkage_core::error::Num;
 use linkage_core::servo::{ServoLimits, ServoLoads, SUBJECT_MASS_KG};
 use linkage_core::trajectory::Trajectory;
 use linkage_core::GaitColumns;
@@ -74,7 +75,7 @@ fn positive_number(s: &str) -> Result<f64, String> {
     if v > 0.0 {
         Ok(v)
     } else {
-        Err(format!("{v} must be > 0"))
+        Err(format!("{} must be > 0", Num(v)))
     }
 }
 
@@ -83,7 +84,7 @@ fn positive_kg(s: &str) -> Result<f64, String> {
     if v <= 1e6 {
         Ok(v)
     } else {
-        Err(format!("{v} must be at most 1e6 kg"))
+        Err(format!("{} must be at most 1e6 kg", Num(v)))
     }
 }
 
@@ -228,29 +229,29 @@ fn print_summary(args: &LoadArgs, loads: &Loads) {
         "gait      {}: {} samples over {:.3} s; moments {}, {} scaled by {:.4} ({} kg / {} kg)",
         args.gait.display(),
         r.samples.len(),
-        r.samples.last().map_or(0.0, |s| s.t_s),
+        Num(r.samples.last().map_or(0.0, |s| s.t_s)),
         loads.traj.moment_columns.as_ref().map_or("", |c| c[0].as_str()),
         loads.traj.moment_columns.as_ref().map_or("", |c| c[1].as_str()),
-        r.mass_scale,
-        args.mass,
+        Num(r.mass_scale),
+        Num(args.mass),
         SUBJECT_MASS_KG
     );
     for (k, s) in r.servos.iter().enumerate() {
         let at = |p: Option<(f64, usize)>, unit: &str, scale: f64| {
             p.map_or("-".to_string(), |(v, i)| {
-                format!("{:.3} {unit} (sample {i}, t {:.2} s)", v * scale, r.samples[i].t_s)
+                format!("{:.3} {unit} (sample {i}, t {:.2} s)", Num(v * scale), Num(r.samples[i].t_s))
             })
         };
         println!(
             "servo {}   peak torque {}, RMS {}; peak speed {}; peak power {}",
             k + 1,
             at(s.peak_torque, "N m", 1.0),
-            s.rms_torque.map_or("-".into(), |v| format!("{v:.3} N m")),
+            s.rms_torque.map_or("-".into(), |v| format!("{:.3} N m", Num(v))),
             at(s.peak_speed, "deg/s", 180.0 / std::f64::consts::PI),
             at(s.peak_power, "W", 1.0)
         );
         if let Some(within) = s.within {
-            let pct = |m: Option<f64>| m.map_or("-".into(), |m| format!("{:+.1} %", 100.0 * m));
+            let pct = |m: Option<f64>| m.map_or("-".into(), |m| format!("{:+.1} %", Num(100.0 * m)));
             println!(
                 "          {}: torque margin {}, speed margin {}, torque-speed line margin {}",
                 if within { "within the servo's limits" } else { "BEYOND the servo's limits" },

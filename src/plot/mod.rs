@@ -11,6 +11,7 @@ pub mod torque;
 use std::path::Path;
 
 use anyhow::{anyhow, bail, Result};
+use linkage_core::error::Num;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -53,9 +54,13 @@ where
     Ok(body)
 }
 
-/// A number for a label: at most 3 decimals, no trailing zeros (`21`, `0.5`, `68.4`).
+/// A number for a label: at most 3 decimals, no trailing zeros (`21`, `0.5`, `68.4`); huge or tiny in
+/// exponent form ([`Num`]: `1e300`).
 pub fn num(x: f64) -> String {
-    let s = format!("{x:.3}");
+    let s = format!("{:.3}", Num(x));
+    if s.contains('e') {
+        return Num(x).to_string();
+    }
     let s = s.trim_end_matches('0').trim_end_matches('.');
     if s == "-0" {
         "0".into()

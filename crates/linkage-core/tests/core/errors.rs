@@ -129,3 +129,29 @@ fn linkage_round_trips_through_json_and_validates_on_load() {
     let broken = json.replacen("\"l\":62.0", "\"l\":-62.0", 1);
     assert!(serde_json::from_str::<Linkage>(&broken).is_err());
 }
+
+/// The one number format of errors and reports: plain when moderate, exponent form when huge or tiny, a
+/// precision and a sign flag honoured in both forms, and each plain form reads back as the value.
+#[test]
+fn numbers_in_messages_are_short() {
+    use linkage_core::error::Num;
+    assert_eq!(Num(1e300).to_string(), "1e300");
+    assert_eq!(Num(-1e-300).to_string(), "-1e-300");
+    assert_eq!(Num(68.4).to_string(), "68.4");
+    assert_eq!(Num(0.0).to_string(), "0");
+    assert_eq!(Num(f64::INFINITY).to_string(), "inf");
+    assert_eq!(format!("{:.4}", Num(1e300)), "1.0000e300");
+    assert_eq!(format!("{:.4}", Num(12.5)), "12.5000");
+    assert_eq!(format!("{:+.1}", Num(-5.3e305)), "-5.3e305");
+    assert_eq!(format!("{:+.1}", Num(12.34)), "+12.3");
+    assert_eq!(format!("{:.3}", Num(2e-5)), "2.000e-5");
+    for v in [1e15, 9.99e14, 1e-4, 9.99e-5, 0.1 + 0.2, -123456.789, f64::MAX, f64::MIN_POSITIVE, 5e-324] {
+        let s = Num(v).to_string();
+        assert!(s.len() <= 24 && s.parse::<f64>().unwrap() == v, "{v:e}: {s}");
+    }
+    let e = PaperDesign::new(1e300, 3.0, 62.0).unwrap_err().to_string();
+    assert!(e.contains("= 1e300:"), "{e}");
+    let far = PaperDesign::paper_solution_1().linkage().unwrap().analyze(FootAngles::from_degrees(1e300, 0.0));
+    let e = far.map(|_| ()).unwrap_err().to_string();
+    assert!(e.contains("phi1 = 1.0000e300 deg"), "{e}");
+}
