@@ -43,6 +43,19 @@ fn ik_of_a_huge_or_tiny_angle_prints_it_in_exponent_form() {
 }
 
 #[test]
+fn fk_of_a_huge_servo_angle_prints_it_in_exponent_form() {
+    let out = linkage(&["fk", "--design", "paper-1", "--alpha1", "1e300", "--alpha2", "0"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = text(&out.stderr);
+    assert!(err.contains("at alpha1 = 1e300 deg, alpha2 = 0 deg"), "{err}");
+    assert_short("fk --alpha1 1e300", &err);
+    let out = linkage(&["fk", "--design", "paper-1", "--alpha1", "1e-300", "--alpha2", "0"]);
+    let report = text(&out.stdout);
+    assert!(report.contains("servos    alpha1 = 1e-300 deg, alpha2 = 0 deg"), "{report}");
+    assert_short("fk --alpha1 1e-300", &report);
+}
+
+#[test]
 fn torque_margins_and_bad_limits_are_short() {
     let gait = "data/gait/angles_moments_falisse2019_subject1_gait15.csv";
     let base = ["torque", "--design", "paper-3", "--gait", gait, "--joint-limit", "40"];

@@ -1,6 +1,7 @@
 //! `linkage fk`: foot angles from servo angles, by any of the forward-kinematics solvers.
 
 use anyhow::Context;
+use linkage_core::error::Num;
 use linkage_core::fk::{Exact, FitSettings, FkSolver, LevenbergMarquardt, Newton, PolyNewton, PolynomialFit};
 use linkage_core::{FootAngles, ServoAngles};
 
@@ -110,14 +111,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         for (m, on) in modes.as_slice().iter().zip(modes.on_branch()) {
             let (a, b) = m.to_degrees();
             let sign = |b: bool| if b { '+' } else { '-' };
-            text +=
-                &format!("\n          {n1} = {a:12.6} deg, {n2} = {b:12.6} deg  chains {}{}", sign(on[0]), sign(on[1]));
+            text += &format!(
+                "\n          {n1} = {:12.6} deg, {n2} = {:12.6} deg  chains {}{}",
+                Num(a),
+                Num(b),
+                sign(on[0]),
+                sign(on[1])
+            );
         }
         text
     };
     let sol = solver.solve(alpha, start).with_context(|| {
         let mut context =
-            format!("{} at alpha1 = {} deg, alpha2 = {} deg", args.method.name(), args.alpha1, args.alpha2);
+            format!("{} at alpha1 = {} deg, alpha2 = {} deg", args.method.name(), Num(args.alpha1), Num(args.alpha2));
         if let Some(m) = modes.as_ref().filter(|m| !m.is_empty()) {
             context = format!("{}\n          {context}", describe_modes(m));
         }
@@ -157,9 +163,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         println!("{out}");
     } else {
-        println!("servos    alpha1 = {} deg, alpha2 = {} deg", args.alpha1, args.alpha2);
+        println!("servos    alpha1 = {} deg, alpha2 = {} deg", Num(args.alpha1), Num(args.alpha2));
         println!("method    {}", args.method.name());
-        println!("pose      {n1} = {p1:.9} deg, {n2} = {p2:.9} deg");
+        println!("pose      {n1} = {:.9} deg, {n2} = {:.9} deg", Num(p1), Num(p2));
         if iterative {
             println!("iters     {}", sol.iterations);
         }
@@ -169,8 +175,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             println!(
                 "fit       degree {}, test-grid error max {:.4} deg, RMS {:.4} deg",
                 fit.degree(),
-                e.max_deg,
-                e.rms_deg
+                Num(e.max_deg),
+                Num(e.rms_deg)
             );
         }
         if let Some(modes) = &modes {
