@@ -115,7 +115,7 @@ def test_pair_functions_check_both_inputs():
     d = lr.Design.preset("paper-2")
     with pytest.raises(ValueError, match="same number of rows"):
         lr.closure_residuals(d, np.zeros((3, 2)), np.zeros((2, 2)))
-    # A NaN in either input makes that row NaN (test_issue_items.py), not an exception.
+    # A NaN in either input makes that row NaN (test_non_finite_rows.py), not an exception.
     jx, jq = lr.closure_jacobians(d, np.zeros((2, 2)), np.array([[0.0, 0.0], [0.0, np.nan]]))
     assert np.isfinite(jx[0]).all() and np.isnan(jx[1]).all() and np.isnan(jq[1]).all()
 

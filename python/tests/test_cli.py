@@ -49,3 +49,14 @@ def test_errors(args, code, text):
     r = run(*args)
     assert r.returncode == code
     assert text in r.stderr
+
+
+def test_the_linkage_cli_fixture_is_the_binary_of_this_tree(linkage_cli):
+    """The CLI the tests compare with is built from these sources (cargo's own path), not skipped when
+    missing: it runs and knows the subcommands of src/commands."""
+    from conftest import build_linkage_cli
+
+    assert build_linkage_cli() == linkage_cli or "LINKAGE_BIN" in __import__("os").environ
+    r = subprocess.run([linkage_cli, "--help"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert all(c in r.stdout for c in ("workspace", "torque", "gait", "optimize", "export"))

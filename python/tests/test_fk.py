@@ -129,7 +129,7 @@ def test_fk_options_and_errors():
     d = lr.Design.preset("paper-2")
     alpha = lr.ik(d, np.radians([[5.0, -10.0], [12.0, 8.0]]))[0]
     phi, ok, it, res = lr.fk(d, alpha, full_output=True)
-    # The residual is measured at the pose returned (test_issue_items.py checks it against closure_residuals).
+    # The residual is measured at the pose returned (test_fk_residual_is_that_of_the_returned_pose checks it against closure_residuals).
     assert it.dtype == np.int64 and (it >= 1).all() and (res < 1e-4).all()
     warm, ok_w, it_w, _ = lr.fk(d, alpha, start=lr.fk(d, alpha)[0], full_output=True)
     assert ok_w.all() and (it_w <= it).all()
@@ -152,3 +152,21 @@ def test_fk_options_and_errors():
     phi, ok = lr.fk(d, np.array([[1.5, 1.5]]), "exact")
     assert not ok[0]
     assert lr.fk_modes(d, np.array([[1.5, 1.5]]))[1][0] == 0
+
+
+@pytest.mark.parametrize("method", ["newton", "lm", "poly", "poly-newton", "exact"])
+def test_fk_residual_is_that_of_the_returned_pose(method):
+    d = lr.Design(60, 3, 62)
+    phi_in = np.radians([[10.0, -5.0], [5.0, -10.0], [-12.0, 8.0], [0.0, 0.0], [3.0, 14.0]])
+    alpha, _ = lr.ik(d, phi_in)
+    phi, ok, it, res = lr.fk(d, alpha, method, full_output=True)
+    assert ok.all()
+    eq = lr.closure_residuals(d, phi, alpha)
+    # eq1 is the chain of alpha2 (chain 2), eq2 that of alpha1: rod-length errors |eq_k| / (2 l_k), mm.
+    l1, l2 = d.linkage.chain1.l, d.linkage.chain2.l
+    measured = np.maximum(np.abs(eq[:, 0]) / (2 * l2), np.abs(eq[:, 1]) / (2 * l1))
+    np.testing.assert_allclose(res, measured, rtol=1e-12, atol=0)
+    if method == "newton":
+        # Newton at the pose (10, -5) deg: the residual of the returned pose (about 1e-12 mm here), not the
+        # pre-step one the solver reports (6.29e-7 mm in the issue).
+        assert res[0] < 1e-10

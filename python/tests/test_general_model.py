@@ -5,8 +5,8 @@ axes with cranks off their axis' foot point, rods not at their neutral length, s
 housings tilted from the neutral rods, per-joint limits (some "none"), lopsided grids, mm and m. Each
 design assembles at the neutral pose with margin and has W >= 0.05 by the reference.
 
-The tests print their largest differences (run pytest with -s, or -rP, to see them); test_zz_summary
-prints the largest over all designs.
+The tests print their largest differences (run pytest with -s, or -rP, to see them); after the last, the
+module's `print_summary` fixture prints the largest over all designs.
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ FD_TOL = 1e-5  # J_fw against central differences (h = 1e-6 rad) of the referenc
 BORDER_DISC = 1e-9  # poses with |D| / (e1^2 + e2^2) below this may be real or not by rounding
 BORDER_ANGLE = 1e-9  # poses with a joint angle this close to its bound may be valid or not by rounding
 
-# Largest differences over all tests, printed by test_zz_summary.
+# Largest differences over all tests, printed by the print_summary fixture.
 SUMMARY: dict[str, float] = {}
 
 
@@ -252,8 +252,7 @@ def test_ik_matches_reference(i):
     # The neutral pose's firmware angles.
     neutral = np.array([model.to_firmware(np.array([c.a0 for c in model.chains]))])
     assert np.abs(alpha[0] - neutral[0]).max() <= IK_TOL
-    if hasattr(link, "neutral_servo_angles"):
-        np.testing.assert_allclose(np.asarray(link.neutral_servo_angles, dtype=float), neutral[0], rtol=0, atol=IK_TOL)
+    np.testing.assert_allclose(np.asarray(link.neutral_servo_angles, dtype=float), neutral[0], rtol=0, atol=IK_TOL)
 
 
 @pytest.mark.parametrize("i", DESIGNS)
@@ -348,8 +347,7 @@ def compare_workspace(ws, ref, label):
     n1, n2 = ref["real"].shape
     assert ws.n_total == ref["n_total"] == n1 * n2
     for name in ("phi1", "phi2"):
-        if hasattr(ws, name) and getattr(ws, name) is not None:
-            np.testing.assert_allclose(getattr(ws, name), ref[name], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(getattr(ws, name), ref[name], rtol=0, atol=1e-12)
     border = ref["borderline"]
     n_border = int(border.sum())
     real, valid = np.asarray(ws.real), np.asarray(ws.valid)
@@ -461,8 +459,6 @@ def test_to_dict_and_pickle_round_trip(i):
 def test_chain_constructor_matches_reference(i):
     """Designs the Chain constructor can express (the paper's joint, sign 1, zero 0, default housings and one
     limit), general otherwise: tilted servo axes, cranks off the axis' foot point, rods off their neutral length."""
-    if not hasattr(lr, "Chain"):
-        pytest.skip("no linkage_rs.Chain")
     d = plain_design(i)
     model = GeneralModel.from_dict(d)
     chains = [lr.Chain(ch.s, ch.n, ch.r, ch.p, ch.l) for ch in model.chains]
@@ -484,11 +480,10 @@ def test_chain_constructor_matches_reference(i):
     ang = lr.joint_angles(link, q)
     ang_err = np.abs(ang[both] - an["joint_angles"][both])
     assert (ang_err <= angle_tolerance(an["joint_angles"][both])).all()
-    if hasattr(lr, "closure_jacobians"):
-        a_model = np.where(both[:, None], ref_alpha, 0.0)
-        jx, jq = lr.closure_jacobians(link, q[both], a_model[both])
-        np.testing.assert_allclose(jx, an["jx"][both], rtol=1e-9, atol=1e-9 * np.abs(an["jx"]).max())
-        np.testing.assert_allclose(jq, an["jq"][both], rtol=1e-9, atol=1e-9 * np.abs(an["jq"]).max())
+    a_model = np.where(both[:, None], ref_alpha, 0.0)
+    jx, jq = lr.closure_jacobians(link, q[both], a_model[both])
+    np.testing.assert_allclose(jx, an["jx"][both], rtol=1e-9, atol=1e-9 * np.abs(an["jx"]).max())
+    np.testing.assert_allclose(jq, an["jq"][both], rtol=1e-9, atol=1e-9 * np.abs(an["jq"]).max())
     print(f"plain design {i}: ik {ik_err:.2e} rad, J rel {j_rel.max():.2e}, joint angles {ang_err.max():.2e} rad")
     note("Chain constructor: ik |d alpha| (rad)", ik_err)
     note("Chain constructor: J rel diff", j_rel.max())
@@ -623,16 +618,25 @@ def test_reference_grid_axis_includes_both_ends():
     assert abs(ax[-1] - math.radians(20.0)) <= 1e-15
 
 
-def test_reference_joint_limit_tolerance():
-    assert JOINT_LIMIT_TOLERANCE == 1e-9
-    if hasattr(lr, "JOINT_LIMIT_TOLERANCE"):
-        assert lr.JOINT_LIMIT_TOLERANCE == JOINT_LIMIT_TOLERANCE
+def test_poses_within_the_joint_limit_tolerance_count_as_valid():
+    """The module and the reference take the same tolerance, and the module applies it: a pose whose largest
+    joint angle is half the tolerance beyond the limit is valid, one twice the tolerance beyond is not."""
+    assert lr.JOINT_LIMIT_TOLERANCE == JOINT_LIMIT_TOLERANCE == 1e-9
+    d = lr.Design.preset("paper-2")
+    q = np.radians([[a, b] for a in (5.0, 6.0) for b in (5.0, 6.0)])
+    worst = lr.joint_angles(d, q).max()
+    grid = dict(q1_deg=(5.0, 6.0), q2_deg=(5.0, 6.0), step_deg=1.0, maps=False)
+    for beyond, n_valid in ((0.5, 4), (2.0, 3)):
+        limit = math.degrees(worst - beyond * lr.JOINT_LIMIT_TOLERANCE)
+        ws = lr.evaluate_workspace(d, joint_limit_deg=limit, **grid)
+        assert (ws.n_total, ws.n_valid) == (4, n_valid), (beyond, ws.n_valid)
 
 
-def test_zz_summary():
-    """Prints the largest differences of the tests above (those that ran in this session)."""
-    if not SUMMARY:
-        pytest.skip("no comparison ran")
-    print("\nlargest differences, module vs reference, over all designs:")
-    for key, value in SUMMARY.items():
-        print(f"  {key}: {value:.3e}")
+@pytest.fixture(scope="module", autouse=True)
+def print_summary():
+    """After the module's tests: the largest differences of those that ran (pytest -s to see them)."""
+    yield
+    if SUMMARY:
+        print("\nlargest differences, module vs reference, over all designs:")
+        for key, value in SUMMARY.items():
+            print(f"  {key}: {value:.3e}")

@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 
 import linkage_rs as lr
-from test_issue_items import cli_binary
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 DATA = ROOT / "tests" / "data" / "mjcf"
@@ -154,7 +153,7 @@ def test_an_export_imported_closes_its_loops_in_mujoco(design):
     assert len(errors) >= 5 and max(errors) <= TOL_M, errors
 
 
-def test_the_text_and_the_path_give_the_same_linkage_and_the_cli_agrees(tmp_path):
+def test_the_text_and_the_path_give_the_same_linkage_and_the_cli_agrees(tmp_path, linkage_cli):
     path = DATA / "right_ankle.xml"
     a = lr.Linkage.from_mjcf(path, joints=ANKLE)
     b = lr.Linkage.from_mjcf(path.read_text(), joints=list(ANKLE))
@@ -162,8 +161,7 @@ def test_the_text_and_the_path_give_the_same_linkage_and_the_cli_agrees(tmp_path
     assert a.to_dict() == b.to_dict() == c.to_dict()
     assert [c["servo_name"] for c in a.to_dict()["chain"]] == ["servo_upper", "servo_lower"]
     out = tmp_path / "ankle.toml"
-    cli = cli_binary()
-    run = subprocess.run([cli, "import", "mjcf", path, "--joints", ",".join(ANKLE), "--out", out], capture_output=True)
+    run = subprocess.run([linkage_cli, "import", "mjcf", path, "--joints", ",".join(ANKLE), "--out", out], capture_output=True)
     assert run.returncode == 0, run.stderr
     assert lr.Linkage.from_file(out).to_dict() == a.to_dict()
 

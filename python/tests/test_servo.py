@@ -41,16 +41,13 @@ def test_torques_are_the_jacobian_transpose_times_the_scaled_moments():
     np.testing.assert_allclose(slow["speed"], 0.5 * r["speed"], rtol=1e-12)
 
 
-def test_limits_and_the_cli_agree():
+def test_limits_and_the_cli_agree(linkage_cli):
     d = lr.Design.preset("paper-3")
     t, q, m = gait()
     r = lr.servo_loads(d, t, q, m, mass=30.0, joint_limit_deg=40, servo_torque=10.0, servo_speed_deg_s=400.0)
     assert [s["within"] for s in r["servos"]] == [False, False]
-    exe = ROOT / "target/release/linkage"
-    if not exe.exists():
-        pytest.skip("the CLI is not built")
     out = subprocess.run(
-        [str(exe), "torque", "--design", "paper-3", "--gait", str(GAIT), "--mass", "30", "--joint-limit", "40",
+        [linkage_cli, "torque", "--design", "paper-3", "--gait", str(GAIT), "--mass", "30", "--joint-limit", "40",
          "--servo-torque", "10", "--servo-speed", "400", "--json"],
         capture_output=True, text=True,
     )
@@ -92,7 +89,7 @@ def test_bad_inputs():
         lr.servo_loads(d, t, bad, m)
 
 
-def test_read_gait_maps_by_the_designs_anatomy_and_servo_loads_match_the_cli():
+def test_read_gait_maps_by_the_designs_anatomy_and_servo_loads_match_the_cli(linkage_cli):
     """The humanoid example declares a right ankle with x forward, y left, z up: +pitch is plantarflexion, so
     pitch reads the dorsiflexion column negated and roll the inversion column; the servo loads of the gait
     read that way are the CLI's."""
@@ -104,16 +101,15 @@ def test_read_gait_maps_by_the_designs_anatomy_and_servo_loads_match_the_cli():
     np.testing.assert_allclose(g["q"][:, 0], -np.radians(data["ankle_dorsiflexion_r_deg"]), rtol=1e-15)
     np.testing.assert_allclose(g["moments"][:, 1], data["subtalar_inversion_r_moment_nm"], rtol=0)
     r = lr.servo_loads(h, g["time"], g["q"], g["moments"], mass=40.0)
-    exe = ROOT / "target/release/linkage"
-    if exe.exists():
-        cli = subprocess.run(
-            [str(exe), "torque", "--linkage", str(ROOT / "designs/humanoid-example.toml"), "--gait", str(GAIT),
-             "--mass", "40", "--json"],
-            capture_output=True, text=True,
-        )
-        c = json.loads(cli.stdout)
-        for k in range(2):
-            assert r["servos"][k]["peak_torque"] == pytest.approx(c["servos"][k]["peak_torque_nm"], rel=1e-12)
+    cli = subprocess.run(
+        [linkage_cli, "torque", "--linkage", str(ROOT / "designs/humanoid-example.toml"), "--gait", str(GAIT),
+         "--mass", "40", "--json"],
+        capture_output=True, text=True,
+    )
+    assert cli.returncode == 0, cli.stderr
+    c = json.loads(cli.stdout)
+    for k in range(2):
+        assert r["servos"][k]["peak_torque"] == pytest.approx(c["servos"][k]["peak_torque_nm"], rel=1e-12)
     # A design without [anatomy] reads the defaults and says so; columns given override, and say so.
     d = lr.Design.preset("paper-3")
     g = lr.read_gait(d, GAIT)

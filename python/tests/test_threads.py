@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -101,3 +103,35 @@ def test_a_process_made_by_fork_after_parallel_calls_does_not_hang(threads, rest
         pytest.fail("the forked child hung in a parallel call")
     assert child.exitcode == 0
     assert queue.get(timeout=10) is True
+
+
+# The pool: capped at the cores, small batches on the calling thread.
+
+
+def test_rayon_num_threads_is_capped_at_the_cores():
+    code = "import linkage_rs as lr, os; print(lr.get_num_threads(), len(os.sched_getaffinity(0)))"
+    for env in ("256", "1", "junk"):
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
+                           env={**os.environ, "RAYON_NUM_THREADS": env})
+        assert r.returncode == 0, r.stderr
+        threads, cores = map(int, r.stdout.split())
+        assert threads == (1 if env == "1" else cores), (env, threads, cores)
+    # An explicit request is honoured.
+    r = subprocess.run([sys.executable, "-c", "import linkage_rs as lr; lr.set_num_threads(3); print(lr.get_num_threads())"],
+                       capture_output=True, text=True, timeout=60, env={**os.environ, "RAYON_NUM_THREADS": "256"})
+    assert r.stdout.split() == ["3"], r.stderr
+
+
+def test_small_batches_use_no_helper_thread():
+    import time
+
+    d = lr.Design(60, 3, 62)
+    phi = np.random.default_rng(1).uniform(-0.3, 0.3, size=(8192, 2))
+    lr.ik(d, phi)
+    c0, t0 = time.process_time(), time.thread_time()
+    for _ in range(300):
+        lr.ik(d, phi)
+        lr.jacobian(d, phi[:4000])
+        lr.closure_residuals(d, phi, phi)
+    helper = (time.process_time() - c0) - (time.thread_time() - t0)
+    assert helper < 0.05, helper  # before: the pool's threads took about as much CPU as the calls

@@ -82,7 +82,8 @@ fn records(text: &str) -> impl Iterator<Item = std::result::Result<(usize, csv::
         line
     };
     reader.into_records().filter_map(move |r| match r {
-        Ok(rec) if rec.iter().all(str::is_empty) => None,
+        // A line of blanks (one empty field); a line of empty cells (",,") is a row, and an error.
+        Ok(rec) if rec.len() == 1 && rec[0].is_empty() => None,
         Ok(rec) => Some(Ok((line_of(rec.position()), rec))),
         Err(e) => Some(Err((line_of(e.position()), e.to_string()))),
     })
@@ -311,6 +312,8 @@ mod tests {
         assert_eq!(e.to_string(), "f: line 5, column b: not a finite number: \"x\"");
         let e = Trajectory::parse("p,a,b\n0,1,2,\"3, 4\"\n", "f", "a", "b").unwrap_err();
         assert_eq!(e.to_string(), "f: line 2, column -: 4 cells, but the header has 3 columns");
+        let e = Trajectory::parse("p,a,b\n0,1,2\n , ,\n", "f", "a", "b").unwrap_err();
+        assert_eq!(e.to_string(), "f: line 3, column p: not a finite number: \"\"");
         let e = Trajectory::parse("p,a,b\r\n\r\n0,1,x\r\n", "f", "a", "b").unwrap_err();
         assert!(matches!(&e, LinkageError::Trajectory { line: 3, .. }), "{e}");
         let e = Trajectory::parse("  \n\n p , a , b \n", "f", "a", "b").unwrap_err();
