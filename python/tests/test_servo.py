@@ -121,3 +121,17 @@ def test_read_gait_maps_by_the_designs_anatomy_and_servo_loads_match_the_cli(lin
         lr.read_gait(h, GAIT, joint="hip")
     with pytest.raises(ValueError, match="knee"):
         lr.read_gait(h, GAIT, joint="knee")
+
+
+def test_rms_of_huge_moments_is_finite_and_overflowing_moments_are_refused():
+    """Moments of 1e200 N m: the RMS torque is 1e200 times that of the unscaled moments (a sum of squares
+    would overflow to inf); moments whose torques overflow are a LinkageError naming them."""
+    d = lr.Design.preset("paper-3")
+    t, q, m = gait()
+    plain = lr.servo_loads(d, t, q, m, joint_limit_deg=40)
+    huge = lr.servo_loads(d, t, q, m * 1e200, joint_limit_deg=40)
+    for k in range(2):
+        rms = huge["servos"][k]["rms_torque"]
+        assert np.isfinite(rms) and rms / 1e200 == pytest.approx(plain["servos"][k]["rms_torque"], rel=1e-12)
+    with pytest.raises(lr.LinkageError, match=r"largest joint moment .* is too large"):
+        lr.servo_loads(d, t, q, m * 1e300, mass=1e8, joint_limit_deg=40)
