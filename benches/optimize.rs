@@ -24,11 +24,11 @@ fn optimize(c: &mut Criterion) {
     let ms = MultiStart::new();
     for (name, w_min) in [("w_min_0_25", 0.25), ("w_min_0_30", 0.30)] {
         let p = DesignProblem::paper(w_min).unwrap();
-        g.bench_function(name, |b| b.iter(|| ms.optimize(black_box(&p)).unwrap()));
+        g.bench_function(name, |b| b.iter(|| ms.optimize(black_box(&p), &()).unwrap()));
     }
     let traj = Trajectory::from_path_for(ANKLE, JointKind::Ankle).unwrap();
     let pc = DesignProblem::paper(0.25).unwrap().with_cover(traj.phi).unwrap();
-    g.bench_function("w_min_0_25_cover_ankle", |b| b.iter(|| ms.optimize(black_box(&pc)).unwrap()));
+    g.bench_function("w_min_0_25_cover_ankle", |b| b.iter(|| ms.optimize(black_box(&pc), &()).unwrap()));
     g.finish();
 }
 
@@ -42,11 +42,11 @@ fn sweeps(c: &mut Criterion) {
     let problem = DesignProblem::paper(0.25).unwrap();
     let w_mins: Vec<f64> = (0..=20).map(|i| 0.20 + 0.01 * i as f64).collect();
     let ms = MultiStart::new().with_starts(MultiStart::SWEEP_STARTS).unwrap();
-    g.bench_function("pareto_0_20_0_40", |b| b.iter(|| pareto_front(&problem, black_box(&w_mins), &ms, &|_, _| {})));
+    g.bench_function("pareto_0_20_0_40", |b| b.iter(|| pareto_front(&problem, black_box(&w_mins), &ms, &()).unwrap()));
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let file = DesignFile::from_path(&root.join("designs/humanoid-optimize.toml")).unwrap();
     let general = GeneralProblem::from_file(&file, &root.join("designs")).unwrap();
-    g.bench_function("general_humanoid_de", |b| b.iter(|| general.solve(|_, _, _| false).unwrap()));
+    g.bench_function("general_humanoid_de", |b| b.iter(|| general.solve(&()).unwrap()));
     g.finish();
 }
 

@@ -6,6 +6,8 @@
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicI32, Ordering};
 
+use linkage_core::{Control, Progress};
+
 /// Exit code of a command cut short by Ctrl-C after printing its partial result (128 + SIGINT), so a script
 /// can tell a partial result from a complete one.
 pub const EXIT_INTERRUPTED: u8 = 130;
@@ -23,21 +25,21 @@ extern "C" fn on_stop_signal(signal: libc::c_int) {
     let _ = STOP_SIGNAL.compare_exchange(0, signal, Ordering::SeqCst, Ordering::SeqCst);
 }
 
-/// Whether a stop signal came since the guard was installed (the optimisers' interrupt hook).
-pub fn interrupted() -> bool {
+/// Whether a stop signal came since the guard was installed.
+fn interrupted() -> bool {
     STOP_SIGNAL.load(Ordering::SeqCst) != 0
 }
 
 /// The stop signals record themselves for [`interrupted`] instead of ending the process, for as long as the
 /// guard lives.
-pub struct StopGuard {
+struct StopGuard {
     #[cfg(unix)]
     previous: [libc::sighandler_t; 3],
 }
 
 impl StopGuard {
     /// Clears the record and installs the handler.
-    pub fn install() -> Self {
+    fn install() -> Self {
         STOP_SIGNAL.store(0, Ordering::SeqCst);
         #[cfg(unix)]
         {
@@ -63,8 +65,43 @@ impl Drop for StopGuard {
     }
 }
 
+/// The CLI's one [`Control`] of a long call: the stop signals (a [`StopGuard`] for as long as it lives) and a
+/// progress bar, drawn on stderr when it is a terminal and `json` is false.
+pub struct Signals {
+    bar: indicatif::ProgressBar,
+    _guard: StopGuard,
+}
+
+impl Signals {
+    /// Installs the stop-signal handler and makes the bar (`what` its prefix).
+    pub fn install(json: bool, what: &str) -> Self {
+        Self { _guard: StopGuard::install(), bar: progress_bar(1, json, what) }
+    }
+
+    /// Clears the bar (before the result is printed). The signals stay recorded until the value is dropped.
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+impl Control for Signals {
+    fn should_stop(&self) -> bool {
+        interrupted()
+    }
+
+    fn progress(&self, p: Progress) {
+        self.bar.set_length(p.total as u64);
+        self.bar.set_position(p.done as u64);
+        match p.best {
+            Some(best) if best < linkage_opt::general::INFEASIBLE => self.bar.set_message(format!("best {best:.5}")),
+            Some(_) => self.bar.set_message("no feasible design yet"),
+            None => {}
+        }
+    }
+}
+
 /// The progress bar of a run: drawn on stderr when it is a terminal and `json` is false, hidden otherwise.
-pub fn progress_bar(total: u64, json: bool, what: &str) -> indicatif::ProgressBar {
+fn progress_bar(total: u64, json: bool, what: &str) -> indicatif::ProgressBar {
     if json || !std::io::stderr().is_terminal() {
         return indicatif::ProgressBar::hidden();
     }

@@ -116,12 +116,10 @@ impl PyDesignProblem {
     /// `active_bounds`, `evaluations`, `iterations`, `method`, `interrupted` and `design` (the optimum's design
     /// file as a dict). Ctrl-C stops the run after the current generation and returns the best design so far.
     fn solve<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        use std::sync::atomic::Ordering;
         // The run goes on the module's pool; Ctrl-C stops it after its current generation, and the best design
         // so far is the answer (the signal is not raised again).
-        let (result, _signal) = crate::threads::interruptible(py, |stop| {
-            crate::threads::install(|| self.inner.solve(|_, _, _| stop.load(Ordering::SeqCst)))
-        });
+        let (result, _signal) =
+            crate::threads::interruptible(py, |stop| crate::threads::install(|| self.inner.solve(stop)));
         let result = result.map_err(opt_err)?;
         to_py_obj(py, &result)
     }

@@ -1,12 +1,10 @@
 //! Optimal design from Python (linkage-opt): `optimize` and `pareto`, mirroring `linkage optimize` and
 //! `linkage pareto`, with result objects that convert to plain dicts.
 
-use std::sync::atomic::Ordering;
-
 use linkage_core::{FootAngles, PaperDesign, WorkspaceSettings};
 use linkage_opt::design::{
-    pareto_front_until, DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, ParetoFront, ParetoPoint,
-    StartReport, DEFAULT_BOUNDS_A, DEFAULT_BOUNDS_C, DEFAULT_BOUNDS_L2,
+    pareto_front, DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, ParetoFront, ParetoPoint, StartReport,
+    DEFAULT_BOUNDS_A, DEFAULT_BOUNDS_C, DEFAULT_BOUNDS_L2,
 };
 use linkage_opt::{OptError, StopReason};
 use numpy::PyArrayDyn;
@@ -370,9 +368,8 @@ pub fn optimize(
     )?;
     let problem = problem.with_w_min(w_min).map_err(opt_err)?;
     // Ctrl-C stops the run within an evaluation and raises KeyboardInterrupt.
-    let (inner, signal) = crate::threads::interruptible(py, |stop| {
-        crate::threads::install(|| options.optimize_until(&problem, &|_| {}, &|| stop.load(Ordering::Relaxed)))
-    });
+    let (inner, signal) =
+        crate::threads::interruptible(py, |stop| crate::threads::install(|| options.optimize(&problem, stop)));
     if let Some(e) = signal {
         return Err(e);
     }
@@ -421,9 +418,7 @@ pub fn pareto(
     )?;
     // Ctrl-C stops the sweep within an evaluation and raises KeyboardInterrupt.
     let (front, signal) = crate::threads::interruptible(py, |stop| {
-        crate::threads::install(|| {
-            pareto_front_until(&problem, &w_mins, &options, &|_, _| {}, &|| stop.load(Ordering::Relaxed))
-        })
+        crate::threads::install(|| pareto_front(&problem, &w_mins, &options, stop))
     });
     if let Some(e) = signal {
         return Err(e);

@@ -115,7 +115,8 @@ pub const INTERRUPTIBLE_POSES: usize = 1 << 20;
 
 /// Run `f` on a scoped thread without the GIL while this thread checks for Ctrl-C every 50 ms (Python
 /// delivers signals to the main thread only). On a signal `stop` is set, `f` is expected to return soon, and
-/// the signal's exception comes back beside `f`'s result for the caller to raise or swallow.
+/// the signal's exception comes back beside `f`'s result for the caller to raise or swallow. `stop` is the
+/// module's one `linkage_core::Control` (an `AtomicBool` is one): every long call takes it as is.
 pub fn interruptible<R: Send>(
     py: Python<'_>,
     f: impl FnOnce(&std::sync::atomic::AtomicBool) -> R + Send,

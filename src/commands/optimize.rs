@@ -8,7 +8,7 @@ use linkage_opt::design::{DesignEvaluation, DesignOptimum, DesignProblem, MultiS
 
 use crate::args::{at_most_max, finite, non_negative_length, positive_length, positive_mm, GridArgs};
 use crate::commands::gait::ColumnArgs;
-use crate::interrupt::{interrupted, progress_bar, StopGuard};
+use crate::interrupt::Signals;
 
 /// `LO:HI` in mm, both finite, `LO < HI` and `HI` at most `MAX_LENGTH_MM`; `lo_may_be_zero` says whether `LO`
 /// may be 0 (`C`) or must be a positive length (at least `MIN_LENGTH_MM`).
@@ -163,10 +163,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let setup = args.problem.setup(MultiStart::DEFAULT_STARTS)?;
     let problem = setup.problem.clone().with_w_min(args.w_min)?;
-    let _guard = StopGuard::install();
-    let bar = progress_bar(setup.options.start_points(&problem).len() as u64 + 1, args.json, "optimize");
-    let result = setup.options.optimize_until(&problem, &|p| bar.set_position(p.done as u64), &interrupted)?;
-    bar.finish_and_clear();
+    let signals = Signals::install(args.json, "optimize");
+    let result = setup.options.optimize(&problem, &signals)?;
+    signals.finish();
     if args.json {
         println!("{}", with_settings(&result, args.problem.settings_json(&setup, serde_json::json!(args.w_min)))?);
     } else {

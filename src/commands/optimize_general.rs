@@ -7,7 +7,7 @@ use linkage_core::DesignFile;
 use linkage_opt::general::{GeneralOptimum, GeneralProblem};
 
 use crate::args::BadArgument;
-use crate::interrupt::{interrupted, progress_bar, StopGuard};
+use crate::interrupt::Signals;
 
 pub fn run(path: &Path, out: Option<&Path>, json: bool) -> anyhow::Result<()> {
     let bad = |e: String| BadArgument(format!("--linkage {}: {e}", path.display()));
@@ -17,19 +17,9 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool) -> anyhow::Result<()> {
     for n in &problem.notices {
         eprintln!("note: {n}");
     }
-    let _guard = StopGuard::install();
-    let bar = progress_bar(1, json, "optimize");
-    let result = problem.solve(|done, total, best| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-        if best < linkage_opt::general::INFEASIBLE {
-            bar.set_message(format!("best {best:.5}"));
-        } else {
-            bar.set_message("no feasible design yet".to_string());
-        }
-        interrupted()
-    })?;
-    bar.finish_and_clear();
+    let signals = Signals::install(json, "optimize");
+    let result = problem.solve(&signals)?;
+    signals.finish();
     if let Some(out) = out {
         let text = crate::commands::design::design_file_text(&result.design, Some(out))?;
         crate::commands::design::write_whole(out, &text)?;

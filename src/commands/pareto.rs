@@ -1,10 +1,10 @@
 //! `linkage pareto`: the optimum cost `eta` for each `W_min` of a range, the workspace/transmission trade-off
 //! the paper describes in words (section 5).
 
-use linkage_opt::design::{pareto_front_until, MultiStart, ParetoPoint};
+use linkage_opt::design::{pareto_front, MultiStart, ParetoPoint};
 
 use crate::commands::optimize::{print_problem, ratio, with_settings, ProblemArgs};
-use crate::interrupt::{interrupted, progress_bar, StopGuard};
+use crate::interrupt::Signals;
 
 /// The values of `--w-min` (a newtype so that clap takes the whole range as one value).
 #[derive(Debug, Clone)]
@@ -58,16 +58,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let w_mins = &args.w_min.0;
     let setup = args.problem.setup(MultiStart::SWEEP_STARTS)?;
     let total = w_mins.len();
-    let _guard = StopGuard::install();
-    let bar = progress_bar(2 * total as u64, args.json, "pareto");
-    let front = pareto_front_until(
-        &setup.problem,
-        w_mins,
-        &setup.options,
-        &|done, _| bar.set_position(done as u64),
-        &interrupted,
-    )?;
-    bar.finish_and_clear();
+    let signals = Signals::install(args.json, "pareto");
+    let front = pareto_front(&setup.problem, w_mins, &setup.options, &signals)?;
+    signals.finish();
     let rows = &front.rows;
     if args.json {
         println!("{}", with_settings(&front, args.problem.settings_json(&setup, serde_json::json!(w_mins)))?);

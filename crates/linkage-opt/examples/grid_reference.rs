@@ -45,7 +45,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Some(_) => linkage_opt::design::Penalty::FeasibilityFirst,
             None => MultiStart::DEFAULT_PENALTY,
         };
-        let opt = MultiStart::new().with_penalty(penalty)?.optimize(&problem)?;
+        let opt = MultiStart::new().with_penalty(penalty)?.optimize(&problem, &())?;
         let t_opt = t.elapsed();
         let show = |name: &str, e: Option<linkage_opt::DesignEvaluation>| match e {
             Some(e) => println!(

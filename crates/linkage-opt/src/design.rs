@@ -26,7 +26,7 @@
 //! seeded Latin hypercube. Starts run in parallel (rayon), each on its own thread-independent state with its
 //! own seed; results are combined in start order with ties broken by start index, so the answer does not
 //! depend on thread timing. A final short polish run starts from the best design (except in a Pareto sweep's
-//! rows, see [`pareto_front_until`]).
+//! rows, see [`pareto_front`]).
 
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
@@ -35,7 +35,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use linkage_core::{
-    joint_limit_bound, FootAngles, Linkage, PaperDesign, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
+    joint_limit_bound, Control, FnControl, FootAngles, Linkage, PaperDesign, Progress, WorkspaceSettings,
+    MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
 };
 
 use crate::error::OptError;
@@ -63,7 +64,7 @@ const PAPER_START: [f64; 3] = [60.0, 0.0, 34.0];
 ///
 /// # fn main() -> Result<(), linkage_opt::OptError> {
 /// let problem = DesignProblem::paper(0.25)?;
-/// let result = MultiStart::new().with_starts(2)?.optimize(&problem)?;
+/// let result = MultiStart::new().with_starts(2)?.optimize(&problem, &())?;
 /// let best = result.best.expect("the paper's problem has feasible designs");
 /// assert!(best.w >= 0.25 && best.feasible);
 /// # Ok(())
@@ -499,7 +500,7 @@ pub struct DesignOptimum {
     pub evaluations: usize,
     /// One report per start, in start order (for a [`pareto_front`] row, then its warm start from below).
     pub starts: Vec<StartReport>,
-    /// The interrupt hook stopped the run: `best` / `closest` are the best seen until then.
+    /// The caller's [`Control`] stopped the run: `best` / `closest` are the best seen until then.
     pub interrupted: bool,
 }
 
@@ -522,15 +523,6 @@ impl DesignOptimum {
         };
         Ok(())
     }
-}
-
-/// Progress of a run, for a progress indicator.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Progress {
-    /// Starts finished so far.
-    pub done: usize,
-    /// Starts in all (the polish, when run, counts as one).
-    pub total: usize,
 }
 
 /// Multi-start Nelder-Mead on a [`DesignProblem`], configured builder style.
@@ -689,48 +681,33 @@ impl MultiStart {
         points
     }
 
-    /// Minimise `eta` under the problem's constraints.
+    /// Minimise `eta` under the problem's constraints. `control` is asked before every objective evaluation
+    /// (from any thread): once it says stop every start stops, the polish is skipped and the result is the best
+    /// seen so far, with [`DesignOptimum::interrupted`] set. It hears `Progress::steps(done, total)` after each
+    /// start (the polish, when run, counts as one), one report at a time, in order. `&()` runs to the end.
     ///
     /// # Errors
     /// [`OptError::Linkage`] if the workspace cannot be evaluated (e.g. settings the core rejects); the
     /// optimiser's own configuration errors.
-    pub fn optimize(&self, problem: &DesignProblem) -> Result<DesignOptimum, OptError> {
-        self.optimize_with_progress(problem, &|_| {})
-    }
-
-    /// As [`MultiStart::optimize`], calling `progress` after each start (from any thread).
-    ///
-    /// # Errors
-    /// As [`MultiStart::optimize`].
-    pub fn optimize_with_progress(
-        &self,
-        problem: &DesignProblem,
-        progress: &(dyn Fn(Progress) + Sync),
-    ) -> Result<DesignOptimum, OptError> {
-        self.optimize_until(problem, progress, &|| false)
-    }
-
-    /// As [`MultiStart::optimize_with_progress`], asking `interrupt` before every objective evaluation
-    /// (from any thread): once it returns `true` every start stops, the polish is skipped and the result is
-    /// the best seen so far, with [`DesignOptimum::interrupted`] set.
-    ///
-    /// # Errors
-    /// As [`MultiStart::optimize`].
-    pub fn optimize_until(
-        &self,
-        problem: &DesignProblem,
-        progress: &(dyn Fn(Progress) + Sync),
-        interrupt: &(dyn Fn() -> bool + Sync),
-    ) -> Result<DesignOptimum, OptError> {
+    pub fn optimize(&self, problem: &DesignProblem, control: &dyn Control) -> Result<DesignOptimum, OptError> {
+        if control.should_stop() {
+            // Stopped before it began (a sweep's later rows after Ctrl-C): no evaluation at all.
+            return Ok(DesignOptimum {
+                best: None,
+                closest: None,
+                evaluations: 0,
+                starts: Vec::new(),
+                interrupted: true,
+            });
+        }
         // Fail on settings the core rejects before spending any start on them.
         problem.evaluate(problem.bounds[0].1, problem.bounds[1].0, problem.bounds[2].0)?;
         let starts = self.start_points(problem);
         let total = starts.len() + usize::from(self.polish);
-        let done = std::sync::atomic::AtomicUsize::new(0);
+        let done = std::sync::Mutex::new(0);
         let run = |(index, start): (usize, &[f64; 3])| {
-            let out = self.run_start(problem, *start, self.initial_step, self.seed_of(index), interrupt);
-            let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress(Progress { done: d, total });
+            let out = self.run_start(problem, *start, self.initial_step, self.seed_of(index), control);
+            report_step(&done, total, control);
             out
         };
         let runs: Vec<Result<StartRun, OptError>> = if self.parallel {
@@ -739,14 +716,14 @@ impl MultiStart {
             starts.iter().enumerate().map(run).collect()
         };
         let mut runs = runs.into_iter().collect::<Result<Vec<_>, _>>()?;
-        if self.polish && !interrupt() {
+        if self.polish && !control.should_stop() {
             // Polish: a small simplex around the best point found, to settle on the boundary it leans on.
             let lead = runs.iter().min_by(|a, b| a.tracker.rank_cmp(&b.tracker)).expect("at least one start");
             let centre = lead.tracker.best_point().unwrap_or(lead.report.end);
             let seed = self.seed_of(starts.len());
-            runs.push(self.run_start(problem, centre, self.initial_step * POLISH_STEP, seed, interrupt)?);
+            runs.push(self.run_start(problem, centre, self.initial_step * POLISH_STEP, seed, control)?);
         }
-        progress(Progress { done: total, total });
+        control.progress(Progress::steps(total, total));
         let mut tracker = Tracker::default();
         for r in &runs {
             tracker.merge(&r.tracker);
@@ -779,7 +756,7 @@ impl MultiStart {
         start: [f64; 3],
         step: f64,
         seed: u64,
-        interrupt: &dyn Fn() -> bool,
+        control: &dyn Control,
     ) -> Result<StartRun, OptError> {
         let mut scorer = Scorer::new(problem);
         let mut tracker = Tracker::default();
@@ -789,7 +766,7 @@ impl MultiStart {
         let mut last_score = f64::INFINITY;
         let mut round = 0u64;
         let (end, score, stop) = loop {
-            if interrupt() {
+            if control.should_stop() {
                 break (centre, last_score, StopReason::Interrupted);
             }
             let budget = self.max_evaluations - evaluations;
@@ -800,7 +777,7 @@ impl MultiStart {
                 .with_max_evaluations(budget)?
                 .with_max_restarts(2)?
                 .with_seed(seed.wrapping_add(round));
-            let m = nm.minimize_until(
+            let m = nm.minimize(
                 |x| match scorer.evaluate(x, Measure::WhenViolated) {
                     Ok(e) => {
                         tracker.record(e);
@@ -813,11 +790,11 @@ impl MultiStart {
                     }
                 },
                 &centre,
-                interrupt,
+                control,
             );
             let m = match (m, first_error.take()) {
                 (Err(OptError::NoFiniteValue { .. }), Some(err)) => return Err(err),
-                (Err(OptError::NoFiniteValue { evaluations: n }), None) if interrupt() => {
+                (Err(OptError::NoFiniteValue { evaluations: n }), None) if control.should_stop() => {
                     evaluations += n;
                     break (centre, last_score, StopReason::Interrupted);
                 }
@@ -846,6 +823,14 @@ impl MultiStart {
         };
         Ok(StartRun { report, tracker })
     }
+}
+
+/// Counts one more finished step of `total` and reports it, under the lock, so that reports from parallel
+/// steps reach `control` one at a time and in order.
+fn report_step(done: &std::sync::Mutex<usize>, total: usize, control: &dyn Control) {
+    let mut d = done.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    *d += 1;
+    control.progress(Progress::steps(*d, total));
 }
 
 /// Initial simplex edge of a polish run, as a fraction of [`MultiStart`]'s initial step.
@@ -931,34 +916,17 @@ pub struct ParetoPoint {
     pub optimum: DesignOptimum,
 }
 
-/// A Pareto front, possibly cut short by an interrupt.
+/// A Pareto front, possibly cut short by the caller's [`Control`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ParetoFront {
     /// The rows, sorted by `W_min`; when interrupted, only the rows whose optimisation had finished.
     pub rows: Vec<ParetoPoint>,
-    /// The interrupt hook stopped the sweep.
+    /// The caller's [`Control`] stopped the sweep.
     pub interrupted: bool,
 }
 
 /// The trade-off between workspace and cost: the optimum `eta` for each `W_min` (any order; rows come back
-/// sorted by `W_min`), with the problem's other settings and constraints. `progress(done, total)` counts
-/// the row optimisations and then the warm starts (`total` is twice the rows).
-///
-/// See [`pareto_front_until`] for how the rows are found.
-///
-/// # Errors
-/// As [`DesignProblem::with_w_min`] for each value and [`MultiStart::optimize`].
-pub fn pareto_front(
-    problem: &DesignProblem,
-    w_mins: &[f64],
-    options: &MultiStart,
-    progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<Vec<ParetoPoint>, OptError> {
-    pareto_front_until(problem, w_mins, options, progress, &|| false).map(|f| f.rows)
-}
-
-/// As [`pareto_front`], asking `interrupt` before every objective evaluation; once it returns `true` the
-/// sweep stops and returns the rows finished so far, flagged.
+/// sorted by `W_min`), with the problem's other settings and constraints.
 ///
 /// The rows are independent multi-starts without the polish run, run in parallel (rayon, when `options` runs
 /// in parallel). Then each row but the lowest gets one more start, from the optimum of the row below (near the
@@ -968,24 +936,29 @@ pub fn pareto_front(
 /// those of all larger `W_min`: the front's `eta` is non-decreasing in `W_min` by construction. Every step
 /// depends only on the previous step's results, so the front does not depend on the number of threads.
 ///
+/// `control` is asked before every objective evaluation (inside a row, so a stop takes effect within one
+/// evaluation); once it says stop the sweep returns the rows finished so far, flagged. It hears
+/// `Progress::steps(done, 2 * rows)`: the row optimisations, then the warm starts.
+///
 /// # Errors
-/// As [`pareto_front`].
-pub fn pareto_front_until(
+/// As [`DesignProblem::with_w_min`] for each value and [`MultiStart::optimize`].
+pub fn pareto_front(
     problem: &DesignProblem,
     w_mins: &[f64],
     options: &MultiStart,
-    progress: &(dyn Fn(usize, usize) + Sync),
-    interrupt: &(dyn Fn() -> bool + Sync),
+    control: &dyn Control,
 ) -> Result<ParetoFront, OptError> {
     let mut w_sorted = w_mins.to_vec();
     w_sorted.sort_by(f64::total_cmp);
     let problems = w_sorted.iter().map(|&w| problem.clone().with_w_min(Some(w))).collect::<Result<Vec<_>, _>>()?;
     let n = problems.len();
     let options = &MultiStart { polish: false, ..options.clone() };
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let step = || progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1, 2 * n);
+    let done = std::sync::Mutex::new(0);
+    let step = || report_step(&done, 2 * n, control);
+    // The rows' own starts are not the sweep's steps: they hear only the stop.
+    let stop = FnControl::stop_when(|| control.should_stop());
     let optimise = |p: &DesignProblem| {
-        let o = options.optimize_until(p, &|_| {}, interrupt);
+        let o = options.optimize(p, &stop);
         step();
         o
     };
@@ -1000,7 +973,7 @@ pub fn pareto_front_until(
     if !interrupted {
         let polished: Vec<Result<DesignOptimum, OptError>> = {
             let polish = |i: usize| {
-                let o = warm_start_from_below(&problems[i], options, &optima, i, interrupt);
+                let o = warm_start_from_below(&problems[i], options, &optima, i, &stop);
                 step();
                 o
             };
@@ -1043,13 +1016,12 @@ fn warm_start_from_below(
     options: &MultiStart,
     optima: &[DesignOptimum],
     i: usize,
-    interrupt: &dyn Fn() -> bool,
+    control: &dyn Control,
 ) -> Result<DesignOptimum, OptError> {
     let mut out = optima[i].clone();
     let Some(from) = i.checked_sub(1).and_then(|j| optima[j].best.or(optima[j].closest)) else { return Ok(out) };
     let start = [from.design.a, from.design.c, from.design.l2];
-    let run =
-        options.run_start(problem, start, options.initial_step, options.seed_of(options.starts + 1), interrupt)?;
+    let run = options.run_start(problem, start, options.initial_step, options.seed_of(options.starts + 1), control)?;
     out.evaluations += run.report.evaluations;
     out.interrupted |= run.report.stop == StopReason::Interrupted;
     out.starts.push(run.report);
@@ -1119,7 +1091,7 @@ pub fn refine(
     step_fraction: f64,
 ) -> Result<Option<DesignEvaluation>, OptError> {
     let ms = MultiStart::new().with_max_evaluations(600)?;
-    let run = ms.run_start(problem, start, step_fraction, 0, &|| false)?;
+    let run = ms.run_start(problem, start, step_fraction, 0, &())?;
     run.tracker.best_feasible.map(|(_, e)| problem.evaluate(e.design.a, e.design.c, e.design.l2)).transpose()
 }
 

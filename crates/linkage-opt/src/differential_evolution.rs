@@ -15,6 +15,8 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use linkage_core::{Control, Progress};
+
 use crate::error::OptError;
 
 /// Why a run stopped.
@@ -24,7 +26,7 @@ pub enum DeStop {
     Converged,
     /// `max_generations` reached.
     MaxGenerations,
-    /// The caller asked to stop (its `stop` callback returned true).
+    /// The caller's [`Control`] said stop.
     Interrupted,
 }
 
@@ -117,24 +119,23 @@ impl DifferentialEvolution {
         Ok(self)
     }
 
-    /// Minimise `f`; `progress(generation, max_generations, best)` is called after each generation and stops
-    /// the run when it returns `true` (Ctrl-C), reporting the best point so far.
-    pub fn minimize<F, P>(&self, f: F, progress: P) -> Result<DeResult, OptError>
+    /// Minimise `f`. After each generation `control` hears `Progress::with_best(generation, max_generations,
+    /// best)` and is asked whether to stop; a stop ends the run with [`DeStop::Interrupted`] and the best point
+    /// so far (a generation is never cut short, so the run so far is the same as without the stop).
+    pub fn minimize<F>(&self, f: F, control: &dyn Control) -> Result<DeResult, OptError>
     where
         F: Fn(&[f64]) -> f64 + Sync,
-        P: FnMut(usize, usize, f64) -> bool,
     {
-        self.minimize_bounded(|x, _| f(x), progress)
+        self.minimize_bounded(|x, _| f(x), control)
     }
 
     /// As [`DifferentialEvolution::minimize`], for an objective that may stop early: `f(x, bound)` returns
     /// the value at `x` when it is at most `bound`, and otherwise any value above `bound`. A trial is only
     /// compared with its parent, so it is evaluated against the parent's value: the run is step for step that
     /// of `minimize` on the full objective, with less work wherever a trial loses.
-    pub fn minimize_bounded<F, P>(&self, f: F, mut progress: P) -> Result<DeResult, OptError>
+    pub fn minimize_bounded<F>(&self, f: F, control: &dyn Control) -> Result<DeResult, OptError>
     where
         F: Fn(&[f64], f64) -> f64 + Sync,
-        P: FnMut(usize, usize, f64) -> bool,
     {
         let n = self.bounds.len();
         let np = self.population;
@@ -245,7 +246,8 @@ impl DifferentialEvolution {
                 mu_cr = 0.9 * mu_cr + 0.1 * good_cr.iter().sum::<f64>() / good_cr.len() as f64;
             }
             let (lo, hi) = fit.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-            if progress(generations, self.max_generations, lo) {
+            control.progress(Progress::with_best(generations, self.max_generations, lo));
+            if control.should_stop() {
                 stop = DeStop::Interrupted;
                 break;
             }
@@ -275,14 +277,14 @@ mod tests {
     #[test]
     fn finds_global_minima() {
         let de = DifferentialEvolution::new(vec![(-5.12, 5.12); 8]).unwrap().with_max_generations(1500).unwrap();
-        let r = de.minimize(rastrigin, |_, _, _| false).unwrap();
+        let r = de.minimize(rastrigin, &()).unwrap();
         assert!(r.f < 1e-6, "{r:?}");
         let bounds: Vec<(f64, f64)> = (0..10).map(|i| (0.0, 10.0 * (i + 1) as f64)).collect();
         let quad = |x: &[f64]| {
             x.iter().enumerate().map(|(i, v)| 10f64.powi(i as i32 % 4) * (v - 3.0 * i as f64).powi(2)).sum::<f64>()
                 + x[0]
         };
-        let r = DifferentialEvolution::new(bounds).unwrap().minimize(quad, |_, _, _| false).unwrap();
+        let r = DifferentialEvolution::new(bounds).unwrap().minimize(quad, &()).unwrap();
         assert!(r.x[0] < 1e-6 && (r.x[5] - 15.0).abs() < 1e-3, "{:?}", r.x);
     }
 
@@ -293,23 +295,19 @@ mod tests {
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             pool.install(|| {
-                DifferentialEvolution::new(vec![(-5.12, 5.12); 6])
-                    .unwrap()
-                    .with_seed(7)
-                    .minimize(rastrigin, |_, _, _| false)
+                DifferentialEvolution::new(vec![(-5.12, 5.12); 6]).unwrap().with_seed(7).minimize(rastrigin, &())
             })
             .unwrap()
         };
         assert_eq!(run(1), run(3));
-        let mut calls = 0;
-        let r = DifferentialEvolution::new(vec![(-5.12, 5.12); 6])
-            .unwrap()
-            .minimize(rastrigin, |g, _, _| {
-                calls += 1;
-                g >= 3
-            })
-            .unwrap();
-        assert_eq!((r.stop, r.generations, calls), (DeStop::Interrupted, 3, 3));
+        let seen = std::sync::Mutex::new(Vec::new());
+        let control = linkage_core::FnControl::new(
+            || seen.lock().unwrap().len() >= 3,
+            |p: Progress| seen.lock().unwrap().push((p.done, p.total, p.best.is_some())),
+        );
+        let r = DifferentialEvolution::new(vec![(-5.12, 5.12); 6]).unwrap().minimize(rastrigin, &control).unwrap();
+        assert_eq!((r.stop, r.generations), (DeStop::Interrupted, 3));
+        assert_eq!(*seen.lock().unwrap(), vec![(1, 300, true), (2, 300, true), (3, 300, true)]);
         assert!(r.f.is_finite());
     }
 
@@ -319,7 +317,7 @@ mod tests {
     fn bounded_objective_runs_the_same_steps() {
         let de = DifferentialEvolution::new(vec![(-5.12, 5.12); 6]).unwrap().with_seed(3).with_max_generations(200);
         let de = de.unwrap();
-        let full = de.minimize(rastrigin, |_, _, _| false).unwrap();
+        let full = de.minimize(rastrigin, &()).unwrap();
         let gave_up = std::sync::atomic::AtomicUsize::new(0);
         let bounded = de
             .minimize_bounded(
@@ -332,7 +330,7 @@ mod tests {
                         v
                     }
                 },
-                |_, _, _| false,
+                &(),
             )
             .unwrap();
         assert_eq!(full, bounded);
@@ -346,6 +344,6 @@ mod tests {
         assert!(DifferentialEvolution::new(vec![(0.0, 1.0)]).unwrap().with_population(2).is_err());
         assert!(DifferentialEvolution::new(vec![(0.0, 1.0)]).unwrap().with_ftol(0.0).is_err());
         let nan = DifferentialEvolution::new(vec![(0.0, 1.0)]).unwrap().with_max_generations(2).unwrap();
-        assert!(matches!(nan.minimize(|_| f64::NAN, |_, _, _| false), Err(OptError::NoFiniteValue { .. })));
+        assert!(matches!(nan.minimize(|_| f64::NAN, &()), Err(OptError::NoFiniteValue { .. })));
     }
 }

@@ -18,7 +18,7 @@ use linkage_core::geometry::servo_travel_excess;
 use linkage_core::nalgebra::Vector3;
 use linkage_core::servo::SUBJECT_MASS_KG;
 use linkage_core::trajectory::Trajectory;
-use linkage_core::{GaitColumns, Linkage, LinkageError, WorkspaceSettings};
+use linkage_core::{Control, GaitColumns, Linkage, LinkageError, Progress, WorkspaceSettings};
 use serde::Serialize;
 use serde_json::Value;
 
@@ -564,9 +564,10 @@ impl GeneralProblem {
     }
 
     /// Solve with the file's method: differential evolution (the default; global, for many parameters) or a
-    /// multi-start bounded Nelder-Mead. `progress(done, total, best score)` after each generation or start;
-    /// returning `true` stops the run with the best design so far.
-    pub fn solve(&self, mut progress: impl FnMut(usize, usize, f64) -> bool) -> Result<GeneralOptimum, OptError> {
+    /// multi-start bounded Nelder-Mead. `control` hears `Progress::with_best(done, total, best score)` after
+    /// each generation or start and is asked to stop between them (and, in a simplex, before every
+    /// evaluation); a stop ends the run with the best design so far, flagged `interrupted`.
+    pub fn solve(&self, control: &dyn Control) -> Result<GeneralOptimum, OptError> {
         let bounds: Vec<(f64, f64)> = self.params.iter().map(|p| (p.lower, p.upper)).collect();
         let start = self.start();
         let (x, evaluations, iterations, interrupted) = if self.method == "de" {
@@ -583,7 +584,7 @@ impl GeneralProblem {
             if let Some(g) = self.max_generations {
                 de = de.with_max_generations(g)?;
             }
-            let r = de.minimize_bounded(|x, bound| self.score_below(x, bound), &mut progress)?;
+            let r = de.minimize_bounded(|x, bound| self.score_below(x, bound), control)?;
             let interrupted = r.stop == DeStop::Interrupted;
             if interrupted {
                 (r.x, r.evaluations, r.generations, true)
@@ -591,9 +592,10 @@ impl GeneralProblem {
                 // A bounded simplex from the best point polishes what the population found (as scipy's DE
                 // polishes with L-BFGS-B), in a few hundred evaluations.
                 let nm = crate::NelderMead::new(bounds.clone())?.with_initial_step(0.02)?.with_max_evaluations(800)?;
-                let m = nm.minimize(|x| self.score(x), &r.x)?;
+                let m = nm.minimize(|x| self.score(x), &r.x, control)?;
                 let better = m.value < r.f;
-                (if better { m.x } else { r.x }, r.evaluations + m.evaluations, r.generations, false)
+                let interrupted = m.stop == crate::StopReason::Interrupted;
+                (if better { m.x } else { r.x }, r.evaluations + m.evaluations, r.generations, interrupted)
             }
         } else {
             let nm = crate::NelderMead::new(bounds)?.with_seed(self.seed);
@@ -611,13 +613,21 @@ impl GeneralProblem {
                         .map(|p| p.lower + (p.upper - p.lower) * rand::Rng::random::<f64>(&mut rng))
                         .collect()
                 };
-                let m = nm.minimize(|x| self.score(x), &x0)?;
+                let m = match nm.minimize(|x| self.score(x), &x0, control) {
+                    // Stopped before this start's first evaluation.
+                    Err(OptError::NoFiniteValue { .. }) if control.should_stop() => {
+                        interrupted = true;
+                        break;
+                    }
+                    m => m?,
+                };
                 evals += m.evaluations;
                 done += 1;
                 if m.value < best_f {
                     (best, best_f) = (m.x, m.value);
                 }
-                if progress(s + 1, starts, best_f) {
+                control.progress(Progress::with_best(s + 1, starts, best_f));
+                if m.stop == crate::StopReason::Interrupted || control.should_stop() {
                     interrupted = true;
                     break;
                 }
@@ -722,17 +732,17 @@ mod tests {
         (o.population, o.max_generations) = (Some(24), Some(12));
         let p = problem(&f).unwrap();
         let start = p.score(&p.start());
-        let a = p.solve(|_, _, _| false).unwrap();
+        let a = p.solve(&()).unwrap();
         assert!(a.evaluation.feasible && a.evaluation.objective < start, "{:?} vs {start}", a.evaluation);
         let back = DesignFile::from_toml_str(&a.design.to_toml_string()).unwrap();
         assert!(back.optimize.is_some());
         let again = problem(&back).unwrap();
         assert!((again.score(&again.start()) - a.evaluation.objective).abs() <= 1e-9 * a.evaluation.objective);
         let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-        let b = pool.install(|| p.solve(|_, _, _| false)).unwrap();
+        let b = pool.install(|| p.solve(&())).unwrap();
         assert_eq!(a.x, b.x);
         // Interrupted after the first generation: the best so far, flagged.
-        let c = p.solve(|_, _, _| true).unwrap();
+        let c = p.solve(&std::sync::atomic::AtomicBool::new(true)).unwrap();
         assert!(c.interrupted && c.iterations == 1);
     }
 

@@ -12,7 +12,7 @@
 //! let min = NelderMead::new(vec![(-5.0, 5.0); 2])?
 //!     .with_xtol(1e-10)?
 //!     .with_ftol(1e-16)?
-//!     .minimize(rosenbrock, &[-1.2, 1.0])?;
+//!     .minimize(rosenbrock, &[-1.2, 1.0], &())?;
 //! assert!((min.x[0] - 1.0).abs() < 1e-6 && (min.x[1] - 1.0).abs() < 1e-6);
 //! assert!(matches!(min.stop, StopReason::SimplexSize | StopReason::FunctionSpread));
 //! # Ok(())

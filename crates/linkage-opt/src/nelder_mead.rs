@@ -46,6 +46,7 @@
 //! the evaluation cap, or when a restart is needed and the restart cap has
 //! been used up.
 
+use linkage_core::Control;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -77,7 +78,7 @@ pub enum StopReason {
     /// A restart was needed but the restart cap was already used up; the
     /// result is the best point seen.
     MaxRestarts,
-    /// The interrupt hook of [`NelderMead::minimize_until`] said stop; the
+    /// The caller's [`Control`] said stop; the
     /// result is the best point seen.
     Interrupted,
 }
@@ -114,7 +115,7 @@ pub struct Minimum {
 /// let nm = NelderMead::new(vec![(0.0, 1.0), (0.0, 1.0)])?
 ///     .with_xtol(1e-10)?
 ///     .with_seed(7);
-/// let min = nm.minimize(|x| (x[0] - 3.0).powi(2) + (x[1] + 2.0).powi(2), &[0.5, 0.5])?;
+/// let min = nm.minimize(|x| (x[0] - 3.0).powi(2) + (x[1] + 2.0).powi(2), &[0.5, 0.5], &())?;
 /// assert!((min.x[0] - 1.0).abs() < 1e-8);
 /// assert!(min.x[1].abs() < 1e-8);
 /// assert!((min.value - 8.0).abs() < 1e-7);
@@ -318,21 +319,12 @@ impl NelderMead {
     /// [`OptError::NonFiniteStart`] if a component of `x0` is NaN or
     /// infinite, [`OptError::NoFiniteValue`] if `f` never returned a finite
     /// value.
-    pub fn minimize<F>(&self, f: F, x0: &[f64]) -> Result<Minimum, OptError>
-    where
-        F: FnMut(&[f64]) -> f64,
-    {
-        self.minimize_until(f, x0, &|| false)
-    }
-
-    /// As [`NelderMead::minimize`], asking `interrupt` before every evaluation:
-    /// once it returns `true` the run stops with [`StopReason::Interrupted`]
-    /// and the best point seen (an interrupt before any finite value gives
-    /// [`OptError::NoFiniteValue`]).
-    ///
-    /// # Errors
-    /// As [`NelderMead::minimize`].
-    pub fn minimize_until<F>(&self, f: F, x0: &[f64], interrupt: &dyn Fn() -> bool) -> Result<Minimum, OptError>
+    /// `control` is asked before every evaluation: once it says stop the run
+    /// ends with [`StopReason::Interrupted`] and the best point seen (a stop
+    /// before any finite value gives [`OptError::NoFiniteValue`]). A simplex
+    /// reports no progress (its callers count their own steps). `&()` runs to
+    /// the end.
+    pub fn minimize<F>(&self, f: F, x0: &[f64], control: &dyn Control) -> Result<Minimum, OptError>
     where
         F: FnMut(&[f64]) -> f64,
     {
@@ -343,7 +335,7 @@ impl NelderMead {
         if let Some((index, &value)) = x0.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(OptError::NonFiniteStart { index, value });
         }
-        let mut run = Run::new(self, f, x0, interrupt);
+        let mut run = Run::new(self, f, x0, control);
         let stop = run.solve().unwrap_or(if run.ev.interrupted {
             StopReason::Interrupted
         } else {
@@ -374,7 +366,7 @@ struct Evaluator<'a, F> {
     f: F,
     evaluations: usize,
     cap: usize,
-    interrupt: &'a dyn Fn() -> bool,
+    control: &'a dyn Control,
     interrupted: bool,
     best_x: Vec<f64>,
     best_f: f64,
@@ -385,7 +377,7 @@ impl<F: FnMut(&[f64]) -> f64> Evaluator<'_, F> {
         if self.evaluations >= self.cap {
             return Err(CapReached);
         }
-        if (self.interrupt)() {
+        if self.control.should_stop() {
             self.interrupted = true;
             return Err(CapReached);
         }
@@ -448,7 +440,7 @@ struct Run<'a, F> {
 }
 
 impl<'a, F: FnMut(&[f64]) -> f64> Run<'a, F> {
-    fn new(opt: &'a NelderMead, f: F, x0: &[f64], interrupt: &'a dyn Fn() -> bool) -> Self {
+    fn new(opt: &'a NelderMead, f: F, x0: &[f64], control: &'a dyn Control) -> Self {
         let n = opt.dim();
         let center: Vec<f64> = (0..n).map(|i| x0[i].clamp(opt.lower[i], opt.upper[i])).collect();
         Self {
@@ -458,7 +450,7 @@ impl<'a, F: FnMut(&[f64]) -> f64> Run<'a, F> {
                 f,
                 evaluations: 0,
                 cap: opt.max_evaluations,
-                interrupt,
+                control,
                 interrupted: false,
                 best_x: center.clone(),
                 best_f: f64::INFINITY,
@@ -865,7 +857,7 @@ mod tests {
     /// Runs `flatness` on a hand-made simplex.
     fn flatness_of(bounds: Vec<(f64, f64)>, verts: &[&[f64]]) -> f64 {
         let nm = NelderMead::new(bounds).unwrap();
-        let mut run = Run::new(&nm, |_: &[f64]| 0.0, verts[0], &|| false);
+        let mut run = Run::new(&nm, |_: &[f64]| 0.0, verts[0], &());
         for (j, v) in verts.iter().enumerate() {
             run.verts[j * run.n..(j + 1) * run.n].copy_from_slice(v);
         }
@@ -898,7 +890,7 @@ mod tests {
     #[test]
     fn flatness_ignores_accepted_bound_only() {
         let nm = NelderMead::new(vec![(0.0, 1.0); 2]).unwrap();
-        let mut run = Run::new(&nm, |_: &[f64]| 0.0, &[0.0, 0.0], &|| false);
+        let mut run = Run::new(&nm, |_: &[f64]| 0.0, &[0.0, 0.0], &());
         // All three vertices on x = 1, spread along y.
         run.verts.copy_from_slice(&[1.0, 0.2, 1.0, 0.5, 1.0, 0.9]);
         run.update_pinned();

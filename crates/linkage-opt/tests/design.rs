@@ -3,7 +3,7 @@
 //! determinism, the paper's start, an impossible constraint, gait coverage (checked sample by sample with
 //! `Linkage::analyze`), the Pareto front, and the optimiser against an exhaustive grid.
 
-use linkage_core::{FootAngles, JointKind, Linkage, PaperDesign, Trajectory, WorkspaceSettings};
+use linkage_core::{FnControl, FootAngles, JointKind, Linkage, PaperDesign, Progress, Trajectory, WorkspaceSettings};
 use linkage_opt::design::{grid_search, refine, DesignProblem, MultiStart, Penalty};
 use linkage_opt::{DesignEvaluation, OptError};
 
@@ -110,7 +110,7 @@ fn reported_optimum_is_always_feasible() {
     for (w_min, penalty) in [0.15, 0.25, 0.3, 0.4].into_iter().flat_map(|w| penalties.map(|p| (w, p))) {
         // A weight far below the constraint's multiplier puts the penalised minimum outside the feasible set:
         // the reported design must still be feasible (the best feasible one evaluated).
-        let r = quick().with_penalty(penalty).unwrap().optimize(&coarse_problem(w_min)).unwrap();
+        let r = quick().with_penalty(penalty).unwrap().optimize(&coarse_problem(w_min), &()).unwrap();
         let Some(best) = r.best else {
             // Allowed only for the weak penalty, and then said plainly.
             assert_eq!(penalty, Penalty::Exact { weight: 0.1 }, "W_min {w_min}: {:?}", r.closest);
@@ -130,12 +130,12 @@ fn reported_optimum_is_always_feasible() {
 #[test]
 fn same_seed_same_result_bit_for_bit_in_parallel_and_sequentially() {
     let problem = coarse_problem(0.3);
-    let a = quick().with_seed(7).optimize(&problem).unwrap();
-    let b = quick().with_seed(7).optimize(&problem).unwrap();
-    let c = quick().with_seed(7).with_parallel(false).optimize(&problem).unwrap();
+    let a = quick().with_seed(7).optimize(&problem, &()).unwrap();
+    let b = quick().with_seed(7).optimize(&problem, &()).unwrap();
+    let c = quick().with_seed(7).with_parallel(false).optimize(&problem, &()).unwrap();
     assert_eq!(a, b);
     assert_eq!(a, c);
-    let d = quick().with_seed(8).optimize(&problem).unwrap();
+    let d = quick().with_seed(8).optimize(&problem, &()).unwrap();
     assert_ne!(a.starts[1].start, d.starts[1].start, "the seed must change the starts");
     assert_eq!(a.starts[0].start, [60.0, 0.0, 34.0], "the paper's solution 1 is always the first start");
 }
@@ -146,7 +146,7 @@ fn optimiser_matches_or_beats_the_paper_solution_1_start() {
     let sol1 = PaperDesign::paper_solution_1().linkage().unwrap().evaluate_workspace(&settings).unwrap();
     // At W_min = solution 1's own W it is feasible, so the optimum can only be as good or better.
     for w_min in [sol1.w, sol1.w - 0.05] {
-        let r = quick().optimize(&coarse_problem(w_min)).unwrap();
+        let r = quick().optimize(&coarse_problem(w_min), &()).unwrap();
         let best = r.best.unwrap();
         assert!(best.eta.unwrap() <= sol1.eta.unwrap(), "{w_min}: {best:?} vs {sol1:?}");
     }
@@ -154,7 +154,7 @@ fn optimiser_matches_or_beats_the_paper_solution_1_start() {
 
 #[test]
 fn impossible_w_min_reports_no_design() {
-    let r = quick().optimize(&coarse_problem(0.99)).unwrap();
+    let r = quick().optimize(&coarse_problem(0.99), &()).unwrap();
     assert!(r.best.is_none() && !r.feasible());
     let closest = r.closest.expect("the least-violating design is reported for diagnosis");
     assert!(!closest.feasible && closest.w < 0.99 && closest.violation() > 0.0);
@@ -173,7 +173,7 @@ fn gait_coverage_gives_a_design_where_every_sample_is_valid() {
             .unwrap()
             .with_cover(traj.phi.clone())
             .unwrap();
-        let r = quick().optimize(&problem).unwrap();
+        let r = quick().optimize(&problem, &()).unwrap();
         let best = r.best.unwrap_or_else(|| panic!("{w_min:?}: {:?}", r.closest));
         assert_eq!(best.cover_valid, Some(100));
         assert!(best.cover_violation.unwrap() <= 0.0);
@@ -211,7 +211,7 @@ fn pareto_eta_is_non_decreasing_and_every_row_feasible() {
     let settings = coarse();
     let problem = DesignProblem::default().with_settings(settings).unwrap();
     let w_mins = [0.30, 0.20, 0.25, 0.35];
-    let rows = linkage_opt::design::pareto_front(&problem, &w_mins, &quick(), &|_, _| {}).unwrap();
+    let rows = linkage_opt::design::pareto_front(&problem, &w_mins, &quick(), &()).unwrap().rows;
     assert_eq!(rows.iter().map(|r| r.w_min).collect::<Vec<_>>(), vec![0.20, 0.25, 0.30, 0.35]);
     let mut prev = 0.0;
     for r in &rows {
@@ -233,12 +233,12 @@ fn pareto_rows_are_the_same_on_one_and_two_threads() {
     let w_mins = [0.22, 0.26, 0.30, 0.34];
     let on = |threads: usize, w: &[f64]| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| linkage_opt::design::pareto_front(&problem, w, &quick(), &|_, _| {}).unwrap())
+        pool.install(|| linkage_opt::design::pareto_front(&problem, w, &quick(), &()).unwrap())
     };
     let one = on(1, &w_mins);
     assert_eq!(one, on(2, &w_mins));
     assert_eq!(one, on(2, &[0.34, 0.22, 0.30, 0.26]));
-    let sequential = linkage_opt::design::pareto_front(&problem, &w_mins, &quick().with_parallel(false), &|_, _| {});
+    let sequential = linkage_opt::design::pareto_front(&problem, &w_mins, &quick().with_parallel(false), &());
     assert_eq!(one, sequential.unwrap());
 }
 
@@ -248,12 +248,12 @@ fn pareto_rows_are_the_same_on_one_and_two_threads() {
 fn interrupt_stops_early_with_the_best_so_far() {
     use std::sync::atomic::{AtomicUsize, Ordering};
     let problem = coarse_problem(0.25);
-    let full = quick().with_parallel(false).optimize(&problem).unwrap();
+    let full = quick().with_parallel(false).optimize(&problem, &()).unwrap();
     assert!(!full.interrupted);
     // Stop after 60 evaluations (the hook is asked once before each).
     let asked = AtomicUsize::new(0);
-    let stop = || asked.fetch_add(1, Ordering::SeqCst) >= 60;
-    let cut = quick().with_parallel(false).optimize_until(&problem, &|_| {}, &stop).unwrap();
+    let stop = FnControl::stop_when(|| asked.fetch_add(1, Ordering::SeqCst) >= 60);
+    let cut = quick().with_parallel(false).optimize(&problem, &stop).unwrap();
     assert!(cut.interrupted);
     assert!(cut.evaluations <= 60 && cut.evaluations < full.evaluations / 4, "{}", cut.evaluations);
     let best = cut.best.expect("the paper's start is feasible at W_min 0.25");
@@ -265,14 +265,16 @@ fn interrupt_stops_early_with_the_best_so_far() {
     let opts = quick().with_parallel(false);
     // Interrupted once the first row's optimisation has reported.
     let first_done = std::sync::atomic::AtomicBool::new(false);
-    let progress = |done: usize, _| first_done.store(done >= 1, Ordering::SeqCst);
-    let stop = || first_done.load(Ordering::SeqCst);
-    let front = linkage_opt::design::pareto_front_until(&problem, &w_mins, &opts, &progress, &stop).unwrap();
+    let control = FnControl::new(
+        || first_done.load(Ordering::SeqCst),
+        |p: Progress| first_done.store(p.done >= 1, Ordering::SeqCst),
+    );
+    let front = linkage_opt::design::pareto_front(&problem, &w_mins, &opts, &control).unwrap();
     assert!(front.interrupted);
     assert_eq!(front.rows.len(), 1, "only the first row had finished");
     assert_eq!(front.rows[0].w_min, 0.22);
     assert!(front.rows[0].optimum.best.is_some() && !front.rows[0].optimum.interrupted);
-    let never = linkage_opt::design::pareto_front_until(&problem, &w_mins, &opts, &|_, _| {}, &|| false).unwrap();
+    let never = linkage_opt::design::pareto_front(&problem, &w_mins, &opts, &()).unwrap();
     assert!(!never.interrupted && never.rows.len() == 3);
 }
 
@@ -286,7 +288,7 @@ fn optimiser_is_within_half_a_percent_of_a_grid_search_with_refinement() {
         let g = grid_search(&problem, [2.0, 2.0, 4.0]).unwrap().unwrap();
         let reference = refine(&problem, [g.design.a, g.design.c, g.design.l2], 0.02).unwrap().unwrap();
         let reference = reference.eta.unwrap().min(g.eta.unwrap());
-        let best = MultiStart::new().optimize(&problem).unwrap().best.unwrap();
+        let best = MultiStart::new().optimize(&problem, &()).unwrap().best.unwrap();
         assert!(core_w(&best, &settings) >= w_min);
         let eta = best.eta.unwrap();
         assert!(eta <= reference * 1.005, "W_min {w_min}: optimiser {eta} vs grid {reference}");
@@ -304,7 +306,7 @@ fn paper_problem_optimum_is_within_half_a_percent_of_a_refined_grid() {
         let g = grid_search(&problem, [2.0, 2.0, 4.0]).unwrap().unwrap();
         let refined = refine(&problem, [g.design.a, g.design.c, g.design.l2], 0.02).unwrap().unwrap();
         let reference = refined.eta.unwrap().min(g.eta.unwrap());
-        let best = MultiStart::new().optimize(&problem).unwrap().best.unwrap();
+        let best = MultiStart::new().optimize(&problem, &()).unwrap().best.unwrap();
         let eta = best.eta.unwrap();
         assert!(eta <= reference * 1.005, "W_min {w_min}: optimiser {eta} vs refined grid {reference}");
         assert!((eta - expected).abs() < 5e-7, "W_min {w_min}: optimiser {eta}, was {expected}");
@@ -320,7 +322,7 @@ fn the_default_sweep_stays_within_a_tenth_of_a_percent_of_the_optima() {
     let problem = DesignProblem::paper(0.25).unwrap();
     let w_mins: Vec<f64> = (0..=20).map(|i| 0.20 + 0.01 * i as f64).collect();
     let sweep = MultiStart::new().with_starts(MultiStart::SWEEP_STARTS).unwrap();
-    let rows = linkage_opt::design::pareto_front(&problem, &w_mins, &sweep, &|_, _| {}).unwrap();
+    let rows = linkage_opt::design::pareto_front(&problem, &w_mins, &sweep, &()).unwrap().rows;
     for r in &rows {
         let spent: usize = r.optimum.starts.iter().map(|s| s.evaluations).sum();
         assert_eq!(r.optimum.evaluations, spent, "W_min {}", r.w_min);

@@ -27,7 +27,7 @@ fn assert_converged(m: &Minimum) {
 #[test]
 fn rosenbrock_2d_reaches_minimum_with_defaults() {
     let nm = NelderMead::new(vec![(-5.0, 5.0); 2]).unwrap();
-    let m = nm.minimize(rosenbrock, &[-1.2, 1.0]).unwrap();
+    let m = nm.minimize(rosenbrock, &[-1.2, 1.0], &()).unwrap();
     assert_converged(&m);
     for &xi in &m.x {
         assert_abs_diff_eq!(xi, 1.0, epsilon = 1e-6);
@@ -39,7 +39,7 @@ fn rosenbrock_2d_reaches_minimum_with_defaults() {
 #[test]
 fn rosenbrock_4d_reaches_minimum_with_defaults() {
     let nm = NelderMead::new(vec![(-5.0, 5.0); 4]).unwrap();
-    let m = nm.minimize(rosenbrock, &[-1.2, 1.0, -1.2, 1.0]).unwrap();
+    let m = nm.minimize(rosenbrock, &[-1.2, 1.0, -1.2, 1.0], &()).unwrap();
     assert_converged(&m);
     for &xi in &m.x {
         assert_abs_diff_eq!(xi, 1.0, epsilon = 1e-6);
@@ -51,7 +51,7 @@ fn rosenbrock_4d_reaches_minimum_with_defaults() {
 #[test]
 fn rosenbrock_tight_tolerances_reach_1e_8() {
     let nm = NelderMead::new(vec![(-5.0, 5.0); 2]).unwrap().with_xtol(1e-10).unwrap().with_ftol(1e-16).unwrap();
-    let m = nm.minimize(rosenbrock, &[-1.2, 1.0]).unwrap();
+    let m = nm.minimize(rosenbrock, &[-1.2, 1.0], &()).unwrap();
     assert_converged(&m);
     assert_abs_diff_eq!(m.x[0], 1.0, epsilon = 1e-7);
     assert_abs_diff_eq!(m.x[1], 1.0, epsilon = 1e-7);
@@ -60,7 +60,7 @@ fn rosenbrock_tight_tolerances_reach_1e_8() {
 #[test]
 fn bounded_quadratic_converges_to_the_corner() {
     // Unconstrained minimum (3, -2) is outside [0, 1]^2.
-    let m = unit_box(2).minimize(|x| (x[0] - 3.0).powi(2) + (x[1] + 2.0).powi(2), &[0.5, 0.5]).unwrap();
+    let m = unit_box(2).minimize(|x| (x[0] - 3.0).powi(2) + (x[1] + 2.0).powi(2), &[0.5, 0.5], &()).unwrap();
     assert_converged(&m);
     assert_eq!(m.x, vec![1.0, 0.0]);
     assert_eq!(m.value, 8.0);
@@ -70,7 +70,7 @@ fn bounded_quadratic_converges_to_the_corner() {
 fn bounded_quadratic_converges_on_a_face() {
     // Only x is held by a bound; y and z are free inside the face x = 1.
     let f = |x: &[f64]| (x[0] - 3.0).powi(2) + (x[1] - 0.3).powi(2) + (x[2] - 0.6).powi(2);
-    let m = unit_box(3).with_xtol(1e-10).unwrap().minimize(f, &[0.5, 0.5, 0.5]).unwrap();
+    let m = unit_box(3).with_xtol(1e-10).unwrap().minimize(f, &[0.5, 0.5, 0.5], &()).unwrap();
     assert_converged(&m);
     assert_eq!(m.x[0], 1.0);
     assert_abs_diff_eq!(m.x[1], 0.3, epsilon = 1e-6);
@@ -81,14 +81,14 @@ fn bounded_quadratic_converges_on_a_face() {
 #[test]
 fn simplex_squashed_on_a_bound_restarts_and_finds_the_minimum() {
     let nm = NelderMead::new(vec![(0.0, 2.0); 2]).unwrap();
-    let m = nm.minimize(valley, &[0.1, 0.1]).unwrap();
+    let m = nm.minimize(valley, &[0.1, 0.1], &()).unwrap();
     assert_converged(&m);
     assert!(m.restarts >= 1, "{m:?}");
     assert_abs_diff_eq!(m.x[0], 1.0, epsilon = 1e-6);
     assert_abs_diff_eq!(m.x[1], 0.5, epsilon = 1e-6);
 
     // The same run without restarts is stuck on the bound, and says so.
-    let stuck = nm.with_max_restarts(0).unwrap().minimize(valley, &[0.1, 0.1]).unwrap();
+    let stuck = nm.with_max_restarts(0).unwrap().minimize(valley, &[0.1, 0.1], &()).unwrap();
     assert_eq!(stuck.stop, StopReason::MaxRestarts);
     assert_eq!(stuck.restarts, 0);
     assert!(stuck.x[1] < 1e-6 && stuck.value > 0.2, "{stuck:?}");
@@ -99,13 +99,13 @@ fn zero_spread_on_a_large_simplex_restarts() {
     // The first simplex (0.45, 0.45), (0.55, 0.45), (0.45, 0.55) has three
     // equal values, i.e. zero spread, far from the minimum (0.5, 0.5).
     let f = |x: &[f64]| (x[0] - 0.5).powi(2) + (x[1] - 0.5).powi(2);
-    let m = unit_box(2).minimize(f, &[0.45, 0.45]).unwrap();
+    let m = unit_box(2).minimize(f, &[0.45, 0.45], &()).unwrap();
     assert_converged(&m);
     assert!(m.restarts >= 1, "{m:?}");
     assert_abs_diff_eq!(m.x[0], 0.5, epsilon = 1e-6);
     assert_abs_diff_eq!(m.x[1], 0.5, epsilon = 1e-6);
 
-    let early = unit_box(2).with_max_restarts(0).unwrap().minimize(f, &[0.45, 0.45]).unwrap();
+    let early = unit_box(2).with_max_restarts(0).unwrap().minimize(f, &[0.45, 0.45], &()).unwrap();
     assert_eq!(early.stop, StopReason::FunctionSpread);
     assert_eq!(early.x, vec![0.45, 0.45]);
 }
@@ -115,7 +115,7 @@ fn a_true_plateau_costs_one_restart() {
     // Constant 0.16 outside radius 0.4 around (0.5, 0.5); the start and the
     // whole restart simplex are on the plateau.
     let f = |x: &[f64]| ((x[0] - 0.5).powi(2) + (x[1] - 0.5).powi(2)).min(0.16);
-    let m = unit_box(2).minimize(f, &[0.05, 0.1]).unwrap();
+    let m = unit_box(2).minimize(f, &[0.05, 0.1], &()).unwrap();
     assert_eq!(m.stop, StopReason::FunctionSpread);
     assert_eq!(m.restarts, 1);
     assert_eq!(m.evaluations, 3 + 2);
@@ -125,8 +125,8 @@ fn a_true_plateau_costs_one_restart() {
 #[test]
 fn same_seed_gives_bitwise_identical_results() {
     let nm = NelderMead::new(vec![(0.0, 2.0); 2]).unwrap().with_seed(42);
-    let a = nm.minimize(valley, &[0.1, 0.1]).unwrap();
-    let b = nm.clone().minimize(valley, &[0.1, 0.1]).unwrap();
+    let a = nm.minimize(valley, &[0.1, 0.1], &()).unwrap();
+    let b = nm.clone().minimize(valley, &[0.1, 0.1], &()).unwrap();
     assert!(a.restarts >= 1, "the test needs the random restart path");
     assert_eq!(
         a.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
@@ -138,8 +138,9 @@ fn same_seed_gives_bitwise_identical_results() {
 
 #[test]
 fn the_seed_drives_the_restart_jitter() {
-    let run =
-        |seed| NelderMead::new(vec![(0.0, 2.0); 2]).unwrap().with_seed(seed).minimize(valley, &[0.1, 0.1]).unwrap();
+    let run = |seed| {
+        NelderMead::new(vec![(0.0, 2.0); 2]).unwrap().with_seed(seed).minimize(valley, &[0.1, 0.1], &()).unwrap()
+    };
     let first = run(0);
     let differs = (1..8).any(|s| {
         let m = run(s);
@@ -158,7 +159,7 @@ fn nan_region_does_not_panic_and_is_avoided() {
             (x[0] - 0.7).powi(2) + (x[1] - 0.6).powi(2)
         }
     };
-    let m = unit_box(2).minimize(f, &[0.25, 0.1]).unwrap();
+    let m = unit_box(2).minimize(f, &[0.25, 0.1], &()).unwrap();
     assert_converged(&m);
     assert!(m.value.is_finite());
     assert_abs_diff_eq!(m.x[0], 0.7, epsilon = 1e-6);
@@ -174,7 +175,7 @@ fn negative_infinity_is_not_a_minimum() {
             (x[0] - 0.5).powi(2)
         }
     };
-    let m = unit_box(1).minimize(f, &[0.2]).unwrap();
+    let m = unit_box(1).minimize(f, &[0.2], &()).unwrap();
     assert_abs_diff_eq!(m.x[0], 0.5, epsilon = 1e-6);
 }
 
@@ -189,6 +190,7 @@ fn all_non_finite_values_is_an_error() {
                 f64::NAN
             },
             &[0.5, 0.5],
+            &(),
         )
         .unwrap_err();
     // First simplex (3) plus 4 restart simplices of 2 new vertices each.
@@ -208,6 +210,7 @@ fn evaluation_cap_is_honoured() {
                     rosenbrock(x)
                 },
                 &[-1.2, 1.0],
+                &(),
             )
             .unwrap();
         assert_eq!(m.stop, StopReason::MaxEvaluations, "cap {cap}");
@@ -231,6 +234,7 @@ fn objective_is_only_called_inside_the_box() {
                 rosenbrock(x)
             },
             &[-1.2, 1.0, -1.0],
+            &(),
         )
         .unwrap();
     assert_converged(&m);
@@ -250,6 +254,7 @@ fn start_outside_the_box_is_projected() {
                 (x[0] - 0.3).powi(2) + (x[1] - 0.4).powi(2)
             },
             &[7.0, -3.0],
+            &(),
         )
         .unwrap();
     assert_eq!(first.get(), Some((1.0, 0.0)));
@@ -259,7 +264,8 @@ fn start_outside_the_box_is_projected() {
 
 #[test]
 fn one_dimensional_problem() {
-    let m = NelderMead::new(vec![(-10.0, 10.0)]).unwrap().minimize(|x| (x[0] - 2.5).powi(2) + 1.0, &[-9.0]).unwrap();
+    let m =
+        NelderMead::new(vec![(-10.0, 10.0)]).unwrap().minimize(|x| (x[0] - 2.5).powi(2) + 1.0, &[-9.0], &()).unwrap();
     assert_converged(&m);
     assert_abs_diff_eq!(m.x[0], 2.5, epsilon = 1e-6);
     assert_abs_diff_eq!(m.value, 1.0, epsilon = 1e-12);
@@ -275,7 +281,7 @@ fn custom_coefficients_still_converge() {
         .unwrap()
         .with_initial_step(0.05)
         .unwrap();
-    let m = nm.minimize(rosenbrock, &[-1.2, 1.0, -1.2, 1.0]).unwrap();
+    let m = nm.minimize(rosenbrock, &[-1.2, 1.0, -1.2, 1.0], &()).unwrap();
     assert_converged(&m);
     for &xi in &m.x {
         assert_abs_diff_eq!(xi, 1.0, epsilon = 1e-5);
@@ -286,11 +292,11 @@ fn custom_coefficients_still_converge() {
 fn start_errors() {
     let nm = unit_box(3);
     let f = |x: &[f64]| x[0];
-    assert!(matches!(nm.minimize(f, &[0.5, 0.5]), Err(OptError::DimensionMismatch { expected: 3, got: 2 })));
-    let err = nm.minimize(f, &[0.5, f64::NAN, 0.5]).unwrap_err();
+    assert!(matches!(nm.minimize(f, &[0.5, 0.5], &()), Err(OptError::DimensionMismatch { expected: 3, got: 2 })));
+    let err = nm.minimize(f, &[0.5, f64::NAN, 0.5], &()).unwrap_err();
     assert!(matches!(err, OptError::NonFiniteStart { index: 1, value } if value.is_nan()));
     assert!(matches!(
-        nm.minimize(f, &[0.5, 0.5, f64::INFINITY]),
+        nm.minimize(f, &[0.5, 0.5, f64::INFINITY], &()),
         Err(OptError::NonFiniteStart { index: 2, value: f64::INFINITY })
     ));
 }
