@@ -14,16 +14,23 @@
 use std::path::Path;
 
 use linkage_core::design_file::{DesignFile, FreeRange, ObjectiveFile, OptimizeFile};
+use linkage_core::error::short_number as num;
 use linkage_core::geometry::servo_travel_excess;
 use linkage_core::nalgebra::Vector3;
 use linkage_core::servo::SUBJECT_MASS_KG;
 use linkage_core::trajectory::Trajectory;
 use linkage_core::{Control, GaitColumns, Linkage, LinkageError, Progress, WorkspaceSettings};
 use serde::Serialize;
-use serde_json::Value;
+
+use crate::param::ParamRef;
 
 use crate::differential_evolution::{DeStop, DifferentialEvolution};
 use crate::error::OptError;
+
+/// Most members (or nelder-mead starts) `optimize.population` may ask for.
+pub const MAX_POPULATION: usize = 100_000;
+/// Most generations `optimize.max_generations` may ask for.
+pub const MAX_GENERATIONS: usize = 1_000_000;
 
 /// The score offset of an infeasible design.
 pub const INFEASIBLE: f64 = 1e9;
@@ -42,55 +49,6 @@ fn bad(key: impl Into<String>, message: impl Into<String>) -> OptError {
     OptError::Linkage(LinkageError::DesignFile { key: key.into(), message: message.into() })
 }
 
-/// One step of a parameter path: an object key, or an index into an array.
-#[derive(Debug, Clone, PartialEq)]
-enum Step {
-    Key(String),
-    Index(usize),
-}
-
-/// Parse `chain[1].crank_tip[2]`: tables in arrays (`chain`, `limits.chain`) count from 1, vector components
-/// from 0, as in the file's error messages.
-fn parse_path(path: &str) -> Result<Vec<Step>, OptError> {
-    let mut steps = Vec::new();
-    for part in path.split('.') {
-        let (name, rest) = part.split_once('[').map_or((part, None), |(n, r)| (n, Some(r)));
-        if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-            return Err(bad(format!("optimize.free.{path}"), "is not a parameter path like chain[1].rod"));
-        }
-        steps.push(Step::Key(name.to_string()));
-        if let Some(rest) = rest {
-            let index: usize = rest
-                .strip_suffix(']')
-                .and_then(|i| i.parse().ok())
-                .ok_or_else(|| bad(format!("optimize.free.{path}"), "has a bad index"))?;
-            let table = name == "chain";
-            if table && index == 0 {
-                return Err(bad(format!("optimize.free.{path}"), "chains count from 1"));
-            }
-            steps.push(Step::Index(if table { index - 1 } else { index }));
-        }
-    }
-    Ok(steps)
-}
-
-fn slot<'a>(v: &'a mut Value, steps: &[Step], path: &str) -> Result<&'a mut Value, OptError> {
-    let mut v = v;
-    for s in steps {
-        v = match s {
-            Step::Key(k) => match v {
-                Value::Object(m) => m.entry(k.clone()).or_insert(Value::Null),
-                _ => return Err(bad(format!("optimize.free.{path}"), "names no value of the design file")),
-            },
-            Step::Index(i) => match v {
-                Value::Array(a) if *i < a.len() => &mut a[*i],
-                _ => return Err(bad(format!("optimize.free.{path}"), "has an index out of range")),
-            },
-        };
-    }
-    Ok(v)
-}
-
 /// One free parameter: a number of the design file and its bounds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FreeParameter {
@@ -100,8 +58,9 @@ pub struct FreeParameter {
     pub lower: f64,
     /// Upper bound.
     pub upper: f64,
+    /// The number it is, parsed once.
     #[serde(skip)]
-    steps: Vec<Step>,
+    pub param: ParamRef,
 }
 
 /// The objective's weights of `eta`, the peak servo torque (N m) and the RMS servo torque (N m).
@@ -143,7 +102,8 @@ pub struct GeneralEvaluation {
 /// The general problem, from a design file with an `[optimize]` section.
 #[derive(Debug, Clone)]
 pub struct GeneralProblem {
-    base: Value,
+    /// The file's design without its `[optimize]` section: every candidate is this with the free numbers set.
+    base: DesignFile,
     /// The free parameters, in the order of `x`.
     pub params: Vec<FreeParameter>,
     mirror: Option<Vector3<f64>>,
@@ -188,14 +148,11 @@ pub struct GeneralOptimum {
     pub interrupted: bool,
 }
 
-fn mirror_point(n: &Vector3<f64>, p: &Value) -> Value {
-    let v: Vec<f64> = p.as_array().map(|a| a.iter().filter_map(Value::as_f64).collect()).unwrap_or_default();
-    if v.len() != 3 {
-        return p.clone();
-    }
-    let x = Vector3::new(v[0], v[1], v[2]);
+/// `p` reflected in the plane through the origin with unit normal `n`.
+fn mirror_point(n: &Vector3<f64>, p: [f64; 3]) -> [f64; 3] {
+    let x = Vector3::from(p);
     let m = x - n * (2.0 * n.dot(&x));
-    serde_json::json!([m.x, m.y, m.z])
+    [m.x, m.y, m.z]
 }
 
 impl GeneralProblem {
@@ -206,8 +163,7 @@ impl GeneralProblem {
         // The base design must itself be valid: errors then name the file's keys, not the optimiser's.
         let linkage = file.linkage()?;
         let settings = file.workspace_settings()?;
-        let mut base = serde_json::to_value(file).expect("a design file is JSON");
-        base.as_object_mut().expect("an object").remove("optimize");
+        let base = DesignFile { optimize: None, ..file.clone() };
         let mirror = match opt.mirror.as_deref() {
             None => None,
             Some("x") => Some(Vector3::x()),
@@ -217,46 +173,68 @@ impl GeneralProblem {
                 return Err(bad("optimize.mirror", format!("must be \"x\", \"y\" or \"z\" (got {other:?})")))
             }
         };
-        let mut params = Vec::new();
+        let mut params: Vec<FreeParameter> = Vec::new();
         for (path, range) in &opt.free {
-            if mirror.is_some() && path.starts_with("chain[2]") {
-                return Err(bad(
-                    format!("optimize.free.{path}"),
-                    "chain 2 mirrors chain 1 (optimize.mirror): it has no free keys",
-                ));
+            let key = format!("optimize.free.{path}");
+            let whole = ParamRef::parse(path).map_err(|e| match e {
+                LinkageError::DesignFile { message, .. } => bad(key.clone(), message),
+                e => e.into(),
+            })?;
+            if mirror.is_some() && whole.chain == Some(1) && path.starts_with("chain") {
+                return Err(bad(key, "chain 2 mirrors chain 1 (optimize.mirror): it has no free keys"));
             }
-            let steps = parse_path(path)?;
-            let ranges: Vec<(String, [f64; 2], Vec<Step>)> = match range {
-                FreeRange::Scalar(r) => vec![(path.clone(), *r, steps.clone())],
-                FreeRange::Vector(rs) => (0..3)
-                    .map(|k| {
-                        let mut s = steps.clone();
-                        s.push(Step::Index(k));
-                        (format!("{path}[{k}]"), rs[k], s)
-                    })
-                    .collect(),
+            let components = whole.components();
+            let ranges: Vec<[f64; 2]> = match range {
+                FreeRange::Scalar(r) if components.len() == 1 => vec![*r],
+                FreeRange::Vector(rs) if components.len() == 3 => rs.to_vec(),
+                FreeRange::Scalar(_) => {
+                    return Err(bad(
+                        key,
+                        format!("is a key of {} components: give one [lo, hi] per component", components.len()),
+                    ))
+                }
+                FreeRange::Vector(_) => {
+                    return Err(bad(key, "is one number: give one [lo, hi], not one per component"));
+                }
             };
-            for (name, [lower, upper], steps) in ranges {
+            for (param, [lower, upper]) in components.into_iter().zip(ranges) {
+                let name = param.to_string();
+                if let Some(other) = params.iter().find(|q| q.param.overlaps(param)) {
+                    return Err(bad(
+                        key,
+                        format!("names {name}, which optimize.free.{} already frees: give each number once", {
+                            other.path.clone()
+                        }),
+                    ));
+                }
                 if !(lower.is_finite() && upper.is_finite() && lower < upper) {
                     return Err(bad(
                         format!("optimize.free.{name}"),
-                        format!("needs finite lo < hi (got [{lower}, {upper}])"),
+                        format!("needs finite lo < hi (got [{}, {}])", num(lower), num(upper)),
                     ));
                 }
-                let mut probe = base.clone();
-                let v = slot(&mut probe, &steps, &name)?;
-                if !(v.is_number() || v.is_null()) {
-                    return Err(bad(format!("optimize.free.{name}"), "names no number of the design file"));
+                // Both ends must be values the key allows (with the other numbers as the file has them): a
+                // design that does not assemble there is only infeasible, a value its key refuses is no design.
+                let own_key = ParamRef { component: None, ..param }.to_string();
+                for end in [lower, upper] {
+                    let mut probe = base.clone();
+                    param.set(&mut probe, end)?;
+                    if let Err(e @ LinkageError::DesignFile { .. }) = probe.linkage() {
+                        if !matches!(&e, LinkageError::DesignFile { key, .. } if *key == own_key) {
+                            continue;
+                        }
+                        return Err(bad(
+                            format!("optimize.free.{name}"),
+                            format!(
+                                "the range [{}, {}] leaves what the key allows: at {}, {e}",
+                                num(lower),
+                                num(upper),
+                                num(end)
+                            ),
+                        ));
+                    }
                 }
-                // A key the file may hold but leaves out (an optional one) is added; any other is refused here.
-                *v = serde_json::json!(lower);
-                if let Err(e) = serde_json::from_value::<DesignFile>(probe) {
-                    return Err(bad(
-                        format!("optimize.free.{name}"),
-                        format!("names no number of the design file ({e})"),
-                    ));
-                }
-                params.push(FreeParameter { path: name, lower, upper, steps });
+                params.push(FreeParameter { path: name, lower, upper, param });
             }
         }
         if params.is_empty() {
@@ -291,6 +269,13 @@ impl GeneralProblem {
                             return Err(bad(format!("optimize.objective.{k}"), "is not eta, peak_torque or rms_torque"))
                         }
                     }
+                }
+                if o.eta == 0.0 && o.peak_torque == 0.0 && o.rms_torque == 0.0 {
+                    // Every design would score 0 and any would be reported as the optimum.
+                    return Err(bad(
+                        "optimize.objective",
+                        "needs at least one weight > 0 (eta, peak_torque, rms_torque)",
+                    ));
                 }
                 o
             }
@@ -358,6 +343,19 @@ impl GeneralProblem {
         if method != "de" && method != "nelder-mead" {
             return Err(bad("optimize.method", format!("must be \"de\" or \"nelder-mead\" (got {method:?})")));
         }
+        // Differential evolution needs 5 members; a simplex's starts at least 1. The upper bounds keep a typo
+        // from allocating without end.
+        let least = if method == "de" { 5 } else { 1 };
+        let what = if method == "de" { "members" } else { "starts (nelder-mead)" };
+        if let Some(p) = opt.population.filter(|p| !(least..=MAX_POPULATION).contains(p)) {
+            return Err(bad(
+                "optimize.population",
+                format!("must be from {least} to {MAX_POPULATION} {what} (got {p})"),
+            ));
+        }
+        if let Some(g) = opt.max_generations.filter(|g| !(1..=MAX_GENERATIONS).contains(g)) {
+            return Err(bad("optimize.max_generations", format!("must be from 1 to {MAX_GENERATIONS} (got {g})")));
+        }
         Ok(Self {
             base,
             params,
@@ -379,16 +377,12 @@ impl GeneralProblem {
         })
     }
 
-    /// The base design's parameters (clamped into the bounds): a start point.
+    /// The base design's parameters, the file's defaults included where it leaves a key out (clamped into
+    /// the bounds; the range's midpoint where a key has no value): a start point.
     pub fn start(&self) -> Vec<f64> {
-        let mut v = self.base.clone();
         self.params
             .iter()
-            .map(|p| {
-                let x =
-                    slot(&mut v, &p.steps, &p.path).ok().and_then(|x| x.as_f64()).unwrap_or(0.5 * (p.lower + p.upper));
-                x.clamp(p.lower, p.upper)
-            })
+            .map(|p| p.param.get(&self.base).unwrap_or(0.5 * (p.lower + p.upper)).clamp(p.lower, p.upper))
             .collect()
     }
 
@@ -397,25 +391,20 @@ impl GeneralProblem {
         if x.len() != self.params.len() {
             return Err(OptError::DimensionMismatch { expected: self.params.len(), got: x.len() });
         }
-        let mut v = self.base.clone();
+        let mut f = self.base.clone();
         for (p, &x) in self.params.iter().zip(x) {
-            *slot(&mut v, &p.steps, &p.path)? = serde_json::json!(x);
+            p.param.set(&mut f, x)?;
         }
-        if let Some(n) = &self.mirror {
-            let chains = v.get_mut("chain").and_then(Value::as_array_mut).filter(|c| c.len() == 2);
-            if let Some(chains) = chains {
-                let mut c2 = chains[0].clone();
-                for key in ["axis_point", "crank_tip", "foot_joint"] {
-                    c2[key] = mirror_point(n, &chains[0][key]);
-                }
-                let axis = mirror_point(n, &chains[0]["axis"]);
-                c2["axis"] = serde_json::json!(axis
-                    .as_array()
-                    .map(|a| a.iter().map(|x| -x.as_f64().unwrap_or(0.0)).collect::<Vec<_>>()));
-                chains[1] = c2;
-            }
+        if let (Some(n), [c1, c2]) = (&self.mirror, &mut f.chain[..]) {
+            let name = c2.servo_name.take();
+            *c2 = c1.clone();
+            c2.servo_name = name;
+            c2.axis_point = mirror_point(n, c1.axis_point);
+            c2.crank_tip = mirror_point(n, c1.crank_tip);
+            c2.foot_joint = mirror_point(n, c1.foot_joint);
+            c2.axis = mirror_point(n, c1.axis).map(|v| -v);
         }
-        serde_json::from_value(v).map_err(|e| bad("design", e.to_string()))
+        Ok(f)
     }
 
     /// Evaluate the design at `x`.

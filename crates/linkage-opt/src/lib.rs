@@ -34,6 +34,7 @@ pub mod differential_evolution;
 pub mod error;
 pub mod general;
 pub mod nelder_mead;
+pub mod param;
 
 pub use design::{DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, ParetoPoint};
 pub use differential_evolution::{DeResult, DeStop, DifferentialEvolution};

@@ -186,7 +186,7 @@ pub enum LinkageError {
 }
 
 /// A number for a message: plain when moderate, else in exponent form (`1e300`, not 301 digits).
-pub(crate) fn short_number(v: f64) -> String {
+pub fn short_number(v: f64) -> String {
     if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&v.abs()) {
         format!("{v}")
     } else {
