@@ -1,12 +1,12 @@
 //! `linkage optimize`: the design `(A, C, L2)` of least cost `eta` with `W >= W_min` and/or every sample of a
 //! gait valid (paper section 5), by multi-start Nelder-Mead (`linkage-opt`).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use linkage_core::{JointKind, WorkspaceSettings};
+use linkage_core::{DesignFile, JointKind, WorkspaceSettings};
 use linkage_opt::design::{DesignEvaluation, DesignOptimum, DesignProblem, MultiStart};
 
-use crate::args::{at_most_max, finite, non_negative_length, positive_length, positive_mm, GridArgs};
+use crate::args::{at_most_max, finite, non_negative_length, positive_length, positive_mm, BadArgument, GridArgs};
 use crate::commands::gait::ColumnArgs;
 use crate::interrupt::Signals;
 
@@ -147,8 +147,9 @@ pub struct Args {
     /// eta or servo torque over a gait; docs/design-file.md) instead of the paper's (A, C, L2).
     #[arg(long, value_name = "FILE", conflicts_with_all = ["w_min", "cover"])]
     linkage: Option<PathBuf>,
-    /// With --linkage: write the optimum here as a design file (TOML; JSON if .json).
-    #[arg(long, requires = "linkage")]
+    /// Write the optimum here as a design file (TOML; JSON if .json); its folder must exist. With --linkage
+    /// the file keeps its [optimize] section, its gait path rewritten to hold from the new file's folder.
+    #[arg(long)]
     out: Option<PathBuf>,
     #[command(flatten)]
     problem: ProblemArgs,
@@ -163,6 +164,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let setup = args.problem.setup(MultiStart::DEFAULT_STARTS)?;
     let problem = setup.problem.clone().with_w_min(args.w_min)?;
+    if let Some(out) = &args.out {
+        check_out(out)?;
+    }
     let signals = Signals::install(args.json, "optimize");
     let result = setup.options.optimize(&problem, &signals)?;
     signals.finish();
@@ -171,11 +175,55 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         print_text(&args, &setup, &result);
     }
-    crate::interrupt::exit_if(result.interrupted);
+    let written = match (&args.out, &result.best) {
+        (Some(out), Some(best)) => {
+            let mut file = DesignFile::from_paper(&best.design, Some("linkage optimize"))?;
+            let grid = DesignFile::from_linkage(&best.design.linkage()?, Some(&setup.settings));
+            (file.workspace, file.limits) = (grid.workspace, grid.limits);
+            save(out, &file, args.json)
+        }
+        _ => Ok(()),
+    };
+    crate::commands::optimize::exit_after_save(result.interrupted, written)?;
     if let (None, Some(closest)) = (&result.best, &result.closest) {
         anyhow::bail!("no feasible design: {}", infeasible_hint(&args.problem, &problem, closest));
     }
     Ok(())
+}
+
+/// Refuses an `--out` whose folder does not exist (or that is a folder), before any search: exit 2.
+pub fn check_out(out: &Path) -> anyhow::Result<()> {
+    let dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !dir.is_dir() {
+        anyhow::bail!(BadArgument(format!("--out {}: the folder {} does not exist", out.display(), dir.display())));
+    }
+    if out.is_dir() || out.file_name().is_none() {
+        anyhow::bail!(BadArgument(format!("--out {}: is a folder, not a file name", out.display())));
+    }
+    Ok(())
+}
+
+/// Writes the optimum's design file to `out` (after the result is printed, so a failure loses nothing on
+/// stdout) and says so on the text output.
+pub fn save(out: &Path, file: &DesignFile, json: bool) -> anyhow::Result<()> {
+    let text = crate::commands::design::design_file_text(file, Some(out))?;
+    crate::commands::design::write_whole(out, &text)?;
+    if !json {
+        println!("saved     {}", out.display());
+    }
+    Ok(())
+}
+
+/// After a stop signal: says why `--out` failed, if it did, and exits 128 + the signal (the result is
+/// printed). Otherwise the save's outcome.
+pub fn exit_after_save(interrupted: bool, written: anyhow::Result<()>) -> anyhow::Result<()> {
+    if interrupted {
+        if let Err(e) = &written {
+            eprintln!("error: {e:#}");
+        }
+        crate::interrupt::exit_if(true);
+    }
+    written
 }
 
 /// The output schema: linkage-opt's serde serialisation of `value`, plus the key `settings` (the input echo).

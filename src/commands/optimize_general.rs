@@ -1,7 +1,7 @@
 //! `linkage optimize --linkage FILE`: the general design problem of a design file's `[optimize]` section
 //! (linkage-opt's `general`), with a progress bar on a terminal and Ctrl-C reporting the best design so far.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use linkage_core::DesignFile;
 use linkage_opt::general::{GeneralOptimum, GeneralProblem};
@@ -14,22 +14,31 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool) -> anyhow::Result<()> {
     let file = DesignFile::from_path(path).map_err(|e| bad(e.to_string()))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let problem = GeneralProblem::from_file(&file, dir).map_err(|e| bad(e.to_string()))?;
+    if let Some(out) = out {
+        crate::commands::optimize::check_out(out)?;
+    }
     for n in &problem.notices {
         eprintln!("note: {n}");
     }
     let signals = Signals::install(json, "optimize");
     let result = problem.solve(&signals)?;
     signals.finish();
-    if let Some(out) = out {
-        let text = crate::commands::design::design_file_text(&result.design, Some(out))?;
-        crate::commands::design::write_whole(out, &text)?;
-    }
     if json {
         println!("{}", serde_json::to_string(&result_json(&problem, &result))?);
     } else {
-        print_text(&problem, &result, out);
+        print_text(&problem, &result);
     }
-    crate::interrupt::exit_if(result.interrupted);
+    let written = match out {
+        Some(out) => {
+            let mut design = result.design.clone();
+            if let Some(gait) = design.optimize.as_mut().and_then(|o| o.gait.as_mut()) {
+                *gait = rebase(Path::new(gait), dir, out).to_string_lossy().into_owned();
+            }
+            crate::commands::optimize::save(out, &design, json)
+        }
+        None => Ok(()),
+    };
+    crate::commands::optimize::exit_after_save(result.interrupted, written)?;
     if !result.evaluation.feasible {
         std::process::exit(1);
     }
@@ -53,7 +62,36 @@ fn result_json(problem: &GeneralProblem, r: &GeneralOptimum) -> serde_json::Valu
     })
 }
 
-fn print_text(problem: &GeneralProblem, r: &GeneralOptimum, out: Option<&Path>) {
+/// `path`, relative to the folder `from`, as a path that holds from the folder of the file `to`: relative
+/// where both folders resolve, else absolute (or as given when nothing resolves). An absolute path stays.
+fn rebase(path: &Path, from: &Path, to: &Path) -> PathBuf {
+    if path.is_absolute() {
+        return path.to_path_buf();
+    }
+    let target = from.join(path);
+    let target = target.canonicalize().unwrap_or(target);
+    let to_dir = to.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let Ok(to_dir) = to_dir.canonicalize() else { return std::path::absolute(&target).unwrap_or(target) };
+    if !target.is_absolute() {
+        return target;
+    }
+    let (t, d): (Vec<_>, Vec<_>) = (target.components().collect(), to_dir.components().collect());
+    let common = t.iter().zip(&d).take_while(|(a, b)| a == b).count();
+    if common <= 1 {
+        // Nothing in common but the root: the absolute path reads better than a climb to it.
+        return target;
+    }
+    let mut rel = PathBuf::new();
+    for _ in common..d.len() {
+        rel.push("..");
+    }
+    for c in &t[common..] {
+        rel.push(c);
+    }
+    rel
+}
+
+fn print_text(problem: &GeneralProblem, r: &GeneralOptimum) {
     let e = &r.evaluation;
     let n = problem.params.len();
     println!(
@@ -84,8 +122,5 @@ fn print_text(problem: &GeneralProblem, r: &GeneralOptimum, out: Option<&Path>) 
     }
     if !r.active_bounds.is_empty() {
         println!("at bound  {} (widen to go further)", r.active_bounds.join("; "));
-    }
-    if let Some(out) = out {
-        println!("saved     {}", out.display());
     }
 }

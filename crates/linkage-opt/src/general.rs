@@ -323,10 +323,15 @@ impl GeneralProblem {
                 let mut r = [[0.0; 2]; 2];
                 for (k, [lo, hi]) in t.into_iter().enumerate() {
                     let [lo, hi] = [file.angle(lo)?, file.angle(hi)?];
-                    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                    // The rule of a chain's own servo_range_deg.
+                    if !(lo.is_finite() && hi.is_finite() && lo < hi && hi - lo <= std::f64::consts::TAU) {
                         return Err(bad(
                             format!("optimize.servo_travel_deg[{k}]"),
-                            format!("needs finite lo < hi (got [{}, {}] degrees)", lo.to_degrees(), hi.to_degrees()),
+                            format!(
+                                "needs finite lo < hi, at most 360 degrees apart (got [{}, {}] degrees)",
+                                num(lo.to_degrees()),
+                                num(hi.to_degrees())
+                            ),
                         ));
                     }
                     r[k] = [lo, hi];
