@@ -236,7 +236,9 @@ fn pareto_rows_are_feasible_and_eta_does_not_decrease() {
 }
 
 /// A stop signal during a sweep (Ctrl-C's SIGINT, SIGTERM, SIGHUP): the rows finished so far on stdout,
-/// marked interrupted, and exit 128 + the signal (130 after Ctrl-C).
+/// marked interrupted, and exit 128 + the signal (130 after Ctrl-C), within half a second in the debug
+/// profile as in release (issue 31 item 25: the stop is asked inside a row, and a row begun after it makes
+/// no evaluation).
 #[cfg(unix)]
 #[test]
 fn pareto_interrupted_by_a_stop_signal_reports_the_finished_rows() {
@@ -259,7 +261,7 @@ fn pareto_interrupted_by_a_stop_signal_reports_the_finished_rows() {
         let out = child.wait_with_output().unwrap();
         let took = sent.elapsed();
         assert_eq!(out.status.code(), Some(128 + signal), "{}", String::from_utf8_lossy(&out.stderr));
-        assert!(took < Duration::from_secs(2), "stopped {took:?} after signal {signal}");
+        assert!(took < Duration::from_millis(500), "stopped {took:?} after signal {signal}");
         let j: Value = serde_json::from_slice(&out.stdout).expect("the partial result as JSON");
         assert_eq!(j["interrupted"], true);
         let rows = j["rows"].as_array().unwrap();

@@ -819,6 +819,61 @@ mod tests {
         assert!(r.beyond_servo.is_empty());
     }
 
+    /// Issue 31 item 16: a file that leaves `rod` out (its default, the tip-to-foot distance, equal to the
+    /// value written) starts at its own design, scoring as the file that writes it; a free `servo_sign` starts
+    /// at the file's sign, not the range's middle.
+    #[test]
+    fn the_start_is_the_files_own_design_with_its_defaults() {
+        let written = problem(&example()).unwrap();
+        let mut f = example();
+        for c in &mut f.chain {
+            c.rod = None;
+        }
+        let left_out = problem(&f).unwrap();
+        assert_eq!(left_out.start(), written.start());
+        assert_eq!(left_out.score(&left_out.start()), written.score(&written.start()));
+        assert!(written.score(&written.start()) < INFEASIBLE, "the example's own design is feasible");
+        f.optimize.as_mut().unwrap().free.insert("chain[2].servo_sign".into(), FreeRange::Scalar([-1.0, 1.0]));
+        let p = problem(&f).unwrap();
+        let k = p.params.iter().position(|q| q.path == "chain[2].servo_sign").unwrap();
+        assert_eq!(p.start()[k], -1.0);
+    }
+
+    /// Typed parameters write the design the JSON text of the same numbers reads as (the route the problem
+    /// took before), for every free key of the example and a joint and a limit key.
+    #[test]
+    fn a_candidate_is_the_file_with_its_numbers_written() {
+        let mut f = example();
+        let o = f.optimize.as_mut().unwrap();
+        o.free.insert("joint.offset[2]".into(), FreeRange::Scalar([-25.0, -10.0]));
+        o.free.insert("limits.chain[2].foot_joint_deg".into(), FreeRange::Scalar([20.0, 40.0]));
+        let p = problem(&f).unwrap();
+        let x: Vec<f64> = p.params.iter().map(|q| q.lower + 0.3 * (q.upper - q.lower)).collect();
+        let got = p.file_at(&x).unwrap();
+        let mut text = f.to_toml_string();
+        let mut g = DesignFile::from_toml_str(&text).unwrap();
+        g.optimize = None;
+        g.joint.offset[2] = x[p.params.iter().position(|q| q.path == "joint.offset[2]").unwrap()];
+        for (q, v) in p.params.iter().zip(&x) {
+            let k = q.param.chain.unwrap_or(0);
+            match q.path.rsplit('.').next().unwrap() {
+                "rod" => g.chain[k].rod = Some(*v),
+                "axis_point[2]" => g.chain[k].axis_point[2] = *v,
+                "crank_tip[0]" => g.chain[k].crank_tip[0] = *v,
+                "foot_joint[0]" => g.chain[k].foot_joint[0] = *v,
+                "foot_joint_deg" => {
+                    g.limits.as_mut().unwrap().chain[k].foot_joint_deg =
+                        Some(linkage_core::design_file::LimitValue::Angle(*v))
+                }
+                "offset[2]" => {}
+                other => panic!("{other}"),
+            }
+        }
+        text = g.to_toml_string();
+        assert_eq!(got.to_toml_string(), text);
+        assert_eq!(got.linkage().unwrap(), DesignFile::from_toml_str(&text).unwrap().linkage().unwrap());
+    }
+
     #[test]
     fn bad_optimize_sections_name_the_key() {
         let mut f = example();

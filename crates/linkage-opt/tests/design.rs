@@ -278,6 +278,25 @@ fn interrupt_stops_early_with_the_best_so_far() {
     assert!(!never.interrupted && never.rows.len() == 3);
 }
 
+/// A stop asked before a run begins costs no evaluation (a sweep's later rows after Ctrl-C: issue 31 item
+/// 25), and a sweep stopped so returns no row, flagged.
+#[test]
+fn a_stop_before_the_start_costs_no_evaluation() {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let problem = coarse_problem(0.25);
+    let o = quick().optimize(&problem, &AtomicBool::new(true)).unwrap();
+    assert!(o.interrupted && o.evaluations == 0 && o.best.is_none() && o.starts.is_empty());
+    // Stopped once the first row is under way: every later row returns at once.
+    let asked = AtomicUsize::new(0);
+    let stop = FnControl::stop_when(|| asked.fetch_add(1, Ordering::SeqCst) >= 5);
+    let problem = DesignProblem::default().with_settings(coarse()).unwrap();
+    let w_mins: Vec<f64> = (0..40).map(|k| 0.2 + 0.005 * k as f64).collect();
+    let front = linkage_opt::design::pareto_front(&problem, &w_mins, &quick().with_parallel(false), &stop).unwrap();
+    assert!(front.interrupted && front.rows.is_empty());
+    // The first row's five evaluations and a few questions each of the rest, not a start of theirs.
+    assert!(asked.load(Ordering::SeqCst) < 5 + 3 * w_mins.len(), "{}", asked.load(Ordering::SeqCst));
+}
+
 #[test]
 fn optimiser_is_within_half_a_percent_of_a_grid_search_with_refinement() {
     // Coarse exhaustive grid (A step 2, C step 2, L2 step 4 mm), then a local refinement of its best;
