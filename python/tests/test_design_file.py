@@ -168,3 +168,42 @@ def test_design_problem_from_python(tmp_path):
         p.score([1.0])
     with pytest.raises(lr.LinkageError, match="optimize"):
         lr.DesignProblem.from_file(DESIGNS / "paper-2.toml")
+
+
+def _problem_text(edit):
+    text = (DESIGNS / "humanoid-optimize.toml").read_text()
+    return edit(text.replace("../data/gait", str(DESIGNS.parent / "data/gait")))
+
+
+@pytest.mark.parametrize(
+    "edit, key",
+    [
+        (lambda t: t.replace("seed = 1", "seed = 1\npopulation = 3"), "optimize.population"),
+        (lambda t: t.replace("seed = 1", "seed = 1\npopulation = 100000000000"), "optimize.population"),
+        (lambda t: t.replace("seed = 1", "seed = 1\nmax_generations = 0"), "optimize.max_generations"),
+        (lambda t: t.replace('objective = "peak_torque"', "objective = {}"), "optimize.objective"),
+        (lambda t: t.replace("[[-80, 80], [-80, 80]]", "[[80, -80], [-80, 80]]"), "optimize.servo_travel_deg"),
+        (lambda t: t.replace('"chain[1].rod" = [120, 200]', '"chain[1].rod" = [120, 1e300]'), "1e300"),
+        (
+            lambda t: t.replace('"chain[1].rod" = [120, 200]', '"chain[1].rod" = [120, 200]\n"chain[1].crank_tip" = [[-75, -30], [20, 30], [140, 160]]'),
+            "chain[1].crank_tip[0]",
+        ),
+    ],
+)
+def test_design_problem_refuses_bad_optimize_sections(tmp_path, edit, key):
+    """Issue 31 items 13-19 from Python: the same checks as the CLI, as LinkageError naming the key."""
+    path = tmp_path / "problem.toml"
+    path.write_text(_problem_text(edit))
+    with pytest.raises(lr.LinkageError, match=key.replace("[", r"\[").replace("]", r"\]").replace(".", r"\.")):
+        lr.DesignProblem.from_file(path)
+
+
+def test_design_problem_starts_at_the_files_own_design(tmp_path):
+    """Issue 31 item 16: leaving `rod` out (its default equals the value written) gives the same start."""
+    written = tmp_path / "written.toml"
+    written.write_text(_problem_text(lambda t: t))
+    left_out = tmp_path / "left-out.toml"
+    left_out.write_text(_problem_text(lambda t: t.replace("rod = 178\n", "").replace("rod = 133\n", "")))
+    a, b = lr.DesignProblem.from_file(written), lr.DesignProblem.from_file(left_out)
+    assert a.start() == b.start()
+    assert b.evaluate(b.start())["feasible"]
