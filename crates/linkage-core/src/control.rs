@@ -104,7 +104,7 @@ mod tests {
         let flag = AtomicBool::new(false);
         assert!(!flag.should_stop());
         flag.store(true, Ordering::Relaxed);
-        assert!((&flag).should_stop());
+        assert!(<&AtomicBool as Control>::should_stop(&&flag));
         assert!(!().should_stop());
         let seen = Mutex::new(Vec::new());
         let c = FnControl::new(|| true, |p| seen.lock().unwrap().push(p));

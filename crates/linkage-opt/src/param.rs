@@ -110,7 +110,7 @@ impl Field {
     }
 
     /// Components: 1 for a number, 2 for a `[lo, hi]` range, 3 for a vector.
-    pub fn len(self) -> usize {
+    pub fn components(self) -> usize {
         match self {
             Field::Rod
             | Field::ServoZeroDeg
@@ -185,20 +185,20 @@ impl ParamRef {
             return Err(bad_path(path, format!("names no number of the design file (keys here: {})", keys.join(", "))));
         };
         match component {
-            Some(i) if field.len() == 1 => {
+            Some(i) if field.components() == 1 => {
                 Err(bad_path(path, format!("{} is a number, not a vector: it has no component [{i}]", field.key())))
             }
-            Some(i) if i >= field.len() => Err(bad_path(
+            Some(i) if i >= field.components() => Err(bad_path(
                 path,
-                format!("component [{i}] out of range: {} has {} (from 0)", field.key(), field.len()),
+                format!("component [{i}] out of range: {} has {} (from 0)", field.key(), field.components()),
             )),
-            _ => Ok(Self { chain, field, component: if field.len() == 1 { None } else { component } }),
+            _ => Ok(Self { chain, field, component: if field.components() == 1 { None } else { component } }),
         }
     }
 
     /// The single numbers this names: itself, or each component of a whole vector key.
     pub fn components(self) -> Vec<ParamRef> {
-        match (self.component, self.field.len()) {
+        match (self.component, self.field.components()) {
             (None, n) if n > 1 => (0..n).map(|i| Self { component: Some(i), ..self }).collect(),
             _ => vec![self],
         }
