@@ -358,8 +358,8 @@ impl<'a> Scorer<'a> {
         let (cover_ok, cover_violation, cover_valid) = if p.cover.is_empty() {
             (true, None, None)
         } else {
-            let (valid, worst) = cover_measure(&linkage, &p.cover, limit);
-            (valid == p.cover.len(), Some(worst - limit), Some(valid))
+            let (valid, worst) = cover_measure(&linkage, &p.cover, p.settings.joint_limit);
+            (valid == p.cover.len(), Some(worst), Some(valid))
         };
         Ok(DesignEvaluation {
             design,
@@ -442,25 +442,25 @@ impl KthLargest {
     }
 }
 
-/// `(valid samples, worst sample's measure)`: the measure is the largest joint angle (radians), or for an
-/// unreachable sample `pi + sqrt(-discriminant) / l^2` of its worse chain (dimensionless, grows with distance
-/// out of reach). Validity is [`Linkage::inside_workspace`]'s test.
-fn cover_measure(linkage: &Linkage, poses: &[FootAngles], limit: f64) -> (usize, f64) {
+/// `(valid samples, worst sample's measure)`: the measure is [`Linkage::joint_excess`] (each joint's angle
+/// over its own limit, `joint_limit` for the joints without one; radians), or for an unreachable sample
+/// `pi + sqrt(-discriminant) / l^2` of its worse chain less the limit's bound (grows with distance out of
+/// reach). A sample is valid where its excess is `<= 0`: [`Linkage::joints_within`]'s test.
+fn cover_measure(linkage: &Linkage, poses: &[FootAngles], joint_limit: f64) -> (usize, f64) {
     let mut valid = 0;
     let mut worst = f64::NEG_INFINITY;
     for &phi in poses {
         let m = match linkage.ik(phi) {
             Ok(alpha) => {
-                let angles = linkage.joint_angles(phi, alpha);
-                let max = angles.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                valid += angles.iter().all(|a| *a <= limit) as usize;
-                max
+                let excess = linkage.joint_excess(&linkage.joint_angles(phi, alpha), joint_limit, 0.0);
+                valid += (excess <= 0.0) as usize;
+                excess
             }
             Err(_) => {
                 let disc = linkage.ik_discriminants(phi);
                 let l = linkage.chains().each_ref().map(|c| c.spec().l);
                 let depth = (0..2).map(|k| (-disc[k]).max(0.0).sqrt() / (l[k] * l[k])).fold(0.0, f64::max);
-                std::f64::consts::PI + depth
+                std::f64::consts::PI + depth - joint_limit_bound(joint_limit)
             }
         };
         worst = worst.max(m);

@@ -465,7 +465,6 @@ impl GeneralProblem {
         if let Some(traj) = &self.gait {
             // One pass over the samples, one pose analysis each: validity (with the margin), the distance from
             // singular poses, servo travel, and the servo torques `J^T T_a` (the same `J` as `servo_loads`).
-            let limits = linkage.joint_limits(self.settings.joint_limit).map(|l| l - self.joint_margin);
             // Each servo's travel: its chain's own `servo_range_deg`, else `[optimize].servo_travel_deg`.
             let travel_of: [Option<[f64; 2]>; 2] =
                 [0, 1].map(|k| linkage.spec().options[k].servo_range.or(self.servo_travel.map(|t| t[k])));
@@ -479,9 +478,7 @@ impl GeneralProblem {
             };
             for (i, phi) in traj.phi.iter().enumerate() {
                 if let Ok(p) = linkage.analyze(*phi) {
-                    let over = (0..4)
-                        .map(|k| p.joint_angles[k] - linkage_core::joint_limit_bound(limits[k].max(1e-6)))
-                        .fold(f64::NEG_INFINITY, f64::max);
+                    let over = linkage.joint_excess(&p.joint_angles, self.settings.joint_limit, self.joint_margin);
                     if over > 0.0 {
                         invalid += 1;
                         excess = excess.max(over);

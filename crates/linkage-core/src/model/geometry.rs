@@ -652,6 +652,20 @@ impl Linkage {
         self.each_joint_within(angles, default).iter().all(|&w| w)
     }
 
+    /// How far the worst joint is beyond its limit less `margin`, radians: the largest of
+    /// `angle - joint_limit_bound(limit - margin)` over the four joints (`default` for the joints without
+    /// their own limit; a limit less its margin is kept above 1e-6 rad). `<= 0` iff every joint is within
+    /// (with `margin = 0`, [`Linkage::joints_within`]'s test); a continuous measure for an optimiser.
+    pub fn joint_excess(&self, angles: &[f64; 4], default: f64, margin: f64) -> f64 {
+        let limits = self.joint_limits(default);
+        (0..4)
+            .map(|k| {
+                angles[k]
+                    - crate::joint_limit_bound(if margin == 0.0 { limits[k] } else { (limits[k] - margin).max(1e-6) })
+            })
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
     /// Per joint, [`Linkage::joints_within`]'s test.
     pub fn each_joint_within(&self, angles: &[f64; 4], default: f64) -> [bool; 4] {
         let limits = self.joint_limits(default);
