@@ -383,3 +383,30 @@ fn bad_configuration_is_a_typed_error() {
     assert!(MultiStart::new().with_starts(0).is_err());
     assert!(MultiStart::new().with_penalty(Penalty::Exact { weight: -1.0 }).is_err());
 }
+
+/// `Linkage::joint_excess`'s sign is `joints_within`'s test (margin 0), and with a margin the test against
+/// each joint's own limit less it, on the humanoid example (every joint its own limit) over random poses.
+#[test]
+fn joint_excess_is_the_joint_limit_test() {
+    use rand::{Rng, SeedableRng};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let l =
+        linkage_core::DesignFile::from_path(&root.join("designs/humanoid-optimize.toml")).unwrap().linkage().unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    let (mut within, mut beyond) = (0, 0);
+    for _ in 0..2000 {
+        let phi = FootAngles::new(rng.random_range(-0.7..0.5), rng.random_range(-0.4..0.4));
+        let Ok(alpha) = l.ik(phi) else { continue };
+        let angles = l.joint_angles(phi, alpha);
+        let default = 30f64.to_radians();
+        let e = l.joint_excess(&angles, default, 0.0);
+        assert_eq!(e <= 0.0, l.joints_within(&angles, default), "{phi:?}");
+        within += (e <= 0.0) as usize;
+        beyond += (e > 0.0) as usize;
+        let m = 2f64.to_radians();
+        let limits = l.joint_limits(default);
+        let by_hand = (0..4).all(|k| angles[k] <= limits[k] - m + linkage_core::JOINT_LIMIT_TOLERANCE);
+        assert_eq!(l.joint_excess(&angles, default, m) <= 0.0, by_hand);
+    }
+    assert!(within > 100 && beyond > 100, "{within} within, {beyond} beyond");
+}
