@@ -15,16 +15,23 @@ use linkage_core::workspace::Summary;
 use std::path::Path;
 
 use linkage_core::design_file::{DesignFile, FreeRange, ObjectiveFile, OptimizeFile};
+use linkage_core::error::Num;
 use linkage_core::geometry::servo_travel_excess;
 use linkage_core::nalgebra::Vector3;
 use linkage_core::servo::SUBJECT_MASS_KG;
 use linkage_core::trajectory::Trajectory;
-use linkage_core::{GaitColumns, Linkage, LinkageError, WorkspaceSettings};
+use linkage_core::{Control, GaitColumns, Linkage, LinkageError, Progress, WorkspaceSettings};
 use serde::Serialize;
-use serde_json::Value;
+
+use crate::param::ParamRef;
 
 use crate::differential_evolution::{DeStop, DifferentialEvolution};
 use crate::error::OptError;
+
+/// Most members (or nelder-mead starts) `optimize.population` may ask for.
+pub const MAX_POPULATION: usize = 100_000;
+/// Most generations `optimize.max_generations` may ask for.
+pub const MAX_GENERATIONS: usize = 1_000_000;
 
 /// The score offset of an infeasible design.
 pub const INFEASIBLE: f64 = 1e9;
@@ -43,55 +50,6 @@ fn bad(key: impl Into<String>, message: impl Into<String>) -> OptError {
     OptError::Linkage(LinkageError::DesignFile { key: key.into(), message: message.into() })
 }
 
-/// One step of a parameter path: an object key, or an index into an array.
-#[derive(Debug, Clone, PartialEq)]
-enum Step {
-    Key(String),
-    Index(usize),
-}
-
-/// Parse `chain[1].crank_tip[2]`: tables in arrays (`chain`, `limits.chain`) count from 1, vector components
-/// from 0, as in the file's error messages.
-fn parse_path(path: &str) -> Result<Vec<Step>, OptError> {
-    let mut steps = Vec::new();
-    for part in path.split('.') {
-        let (name, rest) = part.split_once('[').map_or((part, None), |(n, r)| (n, Some(r)));
-        if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-            return Err(bad(format!("optimize.free.{path}"), "is not a parameter path like chain[1].rod"));
-        }
-        steps.push(Step::Key(name.to_string()));
-        if let Some(rest) = rest {
-            let index: usize = rest
-                .strip_suffix(']')
-                .and_then(|i| i.parse().ok())
-                .ok_or_else(|| bad(format!("optimize.free.{path}"), "has a bad index"))?;
-            let table = name == "chain";
-            if table && index == 0 {
-                return Err(bad(format!("optimize.free.{path}"), "chains count from 1"));
-            }
-            steps.push(Step::Index(if table { index - 1 } else { index }));
-        }
-    }
-    Ok(steps)
-}
-
-fn slot<'a>(v: &'a mut Value, steps: &[Step], path: &str) -> Result<&'a mut Value, OptError> {
-    let mut v = v;
-    for s in steps {
-        v = match s {
-            Step::Key(k) => match v {
-                Value::Object(m) => m.entry(k.clone()).or_insert(Value::Null),
-                _ => return Err(bad(format!("optimize.free.{path}"), "names no value of the design file")),
-            },
-            Step::Index(i) => match v {
-                Value::Array(a) if *i < a.len() => &mut a[*i],
-                _ => return Err(bad(format!("optimize.free.{path}"), "has an index out of range")),
-            },
-        };
-    }
-    Ok(v)
-}
-
 /// One free parameter: a number of the design file and its bounds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FreeParameter {
@@ -101,8 +59,9 @@ pub struct FreeParameter {
     pub lower: f64,
     /// Upper bound.
     pub upper: f64,
+    /// The number it is, parsed once.
     #[serde(skip)]
-    steps: Vec<Step>,
+    pub param: ParamRef,
 }
 
 /// The objective's weights of `eta`, the peak servo torque (N m) and the RMS servo torque (N m).
@@ -144,7 +103,8 @@ pub struct GeneralEvaluation {
 /// The general problem, from a design file with an `[optimize]` section.
 #[derive(Debug, Clone)]
 pub struct GeneralProblem {
-    base: Value,
+    /// The file's design without its `[optimize]` section: every candidate is this with the free numbers set.
+    base: DesignFile,
     /// The free parameters, in the order of `x`.
     pub params: Vec<FreeParameter>,
     mirror: Option<Vector3<f64>>,
@@ -189,14 +149,11 @@ pub struct GeneralOptimum {
     pub interrupted: bool,
 }
 
-fn mirror_point(n: &Vector3<f64>, p: &Value) -> Value {
-    let v: Vec<f64> = p.as_array().map(|a| a.iter().filter_map(Value::as_f64).collect()).unwrap_or_default();
-    if v.len() != 3 {
-        return p.clone();
-    }
-    let x = Vector3::new(v[0], v[1], v[2]);
+/// `p` reflected in the plane through the origin with unit normal `n`.
+fn mirror_point(n: &Vector3<f64>, p: [f64; 3]) -> [f64; 3] {
+    let x = Vector3::from(p);
     let m = x - n * (2.0 * n.dot(&x));
-    serde_json::json!([m.x, m.y, m.z])
+    [m.x, m.y, m.z]
 }
 
 impl GeneralProblem {
@@ -207,8 +164,7 @@ impl GeneralProblem {
         // The base design must itself be valid: errors then name the file's keys, not the optimiser's.
         let linkage = file.linkage()?;
         let settings = file.workspace_settings()?;
-        let mut base = serde_json::to_value(file).expect("a design file is JSON");
-        base.as_object_mut().expect("an object").remove("optimize");
+        let base = DesignFile { optimize: None, ..file.clone() };
         let mirror = match opt.mirror.as_deref() {
             None => None,
             Some("x") => Some(Vector3::x()),
@@ -218,46 +174,68 @@ impl GeneralProblem {
                 return Err(bad("optimize.mirror", format!("must be \"x\", \"y\" or \"z\" (got {other:?})")))
             }
         };
-        let mut params = Vec::new();
+        let mut params: Vec<FreeParameter> = Vec::new();
         for (path, range) in &opt.free {
-            if mirror.is_some() && path.starts_with("chain[2]") {
-                return Err(bad(
-                    format!("optimize.free.{path}"),
-                    "chain 2 mirrors chain 1 (optimize.mirror): it has no free keys",
-                ));
+            let key = format!("optimize.free.{path}");
+            let whole = ParamRef::parse(path).map_err(|e| match e {
+                LinkageError::DesignFile { message, .. } => bad(key.clone(), message),
+                e => e.into(),
+            })?;
+            if mirror.is_some() && whole.chain == Some(1) && path.starts_with("chain") {
+                return Err(bad(key, "chain 2 mirrors chain 1 (optimize.mirror): it has no free keys"));
             }
-            let steps = parse_path(path)?;
-            let ranges: Vec<(String, [f64; 2], Vec<Step>)> = match range {
-                FreeRange::Scalar(r) => vec![(path.clone(), *r, steps.clone())],
-                FreeRange::Vector(rs) => (0..3)
-                    .map(|k| {
-                        let mut s = steps.clone();
-                        s.push(Step::Index(k));
-                        (format!("{path}[{k}]"), rs[k], s)
-                    })
-                    .collect(),
+            let components = whole.components();
+            let ranges: Vec<[f64; 2]> = match range {
+                FreeRange::Scalar(r) if components.len() == 1 => vec![*r],
+                FreeRange::Vector(rs) if components.len() == 3 => rs.to_vec(),
+                FreeRange::Scalar(_) => {
+                    return Err(bad(
+                        key,
+                        format!("is a key of {} components: give one [lo, hi] per component", components.len()),
+                    ))
+                }
+                FreeRange::Vector(_) => {
+                    return Err(bad(key, "is one number: give one [lo, hi], not one per component"));
+                }
             };
-            for (name, [lower, upper], steps) in ranges {
+            for (param, [lower, upper]) in components.into_iter().zip(ranges) {
+                let name = param.to_string();
+                if let Some(other) = params.iter().find(|q| q.param.overlaps(param)) {
+                    return Err(bad(
+                        key,
+                        format!("names {name}, which optimize.free.{} already frees: give each number once", {
+                            other.path.clone()
+                        }),
+                    ));
+                }
                 if !(lower.is_finite() && upper.is_finite() && lower < upper) {
                     return Err(bad(
                         format!("optimize.free.{name}"),
-                        format!("needs finite lo < hi (got [{lower}, {upper}])"),
+                        format!("needs finite lo < hi (got [{}, {}])", Num(lower), Num(upper)),
                     ));
                 }
-                let mut probe = base.clone();
-                let v = slot(&mut probe, &steps, &name)?;
-                if !(v.is_number() || v.is_null()) {
-                    return Err(bad(format!("optimize.free.{name}"), "names no number of the design file"));
+                // Both ends must be values the key allows (with the other numbers as the file has them): a
+                // design that does not assemble there is only infeasible, a value its key refuses is no design.
+                let own_key = ParamRef { component: None, ..param }.to_string();
+                for end in [lower, upper] {
+                    let mut probe = base.clone();
+                    param.set(&mut probe, end)?;
+                    if let Err(e @ LinkageError::DesignFile { .. }) = probe.linkage() {
+                        if !matches!(&e, LinkageError::DesignFile { key, .. } if *key == own_key) {
+                            continue;
+                        }
+                        return Err(bad(
+                            format!("optimize.free.{name}"),
+                            format!(
+                                "the range [{}, {}] leaves what the key allows: at {}, {e}",
+                                Num(lower),
+                                Num(upper),
+                                Num(end)
+                            ),
+                        ));
+                    }
                 }
-                // A key the file may hold but leaves out (an optional one) is added; any other is refused here.
-                *v = serde_json::json!(lower);
-                if let Err(e) = serde_json::from_value::<DesignFile>(probe) {
-                    return Err(bad(
-                        format!("optimize.free.{name}"),
-                        format!("names no number of the design file ({e})"),
-                    ));
-                }
-                params.push(FreeParameter { path: name, lower, upper, steps });
+                params.push(FreeParameter { path: name, lower, upper, param });
             }
         }
         if params.is_empty() {
@@ -292,6 +270,13 @@ impl GeneralProblem {
                             return Err(bad(format!("optimize.objective.{k}"), "is not eta, peak_torque or rms_torque"))
                         }
                     }
+                }
+                if o.eta == 0.0 && o.peak_torque == 0.0 && o.rms_torque == 0.0 {
+                    // Every design would score 0 and any would be reported as the optimum.
+                    return Err(bad(
+                        "optimize.objective",
+                        "needs at least one weight > 0 (eta, peak_torque, rms_torque)",
+                    ));
                 }
                 o
             }
@@ -339,10 +324,15 @@ impl GeneralProblem {
                 let mut r = [[0.0; 2]; 2];
                 for (k, [lo, hi]) in t.into_iter().enumerate() {
                     let [lo, hi] = [file.angle(lo)?, file.angle(hi)?];
-                    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                    // The rule of a chain's own servo_range_deg.
+                    if !(lo.is_finite() && hi.is_finite() && lo < hi && hi - lo <= std::f64::consts::TAU) {
                         return Err(bad(
                             format!("optimize.servo_travel_deg[{k}]"),
-                            format!("needs finite lo < hi (got [{}, {}] degrees)", lo.to_degrees(), hi.to_degrees()),
+                            format!(
+                                "needs finite lo < hi, at most 360 degrees apart (got [{}, {}] degrees)",
+                                Num(lo.to_degrees()),
+                                Num(hi.to_degrees())
+                            ),
                         ));
                     }
                     r[k] = [lo, hi];
@@ -358,6 +348,19 @@ impl GeneralProblem {
         let method = opt.method.clone().unwrap_or_else(|| "de".into());
         if method != "de" && method != "nelder-mead" {
             return Err(bad("optimize.method", format!("must be \"de\" or \"nelder-mead\" (got {method:?})")));
+        }
+        // Differential evolution needs 5 members; a simplex's starts at least 1. The upper bounds keep a typo
+        // from allocating without end.
+        let least = if method == "de" { 5 } else { 1 };
+        let what = if method == "de" { "members" } else { "starts (nelder-mead)" };
+        if let Some(p) = opt.population.filter(|p| !(least..=MAX_POPULATION).contains(p)) {
+            return Err(bad(
+                "optimize.population",
+                format!("must be from {least} to {MAX_POPULATION} {what} (got {p})"),
+            ));
+        }
+        if let Some(g) = opt.max_generations.filter(|g| !(1..=MAX_GENERATIONS).contains(g)) {
+            return Err(bad("optimize.max_generations", format!("must be from 1 to {MAX_GENERATIONS} (got {g})")));
         }
         Ok(Self {
             base,
@@ -380,16 +383,12 @@ impl GeneralProblem {
         })
     }
 
-    /// The base design's parameters (clamped into the bounds): a start point.
+    /// The base design's parameters, the file's defaults included where it leaves a key out (clamped into
+    /// the bounds; the range's midpoint where a key has no value): a start point.
     pub fn start(&self) -> Vec<f64> {
-        let mut v = self.base.clone();
         self.params
             .iter()
-            .map(|p| {
-                let x =
-                    slot(&mut v, &p.steps, &p.path).ok().and_then(|x| x.as_f64()).unwrap_or(0.5 * (p.lower + p.upper));
-                x.clamp(p.lower, p.upper)
-            })
+            .map(|p| p.param.get(&self.base).unwrap_or(0.5 * (p.lower + p.upper)).clamp(p.lower, p.upper))
             .collect()
     }
 
@@ -398,25 +397,20 @@ impl GeneralProblem {
         if x.len() != self.params.len() {
             return Err(OptError::DimensionMismatch { expected: self.params.len(), got: x.len() });
         }
-        let mut v = self.base.clone();
+        let mut f = self.base.clone();
         for (p, &x) in self.params.iter().zip(x) {
-            *slot(&mut v, &p.steps, &p.path)? = serde_json::json!(x);
+            p.param.set(&mut f, x)?;
         }
-        if let Some(n) = &self.mirror {
-            let chains = v.get_mut("chain").and_then(Value::as_array_mut).filter(|c| c.len() == 2);
-            if let Some(chains) = chains {
-                let mut c2 = chains[0].clone();
-                for key in ["axis_point", "crank_tip", "foot_joint"] {
-                    c2[key] = mirror_point(n, &chains[0][key]);
-                }
-                let axis = mirror_point(n, &chains[0]["axis"]);
-                c2["axis"] = serde_json::json!(axis
-                    .as_array()
-                    .map(|a| a.iter().map(|x| -x.as_f64().unwrap_or(0.0)).collect::<Vec<_>>()));
-                chains[1] = c2;
-            }
+        if let (Some(n), [c1, c2]) = (&self.mirror, &mut f.chain[..]) {
+            let name = c2.servo_name.take();
+            *c2 = c1.clone();
+            c2.servo_name = name;
+            c2.axis_point = mirror_point(n, c1.axis_point);
+            c2.crank_tip = mirror_point(n, c1.crank_tip);
+            c2.foot_joint = mirror_point(n, c1.foot_joint);
+            c2.axis = mirror_point(n, c1.axis).map(|v| -v);
         }
-        serde_json::from_value(v).map_err(|e| bad("design", e.to_string()))
+        Ok(f)
     }
 
     /// Evaluate the design at `x`.
@@ -472,7 +466,6 @@ impl GeneralProblem {
         if let Some(traj) = &self.gait {
             // One pass over the samples, one pose analysis each: validity (with the margin), the distance from
             // singular poses, servo travel, and the servo torques `J^T T_a` (the same `J` as `servo_loads`).
-            let limits = linkage.joint_limits(self.settings.joint_limit).map(|l| l - self.joint_margin);
             // Each servo's travel: its chain's own `servo_range_deg`, else `[optimize].servo_travel_deg`.
             let travel_of: [Option<[f64; 2]>; 2] =
                 [0, 1].map(|k| linkage.spec().options[k].servo_range.or(self.servo_travel.map(|t| t[k])));
@@ -486,9 +479,7 @@ impl GeneralProblem {
             };
             for (i, phi) in traj.phi.iter().enumerate() {
                 if let Ok(p) = linkage.analyze(*phi) {
-                    let over = (0..4)
-                        .map(|k| p.joint_angles[k] - linkage_core::joint_limit_bound(limits[k].max(1e-6)))
-                        .fold(f64::NEG_INFINITY, f64::max);
+                    let over = linkage.joint_excess(&p.joint_angles, self.settings.joint_limit, self.joint_margin);
                     if over > 0.0 {
                         invalid += 1;
                         excess = excess.max(over);
@@ -565,9 +556,10 @@ impl GeneralProblem {
     }
 
     /// Solve with the file's method: differential evolution (the default; global, for many parameters) or a
-    /// multi-start bounded Nelder-Mead. `progress(done, total, best score)` after each generation or start;
-    /// returning `true` stops the run with the best design so far.
-    pub fn solve(&self, mut progress: impl FnMut(usize, usize, f64) -> bool) -> Result<GeneralOptimum, OptError> {
+    /// multi-start bounded Nelder-Mead. `control` hears `Progress::with_best(done, total, best score)` after
+    /// each generation or start and is asked to stop between them (and, in a simplex, before every
+    /// evaluation); a stop ends the run with the best design so far, flagged `interrupted`.
+    pub fn solve(&self, control: &dyn Control) -> Result<GeneralOptimum, OptError> {
         let bounds: Vec<(f64, f64)> = self.params.iter().map(|p| (p.lower, p.upper)).collect();
         let start = self.start();
         let (x, evaluations, iterations, interrupted) = if self.method == "de" {
@@ -584,7 +576,7 @@ impl GeneralProblem {
             if let Some(g) = self.max_generations {
                 de = de.with_max_generations(g)?;
             }
-            let r = de.minimize_bounded(|x, bound| self.score_below(x, bound), &mut progress)?;
+            let r = de.minimize_bounded(|x, bound| self.score_below(x, bound), control)?;
             let interrupted = r.stop == DeStop::Interrupted;
             if interrupted {
                 (r.x, r.evaluations, r.generations, true)
@@ -592,9 +584,10 @@ impl GeneralProblem {
                 // A bounded simplex from the best point polishes what the population found (as scipy's DE
                 // polishes with L-BFGS-B), in a few hundred evaluations.
                 let nm = crate::NelderMead::new(bounds.clone())?.with_initial_step(0.02)?.with_max_evaluations(800)?;
-                let m = nm.minimize(|x| self.score(x), &r.x)?;
+                let m = nm.minimize(|x| self.score(x), &r.x, control)?;
                 let better = m.value < r.f;
-                (if better { m.x } else { r.x }, r.evaluations + m.evaluations, r.generations, false)
+                let interrupted = m.stop == crate::StopReason::Interrupted;
+                (if better { m.x } else { r.x }, r.evaluations + m.evaluations, r.generations, interrupted)
             }
         } else {
             let nm = crate::NelderMead::new(bounds)?.with_seed(self.seed);
@@ -612,13 +605,21 @@ impl GeneralProblem {
                         .map(|p| p.lower + (p.upper - p.lower) * rand::Rng::random::<f64>(&mut rng))
                         .collect()
                 };
-                let m = nm.minimize(|x| self.score(x), &x0)?;
+                let m = match nm.minimize(|x| self.score(x), &x0, control) {
+                    // Stopped before this start's first evaluation.
+                    Err(OptError::NoFiniteValue { .. }) if control.should_stop() => {
+                        interrupted = true;
+                        break;
+                    }
+                    m => m?,
+                };
                 evals += m.evaluations;
                 done += 1;
                 if m.value < best_f {
                     (best, best_f) = (m.x, m.value);
                 }
-                if progress(s + 1, starts, best_f) {
+                control.progress(Progress::with_best(s + 1, starts, best_f));
+                if m.stop == crate::StopReason::Interrupted || control.should_stop() {
                     interrupted = true;
                     break;
                 }
@@ -724,17 +725,17 @@ mod tests {
         (o.population, o.max_generations) = (Some(24), Some(12));
         let p = problem(&f).unwrap();
         let start = p.score(&p.start());
-        let a = p.solve(|_, _, _| false).unwrap();
+        let a = p.solve(&()).unwrap();
         assert!(a.evaluation.feasible && a.evaluation.objective < start, "{:?} vs {start}", a.evaluation);
         let back = DesignFile::from_toml_str(&a.design.to_toml_string()).unwrap();
         assert!(back.optimize.is_some());
         let again = problem(&back).unwrap();
         assert!((again.score(&again.start()) - a.evaluation.objective).abs() <= 1e-9 * a.evaluation.objective);
         let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-        let b = pool.install(|| p.solve(|_, _, _| false)).unwrap();
+        let b = pool.install(|| p.solve(&())).unwrap();
         assert_eq!(a.x, b.x);
         // Interrupted after the first generation: the best so far, flagged.
-        let c = p.solve(|_, _, _| true).unwrap();
+        let c = p.solve(&std::sync::atomic::AtomicBool::new(true)).unwrap();
         assert!(c.interrupted && c.iterations == 1);
     }
 
@@ -815,6 +816,61 @@ mod tests {
         assert_eq!(v, free);
         let r = l2.servo_loads(p.gait.as_ref().unwrap(), &settings, 1.0, &Default::default()).unwrap();
         assert!(r.beyond_servo.is_empty());
+    }
+
+    /// Issue 31 item 16: a file that leaves `rod` out (its default, the tip-to-foot distance, equal to the
+    /// value written) starts at its own design, scoring as the file that writes it; a free `servo_sign` starts
+    /// at the file's sign, not the range's middle.
+    #[test]
+    fn the_start_is_the_files_own_design_with_its_defaults() {
+        let written = problem(&example()).unwrap();
+        let mut f = example();
+        for c in &mut f.chain {
+            c.rod = None;
+        }
+        let left_out = problem(&f).unwrap();
+        assert_eq!(left_out.start(), written.start());
+        assert_eq!(left_out.score(&left_out.start()), written.score(&written.start()));
+        assert!(written.score(&written.start()) < INFEASIBLE, "the example's own design is feasible");
+        f.optimize.as_mut().unwrap().free.insert("chain[2].servo_sign".into(), FreeRange::Scalar([-1.0, 1.0]));
+        let p = problem(&f).unwrap();
+        let k = p.params.iter().position(|q| q.path == "chain[2].servo_sign").unwrap();
+        assert_eq!(p.start()[k], -1.0);
+    }
+
+    /// Typed parameters write the design the JSON text of the same numbers reads as (the route the problem
+    /// took before), for every free key of the example and a joint and a limit key.
+    #[test]
+    fn a_candidate_is_the_file_with_its_numbers_written() {
+        let mut f = example();
+        let o = f.optimize.as_mut().unwrap();
+        o.free.insert("joint.offset[2]".into(), FreeRange::Scalar([-25.0, -10.0]));
+        o.free.insert("limits.chain[2].foot_joint_deg".into(), FreeRange::Scalar([20.0, 40.0]));
+        let p = problem(&f).unwrap();
+        let x: Vec<f64> = p.params.iter().map(|q| q.lower + 0.3 * (q.upper - q.lower)).collect();
+        let got = p.file_at(&x).unwrap();
+        let mut text = f.to_toml_string();
+        let mut g = DesignFile::from_toml_str(&text).unwrap();
+        g.optimize = None;
+        g.joint.offset[2] = x[p.params.iter().position(|q| q.path == "joint.offset[2]").unwrap()];
+        for (q, v) in p.params.iter().zip(&x) {
+            let k = q.param.chain.unwrap_or(0);
+            match q.path.rsplit('.').next().unwrap() {
+                "rod" => g.chain[k].rod = Some(*v),
+                "axis_point[2]" => g.chain[k].axis_point[2] = *v,
+                "crank_tip[0]" => g.chain[k].crank_tip[0] = *v,
+                "foot_joint[0]" => g.chain[k].foot_joint[0] = *v,
+                "foot_joint_deg" => {
+                    g.limits.as_mut().unwrap().chain[k].foot_joint_deg =
+                        Some(linkage_core::design_file::LimitValue::Angle(*v))
+                }
+                "offset[2]" => {}
+                other => panic!("{other}"),
+            }
+        }
+        text = g.to_toml_string();
+        assert_eq!(got.to_toml_string(), text);
+        assert_eq!(got.linkage().unwrap(), DesignFile::from_toml_str(&text).unwrap().linkage().unwrap());
     }
 
     #[test]

@@ -4,7 +4,7 @@
 //! `Linkage::analyze`), the Pareto front, and the optimiser against an exhaustive grid.
 
 use linkage_core::workspace::{JointCosInto, Maps, Summary};
-use linkage_core::{FootAngles, JointKind, Linkage, PaperDesign, Trajectory, WorkspaceSettings};
+use linkage_core::{FnControl, FootAngles, JointKind, Linkage, PaperDesign, Progress, Trajectory, WorkspaceSettings};
 use linkage_opt::design::{grid_search, refine, DesignProblem, MultiStart, Penalty};
 use linkage_opt::{DesignEvaluation, OptError};
 
@@ -111,7 +111,7 @@ fn reported_optimum_is_always_feasible() {
     for (w_min, penalty) in [0.15, 0.25, 0.3, 0.4].into_iter().flat_map(|w| penalties.map(|p| (w, p))) {
         // A weight far below the constraint's multiplier puts the penalised minimum outside the feasible set:
         // the reported design must still be feasible (the best feasible one evaluated).
-        let r = quick().with_penalty(penalty).unwrap().optimize(&coarse_problem(w_min)).unwrap();
+        let r = quick().with_penalty(penalty).unwrap().optimize(&coarse_problem(w_min), &()).unwrap();
         let Some(best) = r.best else {
             // Allowed only for the weak penalty, and then said plainly.
             assert_eq!(penalty, Penalty::Exact { weight: 0.1 }, "W_min {w_min}: {:?}", r.closest);
@@ -131,12 +131,12 @@ fn reported_optimum_is_always_feasible() {
 #[test]
 fn same_seed_same_result_bit_for_bit_in_parallel_and_sequentially() {
     let problem = coarse_problem(0.3);
-    let a = quick().with_seed(7).optimize(&problem).unwrap();
-    let b = quick().with_seed(7).optimize(&problem).unwrap();
-    let c = quick().with_seed(7).with_parallel(false).optimize(&problem).unwrap();
+    let a = quick().with_seed(7).optimize(&problem, &()).unwrap();
+    let b = quick().with_seed(7).optimize(&problem, &()).unwrap();
+    let c = quick().with_seed(7).with_parallel(false).optimize(&problem, &()).unwrap();
     assert_eq!(a, b);
     assert_eq!(a, c);
-    let d = quick().with_seed(8).optimize(&problem).unwrap();
+    let d = quick().with_seed(8).optimize(&problem, &()).unwrap();
     assert_ne!(a.starts[1].start, d.starts[1].start, "the seed must change the starts");
     assert_eq!(a.starts[0].start, [60.0, 0.0, 34.0], "the paper's solution 1 is always the first start");
 }
@@ -147,7 +147,7 @@ fn optimiser_matches_or_beats_the_paper_solution_1_start() {
     let sol1 = PaperDesign::paper_solution_1().linkage().unwrap().workspace(&settings, Summary, &()).unwrap();
     // At W_min = solution 1's own W it is feasible, so the optimum can only be as good or better.
     for w_min in [sol1.w, sol1.w - 0.05] {
-        let r = quick().optimize(&coarse_problem(w_min)).unwrap();
+        let r = quick().optimize(&coarse_problem(w_min), &()).unwrap();
         let best = r.best.unwrap();
         assert!(best.eta.unwrap() <= sol1.eta.unwrap(), "{w_min}: {best:?} vs {sol1:?}");
     }
@@ -155,7 +155,7 @@ fn optimiser_matches_or_beats_the_paper_solution_1_start() {
 
 #[test]
 fn impossible_w_min_reports_no_design() {
-    let r = quick().optimize(&coarse_problem(0.99)).unwrap();
+    let r = quick().optimize(&coarse_problem(0.99), &()).unwrap();
     assert!(r.best.is_none() && !r.feasible());
     let closest = r.closest.expect("the least-violating design is reported for diagnosis");
     assert!(!closest.feasible && closest.w < 0.99 && closest.violation() > 0.0);
@@ -174,7 +174,7 @@ fn gait_coverage_gives_a_design_where_every_sample_is_valid() {
             .unwrap()
             .with_cover(traj.phi.clone())
             .unwrap();
-        let r = quick().optimize(&problem).unwrap();
+        let r = quick().optimize(&problem, &()).unwrap();
         let best = r.best.unwrap_or_else(|| panic!("{w_min:?}: {:?}", r.closest));
         assert_eq!(best.cover_valid, Some(100));
         assert!(best.cover_violation.unwrap() <= 0.0);
@@ -212,7 +212,7 @@ fn pareto_eta_is_non_decreasing_and_every_row_feasible() {
     let settings = coarse();
     let problem = DesignProblem::default().with_settings(settings).unwrap();
     let w_mins = [0.30, 0.20, 0.25, 0.35];
-    let rows = linkage_opt::design::pareto_front(&problem, &w_mins, &quick(), &|_, _| {}).unwrap();
+    let rows = linkage_opt::design::pareto_front(&problem, &w_mins, &quick(), &()).unwrap().rows;
     assert_eq!(rows.iter().map(|r| r.w_min).collect::<Vec<_>>(), vec![0.20, 0.25, 0.30, 0.35]);
     let mut prev = 0.0;
     for r in &rows {
@@ -234,12 +234,12 @@ fn pareto_rows_are_the_same_on_one_and_two_threads() {
     let w_mins = [0.22, 0.26, 0.30, 0.34];
     let on = |threads: usize, w: &[f64]| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| linkage_opt::design::pareto_front(&problem, w, &quick(), &|_, _| {}).unwrap())
+        pool.install(|| linkage_opt::design::pareto_front(&problem, w, &quick(), &()).unwrap())
     };
     let one = on(1, &w_mins);
     assert_eq!(one, on(2, &w_mins));
     assert_eq!(one, on(2, &[0.34, 0.22, 0.30, 0.26]));
-    let sequential = linkage_opt::design::pareto_front(&problem, &w_mins, &quick().with_parallel(false), &|_, _| {});
+    let sequential = linkage_opt::design::pareto_front(&problem, &w_mins, &quick().with_parallel(false), &());
     assert_eq!(one, sequential.unwrap());
 }
 
@@ -249,12 +249,12 @@ fn pareto_rows_are_the_same_on_one_and_two_threads() {
 fn interrupt_stops_early_with_the_best_so_far() {
     use std::sync::atomic::{AtomicUsize, Ordering};
     let problem = coarse_problem(0.25);
-    let full = quick().with_parallel(false).optimize(&problem).unwrap();
+    let full = quick().with_parallel(false).optimize(&problem, &()).unwrap();
     assert!(!full.interrupted);
     // Stop after 60 evaluations (the hook is asked once before each).
     let asked = AtomicUsize::new(0);
-    let stop = || asked.fetch_add(1, Ordering::SeqCst) >= 60;
-    let cut = quick().with_parallel(false).optimize_until(&problem, &|_| {}, &stop).unwrap();
+    let stop = FnControl::stop_when(|| asked.fetch_add(1, Ordering::SeqCst) >= 60);
+    let cut = quick().with_parallel(false).optimize(&problem, &stop).unwrap();
     assert!(cut.interrupted);
     assert!(cut.evaluations <= 60 && cut.evaluations < full.evaluations / 4, "{}", cut.evaluations);
     let best = cut.best.expect("the paper's start is feasible at W_min 0.25");
@@ -266,15 +266,36 @@ fn interrupt_stops_early_with_the_best_so_far() {
     let opts = quick().with_parallel(false);
     // Interrupted once the first row's optimisation has reported.
     let first_done = std::sync::atomic::AtomicBool::new(false);
-    let progress = |done: usize, _| first_done.store(done >= 1, Ordering::SeqCst);
-    let stop = || first_done.load(Ordering::SeqCst);
-    let front = linkage_opt::design::pareto_front_until(&problem, &w_mins, &opts, &progress, &stop).unwrap();
+    let control = FnControl::new(
+        || first_done.load(Ordering::SeqCst),
+        |p: Progress| first_done.store(p.done >= 1, Ordering::SeqCst),
+    );
+    let front = linkage_opt::design::pareto_front(&problem, &w_mins, &opts, &control).unwrap();
     assert!(front.interrupted);
     assert_eq!(front.rows.len(), 1, "only the first row had finished");
     assert_eq!(front.rows[0].w_min, 0.22);
     assert!(front.rows[0].optimum.best.is_some() && !front.rows[0].optimum.interrupted);
-    let never = linkage_opt::design::pareto_front_until(&problem, &w_mins, &opts, &|_, _| {}, &|| false).unwrap();
+    let never = linkage_opt::design::pareto_front(&problem, &w_mins, &opts, &()).unwrap();
     assert!(!never.interrupted && never.rows.len() == 3);
+}
+
+/// A stop asked before a run begins costs no evaluation (a sweep's later rows after Ctrl-C: issue 31 item
+/// 25), and a sweep stopped so returns no row, flagged.
+#[test]
+fn a_stop_before_the_start_costs_no_evaluation() {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let problem = coarse_problem(0.25);
+    let o = quick().optimize(&problem, &AtomicBool::new(true)).unwrap();
+    assert!(o.interrupted && o.evaluations == 0 && o.best.is_none() && o.starts.is_empty());
+    // Stopped once the first row is under way: every later row returns at once.
+    let asked = AtomicUsize::new(0);
+    let stop = FnControl::stop_when(|| asked.fetch_add(1, Ordering::SeqCst) >= 5);
+    let problem = DesignProblem::default().with_settings(coarse()).unwrap();
+    let w_mins: Vec<f64> = (0..40).map(|k| 0.2 + 0.005 * k as f64).collect();
+    let front = linkage_opt::design::pareto_front(&problem, &w_mins, &quick().with_parallel(false), &stop).unwrap();
+    assert!(front.interrupted && front.rows.is_empty());
+    // The first row's five evaluations and a few questions each of the rest, not a start of theirs.
+    assert!(asked.load(Ordering::SeqCst) < 5 + 3 * w_mins.len(), "{}", asked.load(Ordering::SeqCst));
 }
 
 #[test]
@@ -287,7 +308,7 @@ fn optimiser_is_within_half_a_percent_of_a_grid_search_with_refinement() {
         let g = grid_search(&problem, [2.0, 2.0, 4.0]).unwrap().unwrap();
         let reference = refine(&problem, [g.design.a, g.design.c, g.design.l2], 0.02).unwrap().unwrap();
         let reference = reference.eta.unwrap().min(g.eta.unwrap());
-        let best = MultiStart::new().optimize(&problem).unwrap().best.unwrap();
+        let best = MultiStart::new().optimize(&problem, &()).unwrap().best.unwrap();
         assert!(core_w(&best, &settings) >= w_min);
         let eta = best.eta.unwrap();
         assert!(eta <= reference * 1.005, "W_min {w_min}: optimiser {eta} vs grid {reference}");
@@ -305,7 +326,7 @@ fn paper_problem_optimum_is_within_half_a_percent_of_a_refined_grid() {
         let g = grid_search(&problem, [2.0, 2.0, 4.0]).unwrap().unwrap();
         let refined = refine(&problem, [g.design.a, g.design.c, g.design.l2], 0.02).unwrap().unwrap();
         let reference = refined.eta.unwrap().min(g.eta.unwrap());
-        let best = MultiStart::new().optimize(&problem).unwrap().best.unwrap();
+        let best = MultiStart::new().optimize(&problem, &()).unwrap().best.unwrap();
         let eta = best.eta.unwrap();
         assert!(eta <= reference * 1.005, "W_min {w_min}: optimiser {eta} vs refined grid {reference}");
         assert!((eta - expected).abs() < 5e-7, "W_min {w_min}: optimiser {eta}, was {expected}");
@@ -321,7 +342,7 @@ fn the_default_sweep_stays_within_a_tenth_of_a_percent_of_the_optima() {
     let problem = DesignProblem::paper(0.25).unwrap();
     let w_mins: Vec<f64> = (0..=20).map(|i| 0.20 + 0.01 * i as f64).collect();
     let sweep = MultiStart::new().with_starts(MultiStart::SWEEP_STARTS).unwrap();
-    let rows = linkage_opt::design::pareto_front(&problem, &w_mins, &sweep, &|_, _| {}).unwrap();
+    let rows = linkage_opt::design::pareto_front(&problem, &w_mins, &sweep, &()).unwrap().rows;
     for r in &rows {
         let spent: usize = r.optimum.starts.iter().map(|s| s.evaluations).sum();
         assert_eq!(r.optimum.evaluations, spent, "W_min {}", r.w_min);
@@ -362,4 +383,31 @@ fn bad_configuration_is_a_typed_error() {
     ));
     assert!(MultiStart::new().with_starts(0).is_err());
     assert!(MultiStart::new().with_penalty(Penalty::Exact { weight: -1.0 }).is_err());
+}
+
+/// `Linkage::joint_excess`'s sign is `joints_within`'s test (margin 0), and with a margin the test against
+/// each joint's own limit less it, on the humanoid example (every joint its own limit) over random poses.
+#[test]
+fn joint_excess_is_the_joint_limit_test() {
+    use rand::{Rng, SeedableRng};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let l =
+        linkage_core::DesignFile::from_path(&root.join("designs/humanoid-optimize.toml")).unwrap().linkage().unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    let (mut within, mut beyond) = (0, 0);
+    for _ in 0..2000 {
+        let phi = FootAngles::new(rng.random_range(-0.7..0.5), rng.random_range(-0.4..0.4));
+        let Ok(alpha) = l.ik(phi) else { continue };
+        let angles = l.joint_angles(phi, alpha);
+        let default = 30f64.to_radians();
+        let e = l.joint_excess(&angles, default, 0.0);
+        assert_eq!(e <= 0.0, l.joints_within(&angles, default), "{phi:?}");
+        within += (e <= 0.0) as usize;
+        beyond += (e > 0.0) as usize;
+        let m = 2f64.to_radians();
+        let limits = l.joint_limits(default);
+        let by_hand = (0..4).all(|k| angles[k] <= limits[k] - m + linkage_core::JOINT_LIMIT_TOLERANCE);
+        assert_eq!(l.joint_excess(&angles, default, m) <= 0.0, by_hand);
+    }
+    assert!(within > 100 && beyond > 100, "{within} within, {beyond} beyond");
 }
