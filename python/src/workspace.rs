@@ -622,7 +622,7 @@ pub fn real_region<'py>(
     let linkage = linkage_of(design)?;
     let grid = linkage_core::Grid::square_degrees(range_deg, step_deg).map_err(to_py)?;
     check_map_size(&grid, "")?;
-    let mut flags = try_uninit::<bool>(grid.len(), "real")?;
+    let mut flags = try_uninit::<bool>(grid.len(), "the real-solution map")?;
     // The real map does not depend on the joint limit: any valid one will do.
     let settings = WorkspaceSettings { grid, joint_limit: std::f64::consts::FRAC_PI_2 };
     py.detach(|| linkage.workspace(&settings, RealInto::new(&mut flags[..]), &())).map_err(to_py)?;

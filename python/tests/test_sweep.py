@@ -207,13 +207,15 @@ def test_evaluate_sweep_matches_local(grid):
     assert summary(evaluate_sweep(mixed, chunk_size=2)) == summary(lr.evaluate_workspaces(mixed))
 
 
-def test_evaluate_sweep_uses_the_first_designs_grid_in_every_chunk(base):
-    # Designs with different grids: as evaluate_workspaces, every design is measured on the first one's.
+def test_evaluate_sweep_gives_each_design_its_own_grid_in_every_chunk(base):
+    # Designs with different grids: as evaluate_workspaces, each is measured on its own file's grid, the
+    # same one whatever chunk it lands in, and the same as evaluating it alone.
     designs = design_grid(base, {"workspace.step_deg": [1.0, 0.5], "chain[1].rod": [176, 178]})
     local = summary(lr.evaluate_workspaces(designs))
+    assert local == [summary([lr.evaluate_workspace(d, maps=False)])[0] for d in designs]
     assert summary(evaluate_sweep(designs, chunk_size=1)) == local
     assert summary(evaluate_sweep(designs, chunk_size=3)) == local
-    assert {w.step_deg for w in evaluate_sweep(designs, chunk_size=1)} == {1.0}
+    assert [w.step_deg for w in evaluate_sweep(designs, chunk_size=1)] == [1.0, 1.0, 0.5, 0.5]
 
 
 def test_evaluate_sweep_process_pool_spawn(grid):

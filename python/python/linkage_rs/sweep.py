@@ -339,18 +339,9 @@ def _join(parts: Iterable[Sequence[R]], chunks: list[list[Any]]) -> list[R]:
 # --- evaluate_sweep ------------------------------------------------------------------------------------
 
 
-def _settings_key(design: DesignLike) -> tuple[Any, Any]:
-    """What ``evaluate_workspaces`` takes from its first design: the grid and the default joint limit."""
-    d = design.to_dict() if isinstance(design, Linkage) else design.to_file_dict()
-    return (repr(d.get("workspace")), repr(d.get("limits", {}).get("joint_deg")))
-
-
-def _evaluate_chunk(chunk: list[DesignLike], kwargs: dict[str, Any], anchor: DesignLike | None = None) -> list[Workspace]:
-    """``evaluate_workspaces(chunk, **kwargs)`` on the grid of ``anchor`` (evaluated first, result dropped)
-    when the chunk's first design brings another grid than the sweep's first design."""
-    if anchor is None:
-        return evaluate_workspaces(chunk, **kwargs)
-    return evaluate_workspaces([anchor, *chunk], **kwargs)[1:]
+def _evaluate_chunk(chunk: list[DesignLike], kwargs: dict[str, Any]) -> list[Workspace]:
+    """``evaluate_workspaces(chunk, **kwargs)``: each design on its own grid, so a chunk needs no anchor."""
+    return evaluate_workspaces(chunk, **kwargs)
 
 
 def evaluate_sweep(
@@ -366,9 +357,8 @@ def evaluate_sweep(
 
     ``designs``: a sequence of :class:`Design` or :class:`Linkage`. ``workspace_kwargs``: those of
     ``evaluate_workspaces`` (``range_deg``, ``step_deg``, ``joint_limit_deg``, ``q1_deg``, ``q2_deg``);
-    the ones not given come, as there, from the *first* design's file for every design, also in chunks
-    that do not start with it (those get the first design as an extra, discarded evaluation when their
-    own first design brings another grid or joint limit). ``executor`` and ``chunk_size``: as
+    the ones not given come, as there, from each design's own file (else the paper's), whatever chunk
+    it lands in. ``executor`` and ``chunk_size``: as
     :func:`map_designs`. Errors of the model raise :class:`LinkageError` from the worker.
     """
     unknown = sorted(set(workspace_kwargs) - set(_WORKSPACE_KWARGS))
@@ -386,27 +376,15 @@ def evaluate_sweep(
     if not items:
         return evaluate_workspaces([], **kwargs)  # checks the arguments as the local call does
 
-    pinned = (
-        ("range_deg" in kwargs or {"q1_deg", "q2_deg"} <= set(kwargs))
-        and "step_deg" in kwargs
-        and "joint_limit_deg" in kwargs
-    )
-    first, first_key = items[0], None if pinned else _settings_key(items[0])
-
-    def anchor(chunk: list[DesignLike]) -> DesignLike | None:
-        if first_key is None or chunk[0] is first or _settings_key(chunk[0]) == first_key:
-            return None
-        return first
-
     if size is None:
         size = default_chunk_size(len(items), executor)
     chunks = [items[i : i + size] for i in range(0, len(items), size)]
-    # One task per chunk, its anchor decided here: the workers get plain module-level calls.
-    jobs = [(c, kwargs, anchor(c)) for c in chunks]
+    # One task per chunk: the workers get plain module-level calls.
+    jobs = [(c, kwargs) for c in chunks]
     results = map_designs(_run_job, jobs, executor, chunk_size=1)
     return _join(results, chunks)
 
 
-def _run_job(jobs: list[tuple[list[DesignLike], dict[str, Any], DesignLike | None]]) -> list[list[Workspace]]:
-    """Worker side of :func:`evaluate_sweep`: each job is one chunk with its arguments and anchor."""
-    return [_evaluate_chunk(chunk, kwargs, anchor) for chunk, kwargs, anchor in jobs]
+def _run_job(jobs: list[tuple[list[DesignLike], dict[str, Any]]]) -> list[list[Workspace]]:
+    """Worker side of :func:`evaluate_sweep`: each job is one chunk with its arguments."""
+    return [_evaluate_chunk(chunk, kwargs) for chunk, kwargs in jobs]
