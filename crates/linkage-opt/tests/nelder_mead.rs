@@ -367,11 +367,30 @@ fn invalid_options_are_rejected_with_their_name_and_value() {
     assert!(nm.clone().with_max_restarts(0).is_ok());
 }
 
+/// A run's result serialises with every field, as the CLI's `--json` and the Python dicts read it: a real
+/// `Minimum` of a converged run and of one stopped by its control.
 #[test]
-fn result_types_are_serializable() {
-    fn assert_serialize<T: serde::Serialize>() {}
-    assert_serialize::<Minimum>();
-    assert_serialize::<StopReason>();
+fn results_serialise_with_every_field() {
+    let m = unit_box(2).minimize(valley, &[0.1, 0.9], &()).unwrap();
+    let v = serde_json::to_value(&m).unwrap();
+    assert_eq!(v["x"], serde_json::json!(m.x));
+    assert_eq!(v["value"].as_f64(), Some(m.value));
+    assert_eq!(v["evaluations"].as_u64(), Some(m.evaluations as u64));
+    assert_eq!(v["iterations"].as_u64(), Some(m.iterations as u64));
+    assert_eq!(v["restarts"].as_u64(), Some(m.restarts as u64));
+    assert_eq!(v["stop"], serde_json::to_value(m.stop).unwrap());
+    assert!(m.evaluations > 10 && v.as_object().unwrap().len() == 6, "{v}");
+    use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
+    let calls = AtomicUsize::new(0);
+    let objective = |x: &[f64]| {
+        calls.fetch_add(1, Relaxed);
+        valley(x)
+    };
+    let after_20 = linkage_core::FnControl::stop_when(|| calls.load(Relaxed) >= 20);
+    let stopped = unit_box(2).minimize(objective, &[0.1, 0.9], &after_20).unwrap();
+    assert!(stopped.evaluations < m.evaluations, "{stopped:?}");
+    assert_eq!(serde_json::to_value(&stopped).unwrap()["stop"], "Interrupted");
+    assert_eq!(serde_json::to_value(StopReason::MaxEvaluations).unwrap(), "MaxEvaluations");
 }
 
 #[test]

@@ -5,7 +5,6 @@
 //! rayon's threads with [`workspaces`], each result the bits of its own sequential call.
 
 use std::mem::MaybeUninit;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -368,7 +367,7 @@ pub(crate) fn try_vec<T>(what: &'static str, n: usize) -> Result<Vec<T>> {
 /// `RAYON_NUM_THREADS` for the global one), results in the input order. `settings` holds either one entry,
 /// for every design, or one per design: designs on different grids are each evaluated on their own, never on
 /// another's. Each result is the bits of the design's own call; bad settings are refused before any design
-/// runs. `control` is asked before each design's rows and told of each design done (from any thread).
+/// runs. `control` is asked before each design's rows and told of each design done.
 ///
 /// ```
 /// use linkage_core::{workspaces, workspace::Summary, PaperDesign, WorkspaceSettings};
@@ -389,13 +388,16 @@ pub fn workspaces(
     for s in settings {
         check_settings(s)?;
     }
-    let done = AtomicUsize::new(0);
+    // Reports under the lock: one at a time and in order, as `Control::progress` promises.
+    let done = std::sync::Mutex::new(0);
     linkages
         .par_iter()
         .enumerate()
         .map(|(i, l)| {
             let s = l.workspace(&settings[if settings.len() == 1 { 0 } else { i }], Summary, &StopOnly(control))?;
-            control.progress(Progress::steps(done.fetch_add(1, Ordering::Relaxed) + 1, linkages.len()));
+            let mut done = done.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            *done += 1;
+            control.progress(Progress::steps(*done, linkages.len()));
             Ok(s)
         })
         .collect()

@@ -70,9 +70,7 @@ fn control_hears_progress_and_stops() {
     let done = Mutex::new(Vec::new());
     let batch = FnControl::new(|| false, |p: Progress| done.lock().unwrap().push(p.done));
     workspaces(&designs, &[WorkspaceSettings::paper()], &batch).unwrap();
-    let mut done = done.into_inner().unwrap();
-    done.sort();
-    assert_eq!(done, (1..=designs.len()).collect::<Vec<_>>());
+    assert_eq!(done.into_inner().unwrap(), (1..=designs.len()).collect::<Vec<_>>());
 }
 
 #[test]
