@@ -545,7 +545,7 @@ impl Outputs for MapsInto<'_> {
 }
 impl sealed::Evaluate for MapsInto<'_> {
     fn evaluate(self, job: Job<'_>) -> Result<<Self as Outputs>::Answer> {
-        if let Some(&len) = self.0.lengths().iter().find(|&&len| len != job.settings.grid.len()) {
+        for len in self.0.lengths() {
             job.check_len("map length", len)?;
         }
         job.rows(MapOutputs(self.0))
