@@ -5,6 +5,7 @@
 //! flag False); outputs too large for memory raise `MemoryError`; errors of the model raise `LinkageError`
 //! (a `ValueError` subclass). The Python package `linkage_rs` wraps these functions to accept any array-like.
 
+mod cli;
 mod convert;
 mod design;
 mod errors;
@@ -49,5 +50,6 @@ fn _linkage_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(opt::pareto, m)?)?;
     m.add_function(wrap_pyfunction!(servo::servo_loads, m)?)?;
     m.add_function(wrap_pyfunction!(servo::read_gait, m)?)?;
+    m.add_function(wrap_pyfunction!(cli::run_cli, m)?)?;
     Ok(())
 }

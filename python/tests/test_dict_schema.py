@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import linkage_rs as lr
@@ -71,15 +70,6 @@ def test_workspace_dict_is_the_cli_workspace_json(cli, kwargs, linkage_cli):
     got = lr.evaluate_workspace(lr.Design(60, 3, 62), maps=False, **kwargs).to_dict()
     assert got == expected
     assert lr.evaluate_workspace(lr.Design(60, 3, 62), **kwargs).to_dict() == expected  # maps stay out
-    # The Python CLI prints the same dict.
-    if not kwargs or "range_deg" in kwargs:
-        py = subprocess.run([sys.executable, "-m", "linkage_rs", "workspace", "--a", "60", "--c", "3", "--l2", "62",
-                             *[a for a in cli if a != "none"], "--json"] if "none" not in cli else
-                            [sys.executable, "-m", "linkage_rs", "workspace", "--a", "60", "--c", "3", "--l2", "62", "--json"],
-                            capture_output=True, text=True, timeout=120)
-        assert py.returncode == 0, py.stderr
-        if "none" not in cli:
-            assert json.loads(py.stdout) == expected
 
 
 def test_workspace_dict_of_a_design_file_has_the_cli_keys(linkage_cli):

@@ -40,7 +40,7 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool) -> anyhow::Result<()> {
     };
     crate::commands::optimize::exit_after_save(result.interrupted, written)?;
     if !result.evaluation.feasible {
-        std::process::exit(1);
+        return Err(crate::Refused.into());
     }
     Ok(())
 }

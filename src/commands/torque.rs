@@ -199,7 +199,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let lists = [&r.unreachable, &r.outside, &r.beyond_servo, &r.singular];
     if servos_fail || lists.iter().any(|l| !l.is_empty()) {
         // A "no" of the model: the linkage or its servos cannot do this gait (the report says why).
-        std::process::exit(1);
+        return Err(crate::Refused.into());
     }
     Ok(())
 }

@@ -356,3 +356,6 @@ def pareto(
     seed: int = 1,
     max_evaluations: int = 400,
 ) -> ParetoFront: ...
+def run_cli(argv: list[str]) -> int:
+    """Run the ``linkage`` command line on ``argv`` (first entry: the program name); return its exit code."""
+    ...
