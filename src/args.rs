@@ -3,6 +3,7 @@
 
 use clap::Args;
 use linkage_core::error::Num;
+use linkage_core::workspace::{GridOverrides, OverrideNames};
 use linkage_core::{
     Axis, DesignFile, Linkage, PaperDesign, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
 };
@@ -281,21 +282,13 @@ impl GridArgs {
 
     /// Validated settings from the flags over `base`.
     pub fn settings_over(&self, base: WorkspaceSettings) -> anyhow::Result<WorkspaceSettings> {
-        let ranges = match (self.range, self.q1_range, self.q2_range) {
-            (Some(r), _, _) => Some([[-r, r]; 2]),
-            (None, Some(a), Some(b)) => Some([a, b]),
-            _ => None,
+        let overrides = GridOverrides {
+            range_deg: self.range,
+            ranges_deg: [self.q1_range, self.q2_range],
+            step_deg: self.step,
+            joint_limit_deg: self.joint_limit,
         };
-        let grid = base.grid.with_overrides(ranges, self.step).map_err(|(k, e)| {
-            let flag = if self.range.is_some() { "--range".to_string() } else { format!("--q{}-range", k + 1) };
-            let range = ranges.map_or(String::new(), |r| format!(" {}:{}", r[k][0], r[k][1]));
-            let step = self.step.map_or(String::new(), |s| format!(" with --step {s}"));
-            BadArgument(format!("{flag}{range}{step}: {e}"))
-        })?;
-        grid.check_size().map_err(|e| BadArgument(format!("--step: {e}")))?;
-        let joint_limit =
-            self.joint_limit.map(|d| if d.is_finite() { d.to_radians() } else { d }).unwrap_or(base.joint_limit);
-        Ok(WorkspaceSettings { grid, joint_limit })
+        Ok(overrides.apply(base, &OverrideNames::CLI).map_err(|e| BadArgument(e.to_string()))?)
     }
 
     /// Validated settings for the paper's designs (no file).

@@ -10,6 +10,8 @@ mod plot;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
+pub use commands::workspace::summary_json as workspace_json;
+
 /// Kinematics and optimal design of two-servo parallel ankle/hip linkages (2-RSU + U).
 ///
 /// Angles on the command line and in files are in degrees; lengths in millimetres.

@@ -75,9 +75,8 @@ impl<const COLS: usize> RowsView<'_, COLS> {
 
     /// All rows as fixed-size arrays.
     pub fn rows(&self) -> &[[f64; COLS]] {
-        // SAFETY: `[f64; COLS]` has the size and alignment of COLS consecutive `f64`s, and `data.len()`
-        // is a multiple of COLS (the array has shape (N, COLS)).
-        unsafe { std::slice::from_raw_parts(self.data.as_ptr().cast::<[f64; COLS]>(), self.data.len() / COLS) }
+        // `data.len()` is a multiple of COLS (the array has shape (N, COLS)), so nothing is left over.
+        self.data.as_chunks::<COLS>().0
     }
 
     /// Row `i`, or `Err(())` when an entry is NaN or infinite.
@@ -185,8 +184,8 @@ pub fn try_with_capacity<T>(len: usize, what: &str) -> PyResult<Vec<T>> {
 /// A vector of `len` entries not initialised (memory the kernel writes in full), or `MemoryError`.
 pub fn try_uninit<T>(len: usize, what: &str) -> PyResult<Vec<MaybeUninit<T>>> {
     let mut v = try_with_capacity::<MaybeUninit<T>>(len, what)?;
-    // SAFETY: the capacity is `len`, and `MaybeUninit` needs no initialisation.
-    unsafe { v.set_len(len) };
+    // Within the capacity, and writing `uninit` writes nothing: no pass over the memory.
+    v.resize_with(len, MaybeUninit::uninit);
     Ok(v)
 }
 
@@ -285,4 +284,27 @@ pub fn map_view<'py, T: numpy::Element>(
     let view = unsafe { PyArray2::<T>::borrow_from_array(&map, block.clone().into_any()) };
     clear_writeable(&view);
     Ok(view.to_dyn().clone())
+}
+
+/// The dict (lists, numbers, strings) of a serde value, as `json.loads` of the CLI's `--json` gives it: through
+/// `serde_json::Value` (no text), so a non-finite number is `None` there as in the CLI's output.
+pub fn to_dict<'py, T: serde::Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'py, PyAny>> {
+    let value = serde_json::to_value(value).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    pythonize::pythonize(py, &value).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// A design file from a dict with its keys (as `to_dict` gives), its errors those of the file readers.
+pub fn design_file_of(d: &Bound<'_, PyAny>) -> PyResult<linkage_core::DesignFile> {
+    let mut de = pythonize::Depythonizer::from_object(d);
+    linkage_core::DesignFile::from_deserializer(&mut de).map_err(crate::errors::to_py)
+}
+
+/// Pickle state: a serde value as Python objects (infinities and NaN kept), and back.
+pub fn to_state<'py, T: serde::Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'py, PyAny>> {
+    pythonize::pythonize(py, value).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// The value of [`to_state`]'s objects, or a `ValueError` naming what was expected.
+pub fn from_state<T: serde::de::DeserializeOwned>(state: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
+    pythonize::depythonize(state).map_err(|e| PyValueError::new_err(format!("not a {what} state: {e}")))
 }

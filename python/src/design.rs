@@ -107,7 +107,7 @@ pub struct PyLinkage {
 }
 
 /// What a pickle of a `Linkage` holds: the description as given (so that it rebuilds to the same bits) and
-/// the file's settings (`joint_limit` `None` for no limit, which JSON cannot hold as infinity).
+/// the file's settings (`joint_limit` `None` for no limit).
 #[derive(serde::Serialize, serde::Deserialize)]
 struct LinkageState {
     spec: linkage_core::LinkageSpec,
@@ -119,16 +119,11 @@ struct LinkageState {
 }
 
 impl PyLinkage {
-    /// A linkage from design-file JSON text.
-    pub(crate) fn from_json_text(text: &str) -> PyResult<Self> {
-        Self::from_file_struct(&DesignFile::from_json_str(text).map_err(to_py)?)
-    }
-
     pub(crate) fn of(inner: Linkage) -> Self {
         Self { inner, settings: WorkspaceSettings::paper(), name: None, source: None }
     }
 
-    fn from_file_struct(file: &DesignFile) -> PyResult<Self> {
+    pub(crate) fn from_file_struct(file: &DesignFile) -> PyResult<Self> {
         let inner = file.linkage().map_err(to_py)?;
         let settings = file.workspace_settings().map_err(to_py)?;
         Ok(Self { inner, settings, name: file.name.clone(), source: Some(std::sync::Arc::new(file.clone())) })
@@ -142,42 +137,6 @@ impl PyLinkage {
         f.name = self.name.clone();
         f
     }
-}
-
-/// The first float in `obj` (nested dicts and lists) that is NaN or infinite, with its key path in the design
-/// file's words (`chain[2].rod`): JSON cannot carry it to the file's reader, which would name the key.
-fn non_finite(obj: &Bound<'_, PyAny>, path: String) -> PyResult<Option<(String, f64)>> {
-    if let Ok(d) = obj.cast::<pyo3::types::PyDict>() {
-        for (k, v) in d.iter() {
-            let key = k.str()?.to_string();
-            let sub = if path.is_empty() { key } else { format!("{path}.{key}") };
-            if let Some(found) = non_finite(&v, sub)? {
-                return Ok(Some(found));
-            }
-        }
-    } else if let Ok(l) = obj.cast::<pyo3::types::PyList>() {
-        for (i, v) in l.iter().enumerate() {
-            // Tables in arrays count from 1, as in the errors of the file's reader; numbers from 0.
-            let sub = if v.is_instance_of::<pyo3::types::PyDict>() {
-                format!("{path}[{}]", i + 1)
-            } else {
-                format!("{path}[{i}]")
-            };
-            if let Some(found) = non_finite(&v, sub)? {
-                return Ok(Some(found));
-            }
-        }
-    } else if let Ok(f) = obj.cast::<pyo3::types::PyFloat>() {
-        let v = f.value();
-        if !v.is_finite() {
-            return Ok(Some((path, v)));
-        }
-    }
-    Ok(None)
-}
-
-fn json_module(py: Python<'_>) -> PyResult<Bound<'_, PyModule>> {
-    py.import("json")
 }
 
 #[pymethods]
@@ -197,18 +156,11 @@ impl PyLinkage {
 
     /// A design from a dict with the design file's keys (as `to_dict` gives).
     #[staticmethod]
-    fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<Self> {
+    fn from_dict(d: &Bound<'_, PyAny>) -> PyResult<Self> {
         if !d.is_instance_of::<pyo3::types::PyDict>() {
             return Err(PyTypeError::new_err("from_dict takes a dict with the design file's keys"));
         }
-        if let Some((key, v)) = non_finite(d, String::new())? {
-            return Err(to_py(linkage_core::LinkageError::DesignFile {
-                key,
-                message: format!("must be a finite number (got {v})"),
-            }));
-        }
-        let text: String = json_module(py)?.call_method1("dumps", (d,))?.extract()?;
-        Self::from_file_struct(&DesignFile::from_json_str(&text).map_err(to_py)?)
+        Self::from_file_struct(&crate::convert::design_file_of(d)?)
     }
 
     /// A design from TOML text.
@@ -256,8 +208,7 @@ impl PyLinkage {
 
     /// The design file as a dict (mm, degrees), with the workspace grid and joint limit.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let text = serde_json::to_string(&self.file()).map_err(|e| PyValueError::new_err(e.to_string()))?;
-        json_module(py)?.call_method1("loads", (text,))
+        crate::convert::to_dict(py, &self.file())
     }
 
     /// The design file as TOML text (what `linkage --linkage FILE` reads).
@@ -337,7 +288,7 @@ impl PyLinkage {
         self.name.clone()
     }
 
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyAny>,))> {
         let this = slf.get();
         let limit = this.settings.joint_limit;
         let state = LinkageState {
@@ -347,14 +298,14 @@ impl PyLinkage {
             name: this.name.clone(),
             file: this.source.as_deref().cloned(),
         };
-        let text = serde_json::to_string(&state).map_err(|e| PyValueError::new_err(e.to_string()))?;
-        Ok((slf.get_type().getattr("_from_state")?, (text,)))
+        let state = crate::convert::to_state(slf.py(), &state)?;
+        Ok((slf.get_type().getattr("_from_state")?, (state,)))
     }
 
     /// Rebuild from `__reduce__`'s state.
     #[staticmethod]
-    fn _from_state(text: &str) -> PyResult<Self> {
-        let s: LinkageState = serde_json::from_str(text).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    fn _from_state(state: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let s: LinkageState = crate::convert::from_state(state, "Linkage")?;
         if let Some(file) = &s.file {
             return Self::from_file_struct(file);
         }
@@ -464,8 +415,7 @@ impl PyDesign {
     /// The design file of this design (the paper's grid and joints), as `Linkage.to_dict` gives it.
     fn to_file_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let file = DesignFile::from_paper(&self.design, None).map_err(to_py)?;
-        let text = serde_json::to_string(&file).map_err(|e| PyValueError::new_err(e.to_string()))?;
-        json_module(py)?.call_method1("loads", (text,))
+        crate::convert::to_dict(py, &file)
     }
 
     fn __repr__(&self) -> String {

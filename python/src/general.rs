@@ -13,10 +13,7 @@ fn opt_err(e: linkage_opt::OptError) -> PyErr {
     crate::errors::LinkageError::new_err(e.to_string())
 }
 
-fn to_py_obj<'py, T: serde::Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'py, PyAny>> {
-    let text = serde_json::to_string(value).map_err(|e| PyValueError::new_err(e.to_string()))?;
-    py.import("json")?.call_method1("loads", (text,))
-}
+use crate::convert::to_dict as to_py_obj;
 
 /// The design problem a design file's `[optimize]` section states (docs/design-file.md, Optimising): its free
 /// parameters and bounds, `score(x)` (feasibility-first: a feasible design scores its objective, an
@@ -45,18 +42,21 @@ impl PyDesignProblem {
         Self::new(file, dir)
     }
 
-    /// Pickles as the design file (JSON text, which holds every number of a design file: they are finite)
-    /// and its folder; unpickling reads the files the problem refers to (a gait) again from there.
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String, std::path::PathBuf))> {
+    /// Pickles as the design file and its folder; unpickling reads the files the problem refers to (a gait)
+    /// again from there.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyAny>, std::path::PathBuf))> {
         let this = slf.get();
-        let text = serde_json::to_string(&this.file).map_err(|e| PyValueError::new_err(e.to_string()))?;
-        Ok((slf.get_type().getattr("_from_state")?, (text, this.dir.clone())))
+        let state = crate::convert::to_state(slf.py(), &this.file)?;
+        Ok((slf.get_type().getattr("_from_state")?, (state, this.dir.clone())))
     }
 
     /// Rebuild from `__reduce__`'s state.
     #[staticmethod]
-    fn _from_state(text: &str, dir: std::path::PathBuf) -> PyResult<Self> {
-        Self::new(DesignFile::from_json_str(text).map_err(to_py)?, dir)
+    fn _from_state(state: &Bound<'_, PyAny>, dir: std::path::PathBuf) -> PyResult<Self> {
+        Self::new(crate::convert::from_state(state, "DesignProblem")?, dir)
     }
 
     /// Equal when made from the same design file and folder.
@@ -108,8 +108,7 @@ impl PyDesignProblem {
     /// The design at `x` as a `Linkage`.
     fn linkage_at(&self, x: Vec<f64>) -> PyResult<PyLinkage> {
         let file = self.inner.file_at(&x).map_err(opt_err)?;
-        let text = serde_json::to_string(&file).map_err(|e| PyValueError::new_err(e.to_string()))?;
-        PyLinkage::from_json_text(&text)
+        PyLinkage::from_file_struct(&file)
     }
 
     /// Solve with the file's method (across the module's threads). Returns a dict: `x`, `evaluation`,

@@ -101,12 +101,9 @@ pub fn ik<'py>(
     // The results go into memory that is not zeroed first: the kernel writes every entry, and zeroing
     // 17 MB per million poses first would be a serial pass over memory. Allocated here, fallibly: too many
     // rows is a `MemoryError`.
-    let mut alpha = try_uninit::<f64>(checked_len(&[n, 2], "alpha")?, "alpha")?;
+    checked_len(&[n, 2], "alpha")?;
+    let mut alpha_rows = try_uninit::<[f64; 2]>(n, "alpha")?;
     let mut reachable_rows = try_uninit::<bool>(n, "reachable")?;
-    // SAFETY: `[MaybeUninit<f64>; 2]` and `MaybeUninit<[f64; 2]>` have the same layout; `alpha` has `2 n`
-    // entries.
-    let alpha_rows: &mut [MaybeUninit<[f64; 2]>] =
-        unsafe { std::slice::from_raw_parts_mut(alpha.as_mut_ptr().cast(), n) };
     // The kernel says whether its block was finite (from its own range tests: a fold here would be compiled
     // without the kernel's vector features, and be a pass of its own). A block with a non-finite row is
     // solved again row by row, the same kernel on each finite row, NaN and False on the others.
@@ -134,8 +131,8 @@ pub fn ik<'py>(
         crate::threads::map(blocks, solve);
     });
     // SAFETY: every row was written above, by the kernel or by the non-finite path.
-    let (alpha, reachable) = unsafe { (assume_init(alpha), assume_init(reachable_rows)) };
-    Ok((to_numpy(py, alpha, &[n, 2]), to_numpy(py, reachable, &[n])))
+    let (alpha, reachable) = unsafe { (assume_init(alpha_rows), assume_init(reachable_rows)) };
+    Ok((to_numpy(py, alpha.into_flattened(), &[n, 2]), to_numpy(py, reachable, &[n])))
 }
 
 /// The velocity Jacobian `J = -Jx^-1 Jq` (`phi' = J alpha'`) at each foot pose, `(N, 2, 2)`; NaN where the

@@ -19,11 +19,7 @@ fn opt_err(e: OptError) -> PyErr {
     LinkageError::new_err(e.to_string())
 }
 
-/// Python's `json.loads` of a serde value: the dict form of a result, built from its one serialisation.
-fn to_py_dict<'py, T: serde::Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'py, PyAny>> {
-    let text = serde_json::to_string(value).map_err(|e| PyValueError::new_err(e.to_string()))?;
-    py.import("json")?.call_method1("loads", (text,))
-}
+use crate::convert::to_dict as to_py_dict;
 
 /// The best design of an optimisation and how it was found.
 #[pyclass(name = "Optimum", module = "linkage_rs", frozen)]

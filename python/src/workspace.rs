@@ -1,7 +1,7 @@
 //! Workspace evaluation over a grid of foot poses: `W`, `eta`, counts and per-point maps as numpy arrays.
 
-use linkage_core::workspace::{MapsInto, RealInto, Summary};
-use linkage_core::{WorkspaceMapsOut, WorkspaceSettings};
+use linkage_core::workspace::{GridOverrides, MapsInto, OverrideNames, RealInto, Summary};
+use linkage_core::{WorkspaceMapsOut, WorkspaceSettings, WorkspaceSummary};
 use numpy::{PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -9,7 +9,7 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::PyDict;
 
 use crate::convert::{
-    assume_init, checked_len, clear_writeable, map_view, pair, to_numpy, to_numpy_readonly, try_uninit,
+    assume_init, checked_len, clear_writeable, map_view, pair, to_numpy, to_numpy_readonly, try_filled, try_uninit,
 };
 use crate::design::{linkage_of, settings_of};
 use crate::errors::to_py;
@@ -63,15 +63,6 @@ impl MapBlocks {
         let [lambda, max_joint_angle, det_jx, det_jq] = split_maps(&mut self.floats, n);
         let [real, valid, beyond_servo] = split_maps(&mut self.flags, n);
         WorkspaceMapsOut { real, valid, beyond_servo, lambda, max_joint_angle, det_jx, det_jq }
-    }
-
-    /// The filled blocks.
-    ///
-    /// # Safety
-    /// Every entry must have been written (`evaluate_workspace_maps_into` returned `Ok`).
-    unsafe fn assume_init(self) -> (Vec<f64>, Vec<bool>) {
-        // SAFETY: the caller's promise.
-        unsafe { (assume_init(self.floats), assume_init(self.flags)) }
     }
 }
 
@@ -289,34 +280,19 @@ impl PyWorkspace {
     /// `phi2` and the maps `real`, `valid`, `lambda`, `max_joint_angle`, `det_jx`, `det_jq` (numpy arrays,
     /// `None` when not computed), the one key the CLI does not print.
     #[pyo3(signature = (maps = false), text_signature = "($self, maps=False)")]
-    fn to_dict<'py>(&self, py: Python<'py>, maps: bool) -> PyResult<Bound<'py, PyDict>> {
-        let g = self.grid();
-        let settings = PyDict::new(py);
-        let (q1, q2) = (ends(&g.phi1), ends(&g.phi2));
-        settings.set_item("q1_deg", [q1.0, q1.1])?;
-        settings.set_item("q2_deg", [q2.0, q2.1])?;
-        settings.set_item("step_deg", self.step_deg())?;
-        let limit = self.joint_limit_deg();
-        if limit.is_finite() {
-            settings.set_item("joint_limit_deg", limit)?;
-        } else {
-            settings.set_item("joint_limit_deg", "none")?;
-        }
-        settings.set_item("n_phi1", g.phi1.len)?;
-        settings.set_item("n_phi2", g.phi2.len)?;
-        if let Some(r) = self.range_deg() {
-            settings.set_item("range_deg", r)?;
-        }
-        let d = PyDict::new(py);
-        d.set_item("design", self.design.bind(py).call_method0("to_dict")?)?;
-        d.set_item("settings", settings)?;
-        d.set_item("w", self.w)?;
-        d.set_item("eta", self.eta)?;
-        d.set_item("n_valid", self.n_valid)?;
-        d.set_item("n_real", self.n_real)?;
-        d.set_item("n_total", self.n_total)?;
-        d.set_item("n_valid_singular", self.n_valid_singular)?;
-        d.set_item("n_beyond_servo", self.n_beyond_servo)?;
+    fn to_dict<'py>(&self, py: Python<'py>, maps: bool) -> PyResult<Bound<'py, PyAny>> {
+        let design: serde_json::Value =
+            crate::convert::from_state(&self.design.bind(py).call_method0("to_dict")?, "design")?;
+        let summary = WorkspaceSummary {
+            w: self.w,
+            eta: self.eta,
+            n_real: self.n_real,
+            n_valid: self.n_valid,
+            n_total: self.n_total,
+            n_valid_singular: self.n_valid_singular,
+            n_beyond_servo: self.n_beyond_servo,
+        };
+        let d = crate::convert::to_dict(py, &linkage::workspace_json(design, &self.settings, &summary))?;
         if maps {
             let m = PyDict::new(py);
             m.set_item("phi1", self.phi1(py)?)?;
@@ -426,11 +402,6 @@ impl PyWorkspace {
     }
 }
 
-/// A `LinkageError` for a bad argument.
-fn invalid(name: &str, value: f64, requirement: &'static str) -> PyErr {
-    to_py(linkage_core::LinkageError::InvalidParameter { name: name.into(), value, requirement })
-}
-
 /// The settings of a workspace call: the arguments given, the rest from `base` (the design file's).
 fn resolve_settings(
     base: WorkspaceSettings,
@@ -440,42 +411,21 @@ fn resolve_settings(
     q1_deg: Option<&Bound<'_, PyAny>>,
     q2_deg: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<WorkspaceSettings> {
-    let q1_deg = q1_deg.map(|q| pair(q, "q1_deg")).transpose()?;
-    let q2_deg = q2_deg.map(|q| pair(q, "q2_deg")).transpose()?;
-    let ranges = match (range_deg, q1_deg, q2_deg) {
-        (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
-            return Err(PyValueError::new_err("give range_deg or q1_deg and q2_deg, not both"))
-        }
-        (Some(r), None, None) => {
-            if !(r.is_finite() && r >= 0.0) {
-                return Err(invalid("range_deg", r, "must be finite and >= 0 degrees"));
-            }
-            Some([[-r, r]; 2])
-        }
-        (None, Some(a), Some(b)) => Some([[a.0, a.1], [b.0, b.1]]),
-        (None, None, None) => None,
-        _ => return Err(PyValueError::new_err("q1_deg and q2_deg go together")),
+    let range = |q: Option<&Bound<'_, PyAny>>, name| q.map(|q| pair(q, name).map(|(a, b)| [a, b])).transpose();
+    let joint_limit_deg = match joint_limit_deg {
+        None => None,
+        Some(v) if v.extract::<String>().is_ok_and(|s| s == "none") => Some(f64::INFINITY),
+        Some(v) => Some(v.extract::<f64>().map_err(|_| {
+            PyValueError::new_err(format!("joint_limit_deg must be a number of degrees or 'none' (got {v})"))
+        })?),
     };
-    let grid = base.grid.with_overrides(ranges, step_deg).map_err(|(k, e)| {
-        let why = match e {
-            linkage_core::LinkageError::InvalidGrid(m) => m,
-            other => other.to_string(),
-        };
-        let name = if range_deg.is_some() { "range_deg".to_string() } else { format!("q{}_deg", k + 1) };
-        let range = ranges.map_or(String::new(), |r| format!("={:?}", (r[k][0], r[k][1])));
-        let step = step_deg.map_or(String::new(), |s| format!(" with step_deg={s}"));
-        to_py(linkage_core::LinkageError::InvalidGrid(format!("{name}{range}{step}: {why}")))
-    })?;
-    let joint_limit = match joint_limit_deg {
-        None => base.joint_limit,
-        Some(v) if v.extract::<String>().is_ok_and(|s| s == "none") => f64::INFINITY,
-        Some(v) => match v.extract::<f64>() {
-            Ok(d) if d.is_finite() && d > 0.0 && d < 180.0 => d.to_radians(),
-            Ok(d) => return Err(invalid("joint_limit_deg", d, "must be in (0, 180) degrees, or 'none'")),
-            Err(_) => return Err(PyValueError::new_err("joint_limit_deg must be a number of degrees or 'none'")),
-        },
+    let overrides = GridOverrides {
+        range_deg,
+        ranges_deg: [range(q1_deg, "q1_deg")?, range(q2_deg, "q2_deg")?],
+        step_deg,
+        joint_limit_deg,
     };
-    Ok(WorkspaceSettings { grid, joint_limit })
+    overrides.apply(base, &OverrideNames::PYTHON).map_err(to_py)
 }
 
 /// `W`, `eta`, counts and per-point maps of a design over a grid: the square `[-range_deg, range_deg]`, or
@@ -517,7 +467,7 @@ pub fn evaluate_workspace(
             py.detach(|| linkage.workspace(&settings, MapsInto(out), &())).map_err(to_py)?
         };
         // SAFETY: the evaluation into them succeeded, so it wrote every entry.
-        let (floats, flags) = unsafe { blocks.assume_init() };
+        let (floats, flags) = unsafe { (assume_init(blocks.floats), assume_init(blocks.flags)) };
         let floats = to_numpy(py, floats, &[4, shape[0], shape[1]]);
         let flags = to_numpy(py, flags, &[3, shape[0], shape[1]]);
         let [lambda_, angle, det_jx, det_jq] = views(&floats, shape)?;
@@ -622,12 +572,11 @@ pub fn real_region<'py>(
     let linkage = linkage_of(design)?;
     let grid = linkage_core::Grid::square_degrees(range_deg, step_deg).map_err(to_py)?;
     check_map_size(&grid, "")?;
-    let mut flags = try_uninit::<bool>(grid.len(), "the real-solution map")?;
+    // One byte a pose, zeroed: a small pass next to the kernel's work on each pose.
+    let mut flags = try_filled(grid.len(), false, "the real-solution map")?;
     // The real map does not depend on the joint limit: any valid one will do.
     let settings = WorkspaceSettings { grid, joint_limit: std::f64::consts::FRAC_PI_2 };
     py.detach(|| linkage.workspace(&settings, RealInto::new(&mut flags[..]), &())).map_err(to_py)?;
-    // SAFETY: the evaluation succeeded, so it wrote every entry.
-    let flags = unsafe { crate::convert::assume_init(flags) };
     let (phi1, phi2) = (grid.phi1.values(), grid.phi2.values());
     Ok((
         to_numpy(py, phi1, &[grid.phi1.len]),

@@ -20,18 +20,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let settings = args.grid.settings_for(&design)?;
     let s = design.linkage.workspace(&settings, Summary, &())?;
     if args.json {
-        let out = serde_json::json!({
-            "design": design.json,
-            "settings": settings_json(&settings),
-            "w": s.w,
-            "eta": s.eta,
-            "n_valid": s.n_valid,
-            "n_real": s.n_real,
-            "n_total": s.n_total,
-            "n_valid_singular": s.n_valid_singular,
-            "n_beyond_servo": s.n_beyond_servo,
-        });
-        println!("{out}");
+        println!("{}", summary_json(design.json.clone(), &settings, &s));
     } else {
         println!("design    {}", design.label);
         println!("grid      {}", describe_grid(&settings, design.names()));
@@ -50,4 +39,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// `linkage workspace --json`'s object: `design` (as given), `settings`, `w`, `eta`, and the counts. Python's
+/// `Workspace.to_dict()` is this value too.
+pub fn summary_json(
+    design: serde_json::Value,
+    settings: &linkage_core::WorkspaceSettings,
+    s: &linkage_core::WorkspaceSummary,
+) -> serde_json::Value {
+    serde_json::json!({
+        "design": design,
+        "settings": settings_json(settings),
+        "w": s.w,
+        "eta": s.eta,
+        "n_valid": s.n_valid,
+        "n_real": s.n_real,
+        "n_total": s.n_total,
+        "n_valid_singular": s.n_valid_singular,
+        "n_beyond_servo": s.n_beyond_servo,
+    })
 }

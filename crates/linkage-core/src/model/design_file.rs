@@ -478,6 +478,12 @@ impl DesignFile {
         serde_json::from_str(text).map_err(|e| key_error("design file", short_message(&e.to_string())))
     }
 
+    /// Read the same keys from any serde deserializer (a Python dict, through the bindings), with the same
+    /// errors as the file readers.
+    pub fn from_deserializer<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Self> {
+        Self::deserialize(d).map_err(|e| key_error("design file", short_message(&e.to_string())))
+    }
+
     /// Read a file: JSON if its name ends in `.json`, else TOML.
     pub fn from_path(path: &std::path::Path) -> Result<Self> {
         let text = std::fs::read_to_string(path)

@@ -10,7 +10,10 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 mod kernel;
+mod overrides;
 mod rows;
+
+pub use overrides::{GridOverrides, OverrideNames};
 
 use crate::control::{Control, Progress};
 use crate::error::{LinkageError, Result};
