@@ -9,7 +9,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
-use linkage_core::design_file::DesignFile;
+use linkage_core::files::design_file::DesignFile;
 use linkage_core::{JointKind, Trajectory};
 use linkage_opt::design::{pareto_front, DesignProblem, MultiStart};
 use linkage_opt::GeneralProblem;

@@ -14,6 +14,8 @@ echo "== Rust: cargo fmt --check"
 cargo fmt --all --check
 echo "== Rust: cargo clippy (warnings are errors)"
 cargo clippy --workspace --all-targets --locked -- -D warnings
+echo "== Rust: the kinematics core alone (linkage-core without its files layer, serde or rayon)"
+cargo clippy -p linkage-core --no-default-features --locked -- -D warnings
 # Tests in the release profile: the Python module is built in it too, so the two share one build of the crates
 # (and the slow tests run optimised). The benches are not built here: clippy above has checked them, and
 # building them costs CI a minute and a half.

@@ -31,8 +31,10 @@ fn the_design_file_goes_to_stdout_or_out_and_every_command_takes_it() {
     let file = linkage_core::DesignFile::from_toml_str(&stdout).unwrap();
     assert_eq!(file.units, "m");
     assert_eq!(file.chain[0].servo_name.as_deref(), Some("servo_upper"));
-    let lib =
-        linkage_core::mjcf_import::import_path(Path::new(&model("right_ankle.xml")), ["ankle_pitch", "ankle_roll"]);
+    let lib = linkage_core::apps::mjcf_import::import_path(
+        Path::new(&model("right_ankle.xml")),
+        ["ankle_pitch", "ankle_roll"],
+    );
     assert_eq!(file, lib.unwrap().file, "the CLI writes what the library reads");
     let path = scratch("ankle.toml");
     let p = path.display().to_string();

@@ -1,8 +1,9 @@
 //! The Python classes that describe a mechanism: `Chain`, `Linkage` (two chains) and the paper's `Design`.
 //! All are immutable (frozen) and validated on construction by linkage-core.
 
+use linkage_core::apps::mjcf_import;
 use linkage_core::nalgebra::Vector3;
-use linkage_core::{mjcf_import, Chain, DesignFile, Linkage, PaperDesign, WorkspaceSettings};
+use linkage_core::{Chain, DesignFile, Linkage, PaperDesign, WorkspaceSettings};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
@@ -245,7 +246,7 @@ impl PyLinkage {
         timestep: f64,
         rod_joints: &str,
     ) -> PyResult<String> {
-        let options = linkage_core::mjcf::MjcfOptions {
+        let options = linkage_core::apps::mjcf::MjcfOptions {
             crank_mass,
             rod_mass,
             foot_mass,

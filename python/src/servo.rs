@@ -1,9 +1,9 @@
 //! Servo sizing from Python: `servo_loads`, the servo angles, speeds, torques and powers along a gait with
 //! joint moments, and the per-servo summary (as `linkage torque`).
 
-use linkage_core::gait::{GaitSettings, TimeBase};
-use linkage_core::servo::{ServoLimits, SUBJECT_MASS_KG};
-use linkage_core::trajectory::Trajectory;
+use linkage_core::apps::gait::{GaitSettings, TimeBase};
+use linkage_core::apps::servo::{ServoLimits, SUBJECT_MASS_KG};
+use linkage_core::files::trajectory::Trajectory;
 use linkage_core::{FootAngles, GaitColumns, JointKind};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -78,7 +78,7 @@ pub fn servo_loads<'py>(
     let r = py.detach(|| linkage.servo_loads(&traj, &settings, mass / SUBJECT_MASS_KG, &limits)).map_err(to_py)?;
     let n = r.samples.len();
     let sign = linkage.servo_signs();
-    let pair = |f: &dyn Fn(&linkage_core::servo::ServoSample) -> Option<[f64; 2]>| -> Vec<f64> {
+    let pair = |f: &dyn Fn(&linkage_core::apps::servo::ServoSample) -> Option<[f64; 2]>| -> Vec<f64> {
         r.samples.iter().flat_map(|s| f(s).unwrap_or([f64::NAN; 2])).collect()
     };
     let alpha = pair(&|s| s.alpha.map(|a| linkage.to_firmware(a)).map(|a| [a.alpha1, a.alpha2]));

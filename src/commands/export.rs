@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Subcommand;
-use linkage_core::mjcf::{MjcfOptions, RodJoints};
+use linkage_core::apps::mjcf::{MjcfOptions, RodJoints};
 
 use crate::args::{BadArgument, DesignArgs};
 
@@ -61,7 +61,7 @@ enum RodJointsArg {
 /// An option's value, checked by the exporter's own rule (clap names the flag).
 fn option(name: &str, s: &str) -> Result<f64, String> {
     let v = crate::args::finite(s)?;
-    linkage_core::mjcf::check_option(name, v).map(|()| v)
+    linkage_core::apps::mjcf::check_option(name, v).map(|()| v)
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Subcommand;
-use linkage_core::mjcf_import;
+use linkage_core::apps::mjcf_import;
 
 use crate::args::BadArgument;
 

@@ -3,9 +3,9 @@
 
 use std::path::PathBuf;
 
+use linkage_core::apps::servo::{ServoLimits, ServoLoads, SUBJECT_MASS_KG};
 use linkage_core::error::Num;
-use linkage_core::servo::{ServoLimits, ServoLoads, SUBJECT_MASS_KG};
-use linkage_core::trajectory::Trajectory;
+use linkage_core::files::trajectory::Trajectory;
 use linkage_core::GaitColumns;
 
 use crate::args::{joint_limit, positive_degrees, DesignArgs, LoadedDesign};

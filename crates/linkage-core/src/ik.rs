@@ -2,7 +2,7 @@
 //! eqs. 7-10).
 
 use crate::error::{ChainId, LinkageError, Result};
-use crate::geometry::{FootRotation, Linkage};
+use crate::model::geometry::{FootRotation, Linkage};
 use crate::simd::trig::atan_ratio;
 use crate::simd::{MulAdd, Plain};
 use crate::{FootAngles, ServoAngles};

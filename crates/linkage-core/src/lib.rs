@@ -4,35 +4,40 @@
 // `x < 0.0` that clippy suggests is not.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-mod apps;
+#[cfg(feature = "files")]
+pub mod apps;
 pub mod control;
+pub mod error;
+#[cfg(feature = "files")]
+pub mod files;
 pub mod fk;
 pub mod ik;
-mod model;
+pub mod model;
 pub mod pose;
 mod simd;
 pub mod workspace;
 
-pub use apps::{anatomy, gait, mjcf, mjcf_import, servo, trajectory};
-pub use model::{angles, design_file, error, geometry, joint};
-
-pub use anatomy::{Anatomy, GaitColumns, GaitMapping, GaitRead, Side};
-pub use angles::{FootAngles, ServoAngles, ServoConvention};
 pub use control::{Control, FnControl, Progress};
-pub use design_file::DesignFile;
 pub use error::{ChainId, LinkageError, Result};
 pub use fk::{FkSolution, FkSolver};
-pub use gait::{GaitFit, GaitReport, GaitSample, GaitSettings, GaitSummary, OffsetFit, ScaleFit, TimeBase};
-pub use geometry::{
+pub use model::anatomy::{Anatomy, GaitMapping, JointKind, Side};
+pub use model::angles::{FootAngles, ServoAngles, ServoConvention};
+pub use model::geometry::{
     Chain, ChainOptions, ChainSpec, Linkage, LinkageSpec, PaperDesign, Travel, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
 };
-pub use joint::{FootRotation, Joint, JointSpec};
+pub use model::joint::{FootRotation, Joint, JointSpec};
 pub use pose::{velocity_jacobian_from, PoseAnalysis};
-pub use trajectory::{JointKind, Trajectory};
 pub use workspace::{
     joint_limit_bound, workspaces, Axis, Grid, WorkspaceMaps, WorkspaceMapsOut, WorkspaceReport, WorkspaceSettings,
     WorkspaceSummary, JOINT_LIMIT_TOLERANCE, PAPER_JOINT_LIMIT_DEG,
 };
+
+#[cfg(feature = "files")]
+pub use apps::gait::{GaitFit, GaitReport, GaitSample, GaitSettings, GaitSummary, OffsetFit, ScaleFit, TimeBase};
+#[cfg(feature = "files")]
+pub use files::design_file::DesignFile;
+#[cfg(feature = "files")]
+pub use files::trajectory::{GaitColumns, GaitRead, Trajectory};
 
 /// The linear-algebra crate of the public API (vectors and 2x2 Jacobians).
 pub use nalgebra;

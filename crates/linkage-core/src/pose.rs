@@ -6,10 +6,9 @@
 //! `Jx` are `(phi1, phi2)`, of `Jq` `(alpha1, alpha2)`.
 
 use nalgebra::{Matrix2, Vector2, Vector3};
-use serde::{Deserialize, Serialize};
 
 use crate::error::{LinkageError, Result};
-use crate::geometry::{FootRotation, Linkage};
+use crate::model::geometry::{FootRotation, Linkage};
 use crate::{FootAngles, ServoAngles};
 
 /// Row of `eq_k` for each chain index: chain of alpha1 (index 0) is `eq2` (row 1).
@@ -102,7 +101,8 @@ impl PoseGeometry {
         for (k, chain) in linkage.chains().iter().enumerate() {
             let w = self.rod(k);
             let (c, s) = self.servo_cs[k];
-            let crank_housing = crate::geometry::rotate_about(&chain.spec().n, c, s, &linkage.crank_housing_at_zero[k]);
+            let crank_housing =
+                crate::model::geometry::rotate_about(&chain.spec().n, c, s, &linkage.crank_housing_at_zero[k]);
             let foot_housing = linkage.foot_housing[k].at(&self.rot);
             let inv_len = 1.0 / w.norm();
             out[2 * k] = (w.dot(&crank_housing) * inv_len).clamp(-1.0, 1.0);
@@ -150,7 +150,8 @@ pub(crate) fn torque_ratio_from(jx: &Matrix2<f64>, jq: &Matrix2<f64>) -> Option<
 }
 
 /// Everything the model says about one pose: servo angles, Jacobians, torque ratio, joint angles.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PoseAnalysis {
     /// The foot pose, radians.
     pub phi: FootAngles,

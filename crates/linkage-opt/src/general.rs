@@ -14,12 +14,12 @@
 use linkage_core::workspace::Summary;
 use std::path::Path;
 
-use linkage_core::design_file::{DesignFile, FreeRange, ObjectiveFile, OptimizeFile};
+use linkage_core::apps::servo::SUBJECT_MASS_KG;
 use linkage_core::error::Num;
-use linkage_core::geometry::servo_travel_excess;
+use linkage_core::files::design_file::{DesignFile, FreeRange, ObjectiveFile, OptimizeFile};
+use linkage_core::files::trajectory::Trajectory;
+use linkage_core::model::geometry::servo_travel_excess;
 use linkage_core::nalgebra::Vector3;
-use linkage_core::servo::SUBJECT_MASS_KG;
-use linkage_core::trajectory::Trajectory;
 use linkage_core::{Control, GaitColumns, Linkage, LinkageError, Progress, WorkspaceSettings};
 use serde::Serialize;
 
@@ -686,9 +686,9 @@ mod tests {
         assert_eq!(traj.phi1_column, "-ankle_dorsiflexion_r_deg");
         assert_eq!(traj.phi2_column, "subtalar_inversion_r_deg");
         assert_eq!(p.gait.as_ref(), Some(&traj));
-        let settings = linkage_core::gait::GaitSettings {
+        let settings = linkage_core::apps::gait::GaitSettings {
             joint_limit: 30f64.to_radians(),
-            ..linkage_core::gait::GaitSettings::paper()
+            ..linkage_core::apps::gait::GaitSettings::paper()
         };
         let loads = l.servo_loads(&traj, &settings, 40.0 / 62.0, &Default::default()).unwrap();
         let peak = loads.servos.iter().map(|s| s.peak_torque.unwrap().0).fold(0.0, f64::max);
@@ -790,9 +790,9 @@ mod tests {
         let (free, _, p) = with([None, None], None);
         // Servo 1's firmware angles along the gait.
         let l = p.file_at(&x).unwrap().linkage().unwrap();
-        let settings = linkage_core::gait::GaitSettings {
+        let settings = linkage_core::apps::gait::GaitSettings {
             joint_limit: 28f64.to_radians(),
-            ..linkage_core::gait::GaitSettings::paper()
+            ..linkage_core::apps::gait::GaitSettings::paper()
         };
         let loads = l.servo_loads(p.gait.as_ref().unwrap(), &settings, 40.0 / 62.0, &Default::default()).unwrap();
         let a1: Vec<f64> = loads.samples.iter().map(|s| l.to_firmware(s.alpha.unwrap()).alpha1.to_degrees()).collect();
@@ -862,7 +862,7 @@ mod tests {
                 "foot_joint[0]" => g.chain[k].foot_joint[0] = *v,
                 "foot_joint_deg" => {
                     g.limits.as_mut().unwrap().chain[k].foot_joint_deg =
-                        Some(linkage_core::design_file::LimitValue::Angle(*v))
+                        Some(linkage_core::files::design_file::LimitValue::Angle(*v))
                 }
                 "offset[2]" => {}
                 other => panic!("{other}"),

@@ -5,7 +5,7 @@
 
 use std::fmt;
 
-use linkage_core::design_file::{ChainLimitsFile, LimitValue, LimitsFile};
+use linkage_core::files::design_file::{ChainLimitsFile, LimitValue, LimitsFile};
 use linkage_core::{DesignFile, LinkageError, PAPER_JOINT_LIMIT_DEG};
 
 /// A numeric key of a design file.

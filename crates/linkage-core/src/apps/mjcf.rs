@@ -22,7 +22,7 @@ use std::str::FromStr;
 use nalgebra::Vector3;
 
 use crate::error::{LinkageError, Result};
-use crate::geometry::{rotate_about, ChainOptions, Linkage};
+use crate::model::geometry::{rotate_about, ChainOptions, Linkage};
 use crate::workspace::WorkspaceSettings;
 
 /// The crank-side joint of each rod: what connects `rod{k}` to `crank{k}` at the crank tip.

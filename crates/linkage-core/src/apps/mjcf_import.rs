@@ -12,10 +12,10 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Matrix3, Quaternion, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
 
-use crate::design_file::{
+use crate::error::{short_number as short, LinkageError, Result};
+use crate::files::design_file::{
     self, ChainFile, ChainLimitsFile, DesignFile, JointFile, LimitValue, LimitsFile, WorkspaceFile,
 };
-use crate::error::{short_number as short, LinkageError, Result};
 
 /// A model element, with the attributes and children it was written with and where it was written.
 #[derive(Debug, Clone)]
@@ -710,7 +710,7 @@ pub(crate) struct Imported {
 /// `x` turned by `angle` about the line through `point` along the unit `axis`.
 fn turn(point: &Vector3<f64>, axis: &Vector3<f64>, angle: f64, x: &Vector3<f64>) -> Vector3<f64> {
     let (s, c) = angle.sin_cos();
-    point + crate::geometry::rotate_about(axis, c, s, &(x - point))
+    point + crate::model::geometry::rotate_about(axis, c, s, &(x - point))
 }
 
 /// The point nearest to every line `(point, unit axis)`, and its largest distance from them; `None` if the
@@ -815,7 +815,8 @@ impl Model {
         let axis1 = j1.axis;
         let axis1_point = j1.anchor;
         let zero1 = |x: &Vector3<f64>| turn(&axis1_point, &axis1, -j1.reference, x);
-        let axis2 = crate::geometry::rotate_about(&axis1, (-j1.reference).cos(), (-j1.reference).sin(), &j2.axis);
+        let axis2 =
+            crate::model::geometry::rotate_about(&axis1, (-j1.reference).cos(), (-j1.reference).sin(), &j2.axis);
         let offset = zero1(&j2.anchor);
         let foot_at_zero = |x: &Vector3<f64>| turn(&offset, &axis2, -j2.reference, &zero1(x));
 

@@ -11,9 +11,9 @@
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
+use crate::apps::gait::{GaitReport, GaitSettings};
 use crate::error::{invalid, Num, Result};
-use crate::gait::{GaitReport, GaitSettings};
-use crate::trajectory::Trajectory;
+use crate::files::trajectory::Trajectory;
 use crate::{FootAngles, Linkage, ServoAngles};
 
 /// What a servo can do. Every field is optional; a servo is checked against the ones given.
@@ -249,7 +249,7 @@ fn summarize(samples: &[ServoSample], k: usize, limits: &ServoLimits) -> ServoSu
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::trajectory::JointKind;
+    use crate::JointKind;
     use crate::PaperDesign;
 
     fn gait() -> Trajectory {
@@ -274,7 +274,7 @@ mod tests {
         let phi_dot = |k: usize| {
             let y: Vec<Option<f64>> =
                 r.samples.iter().map(|s| Some(if k == 0 { s.phi.phi1 } else { s.phi.phi2 })).collect();
-            crate::gait::finite_difference(&t, &y)
+            crate::apps::gait::finite_difference(&t, &y)
         };
         let (d1, d2) = (phi_dot(0), phi_dot(1));
         let mut checked = 0;

@@ -20,12 +20,10 @@
 //! Newton's method safeguarded by bisection (at most 100 steps), and each candidate pose is polished by
 //! Newton on the closure equations and kept only if both rods then close.
 
-use serde::{Deserialize, Serialize};
-
 use super::newton::{Newton, NewtonSettings};
 use super::{check_inputs, pose_distance, Closure, FkSolution, FkSolver};
 use crate::error::{LinkageError, Result};
-use crate::geometry::Linkage;
+use crate::model::geometry::Linkage;
 use crate::{FootAngles, ServoAngles};
 
 /// Capacity of [`Modes`]. A generic design has at most 8 modes (the polynomial's degree); the slack
@@ -33,7 +31,8 @@ use crate::{FootAngles, ServoAngles};
 pub const MAX_MODES: usize = 16;
 
 /// Settings of [`Exact`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ExactSettings {
     /// A polished candidate is a mode iff both rods close to this, mm.
     pub residual_tolerance: f64,

@@ -1,15 +1,14 @@
 //! Levenberg-Marquardt: damped least squares on the closure equations, the analogue of Matlab's `fsolve`
 //! that the paper used.
 
-use serde::{Deserialize, Serialize};
-
 use super::{check_inputs, Closure, FkSolution, FkSolver};
 use crate::error::{invalid, LinkageError, Result};
-use crate::geometry::Linkage;
+use crate::model::geometry::Linkage;
 use crate::{FootAngles, ServoAngles};
 
 /// Settings of [`LevenbergMarquardt`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LmSettings {
     /// Stop when a step changes neither angle by more than this, radians (>= 1e-15).
     pub tolerance: f64,

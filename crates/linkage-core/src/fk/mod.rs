@@ -22,15 +22,15 @@ pub use newton::{Newton, NewtonSettings, PolyNewton};
 pub use polynomial::{FitError, FitSettings, PolynomialFit, MAX_FIT_DEGREE};
 
 use nalgebra::Matrix2;
-use serde::{Deserialize, Serialize};
 
 use crate::error::{invalid, LinkageError, Result};
-use crate::geometry::{FootRotation, Linkage};
+use crate::model::geometry::{FootRotation, Linkage};
 use crate::pose::PoseGeometry;
 use crate::{FootAngles, ServoAngles};
 
 /// What a forward-kinematics solver returns.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct FkSolution {
     /// Foot angles, radians.
     pub phi: FootAngles,

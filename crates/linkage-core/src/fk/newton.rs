@@ -3,16 +3,16 @@
 use std::array::from_fn;
 
 use nalgebra::Matrix2;
-use serde::{Deserialize, Serialize};
 
 use super::{check_inputs, Closure, FkSolution, FkSolver, PolynomialFit};
 use crate::error::{invalid, LinkageError, Result};
-use crate::geometry::{FootRotation, Linkage};
+use crate::model::geometry::{FootRotation, Linkage};
 use crate::pose::{is_singular, singular};
 use crate::{FootAngles, ServoAngles};
 
 /// Settings of [`Newton`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct NewtonSettings {
     /// Stop when the predicted error of the returned pose is below this, radians (largest of the two
     /// angles). Must be >= 1e-15: below that rounding decides.

@@ -3,11 +3,10 @@
 //! over a grid of foot poses.
 
 use nalgebra::DMatrix;
-use serde::{Deserialize, Serialize};
 
 use super::{pose_distance, FkSolution, FkSolver};
 use crate::error::{invalid, LinkageError, Result};
-use crate::geometry::Linkage;
+use crate::model::geometry::Linkage;
 use crate::workspace::{Axis, Grid};
 use crate::{FootAngles, ServoAngles};
 
@@ -18,7 +17,8 @@ pub const MAX_FIT_DEGREE: usize = 10;
 const DOMAIN_MARGIN: f64 = 1.0 + 1e-9;
 
 /// How to fit: total degree and the foot grid `[-range, range]^2` with its step, degrees.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct FitSettings {
     /// Total degree, 1..=[`MAX_FIT_DEGREE`] (2 is the paper's eq. 11).
     pub degree: usize,
@@ -36,7 +36,8 @@ impl FitSettings {
 }
 
 /// Angle error of a fit on one set of poses, degrees: pose error `sqrt(dphi1^2 + dphi2^2)`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct FitError {
     /// Largest pose error, degrees.
     pub max_deg: f64,
@@ -52,14 +53,16 @@ pub struct FitError {
 /// bounding box of the fitting data are an error, not an extrapolation. Accuracy is only measured on the
 /// image of the foot grid, which is smaller than that box: see [`PolynomialFit::fit_error`] and
 /// [`PolynomialFit::test_error`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "FitFile", into = "FitFile")]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "FitFile", into = "FitFile"))]
 pub struct PolynomialFit {
     file: FitFile,
 }
 
 /// The serialised form, validated on load.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 struct FitFile {
     degree: usize,
     settings: FitSettings,
@@ -287,19 +290,23 @@ impl PolynomialFit {
     }
 
     /// JSON text.
+    #[cfg(feature = "files")]
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("a fit serialises")
     }
     /// From JSON text, validated.
+    #[cfg(feature = "files")]
     pub fn from_json(text: &str) -> Result<Self> {
         serde_json::from_str(text).map_err(|e| LinkageError::Io { path: "<fit json>".into(), message: e.to_string() })
     }
     /// Write JSON to a file.
+    #[cfg(feature = "files")]
     pub fn save(&self, path: &std::path::Path) -> Result<()> {
         std::fs::write(path, self.to_json())
             .map_err(|e| LinkageError::Io { path: path.display().to_string(), message: e.to_string() })
     }
     /// Read JSON from a file, validated.
+    #[cfg(feature = "files")]
     pub fn load(path: &std::path::Path) -> Result<Self> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| LinkageError::Io { path: path.display().to_string(), message: e.to_string() })?;

@@ -1,12 +1,11 @@
 //! Typed angle pairs, so that order and units are never ambiguous. Radians throughout.
 
-use serde::{Deserialize, Serialize};
-
 /// Foot (or pelvis) angles, radians: the first turns about the joint's first axis (fixed in the shank), the
 /// second about its second axis (fixed in the foot, so turned by the first). For the paper's joint `phi1`
 /// turns about `y1` (inversion of a left foot, see docs/model.md) and `phi2` about `Ry(phi1) z1`
 /// (dorsiflexion); a design file names them (`pitch`, `roll`).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct FootAngles {
     /// The first angle (the paper's inversion (+) / eversion, about `y1`), radians.
     pub phi1: f64,
@@ -47,7 +46,8 @@ pub enum ServoConvention {
 }
 
 /// Servo (crank) angles, radians.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ServoAngles {
     /// Servo 1, radians.
     pub alpha1: f64,

@@ -4,11 +4,10 @@
 //! `(x1, y1, z1)`, millimetres.
 
 use nalgebra::Vector3;
-use serde::{Deserialize, Serialize};
 
-use crate::anatomy::{Anatomy, GaitMapping};
 use crate::error::{invalid, ChainId, LinkageError, Result};
 use crate::ik;
+use crate::model::anatomy::{Anatomy, GaitMapping};
 use crate::{FootAngles, ServoAngles};
 
 /// Default `B` of all the paper's designs, mm.
@@ -36,8 +35,9 @@ pub(crate) fn rotate_about(n: &Vector3<f64>, cos: f64, sin: f64, v: &Vector3<f64
 /// One servo-crank-rod chain (docs/model.md, Geometry), in the shank frame, mm.
 ///
 /// Crank tip: `q(alpha) = s + Rot(n, alpha) r`; closure: `|q(alpha) - R(phi) p| = l`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "ChainSpec", into = "ChainSpec")]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "ChainSpec", into = "ChainSpec"))]
 pub struct Chain {
     spec: ChainSpec,
     // Derived once: the crank split along and across the axis, and the axis cross crank; for the IK the
@@ -50,7 +50,8 @@ pub struct Chain {
 }
 
 /// The user-facing description of a [`Chain`]: what a designer measures.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ChainSpec {
     /// A point on the servo axis, shank frame, mm.
     pub s: Vector3<f64>,
@@ -156,8 +157,9 @@ impl Chain {
 }
 
 /// How far a spherical joint may turn away from its housing axis.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Travel {
     /// No limit.
     Free,
@@ -167,7 +169,8 @@ pub enum Travel {
 
 /// One chain's servo convention and spherical-joint housings: what a vendor's firmware and parts add to the
 /// chain's geometry.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ChainOptions {
     /// Reported (firmware) servo angle at `alpha = 0`, radians: `firmware = servo_sign alpha + servo_zero`.
     pub servo_zero: f64,
@@ -184,7 +187,7 @@ pub struct ChainOptions {
     pub foot_travel: Option<Travel>,
     /// The servo's travel `[lo, hi]`, firmware radians (`lo < hi`, at most a turn apart); `None`: a full turn.
     /// A pose whose servo angle falls outside it is not valid.
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub servo_range: Option<[f64; 2]>,
 }
 
@@ -203,25 +206,26 @@ impl Default for ChainOptions {
 }
 
 /// Everything that describes a linkage, shank frame, mm and radians: what a design file holds besides its
-/// units and its workspace (see [`crate::design_file`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// units and its workspace (see [`crate::files::design_file`]).
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LinkageSpec {
     /// The two-axis joint.
     pub joint: JointSpec,
     /// `[chain of servo 1, chain of servo 2]`.
     pub chains: [ChainSpec; 2],
     /// Per chain: servo convention, housings, travel.
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub options: [ChainOptions; 2],
     /// The two foot angles' names, for outputs and plots.
-    #[serde(default = "default_names")]
+    #[cfg_attr(feature = "serde", serde(default = "default_names"))]
     pub names: [String; 2],
     /// The two servos' names (`["servo1", "servo2"]` unless the design names them), for outputs and exports.
-    #[serde(default = "default_servo_names")]
+    #[cfg_attr(feature = "serde", serde(default = "default_servo_names"))]
     pub servo_names: [String; 2],
     /// Which way the frame points on the robot, and which leg: how gait data feed the joint
-    /// ([`crate::anatomy`]); `None`: not declared.
-    #[serde(default)]
+    /// ([`crate::model::anatomy`]); `None`: not declared.
+    #[cfg_attr(feature = "serde", serde(default))]
     pub anatomy: Option<Anatomy>,
 }
 
@@ -286,8 +290,9 @@ impl LinkageSpec {
 /// is defined. Build one with [`Linkage::new`] (the paper's joint), [`Linkage::from_spec`] (any joint) or
 /// [`PaperDesign::linkage`]. Every quantity is kept in the joint's frame (see [`Joint`]), which for the
 /// paper's joint is the shank frame.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "LinkageSpec", into = "LinkageSpec")]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "LinkageSpec", into = "LinkageSpec"))]
 pub struct Linkage {
     spec: LinkageSpec,
     joint: Joint,
@@ -697,7 +702,8 @@ impl Linkage {
 
 /// The paper's design parameters, mm (Table 1; docs/model.md, Geometry): `A` foot-joint height, `B`
 /// half-spacing of the chains, `C` crank offset (crank radius `A + C`), `L2` rod length.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PaperDesign {
     /// `A`, mm.
     pub a: f64,

@@ -11,7 +11,6 @@
 //! torques) is a dot product or an angle, so the same in either frame.
 
 use nalgebra::{Matrix3, Vector3};
-use serde::{Deserialize, Serialize};
 
 use crate::error::{LinkageError, Result};
 
@@ -20,7 +19,8 @@ use crate::error::{LinkageError, Result};
 pub const MIN_AXIS_SINE: f64 = 1e-3;
 
 /// What a designer states about the joint, shank frame, mm.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct JointSpec {
     /// First axis, fixed in the shank, through [`JointSpec::axis1_point`] (normalised on construction).
     pub axis1: Vector3<f64>,
@@ -29,7 +29,7 @@ pub struct JointSpec {
     /// A point on the second axis at the neutral pose, mm.
     pub offset: Vector3<f64>,
     /// A point on the first axis, mm: a robot maker's frame need not have its origin on it.
-    #[serde(default = "Vector3::zeros")]
+    #[cfg_attr(feature = "serde", serde(default = "Vector3::zeros"))]
     pub axis1_point: Vector3<f64>,
 }
 
@@ -128,8 +128,8 @@ impl Joint {
     pub fn new(spec: JointSpec) -> Result<Self> {
         let axis1 = unit("joint.axis1", &spec.axis1)?;
         let axis2 = unit("joint.axis2", &spec.axis2)?;
-        crate::geometry::check_vector("joint.offset", &spec.offset)?;
-        crate::geometry::check_vector("joint.axis1_point", &spec.axis1_point)?;
+        crate::model::geometry::check_vector("joint.offset", &spec.offset)?;
+        crate::model::geometry::check_vector("joint.axis1_point", &spec.axis1_point)?;
         // At right angles to rounding: exactly, so that such a joint's frame has `axis2 = z` (see
         // `is_perpendicular`); the error is below 1e-14 rad.
         let cos_b = match axis1.dot(&axis2) {

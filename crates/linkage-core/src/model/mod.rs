@@ -1,8 +1,7 @@
-//! The model's inputs: the linkage (chains, the paper's designs, validation), the angle types and the
-//! errors.
+//! The model: the linkage (chains, the paper's designs, validation), the joint and its anatomy, and the angle
+//! types.
 
+pub mod anatomy;
 pub mod angles;
-pub mod design_file;
-pub mod error;
 pub mod geometry;
 pub mod joint;

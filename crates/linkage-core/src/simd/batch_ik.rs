@@ -9,8 +9,8 @@
 
 use std::mem::MaybeUninit;
 
-use crate::geometry::{FootRotation, Linkage};
 use crate::ik::{discriminant, root};
+use crate::model::geometry::{FootRotation, Linkage};
 use crate::simd::trig::{kernel_sin_cos, sin_cos_reduced, NO_REDUCTION, REDUCTION_RANGE};
 use crate::simd::MulAdd;
 use crate::FootAngles;

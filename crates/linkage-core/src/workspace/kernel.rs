@@ -11,7 +11,7 @@
 //! servo angle itself is never needed: its cosine and sine follow from `t = tan(alpha / 2) = num / den` as
 //! `(den^2 - num^2, 2 num den) / (den^2 + num^2)`.
 
-use crate::geometry::Linkage;
+use crate::model::geometry::Linkage;
 use crate::simd::MulAdd;
 use crate::workspace::Axis;
 

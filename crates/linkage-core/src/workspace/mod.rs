@@ -6,8 +6,8 @@
 
 use std::mem::MaybeUninit;
 
+#[cfg(feature = "parallel")]
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 mod kernel;
 mod overrides;
@@ -17,7 +17,7 @@ pub use overrides::{GridOverrides, OverrideNames};
 
 use crate::control::{Control, Progress};
 use crate::error::{LinkageError, Result};
-use crate::geometry::Linkage;
+use crate::model::geometry::Linkage;
 use crate::FootAngles;
 use rows::{eval_rows_into, MapOutput, MapOutputs, MinJointCos, Real, SumOutputs};
 
@@ -41,7 +41,8 @@ pub fn joint_limit_bound(joint_limit: f64) -> f64 {
 }
 
 /// One evenly spaced axis, radians: `min, min + step, ..., max`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Axis {
     /// First value, radians.
     pub min: f64,
@@ -161,7 +162,8 @@ fn round6(v: f64) -> String {
 }
 
 /// A grid of foot poses: `phi1` along rows, `phi2` along columns; point `(i, j)` is stored at `i * n_phi2 + j`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Grid {
     /// The `phi1` axis (rows).
     pub phi1: Axis,
@@ -232,7 +234,8 @@ impl Grid {
 }
 
 /// What a workspace evaluation needs besides the design: the grid and the spherical-joint travel.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct WorkspaceSettings {
     /// The poses to evaluate.
     pub grid: Grid,
@@ -256,7 +259,8 @@ impl WorkspaceSettings {
 }
 
 /// `W`, `eta` and the counts of one evaluation.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct WorkspaceSummary {
     /// Workspace ratio `W = n_valid / n_total`.
     pub w: f64,
@@ -274,12 +278,13 @@ pub struct WorkspaceSummary {
     /// `W` and `eta` stay finite.
     pub n_valid_singular: usize,
     /// Points real where a servo angle is outside its travel (`servo_range`): not valid.
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub n_beyond_servo: usize,
 }
 
 /// Per-point maps, row-major (`phi1` rows, `phi2` columns). Undefined entries are NaN.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct WorkspaceMaps {
     /// Both chains have real IK.
     pub real: Vec<bool>,
@@ -333,7 +338,8 @@ impl WorkspaceMapsOut<'_> {
 }
 
 /// A full evaluation: settings, summary and maps.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct WorkspaceReport {
     /// What was evaluated.
     pub settings: WorkspaceSettings,
@@ -366,8 +372,8 @@ pub(crate) fn try_vec<T>(what: &'static str, n: usize) -> Result<Vec<T>> {
     Ok(v)
 }
 
-/// [`Linkage::workspace`]'s summary of each design, across rayon's threads (the current pool's:
-/// `RAYON_NUM_THREADS` for the global one), results in the input order. `settings` holds either one entry,
+/// [`Linkage::workspace`]'s summary of each design, across rayon's threads with feature `parallel` (the current
+/// pool's: `RAYON_NUM_THREADS` for the global one), else one after another; results in the input order. `settings` holds either one entry,
 /// for every design, or one per design: designs on different grids are each evaluated on their own, never on
 /// another's. Each result is the bits of the design's own call; bad settings are refused before any design
 /// runs. `control` is asked before each design's rows and told of each design done.
@@ -393,8 +399,11 @@ pub fn workspaces(
     }
     // Reports under the lock: one at a time and in order, as `Control::progress` promises.
     let done = std::sync::Mutex::new(0);
-    linkages
-        .par_iter()
+    #[cfg(feature = "parallel")]
+    let designs = linkages.par_iter();
+    #[cfg(not(feature = "parallel"))]
+    let designs = linkages.iter();
+    designs
         .enumerate()
         .map(|(i, l)| {
             let s = l.workspace(&settings[if settings.len() == 1 { 0 } else { i }], Summary, &StopOnly(control))?;

@@ -8,7 +8,7 @@ use super::kernel::{Batch, ChunkAngles, RowFrame, RowKernel, CHUNK, LANES};
 use super::{Grid, WorkspaceMapsOut, WorkspaceSummary};
 use crate::control::{Control, Progress};
 use crate::error::{LinkageError, Result};
-use crate::geometry::Linkage;
+use crate::model::geometry::Linkage;
 
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct RowSums {

@@ -3,8 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-use linkage_core::mjcf::{MjcfOptions, RodJoints};
-use linkage_core::mjcf_import::{import_path, import_str, MjcfImport};
+use linkage_core::apps::mjcf::{MjcfOptions, RodJoints};
+use linkage_core::apps::mjcf_import::{import_path, import_str, MjcfImport};
 use linkage_core::nalgebra::Vector3;
 use linkage_core::{DesignFile, FootAngles, Linkage, LinkageError, WorkspaceSettings};
 

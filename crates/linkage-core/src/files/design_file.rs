@@ -9,10 +9,10 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::anatomy::AnatomyFile;
 use crate::error::{short_number as num, LinkageError, Result};
-use crate::geometry::{default_servo_names, ChainOptions, ChainSpec, Linkage, LinkageSpec, PaperDesign, Travel};
-use crate::joint::JointSpec;
+use crate::model::anatomy::{Anatomy, Direction, JointKind, Side};
+use crate::model::geometry::{default_servo_names, ChainOptions, ChainSpec, Linkage, LinkageSpec, PaperDesign, Travel};
+use crate::model::joint::JointSpec;
 use crate::workspace::{Axis, Grid, WorkspaceSettings, PAPER_JOINT_LIMIT_DEG};
 
 /// Fixed-length arrays read from a list of exactly that many values: serde's own arrays let TOML drop any
@@ -65,7 +65,7 @@ pub struct DesignFile {
     #[serde(default = "default_angle_units", skip_serializing_if = "is_default_angle_units")]
     pub angle_units: String,
     /// Which way the frame points on the robot, and which leg: how gait data feed the joint (see
-    /// [`crate::anatomy`]).
+    /// [`crate::model::anatomy`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub anatomy: Option<AnatomyFile>,
     /// The two-axis joint between shank and foot.
@@ -128,7 +128,7 @@ pub struct OptimizeFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gait: Option<String>,
     /// The gait's columns read as the two angles (degrees), overriding `[anatomy]`; default by `[anatomy]`
-    /// (see [`crate::anatomy`]), else the ankle's.
+    /// (see [`crate::model::anatomy`]), else the ankle's.
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
     pub gait_angle_cols: Option<[String; 2]>,
     /// The gait's joint-moment columns (N m), likewise.
@@ -467,6 +467,58 @@ fn in_file(e: LinkageError) -> LinkageError {
     }
 }
 
+/// `[anatomy]` as the design file spells it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnatomyFile {
+    /// `"ankle"` or `"hip"`.
+    pub joint: String,
+    /// `"right"` or `"left"`.
+    pub side: String,
+    /// What the file's `x` points to on the robot: `forward`, `back`, `left`, `right`, `up` or `down`.
+    pub x: String,
+    /// What `y` points to.
+    pub y: String,
+    /// What `z` points to.
+    pub z: String,
+}
+
+impl AnatomyFile {
+    /// The validated anatomy; errors name the key (`anatomy.z`) and the value.
+    pub fn anatomy(&self) -> Result<Anatomy> {
+        let joint = match self.joint.as_str() {
+            "ankle" => JointKind::Ankle,
+            "hip" => JointKind::Hip,
+            other => return Err(key_error("anatomy.joint", format!("must be \"ankle\" or \"hip\" (got {other:?})"))),
+        };
+        let side = match self.side.as_str() {
+            "right" => Side::Right,
+            "left" => Side::Left,
+            other => return Err(key_error("anatomy.side", format!("must be \"right\" or \"left\" (got {other:?})"))),
+        };
+        let mut axes = [Direction::Forward; 3];
+        for (k, (key, word)) in [("x", &self.x), ("y", &self.y), ("z", &self.z)].into_iter().enumerate() {
+            axes[k] = Direction::parse(word).ok_or_else(|| {
+                key_error(
+                    format!("anatomy.{key}"),
+                    format!("must be forward, back, left, right, up or down (got {word:?})"),
+                )
+            })?;
+        }
+        Anatomy::new(joint, side, axes)
+    }
+
+    /// The file's words for an anatomy.
+    pub fn of(a: &Anatomy) -> Self {
+        let joint = match a.joint {
+            JointKind::Ankle => "ankle",
+            JointKind::Hip => "hip",
+        };
+        let [x, y, z] = a.axes.map(|d| d.name().to_string());
+        Self { joint: joint.into(), side: a.side.name().into(), x, y, z }
+    }
+}
+
 impl DesignFile {
     /// Parse TOML; every error names the key (and the line).
     pub fn from_toml_str(text: &str) -> Result<Self> {
@@ -794,7 +846,7 @@ impl DesignFile {
             file.chain[k].crank_tip = [design.l2, design.a, z];
         }
         file.name = name.map(str::to_string);
-        file.anatomy = Some(AnatomyFile::of(&crate::anatomy::Anatomy::paper()));
+        file.anatomy = Some(AnatomyFile::of(&Anatomy::paper()));
         Ok(file)
     }
 }

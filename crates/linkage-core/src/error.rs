@@ -6,7 +6,8 @@ use thiserror::Error;
 ///
 /// `Alpha1` is the chain driven by servo 1 (the paper's eq. 6, foot joint at `z = +B`),
 /// `Alpha2` the chain driven by servo 2 (eq. 5, `z = -B`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum ChainId {
     /// The chain of servo angle `alpha1`.
     Alpha1,
@@ -206,6 +207,7 @@ impl std::fmt::Display for Num {
 }
 
 /// [`Num`] as a string: the shortest digits that read back the same.
+#[cfg(feature = "files")]
 pub(crate) fn short_number(v: f64) -> String {
     Num(v).to_string()
 }

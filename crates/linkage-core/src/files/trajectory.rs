@@ -4,41 +4,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{LinkageError, Num, Result};
-use crate::FootAngles;
-
-/// Which joint a trajectory drives; sets the default columns for the files in `data/gait/`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub enum JointKind {
-    /// Ankle: `phi1` = subtalar inversion (+), `phi2` = dorsiflexion (+).
-    #[default]
-    Ankle,
-    /// Hip (the pelvis in place of the foot): `phi1` = adduction (+), `phi2` = flexion (+).
-    Hip,
-}
-
-impl JointKind {
-    /// Default `(phi1 column, phi2 column)` names.
-    pub const fn default_columns(self) -> (&'static str, &'static str) {
-        match self {
-            JointKind::Ankle => ("subtalar_inversion_r_deg", "ankle_dorsiflexion_r_deg"),
-            JointKind::Hip => ("hip_adduction_r_deg", "hip_flexion_r_deg"),
-        }
-    }
-    /// Default joint-moment columns (N m) about the same two angles, `(phi1, phi2)`.
-    pub const fn default_moment_columns(self) -> (&'static str, &'static str) {
-        match self {
-            JointKind::Ankle => ("subtalar_inversion_r_moment_nm", "ankle_dorsiflexion_r_moment_nm"),
-            JointKind::Hip => ("hip_adduction_r_moment_nm", "hip_flexion_r_moment_nm"),
-        }
-    }
-    /// Lower-case name (`"ankle"`, `"hip"`).
-    pub const fn name(self) -> &'static str {
-        match self {
-            JointKind::Ankle => "ankle",
-            JointKind::Hip => "hip",
-        }
-    }
-}
+use crate::model::anatomy::JointKind;
+use crate::{FootAngles, Linkage};
 
 /// A sampled trajectory of foot (or pelvis) angles.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -245,6 +212,155 @@ impl Trajectory {
     /// Never true for a parsed trajectory.
     pub fn is_empty(&self) -> bool {
         self.phi.is_empty()
+    }
+}
+
+/// Which gait columns to read for a linkage. A column given here is read as given (name or 1-based index; a
+/// leading `-` negates it) and overrides the design's `[anatomy]`; the others come from the anatomy, or,
+/// for a design without one, from the default columns of `joint` ([`JointKind::default_columns`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct GaitColumns {
+    /// The joint whose default columns a design without `[anatomy]` reads; `None`: the ankle's where the
+    /// file has them, else the hip's. With `[anatomy]` it must be the anatomy's joint.
+    pub joint: Option<JointKind>,
+    /// Columns read as `q1` and `q2`, degrees.
+    pub angles: [Option<String>; 2],
+    /// Columns read as the joint moments about `q1` and `q2`, N m.
+    pub moments: [Option<String>; 2],
+    /// Whether to read joint moments.
+    pub with_moments: bool,
+}
+
+/// A gait read for a linkage: the trajectory in the joint's angles (and moments), the joint it was read
+/// as, and what the reader should be told.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GaitRead {
+    /// The samples; its column names carry a leading `-` where a column was negated.
+    pub trajectory: Trajectory,
+    /// The joint whose columns were read.
+    pub joint: JointKind,
+    /// One line each: the mapping was not declared, the other leg's columns were used, explicit columns
+    /// override the anatomy.
+    pub notices: Vec<String>,
+}
+
+fn unsigned(column: &str) -> &str {
+    column.strip_prefix('-').unwrap_or(column)
+}
+
+impl Linkage {
+    /// Read a gait CSV in this linkage's joint angles (see [`Linkage::parse_gait`]).
+    pub fn read_gait(&self, path: impl AsRef<std::path::Path>, columns: &GaitColumns) -> Result<GaitRead> {
+        let path = path.as_ref();
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| LinkageError::Io { path: name.clone(), message: e.to_string() })?;
+        self.parse_gait(&text, &name, columns)
+    }
+
+    /// Parse gait CSV text in this linkage's joint angles: the columns and signs of its `[anatomy]`
+    /// ([`crate::Anatomy::mapping`]) of its leg, or of the other leg where the file has only those (anatomical
+    /// angles are the same on mirror-image legs), each overridden by `columns`; without `[anatomy]`, the
+    /// default columns, with a notice that the mapping was not declared.
+    pub fn parse_gait(&self, text: &str, source: &str, columns: &GaitColumns) -> Result<GaitRead> {
+        let header = header_names(text);
+        let has = |c: &str| {
+            let c = unsigned(c);
+            header.iter().any(|h| h == c) || c.parse::<usize>().is_ok()
+        };
+        let mut notices = Vec::new();
+        let given = |k: usize, moment: bool| if moment { &columns.moments[k] } else { &columns.angles[k] };
+        // The columns a choice of defaults reads, where nothing is given.
+        let pick = |angles: [String; 2], moments: [String; 2]| -> ([String; 2], [String; 2]) {
+            let one =
+                |k: usize, moment: bool, d: &[String; 2]| given(k, moment).clone().unwrap_or_else(|| d[k].clone());
+            ([one(0, false, &angles), one(1, false, &angles)], [one(0, true, &moments), one(1, true, &moments)])
+        };
+        let all_there = |angles: &[String; 2], moments: &[String; 2]| {
+            angles.iter().all(|c| has(c)) && (!columns.with_moments || moments.iter().all(|c| has(c)))
+        };
+        let (joint, (angles, moments)) = match (self.gait_mapping(), self.anatomy()) {
+            (Some(m), Some(a)) => {
+                if let Some(j) = columns.joint.filter(|j| *j != m.joint) {
+                    return Err(crate::model::anatomy::key_error(
+                        "anatomy.joint",
+                        format!(
+                            "the design's [anatomy] is a {} {}: its gait cannot be read as a {}'s",
+                            a.side.name(),
+                            m.joint.name(),
+                            j.name()
+                        ),
+                    ));
+                }
+                let own = pick(m.angle_columns(m.side), m.moment_columns(m.side));
+                let other = pick(m.angle_columns(m.side.other()), m.moment_columns(m.side.other()));
+                let chosen = if !all_there(&own.0, &own.1) && all_there(&other.0, &other.1) {
+                    notices.push(format!(
+                        "{source} has no {} columns of the {} leg: reading the {} leg's ({}), as [anatomy]'s {} {} \
+                         (anatomical angles are the same on mirror-image legs)",
+                        m.joint.name(),
+                        m.side.name(),
+                        m.side.other().name(),
+                        other.0.iter().map(|c| unsigned(c)).collect::<Vec<_>>().join(", "),
+                        m.side.name(),
+                        m.joint.name()
+                    ));
+                    (other, m.side.other())
+                } else {
+                    (own, m.side)
+                };
+                let overridden: Vec<String> = (0..4)
+                    .filter_map(|i| {
+                        let (k, moment) = (i % 2, i >= 2);
+                        let anatomy = if moment { m.moment_columns(chosen.1) } else { m.angle_columns(chosen.1) };
+                        given(k, moment)
+                            .as_ref()
+                            .filter(|g| (!moment || columns.with_moments) && **g != anatomy[k])
+                            .map(|g| {
+                                format!(
+                                    "{} = {g} (not {})",
+                                    if moment { format!("moment {}", k + 1) } else { format!("q{}", k + 1) },
+                                    anatomy[k]
+                                )
+                            })
+                    })
+                    .collect();
+                if !overridden.is_empty() {
+                    notices.push(format!("columns given override [anatomy]: {}", overridden.join(", ")));
+                }
+                (m.joint, chosen.0)
+            }
+            _ => {
+                let defaults = |j: JointKind| {
+                    let ((a1, a2), (m1, m2)) = (j.default_columns(), j.default_moment_columns());
+                    pick([a1.into(), a2.into()], [m1.into(), m2.into()])
+                };
+                let joint = columns.joint.unwrap_or_else(|| {
+                    let (a, m) = defaults(JointKind::Ankle);
+                    let (ha, hm) = defaults(JointKind::Hip);
+                    if !all_there(&a, &m) && all_there(&ha, &hm) {
+                        JointKind::Hip
+                    } else {
+                        JointKind::Ankle
+                    }
+                });
+                let chosen = defaults(joint);
+                notices.push(format!(
+                    "the design declares no [anatomy]: q1 = {}, q2 = {} as given or by the {}'s default columns, \
+                     whatever the joint's axes (docs/design-file.md, [anatomy])",
+                    chosen.0[0],
+                    chosen.0[1],
+                    joint.name()
+                ));
+                (joint, chosen)
+            }
+        };
+        let trajectory = if columns.with_moments {
+            Trajectory::parse_with_moments(text, source, [&angles[0], &angles[1]], [&moments[0], &moments[1]])?
+        } else {
+            Trajectory::parse(text, source, &angles[0], &angles[1])?
+        };
+        Ok(GaitRead { trajectory, joint, notices })
     }
 }
 
