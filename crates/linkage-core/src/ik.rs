@@ -41,6 +41,7 @@ pub(crate) fn root<M: MulAdd>(e: [f64; 3], sign: f64, sqrt_disc: f64) -> f64 {
     2.0 * atan_ratio::<M>(num, den)
 }
 
+/// # Inverse kinematics (closed form)
 impl Linkage {
     /// The model's servo angles ([`crate::ServoConvention::Model`]) for a foot pose, on the physical branch (the
     /// one through the neutral assembly); [`Linkage::ik_firmware`] gives the firmware's.

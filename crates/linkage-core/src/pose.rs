@@ -199,6 +199,7 @@ fn check_finite(phi: FootAngles, alpha: ServoAngles) -> Result<()> {
     Err(crate::error::invalid(name, v, "angle must be finite"))
 }
 
+/// # Pose quantities: closure residuals, Jacobians, velocity and torque mapping, `lambda`, joint angles
 impl Linkage {
     pub(crate) fn pose_geometry(&self, phi: FootAngles, alpha: ServoAngles) -> PoseGeometry {
         PoseGeometry::new(self, FootRotation::new(phi), servo_cs(alpha))

@@ -372,6 +372,7 @@ fn shifted(phi: &[FootAngles], d: FootAngles) -> Vec<FootAngles> {
     phi.iter().map(|p| FootAngles::new(p.phi1 + d.phi1, p.phi2 + d.phi2)).collect()
 }
 
+/// # Along a gait (feature `files`)
 impl Linkage {
     /// The workspace test of one pose (the workspace map's `valid`): both chains reach it, every
     /// spherical-joint angle is within its limit (the design's own, else `joint_limit`, radians) and each

@@ -263,6 +263,7 @@ pub fn servo_qpos_range(options: &ChainOptions, neutral: f64) -> Option<[f64; 2]
     Some([a + turns * TAU, b + turns * TAU])
 }
 
+/// # MuJoCo export (feature `files`)
 impl Linkage {
     /// The linkage as a self-contained MJCF document (see the module's documentation), named `name`.
     ///

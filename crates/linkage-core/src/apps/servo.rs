@@ -130,6 +130,7 @@ fn peak(values: impl Iterator<Item = (usize, f64)>) -> Option<(f64, usize)> {
     })
 }
 
+/// # Servo sizing (feature `files`)
 impl Linkage {
     /// The servo loads of `traj` (which must carry moments: [`Trajectory::parse_with_moments`]), its moments
     /// scaled by `mass_scale`, checked against `limits`. Kinematics as [`Linkage::analyze_gait`] with

@@ -248,6 +248,7 @@ fn unsigned(column: &str) -> &str {
     column.strip_prefix('-').unwrap_or(column)
 }
 
+/// # Gait files read in the joint's angles (feature `files`)
 impl Linkage {
     /// Read a gait CSV in this linkage's joint angles (see [`Linkage::parse_gait`]).
     pub fn read_gait(&self, path: impl AsRef<std::path::Path>, columns: &GaitColumns) -> Result<GaitRead> {

@@ -14,7 +14,6 @@ use nalgebra::Vector3;
 
 use crate::error::{LinkageError, Result};
 use crate::model::joint::JointSpec;
-use crate::Linkage;
 
 /// Which joint a trajectory drives; sets the default columns for the files in `data/gait/`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -377,12 +376,5 @@ impl Anatomy {
     pub fn from_robot(&self, v: &Vector3<f64>) -> Vector3<f64> {
         let [x, y, z] = self.axes.map(Direction::vector);
         Vector3::new(x.dot(v), y.dot(v), z.dot(v))
-    }
-}
-
-impl Linkage {
-    /// The design's `[anatomy]`, if it declares one.
-    pub fn anatomy(&self) -> Option<&Anatomy> {
-        self.spec().anatomy.as_ref()
     }
 }

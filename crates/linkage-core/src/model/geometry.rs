@@ -403,6 +403,7 @@ fn check_travel(key: String, t: Option<Travel>) -> Result<()> {
     }
 }
 
+/// # The linkage: construction, its chains and joint, names, limits, conventions
 impl Linkage {
     /// Two chains on the paper's joint (`Ry(phi1) Rz(phi2)` about the origin), with default options: see
     /// [`Linkage::from_spec`].
@@ -587,6 +588,10 @@ impl Linkage {
     /// The two-axis joint.
     pub fn joint(&self) -> &Joint {
         &self.joint
+    }
+    /// The design's `[anatomy]`, if it declares one.
+    pub fn anatomy(&self) -> Option<&Anatomy> {
+        self.spec().anatomy.as_ref()
     }
 
     /// Which gait column (and sign) feeds each joint angle, by the design's anatomy; `None` without one.

@@ -32,6 +32,7 @@ struct Scratch {
     angle: [[f64; BLOCK]; 2],
 }
 
+/// # Inverse kinematics of many poses
 impl Linkage {
     /// Servo angles of many poses at once, in `convention`: row `i` of `phi` (`[phi1, phi2]`, radians) gives row
     /// `i` of `alpha` and `reachable[i]`; unreachable rows (and rows with NaN or infinity) are NaN and `false`.

@@ -584,6 +584,7 @@ impl sealed::Evaluate for RealInto<'_> {
     }
 }
 
+/// # Workspace over a grid of poses
 impl Linkage {
     /// Whether a grid evaluation may solve half the rows: a z-mirror-symmetric linkage on a `phi1` axis
     /// symmetric about 0 (the mirrored row's pose `-phi1` equals the grid's to rounding).
