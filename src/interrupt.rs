@@ -4,7 +4,7 @@
 //! shell's convention: 130 after Ctrl-C); the progress bar is drawn on a terminal only.
 
 use std::io::IsTerminal;
-use std::sync::atomic::{AtomicI32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use linkage_core::{Control, Progress};
 
@@ -14,16 +14,15 @@ pub const EXIT_INTERRUPTED: u8 = 130;
 
 /// The signals that stop a long command with its partial result.
 #[cfg(unix)]
-const STOP_SIGNALS: [libc::c_int; 3] = [libc::SIGINT, libc::SIGTERM, libc::SIGHUP];
+const STOP_SIGNALS: [std::ffi::c_int; 3] =
+    [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM, signal_hook::consts::SIGHUP];
 
-/// The stop signal received since the guard was installed, 0 for none.
-static STOP_SIGNAL: AtomicI32 = AtomicI32::new(0);
+/// The stop signal received since the guard was installed (the last one if several), 0 for none.
+static STOP_SIGNAL: AtomicUsize = AtomicUsize::new(0);
 
+/// No guard lives: a stop signal takes its default action (ends the process), as before any guard.
 #[cfg(unix)]
-extern "C" fn on_stop_signal(signal: libc::c_int) {
-    // The first signal decides the exit code.
-    let _ = STOP_SIGNAL.compare_exchange(0, signal, Ordering::SeqCst, Ordering::SeqCst);
-}
+static RELEASED: AtomicBool = AtomicBool::new(true);
 
 /// Whether a stop signal came since the guard was installed.
 fn interrupted() -> bool {
@@ -32,36 +31,36 @@ fn interrupted() -> bool {
 
 /// The stop signals record themselves for [`interrupted`] instead of ending the process, for as long as the
 /// guard lives.
-struct StopGuard {
-    #[cfg(unix)]
-    previous: [libc::sighandler_t; 3],
-}
+struct StopGuard;
 
 impl StopGuard {
-    /// Clears the record and installs the handler.
+    /// Clears the record and, on first use, installs the handlers: each signal ends the process while no guard
+    /// lives (the default action, run first) and records itself otherwise.
     fn install() -> Self {
         STOP_SIGNAL.store(0, Ordering::SeqCst);
         #[cfg(unix)]
         {
-            let handler = on_stop_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
-            // SAFETY: the handler only does an atomic compare-exchange, which is async-signal-safe.
-            let previous = STOP_SIGNALS.map(|s| unsafe { libc::signal(s, handler) });
-            Self { previous }
+            static HANDLERS: std::sync::Once = std::sync::Once::new();
+            RELEASED.store(false, Ordering::SeqCst);
+            HANDLERS.call_once(|| {
+                for s in STOP_SIGNALS {
+                    let registered = signal_hook::flag::register_conditional_default(s, &RELEASED)
+                        .and_then(|_| signal_hook::flag::register_usize(s, &STOP_SIGNAL, s as usize));
+                    // Not fatal: without the handler the signal keeps its default action.
+                    if let Err(e) = registered {
+                        eprintln!("warning: cannot handle signal {s}: {e}");
+                    }
+                }
+            });
         }
-        #[cfg(not(unix))]
-        Self {}
+        Self
     }
 }
 
 impl Drop for StopGuard {
     fn drop(&mut self) {
         #[cfg(unix)]
-        for (s, previous) in STOP_SIGNALS.into_iter().zip(self.previous) {
-            // SAFETY: restores the disposition `install` replaced.
-            unsafe {
-                libc::signal(s, previous);
-            }
-        }
+        RELEASED.store(true, Ordering::SeqCst);
     }
 }
 
@@ -120,7 +119,7 @@ fn progress_bar(total: u64, json: bool, what: &str) -> indicatif::ProgressBar {
 /// partial result printed).
 pub fn exit_if(interrupted: bool) {
     if interrupted {
-        let signal = STOP_SIGNAL.load(Ordering::SeqCst);
+        let signal = STOP_SIGNAL.load(Ordering::SeqCst) as i32;
         std::process::exit(if signal > 0 { 128 + signal } else { EXIT_INTERRUPTED.into() });
     }
 }

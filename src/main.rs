@@ -83,11 +83,13 @@ fn main() -> std::process::ExitCode {
 }
 
 /// Rust ignores SIGPIPE, so `linkage ... | head` would panic on the closed pipe; a command-line tool
-/// should end quietly there instead, as the Unix tools do.
+/// should end quietly there instead, as the Unix tools do: SIGPIPE takes its default action again (the
+/// handler runs it whenever the signal comes).
 fn restore_default_sigpipe() {
     #[cfg(unix)]
-    // SAFETY: called first thing in main, before any thread exists; SIG_DFL is a valid disposition.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    {
+        static ALWAYS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+        // Not fatal: a failed write is then an error message instead.
+        let _ = signal_hook::flag::register_conditional_default(signal_hook::consts::SIGPIPE, &ALWAYS);
     }
 }

@@ -244,7 +244,8 @@ fn pareto_rows_are_feasible_and_eta_does_not_decrease() {
 fn pareto_interrupted_by_a_stop_signal_reports_the_finished_rows() {
     use std::process::Stdio;
     use std::time::{Duration, Instant};
-    for signal in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    for (name, signal) in [("INT", SIGINT), ("TERM", SIGTERM), ("HUP", SIGHUP)] {
         // A sweep of many rows on the paper's grid, on two threads whatever the machine has (about 14 s on a
         // 2-vCPU AMD EPYC): interrupted mid-way.
         let child = Command::new(env!("CARGO_BIN_EXE_linkage"))
@@ -256,8 +257,8 @@ fn pareto_interrupted_by_a_stop_signal_reports_the_finished_rows() {
             .expect("run linkage");
         std::thread::sleep(Duration::from_millis(1500));
         let sent = Instant::now();
-        // SAFETY: a plain kill(2) to the child this test started.
-        assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, signal) }, 0);
+        let kill = Command::new("kill").args(["-s", name, &child.id().to_string()]).status().expect("run kill");
+        assert!(kill.success(), "kill -s {name}");
         let out = child.wait_with_output().unwrap();
         let took = sent.elapsed();
         assert_eq!(out.status.code(), Some(128 + signal), "{}", String::from_utf8_lossy(&out.stderr));

@@ -216,8 +216,8 @@ fn ctrl_c_prints_the_result_and_exits_130_even_if_out_fails() {
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(700));
     std::fs::remove_dir_all(&outdir).unwrap();
-    // SAFETY: a plain kill(2) to the child this test started.
-    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
+    let kill = Command::new("kill").args(["-s", "INT", &child.id().to_string()]).status().expect("run kill");
+    assert!(kill.success(), "kill -s INT");
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).expect("the result on stdout");
