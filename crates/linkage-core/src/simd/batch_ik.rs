@@ -202,7 +202,7 @@ fn prefetch(p: *const i8, bytes: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{PaperDesign, ServoConvention};
+    use crate::{OutSlice as _, PaperDesign, ServoConvention};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -246,16 +246,14 @@ mod tests {
             // The generic path (any CPU) first: it must agree with the dispatched one to the last ulp
             // or two, and both with the scalar IK.
             // Into memory holding a sentinel, to see that every entry is written (the uninitialised case).
-            let mut generic = vec![MaybeUninit::new([-777.0; 2]); phi.len()];
-            let mut generic_ok = vec![MaybeUninit::new(true); phi.len()];
+            let (mut generic, mut generic_ok) = (vec![[-777.0; 2]; phi.len()], vec![true; phi.len()]);
+            let (alpha_out, ok_out) = (generic.as_mut_slice().into_uninit(), generic_ok.as_mut_slice().into_uninit());
             assert!(
-                !linkage.ik_batch_lanes::<crate::simd::Plain>(&phi, &mut generic, &mut generic_ok, IDENTITY),
+                !linkage.ik_batch_lanes::<crate::simd::Plain>(&phi, alpha_out, ok_out, IDENTITY),
                 "rows 17 and 41 are not finite"
             );
-            // SAFETY: the vectors were initialised (with the sentinel) before the call.
-            let generic: Vec<[f64; 2]> = generic.iter().map(|a| unsafe { a.assume_init() }).collect();
             assert!(generic.iter().all(|a| a[0] != -777.0 && a[1] != -777.0));
-            assert!(generic_ok.iter().zip(&generic).all(|(ok, a)| unsafe { ok.assume_init() } != a[0].is_nan()));
+            assert!(generic_ok.iter().zip(&generic).all(|(ok, a)| *ok != a[0].is_nan()));
             assert!(!linkage.ik_batch(&phi, &mut alpha[..], &mut ok[..], ServoConvention::Model).unwrap());
             for (g, a) in generic.iter().zip(&alpha) {
                 assert!((g[0] - a[0]).abs() < 1e-14 || (g[0].is_nan() && a[0].is_nan()));

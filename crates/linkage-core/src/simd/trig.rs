@@ -245,40 +245,22 @@ mod tests {
         acos: &'a dyn Fn(f64) -> f64,
     }
 
-    /// `check` in both multiply-add flavours: plain everywhere, fused where the CPU has FMA.
-    fn each_flavour(check: impl Fn(&Flavour)) {
+    /// `check` of the functions of flavour `M`.
+    fn flavour<M: MulAdd>(check: &impl Fn(&Flavour)) {
         check(&Flavour {
-            atan_ratio: &atan_ratio::<Plain>,
-            sin_cos_reduced: &sin_cos_reduced::<Plain>,
-            kernel_sin_cos: &kernel_sin_cos::<Plain>,
-            acos: &acos::<Plain>,
+            atan_ratio: &atan_ratio::<M>,
+            sin_cos_reduced: &sin_cos_reduced::<M>,
+            kernel_sin_cos: &kernel_sin_cos::<M>,
+            acos: &acos::<M>,
         });
+    }
+
+    /// `check` in both multiply-add flavours. The fused one is compiled here without the `fma` target feature:
+    /// `f64::mul_add` is then libm's `fma`, which rounds once as the instruction does, so the bits are the same.
+    fn each_flavour(check: impl Fn(&Flavour)) {
+        flavour::<Plain>(&check);
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("fma") {
-            #[target_feature(enable = "fma")]
-            fn atan_fused(n: f64, d: f64) -> f64 {
-                atan_ratio::<super::Fused>(n, d)
-            }
-            #[target_feature(enable = "fma")]
-            fn sin_cos_fused(x: f64) -> (f64, f64) {
-                sin_cos_reduced::<super::Fused>(x)
-            }
-            #[target_feature(enable = "fma")]
-            fn kernel_fused(x: f64) -> (f64, f64) {
-                kernel_sin_cos::<super::Fused>(x)
-            }
-            #[target_feature(enable = "fma")]
-            fn acos_fused(x: f64) -> f64 {
-                acos::<super::Fused>(x)
-            }
-            // SAFETY: the CPU has FMA (checked above).
-            check(&Flavour {
-                atan_ratio: &|n, d| unsafe { atan_fused(n, d) },
-                sin_cos_reduced: &|x| unsafe { sin_cos_fused(x) },
-                kernel_sin_cos: &|x| unsafe { kernel_fused(x) },
-                acos: &|x| unsafe { acos_fused(x) },
-            });
-        }
+        flavour::<super::Fused>(&check);
     }
 
     #[test]

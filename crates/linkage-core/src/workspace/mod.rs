@@ -508,33 +508,29 @@ impl Outputs for Maps {
 }
 impl sealed::Evaluate for Maps {
     fn evaluate(self, job: Job<'_>) -> Result<<Self as Outputs>::Answer> {
-        // Written in place of zeroed memory: the maps are a third of a megabyte per call.
+        use crate::OutSlice as _;
         let n = job.settings.grid.len();
-        let (mut real, mut valid) = (try_vec("the real map", n)?, try_vec("the valid map", n)?);
-        let mut beyond_servo = try_vec("the servo-travel map", n)?;
-        let (mut lambda, mut max_joint_angle) = (try_vec("the lambda map", n)?, try_vec("the joint-angle map", n)?);
-        let (mut det_jx, mut det_jq) = (try_vec("the det Jx map", n)?, try_vec("the det Jq map", n)?);
+        // Filled first and written over: a memset is cheap beside the grid's evaluation.
+        fn filled<T: Clone>(what: &'static str, n: usize, x: T) -> Result<Vec<T>> {
+            let mut v = try_vec(what, n)?;
+            v.resize(n, x);
+            Ok(v)
+        }
+        let (mut real, mut valid) = (filled("the real map", n, false)?, filled("the valid map", n, false)?);
+        let mut beyond_servo = filled("the servo-travel map", n, false)?;
+        let (mut lambda, mut max_joint_angle) = (filled("the lambda map", n, 0.0)?, filled("the joint-angle map", n, 0.0)?);
+        let (mut det_jx, mut det_jq) = (filled("the det Jx map", n, 0.0)?, filled("the det Jq map", n, 0.0)?);
         let out = WorkspaceMapsOut {
-            real: &mut real.spare_capacity_mut()[..n],
-            valid: &mut valid.spare_capacity_mut()[..n],
-            beyond_servo: &mut beyond_servo.spare_capacity_mut()[..n],
-            lambda: &mut lambda.spare_capacity_mut()[..n],
-            max_joint_angle: &mut max_joint_angle.spare_capacity_mut()[..n],
-            det_jx: &mut det_jx.spare_capacity_mut()[..n],
-            det_jq: &mut det_jq.spare_capacity_mut()[..n],
+            real: real.as_mut_slice().into_uninit(),
+            valid: valid.as_mut_slice().into_uninit(),
+            beyond_servo: beyond_servo.as_mut_slice().into_uninit(),
+            lambda: lambda.as_mut_slice().into_uninit(),
+            max_joint_angle: max_joint_angle.as_mut_slice().into_uninit(),
+            det_jx: det_jx.as_mut_slice().into_uninit(),
+            det_jq: det_jq.as_mut_slice().into_uninit(),
         };
         let settings = *job.settings;
         let summary = sealed::Evaluate::evaluate(MapsInto(out), job)?;
-        // SAFETY: the evaluation returned Ok, so it wrote the first `n` entries of every map.
-        unsafe {
-            real.set_len(n);
-            valid.set_len(n);
-            beyond_servo.set_len(n);
-            lambda.set_len(n);
-            max_joint_angle.set_len(n);
-            det_jx.set_len(n);
-            det_jq.set_len(n);
-        }
         let maps = WorkspaceMaps { real, valid, beyond_servo, lambda, max_joint_angle, det_jx, det_jq };
         Ok(WorkspaceReport { settings, summary, maps })
     }
@@ -626,6 +622,7 @@ mod tests {
     use super::rows::{eval_row_portable, summarize, LaneSums, SumOnly};
     use super::*;
     use crate::PaperDesign;
+    use crate::OutSlice as _;
 
     /// The summary on the kernel path of multiply-add flavour `M`, every row solved on this thread.
     fn summary_on_path<M: crate::simd::MulAdd>(l: &Linkage, settings: &WorkspaceSettings) -> WorkspaceSummary {
@@ -654,12 +651,16 @@ mod tests {
             assert_eq!(plain.n_valid, n_valid, "{design:?}");
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("fma") {
-                #[target_feature(enable = "fma")]
-                fn fused(l: &Linkage, settings: &WorkspaceSettings) -> WorkspaceSummary {
-                    summary_on_path::<crate::simd::Fused>(l, settings)
+                // The path `dispatch` takes: fused, on a CPU with FMA and AVX2 or AVX-512.
+                struct Dispatched<'a>(&'a Linkage, &'a WorkspaceSettings);
+                impl crate::simd::Kernel for Dispatched<'_> {
+                    type Output = WorkspaceSummary;
+                    #[inline(always)]
+                    fn run<M: crate::simd::MulAdd>(self) -> WorkspaceSummary {
+                        summary_on_path::<M>(self.0, self.1)
+                    }
                 }
-                // SAFETY: the CPU has FMA (checked above).
-                let fused = unsafe { fused(&l, &settings) };
+                let fused = crate::simd::dispatch(Dispatched(&l, &settings));
                 assert_eq!((plain.n_valid, plain.n_real), (fused.n_valid, fused.n_real), "{design:?}");
                 let (a, b) = (plain.eta.unwrap(), fused.eta.unwrap());
                 assert!((a - b).abs() <= 1e-12 * a, "{design:?}: eta {a} vs {b}");
@@ -717,34 +718,29 @@ mod tests {
         let mut seen_false = (false, false);
         for settings in grids.into_iter().chain([settings_shifted]) {
             let n = settings.grid.len();
-            let (mut real, mut valid) = (vec![MaybeUninit::new(true); n], vec![MaybeUninit::new(true); n]);
-            let mut beyond = vec![MaybeUninit::new(true); n];
-            let mut values = [(); 4].map(|()| vec![MaybeUninit::new(-777.0); n]);
+            let (mut real, mut valid, mut beyond) = (vec![true; n], vec![true; n], vec![true; n]);
+            let mut values = [(); 4].map(|()| vec![-777.0; n]);
             let [lambda, max_joint_angle, det_jx, det_jq] = &mut values;
+            // The kernels' view of memory not initialised: what they write is all that is read back.
             let out = WorkspaceMapsOut {
-                real: &mut real,
-                valid: &mut valid,
-                beyond_servo: &mut beyond,
-                lambda,
-                max_joint_angle,
-                det_jx,
-                det_jq,
+                real: real.as_mut_slice().into_uninit(),
+                valid: valid.as_mut_slice().into_uninit(),
+                beyond_servo: beyond.as_mut_slice().into_uninit(),
+                lambda: lambda.as_mut_slice().into_uninit(),
+                max_joint_angle: max_joint_angle.as_mut_slice().into_uninit(),
+                det_jx: det_jx.as_mut_slice().into_uninit(),
+                det_jq: det_jq.as_mut_slice().into_uninit(),
             };
             let summary = l.workspace(&settings, MapsInto(out), &()).unwrap();
             let report = l.workspace(&settings, Maps, &()).unwrap();
             assert_eq!(summary, report.summary);
-            // SAFETY: all of them were initialised (with the sentinel) before the call.
-            let init = |v: &[MaybeUninit<f64>]| -> Vec<f64> { v.iter().map(|x| unsafe { x.assume_init() }).collect() };
-            let flags =
-                |v: &[MaybeUninit<bool>]| -> Vec<bool> { v.iter().map(|x| unsafe { x.assume_init() }).collect() };
             let m = &report.maps;
-            for (got, want) in values.iter().map(|v| init(v)).zip([&m.lambda, &m.max_joint_angle, &m.det_jx, &m.det_jq])
-            {
+            for (got, want) in values.iter().zip([&m.lambda, &m.max_joint_angle, &m.det_jx, &m.det_jq]) {
                 assert!(got.iter().all(|&x| x != -777.0));
                 assert!(got.iter().zip(want).all(|(a, b)| a == b || (a.is_nan() && b.is_nan())));
             }
-            assert_eq!((flags(&real), flags(&valid)), (m.real.clone(), m.valid.clone()));
-            assert_eq!(flags(&beyond), m.beyond_servo);
+            assert_eq!((&real, &valid), (&m.real, &m.valid));
+            assert_eq!(beyond, m.beyond_servo);
             seen_false.0 |= m.real.iter().any(|&r| !r);
             seen_false.1 |= m.valid.iter().any(|&v| !v);
         }

@@ -258,18 +258,18 @@ fn eval_chunks<S: RowSink, M: crate::simd::MulAdd, const MIRROR: bool, const N: 
     mut mirror: Option<&mut S>,
 ) {
     let mut angles = ChunkAngles::<N>::default();
+    // The chunk's batches, for the sinks that write maps: zeroed once per row, not per chunk.
+    let mut buffer = [Batch::default(); N];
     for first in (0..kernel.batches()).step_by(N) {
         let count = (kernel.batches() - first).min(N);
         kernel.servo_angles::<M, N>(frame, first, count, &mut angles);
         if S::MAPS {
             // Sinks that write maps: the chunk's batches first, then the writes. Pushed one by one, the
-            // compiler leaves stage two unvectorised. Not zeroed first: only the entries written are read.
-            let mut buffer = [MaybeUninit::<Batch>::uninit(); N];
-            for (i, out) in buffer.iter_mut().enumerate().take(count) {
-                out.write(kernel.finish::<M, N>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA));
+            // compiler leaves stage two unvectorised.
+            let buffer = &mut buffer[..count];
+            for (i, out) in buffer.iter_mut().enumerate() {
+                *out = kernel.finish::<M, N>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA);
             }
-            // SAFETY: the first `count` entries have just been written.
-            let buffer = unsafe { &mut *(&mut buffer[..count] as *mut [MaybeUninit<Batch>] as *mut [Batch]) };
             if S::ANGLES {
                 // The arc cosines over the whole chunk, apart from stage two, and with the path's multiply-adds:
                 // both make the maps faster (than inside stage two's lane loop, and than separate multiplies
