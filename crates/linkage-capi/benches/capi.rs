@@ -6,9 +6,13 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use linkage::*;
+use linkage::linkage_free;
 use linkage_core::fk::{FkSolver, Newton};
 use linkage_core::{DesignFile, FootAngles};
+
+/// The C entry points from safe Rust (shared with the tests).
+#[path = "../tests/ffi/mod.rs"]
+mod ffi;
 
 const POSES: usize = 1000;
 
@@ -72,15 +76,14 @@ fn capi(c: &mut Criterion) {
     g.finish();
 
     let cpath = std::ffi::CString::new(path).unwrap();
-    // SAFETY: valid pointers of the stated sizes throughout.
-    let h = unsafe { linkage_from_file(cpath.as_ptr()) };
+    let h = ffi::from_file(Some(&cpath)).expect("the design file");
     let mut g = c.benchmark_group("capi_entry");
     g.throughput(Throughput::Elements(POSES as u64));
     g.bench_function("ik", |b| {
         b.iter(|| {
             for p in &q {
                 let mut out = [0.0; 2];
-                black_box(unsafe { linkage_ik(h, black_box(p.as_ptr()), out.as_mut_ptr()) });
+                black_box(ffi::ik(&h, black_box(p), &mut out));
                 black_box(out);
             }
         })
@@ -90,7 +93,7 @@ fn capi(c: &mut Criterion) {
             for i in 0..POSES {
                 let mut out = [0.0; 2];
                 let start = q[(i + POSES - 1) % POSES];
-                black_box(unsafe { linkage_fk(h, black_box(servo[i].as_ptr()), start.as_ptr(), out.as_mut_ptr()) });
+                black_box(ffi::fk(&h, black_box(&servo[i]), &start, &mut out));
                 black_box(out);
             }
         })
@@ -99,13 +102,13 @@ fn capi(c: &mut Criterion) {
         b.iter(|| {
             for p in &q {
                 let mut j = [0.0; 4];
-                black_box(unsafe { linkage_jacobian(h, black_box(p.as_ptr()), j.as_mut_ptr()) });
+                black_box(ffi::jacobian(&h, black_box(p), Some(&mut j)));
                 black_box(j);
             }
         })
     });
     g.finish();
-    unsafe { linkage_free(h) };
+    linkage_free(Some(h));
 }
 
 criterion_group!(benches, capi);

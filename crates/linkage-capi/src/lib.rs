@@ -64,9 +64,11 @@ const _: () = {
 /// Capacity of the thread's error message, bytes with the terminating NUL (longer messages are cut).
 const MESSAGE_CAP: usize = 512;
 
+/// The text first (`repr(C)`): a pointer to the message is a pointer to its text.
+#[repr(C)]
 struct Message {
-    len: usize,
     bytes: [u8; MESSAGE_CAP],
+    len: usize,
 }
 
 impl std::fmt::Write for Message {
@@ -86,7 +88,7 @@ impl std::fmt::Write for Message {
 
 thread_local! {
     // Constant-initialised and without a destructor: no allocation, no registration, on first use.
-    static LAST_ERROR: RefCell<Message> = const { RefCell::new(Message { len: 0, bytes: [0; MESSAGE_CAP] }) };
+    static LAST_ERROR: RefCell<Message> = const { RefCell::new(Message { bytes: [0; MESSAGE_CAP], len: 0 }) };
 }
 
 /// Why a call failed: its status and what to say.
@@ -157,30 +159,32 @@ fn set_error(call: &str, fail: &Fail, l: Option<&Handle>) {
 }
 
 /// Runs one entry point: its status, the message set on failure, no panic through.
-fn guard(call: &str, l: *const Handle, f: impl FnOnce() -> Result<(), Fail>) -> c_int {
+fn guard(call: &str, l: Option<&Handle>, f: impl FnOnce() -> Result<(), Fail>) -> c_int {
     let fail = match catch_unwind(AssertUnwindSafe(f)) {
         Ok(Ok(())) => return LINKAGE_OK,
         Ok(Err(fail)) => fail,
         Err(_) => Fail::Panic,
     };
-    // SAFETY: `l` is NULL or the caller's valid handle (checked NULL before any use by `f`).
-    set_error(call, &fail, unsafe { l.as_ref() });
+    set_error(call, &fail, l);
     fail.status()
 }
 
 /// The handle, or a bad argument.
-fn handle<'a>(l: *const Handle) -> Result<&'a Handle, Fail> {
-    // SAFETY: the caller passes NULL or a handle from `linkage_from_*` not yet freed.
-    unsafe { l.as_ref() }.ok_or(Fail::Arg("l", "is NULL"))
+fn handle(l: Option<&Handle>) -> Result<&Handle, Fail> {
+    l.ok_or(Fail::Arg("l", "is NULL"))
 }
 
-/// `N` finite numbers read from `p` (by value: inputs and outputs may overlap).
-fn read<const N: usize>(p: *const f64, name: &'static str) -> Result<[f64; N], Fail> {
+// The caller's memory. The three functions below are the only ones that read or write through a raw pointer,
+// and each is given only an exported call's own pointer argument, which that call's `# Safety` contract makes
+// NULL or valid for what the call's documentation states (C hands the pointers; Rust cannot check them).
+
+/// Row `row` of `N` finite numbers at `p` (`p[N row..N row + N]`), by value: inputs and outputs may overlap.
+fn read<const N: usize>(p: *const f64, row: usize, name: &'static str) -> Result<[f64; N], Fail> {
     if p.is_null() {
         return Err(Fail::Arg(name, "is NULL"));
     }
-    // SAFETY: the caller passes `N` readable doubles.
-    let v: [f64; N] = std::array::from_fn(|i| unsafe { p.add(i).read() });
+    // SAFETY: the caller's contract: the row is within the doubles it passes.
+    let v: [f64; N] = std::array::from_fn(|i| unsafe { p.add(N * row + i).read() });
     if !v.iter().all(|x| x.is_finite()) {
         return Err(Fail::Arg(name, "has NaN or infinity"));
     }
@@ -188,7 +192,7 @@ fn read<const N: usize>(p: *const f64, name: &'static str) -> Result<[f64; N], F
 }
 
 /// An output pointer, checked for NULL before any work.
-fn out(p: *mut f64, name: &'static str) -> Result<*mut f64, Fail> {
+fn out<T>(p: *mut T, name: &'static str) -> Result<*mut T, Fail> {
     if p.is_null() {
         Err(Fail::Arg(name, "is NULL"))
     } else {
@@ -196,10 +200,11 @@ fn out(p: *mut f64, name: &'static str) -> Result<*mut f64, Fail> {
     }
 }
 
-fn write<const N: usize>(p: *mut f64, v: [f64; N]) {
+/// Writes row `row` of `N` values at `p` (`p[N row..N row + N]`), `p` checked non-NULL by [`out`].
+fn write<T, const N: usize>(p: *mut T, row: usize, v: [T; N]) {
     for (i, x) in v.into_iter().enumerate() {
-        // SAFETY: `p` was checked non-NULL; the caller passes `N` writable doubles.
-        unsafe { p.add(i).write(x) };
+        // SAFETY: the caller's contract: the row is within the writable values it passes.
+        unsafe { p.add(N * row + i).write(x) };
     }
 }
 
@@ -253,18 +258,18 @@ impl Handle {
 }
 
 /// A handle from a parsed design file; `call` names the entry point in the message.
-fn from_design(call: &str, parse: impl FnOnce() -> Result<DesignFile, Fail>) -> *mut Handle {
+fn from_design(call: &str, parse: impl FnOnce() -> Result<DesignFile, Fail>) -> Option<Box<Handle>> {
     let made = catch_unwind(AssertUnwindSafe(|| -> Result<Handle, Fail> {
         let file = parse()?;
         Ok(Handle { linkage: file.linkage()?, joint_limit: file.joint_limit()? })
     }));
     let fail = match made {
-        Ok(Ok(l)) => return Box::into_raw(Box::new(l)),
+        Ok(Ok(l)) => return Some(Box::new(l)),
         Ok(Err(fail)) => fail,
         Err(_) => Fail::Panic,
     };
     set_error(call, &fail, None);
-    std::ptr::null_mut()
+    None
 }
 
 /// A C string as UTF-8 text.
@@ -272,7 +277,7 @@ fn c_text<'a>(s: *const c_char, name: &'static str) -> Result<&'a str, Fail> {
     if s.is_null() {
         return Err(Fail::Arg(name, "is NULL"));
     }
-    // SAFETY: the caller passes a NUL-terminated string.
+    // SAFETY: the caller's contract: a NUL-terminated string.
     unsafe { CStr::from_ptr(s) }.to_str().map_err(|_| Fail::Arg(name, "is not UTF-8"))
 }
 
@@ -282,7 +287,7 @@ fn c_text<'a>(s: *const c_char, name: &'static str) -> Result<&'a str, Fail> {
 /// # Safety
 /// Each pointer is NULL or valid for the doubles (ints, sizes) stated; `l` is NULL or a live handle.
 #[no_mangle]
-pub unsafe extern "C" fn linkage_from_file(path: *const c_char) -> *mut linkage_t {
+pub unsafe extern "C" fn linkage_from_file(path: *const c_char) -> Option<Box<linkage_t>> {
     from_design("linkage_from_file", || Ok(DesignFile::from_path(std::path::Path::new(c_text(path, "path")?))?))
 }
 
@@ -292,7 +297,7 @@ pub unsafe extern "C" fn linkage_from_file(path: *const c_char) -> *mut linkage_
 /// # Safety
 /// Each pointer is NULL or valid for the doubles (ints, sizes) stated; `l` is NULL or a live handle.
 #[no_mangle]
-pub unsafe extern "C" fn linkage_from_toml(text: *const c_char) -> *mut linkage_t {
+pub unsafe extern "C" fn linkage_from_toml(text: *const c_char) -> Option<Box<linkage_t>> {
     from_design("linkage_from_toml", || Ok(DesignFile::from_toml_str(c_text(text, "text")?)?))
 }
 
@@ -301,20 +306,17 @@ pub unsafe extern "C" fn linkage_from_toml(text: *const c_char) -> *mut linkage_
 /// # Safety
 /// `l` is NULL or a handle not yet freed, and no other thread is using it.
 #[no_mangle]
-pub unsafe extern "C" fn linkage_free(l: *mut linkage_t) {
-    if !l.is_null() {
-        // SAFETY: made by `Box::into_raw` in `from_design`, freed once (the caller's contract). Dropping
-        // the model cannot panic; catch it all the same.
-        let _ = catch_unwind(AssertUnwindSafe(|| drop(unsafe { Box::from_raw(l) })));
-    }
+pub extern "C" fn linkage_free(l: Option<Box<linkage_t>>) {
+    // Dropping the model cannot panic; catch it all the same.
+    let _ = catch_unwind(AssertUnwindSafe(|| drop(l)));
 }
 
 /// The message of this thread's last failed call ("" if none): valid until this thread's next failed
 /// call. Successful calls leave it as it is.
 #[no_mangle]
 pub extern "C" fn linkage_last_error() -> *const c_char {
-    // SAFETY: a pointer into this thread's buffer, not a reference: nothing is borrowed.
-    LAST_ERROR.with(|m| unsafe { std::ptr::addr_of!((*m.as_ptr()).bytes) }.cast())
+    // A pointer to this thread's message, which starts with its text; nothing is borrowed.
+    LAST_ERROR.with(|m| m.as_ptr().cast())
 }
 
 /// A short constant name of a status (`"LINKAGE_ERR_UNREACHABLE"`), `"unknown status"` for others.
@@ -342,11 +344,11 @@ pub extern "C" fn linkage_status_name(status: c_int) -> *const c_char {
 /// # Safety
 /// Each pointer is NULL or valid for the doubles (ints, sizes) stated; `l` is NULL or a live handle.
 #[no_mangle]
-pub unsafe extern "C" fn linkage_ik(l: *const linkage_t, q: *const f64, servo: *mut f64) -> c_int {
+pub unsafe extern "C" fn linkage_ik(l: Option<&linkage_t>, q: *const f64, servo: *mut f64) -> c_int {
     guard("linkage_ik", l, || {
-        let (h, q, servo) = (handle(l)?, read::<2>(q, "q")?, out(servo, "servo")?);
+        let (h, q, servo) = (handle(l)?, read::<2>(q, 0, "q")?, out(servo, "servo")?);
         let (a, within) = h.ik(q)?;
-        write(servo, a);
+        write(servo, 0, a);
         within
     })
 }
@@ -359,7 +361,7 @@ pub unsafe extern "C" fn linkage_ik(l: *const linkage_t, q: *const f64, servo: *
 /// Each pointer is NULL or valid for the doubles (ints, sizes) stated; `l` is NULL or a live handle.
 #[no_mangle]
 pub unsafe extern "C" fn linkage_ik_batch(
-    l: *const linkage_t,
+    l: Option<&linkage_t>,
     n: usize,
     q: *const f64,
     servo: *mut f64,
@@ -379,10 +381,9 @@ pub unsafe extern "C" fn linkage_ik_batch(
         let servo = out(servo, "servo")?;
         let mut first: Result<(), Fail> = Ok(());
         for i in 0..n {
-            // SAFETY: the caller passes `2 n` doubles in `q` and `servo` and `n` ints in `status`.
-            let r = read::<2>(unsafe { q.add(2 * i) }, "q").and_then(|qi| {
+            let r = read::<2>(q, i, "q").and_then(|qi| {
                 let (a, within) = h.ik(qi)?;
-                write(unsafe { servo.add(2 * i) }, a);
+                write(servo, i, a);
                 within
             });
             let s = match &r {
@@ -390,10 +391,10 @@ pub unsafe extern "C" fn linkage_ik_batch(
                 Err(f) => f.status(),
             };
             if s != LINKAGE_OK && s != LINKAGE_ERR_BEYOND_LIMIT {
-                write(unsafe { servo.add(2 * i) }, [f64::NAN; 2]);
+                write(servo, i, [f64::NAN; 2]);
             }
             if !status.is_null() {
-                unsafe { status.add(i).write(s) };
+                write(status, i, [s]);
             }
             if first.is_ok() {
                 first = r;
@@ -412,12 +413,12 @@ pub unsafe extern "C" fn linkage_ik_batch(
 /// # Safety
 /// Each pointer is NULL or valid for the doubles (ints, sizes) stated; `l` is NULL or a live handle.
 #[no_mangle]
-pub unsafe extern "C" fn linkage_fk(l: *const linkage_t, servo: *const f64, q_start: *const f64, q: *mut f64) -> c_int {
+pub unsafe extern "C" fn linkage_fk(l: Option<&linkage_t>, servo: *const f64, q_start: *const f64, q: *mut f64) -> c_int {
     guard("linkage_fk", l, || {
-        let (h, a, start, q) = (handle(l)?, read::<2>(servo, "servo")?, read::<2>(q_start, "q_start")?, out(q, "q")?);
+        let (h, a, start, q) = (handle(l)?, read::<2>(servo, 0, "servo")?, read::<2>(q_start, 0, "q_start")?, out(q, "q")?);
         let alpha = h.linkage.from_firmware(ServoAngles::new(a[0], a[1]));
         let sol = Newton::new(&h.linkage).solve(alpha, FootAngles::new(start[0], start[1]))?;
-        write(q, [sol.phi.phi1, sol.phi.phi2]);
+        write(q, 0, [sol.phi.phi1, sol.phi.phi2]);
         h.check_limits(sol.phi, alpha)
     })
 }
@@ -432,28 +433,24 @@ pub unsafe extern "C" fn linkage_fk(l: *const linkage_t, servo: *const f64, q_st
 /// Each pointer is NULL or valid for the doubles (ints, sizes) stated; `l` is NULL or a live handle.
 #[no_mangle]
 pub unsafe extern "C" fn linkage_fk_exact(
-    l: *const linkage_t,
+    l: Option<&linkage_t>,
     servo: *const f64,
     q: *mut f64,
     max: usize,
-    count: *mut usize,
+    count: Option<&mut usize>,
 ) -> c_int {
     guard("linkage_fk_exact", l, || {
-        let (h, a) = (handle(l)?, read::<2>(servo, "servo")?);
-        if count.is_null() {
-            return Err(Fail::Arg("count", "is NULL"));
-        }
+        let (h, a) = (handle(l)?, read::<2>(servo, 0, "servo")?);
+        let count = count.ok_or(Fail::Arg("count", "is NULL"))?;
         if max > 0 && q.is_null() {
             return Err(Fail::Arg("q", "is NULL with max > 0"));
         }
-        // SAFETY: checked non-NULL.
-        unsafe { count.write(0) };
+        *count = 0;
         let modes = Exact::new(&h.linkage).all_modes(h.linkage.from_firmware(ServoAngles::new(a[0], a[1])))?;
         for (i, m) in modes.as_slice().iter().take(max).enumerate() {
-            // SAFETY: the caller passes `2 max` doubles.
-            write(unsafe { q.add(2 * i) }, [m.phi1, m.phi2]);
+            write(q, i, [m.phi1, m.phi2]);
         }
-        unsafe { count.write(modes.len()) };
+        *count = modes.len();
         Ok(())
     })
 }
@@ -464,10 +461,10 @@ pub unsafe extern "C" fn linkage_fk_exact(
 /// # Safety
 /// Each pointer is NULL or valid for the doubles (ints, sizes) stated; `l` is NULL or a live handle.
 #[no_mangle]
-pub unsafe extern "C" fn linkage_jacobian(l: *const linkage_t, q: *const f64, j: *mut f64) -> c_int {
+pub unsafe extern "C" fn linkage_jacobian(l: Option<&linkage_t>, q: *const f64, j: *mut f64) -> c_int {
     guard("linkage_jacobian", l, || {
-        let (h, q, j) = (handle(l)?, read::<2>(q, "q")?, out(j, "j")?);
-        write(j, h.jacobian(q)?);
+        let (h, q, j) = (handle(l)?, read::<2>(q, 0, "q")?, out(j, "j")?);
+        write(j, 0, h.jacobian(q)?);
         Ok(())
     })
 }
@@ -478,17 +475,17 @@ pub unsafe extern "C" fn linkage_jacobian(l: *const linkage_t, q: *const f64, j:
 /// Each pointer is NULL or valid for the doubles (ints, sizes) stated; `l` is NULL or a live handle.
 #[no_mangle]
 pub unsafe extern "C" fn linkage_joint_to_servo_torque(
-    l: *const linkage_t,
+    l: Option<&linkage_t>,
     q: *const f64,
     t_joint: *const f64,
     t_servo: *mut f64,
 ) -> c_int {
     guard("linkage_joint_to_servo_torque", l, || {
-        let (h, q, t) = (handle(l)?, read::<2>(q, "q")?, read::<2>(t_joint, "t_joint")?);
+        let (h, q, t) = (handle(l)?, read::<2>(q, 0, "q")?, read::<2>(t_joint, 0, "t_joint")?);
         let t_servo = out(t_servo, "t_servo")?;
         let m = h.linkage.servo_torques(FootAngles::new(q[0], q[1]), Vector2::new(t[0], t[1]))?;
         let [s1, s2] = h.linkage.servo_signs();
-        write(t_servo, [s1 * m[0], s2 * m[1]]);
+        write(t_servo, 0, [s1 * m[0], s2 * m[1]]);
         Ok(())
     })
 }
@@ -499,16 +496,16 @@ pub unsafe extern "C" fn linkage_joint_to_servo_torque(
 /// Each pointer is NULL or valid for the doubles (ints, sizes) stated; `l` is NULL or a live handle.
 #[no_mangle]
 pub unsafe extern "C" fn linkage_servo_to_joint_velocity(
-    l: *const linkage_t,
+    l: Option<&linkage_t>,
     q: *const f64,
     v_servo: *const f64,
     v_joint: *mut f64,
 ) -> c_int {
     guard("linkage_servo_to_joint_velocity", l, || {
-        let (h, q, v) = (handle(l)?, read::<2>(q, "q")?, read::<2>(v_servo, "v_servo")?);
+        let (h, q, v) = (handle(l)?, read::<2>(q, 0, "q")?, read::<2>(v_servo, 0, "v_servo")?);
         let v_joint = out(v_joint, "v_joint")?;
         let j = h.jacobian(q)?;
-        write(v_joint, [j[0] * v[0] + j[1] * v[1], j[2] * v[0] + j[3] * v[1]]);
+        write(v_joint, 0, [j[0] * v[0] + j[1] * v[1], j[2] * v[0] + j[3] * v[1]]);
         Ok(())
     })
 }
@@ -520,17 +517,17 @@ pub unsafe extern "C" fn linkage_servo_to_joint_velocity(
 /// Each pointer is NULL or valid for the doubles (ints, sizes) stated; `l` is NULL or a live handle.
 #[no_mangle]
 pub unsafe extern "C" fn linkage_joint_to_servo_velocity(
-    l: *const linkage_t,
+    l: Option<&linkage_t>,
     q: *const f64,
     v_joint: *const f64,
     v_servo: *mut f64,
 ) -> c_int {
     guard("linkage_joint_to_servo_velocity", l, || {
-        let (h, q, v) = (handle(l)?, read::<2>(q, "q")?, read::<2>(v_joint, "v_joint")?);
+        let (h, q, v) = (handle(l)?, read::<2>(q, 0, "q")?, read::<2>(v_joint, 0, "v_joint")?);
         let v_servo = out(v_servo, "v_servo")?;
         let m = h.inverse_jacobian(q)? * Vector2::new(v[0], v[1]);
         let [s1, s2] = h.linkage.servo_signs();
-        write(v_servo, [s1 * m[0], s2 * m[1]]);
+        write(v_servo, 0, [s1 * m[0], s2 * m[1]]);
         Ok(())
     })
 }
@@ -542,17 +539,17 @@ pub unsafe extern "C" fn linkage_joint_to_servo_velocity(
 /// Each pointer is NULL or valid for the doubles (ints, sizes) stated; `l` is NULL or a live handle.
 #[no_mangle]
 pub unsafe extern "C" fn linkage_servo_to_joint_torque(
-    l: *const linkage_t,
+    l: Option<&linkage_t>,
     q: *const f64,
     t_servo: *const f64,
     t_joint: *mut f64,
 ) -> c_int {
     guard("linkage_servo_to_joint_torque", l, || {
-        let (h, q, t) = (handle(l)?, read::<2>(q, "q")?, read::<2>(t_servo, "t_servo")?);
+        let (h, q, t) = (handle(l)?, read::<2>(q, 0, "q")?, read::<2>(t_servo, 0, "t_servo")?);
         let t_joint = out(t_joint, "t_joint")?;
         let [s1, s2] = h.linkage.servo_signs();
         let m = h.inverse_jacobian(q)?.transpose() * Vector2::new(s1 * t[0], s2 * t[1]);
-        write(t_joint, [m[0], m[1]]);
+        write(t_joint, 0, [m[0], m[1]]);
         Ok(())
     })
 }

@@ -1,36 +1,16 @@
 //! The C API from Rust: the reference values the C and C++ tests also check (tests/reference.txt), each
 //! quantity against an independent route, the statuses of bad input, and no allocation per pose.
-#![allow(unused_unsafe)]
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::ffi::{CStr, CString};
+mod ffi;
 
-use linkage::*;
+use std::ffi::CString;
+
+use ffi::*;
+use linkage::{
+    linkage_free, linkage_t, LINKAGE_ERR_BAD_ARGUMENT, LINKAGE_ERR_BEYOND_LIMIT, LINKAGE_ERR_NOT_CONVERGED,
+    LINKAGE_ERR_OTHER_BRANCH, LINKAGE_ERR_SINGULAR, LINKAGE_ERR_UNREACHABLE, LINKAGE_MAX_MODES, LINKAGE_OK,
+};
 use linkage_core::{DesignFile, FootAngles};
-
-/// Counts the allocations of each thread (the tests run in parallel).
-struct Counting;
-thread_local! {
-    static ALLOCATIONS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
-}
-fn allocations() -> usize {
-    ALLOCATIONS.with(|c| c.get())
-}
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
 const REFERENCE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/reference.txt");
@@ -43,15 +23,9 @@ const POSES: [(&str, [f64; 2]); 4] = [
     ("humanoid-example.toml", [0.2, -0.15]),
 ];
 
-fn open(design: &str) -> *mut linkage_t {
+fn open(design: &str) -> Box<linkage_t> {
     let path = CString::new(format!("{ROOT}/designs/{design}")).unwrap();
-    let l = unsafe { linkage_from_file(path.as_ptr()) };
-    assert!(!l.is_null(), "{}", last_error());
-    l
-}
-
-fn last_error() -> String {
-    unsafe { CStr::from_ptr(linkage_last_error()) }.to_string_lossy().into_owned()
+    from_file(Some(&path)).unwrap_or_else(|| panic!("{}", last_error()))
 }
 
 /// One row of the reference file: design, q, servo, J (row-major).
@@ -102,47 +76,39 @@ fn reference() -> Vec<Row> {
 /// core's IK and finite differences.
 #[test]
 fn reference_values_match_the_core() {
-    unsafe {
-        if std::env::var_os("LINKAGE_BLESS").is_some() {
-            let mut text = String::from(
+    if std::env::var_os("LINKAGE_BLESS").is_some() {
+        let mut text = String::from(
             "# design q1 q2 servo1 servo2 J00 J01 J10 J11: firmware convention, radians; J = d q / d servo, row-major.\n\
              # Checked by tests/capi.rs (against the core's IK and finite differences) and by the C and C++ tests.\n",
         );
-            for (design, q) in POSES {
-                let l = open(design);
-                let (mut servo, mut j) = ([0.0; 2], [0.0; 4]);
-                assert_eq!(linkage_ik(l, q.as_ptr(), servo.as_mut_ptr()), LINKAGE_OK, "{}", last_error());
-                assert_eq!(linkage_jacobian(l, q.as_ptr(), j.as_mut_ptr()), LINKAGE_OK);
-                text += &format!(
-                    "{design} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?}\n",
-                    q[0], q[1], servo[0], servo[1], j[0], j[1], j[2], j[3]
-                );
-                unsafe { linkage_free(l) };
-            }
-            std::fs::write(REFERENCE, text).unwrap();
+        for (design, q) in POSES {
+            let l = open(design);
+            let (mut servo, mut j) = ([0.0; 2], [0.0; 4]);
+            assert_eq!(ik(&l, &q, &mut servo), LINKAGE_OK, "{}", last_error());
+            assert_eq!(jacobian(&l, &q, Some(&mut j)), LINKAGE_OK);
+            text += &format!(
+                "{design} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?}\n",
+                q[0], q[1], servo[0], servo[1], j[0], j[1], j[2], j[3]
+            );
+            linkage_free(Some(l));
         }
-        let rows = reference();
-        assert_eq!(rows.len(), POSES.len());
-        for r in &rows {
-            let (servo, j) = core_values(&r.design, r.q);
-            for k in 0..2 {
-                assert!(
-                    (servo[k] - r.servo[k]).abs() < 1e-12,
-                    "{} {:?}: servo {servo:?} vs {:?}",
-                    r.design,
-                    r.q,
-                    r.servo
-                );
-            }
-            for k in 0..4 {
-                assert!(
-                    (j[k] - r.j[k]).abs() < 1e-6 * (1.0 + r.j[k].abs()),
-                    "{} {:?}: J {j:?} vs {:?}",
-                    r.design,
-                    r.q,
-                    r.j
-                );
-            }
+        std::fs::write(REFERENCE, text).unwrap();
+    }
+    let rows = reference();
+    assert_eq!(rows.len(), POSES.len());
+    for r in &rows {
+        let (servo, j) = core_values(&r.design, r.q);
+        for k in 0..2 {
+            assert!((servo[k] - r.servo[k]).abs() < 1e-12, "{} {:?}: servo {servo:?} vs {:?}", r.design, r.q, r.servo);
+        }
+        for k in 0..4 {
+            assert!(
+                (j[k] - r.j[k]).abs() < 1e-6 * (1.0 + r.j[k].abs()),
+                "{} {:?}: J {j:?} vs {:?}",
+                r.design,
+                r.q,
+                r.j
+            );
         }
     }
 }
@@ -152,160 +118,152 @@ fn reference_values_match_the_core() {
 /// v_joint) and invert each other.
 #[test]
 fn c_api_gives_the_reference_values() {
-    unsafe {
-        for r in reference() {
-            let l = open(&r.design);
-            let (mut servo, mut j) = ([0.0; 2], [0.0; 4]);
-            assert_eq!(linkage_ik(l, r.q.as_ptr(), servo.as_mut_ptr()), LINKAGE_OK);
-            assert_eq!(servo, r.servo);
-            assert_eq!(linkage_jacobian(l, r.q.as_ptr(), j.as_mut_ptr()), LINKAGE_OK);
-            assert_eq!(j, r.j);
-            let (start, mut q) = ([r.q[0] + 0.02, r.q[1] - 0.02], [0.0; 2]);
-            assert_eq!(linkage_fk(l, servo.as_ptr(), start.as_ptr(), q.as_mut_ptr()), LINKAGE_OK, "{}", last_error());
-            assert!((q[0] - r.q[0]).abs() < 1e-12 && (q[1] - r.q[1]).abs() < 1e-12, "{q:?} vs {:?}", r.q);
-            let (mut modes, mut count) = ([f64::NAN; 2 * LINKAGE_MAX_MODES], 0usize);
-            let s = linkage_fk_exact(l, servo.as_ptr(), modes.as_mut_ptr(), LINKAGE_MAX_MODES, &mut count);
-            assert_eq!(s, LINKAGE_OK);
-            assert!((1..=LINKAGE_MAX_MODES).contains(&count));
-            assert!(modes[..2 * count].chunks(2).any(|m| (m[0] - r.q[0]).abs() < 1e-9 && (m[1] - r.q[1]).abs() < 1e-9));
-            // Batch IK: the same numbers, a status per row.
-            let qs = [r.q[0], r.q[1], f64::NAN, 0.0, r.q[0], r.q[1]];
-            let (mut out, mut st) = ([0.0; 6], [-1; 3]);
-            let s = linkage_ik_batch(l, 3, qs.as_ptr(), out.as_mut_ptr(), st.as_mut_ptr());
-            assert_eq!((s, st), (LINKAGE_ERR_BAD_ARGUMENT, [LINKAGE_OK, LINKAGE_ERR_BAD_ARGUMENT, LINKAGE_OK]));
-            assert_eq!([out[0], out[1], out[4], out[5]], [servo[0], servo[1], servo[0], servo[1]]);
-            assert!(out[2].is_nan() && out[3].is_nan());
-            // Velocities: J v; back with J^-1. Torques: power is kept.
-            let (v_servo, t_joint) = ([0.7, -1.3], [2.5, -4.0]);
-            let (mut v_joint, mut v_back, mut t_servo, mut t_back) = ([0.0; 2], [0.0; 2], [0.0; 2], [0.0; 2]);
-            assert_eq!(linkage_servo_to_joint_velocity(l, r.q.as_ptr(), v_servo.as_ptr(), v_joint.as_mut_ptr()), 0);
-            assert!((v_joint[0] - (j[0] * v_servo[0] + j[1] * v_servo[1])).abs() < 1e-14);
-            assert_eq!(linkage_joint_to_servo_velocity(l, r.q.as_ptr(), v_joint.as_ptr(), v_back.as_mut_ptr()), 0);
-            assert!((v_back[0] - v_servo[0]).abs() < 1e-12 && (v_back[1] - v_servo[1]).abs() < 1e-12, "{v_back:?}");
-            assert_eq!(linkage_joint_to_servo_torque(l, r.q.as_ptr(), t_joint.as_ptr(), t_servo.as_mut_ptr()), 0);
-            let power = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
-            assert!((power(t_servo, v_servo) - power(t_joint, v_joint)).abs() < 1e-12, "power");
-            assert_eq!(linkage_servo_to_joint_torque(l, r.q.as_ptr(), t_servo.as_ptr(), t_back.as_mut_ptr()), 0);
-            assert!((t_back[0] - t_joint[0]).abs() < 1e-12 && (t_back[1] - t_joint[1]).abs() < 1e-12, "{t_back:?}");
-            unsafe { linkage_free(l) };
-        }
+    for r in reference() {
+        let l = open(&r.design);
+        let (mut servo, mut j) = ([0.0; 2], [0.0; 4]);
+        assert_eq!(ik(&l, &r.q, &mut servo), LINKAGE_OK);
+        assert_eq!(servo, r.servo);
+        assert_eq!(jacobian(&l, &r.q, Some(&mut j)), LINKAGE_OK);
+        assert_eq!(j, r.j);
+        let (start, mut q) = ([r.q[0] + 0.02, r.q[1] - 0.02], [0.0; 2]);
+        assert_eq!(fk(&l, &servo, &start, &mut q), LINKAGE_OK, "{}", last_error());
+        assert!((q[0] - r.q[0]).abs() < 1e-12 && (q[1] - r.q[1]).abs() < 1e-12, "{q:?} vs {:?}", r.q);
+        let (mut modes, mut count) = ([f64::NAN; 2 * LINKAGE_MAX_MODES], 0usize);
+        let s = fk_exact(&l, &servo, Some(&mut modes), LINKAGE_MAX_MODES, &mut count);
+        assert_eq!(s, LINKAGE_OK);
+        assert!((1..=LINKAGE_MAX_MODES).contains(&count));
+        assert!(modes[..2 * count].chunks(2).any(|m| (m[0] - r.q[0]).abs() < 1e-9 && (m[1] - r.q[1]).abs() < 1e-9));
+        // Batch IK: the same numbers, a status per row.
+        let qs = [r.q[0], r.q[1], f64::NAN, 0.0, r.q[0], r.q[1]];
+        let (mut out, mut st) = ([0.0; 6], [-1; 3]);
+        let s = ik_batch(&l, 3, &qs, &mut out, Some(&mut st));
+        assert_eq!((s, st), (LINKAGE_ERR_BAD_ARGUMENT, [LINKAGE_OK, LINKAGE_ERR_BAD_ARGUMENT, LINKAGE_OK]));
+        assert_eq!([out[0], out[1], out[4], out[5]], [servo[0], servo[1], servo[0], servo[1]]);
+        assert!(out[2].is_nan() && out[3].is_nan());
+        // Velocities: J v; back with J^-1. Torques: power is kept.
+        let (v_servo, t_joint) = ([0.7, -1.3], [2.5, -4.0]);
+        let (mut v_joint, mut v_back, mut t_servo, mut t_back) = ([0.0; 2], [0.0; 2], [0.0; 2], [0.0; 2]);
+        assert_eq!(servo_to_joint_velocity(&l, &r.q, &v_servo, &mut v_joint), 0);
+        assert!((v_joint[0] - (j[0] * v_servo[0] + j[1] * v_servo[1])).abs() < 1e-14);
+        assert_eq!(joint_to_servo_velocity(&l, &r.q, &v_joint, &mut v_back), 0);
+        assert!((v_back[0] - v_servo[0]).abs() < 1e-12 && (v_back[1] - v_servo[1]).abs() < 1e-12, "{v_back:?}");
+        assert_eq!(joint_to_servo_torque(&l, &r.q, &t_joint, &mut t_servo), 0);
+        let power = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
+        assert!((power(t_servo, v_servo) - power(t_joint, v_joint)).abs() < 1e-12, "power");
+        assert_eq!(servo_to_joint_torque(&l, &r.q, &t_servo, &mut t_back), 0);
+        assert!((t_back[0] - t_joint[0]).abs() < 1e-12 && (t_back[1] - t_joint[1]).abs() < 1e-12, "{t_back:?}");
+        linkage_free(Some(l));
     }
 }
 
 /// Bad input gives its status and a message naming it; the outputs are untouched.
 #[test]
 fn bad_input_gives_statuses() {
-    unsafe {
-        let null: *const linkage_t = std::ptr::null();
-        let l = open("paper-2.toml");
-        let (q, nan) = ([0.1, 0.0], [f64::NAN, 0.0]);
-        let mut out = [7.0; 4];
-        assert_eq!(linkage_ik(null, q.as_ptr(), out.as_mut_ptr()), LINKAGE_ERR_BAD_ARGUMENT);
-        assert!(last_error().contains("linkage_ik: l is NULL"), "{}", last_error());
-        assert_eq!(linkage_ik(l, nan.as_ptr(), out.as_mut_ptr()), LINKAGE_ERR_BAD_ARGUMENT);
-        assert!(last_error().contains("q has NaN"), "{}", last_error());
-        assert_eq!(linkage_ik(l, std::ptr::null(), out.as_mut_ptr()), LINKAGE_ERR_BAD_ARGUMENT);
-        assert_eq!(linkage_ik(l, q.as_ptr(), std::ptr::null_mut()), LINKAGE_ERR_BAD_ARGUMENT);
-        assert_eq!(linkage_fk(l, q.as_ptr(), nan.as_ptr(), out.as_mut_ptr()), LINKAGE_ERR_BAD_ARGUMENT);
-        assert!(last_error().contains("q_start"), "{}", last_error());
-        assert_eq!(linkage_jacobian(l, q.as_ptr(), std::ptr::null_mut()), LINKAGE_ERR_BAD_ARGUMENT);
-        assert_eq!(linkage_fk_exact(l, q.as_ptr(), std::ptr::null_mut(), 4, &mut 0), LINKAGE_ERR_BAD_ARGUMENT);
-        assert_eq!(out, [7.0; 4]);
-        // Far out of reach: a rod cannot close.
-        let far = [1.2, 1.2];
-        assert_eq!(linkage_ik(l, far.as_ptr(), out.as_mut_ptr()), LINKAGE_ERR_UNREACHABLE);
-        assert!(last_error().contains("unreachable"), "{}", last_error());
-        assert_eq!(linkage_jacobian(l, far.as_ptr(), out.as_mut_ptr()), LINKAGE_ERR_UNREACHABLE);
-        assert_eq!(out, [7.0; 4]);
-        // Reachable but beyond the 21 degree joint limit of paper-2: the angles are written.
-        let wide = [0.0, 0.6];
-        assert_eq!(linkage_ik(l, wide.as_ptr(), out.as_mut_ptr()), LINKAGE_ERR_BEYOND_LIMIT, "{}", last_error());
-        assert!(last_error().contains("beyond the joint limit"), "{}", last_error());
-        assert!(out[0].is_finite() && out[0] != 7.0);
-        // FK of servo angles with no assembly.
-        let wild = [1.5, -2.0];
-        let s = linkage_fk(l, wild.as_ptr(), [0.0, 0.0].as_ptr(), out.as_mut_ptr());
-        assert!(matches!(s, LINKAGE_ERR_NOT_CONVERGED | LINKAGE_ERR_OTHER_BRANCH | LINKAGE_ERR_SINGULAR), "{s}");
-        assert_eq!(linkage_fk_exact(l, wild.as_ptr(), out.as_mut_ptr(), 2, &mut 0), LINKAGE_ERR_UNREACHABLE);
-        // Handles: NULL, a missing file, bad TOML.
-        assert!(linkage_from_file(std::ptr::null()).is_null());
-        let missing = CString::new("/nonexistent/design.toml").unwrap();
-        assert!(linkage_from_file(missing.as_ptr()).is_null());
-        assert!(last_error().contains("/nonexistent/design.toml"), "{}", last_error());
-        let bad = CString::new("[joint]\naxis1 = [0, 1]\n").unwrap();
-        assert!(linkage_from_toml(bad.as_ptr()).is_null());
-        assert!(last_error().starts_with("linkage_from_toml: "), "{}", last_error());
-        unsafe { linkage_free(std::ptr::null_mut()) };
-        assert_eq!(unsafe { CStr::from_ptr(linkage_status_name(LINKAGE_ERR_SINGULAR)) }, c"LINKAGE_ERR_SINGULAR");
-        unsafe { linkage_free(l) };
-    }
+    let l = open("paper-2.toml");
+    let (q, nan) = ([0.1, 0.0], [f64::NAN, 0.0]);
+    let mut out = [7.0; 4];
+    assert_eq!(ik_nullable(None, Some(&q), Some(&mut out)), LINKAGE_ERR_BAD_ARGUMENT);
+    assert!(last_error().contains("linkage_ik: l is NULL"), "{}", last_error());
+    assert_eq!(ik(&l, &nan, &mut out), LINKAGE_ERR_BAD_ARGUMENT);
+    assert!(last_error().contains("q has NaN"), "{}", last_error());
+    assert_eq!(ik_nullable(Some(&l), None, Some(&mut out)), LINKAGE_ERR_BAD_ARGUMENT);
+    assert_eq!(ik_nullable(Some(&l), Some(&q), None), LINKAGE_ERR_BAD_ARGUMENT);
+    assert_eq!(fk(&l, &q, &nan, &mut out), LINKAGE_ERR_BAD_ARGUMENT);
+    assert!(last_error().contains("q_start"), "{}", last_error());
+    assert_eq!(jacobian(&l, &q, None), LINKAGE_ERR_BAD_ARGUMENT);
+    assert_eq!(fk_exact(&l, &q, None, 4, &mut 0), LINKAGE_ERR_BAD_ARGUMENT);
+    assert_eq!(out, [7.0; 4]);
+    // Far out of reach: a rod cannot close.
+    let far = [1.2, 1.2];
+    assert_eq!(ik(&l, &far, &mut out), LINKAGE_ERR_UNREACHABLE);
+    assert!(last_error().contains("unreachable"), "{}", last_error());
+    assert_eq!(jacobian(&l, &far, Some(&mut out)), LINKAGE_ERR_UNREACHABLE);
+    assert_eq!(out, [7.0; 4]);
+    // Reachable but beyond the 21 degree joint limit of paper-2: the angles are written.
+    let wide = [0.0, 0.6];
+    assert_eq!(ik(&l, &wide, &mut out), LINKAGE_ERR_BEYOND_LIMIT, "{}", last_error());
+    assert!(last_error().contains("beyond the joint limit"), "{}", last_error());
+    assert!(out[0].is_finite() && out[0] != 7.0);
+    // FK of servo angles with no assembly.
+    let wild = [1.5, -2.0];
+    let s = fk(&l, &wild, &[0.0, 0.0], &mut out);
+    assert!(matches!(s, LINKAGE_ERR_NOT_CONVERGED | LINKAGE_ERR_OTHER_BRANCH | LINKAGE_ERR_SINGULAR), "{s}");
+    assert_eq!(fk_exact(&l, &wild, Some(&mut out), 2, &mut 0), LINKAGE_ERR_UNREACHABLE);
+    // Handles: NULL, a missing file, bad TOML.
+    assert!(from_file(None).is_none());
+    let missing = CString::new("/nonexistent/design.toml").unwrap();
+    assert!(from_file(Some(&missing)).is_none());
+    assert!(last_error().contains("/nonexistent/design.toml"), "{}", last_error());
+    let bad = CString::new("[joint]\naxis1 = [0, 1]\n").unwrap();
+    assert!(from_toml(Some(&bad)).is_none());
+    assert!(last_error().starts_with("linkage_from_toml: "), "{}", last_error());
+    linkage_free(None);
+    assert_eq!(status_name(LINKAGE_ERR_SINGULAR), c"LINKAGE_ERR_SINGULAR");
+    linkage_free(Some(l));
 }
 
 /// The per-pose calls allocate nothing, on success and on error (after a first call on this thread).
 #[test]
 fn per_pose_calls_do_not_allocate() {
-    unsafe {
-        let l = open("humanoid-example.toml");
-        let (q, far, nan) = ([-0.3, 0.1], [1.5, 1.5], [f64::NAN, 0.0]);
-        let (mut servo, mut j, mut v, mut modes, mut count) = ([0.0; 2], [0.0; 4], [0.0; 2], [0.0; 32], 0usize);
-        let mut run = || {
-            let mut s = linkage_ik(l, q.as_ptr(), servo.as_mut_ptr());
-            s |= linkage_fk(l, servo.as_ptr(), q.as_ptr(), v.as_mut_ptr());
-            s |= linkage_jacobian(l, q.as_ptr(), j.as_mut_ptr());
-            s |= linkage_joint_to_servo_torque(l, q.as_ptr(), q.as_ptr(), v.as_mut_ptr());
-            s |= linkage_servo_to_joint_velocity(l, q.as_ptr(), q.as_ptr(), v.as_mut_ptr());
-            s |= linkage_joint_to_servo_velocity(l, q.as_ptr(), q.as_ptr(), v.as_mut_ptr());
-            s |= linkage_servo_to_joint_torque(l, q.as_ptr(), q.as_ptr(), v.as_mut_ptr());
-            s |= linkage_fk_exact(l, servo.as_ptr(), modes.as_mut_ptr(), 16, &mut count);
-            assert_eq!(s, LINKAGE_OK, "{}", last_error());
-            assert_eq!(linkage_ik(l, far.as_ptr(), v.as_mut_ptr()), LINKAGE_ERR_UNREACHABLE);
-            assert_eq!(linkage_ik(l, nan.as_ptr(), v.as_mut_ptr()), LINKAGE_ERR_BAD_ARGUMENT);
-            assert_ne!(linkage_fk(l, [1.5, -2.0].as_ptr(), q.as_ptr(), v.as_mut_ptr()), LINKAGE_OK);
-        };
-        run();
-        let before = allocations();
+    let l = open("humanoid-example.toml");
+    let (q, far, nan) = ([-0.3, 0.1], [1.5, 1.5], [f64::NAN, 0.0]);
+    let (mut servo, mut j, mut v, mut modes, mut count) = ([0.0; 2], [0.0; 4], [0.0; 2], [0.0; 32], 0usize);
+    let mut run = || {
+        let mut s = ik(&l, &q, &mut servo);
+        s |= fk(&l, &servo, &q, &mut v);
+        s |= jacobian(&l, &q, Some(&mut j));
+        s |= joint_to_servo_torque(&l, &q, &q, &mut v);
+        s |= servo_to_joint_velocity(&l, &q, &q, &mut v);
+        s |= joint_to_servo_velocity(&l, &q, &q, &mut v);
+        s |= servo_to_joint_torque(&l, &q, &q, &mut v);
+        s |= fk_exact(&l, &servo, Some(&mut modes), 16, &mut count);
+        assert_eq!(s, LINKAGE_OK, "{}", last_error());
+        assert_eq!(ik(&l, &far, &mut v), LINKAGE_ERR_UNREACHABLE);
+        assert_eq!(ik(&l, &nan, &mut v), LINKAGE_ERR_BAD_ARGUMENT);
+        assert_ne!(fk(&l, &[1.5, -2.0], &q, &mut v), LINKAGE_OK);
+    };
+    run();
+    let counted = allocation_counter::measure(|| {
         for _ in 0..100 {
             run();
         }
-        assert_eq!(allocations() - before, 0, "per-pose calls allocated");
-        unsafe { linkage_free(l) };
-    }
+    });
+    assert_eq!(counted.count_total, 0, "per-pose calls allocated");
+    linkage_free(Some(l));
 }
 
 /// One `const linkage_t *` used by several threads at once gives each the answers of a lone thread, and
 /// each thread its own message.
 #[test]
 fn a_handle_is_shared_by_threads() {
-    unsafe {
-        let l = open("humanoid-example.toml") as usize;
-        let expected: Vec<[f64; 2]> = (0..200)
-            .map(|i| {
-                let q = [-0.3 + 0.002 * i as f64, 0.1];
-                let mut s = [0.0; 2];
-                assert_eq!(linkage_ik(l as *const linkage_t, q.as_ptr(), s.as_mut_ptr()), LINKAGE_OK);
-                s
-            })
-            .collect();
-        std::thread::scope(|scope| {
-            for t in 0..4 {
-                let expected = &expected;
-                scope.spawn(move || {
-                    let l = l as *const linkage_t;
-                    for _ in 0..50 {
-                        for (i, e) in expected.iter().enumerate() {
-                            let (q, mut s, mut back) = ([-0.3 + 0.002 * i as f64, 0.1], [0.0; 2], [0.0; 2]);
-                            assert_eq!(linkage_ik(l, q.as_ptr(), s.as_mut_ptr()), LINKAGE_OK);
-                            assert_eq!(&s, e);
-                            assert_eq!(linkage_fk(l, s.as_ptr(), q.as_ptr(), back.as_mut_ptr()), LINKAGE_OK);
-                        }
-                        // A failure in this thread: its own message.
-                        let bad = [f64::NAN, t as f64];
-                        assert_eq!(linkage_ik(l, bad.as_ptr(), [0.0; 2].as_mut_ptr()), LINKAGE_ERR_BAD_ARGUMENT);
-                        assert!(last_error().starts_with("linkage_ik: q has NaN"), "{}", last_error());
+    let owned = open("humanoid-example.toml");
+    let l: &linkage_t = &owned;
+    let expected: Vec<[f64; 2]> = (0..200)
+        .map(|i| {
+            let q = [-0.3 + 0.002 * i as f64, 0.1];
+            let mut s = [0.0; 2];
+            assert_eq!(ik(l, &q, &mut s), LINKAGE_OK);
+            s
+        })
+        .collect();
+    std::thread::scope(|scope| {
+        for t in 0..4 {
+            let expected = &expected;
+            scope.spawn(move || {
+                for _ in 0..50 {
+                    for (i, e) in expected.iter().enumerate() {
+                        let (q, mut s, mut back) = ([-0.3 + 0.002 * i as f64, 0.1], [0.0; 2], [0.0; 2]);
+                        assert_eq!(ik(l, &q, &mut s), LINKAGE_OK);
+                        assert_eq!(&s, e);
+                        assert_eq!(fk(l, &s, &q, &mut back), LINKAGE_OK);
                     }
-                });
-            }
-        });
-        linkage_free(l as *mut linkage_t);
-    }
+                    // A failure in this thread: its own message.
+                    let bad = [f64::NAN, t as f64];
+                    assert_eq!(ik(l, &bad, &mut [0.0; 2]), LINKAGE_ERR_BAD_ARGUMENT);
+                    assert!(last_error().starts_with("linkage_ik: q has NaN"), "{}", last_error());
+                }
+            });
+        }
+    });
+    linkage_free(Some(owned));
 }

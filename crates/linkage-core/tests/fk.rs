@@ -10,30 +10,6 @@ use linkage_core::{Chain, FootAngles, Linkage, LinkageError, PaperDesign, ServoA
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// Counts this thread's heap allocations, to show the solvers' hot paths make none.
-struct CountingAlloc;
-
-thread_local! {
-    static ALLOCATIONS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
-}
-
-unsafe impl std::alloc::GlobalAlloc for CountingAlloc {
-    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { std::alloc::System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
-        unsafe { std::alloc::System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: CountingAlloc = CountingAlloc;
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(|c| c.get())
-}
-
 /// A chain assembled at `alpha = 0`, `phi = 0`: the rod length is the neutral distance.
 fn chain(s: [f64; 3], n: [f64; 3], r: [f64; 3], p: [f64; 3]) -> Chain {
     let (s, n, r, p) = (Vector3::from(s), Vector3::from(n), Vector3::from(r), Vector3::from(p));
@@ -493,9 +469,9 @@ fn solvers_do_not_allocate() {
     let cases = poses(&linkage, 14.0, 50, 8);
     let (newton, lm, exact, pn) =
         (Newton::new(&linkage), LevenbergMarquardt::new(&linkage), Exact::new(&linkage), PolyNewton::new(&fit));
-    let before = allocations();
     let mut acc = 0.0;
-    for (phi, alpha) in &cases {
+    let counted = allocation_counter::measure(|| {
+        for (phi, alpha) in &cases {
         acc += newton.solve(*alpha, *phi).unwrap().phi.phi1;
         acc += newton.solve_cold(*alpha).unwrap().phi.phi1;
         acc += lm.solve_cold(*alpha).unwrap().phi.phi1;
@@ -503,12 +479,14 @@ fn solvers_do_not_allocate() {
         acc += exact.solve_cold(*alpha).unwrap().phi.phi1;
         acc += fit.eval(*alpha).unwrap().phi1;
         acc += pn.solve_cold(*alpha).unwrap().phi.phi1;
-    }
-    assert_eq!(allocations() - before, 0, "allocations in the solvers ({acc})");
+        }
+    });
+    assert_eq!(counted.count_total, 0, "allocations in the solvers ({acc})");
     // And the counter does count: a fit allocates.
-    let before = allocations();
-    let _ = PolynomialFit::fit(&linkage, FitSettings { degree: 1, range_deg: 2.0, step_deg: 1.0 }).unwrap();
-    assert!(allocations() > before);
+    let counted = allocation_counter::measure(|| {
+        let _ = PolynomialFit::fit(&linkage, FitSettings { degree: 1, range_deg: 2.0, step_deg: 1.0 }).unwrap();
+    });
+    assert!(counted.count_total > 0);
 }
 
 /// Every solver on a grid of servo angles (reachable or not): each success is finite, closes the rods to
