@@ -242,9 +242,9 @@ fn pareto_rows_are_feasible_and_eta_does_not_decrease() {
 #[cfg(unix)]
 #[test]
 fn pareto_interrupted_by_a_stop_signal_reports_the_finished_rows() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
     use std::process::Stdio;
     use std::time::{Duration, Instant};
-    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
     for (name, signal) in [("INT", SIGINT), ("TERM", SIGTERM), ("HUP", SIGHUP)] {
         // A sweep of many rows on the paper's grid, on two threads whatever the machine has (about 14 s on a
         // 2-vCPU AMD EPYC): interrupted mid-way.

@@ -413,9 +413,15 @@ pub unsafe extern "C" fn linkage_ik_batch(
 /// # Safety
 /// Each pointer is NULL or valid for the doubles (ints, sizes) stated; `l` is NULL or a live handle.
 #[no_mangle]
-pub unsafe extern "C" fn linkage_fk(l: Option<&linkage_t>, servo: *const f64, q_start: *const f64, q: *mut f64) -> c_int {
+pub unsafe extern "C" fn linkage_fk(
+    l: Option<&linkage_t>,
+    servo: *const f64,
+    q_start: *const f64,
+    q: *mut f64,
+) -> c_int {
     guard("linkage_fk", l, || {
-        let (h, a, start, q) = (handle(l)?, read::<2>(servo, 0, "servo")?, read::<2>(q_start, 0, "q_start")?, out(q, "q")?);
+        let (h, a, start, q) =
+            (handle(l)?, read::<2>(servo, 0, "servo")?, read::<2>(q_start, 0, "q_start")?, out(q, "q")?);
         let alpha = h.linkage.from_firmware(ServoAngles::new(a[0], a[1]));
         let sol = Newton::new(&h.linkage).solve(alpha, FootAngles::new(start[0], start[1]))?;
         write(q, 0, [sol.phi.phi1, sol.phi.phi2]);

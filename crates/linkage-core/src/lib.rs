@@ -55,7 +55,9 @@ mod private {
 
 impl<'a, T: Copy> OutSlice<'a, T> for &'a mut [T] {
     fn into_uninit(self) -> &'a mut [std::mem::MaybeUninit<T>] {
-        // SAFETY: same layout; only this crate writes through the result, and only initialised values.
+        // SAFETY: `MaybeUninit<T>` has `T`'s layout, and only this crate's kernels write through the result, only
+        // initialised values, so the slice stays initialised. It lets a caller's initialised memory take the
+        // kernels' output in place, without a second buffer and a copy.
         unsafe { &mut *(self as *mut [T] as *mut [std::mem::MaybeUninit<T>]) }
     }
 }

@@ -472,13 +472,13 @@ fn solvers_do_not_allocate() {
     let mut acc = 0.0;
     let counted = allocation_counter::measure(|| {
         for (phi, alpha) in &cases {
-        acc += newton.solve(*alpha, *phi).unwrap().phi.phi1;
-        acc += newton.solve_cold(*alpha).unwrap().phi.phi1;
-        acc += lm.solve_cold(*alpha).unwrap().phi.phi1;
-        acc += exact.all_modes(*alpha).unwrap().len() as f64;
-        acc += exact.solve_cold(*alpha).unwrap().phi.phi1;
-        acc += fit.eval(*alpha).unwrap().phi1;
-        acc += pn.solve_cold(*alpha).unwrap().phi.phi1;
+            acc += newton.solve(*alpha, *phi).unwrap().phi.phi1;
+            acc += newton.solve_cold(*alpha).unwrap().phi.phi1;
+            acc += lm.solve_cold(*alpha).unwrap().phi.phi1;
+            acc += exact.all_modes(*alpha).unwrap().len() as f64;
+            acc += exact.solve_cold(*alpha).unwrap().phi.phi1;
+            acc += fit.eval(*alpha).unwrap().phi1;
+            acc += pn.solve_cold(*alpha).unwrap().phi.phi1;
         }
     });
     assert_eq!(counted.count_total, 0, "allocations in the solvers ({acc})");

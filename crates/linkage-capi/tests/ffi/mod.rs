@@ -87,8 +87,7 @@ enum TwoIn {
 }
 
 fn two_in(call: TwoIn, l: &linkage_t, a: &[f64], b: &[f64], out: &mut [f64]) -> c_int {
-    type Call = unsafe extern "C" fn(Option<&linkage_t>, *const f64, *const f64, *mut f64) -> c_int;
-    let f: Call = match call {
+    let f = match call {
         TwoIn::Fk => linkage_fk,
         TwoIn::JointToServoTorque => linkage_joint_to_servo_torque,
         TwoIn::ServoToJointVelocity => linkage_servo_to_joint_velocity,

@@ -191,7 +191,8 @@ fn prefetch(p: *const i8, bytes: usize) {
         use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
         // Every 64 bytes, and the last byte: the range need not start on a line.
         for offset in (0..bytes).step_by(64).chain([bytes - 1]) {
-            // SAFETY: a prefetch only hints; it reads nothing and cannot fault.
+            // SAFETY: a prefetch only hints; it reads nothing and cannot fault. Kept for arrays beyond the caches,
+            // where the batch is measurably faster with it (there is no safe prefetch in stable Rust).
             unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(offset)) };
         }
     }

@@ -518,7 +518,8 @@ impl sealed::Evaluate for Maps {
         }
         let (mut real, mut valid) = (filled("the real map", n, false)?, filled("the valid map", n, false)?);
         let mut beyond_servo = filled("the servo-travel map", n, false)?;
-        let (mut lambda, mut max_joint_angle) = (filled("the lambda map", n, 0.0)?, filled("the joint-angle map", n, 0.0)?);
+        let (mut lambda, mut max_joint_angle) =
+            (filled("the lambda map", n, 0.0)?, filled("the joint-angle map", n, 0.0)?);
         let (mut det_jx, mut det_jq) = (filled("the det Jx map", n, 0.0)?, filled("the det Jq map", n, 0.0)?);
         let out = WorkspaceMapsOut {
             real: real.as_mut_slice().into_uninit(),
@@ -621,8 +622,8 @@ mod tests {
     use super::kernel::RowKernel;
     use super::rows::{eval_row_portable, summarize, LaneSums, SumOnly};
     use super::*;
-    use crate::PaperDesign;
     use crate::OutSlice as _;
+    use crate::PaperDesign;
 
     /// The summary on the kernel path of multiply-add flavour `M`, every row solved on this thread.
     fn summary_on_path<M: crate::simd::MulAdd>(l: &Linkage, settings: &WorkspaceSettings) -> WorkspaceSummary {
