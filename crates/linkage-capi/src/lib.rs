@@ -208,6 +208,15 @@ fn write<T, const N: usize>(p: *mut T, row: usize, v: [T; N]) {
     }
 }
 
+/// A C string as UTF-8 text.
+fn c_text<'a>(s: *const c_char, name: &'static str) -> Result<&'a str, Fail> {
+    if s.is_null() {
+        return Err(Fail::Arg(name, "is NULL"));
+    }
+    // SAFETY: the caller's contract: a NUL-terminated string.
+    unsafe { CStr::from_ptr(s) }.to_str().map_err(|_| Fail::Arg(name, "is not UTF-8"))
+}
+
 impl Handle {
     /// The first limit a pose passes (its foot angles and model servo angles), if any: the test of
     /// [`linkage_core::Linkage::within_limits`], naming what fails.
@@ -270,15 +279,6 @@ fn from_design(call: &str, parse: impl FnOnce() -> Result<DesignFile, Fail>) -> 
     };
     set_error(call, &fail, None);
     None
-}
-
-/// A C string as UTF-8 text.
-fn c_text<'a>(s: *const c_char, name: &'static str) -> Result<&'a str, Fail> {
-    if s.is_null() {
-        return Err(Fail::Arg(name, "is NULL"));
-    }
-    // SAFETY: the caller's contract: a NUL-terminated string.
-    unsafe { CStr::from_ptr(s) }.to_str().map_err(|_| Fail::Arg(name, "is not UTF-8"))
 }
 
 /// Reads the design file at `path` (TOML or JSON, as the `linkage` CLI reads it). NULL on error, with the
