@@ -4,7 +4,9 @@
 //! shell's convention: 130 after Ctrl-C); the progress bar is drawn on a terminal only.
 
 use std::io::IsTerminal;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+#[cfg(unix)]
+use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use linkage_core::{Control, Progress};
 
