@@ -189,17 +189,6 @@ pub fn try_uninit<T>(len: usize, what: &str) -> PyResult<Vec<MaybeUninit<T>>> {
     Ok(v)
 }
 
-/// `v` with every entry written, as initialised values.
-///
-/// # Safety
-/// Every entry of `v` must have been written.
-pub unsafe fn assume_init<T>(v: Vec<MaybeUninit<T>>) -> Vec<T> {
-    let mut v = std::mem::ManuallyDrop::new(v);
-    // SAFETY: `MaybeUninit<T>` and `T` have the same layout, the allocation is the vector's own, and every
-    // entry is initialised (the caller's promise).
-    unsafe { Vec::from_raw_parts(v.as_mut_ptr().cast::<T>(), v.len(), v.capacity()) }
-}
-
 /// A pair of numbers from any sequence of two real numbers (tuple, list, numpy array), or a `ValueError`
 /// naming the argument and the value.
 pub fn pair(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(f64, f64)> {
@@ -278,10 +267,11 @@ pub fn map_view<'py, T: numpy::Element>(
         )));
     }
     // SAFETY: the block's data (non-null and aligned, numpy's, also when empty) has the view's n entries
-    // from k n on, checked just above.
-    let map = unsafe { numpy::ndarray::ArrayView2::from_shape_ptr(shape, (block.data() as *const T).add(k * n)) };
-    // SAFETY: the data stays valid while the view holds the block as its base.
-    let view = unsafe { PyArray2::<T>::borrow_from_array(&map, block.clone().into_any()) };
+    // from k n on, checked just above; they stay valid while the view holds the block as its base.
+    let view = unsafe {
+        let map = numpy::ndarray::ArrayView2::from_shape_ptr(shape, (block.data() as *const T).add(k * n));
+        PyArray2::<T>::borrow_from_array(&map, block.clone().into_any())
+    };
     clear_writeable(&view);
     Ok(view.to_dyn().clone())
 }

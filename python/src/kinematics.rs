@@ -14,8 +14,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::convert::{
-    assume_init, checked_len, par_rows, to_numpy, try_uninit, try_with_capacity, RowOut, RowResults, Rows, RowsView,
-    ROWS_PER_TASK,
+    checked_len, par_rows, to_numpy, try_uninit, try_with_capacity, RowOut, RowResults, Rows, RowsView, ROWS_PER_TASK,
 };
 use crate::design::linkage_of;
 
@@ -131,7 +130,16 @@ pub fn ik<'py>(
         crate::threads::map(blocks, solve);
     });
     // SAFETY: every row was written above, by the kernel or by the non-finite path.
-    let (alpha, reachable) = unsafe { (assume_init(alpha_rows), assume_init(reachable_rows)) };
+    // (`MaybeUninit<T>` has the layout of `T`, and each allocation stays its vector's.)
+    let (alpha, reachable) = {
+        let (mut a, mut r) = (std::mem::ManuallyDrop::new(alpha_rows), std::mem::ManuallyDrop::new(reachable_rows));
+        unsafe {
+            (
+                Vec::from_raw_parts(a.as_mut_ptr().cast::<[f64; 2]>(), a.len(), a.capacity()),
+                Vec::from_raw_parts(r.as_mut_ptr().cast::<bool>(), r.len(), r.capacity()),
+            )
+        }
+    };
     Ok((to_numpy(py, alpha.into_flattened(), &[n, 2]), to_numpy(py, reachable, &[n])))
 }
 

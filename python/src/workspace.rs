@@ -8,9 +8,7 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::PyDict;
 
-use crate::convert::{
-    assume_init, checked_len, clear_writeable, map_view, pair, to_numpy, to_numpy_readonly, try_filled, try_uninit,
-};
+use crate::convert::{checked_len, clear_writeable, map_view, pair, to_numpy, to_numpy_readonly, try_filled};
 use crate::design::{linkage_of, settings_of};
 use crate::errors::to_py;
 
@@ -43,25 +41,27 @@ fn check_map_size(grid: &linkage_core::Grid, hint: &str) -> PyResult<usize> {
     Ok(n)
 }
 
-/// Memory for the seven maps of `n` points, not initialised: a block of four float64 maps and one of three bool
-/// maps, allocated fallibly (`MemoryError` naming the size, not an abort).
+/// Memory for the seven maps of `n` points: a block of four float64 maps and one of three bool maps, zeroed
+/// (the pages are touched there instead of in the kernel, at the same cost), allocated fallibly (`MemoryError`
+/// naming the size, not an abort).
 struct MapBlocks {
-    floats: Vec<std::mem::MaybeUninit<f64>>,
-    flags: Vec<std::mem::MaybeUninit<bool>>,
+    floats: Vec<f64>,
+    flags: Vec<bool>,
 }
 
 impl MapBlocks {
     fn new(n: usize) -> PyResult<Self> {
         Ok(Self {
-            floats: try_uninit(checked_len(&[4, n], "the float maps")?, "the workspace's float maps")?,
-            flags: try_uninit(checked_len(&[3, n], "the bool maps")?, "the workspace's bool maps")?,
+            floats: try_filled(checked_len(&[4, n], "the float maps")?, 0.0, "the workspace's float maps")?,
+            flags: try_filled(checked_len(&[3, n], "the bool maps")?, false, "the workspace's bool maps")?,
         })
     }
 
     /// The seven maps to fill, in `WorkspaceMapsOut`'s terms.
     fn out(&mut self, n: usize) -> WorkspaceMapsOut<'_> {
-        let [lambda, max_joint_angle, det_jx, det_jq] = split_maps(&mut self.floats, n);
-        let [real, valid, beyond_servo] = split_maps(&mut self.flags, n);
+        use linkage_core::OutSlice;
+        let [lambda, max_joint_angle, det_jx, det_jq] = split_maps(&mut self.floats, n).map(OutSlice::into_uninit);
+        let [real, valid, beyond_servo] = split_maps(&mut self.flags, n).map(OutSlice::into_uninit);
         WorkspaceMapsOut { real, valid, beyond_servo, lambda, max_joint_angle, det_jx, det_jq }
     }
 }
@@ -458,7 +458,7 @@ pub fn evaluate_workspace(
         // under glibc's 128 KiB mmap threshold, can be trimmed from the heap whenever the result is freed,
         // and the next call then faults every page back in. A block over the threshold raises it, and the
         // trim threshold with it, when it is first freed. The kernel writes the maps straight into the
-        // blocks, which are not zeroed first; they are allocated fallibly (`MemoryError`, not an abort).
+        // blocks; they are allocated fallibly (`MemoryError`, not an abort).
         let mut blocks = MapBlocks::new(n)?;
         let out = blocks.out(n);
         let summary = if n >= crate::threads::INTERRUPTIBLE_POSES {
@@ -466,8 +466,7 @@ pub fn evaluate_workspace(
         } else {
             py.detach(|| linkage.workspace(&settings, MapsInto(out), &())).map_err(to_py)?
         };
-        // SAFETY: the evaluation into them succeeded, so it wrote every entry.
-        let (floats, flags) = unsafe { (assume_init(blocks.floats), assume_init(blocks.flags)) };
+        let MapBlocks { floats, flags } = blocks;
         let floats = to_numpy(py, floats, &[4, shape[0], shape[1]]);
         let flags = to_numpy(py, flags, &[3, shape[0], shape[1]]);
         let [lambda_, angle, det_jx, det_jq] = views(&floats, shape)?;
