@@ -402,15 +402,15 @@ impl PyWorkspace {
     }
 }
 
-/// The settings of a workspace call: the arguments given, the rest from `base` (the design file's).
-fn resolve_settings(
-    base: WorkspaceSettings,
+/// The grid keywords of every workspace call as the one [`GridOverrides`] both front ends resolve settings
+/// with (each design's own file gives what is not given).
+fn grid_overrides(
     range_deg: Option<f64>,
     step_deg: Option<f64>,
     joint_limit_deg: Option<&Bound<'_, PyAny>>,
     q1_deg: Option<&Bound<'_, PyAny>>,
     q2_deg: Option<&Bound<'_, PyAny>>,
-) -> PyResult<WorkspaceSettings> {
+) -> PyResult<GridOverrides> {
     let range = |q: Option<&Bound<'_, PyAny>>, name| q.map(|q| pair(q, name).map(|(a, b)| [a, b])).transpose();
     let joint_limit_deg = match joint_limit_deg {
         None => None,
@@ -419,13 +419,12 @@ fn resolve_settings(
             PyValueError::new_err(format!("joint_limit_deg must be a number of degrees or 'none' (got {v})"))
         })?),
     };
-    let overrides = GridOverrides {
+    Ok(GridOverrides {
         range_deg,
         ranges_deg: [range(q1_deg, "q1_deg")?, range(q2_deg, "q2_deg")?],
         step_deg,
         joint_limit_deg,
-    };
-    overrides.apply(base, &OverrideNames::PYTHON).map_err(to_py)
+    })
 }
 
 /// `W`, `eta`, counts and per-point maps of a design over a grid: the square `[-range_deg, range_deg]`, or
@@ -448,7 +447,8 @@ pub fn evaluate_workspace(
     q2_deg: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyWorkspace> {
     let linkage = linkage_of(design)?;
-    let settings = resolve_settings(settings_of(design), range_deg, step_deg, joint_limit_deg, q1_deg, q2_deg)?;
+    let overrides = grid_overrides(range_deg, step_deg, joint_limit_deg, q1_deg, q2_deg)?;
+    let settings = overrides.apply(settings_of(design), &OverrideNames::PYTHON).map_err(to_py)?;
     let grid = settings.grid;
     let shape = [grid.phi1.len, grid.phi2.len];
     grid_points(&grid)?;
@@ -499,6 +499,7 @@ pub fn evaluate_workspaces(
     q1_deg: Option<&Bound<'_, PyAny>>,
     q2_deg: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Vec<PyWorkspace>> {
+    let overrides = grid_overrides(range_deg, step_deg, joint_limit_deg, q1_deg, q2_deg)?;
     let (mut linkages, mut objects, mut settings) = (Vec::new(), Vec::new(), Vec::new());
     for (i, design) in designs.try_iter()?.enumerate() {
         let design = design?;
@@ -507,8 +508,7 @@ pub fn evaluate_workspaces(
             PyErr::from_type(e.get_type(py), format!("designs[{i}]: {message}"))
         };
         linkages.push(linkage_of(&design).map_err(in_design)?);
-        let own = resolve_settings(settings_of(&design), range_deg, step_deg, joint_limit_deg, q1_deg, q2_deg)
-            .map_err(in_design)?;
+        let own = overrides.apply(settings_of(&design), &OverrideNames::PYTHON).map_err(|e| in_design(to_py(e)))?;
         grid_points(&own.grid).map_err(in_design)?;
         settings.push(own);
         objects.push(design.unbind());
