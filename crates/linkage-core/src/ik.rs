@@ -43,6 +43,34 @@ pub(crate) fn root<M: MulAdd>(e: [f64; 3], sign: f64, sqrt_disc: f64) -> f64 {
 
 /// # Inverse kinematics (closed form)
 impl Linkage {
+    /// Servo angles of many poses at once, in `convention`: row `i` of `phi` (`[phi1, phi2]`, radians) gives row
+    /// `i` of `alpha` and `reachable[i]`; unreachable rows (and rows with NaN or infinity) are NaN and `false`.
+    /// Same results as [`Linkage::ik`] (then [`Linkage::to_firmware`] for firmware angles) to an ulp or so,
+    /// vectorised for long arrays. The outputs may be uninitialised memory ([`crate::OutSlice`]): every entry is
+    /// written. Returns whether every entry of `phi` was finite (from the kernel's own range tests, which it makes
+    /// anyway for the sines and cosines, so a caller that refuses NaN need not make a pass of its own).
+    ///
+    /// Errors: [`crate::LinkageError::InvalidParameter`] when the three slices differ in length.
+    pub fn ik_batch<'a>(
+        &self,
+        phi: &[[f64; 2]],
+        alpha: impl crate::OutSlice<'a, [f64; 2]>,
+        reachable: impl crate::OutSlice<'a, bool>,
+        convention: crate::ServoConvention,
+    ) -> crate::Result<bool> {
+        let (alpha, reachable) = (alpha.into_uninit(), reachable.into_uninit());
+        for (name, len) in [("alpha length", alpha.len()), ("reachable length", reachable.len())] {
+            if len != phi.len() {
+                return Err(crate::error::invalid(name, len as f64, "must equal the number of poses"));
+            }
+        }
+        let servo = match convention {
+            crate::ServoConvention::Model => crate::simd::batch_ik::IDENTITY,
+            crate::ServoConvention::Firmware => self.spec().options.map(|o| [o.servo_sign, o.servo_zero]),
+        };
+        Ok(self.ik_batch_as(phi, alpha, reachable, servo))
+    }
+
     /// The model's servo angles ([`crate::ServoConvention::Model`]) for a foot pose, on the physical branch (the
     /// one through the neutral assembly); [`Linkage::ik_firmware`] gives the firmware's.
     ///

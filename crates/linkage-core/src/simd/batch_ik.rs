@@ -16,7 +16,7 @@ use crate::simd::MulAdd;
 use crate::FootAngles;
 
 /// `[sign, zero]` of both servos that reports the model's angles.
-const IDENTITY: [[f64; 2]; 2] = [[1.0, 0.0]; 2];
+pub(crate) const IDENTITY: [[f64; 2]; 2] = [[1.0, 0.0]; 2];
 
 /// Rows per block: the block's working arrays (six of them) stay in the L1 cache.
 const BLOCK: usize = 256;
@@ -32,39 +32,10 @@ struct Scratch {
     angle: [[f64; BLOCK]; 2],
 }
 
-/// # Inverse kinematics of many poses
 impl Linkage {
-    /// Servo angles of many poses at once, in `convention`: row `i` of `phi` (`[phi1, phi2]`, radians) gives row
-    /// `i` of `alpha` and `reachable[i]`; unreachable rows (and rows with NaN or infinity) are NaN and `false`.
-    /// Same results as [`Linkage::ik`] (then [`Linkage::to_firmware`] for firmware angles) to an ulp or so,
-    /// vectorised for long arrays. The outputs may be uninitialised memory ([`crate::OutSlice`]): every entry is
-    /// written. Returns whether every entry of `phi` was finite (from the kernel's own range tests, which it makes
-    /// anyway for the sines and cosines, so a caller that refuses NaN need not make a pass of its own).
-    ///
-    /// Errors: [`crate::LinkageError::InvalidParameter`] when the three slices differ in length.
-    pub fn ik_batch<'a>(
-        &self,
-        phi: &[[f64; 2]],
-        alpha: impl crate::OutSlice<'a, [f64; 2]>,
-        reachable: impl crate::OutSlice<'a, bool>,
-        convention: crate::ServoConvention,
-    ) -> crate::Result<bool> {
-        let (alpha, reachable) = (alpha.into_uninit(), reachable.into_uninit());
-        for (name, len) in [("alpha length", alpha.len()), ("reachable length", reachable.len())] {
-            if len != phi.len() {
-                return Err(crate::error::invalid(name, len as f64, "must equal the number of poses"));
-            }
-        }
-        let servo = match convention {
-            crate::ServoConvention::Model => IDENTITY,
-            crate::ServoConvention::Firmware => self.spec().options.map(|o| [o.servo_sign, o.servo_zero]),
-        };
-        Ok(self.ik_batch_as(phi, alpha, reachable, servo))
-    }
-
     /// The batch IK with each servo angle `a` reported as `sign a + zero` (`servo[k] = [sign, zero]`; the
     /// identity's `1 a + 0` is `a` to the bit).
-    fn ik_batch_as(
+    pub(crate) fn ik_batch_as(
         &self,
         phi: &[[f64; 2]],
         alpha: &mut [MaybeUninit<[f64; 2]>],

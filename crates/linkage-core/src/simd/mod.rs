@@ -2,7 +2,7 @@
 //! multiply-add flavours the kernels are generic over, the branch-free trigonometry they use ([`trig`]) and
 //! the vectorised batch IK.
 
-mod batch_ik;
+pub(crate) mod batch_ik;
 pub(crate) mod trig;
 
 /// `a * b + c`, fused where the CPU has FMA. The vectorised loops are compiled twice, with and without
