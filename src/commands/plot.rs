@@ -357,7 +357,7 @@ fn read_front(path: &std::path::Path) -> anyhow::Result<Vec<FrontPoint>> {
         front.push(FrontPoint {
             w_min: number(w_min, 0.0, false, 1.0)?,
             w: number(w, 0.0, false, 1.0)?,
-            eta: number(eta, 0.0, true, linkage_opt::design::INFEASIBLE_OFFSET)?,
+            eta: number(eta, 0.0, true, linkage_opt::INFEASIBLE)?,
             design: [number(a, 0.0, true, max)?, number(c, 0.0, false, max)?, number(l2, 0.0, true, max)?],
         });
     }

@@ -2,24 +2,13 @@
 //! inside bounds, `B` fixed, to minimise the cost `eta` subject to `W >= W_min`, and optionally to a
 //! gait-coverage constraint (every sample of a trajectory is a valid pose).
 //!
-//! # How the constraint is made continuous
-//! `W` counts grid points, so it is piecewise constant in the design and tells a simplex nothing about which
-//! way feasibility lies. The measure used instead is exact and continuous: with `k` the smallest count for
-//! which `k / n_total >= W_min`, sort the grid points by their largest spherical-joint angle (unreachable
-//! points last) and take the `k`-th. `W >= W_min` holds iff that angle is within the joint limit, and the
-//! angle moves continuously with the design (an order statistic of continuous functions). Its excess over
-//! the limit (over [`linkage_core::joint_limit_bound`], the largest angle that counts as within), in
-//! radians, is the *violation*. The same holds for the gait: the worst sample's largest joint
-//! angle must be within the limit; an unreachable sample counts as `pi` plus a term that grows with how
-//! negative its IK discriminant is, so that even then the optimiser is pulled toward reach.
-//!
-//! # The objective the simplex sees
-//! Feasibility first: a feasible design scores its `eta`, an infeasible one [`INFEASIBLE_OFFSET`] plus its
-//! violation, so any feasible design beats any infeasible one and, among infeasible ones, the less violating
-//! wins. Feasibility is always decided by the exact tests (`W` by its count, each gait sample by
-//! [`linkage_core::Linkage::inside_workspace`]'s test); the violation only ranks infeasible designs. The
-//! best *feasible* design evaluated is tracked separately, so an infeasible point is never reported as the
-//! optimum.
+//! # Scoring
+//! Every design is scored by the one scorer of [`crate::score`], the rule of every design problem: `W` by its
+//! count and each gait sample by [`linkage_core::Linkage::joint_excess`] decide feasibility; the violation, a
+//! continuous measure (the `k`-th smallest largest joint angle over the grid for `W`; for the gait the share of
+//! invalid samples plus the worst reachable sample's excess), ranks infeasible designs and, with the default exact [`Penalty`], lets a simplex slide along
+//! the constraint's edge. The best *feasible* design evaluated is tracked separately, so an infeasible point
+//! is never reported as the optimum.
 //!
 //! # Multi-start and determinism
 //! The starts are the paper's solution 1 `(60, 0, 34)` (projected onto the bounds), any warm starts, and a
@@ -28,7 +17,6 @@
 //! depend on thread timing. A final short polish run starts from the best design (except in a Pareto sweep's
 //! rows, see [`pareto_front`]).
 
-use linkage_core::workspace::JointCosInto;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -36,12 +24,13 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use linkage_core::{
-    joint_limit_bound, Control, FnControl, FootAngles, Linkage, PaperDesign, Progress, WorkspaceSettings,
-    MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
+    Control, FnControl, FootAngles, PaperDesign, Progress, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
 };
 
 use crate::error::OptError;
 use crate::nelder_mead::{NelderMead, StopReason};
+pub use crate::score::Penalty;
+use crate::score::{Criteria, Detail, GaitCriterion, Objective, Scratch};
 
 /// Default bounds of `A`, mm (docs/model.md, Optimal design: the paper's optima put `A` at 60).
 pub const DEFAULT_BOUNDS_A: (f64, f64) = (40.0, 60.0);
@@ -49,11 +38,6 @@ pub const DEFAULT_BOUNDS_A: (f64, f64) = (40.0, 60.0);
 pub const DEFAULT_BOUNDS_C: (f64, f64) = (0.0, 20.0);
 /// Default bounds of `L2`, mm (the paper's solution 3 puts `L2` at 70).
 pub const DEFAULT_BOUNDS_L2: (f64, f64) = (30.0, 70.0);
-
-/// What an infeasible design scores on top of its violation. It only has to exceed every feasible `eta` a
-/// design of interest can have (about 0.5-2 in the paper's bounds; `eta` grows without bound only next to a
-/// singular pose).
-pub const INFEASIBLE_OFFSET: f64 = 1.0e6;
 
 /// The paper's solution 1, the start the paper's own optimisation used.
 const PAPER_START: [f64; 3] = [60.0, 0.0, 34.0];
@@ -226,27 +210,11 @@ impl DesignProblem {
     /// # Errors
     /// [`OptError::Linkage`] if the design is invalid or its workspace cannot be evaluated.
     pub fn evaluate(&self, a: f64, c: f64, l2: f64) -> Result<DesignEvaluation, OptError> {
-        Scorer::new(self).evaluate(&[a, c, l2], Measure::Always)
-    }
-
-    /// The smallest number of valid points that meets `W >= w_min` on this grid.
-    fn required_valid(&self) -> Option<usize> {
-        let n = self.settings.grid.len();
-        self.w_min.map(|w| {
-            // The same test as the exact check below (count / total >= w_min), so the two never disagree.
-            let mut k = ((w * n as f64).ceil() as usize).min(n);
-            while k > 0 && (k - 1) as f64 / n as f64 >= w {
-                k -= 1;
-            }
-            while k < n && (k as f64 / n as f64) < w {
-                k += 1;
-            }
-            k
-        })
+        Scorer::new(self).evaluate(&[a, c, l2], Detail::Full)
     }
 }
 
-/// One design, evaluated.
+/// One design, evaluated: [`crate::score::Evaluation`]'s measures of the paper's problem.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct DesignEvaluation {
     /// The design, mm.
@@ -259,214 +227,76 @@ pub struct DesignEvaluation {
     pub n_valid: usize,
     /// Grid points.
     pub n_total: usize,
-    /// Both constraints hold, by the exact tests.
+    /// Every constraint holds, by the exact tests.
     pub feasible: bool,
+    /// The summed violation of [`crate::score`] (0 when feasible).
+    pub violation: f64,
     /// `W` constraint measure, radians: the `k`-th smallest largest-joint-angle over the grid minus
-    /// [`joint_limit_bound`] of the limit (`<= 0` iff `W >= W_min`); `None` without a `W_min`.
+    /// [`linkage_core::joint_limit_bound`] of the limit (`<= 0` iff `W >= W_min`); `None` without a `W_min`
+    /// (or, inside a run, where `W >= W_min` holds).
     pub w_violation: Option<f64>,
-    /// Gait measure, radians: the worst sample's largest joint angle minus [`joint_limit_bound`] of the limit
-    /// (`<= 0` iff every sample is valid; above `pi` when a sample is out of reach); `None` without a gait.
+    /// Gait measure: the fraction of samples that are not valid poses plus the worst reachable sample's
+    /// largest joint angle over [`linkage_core::joint_limit_bound`] of the limit, radians (`0` iff every
+    /// sample is valid); `None` without a gait.
     pub cover_violation: Option<f64>,
     /// Gait samples that are valid poses; `None` without a gait.
     pub cover_valid: Option<usize>,
 }
 
 impl DesignEvaluation {
-    /// The larger of the two violations, radians (`<= 0` when both constraints hold, or with none).
+    /// The summed violation (`0` when feasible): what ranks infeasible designs.
     pub fn violation(&self) -> f64 {
-        let w = self.w_violation.unwrap_or(f64::NEG_INFINITY);
-        let c = self.cover_violation.unwrap_or(f64::NEG_INFINITY);
-        let v = w.max(c);
-        if v == f64::NEG_INFINITY {
-            0.0
-        } else {
-            v
-        }
+        self.violation
     }
 
     /// What the simplex minimises under `penalty`: `eta` when feasible (`+inf` if undefined); when infeasible
     /// see [`Penalty`].
     pub fn score(&self, penalty: Penalty) -> f64 {
-        let eta = self.eta.unwrap_or(f64::INFINITY);
-        if self.feasible {
-            return eta;
-        }
-        let v = self.violation().max(0.0);
-        match penalty {
-            Penalty::FeasibilityFirst => INFEASIBLE_OFFSET + v,
-            Penalty::Exact { weight } if eta.is_finite() => eta + weight * v,
-            Penalty::Exact { .. } => INFEASIBLE_OFFSET + v,
-        }
+        penalty.score(self.feasible, self.eta.unwrap_or(f64::INFINITY), self.violation)
     }
 }
 
-/// How an infeasible design is scored (a feasible one always scores its `eta`). Either way feasibility is
-/// decided by the exact tests and only the best *feasible* design seen is reported.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub enum Penalty {
-    /// [`INFEASIBLE_OFFSET`] + violation: every feasible design beats every infeasible one, and the less
-    /// violating of two infeasible designs wins (Deb's rule as a scalar).
-    FeasibilityFirst,
-    /// `eta + weight * violation` (violation in radians): an exact penalty, continuous across the
-    /// constraint's edge, so a simplex can straddle the edge and slide along it. Its minimum is on the edge
-    /// when `weight` exceeds the constraint's multiplier (`d eta / d violation`). Designs without an `eta`
-    /// fall back to the feasibility-first score.
-    Exact {
-        /// Cost units per radian of violation.
-        weight: f64,
-    },
-}
-
-/// Whether [`Scorer::evaluate`] computes the `W` measure of a design that meets `W >= W_min` (the simplex's
-/// score does not need it, and the quantile, a selection over the whole grid, is a sizeable part of an
-/// evaluation's cost).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Measure {
-    Always,
-    WhenViolated,
-}
-
-/// Evaluates designs of one problem with reused scratch memory.
+/// Evaluates designs of one problem with the one scorer ([`crate::score`]) and reused scratch memory.
 struct Scorer<'a> {
     problem: &'a DesignProblem,
-    k: Option<usize>,
-    joint_cos: Vec<f64>,
-    select: KthLargest,
+    criteria: Criteria,
+    scratch: Scratch,
 }
 
 impl<'a> Scorer<'a> {
     fn new(problem: &'a DesignProblem) -> Self {
-        let n = problem.settings.grid.len();
-        Self { problem, k: problem.required_valid(), joint_cos: vec![0.0; n], select: KthLargest::default() }
+        let gait = (!problem.cover.is_empty())
+            .then(|| GaitCriterion { poses: problem.cover.clone(), ..GaitCriterion::default() });
+        let criteria = Criteria { settings: problem.settings, w_min: problem.w_min, gait, objective: Objective::ETA };
+        Self { problem, criteria, scratch: Scratch::default() }
     }
 
-    fn evaluate(&mut self, x: &[f64], measure: Measure) -> Result<DesignEvaluation, OptError> {
+    fn evaluate(&mut self, x: &[f64], detail: Detail) -> Result<DesignEvaluation, OptError> {
         let p = self.problem;
         let design = PaperDesign::with_b(x[0], p.b, x[1], x[2])?;
         let linkage = design.linkage()?;
-        let s = linkage.workspace(&p.settings, JointCosInto::new(&mut self.joint_cos[..]), &())?;
-        // The measures are relative to the largest angle that counts as within the limit, so that each is
-        // `<= 0` exactly where the grid's and the gait's tests pass.
-        let limit = joint_limit_bound(p.settings.joint_limit);
-        let (w_ok, w_violation) = match (p.w_min, self.k) {
-            (Some(w_min), Some(k)) => {
-                let ok = s.w >= w_min;
-                let v = (!ok || measure == Measure::Always).then(|| self.w_violation(k, s.n_real, limit));
-                (ok, v)
-            }
-            _ => (true, None),
-        };
-        let (cover_ok, cover_violation, cover_valid) = if p.cover.is_empty() {
-            (true, None, None)
-        } else {
-            let (valid, worst) = cover_measure(&linkage, &p.cover, p.settings.joint_limit);
-            (valid == p.cover.len(), Some(worst), Some(valid))
+        let e = self
+            .criteria
+            .evaluate(&linkage, &mut self.scratch, detail, Penalty::FeasibilityFirst, f64::INFINITY)
+            .unwrap_or_else(|_| unreachable!("no score exceeds an infinite bound"));
+        let Some(w) = e.w else {
+            // The workspace refused the settings: say why.
+            linkage.workspace(&p.settings, linkage_core::workspace::Summary, &())?;
+            unreachable!("the workspace failed once and succeeded again");
         };
         Ok(DesignEvaluation {
             design,
-            w: s.w,
-            eta: s.eta,
-            n_valid: s.n_valid,
-            n_total: s.n_total,
-            feasible: w_ok && cover_ok,
-            w_violation,
-            cover_violation,
-            cover_valid,
+            w,
+            eta: e.eta,
+            n_valid: e.n_valid,
+            n_total: e.n_total,
+            feasible: e.feasible,
+            violation: e.violation,
+            w_violation: e.w_violation,
+            cover_violation: e.gait_violation,
+            cover_valid: e.gait_valid,
         })
     }
-
-    /// The `k`-th smallest largest-joint-angle minus the limit (radians), from the kernel's cosines: the `k`-th
-    /// largest cosine, unreachable points (NaN) counted as smallest.
-    fn w_violation(&mut self, k: usize, n_real: usize, limit: f64) -> f64 {
-        if k == 0 {
-            return -limit;
-        }
-        let n = self.joint_cos.len();
-        if n_real < k {
-            // Fewer reachable points than needed: beyond any reachable angle, and worse the fewer there are.
-            return std::f64::consts::PI - limit + (k - n_real) as f64 / n as f64;
-        }
-        self.select.kth(&self.joint_cos, k).acos() - limit
-    }
-}
-
-/// The exact `k`-th largest of cosines (NaN smallest). A full selection over the grid made a fifth of an
-/// evaluation's time (perf), so a narrow band around the previous answer (a simplex moves little between
-/// evaluations) is tried first: one branch-free pass counts the values above the band and gathers those in
-/// it; when the `k`-th falls in the band only the band is selected. Otherwise the full selection. The answer
-/// is the same value either way, so it does not depend on the hint.
-#[derive(Debug)]
-struct KthLargest {
-    buffer: Vec<f64>,
-    hint: Option<f64>,
-    half_width: f64,
-}
-
-impl Default for KthLargest {
-    fn default() -> Self {
-        Self { buffer: Vec::new(), hint: None, half_width: 0.02 }
-    }
-}
-
-impl KthLargest {
-    /// A band holding more values than this is narrowed for the next call.
-    const WIDE: usize = 256;
-
-    /// The `k`-th largest of `values` (`1 <= k <= values.len()`; a NaN counts as `-inf`).
-    fn kth(&mut self, values: &[f64], k: usize) -> f64 {
-        debug_assert!((1..=values.len()).contains(&k));
-        if let Some(h) = self.hint {
-            let (lo, hi) = (h - self.half_width, h + self.half_width);
-            self.buffer.resize(values.len(), 0.0);
-            let (mut above, mut m) = (0, 0);
-            for &v in values {
-                above += (v > hi) as usize;
-                self.buffer[m] = v;
-                m += (v >= lo && v <= hi) as usize;
-            }
-            if above < k && k <= above + m {
-                let kth = *self.buffer[..m].select_nth_unstable_by(m - (k - above), f64::total_cmp).1;
-                if m > Self::WIDE {
-                    self.half_width *= 0.5;
-                }
-                self.hint = Some(kth);
-                return kth;
-            }
-            self.half_width = (self.half_width * 4.0).min(2.0);
-        }
-        self.buffer.clear();
-        self.buffer.extend(values.iter().map(|&v| if v.is_nan() { f64::NEG_INFINITY } else { v }));
-        let n = self.buffer.len();
-        let kth = *self.buffer.select_nth_unstable_by(n - k, f64::total_cmp).1;
-        self.hint = Some(kth);
-        kth
-    }
-}
-
-/// `(valid samples, worst sample's measure)`: the measure is [`Linkage::joint_excess`] (each joint's angle
-/// over its own limit, `joint_limit` for the joints without one; radians), or for an unreachable sample
-/// `pi + sqrt(-discriminant) / l^2` of its worse chain less the limit's bound (grows with distance out of
-/// reach). A sample is valid where its excess is `<= 0`: [`Linkage::joints_within`]'s test.
-fn cover_measure(linkage: &Linkage, poses: &[FootAngles], joint_limit: f64) -> (usize, f64) {
-    let mut valid = 0;
-    let mut worst = f64::NEG_INFINITY;
-    for &phi in poses {
-        let m = match linkage.ik(phi) {
-            Ok(alpha) => {
-                let excess = linkage.joint_excess(&linkage.joint_angles(phi, alpha), joint_limit, 0.0);
-                valid += (excess <= 0.0) as usize;
-                excess
-            }
-            Err(_) => {
-                let disc = linkage.ik_discriminants(phi);
-                let l = linkage.chains().each_ref().map(|c| c.spec().l);
-                let depth = (0..2).map(|k| (-disc[k]).max(0.0).sqrt() / (l[k] * l[k])).fold(0.0, f64::max);
-                std::f64::consts::PI + depth - joint_limit_bound(joint_limit)
-            }
-        };
-        worst = worst.max(m);
-    }
-    (valid, worst)
 }
 
 /// How one start of a [`MultiStart`] run went.
@@ -779,7 +609,7 @@ impl MultiStart {
                 .with_max_restarts(2)?
                 .with_seed(seed.wrapping_add(round));
             let m = nm.minimize(
-                |x| match scorer.evaluate(x, Measure::WhenViolated) {
+                |x| match scorer.evaluate(x, Detail::Score) {
                     Ok(e) => {
                         tracker.record(e);
                         e.score(self.penalty)
@@ -1068,7 +898,7 @@ pub fn grid_search(problem: &DesignProblem, steps: [f64; 3]) -> Result<Option<De
             let mut t = Tracker::default();
             for &c in &axes[1] {
                 for &l2 in &axes[2] {
-                    t.record(scorer.evaluate(&[a, c, l2], Measure::WhenViolated)?);
+                    t.record(scorer.evaluate(&[a, c, l2], Detail::Score)?);
                 }
             }
             Ok(t)
@@ -1094,38 +924,4 @@ pub fn refine(
     let ms = MultiStart::new().with_max_evaluations(600)?;
     let run = ms.run_start(problem, start, step_fraction, 0, &())?;
     run.tracker.best_feasible.map(|(_, e)| problem.evaluate(e.design.a, e.design.c, e.design.l2)).transpose()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::KthLargest;
-    use rand::{Rng, SeedableRng};
-
-    /// The band selection gives the value of a full selection (NaN smallest), also with ties, NaNs, values a
-    /// rounding outside `[-1, 1]`, a stale hint and a repeated call (the band path).
-    #[test]
-    fn band_selection_equals_a_full_selection() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let mut select = KthLargest::default();
-        for case in 0..60 {
-            let n = 1 + case * 37;
-            let values: Vec<f64> = (0..n)
-                .map(|i| match rng.random_range(0..10) {
-                    0 => f64::NAN,
-                    1 => 1.0 + 1e-16 * i as f64,
-                    2 => -1.0 - 1e-16,
-                    3 => 0.5,
-                    4 => 0.7 + 1e-9 * rng.random::<f64>(),
-                    _ => rng.random_range(-1.0..=1.0),
-                })
-                .collect();
-            let mut sorted: Vec<f64> = values.iter().map(|&v| if v.is_nan() { f64::NEG_INFINITY } else { v }).collect();
-            sorted.sort_by(|a, b| b.total_cmp(a));
-            for k in [1, n / 3 + 1, n / 3 + 1, n / 2 + 1, n / 2 + 1, n] {
-                let got = select.kth(&values, k);
-                let want = sorted[k - 1];
-                assert!(got.to_bits() == want.to_bits() || (got.is_nan() && want == f64::NEG_INFINITY), "{k} of {n}");
-            }
-        }
-    }
 }

@@ -7,23 +7,22 @@
 //!
 //! The file's `[optimize]` section states all of this (docs/design-file.md, Optimising).
 //!
-//! A design is scored feasibility-first: a feasible design scores its objective. An infeasible one scores
-//! [`INFEASIBLE`] plus its violation, a sum of scale-free terms, so every feasible design beats every
-//! infeasible one and the less violating of two infeasible ones wins.
+//! A design is scored by the one scorer of [`crate::score`], as the paper's problem is, feasibility-first:
+//! a feasible design scores its objective, an infeasible one [`INFEASIBLE`] plus its violation.
 
-use linkage_core::workspace::Summary;
 use std::path::Path;
 
 use linkage_core::design_file::{DesignFile, FreeRange, ObjectiveFile, OptimizeFile};
 use linkage_core::error::Num;
-use linkage_core::geometry::servo_travel_excess;
 use linkage_core::nalgebra::Vector3;
 use linkage_core::servo::SUBJECT_MASS_KG;
-use linkage_core::trajectory::Trajectory;
-use linkage_core::{Control, GaitColumns, Linkage, LinkageError, Progress, WorkspaceSettings};
+use linkage_core::Control;
+use linkage_core::{GaitColumns, Linkage, LinkageError, Progress};
 use serde::Serialize;
 
 use crate::param::ParamRef;
+use crate::score::{Criteria, Detail, GaitCriterion, Penalty, Scratch};
+pub use crate::score::{Evaluation as GeneralEvaluation, Objective, INFEASIBLE};
 
 use crate::differential_evolution::{DeStop, DifferentialEvolution};
 use crate::error::OptError;
@@ -32,19 +31,6 @@ use crate::error::OptError;
 pub const MAX_POPULATION: usize = 100_000;
 /// Most generations `optimize.max_generations` may ask for.
 pub const MAX_GENERATIONS: usize = 1_000_000;
-
-/// The score offset of an infeasible design.
-pub const INFEASIBLE: f64 = 1e9;
-
-/// The feasibility-first score (module docs): the objective where nothing is violated, else [`INFEASIBLE`]
-/// plus the violation.
-fn feasibility_first(violation: f64, objective: f64) -> f64 {
-    if violation == 0.0 {
-        objective
-    } else {
-        INFEASIBLE + violation
-    }
-}
 
 fn bad(key: impl Into<String>, message: impl Into<String>) -> OptError {
     OptError::Linkage(LinkageError::DesignFile { key: key.into(), message: message.into() })
@@ -64,42 +50,6 @@ pub struct FreeParameter {
     pub param: ParamRef,
 }
 
-/// The objective's weights of `eta`, the peak servo torque (N m) and the RMS servo torque (N m).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Objective {
-    /// Weight of `eta`.
-    pub eta: f64,
-    /// Weight of the larger of the two servos' peak torques.
-    pub peak_torque: f64,
-    /// Weight of the larger of the two servos' RMS torques.
-    pub rms_torque: f64,
-}
-
-/// Everything about one candidate design.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct GeneralEvaluation {
-    /// Every constraint holds.
-    pub feasible: bool,
-    /// The objective (`inf` when undefined).
-    pub objective: f64,
-    /// The summed violation (0 when feasible).
-    pub violation: f64,
-    /// `W` on the file's grid (`None` when the design does not build).
-    pub w: Option<f64>,
-    /// `eta`.
-    pub eta: Option<f64>,
-    /// Larger peak servo torque over the gait, N m.
-    pub peak_torque: Option<f64>,
-    /// Larger RMS servo torque, N m.
-    pub rms_torque: Option<f64>,
-    /// Gait samples that are not valid poses.
-    pub gait_invalid: Option<usize>,
-    /// Smallest `|det Jx| / |Jx|^2` along the gait.
-    pub min_relative_det: Option<f64>,
-    /// Why the design does not build, if it does not.
-    pub error: Option<String>,
-}
-
 /// The general problem, from a design file with an `[optimize]` section.
 #[derive(Debug, Clone)]
 pub struct GeneralProblem {
@@ -108,19 +58,12 @@ pub struct GeneralProblem {
     /// The free parameters, in the order of `x`.
     pub params: Vec<FreeParameter>,
     mirror: Option<Vector3<f64>>,
-    /// The objective.
-    pub objective: Objective,
-    w_min: Option<f64>,
-    gait: Option<Trajectory>,
-    mass_scale: f64,
-    joint_margin: f64,
-    singularity_margin: Option<f64>,
-    /// `[optimize].servo_travel_deg`, firmware radians: the travel of a chain without its own `servo_range_deg`.
-    servo_travel: Option<[[f64; 2]; 2]>,
+    /// What a candidate is measured by: the grid, `W_min`, the gait (its moments scaled to the robot's mass,
+    /// the joint and singularity margins, the servo travel of a chain without its own) and the objective.
+    criteria: Criteria,
     /// One line each about how the gait was read (`Linkage::read_gait`): no `[anatomy]`, the other leg's
     /// columns, columns given overriding the anatomy.
     pub notices: Vec<String>,
-    settings: WorkspaceSettings,
     method: String,
     seed: u64,
     population: Option<usize>,
@@ -362,19 +305,20 @@ impl GeneralProblem {
         if let Some(g) = opt.max_generations.filter(|g| !(1..=MAX_GENERATIONS).contains(g)) {
             return Err(bad("optimize.max_generations", format!("must be from 1 to {MAX_GENERATIONS} (got {g})")));
         }
+        let mass_scale = mass / SUBJECT_MASS_KG;
+        let gait = gait.map(|t| GaitCriterion {
+            moments: t.moments.iter().map(|m| m.map(|m| m * mass_scale)).collect(),
+            poses: t.phi,
+            joint_margin: margin,
+            singularity_margin: opt.singularity_margin,
+            servo_travel,
+        });
         Ok(Self {
             base,
             params,
             mirror,
-            objective,
-            w_min: opt.w_min,
-            gait,
-            mass_scale: mass / SUBJECT_MASS_KG,
-            joint_margin: margin,
-            singularity_margin: opt.singularity_margin,
-            servo_travel,
+            criteria: Criteria { settings, w_min: opt.w_min, gait, objective },
             notices,
-            settings,
             method,
             seed: opt.seed.unwrap_or(1),
             population: opt.population,
@@ -413,9 +357,14 @@ impl GeneralProblem {
         Ok(f)
     }
 
+    /// The objective's weights.
+    pub fn objective(&self) -> Objective {
+        self.criteria.objective
+    }
+
     /// Evaluate the design at `x`.
     pub fn evaluate(&self, x: &[f64]) -> GeneralEvaluation {
-        match self.evaluate_below(x, f64::INFINITY) {
+        match self.evaluate_below(x, f64::INFINITY, Detail::Full) {
             Ok(e) => e,
             Err(_) => unreachable!("no score exceeds an infinite bound"),
         }
@@ -430,129 +379,19 @@ impl GeneralProblem {
     /// stops as soon as its score is known to exceed `bound` (the gait comes first, sample by sample, then the
     /// grid). What differential evolution needs to compare a trial with its parent.
     pub fn score_below(&self, x: &[f64], bound: f64) -> f64 {
-        match self.evaluate_below(x, bound) {
-            Ok(e) => feasibility_first(e.violation, e.objective),
+        match self.evaluate_below(x, bound, Detail::Score) {
+            Ok(e) => e.score(Penalty::FeasibilityFirst),
             Err(lower) => lower,
         }
     }
 
-    /// The evaluation of `x`, or `Err(lower)`, a lower bound of its score above `bound`, as soon as one is
-    /// known. Every term of the score only grows as samples and the grid are added, so a partial score is a
-    /// lower bound: `INFEASIBLE` plus the violation so far once that is positive, else the objective so far.
-    fn evaluate_below(&self, x: &[f64], bound: f64) -> Result<GeneralEvaluation, f64> {
-        let mut e = GeneralEvaluation {
-            feasible: false,
-            objective: f64::INFINITY,
-            violation: 0.0,
-            w: None,
-            eta: None,
-            peak_torque: None,
-            rms_torque: None,
-            gait_invalid: None,
-            min_relative_det: None,
-            error: None,
-        };
+    /// The evaluation of `x` by [`Criteria::evaluate`], or `Err(lower)` as it gives.
+    fn evaluate_below(&self, x: &[f64], bound: f64, detail: Detail) -> Result<GeneralEvaluation, f64> {
         let linkage: Linkage = match self.file_at(x).and_then(|f| f.linkage().map_err(OptError::from)) {
             Ok(l) => l,
-            Err(err) => {
-                e.violation = 10.0;
-                e.error = Some(err.to_string());
-                return Ok(e);
-            }
+            Err(err) => return Ok(GeneralEvaluation::not_built(err.to_string())),
         };
-        let o = &self.objective;
-        let term = |w: f64, v: Option<f64>| if w > 0.0 { w * v.unwrap_or(f64::INFINITY) } else { 0.0 };
-        let (mut gait_violation, mut singular_violation, mut travel_violation) = (0.0, 0.0, 0.0);
-        if let Some(traj) = &self.gait {
-            // One pass over the samples, one pose analysis each: validity (with the margin), the distance from
-            // singular poses, servo travel, and the servo torques `J^T T_a` (the same `J` as `servo_loads`).
-            // Each servo's travel: its chain's own `servo_range_deg`, else `[optimize].servo_travel_deg`.
-            let travel_of: [Option<[f64; 2]>; 2] =
-                [0, 1].map(|k| linkage.spec().options[k].servo_range.or(self.servo_travel.map(|t| t[k])));
-            let with_torque = traj.moments.len() == traj.phi.len();
-            let n = traj.phi.len() as f64;
-            let (mut invalid, mut excess, mut min_det, mut travel) = (0usize, 0.0f64, f64::INFINITY, 0.0f64);
-            let (mut peak, mut sum_sq, mut n_torque) = ([0.0f64; 2], [0.0f64; 2], 0usize);
-            let singular = |min_det: f64| match self.singularity_margin {
-                Some(m) => (m - min_det).max(0.0) / m.max(1e-12),
-                None => 0.0,
-            };
-            for (i, phi) in traj.phi.iter().enumerate() {
-                if let Ok(p) = linkage.analyze(*phi) {
-                    let over = linkage.joint_excess(&p.joint_angles, self.settings.joint_limit, self.joint_margin);
-                    if over > 0.0 {
-                        invalid += 1;
-                        excess = excess.max(over);
-                    }
-                    min_det = min_det.min(p.det_jx().abs() / p.jx.norm_squared().max(f64::MIN_POSITIVE));
-                    if travel_of.iter().any(Option::is_some) {
-                        let a = linkage.to_firmware(p.alpha);
-                        for (k, v) in [a.alpha1, a.alpha2].into_iter().enumerate() {
-                            if let Some(range) = travel_of[k] {
-                                travel = travel.max(servo_travel_excess(range, v));
-                            }
-                        }
-                    }
-                    if with_torque {
-                        match p.j {
-                            Some(j) => {
-                                let m = traj.moments[i].map(|m| m * self.mass_scale);
-                                let t = j.transpose() * linkage_core::nalgebra::Vector2::from(m);
-                                for k in 0..2 {
-                                    peak[k] = peak[k].max(t[k].abs());
-                                    sum_sq[k] += t[k] * t[k];
-                                }
-                                n_torque += 1;
-                            }
-                            None => invalid += 1,
-                        }
-                    }
-                } else {
-                    invalid += 1;
-                }
-                if bound < f64::INFINITY {
-                    let violation = invalid as f64 / n + excess + singular(min_det) + travel.max(0.0);
-                    let rms = (sum_sq[0].max(sum_sq[1]) / n).sqrt();
-                    let objective = term(o.peak_torque, Some(peak[0].max(peak[1]))) + term(o.rms_torque, Some(rms));
-                    // Once the violation is positive the design stays infeasible; until then it may still
-                    // turn infeasible, which scores at least INFEASIBLE.
-                    let lower = feasibility_first(violation, objective.min(INFEASIBLE));
-                    if lower > bound {
-                        return Err(lower);
-                    }
-                }
-            }
-            gait_violation = invalid as f64 / n + excess;
-            singular_violation = singular(min_det);
-            travel_violation = travel.max(0.0);
-            e.gait_invalid = Some(invalid);
-            e.min_relative_det = min_det.is_finite().then_some(min_det);
-            if with_torque && n_torque > 0 {
-                e.peak_torque = Some(peak[0].max(peak[1]));
-                e.rms_torque = Some((sum_sq[0].max(sum_sq[1]) / n_torque as f64).sqrt());
-            }
-        }
-        let mut violation = 0.0;
-        match linkage.workspace(&self.settings, Summary, &()) {
-            Ok(s) => {
-                e.w = Some(s.w);
-                e.eta = s.eta;
-                if let Some(w_min) = self.w_min {
-                    violation += (w_min - s.w).max(0.0);
-                }
-            }
-            Err(_) => violation += 1.0,
-        }
-        violation += gait_violation;
-        violation += singular_violation;
-        violation += travel_violation;
-        e.objective = term(o.eta, e.eta) + term(o.peak_torque, e.peak_torque) + term(o.rms_torque, e.rms_torque);
-        if !e.objective.is_finite() {
-            violation += 1.0;
-        }
-        e.violation = violation;
-        e.feasible = violation == 0.0;
-        Ok(e)
+        self.criteria.evaluate(&linkage, &mut Scratch::default(), detail, Penalty::FeasibilityFirst, bound)
     }
 
     /// Solve with the file's method: differential evolution (the default; global, for many parameters) or a
@@ -664,6 +503,13 @@ mod tests {
         DesignFile::from_path(&root().join("designs/humanoid-optimize.toml")).unwrap()
     }
 
+    /// The example's gait as `linkage torque` reads it: by the design's [anatomy].
+    fn gait(l: &Linkage) -> linkage_core::Trajectory {
+        let columns = linkage_core::GaitColumns { with_moments: true, ..Default::default() };
+        let read = l.read_gait(root().join("data/gait/angles_moments_falisse2019_subject1_gait15.csv"), &columns);
+        read.unwrap().trajectory
+    }
+
     fn problem(f: &DesignFile) -> Result<GeneralProblem, OptError> {
         GeneralProblem::from_file(f, &root().join("designs"))
     }
@@ -685,7 +531,9 @@ mod tests {
         let traj = read.unwrap().trajectory;
         assert_eq!(traj.phi1_column, "-ankle_dorsiflexion_r_deg");
         assert_eq!(traj.phi2_column, "subtalar_inversion_r_deg");
-        assert_eq!(p.gait.as_ref(), Some(&traj));
+        let g = p.criteria.gait.as_ref().unwrap();
+        assert_eq!(g.poses, traj.phi);
+        assert!(g.moments.iter().zip(&traj.moments).all(|(m, t)| *m == t.map(|t| t * (40.0 / 62.0))));
         let settings = linkage_core::gait::GaitSettings {
             joint_limit: 30f64.to_radians(),
             ..linkage_core::gait::GaitSettings::paper()
@@ -794,7 +642,7 @@ mod tests {
             joint_limit: 28f64.to_radians(),
             ..linkage_core::gait::GaitSettings::paper()
         };
-        let loads = l.servo_loads(p.gait.as_ref().unwrap(), &settings, 40.0 / 62.0, &Default::default()).unwrap();
+        let loads = l.servo_loads(&gait(&l), &settings, 40.0 / 62.0, &Default::default()).unwrap();
         let a1: Vec<f64> = loads.samples.iter().map(|s| l.to_firmware(s.alpha.unwrap()).alpha1.to_degrees()).collect();
         let (lo, hi) =
             (a1.iter().copied().fold(f64::INFINITY, f64::min), a1.iter().copied().fold(f64::NEG_INFINITY, f64::max));
@@ -809,12 +657,12 @@ mod tests {
         let (v, l1, _) = with([Some([lo - 5.0, hi - 2.0]), None], None);
         let want = 2f64.to_radians() - linkage_core::JOINT_LIMIT_TOLERANCE;
         assert!((v - free - want).abs() < 1e-9, "{} vs {want}", v - free);
-        let r = l1.servo_loads(p.gait.as_ref().unwrap(), &settings, 1.0, &Default::default()).unwrap();
+        let r = l1.servo_loads(&gait(&l1), &settings, 1.0, &Default::default()).unwrap();
         assert!(!r.beyond_servo.is_empty());
         // Wide enough: no violation, none beyond.
         let (v, l2, _) = with([Some([lo - 0.5, hi + 0.5]), None], None);
         assert_eq!(v, free);
-        let r = l2.servo_loads(p.gait.as_ref().unwrap(), &settings, 1.0, &Default::default()).unwrap();
+        let r = l2.servo_loads(&gait(&l2), &settings, 1.0, &Default::default()).unwrap();
         assert!(r.beyond_servo.is_empty());
     }
 

@@ -35,9 +35,11 @@ pub mod error;
 pub mod general;
 pub mod nelder_mead;
 pub mod param;
+pub mod score;
 
 pub use design::{DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, ParetoPoint};
 pub use differential_evolution::{DeResult, DeStop, DifferentialEvolution};
 pub use error::OptError;
 pub use general::{GeneralOptimum, GeneralProblem};
 pub use nelder_mead::{Minimum, NelderMead, StopReason};
+pub use score::{Evaluation, Penalty, INFEASIBLE};

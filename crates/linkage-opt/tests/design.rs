@@ -193,18 +193,30 @@ fn gait_coverage_gives_a_design_where_every_sample_is_valid() {
     }
 }
 
+/// The gait measure is the share of invalid samples plus the worst reachable sample's excess, the latter
+/// recomputed here from the linkage's joint angles and limits: an unreachable pose counts 1 and no excess, a
+/// reachable one beyond the limit 1 plus its excess, a valid one 0.
 #[test]
-fn cover_measure_ranks_unreachable_worse_than_reachable() {
-    // A pose far outside every design's reach: infeasible, with a violation beyond pi - limit that shrinks
-    // as the pose comes closer.
-    let far = |d: f64| DesignProblem::default().with_cover(vec![FootAngles::from_degrees(d, d)]).unwrap();
-    let v80 = far(80.0).evaluate(50.0, 5.0, 40.0).unwrap();
-    let v85 = far(85.0).evaluate(50.0, 5.0, 40.0).unwrap();
-    assert!(!v80.feasible && v80.cover_valid == Some(0));
-    assert!(v85.cover_violation.unwrap() > std::f64::consts::PI - 0.4);
-    assert!(v85.cover_violation.unwrap() >= v80.cover_violation.unwrap());
-    let near = DesignProblem::default().with_cover(vec![FootAngles::ZERO]).unwrap().evaluate(50.0, 5.0, 40.0).unwrap();
-    assert!(near.feasible && near.cover_violation.unwrap() < 0.0);
+fn cover_measure_counts_invalid_samples_and_the_worst_excess() {
+    let (a, c, l2) = (50.0, 5.0, 40.0);
+    let l = PaperDesign::new(a, c, l2).unwrap().linkage().unwrap();
+    let limit = WorkspaceSettings::paper().joint_limit;
+    let with = |phi: FootAngles| DesignProblem::default().with_cover(vec![phi]).unwrap().evaluate(a, c, l2).unwrap();
+    let far = with(FootAngles::from_degrees(85.0, 85.0));
+    assert!(l.ik(FootAngles::from_degrees(85.0, 85.0)).is_err());
+    assert!(!far.feasible && far.cover_valid == Some(0) && far.cover_violation == Some(1.0), "{far:?}");
+    let beyond = (1..80)
+        .map(|d| FootAngles::from_degrees(0.5 * d as f64, 0.5 * d as f64))
+        .find(|&phi| l.ik(phi).is_ok_and(|alpha| !l.joints_within(&l.joint_angles(phi, alpha), limit)))
+        .expect("a reachable pose beyond the limit");
+    let angles = l.joint_angles(beyond, l.ik(beyond).unwrap());
+    let excess = angles.iter().map(|&x| x - linkage_core::joint_limit_bound(limit)).fold(f64::NEG_INFINITY, f64::max);
+    let e = with(beyond);
+    assert!(!e.feasible && excess > 0.0);
+    assert!((e.cover_violation.unwrap() - (1.0 + excess)).abs() <= 1e-12, "{e:?} vs {excess}");
+    assert_eq!(e.violation(), e.cover_violation.unwrap());
+    let near = with(FootAngles::ZERO);
+    assert!(near.feasible && near.cover_violation == Some(0.0) && near.violation() == 0.0);
 }
 
 #[test]
