@@ -357,7 +357,8 @@ fn read_front(path: &std::path::Path) -> anyhow::Result<Vec<FrontPoint>> {
         front.push(FrontPoint {
             w_min: number(w_min, 0.0, false, 1.0)?,
             w: number(w, 0.0, false, 1.0)?,
-            eta: number(eta, 0.0, true, linkage_opt::INFEASIBLE)?,
+            // A feasible row's eta is of order 1; anything above 1e6 is not a front.
+            eta: number(eta, 0.0, true, 1.0e6)?,
             design: [number(a, 0.0, true, max)?, number(c, 0.0, false, max)?, number(l2, 0.0, true, max)?],
         });
     }
