@@ -20,7 +20,7 @@ use linkage_core::Control;
 use linkage_core::{GaitColumns, Linkage, LinkageError, Progress};
 use serde::Serialize;
 
-use crate::param::ParamRef;
+use crate::param::{ParamRef, SpecDraft};
 use crate::score::{Criteria, Detail, GaitCriterion, Penalty, Scratch};
 pub use crate::score::{Evaluation as GeneralEvaluation, Objective, INFEASIBLE};
 
@@ -55,6 +55,8 @@ pub struct FreeParameter {
 pub struct GeneralProblem {
     /// The file's design without its `[optimize]` section: every candidate is this with the free numbers set.
     base: DesignFile,
+    /// The base design in the model's units: what every candidate is built from, the free numbers applied.
+    draft: SpecDraft,
     /// The free parameters, in the order of `x`.
     pub params: Vec<FreeParameter>,
     mirror: Option<Vector3<f64>>,
@@ -314,6 +316,7 @@ impl GeneralProblem {
             servo_travel,
         });
         Ok(Self {
+            draft: SpecDraft::of(&base)?,
             base,
             params,
             mirror,
@@ -362,6 +365,22 @@ impl GeneralProblem {
         self.criteria.objective
     }
 
+    /// The linkage at `x`: the base design with the free numbers applied to its description (no file in
+    /// between), the same linkage as [`GeneralProblem::file_at`]'s file builds.
+    pub fn linkage_at(&self, x: &[f64]) -> Result<Linkage, OptError> {
+        if x.len() != self.params.len() {
+            return Err(OptError::DimensionMismatch { expected: self.params.len(), got: x.len() });
+        }
+        let mut d = self.draft.clone();
+        for (p, &x) in self.params.iter().zip(x) {
+            p.param.apply(&mut d, x);
+        }
+        if let Some(n) = &self.mirror {
+            d.mirror_chain_1(n);
+        }
+        Ok(d.linkage()?)
+    }
+
     /// Evaluate the design at `x`.
     pub fn evaluate(&self, x: &[f64]) -> GeneralEvaluation {
         match self.evaluate_below(x, f64::INFINITY, Detail::Full) {
@@ -387,7 +406,7 @@ impl GeneralProblem {
 
     /// The evaluation of `x` by [`Criteria::evaluate`], or `Err(lower)` as it gives.
     fn evaluate_below(&self, x: &[f64], bound: f64, detail: Detail) -> Result<GeneralEvaluation, f64> {
-        let linkage: Linkage = match self.file_at(x).and_then(|f| f.linkage().map_err(OptError::from)) {
+        let linkage = match self.linkage_at(x) {
             Ok(l) => l,
             Err(err) => return Ok(GeneralEvaluation::not_built(err.to_string())),
         };
@@ -719,6 +738,68 @@ mod tests {
         text = g.to_toml_string();
         assert_eq!(got.to_toml_string(), text);
         assert_eq!(got.linkage().unwrap(), DesignFile::from_toml_str(&text).unwrap().linkage().unwrap());
+    }
+
+    /// A candidate built by applying the free numbers to the description is the linkage the file with those
+    /// numbers written builds, bit for bit: for free keys of every table, a rod left out (it follows its
+    /// tip), a housing the file lacks, with and without a mirrored chain 2. A free
+    /// `limits.joint_deg` is the limit of every joint without its own, as in the file written.
+    #[test]
+    fn a_candidate_applied_to_the_spec_is_the_files_linkage() {
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(9);
+        for mirror in [None, Some("y")] {
+            let mut f = example();
+            f.chain[0].rod = None;
+            f.chain[0].servo_range_deg = Some([-80.0, 80.0]);
+            let o = f.optimize.as_mut().unwrap();
+            o.mirror = mirror.map(str::to_string);
+            if mirror.is_some() {
+                o.free.retain(|k, _| !k.starts_with("chain[2]"));
+            }
+            o.free.remove("chain[1].rod");
+            for (k, r) in [
+                ("joint.offset[2]", [-25.0, -10.0]),
+                ("joint.axis2[1]", [-0.2, 0.2]),
+                ("chain[1].axis[2]", [-0.1, 0.1]),
+                ("chain[1].servo_zero_deg", [-10.0, 10.0]),
+                ("chain[1].servo_range_deg[1]", [60.0, 90.0]),
+                ("limits.chain[1].crank_joint_deg", [25.0, 40.0]),
+                ("limits.chain[2].foot_housing[1]", [-0.2, 0.2]),
+                ("limits.chain[1].crank_housing[0]", [-0.2, 0.2]),
+            ] {
+                o.free.insert(k.into(), FreeRange::Scalar(r));
+            }
+            let p = problem(&f).unwrap();
+            let mut built = 0;
+            for _ in 0..40 {
+                let x: Vec<f64> = p
+                    .params
+                    .iter()
+                    .map(|q| q.lower + (q.upper - q.lower) * rand::Rng::random::<f64>(&mut rng))
+                    .collect();
+                let by_file = p.file_at(&x).unwrap().linkage();
+                match (p.linkage_at(&x), by_file) {
+                    (Ok(a), Ok(b)) => {
+                        assert_eq!(a, b, "{mirror:?} {x:?}");
+                        built += 1;
+                    }
+                    (Err(_), Err(_)) => {}
+                    (a, b) => panic!("{mirror:?} {x:?}: {a:?} vs {b:?}"),
+                }
+            }
+            assert!(built > 10, "{built} of 40 built");
+        }
+        let mut f = example();
+        f.optimize.as_mut().unwrap().free.insert("limits.joint_deg".into(), FreeRange::Scalar([20.0, 40.0]));
+        let p = problem(&f).unwrap();
+        let mut x = p.start();
+        let k = p.params.iter().position(|q| q.path == "limits.joint_deg").unwrap();
+        x[k] = 24.0;
+        let written = p.file_at(&x).unwrap();
+        let default = written.joint_limit().unwrap();
+        assert_eq!(default, 24f64.to_radians());
+        let l = p.linkage_at(&x).unwrap();
+        assert_eq!(l.joint_limits(f64::NAN), written.linkage().unwrap().joint_limits(default));
     }
 
     #[test]

@@ -1,12 +1,15 @@
 //! Typed parameters of a design file: a path such as `chain[1].crank_tip[0]` parsed once into a
 //! [`ParamRef`] (which table, which key, which component), read from and written to a [`DesignFile`] without
-//! any text in between. The optimiser's free parameters, their error messages and Python's `design_grid`
+//! any text in between, and applied to a linkage's description ([`SpecDraft`]) without a file at all: what
+//! an optimiser does for every candidate. The optimiser's free parameters, their error messages and Python's `design_grid`
 //! use it; it is the one parser of the path language (docs/design-file.md, Parameter paths).
 
 use std::fmt;
 
 use linkage_core::design_file::{ChainLimitsFile, LimitValue, LimitsFile};
-use linkage_core::{DesignFile, LinkageError, PAPER_JOINT_LIMIT_DEG};
+use linkage_core::geometry::{LinkageSpec, Travel};
+use linkage_core::nalgebra::Vector3;
+use linkage_core::{DesignFile, Linkage, LinkageError, PAPER_JOINT_LIMIT_DEG};
 
 /// A numeric key of a design file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -321,6 +324,119 @@ impl ParamRef {
             }
         }
         Ok(())
+    }
+}
+
+/// A design in the model's units (mm, radians) as a candidate of an optimiser is built: the linkage's
+/// description plus what a file's numbers mean beyond it. The file gives each crank by its tip (the spec by
+/// `tip - axis_point`), a rod left out follows its tip-to-foot distance, and the file's units scale every
+/// number. [`ParamRef::apply`] writes one number of the file into it; [`SpecDraft::linkage`] builds the
+/// linkage the file with that number written would build.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpecDraft {
+    /// The description; its cranks and defaulted rods are set from the tips by [`SpecDraft::linkage`].
+    spec: LinkageSpec,
+    /// Each chain's crank tip, mm.
+    tips: [Vector3<f64>; 2],
+    /// Each chain's rod is left out of the file: the tip-to-foot distance.
+    rod_follows: [bool; 2],
+    /// Millimetres per unit of the file.
+    scale: f64,
+    /// The file's angles are degrees (else radians).
+    degrees: bool,
+}
+
+impl SpecDraft {
+    /// The draft of a valid design file.
+    ///
+    /// # Errors
+    /// As [`DesignFile::linkage_spec`].
+    pub fn of(file: &DesignFile) -> Result<Self, LinkageError> {
+        let spec = file.linkage_spec()?;
+        let scale = if file.units == "m" { 1000.0 } else { 1.0 };
+        let tips = [0, 1].map(|k| Vector3::from(file.chain[k].crank_tip) * scale);
+        let rod_follows = [0, 1].map(|k| file.chain[k].rod.is_none());
+        Ok(Self { spec, tips, rod_follows, scale, degrees: file.angle_units != "rad" })
+    }
+
+    fn rad(&self, v: f64) -> f64 {
+        if self.degrees {
+            v.to_radians()
+        } else {
+            v
+        }
+    }
+
+    /// Chain 2 as chain 1 mirrored in the plane through the origin with unit normal `n`, as a file whose
+    /// chain 2 is chain 1's table with its points mirrored and its axis mirrored and reversed: the servo's
+    /// convention and travel come along, the joints' limits and housings stay chain 2's own.
+    pub fn mirror_chain_1(&mut self, n: &Vector3<f64>) {
+        let point = |v: &Vector3<f64>| v - n * (2.0 * n.dot(v));
+        let c = self.spec.chains[0];
+        let (s, tip, p) = (point(&c.s), point(&self.tips[0]), point(&c.p));
+        self.spec.chains[1] = linkage_core::ChainSpec { s, n: -point(&c.n), r: tip - s, p, l: c.l };
+        self.tips[1] = tip;
+        self.rod_follows[1] = self.rod_follows[0];
+        let [o1, o2] = &mut self.spec.options;
+        (o2.servo_zero, o2.servo_sign, o2.servo_range) = (o1.servo_zero, o1.servo_sign, o1.servo_range);
+    }
+
+    /// The linkage.
+    ///
+    /// # Errors
+    /// As [`Linkage::from_spec`] (naming the spec's parts, `chain[1].l`).
+    pub fn linkage(&self) -> Result<Linkage, LinkageError> {
+        let mut spec = self.spec.clone();
+        for k in 0..2 {
+            let c = &mut spec.chains[k];
+            c.r = self.tips[k] - c.s;
+            if self.rod_follows[k] {
+                c.l = (self.tips[k] - c.p).norm();
+            }
+        }
+        Linkage::from_spec(spec)
+    }
+}
+
+impl ParamRef {
+    /// Writes the number (the file's units) into `draft`: the linkage [`SpecDraft::linkage`] then builds is
+    /// the one the file with the number [`ParamRef::set`] would build. `limits.joint_deg` becomes the travel
+    /// of every joint without its own. Only for a single number.
+    pub fn apply(self, draft: &mut SpecDraft, value: f64) {
+        let i = self.component.unwrap_or(0);
+        let k = self.chain.unwrap_or(0);
+        let mm = value * draft.scale;
+        let rad = draft.rad(value);
+        let spec = &mut draft.spec;
+        let (c, o) = (&mut spec.chains[k], &mut spec.options[k]);
+        match self.field {
+            Field::JointAxis1 => spec.joint.axis1[i] = value,
+            Field::JointAxis2 => spec.joint.axis2[i] = value,
+            Field::JointOffset => spec.joint.offset[i] = mm,
+            Field::JointAxis1Point => spec.joint.axis1_point[i] = mm,
+            Field::AxisPoint => c.s[i] = mm,
+            Field::Axis => c.n[i] = value,
+            Field::CrankTip => draft.tips[k][i] = mm,
+            Field::FootJoint => c.p[i] = mm,
+            Field::Rod => {
+                c.l = mm;
+                draft.rod_follows[k] = false;
+            }
+            Field::ServoZeroDeg => o.servo_zero = rad,
+            Field::ServoSign => o.servo_sign = value,
+            Field::ServoRangeDeg => o.servo_range.get_or_insert([rad; 2])[i] = rad,
+            Field::LimitJointDeg => {
+                for o in &mut spec.options {
+                    for t in [&mut o.crank_travel, &mut o.foot_travel] {
+                        t.get_or_insert(Travel::Limit(rad));
+                    }
+                }
+            }
+            Field::CrankJointDeg => o.crank_travel = Some(Travel::Limit(rad)),
+            Field::FootJointDeg => o.foot_travel = Some(Travel::Limit(rad)),
+            Field::CrankHousing => o.crank_housing.get_or_insert(Vector3::z())[i] = value,
+            Field::FootHousing => o.foot_housing.get_or_insert(Vector3::z())[i] = value,
+        }
     }
 }
 
