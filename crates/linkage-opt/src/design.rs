@@ -2,6 +2,10 @@
 //! inside bounds, `B` fixed, to minimise the cost `eta` subject to `W >= W_min`, and optionally to a
 //! gait-coverage constraint (every sample of a trajectory is a valid pose).
 //!
+//! A candidate is the paper's design file ([`DesignFile::from_paper`]) with `A`, `C` and `L2` applied as
+//! typed parameters ([`PAPER_PARAMETERS`], [`ParamRef::apply`]), the route of a general design file's free
+//! numbers: the same linkage, bit for bit, as [`PaperDesign::linkage`].
+//!
 //! # Scoring
 //! Every design is scored by the one scorer of [`crate::score`], the rule of every design problem: `W` by its
 //! count and each gait sample by [`linkage_core::Linkage::joint_excess`] decide feasibility; the violation, a
@@ -23,8 +27,10 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::param::{ParamRef, SpecDraft};
 use linkage_core::{
-    Control, FnControl, FootAngles, PaperDesign, Progress, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
+    Control, DesignFile, FnControl, FootAngles, Linkage, PaperDesign, Progress, WorkspaceSettings, MAX_LENGTH_MM,
+    MIN_LENGTH_MM, PAPER_B_MM,
 };
 
 use crate::error::OptError;
@@ -55,14 +61,64 @@ const PAPER_START: [f64; 3] = [60.0, 0.0, 34.0];
 /// # Ok(())
 /// # }
 /// ```
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct DesignProblem {
     bounds: [(f64, f64); 3],
     b: f64,
+    /// The paper's design file at this `B` ([`DesignFile::from_paper`]), in the model's units: every candidate
+    /// is it with `A`, `C` and `L2` applied as the numbers of [`PAPER_PARAMETERS`].
+    draft: SpecDraft,
+    /// [`PAPER_PARAMETERS`], parsed.
+    free: [Vec<(ParamRef, f64)>; 3],
     settings: WorkspaceSettings,
     w_min: Option<f64>,
-    #[serde(skip)]
     cover: Vec<FootAngles>,
+}
+
+/// `A`, `C` and `L2` as numbers of the paper's design file: each writes its value times the factor into
+/// every path given (docs/model.md, Geometry: axis point `(L2, -C, +-B)`, crank tip `(L2, A, +-B)`, foot joint
+/// `(0, A, +-B)`, rod `L2`).
+pub const PAPER_PARAMETERS: [&[(&str, f64)]; 3] = [
+    &[
+        ("chain[1].crank_tip[1]", 1.0),
+        ("chain[2].crank_tip[1]", 1.0),
+        ("chain[1].foot_joint[1]", 1.0),
+        ("chain[2].foot_joint[1]", 1.0),
+    ],
+    &[("chain[1].axis_point[1]", -1.0), ("chain[2].axis_point[1]", -1.0)],
+    &[
+        ("chain[1].axis_point[0]", 1.0),
+        ("chain[2].axis_point[0]", 1.0),
+        ("chain[1].crank_tip[0]", 1.0),
+        ("chain[2].crank_tip[0]", 1.0),
+        ("chain[1].rod", 1.0),
+        ("chain[2].rod", 1.0),
+    ],
+];
+
+/// The paper's design file at half-spacing `b` (its solution 1 there), in the model's units.
+fn paper_draft(b: f64) -> Result<SpecDraft, OptError> {
+    let [a, c, l2] = PAPER_START;
+    Ok(SpecDraft::of(&DesignFile::from_paper(&PaperDesign::with_b(a, b, c, l2)?, None)?)?)
+}
+
+fn paper_parameters() -> [Vec<(ParamRef, f64)>; 3] {
+    PAPER_PARAMETERS.map(|targets| {
+        targets.iter().map(|&(path, f)| (ParamRef::parse(path).expect("a path of the paper's file"), f)).collect()
+    })
+}
+
+impl DesignProblem {
+    /// The linkage of the design `x = (A, C, L2)`: the paper's design file with the three numbers applied.
+    fn linkage_at(&self, x: [f64; 3]) -> Result<Linkage, OptError> {
+        let mut d = self.draft.clone();
+        for (targets, v) in self.free.iter().zip(x) {
+            for &(param, factor) in targets {
+                param.apply(&mut d, factor * v);
+            }
+        }
+        Ok(d.linkage()?)
+    }
 }
 
 /// Names of the three variables, in order, for errors and output.
@@ -74,6 +130,8 @@ impl Default for DesignProblem {
         Self {
             bounds: [DEFAULT_BOUNDS_A, DEFAULT_BOUNDS_C, DEFAULT_BOUNDS_L2],
             b: PAPER_B_MM,
+            draft: paper_draft(PAPER_B_MM).expect("the paper's solution 1 is a valid design"),
+            free: paper_parameters(),
             settings: WorkspaceSettings::paper(),
             w_min: None,
             cover: Vec::new(),
@@ -135,6 +193,7 @@ impl DesignProblem {
                 reason: "must be finite and between 1e-6 and 1e6 mm",
             });
         }
+        self.draft = paper_draft(b)?;
         self.b = b;
         Ok(self)
     }
@@ -274,7 +333,7 @@ impl<'a> Scorer<'a> {
     fn evaluate(&mut self, x: &[f64], detail: Detail) -> Result<DesignEvaluation, OptError> {
         let p = self.problem;
         let design = PaperDesign::with_b(x[0], p.b, x[1], x[2])?;
-        let linkage = design.linkage()?;
+        let linkage = p.linkage_at([x[0], x[1], x[2]])?;
         let e = self
             .criteria
             .evaluate(&linkage, &mut self.scratch, detail, Penalty::FeasibilityFirst, f64::INFINITY)
@@ -924,4 +983,34 @@ pub fn refine(
     let ms = MultiStart::new().with_max_evaluations(600)?;
     let run = ms.run_start(problem, start, step_fraction, 0, &())?;
     run.tracker.best_feasible.map(|(_, e)| problem.evaluate(e.design.a, e.design.c, e.design.l2)).transpose()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// A candidate of the paper's problem, its design file with `A`, `C`, `L2` applied, has the chains of
+    /// `PaperDesign::linkage` bit for bit (the core's own route from the paper's table), and so the same
+    /// workspace, for designs across the bounds and another `B`.
+    #[test]
+    fn a_candidate_is_the_paper_designs_linkage() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+        for b in [PAPER_B_MM, 60.0] {
+            let p = DesignProblem::default().with_b(b).unwrap();
+            for _ in 0..30 {
+                let x: [f64; 3] = std::array::from_fn(|i| rng.random_range(p.bounds[i].0..=p.bounds[i].1));
+                let x = if rng.random::<f64>() < 0.2 { [x[0], 0.0, x[2]] } else { x };
+                let want = PaperDesign::with_b(x[0], b, x[1], x[2]).unwrap().linkage().unwrap();
+                let got = p.linkage_at(x).unwrap();
+                assert_eq!(got.chains(), want.chains(), "{x:?}");
+                assert_eq!(got.spec().chains, want.spec().chains, "{x:?}");
+                let s = &p.settings;
+                assert_eq!(
+                    got.workspace(s, linkage_core::workspace::Summary, &()).unwrap(),
+                    want.workspace(s, linkage_core::workspace::Summary, &()).unwrap()
+                );
+            }
+        }
+    }
 }
