@@ -95,7 +95,7 @@ impl Objective {
 
 /// A gait the design must cover: every pose a valid pose, and what is measured along it.
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct GaitCriterion {
+pub(crate) struct GaitCriterion {
     /// The poses, radians.
     pub poses: Vec<FootAngles>,
     /// Joint moments per pose (N m, already scaled to the robot's mass), or empty: no torques.
@@ -117,7 +117,7 @@ impl GaitCriterion {
 
 /// What a design is measured against: the grid, the constraints and the objective.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Criteria {
+pub(crate) struct Criteria {
     /// The grid `W` and `eta` are measured on, and the limit of the joints without their own.
     pub settings: WorkspaceSettings,
     /// `W >= w_min`, or no workspace constraint.
@@ -146,7 +146,7 @@ pub struct Evaluation {
     /// Grid points.
     pub n_total: usize,
     /// The `W` constraint's measure (module docs), `<= 0` iff `W >= W_min`; measured where it is violated, or
-    /// always when asked ([`Detail::Full`]). `None` without a `W_min`.
+    /// always in a full evaluation (`evaluate`, not `score`). `None` without a `W_min`.
     pub w_violation: Option<f64>,
     /// The gait's term of the violation (module docs): `0` iff every sample is valid; `None` without a gait.
     pub gait_violation: Option<f64>,
@@ -166,7 +166,7 @@ pub struct Evaluation {
 
 impl Evaluation {
     /// The evaluation of a candidate that does not build: infeasible, violation 10.
-    pub fn not_built(error: String) -> Self {
+    pub(crate) fn not_built(error: String) -> Self {
         Self { violation: 10.0, error: Some(error), ..Self::empty() }
     }
 
@@ -199,7 +199,7 @@ impl Evaluation {
 /// Whether [`Criteria::evaluate`] measures the `W` constraint of a design that meets it (the score does not
 /// need it, and the quantile, a selection over the whole grid, is a sizeable part of an evaluation's cost).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Detail {
+pub(crate) enum Detail {
     /// Every measure.
     Full,
     /// What the score needs.
@@ -209,7 +209,7 @@ pub enum Detail {
 /// Reusable memory of [`Criteria::evaluate`]: the grid's joint cosines and the quantile's state. One per
 /// thread; a fresh one allocates on first use.
 #[derive(Debug, Default)]
-pub struct Scratch {
+pub(crate) struct Scratch {
     joint_cos: Vec<f64>,
     select: KthLargest,
 }
@@ -237,7 +237,7 @@ impl Criteria {
     ///
     /// # Errors
     /// `Err(lower)` as above; never with an infinite bound.
-    pub fn evaluate(
+    pub(crate) fn evaluate(
         &self,
         linkage: &Linkage,
         scratch: &mut Scratch,
@@ -385,14 +385,6 @@ impl Criteria {
         e.feasible = w_ok && e.gait_invalid.unwrap_or(0) == 0 && violation == 0.0;
         e.violation = if e.feasible { 0.0 } else { violation };
         Ok(e)
-    }
-
-    /// The evaluation of `linkage`, in full.
-    pub fn evaluate_full(&self, linkage: &Linkage, scratch: &mut Scratch) -> Evaluation {
-        match self.evaluate(linkage, scratch, Detail::Full, Penalty::FeasibilityFirst, f64::INFINITY) {
-            Ok(e) => e,
-            Err(_) => unreachable!("no score exceeds an infinite bound"),
-        }
     }
 }
 
