@@ -119,18 +119,7 @@ fn json_is_the_serde_schema_plus_settings() {
     assert_eq!(keys(&r), ["best", "closest", "evaluations", "interrupted", "settings", "starts"]);
     assert_eq!(
         keys(&r["best"]),
-        [
-            "cover_valid",
-            "cover_violation",
-            "design",
-            "eta",
-            "feasible",
-            "n_total",
-            "n_valid",
-            "violation",
-            "w",
-            "w_violation"
-        ]
+        ["cover_valid", "cover_violation", "design", "eta", "feasible", "n_total", "n_valid", "w", "w_violation"]
     );
     assert_eq!(keys(&r["best"]["design"]), ["a", "b", "c", "l2"]);
     assert_eq!(keys(&r["starts"][0]), ["best_feasible_eta", "end", "evaluations", "rounds", "score", "start", "stop"]);

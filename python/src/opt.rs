@@ -39,10 +39,10 @@ fn evaluation_design(e: &DesignEvaluation) -> PyResult<PyDesign> {
 // What a pickle of an `Optimum` holds: its fields as tuples of Python numbers, which keep infinities and
 // NaN (JSON, the dict form, cannot).
 
-/// A `DesignEvaluation`: `((a, b, c, l2), w, eta, n_valid, n_total, feasible, violation, w_violation,
-/// cover_violation, cover_valid)`.
+/// A `DesignEvaluation`: `((a, b, c, l2), w, eta, n_valid, n_total, feasible, w_violation, cover_violation,
+/// cover_valid, violation)`.
 type EvaluationState =
-    ((f64, f64, f64, f64), f64, Option<f64>, usize, usize, bool, f64, Option<f64>, Option<f64>, Option<usize>);
+    ((f64, f64, f64, f64), f64, Option<f64>, usize, usize, bool, Option<f64>, Option<f64>, Option<usize>, f64);
 /// A `StartReport`: `(start, end, score, best_feasible_eta, evaluations, rounds, stop)`.
 type StartState = ([f64; 3], [f64; 3], f64, Option<f64>, usize, usize, String);
 /// An `Optimum`: `(best, closest, evaluations, starts, w_min)`.
@@ -66,15 +66,15 @@ fn evaluation_state(e: &DesignEvaluation) -> EvaluationState {
         e.n_valid,
         e.n_total,
         e.feasible,
-        e.violation,
         e.w_violation,
         e.cover_violation,
         e.cover_valid,
+        e.violation,
     )
 }
 
 fn evaluation_from(s: EvaluationState) -> DesignEvaluation {
-    let ((a, b, c, l2), w, eta, n_valid, n_total, feasible, violation, w_violation, cover_violation, cover_valid) = s;
+    let ((a, b, c, l2), w, eta, n_valid, n_total, feasible, w_violation, cover_violation, cover_valid, violation) = s;
     DesignEvaluation {
         design: PaperDesign { a, b, c, l2 },
         w,

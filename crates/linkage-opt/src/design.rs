@@ -288,7 +288,9 @@ pub struct DesignEvaluation {
     pub n_total: usize,
     /// Every constraint holds, by the exact tests.
     pub feasible: bool,
-    /// The summed violation of [`crate::score`] (0 when feasible).
+    /// The summed violation of [`crate::score`] (0 when feasible). Not in the serde form (the CLI's
+    /// `--json`), which gives its parts (`w_violation`, `cover_violation`).
+    #[serde(skip)]
     pub violation: f64,
     /// `W` constraint measure, radians: the `k`-th smallest largest-joint-angle over the grid minus
     /// [`linkage_core::joint_limit_bound`] of the limit (`<= 0` iff `W >= W_min`); `None` without a `W_min`
