@@ -1,8 +1,8 @@
-//! `linkage`: the command-line front of linkage-rs (the library [`linkage::run`] does the work).
+//! `linkage`: the command-line front of linkage-rs (the library [`linkage_cli::run`] does the work).
 
 fn main() -> std::process::ExitCode {
     restore_default_sigpipe();
-    std::process::ExitCode::from(linkage::run(std::env::args_os()))
+    std::process::ExitCode::from(linkage_cli::run(std::env::args_os()))
 }
 
 /// Rust ignores SIGPIPE, so `linkage ... | head` would panic on the closed pipe; a command-line tool

@@ -11,7 +11,7 @@ use pyo3::prelude::*;
 pub fn run_cli(py: Python<'_>, argv: Vec<std::ffi::OsString>) -> i32 {
     use std::io::Write;
     py.detach(|| {
-        let code = std::panic::catch_unwind(|| linkage::run(argv)).map_or(101, i32::from);
+        let code = std::panic::catch_unwind(|| linkage_cli::run(argv)).map_or(101, i32::from);
         // Outside a Rust `main`, nothing else flushes Rust's stdout before the interpreter exits.
         let _ = std::io::stdout().flush();
         code

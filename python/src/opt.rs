@@ -36,9 +36,9 @@ fn evaluation_design(e: &DesignEvaluation) -> PyResult<PyDesign> {
 // NaN (JSON, the dict form, cannot).
 
 /// A `DesignEvaluation`: `((a, b, c, l2), w, eta, n_valid, n_total, feasible, w_violation, cover_violation,
-/// cover_valid)`.
+/// cover_valid, violation)`.
 type EvaluationState =
-    ((f64, f64, f64, f64), f64, Option<f64>, usize, usize, bool, Option<f64>, Option<f64>, Option<usize>);
+    ((f64, f64, f64, f64), f64, Option<f64>, usize, usize, bool, Option<f64>, Option<f64>, Option<usize>, f64);
 /// A `StartReport`: `(start, end, score, best_feasible_eta, evaluations, rounds, stop)`.
 type StartState = ([f64; 3], [f64; 3], f64, Option<f64>, usize, usize, String);
 /// An `Optimum`: `(best, closest, evaluations, starts, w_min)`.
@@ -65,11 +65,12 @@ fn evaluation_state(e: &DesignEvaluation) -> EvaluationState {
         e.w_violation,
         e.cover_violation,
         e.cover_valid,
+        e.violation,
     )
 }
 
 fn evaluation_from(s: EvaluationState) -> DesignEvaluation {
-    let ((a, b, c, l2), w, eta, n_valid, n_total, feasible, w_violation, cover_violation, cover_valid) = s;
+    let ((a, b, c, l2), w, eta, n_valid, n_total, feasible, w_violation, cover_violation, cover_valid, violation) = s;
     DesignEvaluation {
         design: PaperDesign { a, b, c, l2 },
         w,
@@ -77,6 +78,7 @@ fn evaluation_from(s: EvaluationState) -> DesignEvaluation {
         n_valid,
         n_total,
         feasible,
+        violation,
         w_violation,
         cover_violation,
         cover_valid,

@@ -292,7 +292,7 @@ impl PyWorkspace {
             n_valid_singular: self.n_valid_singular,
             n_beyond_servo: self.n_beyond_servo,
         };
-        let d = crate::convert::to_dict(py, &linkage::workspace_json(design, &self.settings, &summary))?;
+        let d = crate::convert::to_dict(py, &linkage_cli::workspace_json(design, &self.settings, &summary))?;
         if maps {
             let m = PyDict::new(py);
             m.set_item("phi1", self.phi1(py)?)?;
