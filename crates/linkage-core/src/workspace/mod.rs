@@ -302,6 +302,23 @@ pub struct WorkspaceMaps {
     pub det_jq: Vec<f64>,
 }
 
+impl WorkspaceMaps {
+    /// These maps as the memory [`MapsInto`] writes (every map must have the grid's length), so that one set
+    /// of maps can be filled again by later calls.
+    pub fn out(&mut self) -> WorkspaceMapsOut<'_> {
+        use crate::OutSlice as _;
+        WorkspaceMapsOut {
+            real: self.real.as_mut_slice().into_uninit(),
+            valid: self.valid.as_mut_slice().into_uninit(),
+            beyond_servo: self.beyond_servo.as_mut_slice().into_uninit(),
+            lambda: self.lambda.as_mut_slice().into_uninit(),
+            max_joint_angle: self.max_joint_angle.as_mut_slice().into_uninit(),
+            det_jx: self.det_jx.as_mut_slice().into_uninit(),
+            det_jq: self.det_jq.as_mut_slice().into_uninit(),
+        }
+    }
+}
+
 /// Where [`MapsInto`] writes the maps: one entry per grid point in each slice,
 /// row-major, as in [`WorkspaceMaps`]. The memory need not be initialised (a fresh `numpy.empty` array, the
 /// spare capacity of a `Vec`): every entry is written.
@@ -520,7 +537,6 @@ impl Outputs for Maps {
 }
 impl sealed::Evaluate for Maps {
     fn evaluate(self, job: Job<'_>) -> Result<<Self as Outputs>::Answer> {
-        use crate::OutSlice as _;
         let n = job.settings.grid.len();
         // Filled first and written over: a memset is cheap beside the grid's evaluation.
         fn filled<T: Clone>(what: &'static str, n: usize, x: T) -> Result<Vec<T>> {
@@ -528,23 +544,17 @@ impl sealed::Evaluate for Maps {
             v.resize(n, x);
             Ok(v)
         }
-        let (mut real, mut valid) = (filled("the real map", n, false)?, filled("the valid map", n, false)?);
-        let mut beyond_servo = filled("the servo-travel map", n, false)?;
-        let (mut lambda, mut max_joint_angle) =
-            (filled("the lambda map", n, 0.0)?, filled("the joint-angle map", n, 0.0)?);
-        let (mut det_jx, mut det_jq) = (filled("the det Jx map", n, 0.0)?, filled("the det Jq map", n, 0.0)?);
-        let out = WorkspaceMapsOut {
-            real: real.as_mut_slice().into_uninit(),
-            valid: valid.as_mut_slice().into_uninit(),
-            beyond_servo: beyond_servo.as_mut_slice().into_uninit(),
-            lambda: lambda.as_mut_slice().into_uninit(),
-            max_joint_angle: max_joint_angle.as_mut_slice().into_uninit(),
-            det_jx: det_jx.as_mut_slice().into_uninit(),
-            det_jq: det_jq.as_mut_slice().into_uninit(),
+        let mut maps = WorkspaceMaps {
+            real: filled("the real map", n, false)?,
+            valid: filled("the valid map", n, false)?,
+            beyond_servo: filled("the servo-travel map", n, false)?,
+            lambda: filled("the lambda map", n, 0.0)?,
+            max_joint_angle: filled("the joint-angle map", n, 0.0)?,
+            det_jx: filled("the det Jx map", n, 0.0)?,
+            det_jq: filled("the det Jq map", n, 0.0)?,
         };
         let settings = *job.settings;
-        let summary = sealed::Evaluate::evaluate(MapsInto(out), job)?;
-        let maps = WorkspaceMaps { real, valid, beyond_servo, lambda, max_joint_angle, det_jx, det_jq };
+        let summary = sealed::Evaluate::evaluate(MapsInto(maps.out()), job)?;
         Ok(WorkspaceReport { settings, summary, maps })
     }
 }
@@ -635,7 +645,6 @@ mod tests {
     use super::kernel::RowKernel;
     use super::rows::{eval_row_portable, summarize, LaneSums, SumOnly};
     use super::*;
-    use crate::OutSlice as _;
     use crate::PaperDesign;
 
     /// The summary on the kernel path of multiply-add flavour `M`, every row solved on this thread.
@@ -732,29 +741,33 @@ mod tests {
         let mut seen_false = (false, false);
         for settings in grids.into_iter().chain([settings_shifted]) {
             let n = settings.grid.len();
-            let (mut real, mut valid, mut beyond) = (vec![true; n], vec![true; n], vec![true; n]);
-            let mut values = [(); 4].map(|()| vec![-777.0; n]);
-            let [lambda, max_joint_angle, det_jx, det_jq] = &mut values;
-            // The kernels' view of memory not initialised: what they write is all that is read back.
-            let out = WorkspaceMapsOut {
-                real: real.as_mut_slice().into_uninit(),
-                valid: valid.as_mut_slice().into_uninit(),
-                beyond_servo: beyond.as_mut_slice().into_uninit(),
-                lambda: lambda.as_mut_slice().into_uninit(),
-                max_joint_angle: max_joint_angle.as_mut_slice().into_uninit(),
-                det_jx: det_jx.as_mut_slice().into_uninit(),
-                det_jq: det_jq.as_mut_slice().into_uninit(),
+            let (flag, value) = (vec![true; n], vec![-777.0; n]);
+            let mut written = WorkspaceMaps {
+                real: flag.clone(),
+                valid: flag.clone(),
+                beyond_servo: flag,
+                lambda: value.clone(),
+                max_joint_angle: value.clone(),
+                det_jx: value.clone(),
+                det_jq: value,
             };
+            // The kernels' view of memory not initialised: what they write is all that is read back.
+            let out = written.out();
             let summary = l.workspace(&settings, MapsInto(out), &()).unwrap();
             let report = l.workspace(&settings, Maps, &()).unwrap();
             assert_eq!(summary, report.summary);
-            let m = &report.maps;
-            for (got, want) in values.iter().zip([&m.lambda, &m.max_joint_angle, &m.det_jx, &m.det_jq]) {
+            let (m, got) = (&report.maps, &written);
+            for (got, want) in [
+                (&got.lambda, &m.lambda),
+                (&got.max_joint_angle, &m.max_joint_angle),
+                (&got.det_jx, &m.det_jx),
+                (&got.det_jq, &m.det_jq),
+            ] {
                 assert!(got.iter().all(|&x| x != -777.0));
                 assert!(got.iter().zip(want).all(|(a, b)| a == b || (a.is_nan() && b.is_nan())));
             }
-            assert_eq!((&real, &valid), (&m.real, &m.valid));
-            assert_eq!(beyond, m.beyond_servo);
+            assert_eq!((&got.real, &got.valid), (&m.real, &m.valid));
+            assert_eq!(got.beyond_servo, m.beyond_servo);
             seen_false.0 |= m.real.iter().any(|&r| !r);
             seen_false.1 |= m.valid.iter().any(|&v| !v);
         }
