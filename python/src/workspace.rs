@@ -106,28 +106,8 @@ pub struct PyWorkspace {
     /// The design evaluated (a `Design` or a `Linkage`), for `to_dict()`'s `design`.
     #[pyo3(get)]
     design: Py<PyAny>,
-    /// Workspace ratio `W = n_valid / n_total`.
-    #[pyo3(get)]
-    w: f64,
-    /// Cost `eta`: mean torque ratio over the valid points (eq. 14); `None` when no point is valid,
-    /// `inf` when a valid point is `Jx`-singular.
-    #[pyo3(get)]
-    eta: Option<f64>,
-    /// Points where both chains have real IK.
-    #[pyo3(get)]
-    n_real: usize,
-    /// Real points with all four spherical-joint angles within the limit.
-    #[pyo3(get)]
-    n_valid: usize,
-    /// Points in the grid.
-    #[pyo3(get)]
-    n_total: usize,
-    /// Valid points where `Jx` is singular.
-    #[pyo3(get)]
-    n_valid_singular: usize,
-    /// Real points where a servo angle is outside its chain's `servo_range_deg` (not valid).
-    #[pyo3(get)]
-    n_beyond_servo: usize,
+    /// `W`, `eta` and the counts (the getters below).
+    summary: WorkspaceSummary,
     /// The grid and the joint limit.
     settings: WorkspaceSettings,
     /// The axes become numpy arrays when first asked for (`phi1`, `phi2`): making two arrays on every call
@@ -273,6 +253,43 @@ impl PyWorkspace {
         }
     }
 
+    /// Workspace ratio `W = n_valid / n_total`.
+    #[getter]
+    fn w(&self) -> f64 {
+        self.summary.w
+    }
+    /// Cost `eta`: mean torque ratio over the valid points (eq. 14); `None` when no point is valid, `inf` when
+    /// a valid point is `Jx`-singular.
+    #[getter]
+    fn eta(&self) -> Option<f64> {
+        self.summary.eta
+    }
+    /// Points where both chains have real IK.
+    #[getter]
+    fn n_real(&self) -> usize {
+        self.summary.n_real
+    }
+    /// Real points with all four spherical-joint angles within the limit.
+    #[getter]
+    fn n_valid(&self) -> usize {
+        self.summary.n_valid
+    }
+    /// Points in the grid.
+    #[getter]
+    fn n_total(&self) -> usize {
+        self.summary.n_total
+    }
+    /// Valid points where `Jx` is singular.
+    #[getter]
+    fn n_valid_singular(&self) -> usize {
+        self.summary.n_valid_singular
+    }
+    /// Real points where a servo angle is outside its chain's `servo_range_deg` (not valid).
+    #[getter]
+    fn n_beyond_servo(&self) -> usize {
+        self.summary.n_beyond_servo
+    }
+
     /// The result as `linkage workspace --json` prints it: `design` (the `Design`'s or `Linkage`'s
     /// `to_dict()`), `settings` (`q1_deg`, `q2_deg` as `[min, max]`, `step_deg`, `joint_limit_deg` (`"none"`
     /// for no limit), `n_phi1`, `n_phi2`, and `range_deg` when the grid is square and symmetric), `w`, `eta`,
@@ -283,16 +300,7 @@ impl PyWorkspace {
     fn to_dict<'py>(&self, py: Python<'py>, maps: bool) -> PyResult<Bound<'py, PyAny>> {
         let design: serde_json::Value =
             crate::convert::from_state(&self.design.bind(py).call_method0("to_dict")?, "design")?;
-        let summary = WorkspaceSummary {
-            w: self.w,
-            eta: self.eta,
-            n_real: self.n_real,
-            n_valid: self.n_valid,
-            n_total: self.n_total,
-            n_valid_singular: self.n_valid_singular,
-            n_beyond_servo: self.n_beyond_servo,
-        };
-        let d = crate::convert::to_dict(py, &linkage_cli::workspace_json(design, &self.settings, &summary))?;
+        let d = crate::convert::to_dict(py, &linkage_cli::workspace_json(design, &self.settings, &self.summary))?;
         if maps {
             let m = PyDict::new(py);
             m.set_item("phi1", self.phi1(py)?)?;
@@ -306,13 +314,13 @@ impl PyWorkspace {
     }
 
     fn __repr__(&self) -> String {
-        let eta = self.eta.map_or_else(|| "None".to_string(), |e| format!("{e:.6}"));
+        let eta = self.summary.eta.map_or_else(|| "None".to_string(), |e| format!("{e:.6}"));
         format!(
             "Workspace(w={:.6}, eta={eta}, n_valid={}, n_real={}, n_total={}, q1_deg={:?}, q2_deg={:?}, step_deg={}, joint_limit_deg={})",
-            self.w,
-            self.n_valid,
-            self.n_real,
-            self.n_total,
+            self.summary.w,
+            self.summary.n_valid,
+            self.summary.n_real,
+            self.summary.n_total,
             self.q1_deg(),
             self.q2_deg(),
             self.step_deg(),
@@ -324,17 +332,7 @@ impl PyWorkspace {
     fn __eq__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<bool> {
         let Ok(o) = other.cast::<PyWorkspace>() else { return Ok(false) };
         let o = o.get();
-        let same = o.settings == self.settings
-            && (o.w, o.eta, o.n_real, o.n_valid, o.n_total, o.n_valid_singular, o.n_beyond_servo)
-                == (
-                    self.w,
-                    self.eta,
-                    self.n_real,
-                    self.n_valid,
-                    self.n_total,
-                    self.n_valid_singular,
-                    self.n_beyond_servo,
-                );
+        let same = o.settings == self.settings && o.summary == self.summary;
         Ok(same && o.design.bind(py).eq(self.design.bind(py))?)
     }
 
@@ -345,8 +343,8 @@ impl PyWorkspace {
         // A tuple of Python numbers (pickle keeps infinities and NaN, which JSON cannot) and the maps.
         let grid =
             (g.phi1.min, g.phi1.step, g.phi1.len, g.phi2.min, g.phi2.step, g.phi2.len, this.settings.joint_limit);
-        let summary =
-            (this.w, this.eta, this.n_real, this.n_valid, this.n_total, this.n_valid_singular, this.n_beyond_servo);
+        let s = &this.summary;
+        let summary = (s.w, s.eta, s.n_real, s.n_valid, s.n_total, s.n_valid_singular, s.n_beyond_servo);
         let maps = pyo3::types::PyTuple::new(py, this.map_objects(py))?;
         let state = pyo3::types::PyTuple::new(
             py,
@@ -382,13 +380,7 @@ impl PyWorkspace {
         let (w, eta, n_real, n_valid, n_total, n_valid_singular, n_beyond_servo) = summary;
         Ok(PyWorkspace {
             design: design.unbind(),
-            w,
-            eta,
-            n_real,
-            n_valid,
-            n_total,
-            n_valid_singular,
-            n_beyond_servo,
+            summary: WorkspaceSummary { w, eta, n_real, n_valid, n_total, n_valid_singular, n_beyond_servo },
             settings: WorkspaceSettings { grid, joint_limit },
             axes: [PyOnceLock::new(), PyOnceLock::new()],
             real: restored_map(&maps[0], MAP_KEYS[0], shape)?,
@@ -537,13 +529,7 @@ impl PyWorkspace {
         let (real, valid, beyond_servo, lambda_, max_joint_angle, det_jx, det_jq) = maps;
         PyWorkspace {
             design,
-            w: summary.w,
-            eta: summary.eta,
-            n_real: summary.n_real,
-            n_valid: summary.n_valid,
-            n_total: summary.n_total,
-            n_valid_singular: summary.n_valid_singular,
-            n_beyond_servo: summary.n_beyond_servo,
+            summary: *summary,
             settings: *settings,
             axes: [PyOnceLock::new(), PyOnceLock::new()],
             real,
