@@ -18,8 +18,13 @@
 //!   joint angle over the grid less [`joint_limit_bound`] of the limit, radians, where the grid's joint
 //!   cosines decide validity (one limit for every joint and no servo travel, as in the paper's designs): an
 //!   order statistic of continuous functions, so continuous in the design. Elsewhere `W_min - W`.
-//! - the gait: the fraction of invalid samples (out of reach, beyond a limit, or singular where torques are
-//!   asked for) plus the worst reachable sample's excess over its limits, radians.
+//! - the gait: the worst sample's measure, radians, plus the share of samples singular where torques are
+//!   asked for (and otherwise valid). A reachable sample's measure is its [`Linkage::joint_excess`] (the
+//!   gait's margin included); one out of reach counts `pi`, more than any reachable one, plus its reach depth
+//!   (zero at the edge of reach). A largest of continuous functions, so the term is zero at the feasibility
+//!   edge and grows continuously beyond it, which an exact penalty needs to be straddled by a simplex (a count
+//!   of invalid samples would step by `1 / n` there); it jumps, downward, only where a sample comes into
+//!   reach, as a pose out of reach has no joint angles.
 //! - the singularity margin's shortfall as a fraction of it; the servo travel's largest excess, radians;
 //! - 1 for an objective or a workspace that cannot be evaluated, 10 for a candidate that does not build.
 //!
@@ -259,7 +264,11 @@ impl Criteria {
             let analyse = g.needs_analysis();
             let with_torque = g.moments.len() == g.poses.len();
             let n = g.poses.len() as f64;
+            // The gait's term (module docs): the worst sample's measure, and the share of singular samples.
+            let gait_term = |worst: f64, singular: usize| worst.max(0.0) + singular as f64 / n;
             let (mut invalid, mut worst, mut min_det, mut travel) = (0usize, f64::NEG_INFINITY, f64::INFINITY, 0.0f64);
+            // Samples reachable and within their limits but singular where torques are asked for.
+            let mut singular_samples = 0usize;
             let (mut peak, mut sum_sq, mut n_torque) = ([0.0f64; 2], [0.0f64; 2], 0usize);
             let singular = |min_det: f64| match g.singularity_margin {
                 Some(m) => (m - min_det).max(0.0) / m.max(1e-12),
@@ -291,15 +300,17 @@ impl Criteria {
                                         n_torque += 1;
                                     }
                                     // Reachable and within the limits, but singular: no torque, not valid.
-                                    None => invalid += 1,
+                                    None => {
+                                        invalid += 1;
+                                        singular_samples += (over <= 0.0) as usize;
+                                    }
                                 }
                             }
                             over
                         }
-                        // Out of reach: counted, no excess.
                         Err(_) => {
                             invalid += 1;
-                            f64::NEG_INFINITY
+                            out_of_reach(linkage, phi)
                         }
                     }
                 } else {
@@ -309,16 +320,15 @@ impl Criteria {
                             invalid += (over > 0.0) as usize;
                             over
                         }
-                        // Out of reach: counted, no excess.
                         Err(_) => {
                             invalid += 1;
-                            f64::NEG_INFINITY
+                            out_of_reach(linkage, phi)
                         }
                     }
                 };
                 worst = worst.max(excess);
                 if bound < f64::INFINITY {
-                    let v = invalid as f64 / n + worst.max(0.0) + singular(min_det) + travel.max(0.0);
+                    let v = gait_term(worst, singular_samples) + singular(min_det) + travel.max(0.0);
                     let rms = (sum_sq[0].max(sum_sq[1]) / n).sqrt();
                     let objective = term(o.peak_torque, Some(peak[0].max(peak[1]))) + term(o.rms_torque, Some(rms));
                     let lower = penalty.lower_bound(objective, v);
@@ -327,7 +337,7 @@ impl Criteria {
                     }
                 }
             }
-            let gait_violation = invalid as f64 / n + worst.max(0.0);
+            let gait_violation = gait_term(worst, singular_samples);
             violation += gait_violation + singular(min_det) + travel.max(0.0);
             e.gait_violation = Some(gait_violation);
             e.gait_invalid = Some(invalid);
@@ -386,6 +396,19 @@ impl Criteria {
         e.violation = if e.feasible { 0.0 } else { violation };
         Ok(e)
     }
+}
+
+/// The gait measure of a sample out of reach: `pi`, more than any reachable sample's joint excess (a joint angle
+/// is at most `pi`), plus its reach depth, the larger over the chains of `sqrt(-D) / l^2` (`D` the chain's IK
+/// discriminant, `l` its rod): zero at the edge of reach and growing with the distance beyond it, so that out of
+/// reach the measure still points toward reach.
+fn out_of_reach(linkage: &Linkage, phi: FootAngles) -> f64 {
+    let disc = linkage.ik_discriminants(phi);
+    let depth = |k: usize| {
+        let l = linkage.chains()[k].spec().l;
+        (-disc[k]).max(0.0).sqrt() / (l * l)
+    };
+    std::f64::consts::PI + depth(0).max(depth(1))
 }
 
 impl Scratch {
