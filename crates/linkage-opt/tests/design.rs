@@ -193,30 +193,95 @@ fn gait_coverage_gives_a_design_where_every_sample_is_valid() {
     }
 }
 
-/// The gait measure is the share of invalid samples plus the worst reachable sample's excess, the latter
-/// recomputed here from the linkage's joint angles and limits: an unreachable pose counts 1 and no excess, a
-/// reachable one beyond the limit 1 plus its excess, a valid one 0.
+/// The gait measure is the worst sample's: a reachable sample's joint excess, recomputed here from the
+/// linkage's joint angles and limit; for one out of reach `pi` plus `sqrt(-D) / l^2` of its worse chain, with
+/// `D = e1^2 + e2^2 - e3^2` from the IK coefficients (and the IK's own error agreeing on `D`); 0 when every
+/// sample is valid. The count of invalid samples is not part of it.
 #[test]
-fn cover_measure_counts_invalid_samples_and_the_worst_excess() {
+fn cover_measure_is_the_worst_samples_excess_or_pi_plus_its_reach_depth() {
     let (a, c, l2) = (50.0, 5.0, 40.0);
     let l = PaperDesign::new(a, c, l2).unwrap().linkage().unwrap();
     let limit = WorkspaceSettings::paper().joint_limit;
-    let with = |phi: FootAngles| DesignProblem::default().with_cover(vec![phi]).unwrap().evaluate(a, c, l2).unwrap();
-    let far = with(FootAngles::from_degrees(85.0, 85.0));
-    assert!(l.ik(FootAngles::from_degrees(85.0, 85.0)).is_err());
-    assert!(!far.feasible && far.cover_valid == Some(0) && far.cover_violation == Some(1.0), "{far:?}");
+    let with =
+        |phi: &[FootAngles]| DesignProblem::default().with_cover(phi.to_vec()).unwrap().evaluate(a, c, l2).unwrap();
+    let far_phi = FootAngles::from_degrees(85.0, 85.0);
+    let depth = |phi: FootAngles| {
+        let e = l.ik_coefficients(phi);
+        (0..2)
+            .map(|k| {
+                let d = e[k][0] * e[k][0] + e[k][1] * e[k][1] - e[k][2] * e[k][2];
+                let rod = l.chains()[k].spec().l;
+                (-d).max(0.0).sqrt() / (rod * rod)
+            })
+            .fold(0.0, f64::max)
+    };
+    match l.ik(far_phi) {
+        Err(linkage_core::LinkageError::Unreachable { chain, discriminant, .. }) => {
+            let k = linkage_core::ChainId::BOTH.iter().position(|&c| c == chain).unwrap();
+            let e = l.ik_coefficients(far_phi)[k];
+            let d = e[0] * e[0] + e[1] * e[1] - e[2] * e[2];
+            assert!(discriminant < 0.0 && (discriminant - d).abs() <= 1e-9 * d.abs(), "{discriminant} vs {d}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let far = with(&[far_phi]);
+    let want = std::f64::consts::PI + depth(far_phi);
+    assert!(depth(far_phi) > 0.01);
+    assert!(!far.feasible && far.cover_valid == Some(0), "{far:?}");
+    assert!((far.cover_violation.unwrap() - want).abs() <= 1e-12, "{far:?} vs {want}");
     let beyond = (1..80)
         .map(|d| FootAngles::from_degrees(0.5 * d as f64, 0.5 * d as f64))
         .find(|&phi| l.ik(phi).is_ok_and(|alpha| !l.joints_within(&l.joint_angles(phi, alpha), limit)))
         .expect("a reachable pose beyond the limit");
     let angles = l.joint_angles(beyond, l.ik(beyond).unwrap());
     let excess = angles.iter().map(|&x| x - linkage_core::joint_limit_bound(limit)).fold(f64::NEG_INFINITY, f64::max);
-    let e = with(beyond);
+    let e = with(&[beyond]);
     assert!(!e.feasible && excess > 0.0);
-    assert!((e.cover_violation.unwrap() - (1.0 + excess)).abs() <= 1e-12, "{e:?} vs {excess}");
+    assert!((e.cover_violation.unwrap() - excess).abs() <= 1e-12, "{e:?} vs {excess}");
     assert_eq!(e.violation(), e.cover_violation.unwrap());
-    let near = with(FootAngles::ZERO);
+    // The worst sample decides, however many others are invalid or valid.
+    let both = with(&[FootAngles::ZERO, beyond, beyond, far_phi, beyond]);
+    assert_eq!((both.cover_valid, both.cover_violation), (Some(1), far.cover_violation));
+    let some = with(&[FootAngles::ZERO, beyond, beyond]);
+    assert_eq!((some.cover_valid, some.cover_violation), (Some(1), e.cover_violation));
+    let near = with(&[FootAngles::ZERO]);
     assert!(near.feasible && near.cover_violation == Some(0.0) && near.violation() == 0.0);
+}
+
+/// Across the edge of gait coverage (at the cover optimum's `A = 60`, `L2 = 70` mm, where lowering `C` takes
+/// ankle samples past their joint limit) the gait term starts from 0 and grows in proportion to the step, so
+/// the exact penalty's score is continuous there: no step of a sample count (`weight / n = 0.1` here).
+#[test]
+fn cover_measure_is_continuous_across_the_coverage_edge() {
+    let traj = Trajectory::from_path_for(ANKLE, JointKind::Ankle).unwrap();
+    let problem = DesignProblem::default().with_settings(coarse()).unwrap().with_cover(traj.phi).unwrap();
+    let at = |c: f64| problem.evaluate(60.0, c, 70.0).unwrap();
+    // `out` infeasible, `inside` feasible, bisected onto the edge.
+    let (mut out, mut inside) = (15.0, 20.0);
+    assert!(!at(out).feasible && at(inside).feasible);
+    for _ in 0..60 {
+        let mid = 0.5 * (out + inside);
+        if at(mid).feasible {
+            inside = mid;
+        } else {
+            out = mid;
+        }
+    }
+    assert!((inside - out) < 1e-12 && (18.7..18.9).contains(&inside), "edge at C = {inside}");
+    let exact = Penalty::Exact { weight: 10.0 };
+    let mut slopes = Vec::new();
+    for h in [1e-2, 1e-3, 1e-4, 1e-5] {
+        let (feasible, infeasible) = (at(inside + h), at(out - h));
+        assert!(feasible.feasible && feasible.cover_violation == Some(0.0));
+        let v = infeasible.cover_violation.unwrap();
+        assert!(!infeasible.feasible && v > 0.0 && infeasible.cover_valid < Some(100), "{infeasible:?}");
+        slopes.push(v / h);
+        let step = infeasible.score(exact) - feasible.score(exact);
+        assert!(step.abs() < h, "score step {step} over 2h = {}", 2.0 * h);
+    }
+    // A slope that settles (the excess is smooth in C), not one that blows up as a step's would.
+    let (first, last) = (slopes[0], slopes[slopes.len() - 1]);
+    assert!(last > 0.0 && (last / first - 1.0).abs() < 0.5, "{slopes:?}");
 }
 
 #[test]
