@@ -11,23 +11,22 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
 use linkage_core::files::design_file::DesignFile;
 use linkage_core::{JointKind, Trajectory};
-use linkage_opt::design::{pareto_front, DesignProblem, MultiStart};
-use linkage_opt::GeneralProblem;
+use linkage_opt::{pareto_front, MultiStart, Problem, Solver};
 
 const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/gait/ankle_angles_falisse2019_subject1.csv");
 
 fn optimize(c: &mut Criterion) {
     let mut g = c.benchmark_group("optimize");
     g.sample_size(10).measurement_time(Duration::from_secs(15));
-    let p25 = DesignProblem::paper(0.25).unwrap();
-    g.bench_function("evaluate_design", |b| b.iter(|| p25.evaluate(black_box(50.0), 5.0, 50.0).unwrap()));
+    let p25 = Problem::paper(0.25).unwrap();
+    g.bench_function("evaluate_design", |b| b.iter(|| p25.evaluate(black_box(&[50.0, 5.0, 50.0])).unwrap()));
     let ms = MultiStart::new();
     for (name, w_min) in [("w_min_0_25", 0.25), ("w_min_0_30", 0.30)] {
-        let p = DesignProblem::paper(w_min).unwrap();
+        let p = Problem::paper(w_min).unwrap();
         g.bench_function(name, |b| b.iter(|| ms.optimize(black_box(&p), &()).unwrap()));
     }
     let traj = Trajectory::from_path_for(ANKLE, JointKind::Ankle).unwrap();
-    let pc = DesignProblem::paper(0.25).unwrap().with_cover(traj.phi).unwrap();
+    let pc = Problem::paper(0.25).unwrap().with_cover(traj.phi).unwrap();
     g.bench_function("w_min_0_25_cover_ankle", |b| b.iter(|| ms.optimize(black_box(&pc), &()).unwrap()));
     g.finish();
 }
@@ -39,14 +38,15 @@ fn sweeps(c: &mut Criterion) {
         .sampling_mode(SamplingMode::Flat)
         .warm_up_time(Duration::from_millis(1))
         .measurement_time(Duration::from_secs(30));
-    let problem = DesignProblem::paper(0.25).unwrap();
+    let problem = Problem::paper(0.25).unwrap();
     let w_mins: Vec<f64> = (0..=20).map(|i| 0.20 + 0.01 * i as f64).collect();
     let ms = MultiStart::new().with_starts(MultiStart::SWEEP_STARTS).unwrap();
     g.bench_function("pareto_0_20_0_40", |b| b.iter(|| pareto_front(&problem, black_box(&w_mins), &ms, &()).unwrap()));
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let file = DesignFile::from_path(&root.join("designs/humanoid-optimize.toml")).unwrap();
-    let general = GeneralProblem::from_file(&file, &root.join("designs")).unwrap();
-    g.bench_function("general_humanoid_de", |b| b.iter(|| general.solve(&()).unwrap()));
+    let general = Problem::from_file(&file, &root.join("designs")).unwrap();
+    let solver = Solver::from_file(&file).unwrap();
+    g.bench_function("general_humanoid_de", |b| b.iter(|| solver.solve(&general, &()).unwrap()));
     g.finish();
 }
 

@@ -94,7 +94,7 @@ impl Control for Signals {
         self.bar.set_length(p.total as u64);
         self.bar.set_position(p.done as u64);
         match p.best {
-            Some(best) if best < linkage_opt::general::INFEASIBLE => self.bar.set_message(format!("best {best:.5}")),
+            Some(best) if best < linkage_opt::INFEASIBLE => self.bar.set_message(format!("best {best:.5}")),
             Some(_) => self.bar.set_message("no feasible design yet"),
             None => {}
         }

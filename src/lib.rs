@@ -10,6 +10,7 @@ mod plot;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
+pub use commands::optimize_general::optimum_json;
 pub use commands::workspace::summary_json as workspace_json;
 
 /// Kinematics and optimal design of two-servo parallel ankle/hip linkages (2-RSU + U).

@@ -2,7 +2,7 @@
 //! score scipy (or any optimiser) can call, and the project's own solver.
 
 use linkage_core::DesignFile;
-use linkage_opt::general::GeneralProblem;
+use linkage_opt::{Problem, Solver};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -20,7 +20,8 @@ use crate::convert::to_dict as to_py_obj;
 /// infeasible one 1e9 plus its violation), `evaluate(x)`, and `solve()` (differential evolution by default).
 #[pyclass(name = "DesignProblem", module = "linkage_rs", frozen)]
 pub struct PyDesignProblem {
-    inner: GeneralProblem,
+    inner: Problem,
+    solver: Solver,
     /// The design file and the folder its paths are relative to: what a pickle rebuilds the problem from.
     file: DesignFile,
     dir: std::path::PathBuf,
@@ -28,7 +29,8 @@ pub struct PyDesignProblem {
 
 impl PyDesignProblem {
     fn new(file: DesignFile, dir: std::path::PathBuf) -> PyResult<Self> {
-        Ok(Self { inner: GeneralProblem::from_file(&file, &dir).map_err(opt_err)?, file, dir })
+        let inner = Problem::from_file(&file, &dir).map_err(opt_err)?;
+        Ok(Self { inner, solver: Solver::from_file(&file).map_err(opt_err)?, file, dir })
     }
 }
 
@@ -67,20 +69,20 @@ impl PyDesignProblem {
     /// `[(path, lower, upper)]`, in the order of `x`.
     #[getter]
     fn parameters(&self) -> Vec<(String, f64, f64)> {
-        self.inner.params.iter().map(|p| (p.path.clone(), p.lower, p.upper)).collect()
+        self.inner.params().iter().map(|p| (p.name.clone(), p.lower, p.upper)).collect()
     }
 
     /// How the gait was read, one line each: no `[anatomy]` declared, the other leg's columns used, or
     /// columns given overriding the anatomy (empty when none applies).
     #[getter]
     fn notices(&self) -> Vec<String> {
-        self.inner.notices.clone()
+        self.inner.notices().to_vec()
     }
 
     /// `[(lower, upper)]`, as scipy's optimisers take them.
     #[getter]
     fn bounds(&self) -> Vec<(f64, f64)> {
-        self.inner.params.iter().map(|p| (p.lower, p.upper)).collect()
+        self.inner.bounds()
     }
 
     /// The base design's parameters (clamped into the bounds).
@@ -90,18 +92,26 @@ impl PyDesignProblem {
 
     /// The feasibility-first score at `x` (lower is better).
     fn score(&self, py: Python<'_>, x: Vec<f64>) -> PyResult<f64> {
-        if x.len() != self.inner.params.len() {
-            return Err(PyValueError::new_err(format!("x needs {} values (got {})", self.inner.params.len(), x.len())));
+        if x.len() != self.inner.params().len() {
+            return Err(PyValueError::new_err(format!(
+                "x needs {} values (got {})",
+                self.inner.params().len(),
+                x.len()
+            )));
         }
         Ok(py.detach(|| self.inner.score(&x)))
     }
 
     /// Everything about the design at `x`, as a dict (feasible, objective, violation, w, eta, peak_torque, ...).
     fn evaluate<'py>(&self, py: Python<'py>, x: Vec<f64>) -> PyResult<Bound<'py, PyAny>> {
-        if x.len() != self.inner.params.len() {
-            return Err(PyValueError::new_err(format!("x needs {} values (got {})", self.inner.params.len(), x.len())));
+        if x.len() != self.inner.params().len() {
+            return Err(PyValueError::new_err(format!(
+                "x needs {} values (got {})",
+                self.inner.params().len(),
+                x.len()
+            )));
         }
-        let e = py.detach(|| self.inner.evaluate(&x));
+        let e = py.detach(|| self.inner.evaluate(&x)).map_err(opt_err)?;
         to_py_obj(py, &e)
     }
 
@@ -111,15 +121,18 @@ impl PyDesignProblem {
         PyLinkage::from_file_struct(&file)
     }
 
-    /// Solve with the file's method (across the module's threads). Returns a dict: `x`, `evaluation`,
-    /// `active_bounds`, `evaluations`, `iterations`, `method`, `interrupted` and `design` (the optimum's design
-    /// file as a dict). Ctrl-C stops the run after the current generation and returns the best design so far.
+    /// Solve with the file's method (across the module's threads). Returns `linkage optimize --linkage
+    /// --json`'s object as a dict: `feasible`, `objective`, `evaluation`, `parameters`, `x`, `active_bounds`,
+    /// `evaluations`, `iterations`, `method`, `interrupted` and `design` (the optimum's design file as a dict).
+    /// Ctrl-C stops the run after the current generation and returns the best design so far.
     fn solve<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         // The run goes on the module's pool; Ctrl-C stops it after its current generation, and the best design
         // so far is the answer (the signal is not raised again).
         let (result, _signal) =
-            crate::threads::interruptible(py, |stop| crate::threads::install(|| self.inner.solve(stop)));
+            crate::threads::interruptible(py, |stop| crate::threads::install(|| self.solver.solve(&self.inner, stop)));
         let result = result.map_err(opt_err)?;
-        to_py_obj(py, &result)
+        let json = linkage_cli::optimum_json(&self.inner, &self.solver, &self.file, &result)
+            .map_err(|e| crate::errors::LinkageError::new_err(format!("{e:#}")))?;
+        to_py_obj(py, &json)
     }
 }

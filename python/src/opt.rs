@@ -2,11 +2,8 @@
 //! `linkage pareto`, with result objects that convert to plain dicts.
 
 use linkage_core::{FootAngles, PaperDesign, WorkspaceSettings};
-use linkage_opt::design::{
-    pareto_front, DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, ParetoFront, ParetoPoint, StartReport,
-    DEFAULT_BOUNDS_A, DEFAULT_BOUNDS_C, DEFAULT_BOUNDS_L2,
-};
-use linkage_opt::{OptError, StopReason};
+use linkage_opt::paper::{PaperStart, DEFAULT_BOUNDS_A, DEFAULT_BOUNDS_C, DEFAULT_BOUNDS_L2};
+use linkage_opt::{pareto_front, MultiStart, OptError, PaperEvaluation, PaperOptimum, Problem, StopReason};
 use numpy::PyArrayDyn;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -24,22 +21,22 @@ use crate::convert::to_dict as to_py_dict;
 /// The best design of an optimisation and how it was found.
 #[pyclass(name = "Optimum", module = "linkage_rs", frozen)]
 pub struct PyOptimum {
-    inner: DesignOptimum,
+    inner: PaperOptimum,
     w_min: Option<f64>,
 }
 
-fn evaluation_design(e: &DesignEvaluation) -> PyResult<PyDesign> {
+fn evaluation_design(e: &PaperEvaluation) -> PyResult<PyDesign> {
     PyDesign::from_design(e.design)
 }
 
 // What a pickle of an `Optimum` holds: its fields as tuples of Python numbers, which keep infinities and
 // NaN (JSON, the dict form, cannot).
 
-/// A `DesignEvaluation`: `((a, b, c, l2), w, eta, n_valid, n_total, feasible, w_violation, cover_violation,
+/// A `PaperEvaluation`: `((a, b, c, l2), w, eta, n_valid, n_total, feasible, w_violation, cover_violation,
 /// cover_valid, violation)`.
 type EvaluationState =
     ((f64, f64, f64, f64), f64, Option<f64>, usize, usize, bool, Option<f64>, Option<f64>, Option<usize>, f64);
-/// A `StartReport`: `(start, end, score, best_feasible_eta, evaluations, rounds, stop)`.
+/// A `PaperStart`: `(start, end, score, best_feasible_eta, evaluations, rounds, stop)`.
 type StartState = ([f64; 3], [f64; 3], f64, Option<f64>, usize, usize, String);
 /// An `Optimum`: `(best, closest, evaluations, starts, w_min)`.
 type OptimumState = (Option<EvaluationState>, Option<EvaluationState>, usize, Vec<StartState>, Option<f64>, bool);
@@ -53,7 +50,7 @@ const STOP_REASONS: [(StopReason, &str); 5] = [
     (StopReason::Interrupted, "Interrupted"),
 ];
 
-fn evaluation_state(e: &DesignEvaluation) -> EvaluationState {
+fn evaluation_state(e: &PaperEvaluation) -> EvaluationState {
     let d = e.design;
     (
         (d.a, d.b, d.c, d.l2),
@@ -69,9 +66,9 @@ fn evaluation_state(e: &DesignEvaluation) -> EvaluationState {
     )
 }
 
-fn evaluation_from(s: EvaluationState) -> DesignEvaluation {
+fn evaluation_from(s: EvaluationState) -> PaperEvaluation {
     let ((a, b, c, l2), w, eta, n_valid, n_total, feasible, w_violation, cover_violation, cover_valid, violation) = s;
-    DesignEvaluation {
+    PaperEvaluation {
         design: PaperDesign { a, b, c, l2 },
         w,
         eta,
@@ -116,10 +113,10 @@ impl PyOptimum {
                     .find(|(_, n)| *n == stop)
                     .map(|(s, _)| *s)
                     .ok_or_else(|| PyValueError::new_err(format!("not an Optimum state: stop reason {stop:?}")))?;
-                Ok(StartReport { start, end, score, best_feasible_eta, evaluations, rounds, stop })
+                Ok(PaperStart { start, end, score, best_feasible_eta, evaluations, rounds, stop })
             })
             .collect::<PyResult<Vec<_>>>()?;
-        let inner = DesignOptimum {
+        let inner = PaperOptimum {
             best: best.map(evaluation_from),
             closest: closest.map(evaluation_from),
             evaluations,
@@ -167,7 +164,7 @@ impl PyOptimum {
     fn evaluations(&self) -> usize {
         self.inner.evaluations
     }
-    /// The serde serialisation of linkage-opt's `DesignOptimum` as `json.loads` reads it: `best`, `closest`
+    /// The serde serialisation of linkage-opt's `PaperOptimum` as `json.loads` reads it: `best`, `closest`
     /// (design evaluations: `design {a, b, c, l2}`, `w`, `eta`, `n_valid`, `n_total`, `feasible`,
     /// `w_violation`, `cover_violation`, `cover_valid`, or `None`), `evaluations`, `starts` (one report per
     /// start). JSON has no infinity: a non-finite number is `None`, as in the serialisation.
@@ -206,11 +203,18 @@ impl PyOptimum {
 /// non-decreasing in `W_min` by construction.
 #[pyclass(name = "ParetoFront", module = "linkage_rs", frozen)]
 pub struct PyParetoFront {
-    rows: Vec<ParetoPoint>,
+    rows: Vec<Row>,
+}
+
+/// A row of the front: its `W_min` and its optimum in the paper's terms (`linkage pareto --json`'s row).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+struct Row {
+    w_min: f64,
+    optimum: PaperOptimum,
 }
 
 impl PyParetoFront {
-    fn column<'py>(&self, py: Python<'py>, f: impl Fn(&ParetoPoint) -> f64) -> Bound<'py, PyArrayDyn<f64>> {
+    fn column<'py>(&self, py: Python<'py>, f: impl Fn(&Row) -> f64) -> Bound<'py, PyArrayDyn<f64>> {
         to_numpy(py, self.rows.iter().map(f).collect(), &[self.rows.len()])
     }
 }
@@ -240,10 +244,10 @@ impl PyParetoFront {
     fn __len__(&self) -> usize {
         self.rows.len()
     }
-    /// `{"rows": [{"w_min": .., "optimum": {..}}, ..], "interrupted": false}`: the serde serialisation of
-    /// linkage-opt's `ParetoFront` (docs/output-schemas.md), each `optimum` the dict of `Optimum.to_dict()`.
+    /// `{"rows": [{"w_min": .., "optimum": {..}}, ..], "interrupted": false}`: `linkage pareto --json` without
+    /// its settings (docs/output-schemas.md), each `optimum` the dict of `Optimum.to_dict()`.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py_dict(py, &ParetoFront { rows: self.rows.clone(), interrupted: false })
+        to_py_dict(py, &serde_json::json!({ "rows": self.rows, "interrupted": false }))
     }
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other.cast::<PyParetoFront>().is_ok_and(|o| o.get().rows == self.rows)
@@ -263,7 +267,7 @@ impl PyParetoFront {
                 let o = PyOptimum::from_state(s)?;
                 let w_min =
                     o.w_min.ok_or_else(|| PyValueError::new_err("not a ParetoFront state: a row without w_min"))?;
-                Ok(ParetoPoint { w_min, optimum: o.inner })
+                Ok(Row { w_min, optimum: o.inner })
             })
             .collect::<PyResult<Vec<_>>>()?;
         Ok(Self { rows })
@@ -287,16 +291,14 @@ fn setup(
     starts: usize,
     seed: u64,
     max_evaluations: usize,
-) -> PyResult<(DesignProblem, MultiStart)> {
+) -> PyResult<(Problem, MultiStart, f64)> {
     let bound =
         |v: Option<&Bound<'_, PyAny>>, name: &str, default: (f64, f64)| v.map_or(Ok(default), |v| pair(v, name));
     let bounds_a = bound(bounds_a, "bounds_a", DEFAULT_BOUNDS_A)?;
     let bounds_c = bound(bounds_c, "bounds_c", DEFAULT_BOUNDS_C)?;
     let bounds_l2 = bound(bounds_l2, "bounds_l2", DEFAULT_BOUNDS_L2)?;
     let settings = WorkspaceSettings::from_degrees(range_deg, step_deg, joint_limit_deg).map_err(to_py)?;
-    let mut problem = DesignProblem::default()
-        .with_bounds(bounds_a, bounds_c, bounds_l2)
-        .and_then(|p| p.with_b(b))
+    let mut problem = Problem::paper_with([bounds_a, bounds_c, bounds_l2], b)
         .and_then(|p| p.with_settings(settings))
         .map_err(opt_err)?;
     if let Some(cover) = cover {
@@ -320,7 +322,7 @@ fn setup(
         .and_then(|o| o.with_max_evaluations(max_evaluations))
         .map_err(opt_err)?
         .with_seed(seed);
-    Ok((problem, options))
+    Ok((problem, options, b))
 }
 
 /// Minimise `eta` over `(A, C, L2)` within the bounds (B fixed) subject to `W >= w_min` and/or every pose
@@ -351,7 +353,7 @@ pub fn optimize(
     if w_min.is_none() && cover.is_none() {
         return Err(PyValueError::new_err("give w_min, cover, or both"));
     }
-    let (problem, options) = setup(
+    let (problem, options, b) = setup(
         cover,
         bounds_a,
         bounds_c,
@@ -371,7 +373,7 @@ pub fn optimize(
     if let Some(e) = signal {
         return Err(e);
     }
-    Ok(PyOptimum { inner: inner.map_err(opt_err)?, w_min })
+    Ok(PyOptimum { inner: PaperOptimum::of(&inner.map_err(opt_err)?, b), w_min })
 }
 
 /// The Pareto front: for each `W_min` of `w_mins` (default 0.20, 0.21, ..., 0.40, as `linkage pareto`) the
@@ -401,7 +403,7 @@ pub fn pareto(
     if w_mins.is_empty() {
         return Err(PyValueError::new_err("w_mins is empty"));
     }
-    let (problem, options) = setup(
+    let (problem, options, b) = setup(
         cover,
         bounds_a,
         bounds_c,
@@ -421,5 +423,8 @@ pub fn pareto(
     if let Some(e) = signal {
         return Err(e);
     }
-    Ok(PyParetoFront { rows: front.map_err(opt_err)?.rows })
+    let rows = front.map_err(opt_err)?.rows;
+    Ok(PyParetoFront {
+        rows: rows.iter().map(|r| Row { w_min: r.w_min, optimum: PaperOptimum::of(&r.optimum, b) }).collect(),
+    })
 }

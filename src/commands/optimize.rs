@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use linkage_core::{DesignFile, JointKind, WorkspaceSettings};
-use linkage_opt::design::{DesignEvaluation, DesignOptimum, DesignProblem, MultiStart};
+use linkage_opt::{MultiStart, PaperEvaluation, PaperOptimum, Problem};
 
 use crate::args::{at_most_max, finite, non_negative_length, positive_length, positive_mm, BadArgument, GridArgs};
 use crate::commands::gait::ColumnArgs;
@@ -85,7 +85,7 @@ pub struct ProblemArgs {
 
 /// The problem and optimiser these arguments describe, and the joint of the gait if one was read.
 pub struct Setup {
-    pub problem: DesignProblem,
+    pub problem: Problem,
     pub options: MultiStart,
     pub settings: WorkspaceSettings,
     pub cover: Option<(PathBuf, JointKind, usize)>,
@@ -95,10 +95,8 @@ impl ProblemArgs {
     /// The validated problem (without `W_min`) and optimiser, with `default_starts` unless `--starts` is given.
     pub fn setup(&self, default_starts: usize) -> anyhow::Result<Setup> {
         let settings = self.grid.settings()?;
-        let mut problem = DesignProblem::default()
-            .with_bounds(self.bounds_a, self.bounds_c, self.bounds_l2)?
-            .with_b(self.b)?
-            .with_settings(settings)?;
+        let mut problem =
+            Problem::paper_with([self.bounds_a, self.bounds_c, self.bounds_l2], self.b)?.with_settings(settings)?;
         let mut cover = None;
         if let Some(path) = &self.cover {
             // The paper's designs declare no anatomy (one design serves the ankle and the hip): the columns are
@@ -168,7 +166,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         check_out(out)?;
     }
     let signals = Signals::install(args.json, "optimize");
-    let result = setup.options.optimize(&problem, &signals)?;
+    let result = PaperOptimum::of(&setup.options.optimize(&problem, &signals)?, args.problem.b);
     signals.finish();
     if args.json {
         println!("{}", with_settings(&result, args.problem.settings_json(&setup, serde_json::json!(args.w_min)))?);
@@ -234,7 +232,7 @@ pub fn with_settings(value: &impl serde::Serialize, settings: serde_json::Value)
 }
 
 /// Why no design was feasible, for the error line: what the closest design misses and the bounds it sits on.
-fn infeasible_hint(p: &ProblemArgs, problem: &DesignProblem, closest: &DesignEvaluation) -> String {
+fn infeasible_hint(p: &ProblemArgs, problem: &Problem, closest: &PaperEvaluation) -> String {
     let d = &closest.design;
     let mut at = Vec::new();
     for ((name, flag), (x, (lo, hi))) in [("A", "--bounds-a"), ("C", "--bounds-c"), ("L2", "--bounds-l2")]
@@ -252,8 +250,8 @@ fn infeasible_hint(p: &ProblemArgs, problem: &DesignProblem, closest: &DesignEva
     if let Some(w_min) = problem.w_min().filter(|&w| closest.w < w) {
         misses.push(format!("W {:.4} < --w-min {w_min}", closest.w));
     }
-    if let Some(n) = closest.cover_valid.filter(|&n| n < problem.cover().len()) {
-        misses.push(format!("{n} of {} --cover samples valid", problem.cover().len()));
+    if let Some(n) = closest.cover_valid.filter(|&n| n < problem.gait_poses().len()) {
+        misses.push(format!("{n} of {} --cover samples valid", problem.gait_poses().len()));
     }
     let bounds = if at.is_empty() {
         "no bound is active".to_string()
@@ -289,7 +287,7 @@ pub fn print_problem(p: &ProblemArgs, setup: &Setup, w_min: &str, sweep: bool) {
     );
 }
 
-fn print_text(args: &Args, setup: &Setup, r: &DesignOptimum) {
+fn print_text(args: &Args, setup: &Setup, r: &PaperOptimum) {
     let w_min = args.w_min.map_or("0 (none)".to_string(), |w| w.to_string());
     print_problem(&args.problem, setup, &w_min, false);
     match &r.best {

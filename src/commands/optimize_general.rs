@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use linkage_core::DesignFile;
-use linkage_opt::general::{GeneralOptimum, GeneralProblem};
+use linkage_opt::{Candidate, Optimum, Problem, Solver};
 
 use crate::args::BadArgument;
 use crate::interrupt::Signals;
@@ -13,24 +13,31 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool) -> anyhow::Result<()> {
     let bad = |e: String| BadArgument(format!("--linkage {}: {e}", path.display()));
     let file = DesignFile::from_path(path).map_err(|e| bad(e.to_string()))?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    let problem = GeneralProblem::from_file(&file, dir).map_err(|e| bad(e.to_string()))?;
+    let problem = Problem::from_file(&file, dir).map_err(|e| bad(e.to_string()))?;
+    let solver = Solver::from_file(&file).map_err(|e| bad(e.to_string()))?;
     if let Some(out) = out {
         crate::commands::optimize::check_out(out)?;
     }
-    for n in &problem.notices {
+    for n in problem.notices() {
         eprintln!("note: {n}");
     }
     let signals = Signals::install(json, "optimize");
-    let result = problem.solve(&signals)?;
+    let result = solver.solve(&problem, &signals)?;
     signals.finish();
+    let Some(found) = result.candidate() else {
+        // Only a run stopped before its first evaluation has no design at all.
+        crate::interrupt::exit_if(result.interrupted);
+        anyhow::bail!("the search evaluated no design");
+    };
+    let design = optimum_file(&problem, &file, found)?;
     if json {
-        println!("{}", serde_json::to_string(&result_json(&problem, &result))?);
+        println!("{}", serde_json::to_string(&optimum_json(&problem, &solver, &file, &result)?)?);
     } else {
-        print_text(&problem, &result);
+        print_text(&problem, &solver, &result, found);
     }
     let written = match out {
         Some(out) => {
-            let mut design = result.design.clone();
+            let mut design = design.clone();
             if let Some(gait) = design.optimize.as_mut().and_then(|o| o.gait.as_mut()) {
                 *gait = rebase(Path::new(gait), dir, out).to_string_lossy().into_owned();
             }
@@ -39,27 +46,45 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool) -> anyhow::Result<()> {
         None => Ok(()),
     };
     crate::commands::optimize::exit_after_save(result.interrupted, written)?;
-    if !result.evaluation.feasible {
+    if !result.feasible() {
         return Err(crate::Refused.into());
     }
     Ok(())
 }
 
-fn result_json(problem: &GeneralProblem, r: &GeneralOptimum) -> serde_json::Value {
+/// The design found as a design file that keeps `file`'s `[optimize]` section, which every command takes.
+fn optimum_file(problem: &Problem, file: &DesignFile, found: &Candidate) -> anyhow::Result<DesignFile> {
+    Ok(DesignFile { optimize: file.optimize.clone(), ..problem.file_at(&found.x)? })
+}
+
+/// The result of `file`'s problem solved, as `optimize --linkage --json` prints it (docs/output-schemas.md) and
+/// Python's `DesignProblem.solve` returns it: the best feasible design, else the least violating.
+///
+/// # Errors
+/// When the run evaluated no design (stopped before its first evaluation).
+pub fn optimum_json(
+    problem: &Problem,
+    solver: &Solver,
+    file: &DesignFile,
+    r: &Optimum,
+) -> anyhow::Result<serde_json::Value> {
+    let found = r.candidate().ok_or_else(|| anyhow::anyhow!("the search evaluated no design"))?;
+    let design = optimum_file(problem, file, found)?;
     let params: serde_json::Map<String, serde_json::Value> =
-        problem.params.iter().zip(&r.x).map(|(p, x)| (p.path.clone(), serde_json::json!(x))).collect();
-    serde_json::json!({
-        "feasible": r.evaluation.feasible,
-        "objective": r.evaluation.objective,
-        "evaluation": r.evaluation,
+        problem.params().iter().zip(&found.x).map(|(p, x)| (p.name.clone(), serde_json::json!(x))).collect();
+    Ok(serde_json::json!({
+        "feasible": found.evaluation.feasible,
+        "objective": found.evaluation.objective,
+        "evaluation": found.evaluation,
         "parameters": params,
-        "active_bounds": r.active_bounds,
+        "x": found.x,
+        "active_bounds": problem.active_bounds(&found.x),
         "evaluations": r.evaluations,
         "iterations": r.iterations,
-        "method": r.method,
+        "method": solver.method(),
         "interrupted": r.interrupted,
-        "design": r.design,
-    })
+        "design": design,
+    }))
 }
 
 /// `path`, relative to the folder `from`, as a path that holds from the folder of the file `to`: relative
@@ -91,15 +116,16 @@ fn rebase(path: &Path, from: &Path, to: &Path) -> PathBuf {
     rel
 }
 
-fn print_text(problem: &GeneralProblem, r: &GeneralOptimum) {
-    let e = &r.evaluation;
-    let n = problem.params.len();
+fn print_text(problem: &Problem, solver: &Solver, r: &Optimum, found: &Candidate) {
+    let e = &found.evaluation;
+    let n = problem.params().len();
+    let de = matches!(solver, Solver::DifferentialEvolution { .. });
     println!(
         "search    {} over {n} free parameters: {} evaluations, {} {}{}",
-        if r.method == "de" { "differential evolution" } else { "multi-start Nelder-Mead" },
+        if de { "differential evolution" } else { "multi-start Nelder-Mead" },
         r.evaluations,
         r.iterations,
-        if r.method == "de" { "generations" } else { "starts" },
+        if de { "generations" } else { "starts" },
         if r.interrupted { " (interrupted: the best design so far)" } else { "" }
     );
     if e.feasible {
@@ -117,10 +143,11 @@ fn print_text(problem: &GeneralProblem, r: &GeneralOptimum) {
         e.gait_invalid.map_or("-".into(), |v| v.to_string()),
         e.min_relative_det.map_or("-".into(), |v| format!("{v:.3e}"))
     );
-    for (p, x) in problem.params.iter().zip(&r.x) {
-        println!("          {} = {x:.4}   [{}, {}]", p.path, p.lower, p.upper);
+    for (p, x) in problem.params().iter().zip(&found.x) {
+        println!("          {} = {x:.4}   [{}, {}]", p.name, p.lower, p.upper);
     }
-    if !r.active_bounds.is_empty() {
-        println!("at bound  {} (widen to go further)", r.active_bounds.join("; "));
+    let active = problem.active_bounds(&found.x);
+    if !active.is_empty() {
+        println!("at bound  {} (widen to go further)", active.join("; "));
     }
 }

@@ -8,7 +8,8 @@
 
 use std::time::Instant;
 
-use linkage_opt::design::{grid_search, refine, DesignProblem, MultiStart};
+use linkage_opt::multistart::{grid_search, refine};
+use linkage_opt::{Candidate, MultiStart, Penalty, Problem};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut w_mins = Vec::new();
@@ -31,30 +32,30 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         w_mins = vec![0.25, 0.30];
     }
     for w_min in w_mins {
-        let problem = DesignProblem::default().with_w_min((w_min > 0.0).then_some(w_min))?.with_cover(cover.clone())?;
+        let problem = Problem::paper(0.0)?.with_w_min((w_min > 0.0).then_some(w_min))?.with_cover(cover.clone())?;
         let t = Instant::now();
-        let grid = grid_search(&problem, steps)?;
+        let grid = grid_search(&problem, &steps)?;
         let t_grid = t.elapsed();
-        let refined = match grid {
-            Some(g) => refine(&problem, [g.design.a, g.design.c, g.design.l2], 0.02)?,
+        let refined = match &grid {
+            Some(g) => refine(&problem, &g.x, 0.02)?,
             None => None,
         };
         let t = Instant::now();
         let penalty = match std::env::var("PENALTY").ok().and_then(|v| v.parse::<f64>().ok()) {
-            Some(w) if w > 0.0 => linkage_opt::design::Penalty::Exact { weight: w },
-            Some(_) => linkage_opt::design::Penalty::FeasibilityFirst,
+            Some(w) if w > 0.0 => Penalty::Exact { weight: w },
+            Some(_) => Penalty::FeasibilityFirst,
             None => MultiStart::DEFAULT_PENALTY,
         };
         let opt = MultiStart::new().with_penalty(penalty)?.optimize(&problem, &())?;
         let t_opt = t.elapsed();
-        let show = |name: &str, e: Option<linkage_opt::DesignEvaluation>| match e {
-            Some(e) => println!(
+        let show = |name: &str, c: &Option<Candidate>| match c {
+            Some(c) => println!(
                 "  {name:<22} A {:8.4}  C {:8.4}  L2 {:8.4}   W {:.4}  eta {:.6}",
-                e.design.a,
-                e.design.c,
-                e.design.l2,
-                e.w,
-                e.eta.unwrap_or(f64::NAN)
+                c.x[0],
+                c.x[1],
+                c.x[2],
+                c.evaluation.w.unwrap_or(f64::NAN),
+                c.evaluation.eta.unwrap_or(f64::NAN)
             ),
             None => println!("  {name:<22} no feasible design"),
         };
@@ -64,18 +65,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             t_opt.as_secs_f64(),
             opt.evaluations
         );
-        show("grid", grid);
-        show("grid + local refine", refined);
-        show("multi-start optimiser", opt.best);
-        if let (Some(g), Some(o)) = (grid, opt.best) {
-            let (ge, oe) = (g.eta.unwrap(), o.eta.unwrap());
+        show("grid", &grid);
+        show("grid + local refine", &refined);
+        show("multi-start optimiser", &opt.best);
+        if let (Some(g), Some(o)) = (&grid, &opt.best) {
+            let (ge, oe) = (g.evaluation.eta.unwrap(), o.evaluation.eta.unwrap());
             println!("  optimiser vs grid: {:+.3} %", (oe - ge) / ge * 100.0);
         }
         for s in &opt.starts {
             println!(
                 "    start {:?} -> {:?} score {:.6} evals {} rounds {} {:?}",
-                s.start.map(|v| (v * 100.0).round() / 100.0),
-                s.end.map(|v| (v * 1000.0).round() / 1000.0),
+                s.start.iter().map(|v| (v * 100.0).round() / 100.0).collect::<Vec<_>>(),
+                s.end.iter().map(|v| (v * 1000.0).round() / 1000.0).collect::<Vec<_>>(),
                 s.score,
                 s.evaluations,
                 s.rounds,

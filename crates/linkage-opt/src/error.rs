@@ -66,7 +66,7 @@ pub enum OptError {
         evaluations: usize,
     },
     // Variants for other modules (e.g. the linkage design problem) go below.
-    /// A design variable's bounds are unusable (see [`crate::design::DesignProblem::with_bounds`]).
+    /// A design variable's bounds are unusable (see [`crate::Problem::paper_with`]).
     #[error("invalid bounds for {variable}: [{lower}, {upper}]: {reason}")]
     InvalidDesignBound {
         /// `"a"`, `"c"` or `"l2"`.

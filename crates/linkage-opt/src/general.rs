@@ -1,14 +1,14 @@
-//! The general design problem: any parameters of a design file, in bounds, minimising `eta`, the peak or RMS
-//! servo torque over a gait with joint moments, or a weighted sum of them. The constraints:
+//! A design file's `[optimize]` section (docs/design-file.md, Optimising): the [`Problem`] it states
+//! ([`Problem::from_file`]: any parameters of the file, in bounds, minimising `eta`, the peak or RMS servo
+//! torque over a gait with joint moments, or a weighted sum of them) and how to solve it ([`Solver`]). The
+//! constraints:
 //! - `W >= W_min` on the file's grid;
 //! - every gait sample a valid pose (with an optional joint-angle margin);
 //! - a singularity margin along the gait;
 //! - servo travel.
 //!
-//! The file's `[optimize]` section states all of this (docs/design-file.md, Optimising).
-//!
-//! A design is scored by the one scorer of [`crate::score`], as the paper's problem is, feasibility-first:
-//! a feasible design scores its objective, an infeasible one [`INFEASIBLE`] plus its violation.
+//! A design is scored by the one scorer of [`crate::score`], feasibility-first: a feasible design scores its
+//! objective, an infeasible one [`INFEASIBLE`] plus its violation.
 
 use std::path::Path;
 
@@ -17,12 +17,13 @@ use linkage_core::error::Num;
 use linkage_core::files::design_file::{DesignFile, FreeRange, ObjectiveFile, OptimizeFile};
 use linkage_core::nalgebra::Vector3;
 use linkage_core::Control;
-use linkage_core::{GaitColumns, Linkage, LinkageError, Progress};
-use serde::Serialize;
+use linkage_core::{GaitColumns, LinkageError};
 
-use crate::param::{ParamRef, SpecDraft};
-use crate::score::{Criteria, Detail, GaitCriterion, Penalty, Scratch};
-pub use crate::score::{Evaluation as GeneralEvaluation, Objective, INFEASIBLE};
+use crate::multistart::MultiStart;
+use crate::param::ParamRef;
+use crate::problem::{Candidate, FreeParameter, Optimum, Problem};
+use crate::score::{Criteria, GaitCriterion, Penalty};
+pub use crate::score::{Objective, INFEASIBLE};
 
 use crate::differential_evolution::{DeStop, DifferentialEvolution};
 use crate::error::OptError;
@@ -36,76 +37,131 @@ fn bad(key: impl Into<String>, message: impl Into<String>) -> OptError {
     OptError::Linkage(LinkageError::DesignFile { key: key.into(), message: message.into() })
 }
 
-/// One free parameter: a number of the design file and its bounds.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct FreeParameter {
-    /// Its path, one component per parameter (`chain[1].crank_tip[0]`).
-    pub path: String,
-    /// Lower bound, the file's units.
-    pub lower: f64,
-    /// Upper bound.
-    pub upper: f64,
-    /// The number it is, parsed once.
-    #[serde(skip)]
-    pub param: ParamRef,
+fn section(file: &DesignFile) -> Result<&OptimizeFile, OptError> {
+    file.optimize.as_ref().ok_or_else(|| bad("optimize", "the design file has no [optimize] section"))
 }
 
-/// The general problem, from a design file with an `[optimize]` section.
-#[derive(Debug, Clone)]
-pub struct GeneralProblem {
-    /// The file's design without its `[optimize]` section: every candidate is this with the free numbers set.
-    base: DesignFile,
-    /// The base design in the model's units: what every candidate is built from, the free numbers applied.
-    draft: SpecDraft,
-    /// The free parameters, in the order of `x`.
-    pub params: Vec<FreeParameter>,
-    mirror: Option<Vector3<f64>>,
-    /// What a candidate is measured by: the grid, `W_min`, the gait (its moments scaled to the robot's mass,
-    /// the joint and singularity margins, the servo travel of a chain without its own) and the objective.
-    criteria: Criteria,
-    /// One line each about how the gait was read (`Linkage::read_gait`): no `[anatomy]`, the other leg's
-    /// columns, columns given overriding the anatomy.
-    pub notices: Vec<String>,
-    method: String,
-    seed: u64,
-    population: Option<usize>,
-    max_generations: Option<usize>,
-    optimize: OptimizeFile,
+/// How a design file's problem is solved (`optimize.method`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Solver {
+    /// Differential evolution from the file's start point, polished by a bounded simplex (the default: global,
+    /// for many parameters).
+    DifferentialEvolution {
+        /// Seed.
+        seed: u64,
+        /// Members (default `max(12 n, 20)` for `n` parameters).
+        population: Option<usize>,
+        /// Generation cap (default 250).
+        max_generations: Option<usize>,
+    },
+    /// Multi-start bounded Nelder-Mead ([`MultiStart`], feasibility-first).
+    NelderMead(MultiStart),
 }
 
-/// The result of [`GeneralProblem::solve`].
-#[derive(Debug, Clone, Serialize)]
-pub struct GeneralOptimum {
-    /// The best design as a design file (its `[optimize]` section kept), which every command takes.
-    pub design: DesignFile,
-    /// The best parameters, in the order of [`GeneralProblem::params`].
-    pub x: Vec<f64>,
-    /// Its evaluation.
-    pub evaluation: GeneralEvaluation,
-    /// The parameters at (within 1e-3 of the range of) a bound: widen these to go further.
-    pub active_bounds: Vec<String>,
-    /// Objective evaluations spent.
-    pub evaluations: usize,
-    /// Generations (differential evolution) or starts (Nelder-Mead) run.
-    pub iterations: usize,
-    /// The method used.
-    pub method: String,
-    /// Whether the run was interrupted (the best design so far is reported).
-    pub interrupted: bool,
+impl Solver {
+    /// The solver a design file's `[optimize]` section asks for.
+    ///
+    /// # Errors
+    /// [`OptError::Linkage`] naming the key (`optimize.method`, `optimize.population`, ...).
+    pub fn from_file(file: &DesignFile) -> Result<Self, OptError> {
+        let opt = section(file)?;
+        let method = opt.method.as_deref().unwrap_or("de");
+        if method != "de" && method != "nelder-mead" {
+            return Err(bad("optimize.method", format!("must be \"de\" or \"nelder-mead\" (got {method:?})")));
+        }
+        // Differential evolution needs 5 members; a simplex's starts at least 1. The upper bounds keep a typo
+        // from allocating without end.
+        let least = if method == "de" { 5 } else { 1 };
+        let what = if method == "de" { "members" } else { "starts (nelder-mead)" };
+        if let Some(p) = opt.population.filter(|p| !(least..=MAX_POPULATION).contains(p)) {
+            return Err(bad(
+                "optimize.population",
+                format!("must be from {least} to {MAX_POPULATION} {what} (got {p})"),
+            ));
+        }
+        if let Some(g) = opt.max_generations.filter(|g| !(1..=MAX_GENERATIONS).contains(g)) {
+            return Err(bad("optimize.max_generations", format!("must be from 1 to {MAX_GENERATIONS} (got {g})")));
+        }
+        let seed = opt.seed.unwrap_or(1);
+        Ok(if method == "de" {
+            Solver::DifferentialEvolution { seed, population: opt.population, max_generations: opt.max_generations }
+        } else {
+            let starts = opt.population.unwrap_or(MultiStart::DEFAULT_STARTS);
+            Solver::NelderMead(
+                MultiStart::new().with_starts(starts)?.with_seed(seed).with_penalty(Penalty::FeasibilityFirst)?,
+            )
+        })
+    }
+
+    /// `optimize.method`'s name: `"de"` or `"nelder-mead"`.
+    pub fn method(&self) -> &'static str {
+        match self {
+            Solver::DifferentialEvolution { .. } => "de",
+            Solver::NelderMead(_) => "nelder-mead",
+        }
+    }
+
+    /// Solve `problem`. `control` hears `Progress::with_best(done, total, best score)` after each generation (or
+    /// `Progress::steps` after each start) and is asked to stop between them (and, in a simplex, before every
+    /// evaluation); a stop ends the run with the best design so far, flagged `interrupted`.
+    ///
+    /// # Errors
+    /// The optimiser's configuration errors; [`OptError::Linkage`] for settings the core rejects.
+    pub fn solve(&self, problem: &Problem, control: &dyn Control) -> Result<Optimum, OptError> {
+        let (seed, population, max_generations) = match self {
+            Solver::NelderMead(ms) => return ms.optimize(problem, control),
+            Solver::DifferentialEvolution { seed, population, max_generations } => {
+                (*seed, *population, *max_generations)
+            }
+        };
+        problem.check_settings()?;
+        let bounds = problem.bounds();
+        let n = bounds.len();
+        let mut de = DifferentialEvolution::new(bounds.clone())?
+            .with_seed(seed)
+            .with_initial(vec![problem.start()])?
+            .with_population((12 * n).max(20))?
+            .with_max_generations(250)?
+            .with_ftol(1e-6)?;
+        if let Some(p) = population {
+            de = de.with_population(p)?;
+        }
+        if let Some(g) = max_generations {
+            de = de.with_max_generations(g)?;
+        }
+        let r = de.minimize_bounded(|x, bound| problem.score_below(x, bound), control)?;
+        let (x, evaluations, interrupted) = if r.stop == DeStop::Interrupted {
+            (r.x, r.evaluations, true)
+        } else {
+            // A bounded simplex from the best point polishes what the population found (as scipy's DE
+            // polishes with L-BFGS-B), in a few hundred evaluations.
+            let nm = crate::NelderMead::new(bounds)?.with_initial_step(0.02)?.with_max_evaluations(800)?;
+            let m = nm.minimize(|x| problem.score(x), &r.x, control)?;
+            let better = m.value < r.f;
+            let interrupted = m.stop == crate::StopReason::Interrupted;
+            (if better { m.x } else { r.x }, r.evaluations + m.evaluations, interrupted)
+        };
+        let best = Candidate { evaluation: problem.evaluate(&x)?, x };
+        let feasible = best.evaluation.feasible;
+        Ok(Optimum {
+            best: feasible.then(|| best.clone()),
+            closest: (!feasible).then_some(best),
+            evaluations,
+            iterations: r.generations,
+            starts: Vec::new(),
+            interrupted,
+        })
+    }
 }
 
-/// `p` reflected in the plane through the origin with unit normal `n`.
-fn mirror_point(n: &Vector3<f64>, p: [f64; 3]) -> [f64; 3] {
-    let x = Vector3::from(p);
-    let m = x - n * (2.0 * n.dot(&x));
-    [m.x, m.y, m.z]
-}
-
-impl GeneralProblem {
-    /// The problem a design file states; `dir` is where its relative gait path starts.
+impl Problem {
+    /// The problem a design file's `[optimize]` section states; `dir` is where its relative gait path starts.
+    /// [`Solver::from_file`] reads how to solve it.
+    ///
+    /// # Errors
+    /// [`OptError::Linkage`] naming the file's key.
     pub fn from_file(file: &DesignFile, dir: &Path) -> Result<Self, OptError> {
-        let opt: OptimizeFile =
-            file.optimize.clone().ok_or_else(|| bad("optimize", "the design file has no [optimize] section"))?;
+        let opt = section(file)?;
         // The base design must itself be valid: errors then name the file's keys, not the optimiser's.
         let linkage = file.linkage()?;
         let settings = file.workspace_settings()?;
@@ -145,11 +201,11 @@ impl GeneralProblem {
             };
             for (param, [lower, upper]) in components.into_iter().zip(ranges) {
                 let name = param.to_string();
-                if let Some(other) = params.iter().find(|q| q.param.overlaps(param)) {
+                if let Some(other) = params.iter().find(|q| q.targets[0].0.overlaps(param)) {
                     return Err(bad(
                         key,
                         format!("names {name}, which optimize.free.{} already frees: give each number once", {
-                            other.path.clone()
+                            other.name.clone()
                         }),
                     ));
                 }
@@ -180,7 +236,7 @@ impl GeneralProblem {
                         ));
                     }
                 }
-                params.push(FreeParameter { path: name, lower, upper, param });
+                params.push(FreeParameter::number(name, lower, upper, param));
             }
         }
         if params.is_empty() {
@@ -290,23 +346,6 @@ impl GeneralProblem {
                 return Err(bad("optimize.singularity_margin", format!("must be in [0, 0.5) (got {s})")));
             }
         }
-        let method = opt.method.clone().unwrap_or_else(|| "de".into());
-        if method != "de" && method != "nelder-mead" {
-            return Err(bad("optimize.method", format!("must be \"de\" or \"nelder-mead\" (got {method:?})")));
-        }
-        // Differential evolution needs 5 members; a simplex's starts at least 1. The upper bounds keep a typo
-        // from allocating without end.
-        let least = if method == "de" { 5 } else { 1 };
-        let what = if method == "de" { "members" } else { "starts (nelder-mead)" };
-        if let Some(p) = opt.population.filter(|p| !(least..=MAX_POPULATION).contains(p)) {
-            return Err(bad(
-                "optimize.population",
-                format!("must be from {least} to {MAX_POPULATION} {what} (got {p})"),
-            ));
-        }
-        if let Some(g) = opt.max_generations.filter(|g| !(1..=MAX_GENERATIONS).contains(g)) {
-            return Err(bad("optimize.max_generations", format!("must be from 1 to {MAX_GENERATIONS} (got {g})")));
-        }
         let mass_scale = mass / SUBJECT_MASS_KG;
         let gait = gait.map(|t| GaitCriterion {
             moments: t.moments.iter().map(|m| m.map(|m| m * mass_scale)).collect(),
@@ -315,197 +354,7 @@ impl GeneralProblem {
             singularity_margin: opt.singularity_margin,
             servo_travel,
         });
-        Ok(Self {
-            draft: SpecDraft::of(&base)?,
-            base,
-            params,
-            mirror,
-            criteria: Criteria { settings, w_min: opt.w_min, gait, objective },
-            notices,
-            method,
-            seed: opt.seed.unwrap_or(1),
-            population: opt.population,
-            max_generations: opt.max_generations,
-            optimize: opt.clone(),
-        })
-    }
-
-    /// The base design's parameters, the file's defaults included where it leaves a key out (clamped into
-    /// the bounds; the range's midpoint where a key has no value): a start point.
-    pub fn start(&self) -> Vec<f64> {
-        self.params
-            .iter()
-            .map(|p| p.param.get(&self.base).unwrap_or(0.5 * (p.lower + p.upper)).clamp(p.lower, p.upper))
-            .collect()
-    }
-
-    /// The design file at `x`.
-    pub fn file_at(&self, x: &[f64]) -> Result<DesignFile, OptError> {
-        if x.len() != self.params.len() {
-            return Err(OptError::DimensionMismatch { expected: self.params.len(), got: x.len() });
-        }
-        let mut f = self.base.clone();
-        for (p, &x) in self.params.iter().zip(x) {
-            p.param.set(&mut f, x)?;
-        }
-        if let (Some(n), [c1, c2]) = (&self.mirror, &mut f.chain[..]) {
-            let name = c2.servo_name.take();
-            *c2 = c1.clone();
-            c2.servo_name = name;
-            c2.axis_point = mirror_point(n, c1.axis_point);
-            c2.crank_tip = mirror_point(n, c1.crank_tip);
-            c2.foot_joint = mirror_point(n, c1.foot_joint);
-            c2.axis = mirror_point(n, c1.axis).map(|v| -v);
-        }
-        Ok(f)
-    }
-
-    /// The objective's weights.
-    pub fn objective(&self) -> Objective {
-        self.criteria.objective
-    }
-
-    /// The linkage at `x`: the base design with the free numbers applied to its description (no file in
-    /// between), the same linkage as [`GeneralProblem::file_at`]'s file builds.
-    pub fn linkage_at(&self, x: &[f64]) -> Result<Linkage, OptError> {
-        if x.len() != self.params.len() {
-            return Err(OptError::DimensionMismatch { expected: self.params.len(), got: x.len() });
-        }
-        let mut d = self.draft.clone();
-        for (p, &x) in self.params.iter().zip(x) {
-            p.param.apply(&mut d, x);
-        }
-        if let Some(n) = &self.mirror {
-            d.mirror_chain_1(n);
-        }
-        Ok(d.linkage()?)
-    }
-
-    /// Evaluate the design at `x`.
-    pub fn evaluate(&self, x: &[f64]) -> GeneralEvaluation {
-        match self.evaluate_below(x, f64::INFINITY, Detail::Full) {
-            Ok(e) => e,
-            Err(_) => unreachable!("no score exceeds an infinite bound"),
-        }
-    }
-
-    /// The feasibility-first score of `x` (module docs).
-    pub fn score(&self, x: &[f64]) -> f64 {
-        self.score_below(x, f64::INFINITY)
-    }
-
-    /// The score of `x` when it is at most `bound`, and otherwise some value above `bound`: the evaluation
-    /// stops as soon as its score is known to exceed `bound` (the gait comes first, sample by sample, then the
-    /// grid). What differential evolution needs to compare a trial with its parent.
-    pub fn score_below(&self, x: &[f64], bound: f64) -> f64 {
-        match self.evaluate_below(x, bound, Detail::Score) {
-            Ok(e) => e.score(Penalty::FeasibilityFirst),
-            Err(lower) => lower,
-        }
-    }
-
-    /// The evaluation of `x` by [`Criteria::evaluate`], or `Err(lower)` as it gives.
-    fn evaluate_below(&self, x: &[f64], bound: f64, detail: Detail) -> Result<GeneralEvaluation, f64> {
-        let linkage = match self.linkage_at(x) {
-            Ok(l) => l,
-            Err(err) => return Ok(GeneralEvaluation::not_built(err.to_string())),
-        };
-        self.criteria.evaluate(&linkage, &mut Scratch::default(), detail, Penalty::FeasibilityFirst, bound)
-    }
-
-    /// Solve with the file's method: differential evolution (the default; global, for many parameters) or a
-    /// multi-start bounded Nelder-Mead. `control` hears `Progress::with_best(done, total, best score)` after
-    /// each generation or start and is asked to stop between them (and, in a simplex, before every
-    /// evaluation); a stop ends the run with the best design so far, flagged `interrupted`.
-    pub fn solve(&self, control: &dyn Control) -> Result<GeneralOptimum, OptError> {
-        let bounds: Vec<(f64, f64)> = self.params.iter().map(|p| (p.lower, p.upper)).collect();
-        let start = self.start();
-        let (x, evaluations, iterations, interrupted) = if self.method == "de" {
-            let n = bounds.len();
-            let mut de = DifferentialEvolution::new(bounds.clone())?
-                .with_seed(self.seed)
-                .with_initial(vec![start])?
-                .with_population((12 * n).max(20))?
-                .with_max_generations(250)?
-                .with_ftol(1e-6)?;
-            if let Some(p) = self.population {
-                de = de.with_population(p)?;
-            }
-            if let Some(g) = self.max_generations {
-                de = de.with_max_generations(g)?;
-            }
-            let r = de.minimize_bounded(|x, bound| self.score_below(x, bound), control)?;
-            let interrupted = r.stop == DeStop::Interrupted;
-            if interrupted {
-                (r.x, r.evaluations, r.generations, true)
-            } else {
-                // A bounded simplex from the best point polishes what the population found (as scipy's DE
-                // polishes with L-BFGS-B), in a few hundred evaluations.
-                let nm = crate::NelderMead::new(bounds.clone())?.with_initial_step(0.02)?.with_max_evaluations(800)?;
-                let m = nm.minimize(|x| self.score(x), &r.x, control)?;
-                let better = m.value < r.f;
-                let interrupted = m.stop == crate::StopReason::Interrupted;
-                (if better { m.x } else { r.x }, r.evaluations + m.evaluations, r.generations, interrupted)
-            }
-        } else {
-            let nm = crate::NelderMead::new(bounds)?.with_seed(self.seed);
-            let starts = self.population.unwrap_or(8).max(1);
-            let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(self.seed);
-            let (mut best, mut best_f, mut evals) = (start.clone(), f64::INFINITY, 0);
-            let mut interrupted = false;
-            let mut done = 0;
-            for s in 0..starts {
-                let x0: Vec<f64> = if s == 0 {
-                    start.clone()
-                } else {
-                    self.params
-                        .iter()
-                        .map(|p| p.lower + (p.upper - p.lower) * rand::Rng::random::<f64>(&mut rng))
-                        .collect()
-                };
-                let m = match nm.minimize(|x| self.score(x), &x0, control) {
-                    // Stopped before this start's first evaluation.
-                    Err(OptError::NoFiniteValue { .. }) if control.should_stop() => {
-                        interrupted = true;
-                        break;
-                    }
-                    m => m?,
-                };
-                evals += m.evaluations;
-                done += 1;
-                if m.value < best_f {
-                    (best, best_f) = (m.x, m.value);
-                }
-                control.progress(Progress::with_best(s + 1, starts, best_f));
-                if m.stop == crate::StopReason::Interrupted || control.should_stop() {
-                    interrupted = true;
-                    break;
-                }
-            }
-            (best, evals, done, interrupted)
-        };
-        let evaluation = self.evaluate(&x);
-        let mut file = self.file_at(&x)?;
-        file.optimize = Some(self.optimize.clone());
-        let active_bounds = self
-            .params
-            .iter()
-            .zip(&x)
-            .filter(|(p, &v)| {
-                (v - p.lower).abs() <= 1e-3 * (p.upper - p.lower) || (p.upper - v).abs() <= 1e-3 * (p.upper - p.lower)
-            })
-            .map(|(p, &v)| format!("{} = {v} (bounds [{}, {}])", p.path, p.lower, p.upper))
-            .collect();
-        Ok(GeneralOptimum {
-            design: file,
-            x,
-            evaluation,
-            active_bounds,
-            evaluations,
-            iterations,
-            method: self.method.clone(),
-            interrupted,
-        })
+        Problem::new(base, params, mirror, Criteria { settings, w_min: opt.w_min, gait, objective }, notices)
     }
 }
 
@@ -523,14 +372,14 @@ mod tests {
     }
 
     /// The example's gait as `linkage torque` reads it: by the design's [anatomy].
-    fn gait(l: &Linkage) -> linkage_core::Trajectory {
+    fn gait(l: &linkage_core::Linkage) -> linkage_core::Trajectory {
         let columns = linkage_core::GaitColumns { with_moments: true, ..Default::default() };
         let read = l.read_gait(root().join("data/gait/angles_moments_falisse2019_subject1_gait15.csv"), &columns);
         read.unwrap().trajectory
     }
 
-    fn problem(f: &DesignFile) -> Result<GeneralProblem, OptError> {
-        GeneralProblem::from_file(f, &root().join("designs"))
+    fn problem(f: &DesignFile) -> Result<Problem, OptError> {
+        Problem::from_file(f, &root().join("designs"))
     }
 
     /// The one-pass gait measures equal linkage-core's `servo_loads` (peak and RMS torque) and `analyze_gait`
@@ -542,7 +391,7 @@ mod tests {
         f.optimize.as_mut().unwrap().gait_joint_margin_deg = None;
         let p = problem(&f).unwrap();
         let x = p.start();
-        let e = p.evaluate(&x);
+        let e = p.evaluate(&x).unwrap();
         let l = p.file_at(&x).unwrap().linkage().unwrap();
         // The gait as `linkage torque` reads it: by the design's [anatomy] (+pitch is plantarflexion).
         let columns = linkage_core::GaitColumns { with_moments: true, ..Default::default() };
@@ -550,7 +399,7 @@ mod tests {
         let traj = read.unwrap().trajectory;
         assert_eq!(traj.phi1_column, "-ankle_dorsiflexion_r_deg");
         assert_eq!(traj.phi2_column, "subtalar_inversion_r_deg");
-        let g = p.criteria.gait.as_ref().unwrap();
+        let g = p.criteria().gait.as_ref().unwrap();
         assert_eq!(g.poses, traj.phi);
         assert!(g.moments.iter().zip(&traj.moments).all(|(m, t)| *m == t.map(|t| t * (40.0 / 62.0))));
         let settings = linkage_core::apps::gait::GaitSettings {
@@ -577,7 +426,7 @@ mod tests {
             let mut f = example();
             f.optimize.as_mut().unwrap().gait_joint_margin_deg = Some(margin);
             let p = problem(&f).unwrap();
-            p.evaluate(&p.start()).gait_invalid.unwrap()
+            p.evaluate(&p.start()).unwrap().gait_invalid.unwrap()
         };
         let counts = [0.0, 2.0, 10.0, 20.0].map(invalid_with);
         assert!(counts.windows(2).all(|w| w[0] <= w[1]) && counts[3] > counts[0], "{counts:?}");
@@ -592,18 +441,42 @@ mod tests {
         (o.population, o.max_generations) = (Some(24), Some(12));
         let p = problem(&f).unwrap();
         let start = p.score(&p.start());
-        let a = p.solve(&()).unwrap();
-        assert!(a.evaluation.feasible && a.evaluation.objective < start, "{:?} vs {start}", a.evaluation);
-        let back = DesignFile::from_toml_str(&a.design.to_toml_string()).unwrap();
+        let solver = Solver::from_file(&f).unwrap();
+        let a = solver.solve(&p, &()).unwrap();
+        let best = a.best.clone().unwrap();
+        let e = &best.evaluation;
+        assert!(e.feasible && e.objective < start, "{e:?} vs {start}");
+        let design = DesignFile { optimize: f.optimize.clone(), ..p.file_at(&best.x).unwrap() };
+        let back = DesignFile::from_toml_str(&design.to_toml_string()).unwrap();
         assert!(back.optimize.is_some());
         let again = problem(&back).unwrap();
-        assert!((again.score(&again.start()) - a.evaluation.objective).abs() <= 1e-9 * a.evaluation.objective);
+        assert!((again.score(&again.start()) - e.objective).abs() <= 1e-9 * e.objective);
         let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-        let b = pool.install(|| p.solve(&())).unwrap();
-        assert_eq!(a.x, b.x);
+        let b = pool.install(|| solver.solve(&p, &())).unwrap();
+        assert_eq!(a, b);
         // Interrupted after the first generation: the best so far, flagged.
-        let c = p.solve(&std::sync::atomic::AtomicBool::new(true)).unwrap();
+        let c = solver.solve(&p, &std::sync::atomic::AtomicBool::new(true)).unwrap();
         assert!(c.interrupted && c.iterations == 1);
+    }
+
+    /// `method = "nelder-mead"` is the paper's multi-start on the file's problem: its first start is the file's
+    /// design, the optimum is feasible and no worse than that start, and a second run is the same.
+    #[test]
+    fn nelder_mead_is_the_multi_start_on_the_files_problem() {
+        let mut f = example();
+        let o = f.optimize.as_mut().unwrap();
+        (o.method, o.population) = (Some("nelder-mead".into()), Some(2));
+        let p = problem(&f).unwrap();
+        let solver = Solver::from_file(&f).unwrap();
+        assert_eq!(solver.method(), "nelder-mead");
+        let a = solver.solve(&p, &()).unwrap();
+        assert_eq!((a.starts.len(), a.iterations), (2, 2));
+        assert_eq!(a.starts[0].start, p.start());
+        let start = p.evaluate(&p.start()).unwrap();
+        assert!(start.feasible);
+        let best = a.best.clone().unwrap();
+        assert!(best.evaluation.feasible && best.evaluation.objective <= start.objective, "{best:?} vs {start:?}");
+        assert_eq!(a, solver.solve(&p, &()).unwrap());
     }
 
     /// `score_below(x, bound)` is the score where that is at most `bound`, and above `bound` elsewhere, for
@@ -618,7 +491,7 @@ mod tests {
         let (mut feasible, mut stopped) = (0, 0);
         for _ in 0..150 {
             let x: Vec<f64> =
-                p.params.iter().map(|q| q.lower + (q.upper - q.lower) * rand::Rng::random::<f64>(&mut rng)).collect();
+                p.params().iter().map(|q| q.lower + (q.upper - q.lower) * rand::Rng::random::<f64>(&mut rng)).collect();
             let score = p.score(&x);
             feasible += (score < INFEASIBLE) as usize;
             for bound in [score, score * (1.0 + 1e-12), score * 0.999, score * 0.5, 7.0, INFEASIBLE, INFEASIBLE + 0.01]
@@ -649,7 +522,7 @@ mod tests {
             }
             f.optimize.as_mut().unwrap().servo_travel_deg = travel;
             let p = problem(&f).unwrap();
-            let e = p.evaluate(&x);
+            let e = p.evaluate(&x).unwrap();
             // Less the W constraint's part: servo travel also shrinks the workspace.
             let w = (0.6 - e.w.unwrap()).max(0.0);
             (e.violation - w, p.file_at(&x).unwrap().linkage().unwrap(), p)
@@ -701,7 +574,7 @@ mod tests {
         assert!(written.score(&written.start()) < INFEASIBLE, "the example's own design is feasible");
         f.optimize.as_mut().unwrap().free.insert("chain[2].servo_sign".into(), FreeRange::Scalar([-1.0, 1.0]));
         let p = problem(&f).unwrap();
-        let k = p.params.iter().position(|q| q.path == "chain[2].servo_sign").unwrap();
+        let k = p.params().iter().position(|q| q.name == "chain[2].servo_sign").unwrap();
         assert_eq!(p.start()[k], -1.0);
     }
 
@@ -714,15 +587,15 @@ mod tests {
         o.free.insert("joint.offset[2]".into(), FreeRange::Scalar([-25.0, -10.0]));
         o.free.insert("limits.chain[2].foot_joint_deg".into(), FreeRange::Scalar([20.0, 40.0]));
         let p = problem(&f).unwrap();
-        let x: Vec<f64> = p.params.iter().map(|q| q.lower + 0.3 * (q.upper - q.lower)).collect();
+        let x: Vec<f64> = p.params().iter().map(|q| q.lower + 0.3 * (q.upper - q.lower)).collect();
         let got = p.file_at(&x).unwrap();
         let mut text = f.to_toml_string();
         let mut g = DesignFile::from_toml_str(&text).unwrap();
         g.optimize = None;
-        g.joint.offset[2] = x[p.params.iter().position(|q| q.path == "joint.offset[2]").unwrap()];
-        for (q, v) in p.params.iter().zip(&x) {
-            let k = q.param.chain.unwrap_or(0);
-            match q.path.rsplit('.').next().unwrap() {
+        g.joint.offset[2] = x[p.params().iter().position(|q| q.name == "joint.offset[2]").unwrap()];
+        for (q, v) in p.params().iter().zip(&x) {
+            let k = q.targets[0].0.chain.unwrap_or(0);
+            match q.name.rsplit('.').next().unwrap() {
                 "rod" => g.chain[k].rod = Some(*v),
                 "axis_point[2]" => g.chain[k].axis_point[2] = *v,
                 "crank_tip[0]" => g.chain[k].crank_tip[0] = *v,
@@ -773,7 +646,7 @@ mod tests {
             let mut built = 0;
             for _ in 0..40 {
                 let x: Vec<f64> = p
-                    .params
+                    .params()
                     .iter()
                     .map(|q| q.lower + (q.upper - q.lower) * rand::Rng::random::<f64>(&mut rng))
                     .collect();
@@ -793,7 +666,7 @@ mod tests {
         f.optimize.as_mut().unwrap().free.insert("limits.joint_deg".into(), FreeRange::Scalar([20.0, 40.0]));
         let p = problem(&f).unwrap();
         let mut x = p.start();
-        let k = p.params.iter().position(|q| q.path == "limits.joint_deg").unwrap();
+        let k = p.params().iter().position(|q| q.name == "limits.joint_deg").unwrap();
         x[k] = 24.0;
         let written = p.file_at(&x).unwrap();
         let default = written.joint_limit().unwrap();
@@ -837,7 +710,7 @@ mod tests {
         for (edit, want) in cases {
             let mut f = example();
             edit(f.optimize.as_mut().unwrap());
-            let e = problem(&f).err().map(|e| e.to_string()).unwrap_or_default();
+            let e = problem(&f).and_then(|_| Solver::from_file(&f)).err().map(|e| e.to_string()).unwrap_or_default();
             assert!(e.contains(want), "want {want:?} in {e:?}");
         }
     }

@@ -19,27 +19,30 @@
 //! # }
 //! ```
 //!
-//! [`design`] is the paper's design problem on top of it: `(A, C, L2)` in bounds, minimise `eta` subject to
-//! `W >= W_min` and/or a gait covered, with a continuous, exact constraint measure, multi-start
-//! ([`MultiStart`]), a Pareto front ([`design::pareto_front`]) and an exhaustive grid search for reference.
-//!
+//! [`problem`] is the one design problem: a base design file, free variables writing its numbers, and what a
+//! candidate is measured by ([`score`], the one scorer). The paper's `(A, C, L2)` problem ([`paper`]) and a
+//! design file's `[optimize]` section ([`general`]) are two of them. [`multistart`] runs multi-start Nelder-Mead
+//! on any problem (with a Pareto sweep over `W_min` and an exhaustive grid search for reference);
 //! [`differential_evolution`] is a bounded, self-adapting differential evolution (parallel, deterministic), the
-//! global method for many parameters; [`general`] is the general design problem of a design file's
-//! `[optimize]` section on top of it.
+//! global method for many parameters, which [`general::Solver`] uses.
 //!
 //! All fallible calls return [`OptError`].
 
-pub mod design;
 pub mod differential_evolution;
 pub mod error;
 pub mod general;
+pub mod multistart;
 pub mod nelder_mead;
+pub mod paper;
 pub mod param;
+pub mod problem;
 pub mod score;
 
-pub use design::{DesignEvaluation, DesignOptimum, DesignProblem, MultiStart, ParetoPoint};
 pub use differential_evolution::{DeResult, DeStop, DifferentialEvolution};
 pub use error::OptError;
-pub use general::{GeneralOptimum, GeneralProblem};
+pub use general::Solver;
+pub use multistart::{pareto_front, MultiStart, ParetoFront, ParetoPoint, StartReport};
 pub use nelder_mead::{Minimum, NelderMead, StopReason};
+pub use paper::{PaperEvaluation, PaperOptimum};
+pub use problem::{Candidate, FreeParameter, Optimum, Problem};
 pub use score::{Evaluation, Penalty, INFEASIBLE};

@@ -4,9 +4,39 @@
 //! `Linkage::analyze`), the Pareto front, and the optimiser against an exhaustive grid.
 
 use linkage_core::workspace::{JointCosInto, Maps, Summary};
-use linkage_core::{FnControl, FootAngles, JointKind, Linkage, PaperDesign, Progress, Trajectory, WorkspaceSettings};
-use linkage_opt::design::{grid_search, refine, DesignProblem, MultiStart, Penalty};
-use linkage_opt::{DesignEvaluation, OptError};
+use linkage_core::{
+    Control, FnControl, FootAngles, JointKind, Linkage, PaperDesign, Progress, Trajectory, WorkspaceSettings,
+    PAPER_B_MM,
+};
+use linkage_opt::multistart::{grid_search, pareto_front, refine};
+use linkage_opt::paper::{DEFAULT_BOUNDS_A, DEFAULT_BOUNDS_C, DEFAULT_BOUNDS_L2};
+use linkage_opt::{Candidate, MultiStart, OptError, PaperEvaluation, PaperOptimum, Penalty, Problem};
+
+/// The paper's problem without a constraint: default bounds, `B = 68.4 mm`.
+fn paper() -> Problem {
+    Problem::paper_with([DEFAULT_BOUNDS_A, DEFAULT_BOUNDS_C, DEFAULT_BOUNDS_L2], PAPER_B_MM).unwrap()
+}
+
+/// Candidates and optima of the paper's problem read in its terms (`A`, `C`, `L2` at `B = 68.4 mm`).
+trait PaperTerms {
+    fn paper_evaluate(&self, a: f64, c: f64, l2: f64) -> Result<PaperEvaluation, OptError>;
+}
+
+impl PaperTerms for Problem {
+    fn paper_evaluate(&self, a: f64, c: f64, l2: f64) -> Result<PaperEvaluation, OptError> {
+        let x = vec![a, c, l2];
+        Ok(PaperEvaluation::of(&Candidate { evaluation: self.evaluate(&x)?, x }, PAPER_B_MM))
+    }
+}
+
+fn paper_optimize(ms: &MultiStart, p: &Problem, control: &dyn Control) -> Result<PaperOptimum, OptError> {
+    Ok(PaperOptimum::of(&ms.optimize(p, control)?, PAPER_B_MM))
+}
+
+/// A front's rows as `(W_min, optimum in the paper's terms)`.
+fn paper_rows(front: linkage_opt::ParetoFront) -> Vec<(f64, PaperOptimum)> {
+    front.rows.iter().map(|r| (r.w_min, PaperOptimum::of(&r.optimum, PAPER_B_MM))).collect()
+}
 
 const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/gait/ankle_angles_falisse2019_subject1.csv");
 
@@ -16,20 +46,20 @@ fn coarse() -> WorkspaceSettings {
     WorkspaceSettings::from_degrees(25.0, 1.0, 21.0).unwrap()
 }
 
-fn coarse_problem(w_min: f64) -> DesignProblem {
-    DesignProblem::paper(w_min).unwrap().with_settings(coarse()).unwrap()
+fn coarse_problem(w_min: f64) -> Problem {
+    Problem::paper(w_min).unwrap().with_settings(coarse()).unwrap()
 }
 
 fn quick() -> MultiStart {
     MultiStart::new().with_starts(3).unwrap().with_max_evaluations(250).unwrap()
 }
 
-fn linkage_of(e: &DesignEvaluation) -> Linkage {
+fn linkage_of(e: &PaperEvaluation) -> Linkage {
     e.design.linkage().unwrap()
 }
 
 /// The independent check: W from the core's plain workspace evaluation.
-fn core_w(e: &DesignEvaluation, settings: &WorkspaceSettings) -> f64 {
+fn core_w(e: &PaperEvaluation, settings: &WorkspaceSettings) -> f64 {
     linkage_of(e).workspace(settings, Summary, &()).unwrap().w
 }
 
@@ -64,7 +94,7 @@ fn w_violation_is_the_kth_smallest_joint_angle_and_agrees_with_the_count() {
         let problem = coarse_problem(w_min);
         let k = (1..=n).find(|&k| k as f64 / n as f64 >= w_min).unwrap();
         for &(a, c, l2) in &designs {
-            let e = problem.evaluate(a, c, l2).unwrap();
+            let e = problem.paper_evaluate(a, c, l2).unwrap();
             // Independent route: sort the map's angles, unreachable last.
             let maps =
                 PaperDesign::new(a, c, l2).unwrap().linkage().unwrap().workspace(&settings, Maps, &()).unwrap().maps;
@@ -94,7 +124,7 @@ fn w_violation_moves_continuously_with_the_design() {
     let mut distinct = 0;
     for i in 0..=40 {
         let l2 = 40.0 + 0.05 * i as f64;
-        let v = problem.evaluate(55.0, 2.0, l2).unwrap().w_violation.unwrap();
+        let v = problem.paper_evaluate(55.0, 2.0, l2).unwrap().w_violation.unwrap();
         if let Some(p) = prev {
             assert!((v - p).abs() < 2e-3, "jump at L2 = {l2}: {p} -> {v}");
             distinct += (v != p) as usize;
@@ -111,7 +141,7 @@ fn reported_optimum_is_always_feasible() {
     for (w_min, penalty) in [0.15, 0.25, 0.3, 0.4].into_iter().flat_map(|w| penalties.map(|p| (w, p))) {
         // A weight far below the constraint's multiplier puts the penalised minimum outside the feasible set:
         // the reported design must still be feasible (the best feasible one evaluated).
-        let r = quick().with_penalty(penalty).unwrap().optimize(&coarse_problem(w_min), &()).unwrap();
+        let r = paper_optimize(&quick().with_penalty(penalty).unwrap(), &coarse_problem(w_min), &()).unwrap();
         let Some(best) = r.best else {
             // Allowed only for the weak penalty, and then said plainly.
             assert_eq!(penalty, Penalty::Exact { weight: 0.1 }, "W_min {w_min}: {:?}", r.closest);
@@ -121,7 +151,7 @@ fn reported_optimum_is_always_feasible() {
         assert!(best.feasible && best.w >= w_min);
         assert!(core_w(&best, &settings) >= w_min, "W_min {w_min}: {best:?}");
         assert!(r.closest.is_none());
-        let [ba, bc, bl] = DesignProblem::default().bounds();
+        let [ba, bc, bl] = [DEFAULT_BOUNDS_A, DEFAULT_BOUNDS_C, DEFAULT_BOUNDS_L2];
         assert!(ba.0 <= best.design.a && best.design.a <= ba.1);
         assert!(bc.0 <= best.design.c && best.design.c <= bc.1);
         assert!(bl.0 <= best.design.l2 && best.design.l2 <= bl.1);
@@ -131,12 +161,12 @@ fn reported_optimum_is_always_feasible() {
 #[test]
 fn same_seed_same_result_bit_for_bit_in_parallel_and_sequentially() {
     let problem = coarse_problem(0.3);
-    let a = quick().with_seed(7).optimize(&problem, &()).unwrap();
-    let b = quick().with_seed(7).optimize(&problem, &()).unwrap();
-    let c = quick().with_seed(7).with_parallel(false).optimize(&problem, &()).unwrap();
+    let a = paper_optimize(&quick().with_seed(7), &problem, &()).unwrap();
+    let b = paper_optimize(&quick().with_seed(7), &problem, &()).unwrap();
+    let c = paper_optimize(&quick().with_seed(7).with_parallel(false), &problem, &()).unwrap();
     assert_eq!(a, b);
     assert_eq!(a, c);
-    let d = quick().with_seed(8).optimize(&problem, &()).unwrap();
+    let d = paper_optimize(&quick().with_seed(8), &problem, &()).unwrap();
     assert_ne!(a.starts[1].start, d.starts[1].start, "the seed must change the starts");
     assert_eq!(a.starts[0].start, [60.0, 0.0, 34.0], "the paper's solution 1 is always the first start");
 }
@@ -147,7 +177,7 @@ fn optimiser_matches_or_beats_the_paper_solution_1_start() {
     let sol1 = PaperDesign::paper_solution_1().linkage().unwrap().workspace(&settings, Summary, &()).unwrap();
     // At W_min = solution 1's own W it is feasible, so the optimum can only be as good or better.
     for w_min in [sol1.w, sol1.w - 0.05] {
-        let r = quick().optimize(&coarse_problem(w_min), &()).unwrap();
+        let r = paper_optimize(&quick(), &coarse_problem(w_min), &()).unwrap();
         let best = r.best.unwrap();
         assert!(best.eta.unwrap() <= sol1.eta.unwrap(), "{w_min}: {best:?} vs {sol1:?}");
     }
@@ -155,10 +185,10 @@ fn optimiser_matches_or_beats_the_paper_solution_1_start() {
 
 #[test]
 fn impossible_w_min_reports_no_design() {
-    let r = quick().optimize(&coarse_problem(0.99), &()).unwrap();
+    let r = paper_optimize(&quick(), &coarse_problem(0.99), &()).unwrap();
     assert!(r.best.is_none() && !r.feasible());
     let closest = r.closest.expect("the least-violating design is reported for diagnosis");
-    assert!(!closest.feasible && closest.w < 0.99 && closest.violation() > 0.0);
+    assert!(!closest.feasible && closest.w < 0.99 && closest.violation > 0.0);
 }
 
 #[test]
@@ -167,14 +197,9 @@ fn gait_coverage_gives_a_design_where_every_sample_is_valid() {
     assert_eq!(traj.phi.len(), 100);
     let settings = coarse();
     for w_min in [None, Some(0.25)] {
-        let problem = DesignProblem::default()
-            .with_settings(settings)
-            .unwrap()
-            .with_w_min(w_min)
-            .unwrap()
-            .with_cover(traj.phi.clone())
-            .unwrap();
-        let r = quick().optimize(&problem, &()).unwrap();
+        let problem =
+            paper().with_settings(settings).unwrap().with_w_min(w_min).unwrap().with_cover(traj.phi.clone()).unwrap();
+        let r = paper_optimize(&quick(), &problem, &()).unwrap();
         let best = r.best.unwrap_or_else(|| panic!("{w_min:?}: {:?}", r.closest));
         assert_eq!(best.cover_valid, Some(100));
         assert!(best.cover_violation.unwrap() <= 0.0);
@@ -201,7 +226,7 @@ fn cover_measure_counts_invalid_samples_and_the_worst_excess() {
     let (a, c, l2) = (50.0, 5.0, 40.0);
     let l = PaperDesign::new(a, c, l2).unwrap().linkage().unwrap();
     let limit = WorkspaceSettings::paper().joint_limit;
-    let with = |phi: FootAngles| DesignProblem::default().with_cover(vec![phi]).unwrap().evaluate(a, c, l2).unwrap();
+    let with = |phi: FootAngles| paper().with_cover(vec![phi]).unwrap().paper_evaluate(a, c, l2).unwrap();
     let far = with(FootAngles::from_degrees(85.0, 85.0));
     assert!(l.ik(FootAngles::from_degrees(85.0, 85.0)).is_err());
     assert!(!far.feasible && far.cover_valid == Some(0) && far.cover_violation == Some(1.0), "{far:?}");
@@ -214,44 +239,44 @@ fn cover_measure_counts_invalid_samples_and_the_worst_excess() {
     let e = with(beyond);
     assert!(!e.feasible && excess > 0.0);
     assert!((e.cover_violation.unwrap() - (1.0 + excess)).abs() <= 1e-12, "{e:?} vs {excess}");
-    assert_eq!(e.violation(), e.cover_violation.unwrap());
+    assert_eq!(e.violation, e.cover_violation.unwrap());
     let near = with(FootAngles::ZERO);
-    assert!(near.feasible && near.cover_violation == Some(0.0) && near.violation() == 0.0);
+    assert!(near.feasible && near.cover_violation == Some(0.0) && near.violation == 0.0);
 }
 
 #[test]
 fn pareto_eta_is_non_decreasing_and_every_row_feasible() {
     let settings = coarse();
-    let problem = DesignProblem::default().with_settings(settings).unwrap();
+    let problem = paper().with_settings(settings).unwrap();
     let w_mins = [0.30, 0.20, 0.25, 0.35];
-    let rows = linkage_opt::design::pareto_front(&problem, &w_mins, &quick(), &()).unwrap().rows;
-    assert_eq!(rows.iter().map(|r| r.w_min).collect::<Vec<_>>(), vec![0.20, 0.25, 0.30, 0.35]);
+    let rows = paper_rows(pareto_front(&problem, &w_mins, &quick(), &()).unwrap());
+    assert_eq!(rows.iter().map(|r| r.0).collect::<Vec<_>>(), vec![0.20, 0.25, 0.30, 0.35]);
     let mut prev = 0.0;
-    for r in &rows {
-        let best = r.optimum.best.unwrap();
-        assert!(core_w(&best, &settings) >= r.w_min);
+    for (w_min, optimum) in &rows {
+        let best = optimum.best.unwrap();
+        assert!(core_w(&best, &settings) >= *w_min);
         let eta = best.eta.unwrap();
-        assert!(eta >= prev, "eta fell from {prev} to {eta} at W_min {}", r.w_min);
+        assert!(eta >= prev, "eta fell from {prev} to {eta} at W_min {w_min}");
         prev = eta;
     }
     // The trade-off the paper describes: more workspace costs transmission.
-    assert!(rows[3].optimum.best.unwrap().eta.unwrap() > rows[0].optimum.best.unwrap().eta.unwrap());
+    assert!(rows[3].1.best.unwrap().eta.unwrap() > rows[0].1.best.unwrap().eta.unwrap());
 }
 
 /// The front's rows do not depend on the number of threads (rows, and the starts of each row, run in
 /// parallel); nor on the order the values are given in.
 #[test]
 fn pareto_rows_are_the_same_on_one_and_two_threads() {
-    let problem = DesignProblem::default().with_settings(coarse()).unwrap();
+    let problem = paper().with_settings(coarse()).unwrap();
     let w_mins = [0.22, 0.26, 0.30, 0.34];
     let on = |threads: usize, w: &[f64]| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| linkage_opt::design::pareto_front(&problem, w, &quick(), &()).unwrap())
+        pool.install(|| pareto_front(&problem, w, &quick(), &()).unwrap())
     };
     let one = on(1, &w_mins);
     assert_eq!(one, on(2, &w_mins));
     assert_eq!(one, on(2, &[0.34, 0.22, 0.30, 0.26]));
-    let sequential = linkage_opt::design::pareto_front(&problem, &w_mins, &quick().with_parallel(false), &());
+    let sequential = pareto_front(&problem, &w_mins, &quick().with_parallel(false), &());
     assert_eq!(one, sequential.unwrap());
 }
 
@@ -261,19 +286,19 @@ fn pareto_rows_are_the_same_on_one_and_two_threads() {
 fn interrupt_stops_early_with_the_best_so_far() {
     use std::sync::atomic::{AtomicUsize, Ordering};
     let problem = coarse_problem(0.25);
-    let full = quick().with_parallel(false).optimize(&problem, &()).unwrap();
+    let full = paper_optimize(&quick().with_parallel(false), &problem, &()).unwrap();
     assert!(!full.interrupted);
     // Stop after 60 evaluations (the hook is asked once before each).
     let asked = AtomicUsize::new(0);
     let stop = FnControl::stop_when(|| asked.fetch_add(1, Ordering::SeqCst) >= 60);
-    let cut = quick().with_parallel(false).optimize(&problem, &stop).unwrap();
+    let cut = paper_optimize(&quick().with_parallel(false), &problem, &stop).unwrap();
     assert!(cut.interrupted);
     assert!(cut.evaluations <= 60 && cut.evaluations < full.evaluations / 4, "{}", cut.evaluations);
     let best = cut.best.expect("the paper's start is feasible at W_min 0.25");
     assert!(best.feasible && best.eta.unwrap() >= full.best.unwrap().eta.unwrap());
     assert_eq!(cut.starts[0].stop, linkage_opt::StopReason::Interrupted);
 
-    let problem = DesignProblem::default().with_settings(coarse()).unwrap();
+    let problem = paper().with_settings(coarse()).unwrap();
     let w_mins = [0.22, 0.26, 0.30];
     let opts = quick().with_parallel(false);
     // Interrupted once the first row's optimisation has reported.
@@ -282,12 +307,12 @@ fn interrupt_stops_early_with_the_best_so_far() {
         || first_done.load(Ordering::SeqCst),
         |p: Progress| first_done.store(p.done >= 1, Ordering::SeqCst),
     );
-    let front = linkage_opt::design::pareto_front(&problem, &w_mins, &opts, &control).unwrap();
+    let front = pareto_front(&problem, &w_mins, &opts, &control).unwrap();
     assert!(front.interrupted);
     assert_eq!(front.rows.len(), 1, "only the first row had finished");
     assert_eq!(front.rows[0].w_min, 0.22);
     assert!(front.rows[0].optimum.best.is_some() && !front.rows[0].optimum.interrupted);
-    let never = linkage_opt::design::pareto_front(&problem, &w_mins, &opts, &()).unwrap();
+    let never = pareto_front(&problem, &w_mins, &opts, &()).unwrap();
     assert!(!never.interrupted && never.rows.len() == 3);
 }
 
@@ -297,14 +322,14 @@ fn interrupt_stops_early_with_the_best_so_far() {
 fn a_stop_before_the_start_costs_no_evaluation() {
     use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
     let problem = coarse_problem(0.25);
-    let o = quick().optimize(&problem, &AtomicBool::new(true)).unwrap();
+    let o = paper_optimize(&quick(), &problem, &AtomicBool::new(true)).unwrap();
     assert!(o.interrupted && o.evaluations == 0 && o.best.is_none() && o.starts.is_empty());
     // Stopped once the first row is under way: every later row returns at once.
     let asked = AtomicUsize::new(0);
     let stop = FnControl::stop_when(|| asked.fetch_add(1, Ordering::SeqCst) >= 5);
-    let problem = DesignProblem::default().with_settings(coarse()).unwrap();
+    let problem = paper().with_settings(coarse()).unwrap();
     let w_mins: Vec<f64> = (0..40).map(|k| 0.2 + 0.005 * k as f64).collect();
-    let front = linkage_opt::design::pareto_front(&problem, &w_mins, &quick().with_parallel(false), &stop).unwrap();
+    let front = pareto_front(&problem, &w_mins, &quick().with_parallel(false), &stop).unwrap();
     assert!(front.interrupted && front.rows.is_empty());
     // The first row's five evaluations and a few questions each of the rest, not a start of theirs.
     assert!(asked.load(Ordering::SeqCst) < 5 + 3 * w_mins.len(), "{}", asked.load(Ordering::SeqCst));
@@ -317,10 +342,10 @@ fn optimiser_is_within_half_a_percent_of_a_grid_search_with_refinement() {
     let settings = coarse();
     for w_min in [0.25, 0.30] {
         let problem = coarse_problem(w_min);
-        let g = grid_search(&problem, [2.0, 2.0, 4.0]).unwrap().unwrap();
-        let reference = refine(&problem, [g.design.a, g.design.c, g.design.l2], 0.02).unwrap().unwrap();
-        let reference = reference.eta.unwrap().min(g.eta.unwrap());
-        let best = MultiStart::new().optimize(&problem, &()).unwrap().best.unwrap();
+        let g = grid_search(&problem, &[2.0, 2.0, 4.0]).unwrap().unwrap();
+        let reference = refine(&problem, &g.x, 0.02).unwrap().unwrap();
+        let reference = reference.evaluation.eta.unwrap().min(g.evaluation.eta.unwrap());
+        let best = paper_optimize(&MultiStart::new(), &problem, &()).unwrap().best.unwrap();
         assert!(core_w(&best, &settings) >= w_min);
         let eta = best.eta.unwrap();
         assert!(eta <= reference * 1.005, "W_min {w_min}: optimiser {eta} vs grid {reference}");
@@ -334,11 +359,11 @@ fn optimiser_is_within_half_a_percent_of_a_grid_search_with_refinement() {
 #[test]
 fn paper_problem_optimum_is_within_half_a_percent_of_a_refined_grid() {
     for (w_min, expected) in [(0.25, 0.594960), (0.30, 0.651818)] {
-        let problem = DesignProblem::paper(w_min).unwrap();
-        let g = grid_search(&problem, [2.0, 2.0, 4.0]).unwrap().unwrap();
-        let refined = refine(&problem, [g.design.a, g.design.c, g.design.l2], 0.02).unwrap().unwrap();
-        let reference = refined.eta.unwrap().min(g.eta.unwrap());
-        let best = MultiStart::new().optimize(&problem, &()).unwrap().best.unwrap();
+        let problem = Problem::paper(w_min).unwrap();
+        let g = grid_search(&problem, &[2.0, 2.0, 4.0]).unwrap().unwrap();
+        let refined = refine(&problem, &g.x, 0.02).unwrap().unwrap();
+        let reference = refined.evaluation.eta.unwrap().min(g.evaluation.eta.unwrap());
+        let best = paper_optimize(&MultiStart::new(), &problem, &()).unwrap().best.unwrap();
         let eta = best.eta.unwrap();
         assert!(eta <= reference * 1.005, "W_min {w_min}: optimiser {eta} vs refined grid {reference}");
         assert!((eta - expected).abs() < 5e-7, "W_min {w_min}: optimiser {eta}, was {expected}");
@@ -351,25 +376,25 @@ fn paper_problem_optimum_is_within_half_a_percent_of_a_refined_grid() {
 /// their starts' evaluations (a polish run would add its own).
 #[test]
 fn the_default_sweep_stays_within_a_tenth_of_a_percent_of_the_optima() {
-    let problem = DesignProblem::paper(0.25).unwrap();
+    let problem = Problem::paper(0.25).unwrap();
     let w_mins: Vec<f64> = (0..=20).map(|i| 0.20 + 0.01 * i as f64).collect();
     let sweep = MultiStart::new().with_starts(MultiStart::SWEEP_STARTS).unwrap();
-    let rows = linkage_opt::design::pareto_front(&problem, &w_mins, &sweep, &()).unwrap().rows;
-    for r in &rows {
-        let spent: usize = r.optimum.starts.iter().map(|s| s.evaluations).sum();
-        assert_eq!(r.optimum.evaluations, spent, "W_min {}", r.w_min);
-        assert_eq!(r.optimum.starts.len(), MultiStart::SWEEP_STARTS + usize::from(r.w_min > 0.2), "W_min {}", r.w_min);
+    let rows = paper_rows(pareto_front(&problem, &w_mins, &sweep, &()).unwrap());
+    for (w_min, optimum) in &rows {
+        let spent: usize = optimum.starts.iter().map(|s| s.evaluations).sum();
+        assert_eq!(optimum.evaluations, spent, "W_min {w_min}");
+        assert_eq!(optimum.starts.len(), MultiStart::SWEEP_STARTS + usize::from(*w_min > 0.2), "W_min {w_min}");
     }
     for (w_min, optimum) in [(0.25, 0.594960), (0.30, 0.651818)] {
-        let row = rows.iter().find(|r| (r.w_min - w_min).abs() < 1e-9).unwrap();
-        let eta = row.optimum.best.unwrap().eta.unwrap();
+        let row = rows.iter().find(|r| (r.0 - w_min).abs() < 1e-9).unwrap();
+        let eta = row.1.best.unwrap().eta.unwrap();
         assert!((eta - optimum).abs() < 1e-3 * optimum, "W_min {w_min}: sweep {eta}, optimize {optimum}");
     }
 }
 
 #[test]
 fn bad_configuration_is_a_typed_error() {
-    let d = DesignProblem::default();
+    let d = paper();
     let (a, c, l2) = ((40.0, 60.0), (0.0, 20.0), (30.0, 70.0));
     for (bounds, bad) in [
         ([(60.0, 40.0), c, l2], "a"),
@@ -380,15 +405,15 @@ fn bad_configuration_is_a_typed_error() {
         ([a, c, (1e-9, 70.0)], "l2"),
         ([(40.0, 6e5), (0.0, 6e5), l2], "c"),
     ] {
-        let result = d.clone().with_bounds(bounds[0], bounds[1], bounds[2]);
+        let result = Problem::paper_with(bounds, PAPER_B_MM);
         assert!(
             matches!(result, Err(OptError::InvalidDesignBound { variable, .. }) if variable == bad),
             "{bounds:?}: {result:?}"
         );
     }
-    assert!(matches!(d.clone().with_b(2e6), Err(OptError::InvalidOption { name: "b", .. })));
+    assert!(matches!(Problem::paper_with([a, c, l2], 2e6), Err(OptError::InvalidOption { name: "b", .. })));
     assert!(matches!(d.clone().with_w_min(Some(1.5)), Err(OptError::InvalidOption { name: "w_min", .. })));
-    assert!(matches!(d.clone().with_b(-1.0), Err(OptError::InvalidOption { name: "b", .. })));
+    assert!(matches!(Problem::paper_with([a, c, l2], -1.0), Err(OptError::InvalidOption { name: "b", .. })));
     assert!(matches!(
         d.clone().with_cover(vec![FootAngles::new(f64::NAN, 0.0)]),
         Err(OptError::InvalidOption { name: "cover", .. })
