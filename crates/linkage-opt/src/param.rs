@@ -2,13 +2,17 @@
 //! [`ParamRef`] (which table, which key, which component), read from and written to a [`DesignFile`] without
 //! any text in between, and applied to a linkage's description ([`SpecDraft`]) without a file at all: what
 //! an optimiser does for every candidate. The optimiser's free parameters, their error messages and Python's `design_grid`
-//! use it; it is the one parser of the path language (docs/design-file.md, Parameter paths).
+//! use it; it is the one parser of the path language (docs/design-file.md, Parameter paths). A grid of design
+//! files sets more than single numbers: a [`FileParam`] (the same grammar plus the `[workspace]` keys) takes a
+//! [`ParamValue`] (a number, a whole vector or range, or `"none"` for a joint limit).
 
 use std::fmt;
 
-use linkage_core::files::design_file::{ChainLimitsFile, LimitValue, LimitsFile};
+use linkage_core::error::Num;
+use linkage_core::files::design_file::{ChainLimitsFile, LimitValue, LimitsFile, WorkspaceFile};
 use linkage_core::model::geometry::{LinkageSpec, Travel};
 use linkage_core::nalgebra::Vector3;
+use linkage_core::workspace::{Axis, Grid};
 use linkage_core::{DesignFile, Linkage, LinkageError, PAPER_JOINT_LIMIT_DEG};
 
 /// A numeric key of a design file.
@@ -154,6 +158,87 @@ fn indexed<'a>(path: &str, part: &'a str) -> Result<(&'a str, Option<usize>), Li
     Ok((name, Some(index)))
 }
 
+/// Which paths a parser takes: the optimiser's (the linkage's numbers) or a grid's (those and `[workspace]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Grammar {
+    Free,
+    File,
+}
+
+/// `[i]` checked against a key of `n` components (`None` for a number or a whole key).
+fn component_of(path: &str, key: &str, n: usize, component: Option<usize>) -> Result<Option<usize>, LinkageError> {
+    match component {
+        Some(i) if n == 1 => Err(bad_path(path, format!("{key} is a number, not a vector: it has no component [{i}]"))),
+        Some(i) if i >= n => Err(bad_path(path, format!("component [{i}] out of range: {key} has {n} (from 0)"))),
+        _ => Ok(component),
+    }
+}
+
+/// The error of a path of no table of `grammar`.
+fn not_a_path(path: &str, grammar: Grammar) -> LinkageError {
+    let like = "is not a parameter path like chain[1].rod, joint.offset[2], limits.joint_deg";
+    bad_path(
+        path,
+        match grammar {
+            Grammar::Free => format!("{like} or limits.chain[1].crank_joint_deg"),
+            Grammar::File => format!("{like}, limits.chain[1].crank_joint_deg or workspace.step_deg"),
+        },
+    )
+}
+
+/// The one parser of the path language: `grammar` says whether `workspace.*` keys are paths.
+fn parse_path(path: &str, grammar: Grammar) -> Result<FileParam, LinkageError> {
+    let parts: Vec<&str> = path.split('.').collect();
+    let chain_of = |part: &str| -> Result<usize, LinkageError> {
+        match indexed(path, part)? {
+            ("chain", Some(k @ 1..=2)) => Ok(k - 1),
+            ("chain", Some(k)) => Err(bad_path(path, format!("a design has chains 1 and 2 (got chain[{k}])"))),
+            _ => Err(bad_path(path, "needs a chain, as in chain[1]")),
+        }
+    };
+    let no_key = |keys: Vec<&str>| {
+        bad_path(path, format!("names no number of the design file (keys here: {})", keys.join(", ")))
+    };
+    let (table, chain, last) = match parts[..] {
+        ["workspace", last] if grammar == Grammar::File => {
+            let (name, component) = indexed(path, last)?;
+            let Some(key) = WorkspaceKey::ALL.into_iter().find(|k| k.key() == name) else {
+                return Err(no_key(WorkspaceKey::ALL.iter().map(|k| k.key()).collect()));
+            };
+            let component = component_of(path, key.key(), key.components(), component)?;
+            return Ok(FileParam::Workspace { key, component });
+        }
+        ["joint", last] => (Table::Joint, None, last),
+        ["limits", last] => (Table::Limits, None, last),
+        [first, last] if first.starts_with("chain") => (Table::Chain, Some(chain_of(first)?), last),
+        ["limits", first, last] => (Table::ChainLimits, Some(chain_of(first)?), last),
+        _ => return Err(not_a_path(path, grammar)),
+    };
+    let (key, component) = indexed(path, last)?;
+    let Some(field) = Field::ALL.into_iter().find(|f| f.table() == table && f.key() == key) else {
+        return Err(no_key(Field::ALL.iter().filter(|f| f.table() == table).map(|f| f.key()).collect()));
+    };
+    let component = component_of(path, field.key(), field.components(), component)?;
+    Ok(FileParam::Linkage(ParamRef { chain, field, component }))
+}
+
+/// `limits.chain[k]` of `file`, adding `[limits]` and both its chains where the file leaves them out.
+fn chain_limits_mut<'a>(
+    file: &'a mut DesignFile,
+    k: usize,
+    path: &str,
+) -> Result<&'a mut ChainLimitsFile, LinkageError> {
+    let limits = file.limits.get_or_insert_with(LimitsFile::default);
+    if limits.chain.is_empty() {
+        limits.chain = vec![ChainLimitsFile::default(); 2];
+    }
+    let n = limits.chain.len();
+    limits
+        .chain
+        .get_mut(k)
+        .ok_or_else(|| bad_path(path, format!("the design file has {n} [[limits.chain]], not {}", k + 1)))
+}
+
 impl ParamRef {
     /// Parses a path: `joint.<key>[i]`, `chain[k].<key>[i]`, `limits.joint_deg`,
     /// `limits.chain[k].<key>[i]` (`k` 1 or 2; `[i]` a component from 0, or left out for a whole key).
@@ -161,41 +246,9 @@ impl ParamRef {
     /// # Errors
     /// [`LinkageError::DesignFile`] keyed by the path, saying what is wrong and which keys there are.
     pub fn parse(path: &str) -> Result<Self, LinkageError> {
-        let parts: Vec<&str> = path.split('.').collect();
-        let chain_of = |part: &str| -> Result<usize, LinkageError> {
-            match indexed(path, part)? {
-                ("chain", Some(k @ 1..=2)) => Ok(k - 1),
-                ("chain", Some(k)) => Err(bad_path(path, format!("a design has chains 1 and 2 (got chain[{k}])"))),
-                _ => Err(bad_path(path, "needs a chain, as in chain[1]")),
-            }
-        };
-        let (table, chain, last) = match parts[..] {
-            ["joint", last] => (Table::Joint, None, last),
-            ["limits", last] => (Table::Limits, None, last),
-            [first, last] if first.starts_with("chain") => (Table::Chain, Some(chain_of(first)?), last),
-            ["limits", first, last] => (Table::ChainLimits, Some(chain_of(first)?), last),
-            _ => {
-                return Err(bad_path(
-                    path,
-                    "is not a parameter path like chain[1].rod, joint.offset[2], limits.joint_deg or \
-                     limits.chain[1].crank_joint_deg",
-                ))
-            }
-        };
-        let (key, component) = indexed(path, last)?;
-        let Some(field) = Field::ALL.into_iter().find(|f| f.table() == table && f.key() == key) else {
-            let keys: Vec<&str> = Field::ALL.iter().filter(|f| f.table() == table).map(|f| f.key()).collect();
-            return Err(bad_path(path, format!("names no number of the design file (keys here: {})", keys.join(", "))));
-        };
-        match component {
-            Some(i) if field.components() == 1 => {
-                Err(bad_path(path, format!("{} is a number, not a vector: it has no component [{i}]", field.key())))
-            }
-            Some(i) if i >= field.components() => Err(bad_path(
-                path,
-                format!("component [{i}] out of range: {} has {} (from 0)", field.key(), field.components()),
-            )),
-            _ => Ok(Self { chain, field, component: if field.components() == 1 { None } else { component } }),
+        match parse_path(path, Grammar::Free)? {
+            FileParam::Linkage(p) => Ok(p),
+            FileParam::Workspace { .. } => Err(not_a_path(path, Grammar::Free)),
         }
     }
 
@@ -307,14 +360,7 @@ impl ParamRef {
                 }
             }
             Table::ChainLimits => {
-                let limits = file.limits.get_or_insert_with(LimitsFile::default);
-                if limits.chain.is_empty() {
-                    limits.chain = vec![ChainLimitsFile::default(); 2];
-                }
-                let n = limits.chain.len();
-                let l = limits.chain.get_mut(k).ok_or_else(|| {
-                    bad_path(&self.to_string(), format!("the design file has {n} [[limits.chain]], not {}", k + 1))
-                })?;
+                let l = chain_limits_mut(file, k, &self.to_string())?;
                 match self.field {
                     Field::CrankJointDeg => l.crank_joint_deg = Some(LimitValue::Angle(value)),
                     Field::FootJointDeg => l.foot_joint_deg = Some(LimitValue::Angle(value)),
@@ -464,6 +510,299 @@ impl fmt::Display for ParamRef {
     }
 }
 
+/// A key of a design file's `[workspace]` (the grid `W` and `eta` are measured on, in the file's angle units).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum WorkspaceKey {
+    /// `workspace.q1_deg`, `[min, max]`.
+    Q1Deg,
+    /// `workspace.q2_deg`, `[min, max]`.
+    Q2Deg,
+    /// `workspace.step_deg`, the largest step.
+    StepDeg,
+    /// `workspace.n`, the values on each axis `[n1, n2]`.
+    N,
+}
+
+impl WorkspaceKey {
+    const ALL: [WorkspaceKey; 4] = [WorkspaceKey::Q1Deg, WorkspaceKey::Q2Deg, WorkspaceKey::StepDeg, WorkspaceKey::N];
+
+    /// The key's name in `[workspace]`.
+    pub fn key(self) -> &'static str {
+        match self {
+            WorkspaceKey::Q1Deg => "q1_deg",
+            WorkspaceKey::Q2Deg => "q2_deg",
+            WorkspaceKey::StepDeg => "step_deg",
+            WorkspaceKey::N => "n",
+        }
+    }
+
+    /// Components: 1 for the step, 2 for the others.
+    pub fn components(self) -> usize {
+        if self == WorkspaceKey::StepDeg {
+            1
+        } else {
+            2
+        }
+    }
+}
+
+/// A place in a design file that a grid of design files sets (Python's `design_grid`): a number or whole key
+/// of the linkage as [`ParamRef`] names it, or a `[workspace]` key. Parsed by the same parser as `ParamRef`,
+/// whose paths it takes unchanged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum FileParam {
+    /// A number or whole vector key of the linkage.
+    Linkage(ParamRef),
+    /// A `[workspace]` key, or one component of it (from 0).
+    Workspace {
+        /// The key.
+        key: WorkspaceKey,
+        /// The component; `None` for the step or a whole key.
+        component: Option<usize>,
+    },
+}
+
+/// A value for a [`FileParam`], in the file's units.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParamValue {
+    /// One number.
+    Number(f64),
+    /// A whole vector or range: `[x, y, z]`, `[lo, hi]`, `[n1, n2]`.
+    Numbers(Vec<f64>),
+    /// A word: `"none"` for a joint limit (no limit).
+    Word(String),
+}
+
+/// The value as error messages write it (`120`, `[-48, 26, 150]`, `"none"`).
+impl fmt::Display for ParamValue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ParamValue::Number(v) => write!(f, "{}", Num(*v)),
+            ParamValue::Numbers(v) => {
+                let parts: Vec<String> = v.iter().map(|x| Num(*x).to_string()).collect();
+                write!(f, "[{}]", parts.join(", "))
+            }
+            ParamValue::Word(w) => write!(f, "{w:?}"),
+        }
+    }
+}
+
+/// The largest whole number an `f64` holds exactly (a count of grid values beyond it is no count).
+const MAX_EXACT: f64 = 9_007_199_254_740_992.0;
+
+/// The file's `[workspace]`, or the paper's grid (what a file without one is measured on) in the file's angle
+/// units.
+fn workspace_or_paper(file: &DesignFile) -> WorkspaceFile {
+    file.workspace.clone().unwrap_or_else(|| {
+        let g = Grid::paper_workspace();
+        let unit = |r: f64| if file.angle_units == "rad" { r } else { (r.to_degrees() * 1e9).round() / 1e9 };
+        let ends = |a: &Axis| [unit(a.min), unit(a.value(a.len - 1))];
+        WorkspaceFile { q1_deg: ends(&g.phi1), q2_deg: ends(&g.phi2), step_deg: Some(unit(g.phi1.step)), n: None }
+    })
+}
+
+impl FileParam {
+    /// Parses a path: any of [`ParamRef::parse`]'s, or `workspace.<key>[i]` (`q1_deg`, `q2_deg`, `step_deg`,
+    /// `n`).
+    ///
+    /// # Errors
+    /// [`LinkageError::DesignFile`] keyed by the path, as [`ParamRef::parse`]'s.
+    pub fn parse(path: &str) -> Result<Self, LinkageError> {
+        parse_path(path, Grammar::File)
+    }
+
+    /// How many numbers its value holds: 1, or a whole key's components.
+    pub fn value_len(self) -> usize {
+        match self {
+            FileParam::Linkage(ParamRef { component: Some(_), .. })
+            | FileParam::Workspace { component: Some(_), .. } => 1,
+            FileParam::Linkage(p) => p.field.components(),
+            FileParam::Workspace { key, .. } => key.components(),
+        }
+    }
+
+    /// Whether the value may be a word (`"none"`): a joint limit.
+    fn takes_word(self) -> bool {
+        matches!(
+            self,
+            FileParam::Linkage(ParamRef {
+                field: Field::LimitJointDeg | Field::CrankJointDeg | Field::FootJointDeg,
+                ..
+            })
+        )
+    }
+
+    /// Whether the two name a common place (one key, and the same component or a whole key).
+    pub fn overlaps(self, other: FileParam) -> bool {
+        match (self, other) {
+            (FileParam::Linkage(a), FileParam::Linkage(b)) => a.overlaps(b),
+            (FileParam::Workspace { key: a, component: i }, FileParam::Workspace { key: b, component: j }) => {
+                a == b && (i.is_none() || j.is_none() || i == j)
+            }
+            _ => false,
+        }
+    }
+
+    /// Whether `value` fits: one number (or a word for a joint limit), or a list of as many numbers as a whole
+    /// key has (whole numbers for `workspace.n`). Whether the file then accepts it is the file's to say.
+    ///
+    /// # Errors
+    /// [`LinkageError::DesignFile`] keyed by the path, naming what it takes and the value.
+    pub fn check(self, value: &ParamValue) -> Result<(), LinkageError> {
+        let n = self.value_len();
+        let refuse = |takes: &str| Err(bad_path(&self.to_string(), format!("takes {takes} (got {value})")));
+        let numbers = match value {
+            ParamValue::Word(_) if self.takes_word() => return Ok(()),
+            ParamValue::Number(v) if n == 1 => std::slice::from_ref(v),
+            ParamValue::Numbers(v) if n > 1 && v.len() == n => v.as_slice(),
+            _ if n > 1 => return refuse(&format!("a list of {n} numbers")),
+            _ if self.takes_word() => return refuse("a number or \"none\""),
+            _ => return refuse("a number"),
+        };
+        let count = matches!(self, FileParam::Workspace { key: WorkspaceKey::N, .. });
+        if count && !numbers.iter().all(|v| v.fract() == 0.0 && (0.0..=MAX_EXACT).contains(v)) {
+            return refuse("whole numbers of grid values");
+        }
+        Ok(())
+    }
+
+    /// The value in `file` (the file's units), with the file's defaults as [`ParamRef::get`] has them, `"none"`
+    /// for a joint without a limit, and the paper's grid for a file without `[workspace]`; `None` where the key
+    /// has no value (an absent range or housing, `workspace.step_deg` of a grid given by `n`).
+    pub fn get(self, file: &DesignFile) -> Option<ParamValue> {
+        match self {
+            FileParam::Linkage(p) if self.takes_word() => {
+                let limits = file.limits.as_ref();
+                let own = limits.and_then(|l| l.chain.get(p.chain.unwrap_or(0)));
+                let own = match p.field {
+                    Field::CrankJointDeg => own.and_then(|l| l.crank_joint_deg.as_ref()),
+                    Field::FootJointDeg => own.and_then(|l| l.foot_joint_deg.as_ref()),
+                    _ => None,
+                };
+                // A joint's own limit, else the file's `limits.joint_deg`.
+                match own.or(limits.and_then(|l| l.joint_deg.as_ref())) {
+                    Some(LimitValue::Word(w)) => Some(ParamValue::Word(w.clone())),
+                    _ => p.get(file).map(ParamValue::Number),
+                }
+            }
+            FileParam::Linkage(p) if self.value_len() == 1 => p.get(file).map(ParamValue::Number),
+            FileParam::Linkage(p) => {
+                p.components().iter().map(|c| c.get(file)).collect::<Option<_>>().map(ParamValue::Numbers)
+            }
+            FileParam::Workspace { key, component } => {
+                let w = workspace_or_paper(file);
+                let values: Vec<f64> = match key {
+                    WorkspaceKey::Q1Deg => w.q1_deg.to_vec(),
+                    WorkspaceKey::Q2Deg => w.q2_deg.to_vec(),
+                    WorkspaceKey::StepDeg => vec![w.step_deg?],
+                    WorkspaceKey::N => match w.n {
+                        Some(n) => n.map(|v| v as f64).to_vec(),
+                        None => {
+                            let g = file.workspace_settings().ok()?.grid;
+                            vec![g.phi1.len as f64, g.phi2.len as f64]
+                        }
+                    },
+                };
+                Some(match component {
+                    Some(i) => ParamValue::Number(values[i]),
+                    None if values.len() == 1 => ParamValue::Number(values[0]),
+                    None => ParamValue::Numbers(values),
+                })
+            }
+        }
+    }
+
+    /// Sets the value in `file` (the file's units), adding the key (and its table) where the file leaves it
+    /// out, as [`ParamRef::set`] does; a `[workspace]` left out starts as the paper's grid. `workspace.step_deg`
+    /// and `workspace.n` each replace the other (a component of `n` keeps the other axis's count).
+    ///
+    /// # Errors
+    /// [`FileParam::check`]'s, and [`LinkageError::DesignFile`] when the file has no such chain (or a component
+    /// of `n` on a grid the file cannot build).
+    pub fn set(self, file: &mut DesignFile, value: &ParamValue) -> Result<(), LinkageError> {
+        self.check(value)?;
+        let numbers: &[f64] = match value {
+            ParamValue::Word(w) => {
+                let word = Some(LimitValue::Word(w.clone()));
+                // `check` admits words for the three joint limits only.
+                match self {
+                    FileParam::Linkage(p) if p.field != Field::LimitJointDeg => {
+                        let l = chain_limits_mut(file, p.chain.unwrap_or(0), &p.to_string())?;
+                        if p.field == Field::CrankJointDeg {
+                            l.crank_joint_deg = word;
+                        } else {
+                            l.foot_joint_deg = word;
+                        }
+                    }
+                    _ => file.limits.get_or_insert_with(LimitsFile::default).joint_deg = word,
+                }
+                return Ok(());
+            }
+            ParamValue::Number(v) => std::slice::from_ref(v),
+            ParamValue::Numbers(v) => v,
+        };
+        match self {
+            FileParam::Linkage(p) => {
+                for (c, v) in p.components().into_iter().zip(numbers) {
+                    c.set(file, *v)?;
+                }
+            }
+            FileParam::Workspace { key, component } => {
+                let counts = match (key, component) {
+                    (WorkspaceKey::N, Some(_)) => match (FileParam::Workspace { key, component: None }).get(file) {
+                        Some(ParamValue::Numbers(n)) => [n[0] as usize, n[1] as usize],
+                        _ => {
+                            let message = "needs the grid's other count: the file's grid is not valid (set the whole workspace.n)";
+                            return Err(bad_path(&self.to_string(), message));
+                        }
+                    },
+                    _ => [0; 2],
+                };
+                let start = workspace_or_paper(file);
+                let w = file.workspace.insert(start);
+                let put = |target: &mut [f64], numbers: &[f64]| match component {
+                    Some(i) => target[i] = numbers[0],
+                    None => target.copy_from_slice(numbers),
+                };
+                match key {
+                    WorkspaceKey::Q1Deg => put(&mut w.q1_deg, numbers),
+                    WorkspaceKey::Q2Deg => put(&mut w.q2_deg, numbers),
+                    WorkspaceKey::StepDeg => (w.step_deg, w.n) = (Some(numbers[0]), None),
+                    WorkspaceKey::N => {
+                        let mut n = counts.map(|c| c as f64);
+                        put(&mut n, numbers);
+                        (w.step_deg, w.n) = (None, Some(n.map(|c| c as usize)));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl std::str::FromStr for FileParam {
+    type Err = LinkageError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::parse(s)
+    }
+}
+
+/// The path, as [`ParamRef`]'s (`workspace.q1_deg[0]`).
+impl fmt::Display for FileParam {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FileParam::Linkage(p) => p.fmt(f),
+            FileParam::Workspace { key, component } => {
+                write!(f, "workspace.{}", key.key())?;
+                if let Some(i) = component {
+                    write!(f, "[{i}]")?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -538,5 +877,137 @@ mod tests {
             let reread = DesignFile::from_toml_str(&g.to_toml_string()).unwrap();
             assert_eq!(reread.linkage().unwrap(), g.linkage().unwrap(), "{text}");
         }
+    }
+
+    /// The grid's grammar: every `ParamRef` path names the same place, `[workspace]` keys print back as
+    /// parsed (and stay refused as free parameters), and overlaps follow the keys and components.
+    #[test]
+    fn file_paths_take_param_paths_and_workspace_keys() {
+        for text in
+            ["joint.offset[2]", "chain[1].crank_tip", "chain[2].servo_range_deg", "limits.chain[2].foot_housing"]
+        {
+            assert_eq!(FileParam::parse(text).unwrap(), FileParam::Linkage(ParamRef::parse(text).unwrap()));
+        }
+        for text in ["workspace.q1_deg", "workspace.q2_deg[1]", "workspace.step_deg", "workspace.n", "workspace.n[0]"] {
+            let p = FileParam::parse(text).unwrap();
+            assert_eq!(p.to_string(), text);
+            assert_eq!(text.parse::<FileParam>().unwrap(), p);
+            let e = ParamRef::parse(text).unwrap_err().to_string();
+            assert!(e.contains(text) && e.contains("not a parameter path"), "{e}");
+        }
+        let p = |t: &str| FileParam::parse(t).unwrap();
+        assert_eq!(
+            [p("workspace.q1_deg"), p("workspace.n[1]"), p("workspace.step_deg"), p("chain[1].crank_tip")]
+                .map(|p| p.value_len()),
+            [2, 1, 1, 3]
+        );
+        assert!(
+            p("workspace.q1_deg").overlaps(p("workspace.q1_deg[1]"))
+                && p("workspace.q1_deg[1]").overlaps(p("workspace.q1_deg"))
+        );
+        assert!(p("workspace.n").overlaps(p("workspace.n")));
+        assert!(!p("workspace.q1_deg[0]").overlaps(p("workspace.q1_deg[1]")));
+        assert!(!p("workspace.q1_deg").overlaps(p("workspace.q2_deg")));
+        assert!(!p("workspace.q1_deg").overlaps(p("limits.joint_deg")));
+        assert!(p("chain[1].crank_tip").overlaps(p("chain[1].crank_tip[2]")));
+        assert!(!p("chain[1].crank_tip").overlaps(p("chain[2].crank_tip[2]")));
+    }
+
+    #[test]
+    fn bad_file_paths_and_values_say_why() {
+        for (text, want) in [
+            ("workspace.stepdeg", "keys here: q1_deg, q2_deg, step_deg, n"),
+            ("workspace.step_deg[0]", "step_deg is a number"),
+            ("workspace.q1_deg[2]", "out of range: q1_deg has 2"),
+            ("workspace", "workspace.step_deg"),
+            ("joint..offset", "not a parameter path"),
+            ("chain[1].colour", "keys here: axis_point"),
+            ("chain.rod", "needs a chain"),
+            ("chain[3].rod", "chains 1 and 2"),
+        ] {
+            let e = FileParam::parse(text).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("{text}: ")) && e.contains(want), "{text}: {e}");
+        }
+        use ParamValue::{Number, Numbers, Word};
+        for (text, value, want) in [
+            ("chain[1].crank_tip", Numbers(vec![1.0, 2.0]), "takes a list of 3 numbers (got [1, 2])"),
+            ("chain[1].crank_tip", Number(1.0), "takes a list of 3 numbers (got 1)"),
+            ("chain[1].crank_tip[0]", Numbers(vec![1.0]), "takes a number (got [1])"),
+            ("chain[1].rod", Word("none".into()), "takes a number (got \"none\")"),
+            ("limits.joint_deg", Numbers(vec![1.0, 2.0]), "takes a number or \"none\" (got [1, 2])"),
+            ("workspace.q1_deg", Word("none".into()), "takes a list of 2 numbers"),
+            ("workspace.n", Numbers(vec![10.0, 1.5]), "takes whole numbers of grid values (got [10, 1.5])"),
+            ("workspace.n[0]", Number(-1.0), "whole numbers"),
+            ("workspace.n[0]", Number(f64::NAN), "whole numbers of grid values (got NaN)"),
+        ] {
+            let p = FileParam::parse(text).unwrap();
+            let mut f = example();
+            let e = p.set(&mut f, &value).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("{text}: ")) && e.contains(want), "{text}: {e}");
+            assert_eq!(f, example(), "a refused value leaves the file as it was");
+        }
+    }
+
+    /// `set` then `get` gives the value back, and the file then means what the value says: the linkage and
+    /// grid it builds (read back from its TOML text) have the value in the model's units.
+    #[test]
+    fn file_values_round_trip_and_mean_what_they_say() {
+        use ParamValue::{Number, Numbers, Word};
+        let deg = f64::to_radians;
+        let f = example();
+        let set = |text: &str, value: ParamValue| {
+            let p = FileParam::parse(text).unwrap();
+            let mut g = f.clone();
+            p.set(&mut g, &value).unwrap();
+            assert_eq!(p.get(&g), Some(value), "{text}");
+            let g = DesignFile::from_toml_str(&g.to_toml_string()).unwrap();
+            (g.linkage().unwrap(), g.workspace_settings().unwrap())
+        };
+        let (l, _) = set("chain[1].crank_tip", Numbers(vec![-48.0, 27.0, 151.0]));
+        let c = l.spec().chains[0];
+        assert_eq!(c.s + c.r, Vector3::new(-48.0, 27.0, 151.0));
+        let (l, _) = set("chain[2].servo_range_deg", Numbers(vec![-60.0, 70.0]));
+        assert_eq!(l.spec().options[1].servo_range, Some([deg(-60.0), deg(70.0)]));
+        let (l, _) = set("limits.chain[1].crank_housing", Numbers(vec![0.0, 0.1, 1.0]));
+        assert_eq!(
+            l.spec().options[0].crank_housing.map(|h| h.normalize()),
+            Some(Vector3::new(0.0, 0.1, 1.0).normalize())
+        );
+        let (l, s) = set("limits.joint_deg", Word("none".into()));
+        assert_eq!(s.joint_limit, f64::INFINITY);
+        assert_eq!(l.spec().options[0].crank_travel, Some(Travel::Limit(deg(35.0))), "a joint's own limit stays");
+        let (l, _) = set("limits.chain[2].foot_joint_deg", Word("none".into()));
+        assert_eq!(
+            (l.spec().options[1].foot_travel, l.spec().options[0].foot_travel),
+            (Some(Travel::Free), Some(Travel::Limit(deg(32.0))))
+        );
+        let (_, s) = set("workspace.q1_deg", Numbers(vec![-30.0, 20.0]));
+        assert_eq!((s.grid.phi1.min, s.grid.phi1.len, s.grid.phi2.len), (deg(-30.0), 51, 41));
+        let (_, s) = set("workspace.q2_deg[0]", Number(-10.0));
+        assert_eq!((s.grid.phi2.min, s.grid.phi2.len), (deg(-10.0), 31));
+        let (_, s) = set("workspace.step_deg", Number(0.5));
+        assert_eq!((s.grid.phi1.len, s.grid.phi2.len), (131, 81));
+        // A count replaces the step (the other axis keeps the step's count); the step replaces counts.
+        let (_, s) = set("workspace.n", Numbers(vec![11.0, 21.0]));
+        assert_eq!((s.grid.phi1.len, s.grid.phi2.len), (11, 21));
+        assert!((s.grid.phi1.value(10) - deg(25.0)).abs() < 1e-15);
+        let (_, s) = set("workspace.n[0]", Number(14.0));
+        assert_eq!((s.grid.phi1.len, s.grid.phi2.len), (14, 41));
+        let mut g = f.clone();
+        FileParam::parse("workspace.n").unwrap().set(&mut g, &Numbers(vec![3.0, 3.0])).unwrap();
+        FileParam::parse("workspace.step_deg").unwrap().set(&mut g, &Number(5.0)).unwrap();
+        assert_eq!(g.workspace_settings().unwrap().grid.phi1.len, 14);
+        // Without a [workspace], the grid is the paper's: get says so, and a set key starts from it.
+        let mut g = DesignFile { workspace: None, ..f.clone() };
+        let paper = g.workspace_settings().unwrap();
+        assert_eq!(FileParam::parse("workspace.q1_deg").unwrap().get(&g), Some(Numbers(vec![-25.0, 25.0])));
+        FileParam::parse("workspace.q2_deg[1]").unwrap().set(&mut g, &Number(25.0)).unwrap();
+        assert_eq!(g.workspace_settings().unwrap(), paper);
+        FileParam::parse("workspace.step_deg").unwrap().set(&mut g, &Number(1.0)).unwrap();
+        assert_eq!(g.workspace_settings().unwrap().grid.phi1.len, 51);
+        // Radians in a radian file.
+        let mut g = DesignFile { workspace: None, limits: None, angle_units: "rad".into(), ..f.clone() };
+        FileParam::parse("workspace.step_deg").unwrap().set(&mut g, &Number(deg(1.0))).unwrap();
+        assert_eq!(g.workspace_settings().unwrap().grid.phi1.len, 51);
     }
 }
