@@ -11,6 +11,7 @@ mod design;
 mod errors;
 mod fk;
 mod general;
+mod grid;
 mod kinematics;
 mod opt;
 mod servo;
@@ -51,5 +52,6 @@ fn _linkage_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(servo::servo_loads, m)?)?;
     m.add_function(wrap_pyfunction!(servo::read_gait, m)?)?;
     m.add_function(wrap_pyfunction!(cli::run_cli, m)?)?;
+    m.add_function(wrap_pyfunction!(grid::design_grid, m)?)?;
     Ok(())
 }

@@ -108,17 +108,18 @@ def test_grid_does_not_modify_base_dict(base):
 @pytest.mark.parametrize(
     "path, match",
     [
-        ("chain[3].rod", r"'chain\[3\]\.rod'.*out of range.*numbered from 1"),
-        ("chain[0].rod", r"'chain\[0\]\.rod'.*out of range"),
-        ("chain[1].crank_tip[3]", r"'chain\[1\]\.crank_tip\[3\]'.*3 components, numbered from 0"),
-        ("chain[1].rodd", r"'chain\[1\]\.rodd'.*no key 'rodd'"),
-        ("chain[1].servo_zero_deg", r"no key 'servo_zero_deg'"),  # omitted by to_dict: set it in base first
-        ("workspace.stepdeg", r"'workspace\.stepdeg'"),
-        ("limits.joint_deg[0]", r"not a list"),
-        ("chain.rod", r"'chain\.rod'.*not a table"),
-        ("joint..offset", r"empty key"),
-        ("chain[1]rod", r"malformed"),
-        ("[1].rod", r"malformed"),
+        ("chain[3].rod", r"^chain\[3\]\.rod: a design has chains 1 and 2 \(got chain\[3\]\)"),
+        ("chain[0].rod", r"^chain\[0\]\.rod: a design has chains 1 and 2"),
+        ("chain[1].crank_tip[3]", r"^chain\[1\]\.crank_tip\[3\]: component \[3\] out of range: crank_tip has 3 \(from 0\)"),
+        ("chain[1].rodd", r"^chain\[1\]\.rodd: names no number of the design file \(keys here: axis_point, axis, .*rod"),
+        ("workspace.stepdeg", r"^workspace\.stepdeg: .*keys here: q1_deg, q2_deg, step_deg, n\)"),
+        ("limits.joint_deg[0]", r"^limits\.joint_deg\[0\]: joint_deg is a number, not a vector"),
+        ("chain.rod", r"^chain\.rod: needs a chain, as in chain\[1\]"),
+        ("chain[1].crank_tip[x]", r"bad index in \"crank_tip\[x\]\""),
+        ("joint..offset", r"^joint\.\.offset: is not a parameter path like chain\[1\]\.rod"),
+        ("chain[1]rod", r"^chain\[1\]rod: is not a parameter path"),
+        ("[1].rod", r"is not a parameter path"),
+        ("units", r"^units: is not a parameter path.*workspace\.step_deg"),  # not a number of the design
     ],
 )
 def test_grid_bad_paths(base, path, match):
@@ -126,22 +127,95 @@ def test_grid_bad_paths(base, path, match):
         design_grid(base, {path: [1.0]})
 
 
+def test_grid_bad_values_name_path_and_value(base):
+    for params, err, match in [
+        ({"chain[1].crank_tip": [[1, 2]]}, ValueError, r"^chain\[1\]\.crank_tip: takes a list of 3 numbers \(got \[1, 2\]\)"),
+        ({"chain[1].crank_tip[0]": [[1]]}, ValueError, r"^chain\[1\]\.crank_tip\[0\]: takes a number \(got \[1\]\)"),
+        ({"chain[1].rod": ["abc"]}, ValueError, r'^chain\[1\]\.rod: takes a number \(got "abc"\)'),
+        ({"limits.joint_deg": [[1, 2]]}, ValueError, r'takes a number or "none" \(got \[1, 2\]\)'),
+        ({"workspace.n": [[10, 1.5]]}, ValueError, r"^workspace\.n: takes whole numbers of grid values \(got \[10, 1\.5\]\)"),
+        ({"chain[1].rod": [object()]}, TypeError, r"params\[\"chain\[1\]\.rod\"\]: a value must be a number.*object object"),
+        ({"chain[1].rod": [True]}, TypeError, r"params\[\"chain\[1\]\.rod\"\].*got True"),
+        ({"chain[1].rod": [None]}, TypeError, r"got None"),
+        ({"chain[1].crank_tip": [[1, "a", 3]]}, TypeError, r"got \[1, 'a', 3\]"),
+        ({"chain[1].rod": [10**400]}, TypeError, r"params\[\"chain\[1\]\.rod\"\]"),
+        ({5: [1.0]}, TypeError, r"parameter path must be a str, got int: 5"),
+    ]:
+        with pytest.raises(err, match=match):
+            design_grid(base, params)
+    # A word the file does not take is the file's to refuse, for the design that has it.
+    with pytest.raises(lr.LinkageError, match=r'design 1 \(limits\.joint_deg="nonsense"\): limits\.joint_deg: must be an angle or "none"'):
+        design_grid(base, {"limits.joint_deg": [28, "nonsense"]})
+
+
 def test_grid_bad_arguments(base):
-    with pytest.raises(ValueError, match="same value"):
+    with pytest.raises(ValueError, match=r"parameter paths 'chain\[1\]\.rod' and 'chain\[01\]\.rod' name the same value"):
         design_grid(base, {"chain[1].rod": [1], "chain[01].rod": [3]})
-    with pytest.raises(ValueError, match="inside"):
+    with pytest.raises(ValueError, match=r"parameter path 'chain\[1\]\.crank_tip\[0\]' lies inside 'chain\[1\]\.crank_tip'"):
         design_grid(base, {"chain[1].crank_tip": [[-50, 26, 150]], "chain[1].crank_tip[0]": [-49]})
+    with pytest.raises(ValueError, match=r"parameter path 'workspace\.q1_deg\[1\]' lies inside 'workspace\.q1_deg'"):
+        design_grid(base, {"workspace.q1_deg[1]": [20], "workspace.q1_deg": [[-30, 20]]})
     with pytest.raises(TypeError, match="sequence of values"):
         design_grid(base, {"chain[1].rod": 178})
+    with pytest.raises(TypeError, match="sequence of values"):
+        design_grid(base, {"limits.joint_deg": "none"})
     with pytest.raises(TypeError, match="base"):
         design_grid("designs/humanoid-example.toml", {})
+    with pytest.raises(TypeError, match="params must be a dict"):
+        design_grid(base, [("chain[1].rod", [178])])
 
 
 def test_grid_names_failing_combination(base):
     with pytest.raises(lr.LinkageError, match=r"design 2 \(chain\[1\]\.rod=10, chain\[2\]\.rod=131\).*chain\[1\]: does not assemble"):
         design_grid(base, {"chain[1].rod": [178, 10], "chain[2].rod": [131, 133]})
-    with pytest.raises(lr.LinkageError, match=r"design 1 \(chain\[2\]\.rod=nan\)"):
+    with pytest.raises(lr.LinkageError, match=r"design 1 \(chain\[2\]\.rod=NaN\)"):
         design_grid(base, {"chain[2].rod": [133, float("nan")]})
+
+
+def test_grid_equals_hand_patched_dicts(base):
+    # An independent route: each combination's design-file dict patched by hand, built by Linkage.from_dict.
+    tips = [[-50.0, -26.0, 105.0], np.array([-49.0, -27.0, 104.0])]
+    got = design_grid(
+        base,
+        {
+            "chain[2].crank_tip": tips,
+            "limits.joint_deg": [28.0, "none"],
+            "workspace.q1_deg[0]": [-35],
+            "limits.chain[1].foot_joint_deg": [np.float64(31.0)],
+            "chain[1].servo_zero_deg": np.array([5.0]),  # a key base's file leaves out (it is 0)
+            "chain[2].servo_range_deg": [(-70, 80)],  # likewise: a range the file has not
+            "workspace.step_deg": [1.0, 0.5],
+        },
+    )
+    want = []
+    for tip in tips:
+        for limit in [28.0, "none"]:
+            for step in [1.0, 0.5]:
+                d = base.to_dict()
+                assert "servo_zero_deg" not in d["chain"][0] and "servo_range_deg" not in d["chain"][1]
+                d["chain"][1]["crank_tip"] = [float(x) for x in tip]
+                d["limits"]["joint_deg"] = limit
+                d["workspace"]["q1_deg"][0] = -35.0
+                d["limits"]["chain"][0]["foot_joint_deg"] = 31.0
+                d["chain"][0]["servo_zero_deg"] = 5.0
+                d["chain"][1]["servo_range_deg"] = [-70.0, 80.0]
+                d["workspace"]["step_deg"] = step
+                want.append(lr.Linkage.from_dict(d))
+    assert len(got) == 8
+    assert got == want
+    assert [g.to_dict() for g in got] == [w.to_dict() for w in want]
+    assert len({g.to_toml() for g in got}) == 8
+    # A Design's file, and a file without [workspace] (its grid the paper's until a key of it is set).
+    paper = lr.Design.preset("paper-2")
+    d = paper.to_file_dict()
+    d["chain"][1]["rod"] = 61.5
+    assert design_grid(paper, {"chain[2].rod": [61.5]}) == [lr.Linkage.from_dict(d)]
+    bare = base.to_dict()
+    del bare["workspace"]
+    hand = dict(bare, workspace={"q1_deg": [-25.0, 25.0], "q2_deg": [-25.0, 25.0], "step_deg": 1.0})
+    assert design_grid(bare, {"workspace.step_deg": [1.0]}) == [lr.Linkage.from_dict(hand)]
+    hand["workspace"] = {"q1_deg": [-25.0, 25.0], "q2_deg": [-25.0, 25.0], "n": [11, 31]}
+    assert design_grid(bare, {"workspace.n": [np.array([11, 31])]}) == [lr.Linkage.from_dict(hand)]
 
 
 # --- map_designs -----------------------------------------------------------------------------------------

@@ -359,3 +359,7 @@ def pareto(
 def run_cli(argv: list[str]) -> int:
     """Run the ``linkage`` command line on ``argv`` (first entry: the program name); return its exit code."""
     ...
+def _design_grid(base: Linkage | Design | dict[str, Any], params: dict[str, Iterable[Any]]) -> list[Linkage]:
+    """``linkage_rs.sweep.design_grid``: each path parsed once by the design file's parameter parser, each
+    combination (``itertools.product`` order) built from ``base``'s design file with the values set."""
+    ...

@@ -26,17 +26,12 @@ environment, e.g. dask's ``LocalCluster(env={"RAYON_NUM_THREADS": "1"})``, or
 
 from __future__ import annotations
 
-import copy
-import itertools
 import math
 import numbers
-import re
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any, TypeVar, Union
 
-import numpy as np
-
-from ._linkage_rs import Design, Linkage, LinkageError, Workspace, evaluate_workspaces
+from ._linkage_rs import Design, Linkage, Workspace, _design_grid, evaluate_workspaces
 
 __all__ = [
     "CHUNKS_PER_WORKER",
@@ -58,8 +53,6 @@ DEFAULT_CHUNK_SIZE = 64
 #: (designs that do not reach much of the grid are cheaper) without paying many round trips.
 CHUNKS_PER_WORKER = 4
 
-# One step of a parameter path: a key (`chain`) or an index (`[1]`).
-_STEP = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
 # The keys `evaluate_workspaces` takes besides the designs.
 _WORKSPACE_KWARGS = ("range_deg", "step_deg", "joint_limit_deg", "q1_deg", "q2_deg")
 
@@ -67,154 +60,38 @@ _WORKSPACE_KWARGS = ("range_deg", "step_deg", "joint_limit_deg", "q1_deg", "q2_d
 # --- design_grid ---------------------------------------------------------------------------------------
 
 
-def _parse_path(path: str) -> list[str | int]:
-    """``"chain[2].crank_tip[0]"`` -> ``["chain", 2, "crank_tip", 0]`` (indices as written); ValueError if malformed."""
-    if not isinstance(path, str):
-        raise TypeError(f"parameter path must be a str, got {type(path).__name__}: {path!r}")
-    steps: list[str | int] = []
-    pos = 0
-    for part_no, part in enumerate(path.split(".")):
-        m_pos = 0
-        first = True
-        while m_pos < len(part):
-            m = _STEP.match(part, m_pos)
-            # A part is a key followed by any number of indices: `chain[1]`, `crank_tip[2]`, `joint_deg`.
-            if m is None or (first and m.group(1) is None) or (not first and m.group(1) is not None):
-                raise ValueError(
-                    f"parameter path {path!r}: malformed at character {pos + m_pos} "
-                    "(expected keys separated by '.', each with optional [index], e.g. 'chain[1].crank_tip[2]')"
-                )
-            steps.append(m.group(1) if m.group(1) is not None else int(m.group(2)))
-            m_pos = m.end()
-            first = False
-        if not part:
-            raise ValueError(f"parameter path {path!r}: empty key in part {part_no + 1}")
-        pos += len(part) + 1
-    return steps
-
-
-def _locate(d: dict[str, Any], path: str, steps: list[str | int]) -> tuple[Any, str | int]:
-    """The container and key/index in ``d`` that ``steps`` name (the last step not followed).
-
-    Lists of tables (``chain``, ``limits.chain``) are indexed from 1, as the design file's errors name
-    them; vectors (``crank_tip``, ``offset``, ``q1_deg``, ...) from 0. ValueError naming ``path`` if any
-    step does not exist.
-    """
-    node: Any = d
-    for i, step in enumerate(steps):
-        where = _format_steps(steps[:i]) or "the design file"
-        if isinstance(step, str):
-            if not isinstance(node, dict):
-                raise ValueError(f"parameter path {path!r}: {where} is not a table, so it has no key {step!r}")
-            if step not in node:
-                known = ", ".join(sorted(node)) or "none"
-                raise ValueError(f"parameter path {path!r}: {where} has no key {step!r} (keys: {known})")
-            key: str | int = step
-        else:
-            if not isinstance(node, list):
-                raise ValueError(f"parameter path {path!r}: {where} is not a list, so it has no index [{step}]")
-            tables = bool(node) and all(isinstance(x, dict) for x in node)
-            lo = 1 if tables else 0
-            if not lo <= step < len(node) + lo:
-                kind = "tables, numbered from 1" if tables else "components, numbered from 0"
-                raise ValueError(
-                    f"parameter path {path!r}: index [{step}] out of range: {where} has {len(node)} {kind}"
-                )
-            key = step - lo
-        if i == len(steps) - 1:
-            return node, key
-        node = node[key]
-    raise ValueError(f"parameter path {path!r} is empty")  # unreachable: _parse_path returns >= 1 step
-
-
-def _format_steps(steps: Sequence[str | int]) -> str:
-    out = ""
-    for s in steps:
-        out += f"[{s}]" if isinstance(s, int) else (f".{s}" if out else s)
-    return out
-
-
-def _plain(value: Any) -> Any:
-    """numpy scalars and arrays as Python numbers and lists (the design-file dict goes through JSON)."""
-    if isinstance(value, (np.generic, np.ndarray)):
-        return value.tolist()
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    return value
-
-
 def design_grid(base: Linkage | Design | Mapping[str, Any], params: Mapping[str, Iterable[Any]]) -> list[Linkage]:
     """Every combination of the values in ``params``, applied to ``base``, as validated linkages.
 
-    ``base``: a :class:`Linkage` (its ``to_dict()``), a :class:`Design` (its ``to_file_dict()``) or a
+    ``base``: a :class:`Linkage` (its design file), a :class:`Design` (the paper's file of it) or a
     design-file dict (the keys of docs/design-file.md; not modified). ``params`` maps a *parameter path*
-    to the values it takes, in the units of the dict (mm and degrees for a linkage's ``to_dict()``):
+    to the values it takes, in the units of the design file (mm and degrees for a linkage's ``to_dict()``).
+    The paths are those of the design file's free parameters (docs/design-file.md, Parameter paths), parsed
+    by the same parser, plus the grid's keys:
 
-    - keys separated by dots, as the design file's error messages name them: ``limits.joint_deg``,
-      ``workspace.step_deg``, ``joint.offset``;
     - ``chain[1]``, ``chain[2]`` (and ``limits.chain[i]``) number the chains from 1, as the errors do;
-    - ``crank_tip[2]``, ``joint.offset[2]``, ``workspace.q1_deg[0]`` pick a vector component, from 0.
+    - ``chain[1].crank_tip[2]``, ``joint.offset[2]``, ``workspace.q1_deg[0]`` pick a vector component, from 0;
+      ``chain[1].crank_tip`` or ``workspace.q1_deg`` without one take a whole vector or range (a list);
+    - ``limits.joint_deg``, ``limits.chain[i].crank_joint_deg``, ``foot_joint_deg`` also take ``"none"``;
+    - ``workspace.q1_deg``, ``q2_deg``, ``step_deg``, ``n`` (``step_deg`` and ``n`` each replace the other).
 
-    A path must exist in the dict (keys the dict omits, such as a default ``servo_zero_deg``, must be
-    set in ``base`` first); a missing key or an index out of range raises ``ValueError`` naming the path.
-    Two paths naming the same place also raise ``ValueError``.
+    A key the file leaves out (a default ``servo_zero_deg``, a rod, a ``[workspace]``) is added, starting
+    from the file's default. A path that names no such key raises ``ValueError`` naming the path and the keys
+    there are; a value of the wrong kind (a list for a number, three numbers for a range) raises
+    ``TypeError`` or ``ValueError`` naming the path and the value; two paths naming the same place raise
+    ``ValueError``. numpy scalars and arrays are values.
 
     Order: the Cartesian product in the order of ``params`` with the *first key varying slowest*
     (``itertools.product`` order), so ``{"a": [1, 2], "b": [10, 20, 30]}`` gives
     ``(1, 10), (1, 20), (1, 30), (2, 10), ...``. An empty ``params`` gives ``[base]``; a path with no
     values gives ``[]``.
 
-    Each combination is built with :meth:`Linkage.from_dict`, so every value is checked; a combination
-    that is invalid or does not assemble raises :class:`LinkageError` naming its index and values, e.g.
-    ``design 7 (chain[1].rod=120, chain[2].rod=131): chain[1]: does not assemble ...``. Filter
+    Each combination is built as :meth:`Linkage.from_dict` builds its file, so every value is checked; a
+    combination that is invalid or does not assemble raises :class:`LinkageError` naming its index and
+    values, e.g. ``design 7 (chain[1].rod=120, chain[2].rod=131): chain[1]: does not assemble ...``. Filter
     combinations before sweeping if some are expected not to assemble.
     """
-    if isinstance(base, Linkage):
-        base_dict = base.to_dict()
-    elif isinstance(base, Design):
-        base_dict = base.to_file_dict()
-    elif isinstance(base, Mapping):
-        base_dict = copy.deepcopy(dict(base))
-    else:
-        raise TypeError(f"base must be a Linkage, a Design or a design-file dict, got {type(base).__name__}")
-    if not isinstance(params, Mapping):
-        raise TypeError(f"params must be a dict of parameter path -> values, got {type(params).__name__}")
-
-    paths = list(params)
-    located = []
-    seen: dict[tuple[Any, ...], str] = {}
-    for path in paths:
-        steps = _parse_path(path)
-        _locate(base_dict, path, steps)  # raises ValueError naming the path
-        canonical = tuple(steps)
-        if canonical in seen:
-            raise ValueError(f"parameter paths {seen[canonical]!r} and {path!r} name the same value")
-        seen[canonical] = path
-        located.append(steps)
-    # A path inside another (`chain[1].crank_tip` and `chain[1].crank_tip[2]`) is ambiguous too.
-    for a, b in itertools.permutations(located, 2):
-        if len(a) < len(b) and tuple(b[: len(a)]) == tuple(a):
-            raise ValueError(f"parameter path {_format_steps(b)!r} lies inside {_format_steps(a)!r}")
-
-    value_lists = []
-    for path in paths:
-        values = params[path]
-        if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
-            raise TypeError(f"params[{path!r}] must be a sequence of values, got {type(values).__name__}")
-        value_lists.append([_plain(v) for v in values])
-
-    out = []
-    for index, combo in enumerate(itertools.product(*value_lists)):
-        d = copy.deepcopy(base_dict)
-        for path, steps, value in zip(paths, located, combo):
-            container, key = _locate(d, path, steps)
-            container[key] = copy.deepcopy(value)
-        try:
-            out.append(Linkage.from_dict(d))
-        except (LinkageError, ValueError, TypeError) as e:
-            values = ", ".join(f"{p}={v!r}" for p, v in zip(paths, combo))
-            raise LinkageError(f"design {index} ({values}): {e}") from e
-    return out
+    return _design_grid(base, params)
 
 
 # --- map_designs ---------------------------------------------------------------------------------------
