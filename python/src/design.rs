@@ -130,7 +130,8 @@ impl PyLinkage {
         Ok(Self { inner, settings, name: file.name.clone(), source: Some(std::sync::Arc::new(file.clone())) })
     }
 
-    fn file(&self) -> DesignFile {
+    /// The design file: the one it was read from, else its own.
+    pub(crate) fn file(&self) -> DesignFile {
         if let Some(source) = &self.source {
             return DesignFile::clone(source);
         }

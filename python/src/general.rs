@@ -13,8 +13,6 @@ fn opt_err(e: linkage_opt::OptError) -> PyErr {
     crate::errors::LinkageError::new_err(e.to_string())
 }
 
-use crate::convert::to_dict as to_py_obj;
-
 /// The design problem a design file's `[optimize]` section states (docs/design-file.md, Optimising): its free
 /// parameters and bounds, `score(x)` (feasibility-first: a feasible design scores its objective, an
 /// infeasible one 1e9 plus its violation), `evaluate(x)`, and `solve()` (differential evolution by default).
@@ -112,7 +110,7 @@ impl PyDesignProblem {
             )));
         }
         let e = py.detach(|| self.inner.evaluate(&x)).map_err(opt_err)?;
-        to_py_obj(py, &e)
+        crate::convert::to_dict(py, &e)
     }
 
     /// The design at `x` as a `Linkage`.
@@ -133,6 +131,6 @@ impl PyDesignProblem {
         let result = result.map_err(opt_err)?;
         let json = linkage_cli::optimum_json(&self.inner, &self.solver, &self.file, &result)
             .map_err(|e| crate::errors::LinkageError::new_err(format!("{e:#}")))?;
-        to_py_obj(py, &json)
+        crate::convert::to_dict(py, &json)
     }
 }

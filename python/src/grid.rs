@@ -25,8 +25,8 @@ fn base_file(base: &Bound<'_, PyAny>) -> PyResult<DesignFile> {
     if let Ok(d) = base.cast::<PyDesign>() {
         return DesignFile::from_paper(&d.get().design, None).map_err(to_py);
     }
-    if base.cast::<PyLinkage>().is_ok() {
-        return crate::convert::design_file_of(&base.call_method0("to_dict")?);
+    if let Ok(l) = base.cast::<PyLinkage>() {
+        return Ok(l.get().file());
     }
     if base.is_instance_of::<PyDict>() {
         return crate::convert::design_file_of(base);

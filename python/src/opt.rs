@@ -16,8 +16,6 @@ fn opt_err(e: OptError) -> PyErr {
     LinkageError::new_err(e.to_string())
 }
 
-use crate::convert::to_dict as to_py_dict;
-
 /// The best design of an optimisation and how it was found.
 #[pyclass(name = "Optimum", module = "linkage_rs", frozen)]
 pub struct PyOptimum {
@@ -169,7 +167,7 @@ impl PyOptimum {
     /// `w_violation`, `cover_violation`, `cover_valid`, or `None`), `evaluations`, `starts` (one report per
     /// start). JSON has no infinity: a non-finite number is `None`, as in the serialisation.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py_dict(py, &self.inner)
+        crate::convert::to_dict(py, &self.inner)
     }
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other.cast::<PyOptimum>().is_ok_and(|o| o.get().inner == self.inner && o.get().w_min == self.w_min)
@@ -247,7 +245,7 @@ impl PyParetoFront {
     /// `{"rows": [{"w_min": .., "optimum": {..}}, ..], "interrupted": false}`: `linkage pareto --json` without
     /// its settings (docs/output-schemas.md), each `optimum` the dict of `Optimum.to_dict()`.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py_dict(py, &serde_json::json!({ "rows": self.rows, "interrupted": false }))
+        crate::convert::to_dict(py, &serde_json::json!({ "rows": self.rows, "interrupted": false }))
     }
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other.cast::<PyParetoFront>().is_ok_and(|o| o.get().rows == self.rows)
