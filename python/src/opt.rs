@@ -3,7 +3,9 @@
 
 use linkage_core::{FootAngles, PaperDesign, WorkspaceSettings};
 use linkage_opt::paper::{PaperStart, DEFAULT_BOUNDS_A, DEFAULT_BOUNDS_C, DEFAULT_BOUNDS_L2};
-use linkage_opt::{pareto_front, MultiStart, OptError, PaperEvaluation, PaperOptimum, Problem, StopReason};
+use linkage_opt::{
+    pareto_front, MultiStart, OptError, PaperEvaluation, PaperFront, PaperOptimum, PaperRow, Problem, StopReason,
+};
 use numpy::PyArrayDyn;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -201,18 +203,11 @@ impl PyOptimum {
 /// non-decreasing in `W_min` by construction.
 #[pyclass(name = "ParetoFront", module = "linkage_rs", frozen)]
 pub struct PyParetoFront {
-    rows: Vec<Row>,
-}
-
-/// A row of the front: its `W_min` and its optimum in the paper's terms (`linkage pareto --json`'s row).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-struct Row {
-    w_min: f64,
-    optimum: PaperOptimum,
+    rows: Vec<PaperRow>,
 }
 
 impl PyParetoFront {
-    fn column<'py>(&self, py: Python<'py>, f: impl Fn(&Row) -> f64) -> Bound<'py, PyArrayDyn<f64>> {
+    fn column<'py>(&self, py: Python<'py>, f: impl Fn(&PaperRow) -> f64) -> Bound<'py, PyArrayDyn<f64>> {
         to_numpy(py, self.rows.iter().map(f).collect(), &[self.rows.len()])
     }
 }
@@ -245,7 +240,7 @@ impl PyParetoFront {
     /// `{"rows": [{"w_min": .., "optimum": {..}}, ..], "interrupted": false}`: `linkage pareto --json` without
     /// its settings (docs/output-schemas.md), each `optimum` the dict of `Optimum.to_dict()`.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        crate::convert::to_dict(py, &serde_json::json!({ "rows": self.rows, "interrupted": false }))
+        crate::convert::to_dict(py, &PaperFront { rows: self.rows.clone(), interrupted: false })
     }
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other.cast::<PyParetoFront>().is_ok_and(|o| o.get().rows == self.rows)
@@ -265,7 +260,7 @@ impl PyParetoFront {
                 let o = PyOptimum::from_state(s)?;
                 let w_min =
                     o.w_min.ok_or_else(|| PyValueError::new_err("not a ParetoFront state: a row without w_min"))?;
-                Ok(Row { w_min, optimum: o.inner })
+                Ok(PaperRow { w_min, optimum: o.inner })
             })
             .collect::<PyResult<Vec<_>>>()?;
         Ok(Self { rows })
@@ -421,8 +416,5 @@ pub fn pareto(
     if let Some(e) = signal {
         return Err(e);
     }
-    let rows = front.map_err(opt_err)?.rows;
-    Ok(PyParetoFront {
-        rows: rows.iter().map(|r| Row { w_min: r.w_min, optimum: PaperOptimum::of(&r.optimum, b) }).collect(),
-    })
+    Ok(PyParetoFront { rows: PaperFront::of(&front.map_err(opt_err)?, b).rows })
 }

@@ -1,7 +1,7 @@
 //! `linkage pareto`: the optimum cost `eta` for each `W_min` of a range, the workspace/transmission trade-off
 //! the paper describes in words (section 5).
 
-use linkage_opt::{pareto_front, MultiStart, PaperOptimum};
+use linkage_opt::{pareto_front, MultiStart, PaperFront, PaperRow};
 
 use crate::commands::optimize::{print_problem, ratio, with_settings, ProblemArgs};
 use crate::interrupt::Signals;
@@ -61,15 +61,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let signals = Signals::install(args.json, "pareto");
     let front = pareto_front(&setup.problem, w_mins, &setup.options, &signals)?;
     signals.finish();
-    let rows: Vec<Row> = front
-        .rows
-        .iter()
-        .map(|r| Row { w_min: r.w_min, optimum: PaperOptimum::of(&r.optimum, args.problem.b) })
-        .collect();
-    let rows = &rows;
+    let front = PaperFront::of(&front, args.problem.b);
+    let rows = &front.rows;
     if args.json {
-        let json = serde_json::json!({ "rows": rows, "interrupted": front.interrupted });
-        println!("{}", with_settings(&json, args.problem.settings_json(&setup, serde_json::json!(w_mins)))?);
+        println!("{}", with_settings(&front, args.problem.settings_json(&setup, serde_json::json!(w_mins)))?);
     } else if args.csv {
         println!("w_min,feasible,a,c,l2,w,eta,n_valid,evaluations");
         for r in rows {
@@ -106,14 +101,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// A row of the front in the paper's terms.
-#[derive(serde::Serialize)]
-struct Row {
-    w_min: f64,
-    optimum: PaperOptimum,
-}
-
-fn csv_row(r: &Row) -> String {
+fn csv_row(r: &PaperRow) -> String {
     let o = &r.optimum;
     match &o.best {
         Some(e) => format!(

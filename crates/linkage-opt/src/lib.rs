@@ -43,6 +43,6 @@ pub use error::OptError;
 pub use general::Solver;
 pub use multistart::{pareto_front, MultiStart, ParetoFront, ParetoPoint, StartReport};
 pub use nelder_mead::{Minimum, NelderMead, StopReason};
-pub use paper::{PaperEvaluation, PaperOptimum};
+pub use paper::{PaperEvaluation, PaperFront, PaperOptimum, PaperRow};
 pub use problem::{Candidate, FreeParameter, Optimum, Problem};
 pub use score::{Evaluation, Penalty, INFEASIBLE};

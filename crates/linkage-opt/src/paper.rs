@@ -24,7 +24,7 @@ use serde::Serialize;
 use linkage_core::{DesignFile, PaperDesign, WorkspaceSettings, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM};
 
 use crate::error::OptError;
-use crate::multistart::StartReport;
+use crate::multistart::{ParetoFront, StartReport};
 use crate::nelder_mead::StopReason;
 use crate::param::ParamRef;
 use crate::problem::{Candidate, FreeParameter, Optimum, Problem};
@@ -248,6 +248,38 @@ impl PaperOptimum {
     /// Whether a feasible design was found.
     pub fn feasible(&self) -> bool {
         self.best.is_some()
+    }
+}
+
+/// A Pareto front of the paper's problem in its terms (`linkage pareto --json` without its settings).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PaperFront {
+    /// The rows, sorted by `W_min`.
+    pub rows: Vec<PaperRow>,
+    /// The sweep was stopped by its control: `rows` holds only the rows that had finished.
+    pub interrupted: bool,
+}
+
+/// One row of a [`PaperFront`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PaperRow {
+    /// The constraint of this row.
+    pub w_min: f64,
+    /// The optimum at this `W_min`.
+    pub optimum: PaperOptimum,
+}
+
+impl PaperFront {
+    /// `front` read at half-spacing `b`.
+    pub fn of(front: &ParetoFront, b: f64) -> Self {
+        Self {
+            rows: front
+                .rows
+                .iter()
+                .map(|r| PaperRow { w_min: r.w_min, optimum: PaperOptimum::of(&r.optimum, b) })
+                .collect(),
+            interrupted: front.interrupted,
+        }
     }
 }
 
