@@ -31,13 +31,13 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool) -> anyhow::Result<()> {
     };
     let design = optimum_file(&problem, &file, found)?;
     if json {
-        println!("{}", serde_json::to_string(&optimum_json(&problem, &solver, &file, &result)?)?);
+        println!("{}", serde_json::to_string(&json_of(&problem, &solver, &result, found, &design))?);
     } else {
         print_text(&problem, &solver, &result, found);
     }
     let written = match out {
         Some(out) => {
-            let mut design = design.clone();
+            let mut design = design;
             if let Some(gait) = design.optimize.as_mut().and_then(|o| o.gait.as_mut()) {
                 *gait = rebase(Path::new(gait), dir, out).to_string_lossy().into_owned();
             }
@@ -69,10 +69,20 @@ pub fn optimum_json(
     r: &Optimum,
 ) -> anyhow::Result<serde_json::Value> {
     let found = r.candidate().ok_or_else(|| anyhow::anyhow!("the search evaluated no design"))?;
-    let design = optimum_file(problem, file, found)?;
+    Ok(json_of(problem, solver, r, found, &optimum_file(problem, file, found)?))
+}
+
+/// [`optimum_json`] of the design `found` and its file `design`.
+fn json_of(
+    problem: &Problem,
+    solver: &Solver,
+    r: &Optimum,
+    found: &Candidate,
+    design: &DesignFile,
+) -> serde_json::Value {
     let params: serde_json::Map<String, serde_json::Value> =
         problem.params().iter().zip(&found.x).map(|(p, x)| (p.name.clone(), serde_json::json!(x))).collect();
-    Ok(serde_json::json!({
+    serde_json::json!({
         "feasible": found.evaluation.feasible,
         "objective": found.evaluation.objective,
         "evaluation": found.evaluation,
@@ -84,7 +94,7 @@ pub fn optimum_json(
         "method": solver.method(),
         "interrupted": r.interrupted,
         "design": design,
-    }))
+    })
 }
 
 /// `path`, relative to the folder `from`, as a path that holds from the folder of the file `to`: relative
