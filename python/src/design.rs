@@ -452,6 +452,6 @@ pub fn linkage_of(obj: &Bound<'_, PyAny>) -> PyResult<Linkage> {
     }
     Err(PyTypeError::new_err(format!(
         "design must be a linkage_rs.Design or linkage_rs.Linkage, got {}",
-        obj.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+        crate::convert::type_name(obj)
     )))
 }
