@@ -38,7 +38,8 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool) -> anyhow::Result<()> {
     let written = match out {
         Some(out) => {
             let mut design = design;
-            if let Some(gait) = design.optimize.as_mut().and_then(|o| o.gait.as_mut()) {
+            // The section was read when the problem was: its gait is a string.
+            if let Some(toml::Value::String(gait)) = design.optimize.as_mut().and_then(|o| o.get_mut("gait")) {
                 *gait = rebase(Path::new(gait), dir, out).to_string_lossy().into_owned();
             }
             crate::commands::optimize::save(out, &design, json)

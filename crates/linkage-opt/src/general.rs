@@ -14,12 +14,13 @@ use std::path::Path;
 
 use linkage_core::apps::servo::SUBJECT_MASS_KG;
 use linkage_core::error::Num;
-use linkage_core::files::design_file::{DesignFile, FreeRange, ObjectiveFile, OptimizeFile};
+use linkage_core::files::design_file::DesignFile;
 use linkage_core::nalgebra::Vector3;
 use linkage_core::Control;
 use linkage_core::{GaitColumns, LinkageError};
 
 use crate::multistart::MultiStart;
+use crate::optimize_file::{bad, FreeRange, ObjectiveFile, OptimizeFile};
 use crate::param::ParamRef;
 use crate::problem::{Candidate, FreeParameter, Optimum, Problem};
 use crate::score::{Criteria, GaitCriterion, Penalty};
@@ -32,14 +33,6 @@ use crate::error::OptError;
 pub const MAX_POPULATION: usize = 100_000;
 /// Most generations `optimize.max_generations` may ask for.
 pub const MAX_GENERATIONS: usize = 1_000_000;
-
-fn bad(key: impl Into<String>, message: impl Into<String>) -> OptError {
-    OptError::Linkage(LinkageError::DesignFile { key: key.into(), message: message.into() })
-}
-
-fn section(file: &DesignFile) -> Result<&OptimizeFile, OptError> {
-    file.optimize.as_ref().ok_or_else(|| bad("optimize", "the design file has no [optimize] section"))
-}
 
 /// How a design file's problem is solved (`optimize.method`).
 #[derive(Debug, Clone, PartialEq)]
@@ -64,7 +57,7 @@ impl Solver {
     /// # Errors
     /// [`OptError::Linkage`] naming the key (`optimize.method`, `optimize.population`, ...).
     pub fn from_file(file: &DesignFile) -> Result<Self, OptError> {
-        let opt = section(file)?;
+        let opt = OptimizeFile::of(file)?;
         let method = opt.method.as_deref().unwrap_or("de");
         if method != "de" && method != "nelder-mead" {
             return Err(bad("optimize.method", format!("must be \"de\" or \"nelder-mead\" (got {method:?})")));
@@ -161,7 +154,7 @@ impl Problem {
     /// # Errors
     /// [`OptError::Linkage`] naming the file's key.
     pub fn from_file(file: &DesignFile, dir: &Path) -> Result<Self, OptError> {
-        let opt = section(file)?;
+        let opt = OptimizeFile::of(file)?;
         // The base design must itself be valid: errors then name the file's keys, not the optimiser's.
         let linkage = file.linkage()?;
         let settings = file.workspace_settings()?;
@@ -371,6 +364,13 @@ mod tests {
         DesignFile::from_path(&root().join("designs/humanoid-optimize.toml")).unwrap()
     }
 
+    /// `f` with its `[optimize]` section changed.
+    fn edit(f: &mut DesignFile, change: impl FnOnce(&mut OptimizeFile)) {
+        let mut o = OptimizeFile::of(f).unwrap();
+        change(&mut o);
+        o.write_into(f);
+    }
+
     /// The example's gait as `linkage torque` reads it: by the design's [anatomy].
     fn gait(l: &linkage_core::Linkage) -> linkage_core::Trajectory {
         let columns = linkage_core::GaitColumns { with_moments: true, ..Default::default() };
@@ -388,7 +388,7 @@ mod tests {
     fn evaluation_agrees_with_servo_loads() {
         // Without the margin, which servo_loads does not know.
         let mut f = example();
-        f.optimize.as_mut().unwrap().gait_joint_margin_deg = None;
+        edit(&mut f, |o| o.gait_joint_margin_deg = None);
         let p = problem(&f).unwrap();
         let x = p.start();
         let e = p.evaluate(&x).unwrap();
@@ -424,7 +424,7 @@ mod tests {
     fn the_gait_margin_applies_to_every_joints_own_limit() {
         let invalid_with = |margin: f64| {
             let mut f = example();
-            f.optimize.as_mut().unwrap().gait_joint_margin_deg = Some(margin);
+            edit(&mut f, |o| o.gait_joint_margin_deg = Some(margin));
             let p = problem(&f).unwrap();
             p.evaluate(&p.start()).unwrap().gait_invalid.unwrap()
         };
@@ -437,8 +437,9 @@ mod tests {
     #[test]
     fn a_short_run_improves_and_repeats() {
         let mut f = example();
-        let o = f.optimize.as_mut().unwrap();
+        let mut o = OptimizeFile::of(&f).unwrap();
         (o.population, o.max_generations) = (Some(24), Some(12));
+        o.write_into(&mut f);
         let p = problem(&f).unwrap();
         let start = p.score(&p.start());
         let solver = Solver::from_file(&f).unwrap();
@@ -464,8 +465,9 @@ mod tests {
     #[test]
     fn nelder_mead_is_the_multi_start_on_the_files_problem() {
         let mut f = example();
-        let o = f.optimize.as_mut().unwrap();
+        let mut o = OptimizeFile::of(&f).unwrap();
         (o.method, o.population) = (Some("nelder-mead".into()), Some(2));
+        o.write_into(&mut f);
         let p = problem(&f).unwrap();
         let solver = Solver::from_file(&f).unwrap();
         assert_eq!(solver.method(), "nelder-mead");
@@ -485,7 +487,7 @@ mod tests {
     fn a_score_below_a_bound_is_exact_or_above_it() {
         // Without the gait margin, so that random designs are feasible often enough to test both sides.
         let mut f = example();
-        f.optimize.as_mut().unwrap().gait_joint_margin_deg = None;
+        edit(&mut f, |o| o.gait_joint_margin_deg = None);
         let p = problem(&f).unwrap();
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
         let (mut feasible, mut stopped) = (0, 0);
@@ -520,7 +522,7 @@ mod tests {
             for (c, r) in f.chain.iter_mut().zip(ranges) {
                 c.servo_range_deg = r;
             }
-            f.optimize.as_mut().unwrap().servo_travel_deg = travel;
+            edit(&mut f, |o| o.servo_travel_deg = travel);
             let p = problem(&f).unwrap();
             let e = p.evaluate(&x).unwrap();
             // Less the W constraint's part: servo travel also shrinks the workspace.
@@ -572,7 +574,9 @@ mod tests {
         assert_eq!(left_out.start(), written.start());
         assert_eq!(left_out.score(&left_out.start()), written.score(&written.start()));
         assert!(written.score(&written.start()) < INFEASIBLE, "the example's own design is feasible");
-        f.optimize.as_mut().unwrap().free.insert("chain[2].servo_sign".into(), FreeRange::Scalar([-1.0, 1.0]));
+        edit(&mut f, |o| {
+            o.free.insert("chain[2].servo_sign".into(), FreeRange::Scalar([-1.0, 1.0]));
+        });
         let p = problem(&f).unwrap();
         let k = p.params().iter().position(|q| q.name == "chain[2].servo_sign").unwrap();
         assert_eq!(p.start()[k], -1.0);
@@ -583,9 +587,10 @@ mod tests {
     #[test]
     fn a_candidate_is_the_file_with_its_numbers_written() {
         let mut f = example();
-        let o = f.optimize.as_mut().unwrap();
+        let mut o = OptimizeFile::of(&f).unwrap();
         o.free.insert("joint.offset[2]".into(), FreeRange::Scalar([-25.0, -10.0]));
         o.free.insert("limits.chain[2].foot_joint_deg".into(), FreeRange::Scalar([20.0, 40.0]));
+        o.write_into(&mut f);
         let p = problem(&f).unwrap();
         let x: Vec<f64> = p.params().iter().map(|q| q.lower + 0.3 * (q.upper - q.lower)).collect();
         let got = p.file_at(&x).unwrap();
@@ -624,7 +629,7 @@ mod tests {
             let mut f = example();
             f.chain[0].rod = None;
             f.chain[0].servo_range_deg = Some([-80.0, 80.0]);
-            let o = f.optimize.as_mut().unwrap();
+            let mut o = OptimizeFile::of(&f).unwrap();
             o.mirror = mirror.map(str::to_string);
             if mirror.is_some() {
                 o.free.retain(|k, _| !k.starts_with("chain[2]"));
@@ -642,6 +647,7 @@ mod tests {
             ] {
                 o.free.insert(k.into(), FreeRange::Scalar(r));
             }
+            o.write_into(&mut f);
             let p = problem(&f).unwrap();
             let mut built = 0;
             for _ in 0..40 {
@@ -663,7 +669,9 @@ mod tests {
             assert!(built > 10, "{built} of 40 built");
         }
         let mut f = example();
-        f.optimize.as_mut().unwrap().free.insert("limits.joint_deg".into(), FreeRange::Scalar([20.0, 40.0]));
+        edit(&mut f, |o| {
+            o.free.insert("limits.joint_deg".into(), FreeRange::Scalar([20.0, 40.0]));
+        });
         let p = problem(&f).unwrap();
         let mut x = p.start();
         let k = p.params().iter().position(|q| q.name == "limits.joint_deg").unwrap();
@@ -709,7 +717,9 @@ mod tests {
         ];
         for (edit, want) in cases {
             let mut f = example();
-            edit(f.optimize.as_mut().unwrap());
+            let mut o = OptimizeFile::of(&f).unwrap();
+            edit(&mut o);
+            o.write_into(&mut f);
             let e = problem(&f).and_then(|_| Solver::from_file(&f)).err().map(|e| e.to_string()).unwrap_or_default();
             assert!(e.contains(want), "want {want:?} in {e:?}");
         }

@@ -21,7 +21,7 @@
 //!
 //! [`problem`] is the one design problem: a base design file, free variables writing its numbers, and what a
 //! candidate is measured by ([`score`], the one scorer). The paper's `(A, C, L2)` problem ([`paper`]) and a
-//! design file's `[optimize]` section ([`general`]) are two of them. [`multistart`] runs multi-start Nelder-Mead
+//! design file's `[optimize]` section ([`optimize_file`], solved by [`general`]) are two of them. [`multistart`] runs multi-start Nelder-Mead
 //! on any problem (with a Pareto sweep over `W_min` and an exhaustive grid search for reference);
 //! [`differential_evolution`] is a bounded, self-adapting differential evolution (parallel, deterministic), the
 //! global method for many parameters, which [`general::Solver`] uses.
@@ -33,6 +33,7 @@ pub mod error;
 pub mod general;
 pub mod multistart;
 pub mod nelder_mead;
+pub mod optimize_file;
 pub mod paper;
 pub mod param;
 pub mod problem;
@@ -43,6 +44,7 @@ pub use error::OptError;
 pub use general::Solver;
 pub use multistart::{pareto_front, MultiStart, ParetoFront, ParetoPoint, StartReport};
 pub use nelder_mead::{Minimum, NelderMead, StopReason};
+pub use optimize_file::OptimizeFile;
 pub use paper::{PaperEvaluation, PaperFront, PaperOptimum, PaperRow};
 pub use problem::{Candidate, FreeParameter, Optimum, Problem};
 pub use score::{Evaluation, Penalty, INFEASIBLE};

@@ -15,9 +15,10 @@ use crate::model::geometry::{default_servo_names, ChainOptions, ChainSpec, Linka
 use crate::model::joint::JointSpec;
 use crate::workspace::{Axis, Grid, WorkspaceSettings, PAPER_JOINT_LIMIT_DEG};
 
-/// Fixed-length arrays read from a list of exactly that many values: serde's own arrays let TOML drop any
-/// extra ones, and JSON call them "trailing characters".
-mod exact {
+/// Fixed-length arrays read from a list of exactly that many values (for `#[serde(deserialize_with)]` here and
+/// in the optimiser's `[optimize]` section): serde's own arrays let TOML drop any extra ones, and JSON call
+/// them "trailing characters".
+pub mod exact {
     use serde::de::{Deserialize, Deserializer, Error};
 
     fn sized<E: Error, T, const N: usize>(v: Vec<T>) -> Result<[T; N], E> {
@@ -80,85 +81,10 @@ pub struct DesignFile {
     /// The grid `W` and `eta` are measured on.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub workspace: Option<WorkspaceFile>,
-    /// What `linkage optimize --linkage` varies and against what (read by linkage-opt; see
-    /// docs/design-file.md, Optimising).
+    /// `[optimize]`, kept as written: what `linkage optimize --linkage` varies and against what. Its schema
+    /// and checks belong to the optimiser (`linkage_opt::OptimizeFile`; docs/design-file.md, Optimising).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub optimize: Option<OptimizeFile>,
-}
-
-/// A free parameter's range: `[lo, hi]`, or one range per component of a vector key.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum FreeRange {
-    /// `[lo, hi]` of a number.
-    Scalar(#[serde(deserialize_with = "exact::array")] [f64; 2]),
-    /// `[[lo, hi], [lo, hi], [lo, hi]]` of a vector's components.
-    Vector(#[serde(deserialize_with = "exact::pairs")] [[f64; 2]; 3]),
-}
-
-/// The objective: a name (`"eta"`, `"peak_torque"`, `"rms_torque"`) or weights of them.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum ObjectiveFile {
-    /// One measure.
-    Name(String),
-    /// A weighted sum: `{ eta = 1, peak_torque = 0.05 }`.
-    Weights(std::collections::BTreeMap<String, f64>),
-}
-
-/// `[optimize]`: the free parameters with their bounds, the objective and the constraints.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct OptimizeFile {
-    /// Parameter path (`chain[1].rod`, `chain[1].crank_tip`, `chain[2].axis_point[2]`, `joint.offset[2]`)
-    /// to its range, in the file's units.
-    pub free: std::collections::BTreeMap<String, FreeRange>,
-    /// `"x"`, `"y"` or `"z"`: chain 2 is chain 1 mirrored in the plane through the origin with this normal (a
-    /// symmetric design); chain 2's keys are then not free.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub mirror: Option<String>,
-    /// Default `"eta"`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub objective: Option<ObjectiveFile>,
-    /// `W >= w_min` on the file's grid.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub w_min: Option<f64>,
-    /// A gait CSV (relative to the design file): every sample must be a valid pose; its joint moments set the
-    /// servo torques.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub gait: Option<String>,
-    /// The gait's columns read as the two angles (degrees), overriding `[anatomy]`; default by `[anatomy]`
-    /// (see [`crate::model::anatomy`]), else the ankle's.
-    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
-    pub gait_angle_cols: Option<[String; 2]>,
-    /// The gait's joint-moment columns (N m), likewise.
-    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
-    pub gait_moment_cols: Option<[String; 2]>,
-    /// The robot's mass, kg: moments scaled by `mass / 62`. Default 62.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub mass_kg: Option<f64>,
-    /// Keep the gait's joints this far inside the default joint limit, degrees.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub gait_joint_margin_deg: Option<f64>,
-    /// Smallest `|det Jx| / |Jx|^2` allowed along the gait (a margin from singular poses).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub singularity_margin: Option<f64>,
-    /// Each servo's firmware angle stays in `[lo, hi]` degrees (the file's angle units) along the gait, for a
-    /// chain without its own `servo_range_deg`.
-    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option_pairs")]
-    pub servo_travel_deg: Option<[[f64; 2]; 2]>,
-    /// `"de"` (differential evolution, the default) or `"nelder-mead"` (multi-start simplex).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub method: Option<String>,
-    /// Random seed (default 1).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub seed: Option<u64>,
-    /// Differential evolution's population (default `max(20, 12 n)` for `n` free parameters).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub population: Option<usize>,
-    /// Differential evolution's largest number of generations (default 250).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub max_generations: Option<usize>,
+    pub optimize: Option<toml::Table>,
 }
 
 fn default_units() -> String {
