@@ -8,7 +8,10 @@ import sys
 import textwrap
 
 INTERRUPT_SCRIPT = textwrap.dedent("""
-    import sys, time, linkage_rs as lr
+    import signal, sys, time, linkage_rs as lr
+    # A shell without job control starts background jobs with SIGINT ignored, and Python then installs no
+    # handler: the child asks for Python's own, whatever the test runner inherited.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     print("start", flush=True)
     t = time.perf_counter()
     try:
