@@ -7,8 +7,9 @@ use linkage_opt::{
     pareto_front, MultiStart, OptError, PaperEvaluation, PaperFront, PaperOptimum, PaperRow, Problem, StopReason,
 };
 use numpy::PyArrayDyn;
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 use crate::convert::{pair, to_numpy, Rows};
 use crate::design::PyDesign;
@@ -270,52 +271,105 @@ impl PyParetoFront {
     }
 }
 
-/// The design problem and the optimiser from the keyword arguments shared by `optimize` and `pareto`.
-#[allow(clippy::too_many_arguments)]
-fn setup(
-    cover: Option<&Bound<'_, PyAny>>,
-    bounds_a: Option<&Bound<'_, PyAny>>,
-    bounds_c: Option<&Bound<'_, PyAny>>,
-    bounds_l2: Option<&Bound<'_, PyAny>>,
+/// The keywords `optimize` and `pareto` share, each read here once from the call's `**options`: the paper
+/// problem (bounds, `b`, grid, cover) and the multi-start (starts, seed, evaluation budget). Their defaults are
+/// `linkage optimize`'s; `starts` defaults per function (8 to optimize, 4 a Pareto row).
+struct SearchOptions {
+    problem: Problem,
+    search: MultiStart,
     b: f64,
-    range_deg: f64,
-    step_deg: f64,
-    joint_limit_deg: f64,
-    starts: usize,
-    seed: u64,
-    max_evaluations: usize,
-) -> PyResult<(Problem, MultiStart, f64)> {
-    let bound =
-        |v: Option<&Bound<'_, PyAny>>, name: &str, default: (f64, f64)| v.map_or(Ok(default), |v| pair(v, name));
-    let bounds_a = bound(bounds_a, "bounds_a", DEFAULT_BOUNDS_A)?;
-    let bounds_c = bound(bounds_c, "bounds_c", DEFAULT_BOUNDS_C)?;
-    let bounds_l2 = bound(bounds_l2, "bounds_l2", DEFAULT_BOUNDS_L2)?;
-    let settings = WorkspaceSettings::from_degrees(range_deg, step_deg, joint_limit_deg).map_err(to_py)?;
-    let mut problem = Problem::paper_with([bounds_a, bounds_c, bounds_l2], b)
-        .and_then(|p| p.with_settings(settings))
-        .map_err(opt_err)?;
-    if let Some(cover) = cover {
-        let rows = Rows::<2>::extract(cover, "cover")?;
-        let view = rows.view();
-        if view.len() == 0 {
-            // As the CLI refuses an empty gait: no pose to cover is no constraint, not an easy one.
-            return Err(PyValueError::new_err(
-                "cover must have at least one pose (got an empty array of shape (0, 2))",
-            ));
+}
+
+impl SearchOptions {
+    /// Every shared keyword, in the order the signatures list them.
+    const KEYWORDS: [&'static str; 11] = [
+        "cover",
+        "bounds_a",
+        "bounds_c",
+        "bounds_l2",
+        "b",
+        "range_deg",
+        "step_deg",
+        "joint_limit_deg",
+        "starts",
+        "seed",
+        "max_evaluations",
+    ];
+
+    /// Read `options` for `function`: an unknown keyword is a `TypeError` naming it, as a fixed signature's
+    /// would be; a value of the wrong type a `TypeError`, a bad value a `ValueError` or `LinkageError`, each
+    /// naming the keyword.
+    fn read(py: Python<'_>, function: &str, options: Option<&Bound<'_, PyDict>>, starts: usize) -> PyResult<Self> {
+        let empty = PyDict::new(py);
+        let options = options.unwrap_or(&empty);
+        for key in options.keys() {
+            let key: String = key.extract()?;
+            if !Self::KEYWORDS.contains(&key.as_str()) {
+                return Err(PyTypeError::new_err(format!("{function}() got an unexpected keyword argument '{key}'")));
+            }
         }
-        let mut poses = Vec::with_capacity(view.len());
-        for i in 0..view.len() {
-            let r = view.row(i).map_err(|()| crate::convert::non_finite_error("cover", i))?;
-            poses.push(FootAngles::new(r[0], r[1]));
+        let given = |name: &str| options.get_item(name);
+        fn number<'py, T: FromPyObjectOwned<'py>>(
+            function: &str,
+            name: &str,
+            value: Option<Bound<'py, PyAny>>,
+            default: T,
+        ) -> PyResult<T> {
+            value.map_or(Ok(default), |v| {
+                v.extract::<T>().map_err(|e| {
+                    let e: PyErr = e.into();
+                    PyTypeError::new_err(format!("{function}() argument '{name}': {e}"))
+                })
+            })
         }
-        problem = problem.with_cover(poses).map_err(opt_err)?;
+        let bound = |name: &str, default: (f64, f64)| -> PyResult<(f64, f64)> {
+            match given(name)? {
+                Some(v) if !v.is_none() => pair(&v, name),
+                _ => Ok(default),
+            }
+        };
+        let bounds = [
+            bound("bounds_a", DEFAULT_BOUNDS_A)?,
+            bound("bounds_c", DEFAULT_BOUNDS_C)?,
+            bound("bounds_l2", DEFAULT_BOUNDS_L2)?,
+        ];
+        let b = number(function, "b", given("b")?, linkage_core::PAPER_B_MM)?;
+        let range_deg = number(function, "range_deg", given("range_deg")?, 25.0)?;
+        let step_deg = number(function, "step_deg", given("step_deg")?, 0.5)?;
+        let joint_limit_deg =
+            number(function, "joint_limit_deg", given("joint_limit_deg")?, linkage_core::PAPER_JOINT_LIMIT_DEG)?;
+        let starts = number(function, "starts", given("starts")?, starts)?;
+        let seed = number(function, "seed", given("seed")?, MultiStart::DEFAULT_SEED)?;
+        let max_evaluations =
+            number(function, "max_evaluations", given("max_evaluations")?, MultiStart::DEFAULT_MAX_EVALUATIONS)?;
+        let settings = WorkspaceSettings::from_degrees(range_deg, step_deg, joint_limit_deg).map_err(to_py)?;
+        let mut problem = Problem::paper_with(bounds, b).and_then(|p| p.with_settings(settings)).map_err(opt_err)?;
+        if let Some(cover) = given("cover")?.filter(|c| !c.is_none()) {
+            problem = problem.with_cover(cover_poses(&cover)?).map_err(opt_err)?;
+        }
+        let search = MultiStart::new()
+            .with_starts(starts)
+            .and_then(|o| o.with_max_evaluations(max_evaluations))
+            .map_err(opt_err)?
+            .with_seed(seed);
+        Ok(Self { problem, search, b })
     }
-    let options = MultiStart::new()
-        .with_starts(starts)
-        .and_then(|o| o.with_max_evaluations(max_evaluations))
-        .map_err(opt_err)?
-        .with_seed(seed);
-    Ok((problem, options, b))
+}
+
+/// `cover`'s poses (radians, `(N, 2)`, at least one).
+fn cover_poses(cover: &Bound<'_, PyAny>) -> PyResult<Vec<FootAngles>> {
+    let rows = Rows::<2>::extract(cover, "cover")?;
+    let view = rows.view();
+    if view.len() == 0 {
+        // As the CLI refuses an empty gait: no pose to cover is no constraint, not an easy one.
+        return Err(PyValueError::new_err("cover must have at least one pose (got an empty array of shape (0, 2))"));
+    }
+    (0..view.len())
+        .map(|i| {
+            let r = view.row(i).map_err(|()| crate::convert::non_finite_error("cover", i))?;
+            Ok(FootAngles::new(r[0], r[1]))
+        })
+        .collect()
 }
 
 /// Minimise `eta` over `(A, C, L2)` within the bounds (B fixed) subject to `W >= w_min` and/or every pose
@@ -323,46 +377,19 @@ fn setup(
 /// deterministic for a seed. Same problem and defaults as `linkage optimize`. Bounds (mm) are any sequence of
 /// two numbers; `None` is the default.
 #[pyfunction]
-#[pyo3(signature = (w_min = None, *, cover = None, bounds_a = None, bounds_c = None, bounds_l2 = None,
-    b = linkage_core::PAPER_B_MM, range_deg = 25.0, step_deg = 0.5, joint_limit_deg = linkage_core::PAPER_JOINT_LIMIT_DEG,
-    starts = MultiStart::DEFAULT_STARTS, seed = MultiStart::DEFAULT_SEED, max_evaluations = MultiStart::DEFAULT_MAX_EVALUATIONS),
+#[pyo3(signature = (w_min = None, **options),
     text_signature = "(w_min=None, *, cover=None, bounds_a=(40.0, 60.0), bounds_c=(0.0, 20.0), bounds_l2=(30.0, 70.0), b=68.4, range_deg=25.0, step_deg=0.5, joint_limit_deg=21.0, starts=8, seed=1, max_evaluations=400)")]
-#[allow(clippy::too_many_arguments)]
-pub fn optimize(
-    py: Python<'_>,
-    w_min: Option<f64>,
-    cover: Option<&Bound<'_, PyAny>>,
-    bounds_a: Option<&Bound<'_, PyAny>>,
-    bounds_c: Option<&Bound<'_, PyAny>>,
-    bounds_l2: Option<&Bound<'_, PyAny>>,
-    b: f64,
-    range_deg: f64,
-    step_deg: f64,
-    joint_limit_deg: f64,
-    starts: usize,
-    seed: u64,
-    max_evaluations: usize,
-) -> PyResult<PyOptimum> {
-    if w_min.is_none() && cover.is_none() {
+pub fn optimize(py: Python<'_>, w_min: Option<f64>, options: Option<&Bound<'_, PyDict>>) -> PyResult<PyOptimum> {
+    let given = |k: &str| options.map_or(Ok(None), |o| o.get_item(k)).map(|v| v.filter(|v| !v.is_none()));
+    if w_min.is_none() && given("cover")?.is_none() {
         return Err(PyValueError::new_err("give w_min, cover, or both"));
     }
-    let (problem, options, b) = setup(
-        cover,
-        bounds_a,
-        bounds_c,
-        bounds_l2,
-        b,
-        range_deg,
-        step_deg,
-        joint_limit_deg,
-        starts,
-        seed,
-        max_evaluations,
-    )?;
+    let SearchOptions { problem, search, b } =
+        SearchOptions::read(py, "optimize", options, MultiStart::DEFAULT_STARTS)?;
     let problem = problem.with_w_min(w_min).map_err(opt_err)?;
     // Ctrl-C stops the run within an evaluation and raises KeyboardInterrupt.
     let (inner, signal) =
-        crate::threads::interruptible(py, |stop| crate::threads::install(|| options.optimize(&problem, stop)));
+        crate::threads::interruptible(py, |stop| crate::threads::install(|| search.optimize(&problem, stop)));
     if let Some(e) = signal {
         return Err(e);
     }
@@ -372,43 +399,19 @@ pub fn optimize(
 /// The Pareto front: for each `W_min` of `w_mins` (default 0.20, 0.21, ..., 0.40, as `linkage pareto`) the
 /// starts of `optimize` (4 by default) without its polish run, then a warm start from the row below.
 #[pyfunction]
-#[pyo3(signature = (w_mins = None, *, cover = None, bounds_a = None, bounds_c = None, bounds_l2 = None,
-    b = linkage_core::PAPER_B_MM, range_deg = 25.0, step_deg = 0.5, joint_limit_deg = linkage_core::PAPER_JOINT_LIMIT_DEG,
-    starts = MultiStart::SWEEP_STARTS, seed = MultiStart::DEFAULT_SEED, max_evaluations = MultiStart::DEFAULT_MAX_EVALUATIONS),
+#[pyo3(signature = (w_mins = None, **options),
     text_signature = "(w_mins=None, *, cover=None, bounds_a=(40.0, 60.0), bounds_c=(0.0, 20.0), bounds_l2=(30.0, 70.0), b=68.4, range_deg=25.0, step_deg=0.5, joint_limit_deg=21.0, starts=4, seed=1, max_evaluations=400)")]
-#[allow(clippy::too_many_arguments)]
 pub fn pareto(
     py: Python<'_>,
     w_mins: Option<Vec<f64>>,
-    cover: Option<&Bound<'_, PyAny>>,
-    bounds_a: Option<&Bound<'_, PyAny>>,
-    bounds_c: Option<&Bound<'_, PyAny>>,
-    bounds_l2: Option<&Bound<'_, PyAny>>,
-    b: f64,
-    range_deg: f64,
-    step_deg: f64,
-    joint_limit_deg: f64,
-    starts: usize,
-    seed: u64,
-    max_evaluations: usize,
+    options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyParetoFront> {
     let w_mins = w_mins.unwrap_or_else(|| (0..=20).map(|k| 0.20 + 0.01 * k as f64).collect());
     if w_mins.is_empty() {
         return Err(PyValueError::new_err("w_mins is empty"));
     }
-    let (problem, options, b) = setup(
-        cover,
-        bounds_a,
-        bounds_c,
-        bounds_l2,
-        b,
-        range_deg,
-        step_deg,
-        joint_limit_deg,
-        starts,
-        seed,
-        max_evaluations,
-    )?;
+    let SearchOptions { problem, search: options, b } =
+        SearchOptions::read(py, "pareto", options, MultiStart::SWEEP_STARTS)?;
     // Ctrl-C stops the sweep within an evaluation and raises KeyboardInterrupt.
     let (front, signal) = crate::threads::interruptible(py, |stop| {
         crate::threads::install(|| pareto_front(&problem, &w_mins, &options, stop))

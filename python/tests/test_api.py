@@ -215,7 +215,11 @@ def test_stubs_cover_the_native_module():
     top |= {n.target.id for n in tree.body if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name)}
     runtime = {n for n in dir(_linkage_rs) if not n.startswith("_")}
     assert runtime <= top
-    for cls in (n for n in tree.body if isinstance(n, ast.ClassDef) and n.name != "LinkageError"):
+    # A TypedDict (the keywords of a ``**options``) is a type checker's, not the module's.
+    typed_dicts = {n.name for n in tree.body if isinstance(n, ast.ClassDef)
+                   and any(isinstance(b, ast.Name) and b.id == "TypedDict" for b in n.bases)}
+    assert "SearchOptions" in typed_dicts
+    for cls in (n for n in tree.body if isinstance(n, ast.ClassDef) and n.name not in {"LinkageError", *typed_dicts}):
         stub = {f.name for f in cls.body if isinstance(f, ast.FunctionDef)}
         have = {n for n in dir(getattr(_linkage_rs, cls.name)) if not n.startswith("_")}
         assert have <= stub, (cls.name, have - stub)

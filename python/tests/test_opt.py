@@ -72,3 +72,16 @@ def test_pareto_front_is_monotone():
 def test_errors(call, exc):
     with pytest.raises(exc):
         call()
+
+
+@pytest.mark.parametrize("fn, first", [(lr.optimize, 0.25), (lr.pareto, [0.25])])
+def test_shared_keywords_are_checked_as_a_signature_would(fn, first):
+    # The shared keywords are one options type: an unknown one or one of the wrong type is a TypeError
+    # naming it, before any search.
+    name = fn.__name__
+    with pytest.raises(TypeError, match=rf"{name}\(\) got an unexpected keyword argument 'colour'"):
+        fn(first, colour=1, **QUICK)
+    with pytest.raises(TypeError, match=rf"{name}\(\) argument 'seed'"):
+        fn(first, seed="one", **QUICK)
+    with pytest.raises(TypeError, match=r"argument 'b'"):
+        fn(first, b=None, **QUICK)

@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 import os
-from typing import Any, Iterable, Literal, Sequence, Union
+from typing import Any, Iterable, Literal, Sequence, TypedDict, Union, Unpack
 
 import numpy as np
 import numpy.typing as npt
@@ -326,36 +326,24 @@ class ParetoFront:
     def to_dict(self) -> dict[str, Any]:
         """``{"rows": [{"w_min": float, "optimum": <Optimum.to_dict()>}, ...]}``."""
 
-def optimize(
-    w_min: float | None = None,
-    *,
-    cover: F64 | None = None,
-    bounds_a: Pair | None = (40.0, 60.0),
-    bounds_c: Pair | None = (0.0, 20.0),
-    bounds_l2: Pair | None = (30.0, 70.0),
-    b: float = 68.4,
-    range_deg: float = 25.0,
-    step_deg: float = 0.5,
-    joint_limit_deg: float = 21.0,
-    starts: int = 8,
-    seed: int = 1,
-    max_evaluations: int = 400,
-) -> Optimum: ...
-def pareto(
-    w_mins: list[float] | None = None,
-    *,
-    cover: F64 | None = None,
-    bounds_a: Pair | None = (40.0, 60.0),
-    bounds_c: Pair | None = (0.0, 20.0),
-    bounds_l2: Pair | None = (30.0, 70.0),
-    b: float = 68.4,
-    range_deg: float = 25.0,
-    step_deg: float = 0.5,
-    joint_limit_deg: float = 21.0,
-    starts: int = 4,
-    seed: int = 1,
-    max_evaluations: int = 400,
-) -> ParetoFront: ...
+class SearchOptions(TypedDict, total=False):
+    """The keywords ``optimize`` and ``pareto`` share (python/src/opt.rs ``SearchOptions``); the defaults are
+    ``linkage optimize``'s and each signature shows them."""
+
+    cover: F64 | Sequence[Sequence[float]] | None  # (N, 2) radians, at least one pose
+    bounds_a: Pair | None  # (40.0, 60.0) mm
+    bounds_c: Pair | None  # (0.0, 20.0) mm
+    bounds_l2: Pair | None  # (30.0, 70.0) mm
+    b: float  # 68.4 mm
+    range_deg: float  # 25.0
+    step_deg: float  # 0.5
+    joint_limit_deg: float  # 21.0
+    starts: int  # 8 to optimize, 4 a Pareto row
+    seed: int  # 1
+    max_evaluations: int  # 400, per start
+
+def optimize(w_min: float | None = None, **options: Unpack[SearchOptions]) -> Optimum: ...
+def pareto(w_mins: list[float] | None = None, **options: Unpack[SearchOptions]) -> ParetoFront: ...
 def run_cli(argv: list[str]) -> int:
     """Run the ``linkage`` command line on ``argv`` (first entry: the program name); return its exit code."""
     ...
