@@ -1,13 +1,9 @@
 //! `linkage torque` and `linkage plot torque` through the built binary: the report's shape, the verdict in
 //! the exit code, and bad flags.
 
-use std::process::{Command, Output};
+use crate::linkage;
 
 const GAIT: &str = "data/gait/angles_moments_falisse2019_subject1_gait15.csv";
-
-fn linkage(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_linkage")).args(args).output().expect("run linkage")
-}
 
 #[test]
 fn servo_limits_decide_the_exit_code() {

@@ -5,9 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn linkage(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_linkage")).args(args).output().expect("run linkage")
-}
+use crate::linkage;
 
 /// A fresh scratch folder of this test.
 fn scratch(name: &str) -> PathBuf {

@@ -2,14 +2,9 @@
 //! what they should where it can be checked from the pixels.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Command;
 
-const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/gait/ankle_angles_falisse2019_subject1.csv");
-const HIP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/gait/hip_angles_falisse2019_subject1.csv");
-
-fn linkage(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_linkage")).args(args).output().expect("run linkage")
-}
+use crate::{linkage, ANKLE, HIP};
 
 fn out_path(name: &str) -> PathBuf {
     let p = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);

@@ -1,26 +1,14 @@
 //! `linkage gait` through the built binary: per-sample numbers against `linkage ik`, the summary against
 //! the samples, the fitted scale against the workspace test, and malformed files.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
 use serde_json::Value;
 
-const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/gait/ankle_angles_falisse2019_subject1.csv");
-const HIP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/gait/hip_angles_falisse2019_subject1.csv");
-
-fn linkage(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_linkage")).args(args).output().expect("run linkage")
-}
+use crate::{f, linkage, temp_file, ANKLE, HIP};
 
 fn json(args: &[&str]) -> Value {
     let out = linkage(args);
     assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
     serde_json::from_slice(&out.stdout).expect("JSON on stdout")
-}
-
-fn f(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
 }
 
 /// `(inside, max joint angle)` of one pose by `linkage ik`, the single-pose route.
@@ -146,12 +134,6 @@ fn hip_files_are_recognised_and_text_and_csv_outputs_work() {
     for needle in ["inside ", "worst ", "peak speed", "fit scale", "fit shift"] {
         assert!(text.contains(needle), "missing {needle:?} in\n{text}");
     }
-}
-
-fn temp_file(name: &str, contents: &str) -> PathBuf {
-    let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
-    std::fs::write(&path, contents).unwrap();
-    path
 }
 
 #[test]

@@ -1,10 +1,6 @@
 //! `linkage workspace` through the built binary: the README's example, and bad design flags.
 
-use std::process::{Command, Output};
-
-fn linkage(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_linkage")).args(args).output().expect("run linkage")
-}
+use crate::linkage;
 
 #[test]
 fn paper_design_2_gives_the_readme_figures() {

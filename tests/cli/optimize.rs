@@ -2,16 +2,13 @@
 //! `linkage workspace` and `linkage gait` (independent routes), determinism, an impossible constraint,
 //! usage errors, and the front's monotonicity. Coarse grid (1 deg) and few starts to stay fast.
 
-use std::process::{Command, Output};
+use std::process::Command;
 
 use serde_json::Value;
 
-const ANKLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/gait/ankle_angles_falisse2019_subject1.csv");
-const FAST: &[&str] = &["--step", "1", "--starts", "2", "--max-evaluations", "150"];
+use crate::{f, linkage, ANKLE};
 
-fn linkage(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_linkage")).args(args).output().expect("run linkage")
-}
+const FAST: &[&str] = &["--step", "1", "--starts", "2", "--max-evaluations", "150"];
 
 fn run_json(args: &[&str]) -> Value {
     let out = linkage(args);
@@ -24,10 +21,6 @@ fn run_json(args: &[&str]) -> Value {
         "stderr is not a terminal, so no progress: {err}"
     );
     serde_json::from_slice(&out.stdout).expect("JSON on stdout")
-}
-
-fn f(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
 }
 
 fn with_fast<'a>(args: &[&'a str]) -> Vec<&'a str> {

@@ -2,11 +2,9 @@
 //! presets' numbers, `design` writes and mirrors files, and bad files are usage errors naming the key.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn linkage(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_linkage")).args(args).output().expect("run linkage")
-}
+use crate::linkage;
 
 fn design(name: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("designs").join(name).display().to_string()

@@ -1,22 +1,7 @@
 //! Numbers in the CLI's errors and reports through the built binary: huge and tiny values in exponent
 //! form (`1e300`, not 301 digits), and servo loads of huge moments finite.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn linkage(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_linkage")).args(args).output().expect("run linkage")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-fn temp_file(name: &str, contents: &str) -> PathBuf {
-    let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
-    std::fs::write(&path, contents).unwrap();
-    path
-}
+use crate::{linkage, temp_file, text};
 
 /// No number of the text is written with more than 16 digits in a row.
 fn assert_short(what: &str, s: &str) {

@@ -2,11 +2,8 @@
 //! then takes), the warnings on stderr, and bad models or arguments as usage errors (exit 2) naming the element.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn linkage(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_linkage")).args(args).output().expect("run linkage")
-}
+use crate::{linkage, text};
 
 fn model(name: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/mjcf").join(name).display().to_string()
@@ -16,10 +13,6 @@ fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("linkage-cli-import-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir.join(name)
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
 }
 
 #[test]
