@@ -299,11 +299,13 @@ impl Criteria {
                                         }
                                         n_torque += 1;
                                     }
-                                    // Reachable and within the limits, but singular: no torque, not valid.
-                                    None => {
+                                    // Reachable and within the limits, but singular: no torque, not valid (a
+                                    // sample over its limit is counted invalid already).
+                                    None if over <= 0.0 => {
                                         invalid += 1;
-                                        singular_samples += (over <= 0.0) as usize;
+                                        singular_samples += 1;
                                     }
+                                    None => {}
                                 }
                             }
                             over
@@ -482,8 +484,55 @@ impl KthLargest {
 
 #[cfg(test)]
 mod tests {
-    use super::KthLargest;
+    use super::{Criteria, Detail, GaitCriterion, KthLargest, Objective, Penalty, Scratch};
+    use linkage_core::{FootAngles, PaperDesign, WorkspaceSettings};
     use rand::{Rng, SeedableRng};
+
+    /// A gait sample that is both over its joint limit and singular counts once as invalid: valid and invalid
+    /// samples add up to the gait (counted twice, the valid count went below zero).
+    #[test]
+    fn a_sample_over_its_limit_and_singular_counts_once() {
+        let linkage = PaperDesign::paper_solution_2().linkage().unwrap();
+        let det = |phi1: f64, phi2: f64| linkage.analyze(FootAngles::new(phi1, phi2)).map(|p| p.det_jx());
+        // A root of det Jx along pitch, at some roll: bisected to the last bit, where `J` does not exist.
+        let (mut pose, mut found) = (FootAngles::ZERO, false);
+        'search: for roll in (-40..=40).map(|d| f64::from(d).to_radians()) {
+            for pitch in (-60..60).map(|d| f64::from(d).to_radians()) {
+                let (mut lo, mut hi) = (pitch, pitch + 1f64.to_radians());
+                let (Ok(d_lo), Ok(d_hi)) = (det(lo, roll), det(hi, roll)) else { continue };
+                if d_lo.signum() == d_hi.signum() {
+                    continue;
+                }
+                for _ in 0..200 {
+                    let mid = 0.5 * (lo + hi);
+                    match det(mid, roll) {
+                        Ok(d) if d.signum() == d_lo.signum() => lo = mid,
+                        Ok(_) => hi = mid,
+                        Err(_) => break,
+                    }
+                }
+                for phi1 in [lo, hi] {
+                    let p = FootAngles::new(phi1, roll);
+                    if linkage.analyze(p).is_ok_and(|a| a.j.is_none()) {
+                        (pose, found) = (p, true);
+                        break 'search;
+                    }
+                }
+            }
+        }
+        assert!(found, "paper-2 has a pose where Jx is singular");
+        let tight = WorkspaceSettings::from_degrees(25.0, 0.5, 0.001).unwrap();
+        let criteria = Criteria {
+            settings: tight,
+            w_min: None,
+            gait: Some(GaitCriterion { poses: vec![pose], moments: vec![[1.0, 1.0]], ..GaitCriterion::default() }),
+            objective: Objective::ETA,
+        };
+        let e = criteria
+            .evaluate(&linkage, &mut Scratch::default(), Detail::Full, Penalty::FeasibilityFirst, f64::INFINITY)
+            .unwrap();
+        assert_eq!((e.gait_invalid, e.gait_valid), (Some(1), Some(0)));
+    }
 
     /// The band selection gives the value of a full selection (NaN smallest), also with ties, NaNs, values a
     /// rounding outside `[-1, 1]`, a stale hint and a repeated call (the band path).
