@@ -214,7 +214,9 @@ impl Problem {
                 for end in [lower, upper] {
                     let mut probe = base.clone();
                     param.set(&mut probe, end)?;
-                    if let Err(e @ LinkageError::DesignFile { .. }) = probe.linkage() {
+                    // The linkage reads every key but the file's own joint limit, which the scorer reads.
+                    let refused = probe.linkage().err().or_else(|| probe.joint_limit().err());
+                    if let Some(e @ LinkageError::DesignFile { .. }) = refused {
                         if !matches!(&e, LinkageError::DesignFile { key, .. } if *key == own_key) {
                             continue;
                         }
@@ -580,6 +582,22 @@ mod tests {
         let p = problem(&f).unwrap();
         let k = p.params().iter().position(|q| q.name == "chain[2].servo_sign").unwrap();
         assert_eq!(p.start()[k], -1.0);
+    }
+
+    /// A free range the file's joint limit refuses at an end (a limit of 180 degrees or more) is refused naming
+    /// the parameter, as for the linkage's own keys; one inside is taken.
+    #[test]
+    fn a_joint_limit_range_beyond_what_the_key_allows_is_refused() {
+        let mut f = example();
+        edit(&mut f, |o| {
+            o.free.insert("limits.joint_deg".into(), FreeRange::Scalar([10.0, 200.0]));
+        });
+        let e = problem(&f).unwrap_err().to_string();
+        assert!(e.contains("optimize.free.limits.joint_deg") && e.contains("leaves what the key allows"), "{e}");
+        edit(&mut f, |o| {
+            o.free.insert("limits.joint_deg".into(), FreeRange::Scalar([10.0, 40.0]));
+        });
+        assert!(problem(&f).is_ok());
     }
 
     /// Typed parameters write the design the JSON text of the same numbers reads as (the route the problem
