@@ -93,6 +93,11 @@ pub fn design_grid(py: Python<'_>, base: &Bound<'_, PyAny>, params: &Bound<'_, P
         };
         let text = text.to_str()?.to_string();
         let param = FileParam::parse(&text).map_err(to_py)?;
+        if let Some((other, _)) = paths.iter().find(|(_, q)| q.alternatives(param)) {
+            return Err(PyValueError::new_err(format!(
+                "parameter paths '{other}' and '{text}' both give the grid's spacing (a step or counts): give one"
+            )));
+        }
         if let Some((other, q)) = paths.iter().find(|(_, q)| q.overlaps(param)) {
             return Err(PyValueError::new_err(if *q == param {
                 format!("parameter paths '{other}' and '{text}' name the same value")

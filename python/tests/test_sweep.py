@@ -6,6 +6,7 @@ import logging
 import multiprocessing
 import os
 import pickle
+import re
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 import numpy as np
@@ -155,6 +156,10 @@ def test_grid_bad_arguments(base):
         design_grid(base, {"chain[1].crank_tip": [[-50, 26, 150]], "chain[1].crank_tip[0]": [-49]})
     with pytest.raises(ValueError, match=r"parameter path 'workspace\.q1_deg\[1\]' lies inside 'workspace\.q1_deg'"):
         design_grid(base, {"workspace.q1_deg[1]": [20], "workspace.q1_deg": [[-30, 20]]})
+    for spacing in [{"workspace.step_deg": [1], "workspace.n": [[11, 21]]}, {"workspace.n[1]": [21], "workspace.step_deg": [1]}]:
+        first, second = spacing
+        with pytest.raises(ValueError, match=rf"parameter paths '{re.escape(first)}' and '{re.escape(second)}' both give the grid's spacing"):
+            design_grid(base, spacing)
     with pytest.raises(TypeError, match="sequence of values"):
         design_grid(base, {"chain[1].rod": 178})
     with pytest.raises(TypeError, match="sequence of values"):

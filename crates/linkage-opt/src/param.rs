@@ -643,6 +643,17 @@ impl FileParam {
         }
     }
 
+    /// Whether the two are the grid's step and its counts (or a count): two ways to give one spacing, so that
+    /// setting either drops the other.
+    pub fn alternatives(self, other: FileParam) -> bool {
+        use WorkspaceKey::{StepDeg, N};
+        matches!(
+            (self, other),
+            (FileParam::Workspace { key: StepDeg, .. }, FileParam::Workspace { key: N, .. })
+                | (FileParam::Workspace { key: N, .. }, FileParam::Workspace { key: StepDeg, .. })
+        )
+    }
+
     /// Whether `value` fits: one number (or a word for a joint limit), or a list of as many numbers as a whole
     /// key has (whole numbers for `workspace.n`). Whether the file then accepts it is the file's to say.
     ///
@@ -906,6 +917,14 @@ mod tests {
                 && p("workspace.q1_deg[1]").overlaps(p("workspace.q1_deg"))
         );
         assert!(p("workspace.n").overlaps(p("workspace.n")));
+        // Setting the step drops the counts and the other way round: one grid spacing.
+        for n in ["workspace.n", "workspace.n[1]"] {
+            assert!(p("workspace.step_deg").alternatives(p(n)) && p(n).alternatives(p("workspace.step_deg")));
+        }
+        assert!(
+            !p("workspace.n").alternatives(p("workspace.n[0]"))
+                && !p("workspace.q1_deg").alternatives(p("workspace.n"))
+        );
         assert!(!p("workspace.q1_deg[0]").overlaps(p("workspace.q1_deg[1]")));
         assert!(!p("workspace.q1_deg").overlaps(p("workspace.q2_deg")));
         assert!(!p("workspace.q1_deg").overlaps(p("limits.joint_deg")));
