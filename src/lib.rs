@@ -70,7 +70,9 @@ impl std::error::Error for Refused {}
 
 /// Parses `argv` (its first entry is the program's name, as usage lines show it), runs the command and
 /// returns the process's exit code: 0 done, 1 a model's "no" or a failure, 2 a bad argument (clap's and
-/// ours), 128 + N after stop signal N. Messages go to stdout/stderr as the binary's do.
+/// ours). Messages go to stdout/stderr as the binary's do. A long command stopped by signal N ends the process
+/// itself with 128 + N after printing its partial result, and once one has run, SIGINT, SIGTERM and SIGHUP end
+/// the process whatever handler it had before: run it in a process of its own (`python -m linkage_rs`).
 pub fn run<I, T>(argv: I) -> u8
 where
     I: IntoIterator<Item = T>,

@@ -6,7 +6,8 @@ use pyo3::prelude::*;
 /// Runs the `linkage` command line on `argv` (its first entry is the program name the usage lines show) and
 /// returns the exit code: 0 done, 1 a model's "no" or a failure, 2 a bad argument. Output goes to the
 /// process's stdout and stderr. The GIL is released meanwhile; a panic is exit code 101, never a Python
-/// exception from inside the command.
+/// exception from inside the command. For `python -m linkage_rs` only: a long command stopped by a signal ends
+/// the process, and after one has run, SIGINT no longer raises `KeyboardInterrupt` (`linkage_cli::run`).
 #[pyfunction]
 pub fn run_cli(py: Python<'_>, argv: Vec<std::ffi::OsString>) -> i32 {
     use std::io::Write;

@@ -18,7 +18,7 @@ EVALUATION_KEYS = {"design", "w", "eta", "n_valid", "n_total", "feasible", "w_vi
                    "cover_valid"}
 
 
-def test_optimum_dict_is_the_serde_design_optimum(linkage_cli):
+def test_optimum_dict_is_the_serde_paper_optimum(linkage_cli):
     o = lr.optimize(0.25, **QUICK)
     d = o.to_dict()
     assert set(d) == {"best", "closest", "evaluations", "starts", "interrupted"} and d["interrupted"] is False

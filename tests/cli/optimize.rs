@@ -99,8 +99,8 @@ fn impossible_w_min_says_no_design_and_exits_1_naming_the_active_bounds() {
     assert!(!text.contains("optimum   A ="), "{text}");
 }
 
-/// `optimize --json` is linkage-opt's `DesignOptimum` as serde writes it plus `settings`; `pareto --json` is
-/// its `ParetoFront` plus `settings` (docs/output-schemas.md).
+/// `optimize --json` is linkage-opt's `PaperOptimum` as serde writes it plus `settings`; `pareto --json` is
+/// its `PaperFront` plus `settings` (docs/output-schemas.md).
 #[test]
 fn json_is_the_serde_schema_plus_settings() {
     let keys = |v: &Value| {

@@ -238,9 +238,9 @@ impl Problem {
             return Err(bad("optimize.free", "names no parameter"));
         }
         let objective = match &opt.objective {
-            None => Objective { eta: 1.0, peak_torque: 0.0, rms_torque: 0.0 },
+            None => Objective::ETA,
             Some(ObjectiveFile::Name(n)) => match n.as_str() {
-                "eta" => Objective { eta: 1.0, peak_torque: 0.0, rms_torque: 0.0 },
+                "eta" => Objective::ETA,
                 "peak_torque" => Objective { eta: 0.0, peak_torque: 1.0, rms_torque: 0.0 },
                 "rms_torque" => Objective { eta: 0.0, peak_torque: 0.0, rms_torque: 1.0 },
                 other => {

@@ -86,7 +86,7 @@ impl Default for MultiStart {
 }
 
 impl MultiStart {
-    /// Default number of starts (the paper's solution 1 and seven Latin-hypercube points).
+    /// Default number of starts (the problem's start point and seven Latin-hypercube points).
     pub const DEFAULT_STARTS: usize = 8;
     /// Default number of starts for each row of a [`pareto_front`] (`linkage pareto`): half of
     /// [`MultiStart::DEFAULT_STARTS`], for half the work. Each row's value is the lowest of the local minima
@@ -122,7 +122,8 @@ impl MultiStart {
         }
     }
 
-    /// Number of starts (`>= 1`): the paper's solution 1 first, then seeded Latin-hypercube points.
+    /// Number of starts (`>= 1`): the problem's start point first (the paper's solution 1 for the paper's
+    /// problem), then seeded Latin-hypercube points.
     ///
     /// # Errors
     /// [`OptError::InvalidOption`] named `"starts"` if `n == 0`.
@@ -233,7 +234,7 @@ impl MultiStart {
         Ok(points)
     }
 
-    /// Minimise `eta` under the problem's constraints. `control` is asked before every objective evaluation
+    /// Minimise the problem's objective (`eta` for the paper's) under its constraints. `control` is asked before every objective evaluation
     /// (from any thread): once it says stop every start stops, the polish is skipped and the result is the best
     /// seen so far, with [`Optimum::interrupted`] set. It hears `Progress::steps(done, total)` after each
     /// start (the polish, when run, counts as one), one report at a time, in order. `&()` runs to the end.

@@ -270,7 +270,8 @@ impl Problem {
             .unwrap_or_else(|_| unreachable!("no score exceeds an infinite bound")))
     }
 
-    /// The feasibility-first score of `x` ([`crate::score`]): lower is better.
+    /// The feasibility-first score of `x` ([`crate::score`]): lower is better. An `x` of the wrong length is
+    /// a design that does not build (scored infeasible); [`Problem::evaluate`] names the mismatch.
     pub fn score(&self, x: &[f64]) -> f64 {
         self.score_below(x, f64::INFINITY)
     }

@@ -1,6 +1,7 @@
 //! The one scorer of every design problem: what a candidate linkage is measured by, when it is feasible, and
-//! the number an optimiser minimises. The paper's `(A, C, L2)` problem ([`crate::design`]) and a design file's
-//! `[optimize]` problem ([`crate::general`]) both score their candidates here.
+//! the number an optimiser minimises. The paper's `(A, C, L2)` problem ([`crate::paper`]) and a design file's
+//! `[optimize]` problem ([`crate::Problem::from_file`]) are one [`crate::Problem`], which scores its candidates
+//! here.
 //!
 //! # Feasibility
 //! A design is feasible when every constraint holds by its exact test:

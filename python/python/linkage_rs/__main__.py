@@ -14,7 +14,12 @@ from ._linkage_rs import run_cli
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``linkage`` with ``argv`` (default: this process's arguments) and return its exit code."""
+    """Run ``linkage`` with ``argv`` (default: this process's arguments) and return its exit code.
+
+    Meant for a process of its own (``python -m``): a long command (``optimize``, ``pareto``) stopped by a
+    signal ends the process with 128 + the signal's number, and after one has run, Ctrl-C ends the process
+    instead of raising ``KeyboardInterrupt``.
+    """
     args = sys.argv[1:] if argv is None else list(argv)
     # The command writes to the process's own stdout and stderr, after whatever Python has buffered.
     sys.stdout.flush()

@@ -4,7 +4,10 @@
 from __future__ import annotations
 
 import os
-from typing import Any, Iterable, Literal, Sequence, TypedDict, Union, Unpack
+from typing import Any, Iterable, Literal, Sequence, TypedDict, Union
+
+# A stub is read by type checkers only, which all ship typing_extensions (typing.Unpack is Python 3.11+).
+from typing_extensions import Unpack
 
 import numpy as np
 import numpy.typing as npt
@@ -308,7 +311,7 @@ class Optimum:
     @property
     def evaluations(self) -> int: ...
     def to_dict(self) -> dict[str, Any]:
-        """The serde serialisation of linkage-opt's ``DesignOptimum``: ``best``, ``closest``, ``evaluations``,
+        """The serde serialisation of linkage-opt's ``PaperOptimum``: ``best``, ``closest``, ``evaluations``,
         ``starts`` (non-finite numbers are ``None``, as in JSON)."""
 
 class ParetoFront:
