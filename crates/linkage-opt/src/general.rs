@@ -584,6 +584,21 @@ mod tests {
         assert_eq!(p.start()[k], -1.0);
     }
 
+    /// A start that does not assemble once clamped into the bounds (every rod far too short) is an infeasible
+    /// candidate, not an error: the search runs and reports the least-violating design.
+    #[test]
+    fn a_start_that_does_not_assemble_is_searched_from() {
+        let mut f = example();
+        edit(&mut f, |o| {
+            o.free.insert("chain[1].rod".into(), FreeRange::Scalar([1.0, 2.0]));
+            (o.population, o.max_generations) = (Some(12), Some(2));
+        });
+        let p = problem(&f).unwrap();
+        assert!(p.linkage_at(&p.start()).is_err(), "the clamped start does not build");
+        let o = Solver::from_file(&f).unwrap().solve(&p, &()).unwrap();
+        assert!(o.best.is_none() && o.closest.is_some() && o.evaluations > 0);
+    }
+
     /// A free range the file's joint limit refuses at an end (a limit of 180 degrees or more) is refused naming
     /// the parameter, as for the linkage's own keys; one inside is taken.
     #[test]

@@ -252,6 +252,11 @@ impl Problem {
                 param.apply(&mut d, factor * v);
             }
         }
+        self.built(d)
+    }
+
+    /// The linkage of a draft, chain 2 mirrored where the problem mirrors it.
+    fn built(&self, mut d: SpecDraft) -> Result<Linkage, OptError> {
         if let Some(n) = &self.mirror {
             d.mirror_chain_1(n);
         }
@@ -301,13 +306,14 @@ impl Problem {
         }
     }
 
-    /// Fails on settings the core rejects (the workspace of the start design), before an optimiser spends any
-    /// evaluation on them.
+    /// Fails on settings the core rejects (the workspace of the file's own design), before an optimiser spends
+    /// any evaluation on them. The start point is not built here: clamped into the bounds it may not assemble,
+    /// which makes it an infeasible candidate, not an error.
     ///
     /// # Errors
-    /// [`OptError::Linkage`] from the workspace.
+    /// [`OptError::Linkage`] from the workspace, or if the file's own design does not build.
     pub fn check_settings(&self) -> Result<(), OptError> {
-        let linkage = self.linkage_at(&self.start())?;
+        let linkage = self.built(self.draft.clone())?;
         linkage.workspace(self.settings(), Summary, &())?;
         Ok(())
     }
