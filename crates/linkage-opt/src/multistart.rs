@@ -48,12 +48,15 @@ pub struct StartReport {
     pub stop: StopReason,
 }
 
+/// The design at `x` with its full evaluation (every measure, feasibility by the exact tests).
+fn evaluated(problem: &Problem, x: Vec<f64>) -> Result<Candidate, OptError> {
+    Ok(Candidate { evaluation: problem.evaluate(&x)?, x })
+}
+
 /// Sets `best` / `closest` of `optimum` from the tracker's designs, re-evaluated in full (every measure, and
 /// feasibility checked again).
 fn take_tracker(optimum: &mut Optimum, problem: &Problem, tracker: &Tracker) -> Result<(), OptError> {
-    let full = |c: &Candidate| -> Result<Candidate, OptError> {
-        Ok(Candidate { x: c.x.clone(), evaluation: problem.evaluate(&c.x)? })
-    };
+    let full = |c: &Candidate| evaluated(problem, c.x.clone());
     let best = tracker.best_feasible.as_ref().map(|(_, c)| full(c)).transpose()?;
     debug_assert!(best.as_ref().is_none_or(|b| b.evaluation.feasible));
     optimum.best = best.filter(|b| b.evaluation.feasible);
@@ -650,7 +653,7 @@ pub fn grid_search(problem: &Problem, steps: &[f64]) -> Result<Option<Candidate>
     for t in &per_first {
         all.merge(t);
     }
-    all.best_feasible.map(|(_, c)| Ok(Candidate { evaluation: problem.evaluate(&c.x)?, x: c.x })).transpose()
+    all.best_feasible.map(|(_, c)| evaluated(problem, c.x)).transpose()
 }
 
 /// A local refinement of a grid-search result: Nelder-Mead on the same objective, from `start` with a small
@@ -661,5 +664,5 @@ pub fn grid_search(problem: &Problem, steps: &[f64]) -> Result<Option<Candidate>
 pub fn refine(problem: &Problem, start: &[f64], step_fraction: f64) -> Result<Option<Candidate>, OptError> {
     let ms = MultiStart::new().with_max_evaluations(600)?;
     let run = ms.run_start(problem, start.to_vec(), step_fraction, 0, &())?;
-    run.tracker.best_feasible.map(|(_, c)| Ok(Candidate { evaluation: problem.evaluate(&c.x)?, x: c.x })).transpose()
+    run.tracker.best_feasible.map(|(_, c)| evaluated(problem, c.x)).transpose()
 }

@@ -392,6 +392,12 @@ pub struct SpecDraft {
     degrees: bool,
 }
 
+/// `v` reflected in the plane through the origin with unit normal `n`: the one mirror of chain 1, for the
+/// file a mirrored problem writes and for the linkage it builds, which must agree to the bit.
+pub(crate) fn reflect(n: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+    v - n * (2.0 * n.dot(v))
+}
+
 impl SpecDraft {
     /// The draft of a valid design file.
     ///
@@ -417,7 +423,7 @@ impl SpecDraft {
     /// chain 2 is chain 1's table with its points mirrored and its axis mirrored and reversed: the servo's
     /// convention and travel come along, the joints' limits and housings stay chain 2's own.
     pub fn mirror_chain_1(&mut self, n: &Vector3<f64>) {
-        let point = |v: &Vector3<f64>| v - n * (2.0 * n.dot(v));
+        let point = |v: &Vector3<f64>| reflect(n, v);
         let c = self.spec.chains[0];
         let (s, tip, p) = (point(&c.s), point(&self.tips[0]), point(&c.p));
         self.spec.chains[1] = linkage_core::ChainSpec { s, n: -point(&c.n), r: tip - s, p, l: c.l };

@@ -335,7 +335,5 @@ impl Problem {
 
 /// `p` reflected in the plane through the origin with unit normal `n`.
 fn mirror_point(n: &Vector3<f64>, p: [f64; 3]) -> [f64; 3] {
-    let x = Vector3::from(p);
-    let m = x - n * (2.0 * n.dot(&x));
-    [m.x, m.y, m.z]
+    crate::param::reflect(n, &Vector3::from(p)).into()
 }
