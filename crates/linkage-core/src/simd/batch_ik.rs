@@ -129,8 +129,10 @@ impl Linkage {
             let e = [c0.ik_coefficients(&p0.at(&rot)), c1.ik_coefficients(&p1.at(&rot))];
             for k in 0..2 {
                 let disc = discriminant(e[k]);
-                // NaN marks an unreachable chain.
-                angle[k][i] = if disc >= 0.0 { root::<M>(e[k], self.branch[k], disc.sqrt()) } else { f64::NAN };
+                // The root computed on every lane and NaN (an unreachable chain) selected after: a select, not a
+                // branch around the root, so that the loop vectorises for AVX2 too (as the grid kernel's does).
+                let r = root::<M>(e[k], self.branch[k], disc.max(0.0).sqrt());
+                angle[k][i] = if disc >= 0.0 { r } else { f64::NAN };
             }
         }
         for i in 0..n {
