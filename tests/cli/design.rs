@@ -16,9 +16,7 @@ fn json(out: &Output) -> serde_json::Value {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("linkage-cli-design-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    crate::scratch_in("design", name)
 }
 
 /// The paper's files give what the preset flags give, in every command.

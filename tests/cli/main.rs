@@ -35,6 +35,14 @@ fn f(v: &Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
 }
 
+/// The path `name` in folder `dir` of the system's temporary folder, one folder per test process (created;
+/// the file is not).
+fn scratch_in(dir: &str, name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("linkage-cli-{dir}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
 /// A file of `contents` in the test target's scratch folder (names are unique across the modules).
 fn temp_file(name: &str, contents: &str) -> PathBuf {
     let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
