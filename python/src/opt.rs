@@ -309,13 +309,14 @@ impl SearchOptions {
             }
         }
         let given = |name: &str| options.get_item(name);
+        /// Keyword `name` of `options` as a `T`, or `default` when not given.
         fn number<'py, T: FromPyObjectOwned<'py>>(
+            options: &Bound<'py, PyDict>,
             function: &str,
             name: &str,
-            value: Option<Bound<'py, PyAny>>,
             default: T,
         ) -> PyResult<T> {
-            value.map_or(Ok(default), |v| {
+            options.get_item(name)?.map_or(Ok(default), |v| {
                 v.extract::<T>().map_err(|e| {
                     let e: PyErr = e.into();
                     PyTypeError::new_err(format!("{function}() argument '{name}': {e}"))
@@ -333,15 +334,13 @@ impl SearchOptions {
             bound("bounds_c", DEFAULT_BOUNDS_C)?,
             bound("bounds_l2", DEFAULT_BOUNDS_L2)?,
         ];
-        let b = number(function, "b", given("b")?, linkage_core::PAPER_B_MM)?;
-        let range_deg = number(function, "range_deg", given("range_deg")?, 25.0)?;
-        let step_deg = number(function, "step_deg", given("step_deg")?, 0.5)?;
-        let joint_limit_deg =
-            number(function, "joint_limit_deg", given("joint_limit_deg")?, linkage_core::PAPER_JOINT_LIMIT_DEG)?;
-        let starts = number(function, "starts", given("starts")?, starts)?;
-        let seed = number(function, "seed", given("seed")?, MultiStart::DEFAULT_SEED)?;
-        let max_evaluations =
-            number(function, "max_evaluations", given("max_evaluations")?, MultiStart::DEFAULT_MAX_EVALUATIONS)?;
+        let b = number(options, function, "b", linkage_core::PAPER_B_MM)?;
+        let range_deg = number(options, function, "range_deg", 25.0)?;
+        let step_deg = number(options, function, "step_deg", 0.5)?;
+        let joint_limit_deg = number(options, function, "joint_limit_deg", linkage_core::PAPER_JOINT_LIMIT_DEG)?;
+        let starts = number(options, function, "starts", starts)?;
+        let seed = number(options, function, "seed", MultiStart::DEFAULT_SEED)?;
+        let max_evaluations = number(options, function, "max_evaluations", MultiStart::DEFAULT_MAX_EVALUATIONS)?;
         let settings = WorkspaceSettings::from_degrees(range_deg, step_deg, joint_limit_deg).map_err(to_py)?;
         let mut problem = Problem::paper_with(bounds, b).and_then(|p| p.with_settings(settings)).map_err(opt_err)?;
         if let Some(cover) = given("cover")?.filter(|c| !c.is_none()) {
