@@ -76,7 +76,9 @@ pub(crate) struct Closure<'a> {
 }
 
 impl<'a> Closure<'a> {
-    #[inline]
+    // `new`, `finish_rotated` and `assess_rotated` are always inlined: in the C library's build the compiler
+    // left them out of `Newton::solve`, 3 % more instructions a warm FK than in a Rust caller (callgrind).
+    #[inline(always)]
     pub fn new(linkage: &'a Linkage, alpha: ServoAngles) -> Self {
         let ([s1, s2], [c1, c2]) = crate::simd::trig::sin_cos_lanes([alpha.alpha1, alpha.alpha2]);
         let [ch1, ch2] = linkage.chains();
@@ -125,7 +127,7 @@ impl<'a> Closure<'a> {
     }
 
     /// [`Closure::finish`] with the rotation at `phi` already known (Newton carries it).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn finish_rotated(&self, phi: FootAngles, rot: FootRotation, iterations: usize) -> Result<FkSolution> {
         if !phi.is_finite() {
             let value = if phi.phi1.is_finite() { phi.phi2 } else { phi.phi1 };
@@ -144,7 +146,7 @@ impl<'a> Closure<'a> {
         self.assess_rotated(rotation(phi))
     }
 
-    #[inline]
+    #[inline(always)]
     fn assess_rotated(&self, rot: FootRotation) -> (f64, [bool; 2]) {
         let geom = self.with_rotation(rot);
         let residual = self.rod_error(geom.residuals(self.linkage));
