@@ -18,7 +18,12 @@ fn poses(n: usize) -> Vec<FootAngles> {
 /// The humanoid-like example of `designs/`: a general joint (pitch, then roll about an axis 18 mm below),
 /// chains of different lengths, tilted housings; no mirror symmetry.
 pub fn humanoid_example() -> Linkage {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/humanoid-example.toml");
+    design_file("humanoid-example.toml")
+}
+
+/// The linkage of `designs/NAME`.
+pub fn design_file(name: &str) -> Linkage {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs").join(name);
     DesignFile::from_path(&path).unwrap().linkage().unwrap()
 }
 
@@ -112,6 +117,11 @@ fn workspace(c: &mut Criterion) {
     assert_eq!(lopsided.grid.len(), 101 * 101);
     g.bench_function("general_grid_1thread", |b| {
         b.iter(|| general.workspace(black_box(&lopsided), Summary, &()).unwrap())
+    });
+    // Two linear actuators (designs/linear-example.toml) on the same grid.
+    let linear = design_file("linear-example.toml");
+    g.bench_function("linear_grid_1thread", |b| {
+        b.iter(|| linear.workspace(black_box(&lopsided), Summary, &()).unwrap())
     });
     g.finish();
 

@@ -3,7 +3,7 @@
 
 use linkage_core::apps::mjcf_import;
 use linkage_core::nalgebra::Vector3;
-use linkage_core::{Chain, DesignFile, Linkage, PaperDesign, WorkspaceSettings};
+use linkage_core::{Chain, CrankSpec, DesignFile, Linkage, PaperDesign, WorkspaceSettings};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
@@ -24,6 +24,20 @@ fn tuple3(v: &Vector3<f64>) -> (f64, f64, f64) {
 #[derive(Clone)]
 pub struct PyChain {
     pub(crate) inner: Chain,
+    /// `inner`'s description: Python's `Chain` is a crank chain.
+    crank: CrankSpec,
+}
+
+impl PyChain {
+    /// A crank chain of a linkage; a linear chain is a `ValueError` (not built in Python yet).
+    fn of(chain: &Chain, name: &str) -> PyResult<Self> {
+        match chain.spec().crank() {
+            Some(c) => Ok(Self { inner: chain.clone(), crank: *c }),
+            None => Err(PyValueError::new_err(format!(
+                "{name} is a linear chain: Python's Chain describes crank chains (linear chains are not built in Python yet)"
+            ))),
+        }
+    }
 }
 
 #[pymethods]
@@ -39,11 +53,11 @@ impl PyChain {
     ) -> PyResult<Self> {
         let [s, n, r, p] = [(s, "s"), (n, "n"), (r, "r"), (p, "p")].map(|(v, name)| floats::<3>(v, name));
         let inner = Chain::new(vec3(s?), vec3(n?), vec3(r?), vec3(p?), l).map_err(to_py)?;
-        Ok(Self { inner })
+        Self::of(&inner, "chain")
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, ChainArgsTuple)> {
-        let spec = slf.get().inner.spec();
+        let spec = &slf.get().crank;
         let args = (tuple3(&spec.s), tuple3(&spec.n), tuple3(&spec.r), tuple3(&spec.p), spec.l);
         Ok((slf.get_type().into_any(), args))
     }
@@ -51,31 +65,31 @@ impl PyChain {
     /// A point on the servo axis, shank frame, mm.
     #[getter]
     fn s(&self) -> (f64, f64, f64) {
-        tuple3(&self.inner.spec().s)
+        tuple3(&self.crank.s)
     }
     /// The servo axis (unit vector).
     #[getter]
     fn n(&self) -> (f64, f64, f64) {
-        tuple3(&self.inner.spec().n)
+        tuple3(&self.crank.n)
     }
     /// Crank vector at `alpha = 0`, mm.
     #[getter]
     fn r(&self) -> (f64, f64, f64) {
-        tuple3(&self.inner.spec().r)
+        tuple3(&self.crank.r)
     }
     /// Foot-side joint, foot frame, mm.
     #[getter]
     fn p(&self) -> (f64, f64, f64) {
-        tuple3(&self.inner.spec().p)
+        tuple3(&self.crank.p)
     }
     /// Rod length, mm.
     #[getter]
     fn l(&self) -> f64 {
-        self.inner.spec().l
+        self.crank.l
     }
 
     fn __repr__(&self) -> String {
-        let s = self.inner.spec();
+        let s = &self.crank;
         format!(
             "Chain(s={:?}, n={:?}, r={:?}, p={:?}, l={:?})",
             tuple3(&s.s),
@@ -263,13 +277,13 @@ impl PyLinkage {
 
     /// The chain of servo 1, in the joint's frame (the shank frame for the paper's joint).
     #[getter]
-    fn chain1(&self) -> PyChain {
-        PyChain { inner: self.inner.chains()[0].clone() }
+    fn chain1(&self) -> PyResult<PyChain> {
+        PyChain::of(&self.inner.chains()[0], "chain1")
     }
     /// The chain of servo 2, in the joint's frame.
     #[getter]
-    fn chain2(&self) -> PyChain {
-        PyChain { inner: self.inner.chains()[1].clone() }
+    fn chain2(&self) -> PyResult<PyChain> {
+        PyChain::of(&self.inner.chains()[1], "chain2")
     }
     /// Servo angles `(alpha1, alpha2)` at the neutral pose, radians, firmware convention (zero for the
     /// paper's designs).
@@ -319,7 +333,10 @@ impl PyLinkage {
     fn __repr__(&self) -> String {
         match &self.name {
             Some(n) => format!("Linkage(name={n:?}, names={:?})", self.names()),
-            None => format!("Linkage(chain1={}, chain2={})", self.chain1().__repr__(), self.chain2().__repr__()),
+            None => {
+                let repr = |c: PyResult<PyChain>| c.map_or_else(|_| "<linear chain>".to_string(), |c| c.__repr__());
+                format!("Linkage(chain1={}, chain2={})", repr(self.chain1()), repr(self.chain2()))
+            }
         }
     }
 

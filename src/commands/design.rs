@@ -80,16 +80,32 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let neutral = linkage.to_firmware(linkage.neutral_servo_angles());
     let spec = linkage.spec();
-    let points = spec.chains.map(|c| (c.s + c.r - c.p).norm());
+    // Per chain: the rod and the crank tip's distance from the foot joint at servo zero; a linear chain's
+    // length at the neutral pose (both), and its neutral value is a position, not an angle.
+    let linear = spec.chains.map(|c| c.crank().is_none());
+    let fw = [neutral.alpha1, neutral.alpha2];
+    let model_neutral = linkage.neutral_servo_angles();
+    let (rods, points): (Vec<f64>, Vec<f64>) = (0..2)
+        .map(|k| match spec.chains[k].crank() {
+            Some(c) => (c.l, (c.s + c.r - c.p).norm()),
+            None => {
+                let l = [model_neutral.alpha1, model_neutral.alpha2][k];
+                (l, l)
+            }
+        })
+        .unzip();
+    let angle_deg = |k: usize| (!linear[k]).then(|| fw[k].to_degrees());
+    let position = |k: usize| linear[k].then_some(fw[k]);
     if let Some(path) = &args.out {
         write_whole(path, &design_file_text(&file, Some(path))?)?;
     }
     if args.json {
         let out = serde_json::json!({
             "design": file,
-            "neutral_servo_angles_deg": [neutral.alpha1.to_degrees(), neutral.alpha2.to_degrees()],
+            "neutral_servo_angles_deg": [angle_deg(0), angle_deg(1)],
+            "neutral_positions_mm": [position(0), position(1)],
             "crank_tip_to_foot_joint_mm": points,
-            "rod_mm": spec.chains.map(|c| c.l),
+            "rod_mm": rods,
             "out": args.out.as_ref().map(|p| p.display().to_string()),
         });
         println!("{out}");
@@ -105,13 +121,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             j.offset.as_slice()
         );
         for k in 0..2 {
-            let n = [neutral.alpha1, neutral.alpha2][k].to_degrees();
-            println!(
-                "chain {}   rod {:.4} mm, crank tip to foot joint {:.4} mm at servo zero; neutral servo angle {n:.4} deg",
-                k + 1,
-                spec.chains[k].l,
-                points[k]
-            );
+            if linear[k] {
+                println!(
+                    "chain {}   linear actuator, {:.4} mm between its joints at the neutral pose; neutral position {:.4} mm",
+                    k + 1,
+                    rods[k],
+                    fw[k]
+                );
+            } else {
+                println!(
+                    "chain {}   rod {:.4} mm, crank tip to foot joint {:.4} mm at servo zero; neutral servo angle {:.4} deg",
+                    k + 1,
+                    rods[k],
+                    points[k],
+                    fw[k].to_degrees()
+                );
+            }
         }
         if let Some(path) = &args.out {
             println!("saved     {}", path.display());

@@ -2,7 +2,7 @@
 //! eqs. 7-10).
 
 use crate::error::{ChainId, LinkageError, Result};
-use crate::model::geometry::{FootRotation, Linkage};
+use crate::model::geometry::{Actuator, Crank, FootRotation, Linear, Linkage};
 use crate::simd::trig::atan_ratio;
 use crate::simd::{MulAdd, Plain};
 use crate::{FootAngles, ServoAngles};
@@ -39,6 +39,42 @@ pub(crate) fn tan_half_fraction(e: [f64; 3], sign: f64, sqrt_disc: f64) -> (f64,
 pub(crate) fn root<M: MulAdd>(e: [f64; 3], sign: f64, sqrt_disc: f64) -> f64 {
     let (num, den) = tan_half_fraction(e, sign, sqrt_disc);
     2.0 * atan_ratio::<M>(num, den)
+}
+
+/// One chain kind's inverse kinematics: the actuator value that closes the chain with its foot joint at `x`
+/// (shank frame), NaN where none does. Branch-free, so that the batch loops vectorise; the per-pose IK and
+/// the batch IK both call it.
+pub(crate) trait ActuatorIk {
+    fn value<M: MulAdd>(&self, x: &nalgebra::Vector3<f64>, branch: f64) -> f64;
+}
+
+impl ActuatorIk for Crank {
+    /// The root of square-root sign `branch` (docs/model.md, Inverse kinematics).
+    #[inline(always)]
+    fn value<M: MulAdd>(&self, x: &nalgebra::Vector3<f64>, branch: f64) -> f64 {
+        let e = self.ik_coefficients(x);
+        let disc = discriminant(e);
+        // The root computed on every lane and NaN selected after: a select, not a branch around the root.
+        let r = root::<M>(e, branch, disc.max(0.0).sqrt());
+        if disc >= 0.0 {
+            r
+        } else {
+            f64::NAN
+        }
+    }
+}
+
+impl ActuatorIk for Linear {
+    /// The distance `|b - x|` (NaN where the foot joint is on the base joint).
+    #[inline(always)]
+    fn value<M: MulAdd>(&self, x: &nalgebra::Vector3<f64>, _branch: f64) -> f64 {
+        let length = (self.base - x).norm();
+        if length > 0.0 {
+            length
+        } else {
+            f64::NAN
+        }
+    }
 }
 
 /// # Inverse kinematics (closed form)
@@ -93,18 +129,35 @@ impl Linkage {
             return Err(crate::error::invalid(bad.0, bad.1, "foot angle must be finite"));
         }
         let rot = FootRotation::new(phi);
-        // Both chains side by side, the error check after: their square roots, divisions and arctangents
+        // Both chains side by side, the error checks after: their square roots, divisions and arctangents
         // are independent, and straight-line code lets the CPU overlap them.
         let [c1, c2] = self.chains();
-        let e = [c1.ik_coefficients(&self.foot_joint(&rot, 0)), c2.ik_coefficients(&self.foot_joint(&rot, 1))];
-        let disc = [discriminant(e[0]), discriminant(e[1])];
-        if let Some(k) = (0..2).find(|&k| !(disc[k] >= 0.0)) {
-            return Err(self.unreachable(phi, k, e[k]));
+        let (x1, x2) = (self.foot_joint(&rot, 0), self.foot_joint(&rot, 1));
+        let (a1, a2) = (self.chain_ik(0, c1, &x1), self.chain_ik(1, c2, &x2));
+        match (a1, a2) {
+            (Ok(a1), Ok(a2)) => Ok(ServoAngles::new(a1, a2)),
+            (Err(e), _) => Err(self.unreachable(phi, 0, c1, &x1, e)),
+            (_, Err(e)) => Err(self.unreachable(phi, 1, c2, &x2, e)),
         }
-        Ok(ServoAngles::new(
-            root::<Plain>(e[0], self.branch[0], disc[0].sqrt()),
-            root::<Plain>(e[1], self.branch[1], disc[1].sqrt()),
-        ))
+    }
+
+    /// Chain `k`'s actuator value with its foot joint at `x` ([`ActuatorIk`]); `Err` with the crank's IK
+    /// coefficients (zeros for a linear chain) where it cannot close.
+    #[inline(always)]
+    fn chain_ik(
+        &self,
+        k: usize,
+        chain: &crate::Chain,
+        x: &nalgebra::Vector3<f64>,
+    ) -> std::result::Result<f64, [f64; 3]> {
+        let value = match &chain.actuator {
+            Actuator::Crank(crank) => crank.value::<Plain>(x, self.branch[k]),
+            Actuator::Linear(linear) => linear.value::<Plain>(x, self.branch[k]),
+        };
+        if value.is_nan() {
+            return Err(self.chain_coefficients(k, x));
+        }
+        Ok(value)
     }
 
     /// [`Linkage::ik`] in the firmware's convention ([`Linkage::to_firmware`]): the angles a controller commands.
@@ -113,35 +166,60 @@ impl Linkage {
         self.ik(phi).map(|alpha| self.to_firmware(alpha))
     }
 
-    /// Chain `k` cannot close at `phi`. With `|q(alpha) - x|^2 - l^2 = e1 sin(alpha) + e2 cos(alpha) + e3`, the
-    /// squared distance from the foot joint to the crank circle spans `l^2 + e3 -+ hypot(e1, e2)`: the nearer
-    /// end gives the rod length that would just close.
+    /// Chain `k` cannot close at `phi` (its foot joint at `x`). With `|q(alpha) - x|^2 - l^2 = e1 sin(alpha) +
+    /// e2 cos(alpha) + e3`, the squared distance from the foot joint to the crank circle spans
+    /// `l^2 + e3 -+ hypot(e1, e2)`: the nearer end gives the rod length that would just close. A linear chain
+    /// fails only with its foot joint on its base joint (discriminant 0).
     #[cold]
-    fn unreachable(&self, phi: FootAngles, k: usize, e: [f64; 3]) -> LinkageError {
-        let l = self.chains()[k].spec().l;
-        let reach = e[0].hypot(e[1]);
-        let nearest_sq = if e[2] > 0.0 { l * l + e[2] - reach } else { l * l + e[2] + reach };
+    fn unreachable(
+        &self,
+        phi: FootAngles,
+        k: usize,
+        chain: &crate::Chain,
+        x: &nalgebra::Vector3<f64>,
+        e: [f64; 3],
+    ) -> LinkageError {
+        let rod_change_mm = match &chain.actuator {
+            Actuator::Crank(crank) => {
+                let l = crank.l;
+                let reach = e[0].hypot(e[1]);
+                let nearest_sq = if e[2] > 0.0 { l * l + e[2] - reach } else { l * l + e[2] + reach };
+                nearest_sq.max(0.0).sqrt() - l
+            }
+            Actuator::Linear(linear) => (linear.base - x).norm(),
+        };
         LinkageError::Unreachable {
             chain: ChainId::BOTH[k],
             discriminant: discriminant(e),
-            rod_change_mm: nearest_sq.max(0.0).sqrt() - l,
+            rod_change_mm,
             phi1_deg: phi.phi1.to_degrees(),
             phi2_deg: phi.phi2.to_degrees(),
         }
     }
 
-    /// The IK coefficients `[e1, e2, e3]` of each chain at a pose, `[chain of alpha1, chain of alpha2]`, such that
-    /// `e1 sin(alpha) + e2 cos(alpha) + e3 = 0` (docs/model.md, Inverse kinematics). For the paper's design
-    /// these are its `b1..b3` (chain of alpha1, eq. 8) and `a1..a3` (chain of alpha2, eq. 7).
+    /// The IK coefficients `[e1, e2, e3]` of each crank chain at a pose, `[chain of alpha1, chain of alpha2]`,
+    /// such that `e1 sin(alpha) + e2 cos(alpha) + e3 = 0` (docs/model.md, Inverse kinematics); a linear chain's
+    /// are `[0, 0, |b - x|^2]`, whose root is its length. For the paper's design these are its `b1..b3` (chain
+    /// of alpha1, eq. 8) and `a1..a3` (chain of alpha2, eq. 7).
     pub fn ik_coefficients(&self, phi: FootAngles) -> [[f64; 3]; 2] {
         let rot = FootRotation::new(phi);
-        [0, 1].map(|k| self.chains()[k].ik_coefficients(&self.foot_joint(&rot, k)))
+        [0, 1].map(|k| self.chain_coefficients(k, &self.foot_joint(&rot, k)))
     }
 
-    /// The IK discriminants `e1^2 + e2^2 - e3^2` of both chains (mm^4): negative means out of reach,
-    /// zero a crank in line with its rod (`det Jq = 0`).
+    fn chain_coefficients(&self, k: usize, x: &nalgebra::Vector3<f64>) -> [f64; 3] {
+        match &self.chains()[k].actuator {
+            Actuator::Crank(crank) => crank.ik_coefficients(x),
+            Actuator::Linear(linear) => [0.0, 0.0, (linear.base - x).norm_squared()],
+        }
+    }
+
+    /// The IK discriminants `e1^2 + e2^2 - e3^2` of both crank chains (mm^4): negative means out of reach,
+    /// zero a crank in line with its rod (`det Jq = 0`). A linear chain's is its squared length.
     pub fn ik_discriminants(&self, phi: FootAngles) -> [f64; 2] {
         let rot = FootRotation::new(phi);
-        [0, 1].map(|k| discriminant(self.chains()[k].ik_coefficients(&self.foot_joint(&rot, k))))
+        [0, 1].map(|k| match &self.chains()[k].actuator {
+            Actuator::Crank(crank) => discriminant(crank.ik_coefficients(&self.foot_joint(&rot, k))),
+            Actuator::Linear(linear) => (linear.base - self.foot_joint(&rot, k)).norm_squared(),
+        })
     }
 }

@@ -23,7 +23,8 @@ pub use fk::{FkSolution, FkSolver};
 pub use model::anatomy::{Anatomy, GaitMapping, JointKind, Side};
 pub use model::angles::{FootAngles, ServoAngles, ServoConvention};
 pub use model::geometry::{
-    Chain, ChainOptions, ChainSpec, Linkage, LinkageSpec, PaperDesign, Travel, MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
+    Chain, ChainKind, ChainOptions, ChainSpec, CrankSpec, LinearSpec, Linkage, LinkageSpec, PaperDesign, Travel,
+    MAX_LENGTH_MM, MIN_LENGTH_MM, PAPER_B_MM,
 };
 pub use model::joint::{FootRotation, Joint, JointSpec};
 pub use pose::{velocity_jacobian_from, PoseAnalysis};

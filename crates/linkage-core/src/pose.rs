@@ -23,45 +23,47 @@ pub(crate) struct PoseGeometry {
     pub rot: FootRotation,
     /// `R(phi) p_i`, shank frame.
     pub foot_joint: [Vector3<f64>; 2],
-    /// `q_i(alpha_i)`, shank frame.
-    pub crank_joint: [Vector3<f64>; 2],
-    /// `(cos alpha_i, sin alpha_i)`.
+    /// The actuator-side joints (crank tips `q_i(alpha_i)`, or base joints), shank frame.
+    pub actuator_joint: [Vector3<f64>; 2],
+    /// The distance the closure holds between each chain's joints: the rod, or the actuator's length.
+    pub length: [f64; 2],
+    /// `(cos alpha_i, sin alpha_i)` of the actuator values (used by cranks only).
     pub servo_cs: [(f64, f64); 2],
+}
+
+/// The actuator-side joints and lengths of both chains at actuator values `value` (with their cosines and
+/// sines): fixed while FK searches over the foot angles.
+#[inline(always)]
+pub(crate) fn actuator_joints(
+    linkage: &Linkage,
+    value: [f64; 2],
+    servo_cs: [(f64, f64); 2],
+) -> ([Vector3<f64>; 2], [f64; 2]) {
+    let [c0, c1] = linkage.chains();
+    let (a0, l0) = c0.actuator_joint(value[0], servo_cs[0].0, servo_cs[0].1);
+    let (a1, l1) = c1.actuator_joint(value[1], servo_cs[1].0, servo_cs[1].1);
+    ([a0, a1], [l0, l1])
 }
 
 impl PoseGeometry {
     #[inline]
-    pub(crate) fn new(linkage: &Linkage, rot: FootRotation, servo_cs: [(f64, f64); 2]) -> Self {
+    pub(crate) fn new(linkage: &Linkage, rot: FootRotation, value: [f64; 2], servo_cs: [(f64, f64); 2]) -> Self {
         let foot_joint = [linkage.foot_joint(&rot, 0), linkage.foot_joint(&rot, 1)];
-        Self::with_foot_joints(linkage, rot, foot_joint, servo_cs)
-    }
-
-    #[inline]
-    pub(crate) fn with_foot_joints(
-        linkage: &Linkage,
-        rot: FootRotation,
-        foot_joint: [Vector3<f64>; 2],
-        servo_cs: [(f64, f64); 2],
-    ) -> Self {
-        let chains = linkage.chains();
-        let crank_joint = [
-            chains[0].crank_tip_cs(servo_cs[0].0, servo_cs[0].1),
-            chains[1].crank_tip_cs(servo_cs[1].0, servo_cs[1].1),
-        ];
-        Self { rot, foot_joint, crank_joint, servo_cs }
+        let (actuator_joint, length) = actuator_joints(linkage, value, servo_cs);
+        Self { rot, foot_joint, actuator_joint, length, servo_cs }
     }
 
     #[inline]
     pub(crate) fn rod(&self, k: usize) -> Vector3<f64> {
-        self.crank_joint[k] - self.foot_joint[k]
+        self.actuator_joint[k] - self.foot_joint[k]
     }
 
     /// `[eq1, eq2]`.
     #[inline]
-    pub(crate) fn residuals(&self, linkage: &Linkage) -> [f64; 2] {
+    pub(crate) fn residuals(&self) -> [f64; 2] {
         let mut out = [0.0; 2];
-        for (k, chain) in linkage.chains().iter().enumerate() {
-            let l = chain.spec().l;
+        for k in 0..2 {
+            let l = self.length[k];
             out[ROW_OF_CHAIN[k]] = self.rod(k).norm_squared() - l * l;
         }
         out
@@ -81,19 +83,18 @@ impl PoseGeometry {
         jx
     }
 
-    /// `(Jx, Jq)`. `Jq` is anti-diagonal: each equation depends on its own servo only, through
-    /// `dq/dalpha = n x (q - s)`.
+    /// `(Jx, Jq)`. `Jq` is anti-diagonal: each equation depends on its own actuator only
+    /// ([`crate::Chain`]'s `jq_entry`).
     #[inline]
     pub(crate) fn jacobians(&self, linkage: &Linkage) -> (Matrix2<f64>, Matrix2<f64>) {
         let mut jq = Matrix2::zeros();
         for (k, chain) in linkage.chains().iter().enumerate() {
-            let spec = chain.spec();
-            jq[(ROW_OF_CHAIN[k], k)] = 2.0 * self.rod(k).dot(&spec.n.cross(&(self.crank_joint[k] - spec.s)));
+            jq[(ROW_OF_CHAIN[k], k)] = chain.jq_entry(&self.rod(k), &self.actuator_joint[k], self.length[k]);
         }
         (self.jx(linkage), jq)
     }
 
-    /// Cosines of the four spherical-joint angles, `[crank 1, foot 1, crank 2, foot 2]` (docs/model.md,
+    /// Cosines of the four spherical-joint angles, `[actuator 1, foot 1, actuator 2, foot 2]` (docs/model.md,
     /// Spherical joints).
     #[inline]
     pub(crate) fn joint_cosines(&self, linkage: &Linkage) -> [f64; 4] {
@@ -101,11 +102,10 @@ impl PoseGeometry {
         for (k, chain) in linkage.chains().iter().enumerate() {
             let w = self.rod(k);
             let (c, s) = self.servo_cs[k];
-            let crank_housing =
-                crate::model::geometry::rotate_about(&chain.spec().n, c, s, &linkage.crank_housing_at_zero[k]);
+            let actuator_housing = chain.actuator_housing(&linkage.crank_housing_at_zero[k], c, s);
             let foot_housing = linkage.foot_housing[k].at(&self.rot);
             let inv_len = 1.0 / w.norm();
-            out[2 * k] = (w.dot(&crank_housing) * inv_len).clamp(-1.0, 1.0);
+            out[2 * k] = (w.dot(&actuator_housing) * inv_len).clamp(-1.0, 1.0);
             out[2 * k + 1] = (w.dot(&foot_housing) * inv_len).clamp(-1.0, 1.0);
         }
         out
@@ -132,11 +132,12 @@ pub(crate) fn is_singular(m: &Matrix2<f64>) -> bool {
     !(m.determinant().abs() > SINGULAR_RELATIVE_DET * m.norm_squared())
 }
 
-/// `lambda = |J^T (1,1)| / sqrt 2` from `Jx` and the anti-diagonal `Jq`, or `None` where `Jx` is singular.
+/// `lambda = |diag(scale) J^T (1,1)| / sqrt 2` from `Jx` and the anti-diagonal `Jq`, or `None` where `Jx` is
+/// singular; `scale` is the linkage's `lambda_scale` (1 for a crank, a linear actuator's lever arm).
 ///
 /// With `Jx^T y = (1, 1)`: `J^T (1,1) = -Jq^T y`.
 #[inline]
-pub(crate) fn torque_ratio_from(jx: &Matrix2<f64>, jq: &Matrix2<f64>) -> Option<f64> {
+pub(crate) fn torque_ratio_from(jx: &Matrix2<f64>, jq: &Matrix2<f64>, scale: [f64; 2]) -> Option<f64> {
     if is_singular(jx) {
         return None;
     }
@@ -144,8 +145,8 @@ pub(crate) fn torque_ratio_from(jx: &Matrix2<f64>, jq: &Matrix2<f64>) -> Option<
     let y1 = (jx[(1, 1)] - jx[(1, 0)]) / det;
     let y2 = (jx[(0, 0)] - jx[(0, 1)]) / det;
     // Jq = [[0, g2], [g1, 0]]: Jq^T y = (g1 y2, g2 y1).
-    let t1 = jq[(1, 0)] * y2;
-    let t2 = jq[(0, 1)] * y1;
+    let t1 = jq[(1, 0)] * scale[0] * y2;
+    let t2 = jq[(0, 1)] * scale[1] * y1;
     Some((t1 * t1 + t2 * t2).sqrt() * std::f64::consts::FRAC_1_SQRT_2)
 }
 
@@ -202,12 +203,12 @@ fn check_finite(phi: FootAngles, alpha: ServoAngles) -> Result<()> {
 /// # Pose quantities: closure residuals, Jacobians, velocity and torque mapping, `lambda`, joint angles
 impl Linkage {
     pub(crate) fn pose_geometry(&self, phi: FootAngles, alpha: ServoAngles) -> PoseGeometry {
-        PoseGeometry::new(self, FootRotation::new(phi), servo_cs(alpha))
+        PoseGeometry::new(self, FootRotation::new(phi), [alpha.alpha1, alpha.alpha2], servo_cs(alpha))
     }
 
     /// Closure residuals `[eq1, eq2]` (mm^2) at any `(phi, alpha)`: zero iff both rods have their length.
     pub fn closure_residuals(&self, phi: FootAngles, alpha: ServoAngles) -> [f64; 2] {
-        self.pose_geometry(phi, alpha).residuals(self)
+        self.pose_geometry(phi, alpha).residuals()
     }
 
     /// The analytic Jacobians `(Jx, Jq)` at any `(phi, alpha)`.
@@ -254,7 +255,7 @@ impl Linkage {
             jx,
             jq,
             j: velocity_jacobian_from(&jx, &jq).ok(),
-            lambda: torque_ratio_from(&jx, &jq),
+            lambda: torque_ratio_from(&jx, &jq, self.lambda_scale),
             joint_angles: geom.joint_cosines(self).map(f64::acos),
         })
     }
@@ -263,7 +264,7 @@ impl Linkage {
     pub fn torque_ratio(&self, phi: FootAngles) -> Result<f64> {
         let alpha = self.ik(phi)?;
         let (jx, jq) = self.jacobians(phi, alpha);
-        torque_ratio_from(&jx, &jq).ok_or_else(|| singular("Jx", &jx))
+        torque_ratio_from(&jx, &jq, self.lambda_scale).ok_or_else(|| singular("Jx", &jx))
     }
 }
 

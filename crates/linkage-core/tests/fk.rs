@@ -43,7 +43,15 @@ fn designs() -> Vec<(&'static str, Linkage)> {
     ]
     .into_iter()
     .chain(general_joints)
+    .chain(["linear 1", "linear 2", "linear 3", "linear 4"].into_iter().zip(common::linear_linkages()))
+    .chain([("linear example", linear_example())])
     .collect()
+}
+
+/// designs/linear-example.toml: two linear actuators.
+fn linear_example() -> Linkage {
+    let text = include_str!("../../../designs/linear-example.toml");
+    linkage_core::DesignFile::from_toml_str(text).unwrap().linkage().unwrap()
 }
 
 /// Seeded reachable poses in `[-range, range]^2` deg, away from `det Jx = 0` (where FK is ill-posed).
@@ -354,13 +362,24 @@ fn polynomial_json_round_trip_and_bad_files() {
     assert!(fit.eval(ServoAngles::new(f64::NAN, 0.0)).is_err());
 }
 
+/// A step of each actuator's value: `angle` radians for a crank, that fraction of its neutral length for a
+/// linear actuator.
+fn steps(linkage: &Linkage, angle: f64) -> [f64; 2] {
+    let n0 = linkage.neutral_servo_angles();
+    [0, 1].map(|k| match linkage.chains()[k].kind() {
+        linkage_core::ChainKind::Crank => angle,
+        linkage_core::ChainKind::Linear => angle * [n0.alpha1, n0.alpha2][k],
+    })
+}
+
 /// Servo angles that no pose closes, confirmed by the independent scan.
 fn unreachable_servo_angles(linkage: &Linkage) -> ServoAngles {
     let exact = Exact::new(linkage);
     let n0 = linkage.neutral_servo_angles();
+    let [s1, s2] = steps(linkage, 0.08);
     let directions = [(1.0, -1.0), (1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0)];
     for (i, (d1, d2)) in (1..40).flat_map(|i| directions.map(|d| (i, d))) {
-        let a = ServoAngles::new(n0.alpha1 + d1 * 0.08 * i as f64, n0.alpha2 + d2 * 0.08 * i as f64);
+        let a = ServoAngles::new(n0.alpha1 + d1 * s1 * i as f64, n0.alpha2 + d2 * s2 * i as f64);
         if matches!(exact.all_modes(a), Err(LinkageError::NoAssembly { .. })) {
             assert!(scanned_modes(linkage, a, 20_000).is_empty(), "scan finds a mode at {a:?}");
             return a;
@@ -501,14 +520,26 @@ fn fk_answers_are_on_the_linkage_branch_with_their_residual_at_the_pose() {
             (Newton::new(&linkage), LevenbergMarquardt::new(&linkage), Exact::new(&linkage), PolyNewton::new(&fit));
         let solvers: [&dyn FkSolver; 5] = [&newton, &lm, &exact, &fit, &poly_newton];
         let mut checked = 0;
+        // Servo angles in steps of 7.5 degrees from zero; linear lengths in steps of 2 % about the neutral.
+        let linear = linkage.chains().each_ref().map(|c| c.kind() == linkage_core::ChainKind::Linear);
+        let n0 = linkage.neutral_servo_angles();
+        let [s1, s2] = steps(&linkage, 7.5f64.to_radians() * 0.02 / 7.5f64.to_radians());
+        let value = |k: usize, i: i32| {
+            if linear[k] {
+                [n0.alpha1, n0.alpha2][k] + i as f64 * [s1, s2][k]
+            } else {
+                (i as f64 * 7.5).to_radians()
+            }
+        };
         for i in -12..=12 {
             for j in -12..=12 {
-                let alpha = ServoAngles::new((i as f64 * 7.5).to_radians(), (j as f64 * 7.5).to_radians());
+                let alpha = ServoAngles::new(value(0, i), value(1, j));
                 for solver in solvers {
                     let Ok(sol) = solver.solve_cold(alpha) else { continue };
                     assert!(sol.phi.is_finite(), "{name} {}: {sol:?}", solver.name());
                     let r = linkage.closure_residuals(sol.phi, alpha);
-                    let [l1, l2] = [0, 1].map(|k| linkage.chains()[k].spec().l);
+                    let closed = [alpha.alpha1, alpha.alpha2];
+                    let [l1, l2] = [0, 1].map(|k| linkage.chains()[k].spec().crank().map_or(closed[k], |c| c.l));
                     let measured = (r[0].abs() / (2.0 * l2)).max(r[1].abs() / (2.0 * l1));
                     assert!(
                         // Equal up to rounding (Newton's last rotation comes by the addition formulas).
@@ -518,18 +549,24 @@ fn fk_answers_are_on_the_linkage_branch_with_their_residual_at_the_pose() {
                         sol.residual
                     );
                     let back = linkage.ik(sol.phi).unwrap();
-                    let d = linkage_core::fk::angle_diff(back.alpha1, alpha.alpha1)
-                        .abs()
-                        .max(linkage_core::fk::angle_diff(back.alpha2, alpha.alpha2).abs());
                     // The polynomials are approximations: their pose maps back to within its rod error
-                    // (0.1 rad per mm is generous for cranks of 10 mm or more; the other branch is far).
+                    // (0.1 rad per mm is generous for cranks of 10 mm or more; the other branch is far; a
+                    // linear actuator's length is off by the rod error itself).
                     let approximate = solver.name().starts_with("poly");
-                    let bound = if approximate { 1e-6 + 0.1 * sol.residual } else { 1e-6 };
-                    assert!(
-                        d < bound,
-                        "{name} {}: ik(fk(alpha)) differs by {d} rad at {alpha:?} -> {sol:?}",
-                        solver.name()
-                    );
+                    let (back, given) = ([back.alpha1, back.alpha2], [alpha.alpha1, alpha.alpha2]);
+                    for k in 0..2 {
+                        let (d, per_mm) = if linear[k] {
+                            ((back[k] - given[k]).abs(), 1.5)
+                        } else {
+                            (linkage_core::fk::angle_diff(back[k], given[k]).abs(), 0.1)
+                        };
+                        let bound = if approximate { 1e-6 + per_mm * sol.residual } else { 1e-6 };
+                        assert!(
+                            d < bound,
+                            "{name} {}: ik(fk(alpha)) differs by {d} at {alpha:?} -> {sol:?}",
+                            solver.name()
+                        );
+                    }
                     checked += 1;
                 }
             }

@@ -635,8 +635,8 @@ mod tests {
             let k = q.targets[0].0.chain.unwrap_or(0);
             match q.name.rsplit('.').next().unwrap() {
                 "rod" => g.chain[k].rod = Some(*v),
-                "axis_point[2]" => g.chain[k].axis_point[2] = *v,
-                "crank_tip[0]" => g.chain[k].crank_tip[0] = *v,
+                "axis_point[2]" => g.chain[k].axis_point.as_mut().unwrap()[2] = *v,
+                "crank_tip[0]" => g.chain[k].crank_tip.as_mut().unwrap()[0] = *v,
                 "foot_joint[0]" => g.chain[k].foot_joint[0] = *v,
                 "foot_joint_deg" => {
                     g.limits.as_mut().unwrap().chain[k].foot_joint_deg =

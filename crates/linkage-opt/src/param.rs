@@ -10,7 +10,7 @@ use std::fmt;
 
 use linkage_core::error::Num;
 use linkage_core::files::design_file::{ChainLimitsFile, LimitValue, LimitsFile, WorkspaceFile};
-use linkage_core::model::geometry::{LinkageSpec, Travel};
+use linkage_core::model::geometry::{ChainSpec, CrankSpec, LinkageSpec, Travel};
 use linkage_core::nalgebra::Vector3;
 use linkage_core::workspace::{Axis, Grid};
 use linkage_core::{DesignFile, Linkage, LinkageError, PAPER_JOINT_LIMIT_DEG};
@@ -294,13 +294,13 @@ impl ParamRef {
             Table::Chain => {
                 let c = file.chain.get(k)?;
                 match self.field {
-                    Field::AxisPoint => Some(c.axis_point[i]),
-                    Field::Axis => Some(c.axis[i]),
-                    Field::CrankTip => Some(c.crank_tip[i]),
+                    Field::AxisPoint => c.axis_point.map(|v| v[i]),
+                    Field::Axis => c.axis.map(|v| v[i]),
+                    Field::CrankTip => c.crank_tip.map(|v| v[i]),
                     Field::FootJoint => Some(c.foot_joint[i]),
-                    Field::Rod => Some(c.rod.unwrap_or_else(|| {
-                        (0..3).map(|d| (c.crank_tip[d] - c.foot_joint[d]).powi(2)).sum::<f64>().sqrt()
-                    })),
+                    Field::Rod => c.rod.or_else(|| {
+                        c.crank_tip.map(|t| (0..3).map(|d| (t[d] - c.foot_joint[d]).powi(2)).sum::<f64>().sqrt())
+                    }),
                     Field::ServoZeroDeg => Some(c.servo_zero_deg),
                     Field::ServoSign => Some(c.servo_sign),
                     _ => c.servo_range_deg.map(|r| r[i]),
@@ -349,9 +349,11 @@ impl ParamRef {
                     bad_path(&self.to_string(), format!("the design file has {n} chains, not chain[{}]", k + 1))
                 })?;
                 match self.field {
-                    Field::AxisPoint => c.axis_point[i] = value,
-                    Field::Axis => c.axis[i] = value,
-                    Field::CrankTip => c.crank_tip[i] = value,
+                    // A crank's key on a linear chain is written all the same: the file then names it as not
+                    // a key of that kind.
+                    Field::AxisPoint => c.axis_point.get_or_insert([0.0; 3])[i] = value,
+                    Field::Axis => c.axis.get_or_insert([0.0; 3])[i] = value,
+                    Field::CrankTip => c.crank_tip.get_or_insert([0.0; 3])[i] = value,
                     Field::FootJoint => c.foot_joint[i] = value,
                     Field::Rod => c.rod = Some(value),
                     Field::ServoZeroDeg => c.servo_zero_deg = value,
@@ -406,7 +408,8 @@ impl SpecDraft {
     pub fn of(file: &DesignFile) -> Result<Self, LinkageError> {
         let spec = file.linkage_spec()?;
         let scale = if file.units == "m" { 1000.0 } else { 1.0 };
-        let tips = [0, 1].map(|k| Vector3::from(file.chain[k].crank_tip) * scale);
+        // A linear chain has no tip (and takes no crank parameter: `ParamRef::set` makes its file refuse one).
+        let tips = [0, 1].map(|k| Vector3::from(file.chain[k].crank_tip.unwrap_or_default()) * scale);
         let rod_follows = [0, 1].map(|k| file.chain[k].rod.is_none());
         Ok(Self { spec, tips, rod_follows, scale, degrees: file.angle_units != "rad" })
     }
@@ -424,9 +427,14 @@ impl SpecDraft {
     /// convention and travel come along, the joints' limits and housings stay chain 2's own.
     pub fn mirror_chain_1(&mut self, n: &Vector3<f64>) {
         let point = |v: &Vector3<f64>| reflect(n, v);
-        let c = self.spec.chains[0];
-        let (s, tip, p) = (point(&c.s), point(&self.tips[0]), point(&c.p));
-        self.spec.chains[1] = linkage_core::ChainSpec { s, n: -point(&c.n), r: tip - s, p, l: c.l };
+        let tip = point(&self.tips[0]);
+        self.spec.chains[1] = match self.spec.chains[0] {
+            ChainSpec::Crank(c) => {
+                let s = point(&c.s);
+                CrankSpec { s, n: -point(&c.n), r: tip - s, p: point(&c.p), l: c.l }.into()
+            }
+            linear => linear.mapped(point, point, |v| -point(v)),
+        };
         self.tips[1] = tip;
         self.rod_follows[1] = self.rod_follows[0];
         let [o1, o2] = &mut self.spec.options;
@@ -440,10 +448,11 @@ impl SpecDraft {
     pub fn linkage(&self) -> Result<Linkage, LinkageError> {
         let mut spec = self.spec.clone();
         for k in 0..2 {
-            let c = &mut spec.chains[k];
-            c.r = self.tips[k] - c.s;
-            if self.rod_follows[k] {
-                c.l = (self.tips[k] - c.p).norm();
+            if let ChainSpec::Crank(c) = &mut spec.chains[k] {
+                c.r = self.tips[k] - c.s;
+                if self.rod_follows[k] {
+                    c.l = (self.tips[k] - c.p).norm();
+                }
             }
         }
         Linkage::from_spec(spec)
@@ -460,7 +469,19 @@ impl ParamRef {
         let mm = value * draft.scale;
         let rad = draft.rad(value);
         let spec = &mut draft.spec;
-        let (c, o) = (&mut spec.chains[k], &mut spec.options[k]);
+        let (chain, o) = (&mut spec.chains[k], &mut spec.options[k]);
+        // A crank's field on a linear chain is left as it is: its file refuses the key (see `ParamRef::set`).
+        let mut unused =
+            CrankSpec { s: Vector3::zeros(), n: Vector3::z(), r: Vector3::x(), p: Vector3::zeros(), l: 1.0 };
+        let c = match chain {
+            ChainSpec::Crank(c) => c,
+            ChainSpec::Linear(l) => {
+                if self.field == Field::FootJoint {
+                    l.p[i] = mm;
+                }
+                &mut unused
+            }
+        };
         match self.field {
             Field::JointAxis1 => spec.joint.axis1[i] = value,
             Field::JointAxis2 => spec.joint.axis2[i] = value,
@@ -880,7 +901,7 @@ mod tests {
         f.chain[0].rod = None;
         let rod = ParamRef::parse("chain[1].rod").unwrap();
         let c = &f.chain[0];
-        let want = (0..3).map(|d| (c.crank_tip[d] - c.foot_joint[d]).powi(2)).sum::<f64>().sqrt();
+        let want = (0..3).map(|d| (c.crank_tip.unwrap()[d] - c.foot_joint[d]).powi(2)).sum::<f64>().sqrt();
         assert_eq!(rod.get(&f), Some(want));
         assert_eq!(ParamRef::parse("chain[2].servo_sign").unwrap().get(&f), Some(-1.0));
         assert_eq!(ParamRef::parse("limits.chain[1].crank_joint_deg").unwrap().get(&f), Some(35.0));
@@ -989,7 +1010,7 @@ mod tests {
             (g.linkage().unwrap(), g.workspace_settings().unwrap())
         };
         let (l, _) = set("chain[1].crank_tip", Numbers(vec![-48.0, 27.0, 151.0]));
-        let c = l.spec().chains[0];
+        let c = *l.spec().chains[0].crank().unwrap();
         assert_eq!(c.s + c.r, Vector3::new(-48.0, 27.0, 151.0));
         let (l, _) = set("chain[2].servo_range_deg", Numbers(vec![-60.0, 70.0]));
         assert_eq!(l.spec().options[1].servo_range, Some([deg(-60.0), deg(70.0)]));

@@ -231,10 +231,11 @@ impl Problem {
             let name = c2.servo_name.take();
             *c2 = c1.clone();
             c2.servo_name = name;
-            c2.axis_point = mirror_point(n, c1.axis_point);
-            c2.crank_tip = mirror_point(n, c1.crank_tip);
+            c2.axis_point = c1.axis_point.map(|v| mirror_point(n, v));
+            c2.crank_tip = c1.crank_tip.map(|v| mirror_point(n, v));
+            c2.base_joint = c1.base_joint.map(|v| mirror_point(n, v));
             c2.foot_joint = mirror_point(n, c1.foot_joint);
-            c2.axis = mirror_point(n, c1.axis).map(|v| -v);
+            c2.axis = c1.axis.map(|v| mirror_point(n, v).map(|x| -x));
         }
         Ok(f)
     }

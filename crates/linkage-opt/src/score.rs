@@ -408,8 +408,9 @@ impl Criteria {
 fn out_of_reach(linkage: &Linkage, phi: FootAngles) -> f64 {
     let disc = linkage.ik_discriminants(phi);
     let depth = |k: usize| {
-        let l = linkage.chains()[k].spec().l;
-        (-disc[k]).max(0.0).sqrt() / (l * l)
+        // A linear chain always reaches (its discriminant is its squared length).
+        let Some(c) = linkage.chains()[k].spec().crank() else { return 0.0 };
+        (-disc[k]).max(0.0).sqrt() / (c.l * c.l)
     };
     std::f64::consts::PI + depth(0).max(depth(1))
 }

@@ -234,7 +234,7 @@ fn cover_measure_is_the_worst_samples_excess_or_pi_plus_its_reach_depth() {
         (0..2)
             .map(|k| {
                 let d = e[k][0] * e[k][0] + e[k][1] * e[k][1] - e[k][2] * e[k][2];
-                let rod = l.chains()[k].spec().l;
+                let rod = l.chains()[k].spec().crank().unwrap().l;
                 (-d).max(0.0).sqrt() / (rod * rod)
             })
             .fold(0.0, f64::max)

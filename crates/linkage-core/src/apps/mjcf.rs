@@ -279,6 +279,17 @@ impl Linkage {
     pub fn to_mjcf(&self, name: &str, settings: Option<&WorkspaceSettings>, options: &MjcfOptions) -> Result<String> {
         options.validate()?;
         let spec = self.spec();
+        let cranks = spec
+            .chains
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                c.crank().copied().ok_or_else(|| LinkageError::Mjcf {
+                    source_name: format!("chain[{}]", k + 1),
+                    message: "the MuJoCo export of a linear chain is not built yet (crank chains only)".into(),
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
         let o = &spec.joint.offset;
         let model_name = attribute("name", name, false)?;
         let angle_names =
@@ -355,7 +366,7 @@ impl Linkage {
             range(1)
         );
         let foot_mass = options.foot_mass / 2.0;
-        for (k, c) in spec.chains.iter().enumerate() {
+        for (k, c) in cranks.iter().enumerate() {
             let p = c.p - o;
             let _ = writeln!(
                 w,
@@ -371,7 +382,7 @@ impl Linkage {
         let limits = self.joint_limits(settings.map_or(f64::INFINITY, |s| s.joint_limit));
         let servo_ranges = [0, 1].map(|k| servo_qpos_range(&spec.options[k], [alpha0.alpha1, alpha0.alpha2][k]));
         let mut ends = Vec::new();
-        for (k, c) in spec.chains.iter().enumerate() {
+        for (k, c) in cranks.iter().enumerate() {
             let a0 = [alpha0.alpha1, alpha0.alpha2][k];
             let n = c.n / c.n.norm();
             let (s0, c0) = a0.sin_cos();

@@ -1085,15 +1085,13 @@ impl Model {
             .chains
             .iter()
             .map(|c| ChainFile {
-                axis_point: arr(&c.axis_point),
-                axis: arr(&c.axis),
-                crank_tip: arr(&c.crank_tip),
-                foot_joint: arr(&c.foot_joint),
+                axis_point: Some(arr(&c.axis_point)),
+                axis: Some(arr(&c.axis)),
+                crank_tip: Some(arr(&c.crank_tip)),
                 rod: Some(c.rod),
-                servo_zero_deg: 0.0,
-                servo_sign: 1.0,
                 servo_range_deg: c.servo_range.map(|r| r.map(unit)),
                 servo_name: c.servo_name.clone(),
+                ..ChainFile::of_kind(crate::ChainKind::Crank, arr(&c.foot_joint))
             })
             .collect();
         let pi = std::f64::consts::PI;

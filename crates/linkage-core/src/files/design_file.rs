@@ -11,7 +11,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{short_number as num, LinkageError, Result};
 use crate::model::anatomy::{Anatomy, Direction, JointKind, Side};
-use crate::model::geometry::{default_servo_names, ChainOptions, ChainSpec, Linkage, LinkageSpec, PaperDesign, Travel};
+use crate::model::geometry::{
+    default_servo_names, ChainKind, ChainOptions, ChainSpec, CrankSpec, LinearSpec, Linkage, LinkageSpec, PaperDesign,
+    Travel,
+};
 use crate::model::joint::JointSpec;
 use crate::workspace::{Axis, Grid, WorkspaceSettings, PAPER_JOINT_LIMIT_DEG};
 
@@ -142,33 +145,123 @@ impl Default for JointFile {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ChainFile {
-    /// A point on the servo axis (shank frame).
-    #[serde(deserialize_with = "exact::array")]
-    pub axis_point: [f64; 3],
-    /// Servo axis; a positive servo angle turns by the right-hand rule about it.
-    #[serde(deserialize_with = "exact::array")]
-    pub axis: [f64; 3],
-    /// Crank-side spherical joint centre at servo angle 0 (shank frame).
-    #[serde(deserialize_with = "exact::array")]
-    pub crank_tip: [f64; 3],
+    /// `"crank"` (the default: a servo turning a crank) or `"linear"` (a linear actuator).
+    #[serde(default, skip_serializing_if = "is_crank")]
+    pub kind: ChainKind,
+    /// Crank: a point on the servo axis (shank frame).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
+    pub axis_point: Option<[f64; 3]>,
+    /// Crank: the servo axis; a positive servo angle turns by the right-hand rule about it.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
+    pub axis: Option<[f64; 3]>,
+    /// Crank: the crank-side spherical joint centre at servo angle 0 (shank frame).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
+    pub crank_tip: Option<[f64; 3]>,
+    /// Linear: the actuator's shank-side joint centre (shank frame).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
+    pub base_joint: Option<[f64; 3]>,
     /// Foot-side spherical joint centre at the neutral pose (shank frame).
     #[serde(deserialize_with = "exact::array")]
     pub foot_joint: [f64; 3],
-    /// Rod length between the joint centres; default `|crank_tip - foot_joint|`.
+    /// Crank: rod length between the joint centres; default `|crank_tip - foot_joint|`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rod: Option<f64>,
-    /// Reported servo angle = `servo_sign * alpha + servo_zero_deg`, degrees.
+    /// Linear: `[lo, hi]`, the distances the actuator allows between its two joint centres (file units).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
+    pub stroke: Option<[f64; 2]>,
+    /// Crank: reported servo angle = `servo_sign * alpha + servo_zero_deg`, degrees.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub servo_zero_deg: f64,
-    /// `+1` or `-1`.
+    /// Crank: `+1` or `-1`.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub servo_sign: f64,
-    /// The servo's travel `[lo, hi]` in the firmware's angles (degrees, or the file's `angle_units`).
+    /// Crank: the servo's travel `[lo, hi]` in the firmware's angles (degrees, or the file's `angle_units`).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
     pub servo_range_deg: Option<[f64; 2]>,
-    /// The servo's name (default `servo1`, `servo2`), used by the outputs that name servos and by exports.
+    /// Linear: reported position = `position_sign * (length - position_zero)` (file units); default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position_zero: Option<f64>,
+    /// Linear: `+1` or `-1`; default 1 (with neither, the position is the length itself).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position_sign: Option<f64>,
+    /// The actuator's name (default `servo1`, `servo2`), used by the outputs that name servos and by exports.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub servo_name: Option<String>,
+}
+
+fn is_crank(k: &ChainKind) -> bool {
+    *k == ChainKind::Crank
+}
+
+/// The keys only a crank chain has, and only a linear chain has.
+const CRANK_KEYS: [&str; 7] =
+    ["axis_point", "axis", "crank_tip", "rod", "servo_zero_deg", "servo_sign", "servo_range_deg"];
+const LINEAR_KEYS: [&str; 4] = ["base_joint", "stroke", "position_zero", "position_sign"];
+
+impl ChainKind {
+    /// The design file's word for it.
+    pub fn word(&self) -> &'static str {
+        match self {
+            ChainKind::Crank => "crank",
+            ChainKind::Linear => "linear",
+        }
+    }
+}
+
+impl ChainFile {
+    /// A chain of `kind` with its foot joint and every other key unset (a base for struct updates).
+    pub fn of_kind(kind: ChainKind, foot_joint: [f64; 3]) -> Self {
+        Self {
+            kind,
+            axis_point: None,
+            axis: None,
+            crank_tip: None,
+            base_joint: None,
+            foot_joint,
+            rod: None,
+            stroke: None,
+            servo_zero_deg: 0.0,
+            servo_sign: 1.0,
+            servo_range_deg: None,
+            position_zero: None,
+            position_sign: None,
+            servo_name: None,
+        }
+    }
+
+    /// The keys this chain sets, of those that belong to one kind only.
+    fn kind_keys_set(&self) -> impl Iterator<Item = &'static str> + '_ {
+        let set = [
+            self.axis_point.is_some(),
+            self.axis.is_some(),
+            self.crank_tip.is_some(),
+            self.rod.is_some(),
+            self.servo_zero_deg != 0.0,
+            self.servo_sign != 1.0,
+            self.servo_range_deg.is_some(),
+            self.base_joint.is_some(),
+            self.stroke.is_some(),
+            self.position_zero.is_some(),
+            self.position_sign.is_some(),
+        ];
+        CRANK_KEYS.iter().chain(LINEAR_KEYS.iter()).zip(set).filter(|(_, s)| *s).map(|(k, _)| *k)
+    }
+
+    /// An error naming the first key of the other kind that chain `k` (0-based) sets. (`servo_zero_deg = 0`
+    /// and `servo_sign = 1` are the defaults, so a linear chain that writes them is not told.)
+    fn check_kind_keys(&self, k: usize) -> Result<()> {
+        let others: &[&str] = match self.kind {
+            ChainKind::Crank => &LINEAR_KEYS,
+            ChainKind::Linear => &CRANK_KEYS,
+        };
+        match self.kind_keys_set().find(|key| others.contains(key)) {
+            Some(key) => Err(key_error(
+                format!("chain[{}].{key}", k + 1),
+                format!("is not a key of a {} chain (kind = \"{}\")", self.kind.word(), self.kind.word()),
+            )),
+            None => Ok(()),
+        }
+    }
 }
 
 fn one() -> f64 {
@@ -377,6 +470,7 @@ fn in_file(e: LinkageError) -> LinkageError {
                 "r" | "|r across n|" => "crank_tip",
                 "p" => "foot_joint",
                 "l" => "rod",
+                "base" => "base_joint",
                 _ => part,
             };
             let key = if chain.is_empty() { file_key.to_string() } else { format!("{chain}.{file_key}") };
@@ -534,58 +628,110 @@ impl DesignFile {
                 format!("give none or exactly two [[limits.chain]] tables (found {})", limits.chain.len()),
             ));
         }
-        let mut chains =
-            [ChainSpec { s: Vector3::zeros(), n: Vector3::z(), r: Vector3::x(), p: Vector3::zeros(), l: 1.0 }; 2];
+        let placeholder: ChainSpec =
+            LinearSpec { base: Vector3::zeros(), p: Vector3::zeros(), stroke: [1.0, 2.0] }.into();
+        let mut chains = [placeholder; 2];
         let mut options = [ChainOptions::default(); 2];
         let mut servo_names = default_servo_names();
         for (k, c) in self.chain.iter().enumerate() {
             let key = |name: &str| format!("chain[{}].{name}", k + 1);
-            let s = vector(&key("axis_point"), c.axis_point, scale)?;
-            let n = direction(&key("axis"), c.axis)?;
-            let tip = vector(&key("crank_tip"), c.crank_tip, scale)?;
+            c.check_kind_keys(k)?;
             let p = vector(&key("foot_joint"), c.foot_joint, scale)?;
-            let l = match c.rod {
-                Some(rod) if !(rod.is_finite() && rod > 0.0) => {
-                    return Err(key_error(key("rod"), format!("must be a finite length > 0 (got {})", num(rod))))
-                }
-                Some(rod) => rod * scale,
-                None => (tip - p).norm(),
+            let required = |name: &str, v: Option<[f64; 3]>| {
+                v.ok_or_else(|| key_error(key(name), format!("is missing: a {} chain needs it", c.kind.word())))
             };
-            if !((crate::MIN_LENGTH_MM..=crate::MAX_LENGTH_MM).contains(&l)) {
-                return Err(key_error(key("rod"), format!("must be between 1e-6 and 1e6 mm (got {} mm)", num(l))));
-            }
-            if !(c.servo_sign == 1.0 || c.servo_sign == -1.0) {
-                return Err(key_error(key("servo_sign"), format!("must be 1 or -1 (got {})", num(c.servo_sign))));
-            }
-            let zero = unit.rad(c.servo_zero_deg);
-            if !(zero.is_finite() && zero.abs() <= 4.0 * std::f64::consts::PI) {
-                return Err(key_error(
-                    key("servo_zero_deg"),
-                    format!("must be finite and within +-{} (got {})", unit.bound(720.0), num(c.servo_zero_deg)),
-                ));
-            }
-            if let Some([lo, hi]) = c.servo_range_deg {
-                let (a, b) = (unit.rad(lo), unit.rad(hi));
-                if !(a.is_finite() && b.is_finite() && a < b && b - a <= 2.0 * std::f64::consts::PI) {
-                    return Err(key_error(
-                        key("servo_range_deg"),
-                        format!(
-                            "must be [lo, hi] with lo < hi, at most {} apart (got [{}, {}])",
-                            unit.bound(360.0),
-                            num(lo),
-                            num(hi)
-                        ),
-                    ));
+            match c.kind {
+                ChainKind::Crank => {
+                    let s = vector(&key("axis_point"), required("axis_point", c.axis_point)?, scale)?;
+                    let n = direction(&key("axis"), required("axis", c.axis)?)?;
+                    let tip = vector(&key("crank_tip"), required("crank_tip", c.crank_tip)?, scale)?;
+                    let l = match c.rod {
+                        Some(rod) if !(rod.is_finite() && rod > 0.0) => {
+                            return Err(key_error(
+                                key("rod"),
+                                format!("must be a finite length > 0 (got {})", num(rod)),
+                            ))
+                        }
+                        Some(rod) => rod * scale,
+                        None => (tip - p).norm(),
+                    };
+                    if !((crate::MIN_LENGTH_MM..=crate::MAX_LENGTH_MM).contains(&l)) {
+                        return Err(key_error(
+                            key("rod"),
+                            format!("must be between 1e-6 and 1e6 mm (got {} mm)", num(l)),
+                        ));
+                    }
+                    if !(c.servo_sign == 1.0 || c.servo_sign == -1.0) {
+                        return Err(key_error(
+                            key("servo_sign"),
+                            format!("must be 1 or -1 (got {})", num(c.servo_sign)),
+                        ));
+                    }
+                    let zero = unit.rad(c.servo_zero_deg);
+                    if !(zero.is_finite() && zero.abs() <= 4.0 * std::f64::consts::PI) {
+                        return Err(key_error(
+                            key("servo_zero_deg"),
+                            format!(
+                                "must be finite and within +-{} (got {})",
+                                unit.bound(720.0),
+                                num(c.servo_zero_deg)
+                            ),
+                        ));
+                    }
+                    if let Some([lo, hi]) = c.servo_range_deg {
+                        let (a, b) = (unit.rad(lo), unit.rad(hi));
+                        if !(a.is_finite() && b.is_finite() && a < b && b - a <= 2.0 * std::f64::consts::PI) {
+                            return Err(key_error(
+                                key("servo_range_deg"),
+                                format!(
+                                    "must be [lo, hi] with lo < hi, at most {} apart (got [{}, {}])",
+                                    unit.bound(360.0),
+                                    num(lo),
+                                    num(hi)
+                                ),
+                            ));
+                        }
+                        options[k].servo_range = Some([a, b]);
+                    }
+                    chains[k] = CrankSpec { s, n, r: tip - s, p, l }.into();
+                    options[k].servo_zero = zero;
+                    options[k].servo_sign = c.servo_sign;
                 }
-                options[k].servo_range = Some([a, b]);
+                ChainKind::Linear => {
+                    let base = vector(&key("base_joint"), required("base_joint", c.base_joint)?, scale)?;
+                    let [lo, hi] = c
+                        .stroke
+                        .ok_or_else(|| key_error(key("stroke"), "is missing: a linear chain needs it".to_string()))?;
+                    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi) {
+                        return Err(key_error(
+                            key("stroke"),
+                            format!("must be [lo, hi] with 0 < lo < hi (got [{}, {}])", num(lo), num(hi)),
+                        ));
+                    }
+                    let sign = c.position_sign.unwrap_or(1.0);
+                    if !(sign == 1.0 || sign == -1.0) {
+                        return Err(key_error(key("position_sign"), format!("must be 1 or -1 (got {})", num(sign))));
+                    }
+                    let zero = c.position_zero.unwrap_or(0.0) * scale;
+                    if !(zero.is_finite() && zero.abs() <= crate::MAX_LENGTH_MM) {
+                        return Err(key_error(
+                            key("position_zero"),
+                            format!(
+                                "must be finite and at most 1e6 mm in size (got {})",
+                                num(c.position_zero.unwrap_or(0.0))
+                            ),
+                        ));
+                    }
+                    chains[k] = LinearSpec { base, p, stroke: [lo * scale, hi * scale] }.into();
+                    // position = sign (length - zero) = sign length + (-sign zero): the crank's convention.
+                    options[k].servo_zero = -sign * zero;
+                    options[k].servo_sign = sign;
+                }
             }
             if let Some(name) = &c.servo_name {
                 check_name(key("servo_name"), name)?;
                 servo_names[k] = name.clone();
             }
-            chains[k] = ChainSpec { s, n, r: tip - s, p, l };
-            options[k].servo_zero = zero;
-            options[k].servo_sign = c.servo_sign;
             if let Some(lim) = limits.chain.get(k) {
                 let lkey = |name: &str| format!("limits.chain[{}].{name}", k + 1);
                 options[k].crank_travel = travel(&lkey("crank_joint_deg"), &lim.crank_joint_deg, unit)?;
@@ -697,16 +843,27 @@ impl DesignFile {
         let chain = (0..2)
             .map(|k| {
                 let (c, o) = (&spec.chains[k], &spec.options[k]);
-                ChainFile {
-                    axis_point: arr(&c.s),
-                    axis: arr(&c.n),
-                    crank_tip: arr(&(c.s + c.r)),
-                    foot_joint: arr(&c.p),
-                    rod: Some(c.l),
-                    servo_zero_deg: degrees(o.servo_zero),
-                    servo_sign: o.servo_sign,
-                    servo_range_deg: o.servo_range.map(|r| r.map(degrees)),
-                    servo_name: (spec.servo_names[k] != defaults[k]).then(|| spec.servo_names[k].clone()),
+                let servo_name = (spec.servo_names[k] != defaults[k]).then(|| spec.servo_names[k].clone());
+                match c {
+                    ChainSpec::Crank(c) => ChainFile {
+                        axis_point: Some(arr(&c.s)),
+                        axis: Some(arr(&c.n)),
+                        crank_tip: Some(arr(&(c.s + c.r))),
+                        rod: Some(c.l),
+                        servo_zero_deg: degrees(o.servo_zero),
+                        servo_sign: o.servo_sign,
+                        servo_range_deg: o.servo_range.map(|r| r.map(degrees)),
+                        servo_name,
+                        ..ChainFile::of_kind(ChainKind::Crank, arr(&c.p))
+                    },
+                    ChainSpec::Linear(c) => ChainFile {
+                        base_joint: Some(arr(&c.base)),
+                        stroke: Some(c.stroke.map(tidy)),
+                        position_zero: (o.servo_zero != 0.0).then(|| tidy(-o.servo_zero * o.servo_sign)),
+                        position_sign: (o.servo_sign != 1.0).then_some(o.servo_sign),
+                        servo_name,
+                        ..ChainFile::of_kind(ChainKind::Linear, arr(&c.p))
+                    },
                 }
             })
             .collect();
@@ -769,7 +926,7 @@ impl DesignFile {
         let linkage = design.linkage()?;
         let mut file = Self::from_linkage(&linkage, Some(&WorkspaceSettings::paper()));
         for (k, z) in [design.b, -design.b].into_iter().enumerate() {
-            file.chain[k].crank_tip = [design.l2, design.a, z];
+            file.chain[k].crank_tip = Some([design.l2, design.a, z]);
         }
         file.name = name.map(str::to_string);
         file.anatomy = Some(AnatomyFile::of(&Anatomy::paper()));

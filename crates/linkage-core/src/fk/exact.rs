@@ -213,17 +213,17 @@ impl<'a> Exact<'a> {
     fn forms(&self, closure: &Closure) -> [ChainForms; 2] {
         let mut out = [ChainForms { a: [0.0; 3], b: [0.0; 3], c: [0.0; 3] }; 2];
         let o = self.linkage.joint().offset;
-        for (k, chain) in self.linkage.chains().iter().enumerate() {
+        for (k, form) in out.iter_mut().enumerate() {
             // The foot joint is Ry(phi1) u, u = base + cos(phi2) across + sin(phi2) turned (joint frame).
-            let q = closure.crank_joint[k];
+            let (q, l) = (closure.actuator_joint[k], closure.length[k]);
             let f = &self.linkage.foot[k];
             let (y0, cu, su) = (f.base, f.across, f.turned);
             // |u|^2 = |base|^2 + |across|^2 + 2 cos(phi2) o . across + 2 sin(phi2) o . turned (the axis part
             // of base is across both, the offset part is o).
-            let h = 0.5 * (q.norm_squared() + y0.norm_squared() + cu.norm_squared() - chain.spec().l * chain.spec().l);
+            let h = 0.5 * (q.norm_squared() + y0.norm_squared() + cu.norm_squared() - l * l);
             let xz = |v: &nalgebra::Vector3<f64>| q.x * v.x + q.z * v.z;
             let cross = |v: &nalgebra::Vector3<f64>| q.x * v.z - q.z * v.x;
-            out[k] = ChainForms {
+            *form = ChainForms {
                 a: [xz(&y0), xz(&cu), xz(&su)],
                 b: [cross(&y0), cross(&cu), cross(&su)],
                 c: [h - q.y * y0.y, o.dot(&cu) - q.y * cu.y, o.dot(&su) - q.y * su.y],

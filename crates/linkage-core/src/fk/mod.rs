@@ -61,17 +61,20 @@ pub trait FkSolver {
     }
 }
 
-/// The closure equations of one linkage at fixed servo angles, as a function of the foot angles only.
+/// The closure equations of one linkage at fixed actuator values, as a function of the foot angles only.
 ///
-/// The crank joints do not move while the solvers search over `phi`, so their sines and cosines are
-/// taken once; the residuals and `Jx` are [`PoseGeometry`]'s.
+/// The actuator-side joints do not move while the solvers search over `phi`, so they (and a crank's sine
+/// and cosine) are taken once; the residuals and `Jx` are [`PoseGeometry`]'s.
 #[derive(Clone, Copy)]
 pub(crate) struct Closure<'a> {
     pub linkage: &'a Linkage,
     servo_cs: [(f64, f64); 2],
-    /// `q_i(alpha_i)`: fixed while the foot angles are searched.
-    pub crank_joint: [nalgebra::Vector3<f64>; 2],
-    /// `1 / (2 l)` of the chain behind `eq1` (alpha2) and `eq2` (alpha1).
+    /// The actuator-side joints (crank tips `q_i(alpha_i)`, base joints): fixed while the foot angles are
+    /// searched.
+    pub actuator_joint: [nalgebra::Vector3<f64>; 2],
+    /// The distance each chain's closure holds (rod or actuator length).
+    pub length: [f64; 2],
+    /// `1 / (2 length)` of the chain behind `eq1` (alpha2) and `eq2` (alpha1).
     half_inv_len: [f64; 2],
 }
 
@@ -81,30 +84,29 @@ impl<'a> Closure<'a> {
     #[inline(always)]
     pub fn new(linkage: &'a Linkage, alpha: ServoAngles) -> Self {
         let ([s1, s2], [c1, c2]) = crate::simd::trig::sin_cos_lanes([alpha.alpha1, alpha.alpha2]);
-        let [ch1, ch2] = linkage.chains();
         let servo_cs = [(c1, s1), (c2, s2)];
-        let crank_joint = PoseGeometry::with_foot_joints(
-            linkage,
-            FootRotation::new(FootAngles::ZERO),
-            [Default::default(); 2],
-            servo_cs,
-        )
-        .crank_joint;
-        Self { linkage, servo_cs, crank_joint, half_inv_len: [0.5 / ch2.spec().l, 0.5 / ch1.spec().l] }
+        let (actuator_joint, length) = crate::pose::actuator_joints(linkage, [alpha.alpha1, alpha.alpha2], servo_cs);
+        Self { linkage, servo_cs, actuator_joint, length, half_inv_len: [0.5 / length[1], 0.5 / length[0]] }
     }
 
     /// `([eq1, eq2], Jx)` at a foot rotation.
     #[inline]
     pub fn residuals_jx(&self, rot: &FootRotation) -> ([f64; 2], Matrix2<f64>) {
         let geom = self.with_rotation(*rot);
-        (geom.residuals(self.linkage), geom.jx(self.linkage))
+        (geom.residuals(), geom.jx(self.linkage))
     }
 
     /// Positions at foot rotation `rot`.
     #[inline]
     fn with_rotation(&self, rot: FootRotation) -> PoseGeometry {
         let foot_joint = [self.linkage.foot_joint(&rot, 0), self.linkage.foot_joint(&rot, 1)];
-        PoseGeometry { rot, foot_joint, crank_joint: self.crank_joint, servo_cs: self.servo_cs }
+        PoseGeometry {
+            rot,
+            foot_joint,
+            actuator_joint: self.actuator_joint,
+            length: self.length,
+            servo_cs: self.servo_cs,
+        }
     }
 
     /// Positions at foot pose `phi`.
@@ -116,7 +118,7 @@ impl<'a> Closure<'a> {
     /// `[eq1, eq2]`, mm^2.
     #[inline]
     pub fn residuals(&self, geom: &PoseGeometry) -> [f64; 2] {
-        geom.residuals(self.linkage)
+        geom.residuals()
     }
 
     /// The solvers' common last step: the residual at the returned pose `phi`, and a typed error unless `phi`
@@ -149,7 +151,7 @@ impl<'a> Closure<'a> {
     #[inline(always)]
     fn assess_rotated(&self, rot: FootRotation) -> (f64, [bool; 2]) {
         let geom = self.with_rotation(rot);
-        let residual = self.rod_error(geom.residuals(self.linkage));
+        let residual = self.rod_error(geom.residuals());
         (residual, [0, 1].map(|k| self.on_branch(&geom, k)))
     }
 
@@ -157,10 +159,12 @@ impl<'a> Closure<'a> {
     /// `e1 sin a + e2 cos a + e3 = 0` (the IK coefficients), the root of square-root sign `s` has
     /// `g = e2 sin a - e1 cos a = s sqrt(D)`, and `g / hypot(e1, e2)` is the sine of half the angle between the
     /// two roots: off the branch iff `s g < 0` and `g^2 > tol^2 (e1^2 + e2^2)` (no root, no division). A NaN
-    /// (a crank axis through the foot joint) is not called off-branch.
+    /// (a crank axis through the foot joint) is not called off-branch, nor is a linear chain (one length
+    /// per pose: no branch).
     #[inline]
     fn on_branch(&self, geom: &PoseGeometry, k: usize) -> bool {
-        let e = self.linkage.chains()[k].ik_coefficients(&geom.foot_joint[k]);
+        let Some(crank) = self.linkage.chains()[k].as_crank() else { return true };
+        let e = crank.ik_coefficients(&geom.foot_joint[k]);
         let (c, s) = self.servo_cs[k];
         let g = self.linkage.branch[k] * (e[1] * s - e[0] * c);
         !(g < 0.0 && g * g > BRANCH_TOLERANCE * BRANCH_TOLERANCE * (e[0] * e[0] + e[1] * e[1]))
@@ -169,7 +173,8 @@ impl<'a> Closure<'a> {
     #[cold]
     fn other_branch(&self, phi: FootAngles, k: usize) -> LinkageError {
         let geom = self.at(phi);
-        let e = self.linkage.chains()[k].ik_coefficients(&geom.foot_joint[k]);
+        let crank = self.linkage.chains()[k].as_crank().expect("only a crank chain has another branch");
+        let e = crank.ik_coefficients(&geom.foot_joint[k]);
         let own = crate::ik::root::<crate::simd::Plain>(
             e,
             self.linkage.branch[k],

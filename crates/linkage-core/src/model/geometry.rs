@@ -32,27 +32,77 @@ pub(crate) fn rotate_about(n: &Vector3<f64>, cos: f64, sin: f64, v: &Vector3<f64
     par + (v - par) * cos + n.cross(v) * sin
 }
 
-/// One servo-crank-rod chain (docs/model.md, Geometry), in the shank frame, mm.
+/// One chain (docs/model.md, Geometry), in the shank frame, mm: an actuator-side joint, a foot-side joint
+/// `p` and the distance between them.
 ///
-/// Crank tip: `q(alpha) = s + Rot(n, alpha) r`; closure: `|q(alpha) - R(phi) p| = l`.
+/// A crank chain's actuator joint is the crank tip `q(alpha) = s + Rot(n, alpha) r` and the distance is the
+/// rod's `l`; a linear chain's is the fixed base joint `b` and the distance is the actuator's length `L`, its
+/// actuator value. Either way the closure is `|a - R(phi) p| = length`, and every pose quantity but the
+/// actuator's own (IK, `Jq`, the actuator-side housing, the travel) is the same formula of the two joints.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(try_from = "ChainSpec", into = "ChainSpec"))]
 pub struct Chain {
     spec: ChainSpec,
-    // Derived once: the crank split along and across the axis, and the axis cross crank; for the IK the
-    // crank circle's centre `s + r_par` and `|r_perp|^2 - l^2`, which every pose would otherwise recompute.
-    r_par: Vector3<f64>,
-    pub(crate) r_perp: Vector3<f64>,
-    pub(crate) n_cross_r: Vector3<f64>,
-    pub(crate) circle_centre: Vector3<f64>,
-    pub(crate) e3_offset: f64,
+    pub(crate) actuator: Actuator,
+}
+
+/// What kind of actuator drives a chain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum ChainKind {
+    /// A servo turning a crank, a rod to the foot (the actuator value is the servo angle, radians).
+    #[default]
+    Crank,
+    /// A linear actuator between a base joint and the foot joint (the value is its length, mm).
+    Linear,
+}
+
+/// The validated actuator of a [`Chain`], with what every pose would otherwise recompute.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Actuator {
+    Crank(Crank),
+    Linear(Linear),
+}
+
+/// A crank chain's constants: the crank's part across the axis `r_perp`, the axis cross crank, and for the
+/// IK the crank circle's centre `s + r_par` (`r_par` the crank's part along the axis) and `|r_perp|^2 - l^2`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Crank {
+    pub s: Vector3<f64>,
+    /// Unit servo axis.
+    pub n: Vector3<f64>,
+    pub l: f64,
+    pub r_perp: Vector3<f64>,
+    pub n_cross_r: Vector3<f64>,
+    pub circle_centre: Vector3<f64>,
+    pub e3_offset: f64,
+}
+
+/// A linear chain's constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Linear {
+    pub base: Vector3<f64>,
+    /// `[lo, hi]`, mm: the lengths the actuator can take.
+    pub stroke: [f64; 2],
 }
 
 /// The user-facing description of a [`Chain`]: what a designer measures.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct ChainSpec {
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "snake_case"))]
+pub enum ChainSpec {
+    /// A servo, crank and rod.
+    Crank(CrankSpec),
+    /// A linear actuator.
+    Linear(LinearSpec),
+}
+
+/// A servo-crank-rod chain as measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct CrankSpec {
     /// A point on the servo axis, shank frame, mm.
     pub s: Vector3<f64>,
     /// The servo axis direction (normalised on construction).
@@ -65,10 +115,76 @@ pub struct ChainSpec {
     pub l: f64,
 }
 
+/// A linear actuator (2-SPU) chain as measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct LinearSpec {
+    /// The actuator's base-side joint centre, shank frame, mm.
+    pub base: Vector3<f64>,
+    /// Foot-side joint centre, foot frame, mm.
+    pub p: Vector3<f64>,
+    /// `[lo, hi]`: the distances between the two joint centres the actuator can take, mm (`0 < lo < hi`).
+    pub stroke: [f64; 2],
+}
+
+impl From<CrankSpec> for ChainSpec {
+    fn from(c: CrankSpec) -> Self {
+        ChainSpec::Crank(c)
+    }
+}
+
+impl From<LinearSpec> for ChainSpec {
+    fn from(c: LinearSpec) -> Self {
+        ChainSpec::Linear(c)
+    }
+}
+
+impl ChainSpec {
+    /// The foot-side joint centre, foot frame, mm.
+    pub fn foot_joint(&self) -> &Vector3<f64> {
+        match self {
+            ChainSpec::Crank(c) => &c.p,
+            ChainSpec::Linear(c) => &c.p,
+        }
+    }
+
+    /// Which actuator.
+    pub fn kind(&self) -> ChainKind {
+        match self {
+            ChainSpec::Crank(_) => ChainKind::Crank,
+            ChainSpec::Linear(_) => ChainKind::Linear,
+        }
+    }
+
+    /// The crank's description, or `None` for a linear chain.
+    pub fn crank(&self) -> Option<&CrankSpec> {
+        match self {
+            ChainSpec::Crank(c) => Some(c),
+            ChainSpec::Linear(_) => None,
+        }
+    }
+
+    /// The same chain with its points mapped by `point`, its free vectors (the crank) by `vector` and its axes
+    /// by `axis`: a change of frame, a mirror image.
+    pub fn mapped(
+        &self,
+        point: impl Fn(&Vector3<f64>) -> Vector3<f64>,
+        vector: impl Fn(&Vector3<f64>) -> Vector3<f64>,
+        axis: impl Fn(&Vector3<f64>) -> Vector3<f64>,
+    ) -> Self {
+        match self {
+            ChainSpec::Crank(c) => {
+                CrankSpec { s: point(&c.s), n: axis(&c.n), r: vector(&c.r), p: point(&c.p), l: c.l }.into()
+            }
+            ChainSpec::Linear(c) => LinearSpec { base: point(&c.base), p: point(&c.p), stroke: c.stroke }.into(),
+        }
+    }
+}
+
 impl TryFrom<ChainSpec> for Chain {
     type Error = LinkageError;
     fn try_from(spec: ChainSpec) -> Result<Self> {
-        Chain::new(spec.s, spec.n, spec.r, spec.p, spec.l)
+        Chain::from_spec(spec)
     }
 }
 
@@ -91,8 +207,38 @@ pub(crate) fn check_vector(name: &str, v: &Vector3<f64>) -> Result<()> {
 }
 
 impl Chain {
-    /// A validated chain. `n` is normalised; the crank must have a part across the axis.
+    /// A validated crank chain. `n` is normalised; the crank must have a part across the axis.
     pub fn new(s: Vector3<f64>, n: Vector3<f64>, r: Vector3<f64>, p: Vector3<f64>, l: f64) -> Result<Self> {
+        Self::from_spec(CrankSpec { s, n, r, p, l }.into())
+    }
+
+    /// A validated linear chain: base joint `base` (shank frame), foot joint `p`, stroke `[lo, hi]` (mm).
+    pub fn linear(base: Vector3<f64>, p: Vector3<f64>, stroke: [f64; 2]) -> Result<Self> {
+        Self::from_spec(LinearSpec { base, p, stroke }.into())
+    }
+
+    /// A validated chain of either kind; errors name the field (`l`, `stroke`, ...).
+    pub fn from_spec(spec: ChainSpec) -> Result<Self> {
+        match spec {
+            ChainSpec::Crank(c) => Self::crank(c),
+            ChainSpec::Linear(c) => {
+                check_vector("base", &c.base)?;
+                check_vector("p", &c.p)?;
+                let [lo, hi] = c.stroke;
+                if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi && hi <= MAX_LENGTH_MM) {
+                    let bad = if lo.is_finite() && lo > 0.0 { hi } else { lo };
+                    return Err(invalid("stroke", bad, "must be [lo, hi] with 0 < lo < hi <= 1e6 mm"));
+                }
+                if !(lo >= MIN_LENGTH_MM) {
+                    return Err(invalid("stroke", lo, "lo must be at least 1e-6 mm"));
+                }
+                Ok(Self { spec, actuator: Actuator::Linear(Linear { base: c.base, stroke: c.stroke }) })
+            }
+        }
+    }
+
+    fn crank(c: CrankSpec) -> Result<Self> {
+        let CrankSpec { s, n, r, p, l } = c;
         check_vector("s", &s)?;
         check_vector("r", &r)?;
         check_vector("p", &p)?;
@@ -121,32 +267,81 @@ impl Chain {
             return Err(invalid("|r across n|", r_perp_sq.sqrt(), "crank must not lie along the servo axis"));
         }
         Ok(Self {
-            spec: ChainSpec { s, n, r, p, l },
-            r_par,
-            r_perp,
-            n_cross_r: n.cross(&r),
-            circle_centre: s + r_par,
-            e3_offset: r_perp_sq - l * l,
+            spec: CrankSpec { s, n, r, p, l }.into(),
+            actuator: Actuator::Crank(Crank {
+                s,
+                n,
+                l,
+                r_perp,
+                n_cross_r: n.cross(&r),
+                circle_centre: s + r_par,
+                e3_offset: r_perp_sq - l * l,
+            }),
         })
     }
 
-    /// What the chain was built from (with `n` normalised).
+    /// What the chain was built from (with a crank's `n` normalised).
     pub fn spec(&self) -> &ChainSpec {
         &self.spec
     }
 
-    /// Crank-side joint centre `q(alpha)` from the servo angle's cosine and sine.
-    #[inline]
-    pub(crate) fn crank_tip_cs(&self, cos: f64, sin: f64) -> Vector3<f64> {
-        self.spec.s + self.r_par + self.r_perp * cos + self.n_cross_r * sin
+    /// Which actuator drives it.
+    pub fn kind(&self) -> ChainKind {
+        self.spec.kind()
     }
 
-    /// Crank-side joint centre `q(alpha)`.
+    /// The foot-side joint centre, foot frame, mm.
+    pub fn foot_point(&self) -> &Vector3<f64> {
+        self.spec.foot_joint()
+    }
+
+    /// The actuator-side joint centre and the distance the closure holds it from the foot joint, at actuator
+    /// value `value` (a servo angle with its cosine and sine, or a length).
+    #[inline(always)]
+    pub(crate) fn actuator_joint(&self, value: f64, cos: f64, sin: f64) -> (Vector3<f64>, f64) {
+        match &self.actuator {
+            Actuator::Crank(c) => (c.circle_centre + c.r_perp * cos + c.n_cross_r * sin, c.l),
+            Actuator::Linear(c) => (c.base, value),
+        }
+    }
+
+    /// This chain's `Jq` entry `d(|a - x|^2 - length^2) / d value` for the rod `w = a - x`: a crank moves `a` by
+    /// `n x (a - s)` per radian, a linear actuator changes the length itself.
+    #[inline(always)]
+    pub(crate) fn jq_entry(&self, w: &Vector3<f64>, joint: &Vector3<f64>, length: f64) -> f64 {
+        match &self.actuator {
+            Actuator::Crank(c) => 2.0 * w.dot(&c.n.cross(&(joint - c.s))),
+            Actuator::Linear(_) => -2.0 * length,
+        }
+    }
+
+    /// The actuator-side housing axis at the actuator value with cosine and sine `(cos, sin)`, from its
+    /// direction `at_zero` at value zero: turned with the crank, fixed on a linear actuator's base.
+    #[inline(always)]
+    pub(crate) fn actuator_housing(&self, at_zero: &Vector3<f64>, cos: f64, sin: f64) -> Vector3<f64> {
+        match &self.actuator {
+            Actuator::Crank(c) => rotate_about(&c.n, cos, sin, at_zero),
+            Actuator::Linear(_) => *at_zero,
+        }
+    }
+
+    /// The crank, for the crank-only formulas (IK coefficients, branch); `None` for a linear chain.
+    #[inline(always)]
+    pub(crate) fn as_crank(&self) -> Option<&Crank> {
+        match &self.actuator {
+            Actuator::Crank(c) => Some(c),
+            Actuator::Linear(_) => None,
+        }
+    }
+
+    /// Crank-side joint centre `q(alpha)` of a crank chain; a linear chain's base joint.
     pub fn crank_tip(&self, alpha: f64) -> Vector3<f64> {
         let (s, c) = alpha.sin_cos();
-        self.crank_tip_cs(c, s)
+        self.actuator_joint(alpha, c, s).0
     }
+}
 
+impl Crank {
     /// The IK coefficients `(e1, e2, e3)` of `e1 sin(alpha) + e2 cos(alpha) + e3 = 0`, for the foot joint at
     /// `rp = R(phi) p` (docs/model.md, Inverse kinematics).
     #[inline]
@@ -271,8 +466,7 @@ impl LinkageSpec {
             offset: point(&self.joint.offset),
             axis1_point: point(&self.joint.axis1_point),
         };
-        let chains =
-            self.chains.map(|c| ChainSpec { s: point(&c.s), n: axis(&c.n), r: point(&c.r), p: point(&c.p), l: c.l });
+        let chains = self.chains.map(|c| c.mapped(point, point, axis));
         let options = self.options.map(|o| ChainOptions {
             crank_housing: o.crank_housing.map(|h| point(&h)),
             foot_housing: o.foot_housing.map(|h| point(&h)),
@@ -310,8 +504,11 @@ pub struct Linkage {
     pub(crate) crank_housing_at_zero: [Vector3<f64>; 2],
     /// Travel of `[crank 1, foot 1, crank 2, foot 2]`; `None`: the settings' limit.
     travel: [Option<Travel>; 4],
-    /// Each servo's travel as an arc of model angles.
+    /// Each servo's travel as an arc of model angles (free for a linear chain, whose travel is its stroke).
     pub(crate) servo_arc: [ServoArc; 2],
+    /// Per chain, the length `lambda` multiplies its actuator's column of `J` by: 1 for a crank (rad/rad), a
+    /// linear actuator's lever arm (mm, its `J` column is rad/mm) so that `lambda` stays dimensionless.
+    pub(crate) lambda_scale: [f64; 2],
     /// The gait columns of the anatomy, if declared.
     gait_mapping: Option<GaitMapping>,
 }
@@ -326,6 +523,16 @@ pub(crate) struct ServoArc {
     /// `-inf` for a servo without travel limits.
     pub cos_half: f64,
 }
+
+/// How far the length `length` is inside the stroke `[lo, hi]`, mm (negative beyond it), widened by
+/// [`STROKE_TOLERANCE`] of the stroke's end so that the ends themselves are within.
+#[inline(always)]
+pub(crate) fn stroke_margin([lo, hi]: [f64; 2], length: f64) -> f64 {
+    (length - lo).min(hi - length) + STROKE_TOLERANCE * hi
+}
+
+/// The relative tolerance of the stroke test (see [`stroke_margin`]).
+pub const STROKE_TOLERANCE: f64 = 1e-9;
 
 /// How far (radians) the firmware angle `firmware` lies beyond the travel `range = [lo, hi]` (firmware
 /// radians), along the shorter way round from the travel's centre: `<= 0` exactly where
@@ -403,6 +610,33 @@ fn check_travel(key: String, t: Option<Travel>) -> Result<()> {
     }
 }
 
+/// A crank chain at the neutral pose: its branch's square-root sign and its servo angle there, the root
+/// nearer `alpha = 0`; an error where it does not assemble or cannot move its rod.
+fn neutral_crank(id: ChainId, chain: &Chain, crank: &Crank, p: &Vector3<f64>) -> Result<(f64, f64)> {
+    let e = crank.ik_coefficients(p);
+    let disc = ik::discriminant(e);
+    let scale = e[0] * e[0] + e[1] * e[1];
+    // disc < 0: the rod cannot reach the crank circle. |disc| <= 1e-12 (e1^2 + e2^2): it reaches it
+    // where the crank's motion is perpendicular to the rod (det Jq = 0), or the crank never changes the
+    // rod's length (e1 = e2 = 0): it assembles, singular.
+    let rod_sq = (chain.crank_tip(0.0) - p).norm_squared().max(crank.l * crank.l);
+    let no_effect = !(scale > 1e-24 * rod_sq * rod_sq) && e[2].abs() <= 1e-9 * rod_sq;
+    if no_effect || (scale > 0.0 && disc.abs() <= 1e-12 * scale) {
+        return Err(LinkageError::NeutralSingular {
+            reason: format!(
+                "{id}'s crank cannot move its rod (det Jq = 0: the crank's motion is perpendicular to the rod, as with a crank in line with its rod or a servo axis parallel to it)"
+            ),
+            relative: if scale > 0.0 { disc / scale } else { 0.0 },
+        });
+    }
+    if !(disc > 1e-12 * scale) {
+        return Err(LinkageError::NeutralNotAssembled { chain: id, discriminant: disc });
+    }
+    let plus = ik::root::<crate::simd::Plain>(e, 1.0, disc.sqrt());
+    let minus = ik::root::<crate::simd::Plain>(e, -1.0, disc.sqrt());
+    Ok(if minus.abs() <= plus.abs() { (-1.0, minus) } else { (1.0, plus) })
+}
+
 /// # The linkage: construction, its chains and joint, names, limits, conventions
 impl Linkage {
     /// Two chains on the paper's joint (`Ry(phi1) Rz(phi2)` about the origin), with default options: see
@@ -429,10 +663,10 @@ impl Linkage {
         let mut chains = Vec::with_capacity(2);
         for (k, c) in spec.chains.iter().enumerate() {
             // Validated as given (the errors name what the user wrote), then in the joint frame.
-            let given = Chain::new(c.s, c.n, c.r, c.p, c.l).map_err(|e| name(k, e))?;
+            let given = Chain::from_spec(*c).map_err(|e| name(k, e))?;
             let (f, at) =
                 (|v: &Vector3<f64>| joint.in_joint_frame(v), |v: &Vector3<f64>| joint.point_in_joint_frame(v));
-            chains.push(Chain::new(at(&c.s), f(&given.spec.n), f(&c.r), at(&c.p), c.l).map_err(|e| name(k, e))?);
+            chains.push(Chain::from_spec(given.spec.mapped(at, f, f)).map_err(|e| name(k, e))?);
         }
         let chains: [Chain; 2] = [chains[0].clone(), chains[1].clone()];
         let mut travel = [None; 4];
@@ -442,7 +676,23 @@ impl Linkage {
             if !(o.servo_sign == 1.0 || o.servo_sign == -1.0) {
                 return Err(invalid(format!("chain[{}].servo_sign", k + 1), o.servo_sign, "must be +1 or -1"));
             }
-            if !(o.servo_zero.is_finite() && o.servo_zero.abs() <= 4.0 * std::f64::consts::PI) {
+            let linear = chains[k].kind() == ChainKind::Linear;
+            if linear {
+                if !(o.servo_zero.is_finite() && o.servo_zero.abs() <= MAX_LENGTH_MM) {
+                    return Err(invalid(
+                        format!("chain[{}].position_zero", k + 1),
+                        o.servo_zero,
+                        "must be finite and at most 1e6 mm in size",
+                    ));
+                }
+                if o.servo_range.is_some() {
+                    return Err(invalid(
+                        format!("chain[{}].servo_range_deg", k + 1),
+                        f64::NAN,
+                        "a linear chain's travel is its stroke",
+                    ));
+                }
+            } else if !(o.servo_zero.is_finite() && o.servo_zero.abs() <= 4.0 * std::f64::consts::PI) {
                 return Err(invalid(
                     format!("chain[{}].servo_zero_deg", k + 1),
                     o.servo_zero.to_degrees(),
@@ -480,38 +730,41 @@ impl Linkage {
         let mut foot = [joint.foot_vector(&Vector3::zeros(), true); 2];
         let mut foot_housing = foot;
         let mut crank_housing_at_zero = [Vector3::zeros(); 2];
+        let mut lambda_scale = [1.0; 2];
         for (k, chain) in chains.iter().enumerate() {
             let id = ChainId::BOTH[k];
-            let p = chain.spec.p;
-            let e = chain.ik_coefficients(&p);
-            let disc = ik::discriminant(e);
-            let scale = e[0] * e[0] + e[1] * e[1];
-            // disc < 0: the rod cannot reach the crank circle. |disc| <= 1e-12 (e1^2 + e2^2): it reaches it
-            // where the crank's motion is perpendicular to the rod (det Jq = 0), or the crank never changes the
-            // rod's length (e1 = e2 = 0): it assembles, singular.
-            let rod_sq = (chain.crank_tip(0.0) - p).norm_squared().max(chain.spec.l * chain.spec.l);
-            let no_effect = !(scale > 1e-24 * rod_sq * rod_sq) && e[2].abs() <= 1e-9 * rod_sq;
-            if no_effect || (scale > 0.0 && disc.abs() <= 1e-12 * scale) {
-                return Err(LinkageError::NeutralSingular {
-                    reason: format!(
-                        "{id}'s crank cannot move its rod (det Jq = 0: the crank's motion is perpendicular to the rod, as with a crank in line with its rod or a servo axis parallel to it)"
-                    ),
-                    relative: if scale > 0.0 { disc / scale } else { 0.0 },
-                });
-            }
-            if !(disc > 1e-12 * scale) {
-                return Err(LinkageError::NeutralNotAssembled { chain: id, discriminant: disc });
-            }
-            let plus = ik::root::<crate::simd::Plain>(e, 1.0, disc.sqrt());
-            let minus = ik::root::<crate::simd::Plain>(e, -1.0, disc.sqrt());
-            let (sign, alpha0) = if minus.abs() <= plus.abs() { (-1.0, minus) } else { (1.0, plus) };
-            branch[k] = sign;
-            neutral_alpha[k] = alpha0;
-            let rod = chain.crank_tip(alpha0) - p;
-            let neutral_rod = rod / rod.norm();
-            let (s0, c0) = alpha0.sin_cos();
-            crank_housing_at_zero[k] =
-                crank_given[k].unwrap_or_else(|| rotate_about(&chain.spec.n, c0, -s0, &neutral_rod));
+            let p = *chain.foot_point();
+            let neutral_rod = match &chain.actuator {
+                Actuator::Crank(crank) => {
+                    let (sign, alpha0) = neutral_crank(id, chain, crank, &p)?;
+                    branch[k] = sign;
+                    neutral_alpha[k] = alpha0;
+                    let rod = chain.crank_tip(alpha0) - p;
+                    let neutral_rod = rod / rod.norm();
+                    let (s0, c0) = alpha0.sin_cos();
+                    crank_housing_at_zero[k] =
+                        crank_given[k].unwrap_or_else(|| rotate_about(&crank.n, c0, -s0, &neutral_rod));
+                    neutral_rod
+                }
+                Actuator::Linear(linear) => {
+                    let rod = linear.base - p;
+                    let length = rod.norm();
+                    if !(length >= MIN_LENGTH_MM) {
+                        return Err(invalid(
+                            format!("chain[{}].base_joint", k + 1),
+                            length,
+                            "must not coincide with the foot joint (the distance between them, mm)",
+                        ));
+                    }
+                    neutral_alpha[k] = length;
+                    let neutral_rod = rod / length;
+                    crank_housing_at_zero[k] = crank_given[k].unwrap_or(neutral_rod);
+                    // The lever-arm normalisation of lambda (docs/model.md, Torque ratio): the distance from
+                    // the joint centre (the joint frame's origin, on the first axis) to the actuator's line.
+                    lambda_scale[k] = p.cross(&neutral_rod).norm().max(MIN_LENGTH_MM);
+                    neutral_rod
+                }
+            };
             foot[k] = joint.foot_vector(&p, true);
             foot_housing[k] = joint.foot_vector(&foot_given[k].unwrap_or(neutral_rod), false);
         }
@@ -527,6 +780,7 @@ impl Linkage {
             crank_housing_at_zero,
             travel,
             servo_arc,
+            lambda_scale,
             gait_mapping,
         };
         let neutral = ServoAngles::new(neutral_alpha[0], neutral_alpha[1]);
@@ -552,10 +806,9 @@ impl Linkage {
     /// chains must mirror exactly; the quantities derived from them (branch, housings) to rounding.
     pub(crate) fn is_z_mirror_symmetric(&self) -> bool {
         let mirror = |v: &Vector3<f64>| Vector3::new(v.x, v.y, -v.z);
-        let [a, b] = [self.chains[0].spec, self.chains[1].spec];
+        let [a, b] = [&self.chains[0].spec, &self.chains[1].spec];
         let joint_mirrors = self.joint.is_perpendicular() && self.joint.offset.z == 0.0;
-        let chains_mirror =
-            b.s == mirror(&a.s) && b.r == mirror(&a.r) && b.p == mirror(&a.p) && b.n == -mirror(&a.n) && b.l == a.l;
+        let chains_mirror = *b == a.mapped(mirror, mirror, |v| -mirror(v));
         let travel_mirrors = self.travel[0] == self.travel[2]
             && self.travel[1] == self.travel[3]
             && self.servo_arc[0] == self.servo_arc[1];
@@ -613,6 +866,12 @@ impl Linkage {
     #[inline]
     pub(crate) fn foot_joint(&self, rot: &FootRotation, k: usize) -> Vector3<f64> {
         self.foot[k].at(rot)
+    }
+
+    /// The length `lambda` multiplies each chain's column of `J` by (docs/model.md, Torque ratio): 1 for a crank,
+    /// a linear actuator's lever arm (mm, the distance from the joint centre to its line at the neutral pose).
+    pub fn lambda_scales(&self) -> [f64; 2] {
+        self.lambda_scale
     }
 
     /// Servo angles at the neutral pose (`phi = 0`); zero for the paper's designs.
@@ -686,15 +945,28 @@ impl Linkage {
     /// [`crate::JOINT_LIMIT_TOLERANCE`]); always true for a servo without one.
     pub fn each_servo_within(&self, alpha: ServoAngles) -> [bool; 2] {
         std::array::from_fn(|k| {
-            let (s, c) = [alpha.alpha1, alpha.alpha2][k].sin_cos();
-            self.servo_arc[k].contains_scaled(c, s, 1.0)
+            let value = [alpha.alpha1, alpha.alpha2][k];
+            match &self.chains[k].actuator {
+                Actuator::Crank(_) => {
+                    let (s, c) = value.sin_cos();
+                    self.servo_arc[k].contains_scaled(c, s, 1.0)
+                }
+                Actuator::Linear(l) => stroke_margin(l.stroke, value) >= 0.0,
+            }
         })
     }
 
     /// How far each servo's model angle is inside its travel, radians (negative beyond it, `+inf` without
     /// travel limits): a continuous field whose zero is [`Linkage::each_servo_within`]'s edge.
+    /// A linear chain's margin is its length's, mm.
     pub fn servo_margins(&self, alpha: ServoAngles) -> [f64; 2] {
-        [self.servo_arc[0].margin(alpha.alpha1), self.servo_arc[1].margin(alpha.alpha2)]
+        std::array::from_fn(|k| {
+            let value = [alpha.alpha1, alpha.alpha2][k];
+            match &self.chains[k].actuator {
+                Actuator::Crank(_) => self.servo_arc[k].margin(value),
+                Actuator::Linear(l) => stroke_margin(l.stroke, value),
+            }
+        })
     }
 
     /// Whether a pose is within every limit: its four joint angles (see [`Linkage::joints_within`], `default`

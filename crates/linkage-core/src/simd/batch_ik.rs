@@ -9,8 +9,8 @@
 
 use std::mem::MaybeUninit;
 
-use crate::ik::{discriminant, root};
-use crate::model::geometry::{FootRotation, Linkage};
+use crate::ik::ActuatorIk;
+use crate::model::geometry::{Actuator, FootRotation, Linkage};
 use crate::simd::trig::{kernel_sin_cos, sin_cos_reduced, NO_REDUCTION, REDUCTION_RANGE};
 use crate::simd::MulAdd;
 use crate::FootAngles;
@@ -120,20 +120,12 @@ impl Linkage {
                 }
             }
         }
-        let [c0, c1] = self.chains();
-        let (p0, p1) = (self.foot[0], self.foot[1]);
-        // Both chains in one loop body: each is a long chain of dependent steps (square root, division,
-        // polynomial), and two independent ones per iteration give the out-of-order core work to overlap.
-        for i in 0..n {
-            let rot = FootRotation { c1: cos[0][i], s1: sin[0][i], c2: cos[1][i], s2: sin[1][i] };
-            let e = [c0.ik_coefficients(&p0.at(&rot)), c1.ik_coefficients(&p1.at(&rot))];
-            for k in 0..2 {
-                let disc = discriminant(e[k]);
-                // The root computed on every lane and NaN (an unreachable chain) selected after: a select, not a
-                // branch around the root, so that the loop vectorises for AVX2 too (as the grid kernel's does).
-                let r = root::<M>(e[k], self.branch[k], disc.max(0.0).sqrt());
-                angle[k][i] = if disc >= 0.0 { r } else { f64::NAN };
-            }
+        // One copy of the loop per pair of chain kinds, so that each is straight-line code.
+        match (&self.chains()[0].actuator, &self.chains()[1].actuator) {
+            (Actuator::Crank(a), Actuator::Crank(b)) => self.solve_rows::<M, _, _>(a, b, n, sin, cos, angle),
+            (Actuator::Crank(a), Actuator::Linear(b)) => self.solve_rows::<M, _, _>(a, b, n, sin, cos, angle),
+            (Actuator::Linear(a), Actuator::Crank(b)) => self.solve_rows::<M, _, _>(a, b, n, sin, cos, angle),
+            (Actuator::Linear(a), Actuator::Linear(b)) => self.solve_rows::<M, _, _>(a, b, n, sin, cos, angle),
         }
         for i in 0..n {
             let a = [angle[0][i], angle[1][i]];
@@ -154,6 +146,28 @@ impl Linkage {
             alpha[i].write(r.map_or([f64::NAN; 2], report));
         }
         phi.iter().all(|p| p[0].is_finite() && p[1].is_finite())
+    }
+
+    /// The actuator values of `n` poses from their sines and cosines, chain 1 by `a` and chain 2 by `b`
+    /// (NaN where a chain cannot close).
+    #[inline(always)]
+    fn solve_rows<M: MulAdd, A: ActuatorIk, B: ActuatorIk>(
+        &self,
+        a: &A,
+        b: &B,
+        n: usize,
+        sin: &[[f64; BLOCK]; 2],
+        cos: &[[f64; BLOCK]; 2],
+        angle: &mut [[f64; BLOCK]; 2],
+    ) {
+        let (p0, p1) = (self.foot[0], self.foot[1]);
+        // Both chains in one loop body: each is a long chain of dependent steps (square root, division,
+        // polynomial), and two independent ones per iteration give the out-of-order core work to overlap.
+        for i in 0..n {
+            let rot = FootRotation { c1: cos[0][i], s1: sin[0][i], c2: cos[1][i], s2: sin[1][i] };
+            angle[0][i] = a.value::<M>(&p0.at(&rot), self.branch[0]);
+            angle[1][i] = b.value::<M>(&p1.at(&rot), self.branch[1]);
+        }
     }
 }
 

@@ -11,7 +11,7 @@
 //! servo angle itself is never needed: its cosine and sine follow from `t = tan(alpha / 2) = num / den` as
 //! `(den^2 - num^2, 2 num den) / (den^2 + num^2)`.
 
-use crate::model::geometry::Linkage;
+use crate::model::geometry::{Actuator, Linkage};
 use crate::simd::MulAdd;
 use crate::workspace::Axis;
 
@@ -46,14 +46,22 @@ struct ChainConsts {
     p_z: f64,
     u_z: f64,
     x_z: f64,
-    /// `1 / l`: `|w| = l` on the IK solution, so `w . h / l` is the joint angle's cosine.
+    /// `l` and `1 / l` of a crank: `|w| = l` on the IK solution, so `w . h / l` is the joint angle's cosine.
+    l: f64,
     inv_l: f64,
-    /// `cos(joint limit) l` of the crank-side and the foot-side joint: a joint is within its limit where
-    /// `w . h >= cos(limit) l` (`-inf` for a free joint).
-    crank_limit_l: f64,
-    foot_limit_l: f64,
-    /// The servo's travel as `(cos, sin)` of its centre and the cosine of its half-width (`ServoArc`).
+    /// `cos(joint limit)` of the crank-side and the foot-side joint: a joint is within its limit where
+    /// `w . h >= cos(limit) |w|` (`-inf` for a free joint).
+    cos_crank_limit: f64,
+    cos_foot_limit: f64,
+    /// The servo's travel as `(cos, sin)` of its centre and the cosine of its half-width (`ServoArc`); for a
+    /// linear chain `[1, 0, 0]`, which reads stage one's stroke margin (see [`ChainAngles`]).
     servo_arc: [f64; 3],
+    /// A linear chain: its actuator-side joint is the base (`centre`, with `r_perp`, `nxr`, `e3_offset`, the
+    /// housing's `h_perp` and `h_nx` zero), its value the length; `stroke` is its `[centre, half-width^2]`.
+    linear: bool,
+    stroke: [f64; 2],
+    /// The chain's `lambda_scale` (1 for a crank).
+    lambda_scale: f64,
 }
 
 /// One chain's constants for one row, in the foot's frame (each base vector `v` turned to `Ry(phi1)^T v`).
@@ -111,7 +119,9 @@ pub(crate) struct RowKernel {
 
 /// One chain's servo angle over the lanes of a batch, as cosine and sine, and its `Jq` entry, each times
 /// `norm` (homogeneous: `cos(alpha) = c / norm`); `norm` is NaN where the chain cannot close, which stage two's
-/// test of the norms reads as not real. Stage two keeps the rod and the Jacobians in the same form:
+/// test of the norms reads as not real; `len` is `|w|` (`l` for a crank) and `inv_len` its reciprocal. A linear chain has
+/// `norm = 1`, `s = 0` and in `c` its stroke margin `half^2 - (L - centre)^2`, which the servo-travel test
+/// (`c >= 0`, by its `servo_arc`) reads, and which `c r_perp` and `c h_perp` multiply by zero. Stage two keeps the rod and the Jacobians in the same form:
 /// the factors cancel in `lambda` and in the joint-limit tests, so only the maps (and the optimiser's joint
 /// cosines) divide them out, by one division for both chains; the summary needs none for them.
 #[derive(Debug, Clone, Copy, Default)]
@@ -120,6 +130,8 @@ struct ChainAngles {
     s: Lanes,
     g: Lanes,
     norm: Lanes,
+    len: Lanes,
+    inv_len: Lanes,
 }
 
 /// What stage two takes from one chain in one lane (see [`RowKernel::chain_row`]).
@@ -188,6 +200,13 @@ impl Batch {
     }
 }
 
+/// The `z` parts of a chain's foot joint in the kernel's frame (see [`ChainConsts`]).
+struct ChainFoot {
+    p_z: f64,
+    u_z: f64,
+    x_z: f64,
+}
+
 fn arr(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
@@ -210,35 +229,67 @@ impl RowKernel {
             }
         });
         let feet = [0, 1].map(|k| {
-            (turn_g(&(linkage.chains()[k].spec().p - joint.offset)), turn_g(&linkage.foot_housing[k].neutral()))
+            (turn_g(&(linkage.chains()[k].foot_point() - joint.offset)), turn_g(&linkage.foot_housing[k].neutral()))
         });
         let chains = std::array::from_fn(|k| {
-            // The chain's own split of the crank (the scalar IK's), so both solve the same numbers.
-            let c = &linkage.chains()[k];
-            let s = c.spec();
-            let n = s.n;
             let h = linkage.crank_housing_at_zero[k];
-            let h_par = n * n.dot(&h);
-            ChainConsts {
-                centre: arr(&c.circle_centre),
-                r_perp: arr(&c.r_perp),
-                nxr: arr(&c.n_cross_r),
-                e3_offset: c.e3_offset,
-                branch: linkage.branch[k],
-                h_par: arr(&h_par),
-                h_perp: arr(&(h - h_par)),
-                h_nx: arr(&n.cross(&h)),
-                crank_offset: c.r_perp.dot(&(h - h_par)),
-                p_z: feet[k].0.z,
-                u_z: feet[k].1.z,
-                x_z: feet[k].0.z + offset.z,
-                inv_l: 1.0 / s.l,
-                crank_limit_l: cos_limits[2 * k] * s.l,
-                foot_limit_l: cos_limits[2 * k + 1] * s.l,
-                servo_arc: {
+            let foot = ChainFoot { p_z: feet[k].0.z, u_z: feet[k].1.z, x_z: feet[k].0.z + offset.z };
+            let limits = [cos_limits[2 * k], cos_limits[2 * k + 1]];
+            match &linkage.chains()[k].actuator {
+                Actuator::Crank(c) => {
+                    // The chain's own split of the crank (the scalar IK's), so both solve the same numbers.
+                    let n = c.n;
+                    let h_par = n * n.dot(&h);
                     let a = linkage.servo_arc[k];
-                    [a.cos_centre, a.sin_centre, a.cos_half]
-                },
+                    ChainConsts {
+                        centre: arr(&c.circle_centre),
+                        r_perp: arr(&c.r_perp),
+                        nxr: arr(&c.n_cross_r),
+                        e3_offset: c.e3_offset,
+                        branch: linkage.branch[k],
+                        h_par: arr(&h_par),
+                        h_perp: arr(&(h - h_par)),
+                        h_nx: arr(&n.cross(&h)),
+                        crank_offset: c.r_perp.dot(&(h - h_par)),
+                        p_z: foot.p_z,
+                        u_z: foot.u_z,
+                        x_z: foot.x_z,
+                        l: c.l,
+                        inv_l: 1.0 / c.l,
+                        cos_crank_limit: limits[0],
+                        cos_foot_limit: limits[1],
+                        servo_arc: [a.cos_centre, a.sin_centre, a.cos_half],
+                        linear: false,
+                        stroke: [0.0; 2],
+                        lambda_scale: linkage.lambda_scale[k],
+                    }
+                }
+                Actuator::Linear(c) => {
+                    let [lo, hi] = c.stroke;
+                    let half = 0.5 * (hi - lo) + crate::model::geometry::STROKE_TOLERANCE * hi;
+                    ChainConsts {
+                        centre: arr(&c.base),
+                        r_perp: [0.0; 3],
+                        nxr: [0.0; 3],
+                        e3_offset: 0.0,
+                        branch: 1.0,
+                        h_par: arr(&h),
+                        h_perp: [0.0; 3],
+                        h_nx: [0.0; 3],
+                        crank_offset: 0.0,
+                        p_z: foot.p_z,
+                        u_z: foot.u_z,
+                        x_z: foot.x_z,
+                        l: f64::NAN,
+                        inv_l: f64::NAN,
+                        cos_crank_limit: limits[0],
+                        cos_foot_limit: limits[1],
+                        servo_arc: [1.0, 0.0, 0.0],
+                        linear: true,
+                        stroke: [0.5 * (lo + hi), half * half],
+                        lambda_scale: linkage.lambda_scale[k],
+                    }
+                }
             }
         });
         let columns = column_tables(&feet.map(|(p, u)| (arr(&p), arr(&u))), phi2);
@@ -311,6 +362,23 @@ impl RowKernel {
     fn chain_angles<M: MulAdd>(&self, k: usize, frame: &ChainFrame, batch: usize, out: &mut ChainAngles) {
         let (ch, f) = (&self.chains[k], frame);
         let [cpx, cpy] = &self.columns[batch][k].p;
+        if ch.linear {
+            // The length L = |d| (d from the foot joint to the base), Jq = -2 L, the stroke margin in `c`.
+            let mut len = [0.0; LANES];
+            for (lane, len) in len.iter_mut().enumerate() {
+                let d = [f.centre_xy[0] - cpx[lane], f.centre_xy[1] - cpy[lane]];
+                *len = M::madd(d[0], d[0], M::madd(d[1], d[1], f.e3_z)).sqrt();
+            }
+            let [centre, half_sq] = ch.stroke;
+            for (lane, &l) in len.iter().enumerate() {
+                (out.len[lane], out.inv_len[lane]) = (l, 1.0 / l);
+                out.norm[lane] = if l > 0.0 { 1.0 } else { f64::NAN };
+                out.g[lane] = -2.0 * l;
+                out.c[lane] = M::madd(-(l - centre), l - centre, half_sq);
+                out.s[lane] = 0.0;
+            }
+            return;
+        }
         let (mut e, mut disc) = ([[0.0; LANES]; 3], [0.0; LANES]);
         for lane in 0..LANES {
             let d = [f.centre_xy[0] - cpx[lane], f.centre_xy[1] - cpy[lane]];
@@ -339,6 +407,7 @@ impl RowKernel {
             // Jq's entry d|w|^2 / d alpha = 2 w . (n x (q - s)): |w|^2 - l^2 = e1 sin(alpha) + e2 cos(alpha) + e3
             // (the IK's own equation), so its derivative is e1 cos(alpha) - e2 sin(alpha).
             out.g[lane] = M::madd(e[0][lane], c, -(e[1][lane] * s));
+            (out.len[lane], out.inv_len[lane]) = (ch.l, ch.inv_l);
         }
     }
 
@@ -379,6 +448,7 @@ impl RowKernel {
     ) -> ChainRow {
         let (ch, [cpx, cpy, cux, cuy]) = (&self.chains[k], cols);
         let (c, s, n) = (servo.c[lane], servo.s[lane], servo.norm[lane]);
+        let (len, inv_len) = (servo.len[lane], servo.inv_len[lane]);
         let (px, py) = (cpx[lane], cpy[lane]);
         let d = [f.centre_xy[0] - px, f.centre_xy[1] - py, f.d_z];
         // The rod w = q - R p = (s + r_par + ca r_perp + sa n x r) - R p = d + ca r_perp + sa n x r, in the
@@ -395,11 +465,11 @@ impl RowKernel {
         // The foot housing, which the foot's frame leaves at Rz(phi2) u0: its cosine is w . u / (l norm). So
         // both joints' products carry one factor norm.
         let foot = M::madd(w[0], cux[lane], M::madd(w[1], cuy[lane], w[2] * ch.u_z));
-        let within = (crank >= ch.crank_limit_l * n) & (foot >= ch.foot_limit_l * n);
+        let within = (crank >= ch.cos_crank_limit * len * n) & (foot >= ch.cos_foot_limit * len * n);
         // `ServoArc::contains_scaled`: cos(alpha - centre) >= cos(half-width), times norm.
         let [arc_c, arc_s, arc_h] = ch.servo_arc;
         let servo_within = M::madd(c, arc_c, s * arc_s) >= arc_h * n;
-        let cos_n = lesser(crank, foot) * ch.inv_l;
+        let cos_n = lesser(crank, foot) * inv_len;
         // In the kernel's frame a foot joint x = G o + P (P = Rz(q2) G (p - o)) moves by dx/dq1 = g x x, with
         // g = G y = (0, g_y, g_z), and by dx/dq2 = z x P: Jx's row is -2 (w . (g x x), w . (z x P)), and
         // w . (g x x) = g_y (w_x x_z - w_z x_x) + g_z (w_y x_x - w_x x_y).
@@ -467,6 +537,7 @@ impl RowKernel {
         let (mut det_abs, mut norm_sq) = ([0.0; LANES], [[0.0; LANES]; 2]);
         // lambda where it is not a number: NaN where not real, +inf where Jx is singular, else 0.
         let mut undefined = [0.0; LANES];
+        let scale = [self.chains[0].lambda_scale, self.chains[1].lambda_scale];
         for lane in 0..LANES {
             let [a, b, c, d] = [jx[0][lane], jx[1][lane], jx[2][lane], jx[3][lane]];
             let (g1, g2) = (jq[0][lane], jq[1][lane]);
@@ -475,9 +546,11 @@ impl RowKernel {
             // lambda = |J^T u| / sqrt 2, J^T u = -Jq^T Jx^-T u, for u = (1, 1); at the mirrored pose
             // J' = diag(-1, 1) J S (S swaps the servos), so lambda' is the same with u = (-1, 1).
             let sq = |t1: f64, t2: f64| M::madd(t1, t1, t2 * t2);
-            norm_sq[0][lane] = sq(g1 * (a - b), g2 * (d - c));
+            // lambda's columns of J scaled by the chains' lambda_scale (1 for cranks: the same bits).
+            let (s1, s2) = (g1 * scale[0], g2 * scale[1]);
+            norm_sq[0][lane] = sq(s1 * (a - b), s2 * (d - c));
             if mirror {
-                norm_sq[1][lane] = sq(g1 * (a + b), g2 * (c + d));
+                norm_sq[1][lane] = sq(s1 * (a + b), s2 * (c + d));
             }
             let is_real = out.real[lane];
             out.singular[lane] = out.valid[lane] & singular;

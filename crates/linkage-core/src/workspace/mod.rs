@@ -797,8 +797,8 @@ mod tests {
     fn only_exact_mirrors_on_symmetric_axes_take_half_the_rows() {
         let l = PaperDesign::paper_solution_2().linkage().unwrap();
         let [a, b] = l.chains().clone().map(|c| *c.spec());
-        let moved = |mut spec: crate::ChainSpec| {
-            spec.p.x += 1e-9;
+        let moved = |spec: crate::ChainSpec| {
+            let spec = spec.mapped(|v| v + nalgebra::Vector3::new(1e-9, 0.0, 0.0), |v| *v, |v| *v);
             crate::Chain::try_from(spec).unwrap()
         };
         let asymmetric = Linkage::new(crate::Chain::try_from(a).unwrap(), moved(b)).unwrap();

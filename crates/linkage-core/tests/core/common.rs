@@ -2,7 +2,10 @@
 
 use linkage_core::nalgebra::Vector3;
 use linkage_core::workspace::Summary;
-use linkage_core::{Chain, ChainOptions, ChainSpec, FootAngles, JointSpec, Linkage, LinkageSpec, PaperDesign, Travel};
+use linkage_core::{
+    Chain, ChainKind, ChainOptions, CrankSpec, FootAngles, JointSpec, LinearSpec, Linkage, LinkageSpec, PaperDesign,
+    Travel,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -59,6 +62,13 @@ fn near(r: &mut ChaCha8Rng, v: [f64; 3], spread: f64) -> Vector3<f64> {
 /// zero), firmware conventions, tilted housings and per-joint travel. Each assembles and has valid poses
 /// within `+-20 deg` at 30-degree joints.
 pub fn general_joint_linkages(n: usize, seed: u64) -> Vec<Linkage> {
+    general_joint_linkages_with(n, seed, 0.0)
+}
+
+/// [`general_joint_linkages`] with each chain a linear actuator with probability `linear_share` (its base
+/// joint where the crank tip would be, a stroke about its neutral length, some narrow enough to be passed on
+/// the grid); with `linear_share > 0` only linkages with at least one linear chain are kept.
+pub fn general_joint_linkages_with(n: usize, seed: u64, linear_share: f64) -> Vec<Linkage> {
     let mut r = rng(seed);
     let mut out = Vec::new();
     while out.len() < n {
@@ -81,14 +91,23 @@ pub fn general_joint_linkages(n: usize, seed: u64) -> Vec<Linkage> {
             let p =
                 Vector3::new(r.random_range(-5.0..5.0), r.random_range(25.0..40.0), side * r.random_range(25.0..40.0));
             let l = (s + crank - p).norm() * if r.random_bool(0.5) { 1.0 } else { r.random_range(0.97..1.03) };
-            chains.push(ChainSpec { s: s + shift, n, r: crank, p: p + shift, l });
+            let linear = linear_share > 0.0 && r.random_bool(linear_share);
+            if linear {
+                let base = s + crank;
+                let length = (base - p).norm();
+                let width = if r.random_bool(0.5) { r.random_range(0.03..0.08) } else { 0.3 };
+                let stroke = [length * (1.0 - width * r.random_range(0.5..1.5)), length * (1.0 + width)];
+                chains.push(LinearSpec { base: base + shift, p: p + shift, stroke }.into());
+            } else {
+                chains.push(CrankSpec { s: s + shift, n, r: crank, p: p + shift, l }.into());
+            }
             let travel = |r: &mut ChaCha8Rng| match r.random_range(0..3) {
                 0 => None,
                 1 => Some(Travel::Free),
                 _ => Some(Travel::Limit(r.random_range(25f64..40.0).to_radians())),
             };
             options[k] = ChainOptions {
-                servo_zero: r.random_range(-1.0..1.0),
+                servo_zero: r.random_range(-1.0..1.0) * if linear { 10.0 } else { 1.0 },
                 servo_sign: if r.random_bool(0.5) { 1.0 } else { -1.0 },
                 crank_housing: r.random_bool(0.5).then(|| near(&mut r, [1.0, 0.0, 0.0], 0.15)),
                 foot_housing: r.random_bool(0.5).then(|| near(&mut r, [1.0, 0.0, 0.0], 0.15)),
@@ -106,10 +125,13 @@ pub fn general_joint_linkages(n: usize, seed: u64) -> Vec<Linkage> {
             anatomy: None,
         };
         let Ok(mut l) = Linkage::from_spec(spec) else { continue };
+        if linear_share > 0.0 && l.chains().iter().all(|c| c.kind() == ChainKind::Crank) {
+            continue;
+        }
         // Servo travel on one chain in two: about the neutral angle, lopsided, 50-120 degrees in all.
         let mut spec = l.spec().clone();
         for k in 0..2 {
-            if r.random_bool(0.5) {
+            if r.random_bool(0.5) && l.chains()[k].kind() == ChainKind::Crank {
                 let o = &mut spec.options[k];
                 let neutral = o.servo_sign * [l.neutral_servo_angles().alpha1, l.neutral_servo_angles().alpha2][k];
                 let centre = neutral + o.servo_zero + r.random_range(-10f64..10.0).to_radians();
@@ -126,11 +148,21 @@ pub fn general_joint_linkages(n: usize, seed: u64) -> Vec<Linkage> {
     out
 }
 
-/// All test linkages: paper-like, general chains and general joints.
+/// All test linkages: paper-like, general chains, general joints, and linear and mixed linkages on general
+/// joints.
 pub fn linkages() -> Vec<Linkage> {
     let mut v: Vec<Linkage> = paper_like_designs(6).iter().map(|d| d.linkage().unwrap()).collect();
     v.push(general_linkage());
     v.extend(general_joint_linkages(4, 99));
+    v.extend(linear_linkages());
+    v
+}
+
+/// Seeded linkages with one or two linear chains (both kinds: some mixed, some all linear).
+pub fn linear_linkages() -> Vec<Linkage> {
+    let v = general_joint_linkages_with(6, 5, 0.6);
+    let kinds = |l: &Linkage| l.chains().iter().filter(|c| c.kind() == ChainKind::Linear).count();
+    assert!(v.iter().any(|l| kinds(l) == 1) && v.iter().any(|l| kinds(l) == 2), "both mixed and all-linear");
     v
 }
 

@@ -94,7 +94,7 @@ fn unreachable_poses_say_which_chain_and_by_how_much() {
             assert_eq!(discriminant, l.ik_discriminants(FootAngles::from_degrees(85.0, -10.0))[0]);
             // The rod change it names just closes the chain: with that rod the pose sits on its reach boundary.
             let [c1, c2] = l.chains().clone();
-            let s = *c1.spec();
+            let s = *c1.spec().crank().unwrap();
             let changed = Chain::new(s.s, s.n, s.r, s.p, s.l + rod_change_mm).unwrap();
             let d = Linkage::new(changed, c2).unwrap().ik_discriminants(FootAngles::from_degrees(85.0, -10.0))[0];
             assert!(d.abs() < 1e-9 * discriminant.abs(), "{d} after a rod change of {rod_change_mm} mm");

@@ -5,8 +5,7 @@ use crate::common::{general_joint_linkages, rng};
 use linkage_core::nalgebra::{Rotation3, Vector3};
 use linkage_core::workspace::Summary;
 use linkage_core::{
-    ChainSpec, DesignFile, FootAngles, JointSpec, Linkage, LinkageError, LinkageSpec, PaperDesign, ServoAngles,
-    WorkspaceSettings,
+    DesignFile, FootAngles, JointSpec, Linkage, LinkageError, LinkageSpec, PaperDesign, ServoAngles, WorkspaceSettings,
 };
 use rand::Rng;
 
@@ -21,7 +20,7 @@ fn rotated(spec: &LinkageSpec, q: &Rotation3<f64>, t: Vector3<f64>) -> LinkageSp
             offset: at(&spec.joint.offset),
             axis1_point: at(&spec.joint.axis1_point),
         },
-        chains: spec.chains.map(|c| ChainSpec { s: at(&c.s), n: v(&c.n), r: v(&c.r), p: at(&c.p), l: c.l }),
+        chains: spec.chains.map(|c| c.mapped(at, v, v)),
         options: spec.options.map(|o| linkage_core::ChainOptions {
             crank_housing: o.crank_housing.map(|h| v(&h)),
             foot_housing: o.foot_housing.map(|h| v(&h)),

@@ -100,9 +100,14 @@ fn general_vector_form_reproduces_paper_expanded_equations() {
 fn ik_satisfies_closure_equations() {
     let mut checked = 0;
     for linkage in linkages() {
-        let l_sq = linkage.chains().each_ref().map(|c| c.spec().l.powi(2));
         for phi in poses(3, 2000, 30.0) {
             let Ok(alpha) = linkage.ik(phi) else { continue };
+            // The closed length: the rod, or a linear actuator's length (its value).
+            let value = [alpha.alpha1, alpha.alpha2];
+            let l_sq: [f64; 2] = std::array::from_fn(|k| match linkage.chains()[k].spec().crank() {
+                Some(c) => c.l * c.l,
+                None => value[k] * value[k],
+            });
             let [eq1, eq2] = linkage.closure_residuals(phi, alpha);
             // eq1 is the chain of alpha2, eq2 the chain of alpha1; relative to l^2.
             assert!(eq1.abs() <= 1e-9 * l_sq[1], "eq1 {eq1} at {phi:?}");
@@ -119,7 +124,10 @@ fn physical_branch_passes_through_neutral_and_is_continuous() {
         let neutral = linkage.neutral_servo_angles();
         let at_zero = linkage.ik(FootAngles::ZERO).unwrap();
         assert!((at_zero.alpha1 - neutral.alpha1).abs() < 1e-12 && (at_zero.alpha2 - neutral.alpha2).abs() < 1e-12);
-        // Walk outwards along rays: the servo angle never jumps (the other root is far away).
+        // Walk outwards along rays: the servo angle never jumps (the other root is far away); a linear
+        // actuator's length moves by its lever times the step (a millimetre or so here at most).
+        let jump =
+            linkage.chains().each_ref().map(|c| if c.kind() == linkage_core::ChainKind::Linear { 1.0 } else { 0.02 });
         for dir in 0..16 {
             let th = dir as f64 * std::f64::consts::TAU / 16.0;
             let mut prev = at_zero;
@@ -127,7 +135,7 @@ fn physical_branch_passes_through_neutral_and_is_continuous() {
                 let r = (step as f64 * 0.1).to_radians();
                 let Ok(a) = linkage.ik(FootAngles::new(r * th.cos(), r * th.sin())) else { break };
                 assert!(
-                    (a.alpha1 - prev.alpha1).abs() < 0.02 && (a.alpha2 - prev.alpha2).abs() < 0.02,
+                    (a.alpha1 - prev.alpha1).abs() < jump[0] && (a.alpha2 - prev.alpha2).abs() < jump[1],
                     "jump at {step}"
                 );
                 prev = a;

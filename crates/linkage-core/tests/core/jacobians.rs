@@ -42,7 +42,13 @@ fn fd_jacobians(l: &Linkage, phi: FootAngles, alpha: ServoAngles) -> (Matrix2<f6
 fn analytic_jacobians_match_central_differences_anywhere() {
     let mut r = rng(21);
     for l in linkages() {
-        let scale = l.chains().iter().map(|c| c.spec().l * (c.spec().r.norm() + c.spec().p.norm())).fold(0.0, f64::max);
+        // The size of the residuals' derivatives: rod times lever (a linear chain's length times its foot lever).
+        let neutral = l.neutral_servo_angles();
+        let size = |k: usize, c: &linkage_core::Chain| match c.spec().crank() {
+            Some(c) => c.l * (c.r.norm() + c.p.norm()),
+            None => [neutral.alpha1, neutral.alpha2][k] * (1.0 + c.foot_point().norm()),
+        };
+        let scale = l.chains().iter().enumerate().map(|(k, c)| size(k, c)).fold(0.0, f64::max);
         for phi in poses(22, 300, 40.0) {
             // Also at non-assembled (phi, alpha): the Jacobians are those of the residual functions.
             let alpha = ServoAngles::new(r.random_range(-1.0..1.0), r.random_range(-1.0..1.0));
@@ -82,7 +88,9 @@ fn velocity_jacobian_inverts_the_ik_derivative() {
             assert!((should_be_identity - Matrix2::identity()).amax() < 1e-6, "{should_be_identity}");
             // lambda = |J^T (1,1)| / sqrt 2, with J = (d alpha/d phi)^-1 from differences.
             let j_fd = dalpha_dphi.try_inverse().unwrap();
-            let lambda_fd = (j_fd.transpose() * Vector2::new(1.0, 1.0)).norm() / 2f64.sqrt();
+            // A linear actuator's column of J is scaled by its lever arm (docs/model.md, Torque ratio).
+            let scale = Matrix2::from_diagonal(&Vector2::from(l.lambda_scales()));
+            let lambda_fd = (scale * j_fd.transpose() * Vector2::new(1.0, 1.0)).norm() / 2f64.sqrt();
             let lambda = l.torque_ratio(phi).unwrap();
             assert!((lambda - lambda_fd).abs() < 1e-6 * lambda.max(1.0), "{lambda} vs {lambda_fd}");
             checked += 1;

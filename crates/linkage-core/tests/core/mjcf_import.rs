@@ -36,7 +36,7 @@ fn linkage_difference(a: &Linkage, b: &Linkage, limit: [f64; 2]) -> (f64, f64) {
     d(sa.joint.offset, sb.joint.offset);
     d(sa.joint.axis1_point, sb.joint.axis1_point);
     for k in 0..2 {
-        let (ca, cb) = (&sa.chains[k], &sb.chains[k]);
+        let (ca, cb) = (sa.chains[k].crank().unwrap(), sb.chains[k].crank().unwrap());
         d(ca.s, cb.s);
         d(unit(&ca.n), unit(&cb.n));
         d(ca.s + ca.r, cb.s + cb.r);
@@ -82,6 +82,12 @@ fn every_design_comes_back_from_its_export() {
     for path in &designs {
         let file = DesignFile::from_path(path).unwrap();
         let (linkage, settings) = (file.linkage().unwrap(), file.workspace_settings().unwrap());
+        if linkage.chains().iter().any(|c| c.kind() == linkage_core::ChainKind::Linear) {
+            // The export of linear chains is not built: it says so.
+            let e = linkage.to_mjcf("linear", Some(&settings), &MjcfOptions::default()).unwrap_err();
+            assert!(e.to_string().contains("not built"), "{e}");
+            continue;
+        }
         for rod_joints in [RodJoints::Ball, RodJoints::Hinges] {
             let (imported, back) = round_trip(&linkage, &settings, rod_joints);
             assert!(imported.warnings.is_empty(), "{}: {:?}", path.display(), imported.warnings);
@@ -230,7 +236,7 @@ fn left_and_right_legs_mirror() {
     let (rs, ls) = (r.spec(), l.spec());
     assert_eq!((ls.joint.axis1, ls.joint.axis2), (rs.joint.axis1, rs.joint.axis2));
     for k in 0..2 {
-        let (a, b) = (&rs.chains[k], &ls.chains[k]);
+        let (a, b) = (rs.chains[k].crank().unwrap(), ls.chains[k].crank().unwrap());
         assert_eq!((b.s, b.s + b.r, b.p, b.n, b.l), (flip(&a.s), flip(&(a.s + a.r)), flip(&a.p), a.n, a.l));
     }
     for (q1, q2) in [(0.0, 0.0), (0.2, 0.1), (-0.5, -0.3), (0.35, -0.2)] {
@@ -298,7 +304,10 @@ fn rods_may_hang_from_a_body_fixed_to_the_shank() {
     assert!(near(moved.joint.axis1_point, up(right.joint.axis1_point)));
     assert!(near(moved.joint.offset, up(right.joint.offset)));
     for (m, r) in moved.chain.iter().zip(&right.chain) {
-        assert!(near(m.axis_point, up(r.axis_point)) && near(m.crank_tip, up(r.crank_tip)));
+        assert!(
+            near(m.axis_point.unwrap(), up(r.axis_point.unwrap()))
+                && near(m.crank_tip.unwrap(), up(r.crank_tip.unwrap()))
+        );
         assert!(near(m.foot_joint, up(r.foot_joint)) && (m.rod.unwrap() - r.rod.unwrap()).abs() <= 1e-15);
     }
 }
