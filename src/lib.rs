@@ -2,6 +2,7 @@
 //! `linkage` binary and for `python -m linkage_rs` (one parser, two doors). Argument parsing and output only;
 //! every number comes from `linkage-core` / `linkage-opt`. Degrees at this edge, radians inside.
 
+mod actuator;
 mod args;
 mod commands;
 mod cpu_time;

@@ -18,7 +18,7 @@ def test_python_gives_the_c_api_reference_values():
         for line in (ROOT / "crates/linkage-capi/tests/reference.txt").read_text().splitlines()
         if line.strip() and not line.startswith("#")
     ]
-    assert len(rows) == 4
+    assert len(rows) == 5
     for name, *values in rows:
         v = np.array([float(x) for x in values])
         linkage = lr.Linkage.from_file(ROOT / "designs" / name)

@@ -28,6 +28,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let design = args.design.load()?;
+    crate::actuator::cranks_only(&design.linkage, "fit")?;
     let linkage = design.linkage.clone();
     let settings = FitSettings { degree: args.degree as usize, range_deg: args.range, step_deg: args.step };
     let fit = PolynomialFit::fit(&linkage, settings).map_err(|e| match e {

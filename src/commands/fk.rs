@@ -3,8 +3,9 @@
 use anyhow::Context;
 use linkage_core::error::Num;
 use linkage_core::fk::{Exact, FitSettings, FkSolver, LevenbergMarquardt, Newton, PolyNewton, PolynomialFit};
-use linkage_core::{FootAngles, ServoAngles};
+use linkage_core::FootAngles;
 
+use crate::actuator::{self, ActuatorUnit};
 use crate::args::{degrees, BadArgument, DesignArgs};
 
 /// A forward-kinematics method.
@@ -27,10 +28,10 @@ pub enum Method {
 pub struct Args {
     #[command(flatten)]
     design: DesignArgs,
-    /// Servo 1 angle, degrees, in the design's firmware convention.
+    /// Servo 1 angle, degrees, in the design's firmware convention (a linear actuator's position, mm).
     #[arg(long, value_parser = degrees, allow_hyphen_values = true)]
     alpha1: f64,
-    /// Servo 2 angle, degrees.
+    /// Servo 2 angle, degrees (a linear actuator's position, mm).
     #[arg(long, value_parser = degrees, allow_hyphen_values = true)]
     alpha2: f64,
     /// Solver.
@@ -76,8 +77,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let design = args.design.load()?;
     let linkage = design.linkage.clone();
     let [n1, n2] = design.names();
-    // From the firmware's convention to the model's.
-    let alpha = linkage.from_firmware(ServoAngles::from_degrees(args.alpha1, args.alpha2));
+    // From the firmware's convention (degrees, or mm) to the model's.
+    let units = ActuatorUnit::of(&linkage);
+    let unit = units.map(ActuatorUnit::unit);
+    let alpha = linkage.from_firmware(actuator::read(&units, [args.alpha1, args.alpha2]));
     let start = FootAngles::from_degrees(args.start_phi1, args.start_phi2);
     let fit = match args.method {
         Method::Poly | Method::PolyNewton => Some(match &args.fit {
@@ -122,8 +125,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         text
     };
     let sol = solver.solve(alpha, start).with_context(|| {
-        let mut context =
-            format!("{} at alpha1 = {} deg, alpha2 = {} deg", args.method.name(), Num(args.alpha1), Num(args.alpha2));
+        let mut context = format!(
+            "{} at alpha1 = {} {}, alpha2 = {} {}",
+            args.method.name(),
+            Num(args.alpha1),
+            unit[0],
+            Num(args.alpha2),
+            unit[1]
+        );
         if let Some(m) = modes.as_ref().filter(|m| !m.is_empty()) {
             context = format!("{}\n          {context}", describe_modes(m));
         }
@@ -135,13 +144,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.json {
         let mut out = serde_json::json!({
             "design": design.json,
-            "alpha1_deg": args.alpha1,
-            "alpha2_deg": args.alpha2,
             "method": args.method.name(),
             "residual_mm": residual,
         });
         out[format!("{n1}_deg")] = serde_json::json!(p1);
         out[format!("{n2}_deg")] = serde_json::json!(p2);
+        out[format!("alpha1_{}", unit[0])] = serde_json::json!(args.alpha1);
+        out[format!("alpha2_{}", unit[1])] = serde_json::json!(args.alpha2);
         if iterative {
             out["iterations"] = serde_json::json!(sol.iterations);
         }
@@ -163,7 +172,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         println!("{out}");
     } else {
-        println!("servos    alpha1 = {} deg, alpha2 = {} deg", Num(args.alpha1), Num(args.alpha2));
+        println!("servos    alpha1 = {} {}, alpha2 = {} {}", Num(args.alpha1), unit[0], Num(args.alpha2), unit[1]);
         println!("method    {}", args.method.name());
         println!("pose      {n1} = {:.9} deg, {n2} = {:.9} deg", Num(p1), Num(p2));
         if iterative {

@@ -173,6 +173,7 @@ pub fn gait_settings(
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let design = args.design.load()?;
+    crate::actuator::cranks_only(&design.linkage, "gait")?;
     let linkage = design.linkage.clone();
     let (traj, joint) = args.columns.load(&linkage, &args.file)?;
     let settings = gait_settings(&design, args.joint_limit, args.cycle_s, args.time_base)?;

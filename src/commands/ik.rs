@@ -1,5 +1,6 @@
 //! `linkage ik`: servo angles, spherical-joint angles and torque ratio at one foot pose.
 
+use crate::actuator::{self, ActuatorUnit};
 use crate::args::{degrees, joint_limit, DesignArgs};
 use linkage_core::error::Num;
 use linkage_core::{FootAngles, LinkageError};
@@ -57,8 +58,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let limits = linkage.joint_limits(default_limit);
     let within = linkage.each_joint_within(&pose.joint_angles, default_limit);
     let servo_within = linkage.each_servo_within(pose.alpha);
-    // Servo angles in the firmware's convention (sign and zero of the design file).
-    let (a1, a2) = linkage.to_firmware(pose.alpha).to_degrees();
+    // Actuator values in the firmware's convention (sign and zero of the design file): degrees, or mm.
+    let units = ActuatorUnit::of(linkage);
+    let [a1, a2] = actuator::shown(&units, linkage.to_firmware(pose.alpha));
+    let unit = units.map(ActuatorUnit::unit);
     let valid = within.iter().chain(&servo_within).all(|&w| w) && pose.lambda.is_some();
     let mut breaking: Vec<String> = (0..4)
         .filter(|&i| !within[i])
@@ -68,10 +71,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         })
         .collect();
     let servo_ranges = linkage.spec().options.map(|o| o.servo_range.map(|r| r.map(f64::to_degrees)));
+    let strokes = linkage.spec().chains.map(|c| match c {
+        linkage_core::ChainSpec::Linear(l) => Some(l.stroke),
+        linkage_core::ChainSpec::Crank(_) => None,
+    });
     for k in (0..2).filter(|&k| !servo_within[k]) {
+        let name = &linkage.servo_names()[k];
+        if let Some([lo, hi]) = strokes[k] {
+            let length = [pose.alpha.alpha1, pose.alpha.alpha2][k];
+            breaking.push(format!(
+                "{name} {:.3} mm long, outside its stroke [{}, {}] mm",
+                Num(length),
+                Num(lo),
+                Num(hi)
+            ));
+            continue;
+        }
         let [lo, hi] = servo_ranges[k].unwrap_or([f64::NEG_INFINITY, f64::INFINITY]);
         let alpha = [a1, a2][k];
-        let name = &linkage.servo_names()[k];
         breaking.push(format!("{name} {:.3} deg outside its travel [{}, {}] deg", Num(alpha), Num(lo), Num(hi)));
     }
     let joints = pose.joint_angles.map(f64::to_degrees);
@@ -79,8 +96,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.json {
         let mut out = serde_json::json!({
             "design": design.json,
-            "alpha1_deg": a1,
-            "alpha2_deg": a2,
             "joint_angles_deg": {
                 "crank1": joints[0], "foot1": joints[1], "crank2": joints[2], "foot2": joints[3],
             },
@@ -92,6 +107,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "valid": valid,
             "servos_within_travel": servo_within,
             "servo_range_deg": servo_ranges,
+            "stroke_mm": strokes,
             "joint_limits_deg": {
                 "crank1": limit_json(limits[0]), "foot1": limit_json(limits[1]),
                 "crank2": limit_json(limits[2]), "foot2": limit_json(limits[3]),
@@ -99,10 +115,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         });
         out[format!("{n1}_deg")] = serde_json::json!(args.phi1);
         out[format!("{n2}_deg")] = serde_json::json!(args.phi2);
+        // A crank's servo angle as `alpha1_deg`, a linear actuator's position as `alpha1_mm`.
+        out[format!("alpha1_{}", unit[0])] = serde_json::json!(a1);
+        out[format!("alpha2_{}", unit[1])] = serde_json::json!(a2);
         println!("{out}");
     } else {
         println!("pose      {n1} = {} deg, {n2} = {} deg", Num(args.phi1), Num(args.phi2));
-        println!("servos    alpha1 = {:.6} deg, alpha2 = {:.6} deg", Num(a1), Num(a2));
+        println!("servos    alpha1 = {:.6} {}, alpha2 = {:.6} {}", Num(a1), unit[0], Num(a2), unit[1]);
         println!(
             "joints    crank1 {:.3}, foot1 {:.3}, crank2 {:.3}, foot2 {:.3} deg (largest {:.3})",
             Num(joints[0]),

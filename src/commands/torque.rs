@@ -98,6 +98,7 @@ pub struct Loads {
 /// Load the design and the gait and compute the loads (shared with `plot torque`).
 pub fn compute(args: &LoadArgs) -> anyhow::Result<Loads> {
     let design = args.design.load()?;
+    crate::actuator::cranks_only(&design.linkage, "torque")?;
     let pair = |c: &Option<Vec<String>>| [0, 1].map(|k| c.as_ref().map(|c| c[k].clone()));
     let columns = GaitColumns {
         joint: args.joint.map(Into::into),

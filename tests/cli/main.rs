@@ -9,6 +9,7 @@ use serde_json::Value;
 mod design;
 mod gait;
 mod import;
+mod linear;
 mod numbers;
 mod optimize;
 mod optimize_out;

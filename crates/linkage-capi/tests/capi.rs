@@ -16,11 +16,13 @@ const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
 const REFERENCE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/reference.txt");
 
 /// The poses of tests/reference.txt: design file (under designs/) and joint angles, radians.
-const POSES: [(&str, [f64; 2]); 4] = [
+const POSES: [(&str, [f64; 2]); 5] = [
     ("paper-2.toml", [0.1, -0.2]),
     ("paper-2.toml", [-0.15, 0.05]),
     ("humanoid-example.toml", [-0.3, 0.1]),
     ("humanoid-example.toml", [0.2, -0.15]),
+    // Linear actuators: positions in mm, J in rad/mm.
+    ("linear-example.toml", [0.15, -0.1]),
 ];
 
 fn open(design: &str) -> Box<linkage_t> {
@@ -78,7 +80,7 @@ fn reference() -> Vec<Row> {
 fn reference_values_match_the_core() {
     if std::env::var_os("LINKAGE_BLESS").is_some() {
         let mut text = String::from(
-            "# design q1 q2 servo1 servo2 J00 J01 J10 J11: firmware convention, radians; J = d q / d servo, row-major.\n\
+            "# design q1 q2 servo1 servo2 J00 J01 J10 J11: firmware convention, radians (a linear actuator's position: mm); J = d q / d servo, row-major.\n\
              # Checked by tests/capi.rs (against the core's IK and finite differences) and by the C and C++ tests.\n",
         );
         for (design, q) in POSES {

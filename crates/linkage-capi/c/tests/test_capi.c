@@ -96,7 +96,7 @@ static void check_reference(void) {
     linkage_free(l);
   }
   fclose(f);
-  CHECK(rows == 4, "reference rows: %d", rows);
+  CHECK(rows == 5, "reference rows: %d", rows);
 }
 
 static void check_bad_input(void) {

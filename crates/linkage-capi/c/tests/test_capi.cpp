@@ -66,7 +66,7 @@ int main() {
     CHECK(std::fabs(p_a - p_j) < 1e-12, name + ": power");
     CHECK(near(tr.last_joint_position(), q, 1e-12), name + ": warm start kept");
   }
-  CHECK(rows == 4, "reference rows");
+  CHECK(rows == 5, "reference rows");
 
   // Errors: a bad file throws linkage_rs::Error; per-pose failures are statuses.
   bool threw = false;

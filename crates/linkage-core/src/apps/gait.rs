@@ -390,6 +390,7 @@ impl Linkage {
     /// Errors: invalid settings, a time column whose kind cannot be told from its name (set
     /// [`GaitSettings::time_base`]), or times that do not increase strictly.
     pub fn analyze_gait(&self, traj: &Trajectory, settings: &GaitSettings) -> Result<GaitReport> {
+        self.require_cranks("gait analysis")?;
         settings.validate()?;
         if traj.phi.is_empty() || traj.time.len() != traj.phi.len() {
             return Err(invalid("trajectory length", traj.phi.len() as f64, "needs samples, one time per pose"));

@@ -142,6 +142,7 @@ impl Linkage {
         mass_scale: f64,
         limits: &ServoLimits,
     ) -> Result<ServoLoads> {
+        self.require_cranks("servo sizing")?;
         if traj.moments.len() != traj.phi.len() {
             return Err(invalid(
                 "moments",

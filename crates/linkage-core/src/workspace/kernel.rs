@@ -10,6 +10,10 @@
 //! component a pose needs is a row constant. Per chain, the crank and the crank housing are split along and across the servo axis. The
 //! servo angle itself is never needed: its cosine and sine follow from `t = tan(alpha / 2) = num / den` as
 //! `(den^2 - num^2, 2 num den) / (den^2 + num^2)`.
+//!
+//! A linear chain runs through the same stage two as a crank whose radius is zero and whose rod is its length
+//! (see [`ChainAngles`]); stage one is each kind's own. Linkages of cranks run a copy of the kernel without the
+//! linear chain's terms (`LINEAR = false`), so that they pay nothing for them.
 
 use crate::model::geometry::{Actuator, Linkage};
 use crate::simd::MulAdd;
@@ -46,13 +50,17 @@ struct ChainConsts {
     p_z: f64,
     u_z: f64,
     x_z: f64,
-    /// `l` and `1 / l` of a crank: `|w| = l` on the IK solution, so `w . h / l` is the joint angle's cosine.
-    l: f64,
+    /// `1 / l` of a crank: `|w| = l` on the IK solution, so `w . h / l` is the joint angle's cosine.
     inv_l: f64,
-    /// `cos(joint limit)` of the crank-side and the foot-side joint: a joint is within its limit where
-    /// `w . h >= cos(limit) |w|` (`-inf` for a free joint).
-    cos_crank_limit: f64,
-    cos_foot_limit: f64,
+    /// `cos(joint limit) l` of the crank-side and the foot-side joint: a joint is within its limit where
+    /// `w . h >= cos(limit) l` (`-inf` for a free joint).
+    crank_limit_l: f64,
+    foot_limit_l: f64,
+    /// The kernel's copy for linkages with a linear chain takes `cos(limit) |w|` of each joint as `a + b L` and
+    /// the length factor as `p + q L` (`L` the chain's length): `[crank a, crank b, foot a, foot b, p, q]`, a
+    /// crank's `[cos l, 0, cos l, 0, 1, 0]` and a linear chain's `[0, cos, 0, cos, 0, 1]` (a free joint's `cos`
+    /// is `-inf`, its `a` for a linear chain 0).
+    by_length: [f64; 6],
     /// The servo's travel as `(cos, sin)` of its centre and the cosine of its half-width (`ServoArc`); for a
     /// linear chain `[1, 0, 0]`, which reads stage one's stroke margin (see [`ChainAngles`]).
     servo_arc: [f64; 3],
@@ -119,9 +127,10 @@ pub(crate) struct RowKernel {
 
 /// One chain's servo angle over the lanes of a batch, as cosine and sine, and its `Jq` entry, each times
 /// `norm` (homogeneous: `cos(alpha) = c / norm`); `norm` is NaN where the chain cannot close, which stage two's
-/// test of the norms reads as not real; `len` is `|w|` (`l` for a crank) and `inv_len` its reciprocal. A linear chain has
-/// `norm = 1`, `s = 0` and in `c` its stroke margin `half^2 - (L - centre)^2`, which the servo-travel test
-/// (`c >= 0`, by its `servo_arc`) reads, and which `c r_perp` and `c h_perp` multiply by zero. Stage two keeps the rod and the Jacobians in the same form:
+/// test of the norms reads as not real. A linear chain has `norm = 1`, `s = 0`, its `Jq` entry `g = -2 L`
+/// (so its length is `-g / 2`), and in `c` its stroke margin `half^2 - (L - centre)^2`, which the
+/// servo-travel test (`c >= 0`, by its `servo_arc`) reads; its zero `r_perp`, `nxr`, `h_perp` and `h_nx`
+/// take `c` out of the rod and the housing. Stage two keeps the rod and the Jacobians in the same form:
 /// the factors cancel in `lambda` and in the joint-limit tests, so only the maps (and the optimiser's joint
 /// cosines) divide them out, by one division for both chains; the summary needs none for them.
 #[derive(Debug, Clone, Copy, Default)]
@@ -130,8 +139,6 @@ struct ChainAngles {
     s: Lanes,
     g: Lanes,
     norm: Lanes,
-    len: Lanes,
-    inv_len: Lanes,
 }
 
 /// What stage two takes from one chain in one lane (see [`RowKernel::chain_row`]).
@@ -143,8 +150,10 @@ struct ChainRow {
     within: bool,
     /// The servo angle is within its travel.
     servo_within: bool,
-    /// The smaller cosine of the chain's two joint angles, times `norm`.
+    /// The smaller cosine of the chain's two joint angles, times `norm` and `len_factor`.
     cos_n: f64,
+    /// A linear chain's length, 1 for a crank.
+    len_factor: f64,
 }
 
 /// Stage one's results for a chunk of `N` batches: per batch, each chain's angles. Made once per row and
@@ -254,10 +263,10 @@ impl RowKernel {
                         p_z: foot.p_z,
                         u_z: foot.u_z,
                         x_z: foot.x_z,
-                        l: c.l,
                         inv_l: 1.0 / c.l,
-                        cos_crank_limit: limits[0],
-                        cos_foot_limit: limits[1],
+                        crank_limit_l: limits[0] * c.l,
+                        foot_limit_l: limits[1] * c.l,
+                        by_length: [limits[0] * c.l, 0.0, limits[1] * c.l, 0.0, 1.0, 0.0],
                         servo_arc: [a.cos_centre, a.sin_centre, a.cos_half],
                         linear: false,
                         stroke: [0.0; 2],
@@ -280,10 +289,10 @@ impl RowKernel {
                         p_z: foot.p_z,
                         u_z: foot.u_z,
                         x_z: foot.x_z,
-                        l: f64::NAN,
-                        inv_l: f64::NAN,
-                        cos_crank_limit: limits[0],
-                        cos_foot_limit: limits[1],
+                        inv_l: 1.0,
+                        crank_limit_l: f64::NAN,
+                        foot_limit_l: f64::NAN,
+                        by_length: [0.0, limits[0], 0.0, limits[1], 0.0, 1.0],
                         servo_arc: [1.0, 0.0, 0.0],
                         linear: true,
                         stroke: [0.5 * (lo + hi), half * half],
@@ -344,6 +353,12 @@ impl RowKernel {
         }
     }
 
+    /// Whether a chain is linear: the kernel's copy with `LINEAR` is then the one to run (the copy without it
+    /// leaves the linear chain's selects out, so that crank linkages run the crank code alone).
+    pub(crate) fn any_linear(&self) -> bool {
+        self.chains.iter().any(|c| c.linear)
+    }
+
     /// Number of batches per row.
     #[inline(always)]
     pub(crate) fn batches(&self) -> usize {
@@ -359,10 +374,16 @@ impl RowKernel {
     /// Stage one of a batch, for one chain: the IK, as the cosine and sine of the servo angle, and the
     /// chain's `Jq` entry; `norm` is NaN in the lanes where the chain cannot close.
     #[inline(always)]
-    fn chain_angles<M: MulAdd>(&self, k: usize, frame: &ChainFrame, batch: usize, out: &mut ChainAngles) {
+    fn chain_angles<M: MulAdd, const LINEAR: bool>(
+        &self,
+        k: usize,
+        frame: &ChainFrame,
+        batch: usize,
+        out: &mut ChainAngles,
+    ) {
         let (ch, f) = (&self.chains[k], frame);
         let [cpx, cpy] = &self.columns[batch][k].p;
-        if ch.linear {
+        if LINEAR && ch.linear {
             // The length L = |d| (d from the foot joint to the base), Jq = -2 L, the stroke margin in `c`.
             let mut len = [0.0; LANES];
             for (lane, len) in len.iter_mut().enumerate() {
@@ -371,7 +392,6 @@ impl RowKernel {
             }
             let [centre, half_sq] = ch.stroke;
             for (lane, &l) in len.iter().enumerate() {
-                (out.len[lane], out.inv_len[lane]) = (l, 1.0 / l);
                 out.norm[lane] = if l > 0.0 { 1.0 } else { f64::NAN };
                 out.g[lane] = -2.0 * l;
                 out.c[lane] = M::madd(-(l - centre), l - centre, half_sq);
@@ -407,7 +427,6 @@ impl RowKernel {
             // Jq's entry d|w|^2 / d alpha = 2 w . (n x (q - s)): |w|^2 - l^2 = e1 sin(alpha) + e2 cos(alpha) + e3
             // (the IK's own equation), so its derivative is e1 cos(alpha) - e2 sin(alpha).
             out.g[lane] = M::madd(e[0][lane], c, -(e[1][lane] * s));
-            (out.len[lane], out.inv_len[lane]) = (ch.l, ch.inv_l);
         }
     }
 
@@ -418,7 +437,7 @@ impl RowKernel {
     /// apart less work waits on each batch's square roots and divisions, so the next batches' can start
     /// sooner (a third, separate loop for lambda does not pay).
     #[inline(always)]
-    pub(crate) fn servo_angles<M: MulAdd, const N: usize>(
+    pub(crate) fn servo_angles<M: MulAdd, const N: usize, const LINEAR: bool>(
         &self,
         frame: &RowFrame,
         first: usize,
@@ -428,7 +447,7 @@ impl RowKernel {
         let count = count.min(N);
         for k in 0..2 {
             for i in 0..count {
-                self.chain_angles::<M>(k, &frame.chains[k], first + i, &mut angles.chains[k][i]);
+                self.chain_angles::<M, LINEAR>(k, &frame.chains[k], first + i, &mut angles.chains[k][i]);
             }
         }
     }
@@ -438,7 +457,7 @@ impl RowKernel {
     /// whether both its joints are within the limit; and the smaller cosine of its two joint angles, also times
     /// `norm` (`finish` divides both chains' by one division).
     #[inline(always)]
-    fn chain_row<M: MulAdd>(
+    fn chain_row<M: MulAdd, const LINEAR: bool>(
         &self,
         k: usize,
         f: &ChainFrame,
@@ -448,7 +467,13 @@ impl RowKernel {
     ) -> ChainRow {
         let (ch, [cpx, cpy, cux, cuy]) = (&self.chains[k], cols);
         let (c, s, n) = (servo.c[lane], servo.s[lane], servo.norm[lane]);
-        let (len, inv_len) = (servo.len[lane], servo.inv_len[lane]);
+        // With a linear chain in the linkage, each chain's length-dependent terms as data, not as a select on its
+        // kind (which keeps the loop unvectorised): with L = -g / 2 (a linear actuator's length, see
+        // `ChainAngles`), the limit terms `cos(limit) |w|` are `a + b L` and the length factor is `p + q L`, whose
+        // coefficients make them a crank's constants or a linear chain's lengths (see `ChainConsts::by_length`).
+        let len = -0.5 * servo.g[lane];
+        let [crank_a, crank_b, foot_a, foot_b, p, q] = ch.by_length;
+        let limit_l = |a: f64, b: f64, l_limit: f64| if LINEAR { M::madd(b, len, a) } else { l_limit };
         let (px, py) = (cpx[lane], cpy[lane]);
         let d = [f.centre_xy[0] - px, f.centre_xy[1] - py, f.d_z];
         // The rod w = q - R p = (s + r_par + ca r_perp + sa n x r) - R p = d + ca r_perp + sa n x r, in the
@@ -465,11 +490,14 @@ impl RowKernel {
         // The foot housing, which the foot's frame leaves at Rz(phi2) u0: its cosine is w . u / (l norm). So
         // both joints' products carry one factor norm.
         let foot = M::madd(w[0], cux[lane], M::madd(w[1], cuy[lane], w[2] * ch.u_z));
-        let within = (crank >= ch.cos_crank_limit * len * n) & (foot >= ch.cos_foot_limit * len * n);
+        let within = (crank >= limit_l(crank_a, crank_b, ch.crank_limit_l) * n)
+            & (foot >= limit_l(foot_a, foot_b, ch.foot_limit_l) * n);
         // `ServoArc::contains_scaled`: cos(alpha - centre) >= cos(half-width), times norm.
         let [arc_c, arc_s, arc_h] = ch.servo_arc;
         let servo_within = M::madd(c, arc_c, s * arc_s) >= arc_h * n;
-        let cos_n = lesser(crank, foot) * inv_len;
+        // A linear chain's keeps its length as a factor (`finish` divides it out with the norms): `inv_l` is 1.
+        let cos_n = lesser(crank, foot) * ch.inv_l;
+        let len_factor = if LINEAR { M::madd(q, len, p) } else { 1.0 };
         // In the kernel's frame a foot joint x = G o + P (P = Rz(q2) G (p - o)) moves by dx/dq1 = g x x, with
         // g = G y = (0, g_y, g_z), and by dx/dq2 = z x P: Jx's row is -2 (w . (g x x), w . (z x P)), and
         // w . (g x x) = g_y (w_x x_z - w_z x_x) + g_z (w_y x_x - w_x x_y).
@@ -478,7 +506,7 @@ impl RowKernel {
         let about_y = M::madd(w[0], ch.x_z, -(w[2] * xx));
         let about_z = M::madd(w[1], xx, -(w[0] * xy));
         let jx = [M::madd(g_y, about_y, g_z * about_z), M::madd(w[1], px, -(w[0] * py))];
-        ChainRow { jx, jq: servo.g[lane], norm: n, within, servo_within, cos_n }
+        ChainRow { jx, jq: servo.g[lane], norm: n, within, servo_within, cos_n, len_factor }
     }
 
     /// Stage two of batch `first + i` (of the chunk whose [`RowKernel::servo_angles`] are `servo`): rods,
@@ -493,7 +521,7 @@ impl RowKernel {
     /// vectorising once the rest is behind the branch), and the branch comes after the second loop, not
     /// before it.
     #[inline(always)]
-    pub(crate) fn finish<M: MulAdd, const N: usize>(
+    pub(crate) fn finish<M: MulAdd, const N: usize, const LINEAR: bool>(
         &self,
         frame: &RowFrame,
         servo: &ChunkAngles<N>,
@@ -512,22 +540,31 @@ impl RowKernel {
         for lane in 0..LANES {
             // Rows of Jx: eq1 = chain of alpha2 (k = 1), eq2 = chain of alpha1 (k = 0).
             let (r0, r1) = (
-                self.chain_row::<M>(0, &frame.chains[0], cols[0], servo[0], lane),
-                self.chain_row::<M>(1, &frame.chains[1], cols[1], servo[1], lane),
+                self.chain_row::<M, LINEAR>(0, &frame.chains[0], cols[0], servo[0], lane),
+                self.chain_row::<M, LINEAR>(1, &frame.chains[1], cols[1], servo[1], lane),
             );
             ([jx[2][lane], jx[3][lane]], [jx[0][lane], jx[1][lane]]) = (r0.jx, r1.jx);
             (jq[0][lane], jq[1][lane], norm[0][lane], norm[1][lane]) = (r0.jq, r1.jq, r0.norm, r1.norm);
             let (n0, n1) = (r0.norm, r1.norm);
             let n01 = n0 * n1;
-            // One division for both chains (with the maps the divider is busy with the batch's six other square
-            // roots and divisions): the smaller cosine is min(cos0 n0 n1, cos1 n0 n1) / (n0 n1).
-            inv[lane] = 1.0 / n01;
             // A chain that cannot close has a NaN norm (see `ChainAngles`), and a zero (or not finite) one would
             // make every homogeneous quantity zero (or NaN): not real.
             let is_real = (n0 > 0.0) & (n1 > 0.0) & n01.is_finite();
             out.real[lane] = is_real;
-            out.min_joint_cos[lane] =
-                if is_real { (lesser(r0.cos_n * n1, r1.cos_n * n0) * inv[lane]).clamp(-1.0, 1.0) } else { f64::NAN };
+            // One division for both chains (with the maps the divider is busy with the batch's six other square
+            // roots and divisions): the smaller cosine is min(cos0 n0 n1, cos1 n0 n1) / (n0 n1). With a linear
+            // chain its factor L comes along (m = n L): min(cos0 m0 m1, cos1 m0 m1) / (m0 m1), and 1 / (n0 n1)
+            // is 1 / (m0 m1) times L0 L1.
+            let min_cos = if LINEAR {
+                let (m0, m1) = (n0 * r0.len_factor, n1 * r1.len_factor);
+                let inv_m = 1.0 / (m0 * m1);
+                inv[lane] = inv_m * (r0.len_factor * r1.len_factor);
+                lesser(r0.cos_n * m1, r1.cos_n * m0) * inv_m
+            } else {
+                inv[lane] = 1.0 / n01;
+                lesser(r0.cos_n * n1, r1.cos_n * n0) * inv[lane]
+            };
+            out.min_joint_cos[lane] = if is_real { min_cos.clamp(-1.0, 1.0) } else { f64::NAN };
             let servos_within = r0.servo_within & r1.servo_within;
             out.valid[lane] = is_real & r0.within & r1.within & servos_within;
             out.beyond_servo[lane] = is_real & !servos_within;
@@ -546,8 +583,8 @@ impl RowKernel {
             // lambda = |J^T u| / sqrt 2, J^T u = -Jq^T Jx^-T u, for u = (1, 1); at the mirrored pose
             // J' = diag(-1, 1) J S (S swaps the servos), so lambda' is the same with u = (-1, 1).
             let sq = |t1: f64, t2: f64| M::madd(t1, t1, t2 * t2);
-            // lambda's columns of J scaled by the chains' lambda_scale (1 for cranks: the same bits).
-            let (s1, s2) = (g1 * scale[0], g2 * scale[1]);
+            // lambda's columns of J scaled by the chains' lambda_scale (1 for cranks).
+            let (s1, s2) = if LINEAR { (g1 * scale[0], g2 * scale[1]) } else { (g1, g2) };
             norm_sq[0][lane] = sq(s1 * (a - b), s2 * (d - c));
             if mirror {
                 norm_sq[1][lane] = sq(s1 * (a + b), s2 * (c + d));

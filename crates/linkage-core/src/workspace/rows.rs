@@ -226,12 +226,17 @@ pub(super) fn eval_row_portable<S: RowSink, M: crate::simd::MulAdd>(
     // from vectorising them.
     // Sinks that write maps run chunks of half the size: smaller chunks (4 to 7 batches alike) suit them,
     // and the summary gains nothing from them.
+    // A linear chain, the same way: a copy with its selects, and the crank linkages' copy without them.
     const HALF: usize = CHUNK / 2;
-    match (mirror.as_deref_mut(), S::MAPS) {
-        (None, true) => eval_chunks::<S, M, false, HALF>(kernel, &frame, sink, None),
-        (None, false) => eval_chunks::<S, M, false, CHUNK>(kernel, &frame, sink, None),
-        (Some(mirror), true) => eval_chunks::<S, M, true, HALF>(kernel, &frame, sink, Some(mirror)),
-        (Some(mirror), false) => eval_chunks::<S, M, true, CHUNK>(kernel, &frame, sink, Some(mirror)),
+    match (mirror.as_deref_mut(), S::MAPS, kernel.any_linear()) {
+        (None, true, false) => eval_chunks::<S, M, false, HALF, false>(kernel, &frame, sink, None),
+        (None, false, false) => eval_chunks::<S, M, false, CHUNK, false>(kernel, &frame, sink, None),
+        (Some(mirror), true, false) => eval_chunks::<S, M, true, HALF, false>(kernel, &frame, sink, Some(mirror)),
+        (Some(mirror), false, false) => eval_chunks::<S, M, true, CHUNK, false>(kernel, &frame, sink, Some(mirror)),
+        (None, true, true) => eval_chunks::<S, M, false, HALF, true>(kernel, &frame, sink, None),
+        (None, false, true) => eval_chunks::<S, M, false, CHUNK, true>(kernel, &frame, sink, None),
+        (Some(mirror), true, true) => eval_chunks::<S, M, true, HALF, true>(kernel, &frame, sink, Some(mirror)),
+        (Some(mirror), false, true) => eval_chunks::<S, M, true, CHUNK, true>(kernel, &frame, sink, Some(mirror)),
     }
     // The totals here, in the vector code: added up outside it, by scalar loads of the lane sums that vector
     // stores have just written, each row stalls on the stores.
@@ -251,7 +256,7 @@ pub(super) fn eval_row_portable<S: RowSink, M: crate::simd::MulAdd>(
 
 /// The row's batches, chunk by chunk: stage one over the chunk, then stage two batch by batch into the sinks.
 #[inline(always)]
-fn eval_chunks<S: RowSink, M: crate::simd::MulAdd, const MIRROR: bool, const N: usize>(
+fn eval_chunks<S: RowSink, M: crate::simd::MulAdd, const MIRROR: bool, const N: usize, const LINEAR: bool>(
     kernel: &RowKernel,
     frame: &RowFrame,
     sink: &mut S,
@@ -262,13 +267,13 @@ fn eval_chunks<S: RowSink, M: crate::simd::MulAdd, const MIRROR: bool, const N: 
     let mut buffer = [Batch::default(); N];
     for first in (0..kernel.batches()).step_by(N) {
         let count = (kernel.batches() - first).min(N);
-        kernel.servo_angles::<M, N>(frame, first, count, &mut angles);
+        kernel.servo_angles::<M, N, LINEAR>(frame, first, count, &mut angles);
         if S::MAPS {
             // Sinks that write maps: the chunk's batches first, then the writes. Pushed one by one, the
             // compiler leaves stage two unvectorised.
             let buffer = &mut buffer[..count];
             for (i, out) in buffer.iter_mut().enumerate() {
-                *out = kernel.finish::<M, N>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA);
+                *out = kernel.finish::<M, N, LINEAR>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA);
             }
             if S::ANGLES {
                 // The arc cosines over the whole chunk, apart from stage two, and with the path's multiply-adds:
@@ -289,7 +294,7 @@ fn eval_chunks<S: RowSink, M: crate::simd::MulAdd, const MIRROR: bool, const N: 
                 push(
                     kernel,
                     first + i,
-                    &kernel.finish::<M, N>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA),
+                    &kernel.finish::<M, N, LINEAR>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA),
                     sink,
                     &mut mirror,
                 );

@@ -1,0 +1,183 @@
+"""Linear-actuator (2-SPU) chains through the Python API, against a numpy reference written from the
+equations (docs/model.md, The linear chain): the length ``L = |b - X(q) p|``, the firmware position
+``position_sign * (L - position_zero)``, ``J = -Jx^-1 Jq`` with ``Jq = -2 L``, ``lambda`` with each linear
+column scaled by its lever arm, and FK back to the pose. Values are in the file's length unit (mm here)."""
+
+from __future__ import annotations
+
+import copy
+import math
+import pathlib
+
+import numpy as np
+import pytest
+
+import linkage_rs as lr
+from general_reference import rotation_matrices, unit
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+LINEAR = ROOT / "designs" / "linear-example.toml"
+
+# designs/linear-example.toml as a dict (test_the_file_is_this_dict checks that they agree).
+EXAMPLE = {
+    "name": "linear-actuator example ankle",
+    "units": "mm",
+    "anatomy": {"joint": "ankle", "side": "right", "x": "forward", "y": "left", "z": "up"},
+    "joint": {"axis1": [0, 1, 0], "axis2": [1, 0, 0], "offset": [0, 0, -18], "names": ["pitch", "roll"]},
+    "chain": [
+        {"kind": "linear", "base_joint": [-42, 30, 230], "foot_joint": [-50, 30, -28], "stroke": [215, 300],
+         "position_zero": 215, "servo_name": "left_actuator"},
+        {"kind": "linear", "base_joint": [-42, -30, 230], "foot_joint": [-50, -30, -28], "stroke": [215, 300],
+         "position_zero": 215, "servo_name": "right_actuator"},
+    ],
+    "limits": {"joint_deg": 30, "chain": [{"foot_joint_deg": 32, "foot_housing": [0.2, 0, 1]}] * 2},
+    "workspace": {"q1_deg": [-40, 25], "q2_deg": [-20, 20], "step_deg": 0.5},
+}
+
+
+def load() -> dict:
+    return copy.deepcopy(EXAMPLE)
+
+
+def test_the_file_is_this_dict():
+    assert lr.Linkage.from_file(LINEAR) == lr.Linkage.from_dict(load())
+
+
+def mixed() -> dict:
+    """The example with its second chain a crank (a servo on the back of the shank)."""
+    d = load()
+    d["chain"][1] = {
+        "axis_point": [-12, -30, 105], "axis": [0, 1, 0], "crank_tip": [-50, -30, 105],
+        "foot_joint": [-50, -30, -28], "rod": 133, "servo_name": "right_servo",
+    }
+    return d
+
+
+def foot_points(d: dict, p, q) -> np.ndarray:
+    """``X(q) p``: the foot point ``p`` (shank frame, neutral pose) at the poses ``q`` (N, 2), radians."""
+    j = d["joint"]
+    o = np.asarray(j["offset"], dtype=float)
+    r1 = rotation_matrices(unit(j["axis1"]), q[:, 0])
+    r2 = rotation_matrices(unit(j["axis2"]), q[:, 1])
+    return np.einsum("nij,nj->ni", r1, o + np.einsum("nij,j->ni", r2, np.asarray(p, dtype=float) - o))
+
+
+def reference_lengths(d: dict, q) -> np.ndarray:
+    """Each linear chain's length at the poses (NaN for a crank chain)."""
+    out = np.full((len(q), 2), np.nan)
+    for k, c in enumerate(d["chain"]):
+        if c.get("kind") == "linear":
+            out[:, k] = np.linalg.norm(np.asarray(c["base_joint"], dtype=float) - foot_points(d, c["foot_joint"], q), axis=1)
+    return out
+
+
+def poses(n=400, seed=3) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    return np.column_stack([rng.uniform(-0.6, 0.4, n), rng.uniform(-0.3, 0.3, n)])
+
+
+def test_ik_is_the_distance_between_the_joints_less_position_zero():
+    d = load()
+    link = lr.Linkage.from_dict(d)
+    q = poses()
+    alpha, ok = lr.ik(link, q)
+    assert ok.all()
+    want = reference_lengths(d, q) - 215.0
+    err = np.abs(alpha - want).max()
+    assert err < 1e-10, err
+    # A sign of -1 and another zero: position = sign (L - zero).
+    d2 = copy.deepcopy(d)
+    d2["chain"][0]["position_sign"] = -1
+    d2["chain"][0]["position_zero"] = 250
+    a2, _ = lr.ik(lr.Linkage.from_dict(d2), q)
+    np.testing.assert_allclose(a2[:, 0], -(reference_lengths(d, q)[:, 0] - 250.0), rtol=0, atol=1e-10)
+
+
+def test_jacobian_inverts_differences_of_the_reference_ik():
+    """J (firmware: rad per mm of position) against central differences of the reference lengths."""
+    d = load()
+    link = lr.Linkage.from_dict(d)
+    q = poses(200, 5)
+    jac = lr.jacobian(link, q)
+    h = 1e-6
+    k = np.empty((len(q), 2, 2))
+    for col in range(2):
+        dq = np.zeros_like(q)
+        dq[:, col] = h
+        k[:, :, col] = (reference_lengths(d, q + dq) - reference_lengths(d, q - dq)) / (2 * h)
+    fd = np.linalg.inv(k)
+    rel = np.abs(jac - fd).max(axis=(1, 2)) / np.linalg.norm(fd, axis=(1, 2))
+    assert rel.max() < 1e-6, rel.max()
+
+
+def lever_arms(d: dict) -> np.ndarray:
+    """Each linear chain's lever arm: the distance from the joint centre (the origin, on axis1) to its line
+    at the neutral pose; 1 for a crank."""
+    out = np.ones(2)
+    for k, c in enumerate(d["chain"]):
+        if c.get("kind") == "linear":
+            p, b = np.asarray(c["foot_joint"], dtype=float), np.asarray(c["base_joint"], dtype=float)
+            out[k] = np.linalg.norm(np.cross(p, unit(b - p)))
+    return out
+
+
+@pytest.mark.parametrize("which", ["linear", "mixed"])
+def test_torque_ratio_scales_linear_columns_by_their_lever_arm(which):
+    d = load() if which == "linear" else mixed()
+    link = lr.Linkage.from_dict(d)
+    q = poses(200, 7)
+    jac = lr.jacobian(link, q)  # firmware; lambda is sign-blind per column
+    lam = lr.torque_ratio(link, q)
+    forces = np.einsum("nji,j->ni", jac, np.ones(2)) * lever_arms(d)
+    want = np.linalg.norm(forces, axis=1) / math.sqrt(2.0)
+    np.testing.assert_allclose(lam, want, rtol=1e-9)
+
+
+@pytest.mark.parametrize("which", ["linear", "mixed"])
+def test_fk_returns_the_pose_and_every_exact_mode_closes(which):
+    d = load() if which == "linear" else mixed()
+    link = lr.Linkage.from_dict(d)
+    q = poses(100, 9)
+    alpha, ok = lr.ik(link, q)
+    assert ok.all()
+    back, ok = lr.fk(link, alpha)
+    assert ok.all()
+    assert np.abs(back - q).max() < 1e-9
+    exact, ok = lr.fk(link, alpha, method="exact", start=q)
+    assert ok.all() and np.abs(exact - q).max() < 1e-9
+    modes, counts = lr.fk_modes(link, alpha[:10])
+    for i in range(10):
+        m = modes[i, : counts[i]]
+        a, ok = lr.ik(link, m)
+        assert ok.all() and np.abs(a - alpha[i]).max() < 1e-7
+
+
+def test_the_grid_and_its_counts():
+    link = lr.Linkage.from_dict(load())
+    w = lr.evaluate_workspace(link)
+    assert 0.5 < w.w <= 1.0 and math.isfinite(w.eta)
+    d = load()
+    d["chain"][0]["stroke"] = [255, 262]
+    narrow = lr.evaluate_workspace(lr.Linkage.from_dict(d))
+    assert narrow.n_beyond_servo > 0 and narrow.n_valid < w.n_valid
+
+
+def test_bad_linear_chains_are_value_errors_naming_the_key():
+    for key, value, want in [
+        ("stroke", [300, 215], "chain[1].stroke"),
+        ("base_joint", [-50, 30, -28], "chain[1].base_joint"),
+        ("axis", [0, 1, 0], "chain[1].axis: is not a key of a linear chain"),
+    ]:
+        d = load()
+        d["chain"][0][key] = value
+        with pytest.raises(ValueError, match=__import__("re").escape(want)):
+            lr.Linkage.from_dict(d)
+    with pytest.raises(ValueError, match="linear chain"):
+        lr.Linkage.from_dict(load()).chain1
+
+
+def test_gait_and_servo_sizing_refuse_linear_chains():
+    link = lr.Linkage.from_dict(load())
+    gait = lr.read_gait(link, ROOT / "data" / "gait" / "angles_moments_falisse2019_subject1_gait15.csv", moments=True)
+    with pytest.raises(ValueError, match=r"chain\[1\]: is a linear actuator: servo sizing"):
+        lr.servo_loads(link, gait["time"], gait["q"], gait["moments"])

@@ -1,0 +1,62 @@
+//! The CLI's units for actuator values: a crank's servo angle in degrees, a linear actuator's position and
+//! length in mm (the model's own units for lengths, whatever the design file's).
+
+use linkage_core::{ChainKind, Linkage, ServoAngles};
+
+/// How the CLI reads and shows one chain's actuator values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ActuatorUnit(ChainKind);
+
+impl ActuatorUnit {
+    /// Both chains' units.
+    pub fn of(linkage: &Linkage) -> [Self; 2] {
+        linkage.chains().each_ref().map(|c| Self(c.kind()))
+    }
+
+    /// A model value (radians, or mm) as shown (degrees, or mm); also for rates.
+    pub fn shown(self, value: f64) -> f64 {
+        match self.0 {
+            ChainKind::Crank => value.to_degrees(),
+            ChainKind::Linear => value,
+        }
+    }
+
+    /// A value as given on the command line (degrees, or mm) in the model's units.
+    pub fn read(self, value: f64) -> f64 {
+        match self.0 {
+            ChainKind::Crank => value.to_radians(),
+            ChainKind::Linear => value,
+        }
+    }
+
+    /// `"deg"` or `"mm"`.
+    pub fn unit(self) -> &'static str {
+        match self.0 {
+            ChainKind::Crank => "deg",
+            ChainKind::Linear => "mm",
+        }
+    }
+}
+
+/// Firmware values `a` as shown, chain by chain.
+pub fn shown(units: &[ActuatorUnit; 2], a: ServoAngles) -> [f64; 2] {
+    [units[0].shown(a.alpha1), units[1].shown(a.alpha2)]
+}
+
+/// Values given on the command line as the model's firmware values.
+pub fn read(units: &[ActuatorUnit; 2], a: [f64; 2]) -> ServoAngles {
+    ServoAngles::new(units[0].read(a[0]), units[1].read(a[1]))
+}
+
+/// A bad argument (exit 2) for a command not yet built for linear actuators, naming the chain; `Ok` for a
+/// linkage of cranks.
+pub fn cranks_only(linkage: &Linkage, command: &str) -> anyhow::Result<()> {
+    match linkage.chains().iter().position(|c| c.kind() == ChainKind::Linear) {
+        Some(k) => Err(crate::args::BadArgument(format!(
+            "--linkage: chain {} is a linear actuator; `linkage {command}` is built for crank chains only so far",
+            k + 1
+        ))
+        .into()),
+        None => Ok(()),
+    }
+}
