@@ -283,6 +283,10 @@ impl Problem {
             }
         }
         let needs_moments = objective.peak_torque > 0.0 || objective.rms_torque > 0.0;
+        if needs_moments {
+            // A linear actuator's load is a force, which the servo sizing does not yet give.
+            linkage.require_cranks("a torque objective").map_err(|e| bad("optimize.objective", e.to_string()))?;
+        }
         let mut notices = Vec::new();
         let gait = match &opt.gait {
             None if needs_moments => {
@@ -714,6 +718,62 @@ mod tests {
         assert_eq!(default, 24f64.to_radians());
         let l = p.linkage_at(&x).unwrap();
         assert_eq!(l.joint_limits(f64::NAN), written.linkage().unwrap().joint_limits(default));
+    }
+
+    /// A linear design's free keys (`base_joint`, `stroke`, `position_zero`, `foot_joint`),
+    /// with and without a mirrored chain 2: the linkage a candidate applied to the spec builds is the one
+    /// its file builds, bit for bit; a short search improves on the start; a crank's key on a linear chain and
+    /// a torque objective are refused, naming the key.
+    #[test]
+    fn linear_chains_take_their_own_free_keys() {
+        let text = std::fs::read_to_string(root().join("designs/linear-example.toml")).unwrap();
+        let with = |section: &str| DesignFile::from_toml_str(&format!("{text}\n{section}")).unwrap();
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(4);
+        for mirror in ["", "mirror = \"y\"\n"] {
+            let mut free = String::from(
+                "\"chain[1].base_joint[0]\" = [-60, -30]\n\"chain[1].base_joint[2]\" = [200, 260]\n\
+                 \"chain[1].stroke[0]\" = [200, 240]\n\"chain[1].position_zero\" = [200, 230]\n\
+                 \"chain[1].foot_joint[0]\" = [-60, -40]\n",
+            );
+            if mirror.is_empty() {
+                free += "\"chain[2].stroke[1]\" = [280, 320]\n";
+            }
+            let f = with(&format!(
+                "[optimize]\nobjective = \"eta\"\nw_min = 0.5\nseed = 3\n{mirror}[optimize.free]\n{free}"
+            ));
+            let p = problem(&f).unwrap();
+            let mut built = 0;
+            for _ in 0..40 {
+                let x: Vec<f64> = p
+                    .params()
+                    .iter()
+                    .map(|q| q.lower + (q.upper - q.lower) * rand::Rng::random::<f64>(&mut rng))
+                    .collect();
+                match (p.linkage_at(&x), p.file_at(&x).unwrap().linkage()) {
+                    (Ok(a), Ok(b)) => {
+                        assert_eq!(a, b, "{mirror:?} {x:?}");
+                        built += 1;
+                    }
+                    (Err(_), Err(_)) => {}
+                    (a, b) => panic!("{mirror:?} {x:?}: {a:?} vs {b:?}"),
+                }
+            }
+            assert!(built > 10, "{built} of 40 built");
+        }
+        let f = with("[optimize]\nobjective = \"eta\"\nw_min = 0.5\nseed = 3\npopulation = 12\nmax_generations = 10\n\
+                      [optimize.free]\n\"chain[1].base_joint[0]\" = [-60, -30]\n\"chain[2].base_joint[0]\" = [-60, -30]\n");
+        let p = problem(&f).unwrap();
+        let start = p.evaluate(&p.start()).unwrap().objective;
+        let best = crate::general::Solver::from_file(&f).unwrap().solve(&p, &()).unwrap();
+        let best = best.best.expect("a feasible design").evaluation.objective;
+        assert!(best <= start, "{best} vs start {start}");
+        for (section, key) in [
+            ("[optimize]\nobjective = \"eta\"\n[optimize.free]\n\"chain[1].rod\" = [200, 260]\n", "chain[1].rod"),
+            ("[optimize]\nobjective = \"peak_torque\"\ngait = \"../data/gait/angles_moments_falisse2019_subject1_gait15.csv\"\n[optimize.free]\n\"chain[1].stroke[0]\" = [200, 240]\n", "optimize.objective"),
+        ] {
+            let e = problem(&with(section)).unwrap_err().to_string();
+            assert!(e.contains(key), "{e}");
+        }
     }
 
     #[test]

@@ -13,7 +13,7 @@ use linkage_core::files::design_file::{ChainLimitsFile, LimitValue, LimitsFile, 
 use linkage_core::model::geometry::{ChainSpec, CrankSpec, LinkageSpec, Travel};
 use linkage_core::nalgebra::Vector3;
 use linkage_core::workspace::{Axis, Grid};
-use linkage_core::{DesignFile, Linkage, LinkageError, PAPER_JOINT_LIMIT_DEG};
+use linkage_core::{ChainKind, DesignFile, Linkage, LinkageError, PAPER_JOINT_LIMIT_DEG};
 
 /// A numeric key of a design file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -42,6 +42,14 @@ pub enum Field {
     ServoSign,
     /// `chain[k].servo_range_deg`.
     ServoRangeDeg,
+    /// `chain[k].base_joint` (a linear chain's).
+    BaseJoint,
+    /// `chain[k].stroke` (a linear chain's).
+    Stroke,
+    /// `chain[k].position_zero` (a linear chain's; default 0).
+    PositionZero,
+    /// `chain[k].position_sign` (a linear chain's; default 1).
+    PositionSign,
     /// `limits.joint_deg` (default 21 degrees).
     LimitJointDeg,
     /// `limits.chain[k].crank_joint_deg` (default: `limits.joint_deg`).
@@ -64,7 +72,7 @@ enum Table {
 }
 
 impl Field {
-    const ALL: [Field; 17] = [
+    const ALL: [Field; 21] = [
         Field::JointAxis1,
         Field::JointAxis2,
         Field::JointOffset,
@@ -77,6 +85,10 @@ impl Field {
         Field::ServoZeroDeg,
         Field::ServoSign,
         Field::ServoRangeDeg,
+        Field::BaseJoint,
+        Field::Stroke,
+        Field::PositionZero,
+        Field::PositionSign,
         Field::LimitJointDeg,
         Field::CrankJointDeg,
         Field::FootJointDeg,
@@ -99,6 +111,10 @@ impl Field {
             Field::ServoZeroDeg => "servo_zero_deg",
             Field::ServoSign => "servo_sign",
             Field::ServoRangeDeg => "servo_range_deg",
+            Field::BaseJoint => "base_joint",
+            Field::Stroke => "stroke",
+            Field::PositionZero => "position_zero",
+            Field::PositionSign => "position_sign",
             Field::LimitJointDeg => "joint_deg",
             Field::CrankJointDeg => "crank_joint_deg",
             Field::FootJointDeg => "foot_joint_deg",
@@ -122,10 +138,12 @@ impl Field {
             Field::Rod
             | Field::ServoZeroDeg
             | Field::ServoSign
+            | Field::PositionZero
+            | Field::PositionSign
             | Field::LimitJointDeg
             | Field::CrankJointDeg
             | Field::FootJointDeg => 1,
-            Field::ServoRangeDeg => 2,
+            Field::ServoRangeDeg | Field::Stroke => 2,
             _ => 3,
         }
     }
@@ -303,6 +321,12 @@ impl ParamRef {
                     }),
                     Field::ServoZeroDeg => Some(c.servo_zero_deg),
                     Field::ServoSign => Some(c.servo_sign),
+                    Field::BaseJoint => c.base_joint.map(|v| v[i]),
+                    Field::Stroke => c.stroke.map(|v| v[i]),
+                    Field::PositionZero if c.kind == ChainKind::Linear => Some(c.position_zero.unwrap_or(0.0)),
+                    Field::PositionSign if c.kind == ChainKind::Linear => Some(c.position_sign.unwrap_or(1.0)),
+                    Field::PositionZero => c.position_zero,
+                    Field::PositionSign => c.position_sign,
                     _ => c.servo_range_deg.map(|r| r[i]),
                 }
             }
@@ -358,6 +382,11 @@ impl ParamRef {
                     Field::Rod => c.rod = Some(value),
                     Field::ServoZeroDeg => c.servo_zero_deg = value,
                     Field::ServoSign => c.servo_sign = value,
+                    // A linear chain's key on a crank chain is written all the same, and refused by the file.
+                    Field::BaseJoint => c.base_joint.get_or_insert([0.0; 3])[i] = value,
+                    Field::Stroke => c.stroke.get_or_insert([value; 2])[i] = value,
+                    Field::PositionZero => c.position_zero = Some(value),
+                    Field::PositionSign => c.position_sign = Some(value),
                     _ => c.servo_range_deg.get_or_insert([value; 2])[i] = value,
                 }
             }
@@ -470,14 +499,21 @@ impl ParamRef {
         let rad = draft.rad(value);
         let spec = &mut draft.spec;
         let (chain, o) = (&mut spec.chains[k], &mut spec.options[k]);
-        // A crank's field on a linear chain is left as it is: its file refuses the key (see `ParamRef::set`).
+        // A field of the other kind is left as it is: its file refuses the key (see `ParamRef::set`).
         let mut unused =
             CrankSpec { s: Vector3::zeros(), n: Vector3::z(), r: Vector3::x(), p: Vector3::zeros(), l: 1.0 };
         let c = match chain {
             ChainSpec::Crank(c) => c,
             ChainSpec::Linear(l) => {
-                if self.field == Field::FootJoint {
-                    l.p[i] = mm;
+                // position = sign (L - zero) is the model's sign L + servo_zero with servo_zero = -sign zero.
+                let zero = -o.servo_zero * o.servo_sign;
+                match self.field {
+                    Field::FootJoint => l.p[i] = mm,
+                    Field::BaseJoint => l.base[i] = mm,
+                    Field::Stroke => l.stroke[i] = mm,
+                    Field::PositionZero => o.servo_zero = -o.servo_sign * mm,
+                    Field::PositionSign => (o.servo_sign, o.servo_zero) = (value, -value * zero),
+                    _ => {}
                 }
                 &mut unused
             }
@@ -498,6 +534,8 @@ impl ParamRef {
             Field::ServoZeroDeg => o.servo_zero = rad,
             Field::ServoSign => o.servo_sign = value,
             Field::ServoRangeDeg => o.servo_range.get_or_insert([rad; 2])[i] = rad,
+            // A linear chain's fields, written above.
+            Field::BaseJoint | Field::Stroke | Field::PositionZero | Field::PositionSign => {}
             Field::LimitJointDeg => {
                 for o in &mut spec.options {
                     for t in [&mut o.crank_travel, &mut o.foot_travel] {
