@@ -156,8 +156,8 @@ struct ChainRow {
     len_factor: f64,
 }
 
-/// Stage one's results for a chunk of `N` batches: per batch, each chain's angles. Made once per row and
-/// reused by its chunks; of the chunk's size, so that no more of it is zeroed than a chunk uses.
+/// Stage one's results for a chunk of `N` batches: per batch, each chain's angles. Made once per evaluation
+/// (`rows::RowScratch`) and reused by every chunk of every row.
 ///
 /// Aligned to a page: where it fell within one, left to the stack's randomised start, changed the kernel's
 /// speed (probably 4K aliasing: stores to it that match, modulo 4096, the loads around them, which the CPU

@@ -643,7 +643,7 @@ impl Linkage {
 #[cfg(test)]
 mod tests {
     use super::kernel::RowKernel;
-    use super::rows::{eval_row_portable, summarize, LaneSums, SumOnly};
+    use super::rows::{eval_row_portable, summarize, LaneSums, RowScratch, SumOnly};
     use super::*;
     use crate::PaperDesign;
 
@@ -653,7 +653,7 @@ mod tests {
         let kernel = RowKernel::new(l, &grid.phi2, check_settings(settings).unwrap());
         let rows = (0..grid.phi1.len).map(|i| {
             let mut sink = SumOnly(LaneSums::default());
-            eval_row_portable::<_, M>(&kernel, grid.phi1.value(i), &mut sink, None).0
+            eval_row_portable::<_, M>(&kernel, grid.phi1.value(i), &mut sink, None, &mut RowScratch::default()).0
         });
         summarize(rows, grid.len())
     }

@@ -189,6 +189,18 @@ impl<M: BatchMap> RowSink for SumAndMap<'_, M> {
     }
 }
 
+/// Chunks of sinks that write maps have half the size: smaller chunks (4 to 7 batches alike) suit them, and
+/// the summary gains nothing from them.
+const HALF: usize = CHUNK / 2;
+
+/// Stage one's results for a chunk, of either size: zeroed once per evaluation, not once per row (stage one
+/// writes every entry stage two reads).
+#[derive(Default)]
+pub(super) struct RowScratch {
+    full: ChunkAngles<CHUNK>,
+    half: ChunkAngles<HALF>,
+}
+
 /// One row of the grid on the widest vector unit this CPU has ([`crate::simd::dispatch`]), and with `mirror`
 /// the row of `-phi1` too (see [`Linkage::is_z_mirror_symmetric`]).
 fn eval_row<S: RowSink>(
@@ -196,21 +208,23 @@ fn eval_row<S: RowSink>(
     phi1: f64,
     sink: &mut S,
     mirror: Option<&mut S>,
+    scratch: &mut RowScratch,
 ) -> (RowSums, Option<RowSums>) {
     struct Row<'a, 'b, S> {
         kernel: &'a RowKernel,
         phi1: f64,
         sink: &'b mut S,
         mirror: Option<&'b mut S>,
+        scratch: &'b mut RowScratch,
     }
     impl<S: RowSink> crate::simd::Kernel for Row<'_, '_, S> {
         type Output = (RowSums, Option<RowSums>);
         #[inline(always)]
         fn run<M: crate::simd::MulAdd>(self) -> Self::Output {
-            eval_row_portable::<S, M>(self.kernel, self.phi1, self.sink, self.mirror)
+            eval_row_portable::<S, M>(self.kernel, self.phi1, self.sink, self.mirror, self.scratch)
         }
     }
-    crate::simd::dispatch(Row { kernel, phi1, sink, mirror })
+    crate::simd::dispatch(Row { kernel, phi1, sink, mirror, scratch })
 }
 
 /// One row of the grid: fixed `phi1`, every `phi2` column, in batches of the kernel.
@@ -220,23 +234,23 @@ pub(super) fn eval_row_portable<S: RowSink, M: crate::simd::MulAdd>(
     phi1: f64,
     sink: &mut S,
     mut mirror: Option<&mut S>,
+    scratch: &mut RowScratch,
 ) -> (RowSums, Option<RowSums>) {
     let frame = kernel.row_frame(phi1);
     // The mirror flag as a constant of each copy: a run-time flag inside the lane loops keeps the compiler
     // from vectorising them.
-    // Sinks that write maps run chunks of half the size: smaller chunks (4 to 7 batches alike) suit them,
-    // and the summary gains nothing from them.
+    // Sinks that write maps run chunks of half the size (`HALF`).
     // A linear chain, the same way: a copy with its selects, and the crank linkages' copy without them.
-    const HALF: usize = CHUNK / 2;
+    let (full, half) = (&mut scratch.full, &mut scratch.half);
     match (mirror.as_deref_mut(), S::MAPS, kernel.any_linear()) {
-        (None, true, false) => eval_chunks::<S, M, false, HALF, false>(kernel, &frame, sink, None),
-        (None, false, false) => eval_chunks::<S, M, false, CHUNK, false>(kernel, &frame, sink, None),
-        (Some(mirror), true, false) => eval_chunks::<S, M, true, HALF, false>(kernel, &frame, sink, Some(mirror)),
-        (Some(mirror), false, false) => eval_chunks::<S, M, true, CHUNK, false>(kernel, &frame, sink, Some(mirror)),
-        (None, true, true) => eval_chunks::<S, M, false, HALF, true>(kernel, &frame, sink, None),
-        (None, false, true) => eval_chunks::<S, M, false, CHUNK, true>(kernel, &frame, sink, None),
-        (Some(mirror), true, true) => eval_chunks::<S, M, true, HALF, true>(kernel, &frame, sink, Some(mirror)),
-        (Some(mirror), false, true) => eval_chunks::<S, M, true, CHUNK, true>(kernel, &frame, sink, Some(mirror)),
+        (None, true, false) => eval_chunks::<S, M, false, HALF, false>(kernel, &frame, sink, None, half),
+        (None, false, false) => eval_chunks::<S, M, false, CHUNK, false>(kernel, &frame, sink, None, full),
+        (Some(m), true, false) => eval_chunks::<S, M, true, HALF, false>(kernel, &frame, sink, Some(m), half),
+        (Some(m), false, false) => eval_chunks::<S, M, true, CHUNK, false>(kernel, &frame, sink, Some(m), full),
+        (None, true, true) => eval_chunks::<S, M, false, HALF, true>(kernel, &frame, sink, None, half),
+        (None, false, true) => eval_chunks::<S, M, false, CHUNK, true>(kernel, &frame, sink, None, full),
+        (Some(m), true, true) => eval_chunks::<S, M, true, HALF, true>(kernel, &frame, sink, Some(m), half),
+        (Some(m), false, true) => eval_chunks::<S, M, true, CHUNK, true>(kernel, &frame, sink, Some(m), full),
     }
     // The totals here, in the vector code: added up outside it, by scalar loads of the lane sums that vector
     // stores have just written, each row stalls on the stores.
@@ -261,19 +275,19 @@ fn eval_chunks<S: RowSink, M: crate::simd::MulAdd, const MIRROR: bool, const N: 
     frame: &RowFrame,
     sink: &mut S,
     mut mirror: Option<&mut S>,
+    angles: &mut ChunkAngles<N>,
 ) {
-    let mut angles = ChunkAngles::<N>::default();
     // The chunk's batches, for the sinks that write maps: zeroed once per row, not per chunk.
     let mut buffer = [Batch::default(); N];
     for first in (0..kernel.batches()).step_by(N) {
         let count = (kernel.batches() - first).min(N);
-        kernel.servo_angles::<M, N, LINEAR>(frame, first, count, &mut angles);
+        kernel.servo_angles::<M, N, LINEAR>(frame, first, count, angles);
         if S::MAPS {
             // Sinks that write maps: the chunk's batches first, then the writes. Pushed one by one, the
             // compiler leaves stage two unvectorised.
             let buffer = &mut buffer[..count];
             for (i, out) in buffer.iter_mut().enumerate() {
-                *out = kernel.finish::<M, N, LINEAR>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA);
+                *out = kernel.finish::<M, N, LINEAR>(frame, angles, first, i, MIRROR, !S::EVERY_LAMBDA);
             }
             if S::ANGLES {
                 // The arc cosines over the whole chunk, apart from stage two, and with the path's multiply-adds:
@@ -294,7 +308,7 @@ fn eval_chunks<S: RowSink, M: crate::simd::MulAdd, const MIRROR: bool, const N: 
                 push(
                     kernel,
                     first + i,
-                    &kernel.finish::<M, N, LINEAR>(frame, &angles, first, i, MIRROR, !S::EVERY_LAMBDA),
+                    &kernel.finish::<M, N, LINEAR>(frame, angles, first, i, MIRROR, !S::EVERY_LAMBDA),
                     sink,
                     &mut mirror,
                 );
@@ -399,6 +413,7 @@ pub(super) fn eval_rows_into<O: RowOutputs>(
     let row_len = grid.phi2.len;
     let solved = if mirrored { n.div_ceil(2) } else { n };
     let kernel = RowKernel::new(linkage, &grid.phi2, joint_limit);
+    let mut scratch = RowScratch::default();
     let mut rows: Vec<(RowSums, Option<RowSums>)> = Vec::with_capacity(solved);
     for i in 0..solved {
         if control.should_stop() {
@@ -407,7 +422,7 @@ pub(super) fn eval_rows_into<O: RowOutputs>(
         // Row i from the front; its partner n - 1 - i, taken in the order n - 1, n - 2, ..., from the back.
         let mut sink = outputs.row(row_len, false);
         let mut mirror = (mirrored && n - 1 - i != i).then(|| outputs.row(row_len, true));
-        rows.push(eval_row(&kernel, grid.phi1.value(i), &mut sink, mirror.as_mut()));
+        rows.push(eval_row(&kernel, grid.phi1.value(i), &mut sink, mirror.as_mut(), &mut scratch));
         control.progress(Progress::steps(i + 1, solved));
     }
     let in_order =
