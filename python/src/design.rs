@@ -3,7 +3,7 @@
 
 use linkage_core::apps::mjcf_import;
 use linkage_core::nalgebra::Vector3;
-use linkage_core::{Chain, CrankSpec, DesignFile, Linkage, PaperDesign, WorkspaceSettings};
+use linkage_core::{Chain, ChainSpec, CrankSpec, DesignFile, LinearSpec, Linkage, PaperDesign, WorkspaceSettings};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
@@ -28,15 +28,75 @@ pub struct PyChain {
     crank: CrankSpec,
 }
 
-impl PyChain {
-    /// A crank chain of a linkage; a linear chain is a `ValueError` (not built in Python yet).
-    fn of(chain: &Chain, name: &str) -> PyResult<Self> {
-        match chain.spec().crank() {
-            Some(c) => Ok(Self { inner: chain.clone(), crank: *c }),
-            None => Err(PyValueError::new_err(format!(
-                "{name} is a linear chain: Python's Chain describes crank chains (linear chains are not built in Python yet)"
-            ))),
-        }
+/// A chain of a linkage as Python sees it: a `Chain` (crank) or a `LinearChain`.
+fn chain_object(py: Python<'_>, chain: &Chain) -> PyResult<Py<PyAny>> {
+    Ok(match chain.spec() {
+        ChainSpec::Crank(c) => Py::new(py, PyChain { inner: chain.clone(), crank: *c })?.into_any(),
+        ChainSpec::Linear(c) => Py::new(py, PyLinearChain { inner: chain.clone(), linear: *c })?.into_any(),
+    })
+}
+
+/// The model chain of a Python `Chain` or `LinearChain` argument `name`.
+fn chain_of(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Chain> {
+    if let Ok(c) = value.cast::<PyChain>() {
+        return Ok(c.get().inner.clone());
+    }
+    if let Ok(c) = value.cast::<PyLinearChain>() {
+        return Ok(c.get().inner.clone());
+    }
+    Err(PyTypeError::new_err(format!("{name} must be a Chain or a LinearChain")))
+}
+
+/// A linear-actuator chain (2-SPU), mm: base joint `base` (shank frame), foot joint `p` (foot frame at the
+/// neutral pose), stroke `[lo, hi]`, the lengths the actuator allows between the two joint centres.
+#[pyclass(name = "LinearChain", module = "linkage_rs", frozen)]
+#[derive(Clone)]
+pub struct PyLinearChain {
+    pub(crate) inner: Chain,
+    linear: LinearSpec,
+}
+
+type LinearArgsTuple = ((f64, f64, f64), (f64, f64, f64), (f64, f64));
+
+#[pymethods]
+impl PyLinearChain {
+    #[new]
+    #[pyo3(signature = (base, p, stroke), text_signature = "(base, p, stroke)")]
+    fn new(base: &Bound<'_, PyAny>, p: &Bound<'_, PyAny>, stroke: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let (base, p, stroke) = (floats::<3>(base, "base")?, floats::<3>(p, "p")?, floats::<2>(stroke, "stroke")?);
+        let inner = Chain::linear(vec3(base), vec3(p), stroke).map_err(to_py)?;
+        let linear = LinearSpec { base: vec3(base), p: vec3(p), stroke };
+        Ok(Self { inner, linear })
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, LinearArgsTuple)> {
+        let c = &slf.get().linear;
+        Ok((slf.get_type().into_any(), (tuple3(&c.base), tuple3(&c.p), (c.stroke[0], c.stroke[1]))))
+    }
+
+    /// The actuator's base-side joint centre, shank frame, mm.
+    #[getter]
+    fn base(&self) -> (f64, f64, f64) {
+        tuple3(&self.linear.base)
+    }
+    /// Foot-side joint, foot frame, mm.
+    #[getter]
+    fn p(&self) -> (f64, f64, f64) {
+        tuple3(&self.linear.p)
+    }
+    /// `(lo, hi)`, mm.
+    #[getter]
+    fn stroke(&self) -> (f64, f64) {
+        (self.linear.stroke[0], self.linear.stroke[1])
+    }
+
+    fn __repr__(&self) -> String {
+        let c = &self.linear;
+        format!("LinearChain(base={:?}, p={:?}, stroke={:?})", tuple3(&c.base), tuple3(&c.p), c.stroke)
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<PyLinearChain>().is_ok_and(|o| o.get().inner == self.inner)
     }
 }
 
@@ -53,7 +113,8 @@ impl PyChain {
     ) -> PyResult<Self> {
         let [s, n, r, p] = [(s, "s"), (n, "n"), (r, "r"), (p, "p")].map(|(v, name)| floats::<3>(v, name));
         let inner = Chain::new(vec3(s?), vec3(n?), vec3(r?), vec3(p?), l).map_err(to_py)?;
-        Self::of(&inner, "chain")
+        let crank = *inner.spec().crank().expect("Chain::new builds a crank");
+        Ok(Self { inner, crank })
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, ChainArgsTuple)> {
@@ -159,8 +220,8 @@ impl PyLinkage {
 impl PyLinkage {
     #[new]
     #[pyo3(signature = (chain1, chain2), text_signature = "(chain1, chain2)")]
-    fn new(chain1: PyRef<'_, PyChain>, chain2: PyRef<'_, PyChain>) -> PyResult<Self> {
-        let inner = Linkage::new(chain1.inner.clone(), chain2.inner.clone()).map_err(to_py)?;
+    fn new(chain1: &Bound<'_, PyAny>, chain2: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let inner = Linkage::new(chain_of(chain1, "chain1")?, chain_of(chain2, "chain2")?).map_err(to_py)?;
         Ok(Self::of(inner))
     }
 
@@ -277,13 +338,13 @@ impl PyLinkage {
 
     /// The chain of servo 1, in the joint's frame (the shank frame for the paper's joint).
     #[getter]
-    fn chain1(&self) -> PyResult<PyChain> {
-        PyChain::of(&self.inner.chains()[0], "chain1")
+    fn chain1(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        chain_object(py, &self.inner.chains()[0])
     }
     /// The chain of servo 2, in the joint's frame.
     #[getter]
-    fn chain2(&self) -> PyResult<PyChain> {
-        PyChain::of(&self.inner.chains()[1], "chain2")
+    fn chain2(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        chain_object(py, &self.inner.chains()[1])
     }
     /// Servo angles `(alpha1, alpha2)` at the neutral pose, radians, firmware convention (zero for the
     /// paper's designs).
@@ -334,8 +395,12 @@ impl PyLinkage {
         match &self.name {
             Some(n) => format!("Linkage(name={n:?}, names={:?})", self.names()),
             None => {
-                let repr = |c: PyResult<PyChain>| c.map_or_else(|_| "<linear chain>".to_string(), |c| c.__repr__());
-                format!("Linkage(chain1={}, chain2={})", repr(self.chain1()), repr(self.chain2()))
+                let repr = |c: &Chain| match c.spec() {
+                    ChainSpec::Crank(crank) => PyChain { inner: c.clone(), crank: *crank }.__repr__(),
+                    ChainSpec::Linear(linear) => PyLinearChain { inner: c.clone(), linear: *linear }.__repr__(),
+                };
+                let [c1, c2] = self.inner.chains();
+                format!("Linkage(chain1={}, chain2={})", repr(c1), repr(c2))
             }
         }
     }

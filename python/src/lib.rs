@@ -26,6 +26,7 @@ fn _linkage_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("JOINT_LIMIT_TOLERANCE", linkage_core::JOINT_LIMIT_TOLERANCE)?;
     m.add("LinkageError", m.py().get_type::<errors::LinkageError>())?;
     m.add_class::<design::PyChain>()?;
+    m.add_class::<design::PyLinearChain>()?;
     m.add_class::<design::PyLinkage>()?;
     m.add_class::<design::PyDesign>()?;
     m.add_class::<workspace::PyWorkspace>()?;

@@ -172,8 +172,29 @@ def test_bad_linear_chains_are_value_errors_naming_the_key():
         d["chain"][0][key] = value
         with pytest.raises(ValueError, match=__import__("re").escape(want)):
             lr.Linkage.from_dict(d)
-    with pytest.raises(ValueError, match="linear chain"):
-        lr.Linkage.from_dict(load()).chain1
+    with pytest.raises(ValueError, match="stroke"):
+        lr.LinearChain((0, 0, 100), (0, 10, 0), (90, 80))
+    with pytest.raises(TypeError, match="chain1 must be a Chain or a LinearChain"):
+        lr.Linkage("crank", lr.LinearChain((60, 40, 30), (0, 30, 30), (40, 80)))
+
+
+def test_linear_chains_in_python():
+    """``LinearChain`` builds, pickles and compares; a mixed linkage of a ``Chain`` and a ``LinearChain`` on the
+    paper's joint is the linkage of the same numbers; ``chain1``/``chain2`` give each kind back."""
+    import pickle
+
+    linear = lr.LinearChain((62, 60, 68.4), (0, 60, 68.4), (40, 90))
+    assert linear.base == (62.0, 60.0, 68.4) and linear.stroke == (40.0, 90.0)
+    assert pickle.loads(pickle.dumps(linear)) == linear
+    crank = lr.Chain((62, -3, -68.4), (0, 0, 1), (0, 63, 0), (0, 60, -68.4), 62)
+    mixed = lr.Linkage(linear, crank)
+    assert isinstance(mixed.chain1, lr.LinearChain) and isinstance(mixed.chain2, lr.Chain)
+    assert mixed.chain1 == linear and "LinearChain(base=" in repr(mixed)
+    assert pickle.loads(pickle.dumps(mixed)) == mixed
+    alpha, ok = lr.ik(mixed, np.zeros((1, 2)))
+    assert ok.all() and abs(alpha[0, 0] - 62.0) < 1e-12  # the neutral length |base - p|
+    link = lr.Linkage.from_dict(load())
+    assert isinstance(link.chain1, lr.LinearChain) and link.chain1.stroke == (215.0, 300.0)
 
 
 def test_gait_and_servo_sizing_refuse_linear_chains():

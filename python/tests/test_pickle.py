@@ -63,8 +63,9 @@ def test_optimum_state_keeps_infinity_nan_and_none():
 def test_every_public_class_pickles():
     d = lr.Design(60, 3, 62)
     link = lr.Linkage.from_file(ROOT / "designs" / "humanoid-example.toml")
+    linear = lr.Linkage.from_file(ROOT / "designs" / "linear-example.toml")
     objects = [
-        d, d.linkage, link, d.linkage.chain1, link.chain2,
+        d, d.linkage, link, d.linkage.chain1, link.chain2, linear.chain1,
         lr.evaluate_workspace(d), lr.evaluate_workspace(d, maps=False, joint_limit_deg="none"),
         lr.evaluate_workspace(link, maps=False), lr.fit_polynomial(d),
         lr.DesignProblem.from_file(ROOT / "designs" / "humanoid-optimize.toml"),
@@ -72,12 +73,12 @@ def test_every_public_class_pickles():
     for x in objects:
         for y in round_trips(x):
             assert type(y) is type(x) and y == x, type(x)
-    ws = objects[5]
+    ws = objects[6]
     for y in round_trips(ws):
         for name in ("real", "valid", "lambda_", "max_joint_angle", "det_jx", "det_jq"):
             np.testing.assert_array_equal(getattr(y, name), getattr(ws, name))
         assert y.to_dict() == ws.to_dict()
-    assert objects[6].joint_limit_deg == math.inf and round_trips(objects[6])[0].joint_limit_deg == math.inf
+    assert objects[7].joint_limit_deg == math.inf and round_trips(objects[7])[0].joint_limit_deg == math.inf
     problem = objects[-1]
     x0 = problem.start()
     assert all(p.score(x0) == problem.score(x0) and p.bounds == problem.bounds for p in round_trips(problem))

@@ -134,7 +134,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             Some(l) => println!("lambda    {:.6}", Num(l)),
             None => println!("lambda    unbounded (det Jx = 0: singular pose)"),
         }
-        println!("det Jx    {:.6e} mm^4, det Jq {:.6e} mm^4", pose.det_jx(), pose.det_jq());
+        // Jq's entries are mm^2 per radian of a servo, mm^2 per mm of a linear actuator.
+        let jq_unit = ["mm^4", "mm^3", "mm^2"][units.iter().filter(|u| u.unit() == "mm").count()];
+        println!("det Jx    {:.6e} mm^4, det Jq {:.6e} {jq_unit}", pose.det_jx(), pose.det_jq());
         let verdict = match (breaking.is_empty(), pose.lambda.is_some()) {
             (true, true) => "valid: every joint within its limit".to_string(),
             (true, false) => "not valid: singular pose".to_string(),

@@ -45,12 +45,25 @@ class Chain:
     @property
     def l(self) -> float: ...
 
+class LinearChain:
+    """One linear-actuator chain (2-SPU), mm: base joint ``base`` (shank frame), foot joint ``p`` (foot frame),
+    ``stroke = (lo, hi)``, the lengths the actuator allows between the two joint centres (``0 < lo < hi``)."""
+
+    def __init__(self, base: Any, p: Any, stroke: Any) -> None:
+        """``base``, ``p``: any sequence of three numbers; ``stroke`` of two. Pickles; equal to what it was built from."""
+    @property
+    def base(self) -> Vec3: ...
+    @property
+    def p(self) -> Vec3: ...
+    @property
+    def stroke(self) -> tuple[float, float]: ...
+
 class Linkage:
     """A validated linkage: any two-axis joint and two chains, with the design file's servo conventions,
     housings, travel and workspace grid. ``Linkage(chain1, chain2)`` puts two chains on the paper's joint;
     raises LinkageError if they do not assemble at the neutral pose. Pickles; equal to what it was built from."""
 
-    def __init__(self, chain1: Chain, chain2: Chain) -> None: ...
+    def __init__(self, chain1: Chain | LinearChain, chain2: Chain | LinearChain) -> None: ...
     @staticmethod
     def from_file(path: str | os.PathLike[str]) -> Linkage:
         """Read a design file (TOML; JSON if the name ends in .json); errors name the key."""
@@ -86,10 +99,10 @@ class Linkage:
     def mirrored(self, normal: Any) -> Linkage:
         """The mirror image in the plane through the origin with this normal (left leg to right leg)."""
     @property
-    def chain1(self) -> Chain:
+    def chain1(self) -> Chain | LinearChain:
         """Chain of servo 1, in the joint's frame (the shank frame for the paper's joint)."""
     @property
-    def chain2(self) -> Chain: ...
+    def chain2(self) -> Chain | LinearChain: ...
     @property
     def neutral_servo_angles(self) -> tuple[float, float]:
         """Radians, firmware convention."""
