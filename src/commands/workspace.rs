@@ -30,7 +30,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             s.n_valid, s.n_total
         );
         if s.n_beyond_servo > 0 {
-            println!("servo     {} real poses need a servo beyond its servo_range_deg", s.n_beyond_servo);
+            println!(
+                "servo     {} real poses need a servo beyond its servo_range_deg (or an actuator beyond its stroke)",
+                s.n_beyond_servo
+            );
         }
         println!("W         {:.4}", s.w);
         match s.eta {

@@ -151,7 +151,16 @@ fn set_error(call: &str, fail: &Fail, l: Option<&Handle>) {
             }
             Fail::Servo(k, angle) => {
                 let name = l.map_or("servo", |l| l.linkage.servo_names()[*k].as_str());
-                write!(m, "{call}: beyond the servo travel: {name} at {:.4} deg (firmware angle)", angle.to_degrees())
+                let linear = l.is_some_and(|l| l.linkage.chains()[*k].kind() == linkage_core::ChainKind::Linear);
+                if linear {
+                    write!(m, "{call}: beyond the stroke: {name} at position {:.4} mm (firmware)", angle)
+                } else {
+                    write!(
+                        m,
+                        "{call}: beyond the servo travel: {name} at {:.4} deg (firmware angle)",
+                        angle.to_degrees()
+                    )
+                }
             }
             Fail::Panic => write!(m, "{call}: internal error (a defect of linkage-capi; please report it)"),
         };

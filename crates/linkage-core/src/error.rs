@@ -101,14 +101,17 @@ pub enum LinkageError {
     },
     /// No foot pose closes both chains at these servo angles (forward kinematics out of reach).
     #[error(
-        "servo angles out of reach: no assembly mode at alpha1 = {:.4} deg, alpha2 = {:.4} deg",
-        Num(*.alpha1_deg), Num(*.alpha2_deg)
+        "actuator values out of reach: no assembly mode at alpha1 = {:.4} {}, alpha2 = {:.4} {}",
+        Num(*.alpha1), units[0], Num(*.alpha2), units[1]
     )]
     NoAssembly {
-        /// The requested servo angle, degrees, in the firmware's convention (the design's servo zero and sign).
-        alpha1_deg: f64,
-        /// The requested servo angle, degrees, in the firmware's convention.
-        alpha2_deg: f64,
+        /// The requested value of actuator 1 in the firmware's convention (the design's zero and sign): degrees
+        /// for a servo, mm for a linear actuator's position.
+        alpha1: f64,
+        /// The requested value of actuator 2, the same way.
+        alpha2: f64,
+        /// `"deg"` or `"mm"`, per actuator.
+        units: [&'static str; 2],
     },
     /// The servo angles close both rods at this pose only with one crank in its other elbow configuration:
     /// not an assembly of this linkage's branch (the IK at the pose gives another servo angle).

@@ -601,8 +601,9 @@ fn fk_errors_speak_firmware_angles() {
             let solvers = [&Exact::new(&linkage) as &dyn FkSolver, &Newton::new(&linkage)];
             for result in solvers.map(|s| s.solve_cold(model)) {
                 match result {
-                    Err(LinkageError::NoAssembly { alpha1_deg, alpha2_deg }) => {
-                        assert!(close(alpha1_deg, fw.alpha1) && close(alpha2_deg, fw.alpha2), "{model:?}");
+                    Err(LinkageError::NoAssembly { alpha1, alpha2, units }) => {
+                        assert!(close(alpha1, fw.alpha1) && close(alpha2, fw.alpha2), "{model:?}");
+                        assert_eq!(units, ["deg"; 2]);
                         none += 1;
                     }
                     Err(LinkageError::OtherBranch { chain, alpha_deg, .. }) => {
@@ -664,4 +665,28 @@ fn loose_tolerances_and_huge_fit_coefficients_are_refused() {
     v["coefficients"][0][0] = serde_json::json!(1e308);
     let e = PolynomialFit::from_json(&v.to_string()).unwrap_err();
     assert!(e.to_string().contains("1e6"), "{e}");
+}
+
+/// A linear actuator's length must be positive: the closure holds its square, so `-L` would otherwise solve
+/// as `L` (with a negative residual). Every solver that checks its inputs refuses it, naming the actuator.
+#[test]
+fn a_length_that_is_not_positive_is_refused() {
+    let linkage = linear_example();
+    let neutral = linkage.neutral_servo_angles();
+    for bad in [-neutral.alpha1, 0.0] {
+        let alpha = ServoAngles::new(bad, neutral.alpha2);
+        let solvers: [&dyn FkSolver; 3] =
+            [&Newton::new(&linkage), &LevenbergMarquardt::new(&linkage), &Exact::new(&linkage)];
+        for s in solvers {
+            match s.solve_cold(alpha) {
+                Err(LinkageError::InvalidParameter { name, .. }) => assert!(name.contains("alpha1"), "{name}"),
+                other => panic!("{}: {other:?}", s.name()),
+            }
+        }
+        assert!(Exact::new(&linkage).all_modes(alpha).is_err());
+    }
+    // Out of reach, the error speaks the positions in mm.
+    let far = ServoAngles::new(3.0 * neutral.alpha1, neutral.alpha2);
+    let e = Exact::new(&linkage).all_modes(far).unwrap_err().to_string();
+    assert!(e.contains(" mm, alpha2 = ") && e.ends_with(" mm"), "{e}");
 }

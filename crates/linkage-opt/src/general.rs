@@ -287,6 +287,15 @@ impl Problem {
             // A linear actuator's load is a force, which the servo sizing does not yet give.
             linkage.require_cranks("a torque objective").map_err(|e| bad("optimize.objective", e.to_string()))?;
         }
+        // The gait's measures (its samples' validity, servo travel in degrees) are a crank's so far: a linear
+        // chain's stroke is not among them.
+        for (key, given) in
+            [("optimize.gait", opt.gait.is_some()), ("optimize.servo_travel_deg", opt.servo_travel_deg.is_some())]
+        {
+            if given {
+                linkage.require_cranks("a gait criterion").map_err(|e| bad(key, e.to_string()))?;
+            }
+        }
         let mut notices = Vec::new();
         let gait = match &opt.gait {
             None if needs_moments => {
@@ -766,10 +775,13 @@ mod tests {
         let start = p.evaluate(&p.start()).unwrap().objective;
         let best = crate::general::Solver::from_file(&f).unwrap().solve(&p, &()).unwrap();
         let best = best.best.expect("a feasible design").evaluation.objective;
-        assert!(best <= start, "{best} vs start {start}");
+        // The start is in the population: the search must find a better design, not only keep it.
+        assert!(best < start, "{best} vs start {start}");
         for (section, key) in [
             ("[optimize]\nobjective = \"eta\"\n[optimize.free]\n\"chain[1].rod\" = [200, 260]\n", "chain[1].rod"),
             ("[optimize]\nobjective = \"peak_torque\"\ngait = \"../data/gait/angles_moments_falisse2019_subject1_gait15.csv\"\n[optimize.free]\n\"chain[1].stroke[0]\" = [200, 240]\n", "optimize.objective"),
+            ("[optimize]\nobjective = \"eta\"\ngait = \"../data/gait/angles_moments_falisse2019_subject1_gait15.csv\"\n[optimize.free]\n\"chain[1].stroke[0]\" = [200, 240]\n", "optimize.gait"),
+            ("[optimize]\nobjective = \"eta\"\nservo_travel_deg = [[-80, 80], [-80, 80]]\n[optimize.free]\n\"chain[1].stroke[0]\" = [200, 240]\n", "optimize.servo_travel_deg"),
         ] {
             let e = problem(&with(section)).unwrap_err().to_string();
             assert!(e.contains(key), "{e}");

@@ -354,9 +354,11 @@ impl Criteria {
         // The grid's joint cosines decide a point's validity only with one limit for every joint and no servo
         // travel; elsewhere the W measure is the shortfall of W itself.
         let k = self.required_valid();
+        // (A linear chain's stroke is a travel too.)
         let by_cosine = k.is_some()
             && linkage.joint_limits(limit).iter().all(|&l| l == limit)
-            && linkage.spec().options.iter().all(|o| o.servo_range.is_none());
+            && linkage.spec().options.iter().all(|o| o.servo_range.is_none())
+            && linkage.chains().iter().all(|c| c.kind() == linkage_core::ChainKind::Crank);
         let summary: Result<WorkspaceSummary, _> = if by_cosine {
             scratch.joint_cos.resize(self.settings.grid.len(), 0.0);
             linkage.workspace(&self.settings, JointCosInto::new(&mut scratch.joint_cos[..]), &())

@@ -255,12 +255,17 @@ impl<'a> Exact<'a> {
     #[cold]
     fn no_assembly(&self, alpha: ServoAngles) -> LinkageError {
         let fw = self.linkage.to_firmware(alpha);
-        LinkageError::NoAssembly { alpha1_deg: fw.alpha1.to_degrees(), alpha2_deg: fw.alpha2.to_degrees() }
+        let shown = |k: usize, v: f64| match self.linkage.chains()[k].kind() {
+            crate::ChainKind::Crank => (v.to_degrees(), "deg"),
+            crate::ChainKind::Linear => (v, "mm"),
+        };
+        let ((alpha1, u1), (alpha2, u2)) = (shown(0, fw.alpha1), shown(1, fw.alpha2));
+        LinkageError::NoAssembly { alpha1, alpha2, units: [u1, u2] }
     }
 
     /// Every real assembly mode for servo angles `alpha`. [`LinkageError::NoAssembly`] when there is none.
     pub fn all_modes(&self, alpha: ServoAngles) -> Result<Modes> {
-        check_inputs(alpha, FootAngles::ZERO)?;
+        check_inputs(self.linkage, alpha, FootAngles::ZERO)?;
         let closure = Closure::new(self.linkage, alpha);
         let forms = self.forms(&closure);
         let poly = Self::poly_of(&forms);
@@ -349,7 +354,7 @@ impl FkSolver for Exact<'_> {
     /// The mode nearest `start` (neutral for [`FkSolver::solve_cold`]) among those on the linkage's branch;
     /// [`LinkageError::OtherBranch`] (for the nearest mode) when every mode needs a crank on the other.
     fn solve(&self, alpha: ServoAngles, start: FootAngles) -> Result<FkSolution> {
-        check_inputs(alpha, start)?;
+        check_inputs(self.linkage, alpha, start)?;
         let modes = self.all_modes(alpha)?;
         let Some(k) = modes.nearest_on_branch(start) else {
             let k = modes.nearest(start).expect("all_modes never returns an empty set");

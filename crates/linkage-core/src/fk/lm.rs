@@ -65,7 +65,7 @@ impl FkSolver for LevenbergMarquardt<'_> {
     }
 
     fn solve(&self, alpha: ServoAngles, start: FootAngles) -> Result<FkSolution> {
-        check_inputs(alpha, start)?;
+        check_inputs(self.linkage, alpha, start)?;
         let st = &self.settings;
         let closure = Closure::new(self.linkage, alpha);
         let mut phi = start;

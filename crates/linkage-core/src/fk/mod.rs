@@ -218,11 +218,20 @@ pub(crate) fn check_residual_tolerance(name: &'static str, v: f64) -> Result<()>
     Ok(())
 }
 
-/// Reject non-finite inputs: a NaN servo angle must not become a NaN foot angle.
+/// Reject non-finite inputs (a NaN servo angle must not become a NaN foot angle) and a linear actuator's
+/// length that is not positive (the closure holds its square, so `-L` would solve as `L`).
 #[inline]
-pub(crate) fn check_inputs(alpha: ServoAngles, start: FootAngles) -> Result<()> {
+pub(crate) fn check_inputs(linkage: &Linkage, alpha: ServoAngles, start: FootAngles) -> Result<()> {
     if alpha.is_finite() && start.is_finite() {
-        return Ok(());
+        let values = [alpha.alpha1, alpha.alpha2];
+        return match (0..2).find(|&k| linkage.chains()[k].kind() == crate::ChainKind::Linear && !(values[k] > 0.0)) {
+            Some(k) => Err(invalid(
+                ["alpha1 (a linear actuator's length, mm)", "alpha2 (a linear actuator's length, mm)"][k],
+                values[k],
+                "must be > 0 (the length its position stands for)",
+            )),
+            None => Ok(()),
+        };
     }
     let named =
         [("alpha1", alpha.alpha1), ("alpha2", alpha.alpha2), ("start phi1", start.phi1), ("start phi2", start.phi2)];

@@ -126,7 +126,7 @@ impl FkSolver for Newton<'_> {
     }
 
     fn solve(&self, alpha: ServoAngles, start: FootAngles) -> Result<FkSolution> {
-        check_inputs(alpha, start)?;
+        check_inputs(self.linkage, alpha, start)?;
         let closure = Closure::new(self.linkage, alpha);
         let (phi, rot, iterations) = self.solve_closure(&closure, start)?;
         closure.finish_rotated(phi, rot, iterations)

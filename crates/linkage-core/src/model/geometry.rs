@@ -91,7 +91,7 @@ pub(crate) struct Linear {
 /// The user-facing description of a [`Chain`]: what a designer measures.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "snake_case"))]
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "snake_case", from = "ChainSpecIn"))]
 pub enum ChainSpec {
     /// A servo, crank and rod.
     Crank(CrankSpec),
@@ -125,6 +125,26 @@ pub struct LinearSpec {
     pub p: Vector3<f64>,
     /// `[lo, hi]`: the distances between the two joint centres the actuator can take, mm (`0 < lo < hi`).
     pub stroke: [f64; 2],
+}
+
+/// What [`ChainSpec`] reads: tagged by `kind` as it is written, or without a tag as written before linear
+/// chains (a crank's fields), told apart by their fields.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+#[serde(untagged)]
+enum ChainSpecIn {
+    Crank(CrankSpec),
+    Linear(LinearSpec),
+}
+
+#[cfg(feature = "serde")]
+impl From<ChainSpecIn> for ChainSpec {
+    fn from(c: ChainSpecIn) -> Self {
+        match c {
+            ChainSpecIn::Crank(c) => ChainSpec::Crank(c),
+            ChainSpecIn::Linear(c) => ChainSpec::Linear(c),
+        }
+    }
 }
 
 impl From<CrankSpec> for ChainSpec {
@@ -681,7 +701,7 @@ impl Linkage {
                 if !(o.servo_zero.is_finite() && o.servo_zero.abs() <= MAX_LENGTH_MM) {
                     return Err(invalid(
                         format!("chain[{}].position_zero", k + 1),
-                        o.servo_zero,
+                        -o.servo_zero * o.servo_sign,
                         "must be finite and at most 1e6 mm in size",
                     ));
                 }

@@ -129,6 +129,13 @@ fn linkage_round_trips_through_json_and_validates_on_load() {
     assert_eq!(back, l);
     let broken = json.replacen("\"l\":62.0", "\"l\":-62.0", 1);
     assert!(serde_json::from_str::<Linkage>(&broken).is_err());
+    // Chains are written with their kind; one written before linear chains (no `kind`) reads as a crank.
+    assert_eq!(json.matches("\"kind\":\"crank\"").count(), 2, "{json}");
+    let untagged: Linkage = serde_json::from_str(&json.replace("\"kind\":\"crank\",", "")).unwrap();
+    assert_eq!(untagged, l);
+    let linear = crate::common::linear_linkages().remove(0);
+    let back: Linkage = serde_json::from_str(&serde_json::to_string(&linear).unwrap()).unwrap();
+    assert_eq!(back, linear);
 }
 
 /// The one number format of errors and reports: plain when moderate, exponent form when huge or tiny, a
