@@ -198,9 +198,9 @@ impl Linkage {
     }
 
     /// The IK coefficients `[e1, e2, e3]` of each crank chain at a pose, `[chain of alpha1, chain of alpha2]`,
-    /// such that `e1 sin(alpha) + e2 cos(alpha) + e3 = 0` (docs/model.md, Inverse kinematics); a linear chain's
-    /// are `[0, 0, |b - x|^2]`, whose root is its length. For the paper's design these are its `b1..b3` (chain
-    /// of alpha1, eq. 8) and `a1..a3` (chain of alpha2, eq. 7).
+    /// such that `e1 sin(alpha) + e2 cos(alpha) + e3 = 0` (docs/model.md, Inverse kinematics); a linear chain,
+    /// which has no angle to solve for, gives `[0, 0, L^2]` (its squared length). For the paper's design these
+    /// are its `b1..b3` (chain of alpha1, eq. 8) and `a1..a3` (chain of alpha2, eq. 7).
     pub fn ik_coefficients(&self, phi: FootAngles) -> [[f64; 3]; 2] {
         let rot = FootRotation::new(phi);
         [0, 1].map(|k| self.chain_coefficients(k, &self.foot_joint(&rot, k)))

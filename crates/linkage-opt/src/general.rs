@@ -664,6 +664,29 @@ mod tests {
         assert_eq!(got.linkage().unwrap(), DesignFile::from_toml_str(&text).unwrap().linkage().unwrap());
     }
 
+    /// 40 random candidates of `p`: each one's linkage from the spec equals the linkage of its file, bit for bit,
+    /// or neither builds; more than 10 build. `label` names the case in failures.
+    fn candidates_build_the_files_linkage(
+        p: &Problem,
+        rng: &mut rand_chacha::ChaCha8Rng,
+        label: impl std::fmt::Debug + Copy,
+    ) {
+        let mut built = 0;
+        for _ in 0..40 {
+            let x: Vec<f64> =
+                p.params().iter().map(|q| q.lower + (q.upper - q.lower) * rand::Rng::random::<f64>(rng)).collect();
+            match (p.linkage_at(&x), p.file_at(&x).unwrap().linkage()) {
+                (Ok(a), Ok(b)) => {
+                    assert_eq!(a, b, "{label:?} {x:?}");
+                    built += 1;
+                }
+                (Err(_), Err(_)) => {}
+                (a, b) => panic!("{label:?} {x:?}: {a:?} vs {b:?}"),
+            }
+        }
+        assert!(built > 10, "{label:?}: {built} of 40 built");
+    }
+
     /// A candidate built by applying the free numbers to the description is the linkage the file with those
     /// numbers written builds, bit for bit: for free keys of every table, a rod left out (it follows its
     /// tip), a housing the file lacks, with and without a mirrored chain 2. A free
@@ -694,25 +717,7 @@ mod tests {
                 o.free.insert(k.into(), FreeRange::Scalar(r));
             }
             o.write_into(&mut f);
-            let p = problem(&f).unwrap();
-            let mut built = 0;
-            for _ in 0..40 {
-                let x: Vec<f64> = p
-                    .params()
-                    .iter()
-                    .map(|q| q.lower + (q.upper - q.lower) * rand::Rng::random::<f64>(&mut rng))
-                    .collect();
-                let by_file = p.file_at(&x).unwrap().linkage();
-                match (p.linkage_at(&x), by_file) {
-                    (Ok(a), Ok(b)) => {
-                        assert_eq!(a, b, "{mirror:?} {x:?}");
-                        built += 1;
-                    }
-                    (Err(_), Err(_)) => {}
-                    (a, b) => panic!("{mirror:?} {x:?}: {a:?} vs {b:?}"),
-                }
-            }
-            assert!(built > 10, "{built} of 40 built");
+            candidates_build_the_files_linkage(&problem(&f).unwrap(), &mut rng, mirror);
         }
         let mut f = example();
         edit(&mut f, |o| {
@@ -750,24 +755,7 @@ mod tests {
             let f = with(&format!(
                 "[optimize]\nobjective = \"eta\"\nw_min = 0.5\nseed = 3\n{mirror}[optimize.free]\n{free}"
             ));
-            let p = problem(&f).unwrap();
-            let mut built = 0;
-            for _ in 0..40 {
-                let x: Vec<f64> = p
-                    .params()
-                    .iter()
-                    .map(|q| q.lower + (q.upper - q.lower) * rand::Rng::random::<f64>(&mut rng))
-                    .collect();
-                match (p.linkage_at(&x), p.file_at(&x).unwrap().linkage()) {
-                    (Ok(a), Ok(b)) => {
-                        assert_eq!(a, b, "{mirror:?} {x:?}");
-                        built += 1;
-                    }
-                    (Err(_), Err(_)) => {}
-                    (a, b) => panic!("{mirror:?} {x:?}: {a:?} vs {b:?}"),
-                }
-            }
-            assert!(built > 10, "{built} of 40 built");
+            candidates_build_the_files_linkage(&problem(&f).unwrap(), &mut rng, mirror);
         }
         let f = with("[optimize]\nobjective = \"eta\"\nw_min = 0.5\nseed = 3\npopulation = 12\nmax_generations = 10\n\
                       [optimize.free]\n\"chain[1].base_joint[0]\" = [-60, -30]\n\"chain[2].base_joint[0]\" = [-60, -30]\n");

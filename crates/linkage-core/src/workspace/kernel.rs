@@ -52,14 +52,10 @@ struct ChainConsts {
     x_z: f64,
     /// `1 / l` of a crank: `|w| = l` on the IK solution, so `w . h / l` is the joint angle's cosine.
     inv_l: f64,
-    /// `cos(joint limit) l` of the crank-side and the foot-side joint: a joint is within its limit where
-    /// `w . h >= cos(limit) l` (`-inf` for a free joint).
-    crank_limit_l: f64,
-    foot_limit_l: f64,
-    /// The kernel's copy for linkages with a linear chain takes `cos(limit) |w|` of each joint as `a + b L` and
-    /// the length factor as `p + q L` (`L` the chain's length): `[crank a, crank b, foot a, foot b, p, q]`, a
-    /// crank's `[cos l, 0, cos l, 0, 1, 0]` and a linear chain's `[0, cos, 0, cos, 0, 1]` (a free joint's `cos`
-    /// is `-inf`, its `a` for a linear chain 0).
+    /// A joint is within its limit where `w . h >= cos(limit) |w|` (`cos = -inf` for a free joint). `cos(limit)
+    /// |w|` of the crank-side and the foot-side joint is `a + b L` and the length factor `p + q L` (`L` the
+    /// chain's length): `[crank a, crank b, foot a, foot b, p, q]`, a crank's `[cos l, 0, cos l, 0, 1, 0]` and a
+    /// linear chain's `[0, cos, 0, cos, 0, 1]`. The kernel's copy for crank linkages reads the `a`s alone.
     by_length: [f64; 6],
     /// The servo's travel as `(cos, sin)` of its centre and the cosine of its half-width (`ServoArc`); for a
     /// linear chain `[1, 0, 0]`, which reads stage one's stroke margin (see [`ChainAngles`]).
@@ -264,8 +260,6 @@ impl RowKernel {
                         u_z: foot.u_z,
                         x_z: foot.x_z,
                         inv_l: 1.0 / c.l,
-                        crank_limit_l: limits[0] * c.l,
-                        foot_limit_l: limits[1] * c.l,
                         by_length: [limits[0] * c.l, 0.0, limits[1] * c.l, 0.0, 1.0, 0.0],
                         servo_arc: [a.cos_centre, a.sin_centre, a.cos_half],
                         linear: false,
@@ -290,8 +284,6 @@ impl RowKernel {
                         u_z: foot.u_z,
                         x_z: foot.x_z,
                         inv_l: 1.0,
-                        crank_limit_l: f64::NAN,
-                        foot_limit_l: f64::NAN,
                         by_length: [0.0, limits[0], 0.0, limits[1], 0.0, 1.0],
                         servo_arc: [1.0, 0.0, 0.0],
                         linear: true,
@@ -473,7 +465,7 @@ impl RowKernel {
         // coefficients make them a crank's constants or a linear chain's lengths (see `ChainConsts::by_length`).
         let len = -0.5 * servo.g[lane];
         let [crank_a, crank_b, foot_a, foot_b, p, q] = ch.by_length;
-        let limit_l = |a: f64, b: f64, l_limit: f64| if LINEAR { M::madd(b, len, a) } else { l_limit };
+        let limit_l = |a: f64, b: f64| if LINEAR { M::madd(b, len, a) } else { a };
         let (px, py) = (cpx[lane], cpy[lane]);
         let d = [f.centre_xy[0] - px, f.centre_xy[1] - py, f.d_z];
         // The rod w = q - R p = (s + r_par + ca r_perp + sa n x r) - R p = d + ca r_perp + sa n x r, in the
@@ -490,8 +482,7 @@ impl RowKernel {
         // The foot housing, which the foot's frame leaves at Rz(phi2) u0: its cosine is w . u / (l norm). So
         // both joints' products carry one factor norm.
         let foot = M::madd(w[0], cux[lane], M::madd(w[1], cuy[lane], w[2] * ch.u_z));
-        let within = (crank >= limit_l(crank_a, crank_b, ch.crank_limit_l) * n)
-            & (foot >= limit_l(foot_a, foot_b, ch.foot_limit_l) * n);
+        let within = (crank >= limit_l(crank_a, crank_b) * n) & (foot >= limit_l(foot_a, foot_b) * n);
         // `ServoArc::contains_scaled`: cos(alpha - centre) >= cos(half-width), times norm.
         let [arc_c, arc_s, arc_h] = ch.servo_arc;
         let servo_within = M::madd(c, arc_c, s * arc_s) >= arc_h * n;
