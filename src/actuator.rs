@@ -36,6 +36,36 @@ impl ActuatorUnit {
             ChainKind::Linear => "mm",
         }
     }
+
+    /// The chain's kind.
+    pub fn kind(self) -> ChainKind {
+        self.0
+    }
+
+    /// What the actuator is called in reports: `"servo"` or `"actuator"`.
+    pub fn noun(self) -> &'static str {
+        match self.0 {
+            ChainKind::Crank => "servo",
+            ChainKind::Linear => "actuator",
+        }
+    }
+
+    /// A speed's unit as text (`"deg/s"`, `"mm/s"`) and in a key (`"deg_s"`, `"mm_s"`).
+    pub fn speed_unit(self) -> (&'static str, &'static str) {
+        match self.0 {
+            ChainKind::Crank => ("deg/s", "deg_s"),
+            ChainKind::Linear => ("mm/s", "mm_s"),
+        }
+    }
+
+    /// The effort (`J^T T`, as linkage-core's servo sizing gives it): its name, unit as text and in a key:
+    /// `("torque", "N m", "nm")` or `("force", "N", "n")`.
+    pub fn effort(self) -> (&'static str, &'static str, &'static str) {
+        match self.0 {
+            ChainKind::Crank => ("torque", "N m", "nm"),
+            ChainKind::Linear => ("force", "N", "n"),
+        }
+    }
 }
 
 /// Firmware values `a` as shown, chain by chain.
@@ -46,17 +76,4 @@ pub fn shown(units: &[ActuatorUnit; 2], a: ServoAngles) -> [f64; 2] {
 /// Values given on the command line as the model's firmware values.
 pub fn read(units: &[ActuatorUnit; 2], a: [f64; 2]) -> ServoAngles {
     ServoAngles::new(units[0].read(a[0]), units[1].read(a[1]))
-}
-
-/// A bad argument (exit 2) for a command not yet built for linear actuators, naming the chain; `Ok` for a
-/// linkage of cranks.
-pub fn cranks_only(linkage: &Linkage, command: &str) -> anyhow::Result<()> {
-    match linkage.chains().iter().position(|c| c.kind() == ChainKind::Linear) {
-        Some(k) => Err(crate::args::BadArgument(format!(
-            "--linkage: chain {} is a linear actuator; `linkage {command}` is built for crank chains only so far",
-            k + 1
-        ))
-        .into()),
-        None => Ok(()),
-    }
 }

@@ -4,7 +4,7 @@
 use linkage_core::apps::gait::{GaitSettings, TimeBase};
 use linkage_core::apps::servo::{ServoLimits, SUBJECT_MASS_KG};
 use linkage_core::files::trajectory::Trajectory;
-use linkage_core::{FootAngles, GaitColumns, JointKind};
+use linkage_core::{ChainKind, FootAngles, GaitColumns, JointKind};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -13,16 +13,19 @@ use crate::convert::{to_numpy, Rows};
 use crate::design::{linkage_of, settings_of};
 use crate::errors::to_py;
 
-/// Servo loads of a design along a trajectory with joint moments: `t_s (N,)` seconds (increasing), `q (N, 2)`
-/// radians, `moments (N, 2)` N m about the two angles (in their signs), scaled by `mass / 62` (the gait data's
-/// subject). Returns a dict of numpy arrays (`alpha`, `speed` rad/s, `torque` N m, `power` W, all `(N, 2)` in
-/// the firmware convention, NaN where undefined; `reachable`, `inside` `(N,)`) and `servos`, one summary dict
-/// per servo (peaks with their sample, RMS torque, margins against the limits given, `within`), with the
-/// sample lists `unreachable`, `outside` (a joint beyond its limit), `beyond_servo` (a servo beyond its
-/// travel) and `singular`.
+/// Actuator loads of a design along a trajectory with joint moments: `t_s (N,)` seconds (increasing),
+/// `q (N, 2)` radians, `moments (N, 2)` N m about the two angles (in their signs), scaled by `mass / 62` (the
+/// gait data's subject). Returns a dict of numpy arrays (`alpha`, `speed`, `torque`, `power` W, all `(N, 2)` in
+/// the firmware convention, NaN where undefined; per column a servo's rad, rad/s and N m or a linear
+/// actuator's mm, mm/s and N, as `units` says; `reachable`, `inside` `(N,)`) and `servos`, one summary dict
+/// per actuator (peaks with their sample, RMS effort, margins against the limits given, `within`), with the
+/// sample lists `unreachable`, `outside` (a joint beyond its limit), `beyond_servo` (an actuator beyond its
+/// travel) and `singular`. A servo's limits are `servo_torque`, `servo_speed_deg_s`, `stall_torque` with
+/// `no_load_speed_deg_s`; a linear actuator's `linear_force` (N), `linear_speed_mm_s`, `linear_stall_force`
+/// with `linear_no_load_speed_mm_s`. A limit for a kind the linkage has no chain of is a `ValueError`.
 #[pyfunction]
-#[pyo3(signature = (design, t_s, q, moments, *, mass = SUBJECT_MASS_KG, joint_limit_deg = None, servo_torque = None, servo_speed_deg_s = None, stall_torque = None, no_load_speed_deg_s = None),
-    text_signature = "(design, t_s, q, moments, *, mass=62.0, joint_limit_deg=None, servo_torque=None, servo_speed_deg_s=None, stall_torque=None, no_load_speed_deg_s=None)")]
+#[pyo3(signature = (design, t_s, q, moments, *, mass = SUBJECT_MASS_KG, joint_limit_deg = None, servo_torque = None, servo_speed_deg_s = None, stall_torque = None, no_load_speed_deg_s = None, linear_force = None, linear_speed_mm_s = None, linear_stall_force = None, linear_no_load_speed_mm_s = None),
+    text_signature = "(design, t_s, q, moments, *, mass=62.0, joint_limit_deg=None, servo_torque=None, servo_speed_deg_s=None, stall_torque=None, no_load_speed_deg_s=None, linear_force=None, linear_speed_mm_s=None, linear_stall_force=None, linear_no_load_speed_mm_s=None)")]
 #[allow(clippy::too_many_arguments)]
 pub fn servo_loads<'py>(
     py: Python<'py>,
@@ -36,8 +39,27 @@ pub fn servo_loads<'py>(
     servo_speed_deg_s: Option<f64>,
     stall_torque: Option<f64>,
     no_load_speed_deg_s: Option<f64>,
+    linear_force: Option<f64>,
+    linear_speed_mm_s: Option<f64>,
+    linear_stall_force: Option<f64>,
+    linear_no_load_speed_mm_s: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let linkage = linkage_of(design)?;
+    let kinds = linkage.chains().each_ref().map(|c| c.kind());
+    let given = [
+        ("servo_torque", servo_torque, ChainKind::Crank),
+        ("servo_speed_deg_s", servo_speed_deg_s, ChainKind::Crank),
+        ("stall_torque", stall_torque, ChainKind::Crank),
+        ("no_load_speed_deg_s", no_load_speed_deg_s, ChainKind::Crank),
+        ("linear_force", linear_force, ChainKind::Linear),
+        ("linear_speed_mm_s", linear_speed_mm_s, ChainKind::Linear),
+        ("linear_stall_force", linear_stall_force, ChainKind::Linear),
+        ("linear_no_load_speed_mm_s", linear_no_load_speed_mm_s, ChainKind::Linear),
+    ];
+    if let Some((name, v, kind)) = given.iter().find(|(_, v, kind)| v.is_some() && !kinds.contains(kind)) {
+        let has = if *kind == ChainKind::Crank { "a servo" } else { "a linear actuator" };
+        return Err(PyValueError::new_err(format!("{name} = {}: the linkage has no {has}", v.unwrap())));
+    }
     let (q, m) = (Rows::<2>::extract(q, "q")?, Rows::<2>::extract(moments, "moments")?);
     let (qv, mv) = (q.view(), m.view());
     if qv.len() != t_s.len() || mv.len() != t_s.len() {
@@ -69,12 +91,19 @@ pub fn servo_loads<'py>(
     };
     let joint_limit = joint_limit_deg.map_or(settings_of(design).joint_limit, f64::to_radians);
     let settings = GaitSettings { joint_limit, cycle_s: None, time_base: Some(TimeBase::Seconds) };
-    let limits = ServoLimits {
+    let crank = ServoLimits {
         torque: servo_torque,
         speed: servo_speed_deg_s.map(f64::to_radians),
         stall_torque,
         no_load_speed: no_load_speed_deg_s.map(f64::to_radians),
     };
+    let linear = ServoLimits {
+        torque: linear_force,
+        speed: linear_speed_mm_s,
+        stall_torque: linear_stall_force,
+        no_load_speed: linear_no_load_speed_mm_s,
+    };
+    let limits = kinds.map(|k| if k == ChainKind::Crank { crank } else { linear });
     let r = py.detach(|| linkage.servo_loads(&traj, &settings, mass / SUBJECT_MASS_KG, &limits)).map_err(to_py)?;
     let n = r.samples.len();
     let sign = linkage.servo_signs();
@@ -93,6 +122,14 @@ pub fn servo_loads<'py>(
     d.set_item("power", to_numpy(py, power, &[n, 2]))?;
     d.set_item("reachable", to_numpy(py, r.samples.iter().map(|s| s.reachable).collect(), &[n]))?;
     d.set_item("inside", to_numpy(py, r.samples.iter().map(|s| s.inside).collect(), &[n]))?;
+    let units = PyDict::new(py);
+    let per_kind =
+        |crank: &'static str, linear: &'static str| kinds.map(|k| if k == ChainKind::Crank { crank } else { linear });
+    units.set_item("alpha", per_kind("rad", "mm"))?;
+    units.set_item("speed", per_kind("rad/s", "mm/s"))?;
+    units.set_item("torque", per_kind("N m", "N"))?;
+    units.set_item("power", ["W", "W"])?;
+    d.set_item("units", units)?;
     let servos = pyo3::types::PyList::empty(py);
     for s in &r.servos {
         let e = PyDict::new(py);

@@ -197,8 +197,59 @@ def test_linear_chains_in_python():
     assert isinstance(link.chain1, lr.LinearChain) and link.chain1.stroke == (215.0, 300.0)
 
 
-def test_gait_and_servo_sizing_refuse_linear_chains():
-    link = lr.Linkage.from_dict(load())
-    gait = lr.read_gait(link, ROOT / "data" / "gait" / "angles_moments_falisse2019_subject1_gait15.csv", moments=True)
-    with pytest.raises(ValueError, match=r"chain\[1\]: is a linear actuator: servo sizing"):
-        lr.servo_loads(link, gait["time"], gait["q"], gait["moments"])
+GAIT = ROOT / "data" / "gait" / "angles_moments_falisse2019_subject1_gait15.csv"
+
+
+@pytest.mark.parametrize("which", ["linear", "mixed"])
+def test_servo_loads_give_linear_forces_in_newtons(which):
+    """Each actuator's effort is ``scale K^-T T`` with ``K = d alpha / dq`` from central differences of the
+    IK (firmware values: a servo's rad, a linear actuator's mm): a servo's torque in N m (scale 1), a linear
+    actuator's force in N (J^T T is N m per mm: scale 1000). Speeds are mm/s, powers W, and the actuators'
+    power is the joint's."""
+    d = load() if which == "linear" else mixed()
+    link = lr.Linkage.from_dict(d)
+    g = lr.read_gait(link, GAIT, moments=True)
+    r = lr.servo_loads(link, g["time"], g["q"], g["moments"], mass=31.0, joint_limit_deg=40)
+    linear = [k for k, c in enumerate(d["chain"]) if c.get("kind") == "linear"]
+    assert r["units"]["torque"] == ["N" if k in linear else "N m" for k in range(2)]
+    assert r["units"]["speed"] == ["mm/s" if k in linear else "rad/s" for k in range(2)]
+    ok = ~np.isnan(r["torque"]).any(axis=1)
+    assert ok.sum() > 100
+    q, t = g["q"][ok], 0.5 * g["moments"][ok]
+    h = 1e-6
+    kmat = np.empty((len(q), 2, 2))
+    for col in range(2):
+        dq = np.zeros_like(q)
+        dq[:, col] = h
+        kmat[:, :, col] = (lr.ik(link, q + dq)[0] - lr.ik(link, q - dq)[0]) / (2 * h)
+    if len(linear) == 2:  # and the lengths of the reference agree
+        kref = np.empty_like(kmat)
+        for col in range(2):
+            dq = np.zeros_like(q)
+            dq[:, col] = h
+            kref[:, :, col] = (reference_lengths(d, q + dq) - reference_lengths(d, q - dq)) / (2 * h)
+        np.testing.assert_allclose(kmat, kref, rtol=1e-6, atol=1e-6)
+    scale = np.array([1000.0 if k in linear else 1.0 for k in range(2)])
+    want = np.einsum("nji,nj->ni", np.linalg.inv(kmat), t) * scale
+    np.testing.assert_allclose(r["torque"][ok], want, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(r["power"][ok], r["torque"][ok] * r["speed"][ok] * [
+        1e-3 if k in linear else 1.0 for k in range(2)], rtol=1e-12, atol=1e-12)
+    # Virtual work: the actuators' power is the joint's, with the pose's rates from differences of the gait.
+    t_s = np.asarray(g["time"], dtype=float)
+    qdot = np.gradient(g["q"], t_s, axis=0)
+    joint = (0.5 * g["moments"] * qdot).sum(axis=1)
+    inner = ok.copy()
+    inner[[0, -1]] = False
+    err = np.abs(r["power"][inner].sum(axis=1) - joint[inner])
+    assert (err <= 0.03 * np.maximum(np.abs(joint[inner]), 1.0)).all(), err.max()
+    peak = r["servos"][linear[0]]["peak_torque"]
+    assert 100 < peak < 2000, peak
+    # Limits per kind: a force limit below the peak is the linear actuator's "no"; a servo's limit on an
+    # all-linear linkage is a ValueError naming it.
+    tight = lr.servo_loads(link, g["time"], g["q"], g["moments"], mass=31.0, joint_limit_deg=40,
+                           linear_force=0.5 * peak)
+    assert tight["servos"][linear[0]]["within"] is False
+    if len(linear) == 2:
+        with pytest.raises(ValueError, match="servo_torque = 10"):
+            lr.servo_loads(link, g["time"], g["q"], g["moments"], servo_torque=10.0)
+

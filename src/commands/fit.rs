@@ -28,7 +28,6 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let design = args.design.load()?;
-    crate::actuator::cranks_only(&design.linkage, "fit")?;
     let linkage = design.linkage.clone();
     let settings = FitSettings { degree: args.degree as usize, range_deg: args.range, step_deg: args.step };
     let fit = PolynomialFit::fit(&linkage, settings).map_err(|e| match e {
@@ -51,6 +50,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ([a.alpha1.min(b.alpha1), a.alpha1.max(b.alpha1)], [a.alpha2.min(b.alpha2), a.alpha2.max(b.alpha2)])
     };
     let (b1, b2) = firmware([b1[0], b2[0]], [b1[1], b2[1]]);
+    // As shown: a servo's box in degrees, a linear actuator's in mm.
+    let units = crate::actuator::ActuatorUnit::of(&linkage);
+    let (b1, b2) = (b1.map(|v| units[0].shown(v)), b2.map(|v| units[1].shown(v)));
     if args.json {
         let err = |e: linkage_core::fk::FitError| serde_json::json!({ "max_deg": e.max_deg, "rms_deg": e.rms_deg, "points": e.points });
         let out = serde_json::json!({
@@ -60,10 +62,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "step_deg": args.step,
             "fit_grid_error": err(fe),
             "test_grid_error": err(te),
-            "alpha1_box_deg": [b1[0].to_degrees(), b1[1].to_degrees()],
-            "alpha2_box_deg": [b2[0].to_degrees(), b2[1].to_degrees()],
             "out": args.out.as_ref().map(|p| p.display().to_string()),
         });
+        let mut out = out;
+        out[format!("alpha1_box_{}", units[0].unit())] = serde_json::json!(b1);
+        out[format!("alpha2_box_{}", units[1].unit())] = serde_json::json!(b2);
         println!("{out}");
     } else {
         println!("polynomial of total degree {} in (alpha1, alpha2)", fit.degree());
@@ -79,11 +82,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             te.max_deg, te.rms_deg, te.points
         );
         println!(
-            "servo box    alpha1 [{:.3}, {:.3}] deg, alpha2 [{:.3}, {:.3}] deg (outside: error)",
-            b1[0].to_degrees(),
-            b1[1].to_degrees(),
-            b2[0].to_degrees(),
-            b2[1].to_degrees()
+            "servo box    alpha1 [{:.3}, {:.3}] {}, alpha2 [{:.3}, {:.3}] {} (outside: error)",
+            b1[0],
+            b1[1],
+            units[0].unit(),
+            b2[0],
+            b2[1],
+            units[1].unit()
         );
         if let Some(path) = &args.out {
             println!("saved        {}", path.display());

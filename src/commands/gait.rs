@@ -6,9 +6,10 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use linkage_core::error::Num;
 use linkage_core::{
-    GaitColumns, GaitFit, GaitRead, GaitReport, GaitSettings, JointKind, Linkage, TimeBase, Trajectory,
+    ChainKind, GaitColumns, GaitFit, GaitRead, GaitReport, GaitSettings, JointKind, Linkage, TimeBase, Trajectory,
 };
 
+use crate::actuator::ActuatorUnit;
 use crate::args::{joint_limit, DesignArgs, LoadedDesign};
 
 /// `println!` into a `String` (output is written at once, see [`emit`]).
@@ -173,7 +174,6 @@ pub fn gait_settings(
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let design = args.design.load()?;
-    crate::actuator::cranks_only(&design.linkage, "gait")?;
     let linkage = design.linkage.clone();
     let (traj, joint) = args.columns.load(&linkage, &args.file)?;
     let settings = gait_settings(&design, args.joint_limit, args.cycle_s, args.time_base)?;
@@ -185,13 +185,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // Servo angles and speeds in the firmware's convention.
     let mut report = report;
     let signs = linkage.servo_signs();
+    let units = ActuatorUnit::of(&linkage);
     for s in &mut report.samples {
         s.alpha = s.alpha.map(|a| linkage.to_firmware(a));
         s.servo_speed = s.servo_speed.map(|v| [signs[0] * v[0], signs[1] * v[1]]);
     }
     let mut out = String::new();
     if args.csv {
-        print_csv(&mut out, &traj, &report);
+        print_csv(&mut out, &traj, &report, &units);
     } else if args.json {
         let json = serde_json::json!({
             "design": design.json,
@@ -202,11 +203,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "duration_s": report.samples.last().map(|s| s.t_s),
             "time_base": match report.time_base { TimeBase::PercentOfCycle => "percent", TimeBase::Seconds => "seconds" },
             "joint_limit_deg": crate::args::GridArgs::limit_json(&linkage_core::WorkspaceSettings { grid: linkage_core::Grid::paper_workspace(), joint_limit: limit }),
-            "summary": summary_json(&report),
+            "summary": summary_json(&report, &units),
             "fit": fit.as_ref().map(fit_json),
         });
         // The samples are written one by one as they are serialised: 10^6 rows need no tree of their own.
-        let samples = Samples(&report.samples);
+        let samples = Samples(&report.samples, units);
         return emit_json(&GaitJson { head: json, samples });
     } else {
         print_text(&mut out, &args, &design, joint, &traj, &report, fit.as_ref());
@@ -222,12 +223,16 @@ struct GaitJson<'a> {
     samples: Samples<'a>,
 }
 
-struct Samples<'a>(&'a [linkage_core::GaitSample]);
+/// The samples, each chain's values in its units (`alpha1_deg` and `alpha1_speed_deg_s` for a servo,
+/// `alpha1_mm` and `alpha1_speed_mm_s` for a linear actuator).
+struct Samples<'a>(&'a [linkage_core::GaitSample], [ActuatorUnit; 2]);
 
 impl serde::Serialize for Samples<'_> {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let [(a1, w1), (a2, w2)] = value_keys(&self.1);
+        let u = self.1;
         serializer.collect_seq(self.0.iter().map(|s| {
-            serde_json::json!({
+            let mut o = serde_json::json!({
                     "time": s.time,
                     "t_s": s.t_s,
                     "phi1_deg": deg(s.phi.phi1),
@@ -235,15 +240,24 @@ impl serde::Serialize for Samples<'_> {
                     "reachable": s.reachable,
                     "inside": s.inside,
                     "beyond_servo": s.beyond_servo,
-                    "alpha1_deg": s.alpha.map(|a| deg(a.alpha1)),
-                    "alpha2_deg": s.alpha.map(|a| deg(a.alpha2)),
-                    "alpha1_speed_deg_s": s.servo_speed.map(|v| deg(v[0])),
-                    "alpha2_speed_deg_s": s.servo_speed.map(|v| deg(v[1])),
                     "lambda": s.lambda,
                     "max_joint_angle_deg": opt_deg(s.max_joint_angle),
-            })
+            });
+            o[&a1] = serde_json::json!(s.alpha.map(|a| u[0].shown(a.alpha1)));
+            o[&a2] = serde_json::json!(s.alpha.map(|a| u[1].shown(a.alpha2)));
+            o[&w1] = serde_json::json!(s.servo_speed.map(|v| u[0].shown(v[0])));
+            o[&w2] = serde_json::json!(s.servo_speed.map(|v| u[1].shown(v[1])));
+            o
         }))
     }
+}
+
+/// Per chain, the keys of its value and its speed: `alpha1_deg`, `alpha1_speed_deg_s` (a servo) or
+/// `alpha1_mm`, `alpha1_speed_mm_s` (a linear actuator).
+fn value_keys(units: &[ActuatorUnit; 2]) -> [(String, String); 2] {
+    [0, 1].map(|k| {
+        (format!("alpha{}_{}", k + 1, units[k].unit()), format!("alpha{}_speed_{}", k + 1, units[k].speed_unit().1))
+    })
 }
 
 /// One JSON value and a newline to stdout, written as it is serialised.
@@ -269,9 +283,9 @@ fn to_stdout(write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>)
     }
 }
 
-fn summary_json(r: &GaitReport) -> serde_json::Value {
+fn summary_json(r: &GaitReport, units: &[ActuatorUnit; 2]) -> serde_json::Value {
     let s = &r.summary;
-    serde_json::json!({
+    let mut o = serde_json::json!({
         "n_samples": s.n_samples,
         "n_inside": s.n_inside,
         "n_unreachable": s.n_unreachable,
@@ -280,12 +294,24 @@ fn summary_json(r: &GaitReport) -> serde_json::Value {
         "worst_sample": s.worst_sample,
         "worst_time": r.samples[s.worst_sample].time,
         "largest_joint_angle_deg": opt_deg(s.largest_joint_angle),
-        "peak_servo_speed_deg_s": opt_deg(s.peak_servo_speed),
         "peak_servo_speed_sample": s.peak_servo_speed_at.map(|p| p.0),
         "peak_servo_speed_servo": s.peak_servo_speed_at.map(|p| p.1.index() + 1),
         "peak_lambda": s.peak_lambda,
         "mean_lambda": s.mean_lambda,
-    })
+    });
+    // Over both chains when they are of one kind (`peak_servo_speed_deg_s`, or `_mm_s`); each chain's own peak
+    // as `alpha1_peak_speed_deg_s` (or `_mm_s`) and `alpha1_peak_speed_sample`.
+    if units[0] == units[1] {
+        o[format!("peak_servo_speed_{}", units[0].speed_unit().1)] =
+            serde_json::json!(s.peak_servo_speed.map(|v| units[0].shown(v)));
+    }
+    for k in 0..2 {
+        let peak = s.peak_speeds[k];
+        o[format!("alpha{}_peak_speed_{}", k + 1, units[k].speed_unit().1)] =
+            serde_json::json!(peak.map(|p| units[k].shown(p.0)));
+        o[format!("alpha{}_peak_speed_sample", k + 1)] = serde_json::json!(peak.map(|p| p.1));
+    }
+    o
 }
 
 fn fit_json(f: &GaitFit) -> serde_json::Value {
@@ -311,10 +337,11 @@ fn fit_json(f: &GaitFit) -> serde_json::Value {
     })
 }
 
-fn print_csv(out: &mut String, traj: &Trajectory, r: &GaitReport) {
+fn print_csv(out: &mut String, traj: &Trajectory, r: &GaitReport, units: &[ActuatorUnit; 2]) {
+    let [(a1, w1), (a2, w2)] = value_keys(units);
     outln!(
         out,
-        "{},t_s,phi1_deg,phi2_deg,reachable,inside,beyond_servo,alpha1_deg,alpha2_deg,alpha1_speed_deg_s,alpha2_speed_deg_s,lambda,max_joint_angle_deg",
+        "{},t_s,phi1_deg,phi2_deg,reachable,inside,beyond_servo,{a1},{a2},{w1},{w2},lambda,max_joint_angle_deg",
         traj.time_column
     );
     for s in &r.samples {
@@ -328,10 +355,10 @@ fn print_csv(out: &mut String, traj: &Trajectory, r: &GaitReport) {
             s.reachable,
             s.inside,
             s.beyond_servo,
-            cell(s.alpha.map(|a| deg(a.alpha1))),
-            cell(s.alpha.map(|a| deg(a.alpha2))),
-            cell(s.servo_speed.map(|v| deg(v[0]))),
-            cell(s.servo_speed.map(|v| deg(v[1]))),
+            cell(s.alpha.map(|a| units[0].shown(a.alpha1))),
+            cell(s.alpha.map(|a| units[1].shown(a.alpha2))),
+            cell(s.servo_speed.map(|v| units[0].shown(v[0]))),
+            cell(s.servo_speed.map(|v| units[1].shown(v[1]))),
             cell(s.lambda),
             cell(opt_deg(s.max_joint_angle)),
         );
@@ -377,16 +404,17 @@ fn print_text(
         "lambda",
         "joint"
     );
+    let units = ActuatorUnit::of(&design.linkage);
     outln!(
         out,
         "{:>10} {:>8} {:>8} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8}",
         "",
         "deg",
         "deg",
-        "deg",
-        "deg",
-        "deg/s",
-        "deg/s",
+        units[0].unit(),
+        units[1].unit(),
+        units[0].speed_unit().0,
+        units[1].speed_unit().0,
         "",
         "max deg"
     );
@@ -397,10 +425,10 @@ fn print_text(
             Num(s.time),
             Num(deg(s.phi.phi1)),
             Num(deg(s.phi.phi2)),
-            fmt(s.alpha.map(|a| deg(a.alpha1)), 3),
-            fmt(s.alpha.map(|a| deg(a.alpha2)), 3),
-            fmt(s.servo_speed.map(|v| deg(v[0])), 1),
-            fmt(s.servo_speed.map(|v| deg(v[1])), 1),
+            fmt(s.alpha.map(|a| units[0].shown(a.alpha1)), 3),
+            fmt(s.alpha.map(|a| units[1].shown(a.alpha2)), 3),
+            fmt(s.servo_speed.map(|v| units[0].shown(v[0])), 1),
+            fmt(s.servo_speed.map(|v| units[1].shown(v[1])), 1),
             fmt(s.lambda, 4),
             fmt(opt_deg(s.max_joint_angle), 2),
             if s.inside {
@@ -439,7 +467,9 @@ fn print_text(
             None => "unreachable".into(),
         }
     );
-    if let (Some(v), Some((i, servo))) = (m.peak_servo_speed, m.peak_servo_speed_at) {
+    if let (Some(v), Some((i, servo)), ChainKind::Crank, ChainKind::Crank) =
+        (m.peak_servo_speed, m.peak_servo_speed_at, units[0].kind(), units[1].kind())
+    {
         outln!(
             out,
             "servos    peak speed {:.1} deg/s ({:.3} rev/s) on servo {} at sample {i}",
@@ -447,6 +477,13 @@ fn print_text(
             Num(v / std::f64::consts::TAU),
             servo.index() + 1
         );
+    } else {
+        for (k, (peak, u)) in m.peak_speeds.iter().zip(units).enumerate() {
+            if let Some((v, i)) = peak {
+                let noun = format!("{} {}", u.noun(), k + 1);
+                outln!(out, "{noun:<9} peak speed {:.1} {} at sample {i}", Num(u.shown(*v)), u.speed_unit().0);
+            }
+        }
     }
     outln!(out, "lambda    peak {}, mean {} (over the samples inside)", fmt(m.peak_lambda, 4), fmt(m.mean_lambda, 4));
     if let Some(f) = fit {

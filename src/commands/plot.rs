@@ -370,23 +370,57 @@ fn read_front(path: &std::path::Path) -> anyhow::Result<Vec<FrontPoint>> {
 }
 
 fn torque(args: &TorquePlotArgs) -> anyhow::Result<()> {
+    use crate::actuator::ActuatorUnit;
+    use linkage_core::ChainKind;
     let loads = crate::commands::torque::compute(&args.loads)?;
     let r = &loads.report;
-    let servos = [0, 1].map(|k| {
-        (0..r.samples.len())
-            .filter_map(|i| {
-                let (_, w, t, _) = crate::commands::torque::firmware(&loads, i);
-                w[k].zip(t[k])
-            })
-            .collect()
-    });
+    let units = ActuatorUnit::of(&loads.design.linkage);
     let a = &args.loads;
-    let peaks: Vec<String> =
-        r.servos.iter().map(|s| s.peak_torque.map_or("-".into(), |p| format!("{:.2}", p.0))).collect();
+    let panel = |kind: ChainKind| {
+        let chains: Vec<_> = (0..2)
+            .filter(|&k| units[k].kind() == kind)
+            .map(|k| {
+                let pts = (0..r.samples.len())
+                    .filter_map(|i| {
+                        let (_, w, t, _) = crate::commands::torque::firmware(&loads, i);
+                        w[k].zip(t[k])
+                    })
+                    .collect();
+                (format!("{} {}", units[k].noun(), k + 1), k, pts)
+            })
+            .collect();
+        let u = units.iter().find(|u| u.kind() == kind)?;
+        let (effort, eu, _) = u.effort();
+        let (effort_limit, speed_limit, line) = match kind {
+            ChainKind::Crank => (a.servo_torque, a.servo_speed, a.stall_torque.zip(a.no_load_speed)),
+            _ => (a.linear_force, a.linear_speed, a.linear_stall_force.zip(a.linear_no_load_speed)),
+        };
+        Some(crate::plot::torque::Panel {
+            units: (effort, eu, u.speed_unit().0),
+            chains,
+            effort_limit,
+            speed_limit,
+            line,
+        })
+    };
+    let panels: Vec<_> = [ChainKind::Crank, ChainKind::Linear].into_iter().filter_map(panel).collect();
+    let peaks: Vec<String> = r
+        .servos
+        .iter()
+        .zip(units)
+        .map(|(s, u)| s.peak_torque.map_or("-".into(), |p| format!("{:.2} {}", p.0, u.effort().1)))
+        .collect();
+    let what = if panels.len() == 2 {
+        "Actuator effort"
+    } else if units[0].kind() == ChainKind::Crank {
+        "Servo torque"
+    } else {
+        "Actuator force"
+    };
     let fig = crate::plot::torque::TorqueFigure {
-        title: format!("Servo torque against speed: {}", loads.design.label),
+        title: format!("{what} against speed: {}", loads.design.label),
         subtitle: format!(
-            "{} at {} kg (moments x {:.3}); peak torque {} / {} N m; {} of {} samples carried",
+            "{} at {} kg (moments x {:.3}); peaks {} / {}; {} of {} samples carried",
             a.gait.file_name().map_or_else(|| a.gait.display().to_string(), |f| f.to_string_lossy().into_owned()),
             a.mass,
             r.mass_scale,
@@ -395,10 +429,7 @@ fn torque(args: &TorquePlotArgs) -> anyhow::Result<()> {
             r.samples.iter().filter(|s| s.torque.is_some()).count(),
             r.samples.len()
         ),
-        servos,
-        torque_limit: a.servo_torque,
-        speed_limit: a.servo_speed,
-        line: a.stall_torque.zip(a.no_load_speed),
+        panels,
     };
     args.picture.save(&fig, "torque.png")
 }

@@ -76,7 +76,6 @@ fn time_pass(mut solve_all: impl FnMut()) -> Duration {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let design = args.design.load()?;
-    crate::actuator::cranks_only(&design.linkage, "solvers")?;
     let linkage = design.linkage.clone();
     let (r, h) = (args.range.to_radians(), 0.5 * args.step.to_radians());
     let axis = Axis::new(-r + h, r - h, 2.0 * h)?;

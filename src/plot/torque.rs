@@ -1,5 +1,6 @@
-//! Servo torque against speed over a gait cycle, both servos, with the servo's envelope when given: the
-//! picture a designer sizes servos with.
+//! Actuator effort against speed over a gait cycle, with the actuator's envelope when given: the picture a
+//! designer sizes servos (torque, N m, against deg/s) or linear actuators (force, N, against mm/s) with. A
+//! linkage of one servo and one linear actuator gets one panel per kind, side by side.
 
 use anyhow::Result;
 use plotters::coord::Shift;
@@ -7,21 +8,33 @@ use plotters::prelude::*;
 
 use super::{Figure, FONT};
 
-/// The torque-speed figure (degrees/s and N m, firmware convention).
+/// The effort-speed figure (firmware convention): one [`Panel`] per actuator kind of the linkage.
 pub struct TorqueFigure {
     /// Title line.
     pub title: String,
     /// Second line.
     pub subtitle: String,
-    /// Per servo, `(speed deg/s, torque N m)` over the samples where both exist, in time order.
-    pub servos: [Vec<(f64, f64)>; 2],
-    /// The servo's limits: torque (N m), speed (deg/s), and a torque-speed line (stall N m, no-load deg/s).
-    pub torque_limit: Option<f64>,
-    /// See [`TorqueFigure::torque_limit`].
+    /// One or two panels.
+    pub panels: Vec<Panel>,
+}
+
+/// The chains of one actuator kind and their limits, in the kind's units.
+pub struct Panel {
+    /// `(effort name, its unit, speed unit)`: `("torque", "N m", "deg/s")` or `("force", "N", "mm/s")`.
+    pub units: (&'static str, &'static str, &'static str),
+    /// The chains of this kind.
+    pub chains: Vec<PanelChain>,
+    /// The actuator's limits: effort, speed, and an effort-speed line (stall effort, no-load speed).
+    pub effort_limit: Option<f64>,
+    /// See [`Panel::effort_limit`].
     pub speed_limit: Option<f64>,
-    /// See [`TorqueFigure::torque_limit`].
+    /// See [`Panel::effort_limit`].
     pub line: Option<(f64, f64)>,
 }
+
+/// One chain's curve: its label (`servo 1`, `actuator 2`), its index (for its colour) and `(speed, effort)`
+/// over the samples where both exist, in time order.
+pub type PanelChain = (String, usize, Vec<(f64, f64)>);
 
 const SERVO: [RGBColor; 2] = [RGBColor(49, 130, 189), RGBColor(230, 85, 13)];
 const LIMIT: RGBColor = RGBColor(90, 90, 90);
@@ -32,13 +45,28 @@ impl Figure for TorqueFigure {
         DB::ErrorType: 'static,
     {
         let body = super::page_with_header(root, &self.title, &self.subtitle)?;
-        let points = self.servos.iter().flatten();
+        let areas = body.split_evenly((1, self.panels.len().max(1)));
+        for (panel, area) in self.panels.iter().zip(&areas) {
+            panel.draw(area)?;
+        }
+        Ok(())
+    }
+}
+
+impl Panel {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let (effort, eu, su) = self.units;
+        let points = self.chains.iter().flat_map(|c| c.2.iter());
         let mut w_max = points.clone().fold(0.0f64, |m, p| m.max(p.0.abs()));
         let mut t_max = points.fold(0.0f64, |m, p| m.max(p.1.abs()));
         w_max = w_max.max(self.speed_limit.unwrap_or(0.0)).max(self.line.map_or(0.0, |l| l.1.min(2.0 * w_max)));
-        t_max = t_max.max(self.torque_limit.unwrap_or(0.0)).max(self.line.map_or(0.0, |l| l.0.min(2.0 * t_max)));
+        t_max = t_max.max(self.effort_limit.unwrap_or(0.0)).max(self.line.map_or(0.0, |l| l.0.min(2.0 * t_max)));
         let (w_max, t_max) = (1.1 * w_max.max(1e-9), 1.1 * t_max.max(1e-9));
-        let mut chart = ChartBuilder::on(&body)
+        let noun = if effort == "torque" { "servo" } else { "actuator" };
+        let mut chart = ChartBuilder::on(area)
             .margin(16)
             .x_label_area_size(48)
             .y_label_area_size(64)
@@ -46,34 +74,34 @@ impl Figure for TorqueFigure {
         chart
             .configure_mesh()
             .light_line_style(RGBColor(235, 235, 235))
-            .x_desc("servo speed, deg/s")
-            .y_desc("servo torque, N m")
+            .x_desc(format!("{noun} speed, {su}"))
+            .y_desc(format!("{noun} {effort}, {eu}"))
             .axis_desc_style((FONT, 16))
             .label_style((FONT, 14))
             .draw()?;
-        for (k, pts) in self.servos.iter().enumerate() {
-            let colour = SERVO[k];
+        for (label, k, pts) in &self.chains {
+            let colour = SERVO[*k % 2];
             chart
                 .draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(2)))?
-                .label(format!("servo {}", k + 1))
+                .label(label.clone())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
         }
-        if let (Some(t), Some(w)) = (self.torque_limit, self.speed_limit) {
+        if let (Some(t), Some(w)) = (self.effort_limit, self.speed_limit) {
             let corners = vec![(-w, -t), (w, -t), (w, t), (-w, t), (-w, -t)];
             chart
                 .draw_series(LineSeries::new(corners, LIMIT.stroke_width(1)))?
-                .label(format!("servo limits: {t} N m, {w} deg/s"))
+                .label(format!("{noun} limits: {t} {eu}, {w} {su}"))
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], LIMIT.stroke_width(1)));
-        } else if let Some(t) = self.torque_limit {
+        } else if let Some(t) = self.effort_limit {
             chart
                 .draw_series(DashedLineSeries::new(vec![(-w_max, t), (w_max, t)], 6, 4, LIMIT.into()))?
-                .label(format!("torque limit {t} N m"))
+                .label(format!("{effort} limit {t} {eu}"))
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], LIMIT.stroke_width(1)));
             chart.draw_series(DashedLineSeries::new(vec![(-w_max, -t), (w_max, -t)], 6, 4, LIMIT.into()))?;
         } else if let Some(w) = self.speed_limit {
             chart
                 .draw_series(DashedLineSeries::new(vec![(w, -t_max), (w, t_max)], 6, 4, LIMIT.into()))?
-                .label(format!("speed limit {w} deg/s"))
+                .label(format!("speed limit {w} {su}"))
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], LIMIT.stroke_width(1)));
             chart.draw_series(DashedLineSeries::new(vec![(-w, -t_max), (-w, t_max)], 6, 4, LIMIT.into()))?;
         }
@@ -82,7 +110,7 @@ impl Figure for TorqueFigure {
             let style = ShapeStyle { color: RGBColor(120, 120, 120).into(), filled: false, stroke_width: 1 };
             chart
                 .draw_series(DashedLineSeries::new(diamond, 8, 4, style))?
-                .label(format!("torque-speed line: stall {ts} N m, no load {w0} deg/s"))
+                .label(format!("{effort}-speed line: stall {ts} {eu}, no load {w0} {su}"))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
         }
         chart

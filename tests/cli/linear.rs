@@ -1,6 +1,6 @@
 //! Linear-actuator chains through the command line: a linear design's IK and FK in mm, the keys of the
 //! other kind and bad strokes refused naming the key, and the commands not yet built for linear chains
-//! saying so.
+//! saying so (gait and servo sizing: tests/cli/linear_loads.rs).
 
 use serde_json::Value;
 
@@ -98,20 +98,9 @@ fn bad_linear_chains_are_usage_errors_naming_the_key() {
     }
 }
 
-/// The commands not yet built for linear chains refuse them, naming the chain, and write nothing.
+/// The MuJoCo export is not built for linear chains: it says so.
 #[test]
 fn commands_not_built_for_linear_chains_say_so() {
-    for args in [
-        vec!["gait", "--linkage", LINEAR, "--file", crate::ANKLE],
-        vec!["solvers", "--linkage", LINEAR],
-        vec!["fit", "--linkage", LINEAR],
-    ] {
-        let out = linkage(&args);
-        assert_eq!(out.status.code(), Some(2), "{args:?}");
-        let err = text(&out.stderr);
-        assert!(err.contains("chain 1 is a linear actuator") && err.contains("crank chains only"), "{err}");
-        assert!(out.stdout.is_empty());
-    }
     let out = linkage(&["export", "mjcf", "--linkage", LINEAR]);
     assert!(!out.status.success());
     assert!(text(&out.stderr).contains("not built yet"), "{}", text(&out.stderr));

@@ -10,6 +10,7 @@ mod design;
 mod gait;
 mod import;
 mod linear;
+mod linear_loads;
 mod numbers;
 mod optimize;
 mod optimize_out;

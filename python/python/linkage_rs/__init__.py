@@ -115,12 +115,14 @@ def ik(design: Design | Linkage, phi: Any) -> tuple[np.ndarray, np.ndarray]:
 def servo_loads(design: Design | Linkage, t_s: Any, q: Any, moments: Any, **limits: Any) -> dict[str, Any]:
     """Servo sizing along a gait with joint moments (as ``linkage torque``): ``t_s`` ``(N,)`` seconds, ``q``
     ``(N, 2)`` radians, ``moments`` ``(N, 2)`` N m about the two angles, scaled by ``mass / 62`` (``mass=``, kg).
-    Returns numpy arrays ``alpha``, ``speed`` (rad/s), ``torque`` (N m), ``power`` (W), all ``(N, 2)`` in the
-    firmware convention (NaN where undefined), ``reachable`` and ``inside``, and ``servos``: per servo its peak
-    torque, speed and power with their samples, RMS torque, and margins against ``servo_torque`` (N m),
-    ``servo_speed_deg_s``, ``stall_torque`` with ``no_load_speed_deg_s``; ``unreachable``, ``outside`` (a joint
-    beyond its limit), ``beyond_servo`` (a servo beyond its travel) and ``singular`` list the samples that are
-    not carried. A gait file gives ``q`` and ``moments`` in the design's joint angles by its ``[anatomy]``:
+    Returns numpy arrays ``alpha``, ``speed``, ``torque``, ``power`` (W), all ``(N, 2)`` in the firmware
+    convention (NaN where undefined; a servo's column in rad, rad/s and N m, a linear actuator's in mm, mm/s and
+    N, as ``units`` says), ``reachable`` and ``inside``, and ``servos``: per actuator its peak effort, speed and
+    power with their samples, RMS effort, and margins against a servo's ``servo_torque`` (N m),
+    ``servo_speed_deg_s``, ``stall_torque`` with ``no_load_speed_deg_s``, or a linear actuator's
+    ``linear_force`` (N), ``linear_speed_mm_s``, ``linear_stall_force`` with ``linear_no_load_speed_mm_s``;
+    ``unreachable``, ``outside`` (a joint beyond its limit), ``beyond_servo`` (an actuator beyond its travel)
+    and ``singular`` list the samples that are not carried. A gait file gives ``q`` and ``moments`` in the design's joint angles by its ``[anatomy]``:
     ``g = read_gait(design, path, moments=True)``, then ``servo_loads(design, g["time"], g["q"], g["moments"])``.
     """
     t = _as_float64(t_s, "t_s").ravel().tolist()

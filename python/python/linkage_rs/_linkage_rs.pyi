@@ -251,9 +251,13 @@ def servo_loads(
     servo_speed_deg_s: float | None = None,
     stall_torque: float | None = None,
     no_load_speed_deg_s: float | None = None,
+    linear_force: float | None = None,
+    linear_speed_mm_s: float | None = None,
+    linear_stall_force: float | None = None,
+    linear_no_load_speed_mm_s: float | None = None,
 ) -> dict[str, Any]:
-    """Servo angles, speeds, torques, powers (firmware convention) along a gait with joint moments, and the
-    per-servo summary (peaks, RMS, margins, within)."""
+    """Actuator values, speeds, efforts (servo torque N m, linear force N), powers (firmware convention) along
+    a gait with joint moments, their ``units``, and the per-actuator summary (peaks, RMS, margins, within)."""
 def read_gait(
     design: Design | Linkage,
     path: str | os.PathLike[str],

@@ -19,7 +19,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{invalid, LinkageError, Result};
-use crate::{ChainId, FootAngles, Linkage, ServoAngles, Trajectory};
+use crate::{ChainId, ChainKind, FootAngles, Linkage, ServoAngles, Trajectory};
 
 /// What the first column of a trajectory holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -96,8 +96,8 @@ pub struct GaitSample {
     pub beyond_servo: bool,
     /// Servo angles, radians (`None` when unreachable).
     pub alpha: Option<ServoAngles>,
-    /// Servo speeds `(alpha1', alpha2')`, rad/s (`None` when this sample or a neighbour used by the
-    /// difference is unreachable, or the trajectory has one sample).
+    /// Servo speeds `(alpha1', alpha2')`, rad/s for a crank and mm/s for a linear actuator (`None` when this
+    /// sample or a neighbour used by the difference is unreachable, or the trajectory has one sample).
     pub servo_speed: Option<[f64; 2]>,
     /// Torque ratio (`None` when unreachable or `Jx` is singular).
     pub lambda: Option<f64>,
@@ -124,10 +124,14 @@ pub struct GaitSummary {
     pub worst_sample: usize,
     /// Largest joint angle over the reachable samples, radians.
     pub largest_joint_angle: Option<f64>,
-    /// Largest `|alpha_i'|` over all samples and both servos, rad/s.
+    /// Largest `|alpha_i'|` over all samples and both servos, rad/s, or mm/s for two linear actuators; `None`
+    /// for a linkage of one crank and one linear actuator, whose speeds do not compare (see `peak_speeds`).
     pub peak_servo_speed: Option<f64>,
     /// Sample and servo of [`GaitSummary::peak_servo_speed`].
     pub peak_servo_speed_at: Option<(usize, ChainId)>,
+    /// Per chain, the largest `|alpha_k'|` (rad/s or mm/s) and its sample.
+    #[serde(default)]
+    pub peak_speeds: [Option<(f64, usize)>; 2],
     /// Largest `lambda` over the samples inside (`+inf` if one of them is singular).
     pub peak_lambda: Option<f64>,
     /// Mean `lambda` over the samples inside, like `eta` over the valid grid points.
@@ -390,7 +394,6 @@ impl Linkage {
     /// Errors: invalid settings, a time column whose kind cannot be told from its name (set
     /// [`GaitSettings::time_base`]), or times that do not increase strictly.
     pub fn analyze_gait(&self, traj: &Trajectory, settings: &GaitSettings) -> Result<GaitReport> {
-        self.require_cranks("gait analysis")?;
         settings.validate()?;
         if traj.phi.is_empty() || traj.time.len() != traj.phi.len() {
             return Err(invalid("trajectory length", traj.phi.len() as f64, "needs samples, one time per pose"));
@@ -413,7 +416,9 @@ impl Linkage {
         let mut speeds = [Vec::new(), Vec::new()];
         for (k, speed) in speeds.iter_mut().enumerate() {
             let mut alpha: Vec<Option<f64>> = poses.iter().map(|p| p.map(|p| p.alpha.get(ChainId::BOTH[k]))).collect();
-            unwrap(&mut alpha);
+            if self.chains()[k].kind() == ChainKind::Crank {
+                unwrap(&mut alpha);
+            }
             *speed = finite_difference(&t_s, &alpha);
         }
         let samples: Vec<GaitSample> = (0..traj.len())
@@ -451,14 +456,22 @@ impl Linkage {
         }
         .expect("at least one sample");
         let largest_joint_angle = samples.iter().filter_map(|s| s.max_joint_angle).reduce(f64::max);
-        let mut peak_speed: Option<(f64, usize, ChainId)> = None;
+        let mut peak_speeds: [Option<(f64, usize)>; 2] = [None; 2];
         for (i, s) in samples.iter().enumerate() {
             for (k, v) in s.servo_speed.into_iter().flatten().enumerate() {
-                if peak_speed.is_none_or(|(p, _, _)| v.abs() > p) {
-                    peak_speed = Some((v.abs(), i, ChainId::BOTH[k]));
+                if peak_speeds[k].is_none_or(|(p, _)| v.abs() > p) {
+                    peak_speeds[k] = Some((v.abs(), i));
                 }
             }
         }
+        let kinds = self.chains().each_ref().map(|c| c.kind());
+        // The first servo's peak unless the second's is larger (a tie keeps the earlier sample).
+        let peak_speed = match peak_speeds {
+            _ if kinds[0] != kinds[1] => None,
+            [Some(a), Some(b)] if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) => Some((b.0, b.1, ChainId::Alpha2)),
+            [Some(a), _] => Some((a.0, a.1, ChainId::Alpha1)),
+            [None, b] => b.map(|b| (b.0, b.1, ChainId::Alpha2)),
+        };
         let inside_lambdas: Vec<f64> =
             samples.iter().filter(|s| s.inside).map(|s| s.lambda.unwrap_or(f64::INFINITY)).collect();
         let (peak_lambda, mean_lambda) = if inside_lambdas.is_empty() {
@@ -479,6 +492,7 @@ impl Linkage {
             largest_joint_angle,
             peak_servo_speed: peak_speed.map(|p| p.0),
             peak_servo_speed_at: peak_speed.map(|p| (p.1, p.2)),
+            peak_speeds,
             peak_lambda,
             mean_lambda,
         }
@@ -638,44 +652,92 @@ mod tests {
         assert!(sample_times(&[0.0, 1.0, 1.0], TimeBase::Seconds, Some(1.0)).is_err());
     }
 
+    /// The paper's second design, the linear example and the mixed example.
+    fn linkages_of_each_kind() -> Vec<Linkage> {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../designs");
+        let file = |name: &str| crate::DesignFile::from_path(&root.join(name)).unwrap().linkage().unwrap();
+        vec![linkage(), file("linear-example.toml"), file("mixed-example.toml")]
+    }
+
     /// Servo speeds from finite differences equal `J^-1 phi'` (the velocity Jacobian, an independent route)
-    /// along a smooth trajectory.
+    /// along a smooth trajectory, for servos (rad/s) and linear actuators (mm/s) alike; the summary's peak over
+    /// both chains is given only when they are of one kind.
     #[test]
     fn servo_speeds_match_the_velocity_jacobian() {
-        let l = linkage();
-        let n = 401;
-        let w = std::f64::consts::TAU;
-        let phi_of = |u: f64| FootAngles::from_degrees(8.0 * (w * u).sin(), 12.0 * (w * u).cos() - 2.0);
-        let dphi_of = |u: f64| {
-            let k = w * std::f64::consts::PI / 180.0;
-            nalgebra::Vector2::new(8.0 * k * (w * u).cos(), -12.0 * k * (w * u).sin())
-        };
-        let time: Vec<f64> = (0..n).map(|i| 100.0 * i as f64 / (n - 1) as f64).collect();
+        for l in linkages_of_each_kind() {
+            let n = 401;
+            let w = std::f64::consts::TAU;
+            let phi_of = |u: f64| FootAngles::from_degrees(8.0 * (w * u).sin(), 12.0 * (w * u).cos() - 2.0);
+            let dphi_of = |u: f64| {
+                let k = w * std::f64::consts::PI / 180.0;
+                nalgebra::Vector2::new(8.0 * k * (w * u).cos(), -12.0 * k * (w * u).sin())
+            };
+            let time: Vec<f64> = (0..n).map(|i| 100.0 * i as f64 / (n - 1) as f64).collect();
+            let traj = Trajectory {
+                time_column: "percent_gait_cycle".into(),
+                phi: time.iter().map(|p| phi_of(p / 100.0)).collect(),
+                time,
+                phi1_column: "a".into(),
+                phi2_column: "b".into(),
+                moments: Vec::new(),
+                moment_columns: None,
+            };
+            let cycle = 1.0;
+            let settings = GaitSettings { cycle_s: Some(cycle), ..GaitSettings::paper() };
+            let report = l.analyze_gait(&traj, &settings).unwrap();
+            let mut worst = [0.0f64; 2];
+            for s in &report.samples {
+                let alpha = l.ik(s.phi).unwrap();
+                let j = l.velocity_jacobian(s.phi, alpha).unwrap();
+                let expected = j.try_inverse().unwrap() * dphi_of(s.t_s / cycle);
+                let got = s.servo_speed.unwrap();
+                for k in 0..2 {
+                    worst[k] = worst[k].max((got[k] - expected[k]).abs());
+                }
+                assert_eq!(s.alpha, Some(alpha));
+            }
+            let peaks = report.summary.peak_speeds.map(|p| p.unwrap().0);
+            for k in 0..2 {
+                assert!(worst[k] < 1e-3 * peaks[k], "chain {k}: off by {} (peak {})", worst[k], peaks[k]);
+            }
+            let kinds = l.chains().each_ref().map(|c| c.kind());
+            let peak = report.summary.peak_servo_speed;
+            assert_eq!(peak, (kinds[0] == kinds[1]).then(|| peaks[0].max(peaks[1])), "{kinds:?}");
+            // Halving the cycle time doubles every speed.
+            let fast = l.analyze_gait(&traj, &GaitSettings { cycle_s: Some(0.5), ..settings }).unwrap();
+            for (p, slow) in fast.summary.peak_speeds.iter().zip(peaks) {
+                let p = p.unwrap().0;
+                assert!((p - 2.0 * slow).abs() < 1e-9 * slow);
+            }
+        }
+    }
+
+    /// A linear actuator's lengths are differenced as they are: steps of more than pi mm between samples are
+    /// not taken for turns of a crank (which `unwrap` would fold).
+    #[test]
+    fn linear_lengths_are_not_unwrapped() {
+        let l = &linkages_of_each_kind()[1];
+        let degs = [(-30.0, 0.0), (-10.0, 5.0), (10.0, -5.0), (20.0, 10.0)];
         let traj = Trajectory {
-            time_column: "percent_gait_cycle".into(),
-            phi: time.iter().map(|p| phi_of(p / 100.0)).collect(),
-            time,
+            time_column: "time_s".into(),
+            time: vec![0.0, 1.0, 2.0, 3.0],
+            phi: degs.iter().map(|&(a, b)| FootAngles::from_degrees(a, b)).collect(),
             phi1_column: "a".into(),
             phi2_column: "b".into(),
             moments: Vec::new(),
             moment_columns: None,
         };
-        let cycle = 1.0;
-        let report = l.analyze_gait(&traj, &GaitSettings { cycle_s: Some(cycle), ..GaitSettings::paper() }).unwrap();
-        let mut worst = 0.0f64;
-        for s in &report.samples {
-            let alpha = l.ik(s.phi).unwrap();
-            let j = l.velocity_jacobian(s.phi, alpha).unwrap();
-            let expected = j.try_inverse().unwrap() * dphi_of(s.t_s / cycle);
-            let got = s.servo_speed.unwrap();
-            worst = worst.max((got[0] - expected[0]).abs()).max((got[1] - expected[1]).abs());
-            assert_eq!(s.alpha, Some(alpha));
+        let r = l.analyze_gait(&traj, &GaitSettings::paper()).unwrap();
+        for k in 0..2 {
+            let lengths: Vec<Option<f64>> =
+                traj.phi.iter().map(|&p| Some(l.ik(p).unwrap().get(ChainId::BOTH[k]))).collect();
+            let steps: Vec<f64> = lengths.windows(2).map(|w| (w[1].unwrap() - w[0].unwrap()).abs()).collect();
+            assert!(steps.iter().any(|&d| d > std::f64::consts::PI), "{steps:?}");
+            let expected = finite_difference(&traj.time, &lengths);
+            for (s, e) in r.samples.iter().zip(expected) {
+                assert_eq!(s.servo_speed.map(|v| v[k]), e);
+            }
         }
-        let peak = report.summary.peak_servo_speed.unwrap();
-        assert!(worst < 1e-3 * peak, "finite differences off by {worst} rad/s (peak {peak})");
-        // Halving the cycle time doubles every speed.
-        let fast = l.analyze_gait(&traj, &GaitSettings { cycle_s: Some(0.5), ..GaitSettings::paper() }).unwrap();
-        assert!((fast.summary.peak_servo_speed.unwrap() - 2.0 * peak).abs() < 1e-9 * peak);
     }
 
     #[test]

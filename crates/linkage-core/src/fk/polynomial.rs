@@ -257,9 +257,12 @@ impl PolynomialFit {
 
     #[cold]
     fn outside(&self, alpha: ServoAngles, x: f64) -> LinkageError {
-        let (name, v) =
-            if x.abs() <= DOMAIN_MARGIN { ("alpha2 (rad)", alpha.alpha2) } else { ("alpha1 (rad)", alpha.alpha1) };
-        invalid(name, v, "servo angle outside the range the polynomial was fitted on")
+        let k = if x.abs() <= DOMAIN_MARGIN { 1 } else { 0 };
+        let (unit, requirement) = match self.file.linkage.chains()[k].kind() {
+            crate::ChainKind::Crank => ("rad", "servo angle outside the range the polynomial was fitted on"),
+            crate::ChainKind::Linear => ("mm", "actuator length outside the range the polynomial was fitted on"),
+        };
+        invalid(format!("alpha{} ({unit})", k + 1), [alpha.alpha1, alpha.alpha2][k], requirement)
     }
 
     /// Total degree.
