@@ -4,17 +4,22 @@
 //! - a fixed `shank` body, whose frame is the design's (the maker's frame, `axis1_point` anywhere);
 //! - the two-axis joint as two hinges: the first (named after the first foot angle) on an intermediate
 //!   body `cross` at `axis1_point`, the second on the `foot` body at the joint's offset;
-//! - per chain `k`, a body `crank{k}` at the servo axis point on the servo's hinge (named by the servo's
-//!   name, `servo{k}` by default) along the servo axis, and a body `rod{k}` at the crank tip on the ball
-//!   joint `rod{k}_ball` or (see [`RodJoints`]) the hinges `rod{k}_u1`, `rod{k}_u2`;
+//! - per crank chain `k`, a body `crank{k}` at the servo axis point on the servo's hinge (named by the
+//!   servo's name, `servo{k}` by default) along the servo axis, and a body `rod{k}` at the crank tip on the
+//!   ball joint `rod{k}_ball` or (see [`RodJoints`]) the hinges `rod{k}_u1`, `rod{k}_u2`;
+//! - per linear chain `k`, a body `cyl{k}` (the actuator's cylinder) at the base joint on the ball joint
+//!   `cyl{k}_ball` or the hinges `cyl{k}_u1`, `cyl{k}_u2`, and in it a body `rod{k}` on a slide joint (named
+//!   by the actuator's name) along the actuator's line at the neutral assembly;
 //! - an equality `connect` `close{k}` joining the rod's far end (anchor in `rod{k}`) to the foot-side joint;
-//! - a position actuator per servo, named as its hinge, `ctrlrange` its travel.
+//! - a position actuator per servo or linear actuator, named as its joint, `ctrlrange` its travel.
 //!
 //! Names and this structure are a contract: scripts outside the project, and an importer, rely on them
 //! (the servo is the one hinge between shank and rod, the crank tip is the rod body's origin). A servo
 //! hinge's angle is the model's servo angle: zero where the crank tip is at the design file's `crank_tip`.
 //! Its `ref` is the neutral servo angle, so the model's initial configuration is assembled. The firmware
-//! angle is `servo_sign * qpos + servo_zero` ([`servo_qpos_range`] maps the travel).
+//! angle is `servo_sign * qpos + servo_zero` ([`servo_qpos_range`] maps the travel). A slide's qpos is the
+//! actuator's length `L` (joint centre to joint centre) in metres, its `ref` the neutral length, its range
+//! and `ctrlrange` the stroke; the firmware position is `position_sign * (1000 qpos - position_zero)`, mm.
 
 use std::fmt::Write;
 use std::str::FromStr;
@@ -22,7 +27,7 @@ use std::str::FromStr;
 use nalgebra::Vector3;
 
 use crate::error::{LinkageError, Result};
-use crate::model::geometry::{rotate_about, ChainOptions, Linkage};
+use crate::model::geometry::{rotate_about, ChainOptions, ChainSpec, Linkage};
 use crate::workspace::WorkspaceSettings;
 
 /// The crank-side joint of each rod: what connects `rod{k}` to `crank{k}` at the crank tip.
@@ -63,8 +68,15 @@ pub struct MjcfOptions {
     pub foot_mass: f64,
     /// Radius of the capsules drawn for shank, cranks, rods and foot, m.
     pub radius: f64,
-    /// Position actuators' stiffness, N m / rad.
+    /// Servos' position actuators' stiffness, N m / rad.
     pub servo_kp: f64,
+    /// Linear actuators' position actuators' stiffness, N / m.
+    pub linear_kp: f64,
+    /// Linear actuators' slide damping (N s / m) and armature (the screw and rotor's inertia seen along the
+    /// slide, kg).
+    pub linear_damping: f64,
+    /// See [`MjcfOptions::linear_damping`].
+    pub linear_armature: f64,
     /// Servo hinges' damping (N m s / rad) and armature (rotor inertia, kg m^2).
     pub servo_damping: f64,
     /// See [`MjcfOptions::servo_damping`].
@@ -78,8 +90,10 @@ pub struct MjcfOptions {
 }
 
 impl Default for MjcfOptions {
-    /// 10 g cranks and rods, a 50 g foot, 3 mm capsules; servos `kp` 200 N m/rad, damping 2 N m s/rad,
-    /// armature 0.01 kg m^2; joints damping 0.1; time step 0.5 ms; ball joints on the rods.
+    /// 10 g cranks (or cylinders) and rods, a 50 g foot, 3 mm capsules; servos `kp` 200 N m/rad, damping
+    /// 2 N m s/rad, armature 0.01 kg m^2; linear actuators `kp` 1e5 N/m, damping 1000 N s/m, armature 5 kg (a
+    /// crank's servo seen through a 50 mm lever, about a ball screw's reflected rotor); joints damping 0.1;
+    /// time step 0.5 ms; ball joints on the rods.
     fn default() -> Self {
         Self {
             crank_mass: 0.01,
@@ -89,6 +103,9 @@ impl Default for MjcfOptions {
             servo_kp: 200.0,
             servo_damping: 2.0,
             servo_armature: 0.01,
+            linear_kp: 1e5,
+            linear_damping: 1000.0,
+            linear_armature: 5.0,
             joint_damping: 0.1,
             timestep: 0.0005,
             rod_joints: RodJoints::Ball,
@@ -131,7 +148,7 @@ pub fn check_option(option: &str, value: f64) -> std::result::Result<(), String>
     match option {
         "crank_mass" | "rod_mass" | "foot_mass" => least(LEAST_MASS, " kg"),
         "radius" => least(LEAST_RADIUS, " m"),
-        "servo_kp" | "timestep" if !(value > 0.0) => Err(format!("{v} must be > 0")),
+        "servo_kp" | "linear_kp" | "timestep" if !(value > 0.0) => Err(format!("{v} must be > 0")),
         _ if !(value >= 0.0) => Err(format!("{v} must be >= 0")),
         _ => Ok(()),
     }
@@ -145,9 +162,12 @@ impl MjcfOptions {
             ("foot_mass", self.foot_mass),
             ("radius", self.radius),
             ("servo_kp", self.servo_kp),
+            ("linear_kp", self.linear_kp),
             ("timestep", self.timestep),
             ("servo_damping", self.servo_damping),
             ("servo_armature", self.servo_armature),
+            ("linear_damping", self.linear_damping),
+            ("linear_armature", self.linear_armature),
             ("joint_damping", self.joint_damping),
         ] {
             check_option(name, v).map_err(|message| LinkageError::DesignFile { key: name.into(), message })?;
@@ -206,8 +226,9 @@ fn attribute(key: &str, name: &str, named: bool) -> Result<String> {
     Ok(xml_text(name))
 }
 
-/// The crank-side hinges' axes of a rod along `d` (unit) on a crank turning about `n` (unit): the first is
-/// the servo axis's part across the rod (a clevis pin parallel to the servo shaft), the second across both.
+/// The actuator-side hinges' axes of a rod along `d` (unit): the first is `n`'s part across the rod (`n` the
+/// servo axis, a clevis pin parallel to the servo shaft; for a linear actuator the first foot axis), the
+/// second across both.
 fn hinge_axes(n: &Vector3<f64>, d: &Vector3<f64>) -> [Vector3<f64>; 2] {
     let across = n - d * n.dot(d);
     let a1 = if across.norm() > 1e-6 {
@@ -263,33 +284,73 @@ pub fn servo_qpos_range(options: &ChainOptions, neutral: f64) -> Option<[f64; 2]
     Some([a + turns * TAU, b + turns * TAU])
 }
 
+/// A spherical joint's MJCF: the ball `{prefix}_ball`, or (see [`RodJoints`]) the hinges `{prefix}_u1`,
+/// `{prefix}_u2` through the body's origin across the rod `d` (unit, from this joint to the foot joint), `u1`
+/// being `across`'s part across the rod. `housing` is the travel's axis in the rod's sense (`None`: the rod
+/// at the neutral assembly, the ball's reference), `limit` its travel (radians, `INFINITY` when free).
+struct Spherical<'a> {
+    prefix: &'a str,
+    across: Vector3<f64>,
+    d: Vector3<f64>,
+    housing: Option<Vector3<f64>>,
+    limit: f64,
+}
+
+impl Spherical<'_> {
+    fn write(&self, w: &mut String, indent: &str, kind: RodJoints, damping: f64) {
+        let prefix = self.prefix;
+        match kind {
+            RodJoints::Ball => {
+                // A ball range only where the housing is the ball's reference (the neutral rod) and the joint's
+                // travel is limited (its own, else the settings').
+                let ball_range = if self.housing.is_none() && self.limit.is_finite() {
+                    format!(" range=\"0 {}\"", N(self.limit))
+                } else {
+                    String::new()
+                };
+                let _ = writeln!(
+                    w,
+                    "{indent}<joint name=\"{prefix}_ball\" type=\"ball\" damping=\"{damping}\" armature=\"0\"{ball_range}/>"
+                );
+            }
+            RodJoints::Hinges => {
+                let axes = hinge_axes(&self.across, &self.d);
+                let housing = self.housing.unwrap_or(self.d);
+                let ranges = if self.limit.is_finite() {
+                    hinge_ranges(&axes, &self.d, &housing, self.limit)
+                } else {
+                    [None, None]
+                };
+                for (j, (a, r)) in axes.iter().zip(ranges).enumerate() {
+                    let range = range_attribute("range", r);
+                    let _ = writeln!(
+                        w,
+                        "{indent}<joint name=\"{prefix}_u{}\" type=\"hinge\" axis=\"{}\" damping=\"{damping}\" armature=\"0\"{range}/>",
+                        j + 1,
+                        vector(a)
+                    );
+                }
+            }
+        }
+    }
+}
+
 /// # MuJoCo export (feature `files`)
 impl Linkage {
     /// The linkage as a self-contained MJCF document (see the module's documentation), named `name`.
     ///
-    /// The foot hinges' ranges are the grid of `settings` (the design file's workspace) when given. A crank-side
-    /// ball joint gets the joint's travel as its `range` when its housing is the default (the rod at the neutral
-    /// pose, which is the ball's reference); MuJoCo limits the ball's whole rotation, twist included, so the
-    /// range is the cone limit only while the rod does not twist (it has no torque to). Crank-side hinges get the
-    /// smallest ranges that hold the travel's cone (see `hinge_ranges`). Foot-side joints are the `connect`
-    /// constraints, which MuJoCo cannot limit.
+    /// The foot hinges' ranges are the grid of `settings` (the design file's workspace) when given. An
+    /// actuator-side ball joint (a crank's rod, a linear actuator's base) gets the joint's travel as its `range`
+    /// when its housing is the default (the rod at the neutral pose, which is the ball's reference); MuJoCo
+    /// limits the ball's whole rotation, twist included, so the range is the cone limit only while the rod does
+    /// not twist (it has no torque to). Hinges there get the smallest ranges that hold the travel's cone (see
+    /// `hinge_ranges`). Foot-side joints are the `connect` constraints, which MuJoCo cannot limit.
     ///
     /// Refused: a name XML cannot hold, a joint name that is also another joint's (the design's and the
     /// generated ones: MuJoCo needs distinct names), and options out of their ranges ([`check_option`]).
     pub fn to_mjcf(&self, name: &str, settings: Option<&WorkspaceSettings>, options: &MjcfOptions) -> Result<String> {
         options.validate()?;
         let spec = self.spec();
-        let cranks = spec
-            .chains
-            .iter()
-            .enumerate()
-            .map(|(k, c)| {
-                c.crank().copied().ok_or_else(|| LinkageError::Mjcf {
-                    source_name: format!("chain[{}]", k + 1),
-                    message: "the MuJoCo export of a linear chain is not built yet (crank chains only)".into(),
-                })
-            })
-            .collect::<Result<Vec<_>>>()?;
         let o = &spec.joint.offset;
         let model_name = attribute("name", name, false)?;
         let angle_names =
@@ -298,17 +359,22 @@ impl Linkage {
             attribute("chain[1].servo_name", &spec.servo_names[0], true)?,
             attribute("chain[2].servo_name", &spec.servo_names[1], true)?,
         ];
-        let rod_joint_names = |k: usize| match options.rod_joints {
-            RodJoints::Ball => vec![format!("rod{k}_ball")],
-            RodJoints::Hinges => vec![format!("rod{k}_u1"), format!("rod{k}_u2")],
+        // The body holding chain k's actuator-side spherical joint: the crank's rod, a linear actuator's cylinder.
+        let spherical_prefix = |k: usize| match spec.chains[k - 1] {
+            ChainSpec::Crank(_) => format!("rod{k}"),
+            ChainSpec::Linear(_) => format!("cyl{k}"),
+        };
+        let spherical_names = |k: usize| match options.rod_joints {
+            RodJoints::Ball => vec![format!("{}_ball", spherical_prefix(k))],
+            RodJoints::Hinges => vec![format!("{}_u1", spherical_prefix(k)), format!("{}_u2", spherical_prefix(k))],
         };
         // Every joint's name with what gives it (a design's key, or the element the exporter names).
         let mut joints: Vec<(String, String)> =
             vec![(spec.names[0].clone(), "joint.names[0]".into()), (spec.names[1].clone(), "joint.names[1]".into())];
         for k in 1..=2 {
             joints.push((spec.servo_names[k - 1].clone(), format!("chain[{k}].servo_name")));
-            for n in rod_joint_names(k) {
-                joints.push((n, format!("rod {k}'s crank-side joint")));
+            for n in spherical_names(k) {
+                joints.push((n, format!("chain {k}'s actuator-side joint")));
             }
         }
         for (i, (n, what)) in joints.iter().enumerate() {
@@ -366,8 +432,8 @@ impl Linkage {
             range(1)
         );
         let foot_mass = options.foot_mass / 2.0;
-        for (k, c) in cranks.iter().enumerate() {
-            let p = c.p - o;
+        for (k, c) in spec.chains.iter().enumerate() {
+            let p = c.foot_joint() - o;
             let _ = writeln!(
                 w,
                 "          <geom name=\"foot{}\" type=\"capsule\" fromto=\"0 0 0 {}\" mass=\"{foot_mass}\"/>",
@@ -379,80 +445,112 @@ impl Linkage {
         let _ = writeln!(w, "        </body>");
         let _ = writeln!(w, "      </body>");
         let alpha0 = self.neutral_servo_angles();
+        let neutral = [alpha0.alpha1, alpha0.alpha2];
         let limits = self.joint_limits(settings.map_or(f64::INFINITY, |s| s.joint_limit));
-        let servo_ranges = [0, 1].map(|k| servo_qpos_range(&spec.options[k], [alpha0.alpha1, alpha0.alpha2][k]));
+        // Each actuator's travel in its joint's qpos: a servo's range (radians), a linear actuator's stroke (m).
+        let travel = [0, 1].map(|k| match &spec.chains[k] {
+            ChainSpec::Crank(_) => servo_qpos_range(&spec.options[k], neutral[k]),
+            ChainSpec::Linear(c) => Some(c.stroke.map(|v| v / 1000.0)),
+        });
+        let rod_damping = options.joint_damping / 10.0;
         let mut ends = Vec::new();
-        for (k, c) in cranks.iter().enumerate() {
-            let a0 = [alpha0.alpha1, alpha0.alpha2][k];
-            let n = c.n / c.n.norm();
-            let (s0, c0) = a0.sin_cos();
-            // The crank tip at the neutral assembly, relative to the servo axis point.
-            let tip = rotate_about(&n, c0, s0, &c.r);
-            let rod = c.p - (c.s + tip);
-            ends.push(rod);
+        for (k, chain) in spec.chains.iter().enumerate() {
             let i = k + 1;
-            let _ = writeln!(w, "      <body name=\"crank{i}\" pos=\"{}\">", m(&c.s));
-            let _ = writeln!(
-                w,
-                "        <joint name=\"{}\" type=\"hinge\" axis=\"{}\" ref=\"{}\" damping=\"{}\" armature=\"{}\"{}/>",
-                servo_names[k],
-                unit(&n),
-                N(a0),
-                options.servo_damping,
-                options.servo_armature,
-                range_attribute("range", servo_ranges[k])
-            );
-            let _ = writeln!(
-                w,
-                "        <geom name=\"crank{i}\" type=\"capsule\" fromto=\"0 0 0 {}\" mass=\"{}\"/>",
-                m(&tip),
-                options.crank_mass
-            );
-            let _ = writeln!(w, "        <body name=\"rod{i}\" pos=\"{}\">", m(&tip));
-            let limit = limits[2 * k];
-            let rod_damping = options.joint_damping / 10.0;
-            match options.rod_joints {
-                RodJoints::Ball => {
-                    // A ball range only where the housing is the ball's reference (the neutral rod) and the joint's
-                    // travel is limited (its own, else the settings').
-                    let ball_range = if spec.options[k].crank_housing.is_none() && limit.is_finite() {
-                        format!(" range=\"0 {}\"", N(limit))
-                    } else {
-                        String::new()
-                    };
+            let prefix = spherical_prefix(i);
+            let housing = spec.options[k].crank_housing.map(|h| h.normalize());
+            match chain {
+                ChainSpec::Crank(c) => {
+                    let a0 = neutral[k];
+                    let n = c.n / c.n.norm();
+                    let (s0, c0) = a0.sin_cos();
+                    // The crank tip at the neutral assembly, relative to the servo axis point.
+                    let tip = rotate_about(&n, c0, s0, &c.r);
+                    let rod = c.p - (c.s + tip);
+                    ends.push(rod);
+                    let _ = writeln!(w, "      <body name=\"crank{i}\" pos=\"{}\">", m(&c.s));
                     let _ = writeln!(
                         w,
-                        "          <joint name=\"rod{i}_ball\" type=\"ball\" damping=\"{rod_damping}\" armature=\"0\"{ball_range}/>"
+                        "        <joint name=\"{}\" type=\"hinge\" axis=\"{}\" ref=\"{}\" damping=\"{}\" armature=\"{}\"{}/>",
+                        servo_names[k],
+                        unit(&n),
+                        N(a0),
+                        options.servo_damping,
+                        options.servo_armature,
+                        range_attribute("range", travel[k])
                     );
+                    let _ = writeln!(
+                        w,
+                        "        <geom name=\"crank{i}\" type=\"capsule\" fromto=\"0 0 0 {}\" mass=\"{}\"/>",
+                        m(&tip),
+                        options.crank_mass
+                    );
+                    let _ = writeln!(w, "        <body name=\"rod{i}\" pos=\"{}\">", m(&tip));
+                    // The housing turns with the crank: at the neutral assembly, in the rod's sense.
+                    let spherical = Spherical {
+                        prefix: &prefix,
+                        across: n,
+                        d: rod / rod.norm(),
+                        housing: housing.map(|h| -rotate_about(&n, c0, s0, &h)),
+                        limit: limits[2 * k],
+                    };
+                    spherical.write(w, "          ", options.rod_joints, rod_damping);
+                    let _ = writeln!(
+                        w,
+                        "          <geom name=\"rod{i}\" type=\"capsule\" fromto=\"0 0 0 {}\" mass=\"{}\"/>",
+                        m(&rod),
+                        options.rod_mass
+                    );
+                    let _ = writeln!(w, "          <site name=\"rod{i}_end\" pos=\"{}\"/>", m(&rod));
+                    let _ = writeln!(w, "        </body>");
+                    let _ = writeln!(w, "      </body>");
                 }
-                RodJoints::Hinges => {
+                ChainSpec::Linear(c) => {
+                    // The cylinder on the base joint, the rod on a slide along the actuator's line; the slide's qpos
+                    // is the length between the joint centres, m (its `ref` the neutral length).
+                    let rod = c.p - c.base;
+                    let length = neutral[k];
                     let d = rod / rod.norm();
-                    let axes = hinge_axes(&n, &d);
-                    // The housing at the neutral assembly, in the rod's sense (crank tip to foot joint).
-                    let housing =
-                        spec.options[k].crank_housing.map_or(d, |h| -rotate_about(&n, c0, s0, &h.normalize()));
-                    let ranges =
-                        if limit.is_finite() { hinge_ranges(&axes, &d, &housing, limit) } else { [None, None] };
-                    for (j, (a, r)) in axes.iter().zip(ranges).enumerate() {
-                        let range = range_attribute("range", r);
-                        let _ = writeln!(
-                            w,
-                            "          <joint name=\"rod{i}_u{}\" type=\"hinge\" axis=\"{}\" damping=\"{rod_damping}\" armature=\"0\"{range}/>",
-                            j + 1,
-                            vector(a)
-                        );
-                    }
+                    ends.push(rod);
+                    let half = d * (0.5 * c.stroke[0]);
+                    let _ = writeln!(w, "      <body name=\"cyl{i}\" pos=\"{}\">", m(&c.base));
+                    // The housing is fixed on the shank; the first hinge is the pitch axis's part across the line.
+                    let spherical = Spherical {
+                        prefix: &prefix,
+                        across: spec.joint.axis1 / spec.joint.axis1.norm(),
+                        d,
+                        housing: housing.map(|h| -h),
+                        limit: limits[2 * k],
+                    };
+                    spherical.write(w, "        ", options.rod_joints, rod_damping);
+                    let _ = writeln!(
+                        w,
+                        "        <geom name=\"cyl{i}\" type=\"capsule\" fromto=\"0 0 0 {}\" mass=\"{}\"/>",
+                        m(&half),
+                        options.crank_mass
+                    );
+                    let _ = writeln!(w, "        <body name=\"rod{i}\">");
+                    let _ = writeln!(
+                        w,
+                        "          <joint name=\"{}\" type=\"slide\" axis=\"{}\" ref=\"{}\" damping=\"{}\" armature=\"{}\"{}/>",
+                        servo_names[k],
+                        vector(&d),
+                        N(length / 1000.0),
+                        options.linear_damping,
+                        options.linear_armature,
+                        range_attribute("range", travel[k])
+                    );
+                    let _ = writeln!(
+                        w,
+                        "          <geom name=\"rod{i}\" type=\"capsule\" fromto=\"{} {}\" mass=\"{}\"/>",
+                        m(&(rod - half)),
+                        m(&rod),
+                        options.rod_mass
+                    );
+                    let _ = writeln!(w, "          <site name=\"rod{i}_end\" pos=\"{}\"/>", m(&rod));
+                    let _ = writeln!(w, "        </body>");
+                    let _ = writeln!(w, "      </body>");
                 }
             }
-            let _ = writeln!(
-                w,
-                "          <geom name=\"rod{i}\" type=\"capsule\" fromto=\"0 0 0 {}\" mass=\"{}\"/>",
-                m(&rod),
-                options.rod_mass
-            );
-            let _ = writeln!(w, "          <site name=\"rod{i}_end\" pos=\"{}\"/>", m(&rod));
-            let _ = writeln!(w, "        </body>");
-            let _ = writeln!(w, "      </body>");
         }
         let _ = writeln!(w, "    </body>");
         let _ = writeln!(w, "  </worldbody>");
@@ -464,10 +562,14 @@ impl Linkage {
         }
         let _ = writeln!(w, "  </equality>");
         let _ = writeln!(w, "  <actuator>");
-        for (n, r) in servo_names.iter().zip(servo_ranges) {
+        for (k, (n, r)) in servo_names.iter().zip(travel).enumerate() {
             let ctrl = if r.is_some() { " ctrllimited=\"true\"" } else { "" };
             let ctrl = format!("{ctrl}{}", range_attribute("ctrlrange", r));
-            let _ = writeln!(w, "    <position name=\"{n}\" joint=\"{n}\" kp=\"{}\"{ctrl}/>", options.servo_kp);
+            let kp = match spec.chains[k] {
+                ChainSpec::Crank(_) => options.servo_kp,
+                ChainSpec::Linear(_) => options.linear_kp,
+            };
+            let _ = writeln!(w, "    <position name=\"{n}\" joint=\"{n}\" kp=\"{kp}\"{ctrl}/>");
         }
         let _ = writeln!(w, "  </actuator>");
         let _ = writeln!(w, "</mujoco>");
@@ -504,5 +606,34 @@ mod tests {
         assert!(close(deg(servo_qpos_range(&across, (179.0f64).to_radians())), [170.0, 190.0]));
         assert_eq!(servo_qpos_range(&options(0.0, 1.0, Some([-180.0, 180.0])), 0.0), None);
         assert_eq!(servo_qpos_range(&options(0.0, 1.0, None), 0.0), None);
+    }
+
+    /// A linear chain exports as a cylinder on the base joint and a rod on a slide whose qpos is the length in m:
+    /// `ref` the neutral length, range and `ctrlrange` the stroke, the anchor and the rod end at the foot joint.
+    #[test]
+    fn a_linear_chain_is_a_slide_in_metres() {
+        let file = crate::DesignFile::from_toml_str(include_str!("../../../../designs/linear-example.toml")).unwrap();
+        let linkage = file.linkage().unwrap();
+        let xml = linkage.to_mjcf("ankle", None, &MjcfOptions::default()).unwrap();
+        let l0 = linkage.neutral_servo_angles().alpha1 / 1000.0;
+        let rod: Vector3<f64> = Vector3::new(-42.0, 30.0, 230.0) - Vector3::new(-50.0, 30.0, -28.0);
+        assert!((l0 - rod.norm() / 1000.0).abs() < 1e-15);
+        for want in [
+            "<body name=\"cyl1\" pos=\"-0.042 0.03 0.23\">".to_string(),
+            "<joint name=\"cyl1_ball\" type=\"ball\"".into(),
+            format!("<joint name=\"left_actuator\" type=\"slide\" axis=\"{}\" ref=\"{}\"", unit(&Vector3::new(-8.0, 0.0, -258.0)), N(l0)),
+            "range=\"0.215 0.3\"/>".into(),
+            "<connect name=\"close1\" body1=\"rod1\" body2=\"foot\" anchor=\"-0.008 0 -0.258\"/>".into(),
+            "<position name=\"right_actuator\" joint=\"right_actuator\" kp=\"100000\" ctrllimited=\"true\" ctrlrange=\"0.215 0.3\"/>".into(),
+        ] {
+            assert!(xml.contains(&want), "{want}\n{xml}");
+        }
+        let hinges = MjcfOptions { rod_joints: RodJoints::Hinges, ..MjcfOptions::default() };
+        let xml = linkage.to_mjcf("ankle", None, &hinges).unwrap();
+        assert!(xml.contains("<joint name=\"cyl2_u1\" type=\"hinge\" axis=\"0 1 0\""), "{xml}");
+        assert!(xml.contains("<joint name=\"cyl2_u2\""), "{xml}");
+        let bad = MjcfOptions { linear_kp: 0.0, ..MjcfOptions::default() };
+        let e = linkage.to_mjcf("ankle", None, &bad).unwrap_err().to_string();
+        assert!(e.contains("linear_kp") && e.contains("> 0"), "{e}");
     }
 }

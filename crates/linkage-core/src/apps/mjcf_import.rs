@@ -857,12 +857,17 @@ impl Model {
             };
             let js: Vec<Joint> =
                 path.iter().flat_map(|b| self.bodies[*b].joints.iter().map(|j| in_shank(&self.joints[*j]))).collect();
-            if let Some(j) = js.iter().find(|j| j.kind == Kind::Slide || j.kind == Kind::Free) {
+            if let Some(j) = js.iter().find(|j| j.kind == Kind::Slide) {
                 return Err(self.err(format!(
-                    "{}: a {} joint in the loop of {}; a loop has a servo hinge and the rod's ball (or hinges)",
-                    j.desc,
-                    j.kind.word(),
-                    c.desc
+                    "{}: a slide joint in the loop of {} (a linear actuator); importing linear actuators is not \
+                     built yet, only loops of a servo hinge and the rod's ball (or hinges)",
+                    j.desc, c.desc
+                )));
+            }
+            if let Some(j) = js.iter().find(|j| j.kind == Kind::Free) {
+                return Err(self.err(format!(
+                    "{}: a free joint in the loop of {}; a loop has a servo hinge and the rod's ball (or hinges)",
+                    j.desc, c.desc
                 )));
             }
             let names = || js.iter().map(|j| j.desc.clone()).collect::<Vec<_>>().join(", ");
@@ -1351,6 +1356,34 @@ mod tests {
         assert!(m.contains("class \"nope\" is not defined"), "{m}");
         let m = refusal(&ok.replace("axis=\"0 1 0\"/>", "axis=\"0 1\"/>"), ["pitch", "roll"]);
         assert!(m.contains("axis=\"0 1\" must be 3 numbers") || m.contains("must be 3 finite numbers"), "{m}");
+    }
+
+    /// An exported linear chain (a slide in the loop) is refused, naming the slide and saying what is not built, for
+    /// either kind of base joint and for a mixed linkage; never a linkage read wrong.
+    #[test]
+    fn an_exported_linear_chain_is_refused_saying_so() {
+        let text = include_str!("../../../../designs/linear-example.toml");
+        let mixed = text.replacen(
+            "kind = \"linear\"\nbase_joint = [-42, -30, 230]\nfoot_joint = [-50, -30, -28]\nstroke = [215, 300]\nposition_zero = 215",
+            "axis_point = [-12, -30, 105]\naxis = [0, 1, 0]\ncrank_tip = [-50, -30, 105]\nfoot_joint = [-50, -30, -28]\nrod = 133",
+            1,
+        );
+        assert_ne!(mixed, text);
+        for (text, first) in [(text, "left_actuator"), (&mixed, "left_actuator")] {
+            let file = crate::DesignFile::from_toml_str(text).unwrap();
+            let settings = file.workspace_settings().unwrap();
+            for rod_joints in [crate::apps::mjcf::RodJoints::Ball, crate::apps::mjcf::RodJoints::Hinges] {
+                let options = crate::apps::mjcf::MjcfOptions { rod_joints, ..Default::default() };
+                let xml = file.linkage().unwrap().to_mjcf("ankle", Some(&settings), &options).unwrap();
+                let m = refusal(&xml, ["pitch", "roll"]);
+                assert!(
+                    m.contains(&format!("\"{first}\""))
+                        && m.contains("a slide joint in the loop")
+                        && m.contains("importing linear actuators is not built yet"),
+                    "{m}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -83,9 +83,14 @@ fn every_design_comes_back_from_its_export() {
         let file = DesignFile::from_path(path).unwrap();
         let (linkage, settings) = (file.linkage().unwrap(), file.workspace_settings().unwrap());
         if linkage.chains().iter().any(|c| c.kind() == linkage_core::ChainKind::Linear) {
-            // The export of linear chains is not built: it says so.
-            let e = linkage.to_mjcf("linear", Some(&settings), &MjcfOptions::default()).unwrap_err();
-            assert!(e.to_string().contains("not built"), "{e}");
+            // A linear chain exports (a slide) but does not import yet: the import says so, naming the slide.
+            for rod_joints in [RodJoints::Ball, RodJoints::Hinges] {
+                let options = MjcfOptions { rod_joints, ..MjcfOptions::default() };
+                let xml = linkage.to_mjcf("linear", Some(&settings), &options).unwrap();
+                let names = linkage.angle_names();
+                let e = import_str(&xml, Path::new("."), [&names[0], &names[1]]).unwrap_err().to_string();
+                assert!(e.contains("slide joint") && e.contains("linear actuators is not built yet"), "{e}");
+            }
             continue;
         }
         for rod_joints in [RodJoints::Ball, RodJoints::Hinges] {
