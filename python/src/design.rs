@@ -303,13 +303,15 @@ impl PyLinkage {
     }
 
     /// The linkage as a MuJoCo model (MJCF text): a closed kinematic loop with the foot hinges named after
-    /// `names`, servo hinges and position actuators named after the servos (`servo1`, `servo2` unless the
-    /// design names them), the foot body `foot` (docs/mujoco.md). Metres and kg; the servo hinges' angles are
-    /// the model's servo angles (firmware = sign * angle + zero), limited to the servos' travel.
-    /// `rod_joints`: `"ball"` (a ball joint at each crank tip) or `"hinges"` (a universal joint: two hinges
-    /// through the crank tip, for simulators such as MJX that handle ball joints in loops poorly).
-    #[pyo3(signature = (name = None, *, crank_mass = 0.01, rod_mass = 0.01, foot_mass = 0.05, radius = 0.003, servo_kp = 200.0, timestep = 0.0005, rod_joints = "ball"),
-        text_signature = "($self, name=None, *, crank_mass=0.01, rod_mass=0.01, foot_mass=0.05, radius=0.003, servo_kp=200.0, timestep=0.0005, rod_joints='ball')")]
+    /// `names`, servo hinges (or a linear actuator's slide) and position actuators named after the servos
+    /// (`servo1`, `servo2` unless the design names them), the foot body `foot` (docs/mujoco.md). Metres and
+    /// kg; the servo hinges' angles are the model's servo angles (firmware = sign * angle + zero), limited to
+    /// the servos' travel; a slide's qpos is the actuator's length in m (firmware, mm = position_sign *
+    /// (1000 qpos - position_zero)), limited to the stroke. `servo_kp` in N m/rad, `linear_kp` in N/m.
+    /// `rod_joints`: `"ball"` (a ball joint at each crank tip or actuator base) or `"hinges"` (a universal
+    /// joint: two hinges there, for simulators such as MJX that handle ball joints in loops poorly).
+    #[pyo3(signature = (name = None, *, crank_mass = 0.01, rod_mass = 0.01, foot_mass = 0.05, radius = 0.003, servo_kp = 200.0, linear_kp = 1e5, timestep = 0.0005, rod_joints = "ball"),
+        text_signature = "($self, name=None, *, crank_mass=0.01, rod_mass=0.01, foot_mass=0.05, radius=0.003, servo_kp=200.0, linear_kp=1e5, timestep=0.0005, rod_joints='ball')")]
     #[allow(clippy::too_many_arguments)]
     fn to_mjcf(
         &self,
@@ -319,6 +321,7 @@ impl PyLinkage {
         foot_mass: f64,
         radius: f64,
         servo_kp: f64,
+        linear_kp: f64,
         timestep: f64,
         rod_joints: &str,
     ) -> PyResult<String> {
@@ -328,6 +331,7 @@ impl PyLinkage {
             foot_mass,
             radius,
             servo_kp,
+            linear_kp,
             timestep,
             rod_joints: rod_joints.parse().map_err(to_py)?,
             ..Default::default()

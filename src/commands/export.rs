@@ -16,8 +16,9 @@ pub struct Args {
 
 #[derive(Debug, Subcommand)]
 enum What {
-    /// The linkage as a MuJoCo model: shank, the two foot hinges, cranks on servo hinges, rods on ball joints
-    /// (or two hinges), the loop closed by equality constraints, a position actuator per servo (metres, kg).
+    /// The linkage as a MuJoCo model: shank, the two foot hinges, cranks on servo hinges (or linear actuators'
+    /// rods on slides), rods on ball joints (or two hinges), the loop closed by equality constraints, a
+    /// position actuator per servo or linear actuator (metres, kg).
     Mjcf(MjcfArgs),
 }
 
@@ -43,11 +44,14 @@ struct MjcfArgs {
     /// Stiffness of the servos' position actuators, N m / rad.
     #[arg(long, default_value_t = MjcfOptions::default().servo_kp, value_parser = |s: &str| option("servo_kp", s))]
     servo_kp: f64,
+    /// Stiffness of the linear actuators' position actuators, N / m.
+    #[arg(long, default_value_t = MjcfOptions::default().linear_kp, value_parser = |s: &str| option("linear_kp", s))]
+    linear_kp: f64,
     /// Simulation time step, s.
     #[arg(long, default_value_t = MjcfOptions::default().timestep, value_parser = |s: &str| option("timestep", s))]
     timestep: f64,
-    /// The rods' crank-side joints: a ball joint, or a universal joint of two hinges (for simulators that
-    /// handle ball joints in closed loops poorly, such as MJX).
+    /// The rods' crank-side joints (and linear actuators' base joints): a ball joint, or a universal joint of
+    /// two hinges (for simulators that handle ball joints in closed loops poorly, such as MJX).
     #[arg(long, value_enum, default_value_t = RodJointsArg::Ball)]
     rod_joints: RodJointsArg,
 }
@@ -73,6 +77,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         foot_mass: a.foot_mass,
         radius: a.radius,
         servo_kp: a.servo_kp,
+        linear_kp: a.linear_kp,
         timestep: a.timestep,
         rod_joints: match a.rod_joints {
             RodJointsArg::Ball => RodJoints::Ball,

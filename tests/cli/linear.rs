@@ -1,6 +1,6 @@
 //! Linear-actuator chains through the command line: a linear design's IK and FK in mm, the keys of the
-//! other kind and bad strokes refused naming the key, and the commands not yet built for linear chains
-//! saying so.
+//! other kind and bad strokes refused naming the key, the MuJoCo export, and the commands not yet built for
+//! linear chains saying so.
 
 use serde_json::Value;
 
@@ -112,7 +112,29 @@ fn commands_not_built_for_linear_chains_say_so() {
         assert!(err.contains("chain 1 is a linear actuator") && err.contains("crank chains only"), "{err}");
         assert!(out.stdout.is_empty());
     }
-    let out = linkage(&["export", "mjcf", "--linkage", LINEAR]);
-    assert!(!out.status.success());
-    assert!(text(&out.stderr).contains("not built yet"), "{}", text(&out.stderr));
+}
+
+/// `export mjcf` writes a linear design: each actuator a slide (qpos its length, m) with a position actuator
+/// whose stiffness `--linear-kp` sets (N/m), limited to the stroke; a `--linear-kp` of 0 is a usage error.
+#[test]
+fn export_mjcf_writes_slides_for_linear_actuators() {
+    let out = linkage(&["export", "mjcf", "--linkage", LINEAR, "--linear-kp", "25000"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let xml = text(&out.stdout);
+    for part in [
+        "<body name=\"cyl1\"",
+        "name=\"cyl1_ball\"",
+        "<joint name=\"left_actuator\" type=\"slide\"",
+        "<position name=\"right_actuator\" joint=\"right_actuator\" kp=\"25000\" ctrllimited=\"true\" ctrlrange=\"0.215 0.3\"/>",
+        "<connect name=\"close2\" body1=\"rod2\" body2=\"foot\"",
+    ] {
+        assert!(xml.contains(part), "{part} not in the model:\n{xml}");
+    }
+    let hinges = linkage(&["export", "mjcf", "--linkage", LINEAR, "--rod-joints", "hinges"]);
+    assert!(hinges.status.success(), "{}", text(&hinges.stderr));
+    let xml = text(&hinges.stdout);
+    assert!(xml.contains("name=\"cyl1_u1\"") && xml.contains("name=\"cyl2_u2\"") && !xml.contains("ball"), "{xml}");
+    let bad = linkage(&["export", "mjcf", "--linkage", LINEAR, "--linear-kp", "0"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(text(&bad.stderr).contains("--linear-kp"), "{}", text(&bad.stderr));
 }

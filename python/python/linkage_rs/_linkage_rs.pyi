@@ -89,12 +89,15 @@ class Linkage:
         foot_mass: float = 0.05,
         radius: float = 0.003,
         servo_kp: float = 200.0,
+        linear_kp: float = 1e5,
         timestep: float = 0.0005,
         rod_joints: Literal["ball", "hinges"] = "ball",
     ) -> str:
         """The linkage as a MuJoCo model (MJCF): a closed loop; names and the servo-angle mapping in docs/mujoco.md.
 
-        ``rod_joints``: a ball joint at each crank tip, or a universal joint of two hinges through it (for MJX).
+        A linear actuator is a slide whose qpos is its length in m. ``servo_kp`` in N m/rad, ``linear_kp`` in N/m.
+        ``rod_joints``: a ball joint at each crank tip (or actuator base), or a universal joint of two hinges there
+        (for MJX).
         Masses at least 1e-6 kg, ``radius`` at least 1e-4 m."""
     def mirrored(self, normal: Any) -> Linkage:
         """The mirror image in the plane through the origin with this normal (left leg to right leg)."""
