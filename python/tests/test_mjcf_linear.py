@@ -286,3 +286,64 @@ def test_linear_options_and_names():
     d["chain"][0]["servo_name"] = "rod1_ball"
     d["chain"][1]["servo_name"] = "m2"
     assert mujoco.MjModel.from_xml_string(lr.Linkage.from_dict(d).to_mjcf()) is not None
+
+
+def turn_to(d0: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """The quaternion (w, x, y, z) of the least rotation taking the unit vector d0 to the unit vector u."""
+    axis = np.cross(d0, u)
+    s = np.linalg.norm(axis)
+    angle = np.arctan2(s, d0 @ u)
+    return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis / s]) if s > 0 else np.array([1.0, 0, 0, 0])
+
+
+@pytest.mark.parametrize("rod_joints", ROD_JOINTS)
+@pytest.mark.parametrize("name", DESIGNS)
+def test_ik_lengths_close_the_loops_kinematically(name, rod_joints):
+    """No simulation: the foot hinges at a pose, each slide at the library's IK length (m), the base joint turned to
+    point the actuator at the foot joint (a crank's rod likewise at its IK angle), then mj_kinematics: every rod end
+    is on its foot joint, and the base ball turned by the library's base-joint angle, within its range."""
+    from test_mjcf import hinge_angles
+
+    linkage = linkage_of(name)
+    model = Model(linkage, rod_joints)
+    m, d, conv = model.m, model.d, model.conv
+    jid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)  # noqa: E731
+    q = sample_poses(linkage, 40, SEED + 1)
+    fw, ok = lr.ik(linkage, q)
+    assert np.all(ok)
+    angles = np.asarray(lr.joint_angles(linkage, q))
+    worst = 0.0
+    for qi, target, ang in zip(q, conv.qpos(fw), angles):
+        d.qpos[:] = m.qpos0
+        d.qpos[model.foot_qadr] = qi
+        d.qpos[model.act_qadr] = target
+        mujoco.mj_kinematics(m, d)
+        for k in (1, 2):
+            body = f"cyl{k}" if conv.linear[k - 1] else f"rod{k}"
+            site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"rod{k}_end")
+            # The rod end in the joint's body at qpos0 (rod{k} sits at cyl{k}'s origin at the neutral length), and
+            # where it must point now, in that body's frame (its ball or hinges still at qpos0).
+            b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body)
+            d0 = m.site_pos[site] / np.linalg.norm(m.site_pos[site])
+            u_local = d.xmat[b].reshape(3, 3).T @ (d.site(f"foot_joint{k}").xpos - d.xpos[b])
+            u_local /= np.linalg.norm(u_local)
+            if rod_joints == "ball":
+                j = jid(f"cyl{k}_ball" if conv.linear[k - 1] else f"rod{k}_ball")
+                quat = turn_to(d0, u_local)
+                d.qpos[m.jnt_qposadr[j] : m.jnt_qposadr[j] + 4] = quat
+                if conv.linear[k - 1]:
+                    turned = 2 * np.arctan2(np.linalg.norm(quat[1:]), quat[0])
+                    assert turned == pytest.approx(ang[2 * (k - 1)], abs=1e-9)
+                    assert turned <= m.jnt_range[j][1]
+            else:
+                p = "cyl" if conv.linear[k - 1] else "rod"
+                a1, a2 = (m.jnt_axis[jid(f"{p}{k}_u{h}")] for h in (1, 2))
+                t = hinge_angles(u_local, d0, a1, a2)
+                for h in (1, 2):
+                    j = jid(f"{p}{k}_u{h}")
+                    d.qpos[m.jnt_qposadr[j]] = t[h - 1]
+                    assert m.jnt_range[j][0] - 1e-12 <= t[h - 1] <= m.jnt_range[j][1] + 1e-12
+        mujoco.mj_kinematics(m, d)
+        worst = max(worst, model.closure().max())
+    print(f"\n{name}-{rod_joints}: |rod end - foot joint| at 40 IK poses, max {worst:.3g} m")
+    assert worst < 1e-12
