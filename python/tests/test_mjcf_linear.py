@@ -347,3 +347,16 @@ def test_ik_lengths_close_the_loops_kinematically(name, rod_joints):
         worst = max(worst, model.closure().max())
     print(f"\n{name}-{rod_joints}: |rod end - foot joint| at 40 IK poses, max {worst:.3g} m")
     assert worst < 1e-12
+
+
+@pytest.mark.parametrize("rod_joints", ROD_JOINTS)
+@pytest.mark.parametrize("name", DESIGNS)
+def test_least_masses_and_radius_load_and_step(name, rod_joints):
+    """The least masses (cylinders' included, as crank_mass) and radius the options allow: loads and steps."""
+    least = dict(crank_mass=1e-6, rod_mass=1e-6, foot_mass=1e-6, radius=1e-4)
+    m = mujoco.MjModel.from_xml_string(linkage_of(name).to_mjcf(rod_joints=rod_joints, **least))
+    d = mujoco.MjData(m)
+    d.ctrl[:] = m.qpos0[[m.jnt_qposadr[m.actuator_trnid[a, 0]] for a in range(m.nu)]]
+    mujoco.mj_step(m, d, nstep=400)
+    assert warnings_of(d) == {}
+    assert np.all(np.isfinite(d.qpos))
