@@ -57,7 +57,7 @@ pub fn servo_loads<'py>(
         ("linear_no_load_speed_mm_s", linear_no_load_speed_mm_s, ChainKind::Linear),
     ];
     if let Some((name, v, kind)) = given.iter().find(|(_, v, kind)| v.is_some() && !kinds.contains(kind)) {
-        let has = if *kind == ChainKind::Crank { "a servo" } else { "a linear actuator" };
+        let has = if *kind == ChainKind::Crank { "servo" } else { "linear actuator" };
         return Err(PyValueError::new_err(format!("{name} = {}: the linkage has no {has}", v.unwrap())));
     }
     let (q, m) = (Rows::<2>::extract(q, "q")?, Rows::<2>::extract(moments, "moments")?);

@@ -131,11 +131,11 @@ impl LoadArgs {
             given.iter().find(|(_, v, kind)| v.is_some() && !units.iter().any(|u| u.kind() == *kind))
         {
             let (has, other) = match kind {
-                ChainKind::Crank => ("a servo", "--linear-force, --linear-speed"),
-                ChainKind::Linear => ("a linear actuator", "--servo-torque, --servo-speed"),
+                ChainKind::Crank => ("servo (both chains are linear actuators", "--linear-force, --linear-speed"),
+                ChainKind::Linear => ("linear actuator (both chains are servos", "--servo-torque, --servo-speed"),
             };
             return Err(BadArgument(format!(
-                "{flag} {}: the linkage has no {has} (its limits are {other} ...)",
+                "{flag} {}: the linkage has no {has}, whose limits are {other} ...)",
                 Num(v.unwrap())
             ))
             .into());

@@ -121,7 +121,12 @@ impl MapFigure {
             .map(|(i, j)| match linkage.analyze(g.pose(i, j)) {
                 Ok(p) => (0..4)
                     .map(|k| linkage_core::joint_limit_bound(limits[k]) - p.joint_angles[k])
-                    .chain(linkage.servo_margins(p.alpha))
+                    // A linear actuator's margin (mm) over its lever arm (mm): radians of foot turn, as the
+                    // joints' and the servos' margins are, so that the contour's place within a cell is not
+                    // set by a length.
+                    .chain(
+                        linkage.servo_margins(p.alpha).into_iter().zip(linkage.lambda_scales()).map(|(m, rho)| m / rho),
+                    )
                     .fold(f64::INFINITY, f64::min)
                     .min(1e3),
                 Err(_) => f64::NAN,

@@ -78,6 +78,17 @@ fn bad_linear_chains_are_usage_errors_naming_the_key() {
             "chain[1].axis: is not a key of a linear chain",
         ),
         (
+            // The crank's defaults written out are still a crank's keys.
+            "servo_sign = 1 in a linear chain",
+            good.replacen("kind = \"linear\"", "kind = \"linear\"\nservo_sign = 1", 1),
+            "chain[1].servo_sign: is not a key of a linear chain",
+        ),
+        (
+            "servo_zero_deg = 0 in a linear chain",
+            good.replacen("kind = \"linear\"", "kind = \"linear\"\nservo_zero_deg = 0", 1),
+            "chain[1].servo_zero_deg: is not a key of a linear chain",
+        ),
+        (
             "linear key in a crank chain",
             crank.replacen("rod = 62.0", "rod = 62.0\nstroke = [50, 70]", 1),
             "chain[1].stroke: is not a key of a crank chain",

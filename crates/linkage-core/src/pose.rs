@@ -1,6 +1,12 @@
 //! The pose kernel: closure residuals (paper eqs. 5-6 in vector form), the Jacobians `Jx`, `Jq`,
 //! `J = -Jx^-1 Jq`, torque mapping and `lambda` (eqs. 15-19), and the four spherical-joint angles.
 //!
+//! The formulas the grid kernel (`workspace/kernel.rs`) evaluates over lanes too are written once here, as
+//! functions of plain numbers generic over the multiply-add ([`MulAdd`]), which the kernel's lane loops
+//! call per lane: a crank's `Jq` entry from its IK coefficients ([`crank_jq`], also FK's branch test), the
+//! determinant of `Jx` and its singularity test ([`homogeneous_det`]), and `lambda`'s numerator
+//! ([`lambda_numerator_sq`]).
+//!
 //! Conventions (docs/model.md, Closure equations and Jacobians): `eq1` is the chain of `alpha2` (paper
 //! eq. 5), `eq2` the chain of `alpha1` (eq. 6); `eq_k = |q(alpha) - R(phi) p|^2 - l^2` (mm^2). Columns of
 //! `Jx` are `(phi1, phi2)`, of `Jq` `(alpha1, alpha2)`.
@@ -9,6 +15,7 @@ use nalgebra::{Matrix2, Vector2, Vector3};
 
 use crate::error::{LinkageError, Result};
 use crate::model::geometry::{FootRotation, Linkage};
+use crate::simd::{MulAdd, Plain};
 use crate::{FootAngles, ServoAngles};
 
 /// Row of `eq_k` for each chain index: chain of alpha1 (index 0) is `eq2` (row 1).
@@ -89,7 +96,8 @@ impl PoseGeometry {
     pub(crate) fn jacobians(&self, linkage: &Linkage) -> (Matrix2<f64>, Matrix2<f64>) {
         let mut jq = Matrix2::zeros();
         for (k, chain) in linkage.chains().iter().enumerate() {
-            jq[(ROW_OF_CHAIN[k], k)] = chain.jq_entry(&self.rod(k), &self.actuator_joint[k], self.length[k]);
+            let (c, s) = self.servo_cs[k];
+            jq[(ROW_OF_CHAIN[k], k)] = chain.jq_entry(&self.foot_joint[k], c, s, self.length[k]);
         }
         (self.jx(linkage), jq)
     }
@@ -124,30 +132,57 @@ pub(crate) fn relative_det(m: &Matrix2<f64>) -> f64 {
     }
 }
 
-/// The singularity test of every 2x2 Jacobian in the library: `|det M| <= SINGULAR_RELATIVE_DET |M|_F^2`
-/// (scale-free, so the same for a small and a large design; true for NaN). The grid kernel's homogeneous form
-/// of it is tested against this one.
+/// A crank's `Jq` entry `d(|w|^2 - l^2) / d alpha` from its IK coefficients `e` at the foot joint
+/// (`Crank::ik_coefficients`) and `(cos, sin)` of its angle: `|w|^2 - l^2 = e1 sin a + e2 cos a + e3` for every
+/// `a`, so the entry is `e1 cos a - e2 sin a` (with `cos`, `sin` times a factor, the entry times it).
+#[inline(always)]
+pub(crate) fn crank_jq<M: MulAdd>(e: [f64; 3], cos: f64, sin: f64) -> f64 {
+    M::madd(e[0], cos, -(e[1] * sin))
+}
+
+/// `det` of the matrix of rows `(a, b)` and `(c, d)`, and whether it is singular: the test
+/// `|det| <= SINGULAR_RELATIVE_DET |M|_F^2` of the library's every 2x2 Jacobian (scale-free; true for NaN). The
+/// grid kernel's rows are homogeneous, `(a, b)` times `n1` and `(c, d)` times `n0` (the det then carries
+/// `n0 n1`), and the test multiplied through by `n0^2 n1^2` is
+/// `|det| n0 n1 > k ((a^2 + b^2) n0^2 + (c^2 + d^2) n1^2)`; plain rows have `n0 = n1 = 1`.
+#[inline(always)]
+pub(crate) fn homogeneous_det<M: MulAdd>([a, b, c, d]: [f64; 4], n0: f64, n1: f64) -> (f64, bool) {
+    let det = M::madd(a, d, -(b * c));
+    let jx_sq = M::madd(M::madd(a, a, b * b), n0 * n0, M::madd(c, c, d * d) * (n1 * n1));
+    (det, !(det.abs() * (n0 * n1) > SINGULAR_RELATIVE_DET * jx_sq))
+}
+
+/// `|det Jx|^2 |J^T u|^2` for `u = (1, 1)`, or with `MIRRORED` `u = (-1, 1)` (`lambda` at the mirrored pose of a
+/// mirror-symmetric linkage): with `Jx` of rows `(a, b)` (eq1) and `(c, d)` (eq2) and `g` the `Jq` entries of
+/// chains 1 and 2, each times the chain's `lambda_scale`, `J^T u = -Jq^T Jx^-T u` is
+/// `(g1 (a - b), g2 (d - c)) / det` (mirrored `(g1 (a + b), g2 (c + d)) / det`, up to signs).
+#[inline(always)]
+pub(crate) fn lambda_numerator_sq<M: MulAdd, const MIRRORED: bool>([a, b, c, d]: [f64; 4], [g1, g2]: [f64; 2]) -> f64 {
+    let (t1, t2) = if MIRRORED { (g1 * (a + b), g2 * (c + d)) } else { (g1 * (a - b), g2 * (d - c)) };
+    M::madd(t1, t1, t2 * t2)
+}
+
+fn rows(m: &Matrix2<f64>) -> [f64; 4] {
+    [m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]]
+}
+
+/// The singularity test of every 2x2 Jacobian in the library ([`homogeneous_det`]).
 #[inline]
 pub(crate) fn is_singular(m: &Matrix2<f64>) -> bool {
-    !(m.determinant().abs() > SINGULAR_RELATIVE_DET * m.norm_squared())
+    homogeneous_det::<Plain>(rows(m), 1.0, 1.0).1
 }
 
 /// `lambda = |diag(scale) J^T (1,1)| / sqrt 2` from `Jx` and the anti-diagonal `Jq`, or `None` where `Jx` is
 /// singular; `scale` is the linkage's `lambda_scale` (1 for a crank, a linear actuator's lever arm).
-///
-/// With `Jx^T y = (1, 1)`: `J^T (1,1) = -Jq^T y`.
 #[inline]
 pub(crate) fn torque_ratio_from(jx: &Matrix2<f64>, jq: &Matrix2<f64>, scale: [f64; 2]) -> Option<f64> {
-    if is_singular(jx) {
+    let (det, singular) = homogeneous_det::<Plain>(rows(jx), 1.0, 1.0);
+    if singular {
         return None;
     }
-    let det = jx.determinant();
-    let y1 = (jx[(1, 1)] - jx[(1, 0)]) / det;
-    let y2 = (jx[(0, 0)] - jx[(0, 1)]) / det;
-    // Jq = [[0, g2], [g1, 0]]: Jq^T y = (g1 y2, g2 y1).
-    let t1 = jq[(1, 0)] * scale[0] * y2;
-    let t2 = jq[(0, 1)] * scale[1] * y1;
-    Some((t1 * t1 + t2 * t2).sqrt() * std::f64::consts::FRAC_1_SQRT_2)
+    // Jq = [[0, g2], [g1, 0]].
+    let g = [jq[(1, 0)] * scale[0], jq[(0, 1)] * scale[1]];
+    Some(lambda_numerator_sq::<Plain, false>(rows(jx), g).sqrt() * std::f64::consts::FRAC_1_SQRT_2 / det.abs())
 }
 
 /// Everything the model says about one pose: servo angles, Jacobians, torque ratio, joint angles.

@@ -319,8 +319,8 @@ impl ParamRef {
                     Field::Rod => c.rod.or_else(|| {
                         c.crank_tip.map(|t| (0..3).map(|d| (t[d] - c.foot_joint[d]).powi(2)).sum::<f64>().sqrt())
                     }),
-                    Field::ServoZeroDeg => Some(c.servo_zero_deg),
-                    Field::ServoSign => Some(c.servo_sign),
+                    Field::ServoZeroDeg => Some(c.servo_zero_deg.unwrap_or(0.0)),
+                    Field::ServoSign => Some(c.servo_sign.unwrap_or(1.0)),
                     Field::BaseJoint => c.base_joint.map(|v| v[i]),
                     Field::Stroke => c.stroke.map(|v| v[i]),
                     Field::PositionZero if c.kind == ChainKind::Linear => Some(c.position_zero.unwrap_or(0.0)),
@@ -380,8 +380,8 @@ impl ParamRef {
                     Field::CrankTip => c.crank_tip.get_or_insert([0.0; 3])[i] = value,
                     Field::FootJoint => c.foot_joint[i] = value,
                     Field::Rod => c.rod = Some(value),
-                    Field::ServoZeroDeg => c.servo_zero_deg = value,
-                    Field::ServoSign => c.servo_sign = value,
+                    Field::ServoZeroDeg => c.servo_zero_deg = Some(value),
+                    Field::ServoSign => c.servo_sign = Some(value),
                     // A linear chain's key on a crank chain is written all the same, and refused by the file.
                     Field::BaseJoint => c.base_joint.get_or_insert([0.0; 3])[i] = value,
                     Field::Stroke => c.stroke.get_or_insert([value; 2])[i] = value,

@@ -169,12 +169,13 @@ pub struct ChainFile {
     /// Linear: `[lo, hi]`, the distances the actuator allows between its two joint centres (file units).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
     pub stroke: Option<[f64; 2]>,
-    /// Crank: reported servo angle = `servo_sign * alpha + servo_zero_deg`, degrees.
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub servo_zero_deg: f64,
-    /// Crank: `+1` or `-1`.
-    #[serde(default = "one", skip_serializing_if = "is_one")]
-    pub servo_sign: f64,
+    /// Crank: reported servo angle = `servo_sign * alpha + servo_zero_deg`, degrees; default 0. (`Option`, so
+    /// that a linear chain that writes it is told; written out only when not the default.)
+    #[serde(default, skip_serializing_if = "is_default_zero")]
+    pub servo_zero_deg: Option<f64>,
+    /// Crank: `+1` or `-1`; default 1.
+    #[serde(default, skip_serializing_if = "is_default_sign")]
+    pub servo_sign: Option<f64>,
     /// Crank: the servo's travel `[lo, hi]` in the firmware's angles (degrees, or the file's `angle_units`).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
     pub servo_range_deg: Option<[f64; 2]>,
@@ -220,8 +221,8 @@ impl ChainFile {
             foot_joint,
             rod: None,
             stroke: None,
-            servo_zero_deg: 0.0,
-            servo_sign: 1.0,
+            servo_zero_deg: None,
+            servo_sign: None,
             servo_range_deg: None,
             position_zero: None,
             position_sign: None,
@@ -236,8 +237,8 @@ impl ChainFile {
             self.axis.is_some(),
             self.crank_tip.is_some(),
             self.rod.is_some(),
-            self.servo_zero_deg != 0.0,
-            self.servo_sign != 1.0,
+            self.servo_zero_deg.is_some(),
+            self.servo_sign.is_some(),
             self.servo_range_deg.is_some(),
             self.base_joint.is_some(),
             self.stroke.is_some(),
@@ -247,8 +248,7 @@ impl ChainFile {
         CRANK_KEYS.iter().chain(LINEAR_KEYS.iter()).zip(set).filter(|(_, s)| *s).map(|(k, _)| *k)
     }
 
-    /// An error naming the first key of the other kind that chain `k` (0-based) sets. (`servo_zero_deg = 0`
-    /// and `servo_sign = 1` are the defaults, so a linear chain that writes them is not told.)
+    /// An error naming the first key of the other kind that chain `k` (0-based) sets.
     fn check_kind_keys(&self, k: usize) -> Result<()> {
         let others: &[&str] = match self.kind {
             ChainKind::Crank => &LINEAR_KEYS,
@@ -264,14 +264,11 @@ impl ChainFile {
     }
 }
 
-fn one() -> f64 {
-    1.0
+fn is_default_zero(v: &Option<f64>) -> bool {
+    v.is_none_or(|v| v == 0.0)
 }
-fn is_one(v: &f64) -> bool {
-    *v == 1.0
-}
-fn is_zero(v: &f64) -> bool {
-    *v == 0.0
+fn is_default_sign(v: &Option<f64>) -> bool {
+    v.is_none_or(|v| v == 1.0)
 }
 
 /// A travel limit: an angle (degrees, or the file's `angle_units`), or the word `"none"`.
@@ -661,21 +658,15 @@ impl DesignFile {
                             format!("must be between 1e-6 and 1e6 mm (got {} mm)", num(l)),
                         ));
                     }
-                    if !(c.servo_sign == 1.0 || c.servo_sign == -1.0) {
-                        return Err(key_error(
-                            key("servo_sign"),
-                            format!("must be 1 or -1 (got {})", num(c.servo_sign)),
-                        ));
+                    let (sign, zero_deg) = (c.servo_sign.unwrap_or(1.0), c.servo_zero_deg.unwrap_or(0.0));
+                    if !(sign == 1.0 || sign == -1.0) {
+                        return Err(key_error(key("servo_sign"), format!("must be 1 or -1 (got {})", num(sign))));
                     }
-                    let zero = unit.rad(c.servo_zero_deg);
+                    let zero = unit.rad(zero_deg);
                     if !(zero.is_finite() && zero.abs() <= 4.0 * std::f64::consts::PI) {
                         return Err(key_error(
                             key("servo_zero_deg"),
-                            format!(
-                                "must be finite and within +-{} (got {})",
-                                unit.bound(720.0),
-                                num(c.servo_zero_deg)
-                            ),
+                            format!("must be finite and within +-{} (got {})", unit.bound(720.0), num(zero_deg)),
                         ));
                     }
                     if let Some([lo, hi]) = c.servo_range_deg {
@@ -695,7 +686,7 @@ impl DesignFile {
                     }
                     chains[k] = CrankSpec { s, n, r: tip - s, p, l }.into();
                     options[k].servo_zero = zero;
-                    options[k].servo_sign = c.servo_sign;
+                    options[k].servo_sign = sign;
                 }
                 ChainKind::Linear => {
                     let base = vector(&key("base_joint"), required("base_joint", c.base_joint)?, scale)?;
@@ -850,8 +841,8 @@ impl DesignFile {
                         axis: Some(arr(&c.n)),
                         crank_tip: Some(arr(&(c.s + c.r))),
                         rod: Some(c.l),
-                        servo_zero_deg: degrees(o.servo_zero),
-                        servo_sign: o.servo_sign,
+                        servo_zero_deg: (o.servo_zero != 0.0).then(|| degrees(o.servo_zero)),
+                        servo_sign: (o.servo_sign != 1.0).then_some(o.servo_sign),
                         servo_range_deg: o.servo_range.map(|r| r.map(degrees)),
                         servo_name,
                         ..ChainFile::of_kind(ChainKind::Crank, arr(&c.p))

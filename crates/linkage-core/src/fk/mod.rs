@@ -166,7 +166,8 @@ impl<'a> Closure<'a> {
         let Some(crank) = self.linkage.chains()[k].as_crank() else { return true };
         let e = crank.ik_coefficients(&geom.foot_joint[k]);
         let (c, s) = self.servo_cs[k];
-        let g = self.linkage.branch[k] * (e[1] * s - e[0] * c);
+        // -Jq's entry: the root of sign s has Jq = -s sqrt(D).
+        let g = -self.linkage.branch[k] * crate::pose::crank_jq::<crate::simd::Plain>(e, c, s);
         !(g < 0.0 && g * g > BRANCH_TOLERANCE * BRANCH_TOLERANCE * (e[0] * e[0] + e[1] * e[1]))
     }
 

@@ -325,12 +325,13 @@ impl Chain {
         }
     }
 
-    /// This chain's `Jq` entry `d(|a - x|^2 - length^2) / d value` for the rod `w = a - x`: a crank moves `a` by
-    /// `n x (a - s)` per radian, a linear actuator changes the length itself.
+    /// This chain's `Jq` entry `d(|a - x|^2 - length^2) / d value` at the foot joint `x`, the actuator value's
+    /// `(cos, sin)` and `length`: a crank's from its IK coefficients ([`crate::pose::crank_jq`]), a linear
+    /// actuator's `-2 length` (it changes the length itself).
     #[inline(always)]
-    pub(crate) fn jq_entry(&self, w: &Vector3<f64>, joint: &Vector3<f64>, length: f64) -> f64 {
+    pub(crate) fn jq_entry(&self, foot_joint: &Vector3<f64>, cos: f64, sin: f64, length: f64) -> f64 {
         match &self.actuator {
-            Actuator::Crank(c) => 2.0 * w.dot(&c.n.cross(&(joint - c.s))),
+            Actuator::Crank(c) => crate::pose::crank_jq::<crate::simd::Plain>(c.ik_coefficients(foot_joint), cos, sin),
             Actuator::Linear(_) => -2.0 * length,
         }
     }

@@ -1,6 +1,8 @@
 //! The workspace grid's inner loop: a fixed-width, branch-free batch of poses along one row (`phi1` fixed)
 //! so that the compiler can vectorise it. Every formula here is the one of `pose.rs` / `ik.rs`,
-//! rewritten over lanes; `tests/core/workspace.rs` checks it pose by pose against [`Linkage::analyze`].
+//! rewritten over lanes, and those that need no frame of their own are `pose.rs`'s own functions, called per
+//! lane (`Jq`'s entry, `det Jx` and its singularity test, `lambda`'s numerator; the IK's `tan_half_fraction`);
+//! `tests/core/workspace.rs` checks it pose by pose against [`Linkage::analyze`].
 //!
 //! The kernel's frame is the foot's, turned so that the second axis is `z` (see `RowKernel::new`): there a
 //! foot point is `G o + Rz(q2) G (p - o)` (`G` the fixed turn taking the joint frame's `axis2` to `z`, `o` the
@@ -16,6 +18,7 @@
 //! linear chain's terms (`LINEAR = false`), so that they pay nothing for them.
 
 use crate::model::geometry::{Actuator, Linkage};
+use crate::pose::{homogeneous_det, lambda_numerator_sq};
 use crate::simd::MulAdd;
 use crate::workspace::Axis;
 
@@ -416,9 +419,8 @@ impl RowKernel {
             // norms anyway, and flags as bytes cost conversions to and from the vector unit's masks.
             let norm = if disc[lane] >= 0.0 { norm[lane] } else { f64::NAN };
             (out.c[lane], out.s[lane], out.norm[lane]) = (c, s, norm);
-            // Jq's entry d|w|^2 / d alpha = 2 w . (n x (q - s)): |w|^2 - l^2 = e1 sin(alpha) + e2 cos(alpha) + e3
-            // (the IK's own equation), so its derivative is e1 cos(alpha) - e2 sin(alpha).
-            out.g[lane] = M::madd(e[0][lane], c, -(e[1][lane] * s));
+            // Jq's entry, homogeneous as c and s are.
+            out.g[lane] = crate::pose::crank_jq::<M>([e[0][lane], e[1][lane], e[2][lane]], c, s);
         }
     }
 
@@ -573,12 +575,11 @@ impl RowKernel {
             det_abs[lane] = det.abs();
             // lambda = |J^T u| / sqrt 2, J^T u = -Jq^T Jx^-T u, for u = (1, 1); at the mirrored pose
             // J' = diag(-1, 1) J S (S swaps the servos), so lambda' is the same with u = (-1, 1).
-            let sq = |t1: f64, t2: f64| M::madd(t1, t1, t2 * t2);
             // lambda's columns of J scaled by the chains' lambda_scale (1 for cranks).
-            let (s1, s2) = if LINEAR { (g1 * scale[0], g2 * scale[1]) } else { (g1, g2) };
-            norm_sq[0][lane] = sq(s1 * (a - b), s2 * (d - c));
+            let g = if LINEAR { [g1 * scale[0], g2 * scale[1]] } else { [g1, g2] };
+            norm_sq[0][lane] = lambda_numerator_sq::<M, false>([a, b, c, d], g);
             if mirror {
-                norm_sq[1][lane] = sq(s1 * (a + b), s2 * (c + d));
+                norm_sq[1][lane] = lambda_numerator_sq::<M, true>([a, b, c, d], g);
             }
             let is_real = out.real[lane];
             out.singular[lane] = out.valid[lane] & singular;
@@ -662,16 +663,6 @@ fn lesser(a: f64, b: f64) -> f64 {
     } else {
         b
     }
-}
-
-/// `det Jx` of Jx's homogeneous rows `(a, b)` (chain 1, times `n1`) and `(c, d)` (chain 0, times `n0`), which
-/// carries `n0 n1`, and whether Jx is singular: the test `|det| > k |Jx|^2` of the plain entries, multiplied
-/// through by `n0^2 n1^2`, is `|det| n0 n1 > k ((a^2 + b^2) n0^2 + (c^2 + d^2) n1^2)`.
-#[inline(always)]
-fn homogeneous_det<M: MulAdd>([a, b, c, d]: [f64; 4], n0: f64, n1: f64) -> (f64, bool) {
-    let det = M::madd(a, d, -(b * c));
-    let jx_sq = M::madd(M::madd(a, a, b * b), n0 * n0, M::madd(c, c, d * d) * (n1 * n1));
-    (det, !(det.abs() * (n0 * n1) > crate::pose::SINGULAR_RELATIVE_DET * jx_sq))
 }
 
 #[cfg(test)]

@@ -201,7 +201,7 @@ fn what_the_file_says_of_servos_and_travel() {
     assert_eq!(f.joint.axis1_point, [0.0, 0.0, -0.32]);
     let c = &f.chain;
     assert_eq!((c[0].servo_name.as_deref(), c[1].servo_name.as_deref()), (Some("servo_upper"), Some("servo_lower")));
-    assert!(c.iter().all(|c| c.servo_zero_deg == 0.0 && c.servo_sign == 1.0));
+    assert!(c.iter().all(|c| c.servo_zero_deg.is_none() && c.servo_sign.is_none()));
     // A position actuator's ctrlrange (radians, as MuJoCo reads it); without one, the hinge's range.
     assert_eq!(c[0].servo_range_deg.unwrap().map(f64::to_radians), [-1.0, 1.0]);
     assert_eq!(c[1].servo_range_deg, Some([-50.0, 70.0]));
