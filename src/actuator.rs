@@ -68,6 +68,21 @@ impl ActuatorUnit {
     }
 }
 
+/// Per chain, the JSON and CSV keys of its value, its speed and its effort: `alpha1_deg`,
+/// `alpha1_speed_deg_s`, `torque1_nm` for a servo; `alpha1_mm`, `alpha1_speed_mm_s`, `force1_n` for a linear
+/// actuator.
+pub fn value_keys(units: &[ActuatorUnit; 2]) -> [[String; 3]; 2] {
+    [0, 1].map(|k| {
+        let (u, n) = (units[k], k + 1);
+        let (effort, _, effort_key) = u.effort();
+        [
+            format!("alpha{n}_{}", u.unit()),
+            format!("alpha{n}_speed_{}", u.speed_unit().1),
+            format!("{effort}{n}_{effort_key}"),
+        ]
+    })
+}
+
 /// Firmware values `a` as shown, chain by chain.
 pub fn shown(units: &[ActuatorUnit; 2], a: ServoAngles) -> [f64; 2] {
     [units[0].shown(a.alpha1), units[1].shown(a.alpha2)]

@@ -307,7 +307,7 @@ impl PyLinkage {
     /// (`servo1`, `servo2` unless the design names them), the foot body `foot` (docs/mujoco.md). Metres and
     /// kg; the servo hinges' angles are the model's servo angles (firmware = sign * angle + zero), limited to
     /// the servos' travel; a slide's qpos is the actuator's length in m (firmware, mm = position_sign *
-    /// (1000 qpos - position_zero)), limited to the stroke. `servo_kp` in N m/rad, `linear_kp` in N/m.
+    /// (1000 qpos - position_zero), position_zero in mm), limited to the stroke. `servo_kp` in N m/rad, `linear_kp` in N/m.
     /// `rod_joints`: `"ball"` (a ball joint at each crank tip or actuator base) or `"hinges"` (a universal
     /// joint: two hinges there, for simulators such as MJX that handle ball joints in loops poorly).
     #[pyo3(signature = (name = None, *, crank_mass = 0.01, rod_mass = 0.01, foot_mass = 0.05, radius = 0.003, servo_kp = 200.0, linear_kp = 1e5, timestep = 0.0005, rod_joints = "ball"),

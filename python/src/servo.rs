@@ -56,9 +56,16 @@ pub fn servo_loads<'py>(
         ("linear_stall_force", linear_stall_force, ChainKind::Linear),
         ("linear_no_load_speed_mm_s", linear_no_load_speed_mm_s, ChainKind::Linear),
     ];
-    if let Some((name, v, kind)) = given.iter().find(|(_, v, kind)| v.is_some() && !kinds.contains(kind)) {
-        let has = if *kind == ChainKind::Crank { "servo" } else { "linear actuator" };
-        return Err(PyValueError::new_err(format!("{name} = {}: the linkage has no {has}", v.unwrap())));
+    // Each limit given must be finite and > 0, and of a kind the linkage has a chain of (named as given).
+    for (name, v, kind) in given {
+        let Some(v) = v else { continue };
+        if !(v.is_finite() && v > 0.0) {
+            return Err(PyValueError::new_err(format!("{name} = {v}: must be finite and > 0")));
+        }
+        if !kinds.contains(&kind) {
+            let has = if kind == ChainKind::Crank { "servo" } else { "linear actuator" };
+            return Err(PyValueError::new_err(format!("{name} = {v}: the linkage has no {has}")));
+        }
     }
     let (q, m) = (Rows::<2>::extract(q, "q")?, Rows::<2>::extract(moments, "moments")?);
     let (qv, mv) = (q.view(), m.view());
@@ -103,7 +110,10 @@ pub fn servo_loads<'py>(
         stall_torque: linear_stall_force,
         no_load_speed: linear_no_load_speed_mm_s,
     };
-    let limits = kinds.map(|k| if k == ChainKind::Crank { crank } else { linear });
+    // Every limit's kind is checked above, so the linkage has a chain of each kind given.
+    let limits = linkage
+        .limits_per_chain(crank, linear)
+        .map_err(|_| PyValueError::new_err("a limit of a kind the linkage has no chain of"))?;
     let r = py.detach(|| linkage.servo_loads(&traj, &settings, mass / SUBJECT_MASS_KG, &limits)).map_err(to_py)?;
     let n = r.samples.len();
     let sign = linkage.servo_signs();

@@ -200,13 +200,15 @@ def test_linear_chains_in_python():
 GAIT = ROOT / "data" / "gait" / "angles_moments_falisse2019_subject1_gait15.csv"
 
 
-@pytest.mark.parametrize("which", ["linear", "mixed"])
+@pytest.mark.parametrize("which", ["linear", "mixed", "linear, position_sign -1"])
 def test_servo_loads_give_linear_forces_in_newtons(which):
     """Each actuator's effort is ``scale K^-T T`` with ``K = d alpha / dq`` from central differences of the
     IK (firmware values: a servo's rad, a linear actuator's mm): a servo's torque in N m (scale 1), a linear
     actuator's force in N (J^T T is N m per mm: scale 1000). Speeds are mm/s, powers W, and the actuators'
     power is the joint's."""
-    d = load() if which == "linear" else mixed()
+    d = mixed() if which == "mixed" else load()
+    if "position_sign" in which:  # firmware speeds and forces flip with the sign; K from the firmware IK does too
+        d["chain"][0]["position_sign"] = -1
     link = lr.Linkage.from_dict(d)
     g = lr.read_gait(link, GAIT, moments=True)
     r = lr.servo_loads(link, g["time"], g["q"], g["moments"], mass=31.0, joint_limit_deg=40)
@@ -228,7 +230,8 @@ def test_servo_loads_give_linear_forces_in_newtons(which):
             dq = np.zeros_like(q)
             dq[:, col] = h
             kref[:, :, col] = (reference_lengths(d, q + dq) - reference_lengths(d, q - dq)) / (2 * h)
-        np.testing.assert_allclose(kmat, kref, rtol=1e-6, atol=1e-6)
+        signs = np.array([c.get("position_sign", 1) for c in d["chain"]], dtype=float)
+        np.testing.assert_allclose(kmat, kref * signs[None, :, None], rtol=1e-6, atol=1e-6)
     scale = np.array([1000.0 if k in linear else 1.0 for k in range(2)])
     want = np.einsum("nji,nj->ni", np.linalg.inv(kmat), t) * scale
     np.testing.assert_allclose(r["torque"][ok], want, rtol=1e-6, atol=1e-6)

@@ -177,7 +177,8 @@ def test_loads_and_runs_without_warnings(name, rod_joints):
         assert m.actuator_trnid[a, 0] == j
         assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, f"close{k}") != -1
         rod = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"rod{k}")
-        assert m.body_parentid[rod] == body if lin else m.body_parentid[rod] != body
+        crank = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"crank{k}")
+        assert m.body_parentid[rod] == body if lin else (m.body_parentid[rod] == crank and crank != -1)
         if lin:
             # The slide in rod{k} inside cyl{k}, limited to the stroke (m) with the actuator; kp in N/m; qpos0 is the
             # neutral length, which is the library's IK at the neutral pose.

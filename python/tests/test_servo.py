@@ -83,6 +83,9 @@ def test_bad_inputs():
         lr.servo_loads(d, t, q, m, mass=-1)
     with pytest.raises(lr.LinkageError):
         lr.servo_loads(d, t, q, m, stall_torque=1.0)
+    # A limit is named as given, in its unit (not as the radians it becomes).
+    with pytest.raises(ValueError, match=r"servo_speed_deg_s = -5(\.0)?: must be finite and > 0"):
+        lr.servo_loads(d, t, q, m, servo_speed_deg_s=-5.0)
     bad = q.copy()
     bad[3, 0] = np.nan
     with pytest.raises(ValueError, match="sample 3"):

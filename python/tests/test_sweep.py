@@ -187,7 +187,7 @@ def test_grid_equals_hand_patched_dicts(base):
             "limits.joint_deg": [28.0, "none"],
             "workspace.q1_deg[0]": [-35],
             "limits.chain[1].foot_joint_deg": [np.float64(31.0)],
-            "chain[1].servo_zero_deg": np.array([5.0]),  # a key base's file leaves out (it is 0)
+            "chain[1].servo_zero_deg": np.array([5.0]),  # a key base's file sets (to 0)
             "chain[2].servo_range_deg": [(-70, 80)],  # likewise: a range the file has not
             "workspace.step_deg": [1.0, 0.5],
         },
@@ -197,7 +197,7 @@ def test_grid_equals_hand_patched_dicts(base):
         for limit in [28.0, "none"]:
             for step in [1.0, 0.5]:
                 d = base.to_dict()
-                assert "servo_zero_deg" not in d["chain"][0] and "servo_range_deg" not in d["chain"][1]
+                assert d["chain"][0]["servo_zero_deg"] == 0 and "servo_range_deg" not in d["chain"][1]
                 d["chain"][1]["crank_tip"] = [float(x) for x in tip]
                 d["limits"]["joint_deg"] = limit
                 d["workspace"]["q1_deg"][0] = -35.0

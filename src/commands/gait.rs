@@ -229,7 +229,7 @@ struct Samples<'a>(&'a [linkage_core::GaitSample], [ActuatorUnit; 2]);
 
 impl serde::Serialize for Samples<'_> {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let [(a1, w1), (a2, w2)] = value_keys(&self.1);
+        let [[a1, w1, _], [a2, w2, _]] = crate::actuator::value_keys(&self.1);
         let u = self.1;
         serializer.collect_seq(self.0.iter().map(|s| {
             let mut o = serde_json::json!({
@@ -250,14 +250,6 @@ impl serde::Serialize for Samples<'_> {
             o
         }))
     }
-}
-
-/// Per chain, the keys of its value and its speed: `alpha1_deg`, `alpha1_speed_deg_s` (a servo) or
-/// `alpha1_mm`, `alpha1_speed_mm_s` (a linear actuator).
-fn value_keys(units: &[ActuatorUnit; 2]) -> [(String, String); 2] {
-    [0, 1].map(|k| {
-        (format!("alpha{}_{}", k + 1, units[k].unit()), format!("alpha{}_speed_{}", k + 1, units[k].speed_unit().1))
-    })
 }
 
 /// One JSON value and a newline to stdout, written as it is serialised.
@@ -338,7 +330,7 @@ fn fit_json(f: &GaitFit) -> serde_json::Value {
 }
 
 fn print_csv(out: &mut String, traj: &Trajectory, r: &GaitReport, units: &[ActuatorUnit; 2]) {
-    let [(a1, w1), (a2, w2)] = value_keys(units);
+    let [[a1, w1, _], [a2, w2, _]] = crate::actuator::value_keys(units);
     outln!(
         out,
         "{},t_s,phi1_deg,phi2_deg,reachable,inside,beyond_servo,{a1},{a2},{w1},{w2},lambda,max_joint_angle_deg",

@@ -396,7 +396,7 @@ fn torque(args: &TorquePlotArgs) -> anyhow::Result<()> {
             _ => (a.linear_force, a.linear_speed, a.linear_stall_force.zip(a.linear_no_load_speed)),
         };
         Some(crate::plot::torque::Panel {
-            units: (effort, eu, u.speed_unit().0),
+            units: (u.noun(), effort, eu, u.speed_unit().0),
             chains,
             effort_limit,
             speed_limit,

@@ -104,7 +104,7 @@ fn positive_kg(s: &str) -> Result<f64, String> {
 impl LoadArgs {
     /// The limits of each chain in the model's units (radians for a servo's speeds), from the flags of its
     /// kind; a flag for a kind the linkage does not have is a bad argument.
-    fn limits(&self, units: &[ActuatorUnit; 2]) -> anyhow::Result<[ServoLimits; 2]> {
+    fn limits(&self, linkage: &linkage_core::Linkage) -> anyhow::Result<[ServoLimits; 2]> {
         let crank = ServoLimits {
             torque: self.servo_torque,
             speed: self.servo_speed.map(f64::to_radians),
@@ -117,30 +117,27 @@ impl LoadArgs {
             stall_torque: self.linear_stall_force,
             no_load_speed: self.linear_no_load_speed,
         };
-        let given = [
-            ("--servo-torque", self.servo_torque, ChainKind::Crank),
-            ("--servo-speed", self.servo_speed, ChainKind::Crank),
-            ("--stall-torque", self.stall_torque, ChainKind::Crank),
-            ("--no-load-speed", self.no_load_speed, ChainKind::Crank),
-            ("--linear-force", self.linear_force, ChainKind::Linear),
-            ("--linear-speed", self.linear_speed, ChainKind::Linear),
-            ("--linear-stall-force", self.linear_stall_force, ChainKind::Linear),
-            ("--linear-no-load-speed", self.linear_no_load_speed, ChainKind::Linear),
-        ];
-        if let Some((flag, v, kind)) =
-            given.iter().find(|(_, v, kind)| v.is_some() && !units.iter().any(|u| u.kind() == *kind))
-        {
-            let (has, other) = match kind {
+        linkage.limits_per_chain(crank, linear).map_err(|missing| {
+            let given = [
+                ("--servo-torque", self.servo_torque, ChainKind::Crank),
+                ("--servo-speed", self.servo_speed, ChainKind::Crank),
+                ("--stall-torque", self.stall_torque, ChainKind::Crank),
+                ("--no-load-speed", self.no_load_speed, ChainKind::Crank),
+                ("--linear-force", self.linear_force, ChainKind::Linear),
+                ("--linear-speed", self.linear_speed, ChainKind::Linear),
+                ("--linear-stall-force", self.linear_stall_force, ChainKind::Linear),
+                ("--linear-no-load-speed", self.linear_no_load_speed, ChainKind::Linear),
+            ];
+            let (flag, v) = given
+                .iter()
+                .find_map(|(flag, v, kind)| (*kind == missing).then_some(v.map(|v| (*flag, v))).flatten())
+                .unwrap_or(("a limit", f64::NAN));
+            let (has, other) = match missing {
                 ChainKind::Crank => ("servo (both chains are linear actuators", "--linear-force, --linear-speed"),
                 ChainKind::Linear => ("linear actuator (both chains are servos", "--servo-torque, --servo-speed"),
             };
-            return Err(BadArgument(format!(
-                "{flag} {}: the linkage has no {has}, whose limits are {other} ...)",
-                Num(v.unwrap())
-            ))
-            .into());
-        }
-        Ok(units.map(|u| if u.kind() == ChainKind::Crank { crank } else { linear }))
+            BadArgument(format!("{flag} {}: the linkage has no {has}, whose limits are {other} ...)", Num(v))).into()
+        })
     }
 }
 
@@ -154,8 +151,7 @@ pub struct Loads {
 /// Load the design and the gait and compute the loads (shared with `plot torque`).
 pub fn compute(args: &LoadArgs) -> anyhow::Result<Loads> {
     let design = args.design.load()?;
-    let units = ActuatorUnit::of(&design.linkage);
-    let limits = args.limits(&units)?;
+    let limits = args.limits(&design.linkage)?;
     let pair = |c: &Option<Vec<String>>| [0, 1].map(|k| c.as_ref().map(|c| c[k].clone()));
     let columns = GaitColumns {
         joint: args.joint.map(Into::into),
@@ -193,14 +189,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let r = &loads.report;
     let [n1, n2] = loads.design.names();
     let units = ActuatorUnit::of(&loads.design.linkage);
-    let [(v1, w1, e1), (v2, w2, e2)] = [0, 1].map(|k| {
-        let (u, (_, speed), (effort, _, effort_unit)) = (units[k], units[k].speed_unit(), units[k].effort());
-        (
-            format!("alpha{}_{}", k + 1, u.unit()),
-            format!("alpha{}_speed_{speed}", k + 1),
-            format!("{effort}{}_{effort_unit}", k + 1),
-        )
-    });
+    let [[v1, w1, e1], [v2, w2, e2]] = crate::actuator::value_keys(&units);
     let cell = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.6}"));
     if args.csv {
         println!(

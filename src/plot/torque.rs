@@ -20,8 +20,9 @@ pub struct TorqueFigure {
 
 /// The chains of one actuator kind and their limits, in the kind's units.
 pub struct Panel {
-    /// `(effort name, its unit, speed unit)`: `("torque", "N m", "deg/s")` or `("force", "N", "mm/s")`.
-    pub units: (&'static str, &'static str, &'static str),
+    /// `(actuator noun, effort name, its unit, speed unit)`: `("servo", "torque", "N m", "deg/s")` or
+    /// `("actuator", "force", "N", "mm/s")`.
+    pub units: (&'static str, &'static str, &'static str, &'static str),
     /// The chains of this kind.
     pub chains: Vec<PanelChain>,
     /// The actuator's limits: effort, speed, and an effort-speed line (stall effort, no-load speed).
@@ -58,14 +59,13 @@ impl Panel {
     where
         DB::ErrorType: 'static,
     {
-        let (effort, eu, su) = self.units;
+        let (noun, effort, eu, su) = self.units;
         let points = self.chains.iter().flat_map(|c| c.2.iter());
         let mut w_max = points.clone().fold(0.0f64, |m, p| m.max(p.0.abs()));
         let mut t_max = points.fold(0.0f64, |m, p| m.max(p.1.abs()));
         w_max = w_max.max(self.speed_limit.unwrap_or(0.0)).max(self.line.map_or(0.0, |l| l.1.min(2.0 * w_max)));
         t_max = t_max.max(self.effort_limit.unwrap_or(0.0)).max(self.line.map_or(0.0, |l| l.0.min(2.0 * t_max)));
         let (w_max, t_max) = (1.1 * w_max.max(1e-9), 1.1 * t_max.max(1e-9));
-        let noun = if effort == "torque" { "servo" } else { "actuator" };
         let mut chart = ChartBuilder::on(area)
             .margin(16)
             .x_label_area_size(48)

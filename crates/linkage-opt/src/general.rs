@@ -284,7 +284,8 @@ impl Problem {
         }
         let needs_moments = objective.peak_torque > 0.0 || objective.rms_torque > 0.0;
         if needs_moments {
-            // A linear actuator's load is a force, which the servo sizing does not yet give.
+            // A linear actuator's load is a force (N) and a servo's a torque (N m): the one-pass torque objective
+            // (score.rs) would add them, so it is a crank linkage's only.
             linkage.require_cranks("a torque objective").map_err(|e| bad("optimize.objective", e.to_string()))?;
         }
         // The gait's measures (its samples' validity, servo travel in degrees) are a crank's so far: a linear

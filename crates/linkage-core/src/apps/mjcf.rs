@@ -622,7 +622,7 @@ mod tests {
             "<body name=\"cyl1\" pos=\"-0.042 0.03 0.23\">".to_string(),
             "<joint name=\"cyl1_ball\" type=\"ball\"".into(),
             format!("<joint name=\"left_actuator\" type=\"slide\" axis=\"{}\" ref=\"{}\"", unit(&Vector3::new(-8.0, 0.0, -258.0)), N(l0)),
-            "range=\"0.215 0.3\"/>".into(),
+            "armature=\"5\" range=\"0.215 0.3\"/>".into(),
             "<connect name=\"close1\" body1=\"rod1\" body2=\"foot\" anchor=\"-0.008 0 -0.258\"/>".into(),
             "<position name=\"right_actuator\" joint=\"right_actuator\" kp=\"100000\" ctrllimited=\"true\" ctrlrange=\"0.215 0.3\"/>".into(),
         ] {

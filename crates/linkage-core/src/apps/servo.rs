@@ -148,6 +148,22 @@ fn peak(values: impl Iterator<Item = (usize, f64)>) -> Option<(f64, usize)> {
 
 /// # Servo sizing (feature `files`)
 impl Linkage {
+    /// Each chain's limits: `crank` for a servo's chain, `linear` for a linear actuator's (each in its units).
+    /// `Err(kind)` when limits are given for a kind the linkage has no chain of (the caller names its flag).
+    pub fn limits_per_chain(
+        &self,
+        crank: ServoLimits,
+        linear: ServoLimits,
+    ) -> std::result::Result<[ServoLimits; 2], ChainKind> {
+        let kinds = self.chains().each_ref().map(|c| c.kind());
+        for (given, kind) in [(crank, ChainKind::Crank), (linear, ChainKind::Linear)] {
+            if given != ServoLimits::default() && !kinds.contains(&kind) {
+                return Err(kind);
+            }
+        }
+        Ok(kinds.map(|k| if k == ChainKind::Crank { crank } else { linear }))
+    }
+
     /// The actuator loads of `traj` (which must carry moments: [`Trajectory::parse_with_moments`]), its
     /// moments scaled by `mass_scale`, each chain checked against its `limits` (in its units). Kinematics as
     /// [`Linkage::analyze_gait`] with `settings`.

@@ -170,11 +170,11 @@ pub struct ChainFile {
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
     pub stroke: Option<[f64; 2]>,
     /// Crank: reported servo angle = `servo_sign * alpha + servo_zero_deg`, degrees; default 0. (`Option`, so
-    /// that a linear chain that writes it is told; written out only when not the default.)
-    #[serde(default, skip_serializing_if = "is_default_zero")]
+    /// that a linear chain that writes it is told, and a file is written back as it was read.)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub servo_zero_deg: Option<f64>,
     /// Crank: `+1` or `-1`; default 1.
-    #[serde(default, skip_serializing_if = "is_default_sign")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub servo_sign: Option<f64>,
     /// Crank: the servo's travel `[lo, hi]` in the firmware's angles (degrees, or the file's `angle_units`).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option")]
@@ -262,13 +262,6 @@ impl ChainFile {
             None => Ok(()),
         }
     }
-}
-
-fn is_default_zero(v: &Option<f64>) -> bool {
-    v.is_none_or(|v| v == 0.0)
-}
-fn is_default_sign(v: &Option<f64>) -> bool {
-    v.is_none_or(|v| v == 1.0)
 }
 
 /// A travel limit: an angle (degrees, or the file's `angle_units`), or the word `"none"`.
