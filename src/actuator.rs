@@ -83,6 +83,15 @@ pub fn value_keys(units: &[ActuatorUnit; 2]) -> [[String; 3]; 2] {
     })
 }
 
+/// What the actuators' travel is called in reports: "a servo's travel", "a stroke", or both.
+pub fn travel_words(units: &[ActuatorUnit; 2]) -> &'static str {
+    match (units[0].kind(), units[1].kind()) {
+        (ChainKind::Crank, ChainKind::Crank) => "a servo's travel",
+        (ChainKind::Linear, ChainKind::Linear) => "a stroke",
+        _ => "a servo's travel or a stroke",
+    }
+}
+
 /// Firmware values `a` as shown, chain by chain.
 pub fn shown(units: &[ActuatorUnit; 2], a: ServoAngles) -> [f64; 2] {
     [units[0].shown(a.alpha1), units[1].shown(a.alpha2)]

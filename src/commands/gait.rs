@@ -438,12 +438,13 @@ fn print_text(
     outln!(out);
     outln!(
         out,
-        "inside    {} of {} samples ({:.1} %); {} unreachable, {} beyond a servo's travel",
+        "inside    {} of {} samples ({:.1} %); {} unreachable, {} beyond {}",
         m.n_inside,
         m.n_samples,
         100.0 * m.fraction_inside,
         m.n_unreachable,
-        m.n_beyond_servo
+        m.n_beyond_servo,
+        crate::actuator::travel_words(&units)
     );
     let w = &r.samples[m.worst_sample];
     outln!(

@@ -348,6 +348,6 @@ fn print_summary(args: &LoadArgs, loads: &Loads) {
     let list = |v: &[usize]| if v.is_empty() { "none".to_string() } else { format!("{} ({:?})", v.len(), v) };
     println!("unreachable samples      {}", list(&r.unreachable));
     println!("beyond a joint's limit   {}", list(&r.outside));
-    println!("beyond a servo's travel  {}", list(&r.beyond_servo));
+    println!("{:<24} {}", format!("beyond {}", crate::actuator::travel_words(&units)), list(&r.beyond_servo));
     println!("singular (no torque)     {}", list(&r.singular));
 }

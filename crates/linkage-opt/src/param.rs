@@ -319,8 +319,10 @@ impl ParamRef {
                     Field::Rod => c.rod.or_else(|| {
                         c.crank_tip.map(|t| (0..3).map(|d| (t[d] - c.foot_joint[d]).powi(2)).sum::<f64>().sqrt())
                     }),
-                    Field::ServoZeroDeg => Some(c.servo_zero_deg.unwrap_or(0.0)),
-                    Field::ServoSign => Some(c.servo_sign.unwrap_or(1.0)),
+                    Field::ServoZeroDeg if c.kind == ChainKind::Crank => Some(c.servo_zero_deg.unwrap_or(0.0)),
+                    Field::ServoSign if c.kind == ChainKind::Crank => Some(c.servo_sign.unwrap_or(1.0)),
+                    Field::ServoZeroDeg => c.servo_zero_deg,
+                    Field::ServoSign => c.servo_sign,
                     Field::BaseJoint => c.base_joint.map(|v| v[i]),
                     Field::Stroke => c.stroke.map(|v| v[i]),
                     Field::PositionZero if c.kind == ChainKind::Linear => Some(c.position_zero.unwrap_or(0.0)),
@@ -498,6 +500,7 @@ impl ParamRef {
         let mm = value * draft.scale;
         let rad = draft.rad(value);
         let spec = &mut draft.spec;
+        let is_crank = matches!(spec.chains[k], ChainSpec::Crank(_));
         let (chain, o) = (&mut spec.chains[k], &mut spec.options[k]);
         // A field of the other kind is left as it is: its file refuses the key (see `ParamRef::set`).
         let mut unused =
@@ -531,9 +534,11 @@ impl ParamRef {
                 c.l = mm;
                 draft.rod_follows[k] = false;
             }
-            Field::ServoZeroDeg => o.servo_zero = rad,
-            Field::ServoSign => o.servo_sign = value,
-            Field::ServoRangeDeg => o.servo_range.get_or_insert([rad; 2])[i] = rad,
+            Field::ServoZeroDeg if is_crank => o.servo_zero = rad,
+            Field::ServoSign if is_crank => o.servo_sign = value,
+            Field::ServoRangeDeg if is_crank => o.servo_range.get_or_insert([rad; 2])[i] = rad,
+            // A crank's own options on a linear chain (whose file refuses them): left as they are.
+            Field::ServoZeroDeg | Field::ServoSign | Field::ServoRangeDeg => {}
             // A linear chain's fields, written above.
             Field::BaseJoint | Field::Stroke | Field::PositionZero | Field::PositionSign => {}
             Field::LimitJointDeg => {
