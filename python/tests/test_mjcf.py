@@ -55,9 +55,10 @@ def warnings_of(data: mujoco.MjData) -> dict[str, int]:
 
 
 class Model:
-    """The exported model of one design, with the addresses the tests read."""
+    """The exported model of one design, with the addresses the tests read; its actuated joints (servo hinges, or a
+    linear actuator's slide: test_mjcf_linear.py) are named ``actuator_names``, by default ``servo1``, ``servo2``."""
 
-    def __init__(self, linkage: lr.Linkage, rod_joints: str = "ball"):
+    def __init__(self, linkage: lr.Linkage, rod_joints: str = "ball", actuator_names=("servo1", "servo2")):
         self.linkage = linkage
         self.xml = linkage.to_mjcf(rod_joints=rod_joints)
         self.m = mujoco.MjModel.from_xml_string(self.xml)
@@ -65,12 +66,12 @@ class Model:
         m = self.m
         jid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)  # noqa: E731
         self.foot_joints = [jid(n) for n in linkage.names]
-        self.servo_joints = [jid(f"servo{k}") for k in (1, 2)]
+        self.act_joints = [jid(n) for n in actuator_names]
         self.foot_qadr = np.array([m.jnt_qposadr[j] for j in self.foot_joints])
         self.foot_dadr = np.array([m.jnt_dofadr[j] for j in self.foot_joints])
-        self.servo_qadr = np.array([m.jnt_qposadr[j] for j in self.servo_joints])
-        # The servo hinges' assembled angles (their `ref`): the ramps start there, so nothing jerks at t = 0.
-        self.servo_q0 = m.qpos0[self.servo_qadr].copy()
+        self.act_qadr = np.array([m.jnt_qposadr[j] for j in self.act_joints])
+        # The actuated joints' assembled qpos (their `ref`): the ramps start there, so nothing jerks at t = 0.
+        self.act_q0 = m.qpos0[self.act_qadr].copy()
         self.sign, self.zero = firmware(linkage)
 
     def settle(self) -> float:
@@ -85,18 +86,20 @@ class Model:
             if (elapsed >= MIN_REST_S and v < 1e-2 * REST_QVEL) or elapsed >= MAX_REST_S:
                 return v
 
-    def run(self, alpha_model: np.ndarray) -> dict:
-        """From the assembled pose, ramp the servo targets to ``alpha_model``, rest, then load the foot and rest."""
+    def run(self, target: np.ndarray) -> dict:
+        """From the assembled pose, ramp the actuators' targets to ``target`` (qpos: a servo's model angle, a slide's
+        length), rest, then load the foot and rest."""
         m, d = self.m, self.d
         mujoco.mj_resetData(m, d)
         steps = round(RAMP_S / m.opt.timestep)
         n_ramp = 100
         for i in range(1, n_ramp + 1):
-            d.ctrl[:] = self.servo_q0 + (alpha_model - self.servo_q0) * (i / n_ramp)
+            d.ctrl[:] = self.act_q0 + (target - self.act_q0) * (i / n_ramp)
             mujoco.mj_step(m, d, nstep=steps // n_ramp)
         out = {"qvel": self.settle()}
         mujoco.mj_forward(m, d)
         out["q"] = d.qpos[self.foot_qadr].copy()
+        out["act_q"] = d.qpos[self.act_qadr].copy()
         out["closure"] = self.closure()
         out["limits"] = self.active_limits()
         d.qfrc_applied[self.foot_dadr] = TA
@@ -166,7 +169,7 @@ def test_loads_and_runs_without_warnings(name, rod_joints):
     for k in (1, 2):
         a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"servo{k}")
         assert a != -1
-        assert m.actuator_trnid[a, 0] == model.servo_joints[k - 1]
+        assert m.actuator_trnid[a, 0] == model.act_joints[k - 1]
         assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, f"close{k}") != -1
     for n in BODIES:
         assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n) != -1, n
@@ -183,7 +186,7 @@ def test_loads_and_runs_without_warnings(name, rod_joints):
     np.testing.assert_allclose(m.eq_solref, [[0.001, 1.0]] * 2)
     np.testing.assert_allclose(m.eq_solimp, [[0.9999, 0.9999, 0.001, 0.5, 2.0]] * 2)
     np.testing.assert_allclose(m.actuator_gainprm[:, 0], 200.0)
-    for j in model.servo_joints:
+    for j in model.act_joints:
         assert m.dof_damping[m.jnt_dofadr[j]] == pytest.approx(2.0)
         assert m.dof_armature[m.jnt_dofadr[j]] == pytest.approx(0.01)
     # The foot hinges' ranges are the design file's grid.
@@ -193,7 +196,7 @@ def test_loads_and_runs_without_warnings(name, rod_joints):
         np.testing.assert_allclose(m.jnt_range[j], [grid[0], grid[-1]], atol=1e-12)
     # At rest (servos held at the assembled angles) for a few hundred steps: still assembled, no warning.
     mujoco.mj_resetData(m, d)
-    d.ctrl[:] = model.servo_q0
+    d.ctrl[:] = model.act_q0
     mujoco.mj_step(m, d, nstep=400)
     assert warnings_of(d) == {}
     assert np.all(np.isfinite(d.qpos))

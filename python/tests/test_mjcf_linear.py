@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 import linkage_rs as lr
-from test_mjcf import MAX_REST_S, MIN_REST_S, RAMP_S, REST_QVEL, TA, sample_poses, warnings_of
+import test_mjcf
+from test_mjcf import REST_QVEL, TA, sample_poses, warnings_of
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 DESIGNS = ["linear", "mixed", "mixed-python"]
@@ -71,64 +72,13 @@ class Conventions:
         return self.sign * np.where(self.linear, 1000.0, 1.0)
 
 
-class Model:
-    """The exported model of one linkage, with the addresses the tests read."""
+class Model(test_mjcf.Model):
+    """The exported model of one linkage, with the addresses the tests read (test_mjcf.py's, its actuated joints
+    named by the linkage's actuators) and its chains' conventions."""
 
     def __init__(self, linkage: lr.Linkage, rod_joints: str = "ball"):
-        self.linkage = linkage
         self.conv = Conventions(linkage)
-        self.xml = linkage.to_mjcf(rod_joints=rod_joints)
-        self.m = mujoco.MjModel.from_xml_string(self.xml)
-        self.d = mujoco.MjData(self.m)
-        m = self.m
-        jid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)  # noqa: E731
-        self.foot_joints = [jid(n) for n in linkage.names]
-        self.act_joints = [jid(n) for n in self.conv.names]
-        self.foot_qadr = np.array([m.jnt_qposadr[j] for j in self.foot_joints])
-        self.foot_dadr = np.array([m.jnt_dofadr[j] for j in self.foot_joints])
-        self.act_qadr = np.array([m.jnt_qposadr[j] for j in self.act_joints])
-        self.q0 = m.qpos0[self.act_qadr].copy()
-
-    def settle(self) -> float:
-        m, d = self.m, self.d
-        t0 = d.time
-        while True:
-            mujoco.mj_step(m, d, nstep=100)
-            elapsed = d.time - t0
-            v = float(np.abs(d.qvel).max())
-            if (elapsed >= MIN_REST_S and v < 1e-2 * REST_QVEL) or elapsed >= MAX_REST_S:
-                return v
-
-    def run(self, target: np.ndarray) -> dict:
-        """From the assembled pose, ramp the actuators to ``target`` (qpos), rest, then load the foot and rest."""
-        m, d = self.m, self.d
-        mujoco.mj_resetData(m, d)
-        steps = round(RAMP_S / m.opt.timestep)
-        for i in range(1, 101):
-            d.ctrl[:] = self.q0 + (target - self.q0) * (i / 100)
-            mujoco.mj_step(m, d, nstep=steps // 100)
-        out = {"qvel": self.settle()}
-        mujoco.mj_forward(m, d)
-        out["q"] = d.qpos[self.foot_qadr].copy()
-        out["act_q"] = d.qpos[self.act_qadr].copy()
-        out["closure"] = self.closure()
-        out["limits"] = self.active_limits()
-        d.qfrc_applied[self.foot_dadr] = TA
-        out["qvel_loaded"] = self.settle()
-        mujoco.mj_forward(m, d)
-        out["q_loaded"] = d.qpos[self.foot_qadr].copy()
-        out["actuator_force"] = d.actuator_force.copy()
-        out["closure_loaded"] = self.closure()
-        out["limits_loaded"] = self.active_limits()
-        out["warnings"] = warnings_of(d)
-        return out
-
-    def closure(self) -> np.ndarray:
-        d = self.d
-        return np.array([np.linalg.norm(d.site(f"rod{k}_end").xpos - d.site(f"foot_joint{k}").xpos) for k in (1, 2)])
-
-    def active_limits(self) -> int:
-        return int(np.sum(self.d.efc_type[: self.d.nefc] == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT))
+        super().__init__(linkage, rod_joints, self.conv.names)
 
     def lengths(self) -> np.ndarray:
         """Each chain's distance from its actuator-side joint centre to the rod end, m."""
@@ -194,15 +144,15 @@ def test_loads_and_runs_without_warnings(name, rod_joints):
             assert m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
             assert m.actuator_gainprm[a, 0] == pytest.approx(200.0)
     fw0, _ = lr.ik(linkage, np.zeros((1, 2)))
-    np.testing.assert_allclose(model.q0, conv.qpos(fw0)[0], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(model.act_q0, conv.qpos(fw0)[0], rtol=0, atol=1e-15)
     # At qpos0 the rods end on the foot joints, and a linear chain's length is its slide's qpos.
     mujoco.mj_forward(m, d)
     assert np.all(model.closure() < 1e-15)
     lin = conv.linear
-    np.testing.assert_allclose(model.lengths()[lin], model.q0[lin], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(model.lengths()[lin], model.act_q0[lin], rtol=0, atol=1e-15)
     # Held at the assembled values for a few hundred steps: still assembled, no warning.
     mujoco.mj_resetData(m, d)
-    d.ctrl[:] = model.q0
+    d.ctrl[:] = model.act_q0
     mujoco.mj_step(m, d, nstep=400)
     assert warnings_of(d) == {}
     assert np.all(np.isfinite(d.qpos))

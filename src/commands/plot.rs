@@ -376,16 +376,13 @@ fn torque(args: &TorquePlotArgs) -> anyhow::Result<()> {
     let r = &loads.report;
     let units = ActuatorUnit::of(&loads.design.linkage);
     let a = &args.loads;
+    // Each sample's firmware speeds and efforts, once for both panels.
+    let rows: Vec<_> = (0..r.samples.len()).map(|i| crate::commands::torque::firmware(&loads, i)).collect();
     let panel = |kind: ChainKind| {
         let chains: Vec<_> = (0..2)
             .filter(|&k| units[k].kind() == kind)
             .map(|k| {
-                let pts = (0..r.samples.len())
-                    .filter_map(|i| {
-                        let (_, w, t, _) = crate::commands::torque::firmware(&loads, i);
-                        w[k].zip(t[k])
-                    })
-                    .collect();
+                let pts = rows.iter().filter_map(|(_, w, t, _)| w[k].zip(t[k])).collect();
                 (format!("{} {}", units[k].noun(), k + 1), k, pts)
             })
             .collect();

@@ -299,6 +299,19 @@ mod tests {
         Trajectory::from_path_with_moments(path, [a1, a2], [m1, m2]).unwrap()
     }
 
+    /// The joint's power `T_a . phi'` at each sample, W, with `phi'` from finite differences of the report's
+    /// own poses and times (an independent route to the actuators' power).
+    fn joint_power(r: &ServoLoads) -> Vec<f64> {
+        let t: Vec<f64> = r.samples.iter().map(|s| s.t_s).collect();
+        let phi_dot = |k: usize| {
+            let y: Vec<Option<f64>> =
+                r.samples.iter().map(|s| Some(if k == 0 { s.phi.phi1 } else { s.phi.phi2 })).collect();
+            crate::apps::gait::finite_difference(&t, &y)
+        };
+        let (d1, d2) = (phi_dot(0), phi_dot(1));
+        r.samples.iter().enumerate().map(|(i, s)| s.moment[0] * d1[i].unwrap() + s.moment[1] * d2[i].unwrap()).collect()
+    }
+
     /// Virtual work: at every sample `T_M . alpha' = T_a . phi'` (the servos' power is the joint's), with
     /// `phi'` from finite differences of the trajectory itself; the mass scale scales the torques; the
     /// file's own times (100 Hz) set the speeds.
@@ -308,19 +321,13 @@ mod tests {
         let traj = gait();
         let settings = GaitSettings { joint_limit: 40f64.to_radians(), ..GaitSettings::paper() };
         let r = l.servo_loads(&traj, &settings, 1.0, &[ServoLimits::default(); 2]).unwrap();
-        let t: Vec<f64> = r.samples.iter().map(|s| s.t_s).collect();
-        assert!((t[1] - t[0] - 0.01).abs() < 1e-9, "the file's time column: 100 Hz");
-        let phi_dot = |k: usize| {
-            let y: Vec<Option<f64>> =
-                r.samples.iter().map(|s| Some(if k == 0 { s.phi.phi1 } else { s.phi.phi2 })).collect();
-            crate::apps::gait::finite_difference(&t, &y)
-        };
-        let (d1, d2) = (phi_dot(0), phi_dot(1));
+        assert!((r.samples[1].t_s - r.samples[0].t_s - 0.01).abs() < 1e-9, "the file's time column: 100 Hz");
+        let joint_power = joint_power(&r);
         let mut checked = 0;
         for (i, s) in r.samples.iter().enumerate() {
             let (Some(tq), Some(w)) = (s.torque, s.speed) else { continue };
             let servo = tq[0] * w[0] + tq[1] * w[1];
-            let joint = s.moment[0] * d1[i].unwrap() + s.moment[1] * d2[i].unwrap();
+            let joint = joint_power[i];
             // Both sides are finite differences of the same motion: they agree to the differences' error.
             assert!((servo - joint).abs() <= 0.02 * joint.abs().max(1.0), "sample {i}: {servo} vs {joint}");
             checked += 1;
@@ -346,13 +353,7 @@ mod tests {
             let settings = GaitSettings { joint_limit: 40f64.to_radians(), ..GaitSettings::paper() };
             let r = l.servo_loads(&traj, &settings, 0.5, &[ServoLimits::default(); 2]).unwrap();
             let kinds = l.chains().each_ref().map(|c| c.kind());
-            let t: Vec<f64> = r.samples.iter().map(|s| s.t_s).collect();
-            let phi_dot = |k: usize| {
-                let y: Vec<Option<f64>> =
-                    r.samples.iter().map(|s| Some(if k == 0 { s.phi.phi1 } else { s.phi.phi2 })).collect();
-                crate::apps::gait::finite_difference(&t, &y)
-            };
-            let (d1, d2) = (phi_dot(0), phi_dot(1));
+            let joint_power = joint_power(&r);
             let mut checked = 0;
             for (i, s) in r.samples.iter().enumerate() {
                 let (Some(f), Some(w), Some(p)) = (s.torque, s.speed, s.power) else { continue };
@@ -363,7 +364,7 @@ mod tests {
                     assert!((per_unit - jt[k]).abs() <= 1e-12 * jt[k].abs().max(1e-9), "{name} {i} {k}");
                     assert!((p[k] - per_unit * w[k]).abs() <= 1e-12 * p[k].abs().max(1e-9), "{name} {i} {k}");
                 }
-                let joint = s.moment[0] * d1[i].unwrap() + s.moment[1] * d2[i].unwrap();
+                let joint = joint_power[i];
                 assert!((p[0] + p[1] - joint).abs() <= 0.02 * joint.abs().max(1.0), "{name} {i}: {p:?} vs {joint}");
                 checked += 1;
             }
