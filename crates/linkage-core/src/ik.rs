@@ -2,17 +2,34 @@
 //! eqs. 7-10).
 
 use crate::error::{ChainId, LinkageError, Result};
-use crate::model::geometry::{Actuator, Crank, FootRotation, Linear, Linkage};
+use crate::model::geometry::{arr, Actuator, Crank, FootRotation, Linear, Linkage};
+use crate::pose::{dot, V3};
 use crate::simd::trig::atan_ratio;
 use crate::simd::{MulAdd, Plain};
 use crate::{FootAngles, ServoAngles};
 
+/// A crank's IK coefficients `(e1, e2, e3)` of `e1 sin(alpha) + e2 cos(alpha) + e3 = 0` from `d`, the vector from
+/// the foot joint to the crank circle's centre, and the crank's `2 n x r` and `2 r_perp`, in any one frame:
+/// `(d . 2 n x r, d . 2 r_perp, |d|^2 + |r_perp|^2 - l^2)` (docs/model.md, Inverse kinematics). The `z` products
+/// are innermost, so that the grid kernel's, row constants in its frame, leave its lane loops.
+#[inline(always)]
+pub(crate) fn crank_coefficients<M: MulAdd>(d: V3, two_nxr: V3, two_rperp: V3, e3_offset: f64) -> [f64; 3] {
+    let e3 = M::madd(d[0], d[0], M::madd(d[1], d[1], M::madd(d[2], d[2], e3_offset)));
+    [dot::<M>(d, two_nxr), dot::<M>(d, two_rperp), e3]
+}
+
 /// `e1^2 + e2^2 - e3^2`: the chain closes iff this is >= 0.
-#[inline]
-pub(crate) fn discriminant(e: [f64; 3]) -> f64 {
+#[inline(always)]
+pub(crate) fn discriminant<M: MulAdd>(e: [f64; 3]) -> f64 {
     let [e1, e2, e3] = e;
     // (e1^2 + e2^2 - e3^2) written so that e2^2 - e3^2 does not lose digits near the boundary.
-    e1 * e1 + (e2 - e3) * (e2 + e3)
+    M::madd(e1, e1, (e2 - e3) * (e2 + e3))
+}
+
+/// A linear actuator's length `|d|`, `d` from the foot joint to its base joint.
+#[inline(always)]
+pub(crate) fn linear_length<M: MulAdd>(d: V3) -> f64 {
+    dot::<M>(d, d).sqrt()
 }
 
 /// `t = tan(alpha / 2)` of the root with square-root sign `sign`, for `discriminant(e) >= 0`, as a fraction
@@ -53,7 +70,7 @@ impl ActuatorIk for Crank {
     #[inline(always)]
     fn value<M: MulAdd>(&self, x: &nalgebra::Vector3<f64>, branch: f64) -> f64 {
         let e = self.ik_coefficients(x);
-        let disc = discriminant(e);
+        let disc = discriminant::<M>(e);
         // The root computed on every lane and NaN selected after: a select, not a branch around the root.
         let r = root::<M>(e, branch, disc.max(0.0).sqrt());
         if disc >= 0.0 {
@@ -68,7 +85,7 @@ impl ActuatorIk for Linear {
     /// The distance `|b - x|` (NaN where the foot joint is on the base joint).
     #[inline(always)]
     fn value<M: MulAdd>(&self, x: &nalgebra::Vector3<f64>, _branch: f64) -> f64 {
-        let length = (self.base - x).norm();
+        let length = linear_length::<M>(arr(&(self.base - x)));
         if length > 0.0 {
             length
         } else {
@@ -190,7 +207,7 @@ impl Linkage {
         };
         LinkageError::Unreachable {
             chain: ChainId::BOTH[k],
-            discriminant: discriminant(e),
+            discriminant: discriminant::<Plain>(e),
             rod_change_mm,
             phi1_deg: phi.phi1.to_degrees(),
             phi2_deg: phi.phi2.to_degrees(),
@@ -218,7 +235,7 @@ impl Linkage {
     pub fn ik_discriminants(&self, phi: FootAngles) -> [f64; 2] {
         let rot = FootRotation::new(phi);
         [0, 1].map(|k| match &self.chains()[k].actuator {
-            Actuator::Crank(crank) => discriminant(crank.ik_coefficients(&self.foot_joint(&rot, k))),
+            Actuator::Crank(crank) => discriminant::<Plain>(crank.ik_coefficients(&self.foot_joint(&rot, k))),
             Actuator::Linear(linear) => (linear.base - self.foot_joint(&rot, k)).norm_squared(),
         })
     }

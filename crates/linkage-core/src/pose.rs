@@ -1,11 +1,12 @@
 //! The pose kernel: closure residuals (paper eqs. 5-6 in vector form), the Jacobians `Jx`, `Jq`,
 //! `J = -Jx^-1 Jq`, torque mapping and `lambda` (eqs. 15-19), and the four spherical-joint angles.
 //!
-//! The formulas the grid kernel (`workspace/kernel.rs`) evaluates over lanes too are written once here, as
-//! functions of plain numbers generic over the multiply-add ([`MulAdd`]), which the kernel's lane loops
-//! call per lane: a crank's `Jq` entry from its IK coefficients ([`crank_jq`], also FK's branch test), the
-//! determinant of `Jx` and its singularity test ([`homogeneous_det`]), and `lambda`'s numerator
-//! ([`lambda_numerator_sq`]).
+//! Each formula of a pose is written once here (the IK's in `ik.rs`), as a function of plain numbers generic
+//! over the multiply-add ([`MulAdd`]), which the pose analysis, FK and the grid kernel's lane loops
+//! (`workspace/kernel.rs`) all call, each with the vectors of its own frame: the rod and a crank's tip and
+//! housing ([`turned`]), the crank joint's product with its housing ([`crank_housing_dot`]), `Jx`'s rows
+//! ([`jx_row_half`]), a crank's `Jq` entry ([`crank_jq`], also FK's branch test), `det Jx` and its singularity
+//! test ([`homogeneous_det`]) and `lambda`'s numerator ([`lambda_numerator_sq`]).
 //!
 //! Conventions (docs/model.md, Closure equations and Jacobians): `eq1` is the chain of `alpha2` (paper
 //! eq. 5), `eq2` the chain of `alpha1` (eq. 6); `eq_k = |q(alpha) - R(phi) p|^2 - l^2` (mm^2). Columns of
@@ -14,7 +15,7 @@
 use nalgebra::{Matrix2, Vector2, Vector3};
 
 use crate::error::{LinkageError, Result};
-use crate::model::geometry::{FootRotation, Linkage};
+use crate::model::geometry::{arr, FootRotation, Linkage};
 use crate::simd::{MulAdd, Plain};
 use crate::{FootAngles, ServoAngles};
 
@@ -84,8 +85,9 @@ impl PoseGeometry {
         let mut jx = Matrix2::zeros();
         for k in 0..2 {
             let (w, x) = (self.rod(k), &self.foot_joint[k]);
-            jx[(ROW_OF_CHAIN[k], 0)] = -2.0 * w.dot(&Vector3::y().cross(x));
-            jx[(ROW_OF_CHAIN[k], 1)] = -2.0 * w.dot(&axis2.cross(&(x - point2)));
+            let velocities = [arr(&Vector3::y().cross(x)), arr(&axis2.cross(&(x - point2)))];
+            let [a, b] = jx_row_half::<Plain>(arr(&w), velocities);
+            (jx[(ROW_OF_CHAIN[k], 0)], jx[(ROW_OF_CHAIN[k], 1)]) = (-2.0 * a, -2.0 * b);
         }
         jx
     }
@@ -108,13 +110,13 @@ impl PoseGeometry {
     pub(crate) fn joint_cosines(&self, linkage: &Linkage) -> [f64; 4] {
         let mut out = [0.0; 4];
         for (k, chain) in linkage.chains().iter().enumerate() {
-            let w = self.rod(k);
+            let (w, x) = (self.rod(k), &self.foot_joint[k]);
             let (c, s) = self.servo_cs[k];
-            let actuator_housing = chain.actuator_housing(&linkage.crank_housing_at_zero[k], c, s);
-            let foot_housing = linkage.foot_housing[k].at(&self.rot);
+            let actuator = chain.actuator_housing_dot(&linkage.crank_housing_at_zero[k], x, &w, c, s);
+            let foot = dot::<Plain>(arr(&w), arr(&linkage.foot_housing[k].at(&self.rot)));
             let inv_len = 1.0 / w.norm();
-            out[2 * k] = (w.dot(&actuator_housing) * inv_len).clamp(-1.0, 1.0);
-            out[2 * k + 1] = (w.dot(&foot_housing) * inv_len).clamp(-1.0, 1.0);
+            out[2 * k] = (actuator * inv_len).clamp(-1.0, 1.0);
+            out[2 * k + 1] = (foot * inv_len).clamp(-1.0, 1.0);
         }
         out
     }
@@ -130,6 +132,66 @@ pub(crate) fn relative_det(m: &Matrix2<f64>) -> f64 {
     } else {
         0.0
     }
+}
+
+/// A vector as three plain numbers: the formulas shared with the grid kernel take arrays, whose lane loops
+/// the compiler vectorises.
+pub(crate) type V3 = [f64; 3];
+
+/// `a . b`, the `z` product innermost: where it is a row constant of the kernel it leaves the lane loop.
+#[inline(always)]
+pub(crate) fn dot<M: MulAdd>(a: V3, b: V3) -> f64 {
+    M::madd(a[0], b[0], M::madd(a[1], b[1], a[2] * b[2]))
+}
+
+/// A vector turned by an angle about a unit axis `n`, from its parts along (`par`) and across (`perp`) the
+/// axis and `nx = n x perp`: `n par + c perp + s nx`, with `(c, s)` the angle's `(cos, sin)` times `n` (the
+/// kernel's homogeneous form; `n = 1` for plain angles). A crank's tip (`par` its circle's centre, or that
+/// less the foot joint for the rod), its housing, and the rod of a linear chain (no `perp`, `nx`).
+#[inline(always)]
+pub(crate) fn turned<M: MulAdd>(par: V3, perp: V3, nx: V3, [c, s, n]: [f64; 3]) -> V3 {
+    std::array::from_fn(|i| M::madd(c, perp[i], M::madd(s, nx[i], n * par[i])))
+}
+
+/// A crank's housing at angle zero, split as [`turned`] takes it, with what the housing's cosine needs of the
+/// crank (see [`crank_housing_dot`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct HousingSplit {
+    /// Along the servo axis, across it, and the axis cross the housing.
+    pub par: V3,
+    pub perp: V3,
+    pub nx: V3,
+    /// `r_perp . perp`, which equals `(n x r) . (n x h)`.
+    pub crank_offset: f64,
+}
+
+impl HousingSplit {
+    /// The split of the housing `h` of a crank of unit axis `n` and crank part across the axis `r_perp`.
+    pub(crate) fn new(n: &Vector3<f64>, r_perp: &Vector3<f64>, h: &Vector3<f64>) -> Self {
+        let par = n * n.dot(h);
+        let perp = h - par;
+        let arr = |v: Vector3<f64>| [v.x, v.y, v.z];
+        Self { par: arr(par), perp: arr(perp), nx: arr(n.cross(h)), crank_offset: r_perp.dot(&perp) }
+    }
+}
+
+/// `w . h(alpha) / n` for a crank's rod `w = turned(d, r_perp, n x r, (c, s, n))` (`d` from the foot joint to
+/// the crank circle's centre) and its housing `h(alpha) = turned(h.par, h.perp, h.nx, (c, s, n))`, at any
+/// angle: `r_perp` and `n x r` lie across the axis at right angles and equal lengths, and so do `h.perp` and
+/// `h.nx`, so the crank's own terms reduce to `n^2 crank_offset` and
+/// `w . h(alpha) = n (n (d . h.par + crank_offset) + c d . h.perp + s d . h.nx)`.
+#[inline(always)]
+pub(crate) fn crank_housing_dot<M: MulAdd>(d: V3, [c, s, n]: [f64; 3], h: &HousingSplit) -> f64 {
+    let along = M::madd(d[0], h.par[0], M::madd(d[1], h.par[1], M::madd(d[2], h.par[2], h.crank_offset)));
+    M::madd(n, along, M::madd(c, dot::<M>(d, h.perp), s * dot::<M>(d, h.nx)))
+}
+
+/// A chain's row of `Jx` over `-2`, `(w . v1, w . v2)`, for its rod `w` and the foot joint's velocity per
+/// radian `v_j = a_j x r_j` about each foot axis `a_j` (`r_j` the joint from a point of that axis):
+/// `d|w|^2 = -2 w . dx`. The velocities are each frame's own (the grid kernel's leave its axes' zeros out).
+#[inline(always)]
+pub(crate) fn jx_row_half<M: MulAdd>(w: V3, [v1, v2]: [V3; 2]) -> [f64; 2] {
+    [dot::<M>(w, v1), dot::<M>(w, v2)]
 }
 
 /// A crank's `Jq` entry `d(|w|^2 - l^2) / d alpha` from its IK coefficients `e` at the foot joint
@@ -315,4 +377,38 @@ pub fn velocity_jacobian_from(jx: &Matrix2<f64>, jq: &Matrix2<f64>) -> Result<Ma
     }
     let inv = jx.try_inverse().ok_or_else(|| singular("Jx", jx))?;
     Ok(-(inv * jq))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Rotation3, Unit};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The reduced crank-housing product equals `w . h(alpha)` with the rod and the housing turned by a rotation
+    /// matrix, at any angle and any `d` (not only where the chain closes), plain and homogeneous.
+    #[test]
+    fn crank_housing_dot_is_the_rod_on_the_turned_housing() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut v = |s: f64| Vector3::from_fn(|_, _| rng.random_range(-s..s));
+        for _ in 0..2000 {
+            let (n, r, h, d) = (Unit::new_normalize(v(1.0)), v(50.0), v(1.0), v(80.0));
+            let r_perp = r - n.into_inner() * n.dot(&r);
+            let split = HousingSplit::new(&n, &r_perp, &h);
+            let alpha = v(std::f64::consts::PI).x;
+            let turn = Rotation3::from_axis_angle(&n, alpha);
+            // The rod from the foot joint to the crank tip: d to the circle's centre, then the crank turned.
+            let direct = (d + turn * r_perp).dot(&(turn * h));
+            let (s, c) = alpha.sin_cos();
+            let plain = crank_housing_dot::<Plain>(arr(&d), [c, s, 1.0], &split);
+            assert!((plain - direct).abs() < 1e-12 * 100.0, "{plain} vs {direct}");
+            let scale = 10f64.powf(v(3.0).x);
+            let homogeneous = crank_housing_dot::<Plain>(arr(&d), [c * scale, s * scale, scale], &split);
+            assert!((homogeneous / scale - direct).abs() < 1e-12 * 100.0);
+            // The rod of the same formula (`turned`) is the one the product is of.
+            let w = turned::<Plain>(arr(&d), arr(&r_perp), arr(&n.cross(&r_perp)), [c, s, 1.0]);
+            assert!((Vector3::from(w) - (d + turn * r_perp)).amax() < 1e-12 * 100.0);
+        }
+    }
 }

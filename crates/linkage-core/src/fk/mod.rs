@@ -179,7 +179,7 @@ impl<'a> Closure<'a> {
         let own = crate::ik::root::<crate::simd::Plain>(
             e,
             self.linkage.branch[k],
-            crate::ik::discriminant(e).max(0.0).sqrt(),
+            crate::ik::discriminant::<crate::simd::Plain>(e).max(0.0).sqrt(),
         );
         let alpha = self.servo_cs[k].1.atan2(self.servo_cs[k].0);
         LinkageError::OtherBranch {

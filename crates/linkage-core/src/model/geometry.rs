@@ -8,6 +8,7 @@ use nalgebra::Vector3;
 use crate::error::{invalid, ChainId, LinkageError, Result};
 use crate::ik;
 use crate::model::anatomy::{Anatomy, GaitMapping};
+use crate::simd::Plain;
 use crate::{FootAngles, ServoAngles};
 
 /// Default `B` of all the paper's designs, mm.
@@ -29,7 +30,19 @@ use super::joint::{FootVector, Joint, JointSpec};
 #[inline]
 pub(crate) fn rotate_about(n: &Vector3<f64>, cos: f64, sin: f64, v: &Vector3<f64>) -> Vector3<f64> {
     let par = n * n.dot(v);
-    par + (v - par) * cos + n.cross(v) * sin
+    vector(crate::pose::turned::<Plain>(arr(&par), arr(&(v - par)), arr(&n.cross(v)), [cos, sin, 1.0]))
+}
+
+/// A vector's components, for the formulas of plain numbers (`pose.rs`).
+#[inline(always)]
+pub(crate) fn arr(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// The vector of three plain numbers.
+#[inline(always)]
+pub(crate) fn vector(v: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(v[0], v[1], v[2])
 }
 
 /// One chain (docs/model.md, Geometry), in the shank frame, mm: an actuator-side joint, a foot-side joint
@@ -320,7 +333,15 @@ impl Chain {
     #[inline(always)]
     pub(crate) fn actuator_joint(&self, value: f64, cos: f64, sin: f64) -> (Vector3<f64>, f64) {
         match &self.actuator {
-            Actuator::Crank(c) => (c.circle_centre + c.r_perp * cos + c.n_cross_r * sin, c.l),
+            Actuator::Crank(c) => {
+                let tip = crate::pose::turned::<Plain>(
+                    arr(&c.circle_centre),
+                    arr(&c.r_perp),
+                    arr(&c.n_cross_r),
+                    [cos, sin, 1.0],
+                );
+                (vector(tip), c.l)
+            }
             Actuator::Linear(c) => (c.base, value),
         }
     }
@@ -331,18 +352,29 @@ impl Chain {
     #[inline(always)]
     pub(crate) fn jq_entry(&self, foot_joint: &Vector3<f64>, cos: f64, sin: f64, length: f64) -> f64 {
         match &self.actuator {
-            Actuator::Crank(c) => crate::pose::crank_jq::<crate::simd::Plain>(c.ik_coefficients(foot_joint), cos, sin),
+            Actuator::Crank(c) => crate::pose::crank_jq::<Plain>(c.ik_coefficients(foot_joint), cos, sin),
             Actuator::Linear(_) => -2.0 * length,
         }
     }
 
-    /// The actuator-side housing axis at the actuator value with cosine and sine `(cos, sin)`, from its
-    /// direction `at_zero` at value zero: turned with the crank, fixed on a linear actuator's base.
+    /// `w . h` of the rod `w` from the foot joint `foot_joint` and the actuator-side housing axis `h` at the
+    /// actuator value with cosine and sine `(cos, sin)`, from its direction `at_zero` at value zero: turned with
+    /// the crank ([`crate::pose::crank_housing_dot`], the grid kernel's formula), fixed on a linear actuator's base.
     #[inline(always)]
-    pub(crate) fn actuator_housing(&self, at_zero: &Vector3<f64>, cos: f64, sin: f64) -> Vector3<f64> {
+    pub(crate) fn actuator_housing_dot(
+        &self,
+        at_zero: &Vector3<f64>,
+        foot_joint: &Vector3<f64>,
+        rod: &Vector3<f64>,
+        cos: f64,
+        sin: f64,
+    ) -> f64 {
         match &self.actuator {
-            Actuator::Crank(c) => rotate_about(&c.n, cos, sin, at_zero),
-            Actuator::Linear(_) => *at_zero,
+            Actuator::Crank(c) => {
+                let split = crate::pose::HousingSplit::new(&c.n, &c.r_perp, at_zero);
+                crate::pose::crank_housing_dot::<Plain>(arr(&(c.circle_centre - foot_joint)), [cos, sin, 1.0], &split)
+            }
+            Actuator::Linear(_) => crate::pose::dot::<Plain>(arr(rod), arr(at_zero)),
         }
     }
 
@@ -367,8 +399,13 @@ impl Crank {
     /// `rp = R(phi) p` (docs/model.md, Inverse kinematics).
     #[inline]
     pub(crate) fn ik_coefficients(&self, rp: &Vector3<f64>) -> [f64; 3] {
-        let d = self.circle_centre - rp;
-        [2.0 * d.dot(&self.n_cross_r), 2.0 * d.dot(&self.r_perp), d.norm_squared() + self.e3_offset]
+        let twice = |v: &Vector3<f64>| arr(&(2.0 * v));
+        ik::crank_coefficients::<Plain>(
+            arr(&(self.circle_centre - rp)),
+            twice(&self.n_cross_r),
+            twice(&self.r_perp),
+            self.e3_offset,
+        )
     }
 }
 
@@ -635,7 +672,7 @@ fn check_travel(key: String, t: Option<Travel>) -> Result<()> {
 /// nearer `alpha = 0`; an error where it does not assemble or cannot move its rod.
 fn neutral_crank(id: ChainId, chain: &Chain, crank: &Crank, p: &Vector3<f64>) -> Result<(f64, f64)> {
     let e = crank.ik_coefficients(p);
-    let disc = ik::discriminant(e);
+    let disc = ik::discriminant::<Plain>(e);
     let scale = e[0] * e[0] + e[1] * e[1];
     // disc < 0: the rod cannot reach the crank circle. |disc| <= 1e-12 (e1^2 + e2^2): it reaches it
     // where the crank's motion is perpendicular to the rod (det Jq = 0), or the crank never changes the

@@ -1,7 +1,8 @@
 //! The workspace grid's inner loop: a fixed-width, branch-free batch of poses along one row (`phi1` fixed)
-//! so that the compiler can vectorise it. Every formula here is the one of `pose.rs` / `ik.rs`,
-//! rewritten over lanes, and those that need no frame of their own are `pose.rs`'s own functions, called per
-//! lane (`Jq`'s entry, `det Jx` and its singularity test, `lambda`'s numerator; the IK's `tan_half_fraction`);
+//! so that the compiler can vectorise it. Every pose formula is the one of `pose.rs` / `ik.rs`, called per
+//! lane on the kernel's own frame's numbers (the IK's coefficients, discriminant and root, the rod, the joints'
+//! products, `Jx`'s rows, `Jq`'s entry, `det Jx` and its singularity test, `lambda`'s numerator); what is the
+//! kernel's own is its frame, its precomputed row and column constants and its homogeneous bookkeeping.
 //! `tests/core/workspace.rs` checks it pose by pose against [`Linkage::analyze`].
 //!
 //! The kernel's frame is the foot's, turned so that the second axis is `z` (see `RowKernel::new`): there a
@@ -17,8 +18,8 @@
 //! (see [`ChainAngles`]); stage one is each kind's own. Linkages of cranks run a copy of the kernel without the
 //! linear chain's terms (`LINEAR = false`), so that they pay nothing for them.
 
-use crate::model::geometry::{Actuator, Linkage};
-use crate::pose::{homogeneous_det, lambda_numerator_sq};
+use crate::model::geometry::{arr, Actuator, Linkage};
+use crate::pose::{crank_housing_dot, dot, homogeneous_det, jx_row_half, lambda_numerator_sq, turned, HousingSplit};
 use crate::simd::MulAdd;
 use crate::workspace::Axis;
 
@@ -43,12 +44,8 @@ struct ChainConsts {
     e3_offset: f64,
     /// Square-root sign of the physical branch.
     branch: f64,
-    /// Crank housing at `alpha = 0`, split along / across the axis, and `n x` it.
-    h_par: [f64; 3],
-    h_perp: [f64; 3],
-    h_nx: [f64; 3],
-    /// `r_perp . h_perp`, which equals `(n x r) . (n x h)` (see [`RowKernel::chain_row`]).
-    crank_offset: f64,
+    /// Crank housing at `alpha = 0`, split along / across the axis (a linear chain's: all along).
+    housing: HousingSplit,
     /// `z` of `G (p - o)` and of the foot housing `G u0` (kept by `Rz(q2)`), and of the foot joint itself.
     p_z: f64,
     u_z: f64,
@@ -73,7 +70,8 @@ struct ChainConsts {
 
 /// One chain's constants for one row, in the foot's frame (each base vector `v` turned to `Ry(phi1)^T v`).
 /// With `d = centre - Rz(phi2) p` (the vector from the foot joint to the crank circle's centre), its `z`
-/// is a row constant, and so are the parts of `e1`, `e2`, `e3` that it contributes.
+/// is a row constant, and so are the products of it that the shared formulas take innermost (they leave
+/// the lane loops).
 #[derive(Debug, Clone, Copy)]
 struct ChainFrame {
     /// `x`, `y` of the turned centre.
@@ -82,16 +80,10 @@ struct ChainFrame {
     /// `2 n x r` and `2 r_perp` turned: `e1 = d . (2 n x r)`, `e2 = d . (2 r_perp)`.
     two_nxr: [f64; 3],
     two_rperp: [f64; 3],
-    /// `d_z` times the `z` of `2 n x r` and of `2 r_perp`, and `d_z^2 + |r_perp|^2 - l^2`.
-    e1_z: f64,
-    e2_z: f64,
-    e3_z: f64,
     r_perp: [f64; 3],
     nxr: [f64; 3],
-    /// `x`, `y` of the turned `h_par`, `h_perp`, `n x h`, and `d_z` times their `z` (plus `crank_offset` for
-    /// `h_par`): `d . h` is then two multiply-adds (see [`RowKernel::chain_row`]).
-    h_xy: [[f64; 2]; 3],
-    h_z: [f64; 3],
+    /// The crank housing's split, turned.
+    housing: HousingSplit,
 }
 
 /// Both chains' [`ChainFrame`] for one row.
@@ -215,10 +207,6 @@ struct ChainFoot {
     x_z: f64,
 }
 
-fn arr(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
-    [v.x, v.y, v.z]
-}
-
 impl RowKernel {
     /// The kernel of `linkage` on the columns `phi2`, with `joint_limit` (radians) for the joints whose
     /// travel the design does not set.
@@ -246,8 +234,6 @@ impl RowKernel {
             match &linkage.chains()[k].actuator {
                 Actuator::Crank(c) => {
                     // The chain's own split of the crank (the scalar IK's), so both solve the same numbers.
-                    let n = c.n;
-                    let h_par = n * n.dot(&h);
                     let a = linkage.servo_arc[k];
                     ChainConsts {
                         centre: arr(&c.circle_centre),
@@ -255,10 +241,7 @@ impl RowKernel {
                         nxr: arr(&c.n_cross_r),
                         e3_offset: c.e3_offset,
                         branch: linkage.branch[k],
-                        h_par: arr(&h_par),
-                        h_perp: arr(&(h - h_par)),
-                        h_nx: arr(&n.cross(&h)),
-                        crank_offset: c.r_perp.dot(&(h - h_par)),
+                        housing: HousingSplit::new(&c.n, &c.r_perp, &h),
                         p_z: foot.p_z,
                         u_z: foot.u_z,
                         x_z: foot.x_z,
@@ -279,10 +262,7 @@ impl RowKernel {
                         nxr: [0.0; 3],
                         e3_offset: 0.0,
                         branch: 1.0,
-                        h_par: arr(&h),
-                        h_perp: [0.0; 3],
-                        h_nx: [0.0; 3],
-                        crank_offset: 0.0,
+                        housing: HousingSplit { par: arr(&h), perp: [0.0; 3], nx: [0.0; 3], crank_offset: 0.0 },
                         p_z: foot.p_z,
                         u_z: foot.u_z,
                         x_z: foot.x_z,
@@ -332,19 +312,15 @@ impl RowKernel {
         let (r_perp, nxr) = (turn(&ch.r_perp), turn(&ch.nxr));
         let (two_nxr, two_rperp) = (nxr.map(|x| 2.0 * x), r_perp.map(|x| 2.0 * x));
         let d_z = centre[2] - ch.p_z;
-        let h = [turn(&ch.h_par), turn(&ch.h_perp), turn(&ch.h_nx)];
+        let h = &ch.housing;
         ChainFrame {
             centre_xy: [centre[0], centre[1]],
             d_z,
             two_nxr,
             two_rperp,
-            e1_z: d_z * two_nxr[2],
-            e2_z: d_z * two_rperp[2],
-            e3_z: d_z * d_z + ch.e3_offset,
             r_perp,
             nxr,
-            h_xy: h.map(|v| [v[0], v[1]]),
-            h_z: [d_z * h[0][2] + ch.crank_offset, d_z * h[1][2], d_z * h[2][2]],
+            housing: HousingSplit { par: turn(&h.par), perp: turn(&h.perp), nx: turn(&h.nx), ..*h },
         }
     }
 
@@ -382,8 +358,7 @@ impl RowKernel {
             // The length L = |d| (d from the foot joint to the base), Jq = -2 L, the stroke margin in `c`.
             let mut len = [0.0; LANES];
             for (lane, len) in len.iter_mut().enumerate() {
-                let d = [f.centre_xy[0] - cpx[lane], f.centre_xy[1] - cpy[lane]];
-                *len = M::madd(d[0], d[0], M::madd(d[1], d[1], f.e3_z)).sqrt();
+                *len = crate::ik::linear_length::<M>([f.centre_xy[0] - cpx[lane], f.centre_xy[1] - cpy[lane], f.d_z]);
             }
             let [centre, half_sq] = ch.stroke;
             for (lane, &l) in len.iter().enumerate() {
@@ -396,12 +371,10 @@ impl RowKernel {
         }
         let (mut e, mut disc) = ([[0.0; LANES]; 3], [0.0; LANES]);
         for lane in 0..LANES {
-            let d = [f.centre_xy[0] - cpx[lane], f.centre_xy[1] - cpy[lane]];
-            let e1 = M::madd(d[0], f.two_nxr[0], M::madd(d[1], f.two_nxr[1], f.e1_z));
-            let e2 = M::madd(d[0], f.two_rperp[0], M::madd(d[1], f.two_rperp[1], f.e2_z));
-            let e3 = M::madd(d[0], d[0], M::madd(d[1], d[1], f.e3_z));
+            let d = [f.centre_xy[0] - cpx[lane], f.centre_xy[1] - cpy[lane], f.d_z];
+            let [e1, e2, e3] = crate::ik::crank_coefficients::<M>(d, f.two_nxr, f.two_rperp, ch.e3_offset);
             (e[0][lane], e[1][lane], e[2][lane]) = (e1, e2, e3);
-            disc[lane] = M::madd(e1, e1, (e2 - e3) * (e2 + e3));
+            disc[lane] = crate::ik::discriminant::<M>([e1, e2, e3]);
         }
         let root = disc.map(|x| x.max(0.0).sqrt());
         let (mut fraction, mut norm) = ([[0.0; LANES]; 2], [0.0; LANES]);
@@ -469,21 +442,15 @@ impl RowKernel {
         let [crank_a, crank_b, foot_a, foot_b, p, q] = ch.by_length;
         let limit_l = |a: f64, b: f64| if LINEAR { M::madd(b, len, a) } else { a };
         let (px, py) = (cpx[lane], cpy[lane]);
+        // d, from the foot joint to the crank circle's centre (a linear chain's base), in the foot's frame.
         let d = [f.centre_xy[0] - px, f.centre_xy[1] - py, f.d_z];
-        // The rod w = q - R p = (s + r_par + ca r_perp + sa n x r) - R p = d + ca r_perp + sa n x r, in the
-        // foot's frame, times norm.
-        let w: [f64; 3] = std::array::from_fn(|i| M::madd(c, f.r_perp[i], M::madd(s, f.nxr[i], n * d[i])));
-        // The crank housing Rot(n, alpha) h0 = ca h_perp + sa n x h + h_par, times norm, is hc; |w| = l on the
-        // IK solution, so the crank joint's cosine is w . hc / (l norm^2). In w . hc the crank's own terms
-        // reduce: r_perp and n x r lie across the axis at right angles and equal lengths, and so do h_perp and
-        // n x h, so r_perp . h_perp = (n x r) . (n x h) = crank_offset, r_perp . (n x h) = -(n x r) . h_perp,
-        // and both are across h_par; with ca^2 + sa^2 = norm^2 what is left is
-        // w . hc = norm (norm (d . h_par + crank_offset) + ca d . h_perp + sa d . (n x h)).
-        let d_dot = |k: usize| M::madd(d[0], f.h_xy[k][0], M::madd(d[1], f.h_xy[k][1], f.h_z[k]));
-        let crank = M::madd(n, d_dot(0), M::madd(c, d_dot(1), s * d_dot(2)));
-        // The foot housing, which the foot's frame leaves at Rz(phi2) u0: its cosine is w . u / (l norm). So
-        // both joints' products carry one factor norm.
-        let foot = M::madd(w[0], cux[lane], M::madd(w[1], cuy[lane], w[2] * ch.u_z));
+        let csn = [c, s, n];
+        // The rod and the joints' products, times norm (`pose.rs`): w . hc of the crank housing, and w . u of
+        // the foot housing, which the foot's frame leaves at Rz(phi2) u0. A linear chain's zero `r_perp`, `nxr`
+        // and housing parts across the axis leave w = d and d . h.
+        let w = turned::<M>(d, f.r_perp, f.nxr, csn);
+        let crank = crank_housing_dot::<M>(d, csn, &f.housing);
+        let foot = dot::<M>(w, [cux[lane], cuy[lane], ch.u_z]);
         let within = (crank >= limit_l(crank_a, crank_b) * n) & (foot >= limit_l(foot_a, foot_b) * n);
         // `ServoArc::contains_scaled`: cos(alpha - centre) >= cos(half-width), times norm.
         let [arc_c, arc_s, arc_h] = ch.servo_arc;
@@ -491,14 +458,13 @@ impl RowKernel {
         // A linear chain's keeps its length as a factor (`finish` divides it out with the norms): `inv_l` is 1.
         let cos_n = lesser(crank, foot) * ch.inv_l;
         let len_factor = if LINEAR { M::madd(q, len, p) } else { 1.0 };
-        // In the kernel's frame a foot joint x = G o + P (P = Rz(q2) G (p - o)) moves by dx/dq1 = g x x, with
-        // g = G y = (0, g_y, g_z), and by dx/dq2 = z x P: Jx's row is -2 (w . (g x x), w . (z x P)), and
-        // w . (g x x) = g_y (w_x x_z - w_z x_x) + g_z (w_y x_x - w_x x_y).
+        // In the kernel's frame a foot joint x = G o + P (P = Rz(q2) G (p - o)) turns about g = G y through the
+        // origin and about z through G o.
         let ([g_y, g_z], o) = (self.first_axis, &self.offset);
-        let (xx, xy) = (px + o[0], py + o[1]);
-        let about_y = M::madd(w[0], ch.x_z, -(w[2] * xx));
-        let about_z = M::madd(w[1], xx, -(w[0] * xy));
-        let jx = [M::madd(g_y, about_y, g_z * about_z), M::madd(w[1], px, -(w[0] * py))];
+        let x = [px + o[0], py + o[1], ch.x_z];
+        // Their velocities per radian: g x x, with g's zero x left out, and z x P.
+        let about_g = [M::madd(g_y, ch.x_z, -(g_z * x[1])), g_z * x[0], -(g_y * x[0])];
+        let jx = jx_row_half::<M>(w, [about_g, [-py, px, 0.0]]);
         ChainRow { jx, jq: servo.g[lane], norm: n, within, servo_within, cos_n, len_factor }
     }
 
