@@ -16,7 +16,7 @@ use linkage_core::apps::servo::SUBJECT_MASS_KG;
 use linkage_core::error::Num;
 use linkage_core::files::design_file::DesignFile;
 use linkage_core::nalgebra::Vector3;
-use linkage_core::Control;
+use linkage_core::{ChainKind, Control, Linkage};
 use linkage_core::{GaitColumns, LinkageError};
 
 use crate::multistart::MultiStart;
@@ -237,70 +237,17 @@ impl Problem {
         if params.is_empty() {
             return Err(bad("optimize.free", "names no parameter"));
         }
-        let objective = match &opt.objective {
-            None => Objective::ETA,
-            Some(ObjectiveFile::Name(n)) => match n.as_str() {
-                "eta" => Objective::ETA,
-                "peak_torque" => Objective { eta: 0.0, peak_torque: 1.0, rms_torque: 0.0 },
-                "rms_torque" => Objective { eta: 0.0, peak_torque: 0.0, rms_torque: 1.0 },
-                other => {
-                    return Err(bad(
-                        "optimize.objective",
-                        format!(
-                            "must be \"eta\", \"peak_torque\", \"rms_torque\" or a table of weights (got {other:?})"
-                        ),
-                    ))
-                }
-            },
-            Some(ObjectiveFile::Weights(w)) => {
-                let mut o = Objective { eta: 0.0, peak_torque: 0.0, rms_torque: 0.0 };
-                for (k, &v) in w {
-                    if !(v.is_finite() && v >= 0.0) {
-                        return Err(bad(format!("optimize.objective.{k}"), format!("must be a weight >= 0 (got {v})")));
-                    }
-                    match k.as_str() {
-                        "eta" => o.eta = v,
-                        "peak_torque" => o.peak_torque = v,
-                        "rms_torque" => o.rms_torque = v,
-                        _ => {
-                            return Err(bad(format!("optimize.objective.{k}"), "is not eta, peak_torque or rms_torque"))
-                        }
-                    }
-                }
-                if o.eta == 0.0 && o.peak_torque == 0.0 && o.rms_torque == 0.0 {
-                    // Every design would score 0 and any would be reported as the optimum.
-                    return Err(bad(
-                        "optimize.objective",
-                        "needs at least one weight > 0 (eta, peak_torque, rms_torque)",
-                    ));
-                }
-                o
-            }
-        };
+        let objective = objective_of(opt.objective.as_ref(), &linkage)?;
         if let Some(w) = opt.w_min {
             if !(0.0..=1.0).contains(&w) {
                 return Err(bad("optimize.w_min", format!("must be in [0, 1] (got {w})")));
             }
         }
-        let needs_moments = objective.peak_torque > 0.0 || objective.rms_torque > 0.0;
-        if needs_moments {
-            // A linear actuator's load is a force (N) and a servo's a torque (N m): the one-pass torque objective
-            // (score.rs) would add them, so it is a crank linkage's only.
-            linkage.require_cranks("a torque objective").map_err(|e| bad("optimize.objective", e.to_string()))?;
-        }
-        // The gait's measures (its samples' validity, servo travel in degrees) are a crank's so far: a linear
-        // chain's stroke is not among them.
-        for (key, given) in
-            [("optimize.gait", opt.gait.is_some()), ("optimize.servo_travel_deg", opt.servo_travel_deg.is_some())]
-        {
-            if given {
-                linkage.require_cranks("a gait criterion").map_err(|e| bad(key, e.to_string()))?;
-            }
-        }
+        let needs_moments = objective.weighs_loads();
         let mut notices = Vec::new();
         let gait = match &opt.gait {
             None if needs_moments => {
-                return Err(bad("optimize.gait", "a torque objective needs a gait with joint moments"))
+                return Err(bad("optimize.gait", "a torque or force objective needs a gait with joint moments"))
             }
             None => None,
             Some(g) => {
@@ -328,28 +275,7 @@ impl Problem {
                 format!("must be in [0, 90) degrees (got {} degrees)", margin.to_degrees()),
             ));
         }
-        let servo_travel = match opt.servo_travel_deg {
-            None => None,
-            Some(t) => {
-                let mut r = [[0.0; 2]; 2];
-                for (k, [lo, hi]) in t.into_iter().enumerate() {
-                    let [lo, hi] = [file.angle(lo)?, file.angle(hi)?];
-                    // The rule of a chain's own servo_range_deg.
-                    if !(lo.is_finite() && hi.is_finite() && lo < hi && hi - lo <= std::f64::consts::TAU) {
-                        return Err(bad(
-                            format!("optimize.servo_travel_deg[{k}]"),
-                            format!(
-                                "needs finite lo < hi, at most 360 degrees apart (got [{}, {}] degrees)",
-                                Num(lo.to_degrees()),
-                                Num(hi.to_degrees())
-                            ),
-                        ));
-                    }
-                    r[k] = [lo, hi];
-                }
-                Some(r)
-            }
-        };
+        let servo_travel = servo_travel_of(opt.servo_travel_deg, file, &linkage)?;
         if let Some(s) = opt.singularity_margin {
             if !(s.is_finite() && (0.0..0.5).contains(&s)) {
                 return Err(bad("optimize.singularity_margin", format!("must be in [0, 0.5) (got {s})")));
@@ -365,6 +291,95 @@ impl Problem {
         });
         Problem::new(base, params, mirror, Criteria { settings, w_min: opt.w_min, gait, objective }, notices)
     }
+}
+
+/// The weights of `[optimize] objective` (default `eta`): a name weighs its measure 1, a table each measure
+/// by its weight (per unit of the measure: N m for the torques, N for the forces). A load of a kind `linkage`
+/// has no chain of is refused naming its key, as is a table without a weight > 0.
+fn objective_of(objective: Option<&ObjectiveFile>, linkage: &Linkage) -> Result<Objective, OptError> {
+    const NAMES: &str = "eta, peak_torque, rms_torque, peak_force or rms_force";
+    let (weights, named): (Vec<(String, f64)>, bool) = match objective {
+        None => return Ok(Objective::ETA),
+        Some(ObjectiveFile::Name(n)) => (vec![(n.clone(), 1.0)], true),
+        Some(ObjectiveFile::Weights(w)) => (w.iter().map(|(k, &v)| (k.clone(), v)).collect(), false),
+    };
+    let kinds = linkage.chains().each_ref().map(|c| c.kind());
+    let mut o = Objective::ZERO;
+    for (k, v) in weights {
+        let key = if named { "optimize.objective".to_string() } else { format!("optimize.objective.{k}") };
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(bad(key, format!("must be a weight >= 0 (got {v})")));
+        }
+        let (slot, kind) = match k.as_str() {
+            "eta" => (&mut o.eta, None),
+            "peak_torque" => (&mut o.peak_torque, Some(ChainKind::Crank)),
+            "rms_torque" => (&mut o.rms_torque, Some(ChainKind::Crank)),
+            "peak_force" => (&mut o.peak_force, Some(ChainKind::Linear)),
+            "rms_force" => (&mut o.rms_force, Some(ChainKind::Linear)),
+            _ if named => return Err(bad(key, format!("must be {NAMES} or a table of weights (got {k:?})"))),
+            _ => return Err(bad(key, format!("is not {NAMES}"))),
+        };
+        if let Some(kind) = kind.filter(|kind| v > 0.0 && !kinds.contains(kind)) {
+            let (what, why) = match kind {
+                ChainKind::Crank => (
+                    "a servo's torque",
+                    "the linkage has no servo (both chains are linear actuators, whose load is a force: weigh \
+                     peak_force or rms_force, in N)",
+                ),
+                ChainKind::Linear => (
+                    "a linear actuator's force",
+                    "the linkage has no linear actuator (both chains are servos, whose load is a torque: weigh \
+                     peak_torque or rms_torque, in N m)",
+                ),
+            };
+            let given = if named { format!("{k:?}") } else { format!("(got {})", Num(v)) };
+            return Err(bad(key, format!("{given} weighs {what}, but {why}")));
+        }
+        *slot = v;
+    }
+    if o == Objective::ZERO {
+        // Every design would score 0 and any would be reported as the optimum.
+        return Err(bad("optimize.objective", format!("needs at least one weight > 0 ({NAMES})")));
+    }
+    Ok(o)
+}
+
+/// `[optimize] servo_travel_deg` in radians, per chain: a crank's servo travel (a chain's own
+/// `servo_range_deg` overrides it); a linear chain's entry is not read, its travel being its stroke. Refused
+/// naming the key for a linkage without a crank chain, or a crank's entry that is no travel.
+fn servo_travel_of(
+    travel: Option<[[f64; 2]; 2]>,
+    file: &DesignFile,
+    linkage: &Linkage,
+) -> Result<[Option<[f64; 2]>; 2], OptError> {
+    let Some(t) = travel else { return Ok([None; 2]) };
+    let kinds = linkage.chains().each_ref().map(|c| c.kind());
+    if !kinds.contains(&ChainKind::Crank) {
+        return Err(bad(
+            "optimize.servo_travel_deg",
+            "the linkage has no servo (both chains are linear actuators, whose travel is their stroke)",
+        ));
+    }
+    let mut r = [None; 2];
+    for (k, [lo, hi]) in t.into_iter().enumerate() {
+        if kinds[k] != ChainKind::Crank {
+            continue;
+        }
+        let [lo, hi] = [file.angle(lo)?, file.angle(hi)?];
+        // The rule of a chain's own servo_range_deg.
+        if !(lo.is_finite() && hi.is_finite() && lo < hi && hi - lo <= std::f64::consts::TAU) {
+            return Err(bad(
+                format!("optimize.servo_travel_deg[{k}]"),
+                format!(
+                    "needs finite lo < hi, at most 360 degrees apart (got [{}, {}] degrees)",
+                    Num(lo.to_degrees()),
+                    Num(hi.to_degrees())
+                ),
+            ));
+        }
+        r[k] = Some([lo, hi]);
+    }
+    Ok(r)
 }
 
 #[cfg(test)]
@@ -432,6 +447,199 @@ mod tests {
         assert_eq!(e.objective, e.peak_torque.unwrap());
         let w = l.workspace(&f.workspace_settings().unwrap(), Summary, &()).unwrap().w;
         assert_eq!(e.w, Some(w));
+    }
+
+    /// `designs/{name}.toml` with `section` (an `[optimize]` section) after it.
+    fn example_with(name: &str, section: &str) -> DesignFile {
+        let text = std::fs::read_to_string(root().join(format!("designs/{name}.toml"))).unwrap();
+        DesignFile::from_toml_str(&format!("{text}\n{section}")).unwrap()
+    }
+
+    const GAIT: &str = "gait = \"../data/gait/angles_moments_falisse2019_subject1_gait15.csv\"\nmass_kg = 40\n";
+
+    /// On the linear and the mixed example, as they are and with chain 2's stroke narrowed so that part of
+    /// the gait is beyond it: the one-pass peak and RMS force (N, linear chains) and torque (N m, crank
+    /// chains) equal `servo_loads`' per-chain efforts, the invalid samples are those `servo_loads` and
+    /// `analyze_gait` find not inside, the gait's violation is the worst sample's stroke excess over the lever
+    /// arm (from the lengths `servo_loads` reports) where that exceeds its joints', and the objective is the
+    /// weighted sum in each weight's unit.
+    #[test]
+    fn linear_and_mixed_evaluations_agree_with_servo_loads() {
+        let weights = "objective = { eta = 0.5, peak_force = 1, rms_force = 2, peak_torque = 3, rms_torque = 4 }";
+        for (name, narrow) in
+            [("linear-example", false), ("linear-example", true), ("mixed-example", false), ("mixed-example", true)]
+        {
+            let weights = if name == "linear-example" {
+                "objective = { eta = 0.5, peak_force = 1, rms_force = 2 }"
+            } else {
+                weights
+            };
+            let section =
+                format!("[optimize]\n{weights}\n{GAIT}[optimize.free]\n\"chain[2].foot_joint[0]\" = [-60, -40]\n");
+            let mut f = example_with(name, &section);
+            let l0 = f.linkage().unwrap();
+            let traj = gait(&l0);
+            let settings = linkage_core::apps::gait::GaitSettings {
+                joint_limit: 30f64.to_radians(),
+                ..linkage_core::apps::gait::GaitSettings::paper()
+            };
+            if narrow {
+                // The middle half of chain 2's lengths along the gait.
+                let loads = l0.servo_loads(&traj, &settings, 40.0 / 62.0, &Default::default()).unwrap();
+                let mut len: Vec<f64> = loads.samples.iter().filter_map(|s| s.alpha.map(|a| a.alpha2)).collect();
+                len.sort_by(f64::total_cmp);
+                let (lo, hi) = (len[len.len() / 4], len[3 * len.len() / 4]);
+                f.chain[1].stroke = Some([lo, hi]);
+                f.chain[1].position_zero = Some(lo);
+            }
+            let p = problem(&f).unwrap();
+            let x = p.start();
+            let e = p.evaluate(&x).unwrap();
+            let l = p.file_at(&x).unwrap().linkage().unwrap();
+            assert_eq!(l, f.linkage().unwrap());
+            let loads = l.servo_loads(&traj, &settings, 40.0 / 62.0, &Default::default()).unwrap();
+            let kinds = l.chains().each_ref().map(|c| c.kind());
+            let of = |kind, get: &dyn Fn(&linkage_core::apps::servo::ServoSummary) -> f64| {
+                (0..2).filter(|&k| kinds[k] == kind).map(|k| get(&loads.servos[k])).reduce(f64::max)
+            };
+            let close = |a: Option<f64>, b: Option<f64>| match (a, b) {
+                (Some(a), Some(b)) => (a - b).abs() <= 1e-12 * b.abs(),
+                (a, b) => a == b,
+            };
+            let peak = |kind| of(kind, &|s| s.peak_torque.unwrap().0);
+            let rms = |kind| of(kind, &|s| s.rms_torque.unwrap());
+            assert!(close(e.peak_force, peak(ChainKind::Linear)), "{name}: {e:?}");
+            assert!(close(e.rms_force, rms(ChainKind::Linear)), "{name}: {e:?}");
+            assert!(close(e.peak_torque, peak(ChainKind::Crank)), "{name}: {e:?}");
+            assert!(close(e.rms_torque, rms(ChainKind::Crank)), "{name}: {e:?}");
+            assert!(e.peak_force.unwrap() > 100.0, "{name}: forces in N");
+            let invalid = loads.samples.iter().filter(|s| !s.inside).count();
+            assert_eq!(e.gait_invalid, Some(invalid), "{name} {narrow}");
+            let report = l.analyze_gait(&traj, &settings).unwrap();
+            assert_eq!(invalid, report.summary.n_samples - report.summary.n_inside);
+            if narrow {
+                assert!(loads.beyond_servo.len() > loads.samples.len() / 3, "{name}: {}", loads.beyond_servo.len());
+                let [lo, hi] = f.chain[1].stroke.unwrap();
+                let lever = l.lambda_scales()[1];
+                let stroke = loads.samples.iter().filter_map(|s| s.alpha).map(|a| {
+                    // The stroke's ends are within, to the test's tolerance.
+                    ((lo - a.alpha2).max(a.alpha2 - hi) - linkage_core::model::geometry::STROKE_TOLERANCE * hi) / lever
+                });
+                let joints = loads.samples.iter().filter_map(|s| {
+                    s.alpha.map(|a| l.joint_excess(&l.joint_angles(s.phi, a), settings.joint_limit, 0.0))
+                });
+                let want = stroke.chain(joints).fold(0.0, f64::max);
+                assert!(loads.unreachable.is_empty() && loads.singular.is_empty());
+                assert!((e.gait_violation.unwrap() - want).abs() <= 1e-9 * want, "{name}: {e:?} vs {want}");
+                assert!(!e.feasible);
+            } else {
+                assert!(loads.beyond_servo.is_empty(), "{name}");
+            }
+            let o = p.objective();
+            let want = o.eta * e.eta.unwrap()
+                + o.peak_torque * e.peak_torque.unwrap_or(0.0)
+                + o.rms_torque * e.rms_torque.unwrap_or(0.0)
+                + o.peak_force * e.peak_force.unwrap()
+                + o.rms_force * e.rms_force.unwrap();
+            assert!((e.objective - want).abs() <= 1e-12 * want, "{name}: {} vs {want}", e.objective);
+        }
+    }
+
+    /// `servo_travel_deg` in a mixed linkage is the crank's travel only: the linear chain's entry is not read
+    /// (one no length meets, or no travel at all, changes nothing), the crank's narrowed 2 degrees below the
+    /// gait's top adds 2 degrees of violation (as a crank's own `servo_range_deg`), and a crank's entry that
+    /// is no travel is refused naming it.
+    #[test]
+    fn servo_travel_in_a_mixed_linkage_is_the_cranks() {
+        let with = |travel: &str| {
+            let section = format!(
+                "[optimize]\nobjective = \"peak_force\"\n{GAIT}{travel}[optimize.free]\n\"chain[2].foot_joint[0]\" = [-60, -40]\n"
+            );
+            problem(&example_with("mixed-example", &section))
+        };
+        let violation = |travel: &str| {
+            let p = with(travel).unwrap();
+            p.evaluate(&p.start()).unwrap().violation
+        };
+        let free = violation("");
+        let p = with("").unwrap();
+        let l = p.linkage_at(&p.start()).unwrap();
+        let settings = linkage_core::apps::gait::GaitSettings {
+            joint_limit: 30f64.to_radians(),
+            ..linkage_core::apps::gait::GaitSettings::paper()
+        };
+        let loads = l.servo_loads(&gait(&l), &settings, 1.0, &Default::default()).unwrap();
+        let a1: Vec<f64> = loads.samples.iter().map(|s| l.to_firmware(s.alpha.unwrap()).alpha1.to_degrees()).collect();
+        let (lo, hi) =
+            (a1.iter().copied().fold(f64::INFINITY, f64::min), a1.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        assert_eq!(violation("servo_travel_deg = [[-170, 170], [0, 1]]\n"), free);
+        assert_eq!(violation("servo_travel_deg = [[-170, 170], [5, 1]]\n"), free);
+        let v = violation(&format!("servo_travel_deg = [[{}, {}], [0, 1]]\n", lo - 5.0, hi - 2.0));
+        let want = 2f64.to_radians() - linkage_core::JOINT_LIMIT_TOLERANCE;
+        assert!((v - free - want).abs() < 1e-9, "{} vs {want}", v - free);
+        let e = with("servo_travel_deg = [[5, 1], [0, 1]]\n").unwrap_err().to_string();
+        assert!(e.contains("optimize.servo_travel_deg[0]") && e.contains("lo < hi"), "{e}");
+    }
+
+    /// A force objective on a crank linkage, or a weight table with no weight > 0 (the force weights
+    /// counted), is refused naming the key and its value.
+    #[test]
+    fn a_load_of_a_kind_the_linkage_lacks_is_refused() {
+        let cases: [(&str, &str, &str); 4] = [
+            (
+                "humanoid-optimize",
+                "objective = \"rms_force\"",
+                "optimize.objective: \"rms_force\" weighs a linear actuator's force",
+            ),
+            (
+                "humanoid-optimize",
+                "objective = { peak_torque = 1, peak_force = 2 }",
+                "optimize.objective.peak_force: (got 2)",
+            ),
+            ("linear-example", "objective = { peak_force = 0, rms_force = 0 }", "needs at least one weight > 0"),
+            (
+                "linear-example",
+                "objective = { peak_force = -1 }",
+                "optimize.objective.peak_force: must be a weight >= 0 (got -1)",
+            ),
+        ];
+        for (name, objective, want) in cases {
+            let text = std::fs::read_to_string(root().join(format!("designs/{name}.toml"))).unwrap();
+            // The humanoid example's own [optimize] section gives way to the case's.
+            let text = text.split("\n[optimize]").next().unwrap();
+            let f = DesignFile::from_toml_str(&format!(
+                "{text}\n[optimize]\n{objective}\n{GAIT}[optimize.free]\n\"chain[2].foot_joint[0]\" = [-60, -40]\n"
+            ))
+            .unwrap();
+            let e = problem(&f).unwrap_err().to_string();
+            assert!(e.contains(want), "{name}, {objective}: {e}");
+        }
+        let e = problem(&example_with("mixed-example", &format!("[optimize]\nobjective = {{ peak_force = 1, peak_torque = 0.5 }}\n{GAIT}[optimize.free]\n\"chain[2].foot_joint[0]\" = [-60, -40]\n")));
+        assert!(e.is_ok(), "a mixed linkage weighs both kinds: {e:?}");
+    }
+
+    /// A short seeded search of the linear example for its smallest peak force along the gait lowers the
+    /// start's score, stays feasible, and repeats.
+    #[test]
+    fn a_short_run_lowers_a_linear_designs_peak_force() {
+        let f = example_with(
+            "linear-example",
+            &format!(
+                "[optimize]\nobjective = \"peak_force\"\n{GAIT}seed = 3\npopulation = 12\nmax_generations = 8\n\
+                 [optimize.free]\n\"chain[1].base_joint[0]\" = [-60, -30]\n\"chain[2].base_joint[0]\" = [-60, -30]\n\
+                 \"chain[1].foot_joint[0]\" = [-60, -40]\n\"chain[2].foot_joint[0]\" = [-60, -40]\n"
+            ),
+        );
+        let p = problem(&f).unwrap();
+        let start = p.evaluate(&p.start()).unwrap();
+        assert!(start.feasible, "{start:?}");
+        let solver = Solver::from_file(&f).unwrap();
+        let a = solver.solve(&p, &()).unwrap();
+        let best = a.best.clone().expect("a feasible design").evaluation;
+        eprintln!("peak force: start {} N, best {} N", start.objective, best.objective);
+        assert!(best.objective < start.objective, "{best:?} vs {start:?}");
+        assert_eq!(best.objective, best.peak_force.unwrap());
+        assert_eq!(a, solver.solve(&p, &()).unwrap());
     }
 
     /// `gait_joint_margin_deg` shrinks every joint's limit, its own ones too (the example gives each joint
@@ -737,8 +945,8 @@ mod tests {
 
     /// A linear design's free keys (`base_joint`, `stroke`, `position_zero`, `foot_joint`),
     /// with and without a mirrored chain 2: the linkage a candidate applied to the spec builds is the one
-    /// its file builds, bit for bit; a short search improves on the start; a crank's key on a linear chain and
-    /// a torque objective are refused, naming the key.
+    /// its file builds, bit for bit; a short search improves on the start; a crank's key on a linear chain, a
+    /// torque objective and a servo travel are refused, naming the key and saying the linkage has no servo.
     #[test]
     fn linear_chains_take_their_own_free_keys() {
         let text = std::fs::read_to_string(root().join("designs/linear-example.toml")).unwrap();
@@ -766,15 +974,18 @@ mod tests {
         let best = best.best.expect("a feasible design").evaluation.objective;
         // The start is in the population: the search must find a better design, not only keep it.
         assert!(best < start, "{best} vs start {start}");
-        for (section, key) in [
-            ("[optimize]\nobjective = \"eta\"\n[optimize.free]\n\"chain[1].rod\" = [200, 260]\n", "chain[1].rod"),
-            ("[optimize]\nobjective = \"peak_torque\"\ngait = \"../data/gait/angles_moments_falisse2019_subject1_gait15.csv\"\n[optimize.free]\n\"chain[1].stroke[0]\" = [200, 240]\n", "optimize.objective"),
-            ("[optimize]\nobjective = \"eta\"\ngait = \"../data/gait/angles_moments_falisse2019_subject1_gait15.csv\"\n[optimize.free]\n\"chain[1].stroke[0]\" = [200, 240]\n", "optimize.gait"),
-            ("[optimize]\nobjective = \"eta\"\nservo_travel_deg = [[-80, 80], [-80, 80]]\n[optimize.free]\n\"chain[1].stroke[0]\" = [200, 240]\n", "optimize.servo_travel_deg"),
+        for (section, key, words) in [
+            ("[optimize]\nobjective = \"eta\"\n[optimize.free]\n\"chain[1].rod\" = [200, 260]\n", "chain[1].rod", "not a key"),
+            ("[optimize]\nobjective = \"peak_torque\"\ngait = \"../data/gait/angles_moments_falisse2019_subject1_gait15.csv\"\n[optimize.free]\n\"chain[1].stroke[0]\" = [200, 240]\n", "optimize.objective: \"peak_torque\"", "has no servo"),
+            ("[optimize]\nobjective = { peak_force = 1, rms_torque = 0.5 }\ngait = \"../data/gait/angles_moments_falisse2019_subject1_gait15.csv\"\n[optimize.free]\n\"chain[1].stroke[0]\" = [200, 240]\n", "optimize.objective.rms_torque: (got 0.5)", "has no servo"),
+            ("[optimize]\nobjective = \"eta\"\nservo_travel_deg = [[-80, 80], [-80, 80]]\n[optimize.free]\n\"chain[1].stroke[0]\" = [200, 240]\n", "optimize.servo_travel_deg", "has no servo"),
         ] {
             let e = problem(&with(section)).unwrap_err().to_string();
-            assert!(e.contains(key), "{e}");
+            assert!(e.contains(key) && e.contains(words), "{e}");
         }
+        // A zero weight of the missing kind is no load: taken.
+        let f = with("[optimize]\nobjective = { peak_force = 1, peak_torque = 0 }\ngait = \"../data/gait/angles_moments_falisse2019_subject1_gait15.csv\"\n[optimize.free]\n\"chain[1].stroke[0]\" = [200, 240]\n");
+        assert_eq!(problem(&f).unwrap().objective(), Objective { peak_force: 1.0, ..Objective::ZERO });
     }
 
     #[test]

@@ -177,19 +177,18 @@ impl Problem {
     /// empty slice removes the gait.
     ///
     /// # Errors
-    /// [`OptError::InvalidOption`] named `"cover"` if a pose is not finite, or if the objective weighs servo
-    /// torques (which need the gait's joint moments).
+    /// [`OptError::InvalidOption`] named `"cover"` if a pose is not finite, or if the objective weighs
+    /// actuator loads (which need the gait's joint moments).
     pub fn with_cover(mut self, poses: Vec<FootAngles>) -> Result<Self, OptError> {
         if let Some(p) = poses.iter().find(|p| !p.is_finite()) {
             let bad = if p.phi1.is_finite() { p.phi2 } else { p.phi1 };
             return Err(OptError::InvalidOption { name: "cover", value: bad, reason: "poses must be finite" });
         }
-        let o = self.criteria.objective;
-        if o.peak_torque > 0.0 || o.rms_torque > 0.0 {
+        if self.criteria.objective.weighs_loads() {
             return Err(OptError::InvalidOption {
                 name: "cover",
                 value: poses.len() as f64,
-                reason: "a torque objective keeps its gait with joint moments",
+                reason: "a torque or force objective keeps its gait with joint moments",
             });
         }
         self.criteria.gait = (!poses.is_empty()).then(|| GaitCriterion { poses, ..GaitCriterion::default() });

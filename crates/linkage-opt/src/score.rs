@@ -6,10 +6,11 @@
 //! # Feasibility
 //! A design is feasible when every constraint holds by its exact test:
 //! - `W >= W_min`: the count of valid grid points (the workspace's own test);
-//! - each gait sample a valid pose: reachable, and every joint within its limit less the gait's joint margin
-//!   ([`Linkage::joint_excess`] `<= 0`; without a margin, [`Linkage::joints_within`]'s test);
-//! - along the gait, `|det Jx| / |Jx|^2` at least the singularity margin, and each servo's firmware angle
-//!   within its travel;
+//! - each gait sample a valid pose: reachable, every joint within its limit less the gait's joint margin
+//!   ([`Linkage::joint_excess`] `<= 0`; without a margin, [`Linkage::joints_within`]'s test) and each linear
+//!   actuator within its stroke ([`Linkage::each_servo_within`]'s test, as the workspace's);
+//! - along the gait, `|det Jx| / |Jx|^2` at least the singularity margin, and each crank's servo firmware
+//!   angle within its travel;
 //! - the objective defined.
 //!
 //! # Violation
@@ -20,8 +21,10 @@
 //!   cosines decide validity (one limit for every joint and no servo travel, as in the paper's designs): an
 //!   order statistic of continuous functions, so continuous in the design. Elsewhere `W_min - W`.
 //! - the gait: the worst sample's measure, radians, plus the share of samples singular where torques are
-//!   asked for (and otherwise valid). A reachable sample's measure is its [`Linkage::joint_excess`] (the
-//!   gait's margin included); one out of reach counts `pi`, more than any reachable one, plus its reach depth
+//!   asked for (and otherwise valid). A reachable sample's measure is the larger of its
+//!   [`Linkage::joint_excess`] (the gait's margin included) and, for each linear chain, how far its length is
+//!   beyond the stroke over its lever arm ([`Linkage::servo_margins`] over [`Linkage::lambda_scales`],
+//!   radians, as the workspace plot's edge); one out of reach counts `pi`, more than any reachable one, plus its reach depth
 //!   (zero at the edge of reach). A largest of continuous functions, so the term is zero at the feasibility
 //!   edge and grows continuously beyond it, which an exact penalty needs to be straddled by a simplex (a count
 //!   of invalid samples would step by `1 / n` there); it jumps, downward, only where a sample comes into
@@ -29,14 +32,20 @@
 //! - the singularity margin's shortfall as a fraction of it; the servo travel's largest excess, radians;
 //! - 1 for an objective or a workspace that cannot be evaluated, 10 for a candidate that does not build.
 //!
+//! # Objective
+//! The weighted sum of `eta`, the crank chains' larger peak and RMS servo torque (N m) and the linear chains'
+//! larger peak and RMS actuator force (N), each weight in its measure's unit; the loads are `J^T T_a` times
+//! [`effort_scale`] as [`Linkage::servo_loads`] has them.
+//!
 //! # Score
 //! A feasible design scores its objective. An infeasible one scores by the [`Penalty`]: feasibility first
 //! ([`INFEASIBLE`] plus the violation: every feasible design beats every infeasible one), or an exact penalty.
 
+use linkage_core::apps::servo::effort_scale;
 use linkage_core::model::geometry::servo_travel_excess;
 use linkage_core::nalgebra::Vector2;
 use linkage_core::workspace::{JointCosInto, Summary, WorkspaceSummary};
-use linkage_core::{joint_limit_bound, FootAngles, Linkage, WorkspaceSettings};
+use linkage_core::{joint_limit_bound, ChainKind, FootAngles, Linkage, WorkspaceSettings};
 use serde::Serialize;
 
 /// What an infeasible design scores on top of its violation (feasibility first). It only has to exceed every
@@ -83,20 +92,33 @@ impl Penalty {
     }
 }
 
-/// The objective's weights of `eta`, the peak servo torque (N m) and the RMS servo torque (N m).
+/// The objective's weights, each per unit of its measure: `eta`, the peak and RMS servo torque (per N m, over
+/// the crank chains) and the peak and RMS linear-actuator force (per N, over the linear chains).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Objective {
     /// Weight of `eta`.
     pub eta: f64,
-    /// Weight of the larger of the two servos' peak torques.
+    /// Weight of the largest peak torque of the crank chains' servos, per N m.
     pub peak_torque: f64,
-    /// Weight of the larger of the two servos' RMS torques.
+    /// Weight of the largest RMS torque of the crank chains' servos, per N m.
     pub rms_torque: f64,
+    /// Weight of the largest peak force of the linear actuators, per N.
+    pub peak_force: f64,
+    /// Weight of the largest RMS force of the linear actuators, per N.
+    pub rms_force: f64,
 }
 
 impl Objective {
+    /// Every weight zero: a base for struct updates (itself no objective).
+    pub const ZERO: Objective =
+        Objective { eta: 0.0, peak_torque: 0.0, rms_torque: 0.0, peak_force: 0.0, rms_force: 0.0 };
     /// `eta` alone (the paper's cost).
-    pub const ETA: Objective = Objective { eta: 1.0, peak_torque: 0.0, rms_torque: 0.0 };
+    pub const ETA: Objective = Objective { eta: 1.0, ..Objective::ZERO };
+
+    /// Whether a load (torque or force) is weighed: the gait must then carry joint moments.
+    pub fn weighs_loads(&self) -> bool {
+        self.peak_torque > 0.0 || self.rms_torque > 0.0 || self.peak_force > 0.0 || self.rms_force > 0.0
+    }
 }
 
 /// A gait the design must cover: every pose a valid pose, and what is measured along it.
@@ -110,14 +132,15 @@ pub(crate) struct GaitCriterion {
     pub joint_margin: f64,
     /// Smallest `|det Jx| / |Jx|^2` allowed along the gait.
     pub singularity_margin: Option<f64>,
-    /// Each servo's firmware travel `[lo, hi]`, radians, for a chain without its own `servo_range`.
-    pub servo_travel: Option<[[f64; 2]; 2]>,
+    /// Each crank chain's servo firmware travel `[lo, hi]`, radians, for a chain without its own
+    /// `servo_range` (`None` for a linear chain, whose travel is its stroke).
+    pub servo_travel: [Option<[f64; 2]>; 2],
 }
 
 impl GaitCriterion {
     /// Whether a sample needs the full pose analysis (Jacobians), not only its IK and joint angles.
     fn needs_analysis(&self) -> bool {
-        !self.moments.is_empty() || self.singularity_margin.is_some() || self.servo_travel.is_some()
+        !self.moments.is_empty() || self.singularity_margin.is_some() || self.servo_travel.iter().any(Option::is_some)
     }
 }
 
@@ -160,10 +183,14 @@ pub struct Evaluation {
     pub gait_valid: Option<usize>,
     /// Gait samples that are not.
     pub gait_invalid: Option<usize>,
-    /// Larger peak servo torque over the gait, N m.
+    /// Largest peak servo torque of the crank chains over the gait, N m (`None` without a crank chain).
     pub peak_torque: Option<f64>,
-    /// Larger RMS servo torque, N m.
+    /// Largest RMS servo torque of the crank chains, N m.
     pub rms_torque: Option<f64>,
+    /// Largest peak force of the linear actuators over the gait, N (`None` without a linear chain).
+    pub peak_force: Option<f64>,
+    /// Largest RMS force of the linear actuators, N.
+    pub rms_force: Option<f64>,
     /// Smallest `|det Jx| / |Jx|^2` along the gait (when the gait needs the pose analysis).
     pub min_relative_det: Option<f64>,
     /// Why the design does not build, if it does not.
@@ -191,6 +218,8 @@ impl Evaluation {
             gait_invalid: None,
             peak_torque: None,
             rms_torque: None,
+            peak_force: None,
+            rms_force: None,
             min_relative_det: None,
             error: None,
         }
@@ -257,11 +286,30 @@ impl Criteria {
         let limit = self.settings.joint_limit;
         let mut violation = 0.0;
         if let Some(g) = self.gait.as_ref().filter(|g| !g.poses.is_empty()) {
-            // One pass over the samples: validity (with the margin), the distance from singular poses, servo
-            // travel, and the servo torques `J^T T_a` (the same `J` as `servo_loads`). Each servo's travel: its
-            // chain's own `servo_range`, else the gait's.
-            let travel_of: [Option<[f64; 2]>; 2] =
-                [0, 1].map(|k| linkage.spec().options[k].servo_range.or(g.servo_travel.map(|t| t[k])));
+            // One pass over the samples: validity (with the margin, and each linear actuator's stroke), the
+            // distance from singular poses, servo travel, and the loads `J^T T_a` (the same `J` as
+            // `servo_loads`). Each crank's servo travel: its chain's own `servo_range`, else the gait's.
+            let kinds = linkage.chains().each_ref().map(|c| c.kind());
+            let travel_of: [Option<[f64; 2]>; 2] = [0, 1].map(|k| match kinds[k] {
+                ChainKind::Crank => linkage.spec().options[k].servo_range.or(g.servo_travel[k]),
+                ChainKind::Linear => None,
+            });
+            let scale = kinds.map(effort_scale);
+            let levers = linkage.lambda_scales();
+            let has_linear = kinds.contains(&ChainKind::Linear);
+            // A reachable sample's measure: its joints' excess and, for each linear chain, its stroke's
+            // (millimetres beyond the stroke over the lever arm, radians).
+            let limit_excess = |angles: &[f64; 4], alpha| {
+                let over = linkage.joint_excess(angles, limit, g.joint_margin);
+                if !has_linear {
+                    return over;
+                }
+                let margins = linkage.servo_margins(alpha);
+                (0..2).filter(|&k| kinds[k] == ChainKind::Linear).fold(over, |m, k| m.max(-margins[k] / levers[k]))
+            };
+            // The larger of a per-chain measure over the chains of `kind` (`None` without one).
+            let of_kind =
+                |v: [f64; 2], kind: ChainKind| (0..2).filter(|&k| kinds[k] == kind).map(|k| v[k]).reduce(f64::max);
             let analyse = g.needs_analysis();
             let with_torque = g.moments.len() == g.poses.len();
             let n = g.poses.len() as f64;
@@ -279,7 +327,7 @@ impl Criteria {
                 let excess = if analyse {
                     match linkage.analyze(phi) {
                         Ok(p) => {
-                            let over = linkage.joint_excess(&p.joint_angles, limit, g.joint_margin);
+                            let over = limit_excess(&p.joint_angles, p.alpha);
                             invalid += (over > 0.0) as usize;
                             min_det = min_det.min(p.det_jx().abs() / p.jx.norm_squared().max(f64::MIN_POSITIVE));
                             if travel_of.iter().any(Option::is_some) {
@@ -295,8 +343,9 @@ impl Criteria {
                                     Some(j) => {
                                         let t = j.transpose() * Vector2::from(g.moments[i]);
                                         for k in 0..2 {
-                                            peak[k] = peak[k].max(t[k].abs());
-                                            sum_sq[k] += t[k] * t[k];
+                                            let t = t[k] * scale[k];
+                                            peak[k] = peak[k].max(t.abs());
+                                            sum_sq[k] += t * t;
                                         }
                                         n_torque += 1;
                                     }
@@ -319,7 +368,7 @@ impl Criteria {
                 } else {
                     match linkage.ik(phi) {
                         Ok(alpha) => {
-                            let over = linkage.joint_excess(&linkage.joint_angles(phi, alpha), limit, g.joint_margin);
+                            let over = limit_excess(&linkage.joint_angles(phi, alpha), alpha);
                             invalid += (over > 0.0) as usize;
                             over
                         }
@@ -332,8 +381,11 @@ impl Criteria {
                 worst = worst.max(excess);
                 if bound < f64::INFINITY {
                     let v = gait_term(worst, singular_samples) + singular(min_det) + travel.max(0.0);
-                    let rms = (sum_sq[0].max(sum_sq[1]) / n).sqrt();
-                    let objective = term(o.peak_torque, Some(peak[0].max(peak[1]))) + term(o.rms_torque, Some(rms));
+                    let rms = |kind| of_kind(sum_sq, kind).map(|s| (s / n).sqrt());
+                    let objective = term(o.peak_torque, of_kind(peak, ChainKind::Crank))
+                        + term(o.rms_torque, rms(ChainKind::Crank))
+                        + term(o.peak_force, of_kind(peak, ChainKind::Linear))
+                        + term(o.rms_force, rms(ChainKind::Linear));
                     let lower = penalty.lower_bound(objective, v);
                     if lower > bound {
                         return Err(lower);
@@ -347,8 +399,9 @@ impl Criteria {
             e.gait_valid = Some(g.poses.len() - invalid);
             e.min_relative_det = (analyse && min_det.is_finite()).then_some(min_det);
             if with_torque && n_torque > 0 {
-                e.peak_torque = Some(peak[0].max(peak[1]));
-                e.rms_torque = Some((sum_sq[0].max(sum_sq[1]) / n_torque as f64).sqrt());
+                let rms = |kind| of_kind(sum_sq, kind).map(|s| (s / n_torque as f64).sqrt());
+                (e.peak_torque, e.rms_torque) = (of_kind(peak, ChainKind::Crank), rms(ChainKind::Crank));
+                (e.peak_force, e.rms_force) = (of_kind(peak, ChainKind::Linear), rms(ChainKind::Linear));
             }
         }
         // The grid's joint cosines decide a point's validity only with one limit for every joint and no servo
@@ -358,7 +411,7 @@ impl Criteria {
         let by_cosine = k.is_some()
             && linkage.joint_limits(limit).iter().all(|&l| l == limit)
             && linkage.spec().options.iter().all(|o| o.servo_range.is_none())
-            && linkage.chains().iter().all(|c| c.kind() == linkage_core::ChainKind::Crank);
+            && linkage.chains().iter().all(|c| c.kind() == ChainKind::Crank);
         let summary: Result<WorkspaceSummary, _> = if by_cosine {
             scratch.joint_cos.resize(self.settings.grid.len(), 0.0);
             linkage.workspace(&self.settings, JointCosInto::new(&mut scratch.joint_cos[..]), &())
@@ -388,7 +441,11 @@ impl Criteria {
             }
             Err(_) => violation += 1.0,
         }
-        e.objective = term(o.eta, e.eta) + term(o.peak_torque, e.peak_torque) + term(o.rms_torque, e.rms_torque);
+        e.objective = term(o.eta, e.eta)
+            + term(o.peak_torque, e.peak_torque)
+            + term(o.rms_torque, e.rms_torque)
+            + term(o.peak_force, e.peak_force)
+            + term(o.rms_force, e.rms_force);
         if !e.objective.is_finite() {
             violation += 1.0;
         }

@@ -889,18 +889,6 @@ impl Linkage {
         self.foot[k].at(rot)
     }
 
-    /// A [`LinkageError::DesignFile`] naming the first linear chain, for what (`what`: "gait analysis") is
-    /// built for crank chains only so far; `Ok` for a linkage of cranks.
-    pub fn require_cranks(&self, what: &str) -> Result<()> {
-        match self.chains.iter().position(|c| c.kind() == ChainKind::Linear) {
-            Some(k) => Err(LinkageError::DesignFile {
-                key: format!("chain[{}]", k + 1),
-                message: format!("is a linear actuator: {what} is built for crank chains only so far"),
-            }),
-            None => Ok(()),
-        }
-    }
-
     /// The length `lambda` multiplies each chain's column of `J` by (docs/model.md, Torque ratio): 1 for a crank,
     /// a linear actuator's lever arm (mm, the distance from the joint centre to its line at the neutral pose).
     pub fn lambda_scales(&self) -> [f64; 2] {
