@@ -100,7 +100,8 @@ impl PyDesignProblem {
         Ok(py.detach(|| self.inner.score(&x)))
     }
 
-    /// Everything about the design at `x`, as a dict (feasible, objective, violation, w, eta, peak_torque, ...).
+    /// Everything about the design at `x`, as a dict (feasible, objective, violation, w, eta, peak_torque and
+    /// rms_torque in N m over the crank chains, peak_force and rms_force in N over the linear chains, ...).
     fn evaluate<'py>(&self, py: Python<'py>, x: Vec<f64>) -> PyResult<Bound<'py, PyAny>> {
         if x.len() != self.inner.params().len() {
             return Err(PyValueError::new_err(format!(

@@ -8,6 +8,7 @@ from __future__ import annotations
 import copy
 import math
 import pathlib
+import re
 
 import numpy as np
 import pytest
@@ -256,3 +257,61 @@ def test_servo_loads_give_linear_forces_in_newtons(which):
         with pytest.raises(ValueError, match="servo_torque = 10"):
             lr.servo_loads(link, g["time"], g["q"], g["moments"], servo_torque=10.0)
 
+
+
+def _problem(tmp_path, name: str, objective: str, extra: str = "") -> pathlib.Path:
+    """``designs/{name}.toml`` with a short [optimize] section of ``objective`` along the gait."""
+    text = (ROOT / "designs" / f"{name}.toml").read_text()
+    text += (
+        f'\n[optimize]\nobjective = {objective}\ngait = "{GAIT}"\nmass_kg = 40\nseed = 3\npopulation = 12\n'
+        f'max_generations = 6\n{extra}[optimize.free]\n"chain[1].foot_joint[0]" = [-60, -40]\n'
+        '"chain[2].foot_joint[0]" = [-60, -40]\n'
+    )
+    path = tmp_path / "problem.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("name", ["linear-example", "mixed-example"])
+def test_design_problem_weighs_linear_forces(tmp_path, name):
+    """DesignProblem on a linear and a mixed design: ``evaluate``'s ``peak_force`` and ``rms_force`` (N) are
+    ``servo_loads``' largest over the linear chains, ``peak_torque`` (N m) the crank's (None without one), the
+    objective their weighted sum, and a short seeded solve lowers the score."""
+    p = lr.DesignProblem.from_file(_problem(tmp_path, name, "{ peak_force = 1, rms_force = 0.5 }"))
+    x0 = p.start()
+    e = p.evaluate(x0)
+    link = p.linkage_at(x0)
+    g = lr.read_gait(link, GAIT, moments=True)
+    r = lr.servo_loads(link, g["time"], g["q"], g["moments"], mass=40.0, joint_limit_deg=30)
+    linear = [k for k, c in enumerate([link.chain1, link.chain2]) if isinstance(c, lr.LinearChain)]
+    crank = [k for k in range(2) if k not in linear]
+    assert e["peak_force"] == pytest.approx(max(r["servos"][k]["peak_torque"] for k in linear), rel=1e-12)
+    assert e["rms_force"] == pytest.approx(max(r["servos"][k]["rms_torque"] for k in linear), rel=1e-12)
+    if crank:
+        assert e["peak_torque"] == pytest.approx(r["servos"][crank[0]]["peak_torque"], rel=1e-12)
+    else:
+        assert e["peak_torque"] is None and e["rms_torque"] is None
+    assert e["objective"] == pytest.approx(e["peak_force"] + 0.5 * e["rms_force"], rel=1e-12)
+    s = p.solve()
+    assert p.score(s["x"]) < p.score(x0)
+    assert s["evaluation"]["peak_force"] > 100  # newtons
+
+
+@pytest.mark.parametrize(
+    "objective, extra, key",
+    [
+        ('"peak_torque"', "", 'optimize.objective: "peak_torque" weighs a servo\'s torque'),
+        ("{ peak_force = 1, rms_torque = 2 }", "", "optimize.objective.rms_torque: (got 2)"),
+        ("{ peak_force = -1 }", "", "optimize.objective.peak_force: must be a weight >= 0 (got -1)"),
+        (
+            '"peak_force"',
+            "servo_travel_deg = [[-80, 80], [-80, 80]]\n",
+            "optimize.servo_travel_deg: (got [[-80, 80], [-80, 80]]) is a servo's travel, but the linkage has no servo",
+        ),
+    ],
+)
+def test_design_problem_refuses_loads_a_linear_linkage_lacks(tmp_path, objective, extra, key):
+    """A servo's torque or travel asked of a linkage of linear actuators, or a negative force weight, is a
+    ValueError naming the key and its value."""
+    with pytest.raises(ValueError, match=re.escape(key)):
+        lr.DesignProblem.from_file(_problem(tmp_path, "linear-example", objective, extra))

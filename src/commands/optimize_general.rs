@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use linkage_core::DesignFile;
+use linkage_core::{ChainKind, DesignFile};
 use linkage_opt::{Candidate, Optimum, Problem, Solver};
 
 use crate::args::BadArgument;
@@ -33,7 +33,7 @@ pub fn run(path: &Path, out: Option<&Path>, json: bool) -> anyhow::Result<()> {
     if json {
         println!("{}", serde_json::to_string(&json_of(&problem, &solver, &result, found, &design))?);
     } else {
-        print_text(&problem, &solver, &result, found);
+        print_text(&problem, &file, &solver, &result, found);
     }
     let written = match out {
         Some(out) => {
@@ -127,7 +127,8 @@ fn rebase(path: &Path, from: &Path, to: &Path) -> PathBuf {
     rel
 }
 
-fn print_text(problem: &Problem, solver: &Solver, r: &Optimum, found: &Candidate) {
+/// The result as text; `file`'s chain kinds say which loads are shown (servo torques, actuator forces).
+fn print_text(problem: &Problem, file: &DesignFile, solver: &Solver, r: &Optimum, found: &Candidate) {
     let e = &found.evaluation;
     let n = problem.params().len();
     let de = matches!(solver, Solver::DifferentialEvolution { .. });
@@ -145,12 +146,19 @@ fn print_text(problem: &Problem, solver: &Solver, r: &Optimum, found: &Candidate
         println!("optimum   NONE feasible; the least violating design (violation {:.4e}):", e.violation);
     }
     let opt = |v: Option<f64>, unit: &str| v.map_or("-".into(), |v| format!("{v:.4}{unit}"));
+    // Each kind's loads where the linkage has a chain of it: a servo's torque, a linear actuator's force.
+    let kinds: Vec<ChainKind> = file.chain.iter().map(|c| c.kind).collect();
+    let mut loads = String::new();
+    if kinds.contains(&ChainKind::Crank) {
+        loads += &format!(", peak servo torque {}, RMS {}", opt(e.peak_torque, " N m"), opt(e.rms_torque, " N m"));
+    }
+    if kinds.contains(&ChainKind::Linear) {
+        loads += &format!(", peak actuator force {}, RMS {}", opt(e.peak_force, " N"), opt(e.rms_force, " N"));
+    }
     println!(
-        "          W {}, eta {}, peak servo torque {}, RMS {}, gait samples invalid {}, min |det Jx|/|Jx|^2 {}",
+        "          W {}, eta {}{loads}, gait samples invalid {}, min |det Jx|/|Jx|^2 {}",
         opt(e.w, ""),
         opt(e.eta, ""),
-        opt(e.peak_torque, " N m"),
-        opt(e.rms_torque, " N m"),
         e.gait_invalid.map_or("-".into(), |v| v.to_string()),
         e.min_relative_det.map_or("-".into(), |v| format!("{v:.3e}"))
     );

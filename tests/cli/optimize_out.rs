@@ -222,3 +222,53 @@ fn ctrl_c_prints_the_result_and_exits_130_even_if_out_fails() {
     assert_eq!(r["interrupted"], true);
     assert!(stderr(&o).contains("cannot write"), "{}", stderr(&o));
 }
+
+/// `designs/{name}.toml` with a short `[optimize]` section of `objective` (and `extra`) along the gait, written
+/// into `dir`.
+fn linear_problem(dir: &Path, name: &str, objective: &str, extra: &str) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let gait = root.join("data/gait/angles_moments_falisse2019_subject1_gait15.csv");
+    let text = std::fs::read_to_string(root.join(format!("designs/{name}.toml"))).unwrap()
+        + &format!(
+            "\n[optimize]\nobjective = {objective}\ngait = {:?}\nmass_kg = 40\nseed = 3\npopulation = 12\n\
+             max_generations = 4\n{extra}[optimize.free]\n\"chain[1].foot_joint[0]\" = [-60, -40]\n\
+             \"chain[2].foot_joint[0]\" = [-60, -40]\n",
+            gait.display().to_string()
+        );
+    let path = dir.join("problem.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// A linear design's force objective runs: the JSON evaluation gives `peak_force` and `rms_force` (N, the
+/// objective here) and no torques; the text names the actuator force in N; the mixed design's text gives
+/// both kinds. A servo's torque or travel asked of the linear design exits 2 naming the key.
+#[test]
+fn a_linear_design_optimises_its_forces() {
+    let dir = scratch("linear");
+    let file = linear_problem(&dir, "linear-example", "\"peak_force\"", "");
+    let o = linkage(&["optimize", "--linkage", file.to_str().unwrap(), "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let e = &r["evaluation"];
+    assert!(e["peak_force"].as_f64().unwrap() > 100.0 && e["rms_force"].as_f64().unwrap() > 0.0, "{e}");
+    assert_eq!(e["peak_force"], r["objective"]);
+    assert!(e["peak_torque"].is_null() && e["rms_torque"].is_null(), "{e}");
+    let o = linkage(&["optimize", "--linkage", file.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("peak actuator force") && text.contains(" N,") && !text.contains("servo torque"), "{text}");
+    let file = linear_problem(&dir, "mixed-example", "{ peak_force = 1, peak_torque = 10 }", "");
+    let text =
+        String::from_utf8_lossy(&linkage(&["optimize", "--linkage", file.to_str().unwrap()]).stdout).into_owned();
+    assert!(text.contains("peak actuator force") && text.contains("peak servo torque"), "{text}");
+    for (objective, extra, key) in [
+        ("\"rms_torque\"", "", "optimize.objective"),
+        ("{ peak_force = 1, peak_torque = 0.5 }", "", "optimize.objective.peak_torque"),
+        ("\"peak_force\"", "servo_travel_deg = [[-80, 80], [-80, 80]]\n", "optimize.servo_travel_deg"),
+    ] {
+        let file = linear_problem(&dir, "linear-example", objective, extra);
+        refused(&file, key);
+        let e = stderr(&linkage(&["optimize", "--linkage", file.to_str().unwrap()]));
+        assert!(e.contains("the linkage has no servo"), "{e}");
+    }
+}

@@ -1,11 +1,12 @@
 //! A design file's `[optimize]` section (docs/design-file.md, Optimising): the [`Problem`] it states
 //! ([`Problem::from_file`]: any parameters of the file, in bounds, minimising `eta`, the peak or RMS servo
-//! torque over a gait with joint moments, or a weighted sum of them) and how to solve it ([`Solver`]). The
-//! constraints:
+//! torque (crank chains, N m) or actuator force (linear chains, N) over a gait with joint moments, or a
+//! weighted sum of them) and how to solve it ([`Solver`]). The constraints:
 //! - `W >= W_min` on the file's grid;
-//! - every gait sample a valid pose (with an optional joint-angle margin);
+//! - every gait sample a valid pose (with an optional joint-angle margin; a linear actuator within its
+//!   stroke);
 //! - a singularity margin along the gait;
-//! - servo travel.
+//! - each crank's servo travel.
 //!
 //! A design is scored by the one scorer of [`crate::score`], feasibility-first: a feasible design scores its
 //! objective, an infeasible one [`INFEASIBLE`] plus its violation.
@@ -297,7 +298,7 @@ impl Problem {
 /// by its weight (per unit of the measure: N m for the torques, N for the forces). A load of a kind `linkage`
 /// has no chain of is refused naming its key, as is a table without a weight > 0.
 fn objective_of(objective: Option<&ObjectiveFile>, linkage: &Linkage) -> Result<Objective, OptError> {
-    const NAMES: &str = "eta, peak_torque, rms_torque, peak_force or rms_force";
+    const NAMES: &str = "eta, peak_torque, rms_torque, peak_force, rms_force";
     let (weights, named): (Vec<(String, f64)>, bool) = match objective {
         None => return Ok(Objective::ETA),
         Some(ObjectiveFile::Name(n)) => (vec![(n.clone(), 1.0)], true),
@@ -316,8 +317,8 @@ fn objective_of(objective: Option<&ObjectiveFile>, linkage: &Linkage) -> Result<
             "rms_torque" => (&mut o.rms_torque, Some(ChainKind::Crank)),
             "peak_force" => (&mut o.peak_force, Some(ChainKind::Linear)),
             "rms_force" => (&mut o.rms_force, Some(ChainKind::Linear)),
-            _ if named => return Err(bad(key, format!("must be {NAMES} or a table of weights (got {k:?})"))),
-            _ => return Err(bad(key, format!("is not {NAMES}"))),
+            _ if named => return Err(bad(key, format!("must be one of {NAMES}, or a table of weights (got {k:?})"))),
+            _ => return Err(bad(key, format!("is not one of {NAMES}"))),
         };
         if let Some(kind) = kind.filter(|kind| v > 0.0 && !kinds.contains(kind)) {
             let (what, why) = match kind {
@@ -339,7 +340,7 @@ fn objective_of(objective: Option<&ObjectiveFile>, linkage: &Linkage) -> Result<
     }
     if o == Objective::ZERO {
         // Every design would score 0 and any would be reported as the optimum.
-        return Err(bad("optimize.objective", format!("needs at least one weight > 0 ({NAMES})")));
+        return Err(bad("optimize.objective", format!("needs at least one weight > 0 (of {NAMES})")));
     }
     Ok(o)
 }
@@ -355,9 +356,13 @@ fn servo_travel_of(
     let Some(t) = travel else { return Ok([None; 2]) };
     let kinds = linkage.chains().each_ref().map(|c| c.kind());
     if !kinds.contains(&ChainKind::Crank) {
+        let [[a, b], [c, d]] = t.map(|r| r.map(Num));
         return Err(bad(
             "optimize.servo_travel_deg",
-            "the linkage has no servo (both chains are linear actuators, whose travel is their stroke)",
+            format!(
+                "(got [[{a}, {b}], [{c}, {d}]]) is a servo's travel, but the linkage has no servo (both chains are \
+                 linear actuators, whose travel is their stroke)"
+            ),
         ));
     }
     let mut r = [None; 2];
@@ -553,7 +558,8 @@ mod tests {
     fn servo_travel_in_a_mixed_linkage_is_the_cranks() {
         let with = |travel: &str| {
             let section = format!(
-                "[optimize]\nobjective = \"peak_force\"\n{GAIT}{travel}[optimize.free]\n\"chain[2].foot_joint[0]\" = [-60, -40]\n"
+                "[optimize]\nobjective = \"peak_force\"\n{GAIT}{travel}\
+                 [optimize.free]\n\"chain[2].foot_joint[0]\" = [-60, -40]\n"
             );
             problem(&example_with("mixed-example", &section))
         };
@@ -614,7 +620,11 @@ mod tests {
             let e = problem(&f).unwrap_err().to_string();
             assert!(e.contains(want), "{name}, {objective}: {e}");
         }
-        let e = problem(&example_with("mixed-example", &format!("[optimize]\nobjective = {{ peak_force = 1, peak_torque = 0.5 }}\n{GAIT}[optimize.free]\n\"chain[2].foot_joint[0]\" = [-60, -40]\n")));
+        let section = format!(
+            "[optimize]\nobjective = {{ peak_force = 1, peak_torque = 0.5 }}\n{GAIT}\
+             [optimize.free]\n\"chain[2].foot_joint[0]\" = [-60, -40]\n"
+        );
+        let e = problem(&example_with("mixed-example", &section));
         assert!(e.is_ok(), "a mixed linkage weighs both kinds: {e:?}");
     }
 

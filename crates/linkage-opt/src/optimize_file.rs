@@ -21,13 +21,14 @@ pub enum FreeRange {
     Vector(#[serde(deserialize_with = "exact::pairs")] [[f64; 2]; 3]),
 }
 
-/// The objective: a name (`"eta"`, `"peak_torque"`, `"rms_torque"`) or weights of them.
+/// The objective: a name (`"eta"`, `"peak_torque"`, `"rms_torque"`, `"peak_force"`, `"rms_force"`) or weights of
+/// them, each per unit of its measure (N m for the torques, N for the forces).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum ObjectiveFile {
     /// One measure.
     Name(String),
-    /// A weighted sum: `{ eta = 1, peak_torque = 0.05 }`.
+    /// A weighted sum: `{ eta = 1, peak_torque = 0.05 }`, `{ eta = 1, peak_force = 0.002 }`.
     Weights(BTreeMap<String, f64>),
 }
 
@@ -48,8 +49,8 @@ pub struct OptimizeFile {
     /// `W >= w_min` on the file's grid.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub w_min: Option<f64>,
-    /// A gait CSV (relative to the design file): every sample must be a valid pose; its joint moments set the
-    /// servo torques.
+    /// A gait CSV (relative to the design file): every sample must be a valid pose (within the joints' limits
+    /// and each linear actuator's stroke); its joint moments set the servo torques and actuator forces.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gait: Option<String>,
     /// The gait's columns read as the two angles (degrees), overriding `[anatomy]`; default by `[anatomy]`
@@ -68,8 +69,9 @@ pub struct OptimizeFile {
     /// Smallest `|det Jx| / |Jx|^2` allowed along the gait (a margin from singular poses).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub singularity_margin: Option<f64>,
-    /// Each servo's firmware angle stays in `[lo, hi]` degrees (the file's angle units) along the gait, for a
-    /// chain without its own `servo_range_deg`.
+    /// Each crank chain's servo firmware angle stays in `[lo, hi]` degrees (the file's angle units) along the
+    /// gait, for a chain without its own `servo_range_deg`; a linear chain's entry is not read (its stroke is
+    /// its travel).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "exact::option_pairs")]
     pub servo_travel_deg: Option<[[f64; 2]; 2]>,
     /// `"de"` (differential evolution, the default) or `"nelder-mead"` (multi-start simplex).

@@ -20,15 +20,15 @@
 //!   joint angle over the grid less [`joint_limit_bound`] of the limit, radians, where the grid's joint
 //!   cosines decide validity (one limit for every joint and no servo travel, as in the paper's designs): an
 //!   order statistic of continuous functions, so continuous in the design. Elsewhere `W_min - W`.
-//! - the gait: the worst sample's measure, radians, plus the share of samples singular where torques are
+//! - the gait: the worst sample's measure, radians, plus the share of samples singular where loads are
 //!   asked for (and otherwise valid). A reachable sample's measure is the larger of its
 //!   [`Linkage::joint_excess`] (the gait's margin included) and, for each linear chain, how far its length is
 //!   beyond the stroke over its lever arm ([`Linkage::servo_margins`] over [`Linkage::lambda_scales`],
-//!   radians, as the workspace plot's edge); one out of reach counts `pi`, more than any reachable one, plus its reach depth
-//!   (zero at the edge of reach). A largest of continuous functions, so the term is zero at the feasibility
-//!   edge and grows continuously beyond it, which an exact penalty needs to be straddled by a simplex (a count
-//!   of invalid samples would step by `1 / n` there); it jumps, downward, only where a sample comes into
-//!   reach, as a pose out of reach has no joint angles.
+//!   radians, as the workspace plot's edge); one out of reach counts `pi`, more than any reachable one, plus
+//!   its reach depth (zero at the edge of reach). A largest of continuous functions, so the term is zero at
+//!   the feasibility edge and grows continuously beyond it, which an exact penalty needs to be straddled by a
+//!   simplex (a count of invalid samples would step by `1 / n` there); it jumps, downward, only where a
+//!   sample comes into reach, as a pose out of reach has no joint angles.
 //! - the singularity margin's shortfall as a fraction of it; the servo travel's largest excess, radians;
 //! - 1 for an objective or a workspace that cannot be evaluated, 10 for a candidate that does not build.
 //!
