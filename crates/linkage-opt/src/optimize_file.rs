@@ -147,6 +147,21 @@ mod tests {
         assert_eq!(OptimizeFile::of(&DesignFile::from_toml_str(&text).unwrap()).unwrap(), o, "{text}");
     }
 
+    /// An objective of force weights reads as written and writes back the same table.
+    #[test]
+    fn force_weights_read_back_as_written() {
+        let f =
+            file("free = { \"chain[1].rod\" = [60, 70] }\nobjective = { peak_force = 0.5, rms_force = 2, eta = 1 }");
+        let o = OptimizeFile::of(&f).unwrap();
+        let weights = BTreeMap::from([("eta".into(), 1.0), ("peak_force".into(), 0.5), ("rms_force".into(), 2.0)]);
+        assert_eq!(o.objective, Some(ObjectiveFile::Weights(weights)));
+        let mut g = f.clone();
+        o.write_into(&mut g);
+        let text = g.to_toml_string();
+        assert!(text.contains("peak_force = 0.5"), "{text}");
+        assert_eq!(OptimizeFile::of(&DesignFile::from_toml_str(&text).unwrap()).unwrap(), o);
+    }
+
     #[test]
     fn errors_name_the_key() {
         for (section, key, words) in [
