@@ -350,7 +350,7 @@ struct Joint {
     axis: Vector3<f64>,
     /// Radians (hinge, ball) or length (slide); `None` unlimited.
     range: Option<[f64; 2]>,
-    /// `qpos0` of a hinge, radians.
+    /// `qpos0` (its `ref`): a hinge's in radians, a slide's in the model's length unit; 0 for the others.
     reference: f64,
     desc: String,
 }
@@ -463,6 +463,7 @@ impl Builder<'_> {
                     };
                     let reference = match kind {
                         Kind::Hinge => a.reals("ref", 1)?.map_or(0.0, |r| r[0] * self.compiler.angle),
+                        Kind::Slide => a.reals("ref", 1)?.map_or(0.0, |r| r[0]),
                         _ => 0.0,
                     };
                     let pos = a.vector("pos")?.unwrap_or_else(Vector3::zeros);
@@ -670,24 +671,68 @@ impl Model {
     }
 }
 
-/// One loop of the model, read as a chain: shank frame at the zero configuration, the model's units, radians.
+/// A crank loop's actuator: the servo hinge, the crank and the rod (shank frame at the zero configuration).
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) struct ImportedChain {
-    pub servo_name: Option<String>,
+pub(crate) struct ImportedCrank {
     pub axis_point: Vector3<f64>,
     pub axis: Vector3<f64>,
     /// The crank tip at servo angle 0.
     pub crank_tip: Vector3<f64>,
-    /// At the joint's zero pose.
-    pub foot_joint: Vector3<f64>,
     pub rod: f64,
     /// Firmware (hinge `qpos`) range.
     pub servo_range: Option<[f64; 2]>,
-    /// The crank-side joint's travel; `None`: unlimited.
+}
+
+/// A slide loop's actuator: the base joint and the length map of the slide (its firmware position is the
+/// slide's `qpos`: `position_sign * (length - position_zero)`).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct ImportedLinear {
+    pub base_joint: Vector3<f64>,
+    /// The lengths (base joint to the rod's connect point) at the ends of the slide's travel, ordered.
+    pub stroke: [f64; 2],
+    pub position_zero: f64,
+    /// `+1`: the slide's `qpos` grows with the length; `-1`: it shrinks.
+    pub position_sign: f64,
+}
+
+/// What drives a loop.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum ImportedActuator {
+    Crank(ImportedCrank),
+    Linear(ImportedLinear),
+}
+
+/// One loop of the model, read as a chain: shank frame at the zero configuration, the model's units, radians.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct ImportedChain {
+    /// The servo hinge's or the slide's name.
+    pub servo_name: Option<String>,
+    pub actuator: ImportedActuator,
+    /// At the joint's zero pose.
+    pub foot_joint: Vector3<f64>,
+    /// The actuator-side joint's travel (the rod's crank-side joint, a linear actuator's base joint); `None`:
+    /// unlimited.
     pub crank_travel: Option<f64>,
-    /// The rod at the model's `qpos0`, foot joint to crank joint, carried to servo angle 0: the reference of
-    /// the crank-side joint's range.
+    /// The rod (or the linear actuator's line) at the model's `qpos0`, foot joint to actuator-side joint,
+    /// carried to servo angle 0 for a crank: the reference of the actuator-side joint's range.
     pub crank_housing: Vector3<f64>,
+}
+
+#[cfg(test)]
+impl ImportedChain {
+    fn crank(&self) -> &ImportedCrank {
+        match &self.actuator {
+            ImportedActuator::Crank(c) => c,
+            ImportedActuator::Linear(_) => panic!("a linear chain"),
+        }
+    }
+
+    fn linear(&self) -> &ImportedLinear {
+        match &self.actuator {
+            ImportedActuator::Linear(l) => l,
+            ImportedActuator::Crank(_) => panic!("a crank chain"),
+        }
+    }
 }
 
 /// What the import reads from a model: shank frame, the model's units, radians.
@@ -728,7 +773,97 @@ fn common_point(lines: &[(Vector3<f64>, Vector3<f64>)]) -> Option<(Vector3<f64>,
     Some((x, spread))
 }
 
+/// The largest angle (radians) between a slide's axis and its linear actuator's line at `qpos0`.
+const MAX_SLIDE_OFF_LINE: f64 = 1e-6;
+
+/// `(x, y, z)`, for messages.
+fn vector_text(v: &Vector3<f64>) -> String {
+    format!("({}, {}, {})", short(v.x), short(v.y), short(v.z))
+}
+
+/// Why joints are not one spherical joint.
+enum SphericalFault {
+    /// Two or three hinges that do not cross: how (`are parallel`, `pass 1e-3 apart`).
+    NotOnePoint(String),
+    /// Neither one ball nor two or three hinges.
+    Other,
+}
+
+/// The centre of an actuator-side spherical joint (a crank's rod joint, a linear actuator's base joint): one
+/// ball's position, or the point two or three hinges pass through (to 1e-6 of their distance from the origin).
+fn spherical_centre(joints: &[Joint]) -> std::result::Result<Vector3<f64>, SphericalFault> {
+    if let [ball] = joints {
+        if ball.kind == Kind::Ball {
+            return Ok(ball.anchor);
+        }
+    }
+    if !(2..=3).contains(&joints.len()) || joints.iter().any(|j| j.kind != Kind::Hinge) {
+        return Err(SphericalFault::Other);
+    }
+    let lines: Vec<_> = joints.iter().map(|j| (j.anchor, j.axis)).collect();
+    let size = lines.iter().map(|(p, _)| p.norm()).fold(1e-3, f64::max);
+    match common_point(&lines) {
+        Some((x, spread)) if spread <= 1e-6 * size => Ok(x),
+        found => Err(SphericalFault::NotOnePoint(
+            found.map_or("are parallel".to_string(), |f| format!("pass {:e} apart", f.1)),
+        )),
+    }
+}
+
 impl Model {
+    /// The travel of the actuated joint `j` in its `qpos`, and the element it comes from: a position actuator's
+    /// `ctrlrange` over its `gear` (MuJoCo's target for the joint's `qpos`, never converted from degrees), else
+    /// the joint's own `range` (any other actuator's control is a force).
+    fn actuated_range<'a>(&'a self, j: &'a Joint) -> (Option<[f64; 2]>, &'a str) {
+        let from_actuator = j.name.as_deref().and_then(|n| {
+            self.actuators.iter().find(|a| a.joint == n && a.position && a.ctrlrange.is_some() && a.gear != 0.0)
+        });
+        match from_actuator {
+            Some(a) => {
+                let r = a.ctrlrange.expect("filtered");
+                let (x, y) = (r[0] / a.gear, r[1] / a.gear);
+                (Some([x.min(y), x.max(y)]), &a.desc)
+            }
+            None => (j.range, &j.desc),
+        }
+    }
+
+    /// The travel of the actuator-side spherical joint `joints` of the loop `c` (`None`: unlimited): a ball's
+    /// range (`0 max`), or the widest cone inside the hinges' box, the least of their travels from `qpos0`, the
+    /// hinge along the rod (twist, `rod_dir` at `qpos0`) aside. `names` lists the loop's joints, for messages.
+    fn spherical_travel(
+        &self,
+        c: &Connect,
+        joints: &[Joint],
+        rod_dir: &Vector3<f64>,
+        names: &dyn Fn() -> String,
+    ) -> Result<Option<f64>> {
+        if joints[0].kind == Kind::Ball {
+            return match joints[0].range {
+                Some(r) if !(r[1] > 0.0) => Err(self.err(format!(
+                    "{}: a ball joint's range is \"0 max\" with max > 0 (got max {})",
+                    joints[0].desc,
+                    short(r[1])
+                ))),
+                r => Ok(r.map(|r| r[1])),
+            };
+        }
+        let mut travel = Some(f64::INFINITY);
+        for j in joints.iter().filter(|j| j.axis.dot(rod_dir).abs() < 0.99) {
+            travel = match (travel, j.range) {
+                (Some(t), Some(r)) => Some(t.min(j.reference - r[0]).min(r[1] - j.reference)),
+                _ => None,
+            };
+        }
+        match travel {
+            Some(t) if !(t > 0.0) => {
+                Err(self.err(format!("{}: the rod's hinges must be inside their range at qpos0 ({})", c.desc, names())))
+            }
+            Some(t) if t.is_finite() => Ok(Some(t)),
+            _ => Ok(None),
+        }
+    }
+
     fn import(&self, joint_names: [&str; 2]) -> Result<Imported> {
         let q = joint_names.map(|n| self.joint_by_name(n));
         let q = [q[0].clone()?, q[1].clone()?];
@@ -857,147 +992,175 @@ impl Model {
             };
             let js: Vec<Joint> =
                 path.iter().flat_map(|b| self.bodies[*b].joints.iter().map(|j| in_shank(&self.joints[*j]))).collect();
-            if let Some(j) = js.iter().find(|j| j.kind == Kind::Slide) {
-                return Err(self.err(format!(
-                    "{}: a slide joint in the loop of {} (a linear actuator); importing linear actuators is not \
-                     built yet, only loops of a servo hinge and the rod's ball (or hinges)",
-                    j.desc, c.desc
-                )));
-            }
             if let Some(j) = js.iter().find(|j| j.kind == Kind::Free) {
                 return Err(self.err(format!(
-                    "{}: a free joint in the loop of {}; a loop has a servo hinge and the rod's ball (or hinges)",
+                    "{}: a free joint in the loop of {}; a loop has a servo hinge and the rod's ball (or hinges), or \
+                     a linear actuator's base joint and its slide",
                     j.desc, c.desc
                 )));
             }
             let names = || js.iter().map(|j| j.desc.clone()).collect::<Vec<_>>().join(", ");
-            if js.len() < 2 {
+            let slides: Vec<&Joint> = js.iter().filter(|j| j.kind == Kind::Slide).collect();
+            if let [first, second, ..] = slides[..] {
                 return Err(self.err(format!(
-                    "{}: the loop has {} joint(s) between the shank and the rod ({}); it needs a servo hinge and \
-                     the rod's joint",
+                    "{}: a second slide joint in the loop of {} (after {}); a linear actuator's loop has one slide, \
+                     after its base joint",
+                    second.desc, c.desc, first.desc
+                )));
+            }
+            let linear = slides.len() == 1;
+            // The actuated joint and the actuator-side spherical joint: a servo hinge then the rod's joint, or a
+            // linear actuator's base joint then its slide, the loop's last joint.
+            let (actuated, spherical) = if linear {
+                let at = js.iter().position(|j| j.kind == Kind::Slide).expect("one slide");
+                if let Some(after) = js.get(at + 1) {
+                    return Err(self.err(format!(
+                        "{}: follows the slide {} in the loop of {}; a linear actuator's slide is the loop's last \
+                         joint, after its base joint (a ball, or 2-3 hinges through one point)",
+                        after.desc, js[at].desc, c.desc
+                    )));
+                }
+                (&js[at], &js[..at])
+            } else {
+                (&js[0], &js[js.len().min(1)..])
+            };
+            if spherical.is_empty() {
+                let needs = if linear { "a base joint and the slide" } else { "a servo hinge and the rod's joint" };
+                return Err(self.err(format!(
+                    "{}: the loop has {} joint(s) between the shank and the rod ({}); it needs {needs}",
                     c.desc,
                     js.len(),
                     names()
                 )));
             }
-            let servo = &js[0];
-            if servo.kind != Kind::Hinge {
+            if !linear && actuated.kind != Kind::Hinge {
                 return Err(self.err(format!(
                     "{}: the first joint below the shank in the loop of {} is a {}; the servo must be a hinge",
-                    servo.desc,
+                    actuated.desc,
                     c.desc,
-                    servo.kind.word()
+                    actuated.kind.word()
                 )));
             }
-            let rod_joints = &js[1..];
-            let too_many = |how: &str| {
-                self.err(format!("{}: more than one hinge between the shank and the rod ({}){how}", c.desc, names()))
-            };
-            let expected = "; one servo hinge, then a ball or 2-3 hinges through one point";
-            let tip = if rod_joints.len() == 1 && rod_joints[0].kind == Kind::Ball {
-                rod_joints[0].anchor
-            } else if rod_joints.iter().all(|j| j.kind == Kind::Hinge) {
-                let lines: Vec<_> = rod_joints.iter().map(|j| (j.anchor, j.axis)).collect();
-                let size = lines.iter().map(|(p, _)| p.norm()).fold(1e-3, f64::max);
-                match (rod_joints.len(), common_point(&lines)) {
-                    (2 | 3, Some((x, spread))) if spread <= 1e-6 * size => x,
-                    (2 | 3, found) => {
-                        let how = found.map_or("are parallel".to_string(), |f| format!("pass {:e} apart", f.1));
-                        return Err(too_many(&format!(
-                            ": after the servo, the rod's hinges {how}, not through one point"
-                        )));
-                    }
-                    _ => return Err(too_many(expected)),
+            let tip = match spherical_centre(spherical) {
+                Ok(x) => x,
+                Err(fault) if linear => {
+                    return Err(self.err(format!(
+                        "{}: the base joint of the slide {} ({}) {}",
+                        c.desc,
+                        actuated.desc,
+                        spherical.iter().map(|j| j.desc.clone()).collect::<Vec<_>>().join(", "),
+                        match fault {
+                            SphericalFault::NotOnePoint(how) => format!("is hinges that {how}, not through one point"),
+                            SphericalFault::Other => "must be a ball, or 2-3 hinges through one point".into(),
+                        }
+                    )))
                 }
-            } else {
-                return Err(too_many(expected));
+                Err(fault) => {
+                    let how = match fault {
+                        SphericalFault::NotOnePoint(how) => {
+                            format!(": after the servo, the rod's hinges {how}, not through one point")
+                        }
+                        SphericalFault::Other => {
+                            "; one servo hinge, then a ball or 2-3 hinges through one point".into()
+                        }
+                    };
+                    return Err(self.err(format!(
+                        "{}: more than one hinge between the shank and the rod ({}){how}",
+                        c.desc,
+                        names()
+                    )));
+                }
             };
+            // The rod's own length at qpos0: from its actuator-side joint centre to its own connect point.
             let rod = (rod_point - tip).norm();
             if !(rod > 0.0) {
                 return Err(self.err(format!("{}: the rod's two points coincide", c.desc)));
             }
             let gap = (rod_point - foot_point).norm();
             if c.sites && gap > 1e-9 * rod {
+                let own = if linear { "the actuator keeps its own length" } else { "the rod keeps its own length" };
+                let from = if linear { "base joint" } else { "crank-side joint" };
                 warnings.push(format!(
-                    "{}: not closed at qpos0: its sites are {gap:.4e} apart (model units); the rod keeps its own \
-                     length {} (crank-side joint to its site)",
+                    "{}: not closed at qpos0: its sites are {gap:.4e} apart (model units); {own} {} ({from} to its \
+                     site)",
                     c.desc,
                     short(rod)
                 ));
             }
-            let axis = servo.axis;
-            let axis_point = servo.anchor;
-            let at_zero = |x: &Vector3<f64>| turn(&axis_point, &axis, -servo.reference, x);
-            let crank_tip = at_zero(&tip);
-            let crank_housing = at_zero(&tip) - at_zero(&rod_point);
-            let name = servo.name.clone();
-            // A position actuator's ctrlrange is the hinge's qpos target over the gear (MuJoCo never converts it
-            // from degrees); any other actuator's control is a force: the hinge's own range.
-            let from_actuator = name.as_deref().and_then(|n| {
-                self.actuators.iter().find(|a| a.joint == n && a.position && a.ctrlrange.is_some() && a.gear != 0.0)
-            });
-            let (servo_range, range_from) = match from_actuator {
-                Some(a) => {
-                    let r = a.ctrlrange.expect("filtered");
-                    let (x, y) = (r[0] / a.gear, r[1] / a.gear);
-                    (Some([x.min(y), x.max(y)]), &a.desc)
-                }
-                None => (servo.range, &servo.desc),
-            };
-            let servo_range = match servo_range {
-                Some([lo, hi]) if !(lo < hi) => {
+            let crank_travel = self.spherical_travel(c, spherical, &((tip - rod_point) / rod), &names)?;
+            let name = actuated.name.clone();
+            let (range, range_from) = self.actuated_range(actuated);
+            let (actuator, crank_housing) = if linear {
+                let slide = actuated;
+                let line = (rod_point - tip) / rod;
+                let along = slide.axis.dot(&line);
+                let off = slide.axis.cross(&line).norm().atan2(along.abs());
+                if !(off <= MAX_SLIDE_OFF_LINE) {
                     return Err(self.err(format!(
-                        "{range_from}: the servo {}'s travel is the single angle {} rad; a range needs lower < upper",
-                        servo.desc,
-                        short(lo)
-                    )))
+                        "{}: its axis is {} degrees off the line from the base joint to the rod's connect point of {} \
+                         at qpos0 (from {} to {}); a linear actuator's slide is along that line",
+                        slide.desc,
+                        short(off.to_degrees()),
+                        c.desc,
+                        vector_text(&tip),
+                        vector_text(&rod_point)
+                    )));
                 }
-                // A turn or more: no limit.
-                Some([lo, hi]) if hi - lo >= 2.0 * std::f64::consts::PI => None,
-                r => r,
-            };
-            let crank_travel = if rod_joints[0].kind == Kind::Ball {
-                match rod_joints[0].range {
-                    Some(r) if !(r[1] > 0.0) => {
-                        return Err(self.err(format!(
-                            "{}: a ball joint's range is \"0 max\" with max > 0 (got max {})",
-                            rod_joints[0].desc,
-                            short(r[1])
-                        )))
-                    }
-                    r => r.map(|r| r[1]),
+                // The length at slide qpos q: rod + sign (q - ref), rod being the length at qpos0.
+                let sign = if along > 0.0 { 1.0 } else { -1.0 };
+                let length = |q: f64| rod + sign * (q - slide.reference);
+                let Some([lo, hi]) = range else {
+                    return Err(self.err(format!(
+                        "{}: has no range, nor a position actuator with a ctrlrange; a linear actuator's stroke is its \
+                         slide's travel",
+                        slide.desc
+                    )));
+                };
+                let (a, b) = (length(lo), length(hi));
+                if !(lo < hi && a.min(b) > 0.0) {
+                    return Err(self.err(format!(
+                        "{range_from}: the slide {}'s travel [{}, {}] is the lengths [{}, {}] (base joint to the rod's \
+                         connect point, model units); a stroke needs 0 < lower < upper",
+                        slide.desc,
+                        short(lo),
+                        short(hi),
+                        short(a),
+                        short(b)
+                    )));
                 }
+                let linear = ImportedLinear {
+                    base_joint: tip,
+                    stroke: [a.min(b), a.max(b)],
+                    position_zero: rod - sign * slide.reference,
+                    position_sign: sign,
+                };
+                // The base joint's housing is fixed on the shank.
+                (ImportedActuator::Linear(linear), tip - rod_point)
             } else {
-                // The widest cone inside the hinges' box: the least of their travels from qpos0, the hinge along
-                // the rod (twist) aside.
-                let rod_dir = (tip - rod_point) / rod;
-                let mut travel = Some(f64::INFINITY);
-                for j in rod_joints.iter().filter(|j| j.axis.dot(&rod_dir).abs() < 0.99) {
-                    travel = match (travel, j.range) {
-                        (Some(t), Some(r)) => Some(t.min(j.reference - r[0]).min(r[1] - j.reference)),
-                        _ => None,
-                    };
-                }
-                match travel {
-                    Some(t) if !(t > 0.0) => {
+                let servo = actuated;
+                let servo_range = match range {
+                    Some([lo, hi]) if !(lo < hi) => {
                         return Err(self.err(format!(
-                            "{}: the rod's hinges must be inside their range at qpos0 ({})",
-                            c.desc,
-                            names()
+                            "{range_from}: the servo {}'s travel is the single angle {} rad; a range needs lower < \
+                             upper",
+                            servo.desc,
+                            short(lo)
                         )))
                     }
-                    Some(t) if t.is_finite() => Some(t),
-                    _ => None,
-                }
+                    // A turn or more: no limit.
+                    Some([lo, hi]) if hi - lo >= 2.0 * std::f64::consts::PI => None,
+                    r => r,
+                };
+                let axis = servo.axis;
+                let axis_point = servo.anchor;
+                let at_zero = |x: &Vector3<f64>| turn(&axis_point, &axis, -servo.reference, x);
+                let crank = ImportedCrank { axis_point, axis, crank_tip: at_zero(&tip), rod, servo_range };
+                (ImportedActuator::Crank(crank), at_zero(&tip) - at_zero(&rod_point))
             };
             chains.push(ImportedChain {
                 servo_name: name,
-                axis_point,
-                axis,
-                crank_tip,
+                actuator,
                 foot_joint: foot_at_zero(&foot_point),
-                rod,
-                servo_range,
                 crank_travel,
                 crank_housing,
             });
@@ -1089,14 +1252,25 @@ impl Model {
         let chain: Vec<ChainFile> = m
             .chains
             .iter()
-            .map(|c| ChainFile {
-                axis_point: Some(arr(&c.axis_point)),
-                axis: Some(arr(&c.axis)),
-                crank_tip: Some(arr(&c.crank_tip)),
-                rod: Some(c.rod),
-                servo_range_deg: c.servo_range.map(|r| r.map(unit)),
-                servo_name: c.servo_name.clone(),
-                ..ChainFile::of_kind(crate::ChainKind::Crank, arr(&c.foot_joint))
+            .map(|c| match &c.actuator {
+                ImportedActuator::Crank(k) => ChainFile {
+                    axis_point: Some(arr(&k.axis_point)),
+                    axis: Some(arr(&k.axis)),
+                    crank_tip: Some(arr(&k.crank_tip)),
+                    rod: Some(k.rod),
+                    servo_range_deg: k.servo_range.map(|r| r.map(unit)),
+                    servo_name: c.servo_name.clone(),
+                    ..ChainFile::of_kind(crate::ChainKind::Crank, arr(&c.foot_joint))
+                },
+                // The firmware position is the slide's qpos: the defaults (0 and 1) are left out.
+                ImportedActuator::Linear(l) => ChainFile {
+                    base_joint: Some(arr(&l.base_joint)),
+                    stroke: Some(l.stroke.map(design_file::tidy)),
+                    position_zero: Some(design_file::tidy(l.position_zero)).filter(|z| *z != 0.0),
+                    position_sign: Some(l.position_sign).filter(|s| *s != 1.0),
+                    servo_name: c.servo_name.clone(),
+                    ..ChainFile::of_kind(crate::ChainKind::Linear, arr(&c.foot_joint))
+                },
             })
             .collect();
         let pi = std::f64::consts::PI;
@@ -1212,20 +1386,20 @@ mod tests {
         assert!(close(&m.axis1_point, &v(0.0, 0.0, -0.32)) && close(&m.offset, &v(0.0, 0.0, -0.32)), "{m:?}");
         let [c1, c2] = &m.chains;
         assert_eq!(c1.servo_name.as_deref(), Some("servo_upper"));
-        assert!(close(&c1.axis_point, &v(-0.03, 0.035, -0.11)) && close(&c1.axis, &v(0.0, 1.0, 0.0)));
-        assert!(close(&c1.crank_tip, &v(-0.065, 0.035, -0.11)));
+        assert!(close(&c1.crank().axis_point, &v(-0.03, 0.035, -0.11)) && close(&c1.crank().axis, &v(0.0, 1.0, 0.0)));
+        assert!(close(&c1.crank().crank_tip, &v(-0.065, 0.035, -0.11)));
         assert!(close(&c1.foot_joint, &v(-0.045, 0.035, -0.30)));
-        assert!((c1.rod - (0.02f64.powi(2) + 0.19f64.powi(2)).sqrt()).abs() < 1e-15);
+        assert!((c1.crank().rod - (0.02f64.powi(2) + 0.19f64.powi(2)).sqrt()).abs() < 1e-15);
         // The actuator's ctrlrange, as MuJoCo keeps it (not converted from degrees); the ball's range in degrees.
-        assert_eq!(c1.servo_range, Some([-1.0, 1.0]));
+        assert_eq!(c1.crank().servo_range, Some([-1.0, 1.0]));
         assert_eq!(c1.crank_travel, Some(30f64.to_radians()));
         // The second loop is written from the foot side, on a body fixed under the foot.
         assert_eq!(c2.servo_name.as_deref(), Some("servo_lower"));
-        assert!(close(&c2.crank_tip, &v(-0.065, -0.035, -0.16)));
+        assert!(close(&c2.crank().crank_tip, &v(-0.065, -0.035, -0.16)));
         assert!(close(&c2.foot_joint, &v(-0.045, -0.035, -0.30)));
-        assert!((c2.rod - (0.02f64.powi(2) + 0.14f64.powi(2)).sqrt()).abs() < 1e-15);
+        assert!((c2.crank().rod - (0.02f64.powi(2) + 0.14f64.powi(2)).sqrt()).abs() < 1e-15);
         // No ctrlrange: the hinge's range.
-        assert_eq!(c2.servo_range, Some([-50f64.to_radians(), 70f64.to_radians()]));
+        assert_eq!(c2.crank().servo_range, Some([-50f64.to_radians(), 70f64.to_radians()]));
         assert_eq!(c2.crank_travel, None);
         assert_eq!(
             m.ranges,
@@ -1240,12 +1414,14 @@ mod tests {
         // The shank is at (0.1, 0.2, 0.5) in the world: every point is relative to it.
         assert!(close(&m.axis1_point, &v(0.0, 0.0, -0.3)) && close(&m.offset, &v(0.0, 0.0, -0.312)));
         let [c1, c2] = &m.chains;
-        assert!(close(&c1.crank_tip, &v(-0.07, 0.03, -0.08)) && close(&c1.foot_joint, &v(-0.05, 0.03, -0.29)));
-        assert!(close(&c2.crank_tip, &v(-0.07, -0.03, -0.14)) && close(&c2.foot_joint, &v(-0.05, -0.03, -0.29)));
-        assert!((c2.rod - (0.02f64.powi(2) + 0.15f64.powi(2)).sqrt()).abs() < 1e-15);
+        assert!(close(&c1.crank().crank_tip, &v(-0.07, 0.03, -0.08)) && close(&c1.foot_joint, &v(-0.05, 0.03, -0.29)));
+        assert!(
+            close(&c2.crank().crank_tip, &v(-0.07, -0.03, -0.14)) && close(&c2.foot_joint, &v(-0.05, -0.03, -0.29))
+        );
+        assert!((c2.crank().rod - (0.02f64.powi(2) + 0.15f64.powi(2)).sqrt()).abs() < 1e-15);
         // A motor's ctrlrange is a torque: the hinge's range; no range and a position actuator's ctrlrange.
-        assert_eq!(c1.servo_range, Some([-1.2, 1.2]));
-        assert_eq!(c2.servo_range, Some([-0.9, 1.1]));
+        assert_eq!(c1.crank().servo_range, Some([-1.2, 1.2]));
+        assert_eq!(c2.crank().servo_range, Some([-0.9, 1.1]));
         // Radians; the universal joint's travel is the least of its hinges' travels from qpos0.
         assert_eq!(c1.crank_travel, Some(0.5));
         assert_eq!(c2.crank_travel, Some(0.4));
@@ -1256,7 +1432,7 @@ mod tests {
     fn a_model_open_at_qpos0_keeps_its_rod_and_warns() {
         let closed = read_path(&data("offset_sites.xml"), ["pitch", "roll"]).unwrap();
         let open = read_path(&data("open_sites.xml"), ["pitch", "roll"]).unwrap();
-        assert_eq!(open.chains[0].rod, closed.chains[0].rod);
+        assert_eq!(open.chains[0].crank().rod, closed.chains[0].crank().rod);
         assert!(close(&open.chains[0].foot_joint, &v(-0.049, 0.03, -0.29)));
         assert_eq!(open.warnings.len(), 1, "{:?}", open.warnings);
         assert!(open.warnings[0].contains("loop_a") && open.warnings[0].contains("1.0000e-3"), "{}", open.warnings[0]);
@@ -1267,9 +1443,12 @@ mod tests {
         let plain = read_path(&data("right_ankle.xml"), ["ankle_pitch", "ankle_roll"]).unwrap();
         let m = read_path(&data("refs.xml"), ["ankle_pitch", "ankle_roll"]).unwrap();
         let y = Vector3::y();
-        let (s1, s2) = (plain.chains[0].axis_point, plain.axis1_point);
-        assert!(close(&m.chains[0].crank_tip, &turn(&s1, &y, -15f64.to_radians(), &plain.chains[0].crank_tip)));
-        assert!(close(&m.chains[1].crank_tip, &plain.chains[1].crank_tip));
+        let (s1, s2) = (plain.chains[0].crank().axis_point, plain.axis1_point);
+        assert!(close(
+            &m.chains[0].crank().crank_tip,
+            &turn(&s1, &y, -15f64.to_radians(), &plain.chains[0].crank().crank_tip)
+        ));
+        assert!(close(&m.chains[1].crank().crank_tip, &plain.chains[1].crank().crank_tip));
         // The roll axis at qpos = 0 is turned back with the pitch; the foot by both.
         let axis2 = turn(&Vector3::zeros(), &y, -10f64.to_radians(), &Vector3::x());
         assert!(close(&m.axis2, &axis2));
@@ -1277,10 +1456,10 @@ mod tests {
             let f =
                 turn(&s2, &axis2, 5f64.to_radians(), &turn(&s2, &y, -10f64.to_radians(), &plain.chains[k].foot_joint));
             assert!(close(&m.chains[k].foot_joint, &f), "chain {k}");
-            assert!((m.chains[k].rod - plain.chains[k].rod).abs() < 1e-15);
+            assert!((m.chains[k].crank().rod - plain.chains[k].crank().rod).abs() < 1e-15);
         }
         // The rod at qpos0, carried to servo angle 0 with the crank.
-        let h = plain.chains[0].crank_tip - plain.chains[0].foot_joint;
+        let h = plain.chains[0].crank().crank_tip - plain.chains[0].foot_joint;
         assert!(close(&m.chains[0].crank_housing, &turn(&Vector3::zeros(), &y, -15f64.to_radians(), &h)));
     }
 
@@ -1290,9 +1469,9 @@ mod tests {
         let l = read_path(&data("left_ankle.xml"), ["ankle_pitch", "ankle_roll"]).unwrap();
         let mirror = |p: &Vector3<f64>| v(p.x, -p.y, p.z);
         for k in 0..2 {
-            assert!(close(&l.chains[k].crank_tip, &mirror(&r.chains[k].crank_tip)));
+            assert!(close(&l.chains[k].crank().crank_tip, &mirror(&r.chains[k].crank().crank_tip)));
             assert!(close(&l.chains[k].foot_joint, &mirror(&r.chains[k].foot_joint)));
-            assert_eq!(l.chains[k].rod, r.chains[k].rod);
+            assert_eq!(l.chains[k].crank().rod, r.chains[k].crank().rod);
         }
     }
 
@@ -1334,8 +1513,9 @@ mod tests {
         assert!(m.contains("roll") && m.contains("does not move with"), "{m}");
         let m = refusal(&loop_model(ball, r#"<joint name="servo1b" axis="0 0 1"/>"#, ""), ["pitch", "roll"]);
         assert!(m.contains("more than one hinge between the shank and the rod") && m.contains("servo1b"), "{m}");
+        // A slide after the servo hinge: a linear actuator whose base joint would be a single hinge.
         let m = refusal(&loop_model(r#"<joint name="slider" type="slide"/>"#, "", ""), ["pitch", "roll"]);
-        assert!(m.contains("slider") && m.contains("a slide joint in the loop"), "{m}");
+        assert!(m.contains("slider") && m.contains("servo1") && m.contains("must be a ball"), "{m}");
         let two_apart = r#"<joint name="u1" axis="1 0 0"/><joint name="u2" axis="0 1 0" pos="0 0 0.001"/>"#;
         let m = refusal(&loop_model(two_apart, "", ""), ["pitch", "roll"]);
         assert!(m.contains("not through one point") && m.contains("u2"), "{m}");
@@ -1358,32 +1538,108 @@ mod tests {
         assert!(m.contains("axis=\"0 1\" must be 3 numbers") || m.contains("must be 3 finite numbers"), "{m}");
     }
 
-    /// An exported linear chain (a slide in the loop) is refused, naming the slide and saying what is not built, for
-    /// either kind of base joint and for a mixed linkage; never a linkage read wrong.
+    /// A linear loop (`cyl1` on a base joint, `rod1` on the slide `act1`) and LOOP's crank chain 2.
+    const LINEAR: &str = r#"<mujoco>
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="shank">
+      <body name="cross" pos="0 0 -0.3"><joint name="pitch" axis="0 1 0"/>
+        <body name="foot"><joint name="roll" axis="1 0 0"/></body>
+      </body>
+      <body name="cyl1" pos="-0.04 0.03 -0.02"><BASE/>
+        <body name="rod1"><SLIDE/></body>
+      </body>
+      <body name="crank2" pos="-0.04 -0.03 -0.14"><joint name="servo2" axis="0 1 0"/>
+        <body name="rod2" pos="-0.03 0 0"><joint name="ball2" type="ball"/></body>
+      </body>
+    </body>
+  </worldbody>
+  <equality>
+    <connect body1="rod1" body2="foot" anchor="-0.01 0 -0.28"/>
+    <connect body1="rod2" body2="foot" anchor="0.02 0 -0.15"/>
+  </equality>
+  <actuator><ACTUATOR/></actuator>
+</mujoco>"#;
+
+    fn linear_model(base: &str, slide: &str, actuator: &str) -> String {
+        LINEAR.replace("<BASE/>", base).replace("<SLIDE/>", slide).replace("<ACTUATOR/>", actuator)
+    }
+
+    const BALL1: &str = r#"<joint name="base1" type="ball" range="0 0.4"/>"#;
+
+    /// A slide along the line from the base joint to the connect point is a linear chain: the base joint and the
+    /// foot joint at the zero pose, the stroke the slide's range as lengths (L = L0 + sign (q - ref), L0 the
+    /// centre distance at qpos0), and the firmware position the slide's qpos (`sign (L - zero)`).
     #[test]
-    fn an_exported_linear_chain_is_refused_saying_so() {
-        let text = include_str!("../../../../designs/linear-example.toml");
-        let mixed = text.replacen(
-            "kind = \"linear\"\nbase_joint = [-42, -30, 230]\nfoot_joint = [-50, -30, -28]\nstroke = [215, 300]\nposition_zero = 215",
-            "axis_point = [-12, -30, 105]\naxis = [0, 1, 0]\ncrank_tip = [-50, -30, 105]\nfoot_joint = [-50, -30, -28]\nrod = 133",
-            1,
-        );
-        assert_ne!(mixed, text);
-        for (text, first) in [(text, "left_actuator"), (&mixed, "left_actuator")] {
-            let file = crate::DesignFile::from_toml_str(text).unwrap();
-            let settings = file.workspace_settings().unwrap();
-            for rod_joints in [crate::apps::mjcf::RodJoints::Ball, crate::apps::mjcf::RodJoints::Hinges] {
-                let options = crate::apps::mjcf::MjcfOptions { rod_joints, ..Default::default() };
-                let xml = file.linkage().unwrap().to_mjcf("ankle", Some(&settings), &options).unwrap();
-                let m = refusal(&xml, ["pitch", "roll"]);
-                assert!(
-                    m.contains(&format!("\"{first}\""))
-                        && m.contains("a slide joint in the loop")
-                        && m.contains("importing linear actuators is not built yet"),
-                    "{m}"
-                );
+    fn a_slide_along_the_line_is_a_linear_chain() {
+        let l0 = (0.01f64.powi(2) + 0.28f64.powi(2)).sqrt();
+        for (axis, sign) in [("-0.01 0 -0.28", 1.0), ("0.02 0 0.56", -1.0)] {
+            let slide = format!(r#"<joint name="act1" type="slide" axis="{axis}" ref="0.1" range="0.05 0.12"/>"#);
+            let m = read_str(&linear_model(BALL1, &slide, ""), Path::new("."), ["pitch", "roll"]).unwrap();
+            let c = &m.chains[0];
+            let l = c.linear();
+            assert_eq!(c.servo_name.as_deref(), Some("act1"));
+            assert!(close(&l.base_joint, &v(-0.04, 0.03, -0.02)) && close(&c.foot_joint, &v(-0.05, 0.03, -0.30)));
+            let length = |q: f64| l0 + sign * (q - 0.1);
+            let ends = [length(0.05), length(0.12)];
+            let stroke = [ends[0].min(ends[1]), ends[0].max(ends[1])];
+            assert!((l.stroke[0] - stroke[0]).abs() < 1e-15 && (l.stroke[1] - stroke[1]).abs() < 1e-15, "{l:?}");
+            assert_eq!(l.position_sign, sign);
+            // The firmware position sign (L - zero) is the slide's qpos.
+            for q in [0.05, 0.1, 0.12] {
+                assert!((sign * (length(q) - l.position_zero) - q).abs() < 1e-15, "{q}: {l:?}");
             }
+            assert_eq!(c.crank_travel, Some(0.4));
+            assert!(close(&c.crank_housing, &v(0.01, 0.0, 0.28)));
+            assert!(m.chains[1].crank().rod > 0.0);
         }
+        // A position actuator's ctrlrange over its gear is the slide's travel, as a servo's.
+        let slide = r#"<joint name="act1" type="slide" axis="-0.01 0 -0.28" range="-0.05 0.05"/>"#;
+        let act = r#"<position joint="act1" kp="1e5" gear="2" ctrlrange="-0.02 0.04"/>"#;
+        let m = read_str(&linear_model(BALL1, slide, act), Path::new("."), ["pitch", "roll"]).unwrap();
+        let l = m.chains[0].linear();
+        assert!((l.stroke[0] - (l0 - 0.01)).abs() < 1e-15 && (l.stroke[1] - (l0 + 0.02)).abs() < 1e-15, "{l:?}");
+        // Two hinges through one point are the base joint; the file holds a linear chain in metres.
+        let hinges =
+            r#"<joint name="u1" axis="0 1 0" range="-0.3 0.3"/><joint name="u2" axis="1 0 0" range="-0.2 0.5"/>"#;
+        let slide = r#"<joint name="act1" type="slide" axis="-0.01 0 -0.28" range="-0.05 0.05"/>"#;
+        let f = import_str(&linear_model(hinges, slide, ""), Path::new("."), ["pitch", "roll"]).unwrap().file;
+        let c = &f.chain[0];
+        assert_eq!(c.kind, crate::ChainKind::Linear);
+        assert_eq!(c.base_joint, Some([-0.04, 0.03, -0.02]));
+        assert!(close(&Vector3::from(c.foot_joint), &v(-0.05, 0.03, -0.30)), "{:?}", c.foot_joint);
+        assert_eq!((c.position_zero, c.position_sign), (Some(l0), None));
+        assert_eq!(f.chain[1].kind, crate::ChainKind::Crank);
+        assert_eq!(f.limits.as_ref().unwrap().chain[0].crank_joint_deg, Some(LimitValue::Angle(0.2)));
+    }
+
+    #[test]
+    fn bad_linear_loops_are_refused_naming_the_element_and_the_value() {
+        let slide = |attrs: &str| format!(r#"<joint name="act1" type="slide" {attrs}/>"#);
+        let along = r#"axis="-0.01 0 -0.28""#;
+        let ranged = format!("{along} range=\"-0.05 0.05\"");
+        let bad = |base: &str, slide: &str| refusal(&linear_model(base, slide, ""), ["pitch", "roll"]);
+        assert!(read_str(&linear_model(BALL1, &slide(&ranged), ""), Path::new("."), ["pitch", "roll"]).is_ok());
+        let m = bad(BALL1, &slide(along));
+        assert!(m.contains("<joint name=\"act1\">") && m.contains("has no range"), "{m}");
+        // The axis straight down, atan(0.01 / 0.28) off the line.
+        let m = bad(BALL1, &slide(r#"axis="0 0 -1" range="-0.05 0.05""#));
+        let off = (0.01f64 / 0.28).atan().to_degrees();
+        assert!(m.contains("act1") && m.contains(&format!("{} degrees off the line", short(off))), "{m}");
+        let two = format!(r#"{}<joint name="act1b" type="slide" {ranged}/>"#, slide(&ranged));
+        let m = bad(BALL1, &two);
+        assert!(m.contains("act1b") && m.contains("a second slide joint") && m.contains("act1"), "{m}");
+        let m = bad(&slide(&ranged), r#"<joint name="ball1" type="ball"/>"#);
+        assert!(m.contains("ball1") && m.contains("follows the slide"), "{m}");
+        let m = bad("", &slide(&ranged));
+        assert!(m.contains("1 joint(s)") && m.contains("a base joint and the slide"), "{m}");
+        let m = bad(r#"<joint name="h1" axis="0 1 0"/>"#, &slide(&ranged));
+        assert!(m.contains("base joint of the slide") && m.contains("h1") && m.contains("must be a ball"), "{m}");
+        let apart = r#"<joint name="u1" axis="1 0 0"/><joint name="u2" axis="0 1 0" pos="0 0 0.001"/>"#;
+        let m = bad(apart, &slide(&ranged));
+        assert!(m.contains("u2") && m.contains("not through one point"), "{m}");
+        let m = bad(BALL1, &slide(&format!("{along} range=\"-0.5 0.05\"")));
+        assert!(m.contains("act1") && m.contains("[-0.5, 0.05]") && m.contains("0 < lower"), "{m}");
     }
 
     #[test]

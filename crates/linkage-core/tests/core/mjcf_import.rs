@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use linkage_core::apps::mjcf::{MjcfOptions, RodJoints};
 use linkage_core::apps::mjcf_import::{import_path, import_str, MjcfImport};
 use linkage_core::nalgebra::Vector3;
-use linkage_core::{DesignFile, FootAngles, Linkage, LinkageError, WorkspaceSettings};
+use linkage_core::{ChainKind, ChainSpec, DesignFile, FootAngles, Linkage, LinkageError, WorkspaceSettings};
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/mjcf").join(name)
@@ -36,12 +36,21 @@ fn linkage_difference(a: &Linkage, b: &Linkage, limit: [f64; 2]) -> (f64, f64) {
     d(sa.joint.offset, sb.joint.offset);
     d(sa.joint.axis1_point, sb.joint.axis1_point);
     for k in 0..2 {
-        let (ca, cb) = (sa.chains[k].crank().unwrap(), sb.chains[k].crank().unwrap());
-        d(ca.s, cb.s);
-        d(unit(&ca.n), unit(&cb.n));
-        d(ca.s + ca.r, cb.s + cb.r);
-        d(ca.p, cb.p);
-        d(Vector3::new(ca.l, 0.0, 0.0), Vector3::new(cb.l, 0.0, 0.0));
+        match (&sa.chains[k], &sb.chains[k]) {
+            (ChainSpec::Crank(ca), ChainSpec::Crank(cb)) => {
+                d(ca.s, cb.s);
+                d(unit(&ca.n), unit(&cb.n));
+                d(ca.s + ca.r, cb.s + cb.r);
+                d(ca.p, cb.p);
+                d(Vector3::new(ca.l, 0.0, 0.0), Vector3::new(cb.l, 0.0, 0.0));
+            }
+            (ChainSpec::Linear(ca), ChainSpec::Linear(cb)) => {
+                d(ca.base, cb.base);
+                d(ca.p, cb.p);
+                d(Vector3::new(ca.stroke[0], ca.stroke[1], 0.0), Vector3::new(cb.stroke[0], cb.stroke[1], 0.0));
+            }
+            (a, b) => panic!("chain {}: a {:?} chain came back as a {:?} chain", k + 1, a.kind(), b.kind()),
+        }
     }
     let (la, lb) = (a.joint_limits(limit[0]), b.joint_limits(limit[1]));
     let travel =
@@ -57,6 +66,28 @@ fn same_servo_travel(a: &Linkage, b: &Linkage) -> bool {
         let alpha = linkage_core::ServoAngles::new(t, t);
         a.each_servo_within(alpha) == b.each_servo_within(alpha)
     })
+}
+
+/// The largest difference of two linkages' IK (mm for a linear actuator's length, radians for a servo) over every
+/// fourth row and column of `settings`' grid where `a` reaches, and of `b`'s firmware values from `a`'s model
+/// values there (an imported firmware value is the exported joint's `qpos`: a servo hinge's angle, a slide's
+/// length in mm). Panics where `a` reaches and `b` does not.
+fn same_ik_and_firmware(a: &Linkage, b: &Linkage, settings: &WorkspaceSettings) -> (f64, f64) {
+    let (g1, g2) = (settings.grid.phi1, settings.grid.phi2);
+    let (mut ik, mut firmware, mut n): (f64, f64, usize) = (0.0, 0.0, 0);
+    for i in (0..g1.len).step_by(4) {
+        for j in (0..g2.len).step_by(4) {
+            let phi = FootAngles::new(g1.value(i), g2.value(j));
+            let Ok(x) = a.ik(phi) else { continue };
+            let y = b.ik(phi).unwrap_or_else(|e| panic!("{phi:?}: {e}"));
+            let f = b.ik_firmware(phi).unwrap();
+            ik = ik.max((x.alpha1 - y.alpha1).abs()).max((x.alpha2 - y.alpha2).abs());
+            firmware = firmware.max((x.alpha1 - f.alpha1).abs()).max((x.alpha2 - f.alpha2).abs());
+            n += 1;
+        }
+    }
+    assert!(n > 100, "{n} poses reached");
+    (ik, firmware)
 }
 
 /// Export `linkage` (with `settings`, the rods on `rod_joints`), import it: the linkage back, in mm and radians.
@@ -78,21 +109,10 @@ fn every_design_comes_back_from_its_export() {
         .collect();
     designs.sort();
     assert!(designs.len() >= 6);
-    let mut worst: f64 = 0.0;
+    let (mut worst, mut worst_ik, mut linear): (f64, f64, bool) = (0.0, 0.0, false);
     for path in &designs {
         let file = DesignFile::from_path(path).unwrap();
         let (linkage, settings) = (file.linkage().unwrap(), file.workspace_settings().unwrap());
-        if linkage.chains().iter().any(|c| c.kind() == linkage_core::ChainKind::Linear) {
-            // A linear chain exports (a slide) but does not import yet: the import says so, naming the slide.
-            for rod_joints in [RodJoints::Ball, RodJoints::Hinges] {
-                let options = MjcfOptions { rod_joints, ..MjcfOptions::default() };
-                let xml = linkage.to_mjcf("linear", Some(&settings), &options).unwrap();
-                let names = linkage.angle_names();
-                let e = import_str(&xml, Path::new("."), [&names[0], &names[1]]).unwrap_err().to_string();
-                assert!(e.contains("slide joint") && e.contains("linear actuators is not built yet"), "{e}");
-            }
-            continue;
-        }
         for rod_joints in [RodJoints::Ball, RodJoints::Hinges] {
             let (imported, back) = round_trip(&linkage, &settings, rod_joints);
             assert!(imported.warnings.is_empty(), "{}: {:?}", path.display(), imported.warnings);
@@ -114,11 +134,23 @@ fn every_design_comes_back_from_its_export() {
                 assert!(b.step <= 1f64.to_radians() * (1.0 + 1e-12));
             }
             assert!(same_servo_travel(&linkage, &back), "{}", path.display());
+            assert_eq!(back.servo_names(), linkage.servo_names());
+            let kinds = |l: &Linkage| l.chains().each_ref().map(|c| c.kind());
+            assert_eq!(kinds(&back), kinds(&linkage), "{}", path.display());
+            linear |= kinds(&linkage).contains(&ChainKind::Linear);
+            // The actuators' values over the grid; a linear chain's firmware position is its slide's qpos (mm).
+            let (ik, firmware) = same_ik_and_firmware(&linkage, &back, &settings);
+            assert!(ik <= 1e-9 && firmware <= 1e-9, "{}: IK {ik:e}, firmware {firmware:e}", path.display());
+            worst_ik = worst_ik.max(ik).max(firmware);
             worst = worst.max(geometry);
-            eprintln!("{} ({rod_joints:?}): round-trip error {geometry:e} mm", path.display());
+            eprintln!(
+                "{} ({rod_joints:?}): round-trip error {geometry:e} mm, IK {ik:e}, firmware {firmware:e}",
+                path.display()
+            );
         }
     }
-    eprintln!("designs/: largest round-trip error {worst:e} mm");
+    assert!(linear, "designs/ holds linear chains");
+    eprintln!("designs/: largest round-trip error {worst:e} mm, of the IK and firmware values {worst_ik:e}");
 }
 
 #[test]
