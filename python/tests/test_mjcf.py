@@ -55,12 +55,13 @@ def warnings_of(data: mujoco.MjData) -> dict[str, int]:
 
 
 class Model:
-    """The exported model of one design, with the addresses the tests read; its actuated joints (servo hinges, or a
-    linear actuator's slide: test_mjcf_linear.py) are named ``actuator_names``, by default ``servo1``, ``servo2``."""
+    """The exported model of one design (or the model ``xml`` of it: test_mjcf_import.py), with the addresses the tests
+    read; its actuated joints (servo hinges, or a linear actuator's slide: test_mjcf_linear.py) are named
+    ``actuator_names``, by default ``servo1``, ``servo2``, and driven by the model's actuators in that order."""
 
-    def __init__(self, linkage: lr.Linkage, rod_joints: str = "ball", actuator_names=("servo1", "servo2")):
+    def __init__(self, linkage: lr.Linkage, rod_joints: str = "ball", actuator_names=("servo1", "servo2"), xml=None):
         self.linkage = linkage
-        self.xml = linkage.to_mjcf(rod_joints=rod_joints)
+        self.xml = linkage.to_mjcf(rod_joints=rod_joints) if xml is None else xml
         self.m = mujoco.MjModel.from_xml_string(self.xml)
         self.d = mujoco.MjData(self.m)
         m = self.m

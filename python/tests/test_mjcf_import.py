@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import linkage_rs as lr
+import test_mjcf
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 DATA = ROOT / "tests" / "data" / "mjcf"
@@ -199,3 +200,141 @@ def test_at_the_model_as_written_the_servos_are_at_their_refs_and_the_ball_at_it
     assert abs(alpha[0][0] - np.radians(15.0)) <= 1e-13 and abs(alpha[0][1]) <= 1e-13
     assert abs(lr.joint_angles(linkage, q)[0][0]) <= 1e-7
     assert "crank_housing" in linkage.to_dict()["limits"]["chain"][0]
+
+
+def rz(deg: float) -> np.ndarray:
+    c, s = np.cos(np.radians(deg)), np.sin(np.radians(deg))
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def text(v) -> str:
+    return " ".join(repr(float(x)) for x in v)
+
+
+# A linear ankle written by hand, not in the exporter's layout (shank frame, m): the shank turned in the world, the
+# foot's frame turned 90 degrees about z, site connects named otherwise; the left cylinder hung on two hinges with its
+# slide's qpos the extension from the model as written (no ref), the right one on a ball with its slide pointing
+# from the foot to the base (qpos grows as the actuator shortens) and a ref.
+ANKLE_AT = np.array([0.0, 0.0, -0.35])
+FOOT_AT = np.array([0.0, 0.0, -0.015])  # under the talus
+FOOT_TURN = rz(90.0)
+BASES = [np.array([-0.045, 0.035, -0.12]), np.array([-0.04, -0.035, -0.10])]
+HEELS = [np.array([-0.05, 0.035, -0.39]), np.array([-0.052, -0.035, -0.385])]
+RIGHT_REF = 0.05
+TRAVEL = 0.03  # each slide's travel either side of the model as written, m
+
+
+def hand_written_linear_ankle() -> str:
+    """The model's MJCF, its loops closed as written (the foot hinges at 0, the slides at their qpos0)."""
+    heel = [FOOT_TURN.T @ (h - ANKLE_AT - FOOT_AT) for h in HEELS]
+    d = [(h - b) / np.linalg.norm(h - b) for h, b in zip(HEELS, BASES)]
+    # The left piston's body 4 cm down the line, turned 30 degrees about z; the right piston at the base, unturned.
+    left_at, left_turn = 0.04 * d[0], rz(30.0)
+    left_eye = left_turn.T @ (HEELS[0] - BASES[0] - left_at)
+    right_eye = HEELS[1] - BASES[1]
+    return f"""<mujoco model="hand-written linear ankle">
+  <compiler angle="radian"/>
+  <option timestep="0.0005" gravity="0 0 0" integrator="implicitfast" solver="Newton" iterations="100" tolerance="1e-12"/>
+  <default>
+    <joint damping="0.1" armature="0.001"/>
+    <geom contype="0" conaffinity="0" size="0.003" mass="0.01"/>
+    <equality solref="0.001 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
+  </default>
+  <worldbody>
+    <body name="tibia" pos="0.1 -0.2 0.8" euler="0 0 0.5">
+      <geom type="sphere" size="0.006" mass="1"/>
+      <body name="talus" pos="{text(ANKLE_AT)}">
+        <joint name="ank_y" axis="0 1 0" range="-0.6 0.4"/>
+        <geom type="sphere" mass="0.001"/>
+        <body name="sole" pos="{text(FOOT_AT)}" quat="{np.cos(np.pi / 4)} 0 0 {np.sin(np.pi / 4)}">
+          <joint name="ank_x" axis="0 -1 0" range="-0.3 0.3"/>
+          <geom type="capsule" fromto="0 0 0 {text(heel[0])}" mass="0.025"/>
+          <geom type="capsule" fromto="0 0 0 {text(heel[1])}" mass="0.025"/>
+          <site name="heel_l" pos="{text(heel[0])}"/>
+          <site name="heel_r" pos="{text(heel[1])}"/>
+        </body>
+      </body>
+      <body name="barrel_l" pos="{text(BASES[0])}">
+        <joint name="bl_pitch" axis="0 1 0" damping="0.01" armature="0" range="-0.8 0.8"/>
+        <joint name="bl_roll" axis="1 0 0" damping="0.01" armature="0" range="-0.8 0.8"/>
+        <geom type="capsule" fromto="0 0 0 {text(0.1 * d[0])}"/>
+        <body name="piston_l" pos="{text(left_at)}" quat="{np.cos(np.pi / 12)} 0 0 {np.sin(np.pi / 12)}">
+          <joint name="screw_l" type="slide" axis="{text(left_turn.T @ d[0])}" range="{-TRAVEL} {TRAVEL}" damping="1000" armature="5"/>
+          <geom type="capsule" fromto="0 0 0 {text(left_eye)}"/>
+          <site name="eye_l" pos="{text(left_eye)}"/>
+        </body>
+      </body>
+      <body name="barrel_r" pos="{text(BASES[1])}">
+        <joint name="br_ball" type="ball" damping="0.01" armature="0"/>
+        <geom type="capsule" fromto="0 0 0 {text(0.1 * d[1])}"/>
+        <body name="piston_r">
+          <joint name="screw_r" type="slide" axis="{text(-d[1])}" ref="{RIGHT_REF}" range="{RIGHT_REF - TRAVEL} {RIGHT_REF + TRAVEL}" damping="1000" armature="5"/>
+          <geom type="capsule" fromto="{text(0.5 * right_eye)} {text(right_eye)}"/>
+          <site name="eye_r" pos="{text(right_eye)}"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <equality>
+    <connect name="loop_l" site1="eye_l" site2="heel_l"/>
+    <connect name="loop_r" site1="heel_r" site2="eye_r"/>
+  </equality>
+  <actuator>
+    <position name="drive_l" joint="screw_l" kp="100000"/>
+    <position name="drive_r" joint="screw_r" kp="100000"/>
+  </actuator>
+</mujoco>
+"""
+
+
+class HandWritten(test_mjcf.Model):
+    """The hand-written ankle in MuJoCo, driven by test_mjcf.Model's ramps; its loops close on its own sites."""
+
+    def closure(self) -> np.ndarray:
+        d = self.d
+        return np.array([np.linalg.norm(d.site(f"eye_{s}").xpos - d.site(f"heel_{s}").xpos) for s in "lr"])
+
+    def lengths(self) -> np.ndarray:
+        """Each actuator's length, base joint centre to the heel, m."""
+        d = self.d
+        return np.array([np.linalg.norm(d.site(f"heel_{s}").xpos - d.body(f"barrel_{s}").xpos) for s in "lr"])
+
+
+def test_a_hand_written_linear_ankle_settles_where_our_ik_says():
+    """Import the hand-written ankle, drive its slides to the imported linkage's IK positions (the import's
+    convention: the firmware position in mm is the slide's qpos), and MuJoCo's foot rests at the commanded pose;
+    the actuators' lengths are then ours (length = position_sign * firmware + position_zero)."""
+    xml = hand_written_linear_ankle()
+    linkage = lr.Linkage.from_mjcf(xml, joints=("ank_y", "ank_x"))
+    chains = linkage.to_dict()["chain"]
+    assert [c["kind"] for c in chains] == ["linear", "linear"]
+    assert [c["servo_name"] for c in chains] == ["screw_l", "screw_r"]
+    assert [c.get("position_sign", 1.0) for c in chains] == [1.0, -1.0]
+    l0 = [np.linalg.norm(h - b) for h, b in zip(HEELS, BASES)]
+    for k, c in enumerate(chains):
+        np.testing.assert_allclose(c["stroke"], [l0[k] - TRAVEL, l0[k] + TRAVEL], rtol=0, atol=1e-15)
+        np.testing.assert_allclose(c["base_joint"], BASES[k], rtol=0, atol=1e-15)
+        np.testing.assert_allclose(c["foot_joint"], HEELS[k], rtol=0, atol=1e-15)
+    model = HandWritten(linkage, actuator_names=("screw_l", "screw_r"), xml=xml)
+    sign = np.array([float(c.get("position_sign", 1.0)) for c in chains])
+    zero = np.array([float(c.get("position_zero", 0.0)) for c in chains])
+    q = test_mjcf.sample_poses(linkage, 12, 2028)
+    fw, ok = lr.ik(linkage, q)
+    assert np.all(ok)
+    worst, worst_length = 0.0, 0.0
+    for qi, f in zip(q, fw):
+        res = model.run(np.asarray(f) / 1000.0)
+        assert res["warnings"] == {} and max(res["qvel"], res["qvel_loaded"]) < test_mjcf.REST_QVEL
+        worst = max(worst, np.degrees(np.abs(res["q"] - qi)).max())
+        # At rest under the load, where the foot moved to: MuJoCo's lengths (base joint to heel) and its slides' qpos
+        # against our IK there, through the file's convention (length = position_sign * qpos + position_zero).
+        mujoco.mj_forward(model.m, model.d)
+        f_loaded, ok = lr.ik(linkage, model.d.qpos[model.foot_qadr][None, :])
+        assert ok[0]
+        ours = sign * np.asarray(f_loaded[0]) / 1000.0 + zero
+        worst_length = max(worst_length, np.abs(model.lengths() - ours).max())
+        worst_length = max(worst_length, np.abs(sign * model.d.qpos[model.act_qadr] + zero - ours).max())
+    print(f"\nhand-written linear ankle: foot vs the commanded pose, max error {worst:.3g} deg over {len(q)} poses; "
+          f"lengths and slides vs our IK under load {worst_length:.3g} m")
+    assert worst < 0.01
+    assert worst_length < 1e-6

@@ -1,6 +1,6 @@
 """The MJCF export of linear-actuator chains (a slide joint and a position actuator) against MuJoCo, as
 test_mjcf.py checks the cranks: the model loads and runs without warnings, settles to the library's IK lengths'
-pose, its actuators hold the library's forces J^T T, its loops stay closed, and the importer refuses it clearly.
+pose, its actuators hold the library's forces J^T T, its loops stay closed, and the importer reads it back.
 
 Designs: designs/linear-example.toml (two linear actuators), that example with its second chain a crank (named,
 with a firmware sign of -1 on the linear one), and a mixed linkage built in Python from ``LinearChain`` and
@@ -206,14 +206,24 @@ def test_closure(sim):
 
 @pytest.mark.parametrize("rod_joints", ROD_JOINTS)
 @pytest.mark.parametrize("name", DESIGNS)
-def test_import_refuses_a_linear_model_saying_so(name, rod_joints):
-    """The importer reads loops of a servo hinge: an exported linear chain is refused, naming the slide."""
+def test_import_reads_the_export_back(name, rod_joints):
+    """The importer reads an exported linear chain back: the same kinds, names, strokes and IK lengths, and a
+    firmware position that is the slide's qpos in mm (the exported qpos is the length)."""
     linkage = linkage_of(name)
     conv = Conventions(linkage)
-    with pytest.raises(lr.LinkageError) as e:
-        lr.Linkage.from_mjcf(linkage.to_mjcf(rod_joints=rod_joints), joints=tuple(linkage.names))
-    msg = str(e.value)
-    assert f'"{conv.names[0]}"' in msg and "slide joint" in msg and "linear actuators is not built yet" in msg, msg
+    back = lr.Linkage.from_mjcf(linkage.to_mjcf(rod_joints=rod_joints), joints=tuple(linkage.names))
+    chains = back.to_dict()["chain"]
+    assert [c.get("kind") == "linear" for c in chains] == list(conv.linear)
+    assert [c["servo_name"] for c in chains] == conv.names
+    for c, stroke in zip(chains, conv.strokes):
+        if stroke is not None:
+            np.testing.assert_allclose(np.asarray(c["stroke"]) * 1000.0, stroke, rtol=1e-15)
+    q = sample_poses(linkage, N_POSES, SEED)
+    fw, ok = lr.ik(linkage, q)
+    fw_back, ok_back = lr.ik(back, q)
+    assert np.all(ok) and np.all(ok_back)
+    # The exported joints' qpos (a servo's model angle, a slide's length in m) are the imported firmware values.
+    np.testing.assert_allclose(fw_back, np.where(conv.linear, 1000.0, 1.0) * conv.qpos(fw), rtol=0, atol=1e-9)
 
 
 def test_linear_options_and_names():

@@ -89,3 +89,51 @@ fn bad_models_and_arguments_exit_2_naming_the_element() {
     let err = text(&out.stderr);
     assert!(err.contains("malformed XML in bad.xml") && err.contains("3:"), "{err}");
 }
+
+/// A linear design's export imports back as linear chains: `ik` then gives each slide's qpos in mm (the exported
+/// qpos is the length, so the original's position plus its `position_zero`). A slide without a range, or off its
+/// actuator's line, is a usage error (exit 2) naming the slide and the value.
+#[test]
+fn linear_actuators_import_and_bad_slides_exit_2() {
+    let design = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/linear-example.toml").display().to_string();
+    let export = linkage(&["export", "mjcf", "--linkage", &design]);
+    assert!(export.status.success(), "{}", text(&export.stderr));
+    let xml = text(&export.stdout);
+    let model = scratch("linear.xml");
+    std::fs::write(&model, &xml).unwrap();
+    let toml = scratch("linear.toml").display().to_string();
+    let out = linkage(&["import", "mjcf", &model.display().to_string(), "--joints", "pitch,roll", "--out", &toml]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let ik = |file: &str| {
+        let out = linkage(&["ik", "--linkage", file, "--phi1", "10", "--phi2", "-5", "--json"]);
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        [crate::f(&v["alpha1_mm"]), crate::f(&v["alpha2_mm"])]
+    };
+    let (back, original) = (ik(&toml), ik(&design));
+    for k in 0..2 {
+        assert!((back[k] - (original[k] + 215.0)).abs() < 1e-9, "{back:?} {original:?}");
+    }
+    let slide = "<joint name=\"left_actuator\" type=\"slide\"";
+    let line = xml.lines().find(|l| l.contains(slide)).unwrap();
+    let no_range = line.replace(" range=\"0.215 0.3\"", "");
+    let off_line = line.replace("axis=\"-0.030992856001527454 0 -0.9995196060492604\"", "axis=\"0 0 -1\"");
+    assert!(no_range != line && off_line != line, "{line}");
+    let cases = [
+        (
+            xml.replace(line, &no_range).replace(" ctrllimited=\"true\" ctrlrange=\"0.215 0.3\"", ""),
+            ["has no range", "a linear actuator's stroke"],
+        ),
+        (xml.replace(line, &off_line), ["1.77604", "degrees off the line"]),
+    ];
+    for (bad, says) in cases {
+        let path = scratch("bad_slide.xml");
+        std::fs::write(&path, bad).unwrap();
+        let out = linkage(&["import", "mjcf", &path.display().to_string(), "--joints", "pitch,roll"]);
+        assert_eq!(out.status.code(), Some(2), "{says:?}: {}", text(&out.stderr));
+        let err = text(&out.stderr);
+        assert!(err.contains("<joint name=\"left_actuator\"> (bad_slide.xml:"), "{err}");
+        assert!(says.iter().all(|s| err.contains(s)), "{says:?}: {err}");
+        assert!(out.stdout.is_empty());
+    }
+}
