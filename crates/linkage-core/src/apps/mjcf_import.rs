@@ -2,7 +2,8 @@
 //!
 //! The two named hinges are the two-axis joint. Every point is given in the frame of the shank, the body the
 //! first hinge's body hangs from, at the model's zero configuration (every joint's `qpos = 0`), in the model's
-//! own units; each `equality/connect` that closes a loop on the foot is a chain. The reader resolves what
+//! own units; each `equality/connect` that closes a loop on the foot is a chain: a crank where the loop's
+//! actuated joint is a servo hinge, a linear actuator where it is a slide. The reader resolves what
 //! MuJoCo's compiler resolves for these quantities: `<include>`, `<default>` classes and `childclass`,
 //! `<compiler angle eulerseq autolimits>`, every orientation form, `<frame>`, joint `ref` and ranges and
 //! actuator control ranges.
