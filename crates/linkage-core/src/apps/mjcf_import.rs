@@ -1010,6 +1010,15 @@ impl Model {
                 )));
             }
             let linear = slides.len() == 1;
+            if js.len() < 2 {
+                let needs = if linear { "a base joint and the slide" } else { "a servo hinge and the rod's joint" };
+                return Err(self.err(format!(
+                    "{}: the loop has {} joint(s) between the shank and the rod ({}); it needs {needs}",
+                    c.desc,
+                    js.len(),
+                    names()
+                )));
+            }
             // The actuated joint and the actuator-side spherical joint: a servo hinge then the rod's joint, or a
             // linear actuator's base joint then its slide, the loop's last joint.
             let (actuated, spherical) = if linear {
@@ -1023,17 +1032,8 @@ impl Model {
                 }
                 (&js[at], &js[..at])
             } else {
-                (&js[0], &js[js.len().min(1)..])
+                (&js[0], &js[1..])
             };
-            if spherical.is_empty() {
-                let needs = if linear { "a base joint and the slide" } else { "a servo hinge and the rod's joint" };
-                return Err(self.err(format!(
-                    "{}: the loop has {} joint(s) between the shank and the rod ({}); it needs {needs}",
-                    c.desc,
-                    js.len(),
-                    names()
-                )));
-            }
             if !linear && actuated.kind != Kind::Hinge {
                 return Err(self.err(format!(
                     "{}: the first joint below the shank in the loop of {} is a {}; the servo must be a hinge",
@@ -1634,6 +1634,12 @@ mod tests {
         assert!(m.contains("ball1") && m.contains("follows the slide"), "{m}");
         let m = bad("", &slide(&ranged));
         assert!(m.contains("1 joint(s)") && m.contains("a base joint and the slide"), "{m}");
+        // No joint at all between the shank and the connect.
+        let m = refusal(
+            &linear_model(BALL1, &slide(&ranged), "").replacen("body1=\"rod1\"", "body1=\"shank\"", 1),
+            ["pitch", "roll"],
+        );
+        assert!(m.contains("0 joint(s)") && m.contains("a servo hinge and the rod's joint"), "{m}");
         let m = bad(r#"<joint name="h1" axis="0 1 0"/>"#, &slide(&ranged));
         assert!(m.contains("base joint of the slide") && m.contains("h1") && m.contains("must be a ball"), "{m}");
         let apart = r#"<joint name="u1" axis="1 0 0"/><joint name="u2" axis="0 1 0" pos="0 0 0.001"/>"#;
