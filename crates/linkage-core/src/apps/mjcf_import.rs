@@ -857,9 +857,12 @@ impl Model {
             };
         }
         match travel {
-            Some(t) if !(t > 0.0) => {
-                Err(self.err(format!("{}: the rod's hinges must be inside their range at qpos0 ({})", c.desc, names())))
-            }
+            Some(t) if !(t > 0.0) => Err(self.err(format!(
+                "{}: the hinges of the rod's joint (or of a linear actuator's base joint) must be inside their \
+                     range at qpos0 ({})",
+                c.desc,
+                names()
+            ))),
             Some(t) if t.is_finite() => Ok(Some(t)),
             _ => Ok(None),
         }
@@ -1642,6 +1645,9 @@ mod tests {
         assert!(m.contains("0 joint(s)") && m.contains("a servo hinge and the rod's joint"), "{m}");
         let m = bad(r#"<joint name="h1" axis="0 1 0"/>"#, &slide(&ranged));
         assert!(m.contains("base joint of the slide") && m.contains("h1") && m.contains("must be a ball"), "{m}");
+        let outside = r#"<joint name="u1" axis="0 1 0" range="0.1 0.3"/><joint name="u2" axis="1 0 0" range="-1 1"/>"#;
+        let m = bad(outside, &slide(&ranged));
+        assert!(m.contains("u1") && m.contains("inside their range at qpos0"), "{m}");
         let apart = r#"<joint name="u1" axis="1 0 0"/><joint name="u2" axis="0 1 0" pos="0 0 0.001"/>"#;
         let m = bad(apart, &slide(&ranged));
         assert!(m.contains("u2") && m.contains("not through one point"), "{m}");
