@@ -106,6 +106,13 @@ fn workspace(c: &mut Criterion) {
         b.iter(|| linkage.workspace(black_box(&settings), Summary, &()).unwrap())
     });
     g.bench_function("paper_grid_maps", |b| b.iter(|| linkage.workspace(black_box(&settings), Maps, &()).unwrap()));
+    // The same design and grid with every row solved: the `phi1` axis nudged by 1e-9 rad so that it is not
+    // symmetric about 0 and the mirror shortcut does not apply. The half grid's cost against this one's.
+    let mut every_row = settings;
+    every_row.grid.phi1.min += 1e-9;
+    g.bench_function("paper_grid_every_row_1thread", |b| {
+        b.iter(|| linkage.workspace(black_box(&every_row), Summary, &()).unwrap())
+    });
     // A general, asymmetric design (every row solved) on a lopsided 101 x 101 grid: pitch -35..15, roll
     // -25..25 degrees, step 0.5.
     let general = humanoid_example();
