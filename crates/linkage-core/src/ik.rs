@@ -70,7 +70,8 @@ impl ActuatorIk for Crank {
     #[inline(always)]
     fn value<M: MulAdd>(&self, x: &nalgebra::Vector3<f64>, branch: f64) -> f64 {
         let e = self.ik_coefficients(x);
-        let disc = discriminant::<M>(e);
+        // Plain, as the coefficients: the reach test is the per-pose IK's on every path.
+        let disc = discriminant::<Plain>(e);
         // The root computed on every lane and NaN selected after: a select, not a branch around the root.
         let r = root::<M>(e, branch, disc.max(0.0).sqrt());
         if disc >= 0.0 {

@@ -144,13 +144,13 @@ pub(crate) fn dot<M: MulAdd>(a: V3, b: V3) -> f64 {
     M::madd(a[0], b[0], M::madd(a[1], b[1], a[2] * b[2]))
 }
 
-/// A vector turned by an angle about a unit axis `n`, from its parts along (`par`) and across (`perp`) the
-/// axis and `nx = n x perp`: `n par + c perp + s nx`, with `(c, s)` the angle's `(cos, sin)` times `n` (the
-/// kernel's homogeneous form; `n = 1` for plain angles). A crank's tip (`par` its circle's centre, or that
+/// A vector turned by an angle about a unit axis `a`, from its parts along (`par`) and across (`perp`) the
+/// axis and `nx = a x perp`: `k par + c perp + s nx`, with `(c, s)` the angle's `(cos, sin)` times `k` (the
+/// kernel's homogeneous form, `k` its `norm`; `k = 1` for plain angles). A crank's tip (`par` its circle's centre, or that
 /// less the foot joint for the rod), its housing, and the rod of a linear chain (no `perp`, `nx`).
 #[inline(always)]
-pub(crate) fn turned<M: MulAdd>(par: V3, perp: V3, nx: V3, [c, s, n]: [f64; 3]) -> V3 {
-    std::array::from_fn(|i| M::madd(c, perp[i], M::madd(s, nx[i], n * par[i])))
+pub(crate) fn turned<M: MulAdd>(par: V3, perp: V3, nx: V3, [c, s, k]: [f64; 3]) -> V3 {
+    std::array::from_fn(|i| M::madd(c, perp[i], M::madd(s, nx[i], k * par[i])))
 }
 
 /// A crank's housing at angle zero, split as [`turned`] takes it, with what the housing's cosine needs of the
@@ -175,15 +175,15 @@ impl HousingSplit {
     }
 }
 
-/// `w . h(alpha) / n` for a crank's rod `w = turned(d, r_perp, n x r, (c, s, n))` (`d` from the foot joint to
-/// the crank circle's centre) and its housing `h(alpha) = turned(h.par, h.perp, h.nx, (c, s, n))`, at any
-/// angle: `r_perp` and `n x r` lie across the axis at right angles and equal lengths, and so do `h.perp` and
-/// `h.nx`, so the crank's own terms reduce to `n^2 crank_offset` and
-/// `w . h(alpha) = n (n (d . h.par + crank_offset) + c d . h.perp + s d . h.nx)`.
+/// `w . h(alpha) / k` for a crank of axis `n`, its rod `w = turned(d, r_perp, n x r, (c, s, k))` (`d` from the
+/// foot joint to the crank circle's centre) and its housing `h(alpha) = turned(h.par, h.perp, h.nx, (c, s, k))`,
+/// at any angle: `r_perp` and `n x r` lie across the axis at right angles and equal lengths, and so do `h.perp`
+/// and `h.nx`, so the crank's own terms reduce to `k^2 crank_offset` and
+/// `w . h(alpha) = k (k (d . h.par + crank_offset) + c d . h.perp + s d . h.nx)`.
 #[inline(always)]
-pub(crate) fn crank_housing_dot<M: MulAdd>(d: V3, [c, s, n]: [f64; 3], h: &HousingSplit) -> f64 {
+pub(crate) fn crank_housing_dot<M: MulAdd>(d: V3, [c, s, k]: [f64; 3], h: &HousingSplit) -> f64 {
     let along = M::madd(d[0], h.par[0], M::madd(d[1], h.par[1], M::madd(d[2], h.par[2], h.crank_offset)));
-    M::madd(n, along, M::madd(c, dot::<M>(d, h.perp), s * dot::<M>(d, h.nx)))
+    M::madd(k, along, M::madd(c, dot::<M>(d, h.perp), s * dot::<M>(d, h.nx)))
 }
 
 /// A chain's row of `Jx` over `-2`, `(w . v1, w . v2)`, for its rod `w` and the foot joint's velocity per

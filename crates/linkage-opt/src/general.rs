@@ -465,8 +465,8 @@ mod tests {
     /// On the linear and the mixed example, as they are and with chain 2's stroke narrowed so that part of
     /// the gait is beyond it: the one-pass peak and RMS force (N, linear chains) and torque (N m, crank
     /// chains) equal `servo_loads`' per-chain efforts, the invalid samples are those `servo_loads` and
-    /// `analyze_gait` find not inside, the gait's violation is the worst sample's stroke excess over the lever
-    /// arm (from the lengths `servo_loads` reports) where that exceeds its joints', and the objective is the
+    /// `analyze_gait` find not inside, the gait's violation is the angle of the worst sample's stroke excess over the
+    /// lever arm (from the lengths `servo_loads` reports) where that exceeds its joints', and the objective is the
     /// weighted sum in each weight's unit.
     #[test]
     fn linear_and_mixed_evaluations_agree_with_servo_loads() {
@@ -528,7 +528,9 @@ mod tests {
                 let lever = l.lambda_scales()[1];
                 let stroke = loads.samples.iter().filter_map(|s| s.alpha).map(|a| {
                     // The stroke's ends are within, to the test's tolerance.
-                    ((lo - a.alpha2).max(a.alpha2 - hi) - linkage_core::model::geometry::STROKE_TOLERANCE * hi) / lever
+                    let beyond =
+                        (lo - a.alpha2).max(a.alpha2 - hi) - linkage_core::model::geometry::STROKE_TOLERANCE * hi;
+                    beyond.atan2(lever)
                 });
                 let joints = loads.samples.iter().filter_map(|s| {
                     s.alpha.map(|a| l.joint_excess(&l.joint_angles(s.phi, a), settings.joint_limit, 0.0))
@@ -585,6 +587,19 @@ mod tests {
         assert!((v - free - want).abs() < 1e-9, "{} vs {want}", v - free);
         let e = with("servo_travel_deg = [[5, 1], [0, 1]]\n").unwrap_err().to_string();
         assert!(e.contains("optimize.servo_travel_deg[0]") && e.contains("lo < hi"), "{e}");
+        // The crank's own servo_range_deg is its travel also where nothing else asks for the pose analysis (no
+        // loads, no singularity margin, no servo_travel_deg).
+        let eta_only = |range: Option<[f64; 2]>| {
+            let section = format!(
+                "[optimize]\nobjective = \"eta\"\n{GAIT}[optimize.free]\n\"chain[2].foot_joint[0]\" = [-60, -40]\n"
+            );
+            let mut f = example_with("mixed-example", &section);
+            f.chain[0].servo_range_deg = range;
+            let p = problem(&f).unwrap();
+            p.evaluate(&p.start()).unwrap().violation
+        };
+        let v = eta_only(Some([lo - 5.0, hi - 2.0]));
+        assert!((v - eta_only(None) - want).abs() < 1e-9, "{} vs {want}", v - eta_only(None));
     }
 
     /// A force objective on a crank linkage, or a weight table with no weight > 0 (the force weights

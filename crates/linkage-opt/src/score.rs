@@ -23,8 +23,8 @@
 //! - the gait: the worst sample's measure, radians, plus the share of samples singular where loads are
 //!   asked for (and otherwise valid). A reachable sample's measure is the larger of its
 //!   [`Linkage::joint_excess`] (the gait's margin included) and, for each linear chain, how far its length is
-//!   beyond the stroke over its lever arm ([`Linkage::servo_margins`] over [`Linkage::lambda_scales`],
-//!   radians, as the workspace plot's edge); one out of reach counts `pi`, more than any reachable one, plus
+//!   beyond the stroke over its lever arm, as an angle (`atan` of [`Linkage::servo_margins`] over
+//!   [`Linkage::lambda_scales`], radians, below `pi / 2`); one out of reach counts `pi`, more than any reachable one, plus
 //!   its reach depth (zero at the edge of reach). A largest of continuous functions, so the term is zero at
 //!   the feasibility edge and grows continuously beyond it, which an exact penalty needs to be straddled by a
 //!   simplex (a count of invalid samples would step by `1 / n` there); it jumps, downward, only where a
@@ -139,8 +139,13 @@ pub(crate) struct GaitCriterion {
 
 impl GaitCriterion {
     /// Whether a sample needs the full pose analysis (Jacobians), not only its IK and joint angles.
-    fn needs_analysis(&self) -> bool {
-        !self.moments.is_empty() || self.singularity_margin.is_some() || self.servo_travel.iter().any(Option::is_some)
+    fn needs_analysis(&self, linkage: &Linkage) -> bool {
+        // A crank's own `servo_range` is a travel too (see `travel_of`).
+        let own_travel = linkage.spec().options.iter().any(|o| o.servo_range.is_some());
+        !self.moments.is_empty()
+            || self.singularity_margin.is_some()
+            || self.servo_travel.iter().any(Option::is_some)
+            || own_travel
     }
 }
 
@@ -298,19 +303,22 @@ impl Criteria {
             let levers = linkage.lambda_scales();
             let has_linear = kinds.contains(&ChainKind::Linear);
             // A reachable sample's measure: its joints' excess and, for each linear chain, its stroke's
-            // (millimetres beyond the stroke over the lever arm, radians).
+            // (the angle whose tangent is the millimetres beyond the stroke over the lever arm: radians, and
+            // below pi / 2, so below an unreachable sample's pi).
             let limit_excess = |angles: &[f64; 4], alpha| {
                 let over = linkage.joint_excess(angles, limit, g.joint_margin);
                 if !has_linear {
                     return over;
                 }
                 let margins = linkage.servo_margins(alpha);
-                (0..2).filter(|&k| kinds[k] == ChainKind::Linear).fold(over, |m, k| m.max(-margins[k] / levers[k]))
+                (0..2)
+                    .filter(|&k| kinds[k] == ChainKind::Linear)
+                    .fold(over, |m, k| m.max((-margins[k]).atan2(levers[k])))
             };
             // The larger of a per-chain measure over the chains of `kind` (`None` without one).
             let of_kind =
                 |v: [f64; 2], kind: ChainKind| (0..2).filter(|&k| kinds[k] == kind).map(|k| v[k]).reduce(f64::max);
-            let analyse = g.needs_analysis();
+            let analyse = g.needs_analysis(linkage);
             let with_torque = g.moments.len() == g.poses.len();
             let n = g.poses.len() as f64;
             // The gait's term (module docs): the worst sample's measure, and the share of singular samples.

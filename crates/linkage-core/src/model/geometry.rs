@@ -359,7 +359,9 @@ impl Chain {
 
     /// `w . h` of the rod `w` from the foot joint `foot_joint` and the actuator-side housing axis `h` at the
     /// actuator value with cosine and sine `(cos, sin)`, from its direction `at_zero` at value zero: turned with
-    /// the crank ([`crate::pose::crank_housing_dot`], the grid kernel's formula), fixed on a linear actuator's base.
+    /// the crank ([`crate::pose::crank_housing_dot`], the grid kernel's formula, which takes the rod as the
+    /// crank's `actuator_joint` makes it, from `(cos, sin)`; `rod` is read by a linear chain only), fixed on a
+    /// linear actuator's base.
     #[inline(always)]
     pub(crate) fn actuator_housing_dot(
         &self,
