@@ -62,6 +62,15 @@ impl LaneSums {
         }
     }
 
+    /// The mirrored row's part of [`LaneSums::add`]: `lambda` where valid, the flags being the partner's.
+    #[inline(always)]
+    fn add_lambda(&mut self, valid: &[bool; LANES], lambda: &[f64; LANES], n: usize) {
+        for lane in 0..LANES {
+            let valid = (lane < n) & valid[lane];
+            self.lambda_sum[lane] += if valid & lambda[lane].is_finite() { lambda[lane] } else { 0.0 };
+        }
+    }
+
     #[inline(always)]
     fn total(&self) -> RowSums {
         RowSums {
@@ -91,6 +100,12 @@ pub(super) trait RowSink {
     /// The row's totals; a mirrored row's without `n_real` and `n_valid`, which `eval_row_portable` takes
     /// from its partner.
     fn sums(&self) -> RowSums;
+    /// [`RowSink::push`] of the batch to this sink and, as the mirrored row's, to `mirror`.
+    #[inline(always)]
+    fn push_with_mirror(&mut self, mirror: &mut Self, start: usize, out: &Batch, n: usize) {
+        self.push::<false>(start, out, n);
+        mirror.push::<true>(start, out, n);
+    }
 }
 
 pub(super) struct SumOnly(pub(super) LaneSums);
@@ -104,6 +119,13 @@ impl RowSink for SumOnly {
     #[inline(always)]
     fn push<const MIRRORED: bool>(&mut self, _start: usize, out: &Batch, n: usize) {
         self.0.add::<MIRRORED>(out, n);
+    }
+    /// Both sums from the batch in registers: the mirrored row's `lambda` straight from `out`, with no copy
+    /// of the batch (which, through memory, cost a fifth of the half grid's time).
+    #[inline(always)]
+    fn push_with_mirror(&mut self, mirror: &mut Self, _start: usize, out: &Batch, n: usize) {
+        self.0.add::<false>(out, n);
+        mirror.0.add_lambda(&out.valid, &out.lambda_mirror, n);
     }
 }
 
@@ -320,18 +342,11 @@ fn eval_chunks<S: RowSink, M: crate::simd::MulAdd, const MIRROR: bool, const N: 
 /// Batch `b` of a row to its sink, and to the mirrored row's.
 #[inline(always)]
 fn push<S: RowSink>(kernel: &RowKernel, b: usize, out: &Batch, sink: &mut S, mirror: &mut Option<&mut S>) {
-    sink.push::<false>(b * LANES, out, kernel.lanes_in(b));
-    if let Some(mirror) = mirror {
-        // Everything but lambda is the same at the mirrored pose, and the mirror's sink reads
-        // `lambda_mirror` (`<true>`; it counts only what depends on it, see `LaneSums::add`). The summary's
-        // batch, still in registers, is pushed as a copy whose `lambda` is `lambda_mirror` too, though that
-        // field is not read: pushed through the reference to it, or as a plain copy, the summary's lane loops
-        // are no longer vectorised.
-        if S::MAPS {
-            mirror.push::<true>(b * LANES, out, kernel.lanes_in(b));
-        } else {
-            mirror.push::<true>(b * LANES, &Batch { lambda: out.lambda_mirror, ..*out }, kernel.lanes_in(b));
-        }
+    // Everything but lambda is the same at the mirrored pose, and the mirror's sink reads `lambda_mirror`
+    // (it counts only what depends on it, see `LaneSums::add`).
+    match mirror {
+        Some(mirror) => sink.push_with_mirror(mirror, b * LANES, out, kernel.lanes_in(b)),
+        None => sink.push::<false>(b * LANES, out, kernel.lanes_in(b)),
     }
 }
 
