@@ -138,14 +138,10 @@ pub(crate) struct GaitCriterion {
 }
 
 impl GaitCriterion {
-    /// Whether a sample needs the full pose analysis (Jacobians), not only its IK and joint angles.
-    fn needs_analysis(&self, linkage: &Linkage) -> bool {
-        // A crank's own `servo_range` is a travel too (see `travel_of`).
-        let own_travel = linkage.spec().options.iter().any(|o| o.servo_range.is_some());
-        !self.moments.is_empty()
-            || self.singularity_margin.is_some()
-            || self.servo_travel.iter().any(Option::is_some)
-            || own_travel
+    /// Whether a sample needs the full pose analysis (Jacobians), not only its IK and joint angles, with
+    /// `travel` each crank's servo travel (its chain's own `servo_range`, else the gait's).
+    fn needs_analysis(&self, travel: &[Option<[f64; 2]>; 2]) -> bool {
+        !self.moments.is_empty() || self.singularity_margin.is_some() || travel.iter().any(Option::is_some)
     }
 }
 
@@ -288,6 +284,14 @@ impl Criteria {
         let mut e = Evaluation::empty();
         let o = &self.objective;
         let term = |w: f64, v: Option<f64>| if w > 0.0 { w * v.unwrap_or(f64::INFINITY) } else { 0.0 };
+        // `start` plus the weighed loads `[peak torque, RMS torque, peak force, RMS force]`.
+        let weighed_loads = |start: f64, [peak_t, rms_t, peak_f, rms_f]: [Option<f64>; 4]| {
+            start
+                + term(o.peak_torque, peak_t)
+                + term(o.rms_torque, rms_t)
+                + term(o.peak_force, peak_f)
+                + term(o.rms_force, rms_f)
+        };
         let limit = self.settings.joint_limit;
         let mut violation = 0.0;
         if let Some(g) = self.gait.as_ref().filter(|g| !g.poses.is_empty()) {
@@ -318,7 +322,14 @@ impl Criteria {
             // The larger of a per-chain measure over the chains of `kind` (`None` without one).
             let of_kind =
                 |v: [f64; 2], kind: ChainKind| (0..2).filter(|&k| kinds[k] == kind).map(|k| v[k]).reduce(f64::max);
-            let analyse = g.needs_analysis(linkage);
+            // Each kind's larger peak and RMS load, as `weighed_loads` takes them, from the chains' peaks and sums
+            // of squares over `count` samples.
+            let loads = |peak: [f64; 2], sum_sq: [f64; 2], count: f64| {
+                let rms = |kind| of_kind(sum_sq, kind).map(|s| (s / count).sqrt());
+                let (crank, linear) = (ChainKind::Crank, ChainKind::Linear);
+                [of_kind(peak, crank), rms(crank), of_kind(peak, linear), rms(linear)]
+            };
+            let analyse = g.needs_analysis(&travel_of);
             let with_torque = g.moments.len() == g.poses.len();
             let n = g.poses.len() as f64;
             // The gait's term (module docs): the worst sample's measure, and the share of singular samples.
@@ -389,11 +400,7 @@ impl Criteria {
                 worst = worst.max(excess);
                 if bound < f64::INFINITY {
                     let v = gait_term(worst, singular_samples) + singular(min_det) + travel.max(0.0);
-                    let rms = |kind| of_kind(sum_sq, kind).map(|s| (s / n).sqrt());
-                    let objective = term(o.peak_torque, of_kind(peak, ChainKind::Crank))
-                        + term(o.rms_torque, rms(ChainKind::Crank))
-                        + term(o.peak_force, of_kind(peak, ChainKind::Linear))
-                        + term(o.rms_force, rms(ChainKind::Linear));
+                    let objective = weighed_loads(0.0, loads(peak, sum_sq, n));
                     let lower = penalty.lower_bound(objective, v);
                     if lower > bound {
                         return Err(lower);
@@ -407,9 +414,7 @@ impl Criteria {
             e.gait_valid = Some(g.poses.len() - invalid);
             e.min_relative_det = (analyse && min_det.is_finite()).then_some(min_det);
             if with_torque && n_torque > 0 {
-                let rms = |kind| of_kind(sum_sq, kind).map(|s| (s / n_torque as f64).sqrt());
-                (e.peak_torque, e.rms_torque) = (of_kind(peak, ChainKind::Crank), rms(ChainKind::Crank));
-                (e.peak_force, e.rms_force) = (of_kind(peak, ChainKind::Linear), rms(ChainKind::Linear));
+                [e.peak_torque, e.rms_torque, e.peak_force, e.rms_force] = loads(peak, sum_sq, n_torque as f64);
             }
         }
         // The grid's joint cosines decide a point's validity only with one limit for every joint and no servo
@@ -449,11 +454,7 @@ impl Criteria {
             }
             Err(_) => violation += 1.0,
         }
-        e.objective = term(o.eta, e.eta)
-            + term(o.peak_torque, e.peak_torque)
-            + term(o.rms_torque, e.rms_torque)
-            + term(o.peak_force, e.peak_force)
-            + term(o.rms_force, e.rms_force);
+        e.objective = weighed_loads(term(o.eta, e.eta), [e.peak_torque, e.rms_torque, e.peak_force, e.rms_force]);
         if !e.objective.is_finite() {
             violation += 1.0;
         }
